@@ -1,0 +1,368 @@
+//! The elastic body (Sect. 2, eq. 1): isotropic linear elasticity on trilinear
+//! hexahedra with 2 x 2 x 2 Gauss quadrature, supports, consistent nodal loads and
+//! the sparse stiffness `K` with the Dirichlet DOFs eliminated.
+use crate::error::{invalid, Result};
+use crate::mesh::{BoxMesh, Face};
+use faer::sparse::{SparseColMat, Triplet};
+
+/// Isotropic linear elastic material; SI units (Pa).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    pub young: f64,
+    pub poisson: f64,
+}
+
+impl Material {
+    pub fn new(young: f64, poisson: f64) -> Result<Self> {
+        if !(young > 0.0) || !young.is_finite() {
+            return invalid!("Young's modulus E must be positive and finite, got {young}");
+        }
+        if !(poisson > -1.0 && poisson < 0.5) {
+            return invalid!("Poisson's ratio nu must lie in (-1, 0.5), got {poisson}");
+        }
+        Ok(Material { young, poisson })
+    }
+    /// The paper's steel: E = 210 GPa, nu = 0.3.
+    pub fn steel() -> Self {
+        Material { young: 210e9, poisson: 0.3 }
+    }
+    pub fn shear_modulus(&self) -> f64 {
+        self.young / (2.0 * (1.0 + self.poisson))
+    }
+    /// Plane-strain modulus `E* = E / (1 - nu^2)` of a half-space against a rigid body.
+    pub fn contact_modulus(&self) -> f64 {
+        self.young / (1.0 - self.poisson * self.poisson)
+    }
+    /// Elasticity matrix in Voigt order (xx, yy, zz, yz, xz, xy), engineering shear strains.
+    fn elasticity(&self) -> [[f64; 6]; 6] {
+        let (e, nu) = (self.young, self.poisson);
+        let lam = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+        let mu = e / (2.0 * (1.0 + nu));
+        let mut d = [[0.0; 6]; 6];
+        for i in 0..3 {
+            for j in 0..3 {
+                d[i][j] = lam;
+            }
+            d[i][i] = lam + 2.0 * mu;
+            d[i + 3][i + 3] = mu;
+        }
+        d
+    }
+}
+
+/// Natural coordinates of the hex8 nodes, in `BoxMesh::element_nodes` order.
+const HEX8_NODES: [[f64; 3]; 8] = [
+    [-1., -1., -1.], [1., -1., -1.], [1., 1., -1.], [-1., 1., -1.],
+    [-1., -1., 1.], [1., -1., 1.], [1., 1., 1.], [-1., 1., 1.],
+];
+
+/// Element stiffness of a trilinear hexahedron, 2 x 2 x 2 Gauss points; DOFs node-major.
+pub fn hex8_stiffness(x: &[[f64; 3]; 8], mat: &Material) -> [[f64; 24]; 24] {
+    let d = mat.elasticity();
+    let g = 1.0 / 3f64.sqrt();
+    let mut ke = [[0.0; 24]; 24];
+    for gp in 0..8 {
+        let xi = [HEX8_NODES[gp][0] * g, HEX8_NODES[gp][1] * g, HEX8_NODES[gp][2] * g];
+        // Shape-function derivatives in natural coordinates.
+        let mut dn = [[0.0; 3]; 8];
+        for (a, na) in HEX8_NODES.iter().enumerate() {
+            let f = [1.0 + na[0] * xi[0], 1.0 + na[1] * xi[1], 1.0 + na[2] * xi[2]];
+            dn[a] = [na[0] * f[1] * f[2] / 8.0, na[1] * f[0] * f[2] / 8.0, na[2] * f[0] * f[1] / 8.0];
+        }
+        let mut jac = nalgebra::Matrix3::<f64>::zeros();
+        for a in 0..8 {
+            for r in 0..3 {
+                for c in 0..3 {
+                    jac[(r, c)] += dn[a][r] * x[a][c];
+                }
+            }
+        }
+        let det = jac.determinant();
+        let jinv = jac.try_inverse().expect("degenerate hexahedron");
+        // Cartesian derivatives dN/dx = J^-1 dN/dxi.
+        let mut b = [[0.0; 24]; 6];
+        for a in 0..8 {
+            let dx: [f64; 3] = std::array::from_fn(|r| (0..3).map(|c| jinv[(r, c)] * dn[a][c]).sum());
+            let k = 3 * a;
+            b[0][k] = dx[0];
+            b[1][k + 1] = dx[1];
+            b[2][k + 2] = dx[2];
+            b[3][k + 1] = dx[2];
+            b[3][k + 2] = dx[1];
+            b[4][k] = dx[2];
+            b[4][k + 2] = dx[0];
+            b[5][k] = dx[1];
+            b[5][k + 1] = dx[0];
+        }
+        let mut db = [[0.0; 24]; 6];
+        for i in 0..6 {
+            for j in 0..24 {
+                db[i][j] = (0..6).map(|k| d[i][k] * b[k][j]).sum();
+            }
+        }
+        for i in 0..24 {
+            for j in 0..24 {
+                ke[i][j] += det * (0..6).map(|k| b[k][i] * db[k][j]).sum::<f64>();
+            }
+        }
+    }
+    ke
+}
+
+/// A support of the body.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Support {
+    /// All three displacement components zero on the face.
+    Fixed(Face),
+    /// Symmetry plane: the displacement normal to the face is zero.
+    Symmetry(Face),
+}
+
+/// The finite-element body: mesh, material, supports and the free-DOF numbering.
+#[derive(Debug, Clone)]
+pub struct Body {
+    pub mesh: BoxMesh,
+    pub material: Material,
+    pub supports: Vec<Support>,
+    /// Free-DOF index of each mesh DOF `3 node + component`, `None` where constrained.
+    pub dof_map: Vec<Option<usize>>,
+    pub n_free: usize,
+}
+
+impl Body {
+    pub fn new(mesh: BoxMesh, material: Material, supports: Vec<Support>) -> Result<Self> {
+        let mut fixed = vec![false; 3 * mesh.n_nodes()];
+        for s in &supports {
+            let (face, comps): (Face, &[usize]) = match s {
+                Support::Fixed(f) => (*f, &[0, 1, 2]),
+                Support::Symmetry(f) => (*f, std::slice::from_ref(&[0usize, 1, 2][f.axis()])),
+            };
+            for n in mesh.face_nodes(face) {
+                for &c in comps {
+                    fixed[3 * n + c] = true;
+                }
+            }
+        }
+        let mut n_free = 0;
+        let dof_map = fixed
+            .iter()
+            .map(|&f| if f { None } else { n_free += 1; Some(n_free - 1) })
+            .collect();
+        if n_free == 0 {
+            return invalid!("every DOF of the body is constrained");
+        }
+        Ok(Body { mesh, material, supports, dof_map, n_free })
+    }
+
+    /// Free-DOF indices of a node's x, y, z components (`None` where constrained).
+    pub fn node_dofs(&self, node: usize) -> [Option<usize>; 3] {
+        [self.dof_map[3 * node], self.dof_map[3 * node + 1], self.dof_map[3 * node + 2]]
+    }
+
+    /// The stiffness matrix `K` on the free DOFs, both triangles stored.
+    pub fn stiffness(&self) -> Result<SparseColMat<usize, f64>> {
+        let mut trip = Vec::with_capacity(self.mesh.n_elements() * 24 * 24);
+        let mut cache: Vec<([f64; 3], Box<[[f64; 24]; 24]>)> = Vec::new();
+        for e in self.mesh.elements() {
+            let nodes = self.mesh.element_nodes(e);
+            let x: [[f64; 3]; 8] = std::array::from_fn(|a| self.mesh.coords(nodes[a]));
+            // Box elements differ only by their edge lengths: reuse their stiffness.
+            let h = [x[6][0] - x[0][0], x[6][1] - x[0][1], x[6][2] - x[0][2]];
+            let ke = match cache.iter().find(|(hc, _)| hc == &h) {
+                Some((_, k)) => k,
+                None => {
+                    cache.push((h, Box::new(hex8_stiffness(&x, &self.material))));
+                    &cache.last().unwrap().1
+                }
+            };
+            let dofs: [Option<usize>; 24] = std::array::from_fn(|i| self.dof_map[3 * nodes[i / 3] + i % 3]);
+            for i in 0..24 {
+                let Some(r) = dofs[i] else { continue };
+                for j in 0..24 {
+                    if let Some(c) = dofs[j] {
+                        trip.push(Triplet::new(r, c, ke[i][j]));
+                    }
+                }
+            }
+        }
+        SparseColMat::try_new_from_triplets(self.n_free, self.n_free, &trip)
+            .map_err(|e| crate::error::Error::InvalidInput(format!("assembling K: {e:?}")))
+    }
+
+    /// Consistent nodal forces (free-DOF vector) of a uniform traction `t` (Pa, global
+    /// axes) on the part of `face` inside the rectangle `region` of the face's (s, t)
+    /// coordinates (`None` = the whole face). Each bilinear face quad passes a quarter
+    /// of its resultant to each of its nodes, exact for a constant traction.
+    pub fn traction_load(&self, face: Face, region: Option<[[f64; 2]; 2]>, t: [f64; 3]) -> Result<Vec<f64>> {
+        crate::error::check_finite("traction", &t)?;
+        let [sa, ta] = face.plane_axes();
+        let ax = &self.mesh.axes;
+        let inside = |lo: f64, hi: f64, r: [f64; 2]| lo >= r[0] - 1e-12 && hi <= r[1] + 1e-12;
+        let mut f = vec![0.0; self.n_free];
+        let mut area = 0.0;
+        for b in 0..ax[ta].len() - 1 {
+            for a in 0..ax[sa].len() - 1 {
+                let (s0, s1, t0, t1) = (ax[sa][a], ax[sa][a + 1], ax[ta][b], ax[ta][b + 1]);
+                if let Some([rs, rt]) = region {
+                    if !(inside(s0, s1, rs) && inside(t0, t1, rt)) {
+                        continue;
+                    }
+                }
+                let q = (s1 - s0) * (t1 - t0);
+                area += q;
+                for (da, db) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let mut ijk = [0; 3];
+                    ijk[face.axis()] = self.mesh.face_layer(face);
+                    ijk[sa] = a + da;
+                    ijk[ta] = b + db;
+                    let node = self.mesh.node(ijk);
+                    for c in 0..3 {
+                        if let Some(d) = self.dof_map[3 * node + c] {
+                            f[d] += 0.25 * q * t[c];
+                        }
+                    }
+                }
+            }
+        }
+        if area == 0.0 {
+            return invalid!("traction region {region:?} covers no element of face {face:?}");
+        }
+        Ok(f)
+    }
+
+    /// The full nodal displacement field (3 per mesh node) from free-DOF values.
+    pub fn expand(&self, u_free: &[f64]) -> Vec<f64> {
+        self.dof_map.iter().map(|d| d.map_or(0.0, |i| u_free[i])).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{geometric, uniform};
+
+    fn solve_dense(k: &faer::Mat<f64>, f: &[f64]) -> Vec<f64> {
+        use faer::prelude::*;
+        let rhs = faer::Mat::from_fn(k.nrows(), 1, |i, _| f[i]);
+        let x = k.partial_piv_lu().solve(&rhs);
+        (0..k.nrows()).map(|i| x[(i, 0)]).collect()
+    }
+
+    #[test]
+    fn material_rejects_bad_values() {
+        assert!(Material::new(0.0, 0.3).unwrap_err().to_string().contains("Young"));
+        assert!(Material::new(-1.0, 0.3).is_err());
+        assert!(Material::new(1.0, 0.5).unwrap_err().to_string().contains("Poisson"));
+        assert!(Material::new(1.0, -1.0).is_err());
+        assert!(Material::new(f64::NAN, 0.3).is_err());
+    }
+
+    #[test]
+    fn rigid_body_modes_are_in_the_null_space() {
+        let mesh = BoxMesh::new(vec![0.0, 0.3, 1.0], geometric(0.0, 2.0, 3, 0.2).unwrap(), uniform(-1.0, 0.0, 2)).unwrap();
+        let body = Body::new(mesh.clone(), Material::steel(), vec![]).unwrap();
+        let k = body.stiffness().unwrap().to_dense();
+        let kmax = (0..k.nrows()).map(|i| k[(i, i)].abs()).fold(0.0, f64::max);
+        for mode in 0..6 {
+            let r: Vec<f64> = (0..mesh.n_nodes())
+                .flat_map(|n| {
+                    let x = mesh.coords(n);
+                    match mode {
+                        0..=2 => std::array::from_fn::<f64, 3, _>(|c| (c == mode) as u8 as f64),
+                        3 => [0.0, -x[2], x[1]],
+                        4 => [x[2], 0.0, -x[0]],
+                        _ => [-x[1], x[0], 0.0],
+                    }
+                })
+                .collect();
+            let rn = r.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let kr = (0..k.nrows()).map(|i| (0..k.ncols()).map(|j| k[(i, j)] * r[j]).sum::<f64>()).fold(0.0f64, |a, v| a.max(v.abs()));
+            assert!(kr <= 1e-12 * kmax * rn, "mode {mode}: |K r| = {kr}");
+        }
+    }
+
+    #[test]
+    fn stiffness_is_symmetric() {
+        let mesh = BoxMesh::new(uniform(0.0, 1.0, 2), vec![0.0, 0.1, 0.5], uniform(0.0, 1.0, 2)).unwrap();
+        let body = Body::new(mesh, Material::new(1.0, 0.25).unwrap(), vec![Support::Fixed(Face::ZMin)]).unwrap();
+        let k = body.stiffness().unwrap().to_dense();
+        for i in 0..k.nrows() {
+            for j in 0..i {
+                assert!((k[(i, j)] - k[(j, i)]).abs() <= 1e-14 * k[(i, i)].abs());
+            }
+        }
+    }
+
+    /// Patch test: uniaxial stress sigma along z on a graded box with symmetry supports
+    /// on the three min faces; the exact field u = (-nu s x / E, -nu s y / E, s z / E)
+    /// is linear, so trilinear elements must reproduce it to round-off.
+    #[test]
+    fn uniform_stress_patch_test() {
+        let mesh = BoxMesh::new(vec![0.0, 0.1, 0.35, 1.0], geometric(0.0, 2.0, 4, 0.1).unwrap(), vec![0.0, 0.2, 0.3, 0.9, 1.5]).unwrap();
+        let mat = Material::new(210e9, 0.3).unwrap();
+        let sym = vec![Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin), Support::Symmetry(Face::ZMin)];
+        let body = Body::new(mesh.clone(), mat, sym).unwrap();
+        let sigma = 50e6;
+        let f = body.traction_load(Face::ZMax, None, [0.0, 0.0, sigma]).unwrap();
+        let u = body.expand(&solve_dense(&body.stiffness().unwrap().to_dense(), &f));
+        let mut err: f64 = 0.0;
+        let mut scale: f64 = 0.0;
+        for n in 0..mesh.n_nodes() {
+            let x = mesh.coords(n);
+            let exact = [-0.3 * sigma * x[0] / 210e9, -0.3 * sigma * x[1] / 210e9, sigma * x[2] / 210e9];
+            for c in 0..3 {
+                err = err.max((u[3 * n + c] - exact[c]).abs());
+                scale = scale.max(exact[c].abs());
+            }
+        }
+        assert!(err <= 1e-10 * scale, "max error {err} against {scale}");
+    }
+
+    /// A slender cantilever (10 x 1 x 1 m, nu = 0) held by symmetry on x = 0 and y = 0
+    /// and one vertical pin, loaded by a pure end moment (normal traction s z on x = L).
+    /// Euler-Bernoulli is exact for pure bending with nu = 0: tip deflection
+    /// M L^2 / (2 E I). Fully integrated hex8 locks (parasitic shear) and is too stiff
+    /// by a factor 1 + c h^2, so we check that the excess stiffness exact/tip - 1 falls
+    /// 4x per halving of h (within 2 %) and that Richardson extrapolation of the two
+    /// finest meshes gives the analytic deflection to 0.1 %.
+    #[test]
+    fn cantilever_pure_bending_converges_to_euler_bernoulli() {
+        let (len, e, s) = (10.0, 1e9, 1e6);
+        let exact = -(s / 12.0) * len * len / (2.0 * e / 12.0);
+        let mut tips = vec![];
+        for n in [1usize, 2, 4] {
+            let mesh = BoxMesh::new(uniform(0.0, len, 10 * n), uniform(0.0, 1.0, n), uniform(-0.5, 0.5, 2 * n)).unwrap();
+            let sym = vec![Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)];
+            let body = Body::new(mesh.clone(), Material::new(e, 0.0).unwrap(), sym).unwrap();
+            // Consistent nodal forces of the linear traction s z on each bilinear quad of x = L.
+            let mut f = vec![0.0; body.n_free];
+            let (y, z) = (&mesh.axes[1], &mesh.axes[2]);
+            for k in 0..z.len() - 1 {
+                let h = z[k + 1] - z[k];
+                let (t0, t1) = (s * z[k], s * z[k + 1]);
+                for j in 0..y.len() - 1 {
+                    let w = 0.5 * (y[j + 1] - y[j]);
+                    for (kk, val) in [(k, h * (2.0 * t0 + t1) / 6.0), (k + 1, h * (t0 + 2.0 * t1) / 6.0)] {
+                        for jj in [j, j + 1] {
+                            f[body.dof_map[3 * mesh.node([10 * n, jj, kk])].unwrap()] += w * val;
+                        }
+                    }
+                }
+            }
+            let mut k = body.stiffness().unwrap().to_dense();
+            let pin = body.dof_map[3 * mesh.node([0, 0, n]) + 2].unwrap();
+            for i in 0..body.n_free {
+                k[(pin, i)] = 0.0;
+                k[(i, pin)] = 0.0;
+            }
+            k[(pin, pin)] = 1.0;
+            f[pin] = 0.0;
+            let u = body.expand(&solve_dense(&k, &f));
+            tips.push(u[3 * mesh.node([10 * n, 0, n]) + 2]);
+        }
+        let excess: Vec<f64> = tips.iter().map(|t| exact / t - 1.0).collect();
+        assert!((excess[0] / excess[1] - 4.0).abs() < 0.08 && (excess[1] / excess[2] - 4.0).abs() < 0.08, "{excess:?}");
+        let stiffness_extrapolated = (4.0 / tips[2] - 1.0 / tips[1]) / 3.0;
+        assert!((1.0 / stiffness_extrapolated / exact - 1.0).abs() < 1e-3, "{tips:?} vs {exact}");
+    }
+}

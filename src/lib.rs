@@ -1,0 +1,8 @@
+//! `fretting`: three-dimensional quasi-static fretting problems (Signorini contact,
+//! Coulomb friction, Archard wear against a rigid foundation) solved by the
+//! augmented-Lagrangian / B-differentiable Newton method of Strömberg (1999).
+pub mod error;
+pub mod fe;
+pub mod mesh;
+
+pub use error::{Error, Result};
