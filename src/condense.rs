@@ -1,0 +1,393 @@
+//! Static condensation onto the contact surface (Sect. 4.2).
+//!
+//! With `K` positive definite, `u_c = C K^-1 F - W P`, `W = C K^-1 C^T`. We order the
+//! free DOFs of the contact nodes last (interior DOFs by AMD) and factor `K = L L^T`
+//! once: the trailing block `L_cc` of the factor satisfies `L_cc L_cc^T = S`, the Schur
+//! complement of `K` on the contact DOFs, and `S^-1 = K^-1` restricted to them. So `W`
+//! costs one sparse factorisation and one dense triangular inverse, with no solves.
+use crate::error::{check_finite, Error, Result};
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::sparse::linalg::cholesky::{
+    factorize_symbolic_cholesky, supernodal::SupernodalLltRef, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+    SymbolicCholeskyRaw, SymmetricOrdering,
+};
+use faer::sparse::linalg::{amd, SupernodalThreshold};
+use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
+use faer::{Mat, MatMut, Par, Side};
+use std::time::Instant;
+
+/// A factorised `K` with its contact DOFs ordered last.
+pub struct Factor {
+    symbolic: SymbolicCholesky<usize>,
+    values: Vec<f64>,
+    /// nnz of the factor L.
+    pub nnz_l: usize,
+}
+
+impl Factor {
+    /// Solves `K x = b` in place for every column of `b`.
+    pub fn solve_in_place(&self, b: MatMut<'_, f64>) {
+        let req = self.symbolic.solve_in_place_scratch::<f64>(b.ncols(), Par::Seq);
+        let mut mem = MemBuffer::new(req);
+        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(faer::Conj::No, b, Par::Seq, MemStack::new(&mut mem));
+    }
+}
+
+/// Timings and sizes of a condensation (seconds, counts).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CondensationStats {
+    pub n_dofs: usize,
+    pub n_contact_dofs: usize,
+    pub nnz_k: usize,
+    pub nnz_l: usize,
+    pub seconds_ordering: f64,
+    pub seconds_factorization: f64,
+    pub seconds_compliance: f64,
+}
+
+/// `K` condensed onto contact nodes: the compliance `W` in the nodes' frames.
+pub struct Condensation {
+    /// DOFs of K.
+    pub n_dofs: usize,
+    /// Per contact node, the DOF of K of each global displacement component (x, y, z);
+    /// `None` where the component is constrained to zero.
+    pub node_dofs: Vec<[Option<usize>; 3]>,
+    /// Per contact node, the rows n, t, o of `C` in global components.
+    pub frames: Vec<[[f64; 3]; 3]>,
+    /// `W = C K^-1 C^T`, 3 n_c square, node-major with components (n, t, o) fastest.
+    pub w: Mat<f64>,
+    /// Whether row `3 i + a` of `C` is non-zero: a frame direction of a node lying in a
+    /// constrained (e.g. symmetry) direction carries no unknown.
+    pub free: Vec<bool>,
+    pub factor: Factor,
+    pub stats: CondensationStats,
+}
+
+impl Condensation {
+    /// Condenses the symmetric positive definite `K` (both triangles or the upper one
+    /// stored) onto the given contact nodes.
+    pub fn new(k: SparseColMatRef<'_, usize, f64>, node_dofs: Vec<[Option<usize>; 3]>, frames: Vec<[[f64; 3]; 3]>) -> Result<Self> {
+        let n = k.nrows();
+        if k.ncols() != n || n == 0 {
+            return Err(Error::InvalidInput(format!("K must be square and non-empty, got {} x {}", n, k.ncols())));
+        }
+        if node_dofs.len() != frames.len() || node_dofs.is_empty() {
+            return Err(Error::InvalidInput(format!("{} contact nodes but {} frames (need >= 1 node)", node_dofs.len(), frames.len())));
+        }
+        check_finite("K values", k.val())?;
+        // Contact DOFs in node order, each once.
+        let mut slot = vec![usize::MAX; n];
+        let mut contact = Vec::new();
+        for (i, dofs) in node_dofs.iter().enumerate() {
+            for d in dofs.iter().flatten() {
+                if *d >= n {
+                    return Err(Error::InvalidInput(format!("contact node {i}: DOF index {d} out of range 0..{n}")));
+                }
+                if slot[*d] == usize::MAX {
+                    slot[*d] = contact.len();
+                    contact.push(*d);
+                }
+            }
+        }
+        for (i, f) in frames.iter().enumerate() {
+            check_finite(&format!("frame of contact node {i}"), f.as_flattened())?;
+            for a in 0..3 {
+                for b in 0..3 {
+                    let dot: f64 = (0..3).map(|c| f[a][c] * f[b][c]).sum();
+                    if (dot - (a == b) as u8 as f64).abs() > 1e-9 {
+                        return Err(Error::InvalidInput(format!("frame of contact node {i} is not orthonormal (rows {a}.{b} = {dot})")));
+                    }
+                }
+            }
+        }
+        let m = contact.len();
+        let t0 = Instant::now();
+        // Upper triangle of K; interior DOFs numbered first.
+        let mut interior_of = vec![usize::MAX; n];
+        let mut interior = Vec::with_capacity(n - m);
+        for d in 0..n {
+            if slot[d] == usize::MAX {
+                interior_of[d] = interior.len();
+                interior.push(d);
+            }
+        }
+        let mut upper = Vec::with_capacity(k.compute_nnz() / 2 + n);
+        let mut upper_ii = Vec::with_capacity(k.compute_nnz() / 2 + n);
+        for j in 0..n {
+            for (i, v) in k.row_idx_of_col(j).zip(k.val_of_col(j)) {
+                if i <= j {
+                    upper.push(Triplet::new(i, j, *v));
+                    if interior_of[i] != usize::MAX && interior_of[j] != usize::MAX {
+                        upper_ii.push(Triplet::new(interior_of[i], interior_of[j], *v));
+                    }
+                }
+            }
+        }
+        let nnz_k = k.compute_nnz();
+        let k_upper = SparseColMat::try_new_from_triplets(n, n, &upper).map_err(|e| Error::InvalidInput(format!("K: {e:?}")))?;
+        let ni = interior.len();
+        let mut fwd = vec![0usize; n];
+        if ni > 0 {
+            let kii = SparseColMat::try_new_from_triplets(ni, ni, &upper_ii).map_err(|e| Error::InvalidInput(format!("K: {e:?}")))?;
+            let (mut p, mut pinv) = (vec![0usize; ni], vec![0usize; ni]);
+            let mut mem = MemBuffer::new(amd::order_maybe_unsorted_scratch::<usize>(ni, kii.compute_nnz()));
+            amd::order_maybe_unsorted(&mut p, &mut pinv, kii.symbolic(), amd::Control::default(), MemStack::new(&mut mem))
+                .map_err(|e| Error::InvalidInput(format!("ordering K: {e:?}")))?;
+            for (new, old) in p.iter().enumerate() {
+                fwd[new] = interior[*old];
+            }
+        }
+        fwd[ni..].copy_from_slice(&contact);
+        let mut inv = vec![0usize; n];
+        for (new, old) in fwd.iter().enumerate() {
+            inv[*old] = new;
+        }
+        let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
+        let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL, ..Default::default() };
+        let symbolic = factorize_symbolic_cholesky(k_upper.symbolic(), Side::Upper, SymmetricOrdering::Custom(perm), params)
+            .map_err(|e| Error::InvalidInput(format!("symbolic factorisation of K: {e:?}")))?;
+        let t1 = Instant::now();
+        let mut values = vec![0.0; symbolic.len_val()];
+        {
+            let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+            let mut mem = MemBuffer::new(req);
+            symbolic
+                .factorize_numeric_llt(&mut values, k_upper.as_ref(), Side::Upper, Default::default(), Par::Seq, MemStack::new(&mut mem), Default::default())
+                .map_err(|e| {
+                    Error::Singular(format!(
+                        "K is not positive definite ({e:?}); a body free to move rigidly needs the semi-definite condensation"
+                    ))
+                })?;
+        }
+        let t2 = Instant::now();
+        // Trailing m x m block of L (contact DOFs, in `contact` order).
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { unreachable!("supernodal factorisation forced") };
+        let llt = SupernodalLltRef::new(sn, &values);
+        let mut lcc = Mat::<f64>::zeros(m, m);
+        for s in 0..sn.n_supernodes() {
+            let node = llt.supernode(s);
+            let (start, v) = (node.start(), node.val());
+            let ncols = v.ncols();
+            if start + ncols <= ni {
+                continue;
+            }
+            let rows: Vec<usize> = (start..start + ncols).chain(node.pattern().iter().copied()).collect();
+            for c in 0..ncols {
+                let col = start + c;
+                if col < ni {
+                    continue;
+                }
+                for (r, &row) in rows.iter().enumerate().skip(c) {
+                    lcc[(row - ni, col - ni)] = v[(r, c)];
+                }
+            }
+        }
+        // K^-1 on the contact DOFs = (L_cc L_cc^T)^-1 = L_cc^-T L_cc^-1.
+        let mut linv = Mat::<f64>::zeros(m, m);
+        faer::linalg::triangular_inverse::invert_lower_triangular(linv.as_mut(), lcc.as_ref(), Par::Seq);
+        for j in 0..m {
+            for i in 0..j {
+                linv[(i, j)] = 0.0;
+            }
+        }
+        let kinv_cc = linv.transpose() * &linv;
+        // W = C K^-1 C^T with C's node blocks the frames restricted to free components.
+        let nc = node_dofs.len();
+        let c_rows: Vec<Vec<(usize, f64)>> = (0..3 * nc)
+            .map(|r| {
+                let (i, a) = (r / 3, r % 3);
+                (0..3).filter_map(|x| node_dofs[i][x].map(|d| (slot[d], frames[i][a][x]))).filter(|(_, v)| *v != 0.0).collect()
+            })
+            .collect();
+        let free: Vec<bool> = c_rows.iter().map(|r| r.iter().map(|(_, v)| v * v).sum::<f64>() > 1e-24).collect();
+        let mut w = Mat::<f64>::zeros(3 * nc, 3 * nc);
+        for (a, ra) in c_rows.iter().enumerate() {
+            for (b, rb) in c_rows.iter().enumerate().skip(a) {
+                let mut s = 0.0;
+                for &(p, vp) in ra {
+                    for &(q, vq) in rb {
+                        s += vp * kinv_cc[(p, q)] * vq;
+                    }
+                }
+                w[(a, b)] = s;
+                w[(b, a)] = s;
+            }
+        }
+        let t3 = Instant::now();
+        let nnz_l = sn.len_val();
+        let stats = CondensationStats {
+            n_dofs: n,
+            n_contact_dofs: m,
+            nnz_k,
+            nnz_l,
+            seconds_ordering: (t1 - t0).as_secs_f64(),
+            seconds_factorization: (t2 - t1).as_secs_f64(),
+            seconds_compliance: (t3 - t2).as_secs_f64(),
+        };
+        Ok(Condensation { n_dofs: n, node_dofs, frames, w, free, factor: Factor { symbolic, values, nnz_l }, stats })
+    }
+
+    pub fn n_nodes(&self) -> usize {
+        self.node_dofs.len()
+    }
+
+    /// `C u`: the frame displacements (n, t, o) of every contact node.
+    pub fn apply_c(&self, u: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; 3 * self.n_nodes()];
+        for (i, dofs) in self.node_dofs.iter().enumerate() {
+            for a in 0..3 {
+                out[3 * i + a] = (0..3).filter_map(|x| dofs[x].map(|d| self.frames[i][a][x] * u[d])).sum();
+            }
+        }
+        out
+    }
+
+    /// `C^T P`: nodal forces on K's DOFs of contact forces given in the frames.
+    pub fn apply_ct(&self, p: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; self.n_dofs];
+        for (i, dofs) in self.node_dofs.iter().enumerate() {
+            for x in 0..3 {
+                if let Some(d) = dofs[x] {
+                    out[d] += (0..3).map(|a| self.frames[i][a][x] * p[3 * i + a]).sum::<f64>();
+                }
+            }
+        }
+        out
+    }
+
+    /// `C K^-1 F`: contact displacements caused by the external load `F` alone.
+    pub fn contact_displacement(&self, f: &[f64]) -> Result<Vec<f64>> {
+        Ok(self.apply_c(&self.displacement(f, None)?))
+    }
+
+    /// Full displacement `u = K^-1 (F - C^T P)` (eq. 1); `P` in the frames, 3 per node.
+    pub fn displacement(&self, f: &[f64], p: Option<&[f64]>) -> Result<Vec<f64>> {
+        if f.len() != self.n_dofs {
+            return Err(Error::InvalidInput(format!("load vector F has length {}, K has {} DOFs", f.len(), self.n_dofs)));
+        }
+        check_finite("F", f)?;
+        let mut rhs = Mat::from_fn(self.n_dofs, 1, |i, _| f[i]);
+        if let Some(p) = p {
+            if p.len() != 3 * self.n_nodes() {
+                return Err(Error::InvalidInput(format!("contact forces P have length {}, expected {}", p.len(), 3 * self.n_nodes())));
+            }
+            for (i, v) in self.apply_ct(p).into_iter().enumerate() {
+                rhs[(i, 0)] -= v;
+            }
+        }
+        self.factor.solve_in_place(rhs.as_mut());
+        Ok((0..self.n_dofs).map(|i| rhs[(i, 0)]).collect())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fe::{Body, Material, Support};
+    use crate::mesh::{geometric, BoxMesh, Face};
+    use crate::surface::{ContactSurface, Profile};
+
+    fn small_problem() -> (Body, ContactSurface, SparseColMat<usize, f64>) {
+        let mesh = BoxMesh::new(vec![0.0, 0.1, 0.2, 0.5], vec![0.0, 0.1, 0.2, 0.6], geometric(-0.6, 0.0, 4, 0.3).unwrap()).unwrap();
+        let body = Body::new(
+            mesh.clone(),
+            Material::new(210e9, 0.3).unwrap(),
+            vec![Support::Fixed(Face::ZMin), Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)],
+        )
+        .unwrap();
+        let surf = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.2], [0.0, 0.2]], Profile::Flat).unwrap();
+        let k = body.stiffness().unwrap();
+        (body, surf, k)
+    }
+
+    fn condense(body: &Body, surf: &ContactSurface, k: &SparseColMat<usize, f64>) -> Condensation {
+        let dofs = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+        Condensation::new(k.as_ref(), dofs, surf.frames.clone()).unwrap()
+    }
+
+    #[test]
+    fn compliance_matches_dense_inverse() {
+        use faer::prelude::*;
+        let (body, surf, k) = small_problem();
+        let cond = condense(&body, &surf, &k);
+        let n = body.n_free;
+        let kd = k.to_dense();
+        let inv = kd.partial_piv_lu().solve(Mat::<f64>::identity(n, n));
+        let nc = surf.len();
+        let mut c = Mat::<f64>::zeros(3 * nc, n);
+        for i in 0..nc {
+            for (x, d) in body.node_dofs(surf.nodes[i]).iter().enumerate() {
+                if let Some(d) = d {
+                    for a in 0..3 {
+                        c[(3 * i + a, *d)] = surf.frames[i][a][x];
+                    }
+                }
+            }
+        }
+        let wd = &c * &inv * c.transpose();
+        let scale = (0..3 * nc).map(|i| wd[(i, i)]).fold(0.0, f64::max);
+        let mut err: f64 = 0.0;
+        for i in 0..3 * nc {
+            for j in 0..3 * nc {
+                err = err.max((cond.w[(i, j)] - wd[(i, j)]).abs());
+                assert_eq!(cond.w[(i, j)], cond.w[(j, i)], "W symmetric");
+            }
+        }
+        assert!(err <= 1e-10 * scale, "W error {err} vs scale {scale}");
+        // Symmetry-plane directions carry no unknown: node 0 sits on x = 0 and y = 0.
+        assert_eq!(&cond.free[0..3], &[true, false, false]);
+        assert_eq!(&cond.free[3..6], &[true, true, false]);
+        // W restricted to the free components is positive definite.
+        let idx: Vec<usize> = (0..3 * nc).filter(|&r| cond.free[r]).collect();
+        let wf = Mat::<f64>::from_fn(idx.len(), idx.len(), |i, j| cond.w[(idx[i], idx[j])]);
+        assert!(wf.llt(Side::Lower).is_ok(), "W positive definite on the free components");
+    }
+
+    #[test]
+    fn recovery_satisfies_equilibrium() {
+        let (body, surf, k) = small_problem();
+        let cond = condense(&body, &surf, &k);
+        let f = body.traction_load(Face::ZMax, None, [1e6, -2e6, -5e6]).unwrap();
+        let p: Vec<f64> = (0..3 * surf.len()).map(|r| if cond.free[r] { 1e3 * ((r * 7 % 11) as f64 - 5.0) } else { 0.0 }).collect();
+        let u = cond.displacement(&f, Some(&p)).unwrap();
+        // K u = F - C^T P
+        let ctp = cond.apply_ct(&p);
+        let mut ku = vec![0.0; body.n_free];
+        for j in 0..body.n_free {
+            for (i, v) in k.row_idx_of_col(j).zip(k.val_of_col(j)) {
+                ku[i] += v * u[j];
+            }
+        }
+        let scale = f.iter().chain(ctp.iter()).fold(0.0f64, |a, v| a.max(v.abs()));
+        for i in 0..body.n_free {
+            assert!((ku[i] - f[i] + ctp[i]).abs() <= 1e-9 * scale, "row {i}");
+        }
+        // and C u = C K^-1 F - W P
+        let uf = cond.contact_displacement(&f).unwrap();
+        let cu = cond.apply_c(&u);
+        for r in 0..3 * surf.len() {
+            let wp: f64 = (0..3 * surf.len()).map(|c| cond.w[(r, c)] * p[c]).sum();
+            assert!((cu[r] - (uf[r] - wp)).abs() <= 1e-10 * uf.iter().fold(0.0f64, |a, v| a.max(v.abs())));
+        }
+    }
+
+    #[test]
+    fn rejects_bad_input() {
+        let (body, surf, k) = small_problem();
+        let mut dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+        dofs[2][2] = Some(body.n_free + 5);
+        let e = Condensation::new(k.as_ref(), dofs, surf.frames.clone()).err().unwrap();
+        assert!(e.to_string().contains("out of range"), "{e}");
+        let dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+        let mut frames = surf.frames.clone();
+        frames[1][0] = [0.0, 0.0, 2.0];
+        let e = Condensation::new(k.as_ref(), dofs.clone(), frames).err().unwrap();
+        assert!(e.to_string().contains("not orthonormal"), "{e}");
+        // A body with no support: K is singular.
+        let free = Body::new(body.mesh.clone(), body.material, vec![]).unwrap();
+        let kf = free.stiffness().unwrap();
+        let dofs: Vec<_> = surf.nodes.iter().map(|&n| free.node_dofs(n)).collect();
+        let e = Condensation::new(kf.as_ref(), dofs, surf.frames.clone()).err().unwrap();
+        assert!(matches!(e, Error::Singular(_)), "{e}");
+    }
+}
