@@ -65,8 +65,14 @@ pub struct Condensation {
 
 impl Condensation {
     /// Condenses the symmetric positive definite `K` (both triangles or the upper one
-    /// stored) onto the given contact nodes.
-    pub fn new(k: SparseColMatRef<'_, usize, f64>, node_dofs: Vec<[Option<usize>; 3]>, frames: Vec<[[f64; 3]; 3]>) -> Result<Self> {
+    /// stored) onto the given contact nodes. `order` is an elimination order of all
+    /// DOFs (e.g. from the mesh's nested dissection); `None` orders by AMD.
+    pub fn new(
+        k: SparseColMatRef<'_, usize, f64>,
+        node_dofs: Vec<[Option<usize>; 3]>,
+        frames: Vec<[[f64; 3]; 3]>,
+        order: Option<&[usize]>,
+    ) -> Result<Self> {
         let n = k.nrows();
         if k.ncols() != n || n == 0 {
             return Err(Error::InvalidInput(format!("K must be square and non-empty, got {} x {}", n, k.ncols())));
@@ -127,7 +133,15 @@ impl Condensation {
         let k_upper = SparseColMat::try_new_from_triplets(n, n, &upper).map_err(|e| Error::InvalidInput(format!("K: {e:?}")))?;
         let ni = interior.len();
         let mut fwd = vec![0usize; n];
-        if ni > 0 {
+        if let Some(order) = order {
+            let mut seen = vec![false; n];
+            if order.len() != n || order.iter().any(|&d| d >= n || std::mem::replace(&mut seen[d], true)) {
+                return Err(Error::InvalidInput(format!("elimination order must be a permutation of the {n} DOFs")));
+            }
+            for (slot_new, &d) in order.iter().filter(|&&d| slot[d] == usize::MAX).enumerate() {
+                fwd[slot_new] = d;
+            }
+        } else if ni > 0 {
             let kii = SparseColMat::try_new_from_triplets(ni, ni, &upper_ii).map_err(|e| Error::InvalidInput(format!("K: {e:?}")))?;
             let (mut p, mut pinv) = (vec![0usize; ni], vec![0usize; ni]);
             let mut mem = MemBuffer::new(amd::order_maybe_unsorted_scratch::<usize>(ni, kii.compute_nnz()));
@@ -302,7 +316,7 @@ mod tests {
 
     fn condense(body: &Body, surf: &ContactSurface, k: &SparseColMat<usize, f64>) -> Condensation {
         let dofs = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-        Condensation::new(k.as_ref(), dofs, surf.frames.clone()).unwrap()
+        Condensation::new(k.as_ref(), dofs, surf.frames.clone(), None).unwrap()
     }
 
     #[test]
@@ -344,6 +358,21 @@ mod tests {
     }
 
     #[test]
+    fn nested_dissection_and_amd_give_the_same_compliance() {
+        let (body, surf, k) = small_problem();
+        let amd = condense(&body, &surf, &k);
+        let order = body.dof_order(&body.mesh.nested_dissection());
+        let dofs = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+        let nd = Condensation::new(k.as_ref(), dofs, surf.frames.clone(), Some(&order)).unwrap();
+        let scale = amd.w[(0, 0)];
+        for i in 0..amd.w.nrows() {
+            for j in 0..amd.w.ncols() {
+                assert!((amd.w[(i, j)] - nd.w[(i, j)]).abs() <= 1e-12 * scale);
+            }
+        }
+    }
+
+    #[test]
     fn recovery_satisfies_equilibrium() {
         let (body, surf, k) = small_problem();
         let cond = condense(&body, &surf, &k);
@@ -376,18 +405,18 @@ mod tests {
         let (body, surf, k) = small_problem();
         let mut dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
         dofs[2][2] = Some(body.n_free + 5);
-        let e = Condensation::new(k.as_ref(), dofs, surf.frames.clone()).err().unwrap();
+        let e = Condensation::new(k.as_ref(), dofs, surf.frames.clone(), None).err().unwrap();
         assert!(e.to_string().contains("out of range"), "{e}");
         let dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
         let mut frames = surf.frames.clone();
         frames[1][0] = [0.0, 0.0, 2.0];
-        let e = Condensation::new(k.as_ref(), dofs.clone(), frames).err().unwrap();
+        let e = Condensation::new(k.as_ref(), dofs.clone(), frames, None).err().unwrap();
         assert!(e.to_string().contains("not orthonormal"), "{e}");
         // A body with no support: K is singular.
         let free = Body::new(body.mesh.clone(), body.material, vec![]).unwrap();
         let kf = free.stiffness().unwrap();
         let dofs: Vec<_> = surf.nodes.iter().map(|&n| free.node_dofs(n)).collect();
-        let e = Condensation::new(kf.as_ref(), dofs, surf.frames.clone()).err().unwrap();
+        let e = Condensation::new(kf.as_ref(), dofs, surf.frames.clone(), None).err().unwrap();
         assert!(matches!(e, Error::Singular(_)), "{e}");
     }
 }

@@ -159,6 +159,11 @@ impl Body {
         [self.dof_map[3 * node], self.dof_map[3 * node + 1], self.dof_map[3 * node + 2]]
     }
 
+    /// Free DOFs in the order of the given node order (for the elimination order of K).
+    pub fn dof_order(&self, node_order: &[usize]) -> Vec<usize> {
+        node_order.iter().flat_map(|&n| self.node_dofs(n)).flatten().collect()
+    }
+
     /// The stiffness matrix `K` on the free DOFs, both triangles stored.
     pub fn stiffness(&self) -> Result<SparseColMat<usize, f64>> {
         let mut trip = Vec::with_capacity(self.mesh.n_elements() * 24 * 24);

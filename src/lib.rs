@@ -1,10 +1,18 @@
 //! `fretting`: three-dimensional quasi-static fretting problems (Signorini contact,
 //! Coulomb friction, Archard wear against a rigid foundation) solved by the
 //! augmented-Lagrangian / B-differentiable Newton method of Strömberg (1999).
+//!
+//! Data flows one way: [`mesh`] and [`fe`] (the body) with [`surface`] form a
+//! [`model`]; [`condense`] reduces it to the contact surface; [`stepping`] advances
+//! the state with [`newton`] solving the [`laws`] of each increment.
 pub mod condense;
 pub mod error;
 pub mod fe;
+pub mod laws;
 pub mod mesh;
+pub mod model;
+pub mod newton;
+pub mod stepping;
 pub mod surface;
 
 pub use error::{Error, Result};

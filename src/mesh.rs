@@ -138,6 +138,46 @@ impl BoxMesh {
     }
 }
 
+impl BoxMesh {
+    /// A nested-dissection elimination order of the nodes: the node box is split by
+    /// its middle node plane across the longest axis, both halves are ordered
+    /// recursively and the separating plane comes last. On grid graphs this gives
+    /// far less fill than minimum degree.
+    pub fn nested_dissection(&self) -> Vec<usize> {
+        let d = self.dims();
+        let mut order = Vec::with_capacity(self.n_nodes());
+        self.dissect([0, 0, 0], d, &mut order);
+        order
+    }
+
+    fn dissect(&self, lo: [usize; 3], hi: [usize; 3], order: &mut Vec<usize>) {
+        let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
+        if ext.iter().any(|&e| e == 0) {
+            return;
+        }
+        let axis = (0..3).max_by_key(|&a| ext[a]).unwrap();
+        if ext[0] * ext[1] * ext[2] <= 64 || ext[axis] < 3 {
+            for k in lo[2]..hi[2] {
+                for j in lo[1]..hi[1] {
+                    for i in lo[0]..hi[0] {
+                        order.push(self.node([i, j, k]));
+                    }
+                }
+            }
+            return;
+        }
+        let mid = lo[axis] + ext[axis] / 2;
+        let (mut hi_a, mut lo_b, mut lo_s, mut hi_s) = (hi, lo, lo, hi);
+        hi_a[axis] = mid;
+        lo_b[axis] = mid + 1;
+        lo_s[axis] = mid;
+        hi_s[axis] = mid + 1;
+        self.dissect(lo, hi_a, order);
+        self.dissect(lo_b, hi, order);
+        self.dissect(lo_s, hi_s, order);
+    }
+}
+
 /// `n` equal intervals on `[a, b]`.
 pub fn uniform(a: f64, b: f64, n: usize) -> Vec<f64> {
     (0..=n).map(|i| a + (b - a) * i as f64 / n as f64).collect()
@@ -191,16 +231,28 @@ pub fn fine_then_graded(patch: f64, length: f64, n_fine: usize, n_coarse: usize)
     Ok(axis)
 }
 
-/// The paper's punch body (Sect. 5.1, Fig. 1): the quarter of a 1 x 1 x 1 m block,
-/// 20 x 20 x 20 elements, 10 x 10 of them uniformly on the 0.1 x 0.1 m patch at the
-/// corner x = y = 0 of the top face z = 0; the depth grades finer toward z = 0.
-/// `refine` multiplies every element count (1 = the paper's mesh).
-pub fn paper_punch_mesh(refine: usize) -> Result<BoxMesh> {
-    let r = refine.max(1);
-    let lateral = fine_then_graded(0.1, 1.0, 10 * r, 10 * r)?;
-    let depth = geometric(0.0, 1.0, 20 * r, 0.1 / (10 * r) as f64)?;
-    let z: Vec<f64> = depth.iter().rev().map(|d| -d).collect();
-    BoxMesh::new(lateral.clone(), lateral, z)
+/// Element counts of the punch body (Sect. 5.1, Fig. 1): the quarter of a
+/// 1 x 1 x 1 m block whose top face z = 0 carries the 0.1 x 0.1 m contact patch at the
+/// corner x = y = 0, covered by `patch` x `patch` uniform elements; `outer` elements
+/// grade outward from the patch to 1 m along x and y, and `depth` elements grade
+/// from the patch's element size at z = 0 down to z = -1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PunchMesh {
+    pub patch: usize,
+    pub outer: usize,
+    pub depth: usize,
+}
+
+impl PunchMesh {
+    /// The paper's 20 x 20 x 20 mesh, 10 x 10 elements on the patch.
+    pub const PAPER: PunchMesh = PunchMesh { patch: 10, outer: 10, depth: 20 };
+
+    pub fn build(&self) -> Result<BoxMesh> {
+        let lateral = fine_then_graded(0.1, 1.0, self.patch, self.outer)?;
+        let depth = geometric(0.0, 1.0, self.depth, 0.1 / self.patch as f64)?;
+        let z: Vec<f64> = depth.iter().rev().map(|d| -d).collect();
+        BoxMesh::new(lateral.clone(), lateral, z)
+    }
 }
 
 /// The paper's block body (Sect. 5.2, Fig. 4): the quarter 0.1 m cube, `n` elements a side.
@@ -225,7 +277,7 @@ mod tests {
 
     #[test]
     fn paper_punch_mesh_layout() {
-        let m = paper_punch_mesh(1).unwrap();
+        let m = PunchMesh::PAPER.build().unwrap();
         assert_eq!(m.dims(), [21, 21, 21]);
         let x = &m.axes[0];
         for i in 0..=10 {
@@ -237,6 +289,15 @@ mod tests {
         assert_eq!((z[0], z[20]), (-1.0, 0.0));
         assert!((z[20] - z[19] - 0.01).abs() < 1e-12, "depth grades to the patch size at the contact face");
         assert!(z.windows(3).all(|w| w[2] - w[1] <= w[1] - w[0] + 1e-15), "depth intervals shrink toward z = 0");
+    }
+
+    #[test]
+    fn nested_dissection_is_a_permutation() {
+        let m = BoxMesh::new(uniform(0.0, 1.0, 9), uniform(0.0, 1.0, 5), uniform(0.0, 1.0, 12)).unwrap();
+        let mut o = m.nested_dissection();
+        assert_eq!(o.len(), m.n_nodes());
+        o.sort();
+        assert!(o.iter().enumerate().all(|(i, &n)| i == n));
     }
 
     #[test]

@@ -128,11 +128,11 @@ impl ContactSurface {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::paper_punch_mesh;
+    use crate::mesh::PunchMesh;
 
     #[test]
     fn paper_patch_weights_frames_and_gaps() {
-        let mesh = paper_punch_mesh(1).unwrap();
+        let mesh = PunchMesh::PAPER.build().unwrap();
         for number in 1..=3 {
             let profile = Profile::paper_punch(number).unwrap();
             let s = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], profile).unwrap();
@@ -162,7 +162,7 @@ mod tests {
 
     #[test]
     fn rejects_patch_outside_face_or_off_node_lines() {
-        let mesh = paper_punch_mesh(1).unwrap();
+        let mesh = PunchMesh::PAPER.build().unwrap();
         let e = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 1.5], [0.0, 0.1]], Profile::Flat).unwrap_err();
         assert!(e.to_string().contains("outside face"), "{e}");
         let e = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.105], [0.0, 0.1]], Profile::Flat).unwrap_err();

@@ -1,0 +1,220 @@
+//! The tribological laws of one contact node: Signorini with the implicit Archard
+//! wear term (eq. 9), Coulomb's disc (eq. 10), and their generalised Jacobian
+//! (eq. 12, as restated in `shared/design/method.md`).
+//!
+//! Per node the unknowns are `P = (P_n, P_t, P_o)` and the frame displacements enter
+//! as the normal displacement `u_n` and the slip increment `ū = (ū_t, ū_o)`.
+
+/// Constants of one node.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NodeLaw {
+    /// Augmentation parameter `r_i` (N/m).
+    pub r: f64,
+    /// Friction coefficient `mu`.
+    pub mu: f64,
+    /// `k / I_i` (1/N): Archard's coefficient over the node's weight.
+    pub kappa: f64,
+    /// Which of (n, t, o) carry an unknown (a direction normal to a symmetry plane does not).
+    pub free: [bool; 3],
+}
+
+/// Contact status of a node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    Open = 0,
+    Stick = 1,
+    Slip = 2,
+}
+
+/// `H_i` at a state, and which branch of eq. (12) applies.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Evaluation {
+    pub h: [f64; 3],
+    /// Argument of the normal projection, eq. (9): `a_i = P_n + r (u_n - w̄ - κ P_n s - g)`.
+    pub a: f64,
+    /// Trial tangential force `τ = P_T + r ū`.
+    pub tau: [f64; 2],
+    /// `s = |ū|`.
+    pub s: f64,
+    pub status: Status,
+}
+
+/// `∂H_i/∂(u_n, ū_t, ū_o)` (`a`) and `∂H_i/∂P_i` (`b`), rows (n, t, o).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Jacobian {
+    pub a: [[f64; 3]; 3],
+    pub b: [[f64; 3]; 3],
+}
+
+impl Jacobian {
+    /// Row `k` is `-dP_k` alone: its Newton update is `z_k = H_k` (open node rows).
+    pub fn is_trivial_row(&self, k: usize) -> bool {
+        self.a[k] == [0.0; 3] && (0..3).all(|c| self.b[k][c] == if c == k { -1.0 } else { 0.0 })
+    }
+}
+
+impl NodeLaw {
+    /// `H_i` of eq. (8): normal row `-P_n + (a)_+`, tangential rows `-P_T + Proj(τ)`
+    /// onto the disc of radius `mu (P_n)_+`. `gap` is `g_i(t) + w̄_i`.
+    pub fn evaluate(&self, p: [f64; 3], u_n: f64, slip: [f64; 2], gap: f64) -> Evaluation {
+        let slip = [if self.free[1] { slip[0] } else { 0.0 }, if self.free[2] { slip[1] } else { 0.0 }];
+        let s = slip[0].hypot(slip[1]);
+        let a = p[0] + self.r * (u_n - gap - self.kappa * p[0] * s);
+        let tau = [p[1] + self.r * slip[0], p[2] + self.r * slip[1]];
+        let radius = self.mu * p[0].max(0.0);
+        let tn = tau[0].hypot(tau[1]);
+        let proj = if tn <= radius { tau } else { [radius * tau[0] / tn, radius * tau[1] / tn] };
+        let status = if p[0] <= 0.0 && a <= 0.0 {
+            Status::Open
+        } else if tn <= radius {
+            Status::Stick
+        } else {
+            Status::Slip
+        };
+        let mut h = [-p[0] + a.max(0.0), -p[1] + proj[0], -p[2] + proj[1]];
+        for k in 0..3 {
+            if !self.free[k] {
+                h[k] = 0.0;
+            }
+        }
+        Evaluation { h, a, tau, s, status }
+    }
+
+    /// The substituted Jacobian of eq. (12) at `e = self.evaluate(p, ..)`.
+    pub fn jacobian(&self, p: [f64; 3], slip: [f64; 2], e: &Evaluation) -> Jacobian {
+        let (r, mu) = (self.r, self.mu);
+        let mut a = [[0.0; 3]; 3];
+        let mut b = [[0.0; 3]; 3];
+        // Normal row: I_> (a > 0) with W_+ (s > 0) or W_0 (s = 0, |ū| term dropped); I_< and I_= give -dP_n.
+        if e.a > 0.0 {
+            a[0][0] = r;
+            b[0][0] = -r * self.kappa * e.s;
+            if e.s > 0.0 {
+                let c = -r * self.kappa * p[0] / e.s;
+                a[0][1] = c * slip[0];
+                a[0][2] = c * slip[1];
+            }
+        } else {
+            b[0][0] = -1.0;
+        }
+        // Tangential rows.
+        let radius = mu * p[0].max(0.0);
+        let tn = e.tau[0].hypot(e.tau[1]);
+        if p[0] <= 0.0 || (tn > radius && mu == 0.0) {
+            // J_- / K sets: the disc has radius zero, the row is -dP_T.
+            b[1][1] = -1.0;
+            b[2][2] = -1.0;
+        } else if tn <= radius {
+            // Stick (J_< and J_=): r dū.
+            a[1][1] = r;
+            a[2][2] = r;
+        } else {
+            // Slip (J_>): -dP_T + mu τ̂ dP_n + (mu P_n/|τ|)(I - τ̂ τ̂^T)(dP_T + r dū).
+            let th = [e.tau[0] / tn, e.tau[1] / tn];
+            let c = mu * p[0] / tn;
+            for i in 0..2 {
+                b[1 + i][0] = mu * th[i];
+                for j in 0..2 {
+                    let q = c * ((i == j) as u8 as f64 - th[i] * th[j]);
+                    b[1 + i][1 + j] = q - (i == j) as u8 as f64;
+                    a[1 + i][1 + j] = r * q;
+                }
+            }
+        }
+        for k in 0..3 {
+            if !self.free[k] {
+                a[k] = [0.0; 3];
+                b[k] = [0.0; 3];
+                b[k][k] = -1.0;
+            }
+            for row in 0..3 {
+                if !self.free[k] {
+                    a[row][k] = 0.0;
+                    if row != k {
+                        b[row][k] = 0.0;
+                    }
+                }
+            }
+        }
+        Jacobian { a, b }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Deterministic pseudo-random numbers in [-1, 1).
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    /// Each branch of eq. (12) against central differences of `H` at random states away
+    /// from the non-smooth sets, relative 1e-6.
+    #[test]
+    fn jacobian_matches_central_differences_on_every_branch() {
+        let mut rng = Lcg(7);
+        let mut seen = std::collections::HashSet::new();
+        let mut checked = 0;
+        for trial in 0..4000 {
+            let law = NodeLaw { r: 1e8 * (1.0 + rng.next().abs()), mu: [0.0, 0.3, 1.0][trial % 3], kappa: [0.0, 1e-9, 3e-7][(trial / 3) % 3], free: [true, true, trial % 5 != 0] };
+            let p = [1e4 * rng.next(), 3e3 * rng.next(), 3e3 * rng.next()];
+            let slip = [3e-5 * rng.next(), 3e-5 * rng.next()];
+            let u_n = 1e-4 * rng.next();
+            let gap = 1e-4 * rng.next();
+            let e = law.evaluate(p, u_n, slip, gap);
+            let radius = law.mu * p[0].max(0.0);
+            let tn = e.tau[0].hypot(e.tau[1]);
+            // Stay away from the kinks: |a|, |P_n|, ||τ| - radius| and s not small.
+            if e.a.abs() < 1e2 || p[0].abs() < 1e2 || (tn - radius).abs() < 1e2 || e.s < 1e-7 {
+                continue;
+            }
+            let branch = (e.a > 0.0, p[0] > 0.0, tn <= radius, law.kappa > 0.0, law.free[2]);
+            seen.insert(branch);
+            let jac = law.jacobian(p, slip, &e);
+            let x0 = [u_n, slip[0], slip[1], p[0], p[1], p[2]];
+            for v in 0..6 {
+                let h = if v < 3 { 1e-11 } else { 1e-3 };
+                let eval = |x: [f64; 6]| law.evaluate([x[3], x[4], x[5]], x[0], [x[1], x[2]], gap).h;
+                let mut xp = x0;
+                let mut xm = x0;
+                xp[v] += h;
+                xm[v] -= h;
+                let (hp, hm) = (eval(xp), eval(xm));
+                for row in 0..3 {
+                    let fd = (hp[row] - hm[row]) / (2.0 * h);
+                    let an = if v < 3 { jac.a[row][v] } else { jac.b[row][v - 3] };
+                    if !law.free[row] || (v < 3 && !law.free[v]) || (v >= 3 && !law.free[v - 3]) {
+                        continue;
+                    }
+                    let scale = if v < 3 { law.r } else { 1.0 };
+                    assert!(
+                        (fd - an).abs() <= 1e-6 * scale.max(an.abs()),
+                        "branch {branch:?} row {row} var {v}: fd {fd} vs analytic {an}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        // Contact with stick and slip, with and without wear, plus open nodes, were hit.
+        for b in [(true, true, true, true, true), (true, true, false, true, true), (true, true, false, false, true), (false, false, false, false, true), (true, true, false, true, false)] {
+            assert!(seen.contains(&b), "branch {b:?} never sampled; seen {seen:?}");
+        }
+        assert!(checked > 10_000);
+    }
+
+    #[test]
+    fn open_node_rows_are_trivial() {
+        let law = NodeLaw { r: 1e8, mu: 0.3, kappa: 0.0, free: [true; 3] };
+        let p = [-5.0, 1.0, 2.0];
+        let e = law.evaluate(p, -1e-3, [0.0, 0.0], 0.0);
+        assert_eq!(e.status, Status::Open);
+        assert_eq!(e.h, [5.0, -1.0, -2.0]);
+        let j = law.jacobian(p, [0.0, 0.0], &e);
+        assert!((0..3).all(|k| j.is_trivial_row(k)));
+    }
+}

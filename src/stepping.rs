@@ -1,0 +1,382 @@
+//! Time stepping (backward Euler, eqs 5-7): the solver that owns the condensed
+//! surface, the internal state (slip reference, wear gap) and the load history.
+use crate::condense::Condensation;
+use crate::error::{check_finite, invalid, Error, Result};
+use crate::laws::{NodeLaw, Status};
+use crate::newton::{self, Increment, NewtonOptions, NewtonReport};
+
+/// Coulomb friction and Archard wear of the surface.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tribology {
+    /// Friction coefficient mu (-).
+    pub mu: f64,
+    /// Archard's wear coefficient k of eq. (4) (1/Pa); `k = k_a / (3 p_s)`.
+    pub wear: f64,
+}
+
+impl Tribology {
+    pub fn validate(&self) -> Result<()> {
+        if !(self.mu >= 0.0) || !self.mu.is_finite() {
+            return invalid!("friction coefficient mu must be finite and >= 0, got {}", self.mu);
+        }
+        if !(self.wear >= 0.0) || !self.wear.is_finite() {
+            return invalid!("wear coefficient k must be finite and >= 0, got {}", self.wear);
+        }
+        Ok(())
+    }
+}
+
+/// Choice of the augmentation parameters `r_i` of eqs (9)-(10).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Penalty {
+    /// `r_i = c I_i` (N/m with I_i in m^2): the paper uses c = 1e12 with E = 210 GPa.
+    PerWeight(f64),
+    /// `r_i = rho / W_ii` with `W_ii` the node's normal self-compliance: independent
+    /// of units and material; rho of order one.
+    ScaleFree(f64),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverOptions {
+    pub penalty: Penalty,
+    pub newton: NewtonOptions,
+    /// How many times a failed increment may be halved before the step fails (0 = never).
+    pub max_cuts: usize,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        SolverOptions { penalty: Penalty::ScaleFree(1.0), newton: NewtonOptions::default(), max_cuts: 0 }
+    }
+}
+
+impl SolverOptions {
+    /// The paper's settings (Sect. 4.3): r_i = 1e12 I_i, θ <= 1e-2.
+    pub fn paper() -> Self {
+        let mut o = SolverOptions { penalty: Penalty::PerWeight(1e12), ..Default::default() };
+        o.newton.tolerance = newton::Tolerance::PaperTheta(1e-2);
+        o
+    }
+}
+
+/// Position of the rigid foundation at the end of an increment (m): `d_n` towards the
+/// body (indentation), `d_t`, `d_o` along the nodes' tangential directions.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Foundation {
+    pub d_n: f64,
+    pub d_t: f64,
+    pub d_o: f64,
+}
+
+/// The external load of an increment, at its end.
+#[derive(Debug, Clone, Copy)]
+pub enum Load<'a> {
+    /// One amplitude per load pattern.
+    Patterns(&'a [f64]),
+    /// The full external force vector F on K's DOFs.
+    Force(&'a [f64]),
+}
+
+/// What one increment did.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StepReport {
+    pub newton: NewtonReport,
+    /// Increments actually solved (1 unless the step was cut).
+    pub substeps: usize,
+    pub open: usize,
+    pub stick: usize,
+    pub slip: usize,
+    /// Friction work of the increment, `sum P_T . ū` (J).
+    pub dissipation: f64,
+    /// Volume worn in the increment, `sum I_i Δw_i = k sum P_n |ū|` (m^3).
+    pub worn_volume: f64,
+}
+
+/// The converged state at `t_k`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    pub time: f64,
+    pub increments: usize,
+    /// Contact forces (P_n, P_t, P_o) per node (N).
+    pub p: Vec<f64>,
+    /// Frame displacements (u_n, u_t, u_o) per node (m).
+    pub u: Vec<f64>,
+    /// Tangential displacement relative to the foundation, `u_T - d_T` (m).
+    pub slip_ref: Vec<[f64; 2]>,
+    /// Wear gap w_i (m).
+    pub wear: Vec<f64>,
+    /// Accumulated slip path `sum |ū|` per node (m).
+    pub slip_path: Vec<f64>,
+    /// Total friction work (J).
+    pub dissipation: f64,
+    pub status: Vec<Status>,
+    pub foundation: Foundation,
+    /// `C K^-1 F` of the last increment's load.
+    pub u_ext: Vec<f64>,
+    pub last: StepReport,
+}
+
+/// The step solver: condensed bulk, surface data, laws and state.
+pub struct Solver {
+    pub bulk: Condensation,
+    pub gaps: Vec<f64>,
+    pub weights: Vec<f64>,
+    pub tribology: Tribology,
+    pub options: SolverOptions,
+    pub laws: Vec<NodeLaw>,
+    /// Contact displacement `C K^-1 F_p` of each unit load pattern.
+    patterns: Vec<Vec<f64>>,
+    /// Cache of the last full force vector and its contact displacement.
+    force_cache: Option<(Vec<f64>, Vec<f64>)>,
+    state: State,
+}
+
+impl Solver {
+    /// `gaps` are the initial gaps g_i (m), `weights` the I_i (m^2), one per contact node of `bulk`.
+    pub fn new(bulk: Condensation, gaps: Vec<f64>, weights: Vec<f64>, tribology: Tribology, options: SolverOptions) -> Result<Self> {
+        let nc = bulk.n_nodes();
+        if gaps.len() != nc || weights.len() != nc {
+            return invalid!("{nc} contact nodes but {} gaps and {} weights", gaps.len(), weights.len());
+        }
+        check_finite("gaps", &gaps)?;
+        check_finite("weights", &weights)?;
+        if let Some(i) = weights.iter().position(|w| !(*w > 0.0)) {
+            return invalid!("weight I_{i} = {} must be positive", weights[i]);
+        }
+        tribology.validate()?;
+        let laws = make_laws(&bulk, &weights, &tribology, &options)?;
+        let state = State {
+            time: 0.0,
+            increments: 0,
+            p: vec![0.0; 3 * nc],
+            u: vec![0.0; 3 * nc],
+            slip_ref: vec![[0.0; 2]; nc],
+            wear: vec![0.0; nc],
+            slip_path: vec![0.0; nc],
+            dissipation: 0.0,
+            status: vec![Status::Open; nc],
+            foundation: Foundation::default(),
+            u_ext: vec![0.0; 3 * nc],
+            last: StepReport::default(),
+        };
+        Ok(Solver { bulk, gaps, weights, tribology, options, laws, patterns: vec![], force_cache: None, state })
+    }
+
+    pub fn n_nodes(&self) -> usize {
+        self.weights.len()
+    }
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+    /// Replaces the state (a restored checkpoint); its sizes must match.
+    pub fn set_state(&mut self, state: State) -> Result<()> {
+        let nc = self.n_nodes();
+        if state.p.len() != 3 * nc || state.u.len() != 3 * nc || state.wear.len() != nc || state.slip_ref.len() != nc || state.u_ext.len() != 3 * nc {
+            return invalid!("state does not match a surface of {nc} contact nodes");
+        }
+        self.state = state;
+        Ok(())
+    }
+
+    /// Adds a load pattern (a force vector on K's DOFs); amplitudes scale it in `Load::Patterns`.
+    pub fn add_load_pattern(&mut self, force: &[f64]) -> Result<()> {
+        self.patterns.push(self.bulk.contact_displacement(force)?);
+        Ok(())
+    }
+    pub fn n_patterns(&self) -> usize {
+        self.patterns.len()
+    }
+
+    /// Changes friction and wear coefficients (keeps the state).
+    pub fn set_tribology(&mut self, tribology: Tribology) -> Result<()> {
+        tribology.validate()?;
+        self.laws = make_laws(&self.bulk, &self.weights, &tribology, &self.options)?;
+        self.tribology = tribology;
+        Ok(())
+    }
+
+    fn external_displacement(&mut self, load: Load) -> Result<Vec<f64>> {
+        match load {
+            Load::Patterns(a) => {
+                if a.len() != self.patterns.len() {
+                    return invalid!("{} load amplitudes given, the model has {} load patterns", a.len(), self.patterns.len());
+                }
+                check_finite("load amplitudes", a)?;
+                let mut u = vec![0.0; 3 * self.n_nodes()];
+                for (amp, pat) in a.iter().zip(&self.patterns) {
+                    for (x, y) in u.iter_mut().zip(pat) {
+                        *x += amp * y;
+                    }
+                }
+                Ok(u)
+            }
+            Load::Force(f) => {
+                if let Some((cf, cu)) = &self.force_cache {
+                    if cf.as_slice() == f {
+                        return Ok(cu.clone());
+                    }
+                }
+                let u = self.bulk.contact_displacement(f)?;
+                self.force_cache = Some((f.to_vec(), u.clone()));
+                Ok(u)
+            }
+        }
+    }
+
+    /// One increment of length `dt` (s) to the load and foundation position at its end.
+    /// On error the state is exactly the last converged one.
+    pub fn step(&mut self, dt: f64, load: Load, foundation: Foundation) -> Result<&StepReport> {
+        if !(dt >= 0.0) || !dt.is_finite() {
+            return invalid!("time increment dt must be finite and >= 0, got {dt}");
+        }
+        check_finite("foundation position", &[foundation.d_n, foundation.d_t, foundation.d_o])?;
+        let u_ext = self.external_displacement(load)?;
+        let mut next = self.state.clone();
+        let mut report = StepReport::default();
+        self.advance(&mut next, &u_ext, foundation, self.options.max_cuts, &mut report)?;
+        next.time = self.state.time + dt;
+        next.increments = self.state.increments + 1;
+        next.last = report;
+        self.state = next;
+        Ok(&self.state.last)
+    }
+
+    /// Solves to (`u_ext`, `foundation`) from `s`, halving the increment up to `cuts` times.
+    fn advance(&self, s: &mut State, u_ext: &[f64], foundation: Foundation, cuts: usize, report: &mut StepReport) -> Result<()> {
+        match self.solve_increment(s, u_ext, foundation, report) {
+            Ok(()) => Ok(()),
+            Err(e) if cuts == 0 => Err(e),
+            Err(_) => {
+                let mid_u: Vec<f64> = s.u_ext.iter().zip(u_ext).map(|(a, b)| 0.5 * (a + b)).collect();
+                let f0 = s.foundation;
+                let mid_f = Foundation { d_n: 0.5 * (f0.d_n + foundation.d_n), d_t: 0.5 * (f0.d_t + foundation.d_t), d_o: 0.5 * (f0.d_o + foundation.d_o) };
+                self.advance(s, &mid_u, mid_f, cuts - 1, report)?;
+                self.advance(s, u_ext, foundation, cuts - 1, report)
+            }
+        }
+    }
+
+    /// One backward-Euler increment from `s` (updated on success only).
+    fn solve_increment(&self, s: &mut State, u_ext: &[f64], foundation: Foundation, report: &mut StepReport) -> Result<()> {
+        let nc = self.n_nodes();
+        let gap: Vec<f64> = (0..nc).map(|i| self.gaps[i] - foundation.d_n + s.wear[i]).collect();
+        let slip_ref: Vec<[f64; 2]> = (0..nc).map(|i| [foundation.d_t + s.slip_ref[i][0], foundation.d_o + s.slip_ref[i][1]]).collect();
+        let inc = Increment { u_ext, gap: &gap, slip_ref: &slip_ref };
+        let mut p = s.p.clone();
+        let nr = newton::solve(&self.bulk.w, &self.laws, &inc, &mut p, &self.options.newton).map_err(|f| {
+            Error::NotConverged(format!(
+                "{} after {} iterations and {} line-search reductions (|H| = {:.3e}); largest residuals at nodes {:?}",
+                f.reason, f.report.iterations, f.report.line_search_reductions, f.report.residual, f.worst_nodes
+            ))
+        })?;
+        let (status, u) = newton::statuses(&self.laws, &inc, &self.bulk.w, &p);
+        // Eq. (7) and the internal-variable updates after convergence.
+        for i in 0..nc {
+            let slip = [u[3 * i + 1] - slip_ref[i][0], u[3 * i + 2] - slip_ref[i][1]];
+            let slip = [if self.laws[i].free[1] { slip[0] } else { 0.0 }, if self.laws[i].free[2] { slip[1] } else { 0.0 }];
+            let sn = slip[0].hypot(slip[1]);
+            let dw = self.laws[i].kappa * p[3 * i] * sn;
+            s.wear[i] += dw;
+            s.slip_path[i] += sn;
+            report.worn_volume += self.weights[i] * dw;
+            let work = p[3 * i + 1] * slip[0] + p[3 * i + 2] * slip[1];
+            report.dissipation += work;
+            s.dissipation += work;
+            s.slip_ref[i] = [u[3 * i + 1] - foundation.d_t, u[3 * i + 2] - foundation.d_o];
+        }
+        report.substeps += 1;
+        report.newton.iterations += nr.iterations;
+        report.newton.line_search_reductions += nr.line_search_reductions;
+        report.newton.residual = nr.residual;
+        report.newton.max_active_rows = report.newton.max_active_rows.max(nr.max_active_rows);
+        report.open = status.iter().filter(|x| **x == Status::Open).count();
+        report.stick = status.iter().filter(|x| **x == Status::Stick).count();
+        report.slip = status.iter().filter(|x| **x == Status::Slip).count();
+        s.p = p;
+        s.u = u;
+        s.status = status;
+        s.foundation = foundation;
+        s.u_ext = u_ext.to_vec();
+        Ok(())
+    }
+
+    // ---- outputs ----
+
+    /// Contact pressure `P_n / I_i` per node (Pa).
+    pub fn pressure(&self) -> Vec<f64> {
+        (0..self.n_nodes()).map(|i| self.state.p[3 * i] / self.weights[i]).collect()
+    }
+    /// Resultant contact force in the frames' components, summed over nodes (N).
+    pub fn resultant(&self) -> [f64; 3] {
+        let mut r = [0.0; 3];
+        for i in 0..self.n_nodes() {
+            for a in 0..3 {
+                r[a] += self.state.p[3 * i + a];
+            }
+        }
+        r
+    }
+    pub fn max_pressure(&self) -> f64 {
+        self.pressure().into_iter().fold(0.0, f64::max)
+    }
+    /// Area of nodes in contact, `sum I_i` over P_n > 0 (m^2).
+    pub fn contact_area(&self) -> f64 {
+        (0..self.n_nodes()).filter(|&i| self.state.p[3 * i] > 0.0).map(|i| self.weights[i]).sum()
+    }
+    pub fn stick_area(&self) -> f64 {
+        (0..self.n_nodes()).filter(|&i| self.state.status[i] == Status::Stick).map(|i| self.weights[i]).sum()
+    }
+    /// Worn volume `sum I_i w_i` (m^3).
+    pub fn worn_volume(&self) -> f64 {
+        self.state.wear.iter().zip(&self.weights).map(|(w, i)| w * i).sum()
+    }
+
+    /// Worst violations of the KKT conditions of eqs (2)-(3) at the current state.
+    pub fn kkt(&self) -> Kkt {
+        let s = &self.state;
+        let mut k = Kkt::default();
+        let nc = self.n_nodes();
+        let pmax = (0..nc).map(|i| s.p[3 * i].abs()).fold(0.0, f64::max);
+        for i in 0..nc {
+            let pn = s.p[3 * i];
+            let gap = self.gaps[i] - s.foundation.d_n + s.wear[i];
+            let pen = s.u[3 * i] - gap; // > 0 is penetration
+            k.negative_pressure = k.negative_pressure.max(-pn);
+            k.penetration = k.penetration.max(pen);
+            k.complementarity = k.complementarity.max((pn * pen).abs() / pmax.max(f64::MIN_POSITIVE));
+            let pt = s.p[3 * i + 1].hypot(s.p[3 * i + 2]);
+            k.friction_excess = k.friction_excess.max(pt - self.tribology.mu * pn.max(0.0));
+        }
+        k
+    }
+}
+
+/// Worst KKT violations (N, m, m, N).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Kkt {
+    /// max(-P_n).
+    pub negative_pressure: f64,
+    /// max(u_n - g - w): penetration into the foundation.
+    pub penetration: f64,
+    /// max |P_n (u_n - g - w)| / max P_n: the gap where force acts.
+    pub complementarity: f64,
+    /// max(|P_T| - mu P_n).
+    pub friction_excess: f64,
+}
+
+fn make_laws(bulk: &Condensation, weights: &[f64], t: &Tribology, o: &SolverOptions) -> Result<Vec<NodeLaw>> {
+    (0..weights.len())
+        .map(|i| {
+            let r = match o.penalty {
+                Penalty::PerWeight(c) if c > 0.0 && c.is_finite() => c * weights[i],
+                Penalty::ScaleFree(rho) if rho > 0.0 && rho.is_finite() => rho / bulk.w[(3 * i, 3 * i)],
+                p => return invalid!("penalty {p:?} must be positive and finite"),
+            };
+            let free = [bulk.free[3 * i], bulk.free[3 * i + 1], bulk.free[3 * i + 2]];
+            if !free[0] {
+                return invalid!("contact node {i} cannot move in its normal direction (constrained DOF)");
+            }
+            Ok(NodeLaw { r, mu: t.mu, kappa: t.wear / weights[i], free })
+        })
+        .collect()
+}
