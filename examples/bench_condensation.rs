@@ -9,7 +9,7 @@ use std::time::Instant;
 fn main() -> Result<(), fretting::Error> {
     let refine: usize = std::env::args().nth(1).map(|s| s.parse().expect("REFINE must be an integer")).unwrap_or(1);
     let t0 = Instant::now();
-    let model = Model::punch(Profile::paper_punch(1)?, PunchMesh { patch: 10 * refine, outer: 10, depth: 20 })?;
+    let model = Model::punch(Profile::paper_punch(1)?, PunchMesh { size: 1.0, patch: 10 * refine, outer: 10, depth: 20 })?;
     let k = model.body.stiffness()?;
     let assembly = t0.elapsed().as_secs_f64();
     let dofs = model.surface.nodes.iter().map(|&n| model.body.node_dofs(n)).collect();

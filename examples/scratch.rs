@@ -1,18 +1,17 @@
+use fretting::mesh::PunchMesh;
 use fretting::model::Model;
 use fretting::stepping::*;
 use fretting::surface::Profile;
 use std::time::Instant;
 fn main() -> Result<(), fretting::Error> {
-    let model = Model::paper_punch(Profile::paper_punch(1)?, 1)?;
-    for (mu, k, pen) in [(0.0, 0.0, Penalty::ScaleFree(1.0)), (0.3, 1e-11, Penalty::ScaleFree(1.0)), (0.3, 1e-11, Penalty::PerWeight(1e12)), (0.3, 1e-11, Penalty::ScaleFree(0.1)), (0.3, 1e-11, Penalty::ScaleFree(10.0))] {
-        let mut opts = SolverOptions::default();
-        opts.penalty = pen;
-        let mut s = model.solver(Tribology { mu, wear: k }, opts)?;
+    for (size, patch, outer, depth) in [(1.0, 10, 10, 20), (3.0, 10, 14, 24), (3.0, 15, 15, 26), (9.0, 20, 20, 30)] {
         let t = Instant::now();
-        let (mut it, mut ls) = (0, 0);
-        for inc in 1..=40 {
-            let r = s.step(1.0, Load::Patterns(&[]), Foundation { d_n: 7e-5 * inc as f64 / 40.0, ..Default::default() })?;
-            it += r.newton.iterations; ls += r.newton.line_search_reductions;
+        let model = Model::punch(Profile::paper_punch(1)?, PunchMesh { size, patch, outer, depth })?;
+        let mut s = model.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default())?;
+        let setup = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        for inc in 1..=10 {
+            s.step(1.0, Load::Patterns(&[]), Foundation { d_n: 7e-5 * inc as f64 / 10.0, ..Default::default() })?;
         }
         let el = t.elapsed().as_secs_f64();
         let est = 210e9 / (1.0 - 0.09);
@@ -20,8 +19,13 @@ fn main() -> Result<(), fretting::Error> {
         let p_h = 4.0 / 3.0 * est * 10.0 * d.powf(1.5) / 4.0;
         let p0 = 2.0 * est * (100.0 * d).sqrt() / (std::f64::consts::PI * 100.0);
         let r = s.resultant();
-        println!("mu {mu} pen {pen:?}: F {:.4e} (Hertz {:.4e}, {:+.2}%), pmax {:.4e} (p0 {:.4e} {:+.2}%), area {:.4e} (pi a^2/4 {:.4e}) it/inc {:.2} ls/it {:.2} time/inc {:.3} ms, stick {} slip {} open {} kkt {:?}",
-            r[0], p_h, 100.0*(r[0]/p_h-1.0), s.max_pressure(), p0, 100.0*(s.max_pressure()/p0-1.0), s.contact_area(), std::f64::consts::PI*100.0*d/4.0, it as f64/40.0, ls as f64/it as f64, el*1e3/40.0, s.state().last.stick, s.state().last.slip, s.state().last.open, s.kkt());
+        // radius along y = 0
+        let pr = s.pressure();
+        let line: Vec<(f64, f64)> = (0..s.n_nodes()).filter(|&i| model.surface.st[i][1] == 0.0).map(|i| (model.surface.st[i][0], pr[i])).collect();
+        let k = line.iter().rposition(|x| x.1 > 0.0).unwrap();
+        let (r1, p1, r2, p2) = (line[k-1].0, line[k-1].1, line[k].0, line[k].1);
+        let a2 = r1*r1 + p1*p1*(r2*r2 - r1*r1)/(p1*p1 - p2*p2);
+        println!("size {size} patch {patch} outer {outer} depth {depth}: F {:+.2}% pmax {:+.2}% a {:+.2}% setup {setup:.2}s step {:.2}ms", 100.0*(r[0]/p_h-1.0), 100.0*(s.max_pressure()/p0-1.0), 100.0*(a2.sqrt()/(100.0*d).sqrt()-1.0), el*100.0);
     }
     Ok(())
 }

@@ -231,25 +231,26 @@ pub fn fine_then_graded(patch: f64, length: f64, n_fine: usize, n_coarse: usize)
     Ok(axis)
 }
 
-/// Element counts of the punch body (Sect. 5.1, Fig. 1): the quarter of a
-/// 1 x 1 x 1 m block whose top face z = 0 carries the 0.1 x 0.1 m contact patch at the
-/// corner x = y = 0, covered by `patch` x `patch` uniform elements; `outer` elements
-/// grade outward from the patch to 1 m along x and y, and `depth` elements grade
-/// from the patch's element size at z = 0 down to z = -1.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The punch body (Sect. 5.1, Fig. 1): the quarter of a `size`^3 block (the paper:
+/// 1 m) whose top face z = 0 carries the 0.1 x 0.1 m contact patch at the corner
+/// x = y = 0, covered by `patch` x `patch` uniform elements; `outer` elements grade
+/// outward from the patch to `size` along x and y, and `depth` elements grade from
+/// the patch's element size at z = 0 down to z = -size.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PunchMesh {
+    pub size: f64,
     pub patch: usize,
     pub outer: usize,
     pub depth: usize,
 }
 
 impl PunchMesh {
-    /// The paper's 20 x 20 x 20 mesh, 10 x 10 elements on the patch.
-    pub const PAPER: PunchMesh = PunchMesh { patch: 10, outer: 10, depth: 20 };
+    /// The paper's 20 x 20 x 20 mesh of the 1 m block, 10 x 10 elements on the patch.
+    pub const PAPER: PunchMesh = PunchMesh { size: 1.0, patch: 10, outer: 10, depth: 20 };
 
     pub fn build(&self) -> Result<BoxMesh> {
-        let lateral = fine_then_graded(0.1, 1.0, self.patch, self.outer)?;
-        let depth = geometric(0.0, 1.0, self.depth, 0.1 / self.patch as f64)?;
+        let lateral = fine_then_graded(0.1, self.size, self.patch, self.outer)?;
+        let depth = geometric(0.0, self.size, self.depth, 0.1 / self.patch as f64)?;
         let z: Vec<f64> = depth.iter().rev().map(|d| -d).collect();
         BoxMesh::new(lateral.clone(), lateral, z)
     }

@@ -105,6 +105,8 @@ pub struct State {
     pub slip_ref: Vec<[f64; 2]>,
     /// Wear gap w_i (m).
     pub wear: Vec<f64>,
+    /// Slip increment ū of the last increment per node (m).
+    pub last_slip: Vec<[f64; 2]>,
     /// Accumulated slip path `sum |ū|` per node (m).
     pub slip_path: Vec<f64>,
     /// Total friction work (J).
@@ -152,6 +154,7 @@ impl Solver {
             u: vec![0.0; 3 * nc],
             slip_ref: vec![[0.0; 2]; nc],
             wear: vec![0.0; nc],
+            last_slip: vec![[0.0; 2]; nc],
             slip_path: vec![0.0; nc],
             dissipation: 0.0,
             status: vec![Status::Open; nc],
@@ -278,6 +281,7 @@ impl Solver {
             let dw = self.laws[i].kappa * p[3 * i] * sn;
             s.wear[i] += dw;
             s.slip_path[i] += sn;
+            s.last_slip[i] = slip;
             report.worn_volume += self.weights[i] * dw;
             let work = p[3 * i + 1] * slip[0] + p[3 * i + 2] * slip[1];
             report.dissipation += work;
@@ -346,12 +350,20 @@ impl Solver {
             k.complementarity = k.complementarity.max((pn * pen).abs() / pmax.max(f64::MIN_POSITIVE));
             let pt = s.p[3 * i + 1].hypot(s.p[3 * i + 2]);
             k.friction_excess = k.friction_excess.max(pt - self.tribology.mu * pn.max(0.0));
+            // Eq. (3) at a slipping node: P_T = mu P_n ū / |ū|.
+            let sl = s.last_slip[i];
+            let sn = sl[0].hypot(sl[1]);
+            if s.status[i] == Status::Slip && sn > 0.0 && self.tribology.mu > 0.0 {
+                let c = self.tribology.mu * pn / sn;
+                let dev = (s.p[3 * i + 1] - c * sl[0]).hypot(s.p[3 * i + 2] - c * sl[1]);
+                k.misalignment = k.misalignment.max(dev / (self.tribology.mu * pn));
+            }
         }
         k
     }
 }
 
-/// Worst KKT violations (N, m, m, N).
+/// Worst KKT violations (N, m, m, N, -).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Kkt {
     /// max(-P_n).
@@ -362,6 +374,8 @@ pub struct Kkt {
     pub complementarity: f64,
     /// max(|P_T| - mu P_n).
     pub friction_excess: f64,
+    /// At slipping nodes, max |P_T - mu P_n ū/|ū|| / (mu P_n): maximum dissipation, eq. (3).
+    pub misalignment: f64,
 }
 
 fn make_laws(bulk: &Condensation, weights: &[f64], t: &Tribology, o: &SolverOptions) -> Result<Vec<NodeLaw>> {

@@ -1,0 +1,32 @@
+//! Shared helpers of the integration tests: Hertz's solution and measurements on
+//! the symmetry line of a quarter model.
+#![allow(dead_code)]
+use fretting::stepping::Solver;
+use fretting::surface::ContactSurface;
+
+/// Hertz for a rigid sphere of radius `r` indented `d` into a half-space of plane
+/// modulus `e_star`: (total force, contact radius, maximum pressure).
+pub fn hertz(e_star: f64, r: f64, d: f64) -> (f64, f64, f64) {
+    let a = (r * d).sqrt();
+    (4.0 / 3.0 * e_star * r.sqrt() * d.powf(1.5), a, 2.0 * e_star * a / (std::f64::consts::PI * r))
+}
+
+/// Contact radius along the symmetry line t = 0: Hertz's p^2 is linear in s^2, so
+/// the last two loaded nodes extrapolate to the zero of p^2.
+pub fn contact_radius(s: &Solver, surf: &ContactSurface) -> f64 {
+    let p = s.pressure();
+    let line: Vec<(f64, f64)> = (0..surf.len()).filter(|&i| surf.st[i][1] == 0.0).map(|i| (surf.st[i][0], p[i])).collect();
+    let k = line.iter().rposition(|x| x.1 > 0.0).expect("no contact on the symmetry line");
+    assert!(k >= 1 && k + 1 < line.len(), "contact reaches the patch edge");
+    let ((r1, p1), (r2, p2)) = (line[k - 1], line[k]);
+    (r1 * r1 + p1 * p1 * (r2 * r2 - r1 * r1) / (p1 * p1 - p2 * p2)).sqrt()
+}
+
+/// Radius of the stick zone along t = 0: midway between the last sticking node and
+/// the first slipping one.
+pub fn stick_radius(s: &Solver, surf: &ContactSurface) -> f64 {
+    use fretting::laws::Status;
+    let line: Vec<usize> = (0..surf.len()).filter(|&i| surf.st[i][1] == 0.0).collect();
+    let k = line.iter().rposition(|&i| s.state().status[i] == Status::Stick).expect("no stick zone");
+    0.5 * (surf.st[line[k]][0] + surf.st[line[k + 1]][0])
+}
