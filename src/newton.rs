@@ -121,7 +121,7 @@ pub fn solve(w: &Mat<f64>, laws: &[NodeLaw], inc: &Increment, p: &mut [f64], opt
             return Ok(report);
         }
         if report.iterations >= opts.max_iterations {
-            return Err(fail(&report, format!("{} Newton iterations without reaching the tolerance (|H| = {hnorm:.3e})", report.iterations), &evals));
+            return Err(fail(&report, "iteration limit reached before the tolerance".into(), &evals));
         }
         report.iterations += 1;
 

@@ -1,0 +1,137 @@
+//! Time stepping with wear (eqs 5-7): Archard's balance, wear only where nodes slip,
+//! the paper's convergence statistics, and failure that leaves the state untouched.
+use fretting::mesh::PunchMesh;
+use fretting::model::Model;
+use fretting::newton::Tolerance;
+use fretting::stepping::{Foundation, Load, Solver, SolverOptions, Tribology};
+use fretting::surface::Profile;
+use fretting::Error;
+
+/// A cheaper body than the paper's (coarser outside the patch): same patch, same laws.
+const SMALL: PunchMesh = PunchMesh { size: 1.0, patch: 10, outer: 5, depth: 10 };
+
+fn solver(mu: f64, wear: f64, opts: SolverOptions) -> Solver {
+    Model::punch(Profile::paper_punch(1).unwrap(), SMALL).unwrap().solver(Tribology { mu, wear }, opts).unwrap()
+}
+
+fn at(d: f64) -> Foundation {
+    Foundation { d_n: d, ..Default::default() }
+}
+
+/// Archard (eqs 4, 7): the worn volume sum I_i w_i equals the sum over increments of
+/// k sum_i P_n |ū_i| computed here from the converged states, to round-off (1e-12
+/// relative: the two sums differ only in the order of additions); wear only where a
+/// node has slipped; dissipation positive.
+#[test]
+fn archard_balance_and_wear_only_where_slipping() {
+    let k = 1e-9;
+    let mut s = solver(0.3, k, SolverOptions::default());
+    let mut archard = 0.0;
+    for cycle in 0..2 {
+        for inc in 1..=20 {
+            let phase = inc as f64 / 20.0;
+            let d = 7e-5 * if phase <= 0.5 { 2.0 * phase } else { 2.0 - 2.0 * phase };
+            let r = s.step(1.0, Load::Patterns(&[]), at(d.max(1e-6))).unwrap().clone();
+            let st = s.state();
+            let here: f64 = (0..s.n_nodes()).map(|i| k * st.p[3 * i] * st.last_slip[i][0].hypot(st.last_slip[i][1])).sum();
+            assert!((r.worn_volume - here).abs() <= 1e-12 * here.max(1e-300), "cycle {cycle} inc {inc}");
+            archard += here;
+        }
+    }
+    let st = s.state();
+    assert!(archard > 0.0);
+    assert!((s.worn_volume() - archard).abs() <= 1e-12 * archard, "{} vs {archard}", s.worn_volume());
+    for i in 0..s.n_nodes() {
+        if st.wear[i] > 0.0 {
+            assert!(st.slip_path[i] > 0.0, "node {i} wore without slipping");
+        }
+        assert!(st.wear[i] >= 0.0);
+    }
+    assert!(st.wear.iter().filter(|w| **w == 0.0).count() > 0, "the stick centre does not wear");
+    assert!(st.dissipation > 0.0);
+}
+
+/// The paper's first punch with its settings (r_i = 1e12 I_i, θ <= 1e-2, mu = 0.3,
+/// k = 1e-11, 40 increments). The paper: 5 Newton iterations per increment, 3 line
+/// searches per iteration. We require at most 8 iterations per increment on average.
+#[test]
+fn paper_convergence_statistics() {
+    let model = Model::punch(Profile::paper_punch(1).unwrap(), PunchMesh::PAPER).unwrap();
+    for (name, opts) in [("paper", SolverOptions::paper()), ("default", SolverOptions::default())] {
+        let mut s = model.solver(Tribology { mu: 0.3, wear: 1e-11 }, opts).unwrap();
+        let (mut it, mut ls) = (0, 0);
+        for inc in 1..=40 {
+            let r = s.step(1.0, Load::Patterns(&[]), at(7e-5 * inc as f64 / 40.0)).unwrap();
+            it += r.newton.iterations;
+            ls += r.newton.line_search_reductions;
+        }
+        let (ipi, lpi) = (it as f64 / 40.0, ls as f64 / it as f64);
+        eprintln!("{name}: {ipi:.2} Newton iterations per increment, {lpi:.2} line-search reductions per iteration (paper: 5 and 3)");
+        assert!(ipi <= 8.0, "{name}: {ipi}");
+    }
+}
+
+#[test]
+fn nan_load_and_bad_input_leave_the_state_untouched() {
+    let mut s = solver(0.3, 1e-11, SolverOptions::default());
+    s.step(1.0, Load::Patterns(&[]), at(3e-5)).unwrap();
+    let before = s.state().clone();
+    let e = s.step(1.0, Load::Patterns(&[]), at(f64::NAN)).unwrap_err();
+    assert!(matches!(e, Error::NonFinite(_)) && e.to_string().contains("foundation"), "{e}");
+    let e = s.step(f64::NAN, Load::Patterns(&[]), at(4e-5)).unwrap_err();
+    assert!(e.to_string().contains("dt"), "{e}");
+    let e = s.step(1.0, Load::Patterns(&[1.0]), at(4e-5)).unwrap_err();
+    assert!(e.to_string().contains("load patterns"), "{e}");
+    let mut f = vec![0.0; s.bulk.n_dofs];
+    f[3] = f64::INFINITY;
+    let e = s.step(1.0, Load::Force(&f), at(4e-5)).unwrap_err();
+    assert!(matches!(e, Error::NonFinite(_)), "{e}");
+    let e = s.step(1.0, Load::Force(&[0.0; 5]), at(4e-5)).unwrap_err();
+    assert!(e.to_string().contains("length 5"), "{e}");
+    assert_eq!(s.state(), &before);
+    assert!(s.set_tribology(Tribology { mu: -0.1, wear: 0.0 }).unwrap_err().to_string().contains("mu"));
+    assert!(s.set_tribology(Tribology { mu: 0.1, wear: -1.0 }).unwrap_err().to_string().contains("wear"));
+}
+
+/// An increment that hits the iteration limit fails with a message naming the cause
+/// and the worst nodes, and the state is exactly the last converged one; the same
+/// increment then succeeds when the solver may cut it.
+#[test]
+fn iteration_limit_fails_cleanly_and_cutting_recovers() {
+    let mut opts = SolverOptions::default();
+    opts.newton.max_iterations = 2;
+    opts.newton.tolerance = Tolerance::Relative(1e-12);
+    let mut s = solver(0.3, 1e-11, opts);
+    let before = s.state().clone();
+    let e = s.step(1.0, Load::Patterns(&[]), at(7e-5)).unwrap_err();
+    let msg = e.to_string();
+    assert!(matches!(e, Error::NotConverged(_)) && msg.contains("iteration limit") && msg.contains("after 2 iterations") && msg.contains("nodes"), "{msg}");
+    assert_eq!(s.state(), &before);
+    opts.max_cuts = 8;
+    opts.newton.max_iterations = 4;
+    opts.newton.tolerance = Tolerance::Relative(1e-10);
+    let mut s = solver(0.3, 1e-11, opts);
+    let r = s.step(1.0, Load::Patterns(&[]), at(7e-5)).unwrap();
+    assert!(r.substeps > 1, "{r:?}");
+    assert!(s.state().p.iter().all(|x| x.is_finite()) && s.resultant()[0] > 0.0);
+}
+
+/// A whole-F load (as the C ABI gives it) is the same as the equivalent pattern.
+#[test]
+fn force_vector_and_load_pattern_agree() {
+    let model = Model::punch(Profile::Flat, SMALL).unwrap();
+    let mut m = model.clone();
+    // A point force pushing one contact node against the flat foundation.
+    let node = m.surface.nodes[60];
+    let mut force = vec![0.0; m.body.n_free];
+    force[m.body.node_dofs(node)[2].unwrap()] = 1e5;
+    m.patterns.push(fretting::model::LoadPattern { name: "push".into(), force: force.clone() });
+    let mut a = m.solver(Tribology { mu: 0.2, wear: 0.0 }, SolverOptions::default()).unwrap();
+    let mut b = m.solver(Tribology { mu: 0.2, wear: 0.0 }, SolverOptions::default()).unwrap();
+    a.step(1.0, Load::Patterns(&[1.0]), at(0.0)).unwrap();
+    b.step(1.0, Load::Force(&force), at(0.0)).unwrap();
+    assert!((a.resultant()[0] - 1e5).abs() < 1e-6 * 1e5, "force balance: {:?}", a.resultant());
+    for (x, y) in a.state().p.iter().zip(&b.state().p) {
+        assert!((x - y).abs() <= 1e-9 * 1e5);
+    }
+}
