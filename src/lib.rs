@@ -5,6 +5,7 @@
 //! Data flows one way: [`mesh`] and [`fe`] (the body) with [`surface`] form a
 //! [`model`]; [`condense`] reduces it to the contact surface; [`stepping`] advances
 //! the state with [`newton`] solving the [`laws`] of each increment.
+pub mod capi;
 pub mod condense;
 pub mod error;
 pub mod fe;

@@ -118,6 +118,90 @@ pub struct State {
     pub last: StepReport,
 }
 
+impl State {
+    const MAGIC: &'static [u8; 8] = b"FRTSTAT1";
+
+    /// A self-describing little-endian byte image of the state (checkpoints).
+    pub fn to_bytes(&self) -> Vec<u8> {
+        let nc = self.wear.len();
+        let mut out = Vec::with_capacity(64 + 8 * 20 * nc);
+        out.extend_from_slice(Self::MAGIC);
+        let mut put = |x: f64| out.extend_from_slice(&x.to_le_bytes());
+        put(nc as f64);
+        put(self.time);
+        put(self.increments as f64);
+        put(self.dissipation);
+        for x in [self.foundation.d_n, self.foundation.d_t, self.foundation.d_o] {
+            put(x);
+        }
+        let l = &self.last;
+        for x in [l.newton.iterations, l.newton.line_search_reductions, l.newton.max_active_rows, l.substeps, l.open, l.stick, l.slip] {
+            put(x as f64);
+        }
+        for x in [l.newton.residual, l.dissipation, l.worn_volume] {
+            put(x);
+        }
+        for v in [&self.p, &self.u, &self.u_ext, &self.wear, &self.slip_path] {
+            v.iter().for_each(|x| put(*x));
+        }
+        for v in [&self.slip_ref, &self.last_slip] {
+            v.iter().flatten().for_each(|x| put(*x));
+        }
+        self.status.iter().for_each(|x| put(*x as u8 as f64));
+        out
+    }
+
+    /// Reads `to_bytes`' image; `n_nodes` must match the surface it is restored to.
+    pub fn from_bytes(bytes: &[u8], n_nodes: usize) -> Result<State> {
+        let expected = 8 + 8 * (17 + 3 * 3 * n_nodes + 3 * n_nodes + 4 * n_nodes);
+        if bytes.len() < 16 || &bytes[..8] != Self::MAGIC {
+            return invalid!("checkpoint buffer does not start with a fretting state header");
+        }
+        if bytes.len() != expected {
+            return invalid!("checkpoint has {} bytes, a state of {n_nodes} contact nodes has {expected}", bytes.len());
+        }
+        let mut at = 8;
+        let mut get = || {
+            let x = f64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
+            at += 8;
+            x
+        };
+        if get() as usize != n_nodes {
+            return invalid!("checkpoint was taken on a different number of contact nodes");
+        }
+        let (time, increments, dissipation) = (get(), get() as usize, get());
+        let foundation = Foundation { d_n: get(), d_t: get(), d_o: get() };
+        let mut last = StepReport::default();
+        last.newton.iterations = get() as usize;
+        last.newton.line_search_reductions = get() as usize;
+        last.newton.max_active_rows = get() as usize;
+        last.substeps = get() as usize;
+        last.open = get() as usize;
+        last.stick = get() as usize;
+        last.slip = get() as usize;
+        last.newton.residual = get();
+        last.dissipation = get();
+        last.worn_volume = get();
+        let mut vec = |n: usize| (0..n).map(|_| get()).collect::<Vec<f64>>();
+        let (p, u, u_ext, wear, slip_path) = (vec(3 * n_nodes), vec(3 * n_nodes), vec(3 * n_nodes), vec(n_nodes), vec(n_nodes));
+        let pairs = |v: Vec<f64>| v.chunks(2).map(|c| [c[0], c[1]]).collect::<Vec<_>>();
+        let slip_ref = pairs(vec(2 * n_nodes));
+        let last_slip = pairs(vec(2 * n_nodes));
+        let status = vec(n_nodes)
+            .into_iter()
+            .map(|x| match x as u8 {
+                0 => Ok(Status::Open),
+                1 => Ok(Status::Stick),
+                2 => Ok(Status::Slip),
+                _ => invalid!("checkpoint holds an unknown contact status {x}"),
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let state = State { time, increments, p, u, slip_ref, wear, last_slip, slip_path, dissipation, status, foundation, u_ext, last };
+        check_finite("checkpoint", &state.p)?;
+        Ok(state)
+    }
+}
+
 /// The step solver: condensed bulk, surface data, laws and state.
 pub struct Solver {
     pub bulk: Condensation,
@@ -174,7 +258,8 @@ impl Solver {
     /// Replaces the state (a restored checkpoint); its sizes must match.
     pub fn set_state(&mut self, state: State) -> Result<()> {
         let nc = self.n_nodes();
-        if state.p.len() != 3 * nc || state.u.len() != 3 * nc || state.wear.len() != nc || state.slip_ref.len() != nc || state.u_ext.len() != 3 * nc {
+        let sizes = [state.p.len(), state.u.len(), state.u_ext.len(), state.wear.len(), state.slip_ref.len(), state.last_slip.len(), state.slip_path.len(), state.status.len()];
+        if sizes != [3 * nc, 3 * nc, 3 * nc, nc, nc, nc, nc, nc] {
             return invalid!("state does not match a surface of {nc} contact nodes");
         }
         self.state = state;

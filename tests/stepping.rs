@@ -135,3 +135,27 @@ fn force_vector_and_load_pattern_agree() {
         assert!((x - y).abs() <= 1e-9 * 1e5);
     }
 }
+
+/// A checkpoint taken mid-run and restored gives bit-identical continuation.
+#[test]
+fn checkpoint_round_trip_is_bit_identical() {
+    let mut s = solver(0.3, 1e-9, SolverOptions::default());
+    for k in 1..=5 {
+        s.step(1.0, Load::Patterns(&[]), at(1e-5 * k as f64)).unwrap();
+    }
+    let bytes = s.state().to_bytes();
+    let restored = fretting::stepping::State::from_bytes(&bytes, s.n_nodes()).unwrap();
+    assert_eq!(&restored, s.state());
+    let run_on = |s: &mut Solver| {
+        for k in 6..=9 {
+            s.step(1.0, Load::Patterns(&[]), at(1e-5 * k as f64)).unwrap();
+        }
+        s.state().clone()
+    };
+    let first = run_on(&mut s);
+    s.set_state(restored).unwrap();
+    let second = run_on(&mut s);
+    assert_eq!(first.to_bytes(), second.to_bytes());
+    assert!(fretting::stepping::State::from_bytes(&bytes[..bytes.len() - 8], s.n_nodes()).is_err());
+    assert!(fretting::stepping::State::from_bytes(b"garbage!garbage!", s.n_nodes()).unwrap_err().to_string().contains("header"));
+}

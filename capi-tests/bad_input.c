@@ -1,0 +1,82 @@
+/* Every bad input gives a clear status and a message that names the problem; the
+ * state of a solver is unchanged by a failed call; nothing crashes. */
+#include "common.h"
+
+int main(void) {
+  /* A 2-DOF K, one contact node on DOF 0 (normal) with the others constrained. */
+  int64_t rp[3] = {0, 2, 4}, ci[4] = {0, 1, 0, 1}, nd[3] = {-1, -1, 0};
+  double kv[4] = {2e9, -1e9, -1e9, 2e9};
+  double fr[9] = {0, 0, 1, 1, 0, 0, 0, 1, 0}, g[1] = {0.0}, w[1] = {1e-4};
+  FrettingSolver *h = NULL;
+  OK(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &h));
+
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, NULL), FRETTING_STATUS_NULL_POINTER, "out", "NULL out");
+  FrettingSolver *bad = (FrettingSolver *)1;
+  expect_error(fretting_create(2, NULL, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_NULL_POINTER, "row_ptr", "NULL row_ptr");
+  CHECK(bad == NULL, "out is cleared on failure");
+  expect_error(fretting_create(-2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_dofs", "negative n_dofs");
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, -0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "mu", "negative mu");
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, -1.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "wear", "negative k");
+  expect_error(fretting_create(2, rp, ci, kv, 0, 2, 1, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "index_base", "index base 2");
+  int64_t ci_bad[4] = {0, 7, 0, 1};
+  expect_error(fretting_create(2, rp, ci_bad, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "col_idx[1]", "column out of range");
+  int64_t nd_bad[3] = {-1, -1, 5};
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd_bad, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "node_dofs[0][2]", "contact DOF out of range");
+  double kv_nan[4] = {2e9, NAN, -1e9, 2e9};
+  expect_error(fretting_create(2, rp, ci, kv_nan, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_NON_FINITE, "values[1]", "NaN in K");
+  double kv_neg[4] = {-2e9, -1e9, -1e9, 2e9};
+  expect_error(fretting_create(2, rp, ci, kv_neg, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_SINGULAR, "positive definite", "indefinite K");
+  double kv_sing[4] = {1e9, -1e9, -1e9, 1e9};
+  expect_error(fretting_create(2, rp, ci, kv_sing, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_SINGULAR, "positive definite", "singular K");
+  double fr_bad[9] = {0, 0, 2, 1, 0, 0, 0, 1, 0};
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr_bad, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "orthonormal", "bad frame");
+  double w_bad[1] = {-1e-4};
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w_bad, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "weight", "negative weight");
+  int64_t ci_low[4] = {0, 1, 0, 1};
+  expect_error(fretting_create(2, rp, ci_low, kv, 1, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "below the diagonal", "upper flag with lower entries");
+  FrettingOptions o;
+  OK(fretting_options_default(&o));
+  o.penalty_kind = 9;
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, &o, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "penalty_kind", "penalty kind");
+  OK(fretting_options_default(&o));
+  o.tolerance = NAN;
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, &o, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "tolerance", "NaN tolerance");
+  expect_error(fretting_create_paper_punch(7, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "punches", "unknown punch");
+
+  /* Steps: the state survives every failed call. */
+  double f[2] = {0.0, 1e5};
+  OK(fretting_step(h, 1.0, f, 2));
+  size_t size = 0;
+  OK(fretting_checkpoint_size(h, &size));
+  unsigned char *before = malloc(size), *after = malloc(size);
+  OK(fretting_checkpoint_save(h, before, size));
+  expect_error(fretting_step(NULL, 1.0, f, 2), FRETTING_STATUS_NULL_POINTER, "handle", "NULL handle");
+  expect_error(fretting_step(h, 1.0, f, 3), FRETTING_STATUS_INVALID_ARGUMENT, "length 3", "wrong F length");
+  expect_error(fretting_step(h, 1.0, NULL, 2), FRETTING_STATUS_NULL_POINTER, "F", "NULL F");
+  double fnan[2] = {0.0, NAN};
+  expect_error(fretting_step(h, 1.0, fnan, 2), FRETTING_STATUS_NON_FINITE, "F", "NaN F");
+  expect_error(fretting_step(h, -1.0, f, 2), FRETTING_STATUS_INVALID_ARGUMENT, "dt", "negative dt");
+  expect_error(fretting_set_foundation(h, NAN, 0, 0), FRETTING_STATUS_NON_FINITE, "d_n", "NaN foundation");
+  expect_error(fretting_get_state(h, 5, NULL, NULL, NULL, NULL, NULL), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "wrong node count");
+  expect_error(fretting_get_info(h, NULL), FRETTING_STATUS_NULL_POINTER, "info", "NULL info");
+  expect_error(fretting_get_displacement(h, NULL, NULL, 2), FRETTING_STATUS_NULL_POINTER, "u", "NULL u");
+  expect_error(fretting_checkpoint_save(h, before, 3), FRETTING_STATUS_BUFFER_TOO_SMALL, "bytes", "small buffer");
+  unsigned char junk[64] = {0};
+  expect_error(fretting_checkpoint_restore(h, junk, sizeof junk), FRETTING_STATUS_INVALID_ARGUMENT, "header", "junk checkpoint");
+  OK(fretting_checkpoint_save(h, after, size));
+  CHECK(memcmp(before, after, size) == 0, "failed calls changed the state");
+  /* The node carries the reaction of the coupling spring: P_n = 1e9 * (1e5 / 2e9) = 5e4 N. */
+  FrettingInfo info;
+  OK(fretting_get_info(h, &info));
+  CHECK(fabs(info.force[0] - 5e4) < 1e-6, "force %.9e", info.force[0]);
+  /* Message length query and truncation. */
+  fretting_step(h, 1.0, f, 3);
+  size_t full = fretting_last_error_message(NULL, 0);
+  char tiny[8];
+  CHECK(fretting_last_error_message(tiny, sizeof tiny) == full && strlen(tiny) == 7, "truncation");
+  fretting_free(NULL);
+  fretting_free(h);
+  free(before); free(after);
+  printf("bad_input.c: %s\n", failures ? "FAILED" : "all bad inputs rejected");
+  return failures != 0;
+}

@@ -1,0 +1,48 @@
+/* The paper's first punch built from raw data (K, contact DOFs, frames, gaps and
+ * weights exported by the library, as a legacy FE code would pass its own) and
+ * stepped through its load program (40 increments to 0.07 mm, mu = 0.3,
+ * k = 1e-11); compared with the library's built-in punch to 1e-12 relative. */
+#include "common.h"
+
+int main(void) {
+  RawModel m = export_punch(1);
+  FrettingOptions opts;
+  OK(fretting_options_default(&opts));
+  opts.tolerance = 1e-13;
+  FrettingSolver *raw = NULL, *ref = NULL;
+  OK(fretting_create(m.n_dofs, m.row_ptr, m.col_idx, m.values, 0, 0, m.n_contact, m.node_dofs, m.frames, m.gaps,
+                     m.weights, 0.3, 1e-11, &opts, &raw));
+  OK(fretting_create_paper_punch(1, 0.3, 1e-11, &opts, &ref));
+  size_t nc = (size_t)m.n_contact;
+  double *pa = malloc(sizeof(double) * 3 * nc), *pb = malloc(sizeof(double) * 3 * nc);
+  double *wa = malloc(sizeof(double) * nc), *wb = malloc(sizeof(double) * nc);
+  double worst = 0.0;
+  for (int k = 1; k <= 40; k++) {
+    double d = 7e-5 * k / 40.0;
+    OK(fretting_set_foundation(raw, d, 0.0, 0.0));
+    OK(fretting_set_foundation(ref, d, 0.0, 0.0));
+    OK(fretting_step(raw, 1.0, NULL, 0));
+    OK(fretting_step(ref, 1.0, NULL, 0));
+    OK(fretting_get_state(raw, m.n_contact, pa, NULL, NULL, wa, NULL));
+    OK(fretting_get_state(ref, m.n_contact, pb, NULL, NULL, wb, NULL));
+    double e = max_rel_diff(pa, pb, 3 * nc);
+    if (e > worst) worst = e;
+    CHECK(max_rel_diff(wa, wb, nc) <= 1e-10, "wear differs at increment %d", k);
+  }
+  FrettingInfo info;
+  OK(fretting_get_info(raw, &info));
+  printf("punch.c: force %.6e N, p_max %.4e Pa, worn volume %.4e m^3, worst |dP|/|P| %.2e\n", info.force[0],
+         info.max_pressure, info.worn_volume, worst);
+  CHECK(worst <= 1e-12, "raw and built-in solvers differ by %.3e", worst);
+  CHECK(info.increments == 40 && info.n_stick > 0 && info.n_slip > 0, "stick %lld slip %lld", (long long)info.n_stick,
+        (long long)info.n_slip);
+  /* The full displacement field on request: the centre node moves down by 0.07 mm. */
+  double *u = malloc(sizeof(double) * (size_t)m.n_dofs);
+  OK(fretting_get_displacement(raw, NULL, u, m.n_dofs));
+  CHECK(fabs(u[m.node_dofs[2]] + 7e-5) < 1e-12, "u_z at the centre %.6e", u[m.node_dofs[2]]);
+  fretting_free(raw);
+  fretting_free(ref);
+  free(pa); free(pb); free(wa); free(wb); free(u);
+  free_raw(&m);
+  return failures != 0;
+}

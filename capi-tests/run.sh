@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Builds the C and Fortran programs against the shared library and the static
+# archive, runs them, and runs the C ones under valgrind memcheck (no errors, no
+# leaks). Installs gcc, gfortran and valgrind with apt-get where missing.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+need=()
+command -v gcc >/dev/null || need+=(gcc)
+command -v gfortran >/dev/null || need+=(gfortran)
+command -v valgrind >/dev/null || need+=(valgrind)
+if [ ${#need[@]} -gt 0 ]; then
+  (apt-get update -qq && apt-get install -y -qq "${need[@]}") >/dev/null 2>&1 || { echo "could not install ${need[*]}"; exit 1; }
+fi
+cargo build --release --lib -q || exit 1
+lib=target/release
+out=target/capi-tests
+mkdir -p "$out"
+cflags=(-std=c99 -Wall -Wextra -pedantic -Werror -O2 -Iinclude -Icapi-tests)
+static_libs=(-lgcc_s -lutil -lrt -lpthread -lm -ldl -lc)
+passed=0 failed=0
+run() { # name, command...
+  local name=$1; shift
+  if "$@" > "$out/$name.log" 2>&1; then passed=$((passed + 1)); tail -n 1 "$out/$name.log"
+  else failed=$((failed + 1)); echo "FAILED: $name"; cat "$out/$name.log"; fi
+}
+for prog in punch bad_input checkpoint threads; do
+  run "build-$prog" gcc "${cflags[@]}" "capi-tests/$prog.c" -o "$out/$prog" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib" -lm -lpthread
+  run "$prog" "$out/$prog"
+done
+run build-punch-static gcc "${cflags[@]}" capi-tests/punch.c -o "$out/punch-static" "$lib/libfretting.a" "${static_libs[@]}"
+run punch-static "$out/punch-static"
+run build-fortran gfortran -std=f2008 -Wall -Werror -O2 -J"$out" include/fretting.f90 capi-tests/punch.f90 -o "$out/punch-f90" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib"
+run punch-f90 "$out/punch-f90"
+# memcheck slows the FE factorisation ~50x: the small-model program covers every
+# entry point; checkpoint.c adds the paper's punch (about a minute under valgrind).
+for prog in bad_input checkpoint; do
+  run "valgrind-$prog" valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/$prog"
+done
+echo "capi-tests: $passed passed, $failed failed"
+[ "$failed" -eq 0 ]

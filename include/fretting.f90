@@ -1,0 +1,155 @@
+! Fortran 2008 interfaces (ISO_C_BINDING) to every function of fretting.h.
+! Arrays are passed as type(c_ptr) (use c_loc(x) on a target array, or c_null_ptr
+! where the C function accepts NULL). Layout: node-major, components fastest, so
+! real(c_double) p(3, n) matches C double p[n][3]. Units SI.
+module fretting
+  use, intrinsic :: iso_c_binding
+  implicit none
+
+  ! FRETTING_ABI_VERSION of the C header (Fortran names are case-insensitive, so it
+  ! cannot share its name with the function fretting_abi_version).
+  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 1
+  integer(c_int32_t), parameter :: FRETTING_STATUS_OK = 0, FRETTING_STATUS_NULL_POINTER = 1, &
+       FRETTING_STATUS_INVALID_ARGUMENT = 2, FRETTING_STATUS_NON_FINITE = 3, FRETTING_STATUS_SINGULAR = 4, &
+       FRETTING_STATUS_NOT_CONVERGED = 5, FRETTING_STATUS_BUFFER_TOO_SMALL = 6, FRETTING_STATUS_INTERNAL = 7
+  integer(c_int32_t), parameter :: FRETTING_CONTACT_OPEN = 0, FRETTING_CONTACT_STICK = 1, FRETTING_CONTACT_SLIP = 2
+
+  type, bind(c) :: fretting_options
+     integer(c_int32_t) :: penalty_kind
+     real(c_double) :: penalty_value
+     real(c_double) :: tolerance
+     real(c_double) :: paper_theta
+     integer(c_int32_t) :: max_iterations
+     integer(c_int32_t) :: max_line_search
+     integer(c_int32_t) :: max_cuts
+  end type fretting_options
+
+  type, bind(c) :: fretting_info
+     integer(c_int64_t) :: n_dofs, n_contact
+     real(c_double) :: time
+     integer(c_int64_t) :: increments, iterations, line_search_reductions
+     real(c_double) :: residual
+     integer(c_int64_t) :: n_open, n_stick, n_slip
+     real(c_double) :: force(3)
+     real(c_double) :: max_pressure, contact_area, stick_area, worn_volume, max_wear
+     real(c_double) :: dissipation_step, dissipation_total
+  end type fretting_info
+
+  interface
+     function fretting_version() bind(c, name="fretting_version")
+       import :: c_ptr
+       type(c_ptr) :: fretting_version
+     end function
+     function fretting_abi_version() bind(c, name="fretting_abi_version")
+       import :: c_int32_t
+       integer(c_int32_t) :: fretting_abi_version
+     end function
+     function fretting_last_error_message(buf, len) bind(c, name="fretting_last_error_message")
+       import :: c_ptr, c_size_t
+       type(c_ptr), value :: buf
+       integer(c_size_t), value :: len
+       integer(c_size_t) :: fretting_last_error_message
+     end function
+     function fretting_options_default(opts) bind(c, name="fretting_options_default")
+       import :: c_int32_t, fretting_options
+       type(fretting_options), intent(out) :: opts
+       integer(c_int32_t) :: fretting_options_default
+     end function
+     function fretting_create(n_dofs, row_ptr, col_idx, values, upper, index_base, n_contact, node_dofs, frames, &
+          gaps, weights, mu, wear, opts, out) bind(c, name="fretting_create")
+       import :: c_int32_t, c_int64_t, c_double, c_ptr
+       integer(c_int64_t), value :: n_dofs, n_contact
+       type(c_ptr), value :: row_ptr, col_idx, values, node_dofs, frames, gaps, weights, opts
+       integer(c_int32_t), value :: upper, index_base
+       real(c_double), value :: mu, wear
+       type(c_ptr), intent(out) :: out
+       integer(c_int32_t) :: fretting_create
+     end function
+     function fretting_create_paper_punch(profile, mu, wear, opts, out) bind(c, name="fretting_create_paper_punch")
+       import :: c_int32_t, c_double, c_ptr
+       integer(c_int32_t), value :: profile
+       real(c_double), value :: mu, wear
+       type(c_ptr), value :: opts
+       type(c_ptr), intent(out) :: out
+       integer(c_int32_t) :: fretting_create_paper_punch
+     end function
+     subroutine fretting_free(h) bind(c, name="fretting_free")
+       import :: c_ptr
+       type(c_ptr), value :: h
+     end subroutine
+     function fretting_set_foundation(h, d_n, d_t, d_o) bind(c, name="fretting_set_foundation")
+       import :: c_int32_t, c_double, c_ptr
+       type(c_ptr), value :: h
+       real(c_double), value :: d_n, d_t, d_o
+       integer(c_int32_t) :: fretting_set_foundation
+     end function
+     function fretting_step(h, dt, f, n) bind(c, name="fretting_step")
+       import :: c_int32_t, c_int64_t, c_double, c_ptr
+       type(c_ptr), value :: h, f
+       real(c_double), value :: dt
+       integer(c_int64_t), value :: n
+       integer(c_int32_t) :: fretting_step
+     end function
+     function fretting_get_info(h, info) bind(c, name="fretting_get_info")
+       import :: c_int32_t, c_ptr, fretting_info
+       type(c_ptr), value :: h
+       type(fretting_info), intent(out) :: info
+       integer(c_int32_t) :: fretting_get_info
+     end function
+     function fretting_get_state(h, n_contact, p, pressure, slip, wear, status) bind(c, name="fretting_get_state")
+       import :: c_int32_t, c_int64_t, c_ptr
+       type(c_ptr), value :: h, p, pressure, slip, wear, status
+       integer(c_int64_t), value :: n_contact
+       integer(c_int32_t) :: fretting_get_state
+     end function
+     function fretting_get_displacement(h, f, u, n_dofs) bind(c, name="fretting_get_displacement")
+       import :: c_int32_t, c_int64_t, c_ptr
+       type(c_ptr), value :: h, f, u
+       integer(c_int64_t), value :: n_dofs
+       integer(c_int32_t) :: fretting_get_displacement
+     end function
+     function fretting_checkpoint_size(h, size) bind(c, name="fretting_checkpoint_size")
+       import :: c_int32_t, c_size_t, c_ptr
+       type(c_ptr), value :: h
+       integer(c_size_t), intent(out) :: size
+       integer(c_int32_t) :: fretting_checkpoint_size
+     end function
+     function fretting_checkpoint_save(h, buf, len) bind(c, name="fretting_checkpoint_save")
+       import :: c_int32_t, c_size_t, c_ptr
+       type(c_ptr), value :: h, buf
+       integer(c_size_t), value :: len
+       integer(c_int32_t) :: fretting_checkpoint_save
+     end function
+     function fretting_checkpoint_restore(h, buf, len) bind(c, name="fretting_checkpoint_restore")
+       import :: c_int32_t, c_size_t, c_ptr
+       type(c_ptr), value :: h, buf
+       integer(c_size_t), value :: len
+       integer(c_int32_t) :: fretting_checkpoint_restore
+     end function
+     function fretting_export_paper_punch(profile, n_dofs, nnz, n_contact, row_ptr, col_idx, values, node_dofs, &
+          frames, gaps, weights) bind(c, name="fretting_export_paper_punch")
+       import :: c_int32_t, c_int64_t, c_ptr
+       integer(c_int32_t), value :: profile
+       integer(c_int64_t), intent(out) :: n_dofs, nnz, n_contact
+       type(c_ptr), value :: row_ptr, col_idx, values, node_dofs, frames, gaps, weights
+       integer(c_int32_t) :: fretting_export_paper_punch
+     end function
+  end interface
+
+contains
+
+  !> The calling thread's last error message as a Fortran string.
+  function fretting_error_string() result(msg)
+    character(len=:), allocatable :: msg
+    character(kind=c_char), allocatable, target :: buf(:)
+    integer(c_size_t) :: n
+    integer :: i
+    n = fretting_last_error_message(c_null_ptr, 0_c_size_t)
+    allocate(buf(n + 1))
+    n = fretting_last_error_message(c_loc(buf), n + 1)
+    allocate(character(len=n) :: msg)
+    do i = 1, int(n)
+       msg(i:i) = buf(i)
+    end do
+  end function fretting_error_string
+end module fretting
