@@ -69,6 +69,14 @@ int main(void) {
   FrettingInfo info;
   OK(fretting_get_info(h, &info));
   CHECK(fabs(info.force[0] - 5e4) < 1e-6, "force %.9e", info.force[0]);
+  /* The good paths on the small model too, for memcheck: restore, state, displacement. */
+  OK(fretting_checkpoint_restore(h, before, size));
+  double p[3], pr[1], sl[2], wg[1], u[2];
+  int32_t st[1];
+  OK(fretting_get_state(h, 1, p, pr, sl, wg, st));
+  CHECK(st[0] == FRETTING_CONTACT_STICK && fabs(pr[0] - 5e4 / 1e-4) < 1e-3, "status %d pressure %g", st[0], pr[0]);
+  OK(fretting_get_displacement(h, f, u, 2));
+  CHECK(fabs(u[1] - 5e-5) < 1e-15 && fabs(u[0]) < 1e-18, "u = (%g, %g)", u[0], u[1]);
   /* Message length query and truncation. */
   fretting_step(h, 1.0, f, 3);
   size_t full = fretting_last_error_message(NULL, 0);
