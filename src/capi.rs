@@ -511,6 +511,15 @@ pub unsafe extern "C" fn fretting_get_displacement(h: *mut FrettingSolver, f: *c
     })
 }
 
+/// A checkpoint: the state's image, then the foundation position set for the next step (24 bytes).
+fn checkpoint_bytes(h: &FrettingSolver) -> Vec<u8> {
+    let mut bytes = h.solver.state().to_bytes();
+    for x in [h.foundation.d_n, h.foundation.d_t, h.foundation.d_o] {
+        bytes.extend_from_slice(&x.to_le_bytes());
+    }
+    bytes
+}
+
 /// Size in bytes of a checkpoint of the current state.
 #[no_mangle]
 pub unsafe extern "C" fn fretting_checkpoint_size(h: *mut FrettingSolver, size: *mut usize) -> FrettingStatus {
@@ -519,7 +528,7 @@ pub unsafe extern "C" fn fretting_checkpoint_size(h: *mut FrettingSolver, size: 
         if size.is_null() {
             return fail(FrettingStatus::NullPointer, "size is NULL");
         }
-        *size = h.solver.state().to_bytes().len() + 24;
+        *size = checkpoint_bytes(h).len();
         Ok(())
     })
 }
@@ -529,10 +538,7 @@ pub unsafe extern "C" fn fretting_checkpoint_size(h: *mut FrettingSolver, size: 
 pub unsafe extern "C" fn fretting_checkpoint_save(h: *mut FrettingSolver, buf: *mut u8, len: usize) -> FrettingStatus {
     guard(|| {
         let h = handle(h)?;
-        let mut bytes = h.solver.state().to_bytes();
-        for x in [h.foundation.d_n, h.foundation.d_t, h.foundation.d_o] {
-            bytes.extend_from_slice(&x.to_le_bytes());
-        }
+        let bytes = checkpoint_bytes(h);
         if buf.is_null() {
             return fail(FrettingStatus::NullPointer, "buf is NULL");
         }
