@@ -88,8 +88,15 @@ pub fn contact_displacement(w: &Mat<f64>, u_ext: &[f64], p: &[f64]) -> Vec<f64> 
     (0..u_ext.len()).map(|i| u_ext[i] - wp[(i, 0)]).collect()
 }
 
+/// A converged increment: the report, the contact displacements `u_c` and each node's status.
+pub struct Converged {
+    pub report: NewtonReport,
+    pub u: Vec<f64>,
+    pub status: Vec<Status>,
+}
+
 /// Solves `H(P) = 0` from the start `p` (updated in place on success).
-pub fn solve(w: &Mat<f64>, laws: &[NodeLaw], inc: &Increment, p: &mut [f64], opts: &NewtonOptions) -> Result<NewtonReport, NewtonFailure> {
+pub fn solve(w: &Mat<f64>, laws: &[NodeLaw], inc: &Increment, p: &mut [f64], opts: &NewtonOptions) -> Result<Converged, NewtonFailure> {
     let n = 3 * laws.len();
     let mut report = NewtonReport::default();
     let p0_norm = p.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -118,7 +125,7 @@ pub fn solve(w: &Mat<f64>, laws: &[NodeLaw], inc: &Increment, p: &mut [f64], opt
             Tolerance::PaperTheta(eps) => 0.5 * hnorm * hnorm <= eps,
         };
         if converged {
-            return Ok(report);
+            return Ok(Converged { report, u, status: evals.iter().map(|e| e.status).collect() });
         }
         if report.iterations >= opts.max_iterations {
             return Err(fail(&report, "iteration limit reached before the tolerance".into(), &evals));
@@ -211,12 +218,4 @@ pub fn solve(w: &Mat<f64>, laws: &[NodeLaw], inc: &Increment, p: &mut [f64], opt
         std::mem::swap(&mut u, &mut u_trial);
         std::mem::swap(&mut evals, &mut trial);
     }
-}
-
-/// Status of every node at a converged state.
-pub fn statuses(laws: &[NodeLaw], inc: &Increment, w: &Mat<f64>, p: &[f64]) -> (Vec<Status>, Vec<f64>) {
-    let u = contact_displacement(w, inc.u_ext, p);
-    let mut evals = Vec::new();
-    evaluate_all(laws, inc, p, &u, &mut evals);
-    (evals.iter().map(|e| e.status).collect(), u)
 }

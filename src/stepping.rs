@@ -351,13 +351,12 @@ impl Solver {
         let slip_ref: Vec<[f64; 2]> = (0..nc).map(|i| [foundation.d_t + s.slip_ref[i][0], foundation.d_o + s.slip_ref[i][1]]).collect();
         let inc = Increment { u_ext, gap: &gap, slip_ref: &slip_ref };
         let mut p = s.p.clone();
-        let nr = newton::solve(&self.bulk.w, &self.laws, &inc, &mut p, &self.options.newton).map_err(|f| {
+        let newton::Converged { report: nr, u, status } = newton::solve(&self.bulk.w, &self.laws, &inc, &mut p, &self.options.newton).map_err(|f| {
             Error::NotConverged(format!(
                 "{} after {} iterations and {} line-search reductions (|H| = {:.3e}); largest residuals at nodes {:?}",
                 f.reason, f.report.iterations, f.report.line_search_reductions, f.report.residual, f.worst_nodes
             ))
         })?;
-        let (status, u) = newton::statuses(&self.laws, &inc, &self.bulk.w, &p);
         // Eq. (7) and the internal-variable updates after convergence.
         for i in 0..nc {
             let slip = [u[3 * i + 1] - slip_ref[i][0], u[3 * i + 2] - slip_ref[i][1]];
