@@ -206,9 +206,24 @@ fn options(o: *const FrettingOptions) -> Result<SolverOptions, Fail> {
     Ok(opts)
 }
 
-fn publish(out: *mut *mut FrettingSolver, solver: Solver) -> Result<(), Fail> {
-    unsafe { *out = Box::into_raw(Box::new(FrettingSolver { solver, foundation: Foundation::default() })) };
+/// Checks and clears `out`, builds a solver and hands `out` a new handle to it.
+unsafe fn create(out: *mut *mut FrettingSolver, build: impl FnOnce() -> Result<Solver, Fail>) -> Result<(), Fail> {
+    if out.is_null() {
+        return fail(FrettingStatus::NullPointer, "out is NULL");
+    }
+    *out = std::ptr::null_mut();
+    let solver = build()?;
+    *out = Box::into_raw(Box::new(FrettingSolver { solver, foundation: Foundation::default() }));
     Ok(())
+}
+
+/// The paper's punch profile 1, 2 or 3, or 0 for a flat foundation.
+fn punch_profile(number: i32) -> Result<Profile, Fail> {
+    if number == 0 {
+        Ok(Profile::Flat)
+    } else {
+        Ok(Profile::paper_punch(number.max(0) as usize)?)
+    }
 }
 
 /// The library version as a NUL-terminated string (static storage).
@@ -282,11 +297,7 @@ pub unsafe extern "C" fn fretting_create(
     opts: *const FrettingOptions,
     out: *mut *mut FrettingSolver,
 ) -> FrettingStatus {
-    guard(|| {
-        if out.is_null() {
-            return fail(FrettingStatus::NullPointer, "out is NULL");
-        }
-        *out = std::ptr::null_mut();
+    guard(|| create(out, || {
         let n = count(n_dofs, "n_dofs")?;
         let nc = count(n_contact, "n_contact")?;
         if n == 0 || nc == 0 {
@@ -350,8 +361,8 @@ pub unsafe extern "C" fn fretting_create(
         let tribology = Tribology { mu, wear };
         tribology.validate()?;
         let bulk = Condensation::new(k.as_ref(), dofs, frames, None)?;
-        publish(out, Solver::new(bulk, gaps, weights, tribology, opts)?)
-    })
+        Ok(Solver::new(bulk, gaps, weights, tribology, opts)?)
+    }))
 }
 
 /// Creates the paper's punch problem (Sect. 5.1, 20^3 quarter block, steel) with
@@ -359,16 +370,11 @@ pub unsafe extern "C" fn fretting_create(
 /// patterns: drive it with `fretting_set_foundation` and `fretting_step(h, dt, NULL, 0)`.
 #[no_mangle]
 pub unsafe extern "C" fn fretting_create_paper_punch(profile: i32, mu: f64, wear: f64, opts: *const FrettingOptions, out: *mut *mut FrettingSolver) -> FrettingStatus {
-    guard(|| {
-        if out.is_null() {
-            return fail(FrettingStatus::NullPointer, "out is NULL");
-        }
-        *out = std::ptr::null_mut();
-        let profile = if profile == 0 { Profile::Flat } else { Profile::paper_punch(profile.max(0) as usize)? };
+    guard(|| create(out, || {
         let opts = options(opts)?;
-        let model = Model::punch(profile, crate::mesh::PunchMesh::PAPER)?;
-        publish(out, model.solver(Tribology { mu, wear }, opts)?)
-    })
+        let model = Model::punch(punch_profile(profile)?, crate::mesh::PunchMesh::PAPER)?;
+        Ok(model.solver(Tribology { mu, wear }, opts)?)
+    }))
 }
 
 /// Releases a handle; NULL is accepted and ignored.
@@ -591,8 +597,7 @@ pub unsafe extern "C" fn fretting_export_paper_punch(
         if n_dofs.is_null() || nnz.is_null() || n_contact.is_null() {
             return fail(FrettingStatus::NullPointer, "n_dofs, nnz and n_contact must not be NULL");
         }
-        let profile = if profile == 0 { Profile::Flat } else { Profile::paper_punch(profile.max(0) as usize)? };
-        let model = Model::punch(profile, crate::mesh::PunchMesh::PAPER)?;
+        let model = Model::punch(punch_profile(profile)?, crate::mesh::PunchMesh::PAPER)?;
         let k = model.body.stiffness()?;
         // K is symmetric: its CSC arrays are the CSR arrays of the same matrix.
         let (cp, ri, kv) = (k.symbolic().col_ptr(), k.symbolic().row_idx(), k.val());

@@ -56,8 +56,13 @@ impl Jacobian {
 impl NodeLaw {
     /// `H_i` of eq. (8): normal row `-P_n + (a)_+`, tangential rows `-P_T + Proj(τ)`
     /// onto the disc of radius `mu (P_n)_+`. `gap` is `g_i(t) + w̄_i`.
+    /// `ū` with the components that carry no unknown (symmetry directions) set to zero.
+    pub fn free_slip(&self, slip: [f64; 2]) -> [f64; 2] {
+        [if self.free[1] { slip[0] } else { 0.0 }, if self.free[2] { slip[1] } else { 0.0 }]
+    }
+
     pub fn evaluate(&self, p: [f64; 3], u_n: f64, slip: [f64; 2], gap: f64) -> Evaluation {
-        let slip = [if self.free[1] { slip[0] } else { 0.0 }, if self.free[2] { slip[1] } else { 0.0 }];
+        let slip = self.free_slip(slip);
         let s = slip[0].hypot(slip[1]);
         let a = p[0] + self.r * (u_n - gap - self.kappa * p[0] * s);
         let tau = [p[1] + self.r * slip[0], p[2] + self.r * slip[1]];

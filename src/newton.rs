@@ -67,13 +67,19 @@ pub struct NewtonFailure {
     pub worst_nodes: Vec<usize>,
 }
 
+impl Increment<'_> {
+    /// The slip increment `ū_i` (eq. 5) of node `i` at contact displacements `u`.
+    pub fn slip(&self, u: &[f64], i: usize) -> [f64; 2] {
+        [u[3 * i + 1] - self.slip_ref[i][0], u[3 * i + 2] - self.slip_ref[i][1]]
+    }
+}
+
 /// Evaluates `H` at `p` with contact displacements `u`.
 fn evaluate_all(laws: &[NodeLaw], inc: &Increment, p: &[f64], u: &[f64], out: &mut Vec<Evaluation>) {
     out.clear();
     for (i, law) in laws.iter().enumerate() {
         let q = [p[3 * i], p[3 * i + 1], p[3 * i + 2]];
-        let slip = [u[3 * i + 1] - inc.slip_ref[i][0], u[3 * i + 2] - inc.slip_ref[i][1]];
-        out.push(law.evaluate(q, u[3 * i], slip, inc.gap[i]));
+        out.push(law.evaluate(q, u[3 * i], inc.slip(u, i), inc.gap[i]));
     }
 }
 
@@ -82,7 +88,7 @@ fn norm(evals: &[Evaluation]) -> f64 {
 }
 
 /// `u = u_ext - W p`.
-pub fn contact_displacement(w: &Mat<f64>, u_ext: &[f64], p: &[f64]) -> Vec<f64> {
+fn contact_displacement(w: &Mat<f64>, u_ext: &[f64], p: &[f64]) -> Vec<f64> {
     let pm = MatRef::from_column_major_slice(p, p.len(), 1);
     let wp = w * pm;
     (0..u_ext.len()).map(|i| u_ext[i] - wp[(i, 0)]).collect()
@@ -138,8 +144,7 @@ pub fn solve(w: &Mat<f64>, laws: &[NodeLaw], inc: &Increment, p: &mut [f64], opt
         let mut active = Vec::new();
         for (i, law) in laws.iter().enumerate() {
             let q = [p[3 * i], p[3 * i + 1], p[3 * i + 2]];
-            let slip = [u[3 * i + 1] - inc.slip_ref[i][0], u[3 * i + 2] - inc.slip_ref[i][1]];
-            let j = law.jacobian(q, slip, &evals[i]);
+            let j = law.jacobian(q, inc.slip(&u, i), &evals[i]);
             for k in 0..3 {
                 if !law.free[k] {
                     continue;

@@ -359,8 +359,7 @@ impl Solver {
         })?;
         // Eq. (7) and the internal-variable updates after convergence.
         for i in 0..nc {
-            let slip = [u[3 * i + 1] - slip_ref[i][0], u[3 * i + 2] - slip_ref[i][1]];
-            let slip = [if self.laws[i].free[1] { slip[0] } else { 0.0 }, if self.laws[i].free[2] { slip[1] } else { 0.0 }];
+            let slip = self.laws[i].free_slip(inc.slip(&u, i));
             let sn = slip[0].hypot(slip[1]);
             let dw = self.laws[i].kappa * p[3 * i] * sn;
             s.wear[i] += dw;
