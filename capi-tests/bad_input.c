@@ -41,7 +41,13 @@ int main(void) {
   OK(fretting_options_default(&o));
   o.tolerance = NAN;
   expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, &o, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "tolerance", "NaN tolerance");
-  expect_error(fretting_create_paper_punch(7, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "punches", "unknown punch");
+  expect_error(fretting_create_punch(7, NULL, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "punches", "unknown punch");
+
+  FrettingPunchMesh mesh = {1.0, 0, 2, 4};
+  expect_error(fretting_create_punch(1, &mesh, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "mesh.patch", "empty patch");
+  mesh.patch = 4;
+  mesh.size = 0.05;
+  expect_error(fretting_create_punch(1, &mesh, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "mesh.size", "block smaller than the patch");
 
   /* Steps: the state survives every failed call. */
   double f[2] = {0.0, 1e5};

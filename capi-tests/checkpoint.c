@@ -1,4 +1,5 @@
-/* Save mid-run, run on, restore, run on again: bit-identical results. */
+/* Save mid-run, run on, restore, run on again: bit-identical results (the paper's
+ * third punch; argument "coarse" for a small mesh). */
 #include "common.h"
 
 static void run(FrettingSolver *h, int from, int to, double *p, size_t n) {
@@ -9,9 +10,9 @@ static void run(FrettingSolver *h, int from, int to, double *p, size_t n) {
   OK(fretting_get_state(h, (int64_t)n, p, NULL, NULL, NULL, NULL));
 }
 
-int main(void) {
+int main(int argc, char **argv) {
   FrettingSolver *h = NULL;
-  OK(fretting_create_paper_punch(3, 0.3, 1e-8, NULL, &h));
+  OK(fretting_create_punch(3, punch_mesh(argc, argv), 0.3, 1e-8, NULL, &h));
   FrettingInfo info;
   OK(fretting_get_info(h, &info));
   size_t nc = (size_t)info.n_contact;

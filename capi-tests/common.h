@@ -46,9 +46,15 @@ typedef struct {
   double *values, *frames, *gaps, *weights;
 } RawModel;
 
+/* `coarse` = "coarse" on the command line: the memcheck runs use a small mesh. */
+static inline const FrettingPunchMesh *punch_mesh(int argc, char **argv) {
+  static const FrettingPunchMesh coarse = {1.0, 4, 4, 6};
+  return argc > 1 && strcmp(argv[1], "coarse") == 0 ? &coarse : NULL;
+}
+
 static inline RawModel export_punch(int profile) {
   RawModel m;
-  OK(fretting_export_paper_punch(profile, &m.n_dofs, &m.nnz, &m.n_contact, NULL, NULL, NULL, NULL, NULL, NULL, NULL));
+  OK(fretting_export_punch(profile, NULL, &m.n_dofs, &m.nnz, &m.n_contact, NULL, NULL, NULL, NULL, NULL, NULL, NULL));
   m.row_ptr = malloc(sizeof(int64_t) * (size_t)(m.n_dofs + 1));
   m.col_idx = malloc(sizeof(int64_t) * (size_t)m.nnz);
   m.values = malloc(sizeof(double) * (size_t)m.nnz);
@@ -56,7 +62,7 @@ static inline RawModel export_punch(int profile) {
   m.frames = malloc(sizeof(double) * 9 * (size_t)m.n_contact);
   m.gaps = malloc(sizeof(double) * (size_t)m.n_contact);
   m.weights = malloc(sizeof(double) * (size_t)m.n_contact);
-  OK(fretting_export_paper_punch(profile, &m.n_dofs, &m.nnz, &m.n_contact, m.row_ptr, m.col_idx, m.values, m.node_dofs,
+  OK(fretting_export_punch(profile, NULL, &m.n_dofs, &m.nnz, &m.n_contact, m.row_ptr, m.col_idx, m.values, m.node_dofs,
                                  m.frames, m.gaps, m.weights));
   return m;
 }

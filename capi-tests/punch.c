@@ -12,7 +12,7 @@ int main(void) {
   FrettingSolver *raw = NULL, *ref = NULL;
   OK(fretting_create(m.n_dofs, m.row_ptr, m.col_idx, m.values, 0, 0, m.n_contact, m.node_dofs, m.frames, m.gaps,
                      m.weights, 0.3, 1e-11, &opts, &raw));
-  OK(fretting_create_paper_punch(1, 0.3, 1e-11, &opts, &ref));
+  OK(fretting_create_punch(1, NULL, 0.3, 1e-11, &opts, &ref));
   size_t nc = (size_t)m.n_contact;
   double *pa = malloc(sizeof(double) * 3 * nc), *pb = malloc(sizeof(double) * 3 * nc);
   double *wa = malloc(sizeof(double) * nc), *wb = malloc(sizeof(double) * nc);

@@ -14,11 +14,11 @@ program punch_fortran
   integer :: k
   real(c_double) :: d, worst
 
-  call check(fretting_export_paper_punch(1, n_dofs, nnz, nc, c_null_ptr, c_null_ptr, c_null_ptr, c_null_ptr, &
+  call check(fretting_export_punch(1, c_null_ptr, n_dofs, nnz, nc, c_null_ptr, c_null_ptr, c_null_ptr, c_null_ptr, &
        c_null_ptr, c_null_ptr, c_null_ptr), "export sizes")
   allocate(row_ptr(n_dofs + 1), col_idx(nnz), values(nnz), node_dofs(3, nc), frames(9, nc), gaps(nc), weights(nc))
   allocate(p1(3, nc), p2(3, nc))
-  call check(fretting_export_paper_punch(1, n_dofs, nnz, nc, c_loc(row_ptr), c_loc(col_idx), c_loc(values), &
+  call check(fretting_export_punch(1, c_null_ptr, n_dofs, nnz, nc, c_loc(row_ptr), c_loc(col_idx), c_loc(values), &
        c_loc(node_dofs), c_loc(frames), c_loc(gaps), c_loc(weights)), "export")
   ! Fortran numbering: DOFs from 1, a constrained component is 0 (below the base).
   row_ptr = row_ptr + 1
@@ -28,7 +28,7 @@ program punch_fortran
   opts%tolerance = 1d-13
   call check(fretting_create(n_dofs, c_loc(row_ptr), c_loc(col_idx), c_loc(values), 0, 1, nc, c_loc(node_dofs), &
        c_loc(frames), c_loc(gaps), c_loc(weights), 0.3d0, 1d-11, c_loc(opts), raw), "create")
-  call check(fretting_create_paper_punch(1, 0.3d0, 1d-11, c_loc(opts), ref), "create built-in")
+  call check(fretting_create_punch(1, c_null_ptr, 0.3d0, 1d-11, c_loc(opts), ref), "create built-in")
   worst = 0
   do k = 1, 40
      d = 7d-5 * k / 40

@@ -31,11 +31,11 @@ run build-punch-static gcc "${cflags[@]}" capi-tests/punch.c -o "$out/punch-stat
 run punch-static "$out/punch-static"
 run build-fortran gfortran -std=f2008 -Wall -Werror -O2 -J"$out" include/fretting.f90 capi-tests/punch.f90 -o "$out/punch-f90" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib"
 run punch-f90 "$out/punch-f90"
-# memcheck slows the FE factorisation ~50x (the punch programs take over ten minutes
-# under it): the small-model program, which reaches every entry point including the
-# checkpoint and error paths, runs under it.
-for prog in bad_input; do
-  run "valgrind-$prog" valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/$prog"
+# memcheck slows the FE factorisation ~50x: under it the programs run on the coarse
+# punch mesh ("coarse"), bad_input.c on its 2-DOF model.
+run valgrind-bad_input valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/bad_input"
+for prog in checkpoint threads; do
+  run "valgrind-$prog" valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/$prog" coarse
 done
 echo "capi-tests: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -24,6 +24,12 @@ module fretting
      integer(c_int32_t) :: max_cuts
   end type fretting_options
 
+  !> Mesh of the built-in punch (pass c_loc of one, or c_null_ptr for the paper's).
+  type, bind(c) :: fretting_punch_mesh
+     real(c_double) :: size
+     integer(c_int32_t) :: patch, outer, depth
+  end type fretting_punch_mesh
+
   type, bind(c) :: fretting_info
      integer(c_int64_t) :: n_dofs, n_contact
      real(c_double) :: time
@@ -65,13 +71,13 @@ module fretting
        type(c_ptr), intent(out) :: out
        integer(c_int32_t) :: fretting_create
      end function
-     function fretting_create_paper_punch(profile, mu, wear, opts, out) bind(c, name="fretting_create_paper_punch")
+     function fretting_create_punch(profile, mesh, mu, wear, opts, out) bind(c, name="fretting_create_punch")
        import :: c_int32_t, c_double, c_ptr
        integer(c_int32_t), value :: profile
+       type(c_ptr), value :: mesh, opts
        real(c_double), value :: mu, wear
-       type(c_ptr), value :: opts
        type(c_ptr), intent(out) :: out
-       integer(c_int32_t) :: fretting_create_paper_punch
+       integer(c_int32_t) :: fretting_create_punch
      end function
      subroutine fretting_free(h) bind(c, name="fretting_free")
        import :: c_ptr
@@ -126,13 +132,14 @@ module fretting
        integer(c_size_t), value :: len
        integer(c_int32_t) :: fretting_checkpoint_restore
      end function
-     function fretting_export_paper_punch(profile, n_dofs, nnz, n_contact, row_ptr, col_idx, values, node_dofs, &
-          frames, gaps, weights) bind(c, name="fretting_export_paper_punch")
+     function fretting_export_punch(profile, mesh, n_dofs, nnz, n_contact, row_ptr, col_idx, values, node_dofs, &
+          frames, gaps, weights) bind(c, name="fretting_export_punch")
        import :: c_int32_t, c_int64_t, c_ptr
        integer(c_int32_t), value :: profile
+       type(c_ptr), value :: mesh
        integer(c_int64_t), intent(out) :: n_dofs, nnz, n_contact
        type(c_ptr), value :: row_ptr, col_idx, values, node_dofs, frames, gaps, weights
-       integer(c_int32_t) :: fretting_export_paper_punch
+       integer(c_int32_t) :: fretting_export_punch
      end function
   end interface
 

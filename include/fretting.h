@@ -83,6 +83,17 @@ typedef struct FrettingOptions {
   int32_t max_cuts;
 } FrettingOptions;
 
+// Mesh of the built-in punch body (`PunchMesh` in Rust): the quarter of a `size`^3 m
+// block, `patch` x `patch` elements on the 0.1 x 0.1 m contact patch, `outer`
+// elements grading out to `size` along x and y, `depth` elements down to -size.
+// The paper's mesh (Sect. 5.1) is {1.0, 10, 10, 20}; pass NULL for it.
+typedef struct FrettingPunchMesh {
+  double size;
+  int32_t patch;
+  int32_t outer;
+  int32_t depth;
+} FrettingPunchMesh;
+
 // Scalars of the state; see `fretting_get_info`.
 typedef struct FrettingInfo {
   int64_t n_dofs;
@@ -160,14 +171,16 @@ FrettingStatus fretting_create(int64_t n_dofs,
                                const struct FrettingOptions *opts,
                                struct FrettingSolver **out);
 
-// Creates the paper's punch problem (Sect. 5.1, 20^3 quarter block, steel) with
-// punch `profile` 1, 2 or 3, or 0 for a flat foundation. No external load
-// patterns: drive it with `fretting_set_foundation` and `fretting_step(h, dt, NULL, 0)`.
-FrettingStatus fretting_create_paper_punch(int32_t profile,
-                                           double mu,
-                                           double wear,
-                                           const struct FrettingOptions *opts,
-                                           struct FrettingSolver **out);
+// Creates the paper's punch problem (Sect. 5.1: quarter block, steel, base fixed,
+// symmetry planes x = 0 and y = 0) with punch `profile` 1, 2 or 3, or 0 for a flat
+// foundation, on `mesh` (NULL = the paper's 20^3 mesh). No external load patterns:
+// drive it with `fretting_set_foundation` and `fretting_step(h, dt, NULL, 0)`.
+FrettingStatus fretting_create_punch(int32_t profile,
+                                     const struct FrettingPunchMesh *mesh,
+                                     double mu,
+                                     double wear,
+                                     const struct FrettingOptions *opts,
+                                     struct FrettingSolver **out);
 
 // Releases a handle; NULL is accepted and ignored.
 void fretting_free(struct FrettingSolver *h);
@@ -217,22 +230,24 @@ FrettingStatus fretting_checkpoint_restore(struct FrettingSolver *h,
                                            const uint8_t *buf,
                                            size_t len);
 
-// Exports the paper's punch model (profile 1-3, or 0 flat) as raw data so a C or
+// Exports the punch model of `fretting_create_punch` (profile 1-3 or 0 flat, `mesh`
+// NULL = the paper's) as raw data so a C or
 // Fortran program can build its own solver with `fretting_create` (0-based, full
 // CSR). Call with NULL arrays to get `*n_dofs`, `*nnz` and `*n_contact`, then again
 // with buffers `row_ptr[n_dofs+1]`, `col_idx[nnz]`, `values[nnz]`,
 // `node_dofs[n_contact][3]`, `frames[n_contact][9]`, `gaps[n_contact]`, `weights[n_contact]`.
-FrettingStatus fretting_export_paper_punch(int32_t profile,
-                                           int64_t *n_dofs,
-                                           int64_t *nnz,
-                                           int64_t *n_contact,
-                                           int64_t *row_ptr,
-                                           int64_t *col_idx,
-                                           double *values,
-                                           int64_t *node_dofs,
-                                           double *frames,
-                                           double *gaps,
-                                           double *weights);
+FrettingStatus fretting_export_punch(int32_t profile,
+                                     const struct FrettingPunchMesh *mesh,
+                                     int64_t *n_dofs,
+                                     int64_t *nnz,
+                                     int64_t *n_contact,
+                                     int64_t *row_ptr,
+                                     int64_t *col_idx,
+                                     double *values,
+                                     int64_t *node_dofs,
+                                     double *frames,
+                                     double *gaps,
+                                     double *weights);
 
 #ifdef __cplusplus
 }  // extern "C"

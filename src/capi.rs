@@ -58,6 +58,19 @@ pub struct FrettingOptions {
     pub max_cuts: i32,
 }
 
+/// Mesh of the built-in punch body (`PunchMesh` in Rust): the quarter of a `size`^3 m
+/// block, `patch` x `patch` elements on the 0.1 x 0.1 m contact patch, `outer`
+/// elements grading out to `size` along x and y, `depth` elements down to -size.
+/// The paper's mesh (Sect. 5.1) is {1.0, 10, 10, 20}; pass NULL for it.
+#[repr(C)]
+#[derive(Debug, Clone, Copy)]
+pub struct FrettingPunchMesh {
+    pub size: f64,
+    pub patch: i32,
+    pub outer: i32,
+    pub depth: i32,
+}
+
 /// Scalars of the state; see `fretting_get_info`.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Default)]
@@ -217,13 +230,21 @@ unsafe fn create(out: *mut *mut FrettingSolver, build: impl FnOnce() -> Result<S
     Ok(())
 }
 
-/// The paper's punch profile 1, 2 or 3, or 0 for a flat foundation.
-fn punch_profile(number: i32) -> Result<Profile, Fail> {
-    if number == 0 {
-        Ok(Profile::Flat)
+/// The punch model: the paper's profile 1, 2 or 3 (0 = flat foundation) on `mesh`
+/// (NULL = the paper's mesh).
+unsafe fn punch_model(profile: i32, mesh: *const FrettingPunchMesh) -> Result<Model, Fail> {
+    let profile = if profile == 0 { Profile::Flat } else { Profile::paper_punch(profile.max(0) as usize)? };
+    let mesh = if mesh.is_null() {
+        crate::mesh::PunchMesh::PAPER
     } else {
-        Ok(Profile::paper_punch(number.max(0) as usize)?)
-    }
+        let m = *mesh;
+        if !(m.size > 0.1) || !m.size.is_finite() {
+            return fail(FrettingStatus::InvalidArgument, format!("mesh.size = {} must exceed the 0.1 m patch", m.size));
+        }
+        let n = |v: i32, what: &str| if v >= 1 { Ok(v as usize) } else { fail(FrettingStatus::InvalidArgument, format!("mesh.{what} = {v} must be >= 1")) };
+        crate::mesh::PunchMesh { size: m.size, patch: n(m.patch, "patch")?, outer: n(m.outer, "outer")?, depth: n(m.depth, "depth")? }
+    };
+    Ok(Model::punch(profile, mesh)?)
 }
 
 /// The library version as a NUL-terminated string (static storage).
@@ -365,15 +386,22 @@ pub unsafe extern "C" fn fretting_create(
     }))
 }
 
-/// Creates the paper's punch problem (Sect. 5.1, 20^3 quarter block, steel) with
-/// punch `profile` 1, 2 or 3, or 0 for a flat foundation. No external load
-/// patterns: drive it with `fretting_set_foundation` and `fretting_step(h, dt, NULL, 0)`.
+/// Creates the paper's punch problem (Sect. 5.1: quarter block, steel, base fixed,
+/// symmetry planes x = 0 and y = 0) with punch `profile` 1, 2 or 3, or 0 for a flat
+/// foundation, on `mesh` (NULL = the paper's 20^3 mesh). No external load patterns:
+/// drive it with `fretting_set_foundation` and `fretting_step(h, dt, NULL, 0)`.
 #[no_mangle]
-pub unsafe extern "C" fn fretting_create_paper_punch(profile: i32, mu: f64, wear: f64, opts: *const FrettingOptions, out: *mut *mut FrettingSolver) -> FrettingStatus {
+pub unsafe extern "C" fn fretting_create_punch(
+    profile: i32,
+    mesh: *const FrettingPunchMesh,
+    mu: f64,
+    wear: f64,
+    opts: *const FrettingOptions,
+    out: *mut *mut FrettingSolver,
+) -> FrettingStatus {
     guard(|| create(out, || {
         let opts = options(opts)?;
-        let model = Model::punch(punch_profile(profile)?, crate::mesh::PunchMesh::PAPER)?;
-        Ok(model.solver(Tribology { mu, wear }, opts)?)
+        Ok(punch_model(profile, mesh)?.solver(Tribology { mu, wear }, opts)?)
     }))
 }
 
@@ -574,14 +602,16 @@ pub unsafe extern "C" fn fretting_checkpoint_restore(h: *mut FrettingSolver, buf
     })
 }
 
-/// Exports the paper's punch model (profile 1-3, or 0 flat) as raw data so a C or
+/// Exports the punch model of `fretting_create_punch` (profile 1-3 or 0 flat, `mesh`
+/// NULL = the paper's) as raw data so a C or
 /// Fortran program can build its own solver with `fretting_create` (0-based, full
 /// CSR). Call with NULL arrays to get `*n_dofs`, `*nnz` and `*n_contact`, then again
 /// with buffers `row_ptr[n_dofs+1]`, `col_idx[nnz]`, `values[nnz]`,
 /// `node_dofs[n_contact][3]`, `frames[n_contact][9]`, `gaps[n_contact]`, `weights[n_contact]`.
 #[no_mangle]
-pub unsafe extern "C" fn fretting_export_paper_punch(
+pub unsafe extern "C" fn fretting_export_punch(
     profile: i32,
+    mesh: *const FrettingPunchMesh,
     n_dofs: *mut i64,
     nnz: *mut i64,
     n_contact: *mut i64,
@@ -597,7 +627,7 @@ pub unsafe extern "C" fn fretting_export_paper_punch(
         if n_dofs.is_null() || nnz.is_null() || n_contact.is_null() {
             return fail(FrettingStatus::NullPointer, "n_dofs, nnz and n_contact must not be NULL");
         }
-        let model = Model::punch(punch_profile(profile)?, crate::mesh::PunchMesh::PAPER)?;
+        let model = punch_model(profile, mesh)?;
         let k = model.body.stiffness()?;
         // K is symmetric: its CSC arrays are the CSR arrays of the same matrix.
         let (cp, ri, kv) = (k.symbolic().col_ptr(), k.symbolic().row_idx(), k.val());
