@@ -15,7 +15,7 @@ fn main() -> Result<(), fretting::Error> {
     let dofs = model.surface.nodes.iter().map(|&n| model.body.node_dofs(n)).collect();
     let t1 = Instant::now();
     let order = model.body.dof_order(&model.body.mesh.nested_dissection());
-    let c = fretting::condense::Condensation::new(k.as_ref(), dofs, model.surface.frames.clone(), Some(&order))?;
+    let c = fretting::condense::Condensation::new(k.as_ref(), dofs, model.surface.frames.clone(), Some(&order), model.body.rigid_modes())?;
     let total = t1.elapsed().as_secs_f64();
     let s = c.stats;
     println!(

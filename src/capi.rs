@@ -8,7 +8,7 @@ use crate::condense::Condensation;
 use crate::error::Error;
 use crate::model::Model;
 use crate::newton::Tolerance;
-use crate::stepping::{Foundation, Load, Penalty, Solver, SolverOptions, State, Tribology};
+use crate::stepping::{Foundation, Load, Penalty, Solver, SolverOptions, Tribology};
 use crate::surface::Profile;
 use std::cell::RefCell;
 use std::ffi::c_char;
@@ -381,7 +381,7 @@ pub unsafe extern "C" fn fretting_create(
         let opts = options(opts)?;
         let tribology = Tribology { mu, wear };
         tribology.validate()?;
-        let bulk = Condensation::new(k.as_ref(), dofs, frames, None)?;
+        let bulk = Condensation::new(k.as_ref(), dofs, frames, None, vec![])?;
         Ok(Solver::new(bulk, gaps, weights, tribology, opts)?)
     }))
 }
@@ -539,7 +539,7 @@ pub unsafe extern "C" fn fretting_get_displacement(h: *mut FrettingSolver, f: *c
             return fail(FrettingStatus::NullPointer, "u is NULL");
         }
         let f = if f.is_null() { vec![0.0; n] } else { slice(f, n, "F")?.to_vec() };
-        let disp = h.solver.bulk.displacement(&f, Some(&h.solver.state().p))?;
+        let disp = h.solver.bulk.displacement(&f, Some(&h.solver.state().p), &h.solver.state().alpha)?;
         std::ptr::copy_nonoverlapping(disp.as_ptr(), u, n);
         Ok(())
     })
@@ -594,9 +594,8 @@ pub unsafe extern "C" fn fretting_checkpoint_restore(h: *mut FrettingSolver, buf
             return fail(FrettingStatus::InvalidArgument, "checkpoint buffer too short");
         }
         let (state, tail) = bytes.split_at(len - 24);
-        let state = State::from_bytes(state, h.solver.n_nodes())?;
         let f: Vec<f64> = tail.chunks(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
-        h.solver.set_state(state)?;
+        h.solver.restore(state)?;
         h.foundation = Foundation { d_n: f[0], d_t: f[1], d_o: f[2] };
         Ok(())
     })

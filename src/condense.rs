@@ -5,6 +5,13 @@
 //! once: the trailing block `L_cc` of the factor satisfies `L_cc L_cc^T = S`, the Schur
 //! complement of `K` on the contact DOFs, and `S^-1 = K^-1` restricted to them. So `W`
 //! costs one sparse factorisation and one dense triangular inverse, with no solves.
+//!
+//! A body free to move rigidly (the paper's block on its foundation, `K` only positive
+//! semi-definite) is condensed exactly as in `shared/design/method.md`: one DOF per
+//! rigid mode `R` is pinned to give a definite `K_p`; for a balanced load
+//! `u = K_p^-1 (F - C^T P) + R α`, and `R^T (F - C^T P) = 0` closes the system. The
+//! surface then carries one extra unknown `α` per mode: `u_c = C K_p^-1 F - W P + G α`
+//! with `G = C R`.
 use crate::error::{check_finite, Error, Result};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::cholesky::{
@@ -60,18 +67,53 @@ pub struct Condensation {
     /// constrained (e.g. symmetry) direction carries no unknown.
     pub free: Vec<bool>,
     pub factor: Factor,
+    /// Rigid-body modes of `K` on its DOFs (empty for a definite `K`).
+    pub rigid: Vec<Vec<f64>>,
+    /// The pinned DOF of each rigid mode.
+    pub pins: Vec<usize>,
+    /// `G = C R`, 3 n_c x (number of rigid modes).
+    pub g: Mat<f64>,
     pub stats: CondensationStats,
 }
 
+/// The response of the condensed body to an external load `F`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LoadResponse {
+    /// Contact displacements `C K_p^-1 F` (3 per node, frames).
+    pub u: Vec<f64>,
+    /// `R^T F`: the load the contact forces must balance along each rigid mode.
+    pub balance: Vec<f64>,
+}
+
+impl LoadResponse {
+    pub fn zeros(n_nodes: usize, n_rigid: usize) -> Self {
+        LoadResponse { u: vec![0.0; 3 * n_nodes], balance: vec![0.0; n_rigid] }
+    }
+    /// Adds `a` times `other`.
+    pub fn add_scaled(&mut self, a: f64, other: &LoadResponse) {
+        self.u.iter_mut().zip(&other.u).for_each(|(x, y)| *x += a * y);
+        self.balance.iter_mut().zip(&other.balance).for_each(|(x, y)| *x += a * y);
+    }
+    /// The response half-way to `other`.
+    pub fn midpoint(&self, other: &LoadResponse) -> LoadResponse {
+        let mut m = self.clone();
+        m.add_scaled(-0.5, self);
+        m.add_scaled(0.5, other);
+        m
+    }
+}
+
 impl Condensation {
-    /// Condenses the symmetric positive definite `K` (both triangles or the upper one
-    /// stored) onto the given contact nodes. `order` is an elimination order of all
-    /// DOFs (e.g. from the mesh's nested dissection); `None` orders by AMD.
+    /// Condenses the symmetric `K` (both triangles or the upper one stored) onto the
+    /// given contact nodes. `order` is an elimination order of all DOFs (e.g. from the
+    /// mesh's nested dissection); `None` orders by AMD. `rigid` lists `K`'s rigid-body
+    /// modes (empty when `K` is positive definite); the contact surface must restrain each.
     pub fn new(
         k: SparseColMatRef<'_, usize, f64>,
         node_dofs: Vec<[Option<usize>; 3]>,
         frames: Vec<[[f64; 3]; 3]>,
         order: Option<&[usize]>,
+        rigid: Vec<Vec<f64>>,
     ) -> Result<Self> {
         let n = k.nrows();
         if k.ncols() != n || n == 0 {
@@ -107,6 +149,7 @@ impl Condensation {
             }
         }
         let m = contact.len();
+        let pins = choose_pins(&rigid, &slot, n)?;
         let t0 = Instant::now();
         // Upper triangle of K; interior DOFs numbered first.
         let mut interior_of = vec![usize::MAX; n];
@@ -119,8 +162,18 @@ impl Condensation {
         }
         let mut upper = Vec::with_capacity(k.compute_nnz() / 2 + n);
         let mut upper_ii = Vec::with_capacity(k.compute_nnz() / 2 + n);
+        let mut pinned = vec![false; n];
+        pins.iter().for_each(|&d| pinned[d] = true);
         for j in 0..n {
             for (i, v) in k.row_idx_of_col(j).zip(k.val_of_col(j)) {
+                if pinned[i] || pinned[j] {
+                    // K_p: the pinned DOF decoupled, its diagonal kept for scaling.
+                    if i == j {
+                        upper.push(Triplet::new(i, j, *v));
+                        upper_ii.push(Triplet::new(interior_of[i], interior_of[j], *v));
+                    }
+                    continue;
+                }
                 if i <= j {
                     upper.push(Triplet::new(i, j, *v));
                     if interior_of[i] != usize::MAX && interior_of[j] != usize::MAX {
@@ -169,7 +222,8 @@ impl Condensation {
                 .factorize_numeric_llt(&mut values, k_upper.as_ref(), Side::Upper, Default::default(), Par::Seq, MemStack::new(&mut mem), Default::default())
                 .map_err(|e| {
                     Error::Singular(format!(
-                        "K is not positive definite ({e:?}); a body free to move rigidly needs the semi-definite condensation"
+                        "K is not positive definite ({e:?}) once its {} given rigid-body mode(s) are pinned: the body has an unlisted rigid mode or a bad stiffness",
+                        pins.len()
                     ))
                 })?;
         }
@@ -238,7 +292,22 @@ impl Condensation {
             seconds_factorization: (t2 - t1).as_secs_f64(),
             seconds_compliance: (t3 - t2).as_secs_f64(),
         };
-        Ok(Condensation { n_dofs: n, node_dofs, frames, w, free, factor: Factor { symbolic, values, nnz_l }, stats })
+        let mut cond = Condensation { n_dofs: n, node_dofs, frames, w, free, factor: Factor { symbolic, values, nnz_l }, rigid, pins, g: Mat::zeros(0, 0), stats };
+        cond.g = Mat::zeros(3 * nc, cond.rigid.len());
+        for (j, r) in cond.rigid.iter().enumerate() {
+            for (row, v) in cond.apply_c(r).into_iter().enumerate() {
+                cond.g[(row, j)] = if cond.free[row] { v } else { 0.0 };
+            }
+        }
+        let gtg = cond.g.transpose() * &cond.g;
+        if !cond.rigid.is_empty() && gtg.llt(Side::Lower).is_err() {
+            return Err(Error::Singular("a rigid-body mode of the body moves no contact node: nothing restrains it".into()));
+        }
+        Ok(cond)
+    }
+
+    pub fn n_rigid(&self) -> usize {
+        self.rigid.len()
     }
 
     pub fn n_nodes(&self) -> usize {
@@ -269,13 +338,17 @@ impl Condensation {
         out
     }
 
-    /// `C K^-1 F`: contact displacements caused by the external load `F` alone.
-    pub fn contact_displacement(&self, f: &[f64]) -> Result<Vec<f64>> {
-        Ok(self.apply_c(&self.displacement(f, None)?))
+    /// `C K_p^-1 F` and `R^T F`: what the external load `F` alone does at the surface.
+    pub fn load_response(&self, f: &[f64]) -> Result<LoadResponse> {
+        let u = self.apply_c(&self.displacement(f, None, &[])?);
+        let balance = self.rigid.iter().map(|r| r.iter().zip(f).map(|(a, b)| a * b).sum()).collect();
+        Ok(LoadResponse { u, balance })
     }
 
-    /// Full displacement `u = K^-1 (F - C^T P)` (eq. 1); `P` in the frames, 3 per node.
-    pub fn displacement(&self, f: &[f64], p: Option<&[f64]>) -> Result<Vec<f64>> {
+    /// Full displacement `u = K_p^-1 (F - C^T P) + R α` (eq. 1); `P` in the frames, 3 per
+    /// node; `alpha` the rigid-mode amplitudes (empty when `K` is definite or for the
+    /// pinned part alone).
+    pub fn displacement(&self, f: &[f64], p: Option<&[f64]>, alpha: &[f64]) -> Result<Vec<f64>> {
         if f.len() != self.n_dofs {
             return Err(Error::InvalidInput(format!("load vector F has length {}, K has {} DOFs", f.len(), self.n_dofs)));
         }
@@ -289,9 +362,42 @@ impl Condensation {
                 rhs[(i, 0)] -= v;
             }
         }
+        if !alpha.is_empty() && alpha.len() != self.n_rigid() {
+            return Err(Error::InvalidInput(format!("{} rigid-mode amplitudes for {} rigid modes", alpha.len(), self.n_rigid())));
+        }
+        self.pins.iter().for_each(|&d| rhs[(d, 0)] = 0.0);
         self.factor.solve_in_place(rhs.as_mut());
-        Ok((0..self.n_dofs).map(|i| rhs[(i, 0)]).collect())
+        let mut u: Vec<f64> = (0..self.n_dofs).map(|i| rhs[(i, 0)]).collect();
+        for (a, r) in alpha.iter().zip(&self.rigid) {
+            u.iter_mut().zip(r).for_each(|(x, y)| *x += a * y);
+        }
+        Ok(u)
     }
+}
+
+/// One non-contact DOF per rigid mode, chosen by pivoting so that the pinned values
+/// `R[pins, :]` form a non-singular matrix (then `K_p` is definite).
+fn choose_pins(rigid: &[Vec<f64>], slot: &[usize], n: usize) -> Result<Vec<usize>> {
+    let mut res: Vec<Vec<f64>> = rigid.to_vec();
+    let mut pins = Vec::with_capacity(rigid.len());
+    for j in 0..res.len() {
+        if res[j].len() != n {
+            return Err(Error::InvalidInput(format!("rigid mode {j} has length {}, K has {n} DOFs", res[j].len())));
+        }
+        check_finite(&format!("rigid mode {j}"), &res[j])?;
+        let (d, v) = (0..n).filter(|&d| slot[d] == usize::MAX).map(|d| (d, res[j][d])).fold((usize::MAX, 0.0f64), |b, c| if c.1.abs() > b.1.abs() { c } else { b });
+        let scale = res[j].iter().fold(0.0f64, |a, x| a.max(x.abs()));
+        if d == usize::MAX || v.abs() <= 1e-9 * scale {
+            return Err(Error::InvalidInput(format!("rigid mode {j} is zero or a combination of the others")));
+        }
+        for k in j + 1..res.len() {
+            let f = res[k][d] / v;
+            let (head, tail) = res.split_at_mut(k);
+            tail[0].iter_mut().zip(&head[j]).for_each(|(x, y)| *x -= f * y);
+        }
+        pins.push(d);
+    }
+    Ok(pins)
 }
 
 #[cfg(test)]
@@ -316,7 +422,7 @@ mod tests {
 
     fn condense(body: &Body, surf: &ContactSurface, k: &SparseColMat<usize, f64>) -> Condensation {
         let dofs = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-        Condensation::new(k.as_ref(), dofs, surf.frames.clone(), None).unwrap()
+        Condensation::new(k.as_ref(), dofs, surf.frames.clone(), None, vec![]).unwrap()
     }
 
     #[test]
@@ -363,7 +469,7 @@ mod tests {
         let amd = condense(&body, &surf, &k);
         let order = body.dof_order(&body.mesh.nested_dissection());
         let dofs = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-        let nd = Condensation::new(k.as_ref(), dofs, surf.frames.clone(), Some(&order)).unwrap();
+        let nd = Condensation::new(k.as_ref(), dofs, surf.frames.clone(), Some(&order), vec![]).unwrap();
         let scale = amd.w[(0, 0)];
         for i in 0..amd.w.nrows() {
             for j in 0..amd.w.ncols() {
@@ -378,7 +484,7 @@ mod tests {
         let cond = condense(&body, &surf, &k);
         let f = body.traction_load(Face::ZMax, None, [1e6, -2e6, -5e6]).unwrap();
         let p: Vec<f64> = (0..3 * surf.len()).map(|r| if cond.free[r] { 1e3 * ((r * 7 % 11) as f64 - 5.0) } else { 0.0 }).collect();
-        let u = cond.displacement(&f, Some(&p)).unwrap();
+        let u = cond.displacement(&f, Some(&p), &[]).unwrap();
         // K u = F - C^T P
         let ctp = cond.apply_ct(&p);
         let mut ku = vec![0.0; body.n_free];
@@ -392,7 +498,7 @@ mod tests {
             assert!((ku[i] - f[i] + ctp[i]).abs() <= 1e-9 * scale, "row {i}");
         }
         // and C u = C K^-1 F - W P
-        let uf = cond.contact_displacement(&f).unwrap();
+        let uf = cond.load_response(&f).unwrap().u;
         let cu = cond.apply_c(&u);
         for r in 0..3 * surf.len() {
             let wp: f64 = (0..3 * surf.len()).map(|c| cond.w[(r, c)] * p[c]).sum();
@@ -401,22 +507,60 @@ mod tests {
     }
 
     #[test]
+    fn semi_definite_body_is_condensed_with_its_rigid_mode() {
+        // The paper's block: symmetry planes only, contact on the bottom face.
+        let mesh = BoxMesh::new(vec![0.0, 0.02, 0.05], vec![0.0, 0.03, 0.05], vec![0.0, 0.01, 0.03, 0.05]).unwrap();
+        let body = Body::new(mesh.clone(), Material::steel(), vec![Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)]).unwrap();
+        let surf = ContactSurface::on_face(&mesh, Face::ZMin, [[0.0, 0.05], [0.0, 0.05]], Profile::Flat).unwrap();
+        let k = body.stiffness().unwrap();
+        let dofs = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+        let cond = Condensation::new(k.as_ref(), dofs, surf.frames.clone(), None, body.rigid_modes()).unwrap();
+        assert_eq!(cond.n_rigid(), 1);
+        let f = body.traction_load(Face::ZMax, None, [0.0, 0.0, -1e8]).unwrap();
+        let resp = cond.load_response(&f).unwrap();
+        // Balanced contact forces: any normal distribution scaled to G^T P = R^T F.
+        let nc = surf.len();
+        let mut p: Vec<f64> = (0..3 * nc).map(|r| if cond.free[r] { ((r * 5 % 7) as f64 + 1.0) * if r % 3 == 0 { 1.0 } else { 0.1 } } else { 0.0 }).collect();
+        let gtp: f64 = (0..3 * nc).map(|r| cond.g[(r, 0)] * p[r]).sum();
+        p.iter_mut().for_each(|x| *x *= resp.balance[0] / gtp);
+        let alpha = [3e-4];
+        let u = cond.displacement(&f, Some(&p), &alpha).unwrap();
+        let ctp = cond.apply_ct(&p);
+        let mut ku = vec![0.0; body.n_free];
+        for j in 0..body.n_free {
+            for (i, v) in k.row_idx_of_col(j).zip(k.val_of_col(j)) {
+                ku[i] += v * u[j];
+            }
+        }
+        let scale = f.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for i in 0..body.n_free {
+            assert!((ku[i] - f[i] + ctp[i]).abs() <= 1e-9 * scale, "equilibrium row {i}: {}", ku[i] - f[i] + ctp[i]);
+        }
+        let cu = cond.apply_c(&u);
+        let umax = cu.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        for r in 0..3 * nc {
+            let wp: f64 = (0..3 * nc).map(|c| cond.w[(r, c)] * p[c]).sum();
+            assert!((cu[r] - (resp.u[r] - wp + cond.g[(r, 0)] * alpha[0])).abs() <= 1e-10 * umax, "row {r}");
+        }
+    }
+
+    #[test]
     fn rejects_bad_input() {
         let (body, surf, k) = small_problem();
         let mut dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
         dofs[2][2] = Some(body.n_free + 5);
-        let e = Condensation::new(k.as_ref(), dofs, surf.frames.clone(), None).err().unwrap();
+        let e = Condensation::new(k.as_ref(), dofs, surf.frames.clone(), None, vec![]).err().unwrap();
         assert!(e.to_string().contains("out of range"), "{e}");
         let dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
         let mut frames = surf.frames.clone();
         frames[1][0] = [0.0, 0.0, 2.0];
-        let e = Condensation::new(k.as_ref(), dofs.clone(), frames, None).err().unwrap();
+        let e = Condensation::new(k.as_ref(), dofs.clone(), frames, None, vec![]).err().unwrap();
         assert!(e.to_string().contains("not orthonormal"), "{e}");
         // A body with no support: K is singular.
         let free = Body::new(body.mesh.clone(), body.material, vec![]).unwrap();
         let kf = free.stiffness().unwrap();
         let dofs: Vec<_> = surf.nodes.iter().map(|&n| free.node_dofs(n)).collect();
-        let e = Condensation::new(kf.as_ref(), dofs, surf.frames.clone(), None).err().unwrap();
+        let e = Condensation::new(kf.as_ref(), dofs, surf.frames.clone(), None, vec![]).err().unwrap();
         assert!(matches!(e, Error::Singular(_)), "{e}");
     }
 }

@@ -235,6 +235,57 @@ impl Body {
         Ok(f)
     }
 
+    /// The rigid-body modes the supports leave free, on the free DOFs: the combinations
+    /// of the three translations and three rotations that vanish on every constrained
+    /// DOF (orthonormal). Empty when the supports hold the body; the paper's block on
+    /// its foundation keeps one, the translation towards the foundation.
+    pub fn rigid_modes(&self) -> Vec<Vec<f64>> {
+        let n = self.mesh.n_nodes();
+        let (lo, hi) = (self.mesh.coords(0), self.mesh.coords(n - 1));
+        let centre: [f64; 3] = std::array::from_fn(|c| 0.5 * (lo[c] + hi[c]));
+        let size = (0..3).map(|c| hi[c] - lo[c]).fold(0.0, f64::max);
+        // Mode m's component c at a node, rotations scaled by the body size.
+        let mode = |node: usize, m: usize, c: usize| -> f64 {
+            let x = self.mesh.coords(node);
+            let r: [f64; 3] = std::array::from_fn(|k| (x[k] - centre[k]) / size);
+            match m {
+                0..=2 => (m == c) as u8 as f64,
+                _ => {
+                    let w: [f64; 3] = std::array::from_fn(|k| (k == m - 3) as u8 as f64);
+                    let cross = [w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]];
+                    cross[c]
+                }
+            }
+        };
+        // Null space of the constraint rows: eigenvectors of A^T A with zero eigenvalue.
+        let mut ata = nalgebra::Matrix6::<f64>::zeros();
+        for (dof, d) in self.dof_map.iter().enumerate() {
+            if d.is_none() {
+                let row: [f64; 6] = std::array::from_fn(|m| mode(dof / 3, m, dof % 3));
+                for a in 0..6 {
+                    for b in 0..6 {
+                        ata[(a, b)] += row[a] * row[b];
+                    }
+                }
+            }
+        }
+        let eig = nalgebra::SymmetricEigen::new(ata);
+        let tol = 1e-10 * eig.eigenvalues.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+        (0..6)
+            .filter(|&e| eig.eigenvalues[e].abs() <= tol)
+            .map(|e| {
+                let v = eig.eigenvectors.column(e);
+                let mut r = vec![0.0; self.n_free];
+                for (dof, d) in self.dof_map.iter().enumerate() {
+                    if let Some(i) = d {
+                        r[*i] = (0..6).map(|m| v[m] * mode(dof / 3, m, dof % 3)).sum();
+                    }
+                }
+                r
+            })
+            .collect()
+    }
+
     /// The full nodal displacement field (3 per mesh node) from free-DOF values.
     pub fn expand(&self, u_free: &[f64]) -> Vec<f64> {
         self.dof_map.iter().map(|d| d.map_or(0.0, |i| u_free[i])).collect()
@@ -284,6 +335,34 @@ mod tests {
             let kr = (0..k.nrows()).map(|i| (0..k.ncols()).map(|j| k[(i, j)] * r[j]).sum::<f64>()).fold(0.0f64, |a, v| a.max(v.abs()));
             assert!(kr <= 1e-12 * kmax * rn, "mode {mode}: |K r| = {kr}");
         }
+    }
+
+    #[test]
+    fn rigid_modes_left_by_the_supports() {
+        let mesh = BoxMesh::new(uniform(0.0, 1.0, 2), uniform(0.0, 1.0, 2), uniform(0.0, 1.0, 2)).unwrap();
+        let count = |s: Vec<Support>| Body::new(mesh.clone(), Material::steel(), s).unwrap().rigid_modes().len();
+        assert_eq!(count(vec![]), 6);
+        assert_eq!(count(vec![Support::Fixed(Face::ZMin)]), 0);
+        // The paper's block: two symmetry planes leave the translation along z.
+        let body = Body::new(mesh.clone(), Material::steel(), vec![Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)]).unwrap();
+        let modes = body.rigid_modes();
+        assert_eq!(modes.len(), 1);
+        let k = body.stiffness().unwrap().to_dense();
+        let z0 = modes[0][body.node_dofs(0)[2].unwrap()];
+        assert!(z0.abs() > 0.1);
+        for n in 0..mesh.n_nodes() {
+            let d = body.node_dofs(n);
+            assert!((modes[0][d[2].unwrap()] - z0).abs() < 1e-12, "uniform z translation");
+            for c in 0..2 {
+                if let Some(i) = d[c] {
+                    assert!(modes[0][i].abs() < 1e-12, "no x or y motion");
+                }
+            }
+        }
+        let kr = (0..k.nrows()).map(|i| (0..k.ncols()).map(|j| k[(i, j)] * modes[0][j]).sum::<f64>().abs()).fold(0.0, f64::max);
+        assert!(kr <= 1e-12 * k[(0, 0)].abs(), "K r = {kr}");
+        // One symmetry plane: translations in the plane and the rotation about its normal.
+        assert_eq!(count(vec![Support::Symmetry(Face::ZMin)]), 3);
     }
 
     #[test]

@@ -3,8 +3,9 @@
 //! augmented-Lagrangian / B-differentiable Newton method of Strömberg (1999).
 //!
 //! Data flows one way: [`mesh`] and [`fe`] (the body) with [`surface`] form a
-//! [`model`]; [`condense`] reduces it to the contact surface; [`stepping`] advances
-//! the state with [`newton`] solving the [`laws`] of each increment.
+//! [`model`] (built in code or from a [`scene`] file with its load [`program`]);
+//! [`condense`] reduces it to the contact surface; [`stepping`] advances the state with
+//! [`newton`] solving the [`laws`] of each increment.
 pub mod capi;
 pub mod condense;
 pub mod error;
@@ -13,6 +14,8 @@ pub mod laws;
 pub mod mesh;
 pub mod model;
 pub mod newton;
+pub mod program;
+pub mod scene;
 pub mod stepping;
 pub mod surface;
 

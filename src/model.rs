@@ -38,7 +38,7 @@ impl Model {
         let k = self.body.stiffness()?;
         let dofs = self.surface.nodes.iter().map(|&n| self.body.node_dofs(n)).collect();
         let order = self.body.dof_order(&self.body.mesh.nested_dissection());
-        Condensation::new(k.as_ref(), dofs, self.surface.frames.clone(), Some(&order))
+        Condensation::new(k.as_ref(), dofs, self.surface.frames.clone(), Some(&order), self.body.rigid_modes())
     }
 
     /// The step solver of this model, with its load patterns.

@@ -1,9 +1,9 @@
 //! Time stepping (backward Euler, eqs 5-7): the solver that owns the condensed
 //! surface, the internal state (slip reference, wear gap) and the load history.
-use crate::condense::Condensation;
+use crate::condense::{Condensation, LoadResponse};
 use crate::error::{check_finite, invalid, Error, Result};
 use crate::laws::{NodeLaw, Status};
-use crate::newton::{self, Increment, NewtonOptions, NewtonReport};
+use crate::newton::{self, Bulk, Increment, NewtonOptions, NewtonReport};
 
 /// Coulomb friction and Archard wear of the surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -99,6 +99,8 @@ pub struct State {
     pub increments: usize,
     /// Contact forces (P_n, P_t, P_o) per node (N).
     pub p: Vec<f64>,
+    /// Rigid-mode amplitudes α of a body held only by the contact (m; empty otherwise).
+    pub alpha: Vec<f64>,
     /// Frame displacements (u_n, u_t, u_o) per node (m).
     pub u: Vec<f64>,
     /// Tangential displacement relative to the foundation, `u_T - d_T` (m).
@@ -113,13 +115,13 @@ pub struct State {
     pub dissipation: f64,
     pub status: Vec<Status>,
     pub foundation: Foundation,
-    /// `C K^-1 F` of the last increment's load.
-    pub u_ext: Vec<f64>,
+    /// What the last increment's external load did at the surface.
+    pub external: LoadResponse,
     pub last: StepReport,
 }
 
 impl State {
-    const MAGIC: &'static [u8; 8] = b"FRTSTAT1";
+    const MAGIC: &'static [u8; 8] = b"FRTSTAT2";
 
     /// A self-describing little-endian byte image of the state (checkpoints).
     pub fn to_bytes(&self) -> Vec<u8> {
@@ -128,6 +130,7 @@ impl State {
         out.extend_from_slice(Self::MAGIC);
         let mut put = |x: f64| out.extend_from_slice(&x.to_le_bytes());
         put(nc as f64);
+        put(self.alpha.len() as f64);
         put(self.time);
         put(self.increments as f64);
         put(self.dissipation);
@@ -141,7 +144,7 @@ impl State {
         for x in [l.newton.residual, l.dissipation, l.worn_volume] {
             put(x);
         }
-        for v in [&self.p, &self.u, &self.u_ext, &self.wear, &self.slip_path] {
+        for v in [&self.p, &self.u, &self.external.u, &self.wear, &self.slip_path, &self.alpha, &self.external.balance] {
             v.iter().for_each(|x| put(*x));
         }
         for v in [&self.slip_ref, &self.last_slip] {
@@ -151,14 +154,14 @@ impl State {
         out
     }
 
-    /// Reads `to_bytes`' image; `n_nodes` must match the surface it is restored to.
-    pub fn from_bytes(bytes: &[u8], n_nodes: usize) -> Result<State> {
-        let expected = 8 + 8 * (17 + 3 * 3 * n_nodes + 3 * n_nodes + 4 * n_nodes);
+    /// Reads `to_bytes`' image; `n_nodes` and `n_rigid` must match the surface it is restored to.
+    pub fn from_bytes(bytes: &[u8], n_nodes: usize, n_rigid: usize) -> Result<State> {
+        let expected = 8 + 8 * (18 + 3 * 3 * n_nodes + 3 * n_nodes + 4 * n_nodes + 2 * n_rigid);
         if bytes.len() < 16 || &bytes[..8] != Self::MAGIC {
             return invalid!("checkpoint buffer does not start with a fretting state header");
         }
         if bytes.len() != expected {
-            return invalid!("checkpoint has {} bytes, a state of {n_nodes} contact nodes has {expected}", bytes.len());
+            return invalid!("checkpoint has {} bytes, a state of {n_nodes} contact nodes and {n_rigid} rigid modes has {expected}", bytes.len());
         }
         let mut at = 8;
         let mut get = || {
@@ -166,8 +169,8 @@ impl State {
             at += 8;
             x
         };
-        if get() as usize != n_nodes {
-            return invalid!("checkpoint was taken on a different number of contact nodes");
+        if get() as usize != n_nodes || get() as usize != n_rigid {
+            return invalid!("checkpoint was taken on a different number of contact nodes or rigid modes");
         }
         let (time, increments, dissipation) = (get(), get() as usize, get());
         let foundation = Foundation { d_n: get(), d_t: get(), d_o: get() };
@@ -184,6 +187,7 @@ impl State {
         last.worn_volume = get();
         let mut vec = |n: usize| (0..n).map(|_| get()).collect::<Vec<f64>>();
         let (p, u, u_ext, wear, slip_path) = (vec(3 * n_nodes), vec(3 * n_nodes), vec(3 * n_nodes), vec(n_nodes), vec(n_nodes));
+        let (alpha, balance) = (vec(n_rigid), vec(n_rigid));
         let pairs = |v: Vec<f64>| v.chunks(2).map(|c| [c[0], c[1]]).collect::<Vec<_>>();
         let slip_ref = pairs(vec(2 * n_nodes));
         let last_slip = pairs(vec(2 * n_nodes));
@@ -196,7 +200,8 @@ impl State {
                 _ => invalid!("checkpoint holds an unknown contact status {x}"),
             })
             .collect::<Result<Vec<_>>>()?;
-        let state = State { time, increments, p, u, slip_ref, wear, last_slip, slip_path, dissipation, status, foundation, u_ext, last };
+        let external = LoadResponse { u: u_ext, balance };
+        let state = State { time, increments, p, alpha, u, slip_ref, wear, last_slip, slip_path, dissipation, status, foundation, external, last };
         check_finite("checkpoint", &state.p)?;
         Ok(state)
     }
@@ -210,10 +215,10 @@ pub struct Solver {
     pub tribology: Tribology,
     pub options: SolverOptions,
     pub laws: Vec<NodeLaw>,
-    /// Contact displacement `C K^-1 F_p` of each unit load pattern.
-    patterns: Vec<Vec<f64>>,
-    /// Cache of the last full force vector and its contact displacement.
-    force_cache: Option<(Vec<f64>, Vec<f64>)>,
+    /// Response of the surface to each unit load pattern.
+    patterns: Vec<LoadResponse>,
+    /// Cache of the last full force vector and its response.
+    force_cache: Option<(Vec<f64>, LoadResponse)>,
     state: State,
 }
 
@@ -235,6 +240,7 @@ impl Solver {
             time: 0.0,
             increments: 0,
             p: vec![0.0; 3 * nc],
+            alpha: vec![0.0; bulk.n_rigid()],
             u: vec![0.0; 3 * nc],
             slip_ref: vec![[0.0; 2]; nc],
             wear: vec![0.0; nc],
@@ -243,7 +249,7 @@ impl Solver {
             dissipation: 0.0,
             status: vec![Status::Open; nc],
             foundation: Foundation::default(),
-            u_ext: vec![0.0; 3 * nc],
+            external: LoadResponse::zeros(nc, bulk.n_rigid()),
             last: StepReport::default(),
         };
         Ok(Solver { bulk, gaps, weights, tribology, options, laws, patterns: vec![], force_cache: None, state })
@@ -258,17 +264,25 @@ impl Solver {
     /// Replaces the state (a restored checkpoint); its sizes must match.
     pub fn set_state(&mut self, state: State) -> Result<()> {
         let nc = self.n_nodes();
-        let sizes = [state.p.len(), state.u.len(), state.u_ext.len(), state.wear.len(), state.slip_ref.len(), state.last_slip.len(), state.slip_path.len(), state.status.len()];
-        if sizes != [3 * nc, 3 * nc, 3 * nc, nc, nc, nc, nc, nc] {
-            return invalid!("state does not match a surface of {nc} contact nodes");
+        let m = self.bulk.n_rigid();
+        let s = &state;
+        let sizes = [s.p.len(), s.u.len(), s.external.u.len(), s.wear.len(), s.slip_ref.len(), s.last_slip.len(), s.slip_path.len(), s.status.len(), s.alpha.len(), s.external.balance.len()];
+        if sizes != [3 * nc, 3 * nc, 3 * nc, nc, nc, nc, nc, nc, m, m] {
+            return invalid!("state does not match a surface of {nc} contact nodes and {m} rigid modes");
         }
         self.state = state;
         Ok(())
     }
 
+    /// Restores a checkpoint taken with `State::to_bytes` on this surface.
+    pub fn restore(&mut self, bytes: &[u8]) -> Result<()> {
+        let state = State::from_bytes(bytes, self.n_nodes(), self.bulk.n_rigid())?;
+        self.set_state(state)
+    }
+
     /// Adds a load pattern (a force vector on K's DOFs); amplitudes scale it in `Load::Patterns`.
     pub fn add_load_pattern(&mut self, force: &[f64]) -> Result<()> {
-        self.patterns.push(self.bulk.contact_displacement(force)?);
+        self.patterns.push(self.bulk.load_response(force)?);
         Ok(())
     }
     pub fn n_patterns(&self) -> usize {
@@ -283,20 +297,18 @@ impl Solver {
         Ok(())
     }
 
-    fn external_displacement(&mut self, load: Load) -> Result<Vec<f64>> {
+    fn external_response(&mut self, load: Load) -> Result<LoadResponse> {
         match load {
             Load::Patterns(a) => {
                 if a.len() != self.patterns.len() {
                     return invalid!("{} load amplitudes given, the model has {} load patterns", a.len(), self.patterns.len());
                 }
                 check_finite("load amplitudes", a)?;
-                let mut u = vec![0.0; 3 * self.n_nodes()];
+                let mut r = LoadResponse::zeros(self.n_nodes(), self.bulk.n_rigid());
                 for (amp, pat) in a.iter().zip(&self.patterns) {
-                    for (x, y) in u.iter_mut().zip(pat) {
-                        *x += amp * y;
-                    }
+                    r.add_scaled(*amp, pat);
                 }
-                Ok(u)
+                Ok(r)
             }
             Load::Force(f) => {
                 if let Some((cf, cu)) = &self.force_cache {
@@ -304,9 +316,9 @@ impl Solver {
                         return Ok(cu.clone());
                     }
                 }
-                let u = self.bulk.contact_displacement(f)?;
-                self.force_cache = Some((f.to_vec(), u.clone()));
-                Ok(u)
+                let r = self.bulk.load_response(f)?;
+                self.force_cache = Some((f.to_vec(), r.clone()));
+                Ok(r)
             }
         }
     }
@@ -318,10 +330,10 @@ impl Solver {
             return invalid!("time increment dt must be finite and >= 0, got {dt}");
         }
         check_finite("foundation position", &[foundation.d_n, foundation.d_t, foundation.d_o])?;
-        let u_ext = self.external_displacement(load)?;
+        let external = self.external_response(load)?;
         let mut next = self.state.clone();
         let mut report = StepReport::default();
-        self.advance(&mut next, &u_ext, foundation, self.options.max_cuts, &mut report)?;
+        self.advance(&mut next, &external, foundation, self.options.max_cuts, &mut report)?;
         next.time = self.state.time + dt;
         next.increments = self.state.increments + 1;
         next.last = report;
@@ -329,34 +341,37 @@ impl Solver {
         Ok(&self.state.last)
     }
 
-    /// Solves to (`u_ext`, `foundation`) from `s`, halving the increment up to `cuts` times.
-    fn advance(&self, s: &mut State, u_ext: &[f64], foundation: Foundation, cuts: usize, report: &mut StepReport) -> Result<()> {
-        match self.solve_increment(s, u_ext, foundation, report) {
+    /// Solves to (`external`, `foundation`) from `s`, halving the increment up to `cuts` times.
+    fn advance(&self, s: &mut State, external: &LoadResponse, foundation: Foundation, cuts: usize, report: &mut StepReport) -> Result<()> {
+        match self.solve_increment(s, external, foundation, report) {
             Ok(()) => Ok(()),
             Err(e) if cuts == 0 => Err(e),
             Err(_) => {
-                let mid_u: Vec<f64> = s.u_ext.iter().zip(u_ext).map(|(a, b)| 0.5 * (a + b)).collect();
+                let mid = s.external.midpoint(external);
                 let f0 = s.foundation;
                 let mid_f = Foundation { d_n: 0.5 * (f0.d_n + foundation.d_n), d_t: 0.5 * (f0.d_t + foundation.d_t), d_o: 0.5 * (f0.d_o + foundation.d_o) };
-                self.advance(s, &mid_u, mid_f, cuts - 1, report)?;
-                self.advance(s, u_ext, foundation, cuts - 1, report)
+                self.advance(s, &mid, mid_f, cuts - 1, report)?;
+                self.advance(s, external, foundation, cuts - 1, report)
             }
         }
     }
 
     /// One backward-Euler increment from `s` (updated on success only).
-    fn solve_increment(&self, s: &mut State, u_ext: &[f64], foundation: Foundation, report: &mut StepReport) -> Result<()> {
+    fn solve_increment(&self, s: &mut State, external: &LoadResponse, foundation: Foundation, report: &mut StepReport) -> Result<()> {
         let nc = self.n_nodes();
         let gap: Vec<f64> = (0..nc).map(|i| self.gaps[i] - foundation.d_n + s.wear[i]).collect();
         let slip_ref: Vec<[f64; 2]> = (0..nc).map(|i| [foundation.d_t + s.slip_ref[i][0], foundation.d_o + s.slip_ref[i][1]]).collect();
-        let inc = Increment { u_ext, gap: &gap, slip_ref: &slip_ref };
-        let mut p = s.p.clone();
-        let newton::Converged { report: nr, u, status } = newton::solve(&self.bulk.w, &self.laws, &inc, &mut p, &self.options.newton).map_err(|f| {
+        let inc = Increment { u_ext: &external.u, balance: &external.balance, gap: &gap, slip_ref: &slip_ref };
+        let mut x = [s.p.as_slice(), s.alpha.as_slice()].concat();
+        let bulk = Bulk { w: &self.bulk.w, g: &self.bulk.g };
+        let newton::Converged { report: nr, u, status } = newton::solve(bulk, &self.laws, &inc, &mut x, &self.options.newton).map_err(|f| {
             Error::NotConverged(format!(
                 "{} after {} iterations and {} line-search reductions (|H| = {:.3e}); largest residuals at nodes {:?}",
                 f.reason, f.report.iterations, f.report.line_search_reductions, f.report.residual, f.worst_nodes
             ))
         })?;
+        let alpha = x.split_off(3 * nc);
+        let p = x;
         // Eq. (7) and the internal-variable updates after convergence.
         for i in 0..nc {
             let slip = self.laws[i].free_slip(inc.slip(&u, i));
@@ -380,10 +395,11 @@ impl Solver {
         report.stick = status.iter().filter(|x| **x == Status::Stick).count();
         report.slip = status.iter().filter(|x| **x == Status::Slip).count();
         s.p = p;
+        s.alpha = alpha;
         s.u = u;
         s.status = status;
         s.foundation = foundation;
-        s.u_ext = u_ext.to_vec();
+        s.external = external.clone();
         Ok(())
     }
 

@@ -103,7 +103,7 @@ fn frictional_hertz_kkt_and_stick_zone() {
     assert!(rel.abs() < 0.06);
     // Equilibrium: the full field recovered from P satisfies K u = -C^T P and its
     // contact displacements are the condensed ones.
-    let u = s.bulk.displacement(&vec![0.0; s.bulk.n_dofs], Some(&st.p)).unwrap();
+    let u = s.bulk.displacement(&vec![0.0; s.bulk.n_dofs], Some(&st.p), &st.alpha).unwrap();
     let k = model.body.stiffness().unwrap();
     let ctp = s.bulk.apply_ct(&st.p);
     let mut r = ctp.clone();

@@ -144,7 +144,7 @@ fn checkpoint_round_trip_is_bit_identical() {
         s.step(1.0, Load::Patterns(&[]), at(1e-5 * k as f64)).unwrap();
     }
     let bytes = s.state().to_bytes();
-    let restored = fretting::stepping::State::from_bytes(&bytes, s.n_nodes()).unwrap();
+    let restored = fretting::stepping::State::from_bytes(&bytes, s.n_nodes(), 0).unwrap();
     assert_eq!(&restored, s.state());
     let run_on = |s: &mut Solver| {
         for k in 6..=9 {
@@ -153,9 +153,10 @@ fn checkpoint_round_trip_is_bit_identical() {
         s.state().clone()
     };
     let first = run_on(&mut s);
-    s.set_state(restored).unwrap();
+    s.restore(&bytes).unwrap();
     let second = run_on(&mut s);
     assert_eq!(first.to_bytes(), second.to_bytes());
-    assert!(fretting::stepping::State::from_bytes(&bytes[..bytes.len() - 8], s.n_nodes()).is_err());
-    assert!(fretting::stepping::State::from_bytes(b"garbage!garbage!", s.n_nodes()).unwrap_err().to_string().contains("header"));
+    assert!(s.restore(&bytes[..bytes.len() - 8]).is_err());
+    assert!(s.restore(b"garbage!garbage!").unwrap_err().to_string().contains("header"));
+    assert_eq!(s.state(), &second, "a rejected checkpoint leaves the state untouched");
 }

@@ -1,0 +1,211 @@
+//! Load programs: the history of the foundation's motion and of the load-pattern
+//! amplitudes, as ramps (linear in each increment; a hold is a ramp with no target)
+//! and cycles of ramps. The solver is rate independent, so a ramp sequence traces the
+//! same path as any smooth history through the same turning points.
+use crate::error::{invalid, Result};
+use crate::stepping::Foundation;
+
+/// One linear segment: in `increments` equal increments over `duration` seconds to the
+/// targets; `None` keeps a quantity where it is.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Ramp {
+    pub increments: usize,
+    /// Length in seconds (default: one second per increment).
+    pub duration: Option<f64>,
+    /// Foundation indentation `d_n` at the end (m).
+    pub indentation: Option<f64>,
+    /// Foundation tangential displacements `(d_t, d_o)` at the end (m).
+    pub tangential: Option<[f64; 2]>,
+    /// Load-pattern amplitudes at the end, by pattern index.
+    pub loads: Vec<(usize, f64)>,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Segment {
+    Ramp(Ramp),
+    /// `repeat` times the ramps in order.
+    Cycles { repeat: usize, ramps: Vec<Ramp> },
+}
+
+/// Where the loading is at the end of an increment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    pub time: f64,
+    pub foundation: Foundation,
+    pub amplitudes: Vec<f64>,
+}
+
+/// One increment of a program, with its place in it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Step {
+    /// Increment number, from 1.
+    pub number: usize,
+    pub dt: f64,
+    pub to: Point,
+    /// Cycle number from 1 inside a `Cycles` segment, 0 outside.
+    pub cycle: usize,
+    /// Index of the ramp inside its cycle (or of the segment outside cycles).
+    pub ramp: usize,
+    /// The last increment of its ramp: an output point.
+    pub ramp_end: bool,
+    /// The last increment of its cycle (or a ramp outside cycles).
+    pub cycle_end: bool,
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Program {
+    pub segments: Vec<Segment>,
+    pub n_patterns: usize,
+}
+
+impl Program {
+    pub fn new(segments: Vec<Segment>, n_patterns: usize) -> Result<Program> {
+        let check = |r: &Ramp, where_: &str| -> Result<()> {
+            if r.increments == 0 {
+                return invalid!("{where_}: increments must be >= 1");
+            }
+            if let Some(d) = r.duration {
+                if !(d > 0.0) || !d.is_finite() {
+                    return invalid!("{where_}: duration must be positive, got {d}");
+                }
+            }
+            let mut values: Vec<f64> = r.indentation.into_iter().chain(r.tangential.into_iter().flatten()).collect();
+            values.extend(r.loads.iter().map(|l| l.1));
+            if values.iter().any(|v| !v.is_finite()) {
+                return invalid!("{where_}: targets must be finite");
+            }
+            if let Some((i, _)) = r.loads.iter().find(|l| l.0 >= n_patterns) {
+                return invalid!("{where_}: load pattern {i} does not exist ({n_patterns} defined)");
+            }
+            Ok(())
+        };
+        if segments.is_empty() {
+            return invalid!("the load program is empty");
+        }
+        for (k, s) in segments.iter().enumerate() {
+            match s {
+                Segment::Ramp(r) => check(r, &format!("program segment {}", k + 1))?,
+                Segment::Cycles { repeat, ramps } => {
+                    if *repeat == 0 || ramps.is_empty() {
+                        return invalid!("program segment {}: cycles need repeat >= 1 and at least one ramp", k + 1);
+                    }
+                    for (j, r) in ramps.iter().enumerate() {
+                        check(r, &format!("program segment {}, ramp {}", k + 1, j + 1))?;
+                    }
+                }
+            }
+        }
+        Ok(Program { segments, n_patterns })
+    }
+
+    /// Total number of increments.
+    pub fn len(&self) -> usize {
+        self.segments
+            .iter()
+            .map(|s| match s {
+                Segment::Ramp(r) => r.increments,
+                Segment::Cycles { repeat, ramps } => repeat * ramps.iter().map(|r| r.increments).sum::<usize>(),
+            })
+            .sum()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// Total number of cycles.
+    pub fn cycles(&self) -> usize {
+        self.segments.iter().map(|s| if let Segment::Cycles { repeat, .. } = s { *repeat } else { 0 }).sum()
+    }
+
+    /// Every increment in order, from rest (foundation and amplitudes zero at t = 0).
+    pub fn steps(&self) -> Vec<Step> {
+        let mut out = Vec::with_capacity(self.len());
+        let mut at = Point { time: 0.0, foundation: Foundation::default(), amplitudes: vec![0.0; self.n_patterns] };
+        let mut cycle_base = 0;
+        for (k, s) in self.segments.iter().enumerate() {
+            match s {
+                Segment::Ramp(r) => ramp_steps(r, &mut at, 0, k, true, &mut out),
+                Segment::Cycles { repeat, ramps } => {
+                    for c in 1..=*repeat {
+                        for (j, r) in ramps.iter().enumerate() {
+                            ramp_steps(r, &mut at, cycle_base + c, j, j + 1 == ramps.len(), &mut out);
+                        }
+                    }
+                    cycle_base += repeat;
+                }
+            }
+        }
+        out
+    }
+}
+
+fn ramp_steps(r: &Ramp, at: &mut Point, cycle: usize, ramp: usize, last_of_cycle: bool, out: &mut Vec<Step>) {
+    let start = at.clone();
+    let mut end = start.clone();
+    if let Some(d) = r.indentation {
+        end.foundation.d_n = d;
+    }
+    if let Some([t, o]) = r.tangential {
+        end.foundation.d_t = t;
+        end.foundation.d_o = o;
+    }
+    for &(i, a) in &r.loads {
+        end.amplitudes[i] = a;
+    }
+    let n = r.increments;
+    let dt = r.duration.unwrap_or(n as f64) / n as f64;
+    let lerp = |a: f64, b: f64, s: f64| a + (b - a) * s;
+    for k in 1..=n {
+        let s = k as f64 / n as f64;
+        let to = if k == n {
+            Point { time: start.time + dt * n as f64, ..end.clone() }
+        } else {
+            Point {
+                time: start.time + dt * k as f64,
+                foundation: Foundation {
+                    d_n: lerp(start.foundation.d_n, end.foundation.d_n, s),
+                    d_t: lerp(start.foundation.d_t, end.foundation.d_t, s),
+                    d_o: lerp(start.foundation.d_o, end.foundation.d_o, s),
+                },
+                amplitudes: start.amplitudes.iter().zip(&end.amplitudes).map(|(a, b)| lerp(*a, *b, s)).collect(),
+            }
+        };
+        out.push(Step { number: out.len() + 1, dt, to, cycle, ramp, ramp_end: k == n, cycle_end: k == n && last_of_cycle });
+    }
+    *at = out.last().unwrap().to.clone();
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cycles_expand_to_increments_through_the_turning_points() {
+        let up = Ramp { increments: 2, indentation: Some(1.0), loads: vec![(0, 4.0)], ..Default::default() };
+        let down = Ramp { increments: 2, indentation: Some(0.0), ..Default::default() };
+        let p = Program::new(vec![Segment::Ramp(Ramp { increments: 1, tangential: Some([0.5, 0.0]), ..Default::default() }), Segment::Cycles { repeat: 3, ramps: vec![up, down] }], 1).unwrap();
+        assert_eq!((p.len(), p.cycles()), (13, 3));
+        let s = p.steps();
+        assert_eq!(s.len(), 13);
+        assert_eq!(s[1].to.foundation.d_n, 0.5);
+        assert_eq!(s[1].to.amplitudes, vec![2.0]);
+        assert_eq!(s[2].to.foundation.d_n, 1.0);
+        assert!(s[2].ramp_end && !s[2].cycle_end && s[4].cycle_end);
+        assert_eq!(s[4].to.amplitudes, vec![4.0], "a ramp without a load target holds it");
+        assert_eq!(s[12].cycle, 3);
+        assert_eq!(s[12].to.foundation.d_t, 0.5);
+        assert_eq!(s[12].to.time, 13.0);
+        assert_eq!(s.iter().map(|x| x.number).collect::<Vec<_>>(), (1..=13).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn rejects_bad_programs() {
+        let e = Program::new(vec![], 0).unwrap_err();
+        assert!(e.to_string().contains("empty"));
+        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 0, ..Default::default() })], 0).unwrap_err();
+        assert!(e.to_string().contains("segment 1: increments"), "{e}");
+        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, loads: vec![(2, 1.0)], ..Default::default() })], 1).unwrap_err();
+        assert!(e.to_string().contains("pattern 2"), "{e}");
+        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, indentation: Some(f64::NAN), ..Default::default() })], 0).unwrap_err();
+        assert!(e.to_string().contains("finite"), "{e}");
+    }
+}

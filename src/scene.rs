@@ -1,0 +1,501 @@
+//! Scene files (TOML, SI units): body, contact surface, tribology, solver settings, load
+//! program and outputs. Unknown keys are rejected with their name and line (serde's
+//! `deny_unknown_fields`); values are checked with the key named in the message.
+//!
+//! ```toml
+//! title = "..."
+//! [body]                      # the FE body: a box mesh of trilinear hexahedra
+//! young = 210e9               # Pa
+//! poisson = 0.3
+//! mesh.x = { from = 0.0, segments = [{ to = 0.1, elements = 10 }, { to = 1.0, elements = 10, first = 0.01 }] }
+//! supports = [{ face = "zmin", kind = "fixed" }, { face = "xmin", kind = "symmetry" }]
+//! loads = [{ name = "Q1", faces = ["zmax"], pressure = 1.0 }]   # Pa per unit amplitude
+//! [contact]
+//! face = "zmax"
+//! region = [[0.0, 0.1], [0.0, 0.1]]   # m, in the face's (s, t) axes
+//! profile = { kind = "paraboloid", c = 5e-3 }
+//! mu = 0.3
+//! wear = 1e-11                # Archard k, 1/Pa
+//! [[program]]                 # ramps and cycles of ramps
+//! kind = "ramp"
+//! increments = 40
+//! indentation = 7e-5          # m
+//! ```
+use crate::error::{invalid, Error, Result};
+use crate::fe::{Body, Material, Support};
+use crate::mesh::{geometric, uniform, BoxMesh, Face};
+use crate::model::{LoadPattern, Model};
+use crate::newton::Tolerance;
+use crate::program::{Program, Ramp, Segment};
+use crate::stepping::{Penalty, SolverOptions, Tribology};
+use crate::surface::{ContactSurface, Profile};
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    pub title: String,
+    #[serde(default)]
+    pub description: String,
+    pub body: BodySpec,
+    pub contact: ContactSpec,
+    #[serde(default)]
+    pub solver: SolverSpec,
+    pub program: Vec<SegmentSpec>,
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodySpec {
+    /// Young's modulus (Pa).
+    pub young: f64,
+    pub poisson: f64,
+    pub mesh: MeshSpec,
+    #[serde(default)]
+    pub supports: Vec<SupportSpec>,
+    #[serde(default)]
+    pub loads: Vec<LoadSpec>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshSpec {
+    pub x: AxisSpec,
+    pub y: AxisSpec,
+    pub z: AxisSpec,
+}
+
+/// Node coordinates along one axis: consecutive segments from `from`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisSpec {
+    #[serde(default)]
+    pub from: f64,
+    pub segments: Vec<AxisSegment>,
+}
+
+/// `elements` intervals up to `to`: uniform, or graded geometrically from a `first`
+/// interval length at the segment's start or to a `last` one at its end (m).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AxisSegment {
+    pub to: f64,
+    pub elements: usize,
+    pub first: Option<f64>,
+    pub last: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SupportSpec {
+    pub face: String,
+    /// "fixed" (all components zero) or "symmetry" (normal component zero).
+    pub kind: String,
+}
+
+/// A named load pattern: a uniform `pressure` (Pa, positive pushing into the body) or
+/// `traction` (Pa, global axes) per unit amplitude on `faces`, optionally only on the
+/// rectangle `region` of the face's (s, t) axes.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadSpec {
+    pub name: String,
+    pub faces: Vec<String>,
+    pub pressure: Option<f64>,
+    pub traction: Option<[f64; 3]>,
+    pub region: Option<[[f64; 2]; 2]>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpec {
+    pub face: String,
+    pub region: [[f64; 2]; 2],
+    pub profile: ProfileSpec,
+    /// Friction coefficient (-).
+    pub mu: f64,
+    /// Archard's wear coefficient k (1/Pa).
+    #[serde(default)]
+    pub wear: f64,
+}
+
+/// Initial gap g(s, t) (m): `kind` = "flat", "paraboloid" (`c (s^2 + t^2)`, c in 1/m),
+/// "sphere" (`radius` R in m: the paraboloid with c = 1/(2R)), "radial-quartic"
+/// (`c (s^2 + t^2)^2`, 1/m^3) or "square-quartic" (`c (s^4 + t^4)`, 1/m^3).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileSpec {
+    pub kind: String,
+    pub c: Option<f64>,
+    pub radius: Option<f64>,
+}
+
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct SolverSpec {
+    /// `{ per-weight = c }` (r_i = c I_i, N/m^3) or `{ scale-free = rho }` (r_i = rho / W_ii).
+    pub penalty: Option<PenaltySpec>,
+    /// `{ relative = tol }` or `{ paper-theta = eps }` (N^2).
+    pub tolerance: Option<ToleranceSpec>,
+    pub max_iterations: Option<usize>,
+    /// Halvings allowed for an increment Newton cannot finish.
+    pub max_cuts: Option<usize>,
+}
+
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub enum PenaltySpec {
+    PerWeight(f64),
+    ScaleFree(f64),
+}
+
+#[derive(Debug, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub enum ToleranceSpec {
+    Relative(f64),
+    PaperTheta(f64),
+}
+
+/// A program segment: `kind = "ramp"` with the ramp's keys, or `kind = "cycles"` with
+/// `repeat` and `ramps` (a list of ramps). (A plain struct rather than a tagged enum so
+/// that parse errors keep the key's name and line.)
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentSpec {
+    pub kind: String,
+    pub increments: Option<usize>,
+    pub duration: Option<f64>,
+    pub indentation: Option<f64>,
+    pub tangential: Option<[f64; 2]>,
+    #[serde(default)]
+    pub loads: BTreeMap<String, f64>,
+    pub repeat: Option<usize>,
+    pub ramps: Option<Vec<RampSpec>>,
+}
+
+#[derive(Debug, Clone, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RampSpec {
+    pub increments: usize,
+    /// s (default: 1 s per increment).
+    pub duration: Option<f64>,
+    /// Foundation indentation at the end (m).
+    pub indentation: Option<f64>,
+    /// Foundation tangential displacement (d_t, d_o) at the end (m).
+    pub tangential: Option<[f64; 2]>,
+    /// Load-pattern amplitudes at the end, by name.
+    #[serde(default)]
+    pub loads: BTreeMap<String, f64>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct OutputSpec {
+    /// Write fields at the ramp ends of every `every`-th cycle (and of the first and
+    /// last; every ramp end outside cycles).
+    pub every: usize,
+    /// Also write the deformed body (full field recovery) with each output.
+    pub body: bool,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        OutputSpec { every: 1, body: false }
+    }
+}
+
+/// A parsed and checked scene, ready to run.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    pub file: SceneFile,
+    pub model: Model,
+    pub tribology: Tribology,
+    pub options: SolverOptions,
+    pub program: Program,
+}
+
+fn face(name: &str, key: &str) -> Result<Face> {
+    Face::parse(name).ok_or_else(|| Error::InvalidInput(format!("{key}: unknown face \"{name}\" (xmin, xmax, ymin, ymax, zmin, zmax)")))
+}
+
+fn axis(spec: &AxisSpec, key: &str) -> Result<Vec<f64>> {
+    if spec.segments.is_empty() {
+        return invalid!("{key}: needs at least one segment");
+    }
+    let mut nodes = vec![spec.from];
+    for (k, s) in spec.segments.iter().enumerate() {
+        let key = format!("{key}.segments[{k}]");
+        let a = *nodes.last().unwrap();
+        if s.elements == 0 || !(s.to > a) {
+            return invalid!("{key}: needs elements >= 1 and to > {a}, got elements = {}, to = {}", s.elements, s.to);
+        }
+        let seg = match (s.first, s.last) {
+            (None, None) => uniform(a, s.to, s.elements),
+            (Some(h), None) => geometric(a, s.to, s.elements, h).map_err(|e| Error::InvalidInput(format!("{key}: {e}")))?,
+            (None, Some(h)) => {
+                // Graded towards the end: mirror a grading from the end.
+                let g = geometric(0.0, s.to - a, s.elements, h).map_err(|e| Error::InvalidInput(format!("{key}: {e}")))?;
+                g.iter().rev().map(|d| s.to - d).collect()
+            }
+            (Some(_), Some(_)) => return invalid!("{key}: give first or last, not both"),
+        };
+        nodes.extend_from_slice(&seg[1..]);
+    }
+    Ok(nodes)
+}
+
+fn profile(p: &ProfileSpec) -> Result<Profile> {
+    let key = "contact.profile";
+    let value = |v: Option<f64>, name: &str| match v {
+        Some(x) if x.is_finite() => Ok(x),
+        Some(x) => invalid!("{key}.{name} must be finite, got {x}"),
+        None => invalid!("{key}: kind \"{}\" needs {name}", p.kind),
+    };
+    let only = |allowed: &str| match (allowed, p.c, p.radius) {
+        ("c", _, Some(_)) | ("radius", Some(_), _) | ("", Some(_), _) | ("", _, Some(_)) => invalid!("{key}: kind \"{}\" takes no other parameter than {allowed:?}", p.kind),
+        _ => Ok(()),
+    };
+    Ok(match p.kind.as_str() {
+        "flat" => only("").map(|_| Profile::Flat)?,
+        "paraboloid" => only("c").and(value(p.c, "c")).map(|c| Profile::Paraboloid { c })?,
+        "sphere" => {
+            only("radius")?;
+            let r = value(p.radius, "radius")?;
+            if !(r > 0.0) {
+                return invalid!("{key}.radius must be positive, got {r}");
+            }
+            Profile::Paraboloid { c: 0.5 / r }
+        }
+        "radial-quartic" => only("c").and(value(p.c, "c")).map(|c| Profile::RadialQuartic { c })?,
+        "square-quartic" => only("c").and(value(p.c, "c")).map(|c| Profile::SquareQuartic { c })?,
+        other => return invalid!("{key}.kind: unknown profile \"{other}\" (flat, paraboloid, sphere, radial-quartic, square-quartic)"),
+    })
+}
+
+fn segment(s: &SegmentSpec, names: &[String], key: &str) -> Result<Segment> {
+    let has_ramp_keys = s.increments.is_some() || s.duration.is_some() || s.indentation.is_some() || s.tangential.is_some() || !s.loads.is_empty();
+    match s.kind.as_str() {
+        "ramp" => {
+            if s.repeat.is_some() || s.ramps.is_some() {
+                return invalid!("{key}: a ramp takes no repeat or ramps (those belong to kind = \"cycles\")");
+            }
+            let Some(increments) = s.increments else { return invalid!("{key}: a ramp needs increments") };
+            let r = RampSpec { increments, duration: s.duration, indentation: s.indentation, tangential: s.tangential, loads: s.loads.clone() };
+            Ok(Segment::Ramp(ramp(&r, names, key)?))
+        }
+        "cycles" => {
+            if has_ramp_keys {
+                return invalid!("{key}: cycles take repeat and ramps; increments and targets go in each ramp");
+            }
+            let (Some(repeat), Some(ramps)) = (s.repeat, &s.ramps) else { return invalid!("{key}: cycles need repeat and ramps") };
+            let ramps = ramps.iter().enumerate().map(|(j, r)| ramp(r, names, &format!("{key}.ramps[{j}]"))).collect::<Result<_>>()?;
+            Ok(Segment::Cycles { repeat, ramps })
+        }
+        other => invalid!("{key}.kind: unknown segment \"{other}\" (ramp, cycles)"),
+    }
+}
+
+fn ramp(r: &RampSpec, names: &[String], key: &str) -> Result<Ramp> {
+    let loads = r
+        .loads
+        .iter()
+        .map(|(name, a)| match names.iter().position(|n| n == name) {
+            Some(i) => Ok((i, *a)),
+            None => invalid!("{key}.loads: no load pattern named \"{name}\" (defined: {names:?})"),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(Ramp { increments: r.increments, duration: r.duration, indentation: r.indentation, tangential: r.tangential, loads })
+}
+
+impl Scene {
+    pub fn from_file(path: &Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::InvalidInput(format!("cannot read scene file {}: {e}", path.display())))?;
+        Scene::parse(&text).map_err(|e| match e {
+            Error::InvalidInput(m) => Error::InvalidInput(format!("{}: {m}", path.display())),
+            e => e,
+        })
+    }
+
+    /// Parses and checks a scene, and builds its model.
+    pub fn parse(text: &str) -> Result<Scene> {
+        let file: SceneFile = toml::from_str(text).map_err(|e| Error::InvalidInput(format!("scene file: {e}")))?;
+        let b = &file.body;
+        let material = Material::new(b.young, b.poisson).map_err(|e| Error::InvalidInput(format!("body: {e}")))?;
+        let mesh = BoxMesh::new(axis(&b.mesh.x, "body.mesh.x")?, axis(&b.mesh.y, "body.mesh.y")?, axis(&b.mesh.z, "body.mesh.z")?)?;
+        let supports = b
+            .supports
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let key = format!("body.supports[{k}]");
+                let f = face(&s.face, &format!("{key}.face"))?;
+                match s.kind.as_str() {
+                    "fixed" => Ok(Support::Fixed(f)),
+                    "symmetry" => Ok(Support::Symmetry(f)),
+                    other => invalid!("{key}.kind: unknown support \"{other}\" (fixed, symmetry)"),
+                }
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let body = Body::new(mesh, material, supports)?;
+        let c = &file.contact;
+        let profile = profile(&c.profile)?;
+        let surface = ContactSurface::on_face(&body.mesh, face(&c.face, "contact.face")?, c.region, profile).map_err(|e| Error::InvalidInput(format!("contact: {e}")))?;
+        let mut patterns = Vec::new();
+        for (k, l) in b.loads.iter().enumerate() {
+            let key = format!("body.loads[{k}] \"{}\"", l.name);
+            if patterns.iter().any(|p: &LoadPattern| p.name == l.name) {
+                return invalid!("{key}: a load pattern of that name already exists");
+            }
+            if l.faces.is_empty() {
+                return invalid!("{key}.faces: needs at least one face");
+            }
+            let mut force = vec![0.0; body.n_free];
+            for name in &l.faces {
+                let f = face(name, &format!("{key}.faces"))?;
+                let t = match (l.pressure, l.traction) {
+                    (Some(p), None) => {
+                        let mut t = [0.0; 3];
+                        t[f.axis()] = -p * f.sign();
+                        t
+                    }
+                    (None, Some(t)) => t,
+                    _ => return invalid!("{key}: give pressure or traction (exactly one)"),
+                };
+                let part = body.traction_load(f, l.region, t).map_err(|e| Error::InvalidInput(format!("{key}: {e}")))?;
+                force.iter_mut().zip(part).for_each(|(a, b)| *a += b);
+            }
+            patterns.push(LoadPattern { name: l.name.clone(), force });
+        }
+        let tribology = Tribology { mu: c.mu, wear: c.wear };
+        tribology.validate().map_err(|e| Error::InvalidInput(format!("contact: {e} (keys contact.mu, contact.wear)")))?;
+        let mut options = SolverOptions::default();
+        let s = &file.solver;
+        if let Some(p) = s.penalty {
+            options.penalty = match p {
+                PenaltySpec::PerWeight(c) => Penalty::PerWeight(c),
+                PenaltySpec::ScaleFree(r) => Penalty::ScaleFree(r),
+            };
+            let v = match options.penalty {
+                Penalty::PerWeight(v) | Penalty::ScaleFree(v) => v,
+            };
+            if !(v > 0.0) || !v.is_finite() {
+                return invalid!("solver.penalty must be positive and finite, got {v}");
+            }
+        }
+        if let Some(t) = s.tolerance {
+            options.newton.tolerance = match t {
+                ToleranceSpec::Relative(v) => Tolerance::Relative(v),
+                ToleranceSpec::PaperTheta(v) => Tolerance::PaperTheta(v),
+            };
+            let v = match t {
+                ToleranceSpec::Relative(v) | ToleranceSpec::PaperTheta(v) => v,
+            };
+            if !(v > 0.0) || !v.is_finite() {
+                return invalid!("solver.tolerance must be positive and finite, got {v}");
+            }
+        }
+        if let Some(n) = s.max_iterations {
+            if n == 0 {
+                return invalid!("solver.max-iterations must be >= 1");
+            }
+            options.newton.max_iterations = n;
+        }
+        if let Some(n) = s.max_cuts {
+            options.max_cuts = n;
+        }
+        if file.output.every == 0 {
+            return invalid!("output.every must be >= 1");
+        }
+        let names: Vec<String> = patterns.iter().map(|p| p.name.clone()).collect();
+        let segments = file.program.iter().enumerate().map(|(k, seg)| segment(seg, &names, &format!("program[{k}]"))).collect::<Result<Vec<_>>>()?;
+        let program = Program::new(segments, patterns.len())?;
+        let model = Model { body, surface, patterns };
+        Ok(Scene { file, model, tribology, options, program })
+    }
+
+    /// Whether the ramp end of `step` is an output point under `output.every`.
+    pub fn is_output(&self, step: &crate::program::Step) -> bool {
+        let every = self.file.output.every;
+        step.ramp_end && (step.cycle <= 1 || step.cycle % every == 0 || step.cycle == self.program.cycles())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MINIMAL: &str = r#"
+title = "small"
+[body]
+young = 210e9
+poisson = 0.3
+mesh.x = { segments = [{ to = 0.1, elements = 2 }] }
+mesh.y = { segments = [{ to = 0.1, elements = 2 }] }
+mesh.z = { from = -0.1, segments = [{ to = 0.0, elements = 2, last = 0.03 }] }
+supports = [{ face = "zmin", kind = "fixed" }]
+loads = [{ name = "Q", faces = ["xmax", "ymax"], pressure = 1.0 }]
+[contact]
+face = "zmax"
+region = [[0.0, 0.1], [0.0, 0.1]]
+profile = { kind = "sphere", radius = 100.0 }
+mu = 0.3
+[[program]]
+kind = "ramp"
+increments = 2
+indentation = 1e-5
+loads = { Q = 1e6 }
+[[program]]
+kind = "cycles"
+repeat = 3
+ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangential = [-1e-6, 0.0] }]
+"#;
+
+    #[test]
+    fn parses_a_scene_and_builds_its_model() {
+        let s = Scene::parse(MINIMAL).unwrap();
+        assert_eq!(s.model.surface.len(), 9);
+        assert_eq!(s.model.patterns.len(), 1);
+        assert_eq!(s.program.len(), 8);
+        let z = &s.model.body.mesh.axes[2];
+        assert!((z[2] - z[1] - 0.03).abs() < 1e-12, "last = 0.03 at the contact face: {z:?}");
+        assert!((s.model.surface.gaps[1] - 0.5 / 100.0 * 0.05 * 0.05).abs() < 1e-18);
+        // Pressure on xmax pushes in -x: total force -1 N/Pa times the face area.
+        let f = &s.model.patterns[0].force;
+        let b = &s.model.body;
+        let fx: f64 = (0..b.mesh.n_nodes()).filter_map(|n| b.node_dofs(n)[0]).map(|d| f[d]).sum();
+        // The fixed bottom takes the share of the bottom nodes (half the lowest element, 0.07 m high).
+        assert!((fx + 0.1 * (0.1 - 0.035)).abs() < 1e-15, "{fx}");
+    }
+
+    fn error_of(text: &str) -> String {
+        Scene::parse(text).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn malformed_scenes_name_the_key() {
+        let e = error_of(&MINIMAL.replace("mu = 0.3", "mu = 0.3\nfriction = 0.2"));
+        assert!(e.contains("unknown field `friction`") && e.contains("line 16"), "{e}");
+        let e = error_of(&MINIMAL.replace("mu = 0.3", "mu = -0.3"));
+        assert!(e.contains("contact.mu") && e.contains("-0.3"), "{e}");
+        let e = error_of(&MINIMAL.replace("increments = 2", "increments = \"two\""));
+        assert!(e.contains("increments") && e.contains("line 18"), "{e}");
+        let e = error_of(&MINIMAL.replace("loads = { Q = 1e6 }", "loads = { Q3 = 1e6 }"));
+        assert!(e.contains("program[0].loads") && e.contains("Q3"), "{e}");
+        let e = error_of(&MINIMAL.replace("\"xmax\", \"ymax\"", "\"xmax\", \"side\""));
+        assert!(e.contains("body.loads[0]") && e.contains("side"), "{e}");
+        let e = error_of(&MINIMAL.replace("kind = \"sphere\", radius = 100.0", "kind = \"cone\""));
+        assert!(e.contains("cone"), "{e}");
+        let e = error_of(&MINIMAL.replace("kind = \"fixed\"", "kind = \"glued\""));
+        assert!(e.contains("body.supports[0].kind"), "{e}");
+        let e = error_of(&MINIMAL.replace("region = [[0.0, 0.1]", "region = [[0.0, 0.07]"));
+        assert!(e.contains("contact") && e.contains("node line"), "{e}");
+        let e = error_of(&MINIMAL.replace("poisson = 0.3", "poisson = 0.6"));
+        assert!(e.contains("Poisson"), "{e}");
+        let e = error_of(&MINIMAL.replace("[contact]", "[contact]\nwear = -1.0"));
+        assert!(e.contains("wear"), "{e}");
+    }
+}
