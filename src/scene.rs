@@ -193,18 +193,21 @@ pub struct RampSpec {
 }
 
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+#[serde(default, deny_unknown_fields, rename_all = "kebab-case")]
 pub struct OutputSpec {
     /// Write fields at the ramp ends of every `every`-th cycle (and of the first and
     /// last; every ramp end outside cycles).
     pub every: usize,
     /// Also write the deformed body (full field recovery) with each output.
     pub body: bool,
+    /// The ramp (from 1) of each cycle whose outputs the profile plots compare
+    /// (default: the last output's).
+    pub plot_ramp: Option<usize>,
 }
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { every: 1, body: false }
+        OutputSpec { every: 1, body: false, plot_ramp: None }
     }
 }
 
@@ -323,6 +326,25 @@ impl Scene {
     /// Parses and checks a scene, and builds its model.
     pub fn parse(text: &str) -> Result<Scene> {
         let file: SceneFile = toml::from_str(text).map_err(|e| Error::InvalidInput(format!("scene file: {e}")))?;
+        Scene::build(file)
+    }
+
+    /// The quick variant used by tests and `--quick`: at most `QUICK_CYCLES` cycles
+    /// per cycles segment, everything else as the scene says.
+    pub fn quick(self) -> Result<Scene> {
+        let mut file = self.file;
+        for s in &mut file.program {
+            if let Some(r) = &mut s.repeat {
+                *r = (*r).min(Self::QUICK_CYCLES);
+            }
+        }
+        file.output.every = file.output.every.min(Self::QUICK_CYCLES);
+        Scene::build(file)
+    }
+    pub const QUICK_CYCLES: usize = 5;
+
+    /// Checks a parsed scene file and builds its model.
+    pub fn build(file: SceneFile) -> Result<Scene> {
         let b = &file.body;
         let material = Material::new(b.young, b.poisson).map_err(|e| Error::InvalidInput(format!("body: {e}")))?;
         let mesh = BoxMesh::new(axis(&b.mesh.x, "body.mesh.x")?, axis(&b.mesh.y, "body.mesh.y")?, axis(&b.mesh.z, "body.mesh.z")?)?;

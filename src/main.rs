@@ -1,0 +1,100 @@
+//! `fretting`: run a scene file, resume it, or redraw its plots.
+use fretting::run::{Run, RunOptions};
+use fretting::scene::Scene;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+const USAGE: &str = "usage:
+  fretting run SCENE.toml --out DIR [--resume] [--quick] [--stop-after N] [--quiet]
+      solve the scene's load program; results, plots and checkpoint.bin go to DIR;
+      --resume continues from DIR/checkpoint.bin after an interruption,
+      --quick runs at most 5 cycles of each cycles segment,
+      --stop-after N stops (with a checkpoint) after N increments
+  fretting check SCENE.toml
+      parse the scene and print the model's size
+  fretting plot DIR [--ramp N]
+      redraw the PNG plots of a run directory (profiles at ramp N of each cycle)";
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        Some("run") => run(&args[1..]),
+        Some("check") => check(&args[1..]),
+        Some("plot") => plot(&args[1..]),
+        Some("-h" | "--help" | "help") => {
+            println!("{USAGE}");
+            Ok(())
+        }
+        _ => Err(format!("unknown command\n{USAGE}")),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("fretting: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn load(path: &str) -> Result<(Scene, String), String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read {path}: {e}"))?;
+    let scene = Scene::parse(&text).map_err(|e| format!("{path}: {e}"))?;
+    Ok((scene, text))
+}
+
+fn check(args: &[String]) -> Result<(), String> {
+    let [path] = args else { return Err(format!("check takes one scene file\n{USAGE}")) };
+    let (scene, _) = load(path)?;
+    let m = &scene.model;
+    println!("{}", scene.file.title);
+    println!("body: {} nodes, {} elements, {} free DOFs, {} rigid mode(s)", m.body.mesh.n_nodes(), m.body.mesh.n_elements(), m.body.n_free, m.body.rigid_modes().len());
+    println!("contact surface: {} nodes, area {:.6e} m^2", m.surface.len(), m.surface.area());
+    println!("load patterns: {:?}", m.patterns.iter().map(|p| &p.name).collect::<Vec<_>>());
+    println!("program: {} increments, {} cycles", scene.program.len(), scene.program.cycles());
+    Ok(())
+}
+
+fn plot(args: &[String]) -> Result<(), String> {
+    let (dir, ramp) = match args {
+        [d] => (d, None),
+        [d, flag, n] if flag == "--ramp" => (d, Some(n.parse::<usize>().map_err(|_| format!("--ramp needs a number, got {n}"))?)),
+        _ => return Err(format!("plot takes a directory\n{USAGE}")),
+    };
+    for f in fretting::plot::render(Path::new(dir), ramp).map_err(|e| e.to_string())? {
+        println!("wrote {}", f.display());
+    }
+    Ok(())
+}
+
+fn run(args: &[String]) -> Result<(), String> {
+    let mut scene_path = None;
+    let mut out = None;
+    let mut opts = RunOptions::default();
+    let mut quick = false;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--out" => out = Some(PathBuf::from(it.next().ok_or("--out needs a directory")?)),
+            "--resume" => opts.resume = true,
+            "--quiet" => opts.progress = false,
+            "--quick" => quick = true,
+            "--stop-after" => {
+                let n = it.next().ok_or("--stop-after needs a number")?;
+                opts.stop_after = Some(n.parse().map_err(|_| format!("--stop-after needs a number, got {n}"))?);
+            }
+            s if !s.starts_with("--") && scene_path.is_none() => scene_path = Some(s.to_string()),
+            other => return Err(format!("unknown argument {other}\n{USAGE}")),
+        }
+    }
+    let (Some(scene_path), Some(out)) = (scene_path, out) else { return Err(format!("run needs SCENE and --out DIR\n{USAGE}")) };
+    let (mut scene, text) = load(&scene_path)?;
+    if quick {
+        scene = scene.quick().map_err(|e| e.to_string())?;
+    }
+    // The quick variant is another program: its checkpoints must not resume the full one.
+    let text = if quick { format!("{text}\n# --quick") } else { text };
+    let mut run = Run::new(scene, &text).map_err(|e| e.to_string())?;
+    let summary = run.execute(&out, &opts).map_err(|e| e.to_string())?;
+    print!("{summary}");
+    Ok(())
+}

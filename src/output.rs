@@ -1,0 +1,248 @@
+//! Results of a run in a directory: `history.csv` (one row per increment), per output
+//! point `surface_NNNNN.csv` and `surface_NNNNN.vtu` (the contact surface; with
+//! `output.body`, also `body_NNNNN.vtu`, the deformed body), `surface.pvd` /
+//! `body.pvd` (ParaView series), `snapshots.csv` (the index) and `checkpoint.bin`.
+//! Units SI: m, N, Pa, J, s.
+use crate::error::{Error, Result};
+use crate::laws::Status;
+use crate::program::Step;
+use crate::run::Run;
+use std::fmt::Write as _;
+use std::fs;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+fn io(path: &Path, e: std::io::Error) -> Error {
+    Error::InvalidInput(format!("{}: {e}", path.display()))
+}
+
+/// One output point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Snapshot {
+    pub index: usize,
+    pub increment: usize,
+    pub cycle: usize,
+    pub time: f64,
+    pub label: String,
+}
+
+pub struct Output {
+    pub dir: PathBuf,
+    pub snapshots: Vec<Snapshot>,
+    history: fs::File,
+}
+
+const HISTORY_HEAD: &str = "increment,cycle,ramp,time_s,d_n_m,d_t_m,d_o_m";
+const HISTORY_TAIL: &str = "normal_force_N,tangential_force_t_N,tangential_force_o_N,max_pressure_Pa,contact_area_m2,stick_area_m2,worn_volume_m3,max_wear_m,dissipation_increment_J,dissipation_total_J,newton_iterations,line_search_reductions,substeps,seconds";
+
+impl Output {
+    /// Opens `dir` for `run`: fresh, or (resume) keeping the rows and snapshots up to
+    /// the run's restored place.
+    pub fn open(dir: &Path, run: &Run, resume: bool) -> Result<Output> {
+        fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+        let hpath = dir.join("history.csv");
+        let names: Vec<String> = run.scene.model.patterns.iter().map(|p| format!("{}_amplitude", p.name)).collect();
+        let header = [HISTORY_HEAD.to_string()].into_iter().chain(names).chain([HISTORY_TAIL.to_string()]).collect::<Vec<_>>().join(",");
+        let mut snapshots = Vec::new();
+        let mut kept = header.clone() + "\n";
+        if resume {
+            let done = run.next;
+            let old = fs::read_to_string(&hpath).unwrap_or_default();
+            for line in old.lines().skip(1) {
+                if line.split(',').next().and_then(|x| x.parse::<usize>().ok()).is_some_and(|k| k <= done) {
+                    kept.push_str(line);
+                    kept.push('\n');
+                }
+            }
+            let idx = fs::read_to_string(dir.join("snapshots.csv")).unwrap_or_default();
+            for line in idx.lines().skip(1) {
+                let f: Vec<&str> = line.splitn(5, ',').collect();
+                if f.len() == 5 {
+                    if let (Ok(index), Ok(increment), Ok(cycle), Ok(time)) = (f[0].parse(), f[1].parse(), f[2].parse(), f[3].parse()) {
+                        if increment <= done {
+                            snapshots.push(Snapshot { index, increment, cycle, time, label: f[4].to_string() });
+                        }
+                    }
+                }
+            }
+        }
+        fs::write(&hpath, kept).map_err(|e| io(&hpath, e))?;
+        let history = fs::OpenOptions::new().append(true).open(&hpath).map_err(|e| io(&hpath, e))?;
+        Ok(Output { dir: dir.to_path_buf(), snapshots, history })
+    }
+
+    /// Appends the history row of the increment just solved.
+    pub fn record(&mut self, run: &Run, step: &Step) -> Result<()> {
+        let s = &run.solver;
+        let st = s.state();
+        let r = s.resultant();
+        let f = st.foundation;
+        let mut line = format!("{},{},{},{:e},{:e},{:e},{:e}", step.number, step.cycle, step.ramp, st.time, f.d_n, f.d_t, f.d_o);
+        for a in &step.to.amplitudes {
+            write!(line, ",{a:e}").unwrap();
+        }
+        let max_wear = st.wear.iter().fold(0.0f64, |a, b| a.max(*b));
+        let l = &st.last;
+        writeln!(
+            line,
+            ",{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{},{:.6}",
+            r[0], r[1], r[2], s.max_pressure(), s.contact_area(), s.stick_area(), s.worn_volume(), max_wear, l.dissipation, st.dissipation,
+            l.newton.iterations, l.newton.line_search_reductions, l.substeps, run.totals.seconds
+        )
+        .unwrap();
+        self.history.write_all(line.as_bytes()).map_err(|e| io(&self.dir.join("history.csv"), e))
+    }
+
+    /// Writes the fields at the current state as the next snapshot.
+    pub fn snapshot(&mut self, run: &Run, step: &Step) -> Result<()> {
+        let index = self.snapshots.last().map_or(0, |s| s.index + 1);
+        let label = if step.cycle > 0 { format!("cycle {} ramp {}", step.cycle, step.ramp + 1) } else { format!("segment {} end", step.ramp + 1) };
+        let snap = Snapshot { index, increment: step.number, cycle: step.cycle, time: run.solver.state().time, label };
+        let name = |kind: &str, ext: &str| self.dir.join(format!("{kind}_{index:05}.{ext}"));
+        write_file(&name("surface", "csv"), &surface_csv(run))?;
+        write_file(&name("surface", "vtu"), &surface_vtu(run))?;
+        self.snapshots.push(snap);
+        write_file(&self.dir.join("surface.pvd"), &pvd(&self.snapshots, "surface"))?;
+        if run.scene.file.output.body {
+            write_file(&name("body", "vtu"), &body_vtu(run, &step.to.amplitudes)?)?;
+            write_file(&self.dir.join("body.pvd"), &pvd(&self.snapshots, "body"))?;
+        }
+        let mut idx = String::from("index,increment,cycle,time_s,label\n");
+        for s in &self.snapshots {
+            writeln!(idx, "{},{},{},{:e},{}", s.index, s.increment, s.cycle, s.time, s.label).unwrap();
+        }
+        write_file(&self.dir.join("snapshots.csv"), &idx)
+    }
+
+    /// Writes `checkpoint.bin` atomically (temporary file, then rename).
+    pub fn checkpoint(&mut self, run: &Run) -> Result<()> {
+        self.history.flush().map_err(|e| io(&self.dir, e))?;
+        let tmp = self.dir.join("checkpoint.bin.tmp");
+        fs::write(&tmp, run.checkpoint()).map_err(|e| io(&tmp, e))?;
+        fs::rename(&tmp, self.dir.join("checkpoint.bin")).map_err(|e| io(&tmp, e))
+    }
+}
+
+fn write_file(path: &Path, text: &str) -> Result<()> {
+    fs::write(path, text).map_err(|e| io(path, e))
+}
+
+/// Per contact node: coordinates, the surface's (s, t), weight, initial gap, contact
+/// force and traction in the frame, displacement, last slip increment, slip path, wear
+/// gap and status.
+pub fn surface_csv(run: &Run) -> String {
+    let s = &run.solver;
+    let st = s.state();
+    let surf = &run.scene.model.surface;
+    let mesh = &run.scene.model.body.mesh;
+    let mut out = String::from("node,x_m,y_m,z_m,s_m,t_m,weight_m2,gap0_m,pressure_Pa,P_n_N,P_t_N,P_o_N,traction_t_Pa,traction_o_Pa,u_n_m,u_t_m,u_o_m,slip_t_m,slip_o_m,slip_path_m,wear_m,status\n");
+    for i in 0..surf.len() {
+        let x = mesh.coords(surf.nodes[i]);
+        let w = surf.weights[i];
+        let (p, u) = (&st.p[3 * i..3 * i + 3], &st.u[3 * i..3 * i + 3]);
+        let status = match st.status[i] {
+            Status::Open => "open",
+            Status::Stick => "stick",
+            Status::Slip => "slip",
+        };
+        writeln!(
+            out,
+            "{i},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{status}",
+            x[0], x[1], x[2], surf.st[i][0], surf.st[i][1], w, surf.gaps[i], p[0] / w, p[0], p[1], p[2], p[1] / w, p[2] / w, u[0], u[1], u[2],
+            st.last_slip[i][0], st.last_slip[i][1], st.slip_path[i], st.wear[i]
+        )
+        .unwrap();
+    }
+    out
+}
+
+fn data_array(out: &mut String, name: &str, comps: usize, values: impl Iterator<Item = f64>) {
+    writeln!(out, "<DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{comps}\" format=\"ascii\">").unwrap();
+    for v in values {
+        write!(out, "{v:e} ").unwrap();
+    }
+    out.push_str("\n</DataArray>\n");
+}
+
+fn vtu(points: &[[f64; 3]], cells: &[Vec<usize>], cell_type: u8, point_data: &str) -> String {
+    let mut out = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n");
+    writeln!(out, "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">", points.len(), cells.len()).unwrap();
+    out.push_str("<PointData>\n");
+    out.push_str(point_data);
+    out.push_str("</PointData>\n<Points>\n");
+    data_array(&mut out, "coordinates_m", 3, points.iter().flatten().copied());
+    out.push_str("</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
+    for c in cells {
+        for n in c {
+            write!(out, "{n} ").unwrap();
+        }
+    }
+    out.push_str("\n</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
+    let mut off = 0;
+    for c in cells {
+        off += c.len();
+        write!(out, "{off} ").unwrap();
+    }
+    out.push_str("\n</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
+    for _ in cells {
+        write!(out, "{cell_type} ").unwrap();
+    }
+    out.push_str("\n</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+    out
+}
+
+/// The contact surface as quads on its node grid (undeformed positions) with the
+/// fields as point data; vectors in global axes.
+pub fn surface_vtu(run: &Run) -> String {
+    let s = &run.solver;
+    let st = s.state();
+    let surf = &run.scene.model.surface;
+    let mesh = &run.scene.model.body.mesh;
+    let points: Vec<[f64; 3]> = surf.nodes.iter().map(|&n| mesh.coords(n)).collect();
+    let [ns, nt] = surf.grid;
+    let mut cells = Vec::new();
+    for b in 0..nt.saturating_sub(1) {
+        for a in 0..ns.saturating_sub(1) {
+            let k = a + ns * b;
+            cells.push(vec![k, k + 1, k + 1 + ns, k + ns]);
+        }
+    }
+    let global = |v: &[f64], i: usize| -> [f64; 3] { std::array::from_fn(|x| (0..3).map(|a| surf.frames[i][a][x] * v[a]).sum()) };
+    let n = surf.len();
+    let mut pd = String::new();
+    data_array(&mut pd, "pressure_Pa", 1, (0..n).map(|i| st.p[3 * i] / surf.weights[i]));
+    data_array(&mut pd, "wear_gap_m", 1, st.wear.iter().copied());
+    data_array(&mut pd, "status_open0_stick1_slip2", 1, st.status.iter().map(|x| *x as u8 as f64));
+    data_array(&mut pd, "traction_on_body_Pa", 3, (0..n).flat_map(|i| global(&st.p[3 * i..3 * i + 3], i).map(|v| -v / surf.weights[i])));
+    data_array(&mut pd, "displacement_m", 3, (0..n).flat_map(|i| global(&st.u[3 * i..3 * i + 3], i)));
+    data_array(&mut pd, "slip_increment_m", 3, (0..n).flat_map(|i| global(&[0.0, st.last_slip[i][0], st.last_slip[i][1]], i)));
+    data_array(&mut pd, "slip_path_m", 1, st.slip_path.iter().copied());
+    vtu(&points, &cells, 9, &pd)
+}
+
+/// The whole body with its displacement (full-field recovery, eq. 1).
+pub fn body_vtu(run: &Run, amplitudes: &[f64]) -> Result<String> {
+    let model = &run.scene.model;
+    let body = &model.body;
+    let mut f = vec![0.0; body.n_free];
+    for (a, p) in amplitudes.iter().zip(&model.patterns) {
+        f.iter_mut().zip(&p.force).for_each(|(x, y)| *x += a * y);
+    }
+    let st = run.solver.state();
+    let u = body.expand(&run.solver.bulk.displacement(&f, Some(&st.p), &st.alpha)?);
+    let mesh = &body.mesh;
+    let points: Vec<[f64; 3]> = (0..mesh.n_nodes()).map(|n| mesh.coords(n)).collect();
+    let cells: Vec<Vec<usize>> = mesh.elements().map(|e| mesh.element_nodes(e).to_vec()).collect();
+    let mut pd = String::new();
+    data_array(&mut pd, "displacement_m", 3, u.into_iter());
+    Ok(vtu(&points, &cells, 12, &pd))
+}
+
+fn pvd(snaps: &[Snapshot], kind: &str) -> String {
+    let mut out = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
+    for s in snaps {
+        writeln!(out, "<DataSet timestep=\"{:e}\" group=\"\" part=\"0\" file=\"{kind}_{:05}.vtu\"/>", s.time, s.index).unwrap();
+    }
+    out.push_str("</Collection>\n</VTKFile>\n");
+    out
+}
