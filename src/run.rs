@@ -132,7 +132,7 @@ impl Run {
         progress.show(self, true);
         output.checkpoint(self)?;
         let plots = if self.is_done() { crate::plot::render(dir, self.scene.file.output.plot_ramp)? } else { vec![] };
-        let summary = self.summary(wall.elapsed().as_secs_f64(), self.next - first, output.snapshots.len(), plots.len(), dir);
+        let summary = self.summary(self.setup_seconds + wall.elapsed().as_secs_f64(), self.next - first, output.snapshots.len(), plots.len(), dir);
         std::fs::write(dir.join("summary.txt"), &summary).map_err(|e| Error::InvalidInput(format!("{}: {e}", dir.display())))?;
         Ok(summary)
     }
@@ -144,7 +144,7 @@ impl Run {
         let done = if self.is_done() { "finished".to_string() } else { format!("stopped at increment {} of {} (resume with --resume)", self.next, self.steps.len()) };
         format!(
             "scene: {}\nstatus: {done}\n\
-             wall time: {wall:.2} s (setup {:.2} s, increments {:.2} s in total, {:.3} ms per increment)\n\
+             wall time: {wall:.2} s in this process (setup {:.2} s; increments {:.2} s over the whole run, {:.3} ms per increment)\n\
              increments: {} ({this_call} in this process)\n\
              Newton iterations: {} ({:.2} per increment, at most {})\n\
              line-search reductions: {} ({:.2} per iteration)\n\

@@ -1,0 +1,71 @@
+//! The `fretting` program on the block scene's quick variant: the files it promises,
+//! and an interrupted run resumed from its checkpoint ending exactly where an
+//! uninterrupted one does.
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn fretting(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_fretting")).args(args).output().unwrap()
+}
+
+fn scene() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/fig45_block.toml").display().to_string()
+}
+
+fn fresh(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// history.csv without the wall-clock column.
+fn history(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("history.csv")).unwrap().lines().map(|l| l.rsplit_once(',').unwrap().0.to_string()).collect()
+}
+
+#[test]
+fn run_writes_fields_series_and_plots_and_resumes_exactly() {
+    let full = fresh("cli_full");
+    let o = fretting(&["run", &scene(), "--out", full.to_str().unwrap(), "--quick"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = String::from_utf8_lossy(&o.stdout);
+    assert!(summary.contains("Newton iterations") && summary.contains("worn volume"), "{summary}");
+    for f in ["history.csv", "snapshots.csv", "surface.pvd", "surface_00000.csv", "surface_00000.vtu", "checkpoint.bin", "summary.txt", "pressure_profile.png", "wear_profile.png", "pressure_map.png", "wear_map.png", "max_pressure_evolution.png", "worn_volume_evolution.png"] {
+        let p = full.join(f);
+        assert!(p.metadata().map(|m| m.len() > 0).unwrap_or(false), "{} missing or empty", p.display());
+    }
+    let png = std::fs::read(full.join("pressure_map.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert_eq!(history(&full).len(), 1 + 4 + 5 * 8);
+
+    let part = fresh("cli_resumed");
+    let o = fretting(&["run", &scene(), "--out", part.to_str().unwrap(), "--quick", "--stop-after", "17", "--quiet"]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stdout).contains("stopped at increment 17"));
+    let o = fretting(&["run", &scene(), "--out", part.to_str().unwrap(), "--quick", "--resume", "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(history(&full), history(&part), "resumed history differs");
+    let last = |d: &Path| std::fs::read_to_string(d.join("surface_00006.csv")).unwrap();
+    assert_eq!(last(&full), last(&part), "resumed fields differ");
+
+    // A checkpoint of the quick program does not resume the full one.
+    let o = fretting(&["run", &scene(), "--out", part.to_str().unwrap(), "--resume", "--quiet"]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("different scene"), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn bad_scene_and_arguments_fail_with_a_message() {
+    let dir = fresh("cli_bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, std::fs::read_to_string(scene()).unwrap().replace("\nmu = 0.4", "\nmu = 0.4\nmue = 0.1")).unwrap();
+    let o = fretting(&["check", bad.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("unknown field `mue`") && e.contains("line"), "{e}");
+    let o = fretting(&["run", "nowhere.toml", "--out", dir.to_str().unwrap()]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("nowhere.toml"));
+    let o = fretting(&["frobnicate"]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("usage"));
+}

@@ -1,0 +1,125 @@
+//! The paper's scenes from their files (Sect. 5): every file parses, the quick variants
+//! run and obey the KKT conditions of eqs (2)-(3) and Archard's balance (eqs 4, 7), and
+//! the block converges with no artificial support, carrying exactly Q1 times its top.
+use fretting::mesh::PunchMesh;
+use fretting::model::Model;
+use fretting::run::Run;
+use fretting::scene::Scene;
+use fretting::surface::Profile;
+use std::path::Path;
+
+fn scene(name: &str) -> (Scene, String) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes").join(name);
+    let text = std::fs::read_to_string(&path).unwrap();
+    (Scene::parse(&text).unwrap_or_else(|e| panic!("{name}: {e}")), text)
+}
+
+#[test]
+fn every_scene_file_parses() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes");
+    let mut n = 0;
+    for f in std::fs::read_dir(dir).unwrap() {
+        let p = f.unwrap().path();
+        if p.extension().is_some_and(|e| e == "toml") {
+            Scene::from_file(&p).unwrap_or_else(|e| panic!("{e}"));
+            n += 1;
+        }
+    }
+    assert!(n >= 5, "{n} scene files");
+}
+
+#[test]
+fn punch_scene_file_is_the_built_in_punch() {
+    let (s, _) = scene("fig2_punch1.toml");
+    let m = Model::punch(Profile::paper_punch(1).unwrap(), PunchMesh::PAPER).unwrap();
+    for a in 0..3 {
+        let (x, y) = (&s.model.body.mesh.axes[a], &m.body.mesh.axes[a]);
+        assert_eq!(x.len(), y.len());
+        assert!(x.iter().zip(y).all(|(p, q)| (p - q).abs() <= 1e-15), "axis {a}");
+    }
+    assert_eq!(s.model.surface.nodes, m.surface.nodes);
+    assert_eq!(s.model.surface.gaps, m.surface.gaps);
+    assert_eq!(s.model.body.supports, m.body.supports);
+}
+
+/// Runs a scene's quick variant, checking every increment with `check`.
+fn run_quick(name: &str, mut check: impl FnMut(&Run)) -> Run {
+    let (s, text) = scene(name);
+    let mut run = Run::new(s.quick().unwrap(), &text).unwrap();
+    let k = run.scene.tribology.wear;
+    let mut archard = 0.0;
+    while !run.is_done() {
+        run.step().unwrap_or_else(|e| panic!("{name}: {e}"));
+        let s = &run.solver;
+        let st = s.state();
+        // KKT within what the converged residual |H| allows (each row of H is at most
+        // |H|): P_n >= -|H|, |P_T| <= mu P_n + |H|, penetration <= |H| / r_i.
+        let res = st.last.newton.residual * (1.0 + 1e-9) + 1e-300;
+        let r_min = s.laws.iter().map(|l| l.r).fold(f64::INFINITY, f64::min);
+        let kkt = s.kkt();
+        assert!(kkt.negative_pressure <= res, "{name} increment {}: {kkt:?}, |H| = {res}", st.increments);
+        assert!(kkt.friction_excess <= res, "{name} increment {}: {kkt:?}, |H| = {res}", st.increments);
+        assert!(kkt.penetration <= res / r_min, "{name} increment {}: {kkt:?}, bound {}", st.increments, res / r_min);
+        assert!(kkt.complementarity <= res / r_min, "{name} increment {}: {kkt:?}", st.increments);
+        // Archard: the increment's worn volume is k sum P_n |ū| (to round-off).
+        let here: f64 = (0..s.n_nodes()).map(|i| k * st.p[3 * i] * st.last_slip[i][0].hypot(st.last_slip[i][1])).sum();
+        assert!((st.last.worn_volume - here).abs() <= 1e-12 * here.max(1e-300));
+        archard += here;
+        check(&run);
+    }
+    let s = &run.solver;
+    assert!((s.worn_volume() - archard).abs() <= 1e-12 * archard.max(1e-300), "{name}: worn volume {} vs Archard {archard}", s.worn_volume());
+    for i in 0..s.n_nodes() {
+        assert!(s.state().wear[i] >= 0.0);
+        if s.state().wear[i] > 0.0 {
+            assert!(s.state().slip_path[i] > 0.0, "{name}: node {i} wore without slipping");
+        }
+    }
+    run
+}
+
+#[test]
+fn fig2_punches_quick() {
+    for k in 1..=3 {
+        let run = run_quick(&format!("fig2_punch{k}.toml"), |_| {});
+        let s = &run.solver;
+        assert!(s.resultant()[0] > 0.0 && s.state().last.stick > 0 && s.state().last.slip > 0, "punch {k}");
+        let t = &run.totals;
+        eprintln!("punch {k}: {:.2} iterations/increment, {:.2} line-search reductions/iteration (paper: 5, 3)", t.iterations as f64 / t.increments as f64, t.line_search_reductions as f64 / t.iterations as f64);
+    }
+}
+
+#[test]
+fn fig3_wear_cycles_quick() {
+    let mut first_cycle_max = 0.0f64;
+    let run = run_quick("fig3_wear_cycles.toml", |r| {
+        if r.steps[r.next - 1].cycle == 1 {
+            first_cycle_max = first_cycle_max.max(r.solver.max_pressure());
+        }
+    });
+    assert_eq!(run.totals.increments, 5 * 20);
+    assert!(run.solver.worn_volume() > 0.0);
+    assert!(first_cycle_max > 0.0);
+}
+
+/// The block is held in z by the contact alone: the condensation keeps the rigid mode,
+/// and the normal contact force balances Q1 on the 0.1 x 0.1 m top at every increment
+/// (1e-9 relative: the balance rows are linear and exact after a full Newton step;
+/// the remaining error is the line-search fraction times round-off).
+#[test]
+fn fig45_block_quick_balances_q1_without_support() {
+    let (s, _) = scene("fig45_block.toml");
+    assert_eq!(s.model.body.rigid_modes().len(), 1);
+    let mut worst = 0.0f64;
+    let run = run_quick("fig45_block.toml", |r| {
+        let step = &r.steps[r.next - 1];
+        let q1 = step.to.amplitudes[0];
+        let expected = q1 * 0.1 * 0.1;
+        let err = (r.solver.resultant()[0] - expected).abs() / expected;
+        worst = worst.max(err);
+        assert!(err <= 1e-9, "increment {}: sum P_n = {} vs Q1 A = {expected}", step.number, r.solver.resultant()[0]);
+    });
+    eprintln!("block: worst relative force balance error {worst:.2e}; {:.2} iterations/increment, {:.2} line-search reductions/iteration (paper: 10, 13)", run.totals.iterations as f64 / run.totals.increments as f64, run.totals.line_search_reductions as f64 / run.totals.iterations as f64);
+    let st = run.solver.state();
+    assert!(st.last.stick > 0 && st.last.slip > 0, "stick {} slip {}", st.last.stick, st.last.slip);
+}
