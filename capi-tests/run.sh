@@ -23,7 +23,7 @@ run() { # name, command...
   if "$@" > "$out/$name.log" 2>&1; then passed=$((passed + 1)); tail -n 1 "$out/$name.log"
   else failed=$((failed + 1)); echo "FAILED: $name"; cat "$out/$name.log"; fi
 }
-for prog in punch bad_input checkpoint threads; do
+for prog in punch bad_input checkpoint threads scene; do
   run "build-$prog" gcc "${cflags[@]}" "capi-tests/$prog.c" -o "$out/$prog" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib" -lm -lpthread
   run "$prog" "$out/$prog"
 done
@@ -32,9 +32,9 @@ run punch-static "$out/punch-static"
 run build-fortran gfortran -std=f2008 -Wall -Werror -O2 -J"$out" include/fretting.f90 capi-tests/punch.f90 -o "$out/punch-f90" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib"
 run punch-f90 "$out/punch-f90"
 # memcheck slows the FE factorisation ~50x: under it the programs run on the coarse
-# punch mesh ("coarse"), bad_input.c on its 2-DOF model.
+# punch mesh ("coarse"), bad_input.c on its 2-DOF model, scene.c on the small block.
 run valgrind-bad_input valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/bad_input"
-for prog in checkpoint threads; do
+for prog in checkpoint threads scene; do
   run "valgrind-$prog" valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/$prog" coarse
 done
 echo "capi-tests: $passed passed, $failed failed"

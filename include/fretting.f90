@@ -8,7 +8,7 @@ module fretting
 
   ! FRETTING_ABI_VERSION of the C header (Fortran names are case-insensitive, so it
   ! cannot share its name with the function fretting_abi_version).
-  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 1
+  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 2
   integer(c_int32_t), parameter :: FRETTING_STATUS_OK = 0, FRETTING_STATUS_NULL_POINTER = 1, &
        FRETTING_STATUS_INVALID_ARGUMENT = 2, FRETTING_STATUS_NON_FINITE = 3, FRETTING_STATUS_SINGULAR = 4, &
        FRETTING_STATUS_NOT_CONVERGED = 5, FRETTING_STATUS_BUFFER_TOO_SMALL = 6, FRETTING_STATUS_INTERNAL = 7
@@ -39,6 +39,7 @@ module fretting
      real(c_double) :: force(3)
      real(c_double) :: max_pressure, contact_area, stick_area, worn_volume, max_wear
      real(c_double) :: dissipation_step, dissipation_total
+     integer(c_int64_t) :: n_patterns, n_rigid
   end type fretting_info
 
   interface
@@ -78,6 +79,20 @@ module fretting
        real(c_double), value :: mu, wear
        type(c_ptr), intent(out) :: out
        integer(c_int32_t) :: fretting_create_punch
+     end function
+     !> path: a NUL-terminated file name (e.g. "scene.toml"//c_null_char passed by c_loc).
+     function fretting_create_from_scene(path, opts, out) bind(c, name="fretting_create_from_scene")
+       import :: c_int32_t, c_ptr
+       type(c_ptr), value :: path, opts
+       type(c_ptr), intent(out) :: out
+       integer(c_int32_t) :: fretting_create_from_scene
+     end function
+     function fretting_step_loads(h, dt, a, n) bind(c, name="fretting_step_loads")
+       import :: c_int32_t, c_int64_t, c_double, c_ptr
+       type(c_ptr), value :: h, a
+       real(c_double), value :: dt
+       integer(c_int64_t), value :: n
+       integer(c_int32_t) :: fretting_step_loads
      end function
      subroutine fretting_free(h) bind(c, name="fretting_free")
        import :: c_ptr

@@ -12,7 +12,9 @@
 #include <stddef.h>
 
 // Version of this ABI; `fretting_abi_version()` returns the library's.
-#define FRETTING_ABI_VERSION 1
+#define FRETTING_ABI_VERSION 2
+
+#define Scene_QUICK_CYCLES 5
 
 // Status codes of every function.
 enum FrettingStatus
@@ -120,6 +122,10 @@ typedef struct FrettingInfo {
   // Friction work of the last increment and in total (J).
   double dissipation_step;
   double dissipation_total;
+  // Load patterns of the model (scene loads; amplitudes for `fretting_step_loads`).
+  int64_t n_patterns;
+  // Rigid-body modes held only by the contact (the paper's block: 1).
+  int64_t n_rigid;
 } FrettingInfo;
 
 
@@ -181,6 +187,20 @@ FrettingStatus fretting_create_punch(int32_t profile,
                                      double wear,
                                      const struct FrettingOptions *opts,
                                      struct FrettingSolver **out);
+
+// Creates the solver of a scene file (TOML, see README "Scene files"): its body,
+// contact surface, mu, wear coefficient and load patterns. `opts` NULL takes the
+// scene's solver settings. The scene's load program is not run: drive the model with
+// `fretting_set_foundation` and `fretting_step_loads` (one amplitude per pattern, in
+// the scene's order) or `fretting_step`.
+FrettingStatus fretting_create_from_scene(const char *path,
+                                          const struct FrettingOptions *opts,
+                                          struct FrettingSolver **out);
+
+// One increment of `dt` (s) to the load-pattern amplitudes `a[n]` at its end (`n` =
+// the model's number of patterns, `FrettingInfo::n_patterns`) and the foundation
+// position last set. On failure the state stays at the last converged increment.
+FrettingStatus fretting_step_loads(struct FrettingSolver *h, double dt, const double *a, int64_t n);
 
 // Releases a handle; NULL is accepted and ignored.
 void fretting_free(struct FrettingSolver *h);

@@ -15,7 +15,7 @@ use std::ffi::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Version of this ABI; `fretting_abi_version()` returns the library's.
-pub const FRETTING_ABI_VERSION: i32 = 1;
+pub const FRETTING_ABI_VERSION: i32 = 2;
 
 /// Status codes of every function.
 #[repr(i32)]
@@ -99,6 +99,10 @@ pub struct FrettingInfo {
     /// Friction work of the last increment and in total (J).
     pub dissipation_step: f64,
     pub dissipation_total: f64,
+    /// Load patterns of the model (scene loads; amplitudes for `fretting_step_loads`).
+    pub n_patterns: i64,
+    /// Rigid-body modes held only by the contact (the paper's block: 1).
+    pub n_rigid: i64,
 }
 
 /// Opaque solver handle.
@@ -405,6 +409,42 @@ pub unsafe extern "C" fn fretting_create_punch(
     }))
 }
 
+/// Creates the solver of a scene file (TOML, see README "Scene files"): its body,
+/// contact surface, mu, wear coefficient and load patterns. `opts` NULL takes the
+/// scene's solver settings. The scene's load program is not run: drive the model with
+/// `fretting_set_foundation` and `fretting_step_loads` (one amplitude per pattern, in
+/// the scene's order) or `fretting_step`.
+#[no_mangle]
+pub unsafe extern "C" fn fretting_create_from_scene(path: *const c_char, opts: *const FrettingOptions, out: *mut *mut FrettingSolver) -> FrettingStatus {
+    guard(|| create(out, || {
+        if path.is_null() {
+            return fail(FrettingStatus::NullPointer, "path is NULL");
+        }
+        let path = std::ffi::CStr::from_ptr(path).to_str().map_err(|_| Fail(FrettingStatus::InvalidArgument, "path is not UTF-8".into()))?;
+        let scene = crate::scene::Scene::from_file(std::path::Path::new(path))?;
+        let o = if opts.is_null() { scene.options } else { options(opts)? };
+        Ok(scene.model.solver(scene.tribology, o)?)
+    }))
+}
+
+/// One increment of `dt` (s) to the load-pattern amplitudes `a[n]` at its end (`n` =
+/// the model's number of patterns, `FrettingInfo::n_patterns`) and the foundation
+/// position last set. On failure the state stays at the last converged increment.
+#[no_mangle]
+pub unsafe extern "C" fn fretting_step_loads(h: *mut FrettingSolver, dt: f64, a: *const f64, n: i64) -> FrettingStatus {
+    guard(|| {
+        let h = handle(h)?;
+        let n = count(n, "n")?;
+        if n != h.solver.n_patterns() {
+            return fail(FrettingStatus::InvalidArgument, format!("{n} amplitudes given, the model has {} load patterns", h.solver.n_patterns()));
+        }
+        let a = if n == 0 { &[][..] } else { slice(a, n, "a")? };
+        let foundation = h.foundation;
+        h.solver.step(dt, Load::Patterns(a), foundation)?;
+        Ok(())
+    })
+}
+
 /// Releases a handle; NULL is accepted and ignored.
 #[no_mangle]
 pub unsafe extern "C" fn fretting_free(h: *mut FrettingSolver) {
@@ -481,6 +521,8 @@ pub unsafe extern "C" fn fretting_get_info(h: *mut FrettingSolver, info: *mut Fr
             max_wear: st.wear.iter().copied().fold(0.0, f64::max),
             dissipation_step: st.last.dissipation,
             dissipation_total: st.dissipation,
+            n_patterns: s.n_patterns() as i64,
+            n_rigid: s.bulk.n_rigid() as i64,
         };
         Ok(())
     })

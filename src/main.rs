@@ -87,14 +87,8 @@ fn run(args: &[String]) -> Result<(), String> {
         }
     }
     let (Some(scene_path), Some(out)) = (scene_path, out) else { return Err(format!("run needs SCENE and --out DIR\n{USAGE}")) };
-    let (mut scene, text) = load(&scene_path)?;
-    if quick {
-        scene = scene.quick().map_err(|e| e.to_string())?;
-    }
-    // The quick variant is another program: its checkpoints must not resume the full one.
-    let text = if quick { format!("{text}\n# --quick") } else { text };
-    let mut run = Run::new(scene, &text).map_err(|e| e.to_string())?;
-    let summary = run.execute(&out, &opts).map_err(|e| e.to_string())?;
+    let mut run = Run::from_file(Path::new(&scene_path), quick).map_err(|e| e.to_string())?;
+    let summary = run.execute(&out, &opts, &mut |_, _| {}).map_err(|e| e.to_string())?;
     print!("{summary}");
     Ok(())
 }

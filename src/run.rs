@@ -63,6 +63,15 @@ impl Run {
         Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), scene_hash: fnv1a(text) })
     }
 
+    /// The run of a scene file, or of its quick variant (`Scene::quick`).
+    pub fn from_file(path: &Path, quick: bool) -> Result<Run> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::InvalidInput(format!("cannot read scene file {}: {e}", path.display())))?;
+        let scene = Scene::parse(&text).map_err(|e| Error::InvalidInput(format!("{}: {e}", path.display())))?;
+        let scene = if quick { scene.quick()? } else { scene };
+        // The quick variant is another program: its checkpoints must not resume the full one.
+        Run::new(scene, &if quick { format!("{text}\n# --quick") } else { text })
+    }
+
     pub fn is_done(&self) -> bool {
         self.next >= self.steps.len()
     }
@@ -86,9 +95,10 @@ impl Run {
     }
 
     /// Runs the program (or the rest of it) with outputs, checkpoints and plots in
-    /// `dir`; returns the summary (also written to `dir/summary.txt`). A failed
-    /// increment leaves the last converged state in `dir/checkpoint.bin`.
-    pub fn execute(&mut self, dir: &Path, opts: &RunOptions) -> Result<String> {
+    /// `dir`, calling `observe` after each increment; returns the summary (also written
+    /// to `dir/summary.txt`). A failed increment leaves the last converged state in
+    /// `dir/checkpoint.bin`.
+    pub fn execute(&mut self, dir: &Path, opts: &RunOptions, observe: &mut dyn FnMut(&Run, &Step)) -> Result<String> {
         let wall = Instant::now();
         if opts.progress {
             let m = &self.scene.model;
@@ -119,6 +129,7 @@ impl Run {
                 }
             };
             output.record(self, &step)?;
+            observe(self, &step);
             let out_point = self.scene.is_output(&step);
             if out_point {
                 output.snapshot(self, &step)?;
