@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# Builds the FMUs and the fretting program, installs fmpy 0.3.32 and pytest into
+# fmu/.venv (once), and runs fmu/tests with pytest.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if ! python3 -m venv --help >/dev/null 2>&1 || ! python3 -c "import ensurepip" >/dev/null 2>&1; then
+  (apt-get update -qq && apt-get install -y -qq python3-venv) >/dev/null 2>&1 || { echo "could not install python3-venv"; exit 1; }
+fi
+if [ ! -x fmu/.venv/bin/pytest ] || ! fmu/.venv/bin/python -c "import fmpy; assert fmpy.__version__ == '0.3.32'" 2>/dev/null; then
+  python3 -m venv fmu/.venv
+  fmu/.venv/bin/pip install -q "fmpy==0.3.32" "pytest>=7"
+fi
+cargo build --release -q --bin fretting --lib
+bash fmu/build.sh examples/scenes/fig2_punch1.toml target/fmu/fretting.fmu >/dev/null
+bash fmu/build.sh examples/scenes/fretting_sphere_half.toml target/fmu/fretting_sphere_half.fmu >/dev/null
+bash fmu/build.sh examples/scenes/fig45_block.toml target/fmu/fretting_block.fmu >/dev/null
+fmu/.venv/bin/pytest -q fmu/tests "$@"

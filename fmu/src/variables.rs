@@ -1,0 +1,236 @@
+//! The FMU's variables: one table, built from the packaged scene, from which both the
+//! binary (value references, roles) and `modelDescription.xml` come, so they cannot drift.
+use fretting::scene::Scene;
+use std::fmt::Write as _;
+
+/// Per-node outputs (`pressure[i]`, `wear_gap[i]`) are listed for scenes up to this size.
+pub const MAX_NODE_OUTPUTS: usize = 2500;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    Real,
+    Integer,
+    String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Causality {
+    Parameter,
+    Input,
+    Output,
+}
+
+/// What a variable stands for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    SceneFile,
+    Mu,
+    Wear,
+    IncrementsPerStep,
+    Tolerance,
+    Indentation,
+    TangentialT,
+    TangentialO,
+    /// Amplitude of load pattern k.
+    Load(usize),
+    NormalForce,
+    TangentialForceT,
+    TangentialForceO,
+    MaxPressure,
+    ContactArea,
+    StickArea,
+    WornVolume,
+    MaxWear,
+    DissipationStep,
+    DissipationTotal,
+    NewtonIterations,
+    Pressure(usize),
+    WearGap(usize),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub enum Start {
+    Real(f64),
+    Integer(i32),
+    String(String),
+}
+
+#[derive(Debug, Clone, PartialEq)]
+pub struct Var {
+    pub name: String,
+    pub kind: Kind,
+    pub causality: Causality,
+    pub role: Role,
+    pub unit: Option<&'static str>,
+    pub description: String,
+    /// Start value (parameters and inputs).
+    pub start: Option<Start>,
+}
+
+/// `(name, kg, m, s)` exponents of the units used.
+const UNITS: [(&str, i32, i32, i32); 7] = [("m", 0, 1, 0), ("m2", 0, 2, 0), ("m3", 0, 3, 0), ("N", 1, 1, -2), ("Pa", 1, -1, -2), ("J", 1, 2, -2), ("1/Pa", -1, 1, 2)];
+
+/// The variables of an FMU packaging `scene` (value reference = position in the list).
+pub fn table(scene: &Scene) -> Vec<Var> {
+    let real = |name: &str, causality, role, unit, description: &str, start: Option<f64>| Var {
+        name: name.into(),
+        kind: Kind::Real,
+        causality,
+        role,
+        unit,
+        description: description.into(),
+        start: start.map(Start::Real),
+    };
+    use Causality::*;
+    let tol = match scene.options.newton.tolerance {
+        fretting::newton::Tolerance::Relative(t) => t,
+        fretting::newton::Tolerance::PaperTheta(_) => 0.0,
+    };
+    let mut v = vec![
+        Var {
+            name: "scene".into(),
+            kind: Kind::String,
+            causality: Parameter,
+            role: Role::SceneFile,
+            unit: None,
+            description: "Scene file (TOML): a name in the FMU's resources/ or an absolute path; it must define the packaged scene's load patterns and number of contact nodes".into(),
+            start: Some(Start::String("scene.toml".into())),
+        },
+        real("mu", Parameter, Role::Mu, None, "Coulomb friction coefficient (>= 0)", Some(scene.tribology.mu)),
+        real("wear_coefficient", Parameter, Role::Wear, Some("1/Pa"), "Archard wear coefficient k of eq. (4) (>= 0)", Some(scene.tribology.wear)),
+        Var {
+            name: "increments_per_step".into(),
+            kind: Kind::Integer,
+            causality: Parameter,
+            role: Role::IncrementsPerStep,
+            unit: None,
+            description: "Solver increments per communication step; the inputs ramp linearly from their previous values to the new ones over them".into(),
+            start: Some(Start::Integer(1)),
+        },
+        real("tolerance", Parameter, Role::Tolerance, None, "Newton termination |H| <= tolerance |P| (relative); 0 keeps the scene's test", Some(tol)),
+        real("indentation", Input, Role::Indentation, Some("m"), "Foundation displacement towards the body, d_n, reached at the end of the step", Some(0.0)),
+        real("tangential_t", Input, Role::TangentialT, Some("m"), "Foundation tangential displacement d_t (along the surface's s axis) at the end of the step", Some(0.0)),
+        real("tangential_o", Input, Role::TangentialO, Some("m"), "Foundation tangential displacement d_o (along o = n x t) at the end of the step", Some(0.0)),
+    ];
+    for (k, p) in scene.model.patterns.iter().enumerate() {
+        v.push(real(
+            &format!("load.{}", p.name),
+            Input,
+            Role::Load(k),
+            None,
+            &format!("Amplitude of load pattern {} at the end of the step (the pattern's traction per unit amplitude times this; Pa for the scene's unit pressure patterns)", p.name),
+            Some(0.0),
+        ));
+    }
+    let outputs = [
+        ("normal_force", Role::NormalForce, Some("N"), "Resultant normal contact force, sum of P_n"),
+        ("tangential_force_t", Role::TangentialForceT, Some("N"), "Resultant friction force along t, sum of P_t"),
+        ("tangential_force_o", Role::TangentialForceO, Some("N"), "Resultant friction force along o, sum of P_o"),
+        ("max_pressure", Role::MaxPressure, Some("Pa"), "Maximum contact pressure P_n / I_i"),
+        ("contact_area", Role::ContactArea, Some("m2"), "Area of the nodes in contact (P_n > 0)"),
+        ("stick_area", Role::StickArea, Some("m2"), "Area of the sticking nodes"),
+        ("worn_volume", Role::WornVolume, Some("m3"), "Worn volume sum I_i w_i"),
+        ("max_wear", Role::MaxWear, Some("m"), "Maximum wear gap"),
+        ("dissipation_step", Role::DissipationStep, Some("J"), "Friction work in the last communication step"),
+        ("dissipation_total", Role::DissipationTotal, Some("J"), "Friction work since the start"),
+    ];
+    for (name, role, unit, d) in outputs {
+        v.push(real(name, Output, role, unit, d, None));
+    }
+    v.push(Var { name: "newton_iterations".into(), kind: Kind::Integer, causality: Output, role: Role::NewtonIterations, unit: None, description: "Newton iterations of the last communication step".into(), start: None });
+    let n = scene.model.surface.len();
+    if n <= MAX_NODE_OUTPUTS {
+        let st = &scene.model.surface.st;
+        for i in 0..n {
+            v.push(real(&format!("pressure[{}]", i + 1), Output, Role::Pressure(i), Some("Pa"), &format!("Contact pressure at node {} (s = {} m, t = {} m)", i + 1, st[i][0], st[i][1]), None));
+        }
+        for i in 0..n {
+            v.push(real(&format!("wear_gap[{}]", i + 1), Output, Role::WearGap(i), Some("m"), &format!("Wear gap at node {} (s = {} m, t = {} m)", i + 1, st[i][0], st[i][1]), None));
+        }
+    }
+    v
+}
+
+/// A GUID from the scene text and the variable names (FNV-1a, hex in GUID layout).
+pub fn guid(scene_text: &str, vars: &[Var]) -> String {
+    let mut h = 0xcbf29ce484222325u64;
+    let mut g = 0x84222325cbf29ce4u64;
+    for b in scene_text.bytes().chain(vars.iter().flat_map(|v| v.name.bytes().chain([0]))).chain(env!("CARGO_PKG_VERSION").bytes()) {
+        h = (h ^ b as u64).wrapping_mul(0x100000001b3);
+        g = (g ^ b as u64).wrapping_mul(0x100000001b3).rotate_left(5);
+    }
+    let x = format!("{h:016x}{g:016x}");
+    format!("{{{}-{}-{}-{}-{}}}", &x[0..8], &x[8..12], &x[12..16], &x[16..20], &x[20..32])
+}
+
+fn escape(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// `modelDescription.xml` for the variables of `scene`.
+pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var]) -> String {
+    let mut x = String::new();
+    x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    writeln!(
+        x,
+        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"fretting\" guid=\"{}\" description=\"{}\" generationTool=\"fretting-fmu {}\" variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">",
+        guid(scene_text, vars),
+        escape(&format!("Quasi-static fretting contact (Signorini, Coulomb, Archard; Stromberg 1999): {}", scene.file.title)),
+        env!("CARGO_PKG_VERSION")
+    )
+    .unwrap();
+    x.push_str("  <CoSimulation modelIdentifier=\"fretting\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" canNotUseMemoryManagementFunctions=\"true\" needsExecutionTool=\"false\"/>\n");
+    x.push_str("  <UnitDefinitions>\n");
+    for (name, kg, m, s) in UNITS {
+        let mut base = String::new();
+        for (k, e) in [("kg", kg), ("m", m), ("s", s)] {
+            if e != 0 {
+                write!(base, " {k}=\"{e}\"").unwrap();
+            }
+        }
+        writeln!(x, "    <Unit name=\"{}\"><BaseUnit{base}/></Unit>", escape(name)).unwrap();
+    }
+    x.push_str("  </UnitDefinitions>\n");
+    // The scene's own program as the default experiment: 1 s per increment unless it says otherwise.
+    let stop = scene.program.steps().last().map_or(1.0, |s| s.to.time);
+    writeln!(x, "  <DefaultExperiment startTime=\"0\" stopTime=\"{stop:e}\" stepSize=\"1\"/>").unwrap();
+    x.push_str("  <ModelVariables>\n");
+    for (vr, v) in vars.iter().enumerate() {
+        let (causality, variability, initial) = match (v.causality, v.kind) {
+            (Causality::Parameter, Kind::String) => ("parameter", "fixed", Some("exact")),
+            (Causality::Parameter, _) => ("parameter", "tunable", Some("exact")),
+            (Causality::Input, _) => ("input", "continuous", None),
+            (Causality::Output, Kind::Integer) => ("output", "discrete", Some("calculated")),
+            (Causality::Output, _) => ("output", "continuous", Some("calculated")),
+        };
+        write!(x, "    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{causality}\" variability=\"{variability}\"", escape(&v.name), escape(&v.description)).unwrap();
+        if let Some(i) = initial {
+            write!(x, " initial=\"{i}\"").unwrap();
+        }
+        x.push('>');
+        let start = match &v.start {
+            Some(Start::Real(r)) => format!(" start=\"{r:e}\""),
+            Some(Start::Integer(i)) => format!(" start=\"{i}\""),
+            Some(Start::String(s)) => format!(" start=\"{}\"", escape(s)),
+            None => String::new(),
+        };
+        let unit = v.unit.map(|u| format!(" unit=\"{}\"", escape(u))).unwrap_or_default();
+        match v.kind {
+            Kind::Real => write!(x, "<Real{unit}{start}/>").unwrap(),
+            Kind::Integer => write!(x, "<Integer{start}/>").unwrap(),
+            Kind::String => write!(x, "<String{start}/>").unwrap(),
+        }
+        x.push_str("</ScalarVariable>\n");
+    }
+    x.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
+    let outputs: Vec<usize> = (0..vars.len()).filter(|&i| vars[i].causality == Causality::Output).collect();
+    for i in &outputs {
+        writeln!(x, "      <Unknown index=\"{}\"/>", i + 1).unwrap();
+    }
+    x.push_str("    </Outputs>\n    <InitialUnknowns>\n");
+    for i in &outputs {
+        writeln!(x, "      <Unknown index=\"{}\"/>", i + 1).unwrap();
+    }
+    x.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
+    x
+}
