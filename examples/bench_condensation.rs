@@ -10,12 +10,13 @@ fn main() -> Result<(), fretting::Error> {
     let refine: usize = std::env::args().nth(1).map(|s| s.parse().expect("REFINE must be an integer")).unwrap_or(1);
     let t0 = Instant::now();
     let model = Model::punch(Profile::paper_punch(1)?, PunchMesh { size: 1.0, patch: 10 * refine, outer: 10, depth: 20 })?;
-    let k = model.body.stiffness()?;
+    let body = model.body.fe().expect("the punch is an FE model");
+    let k = body.stiffness()?;
     let assembly = t0.elapsed().as_secs_f64();
-    let dofs = model.surface.nodes.iter().map(|&n| model.body.node_dofs(n)).collect();
+    let dofs = model.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
     let t1 = Instant::now();
-    let order = model.body.dof_order(&model.body.mesh.nested_dissection());
-    let c = fretting::condense::Condensation::new(k.as_ref(), dofs, model.surface.frames.clone(), Some(&order), model.body.rigid_modes())?;
+    let order = body.dof_order(&body.mesh.nested_dissection());
+    let c = fretting::condense::Condensation::new(k.as_ref(), dofs, model.surface.frames.clone(), Some(&order), body.rigid_modes())?;
     let total = t1.elapsed().as_secs_f64();
     let s = c.stats;
     println!(

@@ -386,7 +386,7 @@ pub unsafe extern "C" fn fretting_create(
         let tribology = Tribology { mu, wear };
         tribology.validate()?;
         let bulk = Condensation::new(k.as_ref(), dofs, frames, None, vec![])?;
-        Ok(Solver::new(bulk, gaps, weights, tribology, opts)?)
+        Ok(Solver::new(crate::bulk::Bulk::Fe(bulk), gaps, weights, tribology, opts)?)
     }))
 }
 
@@ -482,8 +482,8 @@ pub unsafe extern "C" fn fretting_step(h: *mut FrettingSolver, dt: f64, f: *cons
             let zero = vec![0.0; h.solver.n_patterns()];
             h.solver.step(dt, Load::Patterns(&zero), foundation)?;
         } else {
-            if n != h.solver.bulk.n_dofs {
-                return fail(FrettingStatus::InvalidArgument, format!("F has length {n}, the solver has {} DOFs", h.solver.bulk.n_dofs));
+            if n != h.solver.bulk.n_dofs() {
+                return fail(FrettingStatus::InvalidArgument, format!("F has length {n}, the solver has {} DOFs", h.solver.bulk.n_dofs()));
             }
             let f = slice(f, n, "F")?;
             h.solver.step(dt, Load::Force(f), foundation)?;
@@ -503,7 +503,7 @@ pub unsafe extern "C" fn fretting_get_info(h: *mut FrettingSolver, info: *mut Fr
         let s = &h.solver;
         let st = s.state();
         *info = FrettingInfo {
-            n_dofs: s.bulk.n_dofs as i64,
+            n_dofs: s.bulk.n_dofs() as i64,
             n_contact: s.n_nodes() as i64,
             time: st.time,
             increments: st.increments as i64,
@@ -573,7 +573,7 @@ pub unsafe extern "C" fn fretting_get_state(
 pub unsafe extern "C" fn fretting_get_displacement(h: *mut FrettingSolver, f: *const f64, u: *mut f64, n_dofs: i64) -> FrettingStatus {
     guard(|| {
         let h = handle(h)?;
-        let n = h.solver.bulk.n_dofs;
+        let n = h.solver.bulk.n_dofs();
         if n_dofs != n as i64 {
             return fail(FrettingStatus::InvalidArgument, format!("n_dofs = {n_dofs}, the solver has {n}"));
         }
@@ -669,7 +669,7 @@ pub unsafe extern "C" fn fretting_export_punch(
             return fail(FrettingStatus::NullPointer, "n_dofs, nnz and n_contact must not be NULL");
         }
         let model = punch_model(profile, mesh)?;
-        let k = model.body.stiffness()?;
+        let k = model.fe_body("fretting_export_punch")?.stiffness()?;
         // K is symmetric: its CSC arrays are the CSR arrays of the same matrix.
         let (cp, ri, kv) = (k.symbolic().col_ptr(), k.symbolic().row_idx(), k.val());
         *n_dofs = k.nrows() as i64;
@@ -690,7 +690,7 @@ pub unsafe extern "C" fn fretting_export_punch(
         }
         std::ptr::copy_nonoverlapping(kv.as_ptr(), values, kv.len());
         for (i, &node) in model.surface.nodes.iter().enumerate() {
-            for (x, d) in model.body.node_dofs(node).iter().enumerate() {
+            for (x, d) in model.fe_body("fretting_export_punch")?.node_dofs(node).iter().enumerate() {
                 *node_dofs.add(3 * i + x) = d.map_or(-1, |d| d as i64);
             }
             std::ptr::copy_nonoverlapping(model.surface.frames[i].as_flattened().as_ptr(), frames.add(9 * i), 9);

@@ -17,8 +17,8 @@ impl Material {
         if !(young > 0.0) || !young.is_finite() {
             return invalid!("Young's modulus E must be positive and finite, got {young}");
         }
-        if !(poisson > -1.0 && poisson < 0.5) {
-            return invalid!("Poisson's ratio nu must lie in (-1, 0.5), got {poisson}");
+        if !(poisson > -1.0 && poisson <= 0.5) {
+            return invalid!("Poisson's ratio nu must lie in (-1, 0.5], got {poisson}");
         }
         Ok(Material { young, poisson })
     }
@@ -131,6 +131,9 @@ pub struct Body {
 
 impl Body {
     pub fn new(mesh: BoxMesh, material: Material, supports: Vec<Support>) -> Result<Self> {
+        if material.poisson >= 0.5 {
+            return invalid!("Poisson's ratio nu = {} is incompressible: the displacement hexahedra lock; use nu < 0.5 (the half-space model takes 0.5)", material.poisson);
+        }
         let mut fixed = vec![false; 3 * mesh.n_nodes()];
         for s in &supports {
             let (face, comps): (Face, &[usize]) = match s {
@@ -308,7 +311,9 @@ mod tests {
     fn material_rejects_bad_values() {
         assert!(Material::new(0.0, 0.3).unwrap_err().to_string().contains("Young"));
         assert!(Material::new(-1.0, 0.3).is_err());
-        assert!(Material::new(1.0, 0.5).unwrap_err().to_string().contains("Poisson"));
+        assert!(Material::new(1.0, 0.6).unwrap_err().to_string().contains("Poisson"));
+        let mesh = BoxMesh::new(uniform(0.0, 1.0, 1), uniform(0.0, 1.0, 1), uniform(0.0, 1.0, 1)).unwrap();
+        assert!(Body::new(mesh, Material::new(1.0, 0.5).unwrap(), vec![]).unwrap_err().to_string().contains("incompressible"));
         assert!(Material::new(1.0, -1.0).is_err());
         assert!(Material::new(f64::NAN, 0.3).is_err());
     }

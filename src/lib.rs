@@ -6,10 +6,12 @@
 //! [`model`] (built in code or from a [`scene`] file with its load [`program`]);
 //! [`condense`] reduces it to the contact surface; [`stepping`] advances the state with
 //! [`newton`] solving the [`laws`] of each increment.
+pub mod bulk;
 pub mod capi;
 pub mod condense;
 pub mod error;
 pub mod fe;
+pub mod halfspace;
 pub mod laws;
 pub mod mesh;
 pub mod model;

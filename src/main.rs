@@ -47,7 +47,10 @@ fn check(args: &[String]) -> Result<(), String> {
     let (scene, _) = load(path)?;
     let m = &scene.model;
     println!("{}", scene.file.title);
-    println!("body: {} nodes, {} elements, {} free DOFs, {} rigid mode(s)", m.body.mesh.n_nodes(), m.body.mesh.n_elements(), m.body.n_free, m.body.rigid_modes().len());
+    match m.body.fe() {
+        Some(b) => println!("body: {} nodes, {} elements, {} free DOFs, {} rigid mode(s)", b.mesh.n_nodes(), b.mesh.n_elements(), b.n_free, b.rigid_modes().len()),
+        None => println!("body: elastic half-space (E = {} Pa, nu = {})", m.body.material().young, m.body.material().poisson),
+    }
     println!("contact surface: {} nodes, area {:.6e} m^2", m.surface.len(), m.surface.area());
     println!("load patterns: {:?}", m.patterns.iter().map(|p| &p.name).collect::<Vec<_>>());
     println!("program: {} increments, {} cycles", scene.program.len(), scene.program.cycles());

@@ -1,7 +1,10 @@
-//! A finite-element fretting model: body, contact surface and named load patterns,
-//! and the paper's punch model (Sect. 5.1).
+//! A fretting model: the elastic body (finite elements, or a half-space that is only
+//! its surface), the contact surface and named load patterns; the paper's punch
+//! model (Sect. 5.1).
+use crate::bulk::Bulk;
 use crate::condense::Condensation;
-use crate::error::Result;
+use crate::error::{invalid, Result};
+use crate::halfspace::HalfSpace;
 use crate::fe::{Body, Material, Support};
 use crate::mesh::{Face, PunchMesh};
 use crate::stepping::{Solver, SolverOptions, Tribology};
@@ -14,9 +17,36 @@ pub struct LoadPattern {
     pub force: Vec<f64>,
 }
 
+/// The elastic body behind the contact surface.
+#[derive(Debug, Clone)]
+pub enum BodyModel {
+    Fe(Body),
+    /// An elastic half-space z < 0 with optional symmetry planes x = 0, y = 0.
+    HalfSpace { material: Material, symmetry: [bool; 2] },
+}
+
+impl BodyModel {
+    pub fn material(&self) -> Material {
+        match self {
+            BodyModel::Fe(b) => b.material,
+            BodyModel::HalfSpace { material, .. } => *material,
+        }
+    }
+    pub fn fe(&self) -> Option<&Body> {
+        match self {
+            BodyModel::Fe(b) => Some(b),
+            BodyModel::HalfSpace { .. } => None,
+        }
+    }
+    /// Rigid-body modes the supports leave free (none for a half-space).
+    pub fn rigid_modes(&self) -> usize {
+        self.fe().map_or(0, |b| b.rigid_modes().len())
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct Model {
-    pub body: Body,
+    pub body: BodyModel,
     pub surface: ContactSurface,
     pub patterns: Vec<LoadPattern>,
 }
@@ -30,15 +60,36 @@ impl Model {
         let supports = vec![Support::Fixed(Face::ZMin), Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)];
         let surface = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], profile)?;
         let body = Body::new(mesh, Material::steel(), supports)?;
-        Ok(Model { body, surface, patterns: vec![] })
+        Ok(Model { body: BodyModel::Fe(body), surface, patterns: vec![] })
     }
 
-    /// Condenses K onto the contact surface.
-    pub fn condense(&self) -> Result<Condensation> {
-        let k = self.body.stiffness()?;
-        let dofs = self.surface.nodes.iter().map(|&n| self.body.node_dofs(n)).collect();
-        let order = self.body.dof_order(&self.body.mesh.nested_dissection());
-        Condensation::new(k.as_ref(), dofs, self.surface.frames.clone(), Some(&order), self.body.rigid_modes())
+    /// "25620 DOFs" or "a half-space".
+    pub fn describe_body(&self) -> String {
+        match &self.body {
+            BodyModel::Fe(b) => format!("{} DOFs", b.n_free),
+            BodyModel::HalfSpace { .. } => "a half-space".into(),
+        }
+    }
+
+    /// The FE body, or an error naming `what` needs one.
+    pub fn fe_body(&self, what: &str) -> Result<&Body> {
+        match self.body.fe() {
+            Some(b) => Ok(b),
+            None => invalid!("{what} needs a finite-element body, this model is a half-space"),
+        }
+    }
+
+    /// Reduces the body to the contact surface: condenses K, or forms the half-space's W.
+    pub fn condense(&self) -> Result<Bulk> {
+        Ok(match &self.body {
+            BodyModel::Fe(body) => {
+                let k = body.stiffness()?;
+                let dofs = self.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+                let order = body.dof_order(&body.mesh.nested_dissection());
+                Bulk::Fe(Condensation::new(k.as_ref(), dofs, self.surface.frames.clone(), Some(&order), body.rigid_modes())?)
+            }
+            BodyModel::HalfSpace { material, symmetry } => Bulk::HalfSpace(HalfSpace::new(&self.surface, *material, *symmetry)?),
+        })
     }
 
     /// The step solver of this model, with its load patterns.

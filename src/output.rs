@@ -134,10 +134,9 @@ pub fn surface_csv(run: &Run) -> String {
     let s = &run.solver;
     let st = s.state();
     let surf = &run.scene.model.surface;
-    let mesh = &run.scene.model.body.mesh;
     let mut out = String::from("node,x_m,y_m,z_m,s_m,t_m,weight_m2,gap0_m,pressure_Pa,P_n_N,P_t_N,P_o_N,traction_t_Pa,traction_o_Pa,u_n_m,u_t_m,u_o_m,slip_t_m,slip_o_m,slip_path_m,wear_m,status\n");
     for i in 0..surf.len() {
-        let x = mesh.coords(surf.nodes[i]);
+        let x = surf.xyz[i];
         let w = surf.weights[i];
         let (p, u) = (&st.p[3 * i..3 * i + 3], &st.u[3 * i..3 * i + 3]);
         let status = match st.status[i] {
@@ -197,8 +196,7 @@ pub fn surface_vtu(run: &Run) -> String {
     let s = &run.solver;
     let st = s.state();
     let surf = &run.scene.model.surface;
-    let mesh = &run.scene.model.body.mesh;
-    let points: Vec<[f64; 3]> = surf.nodes.iter().map(|&n| mesh.coords(n)).collect();
+    let points = surf.xyz.clone();
     let [ns, nt] = surf.grid;
     let mut cells = Vec::new();
     for b in 0..nt.saturating_sub(1) {
@@ -223,7 +221,7 @@ pub fn surface_vtu(run: &Run) -> String {
 /// The whole body with its displacement (full-field recovery, eq. 1).
 pub fn body_vtu(run: &Run, amplitudes: &[f64]) -> Result<String> {
     let model = &run.scene.model;
-    let body = &model.body;
+    let body = model.fe_body("output.body")?;
     let mut f = vec![0.0; body.n_free];
     for (a, p) in amplitudes.iter().zip(&model.patterns) {
         f.iter_mut().zip(&p.force).for_each(|(x, y)| *x += a * y);

@@ -102,7 +102,7 @@ impl Run {
         let wall = Instant::now();
         if opts.progress {
             let m = &self.scene.model;
-            eprintln!("{}: {} DOFs condensed to {} contact nodes in {:.2} s; {} increments", self.scene.file.title, m.body.n_free, m.surface.len(), self.setup_seconds, self.steps.len());
+            eprintln!("{}: {} condensed to {} contact nodes in {:.2} s; {} increments", self.scene.file.title, m.describe_body(), m.surface.len(), self.setup_seconds, self.steps.len());
         }
         if opts.resume {
             let path = dir.join("checkpoint.bin");

@@ -24,7 +24,7 @@
 use crate::error::{invalid, Error, Result};
 use crate::fe::{Body, Material, Support};
 use crate::mesh::{geometric, uniform, BoxMesh, Face};
-use crate::model::{LoadPattern, Model};
+use crate::model::{BodyModel, LoadPattern, Model};
 use crate::newton::Tolerance;
 use crate::program::{Program, Ramp, Segment};
 use crate::stepping::{Penalty, SolverOptions, Tribology};
@@ -51,10 +51,15 @@ pub struct SceneFile {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BodySpec {
+    /// "fe" (default): a box mesh of hexahedra; "half-space": only the surface.
+    pub model: Option<String>,
     /// Young's modulus (Pa).
     pub young: f64,
     pub poisson: f64,
-    pub mesh: MeshSpec,
+    pub mesh: Option<MeshSpec>,
+    /// Half-space only: symmetry planes "xmin" (x = 0) and/or "ymin" (y = 0).
+    #[serde(default)]
+    pub symmetry: Vec<String>,
     #[serde(default)]
     pub supports: Vec<SupportSpec>,
     #[serde(default)]
@@ -113,8 +118,11 @@ pub struct LoadSpec {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactSpec {
-    pub face: String,
+    /// The body face in contact (FE; default "zmax", the only one of a half-space).
+    pub face: Option<String>,
     pub region: [[f64; 2]; 2],
+    /// Half-space only: intervals of the uniform grid along s and t.
+    pub elements: Option<[usize; 2]>,
     pub profile: ProfileSpec,
     /// Friction coefficient (-).
     pub mu: f64,
@@ -314,6 +322,85 @@ fn ramp(r: &RampSpec, names: &[String], key: &str) -> Result<Ramp> {
     Ok(Ramp { increments: r.increments, duration: r.duration, indentation: r.indentation, tangential: r.tangential, loads })
 }
 
+/// The finite-element body of a scene, its contact surface and load patterns.
+fn fe_body(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profile) -> Result<(BodyModel, ContactSurface, Vec<LoadPattern>)> {
+    let Some(m) = &b.mesh else { return invalid!("body.mesh: a finite-element body needs mesh.x, mesh.y and mesh.z") };
+    if !b.symmetry.is_empty() || c.elements.is_some() {
+        return invalid!("body.symmetry and contact.elements belong to model = \"half-space\"; an FE body takes supports and its mesh's node lines");
+    }
+    let mesh = BoxMesh::new(axis(&m.x, "body.mesh.x")?, axis(&m.y, "body.mesh.y")?, axis(&m.z, "body.mesh.z")?)?;
+    let supports = b
+        .supports
+        .iter()
+        .enumerate()
+        .map(|(k, s)| {
+            let key = format!("body.supports[{k}]");
+            let f = face(&s.face, &format!("{key}.face"))?;
+            match s.kind.as_str() {
+                "fixed" => Ok(Support::Fixed(f)),
+                "symmetry" => Ok(Support::Symmetry(f)),
+                other => invalid!("{key}.kind: unknown support \"{other}\" (fixed, symmetry)"),
+            }
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let body = Body::new(mesh, material, supports)?;
+    let surface = ContactSurface::on_face(&body.mesh, face(c.face.as_deref().unwrap_or("zmax"), "contact.face")?, c.region, profile).map_err(|e| Error::InvalidInput(format!("contact: {e}")))?;
+    let mut patterns = Vec::new();
+    for (k, l) in b.loads.iter().enumerate() {
+        let key = format!("body.loads[{k}] \"{}\"", l.name);
+        if patterns.iter().any(|p: &LoadPattern| p.name == l.name) {
+            return invalid!("{key}: a load pattern of that name already exists");
+        }
+        if l.faces.is_empty() {
+            return invalid!("{key}.faces: needs at least one face");
+        }
+        let mut force = vec![0.0; body.n_free];
+        for name in &l.faces {
+            let f = face(name, &format!("{key}.faces"))?;
+            let t = match (l.pressure, l.traction) {
+                (Some(p), None) => {
+                    let mut t = [0.0; 3];
+                    t[f.axis()] = -p * f.sign();
+                    t
+                }
+                (None, Some(t)) => t,
+                _ => return invalid!("{key}: give pressure or traction (exactly one)"),
+            };
+            let part = body.traction_load(f, l.region, t).map_err(|e| Error::InvalidInput(format!("{key}: {e}")))?;
+            force.iter_mut().zip(part).for_each(|(a, b)| *a += b);
+        }
+        patterns.push(LoadPattern { name: l.name.clone(), force });
+    }
+    Ok((BodyModel::Fe(body), surface, patterns))
+}
+
+/// An elastic half-space: only the contact surface, a uniform grid of
+/// `contact.elements` on `contact.region` of z = 0, symmetry planes by images.
+fn half_space(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profile) -> Result<(BodyModel, ContactSurface, Vec<LoadPattern>)> {
+    if b.mesh.is_some() || !b.supports.is_empty() || !b.loads.is_empty() {
+        return invalid!("body.model = \"half-space\" takes no mesh, supports or loads (drive it with the foundation; symmetry planes go in body.symmetry)");
+    }
+    if c.face.as_deref().is_some_and(|f| f != "zmax") {
+        return invalid!("contact.face: a half-space's surface is z = 0 (\"zmax\")");
+    }
+    let Some(elements) = c.elements else { return invalid!("contact.elements: a half-space needs the grid of its patch, e.g. [10, 10]") };
+    let mut symmetry = [false; 2];
+    for (k, name) in b.symmetry.iter().enumerate() {
+        match name.as_str() {
+            "xmin" => symmetry[0] = true,
+            "ymin" => symmetry[1] = true,
+            other => return invalid!("body.symmetry[{k}]: \"{other}\" is not a symmetry plane of a half-space (xmin = the plane x = 0, ymin = y = 0)"),
+        }
+    }
+    for a in 0..2 {
+        if symmetry[a] && c.region[a][0] != 0.0 {
+            return invalid!("contact.region: with the symmetry plane {} = 0 the patch must start at 0, got {}", ["x", "y"][a], c.region[a][0]);
+        }
+    }
+    let surface = ContactSurface::half_space(c.region, elements, profile).map_err(|e| Error::InvalidInput(format!("contact: {e}")))?;
+    Ok((BodyModel::HalfSpace { material, symmetry }, surface, vec![]))
+}
+
 impl Scene {
     pub fn from_file(path: &Path) -> Result<Scene> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::InvalidInput(format!("cannot read scene file {}: {e}", path.display())))?;
@@ -346,52 +433,14 @@ impl Scene {
     /// Checks a parsed scene file and builds its model.
     pub fn build(file: SceneFile) -> Result<Scene> {
         let b = &file.body;
-        let material = Material::new(b.young, b.poisson).map_err(|e| Error::InvalidInput(format!("body: {e}")))?;
-        let mesh = BoxMesh::new(axis(&b.mesh.x, "body.mesh.x")?, axis(&b.mesh.y, "body.mesh.y")?, axis(&b.mesh.z, "body.mesh.z")?)?;
-        let supports = b
-            .supports
-            .iter()
-            .enumerate()
-            .map(|(k, s)| {
-                let key = format!("body.supports[{k}]");
-                let f = face(&s.face, &format!("{key}.face"))?;
-                match s.kind.as_str() {
-                    "fixed" => Ok(Support::Fixed(f)),
-                    "symmetry" => Ok(Support::Symmetry(f)),
-                    other => invalid!("{key}.kind: unknown support \"{other}\" (fixed, symmetry)"),
-                }
-            })
-            .collect::<Result<Vec<_>>>()?;
-        let body = Body::new(mesh, material, supports)?;
         let c = &file.contact;
+        let material = Material::new(b.young, b.poisson).map_err(|e| Error::InvalidInput(format!("body: {e}")))?;
         let profile = profile(&c.profile)?;
-        let surface = ContactSurface::on_face(&body.mesh, face(&c.face, "contact.face")?, c.region, profile).map_err(|e| Error::InvalidInput(format!("contact: {e}")))?;
-        let mut patterns = Vec::new();
-        for (k, l) in b.loads.iter().enumerate() {
-            let key = format!("body.loads[{k}] \"{}\"", l.name);
-            if patterns.iter().any(|p: &LoadPattern| p.name == l.name) {
-                return invalid!("{key}: a load pattern of that name already exists");
-            }
-            if l.faces.is_empty() {
-                return invalid!("{key}.faces: needs at least one face");
-            }
-            let mut force = vec![0.0; body.n_free];
-            for name in &l.faces {
-                let f = face(name, &format!("{key}.faces"))?;
-                let t = match (l.pressure, l.traction) {
-                    (Some(p), None) => {
-                        let mut t = [0.0; 3];
-                        t[f.axis()] = -p * f.sign();
-                        t
-                    }
-                    (None, Some(t)) => t,
-                    _ => return invalid!("{key}: give pressure or traction (exactly one)"),
-                };
-                let part = body.traction_load(f, l.region, t).map_err(|e| Error::InvalidInput(format!("{key}: {e}")))?;
-                force.iter_mut().zip(part).for_each(|(a, b)| *a += b);
-            }
-            patterns.push(LoadPattern { name: l.name.clone(), force });
-        }
+        let (body, surface, patterns) = match b.model.as_deref().unwrap_or("fe") {
+            "fe" => fe_body(b, c, material, profile)?,
+            "half-space" => half_space(b, c, material, profile)?,
+            other => return invalid!("body.model: unknown model \"{other}\" (fe, half-space)"),
+        };
         let tribology = Tribology { mu: c.mu, wear: c.wear };
         tribology.validate().map_err(|e| Error::InvalidInput(format!("contact: {e} (keys contact.mu, contact.wear)")))?;
         let mut options = SolverOptions::default();
@@ -482,12 +531,12 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         assert_eq!(s.model.surface.len(), 9);
         assert_eq!(s.model.patterns.len(), 1);
         assert_eq!(s.program.len(), 8);
-        let z = &s.model.body.mesh.axes[2];
+        let z = &s.model.body.fe().unwrap().mesh.axes[2];
         assert!((z[2] - z[1] - 0.03).abs() < 1e-12, "last = 0.03 at the contact face: {z:?}");
         assert!((s.model.surface.gaps[1] - 0.5 / 100.0 * 0.05 * 0.05).abs() < 1e-18);
         // Pressure on xmax pushes in -x: total force -1 N/Pa times the face area.
         let f = &s.model.patterns[0].force;
-        let b = &s.model.body;
+        let b = s.model.body.fe().unwrap();
         let fx: f64 = (0..b.mesh.n_nodes()).filter_map(|n| b.node_dofs(n)[0]).map(|d| f[d]).sum();
         // The fixed bottom takes the share of the bottom nodes (half the lowest element, 0.07 m high).
         assert!((fx + 0.1 * (0.1 - 0.035)).abs() < 1e-15, "{fx}");
@@ -515,6 +564,8 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         assert!(e.contains("body.supports[0].kind"), "{e}");
         let e = error_of(&MINIMAL.replace("region = [[0.0, 0.1]", "region = [[0.0, 0.07]"));
         assert!(e.contains("contact") && e.contains("node line"), "{e}");
+        let e = error_of(&MINIMAL.replace("poisson = 0.3", "poisson = 0.5"));
+        assert!(e.contains("incompressible"), "{e}");
         let e = error_of(&MINIMAL.replace("poisson = 0.3", "poisson = 0.6"));
         assert!(e.contains("Poisson"), "{e}");
         let e = error_of(&MINIMAL.replace("[contact]", "[contact]\nwear = -1.0"));

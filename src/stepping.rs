@@ -1,6 +1,7 @@
 //! Time stepping (backward Euler, eqs 5-7): the solver that owns the condensed
 //! surface, the internal state (slip reference, wear gap) and the load history.
-use crate::condense::{Condensation, LoadResponse};
+use crate::bulk::Bulk as BulkModel;
+use crate::condense::LoadResponse;
 use crate::error::{check_finite, invalid, Error, Result};
 use crate::laws::{NodeLaw, Status};
 use crate::newton::{self, Bulk, Increment, NewtonOptions, NewtonReport};
@@ -209,7 +210,7 @@ impl State {
 
 /// The step solver: condensed bulk, surface data, laws and state.
 pub struct Solver {
-    pub bulk: Condensation,
+    pub bulk: BulkModel,
     pub gaps: Vec<f64>,
     pub weights: Vec<f64>,
     pub tribology: Tribology,
@@ -224,7 +225,7 @@ pub struct Solver {
 
 impl Solver {
     /// `gaps` are the initial gaps g_i (m), `weights` the I_i (m^2), one per contact node of `bulk`.
-    pub fn new(bulk: Condensation, gaps: Vec<f64>, weights: Vec<f64>, tribology: Tribology, options: SolverOptions) -> Result<Self> {
+    pub fn new(bulk: BulkModel, gaps: Vec<f64>, weights: Vec<f64>, tribology: Tribology, options: SolverOptions) -> Result<Self> {
         let nc = bulk.n_nodes();
         if gaps.len() != nc || weights.len() != nc {
             return invalid!("{nc} contact nodes but {} gaps and {} weights", gaps.len(), weights.len());
@@ -363,7 +364,7 @@ impl Solver {
         let slip_ref: Vec<[f64; 2]> = (0..nc).map(|i| [foundation.d_t + s.slip_ref[i][0], foundation.d_o + s.slip_ref[i][1]]).collect();
         let inc = Increment { u_ext: &external.u, balance: &external.balance, gap: &gap, slip_ref: &slip_ref };
         let mut x = [s.p.as_slice(), s.alpha.as_slice()].concat();
-        let bulk = Bulk { w: &self.bulk.w, g: &self.bulk.g };
+        let bulk = Bulk { w: self.bulk.w(), g: self.bulk.g() };
         let newton::Converged { report: nr, u, status } = newton::solve(bulk, &self.laws, &inc, &mut x, &self.options.newton).map_err(|f| {
             Error::NotConverged(format!(
                 "{} after {} iterations and {} line-search reductions (|H| = {:.3e}); largest residuals at nodes {:?}",
@@ -477,15 +478,15 @@ pub struct Kkt {
     pub misalignment: f64,
 }
 
-fn make_laws(bulk: &Condensation, weights: &[f64], t: &Tribology, o: &SolverOptions) -> Result<Vec<NodeLaw>> {
+fn make_laws(bulk: &BulkModel, weights: &[f64], t: &Tribology, o: &SolverOptions) -> Result<Vec<NodeLaw>> {
     (0..weights.len())
         .map(|i| {
             let r = match o.penalty {
                 Penalty::PerWeight(c) if c > 0.0 && c.is_finite() => c * weights[i],
-                Penalty::ScaleFree(rho) if rho > 0.0 && rho.is_finite() => rho / bulk.w[(3 * i, 3 * i)],
+                Penalty::ScaleFree(rho) if rho > 0.0 && rho.is_finite() => rho / bulk.w()[(3 * i, 3 * i)],
                 p => return invalid!("penalty {p:?} must be positive and finite"),
             };
-            let free = [bulk.free[3 * i], bulk.free[3 * i + 1], bulk.free[3 * i + 2]];
+            let free = [bulk.free()[3 * i], bulk.free()[3 * i + 1], bulk.free()[3 * i + 2]];
             if !free[0] {
                 return invalid!("contact node {i} cannot move in its normal direction (constrained DOF)");
             }

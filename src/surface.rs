@@ -50,6 +50,8 @@ pub struct ContactSurface {
     pub weights: Vec<f64>,
     /// Nodes per row along s and t: node `a + ns b` sits at (s_a, t_b).
     pub grid: [usize; 2],
+    /// Undeformed position of each node (m).
+    pub xyz: Vec<[f64; 3]>,
 }
 
 impl ContactSurface {
@@ -96,7 +98,7 @@ impl ContactSurface {
         // symmetry plane this is exactly right, because the node of the full model is
         // split by the plane and the modelled half carries half its area (and force).
         let (ws, wt) = (trapezoid(sa, &idx[0]), trapezoid(ta, &idx[1]));
-        let mut surf = ContactSurface { nodes: vec![], st: vec![], frames: vec![], gaps: vec![], weights: vec![], grid: [idx[0].len(), idx[1].len()] };
+        let mut surf = ContactSurface { nodes: vec![], st: vec![], frames: vec![], gaps: vec![], weights: vec![], grid: [idx[0].len(), idx[1].len()], xyz: vec![] };
         for (b, &j) in idx[1].iter().enumerate() {
             for (a, &i) in idx[0].iter().enumerate() {
                 let mut ijk = [0; 3];
@@ -105,12 +107,26 @@ impl ContactSurface {
                 ijk[ta] = j;
                 let (s, tt) = (mesh.axes[sa][i], mesh.axes[ta][j]);
                 surf.nodes.push(mesh.node(ijk));
+                surf.xyz.push(mesh.coords(mesh.node(ijk)));
                 surf.st.push([s, tt]);
                 surf.frames.push([n, t, o]);
                 surf.gaps.push(profile.gap(s, tt));
                 surf.weights.push(ws[a] * wt[b]);
             }
         }
+        Ok(surf)
+    }
+
+    /// The surface z = 0 of a half-space: a uniform grid of `elements` intervals over
+    /// `region` (x, y), frames and weights as for the top face of an FE body; `nodes`
+    /// numbers the grid.
+    pub fn half_space(region: [[f64; 2]; 2], elements: [usize; 2], profile: Profile) -> Result<Self> {
+        if elements.contains(&0) || region.iter().any(|r| !(r[0] < r[1]) || !r[0].is_finite() || !r[1].is_finite()) {
+            return invalid!("half-space patch needs increasing finite bounds and >= 1 element per axis, got {region:?}, {elements:?}");
+        }
+        let mesh = BoxMesh::new(crate::mesh::uniform(region[0][0], region[0][1], elements[0]), crate::mesh::uniform(region[1][0], region[1][1], elements[1]), vec![-1.0, 0.0])?;
+        let mut surf = ContactSurface::on_face(&mesh, Face::ZMax, region, profile)?;
+        surf.nodes = (0..surf.len()).collect();
         Ok(surf)
     }
 

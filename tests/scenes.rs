@@ -33,13 +33,13 @@ fn punch_scene_file_is_the_built_in_punch() {
     let (s, _) = scene("fig2_punch1.toml");
     let m = Model::punch(Profile::paper_punch(1).unwrap(), PunchMesh::PAPER).unwrap();
     for a in 0..3 {
-        let (x, y) = (&s.model.body.mesh.axes[a], &m.body.mesh.axes[a]);
+        let (x, y) = (&s.model.body.fe().unwrap().mesh.axes[a], &m.body.fe().unwrap().mesh.axes[a]);
         assert_eq!(x.len(), y.len());
         assert!(x.iter().zip(y).all(|(p, q)| (p - q).abs() <= 1e-15), "axis {a}");
     }
     assert_eq!(s.model.surface.nodes, m.surface.nodes);
     assert_eq!(s.model.surface.gaps, m.surface.gaps);
-    assert_eq!(s.model.body.supports, m.body.supports);
+    assert_eq!(s.model.body.fe().unwrap().supports, m.body.fe().unwrap().supports);
 }
 
 /// Runs a scene's quick variant, checking every increment with `check`.
@@ -109,7 +109,7 @@ fn fig3_wear_cycles_quick() {
 #[test]
 fn fig45_block_quick_balances_q1_without_support() {
     let (s, _) = scene("fig45_block.toml");
-    assert_eq!(s.model.body.rigid_modes().len(), 1);
+    assert_eq!(s.model.body.rigid_modes(), 1);
     let mut worst = 0.0f64;
     let run = run_quick("fig45_block.toml", |r| {
         let step = &r.steps[r.next - 1];

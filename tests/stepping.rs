@@ -82,7 +82,7 @@ fn nan_load_and_bad_input_leave_the_state_untouched() {
     assert!(e.to_string().contains("dt"), "{e}");
     let e = s.step(1.0, Load::Patterns(&[1.0]), at(4e-5)).unwrap_err();
     assert!(e.to_string().contains("load patterns"), "{e}");
-    let mut f = vec![0.0; s.bulk.n_dofs];
+    let mut f = vec![0.0; s.bulk.n_dofs()];
     f[3] = f64::INFINITY;
     let e = s.step(1.0, Load::Force(&f), at(4e-5)).unwrap_err();
     assert!(matches!(e, Error::NonFinite(_)), "{e}");
@@ -123,8 +123,9 @@ fn force_vector_and_load_pattern_agree() {
     let mut m = model.clone();
     // A point force pushing one contact node against the flat foundation.
     let node = m.surface.nodes[60];
-    let mut force = vec![0.0; m.body.n_free];
-    force[m.body.node_dofs(node)[2].unwrap()] = 1e5;
+    let body = m.body.fe().unwrap();
+    let mut force = vec![0.0; body.n_free];
+    force[body.node_dofs(node)[2].unwrap()] = 1e5;
     m.patterns.push(fretting::model::LoadPattern { name: "push".into(), force: force.clone() });
     let mut a = m.solver(Tribology { mu: 0.2, wear: 0.0 }, SolverOptions::default()).unwrap();
     let mut b = m.solver(Tribology { mu: 0.2, wear: 0.0 }, SolverOptions::default()).unwrap();

@@ -458,7 +458,7 @@ impl Snapshot {
         let state = if rest.is_empty() {
             None
         } else {
-            let n_rigid = inst.packaged.model.body.rigid_modes().len();
+            let n_rigid = inst.packaged.model.body.rigid_modes();
             Some(State::from_bytes(rest, inst.packaged.model.surface.len(), n_rigid).map_err(|e| Fault::Error(format!("serialized FMU state: {e}")))?)
         };
         Ok(Snapshot { mode, time, params: Params { scene, mu, wear, increments, tolerance }, inputs, previous_inputs, state, last_dissipation, last_iterations })

@@ -1,0 +1,187 @@
+//! The half-space bulk model (Boussinesq-Cerruti compliance) against Hertz,
+//! Cattaneo-Mindlin and Mindlin-Deresiewicz, and against the FE body.
+mod common;
+use common::{contact_radius, hertz, stick_radius};
+use fretting::fe::Material;
+use fretting::mesh::PunchMesh;
+use fretting::model::{BodyModel, Model};
+use fretting::stepping::{Foundation, Load, Solver, SolverOptions, Tribology};
+use fretting::surface::{ContactSurface, Profile};
+use std::time::Instant;
+
+const R: f64 = 100.0;
+const DEPTH: f64 = 7e-5;
+
+fn half_space(region: [[f64; 2]; 2], elements: [usize; 2], symmetry: [bool; 2], nu: f64) -> Model {
+    let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }).unwrap();
+    Model { body: BodyModel::HalfSpace { material: Material::new(210e9, nu).unwrap(), symmetry }, surface, patterns: vec![] }
+}
+
+fn indent(s: &mut Solver, increments: usize) {
+    for k in 1..=increments {
+        s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH * (k as f64 / increments as f64), ..Default::default() }).unwrap();
+    }
+}
+
+/// Frictionless Hertz on the quarter half-space: the errors of force, contact radius
+/// and maximum pressure fall under refinement of the patch grid (h = 0.01, 0.005,
+/// 0.0025 m on a 0.12 m patch; a = 0.0837 m). Measured: see the eprintln; the test
+/// asserts the finest errors below 1 % (force, p_max) and 1.5 % (radius, which is read
+/// from the node spacing) and the force error shrinking with each refinement.
+#[test]
+fn hertz_converges_under_refinement() {
+    let mut last = f64::INFINITY;
+    for n in [12, 24, 48] {
+        let m = half_space([[0.0, 0.12], [0.0, 0.12]], [n, n], [true, true], 0.3);
+        let t0 = Instant::now();
+        let mut s = m.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default()).unwrap();
+        let setup = t0.elapsed().as_secs_f64();
+        indent(&mut s, 1);
+        let (f, a, p0) = hertz(m.body.material().contact_modulus(), R, DEPTH);
+        // The quarter model carries a quarter of the load.
+        let ef = (4.0 * s.resultant()[0] - f) / f;
+        let ea = (contact_radius(&s, &m.surface) - a) / a;
+        let ep = (s.max_pressure() - p0) / p0;
+        eprintln!("half-space {n}x{n}: force {:+.2} %, radius {:+.2} %, p_max {:+.2} % (setup {setup:.2} s, {} nodes)", 100.0 * ef, 100.0 * ea, 100.0 * ep, m.surface.len());
+        assert!(ef.abs() < last, "force error grows: {ef}");
+        last = ef.abs();
+        if n == 48 {
+            assert!(ef.abs() < 0.01 && ep.abs() < 0.01 && ea.abs() < 0.015);
+        }
+    }
+}
+
+/// The half-space and the paper's FE body on the same 10 x 10 patch grid: the FE
+/// compliance is smaller (a finite 1 m block with a fixed base, and the hexahedra's
+/// stiffness), so the FE force is larger; both agree within that discretisation error
+/// (the FE force is 7.98 % above Hertz, tests/hertz.rs). Same sign and similar size of
+/// the normal-tangential coupling of W.
+#[test]
+fn fe_body_and_half_space_agree_on_the_punch() {
+    let t0 = Instant::now();
+    let fe = Model::punch(Profile::paper_punch(1).unwrap(), PunchMesh::PAPER).unwrap();
+    let mut sf = fe.solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default()).unwrap();
+    let fe_setup = t0.elapsed().as_secs_f64();
+    let hs = half_space([[0.0, 0.1], [0.0, 0.1]], [10, 10], [true, true], 0.3);
+    let t1 = Instant::now();
+    let mut sh = hs.solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default()).unwrap();
+    let hs_setup = t1.elapsed().as_secs_f64();
+    let (t2, _) = (Instant::now(), indent(&mut sf, 40));
+    let fe_inc = t2.elapsed().as_secs_f64() / 40.0;
+    let (t3, _) = (Instant::now(), indent(&mut sh, 40));
+    let hs_inc = t3.elapsed().as_secs_f64() / 40.0;
+    let (ff, fh) = (sf.resultant()[0], sh.resultant()[0]);
+    eprintln!(
+        "punch 1, mu = 0.3: FE force {ff:.4e} N (setup {fe_setup:.2} s, {:.2} ms/increment), half-space {fh:.4e} N (setup {hs_setup:.4} s, {:.2} ms/increment); difference {:+.2} %",
+        1e3 * fe_inc,
+        1e3 * hs_inc,
+        100.0 * (ff - fh) / fh
+    );
+    assert!(ff > fh && (ff - fh) / fh < 0.10, "FE {ff} vs half-space {fh}");
+    assert!((sf.max_pressure() - sh.max_pressure()).abs() / sh.max_pressure() < 0.06);
+    let (wf, wh) = (sf.bulk.w(), sh.bulk.w());
+    // Away from the loaded node the two compliances are the same physics (the nodal
+    // values differ: an FE nodal force is spread by the shape functions, the
+    // half-space's uniformly over the tributary square): W_nn and the coupling
+    // W_tn between node 5 = (0.05, 0) or node 60 = (0.05, 0.05) and node 0.
+    for (r, c) in [(15, 0), (16, 0), (180, 0), (181, 0), (182, 0)] {
+        let rel = (wf[(r, c)] - wh[(r, c)]) / wh[(r, c)];
+        eprintln!("W[{r},{c}]: FE {:.4e}, half-space {:.4e} ({:+.1} %)", wf[(r, c)], wh[(r, c)], 100.0 * rel);
+        assert!(wf[(r, c)] * wh[(r, c)] > 0.0 && rel.abs() < 0.25, "W[{r},{c}]");
+    }
+    assert!(hs_setup < fe_setup / 10.0);
+}
+
+/// Cattaneo-Mindlin, nu = 0.5 (no normal-tangential coupling): a half model (symmetry
+/// y = 0) indented 0.07 mm, then the foundation moves along x. At each Q/(mu P): the
+/// stick radius c/a = (1 - Q/(mu P))^(1/3) within one node spacing (h/a = 0.12), and
+/// the tangential displacement d_t = 3 mu P (2 - nu) / (16 G a) [1 - (1 - Q/(mu P))^(2/3)]
+/// within 6 % (the grid's error on a; measured in the eprintln).
+#[test]
+fn cattaneo_mindlin_stick_radius_and_compliance() {
+    let m = half_space([[-0.12, 0.12], [0.0, 0.12]], [24, 12], [false, true], 0.5);
+    let mu = 0.3;
+    let mut s = m.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();
+    indent(&mut s, 4);
+    let mat = m.body.material();
+    let (g, nu) = (mat.shear_modulus(), mat.poisson);
+    let p = 2.0 * s.resultant()[0];
+    let a = (3.0 * p * R / (4.0 * mat.contact_modulus())).cbrt();
+    let h = 0.01;
+    let steps = 40;
+    let d_full = 3.0 * mu * p * (2.0 - nu) / (16.0 * g * a);
+    let mut worst_c: f64 = 0.0;
+    let mut worst_d: f64 = 0.0;
+    for k in 1..=steps {
+        let d = 0.9 * d_full * k as f64 / steps as f64;
+        s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH, d_t: d, d_o: 0.0 }).unwrap();
+        if k % 8 != 0 {
+            continue;
+        }
+        let q = 2.0 * s.resultant()[1].abs();
+        let ratio = q / (mu * p);
+        let c = stick_radius(&s, &m.surface);
+        let c_theory = a * (1.0 - ratio).cbrt();
+        let d_theory = d_full * (1.0 - (1.0 - ratio).powf(2.0 / 3.0));
+        eprintln!("Q/muP = {ratio:.3}: c/a = {:.3} (theory {:.3}), d_t = {d:.4e} m (theory {d_theory:.4e}, {:+.2} %)", c / a, c_theory / a, 100.0 * (d - d_theory) / d_theory);
+        worst_c = worst_c.max((c - c_theory).abs() / h);
+        worst_d = worst_d.max(((d - d_theory) / d_theory).abs());
+    }
+    assert!(worst_c <= 1.0, "stick radius off by {worst_c} node spacings");
+    assert!(worst_d <= 0.06, "tangential compliance off by {worst_d}");
+}
+
+/// Mindlin-Deresiewicz: the foundation oscillates between +-d* (Q* = 0.5 mu P); the
+/// friction work of a full cycle equals (9 mu^2 P^2 S/(10 a)) [1 - (1-t)^(5/3) -
+/// (5t/6)(1 + (1-t)^(2/3))], S = (2 - nu)/G, t = Q*/(mu P), within 8 % (measured in
+/// the eprintln; the grid resolves the slip annulus with two or three nodes), and the
+/// loop closes after the first cycle: cycles 2 and 3 agree to 1e-4 of the force
+/// amplitude (measured 1e-5: the incremental slip of the discrete problem forgets the
+/// first loading only up to the Newton tolerance and the slip-zone nodes that switch).
+#[test]
+fn mindlin_deresiewicz_energy_per_cycle() {
+    let m = half_space([[-0.12, 0.12], [0.0, 0.12]], [24, 12], [false, true], 0.5);
+    let mu = 0.3;
+    let mut s = m.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();
+    indent(&mut s, 4);
+    let mat = m.body.material();
+    let (g, nu) = (mat.shear_modulus(), mat.poisson);
+    let p = 2.0 * s.resultant()[0];
+    let a = (3.0 * p * R / (4.0 * mat.contact_modulus())).cbrt();
+    let d_full = 3.0 * mu * p * (2.0 - nu) / (16.0 * g * a);
+    let t: f64 = 0.5;
+    let d_star = d_full * (1.0 - (1.0 - t).powf(2.0f64 / 3.0));
+    let n = 20;
+    let mut path = vec![];
+    for k in 1..=n / 2 {
+        path.push(d_star * k as f64 / (n / 2) as f64);
+    }
+    let mut work = vec![];
+    let mut forces = vec![];
+    for _cycle in 0..3 {
+        let e0 = s.state().dissipation;
+        let mut f = vec![];
+        for k in 1..=n {
+            path.push(d_star * (1.0 - 2.0 * k as f64 / n as f64));
+        }
+        for k in 1..=n {
+            path.push(d_star * (-1.0 + 2.0 * k as f64 / n as f64));
+        }
+        for d in path.drain(..) {
+            s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH, d_t: d, d_o: 0.0 }).unwrap();
+            f.push(s.resultant()[1]);
+        }
+        work.push(2.0 * (s.state().dissipation - e0));
+        forces.push(f);
+    }
+    let q_star = 2.0 * forces[2].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let tt = q_star / (mu * p);
+    let theory = 9.0 * mu * mu * p * p * (2.0 - nu) / g / (10.0 * a) * (1.0 - (1.0 - tt).powf(5.0 / 3.0) - 5.0 * tt / 6.0 * (1.0 + (1.0 - tt).powf(2.0 / 3.0)));
+    eprintln!("Q*/muP = {tt:.3}: work per cycle {:.4e} J (cycle 3; cycle 2 {:.4e}), Mindlin-Deresiewicz {theory:.4e} J ({:+.2} %)", work[2], work[1], 100.0 * (work[2] - theory) / theory);
+    assert!(((work[2] - theory) / theory).abs() < 0.08);
+    let amp = q_star / 2.0;
+    let same = forces[1].iter().zip(&forces[2]).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    eprintln!("loop closure: cycles 2 and 3 differ by {:.2e} of the force amplitude", same / amp);
+    assert!(same <= 1e-4 * amp, "cycles 2 and 3 differ by {same} (amplitude {amp})");
+    assert!(((work[1] - work[2]) / work[2]).abs() < 1e-4);
+}
