@@ -185,3 +185,56 @@ fn mindlin_deresiewicz_energy_per_cycle() {
     assert!(same <= 1e-4 * amp, "cycles 2 and 3 differ by {same} (amplitude {amp})");
     assert!(((work[1] - work[2]) / work[2]).abs() < 1e-4);
 }
+
+/// Wear in partial slip (nu = 0.5, k = 5e-9 1/Pa, accelerated): 30 cycles of
+/// +-22 um at constant indentation. With c the first cycle's stick radius at full
+/// amplitude and h the node spacing: the outer annulus r > c + h loses its pressure
+/// (its largest pressure falls below 10 % of the first cycle's; measured in the
+/// eprintln), the stick zone r < c - h keeps sticking, and the disc r <= c + h ends up
+/// carrying over 95 % of the normal force.
+const CYCLES: usize = 30;
+
+#[test]
+fn wear_empties_the_slip_annulus_and_the_stick_zone_carries_the_load() {
+    use fretting::laws::Status;
+    let m = half_space([[-0.12, 0.12], [0.0, 0.12]], [24, 12], [false, true], 0.5);
+    let mut s = m.solver(Tribology { mu: 0.3, wear: 5e-9 }, SolverOptions::default()).unwrap();
+    indent(&mut s, 5);
+    let amp = 2.2e-5;
+    let cycle = |s: &mut Solver| -> (Vec<f64>, Vec<Status>) {
+        let mut at_amp = (vec![], vec![]);
+        for k in 1..=16 {
+            let phase = k as f64 / 16.0;
+            let d = amp * if phase <= 0.25 { 4.0 * phase } else if phase <= 0.75 { 2.0 - 4.0 * phase } else { 4.0 * phase - 4.0 };
+            s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH, d_t: d, d_o: 0.0 }).unwrap();
+            if k == 4 {
+                at_amp = (s.pressure(), s.state().status.clone());
+            }
+        }
+        at_amp
+    };
+    let (p1, st1) = cycle(&mut s);
+    let h = 0.01;
+    let r = |i: usize| m.surface.st[i][0].hypot(m.surface.st[i][1]);
+    let c = (0..p1.len()).filter(|&i| st1[i] == Status::Stick).map(r).fold(0.0, f64::max) + 0.5 * h;
+    let outer: Vec<usize> = (0..p1.len()).filter(|&i| r(i) > c + h && p1[i] > 0.0).collect();
+    let inner: Vec<usize> = (0..p1.len()).filter(|&i| r(i) < c - h).collect();
+    let (mut p, mut st) = (p1.clone(), st1.clone());
+    for _ in 1..CYCLES {
+        (p, st) = cycle(&mut s);
+    }
+    let max_first = outer.iter().map(|&i| p1[i]).fold(0.0, f64::max);
+    let max_now = outer.iter().map(|&i| p[i]).fold(0.0, f64::max);
+    let weights = &m.surface.weights;
+    let load = |keep: &dyn Fn(usize) -> bool| (0..p.len()).filter(|&i| keep(i)).map(|i| p[i] * weights[i]).sum::<f64>();
+    let share = load(&|i| r(i) <= c + h) / load(&|_| true);
+    eprintln!(
+        "first stick radius {c:.3} m; after {CYCLES} cycles: outer-annulus pressure max {max_now:.3e} Pa ({:.1} % of the first cycle's {max_first:.3e}), load on r <= c + h {:.1} %",
+        100.0 * max_now / max_first,
+        100.0 * share
+    );
+    assert!(outer.len() >= 4 && inner.len() >= 4);
+    assert!(max_now < 0.1 * max_first);
+    assert!(inner.iter().all(|&i| st[i] == Status::Stick), "the stick zone keeps sticking");
+    assert!(share > 0.95);
+}
