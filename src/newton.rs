@@ -118,13 +118,25 @@ fn contact_displacement(bulk: Bulk, u_ext: &[f64], x: &[f64]) -> Vec<f64> {
     (0..n).map(|i| u_ext[i] + d[i]).collect()
 }
 
-/// `-W z_P + G z_α`: the change of `u_c` along a direction `z = (z_P, z_α)`.
+/// `-W z_P + G z_α`: the change of `u_c` along a direction `z = (z_P, z_α)`. Only the
+/// columns of W with `z_P != 0` are read (open nodes without force have none): W is
+/// dense and large patches are bound by reading it.
 fn direction_displacement(bulk: Bulk, z: &[f64]) -> Vec<f64> {
     let n = bulk.w.nrows();
-    let wz = bulk.w * MatRef::from_column_major_slice(&z[..n], n, 1);
-    let m = bulk.g.ncols();
-    let gz = bulk.g * MatRef::from_column_major_slice(&z[n..n + m], m, 1);
-    (0..n).map(|i| gz[(i, 0)] - wz[(i, 0)]).collect()
+    let mut out = vec![0.0; n];
+    for (c, &zc) in z[..n].iter().enumerate() {
+        if zc != 0.0 {
+            for (o, wc) in out.iter_mut().zip(bulk.w.col_as_slice(c)) {
+                *o -= wc * zc;
+            }
+        }
+    }
+    for (mode, &za) in z[n..].iter().enumerate() {
+        for (o, gc) in out.iter_mut().zip(bulk.g.col_as_slice(mode)) {
+            *o += gc * za;
+        }
+    }
+    out
 }
 
 /// Start of a body held only by the contact (rigid modes, no node in contact yet): the
@@ -160,6 +172,121 @@ fn bonded_start(bulk: Bulk, inc: &Increment, x: &mut [f64]) {
             x[3 * nc + j] = sol[(nc + j, 0)];
         }
     }
+}
+
+/// Above this many rows the search direction comes from GMRES instead of a dense LU
+/// (O(k^2) per iteration against O(k^3)): large half-space patches.
+const ITERATIVE_ROWS: usize = 1500;
+
+/// Solves `J_NN z = rhs`: LU, or for large systems without rigid-mode rows restarted
+/// GMRES with a node-block Jacobi preconditioner (falling back to LU if it stalls).
+fn solve_dense(j: &Mat<f64>, rhs: &Mat<f64>, active: &[usize], m: usize) -> Mat<f64> {
+    let k = j.nrows();
+    if k > ITERATIVE_ROWS && m == 0 {
+        if let Some(z) = gmres(j, rhs, active) {
+            return z;
+        }
+    }
+    j.partial_piv_lu().solve(rhs)
+}
+
+/// Right-preconditioned GMRES(60) to a relative residual of 1e-12 (at most 600
+/// iterations); the preconditioner inverts J's diagonal blocks of each node's rows.
+fn gmres(j: &Mat<f64>, rhs: &Mat<f64>, active: &[usize]) -> Option<Mat<f64>> {
+    let k = j.nrows();
+    // Node blocks: consecutive active rows of the same node.
+    let mut blocks: Vec<(usize, usize)> = vec![];
+    for (r, &row) in active.iter().enumerate() {
+        match blocks.last_mut() {
+            Some((start, len)) if active[*start] / 3 == row / 3 => *len += 1,
+            _ => blocks.push((r, 1)),
+        }
+    }
+    let inverses: Vec<Mat<f64>> = blocks
+        .iter()
+        .map(|&(s, l)| {
+            let b = Mat::from_fn(l, l, |a, c| j[(s + a, s + c)]);
+            b.partial_piv_lu().solve(Mat::<f64>::identity(l, l))
+        })
+        .collect();
+    if inverses.iter().any(|m| (0..m.nrows()).any(|a| (0..m.ncols()).any(|c| !m[(a, c)].is_finite()))) {
+        return None;
+    }
+    let precondition = |v: &Mat<f64>| -> Mat<f64> {
+        let mut out = Mat::<f64>::zeros(k, 1);
+        for (&(s, l), inv) in blocks.iter().zip(&inverses) {
+            for a in 0..l {
+                out[(s + a, 0)] = (0..l).map(|c| inv[(a, c)] * v[(s + c, 0)]).sum();
+            }
+        }
+        out
+    };
+    let norm = |v: &Mat<f64>| (0..v.nrows()).map(|i| v[(i, 0)] * v[(i, 0)]).sum::<f64>().sqrt();
+    let b_norm = norm(rhs);
+    if b_norm == 0.0 {
+        return Some(Mat::zeros(k, 1));
+    }
+    let restart = 60;
+    let mut x = Mat::<f64>::zeros(k, 1);
+    for _cycle in 0..10 {
+        let r = rhs - j * &x;
+        let beta = norm(&r);
+        if beta <= 1e-12 * b_norm {
+            return Some(x);
+        }
+        let mut v: Vec<Mat<f64>> = vec![&r * faer::Scale(1.0 / beta)];
+        let mut h = Mat::<f64>::zeros(restart + 1, restart);
+        let (mut cs, mut sn) = (vec![0.0; restart], vec![0.0; restart]);
+        let mut g = vec![0.0; restart + 1];
+        g[0] = beta;
+        let mut used = 0;
+        for it in 0..restart {
+            let mut w = j * precondition(&v[it]);
+            for (a, va) in v.iter().enumerate() {
+                let dot: f64 = (0..k).map(|i| w[(i, 0)] * va[(i, 0)]).sum();
+                h[(a, it)] = dot;
+                for i in 0..k {
+                    w[(i, 0)] -= dot * va[(i, 0)];
+                }
+            }
+            let wn = norm(&w);
+            h[(it + 1, it)] = wn;
+            for a in 0..it {
+                let t = cs[a] * h[(a, it)] + sn[a] * h[(a + 1, it)];
+                h[(a + 1, it)] = -sn[a] * h[(a, it)] + cs[a] * h[(a + 1, it)];
+                h[(a, it)] = t;
+            }
+            let d = h[(it, it)].hypot(h[(it + 1, it)]);
+            if d == 0.0 {
+                return None;
+            }
+            cs[it] = h[(it, it)] / d;
+            sn[it] = h[(it + 1, it)] / d;
+            h[(it, it)] = d;
+            h[(it + 1, it)] = 0.0;
+            g[it + 1] = -sn[it] * g[it];
+            g[it] *= cs[it];
+            used = it + 1;
+            if g[it + 1].abs() <= 1e-12 * b_norm || wn == 0.0 {
+                break;
+            }
+            v.push(&w * faer::Scale(1.0 / wn));
+        }
+        // Back substitution for the Krylov coefficients, then x += M^-1 V y.
+        let mut y = vec![0.0; used];
+        for a in (0..used).rev() {
+            y[a] = (g[a] - (a + 1..used).map(|c| h[(a, c)] * y[c]).sum::<f64>()) / h[(a, a)];
+        }
+        let mut update = Mat::<f64>::zeros(k, 1);
+        for (a, ya) in y.iter().enumerate() {
+            for i in 0..k {
+                update[(i, 0)] += ya * v[a][(i, 0)];
+            }
+        }
+        x += precondition(&update);
+    }
+    let r = rhs - j * &x;
+    (norm(&r) <= 1e-10 * b_norm).then_some(x)
 }
 
 /// A converged increment: the report, the contact displacements `u_c` and each node's status.
@@ -248,16 +375,22 @@ pub fn solve(bulk: Bulk, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts:
                 }
                 rhs[(ra, 0)] = r;
                 for (ca, &col) in active.iter().enumerate() {
-                    let mut v = if col / 3 == i { j.b[kk][col % 3] } else { 0.0 };
-                    for c in 0..3 {
-                        if j.a[kk][c] != 0.0 {
-                            v -= j.a[kk][c] * bulk.w[(3 * i + c, col)];
-                        }
+                    if col / 3 == i {
+                        jnn[(ra, ca)] = j.b[kk][col % 3];
                     }
-                    jnn[(ra, ca)] = v;
                 }
                 for mode in 0..m {
                     jnn[(ra, na + mode)] = (0..3).map(|c| j.a[kk][c] * bulk.g[(3 * i + c, mode)]).sum();
+                }
+            }
+            // -A W on the active columns, column by column (W and J_NN are column-major).
+            let rows_a: Vec<[f64; 3]> = active.iter().map(|&row| jac[row / 3].a[row % 3]).collect();
+            for (ca, &col) in active.iter().enumerate() {
+                let wcol = bulk.w.col_as_slice(col);
+                let jcol = jnn.col_as_slice_mut(ca);
+                for (ra, &row) in active.iter().enumerate() {
+                    let (a, base) = (&rows_a[ra], 3 * (row / 3));
+                    jcol[ra] -= a[0] * wcol[base] + a[1] * wcol[base + 1] + a[2] * wcol[base + 2];
                 }
             }
             for mode in 0..m {
@@ -267,7 +400,7 @@ pub fn solve(bulk: Bulk, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts:
                     jnn[(na + mode, ca)] = bulk.g[(col, mode)];
                 }
             }
-            let zn = jnn.partial_piv_lu().solve(&rhs);
+            let zn = solve_dense(&jnn, &rhs, &active, m);
             for (ra, &row) in active.iter().enumerate() {
                 z[row] = zn[(ra, 0)];
             }
@@ -305,5 +438,29 @@ pub fn solve(bulk: Bulk, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts:
         x.copy_from_slice(&x_trial);
         std::mem::swap(&mut u, &mut u_trial);
         std::mem::swap(&mut evals, &mut trial);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// GMRES with the node-block preconditioner solves a W-like system (J = B - A W
+    /// with W a smooth dense kernel) to the LU solution.
+    #[test]
+    fn gmres_matches_lu() {
+        let k = 300;
+        let j = Mat::<f64>::from_fn(k, k, |r, c| {
+            let (x, y) = (r as f64 * 0.01, c as f64 * 0.01);
+            let w = 1.0 / (0.005 + (x - y).abs());
+            if r == c { 2.0 + w } else { -0.3 * w }
+        });
+        let rhs = Mat::<f64>::from_fn(k, 1, |r, _| (r as f64 * 0.37).sin());
+        let active: Vec<usize> = (0..k).collect();
+        let z = gmres(&j, &rhs, &active).expect("GMRES converges");
+        let lu = j.partial_piv_lu().solve(&rhs);
+        let err = (0..k).map(|r| (z[(r, 0)] - lu[(r, 0)]).abs()).fold(0.0, f64::max);
+        let scale = (0..k).map(|r| lu[(r, 0)].abs()).fold(0.0, f64::max);
+        assert!(err <= 1e-9 * scale, "{err} vs {scale}");
     }
 }
