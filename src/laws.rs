@@ -5,6 +5,19 @@
 //! Per node the unknowns are `P = (P_n, P_t, P_o)` and the frame displacements enter
 //! as the normal displacement `u_n` and the slip increment `ū = (ū_t, ū_o)`.
 
+/// How the contact forces enter the laws.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Formulation {
+    /// The paper's augmented Lagrangian (eqs 9, 10): `P` inside the projections, exact
+    /// Signorini and Coulomb at the solution for any `r`.
+    #[default]
+    AugmentedLagrangian,
+    /// Pure penalty regularisation (what commercial codes offer): `P_n = r (u_n - gap)_+`
+    /// and the tangential trial `P_T^k + r ū` from the last converged force; the
+    /// penetration `P_n / r` and the elastic stick slip are errors of the model.
+    Penalty,
+}
+
 /// Constants of one node.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NodeLaw {
@@ -16,6 +29,7 @@ pub struct NodeLaw {
     pub kappa: f64,
     /// Which of (n, t, o) carry an unknown (a direction normal to a symmetry plane does not).
     pub free: [bool; 3],
+    pub formulation: Formulation,
 }
 
 /// Contact status of a node.
@@ -61,15 +75,20 @@ impl NodeLaw {
         [if self.free[1] { slip[0] } else { 0.0 }, if self.free[2] { slip[1] } else { 0.0 }]
     }
 
-    pub fn evaluate(&self, p: [f64; 3], u_n: f64, slip: [f64; 2], gap: f64) -> Evaluation {
+    /// `trial_t` is the last converged tangential force (used by `Formulation::Penalty`).
+    pub fn evaluate(&self, p: [f64; 3], u_n: f64, slip: [f64; 2], gap: f64, trial_t: [f64; 2]) -> Evaluation {
         let slip = self.free_slip(slip);
         let s = slip[0].hypot(slip[1]);
-        let a = p[0] + self.r * (u_n - gap - self.kappa * p[0] * s);
-        let tau = [p[1] + self.r * slip[0], p[2] + self.r * slip[1]];
+        let (base_n, base_t) = match self.formulation {
+            Formulation::AugmentedLagrangian => (p[0], [p[1], p[2]]),
+            Formulation::Penalty => (0.0, trial_t),
+        };
+        let a = base_n + self.r * (u_n - gap - self.kappa * p[0] * s);
+        let tau = [base_t[0] + self.r * slip[0], base_t[1] + self.r * slip[1]];
         let radius = self.mu * p[0].max(0.0);
         let tn = tau[0].hypot(tau[1]);
         let proj = if tn <= radius { tau } else { [radius * tau[0] / tn, radius * tau[1] / tn] };
-        let status = if p[0] <= 0.0 && a <= 0.0 {
+        let status = if (p[0] <= 0.0 || self.formulation == Formulation::Penalty) && a <= 0.0 {
             Status::Open
         } else if tn <= radius {
             Status::Stick
@@ -90,10 +109,12 @@ impl NodeLaw {
         let (r, mu) = (self.r, self.mu);
         let mut a = [[0.0; 3]; 3];
         let mut b = [[0.0; 3]; 3];
+        // ∂(base)/∂P of the projections' arguments: 1 (augmented Lagrangian) or 0 (penalty).
+        let own = if self.formulation == Formulation::AugmentedLagrangian { 1.0 } else { 0.0 };
         // Normal row: I_> (a > 0) with W_+ (s > 0) or W_0 (s = 0, |ū| term dropped); I_< and I_= give -dP_n.
         if e.a > 0.0 {
             a[0][0] = r;
-            b[0][0] = -r * self.kappa * e.s;
+            b[0][0] = own - 1.0 - r * self.kappa * e.s;
             if e.s > 0.0 {
                 let c = -r * self.kappa * p[0] / e.s;
                 a[0][1] = c * slip[0];
@@ -110,18 +131,20 @@ impl NodeLaw {
             b[1][1] = -1.0;
             b[2][2] = -1.0;
         } else if tn <= radius {
-            // Stick (J_< and J_=): r dū.
+            // Stick (J_< and J_=): r dū (and -dP_T for the penalty form).
             a[1][1] = r;
             a[2][2] = r;
+            b[1][1] = own - 1.0;
+            b[2][2] = own - 1.0;
         } else {
-            // Slip (J_>): -dP_T + mu τ̂ dP_n + (mu P_n/|τ|)(I - τ̂ τ̂^T)(dP_T + r dū).
+            // Slip (J_>): -dP_T + mu τ̂ dP_n + (mu P_n/|τ|)(I - τ̂ τ̂^T)(own dP_T + r dū).
             let th = [e.tau[0] / tn, e.tau[1] / tn];
             let c = mu * p[0] / tn;
             for i in 0..2 {
                 b[1 + i][0] = mu * th[i];
                 for j in 0..2 {
                     let q = c * ((i == j) as u8 as f64 - th[i] * th[j]);
-                    b[1 + i][1 + j] = q - (i == j) as u8 as f64;
+                    b[1 + i][1 + j] = own * q - (i == j) as u8 as f64;
                     a[1 + i][1 + j] = r * q;
                 }
             }
@@ -164,14 +187,17 @@ mod tests {
     fn jacobian_matches_central_differences_on_every_branch() {
         let mut rng = Lcg(7);
         let mut seen = std::collections::HashSet::new();
+        let mut seen_penalty = std::collections::HashSet::new();
         let mut checked = 0;
         for trial in 0..4000 {
-            let law = NodeLaw { r: 1e8 * (1.0 + rng.next().abs()), mu: [0.0, 0.3, 1.0][trial % 3], kappa: [0.0, 1e-9, 3e-7][(trial / 3) % 3], free: [true, true, trial % 5 != 0] };
+            let formulation = if trial % 7 == 3 { Formulation::Penalty } else { Formulation::AugmentedLagrangian };
+            let law = NodeLaw { r: 1e8 * (1.0 + rng.next().abs()), mu: [0.0, 0.3, 1.0][trial % 3], kappa: [0.0, 1e-9, 3e-7][(trial / 3) % 3], free: [true, true, trial % 5 != 0], formulation };
+            let trial_t = [3e3 * rng.next(), 3e3 * rng.next()];
             let p = [1e4 * rng.next(), 3e3 * rng.next(), 3e3 * rng.next()];
             let slip = [3e-5 * rng.next(), 3e-5 * rng.next()];
             let u_n = 1e-4 * rng.next();
             let gap = 1e-4 * rng.next();
-            let e = law.evaluate(p, u_n, slip, gap);
+            let e = law.evaluate(p, u_n, slip, gap, trial_t);
             let radius = law.mu * p[0].max(0.0);
             let tn = e.tau[0].hypot(e.tau[1]);
             // Stay away from the kinks: |a|, |P_n|, ||τ| - radius| and s not small.
@@ -179,12 +205,15 @@ mod tests {
                 continue;
             }
             let branch = (e.a > 0.0, p[0] > 0.0, tn <= radius, law.kappa > 0.0, law.free[2]);
+            if formulation == Formulation::Penalty {
+                seen_penalty.insert((e.a > 0.0, tn <= radius));
+            }
             seen.insert(branch);
             let jac = law.jacobian(p, slip, &e);
             let x0 = [u_n, slip[0], slip[1], p[0], p[1], p[2]];
             for v in 0..6 {
                 let h = if v < 3 { 1e-11 } else { 1e-3 };
-                let eval = |x: [f64; 6]| law.evaluate([x[3], x[4], x[5]], x[0], [x[1], x[2]], gap).h;
+                let eval = |x: [f64; 6]| law.evaluate([x[3], x[4], x[5]], x[0], [x[1], x[2]], gap, trial_t).h;
                 let mut xp = x0;
                 let mut xm = x0;
                 xp[v] += h;
@@ -210,13 +239,14 @@ mod tests {
             assert!(seen.contains(&b), "branch {b:?} never sampled; seen {seen:?}");
         }
         assert!(checked > 10_000);
+        assert!(seen_penalty.contains(&(true, true)) && seen_penalty.contains(&(true, false)), "penalty branches {seen_penalty:?}");
     }
 
     #[test]
     fn open_node_rows_are_trivial() {
-        let law = NodeLaw { r: 1e8, mu: 0.3, kappa: 0.0, free: [true; 3] };
+        let law = NodeLaw { r: 1e8, mu: 0.3, kappa: 0.0, free: [true; 3], formulation: Formulation::AugmentedLagrangian };
         let p = [-5.0, 1.0, 2.0];
-        let e = law.evaluate(p, -1e-3, [0.0, 0.0], 0.0);
+        let e = law.evaluate(p, -1e-3, [0.0, 0.0], 0.0, [0.0; 2]);
         assert_eq!(e.status, Status::Open);
         assert_eq!(e.h, [5.0, -1.0, -2.0]);
         let j = law.jacobian(p, [0.0, 0.0], &e);

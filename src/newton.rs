@@ -49,6 +49,8 @@ pub struct Increment<'a> {
     /// Per node the tangential reference `d_T(t_{k+1}) + u_T^k`: the slip increment is
     /// `ū = C_T u - reference` (eq. 5).
     pub slip_ref: &'a [[f64; 2]],
+    /// Per node the last converged tangential force (the penalty form's trial base).
+    pub trial_t: &'a [[f64; 2]],
 }
 
 /// The condensed bulk seen by Newton: `u_c = u_ext - W P + G α`.
@@ -90,7 +92,7 @@ fn evaluate_all(laws: &[NodeLaw], bulk: Bulk, inc: &Increment, x: &[f64], u: &[f
     out.nodes.clear();
     for (i, law) in laws.iter().enumerate() {
         let q = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
-        out.nodes.push(law.evaluate(q, u[3 * i], inc.slip(u, i), inc.gap[i]));
+        out.nodes.push(law.evaluate(q, u[3 * i], inc.slip(u, i), inc.gap[i], inc.trial_t[i]));
     }
     let n = 3 * laws.len();
     out.balance.clear();

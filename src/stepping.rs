@@ -3,7 +3,7 @@
 use crate::bulk::Bulk as BulkModel;
 use crate::condense::LoadResponse;
 use crate::error::{check_finite, invalid, Error, Result};
-use crate::laws::{NodeLaw, Status};
+use crate::laws::{Formulation, NodeLaw, Status};
 use crate::newton::{self, Bulk, Increment, NewtonOptions, NewtonReport};
 
 /// Coulomb friction and Archard wear of the surface.
@@ -43,11 +43,13 @@ pub struct SolverOptions {
     pub newton: NewtonOptions,
     /// How many times a failed increment may be halved before the step fails (0 = never).
     pub max_cuts: usize,
+    /// The paper's augmented Lagrangian (default) or a pure penalty regularisation.
+    pub formulation: Formulation,
 }
 
 impl Default for SolverOptions {
     fn default() -> Self {
-        SolverOptions { penalty: Penalty::ScaleFree(1.0), newton: NewtonOptions::default(), max_cuts: 0 }
+        SolverOptions { penalty: Penalty::ScaleFree(1.0), newton: NewtonOptions::default(), max_cuts: 0, formulation: Formulation::AugmentedLagrangian }
     }
 }
 
@@ -362,7 +364,8 @@ impl Solver {
         let nc = self.n_nodes();
         let gap: Vec<f64> = (0..nc).map(|i| self.gaps[i] - foundation.d_n + s.wear[i]).collect();
         let slip_ref: Vec<[f64; 2]> = (0..nc).map(|i| [foundation.d_t + s.slip_ref[i][0], foundation.d_o + s.slip_ref[i][1]]).collect();
-        let inc = Increment { u_ext: &external.u, balance: &external.balance, gap: &gap, slip_ref: &slip_ref };
+        let trial_t: Vec<[f64; 2]> = (0..nc).map(|i| [s.p[3 * i + 1], s.p[3 * i + 2]]).collect();
+        let inc = Increment { u_ext: &external.u, balance: &external.balance, gap: &gap, slip_ref: &slip_ref, trial_t: &trial_t };
         let mut x = [s.p.as_slice(), s.alpha.as_slice()].concat();
         let bulk = Bulk { w: self.bulk.w(), g: self.bulk.g() };
         let newton::Converged { report: nr, u, status } = newton::solve(bulk, &self.laws, &inc, &mut x, &self.options.newton).map_err(|f| {
@@ -490,7 +493,7 @@ fn make_laws(bulk: &BulkModel, weights: &[f64], t: &Tribology, o: &SolverOptions
             if !free[0] {
                 return invalid!("contact node {i} cannot move in its normal direction (constrained DOF)");
             }
-            Ok(NodeLaw { r, mu: t.mu, kappa: t.wear / weights[i], free })
+            Ok(NodeLaw { r, mu: t.mu, kappa: t.wear / weights[i], free, formulation: o.formulation })
         })
         .collect()
 }
