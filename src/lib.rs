@@ -22,6 +22,7 @@ pub mod program;
 pub mod run;
 pub mod scene;
 pub mod stepping;
+pub mod study;
 pub mod surface;
 
 pub use error::{Error, Result};

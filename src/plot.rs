@@ -105,6 +105,42 @@ fn lines(path: &Path, title: &str, xdesc: &str, ydesc: &str, series: &[(String, 
     root.present().map_err(err(path))
 }
 
+/// Work-precision chart: each series as points joined in order on log-log axes, with a
+/// caption line under the title (e.g. machine and commit).
+pub fn log_log(path: &Path, title: &str, caption: &str, xdesc: &str, ydesc: &str, series: &[(String, Vec<(f64, f64)>)]) -> Result<()> {
+    register_font();
+    let root = BitMapBackend::new(path, (1100, 750)).into_drawing_area();
+    root.fill(&WHITE).map_err(err(path))?;
+    let (top, body) = root.split_vertically(60);
+    top.draw(&Text::new(title.to_string(), (20, 8), ("sans-serif", 22))).map_err(err(path))?;
+    top.draw(&Text::new(caption.to_string(), (20, 36), ("sans-serif", 14))).map_err(err(path))?;
+    let pts = || series.iter().flat_map(|s| s.1.iter()).filter(|p| p.0 > 0.0 && p.1 > 0.0);
+    let (x0, x1) = pts().fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (y0, y1) = pts().fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    if !(x0.is_finite() && y0.is_finite()) {
+        return Err(Error::InvalidInput(format!("plotting {}: no positive points", path.display())));
+    }
+    let mut chart = ChartBuilder::on(&body)
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d((x0 / 1.5..x1 * 1.5).log_scale(), (y0 / 2.0..y1 * 2.0).log_scale())
+        .map_err(err(path))?;
+    chart.configure_mesh().x_desc(xdesc).y_desc(ydesc).label_style(("sans-serif", 15)).y_label_formatter(&|v| format!("{v:.0e}")).x_label_formatter(&|v| format!("{v:.0e}")).draw().map_err(err(path))?;
+    for (k, (name, pts)) in series.iter().enumerate() {
+        let c = PALETTE[k % PALETTE.len()];
+        let good: Vec<(f64, f64)> = pts.iter().copied().filter(|p| p.0 > 0.0 && p.1 > 0.0).collect();
+        chart.draw_series(LineSeries::new(good.iter().copied(), c.stroke_width(2))).map_err(err(path))?;
+        chart
+            .draw_series(good.iter().map(|&p| Circle::new(p, 4, c.filled())))
+            .map_err(err(path))?
+            .label(name.as_str())
+            .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
+    }
+    chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 14)).draw().map_err(err(path))?;
+    root.present().map_err(err(path))
+}
+
 /// Colour map of nodal `values` on the (s, t) node grid, with a colour bar.
 fn map(path: &Path, title: &str, unit: &str, s: &[f64], t: &[f64], values: &[f64]) -> Result<()> {
     let root = BitMapBackend::new(path, (820, 700)).into_drawing_area();
