@@ -130,6 +130,8 @@ typedef struct FrettingInfo {
 
 
 
+
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus

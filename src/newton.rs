@@ -13,8 +13,12 @@ use faer::Mat;
 /// Termination test of step (4).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Tolerance {
-    /// `|H|_2 <= tol max(|P|_2, |P^0|_2)`: scale-free, the force unit cancels
-    /// (the default, tol = 1e-10; exact `H = 0` is accepted too).
+    /// `|H|_2 <= tol max(|P|_2, min(|P^0|_2, F_0))`: scale-free, the force unit cancels
+    /// (the default, tol = 1e-10; exact `H = 0` is accepted too). The start `P^0` (the
+    /// last converged forces) keeps a scale when the contact opens; `F_0 =
+    /// |(u_ext,n - gap)_+ / W_ii|_2`, the nodal forces that would close each node's
+    /// penetration alone, caps it so that a start far from the solution cannot loosen
+    /// the test. The rigid-mode loads count as forces too.
     Relative(f64),
     /// The paper's `θ = ½ H^T H <= ε` in the caller's units (the paper: ε = 1e-2 N²).
     PaperTheta(f64),
@@ -306,11 +310,20 @@ pub fn solve(bulk: Bulk, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts:
     let nx = n + m;
     debug_assert_eq!(x.len(), nx);
     let mut report = NewtonReport::default();
+    // Components without an unknown (symmetry directions) carry no force, whatever the start.
+    for (i, law) in laws.iter().enumerate() {
+        for k in 0..3 {
+            if !law.free[k] {
+                x[3 * i + k] = 0.0;
+            }
+        }
+    }
     if m > 0 && (0..laws.len()).all(|i| x[3 * i] <= 0.0) {
         bonded_start(bulk, inc, x);
     }
     let p_norm = |x: &[f64]| x[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
-    let p0_norm = p_norm(x).max(inc.balance.iter().map(|v| v * v).sum::<f64>().sqrt());
+    let data_scale = (0..laws.len()).map(|i| ((inc.u_ext[3 * i] - inc.gap[i]).max(0.0) / bulk.w[(3 * i, 3 * i)]).powi(2)).sum::<f64>().sqrt();
+    let p0_norm = p_norm(x).min(data_scale).max(inc.balance.iter().map(|v| v * v).sum::<f64>().sqrt());
     let mut u = contact_displacement(bulk, inc.u_ext, x);
     let mut evals = Evaluations::default();
     let mut trial = Evaluations::default();

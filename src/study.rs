@@ -73,6 +73,8 @@ pub struct Measured {
     pub max_pressure: f64,
     /// Any non-finite number seen in the state (must never happen).
     pub non_finite: bool,
+    /// Largest P_n seen over the run (N): the scale of `kkt_force`.
+    pub force_scale: f64,
 }
 
 /// Indents `model` to `depth` in `increments` increments, then runs `cycles` cycles of
@@ -123,8 +125,8 @@ pub fn indentation(model: &Model, tribology: Tribology, options: SolverOptions, 
 /// Updates the worst KKT violations and the non-finite flag from the solver's state.
 pub fn record_kkt(s: &Solver, depth: f64, m: &mut Measured) {
     let k = s.kkt();
-    let pmax = s.state().p.iter().step_by(3).fold(0.0f64, |a, b| a.max(*b)).max(f64::MIN_POSITIVE);
-    m.kkt_force = m.kkt_force.max(k.negative_pressure.max(k.friction_excess) / pmax);
+    m.force_scale = s.state().p.iter().step_by(3).fold(m.force_scale, |a, b| a.max(*b));
+    m.kkt_force = m.kkt_force.max(k.negative_pressure.max(k.friction_excess) / m.force_scale.max(f64::MIN_POSITIVE));
     m.kkt_penetration = m.kkt_penetration.max(k.penetration / depth);
     m.non_finite |= s.state().p.iter().chain(&s.state().u).any(|x| !x.is_finite());
 }
