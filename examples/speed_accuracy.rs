@@ -116,6 +116,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             "wall time (s)",
             "relative force error",
             &series,
+            true,
         )?;
     }
     println!("wrote {dir}/speed_accuracy.csv, {dir}/speed_accuracy_frictionless.png, {dir}/speed_accuracy_frictional.png ({} points)", points.len());

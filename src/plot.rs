@@ -105,9 +105,9 @@ fn lines(path: &Path, title: &str, xdesc: &str, ydesc: &str, series: &[(String, 
     root.present().map_err(err(path))
 }
 
-/// Work-precision chart: each series as points joined in order on log-log axes, with a
-/// caption line under the title (e.g. machine and commit).
-pub fn log_log(path: &Path, title: &str, caption: &str, xdesc: &str, ydesc: &str, series: &[(String, Vec<(f64, f64)>)]) -> Result<()> {
+/// Work-precision chart: each series as points (joined in order when `join`) on
+/// log-log axes, with a caption line under the title (e.g. machine and commit).
+pub fn log_log(path: &Path, title: &str, caption: &str, xdesc: &str, ydesc: &str, series: &[(String, Vec<(f64, f64)>)], join: bool) -> Result<()> {
     register_font();
     let root = BitMapBackend::new(path, (1100, 750)).into_drawing_area();
     root.fill(&WHITE).map_err(err(path))?;
@@ -130,7 +130,9 @@ pub fn log_log(path: &Path, title: &str, caption: &str, xdesc: &str, ydesc: &str
     for (k, (name, pts)) in series.iter().enumerate() {
         let c = PALETTE[k % PALETTE.len()];
         let good: Vec<(f64, f64)> = pts.iter().copied().filter(|p| p.0 > 0.0 && p.1 > 0.0).collect();
-        chart.draw_series(LineSeries::new(good.iter().copied(), c.stroke_width(2))).map_err(err(path))?;
+        if join {
+            chart.draw_series(LineSeries::new(good.iter().copied(), c.stroke_width(2))).map_err(err(path))?;
+        }
         chart
             .draw_series(good.iter().map(|&p| Circle::new(p, 4, c.filled())))
             .map_err(err(path))?
