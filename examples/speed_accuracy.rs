@@ -2,7 +2,8 @@
 //! fine independent computation (frictional indentation, mu = 0.3: the half-space on a
 //! 48 x 48 grid) against wall time, for a ladder of contact grids, both bulk models,
 //! solver tolerances and the comparison methods (full Newton steps, pure penalty).
-//! Each time is the median of 3 runs in this process (1 for runs over 5 s). Writes
+//! Each time is the median of 3 runs in this process (1 for runs over 5 s). The
+//! predecessor formulation (its dense 6 n_c Newton system) runs on grids up to 12 x 12. Writes
 //! `docs/speed_accuracy.csv` and `docs/speed_accuracy.png` (`--quick`: a small subset
 //! into `out/`).
 //!
@@ -64,6 +65,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         for &n in grids {
             let model = half_space_punch(n)?;
             for method in Method::ALL {
+                // The predecessor's Newton system (6 n_c, not condensable) is run on small grids only.
+                if method == Method::Predecessor && n > 12 {
+                    continue;
+                }
                 let base = if method == Method::Penalty { SolverOptions { penalty: Penalty::ScaleFree(100.0), ..Default::default() } } else { SolverOptions::default() };
                 add(scene, format!("half-space {n}x{n}"), method, "grid".into(), timed(&model, mu, method.options(base)));
             }

@@ -16,6 +16,10 @@ pub enum Formulation {
     /// and the tangential trial `P_T^k + r ū` from the last converged force; the
     /// penetration `P_n / r` and the elastic stick slip are errors of the model.
     Penalty,
+    /// The paper's predecessor (Strömberg 1997, after Alart and Curnier): the same
+    /// laws, with the projections instead of `P` in the equilibrium equations, so the
+    /// displacements stay unknowns of Newton (`newton::solve_projected`).
+    ProjectedEquilibrium,
 }
 
 /// Constants of one node.
@@ -80,7 +84,7 @@ impl NodeLaw {
         let slip = self.free_slip(slip);
         let s = slip[0].hypot(slip[1]);
         let (base_n, base_t) = match self.formulation {
-            Formulation::AugmentedLagrangian => (p[0], [p[1], p[2]]),
+            Formulation::AugmentedLagrangian | Formulation::ProjectedEquilibrium => (p[0], [p[1], p[2]]),
             Formulation::Penalty => (0.0, trial_t),
         };
         let a = base_n + self.r * (u_n - gap - self.kappa * p[0] * s);
@@ -110,7 +114,7 @@ impl NodeLaw {
         let mut a = [[0.0; 3]; 3];
         let mut b = [[0.0; 3]; 3];
         // ∂(base)/∂P of the projections' arguments: 1 (augmented Lagrangian) or 0 (penalty).
-        let own = if self.formulation == Formulation::AugmentedLagrangian { 1.0 } else { 0.0 };
+        let own = if self.formulation == Formulation::Penalty { 0.0 } else { 1.0 };
         // Normal row: I_> (a > 0) with W_+ (s > 0) or W_0 (s = 0, |ū| term dropped); I_< and I_= give -dP_n.
         if e.a > 0.0 {
             a[0][0] = r;

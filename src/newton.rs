@@ -295,6 +295,14 @@ fn gmres(j: &Mat<f64>, rhs: &Mat<f64>, active: &[usize]) -> Option<Mat<f64>> {
     (norm(&r) <= 1e-10 * b_norm).then_some(x)
 }
 
+/// The force scale of the relative termination test besides `|P|` (see `Tolerance`):
+/// the start's `|P^0|`, capped by the increment's data scale, and the rigid-mode loads.
+fn start_scale(bulk: Bulk, laws: &[NodeLaw], inc: &Increment, p0: &[f64]) -> f64 {
+    let data_scale = (0..laws.len()).map(|i| ((inc.u_ext[3 * i] - inc.gap[i]).max(0.0) / bulk.w[(3 * i, 3 * i)]).powi(2)).sum::<f64>().sqrt();
+    let p0 = p0.iter().map(|v| v * v).sum::<f64>().sqrt();
+    p0.min(data_scale).max(inc.balance.iter().map(|v| v * v).sum::<f64>().sqrt())
+}
+
 /// A converged increment: the report, the contact displacements `u_c` and each node's status.
 pub struct Converged {
     pub report: NewtonReport,
@@ -322,8 +330,7 @@ pub fn solve(bulk: Bulk, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts:
         bonded_start(bulk, inc, x);
     }
     let p_norm = |x: &[f64]| x[..n].iter().map(|v| v * v).sum::<f64>().sqrt();
-    let data_scale = (0..laws.len()).map(|i| ((inc.u_ext[3 * i] - inc.gap[i]).max(0.0) / bulk.w[(3 * i, 3 * i)]).powi(2)).sum::<f64>().sqrt();
-    let p0_norm = p_norm(x).min(data_scale).max(inc.balance.iter().map(|v| v * v).sum::<f64>().sqrt());
+    let p0_norm = start_scale(bulk, laws, inc, &x[..n]);
     let mut u = contact_displacement(bulk, inc.u_ext, x);
     let mut evals = Evaluations::default();
     let mut trial = Evaluations::default();
@@ -452,6 +459,109 @@ pub fn solve(bulk: Bulk, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts:
         report.line_search_reductions += ls;
         x.copy_from_slice(&x_trial);
         std::mem::swap(&mut u, &mut u_trial);
+        std::mem::swap(&mut evals, &mut trial);
+    }
+}
+
+/// The predecessor formulation (Strömberg 1997, Sect. 3 of the paper): equilibrium with
+/// the projections `Φ = H + P` in place of `P`, condensed: `R_u = r (u_c - u_ext + W Φ)`
+/// (scaled to forces by each node's `r`) and `R_P = -P + Φ = H`, both unknowns in one
+/// Newton system `[[r (I + W A), r W (B + I)], [A, B]]` of size 6 n_c, solved densely,
+/// with the same Armijo search on `½ |R|²`. Bodies with rigid modes are not supported.
+pub fn solve_projected(bulk: Bulk, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts: &NewtonOptions) -> Result<Converged, NewtonFailure> {
+    let n = 3 * laws.len();
+    let mut report = NewtonReport::default();
+    let none = |reason: &str| NewtonFailure { report: NewtonReport::default(), reason: reason.into(), worst_nodes: vec![] };
+    if !inc.balance.is_empty() {
+        return Err(none("the projected-equilibrium formulation does not handle bodies held only by the contact (rigid modes)"));
+    }
+    for (i, law) in laws.iter().enumerate() {
+        for k in 0..3 {
+            if !law.free[k] {
+                x[3 * i + k] = 0.0;
+            }
+        }
+    }
+    // Unknowns y = (u_c, P); the start u_c is the condensed response to P.
+    let mut y: Vec<f64> = contact_displacement(bulk, inc.u_ext, x).into_iter().chain(x[..n].iter().copied()).collect();
+    let r: Vec<f64> = (0..n).map(|row| laws[row / 3].r).collect();
+    let residual = |y: &[f64], evals: &mut Evaluations| -> Vec<f64> {
+        evaluate_all(laws, bulk, inc, &y[n..], &y[..n], evals);
+        let phi: Vec<f64> = (0..n).map(|row| evals.nodes[row / 3].h[row % 3] + y[n + row]).collect();
+        let wphi = bulk.w * MatRef::from_column_major_slice(&phi, n, 1);
+        (0..n).map(|row| r[row] * (y[row] - inc.u_ext[row] + wphi[(row, 0)])).chain((0..n).map(|row| evals.nodes[row / 3].h[row % 3])).collect()
+    };
+    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let mut evals = Evaluations::default();
+    let mut res = residual(&y, &mut evals);
+    let p0 = start_scale(bulk, laws, inc, &y[n..]);
+    loop {
+        let hnorm = norm(&res);
+        report.residual = hnorm;
+        if !hnorm.is_finite() {
+            return Err(NewtonFailure { report, reason: format!("residual became {hnorm}"), worst_nodes: vec![] });
+        }
+        let converged = match opts.tolerance {
+            Tolerance::Relative(tol) => hnorm == 0.0 || hnorm <= tol * norm(&y[n..]).max(p0),
+            Tolerance::PaperTheta(eps) => 0.5 * hnorm * hnorm <= eps,
+        };
+        if converged {
+            x[..n].copy_from_slice(&y[n..]);
+            return Ok(Converged { report, u: y[..n].to_vec(), status: evals.nodes.iter().map(|e| e.status).collect() });
+        }
+        if report.iterations >= opts.max_iterations {
+            return Err(NewtonFailure { report, reason: "iteration limit reached before the tolerance".into(), worst_nodes: vec![] });
+        }
+        report.iterations += 1;
+        let mut j = Mat::<f64>::zeros(2 * n, 2 * n);
+        for i in 0..laws.len() {
+            let q = [y[n + 3 * i], y[n + 3 * i + 1], y[n + 3 * i + 2]];
+            let jac = laws[i].jacobian(q, inc.slip(&y[..n], i), &evals.nodes[i]);
+            for a in 0..3 {
+                for c in 0..3 {
+                    // dR_P/du = A, dR_P/dP = B; dΦ/du = A, dΦ/dP = B + I.
+                    j[(n + 3 * i + a, 3 * i + c)] = jac.a[a][c];
+                    j[(n + 3 * i + a, n + 3 * i + c)] = jac.b[a][c];
+                }
+            }
+            for row in 0..n {
+                for a in 0..3 {
+                    let wa = bulk.w[(row, 3 * i + a)];
+                    if wa == 0.0 {
+                        continue;
+                    }
+                    for c in 0..3 {
+                        j[(row, 3 * i + c)] += r[row] * wa * jac.a[a][c];
+                        j[(row, n + 3 * i + c)] += r[row] * wa * (jac.b[a][c] + (a == c) as u8 as f64);
+                    }
+                }
+            }
+            report.max_active_rows = 2 * n;
+        }
+        for row in 0..n {
+            j[(row, row)] += r[row];
+        }
+        let rhs = Mat::from_fn(2 * n, 1, |k, _| -res[k]);
+        let z = j.partial_piv_lu().solve(&rhs);
+        if (0..2 * n).any(|k| !z[(k, 0)].is_finite()) {
+            return Err(NewtonFailure { report, reason: "the Jacobian is singular (search direction not finite)".into(), worst_nodes: vec![] });
+        }
+        let theta0 = 0.5 * hnorm * hnorm;
+        let (mut alpha, mut ls) = (1.0, 0);
+        let mut trial = Evaluations::default();
+        let (y_next, res_next) = loop {
+            let yt: Vec<f64> = (0..2 * n).map(|k| y[k] + alpha * z[(k, 0)]).collect();
+            let rt = residual(&yt, &mut trial);
+            let th = 0.5 * norm(&rt).powi(2);
+            if opts.full_steps || th <= (1.0 - 2.0 * opts.gamma * alpha) * theta0 || ls >= opts.max_line_search {
+                break (yt, rt);
+            }
+            ls += 1;
+            alpha *= opts.beta;
+        };
+        report.line_search_reductions += ls;
+        y = y_next;
+        res = res_next;
         std::mem::swap(&mut evals, &mut trial);
     }
 }

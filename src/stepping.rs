@@ -368,7 +368,8 @@ impl Solver {
         let inc = Increment { u_ext: &external.u, balance: &external.balance, gap: &gap, slip_ref: &slip_ref, trial_t: &trial_t };
         let mut x = [s.p.as_slice(), s.alpha.as_slice()].concat();
         let bulk = Bulk { w: self.bulk.w(), g: self.bulk.g() };
-        let newton::Converged { report: nr, u, status } = newton::solve(bulk, &self.laws, &inc, &mut x, &self.options.newton).map_err(|f| {
+        let solve = if self.options.formulation == Formulation::ProjectedEquilibrium { newton::solve_projected } else { newton::solve };
+        let newton::Converged { report: nr, u, status } = solve(bulk, &self.laws, &inc, &mut x, &self.options.newton).map_err(|f| {
             Error::NotConverged(format!(
                 "{} after {} iterations and {} line-search reductions (|H| = {:.3e}); largest residuals at nodes {:?}",
                 f.reason, f.report.iterations, f.report.line_search_reductions, f.report.residual, f.worst_nodes

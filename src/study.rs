@@ -16,16 +16,20 @@ pub enum Method {
     FullSteps,
     /// Pure penalty regularisation of contact and friction, solved by the same Newton.
     Penalty,
+    /// The paper's predecessor (Strömberg 1997): projections in the equilibrium
+    /// equations, displacements and forces both Newton unknowns.
+    Predecessor,
 }
 
 impl Method {
-    pub const ALL: [Method; 3] = [Method::Paper, Method::FullSteps, Method::Penalty];
+    pub const ALL: [Method; 4] = [Method::Paper, Method::FullSteps, Method::Penalty, Method::Predecessor];
 
     pub fn name(&self) -> &'static str {
         match self {
             Method::Paper => "augmented Lagrangian + line search (paper)",
             Method::FullSteps => "augmented Lagrangian, full Newton steps",
             Method::Penalty => "pure penalty",
+            Method::Predecessor => "projections in equilibrium (Stromberg 1997)",
         }
     }
     pub fn short(&self) -> &'static str {
@@ -33,6 +37,7 @@ impl Method {
             Method::Paper => "paper",
             Method::FullSteps => "full-steps",
             Method::Penalty => "penalty",
+            Method::Predecessor => "predecessor",
         }
     }
 
@@ -40,7 +45,11 @@ impl Method {
     pub fn options(&self, base: SolverOptions) -> SolverOptions {
         let mut o = base;
         o.newton.full_steps = *self == Method::FullSteps;
-        o.formulation = if *self == Method::Penalty { Formulation::Penalty } else { Formulation::AugmentedLagrangian };
+        o.formulation = match self {
+            Method::Penalty => Formulation::Penalty,
+            Method::Predecessor => Formulation::ProjectedEquilibrium,
+            _ => Formulation::AugmentedLagrangian,
+        };
         o
     }
 }

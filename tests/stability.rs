@@ -81,3 +81,17 @@ fn failures_are_clear_errors_with_the_state_untouched() {
         }
     }
 }
+
+/// The paper's predecessor formulation (projections in the equilibrium equations)
+/// solves the same problem: same forces as the paper's method within 1e-9 on the
+/// baseline, with KKT within 1e-8.
+#[test]
+fn predecessor_formulation_reaches_the_same_solution() {
+    let model = half_space_punch(12).unwrap();
+    let trib = Tribology { mu: 0.3, wear: 1e-9 };
+    let paper = indentation(&model, trib, Method::Paper.options(per_weight(SolverOptions::default(), 1e12)), DEPTH, 20, 1, None).unwrap();
+    let pred = indentation(&model, trib, Method::Predecessor.options(per_weight(SolverOptions::default(), 1e12)), DEPTH, 20, 1, None).unwrap();
+    assert!(paper.converged && pred.converged, "{} / {}", paper.failure, pred.failure);
+    assert!((paper.force - pred.force).abs() <= 1e-9 * paper.force, "{} vs {}", paper.force, pred.force);
+    assert!(pred.kkt_force <= 1e-8);
+}
