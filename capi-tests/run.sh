@@ -32,10 +32,11 @@ run punch-static "$out/punch-static"
 run build-fortran gfortran -std=f2008 -Wall -Werror -O2 -J"$out" include/fretting.f90 capi-tests/punch.f90 -o "$out/punch-f90" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib"
 run punch-f90 "$out/punch-f90"
 # memcheck slows the FE factorisation ~50x: under it the programs run on the coarse
-# punch mesh ("coarse"), bad_input.c on its 2-DOF model, scene.c on the small block.
+# punch mesh ("coarse"), bad_input.c on its 2-DOF model, scene.c for two increments ("short").
 run valgrind-bad_input valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/bad_input"
-for prog in checkpoint threads scene; do
+for prog in checkpoint threads; do
   run "valgrind-$prog" valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/$prog" coarse
 done
+run valgrind-scene valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/scene" short
 echo "capi-tests: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

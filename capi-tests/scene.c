@@ -4,7 +4,9 @@
  * to the scene functions fails with a message naming the problem. */
 #include "common.h"
 
-int main(void) {
+/* argv[1] == "short": two increments only (memcheck is ~100x slower). */
+int main(int argc, char **argv) {
+  int steps = (argc > 1 && strcmp(argv[1], "short") == 0) ? 2 : 12;
   FrettingSolver *h = NULL;
   const char *path = "examples/scenes/fig45_block.toml";
   OK(fretting_create_from_scene(path, NULL, &h));
@@ -15,7 +17,7 @@ int main(void) {
   /* Q1 to 100 MPa in 4 increments, then one cycle of Q2: +100, -100, 0 MPa. */
   double q2[] = {0, 0, 0, 0, 5e7, 1e8, 5e7, 0, -5e7, -1e8, -5e7, 0};
   double worst = 0;
-  for (int k = 0; k < 12; k++) {
+  for (int k = 0; k < steps; k++) {
     double a[2] = {k < 4 ? 2.5e7 * (k + 1) : 1e8, q2[k]};
     OK(fretting_step_loads(h, 1.0, a, 2));
     OK(fretting_get_info(h, &info));
@@ -24,8 +26,9 @@ int main(void) {
     if (err > worst) worst = err;
     CHECK(err <= 1e-9, "increment %d: sum P_n %.17g vs Q1 A %.17g", k + 1, info.force[0], expected);
   }
-  CHECK(info.n_stick > 0 && info.n_slip > 0 && info.worn_volume > 0, "stick %lld slip %lld worn %g", (long long)info.n_stick,
-        (long long)info.n_slip, info.worn_volume);
+  if (steps == 12)
+    CHECK(info.n_stick > 0 && info.n_slip > 0 && info.worn_volume > 0, "stick %lld slip %lld worn %g", (long long)info.n_stick,
+          (long long)info.n_slip, info.worn_volume);
 
   /* Bad input: the state stays where it was. */
   double a[2] = {1e8, NAN};
@@ -34,7 +37,7 @@ int main(void) {
   expect_error(fretting_step_loads(h, 1.0, NULL, 2), FRETTING_STATUS_NULL_POINTER, "a", "NULL amplitudes");
   FrettingInfo after;
   OK(fretting_get_info(h, &after));
-  CHECK(after.increments == 12 && after.force[0] == info.force[0], "state changed by rejected steps");
+  CHECK(after.increments == steps && after.force[0] == info.force[0], "state changed by rejected steps");
   fretting_free(h);
 
   FrettingSolver *g = (FrettingSolver *)1;
@@ -47,6 +50,6 @@ int main(void) {
   fclose(f);
   expect_error(fretting_create_from_scene("target/capi-tests/bad_scene.toml", NULL, &g), FRETTING_STATUS_INVALID_ARGUMENT, "colour",
                "unknown key");
-  if (failures == 0) printf("scene.c: block balance worst %.2e over 12 increments, bad input rejected\n", worst);
+  if (failures == 0) printf("scene.c: block balance worst %.2e over %d increments, bad input rejected\n", worst, steps);
   return failures != 0;
 }

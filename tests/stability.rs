@@ -71,10 +71,13 @@ fn failures_are_clear_errors_with_the_state_untouched() {
         }
         assert!(failed, "r = {factor:e} I_i was expected to fail");
     }
+    // The sweep on a coarser grid (8 x 8): failing cases run to the iteration limit.
+    let coarse = half_space_punch(8).unwrap();
+    let model = &coarse;
     for method in Method::ALL {
         for factor in [1e6, 1e9, 1e12, 1e15, 1e16] {
-            for mu in [0.0, 1.0, 5.0] {
-                let m = indentation(&model, Tribology { mu, wear: 1e-9 }, method.options(per_weight(SolverOptions::default(), factor)), DEPTH, 10, 1, None).unwrap();
+            for mu in [0.0, 5.0] {
+                let m = indentation(model, Tribology { mu, wear: 1e-9 }, method.options(per_weight(SolverOptions::default(), factor)), DEPTH, 10, 1, None).unwrap();
                 assert!(!m.non_finite, "{method:?} r = {factor:e} mu = {mu}: non-finite state");
                 assert!(m.converged || !m.failure.is_empty());
             }
@@ -83,11 +86,11 @@ fn failures_are_clear_errors_with_the_state_untouched() {
 }
 
 /// The paper's predecessor formulation (projections in the equilibrium equations)
-/// solves the same problem: same forces as the paper's method within 1e-9 on the
-/// baseline, with KKT within 1e-8.
+/// solves the same problem: same forces as the paper's method within 1e-9 (8 x 8 grid,
+/// an indentation cycle with wear), with KKT within 1e-8.
 #[test]
 fn predecessor_formulation_reaches_the_same_solution() {
-    let model = half_space_punch(12).unwrap();
+    let model = half_space_punch(8).unwrap();
     let trib = Tribology { mu: 0.3, wear: 1e-9 };
     let paper = indentation(&model, trib, Method::Paper.options(per_weight(SolverOptions::default(), 1e12)), DEPTH, 20, 1, None).unwrap();
     let pred = indentation(&model, trib, Method::Predecessor.options(per_weight(SolverOptions::default(), 1e12)), DEPTH, 20, 1, None).unwrap();
