@@ -3,7 +3,8 @@
 //! wear coefficients 0 ... 1e-8 (5 indentation cycles), the semi-definite block
 //! (paper's Fig. 4-5 scene, 2 cycles) and a start far from the solution. Baseline: the
 //! paper's first punch on the quarter half-space, 12 x 12 grid, mu = 0.3, 20 increments
-//! to 0.07 mm, r = 1e12 I_i. Prints the table and writes `docs/stability.csv`
+//! to 0.07 mm, r = 1e12 I_i. Prints the table and writes it to `docs/stability.txt`
+//! and `docs/stability.csv`
 //! (`--quick`: fewer rows, into `out/`).
 //!
 //!     cargo run --release --example stability [-- --quick]
@@ -70,9 +71,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let base = SolverOptions::default();
     let reference = |mu: f64, wear: f64, cycles: usize| indentation(&model, Tribology { mu, wear }, base, DEPTH, 20, cycles, None).map(|m| m.force);
     let mut rows: Vec<Row> = vec![];
+    let header = "case                         | method     | conv. | incs  | Newton | l.s.   | KKT force | KKT pen.  | vs ref.   | failure";
+    println!("{header}");
+    let mut table = format!("{header}\n");
     let mut add = |case: String, method: Method, m: Measured, reference: f64| {
         let difference = if m.converged { (m.force - reference).abs() / reference.abs().max(1e-300) } else { f64::NAN };
-        println!(
+        let line = format!(
             "{case:<28} | {:<10} | {:<5} | {:>5} | {:>6} | {:>6} | {:>9.2e} | {:>9.2e} | {:>9.2e} | {}",
             method.short(),
             m.converged,
@@ -84,9 +88,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             difference,
             m.failure.chars().take(80).collect::<String>()
         );
+        println!("{line}");
+        table.push_str(&line);
+        table.push('\n');
         rows.push(Row { case, method, m, difference });
     };
-    println!("case                         | method     | conv. | incs  | Newton | l.s.   | KKT force | KKT pen.  | vs ref.   | failure");
     let exps: Vec<i32> = if quick { vec![6, 9, 12, 16] } else { (6..=16).collect() };
     let f_ref = reference(0.3, 0.0, 0)?;
     for method in Method::ALL {
@@ -136,6 +142,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = if quick { "out" } else { "docs" };
     std::fs::create_dir_all(dir)?;
     std::fs::write(format!("{dir}/stability.csv"), csv)?;
+    std::fs::write(format!("{dir}/stability.txt"), table)?;
     let nan = rows.iter().filter(|r| r.m.non_finite).count();
     println!("wrote {dir}/stability.csv: {} runs, {} converged, {} with a non-finite value", rows.len(), rows.iter().filter(|r| r.m.converged).count(), nan);
     Ok(())
