@@ -42,17 +42,8 @@ fn block(method: Method, factor: f64, cycles: usize) -> Measured {
     let steps = 4 + 8 * cycles;
     m.converged = true;
     while run.next < steps {
-        match run.step() {
-            Ok((_, r)) => {
-                m.increments += 1;
-                m.iterations += r.newton.iterations;
-                m.line_search_reductions += r.newton.line_search_reductions;
-            }
-            Err(e) => {
-                m.converged = false;
-                m.failure = e.to_string();
-                break;
-            }
+        if !m.record_step(run.step().map(|(_, r)| r)) {
+            break;
         }
         record_kkt(&run.solver, 1e-5, &mut m);
         let q1 = run.steps[run.next - 1].to.amplitudes[0] * 0.01;

@@ -295,6 +295,17 @@ fn gmres(j: &Mat<f64>, rhs: &Mat<f64>, active: &[usize]) -> Option<Mat<f64>> {
     (norm(&r) <= 1e-10 * b_norm).then_some(x)
 }
 
+/// Components without an unknown (symmetry directions) carry no force, whatever the start.
+fn zero_constrained(laws: &[NodeLaw], x: &mut [f64]) {
+    for (i, law) in laws.iter().enumerate() {
+        for k in 0..3 {
+            if !law.free[k] {
+                x[3 * i + k] = 0.0;
+            }
+        }
+    }
+}
+
 /// The force scale of the relative termination test besides `|P|` (see `Tolerance`):
 /// the start's `|P^0|`, capped by the increment's data scale, and the rigid-mode loads.
 fn start_scale(bulk: Bulk, laws: &[NodeLaw], inc: &Increment, p0: &[f64]) -> f64 {
@@ -318,14 +329,7 @@ pub fn solve(bulk: Bulk, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts:
     let nx = n + m;
     debug_assert_eq!(x.len(), nx);
     let mut report = NewtonReport::default();
-    // Components without an unknown (symmetry directions) carry no force, whatever the start.
-    for (i, law) in laws.iter().enumerate() {
-        for k in 0..3 {
-            if !law.free[k] {
-                x[3 * i + k] = 0.0;
-            }
-        }
-    }
+    zero_constrained(laws, x);
     if m > 0 && (0..laws.len()).all(|i| x[3 * i] <= 0.0) {
         bonded_start(bulk, inc, x);
     }
@@ -475,13 +479,7 @@ pub fn solve_projected(bulk: Bulk, laws: &[NodeLaw], inc: &Increment, x: &mut [f
     if !inc.balance.is_empty() {
         return Err(none("the projected-equilibrium formulation does not handle bodies held only by the contact (rigid modes)"));
     }
-    for (i, law) in laws.iter().enumerate() {
-        for k in 0..3 {
-            if !law.free[k] {
-                x[3 * i + k] = 0.0;
-            }
-        }
-    }
+    zero_constrained(laws, x);
     // Unknowns y = (u_c, P); the start u_c is the condensed response to P.
     let mut y: Vec<f64> = contact_displacement(bulk, inc.u_ext, x).into_iter().chain(x[..n].iter().copied()).collect();
     let r: Vec<f64> = (0..n).map(|row| laws[row / 3].r).collect();

@@ -3,7 +3,7 @@
 use crate::error::Result;
 use crate::laws::Formulation;
 use crate::model::{BodyModel, Model};
-use crate::stepping::{Foundation, Load, Penalty, Solver, SolverOptions, Tribology};
+use crate::stepping::{Foundation, Load, Penalty, Solver, SolverOptions, StepReport, Tribology};
 use crate::surface::{ContactSurface, Profile};
 use std::time::Instant;
 
@@ -86,6 +86,25 @@ pub struct Measured {
     pub force_scale: f64,
 }
 
+impl Measured {
+    /// Counts a solved increment, or records the failure; false when the run must stop.
+    pub fn record_step(&mut self, step: Result<&StepReport>) -> bool {
+        match step {
+            Ok(r) => {
+                self.increments += 1;
+                self.iterations += r.newton.iterations;
+                self.line_search_reductions += r.newton.line_search_reductions;
+                true
+            }
+            Err(e) => {
+                self.converged = false;
+                self.failure = e.to_string();
+                false
+            }
+        }
+    }
+}
+
 /// Indents `model` to `depth` in `increments` increments, then runs `cycles` cycles of
 /// unloading to zero and reloading (20 increments each) like the paper's Fig. 3;
 /// `start` (if given) replaces the first increment's starting contact forces by a
@@ -110,17 +129,8 @@ pub fn indentation(model: &Model, tribology: Tribology, options: SolverOptions, 
     let t1 = Instant::now();
     m.converged = true;
     for d in path {
-        match s.step(1.0, Load::Patterns(&[]), Foundation { d_n: d, ..Default::default() }) {
-            Ok(r) => {
-                m.increments += 1;
-                m.iterations += r.newton.iterations;
-                m.line_search_reductions += r.newton.line_search_reductions;
-            }
-            Err(e) => {
-                m.converged = false;
-                m.failure = e.to_string();
-                break;
-            }
+        if !m.record_step(s.step(1.0, Load::Patterns(&[]), Foundation { d_n: d, ..Default::default() })) {
+            break;
         }
         record_kkt(&s, depth, &mut m);
     }

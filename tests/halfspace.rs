@@ -92,6 +92,29 @@ fn fe_body_and_half_space_agree_on_the_punch() {
     assert!(hs_setup < fe_setup / 10.0);
 }
 
+/// The half model (symmetry y = 0) of the Mindlin tests, nu = 0.5, mu = 0.3, indented
+/// 0.07 mm: the full sphere's normal force P and Hertz's contact radius a for it.
+struct Mindlin {
+    m: Model,
+    s: Solver,
+    mu: f64,
+    g: f64,
+    nu: f64,
+    p: f64,
+    a: f64,
+}
+
+fn mindlin() -> Mindlin {
+    let m = half_space([[-0.12, 0.12], [0.0, 0.12]], [24, 12], [false, true], 0.5);
+    let mu = 0.3;
+    let mut s = m.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();
+    indent(&mut s, 4);
+    let mat = m.body.material();
+    let p = 2.0 * s.resultant()[0];
+    let a = (3.0 * p * R / (4.0 * mat.contact_modulus())).cbrt();
+    Mindlin { m, s, mu, g: mat.shear_modulus(), nu: mat.poisson, p, a }
+}
+
 /// Cattaneo-Mindlin, nu = 0.5 (no normal-tangential coupling): a half model (symmetry
 /// y = 0) indented 0.07 mm, then the foundation moves along x. At each Q/(mu P): the
 /// stick radius c/a = (1 - Q/(mu P))^(1/3) within one node spacing (h/a = 0.12), and
@@ -99,14 +122,7 @@ fn fe_body_and_half_space_agree_on_the_punch() {
 /// within 6 % (the grid's error on a; measured in the eprintln).
 #[test]
 fn cattaneo_mindlin_stick_radius_and_compliance() {
-    let m = half_space([[-0.12, 0.12], [0.0, 0.12]], [24, 12], [false, true], 0.5);
-    let mu = 0.3;
-    let mut s = m.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();
-    indent(&mut s, 4);
-    let mat = m.body.material();
-    let (g, nu) = (mat.shear_modulus(), mat.poisson);
-    let p = 2.0 * s.resultant()[0];
-    let a = (3.0 * p * R / (4.0 * mat.contact_modulus())).cbrt();
+    let Mindlin { m, mut s, mu, g, nu, p, a } = mindlin();
     let h = 0.01;
     let steps = 40;
     let d_full = 3.0 * mu * p * (2.0 - nu) / (16.0 * g * a);
@@ -140,14 +156,7 @@ fn cattaneo_mindlin_stick_radius_and_compliance() {
 /// first loading only up to the Newton tolerance and the slip-zone nodes that switch).
 #[test]
 fn mindlin_deresiewicz_energy_per_cycle() {
-    let m = half_space([[-0.12, 0.12], [0.0, 0.12]], [24, 12], [false, true], 0.5);
-    let mu = 0.3;
-    let mut s = m.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();
-    indent(&mut s, 4);
-    let mat = m.body.material();
-    let (g, nu) = (mat.shear_modulus(), mat.poisson);
-    let p = 2.0 * s.resultant()[0];
-    let a = (3.0 * p * R / (4.0 * mat.contact_modulus())).cbrt();
+    let Mindlin { mut s, mu, g, nu, p, a, .. } = mindlin();
     let d_full = 3.0 * mu * p * (2.0 - nu) / (16.0 * g * a);
     let t: f64 = 0.5;
     let d_star = d_full * (1.0 - (1.0 - t).powf(2.0f64 / 3.0));

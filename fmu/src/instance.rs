@@ -84,7 +84,7 @@ impl Instance {
         if guid != expected {
             return error(format!("GUID {guid} does not match this FMU's {expected} (modelDescription.xml and binary from different builds?)"));
         }
-        let params = Params { scene: "scene.toml".into(), mu: packaged.tribology.mu, wear: packaged.tribology.wear, increments: 1, tolerance: start_tolerance(&vars) };
+        let params = Params::start(&packaged, &vars);
         let n_inputs = 3 + packaged.model.patterns.len();
         Ok(Instance {
             name: name.into(),
@@ -186,7 +186,7 @@ impl Instance {
     /// Back to the state after instantiation, parameters and inputs at their start values.
     pub fn reset(&mut self) {
         self.mode = Mode::Instantiated;
-        self.params = Params { scene: "scene.toml".into(), mu: self.packaged.tribology.mu, wear: self.packaged.tribology.wear, increments: 1, tolerance: start_tolerance(&self.vars) };
+        self.params = Params::start(&self.packaged, &self.vars);
         self.inputs.iter_mut().for_each(|x| *x = 0.0);
         self.previous_inputs.iter_mut().for_each(|x| *x = 0.0);
         self.time = 0.0;
@@ -395,24 +395,31 @@ impl Instance {
     }
 }
 
-fn start_tolerance(vars: &[Var]) -> f64 {
-    vars.iter()
-        .find(|v| v.role == Role::Tolerance)
-        .and_then(|v| match v.start {
-            Some(variables::Start::Real(x)) => Some(x),
-            _ => None,
-        })
-        .unwrap_or(0.0)
+impl Params {
+    /// The start values of the modelDescription: the packaged scene's mu and k.
+    fn start(packaged: &Scene, vars: &[Var]) -> Params {
+        let tolerance = vars
+            .iter()
+            .find(|v| v.role == Role::Tolerance)
+            .and_then(|v| match v.start {
+                Some(variables::Start::Real(x)) => Some(x),
+                _ => None,
+            })
+            .unwrap_or(0.0);
+        Params { scene: "scene.toml".into(), mu: packaged.tribology.mu, wear: packaged.tribology.wear, increments: 1, tolerance }
+    }
 }
 
 const MAGIC: &[u8; 8] = b"FRTFMU01";
+/// Serialized mode numbers.
+const MODES: [Mode; 5] = [Mode::Instantiated, Mode::Initialization, Mode::StepComplete, Mode::StepFailed, Mode::Terminated];
 
 impl Snapshot {
     /// Little-endian bytes: header, parameters, inputs, then the solver state's own image.
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut out = MAGIC.to_vec();
         let mut put = |x: f64| out.extend_from_slice(&x.to_le_bytes());
-        let mode = [Mode::Instantiated, Mode::Initialization, Mode::StepComplete, Mode::StepFailed, Mode::Terminated].iter().position(|m| *m == self.mode).unwrap();
+        let mode = MODES.iter().position(|m| *m == self.mode).unwrap();
         put(mode as f64);
         put(self.time);
         put(self.params.mu);
@@ -444,7 +451,7 @@ impl Snapshot {
             at += 8;
             Ok(f64::from_le_bytes(b.try_into().unwrap()))
         };
-        let mode = [Mode::Instantiated, Mode::Initialization, Mode::StepComplete, Mode::StepFailed, Mode::Terminated].get(get()? as usize).copied().ok_or_else(bad)?;
+        let mode = MODES.get(get()? as usize).copied().ok_or_else(bad)?;
         let (time, mu, wear, increments, tolerance, last_dissipation, last_iterations) = (get()?, get()?, get()?, get()? as i32, get()?, get()?, get()? as i32);
         let n = get()? as usize;
         if n != inst.inputs.len() {
