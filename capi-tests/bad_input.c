@@ -40,7 +40,7 @@ int main(void) {
   expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, &o, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "penalty_kind", "penalty kind");
   OK(fretting_options_default(&o));
   o.tolerance = NAN;
-  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, &o, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "tolerance", "NaN tolerance");
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, &o, &bad), FRETTING_STATUS_NON_FINITE, "tolerance", "NaN tolerance");
   expect_error(fretting_create_punch(7, NULL, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "punches", "unknown punch");
 
   FrettingPunchMesh mesh = {1.0, 0, 2, 4};

@@ -19,14 +19,14 @@ fn run(model: &Model, label: &str) -> Result<(), Box<dyn std::error::Error>> {
     let mut s = model.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default())?;
     let setup = t0.elapsed().as_secs_f64();
     s.step(1.0, Load::Patterns(&[]), Foundation { d_n: d, ..Default::default() })?;
-    let (ef, ep) = ((4.0 * s.resultant()[0] - f_hertz) / f_hertz, (s.max_pressure() - p_hertz) / p_hertz);
+    let (ef, ep) = ((4.0 * s.summary().force[0] - f_hertz) / f_hertz, (s.summary().max_pressure - p_hertz) / p_hertz);
     let mut s = model.solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default())?;
     let t1 = Instant::now();
     for k in 1..=10 {
         s.step(1.0, Load::Patterns(&[]), Foundation { d_n: d * (k as f64 / 10.0), ..Default::default() })?;
     }
     let inc = t1.elapsed().as_secs_f64() / 10.0;
-    let mb = (s.bulk.w().nrows() * s.bulk.w().ncols() * 8) as f64 / 1e6;
+    let mb = (s.bulk().w().nrows() * s.bulk().w().ncols() * 8) as f64 / 1e6;
     println!("{label} | {} | {:+.2} | {:+.2} | {setup:.3} | {:.1} | {mb:.1}", model.surface.len(), 100.0 * ef, 100.0 * ep, 1e3 * inc);
     Ok(())
 }

@@ -33,7 +33,7 @@ fn main() -> Result<(), fretting::Error> {
         let max = times[times.len() - 1];
         println!(
             "{{\"settings\": \"{name}\", \"dofs\": {}, \"contact_nodes\": {}, \"seconds_setup\": {setup:.3}, \"ms_per_increment_median\": {:.3}, \"ms_per_increment_max\": {:.3}, \"newton_iterations_per_increment\": {:.2}, \"line_search_reductions_per_iteration\": {:.2}, \"force_N_quarter\": {:.6e}, \"worn_volume_m3\": {:.6e}}}",
-            s.bulk.n_dofs(), s.n_nodes(), median * 1e3, max * 1e3, it as f64 / 40.0, ls as f64 / it as f64, s.resultant()[0], s.worn_volume()
+            s.bulk().n_dofs(), s.n_nodes(), median * 1e3, max * 1e3, it as f64 / 40.0, ls as f64 / it as f64, s.summary().force[0], s.summary().worn_volume
         );
     }
     Ok(())

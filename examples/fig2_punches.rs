@@ -4,7 +4,9 @@
 //!     cargo run --release --example fig2_punches [-- --quick]
 //!
 //! (`--quick` is the same here: the scene has no cycles.)
-use fretting::run::{Run, RunOptions};
+mod common;
+
+use fretting::run::Run;
 use std::path::Path;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -13,14 +15,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for k in 1..=3 {
         let scene = format!("examples/scenes/fig2_punch{k}.toml");
         let mut run = Run::from_file(Path::new(&scene), quick)?;
-        run.execute(Path::new(&format!("out/fig2_punch{k}")), &RunOptions { progress: false, ..Default::default() }, &mut |_, _| {})?;
+        common::execute(&mut run, &format!("out/fig2_punch{k}"), |_, _| {})?;
         let (s, t) = (&run.solver, &run.totals);
         println!(
             "{k} | {:.4e} | {:.1} | {:.3e} | {:.3e} | {:.2} | {:.2} | {:.2}",
-            s.resultant()[0],
-            s.max_pressure() * 1e-6,
-            s.contact_area(),
-            s.stick_area(),
+            s.summary().force[0],
+            s.summary().max_pressure * 1e-6,
+            s.summary().contact_area,
+            s.summary().stick_area,
             t.iterations as f64 / t.increments as f64,
             t.line_search_reductions as f64 / t.iterations as f64,
             1e3 * t.seconds / t.increments as f64

@@ -4,7 +4,9 @@
 //! cycle's: the paper reports almost four after 500 cycles, and zero pressure in the slip zone.
 //!
 //!     cargo run --release --example fig3_wear_cycles [-- --quick]   (--quick: 5 cycles)
-use fretting::run::{Run, RunOptions};
+mod common;
+
+use fretting::run::Run;
 use std::path::Path;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -14,8 +16,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // At full indentation: the pressure where the wear gap is largest (the slip zone).
     let mut worn_zone = vec![0.0f64; peak.len()];
     let dir = if quick { "out/fig3_wear_cycles_quick" } else { "out/fig3_wear_cycles" };
-    let summary = run.execute(Path::new(dir), &RunOptions::default(), &mut |r, step| {
-        peak[step.cycle] = peak[step.cycle].max(r.solver.max_pressure());
+    let summary = common::execute(&mut run, dir, |r, step| {
+        peak[step.cycle] = peak[step.cycle].max(r.solver.summary().max_pressure);
         if step.ramp == 0 && step.ramp_end {
             let st = r.solver.state();
             let wmax = st.wear.iter().fold(0.0f64, |a, b| a.max(*b));

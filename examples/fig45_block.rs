@@ -4,7 +4,9 @@
 //! when Q2 passes -100 MPa in cycles 1, 100, 200, 300 and the dissipation per cycle.
 //!
 //!     cargo run --release --example fig45_block [-- --quick]   (--quick: 5 cycles)
-use fretting::run::{Run, RunOptions};
+mod common;
+
+use fretting::run::Run;
 use std::path::Path;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -16,23 +18,23 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut worn = vec![0.0f64; cycles + 1];
     let mut balance = 0.0f64;
     let dir = if quick { "out/fig45_block_quick" } else { "out/fig45_block" };
-    let summary = run.execute(Path::new(dir), &RunOptions::default(), &mut |r, step| {
+    let summary = common::execute(&mut run, dir, |r, step| {
         let s = &r.solver;
         let st = s.state();
         dissipation[step.cycle] += st.last.dissipation;
         worn[step.cycle] += st.last.worn_volume;
         let q1 = step.to.amplitudes[0] * 0.1 * 0.1;
         if q1 > 0.0 {
-            balance = balance.max((s.resultant()[0] - q1).abs() / q1);
+            balance = balance.max((s.summary().force[0] - q1).abs() / q1);
         }
         if step.ramp == 1 && step.ramp_end && [1, 100, 200, 300, cycles].contains(&step.cycle) {
             rows.push(format!(
                 "{} | {:.1} | {:.1} | {:.3e} | {:.3e} | {:.3e}",
                 step.cycle,
-                s.max_pressure() * 1e-6,
+                s.summary().max_pressure * 1e-6,
                 s.pressure()[0] * 1e-6,
-                s.stick_area(),
-                s.worn_volume(),
+                s.summary().stick_area,
+                s.summary().worn_volume,
                 st.wear.iter().fold(0.0f64, |a, b| a.max(*b))
             ));
         }

@@ -6,6 +6,8 @@
 //! `docs/fretting_map.csv` and `docs/fretting_map.png` (`--quick`: 3 x 3 points, `out/`).
 //!
 //!     cargo run --release --example fretting_map [-- --quick]
+mod common;
+
 use fretting::fe::Material;
 use fretting::laws::Status;
 use fretting::model::{BodyModel, Model};
@@ -27,7 +29,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             for k in 1..=5 {
                 s.step(1.0, Load::Patterns(&[]), Foundation { d_n: d * (k as f64 / 5.0), ..Default::default() })?;
             }
-            let p = 2.0 * s.resultant()[0];
+            let p = 2.0 * s.summary().force[0];
             let (mut q_star, mut stick, mut e0) = (0.0f64, 0, 0.0);
             for cycle in 0..2 {
                 if cycle == 1 {
@@ -38,7 +40,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     let t = amp * if ph <= 0.25 { 4.0 * ph } else if ph <= 0.75 { 2.0 - 4.0 * ph } else { 4.0 * ph - 4.0 };
                     s.step(1.0, Load::Patterns(&[]), Foundation { d_n: d, d_t: t, d_o: 0.0 })?;
                     if cycle == 1 {
-                        q_star = q_star.max(2.0 * s.resultant()[1].abs());
+                        q_star = q_star.max(2.0 * s.summary().force[1].abs());
                         if k == 4 {
                             stick = s.state().status.iter().filter(|x| **x == Status::Stick).count();
                         }
@@ -56,14 +58,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = if quick { "out" } else { "docs" };
     std::fs::create_dir_all(dir)?;
     std::fs::write(format!("{dir}/fretting_map.csv"), csv)?;
-    fretting::plot::log_log(
+    let caption = format!("regime in the second cycle (partial slip: a stick zone at the amplitude); {}", common::study::machine_and_commit());
+    common::plot::chart(
         std::path::Path::new(&format!("{dir}/fretting_map.png")),
-        "Fretting map: sphere R = 100 m on a steel half-space, mu = 0.3",
-        &format!("regime in the second cycle (partial slip: a stick zone at the amplitude); {}", fretting::study::machine_and_commit()),
-        "normal force P (N, full sphere)",
-        "tangential displacement amplitude d* (m)",
+        &common::plot::Chart {
+            title: "Fretting map: sphere R = 100 m on a steel half-space, mu = 0.3",
+            caption: &caption,
+            x: "normal force P (N, full sphere)",
+            y: "tangential displacement amplitude d* (m)",
+            log: true,
+            points: true,
+            lines: false,
+        },
         &[("partial slip".into(), partial), ("gross slip".into(), gross)],
-        false,
     )?;
     println!("wrote {dir}/fretting_map.csv and {dir}/fretting_map.png");
     Ok(())

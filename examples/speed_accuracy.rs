@@ -8,11 +8,13 @@
 //! into `out/`).
 //!
 //!     cargo run --release --example speed_accuracy [-- --quick]
+mod common;
+
 use fretting::mesh::PunchMesh;
 use fretting::model::Model;
 use fretting::newton::Tolerance;
 use fretting::stepping::{Penalty, SolverOptions, Tribology};
-use fretting::study::{half_space_punch, indentation, machine_and_commit, Measured, Method};
+use common::study::{half_space_punch, indentation, machine_and_commit, Measured, Method};
 use fretting::surface::Profile;
 use std::fmt::Write as _;
 
@@ -114,14 +116,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         push("half-space, tolerance 1e-3 ... 1e-11".into(), &|p| p.variant.starts_with("tolerance"));
         push("half-space, pure penalty rho = 0.1 ... 1e4".into(), &|p| p.variant.starts_with("penalty"));
         let what = if scene == "frictionless" { "frictionless Hertz: error of the total force against Hertz" } else { "frictional indentation (mu = 0.3): force error against the 48 x 48 half-space" };
-        fretting::plot::log_log(
+        let (title, caption) = (format!("Work-precision, {what}"), format!("median wall time of 3 runs (setup + 10 increments to 0.07 mm); {}", machine_and_commit()));
+        common::plot::chart(
             std::path::Path::new(&format!("{dir}/speed_accuracy_{scene}.png")),
-            &format!("Work-precision, {what}"),
-            &format!("median wall time of 3 runs (setup + 10 increments to 0.07 mm); {}", machine_and_commit()),
-            "wall time (s)",
-            "relative force error",
+            &common::plot::Chart { title: &title, caption: &caption, x: "wall time (s)", y: "relative force error", log: true, lines: true, points: true },
             &series,
-            true,
         )?;
     }
     println!("wrote {dir}/speed_accuracy.csv, {dir}/speed_accuracy_frictionless.png, {dir}/speed_accuracy_frictional.png ({} points)", points.len());

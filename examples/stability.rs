@@ -8,9 +8,11 @@
 //! (`--quick`: fewer rows, into `out/`).
 //!
 //!     cargo run --release --example stability [-- --quick]
+mod common;
+
 use fretting::run::Run;
 use fretting::stepping::{SolverOptions, Tribology};
-use fretting::study::{half_space_punch, indentation, per_weight, record_kkt, Measured, Method};
+use common::study::{half_space_punch, indentation, per_weight, record_kkt, Measured, Method};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -47,7 +49,7 @@ fn block(method: Method, factor: f64, cycles: usize) -> Measured {
         }
         record_kkt(&run.solver, 1e-5, &mut m);
         let q1 = run.steps[run.next - 1].to.amplitudes[0] * 0.01;
-        m.force = run.solver.resultant()[0];
+        m.force = run.solver.summary().force[0];
         if q1 > 0.0 {
             m.kkt_force = m.kkt_force.max((m.force - q1).abs() / q1);
         }

@@ -14,8 +14,6 @@
 // Version of this ABI; `fretting_abi_version()` returns the library's.
 #define FRETTING_ABI_VERSION 2
 
-#define Scene_QUICK_CYCLES 5
-
 // Status codes of every function.
 enum FrettingStatus
 #if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
@@ -127,10 +125,6 @@ typedef struct FrettingInfo {
   // Rigid-body modes held only by the contact (the paper's block: 1).
   int64_t n_rigid;
 } FrettingInfo;
-
-
-
-
 
 #ifdef __cplusplus
 extern "C" {

@@ -49,6 +49,28 @@ impl Bulk {
             Bulk::HalfSpace(_) => None,
         }
     }
+    /// Identifies the compliance in checkpoints (O(n) values of it): every node's
+    /// diagonal 3 x 3 block, the couplings of every node with node 0, the free
+    /// directions, `G` and the number of DOFs.
+    pub fn fingerprint(&self) -> u64 {
+        let (w, n) = (self.w(), self.n_nodes());
+        let mut h = crate::checkpoint::Hasher::default();
+        h.word(n as u64).word(self.n_dofs() as u64).word(self.n_rigid() as u64);
+        for i in 0..n {
+            for a in 0..3 {
+                for b in 0..3 {
+                    h.word(w[(3 * i + a, 3 * i + b)].to_bits()).word(w[(3 * i + a, b)].to_bits());
+                }
+                h.word(self.free()[3 * i + a] as u64);
+            }
+        }
+        let g = self.g();
+        for j in 0..g.ncols() {
+            h.reals(g.col_as_slice(j));
+        }
+        h.finish()
+    }
+
     /// What an external force vector does at the surface.
     pub fn load_response(&self, f: &[f64]) -> Result<LoadResponse> {
         match self {

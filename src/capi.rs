@@ -5,6 +5,7 @@
 //! `p(3,n)`); SI units. No panic crosses the boundary: each entry runs inside
 //! `catch_unwind`, and a failure leaves a message for `fretting_last_error_message`.
 use crate::condense::Condensation;
+use crate::csr::{Storage, SymmetricCsr};
 use crate::error::Error;
 use crate::model::Model;
 use crate::newton::Tolerance;
@@ -126,6 +127,7 @@ fn status_of(e: &Error) -> FrettingStatus {
         Error::NonFinite(_) => FrettingStatus::NonFinite,
         Error::Singular(_) => FrettingStatus::Singular,
         Error::NotConverged(_) => FrettingStatus::NotConverged,
+        Error::Io { .. } => FrettingStatus::InvalidArgument,
     }
 }
 
@@ -207,19 +209,15 @@ fn options(o: *const FrettingOptions) -> Result<SolverOptions, Fail> {
         1 => Penalty::PerWeight(o.penalty_value),
         k => return fail(FrettingStatus::InvalidArgument, format!("options.penalty_kind = {k}: use 0 (scale-free) or 1 (per weight)")),
     };
-    if !(o.tolerance > 0.0 && o.tolerance < 1.0) {
-        return fail(FrettingStatus::InvalidArgument, format!("options.tolerance = {} must lie in (0, 1)", o.tolerance));
-    }
-    if !(o.paper_theta >= 0.0) || !o.paper_theta.is_finite() {
-        return fail(FrettingStatus::InvalidArgument, format!("options.paper_theta = {} must be >= 0", o.paper_theta));
+    if o.paper_theta.is_nan() || o.paper_theta < 0.0 {
+        let status = if o.paper_theta.is_nan() { FrettingStatus::NonFinite } else { FrettingStatus::InvalidArgument };
+        return fail(status, format!("options.paper_theta = {} must be 0 (off) or > 0", o.paper_theta));
     }
     opts.newton.tolerance = if o.paper_theta > 0.0 { Tolerance::PaperTheta(o.paper_theta) } else { Tolerance::Relative(o.tolerance) };
     opts.newton.max_iterations = count(o.max_iterations as i64, "options.max_iterations")?;
     opts.newton.max_line_search = count(o.max_line_search as i64, "options.max_line_search")?;
     opts.max_cuts = count(o.max_cuts as i64, "options.max_cuts")?;
-    if opts.newton.max_iterations == 0 {
-        return fail(FrettingStatus::InvalidArgument, "options.max_iterations must be >= 1");
-    }
+    opts.validate().map_err(|e| Fail::from(e.context("options")))?;
     Ok(opts)
 }
 
@@ -332,39 +330,15 @@ pub unsafe extern "C" fn fretting_create(
             return fail(FrettingStatus::InvalidArgument, format!("index_base = {index_base} must be 0 or 1"));
         }
         let base = index_base as i64;
-        let rp = slice(row_ptr, n + 1, "row_ptr")?;
-        if rp.windows(2).any(|w| w[1] < w[0]) || rp[0] != base {
-            return fail(FrettingStatus::InvalidArgument, format!("row_ptr must start at index_base ({base}) and not decrease"));
-        }
-        let nnz = (rp[n] - rp[0]) as usize;
-        let ci = slice(col_idx, nnz, "col_idx")?;
-        let vals = slice(values, nnz, "values")?;
-        let mut trip = Vec::with_capacity(2 * nnz);
-        for r in 0..n {
-            for e in (rp[r] - base) as usize..(rp[r + 1] - base) as usize {
-                let c = ci[e] - base;
-                if c < 0 || c >= n as i64 {
-                    return fail(FrettingStatus::InvalidArgument, format!("col_idx[{e}] = {} out of range for {n} DOFs (index_base {base})", ci[e]));
-                }
-                let c = c as usize;
-                if !vals[e].is_finite() {
-                    return fail(FrettingStatus::NonFinite, format!("values[{e}] = {}", vals[e]));
-                }
-                if upper != 0 {
-                    if c < r {
-                        return fail(FrettingStatus::InvalidArgument, format!("upper = 1 but entry ({r}, {c}) lies below the diagonal"));
-                    }
-                    trip.push(faer::sparse::Triplet::new(r, c, vals[e]));
-                    if c != r {
-                        trip.push(faer::sparse::Triplet::new(c, r, vals[e]));
-                    }
-                } else {
-                    trip.push(faer::sparse::Triplet::new(r, c, vals[e]));
-                }
-            }
-        }
-        let k = faer::sparse::SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &trip)
-            .map_err(|e| Fail(FrettingStatus::InvalidArgument, format!("K: {e:?}")))?;
+        let nnz = SymmetricCsr::stored_entries(n, slice(row_ptr, n + 1, "row_ptr")?, base)?;
+        let k = SymmetricCsr::from_raw(
+            n,
+            slice(row_ptr, n + 1, "row_ptr")?,
+            slice(col_idx, nnz, "col_idx")?,
+            slice(values, nnz, "values")?,
+            if upper != 0 { Storage::Upper } else { Storage::Full },
+            base,
+        )?;
         let nd = slice(node_dofs, 3 * nc, "node_dofs")?;
         let mut dofs = Vec::with_capacity(nc);
         for i in 0..nc {
@@ -385,7 +359,7 @@ pub unsafe extern "C" fn fretting_create(
         let opts = options(opts)?;
         let tribology = Tribology { mu, wear };
         tribology.validate()?;
-        let bulk = Condensation::new(k.as_ref(), dofs, frames, None, vec![])?;
+        let bulk = Condensation::new(k.matrix(), dofs, frames, None, vec![])?;
         Ok(Solver::new(crate::bulk::Bulk::Fe(bulk), gaps, weights, tribology, opts)?)
     }))
 }
@@ -482,8 +456,8 @@ pub unsafe extern "C" fn fretting_step(h: *mut FrettingSolver, dt: f64, f: *cons
             let zero = vec![0.0; h.solver.n_patterns()];
             h.solver.step(dt, Load::Patterns(&zero), foundation)?;
         } else {
-            if n != h.solver.bulk.n_dofs() {
-                return fail(FrettingStatus::InvalidArgument, format!("F has length {n}, the solver has {} DOFs", h.solver.bulk.n_dofs()));
+            if n != h.solver.bulk().n_dofs() {
+                return fail(FrettingStatus::InvalidArgument, format!("F has length {n}, the solver has {} DOFs", h.solver.bulk().n_dofs()));
             }
             let f = slice(f, n, "F")?;
             h.solver.step(dt, Load::Force(f), foundation)?;
@@ -502,27 +476,28 @@ pub unsafe extern "C" fn fretting_get_info(h: *mut FrettingSolver, info: *mut Fr
         }
         let s = &h.solver;
         let st = s.state();
+        let sum = s.summary();
         *info = FrettingInfo {
-            n_dofs: s.bulk.n_dofs() as i64,
+            n_dofs: s.bulk().n_dofs() as i64,
             n_contact: s.n_nodes() as i64,
             time: st.time,
             increments: st.increments as i64,
             iterations: st.last.newton.iterations as i64,
             line_search_reductions: st.last.newton.line_search_reductions as i64,
             residual: st.last.newton.residual,
-            n_open: st.last.open as i64,
-            n_stick: st.last.stick as i64,
-            n_slip: st.last.slip as i64,
-            force: s.resultant(),
-            max_pressure: s.max_pressure(),
-            contact_area: s.contact_area(),
-            stick_area: s.stick_area(),
-            worn_volume: s.worn_volume(),
-            max_wear: st.wear.iter().copied().fold(0.0, f64::max),
-            dissipation_step: st.last.dissipation,
-            dissipation_total: st.dissipation,
+            n_open: sum.open as i64,
+            n_stick: sum.stick as i64,
+            n_slip: sum.slip as i64,
+            force: sum.force,
+            max_pressure: sum.max_pressure,
+            contact_area: sum.contact_area,
+            stick_area: sum.stick_area,
+            worn_volume: sum.worn_volume,
+            max_wear: sum.max_wear,
+            dissipation_step: sum.dissipation_step,
+            dissipation_total: sum.dissipation_total,
             n_patterns: s.n_patterns() as i64,
-            n_rigid: s.bulk.n_rigid() as i64,
+            n_rigid: s.bulk().n_rigid() as i64,
         };
         Ok(())
     })
@@ -573,7 +548,7 @@ pub unsafe extern "C" fn fretting_get_state(
 pub unsafe extern "C" fn fretting_get_displacement(h: *mut FrettingSolver, f: *const f64, u: *mut f64, n_dofs: i64) -> FrettingStatus {
     guard(|| {
         let h = handle(h)?;
-        let n = h.solver.bulk.n_dofs();
+        let n = h.solver.bulk().n_dofs();
         if n_dofs != n as i64 {
             return fail(FrettingStatus::InvalidArgument, format!("n_dofs = {n_dofs}, the solver has {n}"));
         }
@@ -581,19 +556,15 @@ pub unsafe extern "C" fn fretting_get_displacement(h: *mut FrettingSolver, f: *c
             return fail(FrettingStatus::NullPointer, "u is NULL");
         }
         let f = if f.is_null() { vec![0.0; n] } else { slice(f, n, "F")?.to_vec() };
-        let disp = h.solver.bulk.displacement(&f, Some(&h.solver.state().p), &h.solver.state().alpha)?;
+        let disp = h.solver.bulk().displacement(&f, Some(&h.solver.state().p), &h.solver.state().alpha)?;
         std::ptr::copy_nonoverlapping(disp.as_ptr(), u, n);
         Ok(())
     })
 }
 
-/// A checkpoint: the state's image, then the foundation position set for the next step (24 bytes).
+/// A checkpoint: the solver state and the foundation position set for the next step.
 fn checkpoint_bytes(h: &FrettingSolver) -> Vec<u8> {
-    let mut bytes = h.solver.state().to_bytes();
-    for x in [h.foundation.d_n, h.foundation.d_t, h.foundation.d_o] {
-        bytes.extend_from_slice(&x.to_le_bytes());
-    }
-    bytes
+    h.solver.save(&[h.foundation.d_n, h.foundation.d_t, h.foundation.d_o])
 }
 
 /// Size in bytes of a checkpoint of the current state.
@@ -632,12 +603,7 @@ pub unsafe extern "C" fn fretting_checkpoint_restore(h: *mut FrettingSolver, buf
     guard(|| {
         let h = handle(h)?;
         let bytes = slice(buf, len, "buf")?;
-        if len < 24 {
-            return fail(FrettingStatus::InvalidArgument, "checkpoint buffer too short");
-        }
-        let (state, tail) = bytes.split_at(len - 24);
-        let f: Vec<f64> = tail.chunks(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
-        h.solver.restore(state)?;
+        let f = h.solver.restore(bytes, 3)?;
         h.foundation = Foundation { d_n: f[0], d_t: f[1], d_o: f[2] };
         Ok(())
     })

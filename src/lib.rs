@@ -4,11 +4,17 @@
 //!
 //! Data flows one way: [`mesh`] and [`fe`] (the body) with [`surface`] form a
 //! [`model`] (built in code or from a [`scene`] file with its load [`program`]);
-//! [`condense`] reduces it to the contact surface; [`stepping`] advances the state with
-//! [`newton`] solving the [`laws`] of each increment.
+//! [`condense`] (or [`halfspace`]) reduces it to the contact surface, the [`bulk`];
+//! [`stepping`] advances the [`stepping::State`] with [`newton`] solving the [`laws`]
+//! of each increment; [`summary`], [`output`] and [`checkpoint`] read the state, and
+//! [`run`] drives a scene's program. The C ABI ([`capi`], feature `capi`) is a shell
+//! over this core, as are the FMU (`fmu/`) and the `fretting` program (`src/bin`).
 pub mod bulk;
+#[cfg(feature = "capi")]
 pub mod capi;
+pub mod checkpoint;
 pub mod condense;
+pub mod csr;
 pub mod error;
 pub mod fe;
 pub mod halfspace;
@@ -17,12 +23,12 @@ pub mod mesh;
 pub mod model;
 pub mod newton;
 pub mod output;
-pub mod plot;
 pub mod program;
 pub mod run;
 pub mod scene;
+pub mod sizes;
 pub mod stepping;
-pub mod study;
+pub mod summary;
 pub mod surface;
 
 pub use error::{Error, Result};

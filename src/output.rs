@@ -2,18 +2,47 @@
 //! point `surface_NNNNN.csv` and `surface_NNNNN.vtu` (the contact surface; with
 //! `output.body`, also `body_NNNNN.vtu`, the deformed body), `surface.pvd` /
 //! `body.pvd` (ParaView series), `snapshots.csv` (the index) and `checkpoint.bin`.
-//! Units SI: m, N, Pa, J, s.
+//! The writers take plain views (the surface, the state, the body and its
+//! displacement), as the readers of these files (the plots) use the column names
+//! defined here. Units SI: m, N, Pa, J, s.
 use crate::error::{Error, Result};
+use crate::fe::Body;
 use crate::laws::Status;
 use crate::program::Step;
-use crate::run::Run;
+use crate::stepping::State;
+use crate::summary::SurfaceSummary;
+use crate::surface::ContactSurface;
 use std::fmt::Write as _;
 use std::fs;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-fn io(path: &Path, e: std::io::Error) -> Error {
-    Error::InvalidInput(format!("{}: {e}", path.display()))
+/// Column names of the files, shared by the writers and whoever reads them.
+pub mod column {
+    pub const INCREMENT: &str = "increment";
+    pub const CYCLE: &str = "cycle";
+    pub const S: &str = "s_m";
+    pub const T: &str = "t_m";
+    pub const PRESSURE: &str = "pressure_Pa";
+    pub const WEAR: &str = "wear_m";
+    pub const MAX_PRESSURE: &str = "max_pressure_Pa";
+    pub const WORN_VOLUME: &str = "worn_volume_m3";
+    pub const NORMAL_FORCE: &str = "normal_force_N";
+    pub const D_N: &str = "d_n_m";
+    /// history.csv before the load amplitudes (one `<pattern>_amplitude` column each).
+    pub const HISTORY_HEAD: [&str; 7] = [INCREMENT, CYCLE, "ramp", "time_s", D_N, "d_t_m", "d_o_m"];
+    /// history.csv after the load amplitudes.
+    pub const HISTORY_TAIL: [&str; 14] = [
+        NORMAL_FORCE, "tangential_force_t_N", "tangential_force_o_N", MAX_PRESSURE, "contact_area_m2", "stick_area_m2", WORN_VOLUME, "max_wear_m",
+        "dissipation_increment_J", "dissipation_total_J", "newton_iterations", "line_search_reductions", "substeps", "seconds",
+    ];
+    /// surface_NNNNN.csv.
+    pub const SURFACE: [&str; 22] = [
+        "node", "x_m", "y_m", "z_m", S, T, "weight_m2", "gap0_m", PRESSURE, "P_n_N", "P_t_N", "P_o_N", "traction_t_Pa", "traction_o_Pa", "u_n_m", "u_t_m",
+        "u_o_m", "slip_t_m", "slip_o_m", "slip_path_m", WEAR, "status",
+    ];
+    /// snapshots.csv.
+    pub const SNAPSHOTS: [&str; 5] = ["index", INCREMENT, CYCLE, "time_s", "label"];
 }
 
 /// One output point.
@@ -26,27 +55,29 @@ pub struct Snapshot {
     pub label: String,
 }
 
+/// The files of a run directory.
 pub struct Output {
     pub dir: PathBuf,
     pub snapshots: Vec<Snapshot>,
     history: fs::File,
 }
 
-const HISTORY_HEAD: &str = "increment,cycle,ramp,time_s,d_n_m,d_t_m,d_o_m";
-const HISTORY_TAIL: &str = "normal_force_N,tangential_force_t_N,tangential_force_o_N,max_pressure_Pa,contact_area_m2,stick_area_m2,worn_volume_m3,max_wear_m,dissipation_increment_J,dissipation_total_J,newton_iterations,line_search_reductions,substeps,seconds";
-
 impl Output {
-    /// Opens `dir` for `run`: fresh, or (resume) keeping the rows and snapshots up to
-    /// the run's restored place.
-    pub fn open(dir: &Path, run: &Run, resume: bool) -> Result<Output> {
-        fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    /// Opens `dir` for a run with load patterns `patterns`: fresh, or (`resume_at`:
+    /// the increments already done) keeping the rows and snapshots up to there.
+    pub fn open(dir: &Path, patterns: &[String], resume_at: Option<usize>) -> Result<Output> {
+        fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         let hpath = dir.join("history.csv");
-        let names: Vec<String> = run.scene.model.patterns.iter().map(|p| format!("{}_amplitude", p.name)).collect();
-        let header = [HISTORY_HEAD.to_string()].into_iter().chain(names).chain([HISTORY_TAIL.to_string()]).collect::<Vec<_>>().join(",");
+        let header = column::HISTORY_HEAD
+            .iter()
+            .map(|c| c.to_string())
+            .chain(patterns.iter().map(|p| format!("{p}_amplitude")))
+            .chain(column::HISTORY_TAIL.iter().map(|c| c.to_string()))
+            .collect::<Vec<_>>()
+            .join(",");
         let mut snapshots = Vec::new();
-        let mut kept = header.clone() + "\n";
-        if resume {
-            let done = run.next;
+        let mut kept = header + "\n";
+        if let Some(done) = resume_at {
             let old = fs::read_to_string(&hpath).unwrap_or_default();
             for line in old.lines().skip(1) {
                 if line.split(',').next().and_then(|x| x.parse::<usize>().ok()).is_some_and(|k| k <= done) {
@@ -66,48 +97,46 @@ impl Output {
                 }
             }
         }
-        fs::write(&hpath, kept).map_err(|e| io(&hpath, e))?;
-        let history = fs::OpenOptions::new().append(true).open(&hpath).map_err(|e| io(&hpath, e))?;
+        fs::write(&hpath, kept).map_err(|e| Error::io(&hpath, e))?;
+        let history = fs::OpenOptions::new().append(true).open(&hpath).map_err(|e| Error::io(&hpath, e))?;
         Ok(Output { dir: dir.to_path_buf(), snapshots, history })
     }
 
-    /// Appends the history row of the increment just solved.
-    pub fn record(&mut self, run: &Run, step: &Step) -> Result<()> {
-        let s = &run.solver;
-        let st = s.state();
-        let r = s.resultant();
-        let f = st.foundation;
-        let mut line = format!("{},{},{},{:e},{:e},{:e},{:e}", step.number, step.cycle, step.ramp, st.time, f.d_n, f.d_t, f.d_o);
+    /// Appends the history row of the increment `step` that led to `state`;
+    /// `seconds` is the run's solve time so far.
+    pub fn record(&mut self, step: &Step, state: &State, summary: &SurfaceSummary, seconds: f64) -> Result<()> {
+        let f = state.foundation;
+        let mut line = format!("{},{},{},{:e},{:e},{:e},{:e}", step.number, step.cycle, step.ramp, state.time, f.d_n, f.d_t, f.d_o);
         for a in &step.to.amplitudes {
             write!(line, ",{a:e}").unwrap();
         }
-        let max_wear = st.wear.iter().fold(0.0f64, |a, b| a.max(*b));
-        let l = &st.last;
+        let (s, l) = (summary, &state.last);
         writeln!(
             line,
             ",{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{},{:.6}",
-            r[0], r[1], r[2], s.max_pressure(), s.contact_area(), s.stick_area(), s.worn_volume(), max_wear, l.dissipation, st.dissipation,
-            l.newton.iterations, l.newton.line_search_reductions, l.substeps, run.totals.seconds
+            s.force[0], s.force[1], s.force[2], s.max_pressure, s.contact_area, s.stick_area, s.worn_volume, s.max_wear, s.dissipation_step, s.dissipation_total,
+            l.newton.iterations, l.newton.line_search_reductions, l.substeps, seconds
         )
         .unwrap();
-        self.history.write_all(line.as_bytes()).map_err(|e| io(&self.dir.join("history.csv"), e))
+        self.history.write_all(line.as_bytes()).map_err(|e| Error::io(self.dir.join("history.csv"), e))
     }
 
-    /// Writes the fields at the current state as the next snapshot.
-    pub fn snapshot(&mut self, run: &Run, step: &Step) -> Result<()> {
+    /// Writes the fields at `state` as the snapshot of `step`; `body` is the FE body
+    /// with its displacement on the free DOFs when the run writes it too.
+    pub fn snapshot(&mut self, step: &Step, surface: &ContactSurface, state: &State, body: Option<(&Body, &[f64])>) -> Result<()> {
         let index = self.snapshots.last().map_or(0, |s| s.index + 1);
         let label = if step.cycle > 0 { format!("cycle {} ramp {}", step.cycle, step.ramp + 1) } else { format!("segment {} end", step.ramp + 1) };
-        let snap = Snapshot { index, increment: step.number, cycle: step.cycle, time: run.solver.state().time, label };
+        let snap = Snapshot { index, increment: step.number, cycle: step.cycle, time: state.time, label };
         let name = |kind: &str, ext: &str| self.dir.join(format!("{kind}_{index:05}.{ext}"));
-        write_file(&name("surface", "csv"), &surface_csv(run))?;
-        write_file(&name("surface", "vtu"), &surface_vtu(run))?;
+        write_file(&name("surface", "csv"), &surface_csv(surface, state))?;
+        write_file(&name("surface", "vtu"), &surface_vtu(surface, state))?;
         self.snapshots.push(snap);
         write_file(&self.dir.join("surface.pvd"), &pvd(&self.snapshots, "surface"))?;
-        if run.scene.file.output.body {
-            write_file(&name("body", "vtu"), &body_vtu(run, &step.to.amplitudes)?)?;
+        if let Some((body, u)) = body {
+            write_file(&name("body", "vtu"), &body_vtu(body, u))?;
             write_file(&self.dir.join("body.pvd"), &pvd(&self.snapshots, "body"))?;
         }
-        let mut idx = String::from("index,increment,cycle,time_s,label\n");
+        let mut idx = column::SNAPSHOTS.join(",") + "\n";
         for s in &self.snapshots {
             writeln!(idx, "{},{},{},{:e},{}", s.index, s.increment, s.cycle, s.time, s.label).unwrap();
         }
@@ -115,26 +144,23 @@ impl Output {
     }
 
     /// Writes `checkpoint.bin` atomically (temporary file, then rename).
-    pub fn checkpoint(&mut self, run: &Run) -> Result<()> {
-        self.history.flush().map_err(|e| io(&self.dir, e))?;
+    pub fn checkpoint(&mut self, bytes: &[u8]) -> Result<()> {
+        self.history.flush().map_err(|e| Error::io(&self.dir, e))?;
         let tmp = self.dir.join("checkpoint.bin.tmp");
-        fs::write(&tmp, run.checkpoint()).map_err(|e| io(&tmp, e))?;
-        fs::rename(&tmp, self.dir.join("checkpoint.bin")).map_err(|e| io(&tmp, e))
+        fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
+        fs::rename(&tmp, self.dir.join("checkpoint.bin")).map_err(|e| Error::io(&tmp, e))
     }
 }
 
 fn write_file(path: &Path, text: &str) -> Result<()> {
-    fs::write(path, text).map_err(|e| io(path, e))
+    fs::write(path, text).map_err(|e| Error::io(path, e))
 }
 
 /// Per contact node: coordinates, the surface's (s, t), weight, initial gap, contact
 /// force and traction in the frame, displacement, last slip increment, slip path, wear
 /// gap and status.
-pub fn surface_csv(run: &Run) -> String {
-    let s = &run.solver;
-    let st = s.state();
-    let surf = &run.scene.model.surface;
-    let mut out = String::from("node,x_m,y_m,z_m,s_m,t_m,weight_m2,gap0_m,pressure_Pa,P_n_N,P_t_N,P_o_N,traction_t_Pa,traction_o_Pa,u_n_m,u_t_m,u_o_m,slip_t_m,slip_o_m,slip_path_m,wear_m,status\n");
+pub fn surface_csv(surf: &ContactSurface, st: &State) -> String {
+    let mut out = column::SURFACE.join(",") + "\n";
     for i in 0..surf.len() {
         let x = surf.xyz[i];
         let w = surf.weights[i];
@@ -192,10 +218,7 @@ fn vtu(points: &[[f64; 3]], cells: &[Vec<usize>], cell_type: u8, point_data: &st
 
 /// The contact surface as quads on its node grid (undeformed positions) with the
 /// fields as point data; vectors in global axes.
-pub fn surface_vtu(run: &Run) -> String {
-    let s = &run.solver;
-    let st = s.state();
-    let surf = &run.scene.model.surface;
+pub fn surface_vtu(surf: &ContactSurface, st: &State) -> String {
     let points = surf.xyz.clone();
     let [ns, nt] = surf.grid;
     let mut cells = Vec::new();
@@ -218,22 +241,15 @@ pub fn surface_vtu(run: &Run) -> String {
     vtu(&points, &cells, 9, &pd)
 }
 
-/// The whole body with its displacement (full-field recovery, eq. 1).
-pub fn body_vtu(run: &Run, amplitudes: &[f64]) -> Result<String> {
-    let model = &run.scene.model;
-    let body = model.fe_body("output.body")?;
-    let mut f = vec![0.0; body.n_free];
-    for (a, p) in amplitudes.iter().zip(&model.patterns) {
-        f.iter_mut().zip(&p.force).for_each(|(x, y)| *x += a * y);
-    }
-    let st = run.solver.state();
-    let u = body.expand(&run.solver.bulk.displacement(&f, Some(&st.p), &st.alpha)?);
+/// The whole body with its displacement `u` on the free DOFs (full-field recovery, eq. 1).
+pub fn body_vtu(body: &Body, u: &[f64]) -> String {
+    let u = body.expand(u);
     let mesh = &body.mesh;
     let points: Vec<[f64; 3]> = (0..mesh.n_nodes()).map(|n| mesh.coords(n)).collect();
     let cells: Vec<Vec<usize>> = mesh.elements().map(|e| mesh.element_nodes(e).to_vec()).collect();
     let mut pd = String::new();
     data_array(&mut pd, "displacement_m", 3, u.into_iter());
-    Ok(vtu(&points, &cells, 12, &pd))
+    vtu(&points, &cells, 12, &pd)
 }
 
 fn pvd(snaps: &[Snapshot], kind: &str) -> String {

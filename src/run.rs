@@ -1,29 +1,22 @@
 //! Running a scene: its load program increment by increment on the step solver, with
-//! run totals and checkpoints that record the place in the program.
+//! run totals, outputs and checkpoints that record the place in the program. Nothing
+//! here prints: a caller that shows progress listens to the `Event`s.
+use crate::checkpoint::{Hasher, Kind, Reader, Writer};
 use crate::error::{invalid, Error, Result};
 use crate::output::Output;
 use crate::program::Step;
 use crate::scene::Scene;
 use crate::stepping::{Load, Solver, StepReport};
-use std::io::{IsTerminal, Write};
 use std::path::Path;
 use std::time::Instant;
 
 /// How `Run::execute` runs.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 pub struct RunOptions {
     /// Continue from the directory's checkpoint.
     pub resume: bool,
-    /// A progress line on stderr.
-    pub progress: bool,
     /// Stop (with a checkpoint) after this many increments in this call.
     pub stop_after: Option<usize>,
-}
-
-impl Default for RunOptions {
-    fn default() -> Self {
-        RunOptions { resume: false, progress: true, stop_after: None }
-    }
 }
 
 /// Totals over a run (kept across resumes).
@@ -37,6 +30,17 @@ pub struct Totals {
     pub max_iterations: usize,
 }
 
+/// What `Run::execute` tells its observer.
+#[derive(Debug, Clone, Copy)]
+pub enum Event<'a> {
+    /// The run is set up (and resumed, if asked) and about to solve.
+    Start,
+    /// An increment converged and its outputs are written.
+    Increment(&'a Step),
+    /// The run stops: finished, stopped after the asked increments, or failed.
+    Stop,
+}
+
 pub struct Run {
     pub scene: Scene,
     pub solver: Solver,
@@ -46,12 +50,8 @@ pub struct Run {
     pub totals: Totals,
     /// Wall time of building the model and condensing it (s).
     pub setup_seconds: f64,
-    /// FNV-1a hash of the scene text: a checkpoint only resumes the scene it came from.
+    /// Hash of the scene text: a checkpoint only resumes the scene it came from.
     scene_hash: u64,
-}
-
-fn fnv1a(text: &str) -> u64 {
-    text.bytes().fold(0xcbf29ce484222325u64, |h, b| (h ^ b as u64).wrapping_mul(0x100000001b3))
 }
 
 impl Run {
@@ -60,13 +60,14 @@ impl Run {
         let t0 = Instant::now();
         let solver = scene.model.solver(scene.tribology, scene.options)?;
         let steps = scene.program.steps();
-        Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), scene_hash: fnv1a(text) })
+        let scene_hash = Hasher::default().bytes(text.as_bytes()).finish();
+        Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), scene_hash })
     }
 
     /// The run of a scene file, or of its quick variant (`Scene::quick`).
     pub fn from_file(path: &Path, quick: bool) -> Result<Run> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::InvalidInput(format!("cannot read scene file {}: {e}", path.display())))?;
-        let scene = Scene::parse(&text).map_err(|e| Error::InvalidInput(format!("{}: {e}", path.display())))?;
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let scene = Scene::parse(&text).map_err(|e| e.context(path.display()))?;
         let scene = if quick { scene.quick()? } else { scene };
         // The quick variant is another program: its checkpoints must not resume the full one.
         Run::new(scene, &if quick { format!("{text}\n# --quick") } else { text })
@@ -81,7 +82,10 @@ impl Run {
         let Some(step) = self.steps.get(self.next) else { return invalid!("the load program is finished") };
         let t0 = Instant::now();
         let report = self.solver.step(step.dt, Load::Patterns(&step.to.amplitudes), step.to.foundation).map_err(|e| match e {
-            Error::NotConverged(m) => Error::NotConverged(format!("increment {} (cycle {}): {m}", step.number, step.cycle)),
+            Error::NotConverged(mut f) => {
+                (f.increment, f.cycle) = (Some(step.number), Some(step.cycle));
+                Error::NotConverged(f)
+            }
             e => e,
         })?;
         let t = &mut self.totals;
@@ -94,64 +98,76 @@ impl Run {
         Ok((&self.steps[self.next - 1], report))
     }
 
-    /// Runs the program (or the rest of it) with outputs, checkpoints and plots in
-    /// `dir`, calling `observe` after each increment; returns the summary (also written
-    /// to `dir/summary.txt`). A failed increment leaves the last converged state in
+    /// Runs the program (or the rest of it) with outputs and checkpoints in `dir`,
+    /// telling `observe` what happens; returns the summary (also written to
+    /// `dir/summary.txt`). A failed increment leaves the last converged state in
     /// `dir/checkpoint.bin`.
-    pub fn execute(&mut self, dir: &Path, opts: &RunOptions, observe: &mut dyn FnMut(&Run, &Step)) -> Result<String> {
+    pub fn execute(&mut self, dir: &Path, opts: &RunOptions, observe: &mut dyn FnMut(&Run, Event)) -> Result<String> {
         let wall = Instant::now();
-        if opts.progress {
-            let m = &self.scene.model;
-            eprintln!("{}: {} condensed to {} contact nodes in {:.2} s; {} increments", self.scene.file.title, m.describe_body(), m.surface.len(), self.setup_seconds, self.steps.len());
-        }
         if opts.resume {
             let path = dir.join("checkpoint.bin");
-            let bytes = std::fs::read(&path).map_err(|e| Error::InvalidInput(format!("resume: cannot read {}: {e}", path.display())))?;
-            self.resume(&bytes).map_err(|e| Error::InvalidInput(format!("resume from {}: {e}", path.display())))?;
-            if opts.progress {
-                eprintln!("resumed at increment {} of {}", self.next, self.steps.len());
-            }
+            let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+            self.resume(&bytes).map_err(|e| e.context(format!("resume from {}", path.display())))?;
         }
         let first = self.next;
-        let mut output = Output::open(dir, self, opts.resume)?;
-        let mut progress = Progress { start: Instant::now(), last: Instant::now(), tty: std::io::stderr().is_terminal(), decile: 0, quiet: !opts.progress, shown: None };
+        let names: Vec<String> = self.scene.model.patterns.iter().map(|p| p.name.clone()).collect();
+        let mut output = Output::open(dir, &names, opts.resume.then_some(self.next))?;
+        observe(self, Event::Start);
         let mut last_checkpoint = Instant::now();
         while !self.is_done() && opts.stop_after.is_none_or(|n| self.next - first < n) {
             let step = match self.step() {
                 Ok((step, _)) => step.clone(),
                 Err(e) => {
-                    progress.show(self, true);
-                    output.checkpoint(self)?;
+                    observe(self, Event::Stop);
+                    output.checkpoint(&self.checkpoint())?;
                     return Err(match e {
-                        Error::NotConverged(m) => Error::NotConverged(format!("{m}; the last converged state is in {}", dir.join("checkpoint.bin").display())),
+                        Error::NotConverged(mut f) => {
+                            f.checkpoint = Some(dir.join("checkpoint.bin"));
+                            Error::NotConverged(f)
+                        }
                         e => e,
                     });
                 }
             };
-            output.record(self, &step)?;
-            observe(self, &step);
+            let state = self.solver.state();
+            output.record(&step, state, &self.solver.summary(), self.totals.seconds)?;
             let out_point = self.scene.is_output(&step);
             if out_point {
-                output.snapshot(self, &step)?;
+                let body = match self.scene.file.output.body {
+                    true => Some((self.scene.model.fe_body("output.body")?, self.displacement(&step)?)),
+                    false => None,
+                };
+                output.snapshot(&step, &self.scene.model.surface, state, body.as_ref().map(|(b, u)| (*b, u.as_slice())))?;
             }
             if step.cycle_end && (out_point || last_checkpoint.elapsed().as_secs() >= 30) {
-                output.checkpoint(self)?;
+                output.checkpoint(&self.checkpoint())?;
                 last_checkpoint = Instant::now();
             }
-            progress.show(self, false);
+            observe(self, Event::Increment(&step));
         }
-        progress.show(self, true);
-        output.checkpoint(self)?;
-        let plots = if self.is_done() { crate::plot::render(dir, self.scene.file.output.plot_ramp)? } else { vec![] };
-        let summary = self.summary(self.setup_seconds + wall.elapsed().as_secs_f64(), self.next - first, output.snapshots.len(), plots.len(), dir);
-        std::fs::write(dir.join("summary.txt"), &summary).map_err(|e| Error::InvalidInput(format!("{}: {e}", dir.display())))?;
+        observe(self, Event::Stop);
+        output.checkpoint(&self.checkpoint())?;
+        let summary = self.summary(self.setup_seconds + wall.elapsed().as_secs_f64(), self.next - first, output.snapshots.len(), dir);
+        let path = dir.join("summary.txt");
+        std::fs::write(&path, &summary).map_err(|e| Error::io(&path, e))?;
         Ok(summary)
     }
 
-    fn summary(&self, wall: f64, this_call: usize, snapshots: usize, plots: usize, dir: &Path) -> String {
-        let s = &self.solver;
+    /// The body's displacement on its free DOFs at the current state under the loads of `step`.
+    fn displacement(&self, step: &Step) -> Result<Vec<f64>> {
+        let model = &self.scene.model;
+        let body = model.fe_body("output.body")?;
+        let mut f = vec![0.0; body.n_free];
+        for (a, p) in step.to.amplitudes.iter().zip(&model.patterns) {
+            f.iter_mut().zip(&p.force).for_each(|(x, y)| *x += a * y);
+        }
+        let st = self.solver.state();
+        self.solver.bulk().displacement(&f, Some(&st.p), &st.alpha)
+    }
+
+    fn summary(&self, wall: f64, this_call: usize, snapshots: usize, dir: &Path) -> String {
         let t = &self.totals;
-        let st = s.state();
+        let s = self.solver.summary();
         let done = if self.is_done() { "finished".to_string() } else { format!("stopped at increment {} of {} (resume with --resume)", self.next, self.steps.len()) };
         format!(
             "scene: {}\nstatus: {done}\n\
@@ -161,7 +177,7 @@ impl Run {
              line-search reductions: {} ({:.2} per iteration)\n\
              normal force: {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n\
              worn volume: {:.6e} m^3, max wear gap {:.6e} m, friction work {:.6e} J\n\
-             outputs: {snapshots} snapshots, {plots} plots in {}\n",
+             outputs: {snapshots} snapshots in {}\n",
             self.scene.file.title,
             self.setup_seconds,
             t.seconds,
@@ -172,104 +188,47 @@ impl Run {
             t.max_iterations,
             t.line_search_reductions,
             t.line_search_reductions as f64 / t.iterations.max(1) as f64,
-            s.resultant()[0],
-            s.max_pressure(),
-            s.contact_area(),
-            s.stick_area(),
-            s.worn_volume(),
-            st.wear.iter().fold(0.0f64, |a, b| a.max(*b)),
-            st.dissipation,
+            s.force[0],
+            s.max_pressure,
+            s.contact_area,
+            s.stick_area,
+            s.worn_volume,
+            s.max_wear,
+            s.dissipation_total,
             dir.display()
         )
     }
 
-    const MAGIC: &'static [u8; 8] = b"FRTRUN01";
-
-    /// A checkpoint: scene hash, place in the program, totals and the solver state.
+    /// A checkpoint (`checkpoint::Kind::Run`): scene hash, place in the program, totals
+    /// and the solver state.
     pub fn checkpoint(&self) -> Vec<u8> {
-        let mut out = Vec::new();
-        out.extend_from_slice(Self::MAGIC);
-        out.extend_from_slice(&self.scene_hash.to_le_bytes());
+        let mut w = Writer::new(Kind::Run, self.solver.fingerprint());
         let t = &self.totals;
-        for x in [self.next as u64, t.increments as u64, t.iterations as u64, t.line_search_reductions as u64, t.max_iterations as u64, t.seconds.to_bits()] {
-            out.extend_from_slice(&x.to_le_bytes());
-        }
-        out.extend_from_slice(&self.solver.state().to_bytes());
-        out
+        w.u64(self.scene_hash).usize(self.next).usize(t.increments).usize(t.iterations).usize(t.line_search_reductions).usize(t.max_iterations).f64(t.seconds);
+        crate::checkpoint::write_state(&mut w, self.solver.state());
+        w.finish()
     }
 
     /// Resumes from `checkpoint`'s bytes; the run is untouched if they do not fit.
     pub fn resume(&mut self, bytes: &[u8]) -> Result<()> {
-        let head = 8 + 8 + 6 * 8;
-        if bytes.len() < head || &bytes[..8] != Self::MAGIC {
-            return invalid!("not a fretting run checkpoint");
-        }
-        let word = |k: usize| u64::from_le_bytes(bytes[8 + 8 * k..16 + 8 * k].try_into().unwrap());
-        if word(0) != self.scene_hash {
+        let mut r = Reader::open(bytes, Kind::Run, self.solver.fingerprint())?;
+        if r.u64()? != self.scene_hash {
             return invalid!("the checkpoint belongs to a different scene file (edited since?)");
         }
-        let next = word(1) as usize;
-        if next > self.steps.len() {
-            return invalid!("checkpoint is at increment {next}, the program has {}", self.steps.len());
-        }
-        self.solver.restore(&bytes[head..])?;
-        self.next = next;
-        self.totals = Totals {
-            increments: word(2) as usize,
-            iterations: word(3) as usize,
-            line_search_reductions: word(4) as usize,
-            max_iterations: word(5) as usize,
-            seconds: f64::from_bits(word(6)),
+        let next = r.count("the next increment", self.steps.len())?;
+        let count = |r: &mut Reader, what: &str| r.count(what, usize::MAX);
+        let totals = Totals {
+            increments: count(&mut r, "increments")?,
+            iterations: count(&mut r, "iterations")?,
+            line_search_reductions: count(&mut r, "line-search reductions")?,
+            max_iterations: count(&mut r, "max iterations")?,
+            seconds: r.f64("seconds")?,
         };
+        let state = crate::checkpoint::read_state(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid())?;
+        r.end()?;
+        self.solver.set_state(state)?;
+        self.next = next;
+        self.totals = totals;
         Ok(())
     }
 }
-
-/// A progress line on stderr: redrawn in place on a terminal, every 10 % otherwise.
-struct Progress {
-    start: Instant,
-    last: Instant,
-    tty: bool,
-    decile: usize,
-    quiet: bool,
-    /// Increments at the last line shown.
-    shown: Option<usize>,
-}
-
-
-impl Progress {
-    fn show(&mut self, run: &Run, force: bool) {
-        if self.quiet {
-            return;
-        }
-        let (done, total) = (run.next, run.steps.len());
-        let decile = 10 * done / total.max(1);
-        let due = if self.tty { self.last.elapsed().as_secs_f64() > 0.2 } else { decile > self.decile };
-        if !(due || force) || (force && !self.tty && self.shown == Some(done)) {
-            return;
-        }
-        self.shown = Some(done);
-        self.last = Instant::now();
-        self.decile = decile;
-        let frac = done as f64 / total.max(1) as f64;
-        let bar: String = (0..30).map(|k| if (k as f64) < 30.0 * frac { '#' } else { '.' }).collect();
-        let cycles = run.scene.program.cycles();
-        let cycle = run.steps.get(done.saturating_sub(1)).map_or(0, |s| s.cycle);
-        let t = &run.totals;
-        let per = if t.increments > 0 { t.iterations as f64 / t.increments as f64 } else { 0.0 };
-        let elapsed = self.start.elapsed().as_secs_f64();
-        let eta = if done > 0 { elapsed / frac.max(1e-9) * (1.0 - frac) } else { 0.0 };
-        let cyc = if cycles > 0 { format!(" cycle {cycle}/{cycles}") } else { String::new() };
-        let line = format!("[{bar}] {:5.1}%{cyc} increment {done}/{total} | Newton {per:.2} it/inc | {elapsed:.1} s, ETA {eta:.0} s", 100.0 * frac);
-        let mut err = std::io::stderr();
-        if self.tty {
-            let _ = write!(err, "\r{line}\x1b[K");
-            if force {
-                let _ = writeln!(err);
-            }
-        } else {
-            let _ = writeln!(err, "{line}");
-        }
-    }
-}
-

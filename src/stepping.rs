@@ -1,10 +1,11 @@
 //! Time stepping (backward Euler, eqs 5-7): the solver that owns the condensed
 //! surface, the internal state (slip reference, wear gap) and the load history.
-use crate::bulk::Bulk as BulkModel;
+use crate::bulk::Bulk;
 use crate::condense::LoadResponse;
 use crate::error::{check_finite, invalid, Error, Result};
 use crate::laws::{Formulation, NodeLaw, Status};
-use crate::newton::{self, Bulk, Increment, NewtonOptions, NewtonReport};
+use crate::newton::{self, Compliance, Increment, NewtonOptions, NewtonReport, Tolerance};
+use crate::summary::SurfaceSummary;
 
 /// Coulomb friction and Archard wear of the surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -57,8 +58,40 @@ impl SolverOptions {
     /// The paper's settings (Sect. 4.3): r_i = 1e12 I_i, θ <= 1e-2.
     pub fn paper() -> Self {
         let mut o = SolverOptions { penalty: Penalty::PerWeight(1e12), ..Default::default() };
-        o.newton.tolerance = newton::Tolerance::PaperTheta(1e-2);
+        o.newton.tolerance = Tolerance::PaperTheta(1e-2);
         o
+    }
+
+    /// The one check of the options, used by the solver, the scene parser, the C ABI
+    /// and the FMU: NaN and infinity are `NonFinite`, the rest `InvalidInput`.
+    pub fn validate(&self) -> Result<()> {
+        let (name, v) = match self.penalty {
+            Penalty::PerWeight(v) => ("penalty per weight", v),
+            Penalty::ScaleFree(v) => ("scale-free penalty", v),
+        };
+        if !(crate::error::finite(name, v)? > 0.0) {
+            return invalid!("{name} = {v} must be > 0");
+        }
+        match self.newton.tolerance {
+            Tolerance::Relative(t) => {
+                if !(crate::error::finite("relative tolerance", t)? > 0.0 && t < 1.0) {
+                    return invalid!("relative tolerance = {t} must lie strictly between 0 and 1");
+                }
+            }
+            Tolerance::PaperTheta(t) => {
+                if !(crate::error::finite("paper theta", t)? > 0.0) {
+                    return invalid!("paper theta = {t} must be > 0 (N^2)");
+                }
+            }
+        }
+        if self.newton.max_iterations == 0 {
+            return invalid!("max iterations = 0: Newton needs at least 1");
+        }
+        let (b, g) = (crate::error::finite("line-search beta", self.newton.beta)?, crate::error::finite("line-search gamma", self.newton.gamma)?);
+        if !(b > 0.0 && b < 1.0) || !(g > 0.0 && g < 0.5) {
+            return invalid!("line search beta = {b} must lie in (0, 1) and gamma = {g} in (0, 0.5)");
+        }
+        Ok(())
     }
 }
 
@@ -123,101 +156,14 @@ pub struct State {
     pub last: StepReport,
 }
 
-impl State {
-    const MAGIC: &'static [u8; 8] = b"FRTSTAT2";
-
-    /// A self-describing little-endian byte image of the state (checkpoints).
-    pub fn to_bytes(&self) -> Vec<u8> {
-        let nc = self.wear.len();
-        let mut out = Vec::with_capacity(64 + 8 * 20 * nc);
-        out.extend_from_slice(Self::MAGIC);
-        let mut put = |x: f64| out.extend_from_slice(&x.to_le_bytes());
-        put(nc as f64);
-        put(self.alpha.len() as f64);
-        put(self.time);
-        put(self.increments as f64);
-        put(self.dissipation);
-        for x in [self.foundation.d_n, self.foundation.d_t, self.foundation.d_o] {
-            put(x);
-        }
-        let l = &self.last;
-        for x in [l.newton.iterations, l.newton.line_search_reductions, l.newton.max_active_rows, l.substeps, l.open, l.stick, l.slip] {
-            put(x as f64);
-        }
-        for x in [l.newton.residual, l.dissipation, l.worn_volume] {
-            put(x);
-        }
-        for v in [&self.p, &self.u, &self.external.u, &self.wear, &self.slip_path, &self.alpha, &self.external.balance] {
-            v.iter().for_each(|x| put(*x));
-        }
-        for v in [&self.slip_ref, &self.last_slip] {
-            v.iter().flatten().for_each(|x| put(*x));
-        }
-        self.status.iter().for_each(|x| put(*x as u8 as f64));
-        out
-    }
-
-    /// Reads `to_bytes`' image; `n_nodes` and `n_rigid` must match the surface it is restored to.
-    pub fn from_bytes(bytes: &[u8], n_nodes: usize, n_rigid: usize) -> Result<State> {
-        let expected = 8 + 8 * (18 + 3 * 3 * n_nodes + 3 * n_nodes + 4 * n_nodes + 2 * n_rigid);
-        if bytes.len() < 16 || &bytes[..8] != Self::MAGIC {
-            return invalid!("checkpoint buffer does not start with a fretting state header");
-        }
-        if bytes.len() != expected {
-            return invalid!("checkpoint has {} bytes, a state of {n_nodes} contact nodes and {n_rigid} rigid modes has {expected}", bytes.len());
-        }
-        let mut at = 8;
-        let mut get = || {
-            let x = f64::from_le_bytes(bytes[at..at + 8].try_into().unwrap());
-            at += 8;
-            x
-        };
-        if get() as usize != n_nodes || get() as usize != n_rigid {
-            return invalid!("checkpoint was taken on a different number of contact nodes or rigid modes");
-        }
-        let (time, increments, dissipation) = (get(), get() as usize, get());
-        let foundation = Foundation { d_n: get(), d_t: get(), d_o: get() };
-        let mut last = StepReport::default();
-        last.newton.iterations = get() as usize;
-        last.newton.line_search_reductions = get() as usize;
-        last.newton.max_active_rows = get() as usize;
-        last.substeps = get() as usize;
-        last.open = get() as usize;
-        last.stick = get() as usize;
-        last.slip = get() as usize;
-        last.newton.residual = get();
-        last.dissipation = get();
-        last.worn_volume = get();
-        let mut vec = |n: usize| (0..n).map(|_| get()).collect::<Vec<f64>>();
-        let (p, u, u_ext, wear, slip_path) = (vec(3 * n_nodes), vec(3 * n_nodes), vec(3 * n_nodes), vec(n_nodes), vec(n_nodes));
-        let (alpha, balance) = (vec(n_rigid), vec(n_rigid));
-        let pairs = |v: Vec<f64>| v.chunks(2).map(|c| [c[0], c[1]]).collect::<Vec<_>>();
-        let slip_ref = pairs(vec(2 * n_nodes));
-        let last_slip = pairs(vec(2 * n_nodes));
-        let status = vec(n_nodes)
-            .into_iter()
-            .map(|x| match x as u8 {
-                0 => Ok(Status::Open),
-                1 => Ok(Status::Stick),
-                2 => Ok(Status::Slip),
-                _ => invalid!("checkpoint holds an unknown contact status {x}"),
-            })
-            .collect::<Result<Vec<_>>>()?;
-        let external = LoadResponse { u: u_ext, balance };
-        let state = State { time, increments, p, alpha, u, slip_ref, wear, last_slip, slip_path, dissipation, status, foundation, external, last };
-        check_finite("checkpoint", &state.p)?;
-        Ok(state)
-    }
-}
-
 /// The step solver: condensed bulk, surface data, laws and state.
 pub struct Solver {
-    pub bulk: BulkModel,
-    pub gaps: Vec<f64>,
-    pub weights: Vec<f64>,
-    pub tribology: Tribology,
-    pub options: SolverOptions,
-    pub laws: Vec<NodeLaw>,
+    bulk: Bulk,
+    gaps: Vec<f64>,
+    weights: Vec<f64>,
+    tribology: Tribology,
+    options: SolverOptions,
+    laws: Vec<NodeLaw>,
     /// Response of the surface to each unit load pattern.
     patterns: Vec<LoadResponse>,
     /// Cache of the last full force vector and its response.
@@ -227,7 +173,7 @@ pub struct Solver {
 
 impl Solver {
     /// `gaps` are the initial gaps g_i (m), `weights` the I_i (m^2), one per contact node of `bulk`.
-    pub fn new(bulk: BulkModel, gaps: Vec<f64>, weights: Vec<f64>, tribology: Tribology, options: SolverOptions) -> Result<Self> {
+    pub fn new(bulk: Bulk, gaps: Vec<f64>, weights: Vec<f64>, tribology: Tribology, options: SolverOptions) -> Result<Self> {
         let nc = bulk.n_nodes();
         if gaps.len() != nc || weights.len() != nc {
             return invalid!("{nc} contact nodes but {} gaps and {} weights", gaps.len(), weights.len());
@@ -238,6 +184,7 @@ impl Solver {
             return invalid!("weight I_{i} = {} must be positive", weights[i]);
         }
         tribology.validate()?;
+        options.validate()?;
         let laws = make_laws(&bulk, &weights, &tribology, &options)?;
         let state = State {
             time: 0.0,
@@ -264,6 +211,34 @@ impl Solver {
     pub fn state(&self) -> &State {
         &self.state
     }
+    /// The condensed bulk (W, rigid modes, load and field recovery).
+    pub fn bulk(&self) -> &Bulk {
+        &self.bulk
+    }
+    /// Initial gaps g_i (m) and weights I_i (m^2) of the contact nodes.
+    pub fn gaps(&self) -> &[f64] {
+        &self.gaps
+    }
+    pub fn weights(&self) -> &[f64] {
+        &self.weights
+    }
+    pub fn tribology(&self) -> Tribology {
+        self.tribology
+    }
+    pub fn options(&self) -> &SolverOptions {
+        &self.options
+    }
+    /// The laws of each node (augmentation `r_i`, `mu`, `k / I_i`, free directions).
+    pub fn laws(&self) -> &[NodeLaw] {
+        &self.laws
+    }
+    /// Changes the options (validated; the laws follow a new penalty); keeps the state.
+    pub fn set_options(&mut self, options: SolverOptions) -> Result<()> {
+        options.validate()?;
+        self.laws = make_laws(&self.bulk, &self.weights, &self.tribology, &options)?;
+        self.options = options;
+        Ok(())
+    }
     /// Replaces the state (a restored checkpoint); its sizes must match.
     pub fn set_state(&mut self, state: State) -> Result<()> {
         let nc = self.n_nodes();
@@ -277,10 +252,32 @@ impl Solver {
         Ok(())
     }
 
-    /// Restores a checkpoint taken with `State::to_bytes` on this surface.
-    pub fn restore(&mut self, bytes: &[u8]) -> Result<()> {
-        let state = State::from_bytes(bytes, self.n_nodes(), self.bulk.n_rigid())?;
-        self.set_state(state)
+    /// Identifies the model a checkpoint belongs to: the bulk's compliance, the gaps,
+    /// weights and free directions of the surface, mu and k.
+    pub fn fingerprint(&self) -> u64 {
+        let mut h = crate::checkpoint::Hasher::default();
+        h.word(self.bulk.fingerprint()).reals(&self.gaps).reals(&self.weights).reals(&[self.tribology.mu, self.tribology.wear]);
+        h.finish()
+    }
+
+    /// A checkpoint of the state (`checkpoint::Kind::Solver`), with `extra` reals after it
+    /// (the C ABI's foundation position).
+    pub fn save(&self, extra: &[f64]) -> Vec<u8> {
+        let mut w = crate::checkpoint::Writer::new(crate::checkpoint::Kind::Solver, self.fingerprint());
+        crate::checkpoint::write_state(&mut w, &self.state);
+        w.f64s(extra);
+        w.finish()
+    }
+
+    /// Restores a checkpoint of `save` taken on this model; returns its `n_extra` reals.
+    /// The state is untouched when the checkpoint is refused.
+    pub fn restore(&mut self, bytes: &[u8], n_extra: usize) -> Result<Vec<f64>> {
+        let mut r = crate::checkpoint::Reader::open(bytes, crate::checkpoint::Kind::Solver, self.fingerprint())?;
+        let state = crate::checkpoint::read_state(&mut r, self.n_nodes(), self.bulk.n_rigid())?;
+        let extra = r.f64s("extra values", n_extra)?;
+        r.end()?;
+        self.set_state(state)?;
+        Ok(extra)
     }
 
     /// Adds a load pattern (a force vector on K's DOFs); amplitudes scale it in `Load::Patterns`.
@@ -367,14 +364,9 @@ impl Solver {
         let trial_t: Vec<[f64; 2]> = (0..nc).map(|i| [s.p[3 * i + 1], s.p[3 * i + 2]]).collect();
         let inc = Increment { u_ext: &external.u, balance: &external.balance, gap: &gap, slip_ref: &slip_ref, trial_t: &trial_t };
         let mut x = [s.p.as_slice(), s.alpha.as_slice()].concat();
-        let bulk = Bulk { w: self.bulk.w(), g: self.bulk.g() };
+        let c = Compliance { w: self.bulk.w(), g: self.bulk.g() };
         let solve = if self.options.formulation == Formulation::ProjectedEquilibrium { newton::solve_projected } else { newton::solve };
-        let newton::Converged { report: nr, u, status } = solve(bulk, &self.laws, &inc, &mut x, &self.options.newton).map_err(|f| {
-            Error::NotConverged(format!(
-                "{} after {} iterations and {} line-search reductions (|H| = {:.3e}); largest residuals at nodes {:?}",
-                f.reason, f.report.iterations, f.report.line_search_reductions, f.report.residual, f.worst_nodes
-            ))
-        })?;
+        let newton::Converged { report: nr, u, status } = solve(c, &self.laws, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?;
         let alpha = x.split_off(3 * nc);
         let p = x;
         // Eq. (7) and the internal-variable updates after convergence.
@@ -414,29 +406,9 @@ impl Solver {
     pub fn pressure(&self) -> Vec<f64> {
         (0..self.n_nodes()).map(|i| self.state.p[3 * i] / self.weights[i]).collect()
     }
-    /// Resultant contact force in the frames' components, summed over nodes (N).
-    pub fn resultant(&self) -> [f64; 3] {
-        let mut r = [0.0; 3];
-        for i in 0..self.n_nodes() {
-            for a in 0..3 {
-                r[a] += self.state.p[3 * i + a];
-            }
-        }
-        r
-    }
-    pub fn max_pressure(&self) -> f64 {
-        self.pressure().into_iter().fold(0.0, f64::max)
-    }
-    /// Area of nodes in contact, `sum I_i` over P_n > 0 (m^2).
-    pub fn contact_area(&self) -> f64 {
-        (0..self.n_nodes()).filter(|&i| self.state.p[3 * i] > 0.0).map(|i| self.weights[i]).sum()
-    }
-    pub fn stick_area(&self) -> f64 {
-        (0..self.n_nodes()).filter(|&i| self.state.status[i] == Status::Stick).map(|i| self.weights[i]).sum()
-    }
-    /// Worn volume `sum I_i w_i` (m^3).
-    pub fn worn_volume(&self) -> f64 {
-        self.state.wear.iter().zip(&self.weights).map(|(w, i)| w * i).sum()
+    /// Resultants, areas, wear and dissipation of the surface at the current state.
+    pub fn summary(&self) -> SurfaceSummary {
+        SurfaceSummary::of(&self.state, &self.weights)
     }
 
     /// Worst violations of the KKT conditions of eqs (2)-(3) at the current state.
@@ -482,7 +454,7 @@ pub struct Kkt {
     pub misalignment: f64,
 }
 
-fn make_laws(bulk: &BulkModel, weights: &[f64], t: &Tribology, o: &SolverOptions) -> Result<Vec<NodeLaw>> {
+fn make_laws(bulk: &Bulk, weights: &[f64], t: &Tribology, o: &SolverOptions) -> Result<Vec<NodeLaw>> {
     (0..weights.len())
         .map(|i| {
             let r = match o.penalty {

@@ -39,9 +39,9 @@ fn hertz_converges_under_refinement() {
         indent(&mut s, 1);
         let (f, a, p0) = hertz(m.body.material().contact_modulus(), R, DEPTH);
         // The quarter model carries a quarter of the load.
-        let ef = (4.0 * s.resultant()[0] - f) / f;
+        let ef = (4.0 * s.summary().force[0] - f) / f;
         let ea = (contact_radius(&s, &m.surface) - a) / a;
-        let ep = (s.max_pressure() - p0) / p0;
+        let ep = (s.summary().max_pressure - p0) / p0;
         eprintln!("half-space {n}x{n}: force {:+.2} %, radius {:+.2} %, p_max {:+.2} % (setup {setup:.2} s, {} nodes)", 100.0 * ef, 100.0 * ea, 100.0 * ep, m.surface.len());
         assert!(ef.abs() < last, "force error grows: {ef}");
         last = ef.abs();
@@ -70,7 +70,7 @@ fn fe_body_and_half_space_agree_on_the_punch() {
     let fe_inc = t2.elapsed().as_secs_f64() / 40.0;
     let (t3, _) = (Instant::now(), indent(&mut sh, 40));
     let hs_inc = t3.elapsed().as_secs_f64() / 40.0;
-    let (ff, fh) = (sf.resultant()[0], sh.resultant()[0]);
+    let (ff, fh) = (sf.summary().force[0], sh.summary().force[0]);
     eprintln!(
         "punch 1, mu = 0.3: FE force {ff:.4e} N (setup {fe_setup:.2} s, {:.2} ms/increment), half-space {fh:.4e} N (setup {hs_setup:.4} s, {:.2} ms/increment); difference {:+.2} %",
         1e3 * fe_inc,
@@ -78,8 +78,8 @@ fn fe_body_and_half_space_agree_on_the_punch() {
         100.0 * (ff - fh) / fh
     );
     assert!(ff > fh && (ff - fh) / fh < 0.10, "FE {ff} vs half-space {fh}");
-    assert!((sf.max_pressure() - sh.max_pressure()).abs() / sh.max_pressure() < 0.06);
-    let (wf, wh) = (sf.bulk.w(), sh.bulk.w());
+    assert!((sf.summary().max_pressure - sh.summary().max_pressure).abs() / sh.summary().max_pressure < 0.06);
+    let (wf, wh) = (sf.bulk().w(), sh.bulk().w());
     // Away from the loaded node the two compliances are the same physics (the nodal
     // values differ: an FE nodal force is spread by the shape functions, the
     // half-space's uniformly over the tributary square): W_nn and the coupling
@@ -110,7 +110,7 @@ fn mindlin() -> Mindlin {
     let mut s = m.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();
     indent(&mut s, 4);
     let mat = m.body.material();
-    let p = 2.0 * s.resultant()[0];
+    let p = 2.0 * s.summary().force[0];
     let a = (3.0 * p * R / (4.0 * mat.contact_modulus())).cbrt();
     Mindlin { m, s, mu, g: mat.shear_modulus(), nu: mat.poisson, p, a }
 }
@@ -134,7 +134,7 @@ fn cattaneo_mindlin_stick_radius_and_compliance() {
         if k % 8 != 0 {
             continue;
         }
-        let q = 2.0 * s.resultant()[1].abs();
+        let q = 2.0 * s.summary().force[1].abs();
         let ratio = q / (mu * p);
         let c = stick_radius(&s, &m.surface);
         let c_theory = a * (1.0 - ratio).cbrt();
@@ -178,7 +178,7 @@ fn mindlin_deresiewicz_energy_per_cycle() {
         }
         for d in path.drain(..) {
             s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH, d_t: d, d_o: 0.0 }).unwrap();
-            f.push(s.resultant()[1]);
+            f.push(s.summary().force[1]);
         }
         work.push(2.0 * (s.state().dissipation - e0));
         forces.push(f);

@@ -20,7 +20,7 @@ fn indent(s: &mut Solver, increments: usize, mut check: impl FnMut(&Solver)) {
 /// (force, radius, max pressure) relative errors against Hertz, quarter model.
 fn errors(model: &Model, s: &Solver) -> [f64; 3] {
     let (f, a, p0) = hertz(model.body.material().contact_modulus(), 100.0, DEPTH);
-    [s.resultant()[0] * 4.0 / f - 1.0, contact_radius(s, &model.surface) / a - 1.0, s.max_pressure() / p0 - 1.0]
+    [s.summary().force[0] * 4.0 / f - 1.0, contact_radius(s, &model.surface) / a - 1.0, s.summary().max_pressure / p0 - 1.0]
 }
 
 /// Frictionless Hertz on the paper's mesh. Measured: force +7.98 %, radius +1.23 %,
@@ -98,14 +98,14 @@ fn frictional_hertz_kkt_and_stick_zone() {
     eprintln!("frictional Hertz: c/a = {:.3} (c = {c:.4} m, a = {a:.4} m)", c / a);
     assert!(c / a > 0.2 && c / a < 0.95);
     let (f, _, _) = hertz(model.body.material().contact_modulus(), 100.0, DEPTH);
-    let rel = s.resultant()[0] * 4.0 / f - 1.0;
+    let rel = s.summary().force[0] * 4.0 / f - 1.0;
     eprintln!("frictional Hertz load {:+.2}% of Hertz", 100.0 * rel);
     assert!(rel.abs() < 0.06);
     // Equilibrium: the full field recovered from P satisfies K u = -C^T P and its
     // contact displacements are the condensed ones.
-    let u = s.bulk.displacement(&vec![0.0; s.bulk.n_dofs()], Some(&st.p), &st.alpha).unwrap();
+    let u = s.bulk().displacement(&vec![0.0; s.bulk().n_dofs()], Some(&st.p), &st.alpha).unwrap();
     let k = model.body.fe().unwrap().stiffness().unwrap();
-    let ctp = s.bulk.fe().unwrap().apply_ct(&st.p);
+    let ctp = s.bulk().fe().unwrap().apply_ct(&st.p);
     let mut r = ctp.clone();
     for j in 0..k.ncols() {
         for (i, v) in k.row_idx_of_col(j).zip(k.val_of_col(j)) {
@@ -114,10 +114,10 @@ fn frictional_hertz_kkt_and_stick_zone() {
     }
     let scale = ctp.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     assert!(r.iter().all(|x| x.abs() <= 1e-9 * scale));
-    let cu = s.bulk.fe().unwrap().apply_c(&u);
+    let cu = s.bulk().fe().unwrap().apply_c(&u);
     let umax = cu.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     assert!(cu.iter().zip(&st.u).all(|(a, b)| (a - b).abs() <= 1e-10 * umax));
     // The frame resultant balances the recovered reactions: sum P_n = load on the body.
     let pn: f64 = st.p.iter().step_by(3).sum();
-    assert!((pn - s.resultant()[0]).abs() <= 1e-12 * pn);
+    assert!((pn - s.summary().force[0]).abs() <= 1e-12 * pn);
 }

@@ -55,7 +55,7 @@ fn run_quick(name: &str, mut check: impl FnMut(&Run)) -> Run {
         // KKT within what the converged residual |H| allows (each row of H is at most
         // |H|): P_n >= -|H|, |P_T| <= mu P_n + |H|, penetration <= |H| / r_i.
         let res = st.last.newton.residual * (1.0 + 1e-9) + 1e-300;
-        let r_min = s.laws.iter().map(|l| l.r).fold(f64::INFINITY, f64::min);
+        let r_min = s.laws().iter().map(|l| l.r).fold(f64::INFINITY, f64::min);
         let kkt = s.kkt();
         assert!(kkt.negative_pressure <= res, "{name} increment {}: {kkt:?}, |H| = {res}", st.increments);
         assert!(kkt.friction_excess <= res, "{name} increment {}: {kkt:?}, |H| = {res}", st.increments);
@@ -68,7 +68,7 @@ fn run_quick(name: &str, mut check: impl FnMut(&Run)) -> Run {
         check(&run);
     }
     let s = &run.solver;
-    assert!((s.worn_volume() - archard).abs() <= 1e-12 * archard.max(1e-300), "{name}: worn volume {} vs Archard {archard}", s.worn_volume());
+    assert!((s.summary().worn_volume - archard).abs() <= 1e-12 * archard.max(1e-300), "{name}: worn volume {} vs Archard {archard}", s.summary().worn_volume);
     for i in 0..s.n_nodes() {
         assert!(s.state().wear[i] >= 0.0);
         if s.state().wear[i] > 0.0 {
@@ -83,7 +83,7 @@ fn fig2_punches_quick() {
     for k in 1..=3 {
         let run = run_quick(&format!("fig2_punch{k}.toml"), |_| {});
         let s = &run.solver;
-        assert!(s.resultant()[0] > 0.0 && s.state().last.stick > 0 && s.state().last.slip > 0, "punch {k}");
+        assert!(s.summary().force[0] > 0.0 && s.state().last.stick > 0 && s.state().last.slip > 0, "punch {k}");
         let t = &run.totals;
         eprintln!("punch {k}: {:.2} iterations/increment, {:.2} line-search reductions/iteration (paper: 5, 3)", t.iterations as f64 / t.increments as f64, t.line_search_reductions as f64 / t.iterations as f64);
     }
@@ -94,11 +94,11 @@ fn fig3_wear_cycles_quick() {
     let mut first_cycle_max = 0.0f64;
     let run = run_quick("fig3_wear_cycles.toml", |r| {
         if r.steps[r.next - 1].cycle == 1 {
-            first_cycle_max = first_cycle_max.max(r.solver.max_pressure());
+            first_cycle_max = first_cycle_max.max(r.solver.summary().max_pressure);
         }
     });
     assert_eq!(run.totals.increments, 5 * 20);
-    assert!(run.solver.worn_volume() > 0.0);
+    assert!(run.solver.summary().worn_volume > 0.0);
     assert!(first_cycle_max > 0.0);
 }
 
@@ -115,9 +115,9 @@ fn fig45_block_quick_balances_q1_without_support() {
         let step = &r.steps[r.next - 1];
         let q1 = step.to.amplitudes[0];
         let expected = q1 * 0.1 * 0.1;
-        let err = (r.solver.resultant()[0] - expected).abs() / expected;
+        let err = (r.solver.summary().force[0] - expected).abs() / expected;
         worst = worst.max(err);
-        assert!(err <= 1e-9, "increment {}: sum P_n = {} vs Q1 A = {expected}", step.number, r.solver.resultant()[0]);
+        assert!(err <= 1e-9, "increment {}: sum P_n = {} vs Q1 A = {expected}", step.number, r.solver.summary().force[0]);
     });
     eprintln!("block: worst relative force balance error {worst:.2e}; {:.2} iterations/increment, {:.2} line-search reductions/iteration (paper: 10, 13)", run.totals.iterations as f64 / run.totals.increments as f64, run.totals.line_search_reductions as f64 / run.totals.iterations as f64);
     let st = run.solver.state();

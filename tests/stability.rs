@@ -2,8 +2,13 @@
 //! where the paper's method must converge, and that every failure is a clear error
 //! with the state untouched, never a NaN or a panic. Scene: the paper's first punch on
 //! the quarter half-space (12 x 12), mu = 0.3, 20 increments to 0.07 mm.
+// The study's measured runs are the examples' (examples/common/study.rs).
+#[path = "../examples/common/study.rs"]
+#[allow(dead_code)]
+mod study;
+
 use fretting::stepping::{Foundation, Load, SolverOptions, Tribology};
-use fretting::study::{half_space_punch, indentation, per_weight, Method};
+use study::{half_space_punch, indentation, per_weight, Method};
 use fretting::Error;
 
 const DEPTH: f64 = 7e-5;
@@ -63,7 +68,7 @@ fn failures_are_clear_errors_with_the_state_untouched() {
                 Ok(_) => assert!(s.state().p.iter().all(|x| x.is_finite())),
                 Err(e) => {
                     assert!(matches!(e, Error::NotConverged(_)) && e.to_string().contains("iteration limit"), "{e}");
-                    assert_eq!(s.state().to_bytes(), before.to_bytes(), "state changed by a failed step");
+                    assert_eq!(s.state(), &before, "state changed by a failed step");
                     failed = true;
                     break;
                 }

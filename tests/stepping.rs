@@ -40,7 +40,7 @@ fn archard_balance_and_wear_only_where_slipping() {
     }
     let st = s.state();
     assert!(archard > 0.0);
-    assert!((s.worn_volume() - archard).abs() <= 1e-12 * archard, "{} vs {archard}", s.worn_volume());
+    assert!((s.summary().worn_volume - archard).abs() <= 1e-12 * archard, "{} vs {archard}", s.summary().worn_volume);
     for i in 0..s.n_nodes() {
         if st.wear[i] > 0.0 {
             assert!(st.slip_path[i] > 0.0, "node {i} wore without slipping");
@@ -82,7 +82,7 @@ fn nan_load_and_bad_input_leave_the_state_untouched() {
     assert!(e.to_string().contains("dt"), "{e}");
     let e = s.step(1.0, Load::Patterns(&[1.0]), at(4e-5)).unwrap_err();
     assert!(e.to_string().contains("load patterns"), "{e}");
-    let mut f = vec![0.0; s.bulk.n_dofs()];
+    let mut f = vec![0.0; s.bulk().n_dofs()];
     f[3] = f64::INFINITY;
     let e = s.step(1.0, Load::Force(&f), at(4e-5)).unwrap_err();
     assert!(matches!(e, Error::NonFinite(_)), "{e}");
@@ -113,7 +113,7 @@ fn iteration_limit_fails_cleanly_and_cutting_recovers() {
     let mut s = solver(0.3, 1e-11, opts);
     let r = s.step(1.0, Load::Patterns(&[]), at(7e-5)).unwrap();
     assert!(r.substeps > 1, "{r:?}");
-    assert!(s.state().p.iter().all(|x| x.is_finite()) && s.resultant()[0] > 0.0);
+    assert!(s.state().p.iter().all(|x| x.is_finite()) && s.summary().force[0] > 0.0);
 }
 
 /// A whole-F load (as the C ABI gives it) is the same as the equivalent pattern.
@@ -131,7 +131,7 @@ fn force_vector_and_load_pattern_agree() {
     let mut b = m.solver(Tribology { mu: 0.2, wear: 0.0 }, SolverOptions::default()).unwrap();
     a.step(1.0, Load::Patterns(&[1.0]), at(0.0)).unwrap();
     b.step(1.0, Load::Force(&force), at(0.0)).unwrap();
-    assert!((a.resultant()[0] - 1e5).abs() < 1e-6 * 1e5, "force balance: {:?}", a.resultant());
+    assert!((a.summary().force[0] - 1e5).abs() < 1e-6 * 1e5, "force balance: {:?}", a.summary().force);
     for (x, y) in a.state().p.iter().zip(&b.state().p) {
         assert!((x - y).abs() <= 1e-9 * 1e5);
     }
@@ -144,9 +144,7 @@ fn checkpoint_round_trip_is_bit_identical() {
     for k in 1..=5 {
         s.step(1.0, Load::Patterns(&[]), at(1e-5 * k as f64)).unwrap();
     }
-    let bytes = s.state().to_bytes();
-    let restored = fretting::stepping::State::from_bytes(&bytes, s.n_nodes(), 0).unwrap();
-    assert_eq!(&restored, s.state());
+    let bytes = s.save(&[]);
     let run_on = |s: &mut Solver| {
         for k in 6..=9 {
             s.step(1.0, Load::Patterns(&[]), at(1e-5 * k as f64)).unwrap();
@@ -154,10 +152,12 @@ fn checkpoint_round_trip_is_bit_identical() {
         s.state().clone()
     };
     let first = run_on(&mut s);
-    s.restore(&bytes).unwrap();
+    let after_first = s.save(&[]);
+    s.restore(&bytes, 0).unwrap();
     let second = run_on(&mut s);
-    assert_eq!(first.to_bytes(), second.to_bytes());
-    assert!(s.restore(&bytes[..bytes.len() - 8]).is_err());
-    assert!(s.restore(b"garbage!garbage!").unwrap_err().to_string().contains("header"));
+    assert_eq!(first, second);
+    assert_eq!(after_first, s.save(&[]), "the images are bit-identical too");
+    assert!(s.restore(&bytes[..bytes.len() - 8], 0).is_err());
+    assert!(s.restore(b"garbage!garbage!", 0).unwrap_err().to_string().contains("header"));
     assert_eq!(s.state(), &second, "a rejected checkpoint leaves the state untouched");
 }

@@ -1,6 +1,7 @@
 //! One FMU instance in safe Rust: the FMI 2.0 co-simulation state machine, the
 //! parameters, inputs and outputs of `variables`, and the step solver of the scene.
 use crate::variables::{self, Causality, Kind, Role, Var};
+use fretting::checkpoint::{Hasher, Kind as Image, Reader, Writer};
 use fretting::newton::Tolerance;
 use fretting::scene::Scene;
 use fretting::stepping::{Foundation, Load, Solver, State, Tribology};
@@ -15,6 +16,50 @@ pub enum Mode {
     /// A step failed (`fmi2Discard`): the state is the last good one, stepping may go on.
     StepFailed,
     Terminated,
+}
+
+/// The FMI 2.0 co-simulation calls whose validity depends on the state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Call {
+    SetDebugLogging,
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Reset,
+    /// fmi2GetReal / Integer / Boolean / String.
+    Get,
+    /// fmi2SetReal / Integer / Boolean.
+    Set,
+    SetString,
+    /// fmi2Get/Set/FreeFMUstate and the (de)serialization calls.
+    FmuState,
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    GetDirectionalDerivative,
+    DoStep,
+    CancelStep,
+    /// fmi2Get*Status.
+    GetStatus,
+}
+
+/// Where each call is allowed: the masks of the Reference-FMUs' `fmi2Functions.c`
+/// for co-simulation, with one difference: after a discarded step (`StepFailed`) the
+/// state is the last good one, so setting inputs and stepping may go on.
+pub fn allowed(call: Call) -> &'static [Mode] {
+    use Mode::*;
+    match call {
+        Call::SetDebugLogging | Call::Reset | Call::FmuState => &[Instantiated, Initialization, StepComplete, StepFailed, Terminated],
+        Call::SetupExperiment | Call::EnterInitializationMode => &[Instantiated],
+        Call::ExitInitializationMode => &[Initialization],
+        Call::Terminate => &[StepComplete, StepFailed],
+        Call::Get | Call::GetDirectionalDerivative => &[Initialization, StepComplete, StepFailed, Terminated],
+        Call::Set => &[Instantiated, Initialization, StepComplete, StepFailed],
+        Call::SetString | Call::SetRealInputDerivatives => &[Instantiated, Initialization],
+        Call::GetRealOutputDerivatives | Call::GetStatus => &[StepComplete, StepFailed, Terminated],
+        Call::DoStep => &[StepComplete, StepFailed],
+        Call::CancelStep => &[],
+    }
 }
 
 /// A misuse or failure: the FMI status to return and the message to log.
@@ -56,6 +101,7 @@ pub struct Params {
 
 pub struct Instance {
     pub name: String,
+    guid: String,
     resources: PathBuf,
     /// The packaged scene: it fixes the variables.
     packaged: Scene,
@@ -88,6 +134,7 @@ impl Instance {
         let n_inputs = 3 + packaged.model.patterns.len();
         Ok(Instance {
             name: name.into(),
+            guid: expected,
             resources,
             packaged,
             vars,
@@ -104,6 +151,13 @@ impl Instance {
         })
     }
 
+    /// Identifies this FMU's states: the packaged scene and the variables.
+    fn fingerprint(&self) -> u64 {
+        let mut h = Hasher::default();
+        h.bytes(self.guid.as_bytes());
+        h.finish()
+    }
+
     fn var(&self, vr: u32, kind: Kind) -> Result<&Var> {
         match self.vars.get(vr as usize) {
             Some(v) if v.kind == kind => Ok(v),
@@ -113,7 +167,6 @@ impl Instance {
     }
 
     pub fn setup_experiment(&mut self, start: f64) -> Result<()> {
-        self.expect(&[Mode::Instantiated], "fmi2SetupExperiment")?;
         if !start.is_finite() {
             return error(format!("start time {start} is not finite"));
         }
@@ -122,8 +175,9 @@ impl Instance {
         Ok(())
     }
 
-    fn expect(&self, modes: &[Mode], what: &str) -> Result<()> {
-        if modes.contains(&self.mode) {
+    /// The one check of the state machine, made by every entry point before it acts.
+    pub fn check(&self, call: Call, what: &str) -> Result<()> {
+        if allowed(call).contains(&self.mode) {
             Ok(())
         } else {
             error(format!("{what} is not allowed in state {:?}", self.mode))
@@ -131,14 +185,12 @@ impl Instance {
     }
 
     pub fn enter_initialization(&mut self) -> Result<()> {
-        self.expect(&[Mode::Instantiated], "fmi2EnterInitializationMode")?;
         self.mode = Mode::Initialization;
         Ok(())
     }
 
     /// Builds the solver of the chosen scene with the parameters.
     pub fn exit_initialization(&mut self) -> Result<()> {
-        self.expect(&[Mode::Initialization], "fmi2ExitInitializationMode")?;
         let scene = self.scene_file()?;
         let mut opts = scene.options;
         if self.params.tolerance > 0.0 {
@@ -178,7 +230,6 @@ impl Instance {
     }
 
     pub fn terminate(&mut self) -> Result<()> {
-        self.expect(&[Mode::StepComplete, Mode::StepFailed], "fmi2Terminate")?;
         self.mode = Mode::Terminated;
         Ok(())
     }
@@ -202,10 +253,8 @@ impl Instance {
         if !value.is_finite() {
             return error(format!("{} = {value} is not finite", v.name));
         }
-        match (v.causality, self.mode) {
-            (Causality::Output, _) => return error(format!("{} is an output", v.name)),
-            (_, Mode::Terminated) => return error(format!("cannot set {} after fmi2Terminate", v.name)),
-            _ => {}
+        if v.causality == Causality::Output {
+            return error(format!("{} is an output", v.name));
         }
         match v.role {
             Role::Mu | Role::Wear => {
@@ -223,7 +272,9 @@ impl Instance {
                 }
                 self.params.tolerance = value;
                 if let (Some(s), true) = (&mut self.solver, value > 0.0) {
-                    s.options.newton.tolerance = Tolerance::Relative(value);
+                    let mut o = *s.options();
+                    o.newton.tolerance = Tolerance::Relative(value);
+                    s.set_options(o).map_err(|e| Fault::Error(e.to_string()))?;
                 }
             }
             Role::Indentation => self.inputs[0] = value,
@@ -252,9 +303,6 @@ impl Instance {
         if v.role != Role::SceneFile {
             return error(format!("{} cannot be set", v.name));
         }
-        if !matches!(self.mode, Mode::Instantiated | Mode::Initialization) {
-            return error("the scene parameter is fixed after initialization");
-        }
         let p = Path::new(value);
         let path = if p.is_absolute() { p.to_path_buf() } else { self.resources.join(p) };
         if !path.is_file() {
@@ -267,6 +315,7 @@ impl Instance {
     pub fn get_real(&self, vr: u32) -> Result<f64> {
         let v = self.var(vr, Kind::Real)?;
         let solver = self.solver.as_ref();
+        let summary = solver.map(|s| s.summary()).unwrap_or_default();
         let out = |f: &dyn Fn(&Solver) -> f64| Ok(solver.map_or(0.0, f));
         match v.role {
             Role::Mu => Ok(self.params.mu),
@@ -276,17 +325,17 @@ impl Instance {
             Role::TangentialT => Ok(self.inputs[1]),
             Role::TangentialO => Ok(self.inputs[2]),
             Role::Load(k) => Ok(self.inputs[3 + k]),
-            Role::NormalForce => out(&|s| s.resultant()[0]),
-            Role::TangentialForceT => out(&|s| s.resultant()[1]),
-            Role::TangentialForceO => out(&|s| s.resultant()[2]),
-            Role::MaxPressure => out(&|s| s.max_pressure()),
-            Role::ContactArea => out(&|s| s.contact_area()),
-            Role::StickArea => out(&|s| s.stick_area()),
-            Role::WornVolume => out(&|s| s.worn_volume()),
-            Role::MaxWear => out(&|s| s.state().wear.iter().fold(0.0f64, |a, b| a.max(*b))),
+            Role::NormalForce => Ok(summary.force[0]),
+            Role::TangentialForceT => Ok(summary.force[1]),
+            Role::TangentialForceO => Ok(summary.force[2]),
+            Role::MaxPressure => Ok(summary.max_pressure),
+            Role::ContactArea => Ok(summary.contact_area),
+            Role::StickArea => Ok(summary.stick_area),
+            Role::WornVolume => Ok(summary.worn_volume),
+            Role::MaxWear => Ok(summary.max_wear),
             Role::DissipationStep => Ok(self.last_dissipation),
-            Role::DissipationTotal => out(&|s| s.state().dissipation),
-            Role::Pressure(i) => out(&|s| s.state().p[3 * i] / s.weights[i]),
+            Role::DissipationTotal => Ok(summary.dissipation_total),
+            Role::Pressure(i) => out(&|s| s.state().p[3 * i] / s.weights()[i]),
             Role::WearGap(i) => out(&|s| s.state().wear[i]),
             _ => error(format!("{} is not a Real", v.name)),
         }
@@ -310,7 +359,6 @@ impl Instance {
     /// increments ramping the inputs from their previous values to the current ones.
     /// A failure leaves the state at `t` and returns `Fault::Discard`.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
-        self.expect(&[Mode::StepComplete, Mode::StepFailed], "fmi2DoStep")?;
         if !(h >= 0.0) || !h.is_finite() || !t.is_finite() {
             return error(format!("communication step t = {t}, h = {h} must be finite with h >= 0"));
         }
@@ -374,7 +422,9 @@ impl Instance {
                 let solver = self.solver.as_mut().unwrap();
                 solver.set_tribology(Tribology { mu: s.params.mu, wear: s.params.wear }).map_err(|e| Fault::Error(e.to_string()))?;
                 if s.params.tolerance > 0.0 {
-                    solver.options.newton.tolerance = Tolerance::Relative(s.params.tolerance);
+                    let mut o = *solver.options();
+                    o.newton.tolerance = Tolerance::Relative(s.params.tolerance);
+                    solver.set_options(o).map_err(|e| Fault::Error(e.to_string()))?;
                 }
                 solver.set_state(state.clone()).map_err(|e| Fault::Error(e.to_string()))?;
             }
@@ -410,64 +460,49 @@ impl Params {
     }
 }
 
-const MAGIC: &[u8; 8] = b"FRTFMU01";
 /// Serialized mode numbers.
 const MODES: [Mode; 5] = [Mode::Instantiated, Mode::Initialization, Mode::StepComplete, Mode::StepFailed, Mode::Terminated];
 
 impl Snapshot {
-    /// Little-endian bytes: header, parameters, inputs, then the solver state's own image.
-    pub fn to_bytes(&self) -> Vec<u8> {
-        let mut out = MAGIC.to_vec();
-        let mut put = |x: f64| out.extend_from_slice(&x.to_le_bytes());
-        let mode = MODES.iter().position(|m| *m == self.mode).unwrap();
-        put(mode as f64);
-        put(self.time);
-        put(self.params.mu);
-        put(self.params.wear);
-        put(self.params.increments as f64);
-        put(self.params.tolerance);
-        put(self.last_dissipation);
-        put(self.last_iterations as f64);
-        put(self.inputs.len() as f64);
-        self.inputs.iter().chain(&self.previous_inputs).for_each(|x| put(*x));
-        let scene = self.params.scene.as_bytes();
-        put(scene.len() as f64);
-        out.extend_from_slice(scene);
+    /// An image of the shared checkpoint codec (`checkpoint::Kind::Fmu`) marked with the
+    /// fingerprint of the packaged scene: mode, time, parameters, inputs, then the
+    /// solver state if there is one.
+    pub fn to_bytes(&self, inst: &Instance) -> Vec<u8> {
+        let mut w = Writer::new(Image::Fmu, inst.fingerprint());
+        w.usize(MODES.iter().position(|m| *m == self.mode).unwrap()).f64(self.time);
+        w.f64(self.params.mu).f64(self.params.wear).u64(self.params.increments as u64).f64(self.params.tolerance).bytes(self.params.scene.as_bytes());
+        w.f64(self.last_dissipation).u64(self.last_iterations as u64);
+        w.usize(self.inputs.len()).f64s(&self.inputs).f64s(&self.previous_inputs);
+        w.u64(self.state.is_some() as u64);
         if let Some(s) = &self.state {
-            out.extend_from_slice(&s.to_bytes());
+            fretting::checkpoint::write_state(&mut w, s);
         }
-        out
+        w.finish()
     }
 
-    /// Reads `to_bytes`; the solver state needs the instance's surface size to decode.
+    /// Reads `to_bytes` of an instance of this FMU; every value is validated.
     pub fn from_bytes(bytes: &[u8], inst: &Instance) -> Result<Snapshot> {
-        let bad = || Fault::Error("serialized FMU state is truncated or not from this FMU".into());
-        if bytes.len() < 8 || &bytes[..8] != MAGIC {
-            return Err(bad());
+        let bad = |e: fretting::Error| Fault::Error(format!("serialized FMU state: {e}"));
+        let mut r = Reader::open(bytes, Image::Fmu, inst.fingerprint()).map_err(bad)?;
+        let mode = MODES[r.count("mode", MODES.len() - 1).map_err(bad)?];
+        let time = r.f64("time").map_err(bad)?;
+        let (mu, wear) = (r.f64("mu").map_err(bad)?, r.f64("wear coefficient").map_err(bad)?);
+        let increments = r.count("increments per step", i32::MAX as usize).map_err(bad)? as i32;
+        let tolerance = r.f64("tolerance").map_err(bad)?;
+        let scene = String::from_utf8(r.bytes("scene", 1 << 16).map_err(bad)?.to_vec()).map_err(|_| Fault::Error("serialized FMU state: the scene name is not UTF-8".into()))?;
+        let last_dissipation = r.f64("dissipation").map_err(bad)?;
+        let last_iterations = r.count("iterations", i32::MAX as usize).map_err(bad)? as i32;
+        let n = r.count("inputs", inst.inputs.len()).map_err(bad)?;
+        if n != inst.inputs.len() || mu < 0.0 || wear < 0.0 || increments < 1 || tolerance < 0.0 {
+            return error("serialized FMU state holds inputs or parameters this FMU does not accept");
         }
-        let mut at = 8;
-        let mut get = || -> Result<f64> {
-            let b = bytes.get(at..at + 8).ok_or_else(bad)?;
-            at += 8;
-            Ok(f64::from_le_bytes(b.try_into().unwrap()))
+        let inputs = r.f64s("inputs", n).map_err(bad)?;
+        let previous_inputs = r.f64s("previous inputs", n).map_err(bad)?;
+        let state = match r.count("state flag", 1).map_err(bad)? {
+            1 => Some(fretting::checkpoint::read_state(&mut r, inst.packaged.model.surface.len(), inst.packaged.model.body.rigid_modes()).map_err(bad)?),
+            _ => None,
         };
-        let mode = MODES.get(get()? as usize).copied().ok_or_else(bad)?;
-        let (time, mu, wear, increments, tolerance, last_dissipation, last_iterations) = (get()?, get()?, get()?, get()? as i32, get()?, get()?, get()? as i32);
-        let n = get()? as usize;
-        if n != inst.inputs.len() {
-            return Err(bad());
-        }
-        let inputs = (0..n).map(|_| get()).collect::<Result<Vec<_>>>()?;
-        let previous_inputs = (0..n).map(|_| get()).collect::<Result<Vec<_>>>()?;
-        let len = get()? as usize;
-        let scene = String::from_utf8(bytes.get(at..at + len).ok_or_else(bad)?.to_vec()).map_err(|_| bad())?;
-        let rest = &bytes[at + len..];
-        let state = if rest.is_empty() {
-            None
-        } else {
-            let n_rigid = inst.packaged.model.body.rigid_modes();
-            Some(State::from_bytes(rest, inst.packaged.model.surface.len(), n_rigid).map_err(|e| Fault::Error(format!("serialized FMU state: {e}")))?)
-        };
+        r.end().map_err(bad)?;
         Ok(Snapshot { mode, time, params: Params { scene, mu, wear, increments, tolerance }, inputs, previous_inputs, state, last_dissipation, last_iterations })
     }
 }

@@ -6,7 +6,7 @@
 pub mod instance;
 pub mod variables;
 
-use instance::{Fault, Instance, Mode, Snapshot};
+use instance::{Call, Fault, Instance, Mode, Snapshot};
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
@@ -54,13 +54,17 @@ impl Component {
     }
 }
 
-/// Runs `f` on the component, mapping faults and panics to a logged FMI status.
-unsafe fn with(c: *mut c_void, what: &str, f: impl FnOnce(&mut Component) -> instance::Result<()>) -> Fmi2Status {
+/// Runs `f` on the component once the state machine allows `call` (the one check,
+/// `instance::allowed`), mapping faults and panics to a logged FMI status.
+unsafe fn with(c: *mut c_void, what: &str, call: Call, f: impl FnOnce(&mut Component) -> instance::Result<()>) -> Fmi2Status {
     if c.is_null() {
         return FMI2_ERROR;
     }
     let comp = &mut *(c as *mut Component);
-    let r = catch_unwind(AssertUnwindSafe(|| f(comp)));
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        inst(comp)?.check(call, what)?;
+        f(comp)
+    }));
     match r {
         Ok(Ok(())) => FMI2_OK,
         Ok(Err(Fault::Discard(m))) => {
@@ -134,7 +138,7 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetDebugLogging(c: *mut c_void, on: i32, n: usize, _categories: *const *const c_char) -> Fmi2Status {
-    with(c, "fmi2SetDebugLogging", |comp| {
+    with(c, "fmi2SetDebugLogging", Call::SetDebugLogging, |comp| {
         let _ = n;
         comp.logging = on != 0;
         Ok(())
@@ -191,27 +195,27 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: *mut c_void) {
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetupExperiment(c: *mut c_void, _tol_defined: i32, _tol: f64, start: f64, _stop_defined: i32, _stop: f64) -> Fmi2Status {
-    with(c, "fmi2SetupExperiment", |comp| inst(comp)?.setup_experiment(start))
+    with(c, "fmi2SetupExperiment", Call::SetupExperiment, |comp| inst(comp)?.setup_experiment(start))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> Fmi2Status {
-    with(c, "fmi2EnterInitializationMode", |comp| inst(comp)?.enter_initialization())
+    with(c, "fmi2EnterInitializationMode", Call::EnterInitializationMode, |comp| inst(comp)?.enter_initialization())
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Fmi2Status {
-    with(c, "fmi2ExitInitializationMode", |comp| inst(comp)?.exit_initialization())
+    with(c, "fmi2ExitInitializationMode", Call::ExitInitializationMode, |comp| inst(comp)?.exit_initialization())
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: *mut c_void) -> Fmi2Status {
-    with(c, "fmi2Terminate", |comp| inst(comp)?.terminate())
+    with(c, "fmi2Terminate", Call::Terminate, |comp| inst(comp)?.terminate())
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Reset(c: *mut c_void) -> Fmi2Status {
-    with(c, "fmi2Reset", |comp| {
+    with(c, "fmi2Reset", Call::Reset, |comp| {
         inst(comp)?.reset();
         Ok(())
     })
@@ -221,7 +225,7 @@ macro_rules! getter {
     ($name:ident, $t:ty, $method:ident) => {
         #[no_mangle]
         pub unsafe extern "C" fn $name(c: *mut c_void, vr: *const u32, n: usize, value: *mut $t) -> Fmi2Status {
-            with(c, stringify!($name), |comp| {
+            with(c, stringify!($name), Call::Get, |comp| {
                 let vr = slice(vr, n, "vr")?;
                 let out = slice_mut(value, n, "value")?;
                 let i = inst(comp)?;
@@ -240,7 +244,7 @@ macro_rules! setter {
     ($name:ident, $t:ty, $method:ident) => {
         #[no_mangle]
         pub unsafe extern "C" fn $name(c: *mut c_void, vr: *const u32, n: usize, value: *const $t) -> Fmi2Status {
-            with(c, stringify!($name), |comp| {
+            with(c, stringify!($name), Call::Set, |comp| {
                 let vr = slice(vr, n, "vr")?;
                 let vals = slice(value, n, "value")?;
                 let i = inst(comp)?;
@@ -257,17 +261,17 @@ setter!(fmi2SetInteger, i32, set_integer);
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetBoolean(c: *mut c_void, vr: *const u32, n: usize, _value: *mut i32) -> Fmi2Status {
-    with(c, "fmi2GetBoolean", |_| if n == 0 || vr.is_null() { Ok(()) } else { Err(Fault::Error(format!("this FMU has no Boolean variables (value reference {})", *vr))) })
+    with(c, "fmi2GetBoolean", Call::Get, |_| if n == 0 || vr.is_null() { Ok(()) } else { Err(Fault::Error(format!("this FMU has no Boolean variables (value reference {})", *vr))) })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetBoolean(c: *mut c_void, vr: *const u32, n: usize, _value: *const i32) -> Fmi2Status {
-    with(c, "fmi2SetBoolean", |_| if n == 0 || vr.is_null() { Ok(()) } else { Err(Fault::Error(format!("this FMU has no Boolean variables (value reference {})", *vr))) })
+    with(c, "fmi2SetBoolean", Call::Set, |_| if n == 0 || vr.is_null() { Ok(()) } else { Err(Fault::Error(format!("this FMU has no Boolean variables (value reference {})", *vr))) })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetString(c: *mut c_void, vr: *const u32, n: usize, value: *mut *const c_char) -> Fmi2Status {
-    with(c, "fmi2GetString", |comp| {
+    with(c, "fmi2GetString", Call::Get, |comp| {
         let vr = slice(vr, n, "vr")?;
         let out = slice_mut(value, n, "value")?;
         let strings = vr.iter().map(|r| inst(comp)?.get_string(*r)).collect::<instance::Result<Vec<_>>>()?;
@@ -281,7 +285,7 @@ pub unsafe extern "C" fn fmi2GetString(c: *mut c_void, vr: *const u32, n: usize,
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetString(c: *mut c_void, vr: *const u32, n: usize, value: *const *const c_char) -> Fmi2Status {
-    with(c, "fmi2SetString", |comp| {
+    with(c, "fmi2SetString", Call::SetString, |comp| {
         let vr = slice(vr, n, "vr")?;
         let vals = slice(value, n, "value")?;
         for (r, v) in vr.iter().zip(vals) {
@@ -297,7 +301,7 @@ pub unsafe extern "C" fn fmi2SetString(c: *mut c_void, vr: *const u32, n: usize,
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, state: *mut *mut c_void) -> Fmi2Status {
-    with(c, "fmi2GetFMUstate", |comp| {
+    with(c, "fmi2GetFMUstate", Call::FmuState, |comp| {
         if state.is_null() {
             return Err(Fault::Error("FMUstate pointer is NULL".into()));
         }
@@ -313,7 +317,7 @@ pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, state: *mut *mut c_void
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: *mut c_void, state: *mut c_void) -> Fmi2Status {
-    with(c, "fmi2SetFMUstate", |comp| {
+    with(c, "fmi2SetFMUstate", Call::FmuState, |comp| {
         if state.is_null() {
             return Err(Fault::Error("FMUstate is NULL".into()));
         }
@@ -324,7 +328,7 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: *mut c_void, state: *mut c_void) -> 
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(c: *mut c_void, state: *mut *mut c_void) -> Fmi2Status {
-    with(c, "fmi2FreeFMUstate", |_| {
+    with(c, "fmi2FreeFMUstate", Call::FmuState, |_| {
         if !state.is_null() && !(*state).is_null() {
             drop(Box::from_raw(*state as *mut Snapshot));
             *state = std::ptr::null_mut();
@@ -335,22 +339,22 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(c: *mut c_void, state: *mut *mut c_voi
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: *mut c_void, state: *mut c_void, size: *mut usize) -> Fmi2Status {
-    with(c, "fmi2SerializedFMUstateSize", |_| {
+    with(c, "fmi2SerializedFMUstateSize", Call::FmuState, |comp| {
         if state.is_null() || size.is_null() {
             return Err(Fault::Error("FMUstate or size is NULL".into()));
         }
-        *size = (*(state as *const Snapshot)).to_bytes().len();
+        *size = (*(state as *const Snapshot)).to_bytes(inst(comp)?).len();
         Ok(())
     })
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SerializeFMUstate(c: *mut c_void, state: *mut c_void, buf: *mut u8, size: usize) -> Fmi2Status {
-    with(c, "fmi2SerializeFMUstate", |_| {
+    with(c, "fmi2SerializeFMUstate", Call::FmuState, |comp| {
         if state.is_null() {
             return Err(Fault::Error("FMUstate is NULL".into()));
         }
-        let bytes = (*(state as *const Snapshot)).to_bytes();
+        let bytes = (*(state as *const Snapshot)).to_bytes(inst(comp)?);
         if size < bytes.len() {
             return Err(Fault::Error(format!("buffer of {size} bytes, the state needs {}", bytes.len())));
         }
@@ -361,7 +365,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(c: *mut c_void, state: *mut c_voi
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: *mut c_void, buf: *const u8, size: usize, state: *mut *mut c_void) -> Fmi2Status {
-    with(c, "fmi2DeSerializeFMUstate", |comp| {
+    with(c, "fmi2DeSerializeFMUstate", Call::FmuState, |comp| {
         if state.is_null() {
             return Err(Fault::Error("FMUstate pointer is NULL".into()));
         }
@@ -374,33 +378,33 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: *mut c_void, buf: *const u8,
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: *mut c_void, _u: *const u32, _nu: usize, _z: *const u32, _nz: usize, _dv: *const f64, _dz: *mut f64) -> Fmi2Status {
-    with(c, "fmi2GetDirectionalDerivative", |_| Err(Fault::Error("directional derivatives are not provided (providesDirectionalDerivative is false)".into())))
+    with(c, "fmi2GetDirectionalDerivative", Call::GetDirectionalDerivative, |_| Err(Fault::Error("directional derivatives are not provided (providesDirectionalDerivative is false)".into())))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: *mut c_void, _vr: *const u32, _n: usize, _order: *const i32, _v: *const f64) -> Fmi2Status {
-    with(c, "fmi2SetRealInputDerivatives", |_| Err(Fault::Error("input derivatives are not supported (canInterpolateInputs is false)".into())))
+    with(c, "fmi2SetRealInputDerivatives", Call::SetRealInputDerivatives, |_| Err(Fault::Error("input derivatives are not supported (canInterpolateInputs is false)".into())))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: *mut c_void, _vr: *const u32, _n: usize, _order: *const i32, _v: *mut f64) -> Fmi2Status {
-    with(c, "fmi2GetRealOutputDerivatives", |_| Err(Fault::Error("output derivatives are not provided (maxOutputDerivativeOrder is 0)".into())))
+    with(c, "fmi2GetRealOutputDerivatives", Call::GetRealOutputDerivatives, |_| Err(Fault::Error("output derivatives are not provided (maxOutputDerivativeOrder is 0)".into())))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DoStep(c: *mut c_void, t: f64, h: f64, _no_prior: i32) -> Fmi2Status {
-    with(c, "fmi2DoStep", |comp| inst(comp)?.do_step(t, h))
+    with(c, "fmi2DoStep", Call::DoStep, |comp| inst(comp)?.do_step(t, h))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2CancelStep(c: *mut c_void) -> Fmi2Status {
-    with(c, "fmi2CancelStep", |_| Err(Fault::Error("steps run synchronously; there is nothing to cancel".into())))
+    with(c, "fmi2CancelStep", Call::CancelStep, |_| Err(Fault::Error("steps run synchronously; there is nothing to cancel".into())))
 }
 
 /// fmi2StatusKind: 0 DoStepStatus, 1 PendingStatus, 2 LastSuccessfulTime, 3 Terminated.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetStatus(c: *mut c_void, kind: i32, value: *mut Fmi2Status) -> Fmi2Status {
-    with(c, "fmi2GetStatus", |comp| {
+    with(c, "fmi2GetStatus", Call::GetStatus, |comp| {
         if value.is_null() || kind != 0 {
             return Err(Fault::Error(format!("status kind {kind} is not available as an fmi2Status (only fmi2DoStepStatus)")));
         }
@@ -411,7 +415,7 @@ pub unsafe extern "C" fn fmi2GetStatus(c: *mut c_void, kind: i32, value: *mut Fm
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealStatus(c: *mut c_void, kind: i32, value: *mut f64) -> Fmi2Status {
-    with(c, "fmi2GetRealStatus", |comp| {
+    with(c, "fmi2GetRealStatus", Call::GetStatus, |comp| {
         if value.is_null() || kind != 2 {
             return Err(Fault::Error(format!("status kind {kind} is not a Real status (only fmi2LastSuccessfulTime)")));
         }
@@ -422,12 +426,12 @@ pub unsafe extern "C" fn fmi2GetRealStatus(c: *mut c_void, kind: i32, value: *mu
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetIntegerStatus(c: *mut c_void, kind: i32, _value: *mut i32) -> Fmi2Status {
-    with(c, "fmi2GetIntegerStatus", |_| Err(Fault::Error(format!("status kind {kind} is not an Integer status"))))
+    with(c, "fmi2GetIntegerStatus", Call::GetStatus, |_| Err(Fault::Error(format!("status kind {kind} is not an Integer status"))))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetBooleanStatus(c: *mut c_void, kind: i32, value: *mut i32) -> Fmi2Status {
-    with(c, "fmi2GetBooleanStatus", |comp| {
+    with(c, "fmi2GetBooleanStatus", Call::GetStatus, |comp| {
         if value.is_null() || kind != 3 {
             return Err(Fault::Error(format!("status kind {kind} is not a Boolean status (only fmi2Terminated)")));
         }
@@ -439,7 +443,7 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(c: *mut c_void, kind: i32, value: 
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetStringStatus(c: *mut c_void, kind: i32, _value: *mut *const c_char) -> Fmi2Status {
-    with(c, "fmi2GetStringStatus", |_| Err(Fault::Error(format!("status kind {kind} is not a String status (steps are never pending)"))))
+    with(c, "fmi2GetStringStatus", Call::GetStatus, |_| Err(Fault::Error(format!("status kind {kind} is not a String status (steps are never pending)"))))
 }
 
 #[cfg(test)]

@@ -279,3 +279,17 @@ def test_variable_communication_steps_as_a_master_would():
     assert abs(s.t - 5.5) < 1e-12
     assert s.fmu.getInteger([s.vr["newton_iterations"]])[0] > 0
     s.close()
+
+
+def test_binary_exports_only_the_fmi_interface():
+    """The packaged binary carries the FMI functions and nothing of the C ABI (the
+    library's `capi` feature is off in the FMU crate)."""
+    d = tempfile.mkdtemp()
+    from fmpy import extract
+
+    extract(PUNCH, d)
+    so = os.path.join(d, "binaries", "linux64", "fretting.so")
+    out = subprocess.run(["nm", "-D", "--defined-only", so], check=True, capture_output=True, text=True).stdout
+    names = [line.split()[-1] for line in out.splitlines() if " T " in line]
+    assert len([n for n in names if n.startswith("fmi2")]) == 34, names
+    assert [n for n in names if not n.startswith("fmi2")] == [], names

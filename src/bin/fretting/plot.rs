@@ -1,8 +1,10 @@
-//! PNG plots of a run directory, rendered from the CSV files `output` wrote (so they
-//! can be redrawn after a resumed or finished run): pressure and wear-gap profiles
+//! PNG plots: those of a run directory, rendered from the CSV files the run wrote (so
+//! they can be redrawn after a resumed or finished run): pressure and wear-gap profiles
 //! along the symmetry line t = t_min, colour maps of both over the contact surface at
-//! the last output, and the evolution of maximum pressure and worn volume.
-use crate::error::{Error, Result};
+//! the last output, and the evolution of maximum pressure and worn volume; and the one
+//! line/point chart behind them, which the examples' studies use too.
+use fretting::error::{Error, Result};
+use fretting::output::column;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -12,7 +14,7 @@ static FONT: Once = Once::new();
 /// DejaVu Sans is embedded: a machine without fonts still gets labelled plots.
 fn register_font() {
     FONT.call_once(|| {
-        let bytes: &'static [u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+        let bytes: &'static [u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, bytes);
     });
 }
@@ -29,7 +31,7 @@ struct Table {
 
 impl Table {
     fn read(path: &Path) -> Result<Table> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::InvalidInput(format!("{}: {e}", path.display())))?;
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         let mut lines = text.lines();
         let names = lines.next().unwrap_or("").split(',').map(str::to_string).collect();
         let rows = lines.map(|l| l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect()).collect();
@@ -44,7 +46,7 @@ impl Table {
 /// The snapshots of the run: index, cycle and label.
 fn snapshots(dir: &Path) -> Result<Vec<(usize, usize, String)>> {
     let path = dir.join("snapshots.csv");
-    let text = std::fs::read_to_string(&path).map_err(|e| Error::InvalidInput(format!("{}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
     Ok(text
         .lines()
         .skip(1)
@@ -55,10 +57,15 @@ fn snapshots(dir: &Path) -> Result<Vec<(usize, usize, String)>> {
         .collect())
 }
 
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+/// The axis range of `values`: from 0 (or below the least) to above the largest; on a
+/// log axis (values already log10) exactly the data's range.
+fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     let (lo, hi) = values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     if !lo.is_finite() {
         return (0.0, 1.0);
+    }
+    if log {
+        return if hi > lo { (lo, hi) } else { (lo - 0.5, hi + 0.5) };
     }
     let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 * hi.abs().max(1e-30) };
     (lo.min(0.0) - if lo < 0.0 { pad } else { 0.0 }, hi + pad)
@@ -77,70 +84,74 @@ fn colour(x: f64) -> RGBColor {
 
 const PALETTE: [RGBColor; 8] = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75), RGBColor(227, 119, 194), RGBColor(23, 190, 207)];
 
-/// Line plot of several labelled series.
-fn lines(path: &Path, title: &str, xdesc: &str, ydesc: &str, series: &[(String, Vec<(f64, f64)>)]) -> Result<()> {
-    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+/// How `chart` draws.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Chart<'a> {
+    pub title: &'a str,
+    /// A line under the title (e.g. machine and commit); empty for none.
+    pub caption: &'a str,
+    pub x: &'a str,
+    pub y: &'a str,
+    /// Logarithmic axes (points with a non-positive coordinate are left out).
+    pub log: bool,
+    /// Draw each series as a line, as points, or both.
+    pub lines: bool,
+    pub points: bool,
+}
+
+/// A chart of labelled series. Log axes are drawn as linear axes of log10 of the data
+/// with the ticks labelled in powers of ten.
+pub fn chart(path: &Path, c: &Chart, series: &[(String, Vec<(f64, f64)>)]) -> Result<()> {
+    register_font();
+    let map = |v: f64| if c.log { v.log10() } else { v };
+    let series: Vec<(&str, Vec<(f64, f64)>)> =
+        series.iter().map(|(name, pts)| (name.as_str(), pts.iter().filter(|p| !c.log || (p.0 > 0.0 && p.1 > 0.0)).map(|p| (map(p.0), map(p.1))).collect())).collect();
+    if c.log && series.iter().all(|s| s.1.is_empty()) {
+        return Err(Error::InvalidInput(format!("plotting {}: no positive points", path.display())));
+    }
+    let root = BitMapBackend::new(path, (1100, 750)).into_drawing_area();
     root.fill(&WHITE).map_err(err(path))?;
-    let (x0, x1) = range(series.iter().flat_map(|s| s.1.iter().map(|p| p.0)));
-    let (y0, y1) = range(series.iter().flat_map(|s| s.1.iter().map(|p| p.1)));
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, ("sans-serif", 22))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(err(path))?;
-    chart.configure_mesh().x_desc(xdesc).y_desc(ydesc).label_style(("sans-serif", 15)).draw().map_err(err(path))?;
+    let (top, body) = root.split_vertically(if c.caption.is_empty() { 40 } else { 60 });
+    top.draw(&Text::new(c.title.to_string(), (20, 8), ("sans-serif", 22))).map_err(err(path))?;
+    top.draw(&Text::new(c.caption.to_string(), (20, 36), ("sans-serif", 14))).map_err(err(path))?;
+    let pad = |(lo, hi): (f64, f64)| if c.log { (lo - 0.2, hi + 0.3) } else { (lo, hi) };
+    let (x0, x1) = pad(range(series.iter().flat_map(|s| s.1.iter().map(|p| p.0)), c.log));
+    let (y0, y1) = pad(range(series.iter().flat_map(|s| s.1.iter().map(|p| p.1)), c.log));
+    let mut chart = ChartBuilder::on(&body).margin(15).x_label_area_size(45).y_label_area_size(80).build_cartesian_2d(x0..x1, y0..y1).map_err(err(path))?;
+    let power = |v: &f64| format!("1e{:.0}", v);
+    let plain = |v: &f64| format!("{v}");
+    let fmt: &dyn Fn(&f64) -> String = if c.log { &power } else { &plain };
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(c.x).y_desc(c.y).label_style(("sans-serif", 15)).x_label_formatter(fmt).y_label_formatter(fmt);
+    if c.log {
+        mesh.x_labels(((x1 - x0).ceil() as usize + 1).max(2)).y_labels(((y1 - y0).ceil() as usize + 1).max(2));
+    }
+    mesh.draw().map_err(err(path))?;
     for (k, (name, pts)) in series.iter().enumerate() {
-        let c = PALETTE[k % PALETTE.len()];
-        chart
-            .draw_series(LineSeries::new(pts.iter().copied(), c.stroke_width(2)))
-            .map_err(err(path))?
-            .label(name.as_str())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        let col = PALETTE[k % PALETTE.len()];
+        if c.lines {
+            let s = chart.draw_series(LineSeries::new(pts.iter().copied(), col.stroke_width(2))).map_err(err(path))?;
+            if !c.points {
+                s.label(*name).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+            }
+        }
+        if c.points {
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))
+                .map_err(err(path))?
+                .label(*name)
+                .legend(move |(x, y)| Circle::new((x + 10, y), 4, col.filled()));
+        }
     }
     if series.len() > 1 || !series.first().is_some_and(|s| s.0.is_empty()) {
-        chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 15)).draw().map_err(err(path))?;
+        chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 14)).draw().map_err(err(path))?;
     }
     root.present().map_err(err(path))
 }
 
-/// Work-precision chart: each series as points (joined in order when `join`) on
-/// log-log axes, with a caption line under the title (e.g. machine and commit).
-pub fn log_log(path: &Path, title: &str, caption: &str, xdesc: &str, ydesc: &str, series: &[(String, Vec<(f64, f64)>)], join: bool) -> Result<()> {
-    register_font();
-    let root = BitMapBackend::new(path, (1100, 750)).into_drawing_area();
-    root.fill(&WHITE).map_err(err(path))?;
-    let (top, body) = root.split_vertically(60);
-    top.draw(&Text::new(title.to_string(), (20, 8), ("sans-serif", 22))).map_err(err(path))?;
-    top.draw(&Text::new(caption.to_string(), (20, 36), ("sans-serif", 14))).map_err(err(path))?;
-    let pts = || series.iter().flat_map(|s| s.1.iter()).filter(|p| p.0 > 0.0 && p.1 > 0.0);
-    let (x0, x1) = pts().fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.0), b.max(p.0)));
-    let (y0, y1) = pts().fold((f64::INFINITY, 0.0f64), |(a, b), p| (a.min(p.1), b.max(p.1)));
-    if !(x0.is_finite() && y0.is_finite()) {
-        return Err(Error::InvalidInput(format!("plotting {}: no positive points", path.display())));
-    }
-    let mut chart = ChartBuilder::on(&body)
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(80)
-        .build_cartesian_2d((x0 / 1.5..x1 * 1.5).log_scale(), (y0 / 2.0..y1 * 2.0).log_scale())
-        .map_err(err(path))?;
-    chart.configure_mesh().x_desc(xdesc).y_desc(ydesc).label_style(("sans-serif", 15)).y_label_formatter(&|v| format!("{v:.0e}")).x_label_formatter(&|v| format!("{v:.0e}")).draw().map_err(err(path))?;
-    for (k, (name, pts)) in series.iter().enumerate() {
-        let c = PALETTE[k % PALETTE.len()];
-        let good: Vec<(f64, f64)> = pts.iter().copied().filter(|p| p.0 > 0.0 && p.1 > 0.0).collect();
-        if join {
-            chart.draw_series(LineSeries::new(good.iter().copied(), c.stroke_width(2))).map_err(err(path))?;
-        }
-        chart
-            .draw_series(good.iter().map(|&p| Circle::new(p, 4, c.filled())))
-            .map_err(err(path))?
-            .label(name.as_str())
-            .legend(move |(x, y)| Circle::new((x + 10, y), 4, c.filled()));
-    }
-    chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 14)).draw().map_err(err(path))?;
-    root.present().map_err(err(path))
+/// Line plot of several labelled series (linear axes).
+fn lines(path: &Path, title: &str, xdesc: &str, ydesc: &str, series: &[(String, Vec<(f64, f64)>)]) -> Result<()> {
+    chart(path, &Chart { title, x: xdesc, y: ydesc, lines: true, ..Default::default() }, series)
 }
 
 /// Colour map of nodal `values` on the (s, t) node grid, with a colour bar.
@@ -148,8 +159,8 @@ fn map(path: &Path, title: &str, unit: &str, s: &[f64], t: &[f64], values: &[f64
     let root = BitMapBackend::new(path, (820, 700)).into_drawing_area();
     root.fill(&WHITE).map_err(err(path))?;
     let (main, bar) = root.split_horizontally(700);
-    let (s0, s1) = range(s.iter().copied());
-    let (t0, t1) = range(t.iter().copied());
+    let (s0, s1) = range(s.iter().copied(), false);
+    let (t0, t1) = range(t.iter().copied(), false);
     let (v0, v1) = (values.iter().copied().fold(f64::INFINITY, f64::min), values.iter().copied().fold(f64::NEG_INFINITY, f64::max));
     let scale = |v: f64| if v1 > v0 { (v - v0) / (v1 - v0) } else { 0.5 };
     let mut chart = ChartBuilder::on(&main)
@@ -222,10 +233,10 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
     let mut wear = Vec::new();
     for (k, _, label) in &chosen {
         let tab = surface(*k)?;
-        let (s, t) = (tab.col("s_m")?, tab.col("t_m")?);
+        let (s, t) = (tab.col(column::S)?, tab.col(column::T)?);
         let t_min = t.iter().copied().fold(f64::INFINITY, f64::min);
         let on_line: Vec<usize> = (0..s.len()).filter(|&i| t[i] == t_min).collect();
-        let (p, w) = (tab.col("pressure_Pa")?, tab.col("wear_m")?);
+        let (p, w) = (tab.col(column::PRESSURE)?, tab.col(column::WEAR)?);
         pressure.push((label.clone(), on_line.iter().map(|&i| (s[i], p[i] * 1e-6)).collect()));
         wear.push((label.clone(), on_line.iter().map(|&i| (s[i], w[i] * 1e6)).collect()));
     }
@@ -239,8 +250,8 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
     }
     let (last, _, label) = chosen.last().unwrap();
     let tab = surface(*last)?;
-    let (s, t) = (tab.col("s_m")?, tab.col("t_m")?);
-    for (name, title, unit, col, f) in [("pressure_map.png", "Contact pressure", "MPa", "pressure_Pa", 1e-6), ("wear_map.png", "Wear gap", "µm", "wear_m", 1e6)] {
+    let (s, t) = (tab.col(column::S)?, tab.col(column::T)?);
+    for (name, title, unit, col, f) in [("pressure_map.png", "Contact pressure", "MPa", column::PRESSURE, 1e-6), ("wear_map.png", "Wear gap", "µm", column::WEAR, 1e6)] {
         let path = dir.join(name);
         let v: Vec<f64> = tab.col(col)?.into_iter().map(|x| x * f).collect();
         map(&path, &format!("{title}, {label}"), unit, &s, &t, &v)?;
@@ -248,8 +259,8 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
     }
     // Evolution: against cycles where the program cycles, else against increments.
     let hist = Table::read(&dir.join("history.csv"))?;
-    let (cycle, inc) = (hist.col("cycle")?, hist.col("increment")?);
-    let (pmax, worn) = (hist.col("max_pressure_Pa")?, hist.col("worn_volume_m3")?);
+    let (cycle, inc) = (hist.col(column::CYCLE)?, hist.col(column::INCREMENT)?);
+    let (pmax, worn) = (hist.col(column::MAX_PRESSURE)?, hist.col(column::WORN_VOLUME)?);
     let cycles = cycle.iter().any(|c| *c > 0.0);
     let mut count = std::collections::BTreeMap::<i64, usize>::new();
     cycle.iter().for_each(|c| *count.entry(*c as i64).or_default() += 1);

@@ -1,10 +1,10 @@
-//! The numerical study of issue 7: the methods compared in the same code, one
-//! measured run of an indentation scene, and the facts a chart must carry.
-use crate::error::Result;
-use crate::laws::Formulation;
-use crate::model::{BodyModel, Model};
-use crate::stepping::{Foundation, Load, Penalty, Solver, SolverOptions, StepReport, Tribology};
-use crate::surface::{ContactSurface, Profile};
+//! The numerical study: the methods compared in the same code, one measured run of an
+//! indentation scene, and the facts a chart must carry.
+use fretting::error::Result;
+use fretting::laws::Formulation;
+use fretting::model::{BodyModel, Model};
+use fretting::stepping::{Foundation, Load, Penalty, Solver, SolverOptions, StepReport, Tribology};
+use fretting::surface::{ContactSurface, Profile};
 use std::time::Instant;
 
 /// A solution method.
@@ -58,7 +58,7 @@ impl Method {
 /// `n` x `n` intervals (E = 210 GPa, nu = 0.3).
 pub fn half_space_punch(n: usize) -> Result<Model> {
     let surface = ContactSurface::half_space([[0.0, 0.12], [0.0, 0.12]], [n, n], Profile::Paraboloid { c: 0.005 })?;
-    Ok(Model { body: BodyModel::HalfSpace { material: crate::fe::Material::steel(), symmetry: [true, true] }, surface, patterns: vec![] })
+    Ok(Model { body: BodyModel::HalfSpace { material: fretting::fe::Material::steel(), symmetry: [true, true] }, surface, patterns: vec![] })
 }
 
 /// What one run measured.
@@ -135,8 +135,8 @@ pub fn indentation(model: &Model, tribology: Tribology, options: SolverOptions, 
         record_kkt(&s, depth, &mut m);
     }
     m.solve_seconds = t1.elapsed().as_secs_f64();
-    m.force = s.resultant()[0];
-    m.max_pressure = s.max_pressure();
+    m.force = s.summary().force[0];
+    m.max_pressure = s.summary().max_pressure;
     m.non_finite |= !m.force.is_finite() || !m.max_pressure.is_finite();
     Ok(m)
 }

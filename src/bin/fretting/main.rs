@@ -1,4 +1,8 @@
-//! `fretting`: run a scene file, resume it, or redraw its plots.
+//! `fretting`: run a scene file, resume it, or redraw its plots. A shell over the
+//! library: it parses the command line, shows progress and draws the plots.
+mod plot;
+mod progress;
+
 use fretting::run::{Run, RunOptions};
 use fretting::scene::Scene;
 use std::path::{Path, PathBuf};
@@ -63,7 +67,7 @@ fn plot(args: &[String]) -> Result<(), String> {
         [d, flag, n] if flag == "--ramp" => (d, Some(n.parse::<usize>().map_err(|_| format!("--ramp needs a number, got {n}"))?)),
         _ => return Err(format!("plot takes a directory\n{USAGE}")),
     };
-    for f in fretting::plot::render(Path::new(dir), ramp).map_err(|e| e.to_string())? {
+    for f in plot::render(Path::new(dir), ramp).map_err(|e| e.to_string())? {
         println!("wrote {}", f.display());
     }
     Ok(())
@@ -73,13 +77,13 @@ fn run(args: &[String]) -> Result<(), String> {
     let mut scene_path = None;
     let mut out = None;
     let mut opts = RunOptions::default();
-    let mut quick = false;
+    let (mut quick, mut quiet) = (false, false);
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--out" => out = Some(PathBuf::from(it.next().ok_or("--out needs a directory")?)),
             "--resume" => opts.resume = true,
-            "--quiet" => opts.progress = false,
+            "--quiet" => quiet = true,
             "--quick" => quick = true,
             "--stop-after" => {
                 let n = it.next().ok_or("--stop-after needs a number")?;
@@ -91,7 +95,12 @@ fn run(args: &[String]) -> Result<(), String> {
     }
     let (Some(scene_path), Some(out)) = (scene_path, out) else { return Err(format!("run needs SCENE and --out DIR\n{USAGE}")) };
     let mut run = Run::from_file(Path::new(&scene_path), quick).map_err(|e| e.to_string())?;
-    let summary = run.execute(&out, &opts, &mut |_, _| {}).map_err(|e| e.to_string())?;
+    let mut progress = progress::Progress::new(quiet, opts.resume);
+    let summary = run.execute(&out, &opts, &mut |run, event| progress.event(run, event)).map_err(|e| e.to_string())?;
     print!("{summary}");
+    if run.is_done() {
+        let plots = plot::render(&out, run.scene.file.output.plot_ramp).map_err(|e| e.to_string())?;
+        println!("plots: {} PNG files in {}", plots.len(), out.display());
+    }
     Ok(())
 }

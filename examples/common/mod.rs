@@ -1,0 +1,23 @@
+//! Shared by the examples (each declares `mod common;`): the numerical study's
+//! methods and measured runs, the `fretting` program's plots and charts (the same
+//! module, compiled into the examples too), and running a scene with its plots.
+#![allow(dead_code)]
+#[path = "../../src/bin/fretting/plot.rs"]
+pub mod plot;
+pub mod study;
+
+use fretting::program::Step;
+use fretting::run::{Event, Run, RunOptions};
+use std::path::Path;
+
+/// Runs `run`'s program with outputs in `dir` (no progress line), calling `observe`
+/// after each increment, then draws the run's plots; returns the summary.
+pub fn execute(run: &mut Run, dir: &str, mut observe: impl FnMut(&Run, &Step)) -> Result<String, fretting::Error> {
+    let summary = run.execute(Path::new(dir), &RunOptions::default(), &mut |r, e| {
+        if let Event::Increment(step) = e {
+            observe(r, step)
+        }
+    })?;
+    plot::render(Path::new(dir), run.scene.file.output.plot_ramp)?;
+    Ok(summary)
+}

@@ -1,0 +1,71 @@
+//! The progress line of a run on stderr: redrawn in place on a terminal, every 10 %
+//! otherwise; the setup and resume lines before it.
+use fretting::run::{Event, Run};
+use std::io::{IsTerminal, Write};
+use std::time::Instant;
+
+pub struct Progress {
+    quiet: bool,
+    resumed: bool,
+    start: Instant,
+    last: Instant,
+    tty: bool,
+    decile: usize,
+    /// Increments at the last line shown.
+    shown: Option<usize>,
+}
+
+impl Progress {
+    pub fn new(quiet: bool, resumed: bool) -> Progress {
+        Progress { quiet, resumed, start: Instant::now(), last: Instant::now(), tty: std::io::stderr().is_terminal(), decile: 0, shown: None }
+    }
+
+    pub fn event(&mut self, run: &Run, event: Event) {
+        if self.quiet {
+            return;
+        }
+        match event {
+            Event::Start => {
+                let m = &run.scene.model;
+                eprintln!("{}: {} condensed to {} contact nodes in {:.2} s; {} increments", run.scene.file.title, m.describe_body(), m.surface.len(), run.setup_seconds, run.steps.len());
+                if self.resumed {
+                    eprintln!("resumed at increment {} of {}", run.next, run.steps.len());
+                }
+                self.start = Instant::now();
+            }
+            Event::Increment(_) => self.show(run, false),
+            Event::Stop => self.show(run, true),
+        }
+    }
+
+    fn show(&mut self, run: &Run, force: bool) {
+        let (done, total) = (run.next, run.steps.len());
+        let decile = 10 * done / total.max(1);
+        let due = if self.tty { self.last.elapsed().as_secs_f64() > 0.2 } else { decile > self.decile };
+        if !(due || force) || (force && !self.tty && self.shown == Some(done)) {
+            return;
+        }
+        self.shown = Some(done);
+        self.last = Instant::now();
+        self.decile = decile;
+        let frac = done as f64 / total.max(1) as f64;
+        let bar: String = (0..30).map(|k| if (k as f64) < 30.0 * frac { '#' } else { '.' }).collect();
+        let cycles = run.scene.program.cycles();
+        let cycle = run.steps.get(done.saturating_sub(1)).map_or(0, |s| s.cycle);
+        let t = &run.totals;
+        let per = if t.increments > 0 { t.iterations as f64 / t.increments as f64 } else { 0.0 };
+        let elapsed = self.start.elapsed().as_secs_f64();
+        let eta = if done > 0 { elapsed / frac.max(1e-9) * (1.0 - frac) } else { 0.0 };
+        let cyc = if cycles > 0 { format!(" cycle {cycle}/{cycles}") } else { String::new() };
+        let line = format!("[{bar}] {:5.1}%{cyc} increment {done}/{total} | Newton {per:.2} it/inc | {elapsed:.1} s, ETA {eta:.0} s", 100.0 * frac);
+        let mut err = std::io::stderr();
+        if self.tty {
+            let _ = write!(err, "\r{line}\x1b[K");
+            if force {
+                let _ = writeln!(err);
+            }
+        } else {
+            let _ = writeln!(err, "{line}");
+        }
+    }
+}

@@ -1,0 +1,261 @@
+//! The one checkpoint codec of the C ABI, the `fretting` program and the FMU.
+//!
+//! Layout (little-endian): magic `FRETCKPT`, format version (u32), kind (u32: solver
+//! state, run, FMU state), the fingerprint of the model (u64), payload length (u64),
+//! the payload, and a checksum (u64) over everything before it. Integers are stored as
+//! u64, reals as f64. Opening an image checks the checksum first (a flipped byte is
+//! reported as corruption), then the version, the kind and the fingerprint (an image of
+//! another model with the same number of nodes is refused); decoding validates every
+//! value (finite numbers, non-negative wear, sizes, statuses).
+use crate::error::{invalid, Error, Result};
+use crate::laws::Status;
+use crate::stepping::{Foundation, State, StepReport};
+
+const MAGIC: &[u8; 8] = b"FRETCKPT";
+/// The format version written; images of other versions are refused.
+pub const VERSION: u32 = 1;
+const HEADER: usize = 8 + 4 + 4 + 8 + 8;
+
+/// What an image holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// A solver state (the C ABI's checkpoint).
+    Solver = 1,
+    /// A run of a scene's program (`fretting run`).
+    Run = 2,
+    /// An FMU state (`fmi2SerializeFMUstate`).
+    Fmu = 3,
+}
+
+impl Kind {
+    fn name(v: u32) -> &'static str {
+        match v {
+            1 => "a solver state",
+            2 => "a run of a scene",
+            3 => "an FMU state",
+            _ => "an unknown kind of state",
+        }
+    }
+}
+
+/// FNV-1a over 64-bit words: each step is a bijection of the hash, so an image that
+/// differs in any one word (or byte) always hashes differently.
+#[derive(Debug, Clone, Copy)]
+pub struct Hasher(u64);
+
+impl Default for Hasher {
+    fn default() -> Self {
+        Hasher(0xcbf29ce484222325)
+    }
+}
+
+impl Hasher {
+    pub fn word(&mut self, w: u64) -> &mut Self {
+        self.0 = (self.0 ^ w).wrapping_mul(0x100000001b3);
+        self
+    }
+    pub fn reals(&mut self, v: &[f64]) -> &mut Self {
+        v.iter().for_each(|x| {
+            self.word(x.to_bits());
+        });
+        self
+    }
+    pub fn bytes(&mut self, b: &[u8]) -> &mut Self {
+        self.word(b.len() as u64);
+        for c in b.chunks(8) {
+            let mut w = [0u8; 8];
+            w[..c.len()].copy_from_slice(c);
+            self.word(u64::from_le_bytes(w));
+        }
+        self
+    }
+    pub fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+/// Builds an image.
+pub struct Writer {
+    buf: Vec<u8>,
+}
+
+impl Writer {
+    pub fn new(kind: Kind, fingerprint: u64) -> Writer {
+        let mut buf = Vec::with_capacity(1024);
+        buf.extend_from_slice(MAGIC);
+        buf.extend_from_slice(&VERSION.to_le_bytes());
+        buf.extend_from_slice(&(kind as u32).to_le_bytes());
+        buf.extend_from_slice(&fingerprint.to_le_bytes());
+        buf.extend_from_slice(&0u64.to_le_bytes());
+        Writer { buf }
+    }
+    pub fn u64(&mut self, x: u64) -> &mut Self {
+        self.buf.extend_from_slice(&x.to_le_bytes());
+        self
+    }
+    pub fn usize(&mut self, x: usize) -> &mut Self {
+        self.u64(x as u64)
+    }
+    pub fn f64(&mut self, x: f64) -> &mut Self {
+        self.u64(x.to_bits())
+    }
+    pub fn f64s(&mut self, v: &[f64]) -> &mut Self {
+        self.buf.reserve(8 * v.len());
+        v.iter().for_each(|x| {
+            self.f64(*x);
+        });
+        self
+    }
+    pub fn bytes(&mut self, b: &[u8]) -> &mut Self {
+        self.usize(b.len());
+        self.buf.extend_from_slice(b);
+        self
+    }
+    /// The finished image: payload length and checksum filled in.
+    pub fn finish(mut self) -> Vec<u8> {
+        let len = (self.buf.len() - HEADER) as u64;
+        self.buf[HEADER - 8..HEADER].copy_from_slice(&len.to_le_bytes());
+        let sum = Hasher::default().bytes(&self.buf).finish();
+        self.buf.extend_from_slice(&sum.to_le_bytes());
+        self.buf
+    }
+}
+
+/// Reads an image opened by `Reader::open`.
+pub struct Reader<'a> {
+    payload: &'a [u8],
+    at: usize,
+}
+
+impl<'a> Reader<'a> {
+    /// Checks the image's integrity and that it is `kind` for the model of `fingerprint`.
+    pub fn open(bytes: &'a [u8], kind: Kind, fingerprint: u64) -> Result<Reader<'a>> {
+        if bytes.len() < HEADER + 8 || &bytes[..8] != MAGIC {
+            return invalid!("not a fretting checkpoint (the buffer does not start with its header)");
+        }
+        let (body, sum) = bytes.split_at(bytes.len() - 8);
+        if Hasher::default().bytes(body).finish() != u64::from_le_bytes(sum.try_into().unwrap()) {
+            return invalid!("the checkpoint is corrupted or truncated (checksum mismatch)");
+        }
+        let u32_at = |k: usize| u32::from_le_bytes(body[k..k + 4].try_into().unwrap());
+        let u64_at = |k: usize| u64::from_le_bytes(body[k..k + 8].try_into().unwrap());
+        if u32_at(8) != VERSION {
+            return invalid!("checkpoint format version {}, this library reads version {VERSION}", u32_at(8));
+        }
+        if u32_at(12) != kind as u32 {
+            return invalid!("the checkpoint holds {}, expected {}", Kind::name(u32_at(12)), Kind::name(kind as u32));
+        }
+        if u64_at(16) != fingerprint {
+            return invalid!("the checkpoint belongs to a different model (fingerprint {:016x}, this model's is {fingerprint:016x}: other stiffness, surface, weights, mu or k)", u64_at(16));
+        }
+        let payload = &body[HEADER..];
+        if u64_at(24) != payload.len() as u64 {
+            return invalid!("the checkpoint's payload length does not match its header");
+        }
+        Ok(Reader { payload, at: 0 })
+    }
+
+    fn take(&mut self, n: usize) -> Result<&'a [u8]> {
+        match self.payload.get(self.at..self.at.saturating_add(n)) {
+            Some(b) => {
+                self.at += n;
+                Ok(b)
+            }
+            None => invalid!("the checkpoint ends early (its payload does not hold the state of this model)"),
+        }
+    }
+    pub fn u64(&mut self) -> Result<u64> {
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
+    /// A count that must not exceed `max` (names `what` otherwise).
+    pub fn count(&mut self, what: &str, max: usize) -> Result<usize> {
+        let v = self.u64()?;
+        if v > max as u64 {
+            return invalid!("checkpoint: {what} = {v} exceeds {max}");
+        }
+        Ok(v as usize)
+    }
+    /// A finite real.
+    pub fn f64(&mut self, what: &str) -> Result<f64> {
+        let x = f64::from_bits(self.u64()?);
+        if !x.is_finite() {
+            return Err(Error::NonFinite(format!("checkpoint: {what} = {x}")));
+        }
+        Ok(x)
+    }
+    /// `n` finite reals.
+    pub fn f64s(&mut self, what: &str, n: usize) -> Result<Vec<f64>> {
+        let b = self.take(crate::sizes::product("checkpoint", n, 8)?)?;
+        let v: Vec<f64> = b.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+        crate::error::check_finite(&format!("checkpoint: {what}"), &v)?;
+        Ok(v)
+    }
+    pub fn bytes(&mut self, what: &str, max: usize) -> Result<&'a [u8]> {
+        let n = self.count(&format!("length of {what}"), max)?;
+        self.take(n)
+    }
+    /// Every byte of the payload must have been read.
+    pub fn end(self) -> Result<()> {
+        if self.at != self.payload.len() {
+            return invalid!("the checkpoint holds {} more bytes than this model's state", self.payload.len() - self.at);
+        }
+        Ok(())
+    }
+}
+
+/// Writes a solver state.
+pub fn write_state(w: &mut Writer, s: &State) {
+    w.f64(s.time).usize(s.increments).f64(s.dissipation);
+    w.f64s(&[s.foundation.d_n, s.foundation.d_t, s.foundation.d_o]);
+    let l = &s.last;
+    for x in [l.newton.iterations, l.newton.line_search_reductions, l.newton.max_active_rows, l.substeps, l.open, l.stick, l.slip] {
+        w.usize(x);
+    }
+    w.f64s(&[l.newton.residual, l.dissipation, l.worn_volume]);
+    for v in [&s.p, &s.alpha, &s.u, &s.external.u, &s.external.balance, &s.wear, &s.slip_path] {
+        w.f64s(v);
+    }
+    for v in [&s.slip_ref, &s.last_slip] {
+        w.f64s(v.as_flattened());
+    }
+    s.status.iter().for_each(|x| {
+        w.u64(*x as u64);
+    });
+}
+
+/// Reads a state of `n_nodes` contact nodes and `n_rigid` rigid modes, validated.
+pub fn read_state(r: &mut Reader, n_nodes: usize, n_rigid: usize) -> Result<State> {
+    let (time, increments, dissipation) = (r.f64("time")?, r.count("increments", usize::MAX)?, r.f64("dissipation")?);
+    let f = r.f64s("foundation", 3)?;
+    let mut last = StepReport::default();
+    let counts: Vec<usize> = (0..7).map(|_| r.count("a step count", usize::MAX)).collect::<Result<_>>()?;
+    [last.newton.iterations, last.newton.line_search_reductions, last.newton.max_active_rows, last.substeps, last.open, last.stick, last.slip] =
+        counts.try_into().unwrap();
+    let l = r.f64s("last step", 3)?;
+    (last.newton.residual, last.dissipation, last.worn_volume) = (l[0], l[1], l[2]);
+    let n3 = crate::sizes::product("checkpoint", 3, n_nodes)?;
+    let p = r.f64s("P", n3)?;
+    let alpha = r.f64s("alpha", n_rigid)?;
+    let u = r.f64s("u", n3)?;
+    let external = crate::condense::LoadResponse { u: r.f64s("external u", n3)?, balance: r.f64s("external balance", n_rigid)? };
+    let wear = r.f64s("wear", n_nodes)?;
+    if let Some(i) = wear.iter().position(|w| *w < 0.0) {
+        return invalid!("checkpoint: wear gap of node {i} is negative ({})", wear[i]);
+    }
+    let slip_path = r.f64s("slip path", n_nodes)?;
+    if let Some(i) = slip_path.iter().position(|w| *w < 0.0) {
+        return invalid!("checkpoint: slip path of node {i} is negative ({})", slip_path[i]);
+    }
+    let pairs = |v: Vec<f64>| v.chunks(2).map(|c| [c[0], c[1]]).collect::<Vec<_>>();
+    let slip_ref = pairs(r.f64s("slip reference", 2 * n_nodes)?);
+    let last_slip = pairs(r.f64s("last slip", 2 * n_nodes)?);
+    let status = (0..n_nodes)
+        .map(|i| match r.u64()? {
+            0 => Ok(Status::Open),
+            1 => Ok(Status::Stick),
+            2 => Ok(Status::Slip),
+            x => invalid!("checkpoint: node {i} has an unknown contact status {x}"),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(State { time, increments, p, alpha, u, slip_ref, wear, last_slip, slip_path, dissipation, status, foundation: Foundation { d_n: f[0], d_t: f[1], d_o: f[2] }, external, last })
+}

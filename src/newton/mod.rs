@@ -1,0 +1,386 @@
+//! Pang's B-differentiable Newton method with an Armijo line search (Sect. 3, 4),
+//! on the unknowns condensed to the contact surface (Sect. 4.2).
+//!
+//! Equilibrium (the first block of eq. 8) holds exactly after condensation,
+//! `u_c = u_ext - W P`, so `H` reduces to the contact rows and
+//! `J = B - A W` (`A = ∂H/∂u_c`, `B = ∂H/∂P`, node-diagonal blocks from eq. 12).
+//! Rows of open nodes are `-dP`: their update is `z = H` and only the remaining
+//! rows need a dense solve.
+mod active;
+pub mod gmres;
+
+use crate::error::{Failure, FailureKind};
+use crate::laws::{Evaluation, NodeLaw, Status};
+use faer::prelude::*;
+use faer::Mat;
+
+/// Termination test of step (4).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Tolerance {
+    /// `|H|_2 <= tol max(|P|_2, min(|P^0|_2, F_0))`: scale-free, the force unit cancels
+    /// (the default, tol = 1e-10; exact `H = 0` is accepted too). The start `P^0` (the
+    /// last converged forces) keeps a scale when the contact opens; `F_0 =
+    /// |(u_ext,n - gap)_+ / W_ii|_2`, the nodal forces that would close each node's
+    /// penetration alone, caps it so that a start far from the solution cannot loosen
+    /// the test. The rigid-mode loads count as forces too.
+    Relative(f64),
+    /// The paper's `θ = ½ H^T H <= ε` in the caller's units (the paper: ε = 1e-2 N²).
+    PaperTheta(f64),
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NewtonOptions {
+    pub tolerance: Tolerance,
+    pub max_iterations: usize,
+    /// Upper bound on the Armijo exponent m (the paper: 22, so β^m >= 0.098).
+    pub max_line_search: usize,
+    pub beta: f64,
+    pub gamma: f64,
+    /// Take full Newton steps (no line search): a comparison method, not the paper's.
+    pub full_steps: bool,
+}
+
+impl Default for NewtonOptions {
+    fn default() -> Self {
+        NewtonOptions { tolerance: Tolerance::Relative(1e-10), max_iterations: 60, max_line_search: 22, beta: 0.9, gamma: 0.1, full_steps: false }
+    }
+}
+
+/// The data of one increment, all node-major, 3 per node in the frames.
+pub struct Increment<'a> {
+    /// Contact displacements caused by the external load alone, `C K_p^-1 F`.
+    pub u_ext: &'a [f64],
+    /// Per rigid mode, the load `R^T F` the contact forces balance (empty for a definite `K`).
+    pub balance: &'a [f64],
+    /// Per node `g_i(t_{k+1}) + w̄_i` (m).
+    pub gap: &'a [f64],
+    /// Per node the tangential reference `d_T(t_{k+1}) + u_T^k`: the slip increment is
+    /// `ū = C_T u - reference` (eq. 5).
+    pub slip_ref: &'a [[f64; 2]],
+    /// Per node the last converged tangential force (the penalty form's trial base).
+    pub trial_t: &'a [[f64; 2]],
+}
+
+/// The condensed bulk seen by Newton: `u_c = u_ext - W P + G α`.
+#[derive(Clone, Copy)]
+pub struct Compliance<'a> {
+    pub w: &'a Mat<f64>,
+    /// `C R`, one column per rigid mode (zero columns for a definite `K`).
+    pub g: &'a Mat<f64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct NewtonReport {
+    pub iterations: usize,
+    pub line_search_reductions: usize,
+    /// `|H|_2` at the returned state.
+    pub residual: f64,
+    /// The size of the largest dense system solved.
+    pub max_active_rows: usize,
+}
+
+impl Increment<'_> {
+    /// The slip increment `ū_i` (eq. 5) of node `i` at contact displacements `u`.
+    pub fn slip(&self, u: &[f64], i: usize) -> [f64; 2] {
+        [u[3 * i + 1] - self.slip_ref[i][0], u[3 * i + 2] - self.slip_ref[i][1]]
+    }
+}
+
+/// Evaluates `H` at `x = (P, α)` with contact displacements `u`: the contact rows per
+/// node and, per rigid mode, the balance row `G^T P - R^T F`.
+fn evaluate_all(laws: &[NodeLaw], c: Compliance, inc: &Increment, x: &[f64], u: &[f64], out: &mut Evaluations) {
+    out.nodes.clear();
+    for (i, law) in laws.iter().enumerate() {
+        let q = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
+        out.nodes.push(law.evaluate(q, u[3 * i], inc.slip(u, i), inc.gap[i], inc.trial_t[i]));
+    }
+    let n = 3 * laws.len();
+    out.balance.clear();
+    for (j, b) in inc.balance.iter().enumerate() {
+        out.balance.push((0..n).map(|r| c.g[(r, j)] * x[r]).sum::<f64>() - b);
+    }
+}
+
+#[derive(Default)]
+pub(crate) struct Evaluations {
+    nodes: Vec<Evaluation>,
+    balance: Vec<f64>,
+}
+
+impl Evaluations {
+    fn norm(&self) -> f64 {
+        self.nodes.iter().flat_map(|e| e.h).chain(self.balance.iter().copied()).map(|h| h * h).sum::<f64>().sqrt()
+    }
+}
+
+/// `u = u_ext - W P + G α`.
+fn contact_displacement(c: Compliance, u_ext: &[f64], x: &[f64]) -> Vec<f64> {
+    let n = u_ext.len();
+    let d = direction_displacement(c, x);
+    (0..n).map(|i| u_ext[i] + d[i]).collect()
+}
+
+/// `-W z_P + G z_α`: the change of `u_c` along a direction `z = (z_P, z_α)`. Only the
+/// columns of W with `z_P != 0` are read (open nodes without force have none): W is
+/// dense and large patches are bound by reading it.
+pub(crate) fn direction_displacement(c: Compliance, z: &[f64]) -> Vec<f64> {
+    let n = c.w.nrows();
+    let mut out = vec![0.0; n];
+    for (col, &zc) in z[..n].iter().enumerate() {
+        if zc != 0.0 {
+            for (o, wc) in out.iter_mut().zip(c.w.col_as_slice(col)) {
+                *o -= wc * zc;
+            }
+        }
+    }
+    for (mode, &za) in z[n..].iter().enumerate() {
+        for (o, gc) in out.iter_mut().zip(c.g.col_as_slice(mode)) {
+            *o += gc * za;
+        }
+    }
+    out
+}
+
+/// Start of a body held only by the contact (rigid modes, no node in contact yet): the
+/// frictionless bonded solution, every node's normal gap closed and the load balanced,
+/// `W_nn P_n - G_n α = u_ext,n - gap`, `G_n^T P_n = R^T F`. Without it every node is
+/// open and the generalised Jacobian is singular in `α`.
+fn bonded_start(c: Compliance, inc: &Increment, x: &mut [f64]) {
+    let nc = inc.gap.len();
+    let m = inc.balance.len();
+    let k = nc + m;
+    let mut a = Mat::<f64>::zeros(k, k);
+    let mut rhs = Mat::<f64>::zeros(k, 1);
+    for i in 0..nc {
+        for j in 0..nc {
+            a[(i, j)] = c.w[(3 * i, 3 * j)];
+        }
+        for j in 0..m {
+            a[(i, nc + j)] = -c.g[(3 * i, j)];
+            a[(nc + j, i)] = c.g[(3 * i, j)];
+        }
+        rhs[(i, 0)] = inc.u_ext[3 * i] - inc.gap[i];
+    }
+    for j in 0..m {
+        rhs[(nc + j, 0)] = inc.balance[j];
+    }
+    let sol = a.partial_piv_lu().solve(&rhs);
+    if (0..k).all(|r| sol[(r, 0)].is_finite()) {
+        x.iter_mut().for_each(|v| *v = 0.0);
+        for i in 0..nc {
+            x[3 * i] = sol[(i, 0)];
+        }
+        for j in 0..m {
+            x[3 * nc + j] = sol[(nc + j, 0)];
+        }
+    }
+}
+
+/// Components without an unknown (symmetry directions) carry no force, whatever the start.
+fn zero_constrained(laws: &[NodeLaw], x: &mut [f64]) {
+    for (i, law) in laws.iter().enumerate() {
+        for k in 0..3 {
+            if !law.free[k] {
+                x[3 * i + k] = 0.0;
+            }
+        }
+    }
+}
+
+/// The force scale of the relative termination test besides `|P|` (see `Tolerance`):
+/// the start's `|P^0|`, capped by the increment's data scale, and the rigid-mode loads.
+fn start_scale(c: Compliance, laws: &[NodeLaw], inc: &Increment, p0: &[f64]) -> f64 {
+    let data_scale = (0..laws.len()).map(|i| ((inc.u_ext[3 * i] - inc.gap[i]).max(0.0) / c.w[(3 * i, 3 * i)]).powi(2)).sum::<f64>().sqrt();
+    let p0 = p0.iter().map(|v| v * v).sum::<f64>().sqrt();
+    p0.min(data_scale).max(inc.balance.iter().map(|v| v * v).sum::<f64>().sqrt())
+}
+
+/// A converged increment: the report, the contact displacements `u_c` and each node's status.
+pub struct Converged {
+    pub report: NewtonReport,
+    pub u: Vec<f64>,
+    pub status: Vec<Status>,
+}
+
+/// The termination test of step (4) for one increment.
+struct Termination {
+    tolerance: Tolerance,
+    /// The force scale besides `|P|` (`start_scale`).
+    scale: f64,
+}
+
+impl Termination {
+    fn met(&self, hnorm: f64, p_norm: f64) -> bool {
+        match self.tolerance {
+            Tolerance::Relative(tol) => hnorm == 0.0 || hnorm <= tol * p_norm.max(self.scale),
+            Tolerance::PaperTheta(eps) => 0.5 * hnorm * hnorm <= eps,
+        }
+    }
+}
+
+/// Armijo's rule, step (2): the first `m` with `θ(y + β^m z) <= (1 - 2γ β^m) θ(y)`, at
+/// most `max_line_search` reductions (the step is taken then anyway, as in the paper);
+/// `trial(α)` evaluates `θ` at `y + α z` and keeps that trial. Returns `m`.
+fn armijo(opts: &NewtonOptions, theta0: f64, mut trial: impl FnMut(f64) -> f64) -> usize {
+    let (mut alpha, mut ls) = (1.0, 0);
+    loop {
+        let theta = trial(alpha);
+        if opts.full_steps || theta <= (1.0 - 2.0 * opts.gamma * alpha) * theta0 || ls >= opts.max_line_search {
+            return ls;
+        }
+        ls += 1;
+        alpha *= opts.beta;
+    }
+}
+
+/// A failure of `kind` at the report's figures, with the nodes of largest residual.
+fn failure(kind: FailureKind, report: &NewtonReport, evals: &Evaluations) -> Failure {
+    let mut idx: Vec<usize> = (0..evals.nodes.len()).collect();
+    let hn = |i: usize| evals.nodes[i].h.iter().map(|h| h * h).sum::<f64>();
+    idx.sort_by(|&a, &b| hn(b).total_cmp(&hn(a)));
+    idx.truncate(5);
+    Failure { iterations: report.iterations, line_search_reductions: report.line_search_reductions, residual: report.residual, worst_nodes: idx, ..Failure::new(kind) }
+}
+
+fn norm(v: &[f64]) -> f64 {
+    v.iter().map(|x| x * x).sum::<f64>().sqrt()
+}
+
+/// Solves `H(P, α) = 0` from the start `x = (P, α)` (3 per node, then one per rigid
+/// mode; updated in place on success).
+pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts: &NewtonOptions) -> Result<Converged, Failure> {
+    let n = 3 * laws.len();
+    let m = inc.balance.len();
+    let nx = n + m;
+    debug_assert_eq!(x.len(), nx);
+    let mut report = NewtonReport::default();
+    zero_constrained(laws, x);
+    if m > 0 && (0..laws.len()).all(|i| x[3 * i] <= 0.0) {
+        bonded_start(c, inc, x);
+    }
+    let test = Termination { tolerance: opts.tolerance, scale: start_scale(c, laws, inc, &x[..n]) };
+    let mut u = contact_displacement(c, inc.u_ext, x);
+    let (mut evals, mut trial) = (Evaluations::default(), Evaluations::default());
+    evaluate_all(laws, c, inc, x, &u, &mut evals);
+    let mut ws = active::Workspace::default();
+    let (mut x_trial, mut u_trial) = (vec![0.0; nx], vec![0.0; n]);
+    loop {
+        let hnorm = evals.norm();
+        report.residual = hnorm;
+        if !hnorm.is_finite() {
+            return Err(failure(FailureKind::NonFinite, &report, &evals));
+        }
+        if test.met(hnorm, norm(&x[..n])) {
+            return Ok(Converged { report, u, status: evals.nodes.iter().map(|e| e.status).collect() });
+        }
+        if report.iterations >= opts.max_iterations {
+            return Err(failure(FailureKind::IterationLimit, &report, &evals));
+        }
+        report.iterations += 1;
+        let na = ws.direction(c, laws, inc, x, &u, &evals);
+        report.max_active_rows = report.max_active_rows.max(na);
+        let z = &ws.z;
+        if z.iter().any(|v| !v.is_finite()) {
+            return Err(failure(FailureKind::SingularJacobian, &report, &evals));
+        }
+        let du = direction_displacement(c, z);
+        report.line_search_reductions += armijo(opts, 0.5 * hnorm * hnorm, |alpha| {
+            for r in 0..nx {
+                x_trial[r] = x[r] + alpha * z[r];
+            }
+            for r in 0..n {
+                u_trial[r] = u[r] + alpha * du[r];
+            }
+            evaluate_all(laws, c, inc, &x_trial, &u_trial, &mut trial);
+            0.5 * trial.norm().powi(2)
+        });
+        x.copy_from_slice(&x_trial);
+        std::mem::swap(&mut u, &mut u_trial);
+        std::mem::swap(&mut evals, &mut trial);
+    }
+}
+
+/// The predecessor formulation (Strömberg 1997, Sect. 3 of the paper): equilibrium with
+/// the projections `Φ = H + P` in place of `P`, condensed: `R_u = r (u_c - u_ext + W Φ)`
+/// (scaled to forces by each node's `r`) and `R_P = -P + Φ = H`, both unknowns in one
+/// Newton system `[[r (I + W A), r W (B + I)], [A, B]]` of size 6 n_c, solved densely,
+/// with the same Armijo search on `½ |R|²`. Bodies with rigid modes are not supported.
+pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts: &NewtonOptions) -> Result<Converged, Failure> {
+    let n = 3 * laws.len();
+    let mut report = NewtonReport::default();
+    if !inc.balance.is_empty() {
+        return Err(Failure { detail: "the projected-equilibrium formulation does not handle bodies held only by the contact (rigid modes)".into(), ..Failure::new(FailureKind::Unsupported) });
+    }
+    zero_constrained(laws, x);
+    // Unknowns y = (u_c, P); the start u_c is the condensed response to P.
+    let mut y: Vec<f64> = contact_displacement(c, inc.u_ext, x).into_iter().chain(x[..n].iter().copied()).collect();
+    let r: Vec<f64> = (0..n).map(|row| laws[row / 3].r).collect();
+    let residual = |y: &[f64], evals: &mut Evaluations| -> Vec<f64> {
+        evaluate_all(laws, c, inc, &y[n..], &y[..n], evals);
+        let phi: Vec<f64> = (0..n).map(|row| evals.nodes[row / 3].h[row % 3] + y[n + row]).collect();
+        let wphi = c.w * MatRef::from_column_major_slice(&phi, n, 1);
+        (0..n).map(|row| r[row] * (y[row] - inc.u_ext[row] + wphi[(row, 0)])).chain((0..n).map(|row| evals.nodes[row / 3].h[row % 3])).collect()
+    };
+    let (mut evals, mut trial) = (Evaluations::default(), Evaluations::default());
+    let mut res = residual(&y, &mut evals);
+    let test = Termination { tolerance: opts.tolerance, scale: start_scale(c, laws, inc, &y[n..]) };
+    let mut j = Mat::<f64>::zeros(2 * n, 2 * n);
+    loop {
+        let hnorm = norm(&res);
+        report.residual = hnorm;
+        if !hnorm.is_finite() {
+            return Err(failure(FailureKind::NonFinite, &report, &evals));
+        }
+        if test.met(hnorm, norm(&y[n..])) {
+            x[..n].copy_from_slice(&y[n..]);
+            return Ok(Converged { report, u: y[..n].to_vec(), status: evals.nodes.iter().map(|e| e.status).collect() });
+        }
+        if report.iterations >= opts.max_iterations {
+            return Err(failure(FailureKind::IterationLimit, &report, &evals));
+        }
+        report.iterations += 1;
+        j.fill(0.0);
+        for i in 0..laws.len() {
+            let q = [y[n + 3 * i], y[n + 3 * i + 1], y[n + 3 * i + 2]];
+            let jac = laws[i].jacobian(q, inc.slip(&y[..n], i), &evals.nodes[i]);
+            for a in 0..3 {
+                for col in 0..3 {
+                    // dR_P/du = A, dR_P/dP = B; dΦ/du = A, dΦ/dP = B + I.
+                    j[(n + 3 * i + a, 3 * i + col)] = jac.a[a][col];
+                    j[(n + 3 * i + a, n + 3 * i + col)] = jac.b[a][col];
+                }
+            }
+            for row in 0..n {
+                for a in 0..3 {
+                    let wa = c.w[(row, 3 * i + a)];
+                    if wa == 0.0 {
+                        continue;
+                    }
+                    for col in 0..3 {
+                        j[(row, 3 * i + col)] += r[row] * wa * jac.a[a][col];
+                        j[(row, n + 3 * i + col)] += r[row] * wa * (jac.b[a][col] + (a == col) as u8 as f64);
+                    }
+                }
+            }
+        }
+        report.max_active_rows = 2 * n;
+        for row in 0..n {
+            j[(row, row)] += r[row];
+        }
+        let rhs = Mat::from_fn(2 * n, 1, |k, _| -res[k]);
+        let z = j.partial_piv_lu().solve(&rhs);
+        if (0..2 * n).any(|k| !z[(k, 0)].is_finite()) {
+            return Err(failure(FailureKind::SingularJacobian, &report, &evals));
+        }
+        let mut next = (vec![], vec![]);
+        report.line_search_reductions += armijo(opts, 0.5 * hnorm * hnorm, |alpha| {
+            let yt: Vec<f64> = (0..2 * n).map(|k| y[k] + alpha * z[(k, 0)]).collect();
+            let rt = residual(&yt, &mut trial);
+            let theta = 0.5 * norm(&rt).powi(2);
+            next = (yt, rt);
+            theta
+        });
+        (y, res) = next;
+        std::mem::swap(&mut evals, &mut trial);
+    }
+}

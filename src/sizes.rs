@@ -1,0 +1,65 @@
+//! Sizes checked before anything is allocated: products that would overflow, and
+//! allocations larger than the machine's available memory (an allocation failure
+//! aborts the host process; a refusal does not).
+use crate::error::{invalid, Result};
+
+/// `a * b` or an error naming `what` when it overflows.
+pub fn product(what: &str, a: usize, b: usize) -> Result<usize> {
+    match a.checked_mul(b) {
+        Some(x) => Ok(x),
+        None => invalid!("{what}: {a} x {b} overflows"),
+    }
+}
+
+/// Memory the operating system says a new allocation can take (bytes): Linux's
+/// `MemAvailable` plus free swap; unlimited where it cannot be read.
+pub fn available_memory() -> u64 {
+    let Ok(text) = std::fs::read_to_string("/proc/meminfo") else { return u64::MAX };
+    let field = |name: &str| {
+        text.lines().find(|l| l.starts_with(name)).and_then(|l| l.split_whitespace().nth(1)).and_then(|v| v.parse::<u64>().ok()).map(|kb| kb.saturating_mul(1024))
+    };
+    match field("MemAvailable:") {
+        Some(m) => m.saturating_add(field("SwapFree:").unwrap_or(0)),
+        None => u64::MAX,
+    }
+}
+
+/// Refuses an allocation of `bytes` for `what` that cannot fit in memory.
+pub fn require(what: &str, bytes: u64) -> Result<()> {
+    let free = available_memory();
+    if bytes > free {
+        return invalid!("{what} needs {} of memory, this machine has {} available", human(bytes), human(free));
+    }
+    Ok(())
+}
+
+/// `1.5 GB`, `320 MB`, `12 kB`.
+pub fn human(bytes: u64) -> String {
+    let b = bytes as f64;
+    match b {
+        b if b >= 1e12 => format!("{:.1} TB", b / 1e12),
+        b if b >= 1e9 => format!("{:.1} GB", b / 1e9),
+        b if b >= 1e6 => format!("{:.0} MB", b / 1e6),
+        b => format!("{:.0} kB", b / 1e3),
+    }
+}
+
+/// Bytes of a dense `n x n` matrix of f64, or an error when the count overflows.
+pub fn dense_bytes(what: &str, n: usize) -> Result<u64> {
+    Ok(product(what, product(what, n, n)?, 8)? as u64)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn overflow_and_absurd_allocations_are_refused() {
+        assert!(product("x", usize::MAX, 2).unwrap_err().to_string().contains("overflows"));
+        assert_eq!(product("x", 3, 4).unwrap(), 12);
+        assert!(dense_bytes("W", 1 << 40).is_err());
+        assert!(require("W", u64::MAX - 1).is_err() || available_memory() == u64::MAX);
+        assert!(require("a few bytes", 16).is_ok());
+        assert_eq!(human(1_500_000_000), "1.5 GB");
+    }
+}

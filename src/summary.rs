@@ -1,0 +1,53 @@
+//! The surface's scalars, computed in one place for every output (history.csv,
+//! summary.txt, `FrettingInfo`, the FMU's outputs).
+use crate::laws::Status;
+use crate::stepping::State;
+
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SurfaceSummary {
+    /// Resultant contact force, the sum over nodes of (P_n, P_t, P_o) in the frames (N).
+    pub force: [f64; 3],
+    /// Largest `P_n / I_i` (Pa).
+    pub max_pressure: f64,
+    /// Area of the nodes in contact (`P_n > 0`) and of the sticking ones, `sum I_i` (m^2).
+    pub contact_area: f64,
+    pub stick_area: f64,
+    /// Worn volume `sum I_i w_i` (m^3) and the largest wear gap (m).
+    pub worn_volume: f64,
+    pub max_wear: f64,
+    /// Friction work of the last increment and in total (J).
+    pub dissipation_step: f64,
+    pub dissipation_total: f64,
+    /// Nodes open, sticking and slipping.
+    pub open: usize,
+    pub stick: usize,
+    pub slip: usize,
+}
+
+impl SurfaceSummary {
+    /// The summary of `state` on a surface of node weights `weights` (m^2).
+    pub fn of(state: &State, weights: &[f64]) -> SurfaceSummary {
+        let mut s = SurfaceSummary { dissipation_step: state.last.dissipation, dissipation_total: state.dissipation, ..Default::default() };
+        for (i, &w) in weights.iter().enumerate() {
+            let p = &state.p[3 * i..3 * i + 3];
+            for a in 0..3 {
+                s.force[a] += p[a];
+            }
+            s.max_pressure = s.max_pressure.max(p[0] / w);
+            if p[0] > 0.0 {
+                s.contact_area += w;
+            }
+            s.worn_volume += state.wear[i] * w;
+            s.max_wear = s.max_wear.max(state.wear[i]);
+            match state.status[i] {
+                Status::Open => s.open += 1,
+                Status::Stick => {
+                    s.stick += 1;
+                    s.stick_area += w;
+                }
+                Status::Slip => s.slip += 1,
+            }
+        }
+        s
+    }
+}
