@@ -13,8 +13,7 @@ use std::time::Instant;
 fn run(model: &Model, label: &str) -> Result<(), Box<dyn std::error::Error>> {
     let e_star = model.body.material().contact_modulus();
     let (r, d): (f64, f64) = (100.0, 7e-5);
-    let f_hertz = 4.0 / 3.0 * e_star * r.sqrt() * d.powf(1.5);
-    let p_hertz = 2.0 * e_star * (r * d).sqrt() / (std::f64::consts::PI * r);
+    let fretting::analytic::Hertz { force: f_hertz, max_pressure: p_hertz, .. } = fretting::analytic::Hertz::indented(e_star, r, d);
     let t0 = Instant::now();
     let mut s = model.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default())?;
     let setup = t0.elapsed().as_secs_f64();

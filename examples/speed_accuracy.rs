@@ -49,8 +49,8 @@ fn timed(model: &Model, mu: f64, opts: SolverOptions) -> Measured {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let quick = std::env::args().any(|a| a == "--quick");
     let e_star = fretting::fe::Material::steel().contact_modulus();
-    let hertz_force = 4.0 / 3.0 * e_star * 100f64.sqrt() * DEPTH.powf(1.5) / 4.0; // quarter model
-    let hertz_p0 = 2.0 * e_star * (100.0 * DEPTH).sqrt() / (std::f64::consts::PI * 100.0);
+    let hertz = fretting::analytic::Hertz::indented(e_star, 100.0, DEPTH);
+    let (hertz_force, hertz_p0) = (hertz.force / 4.0, hertz.max_pressure); // quarter model
     let grids: &[usize] = if quick { &[8, 16] } else { &[6, 8, 12, 16, 24, 32] };
     let reference_grid = if quick { 24 } else { 48 };
     let reference = indentation(&half_space_punch(reference_grid)?, Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default(), DEPTH, INCREMENTS, 0, None)?;

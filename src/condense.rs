@@ -7,7 +7,7 @@
 //! costs one sparse factorisation and one dense triangular inverse, with no solves.
 //!
 //! A body free to move rigidly (the paper's block on its foundation, `K` only positive
-//! semi-definite) is condensed exactly as in `shared/design/method.md`: one DOF per
+//! semi-definite) is condensed exactly as in `docs/method.md`: one DOF per
 //! rigid mode `R` is pinned to give a definite `K_p`; for a balanced load
 //! `u = K_p^-1 (F - C^T P) + R α`, and `R^T (F - C^T P) = 0` closes the system. The
 //! surface then carries one extra unknown `α` per mode: `u_c = C K_p^-1 F - W P + G α`

@@ -1,6 +1,6 @@
 //! The tribological laws of one contact node: Signorini with the implicit Archard
 //! wear term (eq. 9), Coulomb's disc (eq. 10), and their generalised Jacobian
-//! (eq. 12, as restated in `shared/design/method.md`).
+//! (eq. 12, as restated in `docs/method.md`).
 //!
 //! Per node the unknowns are `P = (P_n, P_t, P_o)` and the frame displacements enter
 //! as the normal displacement `u_n` and the slip increment `ū = (ū_t, ū_o)`.

@@ -9,6 +9,7 @@
 //! of each increment; [`summary`], [`output`] and [`checkpoint`] read the state, and
 //! [`run`] drives a scene's program. The C ABI ([`capi`], feature `capi`) is a shell
 //! over this core, as are the FMU (`fmu/`) and the `fretting` program (`src/bin`).
+pub mod analytic;
 pub mod bulk;
 #[cfg(feature = "capi")]
 pub mod capi;

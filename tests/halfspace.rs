@@ -1,6 +1,7 @@
 //! The half-space bulk model (Boussinesq-Cerruti compliance) against Hertz,
 //! Cattaneo-Mindlin and Mindlin-Deresiewicz, and against the FE body.
 mod common;
+use fretting::analytic::CattaneoMindlin;
 use common::{contact_radius, hertz, stick_radius};
 use fretting::fe::Material;
 use fretting::mesh::PunchMesh;
@@ -111,7 +112,7 @@ fn mindlin() -> Mindlin {
     indent(&mut s, 4);
     let mat = m.body.material();
     let p = 2.0 * s.summary().force[0];
-    let a = (3.0 * p * R / (4.0 * mat.contact_modulus())).cbrt();
+    let a = fretting::analytic::Hertz::loaded(mat.contact_modulus(), R, p).radius;
     Mindlin { m, s, mu, g: mat.shear_modulus(), nu: mat.poisson, p, a }
 }
 
@@ -123,9 +124,10 @@ fn mindlin() -> Mindlin {
 #[test]
 fn cattaneo_mindlin_stick_radius_and_compliance() {
     let Mindlin { m, mut s, mu, g, nu, p, a } = mindlin();
+    let cm = CattaneoMindlin { mu, force: p, radius: a, shear_modulus: g, poisson: nu };
     let h = 0.01;
     let steps = 40;
-    let d_full = 3.0 * mu * p * (2.0 - nu) / (16.0 * g * a);
+    let d_full = cm.slip_displacement();
     let mut worst_c: f64 = 0.0;
     let mut worst_d: f64 = 0.0;
     for k in 1..=steps {
@@ -137,8 +139,8 @@ fn cattaneo_mindlin_stick_radius_and_compliance() {
         let q = 2.0 * s.summary().force[1].abs();
         let ratio = q / (mu * p);
         let c = stick_radius(&s, &m.surface);
-        let c_theory = a * (1.0 - ratio).cbrt();
-        let d_theory = d_full * (1.0 - (1.0 - ratio).powf(2.0 / 3.0));
+        let c_theory = a * CattaneoMindlin::stick_ratio(ratio);
+        let d_theory = cm.displacement(ratio);
         eprintln!("Q/muP = {ratio:.3}: c/a = {:.3} (theory {:.3}), d_t = {d:.4e} m (theory {d_theory:.4e}, {:+.2} %)", c / a, c_theory / a, 100.0 * (d - d_theory) / d_theory);
         worst_c = worst_c.max((c - c_theory).abs() / h);
         worst_d = worst_d.max(((d - d_theory) / d_theory).abs());
@@ -157,9 +159,8 @@ fn cattaneo_mindlin_stick_radius_and_compliance() {
 #[test]
 fn mindlin_deresiewicz_energy_per_cycle() {
     let Mindlin { mut s, mu, g, nu, p, a, .. } = mindlin();
-    let d_full = 3.0 * mu * p * (2.0 - nu) / (16.0 * g * a);
-    let t: f64 = 0.5;
-    let d_star = d_full * (1.0 - (1.0 - t).powf(2.0f64 / 3.0));
+    let cm = CattaneoMindlin { mu, force: p, radius: a, shear_modulus: g, poisson: nu };
+    let d_star = cm.displacement(0.5);
     let n = 20;
     let mut path = vec![];
     for k in 1..=n / 2 {
@@ -185,7 +186,7 @@ fn mindlin_deresiewicz_energy_per_cycle() {
     }
     let q_star = 2.0 * forces[2].iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let tt = q_star / (mu * p);
-    let theory = 9.0 * mu * mu * p * p * (2.0 - nu) / g / (10.0 * a) * (1.0 - (1.0 - tt).powf(5.0 / 3.0) - 5.0 * tt / 6.0 * (1.0 + (1.0 - tt).powf(2.0 / 3.0)));
+    let theory = cm.energy_per_cycle(tt);
     eprintln!("Q*/muP = {tt:.3}: work per cycle {:.4e} J (cycle 3; cycle 2 {:.4e}), Mindlin-Deresiewicz {theory:.4e} J ({:+.2} %)", work[2], work[1], 100.0 * (work[2] - theory) / theory);
     assert!(((work[2] - theory) / theory).abs() < 0.08);
     let amp = q_star / 2.0;

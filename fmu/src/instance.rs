@@ -73,6 +73,17 @@ pub enum Fault {
 
 pub type Result<T> = std::result::Result<T, Fault>;
 
+/// The one mapping of the library's errors: an increment that did not converge is a
+/// discarded step (the state stays the last good one), anything else an error.
+impl From<fretting::Error> for Fault {
+    fn from(e: fretting::Error) -> Fault {
+        match e {
+            fretting::Error::NotConverged(_) => Fault::Discard(e.to_string()),
+            e => Fault::Error(e.to_string()),
+        }
+    }
+}
+
 fn error<T>(msg: impl Into<String>) -> Result<T> {
     Err(Fault::Error(msg.into()))
 }
@@ -124,7 +135,7 @@ impl Instance {
     pub fn new(name: &str, guid: &str, resources: PathBuf) -> Result<Instance> {
         let path = resources.join("scene.toml");
         let text = std::fs::read_to_string(&path).map_err(|e| Fault::Error(format!("cannot read the packaged scene {}: {e}", path.display())))?;
-        let packaged = Scene::parse(&text).map_err(|e| Fault::Error(format!("packaged scene: {e}")))?;
+        let packaged = Scene::parse(&text).map_err(|e| e.context("packaged scene"))?;
         let vars = variables::table(&packaged);
         let expected = variables::guid(&text, &vars);
         if guid != expected {
@@ -199,7 +210,7 @@ impl Instance {
         let solver = scene
             .model
             .solver(Tribology { mu: self.params.mu, wear: self.params.wear }, opts)
-            .map_err(|e| Fault::Error(format!("building the solver of {}: {e}", self.params.scene)))?;
+            .map_err(|e| e.context(format!("building the solver of {}", self.params.scene)))?;
         self.initial = Some(solver.state().clone());
         self.solver = Some(solver);
         self.previous_inputs = self.inputs.clone();
@@ -214,7 +225,7 @@ impl Instance {
         }
         let p = Path::new(&self.params.scene);
         let path = if p.is_absolute() { p.to_path_buf() } else { self.resources.join(p) };
-        let scene = Scene::from_file(&path).map_err(|e| Fault::Error(format!("scene parameter: {e}")))?;
+        let scene = Scene::from_file(&path).map_err(|e| e.context("scene parameter"))?;
         let names = |s: &Scene| s.model.patterns.iter().map(|p| p.name.clone()).collect::<Vec<_>>();
         if names(&scene) != names(&self.packaged) || scene.model.surface.len() != self.packaged.model.surface.len() {
             return error(format!(
@@ -263,7 +274,7 @@ impl Instance {
                 }
                 if v.role == Role::Mu { self.params.mu = value } else { self.params.wear = value }
                 if let Some(s) = &mut self.solver {
-                    s.set_tribology(Tribology { mu: self.params.mu, wear: self.params.wear }).map_err(|e| Fault::Error(e.to_string()))?;
+                    s.set_tribology(Tribology { mu: self.params.mu, wear: self.params.wear })?;
                 }
             }
             Role::Tolerance => {
@@ -274,7 +285,7 @@ impl Instance {
                 if let (Some(s), true) = (&mut self.solver, value > 0.0) {
                     let mut o = *s.options();
                     o.newton.tolerance = Tolerance::Relative(value);
-                    s.set_options(o).map_err(|e| Fault::Error(e.to_string()))?;
+                    s.set_options(o)?;
                 }
             }
             Role::Indentation => self.inputs[0] = value,
@@ -420,13 +431,13 @@ impl Instance {
                     self.exit_initialization()?;
                 }
                 let solver = self.solver.as_mut().unwrap();
-                solver.set_tribology(Tribology { mu: s.params.mu, wear: s.params.wear }).map_err(|e| Fault::Error(e.to_string()))?;
+                solver.set_tribology(Tribology { mu: s.params.mu, wear: s.params.wear })?;
                 if s.params.tolerance > 0.0 {
                     let mut o = *solver.options();
                     o.newton.tolerance = Tolerance::Relative(s.params.tolerance);
-                    solver.set_options(o).map_err(|e| Fault::Error(e.to_string()))?;
+                    solver.set_options(o)?;
                 }
-                solver.set_state(state.clone()).map_err(|e| Fault::Error(e.to_string()))?;
+                solver.set_state(state.clone())?;
             }
             (None, _) => {
                 self.solver = None;
@@ -482,27 +493,30 @@ impl Snapshot {
 
     /// Reads `to_bytes` of an instance of this FMU; every value is validated.
     pub fn from_bytes(bytes: &[u8], inst: &Instance) -> Result<Snapshot> {
-        let bad = |e: fretting::Error| Fault::Error(format!("serialized FMU state: {e}"));
-        let mut r = Reader::open(bytes, Image::Fmu, inst.fingerprint()).map_err(bad)?;
-        let mode = MODES[r.count("mode", MODES.len() - 1).map_err(bad)?];
-        let time = r.f64("time").map_err(bad)?;
-        let (mu, wear) = (r.f64("mu").map_err(bad)?, r.f64("wear coefficient").map_err(bad)?);
-        let increments = r.count("increments per step", i32::MAX as usize).map_err(bad)? as i32;
-        let tolerance = r.f64("tolerance").map_err(bad)?;
-        let scene = String::from_utf8(r.bytes("scene", 1 << 16).map_err(bad)?.to_vec()).map_err(|_| Fault::Error("serialized FMU state: the scene name is not UTF-8".into()))?;
-        let last_dissipation = r.f64("dissipation").map_err(bad)?;
-        let last_iterations = r.count("iterations", i32::MAX as usize).map_err(bad)? as i32;
-        let n = r.count("inputs", inst.inputs.len()).map_err(bad)?;
+        Self::decode(bytes, inst).map_err(|e| Fault::Error(format!("serialized FMU state: {e}")))
+    }
+
+    fn decode(bytes: &[u8], inst: &Instance) -> fretting::Result<Snapshot> {
+        let mut r = Reader::open(bytes, Image::Fmu, inst.fingerprint())?;
+        let mode = MODES[r.count("mode", MODES.len() - 1)?];
+        let time = r.f64("time")?;
+        let (mu, wear) = (r.f64("mu")?, r.f64("wear coefficient")?);
+        let increments = r.count("increments per step", i32::MAX as usize)? as i32;
+        let tolerance = r.f64("tolerance")?;
+        let scene = String::from_utf8(r.bytes("scene", 1 << 16)?.to_vec()).map_err(|_| fretting::Error::InvalidInput("the scene name is not UTF-8".into()))?;
+        let last_dissipation = r.f64("dissipation")?;
+        let last_iterations = r.count("iterations", i32::MAX as usize)? as i32;
+        let n = r.count("inputs", inst.inputs.len())?;
         if n != inst.inputs.len() || mu < 0.0 || wear < 0.0 || increments < 1 || tolerance < 0.0 {
-            return error("serialized FMU state holds inputs or parameters this FMU does not accept");
+            return Err(fretting::Error::InvalidInput("it holds inputs or parameters this FMU does not accept".into()));
         }
-        let inputs = r.f64s("inputs", n).map_err(bad)?;
-        let previous_inputs = r.f64s("previous inputs", n).map_err(bad)?;
-        let state = match r.count("state flag", 1).map_err(bad)? {
-            1 => Some(fretting::checkpoint::read_state(&mut r, inst.packaged.model.surface.len(), inst.packaged.model.body.rigid_modes()).map_err(bad)?),
+        let inputs = r.f64s("inputs", n)?;
+        let previous_inputs = r.f64s("previous inputs", n)?;
+        let state = match r.count("state flag", 1)? {
+            1 => Some(fretting::checkpoint::read_state(&mut r, inst.packaged.model.surface.len(), inst.packaged.model.body.rigid_modes())?),
             _ => None,
         };
-        r.end().map_err(bad)?;
+        r.end()?;
         Ok(Snapshot { mode, time, params: Params { scene, mu, wear, increments, tolerance }, inputs, previous_inputs, state, last_dissipation, last_iterations })
     }
 }

@@ -1,14 +1,15 @@
-//! Shared helpers of the integration tests: Hertz's solution and measurements on
-//! the symmetry line of a quarter model.
+//! Shared helpers of the integration tests: Hertz's solution as a tuple and
+//! measurements on the symmetry line of a quarter model.
 #![allow(dead_code)]
+use fretting::analytic::Hertz;
 use fretting::stepping::Solver;
 use fretting::surface::ContactSurface;
 
 /// Hertz for a rigid sphere of radius `r` indented `d` into a half-space of plane
 /// modulus `e_star`: (total force, contact radius, maximum pressure).
 pub fn hertz(e_star: f64, r: f64, d: f64) -> (f64, f64, f64) {
-    let a = (r * d).sqrt();
-    (4.0 / 3.0 * e_star * r.sqrt() * d.powf(1.5), a, 2.0 * e_star * a / (std::f64::consts::PI * r))
+    let h = Hertz::indented(e_star, r, d);
+    (h.force, h.radius, h.max_pressure)
 }
 
 /// Contact radius along the symmetry line t = 0: Hertz's p^2 is linear in s^2, so
