@@ -54,7 +54,7 @@ impl Bulk {
     /// directions, `G` and the number of DOFs.
     pub fn fingerprint(&self) -> u64 {
         let (w, n) = (self.w(), self.n_nodes());
-        let mut h = crate::checkpoint::Hasher::default();
+        let mut h = crate::hash::Hasher::default();
         h.word(n as u64).word(self.n_dofs() as u64).word(self.n_rigid() as u64);
         for i in 0..n {
             for a in 0..3 {

@@ -5,7 +5,7 @@
 //! Data flows one way: [`mesh`] and [`fe`] (the body) with [`surface`] form a
 //! [`model`] (built in code or from a [`scene`] file with its load [`program`]);
 //! [`condense`] (or [`halfspace`]) reduces it to the contact surface, the [`bulk`];
-//! [`stepping`] advances the [`stepping::State`] with [`newton`] solving the [`laws`]
+//! [`stepping`] advances the [`state`] with [`newton`] solving the [`laws`]
 //! of each increment; [`summary`], [`output`] and [`checkpoint`] read the state, and
 //! [`run`] drives a scene's program. The C ABI ([`capi`], feature `capi`) is a shell
 //! over this core, as are the FMU (`fmu/`) and the `fretting` program (`src/bin`).
@@ -19,6 +19,7 @@ pub mod csr;
 pub mod error;
 pub mod fe;
 pub mod halfspace;
+pub mod hash;
 pub mod laws;
 pub mod mesh;
 pub mod model;
@@ -28,6 +29,7 @@ pub mod program;
 pub mod run;
 pub mod scene;
 pub mod sizes;
+pub mod state;
 pub mod stepping;
 pub mod summary;
 pub mod surface;

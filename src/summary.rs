@@ -1,7 +1,7 @@
 //! The surface's scalars, computed in one place for every output (history.csv,
 //! summary.txt, `FrettingInfo`, the FMU's outputs).
 use crate::laws::Status;
-use crate::stepping::State;
+use crate::state::State;
 
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct SurfaceSummary {

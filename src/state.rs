@@ -1,0 +1,58 @@
+//! The state of the contact surface at a converged increment `t_k` (what eqs 5-7
+//! carry from one increment to the next) and what the last increment did.
+use crate::condense::LoadResponse;
+use crate::laws::Status;
+use crate::newton::NewtonReport;
+
+/// Position of the rigid foundation at the end of an increment (m): `d_n` towards the
+/// body (indentation), `d_t`, `d_o` along the nodes' tangential directions.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Foundation {
+    pub d_n: f64,
+    pub d_t: f64,
+    pub d_o: f64,
+}
+
+/// What one increment did.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct StepReport {
+    pub newton: NewtonReport,
+    /// Increments actually solved (1 unless the step was cut).
+    pub substeps: usize,
+    pub open: usize,
+    pub stick: usize,
+    pub slip: usize,
+    /// Friction work of the increment, `sum P_T . ū` (J).
+    pub dissipation: f64,
+    /// Volume worn in the increment, `sum I_i Δw_i = k sum P_n |ū|` (m^3).
+    pub worn_volume: f64,
+}
+
+/// The converged state at `t_k`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct State {
+    pub time: f64,
+    pub increments: usize,
+    /// Contact forces (P_n, P_t, P_o) per node (N).
+    pub p: Vec<f64>,
+    /// Rigid-mode amplitudes α of a body held only by the contact (m; empty otherwise).
+    pub alpha: Vec<f64>,
+    /// Frame displacements (u_n, u_t, u_o) per node (m).
+    pub u: Vec<f64>,
+    /// Tangential displacement relative to the foundation, `u_T - d_T` (m).
+    pub slip_ref: Vec<[f64; 2]>,
+    /// Wear gap w_i (m).
+    pub wear: Vec<f64>,
+    /// Slip increment ū of the last increment per node (m).
+    pub last_slip: Vec<[f64; 2]>,
+    /// Accumulated slip path `sum |ū|` per node (m).
+    pub slip_path: Vec<f64>,
+    /// Total friction work (J).
+    pub dissipation: f64,
+    pub status: Vec<Status>,
+    pub foundation: Foundation,
+    /// What the last increment's external load did at the surface.
+    pub external: LoadResponse,
+    pub last: StepReport,
+}
+
