@@ -49,6 +49,32 @@ int main(void) {
   mesh.size = 0.05;
   expect_error(fretting_create_punch(1, &mesh, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "mesh.size", "block smaller than the patch");
 
+  /* Input that was silently accepted before (issue 12). */
+  int64_t rp3[4] = {0, 2, 4, 5}, ci3[5] = {0, 1, 0, 1, 2}, nd3[6] = {-1, -1, 0, -1, -1, 2};
+  double kv3[5] = {2e9, -1e9, -1.5e9, 2e9, 1e9}, fr3[18] = {0, 0, 1, 1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 0, 0, 0, 1, 0};
+  double g3[2] = {0, 0}, w3[2] = {1e-4, 1e-4};
+  expect_error(fretting_create(3, rp3, ci3, kv3, 0, 0, 2, nd3, fr3, g3, w3, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "not symmetric: K[0][1]", "asymmetric full K (worst pair named)");
+  int64_t rpl[4] = {0, 1, 3, 4}, cil[4] = {0, 0, 1, 2};
+  double kvl[4] = {2e9, -1e9, 2e9, 1e9};
+  expect_error(fretting_create(3, rpl, cil, kvl, 0, 0, 2, nd3, fr3, g3, w3, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "not symmetric", "lower triangle flagged as full");
+  int64_t nd_twice[3] = {-1, 0, 0};
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd_twice, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "DOF 0 is given twice", "one DOF twice in a node");
+  int64_t nd_shared[6] = {-1, -1, 0, -1, -1, 0};
+  int64_t rp2d[3] = {0, 2, 4}, ci2d[4] = {0, 1, 0, 1};
+  expect_error(fretting_create(2, rp2d, ci2d, kv, 0, 0, 2, nd_shared, fr3, g3, w3, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "contact node 1 and as component 2 of contact node 0", "one DOF shared by two nodes");
+  int64_t ci_one[4] = {1, 2, 1, 2}, nd_one[3] = {0, 0, 1};
+  expect_error(fretting_create(2, rp, ci_one, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "look 1-based", "1-based columns with index_base 0");
+  expect_error(fretting_create(2, rp, ci, kv, 0, 1, 1, nd_one, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "look 0-based", "0-based arrays with index_base 1");
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, NAN, 0.0, NULL, &bad), FRETTING_STATUS_NON_FINITE, "mu", "NaN mu");
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, INFINITY, NULL, &bad), FRETTING_STATUS_NON_FINITE, "wear", "infinite k");
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, (int64_t)1 << 40, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd n_contact");
+  expect_error(fretting_create((int64_t)1 << 40, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "memory", "absurd n_dofs");
+  expect_error(fretting_create(0, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_dofs = 0 must be >= 1", "zero DOFs (the message says the rule)");
+  FrettingPunchMesh nan_mesh = {NAN, 4, 4, 4};
+  expect_error(fretting_create_punch(1, &nan_mesh, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_NON_FINITE, "mesh.size", "NaN mesh size");
+  FrettingPunchMesh huge = {1.0, 2000000000, 2000000000, 2000000000};
+  expect_error(fretting_create_punch(1, &huge, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "mesh size", "absurd punch mesh");
+
   /* Steps: the state survives every failed call. */
   double f[2] = {0.0, 1e5};
   OK(fretting_step(h, 1.0, f, 2));
@@ -62,13 +88,39 @@ int main(void) {
   double fnan[2] = {0.0, NAN};
   expect_error(fretting_step(h, 1.0, fnan, 2), FRETTING_STATUS_NON_FINITE, "F", "NaN F");
   expect_error(fretting_step(h, -1.0, f, 2), FRETTING_STATUS_INVALID_ARGUMENT, "dt", "negative dt");
+  expect_error(fretting_step(h, 0.0, f, 2), FRETTING_STATUS_INVALID_ARGUMENT, "must be > 0", "zero dt");
+  expect_error(fretting_step(h, NAN, f, 2), FRETTING_STATUS_NON_FINITE, "dt", "NaN dt");
+  expect_error(fretting_get_state(h, 0, NULL, NULL, NULL, NULL, NULL), FRETTING_STATUS_BUFFER_TOO_SMALL, "n_contact", "buffers too small");
   expect_error(fretting_set_foundation(h, NAN, 0, 0), FRETTING_STATUS_NON_FINITE, "d_n", "NaN foundation");
-  expect_error(fretting_get_state(h, 5, NULL, NULL, NULL, NULL, NULL), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "wrong node count");
+  expect_error(fretting_get_state(h, 5, NULL, NULL, NULL, NULL, NULL), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "too many nodes");
   expect_error(fretting_get_info(h, NULL), FRETTING_STATUS_NULL_POINTER, "info", "NULL info");
   expect_error(fretting_get_displacement(h, NULL, NULL, 2), FRETTING_STATUS_NULL_POINTER, "u", "NULL u");
   expect_error(fretting_checkpoint_save(h, before, 3), FRETTING_STATUS_BUFFER_TOO_SMALL, "bytes", "small buffer");
   unsigned char junk[64] = {0};
   expect_error(fretting_checkpoint_restore(h, junk, sizeof junk), FRETTING_STATUS_INVALID_ARGUMENT, "header", "junk checkpoint");
+  /* Every flipped byte and every NaN written into the image is refused. */
+  unsigned char *corrupt = malloc(size);
+  int accepted = 0;
+  for (size_t off = 0; off < size; off++) {
+    memcpy(corrupt, before, size);
+    corrupt[off] ^= 0x10;
+    accepted += fretting_checkpoint_restore(h, corrupt, size) == FRETTING_STATUS_OK;
+  }
+  double nan = NAN;
+  for (size_t off = 0; off + 8 <= size; off += 8) {
+    memcpy(corrupt, before, size);
+    memcpy(corrupt + off, &nan, 8);
+    accepted += fretting_checkpoint_restore(h, corrupt, size) == FRETTING_STATUS_OK;
+  }
+  CHECK(accepted == 0, "%d corrupted checkpoints accepted", accepted);
+  expect_error(fretting_checkpoint_restore(h, corrupt, size), FRETTING_STATUS_INVALID_ARGUMENT, "checksum", "NaN in the checkpoint");
+  free(corrupt);
+  /* A checkpoint of another model with the same node count: refused by its fingerprint. */
+  double kv_other[4] = {3e9, -1e9, -1e9, 2e9};
+  FrettingSolver *other = NULL;
+  OK(fretting_create(2, rp, ci, kv_other, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &other));
+  expect_error(fretting_checkpoint_restore(other, before, size), FRETTING_STATUS_INVALID_ARGUMENT, "different model", "checkpoint of another model");
+  fretting_free(other);
   OK(fretting_checkpoint_save(h, after, size));
   CHECK(memcmp(before, after, size) == 0, "failed calls changed the state");
   /* The node carries the reaction of the coupling spring: P_n = 1e9 * (1e5 / 2e9) = 5e4 N. */

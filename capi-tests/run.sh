@@ -23,20 +23,26 @@ run() { # name, command...
   if "$@" > "$out/$name.log" 2>&1; then passed=$((passed + 1)); tail -n 1 "$out/$name.log"
   else failed=$((failed + 1)); echo "FAILED: $name"; cat "$out/$name.log"; fi
 }
-for prog in punch bad_input checkpoint threads scene; do
+for prog in punch bad_input checkpoint threads scene properties; do
   run "build-$prog" gcc "${cflags[@]}" "capi-tests/$prog.c" -o "$out/$prog" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib" -lm -lpthread
   run "$prog" "$out/$prog"
 done
 run build-punch-static gcc "${cflags[@]}" capi-tests/punch.c -o "$out/punch-static" "$lib/libfretting.a" "${static_libs[@]}"
 run punch-static "$out/punch-static"
+# The README's Fortran example, as a user would copy it (gfortran -std=f2008).
+sed -n '/^program punch$/,/^end program punch$/p' README.md > "$out/readme_punch.f90"
+run build-readme-fortran gfortran -std=f2008 -Wall -Werror -J"$out" include/fretting.f90 "$out/readme_punch.f90" -o "$out/readme-f90" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib"
+run readme-f90 "$out/readme-f90"
 run build-fortran gfortran -std=f2008 -Wall -Werror -O2 -J"$out" include/fretting.f90 capi-tests/punch.f90 -o "$out/punch-f90" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib"
 run punch-f90 "$out/punch-f90"
 # memcheck slows the FE factorisation ~50x: under it the programs run on the coarse
-# punch mesh ("coarse"), bad_input.c on its 2-DOF model, scene.c for two increments ("short").
+# punch mesh ("coarse"), bad_input.c on its 2-DOF model, scene.c for two increments ("short"),
+# properties.c on 40 random models.
 run valgrind-bad_input valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/bad_input"
 for prog in checkpoint threads; do
   run "valgrind-$prog" valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/$prog" coarse
 done
 run valgrind-scene valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/scene" short
+run valgrind-properties valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/properties" 40
 echo "capi-tests: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

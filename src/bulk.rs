@@ -30,6 +30,14 @@ impl Bulk {
             Bulk::HalfSpace(h) => &h.free,
         }
     }
+    /// Per node `(cos φ, sin φ)` of the turn of the tangent basis against the caller's
+    /// frame (`condense::Condensation::tangent_turns`; none for a half-space).
+    pub fn tangent_turns(&self) -> Vec<[f64; 2]> {
+        match self {
+            Bulk::Fe(c) => c.tangent_turns.clone(),
+            Bulk::HalfSpace(_) => vec![[1.0, 0.0]; self.n_nodes()],
+        }
+    }
     pub fn n_nodes(&self) -> usize {
         self.w().nrows() / 3
     }
@@ -78,7 +86,8 @@ impl Bulk {
             Bulk::HalfSpace(_) => invalid!("a half-space takes no body loads: drive it with the foundation"),
         }
     }
-    /// The full displacement field (FE bodies only).
+    /// The full displacement field (FE bodies only) for forces `p` in the bulk's frames
+    /// (`stepping::Solver::displacement` gives it for the state).
     pub fn displacement(&self, f: &[f64], p: Option<&[f64]>, alpha: &[f64]) -> Result<Vec<f64>> {
         match self {
             Bulk::Fe(c) => c.displacement(f, p, alpha),

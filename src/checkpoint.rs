@@ -224,3 +224,44 @@ pub fn read_state(r: &mut Reader, n_nodes: usize, n_rigid: usize) -> Result<Stat
         .collect::<Result<Vec<_>>>()?;
     Ok(State { time, increments, p, alpha, u, slip_ref, wear, last_slip, slip_path, dissipation, status, foundation: Foundation { d_n: f[0], d_t: f[1], d_o: f[2] }, external, last })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn image(kind: Kind, fp: u64) -> Vec<u8> {
+        let mut w = Writer::new(kind, fp);
+        w.u64(7).f64(1.5).f64s(&[1.0, 2.0]).bytes(b"scene");
+        w.finish()
+    }
+
+    #[test]
+    fn round_trip_and_every_refusal() {
+        let b = image(Kind::Run, 42);
+        let mut r = Reader::open(&b, Kind::Run, 42).unwrap();
+        assert_eq!((r.u64().unwrap(), r.f64("x").unwrap(), r.f64s("v", 2).unwrap()), (7, 1.5, vec![1.0, 2.0]));
+        assert_eq!(r.bytes("name", 16).unwrap(), b"scene");
+        r.end().unwrap();
+        let refusal = |b: &[u8], kind: Kind, fp: u64| Reader::open(b, kind, fp).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(refusal(&b, Kind::Solver, 42).contains("holds a run of a scene"));
+        assert!(refusal(&b, Kind::Run, 43).contains("different model"));
+        assert!(refusal(&b[..b.len() - 1], Kind::Run, 42).contains("checksum"));
+        assert!(refusal(b"not a checkpoint at all, really not", Kind::Run, 42).contains("header"));
+        for k in 0..b.len() {
+            let mut c = b.clone();
+            c[k] ^= 1;
+            assert!(Reader::open(&c, Kind::Run, 42).is_err(), "byte {k} flipped and accepted");
+        }
+        // A newer format version (with a valid checksum) is refused by its version.
+        let mut v = b[..b.len() - 8].to_vec();
+        v[8] = 9;
+        let sum = Hasher::default().bytes(&v).finish();
+        v.extend_from_slice(&sum.to_le_bytes());
+        assert!(refusal(&v, Kind::Run, 42).contains("version 9"));
+        // Reading past the payload, or leaving some of it, is refused too.
+        let mut r = Reader::open(&b, Kind::Run, 42).unwrap();
+        assert!(r.f64s("v", 100).is_err());
+        let r = Reader::open(&b, Kind::Run, 42).unwrap();
+        assert!(r.end().unwrap_err().to_string().contains("more bytes"));
+    }
+}

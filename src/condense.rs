@@ -59,8 +59,13 @@ pub struct Condensation {
     /// Per contact node, the DOF of K of each global displacement component (x, y, z);
     /// `None` where the component is constrained to zero.
     pub node_dofs: Vec<[Option<usize>; 3]>,
-    /// Per contact node, the rows n, t, o of `C` in global components.
+    /// Per contact node, the rows n, t, o of `C` in global components: the caller's
+    /// frame, its tangent basis turned where a constrained component lies in the tangent
+    /// plane (`tangent_turns`). `W`, `G` and the load responses are in these frames.
     pub frames: Vec<[[f64; 3]; 3]>,
+    /// Per contact node `(cos φ, sin φ)` of the turn of the caller's tangent basis:
+    /// `t' = cos φ t + sin φ o`, `o' = -sin φ t + cos φ o` (`(1, 0)`: not turned).
+    pub tangent_turns: Vec<[f64; 2]>,
     /// `W = C K^-1 C^T`, 3 n_c square, node-major with components (n, t, o) fastest.
     pub w: Mat<f64>,
     /// Whether row `3 i + a` of `C` is non-zero: a frame direction of a node lying in a
@@ -123,31 +128,27 @@ impl Condensation {
             return Err(Error::InvalidInput(format!("{} contact nodes but {} frames (need >= 1 node)", node_dofs.len(), frames.len())));
         }
         check_finite("K values", k.val())?;
-        // Contact DOFs in node order, each once.
+        // Contact DOFs in node order, each once: a DOF is one component of one node.
         let mut slot = vec![usize::MAX; n];
+        let mut owner = vec![(0, 0); n];
         let mut contact = Vec::new();
         for (i, dofs) in node_dofs.iter().enumerate() {
-            for d in dofs.iter().flatten() {
-                if *d >= n {
+            for (x, d) in dofs.iter().enumerate() {
+                let Some(d) = *d else { continue };
+                if d >= n {
                     return Err(Error::InvalidInput(format!("contact node {i}: DOF index {d} out of range 0..{n}")));
                 }
-                if slot[*d] == usize::MAX {
-                    slot[*d] = contact.len();
-                    contact.push(*d);
+                if slot[d] != usize::MAX {
+                    let (j, y) = owner[d];
+                    return Err(Error::InvalidInput(format!("DOF {d} is given twice: as component {x} of contact node {i} and as component {y} of contact node {j}")));
                 }
+                slot[d] = contact.len();
+                owner[d] = (i, x);
+                contact.push(d);
             }
         }
-        for (i, f) in frames.iter().enumerate() {
-            check_finite(&format!("frame of contact node {i}"), f.as_flattened())?;
-            for a in 0..3 {
-                for b in 0..3 {
-                    let dot: f64 = (0..3).map(|c| f[a][c] * f[b][c]).sum();
-                    if (dot - (a == b) as u8 as f64).abs() > 1e-9 {
-                        return Err(Error::InvalidInput(format!("frame of contact node {i} is not orthonormal (rows {a}.{b} = {dot})")));
-                    }
-                }
-            }
-        }
+        let (frames, tangent_turns) = contact_frames(&node_dofs, frames)?;
+        crate::sizes::require(&format!("W of {} contact nodes", node_dofs.len()), crate::sizes::dense_bytes("W", 3 * node_dofs.len())?)?;
         let m = contact.len();
         let pins = choose_pins(&rigid, &slot, n)?;
         let t0 = Instant::now();
@@ -214,6 +215,7 @@ impl Condensation {
         let symbolic = factorize_symbolic_cholesky(k_upper.symbolic(), Side::Upper, SymmetricOrdering::Custom(perm), params)
             .map_err(|e| Error::InvalidInput(format!("symbolic factorisation of K: {e:?}")))?;
         let t1 = Instant::now();
+        crate::sizes::require(&format!("the factor of K ({} non-zeros)", symbolic.len_val()), crate::sizes::product("the factor of K", symbolic.len_val(), 8)? as u64)?;
         let mut values = vec![0.0; symbolic.len_val()];
         {
             let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
@@ -261,13 +263,16 @@ impl Condensation {
         let kinv_cc = linv.transpose() * &linv;
         // W = C K^-1 C^T with C's node blocks the frames restricted to free components.
         let nc = node_dofs.len();
-        let c_rows: Vec<Vec<(usize, f64)>> = (0..3 * nc)
+        let mut c_rows: Vec<Vec<(usize, f64)>> = (0..3 * nc)
             .map(|r| {
                 let (i, a) = (r / 3, r % 3);
                 (0..3).filter_map(|x| node_dofs[i][x].map(|d| (slot[d], frames[i][a][x]))).filter(|(_, v)| *v != 0.0).collect()
             })
             .collect();
-        let free: Vec<bool> = c_rows.iter().map(|r| r.iter().map(|(_, v)| v * v).sum::<f64>() > 1e-24).collect();
+        // A frame direction whose free part is below the normal-constraint tolerance lies
+        // along constrained components: it carries no unknown, and its row of C is zero.
+        let free: Vec<bool> = c_rows.iter().map(|r| r.iter().map(|(_, v)| v * v).sum::<f64>() > NORMAL_CONSTRAINT_TOLERANCE.powi(2)).collect();
+        c_rows.iter_mut().zip(&free).filter(|(_, f)| !**f).for_each(|(r, _)| r.clear());
         let mut w = Mat::<f64>::zeros(3 * nc, 3 * nc);
         for (a, ra) in c_rows.iter().enumerate() {
             for (b, rb) in c_rows.iter().enumerate().skip(a) {
@@ -292,7 +297,7 @@ impl Condensation {
             seconds_factorization: (t2 - t1).as_secs_f64(),
             seconds_compliance: (t3 - t2).as_secs_f64(),
         };
-        let mut cond = Condensation { n_dofs: n, node_dofs, frames, w, free, factor: Factor { symbolic, values, nnz_l }, rigid, pins, g: Mat::zeros(0, 0), stats };
+        let mut cond = Condensation { n_dofs: n, node_dofs, frames, tangent_turns, w, free, factor: Factor { symbolic, values, nnz_l }, rigid, pins, g: Mat::zeros(0, 0), stats };
         cond.g = Mat::zeros(3 * nc, cond.rigid.len());
         for (j, r) in cond.rigid.iter().enumerate() {
             for (row, v) in cond.apply_c(r).into_iter().enumerate() {
@@ -314,12 +319,15 @@ impl Condensation {
         self.node_dofs.len()
     }
 
-    /// `C u`: the frame displacements (n, t, o) of every contact node.
+    /// `C u`: the frame displacements (n, t, o) of every contact node (zero along
+    /// directions without an unknown).
     pub fn apply_c(&self, u: &[f64]) -> Vec<f64> {
         let mut out = vec![0.0; 3 * self.n_nodes()];
         for (i, dofs) in self.node_dofs.iter().enumerate() {
             for a in 0..3 {
-                out[3 * i + a] = (0..3).filter_map(|x| dofs[x].map(|d| self.frames[i][a][x] * u[d])).sum();
+                if self.free[3 * i + a] {
+                    out[3 * i + a] = (0..3).filter_map(|x| dofs[x].map(|d| self.frames[i][a][x] * u[d])).sum();
+                }
             }
         }
         out
@@ -373,6 +381,60 @@ impl Condensation {
         }
         Ok(u)
     }
+}
+
+/// A constrained global component of a contact node may lie in the node's tangent
+/// plane (a symmetry plane through the normal) but not along its normal within this
+/// cosine: the contact force would then not be unique (the support takes any part of it).
+pub const NORMAL_CONSTRAINT_TOLERANCE: f64 = 1e-6;
+
+/// Checks the frames (finite, orthonormal; left- or right-handed) and the constrained
+/// components against them, and turns the tangent basis of every node with one
+/// constrained component in its tangent plane so that a frame axis lies along it: that
+/// axis then has a zero row in `C` and carries no unknown, exactly like the symmetry
+/// directions of an axis-aligned frame (`docs/method.md`). Without the turn the node's
+/// three frame rows act on two free components: `W` is singular on the node, the stick
+/// Jacobian too, and the contact force is not determined.
+fn contact_frames(node_dofs: &[[Option<usize>; 3]], frames: Vec<[[f64; 3]; 3]>) -> Result<(Vec<[[f64; 3]; 3]>, Vec<[f64; 2]>)> {
+    let mut out = Vec::with_capacity(frames.len());
+    let mut turns = Vec::with_capacity(frames.len());
+    for (i, f) in frames.into_iter().enumerate() {
+        check_finite(&format!("frame of contact node {i}"), f.as_flattened())?;
+        for a in 0..3 {
+            for b in 0..3 {
+                let dot: f64 = (0..3).map(|c| f[a][c] * f[b][c]).sum();
+                if (dot - (a == b) as u8 as f64).abs() > 1e-9 {
+                    return Err(Error::InvalidInput(format!("frame of contact node {i} is not orthonormal (rows {a}.{b} = {dot})")));
+                }
+            }
+        }
+        let constrained: Vec<usize> = (0..3).filter(|&x| node_dofs[i][x].is_none()).collect();
+        if constrained.len() == 3 {
+            return Err(Error::InvalidInput(format!("contact node {i} has all three components constrained: it cannot move towards the foundation")));
+        }
+        for &x in &constrained {
+            if f[0][x].abs() > NORMAL_CONSTRAINT_TOLERANCE {
+                return Err(Error::InvalidInput(format!(
+                    "contact node {i}: its normal n = ({:.6}, {:.6}, {:.6}) has the component {:.3e} along the constrained global direction {} (node_dofs[{i}][{x}] is constrained), so the support would take an undetermined part of the contact force; a constrained component must lie in the node's tangent plane (a symmetry plane containing n)",
+                    f[0][0], f[0][1], f[0][2], f[0][x], ["x", "y", "z"][x]
+                )));
+            }
+        }
+        // One constrained direction e in the tangent plane: turn (t, o) so that the
+        // nearer of the two lies along e (no turn when one already does).
+        let (c, s) = match constrained[..] {
+            [x] => {
+                let (ct, co) = (f[1][x], f[2][x]);
+                let phi = if ct.abs() >= co.abs() { (co / ct).atan() } else { -(ct / co).atan() };
+                if phi == 0.0 { (1.0, 0.0) } else { (phi.cos(), phi.sin()) }
+            }
+            _ => (1.0, 0.0),
+        };
+        let turned = [f[0], std::array::from_fn(|k| c * f[1][k] + s * f[2][k]), std::array::from_fn(|k| -s * f[1][k] + c * f[2][k])];
+        out.push(turned);
+        turns.push([c, s]);
+    }
+    Ok((out, turns))
 }
 
 /// One non-contact DOF per rigid mode, chosen by pivoting so that the pinned values
@@ -542,6 +604,45 @@ mod tests {
             let wp: f64 = (0..3 * nc).map(|c| cond.w[(r, c)] * p[c]).sum();
             assert!((cu[r] - (resp.u[r] - wp + cond.g[(r, 0)] * alpha[0])).abs() <= 1e-10 * umax, "row {r}");
         }
+    }
+
+    /// A node with its global x constrained and a frame rotated about all axes, x in its
+    /// tangent plane: the tangent basis is turned so that one axis lies along x, which
+    /// then carries no unknown, and W is positive definite on the other two; with x
+    /// tilted out of the tangent plane the model is refused; a DOF given twice too.
+    #[test]
+    fn constrained_components_in_rotated_frames() {
+        let (body, surf, k) = small_problem();
+        let mut dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+        let i = 5; // an interior node of the patch: all components free in the body
+        assert!(dofs[i].iter().all(|d| d.is_some()));
+        dofs[i][0] = None;
+        let mut frames = surf.frames.clone();
+        let (n, t) = ([0.0, 0.6, 0.8], [0.6, 0.64, -0.48]);
+        let o = [n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0]];
+        frames[i] = [n, t, o];
+        let c = Condensation::new(k.as_ref(), dofs.clone(), frames.clone(), None, vec![]).unwrap();
+        let [cs, sn] = c.tangent_turns[i];
+        assert!((cs * cs + sn * sn - 1.0).abs() < 1e-15 && sn != 0.0);
+        // x lies along the turned o (|o_x| = 0.8 > |t_x| = 0.6): o is not free, t is.
+        assert_eq!(&c.free[3 * i..3 * i + 3], &[true, true, false]);
+        assert!((c.frames[i][2][0].abs() - 1.0).abs() < 1e-12 && c.frames[i][1][0].abs() < 1e-12);
+        let idx: Vec<usize> = (0..c.w.nrows()).filter(|&r| c.free[r]).collect();
+        let wf = Mat::<f64>::from_fn(idx.len(), idx.len(), |a, b| c.w[(idx[a], idx[b])]);
+        assert!(wf.llt(Side::Lower).is_ok());
+        let mut tilted = frames.clone();
+        let n = [0.1, 0.6, (1.0f64 - 0.37).sqrt()];
+        let t = [n[2], 0.0, -n[0]];
+        let tn = (t[0] * t[0] + t[1] * t[1] + t[2] * t[2]).sqrt();
+        let t = t.map(|x| x / tn);
+        let o = [n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0]];
+        tilted[i] = [n, t, o];
+        let e = Condensation::new(k.as_ref(), dofs.clone(), tilted, None, vec![]).err().unwrap().to_string();
+        assert!(e.contains("contact node 5") && e.contains("constrained global direction x"), "{e}");
+        let mut twice = dofs.clone();
+        twice[2][1] = twice[3][1];
+        let e = Condensation::new(k.as_ref(), twice, frames, None, vec![]).err().unwrap().to_string();
+        assert!(e.contains("given twice") && e.contains("contact node 3") && e.contains("contact node 2"), "{e}");
     }
 
     #[test]

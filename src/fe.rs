@@ -169,6 +169,8 @@ impl Body {
 
     /// The stiffness matrix `K` on the free DOFs, both triangles stored.
     pub fn stiffness(&self) -> Result<SparseColMat<usize, f64>> {
+        let e = self.mesh.dims().map(|d| d - 1);
+        crate::sizes::require(&format!("assembling K of {} x {} x {} elements", e[0], e[1], e[2]), crate::mesh::assembly_bytes(e)?)?;
         let mut trip = Vec::with_capacity(self.mesh.n_elements() * 24 * 24);
         let mut cache: Vec<([f64; 3], Box<[[f64; 24]; 24]>)> = Vec::new();
         for e in self.mesh.elements() {

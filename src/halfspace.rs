@@ -74,6 +74,7 @@ impl HalfSpace {
         if n == 0 {
             return invalid!("the half-space needs at least one contact node");
         }
+        crate::sizes::require(&format!("the half-space's W of {n} contact nodes"), crate::sizes::dense_bytes("W", 3 * n)?)?;
         for (a, on) in symmetry.iter().enumerate() {
             if *on && surface.st.iter().any(|p| p[a] < -1e-12) {
                 return invalid!("symmetry plane {} = 0: the contact patch must lie on one side of it", ["x", "y"][a]);

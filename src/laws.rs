@@ -108,6 +108,48 @@ impl NodeLaw {
         Evaluation { h, a, tau, s, status }
     }
 
+    /// The first contact condition that `(P, u_n, ū)` violates by more than `tol_f` (N)
+    /// in force or `tol_f / r` (m) in displacement, checked directly rather than through
+    /// `H`: `P_n >= 0`; no penetration of the worn gap `gap + (k/I) P_n |ū| - u_n`;
+    /// complementarity (a loaded node is closed); Coulomb `|P_T| <= mu P_n`; a slipping
+    /// node's `P_T` at the cone along `ū` (within the angle `tol_u / |ū|` that the
+    /// tolerance leaves), which also excludes slip inside the cone. The pure penalty form, whose
+    /// penetration is its model, is checked against its own laws (`|H| <= tol_f`).
+    pub fn violation(&self, p: [f64; 3], u_n: f64, slip: [f64; 2], gap: f64, trial_t: [f64; 2], tol_f: f64) -> Option<String> {
+        let slip = self.free_slip(slip);
+        if self.formulation == Formulation::Penalty {
+            let h = self.evaluate(p, u_n, slip, gap, trial_t).h;
+            let hn = h.iter().map(|x| x * x).sum::<f64>().sqrt();
+            return (hn > tol_f).then(|| format!("the penalty laws are off by {hn:.3e} N (bound {tol_f:.3e} N)"));
+        }
+        let tol_u = tol_f / self.r;
+        let s = slip[0].hypot(slip[1]);
+        let pn = p[0];
+        let open = gap + self.kappa * pn.max(0.0) * s - u_n;
+        let pt = [p[1], p[2]];
+        let ptn = pt[0].hypot(pt[1]);
+        let cone = self.mu * pn.max(0.0);
+        if pn < -tol_f {
+            return Some(format!("P_n = {pn:.6e} N is negative"));
+        }
+        if open < -tol_u {
+            return Some(format!("penetrates the foundation by {:.3e} m (bound {tol_u:.3e} m) with P_n = {pn:.6e} N", -open));
+        }
+        if pn > tol_f && open > tol_u {
+            return Some(format!("is open by {open:.3e} m but carries P_n = {pn:.6e} N"));
+        }
+        if ptn > cone + tol_f {
+            return Some(format!("|P_T| = {ptn:.6e} N exceeds mu P_n = {cone:.6e} N"));
+        }
+        if s > tol_u && pn > tol_f {
+            let dev = (pt[0] - cone * slip[0] / s).hypot(pt[1] - cone * slip[1] / s);
+            if dev > tol_f + 2.0 * cone * tol_u / s {
+                return Some(format!("slips by {s:.3e} m but P_T = ({:.6e}, {:.6e}) N is {dev:.3e} N away from mu P_n along the slip", pt[0], pt[1]));
+            }
+        }
+        None
+    }
+
     /// The substituted Jacobian of eq. (12) at `e = self.evaluate(p, ..)`.
     pub fn jacobian(&self, p: [f64; 3], slip: [f64; 2], e: &Evaluation) -> Jacobian {
         let (r, mu) = (self.r, self.mu);
@@ -244,6 +286,35 @@ mod tests {
         }
         assert!(checked > 10_000);
         assert!(seen_penalty.contains(&(true, true)) && seen_penalty.contains(&(true, false)), "penalty branches {seen_penalty:?}");
+    }
+
+    /// The acceptance check names each broken condition and passes a solution of H = 0.
+    #[test]
+    fn violations_are_detected_condition_by_condition() {
+        let law = NodeLaw { r: 1e9, mu: 0.5, kappa: 0.0, free: [true; 3], formulation: Formulation::AugmentedLagrangian };
+        let tol = 1e-3;
+        // Stick in contact: gap closed, |P_T| < mu P_n, no slip.
+        assert_eq!(law.violation([100.0, 10.0, 0.0], 1e-6, [0.0, 0.0], 1e-6, [0.0; 2], tol), None);
+        // Slip: P_T = mu P_n along the slip.
+        assert_eq!(law.violation([100.0, 30.0, 40.0], 1e-6, [3e-7, 4e-7], 1e-6, [0.0; 2], tol), None);
+        let cases = [
+            ([-1.0, 0.0, 0.0], 0.0, [0.0, 0.0], 1e-6, "negative"),
+            ([100.0, 0.0, 0.0], 1e-6 + 1e-9, [0.0, 0.0], 1e-6, "penetrates"),
+            ([100.0, 0.0, 0.0], 1e-6 - 1e-9, [0.0, 0.0], 1e-6, "open"),
+            ([100.0, 60.0, 0.0], 1e-6, [1e-7, 0.0], 1e-6, "exceeds"),
+            ([100.0, 0.0, 50.0], 1e-6, [1e-7, 0.0], 1e-6, "away from mu P_n"),
+            ([100.0, 10.0, 0.0], 1e-6, [1e-7, 0.0], 1e-6, "away from mu P_n"),
+        ];
+        for (p, u_n, slip, gap, word) in cases {
+            let v = law.violation(p, u_n, slip, gap, [0.0; 2], tol).unwrap_or_default();
+            assert!(v.contains(word), "{p:?}: '{v}' should say '{word}'");
+        }
+        // Worn gap: the wear of this increment opens it (kappa P_n s).
+        let worn = NodeLaw { kappa: 1e-5, ..law };
+        let (p, s) = ([100.0, 30.0, 40.0], [3e-7, 4e-7]);
+        let gap_after = 1e-6 + worn.kappa * 100.0 * 5e-7;
+        assert_eq!(worn.violation(p, gap_after, s, 1e-6, [0.0; 2], tol), None);
+        assert!(worn.violation(p, 1e-6, s, 1e-6, [0.0; 2], tol).unwrap().contains("open"));
     }
 
     #[test]

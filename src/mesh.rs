@@ -58,6 +58,15 @@ pub struct BoxMesh {
     pub axes: [Vec<f64>; 3],
 }
 
+/// Bytes a box mesh of `elements = [nx, ny, nz]` needs at least to assemble its
+/// stiffness (576 triplets of 24 bytes per element), or an error when the counts
+/// overflow: checked before any coordinate is allocated.
+pub fn assembly_bytes(elements: [usize; 3]) -> Result<u64> {
+    let what = "mesh size";
+    let n = crate::sizes::product(what, crate::sizes::product(what, elements[0], elements[1])?, elements[2])?;
+    Ok(crate::sizes::product(what, n, 576 * 24)? as u64)
+}
+
 impl BoxMesh {
     pub fn new(x: Vec<f64>, y: Vec<f64>, z: Vec<f64>) -> Result<Self> {
         for (name, a) in ["x", "y", "z"].iter().zip([&x, &y, &z]) {
@@ -249,6 +258,8 @@ impl PunchMesh {
     pub const PAPER: PunchMesh = PunchMesh { size: 1.0, patch: 10, outer: 10, depth: 20 };
 
     pub fn build(&self) -> Result<BoxMesh> {
+        let side = self.patch.saturating_add(self.outer);
+        crate::sizes::require(&format!("the punch mesh of {side} x {side} x {} elements", self.depth), assembly_bytes([side, side, self.depth])?)?;
         let lateral = fine_then_graded(0.1, self.size, self.patch, self.outer)?;
         let depth = geometric(0.0, self.size, self.depth, 0.1 / self.patch as f64)?;
         let z: Vec<f64> = depth.iter().rev().map(|d| -d).collect();

@@ -95,6 +95,22 @@ impl Program {
                 }
             }
         }
+        // The program is expanded into its increments (`steps`): count them without
+        // overflow and check they fit in memory before anything is allocated.
+        let mut total = 0usize;
+        for (k, s) in segments.iter().enumerate() {
+            let what = format!("program segment {}", k + 1);
+            let n = match s {
+                Segment::Ramp(r) => r.increments,
+                Segment::Cycles { repeat, ramps } => {
+                    let per = ramps.iter().try_fold(0usize, |a, r| a.checked_add(r.increments));
+                    crate::sizes::product(&what, *repeat, per.ok_or_else(|| crate::error::Error::InvalidInput(format!("{what}: the increments per cycle overflow")))?)?
+                }
+            };
+            total = total.checked_add(n).ok_or_else(|| crate::error::Error::InvalidInput("the load program's increments overflow".into()))?;
+        }
+        let per_step = std::mem::size_of::<Step>() + 8 * n_patterns;
+        crate::sizes::require(&format!("the load program's {total} increments"), crate::sizes::product("the load program", total, per_step)? as u64)?;
         Ok(Program { segments, n_patterns })
     }
 

@@ -161,8 +161,7 @@ impl Run {
         for (a, p) in step.to.amplitudes.iter().zip(&model.patterns) {
             f.iter_mut().zip(&p.force).for_each(|(x, y)| *x += a * y);
         }
-        let st = self.solver.state();
-        self.solver.bulk().displacement(&f, Some(&st.p), &st.alpha)
+        self.solver.displacement(&f)
     }
 
     fn summary(&self, wall: f64, this_call: usize, snapshots: usize, dir: &Path) -> String {

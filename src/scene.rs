@@ -328,6 +328,9 @@ fn fe_body(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profile) 
     if !b.symmetry.is_empty() || c.elements.is_some() {
         return invalid!("body.symmetry and contact.elements belong to model = \"half-space\"; an FE body takes supports and its mesh's node lines");
     }
+    let count = |a: &AxisSpec, key: &str| a.segments.iter().try_fold(0usize, |n, s| n.checked_add(s.elements)).ok_or_else(|| Error::InvalidInput(format!("{key}: the element counts overflow")));
+    let elements = [count(&m.x, "body.mesh.x")?, count(&m.y, "body.mesh.y")?, count(&m.z, "body.mesh.z")?];
+    crate::sizes::require(&format!("body.mesh of {} x {} x {} elements", elements[0], elements[1], elements[2]), crate::mesh::assembly_bytes(elements)?)?;
     let mesh = BoxMesh::new(axis(&m.x, "body.mesh.x")?, axis(&m.y, "body.mesh.y")?, axis(&m.z, "body.mesh.z")?)?;
     let supports = b
         .supports
@@ -384,6 +387,8 @@ fn half_space(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profil
         return invalid!("contact.face: a half-space's surface is z = 0 (\"zmax\")");
     }
     let Some(elements) = c.elements else { return invalid!("contact.elements: a half-space needs the grid of its patch, e.g. [10, 10]") };
+    let nodes = crate::sizes::product("contact.elements", elements[0].saturating_add(1), elements[1].saturating_add(1))?;
+    crate::sizes::require(&format!("the half-space's W of {nodes} contact nodes"), crate::sizes::dense_bytes("contact.elements", crate::sizes::product("contact.elements", 3, nodes)?)?)?;
     let mut symmetry = [false; 2];
     for (k, name) in b.symmetry.iter().enumerate() {
         match name.as_str() {
@@ -442,7 +447,7 @@ impl Scene {
             other => return invalid!("body.model: unknown model \"{other}\" (fe, half-space)"),
         };
         let tribology = Tribology { mu: c.mu, wear: c.wear };
-        tribology.validate().map_err(|e| Error::InvalidInput(format!("contact: {e} (keys contact.mu, contact.wear)")))?;
+        tribology.validate().map_err(|e| e.context("contact (keys contact.mu, contact.wear)"))?;
         let mut options = SolverOptions::default();
         let s = &file.solver;
         if let Some(p) = s.penalty {
@@ -450,34 +455,20 @@ impl Scene {
                 PenaltySpec::PerWeight(c) => Penalty::PerWeight(c),
                 PenaltySpec::ScaleFree(r) => Penalty::ScaleFree(r),
             };
-            let v = match options.penalty {
-                Penalty::PerWeight(v) | Penalty::ScaleFree(v) => v,
-            };
-            if !(v > 0.0) || !v.is_finite() {
-                return invalid!("solver.penalty must be positive and finite, got {v}");
-            }
         }
         if let Some(t) = s.tolerance {
             options.newton.tolerance = match t {
                 ToleranceSpec::Relative(v) => Tolerance::Relative(v),
                 ToleranceSpec::PaperTheta(v) => Tolerance::PaperTheta(v),
             };
-            let v = match t {
-                ToleranceSpec::Relative(v) | ToleranceSpec::PaperTheta(v) => v,
-            };
-            if !(v > 0.0) || !v.is_finite() {
-                return invalid!("solver.tolerance must be positive and finite, got {v}");
-            }
         }
         if let Some(n) = s.max_iterations {
-            if n == 0 {
-                return invalid!("solver.max-iterations must be >= 1");
-            }
             options.newton.max_iterations = n;
         }
         if let Some(n) = s.max_cuts {
             options.max_cuts = n;
         }
+        options.validate().map_err(|e| e.context("solver (keys solver.penalty, solver.tolerance, solver.max-iterations)"))?;
         if file.output.every == 0 {
             return invalid!("output.every must be >= 1");
         }

@@ -2,7 +2,7 @@
 //! surface, the internal state (slip reference, wear gap) and the load history.
 use crate::bulk::Bulk;
 use crate::condense::LoadResponse;
-use crate::error::{check_finite, invalid, Error, Result};
+use crate::error::{check_finite, invalid, Error, Failure, FailureKind, Result};
 use crate::laws::{Formulation, NodeLaw, Status};
 use crate::newton::{self, Compliance, Increment, NewtonOptions, Tolerance};
 pub use crate::state::{Foundation, State, StepReport};
@@ -18,12 +18,13 @@ pub struct Tribology {
 }
 
 impl Tribology {
+    /// NaN and infinity are `NonFinite`, negative values `InvalidInput`.
     pub fn validate(&self) -> Result<()> {
-        if !(self.mu >= 0.0) || !self.mu.is_finite() {
-            return invalid!("friction coefficient mu must be finite and >= 0, got {}", self.mu);
+        if crate::error::finite("friction coefficient mu", self.mu)? < 0.0 {
+            return invalid!("friction coefficient mu = {} must be >= 0", self.mu);
         }
-        if !(self.wear >= 0.0) || !self.wear.is_finite() {
-            return invalid!("wear coefficient k must be finite and >= 0, got {}", self.wear);
+        if crate::error::finite("wear coefficient k", self.wear)? < 0.0 {
+            return invalid!("wear coefficient k = {} must be >= 0 (1/Pa)", self.wear);
         }
         Ok(())
     }
@@ -113,6 +114,8 @@ pub struct Solver {
     tribology: Tribology,
     options: SolverOptions,
     laws: Vec<NodeLaw>,
+    /// Per node the turn of the bulk's tangent basis against the caller's frame.
+    turns: Vec<[f64; 2]>,
     /// Response of the surface to each unit load pattern.
     patterns: Vec<LoadResponse>,
     /// Cache of the last full force vector and its response.
@@ -151,7 +154,8 @@ impl Solver {
             external: LoadResponse::zeros(nc, bulk.n_rigid()),
             last: StepReport::default(),
         };
-        Ok(Solver { bulk, gaps, weights, tribology, options, laws, patterns: vec![], force_cache: None, state })
+        let turns = bulk.tangent_turns();
+        Ok(Solver { bulk, gaps, weights, tribology, options, laws, turns, patterns: vec![], force_cache: None, state })
     }
 
     pub fn n_nodes(&self) -> usize {
@@ -275,8 +279,8 @@ impl Solver {
     /// One increment of length `dt` (s) to the load and foundation position at its end.
     /// On error the state is exactly the last converged one.
     pub fn step(&mut self, dt: f64, load: Load, foundation: Foundation) -> Result<&StepReport> {
-        if !(dt >= 0.0) || !dt.is_finite() {
-            return invalid!("time increment dt must be finite and >= 0, got {dt}");
+        if !crate::error::finite("time increment dt", dt)?.is_sign_positive() || dt == 0.0 {
+            return invalid!("time increment dt = {dt} must be > 0 (every step is an increment of the history)");
         }
         check_finite("foundation position", &[foundation.d_n, foundation.d_t, foundation.d_o])?;
         let external = self.external_response(load)?;
@@ -305,31 +309,39 @@ impl Solver {
         }
     }
 
-    /// One backward-Euler increment from `s` (updated on success only).
+    /// One backward-Euler increment from `s` (updated on success only). The state is in
+    /// the caller's frames; Newton works in the bulk's (tangent bases turned where a
+    /// constrained component lies in the tangent plane).
     fn solve_increment(&self, s: &mut State, external: &LoadResponse, foundation: Foundation, report: &mut StepReport) -> Result<()> {
         let nc = self.n_nodes();
+        let turn = &self.turns;
         let gap: Vec<f64> = (0..nc).map(|i| self.gaps[i] - foundation.d_n + s.wear[i]).collect();
-        let slip_ref: Vec<[f64; 2]> = (0..nc).map(|i| [foundation.d_t + s.slip_ref[i][0], foundation.d_o + s.slip_ref[i][1]]).collect();
-        let trial_t: Vec<[f64; 2]> = (0..nc).map(|i| [s.p[3 * i + 1], s.p[3 * i + 2]]).collect();
+        let slip_ref: Vec<[f64; 2]> = (0..nc).map(|i| turned(turn[i], [foundation.d_t + s.slip_ref[i][0], foundation.d_o + s.slip_ref[i][1]])).collect();
+        let trial_t: Vec<[f64; 2]> = (0..nc).map(|i| turned(turn[i], [s.p[3 * i + 1], s.p[3 * i + 2]])).collect();
         let inc = Increment { u_ext: &external.u, balance: &external.balance, gap: &gap, slip_ref: &slip_ref, trial_t: &trial_t };
-        let mut x = [s.p.as_slice(), s.alpha.as_slice()].concat();
+        let mut x: Vec<f64> = (0..nc).flat_map(|i| [s.p[3 * i], trial_t[i][0], trial_t[i][1]]).chain(s.alpha.iter().copied()).collect();
         let c = Compliance { w: self.bulk.w(), g: self.bulk.g() };
         let solve = if self.options.formulation == Formulation::ProjectedEquilibrium { newton::solve_projected } else { newton::solve };
-        let newton::Converged { report: nr, u, status } = solve(c, &self.laws, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?;
+        let newton::Converged { report: nr, u, status, threshold } = solve(c, &self.laws, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?;
+        self.accept(&inc, &x, &u, threshold, &nr)?;
         let alpha = x.split_off(3 * nc);
-        let p = x;
-        // Eq. (7) and the internal-variable updates after convergence.
+        let mut p = x;
+        let mut u = u;
+        // Eq. (7) and the internal-variable updates after convergence; back to the caller's frames.
         for i in 0..nc {
             let slip = self.laws[i].free_slip(inc.slip(&u, i));
             let sn = slip[0].hypot(slip[1]);
-            let dw = self.laws[i].kappa * p[3 * i] * sn;
+            let dw = self.laws[i].kappa * p[3 * i].max(0.0) * sn;
             s.wear[i] += dw;
             s.slip_path[i] += sn;
-            s.last_slip[i] = slip;
             report.worn_volume += self.weights[i] * dw;
             let work = p[3 * i + 1] * slip[0] + p[3 * i + 2] * slip[1];
             report.dissipation += work;
             s.dissipation += work;
+            s.last_slip[i] = unturned(turn[i], slip);
+            for v in [&mut p, &mut u] {
+                [v[3 * i + 1], v[3 * i + 2]] = unturned(turn[i], [v[3 * i + 1], v[3 * i + 2]]);
+            }
             s.slip_ref[i] = [u[3 * i + 1] - foundation.d_t, u[3 * i + 2] - foundation.d_o];
         }
         report.substeps += 1;
@@ -349,12 +361,58 @@ impl Solver {
         Ok(())
     }
 
+    /// Acceptance of a converged increment: every node's contact conditions hold with the
+    /// displacement `u` recomputed from the forces (`NodeLaw::violation`, to twice the
+    /// termination bound plus 1e-12 of the largest force), and the rigid-mode balance
+    /// rows hold. Otherwise the increment is rejected (and cut, when allowed).
+    fn accept(&self, inc: &Increment, x: &[f64], u: &[f64], threshold: f64, nr: &newton::NewtonReport) -> Result<()> {
+        let nc = self.n_nodes();
+        let pmax = x[..3 * nc].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let tol_f = 2.0 * threshold.max(nr.residual) + 1e-12 * pmax;
+        let reject = |i: Option<usize>, detail: String| {
+            Err(Error::NotConverged(Box::new(Failure {
+                iterations: nr.iterations,
+                line_search_reductions: nr.line_search_reductions,
+                residual: nr.residual,
+                worst_nodes: i.into_iter().collect(),
+                detail,
+                ..Failure::new(FailureKind::Rejected)
+            })))
+        };
+        for (i, law) in self.laws.iter().enumerate() {
+            if let Some(v) = law.violation([x[3 * i], x[3 * i + 1], x[3 * i + 2]], u[3 * i], inc.slip(u, i), inc.gap[i], inc.trial_t[i], tol_f) {
+                return reject(Some(i), format!("contact node {i} {v}"));
+            }
+        }
+        let g = self.bulk.g();
+        for (j, b) in inc.balance.iter().enumerate() {
+            let r = (0..3 * nc).map(|k| g[(k, j)] * x[k]).sum::<f64>() - b;
+            if r.abs() > tol_f {
+                return reject(None, format!("the contact forces miss the load along rigid mode {j} by {r:.3e} N"));
+            }
+        }
+        Ok(())
+    }
+
     // ---- outputs ----
 
     /// Contact pressure `P_n / I_i` per node (Pa).
     pub fn pressure(&self) -> Vec<f64> {
         (0..self.n_nodes()).map(|i| self.state.p[3 * i] / self.weights[i]).collect()
     }
+    /// The body's displacement on K's DOFs at the current state under the external load
+    /// `f` (FE bodies): one back-substitution, `u = K_p^-1 (F - Cᵀ P) + R α` (eq. 1).
+    pub fn displacement(&self, f: &[f64]) -> Result<Vec<f64>> {
+        let st = &self.state;
+        let p: Vec<f64> = (0..self.n_nodes())
+            .flat_map(|i| {
+                let t = turned(self.turns[i], [st.p[3 * i + 1], st.p[3 * i + 2]]);
+                [st.p[3 * i], t[0], t[1]]
+            })
+            .collect();
+        self.bulk.displacement(f, Some(&p), &st.alpha)
+    }
+
     /// Resultants, areas, wear and dissipation of the surface at the current state.
     pub fn summary(&self) -> SurfaceSummary {
         SurfaceSummary::of(&self.state, &self.weights)
@@ -401,6 +459,16 @@ pub struct Kkt {
     pub friction_excess: f64,
     /// At slipping nodes, max |P_T - mu P_n ū/|ū|| / (mu P_n): maximum dissipation, eq. (3).
     pub misalignment: f64,
+}
+
+/// (t, o) components in the caller's frame -> in the frame turned by `(cos φ, sin φ)`.
+fn turned([c, s]: [f64; 2], v: [f64; 2]) -> [f64; 2] {
+    [c * v[0] + s * v[1], -s * v[0] + c * v[1]]
+}
+
+/// The inverse of `turned`.
+fn unturned([c, s]: [f64; 2], v: [f64; 2]) -> [f64; 2] {
+    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
 }
 
 fn make_laws(bulk: &Bulk, weights: &[f64], t: &Tribology, o: &SolverOptions) -> Result<Vec<NodeLaw>> {

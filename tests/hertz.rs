@@ -103,7 +103,7 @@ fn frictional_hertz_kkt_and_stick_zone() {
     assert!(rel.abs() < 0.06);
     // Equilibrium: the full field recovered from P satisfies K u = -C^T P and its
     // contact displacements are the condensed ones.
-    let u = s.bulk().displacement(&vec![0.0; s.bulk().n_dofs()], Some(&st.p), &st.alpha).unwrap();
+    let u = s.displacement(&vec![0.0; s.bulk().n_dofs()]).unwrap();
     let k = model.body.fe().unwrap().stiffness().unwrap();
     let ctp = s.bulk().fe().unwrap().apply_ct(&st.p);
     let mut r = ctp.clone();

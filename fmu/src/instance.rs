@@ -370,8 +370,8 @@ impl Instance {
     /// increments ramping the inputs from their previous values to the current ones.
     /// A failure leaves the state at `t` and returns `Fault::Discard`.
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
-        if !(h >= 0.0) || !h.is_finite() || !t.is_finite() {
-            return error(format!("communication step t = {t}, h = {h} must be finite with h >= 0"));
+        if !(h > 0.0) || !h.is_finite() || !t.is_finite() {
+            return error(format!("communication step t = {t}, h = {h} must be finite with h > 0"));
         }
         if (t - self.time).abs() > 1e-9 * (1.0 + self.time.abs()) {
             return error(format!("fmi2DoStep at t = {t}, the FMU is at t = {} (no rollback without fmi2SetFMUstate)", self.time));

@@ -200,6 +200,8 @@ pub struct Converged {
     pub report: NewtonReport,
     pub u: Vec<f64>,
     pub status: Vec<Status>,
+    /// The bound on `|H|_2` (N) the termination test applied.
+    pub threshold: f64,
 }
 
 /// The termination test of step (4) for one increment.
@@ -210,11 +212,15 @@ struct Termination {
 }
 
 impl Termination {
-    fn met(&self, hnorm: f64, p_norm: f64) -> bool {
+    /// The bound on `|H|_2` at forces of norm `p_norm`.
+    fn threshold(&self, p_norm: f64) -> f64 {
         match self.tolerance {
-            Tolerance::Relative(tol) => hnorm == 0.0 || hnorm <= tol * p_norm.max(self.scale),
-            Tolerance::PaperTheta(eps) => 0.5 * hnorm * hnorm <= eps,
+            Tolerance::Relative(tol) => tol * p_norm.max(self.scale),
+            Tolerance::PaperTheta(eps) => (2.0 * eps).sqrt(),
         }
+    }
+    fn met(&self, hnorm: f64, p_norm: f64) -> bool {
+        hnorm == 0.0 || hnorm <= self.threshold(p_norm)
     }
 }
 
@@ -271,7 +277,16 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
             return Err(failure(FailureKind::NonFinite, &report, &evals));
         }
         if test.met(hnorm, norm(&x[..n])) {
-            return Ok(Converged { report, u, status: evals.nodes.iter().map(|e| e.status).collect() });
+            // The line search updates u incrementally (u + α Δu), which drifts from
+            // u_ext - W P + G α when the directions are large: converged is only what
+            // the displacement recomputed from the forces confirms.
+            u = contact_displacement(c, inc.u_ext, x);
+            evaluate_all(laws, c, inc, x, &u, &mut evals);
+            report.residual = evals.norm();
+            if test.met(report.residual, norm(&x[..n])) {
+                let threshold = test.threshold(norm(&x[..n]));
+                return Ok(Converged { report, u, status: evals.nodes.iter().map(|e| e.status).collect(), threshold });
+            }
         }
         if report.iterations >= opts.max_iterations {
             return Err(failure(FailureKind::IterationLimit, &report, &evals));
@@ -332,8 +347,15 @@ pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut
             return Err(failure(FailureKind::NonFinite, &report, &evals));
         }
         if test.met(hnorm, norm(&y[n..])) {
-            x[..n].copy_from_slice(&y[n..]);
-            return Ok(Converged { report, u: y[..n].to_vec(), status: evals.nodes.iter().map(|e| e.status).collect() });
+            // Converged only if the laws hold with the displacement the forces cause.
+            let u = contact_displacement(c, inc.u_ext, &y[n..]);
+            evaluate_all(laws, c, inc, &y[n..], &u, &mut trial);
+            if test.met(trial.norm(), norm(&y[n..])) {
+                report.residual = trial.norm();
+                x[..n].copy_from_slice(&y[n..]);
+                let threshold = test.threshold(norm(&y[n..]));
+                return Ok(Converged { report, u, status: trial.nodes.iter().map(|e| e.status).collect(), threshold });
+            }
         }
         if report.iterations >= opts.max_iterations {
             return Err(failure(FailureKind::IterationLimit, &report, &evals));
