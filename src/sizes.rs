@@ -28,7 +28,7 @@ pub fn available_memory() -> u64 {
 pub fn require(what: &str, bytes: u64) -> Result<()> {
     let free = available_memory();
     if bytes > free {
-        return invalid!("{what} needs {} of memory, this machine has {} available", human(bytes), human(free));
+        return invalid!("{what} would take {} of memory, this machine has {} available", human(bytes), human(free));
     }
     Ok(())
 }
