@@ -5,7 +5,7 @@
 //!     cargo run --release --example bench_halfspace [-- --quick]
 use fretting::fe::Material;
 use fretting::mesh::PunchMesh;
-use fretting::model::{BodyModel, Model};
+use fretting::model::Model;
 use fretting::stepping::{Foundation, Load, SolverOptions, Tribology};
 use fretting::surface::{ContactSurface, Profile};
 use std::time::Instant;
@@ -25,7 +25,7 @@ fn run(model: &Model, label: &str) -> Result<(), Box<dyn std::error::Error>> {
         s.step(1.0, Load::Patterns(&[]), Foundation { d_n: d * (k as f64 / 10.0), ..Default::default() })?;
     }
     let inc = t1.elapsed().as_secs_f64() / 10.0;
-    let mb = (s.bulk().w().nrows() * s.bulk().w().ncols() * 8) as f64 / 1e6;
+    let mb = (s.bulk().w().dim().pow(2) * 8) as f64 / 1e6;
     println!("{label} | {} | {:+.2} | {:+.2} | {setup:.3} | {:.1} | {mb:.1}", model.surface.len(), 100.0 * ef, 100.0 * ep, 1e3 * inc);
     Ok(())
 }
@@ -37,7 +37,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let grids: &[usize] = if quick { &[10, 20] } else { &[10, 20, 30, 50] };
     for &n in grids {
         let surface = ContactSurface::half_space([[0.0, 0.1], [0.0, 0.1]], [n, n], Profile::paper_punch(1)?)?;
-        let model = Model { body: BodyModel::HalfSpace { material: Material::steel(), symmetry: [true, true] }, surface, patterns: vec![] };
+        let model = Model::half_space(surface, Material::steel(), [true, true], fretting::halfspace::Choice::Dense);
         run(&model, &format!("half-space {n}x{n}"))?;
     }
     Ok(())

@@ -2,7 +2,7 @@
 //! what loads do there, from a condensed finite-element body or an elastic half-space.
 use crate::condense::{Condensation, LoadResponse};
 use crate::error::{invalid, Result};
-use crate::halfspace::HalfSpace;
+use crate::halfspace::{fft::FftOperator, HalfSpace, Storage};
 use faer::Mat;
 
 pub enum Bulk {
@@ -10,11 +10,73 @@ pub enum Bulk {
     HalfSpace(HalfSpace),
 }
 
-impl Bulk {
-    pub fn w(&self) -> &Mat<f64> {
+/// The compliance `W` as the solver applies it: a dense matrix, or the half-space's
+/// FFT operator with its diagonal blocks.
+#[derive(Clone, Copy)]
+pub enum Operator<'a> {
+    Dense(&'a Mat<f64>),
+    Fft(&'a FftOperator, &'a [[[f64; 3]; 3]]),
+}
+
+impl<'a> Operator<'a> {
+    /// Rows of W (3 per node).
+    pub fn dim(&self) -> usize {
         match self {
-            Bulk::Fe(c) => &c.w,
-            Bulk::HalfSpace(h) => &h.w,
+            Operator::Dense(w) => w.nrows(),
+            Operator::Fft(_, d) => 3 * d.len(),
+        }
+    }
+    /// `out += sign W z`. The dense form reads only the columns where `z != 0`: large
+    /// dense patches are bound by reading W.
+    pub fn apply(&self, z: &[f64], sign: f64, out: &mut [f64]) {
+        match self {
+            Operator::Dense(w) => {
+                for (col, &zc) in z.iter().enumerate() {
+                    if zc != 0.0 {
+                        for (o, wc) in out.iter_mut().zip(w.col_as_slice(col)) {
+                            *o += sign * wc * zc;
+                        }
+                    }
+                }
+            }
+            Operator::Fft(op, _) => op.apply(z, sign, out),
+        }
+    }
+    /// The 3 x 3 diagonal block of node `i`.
+    pub fn block(&self, i: usize) -> [[f64; 3]; 3] {
+        match self {
+            Operator::Dense(w) => std::array::from_fn(|a| std::array::from_fn(|b| w[(3 * i + a, 3 * i + b)])),
+            Operator::Fft(_, d) => d[i],
+        }
+    }
+    /// An approximate inverse of W (FFT operators only; None for a dense W).
+    pub fn approximate_inverse(&self, u: &[f64], out: &mut [f64]) -> bool {
+        match self {
+            Operator::Dense(_) => false,
+            Operator::Fft(op, _) => {
+                op.approximate_inverse(u, out);
+                true
+            }
+        }
+    }
+    /// The dense matrix, when W is one.
+    pub fn dense(&self) -> Option<&'a Mat<f64>> {
+        match self {
+            Operator::Dense(w) => Some(w),
+            Operator::Fft(..) => None,
+        }
+    }
+}
+
+impl Bulk {
+    /// The compliance as an operator.
+    pub fn w(&self) -> Operator<'_> {
+        match self {
+            Bulk::Fe(c) => Operator::Dense(&c.w),
+            Bulk::HalfSpace(h) => match &h.storage {
+                Storage::Dense(w) => Operator::Dense(w),
+                Storage::Fft(op) => Operator::Fft(op, &h.diagonal),
+            },
         }
     }
     /// `G = C R` per rigid mode (no columns for a half-space).
@@ -39,7 +101,7 @@ impl Bulk {
         }
     }
     pub fn n_nodes(&self) -> usize {
-        self.w().nrows() / 3
+        self.w().dim() / 3
     }
     pub fn n_rigid(&self) -> usize {
         self.g().ncols()
@@ -58,16 +120,26 @@ impl Bulk {
         }
     }
     /// Identifies the compliance in checkpoints (O(n) values of it): every node's
-    /// diagonal 3 x 3 block, the couplings of every node with node 0, the free
+    /// diagonal 3 x 3 block, the displacements under a unit force on node 0, the free
     /// directions, `G` and the number of DOFs.
     pub fn fingerprint(&self) -> u64 {
         let (w, n) = (self.w(), self.n_nodes());
         let mut h = crate::hash::Hasher::default();
         h.word(n as u64).word(self.n_dofs() as u64).word(self.n_rigid() as u64);
+        let columns: Vec<Vec<f64>> = (0..3)
+            .map(|b| {
+                let mut e = vec![0.0; 3 * n];
+                e[b] = 1.0;
+                let mut col = vec![0.0; 3 * n];
+                w.apply(&e, 1.0, &mut col);
+                col
+            })
+            .collect();
         for i in 0..n {
+            let block = w.block(i);
             for a in 0..3 {
                 for b in 0..3 {
-                    h.word(w[(3 * i + a, 3 * i + b)].to_bits()).word(w[(3 * i + a, b)].to_bits());
+                    h.word(block[a][b].to_bits()).word(columns[b][3 * i + a].to_bits());
                 }
                 h.word(self.free()[3 * i + a] as u64);
             }

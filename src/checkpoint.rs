@@ -173,7 +173,7 @@ pub fn write_state(w: &mut Writer, s: &State) {
     w.f64(s.time).usize(s.increments).f64(s.dissipation);
     w.f64s(&[s.foundation.d_n, s.foundation.d_t, s.foundation.d_o]);
     let l = &s.last;
-    for x in [l.newton.iterations, l.newton.line_search_reductions, l.newton.max_active_rows, l.substeps, l.open, l.stick, l.slip] {
+    for x in [l.newton.iterations, l.newton.line_search_reductions, l.newton.max_active_rows, l.newton.krylov_iterations, l.substeps, l.open, l.stick, l.slip] {
         w.usize(x);
     }
     w.f64s(&[l.newton.residual, l.dissipation, l.worn_volume]);
@@ -193,8 +193,8 @@ pub fn read_state(r: &mut Reader, n_nodes: usize, n_rigid: usize) -> Result<Stat
     let (time, increments, dissipation) = (r.f64("time")?, r.count("increments", usize::MAX)?, r.f64("dissipation")?);
     let f = r.f64s("foundation", 3)?;
     let mut last = StepReport::default();
-    let counts: Vec<usize> = (0..7).map(|_| r.count("a step count", usize::MAX)).collect::<Result<_>>()?;
-    [last.newton.iterations, last.newton.line_search_reductions, last.newton.max_active_rows, last.substeps, last.open, last.stick, last.slip] =
+    let counts: Vec<usize> = (0..8).map(|_| r.count("a step count", usize::MAX)).collect::<Result<_>>()?;
+    [last.newton.iterations, last.newton.line_search_reductions, last.newton.max_active_rows, last.newton.krylov_iterations, last.substeps, last.open, last.stick, last.slip] =
         counts.try_into().unwrap();
     let l = r.f64s("last step", 3)?;
     (last.newton.residual, last.dissipation, last.worn_volume) = (l[0], l[1], l[2]);

@@ -172,8 +172,10 @@ impl NodeLaw {
         // Tangential rows.
         let radius = mu * p[0].max(0.0);
         let tn = e.tau[0].hypot(e.tau[1]);
-        if p[0] <= 0.0 || (tn > radius && mu == 0.0) {
-            // J_- / K sets: the disc has radius zero, the row is -dP_T.
+        if p[0] <= 0.0 || mu == 0.0 {
+            // J_- / K sets and frictionless nodes: the disc has radius zero, so the
+            // projection is 0 whatever τ (also at τ = 0, where the stick branch's r dū
+            // would be the derivative of a disc that does not exist) and the row is -dP_T.
             b[1][1] = -1.0;
             b[2][2] = -1.0;
         } else if tn <= radius {

@@ -21,8 +21,9 @@ pub struct LoadPattern {
 #[derive(Debug, Clone)]
 pub enum BodyModel {
     Fe(Body),
-    /// An elastic half-space z < 0 with optional symmetry planes x = 0, y = 0.
-    HalfSpace { material: Material, symmetry: [bool; 2] },
+    /// An elastic half-space z < 0 with optional symmetry planes x = 0, y = 0; its W
+    /// dense or an FFT operator as `compliance` says.
+    HalfSpace { material: Material, symmetry: [bool; 2], compliance: crate::halfspace::Choice },
 }
 
 impl BodyModel {
@@ -63,6 +64,12 @@ impl Model {
         Ok(Model { body: BodyModel::Fe(body), surface, patterns: vec![] })
     }
 
+    /// A half-space model of the contact surface `surface` (symmetry planes x = 0, y =
+    /// 0 as flagged), no load patterns.
+    pub fn half_space(surface: ContactSurface, material: Material, symmetry: [bool; 2], compliance: crate::halfspace::Choice) -> Model {
+        Model { body: BodyModel::HalfSpace { material, symmetry, compliance }, surface, patterns: vec![] }
+    }
+
     /// "25620 DOFs" or "a half-space".
     pub fn describe_body(&self) -> String {
         match &self.body {
@@ -88,7 +95,7 @@ impl Model {
                 let order = body.dof_order(&body.mesh.nested_dissection());
                 Bulk::Fe(Condensation::new(k.as_ref(), dofs, self.surface.frames.clone(), Some(&order), body.rigid_modes())?)
             }
-            BodyModel::HalfSpace { material, symmetry } => Bulk::HalfSpace(HalfSpace::new(&self.surface, *material, *symmetry)?),
+            BodyModel::HalfSpace { material, symmetry, compliance } => Bulk::HalfSpace(HalfSpace::new(&self.surface, *material, *symmetry, *compliance)?),
         })
     }
 

@@ -25,6 +25,8 @@ pub struct Totals {
     pub increments: usize,
     pub iterations: usize,
     pub line_search_reductions: usize,
+    /// Krylov iterations (matrix-free directions) over the run.
+    pub krylov_iterations: usize,
     /// Wall time of the increments (s).
     pub seconds: f64,
     pub max_iterations: usize,
@@ -93,6 +95,7 @@ impl Run {
         t.increments += 1;
         t.iterations += report.newton.iterations;
         t.line_search_reductions += report.newton.line_search_reductions;
+        t.krylov_iterations += report.newton.krylov_iterations;
         t.max_iterations = t.max_iterations.max(report.newton.iterations);
         self.next += 1;
         Ok((&self.steps[self.next - 1], report))
@@ -173,7 +176,7 @@ impl Run {
              wall time: {wall:.2} s in this process (setup {:.2} s; increments {:.2} s over the whole run, {:.3} ms per increment)\n\
              increments: {} ({this_call} in this process)\n\
              Newton iterations: {} ({:.2} per increment, at most {})\n\
-             line-search reductions: {} ({:.2} per iteration)\n\
+             line-search reductions: {} ({:.2} per iteration); Krylov iterations: {} ({:.1} per Newton iteration)\n\
              normal force: {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n\
              worn volume: {:.6e} m^3, max wear gap {:.6e} m, friction work {:.6e} J\n\
              outputs: {snapshots} snapshots in {}\n",
@@ -187,6 +190,8 @@ impl Run {
             t.max_iterations,
             t.line_search_reductions,
             t.line_search_reductions as f64 / t.iterations.max(1) as f64,
+            t.krylov_iterations,
+            t.krylov_iterations as f64 / t.iterations.max(1) as f64,
             s.force[0],
             s.max_pressure,
             s.contact_area,
@@ -203,7 +208,7 @@ impl Run {
     pub fn checkpoint(&self) -> Vec<u8> {
         let mut w = Writer::new(Kind::Run, self.solver.fingerprint());
         let t = &self.totals;
-        w.u64(self.scene_hash).usize(self.next).usize(t.increments).usize(t.iterations).usize(t.line_search_reductions).usize(t.max_iterations).f64(t.seconds);
+        w.u64(self.scene_hash).usize(self.next).usize(t.increments).usize(t.iterations).usize(t.line_search_reductions).usize(t.krylov_iterations).usize(t.max_iterations).f64(t.seconds);
         crate::checkpoint::write_state(&mut w, self.solver.state());
         w.finish()
     }
@@ -220,6 +225,7 @@ impl Run {
             increments: count(&mut r, "increments")?,
             iterations: count(&mut r, "iterations")?,
             line_search_reductions: count(&mut r, "line-search reductions")?,
+            krylov_iterations: count(&mut r, "Krylov iterations")?,
             max_iterations: count(&mut r, "max iterations")?,
             seconds: r.f64("seconds")?,
         };

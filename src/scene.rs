@@ -60,6 +60,9 @@ pub struct BodySpec {
     /// Half-space only: symmetry planes "xmin" (x = 0) and/or "ymin" (y = 0).
     #[serde(default)]
     pub symmetry: Vec<String>,
+    /// Half-space only: how W is held, "auto" (default: dense up to 1600 contact nodes,
+    /// an FFT operator above on uniform grids), "dense" or "fft".
+    pub compliance: Option<String>,
     #[serde(default)]
     pub supports: Vec<SupportSpec>,
     #[serde(default)]
@@ -325,8 +328,8 @@ fn ramp(r: &RampSpec, names: &[String], key: &str) -> Result<Ramp> {
 /// The finite-element body of a scene, its contact surface and load patterns.
 fn fe_body(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profile) -> Result<(BodyModel, ContactSurface, Vec<LoadPattern>)> {
     let Some(m) = &b.mesh else { return invalid!("body.mesh: a finite-element body needs mesh.x, mesh.y and mesh.z") };
-    if !b.symmetry.is_empty() || c.elements.is_some() {
-        return invalid!("body.symmetry and contact.elements belong to model = \"half-space\"; an FE body takes supports and its mesh's node lines");
+    if !b.symmetry.is_empty() || c.elements.is_some() || b.compliance.is_some() {
+        return invalid!("body.symmetry, body.compliance and contact.elements belong to model = \"half-space\"; an FE body takes supports and its mesh's node lines");
     }
     let count = |a: &AxisSpec, key: &str| a.segments.iter().try_fold(0usize, |n, s| n.checked_add(s.elements)).ok_or_else(|| Error::InvalidInput(format!("{key}: the element counts overflow")));
     let elements = [count(&m.x, "body.mesh.x")?, count(&m.y, "body.mesh.y")?, count(&m.z, "body.mesh.z")?];
@@ -387,8 +390,13 @@ fn half_space(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profil
         return invalid!("contact.face: a half-space's surface is z = 0 (\"zmax\")");
     }
     let Some(elements) = c.elements else { return invalid!("contact.elements: a half-space needs the grid of its patch, e.g. [10, 10]") };
-    let nodes = crate::sizes::product("contact.elements", elements[0].saturating_add(1), elements[1].saturating_add(1))?;
-    crate::sizes::require(&format!("the half-space's W of {nodes} contact nodes"), crate::sizes::dense_bytes("contact.elements", crate::sizes::product("contact.elements", 3, nodes)?)?)?;
+    crate::sizes::product("contact.elements", elements[0].saturating_add(1), elements[1].saturating_add(1))?;
+    let compliance = match b.compliance.as_deref().unwrap_or("auto") {
+        "auto" => crate::halfspace::Choice::Auto,
+        "dense" => crate::halfspace::Choice::Dense,
+        "fft" => crate::halfspace::Choice::Fft,
+        other => return invalid!("body.compliance: unknown choice \"{other}\" (auto, dense, fft)"),
+    };
     let mut symmetry = [false; 2];
     for (k, name) in b.symmetry.iter().enumerate() {
         match name.as_str() {
@@ -403,7 +411,7 @@ fn half_space(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profil
         }
     }
     let surface = ContactSurface::half_space(c.region, elements, profile).map_err(|e| Error::InvalidInput(format!("contact: {e}")))?;
-    Ok((BodyModel::HalfSpace { material, symmetry }, surface, vec![]))
+    Ok((BodyModel::HalfSpace { material, symmetry, compliance }, surface, vec![]))
 }
 
 impl Scene {

@@ -349,6 +349,7 @@ impl Solver {
         report.newton.line_search_reductions += nr.line_search_reductions;
         report.newton.residual = nr.residual;
         report.newton.max_active_rows = report.newton.max_active_rows.max(nr.max_active_rows);
+        report.newton.krylov_iterations += nr.krylov_iterations;
         report.open = status.iter().filter(|x| **x == Status::Open).count();
         report.stick = status.iter().filter(|x| **x == Status::Stick).count();
         report.slip = status.iter().filter(|x| **x == Status::Slip).count();
@@ -476,7 +477,7 @@ fn make_laws(bulk: &Bulk, weights: &[f64], t: &Tribology, o: &SolverOptions) -> 
         .map(|i| {
             let r = match o.penalty {
                 Penalty::PerWeight(c) if c > 0.0 && c.is_finite() => c * weights[i],
-                Penalty::ScaleFree(rho) if rho > 0.0 && rho.is_finite() => rho / bulk.w()[(3 * i, 3 * i)],
+                Penalty::ScaleFree(rho) if rho > 0.0 && rho.is_finite() => rho / bulk.w().block(i)[0][0],
                 p => return invalid!("penalty {p:?} must be positive and finite"),
             };
             let free = [bulk.free()[3 * i], bulk.free()[3 * i + 1], bulk.free()[3 * i + 2]];

@@ -5,7 +5,8 @@ use fretting::analytic::CattaneoMindlin;
 use common::{contact_radius, hertz, stick_radius};
 use fretting::fe::Material;
 use fretting::mesh::PunchMesh;
-use fretting::model::{BodyModel, Model};
+use fretting::halfspace::Choice;
+use fretting::model::Model;
 use fretting::stepping::{Foundation, Load, Solver, SolverOptions, Tribology};
 use fretting::surface::{ContactSurface, Profile};
 use std::time::Instant;
@@ -15,7 +16,7 @@ const DEPTH: f64 = 7e-5;
 
 fn half_space(region: [[f64; 2]; 2], elements: [usize; 2], symmetry: [bool; 2], nu: f64) -> Model {
     let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }).unwrap();
-    Model { body: BodyModel::HalfSpace { material: Material::new(210e9, nu).unwrap(), symmetry }, surface, patterns: vec![] }
+    Model::half_space(surface, Material::new(210e9, nu).unwrap(), symmetry, Choice::Auto)
 }
 
 fn indent(s: &mut Solver, increments: usize) {
@@ -80,7 +81,7 @@ fn fe_body_and_half_space_agree_on_the_punch() {
     );
     assert!(ff > fh && (ff - fh) / fh < 0.10, "FE {ff} vs half-space {fh}");
     assert!((sf.summary().max_pressure - sh.summary().max_pressure).abs() / sh.summary().max_pressure < 0.06);
-    let (wf, wh) = (sf.bulk().w(), sh.bulk().w());
+    let (wf, wh) = (sf.bulk().w().dense().unwrap(), sh.bulk().w().dense().unwrap());
     // Away from the loaded node the two compliances are the same physics (the nodal
     // values differ: an FE nodal force is spread by the shape functions, the
     // half-space's uniformly over the tributary square): W_nn and the coupling
@@ -247,4 +248,45 @@ fn wear_empties_the_slip_annulus_and_the_stick_zone_carries_the_load() {
     assert!(max_now < 0.1 * max_first);
     assert!(inner.iter().all(|&i| st[i] == Status::Stick), "the stick zone keeps sticking");
     assert!(share > 0.95);
+}
+
+/// Newton–Krylov on the FFT operator against Newton with dense LU on the same grids:
+/// frictionless and frictional indentation (quarter, Spence-type with nu = 0.3) and a
+/// tangential cycle on the half model; forces equal to 1e-8 relative (a hundred times
+/// the termination tolerance: both solve H = 0 to 1e-10), statuses identical except
+/// at nodes whose friction force lies on the cone (|P_T| = mu P_n within 1e-8 of the
+/// largest force: a node that stopped slipping sits on the boundary of stick and slip,
+/// and round-off decides the name).
+#[test]
+fn newton_krylov_on_the_fft_operator_matches_dense_lu() {
+    for (mu, symmetry, region, elements, tangential) in [
+        (0.0, [true, true], [[0.0, 0.12], [0.0, 0.12]], [20, 20], 0.0),
+        (0.3, [true, true], [[0.0, 0.12], [0.0, 0.12]], [20, 20], 0.0),
+        (0.3, [false, true], [[-0.12, 0.12], [0.0, 0.12]], [24, 12], 1.5e-5),
+    ] {
+        let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }).unwrap();
+        let run = |choice| {
+            let m = Model::half_space(surface.clone(), Material::new(210e9, 0.3).unwrap(), symmetry, choice);
+            let mut s = m.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();
+            let mut krylov = 0;
+            for k in 1..=10 {
+                let d_t = if k > 4 { tangential * (std::f64::consts::PI * (k - 4) as f64 / 3.0).sin() } else { 0.0 };
+                s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH * (k.min(4) as f64 / 4.0), d_t, d_o: 0.0 }).unwrap();
+                krylov += s.state().last.newton.krylov_iterations;
+            }
+            (s.state().clone(), s.summary(), krylov)
+        };
+        let (dense, sd, _) = run(Choice::Dense);
+        let (fft, sf, krylov) = run(Choice::Fft);
+        let scale = dense.p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let err = dense.p.iter().zip(&fft.p).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        let differ = (0..dense.status.len()).filter(|&i| dense.status[i] != fft.status[i]).collect::<Vec<_>>();
+        for &i in &differ {
+            let (pn, pt) = (dense.p[3 * i], dense.p[3 * i + 1].hypot(dense.p[3 * i + 2]));
+            assert!((pt - mu * pn).abs() <= 1e-8 * scale, "node {i}: {:?} against {:?} off the cone", dense.status[i], fft.status[i]);
+        }
+        let differ = differ.len();
+        eprintln!("mu = {mu}, symmetry {symmetry:?}, {elements:?}: force {:.6e} (dense) {:.6e} (FFT), max |dP| / max |P| = {:.2e}, {differ} statuses differ, {krylov} Krylov iterations over 10 increments", sd.force[0], sf.force[0], err / scale);
+        assert!(err <= 1e-8 * scale, "{err} of {scale}");
+    }
 }

@@ -2,7 +2,7 @@
 //! indentation scene, and the facts a chart must carry.
 use fretting::error::Result;
 use fretting::laws::Formulation;
-use fretting::model::{BodyModel, Model};
+use fretting::model::Model;
 use fretting::stepping::{Foundation, Load, Penalty, Solver, SolverOptions, StepReport, Tribology};
 use fretting::surface::{ContactSurface, Profile};
 use std::time::Instant;
@@ -58,7 +58,7 @@ impl Method {
 /// `n` x `n` intervals (E = 210 GPa, nu = 0.3).
 pub fn half_space_punch(n: usize) -> Result<Model> {
     let surface = ContactSurface::half_space([[0.0, 0.12], [0.0, 0.12]], [n, n], Profile::Paraboloid { c: 0.005 })?;
-    Ok(Model { body: BodyModel::HalfSpace { material: fretting::fe::Material::steel(), symmetry: [true, true] }, surface, patterns: vec![] })
+    Ok(Model::half_space(surface, fretting::fe::Material::steel(), [true, true], fretting::halfspace::Choice::Auto))
 }
 
 /// What one run measured.

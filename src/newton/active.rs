@@ -1,6 +1,8 @@
 //! The search direction of eq. (13), `J z = -H` with `J = B - A W`, on the condensed
 //! unknowns: rows of open nodes are `-dP` (their update is `z = H`), the remaining
-//! "active" rows, the rigid-mode balance rows and the `α` columns form a dense system.
+//! "active" rows, the rigid-mode balance rows and the `α` columns form a system that
+//! is assembled densely when W is dense, and solved matrix-free by GMRES (products
+//! `J v = B v - A (W v)` with the FFT operator, never forming J) when W is an operator.
 use super::gmres::{gmres, GmresParams};
 use super::{direction_displacement, Compliance, Evaluations, Increment};
 use crate::laws::{Jacobian, NodeLaw};
@@ -14,6 +16,10 @@ const ITERATIVE_ROWS: usize = 1500;
 /// Buffers of the direction, kept across the iterations of an increment.
 pub struct Workspace {
     pub z: Vec<f64>,
+    /// Relative residual the Krylov solve must reach (inexact Newton's forcing term).
+    pub forcing: f64,
+    /// Krylov iterations of the last direction.
+    pub krylov_iterations: usize,
     jac: Vec<Jacobian>,
     active: Vec<usize>,
     jnn: Mat<f64>,
@@ -22,7 +28,7 @@ pub struct Workspace {
 
 impl Default for Workspace {
     fn default() -> Self {
-        Workspace { z: vec![], jac: vec![], active: vec![], jnn: Mat::zeros(0, 0), rhs: Mat::zeros(0, 0) }
+        Workspace { z: vec![], forcing: 1e-12, krylov_iterations: 0, jac: vec![], active: vec![], jnn: Mat::zeros(0, 0), rhs: Mat::zeros(0, 0) }
     }
 }
 
@@ -51,7 +57,10 @@ impl Workspace {
             self.jac.push(j);
         }
         let na = self.active.len();
-        if na + m > 0 {
+        self.krylov_iterations = 0;
+        if na + m > 0 && c.w.dense().is_none() {
+            self.matrix_free(c, evals);
+        } else if na + m > 0 {
             self.assemble(c, evals, m);
             let zn = solve(&self.jnn, &self.rhs, &self.active, m);
             for (ra, &row) in self.active.iter().enumerate() {
@@ -71,6 +80,7 @@ impl Workspace {
         let n = jac.len() * 3;
         let k = na + m;
         let du_t = direction_displacement(c, z);
+        let w = c.w.dense().expect("the dense assembly needs a dense W");
         self.jnn.resize_with(k, k, |_, _| 0.0);
         self.jnn.fill(0.0);
         self.rhs.resize_with(k, 1, |_, _| 0.0);
@@ -94,7 +104,7 @@ impl Workspace {
         // -A W on the active columns, column by column (W and J_NN are column-major).
         let rows_a: Vec<[f64; 3]> = active.iter().map(|&row| jac[row / 3].a[row % 3]).collect();
         for (ca, &col) in active.iter().enumerate() {
-            let wcol = c.w.col_as_slice(col);
+            let wcol = w.col_as_slice(col);
             let jcol = self.jnn.col_as_slice_mut(ca);
             for (ra, &row) in active.iter().enumerate() {
                 let (a, base) = (&rows_a[ra], 3 * (row / 3));
@@ -108,6 +118,110 @@ impl Workspace {
                 self.jnn[(na + mode, ca)] = c.g[(col, mode)];
             }
         }
+    }
+}
+
+impl Workspace {
+    /// `J_NN z_N = -H_N - J_NT z_T` by GMRES on products with `J = B - A W` (no rigid
+    /// modes: the operator form is the half-space's), preconditioned by the inverses
+    /// of J's node diagonal blocks `B_i - A_i W_ii`, to the relative residual `forcing`.
+    fn matrix_free(&mut self, c: Compliance, evals: &Evaluations) {
+        let (active, jac) = (&self.active, &self.jac);
+        let n = 3 * jac.len();
+        let na = active.len();
+        let du_t = direction_displacement(c, &self.z);
+        let rhs: Vec<f64> = active
+            .iter()
+            .map(|&row| {
+                let (i, kk) = (row / 3, row % 3);
+                let j = &jac[i];
+                -evals.nodes[i].h[kk] - (0..3).map(|col| j.b[kk][col] * self.z[3 * i + col] + j.a[kk][col] * du_t[3 * i + col]).sum::<f64>()
+            })
+            .collect();
+        // Node blocks of the active rows and the inverses of J's diagonal blocks on them.
+        let mut blocks: Vec<(usize, usize)> = vec![];
+        for (r, &row) in active.iter().enumerate() {
+            match blocks.last_mut() {
+                Some((start, len)) if active[*start] / 3 == row / 3 => *len += 1,
+                _ => blocks.push((r, 1)),
+            }
+        }
+        // Inverses of J's diagonal blocks on the active components (at most 3 x 3).
+        let inverses: Vec<[[f64; 3]; 3]> = blocks
+            .iter()
+            .map(|&(s, l)| {
+                let i = active[s] / 3;
+                let (j, wii) = (&jac[i], c.w.block(i));
+                let mut m = nalgebra::Matrix3::<f64>::identity();
+                for a in 0..l {
+                    for b in 0..l {
+                        let (ra, cb) = (active[s + a] % 3, active[s + b] % 3);
+                        m[(a, b)] = j.b[ra][cb] - (0..3).map(|k| j.a[ra][k] * wii[k][cb]).sum::<f64>();
+                    }
+                }
+                let inv = m.try_inverse().unwrap_or_else(|| nalgebra::Matrix3::from_element(f64::NAN));
+                std::array::from_fn(|a| std::array::from_fn(|b| inv[(a, b)]))
+            })
+            .collect();
+        let jacobi = |v: &[f64], out: &mut [f64]| {
+            for (&(s, l), inv) in blocks.iter().zip(&inverses) {
+                for a in 0..l {
+                    out[s + a] = (0..l).map(|b| inv[a][b] * v[s + b]).sum();
+                }
+            }
+        };
+        // Without friction every active row is a contact row, J ~ -r W on the contact
+        // set: the approximate inverse of W preconditions it (measured: 3.6 times fewer
+        // Krylov iterations than block Jacobi on 64^2 and 128^2 grids). With friction the
+        // stick and slip rows mix local and nonlocal terms, and block Jacobi alone was
+        // faster in time (the spectral step costs a product and saved too few iterations).
+        let w_rows: Vec<bool> = active.iter().map(|&row| row % 3 == 0 && jac[row / 3].a[0][0] != 0.0).collect();
+        let spectral = active.iter().all(|&row| row % 3 == 0);
+        let pbuf = std::cell::RefCell::new((vec![0.0; n], vec![0.0; n]));
+        let precondition = |v: &[f64], out: &mut [f64]| {
+            jacobi(v, out);
+            if !spectral {
+                return;
+            }
+            let (y, q) = &mut *pbuf.borrow_mut();
+            y.iter_mut().for_each(|x| *x = 0.0);
+            for (r, &row) in active.iter().enumerate() {
+                if w_rows[r] {
+                    y[row] = v[r] / jac[row / 3].a[row % 3][row % 3];
+                }
+            }
+            c.w.approximate_inverse(y, q);
+            for (r, &row) in active.iter().enumerate() {
+                if w_rows[r] {
+                    out[r] = -q[row];
+                }
+            }
+        };
+        let buffers = std::cell::RefCell::new((vec![0.0; n], vec![0.0; n]));
+        let apply = |v: &[f64], out: &mut [f64]| {
+            let (zf, wz) = &mut *buffers.borrow_mut();
+            zf.iter_mut().for_each(|x| *x = 0.0);
+            wz.iter_mut().for_each(|x| *x = 0.0);
+            for (r, &row) in active.iter().enumerate() {
+                zf[row] = v[r];
+            }
+            c.w.apply(zf, -1.0, wz);
+            for (r, &row) in active.iter().enumerate() {
+                let (i, kk) = (row / 3, row % 3);
+                let j = &jac[i];
+                out[r] = (0..3).map(|col| j.b[kk][col] * zf[3 * i + col] + j.a[kk][col] * wz[3 * i + col]).sum();
+            }
+        };
+        let params = GmresParams { restart: 80, max_cycles: 20, tolerance: self.forcing };
+        let res = gmres(apply, precondition, &rhs, params);
+        self.krylov_iterations = res.iterations;
+        // An inexact direction with a relative residual below one is still a descent
+        // direction of θ; beyond that Newton cannot use it.
+        let usable = res.converged || res.relative_residual < 0.5;
+        for (r, &row) in active.iter().enumerate() {
+            self.z[row] = if usable { res.x[r] } else { f64::NAN };
+        }
+        debug_assert!(na == rhs.len());
     }
 }
 

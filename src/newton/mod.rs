@@ -64,7 +64,7 @@ pub struct Increment<'a> {
 /// The condensed bulk seen by Newton: `u_c = u_ext - W P + G α`.
 #[derive(Clone, Copy)]
 pub struct Compliance<'a> {
-    pub w: &'a Mat<f64>,
+    pub w: crate::bulk::Operator<'a>,
     /// `C R`, one column per rigid mode (zero columns for a definite `K`).
     pub g: &'a Mat<f64>,
 }
@@ -75,8 +75,10 @@ pub struct NewtonReport {
     pub line_search_reductions: usize,
     /// `|H|_2` at the returned state.
     pub residual: f64,
-    /// The size of the largest dense system solved.
+    /// The size of the largest system solved for a direction.
     pub max_active_rows: usize,
+    /// Krylov iterations (products with the Jacobian) over all directions.
+    pub krylov_iterations: usize,
 }
 
 impl Increment<'_> {
@@ -120,19 +122,11 @@ fn contact_displacement(c: Compliance, u_ext: &[f64], x: &[f64]) -> Vec<f64> {
     (0..n).map(|i| u_ext[i] + d[i]).collect()
 }
 
-/// `-W z_P + G z_α`: the change of `u_c` along a direction `z = (z_P, z_α)`. Only the
-/// columns of W with `z_P != 0` are read (open nodes without force have none): W is
-/// dense and large patches are bound by reading it.
+/// `-W z_P + G z_α`: the change of `u_c` along a direction `z = (z_P, z_α)`.
 pub(crate) fn direction_displacement(c: Compliance, z: &[f64]) -> Vec<f64> {
-    let n = c.w.nrows();
+    let n = c.w.dim();
     let mut out = vec![0.0; n];
-    for (col, &zc) in z[..n].iter().enumerate() {
-        if zc != 0.0 {
-            for (o, wc) in out.iter_mut().zip(c.w.col_as_slice(col)) {
-                *o -= wc * zc;
-            }
-        }
-    }
+    c.w.apply(&z[..n], -1.0, &mut out);
     for (mode, &za) in z[n..].iter().enumerate() {
         for (o, gc) in out.iter_mut().zip(c.g.col_as_slice(mode)) {
             *o += gc * za;
@@ -146,6 +140,7 @@ pub(crate) fn direction_displacement(c: Compliance, z: &[f64]) -> Vec<f64> {
 /// `W_nn P_n - G_n α = u_ext,n - gap`, `G_n^T P_n = R^T F`. Without it every node is
 /// open and the generalised Jacobian is singular in `α`.
 fn bonded_start(c: Compliance, inc: &Increment, x: &mut [f64]) {
+    let w = c.w.dense().expect("rigid modes belong to FE bodies, whose W is dense");
     let nc = inc.gap.len();
     let m = inc.balance.len();
     let k = nc + m;
@@ -153,7 +148,7 @@ fn bonded_start(c: Compliance, inc: &Increment, x: &mut [f64]) {
     let mut rhs = Mat::<f64>::zeros(k, 1);
     for i in 0..nc {
         for j in 0..nc {
-            a[(i, j)] = c.w[(3 * i, 3 * j)];
+            a[(i, j)] = w[(3 * i, 3 * j)];
         }
         for j in 0..m {
             a[(i, nc + j)] = -c.g[(3 * i, j)];
@@ -190,7 +185,7 @@ fn zero_constrained(laws: &[NodeLaw], x: &mut [f64]) {
 /// The force scale of the relative termination test besides `|P|` (see `Tolerance`):
 /// the start's `|P^0|`, capped by the increment's data scale, and the rigid-mode loads.
 fn start_scale(c: Compliance, laws: &[NodeLaw], inc: &Increment, p0: &[f64]) -> f64 {
-    let data_scale = (0..laws.len()).map(|i| ((inc.u_ext[3 * i] - inc.gap[i]).max(0.0) / c.w[(3 * i, 3 * i)]).powi(2)).sum::<f64>().sqrt();
+    let data_scale = (0..laws.len()).map(|i| ((inc.u_ext[3 * i] - inc.gap[i]).max(0.0) / c.w.block(i)[0][0]).powi(2)).sum::<f64>().sqrt();
     let p0 = p0.iter().map(|v| v * v).sum::<f64>().sqrt();
     p0.min(data_scale).max(inc.balance.iter().map(|v| v * v).sum::<f64>().sqrt())
 }
@@ -292,8 +287,16 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
             return Err(failure(FailureKind::IterationLimit, &report, &evals));
         }
         report.iterations += 1;
+        // Inexact Newton: the Krylov solve of a matrix-free direction to a relative
+        // residual of 1e-2, relaxed to what brings |H| to a tenth of the termination
+        // bound when that is looser (measured on 64^2 to 256^2 half-spaces: Eisenstat and
+        // Walker's forcing, looser early, cost more Newton iterations and line searches
+        // than it saved in Krylov iterations; tighter forcing cost more than it saved).
+        let needed = 0.1 * test.threshold(norm(&x[..n])) / hnorm;
+        ws.forcing = needed.clamp(1e-2, 0.1);
         let na = ws.direction(c, laws, inc, x, &u, &evals);
         report.max_active_rows = report.max_active_rows.max(na);
+        report.krylov_iterations += ws.krylov_iterations;
         let z = &ws.z;
         if z.iter().any(|v| !v.is_finite()) {
             return Err(failure(FailureKind::SingularJacobian, &report, &evals));
@@ -326,6 +329,9 @@ pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut
     if !inc.balance.is_empty() {
         return Err(Failure { detail: "the projected-equilibrium formulation does not handle bodies held only by the contact (rigid modes)".into(), ..Failure::new(FailureKind::Unsupported) });
     }
+    let Some(w) = c.w.dense() else {
+        return Err(Failure { detail: "the projected-equilibrium formulation needs a dense W (body.compliance = \"dense\")".into(), ..Failure::new(FailureKind::Unsupported) });
+    };
     zero_constrained(laws, x);
     // Unknowns y = (u_c, P); the start u_c is the condensed response to P.
     let mut y: Vec<f64> = contact_displacement(c, inc.u_ext, x).into_iter().chain(x[..n].iter().copied()).collect();
@@ -333,7 +339,7 @@ pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut
     let residual = |y: &[f64], evals: &mut Evaluations| -> Vec<f64> {
         evaluate_all(laws, c, inc, &y[n..], &y[..n], evals);
         let phi: Vec<f64> = (0..n).map(|row| evals.nodes[row / 3].h[row % 3] + y[n + row]).collect();
-        let wphi = c.w * MatRef::from_column_major_slice(&phi, n, 1);
+        let wphi = w * MatRef::from_column_major_slice(&phi, n, 1);
         (0..n).map(|row| r[row] * (y[row] - inc.u_ext[row] + wphi[(row, 0)])).chain((0..n).map(|row| evals.nodes[row / 3].h[row % 3])).collect()
     };
     let (mut evals, mut trial) = (Evaluations::default(), Evaluations::default());
@@ -374,7 +380,7 @@ pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut
             }
             for row in 0..n {
                 for a in 0..3 {
-                    let wa = c.w[(row, 3 * i + a)];
+                    let wa = w[(row, 3 * i + a)];
                     if wa == 0.0 {
                         continue;
                     }

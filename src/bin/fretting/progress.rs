@@ -57,7 +57,8 @@ impl Progress {
         let elapsed = self.start.elapsed().as_secs_f64();
         let eta = if done > 0 { elapsed / frac.max(1e-9) * (1.0 - frac) } else { 0.0 };
         let cyc = if cycles > 0 { format!(" cycle {cycle}/{cycles}") } else { String::new() };
-        let line = format!("[{bar}] {:5.1}%{cyc} increment {done}/{total} | Newton {per:.2} it/inc | {elapsed:.1} s, ETA {eta:.0} s", 100.0 * frac);
+        let krylov = if t.krylov_iterations > 0 { format!(", Krylov {:.1} it/Newton it", t.krylov_iterations as f64 / t.iterations.max(1) as f64) } else { String::new() };
+        let line = format!("[{bar}] {:5.1}%{cyc} increment {done}/{total} | Newton {per:.2} it/inc{krylov} | {elapsed:.1} s, ETA {eta:.0} s", 100.0 * frac);
         let mut err = std::io::stderr();
         if self.tty {
             let _ = write!(err, "\r{line}\x1b[K");

@@ -18,6 +18,8 @@
 //!
 //! The integrals have closed antiderivatives (`antiderivative`), evaluated at the
 //! rectangle's corners.
+pub mod fft;
+
 use crate::error::{invalid, Result};
 use crate::fe::Material;
 use crate::surface::ContactSurface;
@@ -53,28 +55,44 @@ fn rectangle(px: f64, py: f64, x0: f64, x1: f64, y0: f64, y1: f64) -> [f64; 6] {
     std::array::from_fn(|k| g11[k] - g01[k] - g10[k] + g00[k])
 }
 
-/// An elastic half-space condensed onto a rectangular grid of contact nodes.
-pub struct HalfSpace {
-    /// `W`, 3 n_c square, node-major with (n, t, o) fastest.
-    pub w: Mat<f64>,
-    /// Components that carry an unknown (a direction normal to a symmetry plane does not).
+/// The influence coefficients of a rectangular grid of contact nodes on the
+/// half-space: each node's force spread over its tributary rectangle, symmetry planes
+/// by images. Columns and blocks of `W` in O(n) each from tabulated antiderivatives.
+pub struct Influence {
+    /// Nodes per row along s (x).
+    ns: usize,
+    weights: Vec<f64>,
+    /// Per node whether (n, t, o) carry an unknown (a direction normal to a symmetry
+    /// plane does not: its row and column of W are zero).
     pub free: Vec<bool>,
-    /// No rigid modes: an empty 3 n_c x 0 matrix.
-    pub g: Mat<f64>,
-    /// Seconds to form W.
-    pub seconds: f64,
+    /// Corner lines of the tributary rectangles: node (a, b) covers [cx_a, cx_a+1] x [cy_b, cy_b+1].
+    cx: Vec<f64>,
+    cy: Vec<f64>,
+    /// Images: (mirror x, mirror y) signs, the identity first.
+    images: Vec<(f64, f64)>,
+    /// Offset tables: `ix[a][k][s]` indexes the value `x_a - s X_k` (s = +1, -1) among
+    /// the `vx` distinct x offsets (likewise y).
+    vx: usize,
+    ix: Vec<Vec<[usize; 2]>>,
+    iy: Vec<Vec<[usize; 2]>>,
+    /// The antiderivatives at every (vx, vy) pair.
+    table: Vec<[f64; 6]>,
+    /// (1-ν)/(2πG), 1/(2πG), (1-2ν)/(4πG) and ν.
+    c_bous: f64,
+    c_cerr: f64,
+    c_coup: f64,
+    nu: f64,
 }
 
-impl HalfSpace {
-    /// `W` of `surface` (its node grid, weights and (s, t) = (x, y)) on the half-space
-    /// of `material`, with symmetry planes x = 0 (`symmetry[0]`) and y = 0 (`symmetry[1]`).
-    pub fn new(surface: &ContactSurface, material: Material, symmetry: [bool; 2]) -> Result<HalfSpace> {
-        let t0 = Instant::now();
+impl Influence {
+    /// The influence coefficients of `surface` (its node grid, weights and (s, t) =
+    /// (x, y)) on the half-space of `material`, with symmetry planes x = 0
+    /// (`symmetry[0]`) and y = 0 (`symmetry[1]`).
+    pub fn new(surface: &ContactSurface, material: Material, symmetry: [bool; 2]) -> Result<Influence> {
         let n = surface.len();
         if n == 0 {
             return invalid!("the half-space needs at least one contact node");
         }
-        crate::sizes::require(&format!("the half-space's W of {n} contact nodes"), crate::sizes::dense_bytes("W", 3 * n)?)?;
         for (a, on) in symmetry.iter().enumerate() {
             if *on && surface.st.iter().any(|p| p[a] < -1e-12) {
                 return invalid!("symmetry plane {} = 0: the contact patch must lie on one side of it", ["x", "y"][a]);
@@ -82,7 +100,7 @@ impl HalfSpace {
         }
         let [ns, nt] = surface.grid;
         // Corner lines of the tributary rectangles: the patch edges and the midpoints
-        // between grid lines; node (a, b) covers [X_a, X_a+1] x [Y_b, Y_b+1].
+        // between grid lines.
         let corners = |c: Vec<f64>| -> Vec<f64> {
             let mut out = vec![c[0]];
             out.extend(c.windows(2).map(|w| 0.5 * (w[0] + w[1])));
@@ -93,7 +111,6 @@ impl HalfSpace {
         let ys: Vec<f64> = (0..nt).map(|b| surface.st[ns * b][1]).collect();
         let (cx, cy) = (corners(xs.clone()), corners(ys.clone()));
         let size = (cx[ns] - cx[0]).max(cy[nt] - cy[0]);
-        // Images: (mirror x, mirror y); a force component normal to the mirror flips sign.
         let images: Vec<(f64, f64)> = [(1.0, 1.0), (-1.0, 1.0), (1.0, -1.0), (-1.0, -1.0)]
             .into_iter()
             .filter(|&(mx, my)| (mx > 0.0 || symmetry[0]) && (my > 0.0 || symmetry[1]))
@@ -121,45 +138,8 @@ impl HalfSpace {
         };
         let ((vx, ix), (vy, iy)) = (offsets(&xs, &cx), offsets(&ys, &cy));
         let table: Vec<[f64; 6]> = vy.iter().flat_map(|&y| vx.iter().map(move |&x| antiderivative(x, y))).collect();
-        let g_at = |ux: usize, uy: usize| &table[ux + vx.len() * uy];
         let g = material.shear_modulus();
         let nu = material.poisson;
-        let c_bous = (1.0 - nu) / (2.0 * std::f64::consts::PI * g);
-        let c_cerr = 1.0 / (2.0 * std::f64::consts::PI * g);
-        let c_coup = (1.0 - 2.0 * nu) / (4.0 * std::f64::consts::PI * g);
-        let mut w = Mat::<f64>::zeros(3 * n, 3 * n);
-        for j in 0..n {
-            let (a, b) = (j % ns, j / ns);
-            let area = surface.weights[j];
-            for &(mx, my) in &images {
-                // ξ0 = p - hi, ξ1 = p - lo of the (image) rectangle: for a mirror,
-                // [-X_a+1, -X_a] gives ξ0 = p + X_a, ξ1 = p + X_a+1.
-                let (sx, cx0, cx1) = if mx > 0.0 { (0, a + 1, a) } else { (1, a, a + 1) };
-                let (sy, cy0, cy1) = if my > 0.0 { (0, b + 1, b) } else { (1, b, b + 1) };
-                if cx[a + 1] - cx[a] <= 0.0 || cy[b + 1] - cy[b] <= 0.0 {
-                    continue;
-                }
-                for i in 0..n {
-                    let (ai, bi) = (i % ns, i / ns);
-                    let (x0, x1) = (ix[ai][cx0][sx], ix[ai][cx1][sx]);
-                    let (y0, y1) = (iy[bi][cy0][sy], iy[bi][cy1][sy]);
-                    let (g11, g01, g10, g00) = (g_at(x1, y1), g_at(x0, y1), g_at(x1, y0), g_at(x0, y0));
-                    let [i1, ixx, iyy, ixy, ixn, iyn]: [f64; 6] = std::array::from_fn(|k| g11[k] - g01[k] - g10[k] + g00[k]);
-                    // Response to a unit force along n, t or o on the (image) rectangle;
-                    // the image of a force component normal to the mirror is reversed.
-                    let cols = [
-                        [c_bous * i1, c_coup * ixn, c_coup * iyn],
-                        [-c_coup * ixn, c_cerr * ((1.0 - nu) * i1 + nu * ixx), c_cerr * nu * ixy],
-                        [-c_coup * iyn, c_cerr * nu * ixy, c_cerr * ((1.0 - nu) * i1 + nu * iyy)],
-                    ];
-                    for (c, sign) in [(0, 1.0), (1, mx), (2, my)] {
-                        for (row, v) in cols[c].iter().enumerate() {
-                            w[(3 * i + row, 3 * j + c)] += sign * v / area;
-                        }
-                    }
-                }
-            }
-        }
         let free: Vec<bool> = (0..3 * n)
             .map(|r| {
                 let (i, a) = (r / 3, r % 3);
@@ -167,15 +147,150 @@ impl HalfSpace {
                 !(a == 1 && symmetry[0] && p[0].abs() <= 1e-12) && !(a == 2 && symmetry[1] && p[1].abs() <= 1e-12)
             })
             .collect();
-        for r in 0..3 * n {
-            if !free[r] {
-                for c in 0..3 * n {
-                    w[(r, c)] = 0.0;
-                    w[(c, r)] = 0.0;
+        Ok(Influence {
+            ns,
+            weights: surface.weights.clone(),
+            free,
+            cx,
+            cy,
+            images,
+            vx: vx.len(),
+            ix,
+            iy,
+            table,
+            c_bous: (1.0 - nu) / (2.0 * std::f64::consts::PI * g),
+            c_cerr: 1.0 / (2.0 * std::f64::consts::PI * g),
+            c_coup: (1.0 - 2.0 * nu) / (4.0 * std::f64::consts::PI * g),
+            nu,
+        })
+    }
+
+    pub fn n_nodes(&self) -> usize {
+        self.weights.len()
+    }
+
+    /// `W_ab(i, j)` for a, b in (n, t, o), with the images, before the free directions
+    /// are applied: the displacement along a at node i per unit force along b on node j.
+    fn pair(&self, i: usize, j: usize) -> [[f64; 3]; 3] {
+        let (a, b) = (j % self.ns, j / self.ns);
+        let (ai, bi) = (i % self.ns, i / self.ns);
+        let mut w = [[0.0; 3]; 3];
+        if self.cx[a + 1] - self.cx[a] <= 0.0 || self.cy[b + 1] - self.cy[b] <= 0.0 {
+            return w;
+        }
+        let area = self.weights[j];
+        let g_at = |ux: usize, uy: usize| &self.table[ux + self.vx * uy];
+        let (c_bous, c_cerr, c_coup, nu) = (self.c_bous, self.c_cerr, self.c_coup, self.nu);
+        for &(mx, my) in &self.images {
+            // ξ0 = p - hi, ξ1 = p - lo of the (image) rectangle: for a mirror,
+            // [-X_a+1, -X_a] gives ξ0 = p + X_a, ξ1 = p + X_a+1.
+            let (sx, cx0, cx1) = if mx > 0.0 { (0, a + 1, a) } else { (1, a, a + 1) };
+            let (sy, cy0, cy1) = if my > 0.0 { (0, b + 1, b) } else { (1, b, b + 1) };
+            let (x0, x1) = (self.ix[ai][cx0][sx], self.ix[ai][cx1][sx]);
+            let (y0, y1) = (self.iy[bi][cy0][sy], self.iy[bi][cy1][sy]);
+            let (g11, g01, g10, g00) = (g_at(x1, y1), g_at(x0, y1), g_at(x1, y0), g_at(x0, y0));
+            let [i1, ixx, iyy, ixy, ixn, iyn]: [f64; 6] = std::array::from_fn(|k| g11[k] - g01[k] - g10[k] + g00[k]);
+            // Response to a unit force along n, t or o on the (image) rectangle; the
+            // image of a force component normal to the mirror is reversed.
+            let cols = [
+                [c_bous * i1, c_coup * ixn, c_coup * iyn],
+                [-c_coup * ixn, c_cerr * ((1.0 - nu) * i1 + nu * ixx), c_cerr * nu * ixy],
+                [-c_coup * iyn, c_cerr * nu * ixy, c_cerr * ((1.0 - nu) * i1 + nu * iyy)],
+            ];
+            for (c, sign) in [(0, 1.0), (1, mx), (2, my)] {
+                for (row, v) in cols[c].iter().enumerate() {
+                    w[row][c] += sign * v / area;
                 }
             }
         }
-        Ok(HalfSpace { w, free, g: Mat::zeros(3 * n, 0), seconds: t0.elapsed().as_secs_f64() })
+        w
+    }
+
+    /// The 3 x 3 block of `W` between nodes i and j (zero in directions without an unknown).
+    pub fn block(&self, i: usize, j: usize) -> [[f64; 3]; 3] {
+        let mut w = self.pair(i, j);
+        for a in 0..3 {
+            for b in 0..3 {
+                if !self.free[3 * i + a] || !self.free[3 * j + b] {
+                    w[a][b] = 0.0;
+                }
+            }
+        }
+        w
+    }
+
+}
+
+/// How the half-space holds its compliance.
+pub enum Storage {
+    /// `W` as a dense matrix, 3 n_c square (72 n_c^2 bytes).
+    Dense(Mat<f64>),
+    /// `W` as an operator: products by FFT convolution (O(n) memory).
+    Fft(fft::FftOperator),
+}
+
+/// Which storage a scene asks for (`body.compliance`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Choice {
+    /// Dense up to `FFT_NODES` nodes on a uniform grid, FFT above.
+    #[default]
+    Auto,
+    Dense,
+    Fft,
+}
+
+/// Above this many contact nodes `Choice::Auto` takes the FFT operator.
+pub const FFT_NODES: usize = 1600;
+
+/// An elastic half-space condensed onto a rectangular grid of contact nodes.
+pub struct HalfSpace {
+    pub influence: Influence,
+    pub storage: Storage,
+    /// Each node's diagonal 3 x 3 block of W.
+    pub diagonal: Vec<[[f64; 3]; 3]>,
+    /// Components that carry an unknown (a direction normal to a symmetry plane does not).
+    pub free: Vec<bool>,
+    /// No rigid modes: an empty 3 n_c x 0 matrix.
+    pub g: Mat<f64>,
+    /// Seconds to form W or the FFT operator.
+    pub seconds: f64,
+}
+
+impl HalfSpace {
+    /// `W` of `surface` (its node grid, weights and (s, t) = (x, y)) on the half-space
+    /// of `material`, with symmetry planes x = 0 (`symmetry[0]`) and y = 0
+    /// (`symmetry[1]`), dense or as an FFT operator as `choice` says.
+    pub fn new(surface: &ContactSurface, material: Material, symmetry: [bool; 2], choice: Choice) -> Result<HalfSpace> {
+        let t0 = Instant::now();
+        let influence = Influence::new(surface, material, symmetry)?;
+        let n = influence.n_nodes();
+        let uniform = fft::uniform_grid(surface).is_some();
+        let use_fft = match choice {
+            Choice::Dense => false,
+            Choice::Fft if !uniform => return invalid!("body.compliance = \"fft\" needs a uniform contact grid"),
+            Choice::Fft => true,
+            Choice::Auto => uniform && n > FFT_NODES,
+        };
+        let storage = if use_fft {
+            Storage::Fft(fft::FftOperator::new(&influence, surface, symmetry)?)
+        } else {
+            crate::sizes::require(&format!("the half-space's W of {n} contact nodes"), crate::sizes::dense_bytes("W", 3 * n)?)?;
+            let mut w = Mat::<f64>::zeros(3 * n, 3 * n);
+            for j in 0..n {
+                for i in 0..n {
+                    let b = influence.block(i, j);
+                    for a in 0..3 {
+                        for c in 0..3 {
+                            w[(3 * i + a, 3 * j + c)] = b[a][c];
+                        }
+                    }
+                }
+            }
+            Storage::Dense(w)
+        };
+        let diagonal = (0..n).map(|i| influence.block(i, i)).collect();
+        let free = influence.free.clone();
+        Ok(HalfSpace { influence, storage, diagonal, free, g: Mat::zeros(3 * n, 0), seconds: t0.elapsed().as_secs_f64() })
     }
 }
 
@@ -191,14 +306,15 @@ mod tests {
         let mat = Material::new(210e9, 0.3).unwrap();
         let mesh = crate::mesh::BoxMesh::new(vec![0.0, 0.01, 0.025, 0.03], vec![-0.02, 0.0, 0.01, 0.02], vec![-1.0, 0.0]).unwrap();
         let surf = ContactSurface::on_face(&mesh, crate::mesh::Face::ZMax, [[0.0, 0.03], [-0.02, 0.02]], crate::surface::Profile::Flat).unwrap();
-        let hs = HalfSpace::new(&surf, mat, [true, false]).unwrap();
+        let hs = HalfSpace::new(&surf, mat, [true, false], Choice::Dense).unwrap();
+        let Storage::Dense(w) = &hs.storage else { unreachable!() };
         let (g, nu) = (mat.shear_modulus(), mat.poisson);
         let pi = std::f64::consts::PI;
         let (cb, cc, cp) = ((1.0 - nu) / (2.0 * pi * g), 1.0 / (2.0 * pi * g), (1.0 - 2.0 * nu) / (4.0 * pi * g));
         let xs = [0.0, 0.005, 0.0175, 0.0275, 0.03];
         let ys = [-0.02, -0.01, 0.005, 0.015, 0.02];
         let n = surf.len();
-        let scale = hs.w[(3, 3)];
+        let scale = w[(3, 3)];
         for j in 0..n {
             let (a, b) = (j % 4, j / 4);
             for i in 0..n {
@@ -218,17 +334,18 @@ mod tests {
                     for c in 0..3 {
                         let (row, col) = (3 * i + r, 3 * j + c);
                         let want = if hs.free[row] && hs.free[col] { wd[r][c] } else { 0.0 };
-                        assert!((hs.w[(row, col)] - want).abs() <= 1e-11 * scale, "W[{row},{col}] = {} vs {want}", hs.w[(row, col)]);
+                        assert!((w[(row, col)] - want).abs() <= 1e-11 * scale, "W[{row},{col}] = {} vs {want}", w[(row, col)]);
                     }
                 }
             }
         }
         let uni = ContactSurface::half_space([[0.0, 0.05], [0.0, 0.05]], [5, 5], crate::surface::Profile::Flat).unwrap();
-        let hs = HalfSpace::new(&uni, mat, [true, true]).unwrap();
+        let hs = HalfSpace::new(&uni, mat, [true, true], Choice::Dense).unwrap();
+        let Storage::Dense(w) = &hs.storage else { unreachable!() };
         let inner = |r: usize| (r / 3) % 6 < 5 && (r / 3) / 6 < 5;
-        for r in (0..hs.w.nrows()).filter(|&r| inner(r)) {
+        for r in (0..w.nrows()).filter(|&r| inner(r)) {
             for c in (0..r).filter(|&c| inner(c)) {
-                assert!((hs.w[(r, c)] - hs.w[(c, r)]).abs() <= 1e-10 * hs.w[(0, 0)], "W[{r},{c}] not symmetric");
+                assert!((w[(r, c)] - w[(c, r)]).abs() <= 1e-10 * w[(0, 0)], "W[{r},{c}] not symmetric");
             }
         }
     }

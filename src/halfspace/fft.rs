@@ -1,0 +1,552 @@
+//! `W` of the half-space as an operator on a uniform grid: the product `W v` by a
+//! zero-padded FFT convolution of the same influence coefficients as the dense `W`
+//! (Liu, Wang and Liu's DC-FFT), in O(n log n) time and O(n) memory.
+//!
+//! A symmetry plane is unfolded: the grid is mirrored across it, the force component
+//! normal to the plane reversed in the mirror, so that the images become ordinary
+//! sources; a node on the plane appears once, with its half rectangle and its image
+//! making one full cell. Every node away from the outer patch edges then carries a
+//! full cell `h_x × h_y` centred on it, and `W` restricted to them is a two-level
+//! Toeplitz operator: one convolution per pair of components with the kernels of a
+//! unit traction on a cell (`u_n = K_nn s_n - K_xn s_t - K_yn s_o`, `u_t = K_xn s_n +
+//! K_tt s_t + K_xy s_o`, `u_o = K_yn s_n + K_xy s_t + K_oo s_o`, six spectra). The
+//! nodes on the outer edges of the unfolded grid have half (corner: quarter)
+//! rectangles: the main convolution counts them as full cells, and the outer half
+//! cells are subtracted by one-dimensional FFT convolutions along each edge line (one
+//! per output line, kernels of the outer half cell), the corner quarters added back
+//! directly: `true = full - half_x - half_y + quarter`, exact to round-off.
+use super::{antiderivative, Influence};
+use crate::error::{invalid, Result};
+use crate::surface::ContactSurface;
+use realfft::num_complex::Complex64;
+use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
+use rustfft::{Fft, FftPlanner};
+use std::sync::{Arc, Mutex};
+
+/// The spacing `(h_x, h_y)` of a uniform grid of at least 2 x 2 nodes, or None.
+pub fn uniform_grid(surface: &ContactSurface) -> Option<(f64, f64)> {
+    let [ns, nt] = surface.grid;
+    if ns < 2 || nt < 2 || surface.len() != ns * nt {
+        return None;
+    }
+    let xs: Vec<f64> = (0..ns).map(|a| surface.st[a][0]).collect();
+    let ys: Vec<f64> = (0..nt).map(|b| surface.st[ns * b][1]).collect();
+    let spacing = |c: &[f64]| {
+        let h = (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64;
+        c.windows(2).all(|w| ((w[1] - w[0]) - h).abs() <= 1e-9 * h).then_some(h)
+    };
+    Some((spacing(&xs)?, spacing(&ys)?))
+}
+
+/// The smallest 2^a 3^b 5^c >= n (FFT lengths rustfft handles fastest).
+fn smooth(n: usize) -> usize {
+    (n..).find(|&m| {
+        let mut k = m;
+        for p in [2, 3, 5] {
+            while k % p == 0 {
+                k /= p;
+            }
+        }
+        k == 1
+    })
+    .unwrap()
+}
+
+/// One axis of the unfolded grid.
+#[derive(Debug, Clone, Copy)]
+struct Axis {
+    /// Nodes of the patch along the axis.
+    nodes: usize,
+    /// Mirrored across the plane at the first node.
+    mirrored: bool,
+    /// Sources of the unfolded axis (`2 nodes - 1` when mirrored).
+    sources: usize,
+    /// Unfolded index of the patch's first node.
+    first: usize,
+    /// FFT length: outputs `first .. sources` against sources `0 .. sources` without wrap.
+    len: usize,
+}
+
+impl Axis {
+    fn new(nodes: usize, mirrored: bool) -> Axis {
+        let sources = if mirrored { 2 * nodes - 1 } else { nodes };
+        let first = sources - nodes;
+        Axis { nodes, mirrored, sources, first, len: smooth(nodes + sources - 1) }
+    }
+    /// The offsets `o - s` (in nodes) of every output `o >= first` against every source.
+    fn offsets(&self) -> std::ops::RangeInclusive<i64> {
+        (self.first as i64 - self.sources as i64 + 1)..=(self.sources as i64 - 1)
+    }
+    /// Position of an offset in the FFT array.
+    fn slot(&self, d: i64) -> usize {
+        d.rem_euclid(self.len as i64) as usize
+    }
+}
+
+/// Buffers of one product.
+struct Scratch {
+    real: Vec<f64>,
+    /// Spectra of the three traction components and of the three displacements,
+    /// column-major: `[kx][ky]`.
+    source: [Vec<Complex64>; 3],
+    result: [Vec<Complex64>; 3],
+    /// The row-major spectrum between the row and the column transforms.
+    fft: Vec<Complex64>,
+}
+
+/// The six kernel components of a unit traction on the rectangle `[ξ0, ξ1] x [η0, η1]`
+/// of offsets from the target: nn, tt, oo, xn, yn, xy.
+fn kernel(inf: &Influence, (ex0, ex1): (f64, f64), (ey0, ey1): (f64, f64)) -> [f64; 6] {
+    let (g11, g01, g10, g00) = (antiderivative(ex1, ey1), antiderivative(ex0, ey1), antiderivative(ex1, ey0), antiderivative(ex0, ey0));
+    let [i1, ixx, iyy, ixy, ixn, iyn]: [f64; 6] = std::array::from_fn(|k| g11[k] - g01[k] - g10[k] + g00[k]);
+    let (cb, cc, cp, nu) = (inf.c_bous, inf.c_cerr, inf.c_coup, inf.nu);
+    [cb * i1, cc * ((1.0 - nu) * i1 + nu * ixx), cc * ((1.0 - nu) * i1 + nu * iyy), cp * ixn, cp * iyn, cc * nu * ixy]
+}
+
+/// `u = K s` for the kernels `k` (nn, tt, oo, xn, yn, xy) and tractions `s` (n, t, o):
+/// `u_n = K_nn s_n - K_xn s_t - K_yn s_o`, `u_t = K_xn s_n + K_tt s_t + K_xy s_o`,
+/// `u_o = K_yn s_n + K_xy s_t + K_oo s_o`.
+fn combine<T: Copy + std::ops::Mul<Output = T> + std::ops::Add<Output = T> + std::ops::Sub<Output = T>>(k: [T; 6], s: [T; 3]) -> [T; 3] {
+    let [nn, tt, oo, xn, yn, xy] = k;
+    [nn * s[0] - xn * s[1] - yn * s[2], xn * s[0] + tt * s[1] + xy * s[2], yn * s[0] + xy * s[1] + oo * s[2]]
+}
+
+/// The outer half cells of the nodes on one outer line of the unfolded grid, removed by
+/// a one-dimensional convolution along the line for each output line across it.
+struct EdgeLine {
+    /// The line runs along x (constant y index `at`) or along y (constant x index `at`).
+    along_x: bool,
+    at: usize,
+    /// Per output line across the edge, the kernel spectra of the outer half cell
+    /// (normalised for the inverse), nn, tt, oo, xn, yn, xy.
+    kernels: Vec<[Vec<Complex64>; 6]>,
+}
+
+/// Runs `f(first_row, a_rows, b_rows)` on the first and the second half of `rows` rows
+/// of `a` (`ra` elements a row) and `b` (`rb` a row), on two threads.
+fn both_halves<A: Send, B: Send>(a: &mut [A], ra: usize, b: &mut [B], rb: usize, rows: usize, f: impl Fn(usize, &mut [A], &mut [B]) + Sync) {
+    let half = rows / 2;
+    let (a0, a1) = a[..rows * ra].split_at_mut(half * ra);
+    let (b0, b1) = b[..rows * rb].split_at_mut(half * rb);
+    if rows * ra < THREADED {
+        f(0, a0, b0);
+        return f(half, a1, b1);
+    }
+    let f = &f;
+    std::thread::scope(|sc| {
+        sc.spawn(move || f(0, a0, b0));
+        f(half, a1, b1);
+    });
+}
+
+/// Transforms of at least this many points share their work between two threads
+/// (below, starting the thread costs more than it saves).
+const THREADED: usize = 1 << 16;
+
+/// Runs `f(first, part)` on `data` split in two at `split`, on two threads when large.
+fn two_parts<T: Send>(data: &mut [T], split: usize, f: impl Fn(usize, &mut [T]) + Sync) {
+    let (lo, hi) = data.split_at_mut(split);
+    if lo.len() + hi.len() < THREADED {
+        f(0, lo);
+        return f(split, hi);
+    }
+    let f = &f;
+    std::thread::scope(|sc| {
+        sc.spawn(move || f(0, lo));
+        f(split, hi);
+    });
+}
+
+/// One-dimensional real transforms of a length.
+struct Plan1 {
+    r2c: Arc<dyn RealToComplex<f64>>,
+    c2r: Arc<dyn ComplexToReal<f64>>,
+}
+
+impl Plan1 {
+    fn new(planner: &mut RealFftPlanner<f64>, len: usize) -> Plan1 {
+        Plan1 { r2c: planner.plan_fft_forward(len), c2r: planner.plan_fft_inverse(len) }
+    }
+    fn forward(&self, v: &mut [f64], out: &mut [Complex64]) {
+        self.r2c.process(v, out).expect("FFT lengths are consistent");
+    }
+    fn inverse(&self, spec: &mut [Complex64], out: &mut [f64]) {
+        spec[0].im = 0.0;
+        if out.len() % 2 == 0 {
+            spec[spec.len() - 1].im = 0.0;
+        }
+        self.c2r.process(spec, out).expect("FFT lengths are consistent");
+    }
+}
+
+/// `W` by FFT convolution (see the module documentation).
+pub struct FftOperator {
+    x: Axis,
+    y: Axis,
+    /// `1 / I_j` per node (traction per unit nodal force) and the free directions.
+    inverse_weights: Vec<f64>,
+    free: Vec<bool>,
+    /// Kernel spectra, normalised for the inverse: nn, tt, oo, xn, yn, xy.
+    kernels: [Vec<Complex64>; 6],
+    /// The four outer lines of the unfolded grid and the one-dimensional plans along x and y.
+    edges: Vec<EdgeLine>,
+    line_x: Plan1,
+    line_y: Plan1,
+    /// The four corners (unfolded x, y indices) with their quarter cells' kernels at
+    /// every output node.
+    corners: Vec<((usize, usize), Vec<[f64; 6]>)>,
+    r2c: Arc<dyn RealToComplex<f64>>,
+    c2r: Arc<dyn ComplexToReal<f64>>,
+    forward: Arc<dyn Fft<f64>>,
+    inverse: Arc<dyn Fft<f64>>,
+    scratch: Mutex<Scratch>,
+}
+
+impl FftOperator {
+    /// The operator of `influence` on the uniform grid of `surface`.
+    pub fn new(influence: &Influence, surface: &ContactSurface, symmetry: [bool; 2]) -> Result<FftOperator> {
+        let Some((hx, hy)) = uniform_grid(surface) else { return invalid!("the FFT half-space needs a uniform grid of at least 2 x 2 nodes") };
+        let [ns, nt] = surface.grid;
+        let (x, y) = (Axis::new(ns, symmetry[0]), Axis::new(nt, symmetry[1]));
+        let columns = x.len / 2 + 1;
+        let bytes = (x.len * y.len * 8 + 12 * columns * y.len * 16) as u64;
+        crate::sizes::require(&format!("the FFT half-space on {} x {}", x.len, y.len), bytes)?;
+        let mut planner = RealFftPlanner::<f64>::new();
+        let (r2c, c2r) = (planner.plan_fft_forward(x.len), planner.plan_fft_inverse(x.len));
+        let mut cplanner = FftPlanner::<f64>::new();
+        let (forward, inverse) = (cplanner.plan_fft_forward(y.len), cplanner.plan_fft_inverse(y.len));
+        let zeros = || vec![Complex64::new(0.0, 0.0); columns * y.len];
+        let scratch = Scratch {
+            real: vec![0.0; x.len * y.len],
+            source: [zeros(), zeros(), zeros()],
+            result: [zeros(), zeros(), zeros()],
+            fft: zeros(),
+        };
+        let (line_x, line_y) = (Plan1::new(&mut planner, x.len), Plan1::new(&mut planner, y.len));
+        let mut op = FftOperator {
+            x,
+            y,
+            inverse_weights: surface.weights.iter().map(|w| 1.0 / w).collect(),
+            free: influence.free.clone(),
+            kernels: std::array::from_fn(|_| vec![]),
+            edges: vec![],
+            line_x,
+            line_y,
+            corners: vec![],
+            r2c,
+            c2r,
+            forward,
+            inverse,
+            scratch: Mutex::new(scratch),
+        };
+        // The kernels: the response to a unit traction on the cell of a node at offset
+        // (dx, dy), from the same antiderivatives as the dense W.
+        let cell = |d: i64, h: f64| (d as f64 * h - 0.5 * h, d as f64 * h + 0.5 * h);
+        let mut arrays: [Vec<f64>; 6] = std::array::from_fn(|_| vec![0.0; x.len * y.len]);
+        for dy in y.offsets() {
+            for dx in x.offsets() {
+                let at = x.slot(dx) + x.len * y.slot(dy);
+                for (a, v) in arrays.iter_mut().zip(kernel(influence, cell(dx, hx), cell(dy, hy))) {
+                    a[at] = v;
+                }
+            }
+        }
+        let norm = 1.0 / (x.len * y.len) as f64;
+        let mut s = op.scratch.lock().unwrap();
+        let mut kernels: [Vec<Complex64>; 6] = std::array::from_fn(|_| vec![]);
+        for (k, a) in kernels.iter_mut().zip(&arrays) {
+            s.real.copy_from_slice(a);
+            let Scratch { real, source, fft, .. } = &mut *s;
+            op.transform(real, &mut source[0], fft);
+            *k = source[0].iter().map(|c| c * norm).collect();
+        }
+        drop(s);
+        op.kernels = kernels;
+        // The outer half cells beyond each outer line: [x, x + h/2] beyond the last
+        // column, [x - h/2, x] before the first, likewise in y.
+        let half = |d: i64, h: f64, beyond: bool| if beyond { (d as f64 * h - 0.5 * h, d as f64 * h) } else { (d as f64 * h, d as f64 * h + 0.5 * h) };
+        for (along_x, at, beyond) in [(false, 0, false), (false, x.sources - 1, true), (true, 0, false), (true, y.sources - 1, true)] {
+            let (across, along) = if along_x { (y, x) } else { (x, y) };
+            let (h_across, h_along) = if along_x { (hy, hx) } else { (hx, hy) };
+            let plan = if along_x { &op.line_x } else { &op.line_y };
+            let mut kernels = vec![];
+            for out in across.first..across.sources {
+                let d_across = out as i64 - at as i64;
+                let mut lines: [Vec<f64>; 6] = std::array::from_fn(|_| vec![0.0; along.len]);
+                for d in along.offsets() {
+                    let k = if along_x { kernel(influence, cell(d, h_along), half(d_across, h_across, beyond)) } else { kernel(influence, half(d_across, h_across, beyond), cell(d, h_along)) };
+                    for (l, v) in lines.iter_mut().zip(k) {
+                        l[along.slot(d)] = v;
+                    }
+                }
+                let spectra = lines.map(|mut l| {
+                    let mut spec = vec![Complex64::new(0.0, 0.0); along.len / 2 + 1];
+                    plan.forward(&mut l, &mut spec);
+                    spec.iter().map(|c| c / along.len as f64).collect()
+                });
+                kernels.push(spectra);
+            }
+            op.edges.push(EdgeLine { along_x, at, kernels });
+        }
+        for (cx, bx) in [(0, false), (x.sources - 1, true)] {
+            for (cy, by) in [(0, false), (y.sources - 1, true)] {
+                let mut table = Vec::with_capacity(surface.len());
+                for b in 0..nt {
+                    for a in 0..ns {
+                        let (dx, dy) = ((x.first + a) as i64 - cx as i64, (y.first + b) as i64 - cy as i64);
+                        table.push(kernel(influence, half(dx, hx, bx), half(dy, hy, by)));
+                    }
+                }
+                op.corners.push(((cx, cy), table));
+            }
+        }
+        Ok(op)
+    }
+
+    /// Forward 2D transform of `real` (rows of `x.len`, `y.len` of them) into `out`
+    /// (column-major spectrum), through the row-major buffer `tmp`; rows and columns are
+    /// shared between two threads.
+    fn transform(&self, real: &mut [f64], out: &mut [Complex64], tmp: &mut [Complex64]) {
+        let (mx, my) = (self.x.len, self.y.len);
+        let columns = mx / 2 + 1;
+        both_halves(real, mx, tmp, columns, my, |_, r, t| {
+            let mut scratch = vec![Complex64::new(0.0, 0.0); self.r2c.get_scratch_len()];
+            for (row, spec) in r.chunks_mut(mx).zip(t.chunks_mut(columns)) {
+                self.r2c.process_with_scratch(row, spec, &mut scratch).expect("FFT lengths are consistent");
+            }
+        });
+        let tmp = &*tmp;
+        two_parts(&mut out[..columns * my], (columns / 2) * my, |start, cols| {
+            let first = start / my;
+            for (k, col) in cols.chunks_mut(my).enumerate() {
+                for (r, v) in col.iter_mut().enumerate() {
+                    *v = tmp[r * columns + first + k];
+                }
+            }
+            let mut scratch = vec![Complex64::new(0.0, 0.0); self.forward.get_inplace_scratch_len()];
+            self.forward.process_with_scratch(cols, &mut scratch);
+        });
+    }
+
+    /// Inverse of `transform`: the spectrum `spec` (destroyed) into `real`.
+    fn inverse_transform(&self, spec: &mut [Complex64], real: &mut [f64], tmp: &mut [Complex64]) {
+        let (mx, my) = (self.x.len, self.y.len);
+        let columns = mx / 2 + 1;
+        two_parts(&mut spec[..columns * my], (columns / 2) * my, |_, cols| {
+            let mut scratch = vec![Complex64::new(0.0, 0.0); self.inverse.get_inplace_scratch_len()];
+            self.inverse.process_with_scratch(cols, &mut scratch);
+        });
+        let spec = &*spec;
+        both_halves(real, mx, tmp, columns, my, |r0, r, t| {
+            let mut scratch = vec![Complex64::new(0.0, 0.0); self.c2r.get_scratch_len()];
+            for k in 0..r.len() / mx {
+                let row = &mut t[k * columns..(k + 1) * columns];
+                for (c, v) in row.iter_mut().enumerate() {
+                    *v = spec[c * my + r0 + k];
+                }
+                // The imaginary parts of the DC and Nyquist bins are round-off of a real result.
+                row[0].im = 0.0;
+                if mx % 2 == 0 {
+                    row[columns - 1].im = 0.0;
+                }
+                self.c2r.process_with_scratch(row, &mut r[k * mx..(k + 1) * mx], &mut scratch).expect("FFT lengths are consistent");
+            }
+        });
+    }
+
+    /// The unfolded positions of node j with the signs of its t and o components there.
+    fn images(&self, j: usize) -> impl Iterator<Item = (usize, f64, f64)> + '_ {
+        let (a, b) = (j % self.x.nodes, j / self.x.nodes);
+        let xs = [(self.x.first + a, 1.0), (self.x.first - a, -1.0)];
+        let ys = [(self.y.first + b, 1.0), (self.y.first - b, -1.0)];
+        let nx = if self.x.mirrored && a > 0 { 2 } else { 1 };
+        let ny = if self.y.mirrored && b > 0 { 2 } else { 1 };
+        ys.into_iter().take(ny).flat_map(move |(uy, sy)| xs.into_iter().take(nx).map(move |(ux, sx)| (ux + self.x.len * uy, sx, sy)))
+    }
+
+    /// An approximate inverse of W for preconditioning: `P ≈ W^-1 u` by the circulant of
+    /// the unfolded, padded grid, component by component (the normal–tangential
+    /// coupling is left out: it bought few Krylov iterations for the full 3 x 3 solve's
+    /// extra transforms), the spectrum's magnitude floored at 1e-3 of its largest.
+    pub fn approximate_inverse(&self, u: &[f64], out: &mut [f64]) {
+        let n = self.inverse_weights.len();
+        let (x, y) = (self.x, self.y);
+        let mut guard = self.scratch.lock().unwrap();
+        let Scratch { real, source, fft, .. } = &mut *guard;
+        let scale = 1.0 / (x.len * y.len) as f64;
+        for c in 0..3 {
+            if !(0..n).any(|j| u[3 * j + c] != 0.0) {
+                (0..n).for_each(|j| out[3 * j + c] = 0.0);
+                continue;
+            }
+            real.iter_mut().for_each(|v| *v = 0.0);
+            for j in (0..n).filter(|&j| self.free[3 * j + c]) {
+                for (at, sx, sy) in self.images(j) {
+                    real[at] += u[3 * j + c] * [1.0, sx, sy][c];
+                }
+            }
+            self.transform(real, &mut source[c], fft);
+            let k = &self.kernels[c];
+            let floor = 1e-3 * k.iter().fold(0.0f64, |m, v| m.max(v.norm()));
+            for (f, v) in source[c].iter_mut().enumerate() {
+                *v *= scale * scale / k[f].norm().max(floor);
+            }
+            self.inverse_transform(&mut source[c], real, fft);
+            for b in 0..y.nodes {
+                for a in 0..x.nodes {
+                    let j = a + x.nodes * b;
+                    out[3 * j + c] = if self.free[3 * j + c] { real[x.first + a + x.len * (y.first + b)] / self.inverse_weights[j] } else { 0.0 };
+                }
+            }
+        }
+    }
+
+    /// `out += sign W z` for `z` of 3 components per node.
+    pub fn apply(&self, z: &[f64], sign: f64, out: &mut [f64]) {
+        let n = self.inverse_weights.len();
+        let (x, y) = (self.x, self.y);
+        let mut guard = self.scratch.lock().unwrap();
+        let Scratch { real, source, result, fft } = &mut *guard;
+        // Which traction components are present (a frictionless problem has no t, o).
+        let present: [bool; 3] = std::array::from_fn(|c| (0..n).any(|j| z[3 * j + c] != 0.0 && self.free[3 * j + c]));
+        // The tractions on the four outer lines and at the corners, per component.
+        let mut lines: Vec<[Vec<f64>; 3]> = self.edges.iter().map(|e| std::array::from_fn(|_| vec![0.0; if e.along_x { x.len } else { y.len }])).collect();
+        let mut corner_t = vec![[0.0; 3]; self.corners.len()];
+        for c in 0..3 {
+            if !present[c] {
+                continue;
+            }
+            real.iter_mut().for_each(|v| *v = 0.0);
+            for j in (0..n).filter(|&j| self.free[3 * j + c]) {
+                let t = z[3 * j + c] * self.inverse_weights[j];
+                if t == 0.0 {
+                    continue;
+                }
+                for (at, sx, sy) in self.images(j) {
+                    real[at] += t * [1.0, sx, sy][c];
+                }
+            }
+            for (e, l) in self.edges.iter().zip(lines.iter_mut()) {
+                if e.along_x {
+                    l[c][..x.sources].copy_from_slice(&real[x.len * e.at..x.len * e.at + x.sources]);
+                } else {
+                    (0..y.sources).for_each(|uy| l[c][uy] = real[e.at + x.len * uy]);
+                }
+            }
+            for (k, ((cx, cy), _)) in self.corners.iter().enumerate() {
+                corner_t[k][c] = real[cx + x.len * cy];
+            }
+            self.transform(real, &mut source[c], fft);
+        }
+        let zero = Complex64::new(0.0, 0.0);
+        let [nn, tt, oo, xn, yn, xy] = &self.kernels;
+        for k in 0..nn.len() {
+            let s = std::array::from_fn(|c| if present[c] { source[c][k] } else { zero });
+            let u = combine([nn[k], tt[k], oo[k], xn[k], yn[k], xy[k]], s);
+            (0..3).for_each(|r| result[r][k] = u[r]);
+        }
+        let node = |a: usize, b: usize| a + x.nodes * b;
+        for r in 0..3 {
+            self.inverse_transform(&mut result[r], real, fft);
+            for b in 0..y.nodes {
+                for a in 0..x.nodes {
+                    let i = node(a, b);
+                    if self.free[3 * i + r] {
+                        out[3 * i + r] += sign * real[x.first + a + x.len * (y.first + b)];
+                    }
+                }
+            }
+        }
+        drop(guard);
+        // Outer half cells: subtract, line by line.
+        for (e, l) in self.edges.iter().zip(lines.iter_mut()) {
+            if l.iter().all(|v| v.iter().all(|t| *t == 0.0)) {
+                continue;
+            }
+            let (plan, along) = if e.along_x { (&self.line_x, x) } else { (&self.line_y, y) };
+            let spectra: [Vec<Complex64>; 3] = std::array::from_fn(|c| {
+                let mut spec = vec![zero; along.len / 2 + 1];
+                plan.forward(&mut l[c], &mut spec);
+                spec
+            });
+            let mut acc = vec![vec![zero; along.len / 2 + 1]; 3];
+            let mut back = vec![0.0; along.len];
+            for (o, k) in e.kernels.iter().enumerate() {
+                for f in 0..acc[0].len() {
+                    let u = combine(std::array::from_fn(|m| k[m][f]), std::array::from_fn(|c| spectra[c][f]));
+                    (0..3).for_each(|r| acc[r][f] = u[r]);
+                }
+                for r in 0..3 {
+                    plan.inverse(&mut acc[r], &mut back);
+                    for p in 0..along.nodes {
+                        let i = if e.along_x { node(p, o) } else { node(o, p) };
+                        if self.free[3 * i + r] {
+                            out[3 * i + r] -= sign * back[along.first + p];
+                        }
+                    }
+                }
+            }
+        }
+        // Corner quarters: added back (they were subtracted with both lines).
+        for (((_, table), t), _) in self.corners.iter().zip(&corner_t).zip(0..) {
+            if *t == [0.0; 3] {
+                continue;
+            }
+            for (i, k) in table.iter().enumerate() {
+                let u = combine(*k, *t);
+                for r in 0..3 {
+                    if self.free[3 * i + r] {
+                        out[3 * i + r] += sign * u[r];
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Choice, HalfSpace, Storage};
+    use crate::fe::Material;
+    use crate::surface::{ContactSurface, Profile};
+
+    /// The FFT product equals the dense W's to 1e-12 of its largest entry, for every
+    /// symmetry case, square and oblong grids, with the outer edges loaded or not.
+    #[test]
+    fn fft_and_dense_products_agree() {
+        let mat = Material::new(70e9, 0.33).unwrap();
+        let mut worst: f64 = 0.0;
+        for (grid, region) in [([4usize, 3usize], [[0.0, 0.04], [0.0, 0.03]]), ([6, 6], [[0.0, 0.05], [0.0, 0.05]]), ([9, 5], [[0.0, 0.09], [0.0, 0.02]])] {
+            for symmetry in [[false, false], [true, false], [false, true], [true, true]] {
+                let surf = ContactSurface::half_space(region, grid, Profile::Flat).unwrap();
+                let dense = HalfSpace::new(&surf, mat, symmetry, Choice::Dense).unwrap();
+                let fft = HalfSpace::new(&surf, mat, symmetry, Choice::Fft).unwrap();
+                let (Storage::Dense(w), Storage::Fft(op)) = (&dense.storage, &fft.storage) else { unreachable!() };
+                let n = surf.len();
+                for (case, edges) in [(0u64, true), (1, false), (2, true)] {
+                    // Pseudo-random forces; with `edges` false the outer-edge nodes carry none.
+                    let z: Vec<f64> = (0..3 * n)
+                        .map(|r| {
+                            let (i, c) = (r / 3, r % 3);
+                            let x = ((r as u64 + 7) * 2654435761 + case * 97) % 1000;
+                            let (a, b) = (i % grid[0].saturating_add(1), i / (grid[0] + 1));
+                            let on_edge = a == grid[0] || b == grid[1] || (a == 0 && !symmetry[0]) || (b == 0 && !symmetry[1]);
+                            if !fft.free[r] || (on_edge && !edges) || (case == 2 && c > 0) { 0.0 } else { (x as f64 / 500.0 - 1.0) * 1e3 }
+                        })
+                        .collect();
+                    let mut a = vec![0.0; 3 * n];
+                    op.apply(&z, 1.0, &mut a);
+                    let b: Vec<f64> = (0..3 * n).map(|r| (0..3 * n).map(|c| w[(r, c)] * z[c]).sum()).collect();
+                    let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    let err = a.iter().zip(&b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+                    worst = worst.max(err / scale);
+                    assert!(err <= 1e-12 * scale, "grid {grid:?} symmetry {symmetry:?} case {case}: error {err:e} of {scale:e}");
+                }
+                for i in 0..n {
+                    assert_eq!(dense.diagonal[i], fft.diagonal[i]);
+                }
+            }
+        }
+        eprintln!("FFT against dense products: worst relative difference {worst:.2e}");
+    }
+}
