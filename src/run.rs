@@ -54,6 +54,30 @@ pub struct Run {
     pub setup_seconds: f64,
     /// Hash of the scene text: a checkpoint only resumes the scene it came from.
     scene_hash: u64,
+    /// For each step of a cycle after the first, the step at the same phase of the
+    /// previous cycle: Newton starts from its converged forces (`Solver::step_from`).
+    same_phase: Vec<Option<usize>>,
+    /// Whether a later step starts from this one's forces.
+    referenced: Vec<bool>,
+    /// The converged forces (P, α) of the steps a later step starts from.
+    recent: std::collections::BTreeMap<usize, Vec<f64>>,
+}
+
+/// For each step the step at the same phase of the previous cycle of the same segment.
+fn same_phase(steps: &[Step]) -> Vec<Option<usize>> {
+    let mut cycles: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
+    for (k, s) in steps.iter().enumerate().filter(|(_, s)| s.cycle > 0) {
+        cycles.entry(s.cycle).or_default().push(k);
+    }
+    let mut out = vec![None; steps.len()];
+    for (c, now) in &cycles {
+        if let Some(before) = cycles.get(&(c - 1)) {
+            if before.len() == now.len() && before.iter().zip(now).all(|(&a, &b)| steps[a].ramp == steps[b].ramp && steps[a].dt == steps[b].dt) {
+                now.iter().zip(before).for_each(|(&b, &a)| out[b] = Some(a));
+            }
+        }
+    }
+    out
 }
 
 impl Run {
@@ -63,7 +87,10 @@ impl Run {
         let solver = scene.model.solver(scene.tribology, scene.options)?;
         let steps = scene.program.steps();
         let scene_hash = Hasher::default().bytes(text.as_bytes()).finish();
-        Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), scene_hash })
+        let same_phase = same_phase(&steps);
+        let mut referenced = vec![false; steps.len()];
+        same_phase.iter().flatten().for_each(|&k| referenced[k] = true);
+        Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), scene_hash, same_phase, referenced, recent: Default::default() })
     }
 
     /// The run of a scene file, or of its quick variant (`Scene::quick`).
@@ -83,7 +110,8 @@ impl Run {
     pub fn step(&mut self) -> Result<(&Step, &StepReport)> {
         let Some(step) = self.steps.get(self.next) else { return invalid!("the load program is finished") };
         let t0 = Instant::now();
-        let report = self.solver.step(step.dt, Load::Patterns(&step.to.amplitudes), step.to.foundation).map_err(|e| match e {
+        let start = self.same_phase[self.next].and_then(|k| self.recent.get(&k));
+        let report = self.solver.step_from(step.dt, Load::Patterns(&step.to.amplitudes), step.to.foundation, start.map(|v| v.as_slice())).cloned().map_err(|e| match e {
             Error::NotConverged(mut f) => {
                 (f.increment, f.cycle) = (Some(step.number), Some(step.cycle));
                 Error::NotConverged(f)
@@ -97,8 +125,17 @@ impl Run {
         t.line_search_reductions += report.newton.line_search_reductions;
         t.krylov_iterations += report.newton.krylov_iterations;
         t.max_iterations = t.max_iterations.max(report.newton.iterations);
+        // Keep this step's forces while a later step starts from them.
+        let now = self.next;
+        if self.referenced[now] {
+            let st = self.solver.state();
+            self.recent.insert(now, [st.p.as_slice(), st.alpha.as_slice()].concat());
+        }
+        if let Some(k) = self.same_phase[now] {
+            self.recent.remove(&k);
+        }
         self.next += 1;
-        Ok((&self.steps[self.next - 1], report))
+        Ok((&self.steps[self.next - 1], &self.solver.state().last))
     }
 
     /// Runs the program (or the rest of it) with outputs and checkpoints in `dir`,
@@ -210,6 +247,10 @@ impl Run {
         let t = &self.totals;
         w.u64(self.scene_hash).usize(self.next).usize(t.increments).usize(t.iterations).usize(t.line_search_reductions).usize(t.krylov_iterations).usize(t.max_iterations).f64(t.seconds);
         crate::checkpoint::write_state(&mut w, self.solver.state());
+        w.usize(self.recent.len());
+        for (k, v) in &self.recent {
+            w.usize(*k).f64s(v);
+        }
         w.finish()
     }
 
@@ -230,10 +271,17 @@ impl Run {
             seconds: r.f64("seconds")?,
         };
         let state = crate::checkpoint::read_state(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid())?;
+        let len = 3 * self.solver.n_nodes() + self.solver.bulk().n_rigid();
+        let mut recent = std::collections::BTreeMap::new();
+        for _ in 0..r.count("stored cycle starts", self.steps.len())? {
+            let k = r.count("a stored step", self.steps.len())?;
+            recent.insert(k, r.f64s("a cycle start", len)?);
+        }
         r.end()?;
         self.solver.set_state(state)?;
         self.next = next;
         self.totals = totals;
+        self.recent = recent;
         Ok(())
     }
 }

@@ -279,14 +279,28 @@ impl Solver {
     /// One increment of length `dt` (s) to the load and foundation position at its end.
     /// On error the state is exactly the last converged one.
     pub fn step(&mut self, dt: f64, load: Load, foundation: Foundation) -> Result<&StepReport> {
+        self.step_from(dt, load, foundation, None)
+    }
+
+    /// `step`, with Newton started from the forces `start` (P per node in the caller's
+    /// frames, then α per rigid mode) instead of the last converged ones: a better
+    /// guess (the same phase of the previous load cycle) saves iterations; the solution
+    /// and its acceptance are the same.
+    pub fn step_from(&mut self, dt: f64, load: Load, foundation: Foundation, start: Option<&[f64]>) -> Result<&StepReport> {
         if !crate::error::finite("time increment dt", dt)?.is_sign_positive() || dt == 0.0 {
             return invalid!("time increment dt = {dt} must be > 0 (every step is an increment of the history)");
         }
         check_finite("foundation position", &[foundation.d_n, foundation.d_t, foundation.d_o])?;
+        if let Some(x) = start {
+            if x.len() != 3 * self.n_nodes() + self.bulk.n_rigid() {
+                return invalid!("a Newton start of {} values for {} contact nodes and {} rigid modes", x.len(), self.n_nodes(), self.bulk.n_rigid());
+            }
+            check_finite("Newton start", x)?;
+        }
         let external = self.external_response(load)?;
         let mut next = self.state.clone();
         let mut report = StepReport::default();
-        self.advance(&mut next, &external, foundation, self.options.max_cuts, &mut report)?;
+        self.advance(&mut next, &external, foundation, self.options.max_cuts, start, &mut report)?;
         next.time = self.state.time + dt;
         next.increments = self.state.increments + 1;
         next.last = report;
@@ -295,16 +309,18 @@ impl Solver {
     }
 
     /// Solves to (`external`, `foundation`) from `s`, halving the increment up to `cuts` times.
-    fn advance(&self, s: &mut State, external: &LoadResponse, foundation: Foundation, cuts: usize, report: &mut StepReport) -> Result<()> {
-        match self.solve_increment(s, external, foundation, report) {
+    /// Solves to (`external`, `foundation`) from `s`, halving the increment up to `cuts`
+    /// times (the halves start from the converged forces, not from `start`).
+    fn advance(&self, s: &mut State, external: &LoadResponse, foundation: Foundation, cuts: usize, start: Option<&[f64]>, report: &mut StepReport) -> Result<()> {
+        match self.solve_increment(s, external, foundation, start, report) {
             Ok(()) => Ok(()),
             Err(e) if cuts == 0 => Err(e),
             Err(_) => {
                 let mid = s.external.midpoint(external);
                 let f0 = s.foundation;
                 let mid_f = Foundation { d_n: 0.5 * (f0.d_n + foundation.d_n), d_t: 0.5 * (f0.d_t + foundation.d_t), d_o: 0.5 * (f0.d_o + foundation.d_o) };
-                self.advance(s, &mid, mid_f, cuts - 1, report)?;
-                self.advance(s, external, foundation, cuts - 1, report)
+                self.advance(s, &mid, mid_f, cuts - 1, None, report)?;
+                self.advance(s, external, foundation, cuts - 1, None, report)
             }
         }
     }
@@ -312,14 +328,24 @@ impl Solver {
     /// One backward-Euler increment from `s` (updated on success only). The state is in
     /// the caller's frames; Newton works in the bulk's (tangent bases turned where a
     /// constrained component lies in the tangent plane).
-    fn solve_increment(&self, s: &mut State, external: &LoadResponse, foundation: Foundation, report: &mut StepReport) -> Result<()> {
+    fn solve_increment(&self, s: &mut State, external: &LoadResponse, foundation: Foundation, start: Option<&[f64]>, report: &mut StepReport) -> Result<()> {
         let nc = self.n_nodes();
         let turn = &self.turns;
         let gap: Vec<f64> = (0..nc).map(|i| self.gaps[i] - foundation.d_n + s.wear[i]).collect();
         let slip_ref: Vec<[f64; 2]> = (0..nc).map(|i| turned(turn[i], [foundation.d_t + s.slip_ref[i][0], foundation.d_o + s.slip_ref[i][1]])).collect();
         let trial_t: Vec<[f64; 2]> = (0..nc).map(|i| turned(turn[i], [s.p[3 * i + 1], s.p[3 * i + 2]])).collect();
         let inc = Increment { u_ext: &external.u, balance: &external.balance, gap: &gap, slip_ref: &slip_ref, trial_t: &trial_t };
-        let mut x: Vec<f64> = (0..nc).flat_map(|i| [s.p[3 * i], trial_t[i][0], trial_t[i][1]]).chain(s.alpha.iter().copied()).collect();
+        let (p0, alpha0) = match start {
+            Some(x) => x.split_at(3 * nc),
+            None => (s.p.as_slice(), s.alpha.as_slice()),
+        };
+        let mut x: Vec<f64> = (0..nc)
+            .flat_map(|i| {
+                let t = turned(turn[i], [p0[3 * i + 1], p0[3 * i + 2]]);
+                [p0[3 * i], t[0], t[1]]
+            })
+            .chain(alpha0.iter().copied())
+            .collect();
         let c = Compliance { w: self.bulk.w(), g: self.bulk.g() };
         let solve = if self.options.formulation == Formulation::ProjectedEquilibrium { newton::solve_projected } else { newton::solve };
         let newton::Converged { report: nr, u, status, threshold } = solve(c, &self.laws, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?;

@@ -265,6 +265,7 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
     evaluate_all(laws, c, inc, x, &u, &mut evals);
     let mut ws = active::Workspace::default();
     let (mut x_trial, mut u_trial) = (vec![0.0; nx], vec![0.0; n]);
+    let mut forcing = 1e-2;
     loop {
         let hnorm = evals.norm();
         report.residual = hnorm;
@@ -288,12 +289,15 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
         }
         report.iterations += 1;
         // Inexact Newton: the Krylov solve of a matrix-free direction to a relative
-        // residual of 1e-2, relaxed to what brings |H| to a tenth of the termination
-        // bound when that is looser (measured on 64^2 to 256^2 half-spaces: Eisenstat and
-        // Walker's forcing, looser early, cost more Newton iterations and line searches
-        // than it saved in Krylov iterations; tighter forcing cost more than it saved).
+        // residual of `forcing` (1e-2 to start), relaxed to what brings |H| to a tenth of
+        // the termination bound when that is looser, and tightened a hundredfold for the
+        // rest of the increment whenever the line search had to cut a step more than
+        // three times (measured on 64^2 to 256^2 half-spaces: Eisenstat and Walker's
+        // forcing, looser early, cost more Newton iterations and line searches than it
+        // saved; a uniformly tight one cost more Krylov iterations than it saved; a loose
+        // one alone stalled frictional increments on fine grids).
         let needed = 0.1 * test.threshold(norm(&x[..n])) / hnorm;
-        ws.forcing = needed.clamp(1e-2, 0.1);
+        ws.forcing = needed.clamp(forcing, 0.1);
         let na = ws.direction(c, laws, inc, x, &u, &evals);
         report.max_active_rows = report.max_active_rows.max(na);
         report.krylov_iterations += ws.krylov_iterations;
@@ -302,7 +306,7 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
             return Err(failure(FailureKind::SingularJacobian, &report, &evals));
         }
         let du = direction_displacement(c, z);
-        report.line_search_reductions += armijo(opts, 0.5 * hnorm * hnorm, |alpha| {
+        let reductions = armijo(opts, 0.5 * hnorm * hnorm, |alpha| {
             for r in 0..nx {
                 x_trial[r] = x[r] + alpha * z[r];
             }
@@ -312,6 +316,10 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
             evaluate_all(laws, c, inc, &x_trial, &u_trial, &mut trial);
             0.5 * trial.norm().powi(2)
         });
+        report.line_search_reductions += reductions;
+        if reductions > 3 {
+            forcing = (forcing * 1e-2).max(1e-12);
+        }
         x.copy_from_slice(&x_trial);
         std::mem::swap(&mut u, &mut u_trial);
         std::mem::swap(&mut evals, &mut trial);
