@@ -17,6 +17,10 @@ pub struct RunOptions {
     pub resume: bool,
     /// Stop (with a checkpoint) after this many increments in this call.
     pub stop_after: Option<usize>,
+    /// Stop a cyclic program at its steady state: when the pressure at the end of a
+    /// cycle's first ramp changes from the previous cycle's by less than this fraction
+    /// of its largest value (max norm).
+    pub until_steady: Option<f64>,
 }
 
 /// Totals over a run (kept across resumes).
@@ -52,6 +56,9 @@ pub struct Run {
     pub totals: Totals,
     /// Wall time of building the model and condensing it (s).
     pub setup_seconds: f64,
+    /// The cycle at which `RunOptions::until_steady` found the steady state, and the
+    /// per-cycle change there.
+    pub steady: Option<(usize, f64)>,
     /// Hash of the scene text: a checkpoint only resumes the scene it came from.
     scene_hash: u64,
     /// For each step of a cycle after the first, the step at the same phase of the
@@ -90,7 +97,7 @@ impl Run {
         let same_phase = same_phase(&steps);
         let mut referenced = vec![false; steps.len()];
         same_phase.iter().flatten().for_each(|&k| referenced[k] = true);
-        Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), scene_hash, same_phase, referenced, recent: Default::default() })
+        Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), steady: None, scene_hash, same_phase, referenced, recent: Default::default() })
     }
 
     /// The run of a scene file, or of its quick variant (`Scene::quick`).
@@ -154,7 +161,8 @@ impl Run {
         let mut output = Output::open(dir, &names, opts.resume.then_some(self.next))?;
         observe(self, Event::Start);
         let mut last_checkpoint = Instant::now();
-        while !self.is_done() && opts.stop_after.is_none_or(|n| self.next - first < n) {
+        let mut reference: Option<Vec<f64>> = None;
+        while !self.is_done() && self.steady.is_none() && opts.stop_after.is_none_or(|n| self.next - first < n) {
             let step = match self.step() {
                 Ok((step, _)) => step.clone(),
                 Err(e) => {
@@ -183,6 +191,17 @@ impl Run {
                 output.checkpoint(&self.checkpoint())?;
                 last_checkpoint = Instant::now();
             }
+            if let (Some(tol), true) = (opts.until_steady, step.cycle > 0 && step.ramp == 0 && step.ramp_end) {
+                let p = self.solver.pressure();
+                if let Some(q) = &reference {
+                    let top = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    let change = p.iter().zip(q).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / top.max(f64::MIN_POSITIVE);
+                    if change < tol {
+                        self.steady = Some((step.cycle, change));
+                    }
+                }
+                reference = Some(p);
+            }
             observe(self, Event::Increment(&step));
         }
         observe(self, Event::Stop);
@@ -207,7 +226,11 @@ impl Run {
     fn summary(&self, wall: f64, this_call: usize, snapshots: usize, dir: &Path) -> String {
         let t = &self.totals;
         let s = self.solver.summary();
-        let done = if self.is_done() { "finished".to_string() } else { format!("stopped at increment {} of {} (resume with --resume)", self.next, self.steps.len()) };
+        let done = match self.steady {
+            Some((c, change)) => format!("steady at cycle {c}: the pressure at the end of its first ramp changed by {change:.2e} of its maximum since cycle {} (stopped at increment {} of {})", c - 1, self.next, self.steps.len()),
+            None if self.is_done() => "finished".to_string(),
+            None => format!("stopped at increment {} of {} (resume with --resume)", self.next, self.steps.len()),
+        };
         format!(
             "scene: {}\nstatus: {done}\n\
              wall time: {wall:.2} s in this process (setup {:.2} s; increments {:.2} s over the whole run, {:.3} ms per increment)\n\

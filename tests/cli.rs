@@ -69,3 +69,19 @@ fn bad_scene_and_arguments_fail_with_a_message() {
     let o = fretting(&["frobnicate"]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("usage"));
 }
+
+/// `--until-steady` stops a cyclic program at the first cycle whose pressure at the end
+/// of its first ramp changed less than the tolerance: with a tolerance of 1 that is the
+/// second cycle; with 1e-12 the quick program runs to its end.
+#[test]
+fn until_steady_stops_at_the_steady_cycle() {
+    let dir = fresh("cli_steady");
+    let o = fretting(&["run", &scene(), "--out", dir.to_str().unwrap(), "--quick", "--quiet", "--until-steady", "1"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = std::fs::read_to_string(dir.join("summary.txt")).unwrap();
+    assert!(summary.contains("steady at cycle 2"), "{summary}");
+    let o = fretting(&["run", &scene(), "--out", dir.to_str().unwrap(), "--quick", "--quiet", "--until-steady", "1e-12"]);
+    assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("status: finished"), "{}", String::from_utf8_lossy(&o.stdout));
+    let o = fretting(&["run", &scene(), "--out", dir.to_str().unwrap(), "--until-steady", "-1"]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("positive"));
+}

@@ -9,11 +9,13 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 const USAGE: &str = "usage:
-  fretting run SCENE.toml --out DIR [--resume] [--quick] [--stop-after N] [--quiet]
+  fretting run SCENE.toml --out DIR [--resume] [--quick] [--stop-after N] [--until-steady TOL] [--quiet]
       solve the scene's load program; results, plots and checkpoint.bin go to DIR;
       --resume continues from DIR/checkpoint.bin after an interruption,
       --quick runs at most 5 cycles of each cycles segment,
-      --stop-after N stops (with a checkpoint) after N increments
+      --stop-after N stops (with a checkpoint) after N increments,
+      --until-steady TOL stops a cyclic program when the pressure at the end of a
+        cycle's first ramp changes by less than TOL (relative, max norm) per cycle
   fretting check SCENE.toml
       parse the scene and print the model's size
   fretting plot DIR [--ramp N]
@@ -85,6 +87,14 @@ fn run(args: &[String]) -> Result<(), String> {
             "--resume" => opts.resume = true,
             "--quiet" => quiet = true,
             "--quick" => quick = true,
+            "--until-steady" => {
+                let v = it.next().ok_or("--until-steady needs a tolerance")?;
+                let tol: f64 = v.parse().map_err(|_| format!("--until-steady needs a number, got {v}"))?;
+                if !(tol > 0.0 && tol.is_finite()) {
+                    return Err(format!("--until-steady {v}: the tolerance must be positive"));
+                }
+                opts.until_steady = Some(tol);
+            }
             "--stop-after" => {
                 let n = it.next().ok_or("--stop-after needs a number")?;
                 opts.stop_after = Some(n.parse().map_err(|_| format!("--stop-after needs a number, got {n}"))?);
@@ -98,7 +108,7 @@ fn run(args: &[String]) -> Result<(), String> {
     let mut progress = progress::Progress::new(quiet, opts.resume);
     let summary = run.execute(&out, &opts, &mut |run, event| progress.event(run, event)).map_err(|e| e.to_string())?;
     print!("{summary}");
-    if run.is_done() {
+    if run.is_done() || run.steady.is_some() {
         let plots = plot::render(&out, run.scene.file.output.plot_ramp).map_err(|e| e.to_string())?;
         println!("plots: {} PNG files in {}", plots.len(), out.display());
     }
