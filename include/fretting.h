@@ -85,8 +85,9 @@ typedef struct FrettingSolver FrettingSolver;
 
 // Solver options; fill with `fretting_options_default` and change what you need.
 typedef struct FrettingOptions {
-  // 0: r_i = penalty_value / W_ii (scale-free, default 1.0);
-  // 1: r_i = penalty_value * I_i (the paper: 1e12, N/m^3).
+  // 0: r_i = penalty_value / W_ii (scale-free); 1: r_i = penalty_value * I_i (the
+  // paper: 1e12, N/m^3); 2 (default): r_i = min(1, sqrt(1000 / n_contact)) / W_ii
+  // (scale-free, lowered on large surfaces; penalty_value unused).
   int32_t penalty_kind;
   double penalty_value;
   // Relative tolerance on |H|_2 / |P|_2 (default 1e-10); if `paper_theta` > 0 the
@@ -159,7 +160,7 @@ int32_t fretting_abi_version(void);
 // `buf` may be NULL (with any `len`) to query the length.
 size_t fretting_last_error_message(char *buf, size_t len);
 
-// Fills `opts` with the defaults (scale-free penalty 1.0, tolerance 1e-10, 60
+// Fills `opts` with the defaults (automatic scale-free penalty, tolerance 1e-10, 60
 // iterations, 22 line-search reductions, no cutting).
 FrettingStatus fretting_options_default(struct FrettingOptions *opts);
 

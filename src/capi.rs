@@ -49,8 +49,9 @@ pub enum FrettingStatus {
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
 pub struct FrettingOptions {
-    /// 0: r_i = penalty_value / W_ii (scale-free, default 1.0);
-    /// 1: r_i = penalty_value * I_i (the paper: 1e12, N/m^3).
+    /// 0: r_i = penalty_value / W_ii (scale-free); 1: r_i = penalty_value * I_i (the
+    /// paper: 1e12, N/m^3); 2 (default): r_i = min(1, sqrt(1000 / n_contact)) / W_ii
+    /// (scale-free, lowered on large surfaces; penalty_value unused).
     pub penalty_kind: i32,
     pub penalty_value: f64,
     /// Relative tolerance on |H|_2 / |P|_2 (default 1e-10); if `paper_theta` > 0 the
@@ -221,7 +222,8 @@ fn options(o: *const FrettingOptions) -> Result<SolverOptions, Fail> {
     opts.penalty = match o.penalty_kind {
         0 => Penalty::ScaleFree(o.penalty_value),
         1 => Penalty::PerWeight(o.penalty_value),
-        k => return fail(FrettingStatus::InvalidArgument, format!("options.penalty_kind = {k}: use 0 (scale-free) or 1 (per weight)")),
+        2 => Penalty::Automatic,
+        k => return fail(FrettingStatus::InvalidArgument, format!("options.penalty_kind = {k}: use 0 (scale-free), 1 (per weight) or 2 (automatic)")),
     };
     if o.paper_theta.is_nan() || o.paper_theta < 0.0 {
         let status = if o.paper_theta.is_nan() { FrettingStatus::NonFinite } else { FrettingStatus::InvalidArgument };
@@ -292,7 +294,7 @@ pub unsafe extern "C" fn fretting_last_error_message(buf: *mut c_char, len: usiz
     })
 }
 
-/// Fills `opts` with the defaults (scale-free penalty 1.0, tolerance 1e-10, 60
+/// Fills `opts` with the defaults (automatic scale-free penalty, tolerance 1e-10, 60
 /// iterations, 22 line-search reductions, no cutting).
 #[no_mangle]
 pub unsafe extern "C" fn fretting_options_default(opts: *mut FrettingOptions) -> FrettingStatus {
@@ -300,7 +302,7 @@ pub unsafe extern "C" fn fretting_options_default(opts: *mut FrettingOptions) ->
         if opts.is_null() {
             return fail(FrettingStatus::NullPointer, "opts is NULL");
         }
-        *opts = FrettingOptions { penalty_kind: 0, penalty_value: 1.0, tolerance: 1e-10, paper_theta: 0.0, max_iterations: 60, max_line_search: 22, max_cuts: 0 };
+        *opts = FrettingOptions { penalty_kind: 2, penalty_value: 1.0, tolerance: 1e-10, paper_theta: 0.0, max_iterations: 60, max_line_search: 22, max_cuts: 0 };
         Ok(())
     })
 }

@@ -38,6 +38,25 @@ pub enum Penalty {
     /// `r_i = rho / W_ii` with `W_ii` the node's normal self-compliance: independent
     /// of units and material; rho of order one.
     ScaleFree(f64),
+    /// The default: `ScaleFree(rho)` with `rho = min(1, sqrt(1000 / n_c))` for `n_c`
+    /// contact nodes. Scale-free `rho = 1` served every grid up to a thousand nodes (the
+    /// paper's punch, the FE scenes); on finer half-space grids it slowed and then
+    /// stalled Newton in stick–slip increments (Spence 128^2: 13 Newton iterations per
+    /// increment at rho = 1, 10 at 0.3; Cattaneo–Mindlin on 192 x 96: no convergence at
+    /// 1 or 10, 10.8 iterations at 0.2; `docs/method.md`).
+    Automatic,
+}
+
+impl Penalty {
+    /// The augmentation parameter of a node with normal self-compliance `w_nn` and
+    /// weight `weight` on a surface of `n` contact nodes.
+    pub fn r(&self, w_nn: f64, weight: f64, n: usize) -> f64 {
+        match *self {
+            Penalty::PerWeight(c) => c * weight,
+            Penalty::ScaleFree(rho) => rho / w_nn,
+            Penalty::Automatic => (1000.0 / n as f64).sqrt().min(1.0) / w_nn,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -52,7 +71,7 @@ pub struct SolverOptions {
 
 impl Default for SolverOptions {
     fn default() -> Self {
-        SolverOptions { penalty: Penalty::ScaleFree(1.0), newton: NewtonOptions::default(), max_cuts: 0, formulation: Formulation::AugmentedLagrangian }
+        SolverOptions { penalty: Penalty::Automatic, newton: NewtonOptions::default(), max_cuts: 0, formulation: Formulation::AugmentedLagrangian }
     }
 }
 
@@ -70,6 +89,7 @@ impl SolverOptions {
         let (name, v) = match self.penalty {
             Penalty::PerWeight(v) => ("penalty per weight", v),
             Penalty::ScaleFree(v) => ("scale-free penalty", v),
+            Penalty::Automatic => ("automatic penalty", 1.0),
         };
         if !(crate::error::finite(name, v)? > 0.0) {
             return invalid!("{name} = {v} must be > 0");
@@ -501,11 +521,7 @@ fn unturned([c, s]: [f64; 2], v: [f64; 2]) -> [f64; 2] {
 fn make_laws(bulk: &Bulk, weights: &[f64], t: &Tribology, o: &SolverOptions) -> Result<Vec<NodeLaw>> {
     (0..weights.len())
         .map(|i| {
-            let r = match o.penalty {
-                Penalty::PerWeight(c) if c > 0.0 && c.is_finite() => c * weights[i],
-                Penalty::ScaleFree(rho) if rho > 0.0 && rho.is_finite() => rho / bulk.w().block(i)[0][0],
-                p => return invalid!("penalty {p:?} must be positive and finite"),
-            };
+            let r = o.penalty.r(bulk.w().block(i)[0][0], weights[i], weights.len());
             let free = [bulk.free()[3 * i], bulk.free()[3 * i + 1], bulk.free()[3 * i + 2]];
             if !free[0] {
                 return invalid!("contact node {i} cannot move in its normal direction (constrained DOF)");

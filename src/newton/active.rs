@@ -175,7 +175,13 @@ impl Workspace {
         // Krylov iterations than block Jacobi on 64^2 and 128^2 grids). With friction the
         // stick and slip rows mix local and nonlocal terms, and block Jacobi alone was
         // faster in time (the spectral step costs a product and saved too few iterations).
-        let w_rows: Vec<bool> = active.iter().map(|&row| row % 3 == 0 && jac[row / 3].a[0][0] != 0.0).collect();
+        let w_rows: Vec<bool> = active
+            .iter()
+            .map(|&row| {
+                let (i, kk) = (row / 3, row % 3);
+                (jac[i].a[kk][kk] * c.w.block(i)[kk][kk]).abs() > jac[i].b[kk][kk].abs()
+            })
+            .collect();
         let spectral = active.iter().all(|&row| row % 3 == 0);
         let pbuf = std::cell::RefCell::new((vec![0.0; n], vec![0.0; n]));
         let precondition = |v: &[f64], out: &mut [f64]| {
