@@ -3,7 +3,7 @@
 //! the sparse stiffness `K` with the Dirichlet DOFs eliminated.
 use crate::error::{invalid, Result};
 use crate::mesh::{BoxMesh, Face};
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::SparseColMat;
 
 /// Isotropic linear elastic material; SI units (Pa).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -167,14 +167,39 @@ impl Body {
         node_order.iter().flat_map(|&n| self.node_dofs(n)).flatten().collect()
     }
 
-    /// The stiffness matrix `K` on the free DOFs, both triangles stored.
+    /// The stiffness matrix `K` on the free DOFs, both triangles stored, assembled
+    /// straight into its sparsity pattern: the free DOFs of the 27 nodes around each
+    /// node (a box mesh's connectivity), sorted, so that no triplets are sorted and
+    /// merged. Element matrices are computed once per element shape.
     pub fn stiffness(&self) -> Result<SparseColMat<usize, f64>> {
         let e = self.mesh.dims().map(|d| d - 1);
         crate::sizes::require(&format!("assembling K of {} x {} x {} elements", e[0], e[1], e[2]), crate::mesh::assembly_bytes(e)?)?;
-        let mut trip = Vec::with_capacity(self.mesh.n_elements() * 24 * 24);
+        let [nx, ny, nz] = self.mesh.dims();
+        // The pattern: column by column (free DOFs are numbered node by node, so the
+        // rows of a column are the neighbours' free DOFs in node order).
+        let mut col_ptr = Vec::with_capacity(self.n_free + 1);
+        let mut row_idx = Vec::with_capacity(81 * self.n_free);
+        col_ptr.push(0);
+        for node in 0..self.mesh.n_nodes() {
+            let [i, j, k] = self.mesh.node_ijk(node);
+            let range = |c: usize, n: usize| c.saturating_sub(1)..(c + 2).min(n);
+            let mut rows = Vec::with_capacity(81);
+            for kk in range(k, nz) {
+                for jj in range(j, ny) {
+                    for ii in range(i, nx) {
+                        rows.extend(self.node_dofs(self.mesh.node([ii, jj, kk])).iter().flatten());
+                    }
+                }
+            }
+            for _ in self.node_dofs(node).iter().flatten() {
+                row_idx.extend_from_slice(&rows);
+                col_ptr.push(row_idx.len());
+            }
+        }
+        let mut values = vec![0.0; row_idx.len()];
         let mut cache: Vec<([f64; 3], Box<[[f64; 24]; 24]>)> = Vec::new();
-        for e in self.mesh.elements() {
-            let nodes = self.mesh.element_nodes(e);
+        for el in self.mesh.elements() {
+            let nodes = self.mesh.element_nodes(el);
             let x: [[f64; 3]; 8] = std::array::from_fn(|a| self.mesh.coords(nodes[a]));
             // Box elements differ only by their edge lengths: reuse their stiffness.
             let h = [x[6][0] - x[0][0], x[6][1] - x[0][1], x[6][2] - x[0][2]];
@@ -186,17 +211,24 @@ impl Body {
                 }
             };
             let dofs: [Option<usize>; 24] = std::array::from_fn(|i| self.dof_map[3 * nodes[i / 3] + i % 3]);
-            for i in 0..24 {
-                let Some(r) = dofs[i] else { continue };
-                for j in 0..24 {
-                    if let Some(c) = dofs[j] {
-                        trip.push(Triplet::new(r, c, ke[i][j]));
+            for jl in 0..24 {
+                let Some(c) = dofs[jl] else { continue };
+                let (start, end) = (col_ptr[c], col_ptr[c + 1]);
+                let column = &row_idx[start..end];
+                for a in 0..8 {
+                    // The node's free DOFs are consecutive rows of the column.
+                    let Some(first) = (0..3).find_map(|x| dofs[3 * a + x]) else { continue };
+                    let p = start + column.binary_search(&first).expect("the pattern holds every element's DOFs");
+                    for x in 0..3 {
+                        if let Some(r) = dofs[3 * a + x] {
+                            values[p + (r - first)] += ke[3 * a + x][jl];
+                        }
                     }
                 }
             }
         }
-        SparseColMat::try_new_from_triplets(self.n_free, self.n_free, &trip)
-            .map_err(|e| crate::error::Error::InvalidInput(format!("assembling K: {e:?}")))
+        let symbolic = faer::sparse::SymbolicSparseColMat::new_checked(self.n_free, self.n_free, col_ptr, None, row_idx);
+        Ok(SparseColMat::new(symbolic, values))
     }
 
     /// Consistent nodal forces (free-DOF vector) of a uniform traction `t` (Pa, global
@@ -301,6 +333,35 @@ impl Body {
 mod tests {
     use super::*;
     use crate::mesh::{geometric, uniform};
+
+    /// K assembled into its pattern equals the sum of the element matrices assembled
+    /// entry by entry (a dense sum here), to round-off, on a graded mesh with supports.
+    #[test]
+    fn pattern_assembly_equals_the_element_sum() {
+        let mesh = BoxMesh::new(vec![0.0, 0.1, 0.25], geometric(0.0, 0.3, 3, 0.05).unwrap(), uniform(-0.2, 0.0, 2)).unwrap();
+        let body = Body::new(mesh, Material::steel(), vec![Support::Fixed(Face::ZMin), Support::Symmetry(Face::XMin)]).unwrap();
+        let k = body.stiffness().unwrap().to_dense();
+        let mut dense = faer::Mat::<f64>::zeros(body.n_free, body.n_free);
+        for e in body.mesh.elements() {
+            let nodes = body.mesh.element_nodes(e);
+            let x: [[f64; 3]; 8] = std::array::from_fn(|a| body.mesh.coords(nodes[a]));
+            let ke = hex8_stiffness(&x, &body.material);
+            let dofs: [Option<usize>; 24] = std::array::from_fn(|i| body.dof_map[3 * nodes[i / 3] + i % 3]);
+            for i in 0..24 {
+                for j in 0..24 {
+                    if let (Some(r), Some(c)) = (dofs[i], dofs[j]) {
+                        dense[(r, c)] += ke[i][j];
+                    }
+                }
+            }
+        }
+        let scale = (0..body.n_free).map(|i| dense[(i, i)]).fold(0.0, f64::max);
+        for r in 0..body.n_free {
+            for c in 0..body.n_free {
+                assert!((k[(r, c)] - dense[(r, c)]).abs() <= 1e-13 * scale, "K[{r}][{c}]");
+            }
+        }
+    }
 
     fn solve_dense(k: &faer::Mat<f64>, f: &[f64]) -> Vec<f64> {
         use faer::prelude::*;
