@@ -3,7 +3,11 @@
 Reference runs come from the library itself: the `fretting` program on the same scene
 (history.csv, printed with shortest round-trip precision) and the C ABI through ctypes.
 Tolerances: 1e-10 relative where the FMU and the library take the same increments
-(they run the same code; the bound leaves room for nothing but the printed digits).
+from the same start (they run the same code; the bound leaves room for nothing but the
+printed digits). In cycles the program starts Newton from the previous cycle's forces,
+the FMU (which knows no cycles) from the last increment's: both end within Newton's
+termination bound, 1e-10 of the contact forces' norm, so there the bound is 1e-9 of the
+largest normal force.
 """
 import csv
 import ctypes
@@ -143,11 +147,14 @@ def test_cyclic_fretting_hysteresis_and_dissipation(tmp_path):
         total.append(e)
     s.close()
     hist = library_history(os.path.join(ROOT, "examples/scenes/fretting_sphere_half.toml"), str(tmp_path))
-    f_scale = max(abs(float(r["tangential_force_t_N"])) for r in hist)
+    # The cycles start Newton differently (see the module's docstring): the forces agree
+    # to 1e-9 of the normal force (measured 2.9e-12), the work to 1e-9 of its largest
+    # value (measured 1.1e-10: each increment's work carries the force difference).
+    f_scale = max(abs(float(r["normal_force_N"])) for r in hist)
     e_scale = max(float(r["dissipation_total_J"]) for r in hist)
     for k, row in enumerate(hist):
-        assert abs(force[k] - float(row["tangential_force_t_N"])) <= 1e-10 * f_scale, k
-        assert abs(total[k] - float(row["dissipation_total_J"])) <= 1e-10 * e_scale, k
+        assert abs(force[k] - float(row["tangential_force_t_N"])) <= 1e-9 * f_scale, k
+        assert abs(total[k] - float(row["dissipation_total_J"])) <= 1e-9 * e_scale, k
     # Cycles are increments 21-40, 41-60, 61-80: dissipation per cycle positive.
     per_cycle = [total[39] - total[19], total[59] - total[39], total[79] - total[59]]
     assert all(e > 0 for e in per_cycle), per_cycle
