@@ -23,7 +23,7 @@ run() { # name, command...
   if "$@" > "$out/$name.log" 2>&1; then passed=$((passed + 1)); tail -n 1 "$out/$name.log"
   else failed=$((failed + 1)); echo "FAILED: $name"; cat "$out/$name.log"; fi
 }
-for prog in punch bad_input checkpoint threads scene properties; do
+for prog in punch bad_input checkpoint threads scene properties edge; do
   run "build-$prog" gcc "${cflags[@]}" "capi-tests/$prog.c" -o "$out/$prog" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib" -lm -lpthread
   run "$prog" "$out/$prog"
 done
@@ -39,7 +39,7 @@ run punch-f90 "$out/punch-f90"
 # punch mesh ("coarse"), bad_input.c on its 2-DOF model, scene.c for two increments ("short"),
 # properties.c on 40 random models.
 run valgrind-bad_input valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/bad_input"
-for prog in checkpoint threads; do
+for prog in checkpoint threads edge; do
   run "valgrind-$prog" valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/$prog" coarse
 done
 run valgrind-scene valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/scene" short

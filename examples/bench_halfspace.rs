@@ -36,7 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     run(&Model::punch(Profile::paper_punch(1)?, PunchMesh::PAPER)?, "FE, paper mesh (1 m block)")?;
     let grids: &[usize] = if quick { &[10, 20] } else { &[10, 20, 30, 50] };
     for &n in grids {
-        let surface = ContactSurface::half_space([[0.0, 0.1], [0.0, 0.1]], [n, n], Profile::paper_punch(1)?)?;
+        let surface = ContactSurface::half_space([[0.0, 0.1], [0.0, 0.1]], [n, n], Profile::paper_punch(1)?, [true, true])?;
         let model = Model::half_space(surface, Material::steel(), [true, true], fretting::halfspace::Choice::Dense);
         run(&model, &format!("half-space {n}x{n}"))?;
     }

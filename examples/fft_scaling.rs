@@ -24,7 +24,7 @@ const INCREMENTS: usize = 5;
 
 /// One case in this process: prints `seconds_per_increment,newton_per_increment,krylov_per_newton,force_error`.
 fn case(n: usize, choice: Choice, mu: f64) {
-    let surface = ContactSurface::half_space([[0.0, 0.1], [0.0, 0.1]], [n, n], Profile::Paraboloid { c: 0.005 }).unwrap();
+    let surface = ContactSurface::half_space([[0.0, 0.1], [0.0, 0.1]], [n, n], Profile::Paraboloid { c: 0.005 }, [true, true]).unwrap();
     let model = Model::half_space(surface, Material::steel(), [true, true], choice);
     let t0 = Instant::now();
     let mut s = model.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();

@@ -17,7 +17,7 @@ use std::fmt::Write as _;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let quick = std::env::args().any(|a| a == "--quick");
-    let surface = ContactSurface::half_space([[-0.12, 0.12], [0.0, 0.12]], [16, 8], Profile::Paraboloid { c: 0.005 })?;
+    let surface = ContactSurface::half_space([[-0.12, 0.12], [0.0, 0.12]], [16, 8], Profile::Paraboloid { c: 0.005 }, [false, true])?;
     let model = Model::half_space(surface, Material::steel(), [false, true], fretting::halfspace::Choice::Auto);
     let depths: Vec<f64> = if quick { vec![3e-5, 7e-5] } else { vec![2e-5, 3e-5, 4e-5, 5e-5, 6e-5, 7e-5] };
     let amplitudes: Vec<f64> = if quick { vec![3e-6, 3e-5] } else { (0..9).map(|k| 2e-6 * 1.6f64.powi(k)).collect() };

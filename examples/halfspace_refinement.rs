@@ -19,7 +19,7 @@ const R: f64 = 100.0;
 const DEPTH: f64 = 7e-5;
 
 fn solver(region: [[f64; 2]; 2], elements: [usize; 2], symmetry: [bool; 2], nu: f64) -> (Model, Solver) {
-    let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }).unwrap();
+    let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }, symmetry).unwrap();
     // The FFT operator from 600 nodes on: frictional dense LU is slower there already.
     let choice = if surface.len() > 600 { Choice::Fft } else { Choice::Dense };
     let m = Model::half_space(surface, Material::new(210e9, nu).unwrap(), symmetry, choice);

@@ -8,7 +8,7 @@ module fretting
 
   ! FRETTING_ABI_VERSION of the C header (Fortran names are case-insensitive, so it
   ! cannot share its name with the function fretting_abi_version).
-  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 3
+  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 4
   integer(c_int32_t), parameter :: FRETTING_STATUS_OK = 0, FRETTING_STATUS_NULL_POINTER = 1, &
        FRETTING_STATUS_INVALID_ARGUMENT = 2, FRETTING_STATUS_NON_FINITE = 3, FRETTING_STATUS_SINGULAR = 4, &
        FRETTING_STATUS_NOT_CONVERGED = 5, FRETTING_STATUS_BUFFER_TOO_SMALL = 6, FRETTING_STATUS_INTERNAL = 7
@@ -22,6 +22,7 @@ module fretting
      integer(c_int32_t) :: max_iterations
      integer(c_int32_t) :: max_line_search
      integer(c_int32_t) :: max_cuts
+     integer(c_int32_t) :: patch_edge
   end type fretting_options
 
   !> Mesh of the built-in punch (pass c_loc of one, or c_null_ptr for the paper's).
@@ -40,6 +41,7 @@ module fretting
      real(c_double) :: max_pressure, contact_area, stick_area, worn_volume, max_wear
      real(c_double) :: dissipation_step, dissipation_total
      integer(c_int64_t) :: n_patterns, n_rigid
+     integer(c_int64_t) :: n_edge_contact
   end type fretting_info
 
   interface
@@ -103,6 +105,12 @@ module fretting
        type(c_ptr), value :: h
        real(c_double), value :: d_n, d_t, d_o
        integer(c_int32_t) :: fretting_set_foundation
+     end function
+     function fretting_set_patch_edge(h, edge, n_contact) bind(c, name="fretting_set_patch_edge")
+       import :: c_int32_t, c_int64_t, c_ptr
+       type(c_ptr), value :: h, edge
+       integer(c_int64_t), value :: n_contact
+       integer(c_int32_t) :: fretting_set_patch_edge
      end function
      function fretting_step(h, dt, f, n) bind(c, name="fretting_step")
        import :: c_int32_t, c_int64_t, c_double, c_ptr

@@ -29,8 +29,10 @@
 #include <stddef.h>
 
 // Version of this ABI; `fretting_abi_version()` returns the library's. 3: checkpoints
-// in the versioned, checksummed format; dt must be > 0; read-only calls take a const handle.
-#define FRETTING_ABI_VERSION 3
+// in the versioned, checksummed format; dt must be > 0; read-only calls take a const
+// handle. 4: contact at the patch's edge (`patch_edge` option, `n_edge_contact`,
+// `fretting_set_patch_edge`).
+#define FRETTING_ABI_VERSION 4
 
 // Status codes of every function.
 enum FrettingStatus
@@ -100,6 +102,10 @@ typedef struct FrettingOptions {
   int32_t max_line_search;
   // Halvings of a failed increment before it fails (default 0).
   int32_t max_cuts;
+  // Contact on a node marked as the patch's edge (`fretting_set_patch_edge`; scene
+  // models mark theirs): 0 (default) accepts the increment and counts the nodes in
+  // `FrettingInfo::n_edge_contact`; 1 fails it with NOT_CONVERGED.
+  int32_t patch_edge;
 } FrettingOptions;
 
 // Mesh of the built-in punch body (`PunchMesh` in Rust): the quarter of a `size`^3 m
@@ -143,6 +149,10 @@ typedef struct FrettingInfo {
   int64_t n_patterns;
   // Rigid-body modes held only by the contact (the paper's block: 1).
   int64_t n_rigid;
+  // Nodes of the patch's edge in contact (pressure above 1e-9 of the largest): the
+  // patch may cut the contact off, the forces be too small. Always 0 for a model
+  // whose edge nodes are not marked (`fretting_set_patch_edge`).
+  int64_t n_edge_contact;
 } FrettingInfo;
 
 #ifdef __cplusplus
@@ -229,6 +239,15 @@ FrettingStatus fretting_set_foundation(struct FrettingSolver *h,
                                        double d_n,
                                        double d_t,
                                        double d_o);
+
+// Marks the contact nodes on the edge of the caller's patch, where its surface goes
+// on beyond the modelled contact nodes (not a symmetry plane): `edge[n_contact]`, 1 for
+// an edge node, 0 otherwise. Contact reaching them is counted in
+// `FrettingInfo::n_edge_contact` or, with `options.patch_edge = 1`, fails the increment.
+// Scene models (`fretting_create_from_scene`, `fretting_create_punch`) mark theirs.
+FrettingStatus fretting_set_patch_edge(struct FrettingSolver *h,
+                                       const int32_t *edge,
+                                       int64_t n_contact);
 
 // One increment of `dt` (s) to the external load `f[n]` (N, on K's DOFs) at its end
 // and the foundation position last set. `f` may be NULL with `n = 0` (no load).

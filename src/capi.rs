@@ -14,15 +14,17 @@ use crate::csr::{Storage, SymmetricCsr};
 use crate::error::Error;
 use crate::model::Model;
 use crate::newton::Tolerance;
-use crate::stepping::{Foundation, Load, Penalty, Solver, SolverOptions, Tribology};
+use crate::stepping::{EdgePolicy, Foundation, Load, Penalty, Solver, SolverOptions, Tribology};
 use crate::surface::Profile;
 use std::cell::RefCell;
 use std::ffi::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 /// Version of this ABI; `fretting_abi_version()` returns the library's. 3: checkpoints
-/// in the versioned, checksummed format; dt must be > 0; read-only calls take a const handle.
-pub const FRETTING_ABI_VERSION: i32 = 3;
+/// in the versioned, checksummed format; dt must be > 0; read-only calls take a const
+/// handle. 4: contact at the patch's edge (`patch_edge` option, `n_edge_contact`,
+/// `fretting_set_patch_edge`).
+pub const FRETTING_ABI_VERSION: i32 = 4;
 
 /// Status codes of every function.
 #[repr(i32)]
@@ -64,6 +66,10 @@ pub struct FrettingOptions {
     pub max_line_search: i32,
     /// Halvings of a failed increment before it fails (default 0).
     pub max_cuts: i32,
+    /// Contact on a node marked as the patch's edge (`fretting_set_patch_edge`; scene
+    /// models mark theirs): 0 (default) accepts the increment and counts the nodes in
+    /// `FrettingInfo::n_edge_contact`; 1 fails it with NOT_CONVERGED.
+    pub patch_edge: i32,
 }
 
 /// Mesh of the built-in punch body (`PunchMesh` in Rust): the quarter of a `size`^3 m
@@ -111,6 +117,10 @@ pub struct FrettingInfo {
     pub n_patterns: i64,
     /// Rigid-body modes held only by the contact (the paper's block: 1).
     pub n_rigid: i64,
+    /// Nodes of the patch's edge in contact (pressure above 1e-9 of the largest): the
+    /// patch may cut the contact off, the forces be too small. Always 0 for a model
+    /// whose edge nodes are not marked (`fretting_set_patch_edge`).
+    pub n_edge_contact: i64,
 }
 
 /// Opaque solver handle.
@@ -233,6 +243,11 @@ fn options(o: *const FrettingOptions) -> Result<SolverOptions, Fail> {
     opts.newton.max_iterations = count(o.max_iterations as i64, "options.max_iterations", 1)?;
     opts.newton.max_line_search = count(o.max_line_search as i64, "options.max_line_search", 0)?;
     opts.max_cuts = count(o.max_cuts as i64, "options.max_cuts", 0)?;
+    opts.patch_edge = match o.patch_edge {
+        0 => EdgePolicy::Warn,
+        1 => EdgePolicy::Refuse,
+        k => return fail(FrettingStatus::InvalidArgument, format!("options.patch_edge = {k}: use 0 (count the nodes) or 1 (fail the increment)")),
+    };
     opts.validate().map_err(|e| Fail::from(e.context("options")))?;
     Ok(opts)
 }
@@ -302,7 +317,7 @@ pub unsafe extern "C" fn fretting_options_default(opts: *mut FrettingOptions) ->
         if opts.is_null() {
             return fail(FrettingStatus::NullPointer, "opts is NULL");
         }
-        *opts = FrettingOptions { penalty_kind: 2, penalty_value: 1.0, tolerance: 1e-10, paper_theta: 0.0, max_iterations: 60, max_line_search: 22, max_cuts: 0 };
+        *opts = FrettingOptions { penalty_kind: 2, penalty_value: 1.0, tolerance: 1e-10, paper_theta: 0.0, max_iterations: 60, max_line_search: 22, max_cuts: 0, patch_edge: 0 };
         Ok(())
     })
 }
@@ -468,6 +483,28 @@ pub unsafe extern "C" fn fretting_set_foundation(h: *mut FrettingSolver, d_n: f6
     })
 }
 
+/// Marks the contact nodes on the edge of the caller's patch, where its surface goes
+/// on beyond the modelled contact nodes (not a symmetry plane): `edge[n_contact]`, 1 for
+/// an edge node, 0 otherwise. Contact reaching them is counted in
+/// `FrettingInfo::n_edge_contact` or, with `options.patch_edge = 1`, fails the increment.
+/// Scene models (`fretting_create_from_scene`, `fretting_create_punch`) mark theirs.
+#[no_mangle]
+pub unsafe extern "C" fn fretting_set_patch_edge(h: *mut FrettingSolver, edge: *const i32, n_contact: i64) -> FrettingStatus {
+    guard(|| {
+        let h = handle(h)?;
+        let nc = h.solver.n_nodes();
+        if n_contact != nc as i64 {
+            return fail(FrettingStatus::InvalidArgument, format!("n_contact = {n_contact}, the solver has {nc} contact nodes"));
+        }
+        let e = slice(edge, nc, "edge")?;
+        if let Some(i) = e.iter().position(|v| *v != 0 && *v != 1) {
+            return fail(FrettingStatus::InvalidArgument, format!("edge[{i}] = {}: use 0 or 1", e[i]));
+        }
+        h.solver.set_patch_edge(&e.iter().map(|v| *v == 1).collect::<Vec<_>>())?;
+        Ok(())
+    })
+}
+
 /// One increment of `dt` (s) to the external load `f[n]` (N, on K's DOFs) at its end
 /// and the foundation position last set. `f` may be NULL with `n = 0` (no load).
 /// On failure the state stays at the last converged increment.
@@ -523,6 +560,7 @@ pub unsafe extern "C" fn fretting_get_info(h: *const FrettingSolver, info: *mut 
             dissipation_total: sum.dissipation_total,
             n_patterns: s.n_patterns() as i64,
             n_rigid: s.bulk().n_rigid() as i64,
+            n_edge_contact: sum.edge_contact as i64,
         };
         Ok(())
     })

@@ -32,6 +32,8 @@ pub enum FailureKind {
     Rejected,
     /// The formulation cannot solve this model (the projected form with rigid modes).
     Unsupported,
+    /// The contact reaches the edge of the contact patch (`stepping::EdgePolicy::Refuse`).
+    PatchEdge,
 }
 
 impl FailureKind {
@@ -42,6 +44,7 @@ impl FailureKind {
             FailureKind::NonFinite => "the residual became non-finite",
             FailureKind::Rejected => "the converged increment violates the contact conditions",
             FailureKind::Unsupported => "the formulation does not handle this model",
+            FailureKind::PatchEdge => "the contact reaches the edge of the contact patch",
         }
     }
 }

@@ -102,6 +102,7 @@ impl Model {
     /// The step solver of this model, with its load patterns.
     pub fn solver(&self, tribology: Tribology, options: SolverOptions) -> Result<Solver> {
         let mut s = Solver::new(self.condense()?, self.surface.gaps.clone(), self.surface.weights.clone(), tribology, options)?;
+        s.set_patch_edge(&self.surface.edge)?;
         for p in &self.patterns {
             s.add_load_pattern(&p.force)?;
         }

@@ -29,11 +29,13 @@ pub mod column {
     pub const WORN_VOLUME: &str = "worn_volume_m3";
     pub const NORMAL_FORCE: &str = "normal_force_N";
     pub const D_N: &str = "d_n_m";
+    /// Nodes of the patch's edge in contact (the patch may cut the contact off).
+    pub const EDGE_CONTACT: &str = "edge_contact_nodes";
     /// history.csv before the load amplitudes (one `<pattern>_amplitude` column each).
     pub const HISTORY_HEAD: [&str; 7] = [INCREMENT, CYCLE, "ramp", "time_s", D_N, "d_t_m", "d_o_m"];
     /// history.csv after the load amplitudes.
-    pub const HISTORY_TAIL: [&str; 15] = [
-        NORMAL_FORCE, "tangential_force_t_N", "tangential_force_o_N", MAX_PRESSURE, "contact_area_m2", "stick_area_m2", WORN_VOLUME, "max_wear_m",
+    pub const HISTORY_TAIL: [&str; 16] = [
+        NORMAL_FORCE, "tangential_force_t_N", "tangential_force_o_N", MAX_PRESSURE, "contact_area_m2", "stick_area_m2", EDGE_CONTACT, WORN_VOLUME, "max_wear_m",
         "dissipation_increment_J", "dissipation_total_J", "newton_iterations", "line_search_reductions", "krylov_iterations", "substeps", "seconds",
     ];
     /// surface_NNNNN.csv.
@@ -113,8 +115,8 @@ impl Output {
         let (s, l) = (summary, &state.last);
         writeln!(
             line,
-            ",{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{:.6}",
-            s.force[0], s.force[1], s.force[2], s.max_pressure, s.contact_area, s.stick_area, s.worn_volume, s.max_wear, s.dissipation_step, s.dissipation_total,
+            ",{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{:e},{},{},{},{},{:.6}",
+            s.force[0], s.force[1], s.force[2], s.max_pressure, s.contact_area, s.stick_area, s.edge_contact, s.worn_volume, s.max_wear, s.dissipation_step, s.dissipation_total,
             l.newton.iterations, l.newton.line_search_reductions, l.newton.krylov_iterations, l.substeps, seconds
         )
         .unwrap();

@@ -34,6 +34,10 @@ pub struct Totals {
     /// Wall time of the increments (s).
     pub seconds: f64,
     pub max_iterations: usize,
+    /// Increments that ended with contact on the patch's edge, and the first of them
+    /// (its number in the program, 0 for none).
+    pub edge_increments: usize,
+    pub first_edge_increment: usize,
 }
 
 /// What `Run::execute` tells its observer.
@@ -132,6 +136,12 @@ impl Run {
         t.line_search_reductions += report.newton.line_search_reductions;
         t.krylov_iterations += report.newton.krylov_iterations;
         t.max_iterations = t.max_iterations.max(report.newton.iterations);
+        if self.solver.summary().edge_contact > 0 {
+            t.edge_increments += 1;
+            if t.first_edge_increment == 0 {
+                t.first_edge_increment = step.number;
+            }
+        }
         // Keep this step's forces while a later step starts from them.
         let now = self.next;
         if self.referenced[now] {
@@ -239,7 +249,7 @@ impl Run {
              line-search reductions: {} ({:.2} per iteration); Krylov iterations: {} ({:.1} per Newton iteration)\n\
              normal force: {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n\
              worn volume: {:.6e} m^3, max wear gap {:.6e} m, friction work {:.6e} J\n\
-             outputs: {snapshots} snapshots in {}\n",
+             {}             outputs: {snapshots} snapshots in {}\n",
             self.scene.file.title,
             self.setup_seconds,
             t.seconds,
@@ -259,7 +269,22 @@ impl Run {
             s.worn_volume,
             s.max_wear,
             s.dissipation_total,
+            self.edge_warning(),
             dir.display()
+        )
+    }
+
+    /// The summary's line on contact at the patch's edge (empty when there was none).
+    fn edge_warning(&self) -> String {
+        let t = &self.totals;
+        if t.edge_increments == 0 {
+            return String::new();
+        }
+        let now = self.solver.summary().edge_contact;
+        format!(
+            "warning: contact reached the edge of the contact patch in {} increments (first at increment {}; {now} edge nodes in contact now): \
+             the patch may cut the contact off and the forces be too small; enlarge contact.region (contact.edge = \"error\" makes it an error)\n",
+            t.edge_increments, t.first_edge_increment
         )
     }
 
@@ -269,6 +294,7 @@ impl Run {
         let mut w = Writer::new(Kind::Run, self.solver.fingerprint());
         let t = &self.totals;
         w.u64(self.scene_hash).usize(self.next).usize(t.increments).usize(t.iterations).usize(t.line_search_reductions).usize(t.krylov_iterations).usize(t.max_iterations).f64(t.seconds);
+        w.usize(t.edge_increments).usize(t.first_edge_increment);
         crate::checkpoint::write_state(&mut w, self.solver.state());
         w.usize(self.recent.len());
         for (k, v) in &self.recent {
@@ -292,6 +318,8 @@ impl Run {
             krylov_iterations: count(&mut r, "Krylov iterations")?,
             max_iterations: count(&mut r, "max iterations")?,
             seconds: r.f64("seconds")?,
+            edge_increments: count(&mut r, "increments with contact on the patch edge")?,
+            first_edge_increment: r.count("the first increment with contact on the patch edge", self.steps.len())?,
         };
         let state = crate::checkpoint::read_state(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid())?;
         let len = 3 * self.solver.n_nodes() + self.solver.bulk().n_rigid();

@@ -16,6 +16,7 @@
 //! profile = { kind = "paraboloid", c = 5e-3 }
 //! mu = 0.3
 //! wear = 1e-11                # Archard k, 1/Pa
+//! edge = "warn"               # contact reaching the patch's edge: "warn" (default) or "error"
 //! [[program]]                 # ramps and cycles of ramps
 //! kind = "ramp"
 //! increments = 40
@@ -27,7 +28,7 @@ use crate::mesh::{geometric, uniform, BoxMesh, Face};
 use crate::model::{BodyModel, LoadPattern, Model};
 use crate::newton::Tolerance;
 use crate::program::{Program, Ramp, Segment};
-use crate::stepping::{Penalty, SolverOptions, Tribology};
+use crate::stepping::{EdgePolicy, Penalty, SolverOptions, Tribology};
 use crate::surface::{ContactSurface, Profile};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -132,6 +133,10 @@ pub struct ContactSpec {
     /// Archard's wear coefficient k (1/Pa).
     #[serde(default)]
     pub wear: f64,
+    /// Contact on the patch's edge (the patch may cut it off): "warn" (default: the
+    /// run goes on, the progress line, history.csv and the summary say so) or "error"
+    /// (the increment fails).
+    pub edge: Option<String>,
 }
 
 /// Initial gap g(s, t) (m): `kind` = "flat", "paraboloid" (`c (s^2 + t^2)`, c in 1/m),
@@ -410,7 +415,7 @@ fn half_space(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profil
             return invalid!("contact.region: with the symmetry plane {} = 0 the patch must start at 0, got {}", ["x", "y"][a], c.region[a][0]);
         }
     }
-    let surface = ContactSurface::half_space(c.region, elements, profile).map_err(|e| Error::InvalidInput(format!("contact: {e}")))?;
+    let surface = ContactSurface::half_space(c.region, elements, profile, symmetry).map_err(|e| Error::InvalidInput(format!("contact: {e}")))?;
     Ok((BodyModel::HalfSpace { material, symmetry, compliance }, surface, vec![]))
 }
 
@@ -476,6 +481,11 @@ impl Scene {
         if let Some(n) = s.max_cuts {
             options.max_cuts = n;
         }
+        options.patch_edge = match c.edge.as_deref() {
+            None | Some("warn") => EdgePolicy::Warn,
+            Some("error") => EdgePolicy::Refuse,
+            Some(other) => return invalid!("contact.edge: unknown value \"{other}\" (warn, error)"),
+        };
         options.validate().map_err(|e| e.context("solver (keys solver.penalty, solver.tolerance, solver.max-iterations)"))?;
         if file.output.every == 0 {
             return invalid!("output.every must be >= 1");
@@ -569,5 +579,13 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         assert!(e.contains("Poisson"), "{e}");
         let e = error_of(&MINIMAL.replace("[contact]", "[contact]\nwear = -1.0"));
         assert!(e.contains("wear"), "{e}");
+    }
+
+    #[test]
+    fn contact_edge_policy() {
+        assert_eq!(Scene::parse(MINIMAL).unwrap().options.patch_edge, EdgePolicy::Warn);
+        assert_eq!(Scene::parse(&MINIMAL.replace("mu = 0.3", "mu = 0.3\nedge = \"error\"")).unwrap().options.patch_edge, EdgePolicy::Refuse);
+        let e = error_of(&MINIMAL.replace("mu = 0.3", "mu = 0.3\nedge = \"ignore\""));
+        assert!(e.contains("contact.edge") && e.contains("ignore"), "{e}");
     }
 }

@@ -67,11 +67,25 @@ pub struct SolverOptions {
     pub max_cuts: usize,
     /// The paper's augmented Lagrangian (default) or a pure penalty regularisation.
     pub formulation: Formulation,
+    /// What an increment whose contact reaches the patch's edge does.
+    pub patch_edge: EdgePolicy,
+}
+
+/// Contact on a node of the patch's edge (`Solver::set_patch_edge`): the patch may cut
+/// the contact off, so the forces may be too small (a 1 mm indentation of a 100 m
+/// sphere on a 0.12 m half-space patch carries 62 % of Hertz's force).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EdgePolicy {
+    /// Accept the increment; `SurfaceSummary::edge_contact` counts the nodes.
+    #[default]
+    Warn,
+    /// Fail the increment (`FailureKind::PatchEdge`), the state left as it was.
+    Refuse,
 }
 
 impl Default for SolverOptions {
     fn default() -> Self {
-        SolverOptions { penalty: Penalty::Automatic, newton: NewtonOptions::default(), max_cuts: 0, formulation: Formulation::AugmentedLagrangian }
+        SolverOptions { penalty: Penalty::Automatic, newton: NewtonOptions::default(), max_cuts: 0, formulation: Formulation::AugmentedLagrangian, patch_edge: EdgePolicy::Warn }
     }
 }
 
@@ -140,6 +154,8 @@ pub struct Solver {
     patterns: Vec<LoadResponse>,
     /// Cache of the last full force vector and its response.
     force_cache: Option<(Vec<f64>, LoadResponse)>,
+    /// Nodes on the patch's edge (`ContactSurface::edge`; none unless set).
+    patch_edge: Vec<bool>,
     state: State,
 }
 
@@ -175,7 +191,7 @@ impl Solver {
             last: StepReport::default(),
         };
         let turns = bulk.tangent_turns();
-        Ok(Solver { bulk, gaps, weights, tribology, options, laws, turns, patterns: vec![], force_cache: None, state })
+        Ok(Solver { bulk, gaps, weights, tribology, options, laws, turns, patterns: vec![], force_cache: None, patch_edge: vec![false; nc], state })
     }
 
     pub fn n_nodes(&self) -> usize {
@@ -211,6 +227,17 @@ impl Solver {
         self.laws = make_laws(&self.bulk, &self.weights, &self.tribology, &options)?;
         self.options = options;
         Ok(())
+    }
+    /// Marks the nodes on the patch's edge, one flag per contact node (see `EdgePolicy`).
+    pub fn set_patch_edge(&mut self, edge: &[bool]) -> Result<()> {
+        if edge.len() != self.n_nodes() {
+            return invalid!("{} patch-edge flags for {} contact nodes", edge.len(), self.n_nodes());
+        }
+        self.patch_edge = edge.to_vec();
+        Ok(())
+    }
+    pub fn patch_edge(&self) -> &[bool] {
+        &self.patch_edge
     }
     /// Replaces the state (a restored checkpoint); its sizes must match.
     pub fn set_state(&mut self, state: State) -> Result<()> {
@@ -321,6 +348,22 @@ impl Solver {
         let mut next = self.state.clone();
         let mut report = StepReport::default();
         self.advance(&mut next, &external, foundation, self.options.max_cuts, start, &mut report)?;
+        if self.options.patch_edge == EdgePolicy::Refuse {
+            let sum = SurfaceSummary::of(&next, &self.weights, &self.patch_edge);
+            if sum.edge_contact > 0 {
+                let in_contact = |i: usize| next.p[3 * i] / self.weights[i] > crate::summary::CONTACT_THRESHOLD * sum.max_pressure;
+                let nodes: Vec<usize> = (0..self.n_nodes()).filter(|&i| self.patch_edge[i] && in_contact(i)).take(5).collect();
+                let edge = sum.edge_contact;
+                return Err(Error::NotConverged(Box::new(Failure {
+                    iterations: report.newton.iterations,
+                    line_search_reductions: report.newton.line_search_reductions,
+                    residual: report.newton.residual,
+                    worst_nodes: nodes,
+                    detail: format!("{edge} nodes of the patch's edge carry pressure, so the patch may cut the contact off; enlarge the patch"),
+                    ..Failure::new(FailureKind::PatchEdge)
+                })));
+            }
+        }
         next.time = self.state.time + dt;
         next.increments = self.state.increments + 1;
         next.last = report;
@@ -462,7 +505,7 @@ impl Solver {
 
     /// Resultants, areas, wear and dissipation of the surface at the current state.
     pub fn summary(&self) -> SurfaceSummary {
-        SurfaceSummary::of(&self.state, &self.weights)
+        SurfaceSummary::of(&self.state, &self.weights, &self.patch_edge)
     }
 
     /// Worst violations of the KKT conditions of eqs (2)-(3) at the current state.

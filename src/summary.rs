@@ -9,7 +9,8 @@ pub struct SurfaceSummary {
     pub force: [f64; 3],
     /// Largest `P_n / I_i` (Pa).
     pub max_pressure: f64,
-    /// Area of the nodes in contact (`P_n > 0`) and of the sticking ones, `sum I_i` (m^2).
+    /// Area of the nodes in contact (`P_n / I_i > CONTACT_THRESHOLD` times the largest
+    /// pressure) and of the sticking ones, `sum I_i` (m^2).
     pub contact_area: f64,
     pub stick_area: f64,
     /// Worn volume `sum I_i w_i` (m^3) and the largest wear gap (m).
@@ -22,20 +23,31 @@ pub struct SurfaceSummary {
     pub open: usize,
     pub stick: usize,
     pub slip: usize,
+    /// Nodes in contact on the patch's edge (`ContactSurface::edge`): the contact may
+    /// be cut off by the patch, the forces too small.
+    pub edge_contact: usize,
 }
 
+/// A node is in contact when its pressure exceeds this fraction of the largest one:
+/// converged forces of open nodes are round-off of the largest (1e-16 to 1e-12 of it)
+/// and must not flicker in and out of the contact area.
+pub const CONTACT_THRESHOLD: f64 = 1e-9;
+
 impl SurfaceSummary {
-    /// The summary of `state` on a surface of node weights `weights` (m^2).
-    pub fn of(state: &State, weights: &[f64]) -> SurfaceSummary {
+    /// The summary of `state` on a surface of node weights `weights` (m^2) whose
+    /// nodes `edge` lie on the patch's edge.
+    pub fn of(state: &State, weights: &[f64], edge: &[bool]) -> SurfaceSummary {
         let mut s = SurfaceSummary { dissipation_step: state.last.dissipation, dissipation_total: state.dissipation, ..Default::default() };
+        s.max_pressure = weights.iter().enumerate().fold(0.0f64, |m, (i, w)| m.max(state.p[3 * i] / w));
+        let in_contact = CONTACT_THRESHOLD * s.max_pressure;
         for (i, &w) in weights.iter().enumerate() {
             let p = &state.p[3 * i..3 * i + 3];
             for a in 0..3 {
                 s.force[a] += p[a];
             }
-            s.max_pressure = s.max_pressure.max(p[0] / w);
-            if p[0] > 0.0 {
+            if p[0] / w > in_contact && s.max_pressure > 0.0 {
                 s.contact_area += w;
+                s.edge_contact += edge[i] as usize;
             }
             s.worn_volume += state.wear[i] * w;
             s.max_wear = s.max_wear.max(state.wear[i]);

@@ -52,6 +52,10 @@ pub struct ContactSurface {
     pub grid: [usize; 2],
     /// Undeformed position of each node (m).
     pub xyz: Vec<[f64; 3]>,
+    /// Nodes on a side of the patch beyond which the body's surface goes on (not a
+    /// symmetry plane, not the edge of the body's face): contact reaching them may be
+    /// cut off by the patch (`Solver::set_patch_edge`).
+    pub edge: Vec<bool>,
 }
 
 impl ContactSurface {
@@ -61,6 +65,8 @@ impl ContactSurface {
     pub fn on_face(mesh: &BoxMesh, face: Face, region: [[f64; 2]; 2], profile: Profile) -> Result<Self> {
         let [sa, ta] = face.plane_axes();
         let mut idx = [vec![], vec![]];
+        // Per axis, whether the patch's low and high sides lie inside the face.
+        let mut inner = [[false; 2]; 2];
         for (d, (&axis, r)) in [sa, ta].iter().zip(region.iter()).enumerate() {
             let coords = &mesh.axes[axis];
             let (lo, hi) = (coords[0], *coords.last().unwrap());
@@ -77,6 +83,7 @@ impl ContactSurface {
                 }
             }
             idx[d] = (0..coords.len()).filter(|&i| coords[i] >= r[0] - tol && coords[i] <= r[1] + tol).collect();
+            inner[d] = [r[0] > lo + tol, r[1] < hi - tol];
         }
         let mut n = [0.0; 3];
         n[face.axis()] = face.sign();
@@ -98,7 +105,8 @@ impl ContactSurface {
         // symmetry plane this is exactly right, because the node of the full model is
         // split by the plane and the modelled half carries half its area (and force).
         let (ws, wt) = (trapezoid(sa, &idx[0]), trapezoid(ta, &idx[1]));
-        let mut surf = ContactSurface { nodes: vec![], st: vec![], frames: vec![], gaps: vec![], weights: vec![], grid: [idx[0].len(), idx[1].len()], xyz: vec![] };
+        let mut surf = ContactSurface { nodes: vec![], st: vec![], frames: vec![], gaps: vec![], weights: vec![], grid: [idx[0].len(), idx[1].len()], xyz: vec![], edge: vec![] };
+        let side = |k: usize, n: usize, inner: [bool; 2]| (k == 0 && inner[0]) || (k + 1 == n && inner[1]);
         for (b, &j) in idx[1].iter().enumerate() {
             for (a, &i) in idx[0].iter().enumerate() {
                 let mut ijk = [0; 3];
@@ -112,6 +120,7 @@ impl ContactSurface {
                 surf.frames.push([n, t, o]);
                 surf.gaps.push(profile.gap(s, tt));
                 surf.weights.push(ws[a] * wt[b]);
+                surf.edge.push(side(a, idx[0].len(), inner[0]) || side(b, idx[1].len(), inner[1]));
             }
         }
         Ok(surf)
@@ -119,14 +128,20 @@ impl ContactSurface {
 
     /// The surface z = 0 of a half-space: a uniform grid of `elements` intervals over
     /// `region` (x, y), frames and weights as for the top face of an FE body; `nodes`
-    /// numbers the grid.
-    pub fn half_space(region: [[f64; 2]; 2], elements: [usize; 2], profile: Profile) -> Result<Self> {
+    /// numbers the grid. Every side of the patch is its edge but the low sides on the
+    /// symmetry planes x = 0, y = 0 flagged in `symmetry`.
+    pub fn half_space(region: [[f64; 2]; 2], elements: [usize; 2], profile: Profile, symmetry: [bool; 2]) -> Result<Self> {
         if elements.contains(&0) || region.iter().any(|r| !(r[0] < r[1]) || !r[0].is_finite() || !r[1].is_finite()) {
             return invalid!("half-space patch needs increasing finite bounds and >= 1 element per axis, got {region:?}, {elements:?}");
         }
         let mesh = BoxMesh::new(crate::mesh::uniform(region[0][0], region[0][1], elements[0]), crate::mesh::uniform(region[1][0], region[1][1], elements[1]), vec![-1.0, 0.0])?;
         let mut surf = ContactSurface::on_face(&mesh, Face::ZMax, region, profile)?;
         surf.nodes = (0..surf.len()).collect();
+        let [ns, nt] = surf.grid;
+        for (k, e) in surf.edge.iter_mut().enumerate() {
+            let (a, b) = (k % ns, k / ns);
+            *e = (a == 0 && !symmetry[0]) || a + 1 == ns || (b == 0 && !symmetry[1]) || b + 1 == nt;
+        }
         Ok(surf)
     }
 
@@ -185,6 +200,28 @@ mod tests {
         assert!(e.to_string().contains("not on a node line"), "{e}");
         let e = ContactSurface::on_face(&mesh, Face::ZMax, [[0.1, 0.0], [0.0, 0.1]], Profile::Flat).unwrap_err();
         assert!(e.to_string().contains("outside face"), "{e}");
+    }
+
+    #[test]
+    fn patch_edge_is_where_the_surface_goes_on() {
+        // The paper's patch: the sides x = 0 and y = 0 lie on the face's edges (symmetry
+        // planes), x = 0.1 and y = 0.1 inside the 1 m face.
+        let mesh = PunchMesh::PAPER.build().unwrap();
+        let s = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], Profile::Flat).unwrap();
+        for (i, st) in s.st.iter().enumerate() {
+            assert_eq!(s.edge[i], (st[0] - 0.1).abs() < 1e-12 || (st[1] - 0.1).abs() < 1e-12, "node {i} at {st:?}");
+        }
+        assert_eq!(s.edge.iter().filter(|e| **e).count(), 21);
+        // A patch covering the whole face (the paper's block) has no edge.
+        let block = crate::mesh::paper_block_mesh(2).unwrap();
+        let s = ContactSurface::on_face(&block, Face::ZMin, [[0.0, 0.1], [0.0, 0.1]], Profile::Flat).unwrap();
+        assert!(s.edge.iter().all(|e| !e));
+        // A half-space: every side but the symmetry planes.
+        let h = ContactSurface::half_space([[0.0, 1.0], [-1.0, 1.0]], [4, 4], Profile::Flat, [true, false]).unwrap();
+        let expect: Vec<bool> = h.st.iter().map(|st| st[0] == 1.0 || st[1].abs() == 1.0).collect();
+        assert_eq!(h.edge, expect);
+        let all = ContactSurface::half_space([[0.0, 1.0], [0.0, 1.0]], [4, 4], Profile::Flat, [false, false]).unwrap();
+        assert_eq!(all.edge.iter().filter(|e| **e).count(), 16);
     }
 
     #[test]

@@ -68,6 +68,27 @@ fn bad_scene_and_arguments_fail_with_a_message() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("nowhere.toml"));
     let o = fretting(&["frobnicate"]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("usage"));
+    // An empty --out would write into the current folder.
+    let o = fretting(&["run", &scene(), "--out", ""]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--out: the directory name is empty"), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn help_version_and_a_closed_pipe() {
+    for (args, word) in [(&["run", "--help"][..], "--until-steady"), (&["help", "check"], "fretting check"), (&["plot", "-h"], "--ramp"), (&["--help"], "fretting help")] {
+        let o = fretting(args);
+        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(String::from_utf8_lossy(&o.stdout).contains(word), "{args:?}: {}", String::from_utf8_lossy(&o.stdout));
+    }
+    let o = fretting(&["--version"]);
+    assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), format!("fretting {}", env!("CARGO_PKG_VERSION")));
+    // stdout a pipe whose reader is gone: every write fails with EPIPE, which ends the
+    // output instead of panicking.
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let o = Command::new(env!("CARGO_BIN_EXE_fretting")).arg("--help").stdout(writer).output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success() && !stderr.contains("panicked"), "{:?}: {stderr}", o.status);
 }
 
 /// `--until-steady` stops a cyclic program at the first cycle whose pressure at the end
@@ -84,4 +105,57 @@ fn until_steady_stops_at_the_steady_cycle() {
     assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("status: finished"), "{}", String::from_utf8_lossy(&o.stdout));
     let o = fretting(&["run", &scene(), "--out", dir.to_str().unwrap(), "--until-steady", "-1"]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("positive"));
+}
+
+/// A quarter half-space patch of 0.06 m under a 100 m sphere: 0.01 mm of indentation
+/// gives a contact radius of 0.032 m (inside), 0.1 mm one of 0.1 m (beyond the patch).
+const EDGE_SCENE: &str = r#"
+title = "contact outgrowing its patch"
+[body]
+model = "half-space"
+young = 210e9
+poisson = 0.3
+symmetry = ["xmin", "ymin"]
+[contact]
+region = [[0.0, 0.06], [0.0, 0.06]]
+elements = [12, 12]
+profile = { kind = "sphere", radius = 100.0 }
+mu = 0.0
+EDGE
+[[program]]
+kind = "ramp"
+increments = 1
+indentation = 1e-5
+[[program]]
+kind = "ramp"
+increments = 1
+indentation = 1e-4
+"#;
+
+#[test]
+fn contact_at_the_patch_edge_is_told_or_refused() {
+    let dir = fresh("cli_edge");
+    std::fs::create_dir_all(&dir).unwrap();
+    let warn = dir.join("warn.toml");
+    std::fs::write(&warn, EDGE_SCENE.replace("EDGE", "")).unwrap();
+    let out = dir.join("warn");
+    let o = fretting(&["run", warn.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (stdout, stderr) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(stderr.contains("warning: at increment 2 the contact reaches"), "{stderr}");
+    assert!(stdout.contains("warning: contact reached the edge of the contact patch in 1 increments (first at increment 2"), "{stdout}");
+    let rows: Vec<Vec<String>> = std::fs::read_to_string(out.join("history.csv")).unwrap().lines().map(|l| l.split(',').map(String::from).collect()).collect();
+    let col = rows[0].iter().position(|c| c == "edge_contact_nodes").expect("edge column");
+    assert_eq!(rows[1][col], "0", "the small indentation stays inside");
+    // All 25 nodes of the sides x = 0.06 and y = 0.06 carry pressure (the contact radius is 0.1 m).
+    assert_eq!(rows[2][col], "25");
+
+    let strict = dir.join("error.toml");
+    std::fs::write(&strict, EDGE_SCENE.replace("EDGE", "edge = \"error\"")).unwrap();
+    let out = dir.join("error");
+    let o = fretting(&["run", strict.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+    assert!(!o.status.success());
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("increment 2 (cycle 0): the contact reaches the edge of the contact patch") && stderr.contains("enlarge the patch"), "{stderr}");
+    assert_eq!(std::fs::read_to_string(out.join("history.csv")).unwrap().lines().count(), 2, "only the first increment is recorded");
 }

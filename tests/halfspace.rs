@@ -15,7 +15,7 @@ const R: f64 = 100.0;
 const DEPTH: f64 = 7e-5;
 
 fn half_space(region: [[f64; 2]; 2], elements: [usize; 2], symmetry: [bool; 2], nu: f64) -> Model {
-    let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }).unwrap();
+    let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }, symmetry).unwrap();
     Model::half_space(surface, Material::new(210e9, nu).unwrap(), symmetry, Choice::Auto)
 }
 
@@ -264,7 +264,7 @@ fn newton_krylov_on_the_fft_operator_matches_dense_lu() {
         (0.3, [true, true], [[0.0, 0.12], [0.0, 0.12]], [20, 20], 0.0),
         (0.3, [false, true], [[-0.12, 0.12], [0.0, 0.12]], [24, 12], 1.5e-5),
     ] {
-        let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }).unwrap();
+        let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }, symmetry).unwrap();
         let run = |choice| {
             let m = Model::half_space(surface.clone(), Material::new(210e9, 0.3).unwrap(), symmetry, choice);
             let mut s = m.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();

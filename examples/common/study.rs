@@ -57,7 +57,7 @@ impl Method {
 /// The paper's first punch (R = 100 m) on the quarter half-space, patch 0.12 m with
 /// `n` x `n` intervals (E = 210 GPa, nu = 0.3).
 pub fn half_space_punch(n: usize) -> Result<Model> {
-    let surface = ContactSurface::half_space([[0.0, 0.12], [0.0, 0.12]], [n, n], Profile::Paraboloid { c: 0.005 })?;
+    let surface = ContactSurface::half_space([[0.0, 0.12], [0.0, 0.12]], [n, n], Profile::Paraboloid { c: 0.005 }, [true, true])?;
     Ok(Model::half_space(surface, fretting::fe::Material::steel(), [true, true], fretting::halfspace::Choice::Auto))
 }
 

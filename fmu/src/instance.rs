@@ -357,8 +357,14 @@ impl Instance {
         match v.role {
             Role::IncrementsPerStep => Ok(self.params.increments),
             Role::NewtonIterations => Ok(self.last_iterations),
+            Role::EdgeContact => Ok(self.edge_contact() as i32),
             _ => error(format!("{} is not an Integer", v.name)),
         }
+    }
+
+    /// Nodes of the patch's edge in contact at the current state.
+    pub fn edge_contact(&self) -> usize {
+        self.solver.as_ref().map_or(0, |s| s.summary().edge_contact)
     }
 
     pub fn get_string(&self, vr: u32) -> Result<String> {

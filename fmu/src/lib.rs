@@ -393,7 +393,14 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: *mut c_void, _vr: *cons
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DoStep(c: *mut c_void, t: f64, h: f64, _no_prior: i32) -> Fmi2Status {
-    with(c, "fmi2DoStep", Call::DoStep, |comp| inst(comp)?.do_step(t, h))
+    with(c, "fmi2DoStep", Call::DoStep, |comp| {
+        inst(comp)?.do_step(t, h)?;
+        let edge = inst(comp)?.edge_contact();
+        if edge > 0 {
+            comp.log(FMI2_WARNING, "logStatusWarning", &format!("fmi2DoStep to t = {}: {edge} nodes of the contact patch's edge are in contact; the patch may cut the contact off (output edge_contact_nodes)", t + h));
+        }
+        Ok(())
+    })
 }
 
 #[no_mangle]

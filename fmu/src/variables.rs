@@ -44,6 +44,7 @@ pub enum Role {
     DissipationStep,
     DissipationTotal,
     NewtonIterations,
+    EdgeContact,
     Pressure(usize),
     WearGap(usize),
 }
@@ -127,7 +128,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         ("tangential_force_t", Role::TangentialForceT, Some("N"), "Resultant friction force along t, sum of P_t"),
         ("tangential_force_o", Role::TangentialForceO, Some("N"), "Resultant friction force along o, sum of P_o"),
         ("max_pressure", Role::MaxPressure, Some("Pa"), "Maximum contact pressure P_n / I_i"),
-        ("contact_area", Role::ContactArea, Some("m2"), "Area of the nodes in contact (P_n > 0)"),
+        ("contact_area", Role::ContactArea, Some("m2"), "Area of the nodes in contact (pressure above 1e-9 of the largest)"),
         ("stick_area", Role::StickArea, Some("m2"), "Area of the sticking nodes"),
         ("worn_volume", Role::WornVolume, Some("m3"), "Worn volume sum I_i w_i"),
         ("max_wear", Role::MaxWear, Some("m"), "Maximum wear gap"),
@@ -138,6 +139,15 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         v.push(real(name, Output, role, unit, d, None));
     }
     v.push(Var { name: "newton_iterations".into(), kind: Kind::Integer, causality: Output, role: Role::NewtonIterations, unit: None, description: "Newton iterations of the last communication step".into(), start: None });
+    v.push(Var {
+        name: "edge_contact_nodes".into(),
+        kind: Kind::Integer,
+        causality: Output,
+        role: Role::EdgeContact,
+        unit: None,
+        description: "Nodes of the contact patch's edge in contact: above 0 the patch may cut the contact off and the forces be too small (enlarge contact.region)".into(),
+        start: None,
+    });
     let n = scene.model.surface.len();
     if n <= MAX_NODE_OUTPUTS {
         let st = &scene.model.surface.st;

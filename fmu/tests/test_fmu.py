@@ -272,6 +272,20 @@ def test_failed_step_is_discarded_and_keeps_the_last_good_state(capfd):
     s.close()
 
 
+def test_contact_at_the_patch_edge_is_an_output_and_a_warning(capfd):
+    """The paper's first punch (R = 100 m, 0.1 m patch): 0.05 mm of indentation gives a
+    Hertz contact radius of 0.071 m, inside the patch; 0.2 mm one of 0.14 m, beyond it,
+    so the 21 nodes of the sides x = 0.1 m and y = 0.1 m are in contact."""
+    s = Slave(PUNCH)
+    edge = lambda: s.fmu.getInteger([s.vr["edge_contact_nodes"]])[0]
+    s.step(indentation=5e-5)
+    assert edge() == 0
+    s.step(indentation=2e-4)
+    assert edge() == 21
+    assert "nodes of the contact patch's edge are in contact" in capfd.readouterr().out
+    s.close()
+
+
 def test_variable_communication_steps_as_a_master_would():
     """Steps of 0.5, 1 and 2.5 s with 2 increments each; time and force advance."""
     s = Slave(BLOCK, increments_per_step=2)

@@ -518,7 +518,7 @@ mod tests {
         let mut worst: f64 = 0.0;
         for (grid, region) in [([4usize, 3usize], [[0.0, 0.04], [0.0, 0.03]]), ([6, 6], [[0.0, 0.05], [0.0, 0.05]]), ([9, 5], [[0.0, 0.09], [0.0, 0.02]])] {
             for symmetry in [[false, false], [true, false], [false, true], [true, true]] {
-                let surf = ContactSurface::half_space(region, grid, Profile::Flat).unwrap();
+                let surf = ContactSurface::half_space(region, grid, Profile::Flat, symmetry).unwrap();
                 let dense = HalfSpace::new(&surf, mat, symmetry, Choice::Dense).unwrap();
                 let fft = HalfSpace::new(&surf, mat, symmetry, Choice::Fft).unwrap();
                 let (Storage::Dense(w), Storage::Fft(op)) = (&dense.storage, &fft.storage) else { unreachable!() };

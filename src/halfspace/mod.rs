@@ -339,7 +339,7 @@ mod tests {
                 }
             }
         }
-        let uni = ContactSurface::half_space([[0.0, 0.05], [0.0, 0.05]], [5, 5], crate::surface::Profile::Flat).unwrap();
+        let uni = ContactSurface::half_space([[0.0, 0.05], [0.0, 0.05]], [5, 5], crate::surface::Profile::Flat, [true, true]).unwrap();
         let hs = HalfSpace::new(&uni, mat, [true, true], Choice::Dense).unwrap();
         let Storage::Dense(w) = &hs.storage else { unreachable!() };
         let inner = |r: usize| (r / 3) % 6 < 5 && (r / 3) / 6 < 5;

@@ -8,35 +8,71 @@ use fretting::scene::Scene;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-const USAGE: &str = "usage:
-  fretting run SCENE.toml --out DIR [--resume] [--quick] [--stop-after N] [--until-steady TOL] [--quiet]
+const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume] [--quick] [--stop-after N] [--until-steady TOL] [--quiet]
       solve the scene's load program; results, plots and checkpoint.bin go to DIR;
       --resume continues from DIR/checkpoint.bin after an interruption,
       --quick runs at most 5 cycles of each cycles segment,
       --stop-after N stops (with a checkpoint) after N increments,
       --until-steady TOL stops a cyclic program when the pressure at the end of a
-        cycle's first ramp changes by less than TOL (relative, max norm) per cycle
-  fretting check SCENE.toml
-      parse the scene and print the model's size
-  fretting plot DIR [--ramp N]
+        cycle's first ramp changes by less than TOL (relative, max norm) per cycle,
+      --quiet shows no progress";
+const CHECK: &str = "  fretting check SCENE.toml
+      parse the scene and print the model's size";
+const PLOT: &str = "  fretting plot DIR [--ramp N]
       redraw the PNG plots of a run directory (profiles at ramp N of each cycle)";
+
+fn usage() -> String {
+    format!("usage:\n{RUN}\n{CHECK}\n{PLOT}\n  fretting --version\n  fretting help [COMMAND]")
+}
+
+/// Writes a line to stdout; a closed pipe (`fretting --help | head -1`) ends the output
+/// quietly instead of panicking.
+macro_rules! say {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
+/// The help of one command, or of all.
+fn help(command: Option<&str>) -> Result<(), String> {
+    match command {
+        None => say!("{}", usage()),
+        Some("run") => say!("usage:\n{RUN}"),
+        Some("check") => say!("usage:\n{CHECK}"),
+        Some("plot") => say!("usage:\n{PLOT}"),
+        Some(other) => return Err(format!("no command \"{other}\" (run, check, plot)")),
+    }
+    Ok(())
+}
+
+/// Whether the arguments ask for help.
+fn wants_help(args: &[String]) -> bool {
+    args.iter().any(|a| a == "--help" || a == "-h")
+}
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let result = match args.first().map(String::as_str) {
+    let command = args.first().map(String::as_str);
+    let result = match command {
+        Some(c @ ("run" | "check" | "plot")) if wants_help(&args[1..]) => help(Some(c)),
         Some("run") => run(&args[1..]),
         Some("check") => check(&args[1..]),
         Some("plot") => plot(&args[1..]),
-        Some("-h" | "--help" | "help") => {
-            println!("{USAGE}");
+        Some("-h" | "--help") => help(None),
+        Some("help") => help(args.get(1).map(String::as_str)),
+        Some("-V" | "--version") => {
+            say!("fretting {}", env!("CARGO_PKG_VERSION"));
             Ok(())
         }
-        _ => Err(format!("unknown command\n{USAGE}")),
+        Some(other) => Err(format!("unknown command \"{other}\"\n{}", usage())),
+        None => Err(format!("no command given\n{}", usage())),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("fretting: {e}");
+            use std::io::Write as _;
+            let _ = writeln!(std::io::stderr(), "fretting: {e}");
             ExitCode::FAILURE
         }
     }
@@ -49,17 +85,17 @@ fn load(path: &str) -> Result<(Scene, String), String> {
 }
 
 fn check(args: &[String]) -> Result<(), String> {
-    let [path] = args else { return Err(format!("check takes one scene file\n{USAGE}")) };
+    let [path] = args else { return Err(format!("check takes one scene file\nusage:\n{CHECK}")) };
     let (scene, _) = load(path)?;
     let m = &scene.model;
-    println!("{}", scene.file.title);
+    say!("{}", scene.file.title);
     match m.body.fe() {
-        Some(b) => println!("body: {} nodes, {} elements, {} free DOFs, {} rigid mode(s)", b.mesh.n_nodes(), b.mesh.n_elements(), b.n_free, b.rigid_modes().len()),
-        None => println!("body: elastic half-space (E = {} Pa, nu = {})", m.body.material().young, m.body.material().poisson),
+        Some(b) => say!("body: {} nodes, {} elements, {} free DOFs, {} rigid mode(s)", b.mesh.n_nodes(), b.mesh.n_elements(), b.n_free, b.rigid_modes().len()),
+        None => say!("body: elastic half-space (E = {} Pa, nu = {})", m.body.material().young, m.body.material().poisson),
     }
-    println!("contact surface: {} nodes, area {:.6e} m^2", m.surface.len(), m.surface.area());
-    println!("load patterns: {:?}", m.patterns.iter().map(|p| &p.name).collect::<Vec<_>>());
-    println!("program: {} increments, {} cycles", scene.program.len(), scene.program.cycles());
+    say!("contact surface: {} nodes, area {:.6e} m^2", m.surface.len(), m.surface.area());
+    say!("load patterns: {:?}", m.patterns.iter().map(|p| &p.name).collect::<Vec<_>>());
+    say!("program: {} increments, {} cycles", scene.program.len(), scene.program.cycles());
     Ok(())
 }
 
@@ -67,10 +103,10 @@ fn plot(args: &[String]) -> Result<(), String> {
     let (dir, ramp) = match args {
         [d] => (d, None),
         [d, flag, n] if flag == "--ramp" => (d, Some(n.parse::<usize>().map_err(|_| format!("--ramp needs a number, got {n}"))?)),
-        _ => return Err(format!("plot takes a directory\n{USAGE}")),
+        _ => return Err(format!("plot takes a directory\nusage:\n{PLOT}")),
     };
     for f in plot::render(Path::new(dir), ramp).map_err(|e| e.to_string())? {
-        println!("wrote {}", f.display());
+        say!("wrote {}", f.display());
     }
     Ok(())
 }
@@ -83,7 +119,13 @@ fn run(args: &[String]) -> Result<(), String> {
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
-            "--out" => out = Some(PathBuf::from(it.next().ok_or("--out needs a directory")?)),
+            "--out" => {
+                let dir = it.next().ok_or("--out needs a directory")?;
+                if dir.trim().is_empty() {
+                    return Err("--out: the directory name is empty (it would write into the current folder)".into());
+                }
+                out = Some(PathBuf::from(dir));
+            }
             "--resume" => opts.resume = true,
             "--quiet" => quiet = true,
             "--quick" => quick = true,
@@ -100,17 +142,17 @@ fn run(args: &[String]) -> Result<(), String> {
                 opts.stop_after = Some(n.parse().map_err(|_| format!("--stop-after needs a number, got {n}"))?);
             }
             s if !s.starts_with("--") && scene_path.is_none() => scene_path = Some(s.to_string()),
-            other => return Err(format!("unknown argument {other}\n{USAGE}")),
+            other => return Err(format!("unknown argument {other}\nusage:\n{RUN}")),
         }
     }
-    let (Some(scene_path), Some(out)) = (scene_path, out) else { return Err(format!("run needs SCENE and --out DIR\n{USAGE}")) };
+    let (Some(scene_path), Some(out)) = (scene_path, out) else { return Err(format!("run needs SCENE and --out DIR\nusage:\n{RUN}")) };
     let mut run = Run::from_file(Path::new(&scene_path), quick).map_err(|e| e.to_string())?;
     let mut progress = progress::Progress::new(quiet, opts.resume);
     let summary = run.execute(&out, &opts, &mut |run, event| progress.event(run, event)).map_err(|e| e.to_string())?;
-    print!("{summary}");
+    say!("{}", summary.trim_end());
     if run.is_done() || run.steady.is_some() {
         let plots = plot::render(&out, run.scene.file.output.plot_ramp).map_err(|e| e.to_string())?;
-        println!("plots: {} PNG files in {}", plots.len(), out.display());
+        say!("plots: {} PNG files in {}", plots.len(), out.display());
     }
     Ok(())
 }

@@ -13,11 +13,13 @@ pub struct Progress {
     decile: usize,
     /// Increments at the last line shown.
     shown: Option<usize>,
+    /// Whether the contact at the patch's edge was reported.
+    edge_told: bool,
 }
 
 impl Progress {
     pub fn new(quiet: bool, resumed: bool) -> Progress {
-        Progress { quiet, resumed, start: Instant::now(), last: Instant::now(), tty: std::io::stderr().is_terminal(), decile: 0, shown: None }
+        Progress { quiet, resumed, start: Instant::now(), last: Instant::now(), tty: std::io::stderr().is_terminal(), decile: 0, shown: None, edge_told: false }
     }
 
     pub fn event(&mut self, run: &Run, event: Event) {
@@ -27,13 +29,23 @@ impl Progress {
         match event {
             Event::Start => {
                 let m = &run.scene.model;
-                eprintln!("{}: {} condensed to {} contact nodes in {:.2} s; {} increments", run.scene.file.title, m.describe_body(), m.surface.len(), run.setup_seconds, run.steps.len());
+                let _ = writeln!(std::io::stderr(), "{}: {} condensed to {} contact nodes in {:.2} s; {} increments", run.scene.file.title, m.describe_body(), m.surface.len(), run.setup_seconds, run.steps.len());
                 if self.resumed {
-                    eprintln!("resumed at increment {} of {}", run.next, run.steps.len());
+                    let _ = writeln!(std::io::stderr(), "resumed at increment {} of {}", run.next, run.steps.len());
                 }
                 self.start = Instant::now();
             }
-            Event::Increment(_) => self.show(run, false),
+            Event::Increment(step) => {
+                let n = run.solver.summary().edge_contact;
+                if n > 0 && !self.edge_told {
+                    self.edge_told = true;
+                    if self.tty {
+                        let _ = writeln!(std::io::stderr());
+                    }
+                    let _ = writeln!(std::io::stderr(), "warning: at increment {} the contact reaches {n} nodes of the patch's edge: the patch may cut it off (enlarge contact.region)", step.number);
+                }
+                self.show(run, false)
+            }
             Event::Stop => self.show(run, true),
         }
     }
@@ -58,7 +70,11 @@ impl Progress {
         let eta = if done > 0 { elapsed / frac.max(1e-9) * (1.0 - frac) } else { 0.0 };
         let cyc = if cycles > 0 { format!(" cycle {cycle}/{cycles}") } else { String::new() };
         let krylov = if t.krylov_iterations > 0 { format!(", Krylov {:.1} it/Newton it", t.krylov_iterations as f64 / t.iterations.max(1) as f64) } else { String::new() };
-        let line = format!("[{bar}] {:5.1}%{cyc} increment {done}/{total} | Newton {per:.2} it/inc{krylov} | {elapsed:.1} s, ETA {eta:.0} s", 100.0 * frac);
+        let edge = match run.solver.summary().edge_contact {
+            0 => String::new(),
+            n => format!(" | WARNING contact at the patch edge ({n} nodes)"),
+        };
+        let line = format!("[{bar}] {:5.1}%{cyc} increment {done}/{total} | Newton {per:.2} it/inc{krylov} | {elapsed:.1} s, ETA {eta:.0} s{edge}", 100.0 * frac);
         let mut err = std::io::stderr();
         if self.tty {
             let _ = write!(err, "\r{line}\x1b[K");
