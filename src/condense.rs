@@ -52,6 +52,18 @@ pub struct CondensationStats {
     pub seconds_compliance: f64,
 }
 
+/// Peak memory (bytes) of condensing a box-mesh body of `n_free` DOFs onto `n_contact`
+/// nodes, before anything is assembled: K (73 stored non-zeros per DOF, 16 bytes
+/// each), its nested-dissection factor (24 n^(4/3) non-zeros, 1.8 x 8 bytes each with
+/// the factorisation's workspace) and the dense W (72 n_c^2). Fitted to the paper's
+/// punch (25,620 DOFs: 18.2 M non-zeros in L, 260 MB peak; estimate 292 MB) and its
+/// doubled patch (56,420 DOFs: 52.2 M, 682 MB; estimate 827 MB).
+pub fn memory_estimate(n_free: usize, n_contact: usize) -> u64 {
+    let n = n_free as f64;
+    let bytes = 16.0 * 73.0 * n + 1.8 * 8.0 * 24.0 * n.powf(4.0 / 3.0) + 72.0 * (n_contact as f64).powi(2);
+    bytes.min(u64::MAX as f64) as u64
+}
+
 /// `K` condensed onto contact nodes: the compliance `W` in the nodes' frames.
 pub struct Condensation {
     /// DOFs of K.

@@ -86,6 +86,19 @@ impl Model {
         }
     }
 
+    /// Memory the condensed model takes at its peak (bytes), estimated before anything
+    /// is assembled (`condense::memory_estimate`; a half-space's dense W is 72 n_c^2
+    /// bytes, its FFT operator about 5.4 kB per node, measured on a 256^2 quarter grid).
+    pub fn memory_estimate(&self) -> u64 {
+        let nc = self.surface.len();
+        match &self.body {
+            BodyModel::Fe(b) => crate::condense::memory_estimate(b.n_free, nc),
+            BodyModel::HalfSpace { compliance, .. } => {
+                if compliance.fft(crate::halfspace::fft::uniform_grid(&self.surface).is_some(), nc) { 5400 * nc as u64 } else { 72 * (nc as u64).saturating_mul(nc as u64) }
+            }
+        }
+    }
+
     /// Reduces the body to the contact surface: condenses K, or forms the half-space's W.
     pub fn condense(&self) -> Result<Bulk> {
         Ok(match &self.body {

@@ -494,6 +494,7 @@ impl Scene {
         let segments = file.program.iter().enumerate().map(|(k, seg)| segment(seg, &names, &format!("program[{k}]"))).collect::<Result<Vec<_>>>()?;
         let program = Program::new(segments, patterns.len())?;
         let model = Model { body, surface, patterns };
+        crate::sizes::require("the condensed model (K, its factor and W, estimated)", model.memory_estimate())?;
         Ok(Scene { file, model, tribology, options, program })
     }
 

@@ -159,3 +159,22 @@ fn contact_at_the_patch_edge_is_told_or_refused() {
     assert!(stderr.contains("increment 2 (cycle 0): the contact reaches the edge of the contact patch") && stderr.contains("enlarge the patch"), "{stderr}");
     assert_eq!(std::fs::read_to_string(out.join("history.csv")).unwrap().lines().count(), 2, "only the first increment is recorded");
 }
+
+/// `check` states the memory a scene needs; a 100 x 100 x 100 mesh (3 M DOFs, a factor
+/// of about 1e10 non-zeros, 156 GB estimated) is refused before anything is assembled.
+#[test]
+fn check_states_memory_and_refuses_what_cannot_fit() {
+    let o = fretting(&["check", &scene()]);
+    assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("memory: about"), "{}", String::from_utf8_lossy(&o.stdout));
+    let dir = fresh("cli_memory");
+    std::fs::create_dir_all(&dir).unwrap();
+    let punch = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/fig2_punch1.toml");
+    let text = std::fs::read_to_string(punch).unwrap().replace("elements = 10 }, { to = 1.0, elements = 10, first = 0.01 }", "elements = 50 }, { to = 1.0, elements = 50, first = 0.01 }").replace("elements = 20, last", "elements = 100, last");
+    let big = dir.join("big.toml");
+    std::fs::write(&big, text).unwrap();
+    let o = fretting(&["check", big.to_str().unwrap()]);
+    if fretting::sizes::available_memory() < 150_000_000_000 {
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && e.contains("the condensed model (K, its factor and W, estimated) would take"), "{e}");
+    }
+}

@@ -242,6 +242,17 @@ pub enum Choice {
 /// Above this many contact nodes `Choice::Auto` takes the FFT operator.
 pub const FFT_NODES: usize = 1600;
 
+impl Choice {
+    /// Whether `n` contact nodes (on a uniform grid or not) get the FFT operator.
+    pub fn fft(self, uniform: bool, n: usize) -> bool {
+        match self {
+            Choice::Dense => false,
+            Choice::Fft => true,
+            Choice::Auto => uniform && n > FFT_NODES,
+        }
+    }
+}
+
 /// An elastic half-space condensed onto a rectangular grid of contact nodes.
 pub struct HalfSpace {
     pub influence: Influence,
@@ -265,13 +276,10 @@ impl HalfSpace {
         let influence = Influence::new(surface, material, symmetry)?;
         let n = influence.n_nodes();
         let uniform = fft::uniform_grid(surface).is_some();
-        let use_fft = match choice {
-            Choice::Dense => false,
-            Choice::Fft if !uniform => return invalid!("body.compliance = \"fft\" needs a uniform contact grid"),
-            Choice::Fft => true,
-            Choice::Auto => uniform && n > FFT_NODES,
-        };
-        let storage = if use_fft {
+        if choice == Choice::Fft && !uniform {
+            return invalid!("body.compliance = \"fft\" needs a uniform contact grid");
+        }
+        let storage = if choice.fft(uniform, n) {
             Storage::Fft(fft::FftOperator::new(&influence, surface, symmetry)?)
         } else {
             crate::sizes::require(&format!("the half-space's W of {n} contact nodes"), crate::sizes::dense_bytes("W", 3 * n)?)?;

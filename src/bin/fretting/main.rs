@@ -96,6 +96,7 @@ fn check(args: &[String]) -> Result<(), String> {
     say!("contact surface: {} nodes, area {:.6e} m^2", m.surface.len(), m.surface.area());
     say!("load patterns: {:?}", m.patterns.iter().map(|p| &p.name).collect::<Vec<_>>());
     say!("program: {} increments, {} cycles", scene.program.len(), scene.program.cycles());
+    say!("memory: about {} at the peak (estimated; {} available)", fretting::sizes::human(m.memory_estimate()), fretting::sizes::human(fretting::sizes::available_memory()));
     Ok(())
 }
 
