@@ -47,6 +47,49 @@ pub mod column {
     pub const SNAPSHOTS: [&str; 5] = ["index", INCREMENT, CYCLE, "time_s", "label"];
 }
 
+/// The PNG plots the program draws into a run directory.
+pub mod plots {
+    pub const PRESSURE_PROFILE: &str = "pressure_profile.png";
+    pub const WEAR_PROFILE: &str = "wear_profile.png";
+    pub const PRESSURE_MAP: &str = "pressure_map.png";
+    pub const WEAR_MAP: &str = "wear_map.png";
+    pub const MAX_PRESSURE_EVOLUTION: &str = "max_pressure_evolution.png";
+    pub const WORN_VOLUME_EVOLUTION: &str = "worn_volume_evolution.png";
+    pub const ALL: [&str; 6] = [PRESSURE_PROFILE, WEAR_PROFILE, PRESSURE_MAP, WEAR_MAP, MAX_PRESSURE_EVOLUTION, WORN_VOLUME_EVOLUTION];
+}
+
+/// Whether `name` is a file that a run writes into its directory (those an older run
+/// leaves are removed before a new run writes there, so that two runs never mix).
+pub fn is_run_file(name: &str) -> bool {
+    const FIXED: [&str; 7] = ["history.csv", "snapshots.csv", "summary.txt", "checkpoint.bin", "checkpoint.bin.tmp", "surface.pvd", "body.pvd"];
+    let numbered = |prefix: &str, exts: &[&str]| {
+        name.strip_prefix(prefix).and_then(|r| r.split_once('.')).is_some_and(|(n, e)| n.len() == 5 && n.bytes().all(|b| b.is_ascii_digit()) && exts.contains(&e))
+    };
+    FIXED.contains(&name) || plots::ALL.contains(&name) || numbered("surface_", &["csv", "vtu"]) || numbered("body_", &["vtu"])
+}
+
+/// The files in `dir` that a run wrote, and the names of the others (empty lists when
+/// `dir` does not exist).
+pub fn survey(dir: &Path) -> Result<(Vec<PathBuf>, Vec<String>)> {
+    let entries = match fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok((vec![], vec![])),
+        Err(e) => return Err(Error::io(dir, e)),
+    };
+    let (mut ours, mut others) = (vec![], vec![]);
+    for entry in entries {
+        let entry = entry.map_err(|e| Error::io(dir, e))?;
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if is_run_file(&name) && entry.file_type().is_ok_and(|t| t.is_file()) {
+            ours.push(entry.path());
+        } else {
+            others.push(name);
+        }
+    }
+    others.sort();
+    Ok((ours, others))
+}
+
 /// One output point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Snapshot {

@@ -21,6 +21,10 @@ pub struct RunOptions {
     /// cycle's first ramp changes from the previous cycle's by less than this fraction
     /// of its largest value (max norm).
     pub until_steady: Option<f64>,
+    /// Start afresh in a directory that holds something else than a finished run of
+    /// this scene (an unfinished run, another scene's, other files): the older run's
+    /// files are removed, other files kept.
+    pub replace: bool,
 }
 
 /// Totals over a run (kept across resumes).
@@ -166,6 +170,9 @@ impl Run {
             let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
             self.resume(&bytes).map_err(|e| e.context(format!("resume from {}", path.display())))?;
         }
+        if !opts.resume {
+            self.claim(dir, opts.replace)?;
+        }
         let first = self.next;
         let names: Vec<String> = self.scene.model.patterns.iter().map(|p| p.name.clone()).collect();
         let mut output = Output::open(dir, &names, opts.resume.then_some(self.next))?;
@@ -220,6 +227,36 @@ impl Run {
         let path = dir.join("summary.txt");
         std::fs::write(&path, &summary).map_err(|e| Error::io(&path, e))?;
         Ok(summary)
+    }
+
+    /// Readies `dir` for a fresh run: a missing or empty folder, or one holding a finished
+    /// run of this scene (whose files go), or anything with `replace` (the older run's
+    /// files go, other files stay). Otherwise refused, so that two runs never mix and no
+    /// unfinished run is lost.
+    fn claim(&self, dir: &Path, replace: bool) -> Result<()> {
+        let (ours, others) = crate::output::survey(dir)?;
+        if !replace && !(ours.is_empty() && others.is_empty()) {
+            let older = std::fs::read(dir.join("checkpoint.bin")).ok().and_then(|b| self.progress_of(&b));
+            let what = match older {
+                _ if !others.is_empty() => format!("files that no run wrote ({}{})", others.iter().take(3).cloned().collect::<Vec<_>>().join(", "), if others.len() > 3 { ", ..." } else { "" }),
+                Some(next) if next == self.steps.len() => String::new(),
+                Some(next) => format!("an unfinished run of this scene (at increment {next} of {})", self.steps.len()),
+                None => "the results of another scene or of an older run".into(),
+            };
+            if !what.is_empty() {
+                return invalid!("--out {}: the folder holds {what}; continue a run with --resume, replace it with --force (other files are kept), or choose another folder", dir.display());
+            }
+        }
+        for path in ours {
+            std::fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
+        }
+        Ok(())
+    }
+
+    /// The next increment recorded in a run checkpoint of this scene and model, or None.
+    fn progress_of(&self, bytes: &[u8]) -> Option<usize> {
+        let mut r = Reader::open(bytes, Kind::Run, self.solver.fingerprint()).ok()?;
+        (r.u64().ok()? == self.scene_hash).then(|| r.count("the next increment", self.steps.len()).ok()).flatten()
     }
 
     /// The body's displacement on its free DOFs at the current state under the loads of `step`.

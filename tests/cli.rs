@@ -101,7 +101,8 @@ fn until_steady_stops_at_the_steady_cycle() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary = std::fs::read_to_string(dir.join("summary.txt")).unwrap();
     assert!(summary.contains("steady at cycle 2"), "{summary}");
-    let o = fretting(&["run", &scene(), "--out", dir.to_str().unwrap(), "--quick", "--quiet", "--until-steady", "1e-12"]);
+    // The folder holds a run stopped before its end: replacing it takes --force.
+    let o = fretting(&["run", &scene(), "--out", dir.to_str().unwrap(), "--quick", "--quiet", "--until-steady", "1e-12", "--force"]);
     assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("status: finished"), "{}", String::from_utf8_lossy(&o.stdout));
     let o = fretting(&["run", &scene(), "--out", dir.to_str().unwrap(), "--until-steady", "-1"]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("positive"));
@@ -177,4 +178,44 @@ fn check_states_memory_and_refuses_what_cannot_fit() {
         let e = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success() && e.contains("the condensed model (K, its factor and W, estimated) would take"), "{e}");
     }
+}
+
+fn files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    v.sort();
+    v
+}
+
+/// A folder is reused only for a finished run of the same scene; anything else is
+/// refused (untouched) unless --force, which removes exactly the older run's files.
+#[test]
+fn output_folders_never_mix_two_runs() {
+    let dir = fresh("cli_reuse");
+    let d = dir.to_str().unwrap();
+    let ok = |o: std::process::Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let refused = |o: std::process::Output, word: &str| {
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && e.contains(word), "{e}");
+    };
+    ok(fretting(&["run", &scene(), "--out", d, "--quick", "--quiet"]));
+    let block = files(&dir);
+    ok(fretting(&["run", &scene(), "--out", d, "--quick", "--quiet"]));
+    assert_eq!(files(&dir), block, "a finished run of the same scene is replaced");
+
+    let other = dir.with_file_name("cli_reuse_edge.toml");
+    std::fs::write(&other, EDGE_SCENE.replace("EDGE", "")).unwrap();
+    refused(fretting(&["run", other.to_str().unwrap(), "--out", d, "--quiet"]), "the results of another scene");
+    assert_eq!(files(&dir), block, "a refused run leaves the folder as it was");
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    ok(fretting(&["run", other.to_str().unwrap(), "--out", d, "--quiet", "--force"]));
+    let now = files(&dir);
+    assert!(now.contains(&"notes.txt".to_string()) && now.contains(&"surface_00001.csv".to_string()), "{now:?}");
+    assert!(!now.contains(&"surface_00006.csv".to_string()), "a file of the older run is left: {now:?}");
+    refused(fretting(&["run", other.to_str().unwrap(), "--out", d, "--quiet"]), "files that no run wrote (notes.txt)");
+
+    let part = fresh("cli_reuse_part");
+    let p = part.to_str().unwrap();
+    ok(fretting(&["run", &scene(), "--out", p, "--quick", "--quiet", "--stop-after", "3"]));
+    refused(fretting(&["run", &scene(), "--out", p, "--quick", "--quiet"]), "an unfinished run of this scene (at increment 3 of 44)");
+    refused(fretting(&["run", &scene(), "--out", p, "--quick", "--resume", "--force"]), "give one");
 }

@@ -10,10 +10,11 @@ use fretting::program::Step;
 use fretting::run::{Event, Run, RunOptions};
 use std::path::Path;
 
-/// Runs `run`'s program with outputs in `dir` (no progress line), calling `observe`
+/// Runs `run`'s program with outputs in `dir` (no progress line, replacing an older run), calling `observe`
 /// after each increment, then draws the run's plots; returns the summary.
 pub fn execute(run: &mut Run, dir: &str, mut observe: impl FnMut(&Run, &Step)) -> Result<String, fretting::Error> {
-    let summary = run.execute(Path::new(dir), &RunOptions::default(), &mut |r, e| {
+    // The examples own their folders under out/: each run replaces the last.
+    let summary = run.execute(Path::new(dir), &RunOptions { replace: true, ..Default::default() }, &mut |r, e| {
         if let Event::Increment(step) = e {
             observe(r, step)
         }

@@ -8,9 +8,11 @@ use fretting::scene::Scene;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
-const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume] [--quick] [--stop-after N] [--until-steady TOL] [--quiet]
-      solve the scene's load program; results, plots and checkpoint.bin go to DIR;
+const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume | --force] [--quick] [--stop-after N] [--until-steady TOL] [--quiet]
+      solve the scene's load program; results, plots and checkpoint.bin go to DIR
+      (a new or empty folder, or one with a finished run of this scene, which is replaced);
       --resume continues from DIR/checkpoint.bin after an interruption,
+      --force replaces whatever run DIR holds (files no run wrote are kept),
       --quick runs at most 5 cycles of each cycles segment,
       --stop-after N stops (with a checkpoint) after N increments,
       --until-steady TOL stops a cyclic program when the pressure at the end of a
@@ -128,6 +130,7 @@ fn run(args: &[String]) -> Result<(), String> {
                 out = Some(PathBuf::from(dir));
             }
             "--resume" => opts.resume = true,
+            "--force" => opts.replace = true,
             "--quiet" => quiet = true,
             "--quick" => quick = true,
             "--until-steady" => {
@@ -145,6 +148,9 @@ fn run(args: &[String]) -> Result<(), String> {
             s if !s.starts_with("--") && scene_path.is_none() => scene_path = Some(s.to_string()),
             other => return Err(format!("unknown argument {other}\nusage:\n{RUN}")),
         }
+    }
+    if opts.resume && opts.replace {
+        return Err("--resume continues the run in DIR, --force replaces it: give one".into());
     }
     let (Some(scene_path), Some(out)) = (scene_path, out) else { return Err(format!("run needs SCENE and --out DIR\nusage:\n{RUN}")) };
     let mut run = Run::from_file(Path::new(&scene_path), quick).map_err(|e| e.to_string())?;

@@ -4,7 +4,7 @@
 //! the last output, and the evolution of maximum pressure and worn volume; and the one
 //! line/point chart behind them, which the examples' studies use too.
 use fretting::error::{Error, Result};
-use fretting::output::column;
+use fretting::output::{column, plots};
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -241,8 +241,8 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
         wear.push((label.clone(), on_line.iter().map(|&i| (s[i], w[i] * 1e6)).collect()));
     }
     for (name, title, ydesc, series) in [
-        ("pressure_profile.png", "Contact pressure along the symmetry line", "pressure (MPa)", &pressure),
-        ("wear_profile.png", "Wear gap along the symmetry line", "wear gap (µm)", &wear),
+        (plots::PRESSURE_PROFILE, "Contact pressure along the symmetry line", "pressure (MPa)", &pressure),
+        (plots::WEAR_PROFILE, "Wear gap along the symmetry line", "wear gap (µm)", &wear),
     ] {
         let path = dir.join(name);
         lines(&path, title, "s (m)", ydesc, series)?;
@@ -251,7 +251,7 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
     let (last, _, label) = chosen.last().unwrap();
     let tab = surface(*last)?;
     let (s, t) = (tab.col(column::S)?, tab.col(column::T)?);
-    for (name, title, unit, col, f) in [("pressure_map.png", "Contact pressure", "MPa", column::PRESSURE, 1e-6), ("wear_map.png", "Wear gap", "µm", column::WEAR, 1e6)] {
+    for (name, title, unit, col, f) in [(plots::PRESSURE_MAP, "Contact pressure", "MPa", column::PRESSURE, 1e-6), (plots::WEAR_MAP, "Wear gap", "µm", column::WEAR, 1e6)] {
         let path = dir.join(name);
         let v: Vec<f64> = tab.col(col)?.into_iter().map(|x| x * f).collect();
         map(&path, &format!("{title}, {label}"), unit, &s, &t, &v)?;
@@ -279,8 +279,8 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
         .collect();
     let xdesc = if cycles { "cycles" } else { "increment" };
     for (name, title, ydesc, y, f) in [
-        ("max_pressure_evolution.png", "Maximum contact pressure", "max pressure (MPa)", &pmax, 1e-6),
-        ("worn_volume_evolution.png", "Worn volume", "worn volume (mm³)", &worn, 1e9),
+        (plots::MAX_PRESSURE_EVOLUTION, "Maximum contact pressure", "max pressure (MPa)", &pmax, 1e-6),
+        (plots::WORN_VOLUME_EVOLUTION, "Worn volume", "worn volume (mm³)", &worn, 1e9),
     ] {
         let path = dir.join(name);
         let pts: Vec<(f64, f64)> = x.iter().zip(y.iter()).filter(|(a, _)| a.is_finite()).map(|(a, b)| (*a, b * f)).collect();
