@@ -25,6 +25,9 @@ pub struct RunOptions {
     /// this scene (an unfinished run, another scene's, other files): the older run's
     /// files are removed, other files kept.
     pub replace: bool,
+    /// Set (by a signal handler, another thread) to stop after the current increment,
+    /// with a checkpoint; `Run::interrupted` then says so.
+    pub interrupt: Option<&'static std::sync::atomic::AtomicBool>,
 }
 
 /// Totals over a run (kept across resumes).
@@ -67,6 +70,8 @@ pub struct Run {
     /// The cycle at which `RunOptions::until_steady` found the steady state, and the
     /// per-cycle change there.
     pub steady: Option<(usize, f64)>,
+    /// Whether the last `execute` stopped on `RunOptions::interrupt`.
+    pub interrupted: bool,
     /// Hash of the scene text: a checkpoint only resumes the scene it came from.
     scene_hash: u64,
     /// For each step of a cycle after the first, the step at the same phase of the
@@ -105,7 +110,7 @@ impl Run {
         let same_phase = same_phase(&steps);
         let mut referenced = vec![false; steps.len()];
         same_phase.iter().flatten().for_each(|&k| referenced[k] = true);
-        Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), steady: None, scene_hash, same_phase, referenced, recent: Default::default() })
+        Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), steady: None, interrupted: false, scene_hash, same_phase, referenced, recent: Default::default() })
     }
 
     /// The run of a scene file, or of its quick variant (`Scene::quick`).
@@ -179,7 +184,12 @@ impl Run {
         observe(self, Event::Start);
         let mut last_checkpoint = Instant::now();
         let mut reference: Option<Vec<f64>> = None;
+        self.interrupted = false;
         while !self.is_done() && self.steady.is_none() && opts.stop_after.is_none_or(|n| self.next - first < n) {
+            if opts.interrupt.is_some_and(|flag| flag.load(std::sync::atomic::Ordering::Relaxed)) {
+                self.interrupted = true;
+                break;
+            }
             let step = match self.step() {
                 Ok((step, _)) => step.clone(),
                 Err(e) => {
@@ -276,6 +286,7 @@ impl Run {
         let done = match self.steady {
             Some((c, change)) => format!("steady at cycle {c}: the pressure at the end of its first ramp changed by {change:.2e} of its maximum since cycle {} (stopped at increment {} of {})", c - 1, self.next, self.steps.len()),
             None if self.is_done() => "finished".to_string(),
+            None if self.interrupted => format!("interrupted at increment {} of {} (resume with --resume)", self.next, self.steps.len()),
             None => format!("stopped at increment {} of {} (resume with --resume)", self.next, self.steps.len()),
         };
         format!(

@@ -219,3 +219,50 @@ fn output_folders_never_mix_two_runs() {
     refused(fretting(&["run", &scene(), "--out", p, "--quick", "--quiet"]), "an unfinished run of this scene (at increment 3 of 44)");
     refused(fretting(&["run", &scene(), "--out", p, "--quick", "--resume", "--force"]), "give one");
 }
+
+/// SIGINT and SIGTERM at a random moment of the Fig. 3 run (10,000 increments, about
+/// 3 s after its setup) stop it after the current increment with a checkpoint and a
+/// non-zero exit (128 + signal); resumed, it ends exactly where an uninterrupted run
+/// does. The moments come from a seed, printed on failure (FRETTING_SIGNAL_SEED=N
+/// repeats one).
+#[test]
+fn signals_checkpoint_and_resume_exactly() {
+    use std::io::BufRead;
+    let fig3 = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/fig3_wear_cycles.toml").display().to_string();
+    let whole = fresh("cli_signal_whole");
+    let o = fretting(&["run", &fig3, "--out", whole.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let seed: u64 = std::env::var("FRETTING_SIGNAL_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or_else(|| std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().subsec_nanos() as u64);
+    for (k, (signal, name)) in [(libc::SIGINT, "SIGINT"), (libc::SIGTERM, "SIGTERM")].into_iter().enumerate() {
+        let delay = std::time::Duration::from_millis(((seed >> (8 * k)) % 2500) as u64);
+        let dir = fresh(&format!("cli_signal_{name}"));
+        let mut child = Command::new(env!("CARGO_BIN_EXE_fretting"))
+            .args(["run", &fig3, "--out", dir.to_str().unwrap()])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The first progress line comes once the handlers are in place.
+        let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+        let mut line = String::new();
+        err.read_line(&mut line).unwrap();
+        std::thread::sleep(delay);
+        unsafe { libc::kill(child.id() as i32, signal) };
+        let mut rest = String::new();
+        std::io::Read::read_to_string(&mut err, &mut rest).unwrap();
+        let status = child.wait().unwrap();
+        let case = format!("seed {seed}, {name} after {delay:?}");
+        if status.success() {
+            // The run ended before the signal came: nothing to resume.
+            assert!(delay.as_millis() > 1500, "{case}: finished although signalled: {rest}");
+            continue;
+        }
+        assert_eq!(status.code(), Some(128 + signal), "{case}: {rest}");
+        assert!(rest.contains(&format!("interrupted by {name} after increment")) && rest.contains("--resume"), "{case}: {rest}");
+        let o = fretting(&["run", &fig3, "--out", dir.to_str().unwrap(), "--resume", "--quiet"]);
+        assert!(o.status.success(), "{case}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(history(&whole) == history(&dir), "{case}: resumed history differs");
+        let last = |d: &Path| std::fs::read_to_string(d.join("surface_00021.csv")).unwrap();
+        assert!(last(&whole) == last(&dir), "{case}: resumed fields differ");
+    }
+}

@@ -7,6 +7,28 @@ use fretting::run::{Run, RunOptions};
 use fretting::scene::Scene;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
+
+/// Set by SIGINT or SIGTERM: the run stops after the current increment.
+static INTERRUPT: AtomicBool = AtomicBool::new(false);
+/// The signal that set it.
+static SIGNAL: AtomicI32 = AtomicI32::new(0);
+
+extern "C" fn on_signal(signal: libc::c_int) {
+    // Only atomics here (async-signal-safe); a second signal kills as usual.
+    SIGNAL.store(signal, Ordering::Relaxed);
+    INTERRUPT.store(true, Ordering::Relaxed);
+    unsafe { libc::signal(signal, libc::SIG_DFL) };
+}
+
+/// SIGINT and SIGTERM stop the run after its current increment, with a checkpoint.
+fn catch_signals() {
+    let handler = on_signal as extern "C" fn(libc::c_int) as libc::sighandler_t;
+    unsafe {
+        libc::signal(libc::SIGINT, handler);
+        libc::signal(libc::SIGTERM, handler);
+    }
+}
 
 const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume | --force] [--quick] [--stop-after N] [--until-steady TOL] [--quiet]
       solve the scene's load program; results, plots and checkpoint.bin go to DIR
@@ -53,12 +75,22 @@ fn wants_help(args: &[String]) -> bool {
     args.iter().any(|a| a == "--help" || a == "-h")
 }
 
+/// What `run` ended with: done (or stopped as asked), or interrupted by a signal.
+enum Outcome {
+    Done,
+    Interrupted(i32),
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let command = args.first().map(String::as_str);
     let result = match command {
         Some(c @ ("run" | "check" | "plot")) if wants_help(&args[1..]) => help(Some(c)),
-        Some("run") => run(&args[1..]),
+        Some("run") => match run(&args[1..]) {
+            Ok(Outcome::Done) => Ok(()),
+            Ok(Outcome::Interrupted(signal)) => return ExitCode::from((128 + signal).clamp(0, 255) as u8),
+            Err(e) => Err(e),
+        },
         Some("check") => check(&args[1..]),
         Some("plot") => plot(&args[1..]),
         Some("-h" | "--help") => help(None),
@@ -114,7 +146,7 @@ fn plot(args: &[String]) -> Result<(), String> {
     Ok(())
 }
 
-fn run(args: &[String]) -> Result<(), String> {
+fn run(args: &[String]) -> Result<Outcome, String> {
     let mut scene_path = None;
     let mut out = None;
     let mut opts = RunOptions::default();
@@ -155,11 +187,29 @@ fn run(args: &[String]) -> Result<(), String> {
     let (Some(scene_path), Some(out)) = (scene_path, out) else { return Err(format!("run needs SCENE and --out DIR\nusage:\n{RUN}")) };
     let mut run = Run::from_file(Path::new(&scene_path), quick).map_err(|e| e.to_string())?;
     let mut progress = progress::Progress::new(quiet, opts.resume);
+    // From here on an interruption loses at most the increment under way.
+    catch_signals();
+    opts.interrupt = Some(&INTERRUPT);
     let summary = run.execute(&out, &opts, &mut |run, event| progress.event(run, event)).map_err(|e| e.to_string())?;
     say!("{}", summary.trim_end());
+    if run.interrupted {
+        let signal = SIGNAL.load(Ordering::Relaxed);
+        let name = if signal == libc::SIGTERM { "SIGTERM" } else { "SIGINT" };
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
+            "fretting: interrupted by {name} after increment {} of {}; the state is in {}; continue with: fretting run {scene_path}{} --out {} --resume",
+            run.next,
+            run.steps.len(),
+            out.join("checkpoint.bin").display(),
+            if quick { " --quick" } else { "" },
+            out.display()
+        );
+        return Ok(Outcome::Interrupted(signal));
+    }
     if run.is_done() || run.steady.is_some() {
         let plots = plot::render(&out, run.scene.file.output.plot_ramp).map_err(|e| e.to_string())?;
         say!("plots: {} PNG files in {}", plots.len(), out.display());
     }
-    Ok(())
+    Ok(Outcome::Done)
 }
