@@ -115,7 +115,7 @@ impl Run {
 
     /// The run of a scene file, or of its quick variant (`Scene::quick`).
     pub fn from_file(path: &Path, quick: bool) -> Result<Run> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = Scene::read(path)?;
         let scene = Scene::parse(&text).map_err(|e| e.context(path.display()))?;
         let scene = if quick { scene.quick()? } else { scene };
         // The quick variant is another program: its checkpoints must not resume the full one.

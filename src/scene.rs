@@ -278,6 +278,14 @@ fn profile(p: &ProfileSpec) -> Result<Profile> {
         ("c", _, Some(_)) | ("radius", Some(_), _) | ("", Some(_), _) | ("", _, Some(_)) => invalid!("{key}: kind \"{}\" takes no other parameter than {allowed:?}", p.kind),
         _ => Ok(()),
     };
+    // The gap must open away from the contact point: a negative c would make it close.
+    let value = |v: Option<f64>, name: &str| {
+        let x = value(v, name)?;
+        if x < 0.0 {
+            return invalid!("{key}.{name} = {x} must be >= 0: the gap c (...) of kind \"{}\" would close away from the centre, the body would hit the foundation at the patch's rim first", p.kind);
+        }
+        Ok(x)
+    };
     Ok(match p.kind.as_str() {
         "flat" => only("").map(|_| Profile::Flat)?,
         "paraboloid" => only("c").and(value(p.c, "c")).map(|c| Profile::Paraboloid { c })?,
@@ -355,7 +363,12 @@ fn fe_body(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profile) 
         })
         .collect::<Result<Vec<_>>>()?;
     let body = Body::new(mesh, material, supports)?;
-    let surface = ContactSurface::on_face(&body.mesh, face(c.face.as_deref().unwrap_or("zmax"), "contact.face")?, c.region, profile).map_err(|e| Error::InvalidInput(format!("contact: {e}")))?;
+    let contact_face = face(c.face.as_deref().unwrap_or("zmax"), "contact.face")?;
+    if let Some(k) = body.supports.iter().position(|s| matches!(s, Support::Fixed(f) | Support::Symmetry(f) if *f == contact_face)) {
+        return invalid!("contact.face = \"{}\" carries body.supports[{k}]: its nodes cannot move towards the foundation", c.face.as_deref().unwrap_or("zmax"));
+    }
+    let surface = ContactSurface::on_face(&body.mesh, contact_face, c.region, profile).map_err(|e| Error::InvalidInput(format!("contact: {e}")))?;
+    held_by_contact(&body, &surface)?;
     let mut patterns = Vec::new();
     for (k, l) in b.loads.iter().enumerate() {
         let key = format!("body.loads[{k}] \"{}\"", l.name);
@@ -383,6 +396,39 @@ fn fe_body(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profile) 
         patterns.push(LoadPattern { name: l.name.clone(), force });
     }
     Ok((BodyModel::Fe(body), surface, patterns))
+}
+
+/// Refuses rigid-body modes (those the supports leave free) that no contact node's
+/// normal sees: the unilateral contact can hold a mode only through the normal
+/// components of its motion at the contact nodes (friction alone cannot, and mu may be
+/// 0), so the matrix of those components must have full column rank.
+fn held_by_contact(body: &Body, surface: &ContactSurface) -> Result<()> {
+    let modes = body.rigid_modes();
+    if modes.is_empty() {
+        return Ok(());
+    }
+    let m = modes.len();
+    let mut ntn = nalgebra::DMatrix::<f64>::zeros(m, m);
+    for (i, &node) in surface.nodes.iter().enumerate() {
+        let n = surface.frames[i][0];
+        let dofs = body.node_dofs(node);
+        let row: Vec<f64> = modes.iter().map(|r| (0..3).map(|c| dofs[c].map_or(0.0, |d| n[c] * r[d])).sum()).collect();
+        for a in 0..m {
+            for b in 0..m {
+                ntn[(a, b)] += row[a] * row[b];
+            }
+        }
+    }
+    let eig = nalgebra::SymmetricEigen::new(ntn.clone());
+    let scale = modes.iter().map(|r| r.iter().map(|v| v * v).sum::<f64>()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let free = eig.eigenvalues.iter().filter(|v| **v <= 1e-10 * scale).count();
+    if free > 0 {
+        return invalid!(
+            "body.supports: the supports leave {m} rigid-body mode(s), and {free} of them move no contact node towards the foundation (a translation or rotation in the contact plane): \
+             the contact cannot hold them; add supports (e.g. symmetry planes) that fix them"
+        );
+    }
+    Ok(())
 }
 
 /// An elastic half-space: only the contact surface, a uniform grid of
@@ -421,11 +467,27 @@ fn half_space(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profil
 
 impl Scene {
     pub fn from_file(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::InvalidInput(format!("cannot read scene file {}: {e}", path.display())))?;
+        let text = Scene::read(path)?;
         Scene::parse(&text).map_err(|e| match e {
             Error::InvalidInput(m) => Error::InvalidInput(format!("{}: {m}", path.display())),
             e => e,
         })
+    }
+
+    /// Scene files are a few kB; larger ones (a runaway title, /dev/zero) are refused
+    /// before they are read in full.
+    pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
+    /// The text of the scene file `path`, refused above `MAX_FILE_BYTES`.
+    pub fn read(path: &Path) -> Result<String> {
+        use std::io::Read as _;
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let mut text = String::new();
+        file.take(Self::MAX_FILE_BYTES + 1).read_to_string(&mut text).map_err(|e| Error::io(path, e))?;
+        if text.len() as u64 > Self::MAX_FILE_BYTES {
+            return invalid!("{}: a scene file is at most {} bytes (this one is larger)", path.display(), Self::MAX_FILE_BYTES);
+        }
+        Ok(text)
     }
 
     /// Parses and checks a scene, and builds its model.
@@ -493,6 +555,22 @@ impl Scene {
         let names: Vec<String> = patterns.iter().map(|p| p.name.clone()).collect();
         let segments = file.program.iter().enumerate().map(|(k, seg)| segment(seg, &names, &format!("program[{k}]"))).collect::<Result<Vec<_>>>()?;
         let program = Program::new(segments, patterns.len())?;
+        let ramps_per_cycle = program.segments.iter().filter_map(|s| if let Segment::Cycles { ramps, .. } = s { Some(ramps.len()) } else { None }).max();
+        match (file.output.plot_ramp, ramps_per_cycle) {
+            (Some(_), None) => return invalid!("output.plot-ramp picks a ramp of each cycle, and the program has no cycles"),
+            (Some(r), Some(n)) if r == 0 || r > n => return invalid!("output.plot-ramp = {r}: the program's cycles have ramps 1 to {n}"),
+            _ => {}
+        }
+        if let Some(fe) = body.fe() {
+            let axis = &fe.mesh.axes[face(c.face.as_deref().unwrap_or("zmax"), "contact.face")?.axis()];
+            let thickness = axis[axis.len() - 1] - axis[0];
+            for (k, seg) in file.program.iter().enumerate() {
+                let targets = seg.indentation.into_iter().chain(seg.ramps.iter().flatten().filter_map(|r| r.indentation));
+                if let Some(d) = targets.into_iter().find(|d| d.abs() >= thickness) {
+                    return invalid!("program[{k}]: indentation {d} m is not smaller than the body's thickness {thickness} m along the contact normal");
+                }
+            }
+        }
         let model = Model { body, surface, patterns };
         crate::sizes::require("the condensed model (K, its factor and W, estimated)", model.memory_estimate())?;
         Ok(Scene { file, model, tribology, options, program })
@@ -580,6 +658,37 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         assert!(e.contains("Poisson"), "{e}");
         let e = error_of(&MINIMAL.replace("[contact]", "[contact]\nwear = -1.0"));
         assert!(e.contains("wear"), "{e}");
+    }
+
+    /// What would fail only at run time (or run wrongly) is refused when the scene is read.
+    #[test]
+    fn scenes_that_cannot_run_are_refused_with_the_key() {
+        let cases = [
+            (MINIMAL.replace("kind = \"sphere\", radius = 100.0", "kind = \"paraboloid\", c = -0.005"), "contact.profile.c = -0.005 must be >= 0"),
+            (MINIMAL.replace("kind = \"sphere\", radius = 100.0", "kind = \"square-quartic\", c = -1.0"), "contact.profile.c = -1 must be >= 0"),
+            (MINIMAL.replace("region = [[0.0, 0.1], [0.0, 0.1]]", "region = [[0.1, 0.0], [0.0, 0.1]]"), "empty or inverted"),
+            (MINIMAL.replace("face = \"zmin\", kind = \"fixed\"", "face = \"zmax\", kind = \"fixed\""), "contact.face = \"zmax\" carries body.supports[0]"),
+            // No supports: translations along x, y and the rotation about z move no node
+            // towards the foundation.
+            (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = []"), "6 rigid-body mode(s), and 3 of them move no contact node"),
+            (MINIMAL.replace("indentation = 1e-5", "indentation = 0.2"), "program[0]: indentation 0.2 m is not smaller than the body's thickness 0.1 m"),
+            (format!("{MINIMAL}[output]\nplot-ramp = 3\n"), "output.plot-ramp = 3: the program's cycles have ramps 1 to 2"),
+            (format!("{MINIMAL}[output]\nplot-ramp = 0\n"), "output.plot-ramp = 0"),
+        ];
+        for (text, want) in cases {
+            let e = error_of(&text);
+            assert!(e.contains(want), "want \"{want}\", got: {e}");
+        }
+        // Supports that leave only the translation along the normal (the paper's block):
+        // the contact holds it.
+        let block = MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"xmin\", kind = \"symmetry\" }, { face = \"ymin\", kind = \"symmetry\" }]").replace("face = \"zmax\"\nregion", "face = \"zmin\"\nregion");
+        let s = Scene::parse(&block).unwrap();
+        assert_eq!(s.model.body.rigid_modes(), 1);
+        let dir = std::env::temp_dir().join(format!("fretting_scene_size_{}", std::process::id()));
+        std::fs::write(&dir, format!("title = \"{}\"\n", "x".repeat(2 << 20))).unwrap();
+        let e = Scene::read(&dir).unwrap_err().to_string();
+        std::fs::remove_file(&dir).unwrap();
+        assert!(e.contains("a scene file is at most 1048576 bytes"), "{e}");
     }
 
     #[test]

@@ -71,7 +71,10 @@ impl ContactSurface {
             let coords = &mesh.axes[axis];
             let (lo, hi) = (coords[0], *coords.last().unwrap());
             let tol = 1e-9 * (hi - lo);
-            if !(r[0] < r[1]) || r[0] < lo - tol || r[1] > hi + tol {
+            if !(r[0] < r[1]) {
+                return invalid!("contact patch [{}, {}] along axis {} is empty or inverted: the lower bound must be below the upper", r[0], r[1], ["x", "y", "z"][axis]);
+            }
+            if r[0] < lo - tol || r[1] > hi + tol {
                 return invalid!(
                     "contact patch [{}, {}] along axis {} lies outside face {face:?}, which spans [{lo}, {hi}]",
                     r[0], r[1], ["x", "y", "z"][axis]
@@ -199,7 +202,9 @@ mod tests {
         let e = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.105], [0.0, 0.1]], Profile::Flat).unwrap_err();
         assert!(e.to_string().contains("not on a node line"), "{e}");
         let e = ContactSurface::on_face(&mesh, Face::ZMax, [[0.1, 0.0], [0.0, 0.1]], Profile::Flat).unwrap_err();
-        assert!(e.to_string().contains("outside face"), "{e}");
+        assert!(e.to_string().contains("empty or inverted"), "{e}");
+        let e = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.05, 0.05]], Profile::Flat).unwrap_err();
+        assert!(e.to_string().contains("empty or inverted"), "{e}");
     }
 
     #[test]

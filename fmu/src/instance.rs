@@ -134,7 +134,7 @@ impl Instance {
     /// Reads `resources/scene.toml` and checks the GUID against it.
     pub fn new(name: &str, guid: &str, resources: PathBuf) -> Result<Instance> {
         let path = resources.join("scene.toml");
-        let text = std::fs::read_to_string(&path).map_err(|e| Fault::Error(format!("cannot read the packaged scene {}: {e}", path.display())))?;
+        let text = Scene::read(&path).map_err(|e| Fault::Error(format!("cannot read the packaged scene: {e}")))?;
         let packaged = Scene::parse(&text).map_err(|e| e.context("packaged scene"))?;
         let vars = variables::table(&packaged);
         let expected = variables::guid(&text, &vars);
