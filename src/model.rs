@@ -70,6 +70,26 @@ impl Model {
         Model { body: BodyModel::HalfSpace { material, symmetry, compliance }, surface, patterns: vec![] }
     }
 
+    /// The symmetry planes the model is cut along ("x = 0", ...): forces, areas,
+    /// volumes and work of the model are those of the modelled part, 1 / 2^k of the
+    /// full body's for k planes.
+    pub fn symmetry_planes(&self) -> Vec<String> {
+        match &self.body {
+            BodyModel::Fe(b) => b
+                .supports
+                .iter()
+                .filter_map(|s| match s {
+                    Support::Symmetry(f) => {
+                        let axis = &b.mesh.axes[f.axis()];
+                        Some(format!("{} = {}", ["x", "y", "z"][f.axis()], if f.sign() < 0.0 { axis[0] } else { axis[axis.len() - 1] }))
+                    }
+                    Support::Fixed(_) => None,
+                })
+                .collect(),
+            BodyModel::HalfSpace { symmetry, .. } => ["x = 0", "y = 0"].iter().zip(symmetry).filter(|(_, s)| **s).map(|(p, _)| p.to_string()).collect(),
+        }
+    }
+
     /// "25620 DOFs" or "a half-space".
     pub fn describe_body(&self) -> String {
         match &self.body {

@@ -21,8 +21,9 @@ use std::path::{Path, PathBuf};
 pub mod column {
     pub const INCREMENT: &str = "increment";
     pub const CYCLE: &str = "cycle";
-    pub const S: &str = "s_m";
-    pub const T: &str = "t_m";
+    pub const X: &str = "x_m";
+    pub const Y: &str = "y_m";
+    pub const Z: &str = "z_m";
     pub const PRESSURE: &str = "pressure_Pa";
     pub const WEAR: &str = "wear_m";
     pub const MAX_PRESSURE: &str = "max_pressure_Pa";
@@ -39,8 +40,8 @@ pub mod column {
         "dissipation_increment_J", "dissipation_total_J", "newton_iterations", "line_search_reductions", "krylov_iterations", "substeps", "seconds",
     ];
     /// surface_NNNNN.csv.
-    pub const SURFACE: [&str; 22] = [
-        "node", "x_m", "y_m", "z_m", S, T, "weight_m2", "gap0_m", PRESSURE, "P_n_N", "P_t_N", "P_o_N", "traction_t_Pa", "traction_o_Pa", "u_n_m", "u_t_m",
+    pub const SURFACE: [&str; 20] = [
+        "node", X, Y, Z, "weight_m2", "gap0_m", PRESSURE, "P_n_N", "P_t_N", "P_o_N", "traction_t_Pa", "traction_o_Pa", "u_n_m", "u_t_m",
         "u_o_m", "slip_t_m", "slip_o_m", "slip_path_m", WEAR, "status",
     ];
     /// snapshots.csv.
@@ -201,8 +202,8 @@ fn write_file(path: &Path, text: &str) -> Result<()> {
     fs::write(path, text).map_err(|e| Error::io(path, e))
 }
 
-/// Per contact node: coordinates, the surface's (s, t), weight, initial gap, contact
-/// force and traction in the frame, displacement, last slip increment, slip path, wear
+/// Per contact node: coordinates x, y, z, weight, initial gap, contact force and
+/// traction in the node's frame (n, t, o), displacement, last slip increment, slip path, wear
 /// gap and status.
 pub fn surface_csv(surf: &ContactSurface, st: &State) -> String {
     let mut out = column::SURFACE.join(",") + "\n";
@@ -217,8 +218,8 @@ pub fn surface_csv(surf: &ContactSurface, st: &State) -> String {
         };
         writeln!(
             out,
-            "{i},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{status}",
-            x[0], x[1], x[2], surf.st[i][0], surf.st[i][1], w, surf.gaps[i], p[0] / w, p[0], p[1], p[2], p[1] / w, p[2] / w, u[0], u[1], u[2],
+            "{i},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{status}",
+            x[0], x[1], x[2], w, surf.gaps[i], p[0] / w, p[0], p[1], p[2], p[1] / w, p[2] / w, u[0], u[1], u[2],
             st.last_slip[i][0], st.last_slip[i][1], st.slip_path[i], st.wear[i]
         )
         .unwrap();

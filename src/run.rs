@@ -45,6 +45,10 @@ pub struct Totals {
     /// (its number in the program, 0 for none).
     pub edge_increments: usize,
     pub first_edge_increment: usize,
+    /// The largest normal force (N) and maximum pressure (Pa) of the run, with the
+    /// increment (its number, 0 for none) and, for the pressure, the contact node.
+    pub peak_force: (f64, usize),
+    pub peak_pressure: (f64, usize, usize),
 }
 
 /// What `Run::execute` tells its observer.
@@ -145,7 +149,16 @@ impl Run {
         t.line_search_reductions += report.newton.line_search_reductions;
         t.krylov_iterations += report.newton.krylov_iterations;
         t.max_iterations = t.max_iterations.max(report.newton.iterations);
-        if self.solver.summary().edge_contact > 0 {
+        let sum = self.solver.summary();
+        if sum.force[0] > t.peak_force.0 {
+            t.peak_force = (sum.force[0], step.number);
+        }
+        if sum.max_pressure > t.peak_pressure.0 {
+            let p = self.solver.pressure();
+            let node = (0..p.len()).fold(0, |b, i| if p[i] > p[b] { i } else { b });
+            t.peak_pressure = (sum.max_pressure, step.number, node);
+        }
+        if sum.edge_contact > 0 {
             t.edge_increments += 1;
             if t.first_edge_increment == 0 {
                 t.first_edge_increment = step.number;
@@ -295,9 +308,9 @@ impl Run {
              increments: {} ({this_call} in this process)\n\
              Newton iterations: {} ({:.2} per increment, at most {})\n\
              line-search reductions: {} ({:.2} per iteration); Krylov iterations: {} ({:.1} per Newton iteration)\n\
-             normal force: {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n\
-             worn volume: {:.6e} m^3, max wear gap {:.6e} m, friction work {:.6e} J\n\
-             {}             outputs: {snapshots} snapshots in {}\n",
+             at the end: normal force {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n\
+             at the end: worn volume {:.6e} m^3, max wear gap {:.6e} m, friction work {:.6e} J\n\
+             {}{}{}outputs: {snapshots} snapshots in {}\n",
             self.scene.file.title,
             self.setup_seconds,
             t.seconds,
@@ -317,8 +330,43 @@ impl Run {
             s.worn_volume,
             s.max_wear,
             s.dissipation_total,
+            self.peaks(),
+            self.full_body(),
             self.edge_warning(),
             dir.display()
+        )
+    }
+
+    /// The summary's line on the largest force and pressure of the run.
+    fn peaks(&self) -> String {
+        let t = &self.totals;
+        if t.peak_force.1 == 0 && t.peak_pressure.1 == 0 {
+            return String::new();
+        }
+        let x = self.scene.model.surface.xyz[t.peak_pressure.2];
+        format!(
+            "largest over the run: normal force {:.6e} N (increment {}), pressure {:.6e} Pa (increment {}, contact node {} at x = {:.4e}, y = {:.4e}, z = {:.4e} m)\n",
+            t.peak_force.0, t.peak_force.1, t.peak_pressure.0, t.peak_pressure.1, t.peak_pressure.2, x[0], x[1], x[2]
+        )
+    }
+
+    /// The summary's line on symmetry: what the figures are of, and the full body's.
+    fn full_body(&self) -> String {
+        let planes = self.scene.model.symmetry_planes();
+        if planes.is_empty() {
+            return String::new();
+        }
+        let k = 2f64.powi(planes.len() as i32);
+        let part = ["half", "quarter", "eighth"][planes.len().min(3) - 1];
+        let s = self.solver.summary();
+        format!(
+            "modelled part: a {part} of the body (symmetry planes {}); the figures above are the {part}'s. \
+             The full body at the end: normal force {:.6e} N, contact area {:.6e} m^2, worn volume {:.6e} m^3, friction work {:.6e} J\n",
+            planes.join(", "),
+            k * s.force[0],
+            k * s.contact_area,
+            k * s.worn_volume,
+            k * s.dissipation_total
         )
     }
 
@@ -343,6 +391,7 @@ impl Run {
         let t = &self.totals;
         w.u64(self.scene_hash).usize(self.next).usize(t.increments).usize(t.iterations).usize(t.line_search_reductions).usize(t.krylov_iterations).usize(t.max_iterations).f64(t.seconds);
         w.usize(t.edge_increments).usize(t.first_edge_increment);
+        w.f64(t.peak_force.0).usize(t.peak_force.1).f64(t.peak_pressure.0).usize(t.peak_pressure.1).usize(t.peak_pressure.2);
         crate::checkpoint::write_state(&mut w, self.solver.state());
         w.usize(self.recent.len());
         for (k, v) in &self.recent {
@@ -368,6 +417,8 @@ impl Run {
             seconds: r.f64("seconds")?,
             edge_increments: count(&mut r, "increments with contact on the patch edge")?,
             first_edge_increment: r.count("the first increment with contact on the patch edge", self.steps.len())?,
+            peak_force: (r.f64("the largest normal force")?, r.count("its increment", self.steps.len())?),
+            peak_pressure: (r.f64("the largest pressure")?, r.count("its increment", self.steps.len())?, r.count("its node", self.solver.n_nodes().saturating_sub(1))?),
         };
         let state = crate::checkpoint::read_state(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid())?;
         let len = 3 * self.solver.n_nodes() + self.solver.bulk().n_rigid();

@@ -22,7 +22,7 @@ pub struct StepReport {
     pub open: usize,
     pub stick: usize,
     pub slip: usize,
-    /// Friction work of the increment, `sum P_T . ū` (J).
+    /// Friction work of the increment, `sum P_T . ū` over the slipping nodes (J).
     pub dissipation: f64,
     /// Volume worn in the increment, `sum I_i Δw_i = k sum P_n |ū|` (m^3).
     pub worn_volume: f64,

@@ -424,7 +424,9 @@ impl Solver {
             s.wear[i] += dw;
             s.slip_path[i] += sn;
             report.worn_volume += self.weights[i] * dw;
-            let work = p[3 * i + 1] * slip[0] + p[3 * i + 2] * slip[1];
+            // Friction work, eq. (3): only slipping nodes dissipate (at sticking ones ū
+            // is zero up to round-off, which would give work of either sign).
+            let work = if status[i] == Status::Slip { p[3 * i + 1] * slip[0] + p[3 * i + 2] * slip[1] } else { 0.0 };
             report.dissipation += work;
             s.dissipation += work;
             s.last_slip[i] = unturned(turn[i], slip);

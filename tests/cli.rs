@@ -145,6 +145,12 @@ fn contact_at_the_patch_edge_is_told_or_refused() {
     let (stdout, stderr) = (String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
     assert!(stderr.contains("warning: at increment 2 the contact reaches"), "{stderr}");
     assert!(stdout.contains("warning: contact reached the edge of the contact patch in 1 increments (first at increment 2"), "{stdout}");
+    // The summary says what the figures are of, and gives the full body's: 4 times the quarter's.
+    let number_after = |text: &str, key: &str| -> f64 { text.split(key).nth(1).unwrap().split_whitespace().next().unwrap().parse().unwrap() };
+    let quarter = number_after(&stdout, "at the end: normal force ");
+    let full = number_after(&stdout, "The full body at the end: normal force ");
+    assert!(stdout.contains("modelled part: a quarter of the body (symmetry planes x = 0, y = 0)") && (full - 4.0 * quarter).abs() <= 1e-6 * full, "{stdout}");
+    assert!(stdout.contains("largest over the run: normal force") && stdout.contains("(increment 2)"), "{stdout}");
     let rows: Vec<Vec<String>> = std::fs::read_to_string(out.join("history.csv")).unwrap().lines().map(|l| l.split(',').map(String::from).collect()).collect();
     let col = rows[0].iter().position(|c| c == "edge_contact_nodes").expect("edge column");
     assert_eq!(rows[1][col], "0", "the small indentation stays inside");

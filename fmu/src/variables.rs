@@ -135,8 +135,15 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         ("dissipation_step", Role::DissipationStep, Some("J"), "Friction work in the last communication step"),
         ("dissipation_total", Role::DissipationTotal, Some("J"), "Friction work since the start"),
     ];
+    // Resultants of a symmetric model are those of the modelled part.
+    let planes = scene.model.symmetry_planes();
+    let part = match planes.len() {
+        0 => String::new(),
+        k => format!(", of the modelled {} (symmetry planes {}; the full body's is {} times this)", ["half", "quarter", "eighth"][k.min(3) - 1], planes.join(", "), 1 << k),
+    };
     for (name, role, unit, d) in outputs {
-        v.push(real(name, Output, role, unit, d, None));
+        let extensive = !matches!(role, Role::MaxPressure | Role::MaxWear);
+        v.push(real(name, Output, role, unit, &format!("{d}{}", if extensive { part.as_str() } else { "" }), None));
     }
     v.push(Var { name: "newton_iterations".into(), kind: Kind::Integer, causality: Output, role: Role::NewtonIterations, unit: None, description: "Newton iterations of the last communication step".into(), start: None });
     v.push(Var {

@@ -43,6 +43,25 @@ impl Table {
     }
 }
 
+/// The in-plane coordinates of a surface table: the two of x, y, z that vary over the
+/// surface (a face of a box or the half-space's z = 0), with their names.
+fn in_plane(tab: &Table) -> Result<([Vec<f64>; 2], [&'static str; 2])> {
+    let mut varying = Vec::new();
+    let mut fixed = Vec::new();
+    for (name, col) in [("x", column::X), ("y", column::Y), ("z", column::Z)] {
+        let v = tab.col(col)?;
+        let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+        if hi > lo { varying.push((v, name)) } else { fixed.push((v, name)) }
+    }
+    // A single row or node of the grid varies along fewer: fill up with fixed ones.
+    let mut found = varying;
+    found.extend(fixed.into_iter().take(2usize.saturating_sub(found.len())));
+    match <[_; 2]>::try_from(found) {
+        Ok([(a, na), (b, nb)]) => Ok(([a, b], [na, nb])),
+        Err(f) => Err(Error::InvalidInput(format!("the contact surface varies along {} coordinates, not 2", f.len()))),
+    }
+}
+
 /// The snapshots of the run: index, cycle and label.
 fn snapshots(dir: &Path) -> Result<Vec<(usize, usize, String)>> {
     let path = dir.join("snapshots.csv");
@@ -69,6 +88,32 @@ fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
     }
     let pad = if hi > lo { 0.05 * (hi - lo) } else { 0.5 * hi.abs().max(1e-30) };
     (lo.min(0.0) - if lo < 0.0 { pad } else { 0.0 }, hi + pad)
+}
+
+/// A spacing no wider than that of the ticks plotters draws over [lo, hi] (at most
+/// about a dozen): 1, 2 or 5 times a power of ten, for a twenty-fifth of the range.
+fn tick_step(lo: f64, hi: f64) -> f64 {
+    let raw = (hi - lo).abs() / 25.0;
+    if !(raw > 0.0) || !raw.is_finite() {
+        return 1.0;
+    }
+    let p = 10f64.powf(raw.log10().floor());
+    [1.0, 2.0, 5.0, 10.0].into_iter().map(|m| m * p).find(|s| *s >= raw).unwrap_or(10.0 * p)
+}
+
+/// A tick label with as many digits as ticks `step` apart need to differ: plain
+/// decimals for values between 1e-3 and 1e5, scientific notation otherwise (a worn
+/// volume of 1e-15 m³ gets 2.0e-15, 4.0e-15, ... instead of a row of "0.0").
+fn tick_label(v: f64, step: f64) -> String {
+    let v = if v.abs() < 1e-9 * step { 0.0 } else { v };
+    let top = v.abs().max(step);
+    if (1e-3..1e5).contains(&top) {
+        let decimals = (-step.log10().floor()).max(0.0) as usize;
+        format!("{v:.decimals$}")
+    } else {
+        let digits = (top.log10().floor() - step.log10().floor()).max(0.0) as usize;
+        format!("{v:.digits$e}")
+    }
 }
 
 /// Viridis-like colour for `x` in [0, 1].
@@ -119,10 +164,11 @@ pub fn chart(path: &Path, c: &Chart, series: &[(String, Vec<(f64, f64)>)]) -> Re
     let (y0, y1) = pad(range(series.iter().flat_map(|s| s.1.iter().map(|p| p.1)), c.log));
     let mut chart = ChartBuilder::on(&body).margin(15).x_label_area_size(45).y_label_area_size(80).build_cartesian_2d(x0..x1, y0..y1).map_err(err(path))?;
     let power = |v: &f64| format!("1e{:.0}", v);
-    let plain = |v: &f64| format!("{v}");
-    let fmt: &dyn Fn(&f64) -> String = if c.log { &power } else { &plain };
+    let (x_step, y_step) = (tick_step(x0, x1), tick_step(y0, y1));
+    let (x_plain, y_plain) = (move |v: &f64| tick_label(*v, x_step), move |v: &f64| tick_label(*v, y_step));
+    let (xf, yf): (&dyn Fn(&f64) -> String, &dyn Fn(&f64) -> String) = if c.log { (&power, &power) } else { (&x_plain, &y_plain) };
     let mut mesh = chart.configure_mesh();
-    mesh.x_desc(c.x).y_desc(c.y).label_style(("sans-serif", 15)).x_label_formatter(fmt).y_label_formatter(fmt);
+    mesh.x_desc(c.x).y_desc(c.y).label_style(("sans-serif", 15)).x_label_formatter(xf).y_label_formatter(yf);
     if c.log {
         mesh.x_labels(((x1 - x0).ceil() as usize + 1).max(2)).y_labels(((y1 - y0).ceil() as usize + 1).max(2));
     }
@@ -154,13 +200,19 @@ fn lines(path: &Path, title: &str, xdesc: &str, ydesc: &str, series: &[(String, 
     chart(path, &Chart { title, x: xdesc, y: ydesc, lines: true, ..Default::default() }, series)
 }
 
-/// Colour map of nodal `values` on the (s, t) node grid, with a colour bar.
-fn map(path: &Path, title: &str, unit: &str, s: &[f64], t: &[f64], values: &[f64]) -> Result<()> {
-    let root = BitMapBackend::new(path, (820, 700)).into_drawing_area();
-    root.fill(&WHITE).map_err(err(path))?;
-    let (main, bar) = root.split_horizontally(700);
+/// Colour map of nodal `values` on the node grid of the in-plane coordinates (s, t),
+/// named `axes`, drawn to scale, with a colour bar.
+fn map(path: &Path, title: &str, unit: &str, (s, t): (&[f64], &[f64]), axes: [&str; 2], values: &[f64]) -> Result<()> {
     let (s0, s1) = range(s.iter().copied(), false);
     let (t0, t1) = range(t.iter().copied(), false);
+    // To scale: the plot area's height follows the patch's aspect (within 1:4 and 4:1).
+    let (area, margins) = (600.0, (130.0, 115.0));
+    let aspect = ((t1 - t0) / (s1 - s0)).clamp(0.25, 4.0);
+    let (w, h) = if aspect <= 1.0 { (area, area * aspect) } else { (area / aspect, area) };
+    let (width, height) = ((w + margins.0) as u32, (h + margins.1) as u32);
+    let root = BitMapBackend::new(path, (width + 120, height.max(300))).into_drawing_area();
+    root.fill(&WHITE).map_err(err(path))?;
+    let (main, bar) = root.split_horizontally(width);
     let (v0, v1) = (values.iter().copied().fold(f64::INFINITY, f64::min), values.iter().copied().fold(f64::NEG_INFINITY, f64::max));
     let scale = |v: f64| if v1 > v0 { (v - v0) / (v1 - v0) } else { 0.5 };
     let mut chart = ChartBuilder::on(&main)
@@ -170,7 +222,8 @@ fn map(path: &Path, title: &str, unit: &str, s: &[f64], t: &[f64], values: &[f64
         .y_label_area_size(70)
         .build_cartesian_2d(s0..s1, t0..t1)
         .map_err(err(path))?;
-    chart.configure_mesh().disable_mesh().x_desc("s (m)").y_desc("t (m)").label_style(("sans-serif", 15)).draw().map_err(err(path))?;
+    let (sx, tx) = (axes[0].to_string() + " (m)", axes[1].to_string() + " (m)");
+    chart.configure_mesh().disable_mesh().x_desc(sx.as_str()).y_desc(tx.as_str()).label_style(("sans-serif", 15)).draw().map_err(err(path))?;
     // Each node colours its tributary rectangle (midpoints to its neighbours).
     let mut ss: Vec<f64> = s.to_vec();
     let mut ts: Vec<f64> = t.to_vec();
@@ -231,9 +284,11 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
     }
     let mut pressure = Vec::new();
     let mut wear = Vec::new();
+    let mut axes = ["x", "y"];
     for (k, _, label) in &chosen {
         let tab = surface(*k)?;
-        let (s, t) = (tab.col(column::S)?, tab.col(column::T)?);
+        let ([s, t], names) = in_plane(&tab)?;
+        axes = names;
         let t_min = t.iter().copied().fold(f64::INFINITY, f64::min);
         let on_line: Vec<usize> = (0..s.len()).filter(|&i| t[i] == t_min).collect();
         let (p, w) = (tab.col(column::PRESSURE)?, tab.col(column::WEAR)?);
@@ -245,47 +300,68 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
         (plots::WEAR_PROFILE, "Wear gap along the symmetry line", "wear gap (µm)", &wear),
     ] {
         let path = dir.join(name);
-        lines(&path, title, "s (m)", ydesc, series)?;
+        lines(&path, title, &format!("{} (m)", axes[0]), ydesc, series)?;
         written.push(path);
     }
     let (last, _, label) = chosen.last().unwrap();
     let tab = surface(*last)?;
-    let (s, t) = (tab.col(column::S)?, tab.col(column::T)?);
+    let ([s, t], axes) = in_plane(&tab)?;
     for (name, title, unit, col, f) in [(plots::PRESSURE_MAP, "Contact pressure", "MPa", column::PRESSURE, 1e-6), (plots::WEAR_MAP, "Wear gap", "µm", column::WEAR, 1e6)] {
         let path = dir.join(name);
         let v: Vec<f64> = tab.col(col)?.into_iter().map(|x| x * f).collect();
-        map(&path, &format!("{title}, {label}"), unit, &s, &t, &v)?;
+        map(&path, &format!("{title}, {label}"), unit, (&s, &t), axes, &v)?;
         written.push(path);
     }
-    // Evolution: against cycles where the program cycles, else against increments.
+    // Evolution: per cycle where the program cycles, else per increment.
     let hist = Table::read(&dir.join("history.csv"))?;
     let (cycle, inc) = (hist.col(column::CYCLE)?, hist.col(column::INCREMENT)?);
     let (pmax, worn) = (hist.col(column::MAX_PRESSURE)?, hist.col(column::WORN_VOLUME)?);
     let cycles = cycle.iter().any(|c| *c > 0.0);
-    let mut count = std::collections::BTreeMap::<i64, usize>::new();
-    cycle.iter().for_each(|c| *count.entry(*c as i64).or_default() += 1);
-    let mut seen = std::collections::BTreeMap::<i64, usize>::new();
-    let x: Vec<f64> = (0..cycle.len())
-        .map(|i| {
-            let c = cycle[i] as i64;
-            let pos = seen.entry(c).or_default();
-            *pos += 1;
-            match (cycles, c) {
-                (false, _) => inc[i],
-                (true, 0) => f64::NAN,
-                (true, c) => (c - 1) as f64 + *pos as f64 / count[&c] as f64,
-            }
-        })
-        .collect();
     let xdesc = if cycles { "cycles" } else { "increment" };
-    for (name, title, ydesc, y, f) in [
-        (plots::MAX_PRESSURE_EVOLUTION, "Maximum contact pressure", "max pressure (MPa)", &pmax, 1e-6),
-        (plots::WORN_VOLUME_EVOLUTION, "Worn volume", "worn volume (mm³)", &worn, 1e9),
+    // In cyclic programs the maximum pressure swings within each cycle: one point per
+    // cycle at its peak over the cycle, the worn volume at the cycle's end.
+    let per_cycle = |y: &[f64], peak: bool| -> Vec<(f64, f64)> {
+        let mut out = std::collections::BTreeMap::<i64, f64>::new();
+        for (c, v) in cycle.iter().zip(y).filter(|(c, _)| **c > 0.0) {
+            let e = out.entry(*c as i64).or_insert(*v);
+            *e = if peak { e.max(*v) } else { *v };
+        }
+        out.into_iter().map(|(c, v)| (c as f64, v)).collect()
+    };
+    for (name, title, ydesc, y, f, peak) in [
+        (plots::MAX_PRESSURE_EVOLUTION, "Maximum contact pressure", "max pressure (MPa)", &pmax, 1e-6, true),
+        (plots::WORN_VOLUME_EVOLUTION, "Worn volume", "worn volume (mm³)", &worn, 1e9, false),
     ] {
         let path = dir.join(name);
-        let pts: Vec<(f64, f64)> = x.iter().zip(y.iter()).filter(|(a, _)| a.is_finite()).map(|(a, b)| (*a, b * f)).collect();
-        lines(&path, title, xdesc, ydesc, &[(String::new(), pts)])?;
+        let pts: Vec<(f64, f64)> = match cycles {
+            true => per_cycle(y, peak).into_iter().map(|(a, b)| (a, b * f)).collect(),
+            false => inc.iter().zip(y.iter()).map(|(a, b)| (*a, b * f)).collect(),
+        };
+        let label = if cycles && peak { "peak of each cycle" } else if cycles { "end of each cycle" } else { "" };
+        chart(&path, &Chart { title, x: xdesc, y: ydesc, lines: true, points: cycles && pts.len() <= 60, ..Default::default() }, &[(label.to_string(), pts)])?;
         written.push(path);
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Tick labels tell ticks apart at every scale, and plain decimals stay plain.
+    #[test]
+    fn tick_labels_differ_for_small_and_large_values() {
+        for (lo, hi) in [(0.0, 1e-15), (0.0, 3.7e-9), (1.0e-6, 1.0e-6 + 1e-12), (0.0, 0.01), (0.0, 420.0), (0.0, 2.5e8), (-1e-12, 1e-12)] {
+            let step = tick_step(lo, hi);
+            let ticks: Vec<f64> = (0..).map(|k| (lo / step).ceil() * step + k as f64 * step).take_while(|v| *v <= hi).collect();
+            assert!(ticks.len() >= 3, "{lo}..{hi}: {ticks:?}");
+            let labels: Vec<String> = ticks.iter().map(|v| tick_label(*v, step)).collect();
+            let mut distinct = labels.clone();
+            distinct.dedup();
+            assert_eq!(distinct.len(), labels.len(), "{lo}..{hi}: {labels:?}");
+        }
+        assert_eq!(tick_label(0.4, tick_step(0.0, 1.0)), "0.40");
+        assert_eq!(tick_label(2e-15, tick_step(0.0, 1e-14)), "2.0e-15");
+        assert_eq!(tick_label(150.0, tick_step(0.0, 420.0)), "150");
+    }
 }
