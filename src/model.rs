@@ -90,6 +90,11 @@ impl Model {
         }
     }
 
+    /// The part of the body the model is: 1 / 2^k for k symmetry planes.
+    pub fn modelled_fraction(&self) -> f64 {
+        0.5f64.powi(self.symmetry_planes().len() as i32)
+    }
+
     /// "25620 DOFs" or "a half-space".
     pub fn describe_body(&self) -> String {
         match &self.body {

@@ -30,13 +30,16 @@ pub mod column {
     pub const WORN_VOLUME: &str = "worn_volume_m3";
     pub const NORMAL_FORCE: &str = "normal_force_N";
     pub const D_N: &str = "d_n_m";
+    /// The part of the body the model is (1, 1/2, 1/4 with symmetry planes): forces,
+    /// areas, volumes and work are the modelled part's; divide by it for the full body.
+    pub const MODELLED_FRACTION: &str = "modelled_fraction";
     /// Nodes of the patch's edge in contact (the patch may cut the contact off).
     pub const EDGE_CONTACT: &str = "edge_contact_nodes";
     /// history.csv before the load amplitudes (one `<pattern>_amplitude` column each).
     pub const HISTORY_HEAD: [&str; 7] = [INCREMENT, CYCLE, "ramp", "time_s", D_N, "d_t_m", "d_o_m"];
     /// history.csv after the load amplitudes.
-    pub const HISTORY_TAIL: [&str; 16] = [
-        NORMAL_FORCE, "tangential_force_t_N", "tangential_force_o_N", MAX_PRESSURE, "contact_area_m2", "stick_area_m2", EDGE_CONTACT, WORN_VOLUME, "max_wear_m",
+    pub const HISTORY_TAIL: [&str; 17] = [
+        MODELLED_FRACTION, NORMAL_FORCE, "tangential_force_t_N", "tangential_force_o_N", MAX_PRESSURE, "contact_area_m2", "stick_area_m2", EDGE_CONTACT, WORN_VOLUME, "max_wear_m",
         "dissipation_increment_J", "dissipation_total_J", "newton_iterations", "line_search_reductions", "krylov_iterations", "substeps", "seconds",
     ];
     /// surface_NNNNN.csv.
@@ -105,13 +108,15 @@ pub struct Snapshot {
 pub struct Output {
     pub dir: PathBuf,
     pub snapshots: Vec<Snapshot>,
+    /// `column::MODELLED_FRACTION` of every row.
+    fraction: f64,
     history: fs::File,
 }
 
 impl Output {
     /// Opens `dir` for a run with load patterns `patterns`: fresh, or (`resume_at`:
     /// the increments already done) keeping the rows and snapshots up to there.
-    pub fn open(dir: &Path, patterns: &[String], resume_at: Option<usize>) -> Result<Output> {
+    pub fn open(dir: &Path, patterns: &[String], fraction: f64, resume_at: Option<usize>) -> Result<Output> {
         fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         let hpath = dir.join("history.csv");
         let header = column::HISTORY_HEAD
@@ -145,7 +150,7 @@ impl Output {
         }
         fs::write(&hpath, kept).map_err(|e| Error::io(&hpath, e))?;
         let history = fs::OpenOptions::new().append(true).open(&hpath).map_err(|e| Error::io(&hpath, e))?;
-        Ok(Output { dir: dir.to_path_buf(), snapshots, history })
+        Ok(Output { dir: dir.to_path_buf(), snapshots, fraction, history })
     }
 
     /// Appends the history row of the increment `step` that led to `state`;
@@ -159,8 +164,8 @@ impl Output {
         let (s, l) = (summary, &state.last);
         writeln!(
             line,
-            ",{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{:e},{},{},{},{},{:.6}",
-            s.force[0], s.force[1], s.force[2], s.max_pressure, s.contact_area, s.stick_area, s.edge_contact, s.worn_volume, s.max_wear, s.dissipation_step, s.dissipation_total,
+            ",{},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{:e},{},{},{},{},{:.6}",
+            self.fraction, s.force[0], s.force[1], s.force[2], s.max_pressure, s.contact_area, s.stick_area, s.edge_contact, s.worn_volume, s.max_wear, s.dissipation_step, s.dissipation_total,
             l.newton.iterations, l.newton.line_search_reductions, l.newton.krylov_iterations, l.substeps, seconds
         )
         .unwrap();

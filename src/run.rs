@@ -49,6 +49,10 @@ pub struct Totals {
     /// increment (its number, 0 for none) and, for the pressure, the contact node.
     pub peak_force: (f64, usize),
     pub peak_pressure: (f64, usize, usize),
+    /// In the latest cycle, the increment of the largest normal force: its cycle and
+    /// number (0 for none), normal force (N), maximum pressure (Pa), contact and stick
+    /// areas (m^2): the full-load state of a cycle (a cyclic run ends withdrawn).
+    pub cycle_peak: (usize, usize, [f64; 4]),
 }
 
 /// What `Run::execute` tells its observer.
@@ -158,6 +162,9 @@ impl Run {
             let node = (0..p.len()).fold(0, |b, i| if p[i] > p[b] { i } else { b });
             t.peak_pressure = (sum.max_pressure, step.number, node);
         }
+        if step.cycle > 0 && (step.cycle != t.cycle_peak.0 || sum.force[0] > t.cycle_peak.2[0]) {
+            t.cycle_peak = (step.cycle, step.number, [sum.force[0], sum.max_pressure, sum.contact_area, sum.stick_area]);
+        }
         if sum.edge_contact > 0 {
             t.edge_increments += 1;
             if t.first_edge_increment == 0 {
@@ -193,7 +200,7 @@ impl Run {
         }
         let first = self.next;
         let names: Vec<String> = self.scene.model.patterns.iter().map(|p| p.name.clone()).collect();
-        let mut output = Output::open(dir, &names, opts.resume.then_some(self.next))?;
+        let mut output = Output::open(dir, &names, self.scene.model.modelled_fraction(), opts.resume.then_some(self.next))?;
         observe(self, Event::Start);
         let mut last_checkpoint = Instant::now();
         let mut reference: Option<Vec<f64>> = None;
@@ -344,10 +351,18 @@ impl Run {
             return String::new();
         }
         let x = self.scene.model.surface.xyz[t.peak_pressure.2];
-        format!(
+        let mut out = format!(
             "largest over the run: normal force {:.6e} N (increment {}), pressure {:.6e} Pa (increment {}, contact node {} at x = {:.4e}, y = {:.4e}, z = {:.4e} m)\n",
             t.peak_force.0, t.peak_force.1, t.peak_pressure.0, t.peak_pressure.1, t.peak_pressure.2, x[0], x[1], x[2]
-        )
+        );
+        let (c, k, v) = t.cycle_peak;
+        if c > 0 {
+            out += &format!(
+                "at the full load of cycle {c} (increment {k}, its largest normal force): normal force {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n",
+                v[0], v[1], v[2], v[3]
+            );
+        }
+        out
     }
 
     /// The summary's line on symmetry: what the figures are of, and the full body's.
@@ -356,7 +371,7 @@ impl Run {
         if planes.is_empty() {
             return String::new();
         }
-        let k = 2f64.powi(planes.len() as i32);
+        let k = 1.0 / self.scene.model.modelled_fraction();
         let part = ["half", "quarter", "eighth"][planes.len().min(3) - 1];
         let s = self.solver.summary();
         format!(
@@ -392,6 +407,7 @@ impl Run {
         w.u64(self.scene_hash).usize(self.next).usize(t.increments).usize(t.iterations).usize(t.line_search_reductions).usize(t.krylov_iterations).usize(t.max_iterations).f64(t.seconds);
         w.usize(t.edge_increments).usize(t.first_edge_increment);
         w.f64(t.peak_force.0).usize(t.peak_force.1).f64(t.peak_pressure.0).usize(t.peak_pressure.1).usize(t.peak_pressure.2);
+        w.usize(t.cycle_peak.0).usize(t.cycle_peak.1).f64s(&t.cycle_peak.2);
         crate::checkpoint::write_state(&mut w, self.solver.state());
         w.usize(self.recent.len());
         for (k, v) in &self.recent {
@@ -419,6 +435,10 @@ impl Run {
             first_edge_increment: r.count("the first increment with contact on the patch edge", self.steps.len())?,
             peak_force: (r.f64("the largest normal force")?, r.count("its increment", self.steps.len())?),
             peak_pressure: (r.f64("the largest pressure")?, r.count("its increment", self.steps.len())?, r.count("its node", self.solver.n_nodes().saturating_sub(1))?),
+            cycle_peak: (r.count("the latest cycle", self.steps.len())?, r.count("its peak increment", self.steps.len())?, {
+                let v = r.f64s("its peak state", 4)?;
+                [v[0], v[1], v[2], v[3]]
+            }),
         };
         let state = crate::checkpoint::read_state(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid())?;
         let len = 3 * self.solver.n_nodes() + self.solver.bulk().n_rigid();

@@ -431,6 +431,50 @@ fn held_by_contact(body: &Body, surface: &ContactSurface) -> Result<()> {
     Ok(())
 }
 
+/// Refuses a symmetry plane about which the scene is not symmetric: the model's
+/// mirror image must carry the mirrored contact, so the foundation may not move across
+/// the plane (a tangential displacement along its normal) and the profile, even about
+/// s = 0 and t = 0, must be even about the plane too.
+fn symmetric(model: &Model, program: &Program, profile: Profile, contact_face: &str) -> Result<()> {
+    let planes: Vec<(usize, f64, String)> = match &model.body {
+        BodyModel::Fe(b) => b
+            .supports
+            .iter()
+            .enumerate()
+            .filter_map(|(k, s)| match s {
+                Support::Symmetry(f) => {
+                    let axis = &b.mesh.axes[f.axis()];
+                    Some((f.axis(), if f.sign() < 0.0 { axis[0] } else { axis[axis.len() - 1] }, format!("body.supports[{k}]")))
+                }
+                Support::Fixed(_) => None,
+            })
+            .collect(),
+        BodyModel::HalfSpace { symmetry, .. } => (0..2).filter(|&a| symmetry[a]).map(|a| (a, 0.0, "body.symmetry".to_string())).collect(),
+    };
+    let Some(frame) = model.surface.frames.first() else { return Ok(()) };
+    let [sa, ta] = face(contact_face, "contact.face")?.plane_axes();
+    for (a, x0, key) in planes {
+        let name = format!("the symmetry plane {} = {x0} ({key})", ["x", "y", "z"][a]);
+        for (k, seg) in program.segments.iter().enumerate() {
+            let ramps = match seg {
+                Segment::Ramp(r) => std::slice::from_ref(r),
+                Segment::Cycles { ramps, .. } => ramps.as_slice(),
+            };
+            if let Some([dt, d_o]) = ramps.iter().filter_map(|r| r.tangential).find(|[dt, d_o]| (dt * frame[1][a] + d_o * frame[2][a]).abs() > 0.0) {
+                return invalid!("program[{k}]: the tangential displacement [{dt}, {d_o}] m moves the foundation across {name}: the mirrored half would slide the other way; drop the plane or load along it");
+            }
+        }
+        let even = match profile {
+            Profile::Flat => true,
+            _ => !((a == sa || a == ta) && x0 != 0.0),
+        };
+        if !even {
+            return invalid!("contact.profile is even about {} = 0, not about {name}", ["x", "y", "z"][a]);
+        }
+    }
+    Ok(())
+}
+
 /// An elastic half-space: only the contact surface, a uniform grid of
 /// `contact.elements` on `contact.region` of z = 0, symmetry planes by images.
 fn half_space(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profile) -> Result<(BodyModel, ContactSurface, Vec<LoadPattern>)> {
@@ -572,6 +616,7 @@ impl Scene {
             }
         }
         let model = Model { body, surface, patterns };
+        symmetric(&model, &program, profile, c.face.as_deref().unwrap_or("zmax"))?;
         crate::sizes::require("the condensed model (K, its factor and W, estimated)", model.memory_estimate())?;
         Ok(Scene { file, model, tribology, options, program })
     }
@@ -674,6 +719,10 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
             (MINIMAL.replace("indentation = 1e-5", "indentation = 0.2"), "program[0]: indentation 0.2 m is not smaller than the body's thickness 0.1 m"),
             (format!("{MINIMAL}[output]\nplot-ramp = 3\n"), "output.plot-ramp = 3: the program's cycles have ramps 1 to 2"),
             (format!("{MINIMAL}[output]\nplot-ramp = 0\n"), "output.plot-ramp = 0"),
+            // Tangential fretting along x with a symmetry plane x = 0.
+            (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"zmin\", kind = \"fixed\" }, { face = \"xmin\", kind = \"symmetry\" }]"), "program[1]: the tangential displacement [0.000001, 0] m moves the foundation across the symmetry plane x = 0 (body.supports[1])"),
+            // A symmetry plane x = 0.1 (xmax) with the sphere centred at x = 0.
+            (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"zmin\", kind = \"fixed\" }, { face = \"xmax\", kind = \"symmetry\" }]").replace("tangential = [1e-6, 0.0]", "tangential = [0.0, 1e-6]").replace("tangential = [-1e-6, 0.0]", "tangential = [0.0, -1e-6]"), "contact.profile is even about x = 0, not about the symmetry plane x = 0.1 (body.supports[1])"),
         ];
         for (text, want) in cases {
             let e = error_of(&text);
@@ -681,7 +730,7 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         }
         // Supports that leave only the translation along the normal (the paper's block):
         // the contact holds it.
-        let block = MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"xmin\", kind = \"symmetry\" }, { face = \"ymin\", kind = \"symmetry\" }]").replace("face = \"zmax\"\nregion", "face = \"zmin\"\nregion");
+        let block = MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"xmin\", kind = \"symmetry\" }, { face = \"ymin\", kind = \"symmetry\" }]").replace("face = \"zmax\"\nregion", "face = \"zmin\"\nregion").replace("1e-6", "0.0");
         let s = Scene::parse(&block).unwrap();
         assert_eq!(s.model.body.rigid_modes(), 1);
         let dir = std::env::temp_dir().join(format!("fretting_scene_size_{}", std::process::id()));

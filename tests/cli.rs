@@ -64,6 +64,13 @@ fn bad_scene_and_arguments_fail_with_a_message() {
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("unknown field `mue`") && e.contains("line"), "{e}");
+    // A scene refused when read leaves no output folder behind.
+    let unsupported = dir.join("unsupported.toml");
+    std::fs::write(&unsupported, std::fs::read_to_string(scene()).unwrap().replace("{ face = \"xmin\", kind = \"symmetry\" }, { face = \"ymin\", kind = \"symmetry\" }", "")).unwrap();
+    let out = dir.join("never");
+    let o = fretting(&["run", unsupported.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("body.supports: the supports leave 6 rigid-body mode(s)") && !out.exists(), "{e}");
     let o = fretting(&["run", "nowhere.toml", "--out", dir.to_str().unwrap()]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("nowhere.toml"));
     let o = fretting(&["frobnicate"]);
