@@ -4,7 +4,7 @@ use crate::variables::{self, Causality, Kind, Role, Var};
 use fretting::checkpoint::{Hasher, Kind as Image, Reader, Writer};
 use fretting::newton::Tolerance;
 use fretting::scene::Scene;
-use fretting::stepping::{Foundation, Load, Solver, State, Tribology};
+use fretting::stepping::{Foundation, Load, Solver, SolverOptions, State, Tribology};
 use std::path::{Path, PathBuf};
 
 /// The FMI states this implementation distinguishes.
@@ -108,6 +108,8 @@ pub struct Params {
     pub wear: f64,
     pub increments: i32,
     pub tolerance: f64,
+    /// Halvings of a failed increment before the step is discarded.
+    pub max_cuts: i32,
 }
 
 pub struct Instance {
@@ -128,7 +130,18 @@ pub struct Instance {
     initial: Option<State>,
     last_dissipation: f64,
     last_iterations: i32,
+    /// The solver options of the scene in use (the `tolerance` parameter 0 restores them).
+    scene_options: Option<SolverOptions>,
+    /// The stop time of `fmi2SetupExperiment`, when defined.
+    stop_time: Option<f64>,
+    /// The last step failed although cut: `fmi2Terminated` tells the master to stop.
+    gave_up: bool,
+    /// An input whose last value was refused (NaN): no step until it is set again.
+    refused_input: Option<String>,
 }
+
+/// `max_cuts` at the start: a failed increment is halved up to four times.
+pub const DEFAULT_CUTS: i32 = 4;
 
 impl Instance {
     /// Reads `resources/scene.toml` and checks the GUID against it.
@@ -159,7 +172,30 @@ impl Instance {
             initial: None,
             last_dissipation: 0.0,
             last_iterations: 0,
+            scene_options: None,
+            stop_time: None,
+            gave_up: false,
+            refused_input: None,
         })
+    }
+
+    /// Whether the master should stop: terminated, or the last step failed although cut.
+    pub fn wants_termination(&self) -> bool {
+        self.mode == Mode::Terminated || self.gave_up
+    }
+
+    /// The solver's tribology and options from the parameters: the scene's options with
+    /// `tolerance` (when > 0) and `max_cuts`.
+    fn apply_params(&mut self) -> Result<()> {
+        let (Some(solver), Some(base)) = (self.solver.as_mut(), self.scene_options) else { return Ok(()) };
+        let mut opts = base;
+        if self.params.tolerance > 0.0 {
+            opts.newton.tolerance = Tolerance::Relative(self.params.tolerance);
+        }
+        opts.max_cuts = self.params.max_cuts as usize;
+        solver.set_options(opts)?;
+        solver.set_tribology(Tribology { mu: self.params.mu, wear: self.params.wear })?;
+        Ok(())
     }
 
     /// Identifies this FMU's states: the packaged scene and the variables.
@@ -177,10 +213,16 @@ impl Instance {
         }
     }
 
-    pub fn setup_experiment(&mut self, start: f64) -> Result<()> {
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<()> {
         if !start.is_finite() {
             return error(format!("start time {start} is not finite"));
         }
+        if let Some(t) = stop {
+            if !(t >= start) || !t.is_finite() {
+                return error(format!("stop time {t} must be finite and not before the start time {start}"));
+            }
+        }
+        self.stop_time = stop;
         self.time = start;
         self.last_successful_time = start;
         Ok(())
@@ -203,16 +245,14 @@ impl Instance {
     /// Builds the solver of the chosen scene with the parameters.
     pub fn exit_initialization(&mut self) -> Result<()> {
         let scene = self.scene_file()?;
-        let mut opts = scene.options;
-        if self.params.tolerance > 0.0 {
-            opts.newton.tolerance = Tolerance::Relative(self.params.tolerance);
-        }
         let solver = scene
             .model
-            .solver(Tribology { mu: self.params.mu, wear: self.params.wear }, opts)
+            .solver(Tribology { mu: self.params.mu, wear: self.params.wear }, scene.options)
             .map_err(|e| e.context(format!("building the solver of {}", self.params.scene)))?;
         self.initial = Some(solver.state().clone());
         self.solver = Some(solver);
+        self.scene_options = Some(scene.options);
+        self.apply_params()?;
         self.previous_inputs = self.inputs.clone();
         self.mode = Mode::StepComplete;
         Ok(())
@@ -257,12 +297,22 @@ impl Instance {
         self.initial = None;
         self.last_dissipation = 0.0;
         self.last_iterations = 0;
+        self.scene_options = None;
+        self.stop_time = None;
+        self.gave_up = false;
+        self.refused_input = None;
     }
 
     pub fn set_real(&mut self, vr: u32, value: f64) -> Result<()> {
         let v = self.var(vr, Kind::Real)?.clone();
         if !value.is_finite() {
+            if v.causality == Causality::Input {
+                self.refused_input = Some(v.name.clone());
+            }
             return error(format!("{} = {value} is not finite", v.name));
+        }
+        if v.causality == Causality::Input && self.refused_input.as_deref() == Some(v.name.as_str()) {
+            self.refused_input = None;
         }
         if v.causality == Causality::Output {
             return error(format!("{} is an output", v.name));
@@ -273,20 +323,14 @@ impl Instance {
                     return error(format!("{} = {value} must be >= 0", v.name));
                 }
                 if v.role == Role::Mu { self.params.mu = value } else { self.params.wear = value }
-                if let Some(s) = &mut self.solver {
-                    s.set_tribology(Tribology { mu: self.params.mu, wear: self.params.wear })?;
-                }
+                self.apply_params()?;
             }
             Role::Tolerance => {
                 if value < 0.0 {
                     return error(format!("tolerance = {value} must be >= 0 (0: the scene's test)"));
                 }
                 self.params.tolerance = value;
-                if let (Some(s), true) = (&mut self.solver, value > 0.0) {
-                    let mut o = *s.options();
-                    o.newton.tolerance = Tolerance::Relative(value);
-                    s.set_options(o)?;
-                }
+                self.apply_params()?;
             }
             Role::Indentation => self.inputs[0] = value,
             Role::TangentialT => self.inputs[1] = value,
@@ -305,6 +349,11 @@ impl Instance {
                 Ok(())
             }
             Role::IncrementsPerStep => error(format!("increments_per_step = {value} must be >= 1")),
+            Role::MaxCuts if value >= 0 => {
+                self.params.max_cuts = value;
+                self.apply_params()
+            }
+            Role::MaxCuts => error(format!("max_cuts = {value} must be >= 0")),
             _ => error(format!("{} cannot be set", v.name)),
         }
     }
@@ -356,6 +405,7 @@ impl Instance {
         let v = self.var(vr, Kind::Integer)?;
         match v.role {
             Role::IncrementsPerStep => Ok(self.params.increments),
+            Role::MaxCuts => Ok(self.params.max_cuts),
             Role::NewtonIterations => Ok(self.last_iterations),
             Role::EdgeContact => Ok(self.edge_contact() as i32),
             _ => error(format!("{} is not an Integer", v.name)),
@@ -382,6 +432,14 @@ impl Instance {
         if (t - self.time).abs() > 1e-9 * (1.0 + self.time.abs()) {
             return error(format!("fmi2DoStep at t = {t}, the FMU is at t = {} (no rollback without fmi2SetFMUstate)", self.time));
         }
+        if let Some(stop) = self.stop_time {
+            if t + h > stop + 1e-9 * (1.0 + stop.abs()) {
+                return error(format!("fmi2DoStep to t = {} goes past the stop time {stop} of fmi2SetupExperiment", t + h));
+            }
+        }
+        if let Some(name) = &self.refused_input {
+            return error(format!("input {name} was refused (not finite) and not set since: set it before the next step"));
+        }
         let solver = self.solver.as_mut().expect("solver exists after initialization");
         let saved = solver.state().clone();
         let n = self.params.increments as usize;
@@ -398,6 +456,7 @@ impl Instance {
                 Err(e) => {
                     solver.set_state(saved).expect("restoring the state it had");
                     self.mode = Mode::StepFailed;
+                    self.gave_up = true;
                     return Err(Fault::Discard(format!("step from t = {t} by {h} failed at increment {k} of {n}: {e}; the FMU stays at t = {t}")));
                 }
             }
@@ -408,6 +467,7 @@ impl Instance {
         self.last_dissipation = dissipation;
         self.last_iterations = iterations as i32;
         self.mode = Mode::StepComplete;
+        self.gave_up = false;
         Ok(())
     }
 
@@ -436,14 +496,9 @@ impl Instance {
                     self.params = s.params.clone();
                     self.exit_initialization()?;
                 }
-                let solver = self.solver.as_mut().unwrap();
-                solver.set_tribology(Tribology { mu: s.params.mu, wear: s.params.wear })?;
-                if s.params.tolerance > 0.0 {
-                    let mut o = *solver.options();
-                    o.newton.tolerance = Tolerance::Relative(s.params.tolerance);
-                    solver.set_options(o)?;
-                }
-                solver.set_state(state.clone())?;
+                self.params = s.params.clone();
+                self.apply_params()?;
+                self.solver.as_mut().unwrap().set_state(state.clone())?;
             }
             (None, _) => {
                 self.solver = None;
@@ -458,6 +513,7 @@ impl Instance {
         self.previous_inputs = s.previous_inputs.clone();
         self.last_dissipation = s.last_dissipation;
         self.last_iterations = s.last_iterations;
+        self.gave_up = false;
         Ok(())
     }
 }
@@ -473,7 +529,7 @@ impl Params {
                 _ => None,
             })
             .unwrap_or(0.0);
-        Params { scene: "scene.toml".into(), mu: packaged.tribology.mu, wear: packaged.tribology.wear, increments: 1, tolerance }
+        Params { scene: "scene.toml".into(), mu: packaged.tribology.mu, wear: packaged.tribology.wear, increments: 1, tolerance, max_cuts: DEFAULT_CUTS }
     }
 }
 
@@ -487,7 +543,7 @@ impl Snapshot {
     pub fn to_bytes(&self, inst: &Instance) -> Vec<u8> {
         let mut w = Writer::new(Image::Fmu, inst.fingerprint());
         w.usize(MODES.iter().position(|m| *m == self.mode).unwrap()).f64(self.time);
-        w.f64(self.params.mu).f64(self.params.wear).u64(self.params.increments as u64).f64(self.params.tolerance).bytes(self.params.scene.as_bytes());
+        w.f64(self.params.mu).f64(self.params.wear).u64(self.params.increments as u64).f64(self.params.tolerance).u64(self.params.max_cuts as u64).bytes(self.params.scene.as_bytes());
         w.f64(self.last_dissipation).u64(self.last_iterations as u64);
         w.usize(self.inputs.len()).f64s(&self.inputs).f64s(&self.previous_inputs);
         w.u64(self.state.is_some() as u64);
@@ -509,6 +565,7 @@ impl Snapshot {
         let (mu, wear) = (r.f64("mu")?, r.f64("wear coefficient")?);
         let increments = r.count("increments per step", i32::MAX as usize)? as i32;
         let tolerance = r.f64("tolerance")?;
+        let max_cuts = r.count("max cuts", i32::MAX as usize)? as i32;
         let scene = String::from_utf8(r.bytes("scene", 1 << 16)?.to_vec()).map_err(|_| fretting::Error::InvalidInput("the scene name is not UTF-8".into()))?;
         let last_dissipation = r.f64("dissipation")?;
         let last_iterations = r.count("iterations", i32::MAX as usize)? as i32;
@@ -523,6 +580,6 @@ impl Snapshot {
             _ => None,
         };
         r.end()?;
-        Ok(Snapshot { mode, time, params: Params { scene, mu, wear, increments, tolerance }, inputs, previous_inputs, state, last_dissipation, last_iterations })
+        Ok(Snapshot { mode, time, params: Params { scene, mu, wear, increments, tolerance, max_cuts }, inputs, previous_inputs, state, last_dissipation, last_iterations })
     }
 }

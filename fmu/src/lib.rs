@@ -194,8 +194,8 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: *mut c_void) {
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetupExperiment(c: *mut c_void, _tol_defined: i32, _tol: f64, start: f64, _stop_defined: i32, _stop: f64) -> Fmi2Status {
-    with(c, "fmi2SetupExperiment", Call::SetupExperiment, |comp| inst(comp)?.setup_experiment(start))
+pub unsafe extern "C" fn fmi2SetupExperiment(c: *mut c_void, _tol_defined: i32, _tol: f64, start: f64, stop_defined: i32, stop: f64) -> Fmi2Status {
+    with(c, "fmi2SetupExperiment", Call::SetupExperiment, |comp| inst(comp)?.setup_experiment(start, (stop_defined != 0).then_some(stop)))
 }
 
 #[no_mangle]
@@ -442,8 +442,10 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(c: *mut c_void, kind: i32, value: 
         if value.is_null() || kind != 3 {
             return Err(Fault::Error(format!("status kind {kind} is not a Boolean status (only fmi2Terminated)")));
         }
-        // A failed step is not terminal: the master may retry from the last good state.
-        *value = (inst(comp)?.mode == Mode::Terminated) as i32;
+        // A step that failed although cut asks the master to stop (fmpy retries a
+        // discarded step forever otherwise); one that rolls back with fmi2SetFMUstate
+        // and retries still may.
+        *value = inst(comp)?.wants_termination() as i32;
         Ok(())
     })
 }

@@ -46,7 +46,7 @@ def refs(md):
 class Slave:
     """An instantiated and initialised FMU2Slave with name-based access."""
 
-    def __init__(self, path, log=None, **params):
+    def __init__(self, path, log=None, stop=None, **params):
         self.dir = tempfile.mkdtemp()
         from fmpy import extract
 
@@ -56,7 +56,7 @@ class Slave:
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir, modelIdentifier="fretting", instanceName="test")
         self.log = log if log is not None else []
         self.fmu.instantiate(loggingOn=True, callbacks=None)
-        self.fmu.setupExperiment(startTime=0.0)
+        self.fmu.setupExperiment(startTime=0.0, stopTime=stop)
         self.fmu.enterInitializationMode()
         for k, v in params.items():
             self.set(k, v)
@@ -283,6 +283,59 @@ def test_contact_at_the_patch_edge_is_an_output_and_a_warning(capfd):
     s.step(indentation=2e-4)
     assert edge() == 21
     assert "nodes of the contact patch's edge are in contact" in capfd.readouterr().out
+    s.close()
+
+
+def test_a_step_that_fails_although_cut_ends_simulate_fmu(capfd):
+    """fmpy retries a discarded step until fmi2Terminated says stop: with an unreachable
+    tolerance every step fails (after max_cuts = 4 halvings), and simulate_fmu must end
+    at t = 0 with the reason logged instead of retrying forever (an alarm guards it)."""
+    import signal
+
+    def hang(*_):
+        raise TimeoutError("simulate_fmu did not stop after a failed step")
+
+    old = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(120)
+    try:
+        res = simulate_fmu(PUNCH, start_values={"tolerance": 1e-300}, input=np.array([(0.0, 3e-5)], dtype=[("time", float), ("indentation", float)]),
+                           output=["normal_force"], output_interval=1.0, stop_time=5.0, logger=None, debug_logging=False)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    assert res["time"][-1] == 0.0, res
+    assert "iteration limit" in capfd.readouterr().out
+
+
+def test_parameters_round_trip_and_steps_are_checked(capfd):
+    """tolerance back to 0 restores the scene's test; h = 0, a step past the stop time
+    and a step after a refused (NaN) input are refused with a message."""
+    ref = Slave(PUNCH)
+    ref.step(indentation=3e-5)
+    want = ref.get("normal_force")[0]
+    ref.close()
+    s = Slave(PUNCH, stop=2.0)
+    s.set("tolerance", 1e-300)
+    s.set("indentation", 3e-5)
+    with pytest.raises(FMICallException):
+        s.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=1.0)
+    assert s.fmu.getBooleanStatus(3)  # fmi2Terminated: failed although cut
+    s.set("tolerance", 0.0)
+    s.step(indentation=3e-5)
+    assert not s.fmu.getBooleanStatus(3)
+    assert abs(s.get("normal_force")[0] - want) <= 1e-10 * want
+    assert s.fmu.getInteger([s.vr["max_cuts"]])[0] == 4
+    for h, word in ((0.0, "h > 0"), (1.5, "past the stop time 2")):
+        with pytest.raises(FMICallException):
+            s.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=h)
+        assert word in capfd.readouterr().out, word
+    with pytest.raises(FMICallException):
+        s.set("indentation", float("nan"))
+    with pytest.raises(FMICallException):
+        s.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=1.0)
+    assert "input indentation was refused (not finite) and not set since" in capfd.readouterr().out
+    s.step(indentation=4e-5)
+    assert s.get("normal_force")[0] > want
     s.close()
 
 
