@@ -70,7 +70,7 @@ pub struct Var {
 }
 
 /// `(name, kg, m, s)` exponents of the units used.
-const UNITS: [(&str, i32, i32, i32); 7] = [("m", 0, 1, 0), ("m2", 0, 2, 0), ("m3", 0, 3, 0), ("N", 1, 1, -2), ("Pa", 1, -1, -2), ("J", 1, 2, -2), ("1/Pa", -1, 1, 2)];
+const UNITS: [(&str, i32, i32, i32); 8] = [("m", 0, 1, 0), ("m2", 0, 2, 0), ("m3", 0, 3, 0), ("N", 1, 1, -2), ("Pa", 1, -1, -2), ("J", 1, 2, -2), ("1/Pa", -1, 1, 2), ("1", 0, 0, 0)];
 
 /// The variables of an FMU packaging `scene` (value reference = position in the list).
 pub fn table(scene: &Scene) -> Vec<Var> {
@@ -124,19 +124,17 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         real("tangential_o", Input, Role::TangentialO, Some("m"), "Foundation tangential displacement d_o (along o = n x t) at the end of the step", Some(0.0)),
     ];
     for (k, p) in scene.model.patterns.iter().enumerate() {
-        v.push(real(
-            &format!("load.{}", p.name),
-            Input,
-            Role::Load(k),
-            None,
-            &format!("Amplitude of load pattern {} at the end of the step (the pattern's traction per unit amplitude times this; Pa for the scene's unit pressure patterns)", p.name),
-            Some(0.0),
-        ));
+        // A pattern of unit pressure or traction (1 Pa) has its amplitude in Pa; any
+        // other is scaled by a dimensionless amplitude.
+        let spec = scene.file.body.loads.iter().find(|l| l.name == p.name);
+        let unit_pattern = spec.is_some_and(|l| l.pressure == Some(1.0) || l.traction.is_some_and(|t| (t.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-12));
+        let (unit, meaning) = if unit_pattern { ("Pa", "the traction it applies (Pa)") } else { ("1", "the factor of the pattern's traction") };
+        v.push(real(&format!("load.{}", p.name), Input, Role::Load(k), Some(unit), &format!("Amplitude of load pattern {} at the end of the step: {meaning}", p.name), Some(0.0)));
     }
     let outputs = [
-        ("normal_force", Role::NormalForce, Some("N"), "Resultant normal contact force, sum of P_n"),
-        ("tangential_force_t", Role::TangentialForceT, Some("N"), "Resultant friction force along t, sum of P_t"),
-        ("tangential_force_o", Role::TangentialForceO, Some("N"), "Resultant friction force along o, sum of P_o"),
+        ("normal_force", Role::NormalForce, Some("N"), "Resultant normal contact force, sum of P_n: the force the body exerts on the foundation, > 0 in compression"),
+        ("tangential_force_t", Role::TangentialForceT, Some("N"), "Resultant friction force along t, sum of P_t, exerted by the body on the foundation"),
+        ("tangential_force_o", Role::TangentialForceO, Some("N"), "Resultant friction force along o, sum of P_o, exerted by the body on the foundation"),
         ("max_pressure", Role::MaxPressure, Some("Pa"), "Maximum contact pressure P_n / I_i"),
         ("contact_area", Role::ContactArea, Some("m2"), "Area of the nodes in contact (pressure above 1e-9 of the largest)"),
         ("stick_area", Role::StickArea, Some("m2"), "Area of the sticking nodes"),
@@ -167,12 +165,16 @@ pub fn table(scene: &Scene) -> Vec<Var> {
     });
     let n = scene.model.surface.len();
     if n <= MAX_NODE_OUTPUTS {
-        let st = &scene.model.surface.st;
+        // Node positions rounded to a nanometre (the grid's sums print 0.060000000000000005).
+        let at = |i: usize| {
+            let x = scene.model.surface.xyz[i].map(|c| (c * 1e9).round() / 1e9 + 0.0);
+            format!("x = {} m, y = {} m, z = {} m", x[0], x[1], x[2])
+        };
         for i in 0..n {
-            v.push(real(&format!("pressure[{}]", i + 1), Output, Role::Pressure(i), Some("Pa"), &format!("Contact pressure at node {} (s = {} m, t = {} m)", i + 1, st[i][0], st[i][1]), None));
+            v.push(real(&format!("pressure[{}]", i + 1), Output, Role::Pressure(i), Some("Pa"), &format!("Contact pressure at node {} ({})", i + 1, at(i)), None));
         }
         for i in 0..n {
-            v.push(real(&format!("wear_gap[{}]", i + 1), Output, Role::WearGap(i), Some("m"), &format!("Wear gap at node {} (s = {} m, t = {} m)", i + 1, st[i][0], st[i][1]), None));
+            v.push(real(&format!("wear_gap[{}]", i + 1), Output, Role::WearGap(i), Some("m"), &format!("Wear gap at node {} ({})", i + 1, at(i)), None));
         }
     }
     v
@@ -251,12 +253,15 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var]) -> Strin
     }
     x.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
     let outputs: Vec<usize> = (0..vars.len()).filter(|&i| vars[i].causality == Causality::Output).collect();
+    // The outputs are those of the state after the last fmi2DoStep: setting an input
+    // changes none of them until the next step (no direct feedthrough), and before the
+    // first step they are the unloaded surface's.
     for i in &outputs {
-        writeln!(x, "      <Unknown index=\"{}\"/>", i + 1).unwrap();
+        writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", i + 1).unwrap();
     }
     x.push_str("    </Outputs>\n    <InitialUnknowns>\n");
     for i in &outputs {
-        writeln!(x, "      <Unknown index=\"{}\"/>", i + 1).unwrap();
+        writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", i + 1).unwrap();
     }
     x.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
     x

@@ -13,6 +13,7 @@ import csv
 import ctypes
 import math
 import os
+import re
 import shutil
 import subprocess
 import tempfile
@@ -93,10 +94,15 @@ def test_model_description_is_valid_and_documented():
         assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
         for v in md.modelVariables:
             assert v.description, v.name
-            if v.type == "Real" and v.causality in ("input", "output") and not v.name.startswith("load."):
+            assert not re.search(r"\d\.\d{10,}", v.description), v.description
+            if v.type == "Real" and v.causality in ("input", "output"):
                 assert v.unit, v.name
-    names = [v.name for v in read_model_description(BLOCK).modelVariables]
+    block = read_model_description(BLOCK)
+    names = [v.name for v in block.modelVariables]
     assert "load.Q1" in names and "load.Q2" in names
+    assert all(v.unit == "Pa" for v in block.modelVariables if v.name.startswith("load."))
+    # No direct feedthrough: the outputs change only in fmi2DoStep.
+    assert block.outputs and all(u.dependencies == [] for u in block.outputs)
     punch = [v.name for v in read_model_description(PUNCH).modelVariables]
     assert "pressure[1]" in punch and "wear_gap[121]" in punch
 
