@@ -70,10 +70,8 @@ impl Model {
         Model { body: BodyModel::HalfSpace { material, symmetry, compliance }, surface, patterns: vec![] }
     }
 
-    /// The symmetry planes the model is cut along ("x = 0", ...): forces, areas,
-    /// volumes and work of the model are those of the modelled part, 1 / 2^k of the
-    /// full body's for k planes.
-    pub fn symmetry_planes(&self) -> Vec<String> {
+    /// The symmetry planes the model is cut along, as (axis, position): x = 0 is (0, 0.0).
+    pub fn symmetry_axes(&self) -> Vec<(usize, f64)> {
         match &self.body {
             BodyModel::Fe(b) => b
                 .supports
@@ -81,13 +79,31 @@ impl Model {
                 .filter_map(|s| match s {
                     Support::Symmetry(f) => {
                         let axis = &b.mesh.axes[f.axis()];
-                        Some(format!("{} = {}", ["x", "y", "z"][f.axis()], if f.sign() < 0.0 { axis[0] } else { axis[axis.len() - 1] }))
+                        Some((f.axis(), if f.sign() < 0.0 { axis[0] } else { axis[axis.len() - 1] }))
                     }
                     Support::Fixed(_) => None,
                 })
                 .collect(),
-            BodyModel::HalfSpace { symmetry, .. } => ["x = 0", "y = 0"].iter().zip(symmetry).filter(|(_, s)| **s).map(|(p, _)| p.to_string()).collect(),
+            BodyModel::HalfSpace { symmetry, .. } => (0..2).filter(|&a| symmetry[a]).map(|a| (a, 0.0)).collect(),
         }
+    }
+
+    /// The symmetry planes as text ("x = 0", ...): forces, areas, volumes and work of
+    /// the model are those of the modelled part, 1 / 2^k of the full body's for k planes.
+    pub fn symmetry_planes(&self) -> Vec<String> {
+        self.symmetry_axes().iter().map(|(a, x)| format!("{} = {x}", ["x", "y", "z"][*a])).collect()
+    }
+
+    /// Refuses a tangential foundation displacement `[d_t, d_o]` across a symmetry
+    /// plane: the mirrored part would slide the other way, which no single foundation does.
+    pub fn check_tangential(&self, d: [f64; 2]) -> Result<()> {
+        let Some(frame) = self.surface.frames.first() else { return Ok(()) };
+        for (a, x0) in self.symmetry_axes() {
+            if (d[0] * frame[1][a] + d[1] * frame[2][a]).abs() > 0.0 {
+                return invalid!("the tangential displacement [{}, {}] m moves the foundation across the symmetry plane {} = {x0}: the mirrored part would slide the other way", d[0], d[1], ["x", "y", "z"][a]);
+            }
+        }
+        Ok(())
     }
 
     /// The part of the body the model is: 1 / 2^k for k symmetry planes.

@@ -436,40 +436,19 @@ fn held_by_contact(body: &Body, surface: &ContactSurface) -> Result<()> {
 /// the plane (a tangential displacement along its normal) and the profile, even about
 /// s = 0 and t = 0, must be even about the plane too.
 fn symmetric(model: &Model, program: &Program, profile: Profile, contact_face: &str) -> Result<()> {
-    let planes: Vec<(usize, f64, String)> = match &model.body {
-        BodyModel::Fe(b) => b
-            .supports
-            .iter()
-            .enumerate()
-            .filter_map(|(k, s)| match s {
-                Support::Symmetry(f) => {
-                    let axis = &b.mesh.axes[f.axis()];
-                    Some((f.axis(), if f.sign() < 0.0 { axis[0] } else { axis[axis.len() - 1] }, format!("body.supports[{k}]")))
-                }
-                Support::Fixed(_) => None,
-            })
-            .collect(),
-        BodyModel::HalfSpace { symmetry, .. } => (0..2).filter(|&a| symmetry[a]).map(|a| (a, 0.0, "body.symmetry".to_string())).collect(),
-    };
-    let Some(frame) = model.surface.frames.first() else { return Ok(()) };
-    let [sa, ta] = face(contact_face, "contact.face")?.plane_axes();
-    for (a, x0, key) in planes {
-        let name = format!("the symmetry plane {} = {x0} ({key})", ["x", "y", "z"][a]);
-        for (k, seg) in program.segments.iter().enumerate() {
-            let ramps = match seg {
-                Segment::Ramp(r) => std::slice::from_ref(r),
-                Segment::Cycles { ramps, .. } => ramps.as_slice(),
-            };
-            if let Some([dt, d_o]) = ramps.iter().filter_map(|r| r.tangential).find(|[dt, d_o]| (dt * frame[1][a] + d_o * frame[2][a]).abs() > 0.0) {
-                return invalid!("program[{k}]: the tangential displacement [{dt}, {d_o}] m moves the foundation across {name}: the mirrored half would slide the other way; drop the plane or load along it");
-            }
-        }
-        let even = match profile {
-            Profile::Flat => true,
-            _ => !((a == sa || a == ta) && x0 != 0.0),
+    for (k, seg) in program.segments.iter().enumerate() {
+        let ramps = match seg {
+            Segment::Ramp(r) => std::slice::from_ref(r),
+            Segment::Cycles { ramps, .. } => ramps.as_slice(),
         };
-        if !even {
-            return invalid!("contact.profile is even about {} = 0, not about {name}", ["x", "y", "z"][a]);
+        for d in ramps.iter().filter_map(|r| r.tangential) {
+            model.check_tangential(d).map_err(|e| e.context(format!("program[{k}]")))?;
+        }
+    }
+    let [sa, ta] = face(contact_face, "contact.face")?.plane_axes();
+    for (a, x0) in model.symmetry_axes() {
+        if profile != Profile::Flat && (a == sa || a == ta) && x0 != 0.0 {
+            return invalid!("contact.profile is even about {name} = 0, not about the symmetry plane {name} = {x0}", name = ["x", "y", "z"][a]);
         }
     }
     Ok(())
@@ -720,9 +699,9 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
             (format!("{MINIMAL}[output]\nplot-ramp = 3\n"), "output.plot-ramp = 3: the program's cycles have ramps 1 to 2"),
             (format!("{MINIMAL}[output]\nplot-ramp = 0\n"), "output.plot-ramp = 0"),
             // Tangential fretting along x with a symmetry plane x = 0.
-            (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"zmin\", kind = \"fixed\" }, { face = \"xmin\", kind = \"symmetry\" }]"), "program[1]: the tangential displacement [0.000001, 0] m moves the foundation across the symmetry plane x = 0 (body.supports[1])"),
+            (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"zmin\", kind = \"fixed\" }, { face = \"xmin\", kind = \"symmetry\" }]"), "program[1]: the tangential displacement [0.000001, 0] m moves the foundation across the symmetry plane x = 0"),
             // A symmetry plane x = 0.1 (xmax) with the sphere centred at x = 0.
-            (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"zmin\", kind = \"fixed\" }, { face = \"xmax\", kind = \"symmetry\" }]").replace("tangential = [1e-6, 0.0]", "tangential = [0.0, 1e-6]").replace("tangential = [-1e-6, 0.0]", "tangential = [0.0, -1e-6]"), "contact.profile is even about x = 0, not about the symmetry plane x = 0.1 (body.supports[1])"),
+            (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"zmin\", kind = \"fixed\" }, { face = \"xmax\", kind = \"symmetry\" }]").replace("tangential = [1e-6, 0.0]", "tangential = [0.0, 1e-6]").replace("tangential = [-1e-6, 0.0]", "tangential = [0.0, -1e-6]"), "contact.profile is even about x = 0, not about the symmetry plane x = 0.1"),
         ];
         for (text, want) in cases {
             let e = error_of(&text);

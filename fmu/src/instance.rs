@@ -333,8 +333,14 @@ impl Instance {
                 self.apply_params()?;
             }
             Role::Indentation => self.inputs[0] = value,
-            Role::TangentialT => self.inputs[1] = value,
-            Role::TangentialO => self.inputs[2] = value,
+            Role::TangentialT | Role::TangentialO => {
+                // The packaged scene's symmetry planes allow only tangential motion along them.
+                let k = if v.role == Role::TangentialT { 1 } else { 2 };
+                let mut d = [self.inputs[1], self.inputs[2]];
+                d[k - 1] = value;
+                self.packaged.model.check_tangential(d).map_err(|e| e.context(&v.name))?;
+                self.inputs[k] = value;
+            }
             Role::Load(k) => self.inputs[3 + k] = value,
             _ => return error(format!("{} cannot be set", v.name)),
         }

@@ -345,6 +345,24 @@ def test_parameters_round_trip_and_steps_are_checked(capfd):
     s.close()
 
 
+def test_quarter_model_refuses_tangential_inputs_across_its_planes(capfd):
+    """The punch is a quarter (symmetry planes x = 0 and y = 0): no tangential motion is
+    symmetric about both, so tangential inputs other than 0 are refused; the half
+    sphere (plane y = 0) takes tangential_t (along x) but not tangential_o."""
+    s = Slave(PUNCH)
+    with pytest.raises(FMICallException):
+        s.set("tangential_t", 1e-6)
+    assert "moves the foundation across the symmetry plane x = 0" in capfd.readouterr().out
+    s.set("tangential_t", 0.0)
+    s.close()
+    h = Slave(HALF)
+    h.set("tangential_t", 1e-6)
+    with pytest.raises(FMICallException):
+        h.set("tangential_o", 1e-6)
+    assert "symmetry plane y = 0" in capfd.readouterr().out
+    h.close()
+
+
 def test_variable_communication_steps_as_a_master_would():
     """Steps of 0.5, 1 and 2.5 s with 2 increments each; time and force advance."""
     s = Slave(BLOCK, increments_per_step=2)
