@@ -55,7 +55,8 @@ pub fn allowed(call: Call) -> &'static [Mode] {
         Call::Terminate => &[StepComplete, StepFailed],
         Call::Get | Call::GetDirectionalDerivative => &[Initialization, StepComplete, StepFailed, Terminated],
         Call::Set => &[Instantiated, Initialization, StepComplete, StepFailed],
-        Call::SetString | Call::SetRealInputDerivatives => &[Instantiated, Initialization],
+        Call::SetString => &[Instantiated, Initialization],
+        Call::SetRealInputDerivatives => &[Instantiated, Initialization, StepComplete, StepFailed],
         Call::GetRealOutputDerivatives | Call::GetStatus => &[StepComplete, StepFailed, Terminated],
         Call::DoStep => &[StepComplete, StepFailed],
         Call::CancelStep => &[],
@@ -138,6 +139,9 @@ pub struct Instance {
     gave_up: bool,
     /// An input whose last value was refused (NaN): no step until it is set again.
     refused_input: Option<String>,
+    /// First time derivatives of the inputs for the next step (`canInterpolateInputs`):
+    /// the step reaches `input + derivative * h`; zero (hold) unless set for it.
+    derivatives: Vec<f64>,
 }
 
 /// `max_cuts` at the start: a failed increment is halved up to four times.
@@ -176,6 +180,7 @@ impl Instance {
             stop_time: None,
             gave_up: false,
             refused_input: None,
+            derivatives: vec![0.0; n_inputs],
         })
     }
 
@@ -301,6 +306,7 @@ impl Instance {
         self.stop_time = None;
         self.gave_up = false;
         self.refused_input = None;
+        self.derivatives.iter_mut().for_each(|d| *d = 0.0);
     }
 
     pub fn set_real(&mut self, vr: u32, value: f64) -> Result<()> {
@@ -344,6 +350,32 @@ impl Instance {
             Role::Load(k) => self.inputs[3 + k] = value,
             _ => return error(format!("{} cannot be set", v.name)),
         }
+        Ok(())
+    }
+
+    /// `fmi2SetRealInputDerivatives`: the first derivative of a real input for the next
+    /// step (higher orders are refused: the inputs are interpolated linearly).
+    pub fn set_input_derivative(&mut self, vr: u32, order: i32, value: f64) -> Result<()> {
+        let v = self.var(vr, Kind::Real)?.clone();
+        let k = match v.role {
+            Role::Indentation => 0,
+            Role::TangentialT => 1,
+            Role::TangentialO => 2,
+            Role::Load(j) => 3 + j,
+            _ => return error(format!("{} is not an input: no derivative", v.name)),
+        };
+        if order != 1 {
+            return error(format!("derivative of order {order} of {}: only order 1 is used (linear interpolation)", v.name));
+        }
+        if !value.is_finite() {
+            return error(format!("derivative of {} = {value} is not finite", v.name));
+        }
+        if k > 0 && k < 3 && value != 0.0 {
+            let mut d = [0.0; 2];
+            d[k - 1] = value;
+            self.packaged.model.check_tangential(d).map_err(|e| e.context(format!("derivative of {}", v.name)))?;
+        }
+        self.derivatives[k] = value;
         Ok(())
     }
 
@@ -449,10 +481,12 @@ impl Instance {
         let solver = self.solver.as_mut().expect("solver exists after initialization");
         let saved = solver.state().clone();
         let n = self.params.increments as usize;
+        // The inputs reached at t + h: the values set, moved on by their derivatives.
+        let target: Vec<f64> = self.inputs.iter().zip(&self.derivatives).map(|(u, d)| u + d * h).collect();
         let (mut dissipation, mut iterations) = (0.0, 0);
         for k in 1..=n {
             let s = k as f64 / n as f64;
-            let at: Vec<f64> = self.previous_inputs.iter().zip(&self.inputs).map(|(a, b)| a + (b - a) * s).collect();
+            let at: Vec<f64> = self.previous_inputs.iter().zip(&target).map(|(a, b)| a + (b - a) * s).collect();
             let foundation = Foundation { d_n: at[0], d_t: at[1], d_o: at[2] };
             match solver.step(h / n as f64, Load::Patterns(&at[3..]), foundation) {
                 Ok(r) => {
@@ -467,7 +501,9 @@ impl Instance {
                 }
             }
         }
+        self.inputs = target;
         self.previous_inputs = self.inputs.clone();
+        self.derivatives.iter_mut().for_each(|d| *d = 0.0);
         self.time = t + h;
         self.last_successful_time = self.time;
         self.last_dissipation = dissipation;
@@ -520,6 +556,7 @@ impl Instance {
         self.last_dissipation = s.last_dissipation;
         self.last_iterations = s.last_iterations;
         self.gave_up = false;
+        self.derivatives.iter_mut().for_each(|d| *d = 0.0);
         Ok(())
     }
 }

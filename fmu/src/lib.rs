@@ -382,8 +382,15 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: *mut c_void, _u: *const
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: *mut c_void, _vr: *const u32, _n: usize, _order: *const i32, _v: *const f64) -> Fmi2Status {
-    with(c, "fmi2SetRealInputDerivatives", Call::SetRealInputDerivatives, |_| Err(Fault::Error("input derivatives are not supported (canInterpolateInputs is false)".into())))
+pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: *mut c_void, vr: *const u32, n: usize, order: *const i32, value: *const f64) -> Fmi2Status {
+    with(c, "fmi2SetRealInputDerivatives", Call::SetRealInputDerivatives, |comp| {
+        let (vr, order, vals) = (slice(vr, n, "vr")?, slice(order, n, "order")?, slice(value, n, "value")?);
+        let i = inst(comp)?;
+        for k in 0..n {
+            i.set_input_derivative(vr[k], order[k], vals[k])?;
+        }
+        Ok(())
+    })
 }
 
 #[no_mangle]

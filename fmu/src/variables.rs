@@ -208,7 +208,7 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var]) -> Strin
         env!("CARGO_PKG_VERSION")
     )
     .unwrap();
-    x.push_str("  <CoSimulation modelIdentifier=\"fretting\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" canNotUseMemoryManagementFunctions=\"true\" needsExecutionTool=\"false\"/>\n");
+    x.push_str("  <CoSimulation modelIdentifier=\"fretting\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" canNotUseMemoryManagementFunctions=\"true\" needsExecutionTool=\"false\"/>\n");
     x.push_str("  <UnitDefinitions>\n");
     for (name, kg, m, s) in UNITS {
         let mut base = String::new();

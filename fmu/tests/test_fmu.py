@@ -125,6 +125,42 @@ def test_simulate_fmu_indentation_matches_the_library(tmp_path):
     assert res["normal_force"][-1] > 4e5
 
 
+def test_input_derivatives_align_the_inputs_with_the_step_end(tmp_path):
+    """A master that sets u(t) and du/dt before doStep(t, h) (fmi2SetRealInputDerivatives,
+    canInterpolateInputs) gets a step that reaches u(t) + h du/dt = u(t + h) on a linear
+    signal: the state at t + h answers the input at t + h. Driven here as fmpy's
+    simulate_fmu(set_input_derivatives=True) does (fmpy 0.3.32's own loop sizes its
+    derivative buffer for exactly 9 inputs and fails on this FMU's 3). The FMU at
+    t = k matches the fretting program's increment k of the same 40-increment ramp to
+    1e-10; without derivatives (zero-order hold) it is one increment behind."""
+    # The values as the program computes them, u(k) = 7e-5 (k / 40), and the slope
+    # u(k+1) - u(k) (exact by Sterbenz' lemma, so u(k) + slope = u(k+1) to the bit): both
+    # then solve bit-identical increments (the scene's absolute termination test would
+    # otherwise let round-off of the input move the answer by up to 1e-5).
+    u = lambda k: 7e-5 * (k / 40)
+    hist = library_history(os.path.join(ROOT, "examples/scenes/fig2_punch1.toml"), str(tmp_path))
+    for with_derivatives in (True, False):
+        s = Slave(PUNCH)
+        for k in range(40):
+            s.set("indentation", u(k))  # u(t) at t = k
+            if with_derivatives:
+                s.fmu.setRealInputDerivatives([s.vr["indentation"]], [1], [u(k + 1) - u(k)])
+            s.fmu.doStep(currentCommunicationPoint=float(k), communicationStepSize=1.0)
+            reached = k + 1 if with_derivatives else k
+            if reached >= 1:
+                for fmu_name, lib_name in (("normal_force", "normal_force_N"), ("max_pressure", "max_pressure_Pa")):
+                    want = float(hist[reached - 1][lib_name])
+                    got = s.get(fmu_name)[0]
+                    assert abs(got - want) <= 1e-10 * abs(want), (with_derivatives, k, fmu_name, got, want)
+        s.close()
+    s = Slave(PUNCH)
+    with pytest.raises(FMICallException):
+        s.fmu.setRealInputDerivatives([s.vr["indentation"]], [2], [1.0])
+    with pytest.raises(FMICallException):
+        s.fmu.setRealInputDerivatives([s.vr["normal_force"]], [1], [1.0])
+    s.close()
+
+
 def half_program():
     """The inputs of fretting_sphere_half.toml's program, one value per increment."""
     d_n, d_t = [], []
