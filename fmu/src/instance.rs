@@ -412,30 +412,37 @@ impl Instance {
 
     pub fn get_real(&self, vr: u32) -> Result<f64> {
         let v = self.var(vr, Kind::Real)?;
+        self.real_of(v.role).ok_or_else(|| Fault::Error(format!("{} is not a Real", v.name)))
+    }
+
+    /// The value of a Real variable of role `role` (None for roles that are not Real).
+    fn real_of(&self, role: Role) -> Option<f64> {
         let solver = self.solver.as_ref();
         let summary = solver.map(|s| s.summary()).unwrap_or_default();
-        let out = |f: &dyn Fn(&Solver) -> f64| Ok(solver.map_or(0.0, f));
-        match v.role {
-            Role::Mu => Ok(self.params.mu),
-            Role::Wear => Ok(self.params.wear),
-            Role::Tolerance => Ok(self.params.tolerance),
-            Role::Indentation => Ok(self.inputs[0]),
-            Role::TangentialT => Ok(self.inputs[1]),
-            Role::TangentialO => Ok(self.inputs[2]),
-            Role::Load(k) => Ok(self.inputs[3 + k]),
-            Role::NormalForce => Ok(summary.force[0]),
-            Role::TangentialForceT => Ok(summary.force[1]),
-            Role::TangentialForceO => Ok(summary.force[2]),
-            Role::MaxPressure => Ok(summary.max_pressure),
-            Role::ContactArea => Ok(summary.contact_area),
-            Role::StickArea => Ok(summary.stick_area),
-            Role::WornVolume => Ok(summary.worn_volume),
-            Role::MaxWear => Ok(summary.max_wear),
-            Role::DissipationStep => Ok(self.last_dissipation),
-            Role::DissipationTotal => Ok(summary.dissipation_total),
+        let out = |f: &dyn Fn(&Solver) -> f64| Some(solver.map_or(0.0, f));
+        let ok = Some;
+        match role {
+            Role::Mu => ok(self.params.mu),
+            Role::Wear => ok(self.params.wear),
+            Role::Tolerance => ok(self.params.tolerance),
+            Role::Indentation => ok(self.inputs[0]),
+            Role::TangentialT => ok(self.inputs[1]),
+            Role::TangentialO => ok(self.inputs[2]),
+            Role::Load(k) => ok(self.inputs[3 + k]),
+            Role::NormalForce => ok(summary.force[0]),
+            Role::TangentialForceT => ok(summary.force[1]),
+            Role::TangentialForceO => ok(summary.force[2]),
+            Role::MaxPressure => ok(summary.max_pressure),
+            Role::ContactArea => ok(summary.contact_area),
+            Role::StickArea => ok(summary.stick_area),
+            Role::WornVolume => ok(summary.worn_volume),
+            Role::MaxWear => ok(summary.max_wear),
+            Role::DissipationStep => ok(self.last_dissipation),
+            Role::DissipationTotal => ok(summary.dissipation_total),
             Role::Pressure(i) => out(&|s| s.state().p[3 * i] / s.weights()[i]),
             Role::WearGap(i) => out(&|s| s.state().wear[i]),
-            _ => error(format!("{} is not a Real", v.name)),
+            Role::FullBody(k) => ok(self.real_of(variables::EXTENSIVE[k])? / self.packaged.model.modelled_fraction()),
+            _ => None,
         }
     }
 

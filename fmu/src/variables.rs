@@ -46,6 +46,8 @@ pub enum Role {
     DissipationTotal,
     NewtonIterations,
     EdgeContact,
+    /// `EXTENSIVE[k]` of the full body (a symmetric scene's modelled part scaled up).
+    FullBody(usize),
     Pressure(usize),
     WearGap(usize),
 }
@@ -71,6 +73,9 @@ pub struct Var {
 
 /// `(name, kg, m, s)` exponents of the units used.
 const UNITS: [(&str, i32, i32, i32); 8] = [("m", 0, 1, 0), ("m2", 0, 2, 0), ("m3", 0, 3, 0), ("N", 1, 1, -2), ("Pa", 1, -1, -2), ("J", 1, 2, -2), ("1/Pa", -1, 1, 2), ("1", 0, 0, 0)];
+
+/// The resultants that scale with the modelled part of a symmetric scene.
+pub const EXTENSIVE: [Role; 6] = [Role::NormalForce, Role::TangentialForceT, Role::TangentialForceO, Role::ContactArea, Role::WornVolume, Role::DissipationTotal];
 
 /// The variables of an FMU packaging `scene` (value reference = position in the list).
 pub fn table(scene: &Scene) -> Vec<Var> {
@@ -152,6 +157,12 @@ pub fn table(scene: &Scene) -> Vec<Var> {
     for (name, role, unit, d) in outputs {
         let extensive = !matches!(role, Role::MaxPressure | Role::MaxWear);
         v.push(real(name, Output, role, unit, &format!("{d}{}", if extensive { part.as_str() } else { "" }), None));
+    }
+    if !planes.is_empty() {
+        for (k, role) in EXTENSIVE.iter().enumerate() {
+            let (name, _, unit, d) = outputs.iter().find(|o| o.1 == *role).copied().expect("an extensive output");
+            v.push(real(&format!("full_body_{name}"), Output, Role::FullBody(k), unit, &format!("{d}, of the full body ({} times the modelled part's {name})", 1 << planes.len()), None));
+        }
     }
     v.push(Var { name: "newton_iterations".into(), kind: Kind::Integer, causality: Output, role: Role::NewtonIterations, unit: None, description: "Newton iterations of the last communication step".into(), start: None });
     v.push(Var {

@@ -410,6 +410,9 @@ def test_variable_communication_steps_as_a_master_would():
         force = s.get("normal_force")[0]
         # The block on its foundation carries exactly Q1 times its 0.1 x 0.1 m top.
         assert abs(force - q1 * 0.01) <= 1e-9 * q1 * 0.01
+        # The quarter's resultants and the full body's (symmetry planes x = 0, y = 0).
+        full, area, full_area = s.get("full_body_normal_force", "contact_area", "full_body_contact_area")
+        assert full == 4 * force and full_area == 4 * area
     assert abs(s.t - 5.5) < 1e-12
     assert s.fmu.getInteger([s.vr["newton_iterations"]])[0] > 0
     s.close()
