@@ -108,7 +108,15 @@ impl Model {
 
     /// The part of the body the model is: 1 / 2^k for k symmetry planes.
     pub fn modelled_fraction(&self) -> f64 {
-        0.5f64.powi(self.symmetry_planes().len() as i32)
+        0.5f64.powi(self.symmetry_axes().len() as i32)
+    }
+
+    /// "half", "quarter" or "eighth" for a model cut by 1, 2 or 3 symmetry planes.
+    pub fn modelled_part(&self) -> Option<&'static str> {
+        match self.symmetry_axes().len() {
+            0 => None,
+            k => Some(["half", "quarter", "eighth"][k.min(3) - 1]),
+        }
     }
 
     /// "25620 DOFs" or "a half-space".

@@ -158,9 +158,7 @@ impl Run {
             t.peak_force = (sum.force[0], step.number);
         }
         if sum.max_pressure > t.peak_pressure.0 {
-            let p = self.solver.pressure();
-            let node = (0..p.len()).fold(0, |b, i| if p[i] > p[b] { i } else { b });
-            t.peak_pressure = (sum.max_pressure, step.number, node);
+            t.peak_pressure = (sum.max_pressure, step.number, sum.max_pressure_node);
         }
         if step.cycle > 0 && (step.cycle != t.cycle_peak.0 || sum.force[0] > t.cycle_peak.2[0]) {
             t.cycle_peak = (step.cycle, step.number, [sum.force[0], sum.max_pressure, sum.contact_area, sum.stick_area]);
@@ -367,12 +365,9 @@ impl Run {
 
     /// The summary's line on symmetry: what the figures are of, and the full body's.
     fn full_body(&self) -> String {
+        let Some(part) = self.scene.model.modelled_part() else { return String::new() };
         let planes = self.scene.model.symmetry_planes();
-        if planes.is_empty() {
-            return String::new();
-        }
         let k = 1.0 / self.scene.model.modelled_fraction();
-        let part = ["half", "quarter", "eighth"][planes.len().min(3) - 1];
         let s = self.solver.summary();
         format!(
             "modelled part: a {part} of the body (symmetry planes {}); the figures above are the {part}'s. \

@@ -351,8 +351,7 @@ impl Solver {
         if self.options.patch_edge == EdgePolicy::Refuse {
             let sum = SurfaceSummary::of(&next, &self.weights, &self.patch_edge);
             if sum.edge_contact > 0 {
-                let in_contact = |i: usize| next.p[3 * i] / self.weights[i] > crate::summary::CONTACT_THRESHOLD * sum.max_pressure;
-                let nodes: Vec<usize> = (0..self.n_nodes()).filter(|&i| self.patch_edge[i] && in_contact(i)).take(5).collect();
+                let nodes: Vec<usize> = (0..self.n_nodes()).filter(|&i| self.patch_edge[i] && sum.in_contact(next.p[3 * i], self.weights[i])).take(5).collect();
                 let edge = sum.edge_contact;
                 return Err(Error::NotConverged(Box::new(Failure {
                     iterations: report.newton.iterations,

@@ -7,8 +7,9 @@ use crate::state::State;
 pub struct SurfaceSummary {
     /// Resultant contact force, the sum over nodes of (P_n, P_t, P_o) in the frames (N).
     pub force: [f64; 3],
-    /// Largest `P_n / I_i` (Pa).
+    /// Largest `P_n / I_i` (Pa), and the contact node where it is.
     pub max_pressure: f64,
+    pub max_pressure_node: usize,
     /// Area of the nodes in contact (`P_n / I_i > CONTACT_THRESHOLD` times the largest
     /// pressure) and of the sticking ones, `sum I_i` (m^2).
     pub contact_area: f64,
@@ -38,14 +39,17 @@ impl SurfaceSummary {
     /// nodes `edge` lie on the patch's edge.
     pub fn of(state: &State, weights: &[f64], edge: &[bool]) -> SurfaceSummary {
         let mut s = SurfaceSummary { dissipation_step: state.last.dissipation, dissipation_total: state.dissipation, ..Default::default() };
-        s.max_pressure = weights.iter().enumerate().fold(0.0f64, |m, (i, w)| m.max(state.p[3 * i] / w));
-        let in_contact = CONTACT_THRESHOLD * s.max_pressure;
+        for (i, w) in weights.iter().enumerate() {
+            if state.p[3 * i] / w > s.max_pressure {
+                (s.max_pressure, s.max_pressure_node) = (state.p[3 * i] / w, i);
+            }
+        }
         for (i, &w) in weights.iter().enumerate() {
             let p = &state.p[3 * i..3 * i + 3];
             for a in 0..3 {
                 s.force[a] += p[a];
             }
-            if p[0] / w > in_contact && s.max_pressure > 0.0 {
+            if s.in_contact(p[0], w) {
                 s.contact_area += w;
                 s.edge_contact += edge[i] as usize;
             }
@@ -61,5 +65,11 @@ impl SurfaceSummary {
             }
         }
         s
+    }
+
+    /// Whether a node of normal force `p_n` (N) and weight `weight` (m^2) is in contact:
+    /// its pressure above `CONTACT_THRESHOLD` times this summary's largest.
+    pub fn in_contact(&self, p_n: f64, weight: f64) -> bool {
+        self.max_pressure > 0.0 && p_n / weight > CONTACT_THRESHOLD * self.max_pressure
     }
 }

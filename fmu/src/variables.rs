@@ -150,9 +150,9 @@ pub fn table(scene: &Scene) -> Vec<Var> {
     ];
     // Resultants of a symmetric model are those of the modelled part.
     let planes = scene.model.symmetry_planes();
-    let part = match planes.len() {
-        0 => String::new(),
-        k => format!(", of the modelled {} (symmetry planes {}; the full body's is {} times this)", ["half", "quarter", "eighth"][k.min(3) - 1], planes.join(", "), 1 << k),
+    let part = match scene.model.modelled_part() {
+        None => String::new(),
+        Some(part) => format!(", of the modelled {part} (symmetry planes {}; the full body's is {} times this)", planes.join(", "), 1 << planes.len()),
     };
     for (name, role, unit, d) in outputs {
         let extensive = !matches!(role, Role::MaxPressure | Role::MaxWear);
