@@ -338,17 +338,18 @@ impl Instance {
                 self.params.tolerance = value;
                 self.apply_params()?;
             }
-            Role::Indentation => self.inputs[0] = value,
-            Role::TangentialT | Role::TangentialO => {
-                // The packaged scene's symmetry planes allow only tangential motion along them.
-                let k = if v.role == Role::TangentialT { 1 } else { 2 };
-                let mut d = [self.inputs[1], self.inputs[2]];
-                d[k - 1] = value;
-                self.packaged.model.check_tangential(d).map_err(|e| e.context(&v.name))?;
-                self.inputs[k] = value;
-            }
-            Role::Load(k) => self.inputs[3 + k] = value,
-            _ => return error(format!("{} cannot be set", v.name)),
+            role => match input_index(role) {
+                Some(k) => {
+                    // The packaged scene's symmetry planes allow only tangential motion along them.
+                    if k == 1 || k == 2 {
+                        let mut d = [self.inputs[1], self.inputs[2]];
+                        d[k - 1] = value;
+                        self.packaged.model.check_tangential(d).map_err(|e| e.context(&v.name))?;
+                    }
+                    self.inputs[k] = value;
+                }
+                None => return error(format!("{} cannot be set", v.name)),
+            },
         }
         Ok(())
     }
@@ -357,13 +358,7 @@ impl Instance {
     /// step (higher orders are refused: the inputs are interpolated linearly).
     pub fn set_input_derivative(&mut self, vr: u32, order: i32, value: f64) -> Result<()> {
         let v = self.var(vr, Kind::Real)?.clone();
-        let k = match v.role {
-            Role::Indentation => 0,
-            Role::TangentialT => 1,
-            Role::TangentialO => 2,
-            Role::Load(j) => 3 + j,
-            _ => return error(format!("{} is not an input: no derivative", v.name)),
-        };
+        let Some(k) = input_index(v.role) else { return error(format!("{} is not an input: no derivative", v.name)) };
         if order != 1 {
             return error(format!("derivative of order {order} of {}: only order 1 is used (linear interpolation)", v.name));
         }
@@ -425,10 +420,7 @@ impl Instance {
             Role::Mu => ok(self.params.mu),
             Role::Wear => ok(self.params.wear),
             Role::Tolerance => ok(self.params.tolerance),
-            Role::Indentation => ok(self.inputs[0]),
-            Role::TangentialT => ok(self.inputs[1]),
-            Role::TangentialO => ok(self.inputs[2]),
-            Role::Load(k) => ok(self.inputs[3 + k]),
+            Role::Indentation | Role::TangentialT | Role::TangentialO | Role::Load(_) => ok(self.inputs[input_index(role)?]),
             Role::NormalForce => ok(summary.force[0]),
             Role::TangentialForceT => ok(summary.force[1]),
             Role::TangentialForceO => ok(summary.force[2]),
@@ -580,6 +572,18 @@ impl Params {
             })
             .unwrap_or(0.0);
         Params { scene: "scene.toml".into(), mu: packaged.tribology.mu, wear: packaged.tribology.wear, increments: 1, tolerance, max_cuts: DEFAULT_CUTS }
+    }
+}
+
+/// The place of an input in `Instance::inputs`: the foundation (d_n, d_t, d_o), then
+/// one amplitude per load pattern.
+fn input_index(role: Role) -> Option<usize> {
+    match role {
+        Role::Indentation => Some(0),
+        Role::TangentialT => Some(1),
+        Role::TangentialO => Some(2),
+        Role::Load(k) => Some(3 + k),
+        _ => None,
     }
 }
 
