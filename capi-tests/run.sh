@@ -35,6 +35,9 @@ run build-readme-fortran gfortran -std=f2008 -Wall -Werror -J"$out" include/fret
 run readme-f90 "$out/readme-f90"
 run build-fortran gfortran -std=f2008 -Wall -Werror -O2 -J"$out" include/fretting.f90 capi-tests/punch.f90 -o "$out/punch-f90" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib"
 run punch-f90 "$out/punch-f90"
+# CalculiX end to end (examples/calculix/run.sh: installs calculix-ccx, runs ccx on the
+# deck, the C and Fortran readers against the built-in body, Hertz and the worn re-analysis).
+run calculix bash examples/calculix/run.sh
 # memcheck slows the FE factorisation ~50x: under it the programs run on the coarse
 # punch mesh ("coarse"), bad_input.c on its 2-DOF model, scene.c for two increments ("short"),
 # properties.c on 40 random models.

@@ -8,7 +8,7 @@ module fretting
 
   ! FRETTING_ABI_VERSION of the C header (Fortran names are case-insensitive, so it
   ! cannot share its name with the function fretting_abi_version).
-  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 4
+  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 5
   integer(c_int32_t), parameter :: FRETTING_STATUS_OK = 0, FRETTING_STATUS_NULL_POINTER = 1, &
        FRETTING_STATUS_INVALID_ARGUMENT = 2, FRETTING_STATUS_NON_FINITE = 3, FRETTING_STATUS_SINGULAR = 4, &
        FRETTING_STATUS_NOT_CONVERGED = 5, FRETTING_STATUS_BUFFER_TOO_SMALL = 6, FRETTING_STATUS_INTERNAL = 7
@@ -73,6 +73,16 @@ module fretting
        real(c_double), value :: mu, wear
        type(c_ptr), intent(out) :: out
        integer(c_int32_t) :: fretting_create
+     end function
+     !> facets(4, n_facets): node indices (index_base 0 or 1), a 4th below index_base
+     !> makes a triangle; planes(4, n_planes) = (a, b, c, d) of a x + b y + c z = d.
+     function fretting_surface_facets(n_contact, xyz, n_facets, facets, index_base, n_planes, planes, &
+          weights, frames) bind(c, name="fretting_surface_facets")
+       import :: c_int32_t, c_int64_t, c_ptr
+       integer(c_int64_t), value :: n_contact, n_facets, n_planes
+       type(c_ptr), value :: xyz, facets, planes, weights, frames
+       integer(c_int32_t), value :: index_base
+       integer(c_int32_t) :: fretting_surface_facets
      end function
      function fretting_create_punch(profile, mesh, mu, wear, opts, out) bind(c, name="fretting_create_punch")
        import :: c_int32_t, c_double, c_ptr

@@ -31,8 +31,8 @@
 // Version of this ABI; `fretting_abi_version()` returns the library's. 3: checkpoints
 // in the versioned, checksummed format; dt must be > 0; read-only calls take a const
 // handle. 4: contact at the patch's edge (`patch_edge` option, `n_edge_contact`,
-// `fretting_set_patch_edge`).
-#define FRETTING_ABI_VERSION 4
+// `fretting_set_patch_edge`). 5: general surfaces (`fretting_surface_facets`).
+#define FRETTING_ABI_VERSION 5
 
 // Status codes of every function.
 enum FrettingStatus
@@ -203,6 +203,29 @@ FrettingStatus fretting_create(int64_t n_dofs,
                                double wear,
                                const struct FrettingOptions *opts,
                                struct FrettingSolver **out);
+
+// The weights `I_i` and frames of a contact surface given as facets, for
+// `fretting_create`: a curved or unstructured surface needs no geometry of its own.
+//
+// - `n_contact` nodes at `xyz[n_contact][3]` (m).
+// - `facets[n_facets][4]`: contact-node indices (`index_base` 0 or 1), counter-clockwise
+//   seen from the foundation (the normal points towards it); a 4th index below
+//   `index_base` makes the facet a triangle.
+// - `planes[n_planes][4]`: the model's symmetry planes `a x + b y + c z = d` as
+//   (a, b, c, d); a node on one gets its normal in the plane (its weight is the
+//   modelled side's by construction). May be NULL with `n_planes` = 0.
+// - Out: `weights[n_contact]` lumped facet areas (m^2: a quarter of a rectangle, a
+//   third of a triangle), `frames[n_contact][3][3]`: rows n (area-weighted normal),
+//   t (the global axis least aligned with n, projected), o = n x t.
+FrettingStatus fretting_surface_facets(int64_t n_contact,
+                                       const double *xyz,
+                                       int64_t n_facets,
+                                       const int64_t *facets,
+                                       int32_t index_base,
+                                       int64_t n_planes,
+                                       const double *planes,
+                                       double *weights,
+                                       double *frames);
 
 // Creates the paper's punch problem (Sect. 5.1: quarter block, steel, base fixed,
 // symmetry planes x = 0 and y = 0) with punch `profile` 1, 2 or 3, or 0 for a flat

@@ -15,7 +15,7 @@ use crate::error::Error;
 use crate::model::Model;
 use crate::newton::Tolerance;
 use crate::stepping::{EdgePolicy, Foundation, Load, Penalty, Solver, SolverOptions, Tribology};
-use crate::surface::Profile;
+use crate::surface::{Facet, FacetGeometry, Plane, Profile};
 use std::cell::RefCell;
 use std::ffi::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -23,8 +23,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// Version of this ABI; `fretting_abi_version()` returns the library's. 3: checkpoints
 /// in the versioned, checksummed format; dt must be > 0; read-only calls take a const
 /// handle. 4: contact at the patch's edge (`patch_edge` option, `n_edge_contact`,
-/// `fretting_set_patch_edge`).
-pub const FRETTING_ABI_VERSION: i32 = 4;
+/// `fretting_set_patch_edge`). 5: general surfaces (`fretting_surface_facets`).
+pub const FRETTING_ABI_VERSION: i32 = 5;
 
 /// Status codes of every function.
 #[repr(i32)]
@@ -401,6 +401,66 @@ pub unsafe extern "C" fn fretting_create(
         let bulk = Condensation::new(k.matrix(), dofs, frames, None, vec![])?;
         Ok(Solver::new(crate::bulk::Bulk::Fe(bulk), gaps, weights, tribology, opts)?)
     }))
+}
+
+/// The weights `I_i` and frames of a contact surface given as facets, for
+/// `fretting_create`: a curved or unstructured surface needs no geometry of its own.
+///
+/// - `n_contact` nodes at `xyz[n_contact][3]` (m).
+/// - `facets[n_facets][4]`: contact-node indices (`index_base` 0 or 1), counter-clockwise
+///   seen from the foundation (the normal points towards it); a 4th index below
+///   `index_base` makes the facet a triangle.
+/// - `planes[n_planes][4]`: the model's symmetry planes `a x + b y + c z = d` as
+///   (a, b, c, d); a node on one gets its normal in the plane (its weight is the
+///   modelled side's by construction). May be NULL with `n_planes` = 0.
+/// - Out: `weights[n_contact]` lumped facet areas (m^2: a quarter of a rectangle, a
+///   third of a triangle), `frames[n_contact][3][3]`: rows n (area-weighted normal),
+///   t (the global axis least aligned with n, projected), o = n x t.
+#[no_mangle]
+pub unsafe extern "C" fn fretting_surface_facets(
+    n_contact: i64,
+    xyz: *const f64,
+    n_facets: i64,
+    facets: *const i64,
+    index_base: i32,
+    n_planes: i64,
+    planes: *const f64,
+    weights: *mut f64,
+    frames: *mut f64,
+) -> FrettingStatus {
+    guard(|| {
+        let nc = count(n_contact, "n_contact", 1)?;
+        let nf = count(n_facets, "n_facets", 1)?;
+        let np = count(n_planes, "n_planes", 0)?;
+        if index_base != 0 && index_base != 1 {
+            return fail(FrettingStatus::InvalidArgument, format!("index_base = {index_base} must be 0 or 1"));
+        }
+        crate::sizes::require(&format!("a surface of {nc} nodes and {nf} facets"), (nc as u64).saturating_mul(96).saturating_add((nf as u64).saturating_mul(40)))?;
+        if weights.is_null() || frames.is_null() {
+            return fail(FrettingStatus::NullPointer, "weights and frames must not be NULL");
+        }
+        let x = slice(xyz, 3 * nc, "xyz")?;
+        let xyz: Vec<[f64; 3]> = x.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        let ids = slice(facets, 4 * nf, "facets")?;
+        let base = index_base as i64;
+        let mut list = Vec::with_capacity(nf);
+        for (f, q) in ids.chunks_exact(4).enumerate() {
+            let index = |k: usize| -> Result<usize, Fail> {
+                let v = q[k] - base;
+                if v < 0 || v >= nc as i64 {
+                    return fail(FrettingStatus::InvalidArgument, format!("facets[{f}][{k}] = {} is out of range for {nc} contact nodes with index_base {base}", q[k]));
+                }
+                Ok(v as usize)
+            };
+            list.push(if q[3] < base { Facet::Triangle([index(0)?, index(1)?, index(2)?]) } else { Facet::Quad([index(0)?, index(1)?, index(2)?, index(3)?]) });
+        }
+        let pl = slice(planes, 4 * np, "planes")?;
+        let planes: Vec<Plane> = pl.chunks_exact(4).map(|c| Plane { normal: [c[0], c[1], c[2]], offset: c[3] }).collect();
+        let g = FacetGeometry::new(&xyz, &list, &planes)?;
+        std::ptr::copy_nonoverlapping(g.weights.as_ptr(), weights, nc);
+        std::ptr::copy_nonoverlapping(g.frames.as_flattened().as_flattened().as_ptr(), frames, 9 * nc);
+        Ok(())
+    })
 }
 
 /// Creates the paper's punch problem (Sect. 5.1: quarter block, steel, base fixed,

@@ -159,6 +159,169 @@ impl ContactSurface {
     }
 }
 
+/// A facet of a general contact surface: indices of 3 or 4 contact nodes, counter-
+/// clockwise seen from the foundation (so the right-hand normal points towards it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Facet {
+    Triangle([usize; 3]),
+    Quad([usize; 4]),
+}
+
+impl Facet {
+    fn nodes(&self) -> &[usize] {
+        match self {
+            Facet::Triangle(n) => n,
+            Facet::Quad(n) => n,
+        }
+    }
+}
+
+/// A symmetry plane `normal . x = offset` of the model: a node on it has its normal in
+/// the plane (the full model's surface is mirrored there).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plane {
+    pub normal: [f64; 3],
+    pub offset: f64,
+}
+
+/// Weights `I_i` and frames of a contact surface given as facets: what eqs (2)-(4) need
+/// of a curved or unstructured surface.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FacetGeometry {
+    /// Lumped facet areas `I_i = sum_f int_f N_i dA` (m^2): a quarter of a rectangle, a
+    /// third of a triangle; a node on a symmetry plane gets only its modelled side.
+    pub weights: Vec<f64>,
+    /// Rows n (the area-weighted normal `sum_f int_f N_i n dA`, unit, in every symmetry
+    /// plane through the node), t (the global axis least aligned with n, projected onto
+    /// the tangent plane), o = n x t.
+    pub frames: Vec<[[f64; 3]; 3]>,
+}
+
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn unit(a: [f64; 3]) -> Option<[f64; 3]> {
+    let l = dot(a, a).sqrt();
+    (l > 0.0 && l.is_finite()).then(|| a.map(|c| c / l))
+}
+
+impl FacetGeometry {
+    /// The weights and frames of the nodes `xyz` (m) of the facets, with the model's
+    /// symmetry `planes`. Bilinear quads are integrated by 2 x 2 Gauss points (exact for
+    /// plane quads), triangles exactly.
+    pub fn new(xyz: &[[f64; 3]], facets: &[Facet], planes: &[Plane]) -> Result<FacetGeometry> {
+        let n = xyz.len();
+        if n == 0 || facets.is_empty() {
+            return invalid!("a facet surface needs nodes and facets, got {n} nodes and {} facets", facets.len());
+        }
+        for (i, x) in xyz.iter().enumerate() {
+            if x.iter().any(|c| !c.is_finite()) {
+                return Err(crate::error::Error::NonFinite(format!("coordinates of surface node {i}: {x:?}")));
+            }
+        }
+        let mut weights = vec![0.0; n];
+        let mut normals = vec![[0.0; 3]; n];
+        for (f, facet) in facets.iter().enumerate() {
+            let ids = facet.nodes();
+            if let Some(&bad) = ids.iter().find(|&&i| i >= n) {
+                return invalid!("facet {f}: node index {bad} out of range for {n} surface nodes");
+            }
+            if (1..ids.len()).any(|a| ids[..a].contains(&ids[a])) {
+                return invalid!("facet {f} names a node twice: {ids:?}");
+            }
+            let mut add = |i: usize, w: f64, v: [f64; 3]| {
+                weights[i] += w;
+                (0..3).for_each(|c| normals[i][c] += v[c]);
+            };
+            let mut area = [0.0; 3];
+            match *facet {
+                Facet::Triangle([a, b, c]) => {
+                    let e1 = [0, 1, 2].map(|k| xyz[b][k] - xyz[a][k]);
+                    let e2 = [0, 1, 2].map(|k| xyz[c][k] - xyz[a][k]);
+                    area = cross(e1, e2).map(|v| 0.5 * v);
+                    let len = dot(area, area).sqrt();
+                    for i in [a, b, c] {
+                        add(i, len / 3.0, area.map(|v| v / 3.0));
+                    }
+                }
+                Facet::Quad(q) => {
+                    const CORNER: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+                    let g = 1.0 / 3f64.sqrt();
+                    for [xi, eta] in [[-g, -g], [g, -g], [g, g], [-g, g]] {
+                        let (mut dxi, mut deta) = ([0.0; 3], [0.0; 3]);
+                        for (a, c) in CORNER.iter().enumerate() {
+                            for k in 0..3 {
+                                dxi[k] += 0.25 * c[0] * (1.0 + eta * c[1]) * xyz[q[a]][k];
+                                deta[k] += 0.25 * c[1] * (1.0 + xi * c[0]) * xyz[q[a]][k];
+                            }
+                        }
+                        let da = cross(dxi, deta);
+                        let len = dot(da, da).sqrt();
+                        (0..3).for_each(|k| area[k] += da[k]);
+                        for (a, c) in CORNER.iter().enumerate() {
+                            let shape = 0.25 * (1.0 + xi * c[0]) * (1.0 + eta * c[1]);
+                            add(q[a], shape * len, da.map(|v| shape * v));
+                        }
+                    }
+                }
+            }
+            if !(dot(area, area) > 0.0) {
+                return invalid!("facet {f} ({ids:?}) has no area: its nodes are collinear or coincide");
+            }
+        }
+        // A node "on" a plane: within 1e-9 of the surface's extent.
+        let extent = (0..3).map(|k| xyz.iter().map(|x| x[k]).fold(f64::MIN, f64::max) - xyz.iter().map(|x| x[k]).fold(f64::MAX, f64::min)).fold(0.0, f64::max);
+        let mut plane_normals = Vec::with_capacity(planes.len());
+        for (p, plane) in planes.iter().enumerate() {
+            match unit(plane.normal) {
+                Some(u) if plane.offset.is_finite() => plane_normals.push((u, plane.offset / dot(plane.normal, plane.normal).sqrt())),
+                _ => return invalid!("symmetry plane {p}: normal {:?} and offset {} must be finite with a non-zero normal", plane.normal, plane.offset),
+            }
+        }
+        let mut frames = Vec::with_capacity(n);
+        for i in 0..n {
+            if weights[i] == 0.0 {
+                return invalid!("surface node {i} belongs to no facet: it would carry no area");
+            }
+            // The normal within every symmetry plane through the node (Gram-Schmidt on the
+            // planes' normals, then their complement).
+            let mut basis: Vec<[f64; 3]> = vec![];
+            for (u, d) in &plane_normals {
+                if (dot(*u, xyz[i]) - d).abs() <= 1e-9 * extent {
+                    let mut v = *u;
+                    for b in &basis {
+                        let s = dot(v, *b);
+                        (0..3).for_each(|k| v[k] -= s * b[k]);
+                    }
+                    // A plane parallel to one already taken adds nothing.
+                    if dot(v, v) > 1e-18 {
+                        basis.extend(unit(v));
+                    }
+                }
+            }
+            let mut m = normals[i];
+            for b in &basis {
+                let s = dot(m, *b);
+                (0..3).for_each(|k| m[k] -= s * b[k]);
+            }
+            // |n dA| summed is the weight: a normal much shorter has cancelled.
+            let Some(nrm) = unit(m).filter(|_| dot(m, m).sqrt() > 1e-6 * weights[i]) else {
+                return invalid!("surface node {i}: its facets' normals cancel (or lie across its symmetry planes), so it has no normal; are the facets oriented alike?");
+            };
+            let k = (0..3).min_by(|&a, &b| nrm[a].abs().total_cmp(&nrm[b].abs())).unwrap();
+            let mut t = [0.0; 3];
+            t[k] = 1.0;
+            let s = dot(t, nrm);
+            let t = unit([0, 1, 2].map(|c| t[c] - s * nrm[c])).expect("the least aligned axis is not along n");
+            frames.push([nrm, t, cross(nrm, t)]);
+        }
+        Ok(FacetGeometry { weights, frames })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -234,5 +397,133 @@ mod tests {
         let mesh = crate::mesh::paper_block_mesh(2).unwrap();
         let s = ContactSurface::on_face(&mesh, Face::ZMin, [[0.0, 0.1], [0.0, 0.1]], Profile::Flat).unwrap();
         assert_eq!(s.frames[0], [[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]]);
+    }
+
+    fn quad_grid(nx: usize, ny: usize, at: impl Fn(usize, usize) -> [f64; 3]) -> (Vec<[f64; 3]>, Vec<Facet>) {
+        let xyz = (0..ny).flat_map(|j| (0..nx).map(move |i| (i, j))).map(|(i, j)| at(i, j)).collect();
+        let facets = (0..ny - 1).flat_map(|j| (0..nx - 1).map(move |i| Facet::Quad([i + nx * j, i + 1 + nx * j, i + 1 + nx * (j + 1), i + nx * (j + 1)]))).collect();
+        (xyz, facets)
+    }
+
+    #[test]
+    fn facets_of_the_paper_patch_give_its_weights_and_frames() {
+        // The facet surface of the graded punch patch equals the structured one exactly.
+        let mesh = PunchMesh { size: 1.0, patch: 10, outer: 6, depth: 12 }.build().unwrap();
+        let s = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], Profile::Flat).unwrap();
+        let [ns, nt] = s.grid;
+        let (_, facets) = quad_grid(ns, nt, |_, _| [0.0; 3]);
+        let planes = [Plane { normal: [1.0, 0.0, 0.0], offset: 0.0 }, Plane { normal: [0.0, 1.0, 0.0], offset: 0.0 }];
+        let g = FacetGeometry::new(&s.xyz, &facets, &planes).unwrap();
+        for i in 0..s.len() {
+            assert!((g.weights[i] - s.weights[i]).abs() <= 1e-14 * s.weights[i], "node {i}: {} vs {}", g.weights[i], s.weights[i]);
+            assert_eq!(g.frames[i], s.frames[i], "node {i}");
+        }
+    }
+
+    #[test]
+    fn cylinder_patch_area_and_normals() {
+        // A quarter cylinder of radius R and length L, nodes on it, facets its chords:
+        // the weights sum to the polygonal area exactly, and interior normals are radial
+        // (by symmetry of the two neighbouring chords); the exact area R (pi/2) L is
+        // approached as 1 - (pi/(4m))^2/6 for m elements around.
+        let (r, l) = (0.2, 0.5);
+        for m in [8usize, 32] {
+            let dth = std::f64::consts::FRAC_PI_2 / m as f64;
+            let (xyz, facets) = quad_grid(m + 1, 5, |i, j| {
+                let th = i as f64 * dth;
+                [r * th.cos(), r * th.sin(), l * j as f64 / 4.0]
+            });
+            let planes = [Plane { normal: [0.0, 1.0, 0.0], offset: 0.0 }, Plane { normal: [1.0, 0.0, 0.0], offset: 0.0 }];
+            let g = FacetGeometry::new(&xyz, &facets, &planes).unwrap();
+            let area: f64 = g.weights.iter().sum();
+            let polygon = m as f64 * 2.0 * r * (0.5 * dth).sin() * l;
+            assert!((area - polygon).abs() < 1e-14 * polygon, "m = {m}: {area} vs the polygon's {polygon}");
+            let exact = r * std::f64::consts::FRAC_PI_2 * l;
+            assert!((area / exact - 1.0).abs() < 1.01 * (dth * dth / 24.0), "m = {m}: {area} vs {exact}");
+            for (i, x) in xyz.iter().enumerate() {
+                let radial = [x[0] / r, x[1] / r, 0.0];
+                let nrm = g.frames[i][0];
+                assert!((dot(nrm, radial) - 1.0).abs() < 1e-13, "node {i}: normal {nrm:?} vs radial {radial:?}");
+                let f = g.frames[i];
+                for a in 0..3 {
+                    for b in 0..3 {
+                        assert!((dot(f[a], f[b]) - (a == b) as u8 as f64).abs() < 1e-14);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn sphere_cap_triangles_with_symmetry_planes() {
+        // An octant of a sphere's cap (radius R, z up to the pole), triangulated on a
+        // polar grid: normals are radial to O(h^2), in the planes x = 0 and y = 0 exactly
+        // at their nodes, and the area approaches 2 pi R^2 (1 - cos th0) / 4.
+        let r = 0.3;
+        let th0 = 0.6f64;
+        let mut errs = vec![];
+        for m in [6usize, 12, 24] {
+            let mut xyz = vec![[0.0, 0.0, r]];
+            for a in 1..=m {
+                let th = th0 * a as f64 / m as f64;
+                for b in 0..=a {
+                    let ph = std::f64::consts::FRAC_PI_2 * b as f64 / a as f64;
+                    xyz.push([r * th.sin() * ph.cos(), r * th.sin() * ph.sin(), r * th.cos()]);
+                }
+            }
+            // Ring a starts at 1 + (a-1)(a+2)/2 and has a + 1 nodes.
+            let start = |a: usize| if a == 0 { 0 } else { 1 + (a - 1) * (a + 2) / 2 };
+            let mut facets = vec![];
+            for a in 0..m {
+                let (lo, hi) = (start(a), start(a + 1));
+                // Ring a has a + 1 nodes (1 at the pole), ring a + 1 has a + 2.
+                for b in 0..=a {
+                    facets.push(Facet::Triangle([lo + b.min(a), hi + b, hi + b + 1]));
+                    if b < a {
+                        facets.push(Facet::Triangle([lo + b, hi + b + 1, lo + b + 1]));
+                    }
+                }
+            }
+            let planes = [Plane { normal: [1.0, 0.0, 0.0], offset: 0.0 }, Plane { normal: [0.0, -2.0, 0.0], offset: 0.0 }];
+            let g = FacetGeometry::new(&xyz, &facets, &planes).unwrap();
+            let mut worst: f64 = 0.0;
+            for (i, x) in xyz.iter().enumerate() {
+                let nrm = g.frames[i][0];
+                worst = worst.max(1.0 - dot(nrm, x.map(|c| c / r)));
+                if x[0].abs() < 1e-15 {
+                    assert!(nrm[0].abs() < 1e-15, "node {i} on x = 0 has n {nrm:?}");
+                }
+                if x[1].abs() < 1e-15 {
+                    assert!(nrm[1].abs() < 1e-15, "node {i} on y = 0 has n {nrm:?}");
+                }
+            }
+            let area: f64 = g.weights.iter().sum();
+            let exact = 2.0 * std::f64::consts::PI * r * r * (1.0 - th0.cos()) / 4.0;
+            errs.push((worst, (area / exact - 1.0).abs()));
+        }
+        // Second order: halving h divides both errors by about 4 (at least 3).
+        for w in errs.windows(2) {
+            assert!(w[1].0 < w[0].0 / 3.0 && w[1].1 < w[0].1 / 3.0, "not second order: {errs:?}");
+        }
+        assert!(errs[2].0 < 1e-3 && errs[2].1 < 1e-3, "{errs:?}");
+    }
+
+    #[test]
+    fn facet_surfaces_refuse_bad_input() {
+        let (xyz, facets) = quad_grid(3, 3, |i, j| [i as f64, j as f64, 0.0]);
+        let msg = |xyz: &[[f64; 3]], f: &[Facet], p: &[Plane]| FacetGeometry::new(xyz, f, p).unwrap_err().to_string();
+        assert!(msg(&xyz, &[Facet::Quad([0, 1, 4, 9])], &[]).contains("node index 9 out of range"));
+        assert!(msg(&xyz, &[Facet::Triangle([0, 1, 1])], &[]).contains("names a node twice"));
+        assert!(msg(&xyz, &[Facet::Triangle([0, 1, 2])], &[]).contains("has no area"));
+        assert!(msg(&xyz, &facets[..1], &[]).contains("node 2 belongs to no facet"));
+        let mut flipped = facets.clone();
+        flipped[1] = Facet::Quad([2, 1, 4, 5]);
+        assert!(msg(&xyz, &flipped, &[]).contains("oriented alike"));
+        let mut nan = xyz.clone();
+        nan[3][1] = f64::NAN;
+        assert!(msg(&nan, &facets, &[]).contains("coordinates of surface node 3"));
+        assert!(msg(&xyz, &facets, &[Plane { normal: [0.0; 3], offset: 0.0 }]).contains("symmetry plane 0"));
+        // A flat patch with its normal across a symmetry plane through it has no normal.
+        assert!(msg(&xyz, &facets, &[Plane { normal: [0.0, 0.0, 1.0], offset: 0.0 }]).contains("no normal"));
     }
 }
