@@ -42,6 +42,32 @@ int main(void) {
   o.tolerance = NAN;
   expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, &o, &bad), FRETTING_STATUS_NON_FINITE, "tolerance", "NaN tolerance");
   expect_error(fretting_create_punch(7, NULL, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "punches", "unknown punch");
+  /* DOF positions for the nested dissection: read by fretting_create only, checked. */
+  double pos[6] = {0, 0, 0, 0, 0, NAN};
+  OK(fretting_options_default(&o));
+  CHECK(o.dof_positions == NULL, "no DOF positions by default (AMD)");
+  o.dof_positions = pos;
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, &o, &bad), FRETTING_STATUS_NON_FINITE, "position of DOF 1", "NaN DOF position");
+  expect_error(fretting_create_punch(1, NULL, 0.3, 0.0, &o, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "dof_positions is read by fretting_create only", "positions for the punch");
+  pos[5] = 0.1;
+  FrettingSolver *hp = NULL;
+  OK(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, &o, &hp));
+  fretting_free(hp);
+
+  /* Facet surfaces: a unit square of two triangles and the nodes' weights and frames. */
+  double sq[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, sw[4], sf[36];
+  int64_t tri[8] = {0, 1, 2, -1, 0, 2, 3, -1}, quad_bad[4] = {0, 1, 2, 4};
+  OK(fretting_surface_facets(4, sq, 2, tri, 0, 0, NULL, sw, sf));
+  CHECK(fabs(sw[0] + sw[1] + sw[2] + sw[3] - 1.0) < 1e-15 && fabs(sw[0] - 1.0 / 3) < 1e-15 && fabs(sw[1] - 1.0 / 6) < 1e-15, "triangle weights: a third of each");
+  CHECK(sf[2] == 1.0 && sf[3] == 1.0 && sf[7] == 1.0, "frame n = z, t = x, o = y");
+  expect_error(fretting_surface_facets(4, sq, 1, quad_bad, 0, 0, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "facets[0][3] = 4 is out of range", "facet node out of range");
+  expect_error(fretting_surface_facets(4, sq, 2, tri, 1, 0, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "facets[0][0] = 0 is out of range", "0-based facets as 1-based");
+  expect_error(fretting_surface_facets(4, sq, 2, tri, 0, 0, NULL, NULL, sf), FRETTING_STATUS_NULL_POINTER, "weights", "NULL weights");
+  expect_error(fretting_surface_facets(4, NULL, 2, tri, 0, 0, NULL, sw, sf), FRETTING_STATUS_NULL_POINTER, "xyz", "NULL xyz");
+  expect_error(fretting_surface_facets(4, sq, 2, tri, 0, 1, NULL, sw, sf), FRETTING_STATUS_NULL_POINTER, "planes", "NULL planes");
+  expect_error(fretting_surface_facets(4, sq, 1, tri, 0, 0, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "node 3 belongs to no facet", "node without facet");
+  sq[4] = NAN;
+  expect_error(fretting_surface_facets(4, sq, 2, tri, 0, 0, NULL, sw, sf), FRETTING_STATUS_NON_FINITE, "surface node 1", "NaN coordinate");
 
   FrettingPunchMesh mesh = {1.0, 0, 2, 4};
   expect_error(fretting_create_punch(1, &mesh, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "mesh.patch", "empty patch");

@@ -40,12 +40,13 @@ run punch-f90 "$out/punch-f90"
 run calculix bash examples/calculix/run.sh
 # memcheck slows the FE factorisation ~50x: under it the programs run on the coarse
 # punch mesh ("coarse"), bad_input.c on its 2-DOF model, scene.c for two increments ("short"),
-# properties.c on 40 random models.
-run valgrind-bad_input valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/bad_input"
+# properties.c on 40 random models. The thread stacks of rayon's global pool (the
+# parallel factorisation of K) live until the process ends: 'possibly lost', not shown.
+run valgrind-bad_input valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/bad_input"
 for prog in checkpoint threads edge; do
-  run "valgrind-$prog" valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/$prog" coarse
+  run "valgrind-$prog" valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/$prog" coarse
 done
-run valgrind-scene valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/scene" short
-run valgrind-properties valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect -q "$out/properties" 40
+run valgrind-scene valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/scene" short
+run valgrind-properties valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/properties" 40
 echo "capi-tests: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

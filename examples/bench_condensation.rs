@@ -15,7 +15,7 @@ fn main() -> Result<(), fretting::Error> {
     let assembly = t0.elapsed().as_secs_f64();
     let dofs = model.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
     let t1 = Instant::now();
-    let order = body.dof_order(&body.mesh.nested_dissection());
+    let order = fretting::ordering::nested_dissection(k.symbolic(), &body.dof_positions())?;
     let c = fretting::condense::Condensation::new(k.as_ref(), dofs, model.surface.frames.clone(), Some(&order), body.rigid_modes())?;
     let total = t1.elapsed().as_secs_f64();
     let s = c.stats;

@@ -23,6 +23,9 @@ module fretting
      integer(c_int32_t) :: max_line_search
      integer(c_int32_t) :: max_cuts
      integer(c_int32_t) :: patch_edge
+     !> fretting_create only: c_null_ptr (AMD) or c_loc of dof_positions(3, n_dofs) (m),
+     !> the position of each DOF's node, for a nested dissection by coordinates.
+     type(c_ptr) :: dof_positions
   end type fretting_options
 
   !> Mesh of the built-in punch (pass c_loc of one, or c_null_ptr for the paper's).

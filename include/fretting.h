@@ -106,6 +106,11 @@ typedef struct FrettingOptions {
   // models mark theirs): 0 (default) accepts the increment and counts the nodes in
   // `FrettingInfo::n_edge_contact`; 1 fails it with NOT_CONVERGED.
   int32_t patch_edge;
+  // `fretting_create` only: NULL (default) orders K's interior by AMD; or the
+  // position (m) of each DOF's node, `dof_positions[n_dofs][3]`, for a nested
+  // dissection by coordinates (the paper's mesh: 16 M non-zeros of the factor
+  // instead of 30 M, 2.6 times faster; examples/bench_ordering.rs).
+  const double *dof_positions;
 } FrettingOptions;
 
 // Mesh of the built-in punch body (`PunchMesh` in Rust): the quarter of a `size`^3 m

@@ -70,6 +70,11 @@ pub struct FrettingOptions {
     /// models mark theirs): 0 (default) accepts the increment and counts the nodes in
     /// `FrettingInfo::n_edge_contact`; 1 fails it with NOT_CONVERGED.
     pub patch_edge: i32,
+    /// `fretting_create` only: NULL (default) orders K's interior by AMD; or the
+    /// position (m) of each DOF's node, `dof_positions[n_dofs][3]`, for a nested
+    /// dissection by coordinates (the paper's mesh: 16 M non-zeros of the factor
+    /// instead of 30 M, 2.6 times faster; examples/bench_ordering.rs).
+    pub dof_positions: *const f64,
 }
 
 /// Mesh of the built-in punch body (`PunchMesh` in Rust): the quarter of a `size`^3 m
@@ -223,12 +228,17 @@ unsafe fn handle_ref<'a>(h: *const FrettingSolver) -> Result<&'a FrettingSolver,
     Ok(&*h)
 }
 
-fn options(o: *const FrettingOptions) -> Result<SolverOptions, Fail> {
+/// The solver options of `o` (NULL: the defaults); `positions` whether the caller
+/// reads `dof_positions` (only `fretting_create` orders a K it was given).
+fn options(o: *const FrettingOptions, positions: bool) -> Result<SolverOptions, Fail> {
     let mut opts = SolverOptions::default();
     if o.is_null() {
         return Ok(opts);
     }
     let o = unsafe { *o };
+    if !positions && !o.dof_positions.is_null() {
+        return fail(FrettingStatus::InvalidArgument, "options.dof_positions is read by fretting_create only: this model orders its own DOFs; leave it NULL");
+    }
     opts.penalty = match o.penalty_kind {
         0 => Penalty::ScaleFree(o.penalty_value),
         1 => Penalty::PerWeight(o.penalty_value),
@@ -317,7 +327,7 @@ pub unsafe extern "C" fn fretting_options_default(opts: *mut FrettingOptions) ->
         if opts.is_null() {
             return fail(FrettingStatus::NullPointer, "opts is NULL");
         }
-        *opts = FrettingOptions { penalty_kind: 2, penalty_value: 1.0, tolerance: 1e-10, paper_theta: 0.0, max_iterations: 60, max_line_search: 22, max_cuts: 0, patch_edge: 0 };
+        *opts = FrettingOptions { penalty_kind: 2, penalty_value: 1.0, tolerance: 1e-10, paper_theta: 0.0, max_iterations: 60, max_line_search: 22, max_cuts: 0, patch_edge: 0, dof_positions: std::ptr::null() };
         Ok(())
     })
 }
@@ -395,10 +405,15 @@ pub unsafe extern "C" fn fretting_create(
         let frames: Vec<[[f64; 3]; 3]> = (0..nc).map(|i| std::array::from_fn(|a| std::array::from_fn(|c| fr[9 * i + 3 * a + c]))).collect();
         let gaps = slice(gaps, nc, "gaps")?.to_vec();
         let weights = slice(weights, nc, "weights")?.to_vec();
-        let opts = options(opts)?;
+        let positions = if opts.is_null() { std::ptr::null() } else { (*opts).dof_positions };
+        let opts = options(opts, true)?;
         let tribology = Tribology { mu, wear };
         tribology.validate()?;
-        let bulk = Condensation::new(k.matrix(), dofs, frames, None, vec![])?;
+        let order = match slice(positions, if positions.is_null() { 0 } else { 3 * n }, "options.dof_positions")? {
+            [] => None,
+            xyz => Some(crate::ordering::nested_dissection(k.matrix().symbolic(), &xyz.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect::<Vec<_>>())?),
+        };
+        let bulk = Condensation::new(k.matrix(), dofs, frames, order.as_deref(), vec![])?;
         Ok(Solver::new(crate::bulk::Bulk::Fe(bulk), gaps, weights, tribology, opts)?)
     }))
 }
@@ -477,7 +492,7 @@ pub unsafe extern "C" fn fretting_create_punch(
     out: *mut *mut FrettingSolver,
 ) -> FrettingStatus {
     guard(|| create(out, || {
-        let opts = options(opts)?;
+        let opts = options(opts, false)?;
         Ok(punch_model(profile, mesh)?.solver(Tribology { mu, wear }, opts)?)
     }))
 }
@@ -495,7 +510,7 @@ pub unsafe extern "C" fn fretting_create_from_scene(path: *const c_char, opts: *
         }
         let path = std::ffi::CStr::from_ptr(path).to_str().map_err(|_| Fail(FrettingStatus::InvalidArgument, "path is not UTF-8".into()))?;
         let scene = crate::scene::Scene::from_file(std::path::Path::new(path))?;
-        let o = if opts.is_null() { scene.options } else { options(opts)? };
+        let o = if opts.is_null() { scene.options } else { options(opts, false)? };
         Ok(scene.model.solver(scene.tribology, o)?)
     }))
 }

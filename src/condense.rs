@@ -230,10 +230,13 @@ impl Condensation {
         crate::sizes::require(&format!("the factor of K ({} non-zeros)", symbolic.len_val()), crate::sizes::product("the factor of K", symbolic.len_val(), 8)? as u64)?;
         let mut values = vec![0.0; symbolic.len_val()];
         {
-            let req = symbolic.factorize_numeric_llt_scratch::<f64>(Par::Seq, Default::default());
+            // Independent subtrees of the elimination tree in parallel on rayon's global pool (every core;
+            // RAYON_NUM_THREADS=1 keeps it on one): 0.95 -> 0.77 s on 2 cores for the paper's mesh.
+            let par = Par::rayon(0);
+            let req = symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
             let mut mem = MemBuffer::new(req);
             symbolic
-                .factorize_numeric_llt(&mut values, k_upper.as_ref(), Side::Upper, Default::default(), Par::Seq, MemStack::new(&mut mem), Default::default())
+                .factorize_numeric_llt(&mut values, k_upper.as_ref(), Side::Upper, Default::default(), par, MemStack::new(&mut mem), Default::default())
                 .map_err(|e| {
                     Error::Singular(format!(
                         "K is not positive definite ({e:?}) once its {} given rigid-body mode(s) are pinned: the body has an unlisted rigid mode or a bad stiffness",
@@ -541,7 +544,7 @@ mod tests {
     fn nested_dissection_and_amd_give_the_same_compliance() {
         let (body, surf, k) = small_problem();
         let amd = condense(&body, &surf, &k);
-        let order = body.dof_order(&body.mesh.nested_dissection());
+        let order = crate::ordering::nested_dissection(k.symbolic(), &body.dof_positions()).unwrap();
         let dofs = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
         let nd = Condensation::new(k.as_ref(), dofs, surf.frames.clone(), Some(&order), vec![]).unwrap();
         let scale = amd.w[(0, 0)];

@@ -162,9 +162,15 @@ impl Body {
         [self.dof_map[3 * node], self.dof_map[3 * node + 1], self.dof_map[3 * node + 2]]
     }
 
-    /// Free DOFs in the order of the given node order (for the elimination order of K).
-    pub fn dof_order(&self, node_order: &[usize]) -> Vec<usize> {
-        node_order.iter().flat_map(|&n| self.node_dofs(n)).flatten().collect()
+    /// The position of each free DOF's node (m), for the nested dissection of K.
+    pub fn dof_positions(&self) -> Vec<[f64; 3]> {
+        let mut xyz = vec![[0.0; 3]; self.n_free];
+        for node in 0..self.mesh.n_nodes() {
+            for d in self.node_dofs(node).into_iter().flatten() {
+                xyz[d] = self.mesh.coords(node);
+            }
+        }
+        xyz
     }
 
     /// The stiffness matrix `K` on the free DOFs, both triangles stored, assembled

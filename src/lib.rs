@@ -24,6 +24,7 @@ pub mod laws;
 pub mod mesh;
 pub mod model;
 pub mod newton;
+pub mod ordering;
 pub mod output;
 pub mod program;
 pub mod run;

@@ -147,46 +147,6 @@ impl BoxMesh {
     }
 }
 
-impl BoxMesh {
-    /// A nested-dissection elimination order of the nodes: the node box is split by
-    /// its middle node plane across the longest axis, both halves are ordered
-    /// recursively and the separating plane comes last. On grid graphs this gives
-    /// far less fill than minimum degree.
-    pub fn nested_dissection(&self) -> Vec<usize> {
-        let d = self.dims();
-        let mut order = Vec::with_capacity(self.n_nodes());
-        self.dissect([0, 0, 0], d, &mut order);
-        order
-    }
-
-    fn dissect(&self, lo: [usize; 3], hi: [usize; 3], order: &mut Vec<usize>) {
-        let ext = [hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]];
-        if ext.iter().any(|&e| e == 0) {
-            return;
-        }
-        let axis = (0..3).max_by_key(|&a| ext[a]).unwrap();
-        if ext[0] * ext[1] * ext[2] <= 64 || ext[axis] < 3 {
-            for k in lo[2]..hi[2] {
-                for j in lo[1]..hi[1] {
-                    for i in lo[0]..hi[0] {
-                        order.push(self.node([i, j, k]));
-                    }
-                }
-            }
-            return;
-        }
-        let mid = lo[axis] + ext[axis] / 2;
-        let (mut hi_a, mut lo_b, mut lo_s, mut hi_s) = (hi, lo, lo, hi);
-        hi_a[axis] = mid;
-        lo_b[axis] = mid + 1;
-        lo_s[axis] = mid;
-        hi_s[axis] = mid + 1;
-        self.dissect(lo, hi_a, order);
-        self.dissect(lo_b, hi, order);
-        self.dissect(lo_s, hi_s, order);
-    }
-}
-
 /// `n` equal intervals on `[a, b]`.
 pub fn uniform(a: f64, b: f64, n: usize) -> Vec<f64> {
     (0..=n).map(|i| a + (b - a) * i as f64 / n as f64).collect()
@@ -301,15 +261,6 @@ mod tests {
         assert_eq!((z[0], z[20]), (-1.0, 0.0));
         assert!((z[20] - z[19] - 0.01).abs() < 1e-12, "depth grades to the patch size at the contact face");
         assert!(z.windows(3).all(|w| w[2] - w[1] <= w[1] - w[0] + 1e-15), "depth intervals shrink toward z = 0");
-    }
-
-    #[test]
-    fn nested_dissection_is_a_permutation() {
-        let m = BoxMesh::new(uniform(0.0, 1.0, 9), uniform(0.0, 1.0, 5), uniform(0.0, 1.0, 12)).unwrap();
-        let mut o = m.nested_dissection();
-        assert_eq!(o.len(), m.n_nodes());
-        o.sort();
-        assert!(o.iter().enumerate().all(|(i, &n)| i == n));
     }
 
     #[test]

@@ -154,7 +154,7 @@ impl Model {
             BodyModel::Fe(body) => {
                 let k = body.stiffness()?;
                 let dofs = self.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-                let order = body.dof_order(&body.mesh.nested_dissection());
+                let order = crate::ordering::nested_dissection(k.symbolic(), &body.dof_positions())?;
                 Bulk::Fe(Condensation::new(k.as_ref(), dofs, self.surface.frames.clone(), Some(&order), body.rigid_modes())?)
             }
             BodyModel::HalfSpace { material, symmetry, compliance } => Bulk::HalfSpace(HalfSpace::new(&self.surface, *material, *symmetry, *compliance)?),

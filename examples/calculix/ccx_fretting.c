@@ -292,9 +292,11 @@ static double seconds(void) {
   return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-static FrettingSolver *create(const Stiffness *k, const Surface *s) {
+/* `positions`: each equation's node position for a nested dissection, or NULL (AMD). */
+static FrettingSolver *create(const Stiffness *k, const Surface *s, const double *positions) {
   FrettingOptions o;
   check(fretting_options_default(&o), "fretting_options_default");
+  o.dof_positions = positions;
   FrettingSolver *h = NULL;
   check(fretting_create(k->n, k->row_ptr, k->col_idx, k->values, 1, 0, s->nc, s->node_dofs, s->frames, s->gaps, s->weights, MU, WEAR, &o, &h), "fretting_create");
   check(fretting_set_patch_edge(h, s->edge, s->nc), "fretting_set_patch_edge");
@@ -387,24 +389,33 @@ int main(int argc, char **argv) {
          deck.max_node, deck.n_elems, k.n, (long long)k.row_ptr[k.n], (long long)s.nc);
   int failed = 0;
 
+  /* The position of each equation's node: fretting_create orders K by nested dissection. */
+  double *positions = malloc((size_t)k.n * 3 * sizeof *positions);
+  if (!positions) die("out of memory");
+  for (long e = 0; e < k.n; e++) memcpy(&positions[3 * e], &deck.xyz[3 * k.node[e]], 3 * sizeof(double));
   if (bench > 0) {
-    double best_c = 1e30, best_b = 1e30;
+    double best_amd = 1e30, best_nd = 1e30, best_b = 1e30;
     for (int r = 0; r < bench; r++) {
       double t0 = seconds();
-      FrettingSolver *h = create(&k, &s);
+      FrettingSolver *h = create(&k, &s, NULL);
       double t1 = seconds();
       fretting_free(h);
-      check(fretting_create_punch(1, &mesh, MU, WEAR, NULL, &h), "fretting_create_punch");
+      h = create(&k, &s, positions);
       double t2 = seconds();
       fretting_free(h);
-      if (t1 - t0 < best_c) best_c = t1 - t0;
-      if (t2 - t1 < best_b) best_b = t2 - t1;
+      check(fretting_create_punch(1, &mesh, MU, WEAR, NULL, &h), "fretting_create_punch");
+      double t3 = seconds();
+      fretting_free(h);
+      best_amd = fmin(best_amd, t1 - t0);
+      best_nd = fmin(best_nd, t2 - t1);
+      best_b = fmin(best_b, t3 - t2);
     }
-    printf("fretting_create from CalculiX's K: %.3f s; built-in body on the same grid: %.3f s (best of %d)\n", best_c, best_b, bench);
+    printf("fretting_create from CalculiX's K (best of %d): %.3f s ordered by AMD, %.3f s by nested dissection (dof_positions); the built-in body on the same grid (assembly included): %.3f s\n",
+           bench, best_amd, best_nd, best_b);
     return 0;
   }
 
-  FrettingSolver *h = create(&k, &s), *b = NULL;
+  FrettingSolver *h = create(&k, &s, positions), *b = NULL;
   int64_t nc = s.nc;
   double *p = malloc((size_t)nc * 3 * sizeof *p), *pb = malloc((size_t)nc * 3 * sizeof *pb), *wear = malloc((size_t)nc * sizeof *wear);
   if (!p || !pb || !wear) die("out of memory");
@@ -494,6 +505,7 @@ int main(int argc, char **argv) {
   }
   fretting_free(h);
   free(p); free(pb); free(wear);
+  free(positions);
   free(s.node); free(s.xyz); free(s.weights); free(s.frames); free(s.gaps); free(s.node_dofs); free(s.edge);
   free(k.node); free(k.dir); free(k.row_ptr); free(k.col_idx); free(k.values);
   free(deck.xyz); free(deck.elem); free(deck.contact); free(deck.top);

@@ -7,7 +7,8 @@
 ! whose face S2 is the contact surface), JOB.sti and JOB.dof written by its
 ! *FREQUENCY, SOLVER=MATRIXSTORAGE step. The program builds K in CSR (upper triangle,
 ! 1-based), the contact nodes' DOFs, weights and frames (fretting_surface_facets,
-! symmetry planes x = 0 and y = 0) and the gaps of the paper's punch 1, runs indentation
+! symmetry planes x = 0 and y = 0), the gaps of the paper's punch 1 and the DOF positions
+! (for the nested-dissection order of K), runs indentation
 ! to 7e-5 m in 5 increments and two tangential cycles of 2e-6 m (8 increments each),
 ! mu = 0.3, k = 1e-8 1/Pa, and steps the library's own FE body on the punch mesh
 ! {1, P, O, D} alongside: the forces must agree to 1e-9 relative. Exit status 0 if so.
@@ -20,7 +21,7 @@ program ccx_fretting_f90
   real(c_double), parameter :: pi = 3.14159265358979323846d0
   character(len=512) :: job, arg
   real(c_double), allocatable :: xyz(:, :), p(:, :), pb(:, :)
-  real(c_double), allocatable, target :: values(:), cxyz(:, :), weights(:), frames(:, :), gaps(:)
+  real(c_double), allocatable, target :: values(:), cxyz(:, :), weights(:), frames(:, :), gaps(:), positions(:, :)
   integer, allocatable :: elem(:, :), ncontact(:), econtact(:), eq_node(:), eq_dir(:), index_of(:)
   integer(c_int64_t), allocatable, target :: row_ptr(:), col_idx(:), node_dofs(:, :), facets(:, :)
   integer(c_int32_t), allocatable, target :: edge(:)
@@ -91,7 +92,13 @@ program ccx_fretting_f90
      end do
   end do
 
+  ! The position of each equation's node: fretting_create orders K by nested dissection.
+  allocate (positions(3, n_eq))
+  do i = 1, n_eq
+     positions(:, i) = xyz(:, eq_node(i))
+  end do
   call ok(fretting_options_default(opts), 'fretting_options_default')
+  opts%dof_positions = c_loc(positions)
   call ok(fretting_create(int(n_eq, c_int64_t), c_loc(row_ptr), c_loc(col_idx), c_loc(values), 1_c_int32_t, 1_c_int32_t, &
        int(n_c, c_int64_t), c_loc(node_dofs), c_loc(frames), c_loc(gaps), c_loc(weights), mu, wear_k, c_loc(opts), h), &
        'fretting_create')

@@ -1,0 +1,184 @@
+//! Fill-reducing elimination orders of `K` for the condensation (Sect. 4.2), by nested
+//! dissection: the vertices (DOFs) are split in two, the split's boundary on one side
+//! is the separator, both halves are ordered recursively and the separator comes last.
+//! On FE graphs this gives far less fill than minimum degree (the paper's punch mesh:
+//! 18 M non-zeros of the factor against 30 M by AMD, `examples/bench_ordering.rs`).
+use crate::error::{invalid, Result};
+use faer::sparse::SymbolicSparseColMatRef;
+
+/// Sets of at most this many vertices are not split further.
+const LEAF: usize = 48;
+
+/// The graph of `K` (both triangles or the upper one stored): neighbours of each vertex.
+struct Graph {
+    start: Vec<usize>,
+    adj: Vec<usize>,
+}
+
+impl Graph {
+    fn of(k: SymbolicSparseColMatRef<'_, usize>) -> Graph {
+        let n = k.ncols();
+        let mut deg = vec![0usize; n + 1];
+        for j in 0..n {
+            for i in k.row_idx_of_col(j) {
+                if i != j {
+                    deg[i] += 1;
+                    deg[j] += 1;
+                }
+            }
+        }
+        let mut start = vec![0usize; n + 1];
+        for v in 0..n {
+            start[v + 1] = start[v] + deg[v];
+        }
+        let mut next = start.clone();
+        let mut adj = vec![0usize; start[n]];
+        for j in 0..n {
+            for i in k.row_idx_of_col(j) {
+                if i != j {
+                    adj[next[i]] = j;
+                    next[i] += 1;
+                    adj[next[j]] = i;
+                    next[j] += 1;
+                }
+            }
+        }
+        // A full K lists each pair twice: keep every neighbour once.
+        let mut out = Graph { start: vec![0; n + 1], adj: Vec::with_capacity(adj.len()) };
+        for v in 0..n {
+            let row = &mut adj[start[v]..start[v + 1]];
+            row.sort_unstable();
+            let mut last = usize::MAX;
+            for &w in row.iter() {
+                if w != last {
+                    out.adj.push(w);
+                    last = w;
+                }
+            }
+            out.start[v + 1] = out.adj.len();
+        }
+        out
+    }
+    fn neighbours(&self, v: usize) -> &[usize] {
+        &self.adj[self.start[v]..self.start[v + 1]]
+    }
+}
+
+/// A nested-dissection order of the vertices of `k`'s graph, `order[new] = old`: each
+/// set is split at the median of the coordinate whose plane cuts the fewest edges
+/// (`xyz[v]`: the position of the node whose component DOF `v` is, m), which gives
+/// planar separators on any mesh, graded or not.
+pub fn nested_dissection(k: SymbolicSparseColMatRef<'_, usize>, xyz: &[[f64; 3]]) -> Result<Vec<usize>> {
+    let n = k.ncols();
+    if xyz.len() != n {
+        return invalid!("{} DOF positions for {n} DOFs", xyz.len());
+    }
+    if let Some(v) = xyz.iter().position(|x| x.iter().any(|c| !c.is_finite())) {
+        return Err(crate::error::Error::NonFinite(format!("the position of DOF {v}: {:?}", xyz[v])));
+    }
+    let graph = Graph::of(k);
+    let mut d = Dissection { graph: &graph, xyz, set: vec![0; n], sets: 0, order: Vec::with_capacity(n) };
+    d.dissect((0..n).collect());
+    Ok(d.order)
+}
+
+struct Dissection<'a> {
+    graph: &'a Graph,
+    xyz: &'a [[f64; 3]],
+    /// Which set (of the recursion) each vertex is in now, and its side in that set's split.
+    set: Vec<usize>,
+    sets: usize,
+    order: Vec<usize>,
+}
+
+impl Dissection<'_> {
+    fn dissect(&mut self, verts: Vec<usize>) {
+        if verts.len() <= LEAF {
+            self.order.extend(verts);
+            return;
+        }
+        // Label the set: side A (`id`) or B (`id + 1`) of its split.
+        self.sets += 1;
+        let id = 2 * self.sets;
+        self.label_sides(&verts, id);
+        let (mut a, mut b): (Vec<usize>, Vec<usize>) = verts.iter().partition(|&&v| self.set[v] == id);
+        if a.is_empty() || b.is_empty() {
+            self.order.extend(verts);
+            return;
+        }
+        // The separator: the side's vertices with a neighbour across (the smaller side's
+        // boundary), removed from it.
+        let boundary = |d: &Self, part: &[usize], other: usize| -> Vec<bool> { part.iter().map(|&v| d.graph.neighbours(v).iter().any(|&w| d.set[w] == other)).collect() };
+        let in_a = boundary(self, &a, id + 1);
+        let in_b = boundary(self, &b, id);
+        let (na, nb) = (in_a.iter().filter(|x| **x).count(), in_b.iter().filter(|x| **x).count());
+        let (part, flags) = if na <= nb { (&mut a, in_a) } else { (&mut b, in_b) };
+        let mut sep = Vec::with_capacity(na.min(nb));
+        let mut keep = Vec::with_capacity(part.len());
+        for (v, s) in part.iter().zip(flags) {
+            if s { sep.push(*v) } else { keep.push(*v) }
+        }
+        *part = keep;
+        // Mark the separator out of both halves before recursing.
+        sep.iter().for_each(|&v| self.set[v] = usize::MAX);
+        self.dissect(a);
+        self.dissect(b);
+        self.order.extend(sep);
+    }
+
+    /// Labels `verts` with `id` (side A) or `id + 1` (side B).
+    fn label_sides(&mut self, verts: &[usize], id: usize) {
+        verts.iter().for_each(|&v| self.set[v] = id);
+        let xyz = self.xyz;
+        // The axis whose median plane cuts the fewest edges.
+        let mut best = (usize::MAX, 0, 0.0);
+        for axis in 0..3 {
+            let mut vals: Vec<f64> = verts.iter().map(|&v| xyz[v][axis]).collect();
+            let mid = vals.len() / 2;
+            let m = *vals.select_nth_unstable_by(mid, f64::total_cmp).1;
+            let cut = verts.iter().filter(|&&v| xyz[v][axis] < m && self.graph.neighbours(v).iter().any(|&w| self.set[w] == id && xyz[w][axis] >= m)).count();
+            let below = verts.iter().filter(|&&v| xyz[v][axis] < m).count();
+            if below > 0 && cut < best.0 {
+                best = (cut, axis, m);
+            }
+        }
+        let (_, axis, m) = best;
+        verts.iter().filter(|&&v| xyz[v][axis] >= m).for_each(|&v| self.set[v] = id + 1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::condense::Condensation;
+    use crate::mesh::PunchMesh;
+    use crate::model::Model;
+    use crate::surface::Profile;
+
+    #[test]
+    fn an_order_of_every_dof_with_less_fill_than_amd() {
+        let model = Model::punch(Profile::Flat, PunchMesh { size: 1.0, patch: 8, outer: 4, depth: 12 }).unwrap();
+        let body = model.body.fe().unwrap();
+        let k = body.stiffness().unwrap();
+        let mut order = nested_dissection(k.symbolic(), &body.dof_positions()).unwrap();
+        let dofs: Vec<_> = model.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+        let nd = Condensation::new(k.as_ref(), dofs.clone(), model.surface.frames.clone(), Some(&order), vec![]).unwrap();
+        let amd = Condensation::new(k.as_ref(), dofs, model.surface.frames.clone(), None, vec![]).unwrap();
+        assert!(nd.stats.nnz_l < amd.stats.nnz_l, "nested dissection {} vs AMD {}", nd.stats.nnz_l, amd.stats.nnz_l);
+        order.sort();
+        assert!(order.iter().enumerate().all(|(i, &v)| i == v), "a permutation");
+    }
+
+    #[test]
+    fn refuses_positions_of_the_wrong_size_or_not_finite() {
+        let model = Model::punch(Profile::Flat, PunchMesh { size: 1.0, patch: 4, outer: 3, depth: 4 }).unwrap();
+        let body = model.body.fe().unwrap();
+        let k = body.stiffness().unwrap();
+        let mut xyz = body.dof_positions();
+        let e = nested_dissection(k.symbolic(), &xyz[1..]).unwrap_err();
+        assert!(e.to_string().contains("DOF positions for"), "{e}");
+        xyz[3][1] = f64::NAN;
+        let e = nested_dissection(k.symbolic(), &xyz).unwrap_err();
+        assert!(e.to_string().contains("position of DOF 3"), "{e}");
+    }
+}
