@@ -54,6 +54,24 @@ int main(void) {
   OK(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, &o, &hp));
   fretting_free(hp);
 
+  /* A condensed host: 2 retained rows, the contact node's z on row 0. */
+  double cm[4] = {2e9, -1e9, -1e9, 2e9}, cm_asym[4] = {2e9, -1e9, -1.2e9, 2e9}, up[2] = {1e-6, NAN};
+  FrettingSolver *hc = NULL;
+  OK(fretting_create_condensed(2, cm, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &hc));
+  double wc[9], frc[9];
+  OK(fretting_get_compliance(hc, 1, wc, frc));
+  CHECK(fabs(wc[0] - 2.0 / 3e9) < 1e-12 / 3e9 && frc[2] == 1.0, "W = (K^-1)_00 along n = z");
+  expect_error(fretting_get_compliance(hc, 2, wc, frc), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact = 2", "compliance buffer count");
+  fretting_free(hc);
+  expect_error(fretting_create_condensed(2, cm, 7, 0, 1, nd, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "kind = 7", "unknown matrix kind");
+  expect_error(fretting_create_condensed(2, NULL, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &bad), FRETTING_STATUS_NULL_POINTER, "matrix", "NULL matrix");
+  expect_error(fretting_create_condensed(2, cm_asym, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "not symmetric", "asymmetric condensed matrix");
+  expect_error(fretting_create_condensed(2, cm, 1, 0, 1, nd_bad, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "node_dofs[0][2]", "contact row out of range");
+  expect_error(fretting_create_condensed(2, cm, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, 1, up, NULL, &bad), FRETTING_STATUS_NON_FINITE, "load pattern 0", "NaN pattern displacement");
+  expect_error(fretting_create_condensed(2, cm, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, 1, NULL, NULL, &bad), FRETTING_STATUS_NULL_POINTER, "pattern_u", "NULL patterns");
+  double cm_neg[4] = {-2e9, 1e9, 1e9, -2e9};
+  expect_error(fretting_create_condensed(2, cm_neg, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &bad), FRETTING_STATUS_SINGULAR, "not positive definite", "indefinite condensed stiffness");
+
   /* Facet surfaces: a unit square of two triangles and the nodes' weights and frames. */
   double sq[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, sw[4], sf[36];
   int64_t tri[8] = {0, 1, 2, -1, 0, 2, 3, -1}, quad_bad[4] = {0, 1, 2, 4};

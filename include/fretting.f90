@@ -87,6 +87,24 @@ module fretting
        integer(c_int32_t), value :: index_base
        integer(c_int32_t) :: fretting_surface_facets
      end function
+     !> matrix(n_rows, n_rows): condensed stiffness (kind 0) or compliance (kind 1), symmetric;
+     !> pattern_u(n_rows, n_patterns): the retained DOFs' displacements under each load pattern.
+     function fretting_create_condensed(n_rows, matrix, kind, index_base, n_contact, node_dofs, frames, gaps, &
+          weights, mu, wear, n_patterns, pattern_u, opts, out) bind(c, name="fretting_create_condensed")
+       import :: c_int32_t, c_int64_t, c_double, c_ptr
+       integer(c_int64_t), value :: n_rows, n_contact, n_patterns
+       type(c_ptr), value :: matrix, node_dofs, frames, gaps, weights, pattern_u, opts
+       integer(c_int32_t), value :: kind, index_base
+       real(c_double), value :: mu, wear
+       type(c_ptr), intent(out) :: out
+       integer(c_int32_t) :: fretting_create_condensed
+     end function
+     function fretting_get_compliance(h, n_contact, w, frames) bind(c, name="fretting_get_compliance")
+       import :: c_int32_t, c_int64_t, c_ptr
+       type(c_ptr), value :: h, w, frames
+       integer(c_int64_t), value :: n_contact
+       integer(c_int32_t) :: fretting_get_compliance
+     end function
      function fretting_create_punch(profile, mesh, mu, wear, opts, out) bind(c, name="fretting_create_punch")
        import :: c_int32_t, c_double, c_ptr
        integer(c_int32_t), value :: profile

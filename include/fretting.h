@@ -31,7 +31,9 @@
 // Version of this ABI; `fretting_abi_version()` returns the library's. 3: checkpoints
 // in the versioned, checksummed format; dt must be > 0; read-only calls take a const
 // handle. 4: contact at the patch's edge (`patch_edge` option, `n_edge_contact`,
-// `fretting_set_patch_edge`). 5: general surfaces (`fretting_surface_facets`).
+// `fretting_set_patch_edge`). 5: general surfaces (`fretting_surface_facets`), DOF
+// positions for the ordering, condensed hosts (`fretting_create_condensed`,
+// `fretting_get_compliance`).
 #define FRETTING_ABI_VERSION 5
 
 // Status codes of every function.
@@ -230,6 +232,43 @@ FrettingStatus fretting_surface_facets(int64_t n_contact,
                                        int64_t n_planes,
                                        const double *planes,
                                        double *weights,
+                                       double *frames);
+
+// Creates a solver from a host that condensed its body itself (a superelement).
+//
+// - `matrix[n_rows][n_rows]`: the dense symmetric condensed stiffness (`kind` 0, N/m)
+//   or compliance (`kind` 1, m/N) on the host's `n_rows` retained DOFs.
+// - `node_dofs[n_contact][3]`: the row of each contact node's x, y, z component
+//   (`index_base` 0 or 1), or a value below `index_base` where it is constrained;
+//   rows that are no contact component are condensed out here.
+// - `frames`, `gaps`, `weights`, `mu`, `wear`, `opts` as for `fretting_create`.
+// - `pattern_u[n_patterns][n_rows]`: the retained DOFs' displacements under each load
+//   pattern (m), for `fretting_step_loads`; may be NULL with `n_patterns` = 0.
+// `fretting_step`'s `f` and `fretting_get_displacement` act on the retained DOFs.
+FrettingStatus fretting_create_condensed(int64_t n_rows,
+                                         const double *matrix,
+                                         int32_t kind,
+                                         int32_t index_base,
+                                         int64_t n_contact,
+                                         const int64_t *node_dofs,
+                                         const double *frames,
+                                         const double *gaps,
+                                         const double *weights,
+                                         double mu,
+                                         double wear,
+                                         int64_t n_patterns,
+                                         const double *pattern_u,
+                                         const struct FrettingOptions *opts,
+                                         struct FrettingSolver **out);
+
+// The compliance W the solver works with (3 n_contact square, m/N, node-major with
+// components (n, t, o) fastest) into `w[3 n_contact][3 n_contact]`, and the frames it
+// is expressed in into `frames[n_contact][3][3]` (the caller's, with the tangent basis
+// turned where a constrained component lies in the tangent plane); either may be NULL.
+// W of an FE body is `C K^-1 C^T`: the Schur complement of K inverted, in the frames.
+FrettingStatus fretting_get_compliance(const struct FrettingSolver *h,
+                                       int64_t n_contact,
+                                       double *w,
                                        double *frames);
 
 // Creates the paper's punch problem (Sect. 5.1: quarter block, steel, base fixed,

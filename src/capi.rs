@@ -9,7 +9,7 @@
 //!
 //! What the numbers mean (signs, frames, constrained components) is stated once, at
 //! the top of the header (`cbindgen.toml`'s `header`).
-use crate::condense::Condensation;
+use crate::condense::{Condensation, Condensed};
 use crate::csr::{Storage, SymmetricCsr};
 use crate::error::Error;
 use crate::model::Model;
@@ -23,7 +23,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// Version of this ABI; `fretting_abi_version()` returns the library's. 3: checkpoints
 /// in the versioned, checksummed format; dt must be > 0; read-only calls take a const
 /// handle. 4: contact at the patch's edge (`patch_edge` option, `n_edge_contact`,
-/// `fretting_set_patch_edge`). 5: general surfaces (`fretting_surface_facets`).
+/// `fretting_set_patch_edge`). 5: general surfaces (`fretting_surface_facets`), DOF
+/// positions for the ordering, condensed hosts (`fretting_create_condensed`,
+/// `fretting_get_compliance`).
 pub const FRETTING_ABI_VERSION: i32 = 5;
 
 /// Status codes of every function.
@@ -262,6 +264,35 @@ fn options(o: *const FrettingOptions, positions: bool) -> Result<SolverOptions, 
     Ok(opts)
 }
 
+/// The contact nodes' DOFs `node_dofs[nc][3]` (of `n` DOFs or rows, `index_base`).
+unsafe fn contact_dofs(node_dofs: *const i64, nc: usize, n: usize, index_base: i32, what: &str) -> Result<Vec<[Option<usize>; 3]>, Fail> {
+    if index_base != 0 && index_base != 1 {
+        return fail(FrettingStatus::InvalidArgument, format!("index_base = {index_base} must be 0 or 1"));
+    }
+    let base = index_base as i64;
+    let nd = slice(node_dofs, 3 * nc, "node_dofs")?;
+    let mut dofs = Vec::with_capacity(nc);
+    for i in 0..nc {
+        let mut d = [None; 3];
+        for x in 0..3 {
+            let v = nd[3 * i + x] - base;
+            if v >= n as i64 {
+                let hint = if base == 0 && v == n as i64 { " (the indices look 1-based: pass index_base = 1)" } else { "" };
+                return fail(FrettingStatus::InvalidArgument, format!("node_dofs[{i}][{x}] = {} is out of range for {n} {what} with index_base {base}{hint}", nd[3 * i + x]));
+            }
+            d[x] = (v >= 0).then_some(v as usize);
+        }
+        dofs.push(d);
+    }
+    Ok(dofs)
+}
+
+/// The frames `frames[nc][3][3]` (rows n, t, o).
+unsafe fn contact_node_frames(frames: *const f64, nc: usize) -> Result<Vec<[[f64; 3]; 3]>, Fail> {
+    let fr = slice(frames, 9 * nc, "frames")?;
+    Ok((0..nc).map(|i| std::array::from_fn(|a| std::array::from_fn(|c| fr[9 * i + 3 * a + c]))).collect())
+}
+
 /// Checks and clears `out`, builds a solver and hands `out` a new handle to it.
 unsafe fn create(out: *mut *mut FrettingSolver, build: impl FnOnce() -> Result<Solver, Fail>) -> Result<(), Fail> {
     if out.is_null() {
@@ -387,22 +418,8 @@ pub unsafe extern "C" fn fretting_create(
             if upper != 0 { Storage::Upper } else { Storage::Full },
             base,
         )?;
-        let nd = slice(node_dofs, 3 * nc, "node_dofs")?;
-        let mut dofs = Vec::with_capacity(nc);
-        for i in 0..nc {
-            let mut d = [None; 3];
-            for x in 0..3 {
-                let v = nd[3 * i + x] - base;
-                if v >= n as i64 {
-                    let hint = if base == 0 && v == n as i64 { " (the indices look 1-based: pass index_base = 1)" } else { "" };
-                    return fail(FrettingStatus::InvalidArgument, format!("node_dofs[{i}][{x}] = {} is out of range for {n} DOFs with index_base {base}{hint}", nd[3 * i + x]));
-                }
-                d[x] = (v >= 0).then_some(v as usize);
-            }
-            dofs.push(d);
-        }
-        let fr = slice(frames, 9 * nc, "frames")?;
-        let frames: Vec<[[f64; 3]; 3]> = (0..nc).map(|i| std::array::from_fn(|a| std::array::from_fn(|c| fr[9 * i + 3 * a + c]))).collect();
+        let dofs = contact_dofs(node_dofs, nc, n, index_base, "DOFs")?;
+        let frames = contact_node_frames(frames, nc)?;
         let gaps = slice(gaps, nc, "gaps")?.to_vec();
         let weights = slice(weights, nc, "weights")?.to_vec();
         let positions = if opts.is_null() { std::ptr::null() } else { (*opts).dof_positions };
@@ -474,6 +491,94 @@ pub unsafe extern "C" fn fretting_surface_facets(
         let g = FacetGeometry::new(&xyz, &list, &planes)?;
         std::ptr::copy_nonoverlapping(g.weights.as_ptr(), weights, nc);
         std::ptr::copy_nonoverlapping(g.frames.as_flattened().as_flattened().as_ptr(), frames, 9 * nc);
+        Ok(())
+    })
+}
+
+/// Creates a solver from a host that condensed its body itself (a superelement).
+///
+/// - `matrix[n_rows][n_rows]`: the dense symmetric condensed stiffness (`kind` 0, N/m)
+///   or compliance (`kind` 1, m/N) on the host's `n_rows` retained DOFs.
+/// - `node_dofs[n_contact][3]`: the row of each contact node's x, y, z component
+///   (`index_base` 0 or 1), or a value below `index_base` where it is constrained;
+///   rows that are no contact component are condensed out here.
+/// - `frames`, `gaps`, `weights`, `mu`, `wear`, `opts` as for `fretting_create`.
+/// - `pattern_u[n_patterns][n_rows]`: the retained DOFs' displacements under each load
+///   pattern (m), for `fretting_step_loads`; may be NULL with `n_patterns` = 0.
+/// `fretting_step`'s `f` and `fretting_get_displacement` act on the retained DOFs.
+#[no_mangle]
+pub unsafe extern "C" fn fretting_create_condensed(
+    n_rows: i64,
+    matrix: *const f64,
+    kind: i32,
+    index_base: i32,
+    n_contact: i64,
+    node_dofs: *const i64,
+    frames: *const f64,
+    gaps: *const f64,
+    weights: *const f64,
+    mu: f64,
+    wear: f64,
+    n_patterns: i64,
+    pattern_u: *const f64,
+    opts: *const FrettingOptions,
+    out: *mut *mut FrettingSolver,
+) -> FrettingStatus {
+    guard(|| create(out, || {
+        let m = count(n_rows, "n_rows", 1)?;
+        let nc = count(n_contact, "n_contact", 1)?;
+        let np = count(n_patterns, "n_patterns", 0)?;
+        let kind = match kind {
+            0 => Condensed::Stiffness,
+            1 => Condensed::Compliance,
+            k => return fail(FrettingStatus::InvalidArgument, format!("kind = {k}: use 0 (condensed stiffness) or 1 (compliance)")),
+        };
+        if nc > m {
+            return fail(FrettingStatus::InvalidArgument, format!("n_contact = {nc} exceeds n_rows = {m}: every contact node needs a row of its own"));
+        }
+        crate::sizes::require(&format!("a condensed matrix of {m} rows"), crate::sizes::dense_bytes("the condensed matrix", m)?.saturating_mul(3))?;
+        let a = slice(matrix, m.saturating_mul(m), "matrix")?;
+        let matrix = faer::MatRef::from_row_major_slice(a, m, m);
+        let dofs = contact_dofs(node_dofs, nc, m, index_base, "n_rows")?;
+        let frames = contact_node_frames(frames, nc)?;
+        let gaps = slice(gaps, nc, "gaps")?.to_vec();
+        let weights = slice(weights, nc, "weights")?.to_vec();
+        let opts = options(opts, false)?;
+        let tribology = Tribology { mu, wear };
+        tribology.validate()?;
+        let bulk = Condensation::of_condensed(matrix, kind, dofs, frames)?;
+        let mut solver = Solver::new(crate::bulk::Bulk::Fe(bulk), gaps, weights, tribology, opts)?;
+        for (k, u) in slice(pattern_u, np.saturating_mul(m), "pattern_u")?.chunks_exact(m).enumerate() {
+            solver.add_displacement_pattern(u).map_err(|e| Fail::from(e.context(&format!("load pattern {k}"))))?;
+        }
+        Ok(solver)
+    }))
+}
+
+/// The compliance W the solver works with (3 n_contact square, m/N, node-major with
+/// components (n, t, o) fastest) into `w[3 n_contact][3 n_contact]`, and the frames it
+/// is expressed in into `frames[n_contact][3][3]` (the caller's, with the tangent basis
+/// turned where a constrained component lies in the tangent plane); either may be NULL.
+/// W of an FE body is `C K^-1 C^T`: the Schur complement of K inverted, in the frames.
+#[no_mangle]
+pub unsafe extern "C" fn fretting_get_compliance(h: *const FrettingSolver, n_contact: i64, w: *mut f64, frames: *mut f64) -> FrettingStatus {
+    guard(|| {
+        let h = handle_ref(h)?;
+        let nc = h.solver.n_nodes();
+        if n_contact != nc as i64 {
+            return fail(FrettingStatus::InvalidArgument, format!("n_contact = {n_contact}, the solver has {nc} contact nodes"));
+        }
+        let Some(c) = h.solver.bulk().fe() else {
+            return fail(FrettingStatus::InvalidArgument, "a half-space model has no dense W to export");
+        };
+        if !w.is_null() {
+            for j in 0..3 * nc {
+                std::ptr::copy_nonoverlapping(c.w.col_as_slice(j).as_ptr(), w.add(3 * nc * j), 3 * nc);
+            }
+        }
+        if !frames.is_null() {
+            std::ptr::copy_nonoverlapping(c.frames.as_flattened().as_flattened().as_ptr(), frames, 9 * nc);
+        }
         Ok(())
     })
 }

@@ -91,6 +91,8 @@ pub struct Condensation {
     /// `G = C R`, 3 n_c x (number of rigid modes).
     pub g: Mat<f64>,
     pub stats: CondensationStats,
+    /// The host's condensed stiffness, when it gave one (`of_condensed`).
+    pub stiffness: Option<Mat<f64>>,
 }
 
 /// The response of the condensed body to an external load `F`.
@@ -312,7 +314,7 @@ impl Condensation {
             seconds_factorization: (t2 - t1).as_secs_f64(),
             seconds_compliance: (t3 - t2).as_secs_f64(),
         };
-        let mut cond = Condensation { n_dofs: n, node_dofs, frames, tangent_turns, w, free, factor: Factor { symbolic, values, nnz_l }, rigid, pins, g: Mat::zeros(0, 0), stats };
+        let mut cond = Condensation { n_dofs: n, node_dofs, frames, tangent_turns, w, free, factor: Factor { symbolic, values, nnz_l }, rigid, pins, g: Mat::zeros(0, 0), stats, stiffness: None };
         cond.g = Mat::zeros(3 * nc, cond.rigid.len());
         for (j, r) in cond.rigid.iter().enumerate() {
             for (row, v) in cond.apply_c(r).into_iter().enumerate() {
@@ -395,6 +397,76 @@ impl Condensation {
             u.iter_mut().zip(r).for_each(|(x, y)| *x += a * y);
         }
         Ok(u)
+    }
+}
+
+/// What a host's condensed matrix on its retained DOFs is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Condensed {
+    /// The condensed stiffness (Schur complement of K on the retained DOFs), N/m.
+    Stiffness,
+    /// Its inverse, the compliance, m/N.
+    Compliance,
+}
+
+impl Condensation {
+    /// The condensation of a host that condensed its body itself (a superelement): the
+    /// dense symmetric `matrix` on its `m` retained DOFs, of which `node_dofs` names the
+    /// contact nodes' components (others are condensed out here too). It is a `K` of its
+    /// own: `W = C S^-1 C^T` as for any K, and a load pattern given as the retained DOFs'
+    /// displacements `u_p` acts as the force `S u_p` (`load_response_of_displacement`).
+    pub fn of_condensed(matrix: faer::MatRef<'_, f64>, kind: Condensed, node_dofs: Vec<[Option<usize>; 3]>, frames: Vec<[[f64; 3]; 3]>) -> Result<Self> {
+        let m = matrix.nrows();
+        if matrix.ncols() != m || m == 0 {
+            return Err(Error::InvalidInput(format!("the condensed matrix must be square and non-empty, got {m} x {}", matrix.ncols())));
+        }
+        let scale = (0..m).map(|i| matrix[(i, i)].abs()).fold(0.0, f64::max);
+        let mut worst = (0.0, 0, 0);
+        for j in 0..m {
+            for i in 0..m {
+                let v = matrix[(i, j)];
+                if !v.is_finite() {
+                    return Err(Error::NonFinite(format!("condensed matrix entry [{i}][{j}] = {v}")));
+                }
+                let d = (v - matrix[(j, i)]).abs();
+                if d > worst.0 {
+                    worst = (d, i, j);
+                }
+            }
+        }
+        if worst.0 > 1e-9 * scale {
+            let (d, i, j) = worst;
+            return Err(Error::InvalidInput(format!("the condensed matrix is not symmetric: [{i}][{j}] and [{j}][{i}] differ by {d:e} (largest diagonal {scale:e})")));
+        }
+        let sym = Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (matrix[(i, j)] + matrix[(j, i)]));
+        let what = match kind {
+            Condensed::Stiffness => "stiffness",
+            Condensed::Compliance => "compliance",
+        };
+        let llt = sym.llt(Side::Lower).map_err(|e| Error::Singular(format!("the condensed {what} is not positive definite ({e:?})")))?;
+        let stiffness = match kind {
+            Condensed::Stiffness => sym,
+            Condensed::Compliance => faer::linalg::solvers::DenseSolveCore::inverse(&llt),
+        };
+        let triplets: Vec<Triplet<usize, usize, f64>> = (0..m).flat_map(|j| (0..m).map(move |i| (i, j))).map(|(i, j)| Triplet::new(i, j, stiffness[(i, j)])).collect();
+        let k = SparseColMat::try_new_from_triplets(m, m, &triplets).map_err(|e| Error::InvalidInput(format!("condensed matrix: {e:?}")))?;
+        let mut c = Condensation::new(k.as_ref(), node_dofs, frames, None, vec![])?;
+        c.stiffness = Some(stiffness);
+        Ok(c)
+    }
+
+    /// The response to a load pattern given as the displacements `u` of the retained
+    /// DOFs of a condensed host's matrix (`of_condensed`): the force `S u`.
+    pub fn load_response_of_displacement(&self, u: &[f64]) -> Result<LoadResponse> {
+        let Some(s) = &self.stiffness else {
+            return Err(Error::InvalidInput("load patterns as displacements need a condensed matrix (`fretting_create_condensed`); give this body forces".into()));
+        };
+        if u.len() != s.nrows() {
+            return Err(Error::InvalidInput(format!("a load pattern of {} displacements for {} retained DOFs", u.len(), s.nrows())));
+        }
+        check_finite("load pattern displacements", u)?;
+        let f: Vec<f64> = (0..s.nrows()).map(|i| (0..s.ncols()).map(|j| s[(i, j)] * u[j]).sum()).collect();
+        self.load_response(&f)
     }
 }
 
@@ -500,6 +572,54 @@ mod tests {
     fn condense(body: &Body, surf: &ContactSurface, k: &SparseColMat<usize, f64>) -> Condensation {
         let dofs = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
         Condensation::new(k.as_ref(), dofs, surf.frames.clone(), None, vec![]).unwrap()
+    }
+
+    #[test]
+    fn a_hosts_condensed_stiffness_or_compliance_gives_the_same_surface() {
+        use faer::prelude::*;
+        let (body, surf, k) = small_problem();
+        let cond = condense(&body, &surf, &k);
+        // The host's superelement: the Schur complement of K on the contact DOFs (rows in
+        // the order of the contact nodes' free components), computed densely.
+        let dofs: Vec<[Option<usize>; 3]> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+        let retained: Vec<usize> = dofs.iter().flatten().flatten().copied().collect();
+        let m = retained.len();
+        let kd = k.to_dense();
+        let inv = kd.partial_piv_lu().solve(Mat::<f64>::identity(kd.nrows(), kd.nrows()));
+        let compliance = Mat::<f64>::from_fn(m, m, |i, j| inv[(retained[i], retained[j])]);
+        let schur = compliance.partial_piv_lu().solve(Mat::<f64>::identity(m, m));
+        let mut row = 0;
+        let rows: Vec<[Option<usize>; 3]> = dofs.iter().map(|d| d.map(|x| x.map(|_| { row += 1; row - 1 }))).collect();
+        let f: Vec<f64> = (0..k.nrows()).map(|d| if d % 5 == 0 { 1e4 } else { 0.0 }).collect();
+        let u_ext = cond.displacement(&f, None, &[]).unwrap();
+        let u_p: Vec<f64> = retained.iter().map(|&d| u_ext[d]).collect();
+        for (kind, mat) in [(Condensed::Stiffness, &schur), (Condensed::Compliance, &compliance)] {
+            let c = Condensation::of_condensed(mat.as_ref(), kind, rows.clone(), surf.frames.clone()).unwrap();
+            let scale = cond.w[(0, 0)].abs().max(cond.w[(2, 2)].abs());
+            for i in 0..cond.w.nrows() {
+                for j in 0..cond.w.ncols() {
+                    assert!((c.w[(i, j)] - cond.w[(i, j)]).abs() <= 1e-9 * scale, "{kind:?} W[{i}][{j}]: {} vs {}", c.w[(i, j)], cond.w[(i, j)]);
+                }
+            }
+            let (a, b) = (cond.load_response(&f).unwrap(), c.load_response_of_displacement(&u_p).unwrap());
+            let big = a.u.iter().fold(0.0f64, |x, y| x.max(y.abs()));
+            assert!(a.u.iter().zip(&b.u).all(|(x, y)| (x - y).abs() <= 1e-9 * big), "{kind:?}: load response");
+        }
+        // Refusals: not symmetric, NaN, indefinite, and a pattern of the wrong size.
+        let mut bad = schur.clone();
+        bad[(0, 1)] *= 1.001;
+        let e = Condensation::of_condensed(bad.as_ref(), Condensed::Stiffness, rows.clone(), surf.frames.clone()).err().unwrap();
+        assert!(e.to_string().contains("not symmetric: [0][1]") || e.to_string().contains("not symmetric: [1][0]"), "{e}");
+        bad = schur.clone();
+        bad[(2, 2)] = f64::NAN;
+        let e = Condensation::of_condensed(bad.as_ref(), Condensed::Stiffness, rows.clone(), surf.frames.clone()).err().unwrap();
+        assert!(e.to_string().contains("entry [2][2]"), "{e}");
+        let neg = Mat::<f64>::from_fn(m, m, |i, j| -schur[(i, j)]);
+        let e = Condensation::of_condensed(neg.as_ref(), Condensed::Compliance, rows.clone(), surf.frames.clone()).err().unwrap();
+        assert!(e.to_string().contains("compliance is not positive definite"), "{e}");
+        let c = Condensation::of_condensed(schur.as_ref(), Condensed::Stiffness, rows, surf.frames.clone()).unwrap();
+        assert!(c.load_response_of_displacement(&u_p[1..]).unwrap_err().to_string().contains("displacements for"));
+        assert!(cond.load_response_of_displacement(&u_p).unwrap_err().to_string().contains("need a condensed matrix"));
     }
 
     #[test]

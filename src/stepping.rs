@@ -285,6 +285,15 @@ impl Solver {
         self.patterns.push(self.bulk.load_response(force)?);
         Ok(())
     }
+    /// A load pattern given as the displacements of a condensed host's retained DOFs
+    /// under it (`Condensation::of_condensed`).
+    pub fn add_displacement_pattern(&mut self, u: &[f64]) -> Result<()> {
+        let Some(c) = self.bulk.fe() else {
+            return invalid!("a half-space takes no load patterns: drive it with the foundation");
+        };
+        self.patterns.push(c.load_response_of_displacement(u)?);
+        Ok(())
+    }
     pub fn n_patterns(&self) -> usize {
         self.patterns.len()
     }

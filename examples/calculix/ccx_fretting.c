@@ -23,6 +23,11 @@
  *   --worn CCX       write JOB_worn.inp (the contact nodes moved by their wear gap along
  *                    -n, our contact forces as *CLOAD, a *STATIC step), run CCX on it and
  *                    compare CalculiX's contact-node displacements with ours
+ *   --condensed      export W (fretting_get_compliance), turn it into the compliance on
+ *                    the contact nodes' global components (a host's superelement) and
+ *                    create a second solver from it (fretting_create_condensed), with a
+ *                    tangential load pattern given as its contact displacements; both
+ *                    run indentation then the load pattern cycled, forces to 1e-9
  *   --bench N        time N creations from CalculiX's K (ordering + factorisation + W)
  * Exit status 0 when every requested check holds. SI units throughout. */
 #define _POSIX_C_SOURCE 200809L
@@ -303,6 +308,71 @@ static FrettingSolver *create(const Stiffness *k, const Surface *s, const double
   return h;
 }
 
+/* A host that condensed its body: the library's W of CalculiX's K in global components
+ * (the compliance a superelement would give) into fretting_create_condensed, and a load
+ * pattern (1 kN along x on every contact node, cycled) given by its contact displacements.
+ * Returns 1 when the two solvers' forces differ by more than 1e-9 of the largest. */
+static int condensed_check(const Stiffness *k, const Surface *s, const double *positions) {
+  int64_t nc = s->nc, m = 0;
+  FrettingSolver *a = create(k, s, positions), *b = NULL;
+  double *w = malloc((size_t)(9 * nc * nc) * sizeof *w), *fr = malloc((size_t)(9 * nc) * sizeof *fr);
+  int64_t *row = malloc((size_t)(3 * nc) * sizeof *row);
+  if (!w || !fr || !row) die("out of memory");
+  check(fretting_get_compliance(a, nc, w, fr), "fretting_get_compliance");
+  for (int64_t i = 0; i < 3 * nc; i++) row[i] = s->node_dofs[i] >= 0 ? m++ : -1;
+  /* Global compliance of the retained rows: F_i^T W_ij F_j, block by block. */
+  double *wg = calloc((size_t)(m * m), sizeof *wg), *f = calloc((size_t)k->n, sizeof *f), *u = malloc((size_t)k->n * sizeof *u);
+  double *up = malloc((size_t)m * sizeof *up);
+  if (!wg || !f || !u || !up) die("out of memory");
+  for (int64_t i = 0; i < nc; i++)
+    for (int64_t j = 0; j < nc; j++)
+      for (int x = 0; x < 3; x++)
+        for (int y = 0; y < 3; y++) {
+          if (row[3 * i + x] < 0 || row[3 * j + y] < 0) continue;
+          double v = 0;
+          for (int p = 0; p < 3; p++)
+            for (int q = 0; q < 3; q++) v += fr[9 * i + 3 * p + x] * w[(3 * i + p) * 3 * nc + 3 * j + q] * fr[9 * j + 3 * q + y];
+          wg[row[3 * i + x] * m + row[3 * j + y]] = v;
+        }
+  double q = 0;
+  for (int64_t i = 0; i < nc; i++)
+    if (s->node_dofs[3 * i] >= 0) { f[s->node_dofs[3 * i]] = 1e3; q += 1e3; }
+  check(fretting_get_displacement(a, f, u, k->n), "fretting_get_displacement");
+  for (int64_t r = 0; r < 3 * nc; r++)
+    if (row[r] >= 0) up[row[r]] = u[s->node_dofs[r]];
+  FrettingOptions o;
+  check(fretting_options_default(&o), "fretting_options_default");
+  check(fretting_create_condensed(m, wg, 1, 0, nc, row, fr, s->gaps, s->weights, MU, WEAR, 1, up, &o, &b), "fretting_create_condensed");
+  check(fretting_set_patch_edge(b, s->edge, nc), "fretting_set_patch_edge");
+  double *p = malloc((size_t)(3 * nc) * sizeof *p), *pb = malloc((size_t)(3 * nc) * sizeof *pb), *fa = malloc((size_t)k->n * sizeof *fa);
+  if (!p || !pb || !fa) die("out of memory");
+  double worst = 0;
+  int n_inc = RAMP + PER_CYCLE;
+  FrettingInfo in;
+  for (int i = 1; i <= n_inc; i++) {
+    double d_n = 7e-5 * (i < RAMP ? i : RAMP) / RAMP;
+    double amp = i <= RAMP ? 0 : sin(2 * PI * (i - RAMP) / PER_CYCLE);
+    for (long e = 0; e < k->n; e++) fa[e] = amp * f[e];
+    check(fretting_set_foundation(a, d_n, 0, 0), "fretting_set_foundation");
+    check(fretting_step(a, 1.0, fa, k->n), "fretting_step");
+    check(fretting_set_foundation(b, d_n, 0, 0), "fretting_set_foundation");
+    check(fretting_step_loads(b, 1.0, &amp, 1), "fretting_step_loads (condensed)");
+    check(fretting_get_state(a, nc, p, NULL, NULL, NULL, NULL), "fretting_get_state");
+    check(fretting_get_state(b, nc, pb, NULL, NULL, NULL, NULL), "fretting_get_state");
+    double big = 0, diff = 0;
+    for (int64_t c = 0; c < 3 * nc; c++) { big = fmax(big, fabs(p[c])); diff = fmax(diff, fabs(p[c] - pb[c])); }
+    worst = fmax(worst, diff / big);
+  }
+  check(fretting_get_info(b, &in), "fretting_get_info");
+  printf("condensed host (%lld retained rows, compliance from fretting_get_compliance; a tangential load pattern of %.3g N along x, given as displacements, cycled once): %lld stick, %lld slip at the end; forces against CalculiX's K: %.2e of the largest (tolerance 1e-9)\n",
+         (long long)m, q, (long long)in.n_stick, (long long)in.n_slip, worst);
+  fretting_free(a);
+  fretting_free(b);
+  free(w); free(fr); free(row); free(wg); free(f); free(u); free(up); free(p); free(pb); free(fa);
+  if (!(worst <= 1e-9)) { printf("FAILED: the condensed host's solver differs\n"); return 1; }
+  return 0;
+}
+
 /* Writes JOB_worn.inp: the deck with the contact nodes moved by -w n and a static step
  * loaded by the contact forces -(P_n n + P_t t + P_o o) the foundation exerts.
  * CalculiX reads at most 20 characters a number: 14 significant digits. */
@@ -367,7 +437,7 @@ static void read_dat(const char *path, const Surface *s, double *u) {
 int main(int argc, char **argv) {
   if (argc < 2) die("usage: ccx_fretting JOB [--builtin P O D] [--hertz TOL] [--worn CCX] [--bench N] [--depth D] [--slide A] [--cycles N]");
   const char *job = argv[1], *ccx = NULL;
-  int builtin = 0, bench = 0, cycles = 2;
+  int builtin = 0, bench = 0, cycles = 2, condensed = 0;
   FrettingPunchMesh mesh = {1.0, 10, 6, 12};
   double hertz_tol = -1, depth = 7e-5, slide = 2e-6;
   for (int a = 2; a < argc; a++) {
@@ -375,6 +445,7 @@ int main(int argc, char **argv) {
     else if (!strcmp(argv[a], "--hertz") && a + 1 < argc) hertz_tol = atof(argv[++a]);
     else if (!strcmp(argv[a], "--worn") && a + 1 < argc) ccx = argv[++a];
     else if (!strcmp(argv[a], "--bench") && a + 1 < argc) bench = atoi(argv[++a]);
+    else if (!strcmp(argv[a], "--condensed")) condensed = 1;
     else if (!strcmp(argv[a], "--depth") && a + 1 < argc) depth = atof(argv[++a]);
     else if (!strcmp(argv[a], "--slide") && a + 1 < argc) slide = atof(argv[++a]);
     else if (!strcmp(argv[a], "--cycles") && a + 1 < argc) cycles = atoi(argv[++a]);
@@ -475,6 +546,7 @@ int main(int argc, char **argv) {
     if (!(worst <= 1e-9)) { printf("FAILED: CalculiX's K does not give the built-in body's forces\n"); failed = 1; }
     fretting_free(b);
   }
+  if (condensed && condensed_check(&k, &s, positions)) failed = 1;
   if (ccx) {
     check(fretting_get_state(h, nc, p, NULL, NULL, wear, NULL), "fretting_get_state");
     double *u = malloc((size_t)k.n * sizeof *u), *uc = malloc((size_t)nc * 3 * sizeof *uc);

@@ -24,6 +24,6 @@ ccx hertz_block > ccx.log 2>&1 && [ -s hertz_block.sti ] && [ -s hertz_block.dof
 # Hertz: the quarter block's normal force after indentation is 10.9 % above Hertz on
 # this 16 x 16 x 12 grid (the built-in body on the paper's 20^3 mesh: 8 %, tests/hertz.rs):
 # the finite 1 m body, the graded outer mesh and friction; 12 % is that with a margin.
-./ccx_fretting hertz_block --builtin 10 6 12 --hertz 0.12 --worn ccx || exit 1
+./ccx_fretting hertz_block --builtin 10 6 12 --hertz 0.12 --condensed --worn ccx || exit 1
 ./ccx_fretting_f90 hertz_block 10 6 12 || exit 1
 echo "calculix: C and Fortran readers agree with the built-in body; worn re-analysis agrees"
