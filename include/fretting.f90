@@ -45,6 +45,7 @@ module fretting
      real(c_double) :: dissipation_step, dissipation_total
      integer(c_int64_t) :: n_patterns, n_rigid
      integer(c_int64_t) :: n_edge_contact
+     integer(c_int64_t) :: factor_nonzeros
   end type fretting_info
 
   interface

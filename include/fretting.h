@@ -160,6 +160,8 @@ typedef struct FrettingInfo {
   // patch may cut the contact off, the forces be too small. Always 0 for a model
   // whose edge nodes are not marked (`fretting_set_patch_edge`).
   int64_t n_edge_contact;
+  // Non-zeros of the factor of K (the cost of the ordering; 0 for a half-space).
+  int64_t factor_nonzeros;
 } FrettingInfo;
 
 #ifdef __cplusplus

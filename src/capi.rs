@@ -128,6 +128,8 @@ pub struct FrettingInfo {
     /// patch may cut the contact off, the forces be too small. Always 0 for a model
     /// whose edge nodes are not marked (`fretting_set_patch_edge`).
     pub n_edge_contact: i64,
+    /// Non-zeros of the factor of K (the cost of the ordering; 0 for a half-space).
+    pub factor_nonzeros: i64,
 }
 
 /// Opaque solver handle.
@@ -741,6 +743,7 @@ pub unsafe extern "C" fn fretting_get_info(h: *const FrettingSolver, info: *mut 
             n_patterns: s.n_patterns() as i64,
             n_rigid: s.bulk().n_rigid() as i64,
             n_edge_contact: sum.edge_contact as i64,
+            factor_nonzeros: s.bulk().fe().map_or(0, |c| c.stats.nnz_l as i64),
         };
         Ok(())
     })

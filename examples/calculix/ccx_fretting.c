@@ -466,13 +466,16 @@ int main(int argc, char **argv) {
   for (long e = 0; e < k.n; e++) memcpy(&positions[3 * e], &deck.xyz[3 * k.node[e]], 3 * sizeof(double));
   if (bench > 0) {
     double best_amd = 1e30, best_nd = 1e30, best_b = 1e30;
+    FrettingInfo ia, ind;
     for (int r = 0; r < bench; r++) {
       double t0 = seconds();
       FrettingSolver *h = create(&k, &s, NULL);
       double t1 = seconds();
+      check(fretting_get_info(h, &ia), "fretting_get_info");
       fretting_free(h);
       h = create(&k, &s, positions);
       double t2 = seconds();
+      check(fretting_get_info(h, &ind), "fretting_get_info");
       fretting_free(h);
       check(fretting_create_punch(1, &mesh, MU, WEAR, NULL, &h), "fretting_create_punch");
       double t3 = seconds();
@@ -481,8 +484,8 @@ int main(int argc, char **argv) {
       best_nd = fmin(best_nd, t2 - t1);
       best_b = fmin(best_b, t3 - t2);
     }
-    printf("fretting_create from CalculiX's K (best of %d): %.3f s ordered by AMD, %.3f s by nested dissection (dof_positions); the built-in body on the same grid (assembly included): %.3f s\n",
-           bench, best_amd, best_nd, best_b);
+    printf("fretting_create from CalculiX's K (best of %d): AMD %.3f s (%lld non-zeros of the factor), nested dissection by dof_positions %.3f s (%lld); the built-in body on the same grid (assembly included): %.3f s\n",
+           bench, best_amd, (long long)ia.factor_nonzeros, best_nd, (long long)ind.factor_nonzeros, best_b);
     return 0;
   }
 
@@ -573,6 +576,17 @@ int main(int argc, char **argv) {
     double h_el = 0.1 / mesh.patch, tol = 1e-10 + wmax / h_el;
     printf("CalculiX on the worn geometry under our contact forces: contact displacements differ by %.2e of the largest (max wear %.2e m; tolerance 1e-10 + w/h = %.1e)\n", diff / big, wmax, tol);
     if (!(diff / big <= tol)) { printf("FAILED: CalculiX's displacements on the worn surface are not ours\n"); failed = 1; }
+    /* Our pressure closes CalculiX's gap g0 + w - n.u - d_n where we found contact and
+     * leaves it open elsewhere. */
+    double closed = 0, open = 1e30;
+    for (int64_t c = 0; c < nc; c++) {
+      const double *n = &s.frames[9 * c];
+      double g = s.gaps[c] + wear[c] - (n[0] * uc[3 * c] + n[1] * uc[3 * c + 1] + n[2] * uc[3 * c + 2]) - depth;
+      if (p[3 * c] > 0) closed = fmax(closed, fabs(g));
+      else open = fmin(open, g);
+    }
+    printf("CalculiX's gap under our forces: largest |gap| at our contact nodes %.2e m, smallest gap elsewhere %.2e m (indentation %.1e m; tolerance %.1e m)\n", closed, open, depth, tol * big);
+    if (!(closed <= tol * big && open >= -tol * big)) { printf("FAILED: our forces do not make CalculiX's worn body touch where we found contact\n"); failed = 1; }
     free(u); free(uc);
   }
   fretting_free(h);
