@@ -27,6 +27,7 @@ pub mod newton;
 pub mod ordering;
 pub mod output;
 pub mod program;
+pub mod roughness;
 pub mod run;
 pub mod scene;
 pub mod sizes;

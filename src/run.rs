@@ -123,8 +123,7 @@ impl Run {
 
     /// The run of a scene file, or of its quick variant (`Scene::quick`).
     pub fn from_file(path: &Path, quick: bool) -> Result<Run> {
-        let text = Scene::read(path)?;
-        let scene = Scene::parse(&text).map_err(|e| e.context(path.display()))?;
+        let (scene, text) = Scene::load(path)?;
         let scene = if quick { scene.quick()? } else { scene };
         // The quick variant is another program: its checkpoints must not resume the full one.
         Run::new(scene, &if quick { format!("{text}\n# --quick") } else { text })

@@ -29,6 +29,7 @@ use crate::model::{BodyModel, LoadPattern, Model};
 use crate::newton::Tolerance;
 use crate::program::{Program, Ramp, Segment};
 use crate::stepping::{EdgePolicy, Penalty, SolverOptions, Tribology};
+use crate::roughness::{HeightMap, Rms, SelfAffine};
 use crate::surface::{ContactSurface, Profile};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -47,6 +48,9 @@ pub struct SceneFile {
     pub program: Vec<SegmentSpec>,
     #[serde(default)]
     pub output: OutputSpec,
+    /// Where the files the scene names are found (the scene file's folder).
+    #[serde(skip)]
+    pub dir: std::path::PathBuf,
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -142,12 +146,31 @@ pub struct ContactSpec {
 /// Initial gap g(s, t) (m): `kind` = "flat", "paraboloid" (`c (s^2 + t^2)`, c in 1/m),
 /// "sphere" (`radius` R in m: the paraboloid with c = 1/(2R)), "radial-quartic"
 /// (`c (s^2 + t^2)^2`, 1/m^3) or "square-quartic" (`c (s^4 + t^4)`, 1/m^3).
+///
+/// Rough surfaces (heights h towards the foundation, m; the gap adds `max h - h`,
+/// sampled bilinearly at the contact nodes, to `base`, a smooth profile, default flat):
+/// "height-map" (`file`: CSV rows of heights along y, or a NumPy .npy 2-D array;
+/// `spacing` = [hx, hy] m; `origin` = [x0, y0] m of the first sample, default [0, 0]) or
+/// "self-affine" (generated: `hurst`, `rms-height` or `rms-slope`, `q-low`, `q-high`
+/// rad/m, `seed`, `samples` = [nx, ny] of a periodic grid of `spacing` from `origin`).
+/// A rough profile is not symmetric: model the whole surface.
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct ProfileSpec {
     pub kind: String,
     pub c: Option<f64>,
     pub radius: Option<f64>,
+    pub file: Option<String>,
+    pub spacing: Option<[f64; 2]>,
+    pub origin: Option<[f64; 2]>,
+    pub base: Option<Box<ProfileSpec>>,
+    pub hurst: Option<f64>,
+    pub rms_height: Option<f64>,
+    pub rms_slope: Option<f64>,
+    pub q_low: Option<f64>,
+    pub q_high: Option<f64>,
+    pub seed: Option<u64>,
+    pub samples: Option<[usize; 2]>,
 }
 
 #[derive(Debug, Clone, Deserialize, Default)]
@@ -267,7 +290,14 @@ fn axis(spec: &AxisSpec, key: &str) -> Result<Vec<f64>> {
     Ok(nodes)
 }
 
-fn profile(p: &ProfileSpec) -> Result<Profile> {
+fn profile(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
+    if p.kind == "height-map" || p.kind == "self-affine" {
+        return rough(p, dir);
+    }
+    let rough_keys = [p.file.is_some(), p.spacing.is_some(), p.origin.is_some(), p.base.is_some(), p.hurst.is_some(), p.rms_height.is_some(), p.rms_slope.is_some(), p.q_low.is_some(), p.q_high.is_some(), p.seed.is_some(), p.samples.is_some()];
+    if rough_keys.iter().any(|k| *k) {
+        return invalid!("contact.profile: kind \"{}\" is smooth; file, spacing, origin, base, hurst, rms-height, rms-slope, q-low, q-high, seed and samples belong to kind = \"height-map\" or \"self-affine\"", p.kind);
+    }
     let key = "contact.profile";
     let value = |v: Option<f64>, name: &str| match v {
         Some(x) if x.is_finite() => Ok(x),
@@ -299,8 +329,45 @@ fn profile(p: &ProfileSpec) -> Result<Profile> {
         }
         "radial-quartic" => only("c").and(value(p.c, "c")).map(|c| Profile::RadialQuartic { c })?,
         "square-quartic" => only("c").and(value(p.c, "c")).map(|c| Profile::SquareQuartic { c })?,
-        other => return invalid!("{key}.kind: unknown profile \"{other}\" (flat, paraboloid, sphere, radial-quartic, square-quartic)"),
+        other => return invalid!("{key}.kind: unknown profile \"{other}\" (flat, paraboloid, sphere, radial-quartic, square-quartic, height-map, self-affine)"),
     })
+}
+
+/// A rough profile: a height map read or generated, on a smooth base.
+fn rough(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
+    let key = format!("contact.profile (kind \"{}\")", p.kind);
+    if p.c.is_some() || p.radius.is_some() {
+        return invalid!("{key}: c and radius belong to a smooth profile; give it as base = {{ kind = \"sphere\", radius = ... }}");
+    }
+    let base = match &p.base {
+        Some(b) if b.kind == "height-map" || b.kind == "self-affine" => return invalid!("{key}: base must be a smooth profile"),
+        Some(b) => profile(b, dir).map_err(|e| e.context("contact.profile.base"))?,
+        None => Profile::Flat,
+    };
+    let Some(spacing) = p.spacing else { return invalid!("{key} needs spacing = [hx, hy] (m)") };
+    let origin = p.origin.unwrap_or([0.0, 0.0]);
+    let map = if p.kind == "height-map" {
+        if [p.hurst.is_some(), p.rms_height.is_some(), p.rms_slope.is_some(), p.q_low.is_some(), p.q_high.is_some(), p.seed.is_some(), p.samples.is_some()].iter().any(|k| *k) {
+            return invalid!("{key}: hurst, rms-height, rms-slope, q-low, q-high, seed and samples belong to kind = \"self-affine\"");
+        }
+        let Some(file) = &p.file else { return invalid!("{key} needs file = \"heights.csv\" (or .npy)") };
+        HeightMap::read(&dir.join(file), origin, spacing).map_err(|e| e.context(&key))?
+    } else {
+        if p.file.is_some() {
+            return invalid!("{key}: file belongs to kind = \"height-map\"");
+        }
+        let need = |v: Option<f64>, name: &str| v.ok_or_else(|| Error::InvalidInput(format!("{key} needs {name}")));
+        let rms = match (p.rms_height, p.rms_slope) {
+            (Some(h), None) => Rms::Height(h),
+            (None, Some(s)) => Rms::Slope(s),
+            _ => return invalid!("{key} needs rms-height or rms-slope (one of them)"),
+        };
+        let Some(samples) = p.samples else { return invalid!("{key} needs samples = [nx, ny]") };
+        let Some(seed) = p.seed else { return invalid!("{key} needs seed (the same seed gives the same surface)") };
+        let s = SelfAffine { hurst: need(p.hurst, "hurst")?, rms, q_low: need(p.q_low, "q-low")?, q_high: need(p.q_high, "q-high")?, seed };
+        s.generate(origin, spacing, samples).map_err(|e| e.context(&key))?
+    };
+    Ok(Profile::Rough { base: Box::new(base), map: std::sync::Arc::new(map) })
 }
 
 fn segment(s: &SegmentSpec, names: &[String], key: &str) -> Result<Segment> {
@@ -435,7 +502,7 @@ fn held_by_contact(body: &Body, surface: &ContactSurface) -> Result<()> {
 /// mirror image must carry the mirrored contact, so the foundation may not move across
 /// the plane (a tangential displacement along its normal) and the profile, even about
 /// s = 0 and t = 0, must be even about the plane too.
-fn symmetric(model: &Model, program: &Program, profile: Profile, contact_face: &str) -> Result<()> {
+fn symmetric(model: &Model, program: &Program, profile: &Profile, contact_face: &str) -> Result<()> {
     for (k, seg) in program.segments.iter().enumerate() {
         let ramps = match seg {
             Segment::Ramp(r) => std::slice::from_ref(r),
@@ -447,7 +514,10 @@ fn symmetric(model: &Model, program: &Program, profile: Profile, contact_face: &
     }
     let [sa, ta] = face(contact_face, "contact.face")?.plane_axes();
     for (a, x0) in model.symmetry_axes() {
-        if profile != Profile::Flat && (a == sa || a == ta) && x0 != 0.0 {
+        if !profile.is_even() {
+            return invalid!("contact.profile is rough, not symmetric about the symmetry plane {} = {x0}: model the whole surface", ["x", "y", "z"][a]);
+        }
+        if *profile != Profile::Flat && (a == sa || a == ta) && x0 != 0.0 {
             return invalid!("contact.profile is even about {name} = 0, not about the symmetry plane {name} = {x0}", name = ["x", "y", "z"][a]);
         }
     }
@@ -490,11 +560,7 @@ fn half_space(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profil
 
 impl Scene {
     pub fn from_file(path: &Path) -> Result<Scene> {
-        let text = Scene::read(path)?;
-        Scene::parse(&text).map_err(|e| match e {
-            Error::InvalidInput(m) => Error::InvalidInput(format!("{}: {m}", path.display())),
-            e => e,
-        })
+        Ok(Scene::load(path)?.0)
     }
 
     /// Scene files are a few kB; larger ones (a runaway title, /dev/zero) are refused
@@ -513,9 +579,24 @@ impl Scene {
         Ok(text)
     }
 
-    /// Parses and checks a scene, and builds its model.
+    /// The scene of the file `path` (files it names found next to it) and its text.
+    pub fn load(path: &Path) -> Result<(Scene, String)> {
+        let text = Scene::read(path)?;
+        let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let scene = Scene::parse_in(&text, dir).map_err(|e| e.context(path.display()))?;
+        Ok((scene, text))
+    }
+
+    /// Parses and checks a scene, and builds its model; files it names (height maps)
+    /// are found relative to the current directory.
     pub fn parse(text: &str) -> Result<Scene> {
-        let file: SceneFile = toml::from_str(text).map_err(|e| Error::InvalidInput(format!("scene file: {e}")))?;
+        Scene::parse_in(text, Path::new("."))
+    }
+
+    /// `parse`, with the files a scene names relative to `dir` (the scene file's folder).
+    pub fn parse_in(text: &str, dir: &Path) -> Result<Scene> {
+        let mut file: SceneFile = toml::from_str(text).map_err(|e| Error::InvalidInput(format!("scene file: {e}")))?;
+        file.dir = dir.to_path_buf();
         Scene::build(file)
     }
 
@@ -538,10 +619,10 @@ impl Scene {
         let b = &file.body;
         let c = &file.contact;
         let material = Material::new(b.young, b.poisson).map_err(|e| Error::InvalidInput(format!("body: {e}")))?;
-        let profile = profile(&c.profile)?;
+        let profile = profile(&c.profile, &file.dir)?;
         let (body, surface, patterns) = match b.model.as_deref().unwrap_or("fe") {
-            "fe" => fe_body(b, c, material, profile)?,
-            "half-space" => half_space(b, c, material, profile)?,
+            "fe" => fe_body(b, c, material, profile.clone())?,
+            "half-space" => half_space(b, c, material, profile.clone())?,
             other => return invalid!("body.model: unknown model \"{other}\" (fe, half-space)"),
         };
         let tribology = Tribology { mu: c.mu, wear: c.wear };
@@ -595,7 +676,7 @@ impl Scene {
             }
         }
         let model = Model { body, surface, patterns };
-        symmetric(&model, &program, profile, c.face.as_deref().unwrap_or("zmax"))?;
+        symmetric(&model, &program, &profile, c.face.as_deref().unwrap_or("zmax"))?;
         crate::sizes::require("the condensed model (K, its factor and W, estimated)", model.memory_estimate())?;
         Ok(Scene { file, model, tribology, options, program })
     }
@@ -725,5 +806,44 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         assert_eq!(Scene::parse(&MINIMAL.replace("mu = 0.3", "mu = 0.3\nedge = \"error\"")).unwrap().options.patch_edge, EdgePolicy::Refuse);
         let e = error_of(&MINIMAL.replace("mu = 0.3", "mu = 0.3\nedge = \"ignore\""));
         assert!(e.contains("contact.edge") && e.contains("ignore"), "{e}");
+    }
+
+    /// A half-space scene of the whole 2 x 2 mm patch with `profile`.
+    fn rough_scene(profile: &str) -> String {
+        format!(
+            "title = \"rough\"\n[body]\nmodel = \"half-space\"\nyoung = 210e9\npoisson = 0.3\n[contact]\nregion = [[-1e-3, 1e-3], [-1e-3, 1e-3]]\nelements = [8, 8]\nprofile = {profile}\nmu = 0.3\nwear = 1e-10\n[[program]]\nkind = \"ramp\"\nincrements = 3\nindentation = 2e-6\n[[program]]\nkind = \"ramp\"\nincrements = 2\ntangential = [5e-7, 0.0]\n"
+        )
+    }
+
+    #[test]
+    fn a_flat_height_map_gives_the_smooth_profile_exactly() {
+        let dir = std::env::temp_dir().join(format!("fretting_rough_scene_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("flat.csv"), "0,0,0,0,0\n".repeat(5)).unwrap();
+        let smooth = Scene::parse(&rough_scene("{ kind = \"sphere\", radius = 0.05 }")).unwrap();
+        let rough = Scene::parse_in(&rough_scene("{ kind = \"height-map\", file = \"flat.csv\", spacing = [5e-4, 5e-4], origin = [-1e-3, -1e-3], base = { kind = \"sphere\", radius = 0.05 } }"), &dir).unwrap();
+        assert_eq!(rough.model.surface.gaps, smooth.model.surface.gaps);
+        let run = |s: Scene| {
+            let mut solver = s.model.solver(s.tribology, s.options).unwrap();
+            for step in &s.program.steps() {
+                solver.step(step.dt, crate::stepping::Load::Patterns(&[]), step.to.foundation).unwrap();
+            }
+            solver.state().p.clone()
+        };
+        assert_eq!(run(rough), run(smooth), "bit for bit");
+        // Errors that name the problem.
+        let e = |profile: &str| Scene::parse_in(&rough_scene(profile), &dir).err().unwrap().to_string();
+        assert!(e("{ kind = \"height-map\", file = \"flat.csv\", spacing = [1e-4, 1e-4], origin = [-1e-3, -1e-3] }").contains("must cover the patch"));
+        assert!(e("{ kind = \"height-map\", file = \"none.csv\", spacing = [5e-4, 5e-4] }").contains("none.csv"));
+        assert!(e("{ kind = \"height-map\", file = \"flat.csv\" }").contains("needs spacing"));
+        assert!(e("{ kind = \"height-map\", file = \"flat.csv\", spacing = [5e-4, 5e-4], hurst = 0.5 }").contains("belong to kind = \"self-affine\""));
+        assert!(e("{ kind = \"self-affine\", hurst = 0.8, q-low = 1e4, q-high = 1e5, seed = 1, samples = [9, 9], spacing = [2.5e-4, 2.5e-4] }").contains("rms-height or rms-slope"));
+        assert!(e("{ kind = \"sphere\", radius = 0.05, seed = 3 }").contains("is smooth"));
+        assert!(e("{ kind = \"self-affine\", hurst = 0.8, rms-height = 1e-7, q-low = 1e4, q-high = 1e5, seed = 1, samples = [9, 9], spacing = [2.5e-4, 2.5e-4], base = { kind = \"self-affine\" } }").contains("base must be a smooth profile"));
+        // A rough surface has no symmetry plane.
+        let half = rough_scene("{ kind = \"height-map\", file = \"flat.csv\", spacing = [5e-4, 5e-4], origin = [-1e-3, -1e-3] }").replace("poisson = 0.3\n", "poisson = 0.3\nsymmetry = [\"ymin\"]\n").replace("[[-1e-3, 1e-3], [-1e-3, 1e-3]]", "[[-1e-3, 1e-3], [0.0, 1e-3]]");
+        let msg = Scene::parse_in(&half, &dir).err().unwrap().to_string();
+        assert!(msg.contains("rough, not symmetric"), "{msg}");
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -4,7 +4,7 @@ use crate::error::{invalid, Result};
 use crate::mesh::{BoxMesh, Face};
 
 /// Initial gap `g(s, t)` (m) between the undeformed surface and the rigid foundation.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum Profile {
     Flat,
     /// `c (s^2 + t^2)`: a sphere of radius `R = 1 / (2c)` (the paper's Hertz punch, c = 5e-3).
@@ -13,16 +13,23 @@ pub enum Profile {
     RadialQuartic { c: f64 },
     /// `c (s^4 + t^4)` (the paper's third punch, c = 0.75).
     SquareQuartic { c: f64 },
+    /// A smooth profile plus a rough surface's gap `max h - h(s, t)` (`roughness`).
+    Rough { base: Box<Profile>, map: std::sync::Arc<crate::roughness::HeightMap> },
 }
 
 impl Profile {
     pub fn gap(&self, s: f64, t: f64) -> f64 {
-        match *self {
+        match self {
             Profile::Flat => 0.0,
             Profile::Paraboloid { c } => c * (s * s + t * t),
             Profile::RadialQuartic { c } => c * (s * s + t * t).powi(2),
             Profile::SquareQuartic { c } => c * (s.powi(4) + t.powi(4)),
+            Profile::Rough { base, map } => base.gap(s, t) + map.gap(s, t),
         }
+    }
+    /// Whether the profile is even about s = 0 and t = 0 (every smooth one is).
+    pub fn is_even(&self) -> bool {
+        !matches!(self, Profile::Rough { .. })
     }
     /// The paper's punch number 1, 2 or 3 (Sect. 5.1).
     pub fn paper_punch(number: usize) -> Result<Profile> {
@@ -107,6 +114,13 @@ impl ContactSurface {
         // patch edge gets half its interior tributary length; where that edge is a
         // symmetry plane this is exactly right, because the node of the full model is
         // split by the plane and the modelled half carries half its area (and force).
+        if let Profile::Rough { map, .. } = &profile {
+            let lo = [mesh.axes[sa][idx[0][0]], mesh.axes[ta][idx[1][0]]];
+            let hi = [mesh.axes[sa][*idx[0].last().unwrap()], mesh.axes[ta][*idx[1].last().unwrap()]];
+            if !map.covers(lo[0], lo[1]) || !map.covers(hi[0], hi[1]) {
+                return invalid!("the height map spans {:?} (s, t), the contact patch {:?} to {:?}: it must cover the patch", map.extent(), lo, hi);
+            }
+        }
         let (ws, wt) = (trapezoid(sa, &idx[0]), trapezoid(ta, &idx[1]));
         let mut surf = ContactSurface { nodes: vec![], st: vec![], frames: vec![], gaps: vec![], weights: vec![], grid: [idx[0].len(), idx[1].len()], xyz: vec![], edge: vec![] };
         let side = |k: usize, n: usize, inner: [bool; 2]| (k == 0 && inner[0]) || (k + 1 == n && inner[1]);
@@ -332,7 +346,7 @@ mod tests {
         let mesh = PunchMesh::PAPER.build().unwrap();
         for number in 1..=3 {
             let profile = Profile::paper_punch(number).unwrap();
-            let s = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], profile).unwrap();
+            let s = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], profile.clone()).unwrap();
             assert_eq!(s.len(), 121);
             assert!((s.area() - 0.01).abs() < 1e-15, "weights sum to the patch area");
             // Corner node at the symmetry axis: a quarter of an interior node's weight.

@@ -123,3 +123,25 @@ fn fig45_block_quick_balances_q1_without_support() {
     let st = run.solver.state();
     assert!(st.last.stick > 0 && st.last.slip > 0, "stick {} slip {}", st.last.stick, st.last.slip);
 }
+
+/// Running-in (issue 21): a rough sphere slid to and fro wears its asperities down; at
+/// the full load of every cycle the real contact area grows and the largest pressure
+/// falls (towards the smooth sphere's), with KKT and Archard's balance checked at every
+/// increment (`run_quick`).
+#[test]
+fn running_in_of_a_rough_sphere_quick() {
+    let mut full_load: Vec<(f64, f64)> = vec![];
+    let run = run_quick("running_in.toml", |r| {
+        let s = r.solver.summary();
+        // The end of the indentation, and of each cycle's first ramp (at +2 um).
+        let step = &r.steps[r.next - 1];
+        if step.ramp_end && step.ramp == 0 {
+            full_load.push((s.contact_area, s.max_pressure));
+        }
+    });
+    assert_eq!(full_load.len(), 6, "the indentation and 5 cycles");
+    for w in full_load.windows(2) {
+        assert!(w[1].0 > w[0].0 && w[1].1 < w[0].1, "area must grow and the peak pressure fall: {full_load:?}");
+    }
+    assert!(run.solver.summary().worn_volume > 0.0);
+}

@@ -113,9 +113,7 @@ fn main() -> ExitCode {
 }
 
 fn load(path: &str) -> Result<(Scene, String), String> {
-    let text = Scene::read(Path::new(path)).map_err(|e| e.to_string())?;
-    let scene = Scene::parse(&text).map_err(|e| format!("{path}: {e}"))?;
-    Ok((scene, text))
+    Scene::load(Path::new(path)).map_err(|e| e.to_string())
 }
 
 fn check(args: &[String]) -> Result<(), String> {
