@@ -1,0 +1,101 @@
+#!/usr/bin/env python3
+"""Side by side in one run: the frictionless contact of a rough sphere, the same surface
+in Tamaas 2.9 (periodic FFT boundary elements, Polonsky-Keer) and in fretting (the
+true half-space, a non-periodic patch, FFT operator, Newton).
+
+Tamaas generates a self-affine roughness (Isopowerlaw: H = 0.8, wavelengths 50 to 150
+um, rms height 0.2 um) on a periodic 1.2 x 1.2 mm grid of 12.5 um; the sphere R = 10
+mm is subtracted. fretting reads the centre 0.6 x 0.6 mm window of the same heights
+from a NumPy .npy file (kind = "height-map" on a sphere base) and is indented 2.5 um;
+Tamaas gets fretting's normal force as its load. Printed: the real contact areas, their
+ratio and both wall times. The sphere keeps the contact inside the window (its gap at
+the window's edge, 4.5 um, is larger than the roughness); the period, twice the
+window, keeps Tamaas's images far. Tolerance: the areas agree within 5 % (the codes
+place the pressure differently: nodal trapezoidal weights against pixels).
+
+    python3 examples/peers/tamaas_rough.py    (installs tamaas into target/peers-venv)
+"""
+import datetime, json, os, subprocess, sys, tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from tamaas_hertz import ROOT, FRETTING, ensure_tamaas, timed  # noqa: E402
+
+E, NU, R, D, H = 210e9, 0.3, 0.01, 2.5e-6, 12.5e-6
+N_WIN, N_ALL = 49, 96
+
+GENERATE = r'''
+import sys, numpy as np, tamaas as tm
+N, h, n_win, out = int(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3]), sys.argv[4]
+L = N * h
+spectrum = tm.Isopowerlaw2D()
+spectrum.q0, spectrum.q1, spectrum.q2, spectrum.hurst = int(L / 150e-6), int(L / 150e-6), int(L / 50e-6), 0.8
+gen = tm.SurfaceGeneratorFilter2D([N, N])
+gen.spectrum = spectrum
+gen.random_seed = 7
+rough = np.array(gen.buildSurface())
+rough *= 2e-7 / np.sqrt(np.mean((rough - rough.mean()) ** 2))
+np.save(out + "_all.npy", rough)
+c = N // 2 - n_win // 2
+np.save(out + "_window.npy", np.ascontiguousarray(rough[c:c + n_win, c:c + n_win]))
+'''
+
+SOLVE = r'''
+import sys, time, json, numpy as np, tamaas as tm
+rough, N, h, R, E, nu, P = np.load(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3]), float(sys.argv[4]), float(sys.argv[5]), float(sys.argv[6]), float(sys.argv[7])
+L = N * h
+model = tm.ModelFactory.createModel(tm.model_type.basic_2d, [L, L], [N, N])
+model.E, model.nu = E, nu
+x = (np.arange(N) - N // 2) * h
+X, Y = np.meshgrid(x, x, indexing="ij")
+surface = rough - (X ** 2 + Y ** 2) / (2 * R)
+t = time.perf_counter()
+solver = tm.PolonskyKeerRey(model, surface, 1e-12, tm.PolonskyKeerRey.pressure, tm.PolonskyKeerRey.pressure)
+solver.solve(P / L ** 2)
+tr = np.array(model.traction)
+print(json.dumps({"solve_s": time.perf_counter() - t, "area": float(np.count_nonzero(tr > 0)) * h * h, "pmax": float(tr.max())}))
+'''
+
+
+def main():
+    py = ensure_tamaas()
+    subprocess.run(["cargo", "build", "--release", "-q", "--bin", "fretting"], cwd=ROOT, check=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        base = os.path.join(tmp, "rough")
+        subprocess.run([py, "-c", GENERATE, str(N_ALL), str(H), str(N_WIN), base], check=True)
+        # Tamaas's arrays are indexed [x][y]; a height map's rows run along y: transpose.
+        subprocess.run([py, "-c", "import numpy as np, sys; a = np.load(sys.argv[1]); np.save(sys.argv[1], np.ascontiguousarray(a.T))", base + "_window.npy"], check=True)
+        half = (N_WIN - 1) / 2 * H
+        scene = os.path.join(tmp, "rough.toml")
+        with open(scene, "w") as f:
+            f.write(f'''title = "Rough sphere, frictionless (Tamaas comparison)"
+[body]
+model = "half-space"
+young = {E}
+poisson = {NU}
+[contact]
+region = [[{-half}, {half}], [{-half}, {half}]]
+elements = [{N_WIN - 1}, {N_WIN - 1}]
+profile = {{ kind = "height-map", file = "rough_window.npy", spacing = [{H}, {H}], origin = [{-half}, {-half}], base = {{ kind = "sphere", radius = {R} }} }}
+mu = 0.0
+[[program]]
+kind = "ramp"
+increments = 1
+indentation = {D}
+''')
+        tf, mf, _ = timed([FRETTING, "run", scene, "--out", os.path.join(tmp, "out"), "--quiet"])
+        with open(os.path.join(tmp, "out", "history.csv")) as f:
+            import csv
+            row = list(csv.DictReader(f))[-1]
+        force, area_f, pmax_f = float(row["normal_force_N"]), float(row["contact_area_m2"]), float(row["max_pressure_Pa"])
+        tt, mt, out = timed([py, "-c", SOLVE, base + "_all.npy", str(N_ALL), str(H), str(R), str(E), str(NU), str(force)])
+        t = json.loads(out)
+    ratio = area_f / t["area"]
+    print(f"{datetime.date.today()}, python3 examples/peers/tamaas_rough.py")
+    print(f"fretting: force {force:.4f} N, real contact area {area_f:.4e} m^2, max pressure {pmax_f:.4e} Pa, {tf:.2f} s, {mf:.0f} MB")
+    print(f"Tamaas 2.9 at that load: real contact area {t['area']:.4e} m^2, max pressure {t['pmax']:.4e} Pa, {tt:.2f} s ({t['solve_s']:.2f} s solve), {mt:.0f} MB")
+    print(f"area fretting / Tamaas = {ratio:.4f} (tolerance 5 %): " + ("ok" if abs(ratio - 1) <= 0.05 else "OUTSIDE"))
+    sys.exit(0 if abs(ratio - 1) <= 0.05 else 1)
+
+
+if __name__ == "__main__":
+    main()
