@@ -13,6 +13,25 @@ pub struct Foundation {
     pub d_o: f64,
 }
 
+/// How one of the foundation's directions (n, t, o) is driven to the end of an
+/// increment: to a position (m, as `Foundation`), or by a force (N) the rig applies to
+/// the foundation, its position then an unknown of the increment. The normal force
+/// pushes the foundation towards the body (the contact balances it: `sum P_n = F`); a
+/// tangential force pulls it along t or o (`sum P_t = -Q`: a positive Q moves the
+/// foundation along +t, as a positive `d_t` does).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Drive {
+    Position(f64),
+    Force(f64),
+}
+
+impl Foundation {
+    /// Every direction driven to this position.
+    pub fn drive(self) -> [Drive; 3] {
+        [Drive::Position(self.d_n), Drive::Position(self.d_t), Drive::Position(self.d_o)]
+    }
+}
+
 /// What one increment did.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct StepReport {

@@ -5,8 +5,9 @@ use crate::condense::LoadResponse;
 use crate::error::{check_finite, invalid, Error, Failure, FailureKind, Result};
 use crate::laws::{Formulation, NodeLaw, Status};
 use crate::newton::{self, Compliance, Increment, NewtonOptions, Tolerance};
-pub use crate::state::{Foundation, State, StepReport};
+pub use crate::state::{Drive, Foundation, State, StepReport};
 use crate::summary::SurfaceSummary;
+use faer::Mat;
 
 /// Coulomb friction and Archard wear of the surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -343,10 +344,26 @@ impl Solver {
     /// guess (the same phase of the previous load cycle) saves iterations; the solution
     /// and its acceptance are the same.
     pub fn step_from(&mut self, dt: f64, load: Load, foundation: Foundation, start: Option<&[f64]>) -> Result<&StepReport> {
+        self.step_driven(dt, load, foundation.drive(), start)
+    }
+
+    /// `step_from` with each of the foundation's directions (n, t, o) driven to a
+    /// position or to a resultant contact force (`Drive`). A force-driven direction's
+    /// position is an unknown of the increment with one balance row, like a rigid mode's
+    /// amplitude: the foundation moves rigidly along each node's direction, so the column
+    /// of `G` is 1 on every node's row of that direction. A tangential force beyond what
+    /// friction can carry (|Q| > mu P) has no solution: the increment fails.
+    pub fn step_driven(&mut self, dt: f64, load: Load, drive: [Drive; 3], start: Option<&[f64]>) -> Result<&StepReport> {
         if !crate::error::finite("time increment dt", dt)?.is_sign_positive() || dt == 0.0 {
             return invalid!("time increment dt = {dt} must be > 0 (every step is an increment of the history)");
         }
-        check_finite("foundation position", &[foundation.d_n, foundation.d_t, foundation.d_o])?;
+        let values = drive.map(|d| match d {
+            Drive::Position(v) | Drive::Force(v) => v,
+        });
+        check_finite("foundation drive (positions and forces)", &values)?;
+        if drive.iter().any(|d| matches!(d, Drive::Force(_))) && self.bulk.w().dense().is_none() {
+            return invalid!("force control needs a dense W; this half-space uses its FFT operator (set body.compliance = \"dense\")");
+        }
         if let Some(x) = start {
             if x.len() != 3 * self.n_nodes() + self.bulk.n_rigid() {
                 return invalid!("a Newton start of {} values for {} contact nodes and {} rigid modes", x.len(), self.n_nodes(), self.bulk.n_rigid());
@@ -356,7 +373,7 @@ impl Solver {
         let external = self.external_response(load)?;
         let mut next = self.state.clone();
         let mut report = StepReport::default();
-        self.advance(&mut next, &external, foundation, self.options.max_cuts, start, &mut report)?;
+        self.advance(&mut next, &external, drive, self.options.max_cuts, start, &mut report)?;
         if self.options.patch_edge == EdgePolicy::Refuse {
             let sum = SurfaceSummary::of(&next, &self.weights, &self.patch_edge);
             if sum.edge_contact > 0 {
@@ -379,19 +396,23 @@ impl Solver {
         Ok(&self.state.last)
     }
 
-    /// Solves to (`external`, `foundation`) from `s`, halving the increment up to `cuts` times.
-    /// Solves to (`external`, `foundation`) from `s`, halving the increment up to `cuts`
-    /// times (the halves start from the converged forces, not from `start`).
-    fn advance(&self, s: &mut State, external: &LoadResponse, foundation: Foundation, cuts: usize, start: Option<&[f64]>, report: &mut StepReport) -> Result<()> {
-        match self.solve_increment(s, external, foundation, start, report) {
+    /// Solves to (`external`, `drive`) from `s`, halving the increment up to `cuts` times
+    /// (the halves start from the converged forces, not from `start`).
+    fn advance(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], cuts: usize, start: Option<&[f64]>, report: &mut StepReport) -> Result<()> {
+        match self.solve_increment(s, external, drive, start, report) {
             Ok(()) => Ok(()),
             Err(e) if cuts == 0 => Err(e),
             Err(_) => {
                 let mid = s.external.midpoint(external);
-                let f0 = s.foundation;
-                let mid_f = Foundation { d_n: 0.5 * (f0.d_n + foundation.d_n), d_t: 0.5 * (f0.d_t + foundation.d_t), d_o: 0.5 * (f0.d_o + foundation.d_o) };
-                self.advance(s, &mid, mid_f, cuts - 1, None, report)?;
-                self.advance(s, external, foundation, cuts - 1, None, report)
+                // Half-way from the last converged position or resultant to the target.
+                let (f0, sum) = (s.foundation, SurfaceSummary::of(s, &self.weights, &self.patch_edge));
+                let was = [(f0.d_n, sum.force[0]), (f0.d_t, -sum.force[1]), (f0.d_o, -sum.force[2])];
+                let mid_drive: [Drive; 3] = std::array::from_fn(|k| match drive[k] {
+                    Drive::Position(v) => Drive::Position(0.5 * (was[k].0 + v)),
+                    Drive::Force(v) => Drive::Force(0.5 * (was[k].1 + v)),
+                });
+                self.advance(s, &mid, mid_drive, cuts - 1, None, report)?;
+                self.advance(s, external, drive, cuts - 1, None, report)
             }
         }
     }
@@ -399,34 +420,86 @@ impl Solver {
     /// One backward-Euler increment from `s` (updated on success only). The state is in
     /// the caller's frames; Newton works in the bulk's (tangent bases turned where a
     /// constrained component lies in the tangent plane).
-    fn solve_increment(&self, s: &mut State, external: &LoadResponse, foundation: Foundation, start: Option<&[f64]>, report: &mut StepReport) -> Result<()> {
+    fn solve_increment(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], start: Option<&[f64]>, report: &mut StepReport) -> Result<()> {
         let nc = self.n_nodes();
         let turn = &self.turns;
-        let gap: Vec<f64> = (0..nc).map(|i| self.gaps[i] - foundation.d_n + s.wear[i]).collect();
-        let slip_ref: Vec<[f64; 2]> = (0..nc).map(|i| turned(turn[i], [foundation.d_t + s.slip_ref[i][0], foundation.d_o + s.slip_ref[i][1]])).collect();
+        // A force-driven direction's position is unknown: the gap and the slip reference
+        // take 0 for it, and the foundation's motion enters as a column of G.
+        let position = drive.map(|d| match d {
+            Drive::Position(v) => v,
+            Drive::Force(_) => 0.0,
+        });
+        let forced: Vec<(usize, f64)> = drive.iter().enumerate().filter_map(|(k, d)| if let Drive::Force(f) = d { Some((k, *f)) } else { None }).collect();
+        let gap: Vec<f64> = (0..nc).map(|i| self.gaps[i] - position[0] + s.wear[i]).collect();
+        let slip_ref: Vec<[f64; 2]> = (0..nc).map(|i| turned(turn[i], [position[1] + s.slip_ref[i][0], position[2] + s.slip_ref[i][1]])).collect();
         let trial_t: Vec<[f64; 2]> = (0..nc).map(|i| turned(turn[i], [s.p[3 * i + 1], s.p[3 * i + 2]])).collect();
-        let inc = Increment { u_ext: &external.u, balance: &external.balance, gap: &gap, slip_ref: &slip_ref, trial_t: &trial_t };
+        let free = self.bulk.free();
+        let (g, balance) = if forced.is_empty() {
+            (None, external.balance.clone())
+        } else {
+            // Body-side shift β_k along direction k: the normal one is the indentation,
+            // a tangential one the foundation's motion reversed.
+            let rigid = self.bulk.g();
+            let mut g = Mat::<f64>::zeros(3 * nc, rigid.ncols() + forced.len());
+            for j in 0..rigid.ncols() {
+                for r in 0..3 * nc {
+                    g[(r, j)] = rigid[(r, j)];
+                }
+            }
+            for (col, &(k, _)) in forced.iter().enumerate() {
+                for i in 0..nc {
+                    let v = match k {
+                        0 => [1.0, 0.0, 0.0],
+                        1 => { let t = turned(turn[i], [1.0, 0.0]); [0.0, t[0], t[1]] }
+                        _ => { let t = turned(turn[i], [0.0, 1.0]); [0.0, t[0], t[1]] }
+                    };
+                    for a in 0..3 {
+                        if free[3 * i + a] {
+                            g[(3 * i + a, rigid.ncols() + col)] = v[a];
+                        }
+                    }
+                }
+            }
+            (Some(g), external.balance.iter().copied().chain(forced.iter().map(|&(k, f)| if k == 0 { f } else { -f })).collect())
+        };
+        let inc = Increment { u_ext: &external.u, balance: &balance, gap: &gap, slip_ref: &slip_ref, trial_t: &trial_t };
         let (p0, alpha0) = match start {
             Some(x) => x.split_at(3 * nc),
             None => (s.p.as_slice(), s.alpha.as_slice()),
         };
+        let was = [s.foundation.d_n, -s.foundation.d_t, -s.foundation.d_o];
         let mut x: Vec<f64> = (0..nc)
             .flat_map(|i| {
                 let t = turned(turn[i], [p0[3 * i + 1], p0[3 * i + 2]]);
                 [p0[3 * i], t[0], t[1]]
             })
             .chain(alpha0.iter().copied())
+            .chain(forced.iter().map(|&(k, _)| was[k]))
             .collect();
-        let c = Compliance { w: self.bulk.w(), g: self.bulk.g() };
+        let c = Compliance { w: self.bulk.w(), g: g.as_ref().unwrap_or(self.bulk.g()) };
         let solve = if self.options.formulation == Formulation::ProjectedEquilibrium { newton::solve_projected } else { newton::solve };
         let newton::Converged { report: nr, u, status, threshold } = solve(c, &self.laws, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?;
-        self.accept(&inc, &x, &u, threshold, &nr)?;
-        let alpha = x.split_off(3 * nc);
+        self.accept(c, &inc, &x, &u, threshold, &nr)?;
+        let mut alpha = x.split_off(3 * nc);
+        let shifts = alpha.split_off(self.bulk.n_rigid());
+        let mut foundation = Foundation { d_n: position[0], d_t: position[1], d_o: position[2] };
+        // Newton's u_c includes the shifts (the slips are taken from it); the body's own
+        // displacement, stored, does not.
+        let u_c = u;
+        let mut u = u_c.clone();
+        for (col, &(k, _)) in forced.iter().enumerate() {
+            let gcol = c.g.col_as_slice(self.bulk.n_rigid() + col);
+            u.iter_mut().zip(gcol).for_each(|(v, gk)| *v -= gk * shifts[col]);
+            match k {
+                0 => foundation.d_n = shifts[col],
+                1 => foundation.d_t = -shifts[col],
+                _ => foundation.d_o = -shifts[col],
+            }
+        }
         let mut p = x;
-        let mut u = u;
         // Eq. (7) and the internal-variable updates after convergence; back to the caller's frames.
         for i in 0..nc {
-            let slip = self.laws[i].free_slip(inc.slip(&u, i));
+            let slip = self.laws[i].free_slip(inc.slip(&u_c, i));
             let sn = slip[0].hypot(slip[1]);
             let dw = self.laws[i].kappa * p[3 * i].max(0.0) * sn;
             s.wear[i] += dw;
@@ -465,7 +538,7 @@ impl Solver {
     /// displacement `u` recomputed from the forces (`NodeLaw::violation`, to twice the
     /// termination bound plus 1e-12 of the largest force), and the rigid-mode balance
     /// rows hold. Otherwise the increment is rejected (and cut, when allowed).
-    fn accept(&self, inc: &Increment, x: &[f64], u: &[f64], threshold: f64, nr: &newton::NewtonReport) -> Result<()> {
+    fn accept(&self, c: Compliance, inc: &Increment, x: &[f64], u: &[f64], threshold: f64, nr: &newton::NewtonReport) -> Result<()> {
         let nc = self.n_nodes();
         let pmax = x[..3 * nc].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let tol_f = 2.0 * threshold.max(nr.residual) + 1e-12 * pmax;
@@ -484,11 +557,11 @@ impl Solver {
                 return reject(Some(i), format!("contact node {i} {v}"));
             }
         }
-        let g = self.bulk.g();
         for (j, b) in inc.balance.iter().enumerate() {
-            let r = (0..3 * nc).map(|k| g[(k, j)] * x[k]).sum::<f64>() - b;
+            let r = (0..3 * nc).map(|k| c.g[(k, j)] * x[k]).sum::<f64>() - b;
             if r.abs() > tol_f {
-                return reject(None, format!("the contact forces miss the load along rigid mode {j} by {r:.3e} N"));
+                let what = if j < self.bulk.n_rigid() { format!("the load along rigid mode {j}") } else { "the prescribed foundation force".to_string() };
+                return reject(None, format!("the contact forces miss {what} by {r:.3e} N"));
             }
         }
         Ok(())

@@ -139,10 +139,13 @@ pub(crate) fn direction_displacement(c: Compliance, z: &[f64]) -> Vec<f64> {
 /// frictionless bonded solution, every node's normal gap closed and the load balanced,
 /// `W_nn P_n - G_n α = u_ext,n - gap`, `G_n^T P_n = R^T F`. Without it every node is
 /// open and the generalised Jacobian is singular in `α`.
+/// Columns of `G` without a normal part (a force-driven tangential direction of the
+/// foundation) keep their start.
 fn bonded_start(c: Compliance, inc: &Increment, x: &mut [f64]) {
-    let w = c.w.dense().expect("rigid modes belong to FE bodies, whose W is dense");
+    let w = c.w.dense().expect("rigid modes and force control need a dense W");
     let nc = inc.gap.len();
-    let m = inc.balance.len();
+    let modes: Vec<usize> = (0..inc.balance.len()).filter(|&j| (0..nc).any(|i| c.g[(3 * i, j)] != 0.0)).collect();
+    let m = modes.len();
     let k = nc + m;
     let mut a = Mat::<f64>::zeros(k, k);
     let mut rhs = Mat::<f64>::zeros(k, 1);
@@ -150,23 +153,23 @@ fn bonded_start(c: Compliance, inc: &Increment, x: &mut [f64]) {
         for j in 0..nc {
             a[(i, j)] = w[(3 * i, 3 * j)];
         }
-        for j in 0..m {
-            a[(i, nc + j)] = -c.g[(3 * i, j)];
-            a[(nc + j, i)] = c.g[(3 * i, j)];
+        for (jj, &j) in modes.iter().enumerate() {
+            a[(i, nc + jj)] = -c.g[(3 * i, j)];
+            a[(nc + jj, i)] = c.g[(3 * i, j)];
         }
         rhs[(i, 0)] = inc.u_ext[3 * i] - inc.gap[i];
     }
-    for j in 0..m {
-        rhs[(nc + j, 0)] = inc.balance[j];
+    for (jj, &j) in modes.iter().enumerate() {
+        rhs[(nc + jj, 0)] = inc.balance[j];
     }
     let sol = a.partial_piv_lu().solve(&rhs);
     if (0..k).all(|r| sol[(r, 0)].is_finite()) {
-        x.iter_mut().for_each(|v| *v = 0.0);
+        x[..3 * nc].iter_mut().for_each(|v| *v = 0.0);
         for i in 0..nc {
             x[3 * i] = sol[(i, 0)];
         }
-        for j in 0..m {
-            x[3 * nc + j] = sol[(nc + j, 0)];
+        for (jj, &j) in modes.iter().enumerate() {
+            x[3 * nc + j] = sol[(nc + jj, 0)];
         }
     }
 }

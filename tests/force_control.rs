@@ -1,0 +1,117 @@
+//! Force-controlled foundation directions (`Drive::Force`): the resultant contact force
+//! is prescribed, the foundation's position solved with the contact. Checked against
+//! the displacement-controlled solution of the same problem (the same state to Newton's
+//! tolerance) and against Hertz and Cattaneo-Mindlin under prescribed loads.
+mod common;
+use common::{hertz, stick_radius};
+use fretting::analytic::{CattaneoMindlin, Hertz};
+use fretting::fe::Material;
+use fretting::halfspace::Choice;
+use fretting::model::Model;
+use fretting::stepping::{Drive, Foundation, Load, Solver, SolverOptions, Tribology};
+use fretting::surface::{ContactSurface, Profile};
+
+const R: f64 = 100.0;
+const DEPTH: f64 = 7e-5;
+
+fn half_space(region: [[f64; 2]; 2], elements: [usize; 2], symmetry: [bool; 2], nu: f64) -> Model {
+    let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }, symmetry).unwrap();
+    Model::half_space(surface, Material::new(210e9, nu).unwrap(), symmetry, Choice::Dense)
+}
+
+fn step(s: &mut Solver, drive: [Drive; 3]) {
+    s.step_driven(1.0, Load::Patterns(&[]), drive, None).unwrap_or_else(|e| panic!("{drive:?}: {e}"));
+}
+
+/// Hertz under a prescribed normal force on the quarter half-space (24 x 24, h = 5 mm,
+/// a = 84 mm), frictionless: the force-controlled run reaches the indentation of the
+/// displacement-controlled one to 1e-9 (its forces to 1e-9 of the largest), and the
+/// approach under Hertz's force for 0.07 mm is 0.07 mm within 1 % (the grid's force
+/// error at this spacing is 0.8 %, tests/halfspace.rs; the approach goes as its 2/3).
+#[test]
+fn hertz_under_a_prescribed_normal_force() {
+    let m = half_space([[0.0, 0.12], [0.0, 0.12]], [24, 24], [true, true], 0.3);
+    let tribology = Tribology { mu: 0.0, wear: 0.0 };
+    let mut by_position = m.solver(tribology, SolverOptions::default()).unwrap();
+    by_position.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH, ..Default::default() }).unwrap();
+    let f = by_position.summary().force[0];
+    let mut by_force = m.solver(tribology, SolverOptions::default()).unwrap();
+    for k in 1..=4 {
+        step(&mut by_force, [Drive::Force(f * k as f64 / 4.0), Drive::Position(0.0), Drive::Position(0.0)]);
+    }
+    let d = by_force.state().foundation.d_n;
+    assert!((d - DEPTH).abs() <= 1e-9 * DEPTH, "indentation {d} under the force of {DEPTH}");
+    assert!((by_force.summary().force[0] - f).abs() <= 1e-9 * f);
+    let pmax = by_position.state().p.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    let dp = by_force.state().p.iter().zip(&by_position.state().p).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(dp <= 1e-9 * pmax, "forces differ by {dp:e} of {pmax:e}");
+    // Hertz's load for the indentation DEPTH, on the quarter.
+    let (p_hertz, _, _) = hertz(m.body.material().contact_modulus(), R, DEPTH);
+    let mut s = m.solver(tribology, SolverOptions::default()).unwrap();
+    step(&mut s, [Drive::Force(p_hertz / 4.0), Drive::Position(0.0), Drive::Position(0.0)]);
+    let approach = s.state().foundation.d_n;
+    eprintln!("Hertz under P = {p_hertz:.4e} N: approach {approach:.5e} m (Hertz {DEPTH:e}, {:+.2} %)", 100.0 * (approach / DEPTH - 1.0));
+    assert!((approach / DEPTH - 1.0).abs() < 0.01);
+}
+
+/// Cattaneo-Mindlin under a prescribed tangential force (nu = 0.5, no coupling; the half
+/// model about y = 0, 24 x 12, h = 10 mm), the normal force held: Q ramps to 0.8 mu P.
+/// Driven by displacement along the solved positions, the forces are the prescribed
+/// ones to 1e-8; the stick radius is within one node spacing of (1 - Q/(mu P))^(1/3) a
+/// and the tangential displacement within 1 % of Cattaneo-Mindlin's.
+#[test]
+fn cattaneo_mindlin_under_a_prescribed_tangential_force() {
+    let m = half_space([[-0.12, 0.12], [0.0, 0.12]], [24, 12], [false, true], 0.5);
+    let mu = 0.3;
+    let tribology = Tribology { mu, wear: 0.0 };
+    let mut s = m.solver(tribology, SolverOptions::default()).unwrap();
+    let (p_full, _, _) = hertz(m.body.material().contact_modulus(), R, DEPTH);
+    let p = p_full / 2.0;
+    step(&mut s, [Drive::Force(p), Drive::Position(0.0), Drive::Position(0.0)]);
+    let a = Hertz::loaded(m.body.material().contact_modulus(), R, p_full).radius;
+    let mat = m.body.material();
+    let cm = CattaneoMindlin { mu, force: p_full, radius: a, shear_modulus: mat.shear_modulus(), poisson: mat.poisson };
+    let mut worst_c: f64 = 0.0;
+    let mut path = vec![];
+    for k in 1..=8 {
+        let q = 0.8 * mu * p * k as f64 / 8.0;
+        step(&mut s, [Drive::Force(p), Drive::Force(q), Drive::Position(0.0)]);
+        let ratio = q / (mu * p);
+        let c = stick_radius(&s, &m.surface);
+        let c_theory = a * CattaneoMindlin::stick_ratio(ratio);
+        let d = s.state().foundation.d_t;
+        path.push(d);
+        eprintln!("Q/muP = {ratio:.3}: d_t = {d:.4e} m (theory {:.4e}), c/a = {:.3} (theory {:.3})", cm.displacement(ratio), c / a, c_theory / a);
+        worst_c = worst_c.max((c - c_theory).abs() / 0.01);
+        assert!((d / cm.displacement(ratio) - 1.0).abs() < 0.01, "d_t {d} vs {}", cm.displacement(ratio));
+        // The rig's force along +t moves the foundation along +t; the contact pulls back.
+        assert!((s.summary().force[1] + q).abs() <= 1e-9 * p, "sum P_t = {} for Q = {q}", s.summary().force[1]);
+        assert!(d > 0.0);
+    }
+    assert!(worst_c <= 1.0, "stick radius off by {worst_c} node spacings");
+    // The solved positions, driven as displacements along the same path, give the forces.
+    let d_n = s.state().foundation.d_n;
+    let mut by_position = m.solver(tribology, SolverOptions::default()).unwrap();
+    by_position.step(1.0, Load::Patterns(&[]), Foundation { d_n, d_t: 0.0, d_o: 0.0 }).unwrap();
+    for d_t in path {
+        by_position.step(1.0, Load::Patterns(&[]), Foundation { d_n, d_t, d_o: 0.0 }).unwrap();
+    }
+    let sum = by_position.summary();
+    eprintln!("displacement-driven along the solved path: P {:.6e} (prescribed {p:.6e}), Q {:.6e} (prescribed {:.6e})", sum.force[0], -sum.force[1], 0.8 * mu * p);
+    assert!((sum.force[0] - p).abs() <= 1e-8 * p && (sum.force[1] + 0.8 * mu * p).abs() <= 1e-8 * p);
+    // Gross sliding: more than mu P cannot be carried; the increment fails, the state stays.
+    let before = s.state().clone();
+    let e = s.step_driven(1.0, Load::Patterns(&[]), [Drive::Force(p), Drive::Force(1.2 * mu * p), Drive::Position(0.0)], None).unwrap_err();
+    assert!(e.failure().is_some(), "{e}");
+    assert_eq!(s.state(), &before);
+}
+
+/// Force control needs the dense W; on the FFT operator it is refused by name.
+#[test]
+fn force_control_on_an_fft_half_space_is_refused() {
+    let surface = ContactSurface::half_space([[0.0, 0.12], [0.0, 0.12]], [64, 64], Profile::Paraboloid { c: 0.5 / R }, [true, true]).unwrap();
+    let m = Model::half_space(surface, Material::new(210e9, 0.3).unwrap(), [true, true], Choice::Fft);
+    let mut s = m.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default()).unwrap();
+    let e = s.step_driven(1.0, Load::Patterns(&[]), [Drive::Force(1e5), Drive::Position(0.0), Drive::Position(0.0)], None).unwrap_err();
+    assert!(e.to_string().contains("force control needs a dense W"), "{e}");
+}
