@@ -3,7 +3,7 @@
 //! and cycles of ramps. The solver is rate independent, so a ramp sequence traces the
 //! same path as any smooth history through the same turning points.
 use crate::error::{invalid, Result};
-use crate::stepping::Foundation;
+use crate::stepping::{Drive, Foundation};
 
 /// One linear segment: in `increments` equal increments over `duration` seconds to the
 /// targets; `None` keeps a quantity where it is.
@@ -16,6 +16,11 @@ pub struct Ramp {
     pub indentation: Option<f64>,
     /// Foundation tangential displacements `(d_t, d_o)` at the end (m).
     pub tangential: Option<[f64; 2]>,
+    /// Instead of `indentation`: the normal force on the foundation at the end (N,
+    /// towards the body), the indentation then solved for (`Drive::Force`).
+    pub normal_force: Option<f64>,
+    /// Instead of `tangential`: the tangential forces `(Q_t, Q_o)` at the end (N).
+    pub tangential_force: Option<[f64; 2]>,
     /// Load-pattern amplitudes at the end, by pattern index.
     pub loads: Vec<(usize, f64)>,
 }
@@ -31,8 +36,19 @@ pub enum Segment {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Point {
     pub time: f64,
+    /// The position of the position-driven directions.
     pub foundation: Foundation,
+    /// The force (N) of each force-driven direction (n, t, o); `None`: position-driven.
+    pub force: [Option<f64>; 3],
     pub amplitudes: Vec<f64>,
+}
+
+impl Point {
+    /// How each of the foundation's directions is driven to this point.
+    pub fn drive(&self) -> [Drive; 3] {
+        let position = [self.foundation.d_n, self.foundation.d_t, self.foundation.d_o];
+        std::array::from_fn(|k| self.force[k].map_or(Drive::Position(position[k]), Drive::Force))
+    }
 }
 
 /// One increment of a program, with its place in it.
@@ -69,7 +85,10 @@ impl Program {
                     return invalid!("{where_}: duration must be positive, got {d}");
                 }
             }
-            let mut values: Vec<f64> = r.indentation.into_iter().chain(r.tangential.into_iter().flatten()).collect();
+            if r.indentation.is_some() && r.normal_force.is_some() || r.tangential.is_some() && r.tangential_force.is_some() {
+                return invalid!("{where_}: a direction is driven by a position or by a force, not both (indentation or normal-force, tangential or tangential-force)");
+            }
+            let mut values: Vec<f64> = r.indentation.into_iter().chain(r.tangential.into_iter().flatten()).chain(r.normal_force).chain(r.tangential_force.into_iter().flatten()).collect();
             values.extend(r.loads.iter().map(|l| l.1));
             if values.iter().any(|v| !v.is_finite()) {
                 return invalid!("{where_}: targets must be finite");
@@ -81,6 +100,33 @@ impl Program {
         };
         if segments.is_empty() {
             return invalid!("the load program is empty");
+        }
+        // A direction may start force-driven from rest, not switch between position and
+        // force: the force (or position) at the switch is only known once the run is there.
+        let mut mode: [Option<bool>; 3] = [None; 3];
+        let names = ["normal", "tangential (t)", "tangential (o)"];
+        for (k, s) in segments.iter().enumerate() {
+            let ramps = match s {
+                Segment::Ramp(r) => std::slice::from_ref(r),
+                Segment::Cycles { ramps, .. } => ramps.as_slice(),
+            };
+            for r in ramps {
+                let by_force = [r.normal_force.is_some(), r.tangential_force.is_some(), r.tangential_force.is_some()];
+                let by_position = [r.indentation.is_some(), r.tangential.is_some(), r.tangential.is_some()];
+                for d in 0..3 {
+                    let now = if by_force[d] { Some(true) } else if by_position[d] { Some(false) } else { None };
+                    match (mode[d], now) {
+                        (Some(a), Some(b)) if a != b => {
+                            return invalid!(
+                                "program segment {}: the {} direction is driven by {} before and by {} here; a direction keeps one drive through the program",
+                                k + 1, names[d], if a { "force" } else { "position" }, if b { "force" } else { "position" }
+                            )
+                        }
+                        (None, Some(b)) => mode[d] = Some(b),
+                        _ => {}
+                    }
+                }
+            }
         }
         for (k, s) in segments.iter().enumerate() {
             match s {
@@ -135,7 +181,7 @@ impl Program {
     /// Every increment in order, from rest (foundation and amplitudes zero at t = 0).
     pub fn steps(&self) -> Vec<Step> {
         let mut out = Vec::with_capacity(self.len());
-        let mut at = Point { time: 0.0, foundation: Foundation::default(), amplitudes: vec![0.0; self.n_patterns] };
+        let mut at = Point { time: 0.0, foundation: Foundation::default(), force: [None; 3], amplitudes: vec![0.0; self.n_patterns] };
         let mut cycle_base = 0;
         for (k, s) in self.segments.iter().enumerate() {
             match s {
@@ -164,6 +210,14 @@ fn ramp_steps(r: &Ramp, at: &mut Point, cycle: usize, ramp: usize, last_of_cycle
         end.foundation.d_t = t;
         end.foundation.d_o = o;
     }
+    // A force-driven direction ramps from its last force (from rest: 0).
+    if let Some(f) = r.normal_force {
+        end.force[0] = Some(f);
+    }
+    if let Some([t, o]) = r.tangential_force {
+        end.force[1] = Some(t);
+        end.force[2] = Some(o);
+    }
     for &(i, a) in &r.loads {
         end.amplitudes[i] = a;
     }
@@ -182,6 +236,7 @@ fn ramp_steps(r: &Ramp, at: &mut Point, cycle: usize, ramp: usize, last_of_cycle
                     d_t: lerp(start.foundation.d_t, end.foundation.d_t, s),
                     d_o: lerp(start.foundation.d_o, end.foundation.d_o, s),
                 },
+                force: std::array::from_fn(|d| end.force[d].map(|f| lerp(start.force[d].unwrap_or(0.0), f, s))),
                 amplitudes: start.amplitudes.iter().zip(&end.amplitudes).map(|(a, b)| lerp(*a, *b, s)).collect(),
             }
         };
@@ -222,6 +277,22 @@ mod tests {
         let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, loads: vec![(2, 1.0)], ..Default::default() })], 1).unwrap_err();
         assert!(e.to_string().contains("pattern 2"), "{e}");
         let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, indentation: Some(f64::NAN), ..Default::default() })], 0).unwrap_err();
+        assert!(e.to_string().contains("finite"), "{e}");
+    }
+
+    #[test]
+    fn force_driven_directions_ramp_from_rest_and_keep_their_drive() {
+        let press = Ramp { increments: 2, normal_force: Some(10.0), ..Default::default() };
+        let slide = Ramp { increments: 2, tangential: Some([1.0, 0.0]), ..Default::default() };
+        let p = Program::new(vec![Segment::Ramp(press.clone()), Segment::Cycles { repeat: 2, ramps: vec![slide.clone()] }], 0).unwrap();
+        let s = p.steps();
+        assert_eq!(s[0].to.drive(), [Drive::Force(5.0), Drive::Position(0.0), Drive::Position(0.0)]);
+        assert_eq!(s[3].to.drive(), [Drive::Force(10.0), Drive::Position(1.0), Drive::Position(0.0)], "the force is held");
+        let e = Program::new(vec![Segment::Ramp(press.clone()), Segment::Ramp(Ramp { increments: 1, indentation: Some(1e-5), ..Default::default() })], 0).unwrap_err();
+        assert!(e.to_string().contains("normal direction is driven by force before and by position here"), "{e}");
+        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, indentation: Some(1e-5), normal_force: Some(1.0), ..Default::default() })], 0).unwrap_err();
+        assert!(e.to_string().contains("not both"), "{e}");
+        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, tangential_force: Some([f64::NAN, 0.0]), ..Default::default() })], 0).unwrap_err();
         assert!(e.to_string().contains("finite"), "{e}");
     }
 }

@@ -138,7 +138,7 @@ impl Run {
         let Some(step) = self.steps.get(self.next) else { return invalid!("the load program is finished") };
         let t0 = Instant::now();
         let start = self.same_phase[self.next].and_then(|k| self.recent.get(&k));
-        let report = self.solver.step_from(step.dt, Load::Patterns(&step.to.amplitudes), step.to.foundation, start.map(|v| v.as_slice())).cloned().map_err(|e| match e {
+        let report = self.solver.step_driven(step.dt, Load::Patterns(&step.to.amplitudes), step.to.drive(), start.map(|v| v.as_slice())).cloned().map_err(|e| match e {
             Error::NotConverged(mut f) => {
                 (f.increment, f.cycle) = (Some(step.number), Some(step.cycle));
                 Error::NotConverged(f)

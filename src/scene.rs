@@ -210,6 +210,10 @@ pub struct SegmentSpec {
     pub duration: Option<f64>,
     pub indentation: Option<f64>,
     pub tangential: Option<[f64; 2]>,
+    #[serde(rename = "normal-force")]
+    pub normal_force: Option<f64>,
+    #[serde(rename = "tangential-force")]
+    pub tangential_force: Option<[f64; 2]>,
     #[serde(default)]
     pub loads: BTreeMap<String, f64>,
     pub repeat: Option<usize>,
@@ -217,7 +221,7 @@ pub struct SegmentSpec {
 }
 
 #[derive(Debug, Clone, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
 pub struct RampSpec {
     pub increments: usize,
     /// s (default: 1 s per increment).
@@ -226,6 +230,10 @@ pub struct RampSpec {
     pub indentation: Option<f64>,
     /// Foundation tangential displacement (d_t, d_o) at the end (m).
     pub tangential: Option<[f64; 2]>,
+    /// Instead of indentation: the normal force on the foundation at the end (N).
+    pub normal_force: Option<f64>,
+    /// Instead of tangential: the tangential forces (Q_t, Q_o) on the foundation (N).
+    pub tangential_force: Option<[f64; 2]>,
     /// Load-pattern amplitudes at the end, by name.
     #[serde(default)]
     pub loads: BTreeMap<String, f64>,
@@ -371,14 +379,14 @@ fn rough(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
 }
 
 fn segment(s: &SegmentSpec, names: &[String], key: &str) -> Result<Segment> {
-    let has_ramp_keys = s.increments.is_some() || s.duration.is_some() || s.indentation.is_some() || s.tangential.is_some() || !s.loads.is_empty();
+    let has_ramp_keys = s.increments.is_some() || s.duration.is_some() || s.indentation.is_some() || s.tangential.is_some() || s.normal_force.is_some() || s.tangential_force.is_some() || !s.loads.is_empty();
     match s.kind.as_str() {
         "ramp" => {
             if s.repeat.is_some() || s.ramps.is_some() {
                 return invalid!("{key}: a ramp takes no repeat or ramps (those belong to kind = \"cycles\")");
             }
             let Some(increments) = s.increments else { return invalid!("{key}: a ramp needs increments") };
-            let r = RampSpec { increments, duration: s.duration, indentation: s.indentation, tangential: s.tangential, loads: s.loads.clone() };
+            let r = RampSpec { increments, duration: s.duration, indentation: s.indentation, tangential: s.tangential, normal_force: s.normal_force, tangential_force: s.tangential_force, loads: s.loads.clone() };
             Ok(Segment::Ramp(ramp(&r, names, key)?))
         }
         "cycles" => {
@@ -402,7 +410,7 @@ fn ramp(r: &RampSpec, names: &[String], key: &str) -> Result<Ramp> {
             None => invalid!("{key}.loads: no load pattern named \"{name}\" (defined: {names:?})"),
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(Ramp { increments: r.increments, duration: r.duration, indentation: r.indentation, tangential: r.tangential, loads })
+    Ok(Ramp { increments: r.increments, duration: r.duration, indentation: r.indentation, tangential: r.tangential, normal_force: r.normal_force, tangential_force: r.tangential_force, loads })
 }
 
 /// The finite-element body of a scene, its contact surface and load patterns.
@@ -508,7 +516,7 @@ fn symmetric(model: &Model, program: &Program, profile: &Profile, contact_face: 
             Segment::Ramp(r) => std::slice::from_ref(r),
             Segment::Cycles { ramps, .. } => ramps.as_slice(),
         };
-        for d in ramps.iter().filter_map(|r| r.tangential) {
+        for d in ramps.iter().flat_map(|r| r.tangential.into_iter().chain(r.tangential_force)) {
             model.check_tangential(d).map_err(|e| e.context(format!("program[{k}]")))?;
         }
     }

@@ -145,3 +145,23 @@ fn running_in_of_a_rough_sphere_quick() {
     }
     assert!(run.solver.summary().worn_volume > 0.0);
 }
+
+/// Force control (issue 17): the rig holds the normal force while the foundation
+/// oscillates; every increment carries the prescribed force (to 1e-9), and the
+/// foundation's approach grows as the surface wears (at every cycle's end).
+#[test]
+fn force_controlled_fretting_quick() {
+    let mut approach_at_cycle_end: Vec<f64> = vec![];
+    let run = run_quick("force_controlled_fretting.toml", |r| {
+        let step = &r.steps[r.next - 1];
+        let target = step.to.force[0].expect("the normal direction is force-driven");
+        let f = r.solver.summary().force[0];
+        assert!((f - target).abs() <= 1e-9 * 9e5, "increment {}: P = {f}, prescribed {target}", step.number);
+        if step.cycle_end {
+            approach_at_cycle_end.push(r.solver.state().foundation.d_n);
+        }
+    });
+    assert_eq!(approach_at_cycle_end.len(), 6, "the indentation ramp and 5 cycles");
+    assert!(approach_at_cycle_end.windows(2).all(|w| w[1] > w[0]), "the approach must grow with wear: {approach_at_cycle_end:?}");
+    assert!(run.solver.summary().worn_volume > 0.0);
+}
