@@ -23,7 +23,7 @@ run() { # name, command...
   if "$@" > "$out/$name.log" 2>&1; then passed=$((passed + 1)); tail -n 1 "$out/$name.log"
   else failed=$((failed + 1)); echo "FAILED: $name"; cat "$out/$name.log"; fi
 }
-for prog in punch bad_input checkpoint threads scene properties edge; do
+for prog in punch bad_input checkpoint threads scene properties edge force; do
   run "build-$prog" gcc "${cflags[@]}" "capi-tests/$prog.c" -o "$out/$prog" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib" -lm -lpthread
   run "$prog" "$out/$prog"
 done

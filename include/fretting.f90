@@ -46,6 +46,7 @@ module fretting
      integer(c_int64_t) :: n_patterns, n_rigid
      integer(c_int64_t) :: n_edge_contact
      integer(c_int64_t) :: factor_nonzeros
+     real(c_double) :: foundation(3)
   end type fretting_info
 
   interface
@@ -137,6 +138,14 @@ module fretting
        type(c_ptr), value :: h
        real(c_double), value :: d_n, d_t, d_o
        integer(c_int32_t) :: fretting_set_foundation
+     end function
+     !> direction 0 (n), 1 (t), 2 (o); kind 0: position value (m), 1: force value (N).
+     function fretting_set_drive(h, direction, kind, value) bind(c, name="fretting_set_drive")
+       import :: c_int32_t, c_double, c_ptr
+       type(c_ptr), value :: h
+       integer(c_int32_t), value :: direction, kind
+       real(c_double), value :: value
+       integer(c_int32_t) :: fretting_set_drive
      end function
      function fretting_set_patch_edge(h, edge, n_contact) bind(c, name="fretting_set_patch_edge")
        import :: c_int32_t, c_int64_t, c_ptr

@@ -33,7 +33,8 @@
 // handle. 4: contact at the patch's edge (`patch_edge` option, `n_edge_contact`,
 // `fretting_set_patch_edge`). 5: general surfaces (`fretting_surface_facets`), DOF
 // positions for the ordering, condensed hosts (`fretting_create_condensed`,
-// `fretting_get_compliance`).
+// `fretting_get_compliance`), force control (`fretting_set_drive`,
+// `FrettingInfo::foundation`).
 #define FRETTING_ABI_VERSION 5
 
 // Status codes of every function.
@@ -162,6 +163,9 @@ typedef struct FrettingInfo {
   int64_t n_edge_contact;
   // Non-zeros of the factor of K (the cost of the ordering; 0 for a half-space).
   int64_t factor_nonzeros;
+  // The foundation's position (d_n, d_t, d_o) at the state, m: as set, or solved for a
+  // force-driven direction (`fretting_set_drive`).
+  double foundation[3];
 } FrettingInfo;
 
 #ifdef __cplusplus
@@ -308,6 +312,19 @@ FrettingStatus fretting_set_foundation(struct FrettingSolver *h,
                                        double d_n,
                                        double d_t,
                                        double d_o);
+
+// Drives one of the foundation's directions for the next steps: `direction` 0 (normal),
+// 1 (t) or 2 (o); `kind` 0: to the position `value` (m, as `fretting_set_foundation`),
+// 1: by the force `value` (N) the rig applies to the foundation, its position then
+// solved (`FrettingInfo::foundation`). The normal force pushes the foundation towards
+// the body (the contact carries it: sum P_n = value); a tangential force pulls it along
+// t or o (sum P_t = -value). A tangential force beyond mu P fails the step
+// (NOT_CONVERGED, the state untouched). Force control needs a dense W (FE bodies,
+// half-spaces with compliance = "dense").
+FrettingStatus fretting_set_drive(struct FrettingSolver *h,
+                                  int32_t direction,
+                                  int32_t kind,
+                                  double value);
 
 // Marks the contact nodes on the edge of the caller's patch, where its surface goes
 // on beyond the modelled contact nodes (not a symmetry plane): `edge[n_contact]`, 1 for

@@ -14,7 +14,7 @@ use crate::csr::{Storage, SymmetricCsr};
 use crate::error::Error;
 use crate::model::Model;
 use crate::newton::Tolerance;
-use crate::stepping::{EdgePolicy, Foundation, Load, Penalty, Solver, SolverOptions, Tribology};
+use crate::stepping::{Drive, EdgePolicy, Foundation, Load, Penalty, Solver, SolverOptions, Tribology};
 use crate::surface::{Facet, FacetGeometry, Plane, Profile};
 use std::cell::RefCell;
 use std::ffi::c_char;
@@ -25,7 +25,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// handle. 4: contact at the patch's edge (`patch_edge` option, `n_edge_contact`,
 /// `fretting_set_patch_edge`). 5: general surfaces (`fretting_surface_facets`), DOF
 /// positions for the ordering, condensed hosts (`fretting_create_condensed`,
-/// `fretting_get_compliance`).
+/// `fretting_get_compliance`), force control (`fretting_set_drive`,
+/// `FrettingInfo::foundation`).
 pub const FRETTING_ABI_VERSION: i32 = 5;
 
 /// Status codes of every function.
@@ -130,12 +131,16 @@ pub struct FrettingInfo {
     pub n_edge_contact: i64,
     /// Non-zeros of the factor of K (the cost of the ordering; 0 for a half-space).
     pub factor_nonzeros: i64,
+    /// The foundation's position (d_n, d_t, d_o) at the state, m: as set, or solved for a
+    /// force-driven direction (`fretting_set_drive`).
+    pub foundation: [f64; 3],
 }
 
 /// Opaque solver handle.
 pub struct FrettingSolver {
     solver: Solver,
-    foundation: Foundation,
+    /// How each foundation direction (n, t, o) is driven in the next steps.
+    drive: [Drive; 3],
 }
 
 thread_local! {
@@ -302,7 +307,7 @@ unsafe fn create(out: *mut *mut FrettingSolver, build: impl FnOnce() -> Result<S
     }
     *out = std::ptr::null_mut();
     let solver = build()?;
-    *out = Box::into_raw(Box::new(FrettingSolver { solver, foundation: Foundation::default() }));
+    *out = Box::into_raw(Box::new(FrettingSolver { solver, drive: Foundation::default().drive() }));
     Ok(())
 }
 
@@ -634,8 +639,7 @@ pub unsafe extern "C" fn fretting_step_loads(h: *mut FrettingSolver, dt: f64, a:
             return fail(FrettingStatus::InvalidArgument, format!("{n} amplitudes given, the model has {} load patterns", h.solver.n_patterns()));
         }
         let a = if n == 0 { &[][..] } else { slice(a, n, "a")? };
-        let foundation = h.foundation;
-        h.solver.step(dt, Load::Patterns(a), foundation)?;
+        h.solver.step_driven(dt, Load::Patterns(a), h.drive, None)?;
         Ok(())
     })
 }
@@ -660,7 +664,34 @@ pub unsafe extern "C" fn fretting_set_foundation(h: *mut FrettingSolver, d_n: f6
                 return fail(FrettingStatus::NonFinite, format!("foundation {name} = {v}"));
             }
         }
-        h.foundation = Foundation { d_n, d_t, d_o };
+        h.drive = Foundation { d_n, d_t, d_o }.drive();
+        Ok(())
+    })
+}
+
+/// Drives one of the foundation's directions for the next steps: `direction` 0 (normal),
+/// 1 (t) or 2 (o); `kind` 0: to the position `value` (m, as `fretting_set_foundation`),
+/// 1: by the force `value` (N) the rig applies to the foundation, its position then
+/// solved (`FrettingInfo::foundation`). The normal force pushes the foundation towards
+/// the body (the contact carries it: sum P_n = value); a tangential force pulls it along
+/// t or o (sum P_t = -value). A tangential force beyond mu P fails the step
+/// (NOT_CONVERGED, the state untouched). Force control needs a dense W (FE bodies,
+/// half-spaces with compliance = "dense").
+#[no_mangle]
+pub unsafe extern "C" fn fretting_set_drive(h: *mut FrettingSolver, direction: i32, kind: i32, value: f64) -> FrettingStatus {
+    guard(|| {
+        let h = handle(h)?;
+        if !(0..3).contains(&direction) {
+            return fail(FrettingStatus::InvalidArgument, format!("direction = {direction}: use 0 (normal), 1 (t) or 2 (o)"));
+        }
+        if !value.is_finite() {
+            return fail(FrettingStatus::NonFinite, format!("drive value = {value}"));
+        }
+        h.drive[direction as usize] = match kind {
+            0 => Drive::Position(value),
+            1 => Drive::Force(value),
+            k => return fail(FrettingStatus::InvalidArgument, format!("kind = {k}: use 0 (position, m) or 1 (force, N)")),
+        };
         Ok(())
     })
 }
@@ -695,16 +726,16 @@ pub unsafe extern "C" fn fretting_step(h: *mut FrettingSolver, dt: f64, f: *cons
     guard(|| {
         let h = handle(h)?;
         let n = count(n, "n", 0)?;
-        let foundation = h.foundation;
+        let drive = h.drive;
         if n == 0 {
             let zero = vec![0.0; h.solver.n_patterns()];
-            h.solver.step(dt, Load::Patterns(&zero), foundation)?;
+            h.solver.step_driven(dt, Load::Patterns(&zero), drive, None)?;
         } else {
             if n != h.solver.bulk().n_dofs() {
                 return fail(FrettingStatus::InvalidArgument, format!("F has length {n}, the solver has {} DOFs", h.solver.bulk().n_dofs()));
             }
             let f = slice(f, n, "F")?;
-            h.solver.step(dt, Load::Force(f), foundation)?;
+            h.solver.step_driven(dt, Load::Force(f), drive, None)?;
         }
         Ok(())
     })
@@ -744,6 +775,7 @@ pub unsafe extern "C" fn fretting_get_info(h: *const FrettingSolver, info: *mut 
             n_rigid: s.bulk().n_rigid() as i64,
             n_edge_contact: sum.edge_contact as i64,
             factor_nonzeros: s.bulk().fe().map_or(0, |c| c.stats.nnz_l as i64),
+            foundation: [st.foundation.d_n, st.foundation.d_t, st.foundation.d_o],
         };
         Ok(())
     })
@@ -813,9 +845,14 @@ pub unsafe extern "C" fn fretting_get_displacement(h: *const FrettingSolver, f: 
     })
 }
 
-/// A checkpoint: the solver state and the foundation position set for the next step.
+/// A checkpoint: the solver state and the drive set for the next step (per direction
+/// its kind, 0 position or 1 force, and value).
 fn checkpoint_bytes(h: &FrettingSolver) -> Vec<u8> {
-    h.solver.save(&[h.foundation.d_n, h.foundation.d_t, h.foundation.d_o])
+    let extra: Vec<f64> = h.drive.iter().flat_map(|d| match d {
+        Drive::Position(v) => [0.0, *v],
+        Drive::Force(v) => [1.0, *v],
+    }).collect();
+    h.solver.save(&extra)
 }
 
 /// Size in bytes of a checkpoint of the current state.
@@ -854,8 +891,8 @@ pub unsafe extern "C" fn fretting_checkpoint_restore(h: *mut FrettingSolver, buf
     guard(|| {
         let h = handle(h)?;
         let bytes = slice(buf, len, "buf")?;
-        let f = h.solver.restore(bytes, 3)?;
-        h.foundation = Foundation { d_n: f[0], d_t: f[1], d_o: f[2] };
+        let f = h.solver.restore(bytes, 6)?;
+        h.drive = std::array::from_fn(|k| if f[2 * k] == 1.0 { Drive::Force(f[2 * k + 1]) } else { Drive::Position(f[2 * k + 1]) });
         Ok(())
     })
 }

@@ -1,0 +1,54 @@
+/* Force control through the C ABI (fretting_set_drive): the paper's first punch on a
+ * coarse mesh is indented by position, then a fresh solver is driven by the force that
+ * indentation needed and must find the same indentation (1e-9) and forces; a
+ * tangential force beyond mu P fails the step and leaves the state; bad drives are
+ * refused; a checkpoint keeps the drive. */
+#include "common.h"
+
+int main(void) {
+  FrettingPunchMesh mesh = {1.0, 4, 4, 6};
+  FrettingSolver *a = NULL, *b = NULL;
+  OK(fretting_create_punch(1, &mesh, 0.3, 0.0, NULL, &a));
+  OK(fretting_create_punch(1, &mesh, 0.3, 0.0, NULL, &b));
+  FrettingInfo ia, ib;
+  double d = 7e-5;
+  for (int k = 1; k <= 4; k++) {
+    OK(fretting_set_foundation(a, d * k / 4, 0, 0));
+    OK(fretting_step(a, 1.0, NULL, 0));
+    OK(fretting_get_info(a, &ia));
+    OK(fretting_set_drive(b, 0, 1, ia.force[0]));
+    OK(fretting_step(b, 1.0, NULL, 0));
+    OK(fretting_get_info(b, &ib));
+    CHECK(fabs(ib.foundation[0] - d * k / 4) <= 1e-9 * d, "the force-driven indentation is the position-driven one");
+    CHECK(fabs(ib.force[0] - ia.force[0]) <= 1e-9 * ia.force[0], "the prescribed normal force is carried");
+  }
+  CHECK(ia.foundation[0] == d, "a position-driven direction reports its position");
+  /* A checkpoint keeps the drive: restored, the next step is the same. */
+  size_t size = 0;
+  OK(fretting_checkpoint_size(b, &size));
+  uint8_t *buf = malloc(size);
+  OK(fretting_checkpoint_save(b, buf, size));
+  /* Beyond mu P the foundation slides off: the step fails, the state stays. */
+  OK(fretting_set_drive(b, 1, 1, 0.31 * ib.force[0]));
+  expect_error(fretting_step(b, 1.0, NULL, 0), FRETTING_STATUS_NOT_CONVERGED, "", "tangential force beyond mu P");
+  FrettingInfo after;
+  OK(fretting_get_info(b, &after));
+  CHECK(after.increments == ib.increments && after.foundation[0] == ib.foundation[0], "a failed step leaves the state");
+  /* Within mu P it holds; the foundation moves along +t for a positive force. */
+  OK(fretting_set_drive(b, 1, 1, 0.15 * ib.force[0]));
+  OK(fretting_step(b, 1.0, NULL, 0));
+  OK(fretting_get_info(b, &after));
+  CHECK(after.foundation[1] > 0 && fabs(after.force[1] + 0.15 * ib.force[0]) <= 1e-9 * ib.force[0], "Q = 0.15 P held, sum P_t = -Q");
+  OK(fretting_checkpoint_restore(b, buf, size));
+  OK(fretting_get_info(b, &after));
+  CHECK(after.increments == ib.increments, "restored");
+  expect_error(fretting_set_drive(b, 3, 1, 1.0), FRETTING_STATUS_INVALID_ARGUMENT, "direction = 3", "direction out of range");
+  expect_error(fretting_set_drive(b, 0, 2, 1.0), FRETTING_STATUS_INVALID_ARGUMENT, "kind = 2", "unknown kind");
+  expect_error(fretting_set_drive(b, 0, 1, NAN), FRETTING_STATUS_NON_FINITE, "drive value", "NaN force");
+  expect_error(fretting_set_drive(NULL, 0, 1, 1.0), FRETTING_STATUS_NULL_POINTER, "handle", "NULL handle");
+  free(buf);
+  fretting_free(a);
+  fretting_free(b);
+  printf("force.c: force-driven indentation equals the position-driven one; gross sliding refused\n");
+  return failures != 0;
+}
