@@ -255,8 +255,9 @@ static int run_case(const Case *c, uint64_t seed, long *counts) {
     } else {
       counts[1]++;
       fretting_checkpoint_save(h, after, size);
-      /* The image holds the foundation set for the next step: compare the state part. */
-      if (s != FRETTING_STATUS_NOT_CONVERGED || memcmp(before, after, size - 32) != 0) {
+      /* The image ends with the drive set for the next step (per direction its kind and
+       * value: 6 reals) and the 8-byte checksum: compare the state part before them. */
+      if (s != FRETTING_STATUS_NOT_CONVERGED || memcmp(before, after, size - 56) != 0) {
         fretting_last_error_message(m, sizeof m);
         fprintf(stderr, "seed %llu increment %d: failed with %d (%s) and changed the state\n", (unsigned long long)seed, k, (int)s, m);
         bad = 1;
