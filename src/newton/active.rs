@@ -240,7 +240,7 @@ fn solve(j: &Mat<f64>, rhs: &Mat<f64>, active: &[usize], m: usize) -> Mat<f64> {
             return Mat::from_fn(k, 1, |r, _| z[r]);
         }
     }
-    j.partial_piv_lu().solve(rhs)
+    super::lu_solve(j.as_ref(), rhs.as_ref())
 }
 
 /// GMRES(60) to 1e-12 with the inverse of J's diagonal block of each node's rows as
@@ -257,7 +257,7 @@ fn block_jacobi_gmres(j: &Mat<f64>, rhs: &Mat<f64>, active: &[usize]) -> Option<
     }
     let inverses: Vec<Mat<f64>> = blocks
         .iter()
-        .map(|&(s, l)| Mat::from_fn(l, l, |a, c| j[(s + a, s + c)]).partial_piv_lu().solve(Mat::<f64>::identity(l, l)))
+        .map(|&(s, l)| super::lu_solve(Mat::from_fn(l, l, |a, c| j[(s + a, s + c)]).as_ref(), Mat::<f64>::identity(l, l).as_ref()))
         .collect();
     if inverses.iter().any(|m| (0..m.nrows()).any(|a| (0..m.ncols()).any(|c| !m[(a, c)].is_finite()))) {
         return None;

@@ -135,6 +135,23 @@ pub(crate) fn direction_displacement(c: Compliance, z: &[f64]) -> Vec<f64> {
     out
 }
 
+/// `j^-1 rhs` by LU with partial pivoting on this thread: Newton's dense systems are a
+/// few hundred rows, where faer's parallel LU is slower (the Fig. 4-5 block: 8.4 s
+/// sequential, 11.4 s on two threads). A singular `j` gives non-finite entries.
+pub(crate) fn lu_solve(j: faer::MatRef<'_, f64>, rhs: faer::MatRef<'_, f64>) -> Mat<f64> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::lu::partial_pivoting::{factor, solve};
+    let n = j.nrows();
+    let mut lu = j.to_owned();
+    let (mut fwd, mut bwd) = (vec![0usize; n], vec![0usize; n]);
+    let mut mem = MemBuffer::new(factor::lu_in_place_scratch::<usize, f64>(n, n, faer::Par::Seq, Default::default()));
+    let (_, perm) = factor::lu_in_place(lu.as_mut(), &mut fwd, &mut bwd, faer::Par::Seq, MemStack::new(&mut mem), Default::default());
+    let mut x = rhs.to_owned();
+    let mut mem = MemBuffer::new(solve::solve_in_place_scratch::<usize, f64>(n, x.ncols(), faer::Par::Seq));
+    solve::solve_in_place_with_conj(lu.as_ref(), lu.as_ref(), perm, faer::Conj::No, x.as_mut(), faer::Par::Seq, MemStack::new(&mut mem));
+    x
+}
+
 /// Start of a body held only by the contact (rigid modes, no node in contact yet): the
 /// frictionless bonded solution, every node's normal gap closed and the load balanced,
 /// `W_nn P_n - G_n α = u_ext,n - gap`, `G_n^T P_n = R^T F`. Without it every node is
@@ -162,7 +179,7 @@ fn bonded_start(c: Compliance, inc: &Increment, x: &mut [f64]) {
     for (jj, &j) in modes.iter().enumerate() {
         rhs[(nc + jj, 0)] = inc.balance[j];
     }
-    let sol = a.partial_piv_lu().solve(&rhs);
+    let sol = lu_solve(a.as_ref(), rhs.as_ref());
     if (0..k).all(|r| sol[(r, 0)].is_finite()) {
         x[..3 * nc].iter_mut().for_each(|v| *v = 0.0);
         for i in 0..nc {
@@ -407,7 +424,7 @@ pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut
             j[(row, row)] += r[row];
         }
         let rhs = Mat::from_fn(2 * n, 1, |k, _| -res[k]);
-        let z = j.partial_piv_lu().solve(&rhs);
+        let z = lu_solve(j.as_ref(), rhs.as_ref());
         if (0..2 * n).any(|k| !z[(k, 0)].is_finite()) {
             return Err(failure(FailureKind::SingularJacobian, &report, &evals));
         }
