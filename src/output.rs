@@ -56,10 +56,12 @@ pub mod plots {
     pub const PRESSURE_PROFILE: &str = "pressure_profile.png";
     pub const WEAR_PROFILE: &str = "wear_profile.png";
     pub const PRESSURE_MAP: &str = "pressure_map.png";
+    /// The pressure map of the first plotted output (when there are several).
+    pub const PRESSURE_MAP_FIRST: &str = "pressure_map_first.png";
     pub const WEAR_MAP: &str = "wear_map.png";
     pub const MAX_PRESSURE_EVOLUTION: &str = "max_pressure_evolution.png";
     pub const WORN_VOLUME_EVOLUTION: &str = "worn_volume_evolution.png";
-    pub const ALL: [&str; 6] = [PRESSURE_PROFILE, WEAR_PROFILE, PRESSURE_MAP, WEAR_MAP, MAX_PRESSURE_EVOLUTION, WORN_VOLUME_EVOLUTION];
+    pub const ALL: [&str; 7] = [PRESSURE_PROFILE, WEAR_PROFILE, PRESSURE_MAP, PRESSURE_MAP_FIRST, WEAR_MAP, MAX_PRESSURE_EVOLUTION, WORN_VOLUME_EVOLUTION];
 }
 
 /// Whether `name` is a file that a run writes into its directory (those an older run

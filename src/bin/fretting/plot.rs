@@ -303,10 +303,17 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
         lines(&path, title, &format!("{} (m)", axes[0]), ydesc, series)?;
         written.push(path);
     }
+    // Maps of the last plotted output, and the pressure of the first one to set beside it
+    // (how wear or running-in changed the contact).
+    let (first, _, first_label) = chosen.first().unwrap();
     let (last, _, label) = chosen.last().unwrap();
-    let tab = surface(*last)?;
-    let ([s, t], axes) = in_plane(&tab)?;
-    for (name, title, unit, col, f) in [(plots::PRESSURE_MAP, "Contact pressure", "MPa", column::PRESSURE, 1e-6), (plots::WEAR_MAP, "Wear gap", "µm", column::WEAR, 1e6)] {
+    let mut maps = vec![(*last, label, plots::PRESSURE_MAP, "Contact pressure", "MPa", column::PRESSURE, 1e-6), (*last, label, plots::WEAR_MAP, "Wear gap", "µm", column::WEAR, 1e6)];
+    if first != last {
+        maps.push((*first, first_label, plots::PRESSURE_MAP_FIRST, "Contact pressure", "MPa", column::PRESSURE, 1e-6));
+    }
+    for (k, label, name, title, unit, col, f) in maps {
+        let tab = surface(k)?;
+        let ([s, t], axes) = in_plane(&tab)?;
         let path = dir.join(name);
         let v: Vec<f64> = tab.col(col)?.into_iter().map(|x| x * f).collect();
         map(&path, &format!("{title}, {label}"), unit, (&s, &t), axes, &v)?;
