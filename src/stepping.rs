@@ -406,10 +406,11 @@ impl Solver {
                 let mid = s.external.midpoint(external);
                 // Half-way from the last converged position or resultant to the target.
                 let (f0, sum) = (s.foundation, SurfaceSummary::of(s, &self.weights, &self.patch_edge));
-                let was = [(f0.d_n, sum.force[0]), (f0.d_t, -sum.force[1]), (f0.d_o, -sum.force[2])];
+                let position = [f0.d_n, f0.d_t, f0.d_o];
                 let mid_drive: [Drive; 3] = std::array::from_fn(|k| match drive[k] {
-                    Drive::Position(v) => Drive::Position(0.5 * (was[k].0 + v)),
-                    Drive::Force(v) => Drive::Force(0.5 * (was[k].1 + v)),
+                    Drive::Position(v) => Drive::Position(0.5 * (position[k] + v)),
+                    // The rig's force balances the contact's resultant (`SHIFT_SIGN`).
+                    Drive::Force(v) => Drive::Force(0.5 * (SHIFT_SIGN[k] * sum.force[k] + v)),
                 });
                 self.advance(s, &mid, mid_drive, cuts - 1, None, report)?;
                 self.advance(s, external, drive, cuts - 1, None, report)
@@ -437,15 +438,10 @@ impl Solver {
         let (g, balance) = if forced.is_empty() {
             (None, external.balance.clone())
         } else {
-            // Body-side shift β_k along direction k: the normal one is the indentation,
-            // a tangential one the foundation's motion reversed.
+            // Body-side shift β_k = SHIFT_SIGN[k] d_k along each node's direction k.
             let rigid = self.bulk.g();
             let mut g = Mat::<f64>::zeros(3 * nc, rigid.ncols() + forced.len());
-            for j in 0..rigid.ncols() {
-                for r in 0..3 * nc {
-                    g[(r, j)] = rigid[(r, j)];
-                }
-            }
+            g.as_mut().submatrix_mut(0, 0, 3 * nc, rigid.ncols()).copy_from(rigid);
             for (col, &(k, _)) in forced.iter().enumerate() {
                 for i in 0..nc {
                     let v = match k {
@@ -460,21 +456,21 @@ impl Solver {
                     }
                 }
             }
-            (Some(g), external.balance.iter().copied().chain(forced.iter().map(|&(k, f)| if k == 0 { f } else { -f })).collect())
+            (Some(g), external.balance.iter().copied().chain(forced.iter().map(|&(k, f)| SHIFT_SIGN[k] * f)).collect())
         };
         let inc = Increment { u_ext: &external.u, balance: &balance, gap: &gap, slip_ref: &slip_ref, trial_t: &trial_t };
         let (p0, alpha0) = match start {
             Some(x) => x.split_at(3 * nc),
             None => (s.p.as_slice(), s.alpha.as_slice()),
         };
-        let was = [s.foundation.d_n, -s.foundation.d_t, -s.foundation.d_o];
+        let was = [s.foundation.d_n, s.foundation.d_t, s.foundation.d_o];
         let mut x: Vec<f64> = (0..nc)
             .flat_map(|i| {
                 let t = turned(turn[i], [p0[3 * i + 1], p0[3 * i + 2]]);
                 [p0[3 * i], t[0], t[1]]
             })
             .chain(alpha0.iter().copied())
-            .chain(forced.iter().map(|&(k, _)| was[k]))
+            .chain(forced.iter().map(|&(k, _)| SHIFT_SIGN[k] * was[k]))
             .collect();
         let c = Compliance { w: self.bulk.w(), g: g.as_ref().unwrap_or(self.bulk.g()) };
         let solve = if self.options.formulation == Formulation::ProjectedEquilibrium { newton::solve_projected } else { newton::solve };
@@ -482,7 +478,7 @@ impl Solver {
         self.accept(c, &inc, &x, &u, threshold, &nr)?;
         let mut alpha = x.split_off(3 * nc);
         let shifts = alpha.split_off(self.bulk.n_rigid());
-        let mut foundation = Foundation { d_n: position[0], d_t: position[1], d_o: position[2] };
+        let mut d = position;
         // Newton's u_c includes the shifts (the slips are taken from it); the body's own
         // displacement, stored, does not.
         let u_c = u;
@@ -490,12 +486,9 @@ impl Solver {
         for (col, &(k, _)) in forced.iter().enumerate() {
             let gcol = c.g.col_as_slice(self.bulk.n_rigid() + col);
             u.iter_mut().zip(gcol).for_each(|(v, gk)| *v -= gk * shifts[col]);
-            match k {
-                0 => foundation.d_n = shifts[col],
-                1 => foundation.d_t = -shifts[col],
-                _ => foundation.d_o = -shifts[col],
-            }
+            d[k] = SHIFT_SIGN[k] * shifts[col];
         }
+        let foundation = Foundation { d_n: d[0], d_t: d[1], d_o: d[2] };
         let mut p = x;
         // Eq. (7) and the internal-variable updates after convergence; back to the caller's frames.
         for i in 0..nc {
@@ -633,6 +626,13 @@ pub struct Kkt {
     /// At slipping nodes, max |P_T - mu P_n ū/|ū|| / (mu P_n): maximum dissipation, eq. (3).
     pub misalignment: f64,
 }
+
+/// Per direction (n, t, o), the sign relating a force-driven direction's position and
+/// force to the body-side shift β and its balance row: `β = SIGN d` and `e^T P = SIGN F`.
+/// The indentation moves the foundation onto the body, `d_n = β_n`, and the contact
+/// carries the rig's normal force, `sum P_n = F`; a tangential foundation motion is the
+/// body's shift reversed, `d_t = -β_t`, and the contact pulls back, `sum P_t = -Q`.
+const SHIFT_SIGN: [f64; 3] = [1.0, -1.0, -1.0];
 
 /// (t, o) components in the caller's frame -> in the frame turned by `(cos φ, sin φ)`.
 fn turned([c, s]: [f64; 2], v: [f64; 2]) -> [f64; 2] {
