@@ -112,7 +112,7 @@ typedef struct FrettingOptions {
   // `fretting_create` only: NULL (default) orders K's interior by AMD; or the
   // position (m) of each DOF's node, `dof_positions[n_dofs][3]`, for a nested
   // dissection by coordinates (the paper's mesh: 16 M non-zeros of the factor
-  // instead of 30 M, 2.6 times faster; examples/bench_ordering.rs).
+  // instead of 30 M, factorised 2.4 times faster; examples/bench_ordering.rs).
   const double *dof_positions;
 } FrettingOptions;
 

@@ -76,7 +76,7 @@ pub struct FrettingOptions {
     /// `fretting_create` only: NULL (default) orders K's interior by AMD; or the
     /// position (m) of each DOF's node, `dof_positions[n_dofs][3]`, for a nested
     /// dissection by coordinates (the paper's mesh: 16 M non-zeros of the factor
-    /// instead of 30 M, 2.6 times faster; examples/bench_ordering.rs).
+    /// instead of 30 M, factorised 2.4 times faster; examples/bench_ordering.rs).
     pub dof_positions: *const f64,
 }
 
@@ -271,12 +271,21 @@ fn options(o: *const FrettingOptions, positions: bool) -> Result<SolverOptions, 
     Ok(opts)
 }
 
-/// The contact nodes' DOFs `node_dofs[nc][3]` (of `n` DOFs or rows, `index_base`).
-unsafe fn contact_dofs(node_dofs: *const i64, nc: usize, n: usize, index_base: i32, what: &str) -> Result<Vec<[Option<usize>; 3]>, Fail> {
+/// The index base 0 (C) or 1 (Fortran) of a caller's index arrays.
+fn checked_base(index_base: i32) -> Result<i64, Fail> {
     if index_base != 0 && index_base != 1 {
         return fail(FrettingStatus::InvalidArgument, format!("index_base = {index_base} must be 0 or 1"));
     }
-    let base = index_base as i64;
+    Ok(index_base as i64)
+}
+
+/// Points `xyz[n][3]` of a caller's array.
+fn points(xyz: &[f64]) -> Vec<[f64; 3]> {
+    xyz.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+}
+
+/// The contact nodes' DOFs `node_dofs[nc][3]` (of `n` DOFs or rows, index base `base`).
+unsafe fn contact_dofs(node_dofs: *const i64, nc: usize, n: usize, base: i64, what: &str) -> Result<Vec<[Option<usize>; 3]>, Fail> {
     let nd = slice(node_dofs, 3 * nc, "node_dofs")?;
     let mut dofs = Vec::with_capacity(nc);
     for i in 0..nc {
@@ -405,9 +414,7 @@ pub unsafe extern "C" fn fretting_create(
     guard(|| create(out, || {
         let n = count(n_dofs, "n_dofs", 1)?;
         let nc = count(n_contact, "n_contact", 1)?;
-        if index_base != 0 && index_base != 1 {
-            return fail(FrettingStatus::InvalidArgument, format!("index_base = {index_base} must be 0 or 1"));
-        }
+        let base = checked_base(index_base)?;
         // Every contact node moves its own free DOF towards the foundation, so there are
         // at most n_dofs of them; K's arrays hold at least n_dofs + 1 row pointers.
         if nc > n {
@@ -415,7 +422,6 @@ pub unsafe extern "C" fn fretting_create(
         }
         crate::sizes::require(&format!("K of n_dofs = {n}"), (n as u64).saturating_add(1).saturating_mul(32))?;
         crate::sizes::require(&format!("W of n_contact = {nc} nodes"), crate::sizes::dense_bytes("W", 3 * nc)?)?;
-        let base = index_base as i64;
         let nnz = SymmetricCsr::stored_entries(n, slice(row_ptr, n + 1, "row_ptr")?, base)?;
         let k = SymmetricCsr::from_raw(
             n,
@@ -425,7 +431,7 @@ pub unsafe extern "C" fn fretting_create(
             if upper != 0 { Storage::Upper } else { Storage::Full },
             base,
         )?;
-        let dofs = contact_dofs(node_dofs, nc, n, index_base, "DOFs")?;
+        let dofs = contact_dofs(node_dofs, nc, n, base, "DOFs")?;
         let frames = contact_node_frames(frames, nc)?;
         let gaps = slice(gaps, nc, "gaps")?.to_vec();
         let weights = slice(weights, nc, "weights")?.to_vec();
@@ -435,7 +441,7 @@ pub unsafe extern "C" fn fretting_create(
         tribology.validate()?;
         let order = match slice(positions, if positions.is_null() { 0 } else { 3 * n }, "options.dof_positions")? {
             [] => None,
-            xyz => Some(crate::ordering::nested_dissection(k.matrix().symbolic(), &xyz.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect::<Vec<_>>())?),
+            xyz => Some(crate::ordering::nested_dissection(k.matrix().symbolic(), &points(xyz))?),
         };
         let bulk = Condensation::new(k.matrix(), dofs, frames, order.as_deref(), vec![])?;
         Ok(Solver::new(crate::bulk::Bulk::Fe(bulk), gaps, weights, tribology, opts)?)
@@ -471,17 +477,13 @@ pub unsafe extern "C" fn fretting_surface_facets(
         let nc = count(n_contact, "n_contact", 1)?;
         let nf = count(n_facets, "n_facets", 1)?;
         let np = count(n_planes, "n_planes", 0)?;
-        if index_base != 0 && index_base != 1 {
-            return fail(FrettingStatus::InvalidArgument, format!("index_base = {index_base} must be 0 or 1"));
-        }
+        let base = checked_base(index_base)?;
         crate::sizes::require(&format!("a surface of {nc} nodes and {nf} facets"), (nc as u64).saturating_mul(96).saturating_add((nf as u64).saturating_mul(40)))?;
         if weights.is_null() || frames.is_null() {
             return fail(FrettingStatus::NullPointer, "weights and frames must not be NULL");
         }
-        let x = slice(xyz, 3 * nc, "xyz")?;
-        let xyz: Vec<[f64; 3]> = x.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+        let xyz = points(slice(xyz, 3 * nc, "xyz")?);
         let ids = slice(facets, 4 * nf, "facets")?;
-        let base = index_base as i64;
         let mut list = Vec::with_capacity(nf);
         for (f, q) in ids.chunks_exact(4).enumerate() {
             let index = |k: usize| -> Result<usize, Fail> {
@@ -546,7 +548,7 @@ pub unsafe extern "C" fn fretting_create_condensed(
         crate::sizes::require(&format!("a condensed matrix of {m} rows"), crate::sizes::dense_bytes("the condensed matrix", m)?.saturating_mul(3))?;
         let a = slice(matrix, m.saturating_mul(m), "matrix")?;
         let matrix = faer::MatRef::from_row_major_slice(a, m, m);
-        let dofs = contact_dofs(node_dofs, nc, m, index_base, "n_rows")?;
+        let dofs = contact_dofs(node_dofs, nc, m, checked_base(index_base)?, "n_rows")?;
         let frames = contact_node_frames(frames, nc)?;
         let gaps = slice(gaps, nc, "gaps")?.to_vec();
         let weights = slice(weights, nc, "weights")?.to_vec();

@@ -439,18 +439,18 @@ impl Condensation {
             return Err(Error::InvalidInput(format!("the condensed matrix is not symmetric: [{i}][{j}] and [{j}][{i}] differ by {d:e} (largest diagonal {scale:e})")));
         }
         let sym = Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (matrix[(i, j)] + matrix[(j, i)]));
-        let what = match kind {
-            Condensed::Stiffness => "stiffness",
-            Condensed::Compliance => "compliance",
-        };
-        let llt = sym.llt(Side::Lower).map_err(|e| Error::Singular(format!("the condensed {what} is not positive definite ({e:?})")))?;
+        // A stiffness is factorised (and a not positive definite one refused) by the
+        // condensation itself; a compliance is inverted first.
         let stiffness = match kind {
             Condensed::Stiffness => sym,
-            Condensed::Compliance => faer::linalg::solvers::DenseSolveCore::inverse(&llt),
+            Condensed::Compliance => {
+                let llt = sym.llt(Side::Lower).map_err(|e| Error::Singular(format!("the condensed compliance is not positive definite ({e:?})")))?;
+                faer::linalg::solvers::DenseSolveCore::inverse(&llt)
+            }
         };
         let triplets: Vec<Triplet<usize, usize, f64>> = (0..m).flat_map(|j| (0..m).map(move |i| (i, j))).map(|(i, j)| Triplet::new(i, j, stiffness[(i, j)])).collect();
         let k = SparseColMat::try_new_from_triplets(m, m, &triplets).map_err(|e| Error::InvalidInput(format!("condensed matrix: {e:?}")))?;
-        let mut c = Condensation::new(k.as_ref(), node_dofs, frames, None, vec![])?;
+        let mut c = Condensation::new(k.as_ref(), node_dofs, frames, None, vec![]).map_err(|e| e.context("the condensed stiffness"))?;
         c.stiffness = Some(stiffness);
         Ok(c)
     }

@@ -40,8 +40,7 @@ impl HeightMap {
     /// Reads `path`: `.npy` (a 2-D array of little-endian f8 or f4, C order, rows along
     /// y) or CSV (rows of comma-separated heights, row j at y = origin + j hy).
     pub fn read(path: &Path, origin: [f64; 2], spacing: [f64; 2]) -> Result<HeightMap> {
-        let io = |e: std::io::Error| Error::Io { path: path.to_path_buf(), source: std::sync::Arc::new(e) };
-        let bytes = std::fs::read(path).map_err(io)?;
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
         let context = |e: Error| e.context(format!("height map {}", path.display()));
         let (n, h) = if path.extension().is_some_and(|e| e == "npy") { parse_npy(&bytes) } else { parse_csv(&bytes) }.map_err(context)?;
         HeightMap::new(origin, spacing, n, h).map_err(context)
@@ -55,7 +54,7 @@ impl HeightMap {
             s.push_str(&line.join(","));
             s.push('\n');
         }
-        std::fs::write(path, s).map_err(|e| Error::Io { path: path.to_path_buf(), source: std::sync::Arc::new(e) })
+        std::fs::write(path, s).map_err(|e| Error::io(path, e))
     }
 
     /// The largest sample (m).
