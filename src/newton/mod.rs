@@ -136,8 +136,9 @@ pub(crate) fn direction_displacement(c: Compliance, z: &[f64]) -> Vec<f64> {
 }
 
 /// `j^-1 rhs` by LU with partial pivoting on this thread: Newton's dense systems are a
-/// few hundred rows, where faer's parallel LU is slower (the Fig. 4-5 block: 8.4 s
-/// sequential, 11.4 s on two threads). A singular `j` gives non-finite entries.
+/// few hundred rows, where faer's parallel LU is slower (`fretting run
+/// examples/scenes/fig45_block.toml` with faer's default parallel LU: 8.4 s under
+/// RAYON_NUM_THREADS=1, 11.4 s on two threads). A singular `j` gives non-finite entries.
 pub(crate) fn lu_solve(j: faer::MatRef<'_, f64>, rhs: faer::MatRef<'_, f64>) -> Mat<f64> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::lu::partial_pivoting::{factor, solve};
