@@ -11,8 +11,9 @@ command -v valgrind >/dev/null || need+=(valgrind)
 if [ ${#need[@]} -gt 0 ]; then
   (apt-get update -qq && apt-get install -y -qq "${need[@]}") >/dev/null 2>&1 || { echo "could not install ${need[*]}"; exit 1; }
 fi
+. .ci/portable.sh || exit 1
 cargo build --release --lib -q || exit 1
-lib=target/release
+lib=${FRETTING_BUILD:-$PWD/target/release}
 out=target/capi-tests
 mkdir -p "$out"
 cflags=(-std=c99 -Wall -Wextra -pedantic -Werror -O2 -Iinclude -Icapi-tests)
@@ -23,17 +24,22 @@ run() { # name, command...
   if "$@" > "$out/$name.log" 2>&1; then passed=$((passed + 1)); tail -n 1 "$out/$name.log"
   else failed=$((failed + 1)); echo "FAILED: $name"; cat "$out/$name.log"; fi
 }
+# The shipped library needs no glibc symbol above the 2.17 baseline; a program gcc links
+# natively here needs a newer one, which the check must refuse (it can fail).
+run glibc-baseline-lib bash .ci/glibc-baseline "$lib/libfretting.so"
+printf 'int main(void) { return 0; }\n' > "$out/native.c"
+run glibc-baseline-refuses bash -c "gcc '$out/native.c' -o '$out/native' && ! bash .ci/glibc-baseline '$out/native' && echo 'ok: a natively linked program is refused'"
 for prog in punch bad_input checkpoint threads scene properties edge force; do
-  run "build-$prog" gcc "${cflags[@]}" "capi-tests/$prog.c" -o "$out/$prog" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib" -lm -lpthread
+  run "build-$prog" gcc "${cflags[@]}" "capi-tests/$prog.c" -o "$out/$prog" -L"$lib" -lfretting -Wl,-rpath,"$lib" -lm -lpthread
   run "$prog" "$out/$prog"
 done
 run build-punch-static gcc "${cflags[@]}" capi-tests/punch.c -o "$out/punch-static" "$lib/libfretting.a" "${static_libs[@]}"
 run punch-static "$out/punch-static"
 # The README's Fortran example, as a user would copy it (gfortran -std=f2008).
 sed -n '/^program punch$/,/^end program punch$/p' README.md > "$out/readme_punch.f90"
-run build-readme-fortran gfortran -std=f2008 -Wall -Werror -J"$out" include/fretting.f90 "$out/readme_punch.f90" -o "$out/readme-f90" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib"
+run build-readme-fortran gfortran -std=f2008 -Wall -Werror -J"$out" include/fretting.f90 "$out/readme_punch.f90" -o "$out/readme-f90" -L"$lib" -lfretting -Wl,-rpath,"$lib"
 run readme-f90 "$out/readme-f90"
-run build-fortran gfortran -std=f2008 -Wall -Werror -O2 -J"$out" include/fretting.f90 capi-tests/punch.f90 -o "$out/punch-f90" -L"$lib" -lfretting -Wl,-rpath,"$PWD/$lib"
+run build-fortran gfortran -std=f2008 -Wall -Werror -O2 -J"$out" include/fretting.f90 capi-tests/punch.f90 -o "$out/punch-f90" -L"$lib" -lfretting -Wl,-rpath,"$lib"
 run punch-f90 "$out/punch-f90"
 # CalculiX end to end (examples/calculix/run.sh: installs calculix-ccx, runs ccx on the
 # deck, the C and Fortran readers against the built-in body, Hertz and the worn re-analysis).

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds the FMUs and the fretting program, installs fmpy 0.3.32 and pytest into
+# Builds the FMUs (FMI 2.0 and 3.0) and the fretting program, installs fmpy 0.3.32 and pytest into
 # fmu/.venv (once), and runs fmu/tests with pytest.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -10,8 +10,13 @@ if [ ! -x fmu/.venv/bin/pytest ] || ! fmu/.venv/bin/python -c "import fmpy; asse
   python3 -m venv fmu/.venv
   fmu/.venv/bin/pip install -q "fmpy==0.3.32" "pytest>=7"
 fi
+. .ci/portable.sh
 cargo build --release -q --bin fretting --lib
 bash fmu/build.sh examples/scenes/fig2_punch1.toml target/fmu/fretting.fmu >/dev/null
 bash fmu/build.sh examples/scenes/fretting_sphere_half.toml target/fmu/fretting_sphere_half.fmu >/dev/null
 bash fmu/build.sh examples/scenes/fig45_block.toml target/fmu/fretting_block.fmu >/dev/null
+# The same scenes as FMI 3.0 FMUs (the same binary).
+bash fmu/build.sh examples/scenes/fig2_punch1.toml target/fmu/fretting-fmi3.fmu 3 >/dev/null
+bash fmu/build.sh examples/scenes/fretting_sphere_half.toml target/fmu/fretting_sphere_half-fmi3.fmu 3 >/dev/null
+bash fmu/build.sh examples/scenes/fig45_block.toml target/fmu/fretting_block-fmi3.fmu 3 >/dev/null
 fmu/.venv/bin/pytest -q fmu/tests "$@"

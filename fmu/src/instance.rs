@@ -1,5 +1,7 @@
-//! One FMU instance in safe Rust: the FMI 2.0 co-simulation state machine, the
-//! parameters, inputs and outputs of `variables`, and the step solver of the scene.
+//! One FMU instance in safe Rust: the co-simulation state machine (FMI 2.0's, which
+//! FMI 3.0's step mode follows), the parameters, inputs and outputs of `variables`
+//! (addressed by their place in the table and the element of an array), and the step
+//! solver of the scene.
 use crate::variables::{self, Causality, Kind, Role, Var};
 use fretting::checkpoint::{Hasher, Kind as Image, Reader, Writer};
 use fretting::newton::Tolerance;
@@ -18,7 +20,8 @@ pub enum Mode {
     Terminated,
 }
 
-/// The FMI 2.0 co-simulation calls whose validity depends on the state.
+/// The co-simulation calls whose validity depends on the state (FMI 2.0's names; the
+/// FMI 3.0 calls map onto them).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Call {
     SetDebugLogging,
@@ -41,6 +44,9 @@ pub enum Call {
     CancelStep,
     /// fmi2Get*Status.
     GetStatus,
+    /// A function of an interface or feature this FMU does not provide (it refuses
+    /// in every state, saying why).
+    Unsupported,
 }
 
 /// Where each call is allowed: the masks of the Reference-FMUs' `fmi2Functions.c`
@@ -49,7 +55,7 @@ pub enum Call {
 pub fn allowed(call: Call) -> &'static [Mode] {
     use Mode::*;
     match call {
-        Call::SetDebugLogging | Call::Reset | Call::FmuState => &[Instantiated, Initialization, StepComplete, StepFailed, Terminated],
+        Call::SetDebugLogging | Call::Reset | Call::FmuState | Call::Unsupported => &[Instantiated, Initialization, StepComplete, StepFailed, Terminated],
         Call::SetupExperiment | Call::EnterInitializationMode => &[Instantiated],
         Call::ExitInitializationMode => &[Initialization],
         Call::Terminate => &[StepComplete, StepFailed],
@@ -73,6 +79,14 @@ pub enum Fault {
 }
 
 pub type Result<T> = std::result::Result<T, Fault>;
+
+impl Fault {
+    pub fn message(self) -> String {
+        match self {
+            Fault::Error(m) | Fault::Discard(m) => m,
+        }
+    }
+}
 
 /// The one mapping of the library's errors: an increment that did not converge is a
 /// discarded step (the state stays the last good one), anything else an error.
@@ -120,6 +134,8 @@ pub struct Instance {
     /// The packaged scene: it fixes the variables.
     packaged: Scene,
     pub vars: Vec<Var>,
+    /// `(variable, element)` of each FMI 2.0 value reference.
+    fmi2: Vec<(usize, usize)>,
     pub mode: Mode,
     params: Params,
     /// Foundation (d_n, d_t, d_o) then one amplitude per load pattern.
@@ -165,6 +181,7 @@ impl Instance {
             guid: expected,
             resources,
             packaged,
+            fmi2: variables::fmi2_scalars(&vars),
             vars,
             mode: Mode::Instantiated,
             params,
@@ -210,12 +227,27 @@ impl Instance {
         h.finish()
     }
 
-    fn var(&self, vr: u32, kind: Kind) -> Result<&Var> {
-        match self.vars.get(vr as usize) {
+    fn var(&self, var: usize, kind: Kind) -> Result<&Var> {
+        match self.vars.get(var) {
             Some(v) if v.kind == kind => Ok(v),
-            Some(v) => error(format!("value reference {vr} ({}) is not of type {kind:?}", v.name)),
-            None => error(format!("value reference {vr} out of range 0..{}", self.vars.len())),
+            Some(v) => error(format!("{} is not of type {kind:?}", v.name)),
+            None => error(format!("variable {var} out of range 0..{}", self.vars.len())),
         }
+    }
+
+    /// The `(variable, element)` of FMI 2.0 value reference `vr`.
+    pub fn scalar(&self, vr: u32) -> Result<(usize, usize)> {
+        self.fmi2.get(vr as usize).copied().ok_or_else(|| Fault::Error(format!("value reference {vr} out of range 0..{}", self.fmi2.len())))
+    }
+
+    /// The variable of FMI 3.0 value reference `vr` (its place in the table).
+    pub fn variable(&self, vr: u32) -> Result<&Var> {
+        self.vars.get(vr as usize).ok_or_else(|| Fault::Error(format!("value reference {vr} out of range 0..{}", self.vars.len())))
+    }
+
+    /// The inputs as `(variable, place in the inputs)`.
+    pub fn input_slots(&self) -> Vec<(usize, usize)> {
+        self.vars.iter().enumerate().filter_map(|(i, v)| Some((i, input_index(v.role)?))).collect()
     }
 
     pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Result<()> {
@@ -309,8 +341,8 @@ impl Instance {
         self.derivatives.iter_mut().for_each(|d| *d = 0.0);
     }
 
-    pub fn set_real(&mut self, vr: u32, value: f64) -> Result<()> {
-        let v = self.var(vr, Kind::Real)?.clone();
+    pub fn set_real(&mut self, var: usize, value: f64) -> Result<()> {
+        let v = self.var(var, Kind::Real)?.clone();
         if !value.is_finite() {
             if v.causality == Causality::Input {
                 self.refused_input = Some(v.name.clone());
@@ -319,9 +351,6 @@ impl Instance {
         }
         if v.causality == Causality::Input && self.refused_input.as_deref() == Some(v.name.as_str()) {
             self.refused_input = None;
-        }
-        if v.causality == Causality::Output {
-            return error(format!("{} is an output", v.name));
         }
         match v.role {
             Role::Mu | Role::Wear => {
@@ -340,24 +369,30 @@ impl Instance {
             }
             role => match input_index(role) {
                 Some(k) => {
-                    // The packaged scene's symmetry planes allow only tangential motion along them.
-                    if k == 1 || k == 2 {
-                        let mut d = [self.inputs[1], self.inputs[2]];
-                        d[k - 1] = value;
-                        self.packaged.model.check_tangential(d).map_err(|e| e.context(&v.name))?;
-                    }
+                    self.check_input(k, value, &self.inputs).map_err(|e| e.context(&v.name))?;
                     self.inputs[k] = value;
                 }
-                None => return error(format!("{} cannot be set", v.name)),
+                None => return error(format!("{} is {}", v.name, if v.causality == Causality::Output { "an output" } else { "not settable" })),
             },
+        }
+        Ok(())
+    }
+
+    /// Whether input `k` may take `value` beside the other `inputs`: the packaged
+    /// scene's symmetry planes allow only tangential motion along them.
+    fn check_input(&self, k: usize, value: f64, inputs: &[f64]) -> fretting::Result<()> {
+        if k == 1 || k == 2 {
+            let mut d = [inputs[1], inputs[2]];
+            d[k - 1] = value;
+            self.packaged.model.check_tangential(d)?;
         }
         Ok(())
     }
 
     /// `fmi2SetRealInputDerivatives`: the first derivative of a real input for the next
     /// step (higher orders are refused: the inputs are interpolated linearly).
-    pub fn set_input_derivative(&mut self, vr: u32, order: i32, value: f64) -> Result<()> {
-        let v = self.var(vr, Kind::Real)?.clone();
+    pub fn set_input_derivative(&mut self, var: usize, order: i32, value: f64) -> Result<()> {
+        let v = self.var(var, Kind::Real)?.clone();
         let Some(k) = input_index(v.role) else { return error(format!("{} is not an input: no derivative", v.name)) };
         if order != 1 {
             return error(format!("derivative of order {order} of {}: only order 1 is used (linear interpolation)", v.name));
@@ -374,8 +409,8 @@ impl Instance {
         Ok(())
     }
 
-    pub fn set_integer(&mut self, vr: u32, value: i32) -> Result<()> {
-        let v = self.var(vr, Kind::Integer)?;
+    pub fn set_integer(&mut self, var: usize, value: i32) -> Result<()> {
+        let v = self.var(var, Kind::Integer)?;
         match v.role {
             Role::IncrementsPerStep if value >= 1 => {
                 self.params.increments = value;
@@ -391,8 +426,8 @@ impl Instance {
         }
     }
 
-    pub fn set_string(&mut self, vr: u32, value: &str) -> Result<()> {
-        let v = self.var(vr, Kind::String)?;
+    pub fn set_string(&mut self, var: usize, value: &str) -> Result<()> {
+        let v = self.var(var, Kind::String)?;
         if v.role != Role::SceneFile {
             return error(format!("{} cannot be set", v.name));
         }
@@ -405,46 +440,58 @@ impl Instance {
         Ok(())
     }
 
-    pub fn get_real(&self, vr: u32) -> Result<f64> {
-        let v = self.var(vr, Kind::Real)?;
-        self.real_of(v.role).ok_or_else(|| Fault::Error(format!("{} is not a Real", v.name)))
+    /// Element `e` of Real variable `var`.
+    pub fn get_real(&self, var: usize, e: usize) -> Result<f64> {
+        let v = self.var(var, Kind::Real)?;
+        self.real_of(v, e).ok_or_else(|| Fault::Error(format!("{} has no element {e}", v.name)))
     }
 
-    /// The value of a Real variable of role `role` (None for roles that are not Real).
-    fn real_of(&self, role: Role) -> Option<f64> {
+    /// The value of element `e` of `v` (None for roles that are not Real).
+    fn real_of(&self, v: &Var, e: usize) -> Option<f64> {
+        if e >= v.len() {
+            return None;
+        }
         let solver = self.solver.as_ref();
-        let summary = solver.map(|s| s.summary()).unwrap_or_default();
+        let summary = || solver.map(|s| s.summary()).unwrap_or_default();
         let out = |f: &dyn Fn(&Solver) -> f64| Some(solver.map_or(0.0, f));
         let ok = Some;
-        match role {
+        match v.role {
+            Role::Time => ok(self.time),
             Role::Mu => ok(self.params.mu),
             Role::Wear => ok(self.params.wear),
             Role::Tolerance => ok(self.params.tolerance),
-            Role::Indentation | Role::TangentialT | Role::TangentialO | Role::Load(_) => ok(self.inputs[input_index(role)?]),
-            Role::NormalForce => ok(summary.force[0]),
-            Role::TangentialForceT => ok(summary.force[1]),
-            Role::TangentialForceO => ok(summary.force[2]),
-            Role::MaxPressure => ok(summary.max_pressure),
-            Role::ContactArea => ok(summary.contact_area),
-            Role::StickArea => ok(summary.stick_area),
-            Role::WornVolume => ok(summary.worn_volume),
-            Role::MaxWear => ok(summary.max_wear),
+            Role::Indentation | Role::TangentialT | Role::TangentialO | Role::Load(_) => ok(self.inputs[input_index(v.role)?]),
+            Role::NormalForce => ok(summary().force[0]),
+            Role::TangentialForceT => ok(summary().force[1]),
+            Role::TangentialForceO => ok(summary().force[2]),
+            Role::MaxPressure => ok(summary().max_pressure),
+            Role::ContactArea => ok(summary().contact_area),
+            Role::StickArea => ok(summary().stick_area),
+            Role::WornVolume => ok(summary().worn_volume),
+            Role::MaxWear => ok(summary().max_wear),
             Role::DissipationStep => ok(self.last_dissipation),
-            Role::DissipationTotal => ok(summary.dissipation_total),
-            Role::Pressure(i) => out(&|s| s.state().p[3 * i] / s.weights()[i]),
-            Role::WearGap(i) => out(&|s| s.state().wear[i]),
-            Role::FullBody(k) => ok(self.real_of(variables::EXTENSIVE[k])? / self.packaged.model.modelled_fraction()),
+            Role::DissipationTotal => ok(summary().dissipation_total),
+            Role::Pressure => out(&|s| s.state().p[3 * e] / s.weights()[e]),
+            Role::WearGap => out(&|s| s.state().wear[e]),
+            Role::NodePosition => ok(self.packaged.model.surface.xyz[e / 3][e % 3]),
+            Role::FullBody(k) => {
+                let extensive = self.vars.iter().find(|x| x.role == variables::EXTENSIVE[k])?;
+                ok(self.real_of(extensive, 0)? / self.packaged.model.modelled_fraction())
+            }
             _ => None,
         }
     }
 
-    pub fn get_integer(&self, vr: u32) -> Result<i32> {
-        let v = self.var(vr, Kind::Integer)?;
+    /// Element `e` of Integer variable `var`.
+    pub fn get_integer(&self, var: usize, e: usize) -> Result<i32> {
+        let v = self.var(var, Kind::Integer)?;
         match v.role {
+            _ if e >= v.len() => error(format!("{} has no element {e}", v.name)),
             Role::IncrementsPerStep => Ok(self.params.increments),
             Role::MaxCuts => Ok(self.params.max_cuts),
             Role::NewtonIterations => Ok(self.last_iterations),
             Role::EdgeContact => Ok(self.edge_contact() as i32),
+            Role::Status => Ok(self.solver.as_ref().map_or(0, |s| s.state().status[e] as i32)),
             _ => error(format!("{} is not an Integer", v.name)),
         }
     }
@@ -454,53 +501,70 @@ impl Instance {
         self.solver.as_ref().map_or(0, |s| s.summary().edge_contact)
     }
 
-    pub fn get_string(&self, vr: u32) -> Result<String> {
-        self.var(vr, Kind::String)?;
+    pub fn get_string(&self, var: usize) -> Result<String> {
+        self.var(var, Kind::String)?;
         Ok(self.params.scene.clone())
     }
 
     /// One communication step from `t` of length `h`: `increments_per_step` solver
-    /// increments ramping the inputs from their previous values to the current ones.
-    /// A failure leaves the state at `t` and returns `Fault::Discard`.
-    pub fn do_step(&mut self, t: f64, h: f64) -> Result<()> {
+    /// increments ramping the inputs from their previous values to the current ones
+    /// (moved on by their derivatives). `intermediate` (FMI 3.0's intermediate update),
+    /// called with each increment's end time, returns the inputs the master set for it
+    /// as `(place in the inputs, value)`; those replace the ramp's. A failure leaves the
+    /// state at `t` and returns `Fault::Discard`.
+    pub fn do_step(&mut self, t: f64, h: f64, intermediate: Option<&mut dyn FnMut(f64) -> Result<Vec<(usize, f64)>>>) -> Result<()> {
         if !(h > 0.0) || !h.is_finite() || !t.is_finite() {
             return error(format!("communication step t = {t}, h = {h} must be finite with h > 0"));
         }
         if (t - self.time).abs() > 1e-9 * (1.0 + self.time.abs()) {
-            return error(format!("fmi2DoStep at t = {t}, the FMU is at t = {} (no rollback without fmi2SetFMUstate)", self.time));
+            return error(format!("the step starts at t = {t}, the FMU is at t = {} (no rollback without restoring an FMU state)", self.time));
         }
         if let Some(stop) = self.stop_time {
             if t + h > stop + 1e-9 * (1.0 + stop.abs()) {
-                return error(format!("fmi2DoStep to t = {} goes past the stop time {stop} of fmi2SetupExperiment", t + h));
+                return error(format!("the step to t = {} goes past the stop time {stop}", t + h));
             }
         }
         if let Some(name) = &self.refused_input {
             return error(format!("input {name} was refused (not finite) and not set since: set it before the next step"));
         }
-        let solver = self.solver.as_mut().expect("solver exists after initialization");
-        let saved = solver.state().clone();
+        let saved = self.solver.as_ref().expect("solver exists after initialization").state().clone();
         let n = self.params.increments as usize;
         // The inputs reached at t + h: the values set, moved on by their derivatives.
         let target: Vec<f64> = self.inputs.iter().zip(&self.derivatives).map(|(u, d)| u + d * h).collect();
         let (mut dissipation, mut iterations) = (0.0, 0);
+        let mut at = self.previous_inputs.clone();
+        let mut intermediate = intermediate;
         for k in 1..=n {
             let s = k as f64 / n as f64;
-            let at: Vec<f64> = self.previous_inputs.iter().zip(&target).map(|(a, b)| a + (b - a) * s).collect();
+            at = self.previous_inputs.iter().zip(&target).map(|(a, b)| a + (b - a) * s).collect();
+            let failed = |me: &mut Self, e: Fault| {
+                me.solver.as_mut().unwrap().set_state(saved.clone()).expect("restoring the state it had");
+                me.mode = Mode::StepFailed;
+                e
+            };
+            if let Some(update) = intermediate.as_mut() {
+                let set = update(t + h * s).map_err(|e| failed(self, e))?;
+                for (j, value) in set {
+                    if let Err(e) = self.check_input(j, value, &at) {
+                        return Err(failed(self, Fault::Error(format!("input set in the intermediate update at t = {}: {e}", t + h * s))));
+                    }
+                    at[j] = value;
+                }
+            }
             let foundation = Foundation { d_n: at[0], d_t: at[1], d_o: at[2] };
+            let solver = self.solver.as_mut().unwrap();
             match solver.step(h / n as f64, Load::Patterns(&at[3..]), foundation) {
                 Ok(r) => {
                     dissipation += r.dissipation;
                     iterations += r.newton.iterations;
                 }
                 Err(e) => {
-                    solver.set_state(saved).expect("restoring the state it had");
-                    self.mode = Mode::StepFailed;
                     self.gave_up = true;
-                    return Err(Fault::Discard(format!("step from t = {t} by {h} failed at increment {k} of {n}: {e}; the FMU stays at t = {t}")));
+                    return Err(failed(self, Fault::Discard(format!("step from t = {t} by {h} failed at increment {k} of {n}: {e}; the FMU stays at t = {t}"))));
                 }
             }
         }
-        self.inputs = target;
+        self.inputs = at;
         self.previous_inputs = self.inputs.clone();
         self.derivatives.iter_mut().for_each(|d| *d = 0.0);
         self.time = t + h;

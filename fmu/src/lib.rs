@@ -1,89 +1,151 @@
-//! FMI 2.0 co-simulation over the `fretting` library: all 34 functions of the
-//! interface, each checking its arguments and the state machine, logging misuse and
-//! returning `fmi2Error`; no panic leaves the library (every entry point catches).
-//! The variables come from `variables::table` of the packaged scene, like the
-//! `modelDescription.xml` that `fmu/build.sh` writes.
+//! FMI co-simulation over the `fretting` library, in both versions from one binary:
+//! `fmi2` (all 34 functions of FMI 2.0) and `fmi3` (all 75 of FMI 3.0, co-simulation;
+//! the other interface types refuse). Every entry point checks its arguments and the
+//! state machine, logs misuse and returns an error status; no panic leaves the library
+//! (every entry point catches). The variables come from `variables::table` of the
+//! packaged scene, like the model descriptions that `fmu/build.sh` writes.
+pub mod fmi2;
+pub mod fmi3;
 pub mod instance;
 pub mod variables;
 
-use instance::{Call, Fault, Instance, Mode, Snapshot};
-use std::ffi::{c_char, c_void, CStr, CString};
+use instance::{Call, Fault, Instance};
+use std::cell::{Cell, RefCell};
+use std::ffi::{c_char, c_void, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
-pub type Fmi2Status = i32;
-pub const FMI2_OK: Fmi2Status = 0;
-pub const FMI2_WARNING: Fmi2Status = 1;
-pub const FMI2_DISCARD: Fmi2Status = 2;
-pub const FMI2_ERROR: Fmi2Status = 3;
-pub const FMI2_FATAL: Fmi2Status = 4;
+/// The status codes, equal in FMI 2.0 and 3.0.
+pub type Status = i32;
+pub const OK: Status = 0;
+pub const WARNING: Status = 1;
+pub const DISCARD: Status = 2;
+pub const ERROR: Status = 3;
+pub const FATAL: Status = 4;
 
-type Logger = unsafe extern "C" fn(*mut c_void, *const c_char, Fmi2Status, *const c_char, *const c_char, ...);
-
-/// `fmi2CallbackFunctions`.
-#[repr(C)]
-pub struct Callbacks {
-    pub logger: Option<Logger>,
-    pub allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
-    pub free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
-    pub step_finished: Option<unsafe extern "C" fn(*mut c_void, Fmi2Status)>,
-    pub component_environment: *mut c_void,
+/// The master's logger: FMI 2.0's printf-style one or FMI 3.0's.
+#[derive(Clone, Copy)]
+pub enum Logger {
+    V2(fmi2::Logger),
+    V3(fmi3::Logger),
 }
 
-/// What `fmi2Component` points to.
+/// What an `fmi2Component` / `fmi3Instance` points to. Entry points see it shared
+/// (`&Component`): FMI 3.0's intermediate update calls back into the FMU while a step
+/// holds the instance, so the instance sits in a `RefCell` and the inputs set during
+/// the callback go to `intermediate` instead.
 pub struct Component {
-    inst: Option<Instance>,
+    inst: RefCell<Option<Instance>>,
     name: CString,
     logger: Option<Logger>,
     env: *mut c_void,
-    logging: bool,
-    /// Storage behind the pointers fmi2GetString returns.
-    strings: Vec<CString>,
+    logging: Cell<bool>,
+    /// Storage behind the pointers fmi2GetString / fmi3GetString return.
+    strings: RefCell<Vec<CString>>,
+    /// The inputs set in the running intermediate update (FMI 3.0).
+    intermediate: RefCell<fmi3::Intermediate>,
 }
 
 impl Component {
-    fn log(&self, status: Fmi2Status, category: &str, msg: &str) {
-        if let Some(logger) = self.logger {
-            if self.logging || status >= FMI2_DISCARD {
-                let cat = CString::new(category).unwrap_or_default();
-                let m = CString::new(msg.replace('\0', " ")).unwrap_or_default();
+    fn new(name: String, logger: Option<Logger>, env: *mut c_void, logging: bool) -> Component {
+        Component {
+            inst: RefCell::new(None),
+            name: CString::new(name).unwrap_or_default(),
+            logger,
+            env,
+            logging: Cell::new(logging),
+            strings: RefCell::new(vec![]),
+            intermediate: RefCell::new(fmi3::Intermediate::default()),
+        }
+    }
+
+    fn log(&self, status: Status, category: &str, msg: &str) {
+        if self.logging.get() || status >= DISCARD {
+            let cat = CString::new(category).unwrap_or_default();
+            let m = CString::new(msg.replace('\0', " ")).unwrap_or_default();
+            match self.logger {
                 // printf-style logger: our text goes through "%s", never as the format.
-                unsafe { logger(self.env, self.name.as_ptr(), status, cat.as_ptr(), c"%s".as_ptr(), m.as_ptr()) };
+                Some(Logger::V2(logger)) => unsafe { logger(self.env, self.name.as_ptr(), status, cat.as_ptr(), c"%s".as_ptr(), m.as_ptr()) },
+                Some(Logger::V3(logger)) => unsafe { logger(self.env, status, cat.as_ptr(), m.as_ptr()) },
+                None => {}
+            }
+        }
+    }
+
+    /// Logs a fault of `what` and returns its status.
+    fn report(&self, what: &str, fault: Fault) -> Status {
+        match fault {
+            Fault::Discard(m) => {
+                self.log(DISCARD, "logStatusDiscard", &format!("{what}: {m}"));
+                DISCARD
+            }
+            Fault::Error(m) => {
+                self.log(ERROR, "logStatusError", &format!("{what}: {m}"));
+                ERROR
             }
         }
     }
 }
 
-/// Runs `f` on the component once the state machine allows `call` (the one check,
-/// `instance::allowed`), mapping faults and panics to a logged FMI status.
-unsafe fn with(c: *mut c_void, what: &str, call: Call, f: impl FnOnce(&mut Component) -> instance::Result<()>) -> Fmi2Status {
+/// Runs `f` on the instance once the state machine allows `call` (the one check,
+/// `instance::allowed`), mapping faults and panics to a logged status.
+unsafe fn with(c: *mut c_void, what: &str, call: Call, f: impl FnOnce(&Component, &mut Instance) -> instance::Result<()>) -> Status {
     if c.is_null() {
-        return FMI2_ERROR;
+        return ERROR;
     }
-    let comp = &mut *(c as *mut Component);
+    let comp = &*(c as *const Component);
     let r = catch_unwind(AssertUnwindSafe(|| {
-        inst(comp)?.check(call, what)?;
-        f(comp)
+        let Ok(mut guard) = comp.inst.try_borrow_mut() else {
+            return Err(Fault::Error("not allowed during the intermediate update (only setting inputs is)".into()));
+        };
+        let inst = guard.as_mut().ok_or_else(|| Fault::Error("the instance failed to initialise".into()))?;
+        inst.check(call, what)?;
+        f(comp, inst)
     }));
     match r {
-        Ok(Ok(())) => FMI2_OK,
-        Ok(Err(Fault::Discard(m))) => {
-            comp.log(FMI2_DISCARD, "logStatusDiscard", &format!("{what}: {m}"));
-            FMI2_DISCARD
-        }
-        Ok(Err(Fault::Error(m))) => {
-            comp.log(FMI2_ERROR, "logStatusError", &format!("{what}: {m}"));
-            FMI2_ERROR
-        }
+        Ok(Ok(())) => OK,
+        Ok(Err(fault)) => comp.report(what, fault),
         Err(_) => {
-            comp.log(FMI2_FATAL, "logStatusFatal", &format!("{what}: internal error (panic); please report it"));
-            FMI2_FATAL
+            comp.log(FATAL, "logStatusFatal", &format!("{what}: internal error (panic); please report it"));
+            FATAL
         }
     }
 }
 
-fn inst(c: &mut Component) -> instance::Result<&mut Instance> {
-    c.inst.as_mut().ok_or_else(|| Fault::Error("the instance failed to initialise".into()))
+/// Builds a component for `fmi2Instantiate` / `fmi3InstantiateCoSimulation`: NULL
+/// (after logging why) when the instance cannot be made.
+fn instantiate(name: String, logger: Option<Logger>, env: *mut c_void, logging: bool, what: &str, make: impl FnOnce() -> Result<(Instance, fmi3::Intermediate), String>) -> *mut c_void {
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        let comp = Box::new(Component::new(name, logger, env, logging));
+        match make() {
+            Ok((i, intermediate)) => {
+                *comp.inst.borrow_mut() = Some(i);
+                *comp.intermediate.borrow_mut() = intermediate;
+                Box::into_raw(comp) as *mut c_void
+            }
+            Err(m) => {
+                comp.log(ERROR, "logStatusError", &format!("{what}: {m}"));
+                std::ptr::null_mut()
+            }
+        }
+    }));
+    r.unwrap_or(std::ptr::null_mut())
+}
+
+/// After a step: the contact reaching the patch's edge is logged as a warning (and is
+/// the output `edge_contact_nodes`).
+fn warn_edge(comp: &Component, inst: &Instance, what: &str) {
+    let edge = inst.edge_contact();
+    if edge > 0 {
+        comp.log(WARNING, "logStatusWarning", &format!("{what} to t = {}: {edge} nodes of the contact patch's edge are in contact; the patch may cut the contact off (output edge_contact_nodes)", inst.time));
+    }
+}
+
+/// Frees what `instantiate` made.
+unsafe fn free(c: *mut c_void) {
+    if !c.is_null() {
+        let _ = catch_unwind(AssertUnwindSafe(|| drop(Box::from_raw(c as *mut Component))));
+    }
 }
 
 unsafe fn slice<'a, T>(p: *const T, n: usize, what: &str) -> instance::Result<&'a [T]> {
@@ -106,6 +168,24 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, what: &str) -> instance::Result<
     Ok(std::slice::from_raw_parts_mut(p, n))
 }
 
+/// A C string argument, or None when NULL or not UTF-8.
+unsafe fn text(p: *const c_char) -> Option<String> {
+    if p.is_null() {
+        None
+    } else {
+        std::ffi::CStr::from_ptr(p).to_str().ok().map(str::to_string)
+    }
+}
+
+/// Makes `strings` the storage behind the pointers written to `out`.
+fn hand_out(comp: &Component, strings: Vec<String>, out: &mut [*const c_char]) {
+    let mut store = comp.strings.borrow_mut();
+    *store = strings.into_iter().map(|s| CString::new(s).unwrap_or_default()).collect();
+    for (o, s) in out.iter_mut().zip(store.iter()) {
+        *o = s.as_ptr();
+    }
+}
+
 /// `file:///a/b%20c` or `file:/a/b` -> `/a/b c`.
 fn uri_to_path(uri: &str) -> Option<PathBuf> {
     let rest = uri.strip_prefix("file://").or_else(|| uri.strip_prefix("file:"))?;
@@ -126,340 +206,81 @@ fn uri_to_path(uri: &str) -> Option<PathBuf> {
     Some(PathBuf::from(String::from_utf8(out).ok()?))
 }
 
-#[no_mangle]
-pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
-    c"default".as_ptr()
-}
+/// The FMU-state calls of both versions (`fmi2GetFMUstate`, `fmi3GetFMUState`, ...):
+/// a state is a boxed `Snapshot`; serialized, the shared checkpoint codec's image.
+mod states {
+    use super::{slice, slice_mut, with, Status};
+    use crate::instance::{Call, Fault, Snapshot};
+    use std::ffi::c_void;
 
-#[no_mangle]
-pub extern "C" fn fmi2GetVersion() -> *const c_char {
-    c"2.0".as_ptr()
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetDebugLogging(c: *mut c_void, on: i32, n: usize, _categories: *const *const c_char) -> Fmi2Status {
-    with(c, "fmi2SetDebugLogging", Call::SetDebugLogging, |comp| {
-        let _ = n;
-        comp.logging = on != 0;
-        Ok(())
-    })
-}
-
-/// Returns NULL (after logging why, when a logger was given) on failure.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2Instantiate(
-    name: *const c_char,
-    fmu_type: i32,
-    guid: *const c_char,
-    resources: *const c_char,
-    functions: *const Callbacks,
-    _visible: i32,
-    logging_on: i32,
-) -> *mut c_void {
-    let r = catch_unwind(AssertUnwindSafe(|| {
-        let (logger, env) = if functions.is_null() { (None, std::ptr::null_mut()) } else { ((*functions).logger, (*functions).component_environment) };
-        let cstr = |p: *const c_char| if p.is_null() { None } else { CStr::from_ptr(p).to_str().ok().map(str::to_string) };
-        let name_s = cstr(name).unwrap_or_else(|| "fretting".into());
-        let mut comp = Box::new(Component { inst: None, name: CString::new(name_s.clone()).unwrap_or_default(), logger, env, logging: logging_on != 0, strings: vec![] });
-        let made = (|| {
-            if fmu_type != 1 {
-                return Err(format!("fmuType {fmu_type}: this FMU supports co-simulation (1) only"));
+    pub unsafe fn get(c: *mut c_void, what: &str, state: *mut *mut c_void) -> Status {
+        with(c, what, Call::FmuState, |_, inst| {
+            if state.is_null() {
+                return Err(Fault::Error("FMU state pointer is NULL".into()));
             }
-            let guid = cstr(guid).ok_or("fmuGUID is NULL")?;
-            let uri = cstr(resources).ok_or("fmuResourceLocation is NULL")?;
-            let dir = uri_to_path(&uri).ok_or_else(|| format!("fmuResourceLocation {uri} is not a file: URI"))?;
-            Instance::new(&name_s, &guid, dir).map_err(|f| match f {
-                Fault::Error(m) | Fault::Discard(m) => m,
-            })
-        })();
-        match made {
-            Ok(i) => {
-                comp.inst = Some(i);
-                Box::into_raw(comp) as *mut c_void
+            let snap = inst.snapshot();
+            if !(*state).is_null() {
+                *((*state) as *mut Snapshot) = snap;
+            } else {
+                *state = Box::into_raw(Box::new(snap)) as *mut c_void;
             }
-            Err(m) => {
-                comp.log(FMI2_ERROR, "logStatusError", &format!("fmi2Instantiate: {m}"));
-                std::ptr::null_mut()
-            }
-        }
-    }));
-    r.unwrap_or(std::ptr::null_mut())
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2FreeInstance(c: *mut c_void) {
-    if !c.is_null() {
-        let _ = catch_unwind(AssertUnwindSafe(|| drop(Box::from_raw(c as *mut Component))));
+            Ok(())
+        })
     }
-}
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetupExperiment(c: *mut c_void, _tol_defined: i32, _tol: f64, start: f64, stop_defined: i32, stop: f64) -> Fmi2Status {
-    with(c, "fmi2SetupExperiment", Call::SetupExperiment, |comp| inst(comp)?.setup_experiment(start, (stop_defined != 0).then_some(stop)))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2EnterInitializationMode(c: *mut c_void) -> Fmi2Status {
-    with(c, "fmi2EnterInitializationMode", Call::EnterInitializationMode, |comp| inst(comp)?.enter_initialization())
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2ExitInitializationMode(c: *mut c_void) -> Fmi2Status {
-    with(c, "fmi2ExitInitializationMode", Call::ExitInitializationMode, |comp| inst(comp)?.exit_initialization())
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2Terminate(c: *mut c_void) -> Fmi2Status {
-    with(c, "fmi2Terminate", Call::Terminate, |comp| inst(comp)?.terminate())
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2Reset(c: *mut c_void) -> Fmi2Status {
-    with(c, "fmi2Reset", Call::Reset, |comp| {
-        inst(comp)?.reset();
-        Ok(())
-    })
-}
-
-macro_rules! getter {
-    ($name:ident, $t:ty, $method:ident) => {
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(c: *mut c_void, vr: *const u32, n: usize, value: *mut $t) -> Fmi2Status {
-            with(c, stringify!($name), Call::Get, |comp| {
-                let vr = slice(vr, n, "vr")?;
-                let out = slice_mut(value, n, "value")?;
-                let i = inst(comp)?;
-                for (o, r) in out.iter_mut().zip(vr) {
-                    *o = i.$method(*r)?.into();
-                }
-                Ok(())
-            })
-        }
-    };
-}
-getter!(fmi2GetReal, f64, get_real);
-getter!(fmi2GetInteger, i32, get_integer);
-
-macro_rules! setter {
-    ($name:ident, $t:ty, $method:ident) => {
-        #[no_mangle]
-        pub unsafe extern "C" fn $name(c: *mut c_void, vr: *const u32, n: usize, value: *const $t) -> Fmi2Status {
-            with(c, stringify!($name), Call::Set, |comp| {
-                let vr = slice(vr, n, "vr")?;
-                let vals = slice(value, n, "value")?;
-                let i = inst(comp)?;
-                for (r, v) in vr.iter().zip(vals) {
-                    i.$method(*r, *v)?;
-                }
-                Ok(())
-            })
-        }
-    };
-}
-setter!(fmi2SetReal, f64, set_real);
-setter!(fmi2SetInteger, i32, set_integer);
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetBoolean(c: *mut c_void, vr: *const u32, n: usize, _value: *mut i32) -> Fmi2Status {
-    with(c, "fmi2GetBoolean", Call::Get, |_| if n == 0 || vr.is_null() { Ok(()) } else { Err(Fault::Error(format!("this FMU has no Boolean variables (value reference {})", *vr))) })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetBoolean(c: *mut c_void, vr: *const u32, n: usize, _value: *const i32) -> Fmi2Status {
-    with(c, "fmi2SetBoolean", Call::Set, |_| if n == 0 || vr.is_null() { Ok(()) } else { Err(Fault::Error(format!("this FMU has no Boolean variables (value reference {})", *vr))) })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetString(c: *mut c_void, vr: *const u32, n: usize, value: *mut *const c_char) -> Fmi2Status {
-    with(c, "fmi2GetString", Call::Get, |comp| {
-        let vr = slice(vr, n, "vr")?;
-        let out = slice_mut(value, n, "value")?;
-        let strings = vr.iter().map(|r| inst(comp)?.get_string(*r)).collect::<instance::Result<Vec<_>>>()?;
-        comp.strings = strings.into_iter().map(|s| CString::new(s).unwrap_or_default()).collect();
-        for (o, s) in out.iter_mut().zip(&comp.strings) {
-            *o = s.as_ptr();
-        }
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetString(c: *mut c_void, vr: *const u32, n: usize, value: *const *const c_char) -> Fmi2Status {
-    with(c, "fmi2SetString", Call::SetString, |comp| {
-        let vr = slice(vr, n, "vr")?;
-        let vals = slice(value, n, "value")?;
-        for (r, v) in vr.iter().zip(vals) {
-            if v.is_null() {
-                return Err(Fault::Error(format!("value for reference {r} is NULL")));
+    pub unsafe fn set(c: *mut c_void, what: &str, state: *mut c_void) -> Status {
+        with(c, what, Call::FmuState, |_, inst| {
+            if state.is_null() {
+                return Err(Fault::Error("FMU state is NULL".into()));
             }
-            let s = CStr::from_ptr(*v).to_str().map_err(|_| Fault::Error("string is not UTF-8".into()))?;
-            inst(comp)?.set_string(*r, s)?;
-        }
-        Ok(())
-    })
-}
+            inst.restore(&*(state as *const Snapshot))
+        })
+    }
 
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetFMUstate(c: *mut c_void, state: *mut *mut c_void) -> Fmi2Status {
-    with(c, "fmi2GetFMUstate", Call::FmuState, |comp| {
-        if state.is_null() {
-            return Err(Fault::Error("FMUstate pointer is NULL".into()));
-        }
-        let snap = inst(comp)?.snapshot();
-        if !(*state).is_null() {
-            *((*state) as *mut Snapshot) = snap;
-        } else {
+    pub unsafe fn free(c: *mut c_void, what: &str, state: *mut *mut c_void) -> Status {
+        with(c, what, Call::FmuState, |_, _| {
+            if !state.is_null() && !(*state).is_null() {
+                drop(Box::from_raw(*state as *mut Snapshot));
+                *state = std::ptr::null_mut();
+            }
+            Ok(())
+        })
+    }
+
+    pub unsafe fn size(c: *mut c_void, what: &str, state: *mut c_void, size: *mut usize) -> Status {
+        with(c, what, Call::FmuState, |_, inst| {
+            if state.is_null() || size.is_null() {
+                return Err(Fault::Error("FMU state or size is NULL".into()));
+            }
+            *size = (*(state as *const Snapshot)).to_bytes(inst).len();
+            Ok(())
+        })
+    }
+
+    pub unsafe fn serialize(c: *mut c_void, what: &str, state: *mut c_void, buf: *mut u8, size: usize) -> Status {
+        with(c, what, Call::FmuState, |_, inst| {
+            if state.is_null() {
+                return Err(Fault::Error("FMU state is NULL".into()));
+            }
+            let bytes = (*(state as *const Snapshot)).to_bytes(inst);
+            if size < bytes.len() {
+                return Err(Fault::Error(format!("buffer of {size} bytes, the state needs {}", bytes.len())));
+            }
+            slice_mut(buf, bytes.len(), "buffer")?.copy_from_slice(&bytes);
+            Ok(())
+        })
+    }
+
+    pub unsafe fn deserialize(c: *mut c_void, what: &str, buf: *const u8, size: usize, state: *mut *mut c_void) -> Status {
+        with(c, what, Call::FmuState, |_, inst| {
+            if state.is_null() {
+                return Err(Fault::Error("FMU state pointer is NULL".into()));
+            }
+            let snap = Snapshot::from_bytes(slice(buf, size, "buffer")?, inst)?;
             *state = Box::into_raw(Box::new(snap)) as *mut c_void;
-        }
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetFMUstate(c: *mut c_void, state: *mut c_void) -> Fmi2Status {
-    with(c, "fmi2SetFMUstate", Call::FmuState, |comp| {
-        if state.is_null() {
-            return Err(Fault::Error("FMUstate is NULL".into()));
-        }
-        let snap = &*(state as *const Snapshot);
-        inst(comp)?.restore(snap)
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2FreeFMUstate(c: *mut c_void, state: *mut *mut c_void) -> Fmi2Status {
-    with(c, "fmi2FreeFMUstate", Call::FmuState, |_| {
-        if !state.is_null() && !(*state).is_null() {
-            drop(Box::from_raw(*state as *mut Snapshot));
-            *state = std::ptr::null_mut();
-        }
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: *mut c_void, state: *mut c_void, size: *mut usize) -> Fmi2Status {
-    with(c, "fmi2SerializedFMUstateSize", Call::FmuState, |comp| {
-        if state.is_null() || size.is_null() {
-            return Err(Fault::Error("FMUstate or size is NULL".into()));
-        }
-        *size = (*(state as *const Snapshot)).to_bytes(inst(comp)?).len();
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SerializeFMUstate(c: *mut c_void, state: *mut c_void, buf: *mut u8, size: usize) -> Fmi2Status {
-    with(c, "fmi2SerializeFMUstate", Call::FmuState, |comp| {
-        if state.is_null() {
-            return Err(Fault::Error("FMUstate is NULL".into()));
-        }
-        let bytes = (*(state as *const Snapshot)).to_bytes(inst(comp)?);
-        if size < bytes.len() {
-            return Err(Fault::Error(format!("buffer of {size} bytes, the state needs {}", bytes.len())));
-        }
-        slice_mut(buf, bytes.len(), "buffer")?.copy_from_slice(&bytes);
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: *mut c_void, buf: *const u8, size: usize, state: *mut *mut c_void) -> Fmi2Status {
-    with(c, "fmi2DeSerializeFMUstate", Call::FmuState, |comp| {
-        if state.is_null() {
-            return Err(Fault::Error("FMUstate pointer is NULL".into()));
-        }
-        let bytes = slice(buf, size, "buffer")?;
-        let snap = Snapshot::from_bytes(bytes, inst(comp)?)?;
-        *state = Box::into_raw(Box::new(snap)) as *mut c_void;
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: *mut c_void, _u: *const u32, _nu: usize, _z: *const u32, _nz: usize, _dv: *const f64, _dz: *mut f64) -> Fmi2Status {
-    with(c, "fmi2GetDirectionalDerivative", Call::GetDirectionalDerivative, |_| Err(Fault::Error("directional derivatives are not provided (providesDirectionalDerivative is false)".into())))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: *mut c_void, vr: *const u32, n: usize, order: *const i32, value: *const f64) -> Fmi2Status {
-    with(c, "fmi2SetRealInputDerivatives", Call::SetRealInputDerivatives, |comp| {
-        let (vr, order, vals) = (slice(vr, n, "vr")?, slice(order, n, "order")?, slice(value, n, "value")?);
-        let i = inst(comp)?;
-        for k in 0..n {
-            i.set_input_derivative(vr[k], order[k], vals[k])?;
-        }
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: *mut c_void, _vr: *const u32, _n: usize, _order: *const i32, _v: *mut f64) -> Fmi2Status {
-    with(c, "fmi2GetRealOutputDerivatives", Call::GetRealOutputDerivatives, |_| Err(Fault::Error("output derivatives are not provided (maxOutputDerivativeOrder is 0)".into())))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2DoStep(c: *mut c_void, t: f64, h: f64, _no_prior: i32) -> Fmi2Status {
-    with(c, "fmi2DoStep", Call::DoStep, |comp| {
-        inst(comp)?.do_step(t, h)?;
-        let edge = inst(comp)?.edge_contact();
-        if edge > 0 {
-            comp.log(FMI2_WARNING, "logStatusWarning", &format!("fmi2DoStep to t = {}: {edge} nodes of the contact patch's edge are in contact; the patch may cut the contact off (output edge_contact_nodes)", t + h));
-        }
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2CancelStep(c: *mut c_void) -> Fmi2Status {
-    with(c, "fmi2CancelStep", Call::CancelStep, |_| Err(Fault::Error("steps run synchronously; there is nothing to cancel".into())))
-}
-
-/// fmi2StatusKind: 0 DoStepStatus, 1 PendingStatus, 2 LastSuccessfulTime, 3 Terminated.
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetStatus(c: *mut c_void, kind: i32, value: *mut Fmi2Status) -> Fmi2Status {
-    with(c, "fmi2GetStatus", Call::GetStatus, |comp| {
-        if value.is_null() || kind != 0 {
-            return Err(Fault::Error(format!("status kind {kind} is not available as an fmi2Status (only fmi2DoStepStatus)")));
-        }
-        *value = if inst(comp)?.mode == Mode::StepFailed { FMI2_DISCARD } else { FMI2_OK };
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetRealStatus(c: *mut c_void, kind: i32, value: *mut f64) -> Fmi2Status {
-    with(c, "fmi2GetRealStatus", Call::GetStatus, |comp| {
-        if value.is_null() || kind != 2 {
-            return Err(Fault::Error(format!("status kind {kind} is not a Real status (only fmi2LastSuccessfulTime)")));
-        }
-        *value = inst(comp)?.last_successful_time;
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetIntegerStatus(c: *mut c_void, kind: i32, _value: *mut i32) -> Fmi2Status {
-    with(c, "fmi2GetIntegerStatus", Call::GetStatus, |_| Err(Fault::Error(format!("status kind {kind} is not an Integer status"))))
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetBooleanStatus(c: *mut c_void, kind: i32, value: *mut i32) -> Fmi2Status {
-    with(c, "fmi2GetBooleanStatus", Call::GetStatus, |comp| {
-        if value.is_null() || kind != 3 {
-            return Err(Fault::Error(format!("status kind {kind} is not a Boolean status (only fmi2Terminated)")));
-        }
-        // A step that failed although cut asks the master to stop (fmpy retries a
-        // discarded step forever otherwise); one that rolls back with fmi2SetFMUstate
-        // and retries still may.
-        *value = inst(comp)?.wants_termination() as i32;
-        Ok(())
-    })
-}
-
-#[no_mangle]
-pub unsafe extern "C" fn fmi2GetStringStatus(c: *mut c_void, kind: i32, _value: *mut *const c_char) -> Fmi2Status {
-    with(c, "fmi2GetStringStatus", Call::GetStatus, |_| Err(Fault::Error(format!("status kind {kind} is not a String status (steps are never pending)"))))
+            Ok(())
+        })
+    }
 }
 
 #[cfg(test)]

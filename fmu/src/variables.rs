@@ -1,9 +1,12 @@
-//! The FMU's variables: one table, built from the packaged scene, from which both the
-//! binary (value references, roles) and `modelDescription.xml` come, so they cannot drift.
+//! The FMU's variables: one table, built from the packaged scene, from which the binary
+//! (value references, roles) and both model descriptions come, so they cannot drift.
+//! FMI 3.0 keeps the per-node fields as arrays (value reference = place in the table);
+//! FMI 2.0 has no arrays, so `fmi2_scalars` lists them element by element.
 use fretting::scene::Scene;
 use std::fmt::Write as _;
 
-/// Per-node outputs (`pressure[i]`, `wear_gap[i]`) are listed for scenes up to this size.
+/// FMI 2.0 lists the per-node outputs (`pressure[i]`, `wear_gap[i]`, `status[i]`) as
+/// scalars for scenes up to this size (FMI 3.0 has them as arrays at any size).
 pub const MAX_NODE_OUTPUTS: usize = 2500;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -15,6 +18,7 @@ pub enum Kind {
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {
+    Independent,
     Parameter,
     Input,
     Output,
@@ -23,6 +27,7 @@ pub enum Causality {
 /// What a variable stands for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Role {
+    Time,
     SceneFile,
     Mu,
     Wear,
@@ -48,13 +53,18 @@ pub enum Role {
     EdgeContact,
     /// `EXTENSIVE[k]` of the full body (a symmetric scene's modelled part scaled up).
     FullBody(usize),
-    Pressure(usize),
-    WearGap(usize),
+    /// Per-node arrays (one element per contact node).
+    Pressure,
+    WearGap,
+    Status,
+    /// Constant `[n][3]` node coordinates (FMI 3.0; FMI 2.0 names them in descriptions).
+    NodePosition,
 }
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum Start {
     Real(f64),
+    Reals(Vec<f64>),
     Integer(i32),
     String(String),
 }
@@ -69,10 +79,19 @@ pub struct Var {
     pub description: String,
     /// Start value (parameters and inputs).
     pub start: Option<Start>,
+    /// Array dimensions; empty for a scalar.
+    pub dims: Vec<usize>,
+}
+
+impl Var {
+    /// Number of values (1 for a scalar).
+    pub fn len(&self) -> usize {
+        self.dims.iter().product()
+    }
 }
 
 /// `(name, kg, m, s)` exponents of the units used.
-const UNITS: [(&str, i32, i32, i32); 8] = [("m", 0, 1, 0), ("m2", 0, 2, 0), ("m3", 0, 3, 0), ("N", 1, 1, -2), ("Pa", 1, -1, -2), ("J", 1, 2, -2), ("1/Pa", -1, 1, 2), ("1", 0, 0, 0)];
+const UNITS: [(&str, i32, i32, i32); 9] = [("s", 0, 0, 1), ("m", 0, 1, 0), ("m2", 0, 2, 0), ("m3", 0, 3, 0), ("N", 1, 1, -2), ("Pa", 1, -1, -2), ("J", 1, 2, -2), ("1/Pa", -1, 1, 2), ("1", 0, 0, 0)];
 
 /// The resultants that scale with the modelled part of a symmetric scene.
 pub const EXTENSIVE: [Role; 6] = [Role::NormalForce, Role::TangentialForceT, Role::TangentialForceO, Role::ContactArea, Role::WornVolume, Role::DissipationTotal];
@@ -87,6 +106,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         unit,
         description: description.into(),
         start: start.map(Start::Real),
+        dims: vec![],
     };
     use Causality::*;
     let tol = match scene.options.newton.tolerance {
@@ -94,6 +114,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         fretting::newton::Tolerance::PaperTheta(_) => 0.0,
     };
     let mut v = vec![
+        real("time", Independent, Role::Time, Some("s"), "Simulation time: one communication step of h seconds takes increments_per_step solver increments of h / increments_per_step (the wear law's dt)", None),
         Var {
             name: "scene".into(),
             kind: Kind::String,
@@ -102,6 +123,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             unit: None,
             description: "Scene file (TOML): a name in the FMU's resources/ or an absolute path; it must define the packaged scene's load patterns and number of contact nodes".into(),
             start: Some(Start::String("scene.toml".into())),
+            dims: vec![],
         },
         real("mu", Parameter, Role::Mu, None, "Coulomb friction coefficient (>= 0)", Some(scene.tribology.mu)),
         real("wear_coefficient", Parameter, Role::Wear, Some("1/Pa"), "Archard wear coefficient k of eq. (4) (>= 0)", Some(scene.tribology.wear)),
@@ -113,6 +135,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             unit: None,
             description: "Solver increments per communication step; the inputs ramp linearly from their previous values to the new ones over them".into(),
             start: Some(Start::Integer(1)),
+            dims: vec![],
         },
         Var {
             name: "max_cuts".into(),
@@ -122,6 +145,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             unit: None,
             description: "Halvings of a solver increment that fails before the step is discarded (0: none); a step that still fails ends the simulation (fmi2Terminated)".into(),
             start: Some(Start::Integer(crate::instance::DEFAULT_CUTS)),
+            dims: vec![],
         },
         real("tolerance", Parameter, Role::Tolerance, None, "Newton termination |H| <= tolerance |P| (relative); 0 keeps the scene's test", Some(tol)),
         real("indentation", Input, Role::Indentation, Some("m"), "Foundation displacement towards the body, d_n, reached at the end of the step", Some(0.0)),
@@ -164,7 +188,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             v.push(real(&format!("full_body_{name}"), Output, Role::FullBody(k), unit, &format!("{d}, of the full body ({} times the modelled part's {name})", 1 << planes.len()), None));
         }
     }
-    v.push(Var { name: "newton_iterations".into(), kind: Kind::Integer, causality: Output, role: Role::NewtonIterations, unit: None, description: "Newton iterations of the last communication step".into(), start: None });
+    v.push(Var { name: "newton_iterations".into(), kind: Kind::Integer, causality: Output, role: Role::NewtonIterations, unit: None, description: "Newton iterations of the last communication step".into(), start: None, dims: vec![] });
     v.push(Var {
         name: "edge_contact_nodes".into(),
         kind: Kind::Integer,
@@ -173,22 +197,41 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         unit: None,
         description: "Nodes of the contact patch's edge in contact: above 0 the patch may cut the contact off and the forces be too small (enlarge contact.region)".into(),
         start: None,
+        dims: vec![],
     });
     let n = scene.model.surface.len();
-    if n <= MAX_NODE_OUTPUTS {
-        // Node positions rounded to a nanometre (the grid's sums print 0.060000000000000005).
-        let at = |i: usize| {
-            let x = scene.model.surface.xyz[i].map(|c| (c * 1e9).round() / 1e9 + 0.0);
-            format!("x = {} m, y = {} m, z = {} m", x[0], x[1], x[2])
-        };
-        for i in 0..n {
-            v.push(real(&format!("pressure[{}]", i + 1), Output, Role::Pressure(i), Some("Pa"), &format!("Contact pressure at node {} ({})", i + 1, at(i)), None));
-        }
-        for i in 0..n {
-            v.push(real(&format!("wear_gap[{}]", i + 1), Output, Role::WearGap(i), Some("m"), &format!("Wear gap at node {} ({})", i + 1, at(i)), None));
+    let node = |name: &str, kind, role, unit, description: &str| Var { name: name.into(), kind, causality: Output, role, unit, description: description.into(), start: None, dims: vec![n] };
+    v.push(node("pressure", Kind::Real, Role::Pressure, Some("Pa"), "Contact pressure P_n / I_i of the contact nodes"));
+    v.push(node("wear_gap", Kind::Real, Role::WearGap, Some("m"), "Wear gap w_i of the contact nodes"));
+    v.push(node("status", Kind::Integer, Role::Status, None, "Contact status of the contact nodes: 0 open, 1 stick, 2 slip"));
+    // Node positions rounded to a nanometre (the grid's sums print 0.060000000000000005).
+    let xyz: Vec<f64> = scene.model.surface.xyz.iter().flat_map(|x| x.map(|c| (c * 1e9).round() / 1e9 + 0.0)).collect();
+    v.push(Var {
+        name: "node_position".into(),
+        kind: Kind::Real,
+        causality: Output,
+        role: Role::NodePosition,
+        unit: Some("m"),
+        description: "Coordinates (x, y, z) of each contact node, the order of pressure, wear_gap and status".into(),
+        start: Some(Start::Reals(xyz)),
+        dims: vec![n, 3],
+    });
+    v
+}
+
+/// The FMI 2.0 scalars: `(variable, element)` per value reference. An array becomes
+/// `name[i]` (1-based) with the node's position in the description; the positions
+/// themselves and arrays above `MAX_NODE_OUTPUTS` are left out.
+pub fn fmi2_scalars(vars: &[Var]) -> Vec<(usize, usize)> {
+    let mut out = vec![];
+    for (i, v) in vars.iter().enumerate() {
+        match v.dims.len() {
+            0 => out.push((i, 0)),
+            _ if v.role == Role::NodePosition || v.len() > MAX_NODE_OUTPUTS => {}
+            _ => out.extend((0..v.len()).map(|e| (i, e))),
         }
     }
-    v
+    out
 }
 
 /// A GUID from the scene text and the variable names (FNV-1a, hex in GUID layout).
@@ -207,19 +250,61 @@ fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
-/// `modelDescription.xml` for the variables of `scene`.
-pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var]) -> String {
+/// The FMI version of a model description.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fmi {
+    V2,
+    V3,
+}
+
+/// The `binaries/` folder of the platform in each version.
+pub fn platform_folder(fmi: Fmi) -> &'static str {
+    match fmi {
+        Fmi::V2 => "linux64",
+        Fmi::V3 => "x86_64-linux",
+    }
+}
+
+/// Causality, variability and initial of a variable.
+fn roles(v: &Var) -> (&'static str, &'static str, Option<&'static str>) {
+    match (v.causality, v.kind) {
+        (Causality::Independent, _) => ("independent", "continuous", None),
+        (Causality::Parameter, Kind::String) => ("parameter", "fixed", Some("exact")),
+        (Causality::Parameter, _) => ("parameter", "tunable", Some("exact")),
+        (Causality::Input, _) => ("input", "continuous", None),
+        (Causality::Output, _) if v.role == Role::NodePosition => ("output", "constant", Some("exact")),
+        (Causality::Output, Kind::Integer) => ("output", "discrete", Some("calculated")),
+        (Causality::Output, _) => ("output", "continuous", Some("calculated")),
+    }
+}
+
+/// `modelDescription.xml` of `scene` in FMI version `fmi`: the same variables, as
+/// scalars (2.0, `fmi2_scalars`) or with arrays (3.0). The outputs are those of the
+/// state after the last step: setting an input changes none of them until the next
+/// step (no direct feedthrough), and before the first step they are the unloaded
+/// surface's, so every output's dependencies are empty.
+pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var], fmi: Fmi) -> String {
     let mut x = String::new();
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
+    let (version, token) = match fmi {
+        Fmi::V2 => ("2.0", "guid"),
+        Fmi::V3 => ("3.0", "instantiationToken"),
+    };
     writeln!(
         x,
-        "<fmiModelDescription fmiVersion=\"2.0\" modelName=\"fretting\" guid=\"{}\" description=\"{}\" generationTool=\"fretting-fmu {}\" variableNamingConvention=\"structured\" numberOfEventIndicators=\"0\">",
+        "<fmiModelDescription fmiVersion=\"{version}\" modelName=\"fretting\" {token}=\"{}\" description=\"{}\" generationTool=\"fretting-fmu {}\" variableNamingConvention=\"structured\"{}>",
         guid(scene_text, vars),
         escape(&format!("Quasi-static fretting contact (Signorini, Coulomb, Archard; Stromberg 1999): {}", scene.file.title)),
-        env!("CARGO_PKG_VERSION")
+        env!("CARGO_PKG_VERSION"),
+        if fmi == Fmi::V2 { " numberOfEventIndicators=\"0\"" } else { "" }
     )
     .unwrap();
-    x.push_str("  <CoSimulation modelIdentifier=\"fretting\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" canNotUseMemoryManagementFunctions=\"true\" needsExecutionTool=\"false\"/>\n");
+    match fmi {
+        Fmi::V2 => x.push_str("  <CoSimulation modelIdentifier=\"fretting\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" canNotUseMemoryManagementFunctions=\"true\" needsExecutionTool=\"false\"/>\n"),
+        // Inputs between communication points come through the intermediate update (the
+        // FMU asks for them at each solver increment), not through input derivatives.
+        Fmi::V3 => x.push_str("  <CoSimulation modelIdentifier=\"fretting\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" needsExecutionTool=\"false\" hasEventMode=\"false\" providesIntermediateUpdate=\"true\" canReturnEarlyAfterIntermediateUpdate=\"false\"/>\n"),
+    }
     x.push_str("  <UnitDefinitions>\n");
     for (name, kg, m, s) in UNITS {
         let mut base = String::new();
@@ -235,15 +320,57 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var]) -> Strin
     let stop = scene.program.steps().last().map_or(1.0, |s| s.to.time);
     writeln!(x, "  <DefaultExperiment startTime=\"0\" stopTime=\"{stop:e}\" stepSize=\"1\"/>").unwrap();
     x.push_str("  <ModelVariables>\n");
-    for (vr, v) in vars.iter().enumerate() {
-        let (causality, variability, initial) = match (v.causality, v.kind) {
-            (Causality::Parameter, Kind::String) => ("parameter", "fixed", Some("exact")),
-            (Causality::Parameter, _) => ("parameter", "tunable", Some("exact")),
-            (Causality::Input, _) => ("input", "continuous", None),
-            (Causality::Output, Kind::Integer) => ("output", "discrete", Some("calculated")),
-            (Causality::Output, _) => ("output", "continuous", Some("calculated")),
+    let outputs: Vec<usize> = match fmi {
+        Fmi::V2 => variables2(&mut x, vars),
+        Fmi::V3 => variables3(&mut x, vars),
+    };
+    x.push_str("  </ModelVariables>\n  <ModelStructure>\n");
+    match fmi {
+        Fmi::V2 => {
+            // FMI 2.0 indices are 1-based positions in ModelVariables.
+            x.push_str("    <Outputs>\n");
+            for i in &outputs {
+                writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", i + 1).unwrap();
+            }
+            x.push_str("    </Outputs>\n    <InitialUnknowns>\n");
+            for i in &outputs {
+                writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", i + 1).unwrap();
+            }
+            x.push_str("    </InitialUnknowns>\n");
+        }
+        Fmi::V3 => {
+            for vr in &outputs {
+                writeln!(x, "    <Output valueReference=\"{vr}\" dependencies=\"\"/>").unwrap();
+            }
+            for vr in outputs.iter().filter(|&&vr| roles(&vars[vr]).2 == Some("calculated")) {
+                writeln!(x, "    <InitialUnknown valueReference=\"{vr}\" dependencies=\"\"/>").unwrap();
+            }
+        }
+    }
+    x.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
+    x
+}
+
+/// FMI 2.0 `ScalarVariable`s, value reference = place in `fmi2_scalars`; returns the
+/// positions of the outputs.
+fn variables2(x: &mut String, vars: &[Var]) -> Vec<usize> {
+    let mut outputs = vec![];
+    // Node positions rounded as in FMI 3.0's node_position.
+    let position = vars.iter().find(|v| v.role == Role::NodePosition).and_then(|v| match &v.start {
+        Some(Start::Reals(xyz)) => Some(xyz.clone()),
+        _ => None,
+    });
+    for (vr, (i, e)) in fmi2_scalars(vars).into_iter().enumerate() {
+        let v = &vars[i];
+        let (causality, variability, initial) = roles(v);
+        let (name, description) = match (&position, v.dims.is_empty()) {
+            (Some(p), false) => (format!("{}[{}]", v.name, e + 1), format!("{}: node {} at x = {} m, y = {} m, z = {} m", v.description, e + 1, p[3 * e], p[3 * e + 1], p[3 * e + 2])),
+            _ => (v.name.clone(), v.description.clone()),
         };
-        write!(x, "    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{causality}\" variability=\"{variability}\"", escape(&v.name), escape(&v.description)).unwrap();
+        if v.causality == Causality::Output {
+            outputs.push(vr);
+        }
+        write!(x, "    <ScalarVariable name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{causality}\" variability=\"{variability}\"", escape(&name), escape(&description)).unwrap();
         if let Some(i) = initial {
             write!(x, " initial=\"{i}\"").unwrap();
         }
@@ -252,7 +379,7 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var]) -> Strin
             Some(Start::Real(r)) => format!(" start=\"{r:e}\""),
             Some(Start::Integer(i)) => format!(" start=\"{i}\""),
             Some(Start::String(s)) => format!(" start=\"{}\"", escape(s)),
-            None => String::new(),
+            Some(Start::Reals(_)) | None => String::new(),
         };
         let unit = v.unit.map(|u| format!(" unit=\"{}\"", escape(u))).unwrap_or_default();
         match v.kind {
@@ -262,18 +389,47 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var]) -> Strin
         }
         x.push_str("</ScalarVariable>\n");
     }
-    x.push_str("  </ModelVariables>\n  <ModelStructure>\n    <Outputs>\n");
-    let outputs: Vec<usize> = (0..vars.len()).filter(|&i| vars[i].causality == Causality::Output).collect();
-    // The outputs are those of the state after the last fmi2DoStep: setting an input
-    // changes none of them until the next step (no direct feedthrough), and before the
-    // first step they are the unloaded surface's.
-    for i in &outputs {
-        writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", i + 1).unwrap();
+    outputs
+}
+
+/// FMI 3.0 typed variables with `Dimension`s, value reference = place in the table;
+/// returns the value references of the outputs.
+fn variables3(x: &mut String, vars: &[Var]) -> Vec<usize> {
+    let mut outputs = vec![];
+    for (vr, v) in vars.iter().enumerate() {
+        let (causality, variability, initial) = roles(v);
+        if v.causality == Causality::Output {
+            outputs.push(vr);
+        }
+        let tag = match v.kind {
+            Kind::Real => "Float64",
+            Kind::Integer => "Int32",
+            Kind::String => "String",
+        };
+        write!(x, "    <{tag} name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{causality}\" variability=\"{variability}\"", escape(&v.name), escape(&v.description)).unwrap();
+        if let Some(i) = initial {
+            write!(x, " initial=\"{i}\"").unwrap();
+        }
+        if v.causality == Causality::Input {
+            x.push_str(" intermediateUpdate=\"true\"");
+        }
+        if let Some(u) = v.unit {
+            write!(x, " unit=\"{}\"", escape(u)).unwrap();
+        }
+        match &v.start {
+            Some(Start::Real(r)) => write!(x, " start=\"{r:e}\"").unwrap(),
+            Some(Start::Integer(i)) => write!(x, " start=\"{i}\"").unwrap(),
+            Some(Start::Reals(r)) => write!(x, " start=\"{}\"", r.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(" ")).unwrap(),
+            Some(Start::String(_)) | None => {}
+        }
+        x.push('>');
+        if let Some(Start::String(s)) = &v.start {
+            write!(x, "<Start value=\"{}\"/>", escape(s)).unwrap();
+        }
+        for d in &v.dims {
+            write!(x, "<Dimension start=\"{d}\"/>").unwrap();
+        }
+        writeln!(x, "</{tag}>").unwrap();
     }
-    x.push_str("    </Outputs>\n    <InitialUnknowns>\n");
-    for i in &outputs {
-        writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", i + 1).unwrap();
-    }
-    x.push_str("    </InitialUnknowns>\n  </ModelStructure>\n</fmiModelDescription>\n");
-    x
+    outputs
 }

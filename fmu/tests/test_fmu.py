@@ -1,4 +1,6 @@
-"""The fretting FMU (FMI 2.0 co-simulation) driven by fmpy 0.3.32.
+"""The fretting FMUs (FMI 2.0 and 3.0 co-simulation, one binary) driven by fmpy 0.3.32.
+Every test that a version allows runs on both (the `fmi` fixture); FMI 2.0's input
+derivatives and FMI 3.0's intermediate update each have their own.
 
 Reference runs come from the library itself: the `fretting` program on the same scene
 (history.csv, printed with shortest round-trip precision) and the C ABI through ctypes.
@@ -23,13 +25,23 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave, fmi3IntermediateUpdateCallback
 from fmpy.validation import validate_fmu
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
-PUNCH = os.path.join(ROOT, "target", "fmu", "fretting.fmu")
-HALF = os.path.join(ROOT, "target", "fmu", "fretting_sphere_half.fmu")
-BLOCK = os.path.join(ROOT, "target", "fmu", "fretting_block.fmu")
-FRETTING = os.path.join(ROOT, "target", "release", "fretting")
+
+
+def fmu_path(name, fmi):
+    """target/fmu/NAME.fmu (FMI 2.0) or NAME-fmi3.fmu (FMI 3.0), built by fmu/run-tests.sh."""
+    return os.path.join(ROOT, "target", "fmu", name + ("-fmi3" if fmi == 3 else "") + ".fmu")
+
+
+@pytest.fixture(params=[2, 3], ids=["fmi2", "fmi3"])
+def fmi(request):
+    return request.param
+
+# The builds of .ci/portable.sh (fmu/run-tests.sh sources it).
+FRETTING = os.path.join(os.environ.get("FRETTING_BUILD", os.path.join(ROOT, "target", "release")), "fretting")
 
 
 def library_history(scene, tmp):
@@ -45,20 +57,37 @@ def refs(md):
 
 
 class Slave:
-    """An instantiated and initialised FMU2Slave with name-based access."""
+    """An instantiated and initialised FMU2Slave or FMU3Slave with name-based access.
+    `intermediate(time)`, when given (FMI 3.0), answers the FMU's intermediate update
+    with the inputs at `time` as a dict."""
 
-    def __init__(self, path, log=None, stop=None, **params):
+    def __init__(self, path, log=None, stop=None, intermediate=None, **params):
         self.dir = tempfile.mkdtemp()
         from fmpy import extract
 
         extract(path, self.dir)
         self.md = read_model_description(path)
         self.vr = refs(self.md)
-        self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir, modelIdentifier="fretting", instanceName="test")
+        self.v3 = self.md.fmiVersion.startswith("3")
         self.log = log if log is not None else []
-        self.fmu.instantiate(loggingOn=True, callbacks=None)
-        self.fmu.setupExperiment(startTime=0.0, stopTime=stop)
-        self.fmu.enterInitializationMode()
+        self.flags = None
+        if self.v3:
+            self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=self.dir, modelIdentifier="fretting", instanceName="test")
+            kwargs = {}
+            if intermediate is not None:
+                def update(_env, time, set_requested, _get, _finished, _early_ok, _early, _early_time):
+                    if set_requested:
+                        for name, value in intermediate(time).items():
+                            self.fmu.setFloat64([self.vr[name]], [value])
+                inputs = [v.valueReference for v in self.md.modelVariables if v.causality == "input"]
+                kwargs = dict(intermediateUpdate=update, requiredIntermediateVariables=inputs)
+            self.fmu.instantiate(loggingOn=True, **kwargs)
+            self.fmu.enterInitializationMode(startTime=0.0, stopTime=stop)
+        else:
+            self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir, modelIdentifier="fretting", instanceName="test")
+            self.fmu.instantiate(loggingOn=True, callbacks=None)
+            self.fmu.setupExperiment(startTime=0.0, stopTime=stop)
+            self.fmu.enterInitializationMode()
         for k, v in params.items():
             self.set(k, v)
         self.fmu.exitInitializationMode()
@@ -68,18 +97,84 @@ class Slave:
         if isinstance(value, str):
             self.fmu.setString([self.vr[name]], [value])
         elif isinstance(value, int):
-            self.fmu.setInteger([self.vr[name]], [value])
+            (self.fmu.setInt32 if self.v3 else self.fmu.setInteger)([self.vr[name]], [value])
         else:
-            self.fmu.setReal([self.vr[name]], [value])
+            (self.fmu.setFloat64 if self.v3 else self.fmu.setReal)([self.vr[name]], [value])
 
     def get(self, *names):
-        return self.fmu.getReal([self.vr[n] for n in names])
+        """Real outputs; `pressure[61]` is element 61 (1-based) of an FMI 3.0 array."""
+        if not self.v3:
+            return self.fmu.getReal([self.vr[n] for n in names])
+        out = []
+        for n in names:
+            m = re.fullmatch(r"(\w+)\[(\d+)\]", n)
+            if m:
+                out.append(self.array(m.group(1))[int(m.group(2)) - 1])
+            else:
+                out.append(self.fmu.getFloat64([self.vr[n]])[0])
+        return out
+
+    def array(self, name):
+        v = next(v for v in self.md.modelVariables if v.name == name)
+        n = math.prod(int(d.start) for d in v.dimensions)
+        get = self.fmu.getInt32 if v.type == "Int32" else self.fmu.getFloat64
+        return get([v.valueReference], nValues=n)
+
+    def get_int(self, name):
+        return (self.fmu.getInt32 if self.v3 else self.fmu.getInteger)([self.vr[name]])[0]
+
+    def do_step(self, t, h):
+        if self.v3:
+            self.flags = self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        else:
+            self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
 
     def step(self, h=1.0, **inputs):
         for k, v in inputs.items():
             self.set(k, v)
-        self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=h)
+        self.do_step(self.t, h)
         self.t += h
+
+    def failed_step(self, t, h):
+        """A step expected to be discarded: (status, terminate, lastSuccessfulTime)."""
+        if self.v3:
+            flags = [ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool(), ctypes.c_double()]
+            with pytest.raises(FMICallException) as e:
+                self.fmu.fmi3DoStep(self.fmu.component, t, h, True, *map(ctypes.byref, flags))
+            return e.value.status, flags[1].value, flags[3].value
+        with pytest.raises(FMICallException) as e:
+            self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        value = ctypes.c_double()
+        self.fmu.fmi2GetRealStatus(self.fmu.component, 2, ctypes.byref(value))  # fmi2LastSuccessfulTime
+        return e.value.status, bool(self.fmu.getBooleanStatus(3)), value.value  # fmi2Terminated
+
+    def get_state(self):
+        return self.fmu.getFMUState() if self.v3 else self.fmu.getFMUstate()
+
+    def set_state(self, state):
+        (self.fmu.setFMUState if self.v3 else self.fmu.setFMUstate)(state)
+
+    def free_state(self, state):
+        (self.fmu.freeFMUState if self.v3 else self.fmu.freeFMUstate)(state)
+
+    def serialize(self, state):
+        return self.fmu.serializeFMUState(state) if self.v3 else self.fmu.serializeFMUstate(state)
+
+    def deserialize(self, blob):
+        return self.fmu.deserializeFMUState(blob) if self.v3 else self.fmu.deSerializeFMUstate(blob)
+
+    def restart(self, **params):
+        """fmiReset, then initialisation again with `params`."""
+        self.fmu.reset()
+        if self.v3:
+            self.fmu.enterInitializationMode(startTime=0.0)
+        else:
+            self.fmu.setupExperiment(startTime=0.0)
+            self.fmu.enterInitializationMode()
+        for k, v in params.items():
+            self.set(k, v)
+        self.fmu.exitInitializationMode()
+        self.t = 0.0
 
     def close(self):
         self.fmu.terminate()
@@ -87,34 +182,50 @@ class Slave:
         shutil.rmtree(self.dir, ignore_errors=True)
 
 
-def test_model_description_is_valid_and_documented():
-    for path in (PUNCH, HALF, BLOCK):
+def test_model_description_is_valid_and_documented(fmi):
+    for name in ("fretting", "fretting_sphere_half", "fretting_block"):
+        path = fmu_path(name, fmi)
         assert validate_fmu(path) == [], path
         md = read_model_description(path)
+        assert md.fmiVersion == ("3.0" if fmi == 3 else "2.0")
         assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
         for v in md.modelVariables:
             assert v.description, v.name
             assert not re.search(r"\d\.\d{10,}", v.description), v.description
-            if v.type == "Real" and v.causality in ("input", "output"):
+            if v.type in ("Real", "Float64") and v.causality in ("input", "output"):
                 assert v.unit, v.name
-    block = read_model_description(BLOCK)
+    block = read_model_description(fmu_path("fretting_block", fmi))
     names = [v.name for v in block.modelVariables]
     assert "load.Q1" in names and "load.Q2" in names
     assert all(v.unit == "Pa" for v in block.modelVariables if v.name.startswith("load."))
-    # No direct feedthrough: the outputs change only in fmi2DoStep.
+    # No direct feedthrough: the outputs change only in the step.
     assert block.outputs and all(u.dependencies == [] for u in block.outputs)
-    punch = [v.name for v in read_model_description(PUNCH).modelVariables]
-    assert "pressure[1]" in punch and "wear_gap[121]" in punch
+    punch = read_model_description(fmu_path("fretting", fmi))
+    if fmi == 2:
+        assert punch.coSimulation.canInterpolateInputs
+        names = [v.name for v in punch.modelVariables]
+        assert "pressure[1]" in names and "wear_gap[121]" in names and "status[121]" in names
+    else:
+        # The per-node fields as arrays of the scene's 121 contact nodes, their
+        # positions as a constant [121][3] array; inputs set in the intermediate update.
+        assert punch.coSimulation.providesIntermediateUpdate
+        dims = {v.name: [int(d.start) for d in v.dimensions] for v in punch.modelVariables if v.dimensions}
+        assert dims == {"pressure": [121], "wear_gap": [121], "status": [121], "node_position": [121, 3]}
+        import zipfile
+
+        xml = zipfile.ZipFile(fmu_path("fretting", 3)).read("modelDescription.xml").decode()
+        inputs = [v.name for v in punch.modelVariables if v.causality == "input"]
+        assert len(re.findall(r'causality="input"[^>]*intermediateUpdate="true"', xml)) == len(inputs) == 3
 
 
-def test_simulate_fmu_indentation_matches_the_library(tmp_path):
+def test_simulate_fmu_indentation_matches_the_library(tmp_path, fmi):
     """Ramp to 0.07 mm in 40 steps: fmpy sets the input at t_n, the step goes to it.
     The values are computed as the library's program computes them (start + (end -
     start) * (k / n)), so both solve bit-identical increments."""
     t = np.arange(41.0)
     signal = np.array([(ti, 7e-5 * (min(ti + 1.0, 40.0) / 40.0), 0.0, 0.0) for ti in t],
                       dtype=[("time", float), ("indentation", float), ("tangential_t", float), ("tangential_o", float)])
-    res = simulate_fmu(PUNCH, input=signal, output=["normal_force", "max_pressure", "worn_volume"], output_interval=1.0, stop_time=40.0)
+    res = simulate_fmu(fmu_path("fretting", fmi), input=signal, output=["normal_force", "max_pressure", "worn_volume"], output_interval=1.0, stop_time=40.0)
     hist = library_history(os.path.join(ROOT, "examples/scenes/fig2_punch1.toml"), str(tmp_path))
     assert len(hist) == 40
     for k, row in enumerate(hist, start=1):
@@ -125,40 +236,119 @@ def test_simulate_fmu_indentation_matches_the_library(tmp_path):
     assert res["normal_force"][-1] > 4e5
 
 
+# The values as the program computes them, u(k) = 7e-5 (k / 40): the FMU and the program
+# then solve bit-identical increments (the scene's absolute termination test would
+# otherwise let round-off of the input move the answer by up to 1e-5).
+def punch_input(k):
+    return 7e-5 * (k / 40)
+
+
+def assert_reached(s, hist, reached, label, tol=1e-10):
+    """The FMU's forces equal the program's increment `reached` (1-based) to `tol`."""
+    for fmu_name, lib_name in (("normal_force", "normal_force_N"), ("max_pressure", "max_pressure_Pa")):
+        want = float(hist[reached - 1][lib_name])
+        got = s.get(fmu_name)[0]
+        assert abs(got - want) <= tol * abs(want), (label, reached, fmu_name, got, want)
+
+
 def test_input_derivatives_align_the_inputs_with_the_step_end(tmp_path):
-    """A master that sets u(t) and du/dt before doStep(t, h) (fmi2SetRealInputDerivatives,
-    canInterpolateInputs) gets a step that reaches u(t) + h du/dt = u(t + h) on a linear
-    signal: the state at t + h answers the input at t + h. Driven here as fmpy's
-    simulate_fmu(set_input_derivatives=True) does (fmpy 0.3.32's own loop sizes its
-    derivative buffer for exactly 9 inputs and fails on this FMU's 3). The FMU at
-    t = k matches the fretting program's increment k of the same 40-increment ramp to
-    1e-10; without derivatives (zero-order hold) it is one increment behind."""
-    # The values as the program computes them, u(k) = 7e-5 (k / 40), and the slope
-    # u(k+1) - u(k) (exact by Sterbenz' lemma, so u(k) + slope = u(k+1) to the bit): both
-    # then solve bit-identical increments (the scene's absolute termination test would
-    # otherwise let round-off of the input move the answer by up to 1e-5).
-    u = lambda k: 7e-5 * (k / 40)
+    """FMI 2.0: a master that sets u(t) and du/dt before doStep(t, h)
+    (fmi2SetRealInputDerivatives, canInterpolateInputs) gets a step that reaches
+    u(t) + h du/dt = u(t + h) on a linear signal: the state at t + h answers the input
+    at t + h. Driven here as fmpy's simulate_fmu(set_input_derivatives=True) does
+    (fmpy 0.3.32's own loop sizes its derivative buffer for exactly 9 inputs and fails
+    on this FMU's 3). The FMU at t = k matches the fretting program's increment k of
+    the same 40-increment ramp to 1e-10; without derivatives (zero-order hold) it is
+    one increment behind. The slope u(k+1) - u(k) is exact by Sterbenz' lemma, so
+    u(k) + slope = u(k+1) to the bit."""
+    u = punch_input
     hist = library_history(os.path.join(ROOT, "examples/scenes/fig2_punch1.toml"), str(tmp_path))
     for with_derivatives in (True, False):
-        s = Slave(PUNCH)
+        s = Slave(fmu_path("fretting", 2))
         for k in range(40):
             s.set("indentation", u(k))  # u(t) at t = k
             if with_derivatives:
                 s.fmu.setRealInputDerivatives([s.vr["indentation"]], [1], [u(k + 1) - u(k)])
-            s.fmu.doStep(currentCommunicationPoint=float(k), communicationStepSize=1.0)
+            s.do_step(float(k), 1.0)
             reached = k + 1 if with_derivatives else k
             if reached >= 1:
-                for fmu_name, lib_name in (("normal_force", "normal_force_N"), ("max_pressure", "max_pressure_Pa")):
-                    want = float(hist[reached - 1][lib_name])
-                    got = s.get(fmu_name)[0]
-                    assert abs(got - want) <= 1e-10 * abs(want), (with_derivatives, k, fmu_name, got, want)
+                assert_reached(s, hist, reached, with_derivatives)
         s.close()
-    s = Slave(PUNCH)
+    s = Slave(fmu_path("fretting", 2))
     with pytest.raises(FMICallException):
         s.fmu.setRealInputDerivatives([s.vr["indentation"]], [2], [1.0])
     with pytest.raises(FMICallException):
         s.fmu.setRealInputDerivatives([s.vr["normal_force"]], [1], [1.0])
     s.close()
+
+
+def test_intermediate_update_aligns_the_inputs_with_each_increment(tmp_path, capfd):
+    """FMI 3.0: a master that sets u(t) before fmi3DoStep(t, h) and answers the
+    intermediate update with u at the time the FMU asks (the end of each solver
+    increment) gets the state at t + h answering u(t + h): with 2 increments per step
+    of 2 s, step j covers the program's increments 2j+1 and 2j+2, matched to 1e-10.
+    Without the callback (zero-order hold) the step ramps to the value set before it.
+    Only inputs listed in requiredIntermediateVariables may be set there."""
+    u = punch_input
+    hist = library_history(os.path.join(ROOT, "examples/scenes/fig2_punch1.toml"), str(tmp_path))
+    asked = []
+
+    def inputs(time):
+        asked.append(time)
+        return {"indentation": u(round(time))}
+
+    s = Slave(fmu_path("fretting", 3), intermediate=inputs, increments_per_step=2)
+    for j in range(20):
+        s.set("indentation", u(2 * j))  # u(t) at t = 2j
+        s.do_step(2.0 * j, 2.0)
+        assert s.flags == (False, False, False, 2.0 * (j + 1))
+        assert_reached(s, hist, 2 * j + 2, "intermediate")
+    assert asked == [float(k) for k in range(1, 41)]
+    s.close()
+    # Zero-order hold: u(2j + 2) set before the step, two increments ramp to it. The
+    # ramp's midpoints differ from the program's u(2j + 1) by round-off, which the
+    # scene's absolute termination test lets move the forces by up to 1e-5 relative
+    # (measured 6e-10), hence the looser bound.
+    s = Slave(fmu_path("fretting", 3), increments_per_step=2)
+    for j in range(20):
+        s.set("indentation", u(2 * j + 2))
+        s.do_step(2.0 * j, 2.0)
+        assert_reached(s, hist, 2 * j + 2, "hold", tol=1e-5)
+    s.close()
+    # An input outside requiredIntermediateVariables, or not finite, is refused.
+    md = read_model_description(fmu_path("fretting", 3))
+    tmp = tempfile.mkdtemp()
+    from fmpy import extract
+
+    extract(fmu_path("fretting", 3), tmp)
+    for value, word in ((1e-5, "not among the requiredIntermediateVariables"), (float("nan"), "is not finite")):
+        fmu = FMU3Slave(guid=md.guid, unzipDirectory=tmp, modelIdentifier="fretting", instanceName="im")
+        vr = refs(md)
+        target = "tangential_t" if math.isfinite(value) else "indentation"
+        statuses = []
+
+        def update(_env, _time, _set, _get, _fin, _early_ok, _early, _early_time):
+            try:
+                fmu.setFloat64([vr[target]], [value])
+                statuses.append(0)
+            except FMICallException as e:
+                statuses.append(e.status)
+
+        fmu.instantiate(loggingOn=True, intermediateUpdate=update, requiredIntermediateVariables=[vr["indentation"]])
+        fmu.enterInitializationMode(startTime=0.0)
+        fmu.exitInitializationMode()
+        fmu.setFloat64([vr["indentation"]], [1e-5])
+        fmu.doStep(0.0, 1.0)
+        assert statuses == [3], statuses
+        assert word in capfd.readouterr().out, word
+        fmu.terminate()
+        fmu.freeInstance()
+    # An output cannot be required.
+    fmu = FMU3Slave(guid=md.guid, unzipDirectory=tmp, modelIdentifier="fretting", instanceName="req")
+    with pytest.raises(Exception):
+        fmu.instantiate(loggingOn=True, intermediateUpdate=lambda *a: None, requiredIntermediateVariables=[refs(md)["normal_force"]])
+    assert "is not an input" in capfd.readouterr().out
+    shutil.rmtree(tmp, ignore_errors=True)
 
 
 def half_program():
@@ -178,9 +368,9 @@ def half_program():
     return d_n, d_t
 
 
-def test_cyclic_fretting_hysteresis_and_dissipation(tmp_path):
+def test_cyclic_fretting_hysteresis_and_dissipation(tmp_path, fmi):
     d_n, d_t = half_program()
-    s = Slave(HALF)
+    s = Slave(fmu_path("fretting_sphere_half", fmi))
     force, total = [], []
     for a, b in zip(d_n, d_t):
         s.step(indentation=a, tangential_t=b)
@@ -212,100 +402,129 @@ def test_cyclic_fretting_hysteresis_and_dissipation(tmp_path):
 
 def outputs(s):
     names = ["normal_force", "tangential_force_t", "max_pressure", "worn_volume", "dissipation_total", "pressure[61]", "wear_gap[61]"]
-    return list(s.get(*names)) + [s.fmu.getInteger([s.vr["newton_iterations"]])[0]]
+    return list(s.get(*names)) + [s.get_int("newton_iterations")]
 
 
-def test_get_set_and_serialize_state_reproduce_the_run():
-    s = Slave(PUNCH, wear_coefficient=1e-9)
+def test_get_set_and_serialize_state_reproduce_the_run(fmi):
+    s = Slave(fmu_path("fretting", fmi), wear_coefficient=1e-9)
     d = lambda k: 7e-5 * (0.5 + 0.5 * math.sin(0.3 * k))
     for k in range(10):
         s.step(indentation=d(k))
-    state = s.fmu.getFMUstate()
-    blob = s.fmu.serializeFMUstate(state)
+    state = s.get_state()
+    blob = s.serialize(state)
     run_on = []
     for k in range(10, 20):
         s.step(indentation=d(k))
         run_on.append(outputs(s))
-    s.fmu.setFMUstate(state)
+    s.set_state(state)
     s.t = 10.0
     again = []
     for k in range(10, 20):
         s.step(indentation=d(k))
         again.append(outputs(s))
     assert again == run_on
-    restored = s.fmu.deSerializeFMUstate(blob)
-    s.fmu.setFMUstate(restored)
+    restored = s.deserialize(blob)
+    s.set_state(restored)
     s.t = 10.0
     third = []
     for k in range(10, 20):
         s.step(indentation=d(k))
         third.append(outputs(s))
     assert third == run_on
-    s.fmu.freeFMUstate(state)
-    s.fmu.freeFMUstate(restored)
-    # fmi2Reset: back to the start; the same inputs give the same first outputs.
-    s.fmu.reset()
-    s.fmu.setupExperiment(startTime=0.0)
-    s.fmu.enterInitializationMode()
-    s.set("wear_coefficient", 1e-9)
-    s.fmu.exitInitializationMode()
-    s.t = 0.0
+    s.free_state(state)
+    s.free_state(restored)
+    # Reset: back to the start; the same inputs give the same first outputs.
+    s.restart(wear_coefficient=1e-9)
     assert s.get("normal_force")[0] == 0.0
     s.close()
 
 
-def test_bad_parameters_and_inputs_are_rejected_with_a_message(capfd):
-    md = read_model_description(PUNCH)
+def test_per_node_fields_agree_with_the_scalars(fmi):
+    """pressure, wear_gap and status (FMI 3.0 arrays, FMI 2.0 scalars) against the
+    resultants: the largest pressure is max_pressure, and stick/slip nodes are exactly
+    those with pressure."""
+    s = Slave(fmu_path("fretting", fmi), wear_coefficient=1e-9)
+    s.step(indentation=7e-5)
+    if fmi == 3:
+        p, w, st, xyz = s.array("pressure"), s.array("wear_gap"), s.array("status"), s.array("node_position")
+        assert len(xyz) == 3 * 121 and xyz[3 * 120:] == [0.1, 0.1, 0.0]
+    else:
+        p = s.get(*[f"pressure[{i}]" for i in range(1, 122)])
+        w = s.get(*[f"wear_gap[{i}]" for i in range(1, 122)])
+        st = [s.fmu.getInteger([s.vr[f"status[{i}]"]])[0] for i in range(1, 122)]
+    assert max(p) == s.get("max_pressure")[0]
+    assert max(w) == s.get("max_wear")[0]
+    assert all((x > 0) == (c in (1, 2)) for x, c in zip(p, st))
+    assert st[0] in (1, 2) and st[-1] == 0
+    s.close()
+
+
+def test_bad_parameters_and_inputs_are_rejected_with_a_message(capfd, fmi):
+    path = fmu_path("fretting", fmi)
+    md = read_model_description(path)
     vr = refs(md)
     tmp = tempfile.mkdtemp()
     from fmpy import extract
 
-    extract(PUNCH, tmp)
-    fmu = FMU2Slave(guid=md.guid, unzipDirectory=tmp, modelIdentifier="fretting", instanceName="bad")
-    fmu.instantiate(loggingOn=True)
-    fmu.setupExperiment(startTime=0.0)
-    fmu.enterInitializationMode()
+    extract(path, tmp)
+    if fmi == 3:
+        fmu = FMU3Slave(guid=md.guid, unzipDirectory=tmp, modelIdentifier="fretting", instanceName="bad")
+        fmu.instantiate(loggingOn=True)
+        fmu.enterInitializationMode(startTime=0.0)
+        real, integer = fmu.setFloat64, fmu.setInt32
+    else:
+        fmu = FMU2Slave(guid=md.guid, unzipDirectory=tmp, modelIdentifier="fretting", instanceName="bad")
+        fmu.instantiate(loggingOn=True)
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+        real, integer = fmu.setReal, fmu.setInteger
     with pytest.raises(FMICallException):
-        fmu.setReal([vr["mu"]], [-0.1])
+        real([vr["mu"]], [-0.1])
     with pytest.raises(FMICallException):
         fmu.setString([vr["scene"]], ["no_such_scene.toml"])
     with pytest.raises(FMICallException):
-        fmu.setReal([vr["indentation"]], [float("nan")])
+        real([vr["indentation"]], [float("nan")])
     with pytest.raises(FMICallException):
-        fmu.setInteger([vr["increments_per_step"]], [0])
+        integer([vr["increments_per_step"]], [0])
     with pytest.raises(FMICallException):
         fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=1.0)  # before initialisation ends
     fmu.exitInitializationMode()
-    fmu.setReal([vr["indentation"]], [1e-5])
+    real([vr["indentation"]], [1e-5])
     fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=1.0)
     with pytest.raises(FMICallException):
         fmu.doStep(currentCommunicationPoint=5.0, communicationStepSize=1.0)  # not where the FMU is
+    words = ["mu = -0.1 must be >= 0", "no_such_scene.toml", "indentation = NaN", "increments_per_step = 0", "not allowed in state", "the FMU is at t = 1"]
+    if fmi == 3:
+        # Arrays take as many values as they have elements; the other interfaces refuse.
+        with pytest.raises(FMICallException):
+            fmu.getFloat64([vr["pressure"]], nValues=1)
+        with pytest.raises(FMICallException):
+            fmu.enterEventMode()
+        words += ["the 1 value references hold 121 values", "no event mode"]
     fmu.terminate()
     fmu.freeInstance()
     out = capfd.readouterr().out
-    for word in ("mu = -0.1 must be >= 0", "no_such_scene.toml", "indentation = NaN", "increments_per_step = 0", "not allowed in state", "the FMU is at t = 1"):
+    for word in words:
         assert word in out, (word, out)
-    # A wrong GUID is refused at instantiation.
-    fmu = FMU2Slave(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=tmp, modelIdentifier="fretting", instanceName="guid")
+    # A wrong GUID (instantiation token) is refused at instantiation.
+    cls = FMU3Slave if fmi == 3 else FMU2Slave
+    fmu = cls(guid="{00000000-0000-0000-0000-000000000000}", unzipDirectory=tmp, modelIdentifier="fretting", instanceName="guid")
     with pytest.raises(Exception):
         fmu.instantiate(loggingOn=True)
     assert "does not match" in capfd.readouterr().out
     shutil.rmtree(tmp, ignore_errors=True)
 
 
-def test_failed_step_is_discarded_and_keeps_the_last_good_state(capfd):
+def test_failed_step_is_discarded_and_keeps_the_last_good_state(capfd, fmi):
     """An unreachable tolerance (1e-300 relative) makes Newton hit its iteration limit."""
-    s = Slave(PUNCH)
+    s = Slave(fmu_path("fretting", fmi))
     s.step(indentation=3e-5)
     good = outputs(s)
     s.set("tolerance", 1e-300)
     s.set("indentation", 7e-5)
-    with pytest.raises(FMICallException) as e:
-        s.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=1.0)
-    assert e.value.status == 2  # fmi2Discard
-    value = ctypes.c_double()
-    s.fmu.fmi2GetRealStatus(s.fmu.component, 2, ctypes.byref(value))  # fmi2LastSuccessfulTime
-    assert value.value == 1.0
+    status, terminate, last = s.failed_step(1.0, 1.0)
+    assert status == 2  # Discard
+    assert terminate and last == 1.0
     assert outputs(s) == good
     assert "iteration limit" in capfd.readouterr().out
     s.set("tolerance", 1e-10)
@@ -314,24 +533,25 @@ def test_failed_step_is_discarded_and_keeps_the_last_good_state(capfd):
     s.close()
 
 
-def test_contact_at_the_patch_edge_is_an_output_and_a_warning(capfd):
+def test_contact_at_the_patch_edge_is_an_output_and_a_warning(capfd, fmi):
     """The paper's first punch (R = 100 m, 0.1 m patch): 0.05 mm of indentation gives a
     Hertz contact radius of 0.071 m, inside the patch; 0.2 mm one of 0.14 m, beyond it,
     so the 21 nodes of the sides x = 0.1 m and y = 0.1 m are in contact."""
-    s = Slave(PUNCH)
-    edge = lambda: s.fmu.getInteger([s.vr["edge_contact_nodes"]])[0]
+    s = Slave(fmu_path("fretting", fmi))
     s.step(indentation=5e-5)
-    assert edge() == 0
+    assert s.get_int("edge_contact_nodes") == 0
     s.step(indentation=2e-4)
-    assert edge() == 21
+    assert s.get_int("edge_contact_nodes") == 21
     assert "nodes of the contact patch's edge are in contact" in capfd.readouterr().out
     s.close()
 
 
-def test_a_step_that_fails_although_cut_ends_simulate_fmu(capfd):
-    """fmpy retries a discarded step until fmi2Terminated says stop: with an unreachable
-    tolerance every step fails (after max_cuts = 4 halvings), and simulate_fmu must end
-    at t = 0 with the reason logged instead of retrying forever (an alarm guards it)."""
+def test_a_step_that_fails_although_cut_ends_simulate_fmu(capfd, fmi):
+    """fmpy (FMI 2.0) retries a discarded step until fmi2Terminated says stop: with an
+    unreachable tolerance every step fails (after max_cuts = 4 halvings), and
+    simulate_fmu must end at t = 0 with the reason logged instead of retrying forever
+    (an alarm guards it). With FMI 3.0 fmpy raises on the discarded step (the FMU also
+    sets terminateSimulation): the run ends with the reason too."""
     import signal
 
     def hang(*_):
@@ -339,59 +559,67 @@ def test_a_step_that_fails_although_cut_ends_simulate_fmu(capfd):
 
     old = signal.signal(signal.SIGALRM, hang)
     signal.alarm(120)
+    run = lambda: simulate_fmu(fmu_path("fretting", fmi), start_values={"tolerance": 1e-300}, input=np.array([(0.0, 3e-5)], dtype=[("time", float), ("indentation", float)]),
+                               output=["normal_force"], output_interval=1.0, stop_time=5.0, logger=None, debug_logging=False)
     try:
-        res = simulate_fmu(PUNCH, start_values={"tolerance": 1e-300}, input=np.array([(0.0, 3e-5)], dtype=[("time", float), ("indentation", float)]),
-                           output=["normal_force"], output_interval=1.0, stop_time=5.0, logger=None, debug_logging=False)
+        if fmi == 3:
+            with pytest.raises(FMICallException) as e:
+                run()
+            assert e.value.status == 2
+        else:
+            res = run()
+            assert res["time"][-1] == 0.0, res
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
-    assert res["time"][-1] == 0.0, res
     assert "iteration limit" in capfd.readouterr().out
 
 
-def test_parameters_round_trip_and_steps_are_checked(capfd):
+def test_parameters_round_trip_and_steps_are_checked(capfd, fmi):
     """tolerance back to 0 restores the scene's test; h = 0, a step past the stop time
     and a step after a refused (NaN) input are refused with a message."""
-    ref = Slave(PUNCH)
+    ref = Slave(fmu_path("fretting", fmi))
     ref.step(indentation=3e-5)
     want = ref.get("normal_force")[0]
     ref.close()
-    s = Slave(PUNCH, stop=2.0)
+    s = Slave(fmu_path("fretting", fmi), stop=2.0)
     s.set("tolerance", 1e-300)
     s.set("indentation", 3e-5)
-    with pytest.raises(FMICallException):
-        s.fmu.doStep(currentCommunicationPoint=0.0, communicationStepSize=1.0)
-    assert s.fmu.getBooleanStatus(3)  # fmi2Terminated: failed although cut
+    _, terminate, _ = s.failed_step(0.0, 1.0)
+    assert terminate  # failed although cut
     s.set("tolerance", 0.0)
     s.step(indentation=3e-5)
-    assert not s.fmu.getBooleanStatus(3)
+    if fmi == 2:
+        assert not s.fmu.getBooleanStatus(3)
+    else:
+        assert s.flags[1] is False
     assert abs(s.get("normal_force")[0] - want) <= 1e-10 * want
-    assert s.fmu.getInteger([s.vr["max_cuts"]])[0] == 4
+    assert s.get_int("max_cuts") == 4
     for h, word in ((0.0, "h > 0"), (1.5, "past the stop time 2")):
         with pytest.raises(FMICallException):
-            s.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=h)
+            s.do_step(1.0, h)
         assert word in capfd.readouterr().out, word
     with pytest.raises(FMICallException):
         s.set("indentation", float("nan"))
     with pytest.raises(FMICallException):
-        s.fmu.doStep(currentCommunicationPoint=1.0, communicationStepSize=1.0)
+        s.do_step(1.0, 1.0)
     assert "input indentation was refused (not finite) and not set since" in capfd.readouterr().out
     s.step(indentation=4e-5)
     assert s.get("normal_force")[0] > want
     s.close()
 
 
-def test_quarter_model_refuses_tangential_inputs_across_its_planes(capfd):
+def test_quarter_model_refuses_tangential_inputs_across_its_planes(capfd, fmi):
     """The punch is a quarter (symmetry planes x = 0 and y = 0): no tangential motion is
     symmetric about both, so tangential inputs other than 0 are refused; the half
     sphere (plane y = 0) takes tangential_t (along x) but not tangential_o."""
-    s = Slave(PUNCH)
+    s = Slave(fmu_path("fretting", fmi))
     with pytest.raises(FMICallException):
         s.set("tangential_t", 1e-6)
     assert "moves the foundation across the symmetry plane x = 0" in capfd.readouterr().out
     s.set("tangential_t", 0.0)
     s.close()
-    h = Slave(HALF)
+    h = Slave(fmu_path("fretting_sphere_half", fmi))
     h.set("tangential_t", 1e-6)
     with pytest.raises(FMICallException):
         h.set("tangential_o", 1e-6)
@@ -399,9 +627,9 @@ def test_quarter_model_refuses_tangential_inputs_across_its_planes(capfd):
     h.close()
 
 
-def test_variable_communication_steps_as_a_master_would():
+def test_variable_communication_steps_as_a_master_would(fmi):
     """Steps of 0.5, 1 and 2.5 s with 2 increments each; time and force advance."""
-    s = Slave(BLOCK, increments_per_step=2)
+    s = Slave(fmu_path("fretting_block", fmi), increments_per_step=2)
     t, q1 = 0.0, 0.0
     for h in (0.5, 1.0, 2.5, 1.0, 0.5):
         q1 += 2e7
@@ -414,19 +642,37 @@ def test_variable_communication_steps_as_a_master_would():
         full, area, full_area = s.get("full_body_normal_force", "contact_area", "full_body_contact_area")
         assert full == 4 * force and full_area == 4 * area
     assert abs(s.t - 5.5) < 1e-12
-    assert s.fmu.getInteger([s.vr["newton_iterations"]])[0] > 0
+    assert s.get("time")[0] == 5.5 if fmi == 3 else True
+    assert s.get_int("newton_iterations") > 0
     s.close()
 
 
 def test_binary_exports_only_the_fmi_interface():
-    """The packaged binary carries the FMI functions and nothing of the C ABI (the
-    library's `capi` feature is off in the FMU crate)."""
-    d = tempfile.mkdtemp()
+    """The packaged binary (the same in both FMUs) carries the 34 functions of FMI 2.0
+    and the 75 of FMI 3.0, and nothing of the C ABI (the library's `capi` feature is
+    off in the FMU crate)."""
     from fmpy import extract
 
-    extract(PUNCH, d)
-    so = os.path.join(d, "binaries", "linux64", "fretting.so")
-    out = subprocess.run(["nm", "-D", "--defined-only", so], check=True, capture_output=True, text=True).stdout
-    names = [line.split()[-1] for line in out.splitlines() if " T " in line]
-    assert len([n for n in names if n.startswith("fmi2")]) == 34, names
-    assert [n for n in names if not n.startswith("fmi2")] == [], names
+    binaries = []
+    for fmi, folder in ((2, "linux64"), (3, "x86_64-linux")):
+        d = tempfile.mkdtemp()
+        extract(fmu_path("fretting", fmi), d)
+        so = os.path.join(d, "binaries", folder, "fretting.so")
+        binaries.append(open(so, "rb").read())
+        out = subprocess.run(["nm", "-D", "--defined-only", so], check=True, capture_output=True, text=True).stdout
+        names = [line.split()[-1] for line in out.splitlines() if " T " in line]
+        assert len([n for n in names if n.startswith("fmi2")]) == 34, names
+        assert len([n for n in names if n.startswith("fmi3")]) == 75, names
+        assert [n for n in names if not n.startswith(("fmi2", "fmi3"))] == [], names
+        # Stripped: no symbol table beyond the dynamic one.
+        assert subprocess.run(["nm", so], capture_output=True, text=True).stdout.strip() == ""
+    assert binaries[0] == binaries[1]
+
+
+def test_binaries_need_no_glibc_above_the_baseline():
+    """Every FMU's binary links against glibc 2.17 at most (.ci/glibc-baseline reads
+    the symbol versions the binary requires)."""
+    fmus = [fmu_path(n, v) for n in ("fretting", "fretting_sphere_half", "fretting_block") for v in (2, 3)]
+    r = subprocess.run(["bash", os.path.join(ROOT, ".ci", "glibc-baseline"), *fmus], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert r.stdout.count("ok:") == 6, r.stdout

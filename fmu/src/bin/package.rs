@@ -1,8 +1,9 @@
-//! Packages `fretting.fmu`: `modelDescription.xml` written from `variables::table` of
-//! the scene, the FMU library as `binaries/linux64/fretting.so`, the scene as
-//! `resources/scene.toml`. Run by `fmu/build.sh`:
+//! Packages an FMU: `modelDescription.xml` written from `variables::table` of the
+//! scene in FMI 2.0 or 3.0, the FMU library (one binary exports both interfaces) as
+//! `binaries/linux64/fretting.so` (2.0) or `binaries/x86_64-linux/fretting.so` (3.0),
+//! the scene as `resources/scene.toml`. Run by `fmu/build.sh`:
 //!
-//!     package SCENE.toml LIBRARY.so OUT.fmu
+//!     package --fmi 2|3 SCENE.toml LIBRARY.so OUT.fmu
 //!
 //! The archive is a plain (stored) zip, written here: 60 lines instead of a zip crate
 //! with its compression dependencies for three files.
@@ -69,19 +70,24 @@ fn zip(files: &[(&str, Vec<u8>)]) -> Vec<u8> {
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let [scene_path, lib, out] = args.as_slice() else {
-        eprintln!("usage: package SCENE.toml LIBRARY.so OUT.fmu");
-        return ExitCode::FAILURE;
+    let usage = "usage: package --fmi 2|3 SCENE.toml LIBRARY.so OUT.fmu";
+    let (fmi, scene_path, lib, out) = match args.as_slice() {
+        [flag, v, scene, lib, out] if flag == "--fmi" && (v == "2" || v == "3") => (if v == "2" { variables::Fmi::V2 } else { variables::Fmi::V3 }, scene, lib, out),
+        _ => {
+            eprintln!("{usage}");
+            return ExitCode::FAILURE;
+        }
     };
     let run = || -> Result<(), String> {
         let text = std::fs::read_to_string(scene_path).map_err(|e| format!("{scene_path}: {e}"))?;
         let scene = Scene::parse(&text).map_err(|e| format!("{scene_path}: {e}"))?;
         let vars = variables::table(&scene);
-        let xml = variables::model_description(&scene, &text, &vars);
+        let xml = variables::model_description(&scene, &text, &vars, fmi);
         let so = std::fs::read(lib).map_err(|e| format!("{lib}: {e}"))?;
-        let files = [("modelDescription.xml", xml.into_bytes()), ("binaries/linux64/fretting.so", so), ("resources/scene.toml", text.into_bytes())];
+        let binary = format!("binaries/{}/fretting.so", variables::platform_folder(fmi));
+        let files = [("modelDescription.xml", xml.into_bytes()), (binary.as_str(), so), ("resources/scene.toml", text.into_bytes())];
         std::fs::write(out, zip(&files)).map_err(|e| format!("{out}: {e}"))?;
-        println!("wrote {out}: {} variables, scene \"{}\"", vars.len(), scene.file.title);
+        println!("wrote {out} (FMI {}): {} variables, scene \"{}\"", if fmi == variables::Fmi::V2 { "2.0" } else { "3.0" }, vars.len(), scene.file.title);
         Ok(())
     };
     match run() {

@@ -1,0 +1,421 @@
+//! The FMI 3.0 interface: all 75 functions, marshalling only. Co-simulation is
+//! supported (without event mode); Model Exchange and Scheduled Execution refuse to
+//! instantiate, and the functions of those interfaces, clocks and the types this FMU
+//! has no variables of return fmi3Error with a message. A value reference is a
+//! variable's place in the table; an array (the per-node fields) takes as many values
+//! as it has elements.
+//!
+//! Inputs between communication points come through the intermediate update: when the
+//! master gives the callback and lists inputs in `requiredIntermediateVariables`, the
+//! FMU calls it at the end time of each solver increment with
+//! `intermediateVariableSetRequested`, and the inputs the master sets there are that
+//! increment's; the others ramp from their previous values to those set before
+//! fmi3DoStep (a zero-order hold over the step, as FMI 2.0 without derivatives).
+use crate::instance::{Call, Fault, Instance, Result};
+use crate::variables::Kind;
+use crate::{instantiate, slice, slice_mut, states, text, with, Component, Status, ERROR, FATAL, OK};
+use std::ffi::{c_char, c_void};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::PathBuf;
+
+pub type Logger = unsafe extern "C" fn(*mut c_void, Status, *const c_char, *const c_char);
+pub type IntermediateUpdate = unsafe extern "C" fn(*mut c_void, f64, bool, bool, bool, bool, *mut bool, *mut f64);
+
+/// The intermediate update of one instance: the master's callback, the inputs it may
+/// set (`(value reference, place in the inputs)`), and what it set in the running call.
+#[derive(Default)]
+pub struct Intermediate {
+    callback: Option<IntermediateUpdate>,
+    slots: Vec<(u32, usize)>,
+    /// Some while the callback runs: the inputs set so far.
+    set: Option<Vec<(usize, f64)>>,
+}
+
+#[no_mangle]
+pub extern "C" fn fmi3GetVersion() -> *const c_char {
+    c"3.0".as_ptr()
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetDebugLogging(c: *mut c_void, on: bool, _n: usize, _categories: *const *const c_char) -> Status {
+    with(c, "fmi3SetDebugLogging", Call::SetDebugLogging, |comp, _| {
+        comp.logging.set(on);
+        Ok(())
+    })
+}
+
+/// Returns NULL (after logging why) on failure.
+#[no_mangle]
+pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
+    name: *const c_char,
+    token: *const c_char,
+    resources: *const c_char,
+    _visible: bool,
+    logging_on: bool,
+    event_mode_used: bool,
+    _early_return_allowed: bool,
+    required: *const u32,
+    n_required: usize,
+    env: *mut c_void,
+    logger: Option<Logger>,
+    intermediate_update: Option<IntermediateUpdate>,
+) -> *mut c_void {
+    let name = text(name).unwrap_or_else(|| "fretting".into());
+    instantiate(name.clone(), logger.map(crate::Logger::V3), env, logging_on, "fmi3InstantiateCoSimulation", || {
+        if event_mode_used {
+            return Err("eventModeUsed: this FMU has no event mode (hasEventMode is false)".into());
+        }
+        let token = text(token).ok_or("instantiationToken is NULL")?;
+        let dir = PathBuf::from(text(resources).ok_or("resourcePath is NULL")?);
+        let inst = Instance::new(&name, &token, dir).map_err(Fault::message)?;
+        let inputs = inst.input_slots();
+        let required = slice(required, n_required, "requiredIntermediateVariables").map_err(Fault::message)?;
+        let slots = required
+            .iter()
+            .map(|&vr| match inputs.iter().find(|(var, _)| *var == vr as usize) {
+                Some(&(_, k)) => Ok((vr, k)),
+                None => Err(format!("requiredIntermediateVariables: value reference {vr} is not an input (only inputs can be set in the intermediate update)")),
+            })
+            .collect::<std::result::Result<Vec<_>, String>>()?;
+        Ok((inst, Intermediate { callback: intermediate_update, slots, set: None }))
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3InstantiateModelExchange(_name: *const c_char, _token: *const c_char, _resources: *const c_char, _visible: bool, _logging: bool, env: *mut c_void, logger: Option<Logger>) -> *mut c_void {
+    refuse_instantiation(env, logger, "Model Exchange")
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
+    _name: *const c_char,
+    _token: *const c_char,
+    _resources: *const c_char,
+    _visible: bool,
+    _logging: bool,
+    env: *mut c_void,
+    logger: Option<Logger>,
+    _clock_update: *const c_void,
+    _lock: *const c_void,
+    _unlock: *const c_void,
+) -> *mut c_void {
+    refuse_instantiation(env, logger, "Scheduled Execution")
+}
+
+unsafe fn refuse_instantiation(env: *mut c_void, logger: Option<Logger>, kind: &str) -> *mut c_void {
+    if let Some(log) = logger {
+        let m = std::ffi::CString::new(format!("this FMU supports Co-Simulation only, not {kind}")).unwrap_or_default();
+        log(env, ERROR, c"logStatusError".as_ptr(), m.as_ptr());
+    }
+    std::ptr::null_mut()
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3FreeInstance(c: *mut c_void) {
+    crate::free(c)
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3EnterInitializationMode(c: *mut c_void, _tol_defined: bool, _tol: f64, start: f64, stop_defined: bool, stop: f64) -> Status {
+    with(c, "fmi3EnterInitializationMode", Call::EnterInitializationMode, |_, i| {
+        i.setup_experiment(start, stop_defined.then_some(stop))?;
+        i.enter_initialization()
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3ExitInitializationMode(c: *mut c_void) -> Status {
+    with(c, "fmi3ExitInitializationMode", Call::ExitInitializationMode, |_, i| i.exit_initialization())
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3Terminate(c: *mut c_void) -> Status {
+    with(c, "fmi3Terminate", Call::Terminate, |_, i| i.terminate())
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3Reset(c: *mut c_void) -> Status {
+    with(c, "fmi3Reset", Call::Reset, |_, i| {
+        i.reset();
+        Ok(())
+    })
+}
+
+/// The variables of `vrs` of `kind`, checked to hold `n_values` values in all.
+fn variables(i: &Instance, vrs: &[u32], kind: Kind, n_values: usize) -> Result<Vec<usize>> {
+    let mut total = 0;
+    for &vr in vrs {
+        let v = i.variable(vr)?;
+        if v.kind != kind {
+            return Err(Fault::Error(format!("{} (value reference {vr}) is not of type {kind:?}", v.name)));
+        }
+        total += v.len();
+    }
+    if total != n_values {
+        return Err(Fault::Error(format!("nValues = {n_values}, the {} value references hold {total} values", vrs.len())));
+    }
+    Ok(vrs.iter().map(|&vr| vr as usize).collect())
+}
+
+macro_rules! getter {
+    ($name:ident, $t:ty, $kind:expr, $method:ident) => {
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(c: *mut c_void, vr: *const u32, nvr: usize, values: *mut $t, n_values: usize) -> Status {
+            with(c, stringify!($name), Call::Get, |_, i| {
+                let vars = variables(i, slice(vr, nvr, "valueReferences")?, $kind, n_values)?;
+                let out = slice_mut(values, n_values, "values")?;
+                let mut o = 0;
+                for var in vars {
+                    for e in 0..i.vars[var].len() {
+                        out[o] = i.$method(var, e)?;
+                        o += 1;
+                    }
+                }
+                Ok(())
+            })
+        }
+    };
+}
+getter!(fmi3GetFloat64, f64, Kind::Real, get_real);
+getter!(fmi3GetInt32, i32, Kind::Integer, get_integer);
+
+/// Sets scalar variables one value each through `set`.
+unsafe fn set_scalars<T: Copy>(i: &mut Instance, vr: *const u32, nvr: usize, values: *const T, n_values: usize, kind: Kind, set: impl Fn(&mut Instance, usize, T) -> Result<()>) -> Result<()> {
+    let vars = variables(i, slice(vr, nvr, "valueReferences")?, kind, n_values)?;
+    let vals = slice(values, n_values, "values")?;
+    for (var, v) in vars.into_iter().zip(vals) {
+        set(i, var, *v)?;
+    }
+    Ok(())
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetFloat64(c: *mut c_void, vr: *const u32, nvr: usize, values: *const f64, n_values: usize) -> Status {
+    if let Some(status) = set_intermediate(c, vr, nvr, values, n_values) {
+        return status;
+    }
+    with(c, "fmi3SetFloat64", Call::Set, |_, i| set_scalars(i, vr, nvr, values, n_values, Kind::Real, |i, var, v| i.set_real(var, v)))
+}
+
+/// fmi3SetFloat64 inside the intermediate update: the inputs listed at instantiation,
+/// finite values, one each; None when no intermediate update is running.
+unsafe fn set_intermediate(c: *mut c_void, vr: *const u32, nvr: usize, values: *const f64, n_values: usize) -> Option<Status> {
+    if c.is_null() {
+        return Some(ERROR);
+    }
+    let comp = &*(c as *const Component);
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        let mut im = comp.intermediate.try_borrow_mut().ok()?;
+        let im = &mut *im;
+        let set = im.set.as_mut()?;
+        let mut run = || -> Result<()> {
+            if nvr != n_values {
+                return Err(Fault::Error(format!("nValues = {n_values} for {nvr} scalar inputs")));
+            }
+            for (&r, &v) in slice(vr, nvr, "valueReferences")?.iter().zip(slice(values, n_values, "values")?) {
+                let &(_, k) = im.slots.iter().find(|(s, _)| *s == r).ok_or_else(|| Fault::Error(format!("value reference {r} is not among the requiredIntermediateVariables")))?;
+                if !v.is_finite() {
+                    return Err(Fault::Error(format!("value reference {r} = {v} is not finite")));
+                }
+                set.push((k, v));
+            }
+            Ok(())
+        };
+        Some(run())
+    }));
+    match r {
+        Ok(None) => None,
+        Ok(Some(Ok(()))) => Some(OK),
+        Ok(Some(Err(f))) => Some(comp.report("fmi3SetFloat64 (intermediate update)", f)),
+        Err(_) => Some(FATAL),
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetInt32(c: *mut c_void, vr: *const u32, nvr: usize, values: *const i32, n_values: usize) -> Status {
+    with(c, "fmi3SetInt32", Call::Set, |_, i| set_scalars(i, vr, nvr, values, n_values, Kind::Integer, |i, var, v| i.set_integer(var, v)))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetString(c: *mut c_void, vr: *const u32, nvr: usize, values: *mut *const c_char, n_values: usize) -> Status {
+    with(c, "fmi3GetString", Call::Get, |comp, i| {
+        let vars = variables(i, slice(vr, nvr, "valueReferences")?, Kind::String, n_values)?;
+        let out = slice_mut(values, n_values, "values")?;
+        let strings = vars.into_iter().map(|var| i.get_string(var)).collect::<Result<Vec<_>>>()?;
+        crate::hand_out(comp, strings, out);
+        Ok(())
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetString(c: *mut c_void, vr: *const u32, nvr: usize, values: *const *const c_char, n_values: usize) -> Status {
+    with(c, "fmi3SetString", Call::SetString, |_, i| {
+        set_scalars(i, vr, nvr, values, n_values, Kind::String, |i, var, p| {
+            let s = text(p).ok_or_else(|| Fault::Error(format!("value for {} is NULL or not UTF-8", i.vars[var].name)))?;
+            i.set_string(var, &s)
+        })
+    })
+}
+
+/// Getters and setters of the types this FMU has no variables of: no value
+/// reference is valid (an empty call succeeds).
+macro_rules! no_variables {
+    ($($name:ident($call:expr, $ptr:ty $(, $extra:ty)?)),* $(,)?) => {$(
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(c: *mut c_void, vr: *const u32, nvr: usize, _values: $ptr $(, _: $extra)?) -> Status {
+            with(c, stringify!($name), $call, |_, _| {
+                let vr = slice(vr, nvr, "valueReferences")?;
+                match vr.first() {
+                    None => Ok(()),
+                    Some(r) => Err(Fault::Error(format!("this FMU has no variables of this type (value reference {r})"))),
+                }
+            })
+        }
+    )*};
+}
+no_variables!(
+    fmi3GetFloat32(Call::Get, *mut f32, usize),
+    fmi3GetInt8(Call::Get, *mut i8, usize),
+    fmi3GetUInt8(Call::Get, *mut u8, usize),
+    fmi3GetInt16(Call::Get, *mut i16, usize),
+    fmi3GetUInt16(Call::Get, *mut u16, usize),
+    fmi3GetUInt32(Call::Get, *mut u32, usize),
+    fmi3GetInt64(Call::Get, *mut i64, usize),
+    fmi3GetUInt64(Call::Get, *mut u64, usize),
+    fmi3GetBoolean(Call::Get, *mut bool, usize),
+    fmi3SetFloat32(Call::Set, *const f32, usize),
+    fmi3SetInt8(Call::Set, *const i8, usize),
+    fmi3SetUInt8(Call::Set, *const u8, usize),
+    fmi3SetInt16(Call::Set, *const i16, usize),
+    fmi3SetUInt16(Call::Set, *const u16, usize),
+    fmi3SetUInt32(Call::Set, *const u32, usize),
+    fmi3SetInt64(Call::Set, *const i64, usize),
+    fmi3SetUInt64(Call::Set, *const u64, usize),
+    fmi3SetBoolean(Call::Set, *const bool, usize),
+    fmi3GetClock(Call::Get, *mut bool),
+    fmi3SetClock(Call::Set, *const bool),
+);
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetBinary(c: *mut c_void, vr: *const u32, nvr: usize, _sizes: *mut usize, _values: *mut *const u8, _n: usize) -> Status {
+    with(c, "fmi3GetBinary", Call::Get, |_, _| no_binaries(vr, nvr))
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetBinary(c: *mut c_void, vr: *const u32, nvr: usize, _sizes: *const usize, _values: *const *const u8, _n: usize) -> Status {
+    with(c, "fmi3SetBinary", Call::Set, |_, _| no_binaries(vr, nvr))
+}
+
+unsafe fn no_binaries(vr: *const u32, nvr: usize) -> Result<()> {
+    match slice(vr, nvr, "valueReferences")?.first() {
+        None => Ok(()),
+        Some(r) => Err(Fault::Error(format!("this FMU has no Binary variables (value reference {r})"))),
+    }
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetFMUState(c: *mut c_void, state: *mut *mut c_void) -> Status {
+    states::get(c, "fmi3GetFMUState", state)
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetFMUState(c: *mut c_void, state: *mut c_void) -> Status {
+    states::set(c, "fmi3SetFMUState", state)
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3FreeFMUState(c: *mut c_void, state: *mut *mut c_void) -> Status {
+    states::free(c, "fmi3FreeFMUState", state)
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SerializedFMUStateSize(c: *mut c_void, state: *mut c_void, size: *mut usize) -> Status {
+    states::size(c, "fmi3SerializedFMUStateSize", state, size)
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SerializeFMUState(c: *mut c_void, state: *mut c_void, buf: *mut u8, size: usize) -> Status {
+    states::serialize(c, "fmi3SerializeFMUState", state, buf, size)
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3DeserializeFMUState(c: *mut c_void, buf: *const u8, size: usize, state: *mut *mut c_void) -> Status {
+    states::deserialize(c, "fmi3DeserializeFMUState", buf, size, state)
+}
+
+/// One communication step; the inputs of its increments come from the intermediate
+/// update when the master gave one (see the module's doc). A step that fails although
+/// cut returns fmi3Discard with `terminateSimulation` set; the state stays at `t`.
+#[no_mangle]
+pub unsafe extern "C" fn fmi3DoStep(c: *mut c_void, t: f64, h: f64, _no_prior: bool, event: *mut bool, terminate: *mut bool, early: *mut bool, last: *mut f64) -> Status {
+    with(c, "fmi3DoStep", Call::DoStep, |comp, i| {
+        if event.is_null() || terminate.is_null() || early.is_null() || last.is_null() {
+            return Err(Fault::Error("eventHandlingNeeded, terminateSimulation, earlyReturn and lastSuccessfulTime must not be NULL".into()));
+        }
+        let callback = comp.intermediate.borrow().callback.filter(|_| !comp.intermediate.borrow().slots.is_empty());
+        let r = match callback {
+            Some(cb) => {
+                let mut update = |time: f64| -> Result<Vec<(usize, f64)>> {
+                    comp.intermediate.borrow_mut().set = Some(vec![]);
+                    let (mut early_requested, mut early_time) = (false, time);
+                    // Called with no borrow held: the master sets inputs through fmi3SetFloat64.
+                    cb(comp.env, time, true, false, false, false, &mut early_requested, &mut early_time);
+                    Ok(comp.intermediate.borrow_mut().set.take().unwrap_or_default())
+                };
+                i.do_step(t, h, Some(&mut update))
+            }
+            None => i.do_step(t, h, None),
+        };
+        *event = false;
+        *early = false;
+        *terminate = i.wants_termination();
+        *last = i.last_successful_time;
+        r?;
+        crate::warn_edge(comp, i, "fmi3DoStep");
+        Ok(())
+    })
+}
+
+/// Functions of the interfaces and features this FMU does not provide.
+macro_rules! unsupported {
+    ($($name:ident($($arg:ty),*) => $why:expr),* $(,)?) => {$(
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(c: *mut c_void $(, _: $arg)*) -> Status {
+            with(c, stringify!($name), Call::Unsupported, |_, _| Err(Fault::Error($why.into())))
+        }
+    )*};
+}
+const CS_ONLY: &str = "this FMU is Co-Simulation only (no Model Exchange)";
+const NO_EVENTS: &str = "this FMU has no event mode and no clocks (hasEventMode is false)";
+unsupported!(
+    fmi3EnterEventMode() => NO_EVENTS,
+    fmi3EnterStepMode() => NO_EVENTS,
+    fmi3UpdateDiscreteStates(*mut bool, *mut bool, *mut bool, *mut bool, *mut bool, *mut f64) => NO_EVENTS,
+    fmi3EvaluateDiscreteStates() => NO_EVENTS,
+    fmi3EnterConfigurationMode() => "this FMU has no structural parameters (no configuration mode)",
+    fmi3ExitConfigurationMode() => "this FMU has no structural parameters (no configuration mode)",
+    fmi3GetIntervalDecimal(*const u32, usize, *mut f64, *mut i32) => NO_EVENTS,
+    fmi3GetIntervalFraction(*const u32, usize, *mut u64, *mut u64, *mut i32) => NO_EVENTS,
+    fmi3GetShiftDecimal(*const u32, usize, *mut f64) => NO_EVENTS,
+    fmi3GetShiftFraction(*const u32, usize, *mut u64, *mut u64) => NO_EVENTS,
+    fmi3SetIntervalDecimal(*const u32, usize, *const f64) => NO_EVENTS,
+    fmi3SetIntervalFraction(*const u32, usize, *const u64, *const u64) => NO_EVENTS,
+    fmi3SetShiftDecimal(*const u32, usize, *const f64) => NO_EVENTS,
+    fmi3SetShiftFraction(*const u32, usize, *const u64, *const u64) => NO_EVENTS,
+    fmi3GetNumberOfVariableDependencies(u32, *mut usize) => "variable dependencies are in modelDescription.xml (every output's are empty)",
+    fmi3GetVariableDependencies(u32, *mut usize, *mut u32, *mut usize, *mut i32, usize) => "variable dependencies are in modelDescription.xml (every output's are empty)",
+    fmi3GetDirectionalDerivative(*const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize) => "directional derivatives are not provided (providesDirectionalDerivatives is false)",
+    fmi3GetAdjointDerivative(*const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize) => "adjoint derivatives are not provided (providesAdjointDerivatives is false)",
+    fmi3GetOutputDerivatives(*const u32, usize, *const i32, *mut f64, usize) => "output derivatives are not provided (maxOutputDerivativeOrder is 0)",
+    fmi3EnterContinuousTimeMode() => CS_ONLY,
+    fmi3CompletedIntegratorStep(bool, *mut bool, *mut bool) => CS_ONLY,
+    fmi3SetTime(f64) => CS_ONLY,
+    fmi3SetContinuousStates(*const f64, usize) => CS_ONLY,
+    fmi3GetContinuousStateDerivatives(*mut f64, usize) => CS_ONLY,
+    fmi3GetEventIndicators(*mut f64, usize) => CS_ONLY,
+    fmi3GetContinuousStates(*mut f64, usize) => CS_ONLY,
+    fmi3GetNominalsOfContinuousStates(*mut f64, usize) => CS_ONLY,
+    fmi3GetNumberOfEventIndicators(*mut usize) => CS_ONLY,
+    fmi3GetNumberOfContinuousStates(*mut usize) => CS_ONLY,
+    fmi3ActivateModelPartition(u32, f64) => "this FMU is Co-Simulation only (no Scheduled Execution)",
+);
