@@ -4,7 +4,7 @@
 use crate::bulk::Bulk;
 use crate::condense::Condensation;
 use crate::error::{invalid, Result};
-use crate::halfspace::HalfSpace;
+use crate::halfspace::{Constants, HalfSpace};
 use crate::fe::{Body, Material, Support};
 use crate::mesh::{Face, PunchMesh};
 use crate::stepping::{Solver, SolverOptions, Tribology};
@@ -50,6 +50,10 @@ pub struct Model {
     pub body: BodyModel,
     pub surface: ContactSurface,
     pub patterns: Vec<LoadPattern>,
+    /// The counter-body: rigid (None, the paper's foundation) or an elastic half-space
+    /// of this material, whose surface compliance adds to the body's W on the contact
+    /// nodes; the foundation's motion is then its far-field motion.
+    pub counter: Option<Material>,
 }
 
 impl Model {
@@ -61,13 +65,13 @@ impl Model {
         let supports = vec![Support::Fixed(Face::ZMin), Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)];
         let surface = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], profile)?;
         let body = Body::new(mesh, Material::steel(), supports)?;
-        Ok(Model { body: BodyModel::Fe(body), surface, patterns: vec![] })
+        Ok(Model { body: BodyModel::Fe(body), surface, patterns: vec![], counter: None })
     }
 
     /// A half-space model of the contact surface `surface` (symmetry planes x = 0, y =
     /// 0 as flagged), no load patterns.
     pub fn half_space(surface: ContactSurface, material: Material, symmetry: [bool; 2], compliance: crate::halfspace::Choice) -> Model {
-        Model { body: BodyModel::HalfSpace { material, symmetry, compliance }, surface, patterns: vec![] }
+        Model { body: BodyModel::HalfSpace { material, symmetry, compliance }, surface, patterns: vec![], counter: None }
     }
 
     /// The symmetry planes the model is cut along, as (axis, position): x = 0 is (0, 0.0).
@@ -148,17 +152,55 @@ impl Model {
         }
     }
 
-    /// Reduces the body to the contact surface: condenses K, or forms the half-space's W.
+    /// Reduces the body to the contact surface: condenses K, or forms the half-space's
+    /// W; an elastic counter-body's compliance is added on the same nodes.
     pub fn condense(&self) -> Result<Bulk> {
         Ok(match &self.body {
             BodyModel::Fe(body) => {
                 let k = body.stiffness()?;
                 let dofs = self.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
                 let order = crate::ordering::nested_dissection(k.symbolic(), &body.dof_positions())?;
-                Bulk::Fe(Condensation::new(k.as_ref(), dofs, self.surface.frames.clone(), Some(&order), body.rigid_modes())?)
+                let mut c = Condensation::new(k.as_ref(), dofs, self.surface.frames.clone(), Some(&order), body.rigid_modes())?;
+                if let Some(counter) = self.counter {
+                    self.add_counter_body(&mut c, counter)?;
+                }
+                Bulk::Fe(c)
             }
-            BodyModel::HalfSpace { material, symmetry, compliance } => Bulk::HalfSpace(HalfSpace::new(&self.surface, *material, *symmetry, *compliance)?),
+            BodyModel::HalfSpace { material, symmetry, compliance } => {
+                let k = Constants::of(*material);
+                let k = self.counter.map_or(k, |m| k.with_counter(m));
+                Bulk::HalfSpace(HalfSpace::new(&self.surface, k, *symmetry, *compliance)?)
+            }
         })
+    }
+
+    /// Adds the surface compliance of an elastic half-space counter-body to the FE
+    /// body's condensed W: its kernels are those of a half-space whose surface is the
+    /// contact patch, so the patch must be a plane grid of a z = const face with the
+    /// frames (n, t, o) = (z, x, y) and symmetry planes through x = 0 or y = 0.
+    fn add_counter_body(&self, c: &mut Condensation, counter: Material) -> Result<()> {
+        let s = &self.surface;
+        let aligned = s.frames.iter().all(|f| f[0] == [0.0, 0.0, 1.0] && f[1] == [1.0, 0.0, 0.0] && f[2] == [0.0, 1.0, 0.0]) && c.tangent_turns.iter().all(|t| *t == [1.0, 0.0]);
+        if !aligned {
+            return invalid!("counter-body: an elastic counter-body needs the contact on the face zmax (frames n = z, t = x, o = y)");
+        }
+        let mut symmetry = [false; 2];
+        for (axis, x0) in self.symmetry_axes() {
+            if axis > 1 || x0 != 0.0 {
+                return invalid!("counter-body: the symmetry plane {} = {x0} is not a plane x = 0 or y = 0 of the contact patch", ["x", "y", "z"][axis]);
+            }
+            symmetry[axis] = true;
+        }
+        let hs = HalfSpace::new(s, Constants::of(counter), symmetry, crate::halfspace::Choice::Dense)?;
+        let crate::halfspace::Storage::Dense(w) = &hs.storage else { unreachable!("asked for a dense W") };
+        for r in 0..w.nrows() {
+            for col in 0..w.ncols() {
+                if c.free[r] && c.free[col] {
+                    c.w[(r, col)] += w[(r, col)];
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The step solver of this model, with its load patterns.

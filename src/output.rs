@@ -30,16 +30,18 @@ pub mod column {
     pub const WORN_VOLUME: &str = "worn_volume_m3";
     pub const NORMAL_FORCE: &str = "normal_force_N";
     pub const D_N: &str = "d_n_m";
+    pub const D_T: &str = "d_t_m";
+    pub const TANGENTIAL_FORCE_T: &str = "tangential_force_t_N";
     /// The part of the body the model is (1, 1/2, 1/4 with symmetry planes): forces,
     /// areas, volumes and work are the modelled part's; divide by it for the full body.
     pub const MODELLED_FRACTION: &str = "modelled_fraction";
     /// Nodes of the patch's edge in contact (the patch may cut the contact off).
     pub const EDGE_CONTACT: &str = "edge_contact_nodes";
     /// history.csv before the load amplitudes (one `<pattern>_amplitude` column each).
-    pub const HISTORY_HEAD: [&str; 7] = [INCREMENT, CYCLE, "ramp", "time_s", D_N, "d_t_m", "d_o_m"];
+    pub const HISTORY_HEAD: [&str; 7] = [INCREMENT, CYCLE, "ramp", "time_s", D_N, D_T, "d_o_m"];
     /// history.csv after the load amplitudes.
     pub const HISTORY_TAIL: [&str; 17] = [
-        MODELLED_FRACTION, NORMAL_FORCE, "tangential_force_t_N", "tangential_force_o_N", MAX_PRESSURE, "contact_area_m2", "stick_area_m2", EDGE_CONTACT, WORN_VOLUME, "max_wear_m",
+        MODELLED_FRACTION, NORMAL_FORCE, TANGENTIAL_FORCE_T, "tangential_force_o_N", MAX_PRESSURE, "contact_area_m2", "stick_area_m2", EDGE_CONTACT, WORN_VOLUME, "max_wear_m",
         "dissipation_increment_J", "dissipation_total_J", "newton_iterations", "line_search_reductions", "krylov_iterations", "substeps", "seconds",
     ];
     /// surface_NNNNN.csv.
@@ -61,7 +63,10 @@ pub mod plots {
     pub const WEAR_MAP: &str = "wear_map.png";
     pub const MAX_PRESSURE_EVOLUTION: &str = "max_pressure_evolution.png";
     pub const WORN_VOLUME_EVOLUTION: &str = "worn_volume_evolution.png";
-    pub const ALL: [&str; 7] = [PRESSURE_PROFILE, WEAR_PROFILE, PRESSURE_MAP, PRESSURE_MAP_FIRST, WEAR_MAP, MAX_PRESSURE_EVOLUTION, WORN_VOLUME_EVOLUTION];
+    /// The tangential force against the foundation's tangential position, per cycle:
+    /// the fretting loop a rig records (cyclic programs with tangential motion).
+    pub const FRETTING_LOOP: &str = "fretting_loop.png";
+    pub const ALL: [&str; 8] = [PRESSURE_PROFILE, WEAR_PROFILE, PRESSURE_MAP, PRESSURE_MAP_FIRST, WEAR_MAP, MAX_PRESSURE_EVOLUTION, WORN_VOLUME_EVOLUTION, FRETTING_LOOP];
 }
 
 /// Whether `name` is a file that a run writes into its directory (those an older run

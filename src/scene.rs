@@ -48,9 +48,34 @@ pub struct SceneFile {
     pub program: Vec<SegmentSpec>,
     #[serde(default)]
     pub output: OutputSpec,
+    /// The counter-body: rigid when absent (the paper's foundation), else
+    /// `counter-body = { model = "half-space", young, poisson }`.
+    #[serde(default, rename = "counter-body")]
+    pub counter_body: Option<CounterBodySpec>,
     /// Where the files the scene names are found (the scene file's folder).
     #[serde(skip)]
     pub dir: std::path::PathBuf,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CounterBodySpec {
+    /// "rigid" or "half-space" (an elastic half-space of `young`, `poisson`).
+    pub model: String,
+    pub young: Option<f64>,
+    pub poisson: Option<f64>,
+}
+
+/// The counter-body's material: None for a rigid one.
+fn counter_body(spec: &Option<CounterBodySpec>) -> Result<Option<Material>> {
+    let Some(c) = spec else { return Ok(None) };
+    match (c.model.as_str(), c.young, c.poisson) {
+        ("rigid", None, None) => Ok(None),
+        ("rigid", _, _) => invalid!("counter-body: a rigid counter-body takes no young or poisson"),
+        ("half-space", Some(e), Some(nu)) => Material::new(e, nu).map(Some).map_err(|e| e.context("counter-body")),
+        ("half-space", _, _) => invalid!("counter-body: an elastic half-space needs young (Pa) and poisson"),
+        (other, _, _) => invalid!("counter-body.model: unknown model \"{other}\" (rigid, half-space)"),
+    }
 }
 
 #[derive(Debug, Clone, Deserialize)]
@@ -683,7 +708,8 @@ impl Scene {
                 }
             }
         }
-        let model = Model { body, surface, patterns };
+        let counter = counter_body(&file.counter_body)?;
+        let model = Model { body, surface, patterns, counter };
         symmetric(&model, &program, &profile, c.face.as_deref().unwrap_or("zmax"))?;
         crate::sizes::require("the condensed model (K, its factor and W, estimated)", model.memory_estimate())?;
         Ok(Scene { file, model, tribology, options, program })
@@ -821,6 +847,28 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         format!(
             "title = \"rough\"\n[body]\nmodel = \"half-space\"\nyoung = 210e9\npoisson = 0.3\n[contact]\nregion = [[-1e-3, 1e-3], [-1e-3, 1e-3]]\nelements = [8, 8]\nprofile = {profile}\nmu = 0.3\nwear = 1e-10\n[[program]]\nkind = \"ramp\"\nincrements = 3\nindentation = 2e-6\n[[program]]\nkind = \"ramp\"\nincrements = 2\ntangential = [5e-7, 0.0]\n"
         )
+    }
+
+    /// The counter-body: rigid by default and when said, an elastic half-space with its
+    /// material, and every malformed variant refused naming the key.
+    #[test]
+    fn counter_body_is_rigid_or_an_elastic_half_space() {
+        let base = rough_scene("{ kind = \"sphere\", radius = 0.05 }");
+        let with = |spec: &str| format!("{base}[counter-body]\n{spec}\n");
+        assert_eq!(Scene::parse(&base).unwrap().model.counter, None);
+        assert_eq!(Scene::parse(&with("model = \"rigid\"")).unwrap().model.counter, None);
+        let steel = Scene::parse(&with("model = \"half-space\"\nyoung = 210e9\npoisson = 0.3")).unwrap();
+        assert_eq!(steel.model.counter, Some(Material::new(210e9, 0.3).unwrap()));
+        for (spec, word) in [
+            ("model = \"half-space\"\nyoung = 210e9", "needs young (Pa) and poisson"),
+            ("model = \"half-space\"\nyoung = -1.0\npoisson = 0.3", "counter-body: Young's modulus"),
+            ("model = \"rigid\"\nyoung = 1e9", "takes no young or poisson"),
+            ("model = \"fe\"", "unknown model \"fe\""),
+            ("model = \"rigid\"\ncolour = 1", "unknown field `colour`"),
+        ] {
+            let e = error_of(&with(spec));
+            assert!(e.contains(word), "{spec}: {e}");
+        }
     }
 
     #[test]

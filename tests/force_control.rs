@@ -115,3 +115,61 @@ fn force_control_on_an_fft_half_space_is_refused() {
     let e = s.step_driven(1.0, Load::Patterns(&[]), [Drive::Force(1e5), Drive::Position(0.0), Drive::Position(0.0)], None).unwrap_err();
     assert!(e.to_string().contains("force control needs a dense W"), "{e}");
 }
+
+/// Mindlin-Deresiewicz under force control: two identical steel bodies (beta = 0, no
+/// coupling; the tangential compliance of the pair is twice one body's, so the closed
+/// forms take G / 2), P held, Q cycled between +-Q* = 0.6 mu P after a first loading,
+/// 12 increments per half cycle (the half model about y = 0, 24 x 12, h = 10 mm).
+/// The friction work of the second cycle is Mindlin-Deresiewicz's within 5 % (the
+/// discrete stick zone moves by whole nodes, a 10 % step in c at 0.6 mu P, and the
+/// work of a cycle goes as the area between the branches); the rig's work over the
+/// cycle equals the dissipated one to 1 % (nothing else stores energy in a closed
+/// cycle); and the unloading branch is Masing's: d(Q*) - d(Q) = 2 d_load((Q* - Q) / 2)
+/// within 2 % of the loop's width.
+#[test]
+fn mindlin_deresiewicz_loop_under_force_control() {
+    let surface = ContactSurface::half_space([[-0.12, 0.12], [0.0, 0.12]], [24, 12], Profile::Paraboloid { c: 0.5 / R }, [false, true]).unwrap();
+    let steel = Material::new(210e9, 0.3).unwrap();
+    let mut m = Model::half_space(surface, steel, [false, true], Choice::Dense);
+    m.counter = Some(steel);
+    let mu = 0.3;
+    let mut s = m.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();
+    let e_star = steel.contact_modulus() / 2.0;
+    let (p_full, a, _) = hertz(e_star, R, DEPTH);
+    let p = p_full / 2.0;
+    step(&mut s, [Drive::Force(p), Drive::Position(0.0), Drive::Position(0.0)]);
+    let cm = CattaneoMindlin { mu, force: p_full, radius: a, shear_modulus: steel.shear_modulus() / 2.0, poisson: steel.poisson };
+    let q_star = 0.6 * mu * p;
+    let n = 12;
+    // First loading 0 -> Q*, then Q* -> -Q* -> Q* twice; record (Q, d_t, dissipation).
+    let mut targets: Vec<f64> = (1..=n).map(|k| q_star * k as f64 / n as f64).collect();
+    for _ in 0..2 {
+        targets.extend((1..=2 * n).map(|k| q_star * (1.0 - k as f64 / n as f64)));
+        targets.extend((1..=2 * n).map(|k| -q_star * (1.0 - k as f64 / n as f64)));
+    }
+    let mut rec = vec![(0.0, s.state().foundation.d_t, 0.0)];
+    for &q in &targets {
+        step(&mut s, [Drive::Force(p), Drive::Force(q), Drive::Position(0.0)]);
+        rec.push((q, s.state().foundation.d_t, s.state().dissipation));
+    }
+    // The second full cycle: records n + 4n .. n + 8n.
+    let (c0, c1) = (n + 4 * n, n + 8 * n);
+    let dissipated = rec[c1].2 - rec[c0].2;
+    let rig_work: f64 = (c0 + 1..=c1).map(|i| 0.5 * (rec[i].0 + rec[i - 1].0) * (rec[i].1 - rec[i - 1].1)).sum();
+    // The modelled half: half the full contact's work.
+    let theory = 0.5 * cm.energy_per_cycle(0.6);
+    eprintln!("Mindlin-Deresiewicz at Q* = 0.6 mu P: dissipated {dissipated:.5e} J, rig's work {rig_work:.5e} J, theory {theory:.5e} J ({:+.2} %)", 100.0 * (dissipated / theory - 1.0));
+    assert!((dissipated / theory - 1.0).abs() < 0.05);
+    assert!((rig_work / dissipated - 1.0).abs() < 0.01);
+    // Masing: along the unloading branch Q* -> -Q* of the second cycle (records c0 .. c0 + 2n).
+    let d_star = rec[c0].1;
+    let width = rec[c0].1 - rec[c0 + 2 * n].1;
+    let mut worst: f64 = 0.0;
+    for i in c0..=c0 + 2 * n {
+        let (q, d) = (rec[i].0, rec[i].1);
+        let masing = 2.0 * cm.displacement((q_star - q) / 2.0 / (mu * p));
+        worst = worst.max(((d_star - d) - masing).abs() / width);
+    }
+    eprintln!("Masing unloading branch: worst deviation {:.2} % of the loop's width {width:.4e} m", 100.0 * worst);
+    assert!(worst < 0.02);
+}

@@ -165,3 +165,39 @@ fn force_controlled_fretting_quick() {
     assert!(approach_at_cycle_end.windows(2).all(|w| w[1] > w[0]), "the approach must grow with wear: {approach_at_cycle_end:?}");
     assert!(run.solver.summary().worn_volume > 0.0);
 }
+
+/// The ball-on-flat rig (steel ball on an aluminium flat, both elastic, 50 N dead
+/// weight, +-10 um stroke, mu = 0.6, wear), quick (5 cycles): every increment carries
+/// the prescribed force (to 1e-9); after the indentation the largest pressure is
+/// Hertz's p0 with both bodies' E* (692 MPa) within 5 % (25 um spacing, 7 nodes over
+/// the contact radius: the discrete peak lies below the smooth one); the sliding is
+/// gross, so each cycle dissipates between 0.6 and 1 times 4 mu P times the stroke
+/// amplitude (the elastic part of the stroke does not slide); the scar grows.
+#[test]
+fn ball_on_flat_quick() {
+    use fretting::analytic::Hertz;
+    let mut dissipation_at_cycle_end: Vec<f64> = vec![];
+    let mut p0_seen = None;
+    let run = run_quick("ball_on_flat.toml", |r| {
+        let step = &r.steps[r.next - 1];
+        let target = step.to.force[0].expect("the normal direction is force-driven");
+        let sum = r.solver.summary();
+        assert!((sum.force[0] - target).abs() <= 1e-9 * 25.0, "increment {}: P = {}, prescribed {target}", step.number, sum.force[0]);
+        if r.next == 10 {
+            p0_seen = Some(sum.max_pressure);
+        }
+        if step.cycle_end {
+            dissipation_at_cycle_end.push(sum.dissipation_total);
+        }
+    });
+    let e_star = 1.0 / ((1.0 - 0.33f64.powi(2)) / 70e9 + (1.0 - 0.3f64.powi(2)) / 210e9);
+    let hertz = Hertz::loaded(e_star, 0.01, 50.0);
+    let p0 = p0_seen.expect("the indentation ramp");
+    eprintln!("ball on flat: p0 {p0:.4e} Pa (Hertz with E* = {e_star:.4e} Pa: {:.4e}, {:+.2} %)", hertz.max_pressure, 100.0 * (p0 / hertz.max_pressure - 1.0));
+    assert!((p0 / hertz.max_pressure - 1.0).abs() < 0.05);
+    let per_cycle: Vec<f64> = dissipation_at_cycle_end.windows(2).map(|w| w[1] - w[0]).collect();
+    let gross = 4.0 * 0.6 * 25.0 * 1e-5;
+    eprintln!("dissipation per cycle (modelled half) {per_cycle:?} J, 4 mu P delta = {gross:.4e} J");
+    assert!(per_cycle.iter().all(|e| *e > 0.6 * gross && *e < gross), "{per_cycle:?}");
+    assert!(run.solver.summary().worn_volume > 0.0);
+}

@@ -17,7 +17,8 @@ import csv, json, math, os, subprocess, sys, tempfile, datetime
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 VENV = os.path.join(ROOT, "target", "peers-venv")
-FRETTING = os.path.join(ROOT, "target", "release", "fretting")
+# Where cargo puts the program: target/release, or $FRETTING_BUILD under .ci/portable.sh.
+FRETTING = os.path.join(os.environ.get("FRETTING_BUILD", os.path.join(ROOT, "target", "release")), "fretting")
 E, NU, R, D = 210e9, 0.3, 100.0, 7e-5
 ES = E / (1 - NU * NU)
 P_HERTZ = 4 / 3 * ES * math.sqrt(R) * D ** 1.5

@@ -6,7 +6,7 @@ use crate::variables::{self, Causality, Kind, Role, Var};
 use fretting::checkpoint::{Hasher, Kind as Image, Reader, Writer};
 use fretting::newton::Tolerance;
 use fretting::scene::Scene;
-use fretting::stepping::{Foundation, Load, Solver, SolverOptions, State, Tribology};
+use fretting::stepping::{Drive, Load, Solver, SolverOptions, State, Tribology};
 use std::path::{Path, PathBuf};
 
 /// The FMI states this implementation distinguishes.
@@ -125,6 +125,8 @@ pub struct Params {
     pub tolerance: f64,
     /// Halvings of a failed increment before the step is discarded.
     pub max_cuts: i32,
+    /// Force control of the foundation's directions (n, t, o); false: position.
+    pub control: [bool; 3],
 }
 
 pub struct Instance {
@@ -138,7 +140,8 @@ pub struct Instance {
     fmi2: Vec<(usize, usize)>,
     pub mode: Mode,
     params: Params,
-    /// Foundation (d_n, d_t, d_o) then one amplitude per load pattern.
+    /// Foundation (d_n, d_t, d_o), prescribed forces (F_n, Q_t, Q_o), then one
+    /// amplitude per load pattern (`input_index`).
     inputs: Vec<f64>,
     previous_inputs: Vec<f64>,
     pub time: f64,
@@ -175,7 +178,7 @@ impl Instance {
             return error(format!("GUID {guid} does not match this FMU's {expected} (modelDescription.xml and binary from different builds?)"));
         }
         let params = Params::start(&packaged, &vars);
-        let n_inputs = 3 + packaged.model.patterns.len();
+        let n_inputs = LOADS + packaged.model.patterns.len();
         Ok(Instance {
             name: name.into(),
             guid: expected,
@@ -370,6 +373,7 @@ impl Instance {
             role => match input_index(role) {
                 Some(k) => {
                     self.check_input(k, value, &self.inputs).map_err(|e| e.context(&v.name))?;
+                    self.check_drive(k, value, &v.name)?;
                     self.inputs[k] = value;
                 }
                 None => return error(format!("{} is {}", v.name, if v.causality == Causality::Output { "an output" } else { "not settable" })),
@@ -379,14 +383,25 @@ impl Instance {
     }
 
     /// Whether input `k` may take `value` beside the other `inputs`: the packaged
-    /// scene's symmetry planes allow only tangential motion along them.
+    /// scene's symmetry planes allow only tangential motion (and forces) along them.
     fn check_input(&self, k: usize, value: f64, inputs: &[f64]) -> fretting::Result<()> {
-        if k == 1 || k == 2 {
-            let mut d = [inputs[1], inputs[2]];
-            d[k - 1] = value;
+        if let Some(base) = [1, 4].into_iter().find(|b| k == *b || k == b + 1) {
+            let mut d = [inputs[base], inputs[base + 1]];
+            d[k - base] = value;
             self.packaged.model.check_tangential(d)?;
         }
         Ok(())
+    }
+
+    /// A non-zero position of a force-controlled direction, or force of a
+    /// position-controlled one, would be ignored: refused, naming the parameter.
+    fn check_drive(&self, k: usize, value: f64, name: &str) -> Result<()> {
+        const DIR: [&str; 3] = ["n", "t", "o"];
+        match k {
+            0..3 if self.params.control[k] && value != 0.0 => error(format!("{name} = {value}: direction {0} is force-controlled (control_{0} = 1); its force input drives it", DIR[k])),
+            3..6 if !self.params.control[k - 3] && value != 0.0 => error(format!("{name} = {value}: direction {0} is position-controlled (control_{0} = 0); set control_{0} = 1 before the first step to prescribe its force", DIR[k - 3])),
+            _ => Ok(()),
+        }
     }
 
     /// `fmi2SetRealInputDerivatives`: the first derivative of a real input for the next
@@ -400,10 +415,9 @@ impl Instance {
         if !value.is_finite() {
             return error(format!("derivative of {} = {value} is not finite", v.name));
         }
-        if k > 0 && k < 3 && value != 0.0 {
-            let mut d = [0.0; 2];
-            d[k - 1] = value;
-            self.packaged.model.check_tangential(d).map_err(|e| e.context(format!("derivative of {}", v.name)))?;
+        if value != 0.0 {
+            self.check_input(k, value, &vec![0.0; self.inputs.len()]).map_err(|e| e.context(format!("derivative of {}", v.name)))?;
+            self.check_drive(k, value, &format!("derivative of {}", v.name))?;
         }
         self.derivatives[k] = value;
         Ok(())
@@ -422,6 +436,19 @@ impl Instance {
                 self.apply_params()
             }
             Role::MaxCuts => error(format!("max_cuts = {value} must be >= 0")),
+            Role::Control(_) if !matches!(self.mode, Mode::Instantiated | Mode::Initialization) => error(format!("{} is fixed: set it before the first step", v.name)),
+            Role::Control(k) if value == 0 || value == 1 => {
+                let name = v.name.clone();
+                self.params.control[k] = value == 1;
+                // The inputs of the drive no longer in use must be zero.
+                let unused = if value == 1 { k } else { k + 3 };
+                if self.inputs[unused] != 0.0 {
+                    self.params.control[k] = value != 1;
+                    return error(format!("{name} = {value}: the input of the other drive of this direction is {} (set it to 0 first)", self.inputs[unused]));
+                }
+                Ok(())
+            }
+            Role::Control(_) => error(format!("{} = {value} must be 0 (position) or 1 (force)", v.name)),
             _ => error(format!("{} cannot be set", v.name)),
         }
     }
@@ -460,7 +487,11 @@ impl Instance {
             Role::Mu => ok(self.params.mu),
             Role::Wear => ok(self.params.wear),
             Role::Tolerance => ok(self.params.tolerance),
-            Role::Indentation | Role::TangentialT | Role::TangentialO | Role::Load(_) => ok(self.inputs[input_index(v.role)?]),
+            Role::Indentation | Role::TangentialT | Role::TangentialO | Role::ForceInput(_) | Role::Load(_) => ok(self.inputs[input_index(v.role)?]),
+            Role::FoundationPosition(k) => out(&|s| {
+                let f = s.state().foundation;
+                [f.d_n, f.d_t, f.d_o][k]
+            }),
             Role::NormalForce => ok(summary().force[0]),
             Role::TangentialForceT => ok(summary().force[1]),
             Role::TangentialForceO => ok(summary().force[2]),
@@ -489,6 +520,7 @@ impl Instance {
             _ if e >= v.len() => error(format!("{} has no element {e}", v.name)),
             Role::IncrementsPerStep => Ok(self.params.increments),
             Role::MaxCuts => Ok(self.params.max_cuts),
+            Role::Control(k) => Ok(self.params.control[k] as i32),
             Role::NewtonIterations => Ok(self.last_iterations),
             Role::EdgeContact => Ok(self.edge_contact() as i32),
             Role::Status => Ok(self.solver.as_ref().map_or(0, |s| s.state().status[e] as i32)),
@@ -551,9 +583,9 @@ impl Instance {
                     at[j] = value;
                 }
             }
-            let foundation = Foundation { d_n: at[0], d_t: at[1], d_o: at[2] };
+            let drive: [Drive; 3] = std::array::from_fn(|d| if self.params.control[d] { Drive::Force(at[3 + d]) } else { Drive::Position(at[d]) });
             let solver = self.solver.as_mut().unwrap();
-            match solver.step(h / n as f64, Load::Patterns(&at[3..]), foundation) {
+            match solver.step_driven(h / n as f64, Load::Patterns(&at[LOADS..]), drive, None) {
                 Ok(r) => {
                     dissipation += r.dissipation;
                     iterations += r.newton.iterations;
@@ -635,18 +667,22 @@ impl Params {
                 _ => None,
             })
             .unwrap_or(0.0);
-        Params { scene: "scene.toml".into(), mu: packaged.tribology.mu, wear: packaged.tribology.wear, increments: 1, tolerance, max_cuts: DEFAULT_CUTS }
+        Params { scene: "scene.toml".into(), mu: packaged.tribology.mu, wear: packaged.tribology.wear, increments: 1, tolerance, max_cuts: DEFAULT_CUTS, control: [false; 3] }
     }
 }
 
-/// The place of an input in `Instance::inputs`: the foundation (d_n, d_t, d_o), then
-/// one amplitude per load pattern.
+/// Where the load patterns' amplitudes start in `Instance::inputs`.
+const LOADS: usize = 6;
+
+/// The place of an input in `Instance::inputs`: the foundation (d_n, d_t, d_o), the
+/// prescribed forces, then one amplitude per load pattern.
 fn input_index(role: Role) -> Option<usize> {
     match role {
         Role::Indentation => Some(0),
         Role::TangentialT => Some(1),
         Role::TangentialO => Some(2),
-        Role::Load(k) => Some(3 + k),
+        Role::ForceInput(k) => Some(3 + k),
+        Role::Load(k) => Some(LOADS + k),
         _ => None,
     }
 }
@@ -662,6 +698,9 @@ impl Snapshot {
         let mut w = Writer::new(Image::Fmu, inst.fingerprint());
         w.usize(MODES.iter().position(|m| *m == self.mode).unwrap()).f64(self.time);
         w.f64(self.params.mu).f64(self.params.wear).u64(self.params.increments as u64).f64(self.params.tolerance).u64(self.params.max_cuts as u64).bytes(self.params.scene.as_bytes());
+        for c in self.params.control {
+            w.u64(c as u64);
+        }
         w.f64(self.last_dissipation).u64(self.last_iterations as u64);
         w.usize(self.inputs.len()).f64s(&self.inputs).f64s(&self.previous_inputs);
         w.u64(self.state.is_some() as u64);
@@ -685,6 +724,10 @@ impl Snapshot {
         let tolerance = r.f64("tolerance")?;
         let max_cuts = r.count("max cuts", i32::MAX as usize)? as i32;
         let scene = String::from_utf8(r.bytes("scene", 1 << 16)?.to_vec()).map_err(|_| fretting::Error::InvalidInput("the scene name is not UTF-8".into()))?;
+        let mut control = [false; 3];
+        for c in &mut control {
+            *c = r.count("control", 1)? == 1;
+        }
         let last_dissipation = r.f64("dissipation")?;
         let last_iterations = r.count("iterations", i32::MAX as usize)? as i32;
         let n = r.count("inputs", inst.inputs.len())?;
@@ -698,6 +741,6 @@ impl Snapshot {
             _ => None,
         };
         r.end()?;
-        Ok(Snapshot { mode, time, params: Params { scene, mu, wear, increments, tolerance, max_cuts }, inputs, previous_inputs, state, last_dissipation, last_iterations })
+        Ok(Snapshot { mode, time, params: Params { scene, mu, wear, increments, tolerance, max_cuts, control }, inputs, previous_inputs, state, last_dissipation, last_iterations })
     }
 }

@@ -37,8 +37,14 @@ pub enum Role {
     Indentation,
     TangentialT,
     TangentialO,
+    /// Drive of foundation direction k (n, t, o): 0 its position, 1 its force.
+    Control(usize),
+    /// The prescribed resultant force of direction k (inputs of force control).
+    ForceInput(usize),
     /// Amplitude of load pattern k.
     Load(usize),
+    /// The foundation's position along direction k (given or, under force control, solved).
+    FoundationPosition(usize),
     NormalForce,
     TangentialForceT,
     TangentialForceO,
@@ -148,10 +154,28 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             dims: vec![],
         },
         real("tolerance", Parameter, Role::Tolerance, None, "Newton termination |H| <= tolerance |P| (relative); 0 keeps the scene's test", Some(tol)),
-        real("indentation", Input, Role::Indentation, Some("m"), "Foundation displacement towards the body, d_n, reached at the end of the step", Some(0.0)),
-        real("tangential_t", Input, Role::TangentialT, Some("m"), "Foundation tangential displacement d_t (along the surface's s axis) at the end of the step", Some(0.0)),
-        real("tangential_o", Input, Role::TangentialO, Some("m"), "Foundation tangential displacement d_o (along o = n x t) at the end of the step", Some(0.0)),
+        real("indentation", Input, Role::Indentation, Some("m"), "Foundation displacement towards the body, d_n, reached at the end of the step (when control_n = 0)", Some(0.0)),
+        real("tangential_t", Input, Role::TangentialT, Some("m"), "Foundation tangential displacement d_t (along the surface's s axis) at the end of the step (when control_t = 0)", Some(0.0)),
+        real("tangential_o", Input, Role::TangentialO, Some("m"), "Foundation tangential displacement d_o (along o = n x t) at the end of the step (when control_o = 0)", Some(0.0)),
     ];
+    // Force control per direction (a rig's dead weight or servo): the structural choice,
+    // the prescribed resultants, and the foundation's position as outputs.
+    let dirs = [("n", "normal_force", "the rig pushing the foundation towards the body"), ("t", "tangential_force_t", "pulling the foundation along t"), ("o", "tangential_force_o", "pulling the foundation along o")];
+    for (k, (d, _, _)) in dirs.iter().enumerate() {
+        v.push(Var {
+            name: format!("control_{d}"),
+            kind: Kind::Integer,
+            causality: Parameter,
+            role: Role::Control(k),
+            unit: None,
+            description: format!("Drive of the foundation's direction {d}: 0 its position (input {}), 1 its resultant force (input prescribed_{}); fixed before the first step", ["indentation", "tangential_t", "tangential_o"][k], dirs[k].1),
+            start: Some(Start::Integer(0)),
+            dims: vec![],
+        });
+    }
+    for (k, (d, name, meaning)) in dirs.iter().enumerate() {
+        v.push(real(&format!("prescribed_{name}"), Input, Role::ForceInput(k), Some("N"), &format!("Resultant contact force of direction {d} reached at the end of the step when control_{d} = 1 ({meaning}; the output {name} then equals it{})", if k == 0 { "" } else { " with the opposite sign" }), Some(0.0)));
+    }
     for (k, p) in scene.model.patterns.iter().enumerate() {
         // A pattern of unit pressure or traction (1 Pa) has its amplitude in Pa; any
         // other is scaled by a dimensionless amplitude.
@@ -187,6 +211,9 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             let (name, _, unit, d) = outputs.iter().find(|o| o.1 == *role).copied().expect("an extensive output");
             v.push(real(&format!("full_body_{name}"), Output, Role::FullBody(k), unit, &format!("{d}, of the full body ({} times the modelled part's {name})", 1 << planes.len()), None));
         }
+    }
+    for (k, d) in ["n", "t", "o"].iter().enumerate() {
+        v.push(real(&format!("foundation_d_{d}"), Output, Role::FoundationPosition(k), Some("m"), &format!("Foundation position d_{d}: the input under position control, solved with the contact under force control"), None));
     }
     v.push(Var { name: "newton_iterations".into(), kind: Kind::Integer, causality: Output, role: Role::NewtonIterations, unit: None, description: "Newton iterations of the last communication step".into(), start: None, dims: vec![] });
     v.push(Var {
@@ -270,6 +297,7 @@ fn roles(v: &Var) -> (&'static str, &'static str, Option<&'static str>) {
     match (v.causality, v.kind) {
         (Causality::Independent, _) => ("independent", "continuous", None),
         (Causality::Parameter, Kind::String) => ("parameter", "fixed", Some("exact")),
+        (Causality::Parameter, _) if matches!(v.role, Role::Control(_)) => ("parameter", "fixed", Some("exact")),
         (Causality::Parameter, _) => ("parameter", "tunable", Some("exact")),
         (Causality::Input, _) => ("input", "continuous", None),
         (Causality::Output, _) if v.role == Role::NodePosition => ("output", "constant", Some("exact")),

@@ -215,7 +215,7 @@ def test_model_description_is_valid_and_documented(fmi):
 
         xml = zipfile.ZipFile(fmu_path("fretting", 3)).read("modelDescription.xml").decode()
         inputs = [v.name for v in punch.modelVariables if v.causality == "input"]
-        assert len(re.findall(r'causality="input"[^>]*intermediateUpdate="true"', xml)) == len(inputs) == 3
+        assert len(re.findall(r'causality="input"[^>]*intermediateUpdate="true"', xml)) == len(inputs) == 6
 
 
 def test_simulate_fmu_indentation_matches_the_library(tmp_path, fmi):
@@ -676,3 +676,60 @@ def test_binaries_need_no_glibc_above_the_baseline():
     r = subprocess.run(["bash", os.path.join(ROOT, ".ci", "glibc-baseline"), *fmus], capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
     assert r.stdout.count("ok:") == 6, r.stdout
+
+
+def test_force_control_holds_the_resultants_and_solves_the_foundation(capfd, fmi):
+    """Force control per direction (control_n/t/o = 1, inputs prescribed_*): the half
+    sphere held by the normal force that 0.07 mm of indentation gives sits at 0.07 mm
+    (to 1e-8: the balance row and the displacement-driven run meet within Newton's
+    termination bound) with the same pressure; during a tangential displacement cycle
+    the normal force stays at its prescribed value to 1e-9 while the foundation's
+    normal position moves (nu = 0.3 couples normal and tangential tractions). Then a
+    force-controlled tangential cycle below mu P: the friction force answers the
+    prescribed one (opposite sign) to 1e-9 and the solved tangential position traces a
+    loop that encloses positive work (the fretting loop an experimenter records)."""
+    half = fmu_path("fretting_sphere_half", fmi)
+    ref = Slave(half)
+    ref.step(indentation=7e-5)
+    p0, pmax0 = ref.get("normal_force", "max_pressure")
+    ref.close()
+    s = Slave(half, control_n=1)
+    s.step(prescribed_normal_force=p0)
+    d_n, p, pmax = s.get("foundation_d_n", "normal_force", "max_pressure")
+    assert abs(d_n - 7e-5) <= 1e-8 * 7e-5, d_n
+    assert abs(p - p0) <= 1e-9 * p0 and abs(pmax - pmax0) <= 1e-8 * pmax0
+    normal_positions = []
+    for x in (2e-6, 5e-6, 0.0, -5e-6, 0.0):
+        s.step(prescribed_normal_force=p0, tangential_t=x)
+        assert abs(s.get("normal_force")[0] - p0) <= 1e-9 * p0
+        normal_positions.append(s.get("foundation_d_n")[0])
+    assert max(normal_positions) - min(normal_positions) > 1e-10, normal_positions
+    # Setting the drive that is not in use, or the control after the start, is refused.
+    with pytest.raises(FMICallException):
+        s.set("indentation", 1e-5)
+    with pytest.raises(FMICallException):
+        s.set("control_t", 1)
+    assert "direction n is force-controlled (control_n = 1)" in capfd.readouterr().out
+    s.close()
+    with pytest.raises(FMICallException):
+        Slave(half, prescribed_normal_force=1.0)
+    assert "set control_n = 1 before the first step" in capfd.readouterr().out
+    # Tangential force control at constant P: Q up to 0.6 mu P and back.
+    q_max = 0.6 * 0.3 * p0
+    s = Slave(half, control_n=1, control_t=1)
+    s.step(prescribed_normal_force=p0)
+    qs = [q_max * f for f in (0.25, 0.5, 0.75, 1.0, 0.5, 0.0, -0.5, -1.0, -0.5, 0.0, 0.5, 1.0)]
+    loop = []
+    for q in qs:
+        s.step(prescribed_normal_force=p0, prescribed_tangential_force_t=q)
+        f_t, d_t = s.get("tangential_force_t", "foundation_d_t")
+        assert abs(f_t + q) <= 1e-9 * p0, (q, f_t)
+        loop.append((q, d_t))
+    s.close()
+    # Unloading from +Q to -Q and reloading to +Q (steps 4..12): the work done on the
+    # foundation over the closed cycle is the energy dissipated, > 0.
+    cycle = loop[3:]
+    work = sum(0.5 * (cycle[i][0] + cycle[i - 1][0]) * (cycle[i][1] - cycle[i - 1][1]) for i in range(1, len(cycle)))
+    assert work > 0, loop
+    # The loop is open: at Q = 0 unloading and reloading sit at different positions.
+    assert abs(loop[5][1] - loop[9][1]) > 0, loop

@@ -99,8 +99,8 @@ struct Scratch {
 fn kernel(inf: &Influence, (ex0, ex1): (f64, f64), (ey0, ey1): (f64, f64)) -> [f64; 6] {
     let (g11, g01, g10, g00) = (antiderivative(ex1, ey1), antiderivative(ex0, ey1), antiderivative(ex1, ey0), antiderivative(ex0, ey0));
     let [i1, ixx, iyy, ixy, ixn, iyn]: [f64; 6] = std::array::from_fn(|k| g11[k] - g01[k] - g10[k] + g00[k]);
-    let (cb, cc, cp, nu) = (inf.c_bous, inf.c_cerr, inf.c_coup, inf.nu);
-    [cb * i1, cc * ((1.0 - nu) * i1 + nu * ixx), cc * ((1.0 - nu) * i1 + nu * iyy), cp * ixn, cp * iyn, cc * nu * ixy]
+    let super::Constants { nn, t1, t2, coup } = inf.k;
+    [nn * i1, t1 * i1 + t2 * ixx, t1 * i1 + t2 * iyy, coup * ixn, coup * iyn, t2 * ixy]
 }
 
 /// `u = K s` for the kernels `k` (nn, tt, oo, xn, yn, xy) and tractions `s` (n, t, o):
@@ -519,8 +519,8 @@ mod tests {
         for (grid, region) in [([4usize, 3usize], [[0.0, 0.04], [0.0, 0.03]]), ([6, 6], [[0.0, 0.05], [0.0, 0.05]]), ([9, 5], [[0.0, 0.09], [0.0, 0.02]])] {
             for symmetry in [[false, false], [true, false], [false, true], [true, true]] {
                 let surf = ContactSurface::half_space(region, grid, Profile::Flat, symmetry).unwrap();
-                let dense = HalfSpace::new(&surf, mat, symmetry, Choice::Dense).unwrap();
-                let fft = HalfSpace::new(&surf, mat, symmetry, Choice::Fft).unwrap();
+                let dense = HalfSpace::new(&surf, crate::halfspace::Constants::of(mat), symmetry, Choice::Dense).unwrap();
+                let fft = HalfSpace::new(&surf, crate::halfspace::Constants::of(mat), symmetry, Choice::Fft).unwrap();
                 let (Storage::Dense(w), Storage::Fft(op)) = (&dense.storage, &fft.storage) else { unreachable!() };
                 let n = surf.len();
                 for (case, edges) in [(0u64, true), (1, false), (2, true)] {

@@ -77,18 +77,53 @@ pub struct Influence {
     iy: Vec<Vec<[usize; 2]>>,
     /// The antiderivatives at every (vx, vy) pair.
     table: Vec<[f64; 6]>,
-    /// (1-ν)/(2πG), 1/(2πG), (1-2ν)/(4πG) and ν.
-    c_bous: f64,
-    c_cerr: f64,
-    c_coup: f64,
-    nu: f64,
+    /// The kernels' constants (one body, or the body and an elastic counter-body).
+    pub k: Constants,
+}
+
+/// The constants of the Boussinesq–Cerruti surface kernels (Johnson, Contact
+/// Mechanics, eqs. 3.19 and 3.86): a unit normal force displaces the surface normally
+/// by `nn / r`, a unit tangential force along x tangentially by `t1 / r + t2 x² / r³`
+/// (and `t2 x y / r³` across), and each couples into the other direction by
+/// `coup x / r²`. One body: `nn = t1 = (1-ν)/(2πG)`, `t2 = ν/(2πG)`,
+/// `coup = (1-2ν)/(4πG)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Constants {
+    pub nn: f64,
+    pub t1: f64,
+    pub t2: f64,
+    pub coup: f64,
+}
+
+impl Constants {
+    pub fn of(m: Material) -> Constants {
+        let (g, nu) = (m.shear_modulus(), m.poisson);
+        let c = 1.0 / (2.0 * std::f64::consts::PI * g);
+        Constants { nn: (1.0 - nu) * c, t1: (1.0 - nu) * c, t2: nu * c, coup: (1.0 - 2.0 * nu) / (4.0 * std::f64::consts::PI * g) }
+    }
+
+    /// The relative displacement of the body and an elastic `counter` body pressed
+    /// together (two half-spaces, equal and opposite tractions): the compliances add,
+    /// and the normal–tangential coupling, whose sign follows each body's outward
+    /// normal, is the difference, which vanishes for identical materials (Dundurs'
+    /// β = 0) and is `β nn` in general.
+    pub fn with_counter(self, counter: Material) -> Constants {
+        let c = Constants::of(counter);
+        Constants { nn: self.nn + c.nn, t1: self.t1 + c.t1, t2: self.t2 + c.t2, coup: self.coup - c.coup }
+    }
+
+    /// Dundurs' second parameter β = coup / nn (Johnson eq. 5.4b: β = [(1-2ν1)/G1 -
+    /// (1-2ν2)/G2] / [2 ((1-ν1)/G1 + (1-ν2)/G2)]).
+    pub fn beta(&self) -> f64 {
+        self.coup / self.nn
+    }
 }
 
 impl Influence {
     /// The influence coefficients of `surface` (its node grid, weights and (s, t) =
-    /// (x, y)) on the half-space of `material`, with symmetry planes x = 0
+    /// (x, y)) on the half-space(s) of kernel constants `k`, with symmetry planes x = 0
     /// (`symmetry[0]`) and y = 0 (`symmetry[1]`).
-    pub fn new(surface: &ContactSurface, material: Material, symmetry: [bool; 2]) -> Result<Influence> {
+    pub fn new(surface: &ContactSurface, k: Constants, symmetry: [bool; 2]) -> Result<Influence> {
         let n = surface.len();
         if n == 0 {
             return invalid!("the half-space needs at least one contact node");
@@ -138,8 +173,6 @@ impl Influence {
         };
         let ((vx, ix), (vy, iy)) = (offsets(&xs, &cx), offsets(&ys, &cy));
         let table: Vec<[f64; 6]> = vy.iter().flat_map(|&y| vx.iter().map(move |&x| antiderivative(x, y))).collect();
-        let g = material.shear_modulus();
-        let nu = material.poisson;
         let free: Vec<bool> = (0..3 * n)
             .map(|r| {
                 let (i, a) = (r / 3, r % 3);
@@ -158,10 +191,7 @@ impl Influence {
             ix,
             iy,
             table,
-            c_bous: (1.0 - nu) / (2.0 * std::f64::consts::PI * g),
-            c_cerr: 1.0 / (2.0 * std::f64::consts::PI * g),
-            c_coup: (1.0 - 2.0 * nu) / (4.0 * std::f64::consts::PI * g),
-            nu,
+            k,
         })
     }
 
@@ -180,7 +210,7 @@ impl Influence {
         }
         let area = self.weights[j];
         let g_at = |ux: usize, uy: usize| &self.table[ux + self.vx * uy];
-        let (c_bous, c_cerr, c_coup, nu) = (self.c_bous, self.c_cerr, self.c_coup, self.nu);
+        let Constants { nn, t1, t2, coup } = self.k;
         for &(mx, my) in &self.images {
             // ξ0 = p - hi, ξ1 = p - lo of the (image) rectangle: for a mirror,
             // [-X_a+1, -X_a] gives ξ0 = p + X_a, ξ1 = p + X_a+1.
@@ -192,11 +222,7 @@ impl Influence {
             let [i1, ixx, iyy, ixy, ixn, iyn]: [f64; 6] = std::array::from_fn(|k| g11[k] - g01[k] - g10[k] + g00[k]);
             // Response to a unit force along n, t or o on the (image) rectangle; the
             // image of a force component normal to the mirror is reversed.
-            let cols = [
-                [c_bous * i1, c_coup * ixn, c_coup * iyn],
-                [-c_coup * ixn, c_cerr * ((1.0 - nu) * i1 + nu * ixx), c_cerr * nu * ixy],
-                [-c_coup * iyn, c_cerr * nu * ixy, c_cerr * ((1.0 - nu) * i1 + nu * iyy)],
-            ];
+            let cols = [[nn * i1, coup * ixn, coup * iyn], [-coup * ixn, t1 * i1 + t2 * ixx, t2 * ixy], [-coup * iyn, t2 * ixy, t1 * i1 + t2 * iyy]];
             for (c, sign) in [(0, 1.0), (1, mx), (2, my)] {
                 for (row, v) in cols[c].iter().enumerate() {
                     w[row][c] += sign * v / area;
@@ -268,12 +294,13 @@ pub struct HalfSpace {
 }
 
 impl HalfSpace {
-    /// `W` of `surface` (its node grid, weights and (s, t) = (x, y)) on the half-space
-    /// of `material`, with symmetry planes x = 0 (`symmetry[0]`) and y = 0
-    /// (`symmetry[1]`), dense or as an FFT operator as `choice` says.
-    pub fn new(surface: &ContactSurface, material: Material, symmetry: [bool; 2], choice: Choice) -> Result<HalfSpace> {
+    /// `W` of `surface` (its node grid, weights and (s, t) = (x, y)) on the half-space(s)
+    /// of kernel constants `k` (`Constants::of` one material, `with_counter` for two
+    /// bodies), with symmetry planes x = 0 (`symmetry[0]`) and y = 0 (`symmetry[1]`),
+    /// dense or as an FFT operator as `choice` says.
+    pub fn new(surface: &ContactSurface, k: Constants, symmetry: [bool; 2], choice: Choice) -> Result<HalfSpace> {
         let t0 = Instant::now();
-        let influence = Influence::new(surface, material, symmetry)?;
+        let influence = Influence::new(surface, k, symmetry)?;
         let n = influence.n_nodes();
         let uniform = fft::uniform_grid(surface).is_some();
         if choice == Choice::Fft && !uniform {
@@ -314,7 +341,7 @@ mod tests {
         let mat = Material::new(210e9, 0.3).unwrap();
         let mesh = crate::mesh::BoxMesh::new(vec![0.0, 0.01, 0.025, 0.03], vec![-0.02, 0.0, 0.01, 0.02], vec![-1.0, 0.0]).unwrap();
         let surf = ContactSurface::on_face(&mesh, crate::mesh::Face::ZMax, [[0.0, 0.03], [-0.02, 0.02]], crate::surface::Profile::Flat).unwrap();
-        let hs = HalfSpace::new(&surf, mat, [true, false], Choice::Dense).unwrap();
+        let hs = HalfSpace::new(&surf, Constants::of(mat), [true, false], Choice::Dense).unwrap();
         let Storage::Dense(w) = &hs.storage else { unreachable!() };
         let (g, nu) = (mat.shear_modulus(), mat.poisson);
         let pi = std::f64::consts::PI;
@@ -348,7 +375,7 @@ mod tests {
             }
         }
         let uni = ContactSurface::half_space([[0.0, 0.05], [0.0, 0.05]], [5, 5], crate::surface::Profile::Flat, [true, true]).unwrap();
-        let hs = HalfSpace::new(&uni, mat, [true, true], Choice::Dense).unwrap();
+        let hs = HalfSpace::new(&uni, Constants::of(mat), [true, true], Choice::Dense).unwrap();
         let Storage::Dense(w) = &hs.storage else { unreachable!() };
         let inner = |r: usize| (r / 3) % 6 < 5 && (r / 3) / 6 < 5;
         for r in (0..w.nrows()).filter(|&r| inner(r)) {

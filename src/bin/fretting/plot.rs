@@ -348,6 +348,28 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
         chart(&path, &Chart { title, x: xdesc, y: ydesc, lines: true, points: cycles && pts.len() <= 60, ..Default::default() }, &[(label.to_string(), pts)])?;
         written.push(path);
     }
+    // The fretting loop: the force the rig applies to the foundation along t (the
+    // negative of the body's friction force on it) against the foundation's position,
+    // for the first, a middle and the last cycle.
+    let (d_t, f_t) = (hist.col(column::D_T)?, hist.col(column::TANGENTIAL_FORCE_T)?);
+    let last_cycle = cycle.iter().fold(0.0f64, |a, b| a.max(*b)) as i64;
+    if cycles && d_t.iter().any(|d| *d != 0.0) {
+        let (scale, unit) = if f_t.iter().any(|f| f.abs() >= 1e3) { (1e-3, "kN") } else { (1.0, "N") };
+        let mut picked = vec![1, (last_cycle + 1) / 2, last_cycle];
+        picked.dedup();
+        let series: Vec<(String, Vec<(f64, f64)>)> = picked
+            .iter()
+            .map(|&c| {
+                // The cycle's increments, closed by the last increment before it.
+                let rows: Vec<usize> = (0..cycle.len()).filter(|&i| cycle[i] as i64 == c || (i + 1 < cycle.len() && cycle[i + 1] as i64 == c && cycle[i] as i64 != c)).collect();
+                (format!("cycle {c}"), rows.iter().map(|&i| (d_t[i] * 1e6, -f_t[i] * scale)).collect())
+            })
+            .collect();
+        let path = dir.join(plots::FRETTING_LOOP);
+        let y = format!("tangential force on the foundation ({unit})");
+        chart(&path, &Chart { title: "Fretting loop (modelled part)", x: "foundation position d_t (µm)", y: &y, lines: true, ..Default::default() }, &series)?;
+        written.push(path);
+    }
     Ok(written)
 }
 
