@@ -173,3 +173,71 @@ fn mindlin_deresiewicz_loop_under_force_control() {
     eprintln!("Masing unloading branch: worst deviation {:.2} % of the loop's width {width:.4e} m", 100.0 * worst);
     assert!(worst < 0.02);
 }
+
+/// The fretting-wear limit state under a constant normal force and a force-controlled
+/// tangential oscillation +-Q* (partial slip, nu = 0.5 so that nothing couples): the
+/// slip annulus wears until it carries no pressure, the stick zone (radius c, where
+/// nothing slides and nothing wears) keeps the sphere's profile and carries all of P,
+/// as Hertz's pressure of a contact of radius c plus a flat punch of radius c carrying
+/// the rest: p(r) = 2 E* sqrt(c^2 - r^2) / (pi R) + (P - 4 E* c^3 / (3 R)) / (2 pi c
+/// sqrt(c^2 - r^2)). Here c is the Cattaneo-Mindlin stick radius a (1 - Q*/(mu P))^(1/3)
+/// of the first cycle (the stick zone neither wears nor grows). Checked after the wear
+/// has settled (the worn volume per cycle below 1e-3 of the first cycle's): the
+/// pressure in the annulus beyond c + h is below 1 % of the peak, and the pressure
+/// along the symmetry line inside 0.8 c is the superposition's within 2 % of p(0) (24 x
+/// 12 half grid, h = 10 mm, c = 66.6 mm: the flat punch's edge singularity is smeared
+/// over the node next to c, which moves the pressure inside by about 1 %: measured
+/// 0.70 % after 22 cycles, and 1.08 % on the 48 x 24 grid, 7 min). k = 5e-9 1/Pa
+/// (2e-8 fails Newton in the first cycle: issue 16's heavy wear).
+#[test]
+fn fretting_wear_limit_state_under_constant_force() {
+    let region = [[-0.12, 0.12], [0.0, 0.12]];
+    let elements = [24, 12];
+    let h = 0.24 / 24.0;
+    let m = half_space(region, elements, [false, true], 0.5);
+    let mu = 0.3;
+    let mut s = m.solver(Tribology { mu, wear: 5e-9 }, SolverOptions::default()).unwrap();
+    let e_star = m.body.material().contact_modulus();
+    let (p_full, a, _) = hertz(e_star, R, DEPTH);
+    let p = p_full / 2.0;
+    for k in 1..=4 {
+        step(&mut s, [Drive::Force(p * k as f64 / 4.0), Drive::Position(0.0), Drive::Position(0.0)]);
+    }
+    let q_star = 0.5 * mu * p;
+    let c = a * CattaneoMindlin::stick_ratio(0.5);
+    let n = 5;
+    let mut per_cycle = vec![];
+    let mut cycles = 0;
+    loop {
+        let before = s.summary().worn_volume;
+        let path: Vec<f64> = (1..=n).map(|k| q_star * k as f64 / n as f64).chain((1..=2 * n).map(|k| q_star * (1.0 - k as f64 / n as f64))).chain((1..=n).map(|k| -q_star * (1.0 - k as f64 / n as f64))).collect();
+        for q in path {
+            if let Err(e) = s.step_driven(1.0, Load::Patterns(&[]), [Drive::Force(p), Drive::Force(q), Drive::Position(0.0)], None) {
+                panic!("cycle {}: {e}; worn per cycle so far {per_cycle:?}", cycles + 1);
+            }
+        }
+        cycles += 1;
+        per_cycle.push(s.summary().worn_volume - before);
+        if per_cycle.last().unwrap() < &(1e-3 * per_cycle[0]) || cycles == 400 {
+            break;
+        }
+    }
+    let pressure = s.pressure();
+    let peak = pressure.iter().fold(0.0f64, |x, y| x.max(*y));
+    let r = |i: usize| m.surface.st[i][0].hypot(m.surface.st[i][1]);
+    let annulus = (0..m.surface.len()).filter(|&i| r(i) > c + h).map(|i| pressure[i]).fold(0.0f64, f64::max);
+    let limit = |r: f64| 2.0 * e_star * (c * c - r * r).sqrt() / (std::f64::consts::PI * R) + (p_full - 4.0 * e_star * c.powi(3) / (3.0 * R)) / (2.0 * std::f64::consts::PI * c * (c * c - r * r).sqrt());
+    let line: Vec<usize> = (0..m.surface.len()).filter(|&i| m.surface.st[i][1] == 0.0 && m.surface.st[i][0].abs() < 0.8 * c).collect();
+    let worst = line.iter().map(|&i| (pressure[i] - limit(r(i))).abs()).fold(0.0, f64::max) / limit(0.0);
+    eprintln!(
+        "wear limit after {cycles} cycles (worn per cycle {:.2e} of the first): annulus pressure {:.2e} of the peak, p(0) {:.4e} Pa (limit {:.4e}), worst deviation inside 0.8 c {:.2} % of p(0); Hertz's p0 was {:.4e}",
+        per_cycle.last().unwrap() / per_cycle[0],
+        annulus / peak,
+        pressure[line[line.len() / 2]],
+        limit(0.0),
+        100.0 * worst,
+        hertz(e_star, R, DEPTH).2
+    );
+    assert!(annulus <= 0.01 * peak);
+    assert!(worst <= 0.02);
+}
