@@ -170,7 +170,8 @@ pub struct ContactSpec {
 
 /// Initial gap g(s, t) (m): `kind` = "flat", "paraboloid" (`c (s^2 + t^2)`, c in 1/m),
 /// "sphere" (`radius` R in m: the paraboloid with c = 1/(2R)), "radial-quartic"
-/// (`c (s^2 + t^2)^2`, 1/m^3) or "square-quartic" (`c (s^4 + t^4)`, 1/m^3).
+/// (`c (s^2 + t^2)^2`, 1/m^3), "square-quartic" (`c (s^4 + t^4)`, 1/m^3) or
+/// "flat-punch" (a flat-ended circular punch of `radius` m, chamfered at 45°).
 ///
 /// Rough surfaces (heights h towards the foundation, m; the gap adds `max h - h`,
 /// sampled bilinearly at the contact nodes, to `base`, a smooth profile, default flat):
@@ -349,20 +350,22 @@ fn profile(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
         }
         Ok(x)
     };
+    let radius = || -> Result<f64> {
+        only("radius")?;
+        let r = value(p.radius, "radius")?;
+        if !(r > 0.0) {
+            return invalid!("{key}.radius must be positive, got {r}");
+        }
+        Ok(r)
+    };
     Ok(match p.kind.as_str() {
         "flat" => only("").map(|_| Profile::Flat)?,
         "paraboloid" => only("c").and(value(p.c, "c")).map(|c| Profile::Paraboloid { c })?,
-        "sphere" => {
-            only("radius")?;
-            let r = value(p.radius, "radius")?;
-            if !(r > 0.0) {
-                return invalid!("{key}.radius must be positive, got {r}");
-            }
-            Profile::Paraboloid { c: 0.5 / r }
-        }
+        "sphere" => Profile::Paraboloid { c: 0.5 / radius()? },
         "radial-quartic" => only("c").and(value(p.c, "c")).map(|c| Profile::RadialQuartic { c })?,
         "square-quartic" => only("c").and(value(p.c, "c")).map(|c| Profile::SquareQuartic { c })?,
-        other => return invalid!("{key}.kind: unknown profile \"{other}\" (flat, paraboloid, sphere, radial-quartic, square-quartic, height-map, self-affine)"),
+        "flat-punch" => Profile::FlatPunch { radius: radius()? },
+        other => return invalid!("{key}.kind: unknown profile \"{other}\" (flat, paraboloid, sphere, radial-quartic, square-quartic, flat-punch, height-map, self-affine)"),
     })
 }
 
@@ -855,6 +858,13 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
     fn counter_body_is_rigid_or_an_elastic_half_space() {
         let base = rough_scene("{ kind = \"sphere\", radius = 0.05 }");
         let with = |spec: &str| format!("{base}[counter-body]\n{spec}\n");
+        // (The flat-ended punch of the bonded-punch test parses, and refuses a bad radius.)
+        let gaps = Scene::parse(&rough_scene("{ kind = \"flat-punch\", radius = 5e-4 }")).unwrap().model.surface.gaps;
+        assert_eq!(gaps.iter().fold(f64::INFINITY, |a, b| a.min(*b)), 0.0);
+        // The corner node (-1, -1) mm: the chamfer's rise beyond the 0.5 mm face.
+        assert!((gaps[0] - (1e-3f64.hypot(1e-3) - 5e-4)).abs() < 1e-15);
+        assert!(error_of(&rough_scene("{ kind = \"flat-punch\", radius = -1.0 }")).contains("radius"));
+        assert!(error_of(&rough_scene("{ kind = \"flat-punch\", c = 1.0 }")).contains("takes no other parameter"));
         assert_eq!(Scene::parse(&base).unwrap().model.counter, None);
         assert_eq!(Scene::parse(&with("model = \"rigid\"")).unwrap().model.counter, None);
         let steel = Scene::parse(&with("model = \"half-space\"\nyoung = 210e9\npoisson = 0.3")).unwrap();

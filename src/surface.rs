@@ -13,6 +13,10 @@ pub enum Profile {
     RadialQuartic { c: f64 },
     /// `c (s^4 + t^4)` (the paper's third punch, c = 0.75).
     SquareQuartic { c: f64 },
+    /// A flat-ended circular punch of `radius`: `max(0, r - radius)` (a 45° chamfer
+    /// beyond the face, so for indentations far below the node spacing only the flat
+    /// face touches).
+    FlatPunch { radius: f64 },
     /// A smooth profile plus a rough surface's gap `max h - h(s, t)` (`roughness`).
     Rough { base: Box<Profile>, map: std::sync::Arc<crate::roughness::HeightMap> },
 }
@@ -24,6 +28,7 @@ impl Profile {
             Profile::Paraboloid { c } => c * (s * s + t * t),
             Profile::RadialQuartic { c } => c * (s * s + t * t).powi(2),
             Profile::SquareQuartic { c } => c * (s.powi(4) + t.powi(4)),
+            Profile::FlatPunch { radius } => (s.hypot(t) - radius).max(0.0),
             Profile::Rough { base, map } => base.gap(s, t) + map.gap(s, t),
         }
     }

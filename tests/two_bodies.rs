@@ -204,3 +204,42 @@ fn fe_body_against_an_elastic_counter_body() {
     assert!((p_pair / p_hertz - 1.0).abs() < 0.06);
     assert!(p_pair < p_alone);
 }
+
+/// The frictional coupling against an independent closed form: a flat-ended circular
+/// punch bonded to the half-space (no slip anywhere: mu = 10, far above what the
+/// coupling asks) needs more force for the same indentation than a frictionless one,
+/// by Mossakovskii's factor (1 - nu) ln(3 - 4 nu) / (1 - 2 nu) for a rigid punch
+/// (Borodich and Keer 2004: the no-slip over the frictionless stiffness, for any
+/// axisymmetric punch), which in Dundurs' beta is artanh(beta) / beta: ln 3 = 1.0986
+/// for nu = 0 (beta = 0.5), 1.0286 for nu = 0.3, 1 for nu = 0.5 (beta = 0). Two elastic
+/// bodies enter through beta alone: a nu = 0 body against a counter-body of the same
+/// G and nu = 0.5 has beta = 1/3, factor 1.0397. On a 32 x 32 quarter grid (24 nodes
+/// across the punch's radius) the ratio's excess over 1 is the closed form's within
+/// 5 % (measured -1.4 % to -2.1 %: the discrete punch edge, where the bonded tractions
+/// oscillate, carries the error of both runs).
+#[test]
+fn bonded_flat_punch_stiffens_by_mossakovskii_factor() {
+    let radius = 0.1;
+    let g = 80e9;
+    let mat = |nu: f64| Material::new(2.0 * g * (1.0 + nu), nu).unwrap();
+    for (body, counter) in [(mat(0.0), None), (mat(0.3), None), (mat(0.5), None), (mat(0.0), Some(mat(0.5)))] {
+        let surface = ContactSurface::half_space([[0.0, 0.4 / 3.0], [0.0, 0.4 / 3.0]], [32, 32], Profile::FlatPunch { radius }, [true, true]).unwrap();
+        let mut m = Model::half_space(surface, body, [true, true], Choice::Dense);
+        m.counter = counter;
+        let force = |mu: f64| {
+            let mut s = m.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();
+            s.step(1.0, Load::Patterns(&[]), Foundation { d_n: 1e-6, ..Default::default() }).unwrap();
+            s.summary().force[0]
+        };
+        let ratio = force(10.0) / force(0.0);
+        let k = Constants::of(body);
+        let beta = counter.map_or(k, |c| k.with_counter(c)).beta();
+        let theory = if beta == 0.0 { 1.0 } else { beta.atanh() / beta };
+        eprintln!("bonded over frictionless flat punch, nu = {}{}: beta = {beta:.4}, {ratio:.5} (Mossakovskii {theory:.5})", body.poisson, counter.map_or(String::new(), |c| format!(" on nu = {}", c.poisson)));
+        if beta == 0.0 {
+            assert!((ratio - 1.0).abs() <= 1e-9, "{ratio}");
+        } else {
+            assert!(((ratio - 1.0) / (theory - 1.0) - 1.0).abs() <= 0.05, "{ratio} vs {theory}");
+        }
+    }
+}
