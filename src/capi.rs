@@ -677,8 +677,7 @@ pub unsafe extern "C" fn fretting_set_foundation(h: *mut FrettingSolver, d_n: f6
 /// solved (`FrettingInfo::foundation`). The normal force pushes the foundation towards
 /// the body (the contact carries it: sum P_n = value); a tangential force pulls it along
 /// t or o (sum P_t = -value). A tangential force beyond mu P fails the step
-/// (NOT_CONVERGED, the state untouched). Force control needs a dense W (FE bodies,
-/// half-spaces with compliance = "dense").
+/// (NOT_CONVERGED, the state untouched).
 #[no_mangle]
 pub unsafe extern "C" fn fretting_set_drive(h: *mut FrettingSolver, direction: i32, kind: i32, value: f64) -> FrettingStatus {
     guard(|| {

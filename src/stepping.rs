@@ -361,9 +361,6 @@ impl Solver {
             Drive::Position(v) | Drive::Force(v) => v,
         });
         check_finite("foundation drive (positions and forces)", &values)?;
-        if drive.iter().any(|d| matches!(d, Drive::Force(_))) && self.bulk.w().dense().is_none() {
-            return invalid!("force control needs a dense W; this half-space uses its FFT operator (set body.compliance = \"dense\")");
-        }
         if let Some(x) = start {
             if x.len() != 3 * self.n_nodes() + self.bulk.n_rigid() {
                 return invalid!("a Newton start of {} values for {} contact nodes and {} rigid modes", x.len(), self.n_nodes(), self.bulk.n_rigid());

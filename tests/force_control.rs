@@ -106,14 +106,47 @@ fn cattaneo_mindlin_under_a_prescribed_tangential_force() {
     assert_eq!(s.state(), &before);
 }
 
-/// Force control needs the dense W; on the FFT operator it is refused by name.
+/// Force control on the FFT operator (Newton-Krylov: the balance rows border the GMRES
+/// system, preconditioned by its block LU with the node-block inverse; the bonded start
+/// solved matrix-free). Normal: a 64 x 64 quarter grid (4225 nodes, above the dense
+/// limit), the force that 0.07 mm gives by position brings the foundation to 0.07 mm
+/// within 1e-7 (inexact Krylov directions; Newton's bound, 1e-10 of the forces, holds
+/// the residual) with the same forces to 1e-7 of the largest. Tangential: on a 32 x 16
+/// half grid (nu = 0.5) P and Q = 0.6 mu P prescribed give the dense W's positions on
+/// the same grid within 1e-7.
 #[test]
-fn force_control_on_an_fft_half_space_is_refused() {
+fn force_control_on_the_fft_operator() {
     let surface = ContactSurface::half_space([[0.0, 0.12], [0.0, 0.12]], [64, 64], Profile::Paraboloid { c: 0.5 / R }, [true, true]).unwrap();
     let m = Model::half_space(surface, Material::new(210e9, 0.3).unwrap(), [true, true], Choice::Fft);
-    let mut s = m.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default()).unwrap();
-    let e = s.step_driven(1.0, Load::Patterns(&[]), [Drive::Force(1e5), Drive::Position(0.0), Drive::Position(0.0)], None).unwrap_err();
-    assert!(e.to_string().contains("force control needs a dense W"), "{e}");
+    let tribology = Tribology { mu: 0.0, wear: 0.0 };
+    let mut by_position = m.solver(tribology, SolverOptions::default()).unwrap();
+    by_position.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH, ..Default::default() }).unwrap();
+    let f = by_position.summary().force[0];
+    let mut by_force = m.solver(tribology, SolverOptions::default()).unwrap();
+    for k in 1..=4 {
+        step(&mut by_force, [Drive::Force(f * k as f64 / 4.0), Drive::Position(0.0), Drive::Position(0.0)]);
+    }
+    let d = by_force.state().foundation.d_n;
+    let pmax = by_position.state().p.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    let dp = by_force.state().p.iter().zip(&by_position.state().p).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    eprintln!("FFT, 64 x 64: indentation {d:.9e} under the force of {DEPTH:e} ({:+.2e}), forces within {:.1e} of the largest; Krylov iterations {}", d / DEPTH - 1.0, dp / pmax, by_force.state().last.newton.krylov_iterations);
+    assert!((d - DEPTH).abs() <= 1e-7 * DEPTH);
+    assert!(dp <= 1e-7 * pmax);
+    let positions = |choice: Choice| {
+        let surface = ContactSurface::half_space([[-0.12, 0.12], [0.0, 0.12]], [32, 16], Profile::Paraboloid { c: 0.5 / R }, [false, true]).unwrap();
+        let m = Model::half_space(surface, Material::new(210e9, 0.5).unwrap(), [false, true], choice);
+        let mut s = m.solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default()).unwrap();
+        let p = hertz(m.body.material().contact_modulus(), R, DEPTH).0 / 2.0;
+        step(&mut s, [Drive::Force(p), Drive::Position(0.0), Drive::Position(0.0)]);
+        for k in 1..=4 {
+            step(&mut s, [Drive::Force(p), Drive::Force(0.6 * 0.3 * p * k as f64 / 4.0), Drive::Position(0.0)]);
+        }
+        let fd = s.state().foundation;
+        (fd.d_n, fd.d_t)
+    };
+    let (dense, fft) = (positions(Choice::Dense), positions(Choice::Fft));
+    eprintln!("Cattaneo-Mindlin under force, dense {dense:?}, FFT {fft:?}");
+    assert!((dense.0 - fft.0).abs() <= 1e-7 * dense.0 && (dense.1 - fft.1).abs() <= 1e-7 * dense.1);
 }
 
 /// Mindlin-Deresiewicz under force control: two identical steel bodies (beta = 0, no

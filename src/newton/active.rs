@@ -122,15 +122,20 @@ impl Workspace {
 }
 
 impl Workspace {
-    /// `J_NN z_N = -H_N - J_NT z_T` by GMRES on products with `J = B - A W` (no rigid
-    /// modes: the operator form is the half-space's), preconditioned by the inverses
-    /// of J's node diagonal blocks `B_i - A_i W_ii`, to the relative residual `forcing`.
+    /// `J_NN z_N = -H_N - J_NT z_T` by GMRES on products with `J = B - A W` (the operator
+    /// form is the half-space's), preconditioned by the inverses of J's node diagonal
+    /// blocks `B_i - A_i W_ii` (and W's approximate inverse on frictionless contact
+    /// rows), to the relative residual `forcing`. Balance rows (a force-driven
+    /// foundation direction: `G^T z_P = -h_b`, columns `A G` in the contact rows) border
+    /// the system; the preconditioner is then the block LU of `[[M, A G], [G^T, 0]]`
+    /// with M the node-block one, whose Schur complement `-G^T M^-1 A G` is m x m.
     fn matrix_free(&mut self, c: Compliance, evals: &Evaluations) {
         let (active, jac) = (&self.active, &self.jac);
         let n = 3 * jac.len();
         let na = active.len();
+        let m = evals.balance.len();
         let du_t = direction_displacement(c, &self.z);
-        let rhs: Vec<f64> = active
+        let mut rhs: Vec<f64> = active
             .iter()
             .map(|&row| {
                 let (i, kk) = (row / 3, row % 3);
@@ -138,6 +143,10 @@ impl Workspace {
                 -evals.nodes[i].h[kk] - (0..3).map(|col| j.b[kk][col] * self.z[3 * i + col] + j.a[kk][col] * du_t[3 * i + col]).sum::<f64>()
             })
             .collect();
+        for mode in 0..m {
+            let gt_zt: f64 = (0..n).map(|r| c.g[(r, mode)] * self.z[r]).sum();
+            rhs.push(-evals.balance[mode] - gt_zt);
+        }
         // Node blocks of the active rows and the inverses of J's diagonal blocks on them.
         let mut blocks: Vec<(usize, usize)> = vec![];
         for (r, &row) in active.iter().enumerate() {
@@ -184,7 +193,8 @@ impl Workspace {
             .collect();
         let spectral = active.iter().all(|&row| row % 3 == 0);
         let pbuf = std::cell::RefCell::new((vec![0.0; n], vec![0.0; n]));
-        let precondition = |v: &[f64], out: &mut [f64]| {
+        // M^-1 on the active rows.
+        let contact_rows = |v: &[f64], out: &mut [f64]| {
             jacobi(v, out);
             if !spectral {
                 return;
@@ -203,6 +213,34 @@ impl Workspace {
                 }
             }
         };
+        // The border: (A G)_j on the active rows, E = M^-1 A G and the Schur complement.
+        let ag: Vec<Vec<f64>> = (0..m)
+            .map(|mode| active.iter().map(|&row| (0..3).map(|col| jac[row / 3].a[row % 3][col] * c.g[(3 * (row / 3) + col, mode)]).sum()).collect())
+            .collect();
+        let e: Vec<Vec<f64>> = ag
+            .iter()
+            .map(|g| {
+                let mut out = vec![0.0; na];
+                contact_rows(g, &mut out);
+                out
+            })
+            .collect();
+        let schur = nalgebra::DMatrix::<f64>::from_fn(m, m, |a, b| -(0..na).map(|r| c.g[(active[r], a)] * e[b][r]).sum::<f64>());
+        let schur_inverse = schur.try_inverse().unwrap_or_else(|| nalgebra::DMatrix::from_element(m, m, f64::NAN));
+        let precondition = |v: &[f64], out: &mut [f64]| {
+            contact_rows(&v[..na], &mut out[..na]);
+            if m == 0 {
+                return;
+            }
+            let t = nalgebra::DVector::<f64>::from_fn(m, |a, _| v[na + a] - (0..na).map(|r| c.g[(active[r], a)] * out[r]).sum::<f64>());
+            let yb = &schur_inverse * t;
+            for (b, eb) in e.iter().enumerate() {
+                for r in 0..na {
+                    out[r] -= eb[r] * yb[b];
+                }
+                out[na + b] = yb[b];
+            }
+        };
         let buffers = std::cell::RefCell::new((vec![0.0; n], vec![0.0; n]));
         let apply = |v: &[f64], out: &mut [f64]| {
             let (zf, wz) = &mut *buffers.borrow_mut();
@@ -212,10 +250,18 @@ impl Workspace {
                 zf[row] = v[r];
             }
             c.w.apply(zf, -1.0, wz);
+            for mode in 0..m {
+                for (o, gc) in wz.iter_mut().zip(c.g.col_as_slice(mode)) {
+                    *o += gc * v[na + mode];
+                }
+            }
             for (r, &row) in active.iter().enumerate() {
                 let (i, kk) = (row / 3, row % 3);
                 let j = &jac[i];
                 out[r] = (0..3).map(|col| j.b[kk][col] * zf[3 * i + col] + j.a[kk][col] * wz[3 * i + col]).sum();
+            }
+            for mode in 0..m {
+                out[na + mode] = (0..na).map(|r| c.g[(active[r], mode)] * v[r]).sum();
             }
         };
         let params = GmresParams { restart: 80, max_cycles: 20, tolerance: self.forcing };
@@ -227,7 +273,10 @@ impl Workspace {
         for (r, &row) in active.iter().enumerate() {
             self.z[row] = if usable { res.x[r] } else { f64::NAN };
         }
-        debug_assert!(na == rhs.len());
+        for mode in 0..m {
+            self.z[n + mode] = if usable { res.x[na + mode] } else { f64::NAN };
+        }
+        debug_assert!(na + m == rhs.len());
     }
 }
 

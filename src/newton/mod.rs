@@ -160,9 +160,9 @@ pub(crate) fn lu_solve(j: faer::MatRef<'_, f64>, rhs: faer::MatRef<'_, f64>) -> 
 /// Columns of `G` without a normal part (a force-driven tangential direction of the
 /// foundation) keep their start.
 fn bonded_start(c: Compliance, inc: &Increment, x: &mut [f64]) {
-    let w = c.w.dense().expect("rigid modes and force control need a dense W");
     let nc = inc.gap.len();
     let modes: Vec<usize> = (0..inc.balance.len()).filter(|&j| (0..nc).any(|i| c.g[(3 * i, j)] != 0.0)).collect();
+    let Some(w) = c.w.dense() else { return bonded_start_operator(c, inc, x, &modes) };
     let m = modes.len();
     let k = nc + m;
     let mut a = Mat::<f64>::zeros(k, k);
@@ -188,6 +188,53 @@ fn bonded_start(c: Compliance, inc: &Increment, x: &mut [f64]) {
         }
         for (jj, &j) in modes.iter().enumerate() {
             x[3 * nc + j] = sol[(nc + jj, 0)];
+        }
+    }
+}
+
+/// `bonded_start` on an operator W (the FFT half-space): `P_n = y_0 + Y α` with
+/// `W_nn y_0 = u_ext,n - gap` and `W_nn Y = G_n` by GMRES (W's approximate inverse as
+/// preconditioner), then `G_n^T P_n = R^T F` for α (m x m). Left as it is when a solve
+/// does not converge (Newton then starts from the last forces).
+fn bonded_start_operator(c: Compliance, inc: &Increment, x: &mut [f64], modes: &[usize]) {
+    let nc = inc.gap.len();
+    let buffers = std::cell::RefCell::new((vec![0.0; 3 * nc], vec![0.0; 3 * nc]));
+    let normal = |v: &[f64], out: &mut [f64], inverse: bool| {
+        let (z, wz) = &mut *buffers.borrow_mut();
+        z.iter_mut().for_each(|x| *x = 0.0);
+        wz.iter_mut().for_each(|x| *x = 0.0);
+        for i in 0..nc {
+            z[3 * i] = v[i];
+        }
+        if !inverse {
+            c.w.apply(z, 1.0, wz);
+        } else if !c.w.approximate_inverse(z, wz) {
+            (0..nc).for_each(|i| wz[3 * i] = z[3 * i] / c.w.block(i)[0][0]);
+        }
+        (0..nc).for_each(|i| out[i] = wz[3 * i]);
+    };
+    let solve = |b: &[f64]| {
+        let r = gmres::gmres(|v, o| normal(v, o, false), |v, o| normal(v, o, true), b, gmres::GmresParams { restart: 80, max_cycles: 20, tolerance: 1e-10 });
+        r.converged.then_some(r.x)
+    };
+    let Some(y0) = solve(&(0..nc).map(|i| inc.u_ext[3 * i] - inc.gap[i]).collect::<Vec<_>>()) else { return };
+    let mut ys = vec![];
+    for &j in modes {
+        let Some(y) = solve(&(0..nc).map(|i| c.g[(3 * i, j)]).collect::<Vec<_>>()) else { return };
+        ys.push(y);
+    }
+    let m = modes.len();
+    let gt = |a: usize, y: &[f64]| (0..nc).map(|i| c.g[(3 * i, modes[a])] * y[i]).sum::<f64>();
+    let s = nalgebra::DMatrix::<f64>::from_fn(m, m, |a, b| gt(a, &ys[b]));
+    let rhs = nalgebra::DVector::<f64>::from_fn(m, |a, _| inc.balance[modes[a]] - gt(a, &y0));
+    let Some(alpha) = s.lu().solve(&rhs) else { return };
+    if alpha.iter().all(|v| v.is_finite()) {
+        x[..3 * nc].iter_mut().for_each(|v| *v = 0.0);
+        for i in 0..nc {
+            x[3 * i] = y0[i] + (0..m).map(|b| ys[b][i] * alpha[b]).sum::<f64>();
+        }
+        for (b, &j) in modes.iter().enumerate() {
+            x[3 * nc + j] = alpha[b];
         }
     }
 }
