@@ -319,8 +319,7 @@ FrettingStatus fretting_set_foundation(struct FrettingSolver *h,
 // solved (`FrettingInfo::foundation`). The normal force pushes the foundation towards
 // the body (the contact carries it: sum P_n = value); a tangential force pulls it along
 // t or o (sum P_t = -value). A tangential force beyond mu P fails the step
-// (NOT_CONVERGED, the state untouched). Force control needs a dense W (FE bodies,
-// half-spaces with compliance = "dense").
+// (NOT_CONVERGED, the state untouched).
 FrettingStatus fretting_set_drive(struct FrettingSolver *h,
                                   int32_t direction,
                                   int32_t kind,
