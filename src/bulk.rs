@@ -2,7 +2,7 @@
 //! what loads do there, from a condensed finite-element body or an elastic half-space.
 use crate::condense::{Condensation, LoadResponse};
 use crate::error::{invalid, Result};
-use crate::halfspace::{fft::FftOperator, HalfSpace, Storage};
+use crate::halfspace::{HalfSpace, Storage};
 use faer::Mat;
 
 pub enum Bulk {
@@ -10,12 +10,36 @@ pub enum Bulk {
     HalfSpace(HalfSpace),
 }
 
-/// The compliance `W` as the solver applies it: a dense matrix, or the half-space's
-/// FFT operator with its diagonal blocks.
+/// The compliance `W` as the solver applies it: a dense matrix, or one of the
+/// half-space's FFT operators (zero-padded or periodic) with its diagonal blocks.
 #[derive(Clone, Copy)]
 pub enum Operator<'a> {
     Dense(&'a Mat<f64>),
-    Fft(&'a FftOperator, &'a [[[f64; 3]; 3]]),
+    Fft(&'a dyn Convolution, &'a [[[f64; 3]; 3]]),
+}
+
+/// W as products: `out += sign W z`, and an approximate inverse for preconditioning.
+pub trait Convolution: Sync {
+    fn apply(&self, z: &[f64], sign: f64, out: &mut [f64]);
+    fn approximate_inverse(&self, u: &[f64], out: &mut [f64]);
+}
+
+impl Convolution for crate::halfspace::fft::FftOperator {
+    fn apply(&self, z: &[f64], sign: f64, out: &mut [f64]) {
+        self.apply(z, sign, out)
+    }
+    fn approximate_inverse(&self, u: &[f64], out: &mut [f64]) {
+        self.approximate_inverse(u, out)
+    }
+}
+
+impl Convolution for crate::halfspace::periodic::PeriodicOperator {
+    fn apply(&self, z: &[f64], sign: f64, out: &mut [f64]) {
+        self.apply(z, sign, out)
+    }
+    fn approximate_inverse(&self, u: &[f64], out: &mut [f64]) {
+        self.approximate_inverse(u, out)
+    }
 }
 
 impl<'a> Operator<'a> {
@@ -76,6 +100,7 @@ impl Bulk {
             Bulk::HalfSpace(h) => match &h.storage {
                 Storage::Dense(w) => Operator::Dense(w),
                 Storage::Fft(op) => Operator::Fft(op, &h.diagonal),
+                Storage::Periodic(op) => Operator::Fft(op, &h.diagonal),
             },
         }
     }
@@ -102,6 +127,10 @@ impl Bulk {
     }
     pub fn n_nodes(&self) -> usize {
         self.w().dim() / 3
+    }
+    /// Whether the bulk is a periodic half-space (one period of a repeated surface).
+    pub fn periodic(&self) -> bool {
+        matches!(self, Bulk::HalfSpace(HalfSpace { storage: Storage::Periodic(_), .. }))
     }
     pub fn n_rigid(&self) -> usize {
         self.g().ncols()

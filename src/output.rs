@@ -37,11 +37,14 @@ pub mod column {
     pub const MODELLED_FRACTION: &str = "modelled_fraction";
     /// Nodes of the patch's edge in contact (the patch may cut the contact off).
     pub const EDGE_CONTACT: &str = "edge_contact_nodes";
+    /// Connected clusters of contact nodes and the rms of the worn surface (`summary::Topography`).
+    pub const CLUSTERS: &str = "contact_clusters";
+    pub const WORN_RMS: &str = "worn_surface_rms_m";
     /// history.csv before the load amplitudes (one `<pattern>_amplitude` column each).
     pub const HISTORY_HEAD: [&str; 7] = [INCREMENT, CYCLE, "ramp", "time_s", D_N, D_T, "d_o_m"];
     /// history.csv after the load amplitudes.
-    pub const HISTORY_TAIL: [&str; 17] = [
-        MODELLED_FRACTION, NORMAL_FORCE, TANGENTIAL_FORCE_T, "tangential_force_o_N", MAX_PRESSURE, "contact_area_m2", "stick_area_m2", EDGE_CONTACT, WORN_VOLUME, "max_wear_m",
+    pub const HISTORY_TAIL: [&str; 19] = [
+        MODELLED_FRACTION, NORMAL_FORCE, TANGENTIAL_FORCE_T, "tangential_force_o_N", MAX_PRESSURE, "contact_area_m2", "stick_area_m2", CLUSTERS, WORN_RMS, EDGE_CONTACT, WORN_VOLUME, "max_wear_m",
         "dissipation_increment_J", "dissipation_total_J", "newton_iterations", "line_search_reductions", "krylov_iterations", "substeps", "seconds",
     ];
     /// surface_NNNNN.csv.
@@ -160,9 +163,10 @@ impl Output {
         Ok(Output { dir: dir.to_path_buf(), snapshots, fraction, history })
     }
 
-    /// Appends the history row of the increment `step` that led to `state`;
-    /// `seconds` is the run's solve time so far.
-    pub fn record(&mut self, step: &Step, state: &State, summary: &SurfaceSummary, seconds: f64) -> Result<()> {
+    /// Appends the history row of the increment `step` that led to `state` on
+    /// `surface`; `seconds` is the run's solve time so far.
+    pub fn record(&mut self, step: &Step, surface: &ContactSurface, state: &State, summary: &SurfaceSummary, seconds: f64) -> Result<()> {
+        let topo = crate::summary::Topography::of(surface, state, summary);
         let f = state.foundation;
         let mut line = format!("{},{},{},{:e},{:e},{:e},{:e}", step.number, step.cycle, step.ramp, state.time, f.d_n, f.d_t, f.d_o);
         for a in &step.to.amplitudes {
@@ -171,8 +175,8 @@ impl Output {
         let (s, l) = (summary, &state.last);
         writeln!(
             line,
-            ",{},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{:e},{:e},{:e},{},{},{},{},{:.6}",
-            self.fraction, s.force[0], s.force[1], s.force[2], s.max_pressure, s.contact_area, s.stick_area, s.edge_contact, s.worn_volume, s.max_wear, s.dissipation_step, s.dissipation_total,
+            ",{},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{},{:e},{:e},{:e},{:e},{},{},{},{},{:.6}",
+            self.fraction, s.force[0], s.force[1], s.force[2], s.max_pressure, s.contact_area, s.stick_area, topo.clusters, topo.worn_rms, s.edge_contact, s.worn_volume, s.max_wear, s.dissipation_step, s.dissipation_total,
             l.newton.iterations, l.newton.line_search_reductions, l.newton.krylov_iterations, l.substeps, seconds
         )
         .unwrap();

@@ -222,7 +222,7 @@ impl Run {
                 }
             };
             let state = self.solver.state();
-            output.record(&step, state, &self.solver.summary(), self.totals.seconds)?;
+            output.record(&step, &self.scene.model.surface, state, &self.solver.summary(), self.totals.seconds)?;
             let out_point = self.scene.is_output(&step);
             if out_point {
                 let body = match self.scene.file.output.body {

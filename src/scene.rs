@@ -91,7 +91,8 @@ pub struct BodySpec {
     #[serde(default)]
     pub symmetry: Vec<String>,
     /// Half-space only: how W is held, "auto" (default: dense up to 1600 contact nodes,
-    /// an FFT operator above on uniform grids), "dense" or "fft".
+    /// an FFT operator above on uniform grids), "dense", "fft", or "periodic" (the patch
+    /// is one period of a repeated surface: frictionless, the normal force prescribed).
     pub compliance: Option<String>,
     #[serde(default)]
     pub supports: Vec<SupportSpec>,
@@ -575,7 +576,8 @@ fn half_space(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profil
         "auto" => crate::halfspace::Choice::Auto,
         "dense" => crate::halfspace::Choice::Dense,
         "fft" => crate::halfspace::Choice::Fft,
-        other => return invalid!("body.compliance: unknown choice \"{other}\" (auto, dense, fft)"),
+        "periodic" => crate::halfspace::Choice::Periodic,
+        other => return invalid!("body.compliance: unknown choice \"{other}\" (auto, dense, fft, periodic)"),
     };
     let mut symmetry = [false; 2];
     for (k, name) in b.symmetry.iter().enumerate() {
@@ -590,7 +592,16 @@ fn half_space(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profil
             return invalid!("contact.region: with the symmetry plane {} = 0 the patch must start at 0, got {}", ["x", "y"][a], c.region[a][0]);
         }
     }
-    let surface = ContactSurface::half_space(c.region, elements, profile, symmetry).map_err(|e| Error::InvalidInput(format!("contact: {e}")))?;
+    let surface = if compliance == crate::halfspace::Choice::Periodic {
+        // One period: contact.elements nodes per axis, the far end the first node's image.
+        if symmetry.contains(&true) {
+            return invalid!("body.symmetry: a periodic half-space (body.compliance = \"periodic\") takes no symmetry planes");
+        }
+        ContactSurface::periodic(c.region, elements, profile)
+    } else {
+        ContactSurface::half_space(c.region, elements, profile, symmetry)
+    };
+    let surface = surface.map_err(|e| e.context("contact"))?;
     Ok((BodyModel::HalfSpace { material, symmetry, compliance }, surface, vec![]))
 }
 

@@ -361,6 +361,9 @@ impl Solver {
             Drive::Position(v) | Drive::Force(v) => v,
         });
         check_finite("foundation drive (positions and forces)", &values)?;
+        if self.bulk.periodic() && !matches!(drive[0], Drive::Force(_)) {
+            return invalid!("a periodic half-space has no compliance for a uniform pressure: prescribe the normal force (normal-force) instead of the indentation");
+        }
         if let Some(x) = start {
             if x.len() != 3 * self.n_nodes() + self.bulk.n_rigid() {
                 return invalid!("a Newton start of {} values for {} contact nodes and {} rigid modes", x.len(), self.n_nodes(), self.bulk.n_rigid());
@@ -642,6 +645,9 @@ fn unturned([c, s]: [f64; 2], v: [f64; 2]) -> [f64; 2] {
 }
 
 fn make_laws(bulk: &Bulk, weights: &[f64], t: &Tribology, o: &SolverOptions) -> Result<Vec<NodeLaw>> {
+    if bulk.periodic() && t.mu > 0.0 {
+        return invalid!("a periodic half-space is frictionless here (mu = {} given): its mean mode leaves uniform shear without compliance", t.mu);
+    }
     (0..weights.len())
         .map(|i| {
             let r = o.penalty.r(bulk.w().block(i)[0][0], weights[i], weights.len());

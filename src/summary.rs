@@ -73,3 +73,79 @@ impl SurfaceSummary {
         self.max_pressure > 0.0 && p_n / weight > CONTACT_THRESHOLD * self.max_pressure
     }
 }
+
+/// The contact's clusters and the worn surface, for rough contacts and running-in.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Topography {
+    /// Connected groups of nodes in contact (`SurfaceSummary::in_contact`), neighbours
+    /// along the grid's rows and columns (a periodic grid's wrap-around is not joined).
+    pub clusters: usize,
+    /// The rms of the worn surface about its mean, area-weighted over the patch: the
+    /// heights `-(roughness + w)` (m; the smooth profile left out).
+    pub worn_rms: f64,
+}
+
+impl Topography {
+    pub fn of(surface: &crate::surface::ContactSurface, state: &State, summary: &SurfaceSummary) -> Topography {
+        let n = surface.len();
+        let [ns, nt] = surface.grid;
+        let contact: Vec<bool> = (0..n).map(|i| summary.in_contact(state.p[3 * i], surface.weights[i])).collect();
+        let mut seen = vec![false; n];
+        let mut clusters = 0;
+        if ns * nt == n {
+            for start in 0..n {
+                if !contact[start] || seen[start] {
+                    continue;
+                }
+                clusters += 1;
+                seen[start] = true;
+                let mut stack = vec![start];
+                while let Some(i) = stack.pop() {
+                    let (a, b) = (i % ns, i / ns);
+                    let neighbours = [(a > 0).then(|| i - 1), (a + 1 < ns).then(|| i + 1), (b > 0).then(|| i - ns), (b + 1 < nt).then(|| i + ns)];
+                    for j in neighbours.into_iter().flatten() {
+                        if contact[j] && !seen[j] {
+                            seen[j] = true;
+                            stack.push(j);
+                        }
+                    }
+                }
+            }
+        }
+        let area: f64 = surface.weights.iter().sum();
+        let height = |i: usize| -(surface.roughness[i] + state.wear[i]);
+        let mean = (0..n).map(|i| surface.weights[i] * height(i)).sum::<f64>() / area;
+        let worn_rms = ((0..n).map(|i| surface.weights[i] * (height(i) - mean).powi(2)).sum::<f64>() / area).sqrt();
+        Topography { clusters, worn_rms }
+    }
+}
+
+#[cfg(test)]
+mod topography_tests {
+    use super::*;
+
+    /// On a 5 x 4 grid, contact at nodes {0, 1, 5}, {7} (it touches 1 only diagonally)
+    /// and {13, 14, 19} is three clusters. The worn surface's rms: uniform wear leaves
+    /// a flat surface at rms 0; wear w on the area fraction f (the two left columns) gives
+    /// w sqrt(f (1 - f)), the rms of a two-level surface.
+    #[test]
+    fn clusters_and_worn_rms() {
+        let surface = crate::surface::ContactSurface::half_space([[0.0, 4.0], [0.0, 3.0]], [4, 3], crate::surface::Profile::Flat, [false, false]).unwrap();
+        let model = crate::model::Model::half_space(surface.clone(), crate::fe::Material::steel(), [false, false], crate::halfspace::Choice::Dense);
+        let mut state = model.solver(crate::stepping::Tribology { mu: 0.0, wear: 0.0 }, Default::default()).unwrap().state().clone();
+        for i in [0, 1, 5, 7, 13, 14, 19] {
+            state.p[3 * i] = surface.weights[i];
+        }
+        let summary = SurfaceSummary::of(&state, &surface.weights, &surface.edge);
+        assert_eq!(Topography::of(&surface, &state, &summary).clusters, 3);
+        state.wear.iter_mut().for_each(|w| *w = 1e-6);
+        assert!(Topography::of(&surface, &state, &summary).worn_rms < 1e-20);
+        let left: Vec<bool> = (0..surface.len()).map(|i| i % 5 <= 1).collect();
+        for i in 0..surface.len() {
+            state.wear[i] = if left[i] { 1e-6 } else { 0.0 };
+        }
+        let f = (0..surface.len()).filter(|&i| left[i]).map(|i| surface.weights[i]).sum::<f64>() / surface.area();
+        let rms = Topography::of(&surface, &state, &summary).worn_rms;
+        assert!((rms - 1e-6 * (f * (1.0 - f)).sqrt()).abs() < 1e-18, "{rms} vs f = {f}");
+    }
+}

@@ -68,6 +68,9 @@ pub struct ContactSurface {
     /// symmetry plane, not the edge of the body's face): contact reaching them may be
     /// cut off by the patch (`Solver::set_patch_edge`).
     pub edge: Vec<bool>,
+    /// The rough part of each node's gap (`max h - h` of a height map; 0 for smooth
+    /// profiles): the roughness whose wear the outputs follow.
+    pub roughness: Vec<f64>,
 }
 
 impl ContactSurface {
@@ -127,7 +130,7 @@ impl ContactSurface {
             }
         }
         let (ws, wt) = (trapezoid(sa, &idx[0]), trapezoid(ta, &idx[1]));
-        let mut surf = ContactSurface { nodes: vec![], st: vec![], frames: vec![], gaps: vec![], weights: vec![], grid: [idx[0].len(), idx[1].len()], xyz: vec![], edge: vec![] };
+        let mut surf = ContactSurface { nodes: vec![], st: vec![], frames: vec![], gaps: vec![], weights: vec![], grid: [idx[0].len(), idx[1].len()], xyz: vec![], edge: vec![], roughness: vec![] };
         let side = |k: usize, n: usize, inner: [bool; 2]| (k == 0 && inner[0]) || (k + 1 == n && inner[1]);
         for (b, &j) in idx[1].iter().enumerate() {
             for (a, &i) in idx[0].iter().enumerate() {
@@ -141,6 +144,10 @@ impl ContactSurface {
                 surf.st.push([s, tt]);
                 surf.frames.push([n, t, o]);
                 surf.gaps.push(profile.gap(s, tt));
+                surf.roughness.push(match &profile {
+                    Profile::Rough { map, .. } => map.gap(s, tt),
+                    _ => 0.0,
+                });
                 surf.weights.push(ws[a] * wt[b]);
                 surf.edge.push(side(a, idx[0].len(), inner[0]) || side(b, idx[1].len(), inner[1]));
             }
@@ -164,6 +171,21 @@ impl ContactSurface {
             let (a, b) = (k % ns, k / ns);
             *e = (a == 0 && !symmetry[0]) || a + 1 == ns || (b == 0 && !symmetry[1]) || b + 1 == nt;
         }
+        Ok(surf)
+    }
+
+    /// One period of a periodic surface: `elements` nodes per axis at `x0 + k h` (the
+    /// node at the far end is the first one's image, so it is not repeated), each with
+    /// the full cell `h_x h_y`; no patch edge.
+    pub fn periodic(region: [[f64; 2]; 2], elements: [usize; 2], profile: Profile) -> Result<Self> {
+        if elements.iter().any(|&e| e < 2) || region.iter().any(|r| !(r[0] < r[1]) || !r[0].is_finite() || !r[1].is_finite()) {
+            return invalid!("a periodic patch needs increasing finite bounds and >= 2 nodes per axis, got {region:?}, {elements:?}");
+        }
+        let h = [0, 1].map(|a| (region[a][1] - region[a][0]) / elements[a] as f64);
+        let inner = [0, 1].map(|a| [region[a][0], region[a][0] + (elements[a] - 1) as f64 * h[a]]);
+        let mut surf = ContactSurface::half_space(inner, elements.map(|e| e - 1), profile, [false, false])?;
+        surf.weights.iter_mut().for_each(|w| *w = h[0] * h[1]);
+        surf.edge.iter_mut().for_each(|e| *e = false);
         Ok(surf)
     }
 

@@ -130,15 +130,26 @@ fn fig45_block_quick_balances_q1_without_support() {
 /// increment (`run_quick`).
 #[test]
 fn running_in_of_a_rough_sphere_quick() {
+    use fretting::summary::Topography;
     let mut full_load: Vec<(f64, f64)> = vec![];
+    let mut topography: Vec<Topography> = vec![];
     let run = run_quick("running_in.toml", |r| {
         let s = r.solver.summary();
         // The end of the indentation, and of each cycle's first ramp (at +2 um).
         let step = &r.steps[r.next - 1];
         if step.ramp_end && step.ramp == 0 {
             full_load.push((s.contact_area, s.max_pressure));
+            topography.push(Topography::of(&r.scene.model.surface, r.solver.state(), &s));
         }
     });
+    // The asperities' contact falls into several clusters, and wearing them down lowers
+    // the rms of the worn surface every cycle (over 20 cycles the clusters merge from 4
+    // to 2 and the rms, scar included, falls to cycle 9, then rises as the scar deepens:
+    // `fretting run examples/scenes/running_in.toml`, history.csv).
+    assert!(topography[1].clusters >= 2, "{topography:?}");
+    for w in topography[1..].windows(2) {
+        assert!(w[1].worn_rms < w[0].worn_rms, "the worn surface's rms must fall in the first cycles: {topography:?}");
+    }
     assert_eq!(full_load.len(), 6, "the indentation and 5 cycles");
     for w in full_load.windows(2) {
         assert!(w[1].0 > w[0].0 && w[1].1 < w[0].1, "area must grow and the peak pressure fall: {full_load:?}");

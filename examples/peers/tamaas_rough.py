@@ -13,6 +13,14 @@ the window's edge, 4.5 um, is larger than the roughness); the period, twice the
 window, keeps Tamaas's images far. Tolerance: the areas agree within 5 % (the codes
 place the pressure differently: nodal trapezoidal weights against pixels).
 
+Second, the same problem for both: the whole periodic surface (96 x 96, no sphere) on
+fretting's periodic half-space (body.compliance = "periodic", the mean pressure 50 MPa
+prescribed as normal-force) and in Tamaas at that mean pressure. The grids and the
+load coincide; the areas must agree within 1 % (the two codes solve the same
+discrete problem by different methods, Newton on the augmented Lagrangian against
+Polonsky-Keer's conjugate gradients, each to its own tolerance: a pixel or two of the
+465 in contact may differ; measured: none).
+
     python3 examples/peers/tamaas_rough.py    (installs tamaas into target/peers-venv)
 """
 import datetime, json, os, subprocess, sys, tempfile
@@ -47,7 +55,7 @@ model = tm.ModelFactory.createModel(tm.model_type.basic_2d, [L, L], [N, N])
 model.E, model.nu = E, nu
 x = (np.arange(N) - N // 2) * h
 X, Y = np.meshgrid(x, x, indexing="ij")
-surface = rough - (X ** 2 + Y ** 2) / (2 * R)
+surface = rough - (X ** 2 + Y ** 2) / (2 * R) if R > 0 else rough
 t = time.perf_counter()
 solver = tm.PolonskyKeerRey(model, surface, 1e-12, tm.PolonskyKeerRey.pressure, tm.PolonskyKeerRey.pressure)
 solver.solve(P / L ** 2)
@@ -89,12 +97,42 @@ indentation = {D}
         force, area_f, pmax_f = float(row["normal_force_N"]), float(row["contact_area_m2"]), float(row["max_pressure_Pa"])
         tt, mt, out = timed([py, "-c", SOLVE, base + "_all.npy", str(N_ALL), str(H), str(R), str(E), str(NU), str(force)])
         t = json.loads(out)
+        # The periodic case: the whole surface, one period, 50 MPa mean pressure.
+        subprocess.run([py, "-c", "import numpy as np, sys; a = np.load(sys.argv[1]); np.save(sys.argv[2], np.ascontiguousarray(a.T))", base + "_all.npy", base + "_period.npy"], check=True)
+        side, mean = N_ALL * H, 5e7
+        periodic = os.path.join(tmp, "periodic.toml")
+        with open(periodic, "w") as f:
+            f.write(f'''title = "Rough periodic surface, frictionless (Tamaas comparison)"
+[body]
+model = "half-space"
+young = {E}
+poisson = {NU}
+compliance = "periodic"
+[contact]
+region = [[0.0, {side}], [0.0, {side}]]
+elements = [{N_ALL}, {N_ALL}]
+profile = {{ kind = "height-map", file = "rough_period.npy", spacing = [{H}, {H}] }}
+mu = 0.0
+[[program]]
+kind = "ramp"
+increments = 1
+normal-force = {mean * side * side}
+''')
+        tpf, mpf, _ = timed([FRETTING, "run", periodic, "--out", os.path.join(tmp, "out_periodic"), "--quiet"])
+        with open(os.path.join(tmp, "out_periodic", "history.csv")) as f:
+            row = list(csv.DictReader(f))[-1]
+        area_p = float(row["contact_area_m2"])
+        tpt, mpt, out = timed([py, "-c", SOLVE, base + "_all.npy", str(N_ALL), str(H), "0", str(E), str(NU), str(mean * side * side)])
+        tp = json.loads(out)
     ratio = area_f / t["area"]
+    ratio_p = area_p / tp["area"]
     print(f"{datetime.date.today()}, python3 examples/peers/tamaas_rough.py")
-    print(f"fretting: force {force:.4f} N, real contact area {area_f:.4e} m^2, max pressure {pmax_f:.4e} Pa, {tf:.2f} s, {mf:.0f} MB")
+    print(f"rough sphere, fretting: force {force:.4f} N, real contact area {area_f:.4e} m^2, max pressure {pmax_f:.4e} Pa, {tf:.2f} s, {mf:.0f} MB")
     print(f"Tamaas 2.9 at that load: real contact area {t['area']:.4e} m^2, max pressure {t['pmax']:.4e} Pa, {tt:.2f} s ({t['solve_s']:.2f} s solve), {mt:.0f} MB")
     print(f"area fretting / Tamaas = {ratio:.4f} (tolerance 5 %): " + ("ok" if abs(ratio - 1) <= 0.05 else "OUTSIDE"))
-    sys.exit(0 if abs(ratio - 1) <= 0.05 else 1)
+    print(f"periodic rough surface at 50 MPa, fretting: real contact area {area_p:.4e} m^2 ({100 * area_p / side ** 2:.2f} %), {tpf:.2f} s, {mpf:.0f} MB; Tamaas: {tp['area']:.4e} m^2, {tpt:.2f} s ({tp['solve_s']:.2f} s solve)")
+    print(f"area fretting / Tamaas (periodic) = {ratio_p:.4f} (tolerance 1 %): " + ("ok" if abs(ratio_p - 1) <= 0.01 else "OUTSIDE"))
+    sys.exit(0 if abs(ratio - 1) <= 0.05 and abs(ratio_p - 1) <= 0.01 else 1)
 
 
 if __name__ == "__main__":

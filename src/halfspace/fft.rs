@@ -106,7 +106,7 @@ fn kernel(inf: &Influence, (ex0, ex1): (f64, f64), (ey0, ey1): (f64, f64)) -> [f
 /// `u = K s` for the kernels `k` (nn, tt, oo, xn, yn, xy) and tractions `s` (n, t, o):
 /// `u_n = K_nn s_n - K_xn s_t - K_yn s_o`, `u_t = K_xn s_n + K_tt s_t + K_xy s_o`,
 /// `u_o = K_yn s_n + K_xy s_t + K_oo s_o`.
-fn combine<T: Copy + std::ops::Mul<Output = T> + std::ops::Add<Output = T> + std::ops::Sub<Output = T>>(k: [T; 6], s: [T; 3]) -> [T; 3] {
+pub(super) fn combine<T: Copy + std::ops::Mul<Output = T> + std::ops::Add<Output = T> + std::ops::Sub<Output = T>>(k: [T; 6], s: [T; 3]) -> [T; 3] {
     let [nn, tt, oo, xn, yn, xy] = k;
     [nn * s[0] - xn * s[1] - yn * s[2], xn * s[0] + tt * s[1] + xy * s[2], yn * s[0] + xy * s[1] + oo * s[2]]
 }

@@ -19,6 +19,7 @@
 //! The integrals have closed antiderivatives (`antiderivative`), evaluated at the
 //! rectangle's corners.
 pub mod fft;
+pub mod periodic;
 
 use crate::error::{invalid, Result};
 use crate::fe::Material;
@@ -253,6 +254,8 @@ pub enum Storage {
     Dense(Mat<f64>),
     /// `W` as an operator: products by FFT convolution (O(n) memory).
     Fft(fft::FftOperator),
+    /// A periodic surface (`ContactSurface::periodic`): products by DFT, no padding.
+    Periodic(periodic::PeriodicOperator),
 }
 
 /// Which storage a scene asks for (`body.compliance`).
@@ -263,6 +266,8 @@ pub enum Choice {
     Auto,
     Dense,
     Fft,
+    /// The grid is one period of a periodic surface (frictionless, normal force prescribed).
+    Periodic,
 }
 
 /// Above this many contact nodes `Choice::Auto` takes the FFT operator.
@@ -273,7 +278,7 @@ impl Choice {
     pub fn fft(self, uniform: bool, n: usize) -> bool {
         match self {
             Choice::Dense => false,
-            Choice::Fft => true,
+            Choice::Fft | Choice::Periodic => true,
             Choice::Auto => uniform && n > FFT_NODES,
         }
     }
@@ -305,6 +310,15 @@ impl HalfSpace {
         let uniform = fft::uniform_grid(surface).is_some();
         if choice == Choice::Fft && !uniform {
             return invalid!("body.compliance = \"fft\" needs a uniform contact grid");
+        }
+        if choice == Choice::Periodic {
+            if symmetry.contains(&true) {
+                return invalid!("a periodic half-space takes no symmetry planes (its period is the whole grid)");
+            }
+            let op = periodic::PeriodicOperator::new(surface, k)?;
+            let diagonal = vec![op.diagonal; n];
+            let free = vec![true; 3 * n];
+            return Ok(HalfSpace { influence, storage: Storage::Periodic(op), diagonal, free, g: Mat::zeros(3 * n, 0), seconds: t0.elapsed().as_secs_f64() });
         }
         let storage = if choice.fft(uniform, n) {
             Storage::Fft(fft::FftOperator::new(&influence, surface, symmetry)?)

@@ -192,20 +192,21 @@ fn bonded_start(c: Compliance, inc: &Increment, x: &mut [f64]) {
     }
 }
 
-/// `bonded_start` on an operator W (the FFT half-space): `P_n = y_0 + Y α` with
-/// `W_nn y_0 = u_ext,n - gap` and `W_nn Y = G_n` by GMRES (W's approximate inverse as
-/// preconditioner), then `G_n^T P_n = R^T F` for α (m x m). Left as it is when a solve
-/// does not converge (Newton then starts from the last forces).
+/// `bonded_start` on an operator W (the FFT half-spaces): the system `[[W_nn, -G_n],
+/// [G_n^T, 0]] (P_n, α) = (u_ext,n - gap, R^T F)` by GMRES, preconditioned by its block
+/// LU with W's approximate inverse M (Schur complement `G_n^T M G_n`, m x m). The
+/// saddle form also covers a periodic W, singular on the mean that α carries. Left as
+/// it is when GMRES does not converge (Newton then starts from the last forces).
 fn bonded_start_operator(c: Compliance, inc: &Increment, x: &mut [f64], modes: &[usize]) {
     let nc = inc.gap.len();
+    let m = modes.len();
     let buffers = std::cell::RefCell::new((vec![0.0; 3 * nc], vec![0.0; 3 * nc]));
+    // W_nn v, or M v (W's approximate inverse, or the diagonal's).
     let normal = |v: &[f64], out: &mut [f64], inverse: bool| {
         let (z, wz) = &mut *buffers.borrow_mut();
         z.iter_mut().for_each(|x| *x = 0.0);
         wz.iter_mut().for_each(|x| *x = 0.0);
-        for i in 0..nc {
-            z[3 * i] = v[i];
-        }
+        (0..nc).for_each(|i| z[3 * i] = v[i]);
         if !inverse {
             c.w.apply(z, 1.0, wz);
         } else if !c.w.approximate_inverse(z, wz) {
@@ -213,28 +214,40 @@ fn bonded_start_operator(c: Compliance, inc: &Increment, x: &mut [f64], modes: &
         }
         (0..nc).for_each(|i| out[i] = wz[3 * i]);
     };
-    let solve = |b: &[f64]| {
-        let r = gmres::gmres(|v, o| normal(v, o, false), |v, o| normal(v, o, true), b, gmres::GmresParams { restart: 80, max_cycles: 20, tolerance: 1e-10 });
-        r.converged.then_some(r.x)
-    };
-    let Some(y0) = solve(&(0..nc).map(|i| inc.u_ext[3 * i] - inc.gap[i]).collect::<Vec<_>>()) else { return };
-    let mut ys = vec![];
-    for &j in modes {
-        let Some(y) = solve(&(0..nc).map(|i| c.g[(3 * i, j)]).collect::<Vec<_>>()) else { return };
-        ys.push(y);
-    }
-    let m = modes.len();
-    let gt = |a: usize, y: &[f64]| (0..nc).map(|i| c.g[(3 * i, modes[a])] * y[i]).sum::<f64>();
-    let s = nalgebra::DMatrix::<f64>::from_fn(m, m, |a, b| gt(a, &ys[b]));
-    let rhs = nalgebra::DVector::<f64>::from_fn(m, |a, _| inc.balance[modes[a]] - gt(a, &y0));
-    let Some(alpha) = s.lu().solve(&rhs) else { return };
-    if alpha.iter().all(|v| v.is_finite()) {
-        x[..3 * nc].iter_mut().for_each(|v| *v = 0.0);
-        for i in 0..nc {
-            x[3 * i] = y0[i] + (0..m).map(|b| ys[b][i] * alpha[b]).sum::<f64>();
+    let g = |a: usize, i: usize| c.g[(3 * i, modes[a])];
+    let mg: Vec<Vec<f64>> = (0..m)
+        .map(|a| {
+            let mut out = vec![0.0; nc];
+            normal(&(0..nc).map(|i| g(a, i)).collect::<Vec<_>>(), &mut out, true);
+            out
+        })
+        .collect();
+    let schur = nalgebra::DMatrix::<f64>::from_fn(m, m, |a, b| (0..nc).map(|i| g(a, i) * mg[b][i]).sum::<f64>());
+    let Some(schur_inverse) = schur.try_inverse() else { return };
+    let apply = |v: &[f64], out: &mut [f64]| {
+        normal(&v[..nc], &mut out[..nc], false);
+        for a in 0..m {
+            (0..nc).for_each(|i| out[i] -= g(a, i) * v[nc + a]);
+            out[nc + a] = (0..nc).map(|i| g(a, i) * v[i]).sum();
         }
+    };
+    // Block LU of [[W, -G], [G^T, 0]] with W ≈ M^-1: y_P = M v_P, y_α = S^-1 (v_α - G^T y_P) with S = G^T M G, y_P += M G y_α.
+    let precondition = |v: &[f64], out: &mut [f64]| {
+        normal(&v[..nc], &mut out[..nc], true);
+        let t = nalgebra::DVector::<f64>::from_fn(m, |a, _| v[nc + a] - (0..nc).map(|i| g(a, i) * out[i]).sum::<f64>());
+        let y = &schur_inverse * t;
+        for b in 0..m {
+            (0..nc).for_each(|i| out[i] += mg[b][i] * y[b]);
+            out[nc + b] = y[b];
+        }
+    };
+    let rhs: Vec<f64> = (0..nc).map(|i| inc.u_ext[3 * i] - inc.gap[i]).chain(modes.iter().map(|&j| inc.balance[j])).collect();
+    let r = gmres::gmres(apply, precondition, &rhs, gmres::GmresParams { restart: 80, max_cycles: 20, tolerance: 1e-10 });
+    if r.converged && r.x.iter().all(|v| v.is_finite()) {
+        x[..3 * nc].iter_mut().for_each(|v| *v = 0.0);
+        (0..nc).for_each(|i| x[3 * i] = r.x[i]);
         for (b, &j) in modes.iter().enumerate() {
-            x[3 * nc + j] = alpha[b];
+            x[3 * nc + j] = r.x[nc + b];
         }
     }
 }
