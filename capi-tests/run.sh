@@ -41,6 +41,10 @@ run build-readme-fortran gfortran -std=f2008 -Wall -Werror -J"$out" include/fret
 run readme-f90 "$out/readme-f90"
 run build-fortran gfortran -std=f2008 -Wall -Werror -O2 -J"$out" include/fretting.f90 capi-tests/punch.f90 -o "$out/punch-f90" -L"$lib" -lfretting -Wl,-rpath,"$lib"
 run punch-f90 "$out/punch-f90"
+# The library as shipped (include/build.sh: stripped, glibc 2.17, headers) links and runs.
+run dist bash include/build.sh target/capi-tests/dist
+run build-punch-dist gcc "${cflags[@]}" capi-tests/punch.c -o "$out/punch-dist" -Itarget/capi-tests/dist/include -Ltarget/capi-tests/dist/lib -lfretting -Wl,-rpath,"$PWD/target/capi-tests/dist/lib" -lm -lpthread
+run punch-dist "$out/punch-dist"
 # CalculiX end to end (examples/calculix/run.sh: installs calculix-ccx, runs ccx on the
 # deck, the C and Fortran readers against the built-in body, Hertz and the worn re-analysis).
 run calculix bash examples/calculix/run.sh
