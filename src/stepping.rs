@@ -474,7 +474,22 @@ impl Solver {
             .collect();
         let c = Compliance { w: self.bulk.w(), g: g.as_ref().unwrap_or(self.bulk.g()) };
         let solve = if self.options.formulation == Formulation::ProjectedEquilibrium { newton::solve_projected } else { newton::solve };
-        let newton::Converged { report: nr, u, status, threshold } = solve(c, &self.laws, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?;
+        let start_x = x.clone();
+        let first = solve(c, &self.laws, &inc, &mut x, &self.options.newton);
+        let newton::Converged { report: nr, u, status, threshold } = match first {
+            Ok(done) => done,
+            // Continuation on the wear term: the increment without wear (whose Newton
+            // is the paper's contact-friction one) starts the full one.
+            Err(f) if self.laws.iter().any(|l| l.kappa > 0.0) => {
+                let unworn: Vec<NodeLaw> = self.laws.iter().map(|l| NodeLaw { kappa: 0.0, ..*l }).collect();
+                x.copy_from_slice(&start_x);
+                match solve(c, &unworn, &inc, &mut x, &self.options.newton) {
+                    Ok(_) => solve(c, &self.laws, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?,
+                    Err(_) => return Err(Error::NotConverged(Box::new(f))),
+                }
+            }
+            Err(f) => return Err(Error::NotConverged(Box::new(f))),
+        };
         self.accept(c, &inc, &x, &u, threshold, &nr)?;
         let mut alpha = x.split_off(3 * nc);
         let shifts = alpha.split_off(self.bulk.n_rigid());

@@ -220,8 +220,8 @@ fn mindlin_deresiewicz_loop_under_force_control() {
 /// along the symmetry line inside 0.8 c is the superposition's within 2 % of p(0) (24 x
 /// 12 half grid, h = 10 mm, c = 66.6 mm: the flat punch's edge singularity is smeared
 /// over the node next to c, which moves the pressure inside by about 1 %: measured
-/// 0.70 % after 22 cycles, and 1.08 % on the 48 x 24 grid, 7 min). k = 5e-9 1/Pa
-/// (2e-8 fails Newton in the first cycle: issue 16's heavy wear).
+/// 0.70 % after 6 cycles, and 1.08 % on the 48 x 24 grid at k = 5e-9, 7 min). k = 2e-8
+/// 1/Pa (it converges through the continuation on the wear term).
 #[test]
 fn fretting_wear_limit_state_under_constant_force() {
     let region = [[-0.12, 0.12], [0.0, 0.12]];
@@ -229,7 +229,7 @@ fn fretting_wear_limit_state_under_constant_force() {
     let h = 0.24 / 24.0;
     let m = half_space(region, elements, [false, true], 0.5);
     let mu = 0.3;
-    let mut s = m.solver(Tribology { mu, wear: 5e-9 }, SolverOptions::default()).unwrap();
+    let mut s = m.solver(Tribology { mu, wear: 2e-8 }, SolverOptions::default()).unwrap();
     let e_star = m.body.material().contact_modulus();
     let (p_full, a, _) = hertz(e_star, R, DEPTH);
     let p = p_full / 2.0;

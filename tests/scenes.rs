@@ -43,9 +43,15 @@ fn punch_scene_file_is_the_built_in_punch() {
 }
 
 /// Runs a scene's quick variant, checking every increment with `check`.
-fn run_quick(name: &str, mut check: impl FnMut(&Run)) -> Run {
-    let (s, text) = scene(name);
-    let mut run = Run::new(s.quick().unwrap(), &text).unwrap();
+fn run_quick(name: &str, check: impl FnMut(&Run)) -> Run {
+    let (_, text) = scene(name);
+    run_quick_text(name, &text, check)
+}
+
+/// `run_quick` on a scene's text (`name` labels the failures).
+fn run_quick_text(name: &str, text: &str, mut check: impl FnMut(&Run)) -> Run {
+    let s = Scene::parse(text).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let mut run = Run::new(s.quick().unwrap(), text).unwrap();
     let k = run.scene.tribology.wear;
     let mut archard = 0.0;
     while !run.is_done() {
@@ -212,3 +218,20 @@ fn ball_on_flat_quick() {
     assert!(per_cycle.iter().all(|e| *e > 0.6 * gross && *e < gross), "{per_cycle:?}");
     assert!(run.solver.summary().worn_volume > 0.0);
 }
+
+/// Heavy wear (issue 16): Fig. 3 at k = 4e-8 1/Pa, four times the paper's accelerated
+/// wear, failed Newton at its first unloading increment (increment 11: |H| = 6.9 N
+/// against the paper's bound after 60 iterations, with 0, 4 or 8 halvings and penalties
+/// 1e11 to 1e13 alike). Solving the increment first without its wear term and starting
+/// the full one from there (continuation on the wear term, `Solver`) converges: the
+/// quick run passes every check of `run_quick` (KKT, Archard), and the full 500 cycles
+/// finish (`fretting run` on the scene with wear = 4e-8: 3.0 s).
+#[test]
+fn fig3_at_four_times_the_wear_converges_quick() {
+    let (_, text) = scene("fig3_wear_cycles.toml");
+    let heavy: String = text.lines().map(|l| if l.starts_with("wear = ") { "wear = 4e-8".to_string() } else { l.to_string() }).collect::<Vec<_>>().join("\n");
+    assert!(heavy.contains("wear = 4e-8"));
+    let run = run_quick_text("fig3 at k = 4e-8", &heavy, |_| {});
+    assert!(run.solver.summary().worn_volume > 0.0);
+}
+
