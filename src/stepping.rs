@@ -474,13 +474,14 @@ impl Solver {
             .collect();
         let c = Compliance { w: self.bulk.w(), g: g.as_ref().unwrap_or(self.bulk.g()) };
         let solve = if self.options.formulation == Formulation::ProjectedEquilibrium { newton::solve_projected } else { newton::solve };
-        let start_x = x.clone();
+        // The start, kept for the continuation on the wear term (only wear needs it).
+        let start_x = self.laws.iter().any(|l| l.kappa > 0.0).then(|| x.clone());
         let first = solve(c, &self.laws, &inc, &mut x, &self.options.newton);
-        let newton::Converged { report: nr, u, status, threshold } = match first {
-            Ok(done) => done,
+        let newton::Converged { report: nr, u, status, threshold } = match (first, start_x) {
+            (Ok(done), _) => done,
             // Continuation on the wear term: the increment without wear (whose Newton
             // is the paper's contact-friction one) starts the full one.
-            Err(f) if self.laws.iter().any(|l| l.kappa > 0.0) => {
+            (Err(f), Some(start_x)) => {
                 let unworn: Vec<NodeLaw> = self.laws.iter().map(|l| NodeLaw { kappa: 0.0, ..*l }).collect();
                 x.copy_from_slice(&start_x);
                 match solve(c, &unworn, &inc, &mut x, &self.options.newton) {
@@ -488,7 +489,7 @@ impl Solver {
                     Err(_) => return Err(Error::NotConverged(Box::new(f))),
                 }
             }
-            Err(f) => return Err(Error::NotConverged(Box::new(f))),
+            (Err(f), None) => return Err(Error::NotConverged(Box::new(f))),
         };
         self.accept(c, &inc, &x, &u, threshold, &nr)?;
         let mut alpha = x.split_off(3 * nc);

@@ -23,6 +23,20 @@ fn step(s: &mut Solver, drive: [Drive; 3]) {
     s.step_driven(1.0, Load::Patterns(&[]), drive, None).unwrap_or_else(|e| panic!("{drive:?}: {e}"));
 }
 
+/// Frictionless: `m` indented DEPTH by position, and driven in 4 increments by the
+/// normal force that gives; (by position, by force, that force).
+fn indented_both_ways(m: &Model) -> (Solver, Solver, f64) {
+    let tribology = Tribology { mu: 0.0, wear: 0.0 };
+    let mut by_position = m.solver(tribology, SolverOptions::default()).unwrap();
+    by_position.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH, ..Default::default() }).unwrap();
+    let f = by_position.summary().force[0];
+    let mut by_force = m.solver(tribology, SolverOptions::default()).unwrap();
+    for k in 1..=4 {
+        step(&mut by_force, [Drive::Force(f * k as f64 / 4.0), Drive::Position(0.0), Drive::Position(0.0)]);
+    }
+    (by_position, by_force, f)
+}
+
 /// Hertz under a prescribed normal force on the quarter half-space (24 x 24, h = 5 mm,
 /// a = 84 mm), frictionless: the force-controlled run reaches the indentation of the
 /// displacement-controlled one to 1e-9 (its forces to 1e-9 of the largest), and the
@@ -32,13 +46,7 @@ fn step(s: &mut Solver, drive: [Drive; 3]) {
 fn hertz_under_a_prescribed_normal_force() {
     let m = half_space([[0.0, 0.12], [0.0, 0.12]], [24, 24], [true, true], 0.3);
     let tribology = Tribology { mu: 0.0, wear: 0.0 };
-    let mut by_position = m.solver(tribology, SolverOptions::default()).unwrap();
-    by_position.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH, ..Default::default() }).unwrap();
-    let f = by_position.summary().force[0];
-    let mut by_force = m.solver(tribology, SolverOptions::default()).unwrap();
-    for k in 1..=4 {
-        step(&mut by_force, [Drive::Force(f * k as f64 / 4.0), Drive::Position(0.0), Drive::Position(0.0)]);
-    }
+    let (by_position, by_force, f) = indented_both_ways(&m);
     let d = by_force.state().foundation.d_n;
     assert!((d - DEPTH).abs() <= 1e-9 * DEPTH, "indentation {d} under the force of {DEPTH}");
     assert!((by_force.summary().force[0] - f).abs() <= 1e-9 * f);
@@ -118,14 +126,7 @@ fn cattaneo_mindlin_under_a_prescribed_tangential_force() {
 fn force_control_on_the_fft_operator() {
     let surface = ContactSurface::half_space([[0.0, 0.12], [0.0, 0.12]], [64, 64], Profile::Paraboloid { c: 0.5 / R }, [true, true]).unwrap();
     let m = Model::half_space(surface, Material::new(210e9, 0.3).unwrap(), [true, true], Choice::Fft);
-    let tribology = Tribology { mu: 0.0, wear: 0.0 };
-    let mut by_position = m.solver(tribology, SolverOptions::default()).unwrap();
-    by_position.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH, ..Default::default() }).unwrap();
-    let f = by_position.summary().force[0];
-    let mut by_force = m.solver(tribology, SolverOptions::default()).unwrap();
-    for k in 1..=4 {
-        step(&mut by_force, [Drive::Force(f * k as f64 / 4.0), Drive::Position(0.0), Drive::Position(0.0)]);
-    }
+    let (by_position, by_force, _) = indented_both_ways(&m);
     let d = by_force.state().foundation.d_n;
     let pmax = by_position.state().p.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     let dp = by_force.state().p.iter().zip(&by_position.state().p).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);

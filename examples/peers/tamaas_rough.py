@@ -23,7 +23,7 @@ Polonsky-Keer's conjugate gradients, each to its own tolerance: a pixel or two o
 
     python3 examples/peers/tamaas_rough.py    (installs tamaas into target/peers-venv)
 """
-import datetime, json, os, subprocess, sys, tempfile
+import csv, datetime, json, os, subprocess, sys, tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from tamaas_hertz import ROOT, FRETTING, ensure_tamaas, timed  # noqa: E402
@@ -64,18 +64,30 @@ print(json.dumps({"solve_s": time.perf_counter() - t, "area": float(np.count_non
 '''
 
 
+def transposed(py, src, dst):
+    """Tamaas's arrays are indexed [x][y]; a height map's rows run along y: transpose."""
+    subprocess.run([py, "-c", "import numpy as np, sys; a = np.load(sys.argv[1]); np.save(sys.argv[2], np.ascontiguousarray(a.T))", src, dst], check=True)
+
+
+def run_fretting(path, text, out):
+    """Writes the scene `text` to `path`, runs fretting on it into `out`: (seconds, MB,
+    the last row of history.csv)."""
+    with open(path, "w") as f:
+        f.write(text)
+    seconds, mb, _ = timed([FRETTING, "run", path, "--out", out, "--quiet"])
+    with open(os.path.join(out, "history.csv")) as f:
+        return seconds, mb, list(csv.DictReader(f))[-1]
+
+
 def main():
     py = ensure_tamaas()
     subprocess.run(["cargo", "build", "--release", "-q", "--bin", "fretting"], cwd=ROOT, check=True)
     with tempfile.TemporaryDirectory() as tmp:
         base = os.path.join(tmp, "rough")
         subprocess.run([py, "-c", GENERATE, str(N_ALL), str(H), str(N_WIN), base], check=True)
-        # Tamaas's arrays are indexed [x][y]; a height map's rows run along y: transpose.
-        subprocess.run([py, "-c", "import numpy as np, sys; a = np.load(sys.argv[1]); np.save(sys.argv[1], np.ascontiguousarray(a.T))", base + "_window.npy"], check=True)
+        transposed(py, base + "_window.npy", base + "_window.npy")
         half = (N_WIN - 1) / 2 * H
-        scene = os.path.join(tmp, "rough.toml")
-        with open(scene, "w") as f:
-            f.write(f'''title = "Rough sphere, frictionless (Tamaas comparison)"
+        tf, mf, row = run_fretting(os.path.join(tmp, "rough.toml"), f'''title = "Rough sphere, frictionless (Tamaas comparison)"
 [body]
 model = "half-space"
 young = {E}
@@ -89,20 +101,14 @@ mu = 0.0
 kind = "ramp"
 increments = 1
 indentation = {D}
-''')
-        tf, mf, _ = timed([FRETTING, "run", scene, "--out", os.path.join(tmp, "out"), "--quiet"])
-        with open(os.path.join(tmp, "out", "history.csv")) as f:
-            import csv
-            row = list(csv.DictReader(f))[-1]
+''', os.path.join(tmp, "out"))
         force, area_f, pmax_f = float(row["normal_force_N"]), float(row["contact_area_m2"]), float(row["max_pressure_Pa"])
         tt, mt, out = timed([py, "-c", SOLVE, base + "_all.npy", str(N_ALL), str(H), str(R), str(E), str(NU), str(force)])
         t = json.loads(out)
         # The periodic case: the whole surface, one period, 50 MPa mean pressure.
-        subprocess.run([py, "-c", "import numpy as np, sys; a = np.load(sys.argv[1]); np.save(sys.argv[2], np.ascontiguousarray(a.T))", base + "_all.npy", base + "_period.npy"], check=True)
+        transposed(py, base + "_all.npy", base + "_period.npy")
         side, mean = N_ALL * H, 5e7
-        periodic = os.path.join(tmp, "periodic.toml")
-        with open(periodic, "w") as f:
-            f.write(f'''title = "Rough periodic surface, frictionless (Tamaas comparison)"
+        tpf, mpf, row = run_fretting(os.path.join(tmp, "periodic.toml"), f'''title = "Rough periodic surface, frictionless (Tamaas comparison)"
 [body]
 model = "half-space"
 young = {E}
@@ -117,10 +123,7 @@ mu = 0.0
 kind = "ramp"
 increments = 1
 normal-force = {mean * side * side}
-''')
-        tpf, mpf, _ = timed([FRETTING, "run", periodic, "--out", os.path.join(tmp, "out_periodic"), "--quiet"])
-        with open(os.path.join(tmp, "out_periodic", "history.csv")) as f:
-            row = list(csv.DictReader(f))[-1]
+''', os.path.join(tmp, "out_periodic"))
         area_p = float(row["contact_area_m2"])
         tpt, mpt, out = timed([py, "-c", SOLVE, base + "_all.npy", str(N_ALL), str(H), "0", str(E), str(NU), str(mean * side * side)])
         tp = json.loads(out)

@@ -213,34 +213,13 @@ impl Workspace {
                 }
             }
         };
-        // The border: (A G)_j on the active rows, E = M^-1 A G and the Schur complement.
+        // The border: the columns A G on the active rows, the rows G^T.
         let ag: Vec<Vec<f64>> = (0..m)
             .map(|mode| active.iter().map(|&row| (0..3).map(|col| jac[row / 3].a[row % 3][col] * c.g[(3 * (row / 3) + col, mode)]).sum()).collect())
             .collect();
-        let e: Vec<Vec<f64>> = ag
-            .iter()
-            .map(|g| {
-                let mut out = vec![0.0; na];
-                contact_rows(g, &mut out);
-                out
-            })
-            .collect();
-        let schur = nalgebra::DMatrix::<f64>::from_fn(m, m, |a, b| -(0..na).map(|r| c.g[(active[r], a)] * e[b][r]).sum::<f64>());
-        let schur_inverse = schur.try_inverse().unwrap_or_else(|| nalgebra::DMatrix::from_element(m, m, f64::NAN));
-        let precondition = |v: &[f64], out: &mut [f64]| {
-            contact_rows(&v[..na], &mut out[..na]);
-            if m == 0 {
-                return;
-            }
-            let t = nalgebra::DVector::<f64>::from_fn(m, |a, _| v[na + a] - (0..na).map(|r| c.g[(active[r], a)] * out[r]).sum::<f64>());
-            let yb = &schur_inverse * t;
-            for (b, eb) in e.iter().enumerate() {
-                for r in 0..na {
-                    out[r] -= eb[r] * yb[b];
-                }
-                out[na + b] = yb[b];
-            }
-        };
+        let gt: Vec<Vec<f64>> = (0..m).map(|mode| active.iter().map(|&row| c.g[(row, mode)]).collect()).collect();
+        let border = super::gmres::Bordered::new(ag, gt, &contact_rows);
+        let precondition = |v: &[f64], out: &mut [f64]| border.apply(v, out, &contact_rows);
         let buffers = std::cell::RefCell::new((vec![0.0; n], vec![0.0; n]));
         let apply = |v: &[f64], out: &mut [f64]| {
             let (zf, wz) = &mut *buffers.borrow_mut();

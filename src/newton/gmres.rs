@@ -142,3 +142,55 @@ mod tests {
         assert!(err <= 1e-9 * scale, "{err} vs {scale}");
     }
 }
+
+/// The block-LU preconditioner of a bordered system `[[A, B], [C^T, 0]]` (the balance
+/// rows of rigid modes or force-driven directions, m of them) from an approximate
+/// inverse M of `A`: `y_P = M v_P`, `y_b = S^-1 (v_b - C^T y_P)` with the Schur
+/// complement `S = -C^T M B` (m x m), then `y_P -= M B y_b`. A singular S makes every
+/// border value NaN (the direction is then refused).
+pub(crate) struct Bordered {
+    /// `M B`, one column per border.
+    mb: Vec<Vec<f64>>,
+    c: Vec<Vec<f64>>,
+    s_inverse: nalgebra::DMatrix<f64>,
+}
+
+impl Bordered {
+    /// From the columns of `B` and `C` (length n each) and `m_apply(v, out)`: `out = M v`.
+    pub fn new(b: Vec<Vec<f64>>, c: Vec<Vec<f64>>, m_apply: impl Fn(&[f64], &mut [f64])) -> Bordered {
+        let mb: Vec<Vec<f64>> = b
+            .iter()
+            .map(|col| {
+                let mut out = vec![0.0; col.len()];
+                m_apply(col, &mut out);
+                out
+            })
+            .collect();
+        let m = mb.len();
+        let s = nalgebra::DMatrix::<f64>::from_fn(m, m, |a, k| -dot(&c[a], &mb[k]));
+        let s_inverse = s.try_inverse().unwrap_or_else(|| nalgebra::DMatrix::from_element(m, m, f64::NAN));
+        Bordered { mb, c, s_inverse }
+    }
+
+    /// Whether the Schur complement could not be inverted.
+    pub fn singular(&self) -> bool {
+        self.s_inverse.iter().any(|v| !v.is_finite())
+    }
+
+    /// `out = P^-1 v` for `v = (v_P, v_b)`, with `m_apply` as in `new`.
+    pub fn apply(&self, v: &[f64], out: &mut [f64], m_apply: impl Fn(&[f64], &mut [f64])) {
+        let n = v.len() - self.mb.len();
+        m_apply(&v[..n], &mut out[..n]);
+        if self.mb.is_empty() {
+            return;
+        }
+        let t = nalgebra::DVector::<f64>::from_fn(self.mb.len(), |a, _| v[n + a] - dot(&self.c[a], &out[..n]));
+        let y = &self.s_inverse * t;
+        for (k, mbk) in self.mb.iter().enumerate() {
+            for (o, x) in out[..n].iter_mut().zip(mbk) {
+                *o -= x * y[k];
+            }
+            out[n + k] = y[k];
+        }
+    }
+}

@@ -215,15 +215,13 @@ fn bonded_start_operator(c: Compliance, inc: &Increment, x: &mut [f64], modes: &
         (0..nc).for_each(|i| out[i] = wz[3 * i]);
     };
     let g = |a: usize, i: usize| c.g[(3 * i, modes[a])];
-    let mg: Vec<Vec<f64>> = (0..m)
-        .map(|a| {
-            let mut out = vec![0.0; nc];
-            normal(&(0..nc).map(|i| g(a, i)).collect::<Vec<_>>(), &mut out, true);
-            out
-        })
-        .collect();
-    let schur = nalgebra::DMatrix::<f64>::from_fn(m, m, |a, b| (0..nc).map(|i| g(a, i) * mg[b][i]).sum::<f64>());
-    let Some(schur_inverse) = schur.try_inverse() else { return };
+    let gn: Vec<Vec<f64>> = (0..m).map(|a| (0..nc).map(|i| g(a, i)).collect()).collect();
+    let minus_gn: Vec<Vec<f64>> = gn.iter().map(|col| col.iter().map(|v| -v).collect()).collect();
+    let inverse = |v: &[f64], out: &mut [f64]| normal(v, out, true);
+    let border = gmres::Bordered::new(minus_gn, gn, &inverse);
+    if border.singular() {
+        return;
+    }
     let apply = |v: &[f64], out: &mut [f64]| {
         normal(&v[..nc], &mut out[..nc], false);
         for a in 0..m {
@@ -231,16 +229,7 @@ fn bonded_start_operator(c: Compliance, inc: &Increment, x: &mut [f64], modes: &
             out[nc + a] = (0..nc).map(|i| g(a, i) * v[i]).sum();
         }
     };
-    // Block LU of [[W, -G], [G^T, 0]] with W ≈ M^-1: y_P = M v_P, y_α = S^-1 (v_α - G^T y_P) with S = G^T M G, y_P += M G y_α.
-    let precondition = |v: &[f64], out: &mut [f64]| {
-        normal(&v[..nc], &mut out[..nc], true);
-        let t = nalgebra::DVector::<f64>::from_fn(m, |a, _| v[nc + a] - (0..nc).map(|i| g(a, i) * out[i]).sum::<f64>());
-        let y = &schur_inverse * t;
-        for b in 0..m {
-            (0..nc).for_each(|i| out[i] += mg[b][i] * y[b]);
-            out[nc + b] = y[b];
-        }
-    };
+    let precondition = |v: &[f64], out: &mut [f64]| border.apply(v, out, &inverse);
     let rhs: Vec<f64> = (0..nc).map(|i| inc.u_ext[3 * i] - inc.gap[i]).chain(modes.iter().map(|&j| inc.balance[j])).collect();
     let r = gmres::gmres(apply, precondition, &rhs, gmres::GmresParams { restart: 80, max_cycles: 20, tolerance: 1e-10 });
     if r.converged && r.x.iter().all(|v| v.is_finite()) {
