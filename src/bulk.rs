@@ -5,6 +5,10 @@ use crate::error::{invalid, Result};
 use crate::halfspace::{HalfSpace, Storage};
 use faer::Mat;
 
+/// A dense W of at most this many rows keeps its inverse beside it (the reduced Newton
+/// direction of `newton::active`; 18 MB at the bound).
+const DENSE_INVERSE_ROWS: usize = 1500;
+
 pub enum Bulk {
     Fe(Condensation),
     HalfSpace(HalfSpace),
@@ -148,6 +152,27 @@ impl Bulk {
             Bulk::HalfSpace(_) => None,
         }
     }
+    /// `V = W^-1` on the free rows (zero rows and columns elsewhere), for a dense W of
+    /// at most `DENSE_INVERSE_ROWS` rows that is positive definite on them; None otherwise.
+    pub fn dense_inverse(&self) -> Option<Mat<f64>> {
+        let w = self.w().dense()?;
+        let free: Vec<usize> = (0..w.nrows()).filter(|&r| self.free()[r]).collect();
+        if w.nrows() > DENSE_INVERSE_ROWS || free.is_empty() {
+            return None;
+        }
+        let wff = Mat::from_fn(free.len(), free.len(), |a, b| w[(free[a], free[b])]);
+        use faer::linalg::solvers::DenseSolveCore;
+        let inv = wff.llt(faer::Side::Lower).ok()?.inverse();
+        let mut v = Mat::zeros(w.nrows(), w.ncols());
+        for (b, &cb) in free.iter().enumerate() {
+            for (a, &ra) in free.iter().enumerate() {
+                v[(ra, cb)] = inv[(a, b)];
+            }
+        }
+        let finite = v.col_iter().all(|c| c.iter().all(|x| x.is_finite()));
+        finite.then_some(v)
+    }
+
     /// Identifies the compliance in checkpoints (O(n) values of it): every node's
     /// diagonal 3 x 3 block, the displacements under a unit force on node 0, the free
     /// directions, `G` and the number of DOFs.

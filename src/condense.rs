@@ -23,6 +23,9 @@ use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use faer::{Mat, MatMut, Par, Side};
 use std::time::Instant;
 
+/// Factors of more non-zeros than this are computed on every core.
+const PARALLEL_FACTOR: usize = 4_000_000;
+
 /// A factorised `K` with its contact DOFs ordered last.
 pub struct Factor {
     symbolic: SymbolicCholesky<usize>,
@@ -175,30 +178,25 @@ impl Condensation {
                 interior.push(d);
             }
         }
-        let mut upper = Vec::with_capacity(k.compute_nnz() / 2 + n);
-        let mut upper_ii = Vec::with_capacity(k.compute_nnz() / 2 + n);
+        // K_p: a pinned DOF decoupled, its diagonal kept for scaling.
         let mut pinned = vec![false; n];
         pins.iter().for_each(|&d| pinned[d] = true);
+        let keep = |i: usize, j: usize| if pinned[i] || pinned[j] { i == j } else { i <= j };
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let (mut rows, mut vals) = (Vec::with_capacity(k.compute_nnz() / 2 + n), Vec::with_capacity(k.compute_nnz() / 2 + n));
+        col_ptr.push(0);
         for j in 0..n {
             for (i, v) in k.row_idx_of_col(j).zip(k.val_of_col(j)) {
-                if pinned[i] || pinned[j] {
-                    // K_p: the pinned DOF decoupled, its diagonal kept for scaling.
-                    if i == j {
-                        upper.push(Triplet::new(i, j, *v));
-                        upper_ii.push(Triplet::new(interior_of[i], interior_of[j], *v));
-                    }
-                    continue;
-                }
-                if i <= j {
-                    upper.push(Triplet::new(i, j, *v));
-                    if interior_of[i] != usize::MAX && interior_of[j] != usize::MAX {
-                        upper_ii.push(Triplet::new(interior_of[i], interior_of[j], *v));
-                    }
+                if keep(i, j) {
+                    rows.push(i);
+                    vals.push(*v);
                 }
             }
+            col_ptr.push(rows.len());
         }
         let nnz_k = k.compute_nnz();
-        let k_upper = SparseColMat::try_new_from_triplets(n, n, &upper).map_err(|e| Error::InvalidInput(format!("K: {e:?}")))?;
+        let k_upper = faer::sparse::SymbolicSparseColMat::new_unsorted_checked(n, n, col_ptr, None, rows);
+        let k_upper = SparseColMat::new(k_upper, vals);
         let ni = interior.len();
         let mut fwd = vec![0usize; n];
         if let Some(order) = order {
@@ -210,6 +208,11 @@ impl Condensation {
                 fwd[slot_new] = d;
             }
         } else if ni > 0 {
+            let upper_ii: Vec<Triplet<usize, usize, f64>> = (0..n)
+                .flat_map(|j| k_upper.row_idx_of_col(j).map(move |i| (i, j)))
+                .filter(|&(i, j)| interior_of[i] != usize::MAX && interior_of[j] != usize::MAX)
+                .map(|(i, j)| Triplet::new(interior_of[i], interior_of[j], 1.0))
+                .collect();
             let kii = SparseColMat::try_new_from_triplets(ni, ni, &upper_ii).map_err(|e| Error::InvalidInput(format!("K: {e:?}")))?;
             let (mut p, mut pinv) = (vec![0usize; ni], vec![0usize; ni]);
             let mut mem = MemBuffer::new(amd::order_maybe_unsorted_scratch::<usize>(ni, kii.compute_nnz()));
@@ -233,8 +236,10 @@ impl Condensation {
         let mut values = vec![0.0; symbolic.len_val()];
         {
             // Independent subtrees of the elimination tree in parallel on rayon's global pool (every core;
-            // RAYON_NUM_THREADS=1 keeps it on one): 0.95 -> 0.77 s on 2 cores for the paper's mesh.
-            let par = Par::rayon(0);
+            // RAYON_NUM_THREADS=1 keeps it on one) for factors above 4 M non-zeros: on 2 cores 1.05 -> 0.77 s
+            // for the paper's punch (16.2 M), equal at 5.1 M (a 14^3 block), 24 against 32 ms on one core for
+            // the 0.9 M of a 10^3 mesh (`examples/bench_setup.rs`).
+            let par = if symbolic.len_val() > PARALLEL_FACTOR { Par::rayon(0) } else { Par::Seq };
             let req = symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
             let mut mem = MemBuffer::new(req);
             symbolic

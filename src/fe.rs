@@ -1,5 +1,6 @@
 //! The elastic body (Sect. 2, eq. 1): isotropic linear elasticity on trilinear
-//! hexahedra with 2 x 2 x 2 Gauss quadrature, supports, consistent nodal loads and
+//! box elements (the stiffness of 2 x 2 x 2 Gauss quadrature, exact on a box, in
+//! closed form), supports, consistent nodal loads and
 //! the sparse stiffness `K` with the Dirichlet DOFs eliminated.
 use crate::error::{invalid, Result};
 use crate::mesh::{BoxMesh, Face};
@@ -34,6 +35,7 @@ impl Material {
         self.young / (1.0 - self.poisson * self.poisson)
     }
     /// Elasticity matrix in Voigt order (xx, yy, zz, yz, xz, xy), engineering shear strains.
+    #[cfg(test)]
     fn elasticity(&self) -> [[f64; 6]; 6] {
         let (e, nu) = (self.young, self.poisson);
         let lam = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
@@ -56,8 +58,50 @@ const HEX8_NODES: [[f64; 3]; 8] = [
     [-1., -1., 1.], [1., -1., 1.], [1., 1., 1.], [-1., 1., 1.],
 ];
 
-/// Element stiffness of a trilinear hexahedron, 2 x 2 x 2 Gauss points; DOFs node-major.
-pub fn hex8_stiffness(x: &[[f64; 3]; 8], mat: &Material) -> [[f64; 24]; 24] {
+/// Element stiffness of a trilinear box element of edge lengths `h` (m), DOFs
+/// node-major in `BoxMesh::element_nodes` order: 2 x 2 x 2 Gauss quadrature is exact
+/// on a box, so `K_e` is evaluated in closed form. With the 1D integrals per axis
+/// `M = ∫ N_s N_t`, `K = ∫ N_s' N_t'` and `D = ∫ N_s' N_t`, `I_rs(a, b) = ∫ ∂_r N_a
+/// ∂_s N_b` is a product of one factor per axis, and `K_e[(a, p), (b, q)] = λ I_pq +
+/// μ I_qp + μ δ_pq Σ_r I_rr` (isotropic elasticity).
+pub fn box_stiffness(h: [f64; 3], mat: &Material) -> [[f64; 24]; 24] {
+    let (e, nu) = (mat.young, mat.poisson);
+    let lam = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
+    let mu = e / (2.0 * (1.0 + nu));
+    // Side of each node along each axis (0 at ξ = -1, 1 at ξ = +1).
+    let side = |a: usize, d: usize| (HEX8_NODES[a][d] > 0.0) as usize;
+    let sign = [-1.0, 1.0];
+    // The factor of axis d in I_rs(a, b).
+    let factor = |d: usize, r: usize, s: usize, sa: usize, sb: usize| match (d == r, d == s) {
+        (true, true) => sign[sa] * sign[sb] / h[d],
+        (true, false) => sign[sa] / 2.0,
+        (false, true) => sign[sb] / 2.0,
+        (false, false) => h[d] / 6.0 * if sa == sb { 2.0 } else { 1.0 },
+    };
+    let mut ke = [[0.0; 24]; 24];
+    for a in 0..8 {
+        for b in 0..8 {
+            let mut i = [[0.0; 3]; 3];
+            for (r, row) in i.iter_mut().enumerate() {
+                for (s, v) in row.iter_mut().enumerate() {
+                    *v = (0..3).map(|d| factor(d, r, s, side(a, d), side(b, d))).product();
+                }
+            }
+            let trace = i[0][0] + i[1][1] + i[2][2];
+            for p in 0..3 {
+                for q in 0..3 {
+                    ke[3 * a + p][3 * b + q] = lam * i[p][q] + mu * i[q][p] + if p == q { mu * trace } else { 0.0 };
+                }
+            }
+        }
+    }
+    ke
+}
+
+/// Element stiffness of a trilinear hexahedron, 2 x 2 x 2 Gauss points; DOFs
+/// node-major: the isoparametric evaluation, the independent check of `box_stiffness`.
+#[cfg(test)]
+fn hex8_stiffness(x: &[[f64; 3]; 8], mat: &Material) -> [[f64; 24]; 24] {
     let d = mat.elasticity();
     let g = 1.0 / 3f64.sqrt();
     let mut ke = [[0.0; 24]; 24];
@@ -176,7 +220,7 @@ impl Body {
     /// The stiffness matrix `K` on the free DOFs, both triangles stored, assembled
     /// straight into its sparsity pattern: the free DOFs of the 27 nodes around each
     /// node (a box mesh's connectivity), sorted, so that no triplets are sorted and
-    /// merged. Element matrices are computed once per element shape.
+    /// merged. Element matrices in closed form (`box_stiffness`).
     pub fn stiffness(&self) -> Result<SparseColMat<usize, f64>> {
         let e = self.mesh.dims().map(|d| d - 1);
         crate::sizes::require(&format!("assembling K of {} x {} x {} elements", e[0], e[1], e[2]), crate::mesh::assembly_bytes(e)?)?;
@@ -203,19 +247,10 @@ impl Body {
             }
         }
         let mut values = vec![0.0; row_idx.len()];
-        let mut cache: Vec<([f64; 3], Box<[[f64; 24]; 24]>)> = Vec::new();
         for el in self.mesh.elements() {
             let nodes = self.mesh.element_nodes(el);
-            let x: [[f64; 3]; 8] = std::array::from_fn(|a| self.mesh.coords(nodes[a]));
-            // Box elements differ only by their edge lengths: reuse their stiffness.
-            let h = [x[6][0] - x[0][0], x[6][1] - x[0][1], x[6][2] - x[0][2]];
-            let ke = match cache.iter().find(|(hc, _)| hc == &h) {
-                Some((_, k)) => k,
-                None => {
-                    cache.push((h, Box::new(hex8_stiffness(&x, &self.material))));
-                    &cache.last().unwrap().1
-                }
-            };
+            let (x0, x6) = (self.mesh.coords(nodes[0]), self.mesh.coords(nodes[6]));
+            let ke = box_stiffness([x6[0] - x0[0], x6[1] - x0[1], x6[2] - x0[2]], &self.material);
             let dofs: [Option<usize>; 24] = std::array::from_fn(|i| self.dof_map[3 * nodes[i / 3] + i % 3]);
             for jl in 0..24 {
                 let Some(c) = dofs[jl] else { continue };
@@ -365,6 +400,25 @@ mod tests {
         for r in 0..body.n_free {
             for c in 0..body.n_free {
                 assert!((k[(r, c)] - dense[(r, c)]).abs() <= 1e-13 * scale, "K[{r}][{c}]");
+            }
+        }
+    }
+
+    /// The closed-form box stiffness equals the isoparametric 2 x 2 x 2 Gauss one to
+    /// round-off on boxes of very different aspect ratios and materials: 2e-13 of the
+    /// largest entry (at nu = 0.499 the quadrature sums terms of lambda = 500 mu that
+    /// cancel: measured 6.4e-14 there, below 1e-15 elsewhere).
+    #[test]
+    fn box_stiffness_equals_gauss_quadrature() {
+        for (h, nu) in [([1.0, 1.0, 1.0], 0.3), ([0.01, 0.37, 2.5], 0.0), ([3e-3, 1e-3, 7e-4], 0.499), ([0.2, 0.05, 0.1], -0.5)] {
+            let mat = Material::new(70e9, nu).unwrap();
+            let x: [[f64; 3]; 8] = std::array::from_fn(|a| std::array::from_fn(|d| 0.3 * d as f64 + if HEX8_NODES[a][d] > 0.0 { h[d] } else { 0.0 }));
+            let (closed, gauss) = (box_stiffness(h, &mat), hex8_stiffness(&x, &mat));
+            let scale = gauss.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+            for i in 0..24 {
+                for j in 0..24 {
+                    assert!((closed[i][j] - gauss[i][j]).abs() <= 2e-13 * scale, "h {h:?} nu {nu}: K[{i}][{j}] {} vs {}", closed[i][j], gauss[i][j]);
+                }
             }
         }
     }

@@ -69,6 +69,12 @@ impl Jacobian {
     pub fn is_trivial_row(&self, k: usize) -> bool {
         self.a[k] == [0.0; 3] && (0..3).all(|c| self.b[k][c] == if c == k { -1.0 } else { 0.0 })
     }
+    /// Row `k` is `a_kk du_k` alone, so J's row is `-a_kk` times W's row: stick rows and
+    /// contact rows without wear of the augmented Lagrangian (`newton::active`'s reduced
+    /// direction solves for them at once).
+    pub fn is_compliance_row(&self, k: usize) -> bool {
+        self.b[k] == [0.0; 3] && self.a[k][k] != 0.0 && (0..3).all(|c| c == k || self.a[k][c] == 0.0)
+    }
 }
 
 impl NodeLaw {

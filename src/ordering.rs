@@ -1,58 +1,59 @@
 //! Fill-reducing elimination orders of `K` for the condensation (Sect. 4.2), by nested
-//! dissection: the vertices (DOFs) are split in two, the split's boundary on one side
+//! dissection: the vertices (nodes, each with its DOFs) are split in two, the split's boundary on one side
 //! is the separator, both halves are ordered recursively and the separator comes last.
 //! On FE graphs this gives far less fill than minimum degree (the paper's punch mesh:
-//! 18 M non-zeros of the factor against 30 M by AMD, `examples/bench_ordering.rs`).
+//! 16.2 M non-zeros of the factor against 30 M by AMD, `examples/bench_ordering.rs`).
 use crate::error::{invalid, Result};
 use faer::sparse::SymbolicSparseColMatRef;
 
-/// Sets of at most this many vertices are not split further.
-const LEAF: usize = 48;
+/// Sets of at most this many vertices (nodes) are not split further (16 gave the
+/// least fill on the paper's punch mesh, 16.17 M non-zeros against 16.54 M with 48).
+const LEAF: usize = 16;
 
-/// The graph of `K` (both triangles or the upper one stored): neighbours of each vertex.
+/// The graph of `K` (both triangles or the upper one stored) on groups of its DOFs:
+/// neighbours of each group.
 struct Graph {
     start: Vec<usize>,
     adj: Vec<usize>,
 }
 
 impl Graph {
-    fn of(k: SymbolicSparseColMatRef<'_, usize>) -> Graph {
-        let n = k.ncols();
-        let mut deg = vec![0usize; n + 1];
-        for j in 0..n {
-            for i in k.row_idx_of_col(j) {
-                if i != j {
-                    deg[i] += 1;
-                    deg[j] += 1;
+    /// The graph whose vertices are the groups `group[v]` (of `n_groups`) of `k`'s
+    /// vertices: two groups are neighbours when any of their vertices are.
+    fn of(k: SymbolicSparseColMatRef<'_, usize>, group: &[usize], n_groups: usize) -> Graph {
+        let edges = |visit: &mut dyn FnMut(usize, usize)| {
+            for j in 0..k.ncols() {
+                for i in k.row_idx_of_col(j) {
+                    if group[i] != group[j] {
+                        visit(group[i], group[j]);
+                    }
                 }
             }
-        }
-        let mut start = vec![0usize; n + 1];
-        for v in 0..n {
+        };
+        let mut deg = vec![0usize; n_groups + 1];
+        edges(&mut |a, b| {
+            deg[a] += 1;
+            deg[b] += 1;
+        });
+        let mut start = vec![0usize; n_groups + 1];
+        for v in 0..n_groups {
             start[v + 1] = start[v] + deg[v];
         }
         let mut next = start.clone();
-        let mut adj = vec![0usize; start[n]];
-        for j in 0..n {
-            for i in k.row_idx_of_col(j) {
-                if i != j {
-                    adj[next[i]] = j;
-                    next[i] += 1;
-                    adj[next[j]] = i;
-                    next[j] += 1;
-                }
-            }
-        }
-        // A full K lists each pair twice: keep every neighbour once.
-        let mut out = Graph { start: vec![0; n + 1], adj: Vec::with_capacity(adj.len()) };
-        for v in 0..n {
-            let row = &mut adj[start[v]..start[v + 1]];
-            row.sort_unstable();
-            let mut last = usize::MAX;
-            for &w in row.iter() {
-                if w != last {
+        let mut adj = vec![0usize; start[n_groups]];
+        edges(&mut |a, b| {
+            adj[next[a]] = b;
+            next[a] += 1;
+            adj[next[b]] = a;
+            next[b] += 1;
+        });
+        // A full K (and groups of several vertices) list each pair more than once: keep every neighbour once.
+        let mut out = Graph { start: vec![0; n_groups + 1], adj: Vec::with_capacity(adj.len() / 4) };
+        let mut seen = vec![usize::MAX; n_groups];
+        for v in 0..n_groups {
+            for &w in &adj[start[v]..start[v + 1]] {
+                if std::mem::replace(&mut seen[w], v) != v {
                     out.adj.push(w);
-                    last = w;
                 }
             }
             out.start[v + 1] = out.adj.len();
@@ -76,10 +77,22 @@ pub fn nested_dissection(k: SymbolicSparseColMatRef<'_, usize>, xyz: &[[f64; 3]]
     if let Some(v) = xyz.iter().position(|x| x.iter().any(|c| !c.is_finite())) {
         return Err(crate::error::Error::NonFinite(format!("the position of DOF {v}: {:?}", xyz[v])));
     }
-    let graph = Graph::of(k);
-    let mut d = Dissection { graph: &graph, xyz, set: vec![0; n], sets: 0, order: Vec::with_capacity(n) };
-    d.dissect((0..n).collect());
-    Ok(d.order)
+    // Consecutive DOFs at one position (a node's components) are split as one vertex:
+    // the graph is nine times smaller and the separators keep a node's DOFs together.
+    let mut group = vec![0usize; n];
+    let mut first = vec![0usize];
+    for v in 1..n {
+        if xyz[v] != xyz[v - 1] {
+            first.push(v);
+        }
+        group[v] = first.len() - 1;
+    }
+    let graph = Graph::of(k, &group, first.len());
+    let positions: Vec<[f64; 3]> = first.iter().map(|&v| xyz[v]).collect();
+    let mut d = Dissection { graph: &graph, xyz: &positions, set: vec![0; first.len()], sets: 0, order: Vec::with_capacity(first.len()) };
+    d.dissect((0..first.len()).collect());
+    first.push(n);
+    Ok(d.order.iter().flat_map(|&g| first[g]..first[g + 1]).collect())
 }
 
 struct Dissection<'a> {

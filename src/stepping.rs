@@ -157,6 +157,8 @@ pub struct Solver {
     force_cache: Option<(Vec<f64>, LoadResponse)>,
     /// Nodes on the patch's edge (`ContactSurface::edge`; none unless set).
     patch_edge: Vec<bool>,
+    /// `W^-1` on the free rows, for a small dense W (`Bulk::dense_inverse`).
+    w_inverse: Option<Mat<f64>>,
     state: State,
 }
 
@@ -192,7 +194,8 @@ impl Solver {
             last: StepReport::default(),
         };
         let turns = bulk.tangent_turns();
-        Ok(Solver { bulk, gaps, weights, tribology, options, laws, turns, patterns: vec![], force_cache: None, patch_edge: vec![false; nc], state })
+        let w_inverse = bulk.dense_inverse();
+        Ok(Solver { bulk, gaps, weights, tribology, options, laws, turns, patterns: vec![], force_cache: None, patch_edge: vec![false; nc], w_inverse, state })
     }
 
     pub fn n_nodes(&self) -> usize {
@@ -472,7 +475,7 @@ impl Solver {
             .chain(alpha0.iter().copied())
             .chain(forced.iter().map(|&(k, _)| SHIFT_SIGN[k] * was[k]))
             .collect();
-        let c = Compliance { w: self.bulk.w(), g: g.as_ref().unwrap_or(self.bulk.g()) };
+        let c = Compliance { w: self.bulk.w(), g: g.as_ref().unwrap_or(self.bulk.g()), w_inverse: self.w_inverse.as_ref() };
         let solve = if self.options.formulation == Formulation::ProjectedEquilibrium { newton::solve_projected } else { newton::solve };
         // The start, kept for the continuation on the wear term (only wear needs it).
         let start_x = self.laws.iter().any(|l| l.kappa > 0.0).then(|| x.clone());

@@ -60,6 +60,8 @@ impl Workspace {
         self.krylov_iterations = 0;
         if na + m > 0 && c.w.dense().is_none() {
             self.matrix_free(c, evals);
+        } else if let Some(v) = c.w_inverse.filter(|_| na + m > 0 && self.reduces(laws)) {
+            self.reduced(c, v, laws, evals, m);
         } else if na + m > 0 {
             self.assemble(c, evals, m);
             let zn = solve(&self.jnn, &self.rhs, &self.active, m);
@@ -71,6 +73,106 @@ impl Workspace {
             }
         }
         na
+    }
+
+    /// Whether the reduced system is smaller than `J_NN`: fewer trivial rows than
+    /// compliance rows (`Jacobian::is_compliance_row`).
+    fn reduces(&self, laws: &[NodeLaw]) -> bool {
+        let (mut trivial, mut compliance) = (0, 0);
+        for (law, j) in laws.iter().zip(&self.jac) {
+            for k in (0..3).filter(|&k| law.free[k]) {
+                trivial += j.is_trivial_row(k) as usize;
+                compliance += j.is_compliance_row(k) as usize;
+            }
+        }
+        trivial < compliance
+    }
+
+    /// `J z = -H` in the unknowns `y = W z_P - G z_α = -du` and `z_α`, with `z_P = V (y
+    /// + G z_α)` (`V = W^-1` on the free rows): a compliance row reads `-a_kk y_k =
+    /// -h_k` and gives its `y_k` at once, so the dense system keeps the trivial rows
+    /// (`z_k = h_k`), the other active rows (slip, wear) and the balance rows, instead
+    /// of every active row. The same direction as `assemble` up to round-off; cheaper
+    /// when most nodes stick, as on the paper's block.
+    fn reduced(&mut self, c: Compliance, v: &Mat<f64>, laws: &[NodeLaw], evals: &Evaluations, m: usize) {
+        let jac = &self.jac;
+        let n = 3 * jac.len();
+        let h = |r: usize| evals.nodes[r / 3].h[r % 3];
+        // Known y on the compliance rows; the unknown rows in order, with their place.
+        let mut y = vec![0.0; n];
+        let mut unknown = vec![];
+        let mut place = vec![usize::MAX; n];
+        for (i, law) in laws.iter().enumerate() {
+            for k in (0..3).filter(|&k| law.free[k]) {
+                let r = 3 * i + k;
+                if jac[i].is_compliance_row(k) {
+                    y[r] = h(r) / jac[i].a[k][k];
+                } else {
+                    place[r] = unknown.len();
+                    unknown.push(r);
+                }
+            }
+        }
+        let ku = unknown.len();
+        let gamma = v * c.g;
+        let lambda = c.g.transpose() * &gamma;
+        let vy = v * MatRef::from_column_major_slice(&y, n, 1);
+        let k = ku + m;
+        self.jnn.resize_with(k, k, |_, _| 0.0);
+        self.jnn.fill(0.0);
+        self.rhs.resize_with(k, 1, |_, _| 0.0);
+        for (ra, &r) in unknown.iter().enumerate() {
+            let (i, kk) = (r / 3, r % 3);
+            let j = &jac[i];
+            // z_r = (V y)_r + (Γ z_α)_r, Γ = V G; row combination of V (symmetric: its columns).
+            let weights: [f64; 3] = if j.is_trivial_row(kk) { std::array::from_fn(|c| (c == kk) as u8 as f64) } else { j.b[kk] };
+            let mut rhs = if j.is_trivial_row(kk) { h(r) } else { -h(r) };
+            for (c3, &bc) in weights.iter().enumerate().filter(|(_, b)| **b != 0.0) {
+                let col = v.col_as_slice(3 * i + c3);
+                for (ca, &u) in unknown.iter().enumerate() {
+                    self.jnn[(ra, ca)] += bc * col[u];
+                }
+                for mode in 0..m {
+                    self.jnn[(ra, ku + mode)] += bc * gamma[(3 * i + c3, mode)];
+                }
+                rhs -= bc * vy[(3 * i + c3, 0)];
+            }
+            if !j.is_trivial_row(kk) {
+                // - A y: the row's own node's components.
+                for (c3, &ac) in j.a[kk].iter().enumerate().filter(|(_, a)| **a != 0.0) {
+                    match place[3 * i + c3] {
+                        usize::MAX => rhs += ac * y[3 * i + c3],
+                        ca => self.jnn[(ra, ca)] -= ac,
+                    }
+                }
+            }
+            self.rhs[(ra, 0)] = rhs;
+        }
+        // Balance rows: G^T z_P = Γ^T y + Λ z_α = -h_b.
+        for mode in 0..m {
+            for (ca, &u) in unknown.iter().enumerate() {
+                self.jnn[(ku + mode, ca)] = gamma[(u, mode)];
+            }
+            for l in 0..m {
+                self.jnn[(ku + mode, ku + l)] = lambda[(mode, l)];
+            }
+            self.rhs[(ku + mode, 0)] = -evals.balance[mode] - (0..n).map(|r| gamma[(r, mode)] * y[r]).sum::<f64>();
+        }
+        let sol = super::lu_solve(self.jnn.as_ref(), self.rhs.as_ref());
+        for (ca, &u) in unknown.iter().enumerate() {
+            y[u] = sol[(ca, 0)];
+        }
+        for mode in 0..m {
+            self.z[n + mode] = sol[(ku + mode, 0)];
+            y.iter_mut().zip(c.g.col_as_slice(mode)).for_each(|(yr, g)| *yr += g * sol[(ku + mode, 0)]);
+        }
+        let z = v * MatRef::from_column_major_slice(&y, n, 1);
+        for (i, law) in laws.iter().enumerate() {
+            for k in (0..3).filter(|&k| law.free[k]) {
+                let r = 3 * i + k;
+                self.z[r] = if jac[i].is_trivial_row(k) { h(r) } else { z[(r, 0)] };
+            }
+        }
     }
 
     /// `J_NN z_N = -H_N - J_NT z_T` with the trivial part `z_T` already in `z`.
@@ -304,4 +406,132 @@ fn block_jacobi_gmres(j: &Mat<f64>, rhs: &Mat<f64>, active: &[usize]) -> Option<
     let b: Vec<f64> = (0..k).map(|r| rhs[(r, 0)]).collect();
     let res = gmres(apply, precondition, &b, GmresParams::default());
     res.converged.then_some(res.x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bulk::Operator;
+    use crate::laws::Formulation;
+    use crate::newton::{contact_displacement, evaluate_all};
+
+    /// Deterministic pseudo-random numbers in [-1, 1).
+    struct Lcg(u64);
+    impl Lcg {
+        fn next(&mut self) -> f64 {
+            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        }
+    }
+
+    /// Property (300 seeded cases; a failure names its seed): the reduced direction
+    /// (through `W^-1`) solves `J z = -H` with a backward error below 1e-10 per row
+    /// (each row's residual over the size of its terms; LU is backward stable, so this
+    /// is round-off) and equals the dense `J_NN` direction to 1e-10 of its norm, on
+    /// random SPD compliances with symmetry components, 0 to 2 rigid modes, open,
+    /// stick and slip nodes, with and without wear, both formulations. Measured: 1.2e-13
+    /// and 2.1e-13 at worst; the reduced form ran in 130 of the cases (the others have
+    /// more open than sticking rows, where it is not used).
+    #[test]
+    fn the_reduced_direction_equals_the_direct_one() {
+        let (mut reduced_cases, mut worst_backward, mut worst_forward) = (0, 0.0f64, 0.0f64);
+        for seed in 0..300u64 {
+            let mut rng = Lcg(seed * 7919 + 1);
+            let nc = 3 + (seed % 10) as usize;
+            let n = 3 * nc;
+            let m = (seed % 3) as usize;
+            let free: Vec<bool> = (0..n).map(|r| !(r % 3 == 1 && (r / 3) % 4 == 0) && !(r % 3 == 2 && (r / 3) % 5 == 1)).collect();
+            let b = Mat::<f64>::from_fn(n, n, |_, _| rng.next());
+            let mut w = (&b * b.transpose()) * 1e-12;
+            for r in 0..n {
+                w[(r, r)] += 1e-12 * n as f64 * (1.0 + rng.next().abs());
+                for col in 0..n {
+                    if !free[r] || !free[col] {
+                        w[(r, col)] = 0.0;
+                    }
+                }
+            }
+            // Rigid modes with displacements of W's order per unit amplitude, so that J is
+            // well conditioned and the two directions can be compared entry by entry.
+            let g = Mat::<f64>::from_fn(n, m, |r, _| 1e-11 * if free[r] && r % 3 == 0 { 1.0 + 0.3 * rng.next() } else if free[r] { 0.1 * rng.next() } else { 0.0 });
+            let mu = [0.0, 0.3, 0.8][(seed % 3) as usize];
+            let kappa = if seed % 2 == 0 { 0.0 } else { 1e-9 };
+            let formulation = if seed % 7 == 3 { Formulation::Penalty } else { Formulation::AugmentedLagrangian };
+            let laws: Vec<NodeLaw> = (0..nc)
+                .map(|i| NodeLaw { r: 1e12 * (1.0 + rng.next().abs()), mu, kappa, free: [free[3 * i], free[3 * i + 1], free[3 * i + 2]], formulation })
+                .collect();
+            // Normal approaches of 1e-5 m (most nodes in contact, some open), forces of 1e5 N.
+            let u_ext: Vec<f64> = (0..n).map(|r| if r % 3 == 0 { 1e-5 * (0.5 + rng.next()) } else { 1e-6 * rng.next() }).collect();
+            let gap: Vec<f64> = (0..nc).map(|_| 1e-6 * rng.next()).collect();
+            let trial_t: Vec<[f64; 2]> = (0..nc).map(|_| [1e4 * rng.next(), 1e4 * rng.next()]).collect();
+            let balance: Vec<f64> = (0..m).map(|_| 1e-6 * rng.next()).collect();
+            let x: Vec<f64> = (0..n + m).map(|r| if r < n && r % 3 == 0 { 1e5 * (0.8 + rng.next()) } else { 2e4 * rng.next() }).collect();
+            let direct = Compliance { w: Operator::Dense(&w), g: &g, w_inverse: None };
+            let u = contact_displacement(direct, &u_ext, &x);
+            // Two nodes in three nearly at their reference (stick likely), the others slipping.
+            let slip_ref: Vec<[f64; 2]> = (0..nc)
+                .map(|i| if i % 3 == 0 { [1e-6 * rng.next(), 1e-6 * rng.next()] } else { [u[3 * i + 1] + 1e-9 * rng.next(), u[3 * i + 2] + 1e-9 * rng.next()] })
+                .collect();
+            let inc = Increment { u_ext: &u_ext, balance: &balance, gap: &gap, slip_ref: &slip_ref, trial_t: &trial_t };
+            let v = {
+                use faer::linalg::solvers::DenseSolveCore;
+                let idx: Vec<usize> = (0..n).filter(|&r| free[r]).collect();
+                let inv = Mat::from_fn(idx.len(), idx.len(), |a, b| w[(idx[a], idx[b])]).llt(faer::Side::Lower).unwrap().inverse();
+                let mut v = Mat::<f64>::zeros(n, n);
+                for (a, &ra) in idx.iter().enumerate() {
+                    for (bb, &rb) in idx.iter().enumerate() {
+                        v[(ra, rb)] = inv[(a, bb)];
+                    }
+                }
+                v
+            };
+            let with_inverse = Compliance { w_inverse: Some(&v), ..direct };
+            let mut evals = Evaluations::default();
+            evaluate_all(&laws, direct, &inc, &x, &u, &mut evals);
+            let mut ws = Workspace::default();
+            ws.direction(direct, &laws, &inc, &x, &u, &evals);
+            let z1 = ws.z.clone();
+            ws.direction(with_inverse, &laws, &inc, &x, &u, &evals);
+            if ws.reduces(&laws) {
+                reduced_cases += 1;
+            }
+            // Backward error: each row's residual of J z = -H over the size of its terms.
+            let backward = |z: &[f64]| -> f64 {
+                let (mut du, mut du_size) = (vec![0.0; n], vec![0.0; n]);
+                for r in 0..n {
+                    for col in 0..n {
+                        du[r] -= w[(r, col)] * z[col];
+                        du_size[r] += (w[(r, col)] * z[col]).abs();
+                    }
+                    for mode in 0..m {
+                        du[r] += g[(r, mode)] * z[n + mode];
+                        du_size[r] += (g[(r, mode)] * z[n + mode]).abs();
+                    }
+                }
+                let mut worst = 0.0f64;
+                for r in (0..n).filter(|&r| free[r]) {
+                    let (i, k, j) = (r / 3, r % 3, &ws.jac[r / 3]);
+                    let h = evals.nodes[i].h[k];
+                    let res = (0..3).map(|c| j.b[k][c] * z[3 * i + c] + j.a[k][c] * du[3 * i + c]).sum::<f64>() + h;
+                    let size = (0..3).map(|c| (j.b[k][c] * z[3 * i + c]).abs() + (j.a[k][c]).abs() * du_size[3 * i + c]).sum::<f64>() + h.abs();
+                    worst = worst.max(res.abs() / size.max(f64::MIN_POSITIVE));
+                }
+                for mode in 0..m {
+                    let res = (0..n).map(|r| g[(r, mode)] * z[r]).sum::<f64>() + evals.balance[mode];
+                    let size = (0..n).map(|r| (g[(r, mode)] * z[r]).abs()).sum::<f64>() + evals.balance[mode].abs();
+                    worst = worst.max(res.abs() / size.max(f64::MIN_POSITIVE));
+                }
+                worst
+            };
+            let (b1, b2) = (backward(&z1), backward(&ws.z));
+            assert!(b1 <= 1e-10 && b2 <= 1e-10, "seed {seed}: backward errors direct {b1:e}, reduced {b2:e}");
+            let scale = z1.iter().map(|v| v * v).sum::<f64>().sqrt();
+            let diff = z1.iter().zip(&ws.z).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+            assert!(diff <= 1e-10 * scale, "seed {seed}: |z_reduced - z_direct| = {diff:e}, |z| = {scale:e}");
+            worst_backward = worst_backward.max(b2);
+            worst_forward = worst_forward.max(diff / scale);
+        }
+        eprintln!("reduced direction: {reduced_cases} of 300 cases; worst backward error {worst_backward:e}, worst difference {worst_forward:e}");
+        assert!(reduced_cases >= 100, "the reduced form ran in only {reduced_cases} of 300 cases");
+    }
 }

@@ -67,6 +67,9 @@ pub struct Compliance<'a> {
     pub w: crate::bulk::Operator<'a>,
     /// `C R`, one column per rigid mode (zero columns for a definite `K`).
     pub g: &'a Mat<f64>,
+    /// `V = W^-1` on the free rows (zero elsewhere), when W is dense and small enough
+    /// to keep its inverse (`Bulk::dense_inverse`).
+    pub w_inverse: Option<&'a Mat<f64>>,
 }
 
 #[derive(Debug, Clone, PartialEq, Default)]

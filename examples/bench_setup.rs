@@ -1,0 +1,49 @@
+//! Benchmark of the setup (issue 15): for each scene file, the phases from the scene
+//! to the step solver: parsing, assembling K, nested dissection, symbolic and numeric
+//! factorisation, forming W, and the whole `Model::solver` (which repeats them), best
+//! of 3 runs each. Prints one JSON object per scene.
+//! `cargo run --release --example bench_setup [-- SCENE.toml ...]` (default: the paper's scenes)
+use fretting::condense::Condensation;
+use fretting::ordering::nested_dissection;
+use fretting::scene::Scene;
+use std::path::Path;
+use std::time::Instant;
+
+/// The least wall time (s) of `f` over 3 runs, and its last result.
+fn best<T>(mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut out = None;
+    let mut t = f64::INFINITY;
+    for _ in 0..3 {
+        let t0 = Instant::now();
+        out = Some(f());
+        t = t.min(t0.elapsed().as_secs_f64());
+    }
+    (t, out.expect("three runs"))
+}
+
+fn main() -> Result<(), fretting::Error> {
+    let mut scenes: Vec<String> = std::env::args().skip(1).collect();
+    if scenes.is_empty() {
+        scenes = ["fig2_punch1", "fig3_wear_cycles", "fig45_block"].iter().map(|s| format!("examples/scenes/{s}.toml")).collect();
+    }
+    for path in &scenes {
+        let (t_load, loaded) = best(|| Scene::load(Path::new(path)));
+        let (scene, _) = loaded?;
+        let body = scene.model.fe_body("bench_setup")?;
+        let (t_k, k) = best(|| body.stiffness());
+        let k = k?;
+        let xyz = body.dof_positions();
+        let (t_nd, order) = best(|| nested_dissection(k.symbolic(), &xyz));
+        let order = order?;
+        let dofs: Vec<_> = scene.model.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+        let (_, c) = best(|| Condensation::new(k.as_ref(), dofs.clone(), scene.model.surface.frames.clone(), Some(&order), body.rigid_modes()));
+        let s = c?.stats;
+        let (t_solver, solver) = best(|| scene.model.solver(scene.tribology, scene.options));
+        solver?;
+        println!(
+            "{{\"scene\": \"{path}\", \"dofs\": {}, \"contact_nodes\": {}, \"nnz_L\": {}, \"seconds_parse\": {t_load:.4}, \"seconds_assembly\": {t_k:.4}, \"seconds_ordering\": {t_nd:.4}, \"seconds_symbolic\": {:.4}, \"seconds_factorization\": {:.4}, \"seconds_compliance\": {:.4}, \"seconds_solver_total\": {t_solver:.4}}}",
+            s.n_dofs, dofs.len(), s.nnz_l, s.seconds_ordering, s.seconds_factorization, s.seconds_compliance
+        );
+    }
+    Ok(())
+}
