@@ -36,6 +36,12 @@ pub struct NodeLaw {
     pub formulation: Formulation,
 }
 
+/// `sqrt(a^2 + b^2)`: forces and displacements never come near overflow, and glibc's
+/// `hypot`, which guards against it, took 4 % of the Fig. 3 run.
+pub(crate) fn length(a: f64, b: f64) -> f64 {
+    (a * a + b * b).sqrt()
+}
+
 /// Contact status of a node.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Status {
@@ -88,7 +94,7 @@ impl NodeLaw {
     /// `trial_t` is the last converged tangential force (used by `Formulation::Penalty`).
     pub fn evaluate(&self, p: [f64; 3], u_n: f64, slip: [f64; 2], gap: f64, trial_t: [f64; 2]) -> Evaluation {
         let slip = self.free_slip(slip);
-        let s = slip[0].hypot(slip[1]);
+        let s = length(slip[0], slip[1]);
         let (base_n, base_t) = match self.formulation {
             Formulation::AugmentedLagrangian | Formulation::ProjectedEquilibrium => (p[0], [p[1], p[2]]),
             Formulation::Penalty => (0.0, trial_t),
@@ -96,7 +102,7 @@ impl NodeLaw {
         let a = base_n + self.r * (u_n - gap - self.kappa * p[0] * s);
         let tau = [base_t[0] + self.r * slip[0], base_t[1] + self.r * slip[1]];
         let radius = self.mu * p[0].max(0.0);
-        let tn = tau[0].hypot(tau[1]);
+        let tn = length(tau[0], tau[1]);
         let proj = if tn <= radius { tau } else { [radius * tau[0] / tn, radius * tau[1] / tn] };
         let status = if (p[0] <= 0.0 || self.formulation == Formulation::Penalty) && a <= 0.0 {
             Status::Open
@@ -129,11 +135,11 @@ impl NodeLaw {
             return (hn > tol_f).then(|| format!("the penalty laws are off by {hn:.3e} N (bound {tol_f:.3e} N)"));
         }
         let tol_u = tol_f / self.r;
-        let s = slip[0].hypot(slip[1]);
+        let s = length(slip[0], slip[1]);
         let pn = p[0];
         let open = gap + self.kappa * pn.max(0.0) * s - u_n;
         let pt = [p[1], p[2]];
-        let ptn = pt[0].hypot(pt[1]);
+        let ptn = length(pt[0], pt[1]);
         let cone = self.mu * pn.max(0.0);
         if pn < -tol_f {
             return Some(format!("P_n = {pn:.6e} N is negative"));
@@ -148,7 +154,7 @@ impl NodeLaw {
             return Some(format!("|P_T| = {ptn:.6e} N exceeds mu P_n = {cone:.6e} N"));
         }
         if s > tol_u && pn > tol_f {
-            let dev = (pt[0] - cone * slip[0] / s).hypot(pt[1] - cone * slip[1] / s);
+            let dev = length(pt[0] - cone * slip[0] / s, pt[1] - cone * slip[1] / s);
             if dev > tol_f + 2.0 * cone * tol_u / s {
                 return Some(format!("slips by {s:.3e} m but P_T = ({:.6e}, {:.6e}) N is {dev:.3e} N away from mu P_n along the slip", pt[0], pt[1]));
             }
@@ -177,7 +183,7 @@ impl NodeLaw {
         }
         // Tangential rows.
         let radius = mu * p[0].max(0.0);
-        let tn = e.tau[0].hypot(e.tau[1]);
+        let tn = length(e.tau[0], e.tau[1]);
         if p[0] <= 0.0 || mu == 0.0 {
             // J_- / K sets and frictionless nodes: the disc has radius zero, so the
             // projection is 0 whatever τ (also at τ = 0, where the stick branch's r dū
@@ -253,7 +259,7 @@ mod tests {
             let gap = 1e-4 * rng.next();
             let e = law.evaluate(p, u_n, slip, gap, trial_t);
             let radius = law.mu * p[0].max(0.0);
-            let tn = e.tau[0].hypot(e.tau[1]);
+            let tn = length(e.tau[0], e.tau[1]);
             // Stay away from the kinks: |a|, |P_n|, ||τ| - radius| and s not small.
             if e.a.abs() < 1e2 || p[0].abs() < 1e2 || (tn - radius).abs() < 1e2 || e.s < 1e-7 {
                 continue;

@@ -153,13 +153,16 @@ impl Run {
         t.krylov_iterations += report.newton.krylov_iterations;
         t.max_iterations = t.max_iterations.max(report.newton.iterations);
         let sum = self.solver.summary();
-        if sum.force[0] > t.peak_force.0 {
+        // A peak moves only when exceeded beyond round-off (1e-9): of a constant force
+        // (the block's), the first increment stays, whatever the last digits do.
+        let exceeds = |a: f64, b: f64| a > b + 1e-9 * b.abs();
+        if exceeds(sum.force[0], t.peak_force.0) {
             t.peak_force = (sum.force[0], step.number);
         }
         if sum.max_pressure > t.peak_pressure.0 {
             t.peak_pressure = (sum.max_pressure, step.number, sum.max_pressure_node);
         }
-        if step.cycle > 0 && (step.cycle != t.cycle_peak.0 || sum.force[0] > t.cycle_peak.2[0]) {
+        if step.cycle > 0 && (step.cycle != t.cycle_peak.0 || exceeds(sum.force[0], t.cycle_peak.2[0])) {
             t.cycle_peak = (step.cycle, step.number, [sum.force[0], sum.max_pressure, sum.contact_area, sum.stick_area]);
         }
         if sum.edge_contact > 0 {

@@ -3,7 +3,7 @@
 use crate::bulk::Bulk;
 use crate::condense::LoadResponse;
 use crate::error::{check_finite, invalid, Error, Failure, FailureKind, Result};
-use crate::laws::{Formulation, NodeLaw, Status};
+use crate::laws::{length, Formulation, NodeLaw, Status};
 use crate::newton::{self, Compliance, Increment, NewtonOptions, Tolerance};
 pub use crate::state::{Drive, Foundation, State, StepReport};
 use crate::summary::SurfaceSummary;
@@ -512,7 +512,7 @@ impl Solver {
         // Eq. (7) and the internal-variable updates after convergence; back to the caller's frames.
         for i in 0..nc {
             let slip = self.laws[i].free_slip(inc.slip(&u_c, i));
-            let sn = slip[0].hypot(slip[1]);
+            let sn = length(slip[0], slip[1]);
             let dw = self.laws[i].kappa * p[3 * i].max(0.0) * sn;
             s.wear[i] += dw;
             s.slip_path[i] += sn;
@@ -616,14 +616,14 @@ impl Solver {
             k.negative_pressure = k.negative_pressure.max(-pn);
             k.penetration = k.penetration.max(pen);
             k.complementarity = k.complementarity.max((pn * pen).abs() / pmax.max(f64::MIN_POSITIVE));
-            let pt = s.p[3 * i + 1].hypot(s.p[3 * i + 2]);
+            let pt = length(s.p[3 * i + 1], s.p[3 * i + 2]);
             k.friction_excess = k.friction_excess.max(pt - self.tribology.mu * pn.max(0.0));
             // Eq. (3) at a slipping node: P_T = mu P_n ū / |ū|.
             let sl = s.last_slip[i];
-            let sn = sl[0].hypot(sl[1]);
+            let sn = length(sl[0], sl[1]);
             if s.status[i] == Status::Slip && sn > 0.0 && self.tribology.mu > 0.0 {
                 let c = self.tribology.mu * pn / sn;
-                let dev = (s.p[3 * i + 1] - c * sl[0]).hypot(s.p[3 * i + 2] - c * sl[1]);
+                let dev = length(s.p[3 * i + 1] - c * sl[0], s.p[3 * i + 2] - c * sl[1]);
                 k.misalignment = k.misalignment.max(dev / (self.tribology.mu * pn));
             }
         }

@@ -4,7 +4,7 @@
 //! is assembled densely when W is dense, and solved matrix-free by GMRES (products
 //! `J v = B v - A (W v)` with the FFT operator, never forming J) when W is an operator.
 use super::gmres::{gmres, GmresParams};
-use super::{direction_displacement, Compliance, Evaluations, Increment};
+use super::{direction_displacement, product, Compliance, Evaluations, Increment};
 use crate::laws::{Jacobian, NodeLaw};
 use faer::prelude::*;
 use faer::Mat;
@@ -20,6 +20,8 @@ pub struct Workspace {
     pub forcing: f64,
     /// Krylov iterations of the last direction.
     pub krylov_iterations: usize,
+    /// `du = -W z_P + G z_α` of the direction when its solve gave it (`reduced`).
+    pub du: Option<Vec<f64>>,
     jac: Vec<Jacobian>,
     active: Vec<usize>,
     jnn: Mat<f64>,
@@ -28,7 +30,7 @@ pub struct Workspace {
 
 impl Default for Workspace {
     fn default() -> Self {
-        Workspace { z: vec![], forcing: 1e-12, krylov_iterations: 0, jac: vec![], active: vec![], jnn: Mat::zeros(0, 0), rhs: Mat::zeros(0, 0) }
+        Workspace { z: vec![], forcing: 1e-12, krylov_iterations: 0, du: None, jac: vec![], active: vec![], jnn: Mat::zeros(0, 0), rhs: Mat::zeros(0, 0) }
     }
 }
 
@@ -39,6 +41,7 @@ impl Workspace {
         let m = inc.balance.len();
         self.z.clear();
         self.z.resize(n + m, 0.0);
+        self.du = None;
         self.jac.clear();
         self.active.clear();
         for (i, law) in laws.iter().enumerate() {
@@ -64,7 +67,7 @@ impl Workspace {
             self.reduced(c, v, laws, evals, m);
         } else if na + m > 0 {
             self.assemble(c, evals, m);
-            let zn = solve(&self.jnn, &self.rhs, &self.active, m);
+            let zn = solve(&mut self.jnn, &self.rhs, &self.active, m);
             for (ra, &row) in self.active.iter().enumerate() {
                 self.z[row] = zn[(ra, 0)];
             }
@@ -114,30 +117,43 @@ impl Workspace {
             }
         }
         let ku = unknown.len();
-        let gamma = v * c.g;
-        let lambda = c.g.transpose() * &gamma;
-        let vy = v * MatRef::from_column_major_slice(&y, n, 1);
+        let gamma = product(v.as_ref(), c.g.as_ref());
+        let lambda = product(c.g.transpose(), gamma.as_ref());
+        let vy = product(v.as_ref(), MatRef::from_column_major_slice(&y, n, 1));
         let k = ku + m;
         self.jnn.resize_with(k, k, |_, _| 0.0);
         self.jnn.fill(0.0);
         self.rhs.resize_with(k, 1, |_, _| 0.0);
-        for (ra, &r) in unknown.iter().enumerate() {
+        // Row ra: z_r = (V y)_r + (Γ z_α)_r (Γ = V G) for a trivial row, B z - A y for
+        // the others: weights of the node's three z components.
+        let weights: Vec<[f64; 3]> = unknown
+            .iter()
+            .map(|&r| {
+                let j = &jac[r / 3];
+                if j.is_trivial_row(r % 3) { std::array::from_fn(|c| (c == r % 3) as u8 as f64) } else { j.b[r % 3] }
+            })
+            .collect();
+        // The V part column by column (V symmetric: column u holds row u).
+        for (ca, &u) in unknown.iter().enumerate() {
+            let vcol = v.col_as_slice(u);
+            let mcol = self.jnn.col_as_slice_mut(ca);
+            for (ra, (&r, wr)) in unknown.iter().zip(&weights).enumerate() {
+                let base = 3 * (r / 3);
+                mcol[ra] = wr[0] * vcol[base] + wr[1] * vcol[base + 1] + wr[2] * vcol[base + 2];
+            }
+        }
+        for (ra, (&r, wr)) in unknown.iter().zip(&weights).enumerate() {
             let (i, kk) = (r / 3, r % 3);
             let j = &jac[i];
-            // z_r = (V y)_r + (Γ z_α)_r, Γ = V G; row combination of V (symmetric: its columns).
-            let weights: [f64; 3] = if j.is_trivial_row(kk) { std::array::from_fn(|c| (c == kk) as u8 as f64) } else { j.b[kk] };
-            let mut rhs = if j.is_trivial_row(kk) { h(r) } else { -h(r) };
-            for (c3, &bc) in weights.iter().enumerate().filter(|(_, b)| **b != 0.0) {
-                let col = v.col_as_slice(3 * i + c3);
-                for (ca, &u) in unknown.iter().enumerate() {
-                    self.jnn[(ra, ca)] += bc * col[u];
-                }
+            let trivial = j.is_trivial_row(kk);
+            let mut rhs = if trivial { h(r) } else { -h(r) };
+            for (c3, &bc) in wr.iter().enumerate().filter(|(_, b)| **b != 0.0) {
                 for mode in 0..m {
                     self.jnn[(ra, ku + mode)] += bc * gamma[(3 * i + c3, mode)];
                 }
                 rhs -= bc * vy[(3 * i + c3, 0)];
             }
-            if !j.is_trivial_row(kk) {
+            if !trivial {
                 // - A y: the row's own node's components.
                 for (c3, &ac) in j.a[kk].iter().enumerate().filter(|(_, a)| **a != 0.0) {
                     match place[3 * i + c3] {
@@ -158,15 +174,16 @@ impl Workspace {
             }
             self.rhs[(ku + mode, 0)] = -evals.balance[mode] - (0..n).map(|r| gamma[(r, mode)] * y[r]).sum::<f64>();
         }
-        let sol = super::lu_solve(self.jnn.as_ref(), self.rhs.as_ref());
+        let sol = super::lu_solve(self.jnn.as_mut(), self.rhs.as_ref());
         for (ca, &u) in unknown.iter().enumerate() {
             y[u] = sol[(ca, 0)];
         }
+        self.du = Some(y.iter().map(|v| -v).collect());
         for mode in 0..m {
             self.z[n + mode] = sol[(ku + mode, 0)];
             y.iter_mut().zip(c.g.col_as_slice(mode)).for_each(|(yr, g)| *yr += g * sol[(ku + mode, 0)]);
         }
-        let z = v * MatRef::from_column_major_slice(&y, n, 1);
+        let z = product(v.as_ref(), MatRef::from_column_major_slice(&y, n, 1));
         for (i, law) in laws.iter().enumerate() {
             for k in (0..3).filter(|&k| law.free[k]) {
                 let r = 3 * i + k;
@@ -363,14 +380,14 @@ impl Workspace {
 
 /// Solves `J_NN z = rhs`: LU, or for large systems without rigid-mode rows GMRES with a
 /// node-block Jacobi preconditioner (falling back to LU if it does not converge).
-fn solve(j: &Mat<f64>, rhs: &Mat<f64>, active: &[usize], m: usize) -> Mat<f64> {
+fn solve(j: &mut Mat<f64>, rhs: &Mat<f64>, active: &[usize], m: usize) -> Mat<f64> {
     let k = j.nrows();
     if k > ITERATIVE_ROWS && m == 0 {
         if let Some(z) = block_jacobi_gmres(j, rhs, active) {
             return Mat::from_fn(k, 1, |r, _| z[r]);
         }
     }
-    super::lu_solve(j.as_ref(), rhs.as_ref())
+    super::lu_solve(j.as_mut(), rhs.as_ref())
 }
 
 /// GMRES(60) to 1e-12 with the inverse of J's diagonal block of each node's rows as
@@ -387,7 +404,7 @@ fn block_jacobi_gmres(j: &Mat<f64>, rhs: &Mat<f64>, active: &[usize]) -> Option<
     }
     let inverses: Vec<Mat<f64>> = blocks
         .iter()
-        .map(|&(s, l)| super::lu_solve(Mat::from_fn(l, l, |a, c| j[(s + a, s + c)]).as_ref(), Mat::<f64>::identity(l, l).as_ref()))
+        .map(|&(s, l)| super::lu_solve(Mat::from_fn(l, l, |a, c| j[(s + a, s + c)]).as_mut(), Mat::<f64>::identity(l, l).as_ref()))
         .collect();
     if inverses.iter().any(|m| (0..m.nrows()).any(|a| (0..m.ncols()).any(|c| !m[(a, c)].is_finite()))) {
         return None;
@@ -400,7 +417,7 @@ fn block_jacobi_gmres(j: &Mat<f64>, rhs: &Mat<f64>, active: &[usize]) -> Option<
         }
     };
     let apply = |v: &[f64], out: &mut [f64]| {
-        let y = j * MatRef::from_column_major_slice(v, k, 1);
+        let y = product(j.as_ref(), MatRef::from_column_major_slice(v, k, 1));
         (0..k).for_each(|r| out[r] = y[(r, 0)]);
     };
     let b: Vec<f64> = (0..k).map(|r| rhs[(r, 0)]).collect();

@@ -136,7 +136,7 @@ mod tests {
         let precondition = |x: &[f64], y: &mut [f64]| (0..k).for_each(|r| y[r] = x[r] / j[(r, r)]);
         let res = gmres(apply, precondition, &b, GmresParams::default());
         assert!(res.converged && res.relative_residual <= 1e-11, "{res:?}");
-        let lu = crate::newton::lu_solve(j.as_ref(), Mat::from_fn(k, 1, |r, _| b[r]).as_ref());
+        let lu = crate::newton::lu_solve(j.clone().as_mut(), Mat::from_fn(k, 1, |r, _| b[r]).as_ref());
         let err = (0..k).map(|r| (res.x[r] - lu[(r, 0)]).abs()).fold(0.0, f64::max);
         let scale = (0..k).map(|r| lu[(r, 0)].abs()).fold(0.0, f64::max);
         assert!(err <= 1e-9 * scale, "{err} vs {scale}");

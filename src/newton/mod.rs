@@ -138,21 +138,28 @@ pub(crate) fn direction_displacement(c: Compliance, z: &[f64]) -> Vec<f64> {
     out
 }
 
-/// `j^-1 rhs` by LU with partial pivoting on this thread: Newton's dense systems are a
+/// `a b` on this thread (faer's `*` takes the global parallelism, rayon's pool, whose
+/// start and spinning cost more than the product on Newton's sizes).
+pub(crate) fn product(a: faer::MatRef<'_, f64>, b: faer::MatRef<'_, f64>) -> Mat<f64> {
+    let mut out = Mat::zeros(a.nrows(), b.ncols());
+    faer::linalg::matmul::matmul(out.as_mut(), faer::Accum::Replace, a, b, 1.0, faer::Par::Seq);
+    out
+}
+
+/// `j^-1 rhs` by LU with partial pivoting, in place (`j` holds its factors after), on this thread: Newton's dense systems are a
 /// few hundred rows, where faer's parallel LU is slower (`fretting run
 /// examples/scenes/fig45_block.toml` with faer's default parallel LU: 8.4 s under
 /// RAYON_NUM_THREADS=1, 11.4 s on two threads). A singular `j` gives non-finite entries.
-pub(crate) fn lu_solve(j: faer::MatRef<'_, f64>, rhs: faer::MatRef<'_, f64>) -> Mat<f64> {
+pub(crate) fn lu_solve(mut j: faer::MatMut<'_, f64>, rhs: faer::MatRef<'_, f64>) -> Mat<f64> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::lu::partial_pivoting::{factor, solve};
     let n = j.nrows();
-    let mut lu = j.to_owned();
     let (mut fwd, mut bwd) = (vec![0usize; n], vec![0usize; n]);
     let mut mem = MemBuffer::new(factor::lu_in_place_scratch::<usize, f64>(n, n, faer::Par::Seq, Default::default()));
-    let (_, perm) = factor::lu_in_place(lu.as_mut(), &mut fwd, &mut bwd, faer::Par::Seq, MemStack::new(&mut mem), Default::default());
+    let (_, perm) = factor::lu_in_place(j.rb_mut(), &mut fwd, &mut bwd, faer::Par::Seq, MemStack::new(&mut mem), Default::default());
     let mut x = rhs.to_owned();
     let mut mem = MemBuffer::new(solve::solve_in_place_scratch::<usize, f64>(n, x.ncols(), faer::Par::Seq));
-    solve::solve_in_place_with_conj(lu.as_ref(), lu.as_ref(), perm, faer::Conj::No, x.as_mut(), faer::Par::Seq, MemStack::new(&mut mem));
+    solve::solve_in_place_with_conj(j.rb(), j.rb(), perm, faer::Conj::No, x.as_mut(), faer::Par::Seq, MemStack::new(&mut mem));
     x
 }
 
@@ -183,7 +190,7 @@ fn bonded_start(c: Compliance, inc: &Increment, x: &mut [f64]) {
     for (jj, &j) in modes.iter().enumerate() {
         rhs[(nc + jj, 0)] = inc.balance[j];
     }
-    let sol = lu_solve(a.as_ref(), rhs.as_ref());
+    let sol = lu_solve(a.as_mut(), rhs.as_ref());
     if (0..k).all(|r| sol[(r, 0)].is_finite()) {
         x[..3 * nc].iter_mut().for_each(|v| *v = 0.0);
         for i in 0..nc {
@@ -378,7 +385,7 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
         if z.iter().any(|v| !v.is_finite()) {
             return Err(failure(FailureKind::SingularJacobian, &report, &evals));
         }
-        let du = direction_displacement(c, z);
+        let du = ws.du.take().unwrap_or_else(|| direction_displacement(c, z));
         let reductions = armijo(opts, 0.5 * hnorm * hnorm, |alpha| {
             for r in 0..nx {
                 x_trial[r] = x[r] + alpha * z[r];
@@ -420,7 +427,7 @@ pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut
     let residual = |y: &[f64], evals: &mut Evaluations| -> Vec<f64> {
         evaluate_all(laws, c, inc, &y[n..], &y[..n], evals);
         let phi: Vec<f64> = (0..n).map(|row| evals.nodes[row / 3].h[row % 3] + y[n + row]).collect();
-        let wphi = w * MatRef::from_column_major_slice(&phi, n, 1);
+        let wphi = product(w.as_ref(), MatRef::from_column_major_slice(&phi, n, 1));
         (0..n).map(|row| r[row] * (y[row] - inc.u_ext[row] + wphi[(row, 0)])).chain((0..n).map(|row| evals.nodes[row / 3].h[row % 3])).collect()
     };
     let (mut evals, mut trial) = (Evaluations::default(), Evaluations::default());
@@ -477,7 +484,7 @@ pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut
             j[(row, row)] += r[row];
         }
         let rhs = Mat::from_fn(2 * n, 1, |k, _| -res[k]);
-        let z = lu_solve(j.as_ref(), rhs.as_ref());
+        let z = lu_solve(j.as_mut(), rhs.as_ref());
         if (0..2 * n).any(|k| !z[(k, 0)].is_finite()) {
             return Err(failure(FailureKind::SingularJacobian, &report, &evals));
         }
