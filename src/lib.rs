@@ -20,6 +20,7 @@ pub mod error;
 pub mod fe;
 pub mod halfspace;
 pub mod hash;
+pub mod jump;
 pub mod laws;
 pub mod mesh;
 pub mod model;

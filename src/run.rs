@@ -28,6 +28,27 @@ pub struct RunOptions {
     /// Set (by a signal handler, another thread) to stop after the current increment,
     /// with a checkpoint; `Run::interrupted` then says so.
     pub interrupt: Option<&'static std::sync::atomic::AtomicBool>,
+    /// Jump over cycles of a cyclic segment (`crate::jump`) with this tolerance on the
+    /// wear gap's error per jump, relative to the largest wear gap. Output cycles and
+    /// each segment's last cycle are computed; a resumed run starts the control afresh.
+    pub jump: Option<f64>,
+}
+
+/// Cycle jumping's record of a run.
+#[derive(Debug, Clone, Default)]
+pub struct Jumping {
+    /// The state at the start of the cycle under way.
+    start: Option<crate::state::State>,
+    /// The last jump, until its check cycle is done: its size, its rates, the state,
+    /// the next step and the kept forces before it.
+    pending: Option<(usize, crate::jump::Rates, crate::state::State, usize, std::collections::BTreeMap<usize, Vec<f64>>)>,
+    /// The size of the next jump (cycles).
+    size: usize,
+    /// Cycles jumped over, jumps taken, jumps taken back, the largest jump.
+    pub jumped: usize,
+    pub jumps: usize,
+    pub rejected: usize,
+    pub largest: usize,
 }
 
 /// Totals over a run (kept across resumes).
@@ -89,6 +110,8 @@ pub struct Run {
     referenced: Vec<bool>,
     /// The converged forces (P, α) of the steps a later step starts from.
     recent: std::collections::BTreeMap<usize, Vec<f64>>,
+    /// Cycle jumping (`RunOptions::jump`).
+    pub jumping: Jumping,
 }
 
 /// For each step the step at the same phase of the previous cycle of the same segment.
@@ -118,7 +141,7 @@ impl Run {
         let same_phase = same_phase(&steps);
         let mut referenced = vec![false; steps.len()];
         same_phase.iter().flatten().for_each(|&k| referenced[k] = true);
-        Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), steady: None, interrupted: false, scene_hash, same_phase, referenced, recent: Default::default() })
+        Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), steady: None, interrupted: false, scene_hash, same_phase, referenced, recent: Default::default(), jumping: Default::default() })
     }
 
     /// The run of a scene file, or of its quick variant (`Scene::quick`).
@@ -198,7 +221,7 @@ impl Run {
         if !opts.resume {
             self.claim(dir, opts.replace)?;
         }
-        let first = self.next;
+        let (first, computed) = (self.next, self.totals.increments);
         let names: Vec<String> = self.scene.model.patterns.iter().map(|p| p.name.clone()).collect();
         let mut output = Output::open(dir, &names, self.scene.model.modelled_fraction(), opts.resume.then_some(self.next))?;
         observe(self, Event::Start);
@@ -209,6 +232,10 @@ impl Run {
             if opts.interrupt.is_some_and(|flag| flag.load(std::sync::atomic::Ordering::Relaxed)) {
                 self.interrupted = true;
                 break;
+            }
+            let cycle = self.steps[self.next].cycle;
+            if opts.jump.is_some() && cycle > 0 && (self.next == 0 || self.steps[self.next - 1].cycle != cycle) {
+                self.jumping.start = Some(self.solver.state().clone());
             }
             let step = match self.step() {
                 Ok((step, _)) => step.clone(),
@@ -250,13 +277,78 @@ impl Run {
                 reference = Some(p);
             }
             observe(self, Event::Increment(&step));
+            if let (Some(tol), true) = (opts.jump, step.cycle > 0 && step.cycle_end) {
+                self.after_cycle(tol)?;
+            }
         }
         observe(self, Event::Stop);
         output.checkpoint(&self.checkpoint())?;
-        let summary = self.summary(self.setup_seconds + wall.elapsed().as_secs_f64(), self.next - first, output.snapshots.len(), dir);
+        let summary = self.summary(self.setup_seconds + wall.elapsed().as_secs_f64(), self.totals.increments - computed, output.snapshots.len(), dir);
         let path = dir.join("summary.txt");
         std::fs::write(&path, &summary).map_err(|e| Error::io(&path, e))?;
         Ok(summary)
+    }
+
+    /// Cycle jumping at the end of a computed cycle (`crate::jump`): judges the last
+    /// jump by this cycle (corrects it, or takes it back and jumps again smaller), then
+    /// jumps over as many cycles as the control allows, short of the next output cycle
+    /// and of the segment's last cycle.
+    fn after_cycle(&mut self, tolerance: f64) -> Result<()> {
+        let Some(start) = self.jumping.start.take() else { return Ok(()) };
+        let end = self.solver.state().clone();
+        let rate = crate::jump::Rates::between(&start, &end);
+        let mut from = (end, rate);
+        if let Some((size, before, state, next, recent)) = self.jumping.pending.take() {
+            let check = crate::jump::check(size, &before, &from.1, &from.0.wear, tolerance);
+            self.jumping.size = check.next;
+            if check.accepted {
+                let corrected = crate::jump::correct(&from.0, size, &before, &from.1);
+                self.solver.set_state(corrected.clone())?;
+                from.0 = corrected;
+            } else {
+                // Back to before the jump, which is retried smaller with the same rate.
+                self.jumping.rejected += 1;
+                self.jumping.jumps -= 1;
+                self.jumping.jumped -= size;
+                self.solver.set_state(state.clone())?;
+                (self.next, self.recent) = (next, recent);
+                from = (state, before);
+            }
+        }
+        let cycle = self.steps[self.next - 1].cycle;
+        let size = self.jumping.size.max(1).min(self.jump_room(cycle));
+        if size > 0 {
+            // Steps per cycle: the next step starts from its phase in the cycle just done.
+            let Some(first) = self.same_phase.get(self.next).copied().flatten() else { return Ok(()) };
+            let shift = size * (self.next - first);
+            let (end, rate) = from;
+            self.jumping.pending = Some((size, rate.clone(), end.clone(), self.next, self.recent.clone()));
+            self.solver.set_state(rate.advance(&end, size as f64))?;
+            self.next += shift;
+            self.recent = std::mem::take(&mut self.recent).into_iter().map(|(k, v)| (k + shift, v)).collect();
+            self.jumping.jumps += 1;
+            self.jumping.jumped += size;
+            self.jumping.largest = self.jumping.largest.max(size);
+        }
+        Ok(())
+    }
+
+    /// How many cycles after `cycle` may be jumped over: none of them an output cycle
+    /// or its segment's last, so that the check cycle after them is at most that one.
+    fn jump_room(&self, cycle: usize) -> usize {
+        let mut base = 0;
+        for s in &self.scene.program.segments {
+            if let crate::program::Segment::Cycles { repeat, .. } = s {
+                if cycle > base && cycle <= base + repeat {
+                    let last = base + repeat;
+                    let every = self.scene.file.output.every;
+                    let next_output = ((cycle / every + 1) * every).min(last);
+                    return next_output.saturating_sub(cycle + 1);
+                }
+                base += repeat;
+            }
+        }
+        0
     }
 
     /// Readies `dir` for a fresh run: a missing or empty folder, or one holding a finished
@@ -317,7 +409,7 @@ impl Run {
              line-search reductions: {} ({:.2} per iteration); Krylov iterations: {} ({:.1} per Newton iteration)\n\
              at the end: normal force {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n\
              at the end: worn volume {:.6e} m^3, max wear gap {:.6e} m, friction work {:.6e} J\n\
-             {}{}{}outputs: {snapshots} snapshots in {}\n",
+             {}{}{}{}outputs: {snapshots} snapshots in {}\n",
             self.scene.file.title,
             self.setup_seconds,
             t.seconds,
@@ -338,9 +430,27 @@ impl Run {
             s.max_wear,
             s.dissipation_total,
             self.peaks(),
+            self.jumps(),
             self.full_body(),
             self.edge_warning(),
             dir.display()
+        )
+    }
+
+    /// The summary's line on cycle jumping, when it jumped.
+    fn jumps(&self) -> String {
+        let j = &self.jumping;
+        if j.jumps == 0 && j.rejected == 0 {
+            return String::new();
+        }
+        format!(
+            "cycle jumping: {} jumps over {} cycles (the largest {}), {} taken back and retried smaller; {} of {} cycles computed\n",
+            j.jumps,
+            j.jumped,
+            j.largest,
+            j.rejected,
+            self.scene.program.cycles().saturating_sub(j.jumped),
+            self.scene.program.cycles()
         )
     }
 

@@ -235,3 +235,36 @@ fn fig3_at_four_times_the_wear_converges_quick() {
     assert!(run.solver.summary().worn_volume > 0.0);
 }
 
+
+/// Cycle jumping (`fretting::jump`, `RunOptions::jump`) on Fig. 3 shortened to 100
+/// cycles (k = 1e-8, outputs every 50): against the run of every cycle, the worn volume
+/// and the largest wear gap after 100 cycles are within 1 % at the tolerance 1e-2
+/// (measured 0.24 %, 28 of 100 cycles computed), the error shrinks at 1e-3 (0.048 %,
+/// 51 computed), and the jumped runs compute fewer cycles. (The tolerance bounds each jump's estimated error
+/// relative to the largest wear gap; errors add over the jumps, so the bound is not a
+/// bound on the final error, which the test measures.)
+#[test]
+fn cycle_jumping_error_shrinks_with_the_tolerance() {
+    let (_, text) = scene("fig3_wear_cycles.toml");
+    let text = text.replace("repeat = 500", "repeat = 100");
+    let run = |jump: Option<f64>| {
+        let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
+        let dir = std::env::temp_dir().join(format!("fretting-jump-{}-{:?}", std::process::id(), jump));
+        r.execute(&dir, &fretting::run::RunOptions { replace: true, jump, ..Default::default() }, &mut |_, _| {}).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        let s = r.solver.summary();
+        (s.worn_volume, s.max_wear, r.scene.program.cycles() - r.jumping.jumped)
+    };
+    let (v, w, n) = run(None);
+    assert_eq!(n, 100);
+    let mut last = f64::INFINITY;
+    for tol in [1e-2, 1e-3] {
+        let (vj, wj, nj) = run(Some(tol));
+        let err = ((vj - v) / v).abs().max(((wj - w) / w).abs());
+        eprintln!("jump tolerance {tol:e}: {nj} of 100 cycles computed, worn volume {vj:.6e} (full {v:.6e}), max wear gap {wj:.6e} (full {w:.6e}), error {err:.2e}");
+        assert!(nj < 100, "tolerance {tol}: no cycle jumped");
+        assert!(err <= 1e-2, "tolerance {tol}: error {err:e}");
+        assert!(err < last, "tolerance {tol}: error {err:e} not below the looser tolerance's {last:e}");
+        last = err;
+    }
+}

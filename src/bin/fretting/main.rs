@@ -30,7 +30,7 @@ fn catch_signals() {
     }
 }
 
-const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume | --force] [--quick] [--stop-after N] [--until-steady TOL] [--quiet]
+const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume | --force] [--quick] [--stop-after N] [--until-steady TOL] [--jump TOL] [--quiet]
       solve the scene's load program; results, plots and checkpoint.bin go to DIR
       (a new or empty folder, or one with a finished run of this scene, which is replaced);
       --resume continues from DIR/checkpoint.bin after an interruption,
@@ -39,6 +39,9 @@ const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume | --force] [--q
       --stop-after N stops (with a checkpoint) after N increments,
       --until-steady TOL stops a cyclic program when the pressure at the end of a
         cycle's first ramp changes by less than TOL (relative, max norm) per cycle,
+      --jump TOL jumps over cycles, extrapolating the wear gap at the last computed
+        cycle's rate and checking with the next (error per jump below TOL of the
+        largest wear gap; output cycles and each segment's last are computed),
       --quiet shows no progress";
 const CHECK: &str = "  fretting check SCENE.toml
       parse the scene and print the model's size";
@@ -163,13 +166,13 @@ fn run(args: &[String]) -> Result<Outcome, String> {
             "--force" => opts.replace = true,
             "--quiet" => quiet = true,
             "--quick" => quick = true,
-            "--until-steady" => {
-                let v = it.next().ok_or("--until-steady needs a tolerance")?;
-                let tol: f64 = v.parse().map_err(|_| format!("--until-steady needs a number, got {v}"))?;
+            flag @ ("--until-steady" | "--jump") => {
+                let v = it.next().ok_or(format!("{flag} needs a tolerance"))?;
+                let tol: f64 = v.parse().map_err(|_| format!("{flag} needs a number, got {v}"))?;
                 if !(tol > 0.0 && tol.is_finite()) {
-                    return Err(format!("--until-steady {v}: the tolerance must be positive"));
+                    return Err(format!("{flag} {v}: the tolerance must be positive"));
                 }
-                opts.until_steady = Some(tol);
+                *if flag == "--jump" { &mut opts.jump } else { &mut opts.until_steady } = Some(tol);
             }
             "--stop-after" => {
                 let n = it.next().ok_or("--stop-after needs a number")?;
