@@ -7,7 +7,9 @@
 //! against 1/N with the Richardson extrapolation of the three finest N
 //! (`wear_convergence.png`, `wear_convergence_limit.png`), in `docs/` (`out/` with --quick).
 //!
-//!     cargo run --release --example wear_convergence [-- --quick] [--cycles C] [--steps 10,20,40,80,160]
+//!     cargo run --release --example wear_convergence [-- --quick] [--cycles C] [--steps 10,20,40,80,160] [--patch P]
+//!
+//! `--patch P`: P x P elements on the contact patch (the paper's 10), files tagged `_pP`.
 //!
 //! `--quick`: 20 cycles of N = 10, 20, 40.
 mod common;
@@ -18,17 +20,22 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-/// The scene's text with `n` increments per cycle and `cycles` cycles.
-fn scene_text(base: &str, n: usize, cycles: usize) -> Result<String, String> {
+/// The scene's text with `n` increments per cycle, `cycles` cycles and `patch` x
+/// `patch` elements on the contact patch (the grading outside starts at the patch's
+/// element size, as the paper's mesh does at 10).
+fn scene_text(base: &str, n: usize, cycles: usize, patch: usize) -> Result<String, String> {
     let (load, unload) = ("{ increments = 10, indentation = 7e-5 }", "{ increments = 10, indentation = 0.0 }");
-    if !base.contains(load) || !base.contains(unload) || !base.contains("repeat = 500") {
-        return Err("examples/scenes/fig3_wear_cycles.toml no longer has the ramps this study edits".into());
+    let (fine, first, last) = ("{ to = 0.1, elements = 10 }", "first = 0.01 }", "last = 0.01 }");
+    if [load, unload, "repeat = 500", fine, first, last].iter().any(|k| !base.contains(k)) {
+        return Err("examples/scenes/fig3_wear_cycles.toml no longer has the ramps and mesh keys this study edits".into());
     }
-    let half = n / 2;
-    Ok(base
+    let (half, h) = (n / 2, 0.1 / patch as f64);
+    let text = base
         .replace(load, &format!("{{ increments = {half}, indentation = 7e-5 }}"))
         .replace(unload, &format!("{{ increments = {half}, indentation = 0.0 }}"))
-        .replace("repeat = 500", &format!("repeat = {cycles}")))
+        .replace("repeat = 500", &format!("repeat = {cycles}"));
+    // The paper's mesh stays the file's, to the bit.
+    Ok(if patch == 10 { text } else { text.replace(fine, &format!("{{ to = 0.1, elements = {patch} }}")).replace(first, &format!("first = {h:e} }}")).replace(last, &format!("last = {h:e} }}")) })
 }
 
 /// One run: the largest pressure of each cycle (index 0 unused), seconds, Newton iterations.
@@ -65,6 +72,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None if quick => vec![10, 20, 40],
         None => vec![10, 20, 40, 80, 160],
     };
+    let patch: usize = value("--patch").map(|v| v.parse()).transpose()?.unwrap_or(10);
+    if patch == 0 {
+        return Err("--patch: at least one element on the patch".into());
+    }
+    // Files of another patch than the paper's carry its size.
+    let tag = if patch == 10 { String::new() } else { format!("_p{patch}") };
     if let Some(n) = steps.iter().find(|&&n| n < 2 || n % 2 != 0) {
         return Err(format!("--steps: {n} increments per cycle cannot be split into two equal ramps").into());
     }
@@ -74,7 +87,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut ratios: Vec<Vec<f64>> = vec![];
     let mut runs = String::from("increments_per_cycle,cycles,ratio_last_cycle,ratio_cycle_100,seconds,newton_iterations\n");
     for &n in &steps {
-        let (peak, seconds, iterations) = run(&scene_text(&base, n, cycles)?, &Path::new("out/wear_convergence").join(format!("n{n}")))?;
+        let (peak, seconds, iterations) = run(&scene_text(&base, n, cycles, patch)?, &Path::new("out/wear_convergence").join(format!("n{n}{tag}")))?;
         let ratio: Vec<f64> = peak.iter().map(|p| p / peak[1]).collect();
         let at100 = ratio.get(100).copied().unwrap_or(f64::NAN);
         println!("{n} increments per cycle: ratio {:.4} after {cycles} cycles ({at100:.4} at cycle 100), {seconds:.1} s, {iterations} Newton iterations", ratio[cycles]);
@@ -89,21 +102,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ratios.iter().for_each(|r| write!(csv, ",{:.6}", r[c]).unwrap());
         csv.push('\n');
     }
-    std::fs::write(format!("{dir}/wear_convergence.csv"), csv)?;
-    std::fs::write(format!("{dir}/wear_convergence_runs.csv"), &runs)?;
+    std::fs::write(format!("{dir}/wear_convergence{tag}.csv"), csv)?;
+    std::fs::write(format!("{dir}/wear_convergence_runs{tag}.csv"), &runs)?;
     let last: Vec<f64> = ratios.iter().map(|r| r[cycles]).collect();
     let extrapolated = (steps.len() >= 3).then(|| richardson([last[last.len() - 3], last[last.len() - 2], last[last.len() - 1]])).flatten();
     match extrapolated {
         Some((p, limit)) => println!("Richardson over N = {:?}: observed order {p:.2}, limit of the ratio after {cycles} cycles {limit:.4}", &steps[steps.len() - 3..]),
-        None => println!("Richardson: the last three ratios do not converge monotonically ({:?})", &last[last.len().saturating_sub(3)..]),
+        None if steps.len() < 3 => println!("Richardson needs three step counts"),
+        None => println!("Richardson: the last three ratios do not converge monotonically ({:?})", &last[last.len() - 3..]),
     }
     let stamp = common::study::machine_and_commit();
     let series: Vec<(String, Vec<(f64, f64)>)> = steps.iter().zip(&ratios).map(|(n, r)| (format!("{n} increments per cycle"), (1..=cycles).map(|c| (c as f64, r[c])).collect())).collect();
     common::plot::chart(
-        Path::new(&format!("{dir}/wear_convergence.png")),
+        Path::new(&format!("{dir}/wear_convergence{tag}.png")),
         &common::plot::Chart {
             title: "Fig. 3: hump ratio (largest pressure of the cycle / cycle 1's) against the cycle",
-            caption: &format!("punch 3, mu = 0.3, k = 1e-8 1/Pa, the paper's 20^3 mesh; {stamp}"),
+            caption: &format!("punch 3, mu = 0.3, k = 1e-8 1/Pa, {patch} x {patch} elements on the patch (the paper: 10); {stamp}"),
             x: "cycle",
             y: "ratio to cycle 1",
             lines: true,
@@ -116,7 +130,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         limit_series.push((format!("Richardson limit (order {p:.2})"), vec![(0.0, limit)]));
     }
     common::plot::chart(
-        Path::new(&format!("{dir}/wear_convergence_limit.png")),
+        Path::new(&format!("{dir}/wear_convergence_limit{tag}.png")),
         &common::plot::Chart {
             title: &format!("Fig. 3: hump ratio after {cycles} cycles against the time step"),
             caption: &format!("x = 1 / increments per cycle; {stamp}"),
@@ -128,6 +142,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
         &limit_series,
     )?;
-    println!("wrote {dir}/wear_convergence.csv, {dir}/wear_convergence_runs.csv, {dir}/wear_convergence.png, {dir}/wear_convergence_limit.png");
+    println!("wrote {dir}/wear_convergence{tag}.csv, {dir}/wear_convergence_runs{tag}.csv, {dir}/wear_convergence{tag}.png, {dir}/wear_convergence_limit{tag}.png");
     Ok(())
 }

@@ -210,6 +210,9 @@ pub struct SolverSpec {
     pub max_iterations: Option<usize>,
     /// Halvings allowed for an increment Newton cannot finish.
     pub max_cuts: Option<usize>,
+    /// Adaptive increments: refine where an increment and its two halves give wear
+    /// gaps differing by more than this fraction of its largest wear increment.
+    pub wear_tolerance: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize)]
@@ -694,6 +697,7 @@ impl Scene {
         if let Some(n) = s.max_cuts {
             options.max_cuts = n;
         }
+        options.wear_tolerance = s.wear_tolerance;
         options.patch_edge = match c.edge.as_deref() {
             None | Some("warn") => EdgePolicy::Warn,
             Some("error") => EdgePolicy::Refuse,

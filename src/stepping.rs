@@ -70,7 +70,14 @@ pub struct SolverOptions {
     pub formulation: Formulation,
     /// What an increment whose contact reaches the patch's edge does.
     pub patch_edge: EdgePolicy,
+    /// Adaptive increments: each increment is checked by its two halves and refined
+    /// where their wear gaps differ by more than this fraction of the increment's
+    /// largest wear (`Solver::refine`; None: the program's increments as they are).
+    pub wear_tolerance: Option<f64>,
 }
+
+/// Halvings of one increment the wear-error control may make (64 sub-increments).
+const ADAPTIVE_DEPTH: usize = 6;
 
 /// Contact on a node of the patch's edge (`Solver::set_patch_edge`): the patch may cut
 /// the contact off, so the forces may be too small (a 1 mm indentation of a 100 m
@@ -86,7 +93,7 @@ pub enum EdgePolicy {
 
 impl Default for SolverOptions {
     fn default() -> Self {
-        SolverOptions { penalty: Penalty::Automatic, newton: NewtonOptions::default(), max_cuts: 0, formulation: Formulation::AugmentedLagrangian, patch_edge: EdgePolicy::Warn }
+        SolverOptions { penalty: Penalty::Automatic, newton: NewtonOptions::default(), max_cuts: 0, formulation: Formulation::AugmentedLagrangian, patch_edge: EdgePolicy::Warn, wear_tolerance: None }
     }
 }
 
@@ -119,6 +126,11 @@ impl SolverOptions {
                 if !(crate::error::finite("paper theta", t)? > 0.0) {
                     return invalid!("paper theta = {t} must be > 0 (N^2)");
                 }
+            }
+        }
+        if let Some(t) = self.wear_tolerance {
+            if !(crate::error::finite("wear tolerance", t)? > 0.0) {
+                return invalid!("wear tolerance = {t} must be > 0");
             }
         }
         if self.newton.max_iterations == 0 {
@@ -402,23 +414,74 @@ impl Solver {
     /// Solves to (`external`, `drive`) from `s`, halving the increment up to `cuts` times
     /// (the halves start from the converged forces, not from `start`).
     fn advance(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], cuts: usize, start: Option<&[f64]>, report: &mut StepReport) -> Result<()> {
-        match self.solve_increment(s, external, drive, start, report) {
-            Ok(()) => Ok(()),
+        let mut one = s.clone();
+        match self.solve_increment(&mut one, external, drive, start, report) {
+            Ok(()) => match self.options.wear_tolerance {
+                Some(tol) if self.laws.iter().any(|l| l.kappa > 0.0) => {
+                    // The checks solve more than they keep: the increment's wear, work and
+                    // statuses are those of the accepted path (Newton's counts are all of it).
+                    let (start, volume, work) = (s.clone(), report.worn_volume, report.dissipation);
+                    self.refine(s, one, external, drive, tol, ADAPTIVE_DEPTH, report)?;
+                    report.worn_volume = volume + s.wear.iter().zip(&start.wear).zip(&self.weights).map(|((a, b), w)| w * (a - b)).sum::<f64>();
+                    report.dissipation = work + s.dissipation - start.dissipation;
+                    report.open = s.status.iter().filter(|x| **x == Status::Open).count();
+                    report.stick = s.status.iter().filter(|x| **x == Status::Stick).count();
+                    report.slip = s.status.iter().filter(|x| **x == Status::Slip).count();
+                    Ok(())
+                }
+                _ => {
+                    *s = one;
+                    Ok(())
+                }
+            },
             Err(e) if cuts == 0 => Err(e),
             Err(_) => {
-                let mid = s.external.midpoint(external);
-                // Half-way from the last converged position or resultant to the target.
-                let (f0, sum) = (s.foundation, SurfaceSummary::of(s, &self.weights, &self.patch_edge));
-                let position = [f0.d_n, f0.d_t, f0.d_o];
-                let mid_drive: [Drive; 3] = std::array::from_fn(|k| match drive[k] {
-                    Drive::Position(v) => Drive::Position(0.5 * (position[k] + v)),
-                    // The rig's force balances the contact's resultant (`SHIFT_SIGN`).
-                    Drive::Force(v) => Drive::Force(0.5 * (SHIFT_SIGN[k] * sum.force[k] + v)),
-                });
+                let (mid, mid_drive) = self.midpoint(s, external, drive);
                 self.advance(s, &mid, mid_drive, cuts - 1, None, report)?;
                 self.advance(s, external, drive, cuts - 1, None, report)
             }
         }
+    }
+
+    /// The load half-way from `s` (its last converged position or resultant) to the target.
+    fn midpoint(&self, s: &State, external: &LoadResponse, drive: [Drive; 3]) -> (LoadResponse, [Drive; 3]) {
+        let mid = s.external.midpoint(external);
+        let (f0, sum) = (s.foundation, SurfaceSummary::of(s, &self.weights, &self.patch_edge));
+        let position = [f0.d_n, f0.d_t, f0.d_o];
+        let mid_drive: [Drive; 3] = std::array::from_fn(|k| match drive[k] {
+            Drive::Position(v) => Drive::Position(0.5 * (position[k] + v)),
+            // The rig's force balances the contact's resultant (`SHIFT_SIGN`).
+            Drive::Force(v) => Drive::Force(0.5 * (SHIFT_SIGN[k] * sum.force[k] + v)),
+        });
+        (mid, mid_drive)
+    }
+
+    /// Adaptive increments (`SolverOptions::wear_tolerance`): `one` is `s` taken to the
+    /// target in one step; two half steps check it. Where their wear gaps differ by
+    /// more than `tol` of the largest wear-gap increment, each half is refined the same
+    /// way (at most `depth` more halvings); otherwise the two halves are taken. Halves
+    /// that do not converge leave the single step, which did.
+    fn refine(&self, s: &mut State, one: State, external: &LoadResponse, drive: [Drive; 3], tol: f64, depth: usize, report: &mut StepReport) -> Result<()> {
+        let (mid, mid_drive) = self.midpoint(s, external, drive);
+        let mut half = s.clone();
+        let mut two = s.clone();
+        if self.solve_increment(&mut half, &mid, mid_drive, None, report).is_err() || {
+            two.clone_from(&half);
+            self.solve_increment(&mut two, external, drive, None, report).is_err()
+        } {
+            *s = one;
+            return Ok(());
+        }
+        let scale = two.wear.iter().zip(&s.wear).fold(0.0f64, |m, (a, b)| m.max(a - b));
+        let error = one.wear.iter().zip(&two.wear).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        if error <= tol * scale || depth == 0 {
+            *s = two;
+            return Ok(());
+        }
+        self.refine(s, half, &mid, mid_drive, tol, depth - 1, report)?;
+        let mut rest = s.clone();
+        self.solve_increment(&mut rest, external, drive, None, report)?;
+        self.refine(s, rest, external, drive, tol, depth - 1, report)
     }
 
     /// One backward-Euler increment from `s` (updated on success only). The state is in

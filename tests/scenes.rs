@@ -268,3 +268,36 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
         last = err;
     }
 }
+
+/// Adaptive increments (`[solver] wear-tolerance`): Fig. 3 shortened to 5 cycles of 20
+/// increments, each checked by its two halves and refined where their wear gaps differ
+/// by more than the tolerance of its largest wear increment. Against the same scene with
+/// 160 increments per cycle, the worn volume's error falls with the tolerance and lies
+/// below that of the fixed 20 increments (measured: 14.7 % fixed, 0.99 % at 0.3, 0.45 %
+/// at 0.1).
+#[test]
+fn adaptive_increments_error_shrinks_with_the_wear_tolerance() {
+    let (_, text) = scene("fig3_wear_cycles.toml");
+    let cycles = |n: usize, tol: Option<f64>| {
+        let mut t = text.replace("repeat = 500", "repeat = 5").replace("increments = 10, indentation", &format!("increments = {n}, indentation"));
+        if let Some(tol) = tol {
+            t = t.replace("tolerance = { paper-theta = 1e-2 }", &format!("tolerance = {{ paper-theta = 1e-2 }}\nwear-tolerance = {tol}"));
+        }
+        let mut r = Run::new(Scene::parse(&t).unwrap(), &t).unwrap();
+        while !r.is_done() {
+            r.step().unwrap();
+        }
+        (r.solver.summary().worn_volume, r.totals.iterations)
+    };
+    let (reference, _) = cycles(80, None);
+    let (fixed, _) = cycles(10, None);
+    let fixed_error = ((fixed - reference) / reference).abs();
+    let mut last = fixed_error;
+    for tol in [0.3, 0.1] {
+        let (v, iterations) = cycles(10, Some(tol));
+        let err = ((v - reference) / reference).abs();
+        eprintln!("wear tolerance {tol}: worn volume {v:.6e} against {reference:.6e} (160 increments per cycle), error {err:.2e} (fixed 20 increments: {fixed_error:.2e}), {iterations} Newton iterations");
+        assert!(err < last, "wear tolerance {tol}: error {err:e} not below {last:e}");
+        last = err;
+    }
+}
