@@ -9,7 +9,8 @@
 //!
 //!     cargo run --release --example wear_convergence [-- --quick] [--cycles C] [--steps 10,20,40,80,160] [--patch P]
 //!
-//! `--patch P`: P x P elements on the contact patch (the paper's 10), files tagged `_pP`.
+//! `--patch P`: P x P elements on the contact patch (the paper's 10), files tagged `_pP`;
+//! `--half-space`: an elastic half-space under the patch instead of the block (`_hsP`).
 //!
 //! `--quick`: 20 cycles of N = 10, 20, 40.
 mod common;
@@ -36,6 +37,19 @@ fn scene_text(base: &str, n: usize, cycles: usize, patch: usize) -> Result<Strin
         .replace("repeat = 500", &format!("repeat = {cycles}"));
     // The paper's mesh stays the file's, to the bit.
     Ok(if patch == 10 { text } else { text.replace(fine, &format!("{{ to = 0.1, elements = {patch} }}")).replace(first, &format!("first = {h:e} }}")).replace(last, &format!("last = {h:e} }}")) })
+}
+
+/// The same study on an elastic half-space instead of the 1 m block: the scene's
+/// contact, solver and program on a `patch` x `patch` grid of the 0.1 m patch, quarter
+/// model.
+fn half_space_text(fe: &str, patch: usize) -> Result<String, String> {
+    let (Some(contact), Some(body)) = (fe.find("[solver]"), fe.find("[body]")) else { return Err("fig3_wear_cycles.toml: no [body] or [solver]".into()) };
+    let (head, rest) = (&fe[..body], &fe[contact..]);
+    let rest = rest.replace("face = \"zmax\"\n", "").replace("region = [[0.0, 0.1], [0.0, 0.1]]   # m", &format!("region = [[0.0, 0.1], [0.0, 0.1]]   # m\nelements = [{patch}, {patch}]"));
+    if !rest.contains("elements = [") {
+        return Err("fig3_wear_cycles.toml: the contact region this study edits is gone".into());
+    }
+    Ok(format!("{head}[body]\nmodel = \"half-space\"\nyoung = 210e9\npoisson = 0.3\nsymmetry = [\"xmin\", \"ymin\"]\n\n{rest}"))
 }
 
 /// One run: the largest pressure of each cycle (index 0 unused), seconds, Newton iterations.
@@ -76,8 +90,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if patch == 0 {
         return Err("--patch: at least one element on the patch".into());
     }
-    // Files of another patch than the paper's carry its size.
-    let tag = if patch == 10 { String::new() } else { format!("_p{patch}") };
+    let half_space = args.iter().any(|a| a == "--half-space");
+    // Files of another patch than the paper's carry its size; of the half-space, "hs".
+    let tag = match (half_space, patch) {
+        (true, p) => format!("_hs{p}"),
+        (false, 10) => String::new(),
+        (false, p) => format!("_p{p}"),
+    };
     if let Some(n) = steps.iter().find(|&&n| n < 2 || n % 2 != 0) {
         return Err(format!("--steps: {n} increments per cycle cannot be split into two equal ramps").into());
     }
@@ -87,7 +106,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut ratios: Vec<Vec<f64>> = vec![];
     let mut runs = String::from("increments_per_cycle,cycles,ratio_last_cycle,ratio_cycle_100,seconds,newton_iterations\n");
     for &n in &steps {
-        let (peak, seconds, iterations) = run(&scene_text(&base, n, cycles, patch)?, &Path::new("out/wear_convergence").join(format!("n{n}{tag}")))?;
+        let text = scene_text(&base, n, cycles, patch)?;
+        let text = if half_space { half_space_text(&text, patch)? } else { text };
+        let (peak, seconds, iterations) = run(&text, &Path::new("out/wear_convergence").join(format!("n{n}{tag}")))?;
         let ratio: Vec<f64> = peak.iter().map(|p| p / peak[1]).collect();
         let at100 = ratio.get(100).copied().unwrap_or(f64::NAN);
         println!("{n} increments per cycle: ratio {:.4} after {cycles} cycles ({at100:.4} at cycle 100), {seconds:.1} s, {iterations} Newton iterations", ratio[cycles]);
@@ -117,7 +138,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Path::new(&format!("{dir}/wear_convergence{tag}.png")),
         &common::plot::Chart {
             title: "Fig. 3: hump ratio (largest pressure of the cycle / cycle 1's) against the cycle",
-            caption: &format!("punch 3, mu = 0.3, k = 1e-8 1/Pa, {patch} x {patch} elements on the patch (the paper: 10); {stamp}"),
+            caption: &format!("punch 3, mu = 0.3, k = 1e-8 1/Pa, {}, {patch} x {patch} elements on the patch (the paper: the block, 10); {stamp}", if half_space { "half-space" } else { "1 m block" }),
             x: "cycle",
             y: "ratio to cycle 1",
             lines: true,
