@@ -62,16 +62,10 @@ pub fn check(size: usize, before: &Rates, after: &Rates, wear: &[f64], tolerance
 /// The check cycle's end state corrected from the Euler jump to the trapezoidal rule.
 pub fn correct(end: &State, size: usize, before: &Rates, after: &Rates) -> State {
     let half = 0.5 * size as f64;
-    let delta = Rates {
-        wear: after.wear.iter().zip(&before.wear).map(|(a, b)| a - b).collect(),
-        slip_path: after.slip_path.iter().zip(&before.slip_path).map(|(a, b)| a - b).collect(),
-        dissipation: after.dissipation - before.dissipation,
-        time: 0.0,
-    };
     let mut s = end.clone();
-    s.wear.iter_mut().zip(&delta.wear).for_each(|(w, d)| *w = (*w + half * d).max(0.0));
-    s.slip_path.iter_mut().zip(&delta.slip_path).for_each(|(w, d)| *w = (*w + half * d).max(0.0));
-    s.dissipation += half * delta.dissipation;
+    s.wear.iter_mut().zip(after.wear.iter().zip(&before.wear)).for_each(|(w, (a, b))| *w = (*w + half * (a - b)).max(0.0));
+    s.slip_path.iter_mut().zip(after.slip_path.iter().zip(&before.slip_path)).for_each(|(w, (a, b))| *w = (*w + half * (a - b)).max(0.0));
+    s.dissipation += half * (after.dissipation - before.dissipation);
     s
 }
 

@@ -34,14 +34,25 @@ pub struct RunOptions {
     pub jump: Option<f64>,
 }
 
+/// A jump taken, and what it takes to take it back.
+#[derive(Debug, Clone)]
+struct Jump {
+    size: usize,
+    /// The rates it extrapolated (the last computed cycle's).
+    rates: crate::jump::Rates,
+    /// The state, the next step and the kept Newton starts before it.
+    state: crate::state::State,
+    next: usize,
+    recent: std::collections::BTreeMap<usize, Vec<f64>>,
+}
+
 /// Cycle jumping's record of a run.
 #[derive(Debug, Clone, Default)]
 pub struct Jumping {
     /// The state at the start of the cycle under way.
     start: Option<crate::state::State>,
-    /// The last jump, until its check cycle is done: its size, its rates, the state,
-    /// the next step and the kept forces before it.
-    pending: Option<(usize, crate::jump::Rates, crate::state::State, usize, std::collections::BTreeMap<usize, Vec<f64>>)>,
+    /// The last jump, until its check cycle is done.
+    pending: Option<Jump>,
     /// The size of the next jump (cycles).
     size: usize,
     /// Cycles jumped over, jumps taken, jumps taken back, the largest jump.
@@ -298,7 +309,7 @@ impl Run {
         let end = self.solver.state().clone();
         let rate = crate::jump::Rates::between(&start, &end);
         let mut from = (end, rate);
-        if let Some((size, before, state, next, recent)) = self.jumping.pending.take() {
+        if let Some(Jump { size, rates: before, state, next, recent }) = self.jumping.pending.take() {
             let check = crate::jump::check(size, &before, &from.1, &from.0.wear, tolerance);
             self.jumping.size = check.next;
             if check.accepted {
@@ -322,8 +333,8 @@ impl Run {
             let Some(first) = self.same_phase.get(self.next).copied().flatten() else { return Ok(()) };
             let shift = size * (self.next - first);
             let (end, rate) = from;
-            self.jumping.pending = Some((size, rate.clone(), end.clone(), self.next, self.recent.clone()));
             self.solver.set_state(rate.advance(&end, size as f64))?;
+            self.jumping.pending = Some(Jump { size, rates: rate, state: end, next: self.next, recent: self.recent.clone() });
             self.next += shift;
             self.recent = std::mem::take(&mut self.recent).into_iter().map(|(k, v)| (k + shift, v)).collect();
             self.jumping.jumps += 1;

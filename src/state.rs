@@ -47,6 +47,15 @@ pub struct StepReport {
     pub worn_volume: f64,
 }
 
+impl StepReport {
+    /// The open, stick and slip counts of the increment's statuses.
+    pub fn count_statuses(&mut self, status: &[Status]) {
+        self.open = status.iter().filter(|x| **x == Status::Open).count();
+        self.stick = status.iter().filter(|x| **x == Status::Stick).count();
+        self.slip = status.iter().filter(|x| **x == Status::Slip).count();
+    }
+}
+
 /// The converged state at `t_k`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct State {

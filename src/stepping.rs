@@ -414,33 +414,37 @@ impl Solver {
     /// Solves to (`external`, `drive`) from `s`, halving the increment up to `cuts` times
     /// (the halves start from the converged forces, not from `start`).
     fn advance(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], cuts: usize, start: Option<&[f64]>, report: &mut StepReport) -> Result<()> {
+        let adaptive = self.options.wear_tolerance.filter(|_| self.laws.iter().any(|l| l.kappa > 0.0));
+        let Some(tol) = adaptive else {
+            return match self.solve_increment(s, external, drive, start, report) {
+                Ok(()) => Ok(()),
+                Err(e) if cuts == 0 => Err(e),
+                Err(_) => self.cut(s, external, drive, cuts, report),
+            };
+        };
+        // Adaptive increments keep `s` as the start of their checks.
         let mut one = s.clone();
         match self.solve_increment(&mut one, external, drive, start, report) {
-            Ok(()) => match self.options.wear_tolerance {
-                Some(tol) if self.laws.iter().any(|l| l.kappa > 0.0) => {
-                    // The checks solve more than they keep: the increment's wear, work and
-                    // statuses are those of the accepted path (Newton's counts are all of it).
-                    let (start, volume, work) = (s.clone(), report.worn_volume, report.dissipation);
-                    self.refine(s, one, external, drive, tol, ADAPTIVE_DEPTH, report)?;
-                    report.worn_volume = volume + s.wear.iter().zip(&start.wear).zip(&self.weights).map(|((a, b), w)| w * (a - b)).sum::<f64>();
-                    report.dissipation = work + s.dissipation - start.dissipation;
-                    report.open = s.status.iter().filter(|x| **x == Status::Open).count();
-                    report.stick = s.status.iter().filter(|x| **x == Status::Stick).count();
-                    report.slip = s.status.iter().filter(|x| **x == Status::Slip).count();
-                    Ok(())
-                }
-                _ => {
-                    *s = one;
-                    Ok(())
-                }
-            },
-            Err(e) if cuts == 0 => Err(e),
-            Err(_) => {
-                let (mid, mid_drive) = self.midpoint(s, external, drive);
-                self.advance(s, &mid, mid_drive, cuts - 1, None, report)?;
-                self.advance(s, external, drive, cuts - 1, None, report)
+            Ok(()) => {
+                // The checks solve more than they keep: the increment's wear, work and
+                // statuses are those of the accepted path (Newton's counts are all of it).
+                let (start, volume, work) = (s.clone(), report.worn_volume, report.dissipation);
+                self.refine(s, one, external, drive, tol, ADAPTIVE_DEPTH, report)?;
+                report.worn_volume = volume + s.wear.iter().zip(&start.wear).zip(&self.weights).map(|((a, b), w)| w * (a - b)).sum::<f64>();
+                report.dissipation = work + s.dissipation - start.dissipation;
+                report.count_statuses(&s.status);
+                Ok(())
             }
+            Err(e) if cuts == 0 => Err(e),
+            Err(_) => self.cut(s, external, drive, cuts, report),
         }
+    }
+
+    /// The increment from `s` to the target as two halves, each allowed `cuts - 1` more halvings.
+    fn cut(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], cuts: usize, report: &mut StepReport) -> Result<()> {
+        let (mid, mid_drive) = self.midpoint(s, external, drive);
+        self.advance(s, &mid, mid_drive, cuts - 1, None, report)?;
+        self.advance(s, external, drive, cuts - 1, None, report)
     }
 
     /// The load half-way from `s` (its last converged position or resultant) to the target.
@@ -464,14 +468,14 @@ impl Solver {
     fn refine(&self, s: &mut State, one: State, external: &LoadResponse, drive: [Drive; 3], tol: f64, depth: usize, report: &mut StepReport) -> Result<()> {
         let (mid, mid_drive) = self.midpoint(s, external, drive);
         let mut half = s.clone();
-        let mut two = s.clone();
-        if self.solve_increment(&mut half, &mid, mid_drive, None, report).is_err() || {
-            two.clone_from(&half);
-            self.solve_increment(&mut two, external, drive, None, report).is_err()
-        } {
+        let halves = self.solve_increment(&mut half, &mid, mid_drive, None, report).and_then(|()| {
+            let mut two = half.clone();
+            self.solve_increment(&mut two, external, drive, None, report).map(|()| two)
+        });
+        let Ok(two) = halves else {
             *s = one;
             return Ok(());
-        }
+        };
         let scale = two.wear.iter().zip(&s.wear).fold(0.0f64, |m, (a, b)| m.max(a - b));
         let error = one.wear.iter().zip(&two.wear).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
         if error <= tol * scale || depth == 0 {
@@ -597,9 +601,7 @@ impl Solver {
         report.newton.residual = nr.residual;
         report.newton.max_active_rows = report.newton.max_active_rows.max(nr.max_active_rows);
         report.newton.krylov_iterations += nr.krylov_iterations;
-        report.open = status.iter().filter(|x| **x == Status::Open).count();
-        report.stick = status.iter().filter(|x| **x == Status::Stick).count();
-        report.slip = status.iter().filter(|x| **x == Status::Slip).count();
+        report.count_statuses(&status);
         s.p = p;
         s.alpha = alpha;
         s.u = u;

@@ -429,17 +429,9 @@ fn block_jacobi_gmres(j: &Mat<f64>, rhs: &Mat<f64>, active: &[usize]) -> Option<
 mod tests {
     use super::*;
     use crate::bulk::Operator;
+    use crate::laws::tests::Lcg;
     use crate::laws::Formulation;
     use crate::newton::{contact_displacement, evaluate_all};
-
-    /// Deterministic pseudo-random numbers in [-1, 1).
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self) -> f64 {
-            self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        }
-    }
 
     /// Property (300 seeded cases; a failure names its seed): the reduced direction
     /// (through `W^-1`) solves `J z = -H` with a backward error below 1e-10 per row
