@@ -261,14 +261,40 @@ fn map(path: &Path, title: &str, unit: &str, (s, t): (&[f64], &[f64]), axes: [&s
     root.present().map_err(err(path))
 }
 
+fn lock<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
+}
+
+/// One plot to draw: it writes its PNG and returns the file's path.
+type Job = Box<dyn FnOnce() -> Result<PathBuf> + Send>;
+
+/// Draws the plots on every core (each PNG is independent; PNG filtering and
+/// compression dominate), returning the files in the order of `jobs`.
+fn render_all(jobs: Vec<Job>) -> Result<Vec<PathBuf>> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()).min(jobs.len());
+    let queue = std::sync::Mutex::new(jobs.into_iter().enumerate());
+    let done = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|s| {
+        for _ in 0..threads {
+            s.spawn(|| loop {
+                let Some((k, job)) = lock(&queue).next() else { break };
+                let result = job();
+                lock(&done).push((k, result));
+            });
+        }
+    });
+    let mut done = done.into_inner().unwrap_or_else(std::sync::PoisonError::into_inner);
+    done.sort_by_key(|(k, _)| *k);
+    done.into_iter().map(|(_, r)| r).collect()
+}
+
 /// Renders every plot of the run in `dir`; `ramp` picks the ramp of the cycle whose
 /// outputs the profiles compare (None: the last output's). Returns the files written.
 pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
     register_font();
-    let mut written = Vec::new();
     let snaps = snapshots(dir)?;
     if snaps.is_empty() {
-        return Ok(written);
+        return Ok(Vec::new());
     }
     let surface = |k: usize| Table::read(&dir.join(format!("surface_{k:05}.csv")));
     let ramp_of = |label: &str| label.rsplit(' ').next().and_then(|x| x.parse::<usize>().ok());
@@ -295,13 +321,14 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
         pressure.push((label.clone(), on_line.iter().map(|&i| (s[i], p[i] * 1e-6)).collect()));
         wear.push((label.clone(), on_line.iter().map(|&i| (s[i], w[i] * 1e6)).collect()));
     }
+    let mut jobs: Vec<Job> = Vec::new();
     for (name, title, ydesc, series) in [
-        (plots::PRESSURE_PROFILE, "Contact pressure along the symmetry line", "pressure (MPa)", &pressure),
-        (plots::WEAR_PROFILE, "Wear gap along the symmetry line", "wear gap (µm)", &wear),
+        (plots::PRESSURE_PROFILE, "Contact pressure along the symmetry line", "pressure (MPa)", pressure),
+        (plots::WEAR_PROFILE, "Wear gap along the symmetry line", "wear gap (µm)", wear),
     ] {
         let path = dir.join(name);
-        lines(&path, title, &format!("{} (m)", axes[0]), ydesc, series)?;
-        written.push(path);
+        let xdesc = format!("{} (m)", axes[0]);
+        jobs.push(Box::new(move || lines(&path, title, &xdesc, ydesc, &series).map(|_| path)));
     }
     // Maps of the last plotted output, and the pressure of the first one to set beside it
     // (how wear or running-in changed the contact).
@@ -316,8 +343,8 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
         let ([s, t], axes) = in_plane(&tab)?;
         let path = dir.join(name);
         let v: Vec<f64> = tab.col(col)?.into_iter().map(|x| x * f).collect();
-        map(&path, &format!("{title}, {label}"), unit, (&s, &t), axes, &v)?;
-        written.push(path);
+        let title = format!("{title}, {label}");
+        jobs.push(Box::new(move || map(&path, &title, unit, (&s, &t), axes, &v).map(|_| path)));
     }
     // Evolution: per cycle where the program cycles, else per increment.
     let hist = Table::read(&dir.join("history.csv"))?;
@@ -345,8 +372,9 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
             false => inc.iter().zip(y.iter()).map(|(a, b)| (*a, b * f)).collect(),
         };
         let label = if cycles && peak { "peak of each cycle" } else if cycles { "end of each cycle" } else { "" };
-        chart(&path, &Chart { title, x: xdesc, y: ydesc, lines: true, points: cycles && pts.len() <= 60, ..Default::default() }, &[(label.to_string(), pts)])?;
-        written.push(path);
+        jobs.push(Box::new(move || {
+            chart(&path, &Chart { title, x: xdesc, y: ydesc, lines: true, points: cycles && pts.len() <= 60, ..Default::default() }, &[(label.to_string(), pts)]).map(|_| path)
+        }));
     }
     // The fretting loop: the force the rig applies to the foundation along t (the
     // negative of the body's friction force on it) against the foundation's position,
@@ -367,10 +395,9 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
             .collect();
         let path = dir.join(plots::FRETTING_LOOP);
         let y = format!("tangential force on the foundation ({unit})");
-        chart(&path, &Chart { title: "Fretting loop (modelled part)", x: "foundation position d_t (µm)", y: &y, lines: true, ..Default::default() }, &series)?;
-        written.push(path);
+        jobs.push(Box::new(move || chart(&path, &Chart { title: "Fretting loop (modelled part)", x: "foundation position d_t (µm)", y: &y, lines: true, ..Default::default() }, &series).map(|_| path)));
     }
-    Ok(written)
+    render_all(jobs)
 }
 
 #[cfg(test)]
