@@ -10,9 +10,22 @@
 //!     cargo run --release --example wear_convergence [-- --quick] [--cycles C] [--steps 10,20,40,80,160] [--patch P]
 //!
 //! `--patch P`: P x P elements on the contact patch (the paper's 10), files tagged `_pP`;
-//! `--half-space`: an elastic half-space under the patch instead of the block (`_hsP`).
+//! `--half-space`: an elastic half-space under the patch instead of the block (`_hsP`),
+//! with `--compliance dense|fft` its W (default: the scene's automatic choice).
 //!
-//! `--quick`: 20 cycles of N = 10, 20, 40.
+//! Every run also reports, at the last cycle's full indentation against cycle 1's, the
+//! largest pressure averaged over 10 mm cells (the paper's element: each node's force
+//! shared among the cells its trapezoidal area overlaps) and the normal force, and the
+//! worn volume, scar depth and stick area, and the share of the worn volume that nodes
+//! wore in the increment they came into contact (`wear_convergence_runs*.csv`).
+//! `--mesh P1,P2,..`: the mesh study instead, every P x P patch at every N of `--steps`
+//! (`wear_convergence_mesh[_hs].csv` and `.png`).
+//! `--entry interpolated`: the scene's `[solver] contact-entry` (files tagged `_interpolated`).
+//! `--block`: the same studies of Fig. 4-5 (`examples/scenes/fig45_block.toml`, 300
+//! cycles; N = 8, 16, 32, 64 increments per cycle split 1:2:1 as the scene's; measured
+//! at Q2 = -100 MPa; `--mesh E` gives E^3 elements), files tagged `_block`.
+//!
+//! `--quick`: 20 cycles of N = 10, 20, 40 (the block: 5 cycles of 8, 16).
 mod common;
 
 use fretting::run::{Event, Run, RunOptions};
@@ -39,30 +52,140 @@ fn scene_text(base: &str, n: usize, cycles: usize, patch: usize) -> Result<Strin
     Ok(if patch == 10 { text } else { text.replace(fine, &format!("{{ to = 0.1, elements = {patch} }}")).replace(first, &format!("first = {h:e} }}")).replace(last, &format!("last = {h:e} }}")) })
 }
 
+/// Fig. 4-5's scene with `n` increments per cycle (a quarter to +100 MPa, a half to
+/// -100 MPa, a quarter back, as the scene's 2, 4, 2), `cycles` cycles and `e`^3 elements.
+fn block_text(base: &str, n: usize, cycles: usize, e: usize) -> Result<String, String> {
+    let ramps = ["{ increments = 2, loads = { Q2 = 1e8 } }", "{ increments = 4, loads = { Q2 = -1e8 } }", "{ increments = 2, loads = { Q2 = 0.0 } }"];
+    let mesh = "segments = [{ to = 0.1, elements = 10 }]";
+    if ramps.iter().chain([&mesh, &"repeat = 300"]).any(|k| !base.contains(k)) || base.matches(mesh).count() != 3 {
+        return Err("examples/scenes/fig45_block.toml no longer has the ramps and mesh keys this study edits".into());
+    }
+    let mut text = base.replace("repeat = 300", &format!("repeat = {cycles}")).replace(mesh, &format!("segments = [{{ to = 0.1, elements = {e} }}]"));
+    for (r, k) in ramps.iter().zip([n / 4, n / 2, n / 4]) {
+        text = text.replace(r, &r.replacen(&format!("increments = {}", if r.contains("-1e8") { 4 } else { 2 }), &format!("increments = {k}"), 1));
+    }
+    Ok(text)
+}
+
 /// The same study on an elastic half-space instead of the 1 m block: the scene's
 /// contact, solver and program on a `patch` x `patch` grid of the 0.1 m patch, quarter
 /// model.
-fn half_space_text(fe: &str, patch: usize) -> Result<String, String> {
+fn half_space_text(fe: &str, patch: usize, compliance: Option<&str>) -> Result<String, String> {
     let (Some(contact), Some(body)) = (fe.find("[solver]"), fe.find("[body]")) else { return Err("fig3_wear_cycles.toml: no [body] or [solver]".into()) };
     let (head, rest) = (&fe[..body], &fe[contact..]);
     let rest = rest.replace("face = \"zmax\"\n", "").replace("region = [[0.0, 0.1], [0.0, 0.1]]   # m", &format!("region = [[0.0, 0.1], [0.0, 0.1]]   # m\nelements = [{patch}, {patch}]"));
     if !rest.contains("elements = [") {
         return Err("fig3_wear_cycles.toml: the contact region this study edits is gone".into());
     }
-    Ok(format!("{head}[body]\nmodel = \"half-space\"\nyoung = 210e9\npoisson = 0.3\nsymmetry = [\"xmin\", \"ymin\"]\n\n{rest}"))
+    let compliance = compliance.map(|c| format!("compliance = \"{c}\"\n")).unwrap_or_default();
+    Ok(format!("{head}[body]\nmodel = \"half-space\"\nyoung = 210e9\npoisson = 0.3\nsymmetry = [\"xmin\", \"ymin\"]\n{compliance}\n{rest}"))
 }
 
-/// One run: the largest pressure of each cycle (index 0 unused), seconds, Newton iterations.
-fn run(text: &str, dir: &Path) -> Result<(Vec<f64>, f64, usize), Box<dyn std::error::Error>> {
+/// The side (m) of the cells over which `Full::cell` averages the pressure: the paper's
+/// element on the patch, so that every mesh studied resolves it.
+const CELL: f64 = 0.01;
+
+/// Measures at the cycle's measuring point (Fig. 3: full indentation, the end of the
+/// first ramp; Fig. 4-5: Q2 = -100 MPa, the end of the second).
+#[derive(Clone, Copy, Default)]
+struct Full {
+    /// Largest nodal pressure `P_n / I_i` (Pa).
+    node: f64,
+    /// Largest pressure averaged over the `CELL` x `CELL` squares of the patch (Pa):
+    /// each node's force shared among the cells its trapezoidal area overlaps.
+    cell: f64,
+    /// Normal force of the modelled quarter (N).
+    force: f64,
+    stick_area: f64,
+    worn_volume: f64,
+    max_wear: f64,
+    /// The share of the volume worn up to this cycle that nodes wore in the increment
+    /// they came into contact (open at its start): their slip ū counts the whole
+    /// increment's tangential motion, also the part before they touched.
+    entry: f64,
+}
+
+/// For every contact node, the `CELL` squares its trapezoidal area `I_i` overlaps and
+/// the fraction of `I_i` in each; and the number of cells.
+fn cell_shares(st: &[[f64; 2]]) -> (Vec<Vec<(usize, f64)>>, usize) {
+    // The node lines along each axis and each node's share of them (its trapezoid).
+    let axis = |k: usize| {
+        let mut c: Vec<f64> = st.iter().map(|p| p[k]).collect();
+        c.sort_by(f64::total_cmp);
+        c.dedup();
+        c
+    };
+    let (s, t) = (axis(0), axis(1));
+    let span = |c: &[f64], a: usize| ((if a == 0 { c[0] } else { 0.5 * (c[a - 1] + c[a]) }), (if a + 1 == c.len() { c[a] } else { 0.5 * (c[a] + c[a + 1]) }));
+    let cells = |c: &[f64]| (((c[c.len() - 1] - c[0]) / CELL).round() as usize).max(1);
+    let (ns, nt) = (cells(&s), cells(&t));
+    // The cells along one axis an interval overlaps, with the fraction of the interval.
+    let overlaps = |(lo, hi): (f64, f64), origin: f64, n: usize| -> Vec<(usize, f64)> {
+        (0..n)
+            .filter_map(|k| {
+                let (a, b) = (origin + k as f64 * CELL, origin + (k + 1) as f64 * CELL);
+                let o = hi.min(b) - lo.max(a);
+                (o > 1e-12 * CELL).then(|| (k, o / (hi - lo)))
+            })
+            .collect()
+    };
+    let shares = st
+        .iter()
+        .map(|p| {
+            let a = s.partition_point(|&x| x < p[0]);
+            let b = t.partition_point(|&x| x < p[1]);
+            let (os, ot) = (overlaps(span(&s, a), s[0], ns), overlaps(span(&t, b), t[0], nt));
+            os.iter().flat_map(|&(i, fi)| ot.iter().map(move |&(j, fj)| (i + ns * j, fi * fj))).collect()
+        })
+        .collect();
+    (shares, ns * nt)
+}
+
+/// One run: the largest pressure of each cycle and the measures at the end of each
+/// cycle's ramp `ramp` (index 0 unused), seconds, Newton iterations.
+fn run(text: &str, dir: &Path, ramp: usize) -> Result<(Vec<f64>, Vec<Full>, f64, usize), Box<dyn std::error::Error>> {
     let t0 = Instant::now();
     let mut run = Run::new(Scene::parse_in(text, Path::new("examples/scenes"))?, text)?;
-    let mut peak = vec![0.0f64; run.scene.program.cycles() + 1];
+    let cycles = run.scene.program.cycles();
+    let (mut peak, mut full) = (vec![0.0f64; cycles + 1], vec![Full::default(); cycles + 1]);
+    let surface = &run.scene.model.surface;
+    let ((shares, n_cells), weights) = (cell_shares(&surface.st), surface.weights.clone());
+    let nc = weights.len();
+    // The last increment's forces and wear gaps, and the volumes worn: in all, and by
+    // nodes in the increment they closed.
+    let (mut before, mut worn, mut entry) = ((vec![0.0; 3 * nc], vec![0.0; nc]), 0.0, 0.0);
     run.execute(dir, &RunOptions { replace: true, ..Default::default() }, &mut |r, e| {
         if let Event::Increment(step) = e {
-            peak[step.cycle] = peak[step.cycle].max(r.solver.summary().max_pressure);
+            let summary = r.solver.summary();
+            let state = r.solver.state();
+            for i in 0..nc {
+                let dv = weights[i] * (state.wear[i] - before.1[i]);
+                worn += dv;
+                if before.0[3 * i] <= 0.0 {
+                    entry += dv;
+                }
+            }
+            before = (state.p.clone(), state.wear.clone());
+            peak[step.cycle] = peak[step.cycle].max(summary.max_pressure);
+            if step.ramp == ramp && step.ramp_end {
+                let p = &r.solver.state().p;
+                let mut force = vec![0.0; n_cells];
+                for (i, node) in shares.iter().enumerate() {
+                    node.iter().for_each(|&(c, f)| force[c] += f * p[3 * i]);
+                }
+                full[step.cycle] = Full {
+                    node: (0..weights.len()).map(|i| p[3 * i] / weights[i]).fold(0.0, f64::max),
+                    cell: force.iter().fold(0.0f64, |a, f| a.max(f / (CELL * CELL))),
+                    force: summary.force[0],
+                    stick_area: summary.stick_area,
+                    worn_volume: summary.worn_volume,
+                    max_wear: summary.max_wear,
+                    entry: entry / worn.max(f64::MIN_POSITIVE),
+                };
+            }
         }
     })?;
-    Ok((peak, t0.elapsed().as_secs_f64(), run.totals.iterations))
+    Ok((peak, full, t0.elapsed().as_secs_f64(), run.totals.iterations))
 }
 
 /// Richardson's extrapolation of values at steps h, h/2, h/4: the observed order and
@@ -76,43 +199,161 @@ fn richardson(r: [f64; 3]) -> Option<(f64, f64)> {
     Some((p, r[2] + d2 / (2f64.powf(p) - 1.0)))
 }
 
+/// The scene a study edits.
+struct Case {
+    name: &'static str,
+    /// Prefix of the files' tag.
+    tag: &'static str,
+    /// The ramp of each cycle at whose end the measures are taken, and what it is.
+    ramp: usize,
+    at: &'static str,
+}
+
+impl Case {
+    fn setting(&self, half_space: bool) -> String {
+        match (self.tag, half_space) {
+            ("", false) => "punch 3, mu = 0.3, k = 1e-8 1/Pa, the 1 m block".into(),
+            ("", true) => "punch 3, mu = 0.3, k = 1e-8 1/Pa, a half-space".into(),
+            _ => "the block held by the foundation, mu = 0.4, k = 1e-10 1/Pa, at Q2 = -100 MPa".into(),
+        }
+    }
+}
+
+/// The columns `measures` writes.
+const MEASURES_HEADER: &str = "cell_ratio_last_cycle,force_ratio_last_cycle,node_at_full_MPa,cell_at_full_MPa,force_at_full_N,stick_area_m2,worn_volume_m3,max_wear_m,entry_share";
+
+/// The last cycle's measures at full indentation, the ratios to cycle 1's: CSV fields.
+fn measures(full: &[Full], cycles: usize) -> String {
+    let (f, f1) = (full[cycles], full[1]);
+    format!("{:.6},{:.6},{:.3},{:.3},{:.6e},{:.6e},{:.6e},{:.6e},{:.4}", f.cell / f1.cell, f.force / f1.force, f.node * 1e-6, f.cell * 1e-6, f.force, f.stick_area, f.worn_volume, f.max_wear, f.entry)
+}
+
+/// The mesh study: every patch size at every step count, the last cycle's measures
+/// against the element size (`wear_convergence_mesh[_hs].csv` and `.png`).
+fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles: usize, dir: &str, text_of: &dyn Fn(usize, usize) -> Result<String, String>) -> Result<(), Box<dyn std::error::Error>> {
+    let half_space = tag.contains("_hs");
+    let mut csv = format!("patch,element_mm,increments_per_cycle,cycles,ratio_last_cycle,{MEASURES_HEADER},seconds,newton_iterations\n");
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = vec![];
+    for &n in steps {
+        let mut curves = [vec![], vec![], vec![]];
+        for &patch in patches {
+            let (peak, full, seconds, iterations) = run(&text_of(n, patch)?, &Path::new("out/wear_convergence").join(format!("mesh_n{n}_p{patch}{tag}")), case.ramp)?;
+            let h = 100.0 / patch as f64;
+            let (node, cell, force) = (peak[cycles] / peak[1], full[cycles].cell / full[1].cell, full[cycles].force / full[1].force);
+            println!(
+                "{patch} x {patch} elements ({h:.2} mm), {n} increments per cycle, after {cycles} cycles: nodal hump ratio {node:.4}, cell-averaged {cell:.4}, normal force {force:.4}, worn volume {:.6e} m^3 ({:.1} % in contact-entry increments), max wear {:.6e} m; {seconds:.1} s",
+                full[cycles].worn_volume, 100.0 * full[cycles].entry, full[cycles].max_wear
+            );
+            writeln!(csv, "{patch},{h:.4},{n},{cycles},{node:.6},{},{seconds:.2},{iterations}", measures(&full, cycles))?;
+            for (c, v) in curves.iter_mut().zip([node, cell, force]) {
+                c.push((h, v));
+            }
+        }
+        for (name, c) in ["largest nodal pressure", &format!("pressure over {} mm cells", CELL * 1e3), "normal force"].iter().zip(curves) {
+            series.push((format!("{name}, N = {n}"), c));
+        }
+    }
+    std::fs::write(format!("{dir}/wear_convergence_mesh{tag}.csv"), csv)?;
+    let stamp = common::study::machine_and_commit();
+    common::plot::chart(
+        Path::new(&format!("{dir}/wear_convergence_mesh{tag}.png")),
+        &common::plot::Chart {
+            title: &format!("{} after {cycles} cycles against the element size on the patch", case.name),
+            caption: &format!("ratios to cycle 1 at {}, {}; N increments per cycle; {stamp}", case.at, if half_space { "half-space" } else { "FE body" }),
+            x: "element size on the patch (mm)",
+            y: "ratio to cycle 1",
+            lines: true,
+            points: true,
+            ..Default::default()
+        },
+        &series,
+    )?;
+    println!("wrote {dir}/wear_convergence_mesh{tag}.csv, {dir}/wear_convergence_mesh{tag}.png");
+    Ok(())
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "--quick");
     let value = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
-    let cycles: usize = value("--cycles").map(|v| v.parse()).transpose()?.unwrap_or(if quick { 20 } else { 500 });
+    let block = args.iter().any(|a| a == "--block");
+    let case = match block {
+        false => Case { name: "Fig. 3", tag: "", ramp: 0, at: "full indentation" },
+        true => Case { name: "Fig. 4-5", tag: "_block", ramp: 1, at: "Q2 = -100 MPa" },
+    };
+    let cycles: usize = value("--cycles").map(|v| v.parse()).transpose()?.unwrap_or(match (block, quick) {
+        (false, false) => 500,
+        (false, true) => 20,
+        (true, false) => 300,
+        (true, true) => 5,
+    });
     let steps: Vec<usize> = match value("--steps") {
         Some(v) => v.split(',').map(|s| s.trim().parse()).collect::<Result<_, _>>()?,
-        None if quick => vec![10, 20, 40],
-        None => vec![10, 20, 40, 80, 160],
+        None => match (block, quick) {
+            (false, false) => vec![10, 20, 40, 80, 160],
+            (false, true) => vec![10, 20, 40],
+            (true, false) => vec![8, 16, 32, 64],
+            (true, true) => vec![8, 16],
+        },
     };
     let patch: usize = value("--patch").map(|v| v.parse()).transpose()?.unwrap_or(10);
     if patch == 0 {
         return Err("--patch: at least one element on the patch".into());
     }
     let half_space = args.iter().any(|a| a == "--half-space");
-    // Files of another patch than the paper's carry its size; of the half-space, "hs".
-    let tag = match (half_space, patch) {
-        (true, p) => format!("_hs{p}"),
-        (false, 10) => String::new(),
-        (false, p) => format!("_p{p}"),
-    };
-    if let Some(n) = steps.iter().find(|&&n| n < 2 || n % 2 != 0) {
-        return Err(format!("--steps: {n} increments per cycle cannot be split into two equal ramps").into());
+    if block && half_space {
+        return Err("--block studies the FE block of Fig. 4-5; --half-space is Fig. 3's".into());
     }
-    let base = std::fs::read_to_string("examples/scenes/fig3_wear_cycles.toml")?;
+    let compliance = value("--compliance");
+    if compliance.is_some() && !half_space {
+        return Err("--compliance chooses the half-space's W (dense, fft): give --half-space too".into());
+    }
+    let mesh: Option<Vec<usize>> = value("--mesh").map(|v| v.split(',').map(|s| s.trim().parse()).collect::<Result<_, _>>()).transpose()?;
+    if mesh.as_ref().is_some_and(|m| m.contains(&0)) {
+        return Err("--mesh: at least one element on the patch".into());
+    }
+    // Files of another patch than the paper's carry its size; of the half-space, "hs".
+    let tag = case.tag.to_string()
+        + &value("--entry").map(|e| format!("_{e}")).unwrap_or_default()
+        + &match (half_space, patch) {
+            (true, p) => format!("_hs{p}"),
+            (false, 10) => String::new(),
+            (false, p) => format!("_p{p}"),
+        };
+    let parts = if block { 4 } else { 2 };
+    if let Some(n) = steps.iter().find(|&&n| n < parts || n % parts != 0) {
+        return Err(format!("--steps: {n} increments per cycle cannot be split into the cycle's ramps ({parts} equal parts)").into());
+    }
+    let base = std::fs::read_to_string(if block { "examples/scenes/fig45_block.toml" } else { "examples/scenes/fig3_wear_cycles.toml" })?;
     let dir = if quick { "out" } else { "docs" };
     std::fs::create_dir_all(dir)?;
+    let entry = value("--entry");
+    let text_of = |n: usize, patch: usize| -> Result<String, String> {
+        let text = if block { block_text(&base, n, cycles, patch)? } else { scene_text(&base, n, cycles, patch)? };
+        let text = if half_space { half_space_text(&text, patch, compliance.as_deref())? } else { text };
+        match &entry {
+            Some(e) if text.contains("[solver]\n") => Ok(text.replacen("[solver]\n", &format!("[solver]\ncontact-entry = \"{e}\"\n"), 1)),
+            Some(_) => Err("the scene has no [solver] table for --entry".into()),
+            None => Ok(text),
+        }
+    };
+    if let Some(patches) = mesh {
+        let tag = format!("{}{}{}", case.tag, value("--entry").map(|e| format!("_{e}")).unwrap_or_default(), if half_space { "_hs" } else { "" });
+        return mesh_study(&case, &tag, &patches, &steps, cycles, dir, &text_of);
+    }
     let mut ratios: Vec<Vec<f64>> = vec![];
-    let mut runs = String::from("increments_per_cycle,cycles,ratio_last_cycle,ratio_cycle_100,seconds,newton_iterations\n");
+    let mut runs = format!("increments_per_cycle,cycles,ratio_last_cycle,ratio_cycle_100,{MEASURES_HEADER},seconds,newton_iterations\n");
     for &n in &steps {
-        let text = scene_text(&base, n, cycles, patch)?;
-        let text = if half_space { half_space_text(&text, patch)? } else { text };
-        let (peak, seconds, iterations) = run(&text, &Path::new("out/wear_convergence").join(format!("n{n}{tag}")))?;
+        let (peak, full, seconds, iterations) = run(&text_of(n, patch)?, &Path::new("out/wear_convergence").join(format!("n{n}{tag}")), case.ramp)?;
         let ratio: Vec<f64> = peak.iter().map(|p| p / peak[1]).collect();
         let at100 = ratio.get(100).copied().unwrap_or(f64::NAN);
-        println!("{n} increments per cycle: ratio {:.4} after {cycles} cycles ({at100:.4} at cycle 100), {seconds:.1} s, {iterations} Newton iterations", ratio[cycles]);
-        writeln!(runs, "{n},{cycles},{:.6},{at100:.6},{seconds:.2},{iterations}", ratio[cycles])?;
+        println!(
+            "{n} increments per cycle: ratio {:.4} after {cycles} cycles ({at100:.4} at cycle 100), worn volume {:.6e} m^3 ({:.1} % in contact-entry increments), {seconds:.1} s, {iterations} Newton iterations",
+            ratio[cycles],
+            full[cycles].worn_volume,
+            100.0 * full[cycles].entry
+        );
+        writeln!(runs, "{n},{cycles},{:.6},{at100:.6},{},{seconds:.2},{iterations}", ratio[cycles], measures(&full, cycles))?;
         ratios.push(ratio);
     }
     let mut csv = String::from("cycle");
@@ -137,8 +378,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     common::plot::chart(
         Path::new(&format!("{dir}/wear_convergence{tag}.png")),
         &common::plot::Chart {
-            title: "Fig. 3: hump ratio (largest pressure of the cycle / cycle 1's) against the cycle",
-            caption: &format!("punch 3, mu = 0.3, k = 1e-8 1/Pa, {}, {patch} x {patch} elements on the patch (the paper: the block, 10); {stamp}", if half_space { "half-space" } else { "1 m block" }),
+            title: &format!("{}: hump ratio (largest pressure of the cycle / cycle 1's) against the cycle", case.name),
+            caption: &format!("{}, {patch} x {patch} elements on the patch (the paper's: 10); {stamp}", case.setting(half_space)),
             x: "cycle",
             y: "ratio to cycle 1",
             lines: true,
@@ -153,7 +394,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     common::plot::chart(
         Path::new(&format!("{dir}/wear_convergence_limit{tag}.png")),
         &common::plot::Chart {
-            title: &format!("Fig. 3: hump ratio after {cycles} cycles against the time step"),
+            title: &format!("{}: hump ratio after {cycles} cycles against the time step", case.name),
             caption: &format!("x = 1 / increments per cycle; {stamp}"),
             x: "1 / increments per cycle",
             y: "ratio to cycle 1",

@@ -213,6 +213,8 @@ pub struct SolverSpec {
     /// Adaptive increments: refine where an increment and its two halves give wear
     /// gaps differing by more than this fraction of its largest wear increment.
     pub wear_tolerance: Option<f64>,
+    /// "increment" (the paper's, default) or "interpolated" (`stepping::Entry`).
+    pub contact_entry: Option<String>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize)]
@@ -698,6 +700,11 @@ impl Scene {
             options.max_cuts = n;
         }
         options.wear_tolerance = s.wear_tolerance;
+        options.entry = match s.contact_entry.as_deref() {
+            None | Some("increment") => crate::stepping::Entry::Increment,
+            Some("interpolated") => crate::stepping::Entry::Interpolated,
+            Some(other) => return invalid!("solver.contact-entry: unknown value \"{other}\" (increment, interpolated)"),
+        };
         options.patch_edge = match c.edge.as_deref() {
             None | Some("warn") => EdgePolicy::Warn,
             Some("error") => EdgePolicy::Refuse,
@@ -858,6 +865,15 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         assert_eq!(Scene::parse(&MINIMAL.replace("mu = 0.3", "mu = 0.3\nedge = \"error\"")).unwrap().options.patch_edge, EdgePolicy::Refuse);
         let e = error_of(&MINIMAL.replace("mu = 0.3", "mu = 0.3\nedge = \"ignore\""));
         assert!(e.contains("contact.edge") && e.contains("ignore"), "{e}");
+    }
+
+    #[test]
+    fn contact_entry_choice() {
+        assert_eq!(Scene::parse(MINIMAL).unwrap().options.entry, crate::stepping::Entry::Increment);
+        let with = |v: &str| format!("{MINIMAL}[solver]\ncontact-entry = \"{v}\"\n");
+        assert_eq!(Scene::parse(&with("interpolated")).unwrap().options.entry, crate::stepping::Entry::Interpolated);
+        let e = error_of(&with("halfway"));
+        assert!(e.contains("solver.contact-entry") && e.contains("halfway"), "{e}");
     }
 
     /// A half-space scene of the whole 2 x 2 mm patch with `profile`.

@@ -74,6 +74,25 @@ pub struct SolverOptions {
     /// where their wear gaps differ by more than this fraction of the increment's
     /// largest wear (`Solver::refine`; None: the program's increments as they are).
     pub wear_tolerance: Option<f64>,
+    /// How a node that comes into contact during an increment slips and wears in it.
+    pub entry: Entry,
+}
+
+/// The slip of a node that is open at an increment's start and closed at its end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Entry {
+    /// The paper's: `ū` from its position at the start, so it wears and dissipates over
+    /// the whole increment, also the part before it touched (first order in the
+    /// increment, and large when most nodes enter in a few increments: a third of Fig.
+    /// 3's wear at 20 increments per cycle).
+    #[default]
+    Increment,
+    /// Wear, friction work and slip path only over the share of the increment after it
+    /// touches, `W_ii P_n / (g_0 + W_ii P_n)` (`Solver::entry_shares`); an increment
+    /// with entering nodes is solved twice, the second time from the first's solution
+    /// with the scaled wear. The friction laws are the paper's: stick (`ū = 0`) and the
+    /// slip direction do not depend on the share.
+    Interpolated,
 }
 
 /// Halvings of one increment the wear-error control may make (64 sub-increments).
@@ -93,7 +112,7 @@ pub enum EdgePolicy {
 
 impl Default for SolverOptions {
     fn default() -> Self {
-        SolverOptions { penalty: Penalty::Automatic, newton: NewtonOptions::default(), max_cuts: 0, formulation: Formulation::AugmentedLagrangian, patch_edge: EdgePolicy::Warn, wear_tolerance: None }
+        SolverOptions { penalty: Penalty::Automatic, newton: NewtonOptions::default(), max_cuts: 0, formulation: Formulation::AugmentedLagrangian, patch_edge: EdgePolicy::Warn, wear_tolerance: None, entry: Entry::Increment }
     }
 }
 
@@ -547,7 +566,7 @@ impl Solver {
         // The start, kept for the continuation on the wear term (only wear needs it).
         let start_x = self.laws.iter().any(|l| l.kappa > 0.0).then(|| x.clone());
         let first = solve(c, &self.laws, &inc, &mut x, &self.options.newton);
-        let newton::Converged { report: nr, u, status, threshold } = match (first, start_x) {
+        let mut converged = match (first, start_x) {
             (Ok(done), _) => done,
             // Continuation on the wear term: the increment without wear (whose Newton
             // is the paper's contact-friction one) starts the full one.
@@ -561,7 +580,23 @@ impl Solver {
             }
             (Err(f), None) => return Err(Error::NotConverged(Box::new(f))),
         };
-        self.accept(c, &inc, &x, &u, threshold, &nr)?;
+        // `Entry::Interpolated`: the increment again (from its solution) with each
+        // entering node's wear scaled to its share in contact.
+        let share = self.entry_shares(s, c, &x);
+        let scaled: Vec<NodeLaw>;
+        let laws = match &share {
+            Some(share) => {
+                scaled = self.laws.iter().zip(share).map(|(l, f)| NodeLaw { kappa: f * l.kappa, ..*l }).collect();
+                let again = solve(c, &scaled, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?;
+                converged.report.iterations += again.report.iterations;
+                converged.report.line_search_reductions += again.report.line_search_reductions;
+                converged = newton::Converged { report: newton::NewtonReport { residual: again.report.residual, ..converged.report }, ..again };
+                &scaled
+            }
+            None => &self.laws,
+        };
+        let newton::Converged { report: nr, u, status, threshold } = converged;
+        self.accept(c, laws, &inc, &x, &u, threshold, &nr)?;
         let mut alpha = x.split_off(3 * nc);
         let shifts = alpha.split_off(self.bulk.n_rigid());
         let mut d = position;
@@ -578,15 +613,17 @@ impl Solver {
         let mut p = x;
         // Eq. (7) and the internal-variable updates after convergence; back to the caller's frames.
         for i in 0..nc {
-            let slip = self.laws[i].free_slip(inc.slip(&u_c, i));
+            let slip = laws[i].free_slip(inc.slip(&u_c, i));
             let sn = length(slip[0], slip[1]);
-            let dw = self.laws[i].kappa * p[3 * i].max(0.0) * sn;
+            let dw = laws[i].kappa * p[3 * i].max(0.0) * sn;
+            // The share of the increment in contact (`Entry`).
+            let f = share.as_ref().map_or(1.0, |f| f[i]);
             s.wear[i] += dw;
-            s.slip_path[i] += sn;
+            s.slip_path[i] += f * sn;
             report.worn_volume += self.weights[i] * dw;
             // Friction work, eq. (3): only slipping nodes dissipate (at sticking ones ū
             // is zero up to round-off, which would give work of either sign).
-            let work = if status[i] == Status::Slip { p[3 * i + 1] * slip[0] + p[3 * i + 2] * slip[1] } else { 0.0 };
+            let work = if status[i] == Status::Slip { f * (p[3 * i + 1] * slip[0] + p[3 * i + 2] * slip[1]) } else { 0.0 };
             report.dissipation += work;
             s.dissipation += work;
             s.last_slip[i] = unturned(turn[i], slip);
@@ -611,11 +648,37 @@ impl Solver {
         Ok(())
     }
 
+    /// `Entry::Interpolated`: per node the share of the increment after it touches, at
+    /// the increment's solution `x` (1 for nodes loaded at the start), or None
+    /// (`Entry::Increment`, no wear, or no node entering). A node open at the start by
+    /// `g_0` and loaded by `P_n` at the end would, without its own force, penetrate by
+    /// `W_ii P_n` there; along a straight path from the one to the other it touches after
+    /// `g_0 / (g_0 + W_ii P_n)` of the increment.
+    fn entry_shares(&self, s: &State, c: Compliance, x: &[f64]) -> Option<Vec<f64>> {
+        let nc = self.n_nodes();
+        let g0 = |i: usize| self.gaps[i] - s.foundation.d_n + s.wear[i] - s.u[3 * i];
+        let entering = |i: usize| s.p[3 * i] <= 0.0 && g0(i) > 0.0 && x[3 * i] > 0.0;
+        if self.options.entry == Entry::Increment || !self.laws.iter().any(|l| l.kappa > 0.0) || !(0..nc).any(entering) {
+            return None;
+        }
+        Some(
+            (0..nc)
+                .map(|i| {
+                    if !entering(i) {
+                        return 1.0;
+                    }
+                    let own = c.w.block(i)[0][0] * x[3 * i];
+                    own / (g0(i) + own)
+                })
+                .collect(),
+        )
+    }
+
     /// Acceptance of a converged increment: every node's contact conditions hold with the
     /// displacement `u` recomputed from the forces (`NodeLaw::violation`, to twice the
     /// termination bound plus 1e-12 of the largest force), and the rigid-mode balance
     /// rows hold. Otherwise the increment is rejected (and cut, when allowed).
-    fn accept(&self, c: Compliance, inc: &Increment, x: &[f64], u: &[f64], threshold: f64, nr: &newton::NewtonReport) -> Result<()> {
+    fn accept(&self, c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &[f64], u: &[f64], threshold: f64, nr: &newton::NewtonReport) -> Result<()> {
         let nc = self.n_nodes();
         let pmax = x[..3 * nc].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let tol_f = 2.0 * threshold.max(nr.residual) + 1e-12 * pmax;
@@ -629,7 +692,7 @@ impl Solver {
                 ..Failure::new(FailureKind::Rejected)
             })))
         };
-        for (i, law) in self.laws.iter().enumerate() {
+        for (i, law) in laws.iter().enumerate() {
             if let Some(v) = law.violation([x[3 * i], x[3 * i + 1], x[3 * i + 2]], u[3 * i], inc.slip(u, i), inc.gap[i], inc.trial_t[i], tol_f) {
                 return reject(Some(i), format!("contact node {i} {v}"));
             }

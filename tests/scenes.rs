@@ -301,3 +301,31 @@ fn adaptive_increments_error_shrinks_with_the_wear_tolerance() {
         last = err;
     }
 }
+
+/// `[solver] contact-entry = "interpolated"`: a node that closes during an increment
+/// wears only over the share after it touches. Fig. 3 shortened to 5 cycles: against
+/// the paper's rule at 160 increments per cycle, the worn volume's error at the paper's
+/// 20 falls to less than half, and at 160 both rules agree within 1 % (measured: +14.7 %
+/// with the paper's rule, +5.3 % interpolated; 0.17 % apart at 160; after 20 cycles
+/// +9.6 % and +0.4 %).
+#[test]
+fn interpolated_contact_entry_removes_most_of_the_time_step_error() {
+    let (_, text) = scene("fig3_wear_cycles.toml");
+    let worn = |n: usize, entry: &str| {
+        let t = text
+            .replace("repeat = 500", "repeat = 5")
+            .replace("increments = 10, indentation", &format!("increments = {n}, indentation"))
+            .replace("tolerance = { paper-theta = 1e-2 }", &format!("tolerance = {{ paper-theta = 1e-2 }}\ncontact-entry = \"{entry}\""));
+        let mut r = Run::new(Scene::parse(&t).unwrap(), &t).unwrap();
+        while !r.is_done() {
+            r.step().unwrap();
+        }
+        r.solver.summary().worn_volume
+    };
+    let reference = worn(80, "increment");
+    let error = |v: f64| (v - reference) / reference;
+    let (paper, interpolated, fine) = (error(worn(10, "increment")), error(worn(10, "interpolated")), error(worn(80, "interpolated")));
+    eprintln!("worn volume after 5 cycles against {reference:.6e} m^3 (the paper's rule, 160 increments per cycle): at 20 increments per cycle {paper:+.4} (the paper's rule), {interpolated:+.4} (interpolated); interpolated at 160: {fine:+.4}");
+    assert!(interpolated.abs() < 0.5 * paper.abs(), "paper's rule {paper:+.4}, interpolated {interpolated:+.4}");
+    assert!(fine.abs() < 0.01, "the rules differ by {fine:+.4} at 160 increments per cycle");
+}
