@@ -20,7 +20,8 @@
 //! wore in the increment they came into contact (`wear_convergence_runs*.csv`).
 //! `--mesh P1,P2,..`: the mesh study instead, every P x P patch at every N of `--steps`
 //! (`wear_convergence_mesh[_hs].csv` and `.png`).
-//! `--entry interpolated`: the scene's `[solver] contact-entry` (files tagged `_interpolated`).
+//! `--entry interpolated`: the scene's `[solver] contact-entry` (files tagged `_interpolated`);
+//! `--cycles C` other than the default tags the files `_cC`.
 //! `--block`: the same studies of Fig. 4-5 (`examples/scenes/fig45_block.toml`, 300
 //! cycles; N = 8, 16, 32, 64 increments per cycle split 1:2:1 as the scene's; measured
 //! at Q2 = -100 MPa; `--mesh E` gives E^3 elements), files tagged `_block`.
@@ -313,8 +314,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         return Err("--mesh: at least one element on the patch".into());
     }
     // Files of another patch than the paper's carry its size; of the half-space, "hs".
+    // Files of another cycle count than the default carry it.
+    let cycles_tag = value("--cycles").filter(|_| !quick).map(|c| format!("_c{c}")).unwrap_or_default();
     let tag = case.tag.to_string()
         + &value("--entry").map(|e| format!("_{e}")).unwrap_or_default()
+        + &cycles_tag
         + &match (half_space, patch) {
             (true, p) => format!("_hs{p}"),
             (false, 10) => String::new(),
@@ -338,7 +342,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     };
     if let Some(patches) = mesh {
-        let tag = format!("{}{}{}", case.tag, value("--entry").map(|e| format!("_{e}")).unwrap_or_default(), if half_space { "_hs" } else { "" });
+        let tag = format!("{}{}{cycles_tag}{}", case.tag, value("--entry").map(|e| format!("_{e}")).unwrap_or_default(), if half_space { "_hs" } else { "" });
         return mesh_study(&case, &tag, &patches, &steps, cycles, dir, &text_of);
     }
     let mut ratios: Vec<Vec<f64>> = vec![];
