@@ -587,10 +587,13 @@ impl Solver {
         let laws = match &share {
             Some(share) => {
                 scaled = self.laws.iter().zip(share).map(|(l, f)| NodeLaw { kappa: f * l.kappa, ..*l }).collect();
-                let again = solve(c, &scaled, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?;
-                converged.report.iterations += again.report.iterations;
-                converged.report.line_search_reductions += again.report.line_search_reductions;
-                converged = newton::Converged { report: newton::NewtonReport { residual: again.report.residual, ..converged.report }, ..again };
+                let first = std::mem::replace(&mut converged, solve(c, &scaled, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?).report;
+                // The increment's counts are both solves'.
+                let r = &mut converged.report;
+                r.iterations += first.iterations;
+                r.line_search_reductions += first.line_search_reductions;
+                r.krylov_iterations += first.krylov_iterations;
+                r.max_active_rows = r.max_active_rows.max(first.max_active_rows);
                 &scaled
             }
             None => &self.laws,
