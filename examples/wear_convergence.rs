@@ -21,7 +21,8 @@
 //! `--mesh P1,P2,..`: the mesh study instead, every P x P patch at every N of `--steps`
 //! (`wear_convergence_mesh[_hs].csv` and `.png`).
 //! `--entry interpolated`: the scene's `[solver] contact-entry` (files tagged `_interpolated`);
-//! `--cycles C` other than the default tags the files `_cC`.
+//! `--cycles C` other than the default tags the files `_cC`; `--tolerance "relative = 1e-10"`
+//! replaces the scene's Newton tolerance (the paper's absolute theta), files `_tol...`.
 //! `--block`: the same studies of Fig. 4-5 (`examples/scenes/fig45_block.toml`, 300
 //! cycles; N = 8, 16, 32, 64 increments per cycle split 1:2:1 as the scene's; measured
 //! at Q2 = -100 MPa; `--mesh E` gives E^3 elements), files tagged `_block`.
@@ -315,9 +316,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     // Files of another patch than the paper's carry its size; of the half-space, "hs".
     // Files of another cycle count than the default carry it.
+    let tolerance_tag = value("--tolerance").map(|t| format!("_tol{}", t.replace([' ', '='], ""))).unwrap_or_default();
     let cycles_tag = value("--cycles").filter(|_| !quick).map(|c| format!("_c{c}")).unwrap_or_default();
     let tag = case.tag.to_string()
         + &value("--entry").map(|e| format!("_{e}")).unwrap_or_default()
+        + &tolerance_tag
         + &cycles_tag
         + &match (half_space, patch) {
             (true, p) => format!("_hs{p}"),
@@ -332,9 +335,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = if quick { "out" } else { "docs" };
     std::fs::create_dir_all(dir)?;
     let entry = value("--entry");
+    let tolerance = value("--tolerance");
     let text_of = |n: usize, patch: usize| -> Result<String, String> {
         let text = if block { block_text(&base, n, cycles, patch)? } else { scene_text(&base, n, cycles, patch)? };
         let text = if half_space { half_space_text(&text, patch, compliance.as_deref())? } else { text };
+        let paper = "tolerance = { paper-theta = 1e-2 }";
+        let text = match &tolerance {
+            Some(t) if text.contains(paper) => text.replace(paper, &format!("tolerance = {{ {t} }}")),
+            Some(_) => return Err("the scene's tolerance is not the paper's, which --tolerance replaces".into()),
+            None => text,
+        };
         match &entry {
             Some(e) if text.contains("[solver]\n") => Ok(text.replacen("[solver]\n", &format!("[solver]\ncontact-entry = \"{e}\"\n"), 1)),
             Some(_) => Err("the scene has no [solver] table for --entry".into()),
@@ -342,7 +352,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     };
     if let Some(patches) = mesh {
-        let tag = format!("{}{}{cycles_tag}{}", case.tag, value("--entry").map(|e| format!("_{e}")).unwrap_or_default(), if half_space { "_hs" } else { "" });
+        let tag = format!("{}{}{tolerance_tag}{cycles_tag}{}", case.tag, value("--entry").map(|e| format!("_{e}")).unwrap_or_default(), if half_space { "_hs" } else { "" });
         return mesh_study(&case, &tag, &patches, &steps, cycles, dir, &text_of);
     }
     let mut ratios: Vec<Vec<f64>> = vec![];
