@@ -232,8 +232,7 @@ fn measures(full: &[Full], cycles: usize) -> String {
 
 /// The mesh study: every patch size at every step count, the last cycle's measures
 /// against the element size (`wear_convergence_mesh[_hs].csv` and `.png`).
-fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles: usize, dir: &str, text_of: &dyn Fn(usize, usize) -> Result<String, String>) -> Result<(), Box<dyn std::error::Error>> {
-    let half_space = tag.contains("_hs");
+fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles: usize, half_space: bool, dir: &str, text_of: &dyn Fn(usize, usize) -> Result<String, String>) -> Result<(), Box<dyn std::error::Error>> {
     let mut csv = format!("patch,element_mm,increments_per_cycle,cycles,ratio_last_cycle,{MEASURES_HEADER},seconds,newton_iterations\n");
     let mut series: Vec<(String, Vec<(f64, f64)>)> = vec![];
     for &n in steps {
@@ -314,14 +313,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if mesh.as_ref().is_some_and(|m| m.contains(&0)) {
         return Err("--mesh: at least one element on the patch".into());
     }
-    // Files of another patch than the paper's carry its size; of the half-space, "hs".
-    // Files of another cycle count than the default carry it.
-    let tolerance_tag = value("--tolerance").map(|t| format!("_tol{}", t.replace([' ', '='], ""))).unwrap_or_default();
-    let cycles_tag = value("--cycles").filter(|_| !quick).map(|c| format!("_c{c}")).unwrap_or_default();
-    let tag = case.tag.to_string()
-        + &value("--entry").map(|e| format!("_{e}")).unwrap_or_default()
-        + &tolerance_tag
-        + &cycles_tag
+    // Files carry what differs from the paper's scene: the entry rule, the tolerance,
+    // the cycle count, the patch (the half-space: "hs").
+    let entry = value("--entry");
+    let tolerance = value("--tolerance");
+    let varied = case.tag.to_string()
+        + &entry.as_ref().map(|e| format!("_{e}")).unwrap_or_default()
+        + &tolerance.as_ref().map(|t| format!("_tol{}", t.replace([' ', '='], ""))).unwrap_or_default()
+        + &value("--cycles").filter(|_| !quick).map(|c| format!("_c{c}")).unwrap_or_default();
+    let tag = varied.clone()
         + &match (half_space, patch) {
             (true, p) => format!("_hs{p}"),
             (false, 10) => String::new(),
@@ -334,8 +334,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let base = std::fs::read_to_string(if block { "examples/scenes/fig45_block.toml" } else { "examples/scenes/fig3_wear_cycles.toml" })?;
     let dir = if quick { "out" } else { "docs" };
     std::fs::create_dir_all(dir)?;
-    let entry = value("--entry");
-    let tolerance = value("--tolerance");
     let text_of = |n: usize, patch: usize| -> Result<String, String> {
         let text = if block { block_text(&base, n, cycles, patch)? } else { scene_text(&base, n, cycles, patch)? };
         let text = if half_space { half_space_text(&text, patch, compliance.as_deref())? } else { text };
@@ -352,8 +350,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     };
     if let Some(patches) = mesh {
-        let tag = format!("{}{}{tolerance_tag}{cycles_tag}{}", case.tag, value("--entry").map(|e| format!("_{e}")).unwrap_or_default(), if half_space { "_hs" } else { "" });
-        return mesh_study(&case, &tag, &patches, &steps, cycles, dir, &text_of);
+        let tag = varied + if half_space { "_hs" } else { "" };
+        return mesh_study(&case, &tag, &patches, &steps, cycles, half_space, dir, &text_of);
     }
     let mut ratios: Vec<Vec<f64>> = vec![];
     let mut runs = format!("increments_per_cycle,cycles,ratio_last_cycle,ratio_cycle_100,{MEASURES_HEADER},seconds,newton_iterations\n");

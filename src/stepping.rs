@@ -433,7 +433,7 @@ impl Solver {
     /// Solves to (`external`, `drive`) from `s`, halving the increment up to `cuts` times
     /// (the halves start from the converged forces, not from `start`).
     fn advance(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], cuts: usize, start: Option<&[f64]>, report: &mut StepReport) -> Result<()> {
-        let adaptive = self.options.wear_tolerance.filter(|_| self.laws.iter().any(|l| l.kappa > 0.0));
+        let adaptive = self.options.wear_tolerance.filter(|_| self.wears());
         let Some(tol) = adaptive else {
             return match self.solve_increment(s, external, drive, start, report) {
                 Ok(()) => Ok(()),
@@ -564,7 +564,7 @@ impl Solver {
         let c = Compliance { w: self.bulk.w(), g: g.as_ref().unwrap_or(self.bulk.g()), w_inverse: self.w_inverse.as_ref() };
         let solve = if self.options.formulation == Formulation::ProjectedEquilibrium { newton::solve_projected } else { newton::solve };
         // The start, kept for the continuation on the wear term (only wear needs it).
-        let start_x = self.laws.iter().any(|l| l.kappa > 0.0).then(|| x.clone());
+        let start_x = self.wears().then(|| x.clone());
         let first = solve(c, &self.laws, &inc, &mut x, &self.options.newton);
         let mut converged = match (first, start_x) {
             (Ok(done), _) => done,
@@ -651,6 +651,11 @@ impl Solver {
         Ok(())
     }
 
+    /// Whether any node wears (`k > 0`).
+    fn wears(&self) -> bool {
+        self.laws.iter().any(|l| l.kappa > 0.0)
+    }
+
     /// `Entry::Interpolated`: per node the share of the increment after it touches, at
     /// the increment's solution `x` (1 for nodes loaded at the start), or None
     /// (`Entry::Increment`, no wear, or no node entering). A node open at the start by
@@ -661,7 +666,7 @@ impl Solver {
         let nc = self.n_nodes();
         let g0 = |i: usize| self.gaps[i] - s.foundation.d_n + s.wear[i] - s.u[3 * i];
         let entering = |i: usize| s.p[3 * i] <= 0.0 && g0(i) > 0.0 && x[3 * i] > 0.0;
-        if self.options.entry == Entry::Increment || !self.laws.iter().any(|l| l.kappa > 0.0) || !(0..nc).any(entering) {
+        if self.options.entry == Entry::Increment || !self.wears() || !(0..nc).any(entering) {
             return None;
         }
         Some(

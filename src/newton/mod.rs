@@ -119,7 +119,7 @@ impl Evaluations {
 }
 
 /// `u = u_ext - W P + G α`.
-pub(crate) fn contact_displacement(c: Compliance, u_ext: &[f64], x: &[f64]) -> Vec<f64> {
+fn contact_displacement(c: Compliance, u_ext: &[f64], x: &[f64]) -> Vec<f64> {
     let n = u_ext.len();
     let d = direction_displacement(c, x);
     (0..n).map(|i| u_ext[i] + d[i]).collect()
