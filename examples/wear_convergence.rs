@@ -19,7 +19,8 @@
 //! worn volume, scar depth and stick area, and the share of the worn volume that nodes
 //! wore in the increment they came into contact (`wear_convergence_runs*.csv`).
 //! `--mesh P1,P2,..`: the mesh study instead, every P x P patch at every N of `--steps`
-//! (`wear_convergence_mesh[_hs].csv` and `.png`).
+//! (`wear_convergence_mesh[_hs].csv` and `.png`), with the worn volume's Richardson limit
+//! in time on every patch and of those in the element size (`wear_convergence_mesh_worn*`).
 //! `--entry interpolated`: the scene's `[solver] contact-entry` (files tagged `_interpolated`);
 //! `--cycles C` other than the default tags the files `_cC`; `--tolerance "relative = 1e-10"`
 //! replaces the scene's Newton tolerance (the paper's absolute theta), files `_tol...`.
@@ -190,15 +191,24 @@ fn run(text: &str, dir: &Path, ramp: usize) -> Result<(Vec<f64>, Vec<Full>, f64,
     Ok((peak, full, t0.elapsed().as_secs_f64(), run.totals.iterations))
 }
 
-/// Richardson's extrapolation of values at steps h, h/2, h/4: the observed order and
+/// Richardson's extrapolation of values at steps h, h/q, h/q^2: the observed order and
 /// the limit, when the differences shrink monotonically.
-fn richardson(r: [f64; 3]) -> Option<(f64, f64)> {
+fn richardson(r: [f64; 3], q: f64) -> Option<(f64, f64)> {
     let (d1, d2) = (r[1] - r[0], r[2] - r[1]);
     if d1 == 0.0 || d2 == 0.0 || d1.signum() != d2.signum() || d2.abs() >= d1.abs() {
         return None;
     }
-    let p = (d1 / d2).log2();
-    Some((p, r[2] + d2 / (2f64.powf(p) - 1.0)))
+    let p = (d1 / d2).ln() / q.ln();
+    Some((p, r[2] + d2 / (q.powf(p) - 1.0)))
+}
+
+/// Richardson over the last three of `values` at the refinements `counts` (increments
+/// per cycle or elements per side), when those are in one constant ratio: the observed
+/// order and the limit.
+fn extrapolate(counts: &[usize], values: &[f64]) -> Option<(f64, f64)> {
+    let k = counts.len().checked_sub(3)?;
+    let q = counts[k + 1] as f64 / counts[k] as f64;
+    ((counts[k + 2] as f64 / counts[k + 1] as f64 - q).abs() < 1e-12 && q > 1.0).then(|| richardson([values[k], values[k + 1], values[k + 2]], q)).flatten()
 }
 
 /// The scene a study edits.
@@ -234,21 +244,26 @@ fn measures(full: &[Full], cycles: usize) -> String {
 /// against the element size (`wear_convergence_mesh[_hs].csv` and `.png`).
 fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles: usize, half_space: bool, dir: &str, text_of: &dyn Fn(usize, usize) -> Result<String, String>) -> Result<(), Box<dyn std::error::Error>> {
     let mut csv = format!("patch,element_mm,increments_per_cycle,cycles,ratio_last_cycle,{MEASURES_HEADER},seconds,newton_iterations\n");
+    let (at, element_mm) = (case.at, |patch: usize| 100.0 / patch as f64);
     let mut series: Vec<(String, Vec<(f64, f64)>)> = vec![];
+    // The worn volume at the last cycle's measuring point, by step count and patch.
+    let mut worn: Vec<Vec<f64>> = vec![];
     for &n in steps {
         let mut curves = [vec![], vec![], vec![]];
+        worn.push(vec![]);
         for &patch in patches {
             let (peak, full, seconds, iterations) = run(&text_of(n, patch)?, &Path::new("out/wear_convergence").join(format!("mesh_n{n}_p{patch}{tag}")), case.ramp)?;
-            let h = 100.0 / patch as f64;
+            let h = element_mm(patch);
             let (node, cell, force) = (peak[cycles] / peak[1], full[cycles].cell / full[1].cell, full[cycles].force / full[1].force);
             println!(
-                "{patch} x {patch} elements ({h:.2} mm), {n} increments per cycle, after {cycles} cycles: nodal hump ratio {node:.4}, cell-averaged {cell:.4}, normal force {force:.4}, worn volume {:.6e} m^3 ({:.1} % in contact-entry increments), max wear {:.6e} m; {seconds:.1} s",
+                "{patch} x {patch} elements ({h:.2} mm), {n} increments per cycle, at {at} of cycle {cycles}: nodal hump ratio {node:.4}, cell-averaged {cell:.4}, normal force {force:.4}, worn volume {:.6e} m^3 ({:.1} % in contact-entry increments), max wear {:.6e} m; {seconds:.1} s",
                 full[cycles].worn_volume, 100.0 * full[cycles].entry, full[cycles].max_wear
             );
             writeln!(csv, "{patch},{h:.4},{n},{cycles},{node:.6},{},{seconds:.2},{iterations}", measures(&full, cycles))?;
             for (c, v) in curves.iter_mut().zip([node, cell, force]) {
                 c.push((h, v));
             }
+            worn.last_mut().unwrap().push(full[cycles].worn_volume);
         }
         for (name, c) in ["largest nodal pressure", &format!("pressure over {} mm cells", CELL * 1e3), "normal force"].iter().zip(curves) {
             series.push((format!("{name}, N = {n}"), c));
@@ -259,8 +274,8 @@ fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles
     common::plot::chart(
         Path::new(&format!("{dir}/wear_convergence_mesh{tag}.png")),
         &common::plot::Chart {
-            title: &format!("{} after {cycles} cycles against the element size on the patch", case.name),
-            caption: &format!("ratios to cycle 1 at {}, {}; N increments per cycle; {stamp}", case.at, if half_space { "half-space" } else { "FE body" }),
+            title: &format!("{} at {at} of cycle {cycles} against the element size on the patch", case.name),
+            caption: &format!("ratios to cycle 1 at {at}, {}; N increments per cycle; {stamp}", if half_space { "half-space" } else { "FE body" }),
             x: "element size on the patch (mm)",
             y: "ratio to cycle 1",
             lines: true,
@@ -269,7 +284,46 @@ fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles
         },
         &series,
     )?;
-    println!("wrote {dir}/wear_convergence_mesh{tag}.csv, {dir}/wear_convergence_mesh{tag}.png");
+    // The worn volume's limit in time on every patch, then that limit's in space.
+    let h = element_mm;
+    let mut worn_series: Vec<(String, Vec<(f64, f64)>)> = steps.iter().zip(&worn).map(|(n, w)| (format!("N = {n}"), patches.iter().zip(w).map(|(&p, &v)| (h(p), v)).collect())).collect();
+    let mut limits_csv = String::from("patch,element_mm,worn_volume_limit_in_time_m3,order_in_time\n");
+    let in_time: Vec<Option<(f64, f64)>> = (0..patches.len()).map(|j| extrapolate(steps, &worn.iter().map(|w| w[j]).collect::<Vec<_>>())).collect();
+    for (&patch, e) in patches.iter().zip(&in_time) {
+        match e {
+            Some((p, limit)) => {
+                println!("{patch} x {patch}: worn volume at {at} of cycle {cycles}, limit in time {limit:.6e} m^3 (observed order {p:.2} over N = {:?})", &steps[steps.len() - 3..]);
+                writeln!(limits_csv, "{patch},{:.4},{limit:.6e},{p:.3}", h(patch))?;
+            }
+            None => println!("{patch} x {patch}: the worn volume does not converge monotonically over the last three N in a constant ratio"),
+        }
+    }
+    if let Some(limits) = in_time.iter().map(|e| e.map(|(_, l)| l)).collect::<Option<Vec<f64>>>() {
+        worn_series.push(("limit in time".into(), patches.iter().zip(&limits).map(|(&p, &l)| (h(p), l)).collect()));
+        match extrapolate(patches, &limits) {
+            Some((p, limit)) => {
+                println!("worn volume at {at} of cycle {cycles}, limit in time and space: {limit:.6e} m^3 (observed order in the element size {p:.2} over {:?})", &patches[patches.len() - 3..]);
+                writeln!(limits_csv, "limit,0,{limit:.6e},{p:.3}")?;
+                worn_series.push((format!("limit in time and space (order {p:.2})"), vec![(0.0, limit)]));
+            }
+            None => println!("the time limits of the worn volume do not converge monotonically over the last three patches in a constant ratio"),
+        }
+    }
+    std::fs::write(format!("{dir}/wear_convergence_mesh_worn{tag}.csv"), limits_csv)?;
+    common::plot::chart(
+        Path::new(&format!("{dir}/wear_convergence_mesh_worn{tag}.png")),
+        &common::plot::Chart {
+            title: &format!("{}: worn volume at {at} of cycle {cycles} against the element size on the patch", case.name),
+            caption: &format!("the modelled quarter, {}; N increments per cycle, limits by Richardson's extrapolation; {stamp}", if half_space { "half-space" } else { "FE body" }),
+            x: "element size on the patch (mm)",
+            y: "worn volume (m^3)",
+            lines: true,
+            points: true,
+            ..Default::default()
+        },
+        &worn_series,
+    )?;
+    println!("wrote {dir}/wear_convergence_mesh{tag}.csv, {dir}/wear_convergence_mesh{tag}.png, {dir}/wear_convergence_mesh_worn{tag}.csv, {dir}/wear_convergence_mesh_worn{tag}.png");
     Ok(())
 }
 
@@ -379,11 +433,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::fs::write(format!("{dir}/wear_convergence{tag}.csv"), csv)?;
     std::fs::write(format!("{dir}/wear_convergence_runs{tag}.csv"), &runs)?;
     let last: Vec<f64> = ratios.iter().map(|r| r[cycles]).collect();
-    let extrapolated = (steps.len() >= 3).then(|| richardson([last[last.len() - 3], last[last.len() - 2], last[last.len() - 1]])).flatten();
+    let extrapolated = extrapolate(&steps, &last);
     match extrapolated {
         Some((p, limit)) => println!("Richardson over N = {:?}: observed order {p:.2}, limit of the ratio after {cycles} cycles {limit:.4}", &steps[steps.len() - 3..]),
         None if steps.len() < 3 => println!("Richardson needs three step counts"),
-        None => println!("Richardson: the last three ratios do not converge monotonically ({:?})", &last[last.len() - 3..]),
+        None => println!("Richardson: the last three ratios do not converge monotonically in a constant refinement ratio ({:?})", &last[last.len() - 3..]),
     }
     let stamp = common::study::machine_and_commit();
     let series: Vec<(String, Vec<(f64, f64)>)> = steps.iter().zip(&ratios).map(|(n, r)| (format!("{n} increments per cycle"), (1..=cycles).map(|c| (c as f64, r[c])).collect())).collect();
