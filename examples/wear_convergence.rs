@@ -21,7 +21,8 @@
 //! `--mesh P1,P2,..`: the mesh study instead, every P x P patch at every N of `--steps`
 //! (`wear_convergence_mesh[_hs].csv` and `.png`), with the worn volume's Richardson limit
 //! in time on every patch and of those in the element size (`wear_convergence_mesh_worn*`).
-//! `--entry interpolated`: the scene's `[solver] contact-entry` (files tagged `_interpolated`);
+//! `--entry interpolated`: the scene's `[solver] contact-entry` (files tagged `_interpolated`),
+//! `--wear-rule trapezoidal` its `wear-rule` (`_trapezoidal`);
 //! `--cycles C` other than the default tags the files `_cC`; `--tolerance "relative = 1e-10"`
 //! replaces the scene's Newton tolerance (the paper's absolute theta), files `_tol...`.
 //! `--block`: the same studies of Fig. 4-5 (`examples/scenes/fig45_block.toml`, 300
@@ -370,9 +371,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // Files carry what differs from the paper's scene: the entry rule, the tolerance,
     // the cycle count, the patch (the half-space: "hs").
     let entry = value("--entry");
+    let rule = value("--wear-rule");
     let tolerance = value("--tolerance");
     let varied = case.tag.to_string()
         + &entry.as_ref().map(|e| format!("_{e}")).unwrap_or_default()
+        + &rule.as_ref().map(|r| format!("_{r}")).unwrap_or_default()
         + &tolerance.as_ref().map(|t| format!("_tol{}", t.replace([' ', '='], ""))).unwrap_or_default()
         + &value("--cycles").filter(|_| !quick).map(|c| format!("_c{c}")).unwrap_or_default();
     let tag = varied.clone()
@@ -397,10 +400,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             Some(_) => return Err("the scene's tolerance is not the paper's, which --tolerance replaces".into()),
             None => text,
         };
-        match &entry {
-            Some(e) if text.contains("[solver]\n") => Ok(text.replacen("[solver]\n", &format!("[solver]\ncontact-entry = \"{e}\"\n"), 1)),
-            Some(_) => Err("the scene has no [solver] table for --entry".into()),
-            None => Ok(text),
+        let keys: String = [("contact-entry", &entry), ("wear-rule", &rule)].iter().filter_map(|(k, v)| v.as_ref().map(|v| format!("{k} = \"{v}\"\n"))).collect();
+        match text.contains("[solver]\n") {
+            _ if keys.is_empty() => Ok(text),
+            true => Ok(text.replacen("[solver]\n", &format!("[solver]\n{keys}"), 1)),
+            false => Err("the scene has no [solver] table for --entry or --wear-rule".into()),
         }
     };
     if let Some(patches) = mesh {

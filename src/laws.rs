@@ -31,6 +31,11 @@ pub struct NodeLaw {
     pub mu: f64,
     /// `k / I_i` (1/N): Archard's coefficient over the node's weight.
     pub kappa: f64,
+    /// Wear gap per metre of slip that does not depend on this increment's `P_n`
+    /// (`stepping::WearRule::Trapezoidal`: `kappa/2` times the start's `P_n`, with
+    /// `kappa` halved; 0 for the paper's rule). The increment wears
+    /// `(kappa P_n + wear_per_slip) |ū|`.
+    pub wear_per_slip: f64,
     /// Which of (n, t, o) carry an unknown (a direction normal to a symmetry plane does not).
     pub free: [bool; 3],
     pub formulation: Formulation,
@@ -99,7 +104,7 @@ impl NodeLaw {
             Formulation::AugmentedLagrangian | Formulation::ProjectedEquilibrium => (p[0], [p[1], p[2]]),
             Formulation::Penalty => (0.0, trial_t),
         };
-        let a = base_n + self.r * (u_n - gap - self.kappa * p[0] * s);
+        let a = base_n + self.r * (u_n - gap - (self.kappa * p[0] + self.wear_per_slip) * s);
         let tau = [base_t[0] + self.r * slip[0], base_t[1] + self.r * slip[1]];
         let radius = self.mu * p[0].max(0.0);
         let tn = length(tau[0], tau[1]);
@@ -137,7 +142,7 @@ impl NodeLaw {
         let tol_u = tol_f / self.r;
         let s = length(slip[0], slip[1]);
         let pn = p[0];
-        let open = gap + self.kappa * pn.max(0.0) * s - u_n;
+        let open = gap + (self.kappa * pn.max(0.0) + self.wear_per_slip) * s - u_n;
         let pt = [p[1], p[2]];
         let ptn = length(pt[0], pt[1]);
         let cone = self.mu * pn.max(0.0);
@@ -174,7 +179,7 @@ impl NodeLaw {
             a[0][0] = r;
             b[0][0] = own - 1.0 - r * self.kappa * e.s;
             if e.s > 0.0 {
-                let c = -r * self.kappa * p[0] / e.s;
+                let c = -r * (self.kappa * p[0] + self.wear_per_slip) / e.s;
                 a[0][1] = c * slip[0];
                 a[0][2] = c * slip[1];
             }
@@ -251,7 +256,7 @@ pub(crate) mod tests {
         let mut checked = 0;
         for trial in 0..4000 {
             let formulation = if trial % 7 == 3 { Formulation::Penalty } else { Formulation::AugmentedLagrangian };
-            let law = NodeLaw { r: 1e8 * (1.0 + rng.next().abs()), mu: [0.0, 0.3, 1.0][trial % 3], kappa: [0.0, 1e-9, 3e-7][(trial / 3) % 3], free: [true, true, trial % 5 != 0], formulation };
+            let law = NodeLaw { r: 1e8 * (1.0 + rng.next().abs()), mu: [0.0, 0.3, 1.0][trial % 3], kappa: [0.0, 1e-9, 3e-7][(trial / 3) % 3], wear_per_slip: [0.0, 1e-3][trial % 2], free: [true, true, trial % 5 != 0], formulation };
             let trial_t = [3e3 * rng.next(), 3e3 * rng.next()];
             let p = [1e4 * rng.next(), 3e3 * rng.next(), 3e3 * rng.next()];
             let slip = [3e-5 * rng.next(), 3e-5 * rng.next()];
@@ -305,7 +310,7 @@ pub(crate) mod tests {
     /// The acceptance check names each broken condition and passes a solution of H = 0.
     #[test]
     fn violations_are_detected_condition_by_condition() {
-        let law = NodeLaw { r: 1e9, mu: 0.5, kappa: 0.0, free: [true; 3], formulation: Formulation::AugmentedLagrangian };
+        let law = NodeLaw { r: 1e9, mu: 0.5, kappa: 0.0, wear_per_slip: 0.0, free: [true; 3], formulation: Formulation::AugmentedLagrangian };
         let tol = 1e-3;
         // Stick in contact: gap closed, |P_T| < mu P_n, no slip.
         assert_eq!(law.violation([100.0, 10.0, 0.0], 1e-6, [0.0, 0.0], 1e-6, [0.0; 2], tol), None);
@@ -333,7 +338,7 @@ pub(crate) mod tests {
 
     #[test]
     fn open_node_rows_are_trivial() {
-        let law = NodeLaw { r: 1e8, mu: 0.3, kappa: 0.0, free: [true; 3], formulation: Formulation::AugmentedLagrangian };
+        let law = NodeLaw { r: 1e8, mu: 0.3, kappa: 0.0, wear_per_slip: 0.0, free: [true; 3], formulation: Formulation::AugmentedLagrangian };
         let p = [-5.0, 1.0, 2.0];
         let e = law.evaluate(p, -1e-3, [0.0, 0.0], 0.0, [0.0; 2]);
         assert_eq!(e.status, Status::Open);

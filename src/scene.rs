@@ -215,6 +215,8 @@ pub struct SolverSpec {
     pub wear_tolerance: Option<f64>,
     /// "increment" (the paper's, default) or "interpolated" (`stepping::Entry`).
     pub contact_entry: Option<String>,
+    /// "implicit" (the paper's, default) or "trapezoidal" (`stepping::WearRule`).
+    pub wear_rule: Option<String>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize)]
@@ -705,6 +707,11 @@ impl Scene {
             Some("interpolated") => crate::stepping::Entry::Interpolated,
             Some(other) => return invalid!("solver.contact-entry: unknown value \"{other}\" (increment, interpolated)"),
         };
+        options.wear_rule = match s.wear_rule.as_deref() {
+            None | Some("implicit") => crate::stepping::WearRule::Implicit,
+            Some("trapezoidal") => crate::stepping::WearRule::Trapezoidal,
+            Some(other) => return invalid!("solver.wear-rule: unknown value \"{other}\" (implicit, trapezoidal)"),
+        };
         options.patch_edge = match c.edge.as_deref() {
             None | Some("warn") => EdgePolicy::Warn,
             Some("error") => EdgePolicy::Refuse,
@@ -874,6 +881,15 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         assert_eq!(Scene::parse(&with("interpolated")).unwrap().options.entry, crate::stepping::Entry::Interpolated);
         let e = error_of(&with("halfway"));
         assert!(e.contains("solver.contact-entry") && e.contains("halfway"), "{e}");
+    }
+
+    #[test]
+    fn wear_rule_choice() {
+        assert_eq!(Scene::parse(MINIMAL).unwrap().options.wear_rule, crate::stepping::WearRule::Implicit);
+        let with = |v: &str| format!("{MINIMAL}[solver]\nwear-rule = \"{v}\"\n");
+        assert_eq!(Scene::parse(&with("trapezoidal")).unwrap().options.wear_rule, crate::stepping::WearRule::Trapezoidal);
+        let e = error_of(&with("midpoint"));
+        assert!(e.contains("solver.wear-rule") && e.contains("midpoint"), "{e}");
     }
 
     /// A half-space scene of the whole 2 x 2 mm patch with `profile`.

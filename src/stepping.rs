@@ -76,6 +76,19 @@ pub struct SolverOptions {
     pub wear_tolerance: Option<f64>,
     /// How a node that comes into contact during an increment slips and wears in it.
     pub entry: Entry,
+    /// Which normal force an increment's slip wears with.
+    pub wear_rule: WearRule,
+}
+
+/// The normal force of Archard's law (eq. 4) over an increment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WearRule {
+    /// The paper's: the end's `P_n` (backward Euler, first order in the increment).
+    #[default]
+    Implicit,
+    /// The mean of the start's and the end's `P_n` (second order where `P_n` and the
+    /// slip are smooth; a node that closes in the increment wears with half its end force).
+    Trapezoidal,
 }
 
 /// The slip of a node that is open at an increment's start and closed at its end.
@@ -112,7 +125,7 @@ pub enum EdgePolicy {
 
 impl Default for SolverOptions {
     fn default() -> Self {
-        SolverOptions { penalty: Penalty::Automatic, newton: NewtonOptions::default(), max_cuts: 0, formulation: Formulation::AugmentedLagrangian, patch_edge: EdgePolicy::Warn, wear_tolerance: None, entry: Entry::Increment }
+        SolverOptions { penalty: Penalty::Automatic, newton: NewtonOptions::default(), max_cuts: 0, formulation: Formulation::AugmentedLagrangian, patch_edge: EdgePolicy::Warn, wear_tolerance: None, entry: Entry::Increment, wear_rule: WearRule::Implicit }
     }
 }
 
@@ -565,16 +578,25 @@ impl Solver {
         let solve = if self.options.formulation == Formulation::ProjectedEquilibrium { newton::solve_projected } else { newton::solve };
         // The start, kept for the continuation on the wear term (only wear needs it).
         let start_x = self.wears().then(|| x.clone());
-        let first = solve(c, &self.laws, &inc, &mut x, &self.options.newton);
+        // The increment's laws: the trapezoidal rule's share of the start's P_n (eq. 4).
+        let trapezoid: Vec<NodeLaw>;
+        let base: &[NodeLaw] = match self.options.wear_rule {
+            WearRule::Implicit => &self.laws,
+            WearRule::Trapezoidal => {
+                trapezoid = self.laws.iter().enumerate().map(|(i, l)| NodeLaw { kappa: 0.5 * l.kappa, wear_per_slip: 0.5 * l.kappa * s.p[3 * i].max(0.0), ..*l }).collect();
+                &trapezoid
+            }
+        };
+        let first = solve(c, base, &inc, &mut x, &self.options.newton);
         let mut converged = match (first, start_x) {
             (Ok(done), _) => done,
             // Continuation on the wear term: the increment without wear (whose Newton
             // is the paper's contact-friction one) starts the full one.
             (Err(f), Some(start_x)) => {
-                let unworn: Vec<NodeLaw> = self.laws.iter().map(|l| NodeLaw { kappa: 0.0, ..*l }).collect();
+                let unworn: Vec<NodeLaw> = base.iter().map(|l| NodeLaw { kappa: 0.0, wear_per_slip: 0.0, ..*l }).collect();
                 x.copy_from_slice(&start_x);
                 match solve(c, &unworn, &inc, &mut x, &self.options.newton) {
-                    Ok(_) => solve(c, &self.laws, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?,
+                    Ok(_) => solve(c, base, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?,
                     Err(_) => return Err(Error::NotConverged(Box::new(f))),
                 }
             }
@@ -586,7 +608,7 @@ impl Solver {
         let scaled: Vec<NodeLaw>;
         let laws = match &share {
             Some(share) => {
-                scaled = self.laws.iter().zip(share).map(|(l, f)| NodeLaw { kappa: f * l.kappa, ..*l }).collect();
+                scaled = base.iter().zip(share).map(|(l, f)| NodeLaw { kappa: f * l.kappa, wear_per_slip: f * l.wear_per_slip, ..*l }).collect();
                 let first = std::mem::replace(&mut converged, solve(c, &scaled, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?).report;
                 // The increment's counts are both solves'.
                 let r = &mut converged.report;
@@ -596,7 +618,7 @@ impl Solver {
                 r.max_active_rows = r.max_active_rows.max(first.max_active_rows);
                 &scaled
             }
-            None => &self.laws,
+            None => base,
         };
         let newton::Converged { report: nr, u, status, threshold } = converged;
         self.accept(c, laws, &inc, &x, &u, threshold, &nr)?;
@@ -613,12 +635,13 @@ impl Solver {
             d[k] = SHIFT_SIGN[k] * shifts[col];
         }
         let foundation = Foundation { d_n: d[0], d_t: d[1], d_o: d[2] };
+        let exits = self.exit_shares(s, c, &inc, &x, &u_c);
         let mut p = x;
         // Eq. (7) and the internal-variable updates after convergence; back to the caller's frames.
         for i in 0..nc {
             let slip = laws[i].free_slip(inc.slip(&u_c, i));
             let sn = length(slip[0], slip[1]);
-            let dw = laws[i].kappa * p[3 * i].max(0.0) * sn;
+            let dw = (laws[i].kappa * p[3 * i].max(0.0) + exits.as_ref().map_or(1.0, |e| e[i]) * laws[i].wear_per_slip) * sn;
             // The share of the increment in contact (`Entry`).
             let f = share.as_ref().map_or(1.0, |f| f[i]);
             s.wear[i] += dw;
@@ -626,7 +649,13 @@ impl Solver {
             report.worn_volume += self.weights[i] * dw;
             // Friction work, eq. (3): only slipping nodes dissipate (at sticking ones ū
             // is zero up to round-off, which would give work of either sign).
-            let work = if status[i] == Status::Slip { f * (p[3 * i + 1] * slip[0] + p[3 * i + 2] * slip[1]) } else { 0.0 };
+            // The trapezoidal rule's: `mu` times the mean `P_n` along the slip, as the wear is
+            // `k` times it (the start's `P_T` may point against a slip reversed in the increment).
+            let work = match self.options.wear_rule {
+                WearRule::Trapezoidal if self.laws[i].kappa > 0.0 => laws[i].mu * dw / self.laws[i].kappa,
+                _ if status[i] == Status::Slip => f * (p[3 * i + 1] * slip[0] + p[3 * i + 2] * slip[1]),
+                _ => 0.0,
+            };
             report.dissipation += work;
             s.dissipation += work;
             s.last_slip[i] = unturned(turn[i], slip);
@@ -677,6 +706,33 @@ impl Solver {
                     }
                     let own = c.w.block(i)[0][0] * x[3 * i];
                     own / (g0(i) + own)
+                })
+                .collect(),
+        )
+    }
+
+    /// `WearRule::Trapezoidal`: per node the share of the increment before it opens, at the
+    /// solution `x` with the contact displacement `u` (1 for nodes loaded at the end), or
+    /// None (the paper's rule, no wear, or no node opening). A node loaded by `P_n` at the
+    /// start would, without its own force, penetrate by `W_ii P_n` there; open by `g_1` at
+    /// the end (before this increment's wear), it opens after `W_ii P_n / (W_ii P_n + g_1)`
+    /// of the increment along the straight path (`entry_shares`' path reversed). Its wear
+    /// needs no second solve: it is open at the end whatever its wear gap.
+    fn exit_shares(&self, s: &State, c: Compliance, inc: &Increment, x: &[f64], u: &[f64]) -> Option<Vec<f64>> {
+        let nc = self.n_nodes();
+        let g1 = |i: usize| inc.gap[i] - u[3 * i];
+        let opening = |i: usize| s.p[3 * i] > 0.0 && x[3 * i] <= 0.0 && g1(i) > 0.0;
+        if self.options.wear_rule == WearRule::Implicit || !self.wears() || !(0..nc).any(opening) {
+            return None;
+        }
+        Some(
+            (0..nc)
+                .map(|i| {
+                    if !opening(i) {
+                        return 1.0;
+                    }
+                    let own = c.w.block(i)[0][0] * s.p[3 * i];
+                    own / (own + g1(i))
                 })
                 .collect(),
         )
@@ -810,7 +866,7 @@ fn make_laws(bulk: &Bulk, weights: &[f64], t: &Tribology, o: &SolverOptions) -> 
             if !free[0] {
                 return invalid!("contact node {i} cannot move in its normal direction (constrained DOF)");
             }
-            Ok(NodeLaw { r, mu: t.mu, kappa: t.wear / weights[i], free, formulation: o.formulation })
+            Ok(NodeLaw { r, mu: t.mu, kappa: t.wear / weights[i], wear_per_slip: 0.0, free, formulation: o.formulation })
         })
         .collect()
 }

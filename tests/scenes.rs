@@ -329,3 +329,38 @@ fn interpolated_contact_entry_removes_most_of_the_time_step_error() {
     assert!(interpolated.abs() < 0.5 * paper.abs(), "paper's rule {paper:+.4}, interpolated {interpolated:+.4}");
     assert!(fine.abs() < 0.01, "the rules differ by {fine:+.4} at 160 increments per cycle");
 }
+
+/// `[solver] wear-rule = "trapezoidal"` on the first loading of Fig. 3's punch on the
+/// paper's 10 x 10 half-space grid: the worn volume at 40 increments against the
+/// Richardson limit (first order) of the paper's rule at 160 and 640. Measured: +9.9 %
+/// with the paper's rule, -0.3 % trapezoidal; asserted: less than a quarter of the
+/// paper's error and under 2 %. The friction work stays `mu / k` times the worn volume.
+#[test]
+fn trapezoidal_wear_rule_removes_most_of_the_first_loadings_time_step_error() {
+    let text = |n: usize, rule: &str| {
+        format!(
+            "title = \"first loading of punch 3\"\n[body]\nmodel = \"half-space\"\nyoung = 210e9\npoisson = 0.3\nsymmetry = [\"xmin\", \"ymin\"]\n\
+             [solver]\ntolerance = {{ relative = 1e-10 }}\nwear-rule = \"{rule}\"\n\
+             [contact]\nregion = [[0.0, 0.1], [0.0, 0.1]]\nelements = [10, 10]\nprofile = {{ kind = \"square-quartic\", c = 0.75 }}\nmu = 0.3\nwear = 1e-14\n\
+             [[program]]\nkind = \"ramp\"\nincrements = {n}\nindentation = 7e-5\n"
+        )
+    };
+    let worn = |n: usize, rule: &str| {
+        let t = text(n, rule);
+        let mut r = Run::new(Scene::parse(&t).unwrap(), &t).unwrap();
+        while !r.is_done() {
+            r.step().unwrap();
+        }
+        let s = r.solver.summary();
+        (s.worn_volume, s.dissipation_total)
+    };
+    let (v160, v640) = (worn(160, "implicit").0, worn(640, "implicit").0);
+    let limit = v640 + (v640 - v160) / 3.0;
+    let error = |v: f64| (v - limit) / limit;
+    let ((paper, _), (trapezoidal, work)) = (worn(40, "implicit"), worn(40, "trapezoidal"));
+    let (paper, trapezoidal_error) = (error(paper), error(trapezoidal));
+    eprintln!("first loading, 40 increments, worn volume against {limit:.6e} m^3: the paper's rule {paper:+.4}, trapezoidal {trapezoidal_error:+.4}");
+    assert!(trapezoidal_error.abs() < 0.25 * paper.abs() && trapezoidal_error.abs() < 0.02, "paper's rule {paper:+.4}, trapezoidal {trapezoidal_error:+.4}");
+    let consistent = (work * 1e-14 / 0.3 - trapezoidal).abs() / trapezoidal;
+    assert!(consistent < 1e-9, "friction work and worn volume disagree by {consistent:.3e}");
+}

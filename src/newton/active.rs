@@ -467,7 +467,7 @@ mod tests {
             let kappa = if seed % 2 == 0 { 0.0 } else { 1e-9 };
             let formulation = if seed % 7 == 3 { Formulation::Penalty } else { Formulation::AugmentedLagrangian };
             let laws: Vec<NodeLaw> = (0..nc)
-                .map(|i| NodeLaw { r: 1e12 * (1.0 + rng.next().abs()), mu, kappa, free: [free[3 * i], free[3 * i + 1], free[3 * i + 2]], formulation })
+                .map(|i| NodeLaw { r: 1e12 * (1.0 + rng.next().abs()), mu, kappa, wear_per_slip: 0.0, free: [free[3 * i], free[3 * i + 1], free[3 * i + 2]], formulation })
                 .collect();
             // Normal approaches of 1e-5 m (most nodes in contact, some open), forces of 1e5 N.
             let u_ext: Vec<f64> = (0..n).map(|r| if r % 3 == 0 { 1e-5 * (0.5 + rng.next()) } else { 1e-6 * rng.next() }).collect();
