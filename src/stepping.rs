@@ -692,50 +692,38 @@ impl Solver {
     /// `W_ii P_n` there; along a straight path from the one to the other it touches after
     /// `g_0 / (g_0 + W_ii P_n)` of the increment.
     fn entry_shares(&self, s: &State, c: Compliance, x: &[f64]) -> Option<Vec<f64>> {
-        let nc = self.n_nodes();
         let g0 = |i: usize| self.gaps[i] - s.foundation.d_n + s.wear[i] - s.u[3 * i];
-        let entering = |i: usize| s.p[3 * i] <= 0.0 && g0(i) > 0.0 && x[3 * i] > 0.0;
-        if self.options.entry == Entry::Increment || !self.wears() || !(0..nc).any(entering) {
-            return None;
-        }
-        Some(
-            (0..nc)
-                .map(|i| {
-                    if !entering(i) {
-                        return 1.0;
-                    }
-                    let own = c.w.block(i)[0][0] * x[3 * i];
-                    own / (g0(i) + own)
-                })
-                .collect(),
-        )
+        let entering = |i: usize| (s.p[3 * i] <= 0.0 && g0(i) > 0.0 && x[3 * i] > 0.0).then(|| (x[3 * i], g0(i)));
+        if self.options.entry == Entry::Increment { None } else { self.path_shares(c, entering) }
     }
 
     /// `WearRule::Trapezoidal`: per node the share of the increment before it opens, at the
     /// solution `x` with the contact displacement `u` (1 for nodes loaded at the end), or
-    /// None (the paper's rule, no wear, or no node opening). A node loaded by `P_n` at the
-    /// start would, without its own force, penetrate by `W_ii P_n` there; open by `g_1` at
-    /// the end (before this increment's wear), it opens after `W_ii P_n / (W_ii P_n + g_1)`
-    /// of the increment along the straight path (`entry_shares`' path reversed). Its wear
-    /// needs no second solve: it is open at the end whatever its wear gap.
+    /// None (the paper's rule, no wear, or no node opening): loaded by `P_n` at the start
+    /// and open by `g_1` at the end (before this increment's wear), it opens after
+    /// `W_ii P_n / (W_ii P_n + g_1)` of the increment (`entry_shares`' path reversed). Its
+    /// wear needs no second solve: it is open at the end whatever its wear gap.
     fn exit_shares(&self, s: &State, c: Compliance, inc: &Increment, x: &[f64], u: &[f64]) -> Option<Vec<f64>> {
-        let nc = self.n_nodes();
         let g1 = |i: usize| inc.gap[i] - u[3 * i];
-        let opening = |i: usize| s.p[3 * i] > 0.0 && x[3 * i] <= 0.0 && g1(i) > 0.0;
-        if self.options.wear_rule == WearRule::Implicit || !self.wears() || !(0..nc).any(opening) {
+        let opening = |i: usize| (s.p[3 * i] > 0.0 && x[3 * i] <= 0.0 && g1(i) > 0.0).then(|| (s.p[3 * i], g1(i)));
+        if self.options.wear_rule == WearRule::Implicit { None } else { self.path_shares(c, opening) }
+    }
+
+    /// The shares of the increment a node spends in contact when `crossing(i)` gives the
+    /// force `P_n` it carries at one end and its gap `g` at the other: along the straight
+    /// path from the penetration `W_ii P_n` its own force holds off to the gap, in contact
+    /// for `W_ii P_n / (W_ii P_n + g)`; 1 for the other nodes. None when nothing wears or
+    /// no node crosses.
+    fn path_shares(&self, c: Compliance, crossing: impl Fn(usize) -> Option<(f64, f64)>) -> Option<Vec<f64>> {
+        let nc = self.n_nodes();
+        if !self.wears() || !(0..nc).any(|i| crossing(i).is_some()) {
             return None;
         }
-        Some(
-            (0..nc)
-                .map(|i| {
-                    if !opening(i) {
-                        return 1.0;
-                    }
-                    let own = c.w.block(i)[0][0] * s.p[3 * i];
-                    own / (own + g1(i))
-                })
-                .collect(),
-        )
+        let share = |i: usize| crossing(i).map_or(1.0, |(p_n, g)| {
+            let own = c.w.block(i)[0][0] * p_n;
+            own / (own + g)
+        });
+        Some((0..nc).map(share).collect())
     }
 
     /// Acceptance of a converged increment: every node's contact conditions hold with the
