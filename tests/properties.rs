@@ -13,7 +13,8 @@
 //!   `P_T = mu P_n ū/|ū|` within `TOL_F` and the angle `1e-9 U / |ū|` that Newton's
 //!   tolerance leaves; a node strictly inside the cone does not slip;
 //! - Archard: `w - w̄ = (k/I) P_n |ū|` with `ū` from the reported displacements, to
-//!   `TOL_U`; wear never negative.
+//!   `TOL_U`, or in a third of the cases `WearRule::Trapezoidal`'s mean of the start's and
+//!   the end's `P_n` (a node that opened: at most that); wear never negative.
 //!
 //! `TOL_U = 1e-8 U` and `TOL_F = 1e-8 K_max U` with `U` the case's displacement scale
 //! (largest foundation motion or gap) and `K_max` the largest diagonal of K: 100 times
@@ -35,7 +36,7 @@
 use fretting::bulk::Bulk;
 use fretting::condense::Condensation;
 use fretting::csr::{Storage, SymmetricCsr};
-use fretting::stepping::{Foundation, Load, Solver, SolverOptions, Tribology};
+use fretting::stepping::{Foundation, Load, Solver, SolverOptions, State, Tribology, WearRule};
 
 struct Rng(u64);
 impl Rng {
@@ -108,6 +109,8 @@ struct Case {
     weights: Vec<f64>,
     mu: f64,
     wear: f64,
+    /// `WearRule::Trapezoidal` instead of the paper's implicit rule.
+    trapezoidal: bool,
     storage: Storage,
     /// Per increment: foundation and external load (None: no load).
     path: Vec<(Foundation, Option<Vec<f64>>)>,
@@ -185,6 +188,7 @@ fn case(rng: &mut Rng) -> Case {
         _ => 10f64.powf(rng.range(-11.0, -9.0)),
     };
     let storage = if rng.chance(0.5) { Storage::Full } else { Storage::Upper };
+    let trapezoidal = rng.chance(0.3);
     let steps = 5 + rng.below(20);
     let mut f = Foundation::default();
     let mut load: Option<Vec<f64>> = None;
@@ -199,7 +203,7 @@ fn case(rng: &mut Rng) -> Case {
         }
         path.push((f, load.clone()));
     }
-    Case { n_dofs, k, node_dofs, frames, gaps, weights, mu, wear, storage, path, must_refuse, scale_u }
+    Case { n_dofs, k, node_dofs, frames, gaps, weights, mu, wear, trapezoidal, storage, path, must_refuse, scale_u }
 }
 
 /// The CSR arrays of the case's K (0-based), full or upper as the case says.
@@ -221,7 +225,8 @@ fn build(c: &Case) -> fretting::Result<Solver> {
     let (rp, ci, v) = csr(c);
     let k = SymmetricCsr::from_raw(c.n_dofs, &rp, &ci, &v, c.storage, 0)?;
     let cond = Condensation::new(k.matrix(), c.node_dofs.clone(), c.frames.clone(), None, vec![])?;
-    Solver::new(Bulk::Fe(cond), c.gaps.clone(), c.weights.clone(), Tribology { mu: c.mu, wear: c.wear }, SolverOptions::default())
+    let wear_rule = if c.trapezoidal { WearRule::Trapezoidal } else { WearRule::Implicit };
+    Solver::new(Bulk::Fe(cond), c.gaps.clone(), c.weights.clone(), Tribology { mu: c.mu, wear: c.wear }, SolverOptions { wear_rule, ..Default::default() })
 }
 
 /// The node's displacement (n, t, o) in its frame from the full field `u`.
@@ -246,7 +251,7 @@ fn free_tangent(c: &Case, i: usize) -> Option<[f64; 2]> {
 }
 
 /// Checks one accepted increment; returns the first violation.
-fn check(c: &Case, s: &Solver, k: usize, prev_u: &[[f64; 3]], prev_d: Foundation, prev_wear: &[f64], f_scale: f64) -> Result<Vec<[f64; 3]>, String> {
+fn check(c: &Case, s: &Solver, k: usize, prev_u: &[[f64; 3]], prev_d: Foundation, prev: &State, f_scale: f64) -> Result<Vec<[f64; 3]>, String> {
     let (tol_u, tol_f) = (1e-8 * c.scale_u, 1e-8 * f_scale);
     let (f, load) = &c.path[k];
     let fv = load.clone().unwrap_or_else(|| vec![0.0; c.n_dofs]);
@@ -312,10 +317,13 @@ fn check(c: &Case, s: &Solver, k: usize, prev_u: &[[f64; 3]], prev_d: Foundation
         if ptn < cone - tol_f && sn > tol_u {
             return Err(format!("node {i} slips by {sn:e} m inside the friction cone (|P_T| = {ptn:e} < {cone:e})"));
         }
-        let dw = w - prev_wear[i];
-        let archard = c.wear / c.weights[i] * pn.max(0.0) * sn;
-        if w < 0.0 || (dw - archard).abs() > 1e-6 * archard + 1e-3 * tol_u {
-            return Err(format!("node {i}: wear gap {w:e} m, increment {dw:e} m, Archard gives {archard:e} m"));
+        // Archard with the end's P_n, or the mean of the start's and the end's; a node that
+        // opened wears at most its start's half over the increment (the share before it opened).
+        let (dw, p0) = (w - prev.wear[i], prev.p[3 * i].max(0.0));
+        let archard = c.wear / c.weights[i] * if c.trapezoidal { 0.5 * (p0 + pn.max(0.0)) } else { pn.max(0.0) } * sn;
+        let opened = c.trapezoidal && pn <= tol_f && p0 > tol_f;
+        if w < 0.0 || dw < -1e-3 * tol_u || (!opened && (dw - archard).abs() > 1e-6 * archard + 1e-3 * tol_u) || (opened && dw > archard * (1.0 + 1e-6) + 1e-3 * tol_u) {
+            return Err(format!("node {i}: wear gap {w:e} m, increment {dw:e} m, Archard ({}) gives {archard:e} m", if c.trapezoidal { "trapezoidal" } else { "implicit" }));
         }
     }
     Ok(now)
@@ -345,7 +353,6 @@ fn run(c: &Case, kinds: &mut std::collections::BTreeMap<String, usize>) -> Resul
     let (mut ok, mut failed) = (0, 0);
     for (k, (f, load)) in c.path.iter().enumerate() {
         let before = s.state().clone();
-        let prev_wear = before.wear.clone();
         let r = match load {
             Some(fv) => s.step(1.0, Load::Force(fv), *f).map(|_| ()),
             None => s.step(1.0, Load::Patterns(&[]), *f).map(|_| ()),
@@ -353,7 +360,7 @@ fn run(c: &Case, kinds: &mut std::collections::BTreeMap<String, usize>) -> Resul
         match r {
             Ok(()) => {
                 ok += 1;
-                prev_u = check(c, &s, k, &prev_u, prev_d, &prev_wear, f_scale).map_err(|e| format!("increment {k}: {e}"))?;
+                prev_u = check(c, &s, k, &prev_u, prev_d, &before, f_scale).map_err(|e| format!("increment {k}: {e}"))?;
                 prev_d = *f;
             }
             Err(e) => {
