@@ -87,7 +87,9 @@ pub enum WearRule {
     #[default]
     Implicit,
     /// The mean of the start's and the end's `P_n` (second order where `P_n` and the
-    /// slip are smooth; a node that closes in the increment wears with half its end force).
+    /// slip are smooth; a node that closes in the increment wears with half its end force,
+    /// one that opens with half its start force over the share before it opens,
+    /// `Solver::exit_shares`).
     Trapezoidal,
 }
 
