@@ -179,7 +179,8 @@ impl NodeLaw {
             a[0][0] = r;
             b[0][0] = own - 1.0 - r * self.kappa * e.s;
             if e.s > 0.0 {
-                let c = -r * (self.kappa * p[0] + self.wear_per_slip) / e.s;
+                // (The paper's term first, rounded as before the trapezoidal rule's was added.)
+                let c = -r * self.kappa * p[0] / e.s - r * self.wear_per_slip / e.s;
                 a[0][1] = c * slip[0];
                 a[0][2] = c * slip[1];
             }
