@@ -62,6 +62,11 @@ pub struct Jumping {
     pub largest: usize,
 }
 
+/// The share of the volume worn in contact-entry increments above which the summary
+/// warns (Fig. 3: 59 % at the paper's 20 increments per cycle, 6.4 % at 80, where the
+/// worn volume is within 2.2 % of its limit).
+const ENTRY_WARNING: f64 = 0.1;
+
 /// Totals over a run (kept across resumes).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Totals {
@@ -85,6 +90,11 @@ pub struct Totals {
     /// number (0 for none), normal force (N), maximum pressure (Pa), contact and stick
     /// areas (m^2): the full-load state of a cycle (a cyclic run ends withdrawn).
     pub cycle_peak: (usize, usize, [f64; 4]),
+    /// Volume worn increment by increment (m^3), and of it by nodes open at their
+    /// increment's start: the paper's contact entry (`stepping::Entry::Increment`) wears
+    /// their slip over the whole increment, an error of the time step.
+    pub worn_volume: f64,
+    pub entry_worn_volume: f64,
 }
 
 /// What `Run::execute` tells its observer.
@@ -172,6 +182,9 @@ impl Run {
         let Some(step) = self.steps.get(self.next) else { return invalid!("the load program is finished") };
         let t0 = Instant::now();
         let start = self.same_phase[self.next].and_then(|k| self.recent.get(&k));
+        // Nodes open at the increment's start, with their wear gaps.
+        let before = self.solver.state();
+        let open: Vec<(usize, f64)> = (0..self.solver.n_nodes()).filter(|&i| before.p[3 * i] <= 0.0).map(|i| (i, before.wear[i])).collect();
         let report = self.solver.step_driven(step.dt, Load::Patterns(&step.to.amplitudes), step.to.drive(), start.map(|v| v.as_slice())).cloned().map_err(|e| match e {
             Error::NotConverged(mut f) => {
                 (f.increment, f.cycle) = (Some(step.number), Some(step.cycle));
@@ -186,6 +199,9 @@ impl Run {
         t.line_search_reductions += report.newton.line_search_reductions;
         t.krylov_iterations += report.newton.krylov_iterations;
         t.max_iterations = t.max_iterations.max(report.newton.iterations);
+        t.worn_volume += report.worn_volume;
+        let (weights, wear) = (self.solver.weights(), &self.solver.state().wear);
+        t.entry_worn_volume += open.iter().map(|&(i, w)| weights[i] * (wear[i] - w)).sum::<f64>();
         let sum = self.solver.summary();
         // A peak moves only when exceeded beyond round-off (1e-9): of a constant force
         // (the block's), the first increment stays, whatever the last digits do.
@@ -420,7 +436,7 @@ impl Run {
              line-search reductions: {} ({:.2} per iteration); Krylov iterations: {} ({:.1} per Newton iteration)\n\
              at the end: normal force {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n\
              at the end: worn volume {:.6e} m^3, max wear gap {:.6e} m, friction work {:.6e} J\n\
-             {}{}{}{}outputs: {snapshots} snapshots in {}\n",
+             {}{}{}{}{}outputs: {snapshots} snapshots in {}\n",
             self.scene.file.title,
             self.setup_seconds,
             t.seconds,
@@ -444,7 +460,24 @@ impl Run {
             self.jumps(),
             self.full_body(),
             self.edge_warning(),
+            self.entry_warning(),
             dir.display()
+        )
+    }
+
+    /// The summary's line on wear in contact-entry increments (empty below 10 % of the
+    /// volume worn increment by increment, or with `contact-entry = "interpolated"`).
+    fn entry_warning(&self) -> String {
+        let t = &self.totals;
+        let share = t.entry_worn_volume / t.worn_volume;
+        if self.solver.options().entry != crate::stepping::Entry::Increment || !(share > ENTRY_WARNING) {
+            return String::new();
+        }
+        format!(
+            "warning: {:.0} % of the volume worn increment by increment was worn by nodes in the increment they came into contact, \
+             whose slip the paper's rule counts over the whole increment: the wear depends on the time step \
+             (Fig. 3 at 20 increments per cycle: 59 %, 34 % too much wear); use more increments or [solver] contact-entry = \"interpolated\"\n",
+            100.0 * share
         )
     }
 
@@ -526,6 +559,7 @@ impl Run {
         w.usize(t.edge_increments).usize(t.first_edge_increment);
         w.f64(t.peak_force.0).usize(t.peak_force.1).f64(t.peak_pressure.0).usize(t.peak_pressure.1).usize(t.peak_pressure.2);
         w.usize(t.cycle_peak.0).usize(t.cycle_peak.1).f64s(&t.cycle_peak.2);
+        w.f64(t.worn_volume).f64(t.entry_worn_volume);
         crate::checkpoint::write_state(&mut w, self.solver.state());
         w.usize(self.recent.len());
         for (k, v) in &self.recent {
@@ -557,6 +591,8 @@ impl Run {
                 let v = r.f64s("its peak state", 4)?;
                 [v[0], v[1], v[2], v[3]]
             }),
+            worn_volume: r.f64("the volume worn increment by increment")?,
+            entry_worn_volume: r.f64("the volume worn in contact-entry increments")?,
         };
         let state = crate::checkpoint::read_state(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid())?;
         let len = 3 * self.solver.n_nodes() + self.solver.bulk().n_rigid();

@@ -176,6 +176,29 @@ fn contact_at_the_patch_edge_is_told_or_refused() {
 
 /// `check` states the memory a scene needs; a 100 x 100 x 100 mesh (3 M DOFs, a factor
 /// of about 1e10 non-zeros, 156 GB estimated) is refused before anything is assembled.
+/// Fig. 3 shortened to 5 cycles: at the paper's 20 increments per cycle 16 % of the wear
+/// is worn in contact-entry increments and the summary says so; with 160 per cycle
+/// (under 10 %) or `contact-entry = "interpolated"` it does not.
+#[test]
+fn wear_in_contact_entry_increments_is_told() {
+    let dir = fresh("cli_entry");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/fig3_wear_cycles.toml")).unwrap().replace("repeat = 500", "repeat = 5");
+    let summary = |name: &str, text: String| {
+        let (file, out) = (dir.join(format!("{name}.toml")), dir.join(name));
+        std::fs::write(&file, text).unwrap();
+        let o = fretting(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let paper = summary("paper", text.clone());
+    assert!(paper.contains("warning: 16 % of the volume worn increment by increment was worn by nodes in the increment they came into contact") && paper.contains("contact-entry = \"interpolated\""), "{paper}");
+    let fine = summary("fine", text.replace("increments = 10, indentation", "increments = 80, indentation"));
+    assert!(!fine.contains("came into contact"), "{fine}");
+    let interpolated = summary("interpolated", text.replace("[solver]\n", "[solver]\ncontact-entry = \"interpolated\"\n"));
+    assert!(!interpolated.contains("came into contact"), "{interpolated}");
+}
+
 #[test]
 fn check_states_memory_and_refuses_what_cannot_fit() {
     let o = fretting(&["check", &scene()]);
