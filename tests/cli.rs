@@ -174,8 +174,6 @@ fn contact_at_the_patch_edge_is_told_or_refused() {
     assert_eq!(std::fs::read_to_string(out.join("history.csv")).unwrap().lines().count(), 2, "only the first increment is recorded");
 }
 
-/// `check` states the memory a scene needs; a 100 x 100 x 100 mesh (3 M DOFs, a factor
-/// of about 1e10 non-zeros, 156 GB estimated) is refused before anything is assembled.
 /// Fig. 3 shortened to 5 cycles: at the paper's 20 increments per cycle 16 % of the wear
 /// is worn in contact-entry increments and the summary says so; with 160 per cycle
 /// (under 10 %) or `contact-entry = "interpolated"` it does not.
@@ -199,6 +197,8 @@ fn wear_in_contact_entry_increments_is_told() {
     assert!(!interpolated.contains("came into contact"), "{interpolated}");
 }
 
+/// `check` states the memory a scene needs; a 100 x 100 x 100 mesh (3 M DOFs, a factor
+/// of about 1e10 non-zeros, 156 GB estimated) is refused before anything is assembled.
 #[test]
 fn check_states_memory_and_refuses_what_cannot_fit() {
     let o = fretting(&["check", &scene()]);
