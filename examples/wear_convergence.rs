@@ -290,12 +290,16 @@ fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles
     let mut worn_series: Vec<(String, Vec<(f64, f64)>)> = steps.iter().zip(&worn).map(|(n, w)| (format!("N = {n}"), patches.iter().zip(w).map(|(&p, &v)| (h(p), v)).collect())).collect();
     let mut limits_csv = String::from("patch,element_mm,worn_volume_limit_in_time_m3,order_in_time\n");
     let in_time: Vec<Option<(f64, f64)>> = (0..patches.len()).map(|j| extrapolate(steps, &worn.iter().map(|w| w[j]).collect::<Vec<_>>())).collect();
+    if steps.len() < 3 {
+        println!("the worn volume's limits in time need three step counts");
+    }
     for (&patch, e) in patches.iter().zip(&in_time) {
         match e {
             Some((p, limit)) => {
                 println!("{patch} x {patch}: worn volume at {at} of cycle {cycles}, limit in time {limit:.6e} m^3 (observed order {p:.2} over N = {:?})", &steps[steps.len() - 3..]);
                 writeln!(limits_csv, "{patch},{:.4},{limit:.6e},{p:.3}", h(patch))?;
             }
+            None if steps.len() < 3 => {}
             None => println!("{patch} x {patch}: the worn volume does not converge monotonically over the last three N in a constant ratio"),
         }
     }
