@@ -286,8 +286,7 @@ fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles
         &series,
     )?;
     // The worn volume's limit in time on every patch, then that limit's in space.
-    let h = element_mm;
-    let mut worn_series: Vec<(String, Vec<(f64, f64)>)> = steps.iter().zip(&worn).map(|(n, w)| (format!("N = {n}"), patches.iter().zip(w).map(|(&p, &v)| (h(p), v)).collect())).collect();
+    let mut worn_series: Vec<(String, Vec<(f64, f64)>)> = steps.iter().zip(&worn).map(|(n, w)| (format!("N = {n}"), patches.iter().zip(w).map(|(&p, &v)| (element_mm(p), v)).collect())).collect();
     let mut limits_csv = String::from("patch,element_mm,worn_volume_limit_in_time_m3,order_in_time\n");
     let in_time: Vec<Option<(f64, f64)>> = (0..patches.len()).map(|j| extrapolate(steps, &worn.iter().map(|w| w[j]).collect::<Vec<_>>())).collect();
     if steps.len() < 3 {
@@ -297,14 +296,14 @@ fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles
         match e {
             Some((p, limit)) => {
                 println!("{patch} x {patch}: worn volume at {at} of cycle {cycles}, limit in time {limit:.6e} m^3 (observed order {p:.2} over N = {:?})", &steps[steps.len() - 3..]);
-                writeln!(limits_csv, "{patch},{:.4},{limit:.6e},{p:.3}", h(patch))?;
+                writeln!(limits_csv, "{patch},{:.4},{limit:.6e},{p:.3}", element_mm(patch))?;
             }
             None if steps.len() < 3 => {}
             None => println!("{patch} x {patch}: the worn volume does not converge monotonically over the last three N in a constant ratio"),
         }
     }
     if let Some(limits) = in_time.iter().map(|e| e.map(|(_, l)| l)).collect::<Option<Vec<f64>>>() {
-        worn_series.push(("limit in time".into(), patches.iter().zip(&limits).map(|(&p, &l)| (h(p), l)).collect()));
+        worn_series.push(("limit in time".into(), patches.iter().zip(&limits).map(|(&p, &l)| (element_mm(p), l)).collect()));
         match extrapolate(patches, &limits) {
             Some((p, limit)) => {
                 println!("worn volume at {at} of cycle {cycles}, limit in time and space: {limit:.6e} m^3 (observed order in the element size {p:.2} over {:?})", &patches[patches.len() - 3..]);
@@ -405,10 +404,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             None => text,
         };
         let keys: String = [("contact-entry", &entry), ("wear-rule", &rule)].iter().filter_map(|(k, v)| v.as_ref().map(|v| format!("{k} = \"{v}\"\n"))).collect();
-        match text.contains("[solver]\n") {
-            _ if keys.is_empty() => Ok(text),
-            true => Ok(text.replacen("[solver]\n", &format!("[solver]\n{keys}"), 1)),
-            false => Err("the scene has no [solver] table for --entry or --wear-rule".into()),
+        if keys.is_empty() {
+            Ok(text)
+        } else if text.contains("[solver]\n") {
+            Ok(text.replacen("[solver]\n", &format!("[solver]\n{keys}"), 1))
+        } else {
+            Err("the scene has no [solver] table for --entry or --wear-rule".into())
         }
     };
     if let Some(patches) = mesh {
