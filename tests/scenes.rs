@@ -335,6 +335,32 @@ fn interpolated_contact_entry_removes_most_of_the_time_step_error() {
 /// Richardson limit (first order) of the paper's rule at 160 and 640. Measured: +9.9 %
 /// with the paper's rule, -0.3 % trapezoidal; asserted: less than a quarter of the
 /// paper's error and under 2 %. The friction work stays `mu / k` times the worn volume.
+/// Withdrawn to zero indentation, the worn punch touches nowhere: the increment's data
+/// close no node, P = 0 solves it exactly and it takes no Newton iteration. From the
+/// last forces instead, the FFT half-space's Krylov directions (with the trapezoidal
+/// rule) chased P -> 0 against a bound relative to |P| for 30 iterations and refused the
+/// result for a P_n of -6e-166 N.
+#[test]
+fn withdrawal_to_zero_indentation_opens_every_node_at_once() {
+    for compliance in ["fft", "dense"] {
+        let text = format!(
+            "title = \"withdrawal\"\n[body]\nmodel = \"half-space\"\nyoung = 210e9\npoisson = 0.3\nsymmetry = [\"xmin\", \"ymin\"]\ncompliance = \"{compliance}\"\n\
+             [solver]\npenalty = {{ per-weight = 1e12 }}\ntolerance = {{ relative = 1e-10 }}\ncontact-entry = \"interpolated\"\nwear-rule = \"trapezoidal\"\n\
+             [contact]\nregion = [[0.0, 0.1], [0.0, 0.1]]\nelements = [10, 10]\nprofile = {{ kind = \"square-quartic\", c = 0.75 }}\nmu = 0.3\nwear = 1e-8\n\
+             [[program]]\nkind = \"cycles\"\nrepeat = 1\nramps = [{{ increments = 40, indentation = 7e-5 }}, {{ increments = 40, indentation = 0.0 }}]\n"
+        );
+        let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
+        while r.next + 1 < r.steps.len() {
+            let next = r.next + 1;
+            r.step().unwrap_or_else(|e| panic!("{compliance}: increment {next}: {e}"));
+        }
+        assert!(r.solver.state().p.iter().any(|p| *p > 0.0), "{compliance}: the increment before the last is loaded");
+        let (iterations, open) = r.step().map(|(_, report)| (report.newton.iterations, report.open)).unwrap_or_else(|e| panic!("{compliance}: the last increment: {e}"));
+        assert_eq!((iterations, open), (0, 121), "{compliance}: the last increment");
+        assert!(r.solver.state().p.iter().all(|p| *p == 0.0), "{compliance}: forces left after the withdrawal");
+    }
+}
+
 #[test]
 fn trapezoidal_wear_rule_removes_most_of_the_first_loadings_time_step_error() {
     let text = |n: usize, rule: &str| {

@@ -262,12 +262,17 @@ fn zero_constrained(laws: &[NodeLaw], x: &mut [f64]) {
     }
 }
 
+/// The increment's data scale `F_0 = |(u_ext,n - gap)_+ / W_ii|_2` (see `Tolerance`):
+/// the nodal forces that would close each node's penetration alone.
+fn data_scale(c: Compliance, laws: &[NodeLaw], inc: &Increment) -> f64 {
+    (0..laws.len()).map(|i| ((inc.u_ext[3 * i] - inc.gap[i]).max(0.0) / c.w.block(i)[0][0]).powi(2)).sum::<f64>().sqrt()
+}
+
 /// The force scale of the relative termination test besides `|P|` (see `Tolerance`):
 /// the start's `|P^0|`, capped by the increment's data scale, and the rigid-mode loads.
 fn start_scale(c: Compliance, laws: &[NodeLaw], inc: &Increment, p0: &[f64]) -> f64 {
-    let data_scale = (0..laws.len()).map(|i| ((inc.u_ext[3 * i] - inc.gap[i]).max(0.0) / c.w.block(i)[0][0]).powi(2)).sum::<f64>().sqrt();
     let p0 = p0.iter().map(|v| v * v).sum::<f64>().sqrt();
-    p0.min(data_scale).max(inc.balance.iter().map(|v| v * v).sum::<f64>().sqrt())
+    p0.min(data_scale(c, laws, inc)).max(inc.balance.iter().map(|v| v * v).sum::<f64>().sqrt())
 }
 
 /// A converged increment: the report, the contact displacements `u_c` and each node's status.
@@ -338,6 +343,12 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
     zero_constrained(laws, x);
     if m > 0 && (0..laws.len()).all(|i| x[3 * i] <= 0.0) {
         bonded_start(c, inc, x);
+    }
+    if m == 0 && data_scale(c, laws, inc) == 0.0 {
+        // No node is closed by the data: at P = 0 every a_i of eq. (9) is <= 0 and every
+        // disc has radius 0, so H = 0 exactly. From the last forces instead, Newton would
+        // chase P -> 0 against a bound relative to |P| (the cap leaves no other scale).
+        x.fill(0.0);
     }
     let test = Termination { tolerance: opts.tolerance, scale: start_scale(c, laws, inc, &x[..n]) };
     let mut u = contact_displacement(c, inc.u_ext, x);
