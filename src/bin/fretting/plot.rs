@@ -168,6 +168,10 @@ pub fn chart(path: &Path, c: &Chart, series: &[(String, Vec<(f64, f64)>)]) -> Re
     let (x_plain, y_plain) = (move |v: &f64| tick_label(*v, x_step), move |v: &f64| tick_label(*v, y_step));
     let (xf, yf): (&dyn Fn(&f64) -> String, &dyn Fn(&f64) -> String) = if c.log { (&power, &power) } else { (&x_plain, &y_plain) };
     let mut mesh = chart.configure_mesh();
+    // plotters' grey grid (black at 10 % over white, at 20 % over that for the bold
+    // lines) in the opaque greys it blends to: the same pixels to one grey level but at
+    // crossings, drawn without blending, which took a sixth of a small scene's run.
+    mesh.bold_line_style(RGBColor(185, 185, 185)).light_line_style(RGBColor(231, 231, 231));
     mesh.x_desc(c.x).y_desc(c.y).label_style(("sans-serif", 15)).x_label_formatter(xf).y_label_formatter(yf);
     if c.log {
         mesh.x_labels(((x1 - x0).ceil() as usize + 1).max(2)).y_labels(((y1 - y0).ceil() as usize + 1).max(2));
