@@ -268,6 +268,16 @@ fn data_scale(c: Compliance, laws: &[NodeLaw], inc: &Increment) -> f64 {
     (0..laws.len()).map(|i| ((inc.u_ext[3 * i] - inc.gap[i]).max(0.0) / c.w.block(i)[0][0]).powi(2)).sum::<f64>().sqrt()
 }
 
+/// Starts from `P = 0` when the increment's data close no node (`F_0 = 0`) and no
+/// rigid-mode load is to be balanced: there every `a_i` of eq. (9) is <= 0 and every disc
+/// has radius 0, so `H = 0` exactly. From the last forces instead, Newton would chase
+/// `P -> 0` against a bound relative to `|P|` (the cap leaves no other scale).
+fn open_start(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64]) {
+    if inc.balance.is_empty() && data_scale(c, laws, inc) == 0.0 {
+        x.fill(0.0);
+    }
+}
+
 /// The force scale of the relative termination test besides `|P|` (see `Tolerance`):
 /// the start's `|P^0|`, capped by the increment's data scale, and the rigid-mode loads.
 fn start_scale(c: Compliance, laws: &[NodeLaw], inc: &Increment, p0: &[f64]) -> f64 {
@@ -344,12 +354,7 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
     if m > 0 && (0..laws.len()).all(|i| x[3 * i] <= 0.0) {
         bonded_start(c, inc, x);
     }
-    if m == 0 && data_scale(c, laws, inc) == 0.0 {
-        // No node is closed by the data: at P = 0 every a_i of eq. (9) is <= 0 and every
-        // disc has radius 0, so H = 0 exactly. From the last forces instead, Newton would
-        // chase P -> 0 against a bound relative to |P| (the cap leaves no other scale).
-        x.fill(0.0);
-    }
+    open_start(c, laws, inc, x);
     let test = Termination { tolerance: opts.tolerance, scale: start_scale(c, laws, inc, &x[..n]) };
     let mut u = contact_displacement(c, inc.u_ext, x);
     let (mut evals, mut trial) = (Evaluations::default(), Evaluations::default());
@@ -432,6 +437,7 @@ pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut
         return Err(Failure { detail: "the projected-equilibrium formulation needs a dense W (body.compliance = \"dense\")".into(), ..Failure::new(FailureKind::Unsupported) });
     };
     zero_constrained(laws, x);
+    open_start(c, laws, inc, x);
     // Unknowns y = (u_c, P); the start u_c is the condensed response to P.
     let mut y: Vec<f64> = contact_displacement(c, inc.u_ext, x).into_iter().chain(x[..n].iter().copied()).collect();
     let r: Vec<f64> = (0..n).map(|row| laws[row / 3].r).collect();
