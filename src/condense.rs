@@ -23,8 +23,9 @@ use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use faer::{Mat, MatMut, Par, Side};
 use std::time::Instant;
 
-/// Factors of more non-zeros than this are computed on every core.
-const PARALLEL_FACTOR: usize = 4_000_000;
+/// Factors of more non-zeros than this are computed on every core (see the measurements
+/// where it is used).
+const PARALLEL_FACTOR: usize = 32_000_000;
 
 /// A factorised `K` with its contact DOFs ordered last.
 pub struct Factor {
@@ -236,9 +237,12 @@ impl Condensation {
         let mut values = vec![0.0; symbolic.len_val()];
         {
             // Independent subtrees of the elimination tree in parallel on rayon's global pool (every core;
-            // RAYON_NUM_THREADS=1 keeps it on one) for factors above 4 M non-zeros: on 2 cores 1.05 -> 0.77 s
-            // for the paper's punch (16.2 M), equal at 5.1 M (a 14^3 block), 24 against 32 ms on one core for
-            // the 0.9 M of a 10^3 mesh (`examples/bench_setup.rs`).
+            // RAYON_NUM_THREADS=1 keeps it on one) for factors above 32 M non-zeros. Measured on 2 cores, one
+            // thread against two: the paper's punch (16.2 M) 0.52 against 0.77 s (medians of 8 alternating
+            // runs of `examples/bench_setup.rs` on an Intel Xeon, 2026-12-15; faer's worker threads spend
+            // the difference yielding), 0.94 against 0.77 s on the AMD EPYC of an earlier session; the
+            // doubled patch (51.6 M) 2.93 against 2.59 s (medians of 3, `examples/bench_condensation.rs 2`);
+            // below 5 M one thread was faster on both.
             let par = if symbolic.len_val() > PARALLEL_FACTOR { Par::rayon(0) } else { Par::Seq };
             let req = symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
             let mut mem = MemBuffer::new(req);
