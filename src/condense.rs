@@ -242,7 +242,7 @@ impl Condensation {
             // runs of `examples/bench_setup.rs` on an Intel Xeon, 2026-12-15; faer's worker threads spend
             // the difference yielding), 0.94 against 0.77 s on the AMD EPYC of an earlier session; the
             // doubled patch (51.6 M) 2.93 against 2.59 s (medians of 3, `examples/bench_condensation.rs 2`);
-            // below 5 M one thread was faster on both.
+            // below 5 M one thread was as fast or faster on both.
             let par = if symbolic.len_val() > PARALLEL_FACTOR { Par::rayon(0) } else { Par::Seq };
             let req = symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
             let mut mem = MemBuffer::new(req);
