@@ -290,3 +290,93 @@ fn newton_krylov_on_the_fft_operator_matches_dense_lu() {
         assert!(err <= 1e-8 * scale, "{err} of {scale}");
     }
 }
+
+/// Property, over random half-space contacts (seeded; a failing case prints its seed and
+/// `FRETTING_HS_CASE=<seed>` reruns it alone): the FFT operator with Newton-Krylov gives
+/// the dense W's answer with LU at every increment of random programs that indent, slide
+/// and withdraw, down to no contact at all, on random grids, symmetries, profiles,
+/// Poisson ratios, friction, wear (up to a wear increment of a tenth of the indentation),
+/// wear rules and contact-entry rules. Both accept every increment, with forces and wear
+/// gaps equal within 1e-7 of the largest (wear gaps: or of a millionth of the
+/// indentation): both solve H = 0 to the relative 1e-10, and the
+/// wear history carries the difference on, which the 8 to 16 increments keep below that
+/// (the deterministic test above holds 1e-8 after 10 increments without wear). The
+/// refused withdrawal that c098470 fixed does not arise in these short programs (checked
+/// with the fix taken out): `tests/scenes.rs::withdrawal_to_zero_indentation_opens_every_node_at_once`
+/// covers it.
+#[test]
+fn fft_and_dense_agree_on_random_programs() {
+    use common::Rng;
+    use fretting::stepping::{Entry, WearRule};
+    let one: Option<u64> = std::env::var("FRETTING_HS_CASE").ok().and_then(|v| v.parse().ok());
+    let seeds: Vec<u64> = match one {
+        Some(s) => vec![s],
+        None => (0..120u64).map(|n| (20261215 + n).wrapping_mul(0x9E3779B97F4A7C15) | 1).collect(),
+    };
+    let mut broken = Vec::new();
+    let (mut increments, mut withdrawals) = (0, 0);
+    for seed in seeds {
+        let mut rng = Rng(seed);
+        let symmetry = [rng.chance(0.5), rng.chance(0.5)];
+        let n = 4 + rng.below(7);
+        let side = |s: bool| if s { [0.0, 0.1] } else { [-0.1, 0.1] };
+        let region = [side(symmetry[0]), side(symmetry[1])];
+        let elements = [if symmetry[0] { n } else { 2 * n }, if symmetry[1] { n } else { 2 * n }];
+        // The profile's gap at the patch's edge (0.1 m from the centre), and the indentation that
+        // closes about half of it.
+        let edge_gap = 10f64.powf(rng.range(-4.5, -3.5));
+        let profile = if rng.chance(0.5) { Profile::Paraboloid { c: edge_gap / 0.01 } } else { Profile::SquareQuartic { c: edge_gap / 1e-4 } };
+        let depth = 0.4 * edge_gap;
+        let nu = rng.range(0.0, 0.45);
+        let mu = if rng.chance(0.2) { 0.0 } else { rng.range(0.05, 1.0) };
+        // Archard k: none, mild, or a wear increment of up to about a tenth of the indentation.
+        let wear = match rng.below(3) {
+            0 => 0.0,
+            1 => 10f64.powf(rng.range(-13.0, -11.0)),
+            _ => 10f64.powf(rng.range(-10.0, -9.0)),
+        };
+        let options = SolverOptions {
+            wear_rule: if rng.chance(0.3) { WearRule::Trapezoidal } else { WearRule::Implicit },
+            entry: if rng.chance(0.3) { Entry::Interpolated } else { Entry::Increment },
+            ..Default::default()
+        };
+        let steps = 8 + rng.below(9);
+        let mut f = Foundation::default();
+        let mut path = Vec::new();
+        for k in 0..steps {
+            // A withdrawal clears the surface or just touches it at the unworn apex (a node at
+            // zero gap and zero force, where eq. (9)'s projection has its kink).
+            f.d_n = if k > 2 && rng.chance(0.2) { if rng.chance(0.5) { 0.0 } else { -0.1 * depth } } else { (f.d_n.max(0.0) + rng.range(-0.5, 1.0) * 0.4 * depth).clamp(-0.1 * depth, depth) };
+            f.d_t = rng.range(-1.0, 1.0) * 0.02 * depth;
+            f.d_o = rng.range(-1.0, 1.0) * 0.02 * depth;
+            path.push(f);
+        }
+        let surface = ContactSurface::half_space(region, elements, profile.clone(), symmetry).unwrap();
+        let solver = |choice| Model::half_space(surface.clone(), Material::new(210e9, nu).unwrap(), symmetry, choice).solver(Tribology { mu, wear }, options).unwrap();
+        let (mut dense, mut fft) = (solver(Choice::Dense), solver(Choice::Fft));
+        let case = format!("seed {seed}: {elements:?} elements, symmetry {symmetry:?}, {profile:?}, nu {nu:.3}, mu {mu:.3}, k {wear:.3e}, {:?}, {:?}", options.wear_rule, options.entry);
+        for (k, f) in path.iter().enumerate() {
+            let (a, b) = (dense.step(1.0, Load::Patterns(&[]), *f).map(|_| ()), fft.step(1.0, Load::Patterns(&[]), *f).map(|_| ()));
+            if let Err(e) = a.and(b) {
+                broken.push(format!("{case}: increment {k} ({f:?}): {e}"));
+                break;
+            }
+            increments += 1;
+            withdrawals += usize::from(dense.state().p.iter().all(|p| *p == 0.0));
+            let (sd, sf) = (dense.state(), fft.state());
+            let differ = |x: &[f64], y: &[f64], floor: f64| {
+                let scale = x.iter().fold(floor, |m, v| m.max(v.abs()));
+                x.iter().zip(y).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / scale
+            };
+            // Wear gaps against the largest or a millionth of the indentation: a sticking node's
+            // ū, zero to the termination tolerance, wears 1e-20 m that the two paths round apart.
+            let (dp, dw) = (differ(&sd.p, &sf.p, f64::MIN_POSITIVE), differ(&sd.wear, &sf.wear, 1e-6 * depth));
+            if dp > 1e-7 || dw > 1e-7 {
+                broken.push(format!("{case}: increment {k} ({f:?}): forces differ by {dp:.2e}, wear gaps by {dw:.2e} of the largest"));
+                break;
+            }
+        }
+    }
+    eprintln!("{increments} increments compared, {withdrawals} of them with no contact left");
+    assert!(broken.is_empty(), "{} of the cases broke (rerun one with FRETTING_HS_CASE=<seed>):\n{}", broken.len(), broken.join("\n"));
+}
