@@ -262,27 +262,20 @@ fn zero_constrained(laws: &[NodeLaw], x: &mut [f64]) {
     }
 }
 
-/// The increment's data scale `F_0 = |(u_ext,n - gap)_+ / W_ii|_2` (see `Tolerance`):
-/// the nodal forces that would close each node's penetration alone.
-fn data_scale(c: Compliance, laws: &[NodeLaw], inc: &Increment) -> f64 {
-    (0..laws.len()).map(|i| ((inc.u_ext[3 * i] - inc.gap[i]).max(0.0) / c.w.block(i)[0][0]).powi(2)).sum::<f64>().sqrt()
-}
-
-/// Starts from `P = 0` when the increment's data close no node (`F_0 = 0`) and no
-/// rigid-mode load is to be balanced: there every `a_i` of eq. (9) is <= 0 and every disc
-/// has radius 0, so `H = 0` exactly. From the last forces instead, Newton would chase
-/// `P -> 0` against a bound relative to `|P|` (the cap leaves no other scale).
-fn open_start(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64]) {
-    if inc.balance.is_empty() && data_scale(c, laws, inc) == 0.0 {
+/// The start of an increment and the force scale of its relative termination test
+/// besides `|P|` (see `Tolerance`): the start's `|P^0|`, capped by the data scale `F_0 =
+/// |(u_ext,n - gap)_+ / W_ii|_2` (the nodal forces that would close each node's
+/// penetration alone), and the rigid-mode loads. When the data close no node (`F_0 = 0`)
+/// and no rigid-mode load is to be balanced, `x` becomes `P = 0`: there every `a_i` of
+/// eq. (9) is <= 0 and every disc has radius 0, so `H = 0` exactly. From the last forces
+/// instead, Newton would chase `P -> 0` against a bound relative to `|P|` (the cap leaves
+/// no other scale).
+fn start(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64]) -> f64 {
+    let f0 = (0..laws.len()).map(|i| ((inc.u_ext[3 * i] - inc.gap[i]).max(0.0) / c.w.block(i)[0][0]).powi(2)).sum::<f64>().sqrt();
+    if inc.balance.is_empty() && f0 == 0.0 {
         x.fill(0.0);
     }
-}
-
-/// The force scale of the relative termination test besides `|P|` (see `Tolerance`):
-/// the start's `|P^0|`, capped by the increment's data scale, and the rigid-mode loads.
-fn start_scale(c: Compliance, laws: &[NodeLaw], inc: &Increment, p0: &[f64]) -> f64 {
-    let p0 = p0.iter().map(|v| v * v).sum::<f64>().sqrt();
-    p0.min(data_scale(c, laws, inc)).max(inc.balance.iter().map(|v| v * v).sum::<f64>().sqrt())
+    norm(&x[..3 * laws.len()]).min(f0).max(norm(&inc.balance))
 }
 
 /// A converged increment: the report, the contact displacements `u_c` and each node's status.
@@ -297,7 +290,7 @@ pub struct Converged {
 /// The termination test of step (4) for one increment.
 struct Termination {
     tolerance: Tolerance,
-    /// The force scale besides `|P|` (`start_scale`).
+    /// The force scale besides `|P|` (`start`).
     scale: f64,
 }
 
@@ -354,8 +347,7 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
     if m > 0 && (0..laws.len()).all(|i| x[3 * i] <= 0.0) {
         bonded_start(c, inc, x);
     }
-    open_start(c, laws, inc, x);
-    let test = Termination { tolerance: opts.tolerance, scale: start_scale(c, laws, inc, &x[..n]) };
+    let test = Termination { tolerance: opts.tolerance, scale: start(c, laws, inc, x) };
     let mut u = contact_displacement(c, inc.u_ext, x);
     let (mut evals, mut trial) = (Evaluations::default(), Evaluations::default());
     evaluate_all(laws, c, inc, x, &u, &mut evals);
@@ -437,7 +429,7 @@ pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut
         return Err(Failure { detail: "the projected-equilibrium formulation needs a dense W (body.compliance = \"dense\")".into(), ..Failure::new(FailureKind::Unsupported) });
     };
     zero_constrained(laws, x);
-    open_start(c, laws, inc, x);
+    let test = Termination { tolerance: opts.tolerance, scale: start(c, laws, inc, x) };
     // Unknowns y = (u_c, P); the start u_c is the condensed response to P.
     let mut y: Vec<f64> = contact_displacement(c, inc.u_ext, x).into_iter().chain(x[..n].iter().copied()).collect();
     let r: Vec<f64> = (0..n).map(|row| laws[row / 3].r).collect();
@@ -449,7 +441,6 @@ pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut
     };
     let (mut evals, mut trial) = (Evaluations::default(), Evaluations::default());
     let mut res = residual(&y, &mut evals);
-    let test = Termination { tolerance: opts.tolerance, scale: start_scale(c, laws, inc, &y[n..]) };
     let mut j = Mat::<f64>::zeros(2 * n, 2 * n);
     loop {
         let hnorm = norm(&res);
