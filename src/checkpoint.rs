@@ -14,8 +14,9 @@ use crate::state::{Foundation, State, StepReport};
 
 const MAGIC: &[u8; 8] = b"FRETCKPT";
 /// The format version written; images of other versions are refused (2: run
-/// checkpoints carry the counts of contact on the patch's edge).
-pub const VERSION: u32 = 2;
+/// checkpoints carry the counts of contact on the patch's edge; 3: and the wear rule's
+/// excess over the trapezoidal rule).
+pub const VERSION: u32 = 3;
 const HEADER: usize = 8 + 4 + 4 + 8 + 8;
 
 /// What an image holds.

@@ -67,6 +67,11 @@ pub struct Jumping {
 /// worn volume is within 2.2 % of its limit).
 const ENTRY_WARNING: f64 = 0.1;
 
+/// The share of the volume worn increment by increment that the paper's wear rule wears
+/// beyond the trapezoidal rule at the same solutions (`Totals::rule_excess`), above
+/// which the summary warns.
+const RULE_WARNING: f64 = 0.05;
+
 /// Totals over a run (kept across resumes).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Totals {
@@ -95,6 +100,12 @@ pub struct Totals {
     /// their slip over the whole increment, an error of the time step.
     pub worn_volume: f64,
     pub entry_worn_volume: f64,
+    /// The paper's wear rule (`stepping::WearRule::Implicit`, eq. 4 at the end's `P_n`)
+    /// against the trapezoidal rule at the same solutions (m^3), summed over the
+    /// increments: the leading term of its time error, `k |ū_i| (P_n,1 - P_n,0) / 2` per
+    /// node (a node opening in the increment: `-k |ū_i| P_n,0 / 2`, as if it opened at
+    /// the end; a cut or refined increment counts as one). 0 under the trapezoidal rule.
+    pub rule_excess: f64,
 }
 
 /// What `Run::execute` tells its observer.
@@ -182,9 +193,9 @@ impl Run {
         let Some(step) = self.steps.get(self.next) else { return invalid!("the load program is finished") };
         let t0 = Instant::now();
         let start = self.same_phase[self.next].and_then(|k| self.recent.get(&k));
-        // Nodes open at the increment's start, with their wear gaps.
+        // Each node's P_n and wear gap at the increment's start.
         let before = self.solver.state();
-        let open: Vec<(usize, f64)> = (0..self.solver.n_nodes()).filter(|&i| before.p[3 * i] <= 0.0).map(|i| (i, before.wear[i])).collect();
+        let start_nodes: Vec<(f64, f64)> = (0..self.solver.n_nodes()).map(|i| (before.p[3 * i], before.wear[i])).collect();
         let report = self.solver.step_driven(step.dt, Load::Patterns(&step.to.amplitudes), step.to.drive(), start.map(|v| v.as_slice())).cloned().map_err(|e| match e {
             Error::NotConverged(mut f) => {
                 (f.increment, f.cycle) = (Some(step.number), Some(step.cycle));
@@ -200,8 +211,20 @@ impl Run {
         t.krylov_iterations += report.newton.krylov_iterations;
         t.max_iterations = t.max_iterations.max(report.newton.iterations);
         t.worn_volume += report.worn_volume;
-        let (weights, wear) = (self.solver.weights(), &self.solver.state().wear);
-        t.entry_worn_volume += open.iter().map(|&(i, w)| weights[i] * (wear[i] - w)).sum::<f64>();
+        let (weights, after, laws) = (self.solver.weights(), self.solver.state(), self.solver.laws());
+        let implicit = self.solver.options().wear_rule == crate::stepping::WearRule::Implicit;
+        for (i, &(p0, w0)) in start_nodes.iter().enumerate() {
+            let (dw, p1) = (after.wear[i] - w0, after.p[3 * i]);
+            if p0 <= 0.0 {
+                t.entry_worn_volume += weights[i] * dw;
+            }
+            if implicit && p1 > 0.0 {
+                t.rule_excess += weights[i] * dw * (p1 - p0.max(0.0)) / (2.0 * p1);
+            } else if implicit && p0 > 0.0 {
+                let slip = after.last_slip[i];
+                t.rule_excess -= weights[i] * 0.5 * laws[i].kappa * p0 * slip[0].hypot(slip[1]);
+            }
+        }
         let sum = self.solver.summary();
         // A peak moves only when exceeded beyond round-off (1e-9): of a constant force
         // (the block's), the first increment stays, whatever the last digits do.
@@ -436,7 +459,7 @@ impl Run {
              line-search reductions: {} ({:.2} per iteration); Krylov iterations: {} ({:.1} per Newton iteration)\n\
              at the end: normal force {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n\
              at the end: worn volume {:.6e} m^3, max wear gap {:.6e} m, friction work {:.6e} J\n\
-             {}{}{}{}{}outputs: {snapshots} snapshots in {}\n",
+             {}{}{}{}{}{}outputs: {snapshots} snapshots in {}\n",
             self.scene.file.title,
             self.setup_seconds,
             t.seconds,
@@ -461,6 +484,7 @@ impl Run {
             self.full_body(),
             self.edge_warning(),
             self.entry_warning(),
+            self.rule_warning(),
             dir.display()
         )
     }
@@ -478,6 +502,23 @@ impl Run {
              whose slip the paper's rule counts over the whole increment: the wear depends on the time step \
              (Fig. 3 at 20 increments per cycle: 59 %, 34 % too much wear); use more increments or [solver] contact-entry = \"interpolated\"\n",
             100.0 * share
+        )
+    }
+
+    /// The summary's line on the paper's wear rule (empty under the trapezoidal rule or
+    /// when its estimated excess is below 5 % of the volume worn increment by increment).
+    fn rule_warning(&self) -> String {
+        let t = &self.totals;
+        let share = t.rule_excess / t.worn_volume;
+        if self.solver.options().wear_rule != crate::stepping::WearRule::Implicit || !(share.abs() > RULE_WARNING) {
+            return String::new();
+        }
+        format!(
+            "warning: the paper's wear rule wears each increment's slip with the increment's end P_n; the trapezoidal rule (the mean of start and end) \
+             at the same solutions wears {:.0} % {} (of the volume worn increment by increment): a first-order error of the time step \
+             (Fig. 3's first loading on the half-space in 40 increments: 9 % on 10 x 10 and 16 % on 40 x 40, where the two rules' runs differ by 9.4 % and 17.6 %); use more increments or [solver] wear-rule = \"trapezoidal\"\n",
+            100.0 * share.abs(),
+            if share > 0.0 { "less" } else { "more" }
         )
     }
 
@@ -559,7 +600,7 @@ impl Run {
         w.usize(t.edge_increments).usize(t.first_edge_increment);
         w.f64(t.peak_force.0).usize(t.peak_force.1).f64(t.peak_pressure.0).usize(t.peak_pressure.1).usize(t.peak_pressure.2);
         w.usize(t.cycle_peak.0).usize(t.cycle_peak.1).f64s(&t.cycle_peak.2);
-        w.f64(t.worn_volume).f64(t.entry_worn_volume);
+        w.f64(t.worn_volume).f64(t.entry_worn_volume).f64(t.rule_excess);
         crate::checkpoint::write_state(&mut w, self.solver.state());
         w.usize(self.recent.len());
         for (k, v) in &self.recent {
@@ -593,6 +634,7 @@ impl Run {
             }),
             worn_volume: r.f64("the volume worn increment by increment")?,
             entry_worn_volume: r.f64("the volume worn in contact-entry increments")?,
+            rule_excess: r.f64("the wear rule's excess over the trapezoidal rule")?,
         };
         let state = crate::checkpoint::read_state(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid())?;
         let len = 3 * self.solver.n_nodes() + self.solver.bulk().n_rigid();

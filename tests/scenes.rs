@@ -330,11 +330,6 @@ fn interpolated_contact_entry_removes_most_of_the_time_step_error() {
     assert!(fine.abs() < 0.01, "the rules differ by {fine:+.4} at 160 increments per cycle");
 }
 
-/// `[solver] wear-rule = "trapezoidal"` on the first loading of Fig. 3's punch on the
-/// paper's 10 x 10 half-space grid: the worn volume at 40 increments against the
-/// Richardson limit (first order) of the paper's rule at 160 and 640. Measured: +9.9 %
-/// with the paper's rule, -0.3 % trapezoidal; asserted: less than a quarter of the
-/// paper's error and under 2 %. The friction work stays `mu / k` times the worn volume.
 /// Withdrawn to zero indentation, the worn punch touches nowhere: the increment's data
 /// close no node, P = 0 solves it exactly and it takes no Newton iteration. From the
 /// last forces instead, the FFT half-space's Krylov directions (with the trapezoidal
@@ -361,32 +356,50 @@ fn withdrawal_to_zero_indentation_opens_every_node_at_once() {
     }
 }
 
+/// `[solver] wear-rule = "trapezoidal"` on the first loading of Fig. 3's punch on the
+/// paper's 10 x 10 half-space grid: the worn volume at 40 increments against the
+/// Richardson limit (first order) of the paper's rule at 160 and 640. Measured: +9.9 %
+/// with the paper's rule, -0.3 % trapezoidal; asserted: less than a quarter of the
+/// paper's error and under 2 %. The friction work stays `mu / k` times the worn volume.
+/// The paper's rule's run estimates the rules' difference (`Totals::rule_excess`, the
+/// local excess over the trapezoidal rule summed along its own solutions): at k = 1e-14
+/// the wear changes the solutions by round-off, so the estimate is the difference
+/// (measured 9.24666 % both; asserted to 1e-6 of it); at the scene's k = 1e-8 the worn
+/// profile changes the pressures, and the estimate is one (measured 8.76 % against
+/// 9.40 %; asserted within a tenth).
 #[test]
 fn trapezoidal_wear_rule_removes_most_of_the_first_loadings_time_step_error() {
-    let text = |n: usize, rule: &str| {
+    let text = |n: usize, rule: &str, k: f64| {
         format!(
             "title = \"first loading of punch 3\"\n[body]\nmodel = \"half-space\"\nyoung = 210e9\npoisson = 0.3\nsymmetry = [\"xmin\", \"ymin\"]\n\
              [solver]\ntolerance = {{ relative = 1e-10 }}\nwear-rule = \"{rule}\"\n\
-             [contact]\nregion = [[0.0, 0.1], [0.0, 0.1]]\nelements = [10, 10]\nprofile = {{ kind = \"square-quartic\", c = 0.75 }}\nmu = 0.3\nwear = 1e-14\n\
+             [contact]\nregion = [[0.0, 0.1], [0.0, 0.1]]\nelements = [10, 10]\nprofile = {{ kind = \"square-quartic\", c = 0.75 }}\nmu = 0.3\nwear = {k:e}\n\
              [[program]]\nkind = \"ramp\"\nincrements = {n}\nindentation = 7e-5\n"
         )
     };
-    let worn = |n: usize, rule: &str| {
-        let t = text(n, rule);
+    let worn_at = |n: usize, rule: &str, k: f64| {
+        let t = text(n, rule, k);
         let mut r = Run::new(Scene::parse(&t).unwrap(), &t).unwrap();
         while !r.is_done() {
             r.step().unwrap();
         }
         let s = r.solver.summary();
-        (s.worn_volume, s.dissipation_total)
+        (s.worn_volume, s.dissipation_total, r.totals.rule_excess / r.totals.worn_volume)
     };
+    let worn = |n: usize, rule: &str| worn_at(n, rule, 1e-14);
     let (v160, v640) = (worn(160, "implicit").0, worn(640, "implicit").0);
     let limit = v640 + (v640 - v160) / 3.0;
     let error = |v: f64| (v - limit) / limit;
-    let ((paper, _), (trapezoidal, work)) = (worn(40, "implicit"), worn(40, "trapezoidal"));
-    let (paper, trapezoidal_error) = (error(paper), error(trapezoidal));
-    eprintln!("first loading, 40 increments, worn volume against {limit:.6e} m^3: the paper's rule {paper:+.4}, trapezoidal {trapezoidal_error:+.4}");
+    let ((paper_volume, _, estimate), (trapezoidal, work, none)) = (worn(40, "implicit"), worn(40, "trapezoidal"));
+    let (paper, trapezoidal_error) = (error(paper_volume), error(trapezoidal));
+    let difference = (paper_volume - trapezoidal) / paper_volume;
+    eprintln!("first loading, 40 increments, worn volume against {limit:.6e} m^3: the paper's rule {paper:+.4}, trapezoidal {trapezoidal_error:+.4}; the rules differ by {difference:+.7} of the paper's, estimated {estimate:+.7}");
     assert!(trapezoidal_error.abs() < 0.25 * paper.abs() && trapezoidal_error.abs() < 0.02, "paper's rule {paper:+.4}, trapezoidal {trapezoidal_error:+.4}");
+    assert!((estimate - difference).abs() < 1e-6 * difference.abs() && none == 0.0, "the rules differ by {difference:+.7}, estimated {estimate:+.7} (trapezoidal: {none})");
     let consistent = (work * 1e-14 / 0.3 - trapezoidal).abs() / trapezoidal;
     assert!(consistent < 1e-9, "friction work and worn volume disagree by {consistent:.3e}");
+    let ((paper, _, estimate), (trapezoidal, ..)) = (worn_at(40, "implicit", 1e-8), worn_at(40, "trapezoidal", 1e-8));
+    let difference = (paper - trapezoidal) / paper;
+    eprintln!("at k = 1e-8 the rules differ by {difference:+.5} of the paper's, estimated {estimate:+.5}");
+    assert!((estimate - difference).abs() < 0.1 * difference.abs(), "k = 1e-8: the rules differ by {difference:+.5}, estimated {estimate:+.5}");
 }
