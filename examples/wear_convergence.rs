@@ -154,22 +154,9 @@ fn run(text: &str, dir: &Path, ramp: usize) -> Result<(Vec<f64>, Vec<Full>, f64,
     let (mut peak, mut full) = (vec![0.0f64; cycles + 1], vec![Full::default(); cycles + 1]);
     let surface = &run.scene.model.surface;
     let ((shares, n_cells), weights) = (cell_shares(&surface.st), surface.weights.clone());
-    let nc = weights.len();
-    // The last increment's forces and wear gaps, and the volumes worn: in all, and by
-    // nodes in the increment they closed.
-    let (mut before, mut worn, mut entry) = ((vec![0.0; 3 * nc], vec![0.0; nc]), 0.0, 0.0);
     run.execute(dir, &RunOptions { replace: true, ..Default::default() }, &mut |r, e| {
         if let Event::Increment(step) = e {
             let summary = r.solver.summary();
-            let state = r.solver.state();
-            for i in 0..nc {
-                let dv = weights[i] * (state.wear[i] - before.1[i]);
-                worn += dv;
-                if before.0[3 * i] <= 0.0 {
-                    entry += dv;
-                }
-            }
-            before = (state.p.clone(), state.wear.clone());
             peak[step.cycle] = peak[step.cycle].max(summary.max_pressure);
             if step.ramp == ramp && step.ramp_end {
                 let p = &r.solver.state().p;
@@ -184,7 +171,7 @@ fn run(text: &str, dir: &Path, ramp: usize) -> Result<(Vec<f64>, Vec<Full>, f64,
                     stick_area: summary.stick_area,
                     worn_volume: summary.worn_volume,
                     max_wear: summary.max_wear,
-                    entry: entry / worn.max(f64::MIN_POSITIVE),
+                    entry: r.totals.entry_worn_volume / r.totals.worn_volume.max(f64::MIN_POSITIVE),
                 };
             }
         }
