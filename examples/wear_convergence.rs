@@ -20,7 +20,9 @@
 //! wore in the increment they came into contact (`wear_convergence_runs*.csv`).
 //! `--mesh P1,P2,..`: the mesh study instead, every P x P patch at every N of `--steps`
 //! (`wear_convergence_mesh[_hs].csv` and `.png`), with the worn volume's Richardson limit
-//! in time on every patch and of those in the element size (`wear_convergence_mesh_worn*`).
+//! in time on every patch and of those in the element size (`wear_convergence_mesh_worn*`);
+//! with `--reuse` the rows of that CSV already computed with the same settings (patch, N,
+//! cycles, the file's tag) are taken instead of run again (a finer patch added to a study).
 //! `--entry interpolated`: the scene's `[solver] contact-entry` (files tagged `_interpolated`),
 //! `--wear-rule trapezoidal` its `wear-rule` (`_trapezoidal`);
 //! `--cycles C` other than the default tags the files `_cC`; `--tolerance "relative = 1e-10"`
@@ -228,9 +230,40 @@ fn measures(full: &[Full], cycles: usize) -> String {
     format!("{:.6},{:.6},{:.3},{:.3},{:.6e},{:.6e},{:.6e},{:.6e},{:.4}", f.cell / f1.cell, f.force / f1.force, f.node * 1e-6, f.cell * 1e-6, f.force, f.stick_area, f.worn_volume, f.max_wear, f.entry)
 }
 
+/// A row of an earlier mesh study's CSV: the hump ratios (nodal, cells), the force
+/// ratio and the worn volume, and the row as written.
+struct Row {
+    ratios: [f64; 3],
+    worn_volume: f64,
+    line: String,
+}
+
+/// The rows of `path` (a mesh study's CSV) by (patch, increments per cycle, cycles);
+/// none when it does not exist.
+fn earlier_rows(path: &str) -> Result<std::collections::HashMap<(usize, usize, usize), Row>, Box<dyn std::error::Error>> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Ok(Default::default()) };
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let column = |name: &str| header.iter().position(|h| *h == name).ok_or_else(|| format!("{path}: no column {name}"));
+    let [patch, n, cycles, node, cell, force, worn] = ["patch", "increments_per_cycle", "cycles", "ratio_last_cycle", "cell_ratio_last_cycle", "force_ratio_last_cycle", "worn_volume_m3"].map(column);
+    let (patch, n, cycles, node, cell, force, worn) = (patch?, n?, cycles?, node?, cell?, force?, worn?);
+    let mut rows = std::collections::HashMap::new();
+    for line in lines {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |k: usize| f.get(k).ok_or_else(|| format!("{path}: short row {line}")).and_then(|v| v.parse::<f64>().map_err(|e| format!("{path}: {v}: {e}")));
+        let key = (num(patch)? as usize, num(n)? as usize, num(cycles)? as usize);
+        rows.insert(key, Row { ratios: [num(node)?, num(cell)?, num(force)?], worn_volume: num(worn)?, line: line.to_string() });
+    }
+    Ok(rows)
+}
+
 /// The mesh study: every patch size at every step count, the last cycle's measures
-/// against the element size (`wear_convergence_mesh[_hs].csv` and `.png`).
-fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles: usize, half_space: bool, dir: &str, text_of: &dyn Fn(usize, usize) -> Result<String, String>) -> Result<(), Box<dyn std::error::Error>> {
+/// against the element size (`wear_convergence_mesh[_hs].csv` and `.png`). With `reuse`
+/// the rows of the existing CSV (same settings: the file's tag) are taken instead of
+/// computed again.
+fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles: usize, half_space: bool, dir: &str, reuse: bool, text_of: &dyn Fn(usize, usize) -> Result<String, String>) -> Result<(), Box<dyn std::error::Error>> {
+    let path = format!("{dir}/wear_convergence_mesh{tag}.csv");
+    let earlier = if reuse { earlier_rows(&path)? } else { Default::default() };
     let mut csv = format!("patch,element_mm,increments_per_cycle,cycles,ratio_last_cycle,{MEASURES_HEADER},seconds,newton_iterations\n");
     let (at, element_mm) = (case.at, |patch: usize| 100.0 / patch as f64);
     let mut series: Vec<(String, Vec<(f64, f64)>)> = vec![];
@@ -240,24 +273,34 @@ fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles
         let mut curves = [vec![], vec![], vec![]];
         worn.push(vec![]);
         for &patch in patches {
-            let (peak, full, seconds, iterations) = run(&text_of(n, patch)?, &Path::new("out/wear_convergence").join(format!("mesh_n{n}_p{patch}{tag}")), case.ramp)?;
             let h = element_mm(patch);
-            let (node, cell, force) = (peak[cycles] / peak[1], full[cycles].cell / full[1].cell, full[cycles].force / full[1].force);
-            println!(
-                "{patch} x {patch} elements ({h:.2} mm), {n} increments per cycle, at {at} of cycle {cycles}: nodal hump ratio {node:.4}, cell-averaged {cell:.4}, normal force {force:.4}, worn volume {:.6e} m^3 ({:.1} % in contact-entry increments), max wear {:.6e} m; {seconds:.1} s",
-                full[cycles].worn_volume, 100.0 * full[cycles].entry, full[cycles].max_wear
-            );
-            writeln!(csv, "{patch},{h:.4},{n},{cycles},{node:.6},{},{seconds:.2},{iterations}", measures(&full, cycles))?;
-            for (c, v) in curves.iter_mut().zip([node, cell, force]) {
+            let (ratios, worn_volume) = match earlier.get(&(patch, n, cycles)) {
+                Some(row) => {
+                    println!("{patch} x {patch} elements, {n} increments per cycle, {cycles} cycles: taken from {path}");
+                    writeln!(csv, "{}", row.line)?;
+                    (row.ratios, row.worn_volume)
+                }
+                None => {
+                    let (peak, full, seconds, iterations) = run(&text_of(n, patch)?, &Path::new("out/wear_convergence").join(format!("mesh_n{n}_p{patch}{tag}")), case.ramp)?;
+                    let (node, cell, force) = (peak[cycles] / peak[1], full[cycles].cell / full[1].cell, full[cycles].force / full[1].force);
+                    println!(
+                        "{patch} x {patch} elements ({h:.2} mm), {n} increments per cycle, at {at} of cycle {cycles}: nodal hump ratio {node:.4}, cell-averaged {cell:.4}, normal force {force:.4}, worn volume {:.6e} m^3 ({:.1} % in contact-entry increments), max wear {:.6e} m; {seconds:.1} s",
+                        full[cycles].worn_volume, 100.0 * full[cycles].entry, full[cycles].max_wear
+                    );
+                    writeln!(csv, "{patch},{h:.4},{n},{cycles},{node:.6},{},{seconds:.2},{iterations}", measures(&full, cycles))?;
+                    ([node, cell, force], full[cycles].worn_volume)
+                }
+            };
+            for (c, v) in curves.iter_mut().zip(ratios) {
                 c.push((h, v));
             }
-            worn.last_mut().unwrap().push(full[cycles].worn_volume);
+            worn.last_mut().unwrap().push(worn_volume);
         }
         for (name, c) in ["largest nodal pressure", &format!("pressure over {} mm cells", CELL * 1e3), "normal force"].iter().zip(curves) {
             series.push((format!("{name}, N = {n}"), c));
         }
     }
-    std::fs::write(format!("{dir}/wear_convergence_mesh{tag}.csv"), csv)?;
+    std::fs::write(&path, csv)?;
     let stamp = common::study::machine_and_commit();
     common::plot::chart(
         Path::new(&format!("{dir}/wear_convergence_mesh{tag}.png")),
@@ -274,7 +317,7 @@ fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles
     )?;
     // The worn volume's limit in time on every patch, then that limit's in space.
     let mut worn_series: Vec<(String, Vec<(f64, f64)>)> = steps.iter().zip(&worn).map(|(n, w)| (format!("N = {n}"), patches.iter().zip(w).map(|(&p, &v)| (element_mm(p), v)).collect())).collect();
-    let mut limits_csv = String::from("patch,element_mm,worn_volume_limit_in_time_m3,order_in_time\n");
+    let mut limits_csv = String::from("patch,element_mm,worn_volume_limit_m3,observed_order\n");
     let in_time: Vec<Option<(f64, f64)>> = (0..patches.len()).map(|j| extrapolate(steps, &worn.iter().map(|w| w[j]).collect::<Vec<_>>())).collect();
     if steps.len() < 3 {
         println!("the worn volume's limits in time need three step counts");
@@ -287,6 +330,18 @@ fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles
             }
             None if steps.len() < 3 => {}
             None => println!("{patch} x {patch}: the worn volume does not converge monotonically over the last three N in a constant ratio"),
+        }
+    }
+    // At each N the limit in space alone (the time error left in it).
+    for (n, w) in steps.iter().zip(&worn) {
+        match extrapolate(patches, w) {
+            Some((p, limit)) => {
+                println!("worn volume at {at} of cycle {cycles}, N = {n}: limit in space {limit:.6e} m^3 (observed order in the element size {p:.2} over {:?})", &patches[patches.len() - 3..]);
+                writeln!(limits_csv, "limit in space at N = {n},0,{limit:.6e},{p:.3}")?;
+                worn_series.push((format!("limit in space, N = {n} (order {p:.2})"), vec![(0.0, limit)]));
+            }
+            None if patches.len() >= 3 => println!("worn volume at N = {n}: no monotonic convergence over the last three patches in a constant ratio"),
+            None => {}
         }
     }
     if let Some(limits) = in_time.iter().map(|e| e.map(|(_, l)| l)).collect::<Option<Vec<f64>>>() {
@@ -401,7 +456,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     if let Some(patches) = mesh {
         let tag = varied + if half_space { "_hs" } else { "" };
-        return mesh_study(&case, &tag, &patches, &steps, cycles, half_space, dir, &text_of);
+        return mesh_study(&case, &tag, &patches, &steps, cycles, half_space, dir, args.iter().any(|a| a == "--reuse"), &text_of);
     }
     let mut ratios: Vec<Vec<f64>> = vec![];
     let mut runs = format!("increments_per_cycle,cycles,ratio_last_cycle,ratio_cycle_100,{MEASURES_HEADER},seconds,newton_iterations\n");
