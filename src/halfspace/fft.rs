@@ -21,6 +21,7 @@ use crate::surface::ContactSurface;
 use realfft::num_complex::Complex64;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::{Fft, FftPlanner};
+use std::ops::Range;
 use std::sync::{Arc, Mutex};
 
 /// The spacing `(h_x, h_y)` of a uniform grid of at least 2 x 2 nodes, or None.
@@ -122,31 +123,36 @@ struct EdgeLine {
     kernels: Vec<[Vec<Complex64>; 6]>,
 }
 
-/// Runs `f(first_row, a_rows, b_rows)` on the first and the second half of `rows` rows
-/// of `a` (`ra` elements a row) and `b` (`rb` a row), on two threads.
-fn both_halves<A: Send, B: Send>(a: &mut [A], ra: usize, b: &mut [B], rb: usize, rows: usize, f: impl Fn(usize, &mut [A], &mut [B]) + Sync) {
-    let half = rows / 2;
-    let (a0, a1) = a[..rows * ra].split_at_mut(half * ra);
-    let (b0, b1) = b[..rows * rb].split_at_mut(half * rb);
-    if rows * ra < THREADED {
-        f(0, a0, b0);
+/// Runs `f(first_row, a_rows, b_rows)` on the first and the second half of the rows
+/// `rows` of `a` (`ra` elements a row) and `b` (`rb` a row), on two threads if `threaded`.
+fn both_halves<A: Send, B: Send>(a: &mut [A], ra: usize, b: &mut [B], rb: usize, rows: Range<usize>, threaded: bool, f: impl Fn(usize, &mut [A], &mut [B]) + Sync) {
+    let half = rows.start + rows.len() / 2;
+    let (a0, a1) = a[rows.start * ra..rows.end * ra].split_at_mut((half - rows.start) * ra);
+    let (b0, b1) = b[rows.start * rb..rows.end * rb].split_at_mut((half - rows.start) * rb);
+    if !threaded {
+        f(rows.start, a0, b0);
         return f(half, a1, b1);
     }
     let f = &f;
     std::thread::scope(|sc| {
-        sc.spawn(move || f(0, a0, b0));
+        sc.spawn(move || f(rows.start, a0, b0));
         f(half, a1, b1);
     });
 }
 
 /// Transforms of at least this many points share their work between two threads
-/// (below, starting the thread costs more than it saves).
-const THREADED: usize = 1 << 16;
+/// (below, measured on 2 cores with 80^2 to 256^2 patches, the second thread cost more
+/// than it saved: 160^2 products took 7.5 ms on one thread against 11.6 ms on two).
+const THREADED: usize = 1 << 20;
 
-/// Runs `f(first, part)` on `data` split in two at `split`, on two threads when large.
-fn two_parts<T: Send>(data: &mut [T], split: usize, f: impl Fn(usize, &mut [T]) + Sync) {
+/// Columns moved together between the row-major and the column-major spectrum: each
+/// row then gives a contiguous run (a transpose by blocks, for the cache).
+const BLOCK: usize = 8;
+
+/// Runs `f(first, part)` on `data` split in two at `split`, on two threads if `threaded`.
+fn two_parts<T: Send>(data: &mut [T], split: usize, threaded: bool, f: impl Fn(usize, &mut [T]) + Sync) {
     let (lo, hi) = data.split_at_mut(split);
-    if lo.len() + hi.len() < THREADED {
+    if !threaded {
         f(0, lo);
         return f(split, hi);
     }
@@ -200,6 +206,8 @@ pub struct FftOperator {
     forward: Arc<dyn Fft<f64>>,
     inverse: Arc<dyn Fft<f64>>,
     scratch: Mutex<Scratch>,
+    /// Grids of at least this many points are transformed on two threads (`THREADED`).
+    threads_from: usize,
 }
 
 impl FftOperator {
@@ -238,6 +246,7 @@ impl FftOperator {
             forward,
             inverse,
             scratch: Mutex::new(scratch),
+            threads_from: THREADED,
         };
         // The kernels: the response to a unit traction on the cell of a node at offset
         // (dx, dy), from the same antiderivatives as the dense W.
@@ -257,7 +266,7 @@ impl FftOperator {
         for (k, a) in kernels.iter_mut().zip(&arrays) {
             s.real.copy_from_slice(a);
             let Scratch { real, source, fft, .. } = &mut *s;
-            op.transform(real, &mut source[0], fft);
+            op.transform(real, &mut source[0], fft, 0..y.len);
             *k = source[0].iter().map(|c| c * norm).collect();
         }
         drop(s);
@@ -305,22 +314,31 @@ impl FftOperator {
 
     /// Forward 2D transform of `real` (rows of `x.len`, `y.len` of them) into `out`
     /// (column-major spectrum), through the row-major buffer `tmp`; rows and columns are
-    /// shared between two threads.
-    fn transform(&self, real: &mut [f64], out: &mut [Complex64], tmp: &mut [Complex64]) {
+    /// shared between two threads. Rows outside `rows` are zero and not read (their
+    /// transforms skipped: the padding and the grid beyond the contact).
+    fn transform(&self, real: &mut [f64], out: &mut [Complex64], tmp: &mut [Complex64], rows: Range<usize>) {
         let (mx, my) = (self.x.len, self.y.len);
         let columns = mx / 2 + 1;
-        both_halves(real, mx, tmp, columns, my, |_, r, t| {
+        let threaded = mx * my >= self.threads_from;
+        both_halves(real, mx, tmp, columns, rows.clone(), threaded, |_, r, t| {
             let mut scratch = vec![Complex64::new(0.0, 0.0); self.r2c.get_scratch_len()];
             for (row, spec) in r.chunks_mut(mx).zip(t.chunks_mut(columns)) {
                 self.r2c.process_with_scratch(row, spec, &mut scratch).expect("FFT lengths are consistent");
             }
         });
         let tmp = &*tmp;
-        two_parts(&mut out[..columns * my], (columns / 2) * my, |start, cols| {
-            let first = start / my;
-            for (k, col) in cols.chunks_mut(my).enumerate() {
-                for (r, v) in col.iter_mut().enumerate() {
-                    *v = tmp[r * columns + first + k];
+        two_parts(&mut out[..columns * my], (columns / 2) * my, threaded, |start, cols| {
+            let (first, n) = (start / my, cols.len() / my);
+            for b0 in (0..n).step_by(BLOCK) {
+                let b1 = (b0 + BLOCK).min(n);
+                for k in b0..b1 {
+                    cols[k * my..(k * my + rows.start)].fill(Complex64::new(0.0, 0.0));
+                    cols[k * my + rows.end..(k + 1) * my].fill(Complex64::new(0.0, 0.0));
+                }
+                for r in rows.clone() {
+                    for (k, v) in tmp[r * columns + first + b0..r * columns + first + b1].iter().enumerate() {
+                        cols[(b0 + k) * my + r] = *v;
+                    }
                 }
             }
             let mut scratch = vec![Complex64::new(0.0, 0.0); self.forward.get_inplace_scratch_len()];
@@ -328,28 +346,36 @@ impl FftOperator {
         });
     }
 
-    /// Inverse of `transform`: the spectrum `spec` (destroyed) into `real`.
-    fn inverse_transform(&self, spec: &mut [Complex64], real: &mut [f64], tmp: &mut [Complex64]) {
+    /// Inverse of `transform`: the spectrum `spec` (destroyed) into the rows `rows` of
+    /// `real` (the others are left as they are).
+    fn inverse_transform(&self, spec: &mut [Complex64], real: &mut [f64], tmp: &mut [Complex64], rows: Range<usize>) {
         let (mx, my) = (self.x.len, self.y.len);
         let columns = mx / 2 + 1;
-        two_parts(&mut spec[..columns * my], (columns / 2) * my, |_, cols| {
+        let threaded = mx * my >= self.threads_from;
+        two_parts(&mut spec[..columns * my], (columns / 2) * my, threaded, |_, cols| {
             let mut scratch = vec![Complex64::new(0.0, 0.0); self.inverse.get_inplace_scratch_len()];
             self.inverse.process_with_scratch(cols, &mut scratch);
         });
         let spec = &*spec;
-        both_halves(real, mx, tmp, columns, my, |r0, r, t| {
+        both_halves(real, mx, tmp, columns, rows, threaded, |r0, r, t| {
             let mut scratch = vec![Complex64::new(0.0, 0.0); self.c2r.get_scratch_len()];
-            for k in 0..r.len() / mx {
-                let row = &mut t[k * columns..(k + 1) * columns];
-                for (c, v) in row.iter_mut().enumerate() {
-                    *v = spec[c * my + r0 + k];
+            let n = r.len() / mx;
+            for b0 in (0..n).step_by(BLOCK) {
+                let b1 = (b0 + BLOCK).min(n);
+                for c in 0..columns {
+                    for (k, v) in spec[c * my + r0 + b0..c * my + r0 + b1].iter().enumerate() {
+                        t[(b0 + k) * columns + c] = *v;
+                    }
                 }
-                // The imaginary parts of the DC and Nyquist bins are round-off of a real result.
-                row[0].im = 0.0;
-                if mx % 2 == 0 {
-                    row[columns - 1].im = 0.0;
+                for k in b0..b1 {
+                    let row = &mut t[k * columns..(k + 1) * columns];
+                    // The imaginary parts of the DC and Nyquist bins are round-off of a real result.
+                    row[0].im = 0.0;
+                    if mx % 2 == 0 {
+                        row[columns - 1].im = 0.0;
+                    }
+                    self.c2r.process_with_scratch(row, &mut r[k * mx..(k + 1) * mx], &mut scratch).expect("FFT lengths are consistent");
                 }
-                self.c2r.process_with_scratch(row, &mut r[k * mx..(k + 1) * mx], &mut scratch).expect("FFT lengths are consistent");
             }
         });
     }
@@ -362,6 +388,26 @@ impl FftOperator {
         let nx = if self.x.mirrored && a > 0 { 2 } else { 1 };
         let ny = if self.y.mirrored && b > 0 { 2 } else { 1 };
         ys.into_iter().take(ny).flat_map(move |(uy, sy)| xs.into_iter().take(nx).map(move |(ux, sx)| (ux + self.x.len * uy, sx, sy)))
+    }
+
+    /// Spreads component `c` of the nodal values `value(j)` (free directions) onto the
+    /// unfolded grid `real`, with their images' signs; returns the rows it wrote into
+    /// (the rows of sources are zeroed first; the padding rows are never read).
+    fn scatter(&self, real: &mut [f64], c: usize, value: impl Fn(usize) -> f64) -> Range<usize> {
+        let mx = self.x.len;
+        real[..mx * self.y.sources].fill(0.0);
+        let (mut lo, mut hi) = (usize::MAX, 0);
+        for j in (0..self.inverse_weights.len()).filter(|&j| self.free[3 * j + c]) {
+            let t = value(j);
+            if t == 0.0 {
+                continue;
+            }
+            for (at, sx, sy) in self.images(j) {
+                real[at] += t * [1.0, sx, sy][c];
+                (lo, hi) = (lo.min(at / mx), hi.max(at / mx + 1));
+            }
+        }
+        lo.min(hi)..hi
     }
 
     /// An approximate inverse of W for preconditioning: `P ≈ W^-1 u` by the circulant of
@@ -379,19 +425,14 @@ impl FftOperator {
                 (0..n).for_each(|j| out[3 * j + c] = 0.0);
                 continue;
             }
-            real.iter_mut().for_each(|v| *v = 0.0);
-            for j in (0..n).filter(|&j| self.free[3 * j + c]) {
-                for (at, sx, sy) in self.images(j) {
-                    real[at] += u[3 * j + c] * [1.0, sx, sy][c];
-                }
-            }
-            self.transform(real, &mut source[c], fft);
+            let rows = self.scatter(real, c, |j| u[3 * j + c]);
+            self.transform(real, &mut source[c], fft, rows);
             let k = &self.kernels[c];
             let floor = 1e-3 * k.iter().fold(0.0f64, |m, v| m.max(v.norm()));
             for (f, v) in source[c].iter_mut().enumerate() {
                 *v *= scale * scale / k[f].norm().max(floor);
             }
-            self.inverse_transform(&mut source[c], real, fft);
+            self.inverse_transform(&mut source[c], real, fft, y.first..y.sources);
             for b in 0..y.nodes {
                 for a in 0..x.nodes {
                     let j = a + x.nodes * b;
@@ -416,16 +457,7 @@ impl FftOperator {
             if !present[c] {
                 continue;
             }
-            real.iter_mut().for_each(|v| *v = 0.0);
-            for j in (0..n).filter(|&j| self.free[3 * j + c]) {
-                let t = z[3 * j + c] * self.inverse_weights[j];
-                if t == 0.0 {
-                    continue;
-                }
-                for (at, sx, sy) in self.images(j) {
-                    real[at] += t * [1.0, sx, sy][c];
-                }
-            }
+            let rows = self.scatter(real, c, |j| z[3 * j + c] * self.inverse_weights[j]);
             for (e, l) in self.edges.iter().zip(lines.iter_mut()) {
                 if e.along_x {
                     l[c][..x.sources].copy_from_slice(&real[x.len * e.at..x.len * e.at + x.sources]);
@@ -436,7 +468,7 @@ impl FftOperator {
             for (k, ((cx, cy), _)) in self.corners.iter().enumerate() {
                 corner_t[k][c] = real[cx + x.len * cy];
             }
-            self.transform(real, &mut source[c], fft);
+            self.transform(real, &mut source[c], fft, rows);
         }
         let zero = Complex64::new(0.0, 0.0);
         let [nn, tt, oo, xn, yn, xy] = &self.kernels;
@@ -447,7 +479,7 @@ impl FftOperator {
         }
         let node = |a: usize, b: usize| a + x.nodes * b;
         for r in 0..3 {
-            self.inverse_transform(&mut result[r], real, fft);
+            self.inverse_transform(&mut result[r], real, fft, y.first..y.sources);
             for b in 0..y.nodes {
                 for a in 0..x.nodes {
                     let i = node(a, b);
@@ -548,5 +580,34 @@ mod tests {
             }
         }
         eprintln!("FFT against dense products: worst relative difference {worst:.2e}");
+    }
+
+    /// The transforms shared between two threads give the one-thread product and
+    /// approximate inverse bit for bit (each row and column transform is the same
+    /// computation wherever it runs), with every symmetry case, on a grid small enough
+    /// that only the forced threshold takes the two-thread path, with sources on part of
+    /// the grid (pruned rows) and on all of it.
+    #[test]
+    fn two_threads_give_the_one_thread_product() {
+        let mat = Material::new(70e9, 0.33).unwrap();
+        for symmetry in [[false, false], [true, false], [false, true], [true, true]] {
+            let surf = ContactSurface::half_space([[0.0, 0.09], [0.0, 0.06]], [9, 6], Profile::Flat, symmetry).unwrap();
+            let mut fft = HalfSpace::new(&surf, crate::halfspace::Constants::of(mat), symmetry, Choice::Fft).unwrap();
+            let n = surf.len();
+            let Storage::Fft(op) = &mut fft.storage else { unreachable!() };
+            for part in [true, false] {
+                let z: Vec<f64> = (0..3 * n).map(|r| if part && (r / 3) % 10 > 4 { 0.0 } else { ((r * 37 % 11) as f64 - 5.0) * 1e3 }).collect();
+                let mut results = vec![];
+                for threads_from in [usize::MAX, 0] {
+                    op.threads_from = threads_from;
+                    let (mut w, mut v) = (vec![0.0; 3 * n], vec![0.0; 3 * n]);
+                    op.apply(&z, 1.0, &mut w);
+                    op.approximate_inverse(&z, &mut v);
+                    results.push((w, v));
+                }
+                assert!(results[0].0.iter().any(|v| *v != 0.0), "symmetry {symmetry:?}: a zero product tests nothing");
+                assert_eq!(results[0], results[1], "symmetry {symmetry:?}, sources on part of the grid: {part}");
+            }
+        }
     }
 }
