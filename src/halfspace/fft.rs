@@ -313,9 +313,10 @@ impl FftOperator {
     }
 
     /// Forward 2D transform of `real` (rows of `x.len`, `y.len` of them) into `out`
-    /// (column-major spectrum), through the row-major buffer `tmp`; rows and columns are
-    /// shared between two threads. Rows outside `rows` are zero and not read (their
-    /// transforms skipped: the padding and the grid beyond the contact).
+    /// (column-major spectrum), through the row-major buffer `tmp`; on grids of
+    /// `threads_from` points or more, rows and columns are shared between two threads.
+    /// Rows outside `rows` are zero and not read (their transforms skipped: the padding
+    /// and the grid beyond the contact).
     fn transform(&self, real: &mut [f64], out: &mut [Complex64], tmp: &mut [Complex64], rows: Range<usize>) {
         let (mx, my) = (self.x.len, self.y.len);
         let columns = mx / 2 + 1;
