@@ -141,8 +141,9 @@ fn both_halves<A: Send, B: Send>(a: &mut [A], ra: usize, b: &mut [B], rb: usize,
 }
 
 /// Transforms of at least this many points share their work between two threads
-/// (below, measured on 2 cores with 80^2 to 256^2 patches, the second thread cost more
-/// than it saved: 160^2 products took 7.5 ms on one thread against 11.6 ms on two).
+/// (below, measured on 2 cores with 80^2 to 256^2 patches by a loop of W products, not
+/// kept, 2026-12-15, the second thread cost more than it saved: 160^2 products took
+/// 7.5 ms on one thread against 11.6 ms on two).
 const THREADED: usize = 1 << 20;
 
 /// Columns moved together between the row-major and the column-major spectrum: each
@@ -206,8 +207,8 @@ pub struct FftOperator {
     forward: Arc<dyn Fft<f64>>,
     inverse: Arc<dyn Fft<f64>>,
     scratch: Mutex<Scratch>,
-    /// Grids of at least this many points are transformed on two threads (`THREADED`).
-    threads_from: usize,
+    /// The transforms run on two threads (grids of `THREADED` points or more).
+    threaded: bool,
 }
 
 impl FftOperator {
@@ -246,7 +247,7 @@ impl FftOperator {
             forward,
             inverse,
             scratch: Mutex::new(scratch),
-            threads_from: THREADED,
+            threaded: x.len * y.len >= THREADED,
         };
         // The kernels: the response to a unit traction on the cell of a node at offset
         // (dx, dy), from the same antiderivatives as the dense W.
@@ -313,22 +314,21 @@ impl FftOperator {
     }
 
     /// Forward 2D transform of `real` (rows of `x.len`, `y.len` of them) into `out`
-    /// (column-major spectrum), through the row-major buffer `tmp`; on grids of
-    /// `threads_from` points or more, rows and columns are shared between two threads.
+    /// (column-major spectrum), through the row-major buffer `tmp`; rows and columns are
+    /// shared between two threads if `threaded`.
     /// Rows outside `rows` are zero and not read (their transforms skipped: the padding
     /// and the grid beyond the contact).
     fn transform(&self, real: &mut [f64], out: &mut [Complex64], tmp: &mut [Complex64], rows: Range<usize>) {
         let (mx, my) = (self.x.len, self.y.len);
         let columns = mx / 2 + 1;
-        let threaded = mx * my >= self.threads_from;
-        both_halves(real, mx, tmp, columns, rows.clone(), threaded, |_, r, t| {
+        both_halves(real, mx, tmp, columns, rows.clone(), self.threaded, |_, r, t| {
             let mut scratch = vec![Complex64::new(0.0, 0.0); self.r2c.get_scratch_len()];
             for (row, spec) in r.chunks_mut(mx).zip(t.chunks_mut(columns)) {
                 self.r2c.process_with_scratch(row, spec, &mut scratch).expect("FFT lengths are consistent");
             }
         });
         let tmp = &*tmp;
-        two_parts(&mut out[..columns * my], (columns / 2) * my, threaded, |start, cols| {
+        two_parts(&mut out[..columns * my], (columns / 2) * my, self.threaded, |start, cols| {
             let (first, n) = (start / my, cols.len() / my);
             for b0 in (0..n).step_by(BLOCK) {
                 let b1 = (b0 + BLOCK).min(n);
@@ -352,13 +352,12 @@ impl FftOperator {
     fn inverse_transform(&self, spec: &mut [Complex64], real: &mut [f64], tmp: &mut [Complex64], rows: Range<usize>) {
         let (mx, my) = (self.x.len, self.y.len);
         let columns = mx / 2 + 1;
-        let threaded = mx * my >= self.threads_from;
-        two_parts(&mut spec[..columns * my], (columns / 2) * my, threaded, |_, cols| {
+        two_parts(&mut spec[..columns * my], (columns / 2) * my, self.threaded, |_, cols| {
             let mut scratch = vec![Complex64::new(0.0, 0.0); self.inverse.get_inplace_scratch_len()];
             self.inverse.process_with_scratch(cols, &mut scratch);
         });
         let spec = &*spec;
-        both_halves(real, mx, tmp, columns, rows, threaded, |r0, r, t| {
+        both_halves(real, mx, tmp, columns, rows, self.threaded, |r0, r, t| {
             let mut scratch = vec![Complex64::new(0.0, 0.0); self.c2r.get_scratch_len()];
             let n = r.len() / mx;
             for b0 in (0..n).step_by(BLOCK) {
@@ -586,8 +585,8 @@ mod tests {
     /// The transforms shared between two threads give the one-thread product and
     /// approximate inverse bit for bit (each row and column transform is the same
     /// computation wherever it runs), with every symmetry case, on a grid small enough
-    /// that only the forced threshold takes the two-thread path, with sources on part of
-    /// the grid (pruned rows) and on all of it.
+    /// that only the forced flag takes the two-thread path, with sources on the first
+    /// four node rows only (the other rows' transforms pruned) and on all of them.
     #[test]
     fn two_threads_give_the_one_thread_product() {
         let mat = Material::new(70e9, 0.33).unwrap();
@@ -597,10 +596,11 @@ mod tests {
             let n = surf.len();
             let Storage::Fft(op) = &mut fft.storage else { unreachable!() };
             for part in [true, false] {
-                let z: Vec<f64> = (0..3 * n).map(|r| if part && (r / 3) % 10 > 4 { 0.0 } else { ((r * 37 % 11) as f64 - 5.0) * 1e3 }).collect();
+                // 10 nodes a row: node j lies on row j / 10.
+                let z: Vec<f64> = (0..3 * n).map(|r| if part && (r / 3) / 10 > 3 { 0.0 } else { ((r * 37 % 11) as f64 - 5.0) * 1e3 }).collect();
                 let mut results = vec![];
-                for threads_from in [usize::MAX, 0] {
-                    op.threads_from = threads_from;
+                for threaded in [false, true] {
+                    op.threaded = threaded;
                     let (mut w, mut v) = (vec![0.0; 3 * n], vec![0.0; 3 * n]);
                     op.apply(&z, 1.0, &mut w);
                     op.approximate_inverse(&z, &mut v);
