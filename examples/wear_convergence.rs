@@ -34,6 +34,7 @@
 //! `--quick`: 20 cycles of N = 10, 20, 40 (the block: 5 cycles of 8, 16).
 mod common;
 
+use fretting::convergence::extrapolate;
 use fretting::run::{Event, Run, RunOptions};
 use fretting::scene::Scene;
 use std::fmt::Write as _;
@@ -179,26 +180,6 @@ fn run(text: &str, dir: &Path, ramp: usize) -> Result<(Vec<f64>, Vec<Full>, f64,
         }
     })?;
     Ok((peak, full, t0.elapsed().as_secs_f64(), run.totals.iterations))
-}
-
-/// Richardson's extrapolation of values at steps h, h/q, h/q^2: the observed order and
-/// the limit, when the differences shrink monotonically.
-fn richardson(r: [f64; 3], q: f64) -> Option<(f64, f64)> {
-    let (d1, d2) = (r[1] - r[0], r[2] - r[1]);
-    if d1 == 0.0 || d2 == 0.0 || d1.signum() != d2.signum() || d2.abs() >= d1.abs() {
-        return None;
-    }
-    let p = (d1 / d2).ln() / q.ln();
-    Some((p, r[2] + d2 / (q.powf(p) - 1.0)))
-}
-
-/// Richardson over the last three of `values` at the refinements `counts` (increments
-/// per cycle or elements per side), when those are in one constant ratio: the observed
-/// order and the limit.
-fn extrapolate(counts: &[usize], values: &[f64]) -> Option<(f64, f64)> {
-    let k = counts.len().checked_sub(3)?;
-    let q = counts[k + 1] as f64 / counts[k] as f64;
-    ((counts[k + 2] as f64 / counts[k + 1] as f64 - q).abs() < 1e-12 && q > 1.0).then(|| richardson([values[k], values[k + 1], values[k + 2]], q)).flatten()
 }
 
 /// The scene a study edits.

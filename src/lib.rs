@@ -7,7 +7,7 @@
 //! [`condense`] (or [`halfspace`]) reduces it to the contact surface, the [`bulk`];
 //! [`stepping`] advances the [`state`] with [`newton`] solving the [`laws`]
 //! of each increment; [`summary`], [`output`] and [`checkpoint`] read the state, and
-//! [`run`] drives a scene's program. The C ABI ([`capi`], feature `capi`) is a shell
+//! [`run`] drives a scene's program; [`convergence`] extrapolates refinement studies. The C ABI ([`capi`], feature `capi`) is a shell
 //! over this core, as are the FMU (`fmu/`) and the `fretting` program (`src/bin`).
 pub mod analytic;
 pub mod bulk;
@@ -15,6 +15,7 @@ pub mod bulk;
 pub mod capi;
 pub mod checkpoint;
 pub mod condense;
+pub mod convergence;
 pub mod csr;
 pub mod error;
 pub mod fe;

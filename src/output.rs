@@ -104,6 +104,57 @@ pub fn survey(dir: &Path) -> Result<(Vec<PathBuf>, Vec<String>)> {
     Ok((ours, others))
 }
 
+/// A cyclic run's state at the end of one ramp of a cycle, read from its history.csv.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CycleEnd {
+    pub cycle: usize,
+    pub increment: usize,
+    /// Of the modelled part (`column::MODELLED_FRACTION` of the body): N, Pa, m^2, m^3.
+    pub normal_force: f64,
+    pub max_pressure: f64,
+    pub stick_area: f64,
+    pub worn_volume: f64,
+}
+
+/// The state at the end of ramp `ramp` (0 for the first) of every cycle in the
+/// history.csv of the run in `dir`, in cycle order. Of a cycle written more than once
+/// (a jumped run's tentative cycle and its check, `--jump`) the row written last counts.
+pub fn cycle_ends(dir: &Path, ramp: usize) -> Result<Vec<CycleEnd>> {
+    let path = dir.join("history.csv");
+    let text = fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let mut lines = text.lines();
+    let names: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let wanted = [column::INCREMENT, column::CYCLE, "ramp", column::NORMAL_FORCE, column::MAX_PRESSURE, "stick_area_m2", column::WORN_VOLUME];
+    let mut at = [0; 7];
+    for (k, name) in wanted.iter().enumerate() {
+        at[k] = names.iter().position(|n| n == name).ok_or_else(|| Error::InvalidInput(format!("{}: no column {name}", path.display())))?;
+    }
+    // The rows in groups of one ramp of one cycle: (cycle, ramp, rows, the last row).
+    let mut groups: Vec<(usize, usize, usize, CycleEnd)> = Vec::new();
+    for (n, line) in lines.enumerate() {
+        let f: Vec<&str> = line.split(',').collect();
+        let value = |k: usize| -> Result<f64> {
+            f.get(at[k]).and_then(|x| x.parse::<f64>().ok()).ok_or_else(|| Error::InvalidInput(format!("{} line {}: column {} is not a number", path.display(), n + 2, wanted[k])))
+        };
+        let (cycle, r) = (value(1)? as usize, value(2)? as usize);
+        let row = CycleEnd { cycle, increment: value(0)? as usize, normal_force: value(3)?, max_pressure: value(4)?, stick_area: value(5)?, worn_volume: value(6)? };
+        match groups.last_mut() {
+            Some(g) if (g.0, g.1) == (cycle, r) => (g.2, g.3) = (g.2 + 1, row),
+            _ => groups.push((cycle, r, 1, row)),
+        }
+    }
+    // The last group may be an interrupted run's unfinished ramp: it counts when it
+    // has as many rows as the same ramp of the cycle before.
+    let complete = |k: usize| k + 1 < groups.len() || groups[..k].iter().rev().find(|g| g.1 == groups[k].1).is_some_and(|g| g.2 == groups[k].2);
+    let mut ends = std::collections::BTreeMap::new();
+    for (k, g) in groups.iter().enumerate() {
+        if g.0 > 0 && g.1 == ramp && complete(k) {
+            ends.insert(g.0, g.3);
+        }
+    }
+    Ok(ends.into_values().collect())
+}
+
 /// One output point.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Snapshot {
@@ -114,6 +165,13 @@ pub struct Snapshot {
     pub label: String,
 }
 
+/// Where the files of a run stood (`Output::mark`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mark {
+    history_bytes: u64,
+    snapshots: usize,
+}
+
 /// The files of a run directory.
 pub struct Output {
     pub dir: PathBuf,
@@ -121,6 +179,8 @@ pub struct Output {
     /// `column::MODELLED_FRACTION` of every row.
     fraction: f64,
     history: fs::File,
+    /// Whether the snapshots include the body (`body.pvd`).
+    bodies: bool,
 }
 
 impl Output {
@@ -160,7 +220,8 @@ impl Output {
         }
         fs::write(&hpath, kept).map_err(|e| Error::io(&hpath, e))?;
         let history = fs::OpenOptions::new().append(true).open(&hpath).map_err(|e| Error::io(&hpath, e))?;
-        Ok(Output { dir: dir.to_path_buf(), snapshots, fraction, history })
+        let bodies = resume_at.is_some() && dir.join("body.pvd").exists();
+        Ok(Output { dir: dir.to_path_buf(), snapshots, fraction, history, bodies })
     }
 
     /// Appends the history row of the increment `step` that led to `state` on
@@ -193,9 +254,17 @@ impl Output {
         write_file(&name("surface", "csv"), &surface_csv(surface, state))?;
         write_file(&name("surface", "vtu"), &surface_vtu(surface, state))?;
         self.snapshots.push(snap);
-        write_file(&self.dir.join("surface.pvd"), &pvd(&self.snapshots, "surface"))?;
         if let Some((body, u)) = body {
             write_file(&name("body", "vtu"), &body_vtu(body, u))?;
+            self.bodies = true;
+        }
+        self.write_index()
+    }
+
+    /// The series files: snapshots.csv and the ParaView collections of the snapshots.
+    fn write_index(&self) -> Result<()> {
+        write_file(&self.dir.join("surface.pvd"), &pvd(&self.snapshots, "surface"))?;
+        if self.bodies {
             write_file(&self.dir.join("body.pvd"), &pvd(&self.snapshots, "body"))?;
         }
         let mut idx = column::SNAPSHOTS.join(",") + "\n";
@@ -203,6 +272,23 @@ impl Output {
             writeln!(idx, "{},{},{},{:e},{}", s.index, s.increment, s.cycle, s.time, s.label).unwrap();
         }
         write_file(&self.dir.join("snapshots.csv"), &idx)
+    }
+
+    /// Where the files stand now, for `take_back`.
+    pub fn mark(&self) -> Result<Mark> {
+        let rows = self.history.metadata().map_err(|e| Error::io(self.dir.join("history.csv"), e))?.len();
+        Ok(Mark { history_bytes: rows, snapshots: self.snapshots.len() })
+    }
+
+    /// Removes the rows and snapshots written since `mark`: the increments of a state
+    /// that was taken back (a cycle-jumping check cycle that rejected its jump).
+    pub fn take_back(&mut self, mark: Mark) -> Result<()> {
+        self.history.set_len(mark.history_bytes).map_err(|e| Error::io(self.dir.join("history.csv"), e))?;
+        if self.snapshots.len() > mark.snapshots {
+            self.snapshots.truncate(mark.snapshots);
+            self.write_index()?;
+        }
+        Ok(())
     }
 
     /// Writes `checkpoint.bin` atomically (temporary file, then rename).
@@ -321,4 +407,51 @@ fn pvd(snaps: &[Snapshot], kind: &str) -> String {
     }
     out.push_str("</Collection>\n</VTKFile>\n");
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A history with the columns `cycle_ends` reads, rows (increment, cycle, ramp, worn volume).
+    fn history(name: &str, rows: &[(usize, usize, usize, f64)]) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("fretting-cycle-ends-{name}-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let mut text = String::from("increment,cycle,ramp,normal_force_N,max_pressure_Pa,stick_area_m2,worn_volume_m3\n");
+        for (i, c, r, w) in rows {
+            writeln!(text, "{i},{c},{r},1e3,2e6,1e-4,{w:e}").unwrap();
+        }
+        fs::write(dir.join("history.csv"), text).unwrap();
+        dir
+    }
+
+    /// Each cycle's ramp end is its last row; a cycle written again (a resumed or
+    /// re-computed one) counts as written last; an unfinished last ramp and the rows
+    /// outside cycles (cycle 0) do not count.
+    #[test]
+    fn cycle_ends_take_each_ramps_last_row() {
+        let rows = [(1, 0, 0, 0.0), (2, 1, 0, 1.0), (3, 1, 0, 2.0), (4, 1, 1, 2.5), (5, 2, 0, 3.0), (6, 2, 0, 4.0), (7, 2, 1, 4.5), (5, 2, 0, 3.1), (6, 2, 0, 4.1), (7, 2, 1, 4.6), (8, 3, 0, 5.0)];
+        let dir = history("ends", &rows);
+        let first: Vec<(usize, usize, f64)> = cycle_ends(&dir, 0).unwrap().iter().map(|e| (e.cycle, e.increment, e.worn_volume)).collect();
+        assert_eq!(first, [(1, 3, 2.0), (2, 6, 4.1)]);
+        let second: Vec<(usize, f64)> = cycle_ends(&dir, 1).unwrap().iter().map(|e| (e.cycle, e.worn_volume)).collect();
+        assert_eq!(second, [(1, 2.5), (2, 4.6)]);
+        // Cycle 3's first ramp complete: as many rows as cycle 2's.
+        let dir = history("complete", &[&rows[..], &[(9, 3, 0, 6.0)]].concat());
+        assert_eq!(cycle_ends(&dir, 0).unwrap().last().map(|e| (e.cycle, e.worn_volume)), Some((3, 6.0)));
+        fs::remove_dir_all(&dir).ok();
+    }
+
+    /// A history without a column, or with a row that is not numbers, is refused by name.
+    #[test]
+    fn cycle_ends_refuse_a_malformed_history() {
+        let dir = history("bad", &[(1, 1, 0, 1.0)]);
+        let text = fs::read_to_string(dir.join("history.csv")).unwrap();
+        fs::write(dir.join("history.csv"), text.replace("stick_area_m2", "stick")).unwrap();
+        assert!(cycle_ends(&dir, 0).unwrap_err().to_string().contains("no column stick_area_m2"));
+        fs::write(dir.join("history.csv"), text.replace("1e-4", "x")).unwrap();
+        assert!(cycle_ends(&dir, 0).unwrap_err().to_string().contains("line 2: column stick_area_m2 is not a number"));
+        fs::remove_dir_all(&dir).ok();
+        assert!(cycle_ends(&dir, 0).is_err());
+    }
 }

@@ -53,6 +53,8 @@ pub struct Jumping {
     start: Option<crate::state::State>,
     /// The last jump, until its check cycle is done.
     pending: Option<Jump>,
+    /// The judged end of the last computed cycle and its rate, to jump from.
+    from: Option<(crate::state::State, crate::jump::Rates)>,
     /// The size of the next jump (cycles).
     size: usize,
     /// Cycles jumped over, jumps taken, jumps taken back, the largest jump.
@@ -277,6 +279,7 @@ impl Run {
         observe(self, Event::Start);
         let mut last_checkpoint = Instant::now();
         let mut reference: Option<Vec<f64>> = None;
+        let mut check_mark = None;
         self.interrupted = false;
         while !self.is_done() && self.steady.is_none() && opts.stop_after.is_none_or(|n| self.next - first < n) {
             if opts.interrupt.is_some_and(|flag| flag.load(std::sync::atomic::Ordering::Relaxed)) {
@@ -286,6 +289,8 @@ impl Run {
             let cycle = self.steps[self.next].cycle;
             if opts.jump.is_some() && cycle > 0 && (self.next == 0 || self.steps[self.next - 1].cycle != cycle) {
                 self.jumping.start = Some(self.solver.state().clone());
+                // A check cycle's rows and snapshots go if it takes its jump back.
+                check_mark = if self.jumping.pending.is_some() { Some(output.mark()?) } else { None };
             }
             let step = match self.step() {
                 Ok((step, _)) => step.clone(),
@@ -311,10 +316,6 @@ impl Run {
                 };
                 output.snapshot(&step, &self.scene.model.surface, state, body.as_ref().map(|(b, u)| (*b, u.as_slice())))?;
             }
-            if step.cycle_end && (out_point || last_checkpoint.elapsed().as_secs() >= 30) {
-                output.checkpoint(&self.checkpoint())?;
-                last_checkpoint = Instant::now();
-            }
             if let (Some(tol), true) = (opts.until_steady, step.cycle > 0 && step.ramp == 0 && step.ramp_end) {
                 let p = self.solver.pressure();
                 if let Some(q) = &reference {
@@ -327,8 +328,22 @@ impl Run {
                 reference = Some(p);
             }
             observe(self, Event::Increment(&step));
-            if let (Some(tol), true) = (opts.jump, step.cycle > 0 && step.cycle_end) {
-                self.after_cycle(tol)?;
+            let jumping = opts.jump.filter(|_| step.cycle > 0 && step.cycle_end);
+            if let Some(tol) = jumping {
+                if self.judge_jump(tol)? {
+                    if let Some(mark) = check_mark.take() {
+                        output.take_back(mark)?;
+                    }
+                    reference = None;
+                }
+            }
+            // Checkpointed after a jump's judgement, before the next jump.
+            if step.cycle_end && (out_point || last_checkpoint.elapsed().as_secs() >= 30) {
+                output.checkpoint(&self.checkpoint())?;
+                last_checkpoint = Instant::now();
+            }
+            if jumping.is_some() {
+                self.jump()?;
             }
         }
         observe(self, Event::Stop);
@@ -339,39 +354,45 @@ impl Run {
         Ok(summary)
     }
 
-    /// Cycle jumping at the end of a computed cycle (`crate::jump`): judges the last
-    /// jump by this cycle (corrects it, or takes it back and jumps again smaller), then
-    /// jumps over as many cycles as the control allows, short of the next output cycle
-    /// and of the segment's last cycle.
-    fn after_cycle(&mut self, tolerance: f64) -> Result<()> {
-        let Some(start) = self.jumping.start.take() else { return Ok(()) };
+    /// Cycle jumping at the end of a computed cycle (`crate::jump`), first part: judges
+    /// the last jump by this cycle and corrects it, or takes it back (true: the state
+    /// is the one before the jump again) to be retried smaller by `jump`.
+    fn judge_jump(&mut self, tolerance: f64) -> Result<bool> {
+        let Some(start) = self.jumping.start.take() else { return Ok(false) };
         let end = self.solver.state().clone();
         let rate = crate::jump::Rates::between(&start, &end);
-        let mut from = (end, rate);
-        if let Some(Jump { size, rates: before, state, next, recent }) = self.jumping.pending.take() {
-            let check = crate::jump::check(size, &before, &from.1, &from.0.wear, tolerance);
-            self.jumping.size = check.next;
-            if check.accepted {
-                let corrected = crate::jump::correct(&from.0, size, &before, &from.1);
-                self.solver.set_state(corrected.clone())?;
-                from.0 = corrected;
-            } else {
-                // Back to before the jump, which is retried smaller with the same rate.
-                self.jumping.rejected += 1;
-                self.jumping.jumps -= 1;
-                self.jumping.jumped -= size;
-                self.solver.set_state(state.clone())?;
-                (self.next, self.recent) = (next, recent);
-                from = (state, before);
-            }
+        let Some(Jump { size, rates: before, state, next, recent }) = self.jumping.pending.take() else {
+            self.jumping.from = Some((end, rate));
+            return Ok(false);
+        };
+        let check = crate::jump::check(size, &before, &rate, &end.wear, tolerance);
+        self.jumping.size = check.next;
+        if check.accepted {
+            let corrected = crate::jump::correct(&end, size, &before, &rate);
+            self.solver.set_state(corrected.clone())?;
+            self.jumping.from = Some((corrected, rate));
+            return Ok(false);
         }
+        // Back to before the jump, which is retried smaller with the same rate.
+        self.jumping.rejected += 1;
+        self.jumping.jumps -= 1;
+        self.jumping.jumped -= size;
+        self.solver.set_state(state.clone())?;
+        (self.next, self.recent) = (next, recent);
+        self.jumping.from = Some((state, before));
+        Ok(true)
+    }
+
+    /// Cycle jumping, second part: jumps from the judged state over as many cycles as
+    /// the control allows, short of the next output cycle and of the segment's last cycle.
+    fn jump(&mut self) -> Result<()> {
+        let Some((end, rate)) = self.jumping.from.take() else { return Ok(()) };
         let cycle = self.steps[self.next - 1].cycle;
         let size = self.jumping.size.max(1).min(self.jump_room(cycle));
         if size > 0 {
             // Steps per cycle: the next step starts from its phase in the cycle just done.
             let Some(first) = self.same_phase.get(self.next).copied().flatten() else { return Ok(()) };
             let shift = size * (self.next - first);
-            let (end, rate) = from;
             self.solver.set_state(rate.advance(&end, size as f64))?;
             self.jumping.pending = Some(Jump { size, rates: rate, state: end, next: self.next, recent: self.recent.clone() });
             self.next += shift;

@@ -328,3 +328,81 @@ fn signals_checkpoint_and_resume_exactly() {
         assert!(last(&whole) == last(&dir), "{case}: resumed fields differ");
     }
 }
+
+/// `fretting compare` of the block's quick program at 8, 16 and 32 increments per
+/// cycle: one row per cycle with every run's values as their history.csv has them at
+/// the end of ramp 2 (Q2 = -100 MPa), the Richardson columns consistent with those
+/// values, both charts; and its refusals.
+#[test]
+fn compare_puts_refined_runs_side_by_side() {
+    let base = std::fs::read_to_string(scene()).unwrap();
+    let dirs: Vec<PathBuf> = [1, 2, 4]
+        .iter()
+        .map(|m| {
+            let text = base
+                .replace("{ increments = 2, loads = { Q2 = 1e8 } }", &format!("{{ increments = {}, loads = {{ Q2 = 1e8 }} }}", 2 * m))
+                .replace("{ increments = 4, loads = { Q2 = -1e8 } }", &format!("{{ increments = {}, loads = {{ Q2 = -1e8 }} }}", 4 * m))
+                .replace("{ increments = 2, loads = { Q2 = 0.0 } }", &format!("{{ increments = {}, loads = {{ Q2 = 0.0 }} }}", 2 * m));
+            let d = fresh(&format!("cli_compare_n{}", 8 * m));
+            std::fs::create_dir_all(&d).unwrap();
+            let s = d.join("scene.toml");
+            std::fs::write(&s, text).unwrap();
+            let out = d.join("run");
+            let o = fretting(&["run", s.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quick", "--quiet"]);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            out
+        })
+        .collect();
+    let out = fresh("cli_compare");
+    let args = |extra: &[&str]| -> Vec<String> { ["compare"].iter().map(|s| s.to_string()).chain(dirs.iter().map(|d| d.display().to_string())).chain(extra.iter().map(|s| s.to_string())).collect() };
+    let run = |a: &[String]| fretting(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let o = run(&args(&["--out", out.to_str().unwrap(), "--ramp", "2", "--refinement", "2"]));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect()).collect();
+    assert_eq!(rows.iter().map(|r| r[0] as usize).collect::<Vec<_>>(), [1, 2, 3, 4, 5], "{csv}");
+    // The three directories are all named "run": labelled run1, run2, run3.
+    assert!(csv.starts_with("cycle,run1_worn_volume_m3,run1_max_pressure_Pa,run1_normal_force_N,run1_stick_area_m2,run2_worn_volume_m3"), "{csv}");
+    assert!(csv.lines().next().unwrap().ends_with("run3_stick_area_m2,order_worn_volume,limit_worn_volume_m3,order_max_pressure,limit_max_pressure_Pa"), "{csv}");
+    // The worn volume at Q2 = -100 MPa of each cycle, from each run's own history.
+    for (k, d) in dirs.iter().enumerate() {
+        let history = std::fs::read_to_string(d.join("history.csv")).unwrap();
+        let names: Vec<&str> = history.lines().next().unwrap().split(',').collect();
+        let col = |n: &str| names.iter().position(|x| *x == n).unwrap();
+        let (cycle, ramp, worn) = (col("cycle"), col("ramp"), col("worn_volume_m3"));
+        for row in &rows {
+            let last = history.lines().skip(1).map(|l| l.split(',').collect::<Vec<_>>()).filter(|f| f[cycle] == (row[0] as usize).to_string() && f[ramp] == "1").last().unwrap();
+            assert_eq!(row[1 + 4 * k], last[worn].parse::<f64>().unwrap(), "run {k}, cycle {}", row[0]);
+        }
+    }
+    // Richardson's columns from the three runs' values, where they converge monotonically.
+    let mut extrapolated = 0;
+    for row in &rows {
+        let r = [row[1], row[5], row[9]];
+        let (d1, d2) = (r[1] - r[0], r[2] - r[1]);
+        if d1.signum() == d2.signum() && d2.abs() < d1.abs() {
+            let p = (d1 / d2).ln() / 2f64.ln();
+            assert!((row[13] - p).abs() < 1e-9 * p.abs() && (row[14] - (r[2] + d2 / (2f64.powf(p) - 1.0))).abs() < 1e-12 * r[2].abs(), "{row:?}");
+            extrapolated += 1;
+        } else {
+            assert!(row[13].is_nan() && row[14].is_nan(), "{row:?}");
+        }
+    }
+    eprintln!("{}\n{extrapolated} of 5 cycles extrapolated", String::from_utf8_lossy(&o.stdout));
+    for f in ["compare_worn_volume.png", "compare_max_pressure.png"] {
+        assert_eq!(&std::fs::read(out.join(f)).unwrap()[..8], b"\x89PNG\r\n\x1a\n", "{f}");
+    }
+    // Refusals, each naming its problem.
+    let refused = |a: Vec<String>, what: &str| {
+        let o = run(&a);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && e.contains(what), "{a:?}: {e}");
+    };
+    refused(args(&[]), "compare needs --out DIR");
+    refused(args(&["--out", out.to_str().unwrap(), "--ramp", "0"]), "--ramp 0: a ramp of the cycle, from 1");
+    refused(args(&["--out", out.to_str().unwrap(), "--ramp", "4"]), "no cycle with a ramp 4");
+    refused(args(&["--out", out.to_str().unwrap(), "--refinement", "1"]), "must be above 1");
+    refused(vec!["compare".into(), dirs[0].display().to_string(), "--out".into(), out.display().to_string()], "two run directories or more");
+    refused(vec!["compare".into(), dirs[0].display().to_string(), dirs[1].display().to_string(), "--out".into(), out.display().to_string(), "--refinement".into(), "2".into()], "three runs or more");
+    refused(vec!["compare".into(), dirs[0].display().to_string(), "nowhere".into(), "--out".into(), out.display().to_string()], "nowhere");
+}

@@ -251,8 +251,17 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
         let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
         let dir = std::env::temp_dir().join(format!("fretting-jump-{}-{:?}", std::process::id(), jump));
         r.execute(&dir, &fretting::run::RunOptions { replace: true, jump, ..Default::default() }, &mut |_, _| {}).unwrap();
+        // The history holds the computed cycles once each, in order: a check cycle
+        // whose jump was taken back leaves no rows (nor snapshots).
+        let history = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+        let cycles: Vec<usize> = history.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+        assert!(cycles.windows(2).all(|c| c[0] <= c[1]), "jump {jump:?}: the history's cycles go back");
+        assert_eq!(cycles.len(), 20 * (r.scene.program.cycles() - r.jumping.jumped), "jump {jump:?}: rows other than the computed cycles'");
+        let snapshots = std::fs::read_to_string(dir.join("snapshots.csv")).unwrap();
+        assert_eq!(snapshots.lines().count(), 1 + 2 * 3, "jump {jump:?}: snapshots of cycles 1, 50, 100 (both ramps)\n{snapshots}");
         std::fs::remove_dir_all(&dir).ok();
         let s = r.solver.summary();
+        eprintln!("jump {jump:?}: {} jumps taken back", r.jumping.rejected);
         (s.worn_volume, s.max_wear, r.scene.program.cycles() - r.jumping.jumped)
     };
     let (v, w, n) = run(None);

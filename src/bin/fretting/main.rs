@@ -1,5 +1,6 @@
-//! `fretting`: run a scene file, resume it, or redraw its plots. A shell over the
-//! library: it parses the command line, shows progress and draws the plots.
+//! `fretting`: run a scene file, resume it, redraw its plots, or compare runs. A shell
+//! over the library: it parses the command line, shows progress and draws the plots.
+mod compare;
 mod plot;
 mod progress;
 
@@ -48,8 +49,15 @@ const CHECK: &str = "  fretting check SCENE.toml
 const PLOT: &str = "  fretting plot DIR [--ramp N]
       redraw the PNG plots of a run directory (profiles at ramp N of each cycle)";
 
+const COMPARE: &str = "  fretting compare DIR DIR... --out DIR [--ramp N] [--refinement Q]
+      cyclic runs of one scene side by side, per cycle at the end of its ramp N
+      (default 1): worn volume, largest pressure, normal force and stick area in
+      compare.csv, with charts of the first two; --refinement Q (three runs or more,
+      coarse to fine, each refined Q times: elements per side, increments per cycle)
+      adds the observed order and Richardson limit of the finest three";
+
 fn usage() -> String {
-    format!("usage:\n{RUN}\n{CHECK}\n{PLOT}\n  fretting --version\n  fretting help [COMMAND]")
+    format!("usage:\n{RUN}\n{CHECK}\n{PLOT}\n{COMPARE}\n  fretting --version\n  fretting help [COMMAND]")
 }
 
 /// Writes a line to stdout; a closed pipe (`fretting --help | head -1`) ends the output
@@ -68,7 +76,8 @@ fn help(command: Option<&str>) -> Result<(), String> {
         Some("run") => say!("usage:\n{RUN}"),
         Some("check") => say!("usage:\n{CHECK}"),
         Some("plot") => say!("usage:\n{PLOT}"),
-        Some(other) => return Err(format!("no command \"{other}\" (run, check, plot)")),
+        Some("compare") => say!("usage:\n{COMPARE}"),
+        Some(other) => return Err(format!("no command \"{other}\" (run, check, plot, compare)")),
     }
     Ok(())
 }
@@ -88,7 +97,7 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let command = args.first().map(String::as_str);
     let result = match command {
-        Some(c @ ("run" | "check" | "plot")) if wants_help(&args[1..]) => help(Some(c)),
+        Some(c @ ("run" | "check" | "plot" | "compare")) if wants_help(&args[1..]) => help(Some(c)),
         Some("run") => match run(&args[1..]) {
             Ok(Outcome::Done) => Ok(()),
             Ok(Outcome::Interrupted(signal)) => return ExitCode::from((128 + signal).clamp(0, 255) as u8),
@@ -96,6 +105,7 @@ fn main() -> ExitCode {
         },
         Some("check") => check(&args[1..]),
         Some("plot") => plot(&args[1..]),
+        Some("compare") => compare(&args[1..]),
         Some("-h" | "--help") => help(None),
         Some("help") => help(args.get(1).map(String::as_str)),
         Some("-V" | "--version") => {
@@ -144,6 +154,30 @@ fn plot(args: &[String]) -> Result<(), String> {
     for f in plot::render(Path::new(dir), ramp).map_err(|e| e.to_string())? {
         say!("wrote {}", f.display());
     }
+    Ok(())
+}
+
+fn compare(args: &[String]) -> Result<(), String> {
+    let mut o = compare::Options { dirs: Vec::new(), out: PathBuf::new(), ramp: 0, refinement: None };
+    let mut out = None;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--out" => out = Some(PathBuf::from(it.next().filter(|d| !d.trim().is_empty()).ok_or("--out needs a directory")?)),
+            "--ramp" => {
+                let v = it.next().ok_or("--ramp needs a number")?;
+                o.ramp = v.parse::<usize>().ok().and_then(|r| r.checked_sub(1)).ok_or(format!("--ramp {v}: a ramp of the cycle, from 1"))?;
+            }
+            "--refinement" => {
+                let v = it.next().ok_or("--refinement needs a ratio")?;
+                o.refinement = Some(v.parse().map_err(|_| format!("--refinement needs a number, got {v}"))?);
+            }
+            s if !s.starts_with("--") => o.dirs.push(PathBuf::from(s)),
+            other => return Err(format!("unknown argument {other}\nusage:\n{COMPARE}")),
+        }
+    }
+    o.out = out.ok_or(format!("compare needs --out DIR\nusage:\n{COMPARE}"))?;
+    say!("{}", compare::compare(&o).map_err(|e| e.to_string())?);
     Ok(())
 }
 

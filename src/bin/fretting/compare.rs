@@ -1,0 +1,140 @@
+//! `fretting compare`: runs of one scene refined in space or in time, side by side per
+//! cycle. For each run directory the state at the end of one ramp of every cycle
+//! (`fretting::output::cycle_ends`: worn volume, largest pressure, normal force, stick
+//! area) goes into `compare.csv` and two charts; given the refinement ratio of three
+//! runs or more, listed coarse to fine, the observed order and the Richardson limit of
+//! the finest three (`fretting::convergence::richardson`) at every cycle all three have.
+use crate::plot::{chart, Chart};
+use fretting::convergence::richardson;
+use fretting::error::{Error, Result};
+use fretting::output::{cycle_ends, CycleEnd};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+pub const CSV: &str = "compare.csv";
+pub const WORN_VOLUME: &str = "compare_worn_volume.png";
+pub const MAX_PRESSURE: &str = "compare_max_pressure.png";
+
+/// What to compare.
+pub struct Options {
+    pub dirs: Vec<PathBuf>,
+    pub out: PathBuf,
+    /// The ramp of each cycle (0 for the first) at whose end the runs are compared.
+    pub ramp: usize,
+    /// The ratio of successive refinements (elements per side, increments per cycle).
+    pub refinement: Option<f64>,
+}
+
+/// A run's label in the files: its directory's name, made safe for a CSV header.
+fn label(dir: &Path) -> String {
+    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| dir.display().to_string());
+    name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect()
+}
+
+/// The per-cycle Richardson order and limit of `value` over the finest three runs.
+fn extrapolated(ends: &[BTreeMap<usize, CycleEnd>], q: f64, value: fn(&CycleEnd) -> f64) -> BTreeMap<usize, (f64, f64)> {
+    let three = &ends[ends.len() - 3..];
+    three[2].keys().filter_map(|c| Some((*c, richardson([value(three[0].get(c)?), value(three[1].get(c)?), value(three[2].get(c)?)], q)?))).collect()
+}
+
+/// Writes `compare.csv` and the charts into `o.out`; returns a table of selected cycles
+/// (1, 2, 5, 10, 20, 50, ... and the last that all runs have) for the terminal.
+pub fn compare(o: &Options) -> Result<String> {
+    if o.dirs.len() < 2 {
+        return Err(Error::InvalidInput("compare needs two run directories or more".into()));
+    }
+    if let Some(q) = o.refinement {
+        if !(q > 1.0 && q.is_finite()) {
+            return Err(Error::InvalidInput(format!("--refinement {q}: the ratio of successive refinements must be above 1")));
+        }
+        if o.dirs.len() < 3 {
+            return Err(Error::InvalidInput("--refinement: Richardson's extrapolation needs three runs or more, coarse to fine".into()));
+        }
+    }
+    let mut labels: Vec<String> = o.dirs.iter().map(|d| label(d)).collect();
+    if (1..labels.len()).any(|k| labels[..k].contains(&labels[k])) {
+        labels = (1..=labels.len()).map(|k| format!("run{k}")).collect();
+    }
+    let mut ends = Vec::new();
+    for d in &o.dirs {
+        let e = cycle_ends(d, o.ramp)?;
+        if e.is_empty() {
+            return Err(Error::InvalidInput(format!("{}: no cycle with a ramp {} in its history.csv (compare takes cyclic runs)", d.display(), o.ramp + 1)));
+        }
+        ends.push(e.into_iter().map(|c| (c.cycle, c)).collect::<BTreeMap<_, _>>());
+    }
+    let q = o.refinement;
+    let worn = q.map(|q| extrapolated(&ends, q, |c| c.worn_volume)).unwrap_or_default();
+    let pressure = q.map(|q| extrapolated(&ends, q, |c| c.max_pressure)).unwrap_or_default();
+
+    let cycles: Vec<usize> = ends.iter().flat_map(|e| e.keys().copied()).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+    let mut csv = String::from("cycle");
+    for l in &labels {
+        write!(csv, ",{l}_worn_volume_m3,{l}_max_pressure_Pa,{l}_normal_force_N,{l}_stick_area_m2").unwrap();
+    }
+    if q.is_some() {
+        csv.push_str(",order_worn_volume,limit_worn_volume_m3,order_max_pressure,limit_max_pressure_Pa");
+    }
+    csv.push('\n');
+    let cell = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:e}"));
+    for c in &cycles {
+        write!(csv, "{c}").unwrap();
+        for e in &ends {
+            let r = e.get(c);
+            for v in [r.map(|r| r.worn_volume), r.map(|r| r.max_pressure), r.map(|r| r.normal_force), r.map(|r| r.stick_area)] {
+                write!(csv, ",{}", cell(v)).unwrap();
+            }
+        }
+        if q.is_some() {
+            let (w, p) = (worn.get(c), pressure.get(c));
+            write!(csv, ",{},{},{},{}", cell(w.map(|x| x.0)), cell(w.map(|x| x.1)), cell(p.map(|x| x.0)), cell(p.map(|x| x.1))).unwrap();
+        }
+        csv.push('\n');
+    }
+    std::fs::create_dir_all(&o.out).map_err(|e| Error::io(&o.out, e))?;
+    let path = o.out.join(CSV);
+    std::fs::write(&path, csv).map_err(|e| Error::io(&path, e))?;
+
+    let at = format!("at the end of ramp {} of each cycle", o.ramp + 1);
+    for (name, title, y, scale, value, limit) in [
+        (WORN_VOLUME, "Worn volume", "worn volume (mm³)", 1e9, (|c: &CycleEnd| c.worn_volume) as fn(&CycleEnd) -> f64, &worn),
+        (MAX_PRESSURE, "Largest pressure", "largest pressure (MPa)", 1e-6, |c: &CycleEnd| c.max_pressure, &pressure),
+    ] {
+        let mut series: Vec<(String, Vec<(f64, f64)>)> = labels.iter().zip(&ends).map(|(l, e)| (l.clone(), e.values().map(|r| (r.cycle as f64, scale * value(r))).collect())).collect();
+        if !limit.is_empty() {
+            series.push(("Richardson limit of the finest three".into(), limit.iter().map(|(c, (_, v))| (*c as f64, scale * v)).collect()));
+        }
+        let title = format!("{title} {at} (modelled part)");
+        chart(&o.out.join(name), &Chart { title: &title, x: "cycle", y, lines: true, points: cycles.len() <= 60, ..Default::default() }, &series)?;
+    }
+
+    // The terminal's table: cycles 1, 2, 5, 10, 20, 50, ... and the last all runs share.
+    let shared: Vec<usize> = cycles.iter().copied().filter(|c| ends.iter().all(|e| e.contains_key(c))).collect();
+    let round = |c: usize| [1, 2, 5].iter().any(|m| (0..10).any(|k| c == m * 10usize.pow(k)));
+    let mut table = format!("worn volume {at} (m^3)\ncycle");
+    for l in &labels {
+        write!(table, "  {l:>14}").unwrap();
+    }
+    if q.is_some() {
+        write!(table, "  {:>7}  {:>14}  {:>10}", "order", "limit", "finest +%").unwrap();
+    }
+    table.push('\n');
+    for (k, c) in shared.iter().enumerate() {
+        if !round(*c) && k + 1 != shared.len() {
+            continue;
+        }
+        write!(table, "{c:>5}").unwrap();
+        for e in &ends {
+            write!(table, "  {:>14.6e}", e[c].worn_volume).unwrap();
+        }
+        match worn.get(c) {
+            Some((p, l)) => write!(table, "  {p:>7.2}  {l:>14.6e}  {:>10.2}", 100.0 * (ends[ends.len() - 1][c].worn_volume / l - 1.0)).unwrap(),
+            None if q.is_some() => write!(table, "  {:>7}", "-").unwrap(),
+            None => {}
+        }
+        table.push('\n');
+    }
+    write!(table, "wrote {}, {}, {}", path.display(), o.out.join(WORN_VOLUME).display(), o.out.join(MAX_PRESSURE).display()).unwrap();
+    Ok(table)
+}
