@@ -389,7 +389,7 @@ fn compare_puts_refined_runs_side_by_side() {
         }
     }
     eprintln!("{}\n{extrapolated} of 5 cycles extrapolated", String::from_utf8_lossy(&o.stdout));
-    for f in ["compare_worn_volume.png", "compare_max_pressure.png"] {
+    for f in ["compare_worn_volume.png", "compare_worn_volume_error.png", "compare_max_pressure.png"] {
         assert_eq!(&std::fs::read(out.join(f)).unwrap()[..8], b"\x89PNG\r\n\x1a\n", "{f}");
     }
     // Refusals, each naming its problem.

@@ -1,7 +1,8 @@
 //! `fretting compare`: runs of one scene refined in space or in time, side by side per
 //! cycle. For each run directory the state at the end of one ramp of every cycle
 //! (`fretting::output::cycle_ends`: worn volume, largest pressure, normal force, stick
-//! area) goes into `compare.csv` and two charts; given the refinement ratio of three
+//! area) goes into `compare.csv` and three charts (worn volume, its distance from the
+//! limit or the last run, largest pressure); given the refinement ratio of three
 //! runs or more, listed coarse to fine, the observed order and the Richardson limit of
 //! the finest three (`fretting::convergence::richardson`) at every cycle all three have.
 use crate::plot::{chart, Chart};
@@ -15,6 +16,7 @@ use std::path::{Path, PathBuf};
 pub const CSV: &str = "compare.csv";
 pub const WORN_VOLUME: &str = "compare_worn_volume.png";
 pub const MAX_PRESSURE: &str = "compare_max_pressure.png";
+pub const WORN_VOLUME_ERROR: &str = "compare_worn_volume_error.png";
 
 /// What to compare.
 pub struct Options {
@@ -109,6 +111,20 @@ pub fn compare(o: &Options) -> Result<String> {
         chart(&o.out.join(name), &Chart { title: &title, x: "cycle", y, lines: true, points: cycles.len() <= 60, ..Default::default() }, &series)?;
     }
 
+    // How far each run lies from the limit (or, without one, from the finest run).
+    let (reference, against): (BTreeMap<usize, f64>, &str) = match q {
+        Some(_) => (worn.iter().map(|(c, (_, l))| (*c, *l)).collect(), "the Richardson limit"),
+        None => (ends[ends.len() - 1].iter().map(|(c, r)| (*c, r.worn_volume)).collect(), "the last run"),
+    };
+    let series: Vec<(String, Vec<(f64, f64)>)> = labels
+        .iter()
+        .zip(&ends)
+        .map(|(l, e)| (l.clone(), reference.iter().filter_map(|(c, v)| Some((*c as f64, 100.0 * (e.get(c)?.worn_volume / v - 1.0)))).collect()))
+        .collect();
+    let title = format!("Worn volume {at} over {against}");
+    let y = format!("worn volume / {against} - 1 (%)");
+    chart(&o.out.join(WORN_VOLUME_ERROR), &Chart { title: &title, x: "cycle", y: &y, lines: true, points: true, ..Default::default() }, &series)?;
+
     // The terminal's table: cycles 1, 2, 5, 10, 20, 50, ... and the last all runs share.
     let shared: Vec<usize> = cycles.iter().copied().filter(|c| ends.iter().all(|e| e.contains_key(c))).collect();
     let round = |c: usize| [1, 2, 5].iter().any(|m| (0..10).any(|k| c == m * 10usize.pow(k)));
@@ -135,6 +151,6 @@ pub fn compare(o: &Options) -> Result<String> {
         }
         table.push('\n');
     }
-    write!(table, "wrote {}, {}, {}", path.display(), o.out.join(WORN_VOLUME).display(), o.out.join(MAX_PRESSURE).display()).unwrap();
+    write!(table, "wrote {}, {}, {}, {}", path.display(), o.out.join(WORN_VOLUME).display(), o.out.join(WORN_VOLUME_ERROR).display(), o.out.join(MAX_PRESSURE).display()).unwrap();
     Ok(table)
 }

@@ -52,7 +52,8 @@ const PLOT: &str = "  fretting plot DIR [--ramp N]
 const COMPARE: &str = "  fretting compare DIR DIR... --out DIR [--ramp N] [--refinement Q]
       cyclic runs of one scene side by side, per cycle at the end of its ramp N
       (default 1): worn volume, largest pressure, normal force and stick area in
-      compare.csv, with charts of the first two; --refinement Q (three runs or more,
+      compare.csv, with charts of the first two and of the worn volume's distance
+      from the limit (or the last run); --refinement Q (three runs or more,
       coarse to fine, each refined Q times: elements per side, increments per cycle)
       adds the observed order and Richardson limit of the finest three";
 
