@@ -456,16 +456,16 @@ impl Solver {
                 Err(_) => self.cut(s, external, drive, cuts, report),
             };
         };
-        // Adaptive increments keep `s` as the start of their checks.
+        // Adaptive increments keep `s` as the start of their checks. The checks solve
+        // more than they keep: the increment's wear, work and statuses are those of the
+        // accepted path, added to what the report held before (Newton's counts are all of it).
+        let (before, volume, work) = (s.clone(), report.worn_volume, report.dissipation);
         let mut one = s.clone();
         match self.solve_increment(&mut one, external, drive, start, report) {
             Ok(()) => {
-                // The checks solve more than they keep: the increment's wear, work and
-                // statuses are those of the accepted path (Newton's counts are all of it).
-                let (start, volume, work) = (s.clone(), report.worn_volume, report.dissipation);
                 self.refine(s, one, external, drive, tol, ADAPTIVE_DEPTH, report)?;
-                report.worn_volume = volume + s.wear.iter().zip(&start.wear).zip(&self.weights).map(|((a, b), w)| w * (a - b)).sum::<f64>();
-                report.dissipation = work + s.dissipation - start.dissipation;
+                report.worn_volume = volume + s.wear.iter().zip(&before.wear).zip(&self.weights).map(|((a, b), w)| w * (a - b)).sum::<f64>();
+                report.dissipation = work + s.dissipation - before.dissipation;
                 report.count_statuses(&s.status);
                 Ok(())
             }

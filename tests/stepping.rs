@@ -161,3 +161,34 @@ fn checkpoint_round_trip_is_bit_identical() {
     assert!(s.restore(b"garbage!garbage!", 0).unwrap_err().to_string().contains("header"));
     assert_eq!(s.state(), &second, "a rejected checkpoint leaves the state untouched");
 }
+
+/// Every increment's report adds up to the state: the worn volumes to sum I_i w_i and
+/// the friction works to the total, whether the increment is solved in one step, cut
+/// after a failure, or refined by adaptive increments (whose checks solve more than
+/// they keep: their reports counted the first try's wear and work too, 2.5 times the
+/// state's here), to round-off (1e-12 relative).
+#[test]
+fn increment_reports_add_up_to_the_state() {
+    let mut cut = SolverOptions { max_cuts: 8, ..SolverOptions::default() };
+    cut.newton.max_iterations = 4;
+    cut.newton.tolerance = Tolerance::Relative(1e-10);
+    for (name, opts) in [
+        ("one step", SolverOptions::default()),
+        ("adaptive", SolverOptions { wear_tolerance: Some(0.05), ..SolverOptions::default() }),
+        ("cut", cut),
+    ] {
+        let mut s = solver(0.3, 1e-8, opts);
+        let (mut volume, mut work, mut substeps) = (0.0, 0.0, 0);
+        for inc in 1..=20 {
+            let phase = inc as f64 / 20.0;
+            let d = 7e-5 * if phase <= 0.5 { 2.0 * phase } else { 2.0 - 2.0 * phase };
+            let r = s.step(1.0, Load::Patterns(&[]), at(d.max(1e-6))).unwrap().clone();
+            (volume, work, substeps) = (volume + r.worn_volume, work + r.dissipation, substeps + r.substeps);
+        }
+        assert!(name.starts_with("one") == (substeps == 20), "{name}: {substeps} substeps in 20 increments");
+        let (v, w) = (s.summary().worn_volume, s.state().dissipation);
+        eprintln!("{name}: reports {volume:e} m^3, {work:e} J; state {v:e} m^3, {w:e} J");
+        assert!(v > 0.0 && (volume - v).abs() <= 1e-12 * v, "{name}: worn volumes of the reports {volume:e}, of the state {v:e}");
+        assert!(w > 0.0 && (work - w).abs() <= 1e-12 * w, "{name}: friction works of the reports {work:e}, of the state {w:e}");
+    }
+}
