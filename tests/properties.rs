@@ -14,7 +14,13 @@
 //!   tolerance leaves; a node strictly inside the cone does not slip;
 //! - Archard: `w - w̄ = (k/I) P_n |ū|` with `ū` from the reported displacements, to
 //!   `TOL_U`, or in a third of the cases `WearRule::Trapezoidal`'s mean of the start's and
-//!   the end's `P_n` (a node that opened: at most that); wear never negative.
+//!   the end's `P_n` (a node that opened: at most that); wear never negative;
+//! - the increment's report adds up to the state's change: worn volume `sum I_i Δw_i`
+//!   and friction work, to 1e-9. A quarter of the wearing cases take adaptive
+//!   increments (`wear_tolerance` 1e-2 to 1), 30 % may cut a failed increment; an
+//!   increment solved in sub-increments is checked on the state's conditions
+//!   (equilibrium, gap, complementarity, cone, wear growing) but not on the slip
+//!   direction or Archard over the whole increment, which hold per sub-increment.
 //!
 //! `TOL_U = 1e-8 U` and `TOL_F = 1e-8 K_max U` with `U` the case's displacement scale
 //! (largest foundation motion or gap) and `K_max` the largest diagonal of K: 100 times
@@ -87,6 +93,9 @@ struct Case {
     /// A constrained component has a part along its node's normal: must be refused.
     must_refuse: Option<usize>,
     scale_u: f64,
+    /// Adaptive increments (`SolverOptions::wear_tolerance`) and cutting of failed ones.
+    wear_tolerance: Option<f64>,
+    max_cuts: usize,
 }
 
 fn case(rng: &mut Rng) -> Case {
@@ -173,7 +182,10 @@ fn case(rng: &mut Rng) -> Case {
         }
         path.push((f, load.clone()));
     }
-    Case { n_dofs, k, node_dofs, frames, gaps, weights, mu, wear, trapezoidal, storage, path, must_refuse, scale_u }
+    // Drawn last, so that the models above are those of the seeds before these options.
+    let wear_tolerance = (wear > 0.0 && rng.chance(0.25)).then(|| 10f64.powf(rng.range(-2.0, 0.0)));
+    let max_cuts = if rng.chance(0.3) { 3 } else { 0 };
+    Case { n_dofs, k, node_dofs, frames, gaps, weights, mu, wear, trapezoidal, storage, path, must_refuse, scale_u, wear_tolerance, max_cuts }
 }
 
 /// The CSR arrays of the case's K (0-based), full or upper as the case says.
@@ -196,7 +208,8 @@ fn build(c: &Case) -> fretting::Result<Solver> {
     let k = SymmetricCsr::from_raw(c.n_dofs, &rp, &ci, &v, c.storage, 0)?;
     let cond = Condensation::new(k.matrix(), c.node_dofs.clone(), c.frames.clone(), None, vec![])?;
     let wear_rule = if c.trapezoidal { WearRule::Trapezoidal } else { WearRule::Implicit };
-    Solver::new(Bulk::Fe(cond), c.gaps.clone(), c.weights.clone(), Tribology { mu: c.mu, wear: c.wear }, SolverOptions { wear_rule, ..Default::default() })
+    let opts = SolverOptions { wear_rule, wear_tolerance: c.wear_tolerance, max_cuts: c.max_cuts, ..Default::default() };
+    Solver::new(Bulk::Fe(cond), c.gaps.clone(), c.weights.clone(), Tribology { mu: c.mu, wear: c.wear }, opts)
 }
 
 /// The node's displacement (n, t, o) in its frame from the full field `u`.
@@ -223,9 +236,21 @@ fn free_tangent(c: &Case, i: usize) -> Option<[f64; 2]> {
 /// Checks one accepted increment; returns the first violation.
 fn check(c: &Case, s: &Solver, k: usize, prev_u: &[[f64; 3]], prev_d: Foundation, prev: &State, f_scale: f64) -> Result<Vec<[f64; 3]>, String> {
     let (tol_u, tol_f) = (1e-8 * c.scale_u, 1e-8 * f_scale);
+    // The increment's report adds up to the change of the state: worn volume sum I_i Δw_i
+    // and friction work (adaptive and cut increments keep only the accepted path's).
+    let (st, r) = (s.state(), &s.state().last);
+    let dv: f64 = (0..c.node_dofs.len()).map(|i| c.weights[i] * (st.wear[i] - prev.wear[i])).sum();
+    let dd = st.dissipation - prev.dissipation;
+    // To round-off: 1e-9 of the change, or of the totals from whose differences it comes.
+    let total: f64 = (0..c.node_dofs.len()).map(|i| c.weights[i] * st.wear[i]).sum();
+    if (r.worn_volume - dv).abs() > 1e-9 * (dv.abs() + 1e-3 * total) + 1e-300 || (r.dissipation - dd).abs() > 1e-9 * (dd.abs() + 1e-3 * st.dissipation.abs()) + 1e-300 {
+        return Err(format!("the report's worn volume {:e} m^3 and work {:e} J are not the state's changes {dv:e} m^3 and {dd:e} J", r.worn_volume, r.dissipation));
+    }
+    // An increment solved in sub-increments obeys the laws in each; over the whole
+    // increment only the state's conditions are checked (not slip direction or Archard).
+    let whole = r.substeps == 1;
     let (f, load) = &c.path[k];
     let fv = load.clone().unwrap_or_else(|| vec![0.0; c.n_dofs]);
-    let st = s.state();
     let u = s.displacement(&fv).map_err(|e| e.to_string())?;
     // Equilibrium K u + Cᵀ P = F.
     let mut r: Vec<f64> = (0..c.n_dofs).map(|a| (0..c.n_dofs).map(|b| c.k[a * c.n_dofs + b] * u[b]).sum::<f64>() - fv[a]).collect();
@@ -276,7 +301,7 @@ fn check(c: &Case, s: &Solver, k: usize, prev_u: &[[f64; 3]], prev_d: Foundation
             eprintln!("   u reported {un:?} u lib {:?} ext {:?}", &st.u[3 * i..3 * i + 3], &st.external.u[3 * i..3 * i + 3]);
             eprintln!("inc {k} node {i}: pn {pn:e} pt {pt:?} cone {cone:e} slip {slip:?} lib slip {:?} status {:?} gap {gap:e} free {:?}", st.last_slip[i], st.status[i], &s.laws()[i].free);
         }
-        if sn > tol_u && pn > tol_f {
+        if whole && sn > tol_u && pn > tol_f {
             let dev = (pt[0] - cone * slip[0] / sn).hypot(pt[1] - cone * slip[1] / sn);
             // Newton's tolerance leaves the direction of P_T an angle of about
             // (1e-10 U) / |ū| against ū (see laws::NodeLaw::violation).
@@ -284,7 +309,7 @@ fn check(c: &Case, s: &Solver, k: usize, prev_u: &[[f64; 3]], prev_d: Foundation
                 return Err(format!("node {i} slips by {sn:e} m but P_T = {pt:?} is not mu P_n along the slip (deviation {dev:e})"));
             }
         }
-        if ptn < cone - tol_f && sn > tol_u {
+        if whole && ptn < cone - tol_f && sn > tol_u {
             return Err(format!("node {i} slips by {sn:e} m inside the friction cone (|P_T| = {ptn:e} < {cone:e})"));
         }
         // Archard with the end's P_n, or the mean of the start's and the end's; a node that
@@ -292,7 +317,7 @@ fn check(c: &Case, s: &Solver, k: usize, prev_u: &[[f64; 3]], prev_d: Foundation
         let (dw, p0) = (w - prev.wear[i], prev.p[3 * i].max(0.0));
         let archard = c.wear / c.weights[i] * if c.trapezoidal { 0.5 * (p0 + pn.max(0.0)) } else { pn.max(0.0) } * sn;
         let opened = c.trapezoidal && pn <= tol_f && p0 > tol_f;
-        if w < 0.0 || dw < -1e-3 * tol_u || (!opened && (dw - archard).abs() > 1e-6 * archard + 1e-3 * tol_u) || (opened && dw > archard * (1.0 + 1e-6) + 1e-3 * tol_u) {
+        if w < 0.0 || dw < -1e-3 * tol_u || (whole && !opened && (dw - archard).abs() > 1e-6 * archard + 1e-3 * tol_u) || (whole && opened && dw > archard * (1.0 + 1e-6) + 1e-3 * tol_u) {
             return Err(format!("node {i}: wear gap {w:e} m, increment {dw:e} m, Archard ({}) gives {archard:e} m", if c.trapezoidal { "trapezoidal" } else { "implicit" }));
         }
     }
