@@ -21,6 +21,8 @@ use std::path::{Path, PathBuf};
 pub mod column {
     pub const INCREMENT: &str = "increment";
     pub const CYCLE: &str = "cycle";
+    pub const RAMP: &str = "ramp";
+    pub const STICK_AREA: &str = "stick_area_m2";
     pub const X: &str = "x_m";
     pub const Y: &str = "y_m";
     pub const Z: &str = "z_m";
@@ -41,10 +43,10 @@ pub mod column {
     pub const CLUSTERS: &str = "contact_clusters";
     pub const WORN_RMS: &str = "worn_surface_rms_m";
     /// history.csv before the load amplitudes (one `<pattern>_amplitude` column each).
-    pub const HISTORY_HEAD: [&str; 7] = [INCREMENT, CYCLE, "ramp", "time_s", D_N, D_T, "d_o_m"];
+    pub const HISTORY_HEAD: [&str; 7] = [INCREMENT, CYCLE, RAMP, "time_s", D_N, D_T, "d_o_m"];
     /// history.csv after the load amplitudes.
     pub const HISTORY_TAIL: [&str; 19] = [
-        MODELLED_FRACTION, NORMAL_FORCE, TANGENTIAL_FORCE_T, "tangential_force_o_N", MAX_PRESSURE, "contact_area_m2", "stick_area_m2", CLUSTERS, WORN_RMS, EDGE_CONTACT, WORN_VOLUME, "max_wear_m",
+        MODELLED_FRACTION, NORMAL_FORCE, TANGENTIAL_FORCE_T, "tangential_force_o_N", MAX_PRESSURE, "contact_area_m2", STICK_AREA, CLUSTERS, WORN_RMS, EDGE_CONTACT, WORN_VOLUME, "max_wear_m",
         "dissipation_increment_J", "dissipation_total_J", "newton_iterations", "line_search_reductions", "krylov_iterations", "substeps", "seconds",
     ];
     /// surface_NNNNN.csv.
@@ -117,14 +119,14 @@ pub struct CycleEnd {
 }
 
 /// The state at the end of ramp `ramp` (0 for the first) of every cycle in the
-/// history.csv of the run in `dir`, in cycle order. Of a cycle written more than once
-/// (a jumped run's tentative cycle and its check, `--jump`) the row written last counts.
+/// history.csv of the run in `dir`, in cycle order. The program writes each cycle once;
+/// of a cycle written more than once the rows written last count.
 pub fn cycle_ends(dir: &Path, ramp: usize) -> Result<Vec<CycleEnd>> {
     let path = dir.join("history.csv");
     let text = fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
     let mut lines = text.lines();
     let names: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let wanted = [column::INCREMENT, column::CYCLE, "ramp", column::NORMAL_FORCE, column::MAX_PRESSURE, "stick_area_m2", column::WORN_VOLUME];
+    let wanted = [column::INCREMENT, column::CYCLE, column::RAMP, column::NORMAL_FORCE, column::MAX_PRESSURE, column::STICK_AREA, column::WORN_VOLUME];
     let mut at = [0; 7];
     for (k, name) in wanted.iter().enumerate() {
         at[k] = names.iter().position(|n| n == name).ok_or_else(|| Error::InvalidInput(format!("{}: no column {name}", path.display())))?;
