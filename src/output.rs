@@ -278,8 +278,8 @@ impl Output {
 
     /// Where the files stand now, for `take_back`.
     pub fn mark(&self) -> Result<Mark> {
-        let rows = self.history.metadata().map_err(|e| Error::io(self.dir.join("history.csv"), e))?.len();
-        Ok(Mark { history_bytes: rows, snapshots: self.snapshots.len() })
+        let bytes = self.history.metadata().map_err(|e| Error::io(self.dir.join("history.csv"), e))?.len();
+        Ok(Mark { history_bytes: bytes, snapshots: self.snapshots.len() })
     }
 
     /// Removes the rows and snapshots written since `mark`: the increments of a state

@@ -46,6 +46,14 @@ struct Jump {
     recent: std::collections::BTreeMap<usize, Vec<f64>>,
 }
 
+/// A computed cycle's end as judged (`Run::judge_jump`): the state to jump from, the
+/// rates to jump at, and whether the last jump was taken back.
+struct Judged {
+    state: crate::state::State,
+    rates: crate::jump::Rates,
+    taken_back: bool,
+}
+
 /// Cycle jumping's record of a run.
 #[derive(Debug, Clone, Default)]
 pub struct Jumping {
@@ -53,8 +61,6 @@ pub struct Jumping {
     start: Option<crate::state::State>,
     /// The last jump, until its check cycle is done.
     pending: Option<Jump>,
-    /// The judged end of the last computed cycle and its rate, to jump from.
-    from: Option<(crate::state::State, crate::jump::Rates)>,
     /// The size of the next jump (cycles).
     size: usize,
     /// Cycles jumped over, jumps taken, jumps taken back, the largest jump.
@@ -328,22 +334,23 @@ impl Run {
                 reference = Some(p);
             }
             observe(self, Event::Increment(&step));
-            let jumping = opts.jump.filter(|_| step.cycle > 0 && step.cycle_end);
-            if let Some(tol) = jumping {
-                if self.judge_jump(tol)? {
-                    if let Some(mark) = check_mark.take() {
-                        output.take_back(mark)?;
-                    }
-                    reference = None;
+            let judged = match opts.jump.filter(|_| step.cycle > 0 && step.cycle_end) {
+                Some(tol) => self.judge_jump(tol)?,
+                None => None,
+            };
+            if judged.as_ref().is_some_and(|j| j.taken_back) {
+                if let Some(mark) = check_mark.take() {
+                    output.take_back(mark)?;
                 }
+                reference = None;
             }
             // Checkpointed after a jump's judgement, before the next jump.
             if step.cycle_end && (out_point || last_checkpoint.elapsed().as_secs() >= 30) {
                 output.checkpoint(&self.checkpoint())?;
                 last_checkpoint = Instant::now();
             }
-            if jumping.is_some() {
-                self.jump()?;
+            if let Some(j) = judged {
+                self.jump(j.state, j.rates)?;
             }
         }
         observe(self, Event::Stop);
@@ -355,23 +362,21 @@ impl Run {
     }
 
     /// Cycle jumping at the end of a computed cycle (`crate::jump`), first part: judges
-    /// the last jump by this cycle and corrects it, or takes it back (true: the state
-    /// is the one before the jump again) to be retried smaller by `jump`.
-    fn judge_jump(&mut self, tolerance: f64) -> Result<bool> {
-        let Some(start) = self.jumping.start.take() else { return Ok(false) };
+    /// the last jump by this cycle and corrects it, or takes it back (the state is the
+    /// one before the jump again) to be retried smaller by `jump`.
+    fn judge_jump(&mut self, tolerance: f64) -> Result<Option<Judged>> {
+        let Some(start) = self.jumping.start.take() else { return Ok(None) };
         let end = self.solver.state().clone();
         let rate = crate::jump::Rates::between(&start, &end);
         let Some(Jump { size, rates: before, state, next, recent }) = self.jumping.pending.take() else {
-            self.jumping.from = Some((end, rate));
-            return Ok(false);
+            return Ok(Some(Judged { state: end, rates: rate, taken_back: false }));
         };
         let check = crate::jump::check(size, &before, &rate, &end.wear, tolerance);
         self.jumping.size = check.next;
         if check.accepted {
             let corrected = crate::jump::correct(&end, size, &before, &rate);
             self.solver.set_state(corrected.clone())?;
-            self.jumping.from = Some((corrected, rate));
-            return Ok(false);
+            return Ok(Some(Judged { state: corrected, rates: rate, taken_back: false }));
         }
         // Back to before the jump, which is retried smaller with the same rate.
         self.jumping.rejected += 1;
@@ -379,14 +384,12 @@ impl Run {
         self.jumping.jumped -= size;
         self.solver.set_state(state.clone())?;
         (self.next, self.recent) = (next, recent);
-        self.jumping.from = Some((state, before));
-        Ok(true)
+        Ok(Some(Judged { state, rates: before, taken_back: true }))
     }
 
     /// Cycle jumping, second part: jumps from the judged state over as many cycles as
     /// the control allows, short of the next output cycle and of the segment's last cycle.
-    fn jump(&mut self) -> Result<()> {
-        let Some((end, rate)) = self.jumping.from.take() else { return Ok(()) };
+    fn jump(&mut self, end: crate::state::State, rate: crate::jump::Rates) -> Result<()> {
         let cycle = self.steps[self.next - 1].cycle;
         let size = self.jumping.size.max(1).min(self.jump_room(cycle));
         if size > 0 {
