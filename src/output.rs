@@ -5,7 +5,7 @@
 //! The writers take plain views (the surface, the state, the body and its
 //! displacement), as the readers of these files (the plots) use the column names
 //! defined here. Units SI: m, N, Pa, J, s.
-use crate::error::{Error, Result};
+use crate::error::{invalid, Error, Result};
 use crate::fe::Body;
 use crate::laws::Status;
 use crate::program::Step;
@@ -30,6 +30,8 @@ pub mod column {
     pub const WEAR: &str = "wear_m";
     pub const MAX_PRESSURE: &str = "max_pressure_Pa";
     pub const WORN_VOLUME: &str = "worn_volume_m3";
+    /// The volume the increment wore (`StepReport::worn_volume`; a jump's is not an increment's).
+    pub const WORN_VOLUME_INCREMENT: &str = "worn_volume_increment_m3";
     pub const NORMAL_FORCE: &str = "normal_force_N";
     pub const D_N: &str = "d_n_m";
     pub const D_T: &str = "d_t_m";
@@ -45,9 +47,9 @@ pub mod column {
     /// history.csv before the load amplitudes (one `<pattern>_amplitude` column each).
     pub const HISTORY_HEAD: [&str; 7] = [INCREMENT, CYCLE, RAMP, "time_s", D_N, D_T, "d_o_m"];
     /// history.csv after the load amplitudes.
-    pub const HISTORY_TAIL: [&str; 19] = [
+    pub const HISTORY_TAIL: [&str; 20] = [
         MODELLED_FRACTION, NORMAL_FORCE, TANGENTIAL_FORCE_T, "tangential_force_o_N", MAX_PRESSURE, "contact_area_m2", STICK_AREA, CLUSTERS, WORN_RMS, EDGE_CONTACT, WORN_VOLUME, "max_wear_m",
-        "dissipation_increment_J", "dissipation_total_J", "newton_iterations", "line_search_reductions", "krylov_iterations", "substeps", "seconds",
+        WORN_VOLUME_INCREMENT, "dissipation_increment_J", "dissipation_total_J", "newton_iterations", "line_search_reductions", "krylov_iterations", "substeps", "seconds",
     ];
     /// surface_NNNNN.csv.
     pub const SURFACE: [&str; 20] = [
@@ -199,9 +201,12 @@ impl Output {
             .collect::<Vec<_>>()
             .join(",");
         let mut snapshots = Vec::new();
-        let mut kept = header + "\n";
+        let mut kept = format!("{header}\n");
         if let Some(done) = resume_at {
             let old = fs::read_to_string(&hpath).unwrap_or_default();
+            if old.lines().next().is_some_and(|h| h != header) {
+                return invalid!("{}: its columns are not this version's (written by another fretting?); continue the run with the version that started it, or start it afresh with --force", hpath.display());
+            }
             for line in old.lines().skip(1) {
                 if line.split(',').next().and_then(|x| x.parse::<usize>().ok()).is_some_and(|k| k <= done) {
                     kept.push_str(line);
@@ -238,8 +243,8 @@ impl Output {
         let (s, l) = (summary, &state.last);
         writeln!(
             line,
-            ",{},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{},{:e},{:e},{:e},{:e},{},{},{},{},{:.6}",
-            self.fraction, s.force[0], s.force[1], s.force[2], s.max_pressure, s.contact_area, s.stick_area, topo.clusters, topo.worn_rms, s.edge_contact, s.worn_volume, s.max_wear, s.dissipation_step, s.dissipation_total,
+            ",{},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{:.6}",
+            self.fraction, s.force[0], s.force[1], s.force[2], s.max_pressure, s.contact_area, s.stick_area, topo.clusters, topo.worn_rms, s.edge_contact, s.worn_volume, s.max_wear, l.worn_volume, s.dissipation_step, s.dissipation_total,
             l.newton.iterations, l.newton.line_search_reductions, l.newton.krylov_iterations, l.substeps, seconds
         )
         .unwrap();
@@ -455,5 +460,25 @@ mod tests {
         assert!(cycle_ends(&dir, 0).unwrap_err().to_string().contains("line 2: column stick_area_m2 is not a number"));
         fs::remove_dir_all(&dir).ok();
         assert!(cycle_ends(&dir, 0).is_err());
+    }
+
+    /// A resume keeps the rows up to the checkpoint's increment, and refuses a history
+    /// of other columns (another version's) untouched rather than append rows that do
+    /// not fit its header.
+    #[test]
+    fn a_resume_keeps_the_rows_before_it_and_refuses_other_columns() {
+        let dir = std::env::temp_dir().join(format!("fretting-output-resume-{}", std::process::id()));
+        fs::remove_dir_all(&dir).ok();
+        drop(Output::open(&dir, &[], 1.0, None).unwrap());
+        let header = fs::read_to_string(dir.join("history.csv")).unwrap();
+        fs::write(dir.join("history.csv"), format!("{header}1,row\n2,row\n3,row\n")).unwrap();
+        drop(Output::open(&dir, &[], 1.0, Some(2)).unwrap());
+        assert_eq!(fs::read_to_string(dir.join("history.csv")).unwrap(), format!("{header}1,row\n2,row\n"));
+        let older = header.replace(&format!(",{}", column::WORN_VOLUME_INCREMENT), "") + "1,row\n";
+        fs::write(dir.join("history.csv"), &older).unwrap();
+        let err = Output::open(&dir, &[], 1.0, Some(1)).err().expect("another version's history resumed").to_string();
+        assert!(err.contains("history.csv: its columns are not this version's"), "{err}");
+        assert_eq!(fs::read_to_string(dir.join("history.csv")).unwrap(), older);
+        fs::remove_dir_all(&dir).ok();
     }
 }

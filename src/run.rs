@@ -44,6 +44,8 @@ struct Jump {
     state: crate::state::State,
     next: usize,
     recent: std::collections::BTreeMap<usize, Vec<f64>>,
+    /// The totals before it: a check cycle taken back leaves no trace in them.
+    totals: Totals,
 }
 
 /// A computed cycle's end as judged (`Run::judge_jump`): the state to jump from, the
@@ -114,6 +116,23 @@ pub struct Totals {
     /// node (a node opening in the increment: `-k |ū_i| P_n,0 / 2`, as if it opened at
     /// the end; a cut or refined increment counts as one). 0 under the trapezoidal rule.
     pub rule_excess: f64,
+}
+
+impl Totals {
+    /// Back to `before` (the start of a check cycle taken back) in all that describes
+    /// the solution (volumes, peaks, edge contact), keeping the work done.
+    fn take_back(&mut self, before: &Totals) {
+        let t = *self;
+        *self = Totals {
+            increments: t.increments,
+            iterations: t.iterations,
+            line_search_reductions: t.line_search_reductions,
+            krylov_iterations: t.krylov_iterations,
+            seconds: t.seconds,
+            max_iterations: t.max_iterations,
+            ..*before
+        };
+    }
 }
 
 /// What `Run::execute` tells its observer.
@@ -368,7 +387,7 @@ impl Run {
         let Some(start) = self.jumping.start.take() else { return Ok(None) };
         let end = self.solver.state().clone();
         let rate = crate::jump::Rates::between(&start, &end);
-        let Some(Jump { size, rates: before, state, next, recent }) = self.jumping.pending.take() else {
+        let Some(Jump { size, rates: before, state, next, recent, totals }) = self.jumping.pending.take() else {
             return Ok(Some(Judged { state: end, rates: rate, taken_back: false }));
         };
         let check = crate::jump::check(size, &before, &rate, &end.wear, tolerance);
@@ -384,6 +403,7 @@ impl Run {
         self.jumping.jumped -= size;
         self.solver.set_state(state.clone())?;
         (self.next, self.recent) = (next, recent);
+        self.totals.take_back(&totals);
         Ok(Some(Judged { state, rates: before, taken_back: true }))
     }
 
@@ -397,7 +417,7 @@ impl Run {
             let Some(first) = self.same_phase.get(self.next).copied().flatten() else { return Ok(()) };
             let shift = size * (self.next - first);
             self.solver.set_state(rate.advance(&end, size as f64))?;
-            self.jumping.pending = Some(Jump { size, rates: rate, state: end, next: self.next, recent: self.recent.clone() });
+            self.jumping.pending = Some(Jump { size, rates: rate, state: end, next: self.next, recent: self.recent.clone(), totals: self.totals });
             self.next += shift;
             self.recent = std::mem::take(&mut self.recent).into_iter().map(|(k, v)| (k + shift, v)).collect();
             self.jumping.jumps += 1;

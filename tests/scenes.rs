@@ -257,6 +257,19 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
         let cycles: Vec<usize> = history.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
         assert!(cycles.windows(2).all(|c| c[0] <= c[1]), "jump {jump:?}: the history's cycles go back");
         assert_eq!(cycles.len(), 20 * (r.scene.program.cycles() - r.jumping.jumped), "jump {jump:?}: rows other than the computed cycles'");
+        // The run's totals are those of the rows kept: of the computed cycles, none of
+        // a check cycle taken back.
+        let names: Vec<&str> = history.lines().next().unwrap().split(',').collect();
+        let column = |name: &str| -> Vec<f64> {
+            let at = names.iter().position(|n| *n == name).unwrap();
+            history.lines().skip(1).map(|l| l.split(',').nth(at).unwrap().parse().unwrap()).collect()
+        };
+        let t = &r.totals;
+        let worn: f64 = column(fretting::output::column::WORN_VOLUME_INCREMENT).iter().sum();
+        assert!((worn - t.worn_volume).abs() <= 1e-9 * worn, "jump {jump:?}: worn increment by increment {:e}, the rows' sum {worn:e}", t.worn_volume);
+        let top = |name: &str| column(name).iter().fold(0.0f64, |m, v| m.max(*v));
+        let (force, pressure) = (top(fretting::output::column::NORMAL_FORCE), top(fretting::output::column::MAX_PRESSURE));
+        assert!((t.peak_force.0 - force).abs() <= 1e-9 * force && t.peak_pressure.0 == pressure, "jump {jump:?}: the run's peaks {:?} {:?}, the rows' {force:e} {pressure:e}", t.peak_force, t.peak_pressure);
         let snapshots = std::fs::read_to_string(dir.join("snapshots.csv")).unwrap();
         assert_eq!(snapshots.lines().count(), 1 + 2 * 3, "jump {jump:?}: snapshots of cycles 1, 50, 100 (both ramps)\n{snapshots}");
         std::fs::remove_dir_all(&dir).ok();

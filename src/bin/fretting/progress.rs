@@ -13,13 +13,15 @@ pub struct Progress {
     decile: usize,
     /// Increments at the last line shown.
     shown: Option<usize>,
+    /// The place in the program where this session started (a resumed run's checkpoint).
+    first: usize,
     /// Whether the contact at the patch's edge was reported.
     edge_told: bool,
 }
 
 impl Progress {
     pub fn new(quiet: bool, resumed: bool) -> Progress {
-        Progress { quiet, resumed, start: Instant::now(), last: Instant::now(), tty: std::io::stderr().is_terminal(), decile: 0, shown: None, edge_told: false }
+        Progress { quiet, resumed, start: Instant::now(), last: Instant::now(), tty: std::io::stderr().is_terminal(), decile: 0, shown: None, first: 0, edge_told: false }
     }
 
     pub fn event(&mut self, run: &Run, event: Event) {
@@ -34,6 +36,7 @@ impl Progress {
                     let _ = writeln!(std::io::stderr(), "resumed at increment {} of {}", run.next, run.steps.len());
                 }
                 self.start = Instant::now();
+                self.first = run.next;
             }
             Event::Increment(step) => {
                 let n = run.solver.summary().edge_contact;
@@ -67,7 +70,7 @@ impl Progress {
         let t = &run.totals;
         let per = if t.increments > 0 { t.iterations as f64 / t.increments as f64 } else { 0.0 };
         let elapsed = self.start.elapsed().as_secs_f64();
-        let eta = if done > 0 { elapsed / frac.max(1e-9) * (1.0 - frac) } else { 0.0 };
+        let eta = eta(elapsed, self.first, done, total);
         let cyc = if cycles > 0 { format!(" cycle {cycle}/{cycles}") } else { String::new() };
         let krylov = if t.krylov_iterations > 0 { format!(", Krylov {:.1} it/Newton it", t.krylov_iterations as f64 / t.iterations.max(1) as f64) } else { String::new() };
         let edge = match run.solver.summary().edge_contact {
@@ -84,5 +87,30 @@ impl Progress {
         } else {
             let _ = writeln!(err, "{line}");
         }
+    }
+}
+
+/// Seconds to the end at the pace of this session: `elapsed` seconds took the run from
+/// increment `first` to `done` of `total` (jumped cycles count as passed).
+fn eta(elapsed: f64, first: usize, done: usize, total: usize) -> f64 {
+    match done.saturating_sub(first) {
+        0 => 0.0,
+        passed => elapsed / passed as f64 * total.saturating_sub(done) as f64,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::eta;
+
+    #[test]
+    fn eta_counts_only_this_sessions_pace() {
+        // A fresh run: 10 of 100 increments in 5 s leaves 45 s.
+        assert_eq!(eta(5.0, 0, 10, 100), 45.0);
+        // Resumed at 6033 of 8000, one increment in 4.8 s: 1966 more take 9436.8 s (the
+        // whole run's share would give 2 s).
+        assert!((eta(4.8, 6033, 6034, 8000) - 4.8 * 1966.0).abs() < 1e-9);
+        assert_eq!(eta(3.0, 50, 50, 100), 0.0);
+        assert_eq!(eta(3.0, 0, 100, 100), 0.0);
     }
 }
