@@ -5,7 +5,10 @@
 //! corrected to the trapezoidal rule, `w̄ += J/2 (r' - r)`, and `J/2 max|r' - r|` over
 //! the largest wear gap estimates the error of the Euler jump. A jump whose estimate
 //! exceeds the tolerance is taken back and retried smaller; the next jump's size
-//! follows the estimate (the trapezoidal error grows as `J^2`).
+//! follows the estimate (the trapezoidal error grows as `J^2`). The next jump goes from
+//! the cycle after the check cycle, at its rate: a cycle begun at a jumped state wears
+//! more than the cycles around it (on fine meshes: 160 x 160 Fig. 3), and jumps taken at
+//! check cycles' rates carried that excess on, growing it jump by jump.
 use crate::state::State;
 
 /// What a cycle changed: per node the wear gap and slip path, the dissipation and the time.

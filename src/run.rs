@@ -29,7 +29,8 @@ pub struct RunOptions {
     /// with a checkpoint; `Run::interrupted` then says so.
     pub interrupt: Option<&'static std::sync::atomic::AtomicBool>,
     /// Jump over cycles of a cyclic segment (`crate::jump`) with this tolerance on the
-    /// wear gap's error per jump, relative to the largest wear gap. Output cycles and
+    /// wear gap's error per jump, relative to the largest wear gap. A jump is followed by
+    /// a check cycle and a settle cycle, whose rate the next jump takes. Output cycles and
     /// each segment's last cycle are computed; a resumed run starts the control afresh.
     pub jump: Option<f64>,
 }
@@ -381,8 +382,9 @@ impl Run {
     }
 
     /// Cycle jumping at the end of a computed cycle (`crate::jump`), first part: judges
-    /// the last jump by this cycle and corrects it, or takes it back (the state is the
-    /// one before the jump again) to be retried smaller by `jump`.
+    /// the last jump by this cycle and corrects it (then no jump: the next cycle settles),
+    /// or takes it back (the state is the one before the jump again) to be retried
+    /// smaller by `jump`; after a cycle that began at a computed state, jumps from it.
     fn judge_jump(&mut self, tolerance: f64) -> Result<Option<Judged>> {
         let Some(start) = self.jumping.start.take() else { return Ok(None) };
         let end = self.solver.state().clone();
@@ -393,9 +395,11 @@ impl Run {
         let check = crate::jump::check(size, &before, &rate, &end.wear, tolerance);
         self.jumping.size = check.next;
         if check.accepted {
-            let corrected = crate::jump::correct(&end, size, &before, &rate);
-            self.solver.set_state(corrected.clone())?;
-            return Ok(Some(Judged { state: corrected, rates: rate, taken_back: false }));
+            // The next jump waits for the settle cycle: a cycle begun at a jumped state
+            // wears more than one begun at a computed state (160 x 160 Fig. 3: the check
+            // cycles' excess grew by about 0.3 % a jump when jumps went from them).
+            self.solver.set_state(crate::jump::correct(&end, size, &before, &rate))?;
+            return Ok(None);
         }
         // Back to before the jump, which is retried smaller with the same rate.
         self.jumping.rejected += 1;

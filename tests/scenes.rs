@@ -238,9 +238,10 @@ fn fig3_at_four_times_the_wear_converges_quick() {
 
 /// Cycle jumping (`fretting::jump`, `RunOptions::jump`) on Fig. 3 shortened to 100
 /// cycles (k = 1e-8, outputs every 50): against the run of every cycle, the worn volume
-/// and the largest wear gap after 100 cycles are within 1 % at the tolerance 1e-2
-/// (measured 0.24 %, 28 of 100 cycles computed), the error shrinks at 1e-3 (0.048 %,
-/// 51 computed), and the jumped runs compute fewer cycles. (The tolerance bounds each jump's estimated error
+/// and the largest wear gap after 100 cycles are within 1 % at the tolerances 3e-2 and
+/// 1e-2 (measured 0.13 % and 0.11 %, 32 and 44 of 100 cycles computed, one jump taken
+/// back at 3e-2), the error shrinks at 1e-3 (0.022 %, 67 computed), and the jumped runs
+/// compute fewer cycles. (The tolerance bounds each jump's estimated error
 /// relative to the largest wear gap; errors add over the jumps, so the bound is not a
 /// bound on the final error, which the test measures.)
 #[test]
@@ -275,13 +276,15 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
         std::fs::remove_dir_all(&dir).ok();
         let s = r.solver.summary();
         eprintln!("jump {jump:?}: {} jumps taken back", r.jumping.rejected);
-        (s.worn_volume, s.max_wear, r.scene.program.cycles() - r.jumping.jumped)
+        (s.worn_volume, s.max_wear, r.scene.program.cycles() - r.jumping.jumped, r.jumping.rejected)
     };
-    let (v, w, n) = run(None);
+    let (v, w, n, _) = run(None);
     assert_eq!(n, 100);
     let mut last = f64::INFINITY;
-    for tol in [1e-2, 1e-3] {
-        let (vj, wj, nj) = run(Some(tol));
+    let mut taken_back = 0;
+    for tol in [3e-2, 1e-2, 1e-3] {
+        let (vj, wj, nj, rejected) = run(Some(tol));
+        taken_back += rejected;
         let err = ((vj - v) / v).abs().max(((wj - w) / w).abs());
         eprintln!("jump tolerance {tol:e}: {nj} of 100 cycles computed, worn volume {vj:.6e} (full {v:.6e}), max wear gap {wj:.6e} (full {w:.6e}), error {err:.2e}");
         assert!(nj < 100, "tolerance {tol}: no cycle jumped");
@@ -289,6 +292,7 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
         assert!(err < last, "tolerance {tol}: error {err:e} not below the looser tolerance's {last:e}");
         last = err;
     }
+    assert!(taken_back > 0, "no jump taken back: the history's and totals' take-back untested");
 }
 
 /// Adaptive increments (`[solver] wear-tolerance`): Fig. 3 shortened to 5 cycles of 20
