@@ -6,9 +6,10 @@
 //! the largest wear gap estimates the error of the Euler jump. A jump whose estimate
 //! exceeds the tolerance is taken back and retried smaller; the next jump's size
 //! follows the estimate (the trapezoidal error grows as `J^2`). The next jump goes from
-//! the cycle after the check cycle, at its rate: a cycle begun at a jumped state wears
-//! more than the cycles around it (on fine meshes: 160 x 160 Fig. 3), and jumps taken at
-//! check cycles' rates carried that excess on, growing it jump by jump.
+//! the cycle after the check cycle, at its rate: on the 160 x 160 half-space Fig. 3 the
+//! check cycles of a run whose jumps took their rates wore more than cycles computed in
+//! sequence, by an excess that grew jump by jump (to 7 %) and that the estimate cannot
+//! see, every check cycle sharing it; the cycle after a check cycle carries less of it.
 use crate::state::State;
 
 /// What a cycle changed: per node the wear gap and slip path, the dissipation and the time.

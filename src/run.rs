@@ -395,9 +395,9 @@ impl Run {
         let check = crate::jump::check(size, &before, &rate, &end.wear, tolerance);
         self.jumping.size = check.next;
         if check.accepted {
-            // The next jump waits for the settle cycle: a cycle begun at a jumped state
-            // wears more than one begun at a computed state (160 x 160 Fig. 3: the check
-            // cycles' excess grew by about 0.3 % a jump when jumps went from them).
+            // The next jump waits for the settle cycle, whose rate carries less of an
+            // excess wear of check cycles (160 x 160 Fig. 3: it grew by about 0.35 % a
+            // jump when jumps took the check cycles' rates).
             self.solver.set_state(crate::jump::correct(&end, size, &before, &rate))?;
             return Ok(None);
         }
