@@ -12,7 +12,7 @@ program punch_fortran
   type(fretting_info) :: info
   type(c_ptr) :: raw, ref
   integer :: k
-  real(c_double) :: d, worst
+  real(c_double) :: d, worst, worn
 
   call check(fretting_export_punch(1, c_null_ptr, n_dofs, nnz, nc, c_null_ptr, c_null_ptr, c_null_ptr, c_null_ptr, &
        c_null_ptr, c_null_ptr, c_null_ptr), "export sizes")
@@ -30,6 +30,7 @@ program punch_fortran
        c_loc(frames), c_loc(gaps), c_loc(weights), 0.3d0, 1d-11, c_loc(opts), raw), "create")
   call check(fretting_create_punch(1, c_null_ptr, 0.3d0, 1d-11, c_loc(opts), ref), "create built-in")
   worst = 0
+  worn = 0
   do k = 1, 40
      d = 7d-5 * k / 40
      call check(fretting_set_foundation(raw, d, 0d0, 0d0), "foundation")
@@ -39,8 +40,9 @@ program punch_fortran
      call check(fretting_get_state(raw, nc, c_loc(p1), c_null_ptr, c_null_ptr, c_null_ptr, c_null_ptr), "state")
      call check(fretting_get_state(ref, nc, c_loc(p2), c_null_ptr, c_null_ptr, c_null_ptr, c_null_ptr), "state")
      worst = max(worst, maxval(abs(p1 - p2)) / maxval(abs(p2)))
+     call check(fretting_get_info(raw, info), "info")
+     worn = worn + info%worn_volume_step
   end do
-  call check(fretting_get_info(raw, info), "info")
   print '(a, es12.5, a, es9.2)', 'punch.f90: force ', info%force(1), ' N, worst |dP|/|P| ', worst
   ! A bad call from Fortran: the message names the problem.
   if (fretting_step(raw, -1d0, c_null_ptr, 0_c_int64_t) /= FRETTING_STATUS_INVALID_ARGUMENT) error stop "dt < 0 accepted"
@@ -48,6 +50,10 @@ program punch_fortran
   call fretting_free(raw)
   call fretting_free(ref)
   if (worst > 1d-12) error stop "raw and built-in solvers differ"
+  ! The last members of fretting_info line up with the C struct's.
+  if (abs(worn - info%worn_volume) > 1d-12 * info%worn_volume) error stop "the increments' worn volumes do not add up"
+  if (info%entry_worn_volume_step < 0 .or. info%entry_worn_volume_step > info%worn_volume_step) error stop "entry wear"
+
 contains
   subroutine check(status, what)
     integer(c_int32_t), intent(in) :: status

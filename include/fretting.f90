@@ -8,7 +8,7 @@ module fretting
 
   ! FRETTING_ABI_VERSION of the C header (Fortran names are case-insensitive, so it
   ! cannot share its name with the function fretting_abi_version).
-  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 5
+  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 6
   integer(c_int32_t), parameter :: FRETTING_STATUS_OK = 0, FRETTING_STATUS_NULL_POINTER = 1, &
        FRETTING_STATUS_INVALID_ARGUMENT = 2, FRETTING_STATUS_NON_FINITE = 3, FRETTING_STATUS_SINGULAR = 4, &
        FRETTING_STATUS_NOT_CONVERGED = 5, FRETTING_STATUS_BUFFER_TOO_SMALL = 6, FRETTING_STATUS_INTERNAL = 7
@@ -47,6 +47,7 @@ module fretting
      integer(c_int64_t) :: n_edge_contact
      integer(c_int64_t) :: factor_nonzeros
      real(c_double) :: foundation(3)
+     real(c_double) :: worn_volume_step, entry_worn_volume_step, wear_rule_excess_step
   end type fretting_info
 
   interface

@@ -34,8 +34,9 @@
 // `fretting_set_patch_edge`). 5: general surfaces (`fretting_surface_facets`), DOF
 // positions for the ordering, condensed hosts (`fretting_create_condensed`,
 // `fretting_get_compliance`), force control (`fretting_set_drive`,
-// `FrettingInfo::foundation`).
-#define FRETTING_ABI_VERSION 5
+// `FrettingInfo::foundation`). 6: the last increment's wear and its time-error terms
+// (`FrettingInfo::worn_volume_step`, `entry_worn_volume_step`, `wear_rule_excess_step`).
+#define FRETTING_ABI_VERSION 6
 
 // Status codes of every function.
 enum FrettingStatus
@@ -166,6 +167,15 @@ typedef struct FrettingInfo {
   // The foundation's position (d_n, d_t, d_o) at the state, m: as set, or solved for a
   // force-driven direction (`fretting_set_drive`).
   double foundation[3];
+  // Of the last increment (m^3): the volume worn; of it, the part worn by nodes open
+  // at the increment's start (the paper's contact entry wears their slip over the
+  // whole increment, an error of the time step); and the paper's wear rule (eq. 4 at
+  // the end's P_n) less the trapezoidal rule at the same solutions, the leading term
+  // of its time error (0 under the trapezoidal rule). Summed over a run, shares of
+  // the worn volume above a few per cent say the increments are too long.
+  double worn_volume_step;
+  double entry_worn_volume_step;
+  double wear_rule_excess_step;
 } FrettingInfo;
 
 #ifdef __cplusplus

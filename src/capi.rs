@@ -26,8 +26,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// `fretting_set_patch_edge`). 5: general surfaces (`fretting_surface_facets`), DOF
 /// positions for the ordering, condensed hosts (`fretting_create_condensed`,
 /// `fretting_get_compliance`), force control (`fretting_set_drive`,
-/// `FrettingInfo::foundation`).
-pub const FRETTING_ABI_VERSION: i32 = 5;
+/// `FrettingInfo::foundation`). 6: the last increment's wear and its time-error terms
+/// (`FrettingInfo::worn_volume_step`, `entry_worn_volume_step`, `wear_rule_excess_step`).
+pub const FRETTING_ABI_VERSION: i32 = 6;
 
 /// Status codes of every function.
 #[repr(i32)]
@@ -134,6 +135,15 @@ pub struct FrettingInfo {
     /// The foundation's position (d_n, d_t, d_o) at the state, m: as set, or solved for a
     /// force-driven direction (`fretting_set_drive`).
     pub foundation: [f64; 3],
+    /// Of the last increment (m^3): the volume worn; of it, the part worn by nodes open
+    /// at the increment's start (the paper's contact entry wears their slip over the
+    /// whole increment, an error of the time step); and the paper's wear rule (eq. 4 at
+    /// the end's P_n) less the trapezoidal rule at the same solutions, the leading term
+    /// of its time error (0 under the trapezoidal rule). Summed over a run, shares of
+    /// the worn volume above a few per cent say the increments are too long.
+    pub worn_volume_step: f64,
+    pub entry_worn_volume_step: f64,
+    pub wear_rule_excess_step: f64,
 }
 
 /// Opaque solver handle.
@@ -777,6 +787,9 @@ pub unsafe extern "C" fn fretting_get_info(h: *const FrettingSolver, info: *mut 
             n_edge_contact: sum.edge_contact as i64,
             factor_nonzeros: s.bulk().fe().map_or(0, |c| c.stats.nnz_l as i64),
             foundation: [st.foundation.d_n, st.foundation.d_t, st.foundation.d_o],
+            worn_volume_step: st.last.worn_volume,
+            entry_worn_volume_step: st.last.entry_worn_volume,
+            wear_rule_excess_step: st.last.rule_excess,
         };
         Ok(())
     })

@@ -15,8 +15,9 @@ use crate::state::{Foundation, State, StepReport};
 const MAGIC: &[u8; 8] = b"FRETCKPT";
 /// The format version written; images of other versions are refused (2: run
 /// checkpoints carry the counts of contact on the patch's edge; 3: and the wear rule's
-/// excess over the trapezoidal rule).
-pub const VERSION: u32 = 3;
+/// excess over the trapezoidal rule; 4: a state's last increment carries its
+/// contact-entry wear and the rule's excess).
+pub const VERSION: u32 = 4;
 const HEADER: usize = 8 + 4 + 4 + 8 + 8;
 
 /// What an image holds.
@@ -178,7 +179,7 @@ pub fn write_state(w: &mut Writer, s: &State) {
     for x in [l.newton.iterations, l.newton.line_search_reductions, l.newton.max_active_rows, l.newton.krylov_iterations, l.substeps, l.open, l.stick, l.slip] {
         w.usize(x);
     }
-    w.f64s(&[l.newton.residual, l.dissipation, l.worn_volume]);
+    w.f64s(&[l.newton.residual, l.dissipation, l.worn_volume, l.entry_worn_volume, l.rule_excess]);
     for v in [&s.p, &s.alpha, &s.u, &s.external.u, &s.external.balance, &s.wear, &s.slip_path] {
         w.f64s(v);
     }
@@ -198,8 +199,8 @@ pub fn read_state(r: &mut Reader, n_nodes: usize, n_rigid: usize) -> Result<Stat
     let counts: Vec<usize> = (0..8).map(|_| r.count("a step count", usize::MAX)).collect::<Result<_>>()?;
     [last.newton.iterations, last.newton.line_search_reductions, last.newton.max_active_rows, last.newton.krylov_iterations, last.substeps, last.open, last.stick, last.slip] =
         counts.try_into().unwrap();
-    let l = r.f64s("last step", 3)?;
-    (last.newton.residual, last.dissipation, last.worn_volume) = (l[0], l[1], l[2]);
+    let l = r.f64s("last step", 5)?;
+    (last.newton.residual, last.dissipation, last.worn_volume, last.entry_worn_volume, last.rule_excess) = (l[0], l[1], l[2], l[3], l[4]);
     let n3 = crate::sizes::product("checkpoint", 3, n_nodes)?;
     let p = r.f64s("P", n3)?;
     let alpha = r.f64s("alpha", n_rigid)?;

@@ -79,7 +79,7 @@ pub struct Jumping {
 const ENTRY_WARNING: f64 = 0.1;
 
 /// The share of the volume worn increment by increment that the paper's wear rule wears
-/// beyond the trapezoidal rule at the same solutions (`Totals::rule_excess`), above
+/// beyond the trapezoidal rule at the same solutions (`StepReport::rule_excess`), above
 /// which the summary warns.
 const RULE_WARNING: f64 = 0.05;
 
@@ -106,16 +106,10 @@ pub struct Totals {
     /// number (0 for none), normal force (N), maximum pressure (Pa), contact and stick
     /// areas (m^2): the full-load state of a cycle (a cyclic run ends withdrawn).
     pub cycle_peak: (usize, usize, [f64; 4]),
-    /// Volume worn increment by increment (m^3), and of it by nodes open at their
-    /// increment's start: the paper's contact entry (`stepping::Entry::Increment`) wears
-    /// their slip over the whole increment, an error of the time step.
+    /// Sums over the increments of `StepReport`'s `worn_volume`, `entry_worn_volume`
+    /// and `rule_excess` (m^3).
     pub worn_volume: f64,
     pub entry_worn_volume: f64,
-    /// The paper's wear rule (`stepping::WearRule::Implicit`, eq. 4 at the end's `P_n`)
-    /// against the trapezoidal rule at the same solutions (m^3), summed over the
-    /// increments: the leading term of its time error, `k |ū_i| (P_n,1 - P_n,0) / 2` per
-    /// node (a node opening in the increment: `-k |ū_i| P_n,0 / 2`, as if it opened at
-    /// the end; a cut or refined increment counts as one). 0 under the trapezoidal rule.
     pub rule_excess: f64,
 }
 
@@ -221,9 +215,6 @@ impl Run {
         let Some(step) = self.steps.get(self.next) else { return invalid!("the load program is finished") };
         let t0 = Instant::now();
         let start = self.same_phase[self.next].and_then(|k| self.recent.get(&k));
-        // Each node's P_n and wear gap at the increment's start.
-        let before = self.solver.state();
-        let start_nodes: Vec<(f64, f64)> = (0..self.solver.n_nodes()).map(|i| (before.p[3 * i], before.wear[i])).collect();
         let report = self.solver.step_driven(step.dt, Load::Patterns(&step.to.amplitudes), step.to.drive(), start.map(|v| v.as_slice())).cloned().map_err(|e| match e {
             Error::NotConverged(mut f) => {
                 (f.increment, f.cycle) = (Some(step.number), Some(step.cycle));
@@ -239,20 +230,8 @@ impl Run {
         t.krylov_iterations += report.newton.krylov_iterations;
         t.max_iterations = t.max_iterations.max(report.newton.iterations);
         t.worn_volume += report.worn_volume;
-        let (weights, after, laws) = (self.solver.weights(), self.solver.state(), self.solver.laws());
-        let implicit = self.solver.options().wear_rule == crate::stepping::WearRule::Implicit;
-        for (i, &(p0, w0)) in start_nodes.iter().enumerate() {
-            let (dw, p1) = (after.wear[i] - w0, after.p[3 * i]);
-            if p0 <= 0.0 {
-                t.entry_worn_volume += weights[i] * dw;
-            }
-            if implicit && p1 > 0.0 {
-                t.rule_excess += weights[i] * dw * (p1 - p0.max(0.0)) / (2.0 * p1);
-            } else if implicit && p0 > 0.0 {
-                let slip = after.last_slip[i];
-                t.rule_excess -= weights[i] * 0.5 * laws[i].kappa * p0 * slip[0].hypot(slip[1]);
-            }
-        }
+        t.entry_worn_volume += report.entry_worn_volume;
+        t.rule_excess += report.rule_excess;
         let sum = self.solver.summary();
         // A peak moves only when exceeded beyond round-off (1e-9): of a constant force
         // (the block's), the first increment stays, whatever the last digits do.

@@ -45,6 +45,16 @@ pub struct StepReport {
     pub dissipation: f64,
     /// Volume worn in the increment, `sum I_i Δw_i = k sum P_n |ū|` (m^3).
     pub worn_volume: f64,
+    /// Of `worn_volume`, the part worn by nodes open at the increment's start (m^3): the
+    /// paper's contact entry (`stepping::Entry::Increment`) wears their slip over the
+    /// whole increment, an error of the time step.
+    pub entry_worn_volume: f64,
+    /// The paper's wear rule (`stepping::WearRule::Implicit`, eq. 4 at the end's `P_n`)
+    /// against the trapezoidal rule at the same solutions (m^3): the leading term of its
+    /// time error, `k |ū_i| (P_n,1 - P_n,0) / 2` per node (a node opening in the
+    /// increment: `-k |ū_i| P_n,0 / 2`, as if it opened at the end; a cut or refined
+    /// increment counts as one). 0 under the trapezoidal rule.
+    pub rule_excess: f64,
 }
 
 impl StepReport {
@@ -53,6 +63,23 @@ impl StepReport {
         self.open = status.iter().filter(|x| **x == Status::Open).count();
         self.stick = status.iter().filter(|x| **x == Status::Stick).count();
         self.slip = status.iter().filter(|x| **x == Status::Slip).count();
+    }
+
+    /// Adds the later increment `r` to these (a step of several increments): counts,
+    /// work and volumes summed, the residual and the statuses `r`'s.
+    pub fn add(&mut self, r: &StepReport) {
+        let (n, m) = (&mut self.newton, &r.newton);
+        n.iterations += m.iterations;
+        n.line_search_reductions += m.line_search_reductions;
+        n.krylov_iterations += m.krylov_iterations;
+        n.max_active_rows = n.max_active_rows.max(m.max_active_rows);
+        n.residual = m.residual;
+        self.substeps += r.substeps;
+        (self.open, self.stick, self.slip) = (r.open, r.stick, r.slip);
+        self.dissipation += r.dissipation;
+        self.worn_volume += r.worn_volume;
+        self.entry_worn_volume += r.entry_worn_volume;
+        self.rule_excess += r.rule_excess;
     }
 }
 

@@ -438,6 +438,7 @@ impl Solver {
                 })));
             }
         }
+        self.wear_time_errors(&next, &mut report);
         next.time = self.state.time + dt;
         next.increments = self.state.increments + 1;
         next.last = report;
@@ -680,6 +681,25 @@ impl Solver {
         s.foundation = foundation;
         s.external = external.clone();
         Ok(())
+    }
+
+    /// The increment's `entry_worn_volume` and `rule_excess` (`StepReport`) from the
+    /// converged state to `end`, the whole step (cut or refined) as one increment.
+    fn wear_time_errors(&self, end: &State, report: &mut StepReport) {
+        let implicit = self.options.wear_rule == WearRule::Implicit;
+        let start = &self.state;
+        for i in 0..self.n_nodes() {
+            let (p0, p1, dw, w) = (start.p[3 * i], end.p[3 * i], end.wear[i] - start.wear[i], self.weights[i]);
+            if p0 <= 0.0 {
+                report.entry_worn_volume += w * dw;
+            }
+            if implicit && p1 > 0.0 {
+                report.rule_excess += w * dw * (p1 - p0.max(0.0)) / (2.0 * p1);
+            } else if implicit && p0 > 0.0 {
+                let slip = end.last_slip[i];
+                report.rule_excess -= w * 0.5 * self.laws[i].kappa * p0 * slip[0].hypot(slip[1]);
+            }
+        }
     }
 
     /// Whether any node wears (`k > 0`).

@@ -387,7 +387,7 @@ fn withdrawal_to_zero_indentation_opens_every_node_at_once() {
 /// Richardson limit (first order) of the paper's rule at 160 and 640. Measured: +9.9 %
 /// with the paper's rule, -0.3 % trapezoidal; asserted: less than a quarter of the
 /// paper's error and under 2 %. The friction work stays `mu / k` times the worn volume.
-/// The paper's rule's run estimates the rules' difference (`Totals::rule_excess`, the
+/// The paper's rule's run estimates the rules' difference (`StepReport::rule_excess`, the
 /// local excess over the trapezoidal rule summed along its own solutions): at k = 1e-14
 /// the wear changes the solutions by round-off, so the estimate is the difference
 /// (measured 9.24666 % both; asserted to 1e-6 of it); at the scene's k = 1e-8 the worn

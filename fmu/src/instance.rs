@@ -6,7 +6,7 @@ use crate::variables::{self, Causality, Kind, Role, Var};
 use fretting::checkpoint::{Hasher, Kind as Image, Reader, Writer};
 use fretting::newton::Tolerance;
 use fretting::scene::Scene;
-use fretting::stepping::{Drive, Load, Solver, SolverOptions, State, Tribology};
+use fretting::stepping::{Drive, Load, Solver, SolverOptions, State, StepReport, Tribology};
 use std::path::{Path, PathBuf};
 
 /// The FMI states this implementation distinguishes.
@@ -112,8 +112,7 @@ pub struct Snapshot {
     pub inputs: Vec<f64>,
     pub previous_inputs: Vec<f64>,
     pub state: Option<State>,
-    pub last_dissipation: f64,
-    pub last_iterations: i32,
+    pub last_step: StepReport,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -148,8 +147,8 @@ pub struct Instance {
     pub last_successful_time: f64,
     solver: Option<Solver>,
     initial: Option<State>,
-    last_dissipation: f64,
-    last_iterations: i32,
+    /// The last communication step's increments summed (`StepReport::add`).
+    last_step: StepReport,
     /// The solver options of the scene in use (the `tolerance` parameter 0 restores them).
     scene_options: Option<SolverOptions>,
     /// The stop time of `fmi2SetupExperiment`, when defined.
@@ -194,8 +193,7 @@ impl Instance {
             last_successful_time: 0.0,
             solver: None,
             initial: None,
-            last_dissipation: 0.0,
-            last_iterations: 0,
+            last_step: StepReport::default(),
             scene_options: None,
             stop_time: None,
             gave_up: false,
@@ -335,8 +333,7 @@ impl Instance {
         self.last_successful_time = 0.0;
         self.solver = None;
         self.initial = None;
-        self.last_dissipation = 0.0;
-        self.last_iterations = 0;
+        self.last_step = StepReport::default();
         self.scene_options = None;
         self.stop_time = None;
         self.gave_up = false;
@@ -500,7 +497,10 @@ impl Instance {
             Role::StickArea => ok(summary().stick_area),
             Role::WornVolume => ok(summary().worn_volume),
             Role::MaxWear => ok(summary().max_wear),
-            Role::DissipationStep => ok(self.last_dissipation),
+            Role::DissipationStep => ok(self.last_step.dissipation),
+            Role::WornVolumeStep => ok(self.last_step.worn_volume),
+            Role::EntryWornVolumeStep => ok(self.last_step.entry_worn_volume),
+            Role::WearRuleExcessStep => ok(self.last_step.rule_excess),
             Role::DissipationTotal => ok(summary().dissipation_total),
             Role::Pressure => out(&|s| s.state().p[3 * e] / s.weights()[e]),
             Role::WearGap => out(&|s| s.state().wear[e]),
@@ -521,7 +521,7 @@ impl Instance {
             Role::IncrementsPerStep => Ok(self.params.increments),
             Role::MaxCuts => Ok(self.params.max_cuts),
             Role::Control(k) => Ok(self.params.control[k] as i32),
-            Role::NewtonIterations => Ok(self.last_iterations),
+            Role::NewtonIterations => Ok(self.last_step.newton.iterations.min(i32::MAX as usize) as i32),
             Role::EdgeContact => Ok(self.edge_contact() as i32),
             Role::Status => Ok(self.solver.as_ref().map_or(0, |s| s.state().status[e] as i32)),
             _ => error(format!("{} is not an Integer", v.name)),
@@ -563,7 +563,7 @@ impl Instance {
         let n = self.params.increments as usize;
         // The inputs reached at t + h: the values set, moved on by their derivatives.
         let target: Vec<f64> = self.inputs.iter().zip(&self.derivatives).map(|(u, d)| u + d * h).collect();
-        let (mut dissipation, mut iterations) = (0.0, 0);
+        let mut step = StepReport::default();
         let mut at = self.previous_inputs.clone();
         let mut intermediate = intermediate;
         for k in 1..=n {
@@ -586,10 +586,7 @@ impl Instance {
             let drive: [Drive; 3] = std::array::from_fn(|d| if self.params.control[d] { Drive::Force(at[3 + d]) } else { Drive::Position(at[d]) });
             let solver = self.solver.as_mut().unwrap();
             match solver.step_driven(h / n as f64, Load::Patterns(&at[LOADS..]), drive, None) {
-                Ok(r) => {
-                    dissipation += r.dissipation;
-                    iterations += r.newton.iterations;
-                }
+                Ok(r) => step.add(r),
                 Err(e) => {
                     self.gave_up = true;
                     return Err(failed(self, Fault::Discard(format!("step from t = {t} by {h} failed at increment {k} of {n}: {e}; the FMU stays at t = {t}"))));
@@ -601,8 +598,7 @@ impl Instance {
         self.derivatives.iter_mut().for_each(|d| *d = 0.0);
         self.time = t + h;
         self.last_successful_time = self.time;
-        self.last_dissipation = dissipation;
-        self.last_iterations = iterations as i32;
+        self.last_step = step;
         self.mode = Mode::StepComplete;
         self.gave_up = false;
         Ok(())
@@ -616,8 +612,7 @@ impl Instance {
             inputs: self.inputs.clone(),
             previous_inputs: self.previous_inputs.clone(),
             state: self.solver.as_ref().map(|s| s.state().clone()),
-            last_dissipation: self.last_dissipation,
-            last_iterations: self.last_iterations,
+            last_step: self.last_step.clone(),
         }
     }
 
@@ -648,8 +643,7 @@ impl Instance {
         self.params = s.params.clone();
         self.inputs = s.inputs.clone();
         self.previous_inputs = s.previous_inputs.clone();
-        self.last_dissipation = s.last_dissipation;
-        self.last_iterations = s.last_iterations;
+        self.last_step = s.last_step.clone();
         self.gave_up = false;
         self.derivatives.iter_mut().for_each(|d| *d = 0.0);
         Ok(())
@@ -701,7 +695,8 @@ impl Snapshot {
         for c in self.params.control {
             w.u64(c as u64);
         }
-        w.f64(self.last_dissipation).u64(self.last_iterations as u64);
+        let l = &self.last_step;
+        w.f64s(&[l.dissipation, l.worn_volume, l.entry_worn_volume, l.rule_excess]).u64(l.newton.iterations as u64);
         w.usize(self.inputs.len()).f64s(&self.inputs).f64s(&self.previous_inputs);
         w.u64(self.state.is_some() as u64);
         if let Some(s) = &self.state {
@@ -728,8 +723,10 @@ impl Snapshot {
         for c in &mut control {
             *c = r.count("control", 1)? == 1;
         }
-        let last_dissipation = r.f64("dissipation")?;
-        let last_iterations = r.count("iterations", i32::MAX as usize)? as i32;
+        let mut last_step = StepReport::default();
+        let l = r.f64s("the last step's work and volumes", 4)?;
+        (last_step.dissipation, last_step.worn_volume, last_step.entry_worn_volume, last_step.rule_excess) = (l[0], l[1], l[2], l[3]);
+        last_step.newton.iterations = r.count("iterations", usize::MAX)?;
         let n = r.count("inputs", inst.inputs.len())?;
         if n != inst.inputs.len() || mu < 0.0 || wear < 0.0 || increments < 1 || tolerance < 0.0 {
             return Err(fretting::Error::InvalidInput("it holds inputs or parameters this FMU does not accept".into()));
@@ -741,6 +738,6 @@ impl Snapshot {
             _ => None,
         };
         r.end()?;
-        Ok(Snapshot { mode, time, params: Params { scene, mu, wear, increments, tolerance, max_cuts, control }, inputs, previous_inputs, state, last_dissipation, last_iterations })
+        Ok(Snapshot { mode, time, params: Params { scene, mu, wear, increments, tolerance, max_cuts, control }, inputs, previous_inputs, state, last_step })
     }
 }

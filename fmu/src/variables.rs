@@ -54,6 +54,9 @@ pub enum Role {
     WornVolume,
     MaxWear,
     DissipationStep,
+    WornVolumeStep,
+    EntryWornVolumeStep,
+    WearRuleExcessStep,
     DissipationTotal,
     NewtonIterations,
     EdgeContact,
@@ -195,6 +198,19 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         ("max_wear", Role::MaxWear, Some("m"), "Maximum wear gap"),
         ("dissipation_step", Role::DissipationStep, Some("J"), "Friction work in the last communication step"),
         ("dissipation_total", Role::DissipationTotal, Some("J"), "Friction work since the start"),
+        ("worn_volume_step", Role::WornVolumeStep, Some("m3"), "Volume worn in the last communication step"),
+        (
+            "entry_worn_volume_step",
+            Role::EntryWornVolumeStep,
+            Some("m3"),
+            "Of worn_volume_step, the part worn by nodes open at their increment's start: the paper's contact entry wears their slip over the whole increment, an error of the time step (a large share: more increments_per_step)",
+        ),
+        (
+            "wear_rule_excess_step",
+            Role::WearRuleExcessStep,
+            Some("m3"),
+            "In the last communication step, the paper's wear rule (Archard with the increment's end P_n) less the trapezoidal rule at the same solutions: the leading term of its time error (a large share of worn_volume_step: more increments_per_step)",
+        ),
     ];
     // Resultants of a symmetric model are those of the modelled part.
     let planes = scene.model.symmetry_planes();

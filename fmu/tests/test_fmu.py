@@ -401,7 +401,7 @@ def test_cyclic_fretting_hysteresis_and_dissipation(tmp_path, fmi):
 
 
 def outputs(s):
-    names = ["normal_force", "tangential_force_t", "max_pressure", "worn_volume", "dissipation_total", "pressure[61]", "wear_gap[61]"]
+    names = ["normal_force", "tangential_force_t", "max_pressure", "worn_volume", "dissipation_total", "worn_volume_step", "entry_worn_volume_step", "wear_rule_excess_step", "pressure[61]", "wear_gap[61]"]
     return list(s.get(*names)) + [s.get_int("newton_iterations")]
 
 
@@ -645,6 +645,35 @@ def test_variable_communication_steps_as_a_master_would(fmi):
     assert s.get("time")[0] == 5.5 if fmi == 3 else True
     assert s.get_int("newton_iterations") > 0
     s.close()
+
+
+def test_wear_per_step_adds_up_and_reports_its_time_error(fmi):
+    """The communication step's worn volume, its contact-entry part and the paper's
+    rule's excess over the trapezoidal rule: the steps' volumes add up to worn_volume
+    (1e-12: sums of the same numbers in another order); from an all-open start the
+    first increment's wear is all contact entry and the paper's rule (the end's P_n)
+    wears twice the trapezoidal mean of 0 and P_n, so its excess is half (1e-12); later
+    steps' parts lie between 0 and their volume; four increments per step against one:
+    the excess's share of the worn volume shrinks (measured 0.286 -> 0.228: the
+    first step's jump to 0.65 of the largest indentation and the contact's entries and exits
+    keep it from halving twice)."""
+    d = lambda k: 7e-5 * (0.5 + 0.5 * math.sin(0.3 * k))
+    shares = {}
+    for n in (1, 4):
+        s = Slave(fmu_path("fretting", fmi), wear_coefficient=1e-9, increments_per_step=n)
+        worn, excess = 0.0, 0.0
+        for k in range(1, 21):
+            s.step(indentation=d(k))
+            step, entry, rule = s.get("worn_volume_step", "entry_worn_volume_step", "wear_rule_excess_step")
+            worn, excess = worn + step, excess + rule
+            assert 0.0 <= entry <= step, (n, k, entry, step)
+            if k == 1 and n == 1:
+                assert step > 0.0 and entry == step and abs(rule - 0.5 * step) <= 1e-12 * step, (step, entry, rule)
+        total = s.get("worn_volume")[0]
+        assert total > 0.0 and abs(worn - total) <= 1e-12 * total, (n, worn, total)
+        shares[n] = excess / total
+        s.close()
+    assert 0.0 < shares[4] < 0.9 * shares[1], shares
 
 
 def test_binary_exports_only_the_fmi_interface():
