@@ -15,7 +15,8 @@ use std::time::Instant;
 pub struct RunOptions {
     /// Continue from the directory's checkpoint.
     pub resume: bool,
-    /// Stop (with a checkpoint) after this many increments in this call.
+    /// Stop (with a checkpoint) after this many increments of the program in this call
+    /// (cycles jumped over count).
     pub stop_after: Option<usize>,
     /// Stop a cyclic program at its steady state: when the pressure at the end of a
     /// cycle's first ramp changes from the previous cycle's by less than this fraction
@@ -31,7 +32,8 @@ pub struct RunOptions {
     /// Jump over cycles of a cyclic segment (`crate::jump`) with this tolerance on the
     /// wear gap's error per jump, relative to the largest wear gap. A jump is followed by
     /// a check cycle and a settle cycle, whose rate the next jump takes. Output cycles and
-    /// each segment's last cycle are computed; a resumed run starts the control afresh.
+    /// each segment's last cycle are computed; a resumed run starts the control afresh
+    /// (from before the jump of a check cycle it stopped in, `Run::checkpoint`).
     pub jump: Option<f64>,
 }
 
@@ -619,18 +621,27 @@ impl Run {
     }
 
     /// A checkpoint (`checkpoint::Kind::Run`): scene hash, place in the program, totals
-    /// and the solver state.
+    /// and the solver state. In a check cycle (stopped or failed before the cycle's end),
+    /// those from before its jump, as if taken back: the resumed run jumps afresh under
+    /// the error control instead of keeping a jump nothing checked.
     pub fn checkpoint(&self) -> Vec<u8> {
+        let mut t = self.totals;
+        let (next, state, recent) = match &self.jumping.pending {
+            Some(j) => {
+                t.take_back(&j.totals);
+                (j.next, &j.state, &j.recent)
+            }
+            None => (self.next, self.solver.state(), &self.recent),
+        };
         let mut w = Writer::new(Kind::Run, self.solver.fingerprint());
-        let t = &self.totals;
-        w.u64(self.scene_hash).usize(self.next).usize(t.increments).usize(t.iterations).usize(t.line_search_reductions).usize(t.krylov_iterations).usize(t.max_iterations).f64(t.seconds);
+        w.u64(self.scene_hash).usize(next).usize(t.increments).usize(t.iterations).usize(t.line_search_reductions).usize(t.krylov_iterations).usize(t.max_iterations).f64(t.seconds);
         w.usize(t.edge_increments).usize(t.first_edge_increment);
         w.f64(t.peak_force.0).usize(t.peak_force.1).f64(t.peak_pressure.0).usize(t.peak_pressure.1).usize(t.peak_pressure.2);
         w.usize(t.cycle_peak.0).usize(t.cycle_peak.1).f64s(&t.cycle_peak.2);
         w.f64(t.worn_volume).f64(t.entry_worn_volume).f64(t.rule_excess);
-        crate::checkpoint::write_state(&mut w, self.solver.state());
-        w.usize(self.recent.len());
-        for (k, v) in &self.recent {
+        crate::checkpoint::write_state(&mut w, state);
+        w.usize(recent.len());
+        for (k, v) in recent {
             w.usize(*k).f64s(v);
         }
         w.finish()

@@ -295,6 +295,44 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
     assert!(taken_back > 0, "no jump taken back: the history's and totals' take-back untested");
 }
 
+/// A jumped run stopped in a check cycle resumes from before that cycle's jump (Fig. 3
+/// shortened to 100 cycles, `--jump 1e-2`, stopped 5 increments into its first check
+/// cycle): the resumed history holds the cycle after the last computed one before the
+/// jump (jumped over before the stop, computed again after it) and no row of the check
+/// cycle's start, and the run ends within 1 % of the uninterrupted jumped run's worn
+/// volume (both under the error control; measured 3.1e-4). Before, the resumed run took
+/// the jump unchecked (measured: cycle 2 not computed, +0.76 %).
+#[test]
+fn a_jumped_run_stopped_in_a_check_cycle_resumes_from_before_its_jump() {
+    let (_, text) = scene("fig3_wear_cycles.toml");
+    let text = text.replace("repeat = 500", "repeat = 100");
+    let dir = |name: &str| std::env::temp_dir().join(format!("fretting-jump-resume-{}-{name}", std::process::id()));
+    let jump = Some(1e-2);
+    let execute = |out: &Path, opts: fretting::run::RunOptions| {
+        let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
+        r.execute(out, &opts, &mut |_, _| {}).unwrap();
+        let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
+        let cycles: Vec<usize> = history.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+        (r.solver.summary().worn_volume, cycles)
+    };
+    let whole = dir("whole");
+    let (volume, cycles) = execute(&whole, fretting::run::RunOptions { replace: true, jump, ..Default::default() });
+    // The first check cycle: the first cycle after a gap in the history's cycles.
+    let (before, check) = cycles.windows(2).map(|c| (c[0], c[1])).find(|(a, b)| *b > a + 1).expect("a jump");
+    let part = dir("part");
+    execute(&part, fretting::run::RunOptions { replace: true, jump, stop_after: Some(20 * (check - 1) + 5), ..Default::default() });
+    let (resumed, cycles) = execute(&part, fretting::run::RunOptions { resume: true, jump, ..Default::default() });
+    let rows = |c: usize| cycles.iter().filter(|x| **x == c).count();
+    eprintln!("jumped from cycle {before} to the check cycle {check}, stopped in it; resumed: rows of cycle {}: {}, worn volume {resumed:.6e} against {volume:.6e} uninterrupted", before + 1, rows(before + 1));
+    assert!(cycles.windows(2).all(|c| c[0] <= c[1]), "the resumed history's cycles go back: {cycles:?}");
+    assert_eq!(rows(before + 1), 20, "the cycle after {before} is not computed again after the stop in check cycle {check}: {cycles:?}");
+    assert!(rows(check) == 0 || rows(check) == 20, "a partial check cycle {check} kept: {cycles:?}");
+    assert!(((resumed - volume) / volume).abs() < 1e-2, "resumed {resumed:e}, uninterrupted {volume:e}");
+    for d in [whole, part] {
+        std::fs::remove_dir_all(d).ok();
+    }
+}
+
 /// Adaptive increments (`[solver] wear-tolerance`): Fig. 3 shortened to 5 cycles of 20
 /// increments, each checked by its two halves and refined where their wear gaps differ
 /// by more than the tolerance of its largest wear increment. Against the same scene with
