@@ -16,7 +16,8 @@ const MAGIC: &[u8; 8] = b"FRETCKPT";
 /// The format version written; images of other versions are refused (2: run
 /// checkpoints carry the counts of contact on the patch's edge; 3: and the wear rule's
 /// excess over the trapezoidal rule; 4: a state's last increment carries its
-/// contact-entry wear and the rule's excess).
+/// contact-entry wear and the rule's excess, run checkpoints cycle jumping's size and
+/// counts).
 pub const VERSION: u32 = 4;
 const HEADER: usize = 8 + 4 + 4 + 8 + 8;
 

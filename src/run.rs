@@ -32,8 +32,9 @@ pub struct RunOptions {
     /// Jump over cycles of a cyclic segment (`crate::jump`) with this tolerance on the
     /// wear gap's error per jump, relative to the largest wear gap. A jump is followed by
     /// a check cycle and a settle cycle, whose rate the next jump takes. Output cycles and
-    /// each segment's last cycle are computed; a resumed run starts the control afresh
-    /// (from before the jump of a check cycle it stopped in, `Run::checkpoint`).
+    /// each segment's last cycle are computed; a resumed run goes on with the control's
+    /// jump size and counts (from before the jump of a check cycle it stopped in,
+    /// `Run::checkpoint`).
     pub jump: Option<f64>,
 }
 
@@ -620,15 +621,16 @@ impl Run {
         )
     }
 
-    /// A checkpoint (`checkpoint::Kind::Run`): scene hash, place in the program, totals
-    /// and the solver state. In a check cycle (stopped or failed before the cycle's end),
+    /// A checkpoint (`checkpoint::Kind::Run`): scene hash, place in the program, totals,
+    /// the solver state and cycle jumping's size and counts. In a check cycle (stopped or failed before the cycle's end),
     /// those from before its jump, as if taken back: the resumed run jumps afresh under
     /// the error control instead of keeping a jump nothing checked.
     pub fn checkpoint(&self) -> Vec<u8> {
-        let mut t = self.totals;
+        let (mut t, mut jumping) = (self.totals, self.jumping.clone());
         let (next, state, recent) = match &self.jumping.pending {
             Some(j) => {
                 t.take_back(&j.totals);
+                (jumping.jumps, jumping.jumped) = (jumping.jumps - 1, jumping.jumped - j.size);
                 (j.next, &j.state, &j.recent)
             }
             None => (self.next, self.solver.state(), &self.recent),
@@ -644,6 +646,7 @@ impl Run {
         for (k, v) in recent {
             w.usize(*k).f64s(v);
         }
+        w.usize(jumping.size).usize(jumping.jumped).usize(jumping.jumps).usize(jumping.rejected).usize(jumping.largest);
         w.finish()
     }
 
@@ -681,11 +684,21 @@ impl Run {
             let k = r.count("a stored step", self.steps.len())?;
             recent.insert(k, r.f64s("a cycle start", len)?);
         }
+        let cycles = self.scene.program.cycles();
+        let jumping = Jumping {
+            size: r.count("the next jump's size", usize::MAX)?,
+            jumped: r.count("the cycles jumped over", cycles)?,
+            jumps: r.count("the jumps", cycles)?,
+            rejected: r.count("the jumps taken back", usize::MAX)?,
+            largest: r.count("the largest jump", cycles)?,
+            ..Default::default()
+        };
         r.end()?;
         self.solver.set_state(state)?;
         self.next = next;
         self.totals = totals;
         self.recent = recent;
+        self.jumping = jumping;
         Ok(())
     }
 }

@@ -301,7 +301,9 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
 /// jump (jumped over before the stop, computed again after it) and no row of the check
 /// cycle's start, and the run ends within 1 % of the uninterrupted jumped run's worn
 /// volume (both under the error control; measured 3.1e-4). Before, the resumed run took
-/// the jump unchecked (measured: cycle 2 not computed, +0.76 %).
+/// the jump unchecked (measured: cycle 2 not computed, +0.76 %). The jump counts go on
+/// across the resume: the cycles jumped over are those without rows (before, the
+/// summary counted only the resumed part's jumps).
 #[test]
 fn a_jumped_run_stopped_in_a_check_cycle_resumes_from_before_its_jump() {
     let (_, text) = scene("fig3_wear_cycles.toml");
@@ -313,6 +315,10 @@ fn a_jumped_run_stopped_in_a_check_cycle_resumes_from_before_its_jump() {
         r.execute(out, &opts, &mut |_, _| {}).unwrap();
         let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
         let cycles: Vec<usize> = history.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+        // The counts (kept across the resume) say which cycles were computed.
+        if r.is_done() {
+            assert_eq!(cycles.len(), 20 * (100 - r.jumping.jumped), "{opts:?}: {} cycles jumped over, history {cycles:?}", r.jumping.jumped);
+        }
         (r.solver.summary().worn_volume, cycles)
     };
     let whole = dir("whole");
