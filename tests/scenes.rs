@@ -296,12 +296,13 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
 }
 
 /// A jumped run stopped in a check cycle resumes from before that cycle's jump (Fig. 3
-/// shortened to 100 cycles, `--jump 1e-2`, stopped 5 increments into its first check
+/// shortened to 100 cycles, `--jump 1e-2`, stopped 5 increments into its third check
 /// cycle): the resumed history holds the cycle after the last computed one before the
 /// jump (jumped over before the stop, computed again after it) and no row of the check
 /// cycle's start, and the run ends within 1 % of the uninterrupted jumped run's worn
-/// volume (both under the error control; measured 3.1e-4). Before, the resumed run took
-/// the jump unchecked (measured: cycle 2 not computed, +0.76 %). The jump counts go on
+/// volume (both under the error control; measured 2.0e-4: stopped in cycle 9, jumped to
+/// from 7). Before, the resumed run took the jump unchecked (stopped in the first check
+/// cycle, 3: cycle 2 never computed, +0.76 %). The jump counts go on
 /// across the resume: the cycles jumped over are those without rows (before, the
 /// summary counted only the resumed part's jumps).
 #[test]
@@ -317,14 +318,14 @@ fn a_jumped_run_stopped_in_a_check_cycle_resumes_from_before_its_jump() {
         let cycles: Vec<usize> = history.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
         // The counts (kept across the resume) say which cycles were computed.
         if r.is_done() {
-            assert_eq!(cycles.len(), 20 * (100 - r.jumping.jumped), "{opts:?}: {} cycles jumped over, history {cycles:?}", r.jumping.jumped);
+            assert_eq!(cycles.len(), 20 * (100 - r.jumping.jumped), "{opts:?}: {} cycles jumped over, {} rows", r.jumping.jumped, cycles.len());
         }
         (r.solver.summary().worn_volume, cycles)
     };
     let whole = dir("whole");
     let (volume, cycles) = execute(&whole, fretting::run::RunOptions { replace: true, jump, ..Default::default() });
-    // The first check cycle: the first cycle after a gap in the history's cycles.
-    let (before, check) = cycles.windows(2).map(|c| (c[0], c[1])).find(|(a, b)| *b > a + 1).expect("a jump");
+    // The third check cycle: the cycle after the third gap in the history's cycles.
+    let (before, check) = cycles.windows(2).map(|c| (c[0], c[1])).filter(|(a, b)| *b > a + 1).nth(2).expect("three jumps");
     let part = dir("part");
     execute(&part, fretting::run::RunOptions { replace: true, jump, stop_after: Some(20 * (check - 1) + 5), ..Default::default() });
     let (resumed, cycles) = execute(&part, fretting::run::RunOptions { resume: true, jump, ..Default::default() });
