@@ -444,9 +444,11 @@ mod tests {
         let second: Vec<(usize, f64)> = cycle_ends(&dir, 1).unwrap().iter().map(|e| (e.cycle, e.worn_volume)).collect();
         assert_eq!(second, [(1, 2.5), (2, 4.6)]);
         // Cycle 3's first ramp complete: as many rows as cycle 2's.
-        let dir = history("complete", &[&rows[..], &[(9, 3, 0, 6.0)]].concat());
-        assert_eq!(cycle_ends(&dir, 0).unwrap().last().map(|e| (e.cycle, e.worn_volume)), Some((3, 6.0)));
-        fs::remove_dir_all(&dir).ok();
+        let complete = history("complete", &[&rows[..], &[(9, 3, 0, 6.0)]].concat());
+        assert_eq!(cycle_ends(&complete, 0).unwrap().last().map(|e| (e.cycle, e.worn_volume)), Some((3, 6.0)));
+        for d in [dir, complete] {
+            fs::remove_dir_all(d).ok();
+        }
     }
 
     /// A history without a column, or with a row that is not numbers, is refused by name.
