@@ -622,9 +622,10 @@ impl Run {
     }
 
     /// A checkpoint (`checkpoint::Kind::Run`): scene hash, place in the program, totals,
-    /// the solver state and cycle jumping's size and counts. In a check cycle (stopped or failed before the cycle's end),
-    /// those from before its jump, as if taken back: the resumed run jumps afresh under
-    /// the error control instead of keeping a jump nothing checked.
+    /// the solver state and cycle jumping's size and counts. In a check cycle (stopped
+    /// or failed before the cycle's end), those from before its jump, as if taken back:
+    /// the resumed run jumps afresh under the error control instead of keeping a jump
+    /// nothing checked.
     pub fn checkpoint(&self) -> Vec<u8> {
         let (mut t, mut jumping) = (self.totals, self.jumping.clone());
         let (next, state, recent) = match &self.jumping.pending {
