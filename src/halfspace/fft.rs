@@ -112,6 +112,34 @@ pub(super) fn combine<T: Copy + std::ops::Mul<Output = T> + std::ops::Add<Output
     [nn * s[0] - xn * s[1] - yn * s[2], xn * s[0] + tt * s[1] + xy * s[2], yn * s[0] + xy * s[1] + oo * s[2]]
 }
 
+/// `r = K s` (`combine`) at every frequency, over slices of one length so that the loop
+/// runs without bounds checks or branches, compiled for AVX2 where the CPU has it: the
+/// same operations in the same order, so the products are identical to the bit, and
+/// 10-13 % faster at 160² (`examples/bench_fft_product`; the multiplication was a
+/// quarter of an 80² Fig. 3 run's samples).
+fn combine_spectra(k: [&[Complex64]; 6], s: [&[Complex64]; 3], r: [&mut [Complex64]; 3]) {
+    #[inline(always)]
+    fn each(k: [&[Complex64]; 6], s: [&[Complex64]; 3], r: [&mut [Complex64]; 3]) {
+        let len = k[0].len();
+        let ([nn, tt, oo, xn, yn, xy], [s0, s1, s2]) = (k.map(|v| &v[..len]), s.map(|v| &v[..len]));
+        let [r0, r1, r2] = r.map(|v| &mut v[..len]);
+        for i in 0..len {
+            [r0[i], r1[i], r2[i]] = combine([nn[i], tt[i], oo[i], xn[i], yn[i], xy[i]], [s0[i], s1[i], s2[i]]);
+        }
+    }
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn each_avx2(k: [&[Complex64]; 6], s: [&[Complex64]; 3], r: [&mut [Complex64]; 3]) {
+        each(k, s, r)
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has the feature `each_avx2` is compiled for.
+        return unsafe { each_avx2(k, s, r) };
+    }
+    each(k, s, r)
+}
+
 /// The outer half cells of the nodes on one outer line of the unfolded grid, removed by
 /// a one-dimensional convolution along the line for each output line across it.
 struct EdgeLine {
@@ -471,12 +499,12 @@ impl FftOperator {
             self.transform(real, &mut source[c], fft, rows);
         }
         let zero = Complex64::new(0.0, 0.0);
-        let [nn, tt, oo, xn, yn, xy] = &self.kernels;
-        for k in 0..nn.len() {
-            let s = std::array::from_fn(|c| if present[c] { source[c][k] } else { zero });
-            let u = combine([nn[k], tt[k], oo[k], xn[k], yn[k], xy[k]], s);
-            (0..3).for_each(|r| result[r][k] = u[r]);
+        let len = self.kernels[0].len();
+        for (_, s) in source.iter_mut().enumerate().filter(|(c, _)| !present[*c]) {
+            s[..len].fill(zero);
         }
+        let [r0, r1, r2] = result.each_mut().map(|r| &mut r[..len]);
+        combine_spectra(self.kernels.each_ref().map(|k| &k[..len]), source.each_ref().map(|s| &s[..len]), [r0, r1, r2]);
         let node = |a: usize, b: usize| a + x.nodes * b;
         for r in 0..3 {
             self.inverse_transform(&mut result[r], real, fft, y.first..y.sources);
