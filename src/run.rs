@@ -627,14 +627,13 @@ impl Run {
     /// the resumed run jumps afresh under the error control instead of keeping a jump
     /// nothing checked.
     pub fn checkpoint(&self) -> Vec<u8> {
-        let (mut t, mut jumping) = (self.totals, self.jumping.clone());
-        let (next, state, recent) = match &self.jumping.pending {
-            Some(j) => {
-                t.take_back(&j.totals);
-                (jumping.jumps, jumping.jumped) = (jumping.jumps - 1, jumping.jumped - j.size);
-                (j.next, &j.state, &j.recent)
+        let (mut t, j) = (self.totals, &self.jumping);
+        let (next, state, recent, jumps, jumped) = match &j.pending {
+            Some(p) => {
+                t.take_back(&p.totals);
+                (p.next, &p.state, &p.recent, j.jumps - 1, j.jumped - p.size)
             }
-            None => (self.next, self.solver.state(), &self.recent),
+            None => (self.next, self.solver.state(), &self.recent, j.jumps, j.jumped),
         };
         let mut w = Writer::new(Kind::Run, self.solver.fingerprint());
         w.u64(self.scene_hash).usize(next).usize(t.increments).usize(t.iterations).usize(t.line_search_reductions).usize(t.krylov_iterations).usize(t.max_iterations).f64(t.seconds);
@@ -647,7 +646,7 @@ impl Run {
         for (k, v) in recent {
             w.usize(*k).f64s(v);
         }
-        w.usize(jumping.size).usize(jumping.jumped).usize(jumping.jumps).usize(jumping.rejected).usize(jumping.largest);
+        w.usize(j.size).usize(jumped).usize(jumps).usize(j.rejected).usize(j.largest);
         w.finish()
     }
 

@@ -68,12 +68,7 @@ impl StepReport {
     /// Adds the later increment `r` to these (a step of several increments): counts,
     /// work and volumes summed, the residual and the statuses `r`'s.
     pub fn add(&mut self, r: &StepReport) {
-        let (n, m) = (&mut self.newton, &r.newton);
-        n.iterations += m.iterations;
-        n.line_search_reductions += m.line_search_reductions;
-        n.krylov_iterations += m.krylov_iterations;
-        n.max_active_rows = n.max_active_rows.max(m.max_active_rows);
-        n.residual = m.residual;
+        self.newton.add(&r.newton);
         self.substeps += r.substeps;
         (self.open, self.stick, self.slip) = (r.open, r.stick, r.slip);
         self.dissipation += r.dissipation;

@@ -613,12 +613,10 @@ impl Solver {
             Some(share) => {
                 scaled = base.iter().zip(share).map(|(l, f)| NodeLaw { kappa: f * l.kappa, wear_per_slip: f * l.wear_per_slip, ..*l }).collect();
                 let first = std::mem::replace(&mut converged, solve(c, &scaled, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?).report;
-                // The increment's counts are both solves'.
-                let r = &mut converged.report;
-                r.iterations += first.iterations;
-                r.line_search_reductions += first.line_search_reductions;
-                r.krylov_iterations += first.krylov_iterations;
-                r.max_active_rows = r.max_active_rows.max(first.max_active_rows);
+                // The increment's counts are both solves', its residual the second's.
+                let mut both = first;
+                both.add(&converged.report);
+                converged.report = both;
                 &scaled
             }
             None => base,
@@ -668,11 +666,7 @@ impl Solver {
             s.slip_ref[i] = [u[3 * i + 1] - foundation.d_t, u[3 * i + 2] - foundation.d_o];
         }
         report.substeps += 1;
-        report.newton.iterations += nr.iterations;
-        report.newton.line_search_reductions += nr.line_search_reductions;
-        report.newton.residual = nr.residual;
-        report.newton.max_active_rows = report.newton.max_active_rows.max(nr.max_active_rows);
-        report.newton.krylov_iterations += nr.krylov_iterations;
+        report.newton.add(&nr);
         report.count_statuses(&status);
         s.p = p;
         s.alpha = alpha;

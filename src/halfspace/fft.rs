@@ -112,8 +112,9 @@ pub(super) fn combine<T: Copy + std::ops::Mul<Output = T> + std::ops::Add<Output
     [nn * s[0] - xn * s[1] - yn * s[2], xn * s[0] + tt * s[1] + xy * s[2], yn * s[0] + xy * s[1] + oo * s[2]]
 }
 
-/// `r = K s` (`combine`) at every frequency, over slices of one length so that the loop
-/// runs without bounds checks or branches, compiled for AVX2 where the CPU has it: the
+/// `r = K s` (`combine`) at every frequency (the grid's spectra, an edge line's), over
+/// slices of one length so that the loop runs without bounds checks or branches,
+/// compiled for AVX2 where the CPU has it: the
 /// same operations in the same order, so the products are identical to the bit, and
 /// 10-13 % faster at 160² (`examples/bench_fft_product`; the multiplication was a
 /// quarter of an 80² Fig. 3 run's samples).
@@ -499,12 +500,10 @@ impl FftOperator {
             self.transform(real, &mut source[c], fft, rows);
         }
         let zero = Complex64::new(0.0, 0.0);
-        let len = self.kernels[0].len();
-        for (_, s) in source.iter_mut().enumerate().filter(|(c, _)| !present[*c]) {
-            s[..len].fill(zero);
+        for (s, _) in source.iter_mut().zip(present).filter(|(_, p)| !p) {
+            s.fill(zero);
         }
-        let [r0, r1, r2] = result.each_mut().map(|r| &mut r[..len]);
-        combine_spectra(self.kernels.each_ref().map(|k| &k[..len]), source.each_ref().map(|s| &s[..len]), [r0, r1, r2]);
+        combine_spectra(self.kernels.each_ref().map(Vec::as_slice), source.each_ref().map(Vec::as_slice), result.each_mut().map(Vec::as_mut_slice));
         let node = |a: usize, b: usize| a + x.nodes * b;
         for r in 0..3 {
             self.inverse_transform(&mut result[r], real, fft, y.first..y.sources);
@@ -529,13 +528,10 @@ impl FftOperator {
                 plan.forward(&mut l[c], &mut spec);
                 spec
             });
-            let mut acc = vec![vec![zero; along.len / 2 + 1]; 3];
+            let mut acc: [Vec<Complex64>; 3] = std::array::from_fn(|_| vec![zero; along.len / 2 + 1]);
             let mut back = vec![0.0; along.len];
             for (o, k) in e.kernels.iter().enumerate() {
-                for f in 0..acc[0].len() {
-                    let u = combine(std::array::from_fn(|m| k[m][f]), std::array::from_fn(|c| spectra[c][f]));
-                    (0..3).for_each(|r| acc[r][f] = u[r]);
-                }
+                combine_spectra(k.each_ref().map(Vec::as_slice), spectra.each_ref().map(Vec::as_slice), acc.each_mut().map(Vec::as_mut_slice));
                 for r in 0..3 {
                     plan.inverse(&mut acc[r], &mut back);
                     for p in 0..along.nodes {

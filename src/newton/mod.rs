@@ -84,6 +84,17 @@ pub struct NewtonReport {
     pub krylov_iterations: usize,
 }
 
+impl NewtonReport {
+    /// Adds the later solve `r` to this one: counts summed, the largest system, `r`'s residual.
+    pub fn add(&mut self, r: &NewtonReport) {
+        self.iterations += r.iterations;
+        self.line_search_reductions += r.line_search_reductions;
+        self.krylov_iterations += r.krylov_iterations;
+        self.max_active_rows = self.max_active_rows.max(r.max_active_rows);
+        self.residual = r.residual;
+    }
+}
+
 impl Increment<'_> {
     /// The slip increment `ū_i` (eq. 5) of node `i` at contact displacements `u`.
     pub fn slip(&self, u: &[f64], i: usize) -> [f64; 2] {
