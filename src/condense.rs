@@ -21,6 +21,7 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::linalg::{amd, SupernodalThreshold};
 use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use faer::{Mat, MatMut, Par, Side};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Factors of more non-zeros than this are computed on every core (see the measurements
@@ -29,7 +30,7 @@ const PARALLEL_FACTOR: usize = 32_000_000;
 
 /// A factorised `K` with its contact DOFs ordered last.
 pub struct Factor {
-    symbolic: SymbolicCholesky<usize>,
+    analysis: Arc<Analysis>,
     values: Vec<f64>,
     /// nnz of the factor L.
     pub nnz_l: usize,
@@ -38,10 +39,33 @@ pub struct Factor {
 impl Factor {
     /// Solves `K x = b` in place for every column of `b`.
     pub fn solve_in_place(&self, b: MatMut<'_, f64>) {
-        let req = self.symbolic.solve_in_place_scratch::<f64>(b.ncols(), Par::Seq);
+        let symbolic = &self.analysis.symbolic;
+        let req = symbolic.solve_in_place_scratch::<f64>(b.ncols(), Par::Seq);
         let mut mem = MemBuffer::new(req);
-        LltRef::new(&self.symbolic, &self.values).solve_in_place_with_conj(faer::Conj::No, b, Par::Seq, MemStack::new(&mut mem));
+        LltRef::new(symbolic, &self.values).solve_in_place_with_conj(faer::Conj::No, b, Par::Seq, MemStack::new(&mut mem));
     }
+}
+
+/// What a condensation's factorisation shares with any other of a `K` that differs only in
+/// its values (`Condensation::new_like`): the pattern it was computed for and its
+/// elimination order and symbolic factorisation.
+struct Analysis {
+    /// The upper triangle of `K_p` as factorised: column pointers and row indices.
+    col_ptr: Vec<usize>,
+    rows: Vec<usize>,
+    /// The contact DOFs in their order (last in the elimination) and the pinned DOFs.
+    contact: Vec<usize>,
+    pins: Vec<usize>,
+    symbolic: SymbolicCholesky<usize>,
+}
+
+/// Where a condensation's elimination order and symbolic factorisation come from.
+#[derive(Clone, Copy)]
+enum Ordering<'a> {
+    /// Computed from an order of all DOFs, or by AMD (`None`).
+    Of(Option<&'a [usize]>),
+    /// Those of an earlier condensation of the same pattern.
+    Like(&'a Arc<Analysis>),
 }
 
 /// Timings and sizes of a condensation (seconds, counts).
@@ -54,6 +78,59 @@ pub struct CondensationStats {
     pub seconds_ordering: f64,
     pub seconds_factorization: f64,
     pub seconds_compliance: f64,
+}
+
+/// The square matrix of column pointers `col_ptr`, row indices `rows` and values `vals`.
+fn upper<'a>(col_ptr: &'a [usize], rows: &'a [usize], vals: &'a [f64]) -> SparseColMatRef<'a, usize, f64> {
+    let n = col_ptr.len() - 1;
+    SparseColMatRef::new(faer::sparse::SymbolicSparseColMatRef::new_unsorted_checked(n, n, col_ptr, None, rows), vals)
+}
+
+/// The symbolic factorisation of `k_upper` (the upper triangle of `K_p`) with the contact
+/// DOFs `contact` last and the interior ones in `order` (of all DOFs) or by AMD.
+fn symbolic_factorisation(
+    k_upper: SparseColMatRef<'_, usize, f64>,
+    order: Option<&[usize]>,
+    slot: &[usize],
+    interior: &[usize],
+    interior_of: &[usize],
+    contact: &[usize],
+) -> Result<SymbolicCholesky<usize>> {
+    let n = k_upper.nrows();
+    let ni = interior.len();
+    let mut fwd = vec![0usize; n];
+    if let Some(order) = order {
+        let mut seen = vec![false; n];
+        if order.len() != n || order.iter().any(|&d| d >= n || std::mem::replace(&mut seen[d], true)) {
+            return Err(Error::InvalidInput(format!("elimination order must be a permutation of the {n} DOFs")));
+        }
+        for (slot_new, &d) in order.iter().filter(|&&d| slot[d] == usize::MAX).enumerate() {
+            fwd[slot_new] = d;
+        }
+    } else if ni > 0 {
+        let upper_ii: Vec<Triplet<usize, usize, f64>> = (0..n)
+            .flat_map(|j| k_upper.row_idx_of_col(j).map(move |i| (i, j)))
+            .filter(|&(i, j)| interior_of[i] != usize::MAX && interior_of[j] != usize::MAX)
+            .map(|(i, j)| Triplet::new(interior_of[i], interior_of[j], 1.0))
+            .collect();
+        let kii = SparseColMat::try_new_from_triplets(ni, ni, &upper_ii).map_err(|e| Error::InvalidInput(format!("K: {e:?}")))?;
+        let (mut p, mut pinv) = (vec![0usize; ni], vec![0usize; ni]);
+        let mut mem = MemBuffer::new(amd::order_maybe_unsorted_scratch::<usize>(ni, kii.compute_nnz()));
+        amd::order_maybe_unsorted(&mut p, &mut pinv, kii.symbolic(), amd::Control::default(), MemStack::new(&mut mem))
+            .map_err(|e| Error::InvalidInput(format!("ordering K: {e:?}")))?;
+        for (new, old) in p.iter().enumerate() {
+            fwd[new] = interior[*old];
+        }
+    }
+    fwd[ni..].copy_from_slice(contact);
+    let mut inv = vec![0usize; n];
+    for (new, old) in fwd.iter().enumerate() {
+        inv[*old] = new;
+    }
+    let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
+    let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL, ..Default::default() };
+    factorize_symbolic_cholesky(k_upper.symbolic(), Side::Upper, SymmetricOrdering::Custom(perm), params)
+        .map_err(|e| Error::InvalidInput(format!("symbolic factorisation of K: {e:?}")))
 }
 
 /// Peak memory (bytes) of condensing a box-mesh body of `n_free` DOFs onto `n_contact`
@@ -138,6 +215,30 @@ impl Condensation {
         order: Option<&[usize]>,
         rigid: Vec<Vec<f64>>,
     ) -> Result<Self> {
+        Self::build(k, node_dofs, frames, Ordering::Of(order), rigid)
+    }
+
+    /// As `new`, for a `K` that differs from `like`'s only in its values: `like`'s
+    /// elimination order and symbolic factorisation are reused (the C ABI's repeated
+    /// creation for one mesh). Refused unless `k` is stored with `like`'s sparsity pattern
+    /// (the same entries in the same order) and has the same contact DOFs and pins.
+    pub fn new_like(
+        like: &Condensation,
+        k: SparseColMatRef<'_, usize, f64>,
+        node_dofs: Vec<[Option<usize>; 3]>,
+        frames: Vec<[[f64; 3]; 3]>,
+        rigid: Vec<Vec<f64>>,
+    ) -> Result<Self> {
+        Self::build(k, node_dofs, frames, Ordering::Like(&like.factor.analysis), rigid)
+    }
+
+    fn build(
+        k: SparseColMatRef<'_, usize, f64>,
+        node_dofs: Vec<[Option<usize>; 3]>,
+        frames: Vec<[[f64; 3]; 3]>,
+        ordering: Ordering<'_>,
+        rigid: Vec<Vec<f64>>,
+    ) -> Result<Self> {
         let n = k.nrows();
         if k.ncols() != n || n == 0 {
             return Err(Error::InvalidInput(format!("K must be square and non-empty, got {} x {}", n, k.ncols())));
@@ -196,42 +297,28 @@ impl Condensation {
             col_ptr.push(rows.len());
         }
         let nnz_k = k.compute_nnz();
-        let k_upper = faer::sparse::SymbolicSparseColMat::new_unsorted_checked(n, n, col_ptr, None, rows);
-        let k_upper = SparseColMat::new(k_upper, vals);
+        let analysis = match ordering {
+            Ordering::Like(like) => {
+                let differs = if like.col_ptr != col_ptr || like.rows != rows {
+                    Some("sparsity pattern (the same entries stored in the same order)")
+                } else if like.contact != contact {
+                    Some("contact DOFs")
+                } else {
+                    (like.pins != pins).then_some("rigid-body modes' pinned DOFs")
+                };
+                if let Some(what) = differs {
+                    return Err(Error::InvalidInput(format!("K's analysis cannot be reused: this K differs from the one it was made for in its {what}")));
+                }
+                Arc::clone(like)
+            }
+            Ordering::Of(order) => {
+                let symbolic = symbolic_factorisation(upper(&col_ptr, &rows, &vals), order, &slot, &interior, &interior_of, &contact)?;
+                Arc::new(Analysis { col_ptr, rows, contact: contact.clone(), pins: pins.clone(), symbolic })
+            }
+        };
+        let k_upper = upper(&analysis.col_ptr, &analysis.rows, &vals);
+        let symbolic = &analysis.symbolic;
         let ni = interior.len();
-        let mut fwd = vec![0usize; n];
-        if let Some(order) = order {
-            let mut seen = vec![false; n];
-            if order.len() != n || order.iter().any(|&d| d >= n || std::mem::replace(&mut seen[d], true)) {
-                return Err(Error::InvalidInput(format!("elimination order must be a permutation of the {n} DOFs")));
-            }
-            for (slot_new, &d) in order.iter().filter(|&&d| slot[d] == usize::MAX).enumerate() {
-                fwd[slot_new] = d;
-            }
-        } else if ni > 0 {
-            let upper_ii: Vec<Triplet<usize, usize, f64>> = (0..n)
-                .flat_map(|j| k_upper.row_idx_of_col(j).map(move |i| (i, j)))
-                .filter(|&(i, j)| interior_of[i] != usize::MAX && interior_of[j] != usize::MAX)
-                .map(|(i, j)| Triplet::new(interior_of[i], interior_of[j], 1.0))
-                .collect();
-            let kii = SparseColMat::try_new_from_triplets(ni, ni, &upper_ii).map_err(|e| Error::InvalidInput(format!("K: {e:?}")))?;
-            let (mut p, mut pinv) = (vec![0usize; ni], vec![0usize; ni]);
-            let mut mem = MemBuffer::new(amd::order_maybe_unsorted_scratch::<usize>(ni, kii.compute_nnz()));
-            amd::order_maybe_unsorted(&mut p, &mut pinv, kii.symbolic(), amd::Control::default(), MemStack::new(&mut mem))
-                .map_err(|e| Error::InvalidInput(format!("ordering K: {e:?}")))?;
-            for (new, old) in p.iter().enumerate() {
-                fwd[new] = interior[*old];
-            }
-        }
-        fwd[ni..].copy_from_slice(&contact);
-        let mut inv = vec![0usize; n];
-        for (new, old) in fwd.iter().enumerate() {
-            inv[*old] = new;
-        }
-        let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
-        let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL, ..Default::default() };
-        let symbolic = factorize_symbolic_cholesky(k_upper.symbolic(), Side::Upper, SymmetricOrdering::Custom(perm), params)
-            .map_err(|e| Error::InvalidInput(format!("symbolic factorisation of K: {e:?}")))?;
         let t1 = Instant::now();
         crate::sizes::require(&format!("the factor of K ({} non-zeros)", symbolic.len_val()), crate::sizes::product("the factor of K", symbolic.len_val(), 8)? as u64)?;
         let mut values = vec![0.0; symbolic.len_val()];
@@ -323,7 +410,7 @@ impl Condensation {
             seconds_factorization: (t2 - t1).as_secs_f64(),
             seconds_compliance: (t3 - t2).as_secs_f64(),
         };
-        let mut cond = Condensation { n_dofs: n, node_dofs, frames, tangent_turns, w, free, factor: Factor { symbolic, values, nnz_l }, rigid, pins, g: Mat::zeros(0, 0), stats, stiffness: None };
+        let mut cond = Condensation { n_dofs: n, node_dofs, frames, tangent_turns, w, free, factor: Factor { analysis, values, nnz_l }, rigid, pins, g: Mat::zeros(0, 0), stats, stiffness: None };
         cond.g = Mat::zeros(3 * nc, cond.rigid.len());
         for (j, r) in cond.rigid.iter().enumerate() {
             for (row, v) in cond.apply_c(r).into_iter().enumerate() {
@@ -710,6 +797,42 @@ mod tests {
             let wp: f64 = (0..3 * surf.len()).map(|c| cond.w[(r, c)] * p[c]).sum();
             assert!((cu[r] - (uf[r] - wp)).abs() <= 1e-10 * uf.iter().fold(0.0f64, |a, v| a.max(v.abs())));
         }
+    }
+
+    /// Another material on the same mesh: `new_like` shares the first condensation's
+    /// analysis and gives the bits of a condensation from scratch; another pattern or
+    /// other contact DOFs are refused by name.
+    #[test]
+    fn a_condensation_like_another_reuses_its_analysis() {
+        let (body, surf, k) = small_problem();
+        let dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+        let first = condense(&body, &surf, &k);
+        let soft = Body::new(body.mesh.clone(), Material::new(70e9, 0.33).unwrap(), body.supports.clone()).unwrap();
+        let k2 = soft.stiffness().unwrap();
+        let like = Condensation::new_like(&first, k2.as_ref(), dofs.clone(), surf.frames.clone(), vec![]).unwrap();
+        let fresh = Condensation::new(k2.as_ref(), dofs.clone(), surf.frames.clone(), None, vec![]).unwrap();
+        assert!(Arc::ptr_eq(&like.factor.analysis, &first.factor.analysis));
+        assert!(!Arc::ptr_eq(&fresh.factor.analysis, &first.factor.analysis));
+        assert_eq!(like.factor.values, fresh.factor.values);
+        assert_eq!(like.w, fresh.w);
+        assert!(like.w[(0, 0)] > 2.5 * first.w[(0, 0)], "the softer body's compliance: {} against {}", like.w[(0, 0)], first.w[(0, 0)]);
+        // Another mesh: another pattern.
+        let (other, other_surf, k3) = {
+            let mesh = BoxMesh::new(vec![0.0, 0.1, 0.2, 0.5], vec![0.0, 0.1, 0.2, 0.6], geometric(-0.6, 0.0, 5, 0.3).unwrap()).unwrap();
+            let b = Body::new(mesh.clone(), Material::steel(), body.supports.clone()).unwrap();
+            let s = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.2], [0.0, 0.2]], Profile::Flat).unwrap();
+            let k = b.stiffness().unwrap();
+            (b, s, k)
+        };
+        let other_dofs = other_surf.nodes.iter().map(|&n| other.node_dofs(n)).collect();
+        let e = Condensation::new_like(&first, k3.as_ref(), other_dofs, other_surf.frames.clone(), vec![]).err().unwrap().to_string();
+        assert!(e.contains("cannot be reused") && e.contains("sparsity pattern"), "{e}");
+        // The same K, its contact nodes in another order.
+        let (mut turned, mut frames) = (dofs.clone(), surf.frames.clone());
+        turned.swap(0, 1);
+        frames.swap(0, 1);
+        let e = Condensation::new_like(&first, k.as_ref(), turned, frames, vec![]).err().unwrap().to_string();
+        assert!(e.contains("contact DOFs"), "{e}");
     }
 
     #[test]
