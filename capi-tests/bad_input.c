@@ -46,6 +46,7 @@ int main(void) {
   double pos[6] = {0, 0, 0, 0, 0, NAN};
   OK(fretting_options_default(&o));
   CHECK(o.dof_positions == NULL, "no DOF positions by default (AMD)");
+  CHECK(o.analysis_of == NULL, "no analysis to reuse by default");
   o.dof_positions = pos;
   expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, &o, &bad), FRETTING_STATUS_NON_FINITE, "position of DOF 1", "NaN DOF position");
   expect_error(fretting_create_punch(1, NULL, 0.3, 0.0, &o, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "dof_positions is read by fretting_create only", "positions for the punch");

@@ -52,9 +52,10 @@ static inline const FrettingPunchMesh *punch_mesh(int argc, char **argv) {
   return argc > 1 && strcmp(argv[1], "coarse") == 0 ? &coarse : NULL;
 }
 
-static inline RawModel export_punch(int profile) {
+/* The punch on `mesh` (NULL: the paper's). */
+static inline RawModel export_punch_on(int profile, const FrettingPunchMesh *mesh) {
   RawModel m;
-  OK(fretting_export_punch(profile, NULL, &m.n_dofs, &m.nnz, &m.n_contact, NULL, NULL, NULL, NULL, NULL, NULL, NULL));
+  OK(fretting_export_punch(profile, mesh, &m.n_dofs, &m.nnz, &m.n_contact, NULL, NULL, NULL, NULL, NULL, NULL, NULL));
   m.row_ptr = malloc(sizeof(int64_t) * (size_t)(m.n_dofs + 1));
   m.col_idx = malloc(sizeof(int64_t) * (size_t)m.nnz);
   m.values = malloc(sizeof(double) * (size_t)m.nnz);
@@ -62,10 +63,12 @@ static inline RawModel export_punch(int profile) {
   m.frames = malloc(sizeof(double) * 9 * (size_t)m.n_contact);
   m.gaps = malloc(sizeof(double) * (size_t)m.n_contact);
   m.weights = malloc(sizeof(double) * (size_t)m.n_contact);
-  OK(fretting_export_punch(profile, NULL, &m.n_dofs, &m.nnz, &m.n_contact, m.row_ptr, m.col_idx, m.values, m.node_dofs,
+  OK(fretting_export_punch(profile, mesh, &m.n_dofs, &m.nnz, &m.n_contact, m.row_ptr, m.col_idx, m.values, m.node_dofs,
                                  m.frames, m.gaps, m.weights));
   return m;
 }
+
+static inline RawModel export_punch(int profile) { return export_punch_on(profile, NULL); }
 
 static inline void free_raw(RawModel *m) {
   free(m->row_ptr); free(m->col_idx); free(m->values); free(m->node_dofs);

@@ -29,7 +29,7 @@ run() { # name, command...
 run glibc-baseline-lib bash .ci/glibc-baseline "$lib/libfretting.so"
 printf 'int main(void) { return 0; }\n' > "$out/native.c"
 run glibc-baseline-refuses bash -c "gcc '$out/native.c' -o '$out/native' && ! bash .ci/glibc-baseline '$out/native' && echo 'ok: a natively linked program is refused'"
-for prog in punch bad_input checkpoint threads scene properties edge force; do
+for prog in punch bad_input checkpoint threads scene properties edge force analysis; do
   run "build-$prog" gcc "${cflags[@]}" "capi-tests/$prog.c" -o "$out/$prog" -L"$lib" -lfretting -Wl,-rpath,"$lib" -lm -lpthread
   run "$prog" "$out/$prog"
 done
@@ -53,7 +53,7 @@ run calculix bash examples/calculix/run.sh
 # properties.c on 40 random models. The thread stacks of rayon's global pool (the
 # parallel factorisation of K) live until the process ends: 'possibly lost', not shown.
 run valgrind-bad_input valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/bad_input"
-for prog in checkpoint threads edge; do
+for prog in checkpoint threads edge analysis; do
   run "valgrind-$prog" valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/$prog" coarse
 done
 run valgrind-scene valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/scene" short

@@ -1,7 +1,10 @@
 //! Benchmark of the setup (issue 15): for each scene file, the phases from the scene
 //! to the step solver: parsing, assembling K, nested dissection, symbolic and numeric
 //! factorisation, forming W, and the whole `Model::solver` (which repeats them), best
-//! of 3 runs each. Prints one JSON object per scene.
+//! of 3 runs each; and the condensation from K with that order against one that reuses
+//! an earlier condensation's analysis (`Condensation::new_like`, a host's repeated
+//! creation for one mesh: ordering and symbolic factorisation skipped). Prints one JSON
+//! object per scene.
 //! `cargo run --release --example bench_setup [-- SCENE.toml ...]` (default: the paper's scenes)
 use fretting::condense::Condensation;
 use fretting::ordering::nested_dissection;
@@ -36,12 +39,16 @@ fn main() -> Result<(), fretting::Error> {
         let (t_nd, order) = best(|| nested_dissection(k.symbolic(), &xyz));
         let order = order?;
         let dofs: Vec<_> = scene.model.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-        let (_, c) = best(|| Condensation::new(k.as_ref(), dofs.clone(), scene.model.surface.frames.clone(), Some(&order), body.rigid_modes()));
-        let s = c?.stats;
+        let frames = &scene.model.surface.frames;
+        let (t_new, c) = best(|| Condensation::new(k.as_ref(), dofs.clone(), frames.clone(), Some(&order), body.rigid_modes()));
+        let c = c?;
+        let (t_like, like) = best(|| Condensation::new_like(&c, k.as_ref(), dofs.clone(), frames.clone(), body.rigid_modes()));
+        like?;
+        let s = c.stats;
         let (t_solver, solver) = best(|| scene.model.solver(scene.tribology, scene.options));
         solver?;
         println!(
-            "{{\"scene\": \"{path}\", \"dofs\": {}, \"contact_nodes\": {}, \"nnz_L\": {}, \"seconds_parse\": {t_load:.4}, \"seconds_assembly\": {t_k:.4}, \"seconds_ordering\": {t_nd:.4}, \"seconds_symbolic\": {:.4}, \"seconds_factorization\": {:.4}, \"seconds_compliance\": {:.4}, \"seconds_solver_total\": {t_solver:.4}}}",
+            "{{\"scene\": \"{path}\", \"dofs\": {}, \"contact_nodes\": {}, \"nnz_L\": {}, \"seconds_parse\": {t_load:.4}, \"seconds_assembly\": {t_k:.4}, \"seconds_ordering\": {t_nd:.4}, \"seconds_symbolic\": {:.4}, \"seconds_factorization\": {:.4}, \"seconds_compliance\": {:.4}, \"seconds_solver_total\": {t_solver:.4}, \"seconds_condensation\": {t_new:.4}, \"seconds_condensation_reusing_analysis\": {t_like:.4}}}",
             s.n_dofs, dofs.len(), s.nnz_l, s.seconds_ordering, s.seconds_factorization, s.seconds_compliance
         );
     }

@@ -8,7 +8,7 @@ module fretting
 
   ! FRETTING_ABI_VERSION of the C header (Fortran names are case-insensitive, so it
   ! cannot share its name with the function fretting_abi_version).
-  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 6
+  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 7
   integer(c_int32_t), parameter :: FRETTING_STATUS_OK = 0, FRETTING_STATUS_NULL_POINTER = 1, &
        FRETTING_STATUS_INVALID_ARGUMENT = 2, FRETTING_STATUS_NON_FINITE = 3, FRETTING_STATUS_SINGULAR = 4, &
        FRETTING_STATUS_NOT_CONVERGED = 5, FRETTING_STATUS_BUFFER_TOO_SMALL = 6, FRETTING_STATUS_INTERNAL = 7
@@ -26,6 +26,9 @@ module fretting
      !> fretting_create only: c_null_ptr (AMD) or c_loc of dof_positions(3, n_dofs) (m),
      !> the position of each DOF's node, for a nested dissection by coordinates.
      type(c_ptr) :: dof_positions
+     !> fretting_create only: c_null_ptr, or a solver made by fretting_create for a K of
+     !> the same sparsity pattern and node_dofs whose analysis to reuse.
+     type(c_ptr) :: analysis_of
   end type fretting_options
 
   !> Mesh of the built-in punch (pass c_loc of one, or c_null_ptr for the paper's).

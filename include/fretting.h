@@ -36,7 +36,8 @@
 // `fretting_get_compliance`), force control (`fretting_set_drive`,
 // `FrettingInfo::foundation`). 6: the last increment's wear and its time-error terms
 // (`FrettingInfo::worn_volume_step`, `entry_worn_volume_step`, `wear_rule_excess_step`).
-#define FRETTING_ABI_VERSION 6
+// 7: `FrettingOptions::analysis_of` (K's analysis reused for a K of the same pattern).
+#define FRETTING_ABI_VERSION 7
 
 // Status codes of every function.
 enum FrettingStatus
@@ -115,6 +116,13 @@ typedef struct FrettingOptions {
   // dissection by coordinates (the paper's mesh: 16 M non-zeros of the factor
   // instead of 30 M, factorised 2.4 times faster; examples/bench_ordering.rs).
   const double *dof_positions;
+  // `fretting_create` only: NULL (default), or a solver made by `fretting_create` for
+  // a K of the same sparsity pattern (the same stored entries; full or upper storage
+  // alike) and the same `node_dofs`, that differs only in K's values (another
+  // material, an updated geometry): its elimination order and symbolic factorisation
+  // are reused (`dof_positions` must then be NULL); another pattern is refused. The
+  // new solver does not depend on it: either may be freed first.
+  const struct FrettingSolver *analysis_of;
 } FrettingOptions;
 
 // Mesh of the built-in punch body (`PunchMesh` in Rust): the quarter of a `size`^3 m

@@ -28,7 +28,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// `fretting_get_compliance`), force control (`fretting_set_drive`,
 /// `FrettingInfo::foundation`). 6: the last increment's wear and its time-error terms
 /// (`FrettingInfo::worn_volume_step`, `entry_worn_volume_step`, `wear_rule_excess_step`).
-pub const FRETTING_ABI_VERSION: i32 = 6;
+/// 7: `FrettingOptions::analysis_of` (K's analysis reused for a K of the same pattern).
+pub const FRETTING_ABI_VERSION: i32 = 7;
 
 /// Status codes of every function.
 #[repr(i32)]
@@ -79,6 +80,13 @@ pub struct FrettingOptions {
     /// dissection by coordinates (the paper's mesh: 16 M non-zeros of the factor
     /// instead of 30 M, factorised 2.4 times faster; examples/bench_ordering.rs).
     pub dof_positions: *const f64,
+    /// `fretting_create` only: NULL (default), or a solver made by `fretting_create` for
+    /// a K of the same sparsity pattern (the same stored entries; full or upper storage
+    /// alike) and the same `node_dofs`, that differs only in K's values (another
+    /// material, an updated geometry): its elimination order and symbolic factorisation
+    /// are reused (`dof_positions` must then be NULL); another pattern is refused. The
+    /// new solver does not depend on it: either may be freed first.
+    pub analysis_of: *const FrettingSolver,
 }
 
 /// Mesh of the built-in punch body (`PunchMesh` in Rust): the quarter of a `size`^3 m
@@ -247,16 +255,21 @@ unsafe fn handle_ref<'a>(h: *const FrettingSolver) -> Result<&'a FrettingSolver,
     Ok(&*h)
 }
 
-/// The solver options of `o` (NULL: the defaults); `positions` whether the caller
-/// reads `dof_positions` (only `fretting_create` orders a K it was given).
-fn options(o: *const FrettingOptions, positions: bool) -> Result<SolverOptions, Fail> {
+/// The solver options of `o` (NULL: the defaults); `ordering` whether the caller reads
+/// `dof_positions` and `analysis_of` (only `fretting_create` orders a K it was given).
+fn options(o: *const FrettingOptions, ordering: bool) -> Result<SolverOptions, Fail> {
     let mut opts = SolverOptions::default();
     if o.is_null() {
         return Ok(opts);
     }
     let o = unsafe { *o };
-    if !positions && !o.dof_positions.is_null() {
-        return fail(FrettingStatus::InvalidArgument, "options.dof_positions is read by fretting_create only: this model orders its own DOFs; leave it NULL");
+    for (given, name) in [(!o.dof_positions.is_null(), "dof_positions"), (!o.analysis_of.is_null(), "analysis_of")] {
+        if given && !ordering {
+            return fail(FrettingStatus::InvalidArgument, format!("options.{name} is read by fretting_create only: this model orders its own DOFs; leave it NULL"));
+        }
+    }
+    if !o.dof_positions.is_null() && !o.analysis_of.is_null() {
+        return fail(FrettingStatus::InvalidArgument, "options.dof_positions and options.analysis_of are both given: the order comes from analysis_of; leave dof_positions NULL");
     }
     opts.penalty = match o.penalty_kind {
         0 => Penalty::ScaleFree(o.penalty_value),
@@ -384,7 +397,7 @@ pub unsafe extern "C" fn fretting_options_default(opts: *mut FrettingOptions) ->
         if opts.is_null() {
             return fail(FrettingStatus::NullPointer, "opts is NULL");
         }
-        *opts = FrettingOptions { penalty_kind: 2, penalty_value: 1.0, tolerance: 1e-10, paper_theta: 0.0, max_iterations: 60, max_line_search: 22, max_cuts: 0, patch_edge: 0, dof_positions: std::ptr::null() };
+        *opts = FrettingOptions { penalty_kind: 2, penalty_value: 1.0, tolerance: 1e-10, paper_theta: 0.0, max_iterations: 60, max_line_search: 22, max_cuts: 0, patch_edge: 0, dof_positions: std::ptr::null(), analysis_of: std::ptr::null() };
         Ok(())
     })
 }
@@ -445,15 +458,22 @@ pub unsafe extern "C" fn fretting_create(
         let frames = contact_node_frames(frames, nc)?;
         let gaps = slice(gaps, nc, "gaps")?.to_vec();
         let weights = slice(weights, nc, "weights")?.to_vec();
-        let positions = if opts.is_null() { std::ptr::null() } else { (*opts).dof_positions };
+        let (positions, like) = if opts.is_null() { (std::ptr::null(), std::ptr::null()) } else { ((*opts).dof_positions, (*opts).analysis_of) };
         let opts = options(opts, true)?;
         let tribology = Tribology { mu, wear };
         tribology.validate()?;
-        let order = match slice(positions, if positions.is_null() { 0 } else { 3 * n }, "options.dof_positions")? {
-            [] => None,
-            xyz => Some(crate::ordering::nested_dissection(k.matrix().symbolic(), &points(xyz))?),
+        let bulk = if like.is_null() {
+            let order = match slice(positions, if positions.is_null() { 0 } else { 3 * n }, "options.dof_positions")? {
+                [] => None,
+                xyz => Some(crate::ordering::nested_dissection(k.matrix().symbolic(), &points(xyz))?),
+            };
+            Condensation::new(k.matrix(), dofs, frames, order.as_deref(), vec![])?
+        } else {
+            let crate::bulk::Bulk::Fe(like) = (*like).solver.bulk() else {
+                return fail(FrettingStatus::InvalidArgument, "options.analysis_of is a half-space solver: it has no K to share an analysis with");
+            };
+            Condensation::new_like(like, k.matrix(), dofs, frames, vec![]).map_err(|e| Fail::from(e.context("options.analysis_of")))?
         };
-        let bulk = Condensation::new(k.matrix(), dofs, frames, order.as_deref(), vec![])?;
         Ok(Solver::new(crate::bulk::Bulk::Fe(bulk), gaps, weights, tribology, opts)?)
     }))
 }
