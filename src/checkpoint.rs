@@ -17,8 +17,8 @@ const MAGIC: &[u8; 8] = b"FRETCKPT";
 /// checkpoints carry the counts of contact on the patch's edge; 3: and the wear rule's
 /// excess over the trapezoidal rule; 4: a state's last increment carries its
 /// contact-entry wear and the rule's excess, run checkpoints cycle jumping's size and
-/// counts).
-pub const VERSION: u32 = 4;
+/// counts; 5: chord steps counted in a state's last increment and in run checkpoints).
+pub const VERSION: u32 = 5;
 const HEADER: usize = 8 + 4 + 4 + 8 + 8;
 
 /// What an image holds.
@@ -177,7 +177,7 @@ pub fn write_state(w: &mut Writer, s: &State) {
     w.f64(s.time).usize(s.increments).f64(s.dissipation);
     w.f64s(&[s.foundation.d_n, s.foundation.d_t, s.foundation.d_o]);
     let l = &s.last;
-    for x in [l.newton.iterations, l.newton.line_search_reductions, l.newton.max_active_rows, l.newton.krylov_iterations, l.substeps, l.open, l.stick, l.slip] {
+    for x in [l.newton.iterations, l.newton.line_search_reductions, l.newton.max_active_rows, l.newton.krylov_iterations, l.newton.chord_steps, l.substeps, l.open, l.stick, l.slip] {
         w.usize(x);
     }
     w.f64s(&[l.newton.residual, l.dissipation, l.worn_volume, l.entry_worn_volume, l.rule_excess]);
@@ -197,8 +197,8 @@ pub fn read_state(r: &mut Reader, n_nodes: usize, n_rigid: usize) -> Result<Stat
     let (time, increments, dissipation) = (r.f64("time")?, r.count("increments", usize::MAX)?, r.f64("dissipation")?);
     let f = r.f64s("foundation", 3)?;
     let mut last = StepReport::default();
-    let counts: Vec<usize> = (0..8).map(|_| r.count("a step count", usize::MAX)).collect::<Result<_>>()?;
-    [last.newton.iterations, last.newton.line_search_reductions, last.newton.max_active_rows, last.newton.krylov_iterations, last.substeps, last.open, last.stick, last.slip] =
+    let counts: Vec<usize> = (0..9).map(|_| r.count("a step count", usize::MAX)).collect::<Result<_>>()?;
+    [last.newton.iterations, last.newton.line_search_reductions, last.newton.max_active_rows, last.newton.krylov_iterations, last.newton.chord_steps, last.substeps, last.open, last.stick, last.slip] =
         counts.try_into().unwrap();
     let l = r.f64s("last step", 5)?;
     (last.newton.residual, last.dissipation, last.worn_volume, last.entry_worn_volume, last.rule_excess) = (l[0], l[1], l[2], l[3], l[4]);

@@ -47,9 +47,9 @@ pub mod column {
     /// history.csv before the load amplitudes (one `<pattern>_amplitude` column each).
     pub const HISTORY_HEAD: [&str; 7] = [INCREMENT, CYCLE, RAMP, "time_s", D_N, D_T, "d_o_m"];
     /// history.csv after the load amplitudes.
-    pub const HISTORY_TAIL: [&str; 20] = [
+    pub const HISTORY_TAIL: [&str; 21] = [
         MODELLED_FRACTION, NORMAL_FORCE, TANGENTIAL_FORCE_T, "tangential_force_o_N", MAX_PRESSURE, "contact_area_m2", STICK_AREA, CLUSTERS, WORN_RMS, EDGE_CONTACT, WORN_VOLUME, "max_wear_m",
-        WORN_VOLUME_INCREMENT, "dissipation_increment_J", "dissipation_total_J", "newton_iterations", "line_search_reductions", "krylov_iterations", "substeps", "seconds",
+        WORN_VOLUME_INCREMENT, "dissipation_increment_J", "dissipation_total_J", "newton_iterations", "line_search_reductions", "krylov_iterations", "chord_steps", "substeps", "seconds",
     ];
     /// surface_NNNNN.csv.
     pub const SURFACE: [&str; 20] = [
@@ -243,9 +243,9 @@ impl Output {
         let (s, l) = (summary, &state.last);
         writeln!(
             line,
-            ",{},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{:.6}",
+            ",{},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{},{:.6}",
             self.fraction, s.force[0], s.force[1], s.force[2], s.max_pressure, s.contact_area, s.stick_area, topo.clusters, topo.worn_rms, s.edge_contact, s.worn_volume, s.max_wear, l.worn_volume, s.dissipation_step, s.dissipation_total,
-            l.newton.iterations, l.newton.line_search_reductions, l.newton.krylov_iterations, l.substeps, seconds
+            l.newton.iterations, l.newton.line_search_reductions, l.newton.krylov_iterations, l.newton.chord_steps, l.substeps, seconds
         )
         .unwrap();
         self.history.write_all(line.as_bytes()).map_err(|e| Error::io(self.dir.join("history.csv"), e))

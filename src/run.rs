@@ -6,7 +6,8 @@ use crate::error::{invalid, Error, Result};
 use crate::output::Output;
 use crate::program::Step;
 use crate::scene::Scene;
-use crate::stepping::{Load, Solver, StepReport};
+use crate::newton::Frozen;
+use crate::stepping::{Load, Solver, Start, StepReport};
 use std::path::Path;
 use std::time::Instant;
 
@@ -86,6 +87,10 @@ const ENTRY_WARNING: f64 = 0.1;
 /// which the summary warns.
 const RULE_WARNING: f64 = 0.05;
 
+/// Memory for the factored Newton systems kept for chord steps (`Run::jacobians`): a
+/// cycle's worth on the paper's scenes (Fig. 4-5: 8 of about 0.5 MB).
+const JACOBIAN_BYTES: usize = 64 << 20;
+
 /// Totals over a run (kept across resumes).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Totals {
@@ -94,6 +99,8 @@ pub struct Totals {
     pub line_search_reductions: usize,
     /// Krylov iterations (matrix-free directions) over the run.
     pub krylov_iterations: usize,
+    /// Chord steps (`newton::solve`) over the run.
+    pub chord_steps: usize,
     /// Wall time of the increments (s).
     pub seconds: f64,
     pub max_iterations: usize,
@@ -126,6 +133,7 @@ impl Totals {
             iterations: t.iterations,
             line_search_reductions: t.line_search_reductions,
             krylov_iterations: t.krylov_iterations,
+            chord_steps: t.chord_steps,
             seconds: t.seconds,
             max_iterations: t.max_iterations,
             ..*before
@@ -167,6 +175,9 @@ pub struct Run {
     referenced: Vec<bool>,
     /// The converged forces (P, α) of the steps a later step starts from.
     recent: std::collections::BTreeMap<usize, Vec<f64>>,
+    /// The factored Newton systems of some of those steps, for chord steps
+    /// (`newton::solve`), up to `JACOBIAN_BYTES` in all.
+    jacobians: std::collections::BTreeMap<usize, Frozen>,
     /// Cycle jumping (`RunOptions::jump`).
     pub jumping: Jumping,
 }
@@ -198,7 +209,7 @@ impl Run {
         let same_phase = same_phase(&steps);
         let mut referenced = vec![false; steps.len()];
         same_phase.iter().flatten().for_each(|&k| referenced[k] = true);
-        Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), steady: None, interrupted: false, scene_hash, same_phase, referenced, recent: Default::default(), jumping: Default::default() })
+        Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), steady: None, interrupted: false, scene_hash, same_phase, referenced, recent: Default::default(), jacobians: Default::default(), jumping: Default::default() })
     }
 
     /// The run of a scene file, or of its quick variant (`Scene::quick`).
@@ -217,8 +228,9 @@ impl Run {
     pub fn step(&mut self) -> Result<(&Step, &StepReport)> {
         let Some(step) = self.steps.get(self.next) else { return invalid!("the load program is finished") };
         let t0 = Instant::now();
-        let start = self.same_phase[self.next].and_then(|k| self.recent.get(&k));
-        let report = self.solver.step_driven(step.dt, Load::Patterns(&step.to.amplitudes), step.to.drive(), start.map(|v| v.as_slice())).cloned().map_err(|e| match e {
+        let before = self.same_phase[self.next];
+        let start = before.and_then(|k| self.recent.get(&k)).map(|forces| Start { forces, jacobian: before.and_then(|k| self.jacobians.get(&k)) });
+        let report = self.solver.step_driven(step.dt, Load::Patterns(&step.to.amplitudes), step.to.drive(), start).cloned().map_err(|e| match e {
             Error::NotConverged(mut f) => {
                 (f.increment, f.cycle) = (Some(step.number), Some(step.cycle));
                 Error::NotConverged(f)
@@ -231,6 +243,7 @@ impl Run {
         t.iterations += report.newton.iterations;
         t.line_search_reductions += report.newton.line_search_reductions;
         t.krylov_iterations += report.newton.krylov_iterations;
+        t.chord_steps += report.newton.chord_steps;
         t.max_iterations = t.max_iterations.max(report.newton.iterations);
         t.worn_volume += report.worn_volume;
         t.entry_worn_volume += report.entry_worn_volume;
@@ -254,13 +267,20 @@ impl Run {
                 t.first_edge_increment = step.number;
             }
         }
-        // Keep this step's forces while a later step starts from them.
+        // Keep this step's forces while a later step starts from them, and its last
+        // factored system (or the one its chord steps used, if it factored none).
         let now = self.next;
+        let used = before.and_then(|k| self.jacobians.remove(&k));
+        let factored = self.solver.take_jacobian().or(used);
         if self.referenced[now] {
             let st = self.solver.state();
             self.recent.insert(now, [st.p.as_slice(), st.alpha.as_slice()].concat());
+            let held: usize = self.jacobians.values().map(Frozen::bytes).sum();
+            if let Some(f) = factored.filter(|f| held + f.bytes() <= JACOBIAN_BYTES) {
+                self.jacobians.insert(now, f);
+            }
         }
-        if let Some(k) = self.same_phase[now] {
+        if let Some(k) = before {
             self.recent.remove(&k);
         }
         self.next += 1;
@@ -389,6 +409,7 @@ impl Run {
         self.jumping.jumped -= size;
         self.solver.set_state(state.clone())?;
         (self.next, self.recent) = (next, recent);
+        self.jacobians.clear();
         self.totals.take_back(&totals);
         Ok(Some(Judged { state, rates: before, taken_back: true }))
     }
@@ -406,6 +427,7 @@ impl Run {
             self.jumping.pending = Some(Jump { size, rates: rate, state: end, next: self.next, recent: self.recent.clone(), totals: self.totals });
             self.next += shift;
             self.recent = std::mem::take(&mut self.recent).into_iter().map(|(k, v)| (k + shift, v)).collect();
+            self.jacobians = std::mem::take(&mut self.jacobians).into_iter().map(|(k, v)| (k + shift, v)).collect();
             self.jumping.jumps += 1;
             self.jumping.jumped += size;
             self.jumping.largest = self.jumping.largest.max(size);
@@ -485,7 +507,7 @@ impl Run {
             "scene: {}\nstatus: {done}\n\
              wall time: {wall:.2} s in this process (setup {:.2} s; increments {:.2} s over the whole run, {:.3} ms per increment)\n\
              increments: {} ({this_call} in this process)\n\
-             Newton iterations: {} ({:.2} per increment, at most {})\n\
+             Newton iterations: {} ({:.2} per increment, at most {}); chord steps: {} ({:.2} per increment)\n\
              line-search reductions: {} ({:.2} per iteration); Krylov iterations: {} ({:.1} per Newton iteration)\n\
              at the end: normal force {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n\
              at the end: worn volume {:.6e} m^3, max wear gap {:.6e} m, friction work {:.6e} J\n\
@@ -498,6 +520,8 @@ impl Run {
             t.iterations,
             t.iterations as f64 / t.increments.max(1) as f64,
             t.max_iterations,
+            t.chord_steps,
+            t.chord_steps as f64 / t.increments.max(1) as f64,
             t.line_search_reductions,
             t.line_search_reductions as f64 / t.iterations.max(1) as f64,
             t.krylov_iterations,
@@ -636,7 +660,7 @@ impl Run {
             None => (self.next, self.solver.state(), &self.recent, j.jumps, j.jumped),
         };
         let mut w = Writer::new(Kind::Run, self.solver.fingerprint());
-        w.u64(self.scene_hash).usize(next).usize(t.increments).usize(t.iterations).usize(t.line_search_reductions).usize(t.krylov_iterations).usize(t.max_iterations).f64(t.seconds);
+        w.u64(self.scene_hash).usize(next).usize(t.increments).usize(t.iterations).usize(t.line_search_reductions).usize(t.krylov_iterations).usize(t.chord_steps).usize(t.max_iterations).f64(t.seconds);
         w.usize(t.edge_increments).usize(t.first_edge_increment);
         w.f64(t.peak_force.0).usize(t.peak_force.1).f64(t.peak_pressure.0).usize(t.peak_pressure.1).usize(t.peak_pressure.2);
         w.usize(t.cycle_peak.0).usize(t.cycle_peak.1).f64s(&t.cycle_peak.2);
@@ -645,6 +669,14 @@ impl Run {
         w.usize(recent.len());
         for (k, v) in recent {
             w.usize(*k).f64s(v);
+        }
+        // The factored systems, so that a resumed run takes the same chord steps (none
+        // before a pending jump: the run resumes from before it).
+        let jacobians = if j.pending.is_some() { Default::default() } else { self.jacobians.iter().collect::<Vec<_>>() };
+        w.usize(jacobians.len());
+        for (k, f) in jacobians {
+            w.usize(*k);
+            f.write(&mut w);
         }
         w.usize(j.size).usize(jumped).usize(jumps).usize(j.rejected).usize(j.largest);
         w.finish()
@@ -663,6 +695,7 @@ impl Run {
             iterations: count(&mut r, "iterations")?,
             line_search_reductions: count(&mut r, "line-search reductions")?,
             krylov_iterations: count(&mut r, "Krylov iterations")?,
+            chord_steps: count(&mut r, "chord steps")?,
             max_iterations: count(&mut r, "max iterations")?,
             seconds: r.f64("seconds")?,
             edge_increments: count(&mut r, "increments with contact on the patch edge")?,
@@ -684,6 +717,11 @@ impl Run {
             let k = r.count("a stored step", self.steps.len())?;
             recent.insert(k, r.f64s("a cycle start", len)?);
         }
+        let mut jacobians = std::collections::BTreeMap::new();
+        for _ in 0..r.count("stored Newton systems", self.steps.len())? {
+            let k = r.count("a stored step", self.steps.len())?;
+            jacobians.insert(k, Frozen::read(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid() + 3)?);
+        }
         let cycles = self.scene.program.cycles();
         let jumping = Jumping {
             size: r.count("the next jump's size", usize::MAX)?,
@@ -698,6 +736,7 @@ impl Run {
         self.next = next;
         self.totals = totals;
         self.recent = recent;
+        self.jacobians = jacobians;
         self.jumping = jumping;
         Ok(())
     }

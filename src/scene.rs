@@ -217,6 +217,9 @@ pub struct SolverSpec {
     pub contact_entry: Option<String>,
     /// "implicit" (the paper's, default) or "trapezoidal" (`stepping::WearRule`).
     pub wear_rule: Option<String>,
+    /// Chord steps with the factored system of the same phase of the previous load
+    /// cycle (default true; false: Newton alone, `newton::solve`).
+    pub chord_steps: Option<bool>,
 }
 
 #[derive(Debug, Clone, Copy, Deserialize)]
@@ -700,6 +703,9 @@ impl Scene {
         }
         if let Some(n) = s.max_cuts {
             options.max_cuts = n;
+        }
+        if let Some(c) = s.chord_steps {
+            options.newton.chord_steps = c;
         }
         options.wear_tolerance = s.wear_tolerance;
         options.entry = match s.contact_entry.as_deref() {

@@ -4,7 +4,7 @@ use crate::bulk::Bulk;
 use crate::condense::LoadResponse;
 use crate::error::{check_finite, invalid, Error, Failure, FailureKind, Result};
 use crate::laws::{length, Formulation, NodeLaw, Status};
-use crate::newton::{self, Compliance, Increment, NewtonOptions, Tolerance};
+use crate::newton::{self, Compliance, Frozen, Increment, NewtonOptions, Tolerance};
 pub use crate::state::{Drive, Foundation, State, StepReport};
 use crate::summary::SurfaceSummary;
 use faer::Mat;
@@ -206,6 +206,18 @@ pub struct Solver {
     /// `W^-1` on the free rows, for a small dense W (`Bulk::dense_inverse`).
     w_inverse: Option<Mat<f64>>,
     state: State,
+    /// The last system Newton factored in the last step (`take_jacobian`).
+    jacobian: Option<Frozen>,
+}
+
+/// Where Newton starts an increment (`Solver::step_driven`).
+#[derive(Clone, Copy)]
+pub struct Start<'a> {
+    /// P per node in the caller's frames, then α per rigid mode.
+    pub forces: &'a [f64],
+    /// A factored Newton system of an earlier increment (`Solver::take_jacobian`) for
+    /// chord steps (`newton::solve`): the same phase of the previous load cycle.
+    pub jacobian: Option<&'a Frozen>,
 }
 
 impl Solver {
@@ -241,7 +253,12 @@ impl Solver {
         };
         let turns = bulk.tangent_turns();
         let w_inverse = bulk.dense_inverse();
-        Ok(Solver { bulk, gaps, weights, tribology, options, laws, turns, patterns: vec![], force_cache: None, patch_edge: vec![false; nc], w_inverse, state })
+        Ok(Solver { bulk, gaps, weights, tribology, options, laws, turns, patterns: vec![], force_cache: None, patch_edge: vec![false; nc], w_inverse, state, jacobian: None })
+    }
+
+    /// The last system Newton factored in the last step (None if it factored none), once.
+    pub fn take_jacobian(&mut self) -> Option<Frozen> {
+        self.jacobian.take()
     }
 
     pub fn n_nodes(&self) -> usize {
@@ -393,7 +410,7 @@ impl Solver {
     /// guess (the same phase of the previous load cycle) saves iterations; the solution
     /// and its acceptance are the same.
     pub fn step_from(&mut self, dt: f64, load: Load, foundation: Foundation, start: Option<&[f64]>) -> Result<&StepReport> {
-        self.step_driven(dt, load, foundation.drive(), start)
+        self.step_driven(dt, load, foundation.drive(), start.map(|forces| Start { forces, jacobian: None }))
     }
 
     /// `step_from` with each of the foundation's directions (n, t, o) driven to a
@@ -402,10 +419,11 @@ impl Solver {
     /// amplitude: the foundation moves rigidly along each node's direction, so the column
     /// of `G` is 1 on every node's row of that direction. A tangential force beyond what
     /// friction can carry (|Q| > mu P) has no solution: the increment fails.
-    pub fn step_driven(&mut self, dt: f64, load: Load, drive: [Drive; 3], start: Option<&[f64]>) -> Result<&StepReport> {
+    pub fn step_driven(&mut self, dt: f64, load: Load, drive: [Drive; 3], start: Option<Start>) -> Result<&StepReport> {
         if !crate::error::finite("time increment dt", dt)?.is_sign_positive() || dt == 0.0 {
             return invalid!("time increment dt = {dt} must be > 0 (every step is an increment of the history)");
         }
+        self.jacobian = None;
         let values = drive.map(|d| match d {
             Drive::Position(v) | Drive::Force(v) => v,
         });
@@ -413,7 +431,7 @@ impl Solver {
         if self.bulk.periodic() && !matches!(drive[0], Drive::Force(_)) {
             return invalid!("a periodic half-space has no compliance for a uniform pressure: prescribe the normal force (normal-force) instead of the indentation");
         }
-        if let Some(x) = start {
+        if let Some(Start { forces: x, .. }) = start {
             if x.len() != 3 * self.n_nodes() + self.bulk.n_rigid() {
                 return invalid!("a Newton start of {} values for {} contact nodes and {} rigid modes", x.len(), self.n_nodes(), self.bulk.n_rigid());
             }
@@ -422,7 +440,8 @@ impl Solver {
         let external = self.external_response(load)?;
         let mut next = self.state.clone();
         let mut report = StepReport::default();
-        self.advance(&mut next, &external, drive, self.options.max_cuts, start, &mut report)?;
+        let mut jacobian = None;
+        self.advance(&mut next, &external, drive, self.options.max_cuts, start, &mut report, &mut jacobian)?;
         if self.options.patch_edge == EdgePolicy::Refuse {
             let sum = SurfaceSummary::of(&next, &self.weights, &self.patch_edge);
             if sum.edge_contact > 0 {
@@ -443,18 +462,21 @@ impl Solver {
         next.increments = self.state.increments + 1;
         next.last = report;
         self.state = next;
+        self.jacobian = jacobian;
         Ok(&self.state.last)
     }
 
     /// Solves to (`external`, `drive`) from `s`, halving the increment up to `cuts` times
     /// (the halves start from the converged forces, not from `start`).
-    fn advance(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], cuts: usize, start: Option<&[f64]>, report: &mut StepReport) -> Result<()> {
+    /// `jacobian` receives the last system Newton factored, if any.
+    #[allow(clippy::too_many_arguments)]
+    fn advance(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], cuts: usize, start: Option<Start>, report: &mut StepReport, jacobian: &mut Option<Frozen>) -> Result<()> {
         let adaptive = self.options.wear_tolerance.filter(|_| self.wears());
         let Some(tol) = adaptive else {
-            return match self.solve_increment(s, external, drive, start, report) {
+            return match self.solve_increment(s, external, drive, start, report, jacobian) {
                 Ok(()) => Ok(()),
                 Err(e) if cuts == 0 => Err(e),
-                Err(_) => self.cut(s, external, drive, cuts, report),
+                Err(_) => self.cut(s, external, drive, cuts, report, jacobian),
             };
         };
         // Adaptive increments keep `s` as the start of their checks. The checks solve
@@ -462,24 +484,24 @@ impl Solver {
         // accepted path, added to what the report held before (Newton's counts are all of it).
         let (before, volume, work) = (s.clone(), report.worn_volume, report.dissipation);
         let mut one = s.clone();
-        match self.solve_increment(&mut one, external, drive, start, report) {
+        match self.solve_increment(&mut one, external, drive, start, report, jacobian) {
             Ok(()) => {
-                self.refine(s, one, external, drive, tol, ADAPTIVE_DEPTH, report)?;
+                self.refine(s, one, external, drive, tol, ADAPTIVE_DEPTH, report, jacobian)?;
                 report.worn_volume = volume + s.wear.iter().zip(&before.wear).zip(&self.weights).map(|((a, b), w)| w * (a - b)).sum::<f64>();
                 report.dissipation = work + s.dissipation - before.dissipation;
                 report.count_statuses(&s.status);
                 Ok(())
             }
             Err(e) if cuts == 0 => Err(e),
-            Err(_) => self.cut(s, external, drive, cuts, report),
+            Err(_) => self.cut(s, external, drive, cuts, report, jacobian),
         }
     }
 
     /// The increment from `s` to the target as two halves, each allowed `cuts - 1` more halvings.
-    fn cut(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], cuts: usize, report: &mut StepReport) -> Result<()> {
+    fn cut(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], cuts: usize, report: &mut StepReport, jacobian: &mut Option<Frozen>) -> Result<()> {
         let (mid, mid_drive) = self.midpoint(s, external, drive);
-        self.advance(s, &mid, mid_drive, cuts - 1, None, report)?;
-        self.advance(s, external, drive, cuts - 1, None, report)
+        self.advance(s, &mid, mid_drive, cuts - 1, None, report, jacobian)?;
+        self.advance(s, external, drive, cuts - 1, None, report, jacobian)
     }
 
     /// The load half-way from `s` (its last converged position or resultant) to the target.
@@ -500,12 +522,13 @@ impl Solver {
     /// more than `tol` of the largest wear-gap increment, each half is refined the same
     /// way (at most `depth` more halvings); otherwise the two halves are taken. Halves
     /// that do not converge leave the single step, which did.
-    fn refine(&self, s: &mut State, one: State, external: &LoadResponse, drive: [Drive; 3], tol: f64, depth: usize, report: &mut StepReport) -> Result<()> {
+    #[allow(clippy::too_many_arguments)]
+    fn refine(&self, s: &mut State, one: State, external: &LoadResponse, drive: [Drive; 3], tol: f64, depth: usize, report: &mut StepReport, jacobian: &mut Option<Frozen>) -> Result<()> {
         let (mid, mid_drive) = self.midpoint(s, external, drive);
         let mut half = s.clone();
-        let halves = self.solve_increment(&mut half, &mid, mid_drive, None, report).and_then(|()| {
+        let halves = self.solve_increment(&mut half, &mid, mid_drive, None, report, jacobian).and_then(|()| {
             let mut two = half.clone();
-            self.solve_increment(&mut two, external, drive, None, report).map(|()| two)
+            self.solve_increment(&mut two, external, drive, None, report, jacobian).map(|()| two)
         });
         let Ok(two) = halves else {
             *s = one;
@@ -517,16 +540,16 @@ impl Solver {
             *s = two;
             return Ok(());
         }
-        self.refine(s, half, &mid, mid_drive, tol, depth - 1, report)?;
+        self.refine(s, half, &mid, mid_drive, tol, depth - 1, report, jacobian)?;
         let mut rest = s.clone();
-        self.solve_increment(&mut rest, external, drive, None, report)?;
-        self.refine(s, rest, external, drive, tol, depth - 1, report)
+        self.solve_increment(&mut rest, external, drive, None, report, jacobian)?;
+        self.refine(s, rest, external, drive, tol, depth - 1, report, jacobian)
     }
 
     /// One backward-Euler increment from `s` (updated on success only). The state is in
     /// the caller's frames; Newton works in the bulk's (tangent bases turned where a
     /// constrained component lies in the tangent plane).
-    fn solve_increment(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], start: Option<&[f64]>, report: &mut StepReport) -> Result<()> {
+    fn solve_increment(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], start: Option<Start>, report: &mut StepReport, jacobian: &mut Option<Frozen>) -> Result<()> {
         let nc = self.n_nodes();
         let turn = &self.turns;
         // A force-driven direction's position is unknown: the gap and the slip reference
@@ -565,7 +588,7 @@ impl Solver {
         };
         let inc = Increment { u_ext: &external.u, balance: &balance, gap: &gap, slip_ref: &slip_ref, trial_t: &trial_t };
         let (p0, alpha0) = match start {
-            Some(x) => x.split_at(3 * nc),
+            Some(Start { forces: x, .. }) => x.split_at(3 * nc),
             None => (s.p.as_slice(), s.alpha.as_slice()),
         };
         let was = [s.foundation.d_n, s.foundation.d_t, s.foundation.d_o];
@@ -590,7 +613,7 @@ impl Solver {
                 &trapezoid
             }
         };
-        let first = solve(c, base, &inc, &mut x, &self.options.newton);
+        let first = solve(c, base, &inc, &mut x, &self.options.newton, start.and_then(|s| s.jacobian));
         let mut converged = match (first, start_x) {
             (Ok(done), _) => done,
             // Continuation on the wear term: the increment without wear (whose Newton
@@ -598,8 +621,8 @@ impl Solver {
             (Err(f), Some(start_x)) => {
                 let unworn: Vec<NodeLaw> = base.iter().map(|l| NodeLaw { kappa: 0.0, wear_per_slip: 0.0, ..*l }).collect();
                 x.copy_from_slice(&start_x);
-                match solve(c, &unworn, &inc, &mut x, &self.options.newton) {
-                    Ok(_) => solve(c, base, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?,
+                match solve(c, &unworn, &inc, &mut x, &self.options.newton, None) {
+                    Ok(_) => solve(c, base, &inc, &mut x, &self.options.newton, None).map_err(|f| Error::NotConverged(Box::new(f)))?,
                     Err(_) => return Err(Error::NotConverged(Box::new(f))),
                 }
             }
@@ -612,16 +635,20 @@ impl Solver {
         let laws = match &share {
             Some(share) => {
                 scaled = base.iter().zip(share).map(|(l, f)| NodeLaw { kappa: f * l.kappa, wear_per_slip: f * l.wear_per_slip, ..*l }).collect();
-                let first = std::mem::replace(&mut converged, solve(c, &scaled, &inc, &mut x, &self.options.newton).map_err(|f| Error::NotConverged(Box::new(f)))?).report;
+                let first = std::mem::replace(&mut converged, solve(c, &scaled, &inc, &mut x, &self.options.newton, None).map_err(|f| Error::NotConverged(Box::new(f)))?);
                 // The increment's counts are both solves', its residual the second's.
-                let mut both = first;
+                let mut both = first.report;
                 both.add(&converged.report);
                 converged.report = both;
+                converged.jacobian = converged.jacobian.or(first.jacobian);
                 &scaled
             }
             None => base,
         };
-        let newton::Converged { report: nr, u, status, threshold } = converged;
+        let newton::Converged { report: nr, u, status, threshold, jacobian: factored } = converged;
+        if factored.is_some() {
+            *jacobian = factored;
+        }
         self.accept(c, laws, &inc, &x, &u, threshold, &nr)?;
         let mut alpha = x.split_off(3 * nc);
         let shifts = alpha.split_off(self.bulk.n_rigid());

@@ -108,6 +108,47 @@ fn fig3_wear_cycles_quick() {
     assert!(first_cycle_max > 0.0);
 }
 
+/// Chord steps (the default, `fretting::newton::solve`) against Newton alone
+/// (`solver.chord-steps = false`) on the quick Fig. 3 and Fig. 4-5 (5 cycles), both
+/// against a reference of Newton alone at the relative tolerance 1e-14. Every increment
+/// of every run passes `run_quick`'s KKT and Archard checks. After the first cycle
+/// chord steps replace many Newton iterations (asserted: fewer than 0.6 times as many in
+/// cycles 2 to 5; measured 0.37 on Fig. 3, 0.55 on the block, whose first cycles
+/// differ most). At the paper's tolerance (|H| <= 0.14 N an increment, forces up to
+/// 1e5 N) both runs' worn volume and largest pressure lie within 1e-4 of the reference
+/// (measured: worn volume 9.3e-6 Newton alone, 2.5e-5 with chord steps on Fig. 3, below
+/// 1e-7 on the block; the largest pressure within 2.5e-6): the wear sums slips whose
+/// error the bound leaves at up to 6e-4 of a slowly slipping increment's. With chord
+/// steps at the reference's tolerance the run is the reference's to 1e-9 (measured:
+/// 1.1e-14; on the full 500 cycles of Fig. 3 the same printed digits).
+#[test]
+fn chord_steps_keep_the_paper_scenes_answers() {
+    for name in ["fig3_wear_cycles.toml", "fig45_block.toml"] {
+        let (_, text) = scene(name);
+        let tight = text.replacen("tolerance = { paper-theta = 1e-2 }", "tolerance = { relative = 1e-14 }", 1);
+        let alone = |t: &str| t.replacen("[solver]\n", "[solver]\nchord-steps = false\n", 1);
+        assert!(tight.contains("relative = 1e-14") && alone(&text).contains("chord-steps = false"), "{name}");
+        // Newton iterations after the first cycle.
+        let later = |r: &Run| if r.steps[r.next - 1].cycle > 1 { r.solver.state().last.newton.iterations } else { 0 };
+        let (mut with_chords, mut without) = (0, 0);
+        let chord = run_quick_text(name, &text, |r| with_chords += later(r));
+        let newton = run_quick_text(name, &alone(&text), |r| without += later(r));
+        let reference = run_quick_text(name, &alone(&tight), |_| {});
+        let tight_chord = run_quick_text(name, &tight, |_| {});
+        assert_eq!(newton.totals.chord_steps + reference.totals.chord_steps, 0, "{name}");
+        assert!(chord.totals.chord_steps > 0 && tight_chord.totals.chord_steps > 0 && 10 * with_chords < 6 * without, "{name}: after cycle 1 {with_chords} iterations (and {} chord steps in all) against {without}", chord.totals.chord_steps);
+        let off = |r: &Run| {
+            let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
+            (rel(r.totals.worn_volume, reference.totals.worn_volume), rel(r.totals.peak_pressure.0, reference.totals.peak_pressure.0))
+        };
+        for (what, r, bound) in [("Newton alone", &newton, 1e-4), ("chord steps", &chord, 1e-4), ("chord steps at 1e-14", &tight_chord, 1e-9)] {
+            let (worn, peak) = off(r);
+            eprintln!("{name}, {what}: {} Newton iterations, {} chord steps; worn volume {worn:.1e}, largest pressure {peak:.1e} from the reference", r.totals.iterations, r.totals.chord_steps);
+            assert!(worn <= bound && peak <= bound, "{name}, {what}: worn volume {worn:e}, largest pressure {peak:e} from the reference");
+        }
+    }
+}
+
 /// The block is held in z by the contact alone: the condensation keeps the rigid mode,
 /// and the normal contact force balances Q1 on the 0.1 x 0.1 m top at every increment
 /// (1e-9 relative: the balance rows are linear and exact after a full Newton step;

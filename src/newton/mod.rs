@@ -9,6 +9,8 @@
 mod active;
 pub mod gmres;
 
+pub use active::Frozen;
+
 use crate::error::{Failure, FailureKind};
 use crate::laws::{Evaluation, NodeLaw, Status};
 use faer::prelude::*;
@@ -38,11 +40,14 @@ pub struct NewtonOptions {
     pub gamma: f64,
     /// Take full Newton steps (no line search): a comparison method, not the paper's.
     pub full_steps: bool,
+    /// Take chord steps with an earlier increment's factored system when given one
+    /// (`solve`); false: the paper's Newton iteration alone.
+    pub chord_steps: bool,
 }
 
 impl Default for NewtonOptions {
     fn default() -> Self {
-        NewtonOptions { tolerance: Tolerance::Relative(1e-10), max_iterations: 60, max_line_search: 22, beta: 0.9, gamma: 0.1, full_steps: false }
+        NewtonOptions { tolerance: Tolerance::Relative(1e-10), max_iterations: 60, max_line_search: 22, beta: 0.9, gamma: 0.1, full_steps: false, chord_steps: true }
     }
 }
 
@@ -82,6 +87,8 @@ pub struct NewtonReport {
     pub max_active_rows: usize,
     /// Krylov iterations (products with the Jacobian) over all directions.
     pub krylov_iterations: usize,
+    /// Chord steps (directions from an earlier increment's factored system, `solve`).
+    pub chord_steps: usize,
 }
 
 impl NewtonReport {
@@ -90,6 +97,7 @@ impl NewtonReport {
         self.iterations += r.iterations;
         self.line_search_reductions += r.line_search_reductions;
         self.krylov_iterations += r.krylov_iterations;
+        self.chord_steps += r.chord_steps;
         self.max_active_rows = self.max_active_rows.max(r.max_active_rows);
         self.residual = r.residual;
     }
@@ -157,21 +165,54 @@ pub(crate) fn product(a: faer::MatRef<'_, f64>, b: faer::MatRef<'_, f64>) -> Mat
     out
 }
 
-/// `j^-1 rhs` by LU with partial pivoting, in place (`j` holds its factors after), on this thread: Newton's dense systems are a
-/// few hundred rows, where faer's parallel LU is slower (`fretting run
-/// examples/scenes/fig45_block.toml` with faer's default parallel LU: 8.4 s under
-/// RAYON_NUM_THREADS=1, 11.4 s on two threads). A singular `j` gives non-finite entries.
+/// `j^-1 rhs` by LU with partial pivoting, in place (`j` holds its factors after), on this
+/// thread: Newton's dense systems are a few hundred rows, where faer's parallel LU is
+/// slower (`fretting run examples/scenes/fig45_block.toml` with faer's default parallel
+/// LU: 8.4 s under RAYON_NUM_THREADS=1, 11.4 s on two threads). A singular `j` gives
+/// non-finite entries.
 pub(crate) fn lu_solve(mut j: faer::MatMut<'_, f64>, rhs: faer::MatRef<'_, f64>) -> Mat<f64> {
+    let (fwd, bwd) = lu_in_place(j.rb_mut());
+    lu_apply(j.rb(), &fwd, &bwd, rhs)
+}
+
+/// Factors `j` in place (`lu_solve`); returns the row permutation (forward, inverse).
+fn lu_in_place(j: faer::MatMut<'_, f64>) -> (Vec<usize>, Vec<usize>) {
     use faer::dyn_stack::{MemBuffer, MemStack};
-    use faer::linalg::lu::partial_pivoting::{factor, solve};
     let n = j.nrows();
     let (mut fwd, mut bwd) = (vec![0usize; n], vec![0usize; n]);
-    let mut mem = MemBuffer::new(factor::lu_in_place_scratch::<usize, f64>(n, n, faer::Par::Seq, Default::default()));
-    let (_, perm) = factor::lu_in_place(j.rb_mut(), &mut fwd, &mut bwd, faer::Par::Seq, MemStack::new(&mut mem), Default::default());
+    let mut mem = MemBuffer::new(faer::linalg::lu::partial_pivoting::factor::lu_in_place_scratch::<usize, f64>(n, n, faer::Par::Seq, Default::default()));
+    faer::linalg::lu::partial_pivoting::factor::lu_in_place(j, &mut fwd, &mut bwd, faer::Par::Seq, MemStack::new(&mut mem), Default::default());
+    (fwd, bwd)
+}
+
+/// `rhs` solved with the factors of `lu_in_place`.
+fn lu_apply(factors: faer::MatRef<'_, f64>, fwd: &[usize], bwd: &[usize], rhs: faer::MatRef<'_, f64>) -> Mat<f64> {
+    use faer::dyn_stack::{MemBuffer, MemStack};
+    use faer::linalg::lu::partial_pivoting::solve;
+    let n = factors.nrows();
     let mut x = rhs.to_owned();
     let mut mem = MemBuffer::new(solve::solve_in_place_scratch::<usize, f64>(n, x.ncols(), faer::Par::Seq));
-    solve::solve_in_place_with_conj(j.rb(), j.rb(), perm, faer::Conj::No, x.as_mut(), faer::Par::Seq, MemStack::new(&mut mem));
+    let perm = faer::perm::PermRef::new_checked(fwd, bwd, n);
+    solve::solve_in_place_with_conj(factors, factors, perm, faer::Conj::No, x.as_mut(), faer::Par::Seq, MemStack::new(&mut mem));
     x
+}
+
+/// A dense LU factorisation kept for later solves (`lu_solve`'s, owning its factors).
+pub(crate) struct Lu {
+    factors: Mat<f64>,
+    /// The row permutation, forward and inverse.
+    fwd: Vec<usize>,
+    bwd: Vec<usize>,
+}
+
+impl Lu {
+    pub(crate) fn factor(mut j: Mat<f64>) -> Lu {
+        let (fwd, bwd) = lu_in_place(j.as_mut());
+        Lu { factors: j, fwd, bwd }
+    }
+    pub(crate) fn solve(&self, rhs: faer::MatRef<'_, f64>) -> Mat<f64> {
+        lu_apply(self.factors.as_ref(), &self.fwd, &self.bwd, rhs)
+    }
 }
 
 /// Start of a body held only by the contact (rigid modes, no node in contact yet): the
@@ -296,6 +337,9 @@ pub struct Converged {
     pub status: Vec<Status>,
     /// The bound on `|H|_2` (N) the termination test applied.
     pub threshold: f64,
+    /// The last system Newton factored (None if it factored none), for chord steps of
+    /// a later increment.
+    pub jacobian: Option<Frozen>,
 }
 
 /// The termination test of step (4) for one increment.
@@ -346,9 +390,42 @@ fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
+/// At most this many chord steps an increment.
+const MAX_CHORD_STEPS: usize = 10;
+
+/// A chord step is taken when it brings `|H|` below this fraction of its value.
+const CHORD_CONTRACTION: f64 = 0.5;
+
+/// A chord step from `x` (`solve`): taken (`x`, `u` and `evals` updated) when it brings
+/// `|H|` below `CHORD_CONTRACTION` of its value; the trial buffers are scratch.
+#[allow(clippy::too_many_arguments)]
+fn chord_step(f: &Frozen, ws: &mut active::Workspace, c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], u: &mut Vec<f64>, evals: &mut Evaluations, x_trial: &mut [f64], u_trial: &mut Vec<f64>, trial: &mut Evaluations) -> bool {
+    if !ws.chord(f, c, evals) || ws.z.iter().any(|v| !v.is_finite()) {
+        return false;
+    }
+    let du = ws.du.take().unwrap_or_else(|| direction_displacement(c, &ws.z));
+    x_trial.iter_mut().zip(x.iter().zip(&ws.z)).for_each(|(t, (a, z))| *t = a + z);
+    u_trial.iter_mut().zip(u.iter().zip(&du)).for_each(|(t, (a, d))| *t = a + d);
+    evaluate_all(laws, c, inc, x_trial, u_trial, trial);
+    if !(trial.norm() <= CHORD_CONTRACTION * evals.norm()) {
+        return false;
+    }
+    x.copy_from_slice(x_trial);
+    std::mem::swap(u, u_trial);
+    std::mem::swap(evals, trial);
+    true
+}
+
 /// Solves `H(P, α) = 0` from the start `x = (P, α)` (3 per node, then one per rigid
 /// mode; updated in place on success).
-pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts: &NewtonOptions) -> Result<Converged, Failure> {
+///
+/// With `frozen`, the factored system of an earlier increment (the same phase of the
+/// previous load cycle), the increment first takes chord steps `x += z`, `J_f z = -H`:
+/// each costs two triangular solves instead of an assembly and an LU, and is taken only
+/// while the rows' structure is `frozen`'s and it halves `|H|`. The first step that does
+/// not hands over to the paper's Newton iteration from the last iterate. Convergence is
+/// the same termination test either way.
+pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts: &NewtonOptions, frozen: Option<&Frozen>) -> Result<Converged, Failure> {
     let n = 3 * laws.len();
     let m = inc.balance.len();
     let nx = n + m;
@@ -365,6 +442,7 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
     let mut ws = active::Workspace::default();
     let (mut x_trial, mut u_trial) = (vec![0.0; nx], vec![0.0; n]);
     let mut forcing = 1e-2;
+    let mut chord = frozen.filter(|_| opts.chord_steps);
     loop {
         let hnorm = evals.norm();
         report.residual = hnorm;
@@ -380,9 +458,16 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
             report.residual = evals.norm();
             if test.met(report.residual, norm(&x[..n])) {
                 let threshold = test.threshold(norm(&x[..n]));
-                return Ok(Converged { report, u, status: evals.nodes.iter().map(|e| e.status).collect(), threshold });
+                return Ok(Converged { report, u, status: evals.nodes.iter().map(|e| e.status).collect(), threshold, jacobian: ws.factored.take() });
             }
         }
+        if let Some(f) = chord.filter(|_| report.chord_steps < MAX_CHORD_STEPS) {
+            if chord_step(f, &mut ws, c, laws, inc, x, &mut u, &mut evals, &mut x_trial, &mut u_trial, &mut trial) {
+                report.chord_steps += 1;
+                continue;
+            }
+        }
+        chord = None;
         if report.iterations >= opts.max_iterations {
             return Err(failure(FailureKind::IterationLimit, &report, &evals));
         }
@@ -429,8 +514,9 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
 /// the projections `Φ = H + P` in place of `P`, condensed: `R_u = r (u_c - u_ext + W Φ)`
 /// (scaled to forces by each node's `r`) and `R_P = -P + Φ = H`, both unknowns in one
 /// Newton system `[[r (I + W A), r W (B + I)], [A, B]]` of size 6 n_c, solved densely,
-/// with the same Armijo search on `½ |R|²`. Bodies with rigid modes are not supported.
-pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts: &NewtonOptions) -> Result<Converged, Failure> {
+/// with the same Armijo search on `½ |R|²`. Bodies with rigid modes are not supported;
+/// no chord steps (`solve`'s `frozen` is ignored).
+pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts: &NewtonOptions, _frozen: Option<&Frozen>) -> Result<Converged, Failure> {
     let n = 3 * laws.len();
     let mut report = NewtonReport::default();
     if !inc.balance.is_empty() {
@@ -467,7 +553,7 @@ pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut
                 report.residual = trial.norm();
                 x[..n].copy_from_slice(&y[n..]);
                 let threshold = test.threshold(norm(&y[n..]));
-                return Ok(Converged { report, u, status: trial.nodes.iter().map(|e| e.status).collect(), threshold });
+                return Ok(Converged { report, u, status: trial.nodes.iter().map(|e| e.status).collect(), threshold, jacobian: None });
             }
         }
         if report.iterations >= opts.max_iterations {

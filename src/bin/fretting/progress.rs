@@ -73,11 +73,12 @@ impl Progress {
         let eta = eta(elapsed, self.first, done, total);
         let cyc = if cycles > 0 { format!(" cycle {cycle}/{cycles}") } else { String::new() };
         let krylov = if t.krylov_iterations > 0 { format!(", Krylov {:.1} it/Newton it", t.krylov_iterations as f64 / t.iterations.max(1) as f64) } else { String::new() };
+        let chord = if t.chord_steps > 0 { format!(", chord {:.2} steps/inc", t.chord_steps as f64 / t.increments.max(1) as f64) } else { String::new() };
         let edge = match run.solver.summary().edge_contact {
             0 => String::new(),
             n => format!(" | WARNING contact at the patch edge ({n} nodes)"),
         };
-        let line = format!("[{bar}] {:5.1}%{cyc} increment {done}/{total} | Newton {per:.2} it/inc{krylov} | {elapsed:.1} s, ETA {eta:.0} s{edge}", 100.0 * frac);
+        let line = format!("[{bar}] {:5.1}%{cyc} increment {done}/{total} | Newton {per:.2} it/inc{krylov}{chord} | {elapsed:.1} s, ETA {eta:.0} s{edge}", 100.0 * frac);
         let mut err = std::io::stderr();
         if self.tty {
             let _ = write!(err, "\r{line}\x1b[K");
