@@ -241,9 +241,9 @@ impl Workspace {
         count(Row::Trivial) < count(Row::Compliance)
     }
 
-    /// `J z = -H` in the unknowns `y = W z_P - G z_α = -du` and `z_α`, with `z_P = V (y
-    /// + G z_α)` (`V = W^-1` on the free rows): a compliance row reads `-a_kk y_k =
-    /// -h_k` and gives its `y_k` at once, so the dense system keeps the trivial rows
+    /// `J z = -H` in the unknowns `y = W z_P - G z_α = -du` and `z_α`, with
+    /// `z_P = V (y + G z_α)` (`V = W^-1` on the free rows): a compliance row reads
+    /// `-a_kk y_k = -h_k` and gives its `y_k` at once, so the dense system keeps the trivial rows
     /// (`z_k = h_k`), the other active rows (slip, wear) and the balance rows, instead
     /// of every active row. The same direction as `assemble` up to round-off; cheaper
     /// when most nodes stick, as on the paper's block. Sets `rhs`, and the system in
@@ -694,11 +694,11 @@ mod tests {
             let direct = cs.compliance(false);
             let with_inverse = cs.compliance(true);
             let mut evals = Evaluations::default();
-            evaluate_all(&laws, direct, &inc, &x, &u, &mut evals);
+            evaluate_all(laws, direct, &inc, x, u, &mut evals);
             let mut ws = Workspace::default();
-            ws.direction(direct, &laws, &inc, &x, &u, &evals);
+            ws.direction(direct, laws, &inc, x, u, &evals);
             let z1 = ws.z.clone();
-            ws.direction(with_inverse, &laws, &inc, &x, &u, &evals);
+            ws.direction(with_inverse, laws, &inc, x, u, &evals);
             if ws.reduces() {
                 reduced_cases += 1;
             }
@@ -807,5 +807,50 @@ mod tests {
         }
         eprintln!("chord steps: {with_chords} of {converged} converged cases; worst difference {worst:e} of |P|");
         assert!(converged >= 50 && 2 * with_chords >= converged, "{converged} cases converged, {with_chords} with chord steps");
+    }
+
+    /// Property (100 seeded cases of `case`): a factored system written into a checkpoint
+    /// and read back gives the same chord direction to the bit; a checkpoint whose row
+    /// permutation is not one, or of another surface, is refused by name.
+    #[test]
+    fn a_factored_system_round_trips_through_a_checkpoint() {
+        use crate::checkpoint::Kind;
+        let mut trips = 0;
+        for seed in 0..100u64 {
+            let cs = case(seed);
+            let c = cs.compliance(seed % 2 == 0);
+            let mut evals = Evaluations::default();
+            evaluate_all(&cs.laws, c, &cs.inc(), &cs.x, &cs.u, &mut evals);
+            let mut ws = Workspace::default();
+            ws.direction(c, &cs.laws, &cs.inc(), &cs.x, &cs.u, &evals);
+            let Some(frozen) = ws.factored.take() else { continue };
+            let image = |f: &Frozen| {
+                let mut w = Writer::new(Kind::Run, 7);
+                f.write(&mut w);
+                w.finish()
+            };
+            let bytes = image(&frozen);
+            let nc = cs.laws.len();
+            let mut r = Reader::open(&bytes, Kind::Run, 7).unwrap();
+            let back = Frozen::read(&mut r, nc, 2).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+            r.end().unwrap();
+            let (mut a, mut b) = (Workspace::default(), Workspace::default());
+            assert!(a.chord(&frozen, c, &evals) && b.chord(&back, c, &evals));
+            assert!(a.z.iter().zip(&b.z).all(|(x, y)| x.to_bits() == y.to_bits()), "seed {seed}: the read system steps otherwise");
+            let refusal = |bytes: &[u8], nodes: usize| match Reader::open(bytes, Kind::Run, 7).and_then(|mut r| Frozen::read(&mut r, nodes, 2)) {
+                Ok(_) => panic!("seed {seed}: a bad system was read"),
+                Err(e) => e.to_string(),
+            };
+            assert!(refusal(&bytes, nc + 1).contains("contact nodes"), "seed {seed}");
+            // Swap two entries of the forward permutation only: no longer inverse to the other.
+            let mut bad = frozen;
+            if bad.lu.fwd.len() >= 2 {
+                bad.lu.fwd.swap(0, 1);
+                let err = refusal(&image(&bad), nc);
+                assert!(err.contains("permutation"), "seed {seed}: {err}");
+            }
+            trips += 1;
+        }
+        assert!(trips >= 80, "only {trips} of 100 cases factored a system");
     }
 }
