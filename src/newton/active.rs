@@ -85,6 +85,11 @@ impl Frozen {
         const KINDS: [Row; 4] = [Row::Constrained, Row::Trivial, Row::Compliance, Row::Other];
         let rows = (0..3 * nodes).map(|_| Ok(KINDS[r.count("a Newton system's row kind", 3)?])).collect::<Result<Vec<Row>>>()?;
         let k = r.count("a Newton system's size", 3 * nodes + balance_rows)?;
+        let count = |kinds: &[Row]| rows.iter().filter(|r| kinds.contains(r)).count();
+        let expected = balance_rows + if reduced { count(&[Row::Trivial, Row::Other]) } else { count(&[Row::Compliance, Row::Other]) };
+        if k != expected {
+            return invalid!("checkpoint: a Newton system of {k} rows where its row kinds give {expected}");
+        }
         let mut factors = Mat::<f64>::zeros(k, k);
         for col in 0..k {
             factors.col_as_slice_mut(col).copy_from_slice(&r.f64s("a Newton system's factors", k)?);
