@@ -898,6 +898,15 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         assert!(e.contains("solver.wear-rule") && e.contains("midpoint"), "{e}");
     }
 
+    #[test]
+    fn chord_steps_choice() {
+        assert!(Scene::parse(MINIMAL).unwrap().options.newton.chord_steps);
+        let with = |v: &str| format!("{MINIMAL}[solver]\nchord-steps = {v}\n");
+        assert!(!Scene::parse(&with("false")).unwrap().options.newton.chord_steps);
+        let e = error_of(&with("\"no\""));
+        assert!(e.contains("chord-steps") || e.contains("chord_steps"), "{e}");
+    }
+
     /// A half-space scene of the whole 2 x 2 mm patch with `profile`.
     fn rough_scene(profile: &str) -> String {
         format!(
