@@ -720,6 +720,7 @@ impl Run {
         let mut jacobians = std::collections::BTreeMap::new();
         for _ in 0..r.count("stored Newton systems", self.steps.len())? {
             let k = r.count("a stored step", self.steps.len())?;
+            // Balance rows: one per rigid mode and per force-driven foundation direction.
             jacobians.insert(k, Frozen::read(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid() + 3)?);
         }
         let cycles = self.scene.program.cycles();

@@ -16,7 +16,8 @@ use faer::Mat;
 /// (O(k^2) per iteration against O(k^3)): large half-space patches.
 const ITERATIVE_ROWS: usize = 1500;
 
-/// What a row of `J` is, for comparing the structure of two systems.
+/// What a row of `J` is: which unknowns its system keeps (`Workspace::reduced`,
+/// `Workspace::assemble`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Row {
     /// A component without an unknown (symmetry).
@@ -31,8 +32,8 @@ enum Row {
 
 /// A factored dense Newton system `J` (eq. 13) at one iterate: its node blocks, the
 /// rows' structure and the LU of the system `Workspace::direction` solved with it.
-/// `Workspace::chord` solves `J z = -H` with it at another iterate of the same
-/// structure (`newton::solve`'s chord steps).
+/// `Workspace::chord` solves `J z = -H` with it at another iterate (`newton::solve`'s
+/// chord steps).
 pub struct Frozen {
     jac: Vec<Jacobian>,
     rows: Vec<Row>,
@@ -127,32 +128,37 @@ impl Default for Workspace {
 }
 
 impl Workspace {
-    /// J's node blocks at `x` and the structure of its rows; `z = H` on the trivial rows.
+    /// J's node blocks at `x` and the kinds of its rows (`arrange`).
     fn linearise(&mut self, laws: &[NodeLaw], inc: &Increment, x: &[f64], u: &[f64], evals: &Evaluations) {
-        let n = 3 * laws.len();
-        self.z.clear();
-        self.z.resize(n + inc.balance.len(), 0.0);
-        self.du = None;
-        self.krylov_iterations = 0;
         self.jac.clear();
         self.rows.clear();
-        self.active.clear();
         for (i, law) in laws.iter().enumerate() {
             let q = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
             let j = law.jacobian(q, inc.slip(u, i), &evals.nodes[i]);
-            for k in 0..3 {
-                let row = if !law.free[k] {
-                    Row::Constrained
-                } else if j.is_trivial_row(k) {
-                    self.z[3 * i + k] = evals.nodes[i].h[k];
-                    Row::Trivial
-                } else {
-                    self.active.push(3 * i + k);
-                    if j.is_compliance_row(k) { Row::Compliance } else { Row::Other }
-                };
-                self.rows.push(row);
-            }
+            self.rows.extend((0..3).map(|k| match (law.free[k], j.is_trivial_row(k), j.is_compliance_row(k)) {
+                (false, _, _) => Row::Constrained,
+                (true, true, _) => Row::Trivial,
+                (true, false, true) => Row::Compliance,
+                (true, false, false) => Row::Other,
+            }));
             self.jac.push(j);
+        }
+        self.arrange(evals);
+    }
+
+    /// From the row kinds: the active rows, `z = H` on the trivial ones, `z = 0` elsewhere.
+    fn arrange(&mut self, evals: &Evaluations) {
+        self.z.clear();
+        self.z.resize(self.rows.len() + evals.balance.len(), 0.0);
+        self.du = None;
+        self.krylov_iterations = 0;
+        self.active.clear();
+        for (r, &kind) in self.rows.iter().enumerate() {
+            match kind {
+                Row::Trivial => self.z[r] = evals.nodes[r / 3].h[r % 3],
+                Row::Compliance | Row::Other => self.active.push(r),
+                Row::Constrained => {}
+            }
         }
     }
 
@@ -180,17 +186,7 @@ impl Workspace {
         }
         self.jac.clone_from(&f.jac);
         self.rows.clone_from(&f.rows);
-        self.active.clear();
-        self.z.clear();
-        self.z.resize(n + m, 0.0);
-        self.du = None;
-        for (r, &kind) in f.rows.iter().enumerate() {
-            match kind {
-                Row::Trivial => self.z[r] = evals.nodes[r / 3].h[r % 3],
-                Row::Compliance | Row::Other => self.active.push(r),
-                Row::Constrained => {}
-            }
-        }
+        self.arrange(evals);
         let reduce = c.w_inverse.filter(|_| f.reduced);
         self.solve_dense(c, reduce, evals, m, Some(&f.lu));
         true
@@ -325,7 +321,8 @@ impl Workspace {
             if self.rows[r] != Row::Trivial {
                 // - A y: the unknown y of the row's own node.
                 for (c3, &ac) in jac[i].a[r % 3].iter().enumerate().filter(|(_, a)| **a != 0.0) {
-                    if let Some(ca) = Some(place[3 * i + c3]).filter(|&p| p != usize::MAX) {
+                    let ca = place[3 * i + c3];
+                    if ca != usize::MAX {
                         jnn[(ra, ca)] -= ac;
                     }
                 }

@@ -422,8 +422,7 @@ fn chord_step(f: &Frozen, ws: &mut active::Workspace, c: Compliance, laws: &[Nod
 /// With `frozen`, the factored system of an earlier increment (the same phase of the
 /// previous load cycle), the increment first takes chord steps `x += z`, `J_f z = -H`:
 /// each costs two triangular solves instead of an assembly and an LU, and is taken only
-/// while the rows' structure is `frozen`'s and it halves `|H|`. The first step that does
-/// not hands over to the paper's Newton iteration from the last iterate. Convergence is
+/// if it halves `|H|` (at most `MAX_CHORD_STEPS`). The first step that does not hands over to the paper's Newton iteration from the last iterate. Convergence is
 /// the same termination test either way.
 pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts: &NewtonOptions, frozen: Option<&Frozen>) -> Result<Converged, Failure> {
     let n = 3 * laws.len();
