@@ -48,8 +48,8 @@ fn main() -> Result<(), fretting::Error> {
         let (t_solver, solver) = best(|| scene.model.solver(scene.tribology, scene.options));
         solver?;
         println!(
-            "{{\"scene\": \"{path}\", \"dofs\": {}, \"contact_nodes\": {}, \"nnz_L\": {}, \"seconds_parse\": {t_load:.4}, \"seconds_assembly\": {t_k:.4}, \"seconds_ordering\": {t_nd:.4}, \"seconds_symbolic\": {:.4}, \"seconds_factorization\": {:.4}, \"seconds_compliance\": {:.4}, \"seconds_solver_total\": {t_solver:.4}, \"seconds_condensation\": {t_new:.4}, \"seconds_condensation_reusing_analysis\": {t_like:.4}}}",
-            s.n_dofs, dofs.len(), s.nnz_l, s.seconds_ordering, s.seconds_factorization, s.seconds_compliance
+            "{{\"scene\": \"{path}\", \"dofs\": {}, \"contact_nodes\": {}, \"nnz_L\": {}, \"factor_flops\": {:.3e}, \"seconds_parse\": {t_load:.4}, \"seconds_assembly\": {t_k:.4}, \"seconds_ordering\": {t_nd:.4}, \"seconds_symbolic\": {:.4}, \"seconds_factorization\": {:.4}, \"seconds_compliance\": {:.4}, \"seconds_solver_total\": {t_solver:.4}, \"seconds_condensation\": {t_new:.4}, \"seconds_condensation_reusing_analysis\": {t_like:.4}}}",
+            s.n_dofs, dofs.len(), s.nnz_l, s.factor_flops, s.seconds_ordering, s.seconds_factorization, s.seconds_compliance
         );
     }
     Ok(())

@@ -1,8 +1,9 @@
 //! Static condensation onto the contact surface (Sect. 4.2).
 //!
 //! With `K` positive definite, `u_c = C K^-1 F - W P`, `W = C K^-1 C^T`. We order the
-//! free DOFs of the contact nodes last (interior DOFs by AMD) and factor `K = L L^T`
-//! once: the trailing block `L_cc` of the factor satisfies `L_cc L_cc^T = S`, the Schur
+//! free DOFs of the contact nodes last (interior DOFs by nested dissection, `ordering`, or
+//! AMD) and factor `K = L L^T` once (faer's symbolic analysis, our multifrontal numeric
+//! factorisation on every core, `multifrontal`): the trailing block `L_cc` of the factor satisfies `L_cc L_cc^T = S`, the Schur
 //! complement of `K` on the contact DOFs, and `S^-1 = K^-1` restricted to them. So `W`
 //! costs one sparse factorisation and one dense triangular inverse, with no solves.
 //!
@@ -23,10 +24,6 @@ use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use faer::{Mat, MatMut, Par, Side};
 use std::sync::Arc;
 use std::time::Instant;
-
-/// Factors of more non-zeros than this are computed on every core (see the measurements
-/// where it is used).
-const PARALLEL_FACTOR: usize = 32_000_000;
 
 /// A factorised `K` with its contact DOFs ordered last.
 pub struct Factor {
@@ -75,6 +72,8 @@ pub struct CondensationStats {
     pub n_contact_dofs: usize,
     pub nnz_k: usize,
     pub nnz_l: usize,
+    /// Floating-point operations of the numeric factorisation (its dense work).
+    pub factor_flops: f64,
     pub seconds_ordering: f64,
     pub seconds_factorization: f64,
     pub seconds_compliance: f64,
@@ -135,13 +134,14 @@ fn symbolic_factorisation(
 
 /// Peak memory (bytes) of condensing a box-mesh body of `n_free` DOFs onto `n_contact`
 /// nodes, before anything is assembled: K (73 stored non-zeros per DOF, 16 bytes
-/// each), its nested-dissection factor (24 n^(4/3) non-zeros, 1.8 x 8 bytes each with
-/// the factorisation's workspace) and the dense W (72 n_c^2). Fitted to the paper's
-/// punch (25,620 DOFs: 18.2 M non-zeros in L, 260 MB peak; estimate 292 MB) and its
-/// doubled patch (56,420 DOFs: 52.2 M, 682 MB; estimate 827 MB).
+/// each), its nested-dissection factor (24 n^(4/3) non-zeros, 2.1 x 8 bytes each with
+/// the multifrontal factorisation's update matrices) and the dense W (72 n_c^2). Fitted to
+/// the peak resident memory of `examples/bench_condensation.rs` (`/usr/bin/time -f %M`,
+/// 2026-12-20): the paper's punch (25,620 DOFs, 16.2 M non-zeros in L: 332 MB; estimate
+/// 337 MB) and its doubled patch (56,420 DOFs, 51.6 M: 888 MB; estimate 952 MB).
 pub fn memory_estimate(n_free: usize, n_contact: usize) -> u64 {
     let n = n_free as f64;
-    let bytes = 16.0 * 73.0 * n + 1.8 * 8.0 * 24.0 * n.powf(4.0 / 3.0) + 72.0 * (n_contact as f64).powi(2);
+    let bytes = 16.0 * 73.0 * n + 2.1 * 8.0 * 24.0 * n.powf(4.0 / 3.0) + 72.0 * (n_contact as f64).powi(2);
     bytes.min(u64::MAX as f64) as u64
 }
 
@@ -321,30 +321,16 @@ impl Condensation {
         let ni = interior.len();
         let t1 = Instant::now();
         crate::sizes::require(&format!("the factor of K ({} non-zeros)", symbolic.len_val()), crate::sizes::product("the factor of K", symbolic.len_val(), 8)? as u64)?;
-        let mut values = vec![0.0; symbolic.len_val()];
-        {
-            // Independent subtrees of the elimination tree in parallel on rayon's global pool (every core;
-            // RAYON_NUM_THREADS=1 keeps it on one) for factors above 32 M non-zeros. Measured on 2 cores, one
-            // thread against two: the paper's punch (16.2 M) 0.52 against 0.77 s (medians of 8 alternating
-            // runs of `examples/bench_setup.rs` on an Intel Xeon, 2026-12-15; faer's worker threads spend
-            // the difference yielding), 0.94 against 0.77 s on the AMD EPYC of an earlier session; the
-            // doubled patch (51.6 M) 2.93 against 2.59 s (medians of 3, `examples/bench_condensation.rs 2`);
-            // below 5 M one thread was as fast or faster on both.
-            let par = if symbolic.len_val() > PARALLEL_FACTOR { Par::rayon(0) } else { Par::Seq };
-            let req = symbolic.factorize_numeric_llt_scratch::<f64>(par, Default::default());
-            let mut mem = MemBuffer::new(req);
-            symbolic
-                .factorize_numeric_llt(&mut values, k_upper.as_ref(), Side::Upper, Default::default(), par, MemStack::new(&mut mem), Default::default())
-                .map_err(|e| {
-                    Error::Singular(format!(
-                        "K is not positive definite ({e:?}) once its {} given rigid-body mode(s) are pinned: the body has an unlisted rigid mode or a bad stiffness",
-                        pins.len()
-                    ))
-                })?;
-        }
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { unreachable!("supernodal factorisation forced") };
+        let inv = symbolic.perm().expect("an elimination order is always given").arrays().1;
+        let (values, flops) = crate::multifrontal::factorize(sn, inv, k_upper).map_err(|column| {
+            Error::Singular(format!(
+                "K is not positive definite (pivot {column} of the elimination is not positive) once its {} given rigid-body mode(s) are pinned: the body has an unlisted rigid mode or a bad stiffness",
+                pins.len()
+            ))
+        })?;
         let t2 = Instant::now();
         // Trailing m x m block of L (contact DOFs, in `contact` order).
-        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { unreachable!("supernodal factorisation forced") };
         let llt = SupernodalLltRef::new(sn, &values);
         let mut lcc = Mat::<f64>::zeros(m, m);
         for s in 0..sn.n_supernodes() {
@@ -406,6 +392,7 @@ impl Condensation {
             n_contact_dofs: m,
             nnz_k,
             nnz_l,
+            factor_flops: flops,
             seconds_ordering: (t1 - t0).as_secs_f64(),
             seconds_factorization: (t2 - t1).as_secs_f64(),
             seconds_compliance: (t3 - t2).as_secs_f64(),

@@ -1,0 +1,378 @@
+//! The numeric factorisation `K_p = L L^T` behind the condensation (Sect. 4.2): multifrontal
+//! on the supernodal elimination tree of faer's symbolic factorisation, into faer's layout
+//! of the factor (so faer's solves and the condensation's reading of `L_cc` use it as is).
+//!
+//! Each supernode `s` (columns `c`, rows below them `r`, its pattern) gathers its columns
+//! of `K_p` and its children's update matrices into its block `[L_11; L_21]` of the factor,
+//! factors `L_11 L_11^T`, solves `L_21 = F_21 L_11^-T` and passes the update
+//! `F_22 - L_21 L_21^T` (its pattern's rows and columns) to its parent. Children's updates
+//! to the parent's own pattern are added after its product, so no update matrix is
+//! zeroed. The subtrees of a supernode are independent: they are factored on every core
+//! (rayon), which a left-looking factorisation, reading all of a supernode's descendants,
+//! cannot do.
+use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
+use faer::linalg::matmul::triangular::{matmul, BlockStructure};
+use faer::reborrow::*;
+use faer::sparse::linalg::cholesky::supernodal::SymbolicSupernodalCholesky;
+use faer::sparse::SparseColMatRef;
+use faer::{Accum, MatMut, Par};
+use rayon::prelude::*;
+use std::sync::Mutex;
+
+/// When work goes to every core: a supernode whose subtree costs more flops than `subtree`
+/// has its children factored in parallel, and one whose own dense work costs more than
+/// `front` has its dense kernels split across cores.
+#[derive(Clone, Copy)]
+struct Parallel {
+    subtree: f64,
+    front: f64,
+}
+
+/// Measured on the paper's punch (2 cores): 1e7 to 1e9 for either gave the same times
+/// within noise.
+const PARALLEL: Parallel = Parallel { subtree: 1e8, front: 2e8 };
+
+/// The elimination tree of the supernodes and the lower triangle of `P K_p P^T`.
+struct Tree<'a> {
+    /// Supernode `s` holds the columns `begin[s]..begin[s + 1]`.
+    begin: Vec<usize>,
+    pattern: Vec<&'a [usize]>,
+    children: Vec<Vec<usize>>,
+    /// Flops of each supernode's subtree.
+    flops: Vec<f64>,
+    /// Start of each supernode's block in the factor's values.
+    val_ptr: &'a [usize],
+    /// `P K_p P^T`, lower triangle, by columns (rows unsorted).
+    a_ptr: Vec<usize>,
+    a_row: Vec<usize>,
+    a_val: Vec<f64>,
+    parallel: Parallel,
+}
+
+/// Dense work of a supernode of `c` columns and `r` rows below them.
+fn front_flops(c: usize, r: usize) -> f64 {
+    let (c, r) = (c as f64, r as f64);
+    c * c * c / 3.0 + c * c * r + c * r * r
+}
+
+/// The factor's values in faer's supernodal layout of `symbolic`, for the upper triangle
+/// `k_upper` of `K_p` and the elimination order whose inverse is `inv` (`inv[old] = new`),
+/// and the flops of its dense work. `Err(j)`: the pivot of column `j` (in elimination
+/// order) is not positive.
+pub(crate) fn factorize(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k_upper: SparseColMatRef<'_, usize, f64>) -> Result<(Vec<f64>, f64), usize> {
+    factorize_with(symbolic, inv, k_upper, PARALLEL)
+}
+
+fn factorize_with(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k_upper: SparseColMatRef<'_, usize, f64>, parallel: Parallel) -> Result<(Vec<f64>, f64), usize> {
+    let n = k_upper.nrows();
+    let ns = symbolic.n_supernodes();
+    let mut begin = symbolic.supernode_begin().to_vec();
+    begin.push(symbolic.supernode_end().last().copied().unwrap_or(0));
+    let (row_ptr, rows) = (symbolic.col_ptr_for_row_idx(), symbolic.row_idx());
+    let pattern: Vec<&[usize]> = (0..ns).map(|s| &rows[row_ptr[s]..row_ptr[s + 1]]).collect();
+    let mut of_col = vec![0; n];
+    for s in 0..ns {
+        of_col[begin[s]..begin[s + 1]].fill(s);
+    }
+    // A supernode's parent holds the first row of its pattern, and comes after it.
+    let mut children = vec![Vec::new(); ns];
+    let mut flops: Vec<f64> = (0..ns).map(|s| front_flops(begin[s + 1] - begin[s], pattern[s].len())).collect();
+    let mut roots = Vec::new();
+    let total = flops.iter().sum();
+    for s in 0..ns {
+        match pattern[s].first() {
+            Some(&row) => {
+                let p = of_col[row];
+                children[p].push(s);
+                flops[p] += flops[s];
+            }
+            None => roots.push(s),
+        }
+    }
+    // P K_p P^T's lower triangle from K_p's upper one.
+    let mut a_ptr = vec![0usize; n + 1];
+    let entries = || (0..n).flat_map(|j| k_upper.row_idx_of_col(j).zip(k_upper.val_of_col(j)).map(move |(i, &v)| (inv[i].max(inv[j]), inv[i].min(inv[j]), v)));
+    entries().for_each(|(_, col, _)| a_ptr[col + 1] += 1);
+    for j in 0..n {
+        a_ptr[j + 1] += a_ptr[j];
+    }
+    let mut next = a_ptr.clone();
+    let (mut a_row, mut a_val) = (vec![0; a_ptr[n]], vec![0.0; a_ptr[n]]);
+    entries().for_each(|(row, col, v)| {
+        a_row[next[col]] = row;
+        a_val[next[col]] = v;
+        next[col] += 1;
+    });
+    let val_ptr = symbolic.col_ptr_for_val();
+    let tree = Tree { begin, pattern, children, flops, val_ptr, a_ptr, a_row, a_val, parallel };
+    let mut values = zeroed(symbolic.len_val());
+    {
+        let mut rest: &mut [f64] = &mut values;
+        let blocks: Vec<Mutex<&mut [f64]>> = (0..ns)
+            .map(|s| {
+                let (block, tail) = std::mem::take(&mut rest).split_at_mut(val_ptr[s + 1] - val_ptr[s]);
+                rest = tail;
+                Mutex::new(block)
+            })
+            .collect();
+        let pool = Pool(Mutex::new(Vec::new()));
+        for &root in &roots {
+            let update = tree.front(root, &blocks, &pool)?;
+            pool.give(update);
+        }
+    }
+    Ok((values, total))
+}
+
+impl Tree<'_> {
+    /// Factors the subtree of `s` into `blocks` and returns `s`'s update matrix (its
+    /// pattern's rows and columns, column-major, lower triangle).
+    fn front(&self, s: usize, blocks: &[Mutex<&mut [f64]>], pool: &Pool) -> Result<Vec<f64>, usize> {
+        let kids = &self.children[s];
+        let updates: Vec<Vec<f64>> = if self.flops[s] > self.parallel.subtree && kids.len() > 1 {
+            kids.par_iter().map(|&k| self.front(k, blocks, pool)).collect::<Result<_, _>>()?
+        } else {
+            kids.iter().map(|&k| self.front(k, blocks, pool)).collect::<Result<_, _>>()?
+        };
+        let (s0, s1) = (self.begin[s], self.begin[s + 1]);
+        let (c, pat) = (s1 - s0, self.pattern[s]);
+        let (r, m) = (pat.len(), s1 - s0 + pat.len());
+        // The front's row of each global row: its columns, then its pattern.
+        let local = |i: usize| if i < s1 { i - s0 } else { c + pat.binary_search(&i).expect("a row of K in its column's supernode pattern") };
+        let mut guard = blocks[s].lock().unwrap_or_else(|e| e.into_inner());
+        let v: &mut [f64] = &mut guard;
+        debug_assert_eq!(v.len(), m * c, "block of supernode {s} at {}", self.val_ptr[s]);
+        for j in s0..s1 {
+            let col = &mut v[(j - s0) * m..(j - s0 + 1) * m];
+            for k in self.a_ptr[j]..self.a_ptr[j + 1] {
+                col[local(self.a_row[k])] += self.a_val[k];
+            }
+        }
+        // Each child's pattern in this front's rows (both sorted: a merge).
+        let locs: Vec<Vec<usize>> = kids
+            .iter()
+            .map(|&k| {
+                let mut q = 0;
+                self.pattern[k]
+                    .iter()
+                    .map(|&row| {
+                        if row < s1 {
+                            row - s0
+                        } else {
+                            while pat[q] != row {
+                                q += 1;
+                            }
+                            c + q
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        // Children's updates to this front's columns, before its factorisation.
+        for (update, loc) in updates.iter().zip(&locs) {
+            let rc = loc.len();
+            for (b, &lb) in loc.iter().enumerate().take_while(|(_, &lb)| lb < c) {
+                let (src, dst) = (&update[b * rc..(b + 1) * rc], &mut v[lb * m..(lb + 1) * m]);
+                for a in b..rc {
+                    dst[loc[a]] += src[a];
+                }
+            }
+        }
+        let par = if front_flops(c, r) > self.parallel.front { Par::rayon(0) } else { Par::Seq };
+        let mut block = MatMut::from_column_major_slice_mut(v, m, c);
+        let (mut l11, mut l21) = block.rb_mut().split_at_row_mut(c);
+        let mut mem = MemBuffer::new(cholesky_in_place_scratch::<f64>(c, par, Default::default()));
+        cholesky_in_place(l11.rb_mut(), Default::default(), par, MemStack::new(&mut mem), Default::default()).map_err(|e| match e {
+            faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => s0 + index,
+        })?;
+        faer::linalg::triangular_solve::solve_lower_triangular_in_place(l11.rb(), l21.rb_mut().transpose_mut(), par);
+        // This front's update, then the children's to its pattern.
+        let mut update = pool.take(r * r);
+        if r > 0 {
+            let u = MatMut::from_column_major_slice_mut(&mut update, r, r);
+            matmul(u, BlockStructure::TriangularLower, Accum::Replace, l21.rb(), BlockStructure::Rectangular, l21.rb().transpose(), BlockStructure::Rectangular, -1.0, par);
+        }
+        drop(guard);
+        for (child, loc) in updates.into_iter().zip(&locs) {
+            let rc = loc.len();
+            for (b, &lb) in loc.iter().enumerate().skip_while(|(_, &lb)| lb < c) {
+                let (src, dst) = (&child[b * rc..(b + 1) * rc], &mut update[(lb - c) * r..(lb - c + 1) * r]);
+                for a in b..rc {
+                    dst[loc[a] - c] += src[a];
+                }
+            }
+            pool.give(child);
+        }
+        Ok(update)
+    }
+}
+
+/// Update matrices of finished fronts, for reuse by later ones (their contents are
+/// overwritten, never read).
+struct Pool(Mutex<Vec<Vec<f64>>>);
+
+impl Pool {
+    /// A buffer of `len` values: the smallest free one that is long enough, else a new
+    /// one (the free ones, all too short, are released: the pool holds at most the
+    /// buffers of one size class above the fronts still to come).
+    fn take(&self, len: usize) -> Vec<f64> {
+        let mut free = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        let fits = free.iter().enumerate().filter(|(_, b)| b.capacity() >= len).min_by_key(|(_, b)| b.capacity()).map(|(i, _)| i);
+        let mut buffer = match fits {
+            Some(i) => free.swap_remove(i),
+            None => {
+                free.clear();
+                drop(free);
+                zeroed(len)
+            }
+        };
+        buffer.resize(len, 0.0);
+        buffer
+    }
+    fn give(&self, buffer: Vec<f64>) {
+        self.0.lock().unwrap_or_else(|e| e.into_inner()).push(buffer);
+    }
+}
+
+/// `len` zeros, in memory the kernel may back by transparent huge pages (Linux): the
+/// punch's factor is 128 MB, and touching it in 4 kB pages took more than the rest of its
+/// factorisation on two threads (page faults serialise on the address space's lock).
+fn zeroed(len: usize) -> Vec<f64> {
+    let mut v = vec![0.0; len];
+    #[cfg(target_os = "linux")]
+    {
+        const PAGE: usize = 4096;
+        let (start, end) = (v.as_mut_ptr() as usize, v.as_mut_ptr() as usize + len * std::mem::size_of::<f64>());
+        let (first, last) = (start.div_ceil(PAGE) * PAGE, end / PAGE * PAGE);
+        // Only an allocation of its own (glibc maps those above 32 MB at most) is advised.
+        if last >= first + (2 << 20) {
+            // SAFETY: the range lies inside `v`'s allocation; the advice changes how its
+            // pages are backed, not their contents.
+            unsafe { libc::madvise(first as *mut libc::c_void, last - first, libc::MADV_HUGEPAGE) };
+        }
+    }
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::laws::tests::Lcg;
+    use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, supernodal::SupernodalLltRef, CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering};
+    use faer::sparse::linalg::SupernodalThreshold;
+    use faer::sparse::{SparseColMat, Triplet};
+    use faer::{Mat, Side};
+
+    /// A random sparse SPD matrix (`seed`; upper triangle stored): a chain, a grid or random
+    /// pairs of couplings, diagonally dominant; and a random elimination order's symbolic
+    /// factorisation.
+    fn case(seed: u64) -> (SparseColMat<usize, f64>, SymbolicCholesky<usize>) {
+        let mut rng = Lcg(seed * 104729 + 3);
+        let n = 1 + (seed as usize * 37) % 150;
+        let mut pairs = Vec::new();
+        match seed % 3 {
+            0 => pairs.extend((1..n).map(|j| (j - 1, j))),
+            1 => {
+                let w = 1 + (seed as usize % 9);
+                pairs.extend((0..n).flat_map(|j| [(j, j + 1), (j, j + w), (j, j + w + 1)]).filter(|&(_, j)| j < n));
+            }
+            _ => pairs.extend((0..4 * n).map(|_| ((rng.next().abs() * n as f64) as usize % n, (rng.next().abs() * n as f64) as usize % n)).filter(|(i, j)| i < j)),
+        }
+        let mut diag = vec![1.0; n];
+        let mut t = Vec::new();
+        for (i, j) in pairs {
+            let v = rng.next();
+            t.push(Triplet::new(i, j, v));
+            diag[i] += v.abs();
+            diag[j] += v.abs();
+        }
+        t.extend(diag.iter().enumerate().map(|(i, d)| Triplet::new(i, i, d * (1.0 + rng.next().abs()))));
+        let k = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
+        let mut fwd: Vec<usize> = (0..n).collect();
+        for i in (1..n).rev() {
+            fwd.swap(i, (rng.next().abs() * (i + 1) as f64) as usize % (i + 1));
+        }
+        let mut inv = vec![0; n];
+        fwd.iter().enumerate().for_each(|(new, &old)| inv[old] = new);
+        let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
+        let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL, ..Default::default() };
+        let symbolic = factorize_symbolic_cholesky(k.symbolic(), Side::Upper, SymmetricOrdering::Custom(perm), params).unwrap();
+        (k, symbolic)
+    }
+
+    fn supernodal(symbolic: &SymbolicCholesky<usize>) -> &SymbolicSupernodalCholesky<usize> {
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { panic!("supernodal forced") };
+        sn
+    }
+
+    /// The dense L of a supernodal factor.
+    fn dense_l(sn: &SymbolicSupernodalCholesky<usize>, values: &[f64]) -> Mat<f64> {
+        let n = sn.nrows();
+        let llt = SupernodalLltRef::new(sn, values);
+        let mut l = Mat::zeros(n, n);
+        for s in 0..sn.n_supernodes() {
+            let node = llt.supernode(s);
+            let v = node.val();
+            let rows: Vec<usize> = (node.start()..node.start() + v.ncols()).chain(node.pattern().iter().copied()).collect();
+            for c in 0..v.ncols() {
+                for (r, &row) in rows.iter().enumerate().skip(c) {
+                    l[(row, node.start() + c)] = v[(r, c)];
+                }
+            }
+        }
+        l
+    }
+
+    /// Property (240 seeded cases; a failure names its seed): `L L^T = P K P^T` to 1e-13 of
+    /// `K`'s largest entry (rounding of n <= 150 terms of size at most it), for every
+    /// tree shape, sequentially and with every supernode's work on every core; and the
+    /// parallel factor is bit-identical from run to run (checkpointed runs resume exactly).
+    #[test]
+    fn the_factor_multiplies_back_to_the_permuted_matrix() {
+        let everywhere = Parallel { subtree: 0.0, front: 0.0 };
+        for seed in 0..240u64 {
+            let (k, symbolic) = case(seed);
+            let (sn, n) = (supernodal(&symbolic), k.nrows());
+            let inv = symbolic.perm().unwrap().arrays().1;
+            let mut pkp = Mat::zeros(n, n);
+            for j in 0..n {
+                for (&i, &v) in k.symbolic().row_idx_of_col_raw(j).iter().zip(k.val_of_col(j)) {
+                    pkp[(inv[i], inv[j])] = v;
+                    pkp[(inv[j], inv[i])] = v;
+                }
+            }
+            let scale = k.val().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let (values, flops) = factorize_with(sn, inv, k.as_ref(), PARALLEL).unwrap_or_else(|j| panic!("seed {seed}: pivot {j}"));
+            assert!(flops >= n as f64 / 3.0, "seed {seed}: {flops} flops for n = {n}");
+            let l = dense_l(sn, &values);
+            let err = (&l * l.transpose() - &pkp).norm_max();
+            assert!(err <= 1e-13 * scale, "seed {seed} (n = {n}): |L L^T - P K P^T| = {err:e} of {scale:e}");
+            let (par, _) = factorize_with(sn, inv, k.as_ref(), everywhere).unwrap();
+            let l_par = dense_l(sn, &par);
+            let err = (&l_par * l_par.transpose() - &pkp).norm_max();
+            assert!(err <= 1e-13 * scale, "seed {seed} (n = {n}), in parallel: {err:e} of {scale:e}");
+            assert!(factorize_with(sn, inv, k.as_ref(), everywhere).unwrap().0 == par, "seed {seed}: two parallel runs differ");
+        }
+    }
+
+    /// Property (120 seeded cases): a matrix made indefinite at one column fails at that
+    /// column's place in the elimination (the columns before it form a principal submatrix of
+    /// the SPD original, so their pivots are positive), in sequence and in parallel.
+    #[test]
+    fn a_matrix_that_is_not_positive_definite_names_its_first_bad_pivot() {
+        for seed in 0..120u64 {
+            let (k, symbolic) = case(seed);
+            let (sn, n) = (supernodal(&symbolic), k.nrows());
+            let inv = symbolic.perm().unwrap().arrays().1;
+            let bad = (seed as usize * 31) % n;
+            let mut k = k;
+            let (col_ptr, rows) = (k.symbolic().col_ptr().to_vec(), k.symbolic().row_idx().to_vec());
+            let at = (col_ptr[bad]..col_ptr[bad + 1]).find(|&p| rows[p] == bad).unwrap();
+            k.val_mut()[at] = -1.0;
+            for parallel in [PARALLEL, Parallel { subtree: 0.0, front: 0.0 }] {
+                assert_eq!(factorize_with(sn, inv, k.as_ref(), parallel).map(|_| ()), Err(inv[bad]), "seed {seed}");
+            }
+        }
+    }
+}
