@@ -3,7 +3,8 @@
 //!
 //!     cargo run --release --example fig2_punches [-- --quick]
 //!
-//! (`--quick` is the same here: the scene has no cycles.)
+//! (`--quick` is the same here: the scene has no cycles.) Punches 2 and 3 share punch 1's
+//! condensation (`Run::from_file`'s `like`): their scenes differ only in the profile.
 mod common;
 
 use fretting::run::Run;
@@ -12,9 +13,12 @@ use std::path::Path;
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let quick = std::env::args().any(|a| a == "--quick");
     println!("punch | force (N) | max pressure (MPa) | contact area (m^2) | stick area (m^2) | Newton it/inc | line-search red./it | ms/increment");
+    let t0 = std::time::Instant::now();
+    let mut first: Option<Run> = None;
     for k in 1..=3 {
+        // The three punches differ only in their profiles: they share punch 1's condensation.
         let scene = format!("examples/scenes/fig2_punch{k}.toml");
-        let mut run = Run::from_file(Path::new(&scene), quick)?;
+        let mut run = Run::from_file(Path::new(&scene), quick, first.as_ref())?;
         common::execute(&mut run, &format!("out/fig2_punch{k}"), |_, _| {})?;
         let (s, t) = (&run.solver, &run.totals);
         println!(
@@ -27,7 +31,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             t.line_search_reductions as f64 / t.iterations as f64,
             1e3 * t.seconds / t.increments as f64
         );
+        first.get_or_insert(run);
     }
+    println!("the three punches: {:.2} s in all (one condensation, outputs and plots included)", t0.elapsed().as_secs_f64());
     println!("paper (Sect. 5): 5 Newton iterations per increment, 3 line searches per iteration, about 1 minute per increment");
     Ok(())
 }

@@ -11,7 +11,7 @@ use std::path::Path;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let quick = std::env::args().any(|a| a == "--quick");
-    let mut run = Run::from_file(Path::new("examples/scenes/fig3_wear_cycles.toml"), quick)?;
+    let mut run = Run::from_file(Path::new("examples/scenes/fig3_wear_cycles.toml"), quick, None)?;
     let mut peak = vec![0.0f64; run.scene.program.cycles() + 1];
     // At full indentation: the pressure where the wear gap is largest (the slip zone).
     let mut worn_zone = vec![0.0f64; peak.len()];

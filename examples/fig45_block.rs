@@ -11,7 +11,7 @@ use std::path::Path;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let quick = std::env::args().any(|a| a == "--quick");
-    let mut run = Run::from_file(Path::new("examples/scenes/fig45_block.toml"), quick)?;
+    let mut run = Run::from_file(Path::new("examples/scenes/fig45_block.toml"), quick, None)?;
     let cycles = run.scene.program.cycles();
     let mut rows = Vec::new();
     let mut dissipation = vec![0.0f64; cycles + 1];

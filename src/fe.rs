@@ -163,7 +163,7 @@ pub enum Support {
 }
 
 /// The finite-element body: mesh, material, supports and the free-DOF numbering.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct Body {
     pub mesh: BoxMesh,
     pub material: Material,

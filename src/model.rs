@@ -9,6 +9,7 @@ use crate::fe::{Body, Material, Support};
 use crate::mesh::{Face, PunchMesh};
 use crate::stepping::{Solver, SolverOptions, Tribology};
 use crate::surface::{ContactSurface, Profile};
+use std::sync::Arc;
 
 /// A named external load: consistent nodal forces on the free DOFs at amplitude 1.
 #[derive(Debug, Clone, PartialEq)]
@@ -18,7 +19,7 @@ pub struct LoadPattern {
 }
 
 /// The elastic body behind the contact surface.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum BodyModel {
     Fe(Body),
     /// An elastic half-space z < 0 with optional symmetry planes x = 0, y = 0; its W
@@ -205,11 +206,69 @@ impl Model {
 
     /// The step solver of this model, with its load patterns.
     pub fn solver(&self, tribology: Tribology, options: SolverOptions) -> Result<Solver> {
-        let mut s = Solver::new(self.condense()?, self.surface.gaps.clone(), self.surface.weights.clone(), tribology, options)?;
+        self.solver_on(Arc::new(self.condense()?), tribology, options)
+    }
+
+    /// As `solver`, but sharing the condensed bulk of `theirs`, the solver of `other`,
+    /// when `other` has the same bulk (`same_bulk`): the paper's three punches, or a
+    /// study over profiles, friction or wear on one mesh, condense once. Otherwise the
+    /// same as `solver`.
+    pub fn solver_sharing(&self, tribology: Tribology, options: SolverOptions, other: &Model, theirs: &Solver) -> Result<Solver> {
+        let bulk = if self.same_bulk(other) { theirs.shared_bulk() } else { Arc::new(self.condense()?) };
+        self.solver_on(bulk, tribology, options)
+    }
+
+    /// Whether `other` condenses to the same bulk: the same body, counter-body and
+    /// contact surface but for its gaps (the profile enters only the gaps).
+    pub fn same_bulk(&self, other: &Model) -> bool {
+        let shape = |s: &ContactSurface| ContactSurface { gaps: Vec::new(), roughness: Vec::new(), ..s.clone() };
+        self.body == other.body && self.counter == other.counter && shape(&self.surface) == shape(&other.surface)
+    }
+
+    fn solver_on(&self, bulk: Arc<Bulk>, tribology: Tribology, options: SolverOptions) -> Result<Solver> {
+        let mut s = Solver::new(bulk, self.surface.gaps.clone(), self.surface.weights.clone(), tribology, options)?;
         s.set_patch_edge(&self.surface.edge)?;
         for p in &self.patterns {
             s.add_load_pattern(&p.force)?;
         }
         Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::Foundation;
+    use crate::stepping::Load;
+
+    fn punch(profile: usize, patch: usize) -> Model {
+        Model::punch(Profile::paper_punch(profile).unwrap(), PunchMesh { size: 1.0, patch, outer: 3, depth: 6 }).unwrap()
+    }
+
+    /// Punch 2 on punch 1's bulk takes the same steps to the bit as on its own
+    /// condensation (the factorisation is deterministic, so both bulks are the same
+    /// numbers); another mesh or a counter-body condenses anew.
+    #[test]
+    fn a_model_of_the_same_body_and_surface_shares_the_bulk() {
+        let (one, two) = (punch(1, 4), punch(2, 4));
+        let (tribology, options) = (Tribology { mu: 0.3, wear: 1e-11 }, SolverOptions::default());
+        let first = one.solver(tribology, options).unwrap();
+        assert!(two.same_bulk(&one) && one.same_bulk(&two));
+        let mut shared = two.solver_sharing(tribology, options, &one, &first).unwrap();
+        assert!(Arc::ptr_eq(&shared.shared_bulk(), &first.shared_bulk()), "shared, not condensed again");
+        let mut own = two.solver(tribology, options).unwrap();
+        for k in 1..=4 {
+            let foundation = Foundation { d_n: 2e-5 * k as f64, d_t: 0.0, d_o: 0.0 };
+            shared.step(0.25, Load::Patterns(&[]), foundation).unwrap();
+            own.step(0.25, Load::Patterns(&[]), foundation).unwrap();
+            assert_eq!(shared.state().p, own.state().p, "increment {k}");
+            assert_eq!(shared.state().wear, own.state().wear, "increment {k}");
+        }
+        let finer = punch(2, 6);
+        assert!(!finer.same_bulk(&one));
+        let other = finer.solver_sharing(tribology, options, &one, &first).unwrap();
+        assert!(!Arc::ptr_eq(&other.shared_bulk(), &first.shared_bulk()) && other.n_nodes() == 49);
+        let countered = Model { counter: Some(Material::steel()), ..punch(2, 4) };
+        assert!(!countered.same_bulk(&one));
     }
 }

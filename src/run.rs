@@ -202,8 +202,17 @@ fn same_phase(steps: &[Step]) -> Vec<Option<usize>> {
 impl Run {
     /// Builds the solver of a scene (`text` is the scene file's content, for checkpoints).
     pub fn new(scene: Scene, text: &str) -> Result<Run> {
+        Run::sharing(scene, text, None)
+    }
+
+    /// As `new`, with the condensed bulk of `like`'s solver when this scene's model
+    /// condenses to the same one (`Model::solver_sharing`).
+    pub fn sharing(scene: Scene, text: &str, like: Option<&Run>) -> Result<Run> {
         let t0 = Instant::now();
-        let solver = scene.model.solver(scene.tribology, scene.options)?;
+        let solver = match like {
+            Some(like) => scene.model.solver_sharing(scene.tribology, scene.options, &like.scene.model, &like.solver)?,
+            None => scene.model.solver(scene.tribology, scene.options)?,
+        };
         let steps = scene.program.steps();
         let scene_hash = Hasher::default().bytes(text.as_bytes()).finish();
         let same_phase = same_phase(&steps);
@@ -212,12 +221,13 @@ impl Run {
         Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), steady: None, interrupted: false, scene_hash, same_phase, referenced, recent: Default::default(), jacobians: Default::default(), jumping: Default::default() })
     }
 
-    /// The run of a scene file, or of its quick variant (`Scene::quick`).
-    pub fn from_file(path: &Path, quick: bool) -> Result<Run> {
+    /// The run of a scene file, or of its quick variant (`Scene::quick`), sharing the
+    /// condensed bulk of `like` where it can (`Run::sharing`).
+    pub fn from_file(path: &Path, quick: bool, like: Option<&Run>) -> Result<Run> {
         let (scene, text) = Scene::load(path)?;
         let scene = if quick { scene.quick()? } else { scene };
         // The quick variant is another program: its checkpoints must not resume the full one.
-        Run::new(scene, &if quick { format!("{text}\n# --quick") } else { text })
+        Run::sharing(scene, &if quick { format!("{text}\n# --quick") } else { text }, like)
     }
 
     pub fn is_done(&self) -> bool {

@@ -8,6 +8,7 @@ use crate::newton::{self, Compliance, Frozen, Increment, NewtonOptions, Toleranc
 pub use crate::state::{Drive, Foundation, State, StepReport};
 use crate::summary::SurfaceSummary;
 use faer::Mat;
+use std::sync::Arc;
 
 /// Coulomb friction and Archard wear of the surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -189,7 +190,9 @@ pub enum Load<'a> {
 
 /// The step solver: condensed bulk, surface data, laws and state.
 pub struct Solver {
-    bulk: Bulk,
+    /// Shared by the solvers of models with the same body and contact surface
+    /// (`Model::solver_sharing`): it is only read.
+    bulk: Arc<Bulk>,
     gaps: Vec<f64>,
     weights: Vec<f64>,
     tribology: Tribology,
@@ -222,7 +225,8 @@ pub struct Start<'a> {
 
 impl Solver {
     /// `gaps` are the initial gaps g_i (m), `weights` the I_i (m^2), one per contact node of `bulk`.
-    pub fn new(bulk: Bulk, gaps: Vec<f64>, weights: Vec<f64>, tribology: Tribology, options: SolverOptions) -> Result<Self> {
+    pub fn new(bulk: impl Into<Arc<Bulk>>, gaps: Vec<f64>, weights: Vec<f64>, tribology: Tribology, options: SolverOptions) -> Result<Self> {
+        let bulk = bulk.into();
         let nc = bulk.n_nodes();
         if gaps.len() != nc || weights.len() != nc {
             return invalid!("{nc} contact nodes but {} gaps and {} weights", gaps.len(), weights.len());
@@ -270,6 +274,10 @@ impl Solver {
     /// The condensed bulk (W, rigid modes, load and field recovery).
     pub fn bulk(&self) -> &Bulk {
         &self.bulk
+    }
+    /// The condensed bulk, for another solver of the same body and surface.
+    pub fn shared_bulk(&self) -> Arc<Bulk> {
+        Arc::clone(&self.bulk)
     }
     /// Initial gaps g_i (m) and weights I_i (m^2) of the contact nodes.
     pub fn gaps(&self) -> &[f64] {

@@ -222,7 +222,7 @@ fn run(args: &[String]) -> Result<Outcome, String> {
         return Err("--resume continues the run in DIR, --force replaces it: give one".into());
     }
     let (Some(scene_path), Some(out)) = (scene_path, out) else { return Err(format!("run needs SCENE and --out DIR\nusage:\n{RUN}")) };
-    let mut run = Run::from_file(Path::new(&scene_path), quick).map_err(|e| e.to_string())?;
+    let mut run = Run::from_file(Path::new(&scene_path), quick, None).map_err(|e| e.to_string())?;
     let mut progress = progress::Progress::new(quiet, opts.resume);
     // From here on an interruption loses at most the increment under way.
     catch_signals();
