@@ -29,8 +29,8 @@ struct Parallel {
     front: f64,
 }
 
-/// Measured on the paper's punch (2 cores): 1e7 to 1e9 for either gave the same times
-/// within noise.
+/// Measured on the paper's punch (2 cores, a scratch build): `subtree` at 1e8 and 1e9 and
+/// `front` from 2e7 to 1e12 gave the same times within noise.
 const PARALLEL: Parallel = Parallel { subtree: 1e8, front: 2e8 };
 
 /// The elimination tree of the supernodes and the lower triangle of `P K_p P^T`.
@@ -214,8 +214,7 @@ struct Pool(Mutex<Vec<Vec<f64>>>);
 
 impl Pool {
     /// A buffer of `len` values: the smallest free one that is long enough, else a new
-    /// one (the free ones, all too short, are released: the pool holds at most the
-    /// buffers of one size class above the fronts still to come).
+    /// one, and then the free ones, all too short for it, are released.
     fn take(&self, len: usize) -> Vec<f64> {
         let mut free = self.0.lock().unwrap_or_else(|e| e.into_inner());
         let fits = free.iter().enumerate().filter(|(_, b)| b.capacity() >= len).min_by_key(|(_, b)| b.capacity()).map(|(i, _)| i);
