@@ -41,8 +41,6 @@ struct Tree<'a> {
     children: Vec<Vec<usize>>,
     /// Flops of each supernode's subtree.
     flops: Vec<f64>,
-    /// Start of each supernode's block in the factor's values.
-    val_ptr: &'a [usize],
     /// `P K_p P^T`, lower triangle, by columns (rows unsorted).
     a_ptr: Vec<usize>,
     a_row: Vec<usize>,
@@ -105,7 +103,7 @@ fn factorize_with(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k
         next[col] += 1;
     });
     let val_ptr = symbolic.col_ptr_for_val();
-    let tree = Tree { begin, pattern, children, flops, val_ptr, a_ptr, a_row, a_val, parallel };
+    let tree = Tree { begin, pattern, children, flops, a_ptr, a_row, a_val, parallel };
     let mut values = zeroed(symbolic.len_val());
     {
         let mut rest: &mut [f64] = &mut values;
@@ -142,7 +140,7 @@ impl Tree<'_> {
         let local = |i: usize| if i < s1 { i - s0 } else { c + pat.binary_search(&i).expect("a row of K in its column's supernode pattern") };
         let mut guard = blocks[s].lock().unwrap_or_else(|e| e.into_inner());
         let v: &mut [f64] = &mut guard;
-        debug_assert_eq!(v.len(), m * c, "block of supernode {s} at {}", self.val_ptr[s]);
+        debug_assert_eq!(v.len(), m * c, "block of supernode {s}");
         for j in s0..s1 {
             let col = &mut v[(j - s0) * m..(j - s0 + 1) * m];
             for k in self.a_ptr[j]..self.a_ptr[j + 1] {
