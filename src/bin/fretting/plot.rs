@@ -5,6 +5,7 @@
 //! line/point chart behind them, which the examples' studies use too.
 use fretting::error::{Error, Result};
 use fretting::output::{column, plots};
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
@@ -21,6 +22,27 @@ fn register_font() {
 
 fn err<E: std::fmt::Debug>(what: &Path) -> impl FnOnce(E) -> Error + '_ {
     move |e| Error::InvalidInput(format!("plotting {}: {e:?}", what.display()))
+}
+
+/// Draws a picture of `(width, height)` pixels with `draw` in memory and writes it to
+/// `path` as an RGB PNG (default compression, adaptive filters).
+fn png(path: &Path, (w, h): (u32, u32), draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<()>) -> Result<()> {
+    let mut rgb = vec![0; 3 * w as usize * h as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        draw(&root)?;
+        root.present().map_err(err(path))?;
+    }
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, w, h);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_filter(png::FilterType::Sub);
+    encoder.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+    let mut writer = encoder.write_header().map_err(err(path))?;
+    writer.write_image_data(&rgb).map_err(err(path))?;
+    writer.finish().map_err(err(path))?;
+    std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
 }
 
 /// A CSV table: header names and numeric columns (non-numbers read as NaN).
@@ -154,49 +176,50 @@ pub fn chart(path: &Path, c: &Chart, series: &[(String, Vec<(f64, f64)>)]) -> Re
     if c.log && series.iter().all(|s| s.1.is_empty()) {
         return Err(Error::InvalidInput(format!("plotting {}: no positive points", path.display())));
     }
-    let root = BitMapBackend::new(path, (1100, 750)).into_drawing_area();
-    root.fill(&WHITE).map_err(err(path))?;
-    let (top, body) = root.split_vertically(if c.caption.is_empty() { 40 } else { 60 });
-    top.draw(&Text::new(c.title.to_string(), (20, 8), ("sans-serif", 22))).map_err(err(path))?;
-    top.draw(&Text::new(c.caption.to_string(), (20, 36), ("sans-serif", 14))).map_err(err(path))?;
-    let pad = |(lo, hi): (f64, f64)| if c.log { (lo - 0.2, hi + 0.3) } else { (lo, hi) };
-    let (x0, x1) = pad(range(series.iter().flat_map(|s| s.1.iter().map(|p| p.0)), c.log));
-    let (y0, y1) = pad(range(series.iter().flat_map(|s| s.1.iter().map(|p| p.1)), c.log));
-    let mut chart = ChartBuilder::on(&body).margin(15).x_label_area_size(45).y_label_area_size(80).build_cartesian_2d(x0..x1, y0..y1).map_err(err(path))?;
-    let power = |v: &f64| format!("1e{:.0}", v);
-    let (x_step, y_step) = (tick_step(x0, x1), tick_step(y0, y1));
-    let (x_plain, y_plain) = (move |v: &f64| tick_label(*v, x_step), move |v: &f64| tick_label(*v, y_step));
-    let (xf, yf): (&dyn Fn(&f64) -> String, &dyn Fn(&f64) -> String) = if c.log { (&power, &power) } else { (&x_plain, &y_plain) };
-    let mut mesh = chart.configure_mesh();
-    // plotters' grey grid (black at 10 % over white, at 20 % over that for the bold
-    // lines) in the opaque greys it blends to: the same pixels to one grey level but at
-    // crossings, drawn without blending, which took a sixth of a small scene's run.
-    mesh.bold_line_style(RGBColor(185, 185, 185)).light_line_style(RGBColor(231, 231, 231));
-    mesh.x_desc(c.x).y_desc(c.y).label_style(("sans-serif", 15)).x_label_formatter(xf).y_label_formatter(yf);
-    if c.log {
-        mesh.x_labels(((x1 - x0).ceil() as usize + 1).max(2)).y_labels(((y1 - y0).ceil() as usize + 1).max(2));
-    }
-    mesh.draw().map_err(err(path))?;
-    for (k, (name, pts)) in series.iter().enumerate() {
-        let col = PALETTE[k % PALETTE.len()];
-        if c.lines {
-            let s = chart.draw_series(LineSeries::new(pts.iter().copied(), col.stroke_width(2))).map_err(err(path))?;
-            if !c.points {
-                s.label(*name).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+    png(path, (1100, 750), |root| {
+        root.fill(&WHITE).map_err(err(path))?;
+        let (top, body) = root.split_vertically(if c.caption.is_empty() { 40 } else { 60 });
+        top.draw(&Text::new(c.title.to_string(), (20, 8), ("sans-serif", 22))).map_err(err(path))?;
+        top.draw(&Text::new(c.caption.to_string(), (20, 36), ("sans-serif", 14))).map_err(err(path))?;
+        let pad = |(lo, hi): (f64, f64)| if c.log { (lo - 0.2, hi + 0.3) } else { (lo, hi) };
+        let (x0, x1) = pad(range(series.iter().flat_map(|s| s.1.iter().map(|p| p.0)), c.log));
+        let (y0, y1) = pad(range(series.iter().flat_map(|s| s.1.iter().map(|p| p.1)), c.log));
+        let mut chart = ChartBuilder::on(&body).margin(15).x_label_area_size(45).y_label_area_size(80).build_cartesian_2d(x0..x1, y0..y1).map_err(err(path))?;
+        let power = |v: &f64| format!("1e{:.0}", v);
+        let (x_step, y_step) = (tick_step(x0, x1), tick_step(y0, y1));
+        let (x_plain, y_plain) = (move |v: &f64| tick_label(*v, x_step), move |v: &f64| tick_label(*v, y_step));
+        let (xf, yf): (&dyn Fn(&f64) -> String, &dyn Fn(&f64) -> String) = if c.log { (&power, &power) } else { (&x_plain, &y_plain) };
+        let mut mesh = chart.configure_mesh();
+        // plotters' grey grid (black at 10 % over white, at 20 % over that for the bold
+        // lines) in the opaque greys it blends to: the same pixels to one grey level but at
+        // crossings, drawn without blending, which took a sixth of a small scene's run.
+        mesh.bold_line_style(RGBColor(185, 185, 185)).light_line_style(RGBColor(231, 231, 231));
+        mesh.x_desc(c.x).y_desc(c.y).label_style(("sans-serif", 15)).x_label_formatter(xf).y_label_formatter(yf);
+        if c.log {
+            mesh.x_labels(((x1 - x0).ceil() as usize + 1).max(2)).y_labels(((y1 - y0).ceil() as usize + 1).max(2));
+        }
+        mesh.draw().map_err(err(path))?;
+        for (k, (name, pts)) in series.iter().enumerate() {
+            let col = PALETTE[k % PALETTE.len()];
+            if c.lines {
+                let s = chart.draw_series(LineSeries::new(pts.iter().copied(), col.stroke_width(2))).map_err(err(path))?;
+                if !c.points {
+                    s.label(*name).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+                }
+            }
+            if c.points {
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))
+                    .map_err(err(path))?
+                    .label(*name)
+                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, col.filled()));
             }
         }
-        if c.points {
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))
-                .map_err(err(path))?
-                .label(*name)
-                .legend(move |(x, y)| Circle::new((x + 10, y), 4, col.filled()));
+        if series.len() > 1 || !series.first().is_some_and(|s| s.0.is_empty()) {
+            chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 14)).draw().map_err(err(path))?;
         }
-    }
-    if series.len() > 1 || !series.first().is_some_and(|s| s.0.is_empty()) {
-        chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 14)).draw().map_err(err(path))?;
-    }
-    root.present().map_err(err(path))
+        Ok(())
+    })
 }
 
 /// Line plot of several labelled series (linear axes).
@@ -214,55 +237,56 @@ fn map(path: &Path, title: &str, unit: &str, (s, t): (&[f64], &[f64]), axes: [&s
     let aspect = ((t1 - t0) / (s1 - s0)).clamp(0.25, 4.0);
     let (w, h) = if aspect <= 1.0 { (area, area * aspect) } else { (area / aspect, area) };
     let (width, height) = ((w + margins.0) as u32, (h + margins.1) as u32);
-    let root = BitMapBackend::new(path, (width + 120, height.max(300))).into_drawing_area();
-    root.fill(&WHITE).map_err(err(path))?;
-    let (main, bar) = root.split_horizontally(width);
-    let (v0, v1) = (values.iter().copied().fold(f64::INFINITY, f64::min), values.iter().copied().fold(f64::NEG_INFINITY, f64::max));
-    let scale = |v: f64| if v1 > v0 { (v - v0) / (v1 - v0) } else { 0.5 };
-    let mut chart = ChartBuilder::on(&main)
-        .caption(title, ("sans-serif", 22))
-        .margin(15)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(s0..s1, t0..t1)
-        .map_err(err(path))?;
-    let (sx, tx) = (axes[0].to_string() + " (m)", axes[1].to_string() + " (m)");
-    chart.configure_mesh().disable_mesh().x_desc(sx.as_str()).y_desc(tx.as_str()).label_style(("sans-serif", 15)).draw().map_err(err(path))?;
-    // Each node colours its tributary rectangle (midpoints to its neighbours).
-    let mut ss: Vec<f64> = s.to_vec();
-    let mut ts: Vec<f64> = t.to_vec();
-    for v in [&mut ss, &mut ts] {
-        v.sort_by(f64::total_cmp);
-        v.dedup();
-    }
-    let cell = |axis: &[f64], x: f64| -> (f64, f64) {
-        let k = axis.iter().position(|a| *a == x).unwrap_or(0);
-        let lo = if k > 0 { 0.5 * (axis[k - 1] + x) } else { x };
-        let hi = if k + 1 < axis.len() { 0.5 * (axis[k + 1] + x) } else { x };
-        (lo, hi)
-    };
-    chart
-        .draw_series(s.iter().zip(t).zip(values).map(|((&a, &b), &v)| {
-            let (sl, sh) = cell(&ss, a);
-            let (tl, th) = cell(&ts, b);
-            Rectangle::new([(sl, tl), (sh, th)], colour(scale(v)).filled())
+    png(path, (width + 120, height.max(300)), |root| {
+        root.fill(&WHITE).map_err(err(path))?;
+        let (main, bar) = root.split_horizontally(width);
+        let (v0, v1) = (values.iter().copied().fold(f64::INFINITY, f64::min), values.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        let scale = |v: f64| if v1 > v0 { (v - v0) / (v1 - v0) } else { 0.5 };
+        let mut chart = ChartBuilder::on(&main)
+            .caption(title, ("sans-serif", 22))
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(s0..s1, t0..t1)
+            .map_err(err(path))?;
+        let (sx, tx) = (axes[0].to_string() + " (m)", axes[1].to_string() + " (m)");
+        chart.configure_mesh().disable_mesh().x_desc(sx.as_str()).y_desc(tx.as_str()).label_style(("sans-serif", 15)).draw().map_err(err(path))?;
+        // Each node colours its tributary rectangle (midpoints to its neighbours).
+        let mut ss: Vec<f64> = s.to_vec();
+        let mut ts: Vec<f64> = t.to_vec();
+        for v in [&mut ss, &mut ts] {
+            v.sort_by(f64::total_cmp);
+            v.dedup();
+        }
+        let cell = |axis: &[f64], x: f64| -> (f64, f64) {
+            let k = axis.iter().position(|a| *a == x).unwrap_or(0);
+            let lo = if k > 0 { 0.5 * (axis[k - 1] + x) } else { x };
+            let hi = if k + 1 < axis.len() { 0.5 * (axis[k + 1] + x) } else { x };
+            (lo, hi)
+        };
+        chart
+            .draw_series(s.iter().zip(t).zip(values).map(|((&a, &b), &v)| {
+                let (sl, sh) = cell(&ss, a);
+                let (tl, th) = cell(&ts, b);
+                Rectangle::new([(sl, tl), (sh, th)], colour(scale(v)).filled())
+            }))
+            .map_err(err(path))?;
+        let mut cb = ChartBuilder::on(&bar)
+            .margin_top(60)
+            .margin_bottom(60)
+            .y_label_area_size(70)
+            .caption(unit, ("sans-serif", 16))
+            .build_cartesian_2d(0.0..1.0, v0.min(v1)..v1.max(v0 + 1e-300))
+            .map_err(err(path))?;
+        cb.configure_mesh().disable_mesh().disable_x_axis().label_style(("sans-serif", 13)).draw().map_err(err(path))?;
+        let n = 100;
+        cb.draw_series((0..n).map(|k| {
+            let (a, b) = (v0 + (v1 - v0) * k as f64 / n as f64, v0 + (v1 - v0) * (k + 1) as f64 / n as f64);
+            Rectangle::new([(0.0, a), (1.0, b)], colour((k as f64 + 0.5) / n as f64).filled())
         }))
         .map_err(err(path))?;
-    let mut cb = ChartBuilder::on(&bar)
-        .margin_top(60)
-        .margin_bottom(60)
-        .y_label_area_size(70)
-        .caption(unit, ("sans-serif", 16))
-        .build_cartesian_2d(0.0..1.0, v0.min(v1)..v1.max(v0 + 1e-300))
-        .map_err(err(path))?;
-    cb.configure_mesh().disable_mesh().disable_x_axis().label_style(("sans-serif", 13)).draw().map_err(err(path))?;
-    let n = 100;
-    cb.draw_series((0..n).map(|k| {
-        let (a, b) = (v0 + (v1 - v0) * k as f64 / n as f64, v0 + (v1 - v0) * (k + 1) as f64 / n as f64);
-        Rectangle::new([(0.0, a), (1.0, b)], colour((k as f64 + 0.5) / n as f64).filled())
-    }))
-    .map_err(err(path))?;
-    root.present().map_err(err(path))
+        Ok(())
+    })
 }
 
 fn lock<T>(m: &std::sync::Mutex<T>) -> std::sync::MutexGuard<'_, T> {
