@@ -4,8 +4,7 @@
 # Zig is the linker (ziglang and cargo-zigbuild from PyPI, installed once into
 # target/zig-venv): it links against glibc stubs of the requested version; the code
 # compiled is the same. The builds land in $FRETTING_BUILD
-# (target/x86_64-unknown-linux-gnu/release), the FMU's in $FRETTING_FMU_BUILD; a plain
-# `cargo build` stays native.
+# (target/x86_64-unknown-linux-gnu/release); a plain `cargo build` stays native.
 _root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 _venv=$_root/target/zig-venv
 if ! "$_venv/bin/python" -c "import ziglang" 2>/dev/null || [ ! -x "$_venv/bin/cargo-zigbuild" ]; then
@@ -24,10 +23,4 @@ chmod +x "$_cc.tmp" && mv "$_cc.tmp" "$_cc"
 export CARGO_BUILD_TARGET=x86_64-unknown-linux-gnu
 export CARGO_TARGET_X86_64_UNKNOWN_LINUX_GNU_LINKER=$_cc
 export FRETTING_BUILD=$_root/target/x86_64-unknown-linux-gnu/release
-# The FMU crate builds the library without the C ABI (feature `capi` off). A library
-# with a cdylib has no hash in its file names, so the two variants would overwrite each
-# other in one target directory and cargo would recompile the library at every switch
-# between the FMU and the rest: the FMU builds in its own (`CARGO_TARGET_DIR=$FRETTING_FMU_TARGET`).
-export FRETTING_FMU_TARGET=$_root/target/fmu-build
-export FRETTING_FMU_BUILD=$FRETTING_FMU_TARGET/x86_64-unknown-linux-gnu/release
 unset _root _venv _cc
