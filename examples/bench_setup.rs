@@ -4,7 +4,9 @@
 //! of 3 runs each; and the condensation from K with that order against one that reuses
 //! an earlier condensation's analysis (`Condensation::new_like`, a host's repeated
 //! creation for one mesh: ordering and symbolic factorisation skipped). Prints one JSON
-//! object per scene.
+//! object per scene, with the factorisation's rate in GFlop/s; first, as its ceiling,
+//! faer's dense product of two 1000 x 1000 matrices on one thread and on all
+//! (`RAYON_NUM_THREADS`).
 //! `cargo run --release --example bench_setup [-- SCENE.toml ...]` (default: the paper's scenes)
 use fretting::condense::Condensation;
 use fretting::ordering::nested_dissection;
@@ -24,7 +26,21 @@ fn best<T>(mut f: impl FnMut() -> T) -> (f64, T) {
     (t, out.expect("three runs"))
 }
 
+/// GFlop/s of faer's dense product `c = a b` of `n x n` matrices with parallelism `par`.
+fn dense_product_rate(n: usize, par: faer::Par) -> f64 {
+    let a = faer::Mat::<f64>::from_fn(n, n, |i, j| ((i * 7 + j * 13) % 17) as f64 - 8.0);
+    let mut c = faer::Mat::<f64>::zeros(n, n);
+    let (t, _) = best(|| faer::linalg::matmul::matmul(c.as_mut(), faer::Accum::Replace, a.as_ref(), a.as_ref(), 1.0, par));
+    2.0 * (n as f64).powi(3) / t * 1e-9
+}
+
 fn main() -> Result<(), fretting::Error> {
+    let n = 1000;
+    println!(
+        "{{\"dense_product_rows\": {n}, \"gflops_one_thread\": {:.1}, \"gflops_all_threads\": {:.1}}}",
+        dense_product_rate(n, faer::Par::Seq),
+        dense_product_rate(n, faer::Par::rayon(0))
+    );
     let mut scenes: Vec<String> = std::env::args().skip(1).collect();
     if scenes.is_empty() {
         scenes = ["fig2_punch1", "fig3_wear_cycles", "fig45_block"].iter().map(|s| format!("examples/scenes/{s}.toml")).collect();
@@ -48,8 +64,8 @@ fn main() -> Result<(), fretting::Error> {
         let (t_solver, solver) = best(|| scene.model.solver(scene.tribology, scene.options));
         solver?;
         println!(
-            "{{\"scene\": \"{path}\", \"dofs\": {}, \"contact_nodes\": {}, \"nnz_L\": {}, \"factor_flops\": {:.3e}, \"seconds_parse\": {t_load:.4}, \"seconds_assembly\": {t_k:.4}, \"seconds_ordering\": {t_nd:.4}, \"seconds_symbolic\": {:.4}, \"seconds_factorization\": {:.4}, \"seconds_compliance\": {:.4}, \"seconds_solver_total\": {t_solver:.4}, \"seconds_condensation\": {t_new:.4}, \"seconds_condensation_reusing_analysis\": {t_like:.4}}}",
-            s.n_dofs, dofs.len(), s.nnz_l, s.factor_flops, s.seconds_ordering, s.seconds_factorization, s.seconds_compliance
+            "{{\"scene\": \"{path}\", \"dofs\": {}, \"contact_nodes\": {}, \"nnz_L\": {}, \"factor_flops\": {:.3e}, \"factor_gflops\": {:.1}, \"seconds_parse\": {t_load:.4}, \"seconds_assembly\": {t_k:.4}, \"seconds_ordering\": {t_nd:.4}, \"seconds_symbolic\": {:.4}, \"seconds_factorization\": {:.4}, \"seconds_compliance\": {:.4}, \"seconds_solver_total\": {t_solver:.4}, \"seconds_condensation\": {t_new:.4}, \"seconds_condensation_reusing_analysis\": {t_like:.4}}}",
+            s.n_dofs, dofs.len(), s.nnz_l, s.factor_flops, s.factor_flops / s.seconds_factorization * 1e-9, s.seconds_ordering, s.seconds_factorization, s.seconds_compliance
         );
     }
     Ok(())
