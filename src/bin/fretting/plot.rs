@@ -25,7 +25,7 @@ fn err<E: std::fmt::Debug>(what: &Path) -> impl FnOnce(E) -> Error + '_ {
 }
 
 /// Draws a picture of `(width, height)` pixels with `draw` in memory and writes it to
-/// `path` as an RGB PNG (default compression, adaptive filters).
+/// `path` as an RGB PNG (adaptive filters, the png crate's default compression: its fast one).
 fn png(path: &Path, (w, h): (u32, u32), draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<()>) -> Result<()> {
     let mut rgb = vec![0; 3 * w as usize * h as usize];
     {
