@@ -16,7 +16,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let t0 = std::time::Instant::now();
     let mut first: Option<Run> = None;
     for k in 1..=3 {
-        // The three punches differ only in their profiles: they share punch 1's condensation.
         let scene = format!("examples/scenes/fig2_punch{k}.toml");
         let mut run = Run::from_file(Path::new(&scene), quick, first.as_ref())?;
         common::execute(&mut run, &format!("out/fig2_punch{k}"), |_, _| {})?;
