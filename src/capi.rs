@@ -344,7 +344,7 @@ unsafe fn create(out: *mut *mut FrettingSolver, build: impl FnOnce() -> Result<S
 }
 
 /// The punch model: the paper's profile 1, 2 or 3 (0 = flat foundation) on `mesh`
-/// (NULL = the paper's mesh).
+/// (NULL = the paper's mesh), with full fields.
 unsafe fn punch_model(profile: i32, mesh: *const FrettingPunchMesh) -> Result<Model, Fail> {
     let profile = if profile == 0 { Profile::Flat } else { Profile::paper_punch(profile.max(0) as usize)? };
     let mesh = if mesh.is_null() {
@@ -358,7 +358,8 @@ unsafe fn punch_model(profile: i32, mesh: *const FrettingPunchMesh) -> Result<Mo
         let n = |v: i32, what: &str| if v >= 1 { Ok(v as usize) } else { fail(FrettingStatus::InvalidArgument, format!("mesh.{what} = {v} must be >= 1")) };
         crate::mesh::PunchMesh { size: m.size, patch: n(m.patch, "patch")?, outer: n(m.outer, "outer")?, depth: n(m.depth, "depth")? }
     };
-    Ok(Model::punch(profile, mesh)?)
+    // A handle answers for full fields: forces at a step, the displacement field.
+    Ok(Model { full_fields: true, ..Model::punch(profile, mesh)? })
 }
 
 /// The library version as a NUL-terminated string (static storage).
@@ -653,8 +654,9 @@ pub unsafe extern "C" fn fretting_create_from_scene(path: *const c_char, opts: *
             return fail(FrettingStatus::NullPointer, "path is NULL");
         }
         let path = std::ffi::CStr::from_ptr(path).to_str().map_err(|_| Fail(FrettingStatus::InvalidArgument, "path is not UTF-8".into()))?;
-        let scene = crate::scene::Scene::from_file(std::path::Path::new(path))?;
+        let mut scene = crate::scene::Scene::from_file(std::path::Path::new(path))?;
         let o = if opts.is_null() { scene.options } else { options(opts, false)? };
+        scene.model.full_fields = true;
         Ok(scene.model.solver(scene.tribology, o)?)
     }))
 }

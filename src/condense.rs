@@ -5,7 +5,9 @@
 //! AMD) and factor `K = L L^T` once (faer's symbolic analysis, our multifrontal numeric
 //! factorisation on every core, `multifrontal`): the trailing block `L_cc` of the factor satisfies `L_cc L_cc^T = S`, the Schur
 //! complement of `K` on the contact DOFs, and `S^-1 = K^-1` restricted to them. So `W`
-//! costs one sparse factorisation and one dense triangular inverse, with no solves.
+//! costs one sparse factorisation and one dense triangular inverse, with no solves. The
+//! factor is kept for later solves (`C K^-1 F`, the displacement field) only when asked
+//! (`new`); `new_without_factor` keeps the contact DOFs' supernodes alone.
 //!
 //! A body free to move rigidly (the paper's block on its foundation, `K` only positive
 //! semi-definite) is condensed exactly as in `docs/method.md`: one DOF per
@@ -16,7 +18,7 @@
 use crate::error::{check_finite, Error, Result};
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::sparse::linalg::cholesky::{
-    factorize_symbolic_cholesky, supernodal::SupernodalLltRef, CholeskySymbolicParams, LltRef, SymbolicCholesky,
+    factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
     SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::linalg::{amd, SupernodalThreshold};
@@ -25,21 +27,34 @@ use faer::{Mat, MatMut, Par, Side};
 use std::sync::Arc;
 use std::time::Instant;
 
-/// A factorised `K` with its contact DOFs ordered last.
+/// A factorised `K` with its contact DOFs ordered last; its values are kept only when the
+/// condensation was asked for solves after the setup (`Condensation::new`).
 pub struct Factor {
     analysis: Arc<Analysis>,
-    values: Vec<f64>,
+    values: Option<Vec<f64>>,
     /// nnz of the factor L.
     pub nnz_l: usize,
 }
 
 impl Factor {
-    /// Solves `K x = b` in place for every column of `b`.
-    pub fn solve_in_place(&self, b: MatMut<'_, f64>) {
+    /// Solves `K x = b` in place for every column of `b`; refused when the factor was not
+    /// kept (`Condensation::new_without_factor`).
+    pub fn solve_in_place(&self, b: MatMut<'_, f64>) -> Result<()> {
+        let Some(values) = &self.values else {
+            return Err(Error::InvalidInput(
+                "the body was condensed onto its contact surface only, without keeping the factorisation of K: its displacement field and its response to a force vector need a model that asks for full fields (scene [output] body = true, load patterns, or the C ABI)".into(),
+            ));
+        };
         let symbolic = &self.analysis.symbolic;
         let req = symbolic.solve_in_place_scratch::<f64>(b.ncols(), Par::Seq);
         let mut mem = MemBuffer::new(req);
-        LltRef::new(symbolic, &self.values).solve_in_place_with_conj(faer::Conj::No, b, Par::Seq, MemStack::new(&mut mem));
+        LltRef::new(symbolic, values).solve_in_place_with_conj(faer::Conj::No, b, Par::Seq, MemStack::new(&mut mem));
+        Ok(())
+    }
+
+    /// Whether the factor's values are kept for solves.
+    pub fn is_kept(&self) -> bool {
+        self.values.is_some()
     }
 }
 
@@ -138,7 +153,9 @@ fn symbolic_factorisation(
 /// the multifrontal factorisation's update matrices) and the dense W (72 n_c^2). Fitted to
 /// the peak resident memory of `examples/bench_condensation.rs` (`/usr/bin/time -f %M`,
 /// 2026-12-20): the paper's punch (25,620 DOFs, 16.2 M non-zeros in L: 332 MB; estimate
-/// 337 MB) and its doubled patch (56,420 DOFs, 51.6 M: 888 MB; estimate 952 MB).
+/// 337 MB) and its doubled patch (56,420 DOFs, 51.6 M: 888 MB; estimate 952 MB). With
+/// the factor kept (`Condensation::new`); without it (`new_without_factor`) the peak is
+/// lower: `fretting run` of the punch, 215-246 MB against 307-342 MB (5 runs each).
 pub fn memory_estimate(n_free: usize, n_contact: usize) -> u64 {
     let n = n_free as f64;
     let bytes = 16.0 * 73.0 * n + 2.1 * 8.0 * 24.0 * n.powf(4.0 / 3.0) + 72.0 * (n_contact as f64).powi(2);
@@ -215,7 +232,21 @@ impl Condensation {
         order: Option<&[usize]>,
         rigid: Vec<Vec<f64>>,
     ) -> Result<Self> {
-        Self::build(k, node_dofs, frames, Ordering::Of(order), rigid)
+        Self::build(k, node_dofs, frames, Ordering::Of(order), rigid, true)
+    }
+
+    /// As `new`, for the contact surface alone: the blocks of the factor are dropped as
+    /// the factorisation goes, but for the contact DOFs' (`W` and `G` are the same to the
+    /// bit); `displacement` and `load_response` are refused. The factorisation's memory
+    /// is then its working set, not the whole factor (the paper's punch: 128 MB less).
+    pub fn new_without_factor(
+        k: SparseColMatRef<'_, usize, f64>,
+        node_dofs: Vec<[Option<usize>; 3]>,
+        frames: Vec<[[f64; 3]; 3]>,
+        order: Option<&[usize]>,
+        rigid: Vec<Vec<f64>>,
+    ) -> Result<Self> {
+        Self::build(k, node_dofs, frames, Ordering::Of(order), rigid, false)
     }
 
     /// As `new`, for a `K` that differs from `like`'s only in its values: `like`'s
@@ -229,15 +260,17 @@ impl Condensation {
         frames: Vec<[[f64; 3]; 3]>,
         rigid: Vec<Vec<f64>>,
     ) -> Result<Self> {
-        Self::build(k, node_dofs, frames, Ordering::Like(&like.factor.analysis), rigid)
+        Self::build(k, node_dofs, frames, Ordering::Like(&like.factor.analysis), rigid, true)
     }
 
+    /// `keep_factor`: whether the whole factor is kept for solves.
     fn build(
         k: SparseColMatRef<'_, usize, f64>,
         node_dofs: Vec<[Option<usize>; 3]>,
         frames: Vec<[[f64; 3]; 3]>,
         ordering: Ordering<'_>,
         rigid: Vec<Vec<f64>>,
+        keep_factor: bool,
     ) -> Result<Self> {
         let n = k.nrows();
         if k.ncols() != n || n == 0 {
@@ -320,34 +353,34 @@ impl Condensation {
         let symbolic = &analysis.symbolic;
         let ni = interior.len();
         let t1 = Instant::now();
-        crate::sizes::require(&format!("the factor of K ({} non-zeros)", symbolic.len_val()), crate::sizes::product("the factor of K", symbolic.len_val(), 8)? as u64)?;
         let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { unreachable!("supernodal factorisation forced") };
+        let (ns, val_ptr) = (sn.n_supernodes(), sn.col_ptr_for_val());
+        // The supernodes holding contact columns (the last ones), or all.
+        let keep_from = if keep_factor { 0 } else { (0..ns).find(|&s| sn.supernode_end()[s] > ni).unwrap_or(ns) };
+        let kept = val_ptr[ns] - val_ptr[keep_from];
+        crate::sizes::require(&format!("the factor of K ({kept} non-zeros kept)"), crate::sizes::product("the factor of K", kept, 8)? as u64)?;
         let inv = symbolic.perm().expect("an elimination order is always given").arrays().1;
-        let (values, flops) = crate::multifrontal::factorize(sn, inv, k_upper).map_err(|column| {
+        let (values, flops) = crate::multifrontal::factorize(sn, inv, k_upper, keep_from).map_err(|column| {
             Error::Singular(format!(
                 "K is not positive definite (pivot {column} of the elimination is not positive) once its {} given rigid-body mode(s) are pinned: the body has an unlisted rigid mode or a bad stiffness",
                 pins.len()
             ))
         })?;
         let t2 = Instant::now();
-        // Trailing m x m block of L (contact DOFs, in `contact` order).
-        let llt = SupernodalLltRef::new(sn, &values);
+        // Trailing m x m block of L (contact DOFs, in `contact` order), from the kept
+        // supernodes' blocks (column-major: the supernode's columns, then its pattern's rows).
         let mut lcc = Mat::<f64>::zeros(m, m);
-        for s in 0..sn.n_supernodes() {
-            let node = llt.supernode(s);
-            let (start, v) = (node.start(), node.val());
-            let ncols = v.ncols();
-            if start + ncols <= ni {
+        let (row_ptr, pattern_rows) = (sn.col_ptr_for_row_idx(), sn.row_idx());
+        for s in keep_from..ns {
+            let (start, end) = (sn.supernode_begin()[s], sn.supernode_end()[s]);
+            if end <= ni {
                 continue;
             }
-            let rows: Vec<usize> = (start..start + ncols).chain(node.pattern().iter().copied()).collect();
-            for c in 0..ncols {
-                let col = start + c;
-                if col < ni {
-                    continue;
-                }
+            let rows: Vec<usize> = (start..end).chain(pattern_rows[row_ptr[s]..row_ptr[s + 1]].iter().copied()).collect();
+            let block = &values[val_ptr[s] - val_ptr[keep_from]..val_ptr[s + 1] - val_ptr[keep_from]];
+            for c in start.max(ni) - start..end - start {
                 for (r, &row) in rows.iter().enumerate().skip(c) {
-                    lcc[(row - ni, col - ni)] = v[(r, c)];
+                    lcc[(row - ni, start + c - ni)] = block[c * rows.len() + r];
                 }
             }
         }
@@ -397,7 +430,7 @@ impl Condensation {
             seconds_factorization: (t2 - t1).as_secs_f64(),
             seconds_compliance: (t3 - t2).as_secs_f64(),
         };
-        let mut cond = Condensation { n_dofs: n, node_dofs, frames, tangent_turns, w, free, factor: Factor { analysis, values, nnz_l }, rigid, pins, g: Mat::zeros(0, 0), stats, stiffness: None };
+        let mut cond = Condensation { n_dofs: n, node_dofs, frames, tangent_turns, w, free, factor: Factor { analysis, values: keep_factor.then_some(values), nnz_l }, rigid, pins, g: Mat::zeros(0, 0), stats, stiffness: None };
         cond.g = Mat::zeros(3 * nc, cond.rigid.len());
         for (j, r) in cond.rigid.iter().enumerate() {
             for (row, v) in cond.apply_c(r).into_iter().enumerate() {
@@ -474,7 +507,7 @@ impl Condensation {
             return Err(Error::InvalidInput(format!("{} rigid-mode amplitudes for {} rigid modes", alpha.len(), self.n_rigid())));
         }
         self.pins.iter().for_each(|&d| rhs[(d, 0)] = 0.0);
-        self.factor.solve_in_place(rhs.as_mut());
+        self.factor.solve_in_place(rhs.as_mut())?;
         let mut u: Vec<f64> = (0..self.n_dofs).map(|i| rhs[(i, 0)]).collect();
         for (a, r) in alpha.iter().zip(&self.rigid) {
             u.iter_mut().zip(r).for_each(|(x, y)| *x += a * y);
@@ -857,6 +890,13 @@ mod tests {
         for r in 0..3 * nc {
             let wp: f64 = (0..3 * nc).map(|c| cond.w[(r, c)] * p[c]).sum();
             assert!((cu[r] - (resp.u[r] - wp + cond.g[(r, 0)] * alpha[0])).abs() <= 1e-10 * umax, "row {r}");
+        }
+        // Without the factor: the same W and G to the bit, and solves refused.
+        let dofs = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+        let surface = Condensation::new_without_factor(k.as_ref(), dofs, surf.frames.clone(), None, body.rigid_modes()).unwrap();
+        assert!(surface.w == cond.w && surface.g == cond.g && cond.factor.is_kept() && !surface.factor.is_kept());
+        for e in [surface.load_response(&f).unwrap_err(), surface.displacement(&f, Some(&p), &alpha).unwrap_err()] {
+            assert!(e.to_string().contains("without keeping the factorisation of K"), "{e}");
         }
     }
 

@@ -55,6 +55,11 @@ pub struct Model {
     /// of this material, whose surface compliance adds to the body's W on the contact
     /// nodes; the foundation's motion is then its far-field motion.
     pub counter: Option<Material>,
+    /// Whether the body's full fields are asked for after the setup: its displacement
+    /// field, or its response to a force vector given at a step (the C ABI). An FE body
+    /// then keeps the factorisation of K (`keeps_factor`); otherwise only the contact
+    /// surface's part of it is kept.
+    pub full_fields: bool,
 }
 
 impl Model {
@@ -66,13 +71,13 @@ impl Model {
         let supports = vec![Support::Fixed(Face::ZMin), Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)];
         let surface = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], profile)?;
         let body = Body::new(mesh, Material::steel(), supports)?;
-        Ok(Model { body: BodyModel::Fe(body), surface, patterns: vec![], counter: None })
+        Ok(Model { body: BodyModel::Fe(body), surface, patterns: vec![], counter: None, full_fields: false })
     }
 
     /// A half-space model of the contact surface `surface` (symmetry planes x = 0, y =
     /// 0 as flagged), no load patterns.
     pub fn half_space(surface: ContactSurface, material: Material, symmetry: [bool; 2], compliance: crate::halfspace::Choice) -> Model {
-        Model { body: BodyModel::HalfSpace { material, symmetry, compliance }, surface, patterns: vec![], counter: None }
+        Model { body: BodyModel::HalfSpace { material, symmetry, compliance }, surface, patterns: vec![], counter: None, full_fields: false }
     }
 
     /// The symmetry planes the model is cut along, as (axis, position): x = 0 is (0, 0.0).
@@ -153,15 +158,24 @@ impl Model {
         }
     }
 
-    /// Reduces the body to the contact surface: condenses K, or forms the half-space's
-    /// W; an elastic counter-body's compliance is added on the same nodes.
+    /// Whether condensing the FE body keeps the factorisation of K for solves after the
+    /// setup: for full fields, or for the load patterns' responses (`C K^-1 F`, taken
+    /// when the solver is built).
+    pub fn keeps_factor(&self) -> bool {
+        self.full_fields || !self.patterns.is_empty()
+    }
+
+    /// Reduces the body to the contact surface: condenses K (keeping its factor when
+    /// `keeps_factor`), or forms the half-space's W; an elastic counter-body's
+    /// compliance is added on the same nodes.
     pub fn condense(&self) -> Result<Bulk> {
         Ok(match &self.body {
             BodyModel::Fe(body) => {
                 let k = body.stiffness()?;
                 let dofs = self.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
                 let order = crate::ordering::nested_dissection(k.symbolic(), &body.dof_positions())?;
-                let mut c = Condensation::new(k.as_ref(), dofs, self.surface.frames.clone(), Some(&order), body.rigid_modes())?;
+                let condense = if self.keeps_factor() { Condensation::new } else { Condensation::new_without_factor };
+                let mut c = condense(k.as_ref(), dofs, self.surface.frames.clone(), Some(&order), body.rigid_modes())?;
                 if let Some(counter) = self.counter {
                     self.add_counter_body(&mut c, counter)?;
                 }
@@ -218,11 +232,12 @@ impl Model {
         self.solver_on(bulk, tribology, options)
     }
 
-    /// Whether `other` condenses to the same bulk: the same body, counter-body and
-    /// contact surface but for its gaps (the profile enters only the gaps).
+    /// Whether `other` condenses to a bulk this model can use: the same body,
+    /// counter-body and contact surface but for its gaps (the profile enters only the
+    /// gaps), with the factor of K kept if this model needs it.
     pub fn same_bulk(&self, other: &Model) -> bool {
         let shape = |s: &ContactSurface| ContactSurface { gaps: Vec::new(), roughness: Vec::new(), ..s.clone() };
-        self.body == other.body && self.counter == other.counter && shape(&self.surface) == shape(&other.surface)
+        self.body == other.body && self.counter == other.counter && shape(&self.surface) == shape(&other.surface) && (other.keeps_factor() || !self.keeps_factor())
     }
 
     fn solver_on(&self, bulk: Arc<Bulk>, tribology: Tribology, options: SolverOptions) -> Result<Solver> {
@@ -270,5 +285,27 @@ mod tests {
         assert!(!Arc::ptr_eq(&other.shared_bulk(), &first.shared_bulk()) && other.n_nodes() == 49);
         let countered = Model { counter: Some(Material::steel()), ..punch(2, 4) };
         assert!(!countered.same_bulk(&one));
+        // Punch 1's bulk dropped the factor of K, which a model with full fields needs.
+        let full = Model { full_fields: true, ..punch(2, 4) };
+        assert!(!full.same_bulk(&one) && one.same_bulk(&full));
+        let with_factor = full.solver_sharing(tribology, options, &one, &first).unwrap();
+        assert!(!Arc::ptr_eq(&with_factor.shared_bulk(), &first.shared_bulk()));
+    }
+
+    /// The body's displacement field needs the factor of K: a model that asks for full
+    /// fields answers (the same surface W to the bit), one that does not refuses, naming
+    /// what to ask for.
+    #[test]
+    fn full_fields_keep_the_factor_and_only_they_answer_for_the_displacement() {
+        let (tribology, options) = (Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default());
+        let surface_only = punch(1, 4).solver(tribology, options).unwrap();
+        let full = Model { full_fields: true, ..punch(1, 4) }.solver(tribology, options).unwrap();
+        let (a, b) = (surface_only.bulk().fe().unwrap(), full.bulk().fe().unwrap());
+        assert!(!a.factor.is_kept() && b.factor.is_kept());
+        assert!(a.w == b.w, "W does not depend on keeping the factor");
+        let f = vec![0.0; a.n_dofs];
+        let e = surface_only.displacement(&f).unwrap_err().to_string();
+        assert!(e.contains("without keeping the factorisation") && e.contains("full fields"), "{e}");
+        assert_eq!(full.displacement(&f).unwrap().len(), a.n_dofs);
     }
 }

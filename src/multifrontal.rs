@@ -9,7 +9,10 @@
 //! to the parent's own pattern are added after its product, so no update matrix is
 //! zeroed. The subtrees of a supernode are independent: they are factored on every core
 //! (rayon), which a left-looking factorisation, reading all of a supernode's descendants,
-//! cannot do.
+//! cannot do. A front needs only its children's updates, not their blocks of the factor:
+//! the blocks of supernodes before `keep_from` are worked in buffers that later fronts
+//! reuse, and dropped (the condensation onto the contact surface keeps only the supernodes
+//! of the contact DOFs, ordered last).
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{cholesky_in_place, cholesky_in_place_scratch};
 use faer::linalg::matmul::triangular::{matmul, BlockStructure};
@@ -45,6 +48,8 @@ struct Tree<'a> {
     a_ptr: Vec<usize>,
     a_row: Vec<usize>,
     a_val: Vec<f64>,
+    /// The first supernode whose block of the factor is kept.
+    keep_from: usize,
     parallel: Parallel,
 }
 
@@ -54,15 +59,17 @@ fn front_flops(c: usize, r: usize) -> f64 {
     c * c * c / 3.0 + c * c * r + c * r * r
 }
 
-/// The factor's values in faer's supernodal layout of `symbolic`, for the upper triangle
+/// The factor's values in faer's supernodal layout of `symbolic` from supernode
+/// `keep_from` on (the values of supernodes `keep_from..`, starting at that supernode's
+/// offset in the layout; `keep_from = 0`: the whole factor), for the upper triangle
 /// `k_upper` of `K_p` and the elimination order whose inverse is `inv` (`inv[old] = new`),
 /// and the flops of its dense work. `Err(j)`: the pivot of column `j` (in elimination
 /// order) is not positive.
-pub(crate) fn factorize(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k_upper: SparseColMatRef<'_, usize, f64>) -> Result<(Vec<f64>, f64), usize> {
-    factorize_with(symbolic, inv, k_upper, PARALLEL)
+pub(crate) fn factorize(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k_upper: SparseColMatRef<'_, usize, f64>, keep_from: usize) -> Result<(Vec<f64>, f64), usize> {
+    factorize_with(symbolic, inv, k_upper, keep_from, PARALLEL)
 }
 
-fn factorize_with(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k_upper: SparseColMatRef<'_, usize, f64>, parallel: Parallel) -> Result<(Vec<f64>, f64), usize> {
+fn factorize_with(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k_upper: SparseColMatRef<'_, usize, f64>, keep_from: usize, parallel: Parallel) -> Result<(Vec<f64>, f64), usize> {
     let n = k_upper.nrows();
     let ns = symbolic.n_supernodes();
     let mut begin = symbolic.supernode_begin().to_vec();
@@ -103,11 +110,12 @@ fn factorize_with(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k
         next[col] += 1;
     });
     let val_ptr = symbolic.col_ptr_for_val();
-    let tree = Tree { begin, pattern, children, flops, a_ptr, a_row, a_val, parallel };
-    let mut values = zeroed(symbolic.len_val());
+    let keep_from = keep_from.min(ns);
+    let tree = Tree { begin, pattern, children, flops, a_ptr, a_row, a_val, keep_from, parallel };
+    let mut values = zeroed(symbolic.len_val() - val_ptr[keep_from]);
     {
         let mut rest: &mut [f64] = &mut values;
-        let blocks: Vec<Mutex<&mut [f64]>> = (0..ns)
+        let blocks: Vec<Mutex<&mut [f64]>> = (keep_from..ns)
             .map(|s| {
                 let (block, tail) = std::mem::take(&mut rest).split_at_mut(val_ptr[s + 1] - val_ptr[s]);
                 rest = tail;
@@ -124,8 +132,9 @@ fn factorize_with(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k
 }
 
 impl Tree<'_> {
-    /// Factors the subtree of `s` into `blocks` and returns `s`'s update matrix (its
-    /// pattern's rows and columns, column-major, lower triangle).
+    /// Factors the subtree of `s` into `blocks` (those of the kept supernodes, from
+    /// `keep_from`) and returns `s`'s update matrix (its pattern's rows and columns,
+    /// column-major, lower triangle).
     fn front(&self, s: usize, blocks: &[Mutex<&mut [f64]>], pool: &Pool) -> Result<Vec<f64>, usize> {
         let kids = &self.children[s];
         let updates: Vec<Vec<f64>> = if self.flops[s] > self.parallel.subtree && kids.len() > 1 {
@@ -138,8 +147,12 @@ impl Tree<'_> {
         let (r, m) = (pat.len(), s1 - s0 + pat.len());
         // The front's row of each global row: its columns, then its pattern.
         let local = |i: usize| if i < s1 { i - s0 } else { c + pat.binary_search(&i).expect("a row of K in its column's supernode pattern") };
-        let mut guard = blocks[s].lock().unwrap_or_else(|e| e.into_inner());
-        let v: &mut [f64] = &mut guard;
+        let mut guard = s.checked_sub(self.keep_from).map(|b| blocks[b].lock().unwrap_or_else(|e| e.into_inner()));
+        let mut scratch = if guard.is_some() { Vec::new() } else { pool.take_zeroed(m * c) };
+        let v: &mut [f64] = match guard.as_mut() {
+            Some(block) => block,
+            None => &mut scratch,
+        };
         debug_assert_eq!(v.len(), m * c, "block of supernode {s}");
         for j in s0..s1 {
             let col = &mut v[(j - s0) * m..(j - s0 + 1) * m];
@@ -192,6 +205,7 @@ impl Tree<'_> {
             matmul(u, BlockStructure::TriangularLower, Accum::Replace, l21.rb(), BlockStructure::Rectangular, l21.rb().transpose(), BlockStructure::Rectangular, -1.0, par);
         }
         drop(guard);
+        pool.give(scratch);
         for (child, loc) in updates.into_iter().zip(&locs) {
             let rc = loc.len();
             for (b, &lb) in loc.iter().enumerate().skip_while(|(_, &lb)| lb < c) {
@@ -227,7 +241,16 @@ impl Pool {
         buffer.resize(len, 0.0);
         buffer
     }
+    /// `take`, filled with zeros.
+    fn take_zeroed(&self, len: usize) -> Vec<f64> {
+        let mut buffer = self.take(len);
+        buffer.fill(0.0);
+        buffer
+    }
     fn give(&self, buffer: Vec<f64>) {
+        if buffer.capacity() == 0 {
+            return;
+        }
         self.0.lock().unwrap_or_else(|e| e.into_inner()).push(buffer);
     }
 }
@@ -340,16 +363,35 @@ mod tests {
                 }
             }
             let scale = k.val().iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let (values, flops) = factorize_with(sn, inv, k.as_ref(), PARALLEL).unwrap_or_else(|j| panic!("seed {seed}: pivot {j}"));
+            let (values, flops) = factorize_with(sn, inv, k.as_ref(), 0, PARALLEL).unwrap_or_else(|j| panic!("seed {seed}: pivot {j}"));
             assert!(flops >= n as f64 / 3.0, "seed {seed}: {flops} flops for n = {n}");
             let l = dense_l(sn, &values);
             let err = (&l * l.transpose() - &pkp).norm_max();
             assert!(err <= 1e-13 * scale, "seed {seed} (n = {n}): |L L^T - P K P^T| = {err:e} of {scale:e}");
-            let (par, _) = factorize_with(sn, inv, k.as_ref(), everywhere).unwrap();
+            let (par, _) = factorize_with(sn, inv, k.as_ref(), 0, everywhere).unwrap();
             let l_par = dense_l(sn, &par);
             let err = (&l_par * l_par.transpose() - &pkp).norm_max();
             assert!(err <= 1e-13 * scale, "seed {seed} (n = {n}), in parallel: {err:e} of {scale:e}");
-            assert!(factorize_with(sn, inv, k.as_ref(), everywhere).unwrap().0 == par, "seed {seed}: two parallel runs differ");
+            assert!(factorize_with(sn, inv, k.as_ref(), 0, everywhere).unwrap().0 == par, "seed {seed}: two parallel runs differ");
+        }
+    }
+
+    /// Property (240 seeded cases): keeping only the supernodes from `keep_from` on (any
+    /// of them, the others worked in reused buffers) gives exactly the whole factor's
+    /// values of those supernodes, in sequence and in parallel.
+    #[test]
+    fn the_kept_supernodes_are_those_of_the_whole_factor() {
+        for seed in 0..240u64 {
+            let (k, symbolic) = case(seed);
+            let sn = supernodal(&symbolic);
+            let inv = symbolic.perm().unwrap().arrays().1;
+            let (ns, val_ptr) = (sn.n_supernodes(), sn.col_ptr_for_val());
+            let keep_from = (seed as usize * 7) % (ns + 1);
+            for parallel in [PARALLEL, Parallel { subtree: 0.0, front: 0.0 }] {
+                let (whole, _) = factorize_with(sn, inv, k.as_ref(), 0, parallel).unwrap();
+                let (tail, _) = factorize_with(sn, inv, k.as_ref(), keep_from, parallel).unwrap();
+                assert!(tail == whole[val_ptr[keep_from]..], "seed {seed}: supernodes {keep_from}..{ns}");
+            }
         }
     }
 
@@ -368,7 +410,8 @@ mod tests {
             let at = (col_ptr[bad]..col_ptr[bad + 1]).find(|&p| rows[p] == bad).unwrap();
             k.val_mut()[at] = -1.0;
             for parallel in [PARALLEL, Parallel { subtree: 0.0, front: 0.0 }] {
-                assert_eq!(factorize_with(sn, inv, k.as_ref(), parallel).map(|_| ()), Err(inv[bad]), "seed {seed}");
+                let keep_from = seed as usize % (sn.n_supernodes() + 1);
+                assert_eq!(factorize_with(sn, inv, k.as_ref(), keep_from, parallel).map(|_| ()), Err(inv[bad]), "seed {seed}");
             }
         }
     }

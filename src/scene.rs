@@ -747,7 +747,7 @@ impl Scene {
             }
         }
         let counter = counter_body(&file.counter_body)?;
-        let model = Model { body, surface, patterns, counter };
+        let model = Model { body, surface, patterns, counter, full_fields: file.output.body };
         symmetric(&model, &program, &profile, c.face.as_deref().unwrap_or("zmax"))?;
         crate::sizes::require("the condensed model (K, its factor and W, estimated)", model.memory_estimate())?;
         Ok(Scene { file, model, tribology, options, program })

@@ -73,7 +73,8 @@ fn frictionless_hertz_refinement_study() {
 #[test]
 fn frictional_hertz_kkt_and_stick_zone() {
     let mesh = PunchMesh { size: 3.0, patch: 10, outer: 14, depth: 24 };
-    let model = Model::punch(Profile::paper_punch(1).unwrap(), mesh).unwrap();
+    // Full fields: the displacement field is recovered below.
+    let model = Model { full_fields: true, ..Model::punch(Profile::paper_punch(1).unwrap(), mesh).unwrap() };
     let mut s = model.solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default()).unwrap();
     let mut worst = fretting::stepping::Kkt::default();
     indent(&mut s, 40, |s| {
