@@ -7,7 +7,7 @@
 //! complement of `K` on the contact DOFs, and `S^-1 = K^-1` restricted to them. So `W`
 //! costs one sparse factorisation and one dense triangular inverse, with no solves. The
 //! factor is kept for later solves (`C K^-1 F`, the displacement field) only when asked
-//! (`new`); `new_without_factor` keeps the contact DOFs' supernodes alone.
+//! (`Condensation::with_analysis`); otherwise only the contact DOFs' supernodes are.
 //!
 //! A body free to move rigidly (the paper's block on its foundation, `K` only positive
 //! semi-definite) is condensed exactly as in `docs/method.md`: one DOF per
@@ -22,13 +22,13 @@ use faer::sparse::linalg::cholesky::{
     SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::linalg::{amd, SupernodalThreshold};
-use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
+use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMatRef, Triplet};
 use faer::{Mat, MatMut, Par, Side};
 use std::sync::Arc;
 use std::time::Instant;
 
 /// A factorised `K` with its contact DOFs ordered last; its values are kept only when the
-/// condensation was asked for solves after the setup (`Condensation::new`).
+/// condensation was asked for solves after the setup (`Condensation::with_analysis`).
 pub struct Factor {
     analysis: Arc<Analysis>,
     values: Option<Vec<f64>>,
@@ -38,7 +38,7 @@ pub struct Factor {
 
 impl Factor {
     /// Solves `K x = b` in place for every column of `b`; refused when the factor was not
-    /// kept (`Condensation::new_without_factor`).
+    /// kept.
     pub fn solve_in_place(&self, b: MatMut<'_, f64>) -> Result<()> {
         let Some(values) = &self.values else {
             return Err(Error::InvalidInput(
@@ -58,10 +58,11 @@ impl Factor {
     }
 }
 
-/// What a condensation's factorisation shares with any other of a `K` that differs only in
-/// its values (`Condensation::new_like`): the pattern it was computed for and its
-/// elimination order and symbolic factorisation.
-struct Analysis {
+/// What a condensation needs of `K`'s sparsity pattern alone, and shares with any other of
+/// a `K` that differs only in its values (`Condensation::new_like`): the pattern it was
+/// computed for, its elimination order and symbolic factorisation. Made from the pattern,
+/// it can be computed while `K`'s values are assembled (`model::Model::condense`).
+pub struct Analysis {
     /// The upper triangle of `K_p` as factorised: column pointers and row indices.
     col_ptr: Vec<usize>,
     rows: Vec<usize>,
@@ -69,15 +70,83 @@ struct Analysis {
     contact: Vec<usize>,
     pins: Vec<usize>,
     symbolic: SymbolicCholesky<usize>,
+    /// Wall time of its making (s).
+    seconds: f64,
 }
 
-/// Where a condensation's elimination order and symbolic factorisation come from.
-#[derive(Clone, Copy)]
-enum Ordering<'a> {
-    /// Computed from an order of all DOFs, or by AMD (`None`).
-    Of(Option<&'a [usize]>),
-    /// Those of an earlier condensation of the same pattern.
-    Like(&'a Arc<Analysis>),
+impl Analysis {
+    /// The analysis of the symmetric pattern `k` (both triangles or the upper one) for
+    /// the contact nodes' DOFs `node_dofs` and the rigid-body modes `rigid` (as for
+    /// `Condensation::new`), the interior DOFs in `order` (of all DOFs) or by AMD (`None`).
+    pub fn new(k: SymbolicSparseColMatRef<'_, usize>, node_dofs: &[[Option<usize>; 3]], order: Option<&[usize]>, rigid: &[Vec<f64>]) -> Result<Arc<Analysis>> {
+        let t0 = Instant::now();
+        let n = k.nrows();
+        check_square(k)?;
+        let (slot, contact) = contact_slots(node_dofs, n)?;
+        let pins = choose_pins(rigid, &slot, n)?;
+        // Upper triangle of K_p: a pinned DOF decoupled, its diagonal kept for scaling.
+        let keep = pinned_upper(&pins, n);
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut rows = Vec::with_capacity(k.compute_nnz() / 2 + n);
+        col_ptr.push(0);
+        for j in 0..n {
+            rows.extend(k.row_idx_of_col(j).filter(|&i| keep(i, j)));
+            col_ptr.push(rows.len());
+        }
+        // Interior DOFs numbered first.
+        let mut interior_of = vec![usize::MAX; n];
+        let mut interior = Vec::with_capacity(n - contact.len());
+        for d in (0..n).filter(|&d| slot[d] == usize::MAX) {
+            interior_of[d] = interior.len();
+            interior.push(d);
+        }
+        let upper = SymbolicSparseColMatRef::new_unsorted_checked(n, n, &col_ptr, None, &rows);
+        let symbolic = symbolic_factorisation(upper, order, &slot, &interior, &interior_of, &contact)?;
+        Ok(Arc::new(Analysis { col_ptr, rows, contact, pins, symbolic, seconds: t0.elapsed().as_secs_f64() }))
+    }
+}
+
+/// Refuses a `K` that is not square and non-empty.
+fn check_square(k: SymbolicSparseColMatRef<'_, usize>) -> Result<()> {
+    if k.ncols() != k.nrows() || k.nrows() == 0 {
+        return Err(Error::InvalidInput(format!("K must be square and non-empty, got {} x {}", k.nrows(), k.ncols())));
+    }
+    Ok(())
+}
+
+/// The contact DOFs in node order, each once (a DOF is one component of one node), and
+/// each DOF's place among them (`usize::MAX`: an interior DOF).
+fn contact_slots(node_dofs: &[[Option<usize>; 3]], n: usize) -> Result<(Vec<usize>, Vec<usize>)> {
+    if node_dofs.is_empty() {
+        return Err(Error::InvalidInput("no contact nodes (need >= 1 node)".into()));
+    }
+    let mut slot = vec![usize::MAX; n];
+    let mut owner = vec![(0, 0); n];
+    let mut contact = Vec::new();
+    for (i, dofs) in node_dofs.iter().enumerate() {
+        for (x, d) in dofs.iter().enumerate() {
+            let Some(d) = *d else { continue };
+            if d >= n {
+                return Err(Error::InvalidInput(format!("contact node {i}: DOF index {d} out of range 0..{n}")));
+            }
+            if slot[d] != usize::MAX {
+                let (j, y) = owner[d];
+                return Err(Error::InvalidInput(format!("DOF {d} is given twice: as component {x} of contact node {i} and as component {y} of contact node {j}")));
+            }
+            slot[d] = contact.len();
+            owner[d] = (i, x);
+            contact.push(d);
+        }
+    }
+    Ok((slot, contact))
+}
+
+/// Which entries `(i, j)` of K the upper triangle of `K_p` stores: those with `i <= j`,
+/// and of a pinned DOF's row and column only its diagonal.
+fn pinned_upper(pins: &[usize], n: usize) -> impl Fn(usize, usize) -> bool {
+    let mut pinned = vec![false; n];
+    pins.iter().for_each(|&d| pinned[d] = true);
+    move |i, j| if pinned[i] || pinned[j] { i == j } else { i <= j }
 }
 
 /// Timings and sizes of a condensation (seconds, counts).
@@ -89,21 +158,16 @@ pub struct CondensationStats {
     pub nnz_l: usize,
     /// Floating-point operations of the numeric factorisation (its dense work).
     pub factor_flops: f64,
+    /// Making the analysis of K's pattern (`Analysis`; the shared one's for `new_like`).
     pub seconds_ordering: f64,
     pub seconds_factorization: f64,
     pub seconds_compliance: f64,
 }
 
-/// The square matrix of column pointers `col_ptr`, row indices `rows` and values `vals`.
-fn upper<'a>(col_ptr: &'a [usize], rows: &'a [usize], vals: &'a [f64]) -> SparseColMatRef<'a, usize, f64> {
-    let n = col_ptr.len() - 1;
-    SparseColMatRef::new(faer::sparse::SymbolicSparseColMatRef::new_unsorted_checked(n, n, col_ptr, None, rows), vals)
-}
-
 /// The symbolic factorisation of `k_upper` (the upper triangle of `K_p`) with the contact
 /// DOFs `contact` last and the interior ones in `order` (of all DOFs) or by AMD.
 fn symbolic_factorisation(
-    k_upper: SparseColMatRef<'_, usize, f64>,
+    k_upper: SymbolicSparseColMatRef<'_, usize>,
     order: Option<&[usize]>,
     slot: &[usize],
     interior: &[usize],
@@ -143,7 +207,7 @@ fn symbolic_factorisation(
     }
     let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
     let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL, ..Default::default() };
-    factorize_symbolic_cholesky(k_upper.symbolic(), Side::Upper, SymmetricOrdering::Custom(perm), params)
+    factorize_symbolic_cholesky(k_upper, Side::Upper, SymmetricOrdering::Custom(perm), params)
         .map_err(|e| Error::InvalidInput(format!("symbolic factorisation of K: {e:?}")))
 }
 
@@ -154,7 +218,7 @@ fn symbolic_factorisation(
 /// the peak resident memory of `examples/bench_condensation.rs` (`/usr/bin/time -f %M`,
 /// 2026-12-20): the paper's punch (25,620 DOFs, 16.2 M non-zeros in L: 332 MB; estimate
 /// 337 MB) and its doubled patch (56,420 DOFs, 51.6 M: 888 MB; estimate 952 MB). With
-/// the factor kept (`Condensation::new`); without it (`new_without_factor`) the peak is
+/// the factor kept (`Condensation::new`); without it (`with_analysis`) the peak is
 /// lower: `fretting run` of the punch, 215-246 MB against 307-342 MB (5 runs each).
 pub fn memory_estimate(n_free: usize, n_contact: usize) -> u64 {
     let n = n_free as f64;
@@ -232,21 +296,8 @@ impl Condensation {
         order: Option<&[usize]>,
         rigid: Vec<Vec<f64>>,
     ) -> Result<Self> {
-        Self::build(k, node_dofs, frames, Ordering::Of(order), rigid, true)
-    }
-
-    /// As `new`, for the contact surface alone: the blocks of the factor are dropped as
-    /// the factorisation goes, but for the contact DOFs' (`W` and `G` are the same to the
-    /// bit); `displacement` and `load_response` are refused. The factorisation's memory
-    /// is then its working set, not the whole factor (the paper's punch: 128 MB less).
-    pub fn new_without_factor(
-        k: SparseColMatRef<'_, usize, f64>,
-        node_dofs: Vec<[Option<usize>; 3]>,
-        frames: Vec<[[f64; 3]; 3]>,
-        order: Option<&[usize]>,
-        rigid: Vec<Vec<f64>>,
-    ) -> Result<Self> {
-        Self::build(k, node_dofs, frames, Ordering::Of(order), rigid, false)
+        let analysis = Analysis::new(k.symbolic(), &node_dofs, order, &rigid)?;
+        Self::with_analysis(&analysis, k, node_dofs, frames, rigid, true)
     }
 
     /// As `new`, for a `K` that differs from `like`'s only in its values: `like`'s
@@ -260,98 +311,65 @@ impl Condensation {
         frames: Vec<[[f64; 3]; 3]>,
         rigid: Vec<Vec<f64>>,
     ) -> Result<Self> {
-        Self::build(k, node_dofs, frames, Ordering::Like(&like.factor.analysis), rigid, true)
+        Self::with_analysis(&like.factor.analysis, k, node_dofs, frames, rigid, true)
     }
 
-    /// `keep_factor`: whether the whole factor is kept for solves.
-    fn build(
+    /// As `new`, on the analysis of `k`'s pattern (`Analysis::new` for the same contact
+    /// DOFs and rigid modes, or an earlier condensation's); `keep_factor`: whether the
+    /// whole factor is kept for solves (as `new` does), or only for the contact surface:
+    /// the blocks of the factor are then dropped as the factorisation goes, but for the
+    /// contact DOFs' (`W` and `G` are the same to the bit), and `displacement` and
+    /// `load_response` are refused; the factorisation's memory is its working set, not
+    /// the whole factor (the paper's punch: 128 MB less). Refused unless `k` is stored with the analysis's sparsity
+    /// pattern (the same entries in the same order) and has its contact DOFs and pins.
+    pub fn with_analysis(
+        analysis: &Arc<Analysis>,
         k: SparseColMatRef<'_, usize, f64>,
         node_dofs: Vec<[Option<usize>; 3]>,
         frames: Vec<[[f64; 3]; 3]>,
-        ordering: Ordering<'_>,
         rigid: Vec<Vec<f64>>,
         keep_factor: bool,
     ) -> Result<Self> {
         let n = k.nrows();
-        if k.ncols() != n || n == 0 {
-            return Err(Error::InvalidInput(format!("K must be square and non-empty, got {} x {}", n, k.ncols())));
-        }
+        check_square(k.symbolic())?;
         if node_dofs.len() != frames.len() || node_dofs.is_empty() {
             return Err(Error::InvalidInput(format!("{} contact nodes but {} frames (need >= 1 node)", node_dofs.len(), frames.len())));
         }
         check_finite("K values", k.val())?;
-        // Contact DOFs in node order, each once: a DOF is one component of one node.
-        let mut slot = vec![usize::MAX; n];
-        let mut owner = vec![(0, 0); n];
-        let mut contact = Vec::new();
-        for (i, dofs) in node_dofs.iter().enumerate() {
-            for (x, d) in dofs.iter().enumerate() {
-                let Some(d) = *d else { continue };
-                if d >= n {
-                    return Err(Error::InvalidInput(format!("contact node {i}: DOF index {d} out of range 0..{n}")));
-                }
-                if slot[d] != usize::MAX {
-                    let (j, y) = owner[d];
-                    return Err(Error::InvalidInput(format!("DOF {d} is given twice: as component {x} of contact node {i} and as component {y} of contact node {j}")));
-                }
-                slot[d] = contact.len();
-                owner[d] = (i, x);
-                contact.push(d);
-            }
-        }
+        let (slot, contact) = contact_slots(&node_dofs, n)?;
         let (frames, tangent_turns) = contact_frames(&node_dofs, frames)?;
         crate::sizes::require(&format!("W of {} contact nodes", node_dofs.len()), crate::sizes::dense_bytes("W", 3 * node_dofs.len())?)?;
         let m = contact.len();
         let pins = choose_pins(&rigid, &slot, n)?;
-        let t0 = Instant::now();
-        // Upper triangle of K; interior DOFs numbered first.
-        let mut interior_of = vec![usize::MAX; n];
-        let mut interior = Vec::with_capacity(n - m);
-        for d in 0..n {
-            if slot[d] == usize::MAX {
-                interior_of[d] = interior.len();
-                interior.push(d);
-            }
-        }
-        // K_p: a pinned DOF decoupled, its diagonal kept for scaling.
-        let mut pinned = vec![false; n];
-        pins.iter().for_each(|&d| pinned[d] = true);
-        let keep = |i: usize, j: usize| if pinned[i] || pinned[j] { i == j } else { i <= j };
-        let mut col_ptr = Vec::with_capacity(n + 1);
-        let (mut rows, mut vals) = (Vec::with_capacity(k.compute_nnz() / 2 + n), Vec::with_capacity(k.compute_nnz() / 2 + n));
-        col_ptr.push(0);
+        // The values of K_p's upper triangle, checked against the analysis's pattern.
+        let keep = pinned_upper(&pins, n);
+        let mut vals = Vec::with_capacity(analysis.rows.len());
+        let mut same = analysis.col_ptr.len() == n + 1;
         for j in 0..n {
-            for (i, v) in k.row_idx_of_col(j).zip(k.val_of_col(j)) {
-                if keep(i, j) {
-                    rows.push(i);
-                    vals.push(*v);
-                }
+            if !same {
+                break;
             }
-            col_ptr.push(rows.len());
+            for (i, v) in k.row_idx_of_col(j).zip(k.val_of_col(j)).filter(|&(i, _)| keep(i, j)) {
+                same &= analysis.rows.get(vals.len()) == Some(&i);
+                vals.push(*v);
+            }
+            same &= analysis.col_ptr[j + 1] == vals.len();
+        }
+        let differs = if !same {
+            Some("sparsity pattern (the same entries stored in the same order)")
+        } else if analysis.contact != contact {
+            Some("contact DOFs")
+        } else {
+            (analysis.pins != pins).then_some("rigid-body modes' pinned DOFs")
+        };
+        if let Some(what) = differs {
+            return Err(Error::InvalidInput(format!("K's analysis cannot be reused: this K differs from the one it was made for in its {what}")));
         }
         let nnz_k = k.compute_nnz();
-        let analysis = match ordering {
-            Ordering::Like(like) => {
-                let differs = if like.col_ptr != col_ptr || like.rows != rows {
-                    Some("sparsity pattern (the same entries stored in the same order)")
-                } else if like.contact != contact {
-                    Some("contact DOFs")
-                } else {
-                    (like.pins != pins).then_some("rigid-body modes' pinned DOFs")
-                };
-                if let Some(what) = differs {
-                    return Err(Error::InvalidInput(format!("K's analysis cannot be reused: this K differs from the one it was made for in its {what}")));
-                }
-                Arc::clone(like)
-            }
-            Ordering::Of(order) => {
-                let symbolic = symbolic_factorisation(upper(&col_ptr, &rows, &vals), order, &slot, &interior, &interior_of, &contact)?;
-                Arc::new(Analysis { col_ptr, rows, contact: contact.clone(), pins: pins.clone(), symbolic })
-            }
-        };
-        let k_upper = upper(&analysis.col_ptr, &analysis.rows, &vals);
+        let analysis = Arc::clone(analysis);
+        let k_upper = SparseColMatRef::new(SymbolicSparseColMatRef::new_unsorted_checked(n, n, &analysis.col_ptr, None, &analysis.rows), &vals);
         let symbolic = &analysis.symbolic;
-        let ni = interior.len();
+        let ni = n - m;
         let t1 = Instant::now();
         let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { unreachable!("supernodal factorisation forced") };
         let (ns, val_ptr) = (sn.n_supernodes(), sn.col_ptr_for_val());
@@ -426,7 +444,7 @@ impl Condensation {
             nnz_k,
             nnz_l,
             factor_flops: flops,
-            seconds_ordering: (t1 - t0).as_secs_f64(),
+            seconds_ordering: analysis.seconds,
             seconds_factorization: (t2 - t1).as_secs_f64(),
             seconds_compliance: (t3 - t2).as_secs_f64(),
         };
@@ -892,8 +910,9 @@ mod tests {
             assert!((cu[r] - (resp.u[r] - wp + cond.g[(r, 0)] * alpha[0])).abs() <= 1e-10 * umax, "row {r}");
         }
         // Without the factor: the same W and G to the bit, and solves refused.
-        let dofs = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-        let surface = Condensation::new_without_factor(k.as_ref(), dofs, surf.frames.clone(), None, body.rigid_modes()).unwrap();
+        let dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+        let analysis = Analysis::new(k.symbolic(), &dofs, None, &body.rigid_modes()).unwrap();
+        let surface = Condensation::with_analysis(&analysis, k.as_ref(), dofs, surf.frames.clone(), body.rigid_modes(), false).unwrap();
         assert!(surface.w == cond.w && surface.g == cond.g && cond.factor.is_kept() && !surface.factor.is_kept());
         for e in [surface.load_response(&f).unwrap_err(), surface.displacement(&f, Some(&p), &alpha).unwrap_err()] {
             assert!(e.to_string().contains("without keeping the factorisation of K"), "{e}");

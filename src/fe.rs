@@ -4,7 +4,7 @@
 //! the sparse stiffness `K` with the Dirichlet DOFs eliminated.
 use crate::error::{invalid, Result};
 use crate::mesh::{BoxMesh, Face};
-use faer::sparse::SparseColMat;
+use faer::sparse::{SparseColMat, SymbolicSparseColMat, SymbolicSparseColMatRef};
 
 /// Isotropic linear elastic material; SI units (Pa).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -217,11 +217,18 @@ impl Body {
         xyz
     }
 
-    /// The stiffness matrix `K` on the free DOFs, both triangles stored, assembled
-    /// straight into its sparsity pattern: the free DOFs of the 27 nodes around each
-    /// node (a box mesh's connectivity), sorted, so that no triplets are sorted and
-    /// merged. Element matrices in closed form (`box_stiffness`).
+    /// The stiffness matrix `K` on the free DOFs, both triangles stored: its values
+    /// (`stiffness_values`) on its pattern (`stiffness_pattern`).
     pub fn stiffness(&self) -> Result<SparseColMat<usize, f64>> {
+        let pattern = self.stiffness_pattern()?;
+        let values = self.stiffness_values(pattern.as_ref());
+        Ok(SparseColMat::new(pattern, values))
+    }
+
+    /// The sparsity pattern of `K` (both triangles): the free DOFs of the 27 nodes around
+    /// each node (a box mesh's connectivity), sorted, so that no triplets are sorted and
+    /// merged; known before any value (the elimination order needs only it).
+    pub fn stiffness_pattern(&self) -> Result<SymbolicSparseColMat<usize>> {
         let e = self.mesh.dims().map(|d| d - 1);
         crate::sizes::require(&format!("assembling K of {} x {} x {} elements", e[0], e[1], e[2]), crate::mesh::assembly_bytes(e)?)?;
         let [nx, ny, nz] = self.mesh.dims();
@@ -246,6 +253,13 @@ impl Body {
                 col_ptr.push(row_idx.len());
             }
         }
+        Ok(SymbolicSparseColMat::new_checked(self.n_free, self.n_free, col_ptr, None, row_idx))
+    }
+
+    /// `K`'s values on its `pattern` (`stiffness_pattern`), assembled straight into it;
+    /// element matrices in closed form (`box_stiffness`).
+    pub(crate) fn stiffness_values(&self, pattern: SymbolicSparseColMatRef<'_, usize>) -> Vec<f64> {
+        let (col_ptr, row_idx) = (pattern.col_ptr(), pattern.row_idx());
         let mut values = vec![0.0; row_idx.len()];
         for el in self.mesh.elements() {
             let nodes = self.mesh.element_nodes(el);
@@ -268,8 +282,7 @@ impl Body {
                 }
             }
         }
-        let symbolic = faer::sparse::SymbolicSparseColMat::new_checked(self.n_free, self.n_free, col_ptr, None, row_idx);
-        Ok(SparseColMat::new(symbolic, values))
+        values
     }
 
     /// Consistent nodal forces (free-DOF vector) of a uniform traction `t` (Pa, global

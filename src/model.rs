@@ -2,7 +2,8 @@
 //! its surface), the contact surface and named load patterns; the paper's punch
 //! model (Sect. 5.1).
 use crate::bulk::Bulk;
-use crate::condense::Condensation;
+use crate::condense::{Analysis, Condensation};
+use faer::sparse::SparseColMat;
 use crate::error::{invalid, Result};
 use crate::halfspace::{Constants, HalfSpace};
 use crate::fe::{Body, Material, Support};
@@ -171,11 +172,20 @@ impl Model {
     pub fn condense(&self) -> Result<Bulk> {
         Ok(match &self.body {
             BodyModel::Fe(body) => {
-                let k = body.stiffness()?;
-                let dofs = self.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-                let order = crate::ordering::nested_dissection(k.symbolic(), &body.dof_positions())?;
-                let condense = if self.keeps_factor() { Condensation::new } else { Condensation::new_without_factor };
-                let mut c = condense(k.as_ref(), dofs, self.surface.frames.clone(), Some(&order), body.rigid_modes())?;
+                // K's values are assembled on one core while the other orders its pattern
+                // and analyses it.
+                let pattern = body.stiffness_pattern()?;
+                let dofs: Vec<_> = self.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+                let rigid = body.rigid_modes();
+                let (values, analysis) = rayon::join(
+                    || body.stiffness_values(pattern.as_ref()),
+                    || {
+                        let order = crate::ordering::nested_dissection(pattern.as_ref(), &body.dof_positions())?;
+                        Analysis::new(pattern.as_ref(), &dofs, Some(&order), &rigid)
+                    },
+                );
+                let k = SparseColMat::new(pattern, values);
+                let mut c = Condensation::with_analysis(&analysis?, k.as_ref(), dofs, self.surface.frames.clone(), rigid, self.keeps_factor())?;
                 if let Some(counter) = self.counter {
                     self.add_counter_body(&mut c, counter)?;
                 }
