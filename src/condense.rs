@@ -213,16 +213,18 @@ fn symbolic_factorisation(
 
 /// Peak memory (bytes) of condensing a box-mesh body of `n_free` DOFs onto `n_contact`
 /// nodes, before anything is assembled: K (73 stored non-zeros per DOF, 16 bytes
-/// each), its nested-dissection factor (24 n^(4/3) non-zeros, 2.1 x 8 bytes each with
-/// the multifrontal factorisation's update matrices) and the dense W (72 n_c^2). Fitted to
-/// the peak resident memory of `examples/bench_condensation.rs` (`/usr/bin/time -f %M`,
-/// 2026-12-20): the paper's punch (25,620 DOFs, 16.2 M non-zeros in L: 332 MB; estimate
-/// 337 MB) and its doubled patch (56,420 DOFs, 51.6 M: 888 MB; estimate 952 MB). With
-/// the factor kept (`Condensation::new`); without it (`with_analysis`) the peak is
-/// lower: `fretting run` of the punch, 215-246 MB against 307-342 MB (5 runs each).
-pub fn memory_estimate(n_free: usize, n_contact: usize) -> u64 {
+/// each), its nested-dissection factor (24 n^(4/3) non-zeros, 8 bytes each, times 2.1
+/// with the multifrontal factorisation's update matrices when the factor is kept,
+/// `keep_factor`, and 1.6 when only its contact DOFs' part is: the working set) and the
+/// dense W (72 n_c^2). Fitted to the peak resident memory of
+/// `examples/bench_condensation.rs [REFINE [surface]]` (`/usr/bin/time -f %M`, 2026-12-20):
+/// the paper's punch (25,620 DOFs, 16.2 M non-zeros in L) 331-338 MB kept (estimate
+/// 337 MB) and 253-262 MB without (263 MB); its doubled patch (56,420 DOFs, 51.6 M)
+/// 846-890 MB kept (952 MB) and 612-668 MB without (745 MB).
+pub fn memory_estimate(n_free: usize, n_contact: usize, keep_factor: bool) -> u64 {
     let n = n_free as f64;
-    let bytes = 16.0 * 73.0 * n + 2.1 * 8.0 * 24.0 * n.powf(4.0 / 3.0) + 72.0 * (n_contact as f64).powi(2);
+    let factor = if keep_factor { 2.1 } else { 1.6 };
+    let bytes = 16.0 * 73.0 * n + factor * 8.0 * 24.0 * n.powf(4.0 / 3.0) + 72.0 * (n_contact as f64).powi(2);
     bytes.min(u64::MAX as f64) as u64
 }
 

@@ -224,7 +224,8 @@ fn the_paper_wear_rules_time_error_is_told() {
 }
 
 /// `check` states the memory a scene needs; a 100 x 100 x 100 mesh (3 M DOFs, a factor
-/// of about 1e10 non-zeros, 156 GB estimated) is refused before anything is assembled.
+/// of about 1e10 non-zeros, 139 GB estimated without full fields) is refused before
+/// anything is assembled.
 #[test]
 fn check_states_memory_and_refuses_what_cannot_fit() {
     let o = fretting(&["check", &scene()]);
