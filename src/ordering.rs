@@ -21,11 +21,16 @@ impl Graph {
     /// The graph whose vertices are the groups `group[v]` (of `n_groups`) of `k`'s
     /// vertices: two groups are neighbours when any of their vertices are.
     fn of(k: SymbolicSparseColMatRef<'_, usize>, group: &[usize], n_groups: usize) -> Graph {
+        // Each pair once per run of columns of one group (a node's DOFs: nine times fewer
+        // visits; the first visits, and so the neighbours' order, are the same).
         let edges = |visit: &mut dyn FnMut(usize, usize)| {
+            let mut seen = vec![usize::MAX; n_groups];
             for j in 0..k.ncols() {
+                let g = group[j];
                 for i in k.row_idx_of_col(j) {
-                    if group[i] != group[j] {
-                        visit(group[i], group[j]);
+                    let h = group[i];
+                    if h != g && std::mem::replace(&mut seen[h], g) != g {
+                        visit(h, g);
                     }
                 }
             }
@@ -48,7 +53,7 @@ impl Graph {
             next[b] += 1;
         });
         // A full K (and groups of several vertices) list each pair more than once: keep every neighbour once.
-        let mut out = Graph { start: vec![0; n_groups + 1], adj: Vec::with_capacity(adj.len() / 4) };
+        let mut out = Graph { start: vec![0; n_groups + 1], adj: Vec::with_capacity(adj.len()) };
         let mut seen = vec![usize::MAX; n_groups];
         for v in 0..n_groups {
             for &w in &adj[start[v]..start[v + 1]] {
