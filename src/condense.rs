@@ -321,8 +321,9 @@ impl Condensation {
     /// whole factor is kept for solves (as `new` does), or only for the contact surface:
     /// the blocks of the factor are then dropped as the factorisation goes, but for the
     /// contact DOFs' (`W` and `G` are the same to the bit), and `displacement` and
-    /// `load_response` are refused; the factorisation's memory is its working set, not
-    /// the whole factor (the paper's punch: 128 MB less). Refused unless `k` is stored with the analysis's sparsity
+    /// `load_response` are refused; the factorisation's memory is then its working set,
+    /// not the whole factor (`fretting run` of the paper's punch peaks at 215-246 MB
+    /// instead of 307-342 MB). Refused unless `k` is stored with the analysis's sparsity
     /// pattern (the same entries in the same order) and has its contact DOFs and pins.
     pub fn with_analysis(
         analysis: &Arc<Analysis>,
