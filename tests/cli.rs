@@ -407,3 +407,31 @@ fn compare_puts_refined_runs_side_by_side() {
     refused(vec!["compare".into(), dirs[0].display().to_string(), dirs[1].display().to_string(), "--out".into(), out.display().to_string(), "--refinement".into(), "2".into()], "three runs or more");
     refused(vec!["compare".into(), dirs[0].display().to_string(), "nowhere".into(), "--out".into(), out.display().to_string()], "nowhere");
 }
+
+/// A scene that asks for the body (`[output] body = true`) keeps the factorisation of K
+/// and writes the displacement field with each output; the same scene without it
+/// condenses onto the surface alone (`Model::keeps_factor`), writes no body and gives
+/// the same surface history.
+#[test]
+fn a_scene_that_asks_for_the_body_gets_its_displacement_field() {
+    let punch = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/fig2_punch1.toml");
+    let coarse = std::fs::read_to_string(punch)
+        .unwrap()
+        .replace("elements = 10 }, { to = 1.0, elements = 10, first = 0.01 }", "elements = 4 }, { to = 1.0, elements = 3, first = 0.025 }")
+        .replace("elements = 20, last = 0.01", "elements = 6, last = 0.025")
+        .replace("increments = 40", "increments = 4");
+    let dir = fresh("cli_body");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (with, without) = (dir.join("with.toml"), dir.join("without.toml"));
+    std::fs::write(&with, format!("{coarse}\n[output]\nbody = true\n")).unwrap();
+    std::fs::write(&without, &coarse).unwrap();
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    for (scene, out) in [(&with, &a), (&without, &b)] {
+        let o = fretting(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let vtu = std::fs::read_to_string(a.join("body_00000.vtu")).expect("the body's field is written");
+    assert!(vtu.contains("displacement") && a.join("body.pvd").exists(), "{vtu:.300}");
+    assert!(!b.join("body_00000.vtu").exists() && !b.join("body.pvd").exists());
+    assert_eq!(history(&a), history(&b), "the surface does not depend on keeping the factor");
+}
