@@ -18,8 +18,9 @@ fn main() -> Result<(), fretting::Error> {
     let dofs: Vec<_> = model.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
     let t1 = Instant::now();
     let order = fretting::ordering::nested_dissection(k.symbolic(), &body.dof_positions())?;
-    let analysis = fretting::condense::Analysis::new(k.symbolic(), &dofs, Some(&order), &body.rigid_modes())?;
-    let c = fretting::condense::Condensation::with_analysis(&analysis, k.as_ref(), dofs, model.surface.frames.clone(), body.rigid_modes(), keep_factor)?;
+    let rigid = body.rigid_modes();
+    let analysis = fretting::condense::Analysis::new(k.symbolic(), &dofs, Some(&order), &rigid)?;
+    let c = fretting::condense::Condensation::with_analysis(&analysis, k.as_ref(), dofs, model.surface.frames.clone(), rigid, keep_factor)?;
     let total = t1.elapsed().as_secs_f64();
     let s = c.stats;
     println!(
