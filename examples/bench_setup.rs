@@ -1,15 +1,15 @@
 //! Benchmark of the setup (issue 15): for each scene file, the phases from the scene
-//! to the step solver: parsing, assembling K, nested dissection, symbolic and numeric
-//! factorisation, forming W, and the whole `Model::solver` (which repeats them), best
-//! of 3 runs each; and the condensation from K with that order against one that reuses
-//! an earlier condensation's analysis (`Condensation::new_like`, a host's repeated
-//! creation for one mesh: ordering and symbolic factorisation skipped). Prints one JSON
+//! to the step solver: parsing, assembling K, its analysis (`Model::analysis`: nested
+//! dissection and symbolic factorisation, of the x-y mirror's two blocks where the body
+//! has one), numeric factorisation, forming W, and the whole `Model::solver` (which
+//! repeats them, the assembly beside the analysis), best of 3 runs each; the
+//! condensation on the analysis is what a host's repeated creation for one mesh costs
+//! (`Condensation::new_like`: ordering and symbolic factorisation skipped). Prints one JSON
 //! object per scene, with the factorisation's rate in GFlop/s; first, as its ceiling,
 //! faer's dense product of two 1000 x 1000 matrices on one thread and on all
 //! (`RAYON_NUM_THREADS`).
 //! `cargo run --release --example bench_setup [-- SCENE.toml ...]` (default: the paper's scenes)
 use fretting::condense::Condensation;
-use fretting::ordering::nested_dissection;
 use fretting::scene::Scene;
 use std::path::Path;
 use std::time::Instant;
@@ -51,21 +51,18 @@ fn main() -> Result<(), fretting::Error> {
         let body = scene.model.fe_body("bench_setup")?;
         let (t_k, k) = best(|| body.stiffness());
         let k = k?;
-        let xyz = body.dof_positions();
-        let (t_nd, order) = best(|| nested_dissection(k.symbolic(), &xyz));
-        let order = order?;
+        let (t_analysis, analysis) = best(|| scene.model.analysis(k.symbolic()));
+        let analysis = analysis?;
         let dofs: Vec<_> = scene.model.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
         let frames = &scene.model.surface.frames;
-        let (t_new, c) = best(|| Condensation::new(k.as_ref(), dofs.clone(), frames.clone(), Some(&order), body.rigid_modes()));
+        let (t_new, c) = best(|| Condensation::with_analysis(&analysis, k.as_ref(), dofs.clone(), frames.clone(), body.rigid_modes(), true));
         let c = c?;
-        let (t_like, like) = best(|| Condensation::new_like(&c, k.as_ref(), dofs.clone(), frames.clone(), body.rigid_modes()));
-        like?;
         let s = c.stats;
         let (t_solver, solver) = best(|| scene.model.solver(scene.tribology, scene.options));
         solver?;
         println!(
-            "{{\"scene\": \"{path}\", \"dofs\": {}, \"contact_nodes\": {}, \"nnz_L\": {}, \"factor_flops\": {:.3e}, \"factor_gflops\": {:.1}, \"seconds_parse\": {t_load:.4}, \"seconds_assembly\": {t_k:.4}, \"seconds_ordering\": {t_nd:.4}, \"seconds_symbolic\": {:.4}, \"seconds_factorization\": {:.4}, \"seconds_compliance\": {:.4}, \"seconds_solver_total\": {t_solver:.4}, \"seconds_condensation\": {t_new:.4}, \"seconds_condensation_reusing_analysis\": {t_like:.4}}}",
-            s.n_dofs, dofs.len(), s.nnz_l, s.factor_flops, s.factor_flops / s.seconds_factorization * 1e-9, s.seconds_ordering, s.seconds_factorization, s.seconds_compliance
+            "{{\"scene\": \"{path}\", \"dofs\": {}, \"contact_nodes\": {}, \"nnz_L\": {}, \"factor_flops\": {:.3e}, \"factor_gflops\": {:.1}, \"seconds_parse\": {t_load:.4}, \"seconds_assembly\": {t_k:.4}, \"mirrored\": {}, \"seconds_analysis\": {t_analysis:.4}, \"seconds_factorization\": {:.4}, \"seconds_compliance\": {:.4}, \"seconds_solver_total\": {t_solver:.4}, \"seconds_condensation_on_the_analysis\": {t_new:.4}}}",
+            s.n_dofs, dofs.len(), s.nnz_l, s.factor_flops, s.factor_flops / s.seconds_factorization * 1e-9, s.mirrored, s.seconds_factorization, s.seconds_compliance
         );
     }
     Ok(())

@@ -23,32 +23,51 @@ use faer::sparse::linalg::cholesky::{
 };
 use faer::sparse::linalg::{amd, SupernodalThreshold};
 use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMatRef, Triplet};
+use crate::mirror::{Basis, Mirror};
+use faer::reborrow::*;
 use faer::{Mat, MatMut, Par, Side};
 use std::sync::Arc;
 use std::time::Instant;
 
-/// A factorised `K` with its contact DOFs ordered last; its values are kept only when the
-/// condensation was asked for solves after the setup (`Condensation::with_analysis`).
+/// A factorised `K` with its contact DOFs ordered last (or its two blocks under a mirror,
+/// `mirror`); its values are kept only when the condensation was asked for solves after
+/// the setup (`Condensation::with_analysis`).
 pub struct Factor {
     analysis: Arc<Analysis>,
-    values: Option<Vec<f64>>,
-    /// nnz of the factor L.
+    /// The factor's values, one per block of the analysis.
+    values: Option<Vec<Vec<f64>>>,
+    /// nnz of the factor L (of both blocks under a mirror).
     pub nnz_l: usize,
 }
 
 impl Factor {
     /// Solves `K x = b` in place for every column of `b`; refused when the factor was not
     /// kept.
-    pub fn solve_in_place(&self, b: MatMut<'_, f64>) -> Result<()> {
+    pub fn solve_in_place(&self, mut b: MatMut<'_, f64>) -> Result<()> {
         let Some(values) = &self.values else {
             return Err(Error::InvalidInput(
                 "the body was condensed onto its contact surface only, without keeping the factorisation of K: its displacement field and its response to a force vector need a model that asks for full fields (scene [output] body = true, load patterns, or the C ABI)".into(),
             ));
         };
-        let symbolic = &self.analysis.symbolic;
-        let req = symbolic.solve_in_place_scratch::<f64>(b.ncols(), Par::Seq);
-        let mut mem = MemBuffer::new(req);
-        LltRef::new(symbolic, values).solve_in_place_with_conj(faer::Conj::No, b, Par::Seq, MemStack::new(&mut mem));
+        let solve = |block: &Block, values: &[f64], x: MatMut<'_, f64>| {
+            let req = block.symbolic.solve_in_place_scratch::<f64>(x.ncols(), Par::Seq);
+            let mut mem = MemBuffer::new(req);
+            LltRef::new(&block.symbolic, values).solve_in_place_with_conj(faer::Conj::No, x, Par::Seq, MemStack::new(&mut mem));
+        };
+        match &self.analysis.blocks[..] {
+            [block @ Block { basis: None, .. }] => solve(block, &values[0], b),
+            blocks => {
+                // K^-1 b = sum over the blocks of Q K_b^-1 Q^T b.
+                let mut x = Mat::<f64>::zeros(b.nrows(), b.ncols());
+                for (block, values) in blocks.iter().zip(values) {
+                    let basis = block.basis.as_ref().expect("a block of several has a basis");
+                    let mut y = basis.restrict(b.rb());
+                    solve(block, values, y.as_mut());
+                    basis.add_extended(y.as_ref(), x.as_mut());
+                }
+                b.copy_from(&x);
+            }
+        }
         Ok(())
     }
 
@@ -59,19 +78,96 @@ impl Factor {
 }
 
 /// What a condensation needs of `K`'s sparsity pattern alone, and shares with any other of
-/// a `K` that differs only in its values (`Condensation::new_like`): the pattern it was
-/// computed for, its elimination order and symbolic factorisation. Made from the pattern,
-/// it can be computed while `K`'s values are assembled (`model::Model::condense`).
+/// a `K` that differs only in its values (`Condensation::new_like`): the matrices it
+/// factorises (`K_p`, or `K`'s two blocks under a mirror), their patterns, elimination
+/// orders and symbolic factorisations. Made from the pattern, it can be computed while
+/// `K`'s values are assembled (`model::Model::condense`).
 pub struct Analysis {
-    /// The upper triangle of `K_p` as factorised: column pointers and row indices.
-    col_ptr: Vec<usize>,
-    rows: Vec<usize>,
-    /// The contact DOFs in their order (last in the elimination) and the pinned DOFs.
+    blocks: Vec<Block>,
+    /// The mirror whose blocks these are, if any.
+    mirror: Option<Mirror>,
+    /// The contact DOFs of `K` in their order and the pinned DOFs.
     contact: Vec<usize>,
     pins: Vec<usize>,
-    symbolic: SymbolicCholesky<usize>,
     /// Wall time of its making (s).
     seconds: f64,
+}
+
+/// One matrix an analysis factorises: `K_p` itself (`basis` None) or a block `Q^T K Q`
+/// of `K` in a mirror's basis `Q`.
+struct Block {
+    basis: Option<Basis>,
+    /// Its upper triangle as factorised: column pointers and row indices.
+    col_ptr: Vec<usize>,
+    rows: Vec<usize>,
+    /// Its DOFs at the contact surface, last in the elimination in this order.
+    contact: Vec<usize>,
+    symbolic: SymbolicCholesky<usize>,
+}
+
+impl Block {
+    /// The block of upper-triangle pattern `col_ptr`, `rows` with its contact DOFs
+    /// `contact` last and the others in `order` (of all its DOFs) or by AMD.
+    fn new(basis: Option<Basis>, col_ptr: Vec<usize>, rows: Vec<usize>, contact: Vec<usize>, order: Option<&[usize]>) -> Result<Block> {
+        let n = col_ptr.len() - 1;
+        let mut slot = vec![usize::MAX; n];
+        contact.iter().enumerate().for_each(|(s, &d)| slot[d] = s);
+        // Interior DOFs numbered first.
+        let mut interior_of = vec![usize::MAX; n];
+        let mut interior = Vec::with_capacity(n - contact.len());
+        for d in (0..n).filter(|&d| slot[d] == usize::MAX) {
+            interior_of[d] = interior.len();
+            interior.push(d);
+        }
+        let upper = SymbolicSparseColMatRef::new_unsorted_checked(n, n, &col_ptr, None, &rows);
+        let symbolic = symbolic_factorisation(upper, order, &slot, &interior, &interior_of, &contact)?;
+        Ok(Block { basis, col_ptr, rows, contact, symbolic })
+    }
+
+    /// The values of the block's upper triangle for `k` (`keep`: the entries of `K_p`),
+    /// or `None` when `k` is not stored on the pattern the block was made for.
+    fn values(&self, k: SparseColMatRef<'_, usize, f64>, keep: &dyn Fn(usize, usize) -> bool) -> Option<Vec<f64>> {
+        if let Some(basis) = &self.basis {
+            return basis.upper_values(k, &self.col_ptr, &self.rows);
+        }
+        let n = k.ncols();
+        if self.col_ptr.len() != n + 1 {
+            return None;
+        }
+        let mut vals = Vec::with_capacity(self.rows.len());
+        for j in 0..n {
+            for (i, v) in k.row_idx_of_col(j).zip(k.val_of_col(j)).filter(|&(i, _)| keep(i, j)) {
+                if self.rows.get(vals.len()) != Some(&i) {
+                    return None;
+                }
+                vals.push(*v);
+            }
+            if self.col_ptr[j + 1] != vals.len() {
+                return None;
+            }
+        }
+        Some(vals)
+    }
+
+    /// For each contact DOF of `K` (in `contact` order), its place among the block's
+    /// contact DOFs and its coefficient there (`None`: the block does not hold it).
+    fn contact_terms(&self, contact: &[usize]) -> Vec<Option<(usize, f64)>> {
+        let Some(basis) = &self.basis else { return (0..contact.len()).map(|s| Some((s, 1.0))).collect() };
+        let mut place = vec![usize::MAX; basis.len()];
+        self.contact.iter().enumerate().for_each(|(t, &p)| place[p] = t);
+        contact.iter().map(|&d| basis.of(d).map(|(p, c)| (place[p], c))).collect()
+    }
+}
+
+/// `f` on every block and its index, the two blocks of a mirror one on each core.
+fn on_blocks<T: Send>(blocks: &[Block], f: impl Fn(usize, &Block) -> T + Sync) -> Vec<T> {
+    match blocks {
+        [a, b] => {
+            let (x, y) = rayon::join(|| f(0, a), || f(1, b));
+            vec![x, y]
+        }
+        _ => blocks.iter().enumerate().map(|(i, b)| f(i, b)).collect(),
+    }
 }
 
 impl Analysis {
@@ -93,16 +189,39 @@ impl Analysis {
             rows.extend(k.row_idx_of_col(j).filter(|&i| keep(i, j)));
             col_ptr.push(rows.len());
         }
-        // Interior DOFs numbered first.
-        let mut interior_of = vec![usize::MAX; n];
-        let mut interior = Vec::with_capacity(n - contact.len());
-        for d in (0..n).filter(|&d| slot[d] == usize::MAX) {
-            interior_of[d] = interior.len();
-            interior.push(d);
+        let block = Block::new(None, col_ptr, rows, contact.clone(), order)?;
+        Ok(Arc::new(Analysis { blocks: vec![block], mirror: None, contact, pins, seconds: t0.elapsed().as_secs_f64() }))
+    }
+
+    /// The analysis of the pattern `k` (both triangles stored) of a definite `K` that
+    /// commutes with `mirror` (`mirror`), for the contact nodes' DOFs `node_dofs`: `K`'s
+    /// symmetric and antisymmetric blocks, each ordered by nested dissection.
+    pub fn mirrored(k: SymbolicSparseColMatRef<'_, usize>, node_dofs: &[[Option<usize>; 3]], mirror: &Mirror) -> Result<Arc<Analysis>> {
+        let t0 = Instant::now();
+        let n = k.nrows();
+        check_square(k)?;
+        if mirror.n_dofs() != n {
+            return Err(Error::InvalidInput(format!("a mirror of {} DOFs for a K of {n}", mirror.n_dofs())));
         }
-        let upper = SymbolicSparseColMatRef::new_unsorted_checked(n, n, &col_ptr, None, &rows);
-        let symbolic = symbolic_factorisation(upper, order, &slot, &interior, &interior_of, &contact)?;
-        Ok(Arc::new(Analysis { col_ptr, rows, contact, pins, symbolic, seconds: t0.elapsed().as_secs_f64() }))
+        let (_, contact) = contact_slots(node_dofs, n)?;
+        let (mut below, mut above) = (0usize, 0usize);
+        for j in 0..n {
+            k.row_idx_of_col(j).for_each(|i| if i < j { above += 1 } else if i > j { below += 1 });
+        }
+        if below != above {
+            return Err(Error::InvalidInput(format!("a mirrored analysis needs K's pattern with both triangles stored ({above} entries above the diagonal, {below} below)")));
+        }
+        let [symmetric, antisymmetric] = mirror.bases();
+        let block = |basis: Basis| -> Result<Block> {
+            let (col_ptr, rows) = basis.upper_pattern(k);
+            let mut seen = vec![false; basis.len()];
+            let block_contact: Vec<usize> = contact.iter().filter_map(|&d| basis.of(d)).map(|(p, _)| p).filter(|&p| !std::mem::replace(&mut seen[p], true)).collect();
+            let upper = SymbolicSparseColMatRef::new_unsorted_checked(basis.len(), basis.len(), &col_ptr, None, &rows);
+            let order = crate::ordering::nested_dissection(upper, &basis.positions)?;
+            Block::new(Some(basis), col_ptr, rows, block_contact, Some(&order))
+        };
+        let (s, a) = rayon::join(|| block(symmetric), || block(antisymmetric));
+        Ok(Arc::new(Analysis { blocks: vec![s?, a?], mirror: Some(mirror.clone()), contact, pins: Vec::new(), seconds: t0.elapsed().as_secs_f64() }))
     }
 }
 
@@ -162,6 +281,8 @@ pub struct CondensationStats {
     pub seconds_ordering: f64,
     pub seconds_factorization: f64,
     pub seconds_compliance: f64,
+    /// Whether K was factorised in the two blocks of its x-y mirror (`mirror`).
+    pub mirrored: bool,
 }
 
 /// The symbolic factorisation of `k_upper` (the upper triangle of `K_p`) with the contact
@@ -209,6 +330,46 @@ fn symbolic_factorisation(
     let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL, ..Default::default() };
     factorize_symbolic_cholesky(k_upper, Side::Upper, SymmetricOrdering::Custom(perm), params)
         .map_err(|e| Error::InvalidInput(format!("symbolic factorisation of K: {e:?}")))
+}
+
+/// Factorises one block of an analysis from the values of its upper triangle, keeping
+/// the supernodes from `keep_from` on: the kept values, the flops, and `K_b^-1` on the
+/// block's contact DOFs. `Err(j)`: pivot `j` of the elimination is not positive.
+fn factor_block(block: &Block, vals: &[f64], keep_from: usize) -> std::result::Result<(Vec<f64>, f64, Mat<f64>), usize> {
+    let n = block.col_ptr.len() - 1;
+    let m = block.contact.len();
+    let ni = n - m;
+    let k_upper = SparseColMatRef::new(SymbolicSparseColMatRef::new_unsorted_checked(n, n, &block.col_ptr, None, &block.rows), vals);
+    let SymbolicCholeskyRaw::Supernodal(sn) = block.symbolic.raw() else { unreachable!("supernodal factorisation forced") };
+    let (ns, val_ptr) = (sn.n_supernodes(), sn.col_ptr_for_val());
+    let inv = block.symbolic.perm().expect("an elimination order is always given").arrays().1;
+    let (values, flops) = crate::multifrontal::factorize(sn, inv, k_upper, keep_from)?;
+    // Trailing m x m block of L (contact DOFs, in `contact` order), from the kept
+    // supernodes' blocks (column-major: the supernode's columns, then its pattern's rows).
+    let mut lcc = Mat::<f64>::zeros(m, m);
+    let (row_ptr, pattern_rows) = (sn.col_ptr_for_row_idx(), sn.row_idx());
+    for s in keep_from..ns {
+        let (start, end) = (sn.supernode_begin()[s], sn.supernode_end()[s]);
+        if end <= ni {
+            continue;
+        }
+        let rows: Vec<usize> = (start..end).chain(pattern_rows[row_ptr[s]..row_ptr[s + 1]].iter().copied()).collect();
+        let block = &values[val_ptr[s] - val_ptr[keep_from]..val_ptr[s + 1] - val_ptr[keep_from]];
+        for c in start.max(ni) - start..end - start {
+            for (r, &row) in rows.iter().enumerate().skip(c) {
+                lcc[(row - ni, start + c - ni)] = block[c * rows.len() + r];
+            }
+        }
+    }
+    // K_b^-1 on the contact DOFs = (L_cc L_cc^T)^-1 = L_cc^-T L_cc^-1.
+    let mut linv = Mat::<f64>::zeros(m, m);
+    faer::linalg::triangular_inverse::invert_lower_triangular(linv.as_mut(), lcc.as_ref(), Par::Seq);
+    for j in 0..m {
+        for i in 0..j {
+            linv[(i, j)] = 0.0;
+        }
+    }
+    Ok((values, flops, linv.transpose() * &linv))
 }
 
 /// Peak memory (bytes) of condensing a box-mesh body of `n_free` DOFs onto `n_contact`
@@ -344,22 +505,15 @@ impl Condensation {
         crate::sizes::require(&format!("W of {} contact nodes", node_dofs.len()), crate::sizes::dense_bytes("W", 3 * node_dofs.len())?)?;
         let m = contact.len();
         let pins = choose_pins(&rigid, &slot, n)?;
-        // The values of K_p's upper triangle, checked against the analysis's pattern.
+        // The values of each block (K_p's upper triangle, or a mirror block's), checked
+        // against the analysis's pattern.
         let keep = pinned_upper(&pins, n);
-        let mut vals = Vec::with_capacity(analysis.rows.len());
-        let mut same = analysis.col_ptr.len() == n + 1;
-        for j in 0..n {
-            if !same {
-                break;
-            }
-            for (i, v) in k.row_idx_of_col(j).zip(k.val_of_col(j)).filter(|&(i, _)| keep(i, j)) {
-                same &= analysis.rows.get(vals.len()) == Some(&i);
-                vals.push(*v);
-            }
-            same &= analysis.col_ptr[j + 1] == vals.len();
-        }
-        let differs = if !same {
+        // A mirror's blocks hold K only if K commutes with it: probed beside the values.
+        let (values, commutes) = rayon::join(|| on_blocks(&analysis.blocks, |_, block| block.values(k, &keep)), || analysis.mirror.as_ref().is_none_or(|m| m.commutes_with(k)));
+        let differs = if values.iter().any(Option::is_none) {
             Some("sparsity pattern (the same entries stored in the same order)")
+        } else if !commutes {
+            Some("symmetry: it does not commute with the x-y mirror the analysis was made for (the body is not symmetric under swapping x and y)")
         } else if analysis.contact != contact {
             Some("contact DOFs")
         } else {
@@ -370,50 +524,51 @@ impl Condensation {
         }
         let nnz_k = k.compute_nnz();
         let analysis = Arc::clone(analysis);
-        let k_upper = SparseColMatRef::new(SymbolicSparseColMatRef::new_unsorted_checked(n, n, &analysis.col_ptr, None, &analysis.rows), &vals);
-        let symbolic = &analysis.symbolic;
-        let ni = n - m;
         let t1 = Instant::now();
-        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { unreachable!("supernodal factorisation forced") };
-        let (ns, val_ptr) = (sn.n_supernodes(), sn.col_ptr_for_val());
-        // The supernodes holding contact columns (the last ones), or all.
-        let keep_from = if keep_factor { 0 } else { (0..ns).find(|&s| sn.supernode_end()[s] > ni).unwrap_or(ns) };
-        let kept = val_ptr[ns] - val_ptr[keep_from];
+        let values: Vec<Vec<f64>> = values.into_iter().flatten().collect();
+        // What is kept of each block's factor: the supernodes holding contact columns (the
+        // last ones), or all.
+        let mut kept = 0;
+        let keep_from: Vec<usize> = analysis
+            .blocks
+            .iter()
+            .map(|block| {
+                let SymbolicCholeskyRaw::Supernodal(sn) = block.symbolic.raw() else { unreachable!("supernodal factorisation forced") };
+                let (ns, ni) = (sn.n_supernodes(), block.col_ptr.len() - 1 - block.contact.len());
+                let from = if keep_factor { 0 } else { (0..ns).find(|&s| sn.supernode_end()[s] > ni).unwrap_or(ns) };
+                kept += sn.col_ptr_for_val()[ns] - sn.col_ptr_for_val()[from];
+                from
+            })
+            .collect();
         crate::sizes::require(&format!("the factor of K ({kept} non-zeros kept)"), crate::sizes::product("the factor of K", kept, 8)? as u64)?;
-        let inv = symbolic.perm().expect("an elimination order is always given").arrays().1;
-        let (values, flops) = crate::multifrontal::factorize(sn, inv, k_upper, keep_from).map_err(|column| {
-            Error::Singular(format!(
-                "K is not positive definite (pivot {column} of the elimination is not positive) once its {} given rigid-body mode(s) are pinned: the body has an unlisted rigid mode or a bad stiffness",
-                pins.len()
-            ))
-        })?;
-        let t2 = Instant::now();
-        // Trailing m x m block of L (contact DOFs, in `contact` order), from the kept
-        // supernodes' blocks (column-major: the supernode's columns, then its pattern's rows).
-        let mut lcc = Mat::<f64>::zeros(m, m);
-        let (row_ptr, pattern_rows) = (sn.col_ptr_for_row_idx(), sn.row_idx());
-        for s in keep_from..ns {
-            let (start, end) = (sn.supernode_begin()[s], sn.supernode_end()[s]);
-            if end <= ni {
-                continue;
-            }
-            let rows: Vec<usize> = (start..end).chain(pattern_rows[row_ptr[s]..row_ptr[s + 1]].iter().copied()).collect();
-            let block = &values[val_ptr[s] - val_ptr[keep_from]..val_ptr[s + 1] - val_ptr[keep_from]];
-            for c in start.max(ni) - start..end - start {
-                for (r, &row) in rows.iter().enumerate().skip(c) {
-                    lcc[(row - ni, start + c - ni)] = block[c * rows.len() + r];
+        let factored = on_blocks(&analysis.blocks, |b, block| factor_block(block, &values[b], keep_from[b]));
+        drop(values);
+        let mut factor_values = Vec::with_capacity(factored.len());
+        let (mut flops, mut nnz_l) = (0.0, 0);
+        let mut kinv_cc = Mat::<f64>::zeros(m, m);
+        for (b, (block, result)) in analysis.blocks.iter().zip(factored).enumerate() {
+            let (values, block_flops, kinv) = result.map_err(|column| {
+                let which = if block.basis.is_some() { [" of its symmetric block under the x-y mirror", " of its antisymmetric block under the x-y mirror"][b] } else { "" };
+                Error::Singular(format!(
+                    "K is not positive definite (pivot {column} of the elimination{which} is not positive) once its {} given rigid-body mode(s) are pinned: the body has an unlisted rigid mode or a bad stiffness",
+                    pins.len()
+                ))
+            })?;
+            // K^-1 on the contact DOFs: the sum over the blocks of Q K_b^-1 Q^T there.
+            let terms = block.contact_terms(&contact);
+            for (s1, term1) in terms.iter().enumerate() {
+                let Some((p1, c1)) = *term1 else { continue };
+                for (s2, term2) in terms.iter().enumerate() {
+                    if let Some((p2, c2)) = *term2 {
+                        kinv_cc[(s1, s2)] += c1 * c2 * kinv[(p1, p2)];
+                    }
                 }
             }
+            flops += block_flops;
+            nnz_l += block.symbolic.len_val();
+            factor_values.push(values);
         }
-        // K^-1 on the contact DOFs = (L_cc L_cc^T)^-1 = L_cc^-T L_cc^-1.
-        let mut linv = Mat::<f64>::zeros(m, m);
-        faer::linalg::triangular_inverse::invert_lower_triangular(linv.as_mut(), lcc.as_ref(), Par::Seq);
-        for j in 0..m {
-            for i in 0..j {
-                linv[(i, j)] = 0.0;
-            }
-        }
-        let kinv_cc = linv.transpose() * &linv;
+        let t2 = Instant::now();
         // W = C K^-1 C^T with C's node blocks the frames restricted to free components.
         let nc = node_dofs.len();
         let mut c_rows: Vec<Vec<(usize, f64)>> = (0..3 * nc)
@@ -440,7 +595,6 @@ impl Condensation {
             }
         }
         let t3 = Instant::now();
-        let nnz_l = sn.len_val();
         let stats = CondensationStats {
             n_dofs: n,
             n_contact_dofs: m,
@@ -450,8 +604,9 @@ impl Condensation {
             seconds_ordering: analysis.seconds,
             seconds_factorization: (t2 - t1).as_secs_f64(),
             seconds_compliance: (t3 - t2).as_secs_f64(),
+            mirrored: analysis.mirror.is_some(),
         };
-        let mut cond = Condensation { n_dofs: n, node_dofs, frames, tangent_turns, w, free, factor: Factor { analysis, values: keep_factor.then_some(values), nnz_l }, rigid, pins, g: Mat::zeros(0, 0), stats, stiffness: None };
+        let mut cond = Condensation { n_dofs: n, node_dofs, frames, tangent_turns, w, free, factor: Factor { analysis, values: keep_factor.then_some(factor_values), nnz_l }, rigid, pins, g: Mat::zeros(0, 0), stats, stiffness: None };
         cond.g = Mat::zeros(3 * nc, cond.rigid.len());
         for (j, r) in cond.rigid.iter().enumerate() {
             for (row, v) in cond.apply_c(r).into_iter().enumerate() {
@@ -959,6 +1114,77 @@ mod tests {
         twice[2][1] = twice[3][1];
         let e = Condensation::new(k.as_ref(), twice, frames, None, vec![]).err().unwrap().to_string();
         assert!(e.contains("given twice") && e.contains("contact node 3") && e.contains("contact node 2"), "{e}");
+    }
+
+    /// Over random x-y symmetric bodies (graded axes, supports that swap, a contact patch
+    /// that need not be symmetric, the factor kept or not): the mirror's two blocks give
+    /// the W of the whole K to 1e-11 of its largest entry, and the same displacements for
+    /// a random load to 1e-11 of the largest (two eliminations in different orders differ
+    /// by round-off times K's condition number, up to about 1e4 on these small graded
+    /// meshes: seen 2e-13), and refuse
+    /// solves without the factor; a K that is not symmetric, or of another pattern, is
+    /// refused by name. A failing case prints its seed.
+    #[test]
+    fn a_mirrors_two_blocks_give_the_whole_ks_surface_and_solves() {
+        use crate::laws::tests::Lcg;
+        for seed in 0..24u64 {
+            let mut rng = Lcg(seed * 7919 + 5);
+            let mut axis = vec![0.0];
+            for _ in 0..2 + seed as usize % 3 {
+                let last = *axis.last().unwrap();
+                axis.push(last + 0.05 * (1.5 + rng.next()));
+            }
+            let depth = geometric(-0.5, 0.0, 2 + seed as usize % 3, 0.05 + 0.03 * rng.next().abs()).unwrap();
+            let mesh = BoxMesh::new(axis.clone(), axis.clone(), depth).unwrap();
+            let supports = match seed % 3 {
+                0 => vec![Support::Fixed(Face::ZMin), Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)],
+                1 => vec![Support::Fixed(Face::ZMin)],
+                _ => vec![Support::Fixed(Face::ZMin), Support::Fixed(Face::XMax), Support::Fixed(Face::YMax)],
+            };
+            let body = Body::new(mesh.clone(), Material::new(100e9 + 1e11 * rng.next().abs(), 0.2 + 0.1 * rng.next().abs()).unwrap(), supports).unwrap();
+            let mirror = body.mirror().unwrap_or_else(|| panic!("seed {seed}: a symmetric body has its mirror"));
+            // Short of the far edges (held fixed in some cases).
+            let mut node_line = || axis[1 + (rng.next().abs() * (axis.len() - 2) as f64) as usize % (axis.len() - 2)];
+            let (a, b) = (node_line(), node_line());
+            let surf = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, a], [0.0, b]], Profile::Flat).unwrap();
+            let k = body.stiffness().unwrap();
+            let dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+            let whole = Condensation::new(k.as_ref(), dofs.clone(), surf.frames.clone(), None, vec![]).unwrap();
+            let keep = seed % 2 == 0;
+            let analysis = Analysis::mirrored(k.symbolic(), &dofs, &mirror).unwrap();
+            let halves = Condensation::with_analysis(&analysis, k.as_ref(), dofs.clone(), surf.frames.clone(), vec![], keep).unwrap();
+            let scale = whole.w.col_iter().flat_map(|c| c.iter().copied()).fold(0.0f64, |x, y| x.max(y.abs()));
+            for i in 0..whole.w.nrows() {
+                for j in 0..whole.w.ncols() {
+                    assert!((whole.w[(i, j)] - halves.w[(i, j)]).abs() <= 1e-11 * scale, "seed {seed}: W[{i}][{j}] {} vs {}", halves.w[(i, j)], whole.w[(i, j)]);
+                }
+            }
+            assert_eq!(whole.free, halves.free, "seed {seed}");
+            assert!(halves.stats.factor_flops < whole.stats.factor_flops || body.n_free < 200, "seed {seed}: {} flops against {}", halves.stats.factor_flops, whole.stats.factor_flops);
+            let f: Vec<f64> = (0..body.n_free).map(|_| 1e5 * rng.next()).collect();
+            if keep {
+                let (u, v) = (whole.displacement(&f, None, &[]).unwrap(), halves.displacement(&f, None, &[]).unwrap());
+                let big = u.iter().fold(0.0f64, |x, y| x.max(y.abs()));
+                assert!(u.iter().zip(&v).all(|(x, y)| (x - y).abs() <= 1e-11 * big), "seed {seed}: displacements");
+            } else {
+                assert!(halves.load_response(&f).unwrap_err().to_string().contains("without keeping the factorisation"), "seed {seed}");
+            }
+            // A stiffer half: no longer symmetric.
+            let mut skew = k.clone();
+            let col = mirror.n_dofs() / 3;
+            skew.val_of_col_mut(col).iter_mut().for_each(|v| *v *= 1.5);
+            let e = Condensation::with_analysis(&analysis, skew.as_ref(), dofs.clone(), surf.frames.clone(), vec![], keep).err().unwrap().to_string();
+            assert!(e.contains("does not commute with the x-y mirror"), "seed {seed}: {e}");
+            // Only the upper triangle: refused by the analysis.
+            let upper = SparseColMat::<usize, f64>::try_new_from_triplets(
+                body.n_free,
+                body.n_free,
+                &(0..body.n_free).flat_map(|j| k.row_idx_of_col(j).zip(k.val_of_col(j)).filter(move |(i, _)| *i <= j).map(move |(i, v)| Triplet::new(i, j, *v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
+            )
+            .unwrap();
+            let e = Analysis::mirrored(upper.symbolic(), &dofs, &mirror).err().unwrap().to_string();
+            assert!(e.contains("both triangles stored"), "seed {seed}: {e}");
+        }
     }
 
     #[test]

@@ -217,6 +217,31 @@ impl Body {
         xyz
     }
 
+    /// The swap of x and y (`mirror`), when it maps the body onto itself: equal x and y
+    /// axes, and each DOF constrained exactly when its image is (the supports swap
+    /// with their faces). `None` otherwise.
+    pub fn mirror(&self) -> Option<crate::mirror::Mirror> {
+        let m = &self.mesh;
+        if m.axes[0] != m.axes[1] {
+            return None;
+        }
+        let image_node = |a: usize| {
+            let [i, j, k] = m.node_ijk(a);
+            m.node([j, i, k])
+        };
+        let mut image = vec![0; self.n_free];
+        for a in 0..m.n_nodes() {
+            for c in 0..3 {
+                match (self.dof_map[3 * a + c], self.dof_map[3 * image_node(a) + [1, 0, 2][c]]) {
+                    (Some(d), Some(r)) => image[d] = r,
+                    (None, None) => {}
+                    _ => return None,
+                }
+            }
+        }
+        crate::mirror::Mirror::new(image, self.dof_positions()).ok()
+    }
+
     /// The stiffness matrix `K` on the free DOFs, both triangles stored: its values
     /// (`stiffness_values`) on its pattern (`stiffness_pattern`).
     pub fn stiffness(&self) -> Result<SparseColMat<usize, f64>> {

@@ -24,6 +24,7 @@ pub mod hash;
 pub mod jump;
 pub mod laws;
 pub mod mesh;
+pub mod mirror;
 mod multifrontal;
 pub mod model;
 pub mod newton;

@@ -3,7 +3,7 @@
 //! model (Sect. 5.1).
 use crate::bulk::Bulk;
 use crate::condense::{Analysis, Condensation};
-use faer::sparse::SparseColMat;
+use faer::sparse::{SparseColMat, SymbolicSparseColMatRef};
 use crate::error::{invalid, Result};
 use crate::halfspace::{Constants, HalfSpace};
 use crate::fe::{Body, Material, Support};
@@ -175,17 +175,10 @@ impl Model {
                 // K's values are assembled on one core while the other orders its pattern
                 // and analyses it.
                 let pattern = body.stiffness_pattern()?;
-                let dofs: Vec<_> = self.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-                let rigid = body.rigid_modes();
-                let (values, analysis) = rayon::join(
-                    || body.stiffness_values(pattern.as_ref()),
-                    || {
-                        let order = crate::ordering::nested_dissection(pattern.as_ref(), &body.dof_positions())?;
-                        Analysis::new(pattern.as_ref(), &dofs, Some(&order), &rigid)
-                    },
-                );
+                let (values, analysis) = rayon::join(|| body.stiffness_values(pattern.as_ref()), || self.analysis(pattern.as_ref()));
                 let k = SparseColMat::new(pattern, values);
-                let mut c = Condensation::with_analysis(&analysis?, k.as_ref(), dofs, self.surface.frames.clone(), rigid, self.keeps_factor())?;
+                let dofs: Vec<_> = self.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+                let mut c = Condensation::with_analysis(&analysis?, k.as_ref(), dofs, self.surface.frames.clone(), body.rigid_modes(), self.keeps_factor())?;
                 if let Some(counter) = self.counter {
                     self.add_counter_body(&mut c, counter)?;
                 }
@@ -197,6 +190,23 @@ impl Model {
                 Bulk::HalfSpace(HalfSpace::new(&self.surface, k, *symmetry, *compliance)?)
             }
         })
+    }
+
+    /// The analysis of the FE body's K (its `pattern`, both triangles) that `condense`
+    /// factorises on: a body its x-y mirror maps onto itself (`mirror`; not one free to
+    /// move rigidly) in the mirror's two blocks, one on each core; any other whole, by
+    /// nested dissection.
+    pub fn analysis(&self, pattern: SymbolicSparseColMatRef<'_, usize>) -> Result<Arc<Analysis>> {
+        let body = self.fe_body("condensing K")?;
+        let dofs: Vec<_> = self.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+        let rigid = body.rigid_modes();
+        match body.mirror().filter(|_| rigid.is_empty()) {
+            Some(mirror) => Analysis::mirrored(pattern, &dofs, &mirror),
+            None => {
+                let order = crate::ordering::nested_dissection(pattern, &body.dof_positions())?;
+                Analysis::new(pattern, &dofs, Some(&order), &rigid)
+            }
+        }
     }
 
     /// Adds the surface compliance of an elastic half-space counter-body to the FE
@@ -300,6 +310,26 @@ mod tests {
         assert!(!full.same_bulk(&one) && one.same_bulk(&full));
         let with_factor = full.solver_sharing(tribology, options, &one, &first).unwrap();
         assert!(!Arc::ptr_eq(&with_factor.shared_bulk(), &first.shared_bulk()));
+    }
+
+    /// The punch's body maps onto itself when x and y swap: it is factorised in the
+    /// mirror's two blocks, with fewer flops than K whole; a body with other y axis, or
+    /// one free to move rigidly (the block on its foundation), is factorised whole.
+    #[test]
+    fn a_body_its_mirror_maps_onto_itself_is_factorised_in_two_blocks() {
+        let (tribology, options) = (Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default());
+        let stats = |m: &Model| m.solver(tribology, options).unwrap().bulk().fe().unwrap().stats;
+        let symmetric = punch(1, 4);
+        let body = symmetric.body.fe().unwrap().clone();
+        let mut y = body.mesh.axes[1].clone();
+        *y.last_mut().unwrap() *= 1.1;
+        let mesh = crate::mesh::BoxMesh::new(body.mesh.axes[0].clone(), y, body.mesh.axes[2].clone()).unwrap();
+        let skew = Model { body: BodyModel::Fe(Body::new(mesh, body.material, body.supports.clone()).unwrap()), ..punch(1, 4) };
+        let free = Model { body: BodyModel::Fe(Body::new(body.mesh.clone(), body.material, vec![Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)]).unwrap()), ..punch(1, 4) };
+        assert!(body.mirror().is_some() && free.body.fe().unwrap().mirror().is_some());
+        let (a, b, c) = (stats(&symmetric), stats(&skew), stats(&free));
+        assert!(a.mirrored && !b.mirrored && !c.mirrored);
+        assert!(a.factor_flops < 0.7 * b.factor_flops, "{} flops in two blocks against {} whole", a.factor_flops, b.factor_flops);
     }
 
     /// The body's displacement field needs the factor of K: a model that asks for full
