@@ -285,7 +285,7 @@ impl Body {
     /// element matrices in closed form (`box_stiffness`).
     pub(crate) fn stiffness_values(&self, pattern: SymbolicSparseColMatRef<'_, usize>) -> Vec<f64> {
         let (col_ptr, row_idx) = (pattern.col_ptr(), pattern.row_idx());
-        let mut values = vec![0.0; row_idx.len()];
+        let mut values = crate::sizes::zeros(row_idx.len());
         for el in self.mesh.elements() {
             let nodes = self.mesh.element_nodes(el);
             let (x0, x6) = (self.mesh.coords(nodes[0]), self.mesh.coords(nodes[6]));

@@ -155,7 +155,7 @@ impl Basis {
         if col_ptr.len() != self.len() + 1 || k.ncols() != self.of.len() {
             return None;
         }
-        let mut values = vec![0.0; rows.len()];
+        let mut values = crate::sizes::zeros(rows.len());
         let mut at = vec![usize::MAX; self.len()];
         for q in 0..self.len() {
             let range = col_ptr[q]..col_ptr[q + 1];

@@ -112,7 +112,7 @@ fn factorize_with(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k
     let val_ptr = symbolic.col_ptr_for_val();
     let keep_from = keep_from.min(ns);
     let tree = Tree { begin, pattern, children, flops, a_ptr, a_row, a_val, keep_from, parallel };
-    let mut values = zeroed(symbolic.len_val() - val_ptr[keep_from]);
+    let mut values = crate::sizes::zeros(symbolic.len_val() - val_ptr[keep_from]);
     {
         let mut rest: &mut [f64] = &mut values;
         let blocks: Vec<Mutex<&mut [f64]>> = (keep_from..ns)
@@ -235,7 +235,7 @@ impl Pool {
             None => {
                 free.clear();
                 drop(free);
-                zeroed(len)
+                crate::sizes::zeros(len)
             }
         };
         buffer.resize(len, 0.0);
@@ -253,26 +253,6 @@ impl Pool {
         }
         self.0.lock().unwrap_or_else(|e| e.into_inner()).push(buffer);
     }
-}
-
-/// `len` zeros, in memory the kernel may back by transparent huge pages (Linux): the
-/// punch's factor is 128 MB, and touching it in 4 kB pages took more than the rest of its
-/// factorisation on two threads (page faults serialise on the address space's lock).
-fn zeroed(len: usize) -> Vec<f64> {
-    let mut v = vec![0.0; len];
-    #[cfg(target_os = "linux")]
-    {
-        const PAGE: usize = 4096;
-        let (start, end) = (v.as_mut_ptr() as usize, v.as_mut_ptr() as usize + len * std::mem::size_of::<f64>());
-        let (first, last) = (start.div_ceil(PAGE) * PAGE, end / PAGE * PAGE);
-        // Only an allocation of its own (glibc maps those above 32 MB at most) is advised.
-        if last >= first + (2 << 20) {
-            // SAFETY: the range lies inside `v`'s allocation; the advice changes how its
-            // pages are backed, not their contents.
-            unsafe { libc::madvise(first as *mut libc::c_void, last - first, libc::MADV_HUGEPAGE) };
-        }
-    }
-    v
 }
 
 #[cfg(test)]

@@ -24,6 +24,31 @@ pub fn available_memory() -> u64 {
     }
 }
 
+/// `len` zeros, written rather than mapped. A buffer accumulated into (read before it is
+/// written) then faults each page in once; calloc's fresh pages are first mapped to the
+/// kernel's shared zero page and copied at the first write, a second fault with a TLB
+/// flush on every core (Linux: on the paper's punch these were 5-7 % of the samples of
+/// `bench_condensation`). From 2 MB on the kernel may back it by transparent huge pages:
+/// the punch's factor is 128 MB, and touching it in 4 kB pages took more than the rest of
+/// its factorisation on two threads (page faults serialise on the address space's lock).
+pub(crate) fn zeros(len: usize) -> Vec<f64> {
+    let mut v: Vec<f64> = Vec::with_capacity(len);
+    #[cfg(target_os = "linux")]
+    {
+        const PAGE: usize = 4096;
+        let start = v.as_mut_ptr() as usize;
+        let (first, last) = (start.div_ceil(PAGE) * PAGE, (start + len * std::mem::size_of::<f64>()) / PAGE * PAGE);
+        // Only an allocation of its own (glibc maps those above 32 MB at most) is advised.
+        if last >= first + (2 << 20) {
+            // SAFETY: the range lies inside `v`'s allocation; the advice changes how its
+            // pages are backed, not their contents.
+            unsafe { libc::madvise(first as *mut libc::c_void, last - first, libc::MADV_HUGEPAGE) };
+        }
+    }
+    v.resize(len, 0.0);
+    v
+}
+
 /// Refuses an allocation of `bytes` for `what` that cannot fit in memory.
 pub fn require(what: &str, bytes: u64) -> Result<()> {
     let free = available_memory();
