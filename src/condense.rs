@@ -374,18 +374,27 @@ fn factor_block(block: &Block, vals: &[f64], keep_from: usize) -> std::result::R
 
 /// Peak memory (bytes) of condensing a box-mesh body of `n_free` DOFs onto `n_contact`
 /// nodes, before anything is assembled: K (73 stored non-zeros per DOF, 16 bytes
-/// each), its nested-dissection factor (24 n^(4/3) non-zeros, 8 bytes each, times 2.1
-/// with the multifrontal factorisation's update matrices when the factor is kept,
-/// `keep_factor`, and 1.6 when only its contact DOFs' part is: the working set) and the
-/// dense W (72 n_c^2). Fitted to the peak resident memory of
-/// `examples/bench_condensation.rs [REFINE [surface]]` (`/usr/bin/time -f %M`, 2026-12-20):
-/// the paper's punch (25,620 DOFs, 16.2 M non-zeros in L) 331-338 MB kept (estimate
-/// 337 MB) and 253-262 MB without (263 MB); its doubled patch (56,420 DOFs, 51.6 M)
-/// 846-890 MB kept (952 MB) and 612-668 MB without (745 MB).
-pub fn memory_estimate(n_free: usize, n_contact: usize, keep_factor: bool) -> u64 {
+/// each), its nested-dissection factor (24 n^(4/3) non-zeros, 0.73 times that in the two
+/// blocks of an x-y mirror, `mirrored`; 8 bytes each, times the multifrontal
+/// factorisation's working set: 2.1 whole and 1.8 in the mirror's blocks when the factor
+/// is kept, `keep_factor`, 1.6 and 1.2 when only its contact DOFs' part is) and the dense
+/// W (72 n_c^2). Fitted to the peak resident memory of
+/// `examples/bench_condensation.rs [REFINE [surface]]` (`/usr/bin/time -f %M`): whole
+/// (2026-12-20), the paper's punch (25,620 DOFs, 16.2 M non-zeros in L) 331-338 MB kept
+/// (estimate 337 MB) and 253-262 MB without (263 MB), its doubled patch (56,420 DOFs,
+/// 51.6 M) 846-890 MB kept (952 MB) and 612-668 MB without (745 MB); in the mirror's
+/// blocks (2026-12-21), the punch (11.9 M) 204-221 MB kept (222 MB) and 156-158 MB
+/// without (158 MB), the doubled patch (37.7 M) 600-628 MB kept (626 MB) and 397-408 MB
+/// without (444 MB).
+pub fn memory_estimate(n_free: usize, n_contact: usize, keep_factor: bool, mirrored: bool) -> u64 {
     let n = n_free as f64;
-    let factor = if keep_factor { 2.1 } else { 1.6 };
-    let bytes = 16.0 * 73.0 * n + factor * 8.0 * 24.0 * n.powf(4.0 / 3.0) + 72.0 * (n_contact as f64).powi(2);
+    let (nnz_l, working) = match (mirrored, keep_factor) {
+        (false, true) => (1.0, 2.1),
+        (false, false) => (1.0, 1.6),
+        (true, true) => (0.73, 1.8),
+        (true, false) => (0.73, 1.2),
+    };
+    let bytes = 16.0 * 73.0 * n + working * 8.0 * nnz_l * 24.0 * n.powf(4.0 / 3.0) + 72.0 * (n_contact as f64).powi(2);
     bytes.min(u64::MAX as f64) as u64
 }
 

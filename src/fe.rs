@@ -217,29 +217,35 @@ impl Body {
         xyz
     }
 
-    /// The swap of x and y (`mirror`), when it maps the body onto itself: equal x and y
-    /// axes, and each DOF constrained exactly when its image is (the supports swap
-    /// with their faces). `None` otherwise.
-    pub fn mirror(&self) -> Option<crate::mirror::Mirror> {
+    /// Whether the swap of x and y (`mirror`) maps the body onto itself: equal x and y
+    /// axes, and each DOF constrained exactly when its image is (the supports swap with
+    /// their faces).
+    pub fn is_mirror_symmetric(&self) -> bool {
         let m = &self.mesh;
-        if m.axes[0] != m.axes[1] {
+        m.axes[0] == m.axes[1] && (0..m.n_nodes()).all(|a| (0..3).all(|c| self.dof_map[3 * a + c].is_some() == self.dof_map[3 * self.mirror_node(a) + [1, 0, 2][c]].is_some()))
+    }
+
+    /// The swap of x and y as a map of the free DOFs (`mirror`), when it maps the body
+    /// onto itself (`is_mirror_symmetric`).
+    pub fn mirror(&self) -> Option<crate::mirror::Mirror> {
+        if !self.is_mirror_symmetric() {
             return None;
         }
-        let image_node = |a: usize| {
-            let [i, j, k] = m.node_ijk(a);
-            m.node([j, i, k])
-        };
         let mut image = vec![0; self.n_free];
-        for a in 0..m.n_nodes() {
+        for a in 0..self.mesh.n_nodes() {
             for c in 0..3 {
-                match (self.dof_map[3 * a + c], self.dof_map[3 * image_node(a) + [1, 0, 2][c]]) {
-                    (Some(d), Some(r)) => image[d] = r,
-                    (None, None) => {}
-                    _ => return None,
+                if let (Some(d), Some(r)) = (self.dof_map[3 * a + c], self.dof_map[3 * self.mirror_node(a) + [1, 0, 2][c]]) {
+                    image[d] = r;
                 }
             }
         }
         crate::mirror::Mirror::new(image, self.dof_positions()).ok()
+    }
+
+    /// The node `(j, i, k)` of node `(i, j, k)` (for equal x and y axes).
+    fn mirror_node(&self, node: usize) -> usize {
+        let [i, j, k] = self.mesh.node_ijk(node);
+        self.mesh.node([j, i, k])
     }
 
     /// The stiffness matrix `K` on the free DOFs, both triangles stored: its values

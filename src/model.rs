@@ -152,7 +152,7 @@ impl Model {
     pub fn memory_estimate(&self) -> u64 {
         let nc = self.surface.len();
         match &self.body {
-            BodyModel::Fe(b) => crate::condense::memory_estimate(b.n_free, nc, self.keeps_factor()),
+            BodyModel::Fe(b) => crate::condense::memory_estimate(b.n_free, nc, self.keeps_factor(), b.is_mirror_symmetric() && b.rigid_modes().is_empty()),
             BodyModel::HalfSpace { compliance, .. } => {
                 if compliance.fft(crate::halfspace::fft::uniform_grid(&self.surface).is_some(), nc) { 5400 * nc as u64 } else { 72 * (nc as u64).saturating_mul(nc as u64) }
             }

@@ -224,7 +224,8 @@ fn the_paper_wear_rules_time_error_is_told() {
 }
 
 /// `check` states the memory a scene needs; a 100 x 100 x 100 mesh (3 M DOFs, a factor
-/// of about 1e10 non-zeros, 139 GB estimated without full fields) is refused before
+/// of about 8e9 non-zeros in the two blocks of its x-y mirror, 78 GB estimated without
+/// full fields) is refused before
 /// anything is assembled.
 #[test]
 fn check_states_memory_and_refuses_what_cannot_fit() {
@@ -237,7 +238,7 @@ fn check_states_memory_and_refuses_what_cannot_fit() {
     let big = dir.join("big.toml");
     std::fs::write(&big, text).unwrap();
     let o = fretting(&["check", big.to_str().unwrap()]);
-    if fretting::sizes::available_memory() < 150_000_000_000 {
+    if fretting::sizes::available_memory() < 80_000_000_000 {
         let e = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success() && e.contains("the condensed model (K, its factor and W, estimated) would take"), "{e}");
     }
