@@ -24,25 +24,33 @@ fn err<E: std::fmt::Debug>(what: &Path) -> impl FnOnce(E) -> Error + '_ {
     move |e| Error::InvalidInput(format!("plotting {}: {e:?}", what.display()))
 }
 
+thread_local! {
+    /// The pixels of this thread's pictures, reused from one to the next: fresh memory is
+    /// dear (a page fault per 4 kB), and each picture is 2.5 MB.
+    static PIXELS: std::cell::RefCell<Vec<u8>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// Draws a picture of `(width, height)` pixels with `draw` in memory and writes it to
 /// `path` as an RGB PNG (adaptive filters, the png crate's default compression: its fast one).
 fn png(path: &Path, (w, h): (u32, u32), draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<()>) -> Result<()> {
-    let mut rgb = vec![0; 3 * w as usize * h as usize];
-    {
-        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        draw(&root)?;
-        root.present().map_err(err(path))?;
-    }
-    let mut bytes = Vec::new();
-    let mut encoder = png::Encoder::new(&mut bytes, w, h);
-    encoder.set_color(png::ColorType::Rgb);
-    encoder.set_depth(png::BitDepth::Eight);
-    encoder.set_filter(png::FilterType::Sub);
-    encoder.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
-    let mut writer = encoder.write_header().map_err(err(path))?;
-    writer.write_image_data(&rgb).map_err(err(path))?;
-    writer.finish().map_err(err(path))?;
-    std::fs::write(path, bytes).map_err(|e| Error::io(path, e))
+    PIXELS.with_borrow_mut(|rgb| {
+        rgb.clear();
+        rgb.resize(3 * w as usize * h as usize, 0);
+        {
+            let root = BitMapBackend::with_buffer(rgb, (w, h)).into_drawing_area();
+            draw(&root)?;
+            root.present().map_err(err(path))?;
+        }
+        let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+        let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), w, h);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_filter(png::FilterType::Sub);
+        encoder.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+        let mut writer = encoder.write_header().map_err(err(path))?;
+        writer.write_image_data(rgb).map_err(err(path))?;
+        writer.finish().map_err(err(path))
+    })
 }
 
 /// A CSV table: header names and numeric columns (non-numbers read as NaN).
