@@ -31,7 +31,8 @@ thread_local! {
 }
 
 /// Draws a picture of `(width, height)` pixels with `draw` in memory and writes it to
-/// `path` as an RGB PNG (adaptive filters, the png crate's default compression: its fast one).
+/// `path` as an RGB PNG (the Paeth filter on every row, the png crate's default compression:
+/// its fast one; choosing the filter per row took a third of the plots' CPU for 17 % smaller files).
 fn png(path: &Path, (w, h): (u32, u32), draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<()>) -> Result<()> {
     PIXELS.with_borrow_mut(|rgb| {
         rgb.clear();
@@ -45,8 +46,8 @@ fn png(path: &Path, (w, h): (u32, u32), draw: impl FnOnce(&DrawingArea<BitMapBac
         let mut encoder = png::Encoder::new(std::io::BufWriter::new(file), w, h);
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(png::BitDepth::Eight);
-        encoder.set_filter(png::FilterType::Sub);
-        encoder.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+        encoder.set_filter(png::FilterType::Paeth);
+        encoder.set_adaptive_filter(png::AdaptiveFilterType::NonAdaptive);
         let mut writer = encoder.write_header().map_err(err(path))?;
         writer.write_image_data(rgb).map_err(err(path))?;
         writer.finish().map_err(err(path))
