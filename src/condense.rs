@@ -7,7 +7,10 @@
 //! complement of `K` on the contact DOFs, and `S^-1 = K^-1` restricted to them. So `W`
 //! costs one sparse factorisation and one dense triangular inverse, with no solves. The
 //! factor is kept for later solves (`C K^-1 F`, the displacement field) only when asked
-//! (`Condensation::with_analysis`); otherwise only the contact DOFs' supernodes are.
+//! (`Condensation::with_analysis`); otherwise only the contact DOFs' supernodes are. A `K`
+//! that commutes with an x-y mirror (`mirror`) is factorised in the mirror's two blocks,
+//! one on each core, and `K^-1` on the contact DOFs is the sum of theirs
+//! (`Analysis::mirrored`).
 //!
 //! A body free to move rigidly (the paper's block on its foundation, `K` only positive
 //! semi-definite) is condensed exactly as in `docs/method.md`: one DOF per
