@@ -215,16 +215,21 @@ impl Analysis {
             return Err(Error::InvalidInput(format!("a mirrored analysis needs K's pattern with both triangles stored ({above} entries above the diagonal, {below} below)")));
         }
         let [symmetric, antisymmetric] = mirror.bases();
-        let block = |basis: Basis| -> Result<Block> {
+        // A block without DOFs (a mirror that keeps every DOF) is left out.
+        let block = |basis: Basis| -> Result<Option<Block>> {
+            if basis.len() == 0 {
+                return Ok(None);
+            }
             let (col_ptr, rows) = basis.upper_pattern(k);
             let mut seen = vec![false; basis.len()];
             let block_contact: Vec<usize> = contact.iter().filter_map(|&d| basis.of(d)).map(|(p, _)| p).filter(|&p| !std::mem::replace(&mut seen[p], true)).collect();
             let upper = SymbolicSparseColMatRef::new_unsorted_checked(basis.len(), basis.len(), &col_ptr, None, &rows);
             let order = crate::ordering::nested_dissection(upper, &basis.positions)?;
-            Block::new(Some(basis), col_ptr, rows, block_contact, Some(&order))
+            Block::new(Some(basis), col_ptr, rows, block_contact, Some(&order)).map(Some)
         };
         let (s, a) = rayon::join(|| block(symmetric), || block(antisymmetric));
-        Ok(Arc::new(Analysis { blocks: vec![s?, a?], mirror: Some(mirror.clone()), contact, pins: Vec::new(), seconds: t0.elapsed().as_secs_f64() }))
+        let blocks = [s?, a?].into_iter().flatten().collect();
+        Ok(Arc::new(Analysis { blocks, mirror: Some(mirror.clone()), contact, pins: Vec::new(), seconds: t0.elapsed().as_secs_f64() }))
     }
 }
 
@@ -1197,6 +1202,24 @@ mod tests {
             let e = Analysis::mirrored(upper.symbolic(), &dofs, &mirror).err().unwrap().to_string();
             assert!(e.contains("both triangles stored"), "seed {seed}: {e}");
         }
+    }
+
+    /// The identity as a mirror: every DOF its own image, so the antisymmetric block is
+    /// empty; the symmetric one is K itself, with the same W.
+    #[test]
+    fn a_mirror_with_an_empty_block_gives_ks_surface() {
+        let (body, surf, k) = small_problem();
+        let dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
+        let identity = Mirror::new((0..body.n_free).collect(), body.dof_positions()).unwrap();
+        let analysis = Analysis::mirrored(k.symbolic(), &dofs, &identity).unwrap();
+        let c = Condensation::with_analysis(&analysis, k.as_ref(), dofs, surf.frames.clone(), vec![], true).unwrap();
+        let whole = condense(&body, &surf, &k);
+        let scale = whole.w[(0, 0)].abs();
+        assert!((0..c.w.nrows()).all(|i| (0..c.w.ncols()).all(|j| (c.w[(i, j)] - whole.w[(i, j)]).abs() <= 1e-12 * scale)));
+        let f: Vec<f64> = (0..body.n_free).map(|d| (d % 7) as f64 - 3.0).collect();
+        let (u, v) = (whole.displacement(&f, None, &[]).unwrap(), c.displacement(&f, None, &[]).unwrap());
+        let big = u.iter().fold(0.0f64, |x, y| x.max(y.abs()));
+        assert!(u.iter().zip(&v).all(|(x, y)| (x - y).abs() <= 1e-12 * big));
     }
 
     #[test]

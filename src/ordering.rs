@@ -82,6 +82,9 @@ pub fn nested_dissection(k: SymbolicSparseColMatRef<'_, usize>, xyz: &[[f64; 3]]
     if let Some(v) = xyz.iter().position(|x| x.iter().any(|c| !c.is_finite())) {
         return Err(crate::error::Error::NonFinite(format!("the position of DOF {v}: {:?}", xyz[v])));
     }
+    if n == 0 {
+        return Ok(Vec::new());
+    }
     // Consecutive DOFs at one position (a node's components) are split as one vertex:
     // the graph is nine times smaller and the separators keep a node's DOFs together.
     let mut group = vec![0usize; n];
