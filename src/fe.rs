@@ -256,29 +256,36 @@ impl Body {
         Ok(SparseColMat::new(pattern, values))
     }
 
+    /// The nodes around `node` (itself among them) in the order of its column of K, each
+    /// with its code `(di + 1) + 3 (dj + 1) + 9 (dk + 1)` of its offset in the mesh.
+    fn neighbours(&self, node: usize, mut visit: impl FnMut(usize, usize)) {
+        let [nx, ny, nz] = self.mesh.dims();
+        let [i, j, k] = self.mesh.node_ijk(node);
+        let range = |c: usize, n: usize| c.saturating_sub(1)..(c + 2).min(n);
+        for kk in range(k, nz) {
+            for jj in range(j, ny) {
+                for ii in range(i, nx) {
+                    visit(self.mesh.node([ii, jj, kk]), (ii + 1 - i) + 3 * (jj + 1 - j) + 9 * (kk + 1 - k));
+                }
+            }
+        }
+    }
+
     /// The sparsity pattern of `K` (both triangles): the free DOFs of the 27 nodes around
     /// each node (a box mesh's connectivity), sorted, so that no triplets are sorted and
     /// merged; known before any value (the elimination order needs only it).
     pub fn stiffness_pattern(&self) -> Result<SymbolicSparseColMat<usize>> {
         let e = self.mesh.dims().map(|d| d - 1);
         crate::sizes::require(&format!("assembling K of {} x {} x {} elements", e[0], e[1], e[2]), crate::mesh::assembly_bytes(e)?)?;
-        let [nx, ny, nz] = self.mesh.dims();
         // The pattern: column by column (free DOFs are numbered node by node, so the
         // rows of a column are the neighbours' free DOFs in node order).
         let mut col_ptr = Vec::with_capacity(self.n_free + 1);
         let mut row_idx = Vec::with_capacity(81 * self.n_free);
         col_ptr.push(0);
+        let mut rows = Vec::with_capacity(81);
         for node in 0..self.mesh.n_nodes() {
-            let [i, j, k] = self.mesh.node_ijk(node);
-            let range = |c: usize, n: usize| c.saturating_sub(1)..(c + 2).min(n);
-            let mut rows = Vec::with_capacity(81);
-            for kk in range(k, nz) {
-                for jj in range(j, ny) {
-                    for ii in range(i, nx) {
-                        rows.extend(self.node_dofs(self.mesh.node([ii, jj, kk])).iter().flatten());
-                    }
-                }
-            }
+            rows.clear();
+            self.neighbours(node, |n, _| rows.extend(self.node_dofs(n).iter().flatten()));
             for _ in self.node_dofs(node).iter().flatten() {
                 row_idx.extend_from_slice(&rows);
                 col_ptr.push(row_idx.len());
@@ -288,9 +295,27 @@ impl Body {
     }
 
     /// `K`'s values on its `pattern` (`stiffness_pattern`), assembled straight into it;
-    /// element matrices in closed form (`box_stiffness`).
+    /// element matrices in closed form (`box_stiffness`). Each node's neighbours start at
+    /// offsets of its columns known from the mesh, so no column is searched.
     pub(crate) fn stiffness_values(&self, pattern: SymbolicSparseColMatRef<'_, usize>) -> Vec<f64> {
         let (col_ptr, row_idx) = (pattern.col_ptr(), pattern.row_idx());
+        // Per node, the offset in its columns of each neighbour's first free DOF.
+        let n_nodes = self.mesh.n_nodes();
+        let mut offset = vec![u32::MAX; 27 * n_nodes];
+        for node in 0..n_nodes {
+            let mut at = 0;
+            self.neighbours(node, |n, code| {
+                let free = self.node_dofs(n).iter().flatten().count();
+                if free > 0 {
+                    offset[27 * node + code] = at;
+                }
+                at += free as u32;
+            });
+        }
+        // The code of element node b's offset from element node a (hex8 order).
+        const CORNER: [[usize; 3]; 8] = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]];
+        let code = |a: usize, b: usize| (0..3).map(|d| (CORNER[b][d] + 1 - CORNER[a][d]) * [1, 3, 9][d]).sum::<usize>();
+        let codes: [[usize; 8]; 8] = std::array::from_fn(|a| std::array::from_fn(|b| code(a, b)));
         let mut values = crate::sizes::zeros(row_idx.len());
         for el in self.mesh.elements() {
             let nodes = self.mesh.element_nodes(el);
@@ -299,15 +324,15 @@ impl Body {
             let dofs: [Option<usize>; 24] = std::array::from_fn(|i| self.dof_map[3 * nodes[i / 3] + i % 3]);
             for jl in 0..24 {
                 let Some(c) = dofs[jl] else { continue };
-                let (start, end) = (col_ptr[c], col_ptr[c + 1]);
-                let column = &row_idx[start..end];
-                for a in 0..8 {
+                let a = jl / 3;
+                for b in 0..8 {
                     // The node's free DOFs are consecutive rows of the column.
-                    let Some(first) = (0..3).find_map(|x| dofs[3 * a + x]) else { continue };
-                    let p = start + column.binary_search(&first).expect("the pattern holds every element's DOFs");
+                    let Some(first) = (0..3).find_map(|x| dofs[3 * b + x]) else { continue };
+                    let p = col_ptr[c] + offset[27 * nodes[a] + codes[a][b]] as usize;
+                    debug_assert_eq!(row_idx[p], first, "the pattern holds every element's DOFs");
                     for x in 0..3 {
-                        if let Some(r) = dofs[3 * a + x] {
-                            values[p + (r - first)] += ke[3 * a + x][jl];
+                        if let Some(r) = dofs[3 * b + x] {
+                            values[p + (r - first)] += ke[3 * b + x][jl];
                         }
                     }
                 }

@@ -126,15 +126,15 @@ impl Basis {
         self.terms[p].iter().copied().filter(|t| t.1 != 0.0)
     }
 
-    /// The upper triangle's pattern of the block `Q^T K Q` (column pointers and sorted
-    /// rows) from the pattern of `K`, both triangles stored.
+    /// The upper triangle's pattern of the block `Q^T K Q` (column pointers and rows, each
+    /// column's unsorted: nothing downstream needs them sorted, and sorting them was an
+    /// eighth of the analysis) from the pattern of `K`, both triangles stored.
     pub fn upper_pattern(&self, k: SymbolicSparseColMatRef<'_, usize>) -> (Vec<usize>, Vec<usize>) {
         let mut col_ptr = Vec::with_capacity(self.len() + 1);
         let mut rows = Vec::with_capacity(k.compute_nnz() / 4 + self.len());
         let mut seen = vec![usize::MAX; self.len()];
         col_ptr.push(0);
         for q in 0..self.len() {
-            let start = rows.len();
             for (j, _) in self.terms(q) {
                 for i in k.row_idx_of_col(j) {
                     let p = self.of[i].0;
@@ -143,7 +143,6 @@ impl Basis {
                     }
                 }
             }
-            rows[start..].sort_unstable();
             col_ptr.push(rows.len());
         }
         (col_ptr, rows)
