@@ -63,6 +63,13 @@ pub struct Model {
     pub full_fields: bool,
 }
 
+/// Whether the body is condensed in the two blocks of its x-y mirror (`Model::analysis`):
+/// when the mirror maps it onto itself and it cannot move rigidly (the pins of a
+/// semi-definite K are not split between blocks).
+fn condensed_mirrored(body: &Body) -> bool {
+    body.is_mirror_symmetric() && body.rigid_modes().is_empty()
+}
+
 impl Model {
     /// The paper's punch problem: the quarter 1 m block, steel, bottom fixed, symmetry
     /// planes x = 0 and y = 0, the 0.1 x 0.1 m patch at the corner of the top face
@@ -152,7 +159,7 @@ impl Model {
     pub fn memory_estimate(&self) -> u64 {
         let nc = self.surface.len();
         match &self.body {
-            BodyModel::Fe(b) => crate::condense::memory_estimate(b.n_free, nc, self.keeps_factor(), b.is_mirror_symmetric() && b.rigid_modes().is_empty()),
+            BodyModel::Fe(b) => crate::condense::memory_estimate(b.n_free, nc, self.keeps_factor(), condensed_mirrored(b)),
             BodyModel::HalfSpace { compliance, .. } => {
                 if compliance.fft(crate::halfspace::fft::uniform_grid(&self.surface).is_some(), nc) { 5400 * nc as u64 } else { 72 * (nc as u64).saturating_mul(nc as u64) }
             }
@@ -199,12 +206,11 @@ impl Model {
     pub fn analysis(&self, pattern: SymbolicSparseColMatRef<'_, usize>) -> Result<Arc<Analysis>> {
         let body = self.fe_body("condensing K")?;
         let dofs: Vec<_> = self.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-        let rigid = body.rigid_modes();
-        match body.mirror().filter(|_| rigid.is_empty()) {
+        match body.mirror().filter(|_| condensed_mirrored(body)) {
             Some(mirror) => Analysis::mirrored(pattern, &dofs, &mirror),
             None => {
                 let order = crate::ordering::nested_dissection(pattern, &body.dof_positions())?;
-                Analysis::new(pattern, &dofs, Some(&order), &rigid)
+                Analysis::new(pattern, &dofs, Some(&order), &body.rigid_modes())
             }
         }
     }
