@@ -278,19 +278,43 @@ impl Body {
         let e = self.mesh.dims().map(|d| d - 1);
         crate::sizes::require(&format!("assembling K of {} x {} x {} elements", e[0], e[1], e[2]), crate::mesh::assembly_bytes(e)?)?;
         // The pattern: column by column (free DOFs are numbered node by node, so the
-        // rows of a column are the neighbours' free DOFs in node order).
+        // rows of a column are the neighbours' free DOFs in node order). Each column's
+        // length is known from the mesh, so the two halves of the nodes fill their
+        // columns side by side.
+        let free = |n: usize| self.node_dofs(n).iter().flatten().count();
         let mut col_ptr = Vec::with_capacity(self.n_free + 1);
-        let mut row_idx = Vec::with_capacity(81 * self.n_free);
         col_ptr.push(0);
-        let mut rows = Vec::with_capacity(81);
+        let mut nnz = 0;
         for node in 0..self.mesh.n_nodes() {
-            rows.clear();
-            self.neighbours(node, |n, _| rows.extend(self.node_dofs(n).iter().flatten()));
-            for _ in self.node_dofs(node).iter().flatten() {
-                row_idx.extend_from_slice(&rows);
-                col_ptr.push(row_idx.len());
+            let mut len = 0;
+            self.neighbours(node, |n, _| len += free(n));
+            for _ in 0..free(node) {
+                nnz += len;
+                col_ptr.push(nnz);
             }
         }
+        let mut row_idx = vec![0usize; col_ptr[self.n_free]];
+        let fill = |nodes: std::ops::Range<usize>, out: &mut [usize]| {
+            let mut at = 0;
+            for node in nodes.filter(|&n| free(n) > 0) {
+                let start = at;
+                self.neighbours(node, |n, _| {
+                    for d in self.node_dofs(n).iter().flatten() {
+                        out[at] = *d;
+                        at += 1;
+                    }
+                });
+                let len = at - start;
+                for _ in 1..free(node) {
+                    out.copy_within(start..start + len, at);
+                    at += len;
+                }
+            }
+        };
+        let half = self.mesh.n_nodes() / 2;
+        let columns_below: usize = (0..half).map(free).sum();
+        let (low, high) = row_idx.split_at_mut(col_ptr[columns_below]);
+        rayon::join(|| fill(0..half, low), || fill(half..self.mesh.n_nodes(), high));
         Ok(SymbolicSparseColMat::new_checked(self.n_free, self.n_free, col_ptr, None, row_idx))
     }
 
