@@ -340,28 +340,40 @@ impl Body {
         const CORNER: [[usize; 3]; 8] = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]];
         let code = |a: usize, b: usize| (0..3).map(|d| (CORNER[b][d] + 1 - CORNER[a][d]) * [1, 3, 9][d]).sum::<usize>();
         let codes: [[usize; 8]; 8] = std::array::from_fn(|a| std::array::from_fn(|b| code(a, b)));
-        let mut values = crate::sizes::zeros(row_idx.len());
-        for el in self.mesh.elements() {
-            let nodes = self.mesh.element_nodes(el);
-            let (x0, x6) = (self.mesh.coords(nodes[0]), self.mesh.coords(nodes[6]));
-            let ke = box_stiffness([x6[0] - x0[0], x6[1] - x0[1], x6[2] - x0[2]], &self.material);
-            let dofs: [Option<usize>; 24] = std::array::from_fn(|i| self.dof_map[3 * nodes[i / 3] + i % 3]);
-            for jl in 0..24 {
-                let Some(c) = dofs[jl] else { continue };
-                let a = jl / 3;
-                for b in 0..8 {
-                    // The node's free DOFs are consecutive rows of the column.
-                    let Some(first) = (0..3).find_map(|x| dofs[3 * b + x]) else { continue };
-                    let p = col_ptr[c] + offset[27 * nodes[a] + codes[a][b]] as usize;
-                    debug_assert_eq!(row_idx[p], first, "the pattern holds every element's DOFs");
-                    for x in 0..3 {
-                        if let Some(r) = dofs[3 * b + x] {
-                            values[p + (r - first)] += ke[3 * b + x][jl];
+        // The two halves of the nodes assemble their own columns side by side: each
+        // takes the elements with a node in its half, and of those the columns it holds.
+        let assemble = |nodes_in: std::ops::Range<usize>, out: &mut [f64], base: usize| {
+            for el in self.mesh.elements() {
+                let nodes = self.mesh.element_nodes(el);
+                if !nodes.iter().any(|n| nodes_in.contains(n)) {
+                    continue;
+                }
+                let (x0, x6) = (self.mesh.coords(nodes[0]), self.mesh.coords(nodes[6]));
+                let ke = box_stiffness([x6[0] - x0[0], x6[1] - x0[1], x6[2] - x0[2]], &self.material);
+                let dofs: [Option<usize>; 24] = std::array::from_fn(|i| self.dof_map[3 * nodes[i / 3] + i % 3]);
+                for jl in 0..24 {
+                    let a = jl / 3;
+                    let Some(c) = dofs[jl].filter(|_| nodes_in.contains(&nodes[a])) else { continue };
+                    for b in 0..8 {
+                        // The node's free DOFs are consecutive rows of the column.
+                        let Some(first) = (0..3).find_map(|x| dofs[3 * b + x]) else { continue };
+                        let p = col_ptr[c] + offset[27 * nodes[a] + codes[a][b]] as usize;
+                        debug_assert_eq!(row_idx[p], first, "the pattern holds every element's DOFs");
+                        for x in 0..3 {
+                            if let Some(r) = dofs[3 * b + x] {
+                                out[p - base + (r - first)] += ke[3 * b + x][jl];
+                            }
                         }
                     }
                 }
             }
-        }
+        };
+        let mut values = crate::sizes::zeros(row_idx.len());
+        let half = n_nodes / 2;
+        let columns_below: usize = (0..half).map(|n| self.node_dofs(n).iter().flatten().count()).sum();
+        let split = col_ptr[columns_below];
+        let (low, high) = values.split_at_mut(split);
+        rayon::join(|| assemble(0..half, low, 0), || assemble(half..n_nodes, high, split));
         values
     }
 
