@@ -52,16 +52,15 @@ impl Mirror {
         // A fixed sequence (Weyl): the probe and so the outcome are reproducible.
         let x: Vec<f64> = (0..n).map(|i| ((i as f64 * 0.618_033_988_749_895).fract() - 0.5) * (1.0 + (i % 7) as f64)).collect();
         let rx: Vec<f64> = (0..n).map(|i| x[self.image[i]]).collect();
-        let product = |v: &[f64]| {
-            let mut out = vec![0.0; n];
-            for j in 0..n {
-                for (i, a) in k.row_idx_of_col(j).zip(k.val_of_col(j)) {
-                    out[i] += a * v[j];
-                }
+        // K x and K R x in one pass over K.
+        let (mut kx, mut krx) = (vec![0.0; n], vec![0.0; n]);
+        for j in 0..n {
+            let (xj, rxj) = (x[j], rx[j]);
+            for (i, a) in k.row_idx_of_col(j).zip(k.val_of_col(j)) {
+                kx[i] += a * xj;
+                krx[i] += a * rxj;
             }
-            out
-        };
-        let (kx, krx) = (product(&x), product(&rx));
+        }
         let scale = kx.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         (0..n).all(|i| (krx[i] - kx[self.image[i]]).abs() <= 1e-10 * scale)
     }
