@@ -206,6 +206,18 @@ impl Body {
         [self.dof_map[3 * node], self.dof_map[3 * node + 1], self.dof_map[3 * node + 2]]
     }
 
+    /// The number of free DOFs of `node`.
+    fn n_node_dofs(&self, node: usize) -> usize {
+        self.node_dofs(node).iter().flatten().count()
+    }
+
+    /// The halves of the nodes whose columns of K two cores fill side by side: the
+    /// first node of the second half, and the number of columns (free DOFs) before it.
+    fn node_halves(&self) -> (usize, usize) {
+        let half = self.mesh.n_nodes() / 2;
+        (half, (0..half).map(|n| self.n_node_dofs(n)).sum())
+    }
+
     /// The position of each free DOF's node (m), for the nested dissection of K.
     pub fn dof_positions(&self) -> Vec<[f64; 3]> {
         let mut xyz = vec![[0.0; 3]; self.n_free];
@@ -281,7 +293,7 @@ impl Body {
         // rows of a column are the neighbours' free DOFs in node order). Each column's
         // length is known from the mesh, so the two halves of the nodes fill their
         // columns side by side.
-        let free = |n: usize| self.node_dofs(n).iter().flatten().count();
+        let free = |n: usize| self.n_node_dofs(n);
         let mut col_ptr = Vec::with_capacity(self.n_free + 1);
         col_ptr.push(0);
         let mut nnz = 0;
@@ -311,8 +323,7 @@ impl Body {
                 }
             }
         };
-        let half = self.mesh.n_nodes() / 2;
-        let columns_below: usize = (0..half).map(free).sum();
+        let (half, columns_below) = self.node_halves();
         let (low, high) = row_idx.split_at_mut(col_ptr[columns_below]);
         rayon::join(|| fill(0..half, low), || fill(half..self.mesh.n_nodes(), high));
         Ok(SymbolicSparseColMat::new_checked(self.n_free, self.n_free, col_ptr, None, row_idx))
@@ -329,7 +340,7 @@ impl Body {
         for node in 0..n_nodes {
             let mut at = 0;
             self.neighbours(node, |n, code| {
-                let free = self.node_dofs(n).iter().flatten().count();
+                let free = self.n_node_dofs(n);
                 if free > 0 {
                     offset[27 * node + code] = at;
                 }
@@ -369,8 +380,7 @@ impl Body {
             }
         };
         let mut values = crate::sizes::zeros(row_idx.len());
-        let half = n_nodes / 2;
-        let columns_below: usize = (0..half).map(|n| self.node_dofs(n).iter().flatten().count()).sum();
+        let (half, columns_below) = self.node_halves();
         let split = col_ptr[columns_below];
         let (low, high) = values.split_at_mut(split);
         rayon::join(|| assemble(0..half, low, 0), || assemble(half..n_nodes, high, split));
