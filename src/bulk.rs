@@ -46,6 +46,23 @@ impl Convolution for crate::halfspace::periodic::PeriodicOperator {
     }
 }
 
+/// `out += s w`, each entry by its own product and sum (no fused multiply-add: the same
+/// values on every CPU).
+#[inline(always)]
+fn axpy(out: &mut [f64], w: &[f64], s: f64) {
+    for (o, wc) in out.iter_mut().zip(w) {
+        *o += wc * s;
+    }
+}
+
+/// `axpy` in 4-wide registers (the program is built for any x86-64, whose vectors are 2
+/// wide; Newton's products with a dense W spend their time here).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn axpy_avx2(out: &mut [f64], w: &[f64], s: f64) {
+    axpy(out, w, s)
+}
+
 impl<'a> Operator<'a> {
     /// Rows of W (3 per node).
     pub fn dim(&self) -> usize {
@@ -54,18 +71,20 @@ impl<'a> Operator<'a> {
             Operator::Fft(_, d) => 3 * d.len(),
         }
     }
-    /// `out += sign W z`. The dense form reads only the columns where `z != 0`: large
-    /// dense patches are bound by reading W.
+    /// `out += sign W z` (`sign` = 1 or -1: `sign z_c` scales column c exactly). The dense
+    /// form reads only the columns where `z != 0`: large dense patches are bound by
+    /// reading W.
     pub fn apply(&self, z: &[f64], sign: f64, out: &mut [f64]) {
         match self {
             Operator::Dense(w) => {
-                for (col, &zc) in z.iter().enumerate() {
-                    if zc != 0.0 {
-                        for (o, wc) in out.iter_mut().zip(w.col_as_slice(col)) {
-                            *o += sign * wc * zc;
-                        }
-                    }
+                let columns = || z.iter().enumerate().filter(|(_, zc)| **zc != 0.0);
+                #[cfg(target_arch = "x86_64")]
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU has AVX2.
+                    columns().for_each(|(col, &zc)| unsafe { axpy_avx2(out, w.col_as_slice(col), sign * zc) });
+                    return;
                 }
+                columns().for_each(|(col, &zc)| axpy(out, w.col_as_slice(col), sign * zc));
             }
             Operator::Fft(op, _) => op.apply(z, sign, out),
         }
