@@ -206,7 +206,7 @@ impl Model {
     pub fn analysis(&self, pattern: SymbolicSparseColMatRef<'_, usize>) -> Result<Arc<Analysis>> {
         let body = self.fe_body("condensing K")?;
         let dofs: Vec<_> = self.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-        match body.mirror().filter(|_| condensed_mirrored(body)) {
+        match condensed_mirrored(body).then(|| body.mirror()).flatten() {
             Some(mirror) => Analysis::mirrored(pattern, &dofs, &mirror),
             None => {
                 let order = crate::ordering::nested_dissection(pattern, &body.dof_positions())?;
