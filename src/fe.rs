@@ -293,14 +293,13 @@ impl Body {
         // rows of a column are the neighbours' free DOFs in node order). Each column's
         // length is known from the mesh, so the two halves of the nodes fill their
         // columns side by side.
-        let free = |n: usize| self.n_node_dofs(n);
         let mut col_ptr = Vec::with_capacity(self.n_free + 1);
         col_ptr.push(0);
         let mut nnz = 0;
         for node in 0..self.mesh.n_nodes() {
             let mut len = 0;
-            self.neighbours(node, |n, _| len += free(n));
-            for _ in 0..free(node) {
+            self.neighbours(node, |n, _| len += self.n_node_dofs(n));
+            for _ in 0..self.n_node_dofs(node) {
                 nnz += len;
                 col_ptr.push(nnz);
             }
@@ -308,7 +307,7 @@ impl Body {
         let mut row_idx = vec![0usize; col_ptr[self.n_free]];
         let fill = |nodes: std::ops::Range<usize>, out: &mut [usize]| {
             let mut at = 0;
-            for node in nodes.filter(|&n| free(n) > 0) {
+            for node in nodes.filter(|&n| self.n_node_dofs(n) > 0) {
                 let start = at;
                 self.neighbours(node, |n, _| {
                     for d in self.node_dofs(n).iter().flatten() {
@@ -317,7 +316,7 @@ impl Body {
                     }
                 });
                 let len = at - start;
-                for _ in 1..free(node) {
+                for _ in 1..self.n_node_dofs(node) {
                     out.copy_within(start..start + len, at);
                     at += len;
                 }
