@@ -46,23 +46,6 @@ impl Convolution for crate::halfspace::periodic::PeriodicOperator {
     }
 }
 
-/// `out += s w`, each entry by its own product and sum (no fused multiply-add: the same
-/// values on every CPU).
-#[inline(always)]
-fn axpy(out: &mut [f64], w: &[f64], s: f64) {
-    for (o, wc) in out.iter_mut().zip(w) {
-        *o += wc * s;
-    }
-}
-
-/// `axpy` in 4-wide registers (the program is built for any x86-64, whose vectors are 2
-/// wide; Newton's products with a dense W spend their time here).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn axpy_avx2(out: &mut [f64], w: &[f64], s: f64) {
-    axpy(out, w, s)
-}
-
 impl<'a> Operator<'a> {
     /// Rows of W (3 per node).
     pub fn dim(&self) -> usize {
@@ -77,14 +60,7 @@ impl<'a> Operator<'a> {
     pub fn apply(&self, z: &[f64], sign: f64, out: &mut [f64]) {
         match self {
             Operator::Dense(w) => {
-                let columns = || z.iter().enumerate().filter(|(_, zc)| **zc != 0.0);
-                #[cfg(target_arch = "x86_64")]
-                if std::arch::is_x86_feature_detected!("avx2") {
-                    // SAFETY: the CPU has AVX2.
-                    columns().for_each(|(col, &zc)| unsafe { axpy_avx2(out, w.col_as_slice(col), sign * zc) });
-                    return;
-                }
-                columns().for_each(|(col, &zc)| axpy(out, w.col_as_slice(col), sign * zc));
+                z.iter().enumerate().filter(|(_, zc)| **zc != 0.0).for_each(|(col, &zc)| crate::kernels::axpy(out, w.col_as_slice(col), sign * zc));
             }
             Operator::Fft(op, _) => op.apply(z, sign, out),
         }

@@ -22,6 +22,7 @@ pub mod fe;
 pub mod halfspace;
 pub mod hash;
 pub mod jump;
+mod kernels;
 pub mod laws;
 pub mod mesh;
 pub mod mirror;

@@ -161,33 +161,32 @@ impl Tree<'_> {
             }
         }
         // Each child's pattern in this front's rows (both sorted: a merge).
-        let locs: Vec<Vec<usize>> = kids
+        let locs: Vec<Rows> = kids
             .iter()
             .map(|&k| {
                 let mut q = 0;
-                self.pattern[k]
-                    .iter()
-                    .map(|&row| {
-                        if row < s1 {
-                            row - s0
-                        } else {
-                            while pat[q] != row {
-                                q += 1;
+                Rows::new(
+                    self.pattern[k]
+                        .iter()
+                        .map(|&row| {
+                            if row < s1 {
+                                row - s0
+                            } else {
+                                while pat[q] != row {
+                                    q += 1;
+                                }
+                                c + q
                             }
-                            c + q
-                        }
-                    })
-                    .collect()
+                        })
+                        .collect(),
+                )
             })
             .collect();
         // Children's updates to this front's columns, before its factorisation.
         for (update, loc) in updates.iter().zip(&locs) {
-            let rc = loc.len();
-            for (b, &lb) in loc.iter().enumerate().take_while(|(_, &lb)| lb < c) {
-                let (src, dst) = (&update[b * rc..(b + 1) * rc], &mut v[lb * m..(lb + 1) * m]);
-                for a in b..rc {
-                    dst[loc[a]] += src[a];
-                }
+            let rc = loc.at.len();
+            for (b, &lb) in loc.at.iter().enumerate().take_while(|(_, &lb)| lb < c) {
+                loc.add_column(&mut v[lb * m..(lb + 1) * m], &update[b * rc..(b + 1) * rc], b, 0);
             }
         }
         let par = if front_flops(c, r) > self.parallel.front { Par::rayon(0) } else { Par::Seq };
@@ -207,16 +206,47 @@ impl Tree<'_> {
         drop(guard);
         pool.give(scratch);
         for (child, loc) in updates.into_iter().zip(&locs) {
-            let rc = loc.len();
-            for (b, &lb) in loc.iter().enumerate().skip_while(|(_, &lb)| lb < c) {
-                let (src, dst) = (&child[b * rc..(b + 1) * rc], &mut update[(lb - c) * r..(lb - c + 1) * r]);
-                for a in b..rc {
-                    dst[loc[a] - c] += src[a];
-                }
+            let rc = loc.at.len();
+            for (b, &lb) in loc.at.iter().enumerate().skip_while(|(_, &lb)| lb < c) {
+                loc.add_column(&mut update[(lb - c) * r..(lb - c + 1) * r], &child[b * rc..(b + 1) * rc], b, c);
             }
             pool.give(child);
         }
         Ok(update)
+    }
+}
+
+/// Where a child's update goes in its parent's front: the front's row of each of the
+/// child's rows (`at`, increasing), and for each, the end of the run of consecutive
+/// rows it is in (`run_end`): a run is added as one slice, in vector registers.
+struct Rows {
+    at: Vec<usize>,
+    run_end: Vec<usize>,
+}
+
+impl Rows {
+    fn new(at: Vec<usize>) -> Rows {
+        let mut run_end = vec![at.len(); at.len()];
+        for a in (0..at.len().saturating_sub(1)).rev() {
+            if at[a + 1] == at[a] + 1 {
+                run_end[a] = run_end[a + 1];
+            } else {
+                run_end[a] = a + 1;
+            }
+        }
+        Rows { at, run_end }
+    }
+
+    /// Adds column `b` of the child's update (`src`, its lower triangle: rows `b..`) to
+    /// `dst`, the front's column it goes to, whose row `at[a] - shift` takes row `a`. The
+    /// same sums as row by row (`1 * x` is `x`).
+    fn add_column(&self, dst: &mut [f64], src: &[f64], b: usize, shift: usize) {
+        let mut a = b;
+        while a < self.at.len() {
+            let (end, first) = (self.run_end[a], self.at[a] - shift);
+            crate::kernels::axpy(&mut dst[first..first + end - a], &src[a..end], 1.0);
+            a = end;
+        }
     }
 }
 
@@ -359,6 +389,34 @@ mod tests {
     /// Property (240 seeded cases): keeping only the supernodes from `keep_from` on (any
     /// of them, the others worked in reused buffers) gives exactly the whole factor's
     /// values of those supernodes, in sequence and in parallel.
+    /// A child's column is added run by run to the rows it goes to, as row by row would
+    /// (the same sums to the bit), over random increasing row maps.
+    #[test]
+    fn a_column_is_added_run_by_run_as_row_by_row() {
+        for seed in 0..200u64 {
+            let mut rng = Lcg(seed);
+            // Uniform on [0, 1).
+            let mut u = || (rng.next() + 1.0) / 2.0;
+            let len = 1 + (u() * 40.0) as usize;
+            let mut at = Vec::with_capacity(len);
+            let mut row = (u() * 3.0) as usize;
+            for _ in 0..len {
+                at.push(row);
+                row += if u() < 0.7 { 1 } else { 2 + (u() * 4.0) as usize };
+            }
+            let rows = Rows::new(at.clone());
+            let src: Vec<f64> = (0..len).map(|_| u() - 0.5).collect();
+            let (b, shift) = ((u() * len as f64) as usize, at[0].min(1));
+            let start: Vec<f64> = (0..row).map(|_| u()).collect();
+            let (mut runs, mut one_by_one) = (start.clone(), start);
+            rows.add_column(&mut runs, &src, b, shift);
+            for a in b..len {
+                one_by_one[at[a] - shift] += src[a];
+            }
+            assert!(runs.iter().zip(&one_by_one).all(|(x, y)| x.to_bits() == y.to_bits()), "seed {seed}: at {at:?} from {b}");
+        }
+    }
+
     #[test]
     fn the_kept_supernodes_are_those_of_the_whole_factor() {
         for seed in 0..240u64 {
