@@ -9,8 +9,6 @@
 //! value (finite numbers, non-negative wear, sizes, statuses).
 use crate::error::{invalid, Error, Result};
 pub use crate::hash::Hasher;
-use crate::laws::Status;
-use crate::state::{Foundation, State, StepReport};
 
 const MAGIC: &[u8; 8] = b"FRETCKPT";
 /// The format version written; images of other versions are refused (2: run
@@ -170,63 +168,6 @@ impl<'a> Reader<'a> {
         }
         Ok(())
     }
-}
-
-/// Writes a solver state.
-pub fn write_state(w: &mut Writer, s: &State) {
-    w.f64(s.time).usize(s.increments).f64(s.dissipation);
-    w.f64s(&[s.foundation.d_n, s.foundation.d_t, s.foundation.d_o]);
-    let l = &s.last;
-    for x in [l.newton.iterations, l.newton.line_search_reductions, l.newton.max_active_rows, l.newton.krylov_iterations, l.newton.chord_steps, l.substeps, l.open, l.stick, l.slip] {
-        w.usize(x);
-    }
-    w.f64s(&[l.newton.residual, l.dissipation, l.worn_volume, l.entry_worn_volume, l.rule_excess]);
-    for v in [&s.p, &s.alpha, &s.u, &s.external.u, &s.external.balance, &s.wear, &s.slip_path] {
-        w.f64s(v);
-    }
-    for v in [&s.slip_ref, &s.last_slip] {
-        w.f64s(v.as_flattened());
-    }
-    s.status.iter().for_each(|x| {
-        w.u64(*x as u64);
-    });
-}
-
-/// Reads a state of `n_nodes` contact nodes and `n_rigid` rigid modes, validated.
-pub fn read_state(r: &mut Reader, n_nodes: usize, n_rigid: usize) -> Result<State> {
-    let (time, increments, dissipation) = (r.f64("time")?, r.count("increments", usize::MAX)?, r.f64("dissipation")?);
-    let f = r.f64s("foundation", 3)?;
-    let mut last = StepReport::default();
-    let counts: Vec<usize> = (0..9).map(|_| r.count("a step count", usize::MAX)).collect::<Result<_>>()?;
-    [last.newton.iterations, last.newton.line_search_reductions, last.newton.max_active_rows, last.newton.krylov_iterations, last.newton.chord_steps, last.substeps, last.open, last.stick, last.slip] =
-        counts.try_into().unwrap();
-    let l = r.f64s("last step", 5)?;
-    (last.newton.residual, last.dissipation, last.worn_volume, last.entry_worn_volume, last.rule_excess) = (l[0], l[1], l[2], l[3], l[4]);
-    let n3 = crate::sizes::product("checkpoint", 3, n_nodes)?;
-    let p = r.f64s("P", n3)?;
-    let alpha = r.f64s("alpha", n_rigid)?;
-    let u = r.f64s("u", n3)?;
-    let external = crate::condense::LoadResponse { u: r.f64s("external u", n3)?, balance: r.f64s("external balance", n_rigid)? };
-    let wear = r.f64s("wear", n_nodes)?;
-    if let Some(i) = wear.iter().position(|w| *w < 0.0) {
-        return invalid!("checkpoint: wear gap of node {i} is negative ({})", wear[i]);
-    }
-    let slip_path = r.f64s("slip path", n_nodes)?;
-    if let Some(i) = slip_path.iter().position(|w| *w < 0.0) {
-        return invalid!("checkpoint: slip path of node {i} is negative ({})", slip_path[i]);
-    }
-    let pairs = |v: Vec<f64>| v.chunks(2).map(|c| [c[0], c[1]]).collect::<Vec<_>>();
-    let slip_ref = pairs(r.f64s("slip reference", 2 * n_nodes)?);
-    let last_slip = pairs(r.f64s("last slip", 2 * n_nodes)?);
-    let status = (0..n_nodes)
-        .map(|i| match r.u64()? {
-            0 => Ok(Status::Open),
-            1 => Ok(Status::Stick),
-            2 => Ok(Status::Slip),
-            x => invalid!("checkpoint: node {i} has an unknown contact status {x}"),
-        })
-        .collect::<Result<Vec<_>>>()?;
-    Ok(State { time, increments, p, alpha, u, slip_ref, wear, last_slip, slip_path, dissipation, status, foundation: Foundation { d_n: f[0], d_t: f[1], d_o: f[2] }, external, last })
 }
 
 #[cfg(test)]

@@ -675,7 +675,7 @@ impl Run {
         w.f64(t.peak_force.0).usize(t.peak_force.1).f64(t.peak_pressure.0).usize(t.peak_pressure.1).usize(t.peak_pressure.2);
         w.usize(t.cycle_peak.0).usize(t.cycle_peak.1).f64s(&t.cycle_peak.2);
         w.f64(t.worn_volume).f64(t.entry_worn_volume).f64(t.rule_excess);
-        crate::checkpoint::write_state(&mut w, state);
+        state.write(&mut w);
         w.usize(recent.len());
         for (k, v) in recent {
             w.usize(*k).f64s(v);
@@ -720,7 +720,7 @@ impl Run {
             entry_worn_volume: r.f64("the volume worn in contact-entry increments")?,
             rule_excess: r.f64("the wear rule's excess over the trapezoidal rule")?,
         };
-        let state = crate::checkpoint::read_state(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid())?;
+        let state = crate::state::State::read(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid())?;
         let len = 3 * self.solver.n_nodes() + self.solver.bulk().n_rigid();
         let mut recent = std::collections::BTreeMap::new();
         for _ in 0..r.count("stored cycle starts", self.steps.len())? {

@@ -339,7 +339,7 @@ impl Solver {
     /// (the C ABI's foundation position).
     pub fn save(&self, extra: &[f64]) -> Vec<u8> {
         let mut w = crate::checkpoint::Writer::new(crate::checkpoint::Kind::Solver, self.fingerprint());
-        crate::checkpoint::write_state(&mut w, &self.state);
+        self.state.write(&mut w);
         w.f64s(extra);
         w.finish()
     }
@@ -348,7 +348,7 @@ impl Solver {
     /// The state is untouched when the checkpoint is refused.
     pub fn restore(&mut self, bytes: &[u8], n_extra: usize) -> Result<Vec<f64>> {
         let mut r = crate::checkpoint::Reader::open(bytes, crate::checkpoint::Kind::Solver, self.fingerprint())?;
-        let state = crate::checkpoint::read_state(&mut r, self.n_nodes(), self.bulk.n_rigid())?;
+        let state = State::read(&mut r, self.n_nodes(), self.bulk.n_rigid())?;
         let extra = r.f64s("extra values", n_extra)?;
         r.end()?;
         self.set_state(state)?;

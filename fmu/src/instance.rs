@@ -2,7 +2,7 @@
 //! FMI 3.0's step mode follows), the parameters, inputs and outputs of `variables`
 //! (addressed by their place in the table and the element of an array), and the step
 //! solver of the scene.
-use crate::variables::{self, Causality, Kind, Role, Var};
+use crate::variables::{self, Causality, Kind, Role, Var, DEFAULT_CUTS};
 use fretting::checkpoint::{Hasher, Kind as Image, Reader, Writer};
 use fretting::newton::Tolerance;
 use fretting::scene::Scene;
@@ -161,9 +161,6 @@ pub struct Instance {
     /// the step reaches `input + derivative * h`; zero (hold) unless set for it.
     derivatives: Vec<f64>,
 }
-
-/// `max_cuts` at the start: a failed increment is halved up to four times.
-pub const DEFAULT_CUTS: i32 = 4;
 
 impl Instance {
     /// Reads `resources/scene.toml` and checks the GUID against it.
@@ -700,7 +697,7 @@ impl Snapshot {
         w.usize(self.inputs.len()).f64s(&self.inputs).f64s(&self.previous_inputs);
         w.u64(self.state.is_some() as u64);
         if let Some(s) = &self.state {
-            fretting::checkpoint::write_state(&mut w, s);
+            s.write(&mut w);
         }
         w.finish()
     }
@@ -734,7 +731,7 @@ impl Snapshot {
         let inputs = r.f64s("inputs", n)?;
         let previous_inputs = r.f64s("previous inputs", n)?;
         let state = match r.count("state flag", 1)? {
-            1 => Some(fretting::checkpoint::read_state(&mut r, inst.packaged.model.surface.len(), inst.packaged.model.body.rigid_modes())?),
+            1 => Some(fretting::state::State::read(&mut r, inst.packaged.model.surface.len(), inst.packaged.model.body.rigid_modes())?),
             _ => None,
         };
         r.end()?;

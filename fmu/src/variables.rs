@@ -9,6 +9,9 @@ use std::fmt::Write as _;
 /// scalars for scenes up to this size (FMI 3.0 has them as arrays at any size).
 pub const MAX_NODE_OUTPUTS: usize = 2500;
 
+/// `max_cuts` at the start: a failed increment is halved up to four times.
+pub const DEFAULT_CUTS: i32 = 4;
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
     Real,
@@ -153,7 +156,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             role: Role::MaxCuts,
             unit: None,
             description: "Halvings of a solver increment that fails before the step is discarded (0: none); a step that still fails ends the simulation (fmi2Terminated)".into(),
-            start: Some(Start::Integer(crate::instance::DEFAULT_CUTS)),
+            start: Some(Start::Integer(DEFAULT_CUTS)),
             dims: vec![],
         },
         real("tolerance", Parameter, Role::Tolerance, None, "Newton termination |H| <= tolerance |P| (relative); 0 keeps the scene's test", Some(tol)),
