@@ -6,7 +6,8 @@
 //! u64, reals as f64. Opening an image checks the checksum first (a flipped byte is
 //! reported as corruption), then the version, the kind and the fingerprint (an image of
 //! another model with the same number of nodes is refused); decoding validates every
-//! value (finite numbers, non-negative wear, sizes, statuses).
+//! value: finite numbers and sizes here, and what each type reads through it (the state's
+//! non-negative wear and known statuses, `State::read`).
 use crate::error::{invalid, Error, Result};
 pub use crate::hash::Hasher;
 

@@ -144,7 +144,7 @@ impl State {
         let p = r.f64s("P", n3)?;
         let alpha = r.f64s("alpha", n_rigid)?;
         let u = r.f64s("u", n3)?;
-        let external = crate::condense::LoadResponse { u: r.f64s("external u", n3)?, balance: r.f64s("external balance", n_rigid)? };
+        let external = LoadResponse { u: r.f64s("external u", n3)?, balance: r.f64s("external balance", n_rigid)? };
         let wear = r.f64s("wear", n_nodes)?;
         if let Some(i) = wear.iter().position(|w| *w < 0.0) {
             return invalid!("checkpoint: wear gap of node {i} is negative ({})", wear[i]);
