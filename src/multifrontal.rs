@@ -228,11 +228,7 @@ impl Rows {
     fn new(at: Vec<usize>) -> Rows {
         let mut run_end = vec![at.len(); at.len()];
         for a in (0..at.len().saturating_sub(1)).rev() {
-            if at[a + 1] == at[a] + 1 {
-                run_end[a] = run_end[a + 1];
-            } else {
-                run_end[a] = a + 1;
-            }
+            run_end[a] = if at[a + 1] == at[a] + 1 { run_end[a + 1] } else { a + 1 };
         }
         Rows { at, run_end }
     }
