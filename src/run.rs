@@ -316,6 +316,8 @@ impl Run {
         let mut output = Output::open(dir, &names, self.scene.model.modelled_fraction(), opts.resume.then_some(self.next))?;
         observe(self, Event::Start);
         let mut last_checkpoint = Instant::now();
+        // Whether the run has moved on since its last checkpoint (a fresh run has none yet).
+        let mut unsaved = !opts.resume;
         let mut reference: Option<Vec<f64>> = None;
         let mut check_mark = None;
         self.interrupted = false;
@@ -344,6 +346,7 @@ impl Run {
                     });
                 }
             };
+            unsaved = true;
             let state = self.solver.state();
             output.record(&step, &self.scene.model.surface, state, &self.solver.summary(), self.totals.seconds)?;
             let out_point = self.scene.is_output(&step);
@@ -379,14 +382,17 @@ impl Run {
             // Checkpointed after a jump's judgement, before the next jump.
             if step.cycle_end && (out_point || last_checkpoint.elapsed().as_secs() >= 30) {
                 output.checkpoint(&self.checkpoint())?;
-                last_checkpoint = Instant::now();
+                (last_checkpoint, unsaved) = (Instant::now(), false);
             }
             if let Some(j) = judged {
                 self.jump(j.state, j.rates)?;
+                unsaved = true;
             }
         }
         observe(self, Event::Stop);
-        output.checkpoint(&self.checkpoint())?;
+        if unsaved {
+            output.checkpoint(&self.checkpoint())?;
+        }
         let summary = self.summary(self.setup_seconds + wall.elapsed().as_secs_f64(), self.totals.increments - computed, output.snapshots.len(), dir);
         let path = dir.join("summary.txt");
         std::fs::write(&path, &summary).map_err(|e| Error::io(&path, e))?;

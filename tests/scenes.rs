@@ -515,3 +515,24 @@ fn trapezoidal_wear_rule_removes_most_of_the_first_loadings_time_step_error() {
     eprintln!("at k = 1e-8 the rules differ by {difference:+.5} of the paper's, estimated {estimate:+.5}");
     assert!((estimate - difference).abs() < 0.1 * difference.abs(), "k = 1e-8: the rules differ by {difference:+.5}, estimated {estimate:+.5}");
 }
+
+/// The checkpoint on disk is the run's state at every stop: stopped between output
+/// points (written once the loop ends), finished (written at the last cycle's end, not
+/// again), and resumed with nothing left to do (left as it was).
+#[test]
+fn the_checkpoint_on_disk_is_the_state_at_every_stop() {
+    let (_, text) = scene("halfspace_fretting_wear.toml");
+    let text = text.replace("repeat = 200", "repeat = 3").replace("every = 50", "every = 2");
+    let out = std::env::temp_dir().join(format!("fretting-checkpoint-stops-{}", std::process::id()));
+    let on_disk = || std::fs::read(out.join("checkpoint.bin")).unwrap();
+    for (opts, what) in [
+        (fretting::run::RunOptions { replace: true, stop_after: Some(13), ..Default::default() }, "stopped mid-cycle"),
+        (fretting::run::RunOptions { resume: true, ..Default::default() }, "finished"),
+        (fretting::run::RunOptions { resume: true, ..Default::default() }, "resumed when finished"),
+    ] {
+        let mut run = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
+        run.execute(&out, &opts, &mut |_, _| {}).unwrap();
+        assert!(on_disk() == run.checkpoint(), "{what}: checkpoint.bin is not the run's state after increment {}", run.next);
+    }
+    std::fs::remove_dir_all(&out).ok();
+}
