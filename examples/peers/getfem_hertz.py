@@ -170,20 +170,8 @@ def compare(n, mu, repeat, tmp):
     script = os.path.join(tmp, "getfem_model.py")
     with open(script, "w") as f:
         f.write(GETFEM)
-    path = os.path.join(tmp, f"hertz_{n}_{mu}.toml")
-    with open(path, "w") as f:
-        f.write(scene(n, mu))
-    g_best = f_best = None
-    for k in range(repeat):
-        g = timed(["/usr/bin/python3", script, str(n), str(mu), json.dumps(x), json.dumps(z)])
-        out = os.path.join(tmp, f"out_{n}_{mu}_{k}")
-        f = timed([FRETTING, "run", path, "--out", out, "--quiet"])
-        g_best = g if g_best is None or g[0] < g_best[0] else g_best
-        f_best = (f, out) if f_best is None or f[0] < f_best[0][0] else f_best
+    g_best, (fw, fmb, f_p, f_pmax) = alternate(n, mu, repeat, tmp, ["/usr/bin/python3", script, str(n), str(mu), json.dumps(x), json.dumps(z)])
     gj = json.loads(g_best[2])
-    (fw, fmb, _), out = f_best
-    last = list(csv.DictReader(open(os.path.join(out, "history.csv"))))[-1]
-    f_p, f_pmax = 4 * float(last["normal_force_N"]), float(last["max_pressure_Pa"])
     return {
         "n": n, "mu": mu, "dofs": gj["dofs"],
         "getfem_s": g_best[0], "getfem_mb": g_best[1], "getfem_newton": gj["iterations"], "getfem_P_err": gj["P_full"] / P_HERTZ - 1, "getfem_pmax_err": gj["p_max"] / P0 - 1,
@@ -192,26 +180,56 @@ def compare(n, mu, repeat, tmp):
     }
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def alternate(n, mu, repeat, tmp, peer, cwd=None):
+    """The peer's command `peer` (run in `cwd`) and fretting on the punch of mesh n and
+    friction mu, alternating, `repeat` times: the peer's best (wall s, MB, its output) and
+    fretting's (wall s, MB, full-body force P, largest pressure; the scene models a
+    quarter)."""
+    path = os.path.join(tmp, f"hertz_{n}_{mu}.toml")
+    with open(path, "w") as f:
+        f.write(scene(n, mu))
+    p_best = f_best = None
+    for k in range(repeat):
+        p = timed(peer, cwd=cwd)
+        out = os.path.join(tmp, f"out_{n}_{mu}_{k}")
+        f = timed([FRETTING, "run", path, "--out", out, "--quiet"])
+        p_best = p if p_best is None or p[0] < p_best[0] else p_best
+        f_best = (f, out) if f_best is None or f[0] < f_best[0][0] else f_best
+    (fw, fmb, _), out = f_best
+    last = list(csv.DictReader(open(os.path.join(out, "history.csv"))))[-1]
+    return p_best, (fw, fmb, 4 * float(last["normal_force_N"]), float(last["max_pressure_Pa"]))
+
+
+def command_line(doc, peer):
+    """The options of the punch's side-by-side scripts; `peer` names the other code."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--n", type=int, default=5, help="elements per side of the patch (10: the paper's mesh)")
     ap.add_argument("--mu", type=float, action="append", help="friction coefficients (default 0 and 0.3)")
     ap.add_argument("--repeat", type=int, default=2)
-    ap.add_argument("--paper", action="store_true", help="also n = 10, the paper's mesh (GetFEM takes minutes)")
-    a = ap.parse_args()
+    ap.add_argument("--paper", action="store_true", help=f"also n = 10, the paper's mesh ({peer} takes minutes)")
+    return ap.parse_args()
+
+
+def cases(a, compare):
+    """(n, mu, compare(n, mu, repeat, tmp)) for each mesh and friction of the command line
+    `a`, in one temporary directory."""
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in [a.n] + ([10] if a.paper and a.n != 10 else []):
+            for mu in a.mu or [0.0, 0.3]:
+                yield n, mu, compare(n, mu, a.repeat, tmp)
+
+
+def main():
+    a = command_line(__doc__, "GetFEM")
     if not os.path.exists(FRETTING):
         sys.exit("build fretting first: cargo build --release")
     ensure_getfem()
-    meshes = [a.n] + ([10] if a.paper and a.n != 10 else [])
     print(f"# {datetime.date.today()}, python3 examples/peers/getfem_hertz.py {' '.join(sys.argv[1:])}")
     print("| mesh n | DOFs | mu | GetFEM s (MB, Newton it.) | fretting s (MB) | ratio | P / P_Hertz - 1: GetFEM, fretting | p_max / p0 - 1: GetFEM, fretting | P fretting / P GetFEM - 1 |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
-    with tempfile.TemporaryDirectory() as tmp:
-        for n in meshes:
-            for mu in a.mu or [0.0, 0.3]:
-                r = compare(n, mu, a.repeat, tmp)
-                print(f"| {n} | {r['dofs']} | {mu} | {r['getfem_s']:.2f} ({r['getfem_mb']:.0f}, {r['getfem_newton']}) | {r['fretting_s']:.3f} ({r['fretting_mb']:.0f}) | {r['ratio']:.0f} | "
-                      f"{r['getfem_P_err']:+.2%}, {r['fretting_P_err']:+.2%} | {r['getfem_pmax_err']:+.1%}, {r['fretting_pmax_err']:+.1%} | {r['P_difference']:+.2%} |", flush=True)
+    for n, mu, r in cases(a, compare):
+        print(f"| {n} | {r['dofs']} | {mu} | {r['getfem_s']:.2f} ({r['getfem_mb']:.0f}, {r['getfem_newton']}) | {r['fretting_s']:.3f} ({r['fretting_mb']:.0f}) | {r['ratio']:.0f} | "
+              f"{r['getfem_P_err']:+.2%}, {r['fretting_P_err']:+.2%} | {r['getfem_pmax_err']:+.1%}, {r['fretting_pmax_err']:+.1%} | {r['P_difference']:+.2%} |", flush=True)
 
 
 if __name__ == "__main__":
