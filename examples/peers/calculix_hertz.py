@@ -20,9 +20,9 @@ each other.
 
 The two codes must agree: P to 0.5 % and p_max to 1 % (the exit status says whether they
 do; the test command runs n = 5). Both solve the same discrete problem but for
-CalculiX's penalty: its penetration, about 0.1-0.2 % of the indentation, lowers its P by
-1.5 times that (P grows as the indentation to the power 1.5); measured, they differ by
-0.11-0.12 % in P and 0.2-0.3 % in p_max on n = 5.
+CalculiX's penalty: its penetration, at most 0.17 % of the indentation on n = 5 (the
+largest pressure over the slope), makes its P smaller; measured, they differ by
+0.11-0.12 % in P and 0.16-0.24 % in p_max on n = 5, half that on n = 10.
 
     python3 examples/peers/calculix_hertz.py [--n 5] [--repeat 2] [--mu 0.3] [--paper]
 
