@@ -4,15 +4,15 @@ node-to-surface penalty contact with Coulomb friction and its own Newton, SPOOLE
 fretting on the same Hertz punch as examples/peers/getfem_hertz.py (whose mesh, scene
 and Hertz figures this script imports): the quarter of a 1 m steel block, bottom
 clamped, symmetry planes x = 0 and y = 0, the 0.1 x 0.1 m patch of its top face pressed
-by a rigid sphere R = 100 m (gap 5e-3 (x^2 + y^2)) to 0.07 mm in 40 equal increments;
-mu = 0 and 0.3.
+by a rigid sphere R = 100 m (gap 5e-3 (x^2 + y^2)) to 0.07 mm in 40 equal increments
+(CalculiX cuts them back where its Newton diverges); mu = 0 and 0.3.
 
 In CalculiX the sphere is a layer of C3D8 elements whose lower face is the paraboloid,
 every node of it moved down together (a rigid indenter); its face grid halves the
 patch's element, so every contact node of the block lies under one of its nodes, where
 the faceted paraboloid is exact. The contact's penalty (normal and tangential, Pa/m) is
 100 E / h for the patch's element size h: the penetration under the largest pressure is
-then about 0.1 % of the indentation. Each code runs as a child process timed end to end
+then 0.09-0.17 % of the indentation. Each code runs as a child process timed end to end
 (wall seconds, setup included, both on every core: CalculiX with OMP_NUM_THREADS),
 alternating, best of --repeat runs. Accuracy as in getfem_hertz.py: the full-body force
 P and the largest nodal pressure p_max against Hertz, and P of the two codes against
@@ -151,7 +151,10 @@ def compare(n, mu, repeat, tmp):
     text = deck(n, mu)
     with open(job + ".inp", "w") as f:
         f.write(text)
-    c_best, (fw, fmb, f_p, f_pmax) = alternate(n, mu, repeat, tmp, ["env", f"OMP_NUM_THREADS={os.cpu_count() or 1}", "ccx", os.path.basename(job)], cwd=tmp)
+    try:
+        c_best, (fw, fmb, f_p, f_pmax) = alternate(n, mu, repeat, tmp, ["env", f"OMP_NUM_THREADS={os.cpu_count() or 1}", "ccx", os.path.basename(job)], cwd=tmp)
+    except subprocess.CalledProcessError as e:
+        sys.exit(f"n = {n}, mu = {mu}: {' '.join(e.cmd[5:])} failed (exit status {e.returncode}); the end of its output:\n{(e.stdout or '')[-2000:]}{e.stderr or ''}")
     c_force, c_pmax = last_results(job + ".dat")
     if c_force is None:
         sys.exit(f"CalculiX wrote no forces for n = {n}, mu = {mu}: see {job}.dat and its output:\n{c_best[2][-2000:]}")
