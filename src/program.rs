@@ -88,10 +88,16 @@ impl Program {
             if r.indentation.is_some() && r.normal_force.is_some() || r.tangential.is_some() && r.tangential_force.is_some() {
                 return invalid!("{where_}: a direction is driven by a position or by a force, not both (indentation or normal-force, tangential or tangential-force)");
             }
-            let mut values: Vec<f64> = r.indentation.into_iter().chain(r.tangential.into_iter().flatten()).chain(r.normal_force).chain(r.tangential_force.into_iter().flatten()).collect();
-            values.extend(r.loads.iter().map(|l| l.1));
-            if values.iter().any(|v| !v.is_finite()) {
-                return invalid!("{where_}: targets must be finite");
+            // Each target by its scene key, the first that is not finite named.
+            let mut targets: Vec<(String, Vec<f64>)> = vec![
+                ("indentation".into(), r.indentation.into_iter().collect()),
+                ("tangential".into(), r.tangential.into_iter().flatten().collect()),
+                ("normal-force".into(), r.normal_force.into_iter().collect()),
+                ("tangential-force".into(), r.tangential_force.into_iter().flatten().collect()),
+            ];
+            targets.extend(r.loads.iter().map(|&(i, v)| (format!("the amplitude of load pattern {i}"), vec![v])));
+            if let Some((name, v)) = targets.iter().find(|(_, v)| v.iter().any(|x| !x.is_finite())) {
+                return invalid!("{where_}: {name} = {v:?} must be finite");
             }
             if let Some((i, _)) = r.loads.iter().find(|l| l.0 >= n_patterns) {
                 return invalid!("{where_}: load pattern {i} does not exist ({n_patterns} defined)");

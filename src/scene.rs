@@ -222,18 +222,21 @@ pub struct SolverSpec {
     pub chord_steps: Option<bool>,
 }
 
+/// `solver.penalty`: one of its keys (a table of keys, so that an unknown or a second key
+/// is refused by its name).
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
-pub enum PenaltySpec {
-    PerWeight(f64),
-    ScaleFree(f64),
+pub struct PenaltySpec {
+    pub per_weight: Option<f64>,
+    pub scale_free: Option<f64>,
 }
 
+/// `solver.tolerance`: one of its keys.
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "kebab-case")]
-pub enum ToleranceSpec {
-    Relative(f64),
-    PaperTheta(f64),
+pub struct ToleranceSpec {
+    pub relative: Option<f64>,
+    pub paper_theta: Option<f64>,
 }
 
 /// A program segment: `kind = "ramp"` with the ramp's keys, or `kind = "cycles"` with
@@ -313,12 +316,20 @@ fn axis(spec: &AxisSpec, key: &str) -> Result<Vec<f64>> {
     if spec.segments.is_empty() {
         return invalid!("{key}: needs at least one segment");
     }
+    if !spec.from.is_finite() {
+        return invalid!("{key}.from = {} must be finite", spec.from);
+    }
     let mut nodes = vec![spec.from];
     for (k, s) in spec.segments.iter().enumerate() {
         let key = format!("{key}.segments[{k}]");
         let a = *nodes.last().unwrap();
-        if s.elements == 0 || !(s.to > a) {
+        if s.elements == 0 || !(s.to > a) || !s.to.is_finite() {
             return invalid!("{key}: needs elements >= 1 and to > {a}, got elements = {}, to = {}", s.elements, s.to);
+        }
+        for (name, h) in [("first", s.first), ("last", s.last)] {
+            if let Some(h) = h.filter(|h| !(*h > 0.0 && h.is_finite())) {
+                return invalid!("{key}.{name} = {h} must be a positive length");
+            }
         }
         let seg = match (s.first, s.last) {
             (None, None) => uniform(a, s.to, s.elements),
@@ -445,6 +456,7 @@ fn ramp(r: &RampSpec, names: &[String], key: &str) -> Result<Ramp> {
         .loads
         .iter()
         .map(|(name, a)| match names.iter().position(|n| n == name) {
+            _ if !a.is_finite() => invalid!("{key}.loads.{name} = {a} must be finite"),
             Some(i) => Ok((i, *a)),
             None => invalid!("{key}.loads: no load pattern named \"{name}\" (defined: {names:?})"),
         })
@@ -687,15 +699,17 @@ impl Scene {
         let mut options = SolverOptions::default();
         let s = &file.solver;
         if let Some(p) = s.penalty {
-            options.penalty = match p {
-                PenaltySpec::PerWeight(c) => Penalty::PerWeight(c),
-                PenaltySpec::ScaleFree(r) => Penalty::ScaleFree(r),
+            options.penalty = match (p.per_weight, p.scale_free) {
+                (Some(c), None) => Penalty::PerWeight(c),
+                (None, Some(r)) => Penalty::ScaleFree(r),
+                _ => return invalid!("solver.penalty: give one of per-weight and scale-free"),
             };
         }
         if let Some(t) = s.tolerance {
-            options.newton.tolerance = match t {
-                ToleranceSpec::Relative(v) => Tolerance::Relative(v),
-                ToleranceSpec::PaperTheta(v) => Tolerance::PaperTheta(v),
+            options.newton.tolerance = match (t.relative, t.paper_theta) {
+                (Some(v), None) => Tolerance::Relative(v),
+                (None, Some(v)) => Tolerance::PaperTheta(v),
+                _ => return invalid!("solver.tolerance: give one of relative and paper-theta"),
             };
         }
         if let Some(n) = s.max_iterations {
@@ -973,5 +987,101 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         let msg = Scene::parse_in(&half, &dir).err().unwrap().to_string();
         assert!(msg.contains("rough, not symmetric"), "{msg}");
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// Every example scene file, mutated at one random place (a number made NaN, infinite,
+    /// negated or zero; a string, an array or a key replaced; an unknown key added): the
+    /// scene is read or refused, never a panic; a non-finite number and an unknown key are
+    /// always refused, and the refusal names the key. Seeded (`FRETTING_PROPTEST_SEED`,
+    /// `FRETTING_PROPTEST_CASES`, default 1500); a failure prints its case.
+    #[test]
+    fn every_mutated_scene_is_read_or_refused_by_name() {
+        use crate::laws::tests::Lcg;
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes");
+        let mut files: Vec<(std::path::PathBuf, toml::Table)> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|f| f.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .map(|p| {
+                let table = std::fs::read_to_string(&p).unwrap().parse::<toml::Table>().unwrap();
+                (p, table)
+            })
+            .collect();
+        files.sort_by(|a, b| a.0.cmp(&b.0));
+        let env = |name: &str, default: u64| std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default);
+        let (seed, cases) = (env("FRETTING_PROPTEST_SEED", 20261221), env("FRETTING_PROPTEST_CASES", 1500));
+        // The path (keys and array indices) of every value, tables included.
+        fn paths(v: &toml::Value, at: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
+            out.push(at.clone());
+            let children: Vec<(String, &toml::Value)> = match v {
+                toml::Value::Table(t) => t.iter().map(|(k, v)| (k.clone(), v)).collect(),
+                toml::Value::Array(a) => a.iter().enumerate().map(|(i, v)| (format!("[{i}]"), v)).collect(),
+                _ => Vec::new(),
+            };
+            for (k, child) in children {
+                at.push(k);
+                paths(child, at, out);
+                at.pop();
+            }
+        }
+        fn at<'a>(v: &'a mut toml::Value, path: &[String]) -> &'a mut toml::Value {
+            path.iter().fold(v, |v, k| match v {
+                toml::Value::Table(t) => t.get_mut(k).unwrap(),
+                toml::Value::Array(a) => &mut a[k[1..k.len() - 1].parse::<usize>().unwrap()],
+                _ => unreachable!("a path goes through tables and arrays"),
+            })
+        }
+        let mut rng = Lcg(seed);
+        let mut pick = |n: usize| ((rng.next() + 1.0) * 0.5 * n as f64) as usize % n.max(1);
+        for case in 0..cases {
+            let (file, table) = &files[pick(files.len())];
+            let mut root = toml::Value::Table(table.clone());
+            let mut all = Vec::new();
+            paths(&root, &mut Vec::new(), &mut all);
+            let path = all[pick(all.len())].clone();
+            // The nearest two keys on the path: a refusal must name one of them (the key,
+            // or the table it is in).
+            let keys: Vec<String> = path.iter().rev().filter(|k| !k.starts_with('[')).take(2).map(|k| k.to_lowercase()).collect();
+            let target = at(&mut root, &path);
+            let m = pick(4);
+            let (what, must_refuse) = match target.clone() {
+                toml::Value::Float(_) | toml::Value::Integer(_) if m < 2 => {
+                    let bad = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY][pick(3)];
+                    *target = toml::Value::Float(bad);
+                    (format!("made {bad}"), true)
+                }
+                toml::Value::Float(x) => {
+                    *target = toml::Value::Float(if m == 2 { -x } else { 0.0 });
+                    ("negated or made zero".to_string(), false)
+                }
+                toml::Value::Integer(i) => {
+                    *target = toml::Value::Integer(if m == 2 { -i } else { 0 });
+                    ("negated or made zero".to_string(), false)
+                }
+                toml::Value::Table(mut t) if m < 2 => {
+                    t.insert("no-such-key".into(), toml::Value::Integer(1));
+                    *target = toml::Value::Table(t);
+                    ("with an unknown key added".to_string(), true)
+                }
+                toml::Value::Array(_) if m < 2 => {
+                    *target = toml::Value::Array(Vec::new());
+                    ("emptied".to_string(), false)
+                }
+                _ => {
+                    *target = toml::Value::String("no-such-value".into());
+                    ("replaced by a string".to_string(), false)
+                }
+            };
+            // A mutation TOML cannot write (a string among an array's tables) is no case.
+            let Ok(text) = toml::to_string(&root) else { continue };
+            let label = format!("case {case} (seed {seed}): {} at {} {what}", file.display(), path.join("."));
+            let result = std::panic::catch_unwind(|| Scene::parse_in(&text, &dir).map(|_| ()));
+            let Ok(result) = result else { panic!("{label}: Scene::parse panicked") };
+            if must_refuse {
+                let e = result.err().unwrap_or_else(|| panic!("{label}: accepted")).to_string().to_lowercase();
+                let named = if what.contains("unknown") { vec!["no-such-key".to_string()] } else { keys };
+                assert!(named.iter().any(|k| e.contains(k.as_str())), "{label}: the refusal names none of {named:?}: {e}");
+            }
+        }
     }
 }

@@ -87,17 +87,17 @@ impl ContactSurface {
             let (lo, hi) = (coords[0], *coords.last().unwrap());
             let tol = 1e-9 * (hi - lo);
             if !(r[0] < r[1]) {
-                return invalid!("contact patch [{}, {}] along axis {} is empty or inverted: the lower bound must be below the upper", r[0], r[1], ["x", "y", "z"][axis]);
+                return invalid!("contact region [{}, {}] along axis {} is empty or inverted: the lower bound must be below the upper", r[0], r[1], ["x", "y", "z"][axis]);
             }
             if r[0] < lo - tol || r[1] > hi + tol {
                 return invalid!(
-                    "contact patch [{}, {}] along axis {} lies outside face {face:?}, which spans [{lo}, {hi}]",
+                    "contact region [{}, {}] along axis {} lies outside face {face:?}, which spans [{lo}, {hi}]",
                     r[0], r[1], ["x", "y", "z"][axis]
                 );
             }
             for end in r {
                 if !coords.iter().any(|c| (c - end).abs() <= tol) {
-                    return invalid!("contact patch edge {end} along axis {} is not on a node line of the mesh", ["x", "y", "z"][axis]);
+                    return invalid!("contact region edge {end} along axis {} is not on a node line of the mesh", ["x", "y", "z"][axis]);
                 }
             }
             idx[d] = (0..coords.len()).filter(|&i| coords[i] >= r[0] - tol && coords[i] <= r[1] + tol).collect();
@@ -161,7 +161,7 @@ impl ContactSurface {
     /// symmetry planes x = 0, y = 0 flagged in `symmetry`.
     pub fn half_space(region: [[f64; 2]; 2], elements: [usize; 2], profile: Profile, symmetry: [bool; 2]) -> Result<Self> {
         if elements.contains(&0) || region.iter().any(|r| !(r[0] < r[1]) || !r[0].is_finite() || !r[1].is_finite()) {
-            return invalid!("half-space patch needs increasing finite bounds and >= 1 element per axis, got {region:?}, {elements:?}");
+            return invalid!("half-space patch: region = {region:?} needs increasing finite bounds and elements = {elements:?} at least 1 per axis");
         }
         let mesh = BoxMesh::new(crate::mesh::uniform(region[0][0], region[0][1], elements[0]), crate::mesh::uniform(region[1][0], region[1][1], elements[1]), vec![-1.0, 0.0])?;
         let mut surf = ContactSurface::on_face(&mesh, Face::ZMax, region, profile)?;
