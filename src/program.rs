@@ -75,7 +75,9 @@ pub struct Program {
 }
 
 impl Program {
-    pub fn new(segments: Vec<Segment>, n_patterns: usize) -> Result<Program> {
+    /// The program of `segments` over the load patterns named `patterns`.
+    pub fn new(segments: Vec<Segment>, patterns: &[String]) -> Result<Program> {
+        let n_patterns = patterns.len();
         let check = |r: &Ramp, where_: &str| -> Result<()> {
             if r.increments == 0 {
                 return invalid!("{where_}: increments must be >= 1");
@@ -95,12 +97,12 @@ impl Program {
                 ("normal-force".into(), r.normal_force.into_iter().collect()),
                 ("tangential-force".into(), r.tangential_force.into_iter().flatten().collect()),
             ];
-            targets.extend(r.loads.iter().map(|&(i, v)| (format!("the amplitude of load pattern {i}"), vec![v])));
-            if let Some((name, v)) = targets.iter().find(|(_, v)| v.iter().any(|x| !x.is_finite())) {
-                return invalid!("{where_}: {name} = {v:?} must be finite");
-            }
             if let Some((i, _)) = r.loads.iter().find(|l| l.0 >= n_patterns) {
                 return invalid!("{where_}: load pattern {i} does not exist ({n_patterns} defined)");
+            }
+            targets.extend(r.loads.iter().map(|&(i, v)| (format!("loads.{}", patterns[i]), vec![v])));
+            if let Some((name, v)) = targets.iter().find(|(_, v)| v.iter().any(|x| !x.is_finite())) {
+                return invalid!("{where_}: {name} = {v:?} must be finite");
             }
             Ok(())
         };
@@ -259,7 +261,7 @@ mod tests {
     fn cycles_expand_to_increments_through_the_turning_points() {
         let up = Ramp { increments: 2, indentation: Some(1.0), loads: vec![(0, 4.0)], ..Default::default() };
         let down = Ramp { increments: 2, indentation: Some(0.0), ..Default::default() };
-        let p = Program::new(vec![Segment::Ramp(Ramp { increments: 1, tangential: Some([0.5, 0.0]), ..Default::default() }), Segment::Cycles { repeat: 3, ramps: vec![up, down] }], 1).unwrap();
+        let p = Program::new(vec![Segment::Ramp(Ramp { increments: 1, tangential: Some([0.5, 0.0]), ..Default::default() }), Segment::Cycles { repeat: 3, ramps: vec![up, down] }], &["Q".into()]).unwrap();
         assert_eq!((p.len(), p.cycles()), (13, 3));
         let s = p.steps();
         assert_eq!(s.len(), 13);
@@ -276,13 +278,13 @@ mod tests {
 
     #[test]
     fn rejects_bad_programs() {
-        let e = Program::new(vec![], 0).unwrap_err();
+        let e = Program::new(vec![], &[]).unwrap_err();
         assert!(e.to_string().contains("empty"));
-        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 0, ..Default::default() })], 0).unwrap_err();
+        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 0, ..Default::default() })], &[]).unwrap_err();
         assert!(e.to_string().contains("segment 1: increments"), "{e}");
-        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, loads: vec![(2, 1.0)], ..Default::default() })], 1).unwrap_err();
+        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, loads: vec![(2, 1.0)], ..Default::default() })], &["Q".into()]).unwrap_err();
         assert!(e.to_string().contains("pattern 2"), "{e}");
-        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, indentation: Some(f64::NAN), ..Default::default() })], 0).unwrap_err();
+        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, indentation: Some(f64::NAN), ..Default::default() })], &[]).unwrap_err();
         assert!(e.to_string().contains("finite"), "{e}");
     }
 
@@ -290,15 +292,15 @@ mod tests {
     fn force_driven_directions_ramp_from_rest_and_keep_their_drive() {
         let press = Ramp { increments: 2, normal_force: Some(10.0), ..Default::default() };
         let slide = Ramp { increments: 2, tangential: Some([1.0, 0.0]), ..Default::default() };
-        let p = Program::new(vec![Segment::Ramp(press.clone()), Segment::Cycles { repeat: 2, ramps: vec![slide.clone()] }], 0).unwrap();
+        let p = Program::new(vec![Segment::Ramp(press.clone()), Segment::Cycles { repeat: 2, ramps: vec![slide.clone()] }], &[]).unwrap();
         let s = p.steps();
         assert_eq!(s[0].to.drive(), [Drive::Force(5.0), Drive::Position(0.0), Drive::Position(0.0)]);
         assert_eq!(s[3].to.drive(), [Drive::Force(10.0), Drive::Position(1.0), Drive::Position(0.0)], "the force is held");
-        let e = Program::new(vec![Segment::Ramp(press.clone()), Segment::Ramp(Ramp { increments: 1, indentation: Some(1e-5), ..Default::default() })], 0).unwrap_err();
+        let e = Program::new(vec![Segment::Ramp(press.clone()), Segment::Ramp(Ramp { increments: 1, indentation: Some(1e-5), ..Default::default() })], &[]).unwrap_err();
         assert!(e.to_string().contains("normal direction is driven by force before and by position here"), "{e}");
-        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, indentation: Some(1e-5), normal_force: Some(1.0), ..Default::default() })], 0).unwrap_err();
+        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, indentation: Some(1e-5), normal_force: Some(1.0), ..Default::default() })], &[]).unwrap_err();
         assert!(e.to_string().contains("not both"), "{e}");
-        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, tangential_force: Some([f64::NAN, 0.0]), ..Default::default() })], 0).unwrap_err();
+        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, tangential_force: Some([f64::NAN, 0.0]), ..Default::default() })], &[]).unwrap_err();
         assert!(e.to_string().contains("finite"), "{e}");
     }
 }

@@ -456,7 +456,6 @@ fn ramp(r: &RampSpec, names: &[String], key: &str) -> Result<Ramp> {
         .loads
         .iter()
         .map(|(name, a)| match names.iter().position(|n| n == name) {
-            _ if !a.is_finite() => invalid!("{key}.loads.{name} = {a} must be finite"),
             Some(i) => Ok((i, *a)),
             None => invalid!("{key}.loads: no load pattern named \"{name}\" (defined: {names:?})"),
         })
@@ -743,7 +742,7 @@ impl Scene {
         }
         let names: Vec<String> = patterns.iter().map(|p| p.name.clone()).collect();
         let segments = file.program.iter().enumerate().map(|(k, seg)| segment(seg, &names, &format!("program[{k}]"))).collect::<Result<Vec<_>>>()?;
-        let program = Program::new(segments, patterns.len())?;
+        let program = Program::new(segments, &names)?;
         let ramps_per_cycle = program.segments.iter().filter_map(|s| if let Segment::Cycles { ramps, .. } = s { Some(ramps.len()) } else { None }).max();
         match (file.output.plot_ramp, ramps_per_cycle) {
             (Some(_), None) => return invalid!("output.plot-ramp picks a ramp of each cycle, and the program has no cycles"),
