@@ -3,23 +3,34 @@
 //! `Model::condense` does) and forms W, keeping the whole factor, or with `surface` only
 //! the contact DOFs' part of it (a model without full fields).
 //! Prints JSON. `cargo run --release --example bench_condensation [-- REFINE [surface]]`
-use fretting::model::Model;
 use fretting::mesh::PunchMesh;
+use fretting::model::Model;
 use fretting::surface::Profile;
 use std::time::Instant;
 
 fn main() -> Result<(), fretting::Error> {
-    let refine: usize = std::env::args().nth(1).map(|s| s.parse().expect("REFINE must be an integer")).unwrap_or(1);
+    let refine: usize =
+        std::env::args().nth(1).map(|s| s.parse().expect("REFINE must be an integer")).unwrap_or(1);
     let keep_factor = std::env::args().nth(2).as_deref() != Some("surface");
     let t0 = Instant::now();
-    let model = Model::punch(Profile::paper_punch(1)?, PunchMesh { size: 1.0, patch: 10 * refine, outer: 10, depth: 20 })?;
+    let model = Model::punch(
+        Profile::paper_punch(1)?,
+        PunchMesh { size: 1.0, patch: 10 * refine, outer: 10, depth: 20 },
+    )?;
     let body = model.body.fe().expect("the punch is an FE model");
     let k = body.stiffness()?;
     let assembly = t0.elapsed().as_secs_f64();
     let dofs: Vec<_> = model.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
     let t1 = Instant::now();
     let analysis = model.analysis(k.symbolic())?;
-    let c = fretting::condense::Condensation::with_analysis(&analysis, k.as_ref(), dofs, model.surface.frames.clone(), body.rigid_modes(), keep_factor)?;
+    let c = fretting::condense::Condensation::with_analysis(
+        &analysis,
+        k.as_ref(),
+        dofs,
+        model.surface.frames.clone(),
+        body.rigid_modes(),
+        keep_factor,
+    )?;
     let total = t1.elapsed().as_secs_f64();
     let s = c.stats;
     println!(

@@ -16,10 +16,30 @@ use std::time::Instant;
 fn lu_solve<T: faer::traits::ComplexField>(mut j: faer::MatMut<'_, T>, rhs: faer::MatMut<'_, T>) {
     let n = j.nrows();
     let (mut fwd, mut bwd) = (vec![0usize; n], vec![0usize; n]);
-    let mut mem = MemBuffer::new(factor::lu_in_place_scratch::<usize, T>(n, n, faer::Par::Seq, Default::default()));
-    let (_, perm) = factor::lu_in_place(j.rb_mut(), &mut fwd, &mut bwd, faer::Par::Seq, MemStack::new(&mut mem), Default::default());
+    let mut mem = MemBuffer::new(factor::lu_in_place_scratch::<usize, T>(
+        n,
+        n,
+        faer::Par::Seq,
+        Default::default(),
+    ));
+    let (_, perm) = factor::lu_in_place(
+        j.rb_mut(),
+        &mut fwd,
+        &mut bwd,
+        faer::Par::Seq,
+        MemStack::new(&mut mem),
+        Default::default(),
+    );
     let mut mem = MemBuffer::new(solve::solve_in_place_scratch::<usize, T>(n, 1, faer::Par::Seq));
-    solve::solve_in_place_with_conj(j.rb(), j.rb(), perm, faer::Conj::No, rhs, faer::Par::Seq, MemStack::new(&mut mem));
+    solve::solve_in_place_with_conj(
+        j.rb(),
+        j.rb(),
+        perm,
+        faer::Conj::No,
+        rhs,
+        faer::Par::Seq,
+        MemStack::new(&mut mem),
+    );
 }
 
 /// Best seconds per factorisation and solve of `a` converted by `convert`, over 3 rounds.
@@ -40,13 +60,20 @@ fn best<T: faer::traits::ComplexField>(a: &Mat<f64>, convert: impl Fn(f64) -> T,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut sizes: Vec<usize> = std::env::args().skip(1).map(|a| a.parse()).collect::<Result<_, _>>()?;
+    let mut sizes: Vec<usize> =
+        std::env::args().skip(1).map(|a| a.parse()).collect::<Result<_, _>>()?;
     if sizes.is_empty() {
         sizes = vec![60, 122, 240, 364];
     }
     println!("rows | f64 LU + solve us | f32 LU + solve us | f64 / f32");
     for n in sizes {
-        let a = Mat::<f64>::from_fn(n, n, |i, j| if i == j { 4.0 } else { ((i * 7 + j * 13) % 17) as f64 / 17.0 - 0.5 });
+        let a = Mat::<f64>::from_fn(n, n, |i, j| {
+            if i == j {
+                4.0
+            } else {
+                ((i * 7 + j * 13) % 17) as f64 / 17.0 - 0.5
+            }
+        });
         let (d, s) = (best(&a, |v| v, 1.0f64), best(&a, |v| v as f32, 1.0f32));
         println!("{n} | {:.1} | {:.1} | {:.2}", d * 1e6, s * 1e6, d / s);
     }

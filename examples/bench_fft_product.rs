@@ -13,20 +13,30 @@ use fretting::surface::{ContactSurface, Profile};
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let mut grids: Vec<usize> = std::env::args().skip(1).map(|a| a.parse()).collect::<Result<_, _>>()?;
+    let mut grids: Vec<usize> =
+        std::env::args().skip(1).map(|a| a.parse()).collect::<Result<_, _>>()?;
     if grids.is_empty() {
         grids = vec![40, 80, 160];
     }
     println!("grid | contact nodes | product ms (best of 5 x 100) | result bits");
     for n in grids {
-        let surface = ContactSurface::half_space([[0.0, 0.1], [0.0, 0.1]], [n, n], Profile::Paraboloid { c: 0.005 }, [true, true])?;
+        let surface = ContactSurface::half_space(
+            [[0.0, 0.1], [0.0, 0.1]],
+            [n, n],
+            Profile::Paraboloid { c: 0.005 },
+            [true, true],
+        )?;
         let influence = Influence::new(&surface, Constants::of(Material::steel()), [true, true])?;
         let op = FftOperator::new(&influence, &surface, [true, true])?;
         // Nodal forces of a few kN with all three components, inside r < 0.06 m.
         let z: Vec<f64> = (0..3 * surface.len())
             .map(|i| {
                 let [x, y, _] = surface.xyz[i / 3];
-                if influence.free[i] && x.hypot(y) < 0.06 { ((i * 7919) % 1000) as f64 } else { 0.0 }
+                if influence.free[i] && x.hypot(y) < 0.06 {
+                    ((i * 7919) % 1000) as f64
+                } else {
+                    0.0
+                }
             })
             .collect();
         let mut out = vec![0.0; z.len()];

@@ -23,7 +23,11 @@ fn main() {
         Some(p) => p.iter().filter_map(|a| a.parse().ok()).collect(),
         None => vec![0.0, 3.0],
     };
-    let read = |path: &str| std::fs::read_to_string(path).map(|s| s.trim().to_string()).unwrap_or_else(|_| "unreadable".into());
+    let read = |path: &str| {
+        std::fs::read_to_string(path)
+            .map(|s| s.trim().to_string())
+            .unwrap_or_else(|_| "unreadable".into())
+    };
     println!(
         "{{\"thp_enabled\": \"{}\", \"thp_defrag\": \"{}\", \"virtio_balloon\": {}, \"page_reporting_order\": \"{}\"}}",
         read("/sys/kernel/mm/transparent_hugepage/enabled"),
@@ -40,13 +44,24 @@ fn main() {
         // SAFETY: a private anonymous map of `bytes`, written only inside its bounds and
         // unmapped before returning.
         unsafe {
-            let p = libc::mmap(std::ptr::null_mut(), bytes, libc::PROT_READ | libc::PROT_WRITE, libc::MAP_PRIVATE | libc::MAP_ANONYMOUS | flags, -1, 0);
+            let p = libc::mmap(
+                std::ptr::null_mut(),
+                bytes,
+                libc::PROT_READ | libc::PROT_WRITE,
+                libc::MAP_PRIVATE | libc::MAP_ANONYMOUS | flags,
+                -1,
+                0,
+            );
             assert!(p != libc::MAP_FAILED, "mmap of {mb} MB failed");
             if let Some(a) = advice {
                 libc::madvise(p, bytes, a);
             }
             let base = p as *mut u8;
-            let write = |value: u8| (0..bytes).step_by(PAGE).for_each(|off| std::ptr::write_volatile(base.add(off), value));
+            let write = |value: u8| {
+                (0..bytes)
+                    .step_by(PAGE)
+                    .for_each(|off| std::ptr::write_volatile(base.add(off), value))
+            };
             let start = if twice {
                 write(1);
                 Instant::now()
@@ -62,7 +77,12 @@ fn main() {
     let ways: [(&str, i32, Option<i32>, bool); 5] = [
         ("4 kB pages, first write", 0, None, false),
         ("populated by the kernel (MAP_POPULATE)", libc::MAP_POPULATE, None, false),
-        ("populated by the kernel (MADV_POPULATE_WRITE)", 0, Some(libc::MADV_POPULATE_WRITE), false),
+        (
+            "populated by the kernel (MADV_POPULATE_WRITE)",
+            0,
+            Some(libc::MADV_POPULATE_WRITE),
+            false,
+        ),
         ("huge pages (MADV_HUGEPAGE), first write", 0, Some(libc::MADV_HUGEPAGE), false),
         ("4 kB pages, second write", 0, None, true),
     ];

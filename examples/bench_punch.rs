@@ -22,7 +22,11 @@ fn main() -> Result<(), fretting::Error> {
             (it, ls) = (0, 0);
             for inc in 1..=40 {
                 let t = Instant::now();
-                let r = s.step(1.0, Load::Patterns(&[]), Foundation { d_n: 7e-5 * inc as f64 / 40.0, ..Default::default() })?;
+                let r = s.step(
+                    1.0,
+                    Load::Patterns(&[]),
+                    Foundation { d_n: 7e-5 * inc as f64 / 40.0, ..Default::default() },
+                )?;
                 times.push(t.elapsed().as_secs_f64());
                 it += r.newton.iterations;
                 ls += r.newton.line_search_reductions;

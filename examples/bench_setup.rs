@@ -30,7 +30,16 @@ fn best<T>(mut f: impl FnMut() -> T) -> (f64, T) {
 fn dense_product_rate(n: usize, par: faer::Par) -> f64 {
     let a = faer::Mat::<f64>::from_fn(n, n, |i, j| ((i * 7 + j * 13) % 17) as f64 - 8.0);
     let mut c = faer::Mat::<f64>::zeros(n, n);
-    let (t, _) = best(|| faer::linalg::matmul::matmul(c.as_mut(), faer::Accum::Replace, a.as_ref(), a.as_ref(), 1.0, par));
+    let (t, _) = best(|| {
+        faer::linalg::matmul::matmul(
+            c.as_mut(),
+            faer::Accum::Replace,
+            a.as_ref(),
+            a.as_ref(),
+            1.0,
+            par,
+        )
+    });
     2.0 * (n as f64).powi(3) / t * 1e-9
 }
 
@@ -43,7 +52,10 @@ fn main() -> Result<(), fretting::Error> {
     );
     let mut scenes: Vec<String> = std::env::args().skip(1).collect();
     if scenes.is_empty() {
-        scenes = ["fig2_punch1", "fig3_wear_cycles", "fig45_block"].iter().map(|s| format!("examples/scenes/{s}.toml")).collect();
+        scenes = ["fig2_punch1", "fig3_wear_cycles", "fig45_block"]
+            .iter()
+            .map(|s| format!("examples/scenes/{s}.toml"))
+            .collect();
     }
     for path in &scenes {
         let (t_load, loaded) = best(|| Scene::load(Path::new(path)));
@@ -55,7 +67,16 @@ fn main() -> Result<(), fretting::Error> {
         let analysis = analysis?;
         let dofs: Vec<_> = scene.model.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
         let frames = &scene.model.surface.frames;
-        let (t_new, c) = best(|| Condensation::with_analysis(&analysis, k.as_ref(), dofs.clone(), frames.clone(), body.rigid_modes(), true));
+        let (t_new, c) = best(|| {
+            Condensation::with_analysis(
+                &analysis,
+                k.as_ref(),
+                dofs.clone(),
+                frames.clone(),
+                body.rigid_modes(),
+                true,
+            )
+        });
         let c = c?;
         let s = c.stats;
         let (t_solver, solver) = best(|| scene.model.solver(scene.tribology, scene.options));

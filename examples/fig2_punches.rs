@@ -32,7 +32,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         );
         first.get_or_insert(run);
     }
-    println!("the three punches: {:.2} s in all (one condensation, outputs and plots included)", t0.elapsed().as_secs_f64());
+    println!(
+        "the three punches: {:.2} s in all (one condensation, outputs and plots included)",
+        t0.elapsed().as_secs_f64()
+    );
     println!("paper (Sect. 5): 5 Newton iterations per increment, 3 line searches per iteration, about 1 minute per increment");
     Ok(())
 }

@@ -22,18 +22,30 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let st = r.solver.state();
             let wmax = st.wear.iter().fold(0.0f64, |a, b| a.max(*b));
             let p = r.solver.pressure();
-            worn_zone[step.cycle] = (0..p.len()).filter(|&i| st.wear[i] >= 0.5 * wmax && wmax > 0.0).map(|i| p[i]).fold(0.0, f64::max);
+            worn_zone[step.cycle] = (0..p.len())
+                .filter(|&i| st.wear[i] >= 0.5 * wmax && wmax > 0.0)
+                .map(|i| p[i])
+                .fold(0.0, f64::max);
         }
     })?;
     print!("{summary}");
     println!("cycle | max pressure (MPa) | ratio to cycle 1 | max pressure where wear >= half its max (MPa)");
     let n = peak.len() - 1;
     for c in [1, 2, 5, 10, 50, 100, 200, 300, 400, 500].into_iter().filter(|&c| c <= n) {
-        println!("{c} | {:.1} | {:.3} | {:.1}", peak[c] * 1e-6, peak[c] / peak[1], worn_zone[c] * 1e-6);
+        println!(
+            "{c} | {:.1} | {:.3} | {:.1}",
+            peak[c] * 1e-6,
+            peak[c] / peak[1],
+            worn_zone[c] * 1e-6
+        );
     }
     if n >= 10 {
         let k = n - n / 10;
-        println!("change of the ratio over the last 10 % of cycles: {:.3} -> {:.3}", peak[k] / peak[1], peak[n] / peak[1]);
+        println!(
+            "change of the ratio over the last 10 % of cycles: {:.3} -> {:.3}",
+            peak[k] / peak[1],
+            peak[n] / peak[1]
+        );
     }
     println!("paper: hump in the stick zone almost 4 times the first cycle's maximum after 500 cycles, pressure in the slip zone near zero");
     Ok(())

@@ -17,17 +17,33 @@ use std::fmt::Write as _;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let quick = std::env::args().any(|a| a == "--quick");
-    let surface = ContactSurface::half_space([[-0.12, 0.12], [0.0, 0.12]], [16, 8], Profile::Paraboloid { c: 0.005 }, [false, true])?;
-    let model = Model::half_space(surface, Material::steel(), [false, true], fretting::halfspace::Choice::Auto);
-    let depths: Vec<f64> = if quick { vec![3e-5, 7e-5] } else { vec![2e-5, 3e-5, 4e-5, 5e-5, 6e-5, 7e-5] };
-    let amplitudes: Vec<f64> = if quick { vec![3e-6, 3e-5] } else { (0..9).map(|k| 2e-6 * 1.6f64.powi(k)).collect() };
+    let surface = ContactSurface::half_space(
+        [[-0.12, 0.12], [0.0, 0.12]],
+        [16, 8],
+        Profile::Paraboloid { c: 0.005 },
+        [false, true],
+    )?;
+    let model = Model::half_space(
+        surface,
+        Material::steel(),
+        [false, true],
+        fretting::halfspace::Choice::Auto,
+    );
+    let depths: Vec<f64> =
+        if quick { vec![3e-5, 7e-5] } else { vec![2e-5, 3e-5, 4e-5, 5e-5, 6e-5, 7e-5] };
+    let amplitudes: Vec<f64> =
+        if quick { vec![3e-6, 3e-5] } else { (0..9).map(|k| 2e-6 * 1.6f64.powi(k)).collect() };
     let mut csv = String::from("indentation_m,normal_force_N,amplitude_m,tangential_force_amplitude_N,energy_per_cycle_J,energy_ratio,stick_nodes_at_amplitude,regime\n");
     let (mut partial, mut gross) = (vec![], vec![]);
     for &d in &depths {
         for &amp in &amplitudes {
             let mut s = model.solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default())?;
             for k in 1..=5 {
-                s.step(1.0, Load::Patterns(&[]), Foundation { d_n: d * (k as f64 / 5.0), ..Default::default() })?;
+                s.step(
+                    1.0,
+                    Load::Patterns(&[]),
+                    Foundation { d_n: d * (k as f64 / 5.0), ..Default::default() },
+                )?;
             }
             let p = 2.0 * s.summary().force[0];
             let (mut q_star, mut stick, mut e0) = (0.0f64, 0, 0.0);
@@ -37,12 +53,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
                 for k in 1..=16 {
                     let ph = k as f64 / 16.0;
-                    let t = amp * if ph <= 0.25 { 4.0 * ph } else if ph <= 0.75 { 2.0 - 4.0 * ph } else { 4.0 * ph - 4.0 };
+                    let t = amp
+                        * if ph <= 0.25 {
+                            4.0 * ph
+                        } else if ph <= 0.75 {
+                            2.0 - 4.0 * ph
+                        } else {
+                            4.0 * ph - 4.0
+                        };
                     s.step(1.0, Load::Patterns(&[]), Foundation { d_n: d, d_t: t, d_o: 0.0 })?;
                     if cycle == 1 {
                         q_star = q_star.max(2.0 * s.summary().force[1].abs());
                         if k == 4 {
-                            stick = s.state().status.iter().filter(|x| **x == Status::Stick).count();
+                            stick =
+                                s.state().status.iter().filter(|x| **x == Status::Stick).count();
                         }
                     }
                 }
@@ -51,14 +75,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let ratio = w / (4.0 * q_star * amp);
             let regime = if stick > 0 { "partial slip" } else { "gross slip" };
             eprintln!("P = {p:.3e} N, d* = {amp:.2e} m: Q* = {q_star:.3e} N, W = {w:.3e} J, A = {ratio:.3}, {regime}");
-            writeln!(csv, "{d:e},{p:e},{amp:e},{q_star:e},{w:e},{ratio:.4},{stick},{regime}").unwrap();
-            if stick > 0 { partial.push((p, amp)) } else { gross.push((p, amp)) };
+            writeln!(csv, "{d:e},{p:e},{amp:e},{q_star:e},{w:e},{ratio:.4},{stick},{regime}")
+                .unwrap();
+            if stick > 0 {
+                partial.push((p, amp))
+            } else {
+                gross.push((p, amp))
+            };
         }
     }
     let dir = if quick { "out" } else { "docs" };
     std::fs::create_dir_all(dir)?;
     std::fs::write(format!("{dir}/fretting_map.csv"), csv)?;
-    let caption = format!("regime in the second cycle (partial slip: a stick zone at the amplitude); {}", common::study::machine_and_commit());
+    let caption = format!(
+        "regime in the second cycle (partial slip: a stick zone at the amplitude); {}",
+        common::study::machine_and_commit()
+    );
     common::plot::chart(
         std::path::Path::new(&format!("{dir}/fretting_map.png")),
         &common::plot::Chart {

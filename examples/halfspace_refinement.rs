@@ -18,8 +18,15 @@ use std::time::Instant;
 const R: f64 = 100.0;
 const DEPTH: f64 = 7e-5;
 
-fn solver(region: [[f64; 2]; 2], elements: [usize; 2], symmetry: [bool; 2], nu: f64) -> (Model, Solver) {
-    let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }, symmetry).unwrap();
+fn solver(
+    region: [[f64; 2]; 2],
+    elements: [usize; 2],
+    symmetry: [bool; 2],
+    nu: f64,
+) -> (Model, Solver) {
+    let surface =
+        ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }, symmetry)
+            .unwrap();
     // The FFT operator from 600 nodes on: frictional dense LU is slower there already.
     let choice = if surface.len() > 600 { Choice::Fft } else { Choice::Dense };
     let m = Model::half_space(surface, Material::new(210e9, nu).unwrap(), symmetry, choice);
@@ -30,7 +37,9 @@ fn solver(region: [[f64; 2]; 2], elements: [usize; 2], symmetry: [bool; 2], nu: 
 /// Stick radius along the line t = 0 (s >= 0): midway between the last sticking node and
 /// the next one.
 fn stick_radius(s: &Solver, m: &Model) -> f64 {
-    let line: Vec<usize> = (0..m.surface.len()).filter(|&i| m.surface.st[i][1] == 0.0 && m.surface.st[i][0] >= 0.0).collect();
+    let line: Vec<usize> = (0..m.surface.len())
+        .filter(|&i| m.surface.st[i][1] == 0.0 && m.surface.st[i][0] >= 0.0)
+        .collect();
     let k = line.iter().rposition(|&i| s.state().status[i] == Status::Stick).expect("a stick zone");
     0.5 * (m.surface.st[line[k]][0] + m.surface.st[line[k + 1]][0])
 }
@@ -44,12 +53,23 @@ fn main() {
         let t0 = Instant::now();
         let (m, mut s) = solver([[-0.12, 0.12], [0.0, 0.12]], [2 * n, n], [false, true], 0.5);
         for k in 1..=4 {
-            s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH * k as f64 / 4.0, ..Default::default() }).unwrap();
+            s.step(
+                1.0,
+                Load::Patterns(&[]),
+                Foundation { d_n: DEPTH * k as f64 / 4.0, ..Default::default() },
+            )
+            .unwrap();
         }
         let mat = m.body.material();
         let p = 2.0 * s.summary().force[0];
         let a = Hertz::loaded(mat.contact_modulus(), R, p).radius;
-        let cm = CattaneoMindlin { mu: 0.3, force: p, radius: a, shear_modulus: mat.shear_modulus(), poisson: 0.5 };
+        let cm = CattaneoMindlin {
+            mu: 0.3,
+            force: p,
+            radius: a,
+            shear_modulus: mat.shear_modulus(),
+            poisson: 0.5,
+        };
         let h = 0.12 / n as f64;
         let (mut c_err, mut d_err) = (vec![], f64::NAN);
         for t in [0.25, 0.5, 0.75] {
@@ -57,7 +77,12 @@ fn main() {
             let from = s.state().foundation.d_t;
             let to = cm.displacement(t);
             for k in 1..=10 {
-                s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH, d_t: from + (to - from) * k as f64 / 10.0, d_o: 0.0 }).unwrap();
+                s.step(
+                    1.0,
+                    Load::Patterns(&[]),
+                    Foundation { d_n: DEPTH, d_t: from + (to - from) * k as f64 / 10.0, d_o: 0.0 },
+                )
+                .unwrap();
             }
             let ratio = 2.0 * s.summary().force[1].abs() / (0.3 * p);
             let c = stick_radius(&s, &m);
@@ -85,16 +110,33 @@ fn main() {
         let t0 = Instant::now();
         let (m, mut s) = solver([[0.0, 0.1], [0.0, 0.1]], [2 * n, 2 * n], [true, true], 0.3);
         for k in 1..=10 {
-            s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH * k as f64 / 10.0, ..Default::default() }).unwrap();
+            s.step(
+                1.0,
+                Load::Patterns(&[]),
+                Foundation { d_n: DEPTH * k as f64 / 10.0, ..Default::default() },
+            )
+            .unwrap();
         }
         let a = (R * DEPTH).sqrt();
-        let row = (2 * n, m.surface.len(), s.summary().force[0], stick_radius(&s, &m) / a, t0.elapsed().as_secs_f64());
+        let row = (
+            2 * n,
+            m.surface.len(),
+            s.summary().force[0],
+            stick_radius(&s, &m) / a,
+            t0.elapsed().as_secs_f64(),
+        );
         println!("{}x{} | {} | {:.6e} | {:.4} | {:.1}", row.0, row.0, row.1, row.2, row.3, row.4);
         rows.push(row);
     }
     let last = rows.last().unwrap();
     println!("differences to the finest grid ({}x{}):", last.0, last.0);
     for r in &rows[..rows.len() - 1] {
-        println!("{}x{}: force {:+.2e}, c/a {:+.4}", r.0, r.0, (r.2 - last.2) / last.2, r.3 - last.3);
+        println!(
+            "{}x{}: force {:+.2e}, c/a {:+.4}",
+            r.0,
+            r.0,
+            (r.2 - last.2) / last.2,
+            r.3 - last.3
+        );
     }
 }

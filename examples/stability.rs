@@ -10,9 +10,9 @@
 //!     cargo run --release --example stability [-- --quick]
 mod common;
 
+use common::study::{half_space_punch, indentation, per_weight, record_kkt, Measured, Method};
 use fretting::run::Run;
 use fretting::stepping::{SolverOptions, Tribology};
-use common::study::{half_space_punch, indentation, per_weight, record_kkt, Measured, Method};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -62,13 +62,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let quick = std::env::args().any(|a| a == "--quick");
     let model = half_space_punch(12)?;
     let base = SolverOptions::default();
-    let reference = |mu: f64, wear: f64, cycles: usize| indentation(&model, Tribology { mu, wear }, base, DEPTH, 20, cycles, None).map(|m| m.force);
+    let reference = |mu: f64, wear: f64, cycles: usize| {
+        indentation(&model, Tribology { mu, wear }, base, DEPTH, 20, cycles, None).map(|m| m.force)
+    };
     let mut rows: Vec<Row> = vec![];
     let header = "case                         | method     | conv. | incs  | Newton | l.s.   | KKT force | KKT pen.  | vs ref.   | failure";
     println!("{header}");
     let mut table = format!("{header}\n");
     let mut add = |case: String, method: Method, m: Measured, reference: f64| {
-        let difference = if m.converged { (m.force - reference).abs() / reference.abs().max(1e-300) } else { f64::NAN };
+        let difference = if m.converged {
+            (m.force - reference).abs() / reference.abs().max(1e-300)
+        } else {
+            f64::NAN
+        };
         let line = format!(
             "{case:<28} | {:<10} | {:<5} | {:>5} | {:>6} | {:>6} | {:>9.2e} | {:>9.2e} | {:>9.2e} | {}",
             method.short(),
@@ -91,32 +97,90 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for method in Method::ALL {
         for &e in &exps {
             let o = method.options(per_weight(base, 10f64.powi(e)));
-            add(format!("r = 1e{e} I_i"), method, indentation(&model, Tribology { mu: 0.3, wear: 0.0 }, o, DEPTH, 20, 0, None)?, f_ref);
+            add(
+                format!("r = 1e{e} I_i"),
+                method,
+                indentation(&model, Tribology { mu: 0.3, wear: 0.0 }, o, DEPTH, 20, 0, None)?,
+                f_ref,
+            );
         }
     }
     let paper = |m: Method| m.options(per_weight(base, 1e12));
     for mu in [0.0, 0.1, 0.3, 1.0, 5.0] {
         let f = reference(mu, 0.0, 0)?;
         for method in Method::ALL {
-            add(format!("mu = {mu}"), method, indentation(&model, Tribology { mu, wear: 0.0 }, paper(method), DEPTH, 20, 0, None)?, f);
+            add(
+                format!("mu = {mu}"),
+                method,
+                indentation(
+                    &model,
+                    Tribology { mu, wear: 0.0 },
+                    paper(method),
+                    DEPTH,
+                    20,
+                    0,
+                    None,
+                )?,
+                f,
+            );
         }
     }
     for incs in [1, 10, 100] {
-        let f = indentation(&model, Tribology { mu: 0.3, wear: 0.0 }, base, DEPTH, incs, 0, None)?.force;
+        let f = indentation(&model, Tribology { mu: 0.3, wear: 0.0 }, base, DEPTH, incs, 0, None)?
+            .force;
         for method in Method::ALL {
-            add(format!("{incs} increments"), method, indentation(&model, Tribology { mu: 0.3, wear: 0.0 }, paper(method), DEPTH, incs, 0, None)?, f);
+            add(
+                format!("{incs} increments"),
+                method,
+                indentation(
+                    &model,
+                    Tribology { mu: 0.3, wear: 0.0 },
+                    paper(method),
+                    DEPTH,
+                    incs,
+                    0,
+                    None,
+                )?,
+                f,
+            );
         }
     }
     let wears: &[f64] = if quick { &[0.0, 1e-8] } else { &[0.0, 1e-10, 1e-9, 1e-8] };
     for &k in wears {
         let f = reference(0.3, k, 5)?;
         for method in Method::ALL {
-            add(format!("wear k = {k:e}, 5 cycles"), method, indentation(&model, Tribology { mu: 0.3, wear: k }, paper(method), DEPTH, 20, 5, None)?, f);
+            add(
+                format!("wear k = {k:e}, 5 cycles"),
+                method,
+                indentation(
+                    &model,
+                    Tribology { mu: 0.3, wear: k },
+                    paper(method),
+                    DEPTH,
+                    20,
+                    5,
+                    None,
+                )?,
+                f,
+            );
         }
     }
     for factor in [1e3, 1e6] {
         for method in Method::ALL {
-            add(format!("far start (P x {factor:e})"), method, indentation(&model, Tribology { mu: 0.3, wear: 0.0 }, paper(method), DEPTH, 20, 0, Some(factor))?, f_ref);
+            add(
+                format!("far start (P x {factor:e})"),
+                method,
+                indentation(
+                    &model,
+                    Tribology { mu: 0.3, wear: 0.0 },
+                    paper(method),
+                    DEPTH,
+                    20,
+                    0,
+                    Some(factor),
+                )?,
+                f_ref,
+            );
         }
     }
     let cycles = if quick { 1 } else { 2 };
@@ -130,13 +194,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut csv = String::from("case,method,converged,increments,newton_iterations,line_search_reductions,kkt_force,kkt_penetration,difference_from_reference,non_finite,failure\n");
     for r in &rows {
         let m = &r.m;
-        writeln!(csv, "{},{},{},{},{},{},{:.3e},{:.3e},{:.3e},{},\"{}\"", r.case, r.method.short(), m.converged, m.increments, m.iterations, m.line_search_reductions, m.kkt_force, m.kkt_penetration, r.difference, m.non_finite, m.failure.replace('"', "'")).unwrap();
+        writeln!(
+            csv,
+            "{},{},{},{},{},{},{:.3e},{:.3e},{:.3e},{},\"{}\"",
+            r.case,
+            r.method.short(),
+            m.converged,
+            m.increments,
+            m.iterations,
+            m.line_search_reductions,
+            m.kkt_force,
+            m.kkt_penetration,
+            r.difference,
+            m.non_finite,
+            m.failure.replace('"', "'")
+        )
+        .unwrap();
     }
     let dir = if quick { "out" } else { "docs" };
     std::fs::create_dir_all(dir)?;
     std::fs::write(format!("{dir}/stability.csv"), csv)?;
     std::fs::write(format!("{dir}/stability.txt"), table)?;
     let nan = rows.iter().filter(|r| r.m.non_finite).count();
-    println!("wrote {dir}/stability.csv: {} runs, {} converged, {} with a non-finite value", rows.len(), rows.iter().filter(|r| r.m.converged).count(), nan);
+    println!(
+        "wrote {dir}/stability.csv: {} runs, {} converged, {} with a non-finite value",
+        rows.len(),
+        rows.iter().filter(|r| r.m.converged).count(),
+        nan
+    );
     Ok(())
 }

@@ -45,7 +45,8 @@ use std::time::Instant;
 /// `patch` elements on the contact patch (the grading outside starts at the patch's
 /// element size, as the paper's mesh does at 10).
 fn scene_text(base: &str, n: usize, cycles: usize, patch: usize) -> Result<String, String> {
-    let (load, unload) = ("{ increments = 10, indentation = 7e-5 }", "{ increments = 10, indentation = 0.0 }");
+    let (load, unload) =
+        ("{ increments = 10, indentation = 7e-5 }", "{ increments = 10, indentation = 0.0 }");
     let (fine, first, last) = ("{ to = 0.1, elements = 10 }", "first = 0.01 }", "last = 0.01 }");
     if [load, unload, "repeat = 500", fine, first, last].iter().any(|k| !base.contains(k)) {
         return Err("examples/scenes/fig3_wear_cycles.toml no longer has the ramps and mesh keys this study edits".into());
@@ -56,20 +57,41 @@ fn scene_text(base: &str, n: usize, cycles: usize, patch: usize) -> Result<Strin
         .replace(unload, &format!("{{ increments = {half}, indentation = 0.0 }}"))
         .replace("repeat = 500", &format!("repeat = {cycles}"));
     // The paper's mesh stays the file's, to the bit.
-    Ok(if patch == 10 { text } else { text.replace(fine, &format!("{{ to = 0.1, elements = {patch} }}")).replace(first, &format!("first = {h:e} }}")).replace(last, &format!("last = {h:e} }}")) })
+    Ok(if patch == 10 {
+        text
+    } else {
+        text.replace(fine, &format!("{{ to = 0.1, elements = {patch} }}"))
+            .replace(first, &format!("first = {h:e} }}"))
+            .replace(last, &format!("last = {h:e} }}"))
+    })
 }
 
 /// Fig. 4-5's scene with `n` increments per cycle (a quarter to +100 MPa, a half to
 /// -100 MPa, a quarter back, as the scene's 2, 4, 2), `cycles` cycles and `e`^3 elements.
 fn block_text(base: &str, n: usize, cycles: usize, e: usize) -> Result<String, String> {
-    let ramps = ["{ increments = 2, loads = { Q2 = 1e8 } }", "{ increments = 4, loads = { Q2 = -1e8 } }", "{ increments = 2, loads = { Q2 = 0.0 } }"];
+    let ramps = [
+        "{ increments = 2, loads = { Q2 = 1e8 } }",
+        "{ increments = 4, loads = { Q2 = -1e8 } }",
+        "{ increments = 2, loads = { Q2 = 0.0 } }",
+    ];
     let mesh = "segments = [{ to = 0.1, elements = 10 }]";
-    if ramps.iter().chain([&mesh, &"repeat = 300"]).any(|k| !base.contains(k)) || base.matches(mesh).count() != 3 {
+    if ramps.iter().chain([&mesh, &"repeat = 300"]).any(|k| !base.contains(k))
+        || base.matches(mesh).count() != 3
+    {
         return Err("examples/scenes/fig45_block.toml no longer has the ramps and mesh keys this study edits".into());
     }
-    let mut text = base.replace("repeat = 300", &format!("repeat = {cycles}")).replace(mesh, &format!("segments = [{{ to = 0.1, elements = {e} }}]"));
+    let mut text = base
+        .replace("repeat = 300", &format!("repeat = {cycles}"))
+        .replace(mesh, &format!("segments = [{{ to = 0.1, elements = {e} }}]"));
     for (r, k) in ramps.iter().zip([n / 4, n / 2, n / 4]) {
-        text = text.replace(r, &r.replacen(&format!("increments = {}", if r.contains("-1e8") { 4 } else { 2 }), &format!("increments = {k}"), 1));
+        text = text.replace(
+            r,
+            &r.replacen(
+                &format!("increments = {}", if r.contains("-1e8") { 4 } else { 2 }),
+                &format!("increments = {k}"),
+                1,
+            ),
+        );
     }
     Ok(text)
 }
@@ -78,9 +100,14 @@ fn block_text(base: &str, n: usize, cycles: usize, e: usize) -> Result<String, S
 /// contact, solver and program on a `patch` x `patch` grid of the 0.1 m patch, quarter
 /// model.
 fn half_space_text(fe: &str, patch: usize, compliance: Option<&str>) -> Result<String, String> {
-    let (Some(contact), Some(body)) = (fe.find("[solver]"), fe.find("[body]")) else { return Err("fig3_wear_cycles.toml: no [body] or [solver]".into()) };
+    let (Some(contact), Some(body)) = (fe.find("[solver]"), fe.find("[body]")) else {
+        return Err("fig3_wear_cycles.toml: no [body] or [solver]".into());
+    };
     let (head, rest) = (&fe[..body], &fe[contact..]);
-    let rest = rest.replace("face = \"zmax\"\n", "").replace("region = [[0.0, 0.1], [0.0, 0.1]]   # m", &format!("region = [[0.0, 0.1], [0.0, 0.1]]   # m\nelements = [{patch}, {patch}]"));
+    let rest = rest.replace("face = \"zmax\"\n", "").replace(
+        "region = [[0.0, 0.1], [0.0, 0.1]]   # m",
+        &format!("region = [[0.0, 0.1], [0.0, 0.1]]   # m\nelements = [{patch}, {patch}]"),
+    );
     if !rest.contains("elements = [") {
         return Err("fig3_wear_cycles.toml: the contact region this study edits is gone".into());
     }
@@ -123,7 +150,12 @@ fn cell_shares(st: &[[f64; 2]]) -> (Vec<Vec<(usize, f64)>>, usize) {
         c
     };
     let (s, t) = (axis(0), axis(1));
-    let span = |c: &[f64], a: usize| ((if a == 0 { c[0] } else { 0.5 * (c[a - 1] + c[a]) }), (if a + 1 == c.len() { c[a] } else { 0.5 * (c[a] + c[a + 1]) }));
+    let span = |c: &[f64], a: usize| {
+        (
+            (if a == 0 { c[0] } else { 0.5 * (c[a - 1] + c[a]) }),
+            (if a + 1 == c.len() { c[a] } else { 0.5 * (c[a] + c[a + 1]) }),
+        )
+    };
     let cells = |c: &[f64]| (((c[c.len() - 1] - c[0]) / CELL).round() as usize).max(1);
     let (ns, nt) = (cells(&s), cells(&t));
     // The cells along one axis an interval overlaps, with the fraction of the interval.
@@ -142,7 +174,9 @@ fn cell_shares(st: &[[f64; 2]]) -> (Vec<Vec<(usize, f64)>>, usize) {
             let a = s.partition_point(|&x| x < p[0]);
             let b = t.partition_point(|&x| x < p[1]);
             let (os, ot) = (overlaps(span(&s, a), s[0], ns), overlaps(span(&t, b), t[0], nt));
-            os.iter().flat_map(|&(i, fi)| ot.iter().map(move |&(j, fj)| (i + ns * j, fi * fj))).collect()
+            os.iter()
+                .flat_map(|&(i, fi)| ot.iter().map(move |&(j, fj)| (i + ns * j, fi * fj)))
+                .collect()
         })
         .collect();
     (shares, ns * nt)
@@ -150,7 +184,11 @@ fn cell_shares(st: &[[f64; 2]]) -> (Vec<Vec<(usize, f64)>>, usize) {
 
 /// One run: the largest pressure of each cycle and the measures at the end of each
 /// cycle's ramp `ramp` (index 0 unused), seconds, Newton iterations.
-fn run(text: &str, dir: &Path, ramp: usize) -> Result<(Vec<f64>, Vec<Full>, f64, usize), Box<dyn std::error::Error>> {
+fn run(
+    text: &str,
+    dir: &Path,
+    ramp: usize,
+) -> Result<(Vec<f64>, Vec<Full>, f64, usize), Box<dyn std::error::Error>> {
     let t0 = Instant::now();
     let mut run = Run::new(Scene::parse_in(text, Path::new("examples/scenes"))?, text)?;
     let cycles = run.scene.program.cycles();
@@ -197,7 +235,8 @@ impl Case {
         match (self.tag, half_space) {
             ("", false) => "punch 3, mu = 0.3, k = 1e-8 1/Pa, the 1 m block".into(),
             ("", true) => "punch 3, mu = 0.3, k = 1e-8 1/Pa, a half-space".into(),
-            _ => "the block held by the foundation, mu = 0.4, k = 1e-10 1/Pa, at Q2 = -100 MPa".into(),
+            _ => "the block held by the foundation, mu = 0.4, k = 1e-10 1/Pa, at Q2 = -100 MPa"
+                .into(),
         }
     }
 }
@@ -208,7 +247,18 @@ const MEASURES_HEADER: &str = "cell_ratio_last_cycle,force_ratio_last_cycle,node
 /// The last cycle's measures at full indentation, the ratios to cycle 1's: CSV fields.
 fn measures(full: &[Full], cycles: usize) -> String {
     let (f, f1) = (full[cycles], full[1]);
-    format!("{:.6},{:.6},{:.3},{:.3},{:.6e},{:.6e},{:.6e},{:.6e},{:.4}", f.cell / f1.cell, f.force / f1.force, f.node * 1e-6, f.cell * 1e-6, f.force, f.stick_area, f.worn_volume, f.max_wear, f.entry)
+    format!(
+        "{:.6},{:.6},{:.3},{:.3},{:.6e},{:.6e},{:.6e},{:.6e},{:.4}",
+        f.cell / f1.cell,
+        f.force / f1.force,
+        f.node * 1e-6,
+        f.cell * 1e-6,
+        f.force,
+        f.stick_area,
+        f.worn_volume,
+        f.max_wear,
+        f.entry
+    )
 }
 
 /// A row of an earlier mesh study's CSV: the hump ratios (nodal, cells), the force
@@ -221,19 +271,44 @@ struct Row {
 
 /// The rows of `path` (a mesh study's CSV) by (patch, increments per cycle, cycles);
 /// none when it does not exist.
-fn earlier_rows(path: &str) -> Result<std::collections::HashMap<(usize, usize, usize), Row>, Box<dyn std::error::Error>> {
+fn earlier_rows(
+    path: &str,
+) -> Result<std::collections::HashMap<(usize, usize, usize), Row>, Box<dyn std::error::Error>> {
     let Ok(text) = std::fs::read_to_string(path) else { return Ok(Default::default()) };
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let column = |name: &str| header.iter().position(|h| *h == name).ok_or_else(|| format!("{path}: no column {name}"));
-    let [patch, n, cycles, node, cell, force, worn] = ["patch", "increments_per_cycle", "cycles", "ratio_last_cycle", "cell_ratio_last_cycle", "force_ratio_last_cycle", "worn_volume_m3"].map(column);
-    let (patch, n, cycles, node, cell, force, worn) = (patch?, n?, cycles?, node?, cell?, force?, worn?);
+    let column = |name: &str| {
+        header.iter().position(|h| *h == name).ok_or_else(|| format!("{path}: no column {name}"))
+    };
+    let [patch, n, cycles, node, cell, force, worn] = [
+        "patch",
+        "increments_per_cycle",
+        "cycles",
+        "ratio_last_cycle",
+        "cell_ratio_last_cycle",
+        "force_ratio_last_cycle",
+        "worn_volume_m3",
+    ]
+    .map(column);
+    let (patch, n, cycles, node, cell, force, worn) =
+        (patch?, n?, cycles?, node?, cell?, force?, worn?);
     let mut rows = std::collections::HashMap::new();
     for line in lines {
         let f: Vec<&str> = line.split(',').collect();
-        let num = |k: usize| f.get(k).ok_or_else(|| format!("{path}: short row {line}")).and_then(|v| v.parse::<f64>().map_err(|e| format!("{path}: {v}: {e}")));
+        let num = |k: usize| {
+            f.get(k)
+                .ok_or_else(|| format!("{path}: short row {line}"))
+                .and_then(|v| v.parse::<f64>().map_err(|e| format!("{path}: {v}: {e}")))
+        };
         let key = (num(patch)? as usize, num(n)? as usize, num(cycles)? as usize);
-        rows.insert(key, Row { ratios: [num(node)?, num(cell)?, num(force)?], worn_volume: num(worn)?, line: line.to_string() });
+        rows.insert(
+            key,
+            Row {
+                ratios: [num(node)?, num(cell)?, num(force)?],
+                worn_volume: num(worn)?,
+                line: line.to_string(),
+            },
+        );
     }
     Ok(rows)
 }
@@ -242,7 +317,17 @@ fn earlier_rows(path: &str) -> Result<std::collections::HashMap<(usize, usize, u
 /// against the element size (`wear_convergence_mesh[_hs].csv` and `.png`). With `reuse`
 /// the rows of the existing CSV (same settings: the file's tag) are taken instead of
 /// computed again.
-fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles: usize, half_space: bool, dir: &str, reuse: bool, text_of: &dyn Fn(usize, usize) -> Result<String, String>) -> Result<(), Box<dyn std::error::Error>> {
+fn mesh_study(
+    case: &Case,
+    tag: &str,
+    patches: &[usize],
+    steps: &[usize],
+    cycles: usize,
+    half_space: bool,
+    dir: &str,
+    reuse: bool,
+    text_of: &dyn Fn(usize, usize) -> Result<String, String>,
+) -> Result<(), Box<dyn std::error::Error>> {
     let path = format!("{dir}/wear_convergence_mesh{tag}.csv");
     let earlier = if reuse { earlier_rows(&path)? } else { Default::default() };
     let mut csv = format!("patch,element_mm,increments_per_cycle,cycles,ratio_last_cycle,{MEASURES_HEADER},seconds,newton_iterations\n");
@@ -262,13 +347,25 @@ fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles
                     (row.ratios, row.worn_volume)
                 }
                 None => {
-                    let (peak, full, seconds, iterations) = run(&text_of(n, patch)?, &Path::new("out/wear_convergence").join(format!("mesh_n{n}_p{patch}{tag}")), case.ramp)?;
-                    let (node, cell, force) = (peak[cycles] / peak[1], full[cycles].cell / full[1].cell, full[cycles].force / full[1].force);
+                    let (peak, full, seconds, iterations) = run(
+                        &text_of(n, patch)?,
+                        &Path::new("out/wear_convergence").join(format!("mesh_n{n}_p{patch}{tag}")),
+                        case.ramp,
+                    )?;
+                    let (node, cell, force) = (
+                        peak[cycles] / peak[1],
+                        full[cycles].cell / full[1].cell,
+                        full[cycles].force / full[1].force,
+                    );
                     println!(
                         "{patch} x {patch} elements ({h:.2} mm), {n} increments per cycle, at {at} of cycle {cycles}: nodal hump ratio {node:.4}, cell-averaged {cell:.4}, normal force {force:.4}, worn volume {:.6e} m^3 ({:.1} % in contact-entry increments), max wear {:.6e} m; {seconds:.1} s",
                         full[cycles].worn_volume, 100.0 * full[cycles].entry, full[cycles].max_wear
                     );
-                    writeln!(csv, "{patch},{h:.4},{n},{cycles},{node:.6},{},{seconds:.2},{iterations}", measures(&full, cycles))?;
+                    writeln!(
+                        csv,
+                        "{patch},{h:.4},{n},{cycles},{node:.6},{},{seconds:.2},{iterations}",
+                        measures(&full, cycles)
+                    )?;
                     ([node, cell, force], full[cycles].worn_volume)
                 }
             };
@@ -277,7 +374,14 @@ fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles
             }
             worn.last_mut().unwrap().push(worn_volume);
         }
-        for (name, c) in ["largest nodal pressure", &format!("pressure over {} mm cells", CELL * 1e3), "normal force"].iter().zip(curves) {
+        for (name, c) in [
+            "largest nodal pressure",
+            &format!("pressure over {} mm cells", CELL * 1e3),
+            "normal force",
+        ]
+        .iter()
+        .zip(curves)
+        {
             series.push((format!("{name}, N = {n}"), c));
         }
     }
@@ -286,8 +390,14 @@ fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles
     common::plot::chart(
         Path::new(&format!("{dir}/wear_convergence_mesh{tag}.png")),
         &common::plot::Chart {
-            title: &format!("{} at {at} of cycle {cycles} against the element size on the patch", case.name),
-            caption: &format!("ratios to cycle 1 at {at}, {}; N increments per cycle; {stamp}", if half_space { "half-space" } else { "FE body" }),
+            title: &format!(
+                "{} at {at} of cycle {cycles} against the element size on the patch",
+                case.name
+            ),
+            caption: &format!(
+                "ratios to cycle 1 at {at}, {}; N increments per cycle; {stamp}",
+                if half_space { "half-space" } else { "FE body" }
+            ),
             x: "element size on the patch (mm)",
             y: "ratio to cycle 1",
             lines: true,
@@ -297,9 +407,17 @@ fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles
         &series,
     )?;
     // The worn volume's limit in time on every patch, then that limit's in space.
-    let mut worn_series: Vec<(String, Vec<(f64, f64)>)> = steps.iter().zip(&worn).map(|(n, w)| (format!("N = {n}"), patches.iter().zip(w).map(|(&p, &v)| (element_mm(p), v)).collect())).collect();
+    let mut worn_series: Vec<(String, Vec<(f64, f64)>)> = steps
+        .iter()
+        .zip(&worn)
+        .map(|(n, w)| {
+            (format!("N = {n}"), patches.iter().zip(w).map(|(&p, &v)| (element_mm(p), v)).collect())
+        })
+        .collect();
     let mut limits_csv = String::from("patch,element_mm,worn_volume_limit_m3,observed_order\n");
-    let in_time: Vec<Option<(f64, f64)>> = (0..patches.len()).map(|j| extrapolate(steps, &worn.iter().map(|w| w[j]).collect::<Vec<_>>())).collect();
+    let in_time: Vec<Option<(f64, f64)>> = (0..patches.len())
+        .map(|j| extrapolate(steps, &worn.iter().map(|w| w[j]).collect::<Vec<_>>()))
+        .collect();
     if steps.len() < 3 {
         println!("the worn volume's limits in time need three step counts");
     }
@@ -326,7 +444,10 @@ fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles
         }
     }
     if let Some(limits) = in_time.iter().map(|e| e.map(|(_, l)| l)).collect::<Option<Vec<f64>>>() {
-        worn_series.push(("limit in time".into(), patches.iter().zip(&limits).map(|(&p, &l)| (element_mm(p), l)).collect()));
+        worn_series.push((
+            "limit in time".into(),
+            patches.iter().zip(&limits).map(|(&p, &l)| (element_mm(p), l)).collect(),
+        ));
         match extrapolate(patches, &limits) {
             Some((p, limit)) => {
                 println!("worn volume at {at} of cycle {cycles}, limit in time and space: {limit:.6e} m^3 (observed order in the element size {p:.2} over {:?})", &patches[patches.len() - 3..]);
@@ -357,18 +478,20 @@ fn mesh_study(case: &Case, tag: &str, patches: &[usize], steps: &[usize], cycles
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let quick = args.iter().any(|a| a == "--quick");
-    let value = |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
+    let value =
+        |name: &str| args.iter().position(|a| a == name).and_then(|i| args.get(i + 1)).cloned();
     let block = args.iter().any(|a| a == "--block");
     let case = match block {
         false => Case { name: "Fig. 3", tag: "", ramp: 0, at: "full indentation" },
         true => Case { name: "Fig. 4-5", tag: "_block", ramp: 1, at: "Q2 = -100 MPa" },
     };
-    let cycles: usize = value("--cycles").map(|v| v.parse()).transpose()?.unwrap_or(match (block, quick) {
-        (false, false) => 500,
-        (false, true) => 20,
-        (true, false) => 300,
-        (true, true) => 5,
-    });
+    let cycles: usize =
+        value("--cycles").map(|v| v.parse()).transpose()?.unwrap_or(match (block, quick) {
+            (false, false) => 500,
+            (false, true) => 20,
+            (true, false) => 300,
+            (true, true) => 5,
+        });
     let steps: Vec<usize> = match value("--steps") {
         Some(v) => v.split(',').map(|s| s.trim().parse()).collect::<Result<_, _>>()?,
         None => match (block, quick) {
@@ -388,9 +511,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let compliance = value("--compliance");
     if compliance.is_some() && !half_space {
-        return Err("--compliance chooses the half-space's W (dense, fft): give --half-space too".into());
+        return Err(
+            "--compliance chooses the half-space's W (dense, fft): give --half-space too".into()
+        );
     }
-    let mesh: Option<Vec<usize>> = value("--mesh").map(|v| v.split(',').map(|s| s.trim().parse()).collect::<Result<_, _>>()).transpose()?;
+    let mesh: Option<Vec<usize>> = value("--mesh")
+        .map(|v| v.split(',').map(|s| s.trim().parse()).collect::<Result<_, _>>())
+        .transpose()?;
     if mesh.as_ref().is_some_and(|m| m.contains(&0)) {
         return Err("--mesh: at least one element on the patch".into());
     }
@@ -402,7 +529,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let varied = case.tag.to_string()
         + &entry.as_ref().map(|e| format!("_{e}")).unwrap_or_default()
         + &rule.as_ref().map(|r| format!("_{r}")).unwrap_or_default()
-        + &tolerance.as_ref().map(|t| format!("_tol{}", t.replace([' ', '='], ""))).unwrap_or_default()
+        + &tolerance
+            .as_ref()
+            .map(|t| format!("_tol{}", t.replace([' ', '='], "")))
+            .unwrap_or_default()
         + &value("--cycles").filter(|_| !quick).map(|c| format!("_c{c}")).unwrap_or_default();
     let tag = varied.clone()
         + &match (half_space, patch) {
@@ -414,19 +544,37 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(n) = steps.iter().find(|&&n| n < parts || n % parts != 0) {
         return Err(format!("--steps: {n} increments per cycle cannot be split into the cycle's ramps ({parts} equal parts)").into());
     }
-    let base = std::fs::read_to_string(if block { "examples/scenes/fig45_block.toml" } else { "examples/scenes/fig3_wear_cycles.toml" })?;
+    let base = std::fs::read_to_string(if block {
+        "examples/scenes/fig45_block.toml"
+    } else {
+        "examples/scenes/fig3_wear_cycles.toml"
+    })?;
     let dir = if quick { "out" } else { "docs" };
     std::fs::create_dir_all(dir)?;
     let text_of = |n: usize, patch: usize| -> Result<String, String> {
-        let text = if block { block_text(&base, n, cycles, patch)? } else { scene_text(&base, n, cycles, patch)? };
-        let text = if half_space { half_space_text(&text, patch, compliance.as_deref())? } else { text };
+        let text = if block {
+            block_text(&base, n, cycles, patch)?
+        } else {
+            scene_text(&base, n, cycles, patch)?
+        };
+        let text =
+            if half_space { half_space_text(&text, patch, compliance.as_deref())? } else { text };
         let paper = "tolerance = { paper-theta = 1e-2 }";
         let text = match &tolerance {
-            Some(t) if text.contains(paper) => text.replace(paper, &format!("tolerance = {{ {t} }}")),
-            Some(_) => return Err("the scene's tolerance is not the paper's, which --tolerance replaces".into()),
+            Some(t) if text.contains(paper) => {
+                text.replace(paper, &format!("tolerance = {{ {t} }}"))
+            }
+            Some(_) => {
+                return Err(
+                    "the scene's tolerance is not the paper's, which --tolerance replaces".into()
+                )
+            }
             None => text,
         };
-        let keys: String = [("contact-entry", &entry), ("wear-rule", &rule)].iter().filter_map(|(k, v)| v.as_ref().map(|v| format!("{k} = \"{v}\"\n"))).collect();
+        let keys: String = [("contact-entry", &entry), ("wear-rule", &rule)]
+            .iter()
+            .filter_map(|(k, v)| v.as_ref().map(|v| format!("{k} = \"{v}\"\n")))
+            .collect();
         if keys.is_empty() {
             Ok(text)
         } else if text.contains("[solver]\n") {
@@ -437,12 +585,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     if let Some(patches) = mesh {
         let tag = varied + if half_space { "_hs" } else { "" };
-        return mesh_study(&case, &tag, &patches, &steps, cycles, half_space, dir, args.iter().any(|a| a == "--reuse"), &text_of);
+        return mesh_study(
+            &case,
+            &tag,
+            &patches,
+            &steps,
+            cycles,
+            half_space,
+            dir,
+            args.iter().any(|a| a == "--reuse"),
+            &text_of,
+        );
     }
     let mut ratios: Vec<Vec<f64>> = vec![];
     let mut runs = format!("increments_per_cycle,cycles,ratio_last_cycle,ratio_cycle_100,{MEASURES_HEADER},seconds,newton_iterations\n");
     for &n in &steps {
-        let (peak, full, seconds, iterations) = run(&text_of(n, patch)?, &Path::new("out/wear_convergence").join(format!("n{n}{tag}")), case.ramp)?;
+        let (peak, full, seconds, iterations) = run(
+            &text_of(n, patch)?,
+            &Path::new("out/wear_convergence").join(format!("n{n}{tag}")),
+            case.ramp,
+        )?;
         let ratio: Vec<f64> = peak.iter().map(|p| p / peak[1]).collect();
         let at100 = ratio.get(100).copied().unwrap_or(f64::NAN);
         println!(
@@ -451,7 +613,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             full[cycles].worn_volume,
             100.0 * full[cycles].entry
         );
-        writeln!(runs, "{n},{cycles},{:.6},{at100:.6},{},{seconds:.2},{iterations}", ratio[cycles], measures(&full, cycles))?;
+        writeln!(
+            runs,
+            "{n},{cycles},{:.6},{at100:.6},{},{seconds:.2},{iterations}",
+            ratio[cycles],
+            measures(&full, cycles)
+        )?;
         ratios.push(ratio);
     }
     let mut csv = String::from("cycle");
@@ -472,12 +639,24 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         None => println!("Richardson: the last three ratios do not converge monotonically in a constant refinement ratio ({:?})", &last[last.len() - 3..]),
     }
     let stamp = common::study::machine_and_commit();
-    let series: Vec<(String, Vec<(f64, f64)>)> = steps.iter().zip(&ratios).map(|(n, r)| (format!("{n} increments per cycle"), (1..=cycles).map(|c| (c as f64, r[c])).collect())).collect();
+    let series: Vec<(String, Vec<(f64, f64)>)> = steps
+        .iter()
+        .zip(&ratios)
+        .map(|(n, r)| {
+            (format!("{n} increments per cycle"), (1..=cycles).map(|c| (c as f64, r[c])).collect())
+        })
+        .collect();
     common::plot::chart(
         Path::new(&format!("{dir}/wear_convergence{tag}.png")),
         &common::plot::Chart {
-            title: &format!("{}: hump ratio (largest pressure of the cycle / cycle 1's) against the cycle", case.name),
-            caption: &format!("{}, {patch} x {patch} elements on the patch (the paper's: 10); {stamp}", case.setting(half_space)),
+            title: &format!(
+                "{}: hump ratio (largest pressure of the cycle / cycle 1's) against the cycle",
+                case.name
+            ),
+            caption: &format!(
+                "{}, {patch} x {patch} elements on the patch (the paper's: 10); {stamp}",
+                case.setting(half_space)
+            ),
             x: "cycle",
             y: "ratio to cycle 1",
             lines: true,
@@ -485,14 +664,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         },
         &series,
     )?;
-    let mut limit_series = vec![(format!("after {cycles} cycles"), steps.iter().zip(&last).map(|(n, r)| (1.0 / *n as f64, *r)).collect::<Vec<_>>())];
+    let mut limit_series = vec![(
+        format!("after {cycles} cycles"),
+        steps.iter().zip(&last).map(|(n, r)| (1.0 / *n as f64, *r)).collect::<Vec<_>>(),
+    )];
     if let Some((p, limit)) = extrapolated {
         limit_series.push((format!("Richardson limit (order {p:.2})"), vec![(0.0, limit)]));
     }
     common::plot::chart(
         Path::new(&format!("{dir}/wear_convergence_limit{tag}.png")),
         &common::plot::Chart {
-            title: &format!("{}: hump ratio after {cycles} cycles against the time step", case.name),
+            title: &format!(
+                "{}: hump ratio after {cycles} cycles against the time step",
+                case.name
+            ),
             caption: &format!("x = 1 / increments per cycle; {stamp}"),
             x: "1 / increments per cycle",
             y: "ratio to cycle 1",

@@ -20,7 +20,11 @@ impl Hertz {
     /// `p0 = 2 E* a / (pi R)`.
     pub fn indented(e_star: f64, r: f64, d: f64) -> Hertz {
         let a = (r * d).sqrt();
-        Hertz { force: 4.0 / 3.0 * e_star * r.sqrt() * d.powf(1.5), radius: a, max_pressure: 2.0 * e_star * a / (PI * r) }
+        Hertz {
+            force: 4.0 / 3.0 * e_star * r.sqrt() * d.powf(1.5),
+            radius: a,
+            max_pressure: 2.0 * e_star * a / (PI * r),
+        }
     }
     /// A sphere of radius `r` pressed by the force `p`: `a = (3 P R / (4 E*))^(1/3)`.
     pub fn loaded(e_star: f64, r: f64, p: f64) -> Hertz {
@@ -48,7 +52,8 @@ impl CattaneoMindlin {
     }
     /// The tangential displacement at gross slip, `3 mu P (2 - nu) / (16 G a)`.
     pub fn slip_displacement(&self) -> f64 {
-        3.0 * self.mu * self.force * (2.0 - self.poisson) / (16.0 * self.shear_modulus * self.radius)
+        3.0 * self.mu * self.force * (2.0 - self.poisson)
+            / (16.0 * self.shear_modulus * self.radius)
     }
     /// The tangential displacement at `Q / (mu P) = t`: `δ_slip [1 - (1 - t)^(2/3)]`.
     pub fn displacement(&self, t: f64) -> f64 {
@@ -58,7 +63,8 @@ impl CattaneoMindlin {
     /// Q* / (mu P)`: `9 mu^2 P^2 (2 - nu) / (10 G a) [1 - (1-t)^(5/3) - (5t/6)(1 + (1-t)^(2/3))]`.
     pub fn energy_per_cycle(&self, t: f64) -> f64 {
         let (mu, p) = (self.mu, self.force);
-        9.0 * mu * mu * p * p * (2.0 - self.poisson) / (10.0 * self.shear_modulus * self.radius) * (1.0 - (1.0 - t).powf(5.0 / 3.0) - 5.0 * t / 6.0 * (1.0 + (1.0 - t).powf(2.0 / 3.0)))
+        9.0 * mu * mu * p * p * (2.0 - self.poisson) / (10.0 * self.shear_modulus * self.radius)
+            * (1.0 - (1.0 - t).powf(5.0 / 3.0) - 5.0 * t / 6.0 * (1.0 + (1.0 - t).powf(2.0 / 3.0)))
     }
 }
 
@@ -70,10 +76,22 @@ mod tests {
     fn closed_forms_are_consistent() {
         let h = Hertz::indented(2.3e11, 100.0, 7e-5);
         let back = Hertz::loaded(2.3e11, 100.0, h.force);
-        assert!((back.radius - h.radius).abs() < 1e-12 * h.radius && (back.max_pressure - h.max_pressure).abs() < 1e-9 * h.max_pressure);
+        assert!(
+            (back.radius - h.radius).abs() < 1e-12 * h.radius
+                && (back.max_pressure - h.max_pressure).abs() < 1e-9 * h.max_pressure
+        );
         // The mean pressure is 2/3 of the maximum.
-        assert!((h.force / (PI * h.radius * h.radius) - 2.0 / 3.0 * h.max_pressure).abs() < 1e-9 * h.max_pressure);
-        let cm = CattaneoMindlin { mu: 0.3, force: 1e6, radius: 0.08, shear_modulus: 8e10, poisson: 0.5 };
+        assert!(
+            (h.force / (PI * h.radius * h.radius) - 2.0 / 3.0 * h.max_pressure).abs()
+                < 1e-9 * h.max_pressure
+        );
+        let cm = CattaneoMindlin {
+            mu: 0.3,
+            force: 1e6,
+            radius: 0.08,
+            shear_modulus: 8e10,
+            poisson: 0.5,
+        };
         assert_eq!(CattaneoMindlin::stick_ratio(0.0), 1.0);
         assert!((cm.displacement(1.0) - cm.slip_displacement()).abs() < 1e-20);
         // Small amplitudes: the energy grows as t^3 (Johnson eq. 7.59).

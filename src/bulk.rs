@@ -60,7 +60,9 @@ impl<'a> Operator<'a> {
     pub fn apply(&self, z: &[f64], sign: f64, out: &mut [f64]) {
         match self {
             Operator::Dense(w) => {
-                z.iter().enumerate().filter(|(_, zc)| **zc != 0.0).for_each(|(col, &zc)| crate::kernels::axpy(out, w.col_as_slice(col), sign * zc));
+                z.iter().enumerate().filter(|(_, zc)| **zc != 0.0).for_each(|(col, &zc)| {
+                    crate::kernels::axpy(out, w.col_as_slice(col), sign * zc)
+                });
             }
             Operator::Fft(op, _) => op.apply(z, sign, out),
         }
@@ -68,7 +70,9 @@ impl<'a> Operator<'a> {
     /// The 3 x 3 diagonal block of node `i`.
     pub fn block(&self, i: usize) -> [[f64; 3]; 3] {
         match self {
-            Operator::Dense(w) => std::array::from_fn(|a| std::array::from_fn(|b| w[(3 * i + a, 3 * i + b)])),
+            Operator::Dense(w) => {
+                std::array::from_fn(|a| std::array::from_fn(|b| w[(3 * i + a, 3 * i + b)]))
+            }
             Operator::Fft(_, d) => d[i],
         }
     }
@@ -204,7 +208,9 @@ impl Bulk {
     pub fn load_response(&self, f: &[f64]) -> Result<LoadResponse> {
         match self {
             Bulk::Fe(c) => c.load_response(f),
-            Bulk::HalfSpace(_) => invalid!("a half-space takes no body loads: drive it with the foundation"),
+            Bulk::HalfSpace(_) => {
+                invalid!("a half-space takes no body loads: drive it with the foundation")
+            }
         }
     }
     /// The full displacement field (FE bodies only) for forces `p` in the bulk's frames
@@ -212,7 +218,9 @@ impl Bulk {
     pub fn displacement(&self, f: &[f64], p: Option<&[f64]>, alpha: &[f64]) -> Result<Vec<f64>> {
         match self {
             Bulk::Fe(c) => c.displacement(f, p, alpha),
-            Bulk::HalfSpace(_) => invalid!("a half-space model has no body displacement field (only the surface)"),
+            Bulk::HalfSpace(_) => {
+                invalid!("a half-space model has no body displacement field (only the surface)")
+            }
         }
     }
 }

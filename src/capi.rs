@@ -14,7 +14,9 @@ use crate::csr::{Storage, SymmetricCsr};
 use crate::error::Error;
 use crate::model::Model;
 use crate::newton::Tolerance;
-use crate::stepping::{Drive, EdgePolicy, Foundation, Load, Penalty, Solver, SolverOptions, Tribology};
+use crate::stepping::{
+    Drive, EdgePolicy, Foundation, Load, Penalty, Solver, SolverOptions, Tribology,
+};
 use crate::surface::{Facet, FacetGeometry, Plane, Profile};
 use std::cell::RefCell;
 use std::ffi::c_char;
@@ -215,7 +217,11 @@ fn guard(f: impl FnOnce() -> Result<(), Fail>) -> FrettingStatus {
             s
         }
         Err(p) => {
-            let m = p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_default();
+            let m = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
             set_error(format!("internal error (caught panic): {m}"));
             FrettingStatus::Internal
         }
@@ -263,7 +269,9 @@ fn options(o: *const FrettingOptions, ordering: bool) -> Result<SolverOptions, F
         return Ok(opts);
     }
     let o = unsafe { *o };
-    for (given, name) in [(!o.dof_positions.is_null(), "dof_positions"), (!o.analysis_of.is_null(), "analysis_of")] {
+    for (given, name) in
+        [(!o.dof_positions.is_null(), "dof_positions"), (!o.analysis_of.is_null(), "analysis_of")]
+    {
         if given && !ordering {
             return fail(FrettingStatus::InvalidArgument, format!("options.{name} is read by fretting_create only: this model orders its own DOFs; leave it NULL"));
         }
@@ -275,20 +283,45 @@ fn options(o: *const FrettingOptions, ordering: bool) -> Result<SolverOptions, F
         0 => Penalty::ScaleFree(o.penalty_value),
         1 => Penalty::PerWeight(o.penalty_value),
         2 => Penalty::Automatic,
-        k => return fail(FrettingStatus::InvalidArgument, format!("options.penalty_kind = {k}: use 0 (scale-free), 1 (per weight) or 2 (automatic)")),
+        k => {
+            return fail(
+                FrettingStatus::InvalidArgument,
+                format!(
+                "options.penalty_kind = {k}: use 0 (scale-free), 1 (per weight) or 2 (automatic)"
+            ),
+            )
+        }
     };
     if o.paper_theta.is_nan() || o.paper_theta < 0.0 {
-        let status = if o.paper_theta.is_nan() { FrettingStatus::NonFinite } else { FrettingStatus::InvalidArgument };
-        return fail(status, format!("options.paper_theta = {} must be 0 (off) or > 0", o.paper_theta));
+        let status = if o.paper_theta.is_nan() {
+            FrettingStatus::NonFinite
+        } else {
+            FrettingStatus::InvalidArgument
+        };
+        return fail(
+            status,
+            format!("options.paper_theta = {} must be 0 (off) or > 0", o.paper_theta),
+        );
     }
-    opts.newton.tolerance = if o.paper_theta > 0.0 { Tolerance::PaperTheta(o.paper_theta) } else { Tolerance::Relative(o.tolerance) };
+    opts.newton.tolerance = if o.paper_theta > 0.0 {
+        Tolerance::PaperTheta(o.paper_theta)
+    } else {
+        Tolerance::Relative(o.tolerance)
+    };
     opts.newton.max_iterations = count(o.max_iterations as i64, "options.max_iterations", 1)?;
     opts.newton.max_line_search = count(o.max_line_search as i64, "options.max_line_search", 0)?;
     opts.max_cuts = count(o.max_cuts as i64, "options.max_cuts", 0)?;
     opts.patch_edge = match o.patch_edge {
         0 => EdgePolicy::Warn,
         1 => EdgePolicy::Refuse,
-        k => return fail(FrettingStatus::InvalidArgument, format!("options.patch_edge = {k}: use 0 (count the nodes) or 1 (fail the increment)")),
+        k => {
+            return fail(
+                FrettingStatus::InvalidArgument,
+                format!(
+                    "options.patch_edge = {k}: use 0 (count the nodes) or 1 (fail the increment)"
+                ),
+            )
+        }
     };
     opts.validate().map_err(|e| Fail::from(e.context("options")))?;
     Ok(opts)
@@ -297,7 +330,10 @@ fn options(o: *const FrettingOptions, ordering: bool) -> Result<SolverOptions, F
 /// The index base 0 (C) or 1 (Fortran) of a caller's index arrays.
 fn checked_base(index_base: i32) -> Result<i64, Fail> {
     if index_base != 0 && index_base != 1 {
-        return fail(FrettingStatus::InvalidArgument, format!("index_base = {index_base} must be 0 or 1"));
+        return fail(
+            FrettingStatus::InvalidArgument,
+            format!("index_base = {index_base} must be 0 or 1"),
+        );
     }
     Ok(index_base as i64)
 }
@@ -308,7 +344,13 @@ fn points(xyz: &[f64]) -> Vec<[f64; 3]> {
 }
 
 /// The contact nodes' DOFs `node_dofs[nc][3]` (of `n` DOFs or rows, index base `base`).
-unsafe fn contact_dofs(node_dofs: *const i64, nc: usize, n: usize, base: i64, what: &str) -> Result<Vec<[Option<usize>; 3]>, Fail> {
+unsafe fn contact_dofs(
+    node_dofs: *const i64,
+    nc: usize,
+    n: usize,
+    base: i64,
+    what: &str,
+) -> Result<Vec<[Option<usize>; 3]>, Fail> {
     let nd = slice(node_dofs, 3 * nc, "node_dofs")?;
     let mut dofs = Vec::with_capacity(nc);
     for i in 0..nc {
@@ -316,7 +358,11 @@ unsafe fn contact_dofs(node_dofs: *const i64, nc: usize, n: usize, base: i64, wh
         for x in 0..3 {
             let v = nd[3 * i + x] - base;
             if v >= n as i64 {
-                let hint = if base == 0 && v == n as i64 { " (the indices look 1-based: pass index_base = 1)" } else { "" };
+                let hint = if base == 0 && v == n as i64 {
+                    " (the indices look 1-based: pass index_base = 1)"
+                } else {
+                    ""
+                };
                 return fail(FrettingStatus::InvalidArgument, format!("node_dofs[{i}][{x}] = {} is out of range for {n} {what} with index_base {base}{hint}", nd[3 * i + x]));
             }
             d[x] = (v >= 0).then_some(v as usize);
@@ -329,11 +375,16 @@ unsafe fn contact_dofs(node_dofs: *const i64, nc: usize, n: usize, base: i64, wh
 /// The frames `frames[nc][3][3]` (rows n, t, o).
 unsafe fn contact_node_frames(frames: *const f64, nc: usize) -> Result<Vec<[[f64; 3]; 3]>, Fail> {
     let fr = slice(frames, 9 * nc, "frames")?;
-    Ok((0..nc).map(|i| std::array::from_fn(|a| std::array::from_fn(|c| fr[9 * i + 3 * a + c]))).collect())
+    Ok((0..nc)
+        .map(|i| std::array::from_fn(|a| std::array::from_fn(|c| fr[9 * i + 3 * a + c])))
+        .collect())
 }
 
 /// Checks and clears `out`, builds a solver and hands `out` a new handle to it.
-unsafe fn create(out: *mut *mut FrettingSolver, build: impl FnOnce() -> Result<Solver, Fail>) -> Result<(), Fail> {
+unsafe fn create(
+    out: *mut *mut FrettingSolver,
+    build: impl FnOnce() -> Result<Solver, Fail>,
+) -> Result<(), Fail> {
     if out.is_null() {
         return fail(FrettingStatus::NullPointer, "out is NULL");
     }
@@ -346,17 +397,32 @@ unsafe fn create(out: *mut *mut FrettingSolver, build: impl FnOnce() -> Result<S
 /// The punch model: the paper's profile 1, 2 or 3 (0 = flat foundation) on `mesh`
 /// (NULL = the paper's mesh), with full fields.
 unsafe fn punch_model(profile: i32, mesh: *const FrettingPunchMesh) -> Result<Model, Fail> {
-    let profile = if profile == 0 { Profile::Flat } else { Profile::paper_punch(profile.max(0) as usize)? };
+    let profile =
+        if profile == 0 { Profile::Flat } else { Profile::paper_punch(profile.max(0) as usize)? };
     let mesh = if mesh.is_null() {
         crate::mesh::PunchMesh::PAPER
     } else {
         let m = *mesh;
         crate::error::finite("mesh.size", m.size)?;
         if !(m.size > 0.1) {
-            return fail(FrettingStatus::InvalidArgument, format!("mesh.size = {} must exceed the 0.1 m patch", m.size));
+            return fail(
+                FrettingStatus::InvalidArgument,
+                format!("mesh.size = {} must exceed the 0.1 m patch", m.size),
+            );
         }
-        let n = |v: i32, what: &str| if v >= 1 { Ok(v as usize) } else { fail(FrettingStatus::InvalidArgument, format!("mesh.{what} = {v} must be >= 1")) };
-        crate::mesh::PunchMesh { size: m.size, patch: n(m.patch, "patch")?, outer: n(m.outer, "outer")?, depth: n(m.depth, "depth")? }
+        let n = |v: i32, what: &str| {
+            if v >= 1 {
+                Ok(v as usize)
+            } else {
+                fail(FrettingStatus::InvalidArgument, format!("mesh.{what} = {v} must be >= 1"))
+            }
+        };
+        crate::mesh::PunchMesh {
+            size: m.size,
+            patch: n(m.patch, "patch")?,
+            outer: n(m.outer, "outer")?,
+            depth: n(m.depth, "depth")?,
+        }
     };
     // A handle answers for full fields: forces at a step, the displacement field.
     Ok(Model { full_fields: true, ..Model::punch(profile, mesh)? })
@@ -398,7 +464,18 @@ pub unsafe extern "C" fn fretting_options_default(opts: *mut FrettingOptions) ->
         if opts.is_null() {
             return fail(FrettingStatus::NullPointer, "opts is NULL");
         }
-        *opts = FrettingOptions { penalty_kind: 2, penalty_value: 1.0, tolerance: 1e-10, paper_theta: 0.0, max_iterations: 60, max_line_search: 22, max_cuts: 0, patch_edge: 0, dof_positions: std::ptr::null(), analysis_of: std::ptr::null() };
+        *opts = FrettingOptions {
+            penalty_kind: 2,
+            penalty_value: 1.0,
+            tolerance: 1e-10,
+            paper_theta: 0.0,
+            max_iterations: 60,
+            max_line_search: 22,
+            max_cuts: 0,
+            patch_edge: 0,
+            dof_positions: std::ptr::null(),
+            analysis_of: std::ptr::null(),
+        };
         Ok(())
     })
 }
@@ -435,48 +512,68 @@ pub unsafe extern "C" fn fretting_create(
     opts: *const FrettingOptions,
     out: *mut *mut FrettingSolver,
 ) -> FrettingStatus {
-    guard(|| create(out, || {
-        let n = count(n_dofs, "n_dofs", 1)?;
-        let nc = count(n_contact, "n_contact", 1)?;
-        let base = checked_base(index_base)?;
-        // Every contact node moves its own free DOF towards the foundation, so there are
-        // at most n_dofs of them; K's arrays hold at least n_dofs + 1 row pointers.
-        if nc > n {
-            return fail(FrettingStatus::InvalidArgument, format!("n_contact = {nc} exceeds n_dofs = {n}: every contact node needs a DOF of its own"));
-        }
-        crate::sizes::require(&format!("K of n_dofs = {n}"), (n as u64).saturating_add(1).saturating_mul(32))?;
-        crate::sizes::require(&format!("W of n_contact = {nc} nodes"), crate::sizes::dense_bytes("W", 3 * nc)?)?;
-        let nnz = SymmetricCsr::stored_entries(n, slice(row_ptr, n + 1, "row_ptr")?, base)?;
-        let k = SymmetricCsr::from_raw(
-            n,
-            slice(row_ptr, n + 1, "row_ptr")?,
-            slice(col_idx, nnz, "col_idx")?,
-            slice(values, nnz, "values")?,
-            if upper != 0 { Storage::Upper } else { Storage::Full },
-            base,
-        )?;
-        let dofs = contact_dofs(node_dofs, nc, n, base, "DOFs")?;
-        let frames = contact_node_frames(frames, nc)?;
-        let gaps = slice(gaps, nc, "gaps")?.to_vec();
-        let weights = slice(weights, nc, "weights")?.to_vec();
-        let (positions, like) = if opts.is_null() { (std::ptr::null(), std::ptr::null()) } else { ((*opts).dof_positions, (*opts).analysis_of) };
-        let opts = options(opts, true)?;
-        let tribology = Tribology { mu, wear };
-        tribology.validate()?;
-        let bulk = if like.is_null() {
-            let order = match slice(positions, if positions.is_null() { 0 } else { 3 * n }, "options.dof_positions")? {
-                [] => None,
-                xyz => Some(crate::ordering::nested_dissection(k.matrix().symbolic(), &points(xyz))?),
+    guard(|| {
+        create(out, || {
+            let n = count(n_dofs, "n_dofs", 1)?;
+            let nc = count(n_contact, "n_contact", 1)?;
+            let base = checked_base(index_base)?;
+            // Every contact node moves its own free DOF towards the foundation, so there are
+            // at most n_dofs of them; K's arrays hold at least n_dofs + 1 row pointers.
+            if nc > n {
+                return fail(FrettingStatus::InvalidArgument, format!("n_contact = {nc} exceeds n_dofs = {n}: every contact node needs a DOF of its own"));
+            }
+            crate::sizes::require(
+                &format!("K of n_dofs = {n}"),
+                (n as u64).saturating_add(1).saturating_mul(32),
+            )?;
+            crate::sizes::require(
+                &format!("W of n_contact = {nc} nodes"),
+                crate::sizes::dense_bytes("W", 3 * nc)?,
+            )?;
+            let nnz = SymmetricCsr::stored_entries(n, slice(row_ptr, n + 1, "row_ptr")?, base)?;
+            let k = SymmetricCsr::from_raw(
+                n,
+                slice(row_ptr, n + 1, "row_ptr")?,
+                slice(col_idx, nnz, "col_idx")?,
+                slice(values, nnz, "values")?,
+                if upper != 0 { Storage::Upper } else { Storage::Full },
+                base,
+            )?;
+            let dofs = contact_dofs(node_dofs, nc, n, base, "DOFs")?;
+            let frames = contact_node_frames(frames, nc)?;
+            let gaps = slice(gaps, nc, "gaps")?.to_vec();
+            let weights = slice(weights, nc, "weights")?.to_vec();
+            let (positions, like) = if opts.is_null() {
+                (std::ptr::null(), std::ptr::null())
+            } else {
+                ((*opts).dof_positions, (*opts).analysis_of)
             };
-            Condensation::new(k.matrix(), dofs, frames, order.as_deref(), vec![])?
-        } else {
-            let crate::bulk::Bulk::Fe(like) = (*like).solver.bulk() else {
-                return fail(FrettingStatus::InvalidArgument, "options.analysis_of is a half-space solver: it has no K to share an analysis with");
+            let opts = options(opts, true)?;
+            let tribology = Tribology { mu, wear };
+            tribology.validate()?;
+            let bulk = if like.is_null() {
+                let order = match slice(
+                    positions,
+                    if positions.is_null() { 0 } else { 3 * n },
+                    "options.dof_positions",
+                )? {
+                    [] => None,
+                    xyz => Some(crate::ordering::nested_dissection(
+                        k.matrix().symbolic(),
+                        &points(xyz),
+                    )?),
+                };
+                Condensation::new(k.matrix(), dofs, frames, order.as_deref(), vec![])?
+            } else {
+                let crate::bulk::Bulk::Fe(like) = (*like).solver.bulk() else {
+                    return fail(FrettingStatus::InvalidArgument, "options.analysis_of is a half-space solver: it has no K to share an analysis with");
+                };
+                Condensation::new_like(like, k.matrix(), dofs, frames, vec![])
+                    .map_err(|e| Fail::from(e.context("options.analysis_of")))?
             };
-            Condensation::new_like(like, k.matrix(), dofs, frames, vec![]).map_err(|e| Fail::from(e.context("options.analysis_of")))?
-        };
-        Ok(Solver::new(crate::bulk::Bulk::Fe(bulk), gaps, weights, tribology, opts)?)
-    }))
+            Ok(Solver::new(crate::bulk::Bulk::Fe(bulk), gaps, weights, tribology, opts)?)
+        })
+    })
 }
 
 /// The weights `I_i` and frames of a contact surface given as facets, for
@@ -509,7 +606,10 @@ pub unsafe extern "C" fn fretting_surface_facets(
         let nf = count(n_facets, "n_facets", 1)?;
         let np = count(n_planes, "n_planes", 0)?;
         let base = checked_base(index_base)?;
-        crate::sizes::require(&format!("a surface of {nc} nodes and {nf} facets"), (nc as u64).saturating_mul(96).saturating_add((nf as u64).saturating_mul(40)))?;
+        crate::sizes::require(
+            &format!("a surface of {nc} nodes and {nf} facets"),
+            (nc as u64).saturating_mul(96).saturating_add((nf as u64).saturating_mul(40)),
+        )?;
         if weights.is_null() || frames.is_null() {
             return fail(FrettingStatus::NullPointer, "weights and frames must not be NULL");
         }
@@ -524,13 +624,24 @@ pub unsafe extern "C" fn fretting_surface_facets(
                 }
                 Ok(v as usize)
             };
-            list.push(if q[3] < base { Facet::Triangle([index(0)?, index(1)?, index(2)?]) } else { Facet::Quad([index(0)?, index(1)?, index(2)?, index(3)?]) });
+            list.push(if q[3] < base {
+                Facet::Triangle([index(0)?, index(1)?, index(2)?])
+            } else {
+                Facet::Quad([index(0)?, index(1)?, index(2)?, index(3)?])
+            });
         }
         let pl = slice(planes, 4 * np, "planes")?;
-        let planes: Vec<Plane> = pl.chunks_exact(4).map(|c| Plane { normal: [c[0], c[1], c[2]], offset: c[3] }).collect();
+        let planes: Vec<Plane> = pl
+            .chunks_exact(4)
+            .map(|c| Plane { normal: [c[0], c[1], c[2]], offset: c[3] })
+            .collect();
         let g = FacetGeometry::new(&xyz, &list, &planes)?;
         std::ptr::copy_nonoverlapping(g.weights.as_ptr(), weights, nc);
-        std::ptr::copy_nonoverlapping(g.frames.as_flattened().as_flattened().as_ptr(), frames, 9 * nc);
+        std::ptr::copy_nonoverlapping(
+            g.frames.as_flattened().as_flattened().as_ptr(),
+            frames,
+            9 * nc,
+        );
         Ok(())
     })
 }
@@ -564,35 +675,50 @@ pub unsafe extern "C" fn fretting_create_condensed(
     opts: *const FrettingOptions,
     out: *mut *mut FrettingSolver,
 ) -> FrettingStatus {
-    guard(|| create(out, || {
-        let m = count(n_rows, "n_rows", 1)?;
-        let nc = count(n_contact, "n_contact", 1)?;
-        let np = count(n_patterns, "n_patterns", 0)?;
-        let kind = match kind {
-            0 => Condensed::Stiffness,
-            1 => Condensed::Compliance,
-            k => return fail(FrettingStatus::InvalidArgument, format!("kind = {k}: use 0 (condensed stiffness) or 1 (compliance)")),
-        };
-        if nc > m {
-            return fail(FrettingStatus::InvalidArgument, format!("n_contact = {nc} exceeds n_rows = {m}: every contact node needs a row of its own"));
-        }
-        crate::sizes::require(&format!("a condensed matrix of {m} rows"), crate::sizes::dense_bytes("the condensed matrix", m)?.saturating_mul(3))?;
-        let a = slice(matrix, m.saturating_mul(m), "matrix")?;
-        let matrix = faer::MatRef::from_row_major_slice(a, m, m);
-        let dofs = contact_dofs(node_dofs, nc, m, checked_base(index_base)?, "n_rows")?;
-        let frames = contact_node_frames(frames, nc)?;
-        let gaps = slice(gaps, nc, "gaps")?.to_vec();
-        let weights = slice(weights, nc, "weights")?.to_vec();
-        let opts = options(opts, false)?;
-        let tribology = Tribology { mu, wear };
-        tribology.validate()?;
-        let bulk = Condensation::of_condensed(matrix, kind, dofs, frames)?;
-        let mut solver = Solver::new(crate::bulk::Bulk::Fe(bulk), gaps, weights, tribology, opts)?;
-        for (k, u) in slice(pattern_u, np.saturating_mul(m), "pattern_u")?.chunks_exact(m).enumerate() {
-            solver.add_displacement_pattern(u).map_err(|e| Fail::from(e.context(&format!("load pattern {k}"))))?;
-        }
-        Ok(solver)
-    }))
+    guard(|| {
+        create(out, || {
+            let m = count(n_rows, "n_rows", 1)?;
+            let nc = count(n_contact, "n_contact", 1)?;
+            let np = count(n_patterns, "n_patterns", 0)?;
+            let kind = match kind {
+                0 => Condensed::Stiffness,
+                1 => Condensed::Compliance,
+                k => {
+                    return fail(
+                        FrettingStatus::InvalidArgument,
+                        format!("kind = {k}: use 0 (condensed stiffness) or 1 (compliance)"),
+                    )
+                }
+            };
+            if nc > m {
+                return fail(FrettingStatus::InvalidArgument, format!("n_contact = {nc} exceeds n_rows = {m}: every contact node needs a row of its own"));
+            }
+            crate::sizes::require(
+                &format!("a condensed matrix of {m} rows"),
+                crate::sizes::dense_bytes("the condensed matrix", m)?.saturating_mul(3),
+            )?;
+            let a = slice(matrix, m.saturating_mul(m), "matrix")?;
+            let matrix = faer::MatRef::from_row_major_slice(a, m, m);
+            let dofs = contact_dofs(node_dofs, nc, m, checked_base(index_base)?, "n_rows")?;
+            let frames = contact_node_frames(frames, nc)?;
+            let gaps = slice(gaps, nc, "gaps")?.to_vec();
+            let weights = slice(weights, nc, "weights")?.to_vec();
+            let opts = options(opts, false)?;
+            let tribology = Tribology { mu, wear };
+            tribology.validate()?;
+            let bulk = Condensation::of_condensed(matrix, kind, dofs, frames)?;
+            let mut solver =
+                Solver::new(crate::bulk::Bulk::Fe(bulk), gaps, weights, tribology, opts)?;
+            for (k, u) in
+                slice(pattern_u, np.saturating_mul(m), "pattern_u")?.chunks_exact(m).enumerate()
+            {
+                solver
+                    .add_displacement_pattern(u)
+                    .map_err(|e| Fail::from(e.context(&format!("load pattern {k}"))))?;
+            }
+            Ok(solver)
+        })
+    })
 }
 
 /// The compliance W the solver works with (3 n_contact square, m/N, node-major with
@@ -601,23 +727,42 @@ pub unsafe extern "C" fn fretting_create_condensed(
 /// turned where a constrained component lies in the tangent plane); either may be NULL.
 /// W of an FE body is `C K^-1 C^T`: the Schur complement of K inverted, in the frames.
 #[no_mangle]
-pub unsafe extern "C" fn fretting_get_compliance(h: *const FrettingSolver, n_contact: i64, w: *mut f64, frames: *mut f64) -> FrettingStatus {
+pub unsafe extern "C" fn fretting_get_compliance(
+    h: *const FrettingSolver,
+    n_contact: i64,
+    w: *mut f64,
+    frames: *mut f64,
+) -> FrettingStatus {
     guard(|| {
         let h = handle_ref(h)?;
         let nc = h.solver.n_nodes();
         if n_contact != nc as i64 {
-            return fail(FrettingStatus::InvalidArgument, format!("n_contact = {n_contact}, the solver has {nc} contact nodes"));
+            return fail(
+                FrettingStatus::InvalidArgument,
+                format!("n_contact = {n_contact}, the solver has {nc} contact nodes"),
+            );
         }
         let Some(c) = h.solver.bulk().fe() else {
-            return fail(FrettingStatus::InvalidArgument, "a half-space model has no dense W to export");
+            return fail(
+                FrettingStatus::InvalidArgument,
+                "a half-space model has no dense W to export",
+            );
         };
         if !w.is_null() {
             for j in 0..3 * nc {
-                std::ptr::copy_nonoverlapping(c.w.col_as_slice(j).as_ptr(), w.add(3 * nc * j), 3 * nc);
+                std::ptr::copy_nonoverlapping(
+                    c.w.col_as_slice(j).as_ptr(),
+                    w.add(3 * nc * j),
+                    3 * nc,
+                );
             }
         }
         if !frames.is_null() {
-            std::ptr::copy_nonoverlapping(c.frames.as_flattened().as_flattened().as_ptr(), frames, 9 * nc);
+            std::ptr::copy_nonoverlapping(
+                c.frames.as_flattened().as_flattened().as_ptr(),
+                frames,
+                9 * nc,
+            );
         }
         Ok(())
     })
@@ -636,10 +781,12 @@ pub unsafe extern "C" fn fretting_create_punch(
     opts: *const FrettingOptions,
     out: *mut *mut FrettingSolver,
 ) -> FrettingStatus {
-    guard(|| create(out, || {
-        let opts = options(opts, false)?;
-        Ok(punch_model(profile, mesh)?.solver(Tribology { mu, wear }, opts)?)
-    }))
+    guard(|| {
+        create(out, || {
+            let opts = options(opts, false)?;
+            Ok(punch_model(profile, mesh)?.solver(Tribology { mu, wear }, opts)?)
+        })
+    })
 }
 
 /// Creates the solver of a scene file (TOML, see README "Scene files"): its body,
@@ -648,29 +795,48 @@ pub unsafe extern "C" fn fretting_create_punch(
 /// `fretting_set_foundation` and `fretting_step_loads` (one amplitude per pattern, in
 /// the scene's order) or `fretting_step`.
 #[no_mangle]
-pub unsafe extern "C" fn fretting_create_from_scene(path: *const c_char, opts: *const FrettingOptions, out: *mut *mut FrettingSolver) -> FrettingStatus {
-    guard(|| create(out, || {
-        if path.is_null() {
-            return fail(FrettingStatus::NullPointer, "path is NULL");
-        }
-        let path = std::ffi::CStr::from_ptr(path).to_str().map_err(|_| Fail(FrettingStatus::InvalidArgument, "path is not UTF-8".into()))?;
-        let mut scene = crate::scene::Scene::from_file(std::path::Path::new(path))?;
-        let o = if opts.is_null() { scene.options } else { options(opts, false)? };
-        scene.model.full_fields = true;
-        Ok(scene.model.solver(scene.tribology, o)?)
-    }))
+pub unsafe extern "C" fn fretting_create_from_scene(
+    path: *const c_char,
+    opts: *const FrettingOptions,
+    out: *mut *mut FrettingSolver,
+) -> FrettingStatus {
+    guard(|| {
+        create(out, || {
+            if path.is_null() {
+                return fail(FrettingStatus::NullPointer, "path is NULL");
+            }
+            let path = std::ffi::CStr::from_ptr(path)
+                .to_str()
+                .map_err(|_| Fail(FrettingStatus::InvalidArgument, "path is not UTF-8".into()))?;
+            let mut scene = crate::scene::Scene::from_file(std::path::Path::new(path))?;
+            let o = if opts.is_null() { scene.options } else { options(opts, false)? };
+            scene.model.full_fields = true;
+            Ok(scene.model.solver(scene.tribology, o)?)
+        })
+    })
 }
 
 /// One increment of `dt` (s) to the load-pattern amplitudes `a[n]` at its end (`n` =
 /// the model's number of patterns, `FrettingInfo::n_patterns`) and the foundation
 /// position last set. On failure the state stays at the last converged increment.
 #[no_mangle]
-pub unsafe extern "C" fn fretting_step_loads(h: *mut FrettingSolver, dt: f64, a: *const f64, n: i64) -> FrettingStatus {
+pub unsafe extern "C" fn fretting_step_loads(
+    h: *mut FrettingSolver,
+    dt: f64,
+    a: *const f64,
+    n: i64,
+) -> FrettingStatus {
     guard(|| {
         let h = handle(h)?;
         let n = count(n, "n", 0)?;
         if n != h.solver.n_patterns() {
-            return fail(FrettingStatus::InvalidArgument, format!("{n} amplitudes given, the model has {} load patterns", h.solver.n_patterns()));
+            return fail(
+                FrettingStatus::InvalidArgument,
+                format!(
+                    "{n} amplitudes given, the model has {} load patterns",
+                    h.solver.n_patterns()
+                ),
+            );
         }
         let a = if n == 0 { &[][..] } else { slice(a, n, "a")? };
         h.solver.step_driven(dt, Load::Patterns(a), h.drive, None)?;
@@ -690,7 +856,12 @@ pub unsafe extern "C" fn fretting_free(h: *mut FrettingSolver) {
 /// `d_n` towards the body (it closes the gap g0 + w - n.u - d_n) and tangential
 /// displacements `d_t`, `d_o` along each node's t and o.
 #[no_mangle]
-pub unsafe extern "C" fn fretting_set_foundation(h: *mut FrettingSolver, d_n: f64, d_t: f64, d_o: f64) -> FrettingStatus {
+pub unsafe extern "C" fn fretting_set_foundation(
+    h: *mut FrettingSolver,
+    d_n: f64,
+    d_t: f64,
+    d_o: f64,
+) -> FrettingStatus {
     guard(|| {
         let h = handle(h)?;
         for (name, v) in [("d_n", d_n), ("d_t", d_t), ("d_o", d_o)] {
@@ -711,11 +882,19 @@ pub unsafe extern "C" fn fretting_set_foundation(h: *mut FrettingSolver, d_n: f6
 /// t or o (sum P_t = -value). A tangential force beyond mu P fails the step
 /// (NOT_CONVERGED, the state untouched).
 #[no_mangle]
-pub unsafe extern "C" fn fretting_set_drive(h: *mut FrettingSolver, direction: i32, kind: i32, value: f64) -> FrettingStatus {
+pub unsafe extern "C" fn fretting_set_drive(
+    h: *mut FrettingSolver,
+    direction: i32,
+    kind: i32,
+    value: f64,
+) -> FrettingStatus {
     guard(|| {
         let h = handle(h)?;
         if !(0..3).contains(&direction) {
-            return fail(FrettingStatus::InvalidArgument, format!("direction = {direction}: use 0 (normal), 1 (t) or 2 (o)"));
+            return fail(
+                FrettingStatus::InvalidArgument,
+                format!("direction = {direction}: use 0 (normal), 1 (t) or 2 (o)"),
+            );
         }
         if !value.is_finite() {
             return fail(FrettingStatus::NonFinite, format!("drive value = {value}"));
@@ -723,7 +902,12 @@ pub unsafe extern "C" fn fretting_set_drive(h: *mut FrettingSolver, direction: i
         h.drive[direction as usize] = match kind {
             0 => Drive::Position(value),
             1 => Drive::Force(value),
-            k => return fail(FrettingStatus::InvalidArgument, format!("kind = {k}: use 0 (position, m) or 1 (force, N)")),
+            k => {
+                return fail(
+                    FrettingStatus::InvalidArgument,
+                    format!("kind = {k}: use 0 (position, m) or 1 (force, N)"),
+                )
+            }
         };
         Ok(())
     })
@@ -735,16 +919,26 @@ pub unsafe extern "C" fn fretting_set_drive(h: *mut FrettingSolver, direction: i
 /// `FrettingInfo::n_edge_contact` or, with `options.patch_edge = 1`, fails the increment.
 /// Scene models (`fretting_create_from_scene`, `fretting_create_punch`) mark theirs.
 #[no_mangle]
-pub unsafe extern "C" fn fretting_set_patch_edge(h: *mut FrettingSolver, edge: *const i32, n_contact: i64) -> FrettingStatus {
+pub unsafe extern "C" fn fretting_set_patch_edge(
+    h: *mut FrettingSolver,
+    edge: *const i32,
+    n_contact: i64,
+) -> FrettingStatus {
     guard(|| {
         let h = handle(h)?;
         let nc = h.solver.n_nodes();
         if n_contact != nc as i64 {
-            return fail(FrettingStatus::InvalidArgument, format!("n_contact = {n_contact}, the solver has {nc} contact nodes"));
+            return fail(
+                FrettingStatus::InvalidArgument,
+                format!("n_contact = {n_contact}, the solver has {nc} contact nodes"),
+            );
         }
         let e = slice(edge, nc, "edge")?;
         if let Some(i) = e.iter().position(|v| *v != 0 && *v != 1) {
-            return fail(FrettingStatus::InvalidArgument, format!("edge[{i}] = {}: use 0 or 1", e[i]));
+            return fail(
+                FrettingStatus::InvalidArgument,
+                format!("edge[{i}] = {}: use 0 or 1", e[i]),
+            );
         }
         h.solver.set_patch_edge(&e.iter().map(|v| *v == 1).collect::<Vec<_>>())?;
         Ok(())
@@ -755,7 +949,12 @@ pub unsafe extern "C" fn fretting_set_patch_edge(h: *mut FrettingSolver, edge: *
 /// and the foundation position last set. `f` may be NULL with `n = 0` (no load).
 /// On failure the state stays at the last converged increment.
 #[no_mangle]
-pub unsafe extern "C" fn fretting_step(h: *mut FrettingSolver, dt: f64, f: *const f64, n: i64) -> FrettingStatus {
+pub unsafe extern "C" fn fretting_step(
+    h: *mut FrettingSolver,
+    dt: f64,
+    f: *const f64,
+    n: i64,
+) -> FrettingStatus {
     guard(|| {
         let h = handle(h)?;
         let n = count(n, "n", 0)?;
@@ -765,7 +964,10 @@ pub unsafe extern "C" fn fretting_step(h: *mut FrettingSolver, dt: f64, f: *cons
             h.solver.step_driven(dt, Load::Patterns(&zero), drive, None)?;
         } else {
             if n != h.solver.bulk().n_dofs() {
-                return fail(FrettingStatus::InvalidArgument, format!("F has length {n}, the solver has {} DOFs", h.solver.bulk().n_dofs()));
+                return fail(
+                    FrettingStatus::InvalidArgument,
+                    format!("F has length {n}, the solver has {} DOFs", h.solver.bulk().n_dofs()),
+                );
             }
             let f = slice(f, n, "F")?;
             h.solver.step_driven(dt, Load::Force(f), drive, None)?;
@@ -776,7 +978,10 @@ pub unsafe extern "C" fn fretting_step(h: *mut FrettingSolver, dt: f64, f: *cons
 
 /// Copies the state's scalars into `*info`.
 #[no_mangle]
-pub unsafe extern "C" fn fretting_get_info(h: *const FrettingSolver, info: *mut FrettingInfo) -> FrettingStatus {
+pub unsafe extern "C" fn fretting_get_info(
+    h: *const FrettingSolver,
+    info: *mut FrettingInfo,
+) -> FrettingStatus {
     guard(|| {
         let h = handle_ref(h)?;
         if info.is_null() {
@@ -837,10 +1042,18 @@ pub unsafe extern "C" fn fretting_get_state(
         let h = handle_ref(h)?;
         let nc = h.solver.n_nodes();
         if n_contact < nc as i64 {
-            return fail(FrettingStatus::BufferTooSmall, format!("buffers of n_contact = {n_contact} nodes, the solver has {nc} contact nodes"));
+            return fail(
+                FrettingStatus::BufferTooSmall,
+                format!(
+                    "buffers of n_contact = {n_contact} nodes, the solver has {nc} contact nodes"
+                ),
+            );
         }
         if n_contact != nc as i64 {
-            return fail(FrettingStatus::InvalidArgument, format!("n_contact = {n_contact}, the solver has {nc} contact nodes"));
+            return fail(
+                FrettingStatus::InvalidArgument,
+                format!("n_contact = {n_contact}, the solver has {nc} contact nodes"),
+            );
         }
         let st = h.solver.state();
         let copy = |dst: *mut f64, src: &[f64]| {
@@ -864,12 +1077,20 @@ pub unsafe extern "C" fn fretting_get_state(
 /// The full displacement field u[n_dofs] (m) at the current state under the load
 /// `f[n_dofs]` of the last step (NULL = no load): one back-substitution.
 #[no_mangle]
-pub unsafe extern "C" fn fretting_get_displacement(h: *const FrettingSolver, f: *const f64, u: *mut f64, n_dofs: i64) -> FrettingStatus {
+pub unsafe extern "C" fn fretting_get_displacement(
+    h: *const FrettingSolver,
+    f: *const f64,
+    u: *mut f64,
+    n_dofs: i64,
+) -> FrettingStatus {
     guard(|| {
         let h = handle_ref(h)?;
         let n = h.solver.bulk().n_dofs();
         if n_dofs != n as i64 {
-            return fail(FrettingStatus::InvalidArgument, format!("n_dofs = {n_dofs}, the solver has {n}"));
+            return fail(
+                FrettingStatus::InvalidArgument,
+                format!("n_dofs = {n_dofs}, the solver has {n}"),
+            );
         }
         if u.is_null() {
             return fail(FrettingStatus::NullPointer, "u is NULL");
@@ -884,16 +1105,23 @@ pub unsafe extern "C" fn fretting_get_displacement(h: *const FrettingSolver, f: 
 /// A checkpoint: the solver state and the drive set for the next step (per direction
 /// its kind, 0 position or 1 force, and value).
 fn checkpoint_bytes(h: &FrettingSolver) -> Vec<u8> {
-    let extra: Vec<f64> = h.drive.iter().flat_map(|d| match d {
-        Drive::Position(v) => [0.0, *v],
-        Drive::Force(v) => [1.0, *v],
-    }).collect();
+    let extra: Vec<f64> = h
+        .drive
+        .iter()
+        .flat_map(|d| match d {
+            Drive::Position(v) => [0.0, *v],
+            Drive::Force(v) => [1.0, *v],
+        })
+        .collect();
     h.solver.save(&extra)
 }
 
 /// Size in bytes of a checkpoint of the current state.
 #[no_mangle]
-pub unsafe extern "C" fn fretting_checkpoint_size(h: *const FrettingSolver, size: *mut usize) -> FrettingStatus {
+pub unsafe extern "C" fn fretting_checkpoint_size(
+    h: *const FrettingSolver,
+    size: *mut usize,
+) -> FrettingStatus {
     guard(|| {
         let h = handle_ref(h)?;
         if size.is_null() {
@@ -906,7 +1134,11 @@ pub unsafe extern "C" fn fretting_checkpoint_size(h: *const FrettingSolver, size
 
 /// Saves the complete state (and the foundation position) into `buf[len]`.
 #[no_mangle]
-pub unsafe extern "C" fn fretting_checkpoint_save(h: *const FrettingSolver, buf: *mut u8, len: usize) -> FrettingStatus {
+pub unsafe extern "C" fn fretting_checkpoint_save(
+    h: *const FrettingSolver,
+    buf: *mut u8,
+    len: usize,
+) -> FrettingStatus {
     guard(|| {
         let h = handle_ref(h)?;
         let bytes = checkpoint_bytes(h);
@@ -914,7 +1146,10 @@ pub unsafe extern "C" fn fretting_checkpoint_save(h: *const FrettingSolver, buf:
             return fail(FrettingStatus::NullPointer, "buf is NULL");
         }
         if len < bytes.len() {
-            return fail(FrettingStatus::BufferTooSmall, format!("checkpoint needs {} bytes, buffer has {len}", bytes.len()));
+            return fail(
+                FrettingStatus::BufferTooSmall,
+                format!("checkpoint needs {} bytes, buffer has {len}", bytes.len()),
+            );
         }
         std::ptr::copy_nonoverlapping(bytes.as_ptr(), buf, bytes.len());
         Ok(())
@@ -923,12 +1158,22 @@ pub unsafe extern "C" fn fretting_checkpoint_save(h: *const FrettingSolver, buf:
 
 /// Restores a state saved by `fretting_checkpoint_save` on a solver of the same surface.
 #[no_mangle]
-pub unsafe extern "C" fn fretting_checkpoint_restore(h: *mut FrettingSolver, buf: *const u8, len: usize) -> FrettingStatus {
+pub unsafe extern "C" fn fretting_checkpoint_restore(
+    h: *mut FrettingSolver,
+    buf: *const u8,
+    len: usize,
+) -> FrettingStatus {
     guard(|| {
         let h = handle(h)?;
         let bytes = slice(buf, len, "buf")?;
         let f = h.solver.restore(bytes, 6)?;
-        h.drive = std::array::from_fn(|k| if f[2 * k] == 1.0 { Drive::Force(f[2 * k + 1]) } else { Drive::Position(f[2 * k + 1]) });
+        h.drive = std::array::from_fn(|k| {
+            if f[2 * k] == 1.0 {
+                Drive::Force(f[2 * k + 1])
+            } else {
+                Drive::Position(f[2 * k + 1])
+            }
+        });
         Ok(())
     })
 }
@@ -965,7 +1210,15 @@ pub unsafe extern "C" fn fretting_export_punch(
         *n_dofs = k.nrows() as i64;
         *nnz = kv.len() as i64;
         *n_contact = model.surface.len() as i64;
-        let arrays = [row_ptr.is_null(), col_idx.is_null(), values.is_null(), node_dofs.is_null(), frames.is_null(), gaps.is_null(), weights.is_null()];
+        let arrays = [
+            row_ptr.is_null(),
+            col_idx.is_null(),
+            values.is_null(),
+            node_dofs.is_null(),
+            frames.is_null(),
+            gaps.is_null(),
+            weights.is_null(),
+        ];
         if arrays.iter().all(|x| *x) {
             return Ok(());
         }
@@ -980,10 +1233,15 @@ pub unsafe extern "C" fn fretting_export_punch(
         }
         std::ptr::copy_nonoverlapping(kv.as_ptr(), values, kv.len());
         for (i, &node) in model.surface.nodes.iter().enumerate() {
-            for (x, d) in model.fe_body("fretting_export_punch")?.node_dofs(node).iter().enumerate() {
+            for (x, d) in model.fe_body("fretting_export_punch")?.node_dofs(node).iter().enumerate()
+            {
                 *node_dofs.add(3 * i + x) = d.map_or(-1, |d| d as i64);
             }
-            std::ptr::copy_nonoverlapping(model.surface.frames[i].as_flattened().as_ptr(), frames.add(9 * i), 9);
+            std::ptr::copy_nonoverlapping(
+                model.surface.frames[i].as_flattened().as_ptr(),
+                frames.add(9 * i),
+                9,
+            );
         }
         std::ptr::copy_nonoverlapping(model.surface.gaps.as_ptr(), gaps, model.surface.len());
         std::ptr::copy_nonoverlapping(model.surface.weights.as_ptr(), weights, model.surface.len());

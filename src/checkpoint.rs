@@ -99,7 +99,9 @@ impl<'a> Reader<'a> {
     /// Checks the image's integrity and that it is `kind` for the model of `fingerprint`.
     pub fn open(bytes: &'a [u8], kind: Kind, fingerprint: u64) -> Result<Reader<'a>> {
         if bytes.len() < HEADER + 8 || &bytes[..8] != MAGIC {
-            return invalid!("not a fretting checkpoint (the buffer does not start with its header)");
+            return invalid!(
+                "not a fretting checkpoint (the buffer does not start with its header)"
+            );
         }
         let (body, sum) = bytes.split_at(bytes.len() - 8);
         if Hasher::default().bytes(body).finish() != u64::from_le_bytes(sum.try_into().unwrap()) {
@@ -108,10 +110,17 @@ impl<'a> Reader<'a> {
         let u32_at = |k: usize| u32::from_le_bytes(body[k..k + 4].try_into().unwrap());
         let u64_at = |k: usize| u64::from_le_bytes(body[k..k + 8].try_into().unwrap());
         if u32_at(8) != VERSION {
-            return invalid!("checkpoint format version {}, this library reads version {VERSION}", u32_at(8));
+            return invalid!(
+                "checkpoint format version {}, this library reads version {VERSION}",
+                u32_at(8)
+            );
         }
         if u32_at(12) != kind as u32 {
-            return invalid!("the checkpoint holds {}, expected {}", Kind::name(u32_at(12)), Kind::name(kind as u32));
+            return invalid!(
+                "the checkpoint holds {}, expected {}",
+                Kind::name(u32_at(12)),
+                Kind::name(kind as u32)
+            );
         }
         if u64_at(16) != fingerprint {
             return invalid!("the checkpoint belongs to a different model (fingerprint {:016x}, this model's is {fingerprint:016x}: other stiffness, surface, weights, mu or k)", u64_at(16));
@@ -129,7 +138,9 @@ impl<'a> Reader<'a> {
                 self.at += n;
                 Ok(b)
             }
-            None => invalid!("the checkpoint ends early (its payload does not hold the state of this model)"),
+            None => invalid!(
+                "the checkpoint ends early (its payload does not hold the state of this model)"
+            ),
         }
     }
     pub fn u64(&mut self) -> Result<u64> {
@@ -154,7 +165,8 @@ impl<'a> Reader<'a> {
     /// `n` finite reals.
     pub fn f64s(&mut self, what: &str, n: usize) -> Result<Vec<f64>> {
         let b = self.take(crate::sizes::product("checkpoint", n, 8)?)?;
-        let v: Vec<f64> = b.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
+        let v: Vec<f64> =
+            b.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
         crate::error::check_finite(&format!("checkpoint: {what}"), &v)?;
         Ok(v)
     }
@@ -165,7 +177,10 @@ impl<'a> Reader<'a> {
     /// Every byte of the payload must have been read.
     pub fn end(self) -> Result<()> {
         if self.at != self.payload.len() {
-            return invalid!("the checkpoint holds {} more bytes than this model's state", self.payload.len() - self.at);
+            return invalid!(
+                "the checkpoint holds {} more bytes than this model's state",
+                self.payload.len() - self.at
+            );
         }
         Ok(())
     }
@@ -185,10 +200,15 @@ mod tests {
     fn round_trip_and_every_refusal() {
         let b = image(Kind::Run, 42);
         let mut r = Reader::open(&b, Kind::Run, 42).unwrap();
-        assert_eq!((r.u64().unwrap(), r.f64("x").unwrap(), r.f64s("v", 2).unwrap()), (7, 1.5, vec![1.0, 2.0]));
+        assert_eq!(
+            (r.u64().unwrap(), r.f64("x").unwrap(), r.f64s("v", 2).unwrap()),
+            (7, 1.5, vec![1.0, 2.0])
+        );
         assert_eq!(r.bytes("name", 16).unwrap(), b"scene");
         r.end().unwrap();
-        let refusal = |b: &[u8], kind: Kind, fp: u64| Reader::open(b, kind, fp).err().map(|e| e.to_string()).unwrap_or_default();
+        let refusal = |b: &[u8], kind: Kind, fp: u64| {
+            Reader::open(b, kind, fp).err().map(|e| e.to_string()).unwrap_or_default()
+        };
         assert!(refusal(&b, Kind::Solver, 42).contains("holds a run of a scene"));
         assert!(refusal(&b, Kind::Run, 43).contains("different model"));
         assert!(refusal(&b[..b.len() - 1], Kind::Run, 42).contains("checksum"));

@@ -19,15 +19,15 @@
 //! surface then carries one extra unknown `α` per mode: `u_c = C K_p^-1 F - W P + G α`
 //! with `G = C R`.
 use crate::error::{check_finite, Error, Result};
+use crate::mirror::{Basis, Mirror};
 use faer::dyn_stack::{MemBuffer, MemStack};
+use faer::reborrow::*;
 use faer::sparse::linalg::cholesky::{
     factorize_symbolic_cholesky, CholeskySymbolicParams, LltRef, SymbolicCholesky,
     SymbolicCholeskyRaw, SymmetricOrdering,
 };
 use faer::sparse::linalg::{amd, SupernodalThreshold};
 use faer::sparse::{SparseColMat, SparseColMatRef, SymbolicSparseColMatRef, Triplet};
-use crate::mirror::{Basis, Mirror};
-use faer::reborrow::*;
 use faer::{Mat, MatMut, Par, Side};
 use std::sync::Arc;
 use std::time::Instant;
@@ -55,7 +55,12 @@ impl Factor {
         let solve = |block: &Block, values: &[f64], x: MatMut<'_, f64>| {
             let req = block.symbolic.solve_in_place_scratch::<f64>(x.ncols(), Par::Seq);
             let mut mem = MemBuffer::new(req);
-            LltRef::new(&block.symbolic, values).solve_in_place_with_conj(faer::Conj::No, x, Par::Seq, MemStack::new(&mut mem));
+            LltRef::new(&block.symbolic, values).solve_in_place_with_conj(
+                faer::Conj::No,
+                x,
+                Par::Seq,
+                MemStack::new(&mut mem),
+            );
         };
         match &self.analysis.blocks[..] {
             [block @ Block { basis: None, .. }] => solve(block, &values[0], b),
@@ -111,7 +116,13 @@ struct Block {
 impl Block {
     /// The block of upper-triangle pattern `col_ptr`, `rows` with its contact DOFs
     /// `contact` last and the others in `order` (of all its DOFs) or by AMD.
-    fn new(basis: Option<Basis>, col_ptr: Vec<usize>, rows: Vec<usize>, contact: Vec<usize>, order: Option<&[usize]>) -> Result<Block> {
+    fn new(
+        basis: Option<Basis>,
+        col_ptr: Vec<usize>,
+        rows: Vec<usize>,
+        contact: Vec<usize>,
+        order: Option<&[usize]>,
+    ) -> Result<Block> {
         let n = col_ptr.len() - 1;
         let mut slot = vec![usize::MAX; n];
         contact.iter().enumerate().for_each(|(s, &d)| slot[d] = s);
@@ -123,13 +134,18 @@ impl Block {
             interior.push(d);
         }
         let upper = SymbolicSparseColMatRef::new_unsorted_checked(n, n, &col_ptr, None, &rows);
-        let symbolic = symbolic_factorisation(upper, order, &slot, &interior, &interior_of, &contact)?;
+        let symbolic =
+            symbolic_factorisation(upper, order, &slot, &interior, &interior_of, &contact)?;
         Ok(Block { basis, col_ptr, rows, contact, symbolic })
     }
 
     /// The values of the block's upper triangle for `k` (`keep`: the entries of `K_p`),
     /// or `None` when `k` is not stored on the pattern the block was made for.
-    fn values(&self, k: SparseColMatRef<'_, usize, f64>, keep: &dyn Fn(usize, usize) -> bool) -> Option<Vec<f64>> {
+    fn values(
+        &self,
+        k: SparseColMatRef<'_, usize, f64>,
+        keep: &dyn Fn(usize, usize) -> bool,
+    ) -> Option<Vec<f64>> {
         if let Some(basis) = &self.basis {
             return basis.upper_values(k, &self.col_ptr, &self.rows);
         }
@@ -155,7 +171,9 @@ impl Block {
     /// For each contact DOF of `K` (in `contact` order), its place among the block's
     /// contact DOFs and its coefficient there (`None`: the block does not hold it).
     fn contact_terms(&self, contact: &[usize]) -> Vec<Option<(usize, f64)>> {
-        let Some(basis) = &self.basis else { return (0..contact.len()).map(|s| Some((s, 1.0))).collect() };
+        let Some(basis) = &self.basis else {
+            return (0..contact.len()).map(|s| Some((s, 1.0))).collect();
+        };
         let mut place = vec![usize::MAX; basis.len()];
         self.contact.iter().enumerate().for_each(|(t, &p)| place[p] = t);
         contact.iter().map(|&d| basis.of(d).map(|(p, c)| (place[p], c))).collect()
@@ -177,7 +195,12 @@ impl Analysis {
     /// The analysis of the symmetric pattern `k` (both triangles or the upper one) for
     /// the contact nodes' DOFs `node_dofs` and the rigid-body modes `rigid` (as for
     /// `Condensation::new`), the interior DOFs in `order` (of all DOFs) or by AMD (`None`).
-    pub fn new(k: SymbolicSparseColMatRef<'_, usize>, node_dofs: &[[Option<usize>; 3]], order: Option<&[usize]>, rigid: &[Vec<f64>]) -> Result<Arc<Analysis>> {
+    pub fn new(
+        k: SymbolicSparseColMatRef<'_, usize>,
+        node_dofs: &[[Option<usize>; 3]],
+        order: Option<&[usize]>,
+        rigid: &[Vec<f64>],
+    ) -> Result<Arc<Analysis>> {
         let t0 = Instant::now();
         let n = k.nrows();
         check_square(k)?;
@@ -193,23 +216,42 @@ impl Analysis {
             col_ptr.push(rows.len());
         }
         let block = Block::new(None, col_ptr, rows, contact.clone(), order)?;
-        Ok(Arc::new(Analysis { blocks: vec![block], mirror: None, contact, pins, seconds: t0.elapsed().as_secs_f64() }))
+        Ok(Arc::new(Analysis {
+            blocks: vec![block],
+            mirror: None,
+            contact,
+            pins,
+            seconds: t0.elapsed().as_secs_f64(),
+        }))
     }
 
     /// The analysis of the pattern `k` (both triangles stored) of a definite `K` that
     /// commutes with `mirror` (`mirror`), for the contact nodes' DOFs `node_dofs`: `K`'s
     /// symmetric and antisymmetric blocks, each ordered by nested dissection.
-    pub fn mirrored(k: SymbolicSparseColMatRef<'_, usize>, node_dofs: &[[Option<usize>; 3]], mirror: &Mirror) -> Result<Arc<Analysis>> {
+    pub fn mirrored(
+        k: SymbolicSparseColMatRef<'_, usize>,
+        node_dofs: &[[Option<usize>; 3]],
+        mirror: &Mirror,
+    ) -> Result<Arc<Analysis>> {
         let t0 = Instant::now();
         let n = k.nrows();
         check_square(k)?;
         if mirror.n_dofs() != n {
-            return Err(Error::InvalidInput(format!("a mirror of {} DOFs for a K of {n}", mirror.n_dofs())));
+            return Err(Error::InvalidInput(format!(
+                "a mirror of {} DOFs for a K of {n}",
+                mirror.n_dofs()
+            )));
         }
         let (_, contact) = contact_slots(node_dofs, n)?;
         let (mut below, mut above) = (0usize, 0usize);
         for j in 0..n {
-            k.row_idx_of_col(j).for_each(|i| if i < j { above += 1 } else if i > j { below += 1 });
+            k.row_idx_of_col(j).for_each(|i| {
+                if i < j {
+                    above += 1
+                } else if i > j {
+                    below += 1
+                }
+            });
         }
         if below != above {
             return Err(Error::InvalidInput(format!("a mirrored analysis needs K's pattern with both triangles stored ({above} entries above the diagonal, {below} below)")));
@@ -222,21 +264,42 @@ impl Analysis {
             }
             let (col_ptr, rows) = basis.upper_pattern(k);
             let mut seen = vec![false; basis.len()];
-            let block_contact: Vec<usize> = contact.iter().filter_map(|&d| basis.of(d)).map(|(p, _)| p).filter(|&p| !std::mem::replace(&mut seen[p], true)).collect();
-            let upper = SymbolicSparseColMatRef::new_unsorted_checked(basis.len(), basis.len(), &col_ptr, None, &rows);
+            let block_contact: Vec<usize> = contact
+                .iter()
+                .filter_map(|&d| basis.of(d))
+                .map(|(p, _)| p)
+                .filter(|&p| !std::mem::replace(&mut seen[p], true))
+                .collect();
+            let upper = SymbolicSparseColMatRef::new_unsorted_checked(
+                basis.len(),
+                basis.len(),
+                &col_ptr,
+                None,
+                &rows,
+            );
             let order = crate::ordering::nested_dissection(upper, &basis.positions)?;
             Block::new(Some(basis), col_ptr, rows, block_contact, Some(&order)).map(Some)
         };
         let (s, a) = rayon::join(|| block(symmetric), || block(antisymmetric));
         let blocks = [s?, a?].into_iter().flatten().collect();
-        Ok(Arc::new(Analysis { blocks, mirror: Some(mirror.clone()), contact, pins: Vec::new(), seconds: t0.elapsed().as_secs_f64() }))
+        Ok(Arc::new(Analysis {
+            blocks,
+            mirror: Some(mirror.clone()),
+            contact,
+            pins: Vec::new(),
+            seconds: t0.elapsed().as_secs_f64(),
+        }))
     }
 }
 
 /// Refuses a `K` that is not square and non-empty.
 fn check_square(k: SymbolicSparseColMatRef<'_, usize>) -> Result<()> {
     if k.ncols() != k.nrows() || k.nrows() == 0 {
-        return Err(Error::InvalidInput(format!("K must be square and non-empty, got {} x {}", k.nrows(), k.ncols())));
+        return Err(Error::InvalidInput(format!(
+            "K must be square and non-empty, got {} x {}",
+            k.nrows(),
+            k.ncols()
+        )));
     }
     Ok(())
 }
@@ -254,7 +317,9 @@ fn contact_slots(node_dofs: &[[Option<usize>; 3]], n: usize) -> Result<(Vec<usiz
         for (x, d) in dofs.iter().enumerate() {
             let Some(d) = *d else { continue };
             if d >= n {
-                return Err(Error::InvalidInput(format!("contact node {i}: DOF index {d} out of range 0..{n}")));
+                return Err(Error::InvalidInput(format!(
+                    "contact node {i}: DOF index {d} out of range 0..{n}"
+                )));
             }
             if slot[d] != usize::MAX {
                 let (j, y) = owner[d];
@@ -308,8 +373,12 @@ fn symbolic_factorisation(
     let mut fwd = vec![0usize; n];
     if let Some(order) = order {
         let mut seen = vec![false; n];
-        if order.len() != n || order.iter().any(|&d| d >= n || std::mem::replace(&mut seen[d], true)) {
-            return Err(Error::InvalidInput(format!("elimination order must be a permutation of the {n} DOFs")));
+        if order.len() != n
+            || order.iter().any(|&d| d >= n || std::mem::replace(&mut seen[d], true))
+        {
+            return Err(Error::InvalidInput(format!(
+                "elimination order must be a permutation of the {n} DOFs"
+            )));
         }
         for (slot_new, &d) in order.iter().filter(|&&d| slot[d] == usize::MAX).enumerate() {
             fwd[slot_new] = d;
@@ -320,11 +389,19 @@ fn symbolic_factorisation(
             .filter(|&(i, j)| interior_of[i] != usize::MAX && interior_of[j] != usize::MAX)
             .map(|(i, j)| Triplet::new(interior_of[i], interior_of[j], 1.0))
             .collect();
-        let kii = SparseColMat::try_new_from_triplets(ni, ni, &upper_ii).map_err(|e| Error::InvalidInput(format!("K: {e:?}")))?;
+        let kii = SparseColMat::try_new_from_triplets(ni, ni, &upper_ii)
+            .map_err(|e| Error::InvalidInput(format!("K: {e:?}")))?;
         let (mut p, mut pinv) = (vec![0usize; ni], vec![0usize; ni]);
-        let mut mem = MemBuffer::new(amd::order_maybe_unsorted_scratch::<usize>(ni, kii.compute_nnz()));
-        amd::order_maybe_unsorted(&mut p, &mut pinv, kii.symbolic(), amd::Control::default(), MemStack::new(&mut mem))
-            .map_err(|e| Error::InvalidInput(format!("ordering K: {e:?}")))?;
+        let mut mem =
+            MemBuffer::new(amd::order_maybe_unsorted_scratch::<usize>(ni, kii.compute_nnz()));
+        amd::order_maybe_unsorted(
+            &mut p,
+            &mut pinv,
+            kii.symbolic(),
+            amd::Control::default(),
+            MemStack::new(&mut mem),
+        )
+        .map_err(|e| Error::InvalidInput(format!("ordering K: {e:?}")))?;
         for (new, old) in p.iter().enumerate() {
             fwd[new] = interior[*old];
         }
@@ -335,7 +412,10 @@ fn symbolic_factorisation(
         inv[*old] = new;
     }
     let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
-    let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL, ..Default::default() };
+    let params = CholeskySymbolicParams {
+        supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+        ..Default::default()
+    };
     factorize_symbolic_cholesky(k_upper, Side::Upper, SymmetricOrdering::Custom(perm), params)
         .map_err(|e| Error::InvalidInput(format!("symbolic factorisation of K: {e:?}")))
 }
@@ -343,12 +423,21 @@ fn symbolic_factorisation(
 /// Factorises one block of an analysis from the values of its upper triangle, keeping
 /// the supernodes from `keep_from` on: the kept values, the flops, and `K_b^-1` on the
 /// block's contact DOFs. `Err(j)`: pivot `j` of the elimination is not positive.
-fn factor_block(block: &Block, vals: &[f64], keep_from: usize) -> std::result::Result<(Vec<f64>, f64, Mat<f64>), usize> {
+fn factor_block(
+    block: &Block,
+    vals: &[f64],
+    keep_from: usize,
+) -> std::result::Result<(Vec<f64>, f64, Mat<f64>), usize> {
     let n = block.col_ptr.len() - 1;
     let m = block.contact.len();
     let ni = n - m;
-    let k_upper = SparseColMatRef::new(SymbolicSparseColMatRef::new_unsorted_checked(n, n, &block.col_ptr, None, &block.rows), vals);
-    let SymbolicCholeskyRaw::Supernodal(sn) = block.symbolic.raw() else { unreachable!("supernodal factorisation forced") };
+    let k_upper = SparseColMatRef::new(
+        SymbolicSparseColMatRef::new_unsorted_checked(n, n, &block.col_ptr, None, &block.rows),
+        vals,
+    );
+    let SymbolicCholeskyRaw::Supernodal(sn) = block.symbolic.raw() else {
+        unreachable!("supernodal factorisation forced")
+    };
     let (ns, val_ptr) = (sn.n_supernodes(), sn.col_ptr_for_val());
     let inv = block.symbolic.perm().expect("an elimination order is always given").arrays().1;
     let (values, flops) = crate::multifrontal::factorize(sn, inv, k_upper, keep_from)?;
@@ -361,7 +450,8 @@ fn factor_block(block: &Block, vals: &[f64], keep_from: usize) -> std::result::R
         if end <= ni {
             continue;
         }
-        let rows: Vec<usize> = (start..end).chain(pattern_rows[row_ptr[s]..row_ptr[s + 1]].iter().copied()).collect();
+        let rows: Vec<usize> =
+            (start..end).chain(pattern_rows[row_ptr[s]..row_ptr[s + 1]].iter().copied()).collect();
         let block = &values[val_ptr[s] - val_ptr[keep_from]..val_ptr[s + 1] - val_ptr[keep_from]];
         for c in start.max(ni) - start..end - start {
             for (r, &row) in rows.iter().enumerate().skip(c) {
@@ -371,7 +461,11 @@ fn factor_block(block: &Block, vals: &[f64], keep_from: usize) -> std::result::R
     }
     // K_b^-1 on the contact DOFs = (L_cc L_cc^T)^-1 = L_cc^-T L_cc^-1.
     let mut linv = Mat::<f64>::zeros(m, m);
-    faer::linalg::triangular_inverse::invert_lower_triangular(linv.as_mut(), lcc.as_ref(), Par::Seq);
+    faer::linalg::triangular_inverse::invert_lower_triangular(
+        linv.as_mut(),
+        lcc.as_ref(),
+        Par::Seq,
+    );
     for j in 0..m {
         for i in 0..j {
             linv[(i, j)] = 0.0;
@@ -402,7 +496,9 @@ pub fn memory_estimate(n_free: usize, n_contact: usize, keep_factor: bool, mirro
         (true, true) => (0.73, 1.8),
         (true, false) => (0.73, 1.2),
     };
-    let bytes = 16.0 * 73.0 * n + working * 8.0 * nnz_l * 24.0 * n.powf(4.0 / 3.0) + 72.0 * (n_contact as f64).powi(2);
+    let bytes = 16.0 * 73.0 * n
+        + working * 8.0 * nnz_l * 24.0 * n.powf(4.0 / 3.0)
+        + 72.0 * (n_contact as f64).powi(2);
     bytes.min(u64::MAX as f64) as u64
 }
 
@@ -514,19 +610,29 @@ impl Condensation {
         let n = k.nrows();
         check_square(k.symbolic())?;
         if node_dofs.len() != frames.len() || node_dofs.is_empty() {
-            return Err(Error::InvalidInput(format!("{} contact nodes but {} frames (need >= 1 node)", node_dofs.len(), frames.len())));
+            return Err(Error::InvalidInput(format!(
+                "{} contact nodes but {} frames (need >= 1 node)",
+                node_dofs.len(),
+                frames.len()
+            )));
         }
         check_finite("K values", k.val())?;
         let (slot, contact) = contact_slots(&node_dofs, n)?;
         let (frames, tangent_turns) = contact_frames(&node_dofs, frames)?;
-        crate::sizes::require(&format!("W of {} contact nodes", node_dofs.len()), crate::sizes::dense_bytes("W", 3 * node_dofs.len())?)?;
+        crate::sizes::require(
+            &format!("W of {} contact nodes", node_dofs.len()),
+            crate::sizes::dense_bytes("W", 3 * node_dofs.len())?,
+        )?;
         let m = contact.len();
         let pins = choose_pins(&rigid, &slot, n)?;
         // The values of each block (K_p's upper triangle, or a mirror block's), checked
         // against the analysis's pattern.
         let keep = pinned_upper(&pins, n);
         // A mirror's blocks hold K only if K commutes with it: probed beside the values.
-        let (values, commutes) = rayon::join(|| on_blocks(&analysis.blocks, |_, block| block.values(k, &keep)), || analysis.mirror.as_ref().is_none_or(|m| m.commutes_with(k)));
+        let (values, commutes) = rayon::join(
+            || on_blocks(&analysis.blocks, |_, block| block.values(k, &keep)),
+            || analysis.mirror.as_ref().is_none_or(|m| m.commutes_with(k)),
+        );
         let differs = if values.iter().any(Option::is_none) {
             Some("sparsity pattern (the same entries stored in the same order)")
         } else if !commutes {
@@ -550,15 +656,25 @@ impl Condensation {
             .blocks
             .iter()
             .map(|block| {
-                let SymbolicCholeskyRaw::Supernodal(sn) = block.symbolic.raw() else { unreachable!("supernodal factorisation forced") };
+                let SymbolicCholeskyRaw::Supernodal(sn) = block.symbolic.raw() else {
+                    unreachable!("supernodal factorisation forced")
+                };
                 let (ns, ni) = (sn.n_supernodes(), block.col_ptr.len() - 1 - block.contact.len());
-                let from = if keep_factor { 0 } else { (0..ns).find(|&s| sn.supernode_end()[s] > ni).unwrap_or(ns) };
+                let from = if keep_factor {
+                    0
+                } else {
+                    (0..ns).find(|&s| sn.supernode_end()[s] > ni).unwrap_or(ns)
+                };
                 kept += sn.col_ptr_for_val()[ns] - sn.col_ptr_for_val()[from];
                 from
             })
             .collect();
-        crate::sizes::require(&format!("the factor of K ({kept} non-zeros kept)"), crate::sizes::product("the factor of K", kept, 8)? as u64)?;
-        let factored = on_blocks(&analysis.blocks, |b, block| factor_block(block, &values[b], keep_from[b]));
+        crate::sizes::require(
+            &format!("the factor of K ({kept} non-zeros kept)"),
+            crate::sizes::product("the factor of K", kept, 8)? as u64,
+        )?;
+        let factored =
+            on_blocks(&analysis.blocks, |b, block| factor_block(block, &values[b], keep_from[b]));
         drop(values);
         let mut factor_values = Vec::with_capacity(factored.len());
         let (mut flops, mut nnz_l) = (0.0, 0);
@@ -591,12 +707,20 @@ impl Condensation {
         let mut c_rows: Vec<Vec<(usize, f64)>> = (0..3 * nc)
             .map(|r| {
                 let (i, a) = (r / 3, r % 3);
-                (0..3).filter_map(|x| node_dofs[i][x].map(|d| (slot[d], frames[i][a][x]))).filter(|(_, v)| *v != 0.0).collect()
+                (0..3)
+                    .filter_map(|x| node_dofs[i][x].map(|d| (slot[d], frames[i][a][x])))
+                    .filter(|(_, v)| *v != 0.0)
+                    .collect()
             })
             .collect();
         // A frame direction whose free part is below the normal-constraint tolerance lies
         // along constrained components: it carries no unknown, and its row of C is zero.
-        let free: Vec<bool> = c_rows.iter().map(|r| r.iter().map(|(_, v)| v * v).sum::<f64>() > NORMAL_CONSTRAINT_TOLERANCE.powi(2)).collect();
+        let free: Vec<bool> = c_rows
+            .iter()
+            .map(|r| {
+                r.iter().map(|(_, v)| v * v).sum::<f64>() > NORMAL_CONSTRAINT_TOLERANCE.powi(2)
+            })
+            .collect();
         c_rows.iter_mut().zip(&free).filter(|(_, f)| !**f).for_each(|(r, _)| r.clear());
         let mut w = Mat::<f64>::zeros(3 * nc, 3 * nc);
         for (a, ra) in c_rows.iter().enumerate() {
@@ -623,7 +747,20 @@ impl Condensation {
             seconds_compliance: (t3 - t2).as_secs_f64(),
             mirrored: analysis.mirror.is_some(),
         };
-        let mut cond = Condensation { n_dofs: n, node_dofs, frames, tangent_turns, w, free, factor: Factor { analysis, values: keep_factor.then_some(factor_values), nnz_l }, rigid, pins, g: Mat::zeros(0, 0), stats, stiffness: None };
+        let mut cond = Condensation {
+            n_dofs: n,
+            node_dofs,
+            frames,
+            tangent_turns,
+            w,
+            free,
+            factor: Factor { analysis, values: keep_factor.then_some(factor_values), nnz_l },
+            rigid,
+            pins,
+            g: Mat::zeros(0, 0),
+            stats,
+            stiffness: None,
+        };
         cond.g = Mat::zeros(3 * nc, cond.rigid.len());
         for (j, r) in cond.rigid.iter().enumerate() {
             for (row, v) in cond.apply_c(r).into_iter().enumerate() {
@@ -632,7 +769,9 @@ impl Condensation {
         }
         let gtg = cond.g.transpose() * &cond.g;
         if !cond.rigid.is_empty() && gtg.llt(Side::Lower).is_err() {
-            return Err(Error::Singular("a rigid-body mode of the body moves no contact node: nothing restrains it".into()));
+            return Err(Error::Singular(
+                "a rigid-body mode of the body moves no contact node: nothing restrains it".into(),
+            ));
         }
         Ok(cond)
     }
@@ -652,7 +791,8 @@ impl Condensation {
         for (i, dofs) in self.node_dofs.iter().enumerate() {
             for a in 0..3 {
                 if self.free[3 * i + a] {
-                    out[3 * i + a] = (0..3).filter_map(|x| dofs[x].map(|d| self.frames[i][a][x] * u[d])).sum();
+                    out[3 * i + a] =
+                        (0..3).filter_map(|x| dofs[x].map(|d| self.frames[i][a][x] * u[d])).sum();
                 }
             }
         }
@@ -675,7 +815,8 @@ impl Condensation {
     /// `C K_p^-1 F` and `R^T F`: what the external load `F` alone does at the surface.
     pub fn load_response(&self, f: &[f64]) -> Result<LoadResponse> {
         let u = self.apply_c(&self.displacement(f, None, &[])?);
-        let balance = self.rigid.iter().map(|r| r.iter().zip(f).map(|(a, b)| a * b).sum()).collect();
+        let balance =
+            self.rigid.iter().map(|r| r.iter().zip(f).map(|(a, b)| a * b).sum()).collect();
         Ok(LoadResponse { u, balance })
     }
 
@@ -684,20 +825,32 @@ impl Condensation {
     /// pinned part alone).
     pub fn displacement(&self, f: &[f64], p: Option<&[f64]>, alpha: &[f64]) -> Result<Vec<f64>> {
         if f.len() != self.n_dofs {
-            return Err(Error::InvalidInput(format!("load vector F has length {}, K has {} DOFs", f.len(), self.n_dofs)));
+            return Err(Error::InvalidInput(format!(
+                "load vector F has length {}, K has {} DOFs",
+                f.len(),
+                self.n_dofs
+            )));
         }
         check_finite("F", f)?;
         let mut rhs = Mat::from_fn(self.n_dofs, 1, |i, _| f[i]);
         if let Some(p) = p {
             if p.len() != 3 * self.n_nodes() {
-                return Err(Error::InvalidInput(format!("contact forces P have length {}, expected {}", p.len(), 3 * self.n_nodes())));
+                return Err(Error::InvalidInput(format!(
+                    "contact forces P have length {}, expected {}",
+                    p.len(),
+                    3 * self.n_nodes()
+                )));
             }
             for (i, v) in self.apply_ct(p).into_iter().enumerate() {
                 rhs[(i, 0)] -= v;
             }
         }
         if !alpha.is_empty() && alpha.len() != self.n_rigid() {
-            return Err(Error::InvalidInput(format!("{} rigid-mode amplitudes for {} rigid modes", alpha.len(), self.n_rigid())));
+            return Err(Error::InvalidInput(format!(
+                "{} rigid-mode amplitudes for {} rigid modes",
+                alpha.len(),
+                self.n_rigid()
+            )));
         }
         self.pins.iter().for_each(|&d| rhs[(d, 0)] = 0.0);
         self.factor.solve_in_place(rhs.as_mut())?;
@@ -724,10 +877,18 @@ impl Condensation {
     /// contact nodes' components (others are condensed out here too). It is a `K` of its
     /// own: `W = C S^-1 C^T` as for any K, and a load pattern given as the retained DOFs'
     /// displacements `u_p` acts as the force `S u_p` (`load_response_of_displacement`).
-    pub fn of_condensed(matrix: faer::MatRef<'_, f64>, kind: Condensed, node_dofs: Vec<[Option<usize>; 3]>, frames: Vec<[[f64; 3]; 3]>) -> Result<Self> {
+    pub fn of_condensed(
+        matrix: faer::MatRef<'_, f64>,
+        kind: Condensed,
+        node_dofs: Vec<[Option<usize>; 3]>,
+        frames: Vec<[[f64; 3]; 3]>,
+    ) -> Result<Self> {
         let m = matrix.nrows();
         if matrix.ncols() != m || m == 0 {
-            return Err(Error::InvalidInput(format!("the condensed matrix must be square and non-empty, got {m} x {}", matrix.ncols())));
+            return Err(Error::InvalidInput(format!(
+                "the condensed matrix must be square and non-empty, got {m} x {}",
+                matrix.ncols()
+            )));
         }
         let scale = (0..m).map(|i| matrix[(i, i)].abs()).fold(0.0, f64::max);
         let mut worst = (0.0, 0, 0);
@@ -735,7 +896,9 @@ impl Condensation {
             for i in 0..m {
                 let v = matrix[(i, j)];
                 if !v.is_finite() {
-                    return Err(Error::NonFinite(format!("condensed matrix entry [{i}][{j}] = {v}")));
+                    return Err(Error::NonFinite(format!(
+                        "condensed matrix entry [{i}][{j}] = {v}"
+                    )));
                 }
                 let d = (v - matrix[(j, i)]).abs();
                 if d > worst.0 {
@@ -753,13 +916,22 @@ impl Condensation {
         let stiffness = match kind {
             Condensed::Stiffness => sym,
             Condensed::Compliance => {
-                let llt = sym.llt(Side::Lower).map_err(|e| Error::Singular(format!("the condensed compliance is not positive definite ({e:?})")))?;
+                let llt = sym.llt(Side::Lower).map_err(|e| {
+                    Error::Singular(format!(
+                        "the condensed compliance is not positive definite ({e:?})"
+                    ))
+                })?;
                 faer::linalg::solvers::DenseSolveCore::inverse(&llt)
             }
         };
-        let triplets: Vec<Triplet<usize, usize, f64>> = (0..m).flat_map(|j| (0..m).map(move |i| (i, j))).map(|(i, j)| Triplet::new(i, j, stiffness[(i, j)])).collect();
-        let k = SparseColMat::try_new_from_triplets(m, m, &triplets).map_err(|e| Error::InvalidInput(format!("condensed matrix: {e:?}")))?;
-        let mut c = Condensation::new(k.as_ref(), node_dofs, frames, None, vec![]).map_err(|e| e.context("the condensed stiffness"))?;
+        let triplets: Vec<Triplet<usize, usize, f64>> = (0..m)
+            .flat_map(|j| (0..m).map(move |i| (i, j)))
+            .map(|(i, j)| Triplet::new(i, j, stiffness[(i, j)]))
+            .collect();
+        let k = SparseColMat::try_new_from_triplets(m, m, &triplets)
+            .map_err(|e| Error::InvalidInput(format!("condensed matrix: {e:?}")))?;
+        let mut c = Condensation::new(k.as_ref(), node_dofs, frames, None, vec![])
+            .map_err(|e| e.context("the condensed stiffness"))?;
         c.stiffness = Some(stiffness);
         Ok(c)
     }
@@ -771,10 +943,15 @@ impl Condensation {
             return Err(Error::InvalidInput("load patterns as displacements need a condensed matrix (`fretting_create_condensed`); give this body forces".into()));
         };
         if u.len() != s.nrows() {
-            return Err(Error::InvalidInput(format!("a load pattern of {} displacements for {} retained DOFs", u.len(), s.nrows())));
+            return Err(Error::InvalidInput(format!(
+                "a load pattern of {} displacements for {} retained DOFs",
+                u.len(),
+                s.nrows()
+            )));
         }
         check_finite("load pattern displacements", u)?;
-        let f: Vec<f64> = (0..s.nrows()).map(|i| (0..s.ncols()).map(|j| s[(i, j)] * u[j]).sum()).collect();
+        let f: Vec<f64> =
+            (0..s.nrows()).map(|i| (0..s.ncols()).map(|j| s[(i, j)] * u[j]).sum()).collect();
         self.load_response(&f)
     }
 }
@@ -791,7 +968,10 @@ pub const NORMAL_CONSTRAINT_TOLERANCE: f64 = 1e-6;
 /// directions of an axis-aligned frame (`docs/method.md`). Without the turn the node's
 /// three frame rows act on two free components: `W` is singular on the node, the stick
 /// Jacobian too, and the contact force is not determined.
-fn contact_frames(node_dofs: &[[Option<usize>; 3]], frames: Vec<[[f64; 3]; 3]>) -> Result<(Vec<[[f64; 3]; 3]>, Vec<[f64; 2]>)> {
+fn contact_frames(
+    node_dofs: &[[Option<usize>; 3]],
+    frames: Vec<[[f64; 3]; 3]>,
+) -> Result<(Vec<[[f64; 3]; 3]>, Vec<[f64; 2]>)> {
     let mut out = Vec::with_capacity(frames.len());
     let mut turns = Vec::with_capacity(frames.len());
     for (i, f) in frames.into_iter().enumerate() {
@@ -800,7 +980,9 @@ fn contact_frames(node_dofs: &[[Option<usize>; 3]], frames: Vec<[[f64; 3]; 3]>) 
             for b in 0..3 {
                 let dot: f64 = (0..3).map(|c| f[a][c] * f[b][c]).sum();
                 if (dot - (a == b) as u8 as f64).abs() > 1e-9 {
-                    return Err(Error::InvalidInput(format!("frame of contact node {i} is not orthonormal (rows {a}.{b} = {dot})")));
+                    return Err(Error::InvalidInput(format!(
+                        "frame of contact node {i} is not orthonormal (rows {a}.{b} = {dot})"
+                    )));
                 }
             }
         }
@@ -822,11 +1004,19 @@ fn contact_frames(node_dofs: &[[Option<usize>; 3]], frames: Vec<[[f64; 3]; 3]>) 
             [x] => {
                 let (ct, co) = (f[1][x], f[2][x]);
                 let phi = if ct.abs() >= co.abs() { (co / ct).atan() } else { -(ct / co).atan() };
-                if phi == 0.0 { (1.0, 0.0) } else { (phi.cos(), phi.sin()) }
+                if phi == 0.0 {
+                    (1.0, 0.0)
+                } else {
+                    (phi.cos(), phi.sin())
+                }
             }
             _ => (1.0, 0.0),
         };
-        let turned = [f[0], std::array::from_fn(|k| c * f[1][k] + s * f[2][k]), std::array::from_fn(|k| -s * f[1][k] + c * f[2][k])];
+        let turned = [
+            f[0],
+            std::array::from_fn(|k| c * f[1][k] + s * f[2][k]),
+            std::array::from_fn(|k| -s * f[1][k] + c * f[2][k]),
+        ];
         out.push(turned);
         turns.push([c, s]);
     }
@@ -840,13 +1030,21 @@ fn choose_pins(rigid: &[Vec<f64>], slot: &[usize], n: usize) -> Result<Vec<usize
     let mut pins = Vec::with_capacity(rigid.len());
     for j in 0..res.len() {
         if res[j].len() != n {
-            return Err(Error::InvalidInput(format!("rigid mode {j} has length {}, K has {n} DOFs", res[j].len())));
+            return Err(Error::InvalidInput(format!(
+                "rigid mode {j} has length {}, K has {n} DOFs",
+                res[j].len()
+            )));
         }
         check_finite(&format!("rigid mode {j}"), &res[j])?;
-        let (d, v) = (0..n).filter(|&d| slot[d] == usize::MAX).map(|d| (d, res[j][d])).fold((usize::MAX, 0.0f64), |b, c| if c.1.abs() > b.1.abs() { c } else { b });
+        let (d, v) = (0..n)
+            .filter(|&d| slot[d] == usize::MAX)
+            .map(|d| (d, res[j][d]))
+            .fold((usize::MAX, 0.0f64), |b, c| if c.1.abs() > b.1.abs() { c } else { b });
         let scale = res[j].iter().fold(0.0f64, |a, x| a.max(x.abs()));
         if d == usize::MAX || v.abs() <= 1e-9 * scale {
-            return Err(Error::InvalidInput(format!("rigid mode {j} is zero or a combination of the others")));
+            return Err(Error::InvalidInput(format!(
+                "rigid mode {j} is zero or a combination of the others"
+            )));
         }
         for k in j + 1..res.len() {
             let f = res[k][d] / v;
@@ -866,14 +1064,25 @@ mod tests {
     use crate::surface::{ContactSurface, Profile};
 
     fn small_problem() -> (Body, ContactSurface, SparseColMat<usize, f64>) {
-        let mesh = BoxMesh::new(vec![0.0, 0.1, 0.2, 0.5], vec![0.0, 0.1, 0.2, 0.6], geometric(-0.6, 0.0, 4, 0.3).unwrap()).unwrap();
+        let mesh = BoxMesh::new(
+            vec![0.0, 0.1, 0.2, 0.5],
+            vec![0.0, 0.1, 0.2, 0.6],
+            geometric(-0.6, 0.0, 4, 0.3).unwrap(),
+        )
+        .unwrap();
         let body = Body::new(
             mesh.clone(),
             Material::new(210e9, 0.3).unwrap(),
-            vec![Support::Fixed(Face::ZMin), Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)],
+            vec![
+                Support::Fixed(Face::ZMin),
+                Support::Symmetry(Face::XMin),
+                Support::Symmetry(Face::YMin),
+            ],
         )
         .unwrap();
-        let surf = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.2], [0.0, 0.2]], Profile::Flat).unwrap();
+        let surf =
+            ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.2], [0.0, 0.2]], Profile::Flat)
+                .unwrap();
         let k = body.stiffness().unwrap();
         (body, surf, k)
     }
@@ -898,37 +1107,97 @@ mod tests {
         let compliance = Mat::<f64>::from_fn(m, m, |i, j| inv[(retained[i], retained[j])]);
         let schur = compliance.partial_piv_lu().solve(Mat::<f64>::identity(m, m));
         let mut row = 0;
-        let rows: Vec<[Option<usize>; 3]> = dofs.iter().map(|d| d.map(|x| x.map(|_| { row += 1; row - 1 }))).collect();
+        let rows: Vec<[Option<usize>; 3]> = dofs
+            .iter()
+            .map(|d| {
+                d.map(|x| {
+                    x.map(|_| {
+                        row += 1;
+                        row - 1
+                    })
+                })
+            })
+            .collect();
         let f: Vec<f64> = (0..k.nrows()).map(|d| if d % 5 == 0 { 1e4 } else { 0.0 }).collect();
         let u_ext = cond.displacement(&f, None, &[]).unwrap();
         let u_p: Vec<f64> = retained.iter().map(|&d| u_ext[d]).collect();
         for (kind, mat) in [(Condensed::Stiffness, &schur), (Condensed::Compliance, &compliance)] {
-            let c = Condensation::of_condensed(mat.as_ref(), kind, rows.clone(), surf.frames.clone()).unwrap();
+            let c =
+                Condensation::of_condensed(mat.as_ref(), kind, rows.clone(), surf.frames.clone())
+                    .unwrap();
             let scale = cond.w[(0, 0)].abs().max(cond.w[(2, 2)].abs());
             for i in 0..cond.w.nrows() {
                 for j in 0..cond.w.ncols() {
-                    assert!((c.w[(i, j)] - cond.w[(i, j)]).abs() <= 1e-9 * scale, "{kind:?} W[{i}][{j}]: {} vs {}", c.w[(i, j)], cond.w[(i, j)]);
+                    assert!(
+                        (c.w[(i, j)] - cond.w[(i, j)]).abs() <= 1e-9 * scale,
+                        "{kind:?} W[{i}][{j}]: {} vs {}",
+                        c.w[(i, j)],
+                        cond.w[(i, j)]
+                    );
                 }
             }
-            let (a, b) = (cond.load_response(&f).unwrap(), c.load_response_of_displacement(&u_p).unwrap());
+            let (a, b) =
+                (cond.load_response(&f).unwrap(), c.load_response_of_displacement(&u_p).unwrap());
             let big = a.u.iter().fold(0.0f64, |x, y| x.max(y.abs()));
-            assert!(a.u.iter().zip(&b.u).all(|(x, y)| (x - y).abs() <= 1e-9 * big), "{kind:?}: load response");
+            assert!(
+                a.u.iter().zip(&b.u).all(|(x, y)| (x - y).abs() <= 1e-9 * big),
+                "{kind:?}: load response"
+            );
         }
         // Refusals: not symmetric, NaN, indefinite, and a pattern of the wrong size.
         let mut bad = schur.clone();
         bad[(0, 1)] *= 1.001;
-        let e = Condensation::of_condensed(bad.as_ref(), Condensed::Stiffness, rows.clone(), surf.frames.clone()).err().unwrap();
-        assert!(e.to_string().contains("not symmetric: [0][1]") || e.to_string().contains("not symmetric: [1][0]"), "{e}");
+        let e = Condensation::of_condensed(
+            bad.as_ref(),
+            Condensed::Stiffness,
+            rows.clone(),
+            surf.frames.clone(),
+        )
+        .err()
+        .unwrap();
+        assert!(
+            e.to_string().contains("not symmetric: [0][1]")
+                || e.to_string().contains("not symmetric: [1][0]"),
+            "{e}"
+        );
         bad = schur.clone();
         bad[(2, 2)] = f64::NAN;
-        let e = Condensation::of_condensed(bad.as_ref(), Condensed::Stiffness, rows.clone(), surf.frames.clone()).err().unwrap();
+        let e = Condensation::of_condensed(
+            bad.as_ref(),
+            Condensed::Stiffness,
+            rows.clone(),
+            surf.frames.clone(),
+        )
+        .err()
+        .unwrap();
         assert!(e.to_string().contains("entry [2][2]"), "{e}");
         let neg = Mat::<f64>::from_fn(m, m, |i, j| -schur[(i, j)]);
-        let e = Condensation::of_condensed(neg.as_ref(), Condensed::Compliance, rows.clone(), surf.frames.clone()).err().unwrap();
+        let e = Condensation::of_condensed(
+            neg.as_ref(),
+            Condensed::Compliance,
+            rows.clone(),
+            surf.frames.clone(),
+        )
+        .err()
+        .unwrap();
         assert!(e.to_string().contains("compliance is not positive definite"), "{e}");
-        let c = Condensation::of_condensed(schur.as_ref(), Condensed::Stiffness, rows, surf.frames.clone()).unwrap();
-        assert!(c.load_response_of_displacement(&u_p[1..]).unwrap_err().to_string().contains("displacements for"));
-        assert!(cond.load_response_of_displacement(&u_p).unwrap_err().to_string().contains("need a condensed matrix"));
+        let c = Condensation::of_condensed(
+            schur.as_ref(),
+            Condensed::Stiffness,
+            rows,
+            surf.frames.clone(),
+        )
+        .unwrap();
+        assert!(c
+            .load_response_of_displacement(&u_p[1..])
+            .unwrap_err()
+            .to_string()
+            .contains("displacements for"));
+        assert!(cond
+            .load_response_of_displacement(&u_p)
+            .unwrap_err()
+            .to_string()
+            .contains("need a condensed matrix"));
     }
 
     #[test]
@@ -973,9 +1242,11 @@ mod tests {
     fn nested_dissection_and_amd_give_the_same_compliance() {
         let (body, surf, k) = small_problem();
         let amd = condense(&body, &surf, &k);
-        let order = crate::ordering::nested_dissection(k.symbolic(), &body.dof_positions()).unwrap();
+        let order =
+            crate::ordering::nested_dissection(k.symbolic(), &body.dof_positions()).unwrap();
         let dofs = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-        let nd = Condensation::new(k.as_ref(), dofs, surf.frames.clone(), Some(&order), vec![]).unwrap();
+        let nd =
+            Condensation::new(k.as_ref(), dofs, surf.frames.clone(), Some(&order), vec![]).unwrap();
         let scale = amd.w[(0, 0)];
         for i in 0..amd.w.nrows() {
             for j in 0..amd.w.ncols() {
@@ -989,7 +1260,9 @@ mod tests {
         let (body, surf, k) = small_problem();
         let cond = condense(&body, &surf, &k);
         let f = body.traction_load(Face::ZMax, None, [1e6, -2e6, -5e6]).unwrap();
-        let p: Vec<f64> = (0..3 * surf.len()).map(|r| if cond.free[r] { 1e3 * ((r * 7 % 11) as f64 - 5.0) } else { 0.0 }).collect();
+        let p: Vec<f64> = (0..3 * surf.len())
+            .map(|r| if cond.free[r] { 1e3 * ((r * 7 % 11) as f64 - 5.0) } else { 0.0 })
+            .collect();
         let u = cond.displacement(&f, Some(&p), &[]).unwrap();
         // K u = F - C^T P
         let ctp = cond.apply_ct(&p);
@@ -1008,7 +1281,10 @@ mod tests {
         let cu = cond.apply_c(&u);
         for r in 0..3 * surf.len() {
             let wp: f64 = (0..3 * surf.len()).map(|c| cond.w[(r, c)] * p[c]).sum();
-            assert!((cu[r] - (uf[r] - wp)).abs() <= 1e-10 * uf.iter().fold(0.0f64, |a, v| a.max(v.abs())));
+            assert!(
+                (cu[r] - (uf[r] - wp)).abs()
+                    <= 1e-10 * uf.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+            );
         }
     }
 
@@ -1020,49 +1296,97 @@ mod tests {
         let (body, surf, k) = small_problem();
         let dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
         let first = condense(&body, &surf, &k);
-        let soft = Body::new(body.mesh.clone(), Material::new(70e9, 0.33).unwrap(), body.supports.clone()).unwrap();
+        let soft =
+            Body::new(body.mesh.clone(), Material::new(70e9, 0.33).unwrap(), body.supports.clone())
+                .unwrap();
         let k2 = soft.stiffness().unwrap();
-        let like = Condensation::new_like(&first, k2.as_ref(), dofs.clone(), surf.frames.clone(), vec![]).unwrap();
-        let fresh = Condensation::new(k2.as_ref(), dofs.clone(), surf.frames.clone(), None, vec![]).unwrap();
+        let like =
+            Condensation::new_like(&first, k2.as_ref(), dofs.clone(), surf.frames.clone(), vec![])
+                .unwrap();
+        let fresh = Condensation::new(k2.as_ref(), dofs.clone(), surf.frames.clone(), None, vec![])
+            .unwrap();
         assert!(Arc::ptr_eq(&like.factor.analysis, &first.factor.analysis));
         assert!(!Arc::ptr_eq(&fresh.factor.analysis, &first.factor.analysis));
         assert_eq!(like.factor.values, fresh.factor.values);
         assert_eq!(like.w, fresh.w);
-        assert!(like.w[(0, 0)] > 2.5 * first.w[(0, 0)], "the softer body's compliance: {} against {}", like.w[(0, 0)], first.w[(0, 0)]);
+        assert!(
+            like.w[(0, 0)] > 2.5 * first.w[(0, 0)],
+            "the softer body's compliance: {} against {}",
+            like.w[(0, 0)],
+            first.w[(0, 0)]
+        );
         // Another mesh: another pattern.
         let (other, other_surf, k3) = {
-            let mesh = BoxMesh::new(vec![0.0, 0.1, 0.2, 0.5], vec![0.0, 0.1, 0.2, 0.6], geometric(-0.6, 0.0, 5, 0.3).unwrap()).unwrap();
+            let mesh = BoxMesh::new(
+                vec![0.0, 0.1, 0.2, 0.5],
+                vec![0.0, 0.1, 0.2, 0.6],
+                geometric(-0.6, 0.0, 5, 0.3).unwrap(),
+            )
+            .unwrap();
             let b = Body::new(mesh.clone(), Material::steel(), body.supports.clone()).unwrap();
-            let s = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.2], [0.0, 0.2]], Profile::Flat).unwrap();
+            let s =
+                ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.2], [0.0, 0.2]], Profile::Flat)
+                    .unwrap();
             let k = b.stiffness().unwrap();
             (b, s, k)
         };
         let other_dofs = other_surf.nodes.iter().map(|&n| other.node_dofs(n)).collect();
-        let e = Condensation::new_like(&first, k3.as_ref(), other_dofs, other_surf.frames.clone(), vec![]).err().unwrap().to_string();
+        let e = Condensation::new_like(
+            &first,
+            k3.as_ref(),
+            other_dofs,
+            other_surf.frames.clone(),
+            vec![],
+        )
+        .err()
+        .unwrap()
+        .to_string();
         assert!(e.contains("cannot be reused") && e.contains("sparsity pattern"), "{e}");
         // The same K, its contact nodes in another order.
         let (mut turned, mut frames) = (dofs.clone(), surf.frames.clone());
         turned.swap(0, 1);
         frames.swap(0, 1);
-        let e = Condensation::new_like(&first, k.as_ref(), turned, frames, vec![]).err().unwrap().to_string();
+        let e = Condensation::new_like(&first, k.as_ref(), turned, frames, vec![])
+            .err()
+            .unwrap()
+            .to_string();
         assert!(e.contains("contact DOFs"), "{e}");
     }
 
     #[test]
     fn semi_definite_body_is_condensed_with_its_rigid_mode() {
         // The paper's block: symmetry planes only, contact on the bottom face.
-        let mesh = BoxMesh::new(vec![0.0, 0.02, 0.05], vec![0.0, 0.03, 0.05], vec![0.0, 0.01, 0.03, 0.05]).unwrap();
-        let body = Body::new(mesh.clone(), Material::steel(), vec![Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)]).unwrap();
-        let surf = ContactSurface::on_face(&mesh, Face::ZMin, [[0.0, 0.05], [0.0, 0.05]], Profile::Flat).unwrap();
+        let mesh =
+            BoxMesh::new(vec![0.0, 0.02, 0.05], vec![0.0, 0.03, 0.05], vec![0.0, 0.01, 0.03, 0.05])
+                .unwrap();
+        let body = Body::new(
+            mesh.clone(),
+            Material::steel(),
+            vec![Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)],
+        )
+        .unwrap();
+        let surf =
+            ContactSurface::on_face(&mesh, Face::ZMin, [[0.0, 0.05], [0.0, 0.05]], Profile::Flat)
+                .unwrap();
         let k = body.stiffness().unwrap();
         let dofs = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-        let cond = Condensation::new(k.as_ref(), dofs, surf.frames.clone(), None, body.rigid_modes()).unwrap();
+        let cond =
+            Condensation::new(k.as_ref(), dofs, surf.frames.clone(), None, body.rigid_modes())
+                .unwrap();
         assert_eq!(cond.n_rigid(), 1);
         let f = body.traction_load(Face::ZMax, None, [0.0, 0.0, -1e8]).unwrap();
         let resp = cond.load_response(&f).unwrap();
         // Balanced contact forces: any normal distribution scaled to G^T P = R^T F.
         let nc = surf.len();
-        let mut p: Vec<f64> = (0..3 * nc).map(|r| if cond.free[r] { ((r * 5 % 7) as f64 + 1.0) * if r % 3 == 0 { 1.0 } else { 0.1 } } else { 0.0 }).collect();
+        let mut p: Vec<f64> = (0..3 * nc)
+            .map(|r| {
+                if cond.free[r] {
+                    ((r * 5 % 7) as f64 + 1.0) * if r % 3 == 0 { 1.0 } else { 0.1 }
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         let gtp: f64 = (0..3 * nc).map(|r| cond.g[(r, 0)] * p[r]).sum();
         p.iter_mut().for_each(|x| *x *= resp.balance[0] / gtp);
         let alpha = [3e-4];
@@ -1076,20 +1400,43 @@ mod tests {
         }
         let scale = f.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         for i in 0..body.n_free {
-            assert!((ku[i] - f[i] + ctp[i]).abs() <= 1e-9 * scale, "equilibrium row {i}: {}", ku[i] - f[i] + ctp[i]);
+            assert!(
+                (ku[i] - f[i] + ctp[i]).abs() <= 1e-9 * scale,
+                "equilibrium row {i}: {}",
+                ku[i] - f[i] + ctp[i]
+            );
         }
         let cu = cond.apply_c(&u);
         let umax = cu.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         for r in 0..3 * nc {
             let wp: f64 = (0..3 * nc).map(|c| cond.w[(r, c)] * p[c]).sum();
-            assert!((cu[r] - (resp.u[r] - wp + cond.g[(r, 0)] * alpha[0])).abs() <= 1e-10 * umax, "row {r}");
+            assert!(
+                (cu[r] - (resp.u[r] - wp + cond.g[(r, 0)] * alpha[0])).abs() <= 1e-10 * umax,
+                "row {r}"
+            );
         }
         // Without the factor: the same W and G to the bit, and solves refused.
         let dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
         let analysis = Analysis::new(k.symbolic(), &dofs, None, &body.rigid_modes()).unwrap();
-        let surface = Condensation::with_analysis(&analysis, k.as_ref(), dofs, surf.frames.clone(), body.rigid_modes(), false).unwrap();
-        assert!(surface.w == cond.w && surface.g == cond.g && cond.factor.is_kept() && !surface.factor.is_kept());
-        for e in [surface.load_response(&f).unwrap_err(), surface.displacement(&f, Some(&p), &alpha).unwrap_err()] {
+        let surface = Condensation::with_analysis(
+            &analysis,
+            k.as_ref(),
+            dofs,
+            surf.frames.clone(),
+            body.rigid_modes(),
+            false,
+        )
+        .unwrap();
+        assert!(
+            surface.w == cond.w
+                && surface.g == cond.g
+                && cond.factor.is_kept()
+                && !surface.factor.is_kept()
+        );
+        for e in [
+            surface.load_response(&f).unwrap_err(),
+            surface.displacement(&f, Some(&p), &alpha).unwrap_err(),
+        ] {
             assert!(e.to_string().contains("without keeping the factorisation of K"), "{e}");
         }
     }
@@ -1125,12 +1472,24 @@ mod tests {
         let t = t.map(|x| x / tn);
         let o = [n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0]];
         tilted[i] = [n, t, o];
-        let e = Condensation::new(k.as_ref(), dofs.clone(), tilted, None, vec![]).err().unwrap().to_string();
-        assert!(e.contains("contact node 5") && e.contains("constrained global direction x"), "{e}");
+        let e = Condensation::new(k.as_ref(), dofs.clone(), tilted, None, vec![])
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            e.contains("contact node 5") && e.contains("constrained global direction x"),
+            "{e}"
+        );
         let mut twice = dofs.clone();
         twice[2][1] = twice[3][1];
-        let e = Condensation::new(k.as_ref(), twice, frames, None, vec![]).err().unwrap().to_string();
-        assert!(e.contains("given twice") && e.contains("contact node 3") && e.contains("contact node 2"), "{e}");
+        let e =
+            Condensation::new(k.as_ref(), twice, frames, None, vec![]).err().unwrap().to_string();
+        assert!(
+            e.contains("given twice")
+                && e.contains("contact node 3")
+                && e.contains("contact node 2"),
+            "{e}"
+        );
     }
 
     /// Over random x-y symmetric bodies (graded axes, supports that swap, a contact patch
@@ -1151,52 +1510,128 @@ mod tests {
                 let last = *axis.last().unwrap();
                 axis.push(last + 0.05 * (1.5 + rng.next()));
             }
-            let depth = geometric(-0.5, 0.0, 2 + seed as usize % 3, 0.05 + 0.03 * rng.next().abs()).unwrap();
+            let depth = geometric(-0.5, 0.0, 2 + seed as usize % 3, 0.05 + 0.03 * rng.next().abs())
+                .unwrap();
             let mesh = BoxMesh::new(axis.clone(), axis.clone(), depth).unwrap();
             let supports = match seed % 3 {
-                0 => vec![Support::Fixed(Face::ZMin), Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)],
+                0 => vec![
+                    Support::Fixed(Face::ZMin),
+                    Support::Symmetry(Face::XMin),
+                    Support::Symmetry(Face::YMin),
+                ],
                 1 => vec![Support::Fixed(Face::ZMin)],
-                _ => vec![Support::Fixed(Face::ZMin), Support::Fixed(Face::XMax), Support::Fixed(Face::YMax)],
+                _ => vec![
+                    Support::Fixed(Face::ZMin),
+                    Support::Fixed(Face::XMax),
+                    Support::Fixed(Face::YMax),
+                ],
             };
-            let body = Body::new(mesh.clone(), Material::new(100e9 + 1e11 * rng.next().abs(), 0.2 + 0.1 * rng.next().abs()).unwrap(), supports).unwrap();
-            let mirror = body.mirror().unwrap_or_else(|| panic!("seed {seed}: a symmetric body has its mirror"));
+            let body = Body::new(
+                mesh.clone(),
+                Material::new(100e9 + 1e11 * rng.next().abs(), 0.2 + 0.1 * rng.next().abs())
+                    .unwrap(),
+                supports,
+            )
+            .unwrap();
+            let mirror = body
+                .mirror()
+                .unwrap_or_else(|| panic!("seed {seed}: a symmetric body has its mirror"));
             // Short of the far edges (held fixed in some cases).
-            let mut node_line = || axis[1 + (rng.next().abs() * (axis.len() - 2) as f64) as usize % (axis.len() - 2)];
+            let mut node_line = || {
+                axis[1 + (rng.next().abs() * (axis.len() - 2) as f64) as usize % (axis.len() - 2)]
+            };
             let (a, b) = (node_line(), node_line());
-            let surf = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, a], [0.0, b]], Profile::Flat).unwrap();
+            let surf =
+                ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, a], [0.0, b]], Profile::Flat)
+                    .unwrap();
             let k = body.stiffness().unwrap();
             let dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-            let whole = Condensation::new(k.as_ref(), dofs.clone(), surf.frames.clone(), None, vec![]).unwrap();
+            let whole =
+                Condensation::new(k.as_ref(), dofs.clone(), surf.frames.clone(), None, vec![])
+                    .unwrap();
             let keep = seed % 2 == 0;
             let analysis = Analysis::mirrored(k.symbolic(), &dofs, &mirror).unwrap();
-            let halves = Condensation::with_analysis(&analysis, k.as_ref(), dofs.clone(), surf.frames.clone(), vec![], keep).unwrap();
-            let scale = whole.w.col_iter().flat_map(|c| c.iter().copied()).fold(0.0f64, |x, y| x.max(y.abs()));
+            let halves = Condensation::with_analysis(
+                &analysis,
+                k.as_ref(),
+                dofs.clone(),
+                surf.frames.clone(),
+                vec![],
+                keep,
+            )
+            .unwrap();
+            let scale = whole
+                .w
+                .col_iter()
+                .flat_map(|c| c.iter().copied())
+                .fold(0.0f64, |x, y| x.max(y.abs()));
             for i in 0..whole.w.nrows() {
                 for j in 0..whole.w.ncols() {
-                    assert!((whole.w[(i, j)] - halves.w[(i, j)]).abs() <= 1e-11 * scale, "seed {seed}: W[{i}][{j}] {} vs {}", halves.w[(i, j)], whole.w[(i, j)]);
+                    assert!(
+                        (whole.w[(i, j)] - halves.w[(i, j)]).abs() <= 1e-11 * scale,
+                        "seed {seed}: W[{i}][{j}] {} vs {}",
+                        halves.w[(i, j)],
+                        whole.w[(i, j)]
+                    );
                 }
             }
             assert_eq!(whole.free, halves.free, "seed {seed}");
-            assert!(halves.stats.factor_flops < whole.stats.factor_flops || body.n_free < 200, "seed {seed}: {} flops against {}", halves.stats.factor_flops, whole.stats.factor_flops);
+            assert!(
+                halves.stats.factor_flops < whole.stats.factor_flops || body.n_free < 200,
+                "seed {seed}: {} flops against {}",
+                halves.stats.factor_flops,
+                whole.stats.factor_flops
+            );
             let f: Vec<f64> = (0..body.n_free).map(|_| 1e5 * rng.next()).collect();
             if keep {
-                let (u, v) = (whole.displacement(&f, None, &[]).unwrap(), halves.displacement(&f, None, &[]).unwrap());
+                let (u, v) = (
+                    whole.displacement(&f, None, &[]).unwrap(),
+                    halves.displacement(&f, None, &[]).unwrap(),
+                );
                 let big = u.iter().fold(0.0f64, |x, y| x.max(y.abs()));
-                assert!(u.iter().zip(&v).all(|(x, y)| (x - y).abs() <= 1e-11 * big), "seed {seed}: displacements");
+                assert!(
+                    u.iter().zip(&v).all(|(x, y)| (x - y).abs() <= 1e-11 * big),
+                    "seed {seed}: displacements"
+                );
             } else {
-                assert!(halves.load_response(&f).unwrap_err().to_string().contains("without keeping the factorisation"), "seed {seed}");
+                assert!(
+                    halves
+                        .load_response(&f)
+                        .unwrap_err()
+                        .to_string()
+                        .contains("without keeping the factorisation"),
+                    "seed {seed}"
+                );
             }
             // A stiffer half: no longer symmetric.
             let mut skew = k.clone();
             let col = mirror.n_dofs() / 3;
             skew.val_of_col_mut(col).iter_mut().for_each(|v| *v *= 1.5);
-            let e = Condensation::with_analysis(&analysis, skew.as_ref(), dofs.clone(), surf.frames.clone(), vec![], keep).err().unwrap().to_string();
+            let e = Condensation::with_analysis(
+                &analysis,
+                skew.as_ref(),
+                dofs.clone(),
+                surf.frames.clone(),
+                vec![],
+                keep,
+            )
+            .err()
+            .unwrap()
+            .to_string();
             assert!(e.contains("does not commute with the x-y mirror"), "seed {seed}: {e}");
             // Only the upper triangle: refused by the analysis.
             let upper = SparseColMat::<usize, f64>::try_new_from_triplets(
                 body.n_free,
                 body.n_free,
-                &(0..body.n_free).flat_map(|j| k.row_idx_of_col(j).zip(k.val_of_col(j)).filter(move |(i, _)| *i <= j).map(move |(i, v)| Triplet::new(i, j, *v)).collect::<Vec<_>>()).collect::<Vec<_>>(),
+                &(0..body.n_free)
+                    .flat_map(|j| {
+                        k.row_idx_of_col(j)
+                            .zip(k.val_of_col(j))
+                            .filter(move |(i, _)| *i <= j)
+                            .map(move |(i, v)| Triplet::new(i, j, *v))
+                            .collect::<Vec<_>>()
+                    })
+                    .collect::<Vec<_>>(),
             )
             .unwrap();
             let e = Analysis::mirrored(upper.symbolic(), &dofs, &mirror).err().unwrap().to_string();
@@ -1212,12 +1647,23 @@ mod tests {
         let dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
         let identity = Mirror::new((0..body.n_free).collect(), body.dof_positions()).unwrap();
         let analysis = Analysis::mirrored(k.symbolic(), &dofs, &identity).unwrap();
-        let c = Condensation::with_analysis(&analysis, k.as_ref(), dofs, surf.frames.clone(), vec![], true).unwrap();
+        let c = Condensation::with_analysis(
+            &analysis,
+            k.as_ref(),
+            dofs,
+            surf.frames.clone(),
+            vec![],
+            true,
+        )
+        .unwrap();
         let whole = condense(&body, &surf, &k);
         let scale = whole.w[(0, 0)].abs();
-        assert!((0..c.w.nrows()).all(|i| (0..c.w.ncols()).all(|j| (c.w[(i, j)] - whole.w[(i, j)]).abs() <= 1e-12 * scale)));
+        assert!((0..c.w.nrows())
+            .all(|i| (0..c.w.ncols())
+                .all(|j| (c.w[(i, j)] - whole.w[(i, j)]).abs() <= 1e-12 * scale)));
         let f: Vec<f64> = (0..body.n_free).map(|d| (d % 7) as f64 - 3.0).collect();
-        let (u, v) = (whole.displacement(&f, None, &[]).unwrap(), c.displacement(&f, None, &[]).unwrap());
+        let (u, v) =
+            (whole.displacement(&f, None, &[]).unwrap(), c.displacement(&f, None, &[]).unwrap());
         let big = u.iter().fold(0.0f64, |x, y| x.max(y.abs()));
         assert!(u.iter().zip(&v).all(|(x, y)| (x - y).abs() <= 1e-12 * big));
     }
@@ -1227,7 +1673,8 @@ mod tests {
         let (body, surf, k) = small_problem();
         let mut dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
         dofs[2][2] = Some(body.n_free + 5);
-        let e = Condensation::new(k.as_ref(), dofs, surf.frames.clone(), None, vec![]).err().unwrap();
+        let e =
+            Condensation::new(k.as_ref(), dofs, surf.frames.clone(), None, vec![]).err().unwrap();
         assert!(e.to_string().contains("out of range"), "{e}");
         let dofs: Vec<_> = surf.nodes.iter().map(|&n| body.node_dofs(n)).collect();
         let mut frames = surf.frames.clone();
@@ -1238,7 +1685,8 @@ mod tests {
         let free = Body::new(body.mesh.clone(), body.material, vec![]).unwrap();
         let kf = free.stiffness().unwrap();
         let dofs: Vec<_> = surf.nodes.iter().map(|&n| free.node_dofs(n)).collect();
-        let e = Condensation::new(kf.as_ref(), dofs, surf.frames.clone(), None, vec![]).err().unwrap();
+        let e =
+            Condensation::new(kf.as_ref(), dofs, surf.frames.clone(), None, vec![]).err().unwrap();
         assert!(matches!(e, Error::Singular(_)), "{e}");
     }
 }

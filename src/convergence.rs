@@ -8,7 +8,13 @@
 /// r2 + d2 / (q^p - 1); `None` unless the differences keep their sign and shrink.
 pub fn richardson(r: [f64; 3], q: f64) -> Option<(f64, f64)> {
     let (d1, d2) = (r[1] - r[0], r[2] - r[1]);
-    if !(q > 1.0) || d1 == 0.0 || d2 == 0.0 || d1.signum() != d2.signum() || d2.abs() >= d1.abs() || !(d1.is_finite() && d2.is_finite()) {
+    if !(q > 1.0)
+        || d1 == 0.0
+        || d2 == 0.0
+        || d1.signum() != d2.signum()
+        || d2.abs() >= d1.abs()
+        || !(d1.is_finite() && d2.is_finite())
+    {
         return None;
     }
     let p = (d1 / d2).ln() / q.ln();
@@ -20,7 +26,9 @@ pub fn richardson(r: [f64; 3], q: f64) -> Option<(f64, f64)> {
 pub fn extrapolate(counts: &[usize], values: &[f64]) -> Option<(f64, f64)> {
     let k = counts.len().checked_sub(3)?;
     let q = counts[k + 1] as f64 / counts[k] as f64;
-    ((counts[k + 2] as f64 / counts[k + 1] as f64 - q).abs() < 1e-12).then(|| richardson([values[k], values[k + 1], values[k + 2]], q)).flatten()
+    ((counts[k + 2] as f64 / counts[k + 1] as f64 - q).abs() < 1e-12)
+        .then(|| richardson([values[k], values[k + 1], values[k + 2]], q))
+        .flatten()
 }
 
 #[cfg(test)]
@@ -30,10 +38,15 @@ mod tests {
     /// A sequence r(h) = L + c h^p is extrapolated exactly, for either sign of c.
     #[test]
     fn richardson_recovers_order_and_limit_of_a_power_law() {
-        for (l, c, p, q) in [(0.7035f64, 0.3, 2.4f64, 2.0f64), (1.0, -2.0, 1.0, 2.0), (5.0, 1e-3, 0.55, 3.0)] {
+        for (l, c, p, q) in
+            [(0.7035f64, 0.3, 2.4f64, 2.0f64), (1.0, -2.0, 1.0, 2.0), (5.0, 1e-3, 0.55, 3.0)]
+        {
             let r = [0.0, 1.0, 2.0].map(|k: f64| l + c * q.powf(-p * k));
             let (order, limit) = richardson(r, q).unwrap();
-            assert!((order - p).abs() < 1e-9 && (limit - l).abs() < 1e-9 * l.abs(), "{order} {limit}");
+            assert!(
+                (order - p).abs() < 1e-9 && (limit - l).abs() < 1e-9 * l.abs(),
+                "{order} {limit}"
+            );
         }
     }
 

@@ -41,10 +41,19 @@ impl SymmetricCsr {
             return invalid!("K needs n_dofs >= 1 and row_ptr of n_dofs + 1 = {} entries, got n_dofs = {n} and {} entries", n + 1, row_ptr.len());
         }
         if row_ptr[0] != index_base {
-            return invalid!("row_ptr[0] = {} must equal index_base = {index_base}{}", row_ptr[0], base_hint(row_ptr[0], index_base, 0).replace("indices", "arrays"));
+            return invalid!(
+                "row_ptr[0] = {} must equal index_base = {index_base}{}",
+                row_ptr[0],
+                base_hint(row_ptr[0], index_base, 0).replace("indices", "arrays")
+            );
         }
         if let Some(r) = row_ptr.windows(2).position(|w| w[1] < w[0]) {
-            return invalid!("row_ptr decreases at row {r}: row_ptr[{r}] = {} > row_ptr[{}] = {}", row_ptr[r], r + 1, row_ptr[r + 1]);
+            return invalid!(
+                "row_ptr decreases at row {r}: row_ptr[{r}] = {} > row_ptr[{}] = {}",
+                row_ptr[r],
+                r + 1,
+                row_ptr[r + 1]
+            );
         }
         let nnz = (row_ptr[n] - row_ptr[0]) as u128;
         if nnz > (n as u128) * (n as u128) {
@@ -55,13 +64,24 @@ impl SymmetricCsr {
 
     /// Validates the CSR arrays of an `n x n` symmetric matrix (`storage` says which
     /// triangles they hold; indices from `index_base`, 0 or 1).
-    pub fn from_raw(n: usize, row_ptr: &[i64], col_idx: &[i64], values: &[f64], storage: Storage, index_base: i64) -> Result<SymmetricCsr> {
+    pub fn from_raw(
+        n: usize,
+        row_ptr: &[i64],
+        col_idx: &[i64],
+        values: &[f64],
+        storage: Storage,
+        index_base: i64,
+    ) -> Result<SymmetricCsr> {
         if index_base != 0 && index_base != 1 {
             return invalid!("index_base = {index_base} must be 0 or 1");
         }
         let nnz = Self::stored_entries(n, row_ptr, index_base)?;
         if col_idx.len() != nnz || values.len() != nnz {
-            return invalid!("row_ptr announces {nnz} entries, col_idx has {} and values {}", col_idx.len(), values.len());
+            return invalid!(
+                "row_ptr announces {nnz} entries, col_idx has {} and values {}",
+                col_idx.len(),
+                values.len()
+            );
         }
         crate::sizes::require("K", (nnz as u64).saturating_mul(2 * 24))?;
         let mut entries: Vec<(usize, usize, f64)> = Vec::with_capacity(nnz);
@@ -98,13 +118,16 @@ impl SymmetricCsr {
                 trip.push(Triplet::new(c, r, v));
             }
         }
-        let k = SparseColMat::try_new_from_triplets(n, n, &trip).map_err(|e| Error::InvalidInput(format!("K: {e:?}")))?;
+        let k = SparseColMat::try_new_from_triplets(n, n, &trip)
+            .map_err(|e| Error::InvalidInput(format!("K: {e:?}")))?;
         Ok(SymmetricCsr { k })
     }
 
     /// The worst pair `K[i][j]`, `K[j][i]` of a full matrix (`entries` sorted by row, column).
     fn check_symmetric(n: usize, entries: &[(usize, usize, f64)]) -> Result<()> {
-        let find = |r: usize, c: usize| entries.binary_search_by_key(&(r, c), |e| (e.0, e.1)).ok().map(|k| entries[k].2);
+        let find = |r: usize, c: usize| {
+            entries.binary_search_by_key(&(r, c), |e| (e.0, e.1)).ok().map(|k| entries[k].2)
+        };
         let mut diag = vec![0.0f64; n];
         for &(r, c, v) in entries {
             if r == c {
@@ -154,7 +177,15 @@ mod tests {
     fn full_and_upper_storage_give_the_same_matrix() {
         let (rp, ci, v) = full();
         let a = SymmetricCsr::from_raw(3, &rp, &ci, &v, Storage::Full, 0).unwrap();
-        let b = SymmetricCsr::from_raw(3, &[1, 3, 5, 6], &[1, 2, 2, 3, 3], &[4.0, 1.0, 5.0, 2.0, 6.0], Storage::Upper, 1).unwrap();
+        let b = SymmetricCsr::from_raw(
+            3,
+            &[1, 3, 5, 6],
+            &[1, 2, 2, 3, 3],
+            &[4.0, 1.0, 5.0, 2.0, 6.0],
+            Storage::Upper,
+            1,
+        )
+        .unwrap();
         assert_eq!(a.matrix().to_dense(), b.matrix().to_dense());
     }
 
@@ -165,18 +196,41 @@ mod tests {
         let e = SymmetricCsr::from_raw(3, &rp, &ci, &v, Storage::Full, 0).unwrap_err().to_string();
         assert!(e.contains("not symmetric") && e.contains("K[1][0]") && e.contains("worst"), "{e}");
         // A lower triangle flagged as full: the upper entries are missing.
-        let e = SymmetricCsr::from_raw(3, &[0, 1, 3, 5], &[0, 0, 1, 1, 2], &[4.0, 1.0, 5.0, 2.0, 6.0], Storage::Full, 0).unwrap_err().to_string();
+        let e = SymmetricCsr::from_raw(
+            3,
+            &[0, 1, 3, 5],
+            &[0, 0, 1, 1, 2],
+            &[4.0, 1.0, 5.0, 2.0, 6.0],
+            Storage::Full,
+            0,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("not symmetric"), "{e}");
-        let e = SymmetricCsr::from_raw(3, &[0, 2, 3, 4], &[0, 0, 1, 2], &[4.0, 4.0, 5.0, 6.0], Storage::Upper, 0).unwrap_err().to_string();
+        let e = SymmetricCsr::from_raw(
+            3,
+            &[0, 2, 3, 4],
+            &[0, 0, 1, 2],
+            &[4.0, 4.0, 5.0, 6.0],
+            Storage::Upper,
+            0,
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("K[0][0] is stored twice"), "{e}");
         // 1-based column indices passed with index_base 0.
-        let e = SymmetricCsr::from_raw(2, &[0, 1, 2], &[1, 2], &[1.0, 1.0], Storage::Upper, 0).unwrap_err().to_string();
+        let e = SymmetricCsr::from_raw(2, &[0, 1, 2], &[1, 2], &[1.0, 1.0], Storage::Upper, 0)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("col_idx[1] = 2") && e.contains("look 1-based"), "{e}");
-        let e = SymmetricCsr::from_raw(2, &[0, 1, 2], &[0, 1], &[1.0, 1.0], Storage::Upper, 1).unwrap_err().to_string();
+        let e = SymmetricCsr::from_raw(2, &[0, 1, 2], &[0, 1], &[1.0, 1.0], Storage::Upper, 1)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("row_ptr[0] = 0") && e.contains("0-based"), "{e}");
         let e = SymmetricCsr::stored_entries(2, &[0, 5, 9], 0).unwrap_err().to_string();
         assert!(e.contains("more than"), "{e}");
-        let e = SymmetricCsr::from_raw(1, &[0, 1], &[0], &[f64::NAN], Storage::Upper, 0).unwrap_err();
+        let e =
+            SymmetricCsr::from_raw(1, &[0, 1], &[0], &[f64::NAN], Storage::Upper, 0).unwrap_err();
         assert!(matches!(e, Error::NonFinite(_)), "{e}");
     }
 }

@@ -40,7 +40,9 @@ impl FailureKind {
     fn describe(self) -> &'static str {
         match self {
             FailureKind::IterationLimit => "iteration limit reached before the tolerance",
-            FailureKind::SingularJacobian => "the Jacobian of eq. (12) is singular (search direction not finite)",
+            FailureKind::SingularJacobian => {
+                "the Jacobian of eq. (12) is singular (search direction not finite)"
+            }
             FailureKind::NonFinite => "the residual became non-finite",
             FailureKind::Rejected => "the converged increment violates the contact conditions",
             FailureKind::Unsupported => "the formulation does not handle this model",
@@ -70,7 +72,17 @@ pub struct Failure {
 
 impl Failure {
     pub fn new(kind: FailureKind) -> Failure {
-        Failure { kind, increment: None, cycle: None, iterations: 0, line_search_reductions: 0, residual: f64::NAN, worst_nodes: vec![], detail: String::new(), checkpoint: None }
+        Failure {
+            kind,
+            increment: None,
+            cycle: None,
+            iterations: 0,
+            line_search_reductions: 0,
+            residual: f64::NAN,
+            worst_nodes: vec![],
+            detail: String::new(),
+            checkpoint: None,
+        }
     }
 }
 
@@ -83,7 +95,11 @@ impl fmt::Display for Failure {
         if !self.detail.is_empty() {
             write!(f, ": {}", self.detail)?;
         }
-        write!(f, " after {} iterations and {} line-search reductions (|H| = {:.3e})", self.iterations, self.line_search_reductions, self.residual)?;
+        write!(
+            f,
+            " after {} iterations and {} line-search reductions (|H| = {:.3e})",
+            self.iterations, self.line_search_reductions, self.residual
+        )?;
         if !self.worst_nodes.is_empty() {
             write!(f, "; largest residuals at nodes {:?}", self.worst_nodes)?;
         }

@@ -54,8 +54,14 @@ impl Material {
 
 /// Natural coordinates of the hex8 nodes, in `BoxMesh::element_nodes` order.
 const HEX8_NODES: [[f64; 3]; 8] = [
-    [-1., -1., -1.], [1., -1., -1.], [1., 1., -1.], [-1., 1., -1.],
-    [-1., -1., 1.], [1., -1., 1.], [1., 1., 1.], [-1., 1., 1.],
+    [-1., -1., -1.],
+    [1., -1., -1.],
+    [1., 1., -1.],
+    [-1., 1., -1.],
+    [-1., -1., 1.],
+    [1., -1., 1.],
+    [1., 1., 1.],
+    [-1., 1., 1.],
 ];
 
 /// Element stiffness of a trilinear box element of edge lengths `h` (m), DOFs
@@ -90,7 +96,8 @@ pub fn box_stiffness(h: [f64; 3], mat: &Material) -> [[f64; 24]; 24] {
             let trace = i[0][0] + i[1][1] + i[2][2];
             for p in 0..3 {
                 for q in 0..3 {
-                    ke[3 * a + p][3 * b + q] = lam * i[p][q] + mu * i[q][p] + if p == q { mu * trace } else { 0.0 };
+                    ke[3 * a + p][3 * b + q] =
+                        lam * i[p][q] + mu * i[q][p] + if p == q { mu * trace } else { 0.0 };
                 }
             }
         }
@@ -111,7 +118,8 @@ fn hex8_stiffness(x: &[[f64; 3]; 8], mat: &Material) -> [[f64; 24]; 24] {
         let mut dn = [[0.0; 3]; 8];
         for (a, na) in HEX8_NODES.iter().enumerate() {
             let f = [1.0 + na[0] * xi[0], 1.0 + na[1] * xi[1], 1.0 + na[2] * xi[2]];
-            dn[a] = [na[0] * f[1] * f[2] / 8.0, na[1] * f[0] * f[2] / 8.0, na[2] * f[0] * f[1] / 8.0];
+            dn[a] =
+                [na[0] * f[1] * f[2] / 8.0, na[1] * f[0] * f[2] / 8.0, na[2] * f[0] * f[1] / 8.0];
         }
         let mut jac = nalgebra::Matrix3::<f64>::zeros();
         for a in 0..8 {
@@ -126,7 +134,8 @@ fn hex8_stiffness(x: &[[f64; 3]; 8], mat: &Material) -> [[f64; 24]; 24] {
         // Cartesian derivatives dN/dx = J^-1 dN/dxi.
         let mut b = [[0.0; 24]; 6];
         for a in 0..8 {
-            let dx: [f64; 3] = std::array::from_fn(|r| (0..3).map(|c| jinv[(r, c)] * dn[a][c]).sum());
+            let dx: [f64; 3] =
+                std::array::from_fn(|r| (0..3).map(|c| jinv[(r, c)] * dn[a][c]).sum());
             let k = 3 * a;
             b[0][k] = dx[0];
             b[1][k + 1] = dx[1];
@@ -193,7 +202,14 @@ impl Body {
         let mut n_free = 0;
         let dof_map = fixed
             .iter()
-            .map(|&f| if f { None } else { n_free += 1; Some(n_free - 1) })
+            .map(|&f| {
+                if f {
+                    None
+                } else {
+                    n_free += 1;
+                    Some(n_free - 1)
+                }
+            })
             .collect();
         if n_free == 0 {
             return invalid!("every DOF of the body is constrained");
@@ -234,7 +250,13 @@ impl Body {
     /// their faces).
     pub fn is_mirror_symmetric(&self) -> bool {
         let m = &self.mesh;
-        m.axes[0] == m.axes[1] && (0..m.n_nodes()).all(|a| (0..3).all(|c| self.dof_map[3 * a + c].is_some() == self.dof_map[3 * self.mirror_node(a) + [1, 0, 2][c]].is_some()))
+        m.axes[0] == m.axes[1]
+            && (0..m.n_nodes()).all(|a| {
+                (0..3).all(|c| {
+                    self.dof_map[3 * a + c].is_some()
+                        == self.dof_map[3 * self.mirror_node(a) + [1, 0, 2][c]].is_some()
+                })
+            })
     }
 
     /// The swap of x and y as a map of the free DOFs (`mirror`), when it maps the body
@@ -246,7 +268,9 @@ impl Body {
         let mut image = vec![0; self.n_free];
         for a in 0..self.mesh.n_nodes() {
             for c in 0..3 {
-                if let (Some(d), Some(r)) = (self.dof_map[3 * a + c], self.dof_map[3 * self.mirror_node(a) + [1, 0, 2][c]]) {
+                if let (Some(d), Some(r)) =
+                    (self.dof_map[3 * a + c], self.dof_map[3 * self.mirror_node(a) + [1, 0, 2][c]])
+                {
                     image[d] = r;
                 }
             }
@@ -277,7 +301,10 @@ impl Body {
         for kk in range(k, nz) {
             for jj in range(j, ny) {
                 for ii in range(i, nx) {
-                    visit(self.mesh.node([ii, jj, kk]), (ii + 1 - i) + 3 * (jj + 1 - j) + 9 * (kk + 1 - k));
+                    visit(
+                        self.mesh.node([ii, jj, kk]),
+                        (ii + 1 - i) + 3 * (jj + 1 - j) + 9 * (kk + 1 - k),
+                    );
                 }
             }
         }
@@ -288,7 +315,10 @@ impl Body {
     /// merged; known before any value (the elimination order needs only it).
     pub fn stiffness_pattern(&self) -> Result<SymbolicSparseColMat<usize>> {
         let e = self.mesh.dims().map(|d| d - 1);
-        crate::sizes::require(&format!("assembling K of {} x {} x {} elements", e[0], e[1], e[2]), crate::mesh::assembly_bytes(e)?)?;
+        crate::sizes::require(
+            &format!("assembling K of {} x {} x {} elements", e[0], e[1], e[2]),
+            crate::mesh::assembly_bytes(e)?,
+        )?;
         // The pattern: column by column (free DOFs are numbered node by node, so the
         // rows of a column are the neighbours' free DOFs in node order). Each column's
         // length is known from the mesh, so the two halves of the nodes fill their
@@ -347,8 +377,19 @@ impl Body {
             });
         }
         // The code of element node b's offset from element node a (hex8 order).
-        const CORNER: [[usize; 3]; 8] = [[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]];
-        let code = |a: usize, b: usize| (0..3).map(|d| (CORNER[b][d] + 1 - CORNER[a][d]) * [1, 3, 9][d]).sum::<usize>();
+        const CORNER: [[usize; 3]; 8] = [
+            [0, 0, 0],
+            [1, 0, 0],
+            [1, 1, 0],
+            [0, 1, 0],
+            [0, 0, 1],
+            [1, 0, 1],
+            [1, 1, 1],
+            [0, 1, 1],
+        ];
+        let code = |a: usize, b: usize| {
+            (0..3).map(|d| (CORNER[b][d] + 1 - CORNER[a][d]) * [1, 3, 9][d]).sum::<usize>()
+        };
         let codes: [[usize; 8]; 8] = std::array::from_fn(|a| std::array::from_fn(|b| code(a, b)));
         // The two halves of the nodes assemble their own columns side by side: each
         // takes the elements with a node in its half, and of those the columns it holds.
@@ -359,16 +400,23 @@ impl Body {
                     continue;
                 }
                 let (x0, x6) = (self.mesh.coords(nodes[0]), self.mesh.coords(nodes[6]));
-                let ke = box_stiffness([x6[0] - x0[0], x6[1] - x0[1], x6[2] - x0[2]], &self.material);
-                let dofs: [Option<usize>; 24] = std::array::from_fn(|i| self.dof_map[3 * nodes[i / 3] + i % 3]);
+                let ke =
+                    box_stiffness([x6[0] - x0[0], x6[1] - x0[1], x6[2] - x0[2]], &self.material);
+                let dofs: [Option<usize>; 24] =
+                    std::array::from_fn(|i| self.dof_map[3 * nodes[i / 3] + i % 3]);
                 for jl in 0..24 {
                     let a = jl / 3;
-                    let Some(c) = dofs[jl].filter(|_| nodes_in.contains(&nodes[a])) else { continue };
+                    let Some(c) = dofs[jl].filter(|_| nodes_in.contains(&nodes[a])) else {
+                        continue;
+                    };
                     for b in 0..8 {
                         // The node's free DOFs are consecutive rows of the column.
                         let Some(first) = (0..3).find_map(|x| dofs[3 * b + x]) else { continue };
                         let p = col_ptr[c] + offset[27 * nodes[a] + codes[a][b]] as usize;
-                        debug_assert_eq!(row_idx[p], first, "the pattern holds every element's DOFs");
+                        debug_assert_eq!(
+                            row_idx[p], first,
+                            "the pattern holds every element's DOFs"
+                        );
                         for x in 0..3 {
                             if let Some(r) = dofs[3 * b + x] {
                                 out[p - base + (r - first)] += ke[3 * b + x][jl];
@@ -390,7 +438,12 @@ impl Body {
     /// axes) on the part of `face` inside the rectangle `region` of the face's (s, t)
     /// coordinates (`None` = the whole face). Each bilinear face quad passes a quarter
     /// of its resultant to each of its nodes, exact for a constant traction.
-    pub fn traction_load(&self, face: Face, region: Option<[[f64; 2]; 2]>, t: [f64; 3]) -> Result<Vec<f64>> {
+    pub fn traction_load(
+        &self,
+        face: Face,
+        region: Option<[[f64; 2]; 2]>,
+        t: [f64; 3],
+    ) -> Result<Vec<f64>> {
         crate::error::check_finite("traction", &t)?;
         let [sa, ta] = face.plane_axes();
         let ax = &self.mesh.axes;
@@ -444,7 +497,11 @@ impl Body {
                 0..=2 => (m == c) as u8 as f64,
                 _ => {
                     let w: [f64; 3] = std::array::from_fn(|k| (k == m - 3) as u8 as f64);
-                    let cross = [w[1] * r[2] - w[2] * r[1], w[2] * r[0] - w[0] * r[2], w[0] * r[1] - w[1] * r[0]];
+                    let cross = [
+                        w[1] * r[2] - w[2] * r[1],
+                        w[2] * r[0] - w[0] * r[2],
+                        w[0] * r[1] - w[1] * r[0],
+                    ];
                     cross[c]
                 }
             }
@@ -493,15 +550,26 @@ mod tests {
     /// entry by entry (a dense sum here), to round-off, on a graded mesh with supports.
     #[test]
     fn pattern_assembly_equals_the_element_sum() {
-        let mesh = BoxMesh::new(vec![0.0, 0.1, 0.25], geometric(0.0, 0.3, 3, 0.05).unwrap(), uniform(-0.2, 0.0, 2)).unwrap();
-        let body = Body::new(mesh, Material::steel(), vec![Support::Fixed(Face::ZMin), Support::Symmetry(Face::XMin)]).unwrap();
+        let mesh = BoxMesh::new(
+            vec![0.0, 0.1, 0.25],
+            geometric(0.0, 0.3, 3, 0.05).unwrap(),
+            uniform(-0.2, 0.0, 2),
+        )
+        .unwrap();
+        let body = Body::new(
+            mesh,
+            Material::steel(),
+            vec![Support::Fixed(Face::ZMin), Support::Symmetry(Face::XMin)],
+        )
+        .unwrap();
         let k = body.stiffness().unwrap().to_dense();
         let mut dense = faer::Mat::<f64>::zeros(body.n_free, body.n_free);
         for e in body.mesh.elements() {
             let nodes = body.mesh.element_nodes(e);
             let x: [[f64; 3]; 8] = std::array::from_fn(|a| body.mesh.coords(nodes[a]));
             let ke = hex8_stiffness(&x, &body.material);
-            let dofs: [Option<usize>; 24] = std::array::from_fn(|i| body.dof_map[3 * nodes[i / 3] + i % 3]);
+            let dofs: [Option<usize>; 24] =
+                std::array::from_fn(|i| body.dof_map[3 * nodes[i / 3] + i % 3]);
             for i in 0..24 {
                 for j in 0..24 {
                     if let (Some(r), Some(c)) = (dofs[i], dofs[j]) {
@@ -524,14 +592,28 @@ mod tests {
     /// cancel: measured 6.4e-14 there, below 1e-15 elsewhere).
     #[test]
     fn box_stiffness_equals_gauss_quadrature() {
-        for (h, nu) in [([1.0, 1.0, 1.0], 0.3), ([0.01, 0.37, 2.5], 0.0), ([3e-3, 1e-3, 7e-4], 0.499), ([0.2, 0.05, 0.1], -0.5)] {
+        for (h, nu) in [
+            ([1.0, 1.0, 1.0], 0.3),
+            ([0.01, 0.37, 2.5], 0.0),
+            ([3e-3, 1e-3, 7e-4], 0.499),
+            ([0.2, 0.05, 0.1], -0.5),
+        ] {
             let mat = Material::new(70e9, nu).unwrap();
-            let x: [[f64; 3]; 8] = std::array::from_fn(|a| std::array::from_fn(|d| 0.3 * d as f64 + if HEX8_NODES[a][d] > 0.0 { h[d] } else { 0.0 }));
+            let x: [[f64; 3]; 8] = std::array::from_fn(|a| {
+                std::array::from_fn(|d| {
+                    0.3 * d as f64 + if HEX8_NODES[a][d] > 0.0 { h[d] } else { 0.0 }
+                })
+            });
             let (closed, gauss) = (box_stiffness(h, &mat), hex8_stiffness(&x, &mat));
             let scale = gauss.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
             for i in 0..24 {
                 for j in 0..24 {
-                    assert!((closed[i][j] - gauss[i][j]).abs() <= 2e-13 * scale, "h {h:?} nu {nu}: K[{i}][{j}] {} vs {}", closed[i][j], gauss[i][j]);
+                    assert!(
+                        (closed[i][j] - gauss[i][j]).abs() <= 2e-13 * scale,
+                        "h {h:?} nu {nu}: K[{i}][{j}] {} vs {}",
+                        closed[i][j],
+                        gauss[i][j]
+                    );
                 }
             }
         }
@@ -549,15 +631,24 @@ mod tests {
         assert!(Material::new(0.0, 0.3).unwrap_err().to_string().contains("Young"));
         assert!(Material::new(-1.0, 0.3).is_err());
         assert!(Material::new(1.0, 0.6).unwrap_err().to_string().contains("Poisson"));
-        let mesh = BoxMesh::new(uniform(0.0, 1.0, 1), uniform(0.0, 1.0, 1), uniform(0.0, 1.0, 1)).unwrap();
-        assert!(Body::new(mesh, Material::new(1.0, 0.5).unwrap(), vec![]).unwrap_err().to_string().contains("incompressible"));
+        let mesh =
+            BoxMesh::new(uniform(0.0, 1.0, 1), uniform(0.0, 1.0, 1), uniform(0.0, 1.0, 1)).unwrap();
+        assert!(Body::new(mesh, Material::new(1.0, 0.5).unwrap(), vec![])
+            .unwrap_err()
+            .to_string()
+            .contains("incompressible"));
         assert!(Material::new(1.0, -1.0).is_err());
         assert!(Material::new(f64::NAN, 0.3).is_err());
     }
 
     #[test]
     fn rigid_body_modes_are_in_the_null_space() {
-        let mesh = BoxMesh::new(vec![0.0, 0.3, 1.0], geometric(0.0, 2.0, 3, 0.2).unwrap(), uniform(-1.0, 0.0, 2)).unwrap();
+        let mesh = BoxMesh::new(
+            vec![0.0, 0.3, 1.0],
+            geometric(0.0, 2.0, 3, 0.2).unwrap(),
+            uniform(-1.0, 0.0, 2),
+        )
+        .unwrap();
         let body = Body::new(mesh.clone(), Material::steel(), vec![]).unwrap();
         let k = body.stiffness().unwrap().to_dense();
         let kmax = (0..k.nrows()).map(|i| k[(i, i)].abs()).fold(0.0, f64::max);
@@ -574,19 +665,29 @@ mod tests {
                 })
                 .collect();
             let rn = r.iter().map(|v| v * v).sum::<f64>().sqrt();
-            let kr = (0..k.nrows()).map(|i| (0..k.ncols()).map(|j| k[(i, j)] * r[j]).sum::<f64>()).fold(0.0f64, |a, v| a.max(v.abs()));
+            let kr = (0..k.nrows())
+                .map(|i| (0..k.ncols()).map(|j| k[(i, j)] * r[j]).sum::<f64>())
+                .fold(0.0f64, |a, v| a.max(v.abs()));
             assert!(kr <= 1e-12 * kmax * rn, "mode {mode}: |K r| = {kr}");
         }
     }
 
     #[test]
     fn rigid_modes_left_by_the_supports() {
-        let mesh = BoxMesh::new(uniform(0.0, 1.0, 2), uniform(0.0, 1.0, 2), uniform(0.0, 1.0, 2)).unwrap();
-        let count = |s: Vec<Support>| Body::new(mesh.clone(), Material::steel(), s).unwrap().rigid_modes().len();
+        let mesh =
+            BoxMesh::new(uniform(0.0, 1.0, 2), uniform(0.0, 1.0, 2), uniform(0.0, 1.0, 2)).unwrap();
+        let count = |s: Vec<Support>| {
+            Body::new(mesh.clone(), Material::steel(), s).unwrap().rigid_modes().len()
+        };
         assert_eq!(count(vec![]), 6);
         assert_eq!(count(vec![Support::Fixed(Face::ZMin)]), 0);
         // The paper's block: two symmetry planes leave the translation along z.
-        let body = Body::new(mesh.clone(), Material::steel(), vec![Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)]).unwrap();
+        let body = Body::new(
+            mesh.clone(),
+            Material::steel(),
+            vec![Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)],
+        )
+        .unwrap();
         let modes = body.rigid_modes();
         assert_eq!(modes.len(), 1);
         let k = body.stiffness().unwrap().to_dense();
@@ -601,7 +702,9 @@ mod tests {
                 }
             }
         }
-        let kr = (0..k.nrows()).map(|i| (0..k.ncols()).map(|j| k[(i, j)] * modes[0][j]).sum::<f64>().abs()).fold(0.0, f64::max);
+        let kr = (0..k.nrows())
+            .map(|i| (0..k.ncols()).map(|j| k[(i, j)] * modes[0][j]).sum::<f64>().abs())
+            .fold(0.0, f64::max);
         assert!(kr <= 1e-12 * k[(0, 0)].abs(), "K r = {kr}");
         // One symmetry plane: translations in the plane and the rotation about its normal.
         assert_eq!(count(vec![Support::Symmetry(Face::ZMin)]), 3);
@@ -609,8 +712,11 @@ mod tests {
 
     #[test]
     fn stiffness_is_symmetric() {
-        let mesh = BoxMesh::new(uniform(0.0, 1.0, 2), vec![0.0, 0.1, 0.5], uniform(0.0, 1.0, 2)).unwrap();
-        let body = Body::new(mesh, Material::new(1.0, 0.25).unwrap(), vec![Support::Fixed(Face::ZMin)]).unwrap();
+        let mesh =
+            BoxMesh::new(uniform(0.0, 1.0, 2), vec![0.0, 0.1, 0.5], uniform(0.0, 1.0, 2)).unwrap();
+        let body =
+            Body::new(mesh, Material::new(1.0, 0.25).unwrap(), vec![Support::Fixed(Face::ZMin)])
+                .unwrap();
         let k = body.stiffness().unwrap().to_dense();
         for i in 0..k.nrows() {
             for j in 0..i {
@@ -624,9 +730,18 @@ mod tests {
     /// is linear, so trilinear elements must reproduce it to round-off.
     #[test]
     fn uniform_stress_patch_test() {
-        let mesh = BoxMesh::new(vec![0.0, 0.1, 0.35, 1.0], geometric(0.0, 2.0, 4, 0.1).unwrap(), vec![0.0, 0.2, 0.3, 0.9, 1.5]).unwrap();
+        let mesh = BoxMesh::new(
+            vec![0.0, 0.1, 0.35, 1.0],
+            geometric(0.0, 2.0, 4, 0.1).unwrap(),
+            vec![0.0, 0.2, 0.3, 0.9, 1.5],
+        )
+        .unwrap();
         let mat = Material::new(210e9, 0.3).unwrap();
-        let sym = vec![Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin), Support::Symmetry(Face::ZMin)];
+        let sym = vec![
+            Support::Symmetry(Face::XMin),
+            Support::Symmetry(Face::YMin),
+            Support::Symmetry(Face::ZMin),
+        ];
         let body = Body::new(mesh.clone(), mat, sym).unwrap();
         let sigma = 50e6;
         let f = body.traction_load(Face::ZMax, None, [0.0, 0.0, sigma]).unwrap();
@@ -635,7 +750,8 @@ mod tests {
         let mut scale: f64 = 0.0;
         for n in 0..mesh.n_nodes() {
             let x = mesh.coords(n);
-            let exact = [-0.3 * sigma * x[0] / 210e9, -0.3 * sigma * x[1] / 210e9, sigma * x[2] / 210e9];
+            let exact =
+                [-0.3 * sigma * x[0] / 210e9, -0.3 * sigma * x[1] / 210e9, sigma * x[2] / 210e9];
             for c in 0..3 {
                 err = err.max((u[3 * n + c] - exact[c]).abs());
                 scale = scale.max(exact[c].abs());
@@ -657,7 +773,12 @@ mod tests {
         let exact = -(s / 12.0) * len * len / (2.0 * e / 12.0);
         let mut tips = vec![];
         for n in [1usize, 2, 4] {
-            let mesh = BoxMesh::new(uniform(0.0, len, 10 * n), uniform(0.0, 1.0, n), uniform(-0.5, 0.5, 2 * n)).unwrap();
+            let mesh = BoxMesh::new(
+                uniform(0.0, len, 10 * n),
+                uniform(0.0, 1.0, n),
+                uniform(-0.5, 0.5, 2 * n),
+            )
+            .unwrap();
             let sym = vec![Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)];
             let body = Body::new(mesh.clone(), Material::new(e, 0.0).unwrap(), sym).unwrap();
             // Consistent nodal forces of the linear traction s z on each bilinear quad of x = L.
@@ -668,7 +789,9 @@ mod tests {
                 let (t0, t1) = (s * z[k], s * z[k + 1]);
                 for j in 0..y.len() - 1 {
                     let w = 0.5 * (y[j + 1] - y[j]);
-                    for (kk, val) in [(k, h * (2.0 * t0 + t1) / 6.0), (k + 1, h * (t0 + 2.0 * t1) / 6.0)] {
+                    for (kk, val) in
+                        [(k, h * (2.0 * t0 + t1) / 6.0), (k + 1, h * (t0 + 2.0 * t1) / 6.0)]
+                    {
                         for jj in [j, j + 1] {
                             f[body.dof_map[3 * mesh.node([10 * n, jj, kk])].unwrap()] += w * val;
                         }
@@ -687,7 +810,11 @@ mod tests {
             tips.push(u[3 * mesh.node([10 * n, 0, n]) + 2]);
         }
         let excess: Vec<f64> = tips.iter().map(|t| exact / t - 1.0).collect();
-        assert!((excess[0] / excess[1] - 4.0).abs() < 0.08 && (excess[1] / excess[2] - 4.0).abs() < 0.08, "{excess:?}");
+        assert!(
+            (excess[0] / excess[1] - 4.0).abs() < 0.08
+                && (excess[1] / excess[2] - 4.0).abs() < 0.08,
+            "{excess:?}"
+        );
         let stiffness_extrapolated = (4.0 / tips[2] - 1.0 / tips[1]) / 3.0;
         assert!((1.0 / stiffness_extrapolated / exact - 1.0).abs() < 1e-3, "{tips:?} vs {exact}");
     }

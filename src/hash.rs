@@ -35,4 +35,3 @@ impl Hasher {
         self.0
     }
 }
-

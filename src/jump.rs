@@ -25,7 +25,12 @@ impl Rates {
     /// The change from `start` to `end` (one cycle).
     pub fn between(start: &State, end: &State) -> Rates {
         let diff = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x - y).collect();
-        Rates { wear: diff(&end.wear, &start.wear), slip_path: diff(&end.slip_path, &start.slip_path), dissipation: end.dissipation - start.dissipation, time: end.time - start.time }
+        Rates {
+            wear: diff(&end.wear, &start.wear),
+            slip_path: diff(&end.slip_path, &start.slip_path),
+            dissipation: end.dissipation - start.dissipation,
+            time: end.time - start.time,
+        }
     }
 
     /// `state` advanced by `cycles` times these rates (the wear gap and slip path never decrease).
@@ -67,8 +72,14 @@ pub fn check(size: usize, before: &Rates, after: &Rates, wear: &[f64], tolerance
 pub fn correct(end: &State, size: usize, before: &Rates, after: &Rates) -> State {
     let half = 0.5 * size as f64;
     let mut s = end.clone();
-    s.wear.iter_mut().zip(after.wear.iter().zip(&before.wear)).for_each(|(w, (a, b))| *w = (*w + half * (a - b)).max(0.0));
-    s.slip_path.iter_mut().zip(after.slip_path.iter().zip(&before.slip_path)).for_each(|(w, (a, b))| *w = (*w + half * (a - b)).max(0.0));
+    s.wear
+        .iter_mut()
+        .zip(after.wear.iter().zip(&before.wear))
+        .for_each(|(w, (a, b))| *w = (*w + half * (a - b)).max(0.0));
+    s.slip_path
+        .iter_mut()
+        .zip(after.slip_path.iter().zip(&before.slip_path))
+        .for_each(|(w, (a, b))| *w = (*w + half * (a - b)).max(0.0));
     s.dissipation += half * (after.dissipation - before.dissipation);
     s
 }
@@ -96,6 +107,9 @@ mod tests {
         assert!(!c.accepted && (c.error - 0.05).abs() < 1e-12 && c.next == 40, "{c:?}");
         let c = check(100, &a, &b, &[1e-6, 1e-6], 0.1);
         assert!(c.accepted && c.next == 127, "{c:?}");
-        assert!(check(1, &a, &b, &[1e-6, 1e-6], 1e-9).accepted, "a jump of one cycle is always taken");
+        assert!(
+            check(1, &a, &b, &[1e-6, 1e-6], 1e-9).accepted,
+            "a jump of one cycle is always taken"
+        );
     }
 }

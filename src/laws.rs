@@ -84,7 +84,9 @@ impl Jacobian {
     /// contact rows without wear of the augmented Lagrangian (`newton::active`'s reduced
     /// direction solves for them at once).
     pub fn is_compliance_row(&self, k: usize) -> bool {
-        self.b[k] == [0.0; 3] && self.a[k][k] != 0.0 && (0..3).all(|c| c == k || self.a[k][c] == 0.0)
+        self.b[k] == [0.0; 3]
+            && self.a[k][k] != 0.0
+            && (0..3).all(|c| c == k || self.a[k][c] == 0.0)
     }
 }
 
@@ -97,11 +99,20 @@ impl NodeLaw {
     }
 
     /// `trial_t` is the last converged tangential force (used by `Formulation::Penalty`).
-    pub fn evaluate(&self, p: [f64; 3], u_n: f64, slip: [f64; 2], gap: f64, trial_t: [f64; 2]) -> Evaluation {
+    pub fn evaluate(
+        &self,
+        p: [f64; 3],
+        u_n: f64,
+        slip: [f64; 2],
+        gap: f64,
+        trial_t: [f64; 2],
+    ) -> Evaluation {
         let slip = self.free_slip(slip);
         let s = length(slip[0], slip[1]);
         let (base_n, base_t) = match self.formulation {
-            Formulation::AugmentedLagrangian | Formulation::ProjectedEquilibrium => (p[0], [p[1], p[2]]),
+            Formulation::AugmentedLagrangian | Formulation::ProjectedEquilibrium => {
+                (p[0], [p[1], p[2]])
+            }
             Formulation::Penalty => (0.0, trial_t),
         };
         let a = base_n + self.r * (u_n - gap - (self.kappa * p[0] + self.wear_per_slip) * s);
@@ -132,12 +143,21 @@ impl NodeLaw {
     /// node's `P_T` at the cone along `ū` (within the angle `tol_u / |ū|` that the
     /// tolerance leaves), which also excludes slip inside the cone. The pure penalty form, whose
     /// penetration is its model, is checked against its own laws (`|H| <= tol_f`).
-    pub fn violation(&self, p: [f64; 3], u_n: f64, slip: [f64; 2], gap: f64, trial_t: [f64; 2], tol_f: f64) -> Option<String> {
+    pub fn violation(
+        &self,
+        p: [f64; 3],
+        u_n: f64,
+        slip: [f64; 2],
+        gap: f64,
+        trial_t: [f64; 2],
+        tol_f: f64,
+    ) -> Option<String> {
         let slip = self.free_slip(slip);
         if self.formulation == Formulation::Penalty {
             let h = self.evaluate(p, u_n, slip, gap, trial_t).h;
             let hn = h.iter().map(|x| x * x).sum::<f64>().sqrt();
-            return (hn > tol_f).then(|| format!("the penalty laws are off by {hn:.3e} N (bound {tol_f:.3e} N)"));
+            return (hn > tol_f)
+                .then(|| format!("the penalty laws are off by {hn:.3e} N (bound {tol_f:.3e} N)"));
         }
         let tol_u = tol_f / self.r;
         let s = length(slip[0], slip[1]);
@@ -150,7 +170,10 @@ impl NodeLaw {
             return Some(format!("P_n = {pn:.6e} N is negative"));
         }
         if open < -tol_u {
-            return Some(format!("penetrates the foundation by {:.3e} m (bound {tol_u:.3e} m) with P_n = {pn:.6e} N", -open));
+            return Some(format!(
+                "penetrates the foundation by {:.3e} m (bound {tol_u:.3e} m) with P_n = {pn:.6e} N",
+                -open
+            ));
         }
         if pn > tol_f && open > tol_u {
             return Some(format!("is open by {open:.3e} m but carries P_n = {pn:.6e} N"));
@@ -256,8 +279,19 @@ pub(crate) mod tests {
         let mut seen_penalty = std::collections::HashSet::new();
         let mut checked = 0;
         for trial in 0..4000 {
-            let formulation = if trial % 7 == 3 { Formulation::Penalty } else { Formulation::AugmentedLagrangian };
-            let law = NodeLaw { r: 1e8 * (1.0 + rng.next().abs()), mu: [0.0, 0.3, 1.0][trial % 3], kappa: [0.0, 1e-9, 3e-7][(trial / 3) % 3], wear_per_slip: [0.0, 1e-3][trial % 2], free: [true, true, trial % 5 != 0], formulation };
+            let formulation = if trial % 7 == 3 {
+                Formulation::Penalty
+            } else {
+                Formulation::AugmentedLagrangian
+            };
+            let law = NodeLaw {
+                r: 1e8 * (1.0 + rng.next().abs()),
+                mu: [0.0, 0.3, 1.0][trial % 3],
+                kappa: [0.0, 1e-9, 3e-7][(trial / 3) % 3],
+                wear_per_slip: [0.0, 1e-3][trial % 2],
+                free: [true, true, trial % 5 != 0],
+                formulation,
+            };
             let trial_t = [3e3 * rng.next(), 3e3 * rng.next()];
             let p = [1e4 * rng.next(), 3e3 * rng.next(), 3e3 * rng.next()];
             let slip = [3e-5 * rng.next(), 3e-5 * rng.next()];
@@ -279,7 +313,9 @@ pub(crate) mod tests {
             let x0 = [u_n, slip[0], slip[1], p[0], p[1], p[2]];
             for v in 0..6 {
                 let h = if v < 3 { 1e-11 } else { 1e-3 };
-                let eval = |x: [f64; 6]| law.evaluate([x[3], x[4], x[5]], x[0], [x[1], x[2]], gap, trial_t).h;
+                let eval = |x: [f64; 6]| {
+                    law.evaluate([x[3], x[4], x[5]], x[0], [x[1], x[2]], gap, trial_t).h
+                };
                 let mut xp = x0;
                 let mut xm = x0;
                 xp[v] += h;
@@ -301,22 +337,41 @@ pub(crate) mod tests {
             }
         }
         // Contact with stick and slip, with and without wear, plus open nodes, were hit.
-        for b in [(true, true, true, true, true), (true, true, false, true, true), (true, true, false, false, true), (false, false, false, false, true), (true, true, false, true, false)] {
+        for b in [
+            (true, true, true, true, true),
+            (true, true, false, true, true),
+            (true, true, false, false, true),
+            (false, false, false, false, true),
+            (true, true, false, true, false),
+        ] {
             assert!(seen.contains(&b), "branch {b:?} never sampled; seen {seen:?}");
         }
         assert!(checked > 10_000);
-        assert!(seen_penalty.contains(&(true, true)) && seen_penalty.contains(&(true, false)), "penalty branches {seen_penalty:?}");
+        assert!(
+            seen_penalty.contains(&(true, true)) && seen_penalty.contains(&(true, false)),
+            "penalty branches {seen_penalty:?}"
+        );
     }
 
     /// The acceptance check names each broken condition and passes a solution of H = 0.
     #[test]
     fn violations_are_detected_condition_by_condition() {
-        let law = NodeLaw { r: 1e9, mu: 0.5, kappa: 0.0, wear_per_slip: 0.0, free: [true; 3], formulation: Formulation::AugmentedLagrangian };
+        let law = NodeLaw {
+            r: 1e9,
+            mu: 0.5,
+            kappa: 0.0,
+            wear_per_slip: 0.0,
+            free: [true; 3],
+            formulation: Formulation::AugmentedLagrangian,
+        };
         let tol = 1e-3;
         // Stick in contact: gap closed, |P_T| < mu P_n, no slip.
         assert_eq!(law.violation([100.0, 10.0, 0.0], 1e-6, [0.0, 0.0], 1e-6, [0.0; 2], tol), None);
         // Slip: P_T = mu P_n along the slip.
-        assert_eq!(law.violation([100.0, 30.0, 40.0], 1e-6, [3e-7, 4e-7], 1e-6, [0.0; 2], tol), None);
+        assert_eq!(
+            law.violation([100.0, 30.0, 40.0], 1e-6, [3e-7, 4e-7], 1e-6, [0.0; 2], tol),
+            None
+        );
         let cases = [
             ([-1.0, 0.0, 0.0], 0.0, [0.0, 0.0], 1e-6, "negative"),
             ([100.0, 0.0, 0.0], 1e-6 + 1e-9, [0.0, 0.0], 1e-6, "penetrates"),
@@ -339,7 +394,14 @@ pub(crate) mod tests {
 
     #[test]
     fn open_node_rows_are_trivial() {
-        let law = NodeLaw { r: 1e8, mu: 0.3, kappa: 0.0, wear_per_slip: 0.0, free: [true; 3], formulation: Formulation::AugmentedLagrangian };
+        let law = NodeLaw {
+            r: 1e8,
+            mu: 0.3,
+            kappa: 0.0,
+            wear_per_slip: 0.0,
+            free: [true; 3],
+            formulation: Formulation::AugmentedLagrangian,
+        };
         let p = [-5.0, 1.0, 2.0];
         let e = law.evaluate(p, -1e-3, [0.0, 0.0], 0.0, [0.0; 2]);
         assert_eq!(e.status, Status::Open);

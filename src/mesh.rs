@@ -63,7 +63,11 @@ pub struct BoxMesh {
 /// overflow: checked before any coordinate is allocated.
 pub fn assembly_bytes(elements: [usize; 3]) -> Result<u64> {
     let what = "mesh size";
-    let n = crate::sizes::product(what, crate::sizes::product(what, elements[0], elements[1])?, elements[2])?;
+    let n = crate::sizes::product(
+        what,
+        crate::sizes::product(what, elements[0], elements[1])?,
+        elements[2],
+    )?;
     Ok(crate::sizes::product(what, n, 576 * 24)? as u64)
 }
 
@@ -71,7 +75,10 @@ impl BoxMesh {
     pub fn new(x: Vec<f64>, y: Vec<f64>, z: Vec<f64>) -> Result<Self> {
         for (name, a) in ["x", "y", "z"].iter().zip([&x, &y, &z]) {
             if a.len() < 2 {
-                return invalid!("mesh axis {name} needs at least 2 coordinates (1 element), got {}", a.len());
+                return invalid!(
+                    "mesh axis {name} needs at least 2 coordinates (1 element), got {}",
+                    a.len()
+                );
             }
             crate::error::check_finite(&format!("mesh axis {name}"), a)?;
             if let Some(i) = a.windows(2).position(|w| w[1] <= w[0]) {
@@ -115,19 +122,30 @@ impl BoxMesh {
         let [i, j, k] = e;
         let n = |a, b, c| self.node([a, b, c]);
         [
-            n(i, j, k), n(i + 1, j, k), n(i + 1, j + 1, k), n(i, j + 1, k),
-            n(i, j, k + 1), n(i + 1, j, k + 1), n(i + 1, j + 1, k + 1), n(i, j + 1, k + 1),
+            n(i, j, k),
+            n(i + 1, j, k),
+            n(i + 1, j + 1, k),
+            n(i, j + 1, k),
+            n(i, j, k + 1),
+            n(i + 1, j, k + 1),
+            n(i + 1, j + 1, k + 1),
+            n(i, j + 1, k + 1),
         ]
     }
     /// Element indices `(i, j, k)`, x fastest.
     pub fn elements(&self) -> impl Iterator<Item = [usize; 3]> + '_ {
         let [nx, ny, nz] = self.dims();
-        (0..nz - 1).flat_map(move |k| (0..ny - 1).flat_map(move |j| (0..nx - 1).map(move |i| [i, j, k])))
+        (0..nz - 1)
+            .flat_map(move |k| (0..ny - 1).flat_map(move |j| (0..nx - 1).map(move |i| [i, j, k])))
     }
 
     /// Index along the face's normal axis of the layer of nodes on `face`.
     pub fn face_layer(&self, face: Face) -> usize {
-        if face.sign() > 0.0 { self.dims()[face.axis()] - 1 } else { 0 }
+        if face.sign() > 0.0 {
+            self.dims()[face.axis()] - 1
+        } else {
+            0
+        }
     }
     /// All nodes on a face.
     pub fn face_nodes(&self, face: Face) -> Vec<usize> {
@@ -160,14 +178,26 @@ pub fn geometric(a: f64, b: f64, n: usize, first: f64) -> Result<Vec<f64>> {
         return invalid!("geometric grading: need n >= 1, b > a and first > 0 (n = {n}, [{a}, {b}], first = {first})");
     }
     // Solve first * (q^n - 1)/(q - 1) = len for the growth ratio q by bisection.
-    let total = |q: f64| if (q - 1.0).abs() < 1e-12 { first * n as f64 } else { first * (q.powi(n as i32) - 1.0) / (q - 1.0) };
+    let total = |q: f64| {
+        if (q - 1.0).abs() < 1e-12 {
+            first * n as f64
+        } else {
+            first * (q.powi(n as i32) - 1.0) / (q - 1.0)
+        }
+    };
     let (mut lo, mut hi) = (1e-6, 10.0);
     if total(hi) < len {
-        return invalid!("geometric grading: first interval {first} too small to span {len} in {n} intervals");
+        return invalid!(
+            "geometric grading: first interval {first} too small to span {len} in {n} intervals"
+        );
     }
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if total(mid) < len { lo = mid } else { hi = mid }
+        if total(mid) < len {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
     let q = 0.5 * (lo + hi);
     let mut out = Vec::with_capacity(n + 1);
@@ -186,7 +216,12 @@ pub fn geometric(a: f64, b: f64, n: usize, first: f64) -> Result<Vec<f64>> {
 /// `n_fine` equal intervals on `[0, patch]`, then `n_coarse` intervals growing
 /// geometrically to `length`, the first of them as long as a fine one: the paper's
 /// lateral grading of Fig. 1.
-pub fn fine_then_graded(patch: f64, length: f64, n_fine: usize, n_coarse: usize) -> Result<Vec<f64>> {
+pub fn fine_then_graded(
+    patch: f64,
+    length: f64,
+    n_fine: usize,
+    n_coarse: usize,
+) -> Result<Vec<f64>> {
     if !(patch > 0.0 && length > patch) || n_fine == 0 {
         return invalid!("fine_then_graded: need 0 < patch < length and n_fine >= 1 (patch = {patch}, length = {length})");
     }
@@ -219,7 +254,10 @@ impl PunchMesh {
 
     pub fn build(&self) -> Result<BoxMesh> {
         let side = self.patch.saturating_add(self.outer);
-        crate::sizes::require(&format!("the punch mesh of {side} x {side} x {} elements", self.depth), assembly_bytes([side, side, self.depth])?)?;
+        crate::sizes::require(
+            &format!("the punch mesh of {side} x {side} x {} elements", self.depth),
+            assembly_bytes([side, side, self.depth])?,
+        )?;
         let lateral = fine_then_graded(0.1, self.size, self.patch, self.outer)?;
         let depth = geometric(0.0, self.size, self.depth, 0.1 / self.patch as f64)?;
         let z: Vec<f64> = depth.iter().rev().map(|d| -d).collect();
@@ -255,17 +293,27 @@ mod tests {
         for i in 0..=10 {
             assert!((x[i] - 0.01 * i as f64).abs() < 1e-15);
         }
-        assert!((x[11] - x[10] - 0.01).abs() < 1e-12, "first coarse interval continues the fine size");
+        assert!(
+            (x[11] - x[10] - 0.01).abs() < 1e-12,
+            "first coarse interval continues the fine size"
+        );
         assert_eq!(*x.last().unwrap(), 1.0);
         let z = &m.axes[2];
         assert_eq!((z[0], z[20]), (-1.0, 0.0));
-        assert!((z[20] - z[19] - 0.01).abs() < 1e-12, "depth grades to the patch size at the contact face");
-        assert!(z.windows(3).all(|w| w[2] - w[1] <= w[1] - w[0] + 1e-15), "depth intervals shrink toward z = 0");
+        assert!(
+            (z[20] - z[19] - 0.01).abs() < 1e-12,
+            "depth grades to the patch size at the contact face"
+        );
+        assert!(
+            z.windows(3).all(|w| w[2] - w[1] <= w[1] - w[0] + 1e-15),
+            "depth intervals shrink toward z = 0"
+        );
     }
 
     #[test]
     fn element_nodes_are_counter_clockwise() {
-        let m = BoxMesh::new(uniform(0.0, 1.0, 2), uniform(0.0, 1.0, 3), uniform(0.0, 1.0, 4)).unwrap();
+        let m =
+            BoxMesh::new(uniform(0.0, 1.0, 2), uniform(0.0, 1.0, 3), uniform(0.0, 1.0, 4)).unwrap();
         let n = m.element_nodes([1, 2, 3]);
         let c: Vec<_> = n.iter().map(|&k| m.coords(k)).collect();
         assert_eq!(c[0], [0.5, 2.0 / 3.0, 0.75]);

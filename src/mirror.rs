@@ -50,7 +50,9 @@ impl Mirror {
             return false;
         }
         // A fixed sequence (Weyl): the probe and so the outcome are reproducible.
-        let x: Vec<f64> = (0..n).map(|i| ((i as f64 * 0.618_033_988_749_895).fract() - 0.5) * (1.0 + (i % 7) as f64)).collect();
+        let x: Vec<f64> = (0..n)
+            .map(|i| ((i as f64 * 0.618_033_988_749_895).fract() - 0.5) * (1.0 + (i % 7) as f64))
+            .collect();
         let rx: Vec<f64> = (0..n).map(|i| x[self.image[i]]).collect();
         // K x and K R x in one pass over K.
         let (mut kx, mut krx) = (vec![0.0; n], vec![0.0; n]);
@@ -149,7 +151,12 @@ impl Basis {
 
     /// The values of `Q^T K Q`'s upper triangle on its pattern (`upper_pattern` of `k`'s
     /// pattern); `None` when `k` has an entry outside it.
-    pub fn upper_values(&self, k: SparseColMatRef<'_, usize, f64>, col_ptr: &[usize], rows: &[usize]) -> Option<Vec<f64>> {
+    pub fn upper_values(
+        &self,
+        k: SparseColMatRef<'_, usize, f64>,
+        col_ptr: &[usize],
+        rows: &[usize],
+    ) -> Option<Vec<f64>> {
         if col_ptr.len() != self.len() + 1 || k.ncols() != self.of.len() {
             return None;
         }
@@ -200,7 +207,16 @@ mod tests {
     fn body() -> Body {
         let axis = vec![0.0, 0.05, 0.1, 0.3, 1.0];
         let mesh = BoxMesh::new(axis.clone(), axis, geometric(-1.0, 0.0, 5, 0.1).unwrap()).unwrap();
-        Body::new(mesh, Material::steel(), vec![Support::Fixed(Face::ZMin), Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)]).unwrap()
+        Body::new(
+            mesh,
+            Material::steel(),
+            vec![
+                Support::Fixed(Face::ZMin),
+                Support::Symmetry(Face::XMin),
+                Support::Symmetry(Face::YMin),
+            ],
+        )
+        .unwrap()
     }
 
     /// The bases are orthonormal and together span every DOF; the block values equal
@@ -214,16 +230,27 @@ mod tests {
         let n = body.n_free;
         let [s, a] = mirror.bases();
         assert_eq!(s.len() + a.len(), n);
-        let dense = |b: &Basis| Mat::<f64>::from_fn(n, b.len(), |d, p| b.terms(p).filter(|t| t.0 == d).map(|t| t.1).sum());
+        let dense = |b: &Basis| {
+            Mat::<f64>::from_fn(n, b.len(), |d, p| {
+                b.terms(p).filter(|t| t.0 == d).map(|t| t.1).sum()
+            })
+        };
         let q = faer::concat![[dense(&s), dense(&a)]];
         let qtq = q.transpose() * &q;
-        assert!((0..n).all(|i| (0..n).all(|j| (qtq[(i, j)] - (i == j) as u8 as f64).abs() < 1e-15)), "orthonormal");
+        assert!(
+            (0..n).all(|i| (0..n).all(|j| (qtq[(i, j)] - (i == j) as u8 as f64).abs() < 1e-15)),
+            "orthonormal"
+        );
         let kd = k.to_dense();
         let scale = (0..n).map(|i| kd[(i, i)]).fold(0.0, f64::max);
         let blocks = q.transpose() * &kd * &q;
         for i in 0..s.len() {
             for j in s.len()..n {
-                assert!(blocks[(i, j)].abs() <= 1e-14 * scale, "coupling [{i}][{j}] = {:e}", blocks[(i, j)]);
+                assert!(
+                    blocks[(i, j)].abs() <= 1e-14 * scale,
+                    "coupling [{i}][{j}] = {:e}",
+                    blocks[(i, j)]
+                );
             }
         }
         for (b, offset) in [(&s, 0), (&a, s.len())] {
@@ -232,12 +259,20 @@ mod tests {
             for q in 0..b.len() {
                 for e in col_ptr[q]..col_ptr[q + 1] {
                     let exact = blocks[(offset + rows[e], offset + q)];
-                    assert!((values[e] - exact).abs() <= 1e-13 * scale, "block entry ({}, {q}): {} vs {exact}", rows[e], values[e]);
+                    assert!(
+                        (values[e] - exact).abs() <= 1e-13 * scale,
+                        "block entry ({}, {q}): {} vs {exact}",
+                        rows[e],
+                        values[e]
+                    );
                 }
             }
             // Every entry of the dense block's upper triangle above round-off is in the pattern.
             let stored: usize = col_ptr[b.len()];
-            let needed = (0..b.len()).flat_map(|q| (0..=q).map(move |p| (p, q))).filter(|&(p, q)| blocks[(offset + p, offset + q)].abs() > 1e-12 * scale).count();
+            let needed = (0..b.len())
+                .flat_map(|q| (0..=q).map(move |p| (p, q)))
+                .filter(|&(p, q)| blocks[(offset + p, offset + q)].abs() > 1e-12 * scale)
+                .count();
             assert!(needed <= stored, "{needed} entries needed, {stored} stored");
         }
     }
@@ -255,7 +290,10 @@ mod tests {
             for basis in mirror.bases() {
                 basis.add_extended(basis.restrict(b.as_ref()).as_ref(), back.as_mut());
             }
-            let err = (0..n).flat_map(|i| (0..b.ncols()).map(move |c| (i, c))).map(|(i, c)| (back[(i, c)] - b[(i, c)]).abs()).fold(0.0, f64::max);
+            let err = (0..n)
+                .flat_map(|i| (0..b.ncols()).map(move |c| (i, c)))
+                .map(|(i, c)| (back[(i, c)] - b[(i, c)]).abs())
+                .fold(0.0, f64::max);
             assert!(err < 1e-14, "seed {seed}: {err:e}");
         }
     }

@@ -3,13 +3,13 @@
 //! model (Sect. 5.1).
 use crate::bulk::Bulk;
 use crate::condense::{Analysis, Condensation};
-use faer::sparse::{SparseColMat, SymbolicSparseColMatRef};
 use crate::error::{invalid, Result};
-use crate::halfspace::{Constants, HalfSpace};
 use crate::fe::{Body, Material, Support};
+use crate::halfspace::{Constants, HalfSpace};
 use crate::mesh::{Face, PunchMesh};
 use crate::stepping::{Solver, SolverOptions, Tribology};
 use crate::surface::{ContactSurface, Profile};
+use faer::sparse::{SparseColMat, SymbolicSparseColMatRef};
 use std::sync::Arc;
 
 /// A named external load: consistent nodal forces on the free DOFs at amplitude 1.
@@ -25,7 +25,11 @@ pub enum BodyModel {
     Fe(Body),
     /// An elastic half-space z < 0 with optional symmetry planes x = 0, y = 0; its W
     /// dense or an FFT operator as `compliance` says.
-    HalfSpace { material: Material, symmetry: [bool; 2], compliance: crate::halfspace::Choice },
+    HalfSpace {
+        material: Material,
+        symmetry: [bool; 2],
+        compliance: crate::halfspace::Choice,
+    },
 }
 
 impl BodyModel {
@@ -76,16 +80,38 @@ impl Model {
     /// z = 0 under a rigid punch of the given profile (`PunchMesh::PAPER` for Fig. 1).
     pub fn punch(profile: Profile, mesh: PunchMesh) -> Result<Model> {
         let mesh = mesh.build()?;
-        let supports = vec![Support::Fixed(Face::ZMin), Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)];
-        let surface = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], profile)?;
+        let supports = vec![
+            Support::Fixed(Face::ZMin),
+            Support::Symmetry(Face::XMin),
+            Support::Symmetry(Face::YMin),
+        ];
+        let surface =
+            ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], profile)?;
         let body = Body::new(mesh, Material::steel(), supports)?;
-        Ok(Model { body: BodyModel::Fe(body), surface, patterns: vec![], counter: None, full_fields: false })
+        Ok(Model {
+            body: BodyModel::Fe(body),
+            surface,
+            patterns: vec![],
+            counter: None,
+            full_fields: false,
+        })
     }
 
     /// A half-space model of the contact surface `surface` (symmetry planes x = 0, y =
     /// 0 as flagged), no load patterns.
-    pub fn half_space(surface: ContactSurface, material: Material, symmetry: [bool; 2], compliance: crate::halfspace::Choice) -> Model {
-        Model { body: BodyModel::HalfSpace { material, symmetry, compliance }, surface, patterns: vec![], counter: None, full_fields: false }
+    pub fn half_space(
+        surface: ContactSurface,
+        material: Material,
+        symmetry: [bool; 2],
+        compliance: crate::halfspace::Choice,
+    ) -> Model {
+        Model {
+            body: BodyModel::HalfSpace { material, symmetry, compliance },
+            surface,
+            patterns: vec![],
+            counter: None,
+            full_fields: false,
+        }
     }
 
     /// The symmetry planes the model is cut along, as (axis, position): x = 0 is (0, 0.0).
@@ -97,12 +123,17 @@ impl Model {
                 .filter_map(|s| match s {
                     Support::Symmetry(f) => {
                         let axis = &b.mesh.axes[f.axis()];
-                        Some((f.axis(), if f.sign() < 0.0 { axis[0] } else { axis[axis.len() - 1] }))
+                        Some((
+                            f.axis(),
+                            if f.sign() < 0.0 { axis[0] } else { axis[axis.len() - 1] },
+                        ))
                     }
                     Support::Fixed(_) => None,
                 })
                 .collect(),
-            BodyModel::HalfSpace { symmetry, .. } => (0..2).filter(|&a| symmetry[a]).map(|a| (a, 0.0)).collect(),
+            BodyModel::HalfSpace { symmetry, .. } => {
+                (0..2).filter(|&a| symmetry[a]).map(|a| (a, 0.0)).collect()
+            }
         }
     }
 
@@ -159,9 +190,19 @@ impl Model {
     pub fn memory_estimate(&self) -> u64 {
         let nc = self.surface.len();
         match &self.body {
-            BodyModel::Fe(b) => crate::condense::memory_estimate(b.n_free, nc, self.keeps_factor(), condensed_mirrored(b)),
+            BodyModel::Fe(b) => crate::condense::memory_estimate(
+                b.n_free,
+                nc,
+                self.keeps_factor(),
+                condensed_mirrored(b),
+            ),
             BodyModel::HalfSpace { compliance, .. } => {
-                if compliance.fft(crate::halfspace::fft::uniform_grid(&self.surface).is_some(), nc) { 5400 * nc as u64 } else { 72 * (nc as u64).saturating_mul(nc as u64) }
+                if compliance.fft(crate::halfspace::fft::uniform_grid(&self.surface).is_some(), nc)
+                {
+                    5400 * nc as u64
+                } else {
+                    72 * (nc as u64).saturating_mul(nc as u64)
+                }
             }
         }
     }
@@ -182,10 +223,20 @@ impl Model {
                 // K's values are assembled on one core while the other orders its pattern
                 // and analyses it.
                 let pattern = body.stiffness_pattern()?;
-                let (values, analysis) = rayon::join(|| body.stiffness_values(pattern.as_ref()), || self.analysis(pattern.as_ref()));
+                let (values, analysis) = rayon::join(
+                    || body.stiffness_values(pattern.as_ref()),
+                    || self.analysis(pattern.as_ref()),
+                );
                 let k = SparseColMat::new(pattern, values);
                 let dofs: Vec<_> = self.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-                let mut c = Condensation::with_analysis(&analysis?, k.as_ref(), dofs, self.surface.frames.clone(), body.rigid_modes(), self.keeps_factor())?;
+                let mut c = Condensation::with_analysis(
+                    &analysis?,
+                    k.as_ref(),
+                    dofs,
+                    self.surface.frames.clone(),
+                    body.rigid_modes(),
+                    self.keeps_factor(),
+                )?;
                 if let Some(counter) = self.counter {
                     self.add_counter_body(&mut c, counter)?;
                 }
@@ -221,7 +272,10 @@ impl Model {
     /// frames (n, t, o) = (z, x, y) and symmetry planes through x = 0 or y = 0.
     fn add_counter_body(&self, c: &mut Condensation, counter: Material) -> Result<()> {
         let s = &self.surface;
-        let aligned = s.frames.iter().all(|f| f[0] == [0.0, 0.0, 1.0] && f[1] == [1.0, 0.0, 0.0] && f[2] == [0.0, 1.0, 0.0]) && c.tangent_turns.iter().all(|t| *t == [1.0, 0.0]);
+        let aligned =
+            s.frames.iter().all(|f| {
+                f[0] == [0.0, 0.0, 1.0] && f[1] == [1.0, 0.0, 0.0] && f[2] == [0.0, 1.0, 0.0]
+            }) && c.tangent_turns.iter().all(|t| *t == [1.0, 0.0]);
         if !aligned {
             return invalid!("counter-body: an elastic counter-body needs the contact on the face zmax (frames n = z, t = x, o = y)");
         }
@@ -232,8 +286,11 @@ impl Model {
             }
             symmetry[axis] = true;
         }
-        let hs = HalfSpace::new(s, Constants::of(counter), symmetry, crate::halfspace::Choice::Dense)?;
-        let crate::halfspace::Storage::Dense(w) = &hs.storage else { unreachable!("asked for a dense W") };
+        let hs =
+            HalfSpace::new(s, Constants::of(counter), symmetry, crate::halfspace::Choice::Dense)?;
+        let crate::halfspace::Storage::Dense(w) = &hs.storage else {
+            unreachable!("asked for a dense W")
+        };
         for r in 0..w.nrows() {
             for col in 0..w.ncols() {
                 if c.free[r] && c.free[col] {
@@ -253,8 +310,15 @@ impl Model {
     /// when `other` has the same bulk (`same_bulk`): the paper's three punches, or a
     /// study over profiles, friction or wear on one mesh, condense once. Otherwise the
     /// same as `solver`.
-    pub fn solver_sharing(&self, tribology: Tribology, options: SolverOptions, other: &Model, theirs: &Solver) -> Result<Solver> {
-        let bulk = if self.same_bulk(other) { theirs.shared_bulk() } else { Arc::new(self.condense()?) };
+    pub fn solver_sharing(
+        &self,
+        tribology: Tribology,
+        options: SolverOptions,
+        other: &Model,
+        theirs: &Solver,
+    ) -> Result<Solver> {
+        let bulk =
+            if self.same_bulk(other) { theirs.shared_bulk() } else { Arc::new(self.condense()?) };
         self.solver_on(bulk, tribology, options)
     }
 
@@ -262,12 +326,30 @@ impl Model {
     /// counter-body and contact surface but for its gaps (the profile enters only the
     /// gaps), with the factor of K kept if this model needs it.
     pub fn same_bulk(&self, other: &Model) -> bool {
-        let shape = |s: &ContactSurface| ContactSurface { gaps: Vec::new(), roughness: Vec::new(), ..s.clone() };
-        self.body == other.body && self.counter == other.counter && shape(&self.surface) == shape(&other.surface) && (other.keeps_factor() || !self.keeps_factor())
+        let shape = |s: &ContactSurface| ContactSurface {
+            gaps: Vec::new(),
+            roughness: Vec::new(),
+            ..s.clone()
+        };
+        self.body == other.body
+            && self.counter == other.counter
+            && shape(&self.surface) == shape(&other.surface)
+            && (other.keeps_factor() || !self.keeps_factor())
     }
 
-    fn solver_on(&self, bulk: Arc<Bulk>, tribology: Tribology, options: SolverOptions) -> Result<Solver> {
-        let mut s = Solver::new(bulk, self.surface.gaps.clone(), self.surface.weights.clone(), tribology, options)?;
+    fn solver_on(
+        &self,
+        bulk: Arc<Bulk>,
+        tribology: Tribology,
+        options: SolverOptions,
+    ) -> Result<Solver> {
+        let mut s = Solver::new(
+            bulk,
+            self.surface.gaps.clone(),
+            self.surface.weights.clone(),
+            tribology,
+            options,
+        )?;
         s.set_patch_edge(&self.surface.edge)?;
         for p in &self.patterns {
             s.add_load_pattern(&p.force)?;
@@ -283,7 +365,11 @@ mod tests {
     use crate::stepping::Load;
 
     fn punch(profile: usize, patch: usize) -> Model {
-        Model::punch(Profile::paper_punch(profile).unwrap(), PunchMesh { size: 1.0, patch, outer: 3, depth: 6 }).unwrap()
+        Model::punch(
+            Profile::paper_punch(profile).unwrap(),
+            PunchMesh { size: 1.0, patch, outer: 3, depth: 6 },
+        )
+        .unwrap()
     }
 
     /// Punch 2 on punch 1's bulk takes the same steps to the bit as on its own
@@ -296,7 +382,10 @@ mod tests {
         let first = one.solver(tribology, options).unwrap();
         assert!(two.same_bulk(&one) && one.same_bulk(&two));
         let mut shared = two.solver_sharing(tribology, options, &one, &first).unwrap();
-        assert!(Arc::ptr_eq(&shared.shared_bulk(), &first.shared_bulk()), "shared, not condensed again");
+        assert!(
+            Arc::ptr_eq(&shared.shared_bulk(), &first.shared_bulk()),
+            "shared, not condensed again"
+        );
         let mut own = two.solver(tribology, options).unwrap();
         for k in 1..=4 {
             let foundation = Foundation { d_n: 2e-5 * k as f64, d_t: 0.0, d_o: 0.0 };
@@ -329,13 +418,33 @@ mod tests {
         let body = symmetric.body.fe().unwrap().clone();
         let mut y = body.mesh.axes[1].clone();
         *y.last_mut().unwrap() *= 1.1;
-        let mesh = crate::mesh::BoxMesh::new(body.mesh.axes[0].clone(), y, body.mesh.axes[2].clone()).unwrap();
-        let skew = Model { body: BodyModel::Fe(Body::new(mesh, body.material, body.supports.clone()).unwrap()), ..punch(1, 4) };
-        let free = Model { body: BodyModel::Fe(Body::new(body.mesh.clone(), body.material, vec![Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)]).unwrap()), ..punch(1, 4) };
+        let mesh =
+            crate::mesh::BoxMesh::new(body.mesh.axes[0].clone(), y, body.mesh.axes[2].clone())
+                .unwrap();
+        let skew = Model {
+            body: BodyModel::Fe(Body::new(mesh, body.material, body.supports.clone()).unwrap()),
+            ..punch(1, 4)
+        };
+        let free = Model {
+            body: BodyModel::Fe(
+                Body::new(
+                    body.mesh.clone(),
+                    body.material,
+                    vec![Support::Symmetry(Face::XMin), Support::Symmetry(Face::YMin)],
+                )
+                .unwrap(),
+            ),
+            ..punch(1, 4)
+        };
         assert!(body.mirror().is_some() && free.body.fe().unwrap().mirror().is_some());
         let (a, b, c) = (stats(&symmetric), stats(&skew), stats(&free));
         assert!(a.mirrored && !b.mirrored && !c.mirrored);
-        assert!(a.factor_flops < 0.7 * b.factor_flops, "{} flops in two blocks against {} whole", a.factor_flops, b.factor_flops);
+        assert!(
+            a.factor_flops < 0.7 * b.factor_flops,
+            "{} flops in two blocks against {} whole",
+            a.factor_flops,
+            b.factor_flops
+        );
     }
 
     /// The body's displacement field needs the factor of K: a model that asks for full
@@ -351,7 +460,10 @@ mod tests {
         assert!(a.w == b.w, "W does not depend on keeping the factor");
         let f = vec![0.0; a.n_dofs];
         let e = surface_only.displacement(&f).unwrap_err().to_string();
-        assert!(e.contains("without keeping the factorisation") && e.contains("full fields"), "{e}");
+        assert!(
+            e.contains("without keeping the factorisation") && e.contains("full fields"),
+            "{e}"
+        );
         assert_eq!(full.displacement(&f).unwrap().len(), a.n_dofs);
     }
 }

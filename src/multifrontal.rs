@@ -65,11 +65,22 @@ fn front_flops(c: usize, r: usize) -> f64 {
 /// `k_upper` of `K_p` and the elimination order whose inverse is `inv` (`inv[old] = new`),
 /// and the flops of its dense work. `Err(j)`: the pivot of column `j` (in elimination
 /// order) is not positive.
-pub(crate) fn factorize(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k_upper: SparseColMatRef<'_, usize, f64>, keep_from: usize) -> Result<(Vec<f64>, f64), usize> {
+pub(crate) fn factorize(
+    symbolic: &SymbolicSupernodalCholesky<usize>,
+    inv: &[usize],
+    k_upper: SparseColMatRef<'_, usize, f64>,
+    keep_from: usize,
+) -> Result<(Vec<f64>, f64), usize> {
     factorize_with(symbolic, inv, k_upper, keep_from, PARALLEL)
 }
 
-fn factorize_with(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k_upper: SparseColMatRef<'_, usize, f64>, keep_from: usize, parallel: Parallel) -> Result<(Vec<f64>, f64), usize> {
+fn factorize_with(
+    symbolic: &SymbolicSupernodalCholesky<usize>,
+    inv: &[usize],
+    k_upper: SparseColMatRef<'_, usize, f64>,
+    keep_from: usize,
+    parallel: Parallel,
+) -> Result<(Vec<f64>, f64), usize> {
     let n = k_upper.nrows();
     let ns = symbolic.n_supernodes();
     let mut begin = symbolic.supernode_begin().to_vec();
@@ -82,7 +93,8 @@ fn factorize_with(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k
     }
     // A supernode's parent holds the first row of its pattern, and comes after it.
     let mut children = vec![Vec::new(); ns];
-    let mut flops: Vec<f64> = (0..ns).map(|s| front_flops(begin[s + 1] - begin[s], pattern[s].len())).collect();
+    let mut flops: Vec<f64> =
+        (0..ns).map(|s| front_flops(begin[s + 1] - begin[s], pattern[s].len())).collect();
     let mut roots = Vec::new();
     let total = flops.iter().sum();
     for s in 0..ns {
@@ -97,7 +109,14 @@ fn factorize_with(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k
     }
     // P K_p P^T's lower triangle from K_p's upper one.
     let mut a_ptr = vec![0usize; n + 1];
-    let entries = || (0..n).flat_map(|j| k_upper.row_idx_of_col(j).zip(k_upper.val_of_col(j)).map(move |(i, &v)| (inv[i].max(inv[j]), inv[i].min(inv[j]), v)));
+    let entries = || {
+        (0..n).flat_map(|j| {
+            k_upper
+                .row_idx_of_col(j)
+                .zip(k_upper.val_of_col(j))
+                .map(move |(i, &v)| (inv[i].max(inv[j]), inv[i].min(inv[j]), v))
+        })
+    };
     entries().for_each(|(_, col, _)| a_ptr[col + 1] += 1);
     for j in 0..n {
         a_ptr[j + 1] += a_ptr[j];
@@ -117,7 +136,8 @@ fn factorize_with(symbolic: &SymbolicSupernodalCholesky<usize>, inv: &[usize], k
         let mut rest: &mut [f64] = &mut values;
         let blocks: Vec<Mutex<&mut [f64]>> = (keep_from..ns)
             .map(|s| {
-                let (block, tail) = std::mem::take(&mut rest).split_at_mut(val_ptr[s + 1] - val_ptr[s]);
+                let (block, tail) =
+                    std::mem::take(&mut rest).split_at_mut(val_ptr[s + 1] - val_ptr[s]);
                 rest = tail;
                 Mutex::new(block)
             })
@@ -135,7 +155,12 @@ impl Tree<'_> {
     /// Factors the subtree of `s` into `blocks` (those of the kept supernodes, from
     /// `keep_from`) and returns `s`'s update matrix (its pattern's rows and columns,
     /// column-major, lower triangle).
-    fn front(&self, s: usize, blocks: &[Mutex<&mut [f64]>], pool: &Pool) -> Result<Vec<f64>, usize> {
+    fn front(
+        &self,
+        s: usize,
+        blocks: &[Mutex<&mut [f64]>],
+        pool: &Pool,
+    ) -> Result<Vec<f64>, usize> {
         let kids = &self.children[s];
         let updates: Vec<Vec<f64>> = if self.flops[s] > self.parallel.subtree && kids.len() > 1 {
             kids.par_iter().map(|&k| self.front(k, blocks, pool)).collect::<Result<_, _>>()?
@@ -146,8 +171,16 @@ impl Tree<'_> {
         let (c, pat) = (s1 - s0, self.pattern[s]);
         let (r, m) = (pat.len(), s1 - s0 + pat.len());
         // The front's row of each global row: its columns, then its pattern.
-        let local = |i: usize| if i < s1 { i - s0 } else { c + pat.binary_search(&i).expect("a row of K in its column's supernode pattern") };
-        let mut guard = s.checked_sub(self.keep_from).map(|b| blocks[b].lock().unwrap_or_else(|e| e.into_inner()));
+        let local = |i: usize| {
+            if i < s1 {
+                i - s0
+            } else {
+                c + pat.binary_search(&i).expect("a row of K in its column's supernode pattern")
+            }
+        };
+        let mut guard = s
+            .checked_sub(self.keep_from)
+            .map(|b| blocks[b].lock().unwrap_or_else(|e| e.into_inner()));
         let mut scratch = if guard.is_some() { Vec::new() } else { pool.take_zeroed(m * c) };
         let v: &mut [f64] = match guard.as_mut() {
             Some(block) => block,
@@ -193,22 +226,48 @@ impl Tree<'_> {
         let mut block = MatMut::from_column_major_slice_mut(v, m, c);
         let (mut l11, mut l21) = block.rb_mut().split_at_row_mut(c);
         let mut mem = MemBuffer::new(cholesky_in_place_scratch::<f64>(c, par, Default::default()));
-        cholesky_in_place(l11.rb_mut(), Default::default(), par, MemStack::new(&mut mem), Default::default()).map_err(|e| match e {
+        cholesky_in_place(
+            l11.rb_mut(),
+            Default::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .map_err(|e| match e {
             faer::linalg::cholesky::llt::factor::LltError::NonPositivePivot { index } => s0 + index,
         })?;
-        faer::linalg::triangular_solve::solve_lower_triangular_in_place(l11.rb(), l21.rb_mut().transpose_mut(), par);
+        faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+            l11.rb(),
+            l21.rb_mut().transpose_mut(),
+            par,
+        );
         // This front's update, then the children's to its pattern.
         let mut update = pool.take(r * r);
         if r > 0 {
             let u = MatMut::from_column_major_slice_mut(&mut update, r, r);
-            matmul(u, BlockStructure::TriangularLower, Accum::Replace, l21.rb(), BlockStructure::Rectangular, l21.rb().transpose(), BlockStructure::Rectangular, -1.0, par);
+            matmul(
+                u,
+                BlockStructure::TriangularLower,
+                Accum::Replace,
+                l21.rb(),
+                BlockStructure::Rectangular,
+                l21.rb().transpose(),
+                BlockStructure::Rectangular,
+                -1.0,
+                par,
+            );
         }
         drop(guard);
         pool.give(scratch);
         for (child, loc) in updates.into_iter().zip(&locs) {
             let rc = loc.at.len();
             for (b, &lb) in loc.at.iter().enumerate().skip_while(|(_, &lb)| lb < c) {
-                loc.add_column(&mut update[(lb - c) * r..(lb - c + 1) * r], &child[b * rc..(b + 1) * rc], b, c);
+                loc.add_column(
+                    &mut update[(lb - c) * r..(lb - c + 1) * r],
+                    &child[b * rc..(b + 1) * rc],
+                    b,
+                    c,
+                );
             }
             pool.give(child);
         }
@@ -255,7 +314,12 @@ impl Pool {
     /// one, and then the free ones, all too short for it, are released.
     fn take(&self, len: usize) -> Vec<f64> {
         let mut free = self.0.lock().unwrap_or_else(|e| e.into_inner());
-        let fits = free.iter().enumerate().filter(|(_, b)| b.capacity() >= len).min_by_key(|(_, b)| b.capacity()).map(|(i, _)| i);
+        let fits = free
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.capacity() >= len)
+            .min_by_key(|(_, b)| b.capacity())
+            .map(|(i, _)| i);
         let mut buffer = match fits {
             Some(i) => free.swap_remove(i),
             None => {
@@ -285,7 +349,10 @@ impl Pool {
 mod tests {
     use super::*;
     use crate::laws::tests::Lcg;
-    use faer::sparse::linalg::cholesky::{factorize_symbolic_cholesky, supernodal::SupernodalLltRef, CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering};
+    use faer::sparse::linalg::cholesky::{
+        factorize_symbolic_cholesky, supernodal::SupernodalLltRef, CholeskySymbolicParams,
+        SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
+    };
     use faer::sparse::linalg::SupernodalThreshold;
     use faer::sparse::{SparseColMat, Triplet};
     use faer::{Mat, Side};
@@ -301,9 +368,22 @@ mod tests {
             0 => pairs.extend((1..n).map(|j| (j - 1, j))),
             1 => {
                 let w = 1 + (seed as usize % 9);
-                pairs.extend((0..n).flat_map(|j| [(j, j + 1), (j, j + w), (j, j + w + 1)]).filter(|&(_, j)| j < n));
+                pairs.extend(
+                    (0..n)
+                        .flat_map(|j| [(j, j + 1), (j, j + w), (j, j + w + 1)])
+                        .filter(|&(_, j)| j < n),
+                );
             }
-            _ => pairs.extend((0..4 * n).map(|_| ((rng.next().abs() * n as f64) as usize % n, (rng.next().abs() * n as f64) as usize % n)).filter(|(i, j)| i < j)),
+            _ => pairs.extend(
+                (0..4 * n)
+                    .map(|_| {
+                        (
+                            (rng.next().abs() * n as f64) as usize % n,
+                            (rng.next().abs() * n as f64) as usize % n,
+                        )
+                    })
+                    .filter(|(i, j)| i < j),
+            ),
         }
         let mut diag = vec![1.0; n];
         let mut t = Vec::new();
@@ -313,7 +393,9 @@ mod tests {
             diag[i] += v.abs();
             diag[j] += v.abs();
         }
-        t.extend(diag.iter().enumerate().map(|(i, d)| Triplet::new(i, i, d * (1.0 + rng.next().abs()))));
+        t.extend(
+            diag.iter().enumerate().map(|(i, d)| Triplet::new(i, i, d * (1.0 + rng.next().abs()))),
+        );
         let k = SparseColMat::try_new_from_triplets(n, n, &t).unwrap();
         let mut fwd: Vec<usize> = (0..n).collect();
         for i in (1..n).rev() {
@@ -322,13 +404,24 @@ mod tests {
         let mut inv = vec![0; n];
         fwd.iter().enumerate().for_each(|(new, &old)| inv[old] = new);
         let perm = faer::perm::PermRef::new_checked(&fwd, &inv, n);
-        let params = CholeskySymbolicParams { supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL, ..Default::default() };
-        let symbolic = factorize_symbolic_cholesky(k.symbolic(), Side::Upper, SymmetricOrdering::Custom(perm), params).unwrap();
+        let params = CholeskySymbolicParams {
+            supernodal_flop_ratio_threshold: SupernodalThreshold::FORCE_SUPERNODAL,
+            ..Default::default()
+        };
+        let symbolic = factorize_symbolic_cholesky(
+            k.symbolic(),
+            Side::Upper,
+            SymmetricOrdering::Custom(perm),
+            params,
+        )
+        .unwrap();
         (k, symbolic)
     }
 
     fn supernodal(symbolic: &SymbolicCholesky<usize>) -> &SymbolicSupernodalCholesky<usize> {
-        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else { panic!("supernodal forced") };
+        let SymbolicCholeskyRaw::Supernodal(sn) = symbolic.raw() else {
+            panic!("supernodal forced")
+        };
         sn
     }
 
@@ -340,7 +433,9 @@ mod tests {
         for s in 0..sn.n_supernodes() {
             let node = llt.supernode(s);
             let v = node.val();
-            let rows: Vec<usize> = (node.start()..node.start() + v.ncols()).chain(node.pattern().iter().copied()).collect();
+            let rows: Vec<usize> = (node.start()..node.start() + v.ncols())
+                .chain(node.pattern().iter().copied())
+                .collect();
             for c in 0..v.ncols() {
                 for (r, &row) in rows.iter().enumerate().skip(c) {
                     l[(row, node.start() + c)] = v[(r, c)];
@@ -369,16 +464,26 @@ mod tests {
                 }
             }
             let scale = k.val().iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let (values, flops) = factorize_with(sn, inv, k.as_ref(), 0, PARALLEL).unwrap_or_else(|j| panic!("seed {seed}: pivot {j}"));
+            let (values, flops) = factorize_with(sn, inv, k.as_ref(), 0, PARALLEL)
+                .unwrap_or_else(|j| panic!("seed {seed}: pivot {j}"));
             assert!(flops >= n as f64 / 3.0, "seed {seed}: {flops} flops for n = {n}");
             let l = dense_l(sn, &values);
             let err = (&l * l.transpose() - &pkp).norm_max();
-            assert!(err <= 1e-13 * scale, "seed {seed} (n = {n}): |L L^T - P K P^T| = {err:e} of {scale:e}");
+            assert!(
+                err <= 1e-13 * scale,
+                "seed {seed} (n = {n}): |L L^T - P K P^T| = {err:e} of {scale:e}"
+            );
             let (par, _) = factorize_with(sn, inv, k.as_ref(), 0, everywhere).unwrap();
             let l_par = dense_l(sn, &par);
             let err = (&l_par * l_par.transpose() - &pkp).norm_max();
-            assert!(err <= 1e-13 * scale, "seed {seed} (n = {n}), in parallel: {err:e} of {scale:e}");
-            assert!(factorize_with(sn, inv, k.as_ref(), 0, everywhere).unwrap().0 == par, "seed {seed}: two parallel runs differ");
+            assert!(
+                err <= 1e-13 * scale,
+                "seed {seed} (n = {n}), in parallel: {err:e} of {scale:e}"
+            );
+            assert!(
+                factorize_with(sn, inv, k.as_ref(), 0, everywhere).unwrap().0 == par,
+                "seed {seed}: two parallel runs differ"
+            );
         }
     }
 
@@ -409,7 +514,10 @@ mod tests {
             for a in b..len {
                 one_by_one[at[a] - shift] += src[a];
             }
-            assert!(runs.iter().zip(&one_by_one).all(|(x, y)| x.to_bits() == y.to_bits()), "seed {seed}: at {at:?} from {b}");
+            assert!(
+                runs.iter().zip(&one_by_one).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "seed {seed}: at {at:?} from {b}"
+            );
         }
     }
 
@@ -424,7 +532,10 @@ mod tests {
             for parallel in [PARALLEL, Parallel { subtree: 0.0, front: 0.0 }] {
                 let (whole, _) = factorize_with(sn, inv, k.as_ref(), 0, parallel).unwrap();
                 let (tail, _) = factorize_with(sn, inv, k.as_ref(), keep_from, parallel).unwrap();
-                assert!(tail == whole[val_ptr[keep_from]..], "seed {seed}: supernodes {keep_from}..{ns}");
+                assert!(
+                    tail == whole[val_ptr[keep_from]..],
+                    "seed {seed}: supernodes {keep_from}..{ns}"
+                );
             }
         }
     }
@@ -440,12 +551,17 @@ mod tests {
             let inv = symbolic.perm().unwrap().arrays().1;
             let bad = (seed as usize * 31) % n;
             let mut k = k;
-            let (col_ptr, rows) = (k.symbolic().col_ptr().to_vec(), k.symbolic().row_idx().to_vec());
+            let (col_ptr, rows) =
+                (k.symbolic().col_ptr().to_vec(), k.symbolic().row_idx().to_vec());
             let at = (col_ptr[bad]..col_ptr[bad + 1]).find(|&p| rows[p] == bad).unwrap();
             k.val_mut()[at] = -1.0;
             for parallel in [PARALLEL, Parallel { subtree: 0.0, front: 0.0 }] {
                 let keep_from = seed as usize % (sn.n_supernodes() + 1);
-                assert_eq!(factorize_with(sn, inv, k.as_ref(), keep_from, parallel).map(|_| ()), Err(inv[bad]), "seed {seed}");
+                assert_eq!(
+                    factorize_with(sn, inv, k.as_ref(), keep_from, parallel).map(|_| ()),
+                    Err(inv[bad]),
+                    "seed {seed}"
+                );
             }
         }
     }

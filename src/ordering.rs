@@ -74,13 +74,19 @@ impl Graph {
 /// set is split at the median of the coordinate whose plane cuts the fewest edges
 /// (`xyz[v]`: the position of the node whose component DOF `v` is, m), which gives
 /// planar separators on any mesh, graded or not.
-pub fn nested_dissection(k: SymbolicSparseColMatRef<'_, usize>, xyz: &[[f64; 3]]) -> Result<Vec<usize>> {
+pub fn nested_dissection(
+    k: SymbolicSparseColMatRef<'_, usize>,
+    xyz: &[[f64; 3]],
+) -> Result<Vec<usize>> {
     let n = k.ncols();
     if xyz.len() != n {
         return invalid!("{} DOF positions for {n} DOFs", xyz.len());
     }
     if let Some(v) = xyz.iter().position(|x| x.iter().any(|c| !c.is_finite())) {
-        return Err(crate::error::Error::NonFinite(format!("the position of DOF {v}: {:?}", xyz[v])));
+        return Err(crate::error::Error::NonFinite(format!(
+            "the position of DOF {v}: {:?}",
+            xyz[v]
+        )));
     }
     if n == 0 {
         return Ok(Vec::new());
@@ -97,7 +103,13 @@ pub fn nested_dissection(k: SymbolicSparseColMatRef<'_, usize>, xyz: &[[f64; 3]]
     }
     let graph = Graph::of(k, &group, first.len());
     let positions: Vec<[f64; 3]> = first.iter().map(|&v| xyz[v]).collect();
-    let mut d = Dissection { graph: &graph, xyz: &positions, set: vec![0; first.len()], sets: 0, order: Vec::with_capacity(first.len()) };
+    let mut d = Dissection {
+        graph: &graph,
+        xyz: &positions,
+        set: vec![0; first.len()],
+        sets: 0,
+        order: Vec::with_capacity(first.len()),
+    };
     d.dissect((0..first.len()).collect());
     first.push(n);
     Ok(d.order.iter().flat_map(|&g| first[g]..first[g + 1]).collect())
@@ -122,14 +134,17 @@ impl Dissection<'_> {
         self.sets += 1;
         let id = 2 * self.sets;
         self.label_sides(&verts, id);
-        let (mut a, mut b): (Vec<usize>, Vec<usize>) = verts.iter().partition(|&&v| self.set[v] == id);
+        let (mut a, mut b): (Vec<usize>, Vec<usize>) =
+            verts.iter().partition(|&&v| self.set[v] == id);
         if a.is_empty() || b.is_empty() {
             self.order.extend(verts);
             return;
         }
         // The separator: the side's vertices with a neighbour across (the smaller side's
         // boundary), removed from it.
-        let boundary = |d: &Self, part: &[usize], other: usize| -> Vec<bool> { part.iter().map(|&v| d.graph.neighbours(v).iter().any(|&w| d.set[w] == other)).collect() };
+        let boundary = |d: &Self, part: &[usize], other: usize| -> Vec<bool> {
+            part.iter().map(|&v| d.graph.neighbours(v).iter().any(|&w| d.set[w] == other)).collect()
+        };
         let in_a = boundary(self, &a, id + 1);
         let in_b = boundary(self, &b, id);
         let (na, nb) = (in_a.iter().filter(|x| **x).count(), in_b.iter().filter(|x| **x).count());
@@ -137,7 +152,11 @@ impl Dissection<'_> {
         let mut sep = Vec::with_capacity(na.min(nb));
         let mut keep = Vec::with_capacity(part.len());
         for (v, s) in part.iter().zip(flags) {
-            if s { sep.push(*v) } else { keep.push(*v) }
+            if s {
+                sep.push(*v)
+            } else {
+                keep.push(*v)
+            }
         }
         *part = keep;
         // Mark the separator out of both halves before recursing.
@@ -157,7 +176,17 @@ impl Dissection<'_> {
             let mut vals: Vec<f64> = verts.iter().map(|&v| xyz[v][axis]).collect();
             let mid = vals.len() / 2;
             let m = *vals.select_nth_unstable_by(mid, f64::total_cmp).1;
-            let cut = verts.iter().filter(|&&v| xyz[v][axis] < m && self.graph.neighbours(v).iter().any(|&w| self.set[w] == id && xyz[w][axis] >= m)).count();
+            let cut = verts
+                .iter()
+                .filter(|&&v| {
+                    xyz[v][axis] < m
+                        && self
+                            .graph
+                            .neighbours(v)
+                            .iter()
+                            .any(|&w| self.set[w] == id && xyz[w][axis] >= m)
+                })
+                .count();
             let below = verts.iter().filter(|&&v| xyz[v][axis] < m).count();
             if below > 0 && cut < best.0 {
                 best = (cut, axis, m);
@@ -178,21 +207,38 @@ mod tests {
 
     #[test]
     fn an_order_of_every_dof_with_less_fill_than_amd() {
-        let model = Model::punch(Profile::Flat, PunchMesh { size: 1.0, patch: 8, outer: 4, depth: 12 }).unwrap();
+        let model =
+            Model::punch(Profile::Flat, PunchMesh { size: 1.0, patch: 8, outer: 4, depth: 12 })
+                .unwrap();
         let body = model.body.fe().unwrap();
         let k = body.stiffness().unwrap();
         let mut order = nested_dissection(k.symbolic(), &body.dof_positions()).unwrap();
         let dofs: Vec<_> = model.surface.nodes.iter().map(|&n| body.node_dofs(n)).collect();
-        let nd = Condensation::new(k.as_ref(), dofs.clone(), model.surface.frames.clone(), Some(&order), vec![]).unwrap();
-        let amd = Condensation::new(k.as_ref(), dofs, model.surface.frames.clone(), None, vec![]).unwrap();
-        assert!(nd.stats.nnz_l < amd.stats.nnz_l, "nested dissection {} vs AMD {}", nd.stats.nnz_l, amd.stats.nnz_l);
+        let nd = Condensation::new(
+            k.as_ref(),
+            dofs.clone(),
+            model.surface.frames.clone(),
+            Some(&order),
+            vec![],
+        )
+        .unwrap();
+        let amd = Condensation::new(k.as_ref(), dofs, model.surface.frames.clone(), None, vec![])
+            .unwrap();
+        assert!(
+            nd.stats.nnz_l < amd.stats.nnz_l,
+            "nested dissection {} vs AMD {}",
+            nd.stats.nnz_l,
+            amd.stats.nnz_l
+        );
         order.sort();
         assert!(order.iter().enumerate().all(|(i, &v)| i == v), "a permutation");
     }
 
     #[test]
     fn refuses_positions_of_the_wrong_size_or_not_finite() {
-        let model = Model::punch(Profile::Flat, PunchMesh { size: 1.0, patch: 4, outer: 3, depth: 4 }).unwrap();
+        let model =
+            Model::punch(Profile::Flat, PunchMesh { size: 1.0, patch: 4, outer: 3, depth: 4 })
+                .unwrap();
         let body = model.body.fe().unwrap();
         let k = body.stiffness().unwrap();
         let mut xyz = body.dof_positions();

@@ -48,13 +48,50 @@ pub mod column {
     pub const HISTORY_HEAD: [&str; 7] = [INCREMENT, CYCLE, RAMP, "time_s", D_N, D_T, "d_o_m"];
     /// history.csv after the load amplitudes.
     pub const HISTORY_TAIL: [&str; 21] = [
-        MODELLED_FRACTION, NORMAL_FORCE, TANGENTIAL_FORCE_T, "tangential_force_o_N", MAX_PRESSURE, "contact_area_m2", STICK_AREA, CLUSTERS, WORN_RMS, EDGE_CONTACT, WORN_VOLUME, "max_wear_m",
-        WORN_VOLUME_INCREMENT, "dissipation_increment_J", "dissipation_total_J", "newton_iterations", "line_search_reductions", "krylov_iterations", "chord_steps", "substeps", "seconds",
+        MODELLED_FRACTION,
+        NORMAL_FORCE,
+        TANGENTIAL_FORCE_T,
+        "tangential_force_o_N",
+        MAX_PRESSURE,
+        "contact_area_m2",
+        STICK_AREA,
+        CLUSTERS,
+        WORN_RMS,
+        EDGE_CONTACT,
+        WORN_VOLUME,
+        "max_wear_m",
+        WORN_VOLUME_INCREMENT,
+        "dissipation_increment_J",
+        "dissipation_total_J",
+        "newton_iterations",
+        "line_search_reductions",
+        "krylov_iterations",
+        "chord_steps",
+        "substeps",
+        "seconds",
     ];
     /// surface_NNNNN.csv.
     pub const SURFACE: [&str; 20] = [
-        "node", X, Y, Z, "weight_m2", "gap0_m", PRESSURE, "P_n_N", "P_t_N", "P_o_N", "traction_t_Pa", "traction_o_Pa", "u_n_m", "u_t_m",
-        "u_o_m", "slip_t_m", "slip_o_m", "slip_path_m", WEAR, "status",
+        "node",
+        X,
+        Y,
+        Z,
+        "weight_m2",
+        "gap0_m",
+        PRESSURE,
+        "P_n_N",
+        "P_t_N",
+        "P_o_N",
+        "traction_t_Pa",
+        "traction_o_Pa",
+        "u_n_m",
+        "u_t_m",
+        "u_o_m",
+        "slip_t_m",
+        "slip_o_m",
+        "slip_path_m",
+        WEAR,
+        "status",
     ];
     /// snapshots.csv.
     pub const SNAPSHOTS: [&str; 5] = ["index", INCREMENT, CYCLE, "time_s", "label"];
@@ -73,17 +110,39 @@ pub mod plots {
     /// The tangential force against the foundation's tangential position, per cycle:
     /// the fretting loop a rig records (cyclic programs with tangential motion).
     pub const FRETTING_LOOP: &str = "fretting_loop.png";
-    pub const ALL: [&str; 8] = [PRESSURE_PROFILE, WEAR_PROFILE, PRESSURE_MAP, PRESSURE_MAP_FIRST, WEAR_MAP, MAX_PRESSURE_EVOLUTION, WORN_VOLUME_EVOLUTION, FRETTING_LOOP];
+    pub const ALL: [&str; 8] = [
+        PRESSURE_PROFILE,
+        WEAR_PROFILE,
+        PRESSURE_MAP,
+        PRESSURE_MAP_FIRST,
+        WEAR_MAP,
+        MAX_PRESSURE_EVOLUTION,
+        WORN_VOLUME_EVOLUTION,
+        FRETTING_LOOP,
+    ];
 }
 
 /// Whether `name` is a file that a run writes into its directory (those an older run
 /// leaves are removed before a new run writes there, so that two runs never mix).
 pub fn is_run_file(name: &str) -> bool {
-    const FIXED: [&str; 7] = ["history.csv", "snapshots.csv", "summary.txt", "checkpoint.bin", "checkpoint.bin.tmp", "surface.pvd", "body.pvd"];
+    const FIXED: [&str; 7] = [
+        "history.csv",
+        "snapshots.csv",
+        "summary.txt",
+        "checkpoint.bin",
+        "checkpoint.bin.tmp",
+        "surface.pvd",
+        "body.pvd",
+    ];
     let numbered = |prefix: &str, exts: &[&str]| {
-        name.strip_prefix(prefix).and_then(|r| r.split_once('.')).is_some_and(|(n, e)| n.len() == 5 && n.bytes().all(|b| b.is_ascii_digit()) && exts.contains(&e))
+        name.strip_prefix(prefix).and_then(|r| r.split_once('.')).is_some_and(|(n, e)| {
+            n.len() == 5 && n.bytes().all(|b| b.is_ascii_digit()) && exts.contains(&e)
+        })
     };
-    FIXED.contains(&name) || plots::ALL.contains(&name) || numbered("surface_", &["csv", "vtu"]) || numbered("body_", &["vtu"])
+    FIXED.contains(&name)
+        || plots::ALL.contains(&name)
+        || numbered("surface_", &["csv", "vtu"])
+        || numbered("body_", &["vtu"])
 }
 
 /// The files in `dir` that a run wrote, and the names of the others (empty lists when
@@ -128,20 +187,45 @@ pub fn cycle_ends(dir: &Path, ramp: usize) -> Result<Vec<CycleEnd>> {
     let text = fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
     let mut lines = text.lines();
     let names: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let wanted = [column::INCREMENT, column::CYCLE, column::RAMP, column::NORMAL_FORCE, column::MAX_PRESSURE, column::STICK_AREA, column::WORN_VOLUME];
+    let wanted = [
+        column::INCREMENT,
+        column::CYCLE,
+        column::RAMP,
+        column::NORMAL_FORCE,
+        column::MAX_PRESSURE,
+        column::STICK_AREA,
+        column::WORN_VOLUME,
+    ];
     let mut at = [0; 7];
     for (k, name) in wanted.iter().enumerate() {
-        at[k] = names.iter().position(|n| n == name).ok_or_else(|| Error::InvalidInput(format!("{}: no column {name}", path.display())))?;
+        at[k] = names
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| Error::InvalidInput(format!("{}: no column {name}", path.display())))?;
     }
     // The rows in groups of one ramp of one cycle: (cycle, ramp, rows, the last row).
     let mut groups: Vec<(usize, usize, usize, CycleEnd)> = Vec::new();
     for (n, line) in lines.enumerate() {
         let f: Vec<&str> = line.split(',').collect();
         let value = |k: usize| -> Result<f64> {
-            f.get(at[k]).and_then(|x| x.parse::<f64>().ok()).ok_or_else(|| Error::InvalidInput(format!("{} line {}: column {} is not a number", path.display(), n + 2, wanted[k])))
+            f.get(at[k]).and_then(|x| x.parse::<f64>().ok()).ok_or_else(|| {
+                Error::InvalidInput(format!(
+                    "{} line {}: column {} is not a number",
+                    path.display(),
+                    n + 2,
+                    wanted[k]
+                ))
+            })
         };
         let (cycle, r) = (value(1)? as usize, value(2)? as usize);
-        let row = CycleEnd { cycle, increment: value(0)? as usize, normal_force: value(3)?, max_pressure: value(4)?, stick_area: value(5)?, worn_volume: value(6)? };
+        let row = CycleEnd {
+            cycle,
+            increment: value(0)? as usize,
+            normal_force: value(3)?,
+            max_pressure: value(4)?,
+            stick_area: value(5)?,
+            worn_volume: value(6)?,
+        };
         match groups.last_mut() {
             Some(g) if (g.0, g.1) == (cycle, r) => (g.2, g.3) = (g.2 + 1, row),
             _ => groups.push((cycle, r, 1, row)),
@@ -149,7 +233,14 @@ pub fn cycle_ends(dir: &Path, ramp: usize) -> Result<Vec<CycleEnd>> {
     }
     // The last group may be an interrupted run's unfinished ramp: it counts when it
     // has as many rows as the same ramp of the cycle before.
-    let complete = |k: usize| k + 1 < groups.len() || groups[..k].iter().rev().find(|g| g.1 == groups[k].1).is_some_and(|g| g.2 == groups[k].2);
+    let complete = |k: usize| {
+        k + 1 < groups.len()
+            || groups[..k]
+                .iter()
+                .rev()
+                .find(|g| g.1 == groups[k].1)
+                .is_some_and(|g| g.2 == groups[k].2)
+    };
     let mut ends = std::collections::BTreeMap::new();
     for (k, g) in groups.iter().enumerate() {
         if g.0 > 0 && g.1 == ramp && complete(k) {
@@ -190,7 +281,12 @@ pub struct Output {
 impl Output {
     /// Opens `dir` for a run with load patterns `patterns`: fresh, or (`resume_at`:
     /// the increments already done) keeping the rows and snapshots up to there.
-    pub fn open(dir: &Path, patterns: &[String], fraction: f64, resume_at: Option<usize>) -> Result<Output> {
+    pub fn open(
+        dir: &Path,
+        patterns: &[String],
+        fraction: f64,
+        resume_at: Option<usize>,
+    ) -> Result<Output> {
         fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         let hpath = dir.join("history.csv");
         let header = column::HISTORY_HEAD
@@ -208,7 +304,12 @@ impl Output {
                 return invalid!("{}: its columns are not this version's (written by another fretting?); continue the run with the version that started it, or start it afresh with --force", hpath.display());
             }
             for line in old.lines().skip(1) {
-                if line.split(',').next().and_then(|x| x.parse::<usize>().ok()).is_some_and(|k| k <= done) {
+                if line
+                    .split(',')
+                    .next()
+                    .and_then(|x| x.parse::<usize>().ok())
+                    .is_some_and(|k| k <= done)
+                {
                     kept.push_str(line);
                     kept.push('\n');
                 }
@@ -217,26 +318,45 @@ impl Output {
             for line in idx.lines().skip(1) {
                 let f: Vec<&str> = line.splitn(5, ',').collect();
                 if f.len() == 5 {
-                    if let (Ok(index), Ok(increment), Ok(cycle), Ok(time)) = (f[0].parse(), f[1].parse(), f[2].parse(), f[3].parse()) {
+                    if let (Ok(index), Ok(increment), Ok(cycle), Ok(time)) =
+                        (f[0].parse(), f[1].parse(), f[2].parse(), f[3].parse())
+                    {
                         if increment <= done {
-                            snapshots.push(Snapshot { index, increment, cycle, time, label: f[4].to_string() });
+                            snapshots.push(Snapshot {
+                                index,
+                                increment,
+                                cycle,
+                                time,
+                                label: f[4].to_string(),
+                            });
                         }
                     }
                 }
             }
         }
         fs::write(&hpath, kept).map_err(|e| Error::io(&hpath, e))?;
-        let history = fs::OpenOptions::new().append(true).open(&hpath).map_err(|e| Error::io(&hpath, e))?;
+        let history =
+            fs::OpenOptions::new().append(true).open(&hpath).map_err(|e| Error::io(&hpath, e))?;
         let bodies = resume_at.is_some() && dir.join("body.pvd").exists();
         Ok(Output { dir: dir.to_path_buf(), snapshots, fraction, history, bodies })
     }
 
     /// Appends the history row of the increment `step` that led to `state` on
     /// `surface`; `seconds` is the run's solve time so far.
-    pub fn record(&mut self, step: &Step, surface: &ContactSurface, state: &State, summary: &SurfaceSummary, seconds: f64) -> Result<()> {
+    pub fn record(
+        &mut self,
+        step: &Step,
+        surface: &ContactSurface,
+        state: &State,
+        summary: &SurfaceSummary,
+        seconds: f64,
+    ) -> Result<()> {
         let topo = crate::summary::Topography::of(surface, state, summary);
         let f = state.foundation;
-        let mut line = format!("{},{},{},{:e},{:e},{:e},{:e}", step.number, step.cycle, step.ramp, state.time, f.d_n, f.d_t, f.d_o);
+        let mut line = format!(
+            "{},{},{},{:e},{:e},{:e},{:e}",
+            step.number, step.cycle, step.ramp, state.time, f.d_n, f.d_t, f.d_o
+        );
         for a in &step.to.amplitudes {
             write!(line, ",{a:e}").unwrap();
         }
@@ -248,15 +368,28 @@ impl Output {
             l.newton.iterations, l.newton.line_search_reductions, l.newton.krylov_iterations, l.newton.chord_steps, l.substeps, seconds
         )
         .unwrap();
-        self.history.write_all(line.as_bytes()).map_err(|e| Error::io(self.dir.join("history.csv"), e))
+        self.history
+            .write_all(line.as_bytes())
+            .map_err(|e| Error::io(self.dir.join("history.csv"), e))
     }
 
     /// Writes the fields at `state` as the snapshot of `step`; `body` is the FE body
     /// with its displacement on the free DOFs when the run writes it too.
-    pub fn snapshot(&mut self, step: &Step, surface: &ContactSurface, state: &State, body: Option<(&Body, &[f64])>) -> Result<()> {
+    pub fn snapshot(
+        &mut self,
+        step: &Step,
+        surface: &ContactSurface,
+        state: &State,
+        body: Option<(&Body, &[f64])>,
+    ) -> Result<()> {
         let index = self.snapshots.last().map_or(0, |s| s.index + 1);
-        let label = if step.cycle > 0 { format!("cycle {} ramp {}", step.cycle, step.ramp + 1) } else { format!("segment {} end", step.ramp + 1) };
-        let snap = Snapshot { index, increment: step.number, cycle: step.cycle, time: state.time, label };
+        let label = if step.cycle > 0 {
+            format!("cycle {} ramp {}", step.cycle, step.ramp + 1)
+        } else {
+            format!("segment {} end", step.ramp + 1)
+        };
+        let snap =
+            Snapshot { index, increment: step.number, cycle: step.cycle, time: state.time, label };
         let name = |kind: &str, ext: &str| self.dir.join(format!("{kind}_{index:05}.{ext}"));
         write_file(&name("surface", "csv"), &surface_csv(surface, state))?;
         write_file(&name("surface", "vtu"), &surface_vtu(surface, state))?;
@@ -276,21 +409,25 @@ impl Output {
         }
         let mut idx = column::SNAPSHOTS.join(",") + "\n";
         for s in &self.snapshots {
-            writeln!(idx, "{},{},{},{:e},{}", s.index, s.increment, s.cycle, s.time, s.label).unwrap();
+            writeln!(idx, "{},{},{},{:e},{}", s.index, s.increment, s.cycle, s.time, s.label)
+                .unwrap();
         }
         write_file(&self.dir.join("snapshots.csv"), &idx)
     }
 
     /// Where the files stand now, for `take_back`.
     pub fn mark(&self) -> Result<Mark> {
-        let bytes = self.history.metadata().map_err(|e| Error::io(self.dir.join("history.csv"), e))?.len();
+        let bytes =
+            self.history.metadata().map_err(|e| Error::io(self.dir.join("history.csv"), e))?.len();
         Ok(Mark { history_bytes: bytes, snapshots: self.snapshots.len() })
     }
 
     /// Removes the rows and snapshots written since `mark`: the increments of a state
     /// that was taken back (a cycle-jumping check cycle that rejected its jump).
     pub fn take_back(&mut self, mark: Mark) -> Result<()> {
-        self.history.set_len(mark.history_bytes).map_err(|e| Error::io(self.dir.join("history.csv"), e))?;
+        self.history
+            .set_len(mark.history_bytes)
+            .map_err(|e| Error::io(self.dir.join("history.csv"), e))?;
         if self.snapshots.len() > mark.snapshots {
             self.snapshots.truncate(mark.snapshots);
             self.write_index()?;
@@ -346,12 +483,15 @@ fn data_array(out: &mut String, name: &str, comps: usize, values: impl Iterator<
 
 fn vtu(points: &[[f64; 3]], cells: &[Vec<usize>], cell_type: u8, point_data: &str) -> String {
     let mut out = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n");
-    writeln!(out, "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">", points.len(), cells.len()).unwrap();
+    writeln!(out, "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">", points.len(), cells.len())
+        .unwrap();
     out.push_str("<PointData>\n");
     out.push_str(point_data);
     out.push_str("</PointData>\n<Points>\n");
     data_array(&mut out, "coordinates_m", 3, points.iter().flatten().copied());
-    out.push_str("</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
+    out.push_str(
+        "</Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n",
+    );
     for c in cells {
         for n in c {
             write!(out, "{n} ").unwrap();
@@ -383,15 +523,32 @@ pub fn surface_vtu(surf: &ContactSurface, st: &State) -> String {
             cells.push(vec![k, k + 1, k + 1 + ns, k + ns]);
         }
     }
-    let global = |v: &[f64], i: usize| -> [f64; 3] { std::array::from_fn(|x| (0..3).map(|a| surf.frames[i][a][x] * v[a]).sum()) };
+    let global = |v: &[f64], i: usize| -> [f64; 3] {
+        std::array::from_fn(|x| (0..3).map(|a| surf.frames[i][a][x] * v[a]).sum())
+    };
     let n = surf.len();
     let mut pd = String::new();
     data_array(&mut pd, "pressure_Pa", 1, (0..n).map(|i| st.p[3 * i] / surf.weights[i]));
     data_array(&mut pd, "wear_gap_m", 1, st.wear.iter().copied());
     data_array(&mut pd, "status_open0_stick1_slip2", 1, st.status.iter().map(|x| *x as u8 as f64));
-    data_array(&mut pd, "traction_on_body_Pa", 3, (0..n).flat_map(|i| global(&st.p[3 * i..3 * i + 3], i).map(|v| -v / surf.weights[i])));
-    data_array(&mut pd, "displacement_m", 3, (0..n).flat_map(|i| global(&st.u[3 * i..3 * i + 3], i)));
-    data_array(&mut pd, "slip_increment_m", 3, (0..n).flat_map(|i| global(&[0.0, st.last_slip[i][0], st.last_slip[i][1]], i)));
+    data_array(
+        &mut pd,
+        "traction_on_body_Pa",
+        3,
+        (0..n).flat_map(|i| global(&st.p[3 * i..3 * i + 3], i).map(|v| -v / surf.weights[i])),
+    );
+    data_array(
+        &mut pd,
+        "displacement_m",
+        3,
+        (0..n).flat_map(|i| global(&st.u[3 * i..3 * i + 3], i)),
+    );
+    data_array(
+        &mut pd,
+        "slip_increment_m",
+        3,
+        (0..n).flat_map(|i| global(&[0.0, st.last_slip[i][0], st.last_slip[i][1]], i)),
+    );
     data_array(&mut pd, "slip_path_m", 1, st.slip_path.iter().copied());
     vtu(&points, &cells, 9, &pd)
 }
@@ -408,9 +565,16 @@ pub fn body_vtu(body: &Body, u: &[f64]) -> String {
 }
 
 fn pvd(snaps: &[Snapshot], kind: &str) -> String {
-    let mut out = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n");
+    let mut out = String::from(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n",
+    );
     for s in snaps {
-        writeln!(out, "<DataSet timestep=\"{:e}\" group=\"\" part=\"0\" file=\"{kind}_{:05}.vtu\"/>", s.time, s.index).unwrap();
+        writeln!(
+            out,
+            "<DataSet timestep=\"{:e}\" group=\"\" part=\"0\" file=\"{kind}_{:05}.vtu\"/>",
+            s.time, s.index
+        )
+        .unwrap();
     }
     out.push_str("</Collection>\n</VTKFile>\n");
     out
@@ -422,9 +586,12 @@ mod tests {
 
     /// A history with the columns `cycle_ends` reads, rows (increment, cycle, ramp, worn volume).
     fn history(name: &str, rows: &[(usize, usize, usize, f64)]) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("fretting-cycle-ends-{name}-{}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("fretting-cycle-ends-{name}-{}", std::process::id()));
         fs::create_dir_all(&dir).unwrap();
-        let mut text = String::from("increment,cycle,ramp,normal_force_N,max_pressure_Pa,stick_area_m2,worn_volume_m3\n");
+        let mut text = String::from(
+            "increment,cycle,ramp,normal_force_N,max_pressure_Pa,stick_area_m2,worn_volume_m3\n",
+        );
         for (i, c, r, w) in rows {
             writeln!(text, "{i},{c},{r},1e3,2e6,1e-4,{w:e}").unwrap();
         }
@@ -437,15 +604,35 @@ mod tests {
     /// outside cycles (cycle 0) do not count.
     #[test]
     fn cycle_ends_take_each_ramps_last_row() {
-        let rows = [(1, 0, 0, 0.0), (2, 1, 0, 1.0), (3, 1, 0, 2.0), (4, 1, 1, 2.5), (5, 2, 0, 3.0), (6, 2, 0, 4.0), (7, 2, 1, 4.5), (5, 2, 0, 3.1), (6, 2, 0, 4.1), (7, 2, 1, 4.6), (8, 3, 0, 5.0)];
+        let rows = [
+            (1, 0, 0, 0.0),
+            (2, 1, 0, 1.0),
+            (3, 1, 0, 2.0),
+            (4, 1, 1, 2.5),
+            (5, 2, 0, 3.0),
+            (6, 2, 0, 4.0),
+            (7, 2, 1, 4.5),
+            (5, 2, 0, 3.1),
+            (6, 2, 0, 4.1),
+            (7, 2, 1, 4.6),
+            (8, 3, 0, 5.0),
+        ];
         let dir = history("ends", &rows);
-        let first: Vec<(usize, usize, f64)> = cycle_ends(&dir, 0).unwrap().iter().map(|e| (e.cycle, e.increment, e.worn_volume)).collect();
+        let first: Vec<(usize, usize, f64)> = cycle_ends(&dir, 0)
+            .unwrap()
+            .iter()
+            .map(|e| (e.cycle, e.increment, e.worn_volume))
+            .collect();
         assert_eq!(first, [(1, 3, 2.0), (2, 6, 4.1)]);
-        let second: Vec<(usize, f64)> = cycle_ends(&dir, 1).unwrap().iter().map(|e| (e.cycle, e.worn_volume)).collect();
+        let second: Vec<(usize, f64)> =
+            cycle_ends(&dir, 1).unwrap().iter().map(|e| (e.cycle, e.worn_volume)).collect();
         assert_eq!(second, [(1, 2.5), (2, 4.6)]);
         // Cycle 3's first ramp complete: as many rows as cycle 2's.
         let complete = history("complete", &[&rows[..], &[(9, 3, 0, 6.0)]].concat());
-        assert_eq!(cycle_ends(&complete, 0).unwrap().last().map(|e| (e.cycle, e.worn_volume)), Some((3, 6.0)));
+        assert_eq!(
+            cycle_ends(&complete, 0).unwrap().last().map(|e| (e.cycle, e.worn_volume)),
+            Some((3, 6.0))
+        );
         for d in [dir, complete] {
             fs::remove_dir_all(d).ok();
         }
@@ -459,7 +646,10 @@ mod tests {
         fs::write(dir.join("history.csv"), text.replace("stick_area_m2", "stick")).unwrap();
         assert!(cycle_ends(&dir, 0).unwrap_err().to_string().contains("no column stick_area_m2"));
         fs::write(dir.join("history.csv"), text.replace("1e-4", "x")).unwrap();
-        assert!(cycle_ends(&dir, 0).unwrap_err().to_string().contains("line 2: column stick_area_m2 is not a number"));
+        assert!(cycle_ends(&dir, 0)
+            .unwrap_err()
+            .to_string()
+            .contains("line 2: column stick_area_m2 is not a number"));
         fs::remove_dir_all(&dir).ok();
         assert!(cycle_ends(&dir, 0).is_err());
     }
@@ -469,16 +659,23 @@ mod tests {
     /// not fit its header.
     #[test]
     fn a_resume_keeps_the_rows_before_it_and_refuses_other_columns() {
-        let dir = std::env::temp_dir().join(format!("fretting-output-resume-{}", std::process::id()));
+        let dir =
+            std::env::temp_dir().join(format!("fretting-output-resume-{}", std::process::id()));
         fs::remove_dir_all(&dir).ok();
         drop(Output::open(&dir, &[], 1.0, None).unwrap());
         let header = fs::read_to_string(dir.join("history.csv")).unwrap();
         fs::write(dir.join("history.csv"), format!("{header}1,row\n2,row\n3,row\n")).unwrap();
         drop(Output::open(&dir, &[], 1.0, Some(2)).unwrap());
-        assert_eq!(fs::read_to_string(dir.join("history.csv")).unwrap(), format!("{header}1,row\n2,row\n"));
+        assert_eq!(
+            fs::read_to_string(dir.join("history.csv")).unwrap(),
+            format!("{header}1,row\n2,row\n")
+        );
         let older = header.replace(&format!(",{}", column::WORN_VOLUME_INCREMENT), "") + "1,row\n";
         fs::write(dir.join("history.csv"), &older).unwrap();
-        let err = Output::open(&dir, &[], 1.0, Some(1)).err().expect("another version's history resumed").to_string();
+        let err = Output::open(&dir, &[], 1.0, Some(1))
+            .err()
+            .expect("another version's history resumed")
+            .to_string();
         assert!(err.contains("history.csv: its columns are not this version's"), "{err}");
         assert_eq!(fs::read_to_string(dir.join("history.csv")).unwrap(), older);
         fs::remove_dir_all(&dir).ok();

@@ -29,7 +29,10 @@ pub struct Ramp {
 pub enum Segment {
     Ramp(Ramp),
     /// `repeat` times the ramps in order.
-    Cycles { repeat: usize, ramps: Vec<Ramp> },
+    Cycles {
+        repeat: usize,
+        ramps: Vec<Ramp>,
+    },
 }
 
 /// Where the loading is at the end of an increment.
@@ -87,7 +90,9 @@ impl Program {
                     return invalid!("{where_}: duration must be positive, got {d}");
                 }
             }
-            if r.indentation.is_some() && r.normal_force.is_some() || r.tangential.is_some() && r.tangential_force.is_some() {
+            if r.indentation.is_some() && r.normal_force.is_some()
+                || r.tangential.is_some() && r.tangential_force.is_some()
+            {
                 return invalid!("{where_}: a direction is driven by a position or by a force, not both (indentation or normal-force, tangential or tangential-force)");
             }
             // Each target by its scene key, the first that is not finite named.
@@ -98,10 +103,14 @@ impl Program {
                 ("tangential-force".into(), r.tangential_force.into_iter().flatten().collect()),
             ];
             if let Some((i, _)) = r.loads.iter().find(|l| l.0 >= n_patterns) {
-                return invalid!("{where_}: load pattern {i} does not exist ({n_patterns} defined)");
+                return invalid!(
+                    "{where_}: load pattern {i} does not exist ({n_patterns} defined)"
+                );
             }
-            targets.extend(r.loads.iter().map(|&(i, v)| (format!("loads.{}", patterns[i]), vec![v])));
-            if let Some((name, v)) = targets.iter().find(|(_, v)| v.iter().any(|x| !x.is_finite())) {
+            targets
+                .extend(r.loads.iter().map(|&(i, v)| (format!("loads.{}", patterns[i]), vec![v])));
+            if let Some((name, v)) = targets.iter().find(|(_, v)| v.iter().any(|x| !x.is_finite()))
+            {
                 return invalid!("{where_}: {name} = {v:?} must be finite");
             }
             Ok(())
@@ -119,10 +128,21 @@ impl Program {
                 Segment::Cycles { ramps, .. } => ramps.as_slice(),
             };
             for r in ramps {
-                let by_force = [r.normal_force.is_some(), r.tangential_force.is_some(), r.tangential_force.is_some()];
-                let by_position = [r.indentation.is_some(), r.tangential.is_some(), r.tangential.is_some()];
+                let by_force = [
+                    r.normal_force.is_some(),
+                    r.tangential_force.is_some(),
+                    r.tangential_force.is_some(),
+                ];
+                let by_position =
+                    [r.indentation.is_some(), r.tangential.is_some(), r.tangential.is_some()];
                 for d in 0..3 {
-                    let now = if by_force[d] { Some(true) } else if by_position[d] { Some(false) } else { None };
+                    let now = if by_force[d] {
+                        Some(true)
+                    } else if by_position[d] {
+                        Some(false)
+                    } else {
+                        None
+                    };
                     match (mode[d], now) {
                         (Some(a), Some(b)) if a != b => {
                             return invalid!(
@@ -141,7 +161,10 @@ impl Program {
                 Segment::Ramp(r) => check(r, &format!("program segment {}", k + 1))?,
                 Segment::Cycles { repeat, ramps } => {
                     if *repeat == 0 || ramps.is_empty() {
-                        return invalid!("program segment {}: cycles need repeat >= 1 and at least one ramp", k + 1);
+                        return invalid!(
+                            "program segment {}: cycles need repeat >= 1 and at least one ramp",
+                            k + 1
+                        );
                     }
                     for (j, r) in ramps.iter().enumerate() {
                         check(r, &format!("program segment {}, ramp {}", k + 1, j + 1))?;
@@ -158,13 +181,26 @@ impl Program {
                 Segment::Ramp(r) => r.increments,
                 Segment::Cycles { repeat, ramps } => {
                     let per = ramps.iter().try_fold(0usize, |a, r| a.checked_add(r.increments));
-                    crate::sizes::product(&what, *repeat, per.ok_or_else(|| crate::error::Error::InvalidInput(format!("{what}: the increments per cycle overflow")))?)?
+                    crate::sizes::product(
+                        &what,
+                        *repeat,
+                        per.ok_or_else(|| {
+                            crate::error::Error::InvalidInput(format!(
+                                "{what}: the increments per cycle overflow"
+                            ))
+                        })?,
+                    )?
                 }
             };
-            total = total.checked_add(n).ok_or_else(|| crate::error::Error::InvalidInput("the load program's increments overflow".into()))?;
+            total = total.checked_add(n).ok_or_else(|| {
+                crate::error::Error::InvalidInput("the load program's increments overflow".into())
+            })?;
         }
         let per_step = std::mem::size_of::<Step>() + 8 * n_patterns;
-        crate::sizes::require(&format!("the load program's {total} increments"), crate::sizes::product("the load program", total, per_step)? as u64)?;
+        crate::sizes::require(
+            &format!("the load program's {total} increments"),
+            crate::sizes::product("the load program", total, per_step)? as u64,
+        )?;
         Ok(Program { segments, n_patterns })
     }
 
@@ -174,7 +210,9 @@ impl Program {
             .iter()
             .map(|s| match s {
                 Segment::Ramp(r) => r.increments,
-                Segment::Cycles { repeat, ramps } => repeat * ramps.iter().map(|r| r.increments).sum::<usize>(),
+                Segment::Cycles { repeat, ramps } => {
+                    repeat * ramps.iter().map(|r| r.increments).sum::<usize>()
+                }
             })
             .sum()
     }
@@ -183,13 +221,21 @@ impl Program {
     }
     /// Total number of cycles.
     pub fn cycles(&self) -> usize {
-        self.segments.iter().map(|s| if let Segment::Cycles { repeat, .. } = s { *repeat } else { 0 }).sum()
+        self.segments
+            .iter()
+            .map(|s| if let Segment::Cycles { repeat, .. } = s { *repeat } else { 0 })
+            .sum()
     }
 
     /// Every increment in order, from rest (foundation and amplitudes zero at t = 0).
     pub fn steps(&self) -> Vec<Step> {
         let mut out = Vec::with_capacity(self.len());
-        let mut at = Point { time: 0.0, foundation: Foundation::default(), force: [None; 3], amplitudes: vec![0.0; self.n_patterns] };
+        let mut at = Point {
+            time: 0.0,
+            foundation: Foundation::default(),
+            force: [None; 3],
+            amplitudes: vec![0.0; self.n_patterns],
+        };
         let mut cycle_base = 0;
         for (k, s) in self.segments.iter().enumerate() {
             match s {
@@ -197,7 +243,14 @@ impl Program {
                 Segment::Cycles { repeat, ramps } => {
                     for c in 1..=*repeat {
                         for (j, r) in ramps.iter().enumerate() {
-                            ramp_steps(r, &mut at, cycle_base + c, j, j + 1 == ramps.len(), &mut out);
+                            ramp_steps(
+                                r,
+                                &mut at,
+                                cycle_base + c,
+                                j,
+                                j + 1 == ramps.len(),
+                                &mut out,
+                            );
                         }
                     }
                     cycle_base += repeat;
@@ -208,7 +261,14 @@ impl Program {
     }
 }
 
-fn ramp_steps(r: &Ramp, at: &mut Point, cycle: usize, ramp: usize, last_of_cycle: bool, out: &mut Vec<Step>) {
+fn ramp_steps(
+    r: &Ramp,
+    at: &mut Point,
+    cycle: usize,
+    ramp: usize,
+    last_of_cycle: bool,
+    out: &mut Vec<Step>,
+) {
     let start = at.clone();
     let mut end = start.clone();
     if let Some(d) = r.indentation {
@@ -244,11 +304,26 @@ fn ramp_steps(r: &Ramp, at: &mut Point, cycle: usize, ramp: usize, last_of_cycle
                     d_t: lerp(start.foundation.d_t, end.foundation.d_t, s),
                     d_o: lerp(start.foundation.d_o, end.foundation.d_o, s),
                 },
-                force: std::array::from_fn(|d| end.force[d].map(|f| lerp(start.force[d].unwrap_or(0.0), f, s))),
-                amplitudes: start.amplitudes.iter().zip(&end.amplitudes).map(|(a, b)| lerp(*a, *b, s)).collect(),
+                force: std::array::from_fn(|d| {
+                    end.force[d].map(|f| lerp(start.force[d].unwrap_or(0.0), f, s))
+                }),
+                amplitudes: start
+                    .amplitudes
+                    .iter()
+                    .zip(&end.amplitudes)
+                    .map(|(a, b)| lerp(*a, *b, s))
+                    .collect(),
             }
         };
-        out.push(Step { number: out.len() + 1, dt, to, cycle, ramp, ramp_end: k == n, cycle_end: k == n && last_of_cycle });
+        out.push(Step {
+            number: out.len() + 1,
+            dt,
+            to,
+            cycle,
+            ramp,
+            ramp_end: k == n,
+            cycle_end: k == n && last_of_cycle,
+        });
     }
     *at = out.last().unwrap().to.clone();
 }
@@ -259,9 +334,25 @@ mod tests {
 
     #[test]
     fn cycles_expand_to_increments_through_the_turning_points() {
-        let up = Ramp { increments: 2, indentation: Some(1.0), loads: vec![(0, 4.0)], ..Default::default() };
+        let up = Ramp {
+            increments: 2,
+            indentation: Some(1.0),
+            loads: vec![(0, 4.0)],
+            ..Default::default()
+        };
         let down = Ramp { increments: 2, indentation: Some(0.0), ..Default::default() };
-        let p = Program::new(vec![Segment::Ramp(Ramp { increments: 1, tangential: Some([0.5, 0.0]), ..Default::default() }), Segment::Cycles { repeat: 3, ramps: vec![up, down] }], &["Q".into()]).unwrap();
+        let p = Program::new(
+            vec![
+                Segment::Ramp(Ramp {
+                    increments: 1,
+                    tangential: Some([0.5, 0.0]),
+                    ..Default::default()
+                }),
+                Segment::Cycles { repeat: 3, ramps: vec![up, down] },
+            ],
+            &["Q".into()],
+        )
+        .unwrap();
         assert_eq!((p.len(), p.cycles()), (13, 3));
         let s = p.steps();
         assert_eq!(s.len(), 13);
@@ -280,11 +371,29 @@ mod tests {
     fn rejects_bad_programs() {
         let e = Program::new(vec![], &[]).unwrap_err();
         assert!(e.to_string().contains("empty"));
-        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 0, ..Default::default() })], &[]).unwrap_err();
+        let e =
+            Program::new(vec![Segment::Ramp(Ramp { increments: 0, ..Default::default() })], &[])
+                .unwrap_err();
         assert!(e.to_string().contains("segment 1: increments"), "{e}");
-        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, loads: vec![(2, 1.0)], ..Default::default() })], &["Q".into()]).unwrap_err();
+        let e = Program::new(
+            vec![Segment::Ramp(Ramp {
+                increments: 1,
+                loads: vec![(2, 1.0)],
+                ..Default::default()
+            })],
+            &["Q".into()],
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("pattern 2"), "{e}");
-        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, indentation: Some(f64::NAN), ..Default::default() })], &[]).unwrap_err();
+        let e = Program::new(
+            vec![Segment::Ramp(Ramp {
+                increments: 1,
+                indentation: Some(f64::NAN),
+                ..Default::default()
+            })],
+            &[],
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("finite"), "{e}");
     }
 
@@ -292,15 +401,61 @@ mod tests {
     fn force_driven_directions_ramp_from_rest_and_keep_their_drive() {
         let press = Ramp { increments: 2, normal_force: Some(10.0), ..Default::default() };
         let slide = Ramp { increments: 2, tangential: Some([1.0, 0.0]), ..Default::default() };
-        let p = Program::new(vec![Segment::Ramp(press.clone()), Segment::Cycles { repeat: 2, ramps: vec![slide.clone()] }], &[]).unwrap();
+        let p = Program::new(
+            vec![
+                Segment::Ramp(press.clone()),
+                Segment::Cycles { repeat: 2, ramps: vec![slide.clone()] },
+            ],
+            &[],
+        )
+        .unwrap();
         let s = p.steps();
-        assert_eq!(s[0].to.drive(), [Drive::Force(5.0), Drive::Position(0.0), Drive::Position(0.0)]);
-        assert_eq!(s[3].to.drive(), [Drive::Force(10.0), Drive::Position(1.0), Drive::Position(0.0)], "the force is held");
-        let e = Program::new(vec![Segment::Ramp(press.clone()), Segment::Ramp(Ramp { increments: 1, indentation: Some(1e-5), ..Default::default() })], &[]).unwrap_err();
-        assert!(e.to_string().contains("normal direction is driven by force before and by position here"), "{e}");
-        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, indentation: Some(1e-5), normal_force: Some(1.0), ..Default::default() })], &[]).unwrap_err();
+        assert_eq!(
+            s[0].to.drive(),
+            [Drive::Force(5.0), Drive::Position(0.0), Drive::Position(0.0)]
+        );
+        assert_eq!(
+            s[3].to.drive(),
+            [Drive::Force(10.0), Drive::Position(1.0), Drive::Position(0.0)],
+            "the force is held"
+        );
+        let e = Program::new(
+            vec![
+                Segment::Ramp(press.clone()),
+                Segment::Ramp(Ramp {
+                    increments: 1,
+                    indentation: Some(1e-5),
+                    ..Default::default()
+                }),
+            ],
+            &[],
+        )
+        .unwrap_err();
+        assert!(
+            e.to_string()
+                .contains("normal direction is driven by force before and by position here"),
+            "{e}"
+        );
+        let e = Program::new(
+            vec![Segment::Ramp(Ramp {
+                increments: 1,
+                indentation: Some(1e-5),
+                normal_force: Some(1.0),
+                ..Default::default()
+            })],
+            &[],
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("not both"), "{e}");
-        let e = Program::new(vec![Segment::Ramp(Ramp { increments: 1, tangential_force: Some([f64::NAN, 0.0]), ..Default::default() })], &[]).unwrap_err();
+        let e = Program::new(
+            vec![Segment::Ramp(Ramp {
+                increments: 1,
+                tangential_force: Some([f64::NAN, 0.0]),
+                ..Default::default()
+            })],
+            &[],
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("finite"), "{e}");
     }
 }

@@ -23,15 +23,28 @@ pub struct HeightMap {
 }
 
 impl HeightMap {
-    pub fn new(origin: [f64; 2], spacing: [f64; 2], n: [usize; 2], h: Vec<f64>) -> Result<HeightMap> {
+    pub fn new(
+        origin: [f64; 2],
+        spacing: [f64; 2],
+        n: [usize; 2],
+        h: Vec<f64>,
+    ) -> Result<HeightMap> {
         if n[0] < 2 || n[1] < 2 || h.len() != n[0] * n[1] {
             return invalid!("a height map needs at least 2 x 2 samples and nx * ny heights, got {} x {} and {} heights", n[0], n[1], h.len());
         }
-        if spacing.iter().any(|s| !(*s > 0.0 && s.is_finite())) || origin.iter().any(|o| !o.is_finite()) {
+        if spacing.iter().any(|s| !(*s > 0.0 && s.is_finite()))
+            || origin.iter().any(|o| !o.is_finite())
+        {
             return invalid!("height map spacing {spacing:?} must be positive and finite, origin {origin:?} finite");
         }
         if let Some(k) = h.iter().position(|v| !v.is_finite()) {
-            return Err(Error::NonFinite(format!("height map sample {} (row {}, column {}) is {}", k, k / n[0], k % n[0], h[k])));
+            return Err(Error::NonFinite(format!(
+                "height map sample {} (row {}, column {}) is {}",
+                k,
+                k / n[0],
+                k % n[0],
+                h[k]
+            )));
         }
         let max = h.iter().copied().fold(f64::MIN, f64::max);
         Ok(HeightMap { origin, spacing, n, h, max })
@@ -42,7 +55,12 @@ impl HeightMap {
     pub fn read(path: &Path, origin: [f64; 2], spacing: [f64; 2]) -> Result<HeightMap> {
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
         let context = |e: Error| e.context(format!("height map {}", path.display()));
-        let (n, h) = if path.extension().is_some_and(|e| e == "npy") { parse_npy(&bytes) } else { parse_csv(&bytes) }.map_err(context)?;
+        let (n, h) = if path.extension().is_some_and(|e| e == "npy") {
+            parse_npy(&bytes)
+        } else {
+            parse_csv(&bytes)
+        }
+        .map_err(context)?;
         HeightMap::new(origin, spacing, n, h).map_err(context)
     }
 
@@ -64,13 +82,17 @@ impl HeightMap {
 
     /// The rectangle the samples span, `[[x0, x1], [y0, y1]]`.
     pub fn extent(&self) -> [[f64; 2]; 2] {
-        std::array::from_fn(|d| [self.origin[d], self.origin[d] + (self.n[d] - 1) as f64 * self.spacing[d]])
+        std::array::from_fn(|d| {
+            [self.origin[d], self.origin[d] + (self.n[d] - 1) as f64 * self.spacing[d]]
+        })
     }
 
     /// Whether `(x, y)` lies on the map (within 1e-9 of a spacing).
     pub fn covers(&self, x: f64, y: f64) -> bool {
         let e = self.extent();
-        [x, y].iter().enumerate().all(|(d, &c)| c >= e[d][0] - 1e-9 * self.spacing[d] && c <= e[d][1] + 1e-9 * self.spacing[d])
+        [x, y].iter().enumerate().all(|(d, &c)| {
+            c >= e[d][0] - 1e-9 * self.spacing[d] && c <= e[d][1] + 1e-9 * self.spacing[d]
+        })
     }
 
     /// The bilinear interpolation of the samples at `(x, y)` (clamped onto the map:
@@ -83,7 +105,8 @@ impl HeightMap {
         };
         let ((i, fx), (j, fy)) = (cell(x, 0), cell(y, 1));
         let v = |a: usize, b: usize| self.h[a + self.n[0] * b];
-        (1.0 - fy) * ((1.0 - fx) * v(i, j) + fx * v(i + 1, j)) + fy * ((1.0 - fx) * v(i, j + 1) + fx * v(i + 1, j + 1))
+        (1.0 - fy) * ((1.0 - fx) * v(i, j) + fx * v(i + 1, j))
+            + fy * ((1.0 - fx) * v(i, j + 1) + fx * v(i + 1, j + 1))
     }
 
     /// The gap of the roughness at `(x, y)`: `max h - h(x, y) >= 0`.
@@ -93,7 +116,8 @@ impl HeightMap {
 }
 
 fn parse_csv(bytes: &[u8]) -> Result<([usize; 2], Vec<f64>)> {
-    let text = std::str::from_utf8(bytes).map_err(|_| Error::InvalidInput("not UTF-8 text".into()))?;
+    let text =
+        std::str::from_utf8(bytes).map_err(|_| Error::InvalidInput("not UTF-8 text".into()))?;
     let mut h = vec![];
     let mut nx = 0;
     let mut ny = 0;
@@ -102,10 +126,21 @@ fn parse_csv(bytes: &[u8]) -> Result<([usize; 2], Vec<f64>)> {
         if ny == 0 {
             nx = row.len();
         } else if row.len() != nx {
-            return invalid!("line {}: {} values, the first row has {nx}: the grid must be rectangular", j + 1, row.len());
+            return invalid!(
+                "line {}: {} values, the first row has {nx}: the grid must be rectangular",
+                j + 1,
+                row.len()
+            );
         }
         for (i, v) in row.iter().enumerate() {
-            h.push(v.trim().parse::<f64>().map_err(|_| Error::InvalidInput(format!("line {}, column {}: {:?} is not a number", j + 1, i + 1, v.trim())))?);
+            h.push(v.trim().parse::<f64>().map_err(|_| {
+                Error::InvalidInput(format!(
+                    "line {}, column {}: {:?} is not a number",
+                    j + 1,
+                    i + 1,
+                    v.trim()
+                ))
+            })?);
         }
         ny += 1;
     }
@@ -117,22 +152,66 @@ fn parse_npy(b: &[u8]) -> Result<([usize; 2], Vec<f64>)> {
     if b.len() < 10 || &b[..6] != b"\x93NUMPY" {
         return invalid!("not a NumPy .npy file (no \\x93NUMPY magic)");
     }
-    let (len, start) = if b[6] == 1 { (u16::from_le_bytes([b[8], b[9]]) as usize, 10) } else if b.len() >= 12 { (u32::from_le_bytes([b[8], b[9], b[10], b[11]]) as usize, 12) } else { return invalid!("truncated .npy header") };
-    let header = b.get(start..start + len).and_then(|h| std::str::from_utf8(h).ok()).ok_or_else(|| Error::InvalidInput("truncated .npy header".into()))?;
-    let field = |key: &str| header.split(&format!("'{key}':")).nth(1).map(str::trim).ok_or_else(|| Error::InvalidInput(format!(".npy header lacks '{key}': {header}")));
+    let (len, start) = if b[6] == 1 {
+        (u16::from_le_bytes([b[8], b[9]]) as usize, 10)
+    } else if b.len() >= 12 {
+        (u32::from_le_bytes([b[8], b[9], b[10], b[11]]) as usize, 12)
+    } else {
+        return invalid!("truncated .npy header");
+    };
+    let header = b
+        .get(start..start + len)
+        .and_then(|h| std::str::from_utf8(h).ok())
+        .ok_or_else(|| Error::InvalidInput("truncated .npy header".into()))?;
+    let field = |key: &str| {
+        header
+            .split(&format!("'{key}':"))
+            .nth(1)
+            .map(str::trim)
+            .ok_or_else(|| Error::InvalidInput(format!(".npy header lacks '{key}': {header}")))
+    };
     let descr = field("descr")?;
-    let size = if descr.starts_with("'<f8'") { 8 } else if descr.starts_with("'<f4'") { 4 } else { return invalid!(".npy dtype {} is not little-endian float64 or float32", descr.split(',').next().unwrap_or("")) };
+    let size = if descr.starts_with("'<f8'") {
+        8
+    } else if descr.starts_with("'<f4'") {
+        4
+    } else {
+        return invalid!(
+            ".npy dtype {} is not little-endian float64 or float32",
+            descr.split(',').next().unwrap_or("")
+        );
+    };
     if field("fortran_order")?.starts_with("True") {
         return invalid!(".npy array is in Fortran order: save it in C order (rows along y)");
     }
     let shape = field("shape")?;
-    let dims: Vec<usize> = shape.trim_start_matches('(').split(')').next().unwrap_or("").split(',').map(str::trim).filter(|s| !s.is_empty()).map(|s| s.parse::<usize>()).collect::<std::result::Result<_, _>>().map_err(|_| Error::InvalidInput(format!(".npy shape {shape} is not a tuple of sizes")))?;
-    let [ny, nx] = dims[..] else { return invalid!(".npy array has shape {dims:?}: a height map is 2-D (rows along y)") };
+    let dims: Vec<usize> = shape
+        .trim_start_matches('(')
+        .split(')')
+        .next()
+        .unwrap_or("")
+        .split(',')
+        .map(str::trim)
+        .filter(|s| !s.is_empty())
+        .map(|s| s.parse::<usize>())
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| Error::InvalidInput(format!(".npy shape {shape} is not a tuple of sizes")))?;
+    let [ny, nx] = dims[..] else {
+        return invalid!(".npy array has shape {dims:?}: a height map is 2-D (rows along y)");
+    };
     let data = &b[start + len..];
     if data.len() != nx.saturating_mul(ny).saturating_mul(size) {
-        return invalid!(".npy data holds {} bytes, shape ({ny}, {nx}) of {size}-byte floats needs {}", data.len(), nx * ny * size);
+        return invalid!(
+            ".npy data holds {} bytes, shape ({ny}, {nx}) of {size}-byte floats needs {}",
+            data.len(),
+            nx * ny * size
+        );
     }
-    let h = if size == 8 { data.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect() } else { data.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap()) as f64).collect() };
+    let h = if size == 8 {
+        data.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect()
+    } else {
+        data.chunks_exact(4).map(|c| f32::from_le_bytes(c.try_into().unwrap()) as f64).collect()
+    };
     Ok(([nx, ny], h))
 }
 
@@ -162,7 +241,10 @@ impl SelfAffine {
         let rms = match self.rms {
             Rms::Height(r) | Rms::Slope(r) => r,
         };
-        if !(self.hurst > 0.0 && self.hurst < 1.0) || !(rms > 0.0 && rms.is_finite()) || !(self.q_low > 0.0 && self.q_high > self.q_low && self.q_high.is_finite()) {
+        if !(self.hurst > 0.0 && self.hurst < 1.0)
+            || !(rms > 0.0 && rms.is_finite())
+            || !(self.q_low > 0.0 && self.q_high > self.q_low && self.q_high.is_finite())
+        {
             return invalid!("self-affine surface: need 0 < hurst < 1 (got {}), rms > 0 (got {rms}), 0 < q_low < q_high finite (got {}, {})", self.hurst, self.q_low, self.q_high);
         }
         Ok(())
@@ -171,14 +253,23 @@ impl SelfAffine {
     /// The surface on an `n[0] x n[1]` periodic grid of `spacing` starting at `origin`.
     /// The grid must resolve the spectrum: `q_high` at most the Nyquist wavenumber
     /// `pi / h`, `q_low` at least the grid's fundamental `2 pi / L`.
-    pub fn generate(&self, origin: [f64; 2], spacing: [f64; 2], n: [usize; 2]) -> Result<HeightMap> {
+    pub fn generate(
+        &self,
+        origin: [f64; 2],
+        spacing: [f64; 2],
+        n: [usize; 2],
+    ) -> Result<HeightMap> {
         self.validate()?;
         if n[0] < 4 || n[1] < 4 {
             return invalid!("a generated surface needs at least 4 x 4 samples, got {n:?}");
         }
-        crate::sizes::require(&format!("a generated surface of {} x {} samples", n[0], n[1]), crate::sizes::product("the generated surface", n[0], n[1])? as u64 * 48)?;
+        crate::sizes::require(
+            &format!("a generated surface of {} x {} samples", n[0], n[1]),
+            crate::sizes::product("the generated surface", n[0], n[1])? as u64 * 48,
+        )?;
         let nyquist = std::f64::consts::PI / spacing[0].max(spacing[1]);
-        let fundamental = 2.0 * std::f64::consts::PI / (n[0] as f64 * spacing[0]).min(n[1] as f64 * spacing[1]);
+        let fundamental =
+            2.0 * std::f64::consts::PI / (n[0] as f64 * spacing[0]).min(n[1] as f64 * spacing[1]);
         if self.q_high > nyquist * (1.0 + 1e-12) || self.q_low < fundamental * (1.0 - 1e-12) {
             return invalid!(
                 "self-affine surface: the grid resolves wavenumbers {fundamental:.4e} to {nyquist:.4e} rad/m, the spectrum asks for {:.4e} to {:.4e}",
@@ -187,7 +278,8 @@ impl SelfAffine {
         }
         let (nx, ny) = (n[0], n[1]);
         let mut rng = SplitMix(self.seed);
-        let mut field: Vec<Complex64> = (0..nx * ny).map(|_| Complex64::new(rng.gaussian(), 0.0)).collect();
+        let mut field: Vec<Complex64> =
+            (0..nx * ny).map(|_| Complex64::new(rng.gaussian(), 0.0)).collect();
         fft2(&mut field, nx, ny, false);
         let q = |k: usize, m: usize, h: f64| {
             let k = if k <= m / 2 { k as f64 } else { k as f64 - m as f64 };
@@ -196,7 +288,11 @@ impl SelfAffine {
         for j in 0..ny {
             for i in 0..nx {
                 let qq = q(i, nx, spacing[0]).hypot(q(j, ny, spacing[1]));
-                let amp = if qq >= self.q_low && qq <= self.q_high { qq.powf(-(1.0 + self.hurst)) } else { 0.0 };
+                let amp = if qq >= self.q_low && qq <= self.q_high {
+                    qq.powf(-(1.0 + self.hurst))
+                } else {
+                    0.0
+                };
                 field[i + nx * j] *= amp;
             }
         }
@@ -212,7 +308,11 @@ impl SelfAffine {
             Rms::Height(r) | Rms::Slope(r) => r,
         };
         if !(now > 0.0) {
-            return invalid!("self-affine surface: no Fourier mode of the grid lies in [{}, {}] rad/m", self.q_low, self.q_high);
+            return invalid!(
+                "self-affine surface: no Fourier mode of the grid lies in [{}, {}] rad/m",
+                self.q_low,
+                self.q_high
+            );
         }
         h.iter_mut().for_each(|v| *v *= want / now);
         HeightMap::new(origin, spacing, n, h)
@@ -231,8 +331,10 @@ pub fn rms_slope(h: &[f64], n: [usize; 2], spacing: [f64; 2]) -> f64 {
     let mut s = 0.0;
     for j in 0..ny {
         for i in 0..nx {
-            let dx = (h[(i + 1) % nx + nx * j] - h[(i + nx - 1) % nx + nx * j]) / (2.0 * spacing[0]);
-            let dy = (h[i + nx * ((j + 1) % ny)] - h[i + nx * ((j + ny - 1) % ny)]) / (2.0 * spacing[1]);
+            let dx =
+                (h[(i + 1) % nx + nx * j] - h[(i + nx - 1) % nx + nx * j]) / (2.0 * spacing[0]);
+            let dy =
+                (h[i + nx * ((j + 1) % ny)] - h[i + nx * ((j + ny - 1) % ny)]) / (2.0 * spacing[1]);
             s += dx * dx + dy * dy;
         }
     }
@@ -242,7 +344,11 @@ pub fn rms_slope(h: &[f64], n: [usize; 2], spacing: [f64; 2]) -> f64 {
 /// In-place 2-D FFT of a row-major `nx x ny` field (inverse scaled by 1 / (nx ny)).
 pub fn fft2(a: &mut [Complex64], nx: usize, ny: usize, inverse: bool) {
     let mut planner = FftPlanner::<f64>::new();
-    let (fx, fy) = if inverse { (planner.plan_fft_inverse(nx), planner.plan_fft_inverse(ny)) } else { (planner.plan_fft_forward(nx), planner.plan_fft_forward(ny)) };
+    let (fx, fy) = if inverse {
+        (planner.plan_fft_inverse(nx), planner.plan_fft_inverse(ny))
+    } else {
+        (planner.plan_fft_forward(nx), planner.plan_fft_forward(ny))
+    };
     for row in a.chunks_mut(nx) {
         fx.process(row);
     }
@@ -292,7 +398,8 @@ mod tests {
         let mut rings = vec![(0.0, 0usize); nx];
         for j in 0..ny {
             for i in 0..nx {
-                let k = |k: usize, n: usize| if k <= n / 2 { k as f64 } else { k as f64 - n as f64 };
+                let k =
+                    |k: usize, n: usize| if k <= n / 2 { k as f64 } else { k as f64 - n as f64 };
                 let q = dq * k(i, nx).hypot(k(j, ny));
                 let r = (q / dq).round() as usize;
                 if r > 0 && r < rings.len() {
@@ -301,7 +408,12 @@ mod tests {
                 }
             }
         }
-        rings.iter().enumerate().filter(|(_, (_, c))| *c > 0).map(|(r, (s, c))| (r as f64 * dq, s / *c as f64)).collect()
+        rings
+            .iter()
+            .enumerate()
+            .filter(|(_, (_, c))| *c > 0)
+            .map(|(r, (s, c))| (r as f64 * dq, s / *c as f64))
+            .collect()
     }
 
     #[test]
@@ -310,33 +422,74 @@ mod tests {
         let (n, h) = (256usize, 1e-6);
         let q0 = 2.0 * std::f64::consts::PI / (n as f64 * h);
         for hurst in [0.3, 0.8] {
-            let s = SelfAffine { hurst, rms: Rms::Height(1e-7), q_low: 4.0 * q0, q_high: 64.0 * q0, seed: 42 };
+            let s = SelfAffine {
+                hurst,
+                rms: Rms::Height(1e-7),
+                q_low: 4.0 * q0,
+                q_high: 64.0 * q0,
+                seed: 42,
+            };
             let m = s.generate([0.0, 0.0], [h, h], [n, n]).unwrap();
             assert!((rms_height(&m.h) / 1e-7 - 1.0).abs() < 1e-12, "rms height exact by scaling");
             // Least-squares slope of log PSD against log q inside the band (excluding its
             // edge rings): -2 (1 + H) within 0.1 (256^2 samples: about 40 000 modes, so the
             // ring means scatter by a few per cent).
-            let pts: Vec<(f64, f64)> = radial_psd(&m).into_iter().filter(|(q, _)| *q >= 5.0 * q0 && *q <= 60.0 * q0).map(|(q, p)| (q.ln(), p.ln())).collect();
-            let (mx, my) = (pts.iter().map(|p| p.0).sum::<f64>() / pts.len() as f64, pts.iter().map(|p| p.1).sum::<f64>() / pts.len() as f64);
-            let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
+            let pts: Vec<(f64, f64)> = radial_psd(&m)
+                .into_iter()
+                .filter(|(q, _)| *q >= 5.0 * q0 && *q <= 60.0 * q0)
+                .map(|(q, p)| (q.ln(), p.ln()))
+                .collect();
+            let (mx, my) = (
+                pts.iter().map(|p| p.0).sum::<f64>() / pts.len() as f64,
+                pts.iter().map(|p| p.1).sum::<f64>() / pts.len() as f64,
+            );
+            let slope = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>()
+                / pts.iter().map(|p| (p.0 - mx).powi(2)).sum::<f64>();
             println!("H = {hurst}: PSD slope {slope:.4} (expected {:.4})", -2.0 * (1.0 + hurst));
-            assert!((slope + 2.0 * (1.0 + hurst)).abs() < 0.1, "H = {hurst}: PSD slope {slope}, expected {}", -2.0 * (1.0 + hurst));
+            assert!(
+                (slope + 2.0 * (1.0 + hurst)).abs() < 0.1,
+                "H = {hurst}: PSD slope {slope}, expected {}",
+                -2.0 * (1.0 + hurst)
+            );
             // Nothing outside the band.
-            let outside: f64 = radial_psd(&m).iter().filter(|(q, _)| *q < 3.5 * q0 || *q > 66.0 * q0).map(|p| p.1).sum();
+            let outside: f64 = radial_psd(&m)
+                .iter()
+                .filter(|(q, _)| *q < 3.5 * q0 || *q > 66.0 * q0)
+                .map(|p| p.1)
+                .sum();
             let inside: f64 = radial_psd(&m).iter().map(|p| p.1).sum();
             assert!(outside < 1e-20 * inside, "power outside the band: {outside} of {inside}");
         }
-        let slope = SelfAffine { hurst: 0.8, rms: Rms::Slope(0.1), q_low: 4.0 * q0, q_high: 64.0 * q0, seed: 1 }.generate([0.0, 0.0], [h, h], [n, n]).unwrap();
+        let slope = SelfAffine {
+            hurst: 0.8,
+            rms: Rms::Slope(0.1),
+            q_low: 4.0 * q0,
+            q_high: 64.0 * q0,
+            seed: 1,
+        }
+        .generate([0.0, 0.0], [h, h], [n, n])
+        .unwrap();
         assert!((rms_slope(&slope.h, slope.n, slope.spacing) / 0.1 - 1.0).abs() < 1e-12);
     }
 
     #[test]
     fn generation_is_reproducible_from_the_seed() {
-        let s = SelfAffine { hurst: 0.7, rms: Rms::Height(1e-6), q_low: 2.0 * std::f64::consts::PI / 32e-6, q_high: 2.0 * std::f64::consts::PI / 4e-6, seed: 9 };
+        let s = SelfAffine {
+            hurst: 0.7,
+            rms: Rms::Height(1e-6),
+            q_low: 2.0 * std::f64::consts::PI / 32e-6,
+            q_high: 2.0 * std::f64::consts::PI / 4e-6,
+            seed: 9,
+        };
         let a = s.generate([0.0, 0.0], [1e-6, 1e-6], [32, 32]).unwrap();
         assert_eq!(a, s.generate([0.0, 0.0], [1e-6, 1e-6], [32, 32]).unwrap());
-        assert_ne!(a.h, SelfAffine { seed: 10, ..s }.generate([0.0, 0.0], [1e-6, 1e-6], [32, 32]).unwrap().h);
-        let e = SelfAffine { q_high: 1e7, ..s }.generate([0.0, 0.0], [1e-6, 1e-6], [32, 32]).unwrap_err();
+        assert_ne!(
+            a.h,
+            SelfAffine { seed: 10, ..s }.generate([0.0, 0.0], [1e-6, 1e-6], [32, 32]).unwrap().h
+        );
+        let e = SelfAffine { q_high: 1e7, ..s }
+            .generate([0.0, 0.0], [1e-6, 1e-6], [32, 32])
+            .unwrap_err();
         assert!(e.to_string().contains("the grid resolves"), "{e}");
         assert!(SelfAffine { hurst: 1.2, ..s }.validate().is_err());
     }
@@ -345,7 +498,9 @@ mod tests {
     fn bilinear_sampling_and_the_gap() {
         // h = 2 x + 3 y (bilinear data is reproduced exactly).
         let (nx, ny) = (4, 3);
-        let h: Vec<f64> = (0..ny).flat_map(|j| (0..nx).map(move |i| 2.0 * (0.1 * i as f64) + 3.0 * (0.2 * j as f64))).collect();
+        let h: Vec<f64> = (0..ny)
+            .flat_map(|j| (0..nx).map(move |i| 2.0 * (0.1 * i as f64) + 3.0 * (0.2 * j as f64)))
+            .collect();
         let m = HeightMap::new([0.0, 0.0], [0.1, 0.2], [nx, ny], h).unwrap();
         for (x, y) in [(0.0, 0.0), (0.05, 0.1), (0.3, 0.4), (0.123, 0.321)] {
             assert!((m.at(x, y) - (2.0 * x + 3.0 * y)).abs() < 1e-14, "({x}, {y})");
@@ -359,7 +514,13 @@ mod tests {
     fn reads_csv_and_npy_and_refuses_bad_files() {
         let dir = std::env::temp_dir().join(format!("fretting-roughness-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        let m = HeightMap::new([0.0, 0.0], [1e-6, 2e-6], [3, 2], vec![1e-7, 2e-7, 3e-7, -1e-7, 0.0, 5e-8]).unwrap();
+        let m = HeightMap::new(
+            [0.0, 0.0],
+            [1e-6, 2e-6],
+            [3, 2],
+            vec![1e-7, 2e-7, 3e-7, -1e-7, 0.0, 5e-8],
+        )
+        .unwrap();
         let csv = dir.join("h.csv");
         m.write_csv(&csv).unwrap();
         assert_eq!(HeightMap::read(&csv, [0.0, 0.0], [1e-6, 2e-6]).unwrap(), m);
@@ -388,9 +549,14 @@ mod tests {
         let mut short = npy.clone();
         short.truncate(npy.len() - 8);
         std::fs::write(dir.join("short.npy"), &short).unwrap();
-        let e = HeightMap::read(&dir.join("short.npy"), [0.0, 0.0], [1e-6, 1e-6]).unwrap_err().to_string();
+        let e = HeightMap::read(&dir.join("short.npy"), [0.0, 0.0], [1e-6, 1e-6])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("needs 48"), "{e}");
-        assert!(HeightMap::read(&dir.join("missing.csv"), [0.0, 0.0], [1e-6, 1e-6]).unwrap_err().to_string().contains("missing.csv"));
+        assert!(HeightMap::read(&dir.join("missing.csv"), [0.0, 0.0], [1e-6, 1e-6])
+            .unwrap_err()
+            .to_string()
+            .contains("missing.csv"));
         std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -3,10 +3,10 @@
 //! here prints: a caller that shows progress listens to the `Event`s.
 use crate::checkpoint::{Hasher, Kind, Reader, Writer};
 use crate::error::{invalid, Error, Result};
+use crate::newton::Frozen;
 use crate::output::Output;
 use crate::program::Step;
 use crate::scene::Scene;
-use crate::newton::Frozen;
 use crate::stepping::{Load, Solver, Start, StepReport};
 use std::path::Path;
 use std::time::Instant;
@@ -191,7 +191,12 @@ fn same_phase(steps: &[Step]) -> Vec<Option<usize>> {
     let mut out = vec![None; steps.len()];
     for (c, now) in &cycles {
         if let Some(before) = cycles.get(&(c - 1)) {
-            if before.len() == now.len() && before.iter().zip(now).all(|(&a, &b)| steps[a].ramp == steps[b].ramp && steps[a].dt == steps[b].dt) {
+            if before.len() == now.len()
+                && before
+                    .iter()
+                    .zip(now)
+                    .all(|(&a, &b)| steps[a].ramp == steps[b].ramp && steps[a].dt == steps[b].dt)
+            {
                 now.iter().zip(before).for_each(|(&b, &a)| out[b] = Some(a));
             }
         }
@@ -210,7 +215,12 @@ impl Run {
     pub fn sharing(scene: Scene, text: &str, like: Option<&Run>) -> Result<Run> {
         let t0 = Instant::now();
         let solver = match like {
-            Some(like) => scene.model.solver_sharing(scene.tribology, scene.options, &like.scene.model, &like.solver)?,
+            Some(like) => scene.model.solver_sharing(
+                scene.tribology,
+                scene.options,
+                &like.scene.model,
+                &like.solver,
+            )?,
             None => scene.model.solver(scene.tribology, scene.options)?,
         };
         let steps = scene.program.steps();
@@ -218,7 +228,22 @@ impl Run {
         let same_phase = same_phase(&steps);
         let mut referenced = vec![false; steps.len()];
         same_phase.iter().flatten().for_each(|&k| referenced[k] = true);
-        Ok(Run { scene, solver, steps, next: 0, totals: Totals::default(), setup_seconds: t0.elapsed().as_secs_f64(), steady: None, interrupted: false, scene_hash, same_phase, referenced, recent: Default::default(), jacobians: Default::default(), jumping: Default::default() })
+        Ok(Run {
+            scene,
+            solver,
+            steps,
+            next: 0,
+            totals: Totals::default(),
+            setup_seconds: t0.elapsed().as_secs_f64(),
+            steady: None,
+            interrupted: false,
+            scene_hash,
+            same_phase,
+            referenced,
+            recent: Default::default(),
+            jacobians: Default::default(),
+            jumping: Default::default(),
+        })
     }
 
     /// The run of a scene file, or of its quick variant (`Scene::quick`), sharing the
@@ -236,17 +261,25 @@ impl Run {
 
     /// Solves the next increment of the program. On error the state is the last converged one.
     pub fn step(&mut self) -> Result<(&Step, &StepReport)> {
-        let Some(step) = self.steps.get(self.next) else { return invalid!("the load program is finished") };
+        let Some(step) = self.steps.get(self.next) else {
+            return invalid!("the load program is finished");
+        };
         let t0 = Instant::now();
         let before = self.same_phase[self.next];
-        let start = before.and_then(|k| self.recent.get(&k)).map(|forces| Start { forces, jacobian: before.and_then(|k| self.jacobians.get(&k)) });
-        let report = self.solver.step_driven(step.dt, Load::Patterns(&step.to.amplitudes), step.to.drive(), start).cloned().map_err(|e| match e {
-            Error::NotConverged(mut f) => {
-                (f.increment, f.cycle) = (Some(step.number), Some(step.cycle));
-                Error::NotConverged(f)
-            }
-            e => e,
-        })?;
+        let start = before
+            .and_then(|k| self.recent.get(&k))
+            .map(|forces| Start { forces, jacobian: before.and_then(|k| self.jacobians.get(&k)) });
+        let report = self
+            .solver
+            .step_driven(step.dt, Load::Patterns(&step.to.amplitudes), step.to.drive(), start)
+            .cloned()
+            .map_err(|e| match e {
+                Error::NotConverged(mut f) => {
+                    (f.increment, f.cycle) = (Some(step.number), Some(step.cycle));
+                    Error::NotConverged(f)
+                }
+                e => e,
+            })?;
         let t = &mut self.totals;
         t.seconds += t0.elapsed().as_secs_f64();
         t.increments += 1;
@@ -268,8 +301,14 @@ impl Run {
         if sum.max_pressure > t.peak_pressure.0 {
             t.peak_pressure = (sum.max_pressure, step.number, sum.max_pressure_node);
         }
-        if step.cycle > 0 && (step.cycle != t.cycle_peak.0 || exceeds(sum.force[0], t.cycle_peak.2[0])) {
-            t.cycle_peak = (step.cycle, step.number, [sum.force[0], sum.max_pressure, sum.contact_area, sum.stick_area]);
+        if step.cycle > 0
+            && (step.cycle != t.cycle_peak.0 || exceeds(sum.force[0], t.cycle_peak.2[0]))
+        {
+            t.cycle_peak = (
+                step.cycle,
+                step.number,
+                [sum.force[0], sum.max_pressure, sum.contact_area, sum.stick_area],
+            );
         }
         if sum.edge_contact > 0 {
             t.edge_increments += 1;
@@ -301,19 +340,30 @@ impl Run {
     /// telling `observe` what happens; returns the summary (also written to
     /// `dir/summary.txt`). A failed increment leaves the last converged state in
     /// `dir/checkpoint.bin`.
-    pub fn execute(&mut self, dir: &Path, opts: &RunOptions, observe: &mut dyn FnMut(&Run, Event)) -> Result<String> {
+    pub fn execute(
+        &mut self,
+        dir: &Path,
+        opts: &RunOptions,
+        observe: &mut dyn FnMut(&Run, Event),
+    ) -> Result<String> {
         let wall = Instant::now();
         if opts.resume {
             let path = dir.join("checkpoint.bin");
             let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
-            self.resume(&bytes).map_err(|e| e.context(format!("resume from {}", path.display())))?;
+            self.resume(&bytes)
+                .map_err(|e| e.context(format!("resume from {}", path.display())))?;
         }
         if !opts.resume {
             self.claim(dir, opts.replace)?;
         }
         let (first, computed) = (self.next, self.totals.increments);
         let names: Vec<String> = self.scene.model.patterns.iter().map(|p| p.name.clone()).collect();
-        let mut output = Output::open(dir, &names, self.scene.model.modelled_fraction(), opts.resume.then_some(self.next))?;
+        let mut output = Output::open(
+            dir,
+            &names,
+            self.scene.model.modelled_fraction(),
+            opts.resume.then_some(self.next),
+        )?;
         observe(self, Event::Start);
         let mut last_checkpoint = Instant::now();
         // Whether the run has moved on since its last checkpoint (a fresh run has none yet).
@@ -321,16 +371,23 @@ impl Run {
         let mut reference: Option<Vec<f64>> = None;
         let mut check_mark = None;
         self.interrupted = false;
-        while !self.is_done() && self.steady.is_none() && opts.stop_after.is_none_or(|n| self.next - first < n) {
+        while !self.is_done()
+            && self.steady.is_none()
+            && opts.stop_after.is_none_or(|n| self.next - first < n)
+        {
             if opts.interrupt.is_some_and(|flag| flag.load(std::sync::atomic::Ordering::Relaxed)) {
                 self.interrupted = true;
                 break;
             }
             let cycle = self.steps[self.next].cycle;
-            if opts.jump.is_some() && cycle > 0 && (self.next == 0 || self.steps[self.next - 1].cycle != cycle) {
+            if opts.jump.is_some()
+                && cycle > 0
+                && (self.next == 0 || self.steps[self.next - 1].cycle != cycle)
+            {
                 self.jumping.start = Some(self.solver.state().clone());
                 // A check cycle's rows and snapshots go if it takes its jump back.
-                check_mark = if self.jumping.pending.is_some() { Some(output.mark()?) } else { None };
+                check_mark =
+                    if self.jumping.pending.is_some() { Some(output.mark()?) } else { None };
             }
             let step = match self.step() {
                 Ok((step, _)) => step.clone(),
@@ -348,20 +405,36 @@ impl Run {
             };
             unsaved = true;
             let state = self.solver.state();
-            output.record(&step, &self.scene.model.surface, state, &self.solver.summary(), self.totals.seconds)?;
+            output.record(
+                &step,
+                &self.scene.model.surface,
+                state,
+                &self.solver.summary(),
+                self.totals.seconds,
+            )?;
             let out_point = self.scene.is_output(&step);
             if out_point {
                 let body = match self.scene.file.output.body {
-                    true => Some((self.scene.model.fe_body("output.body")?, self.displacement(&step)?)),
+                    true => {
+                        Some((self.scene.model.fe_body("output.body")?, self.displacement(&step)?))
+                    }
                     false => None,
                 };
-                output.snapshot(&step, &self.scene.model.surface, state, body.as_ref().map(|(b, u)| (*b, u.as_slice())))?;
+                output.snapshot(
+                    &step,
+                    &self.scene.model.surface,
+                    state,
+                    body.as_ref().map(|(b, u)| (*b, u.as_slice())),
+                )?;
             }
-            if let (Some(tol), true) = (opts.until_steady, step.cycle > 0 && step.ramp == 0 && step.ramp_end) {
+            if let (Some(tol), true) =
+                (opts.until_steady, step.cycle > 0 && step.ramp == 0 && step.ramp_end)
+            {
                 let p = self.solver.pressure();
                 if let Some(q) = &reference {
                     let top = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                    let change = p.iter().zip(q).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / top.max(f64::MIN_POSITIVE);
+                    let change = p.iter().zip(q).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+                        / top.max(f64::MIN_POSITIVE);
                     if change < tol {
                         self.steady = Some((step.cycle, change));
                     }
@@ -393,7 +466,12 @@ impl Run {
         if unsaved {
             output.checkpoint(&self.checkpoint())?;
         }
-        let summary = self.summary(self.setup_seconds + wall.elapsed().as_secs_f64(), self.totals.increments - computed, output.snapshots.len(), dir);
+        let summary = self.summary(
+            self.setup_seconds + wall.elapsed().as_secs_f64(),
+            self.totals.increments - computed,
+            output.snapshots.len(),
+            dir,
+        );
         let path = dir.join("summary.txt");
         std::fs::write(&path, &summary).map_err(|e| Error::io(&path, e))?;
         Ok(summary)
@@ -407,7 +485,9 @@ impl Run {
         let Some(start) = self.jumping.start.take() else { return Ok(None) };
         let end = self.solver.state().clone();
         let rate = crate::jump::Rates::between(&start, &end);
-        let Some(Jump { size, rates: before, state, next, recent, totals }) = self.jumping.pending.take() else {
+        let Some(Jump { size, rates: before, state, next, recent, totals }) =
+            self.jumping.pending.take()
+        else {
             return Ok(Some(Judged { state: end, rates: rate, taken_back: false }));
         };
         let check = crate::jump::check(size, &before, &rate, &end.wear, tolerance);
@@ -437,13 +517,26 @@ impl Run {
         let size = self.jumping.size.max(1).min(self.jump_room(cycle));
         if size > 0 {
             // Steps per cycle: the next step starts from its phase in the cycle just done.
-            let Some(first) = self.same_phase.get(self.next).copied().flatten() else { return Ok(()) };
+            let Some(first) = self.same_phase.get(self.next).copied().flatten() else {
+                return Ok(());
+            };
             let shift = size * (self.next - first);
             self.solver.set_state(rate.advance(&end, size as f64))?;
-            self.jumping.pending = Some(Jump { size, rates: rate, state: end, next: self.next, recent: self.recent.clone(), totals: self.totals });
+            self.jumping.pending = Some(Jump {
+                size,
+                rates: rate,
+                state: end,
+                next: self.next,
+                recent: self.recent.clone(),
+                totals: self.totals,
+            });
             self.next += shift;
-            self.recent = std::mem::take(&mut self.recent).into_iter().map(|(k, v)| (k + shift, v)).collect();
-            self.jacobians = std::mem::take(&mut self.jacobians).into_iter().map(|(k, v)| (k + shift, v)).collect();
+            self.recent =
+                std::mem::take(&mut self.recent).into_iter().map(|(k, v)| (k + shift, v)).collect();
+            self.jacobians = std::mem::take(&mut self.jacobians)
+                .into_iter()
+                .map(|(k, v)| (k + shift, v))
+                .collect();
             self.jumping.jumps += 1;
             self.jumping.jumped += size;
             self.jumping.largest = self.jumping.largest.max(size);
@@ -476,11 +569,19 @@ impl Run {
     fn claim(&self, dir: &Path, replace: bool) -> Result<()> {
         let (ours, others) = crate::output::survey(dir)?;
         if !replace && !(ours.is_empty() && others.is_empty()) {
-            let older = std::fs::read(dir.join("checkpoint.bin")).ok().and_then(|b| self.progress_of(&b));
+            let older =
+                std::fs::read(dir.join("checkpoint.bin")).ok().and_then(|b| self.progress_of(&b));
             let what = match older {
-                _ if !others.is_empty() => format!("files that no run wrote ({}{})", others.iter().take(3).cloned().collect::<Vec<_>>().join(", "), if others.len() > 3 { ", ..." } else { "" }),
+                _ if !others.is_empty() => format!(
+                    "files that no run wrote ({}{})",
+                    others.iter().take(3).cloned().collect::<Vec<_>>().join(", "),
+                    if others.len() > 3 { ", ..." } else { "" }
+                ),
                 Some(next) if next == self.steps.len() => String::new(),
-                Some(next) => format!("an unfinished run of this scene (at increment {next} of {})", self.steps.len()),
+                Some(next) => format!(
+                    "an unfinished run of this scene (at increment {next} of {})",
+                    self.steps.len()
+                ),
                 None => "the results of another scene or of an older run".into(),
             };
             if !what.is_empty() {
@@ -496,7 +597,9 @@ impl Run {
     /// The next increment recorded in a run checkpoint of this scene and model, or None.
     fn progress_of(&self, bytes: &[u8]) -> Option<usize> {
         let mut r = Reader::open(bytes, Kind::Run, self.solver.fingerprint()).ok()?;
-        (r.u64().ok()? == self.scene_hash).then(|| r.count("the next increment", self.steps.len()).ok()).flatten()
+        (r.u64().ok()? == self.scene_hash)
+            .then(|| r.count("the next increment", self.steps.len()).ok())
+            .flatten()
     }
 
     /// The body's displacement on its free DOFs at the current state under the loads of `step`.
@@ -564,7 +667,9 @@ impl Run {
     fn entry_warning(&self) -> String {
         let t = &self.totals;
         let share = t.entry_worn_volume / t.worn_volume;
-        if self.solver.options().entry != crate::stepping::Entry::Increment || !(share > ENTRY_WARNING) {
+        if self.solver.options().entry != crate::stepping::Entry::Increment
+            || !(share > ENTRY_WARNING)
+        {
             return String::new();
         }
         format!(
@@ -580,7 +685,9 @@ impl Run {
     fn rule_warning(&self) -> String {
         let t = &self.totals;
         let share = t.rule_excess / t.worn_volume;
-        if self.solver.options().wear_rule != crate::stepping::WearRule::Implicit || !(share.abs() > RULE_WARNING) {
+        if self.solver.options().wear_rule != crate::stepping::WearRule::Implicit
+            || !(share.abs() > RULE_WARNING)
+        {
             return String::new();
         }
         format!(
@@ -676,9 +783,21 @@ impl Run {
             None => (self.next, self.solver.state(), &self.recent, j.jumps, j.jumped),
         };
         let mut w = Writer::new(Kind::Run, self.solver.fingerprint());
-        w.u64(self.scene_hash).usize(next).usize(t.increments).usize(t.iterations).usize(t.line_search_reductions).usize(t.krylov_iterations).usize(t.chord_steps).usize(t.max_iterations).f64(t.seconds);
+        w.u64(self.scene_hash)
+            .usize(next)
+            .usize(t.increments)
+            .usize(t.iterations)
+            .usize(t.line_search_reductions)
+            .usize(t.krylov_iterations)
+            .usize(t.chord_steps)
+            .usize(t.max_iterations)
+            .f64(t.seconds);
         w.usize(t.edge_increments).usize(t.first_edge_increment);
-        w.f64(t.peak_force.0).usize(t.peak_force.1).f64(t.peak_pressure.0).usize(t.peak_pressure.1).usize(t.peak_pressure.2);
+        w.f64(t.peak_force.0)
+            .usize(t.peak_force.1)
+            .f64(t.peak_pressure.0)
+            .usize(t.peak_pressure.1)
+            .usize(t.peak_pressure.2);
         w.usize(t.cycle_peak.0).usize(t.cycle_peak.1).f64s(&t.cycle_peak.2);
         w.f64(t.worn_volume).f64(t.entry_worn_volume).f64(t.rule_excess);
         state.write(&mut w);
@@ -688,7 +807,11 @@ impl Run {
         }
         // The factored systems, so that a resumed run takes the same chord steps (none
         // before a pending jump: the run resumes from before it).
-        let jacobians = if j.pending.is_some() { Default::default() } else { self.jacobians.iter().collect::<Vec<_>>() };
+        let jacobians = if j.pending.is_some() {
+            Default::default()
+        } else {
+            self.jacobians.iter().collect::<Vec<_>>()
+        };
         w.usize(jacobians.len());
         for (k, f) in jacobians {
             w.usize(*k);
@@ -715,18 +838,31 @@ impl Run {
             max_iterations: count(&mut r, "max iterations")?,
             seconds: r.f64("seconds")?,
             edge_increments: count(&mut r, "increments with contact on the patch edge")?,
-            first_edge_increment: r.count("the first increment with contact on the patch edge", self.steps.len())?,
-            peak_force: (r.f64("the largest normal force")?, r.count("its increment", self.steps.len())?),
-            peak_pressure: (r.f64("the largest pressure")?, r.count("its increment", self.steps.len())?, r.count("its node", self.solver.n_nodes().saturating_sub(1))?),
-            cycle_peak: (r.count("the latest cycle", self.steps.len())?, r.count("its peak increment", self.steps.len())?, {
-                let v = r.f64s("its peak state", 4)?;
-                [v[0], v[1], v[2], v[3]]
-            }),
+            first_edge_increment: r
+                .count("the first increment with contact on the patch edge", self.steps.len())?,
+            peak_force: (
+                r.f64("the largest normal force")?,
+                r.count("its increment", self.steps.len())?,
+            ),
+            peak_pressure: (
+                r.f64("the largest pressure")?,
+                r.count("its increment", self.steps.len())?,
+                r.count("its node", self.solver.n_nodes().saturating_sub(1))?,
+            ),
+            cycle_peak: (
+                r.count("the latest cycle", self.steps.len())?,
+                r.count("its peak increment", self.steps.len())?,
+                {
+                    let v = r.f64s("its peak state", 4)?;
+                    [v[0], v[1], v[2], v[3]]
+                },
+            ),
             worn_volume: r.f64("the volume worn increment by increment")?,
             entry_worn_volume: r.f64("the volume worn in contact-entry increments")?,
             rule_excess: r.f64("the wear rule's excess over the trapezoidal rule")?,
         };
-        let state = crate::state::State::read(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid())?;
+        let state =
+            crate::state::State::read(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid())?;
         let len = 3 * self.solver.n_nodes() + self.solver.bulk().n_rigid();
         let mut recent = std::collections::BTreeMap::new();
         for _ in 0..r.count("stored cycle starts", self.steps.len())? {
@@ -737,7 +873,10 @@ impl Run {
         for _ in 0..r.count("stored Newton systems", self.steps.len())? {
             let k = r.count("a stored step", self.steps.len())?;
             // Balance rows: one per rigid mode and per force-driven foundation direction.
-            jacobians.insert(k, Frozen::read(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid() + 3)?);
+            jacobians.insert(
+                k,
+                Frozen::read(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid() + 3)?,
+            );
         }
         let cycles = self.scene.program.cycles();
         let jumping = Jumping {

@@ -28,8 +28,8 @@ use crate::mesh::{geometric, uniform, BoxMesh, Face};
 use crate::model::{BodyModel, LoadPattern, Model};
 use crate::newton::Tolerance;
 use crate::program::{Program, Ramp, Segment};
-use crate::stepping::{EdgePolicy, Penalty, SolverOptions, Tribology};
 use crate::roughness::{HeightMap, Rms, SelfAffine};
+use crate::stepping::{EdgePolicy, Penalty, SolverOptions, Tribology};
 use crate::surface::{ContactSurface, Profile};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -72,9 +72,15 @@ fn counter_body(spec: &Option<CounterBodySpec>) -> Result<Option<Material>> {
     match (c.model.as_str(), c.young, c.poisson) {
         ("rigid", None, None) => Ok(None),
         ("rigid", _, _) => invalid!("counter-body: a rigid counter-body takes no young or poisson"),
-        ("half-space", Some(e), Some(nu)) => Material::new(e, nu).map(Some).map_err(|e| e.context("counter-body")),
-        ("half-space", _, _) => invalid!("counter-body: an elastic half-space needs young (Pa) and poisson"),
-        (other, _, _) => invalid!("counter-body.model: unknown model \"{other}\" (rigid, half-space)"),
+        ("half-space", Some(e), Some(nu)) => {
+            Material::new(e, nu).map(Some).map_err(|e| e.context("counter-body"))
+        }
+        ("half-space", _, _) => {
+            invalid!("counter-body: an elastic half-space needs young (Pa) and poisson")
+        }
+        (other, _, _) => {
+            invalid!("counter-body.model: unknown model \"{other}\" (rigid, half-space)")
+        }
     }
 }
 
@@ -309,7 +315,11 @@ pub struct Scene {
 }
 
 fn face(name: &str, key: &str) -> Result<Face> {
-    Face::parse(name).ok_or_else(|| Error::InvalidInput(format!("{key}: unknown face \"{name}\" (xmin, xmax, ymin, ymax, zmin, zmax)")))
+    Face::parse(name).ok_or_else(|| {
+        Error::InvalidInput(format!(
+            "{key}: unknown face \"{name}\" (xmin, xmax, ymin, ymax, zmin, zmax)"
+        ))
+    })
 }
 
 fn axis(spec: &AxisSpec, key: &str) -> Result<Vec<f64>> {
@@ -324,7 +334,11 @@ fn axis(spec: &AxisSpec, key: &str) -> Result<Vec<f64>> {
         let key = format!("{key}.segments[{k}]");
         let a = *nodes.last().unwrap();
         if s.elements == 0 || !(s.to > a) || !s.to.is_finite() {
-            return invalid!("{key}: needs elements >= 1 and to > {a}, got elements = {}, to = {}", s.elements, s.to);
+            return invalid!(
+                "{key}: needs elements >= 1 and to > {a}, got elements = {}, to = {}",
+                s.elements,
+                s.to
+            );
         }
         for (name, h) in [("first", s.first), ("last", s.last)] {
             if let Some(h) = h.filter(|h| !(*h > 0.0 && h.is_finite())) {
@@ -333,10 +347,12 @@ fn axis(spec: &AxisSpec, key: &str) -> Result<Vec<f64>> {
         }
         let seg = match (s.first, s.last) {
             (None, None) => uniform(a, s.to, s.elements),
-            (Some(h), None) => geometric(a, s.to, s.elements, h).map_err(|e| Error::InvalidInput(format!("{key}: {e}")))?,
+            (Some(h), None) => geometric(a, s.to, s.elements, h)
+                .map_err(|e| Error::InvalidInput(format!("{key}: {e}")))?,
             (None, Some(h)) => {
                 // Graded towards the end: mirror a grading from the end.
-                let g = geometric(0.0, s.to - a, s.elements, h).map_err(|e| Error::InvalidInput(format!("{key}: {e}")))?;
+                let g = geometric(0.0, s.to - a, s.elements, h)
+                    .map_err(|e| Error::InvalidInput(format!("{key}: {e}")))?;
                 g.iter().rev().map(|d| s.to - d).collect()
             }
             (Some(_), Some(_)) => return invalid!("{key}: give first or last, not both"),
@@ -350,7 +366,19 @@ fn profile(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
     if p.kind == "height-map" || p.kind == "self-affine" {
         return rough(p, dir);
     }
-    let rough_keys = [p.file.is_some(), p.spacing.is_some(), p.origin.is_some(), p.base.is_some(), p.hurst.is_some(), p.rms_height.is_some(), p.rms_slope.is_some(), p.q_low.is_some(), p.q_high.is_some(), p.seed.is_some(), p.samples.is_some()];
+    let rough_keys = [
+        p.file.is_some(),
+        p.spacing.is_some(),
+        p.origin.is_some(),
+        p.base.is_some(),
+        p.hurst.is_some(),
+        p.rms_height.is_some(),
+        p.rms_slope.is_some(),
+        p.q_low.is_some(),
+        p.q_high.is_some(),
+        p.seed.is_some(),
+        p.samples.is_some(),
+    ];
     if rough_keys.iter().any(|k| *k) {
         return invalid!("contact.profile: kind \"{}\" is smooth; file, spacing, origin, base, hurst, rms-height, rms-slope, q-low, q-high, seed and samples belong to kind = \"height-map\" or \"self-affine\"", p.kind);
     }
@@ -361,7 +389,9 @@ fn profile(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
         None => invalid!("{key}: kind \"{}\" needs {name}", p.kind),
     };
     let only = |allowed: &str| match (allowed, p.c, p.radius) {
-        ("c", _, Some(_)) | ("radius", Some(_), _) | ("", Some(_), _) | ("", _, Some(_)) => invalid!("{key}: kind \"{}\" takes no other parameter than {allowed:?}", p.kind),
+        ("c", _, Some(_)) | ("radius", Some(_), _) | ("", Some(_), _) | ("", _, Some(_)) => {
+            invalid!("{key}: kind \"{}\" takes no other parameter than {allowed:?}", p.kind)
+        }
         _ => Ok(()),
     };
     // The gap must open away from the contact point: a negative c would make it close.
@@ -398,53 +428,104 @@ fn rough(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
         return invalid!("{key}: c and radius belong to a smooth profile; give it as base = {{ kind = \"sphere\", radius = ... }}");
     }
     let base = match &p.base {
-        Some(b) if b.kind == "height-map" || b.kind == "self-affine" => return invalid!("{key}: base must be a smooth profile"),
+        Some(b) if b.kind == "height-map" || b.kind == "self-affine" => {
+            return invalid!("{key}: base must be a smooth profile")
+        }
         Some(b) => profile(b, dir).map_err(|e| e.context("contact.profile.base"))?,
         None => Profile::Flat,
     };
     let Some(spacing) = p.spacing else { return invalid!("{key} needs spacing = [hx, hy] (m)") };
     let origin = p.origin.unwrap_or([0.0, 0.0]);
     let map = if p.kind == "height-map" {
-        if [p.hurst.is_some(), p.rms_height.is_some(), p.rms_slope.is_some(), p.q_low.is_some(), p.q_high.is_some(), p.seed.is_some(), p.samples.is_some()].iter().any(|k| *k) {
+        if [
+            p.hurst.is_some(),
+            p.rms_height.is_some(),
+            p.rms_slope.is_some(),
+            p.q_low.is_some(),
+            p.q_high.is_some(),
+            p.seed.is_some(),
+            p.samples.is_some(),
+        ]
+        .iter()
+        .any(|k| *k)
+        {
             return invalid!("{key}: hurst, rms-height, rms-slope, q-low, q-high, seed and samples belong to kind = \"self-affine\"");
         }
-        let Some(file) = &p.file else { return invalid!("{key} needs file = \"heights.csv\" (or .npy)") };
+        let Some(file) = &p.file else {
+            return invalid!("{key} needs file = \"heights.csv\" (or .npy)");
+        };
         HeightMap::read(&dir.join(file), origin, spacing).map_err(|e| e.context(&key))?
     } else {
         if p.file.is_some() {
             return invalid!("{key}: file belongs to kind = \"height-map\"");
         }
-        let need = |v: Option<f64>, name: &str| v.ok_or_else(|| Error::InvalidInput(format!("{key} needs {name}")));
+        let need = |v: Option<f64>, name: &str| {
+            v.ok_or_else(|| Error::InvalidInput(format!("{key} needs {name}")))
+        };
         let rms = match (p.rms_height, p.rms_slope) {
             (Some(h), None) => Rms::Height(h),
             (None, Some(s)) => Rms::Slope(s),
             _ => return invalid!("{key} needs rms-height or rms-slope (one of them)"),
         };
         let Some(samples) = p.samples else { return invalid!("{key} needs samples = [nx, ny]") };
-        let Some(seed) = p.seed else { return invalid!("{key} needs seed (the same seed gives the same surface)") };
-        let s = SelfAffine { hurst: need(p.hurst, "hurst")?, rms, q_low: need(p.q_low, "q-low")?, q_high: need(p.q_high, "q-high")?, seed };
+        let Some(seed) = p.seed else {
+            return invalid!("{key} needs seed (the same seed gives the same surface)");
+        };
+        let s = SelfAffine {
+            hurst: need(p.hurst, "hurst")?,
+            rms,
+            q_low: need(p.q_low, "q-low")?,
+            q_high: need(p.q_high, "q-high")?,
+            seed,
+        };
         s.generate(origin, spacing, samples).map_err(|e| e.context(&key))?
     };
     Ok(Profile::Rough { base: Box::new(base), map: std::sync::Arc::new(map) })
 }
 
 fn segment(s: &SegmentSpec, names: &[String], key: &str) -> Result<Segment> {
-    let has_ramp_keys = s.increments.is_some() || s.duration.is_some() || s.indentation.is_some() || s.tangential.is_some() || s.normal_force.is_some() || s.tangential_force.is_some() || !s.loads.is_empty();
+    let has_ramp_keys = s.increments.is_some()
+        || s.duration.is_some()
+        || s.indentation.is_some()
+        || s.tangential.is_some()
+        || s.normal_force.is_some()
+        || s.tangential_force.is_some()
+        || !s.loads.is_empty();
     match s.kind.as_str() {
         "ramp" => {
             if s.repeat.is_some() || s.ramps.is_some() {
-                return invalid!("{key}: a ramp takes no repeat or ramps (those belong to kind = \"cycles\")");
+                return invalid!(
+                    "{key}: a ramp takes no repeat or ramps (those belong to kind = \"cycles\")"
+                );
             }
-            let Some(increments) = s.increments else { return invalid!("{key}: a ramp needs increments") };
-            let r = RampSpec { increments, duration: s.duration, indentation: s.indentation, tangential: s.tangential, normal_force: s.normal_force, tangential_force: s.tangential_force, loads: s.loads.clone() };
+            let Some(increments) = s.increments else {
+                return invalid!("{key}: a ramp needs increments");
+            };
+            let r = RampSpec {
+                increments,
+                duration: s.duration,
+                indentation: s.indentation,
+                tangential: s.tangential,
+                normal_force: s.normal_force,
+                tangential_force: s.tangential_force,
+                loads: s.loads.clone(),
+            };
             Ok(Segment::Ramp(ramp(&r, names, key)?))
         }
         "cycles" => {
             if has_ramp_keys {
-                return invalid!("{key}: cycles take repeat and ramps; increments and targets go in each ramp");
+                return invalid!(
+                    "{key}: cycles take repeat and ramps; increments and targets go in each ramp"
+                );
             }
-            let (Some(repeat), Some(ramps)) = (s.repeat, &s.ramps) else { return invalid!("{key}: cycles need repeat and ramps") };
-            let ramps = ramps.iter().enumerate().map(|(j, r)| ramp(r, names, &format!("{key}.ramps[{j}]"))).collect::<Result<_>>()?;
+            let (Some(repeat), Some(ramps)) = (s.repeat, &s.ramps) else {
+                return invalid!("{key}: cycles need repeat and ramps");
+            };
+            let ramps = ramps
+                .iter()
+                .enumerate()
+                .map(|(j, r)| ramp(r, names, &format!("{key}.ramps[{j}]")))
+                .collect::<Result<_>>()?;
             Ok(Segment::Cycles { repeat, ramps })
         }
         other => invalid!("{key}.kind: unknown segment \"{other}\" (ramp, cycles)"),
@@ -460,19 +541,47 @@ fn ramp(r: &RampSpec, names: &[String], key: &str) -> Result<Ramp> {
             None => invalid!("{key}.loads: no load pattern named \"{name}\" (defined: {names:?})"),
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(Ramp { increments: r.increments, duration: r.duration, indentation: r.indentation, tangential: r.tangential, normal_force: r.normal_force, tangential_force: r.tangential_force, loads })
+    Ok(Ramp {
+        increments: r.increments,
+        duration: r.duration,
+        indentation: r.indentation,
+        tangential: r.tangential,
+        normal_force: r.normal_force,
+        tangential_force: r.tangential_force,
+        loads,
+    })
 }
 
 /// The finite-element body of a scene, its contact surface and load patterns.
-fn fe_body(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profile) -> Result<(BodyModel, ContactSurface, Vec<LoadPattern>)> {
-    let Some(m) = &b.mesh else { return invalid!("body.mesh: a finite-element body needs mesh.x, mesh.y and mesh.z") };
+fn fe_body(
+    b: &BodySpec,
+    c: &ContactSpec,
+    material: Material,
+    profile: Profile,
+) -> Result<(BodyModel, ContactSurface, Vec<LoadPattern>)> {
+    let Some(m) = &b.mesh else {
+        return invalid!("body.mesh: a finite-element body needs mesh.x, mesh.y and mesh.z");
+    };
     if !b.symmetry.is_empty() || c.elements.is_some() || b.compliance.is_some() {
         return invalid!("body.symmetry, body.compliance and contact.elements belong to model = \"half-space\"; an FE body takes supports and its mesh's node lines");
     }
-    let count = |a: &AxisSpec, key: &str| a.segments.iter().try_fold(0usize, |n, s| n.checked_add(s.elements)).ok_or_else(|| Error::InvalidInput(format!("{key}: the element counts overflow")));
-    let elements = [count(&m.x, "body.mesh.x")?, count(&m.y, "body.mesh.y")?, count(&m.z, "body.mesh.z")?];
-    crate::sizes::require(&format!("body.mesh of {} x {} x {} elements", elements[0], elements[1], elements[2]), crate::mesh::assembly_bytes(elements)?)?;
-    let mesh = BoxMesh::new(axis(&m.x, "body.mesh.x")?, axis(&m.y, "body.mesh.y")?, axis(&m.z, "body.mesh.z")?)?;
+    let count = |a: &AxisSpec, key: &str| {
+        a.segments
+            .iter()
+            .try_fold(0usize, |n, s| n.checked_add(s.elements))
+            .ok_or_else(|| Error::InvalidInput(format!("{key}: the element counts overflow")))
+    };
+    let elements =
+        [count(&m.x, "body.mesh.x")?, count(&m.y, "body.mesh.y")?, count(&m.z, "body.mesh.z")?];
+    crate::sizes::require(
+        &format!("body.mesh of {} x {} x {} elements", elements[0], elements[1], elements[2]),
+        crate::mesh::assembly_bytes(elements)?,
+    )?;
+    let mesh = BoxMesh::new(
+        axis(&m.x, "body.mesh.x")?,
+        axis(&m.y, "body.mesh.y")?,
+        axis(&m.z, "body.mesh.z")?,
+    )?;
     let supports = b
         .supports
         .iter()
@@ -489,10 +598,15 @@ fn fe_body(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profile) 
         .collect::<Result<Vec<_>>>()?;
     let body = Body::new(mesh, material, supports)?;
     let contact_face = face(c.face.as_deref().unwrap_or("zmax"), "contact.face")?;
-    if let Some(k) = body.supports.iter().position(|s| matches!(s, Support::Fixed(f) | Support::Symmetry(f) if *f == contact_face)) {
+    if let Some(k) = body
+        .supports
+        .iter()
+        .position(|s| matches!(s, Support::Fixed(f) | Support::Symmetry(f) if *f == contact_face))
+    {
         return invalid!("contact.face = \"{}\" carries body.supports[{k}]: its nodes cannot move towards the foundation", c.face.as_deref().unwrap_or("zmax"));
     }
-    let surface = ContactSurface::on_face(&body.mesh, contact_face, c.region, profile).map_err(|e| Error::InvalidInput(format!("contact: {e}")))?;
+    let surface = ContactSurface::on_face(&body.mesh, contact_face, c.region, profile)
+        .map_err(|e| Error::InvalidInput(format!("contact: {e}")))?;
     held_by_contact(&body, &surface)?;
     let mut patterns = Vec::new();
     for (k, l) in b.loads.iter().enumerate() {
@@ -515,7 +629,9 @@ fn fe_body(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profile) 
                 (None, Some(t)) => t,
                 _ => return invalid!("{key}: give pressure or traction (exactly one)"),
             };
-            let part = body.traction_load(f, l.region, t).map_err(|e| Error::InvalidInput(format!("{key}: {e}")))?;
+            let part = body
+                .traction_load(f, l.region, t)
+                .map_err(|e| Error::InvalidInput(format!("{key}: {e}")))?;
             force.iter_mut().zip(part).for_each(|(a, b)| *a += b);
         }
         patterns.push(LoadPattern { name: l.name.clone(), force });
@@ -537,7 +653,10 @@ fn held_by_contact(body: &Body, surface: &ContactSurface) -> Result<()> {
     for (i, &node) in surface.nodes.iter().enumerate() {
         let n = surface.frames[i][0];
         let dofs = body.node_dofs(node);
-        let row: Vec<f64> = modes.iter().map(|r| (0..3).map(|c| dofs[c].map_or(0.0, |d| n[c] * r[d])).sum()).collect();
+        let row: Vec<f64> = modes
+            .iter()
+            .map(|r| (0..3).map(|c| dofs[c].map_or(0.0, |d| n[c] * r[d])).sum())
+            .collect();
         for a in 0..m {
             for b in 0..m {
                 ntn[(a, b)] += row[a] * row[b];
@@ -545,7 +664,11 @@ fn held_by_contact(body: &Body, surface: &ContactSurface) -> Result<()> {
         }
     }
     let eig = nalgebra::SymmetricEigen::new(ntn.clone());
-    let scale = modes.iter().map(|r| r.iter().map(|v| v * v).sum::<f64>()).fold(0.0, f64::max).max(f64::MIN_POSITIVE);
+    let scale = modes
+        .iter()
+        .map(|r| r.iter().map(|v| v * v).sum::<f64>())
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
     let free = eig.eigenvalues.iter().filter(|v| **v <= 1e-10 * scale).count();
     if free > 0 {
         return invalid!(
@@ -560,7 +683,12 @@ fn held_by_contact(body: &Body, surface: &ContactSurface) -> Result<()> {
 /// mirror image must carry the mirrored contact, so the foundation may not move across
 /// the plane (a tangential displacement along its normal) and the profile, even about
 /// s = 0 and t = 0, must be even about the plane too.
-fn symmetric(model: &Model, program: &Program, profile: &Profile, contact_face: &str) -> Result<()> {
+fn symmetric(
+    model: &Model,
+    program: &Program,
+    profile: &Profile,
+    contact_face: &str,
+) -> Result<()> {
     for (k, seg) in program.segments.iter().enumerate() {
         let ramps = match seg {
             Segment::Ramp(r) => std::slice::from_ref(r),
@@ -584,21 +712,38 @@ fn symmetric(model: &Model, program: &Program, profile: &Profile, contact_face: 
 
 /// An elastic half-space: only the contact surface, a uniform grid of
 /// `contact.elements` on `contact.region` of z = 0, symmetry planes by images.
-fn half_space(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profile) -> Result<(BodyModel, ContactSurface, Vec<LoadPattern>)> {
+fn half_space(
+    b: &BodySpec,
+    c: &ContactSpec,
+    material: Material,
+    profile: Profile,
+) -> Result<(BodyModel, ContactSurface, Vec<LoadPattern>)> {
     if b.mesh.is_some() || !b.supports.is_empty() || !b.loads.is_empty() {
         return invalid!("body.model = \"half-space\" takes no mesh, supports or loads (drive it with the foundation; symmetry planes go in body.symmetry)");
     }
     if c.face.as_deref().is_some_and(|f| f != "zmax") {
         return invalid!("contact.face: a half-space's surface is z = 0 (\"zmax\")");
     }
-    let Some(elements) = c.elements else { return invalid!("contact.elements: a half-space needs the grid of its patch, e.g. [10, 10]") };
-    crate::sizes::product("contact.elements", elements[0].saturating_add(1), elements[1].saturating_add(1))?;
+    let Some(elements) = c.elements else {
+        return invalid!(
+            "contact.elements: a half-space needs the grid of its patch, e.g. [10, 10]"
+        );
+    };
+    crate::sizes::product(
+        "contact.elements",
+        elements[0].saturating_add(1),
+        elements[1].saturating_add(1),
+    )?;
     let compliance = match b.compliance.as_deref().unwrap_or("auto") {
         "auto" => crate::halfspace::Choice::Auto,
         "dense" => crate::halfspace::Choice::Dense,
         "fft" => crate::halfspace::Choice::Fft,
         "periodic" => crate::halfspace::Choice::Periodic,
-        other => return invalid!("body.compliance: unknown choice \"{other}\" (auto, dense, fft, periodic)"),
+        other => {
+            return invalid!(
+                "body.compliance: unknown choice \"{other}\" (auto, dense, fft, periodic)"
+            )
+        }
     };
     let mut symmetry = [false; 2];
     for (k, name) in b.symmetry.iter().enumerate() {
@@ -610,7 +755,11 @@ fn half_space(b: &BodySpec, c: &ContactSpec, material: Material, profile: Profil
     }
     for a in 0..2 {
         if symmetry[a] && c.region[a][0] != 0.0 {
-            return invalid!("contact.region: with the symmetry plane {} = 0 the patch must start at 0, got {}", ["x", "y"][a], c.region[a][0]);
+            return invalid!(
+                "contact.region: with the symmetry plane {} = 0 the patch must start at 0, got {}",
+                ["x", "y"][a],
+                c.region[a][0]
+            );
         }
     }
     let surface = if compliance == crate::halfspace::Choice::Periodic {
@@ -640,9 +789,15 @@ impl Scene {
         use std::io::Read as _;
         let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
         let mut text = String::new();
-        file.take(Self::MAX_FILE_BYTES + 1).read_to_string(&mut text).map_err(|e| Error::io(path, e))?;
+        file.take(Self::MAX_FILE_BYTES + 1)
+            .read_to_string(&mut text)
+            .map_err(|e| Error::io(path, e))?;
         if text.len() as u64 > Self::MAX_FILE_BYTES {
-            return invalid!("{}: a scene file is at most {} bytes (this one is larger)", path.display(), Self::MAX_FILE_BYTES);
+            return invalid!(
+                "{}: a scene file is at most {} bytes (this one is larger)",
+                path.display(),
+                Self::MAX_FILE_BYTES
+            );
         }
         Ok(text)
     }
@@ -663,7 +818,8 @@ impl Scene {
 
     /// `parse`, with the files a scene names relative to `dir` (the scene file's folder).
     pub fn parse_in(text: &str, dir: &Path) -> Result<Scene> {
-        let mut file: SceneFile = toml::from_str(text).map_err(|e| Error::InvalidInput(format!("scene file: {e}")))?;
+        let mut file: SceneFile =
+            toml::from_str(text).map_err(|e| Error::InvalidInput(format!("scene file: {e}")))?;
         file.dir = dir.to_path_buf();
         Scene::build(file)
     }
@@ -686,7 +842,8 @@ impl Scene {
     pub fn build(file: SceneFile) -> Result<Scene> {
         let b = &file.body;
         let c = &file.contact;
-        let material = Material::new(b.young, b.poisson).map_err(|e| Error::InvalidInput(format!("body: {e}")))?;
+        let material = Material::new(b.young, b.poisson)
+            .map_err(|e| Error::InvalidInput(format!("body: {e}")))?;
         let profile = profile(&c.profile, &file.dir)?;
         let (body, surface, patterns) = match b.model.as_deref().unwrap_or("fe") {
             "fe" => fe_body(b, c, material, profile.clone())?,
@@ -724,36 +881,73 @@ impl Scene {
         options.entry = match s.contact_entry.as_deref() {
             None | Some("increment") => crate::stepping::Entry::Increment,
             Some("interpolated") => crate::stepping::Entry::Interpolated,
-            Some(other) => return invalid!("solver.contact-entry: unknown value \"{other}\" (increment, interpolated)"),
+            Some(other) => {
+                return invalid!(
+                    "solver.contact-entry: unknown value \"{other}\" (increment, interpolated)"
+                )
+            }
         };
         options.wear_rule = match s.wear_rule.as_deref() {
             None | Some("implicit") => crate::stepping::WearRule::Implicit,
             Some("trapezoidal") => crate::stepping::WearRule::Trapezoidal,
-            Some(other) => return invalid!("solver.wear-rule: unknown value \"{other}\" (implicit, trapezoidal)"),
+            Some(other) => {
+                return invalid!(
+                    "solver.wear-rule: unknown value \"{other}\" (implicit, trapezoidal)"
+                )
+            }
         };
         options.patch_edge = match c.edge.as_deref() {
             None | Some("warn") => EdgePolicy::Warn,
             Some("error") => EdgePolicy::Refuse,
-            Some(other) => return invalid!("contact.edge: unknown value \"{other}\" (warn, error)"),
+            Some(other) => {
+                return invalid!("contact.edge: unknown value \"{other}\" (warn, error)")
+            }
         };
-        options.validate().map_err(|e| e.context("solver (keys solver.penalty, solver.tolerance, solver.max-iterations)"))?;
+        options.validate().map_err(|e| {
+            e.context("solver (keys solver.penalty, solver.tolerance, solver.max-iterations)")
+        })?;
         if file.output.every == 0 {
             return invalid!("output.every must be >= 1");
         }
         let names: Vec<String> = patterns.iter().map(|p| p.name.clone()).collect();
-        let segments = file.program.iter().enumerate().map(|(k, seg)| segment(seg, &names, &format!("program[{k}]"))).collect::<Result<Vec<_>>>()?;
+        let segments = file
+            .program
+            .iter()
+            .enumerate()
+            .map(|(k, seg)| segment(seg, &names, &format!("program[{k}]")))
+            .collect::<Result<Vec<_>>>()?;
         let program = Program::new(segments, &names)?;
-        let ramps_per_cycle = program.segments.iter().filter_map(|s| if let Segment::Cycles { ramps, .. } = s { Some(ramps.len()) } else { None }).max();
+        let ramps_per_cycle = program
+            .segments
+            .iter()
+            .filter_map(|s| {
+                if let Segment::Cycles { ramps, .. } = s {
+                    Some(ramps.len())
+                } else {
+                    None
+                }
+            })
+            .max();
         match (file.output.plot_ramp, ramps_per_cycle) {
-            (Some(_), None) => return invalid!("output.plot-ramp picks a ramp of each cycle, and the program has no cycles"),
-            (Some(r), Some(n)) if r == 0 || r > n => return invalid!("output.plot-ramp = {r}: the program's cycles have ramps 1 to {n}"),
+            (Some(_), None) => {
+                return invalid!(
+                    "output.plot-ramp picks a ramp of each cycle, and the program has no cycles"
+                )
+            }
+            (Some(r), Some(n)) if r == 0 || r > n => {
+                return invalid!("output.plot-ramp = {r}: the program's cycles have ramps 1 to {n}")
+            }
             _ => {}
         }
         if let Some(fe) = body.fe() {
-            let axis = &fe.mesh.axes[face(c.face.as_deref().unwrap_or("zmax"), "contact.face")?.axis()];
+            let axis =
+                &fe.mesh.axes[face(c.face.as_deref().unwrap_or("zmax"), "contact.face")?.axis()];
             let thickness = axis[axis.len() - 1] - axis[0];
             for (k, seg) in file.program.iter().enumerate() {
-                let targets = seg.indentation.into_iter().chain(seg.ramps.iter().flatten().filter_map(|r| r.indentation));
+                let targets = seg
+                    .indentation
+                    .into_iter()
+                    .chain(seg.ramps.iter().flatten().filter_map(|r| r.indentation));
                 if let Some(d) = targets.into_iter().find(|d| d.abs() >= thickness) {
                     return invalid!("program[{k}]: indentation {d} m is not smaller than the body's thickness {thickness} m along the contact normal");
                 }
@@ -762,14 +956,18 @@ impl Scene {
         let counter = counter_body(&file.counter_body)?;
         let model = Model { body, surface, patterns, counter, full_fields: file.output.body };
         symmetric(&model, &program, &profile, c.face.as_deref().unwrap_or("zmax"))?;
-        crate::sizes::require("the condensed model (K, its factor and W, estimated)", model.memory_estimate())?;
+        crate::sizes::require(
+            "the condensed model (K, its factor and W, estimated)",
+            model.memory_estimate(),
+        )?;
         Ok(Scene { file, model, tribology, options, program })
     }
 
     /// Whether the ramp end of `step` is an output point under `output.every`.
     pub fn is_output(&self, step: &crate::program::Step) -> bool {
         let every = self.file.output.every;
-        step.ramp_end && (step.cycle <= 1 || step.cycle % every == 0 || step.cycle == self.program.cycles())
+        step.ramp_end
+            && (step.cycle <= 1 || step.cycle % every == 0 || step.cycle == self.program.cycles())
     }
 }
 
@@ -888,7 +1086,13 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
     #[test]
     fn contact_edge_policy() {
         assert_eq!(Scene::parse(MINIMAL).unwrap().options.patch_edge, EdgePolicy::Warn);
-        assert_eq!(Scene::parse(&MINIMAL.replace("mu = 0.3", "mu = 0.3\nedge = \"error\"")).unwrap().options.patch_edge, EdgePolicy::Refuse);
+        assert_eq!(
+            Scene::parse(&MINIMAL.replace("mu = 0.3", "mu = 0.3\nedge = \"error\""))
+                .unwrap()
+                .options
+                .patch_edge,
+            EdgePolicy::Refuse
+        );
         let e = error_of(&MINIMAL.replace("mu = 0.3", "mu = 0.3\nedge = \"ignore\""));
         assert!(e.contains("contact.edge") && e.contains("ignore"), "{e}");
     }
@@ -897,16 +1101,25 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
     fn contact_entry_choice() {
         assert_eq!(Scene::parse(MINIMAL).unwrap().options.entry, crate::stepping::Entry::Increment);
         let with = |v: &str| format!("{MINIMAL}[solver]\ncontact-entry = \"{v}\"\n");
-        assert_eq!(Scene::parse(&with("interpolated")).unwrap().options.entry, crate::stepping::Entry::Interpolated);
+        assert_eq!(
+            Scene::parse(&with("interpolated")).unwrap().options.entry,
+            crate::stepping::Entry::Interpolated
+        );
         let e = error_of(&with("halfway"));
         assert!(e.contains("solver.contact-entry") && e.contains("halfway"), "{e}");
     }
 
     #[test]
     fn wear_rule_choice() {
-        assert_eq!(Scene::parse(MINIMAL).unwrap().options.wear_rule, crate::stepping::WearRule::Implicit);
+        assert_eq!(
+            Scene::parse(MINIMAL).unwrap().options.wear_rule,
+            crate::stepping::WearRule::Implicit
+        );
         let with = |v: &str| format!("{MINIMAL}[solver]\nwear-rule = \"{v}\"\n");
-        assert_eq!(Scene::parse(&with("trapezoidal")).unwrap().options.wear_rule, crate::stepping::WearRule::Trapezoidal);
+        assert_eq!(
+            Scene::parse(&with("trapezoidal")).unwrap().options.wear_rule,
+            crate::stepping::WearRule::Trapezoidal
+        );
         let e = error_of(&with("midpoint"));
         assert!(e.contains("solver.wear-rule") && e.contains("midpoint"), "{e}");
     }
@@ -934,19 +1147,30 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         let base = rough_scene("{ kind = \"sphere\", radius = 0.05 }");
         let with = |spec: &str| format!("{base}[counter-body]\n{spec}\n");
         // (The flat-ended punch of the bonded-punch test parses, and refuses a bad radius.)
-        let gaps = Scene::parse(&rough_scene("{ kind = \"flat-punch\", radius = 5e-4 }")).unwrap().model.surface.gaps;
+        let gaps = Scene::parse(&rough_scene("{ kind = \"flat-punch\", radius = 5e-4 }"))
+            .unwrap()
+            .model
+            .surface
+            .gaps;
         assert_eq!(gaps.iter().fold(f64::INFINITY, |a, b| a.min(*b)), 0.0);
         // The corner node (-1, -1) mm: the chamfer's rise beyond the 0.5 mm face.
         assert!((gaps[0] - (1e-3f64.hypot(1e-3) - 5e-4)).abs() < 1e-15);
-        assert!(error_of(&rough_scene("{ kind = \"flat-punch\", radius = -1.0 }")).contains("radius"));
-        assert!(error_of(&rough_scene("{ kind = \"flat-punch\", c = 1.0 }")).contains("takes no other parameter"));
+        assert!(
+            error_of(&rough_scene("{ kind = \"flat-punch\", radius = -1.0 }")).contains("radius")
+        );
+        assert!(error_of(&rough_scene("{ kind = \"flat-punch\", c = 1.0 }"))
+            .contains("takes no other parameter"));
         assert_eq!(Scene::parse(&base).unwrap().model.counter, None);
         assert_eq!(Scene::parse(&with("model = \"rigid\"")).unwrap().model.counter, None);
-        let steel = Scene::parse(&with("model = \"half-space\"\nyoung = 210e9\npoisson = 0.3")).unwrap();
+        let steel =
+            Scene::parse(&with("model = \"half-space\"\nyoung = 210e9\npoisson = 0.3")).unwrap();
         assert_eq!(steel.model.counter, Some(Material::new(210e9, 0.3).unwrap()));
         for (spec, word) in [
             ("model = \"half-space\"\nyoung = 210e9", "needs young (Pa) and poisson"),
-            ("model = \"half-space\"\nyoung = -1.0\npoisson = 0.3", "counter-body: Young's modulus"),
+            (
+                "model = \"half-space\"\nyoung = -1.0\npoisson = 0.3",
+                "counter-body: Young's modulus",
+            ),
             ("model = \"rigid\"\nyoung = 1e9", "takes no young or poisson"),
             ("model = \"fe\"", "unknown model \"fe\""),
             ("model = \"rigid\"\ncolour = 1", "unknown field `colour`"),
@@ -967,17 +1191,24 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         let run = |s: Scene| {
             let mut solver = s.model.solver(s.tribology, s.options).unwrap();
             for step in &s.program.steps() {
-                solver.step(step.dt, crate::stepping::Load::Patterns(&[]), step.to.foundation).unwrap();
+                solver
+                    .step(step.dt, crate::stepping::Load::Patterns(&[]), step.to.foundation)
+                    .unwrap();
             }
             solver.state().p.clone()
         };
         assert_eq!(run(rough), run(smooth), "bit for bit");
         // Errors that name the problem.
-        let e = |profile: &str| Scene::parse_in(&rough_scene(profile), &dir).err().unwrap().to_string();
+        let e =
+            |profile: &str| Scene::parse_in(&rough_scene(profile), &dir).err().unwrap().to_string();
         assert!(e("{ kind = \"height-map\", file = \"flat.csv\", spacing = [1e-4, 1e-4], origin = [-1e-3, -1e-3] }").contains("must cover the patch"));
-        assert!(e("{ kind = \"height-map\", file = \"none.csv\", spacing = [5e-4, 5e-4] }").contains("none.csv"));
+        assert!(e("{ kind = \"height-map\", file = \"none.csv\", spacing = [5e-4, 5e-4] }")
+            .contains("none.csv"));
         assert!(e("{ kind = \"height-map\", file = \"flat.csv\" }").contains("needs spacing"));
-        assert!(e("{ kind = \"height-map\", file = \"flat.csv\", spacing = [5e-4, 5e-4], hurst = 0.5 }").contains("belong to kind = \"self-affine\""));
+        assert!(e(
+            "{ kind = \"height-map\", file = \"flat.csv\", spacing = [5e-4, 5e-4], hurst = 0.5 }"
+        )
+        .contains("belong to kind = \"self-affine\""));
         assert!(e("{ kind = \"self-affine\", hurst = 0.8, q-low = 1e4, q-high = 1e5, seed = 1, samples = [9, 9], spacing = [2.5e-4, 2.5e-4] }").contains("rms-height or rms-slope"));
         assert!(e("{ kind = \"sphere\", radius = 0.05, seed = 3 }").contains("is smooth"));
         assert!(e("{ kind = \"self-affine\", hurst = 0.8, rms-height = 1e-7, q-low = 1e4, q-high = 1e5, seed = 1, samples = [9, 9], spacing = [2.5e-4, 2.5e-4], base = { kind = \"self-affine\" } }").contains("base must be a smooth profile"));
@@ -1007,14 +1238,19 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
             })
             .collect();
         files.sort_by(|a, b| a.0.cmp(&b.0));
-        let env = |name: &str, default: u64| std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default);
-        let (seed, cases) = (env("FRETTING_PROPTEST_SEED", 20261221), env("FRETTING_PROPTEST_CASES", 1500));
+        let env = |name: &str, default: u64| {
+            std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+        };
+        let (seed, cases) =
+            (env("FRETTING_PROPTEST_SEED", 20261221), env("FRETTING_PROPTEST_CASES", 1500));
         // The path (keys and array indices) of every value, tables included.
         fn paths(v: &toml::Value, at: &mut Vec<String>, out: &mut Vec<Vec<String>>) {
             out.push(at.clone());
             let children: Vec<(String, &toml::Value)> = match v {
                 toml::Value::Table(t) => t.iter().map(|(k, v)| (k.clone(), v)).collect(),
-                toml::Value::Array(a) => a.iter().enumerate().map(|(i, v)| (format!("[{i}]"), v)).collect(),
+                toml::Value::Array(a) => {
+                    a.iter().enumerate().map(|(i, v)| (format!("[{i}]"), v)).collect()
+                }
                 _ => Vec::new(),
             };
             for (k, child) in children {
@@ -1040,7 +1276,13 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
             let path = all[pick(all.len())].clone();
             // The nearest two keys on the path: a refusal must name one of them (the key,
             // or the table it is in).
-            let keys: Vec<String> = path.iter().rev().filter(|k| !k.starts_with('[')).take(2).map(|k| k.to_lowercase()).collect();
+            let keys: Vec<String> = path
+                .iter()
+                .rev()
+                .filter(|k| !k.starts_with('['))
+                .take(2)
+                .map(|k| k.to_lowercase())
+                .collect();
             let target = at(&mut root, &path);
             let m = pick(4);
             let (what, must_refuse) = match target.clone() {
@@ -1073,13 +1315,25 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
             };
             // A mutation TOML cannot write (a string among an array's tables) is no case.
             let Ok(text) = toml::to_string(&root) else { continue };
-            let label = format!("case {case} (seed {seed}): {} at {} {what}", file.display(), path.join("."));
+            let label = format!(
+                "case {case} (seed {seed}): {} at {} {what}",
+                file.display(),
+                path.join(".")
+            );
             let result = std::panic::catch_unwind(|| Scene::parse_in(&text, &dir).map(|_| ()));
             let Ok(result) = result else { panic!("{label}: Scene::parse panicked") };
             if must_refuse {
-                let e = result.err().unwrap_or_else(|| panic!("{label}: accepted")).to_string().to_lowercase();
-                let named = if what.contains("unknown") { vec!["no-such-key".to_string()] } else { keys };
-                assert!(named.iter().any(|k| e.contains(k.as_str())), "{label}: the refusal names none of {named:?}: {e}");
+                let e = result
+                    .err()
+                    .unwrap_or_else(|| panic!("{label}: accepted"))
+                    .to_string()
+                    .to_lowercase();
+                let named =
+                    if what.contains("unknown") { vec!["no-such-key".to_string()] } else { keys };
+                assert!(
+                    named.iter().any(|k| e.contains(k.as_str())),
+                    "{label}: the refusal names none of {named:?}: {e}"
+                );
             }
         }
     }

@@ -16,7 +16,11 @@ pub fn product(what: &str, a: usize, b: usize) -> Result<usize> {
 pub fn available_memory() -> u64 {
     let Ok(text) = std::fs::read_to_string("/proc/meminfo") else { return u64::MAX };
     let field = |name: &str| {
-        text.lines().find(|l| l.starts_with(name)).and_then(|l| l.split_whitespace().nth(1)).and_then(|v| v.parse::<u64>().ok()).map(|kb| kb.saturating_mul(1024))
+        text.lines()
+            .find(|l| l.starts_with(name))
+            .and_then(|l| l.split_whitespace().nth(1))
+            .and_then(|v| v.parse::<u64>().ok())
+            .map(|kb| kb.saturating_mul(1024))
     };
     match field("MemAvailable:") {
         Some(m) => m.saturating_add(field("SwapFree:").unwrap_or(0)),
@@ -37,7 +41,8 @@ pub(crate) fn zeros(len: usize) -> Vec<f64> {
     {
         const PAGE: usize = 4096;
         let start = v.as_mut_ptr() as usize;
-        let (first, last) = (start.div_ceil(PAGE) * PAGE, (start + len * std::mem::size_of::<f64>()) / PAGE * PAGE);
+        let (first, last) =
+            (start.div_ceil(PAGE) * PAGE, (start + len * std::mem::size_of::<f64>()) / PAGE * PAGE);
         // Only an allocation of its own (glibc maps those above 32 MB at most) is advised.
         if last >= first + (2 << 20) {
             // SAFETY: the range lies inside `v`'s allocation; the advice changes how its
@@ -53,7 +58,11 @@ pub(crate) fn zeros(len: usize) -> Vec<f64> {
 pub fn require(what: &str, bytes: u64) -> Result<()> {
     let free = available_memory();
     if bytes > free {
-        return invalid!("{what} would take {} of memory, this machine has {} available", human(bytes), human(free));
+        return invalid!(
+            "{what} would take {} of memory, this machine has {} available",
+            human(bytes),
+            human(free)
+        );
     }
     Ok(())
 }

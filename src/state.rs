@@ -114,11 +114,35 @@ impl State {
         w.f64(self.time).usize(self.increments).f64(self.dissipation);
         w.f64s(&[self.foundation.d_n, self.foundation.d_t, self.foundation.d_o]);
         let l = &self.last;
-        for x in [l.newton.iterations, l.newton.line_search_reductions, l.newton.max_active_rows, l.newton.krylov_iterations, l.newton.chord_steps, l.substeps, l.open, l.stick, l.slip] {
+        for x in [
+            l.newton.iterations,
+            l.newton.line_search_reductions,
+            l.newton.max_active_rows,
+            l.newton.krylov_iterations,
+            l.newton.chord_steps,
+            l.substeps,
+            l.open,
+            l.stick,
+            l.slip,
+        ] {
             w.usize(x);
         }
-        w.f64s(&[l.newton.residual, l.dissipation, l.worn_volume, l.entry_worn_volume, l.rule_excess]);
-        for v in [&self.p, &self.alpha, &self.u, &self.external.u, &self.external.balance, &self.wear, &self.slip_path] {
+        w.f64s(&[
+            l.newton.residual,
+            l.dissipation,
+            l.worn_volume,
+            l.entry_worn_volume,
+            l.rule_excess,
+        ]);
+        for v in [
+            &self.p,
+            &self.alpha,
+            &self.u,
+            &self.external.u,
+            &self.external.balance,
+            &self.wear,
+            &self.slip_path,
+        ] {
             w.f64s(v);
         }
         for v in [&self.slip_ref, &self.last_slip] {
@@ -132,19 +156,39 @@ impl State {
     /// Reads a state of `n_nodes` contact nodes and `n_rigid` rigid modes from a
     /// checkpoint, validated.
     pub fn read(r: &mut Reader, n_nodes: usize, n_rigid: usize) -> Result<State> {
-        let (time, increments, dissipation) = (r.f64("time")?, r.count("increments", usize::MAX)?, r.f64("dissipation")?);
+        let (time, increments, dissipation) =
+            (r.f64("time")?, r.count("increments", usize::MAX)?, r.f64("dissipation")?);
         let f = r.f64s("foundation", 3)?;
         let mut last = StepReport::default();
-        let counts: Vec<usize> = (0..9).map(|_| r.count("a step count", usize::MAX)).collect::<Result<_>>()?;
-        [last.newton.iterations, last.newton.line_search_reductions, last.newton.max_active_rows, last.newton.krylov_iterations, last.newton.chord_steps, last.substeps, last.open, last.stick, last.slip] =
-            counts.try_into().unwrap();
+        let counts: Vec<usize> =
+            (0..9).map(|_| r.count("a step count", usize::MAX)).collect::<Result<_>>()?;
+        [
+            last.newton.iterations,
+            last.newton.line_search_reductions,
+            last.newton.max_active_rows,
+            last.newton.krylov_iterations,
+            last.newton.chord_steps,
+            last.substeps,
+            last.open,
+            last.stick,
+            last.slip,
+        ] = counts.try_into().unwrap();
         let l = r.f64s("last step", 5)?;
-        (last.newton.residual, last.dissipation, last.worn_volume, last.entry_worn_volume, last.rule_excess) = (l[0], l[1], l[2], l[3], l[4]);
+        (
+            last.newton.residual,
+            last.dissipation,
+            last.worn_volume,
+            last.entry_worn_volume,
+            last.rule_excess,
+        ) = (l[0], l[1], l[2], l[3], l[4]);
         let n3 = crate::sizes::product("checkpoint", 3, n_nodes)?;
         let p = r.f64s("P", n3)?;
         let alpha = r.f64s("alpha", n_rigid)?;
         let u = r.f64s("u", n3)?;
-        let external = LoadResponse { u: r.f64s("external u", n3)?, balance: r.f64s("external balance", n_rigid)? };
+        let external = LoadResponse {
+            u: r.f64s("external u", n3)?,
+            balance: r.f64s("external balance", n_rigid)?,
+        };
         let wear = r.f64s("wear", n_nodes)?;
         if let Some(i) = wear.iter().position(|w| *w < 0.0) {
             return invalid!("checkpoint: wear gap of node {i} is negative ({})", wear[i]);
@@ -164,6 +208,21 @@ impl State {
                 x => invalid!("checkpoint: node {i} has an unknown contact status {x}"),
             })
             .collect::<Result<Vec<_>>>()?;
-        Ok(State { time, increments, p, alpha, u, slip_ref, wear, last_slip, slip_path, dissipation, status, foundation: Foundation { d_n: f[0], d_t: f[1], d_o: f[2] }, external, last })
+        Ok(State {
+            time,
+            increments,
+            p,
+            alpha,
+            u,
+            slip_ref,
+            wear,
+            last_slip,
+            slip_path,
+            dissipation,
+            status,
+            foundation: Foundation { d_n: f[0], d_t: f[1], d_o: f[2] },
+            external,
+            last,
+        })
     }
 }

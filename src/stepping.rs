@@ -128,7 +128,16 @@ pub enum EdgePolicy {
 
 impl Default for SolverOptions {
     fn default() -> Self {
-        SolverOptions { penalty: Penalty::Automatic, newton: NewtonOptions::default(), max_cuts: 0, formulation: Formulation::AugmentedLagrangian, patch_edge: EdgePolicy::Warn, wear_tolerance: None, entry: Entry::Increment, wear_rule: WearRule::Implicit }
+        SolverOptions {
+            penalty: Penalty::Automatic,
+            newton: NewtonOptions::default(),
+            max_cuts: 0,
+            formulation: Formulation::AugmentedLagrangian,
+            patch_edge: EdgePolicy::Warn,
+            wear_tolerance: None,
+            entry: Entry::Increment,
+            wear_rule: WearRule::Implicit,
+        }
     }
 }
 
@@ -171,9 +180,14 @@ impl SolverOptions {
         if self.newton.max_iterations == 0 {
             return invalid!("max iterations = 0: Newton needs at least 1");
         }
-        let (b, g) = (crate::error::finite("line-search beta", self.newton.beta)?, crate::error::finite("line-search gamma", self.newton.gamma)?);
+        let (b, g) = (
+            crate::error::finite("line-search beta", self.newton.beta)?,
+            crate::error::finite("line-search gamma", self.newton.gamma)?,
+        );
         if !(b > 0.0 && b < 1.0) || !(g > 0.0 && g < 0.5) {
-            return invalid!("line search beta = {b} must lie in (0, 1) and gamma = {g} in (0, 0.5)");
+            return invalid!(
+                "line search beta = {b} must lie in (0, 1) and gamma = {g} in (0, 0.5)"
+            );
         }
         Ok(())
     }
@@ -225,11 +239,21 @@ pub struct Start<'a> {
 
 impl Solver {
     /// `gaps` are the initial gaps g_i (m), `weights` the I_i (m^2), one per contact node of `bulk`.
-    pub fn new(bulk: impl Into<Arc<Bulk>>, gaps: Vec<f64>, weights: Vec<f64>, tribology: Tribology, options: SolverOptions) -> Result<Self> {
+    pub fn new(
+        bulk: impl Into<Arc<Bulk>>,
+        gaps: Vec<f64>,
+        weights: Vec<f64>,
+        tribology: Tribology,
+        options: SolverOptions,
+    ) -> Result<Self> {
         let bulk = bulk.into();
         let nc = bulk.n_nodes();
         if gaps.len() != nc || weights.len() != nc {
-            return invalid!("{nc} contact nodes but {} gaps and {} weights", gaps.len(), weights.len());
+            return invalid!(
+                "{nc} contact nodes but {} gaps and {} weights",
+                gaps.len(),
+                weights.len()
+            );
         }
         check_finite("gaps", &gaps)?;
         check_finite("weights", &weights)?;
@@ -257,7 +281,21 @@ impl Solver {
         };
         let turns = bulk.tangent_turns();
         let w_inverse = bulk.dense_inverse();
-        Ok(Solver { bulk, gaps, weights, tribology, options, laws, turns, patterns: vec![], force_cache: None, patch_edge: vec![false; nc], w_inverse, state, jacobian: None })
+        Ok(Solver {
+            bulk,
+            gaps,
+            weights,
+            tribology,
+            options,
+            laws,
+            turns,
+            patterns: vec![],
+            force_cache: None,
+            patch_edge: vec![false; nc],
+            w_inverse,
+            state,
+            jacobian: None,
+        })
     }
 
     /// The last system Newton factored in the last step (None if it factored none), once.
@@ -306,7 +344,11 @@ impl Solver {
     /// Marks the nodes on the patch's edge, one flag per contact node (see `EdgePolicy`).
     pub fn set_patch_edge(&mut self, edge: &[bool]) -> Result<()> {
         if edge.len() != self.n_nodes() {
-            return invalid!("{} patch-edge flags for {} contact nodes", edge.len(), self.n_nodes());
+            return invalid!(
+                "{} patch-edge flags for {} contact nodes",
+                edge.len(),
+                self.n_nodes()
+            );
         }
         self.patch_edge = edge.to_vec();
         Ok(())
@@ -319,9 +361,22 @@ impl Solver {
         let nc = self.n_nodes();
         let m = self.bulk.n_rigid();
         let s = &state;
-        let sizes = [s.p.len(), s.u.len(), s.external.u.len(), s.wear.len(), s.slip_ref.len(), s.last_slip.len(), s.slip_path.len(), s.status.len(), s.alpha.len(), s.external.balance.len()];
+        let sizes = [
+            s.p.len(),
+            s.u.len(),
+            s.external.u.len(),
+            s.wear.len(),
+            s.slip_ref.len(),
+            s.last_slip.len(),
+            s.slip_path.len(),
+            s.status.len(),
+            s.alpha.len(),
+            s.external.balance.len(),
+        ];
         if sizes != [3 * nc, 3 * nc, 3 * nc, nc, nc, nc, nc, nc, m, m] {
-            return invalid!("state does not match a surface of {nc} contact nodes and {m} rigid modes");
+            return invalid!(
+                "state does not match a surface of {nc} contact nodes and {m} rigid modes"
+            );
         }
         self.state = state;
         Ok(())
@@ -331,14 +386,18 @@ impl Solver {
     /// weights and free directions of the surface, mu and k.
     pub fn fingerprint(&self) -> u64 {
         let mut h = crate::checkpoint::Hasher::default();
-        h.word(self.bulk.fingerprint()).reals(&self.gaps).reals(&self.weights).reals(&[self.tribology.mu, self.tribology.wear]);
+        h.word(self.bulk.fingerprint())
+            .reals(&self.gaps)
+            .reals(&self.weights)
+            .reals(&[self.tribology.mu, self.tribology.wear]);
         h.finish()
     }
 
     /// A checkpoint of the state (`checkpoint::Kind::Solver`), with `extra` reals after it
     /// (the C ABI's foundation position).
     pub fn save(&self, extra: &[f64]) -> Vec<u8> {
-        let mut w = crate::checkpoint::Writer::new(crate::checkpoint::Kind::Solver, self.fingerprint());
+        let mut w =
+            crate::checkpoint::Writer::new(crate::checkpoint::Kind::Solver, self.fingerprint());
         self.state.write(&mut w);
         w.f64s(extra);
         w.finish()
@@ -347,7 +406,11 @@ impl Solver {
     /// Restores a checkpoint of `save` taken on this model; returns its `n_extra` reals.
     /// The state is untouched when the checkpoint is refused.
     pub fn restore(&mut self, bytes: &[u8], n_extra: usize) -> Result<Vec<f64>> {
-        let mut r = crate::checkpoint::Reader::open(bytes, crate::checkpoint::Kind::Solver, self.fingerprint())?;
+        let mut r = crate::checkpoint::Reader::open(
+            bytes,
+            crate::checkpoint::Kind::Solver,
+            self.fingerprint(),
+        )?;
         let state = State::read(&mut r, self.n_nodes(), self.bulk.n_rigid())?;
         let extra = r.f64s("extra values", n_extra)?;
         r.end()?;
@@ -385,7 +448,11 @@ impl Solver {
         match load {
             Load::Patterns(a) => {
                 if a.len() != self.patterns.len() {
-                    return invalid!("{} load amplitudes given, the model has {} load patterns", a.len(), self.patterns.len());
+                    return invalid!(
+                        "{} load amplitudes given, the model has {} load patterns",
+                        a.len(),
+                        self.patterns.len()
+                    );
                 }
                 check_finite("load amplitudes", a)?;
                 let mut r = LoadResponse::zeros(self.n_nodes(), self.bulk.n_rigid());
@@ -417,8 +484,19 @@ impl Solver {
     /// frames, then α per rigid mode) instead of the last converged ones: a better
     /// guess (the same phase of the previous load cycle) saves iterations; the solution
     /// and its acceptance are the same.
-    pub fn step_from(&mut self, dt: f64, load: Load, foundation: Foundation, start: Option<&[f64]>) -> Result<&StepReport> {
-        self.step_driven(dt, load, foundation.drive(), start.map(|forces| Start { forces, jacobian: None }))
+    pub fn step_from(
+        &mut self,
+        dt: f64,
+        load: Load,
+        foundation: Foundation,
+        start: Option<&[f64]>,
+    ) -> Result<&StepReport> {
+        self.step_driven(
+            dt,
+            load,
+            foundation.drive(),
+            start.map(|forces| Start { forces, jacobian: None }),
+        )
     }
 
     /// `step_from` with each of the foundation's directions (n, t, o) driven to a
@@ -427,9 +505,17 @@ impl Solver {
     /// amplitude: the foundation moves rigidly along each node's direction, so the column
     /// of `G` is 1 on every node's row of that direction. A tangential force beyond what
     /// friction can carry (|Q| > mu P) has no solution: the increment fails.
-    pub fn step_driven(&mut self, dt: f64, load: Load, drive: [Drive; 3], start: Option<Start>) -> Result<&StepReport> {
+    pub fn step_driven(
+        &mut self,
+        dt: f64,
+        load: Load,
+        drive: [Drive; 3],
+        start: Option<Start>,
+    ) -> Result<&StepReport> {
         if !crate::error::finite("time increment dt", dt)?.is_sign_positive() || dt == 0.0 {
-            return invalid!("time increment dt = {dt} must be > 0 (every step is an increment of the history)");
+            return invalid!(
+                "time increment dt = {dt} must be > 0 (every step is an increment of the history)"
+            );
         }
         self.jacobian = None;
         let values = drive.map(|d| match d {
@@ -441,7 +527,12 @@ impl Solver {
         }
         if let Some(Start { forces: x, .. }) = start {
             if x.len() != 3 * self.n_nodes() + self.bulk.n_rigid() {
-                return invalid!("a Newton start of {} values for {} contact nodes and {} rigid modes", x.len(), self.n_nodes(), self.bulk.n_rigid());
+                return invalid!(
+                    "a Newton start of {} values for {} contact nodes and {} rigid modes",
+                    x.len(),
+                    self.n_nodes(),
+                    self.bulk.n_rigid()
+                );
             }
             check_finite("Newton start", x)?;
         }
@@ -449,11 +540,24 @@ impl Solver {
         let mut next = self.state.clone();
         let mut report = StepReport::default();
         let mut jacobian = None;
-        self.advance(&mut next, &external, drive, self.options.max_cuts, start, &mut report, &mut jacobian)?;
+        self.advance(
+            &mut next,
+            &external,
+            drive,
+            self.options.max_cuts,
+            start,
+            &mut report,
+            &mut jacobian,
+        )?;
         if self.options.patch_edge == EdgePolicy::Refuse {
             let sum = SurfaceSummary::of(&next, &self.weights, &self.patch_edge);
             if sum.edge_contact > 0 {
-                let nodes: Vec<usize> = (0..self.n_nodes()).filter(|&i| self.patch_edge[i] && sum.in_contact(next.p[3 * i], self.weights[i])).take(5).collect();
+                let nodes: Vec<usize> = (0..self.n_nodes())
+                    .filter(|&i| {
+                        self.patch_edge[i] && sum.in_contact(next.p[3 * i], self.weights[i])
+                    })
+                    .take(5)
+                    .collect();
                 let edge = sum.edge_contact;
                 return Err(Error::NotConverged(Box::new(Failure {
                     iterations: report.newton.iterations,
@@ -478,7 +582,16 @@ impl Solver {
     /// (the halves start from the converged forces, not from `start`).
     /// `jacobian` receives the last system Newton factored, if any.
     #[allow(clippy::too_many_arguments)]
-    fn advance(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], cuts: usize, start: Option<Start>, report: &mut StepReport, jacobian: &mut Option<Frozen>) -> Result<()> {
+    fn advance(
+        &self,
+        s: &mut State,
+        external: &LoadResponse,
+        drive: [Drive; 3],
+        cuts: usize,
+        start: Option<Start>,
+        report: &mut StepReport,
+        jacobian: &mut Option<Frozen>,
+    ) -> Result<()> {
         let adaptive = self.options.wear_tolerance.filter(|_| self.wears());
         let Some(tol) = adaptive else {
             return match self.solve_increment(s, external, drive, start, report, jacobian) {
@@ -495,7 +608,13 @@ impl Solver {
         match self.solve_increment(&mut one, external, drive, start, report, jacobian) {
             Ok(()) => {
                 self.refine(s, one, external, drive, tol, ADAPTIVE_DEPTH, report, jacobian)?;
-                report.worn_volume = volume + s.wear.iter().zip(&before.wear).zip(&self.weights).map(|((a, b), w)| w * (a - b)).sum::<f64>();
+                report.worn_volume = volume
+                    + s.wear
+                        .iter()
+                        .zip(&before.wear)
+                        .zip(&self.weights)
+                        .map(|((a, b), w)| w * (a - b))
+                        .sum::<f64>();
                 report.dissipation = work + s.dissipation - before.dissipation;
                 report.count_statuses(&s.status);
                 Ok(())
@@ -506,14 +625,27 @@ impl Solver {
     }
 
     /// The increment from `s` to the target as two halves, each allowed `cuts - 1` more halvings.
-    fn cut(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], cuts: usize, report: &mut StepReport, jacobian: &mut Option<Frozen>) -> Result<()> {
+    fn cut(
+        &self,
+        s: &mut State,
+        external: &LoadResponse,
+        drive: [Drive; 3],
+        cuts: usize,
+        report: &mut StepReport,
+        jacobian: &mut Option<Frozen>,
+    ) -> Result<()> {
         let (mid, mid_drive) = self.midpoint(s, external, drive);
         self.advance(s, &mid, mid_drive, cuts - 1, None, report, jacobian)?;
         self.advance(s, external, drive, cuts - 1, None, report, jacobian)
     }
 
     /// The load half-way from `s` (its last converged position or resultant) to the target.
-    fn midpoint(&self, s: &State, external: &LoadResponse, drive: [Drive; 3]) -> (LoadResponse, [Drive; 3]) {
+    fn midpoint(
+        &self,
+        s: &State,
+        external: &LoadResponse,
+        drive: [Drive; 3],
+    ) -> (LoadResponse, [Drive; 3]) {
         let mid = s.external.midpoint(external);
         let (f0, sum) = (s.foundation, SurfaceSummary::of(s, &self.weights, &self.patch_edge));
         let position = [f0.d_n, f0.d_t, f0.d_o];
@@ -531,13 +663,26 @@ impl Solver {
     /// way (at most `depth` more halvings); otherwise the two halves are taken. Halves
     /// that do not converge leave the single step, which did.
     #[allow(clippy::too_many_arguments)]
-    fn refine(&self, s: &mut State, one: State, external: &LoadResponse, drive: [Drive; 3], tol: f64, depth: usize, report: &mut StepReport, jacobian: &mut Option<Frozen>) -> Result<()> {
+    fn refine(
+        &self,
+        s: &mut State,
+        one: State,
+        external: &LoadResponse,
+        drive: [Drive; 3],
+        tol: f64,
+        depth: usize,
+        report: &mut StepReport,
+        jacobian: &mut Option<Frozen>,
+    ) -> Result<()> {
         let (mid, mid_drive) = self.midpoint(s, external, drive);
         let mut half = s.clone();
-        let halves = self.solve_increment(&mut half, &mid, mid_drive, None, report, jacobian).and_then(|()| {
-            let mut two = half.clone();
-            self.solve_increment(&mut two, external, drive, None, report, jacobian).map(|()| two)
-        });
+        let halves = self
+            .solve_increment(&mut half, &mid, mid_drive, None, report, jacobian)
+            .and_then(|()| {
+                let mut two = half.clone();
+                self.solve_increment(&mut two, external, drive, None, report, jacobian)
+                    .map(|()| two)
+            });
         let Ok(two) = halves else {
             *s = one;
             return Ok(());
@@ -557,7 +702,15 @@ impl Solver {
     /// One backward-Euler increment from `s` (updated on success only). The state is in
     /// the caller's frames; Newton works in the bulk's (tangent bases turned where a
     /// constrained component lies in the tangent plane).
-    fn solve_increment(&self, s: &mut State, external: &LoadResponse, drive: [Drive; 3], start: Option<Start>, report: &mut StepReport, jacobian: &mut Option<Frozen>) -> Result<()> {
+    fn solve_increment(
+        &self,
+        s: &mut State,
+        external: &LoadResponse,
+        drive: [Drive; 3],
+        start: Option<Start>,
+        report: &mut StepReport,
+        jacobian: &mut Option<Frozen>,
+    ) -> Result<()> {
         let nc = self.n_nodes();
         let turn = &self.turns;
         // A force-driven direction's position is unknown: the gap and the slip reference
@@ -566,10 +719,19 @@ impl Solver {
             Drive::Position(v) => v,
             Drive::Force(_) => 0.0,
         });
-        let forced: Vec<(usize, f64)> = drive.iter().enumerate().filter_map(|(k, d)| if let Drive::Force(f) = d { Some((k, *f)) } else { None }).collect();
+        let forced: Vec<(usize, f64)> = drive
+            .iter()
+            .enumerate()
+            .filter_map(|(k, d)| if let Drive::Force(f) = d { Some((k, *f)) } else { None })
+            .collect();
         let gap: Vec<f64> = (0..nc).map(|i| self.gaps[i] - position[0] + s.wear[i]).collect();
-        let slip_ref: Vec<[f64; 2]> = (0..nc).map(|i| turned(turn[i], [position[1] + s.slip_ref[i][0], position[2] + s.slip_ref[i][1]])).collect();
-        let trial_t: Vec<[f64; 2]> = (0..nc).map(|i| turned(turn[i], [s.p[3 * i + 1], s.p[3 * i + 2]])).collect();
+        let slip_ref: Vec<[f64; 2]> = (0..nc)
+            .map(|i| {
+                turned(turn[i], [position[1] + s.slip_ref[i][0], position[2] + s.slip_ref[i][1]])
+            })
+            .collect();
+        let trial_t: Vec<[f64; 2]> =
+            (0..nc).map(|i| turned(turn[i], [s.p[3 * i + 1], s.p[3 * i + 2]])).collect();
         let free = self.bulk.free();
         let (g, balance) = if forced.is_empty() {
             (None, external.balance.clone())
@@ -582,8 +744,14 @@ impl Solver {
                 for i in 0..nc {
                     let v = match k {
                         0 => [1.0, 0.0, 0.0],
-                        1 => { let t = turned(turn[i], [1.0, 0.0]); [0.0, t[0], t[1]] }
-                        _ => { let t = turned(turn[i], [0.0, 1.0]); [0.0, t[0], t[1]] }
+                        1 => {
+                            let t = turned(turn[i], [1.0, 0.0]);
+                            [0.0, t[0], t[1]]
+                        }
+                        _ => {
+                            let t = turned(turn[i], [0.0, 1.0]);
+                            [0.0, t[0], t[1]]
+                        }
                     };
                     for a in 0..3 {
                         if free[3 * i + a] {
@@ -592,9 +760,23 @@ impl Solver {
                     }
                 }
             }
-            (Some(g), external.balance.iter().copied().chain(forced.iter().map(|&(k, f)| SHIFT_SIGN[k] * f)).collect())
+            (
+                Some(g),
+                external
+                    .balance
+                    .iter()
+                    .copied()
+                    .chain(forced.iter().map(|&(k, f)| SHIFT_SIGN[k] * f))
+                    .collect(),
+            )
         };
-        let inc = Increment { u_ext: &external.u, balance: &balance, gap: &gap, slip_ref: &slip_ref, trial_t: &trial_t };
+        let inc = Increment {
+            u_ext: &external.u,
+            balance: &balance,
+            gap: &gap,
+            slip_ref: &slip_ref,
+            trial_t: &trial_t,
+        };
         let (p0, alpha0) = match start {
             Some(Start { forces: x, .. }) => x.split_at(3 * nc),
             None => (s.p.as_slice(), s.alpha.as_slice()),
@@ -608,8 +790,16 @@ impl Solver {
             .chain(alpha0.iter().copied())
             .chain(forced.iter().map(|&(k, _)| SHIFT_SIGN[k] * was[k]))
             .collect();
-        let c = Compliance { w: self.bulk.w(), g: g.as_ref().unwrap_or(self.bulk.g()), w_inverse: self.w_inverse.as_ref() };
-        let solve = if self.options.formulation == Formulation::ProjectedEquilibrium { newton::solve_projected } else { newton::solve };
+        let c = Compliance {
+            w: self.bulk.w(),
+            g: g.as_ref().unwrap_or(self.bulk.g()),
+            w_inverse: self.w_inverse.as_ref(),
+        };
+        let solve = if self.options.formulation == Formulation::ProjectedEquilibrium {
+            newton::solve_projected
+        } else {
+            newton::solve
+        };
         // The start, kept for the continuation on the wear term (only wear needs it).
         let start_x = self.wears().then(|| x.clone());
         // The increment's laws: the trapezoidal rule's share of the start's P_n (eq. 4).
@@ -617,20 +807,32 @@ impl Solver {
         let base: &[NodeLaw] = match self.options.wear_rule {
             WearRule::Implicit => &self.laws,
             WearRule::Trapezoidal => {
-                trapezoid = self.laws.iter().enumerate().map(|(i, l)| NodeLaw { kappa: 0.5 * l.kappa, wear_per_slip: 0.5 * l.kappa * s.p[3 * i].max(0.0), ..*l }).collect();
+                trapezoid = self
+                    .laws
+                    .iter()
+                    .enumerate()
+                    .map(|(i, l)| NodeLaw {
+                        kappa: 0.5 * l.kappa,
+                        wear_per_slip: 0.5 * l.kappa * s.p[3 * i].max(0.0),
+                        ..*l
+                    })
+                    .collect();
                 &trapezoid
             }
         };
-        let first = solve(c, base, &inc, &mut x, &self.options.newton, start.and_then(|s| s.jacobian));
+        let first =
+            solve(c, base, &inc, &mut x, &self.options.newton, start.and_then(|s| s.jacobian));
         let mut converged = match (first, start_x) {
             (Ok(done), _) => done,
             // Continuation on the wear term: the increment without wear (whose Newton
             // is the paper's contact-friction one) starts the full one.
             (Err(f), Some(start_x)) => {
-                let unworn: Vec<NodeLaw> = base.iter().map(|l| NodeLaw { kappa: 0.0, wear_per_slip: 0.0, ..*l }).collect();
+                let unworn: Vec<NodeLaw> =
+                    base.iter().map(|l| NodeLaw { kappa: 0.0, wear_per_slip: 0.0, ..*l }).collect();
                 x.copy_from_slice(&start_x);
                 match solve(c, &unworn, &inc, &mut x, &self.options.newton, None) {
-                    Ok(_) => solve(c, base, &inc, &mut x, &self.options.newton, None).map_err(|f| Error::NotConverged(Box::new(f)))?,
+                    Ok(_) => solve(c, base, &inc, &mut x, &self.options.newton, None)
+                        .map_err(|f| Error::NotConverged(Box::new(f)))?,
                     Err(_) => return Err(Error::NotConverged(Box::new(f))),
                 }
             }
@@ -642,8 +844,20 @@ impl Solver {
         let scaled: Vec<NodeLaw>;
         let laws = match &share {
             Some(share) => {
-                scaled = base.iter().zip(share).map(|(l, f)| NodeLaw { kappa: f * l.kappa, wear_per_slip: f * l.wear_per_slip, ..*l }).collect();
-                let first = std::mem::replace(&mut converged, solve(c, &scaled, &inc, &mut x, &self.options.newton, None).map_err(|f| Error::NotConverged(Box::new(f)))?);
+                scaled = base
+                    .iter()
+                    .zip(share)
+                    .map(|(l, f)| NodeLaw {
+                        kappa: f * l.kappa,
+                        wear_per_slip: f * l.wear_per_slip,
+                        ..*l
+                    })
+                    .collect();
+                let first = std::mem::replace(
+                    &mut converged,
+                    solve(c, &scaled, &inc, &mut x, &self.options.newton, None)
+                        .map_err(|f| Error::NotConverged(Box::new(f)))?,
+                );
                 // The increment's counts are both solves', its residual the second's.
                 let mut both = first.report;
                 both.add(&converged.report);
@@ -677,7 +891,9 @@ impl Solver {
         for i in 0..nc {
             let slip = laws[i].free_slip(inc.slip(&u_c, i));
             let sn = length(slip[0], slip[1]);
-            let dw = (laws[i].kappa * p[3 * i].max(0.0) + exits.as_ref().map_or(1.0, |e| e[i]) * laws[i].wear_per_slip) * sn;
+            let dw = (laws[i].kappa * p[3 * i].max(0.0)
+                + exits.as_ref().map_or(1.0, |e| e[i]) * laws[i].wear_per_slip)
+                * sn;
             // The share of the increment in contact (`Entry`).
             let f = share.as_ref().map_or(1.0, |f| f[i]);
             s.wear[i] += dw;
@@ -688,8 +904,12 @@ impl Solver {
             // The trapezoidal rule's: `mu` times the mean `P_n` along the slip, as the wear is
             // `k` times it (the start's `P_T` may point against a slip reversed in the increment).
             let work = match self.options.wear_rule {
-                WearRule::Trapezoidal if self.laws[i].kappa > 0.0 => laws[i].mu * dw / self.laws[i].kappa,
-                _ if status[i] == Status::Slip => f * (p[3 * i + 1] * slip[0] + p[3 * i + 2] * slip[1]),
+                WearRule::Trapezoidal if self.laws[i].kappa > 0.0 => {
+                    laws[i].mu * dw / self.laws[i].kappa
+                }
+                _ if status[i] == Status::Slip => {
+                    f * (p[3 * i + 1] * slip[0] + p[3 * i + 2] * slip[1])
+                }
                 _ => 0.0,
             };
             report.dissipation += work;
@@ -718,7 +938,8 @@ impl Solver {
         let implicit = self.options.wear_rule == WearRule::Implicit;
         let start = &self.state;
         for i in 0..self.n_nodes() {
-            let (p0, p1, dw, w) = (start.p[3 * i], end.p[3 * i], end.wear[i] - start.wear[i], self.weights[i]);
+            let (p0, p1, dw, w) =
+                (start.p[3 * i], end.p[3 * i], end.wear[i] - start.wear[i], self.weights[i]);
             if p0 <= 0.0 {
                 report.entry_worn_volume += w * dw;
             }
@@ -744,8 +965,14 @@ impl Solver {
     /// `g_0 / (g_0 + W_ii P_n)` of the increment.
     fn entry_shares(&self, s: &State, c: Compliance, x: &[f64]) -> Option<Vec<f64>> {
         let g0 = |i: usize| self.gaps[i] - s.foundation.d_n + s.wear[i] - s.u[3 * i];
-        let entering = |i: usize| (s.p[3 * i] <= 0.0 && g0(i) > 0.0 && x[3 * i] > 0.0).then(|| (x[3 * i], g0(i)));
-        if self.options.entry == Entry::Increment { None } else { self.path_shares(c, entering) }
+        let entering = |i: usize| {
+            (s.p[3 * i] <= 0.0 && g0(i) > 0.0 && x[3 * i] > 0.0).then(|| (x[3 * i], g0(i)))
+        };
+        if self.options.entry == Entry::Increment {
+            None
+        } else {
+            self.path_shares(c, entering)
+        }
     }
 
     /// `WearRule::Trapezoidal`: per node the share of the increment before it opens, at the
@@ -754,10 +981,23 @@ impl Solver {
     /// and open by `g_1` at the end (before this increment's wear), it opens after
     /// `W_ii P_n / (W_ii P_n + g_1)` of the increment (`entry_shares`' path reversed). Its
     /// wear needs no second solve: it is open at the end whatever its wear gap.
-    fn exit_shares(&self, s: &State, c: Compliance, inc: &Increment, x: &[f64], u: &[f64]) -> Option<Vec<f64>> {
+    fn exit_shares(
+        &self,
+        s: &State,
+        c: Compliance,
+        inc: &Increment,
+        x: &[f64],
+        u: &[f64],
+    ) -> Option<Vec<f64>> {
         let g1 = |i: usize| inc.gap[i] - u[3 * i];
-        let opening = |i: usize| (s.p[3 * i] > 0.0 && x[3 * i] <= 0.0 && g1(i) > 0.0).then(|| (s.p[3 * i], g1(i)));
-        if self.options.wear_rule == WearRule::Implicit { None } else { self.path_shares(c, opening) }
+        let opening = |i: usize| {
+            (s.p[3 * i] > 0.0 && x[3 * i] <= 0.0 && g1(i) > 0.0).then(|| (s.p[3 * i], g1(i)))
+        };
+        if self.options.wear_rule == WearRule::Implicit {
+            None
+        } else {
+            self.path_shares(c, opening)
+        }
     }
 
     /// The shares of the increment a node spends in contact when `crossing(i)` gives the
@@ -765,15 +1005,21 @@ impl Solver {
     /// path from the penetration `W_ii P_n` its own force holds off to the gap, in contact
     /// for `W_ii P_n / (W_ii P_n + g)`; 1 for the other nodes. None when nothing wears or
     /// no node crosses.
-    fn path_shares(&self, c: Compliance, crossing: impl Fn(usize) -> Option<(f64, f64)>) -> Option<Vec<f64>> {
+    fn path_shares(
+        &self,
+        c: Compliance,
+        crossing: impl Fn(usize) -> Option<(f64, f64)>,
+    ) -> Option<Vec<f64>> {
         let nc = self.n_nodes();
         if !self.wears() || !(0..nc).any(|i| crossing(i).is_some()) {
             return None;
         }
-        let share = |i: usize| crossing(i).map_or(1.0, |(p_n, g)| {
-            let own = c.w.block(i)[0][0] * p_n;
-            own / (own + g)
-        });
+        let share = |i: usize| {
+            crossing(i).map_or(1.0, |(p_n, g)| {
+                let own = c.w.block(i)[0][0] * p_n;
+                own / (own + g)
+            })
+        };
         Some((0..nc).map(share).collect())
     }
 
@@ -781,7 +1027,16 @@ impl Solver {
     /// displacement `u` recomputed from the forces (`NodeLaw::violation`, to twice the
     /// termination bound plus 1e-12 of the largest force), and the rigid-mode balance
     /// rows hold. Otherwise the increment is rejected (and cut, when allowed).
-    fn accept(&self, c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &[f64], u: &[f64], threshold: f64, nr: &newton::NewtonReport) -> Result<()> {
+    fn accept(
+        &self,
+        c: Compliance,
+        laws: &[NodeLaw],
+        inc: &Increment,
+        x: &[f64],
+        u: &[f64],
+        threshold: f64,
+        nr: &newton::NewtonReport,
+    ) -> Result<()> {
         let nc = self.n_nodes();
         let pmax = x[..3 * nc].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let tol_f = 2.0 * threshold.max(nr.residual) + 1e-12 * pmax;
@@ -796,14 +1051,25 @@ impl Solver {
             })))
         };
         for (i, law) in laws.iter().enumerate() {
-            if let Some(v) = law.violation([x[3 * i], x[3 * i + 1], x[3 * i + 2]], u[3 * i], inc.slip(u, i), inc.gap[i], inc.trial_t[i], tol_f) {
+            if let Some(v) = law.violation(
+                [x[3 * i], x[3 * i + 1], x[3 * i + 2]],
+                u[3 * i],
+                inc.slip(u, i),
+                inc.gap[i],
+                inc.trial_t[i],
+                tol_f,
+            ) {
                 return reject(Some(i), format!("contact node {i} {v}"));
             }
         }
         for (j, b) in inc.balance.iter().enumerate() {
             let r = (0..3 * nc).map(|k| c.g[(k, j)] * x[k]).sum::<f64>() - b;
             if r.abs() > tol_f {
-                let what = if j < self.bulk.n_rigid() { format!("the load along rigid mode {j}") } else { "the prescribed foundation force".to_string() };
+                let what = if j < self.bulk.n_rigid() {
+                    format!("the load along rigid mode {j}")
+                } else {
+                    "the prescribed foundation force".to_string()
+                };
                 return reject(None, format!("the contact forces miss {what} by {r:.3e} N"));
             }
         }
@@ -846,7 +1112,8 @@ impl Solver {
             let pen = s.u[3 * i] - gap; // > 0 is penetration
             k.negative_pressure = k.negative_pressure.max(-pn);
             k.penetration = k.penetration.max(pen);
-            k.complementarity = k.complementarity.max((pn * pen).abs() / pmax.max(f64::MIN_POSITIVE));
+            k.complementarity =
+                k.complementarity.max((pn * pen).abs() / pmax.max(f64::MIN_POSITIVE));
             let pt = length(s.p[3 * i + 1], s.p[3 * i + 2]);
             k.friction_excess = k.friction_excess.max(pt - self.tribology.mu * pn.max(0.0));
             // Eq. (3) at a slipping node: P_T = mu P_n ū / |ū|.
@@ -894,7 +1161,12 @@ fn unturned([c, s]: [f64; 2], v: [f64; 2]) -> [f64; 2] {
     [c * v[0] - s * v[1], s * v[0] + c * v[1]]
 }
 
-fn make_laws(bulk: &Bulk, weights: &[f64], t: &Tribology, o: &SolverOptions) -> Result<Vec<NodeLaw>> {
+fn make_laws(
+    bulk: &Bulk,
+    weights: &[f64],
+    t: &Tribology,
+    o: &SolverOptions,
+) -> Result<Vec<NodeLaw>> {
     if bulk.periodic() && t.mu > 0.0 {
         return invalid!("a periodic half-space is frictionless here (mu = {} given): its mean mode leaves uniform shear without compliance", t.mu);
     }
@@ -903,9 +1175,18 @@ fn make_laws(bulk: &Bulk, weights: &[f64], t: &Tribology, o: &SolverOptions) -> 
             let r = o.penalty.r(bulk.w().block(i)[0][0], weights[i], weights.len());
             let free = [bulk.free()[3 * i], bulk.free()[3 * i + 1], bulk.free()[3 * i + 2]];
             if !free[0] {
-                return invalid!("contact node {i} cannot move in its normal direction (constrained DOF)");
+                return invalid!(
+                    "contact node {i} cannot move in its normal direction (constrained DOF)"
+                );
             }
-            Ok(NodeLaw { r, mu: t.mu, kappa: t.wear / weights[i], wear_per_slip: 0.0, free, formulation: o.formulation })
+            Ok(NodeLaw {
+                r,
+                mu: t.mu,
+                kappa: t.wear / weights[i],
+                wear_per_slip: 0.0,
+                free,
+                formulation: o.formulation,
+            })
         })
         .collect()
 }

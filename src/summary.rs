@@ -38,7 +38,11 @@ impl SurfaceSummary {
     /// The summary of `state` on a surface of node weights `weights` (m^2) whose
     /// nodes `edge` lie on the patch's edge.
     pub fn of(state: &State, weights: &[f64], edge: &[bool]) -> SurfaceSummary {
-        let mut s = SurfaceSummary { dissipation_step: state.last.dissipation, dissipation_total: state.dissipation, ..Default::default() };
+        let mut s = SurfaceSummary {
+            dissipation_step: state.last.dissipation,
+            dissipation_total: state.dissipation,
+            ..Default::default()
+        };
         for (i, w) in weights.iter().enumerate() {
             if state.p[3 * i] / w > s.max_pressure {
                 (s.max_pressure, s.max_pressure_node) = (state.p[3 * i] / w, i);
@@ -86,10 +90,15 @@ pub struct Topography {
 }
 
 impl Topography {
-    pub fn of(surface: &crate::surface::ContactSurface, state: &State, summary: &SurfaceSummary) -> Topography {
+    pub fn of(
+        surface: &crate::surface::ContactSurface,
+        state: &State,
+        summary: &SurfaceSummary,
+    ) -> Topography {
         let n = surface.len();
         let [ns, nt] = surface.grid;
-        let contact: Vec<bool> = (0..n).map(|i| summary.in_contact(state.p[3 * i], surface.weights[i])).collect();
+        let contact: Vec<bool> =
+            (0..n).map(|i| summary.in_contact(state.p[3 * i], surface.weights[i])).collect();
         let mut seen = vec![false; n];
         let mut clusters = 0;
         if ns * nt == n {
@@ -102,7 +111,12 @@ impl Topography {
                 let mut stack = vec![start];
                 while let Some(i) = stack.pop() {
                     let (a, b) = (i % ns, i / ns);
-                    let neighbours = [(a > 0).then(|| i - 1), (a + 1 < ns).then(|| i + 1), (b > 0).then(|| i - ns), (b + 1 < nt).then(|| i + ns)];
+                    let neighbours = [
+                        (a > 0).then(|| i - 1),
+                        (a + 1 < ns).then(|| i + 1),
+                        (b > 0).then(|| i - ns),
+                        (b + 1 < nt).then(|| i + ns),
+                    ];
                     for j in neighbours.into_iter().flatten() {
                         if contact[j] && !seen[j] {
                             seen[j] = true;
@@ -115,7 +129,9 @@ impl Topography {
         let area: f64 = surface.weights.iter().sum();
         let height = |i: usize| -(surface.roughness[i] + state.wear[i]);
         let mean = (0..n).map(|i| surface.weights[i] * height(i)).sum::<f64>() / area;
-        let worn_rms = ((0..n).map(|i| surface.weights[i] * (height(i) - mean).powi(2)).sum::<f64>() / area).sqrt();
+        let worn_rms =
+            ((0..n).map(|i| surface.weights[i] * (height(i) - mean).powi(2)).sum::<f64>() / area)
+                .sqrt();
         Topography { clusters, worn_rms }
     }
 }
@@ -130,9 +146,24 @@ mod topography_tests {
     /// w sqrt(f (1 - f)), the rms of a two-level surface.
     #[test]
     fn clusters_and_worn_rms() {
-        let surface = crate::surface::ContactSurface::half_space([[0.0, 4.0], [0.0, 3.0]], [4, 3], crate::surface::Profile::Flat, [false, false]).unwrap();
-        let model = crate::model::Model::half_space(surface.clone(), crate::fe::Material::steel(), [false, false], crate::halfspace::Choice::Dense);
-        let mut state = model.solver(crate::stepping::Tribology { mu: 0.0, wear: 0.0 }, Default::default()).unwrap().state().clone();
+        let surface = crate::surface::ContactSurface::half_space(
+            [[0.0, 4.0], [0.0, 3.0]],
+            [4, 3],
+            crate::surface::Profile::Flat,
+            [false, false],
+        )
+        .unwrap();
+        let model = crate::model::Model::half_space(
+            surface.clone(),
+            crate::fe::Material::steel(),
+            [false, false],
+            crate::halfspace::Choice::Dense,
+        );
+        let mut state = model
+            .solver(crate::stepping::Tribology { mu: 0.0, wear: 0.0 }, Default::default())
+            .unwrap()
+            .state()
+            .clone();
         for i in [0, 1, 5, 7, 13, 14, 19] {
             state.p[3 * i] = surface.weights[i];
         }
@@ -144,7 +175,8 @@ mod topography_tests {
         for i in 0..surface.len() {
             state.wear[i] = if left[i] { 1e-6 } else { 0.0 };
         }
-        let f = (0..surface.len()).filter(|&i| left[i]).map(|i| surface.weights[i]).sum::<f64>() / surface.area();
+        let f = (0..surface.len()).filter(|&i| left[i]).map(|i| surface.weights[i]).sum::<f64>()
+            / surface.area();
         let rms = Topography::of(&surface, &state, &summary).worn_rms;
         assert!((rms - 1e-6 * (f * (1.0 - f)).sqrt()).abs() < 1e-18, "{rms} vs f = {f}");
     }

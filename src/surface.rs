@@ -8,17 +8,28 @@ use crate::mesh::{BoxMesh, Face};
 pub enum Profile {
     Flat,
     /// `c (s^2 + t^2)`: a sphere of radius `R = 1 / (2c)` (the paper's Hertz punch, c = 5e-3).
-    Paraboloid { c: f64 },
+    Paraboloid {
+        c: f64,
+    },
     /// `c (s^2 + t^2)^2` (the paper's second punch, c = 0.75).
-    RadialQuartic { c: f64 },
+    RadialQuartic {
+        c: f64,
+    },
     /// `c (s^4 + t^4)` (the paper's third punch, c = 0.75).
-    SquareQuartic { c: f64 },
+    SquareQuartic {
+        c: f64,
+    },
     /// A flat-ended circular punch of `radius`: `max(0, r - radius)` (a 45° chamfer
     /// beyond the face, so for indentations far below the node spacing only the flat
     /// face touches).
-    FlatPunch { radius: f64 },
+    FlatPunch {
+        radius: f64,
+    },
     /// A smooth profile plus a rough surface's gap `max h - h(s, t)` (`roughness`).
-    Rough { base: Box<Profile>, map: std::sync::Arc<crate::roughness::HeightMap> },
+    Rough {
+        base: Box<Profile>,
+        map: std::sync::Arc<crate::roughness::HeightMap>,
+    },
 }
 
 impl Profile {
@@ -77,7 +88,12 @@ impl ContactSurface {
     /// The nodes of `face` inside the rectangle `region = [[s0, s1], [t0, t1]]` of the
     /// face's in-plane axes (for z faces s = x, t = y). The region's edges must lie on
     /// node lines. Frames: n is the outward normal of the face, t the s axis, o = n x t.
-    pub fn on_face(mesh: &BoxMesh, face: Face, region: [[f64; 2]; 2], profile: Profile) -> Result<Self> {
+    pub fn on_face(
+        mesh: &BoxMesh,
+        face: Face,
+        region: [[f64; 2]; 2],
+        profile: Profile,
+    ) -> Result<Self> {
         let [sa, ta] = face.plane_axes();
         let mut idx = [vec![], vec![]];
         // Per axis, whether the patch's low and high sides lie inside the face.
@@ -97,10 +113,15 @@ impl ContactSurface {
             }
             for end in r {
                 if !coords.iter().any(|c| (c - end).abs() <= tol) {
-                    return invalid!("contact region edge {end} along axis {} is not on a node line of the mesh", ["x", "y", "z"][axis]);
+                    return invalid!(
+                        "contact region edge {end} along axis {} is not on a node line of the mesh",
+                        ["x", "y", "z"][axis]
+                    );
                 }
             }
-            idx[d] = (0..coords.len()).filter(|&i| coords[i] >= r[0] - tol && coords[i] <= r[1] + tol).collect();
+            idx[d] = (0..coords.len())
+                .filter(|&i| coords[i] >= r[0] - tol && coords[i] <= r[1] + tol)
+                .collect();
             inner[d] = [r[0] > lo + tol, r[1] < hi - tol];
         }
         let mut n = [0.0; 3];
@@ -124,14 +145,26 @@ impl ContactSurface {
         // split by the plane and the modelled half carries half its area (and force).
         if let Profile::Rough { map, .. } = &profile {
             let lo = [mesh.axes[sa][idx[0][0]], mesh.axes[ta][idx[1][0]]];
-            let hi = [mesh.axes[sa][*idx[0].last().unwrap()], mesh.axes[ta][*idx[1].last().unwrap()]];
+            let hi =
+                [mesh.axes[sa][*idx[0].last().unwrap()], mesh.axes[ta][*idx[1].last().unwrap()]];
             if !map.covers(lo[0], lo[1]) || !map.covers(hi[0], hi[1]) {
                 return invalid!("the height map spans {:?} (s, t), the contact patch {:?} to {:?}: it must cover the patch", map.extent(), lo, hi);
             }
         }
         let (ws, wt) = (trapezoid(sa, &idx[0]), trapezoid(ta, &idx[1]));
-        let mut surf = ContactSurface { nodes: vec![], st: vec![], frames: vec![], gaps: vec![], weights: vec![], grid: [idx[0].len(), idx[1].len()], xyz: vec![], edge: vec![], roughness: vec![] };
-        let side = |k: usize, n: usize, inner: [bool; 2]| (k == 0 && inner[0]) || (k + 1 == n && inner[1]);
+        let mut surf = ContactSurface {
+            nodes: vec![],
+            st: vec![],
+            frames: vec![],
+            gaps: vec![],
+            weights: vec![],
+            grid: [idx[0].len(), idx[1].len()],
+            xyz: vec![],
+            edge: vec![],
+            roughness: vec![],
+        };
+        let side =
+            |k: usize, n: usize, inner: [bool; 2]| (k == 0 && inner[0]) || (k + 1 == n && inner[1]);
         for (b, &j) in idx[1].iter().enumerate() {
             for (a, &i) in idx[0].iter().enumerate() {
                 let mut ijk = [0; 3];
@@ -159,11 +192,22 @@ impl ContactSurface {
     /// `region` (x, y), frames and weights as for the top face of an FE body; `nodes`
     /// numbers the grid. Every side of the patch is its edge but the low sides on the
     /// symmetry planes x = 0, y = 0 flagged in `symmetry`.
-    pub fn half_space(region: [[f64; 2]; 2], elements: [usize; 2], profile: Profile, symmetry: [bool; 2]) -> Result<Self> {
-        if elements.contains(&0) || region.iter().any(|r| !(r[0] < r[1]) || !r[0].is_finite() || !r[1].is_finite()) {
+    pub fn half_space(
+        region: [[f64; 2]; 2],
+        elements: [usize; 2],
+        profile: Profile,
+        symmetry: [bool; 2],
+    ) -> Result<Self> {
+        if elements.contains(&0)
+            || region.iter().any(|r| !(r[0] < r[1]) || !r[0].is_finite() || !r[1].is_finite())
+        {
             return invalid!("half-space patch: region = {region:?} needs increasing finite bounds and elements = {elements:?} at least 1 per axis");
         }
-        let mesh = BoxMesh::new(crate::mesh::uniform(region[0][0], region[0][1], elements[0]), crate::mesh::uniform(region[1][0], region[1][1], elements[1]), vec![-1.0, 0.0])?;
+        let mesh = BoxMesh::new(
+            crate::mesh::uniform(region[0][0], region[0][1], elements[0]),
+            crate::mesh::uniform(region[1][0], region[1][1], elements[1]),
+            vec![-1.0, 0.0],
+        )?;
         let mut surf = ContactSurface::on_face(&mesh, Face::ZMax, region, profile)?;
         surf.nodes = (0..surf.len()).collect();
         let [ns, nt] = surf.grid;
@@ -178,12 +222,15 @@ impl ContactSurface {
     /// node at the far end is the first one's image, so it is not repeated), each with
     /// the full cell `h_x h_y`; no patch edge.
     pub fn periodic(region: [[f64; 2]; 2], elements: [usize; 2], profile: Profile) -> Result<Self> {
-        if elements.iter().any(|&e| e < 2) || region.iter().any(|r| !(r[0] < r[1]) || !r[0].is_finite() || !r[1].is_finite()) {
+        if elements.iter().any(|&e| e < 2)
+            || region.iter().any(|r| !(r[0] < r[1]) || !r[0].is_finite() || !r[1].is_finite())
+        {
             return invalid!("a periodic patch needs increasing finite bounds and >= 2 nodes per axis, got {region:?}, {elements:?}");
         }
         let h = [0, 1].map(|a| (region[a][1] - region[a][0]) / elements[a] as f64);
         let inner = [0, 1].map(|a| [region[a][0], region[a][0] + (elements[a] - 1) as f64 * h[a]]);
-        let mut surf = ContactSurface::half_space(inner, elements.map(|e| e - 1), profile, [false, false])?;
+        let mut surf =
+            ContactSurface::half_space(inner, elements.map(|e| e - 1), profile, [false, false])?;
         surf.weights.iter_mut().for_each(|w| *w = h[0] * h[1]);
         surf.edge.iter_mut().for_each(|e| *e = false);
         Ok(surf)
@@ -256,11 +303,16 @@ impl FacetGeometry {
     pub fn new(xyz: &[[f64; 3]], facets: &[Facet], planes: &[Plane]) -> Result<FacetGeometry> {
         let n = xyz.len();
         if n == 0 || facets.is_empty() {
-            return invalid!("a facet surface needs nodes and facets, got {n} nodes and {} facets", facets.len());
+            return invalid!(
+                "a facet surface needs nodes and facets, got {n} nodes and {} facets",
+                facets.len()
+            );
         }
         for (i, x) in xyz.iter().enumerate() {
             if x.iter().any(|c| !c.is_finite()) {
-                return Err(crate::error::Error::NonFinite(format!("coordinates of surface node {i}: {x:?}")));
+                return Err(crate::error::Error::NonFinite(format!(
+                    "coordinates of surface node {i}: {x:?}"
+                )));
             }
         }
         let mut weights = vec![0.0; n];
@@ -289,7 +341,8 @@ impl FacetGeometry {
                     }
                 }
                 Facet::Quad(q) => {
-                    const CORNER: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+                    const CORNER: [[f64; 2]; 4] =
+                        [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
                     let g = 1.0 / 3f64.sqrt();
                     for [xi, eta] in [[-g, -g], [g, -g], [g, g], [-g, g]] {
                         let (mut dxi, mut deta) = ([0.0; 3], [0.0; 3]);
@@ -310,11 +363,18 @@ impl FacetGeometry {
                 }
             }
             if !(dot(area, area) > 0.0) {
-                return invalid!("facet {f} ({ids:?}) has no area: its nodes are collinear or coincide");
+                return invalid!(
+                    "facet {f} ({ids:?}) has no area: its nodes are collinear or coincide"
+                );
             }
         }
         // A node "on" a plane: within 1e-9 of the surface's extent.
-        let extent = (0..3).map(|k| xyz.iter().map(|x| x[k]).fold(f64::MIN, f64::max) - xyz.iter().map(|x| x[k]).fold(f64::MAX, f64::min)).fold(0.0, f64::max);
+        let extent = (0..3)
+            .map(|k| {
+                xyz.iter().map(|x| x[k]).fold(f64::MIN, f64::max)
+                    - xyz.iter().map(|x| x[k]).fold(f64::MAX, f64::min)
+            })
+            .fold(0.0, f64::max);
         let mut plane_normals = Vec::with_capacity(planes.len());
         for (p, plane) in planes.iter().enumerate() {
             match unit(plane.normal) {
@@ -356,7 +416,8 @@ impl FacetGeometry {
             let mut t = [0.0; 3];
             t[k] = 1.0;
             let s = dot(t, nrm);
-            let t = unit([0, 1, 2].map(|c| t[c] - s * nrm[c])).expect("the least aligned axis is not along n");
+            let t = unit([0, 1, 2].map(|c| t[c] - s * nrm[c]))
+                .expect("the least aligned axis is not along n");
             frames.push([nrm, t, cross(nrm, t)]);
         }
         Ok(FacetGeometry { weights, frames })
@@ -373,11 +434,21 @@ mod tests {
         let mesh = PunchMesh::PAPER.build().unwrap();
         for number in 1..=3 {
             let profile = Profile::paper_punch(number).unwrap();
-            let s = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], profile.clone()).unwrap();
+            let s = ContactSurface::on_face(
+                &mesh,
+                Face::ZMax,
+                [[0.0, 0.1], [0.0, 0.1]],
+                profile.clone(),
+            )
+            .unwrap();
             assert_eq!(s.len(), 121);
             assert!((s.area() - 0.01).abs() < 1e-15, "weights sum to the patch area");
             // Corner node at the symmetry axis: a quarter of an interior node's weight.
-            assert!((s.weights[0] - 0.25e-4).abs() < 1e-18 && (s.weights[1] - 0.5e-4).abs() < 1e-18 && (s.weights[12] - 1e-4).abs() < 1e-18);
+            assert!(
+                (s.weights[0] - 0.25e-4).abs() < 1e-18
+                    && (s.weights[1] - 0.5e-4).abs() < 1e-18
+                    && (s.weights[12] - 1e-4).abs() < 1e-18
+            );
             for i in 0..s.len() {
                 let f = s.frames[i];
                 for a in 0..3 {
@@ -401,13 +472,19 @@ mod tests {
     #[test]
     fn rejects_patch_outside_face_or_off_node_lines() {
         let mesh = PunchMesh::PAPER.build().unwrap();
-        let e = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 1.5], [0.0, 0.1]], Profile::Flat).unwrap_err();
+        let e = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 1.5], [0.0, 0.1]], Profile::Flat)
+            .unwrap_err();
         assert!(e.to_string().contains("outside face"), "{e}");
-        let e = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.105], [0.0, 0.1]], Profile::Flat).unwrap_err();
+        let e =
+            ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.105], [0.0, 0.1]], Profile::Flat)
+                .unwrap_err();
         assert!(e.to_string().contains("not on a node line"), "{e}");
-        let e = ContactSurface::on_face(&mesh, Face::ZMax, [[0.1, 0.0], [0.0, 0.1]], Profile::Flat).unwrap_err();
+        let e = ContactSurface::on_face(&mesh, Face::ZMax, [[0.1, 0.0], [0.0, 0.1]], Profile::Flat)
+            .unwrap_err();
         assert!(e.to_string().contains("empty or inverted"), "{e}");
-        let e = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.05, 0.05]], Profile::Flat).unwrap_err();
+        let e =
+            ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.05, 0.05]], Profile::Flat)
+                .unwrap_err();
         assert!(e.to_string().contains("empty or inverted"), "{e}");
     }
 
@@ -416,33 +493,69 @@ mod tests {
         // The paper's patch: the sides x = 0 and y = 0 lie on the face's edges (symmetry
         // planes), x = 0.1 and y = 0.1 inside the 1 m face.
         let mesh = PunchMesh::PAPER.build().unwrap();
-        let s = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], Profile::Flat).unwrap();
+        let s = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], Profile::Flat)
+            .unwrap();
         for (i, st) in s.st.iter().enumerate() {
-            assert_eq!(s.edge[i], (st[0] - 0.1).abs() < 1e-12 || (st[1] - 0.1).abs() < 1e-12, "node {i} at {st:?}");
+            assert_eq!(
+                s.edge[i],
+                (st[0] - 0.1).abs() < 1e-12 || (st[1] - 0.1).abs() < 1e-12,
+                "node {i} at {st:?}"
+            );
         }
         assert_eq!(s.edge.iter().filter(|e| **e).count(), 21);
         // A patch covering the whole face (the paper's block) has no edge.
         let block = crate::mesh::paper_block_mesh(2).unwrap();
-        let s = ContactSurface::on_face(&block, Face::ZMin, [[0.0, 0.1], [0.0, 0.1]], Profile::Flat).unwrap();
+        let s =
+            ContactSurface::on_face(&block, Face::ZMin, [[0.0, 0.1], [0.0, 0.1]], Profile::Flat)
+                .unwrap();
         assert!(s.edge.iter().all(|e| !e));
         // A half-space: every side but the symmetry planes.
-        let h = ContactSurface::half_space([[0.0, 1.0], [-1.0, 1.0]], [4, 4], Profile::Flat, [true, false]).unwrap();
+        let h = ContactSurface::half_space(
+            [[0.0, 1.0], [-1.0, 1.0]],
+            [4, 4],
+            Profile::Flat,
+            [true, false],
+        )
+        .unwrap();
         let expect: Vec<bool> = h.st.iter().map(|st| st[0] == 1.0 || st[1].abs() == 1.0).collect();
         assert_eq!(h.edge, expect);
-        let all = ContactSurface::half_space([[0.0, 1.0], [0.0, 1.0]], [4, 4], Profile::Flat, [false, false]).unwrap();
+        let all = ContactSurface::half_space(
+            [[0.0, 1.0], [0.0, 1.0]],
+            [4, 4],
+            Profile::Flat,
+            [false, false],
+        )
+        .unwrap();
         assert_eq!(all.edge.iter().filter(|e| **e).count(), 16);
     }
 
     #[test]
     fn bottom_face_frame_points_down() {
         let mesh = crate::mesh::paper_block_mesh(2).unwrap();
-        let s = ContactSurface::on_face(&mesh, Face::ZMin, [[0.0, 0.1], [0.0, 0.1]], Profile::Flat).unwrap();
+        let s = ContactSurface::on_face(&mesh, Face::ZMin, [[0.0, 0.1], [0.0, 0.1]], Profile::Flat)
+            .unwrap();
         assert_eq!(s.frames[0], [[0.0, 0.0, -1.0], [1.0, 0.0, 0.0], [0.0, -1.0, 0.0]]);
     }
 
-    fn quad_grid(nx: usize, ny: usize, at: impl Fn(usize, usize) -> [f64; 3]) -> (Vec<[f64; 3]>, Vec<Facet>) {
-        let xyz = (0..ny).flat_map(|j| (0..nx).map(move |i| (i, j))).map(|(i, j)| at(i, j)).collect();
-        let facets = (0..ny - 1).flat_map(|j| (0..nx - 1).map(move |i| Facet::Quad([i + nx * j, i + 1 + nx * j, i + 1 + nx * (j + 1), i + nx * (j + 1)]))).collect();
+    fn quad_grid(
+        nx: usize,
+        ny: usize,
+        at: impl Fn(usize, usize) -> [f64; 3],
+    ) -> (Vec<[f64; 3]>, Vec<Facet>) {
+        let xyz =
+            (0..ny).flat_map(|j| (0..nx).map(move |i| (i, j))).map(|(i, j)| at(i, j)).collect();
+        let facets = (0..ny - 1)
+            .flat_map(|j| {
+                (0..nx - 1).map(move |i| {
+                    Facet::Quad([
+                        i + nx * j,
+                        i + 1 + nx * j,
+                        i + 1 + nx * (j + 1),
+                        i + nx * (j + 1),
+                    ])
+                })
+            })
+            .collect();
         (xyz, facets)
     }
 
@@ -450,13 +563,22 @@ mod tests {
     fn facets_of_the_paper_patch_give_its_weights_and_frames() {
         // The facet surface of the graded punch patch equals the structured one exactly.
         let mesh = PunchMesh { size: 1.0, patch: 10, outer: 6, depth: 12 }.build().unwrap();
-        let s = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], Profile::Flat).unwrap();
+        let s = ContactSurface::on_face(&mesh, Face::ZMax, [[0.0, 0.1], [0.0, 0.1]], Profile::Flat)
+            .unwrap();
         let [ns, nt] = s.grid;
         let (_, facets) = quad_grid(ns, nt, |_, _| [0.0; 3]);
-        let planes = [Plane { normal: [1.0, 0.0, 0.0], offset: 0.0 }, Plane { normal: [0.0, 1.0, 0.0], offset: 0.0 }];
+        let planes = [
+            Plane { normal: [1.0, 0.0, 0.0], offset: 0.0 },
+            Plane { normal: [0.0, 1.0, 0.0], offset: 0.0 },
+        ];
         let g = FacetGeometry::new(&s.xyz, &facets, &planes).unwrap();
         for i in 0..s.len() {
-            assert!((g.weights[i] - s.weights[i]).abs() <= 1e-14 * s.weights[i], "node {i}: {} vs {}", g.weights[i], s.weights[i]);
+            assert!(
+                (g.weights[i] - s.weights[i]).abs() <= 1e-14 * s.weights[i],
+                "node {i}: {} vs {}",
+                g.weights[i],
+                s.weights[i]
+            );
             assert_eq!(g.frames[i], s.frames[i], "node {i}");
         }
     }
@@ -474,17 +596,29 @@ mod tests {
                 let th = i as f64 * dth;
                 [r * th.cos(), r * th.sin(), l * j as f64 / 4.0]
             });
-            let planes = [Plane { normal: [0.0, 1.0, 0.0], offset: 0.0 }, Plane { normal: [1.0, 0.0, 0.0], offset: 0.0 }];
+            let planes = [
+                Plane { normal: [0.0, 1.0, 0.0], offset: 0.0 },
+                Plane { normal: [1.0, 0.0, 0.0], offset: 0.0 },
+            ];
             let g = FacetGeometry::new(&xyz, &facets, &planes).unwrap();
             let area: f64 = g.weights.iter().sum();
             let polygon = m as f64 * 2.0 * r * (0.5 * dth).sin() * l;
-            assert!((area - polygon).abs() < 1e-14 * polygon, "m = {m}: {area} vs the polygon's {polygon}");
+            assert!(
+                (area - polygon).abs() < 1e-14 * polygon,
+                "m = {m}: {area} vs the polygon's {polygon}"
+            );
             let exact = r * std::f64::consts::FRAC_PI_2 * l;
-            assert!((area / exact - 1.0).abs() < 1.01 * (dth * dth / 24.0), "m = {m}: {area} vs {exact}");
+            assert!(
+                (area / exact - 1.0).abs() < 1.01 * (dth * dth / 24.0),
+                "m = {m}: {area} vs {exact}"
+            );
             for (i, x) in xyz.iter().enumerate() {
                 let radial = [x[0] / r, x[1] / r, 0.0];
                 let nrm = g.frames[i][0];
-                assert!((dot(nrm, radial) - 1.0).abs() < 1e-13, "node {i}: normal {nrm:?} vs radial {radial:?}");
+                assert!(
+                    (dot(nrm, radial) - 1.0).abs() < 1e-13,
+                    "node {i}: normal {nrm:?} vs radial {radial:?}"
+                );
                 let f = g.frames[i];
                 for a in 0..3 {
                     for b in 0..3 {
@@ -525,7 +659,10 @@ mod tests {
                     }
                 }
             }
-            let planes = [Plane { normal: [1.0, 0.0, 0.0], offset: 0.0 }, Plane { normal: [0.0, -2.0, 0.0], offset: 0.0 }];
+            let planes = [
+                Plane { normal: [1.0, 0.0, 0.0], offset: 0.0 },
+                Plane { normal: [0.0, -2.0, 0.0], offset: 0.0 },
+            ];
             let g = FacetGeometry::new(&xyz, &facets, &planes).unwrap();
             let mut worst: f64 = 0.0;
             for (i, x) in xyz.iter().enumerate() {
@@ -552,7 +689,9 @@ mod tests {
     #[test]
     fn facet_surfaces_refuse_bad_input() {
         let (xyz, facets) = quad_grid(3, 3, |i, j| [i as f64, j as f64, 0.0]);
-        let msg = |xyz: &[[f64; 3]], f: &[Facet], p: &[Plane]| FacetGeometry::new(xyz, f, p).unwrap_err().to_string();
+        let msg = |xyz: &[[f64; 3]], f: &[Facet], p: &[Plane]| {
+            FacetGeometry::new(xyz, f, p).unwrap_err().to_string()
+        };
         assert!(msg(&xyz, &[Facet::Quad([0, 1, 4, 9])], &[]).contains("node index 9 out of range"));
         assert!(msg(&xyz, &[Facet::Triangle([0, 1, 1])], &[]).contains("names a node twice"));
         assert!(msg(&xyz, &[Facet::Triangle([0, 1, 2])], &[]).contains("has no area"));
@@ -563,8 +702,10 @@ mod tests {
         let mut nan = xyz.clone();
         nan[3][1] = f64::NAN;
         assert!(msg(&nan, &facets, &[]).contains("coordinates of surface node 3"));
-        assert!(msg(&xyz, &facets, &[Plane { normal: [0.0; 3], offset: 0.0 }]).contains("symmetry plane 0"));
+        assert!(msg(&xyz, &facets, &[Plane { normal: [0.0; 3], offset: 0.0 }])
+            .contains("symmetry plane 0"));
         // A flat patch with its normal across a symmetry plane through it has no normal.
-        assert!(msg(&xyz, &facets, &[Plane { normal: [0.0, 0.0, 1.0], offset: 0.0 }]).contains("no normal"));
+        assert!(msg(&xyz, &facets, &[Plane { normal: [0.0, 0.0, 1.0], offset: 0.0 }])
+            .contains("no normal"));
     }
 }

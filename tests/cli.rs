@@ -9,7 +9,10 @@ fn fretting(args: &[&str]) -> std::process::Output {
 }
 
 fn scene() -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/fig45_block.toml").display().to_string()
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("examples/scenes/fig45_block.toml")
+        .display()
+        .to_string()
 }
 
 fn fresh(name: &str) -> PathBuf {
@@ -20,7 +23,11 @@ fn fresh(name: &str) -> PathBuf {
 
 /// history.csv without the wall-clock column.
 fn history(dir: &Path) -> Vec<String> {
-    std::fs::read_to_string(dir.join("history.csv")).unwrap().lines().map(|l| l.rsplit_once(',').unwrap().0.to_string()).collect()
+    std::fs::read_to_string(dir.join("history.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| l.rsplit_once(',').unwrap().0.to_string())
+        .collect()
 }
 
 #[test]
@@ -30,19 +37,54 @@ fn run_writes_fields_series_and_plots_and_resumes_exactly() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary = String::from_utf8_lossy(&o.stdout);
     assert!(summary.contains("Newton iterations") && summary.contains("worn volume"), "{summary}");
-    for f in ["history.csv", "snapshots.csv", "surface.pvd", "surface_00000.csv", "surface_00000.vtu", "checkpoint.bin", "summary.txt", "pressure_profile.png", "wear_profile.png", "pressure_map.png", "wear_map.png", "max_pressure_evolution.png", "worn_volume_evolution.png"] {
+    for f in [
+        "history.csv",
+        "snapshots.csv",
+        "surface.pvd",
+        "surface_00000.csv",
+        "surface_00000.vtu",
+        "checkpoint.bin",
+        "summary.txt",
+        "pressure_profile.png",
+        "wear_profile.png",
+        "pressure_map.png",
+        "wear_map.png",
+        "max_pressure_evolution.png",
+        "worn_volume_evolution.png",
+    ] {
         let p = full.join(f);
-        assert!(p.metadata().map(|m| m.len() > 0).unwrap_or(false), "{} missing or empty", p.display());
+        assert!(
+            p.metadata().map(|m| m.len() > 0).unwrap_or(false),
+            "{} missing or empty",
+            p.display()
+        );
     }
     let png = std::fs::read(full.join("pressure_map.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     assert_eq!(history(&full).len(), 1 + 4 + 5 * 8);
 
     let part = fresh("cli_resumed");
-    let o = fretting(&["run", &scene(), "--out", part.to_str().unwrap(), "--quick", "--stop-after", "17", "--quiet"]);
+    let o = fretting(&[
+        "run",
+        &scene(),
+        "--out",
+        part.to_str().unwrap(),
+        "--quick",
+        "--stop-after",
+        "17",
+        "--quiet",
+    ]);
     assert!(o.status.success());
     assert!(String::from_utf8_lossy(&o.stdout).contains("stopped at increment 17"));
-    let o = fretting(&["run", &scene(), "--out", part.to_str().unwrap(), "--quick", "--resume", "--quiet"]);
+    let o = fretting(&[
+        "run",
+        &scene(),
+        "--out",
+        part.to_str().unwrap(),
+        "--quick",
+        "--resume",
+        "--quiet",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(history(&full), history(&part), "resumed history differs");
     let last = |d: &Path| std::fs::read_to_string(d.join("surface_00006.csv")).unwrap();
@@ -51,7 +93,11 @@ fn run_writes_fields_series_and_plots_and_resumes_exactly() {
     // A checkpoint of the quick program does not resume the full one.
     let o = fretting(&["run", &scene(), "--out", part.to_str().unwrap(), "--resume", "--quiet"]);
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("different scene"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("different scene"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 #[test]
@@ -59,41 +105,75 @@ fn bad_scene_and_arguments_fail_with_a_message() {
     let dir = fresh("cli_bad");
     std::fs::create_dir_all(&dir).unwrap();
     let bad = dir.join("bad.toml");
-    std::fs::write(&bad, std::fs::read_to_string(scene()).unwrap().replace("\nmu = 0.4", "\nmu = 0.4\nmue = 0.1")).unwrap();
+    std::fs::write(
+        &bad,
+        std::fs::read_to_string(scene()).unwrap().replace("\nmu = 0.4", "\nmu = 0.4\nmue = 0.1"),
+    )
+    .unwrap();
     let o = fretting(&["check", bad.to_str().unwrap()]);
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("unknown field `mue`") && e.contains("line"), "{e}");
     // A scene refused when read leaves no output folder behind.
     let unsupported = dir.join("unsupported.toml");
-    std::fs::write(&unsupported, std::fs::read_to_string(scene()).unwrap().replace("{ face = \"xmin\", kind = \"symmetry\" }, { face = \"ymin\", kind = \"symmetry\" }", "")).unwrap();
+    std::fs::write(
+        &unsupported,
+        std::fs::read_to_string(scene()).unwrap().replace(
+            "{ face = \"xmin\", kind = \"symmetry\" }, { face = \"ymin\", kind = \"symmetry\" }",
+            "",
+        ),
+    )
+    .unwrap();
     let out = dir.join("never");
     let o = fretting(&["run", unsupported.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && e.contains("body.supports: the supports leave 6 rigid-body mode(s)") && !out.exists(), "{e}");
+    assert!(
+        !o.status.success()
+            && e.contains("body.supports: the supports leave 6 rigid-body mode(s)")
+            && !out.exists(),
+        "{e}"
+    );
     let o = fretting(&["run", "nowhere.toml", "--out", dir.to_str().unwrap()]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("nowhere.toml"));
     let o = fretting(&["frobnicate"]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("usage"));
     // An empty --out would write into the current folder.
     let o = fretting(&["run", &scene(), "--out", ""]);
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--out: the directory name is empty"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        !o.status.success()
+            && String::from_utf8_lossy(&o.stderr).contains("--out: the directory name is empty"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 #[test]
 fn help_version_and_a_closed_pipe() {
-    for (args, word) in [(&["run", "--help"][..], "--until-steady"), (&["help", "check"], "fretting check"), (&["plot", "-h"], "--ramp"), (&["--help"], "fretting help")] {
+    for (args, word) in [
+        (&["run", "--help"][..], "--until-steady"),
+        (&["help", "check"], "fretting check"),
+        (&["plot", "-h"], "--ramp"),
+        (&["--help"], "fretting help"),
+    ] {
         let o = fretting(args);
         assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
-        assert!(String::from_utf8_lossy(&o.stdout).contains(word), "{args:?}: {}", String::from_utf8_lossy(&o.stdout));
+        assert!(
+            String::from_utf8_lossy(&o.stdout).contains(word),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stdout)
+        );
     }
     let o = fretting(&["--version"]);
-    assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), format!("fretting {}", env!("CARGO_PKG_VERSION")));
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout).trim(),
+        format!("fretting {}", env!("CARGO_PKG_VERSION"))
+    );
     // stdout a pipe whose reader is gone: every write fails with EPIPE, which ends the
     // output instead of panicking.
     let (reader, writer) = std::io::pipe().unwrap();
     drop(reader);
-    let o = Command::new(env!("CARGO_BIN_EXE_fretting")).arg("--help").stdout(writer).output().unwrap();
+    let o =
+        Command::new(env!("CARGO_BIN_EXE_fretting")).arg("--help").stdout(writer).output().unwrap();
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success() && !stderr.contains("panicked"), "{:?}: {stderr}", o.status);
 }
@@ -104,13 +184,36 @@ fn help_version_and_a_closed_pipe() {
 #[test]
 fn until_steady_stops_at_the_steady_cycle() {
     let dir = fresh("cli_steady");
-    let o = fretting(&["run", &scene(), "--out", dir.to_str().unwrap(), "--quick", "--quiet", "--until-steady", "1"]);
+    let o = fretting(&[
+        "run",
+        &scene(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quick",
+        "--quiet",
+        "--until-steady",
+        "1",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary = std::fs::read_to_string(dir.join("summary.txt")).unwrap();
     assert!(summary.contains("steady at cycle 2"), "{summary}");
     // The folder holds a run stopped before its end: replacing it takes --force.
-    let o = fretting(&["run", &scene(), "--out", dir.to_str().unwrap(), "--quick", "--quiet", "--until-steady", "1e-12", "--force"]);
-    assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("status: finished"), "{}", String::from_utf8_lossy(&o.stdout));
+    let o = fretting(&[
+        "run",
+        &scene(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quick",
+        "--quiet",
+        "--until-steady",
+        "1e-12",
+        "--force",
+    ]);
+    assert!(
+        o.status.success() && String::from_utf8_lossy(&o.stdout).contains("status: finished"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
     let o = fretting(&["run", &scene(), "--out", dir.to_str().unwrap(), "--until-steady", "-1"]);
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("positive"));
 }
@@ -153,12 +256,25 @@ fn contact_at_the_patch_edge_is_told_or_refused() {
     assert!(stderr.contains("warning: at increment 2 the contact reaches"), "{stderr}");
     assert!(stdout.contains("warning: contact reached the edge of the contact patch in 1 increments (first at increment 2"), "{stdout}");
     // The summary says what the figures are of, and gives the full body's: 4 times the quarter's.
-    let number_after = |text: &str, key: &str| -> f64 { text.split(key).nth(1).unwrap().split_whitespace().next().unwrap().parse().unwrap() };
+    let number_after = |text: &str, key: &str| -> f64 {
+        text.split(key).nth(1).unwrap().split_whitespace().next().unwrap().parse().unwrap()
+    };
     let quarter = number_after(&stdout, "at the end: normal force ");
     let full = number_after(&stdout, "The full body at the end: normal force ");
-    assert!(stdout.contains("modelled part: a quarter of the body (symmetry planes x = 0, y = 0)") && (full - 4.0 * quarter).abs() <= 1e-6 * full, "{stdout}");
-    assert!(stdout.contains("largest over the run: normal force") && stdout.contains("(increment 2)"), "{stdout}");
-    let rows: Vec<Vec<String>> = std::fs::read_to_string(out.join("history.csv")).unwrap().lines().map(|l| l.split(',').map(String::from).collect()).collect();
+    assert!(
+        stdout.contains("modelled part: a quarter of the body (symmetry planes x = 0, y = 0)")
+            && (full - 4.0 * quarter).abs() <= 1e-6 * full,
+        "{stdout}"
+    );
+    assert!(
+        stdout.contains("largest over the run: normal force") && stdout.contains("(increment 2)"),
+        "{stdout}"
+    );
+    let rows: Vec<Vec<String>> = std::fs::read_to_string(out.join("history.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect();
     let col = rows[0].iter().position(|c| c == "edge_contact_nodes").expect("edge column");
     assert_eq!(rows[1][col], "0", "the small indentation stays inside");
     // All 25 nodes of the sides x = 0.06 and y = 0.06 carry pressure (the contact radius is 0.1 m).
@@ -170,8 +286,16 @@ fn contact_at_the_patch_edge_is_told_or_refused() {
     let o = fretting(&["run", strict.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
     assert!(!o.status.success());
     let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(stderr.contains("increment 2 (cycle 0): the contact reaches the edge of the contact patch") && stderr.contains("enlarge the patch"), "{stderr}");
-    assert_eq!(std::fs::read_to_string(out.join("history.csv")).unwrap().lines().count(), 2, "only the first increment is recorded");
+    assert!(
+        stderr.contains("increment 2 (cycle 0): the contact reaches the edge of the contact patch")
+            && stderr.contains("enlarge the patch"),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("history.csv")).unwrap().lines().count(),
+        2,
+        "only the first increment is recorded"
+    );
 }
 
 /// Fig. 3 shortened to 5 cycles: at the paper's 20 increments per cycle 16 % of the wear
@@ -181,19 +305,30 @@ fn contact_at_the_patch_edge_is_told_or_refused() {
 fn wear_in_contact_entry_increments_is_told() {
     let dir = fresh("cli_entry");
     std::fs::create_dir_all(&dir).unwrap();
-    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/fig3_wear_cycles.toml")).unwrap().replace("repeat = 500", "repeat = 5");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/fig3_wear_cycles.toml"),
+    )
+    .unwrap()
+    .replace("repeat = 500", "repeat = 5");
     let summary = |name: &str, text: String| {
         let (file, out) = (dir.join(format!("{name}.toml")), dir.join(name));
         std::fs::write(&file, text).unwrap();
-        let o = fretting(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+        let o =
+            fretting(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stdout).into_owned()
     };
     let paper = summary("paper", text.clone());
     assert!(paper.contains("warning: 16 % of the volume worn increment by increment was worn by nodes in the increment they came into contact") && paper.contains("contact-entry = \"interpolated\""), "{paper}");
-    let fine = summary("fine", text.replace("increments = 10, indentation", "increments = 80, indentation"));
+    let fine = summary(
+        "fine",
+        text.replace("increments = 10, indentation", "increments = 80, indentation"),
+    );
     assert!(!fine.contains("came into contact"), "{fine}");
-    let interpolated = summary("interpolated", text.replace("[solver]\n", "[solver]\ncontact-entry = \"interpolated\"\n"));
+    let interpolated = summary(
+        "interpolated",
+        text.replace("[solver]\n", "[solver]\ncontact-entry = \"interpolated\"\n"),
+    );
     assert!(!interpolated.contains("came into contact"), "{interpolated}");
 }
 
@@ -213,12 +348,17 @@ fn the_paper_wear_rules_time_error_is_told() {
         );
         let (file, out) = (dir.join(format!("{rule}.toml")), dir.join(rule));
         std::fs::write(&file, text).unwrap();
-        let o = fretting(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+        let o =
+            fretting(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stdout).into_owned()
     };
     let paper = summary("implicit");
-    assert!(paper.contains("at the same solutions wears 9 % less") && paper.contains("wear-rule = \"trapezoidal\""), "{paper}");
+    assert!(
+        paper.contains("at the same solutions wears 9 % less")
+            && paper.contains("wear-rule = \"trapezoidal\""),
+        "{paper}"
+    );
     let trapezoidal = summary("trapezoidal");
     assert!(!trapezoidal.contains("paper's wear rule"), "{trapezoidal}");
 }
@@ -230,22 +370,39 @@ fn the_paper_wear_rules_time_error_is_told() {
 #[test]
 fn check_states_memory_and_refuses_what_cannot_fit() {
     let o = fretting(&["check", &scene()]);
-    assert!(o.status.success() && String::from_utf8_lossy(&o.stdout).contains("memory: about"), "{}", String::from_utf8_lossy(&o.stdout));
+    assert!(
+        o.status.success() && String::from_utf8_lossy(&o.stdout).contains("memory: about"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
     let dir = fresh("cli_memory");
     std::fs::create_dir_all(&dir).unwrap();
     let punch = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/fig2_punch1.toml");
-    let text = std::fs::read_to_string(punch).unwrap().replace("elements = 10 }, { to = 1.0, elements = 10, first = 0.01 }", "elements = 50 }, { to = 1.0, elements = 50, first = 0.01 }").replace("elements = 20, last", "elements = 100, last");
+    let text = std::fs::read_to_string(punch)
+        .unwrap()
+        .replace(
+            "elements = 10 }, { to = 1.0, elements = 10, first = 0.01 }",
+            "elements = 50 }, { to = 1.0, elements = 50, first = 0.01 }",
+        )
+        .replace("elements = 20, last", "elements = 100, last");
     let big = dir.join("big.toml");
     std::fs::write(&big, text).unwrap();
     let o = fretting(&["check", big.to_str().unwrap()]);
     if fretting::sizes::available_memory() < 80_000_000_000 {
         let e = String::from_utf8_lossy(&o.stderr);
-        assert!(!o.status.success() && e.contains("the condensed model (K, its factor and W, estimated) would take"), "{e}");
+        assert!(
+            !o.status.success()
+                && e.contains("the condensed model (K, its factor and W, estimated) would take"),
+            "{e}"
+        );
     }
 }
 
 fn files(dir: &Path) -> Vec<String> {
-    let mut v: Vec<String> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     v.sort();
     v
 }
@@ -256,7 +413,9 @@ fn files(dir: &Path) -> Vec<String> {
 fn output_folders_never_mix_two_runs() {
     let dir = fresh("cli_reuse");
     let d = dir.to_str().unwrap();
-    let ok = |o: std::process::Output| assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ok = |o: std::process::Output| {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr))
+    };
     let refused = |o: std::process::Output, word: &str| {
         let e = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success() && e.contains(word), "{e}");
@@ -268,19 +427,34 @@ fn output_folders_never_mix_two_runs() {
 
     let other = dir.with_file_name("cli_reuse_edge.toml");
     std::fs::write(&other, EDGE_SCENE.replace("EDGE", "")).unwrap();
-    refused(fretting(&["run", other.to_str().unwrap(), "--out", d, "--quiet"]), "the results of another scene");
+    refused(
+        fretting(&["run", other.to_str().unwrap(), "--out", d, "--quiet"]),
+        "the results of another scene",
+    );
     assert_eq!(files(&dir), block, "a refused run leaves the folder as it was");
     std::fs::write(dir.join("notes.txt"), "mine").unwrap();
     ok(fretting(&["run", other.to_str().unwrap(), "--out", d, "--quiet", "--force"]));
     let now = files(&dir);
-    assert!(now.contains(&"notes.txt".to_string()) && now.contains(&"surface_00001.csv".to_string()), "{now:?}");
-    assert!(!now.contains(&"surface_00006.csv".to_string()), "a file of the older run is left: {now:?}");
-    refused(fretting(&["run", other.to_str().unwrap(), "--out", d, "--quiet"]), "files that no run wrote (notes.txt)");
+    assert!(
+        now.contains(&"notes.txt".to_string()) && now.contains(&"surface_00001.csv".to_string()),
+        "{now:?}"
+    );
+    assert!(
+        !now.contains(&"surface_00006.csv".to_string()),
+        "a file of the older run is left: {now:?}"
+    );
+    refused(
+        fretting(&["run", other.to_str().unwrap(), "--out", d, "--quiet"]),
+        "files that no run wrote (notes.txt)",
+    );
 
     let part = fresh("cli_reuse_part");
     let p = part.to_str().unwrap();
     ok(fretting(&["run", &scene(), "--out", p, "--quick", "--quiet", "--stop-after", "3"]));
-    refused(fretting(&["run", &scene(), "--out", p, "--quick", "--quiet"]), "an unfinished run of this scene (at increment 3 of 44)");
+    refused(
+        fretting(&["run", &scene(), "--out", p, "--quick", "--quiet"]),
+        "an unfinished run of this scene (at increment 3 of 44)",
+    );
     refused(fretting(&["run", &scene(), "--out", p, "--quick", "--resume", "--force"]), "give one");
 }
 
@@ -292,12 +466,25 @@ fn output_folders_never_mix_two_runs() {
 #[test]
 fn signals_checkpoint_and_resume_exactly() {
     use std::io::BufRead;
-    let fig3 = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/fig3_wear_cycles.toml").display().to_string();
+    let fig3 = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("examples/scenes/fig3_wear_cycles.toml")
+        .display()
+        .to_string();
     let whole = fresh("cli_signal_whole");
     let o = fretting(&["run", &fig3, "--out", whole.to_str().unwrap(), "--quiet"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let seed: u64 = std::env::var("FRETTING_SIGNAL_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or_else(|| std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap().subsec_nanos() as u64);
-    for (k, (signal, name)) in [(libc::SIGINT, "SIGINT"), (libc::SIGTERM, "SIGTERM")].into_iter().enumerate() {
+    let seed: u64 = std::env::var("FRETTING_SIGNAL_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| {
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .unwrap()
+                .subsec_nanos() as u64
+        });
+    for (k, (signal, name)) in
+        [(libc::SIGINT, "SIGINT"), (libc::SIGTERM, "SIGTERM")].into_iter().enumerate()
+    {
         let delay = std::time::Duration::from_millis(((seed >> (8 * k)) % 1200) as u64);
         let dir = fresh(&format!("cli_signal_{name}"));
         let mut child = Command::new(env!("CARGO_BIN_EXE_fretting"))
@@ -318,11 +505,18 @@ fn signals_checkpoint_and_resume_exactly() {
         let case = format!("seed {seed}, {name} after {delay:?}");
         if status.success() {
             // The run ended before the signal came (or after its last increment): nothing to resume.
-            assert!(rest.contains("100.0% cycle 500/500"), "{case}: finished although signalled: {rest}");
+            assert!(
+                rest.contains("100.0% cycle 500/500"),
+                "{case}: finished although signalled: {rest}"
+            );
             continue;
         }
         assert_eq!(status.code(), Some(128 + signal), "{case}: {rest}");
-        assert!(rest.contains(&format!("interrupted by {name} after increment")) && rest.contains("--resume"), "{case}: {rest}");
+        assert!(
+            rest.contains(&format!("interrupted by {name} after increment"))
+                && rest.contains("--resume"),
+            "{case}: {rest}"
+        );
         let o = fretting(&["run", &fig3, "--out", dir.to_str().unwrap(), "--resume", "--quiet"]);
         assert!(o.status.success(), "{case}: {}", String::from_utf8_lossy(&o.stderr));
         assert!(history(&whole) == history(&dir), "{case}: resumed history differs");
@@ -342,26 +536,53 @@ fn compare_puts_refined_runs_side_by_side() {
         .iter()
         .map(|m| {
             let text = base
-                .replace("{ increments = 2, loads = { Q2 = 1e8 } }", &format!("{{ increments = {}, loads = {{ Q2 = 1e8 }} }}", 2 * m))
-                .replace("{ increments = 4, loads = { Q2 = -1e8 } }", &format!("{{ increments = {}, loads = {{ Q2 = -1e8 }} }}", 4 * m))
-                .replace("{ increments = 2, loads = { Q2 = 0.0 } }", &format!("{{ increments = {}, loads = {{ Q2 = 0.0 }} }}", 2 * m));
+                .replace(
+                    "{ increments = 2, loads = { Q2 = 1e8 } }",
+                    &format!("{{ increments = {}, loads = {{ Q2 = 1e8 }} }}", 2 * m),
+                )
+                .replace(
+                    "{ increments = 4, loads = { Q2 = -1e8 } }",
+                    &format!("{{ increments = {}, loads = {{ Q2 = -1e8 }} }}", 4 * m),
+                )
+                .replace(
+                    "{ increments = 2, loads = { Q2 = 0.0 } }",
+                    &format!("{{ increments = {}, loads = {{ Q2 = 0.0 }} }}", 2 * m),
+                );
             let d = fresh(&format!("cli_compare_n{}", 8 * m));
             std::fs::create_dir_all(&d).unwrap();
             let s = d.join("scene.toml");
             std::fs::write(&s, text).unwrap();
             let out = d.join("run");
-            let o = fretting(&["run", s.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quick", "--quiet"]);
+            let o = fretting(&[
+                "run",
+                s.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--quick",
+                "--quiet",
+            ]);
             assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
             out
         })
         .collect();
     let out = fresh("cli_compare");
-    let args = |extra: &[&str]| -> Vec<String> { ["compare"].iter().map(|s| s.to_string()).chain(dirs.iter().map(|d| d.display().to_string())).chain(extra.iter().map(|s| s.to_string())).collect() };
+    let args = |extra: &[&str]| -> Vec<String> {
+        ["compare"]
+            .iter()
+            .map(|s| s.to_string())
+            .chain(dirs.iter().map(|d| d.display().to_string()))
+            .chain(extra.iter().map(|s| s.to_string()))
+            .collect()
+    };
     let run = |a: &[String]| fretting(&a.iter().map(String::as_str).collect::<Vec<_>>());
     let o = run(&args(&["--out", out.to_str().unwrap(), "--ramp", "2", "--refinement", "2"]));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = std::fs::read_to_string(out.join("compare.csv")).unwrap();
-    let rows: Vec<Vec<f64>> = csv.lines().skip(1).map(|l| l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect()).collect();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect())
+        .collect();
     assert_eq!(rows.iter().map(|r| r[0] as usize).collect::<Vec<_>>(), [1, 2, 3, 4, 5], "{csv}");
     // The three directories are all named "run": labelled run1, run2, run3.
     assert!(csv.starts_with("cycle,run1_worn_volume_m3,run1_max_pressure_Pa,run1_normal_force_N,run1_stick_area_m2,run2_worn_volume_m3"), "{csv}");
@@ -373,8 +594,19 @@ fn compare_puts_refined_runs_side_by_side() {
         let col = |n: &str| names.iter().position(|x| *x == n).unwrap();
         let (cycle, ramp, worn) = (col("cycle"), col("ramp"), col("worn_volume_m3"));
         for row in &rows {
-            let last = history.lines().skip(1).map(|l| l.split(',').collect::<Vec<_>>()).filter(|f| f[cycle] == (row[0] as usize).to_string() && f[ramp] == "1").last().unwrap();
-            assert_eq!(row[1 + 4 * k], last[worn].parse::<f64>().unwrap(), "run {k}, cycle {}", row[0]);
+            let last = history
+                .lines()
+                .skip(1)
+                .map(|l| l.split(',').collect::<Vec<_>>())
+                .filter(|f| f[cycle] == (row[0] as usize).to_string() && f[ramp] == "1")
+                .last()
+                .unwrap();
+            assert_eq!(
+                row[1 + 4 * k],
+                last[worn].parse::<f64>().unwrap(),
+                "run {k}, cycle {}",
+                row[0]
+            );
         }
     }
     // Richardson's columns from the three runs' values, where they converge monotonically.
@@ -384,14 +616,20 @@ fn compare_puts_refined_runs_side_by_side() {
         let (d1, d2) = (r[1] - r[0], r[2] - r[1]);
         if d1.signum() == d2.signum() && d2.abs() < d1.abs() {
             let p = (d1 / d2).ln() / 2f64.ln();
-            assert!((row[13] - p).abs() < 1e-9 * p.abs() && (row[14] - (r[2] + d2 / (2f64.powf(p) - 1.0))).abs() < 1e-12 * r[2].abs(), "{row:?}");
+            assert!(
+                (row[13] - p).abs() < 1e-9 * p.abs()
+                    && (row[14] - (r[2] + d2 / (2f64.powf(p) - 1.0))).abs() < 1e-12 * r[2].abs(),
+                "{row:?}"
+            );
             extrapolated += 1;
         } else {
             assert!(row[13].is_nan() && row[14].is_nan(), "{row:?}");
         }
     }
     eprintln!("{}\n{extrapolated} of 5 cycles extrapolated", String::from_utf8_lossy(&o.stdout));
-    for f in ["compare_worn_volume.png", "compare_worn_volume_error.png", "compare_max_pressure.png"] {
+    for f in
+        ["compare_worn_volume.png", "compare_worn_volume_error.png", "compare_max_pressure.png"]
+    {
         assert_eq!(&std::fs::read(out.join(f)).unwrap()[..8], b"\x89PNG\r\n\x1a\n", "{f}");
     }
     // Refusals, each naming its problem.
@@ -401,12 +639,43 @@ fn compare_puts_refined_runs_side_by_side() {
         assert!(!o.status.success() && e.contains(what), "{a:?}: {e}");
     };
     refused(args(&[]), "compare needs --out DIR");
-    refused(args(&["--out", out.to_str().unwrap(), "--ramp", "0"]), "--ramp 0: a ramp of the cycle, from 1");
+    refused(
+        args(&["--out", out.to_str().unwrap(), "--ramp", "0"]),
+        "--ramp 0: a ramp of the cycle, from 1",
+    );
     refused(args(&["--out", out.to_str().unwrap(), "--ramp", "4"]), "no cycle with a ramp 4");
     refused(args(&["--out", out.to_str().unwrap(), "--refinement", "1"]), "must be above 1");
-    refused(vec!["compare".into(), dirs[0].display().to_string(), "--out".into(), out.display().to_string()], "two run directories or more");
-    refused(vec!["compare".into(), dirs[0].display().to_string(), dirs[1].display().to_string(), "--out".into(), out.display().to_string(), "--refinement".into(), "2".into()], "three runs or more");
-    refused(vec!["compare".into(), dirs[0].display().to_string(), "nowhere".into(), "--out".into(), out.display().to_string()], "nowhere");
+    refused(
+        vec![
+            "compare".into(),
+            dirs[0].display().to_string(),
+            "--out".into(),
+            out.display().to_string(),
+        ],
+        "two run directories or more",
+    );
+    refused(
+        vec![
+            "compare".into(),
+            dirs[0].display().to_string(),
+            dirs[1].display().to_string(),
+            "--out".into(),
+            out.display().to_string(),
+            "--refinement".into(),
+            "2".into(),
+        ],
+        "three runs or more",
+    );
+    refused(
+        vec![
+            "compare".into(),
+            dirs[0].display().to_string(),
+            "nowhere".into(),
+            "--out".into(),
+            out.display().to_string(),
+        ],
+        "nowhere",
+    );
 }
 
 /// A scene that asks for the body (`[output] body = true`) keeps the factorisation of K
@@ -418,7 +687,10 @@ fn a_scene_that_asks_for_the_body_gets_its_displacement_field() {
     let punch = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/fig2_punch1.toml");
     let coarse = std::fs::read_to_string(punch)
         .unwrap()
-        .replace("elements = 10 }, { to = 1.0, elements = 10, first = 0.01 }", "elements = 4 }, { to = 1.0, elements = 3, first = 0.025 }")
+        .replace(
+            "elements = 10 }, { to = 1.0, elements = 10, first = 0.01 }",
+            "elements = 4 }, { to = 1.0, elements = 3, first = 0.025 }",
+        )
         .replace("elements = 20, last = 0.01", "elements = 6, last = 0.025")
         .replace("increments = 40", "increments = 4");
     let dir = fresh("cli_body");
@@ -428,10 +700,12 @@ fn a_scene_that_asks_for_the_body_gets_its_displacement_field() {
     std::fs::write(&without, &coarse).unwrap();
     let (a, b) = (dir.join("a"), dir.join("b"));
     for (scene, out) in [(&with, &a), (&without, &b)] {
-        let o = fretting(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+        let o =
+            fretting(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
-    let vtu = std::fs::read_to_string(a.join("body_00000.vtu")).expect("the body's field is written");
+    let vtu =
+        std::fs::read_to_string(a.join("body_00000.vtu")).expect("the body's field is written");
     assert!(vtu.contains("displacement") && a.join("body.pvd").exists(), "{vtu:.300}");
     assert!(!b.join("body_00000.vtu").exists() && !b.join("body.pvd").exists());
     assert_eq!(history(&a), history(&b), "the surface does not depend on keeping the factor");

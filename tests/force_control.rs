@@ -15,12 +15,15 @@ const R: f64 = 100.0;
 const DEPTH: f64 = 7e-5;
 
 fn half_space(region: [[f64; 2]; 2], elements: [usize; 2], symmetry: [bool; 2], nu: f64) -> Model {
-    let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }, symmetry).unwrap();
+    let surface =
+        ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }, symmetry)
+            .unwrap();
     Model::half_space(surface, Material::new(210e9, nu).unwrap(), symmetry, Choice::Dense)
 }
 
 fn step(s: &mut Solver, drive: [Drive; 3]) {
-    s.step_driven(1.0, Load::Patterns(&[]), drive, None).unwrap_or_else(|e| panic!("{drive:?}: {e}"));
+    s.step_driven(1.0, Load::Patterns(&[]), drive, None)
+        .unwrap_or_else(|e| panic!("{drive:?}: {e}"));
 }
 
 /// Frictionless: `m` indented DEPTH by position, and driven in 4 increments by the
@@ -28,11 +31,16 @@ fn step(s: &mut Solver, drive: [Drive; 3]) {
 fn indented_both_ways(m: &Model) -> (Solver, Solver, f64) {
     let tribology = Tribology { mu: 0.0, wear: 0.0 };
     let mut by_position = m.solver(tribology, SolverOptions::default()).unwrap();
-    by_position.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH, ..Default::default() }).unwrap();
+    by_position
+        .step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH, ..Default::default() })
+        .unwrap();
     let f = by_position.summary().force[0];
     let mut by_force = m.solver(tribology, SolverOptions::default()).unwrap();
     for k in 1..=4 {
-        step(&mut by_force, [Drive::Force(f * k as f64 / 4.0), Drive::Position(0.0), Drive::Position(0.0)]);
+        step(
+            &mut by_force,
+            [Drive::Force(f * k as f64 / 4.0), Drive::Position(0.0), Drive::Position(0.0)],
+        );
     }
     (by_position, by_force, f)
 }
@@ -51,14 +59,23 @@ fn hertz_under_a_prescribed_normal_force() {
     assert!((d - DEPTH).abs() <= 1e-9 * DEPTH, "indentation {d} under the force of {DEPTH}");
     assert!((by_force.summary().force[0] - f).abs() <= 1e-9 * f);
     let pmax = by_position.state().p.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-    let dp = by_force.state().p.iter().zip(&by_position.state().p).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let dp = by_force
+        .state()
+        .p
+        .iter()
+        .zip(&by_position.state().p)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     assert!(dp <= 1e-9 * pmax, "forces differ by {dp:e} of {pmax:e}");
     // Hertz's load for the indentation DEPTH, on the quarter.
     let (p_hertz, _, _) = hertz(m.body.material().contact_modulus(), R, DEPTH);
     let mut s = m.solver(tribology, SolverOptions::default()).unwrap();
     step(&mut s, [Drive::Force(p_hertz / 4.0), Drive::Position(0.0), Drive::Position(0.0)]);
     let approach = s.state().foundation.d_n;
-    eprintln!("Hertz under P = {p_hertz:.4e} N: approach {approach:.5e} m (Hertz {DEPTH:e}, {:+.2} %)", 100.0 * (approach / DEPTH - 1.0));
+    eprintln!(
+        "Hertz under P = {p_hertz:.4e} N: approach {approach:.5e} m (Hertz {DEPTH:e}, {:+.2} %)",
+        100.0 * (approach / DEPTH - 1.0)
+    );
     assert!((approach / DEPTH - 1.0).abs() < 0.01);
 }
 
@@ -78,7 +95,13 @@ fn cattaneo_mindlin_under_a_prescribed_tangential_force() {
     step(&mut s, [Drive::Force(p), Drive::Position(0.0), Drive::Position(0.0)]);
     let a = Hertz::loaded(m.body.material().contact_modulus(), R, p_full).radius;
     let mat = m.body.material();
-    let cm = CattaneoMindlin { mu, force: p_full, radius: a, shear_modulus: mat.shear_modulus(), poisson: mat.poisson };
+    let cm = CattaneoMindlin {
+        mu,
+        force: p_full,
+        radius: a,
+        shear_modulus: mat.shear_modulus(),
+        poisson: mat.poisson,
+    };
     let mut worst_c: f64 = 0.0;
     let mut path = vec![];
     for k in 1..=8 {
@@ -89,11 +112,24 @@ fn cattaneo_mindlin_under_a_prescribed_tangential_force() {
         let c_theory = a * CattaneoMindlin::stick_ratio(ratio);
         let d = s.state().foundation.d_t;
         path.push(d);
-        eprintln!("Q/muP = {ratio:.3}: d_t = {d:.4e} m (theory {:.4e}), c/a = {:.3} (theory {:.3})", cm.displacement(ratio), c / a, c_theory / a);
+        eprintln!(
+            "Q/muP = {ratio:.3}: d_t = {d:.4e} m (theory {:.4e}), c/a = {:.3} (theory {:.3})",
+            cm.displacement(ratio),
+            c / a,
+            c_theory / a
+        );
         worst_c = worst_c.max((c - c_theory).abs() / 0.01);
-        assert!((d / cm.displacement(ratio) - 1.0).abs() < 0.01, "d_t {d} vs {}", cm.displacement(ratio));
+        assert!(
+            (d / cm.displacement(ratio) - 1.0).abs() < 0.01,
+            "d_t {d} vs {}",
+            cm.displacement(ratio)
+        );
         // The rig's force along +t moves the foundation along +t; the contact pulls back.
-        assert!((s.summary().force[1] + q).abs() <= 1e-9 * p, "sum P_t = {} for Q = {q}", s.summary().force[1]);
+        assert!(
+            (s.summary().force[1] + q).abs() <= 1e-9 * p,
+            "sum P_t = {} for Q = {q}",
+            s.summary().force[1]
+        );
         assert!(d > 0.0);
     }
     assert!(worst_c <= 1.0, "stick radius off by {worst_c} node spacings");
@@ -106,10 +142,19 @@ fn cattaneo_mindlin_under_a_prescribed_tangential_force() {
     }
     let sum = by_position.summary();
     eprintln!("displacement-driven along the solved path: P {:.6e} (prescribed {p:.6e}), Q {:.6e} (prescribed {:.6e})", sum.force[0], -sum.force[1], 0.8 * mu * p);
-    assert!((sum.force[0] - p).abs() <= 1e-8 * p && (sum.force[1] + 0.8 * mu * p).abs() <= 1e-8 * p);
+    assert!(
+        (sum.force[0] - p).abs() <= 1e-8 * p && (sum.force[1] + 0.8 * mu * p).abs() <= 1e-8 * p
+    );
     // Gross sliding: more than mu P cannot be carried; the increment fails, the state stays.
     let before = s.state().clone();
-    let e = s.step_driven(1.0, Load::Patterns(&[]), [Drive::Force(p), Drive::Force(1.2 * mu * p), Drive::Position(0.0)], None).unwrap_err();
+    let e = s
+        .step_driven(
+            1.0,
+            Load::Patterns(&[]),
+            [Drive::Force(p), Drive::Force(1.2 * mu * p), Drive::Position(0.0)],
+            None,
+        )
+        .unwrap_err();
     assert!(e.failure().is_some(), "{e}");
     assert_eq!(s.state(), &before);
 }
@@ -124,23 +169,50 @@ fn cattaneo_mindlin_under_a_prescribed_tangential_force() {
 /// the same grid within 1e-7.
 #[test]
 fn force_control_on_the_fft_operator() {
-    let surface = ContactSurface::half_space([[0.0, 0.12], [0.0, 0.12]], [64, 64], Profile::Paraboloid { c: 0.5 / R }, [true, true]).unwrap();
-    let m = Model::half_space(surface, Material::new(210e9, 0.3).unwrap(), [true, true], Choice::Fft);
+    let surface = ContactSurface::half_space(
+        [[0.0, 0.12], [0.0, 0.12]],
+        [64, 64],
+        Profile::Paraboloid { c: 0.5 / R },
+        [true, true],
+    )
+    .unwrap();
+    let m =
+        Model::half_space(surface, Material::new(210e9, 0.3).unwrap(), [true, true], Choice::Fft);
     let (by_position, by_force, _) = indented_both_ways(&m);
     let d = by_force.state().foundation.d_n;
     let pmax = by_position.state().p.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-    let dp = by_force.state().p.iter().zip(&by_position.state().p).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let dp = by_force
+        .state()
+        .p
+        .iter()
+        .zip(&by_position.state().p)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     eprintln!("FFT, 64 x 64: indentation {d:.9e} under the force of {DEPTH:e} ({:+.2e}), forces within {:.1e} of the largest; Krylov iterations {}", d / DEPTH - 1.0, dp / pmax, by_force.state().last.newton.krylov_iterations);
     assert!((d - DEPTH).abs() <= 1e-7 * DEPTH);
     assert!(dp <= 1e-7 * pmax);
     let positions = |choice: Choice| {
-        let surface = ContactSurface::half_space([[-0.12, 0.12], [0.0, 0.12]], [32, 16], Profile::Paraboloid { c: 0.5 / R }, [false, true]).unwrap();
-        let m = Model::half_space(surface, Material::new(210e9, 0.5).unwrap(), [false, true], choice);
+        let surface = ContactSurface::half_space(
+            [[-0.12, 0.12], [0.0, 0.12]],
+            [32, 16],
+            Profile::Paraboloid { c: 0.5 / R },
+            [false, true],
+        )
+        .unwrap();
+        let m =
+            Model::half_space(surface, Material::new(210e9, 0.5).unwrap(), [false, true], choice);
         let mut s = m.solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default()).unwrap();
         let p = hertz(m.body.material().contact_modulus(), R, DEPTH).0 / 2.0;
         step(&mut s, [Drive::Force(p), Drive::Position(0.0), Drive::Position(0.0)]);
         for k in 1..=4 {
-            step(&mut s, [Drive::Force(p), Drive::Force(0.6 * 0.3 * p * k as f64 / 4.0), Drive::Position(0.0)]);
+            step(
+                &mut s,
+                [
+                    Drive::Force(p),
+                    Drive::Force(0.6 * 0.3 * p * k as f64 / 4.0),
+                    Drive::Position(0.0),
+                ],
+            );
         }
         let fd = s.state().foundation;
         (fd.d_n, fd.d_t)
@@ -162,7 +234,13 @@ fn force_control_on_the_fft_operator() {
 /// within 2 % of the loop's width.
 #[test]
 fn mindlin_deresiewicz_loop_under_force_control() {
-    let surface = ContactSurface::half_space([[-0.12, 0.12], [0.0, 0.12]], [24, 12], Profile::Paraboloid { c: 0.5 / R }, [false, true]).unwrap();
+    let surface = ContactSurface::half_space(
+        [[-0.12, 0.12], [0.0, 0.12]],
+        [24, 12],
+        Profile::Paraboloid { c: 0.5 / R },
+        [false, true],
+    )
+    .unwrap();
     let steel = Material::new(210e9, 0.3).unwrap();
     let mut m = Model::half_space(surface, steel, [false, true], Choice::Dense);
     m.counter = Some(steel);
@@ -172,7 +250,13 @@ fn mindlin_deresiewicz_loop_under_force_control() {
     let (p_full, a, _) = hertz(e_star, R, DEPTH);
     let p = p_full / 2.0;
     step(&mut s, [Drive::Force(p), Drive::Position(0.0), Drive::Position(0.0)]);
-    let cm = CattaneoMindlin { mu, force: p_full, radius: a, shear_modulus: steel.shear_modulus() / 2.0, poisson: steel.poisson };
+    let cm = CattaneoMindlin {
+        mu,
+        force: p_full,
+        radius: a,
+        shear_modulus: steel.shear_modulus() / 2.0,
+        poisson: steel.poisson,
+    };
     let q_star = 0.6 * mu * p;
     let n = 12;
     // First loading 0 -> Q*, then Q* -> -Q* -> Q* twice; record (Q, d_t, dissipation).
@@ -189,7 +273,8 @@ fn mindlin_deresiewicz_loop_under_force_control() {
     // The second full cycle: records n + 4n .. n + 8n.
     let (c0, c1) = (n + 4 * n, n + 8 * n);
     let dissipated = rec[c1].2 - rec[c0].2;
-    let rig_work: f64 = (c0 + 1..=c1).map(|i| 0.5 * (rec[i].0 + rec[i - 1].0) * (rec[i].1 - rec[i - 1].1)).sum();
+    let rig_work: f64 =
+        (c0 + 1..=c1).map(|i| 0.5 * (rec[i].0 + rec[i - 1].0) * (rec[i].1 - rec[i - 1].1)).sum();
     // The modelled half: half the full contact's work.
     let theory = 0.5 * cm.energy_per_cycle(0.6);
     eprintln!("Mindlin-Deresiewicz at Q* = 0.6 mu P: dissipated {dissipated:.5e} J, rig's work {rig_work:.5e} J, theory {theory:.5e} J ({:+.2} %)", 100.0 * (dissipated / theory - 1.0));
@@ -204,7 +289,10 @@ fn mindlin_deresiewicz_loop_under_force_control() {
         let masing = 2.0 * cm.displacement((q_star - q) / 2.0 / (mu * p));
         worst = worst.max(((d_star - d) - masing).abs() / width);
     }
-    eprintln!("Masing unloading branch: worst deviation {:.2} % of the loop's width {width:.4e} m", 100.0 * worst);
+    eprintln!(
+        "Masing unloading branch: worst deviation {:.2} % of the loop's width {width:.4e} m",
+        100.0 * worst
+    );
     assert!(worst < 0.02);
 }
 
@@ -235,7 +323,10 @@ fn fretting_wear_limit_state_under_constant_force() {
     let (p_full, a, _) = hertz(e_star, R, DEPTH);
     let p = p_full / 2.0;
     for k in 1..=4 {
-        step(&mut s, [Drive::Force(p * k as f64 / 4.0), Drive::Position(0.0), Drive::Position(0.0)]);
+        step(
+            &mut s,
+            [Drive::Force(p * k as f64 / 4.0), Drive::Position(0.0), Drive::Position(0.0)],
+        );
     }
     let q_star = 0.5 * mu * p;
     let c = a * CattaneoMindlin::stick_ratio(0.5);
@@ -244,9 +335,18 @@ fn fretting_wear_limit_state_under_constant_force() {
     let mut cycles = 0;
     loop {
         let before = s.summary().worn_volume;
-        let path: Vec<f64> = (1..=n).map(|k| q_star * k as f64 / n as f64).chain((1..=2 * n).map(|k| q_star * (1.0 - k as f64 / n as f64))).chain((1..=n).map(|k| -q_star * (1.0 - k as f64 / n as f64))).collect();
+        let path: Vec<f64> = (1..=n)
+            .map(|k| q_star * k as f64 / n as f64)
+            .chain((1..=2 * n).map(|k| q_star * (1.0 - k as f64 / n as f64)))
+            .chain((1..=n).map(|k| -q_star * (1.0 - k as f64 / n as f64)))
+            .collect();
         for q in path {
-            if let Err(e) = s.step_driven(1.0, Load::Patterns(&[]), [Drive::Force(p), Drive::Force(q), Drive::Position(0.0)], None) {
+            if let Err(e) = s.step_driven(
+                1.0,
+                Load::Patterns(&[]),
+                [Drive::Force(p), Drive::Force(q), Drive::Position(0.0)],
+                None,
+            ) {
                 panic!("cycle {}: {e}; worn per cycle so far {per_cycle:?}", cycles + 1);
             }
         }
@@ -259,10 +359,18 @@ fn fretting_wear_limit_state_under_constant_force() {
     let pressure = s.pressure();
     let peak = pressure.iter().fold(0.0f64, |x, y| x.max(*y));
     let r = |i: usize| m.surface.st[i][0].hypot(m.surface.st[i][1]);
-    let annulus = (0..m.surface.len()).filter(|&i| r(i) > c + h).map(|i| pressure[i]).fold(0.0f64, f64::max);
-    let limit = |r: f64| 2.0 * e_star * (c * c - r * r).sqrt() / (std::f64::consts::PI * R) + (p_full - 4.0 * e_star * c.powi(3) / (3.0 * R)) / (2.0 * std::f64::consts::PI * c * (c * c - r * r).sqrt());
-    let line: Vec<usize> = (0..m.surface.len()).filter(|&i| m.surface.st[i][1] == 0.0 && m.surface.st[i][0].abs() < 0.8 * c).collect();
-    let worst = line.iter().map(|&i| (pressure[i] - limit(r(i))).abs()).fold(0.0, f64::max) / limit(0.0);
+    let annulus =
+        (0..m.surface.len()).filter(|&i| r(i) > c + h).map(|i| pressure[i]).fold(0.0f64, f64::max);
+    let limit = |r: f64| {
+        2.0 * e_star * (c * c - r * r).sqrt() / (std::f64::consts::PI * R)
+            + (p_full - 4.0 * e_star * c.powi(3) / (3.0 * R))
+                / (2.0 * std::f64::consts::PI * c * (c * c - r * r).sqrt())
+    };
+    let line: Vec<usize> = (0..m.surface.len())
+        .filter(|&i| m.surface.st[i][1] == 0.0 && m.surface.st[i][0].abs() < 0.8 * c)
+        .collect();
+    let worst =
+        line.iter().map(|&i| (pressure[i] - limit(r(i))).abs()).fold(0.0, f64::max) / limit(0.0);
     eprintln!(
         "wear limit after {cycles} cycles (worn per cycle {:.2e} of the first): annulus pressure {:.2e} of the peak, p(0) {:.4e} Pa (limit {:.4e}), worst deviation inside 0.8 c {:.2} % of p(0); Hertz's p0 was {:.4e}",
         per_cycle.last().unwrap() / per_cycle[0],

@@ -1,11 +1,11 @@
 //! The half-space bulk model (Boussinesq-Cerruti compliance) against Hertz,
 //! Cattaneo-Mindlin and Mindlin-Deresiewicz, and against the FE body.
 mod common;
-use fretting::analytic::CattaneoMindlin;
 use common::{contact_radius, hertz, stick_radius};
+use fretting::analytic::CattaneoMindlin;
 use fretting::fe::Material;
-use fretting::mesh::PunchMesh;
 use fretting::halfspace::Choice;
+use fretting::mesh::PunchMesh;
 use fretting::model::Model;
 use fretting::stepping::{Foundation, Load, Solver, SolverOptions, Tribology};
 use fretting::surface::{ContactSurface, Profile};
@@ -15,13 +15,20 @@ const R: f64 = 100.0;
 const DEPTH: f64 = 7e-5;
 
 fn half_space(region: [[f64; 2]; 2], elements: [usize; 2], symmetry: [bool; 2], nu: f64) -> Model {
-    let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }, symmetry).unwrap();
+    let surface =
+        ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }, symmetry)
+            .unwrap();
     Model::half_space(surface, Material::new(210e9, nu).unwrap(), symmetry, Choice::Auto)
 }
 
 fn indent(s: &mut Solver, increments: usize) {
     for k in 1..=increments {
-        s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH * (k as f64 / increments as f64), ..Default::default() }).unwrap();
+        s.step(
+            1.0,
+            Load::Patterns(&[]),
+            Foundation { d_n: DEPTH * (k as f64 / increments as f64), ..Default::default() },
+        )
+        .unwrap();
     }
 }
 
@@ -80,7 +87,10 @@ fn fe_body_and_half_space_agree_on_the_punch() {
         100.0 * (ff - fh) / fh
     );
     assert!(ff > fh && (ff - fh) / fh < 0.10, "FE {ff} vs half-space {fh}");
-    assert!((sf.summary().max_pressure - sh.summary().max_pressure).abs() / sh.summary().max_pressure < 0.06);
+    assert!(
+        (sf.summary().max_pressure - sh.summary().max_pressure).abs() / sh.summary().max_pressure
+            < 0.06
+    );
     let (wf, wh) = (sf.bulk().w().dense().unwrap(), sh.bulk().w().dense().unwrap());
     // Away from the loaded node the two compliances are the same physics (the nodal
     // values differ: an FE nodal force is spread by the shape functions, the
@@ -88,7 +98,12 @@ fn fe_body_and_half_space_agree_on_the_punch() {
     // W_tn between node 5 = (0.05, 0) or node 60 = (0.05, 0.05) and node 0.
     for (r, c) in [(15, 0), (16, 0), (180, 0), (181, 0), (182, 0)] {
         let rel = (wf[(r, c)] - wh[(r, c)]) / wh[(r, c)];
-        eprintln!("W[{r},{c}]: FE {:.4e}, half-space {:.4e} ({:+.1} %)", wf[(r, c)], wh[(r, c)], 100.0 * rel);
+        eprintln!(
+            "W[{r},{c}]: FE {:.4e}, half-space {:.4e} ({:+.1} %)",
+            wf[(r, c)],
+            wh[(r, c)],
+            100.0 * rel
+        );
         assert!(wf[(r, c)] * wh[(r, c)] > 0.0 && rel.abs() < 0.25, "W[{r},{c}]");
     }
     assert!(hs_setup < fe_setup / 10.0);
@@ -216,7 +231,14 @@ fn wear_empties_the_slip_annulus_and_the_stick_zone_carries_the_load() {
         let mut at_amp = (vec![], vec![]);
         for k in 1..=16 {
             let phase = k as f64 / 16.0;
-            let d = amp * if phase <= 0.25 { 4.0 * phase } else if phase <= 0.75 { 2.0 - 4.0 * phase } else { 4.0 * phase - 4.0 };
+            let d = amp
+                * if phase <= 0.25 {
+                    4.0 * phase
+                } else if phase <= 0.75 {
+                    2.0 - 4.0 * phase
+                } else {
+                    4.0 * phase - 4.0
+                };
             s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH, d_t: d, d_o: 0.0 }).unwrap();
             if k == 4 {
                 at_amp = (s.pressure(), s.state().status.clone());
@@ -237,7 +259,9 @@ fn wear_empties_the_slip_annulus_and_the_stick_zone_carries_the_load() {
     let max_first = outer.iter().map(|&i| p1[i]).fold(0.0, f64::max);
     let max_now = outer.iter().map(|&i| p[i]).fold(0.0, f64::max);
     let weights = &m.surface.weights;
-    let load = |keep: &dyn Fn(usize) -> bool| (0..p.len()).filter(|&i| keep(i)).map(|i| p[i] * weights[i]).sum::<f64>();
+    let load = |keep: &dyn Fn(usize) -> bool| {
+        (0..p.len()).filter(|&i| keep(i)).map(|i| p[i] * weights[i]).sum::<f64>()
+    };
     let share = load(&|i| r(i) <= c + h) / load(&|_| true);
     eprintln!(
         "first stick radius {c:.3} m; after {CYCLES} cycles: outer-annulus pressure max {max_now:.3e} Pa ({:.1} % of the first cycle's {max_first:.3e}), load on r <= c + h {:.1} %",
@@ -264,14 +288,34 @@ fn newton_krylov_on_the_fft_operator_matches_dense_lu() {
         (0.3, [true, true], [[0.0, 0.12], [0.0, 0.12]], [20, 20], 0.0),
         (0.3, [false, true], [[-0.12, 0.12], [0.0, 0.12]], [24, 12], 1.5e-5),
     ] {
-        let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }, symmetry).unwrap();
+        let surface = ContactSurface::half_space(
+            region,
+            elements,
+            Profile::Paraboloid { c: 0.5 / R },
+            symmetry,
+        )
+        .unwrap();
         let run = |choice| {
-            let m = Model::half_space(surface.clone(), Material::new(210e9, 0.3).unwrap(), symmetry, choice);
+            let m = Model::half_space(
+                surface.clone(),
+                Material::new(210e9, 0.3).unwrap(),
+                symmetry,
+                choice,
+            );
             let mut s = m.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();
             let mut krylov = 0;
             for k in 1..=10 {
-                let d_t = if k > 4 { tangential * (std::f64::consts::PI * (k - 4) as f64 / 3.0).sin() } else { 0.0 };
-                s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH * (k.min(4) as f64 / 4.0), d_t, d_o: 0.0 }).unwrap();
+                let d_t = if k > 4 {
+                    tangential * (std::f64::consts::PI * (k - 4) as f64 / 3.0).sin()
+                } else {
+                    0.0
+                };
+                s.step(
+                    1.0,
+                    Load::Patterns(&[]),
+                    Foundation { d_n: DEPTH * (k.min(4) as f64 / 4.0), d_t, d_o: 0.0 },
+                )
+                .unwrap();
                 krylov += s.state().last.newton.krylov_iterations;
             }
             (s.state().clone(), s.summary(), krylov)
@@ -280,10 +324,17 @@ fn newton_krylov_on_the_fft_operator_matches_dense_lu() {
         let (fft, sf, krylov) = run(Choice::Fft);
         let scale = dense.p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let err = dense.p.iter().zip(&fft.p).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-        let differ = (0..dense.status.len()).filter(|&i| dense.status[i] != fft.status[i]).collect::<Vec<_>>();
+        let differ = (0..dense.status.len())
+            .filter(|&i| dense.status[i] != fft.status[i])
+            .collect::<Vec<_>>();
         for &i in &differ {
             let (pn, pt) = (dense.p[3 * i], dense.p[3 * i + 1].hypot(dense.p[3 * i + 2]));
-            assert!((pt - mu * pn).abs() <= 1e-8 * scale, "node {i}: {:?} against {:?} off the cone", dense.status[i], fft.status[i]);
+            assert!(
+                (pt - mu * pn).abs() <= 1e-8 * scale,
+                "node {i}: {:?} against {:?} off the cone",
+                dense.status[i],
+                fft.status[i]
+            );
         }
         let differ = differ.len();
         eprintln!("mu = {mu}, symmetry {symmetry:?}, {elements:?}: force {:.6e} (dense) {:.6e} (FFT), max |dP| / max |P| = {:.2e}, {differ} statuses differ, {krylov} Krylov iterations over 10 increments", sd.force[0], sf.force[0], err / scale);
@@ -325,7 +376,11 @@ fn fft_and_dense_agree_on_random_programs() {
         // The profile's gap at the patch's edge (0.1 m from the centre), and the indentation that
         // closes about half of it.
         let edge_gap = 10f64.powf(rng.range(-4.5, -3.5));
-        let profile = if rng.chance(0.5) { Profile::Paraboloid { c: edge_gap / 0.01 } } else { Profile::SquareQuartic { c: edge_gap / 1e-4 } };
+        let profile = if rng.chance(0.5) {
+            Profile::Paraboloid { c: edge_gap / 0.01 }
+        } else {
+            Profile::SquareQuartic { c: edge_gap / 1e-4 }
+        };
         let depth = 0.4 * edge_gap;
         let nu = rng.range(0.0, 0.45);
         let mu = if rng.chance(0.2) { 0.0 } else { rng.range(0.05, 1.0) };
@@ -346,17 +401,33 @@ fn fft_and_dense_agree_on_random_programs() {
         for k in 0..steps {
             // A withdrawal clears the surface or just touches it at the unworn apex (a node at
             // zero gap and zero force, where eq. (9)'s projection has its kink).
-            f.d_n = if k > 2 && rng.chance(0.2) { if rng.chance(0.5) { 0.0 } else { -0.1 * depth } } else { (f.d_n.max(0.0) + rng.range(-0.5, 1.0) * 0.4 * depth).clamp(-0.1 * depth, depth) };
+            f.d_n = if k > 2 && rng.chance(0.2) {
+                if rng.chance(0.5) {
+                    0.0
+                } else {
+                    -0.1 * depth
+                }
+            } else {
+                (f.d_n.max(0.0) + rng.range(-0.5, 1.0) * 0.4 * depth).clamp(-0.1 * depth, depth)
+            };
             f.d_t = rng.range(-1.0, 1.0) * 0.02 * depth;
             f.d_o = rng.range(-1.0, 1.0) * 0.02 * depth;
             path.push(f);
         }
-        let surface = ContactSurface::half_space(region, elements, profile.clone(), symmetry).unwrap();
-        let solver = |choice| Model::half_space(surface.clone(), Material::new(210e9, nu).unwrap(), symmetry, choice).solver(Tribology { mu, wear }, options).unwrap();
+        let surface =
+            ContactSurface::half_space(region, elements, profile.clone(), symmetry).unwrap();
+        let solver = |choice| {
+            Model::half_space(surface.clone(), Material::new(210e9, nu).unwrap(), symmetry, choice)
+                .solver(Tribology { mu, wear }, options)
+                .unwrap()
+        };
         let (mut dense, mut fft) = (solver(Choice::Dense), solver(Choice::Fft));
         let case = format!("seed {seed}: {elements:?} elements, symmetry {symmetry:?}, {profile:?}, nu {nu:.3}, mu {mu:.3}, k {wear:.3e}, {:?}, {:?}", options.wear_rule, options.entry);
         for (k, f) in path.iter().enumerate() {
-            let (a, b) = (dense.step(1.0, Load::Patterns(&[]), *f).map(|_| ()), fft.step(1.0, Load::Patterns(&[]), *f).map(|_| ()));
+            let (a, b) = (
+                dense.step(1.0, Load::Patterns(&[]), *f).map(|_| ()),
+                fft.step(1.0, Load::Patterns(&[]), *f).map(|_| ()),
+            );
             if let Err(e) = a.and(b) {
                 broken.push(format!("{case}: increment {k} ({f:?}): {e}"));
                 break;
@@ -370,7 +441,8 @@ fn fft_and_dense_agree_on_random_programs() {
             };
             // Wear gaps against the largest or a millionth of the indentation: a sticking node's
             // ū, zero to the termination tolerance, wears 1e-20 m that the two paths round apart.
-            let (dp, dw) = (differ(&sd.p, &sf.p, f64::MIN_POSITIVE), differ(&sd.wear, &sf.wear, 1e-6 * depth));
+            let (dp, dw) =
+                (differ(&sd.p, &sf.p, f64::MIN_POSITIVE), differ(&sd.wear, &sf.wear, 1e-6 * depth));
             if dp > 1e-7 || dw > 1e-7 {
                 broken.push(format!("{case}: increment {k} ({f:?}): forces differ by {dp:.2e}, wear gaps by {dw:.2e} of the largest"));
                 break;
@@ -378,5 +450,10 @@ fn fft_and_dense_agree_on_random_programs() {
         }
     }
     eprintln!("{increments} increments compared, {withdrawals} of them with no contact left");
-    assert!(broken.is_empty(), "{} of the cases broke (rerun one with FRETTING_HS_CASE=<seed>):\n{}", broken.len(), broken.join("\n"));
+    assert!(
+        broken.is_empty(),
+        "{} of the cases broke (rerun one with FRETTING_HS_CASE=<seed>):\n{}",
+        broken.len(),
+        broken.join("\n")
+    );
 }

@@ -12,7 +12,12 @@ const DEPTH: f64 = 7e-5;
 
 fn indent(s: &mut Solver, increments: usize, mut check: impl FnMut(&Solver)) {
     for k in 1..=increments {
-        s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH * k as f64 / increments as f64, ..Default::default() }).unwrap();
+        s.step(
+            1.0,
+            Load::Patterns(&[]),
+            Foundation { d_n: DEPTH * k as f64 / increments as f64, ..Default::default() },
+        )
+        .unwrap();
         check(s);
     }
 }
@@ -20,7 +25,11 @@ fn indent(s: &mut Solver, increments: usize, mut check: impl FnMut(&Solver)) {
 /// (force, radius, max pressure) relative errors against Hertz, quarter model.
 fn errors(model: &Model, s: &Solver) -> [f64; 3] {
     let (f, a, p0) = hertz(model.body.material().contact_modulus(), 100.0, DEPTH);
-    [s.summary().force[0] * 4.0 / f - 1.0, contact_radius(s, &model.surface) / a - 1.0, s.summary().max_pressure / p0 - 1.0]
+    [
+        s.summary().force[0] * 4.0 / f - 1.0,
+        contact_radius(s, &model.surface) / a - 1.0,
+        s.summary().max_pressure / p0 - 1.0,
+    ]
 }
 
 /// Frictionless Hertz on the paper's mesh. Measured: force +7.98 %, radius +1.23 %,
@@ -33,7 +42,12 @@ fn frictionless_hertz_on_the_paper_mesh() {
     let mut s = model.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default()).unwrap();
     indent(&mut s, 10, |_| {});
     let e = errors(&model, &s);
-    eprintln!("paper mesh, frictionless: force {:+.2}% radius {:+.2}% p_max {:+.2}%", 100.0 * e[0], 100.0 * e[1], 100.0 * e[2]);
+    eprintln!(
+        "paper mesh, frictionless: force {:+.2}% radius {:+.2}% p_max {:+.2}%",
+        100.0 * e[0],
+        100.0 * e[1],
+        100.0 * e[2]
+    );
     assert!(e[0] > 0.0 && e[0] < 0.085, "force {e:?}");
     assert!(e[1].abs() < 0.018, "radius {e:?}");
     assert!(e[2].abs() < 0.032, "pressure {e:?}");
@@ -54,16 +68,28 @@ fn frictionless_hertz_refinement_study() {
     let mut errs = vec![];
     for mesh in levels {
         let model = Model::punch(Profile::paper_punch(1).unwrap(), mesh).unwrap();
-        let mut s = model.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default()).unwrap();
+        let mut s =
+            model.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default()).unwrap();
         indent(&mut s, 4, |_| {});
         let e = errors(&model, &s);
-        eprintln!("{mesh:?}: force {:+.2}% radius {:+.2}% p_max {:+.2}%", 100.0 * e[0], 100.0 * e[1], 100.0 * e[2]);
+        eprintln!(
+            "{mesh:?}: force {:+.2}% radius {:+.2}% p_max {:+.2}%",
+            100.0 * e[0],
+            100.0 * e[1],
+            100.0 * e[2]
+        );
         errs.push(e);
     }
     for q in [0, 2] {
-        assert!(errs[1][q].abs() < errs[0][q].abs() && errs[2][q].abs() < errs[1][q].abs(), "error {q} does not shrink: {errs:?}");
+        assert!(
+            errs[1][q].abs() < errs[0][q].abs() && errs[2][q].abs() < errs[1][q].abs(),
+            "error {q} does not shrink: {errs:?}"
+        );
     }
-    assert!(errs[2][0].abs() < 0.025 && errs[2][2].abs() < 0.015 && errs[2][1].abs() < 0.025, "{errs:?}");
+    assert!(
+        errs[2][0].abs() < 0.025 && errs[2][2].abs() < 0.015 && errs[2][1].abs() < 0.025,
+        "{errs:?}"
+    );
 }
 
 /// Frictional Hertz, mu = 0.3, 40 increments (the paper's first punch without wear)
@@ -74,7 +100,10 @@ fn frictionless_hertz_refinement_study() {
 fn frictional_hertz_kkt_and_stick_zone() {
     let mesh = PunchMesh { size: 3.0, patch: 10, outer: 14, depth: 24 };
     // Full fields: the displacement field is recovered below.
-    let model = Model { full_fields: true, ..Model::punch(Profile::paper_punch(1).unwrap(), mesh).unwrap() };
+    let model = Model {
+        full_fields: true,
+        ..Model::punch(Profile::paper_punch(1).unwrap(), mesh).unwrap()
+    };
     let mut s = model.solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default()).unwrap();
     let mut worst = fretting::stepping::Kkt::default();
     indent(&mut s, 40, |s| {

@@ -23,7 +23,9 @@ const NY: usize = 4;
 fn wavy() -> (Model, f64) {
     let ly = L * NY as f64 / NX as f64;
     // Samples at the nodes x = k L / NX (and one period on), two rows covering y.
-    let h: Vec<f64> = (0..2).flat_map(|_| (0..=NX).map(|k| D * (2.0 * PI * k as f64 / NX as f64).cos())).collect();
+    let h: Vec<f64> = (0..2)
+        .flat_map(|_| (0..=NX).map(|k| D * (2.0 * PI * k as f64 / NX as f64).cos()))
+        .collect();
     let map = HeightMap::new([0.0, 0.0], [L / NX as f64, ly], [NX + 1, 2], h).unwrap();
     let profile = Profile::Rough { base: Box::new(Profile::Flat), map: Arc::new(map) };
     let surface = ContactSurface::periodic([[-0.0, L], [0.0, ly]], [NX, NY], profile).unwrap();
@@ -35,7 +37,13 @@ fn wavy() -> (Model, f64) {
 fn press(m: &Model, mean: f64) -> Solver {
     let area: f64 = m.surface.weights.iter().sum();
     let mut s = m.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default()).unwrap();
-    s.step_driven(1.0, Load::Patterns(&[]), [Drive::Force(mean * area), Drive::Position(0.0), Drive::Position(0.0)], None).unwrap();
+    s.step_driven(
+        1.0,
+        Load::Patterns(&[]),
+        [Drive::Force(mean * area), Drive::Position(0.0), Drive::Position(0.0)],
+        None,
+    )
+    .unwrap();
     s
 }
 
@@ -49,7 +57,9 @@ fn westergaard_full_contact() {
     let mean = 1.2 * p_star;
     let s = press(&m, mean);
     let p = s.pressure();
-    let worst = (0..m.surface.len()).map(|i| (p[i] - (mean + p_star * (2.0 * PI * m.surface.st[i][0] / L).cos())).abs()).fold(0.0, f64::max);
+    let worst = (0..m.surface.len())
+        .map(|i| (p[i] - (mean + p_star * (2.0 * PI * m.surface.st[i][0] / L).cos())).abs())
+        .fold(0.0, f64::max);
     eprintln!("Westergaard full contact at 1.2 p* (p* = {p_star:.4e} Pa): worst pressure deviation {:.2e} of p*", worst / p_star);
     assert!(worst <= 1e-6 * p_star);
 }
@@ -70,18 +80,33 @@ fn westergaard_partial_contact() {
         // x in (-L/2, L/2]: the period about the trough of the gap at x = 0.
         let x = |i: usize| {
             let v = m.surface.st[i][0];
-            if v > 0.5 * L { v - L } else { v }
+            if v > 0.5 * L {
+                v - L
+            } else {
+                v
+            }
         };
         // The outermost node carrying pressure (above 1e-9 of the largest, the summary's
         // contact test): its cell straddles the contact edge, so it lies within one
         // spacing of a.
         let largest = row.iter().map(|&i| p[i]).fold(0.0, f64::max);
-        let edge = row.iter().filter(|&&i| p[i] > 1e-9 * largest).map(|&i| x(i).abs()).fold(0.0, f64::max);
+        let edge =
+            row.iter().filter(|&&i| p[i] > 1e-9 * largest).map(|&i| x(i).abs()).fold(0.0, f64::max);
         let a = L / PI * ratio.sqrt().asin();
         let sa = (PI * a / L).sin().powi(2);
-        let theory = |x: f64| if x.abs() < a { 2.0 * mean * (PI * x / L).cos() * (sa - (PI * x / L).sin().powi(2)).sqrt() / sa } else { 0.0 };
+        let theory = |x: f64| {
+            if x.abs() < a {
+                2.0 * mean * (PI * x / L).cos() * (sa - (PI * x / L).sin().powi(2)).sqrt() / sa
+            } else {
+                0.0
+            }
+        };
         let peak = theory(0.0);
-        let worst = row.iter().filter(|&&i| x(i).abs() < 0.7 * a).map(|&i| (p[i] - theory(x(i))).abs()).fold(0.0, f64::max);
+        let worst = row
+            .iter()
+            .filter(|&&i| x(i).abs() < 0.7 * a)
+            .map(|&i| (p[i] - theory(x(i))).abs())
+            .fold(0.0, f64::max);
         eprintln!("p/p* = {ratio}: outermost loaded node at {edge:.4e} m (Westergaard's a {a:.4e}, {:+.2} node spacings), pressure inside 0.7 a within {:.2} % of the peak {peak:.4e} Pa", (edge - a) / h, 100.0 * worst / peak);
         assert!((edge - a).abs() <= h);
         assert!(worst <= 0.02 * peak);
@@ -93,9 +118,19 @@ fn westergaard_partial_contact() {
 #[test]
 fn periodic_refusals() {
     let (m, _) = wavy();
-    let e = m.solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default()).err().expect("friction refused");
+    let e = m
+        .solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default())
+        .err()
+        .expect("friction refused");
     assert!(e.to_string().contains("frictionless"), "{e}");
     let mut s = m.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default()).unwrap();
-    let e = s.step_driven(1.0, Load::Patterns(&[]), [Drive::Position(1e-7), Drive::Position(0.0), Drive::Position(0.0)], None).unwrap_err();
+    let e = s
+        .step_driven(
+            1.0,
+            Load::Patterns(&[]),
+            [Drive::Position(1e-7), Drive::Position(0.0), Drive::Position(0.0)],
+            None,
+        )
+        .unwrap_err();
     assert!(e.to_string().contains("prescribe the normal force"), "{e}");
 }

@@ -119,8 +119,22 @@ fn case(rng: &mut Rng) -> Case {
         // The normal lies in the free subspace (a symmetry plane through it), except in
         // a few cases that the library must refuse.
         let bad = !constrained.is_empty() && rng.chance(0.1);
-        let n = if bad { rng.normal3() } else if e.len() == 2 { orthogonal(axis(3 - constrained[0] - constrained[1]), &[]).map(|x| if rng.chance(0.5) { -x } else { x }) } else { orthogonal(rng.normal3(), &e) };
-        if bad && e.iter().any(|a| dot(*a, n).abs() > fretting::condense::NORMAL_CONSTRAINT_TOLERANCE) {
+        let n = if bad {
+            rng.normal3()
+        } else if e.len() == 2 {
+            orthogonal(axis(3 - constrained[0] - constrained[1]), &[]).map(|x| {
+                if rng.chance(0.5) {
+                    -x
+                } else {
+                    x
+                }
+            })
+        } else {
+            orthogonal(rng.normal3(), &e)
+        };
+        if bad
+            && e.iter().any(|a| dot(*a, n).abs() > fretting::condense::NORMAL_CONSTRAINT_TOLERANCE)
+        {
             must_refuse.get_or_insert(i);
         }
         let t = orthogonal(rng.normal3(), &[n]);
@@ -178,14 +192,34 @@ fn case(rng: &mut Rng) -> Case {
         f.d_t += rng.range(-1.0, 1.0) * 0.5 * scale_u;
         f.d_o += rng.range(-1.0, 1.0) * 0.5 * scale_u;
         if rng.chance(0.3) {
-            load = if rng.chance(0.3) { None } else { Some((0..n_dofs).map(|_| rng.range(-1.0, 1.0) * 0.3 * s * scale_u).collect()) };
+            load = if rng.chance(0.3) {
+                None
+            } else {
+                Some((0..n_dofs).map(|_| rng.range(-1.0, 1.0) * 0.3 * s * scale_u).collect())
+            };
         }
         path.push((f, load.clone()));
     }
     // Drawn last, so that the models above are those of the seeds before these options.
     let wear_tolerance = (wear > 0.0 && rng.chance(0.25)).then(|| 10f64.powf(rng.range(-2.0, 0.0)));
     let max_cuts = if rng.chance(0.3) { 3 } else { 0 };
-    Case { n_dofs, k, node_dofs, frames, gaps, weights, mu, wear, trapezoidal, storage, path, must_refuse, scale_u, wear_tolerance, max_cuts }
+    Case {
+        n_dofs,
+        k,
+        node_dofs,
+        frames,
+        gaps,
+        weights,
+        mu,
+        wear,
+        trapezoidal,
+        storage,
+        path,
+        must_refuse,
+        scale_u,
+        wear_tolerance,
+        max_cuts,
+    }
 }
 
 /// The CSR arrays of the case's K (0-based), full or upper as the case says.
@@ -208,8 +242,19 @@ fn build(c: &Case) -> fretting::Result<Solver> {
     let k = SymmetricCsr::from_raw(c.n_dofs, &rp, &ci, &v, c.storage, 0)?;
     let cond = Condensation::new(k.matrix(), c.node_dofs.clone(), c.frames.clone(), None, vec![])?;
     let wear_rule = if c.trapezoidal { WearRule::Trapezoidal } else { WearRule::Implicit };
-    let opts = SolverOptions { wear_rule, wear_tolerance: c.wear_tolerance, max_cuts: c.max_cuts, ..Default::default() };
-    Solver::new(Bulk::Fe(cond), c.gaps.clone(), c.weights.clone(), Tribology { mu: c.mu, wear: c.wear }, opts)
+    let opts = SolverOptions {
+        wear_rule,
+        wear_tolerance: c.wear_tolerance,
+        max_cuts: c.max_cuts,
+        ..Default::default()
+    };
+    Solver::new(
+        Bulk::Fe(cond),
+        c.gaps.clone(),
+        c.weights.clone(),
+        Tribology { mu: c.mu, wear: c.wear },
+        opts,
+    )
 }
 
 /// The node's displacement (n, t, o) in its frame from the full field `u`.
@@ -234,7 +279,15 @@ fn free_tangent(c: &Case, i: usize) -> Option<[f64; 2]> {
 }
 
 /// Checks one accepted increment; returns the first violation.
-fn check(c: &Case, s: &Solver, k: usize, prev_u: &[[f64; 3]], prev_d: Foundation, prev: &State, f_scale: f64) -> Result<Vec<[f64; 3]>, String> {
+fn check(
+    c: &Case,
+    s: &Solver,
+    k: usize,
+    prev_u: &[[f64; 3]],
+    prev_d: Foundation,
+    prev: &State,
+    f_scale: f64,
+) -> Result<Vec<[f64; 3]>, String> {
     let (tol_u, tol_f) = (1e-8 * c.scale_u, 1e-8 * f_scale);
     // The increment's report adds up to the change of the state: worn volume sum I_i Δw_i
     // and friction work (adaptive and cut increments keep only the accepted path's).
@@ -243,7 +296,9 @@ fn check(c: &Case, s: &Solver, k: usize, prev_u: &[[f64; 3]], prev_d: Foundation
     let dd = st.dissipation - prev.dissipation;
     // To round-off: 1e-9 of the change, or of the totals from whose differences it comes.
     let total: f64 = (0..c.node_dofs.len()).map(|i| c.weights[i] * st.wear[i]).sum();
-    if (r.worn_volume - dv).abs() > 1e-9 * (dv.abs() + 1e-3 * total) + 1e-300 || (r.dissipation - dd).abs() > 1e-9 * (dd.abs() + 1e-3 * st.dissipation.abs()) + 1e-300 {
+    if (r.worn_volume - dv).abs() > 1e-9 * (dv.abs() + 1e-3 * total) + 1e-300
+        || (r.dissipation - dd).abs() > 1e-9 * (dd.abs() + 1e-3 * st.dissipation.abs()) + 1e-300
+    {
         return Err(format!("the report's worn volume {:e} m^3 and work {:e} J are not the state's changes {dv:e} m^3 and {dd:e} J", r.worn_volume, r.dissipation));
     }
     // An increment solved in sub-increments obeys the laws in each; over the whole
@@ -253,7 +308,9 @@ fn check(c: &Case, s: &Solver, k: usize, prev_u: &[[f64; 3]], prev_d: Foundation
     let fv = load.clone().unwrap_or_else(|| vec![0.0; c.n_dofs]);
     let u = s.displacement(&fv).map_err(|e| e.to_string())?;
     // Equilibrium K u + Cᵀ P = F.
-    let mut r: Vec<f64> = (0..c.n_dofs).map(|a| (0..c.n_dofs).map(|b| c.k[a * c.n_dofs + b] * u[b]).sum::<f64>() - fv[a]).collect();
+    let mut r: Vec<f64> = (0..c.n_dofs)
+        .map(|a| (0..c.n_dofs).map(|b| c.k[a * c.n_dofs + b] * u[b]).sum::<f64>() - fv[a])
+        .collect();
     let mut scale = fv.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     for i in 0..c.node_dofs.len() {
         for x in 0..3 {
@@ -289,7 +346,10 @@ fn check(c: &Case, s: &Solver, k: usize, prev_u: &[[f64; 3]], prev_d: Foundation
             return Err(format!("node {i}: |P_T| = {ptn:e} exceeds mu P_n = {cone:e}"));
         }
         // Slip increment from the reported displacements, relative to the foundation.
-        let mut slip = [(un[1] - f.d_t) - (prev_u[i][1] - prev_d.d_t), (un[2] - f.d_o) - (prev_u[i][2] - prev_d.d_o)];
+        let mut slip = [
+            (un[1] - f.d_t) - (prev_u[i][1] - prev_d.d_t),
+            (un[2] - f.d_o) - (prev_u[i][2] - prev_d.d_o),
+        ];
         if let Some(e) = free_tangent(c, i) {
             let along = slip[0] * e[0] + slip[1] * e[1];
             slip = [along * e[0], along * e[1]];
@@ -298,7 +358,11 @@ fn check(c: &Case, s: &Solver, k: usize, prev_u: &[[f64; 3]], prev_d: Foundation
         }
         let sn = slip[0].hypot(slip[1]);
         if std::env::var_os("FRETTING_PROPTEST_DEBUG").is_some() {
-            eprintln!("   u reported {un:?} u lib {:?} ext {:?}", &st.u[3 * i..3 * i + 3], &st.external.u[3 * i..3 * i + 3]);
+            eprintln!(
+                "   u reported {un:?} u lib {:?} ext {:?}",
+                &st.u[3 * i..3 * i + 3],
+                &st.external.u[3 * i..3 * i + 3]
+            );
             eprintln!("inc {k} node {i}: pn {pn:e} pt {pt:?} cone {cone:e} slip {slip:?} lib slip {:?} status {:?} gap {gap:e} free {:?}", st.last_slip[i], st.status[i], &s.laws()[i].free);
         }
         if whole && sn > tol_u && pn > tol_f {
@@ -310,15 +374,26 @@ fn check(c: &Case, s: &Solver, k: usize, prev_u: &[[f64; 3]], prev_d: Foundation
             }
         }
         if whole && ptn < cone - tol_f && sn > tol_u {
-            return Err(format!("node {i} slips by {sn:e} m inside the friction cone (|P_T| = {ptn:e} < {cone:e})"));
+            return Err(format!(
+                "node {i} slips by {sn:e} m inside the friction cone (|P_T| = {ptn:e} < {cone:e})"
+            ));
         }
         // Archard with the end's P_n, or the mean of the start's and the end's; a node that
         // opened wears at most its start's half over the increment (the share before it opened).
         let (dw, p0) = (w - prev.wear[i], prev.p[3 * i].max(0.0));
-        let archard = c.wear / c.weights[i] * if c.trapezoidal { 0.5 * (p0 + pn.max(0.0)) } else { pn.max(0.0) } * sn;
+        let archard = c.wear / c.weights[i]
+            * if c.trapezoidal { 0.5 * (p0 + pn.max(0.0)) } else { pn.max(0.0) }
+            * sn;
         let opened = c.trapezoidal && pn <= tol_f && p0 > tol_f;
-        if w < 0.0 || dw < -1e-3 * tol_u || (whole && !opened && (dw - archard).abs() > 1e-6 * archard + 1e-3 * tol_u) || (whole && opened && dw > archard * (1.0 + 1e-6) + 1e-3 * tol_u) {
-            return Err(format!("node {i}: wear gap {w:e} m, increment {dw:e} m, Archard ({}) gives {archard:e} m", if c.trapezoidal { "trapezoidal" } else { "implicit" }));
+        if w < 0.0
+            || dw < -1e-3 * tol_u
+            || (whole && !opened && (dw - archard).abs() > 1e-6 * archard + 1e-3 * tol_u)
+            || (whole && opened && dw > archard * (1.0 + 1e-6) + 1e-3 * tol_u)
+        {
+            return Err(format!(
+                "node {i}: wear gap {w:e} m, increment {dw:e} m, Archard ({}) gives {archard:e} m",
+                if c.trapezoidal { "trapezoidal" } else { "implicit" }
+            ));
         }
     }
     Ok(now)
@@ -326,7 +401,10 @@ fn check(c: &Case, s: &Solver, k: usize, prev_u: &[[f64; 3]], prev_d: Foundation
 
 /// Runs one case; Err is a description of the first broken promise. `kinds` counts
 /// the failures of increments by kind.
-fn run(c: &Case, kinds: &mut std::collections::BTreeMap<String, usize>) -> Result<(usize, usize), String> {
+fn run(
+    c: &Case,
+    kinds: &mut std::collections::BTreeMap<String, usize>,
+) -> Result<(usize, usize), String> {
     let mut s = match build(c) {
         Ok(s) => s,
         Err(e) => {
@@ -339,7 +417,9 @@ fn run(c: &Case, kinds: &mut std::collections::BTreeMap<String, usize>) -> Resul
         }
     };
     if let Some(i) = c.must_refuse {
-        return Err(format!("node {i} has a constrained component along its normal, but the model was accepted"));
+        return Err(format!(
+            "node {i} has a constrained component along its normal, but the model was accepted"
+        ));
     }
     let kmax = (0..c.n_dofs).map(|a| c.k[a * c.n_dofs + a]).fold(0.0, f64::max);
     let f_scale = kmax * c.scale_u;
@@ -355,7 +435,8 @@ fn run(c: &Case, kinds: &mut std::collections::BTreeMap<String, usize>) -> Resul
         match r {
             Ok(()) => {
                 ok += 1;
-                prev_u = check(c, &s, k, &prev_u, prev_d, &before, f_scale).map_err(|e| format!("increment {k}: {e}"))?;
+                prev_u = check(c, &s, k, &prev_u, prev_d, &before, f_scale)
+                    .map_err(|e| format!("increment {k}: {e}"))?;
                 prev_d = *f;
             }
             Err(e) => {
@@ -364,7 +445,9 @@ fn run(c: &Case, kinds: &mut std::collections::BTreeMap<String, usize>) -> Resul
                     return Err(format!("increment {k} failed ({e}) and changed the state"));
                 }
                 let Some(f) = e.failure() else {
-                    return Err(format!("increment {k} failed with a non-convergence error of the wrong kind: {e}"));
+                    return Err(format!(
+                        "increment {k} failed with a non-convergence error of the wrong kind: {e}"
+                    ));
                 };
                 *kinds.entry(format!("{:?}", f.kind)).or_default() += 1;
                 // Keep going from the untouched state: the next increment starts from it.
@@ -379,7 +462,9 @@ fn run(c: &Case, kinds: &mut std::collections::BTreeMap<String, usize>) -> Resul
         if k == 1 {
             let bytes = again.save(&[]);
             let mut fresh = build(c).map_err(|e| e.to_string())?;
-            fresh.restore(&bytes, 0).map_err(|e| format!("restoring a checkpoint of this model: {e}"))?;
+            fresh
+                .restore(&bytes, 0)
+                .map_err(|e| format!("restoring a checkpoint of this model: {e}"))?;
             if fresh.state() != again.state() {
                 return Err("a restored checkpoint differs from the state it was taken of".into());
             }
@@ -404,15 +489,22 @@ fn run(c: &Case, kinds: &mut std::collections::BTreeMap<String, usize>) -> Resul
 
 #[test]
 fn every_accepted_increment_satisfies_the_contact_laws() {
-    let seed: u64 = std::env::var("FRETTING_PROPTEST_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(20261214);
-    let cases: usize = std::env::var("FRETTING_PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(3000);
+    let seed: u64 = std::env::var("FRETTING_PROPTEST_SEED")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20261214);
+    let cases: usize =
+        std::env::var("FRETTING_PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(3000);
     let (mut increments, mut failed, mut refused) = (0, 0, 0);
     let mut failure_kinds = std::collections::BTreeMap::new();
     let mut broken = vec![];
-    let one: Option<u64> = std::env::var("FRETTING_PROPTEST_CASE").ok().and_then(|v| v.parse().ok());
+    let one: Option<u64> =
+        std::env::var("FRETTING_PROPTEST_CASE").ok().and_then(|v| v.parse().ok());
     let seeds: Vec<u64> = match one {
         Some(s) => vec![s],
-        None => (0..cases).map(|n| seed.wrapping_add(n as u64).wrapping_mul(0x9E3779B97F4A7C15) | 1).collect(),
+        None => (0..cases)
+            .map(|n| seed.wrapping_add(n as u64).wrapping_mul(0x9E3779B97F4A7C15) | 1)
+            .collect(),
     };
     for case_seed in seeds {
         let c = case(&mut Rng(case_seed));
@@ -428,7 +520,15 @@ fn every_accepted_increment_satisfies_the_contact_laws() {
     eprintln!("{cases} random models (seed {seed}): {increments} accepted increments checked, {failed} increments failed cleanly {failure_kinds:?}, {refused} models refused");
     let mut kinds = std::collections::BTreeMap::<String, usize>::new();
     for (_, e, _) in &broken {
-        let k: String = e.split(':').nth(1).unwrap_or(e).split_whitespace().filter(|w| !w.chars().any(|c| c.is_ascii_digit())).take(6).collect::<Vec<_>>().join(" ");
+        let k: String = e
+            .split(':')
+            .nth(1)
+            .unwrap_or(e)
+            .split_whitespace()
+            .filter(|w| !w.chars().any(|c| c.is_ascii_digit()))
+            .take(6)
+            .collect::<Vec<_>>()
+            .join(" ");
         *kinds.entry(k).or_default() += 1;
     }
     for (k, n) in &kinds {

@@ -63,18 +63,37 @@ fn run_quick_text(name: &str, text: &str, mut check: impl FnMut(&Run)) -> Run {
         let res = st.last.newton.residual * (1.0 + 1e-9) + 1e-300;
         let r_min = s.laws().iter().map(|l| l.r).fold(f64::INFINITY, f64::min);
         let kkt = s.kkt();
-        assert!(kkt.negative_pressure <= res, "{name} increment {}: {kkt:?}, |H| = {res}", st.increments);
-        assert!(kkt.friction_excess <= res, "{name} increment {}: {kkt:?}, |H| = {res}", st.increments);
-        assert!(kkt.penetration <= res / r_min, "{name} increment {}: {kkt:?}, bound {}", st.increments, res / r_min);
+        assert!(
+            kkt.negative_pressure <= res,
+            "{name} increment {}: {kkt:?}, |H| = {res}",
+            st.increments
+        );
+        assert!(
+            kkt.friction_excess <= res,
+            "{name} increment {}: {kkt:?}, |H| = {res}",
+            st.increments
+        );
+        assert!(
+            kkt.penetration <= res / r_min,
+            "{name} increment {}: {kkt:?}, bound {}",
+            st.increments,
+            res / r_min
+        );
         assert!(kkt.complementarity <= res / r_min, "{name} increment {}: {kkt:?}", st.increments);
         // Archard: the increment's worn volume is k sum P_n |ū| (to round-off).
-        let here: f64 = (0..s.n_nodes()).map(|i| k * st.p[3 * i] * st.last_slip[i][0].hypot(st.last_slip[i][1])).sum();
+        let here: f64 = (0..s.n_nodes())
+            .map(|i| k * st.p[3 * i] * st.last_slip[i][0].hypot(st.last_slip[i][1]))
+            .sum();
         assert!((st.last.worn_volume - here).abs() <= 1e-12 * here.max(1e-300));
         archard += here;
         check(&run);
     }
     let s = &run.solver;
-    assert!((s.summary().worn_volume - archard).abs() <= 1e-12 * archard.max(1e-300), "{name}: worn volume {} vs Archard {archard}", s.summary().worn_volume);
+    assert!(
+        (s.summary().worn_volume - archard).abs() <= 1e-12 * archard.max(1e-300),
+        "{name}: worn volume {} vs Archard {archard}",
+        s.summary().worn_volume
+    );
     for i in 0..s.n_nodes() {
         assert!(s.state().wear[i] >= 0.0);
         if s.state().wear[i] > 0.0 {
@@ -89,7 +108,10 @@ fn fig2_punches_quick() {
     for k in 1..=3 {
         let run = run_quick(&format!("fig2_punch{k}.toml"), |_| {});
         let s = &run.solver;
-        assert!(s.summary().force[0] > 0.0 && s.state().last.stick > 0 && s.state().last.slip > 0, "punch {k}");
+        assert!(
+            s.summary().force[0] > 0.0 && s.state().last.stick > 0 && s.state().last.slip > 0,
+            "punch {k}"
+        );
         let t = &run.totals;
         eprintln!("punch {k}: {:.2} iterations/increment, {:.2} line-search reductions/iteration (paper: 5, 3)", t.iterations as f64 / t.increments as f64, t.line_search_reductions as f64 / t.iterations as f64);
     }
@@ -125,11 +147,24 @@ fn fig3_wear_cycles_quick() {
 fn chord_steps_keep_the_paper_scenes_answers() {
     for name in ["fig3_wear_cycles.toml", "fig45_block.toml"] {
         let (_, text) = scene(name);
-        let tight = text.replacen("tolerance = { paper-theta = 1e-2 }", "tolerance = { relative = 1e-14 }", 1);
+        let tight = text.replacen(
+            "tolerance = { paper-theta = 1e-2 }",
+            "tolerance = { relative = 1e-14 }",
+            1,
+        );
         let alone = |t: &str| t.replacen("[solver]\n", "[solver]\nchord-steps = false\n", 1);
-        assert!(tight.contains("relative = 1e-14") && alone(&text).contains("chord-steps = false"), "{name}");
+        assert!(
+            tight.contains("relative = 1e-14") && alone(&text).contains("chord-steps = false"),
+            "{name}"
+        );
         // Newton iterations after the first cycle.
-        let later = |r: &Run| if r.steps[r.next - 1].cycle > 1 { r.solver.state().last.newton.iterations } else { 0 };
+        let later = |r: &Run| {
+            if r.steps[r.next - 1].cycle > 1 {
+                r.solver.state().last.newton.iterations
+            } else {
+                0
+            }
+        };
         let (mut with_chords, mut without) = (0, 0);
         let chord = run_quick_text(name, &text, |r| with_chords += later(r));
         let newton = run_quick_text(name, &alone(&text), |r| without += later(r));
@@ -139,9 +174,16 @@ fn chord_steps_keep_the_paper_scenes_answers() {
         assert!(chord.totals.chord_steps > 0 && tight_chord.totals.chord_steps > 0 && 10 * with_chords < 6 * without, "{name}: after cycle 1 {with_chords} iterations (and {} chord steps in all) against {without}", chord.totals.chord_steps);
         let off = |r: &Run| {
             let rel = |a: f64, b: f64| (a - b).abs() / b.abs();
-            (rel(r.totals.worn_volume, reference.totals.worn_volume), rel(r.totals.peak_pressure.0, reference.totals.peak_pressure.0))
+            (
+                rel(r.totals.worn_volume, reference.totals.worn_volume),
+                rel(r.totals.peak_pressure.0, reference.totals.peak_pressure.0),
+            )
         };
-        for (what, r, bound) in [("Newton alone", &newton, 1e-4), ("chord steps", &chord, 1e-4), ("chord steps at 1e-14", &tight_chord, 1e-9)] {
+        for (what, r, bound) in [
+            ("Newton alone", &newton, 1e-4),
+            ("chord steps", &chord, 1e-4),
+            ("chord steps at 1e-14", &tight_chord, 1e-9),
+        ] {
             let (worn, peak) = off(r);
             eprintln!("{name}, {what}: {} Newton iterations, {} chord steps; worn volume {worn:.1e}, largest pressure {peak:.1e} from the reference", r.totals.iterations, r.totals.chord_steps);
             assert!(worn <= bound && peak <= bound, "{name}, {what}: worn volume {worn:e}, largest pressure {peak:e} from the reference");
@@ -164,7 +206,12 @@ fn fig45_block_quick_balances_q1_without_support() {
         let expected = q1 * 0.1 * 0.1;
         let err = (r.solver.summary().force[0] - expected).abs() / expected;
         worst = worst.max(err);
-        assert!(err <= 1e-9, "increment {}: sum P_n = {} vs Q1 A = {expected}", step.number, r.solver.summary().force[0]);
+        assert!(
+            err <= 1e-9,
+            "increment {}: sum P_n = {} vs Q1 A = {expected}",
+            step.number,
+            r.solver.summary().force[0]
+        );
     });
     eprintln!("block: worst relative force balance error {worst:.2e}; {:.2} iterations/increment, {:.2} line-search reductions/iteration (paper: 10, 13)", run.totals.iterations as f64 / run.totals.increments as f64, run.totals.line_search_reductions as f64 / run.totals.iterations as f64);
     let st = run.solver.state();
@@ -195,11 +242,17 @@ fn running_in_of_a_rough_sphere_quick() {
     // `fretting run examples/scenes/running_in.toml`, history.csv).
     assert!(topography[1].clusters >= 2, "{topography:?}");
     for w in topography[1..].windows(2) {
-        assert!(w[1].worn_rms < w[0].worn_rms, "the worn surface's rms must fall in the first cycles: {topography:?}");
+        assert!(
+            w[1].worn_rms < w[0].worn_rms,
+            "the worn surface's rms must fall in the first cycles: {topography:?}"
+        );
     }
     assert_eq!(full_load.len(), 6, "the indentation and 5 cycles");
     for w in full_load.windows(2) {
-        assert!(w[1].0 > w[0].0 && w[1].1 < w[0].1, "area must grow and the peak pressure fall: {full_load:?}");
+        assert!(
+            w[1].0 > w[0].0 && w[1].1 < w[0].1,
+            "area must grow and the peak pressure fall: {full_load:?}"
+        );
     }
     assert!(run.solver.summary().worn_volume > 0.0);
 }
@@ -214,13 +267,20 @@ fn force_controlled_fretting_quick() {
         let step = &r.steps[r.next - 1];
         let target = step.to.force[0].expect("the normal direction is force-driven");
         let f = r.solver.summary().force[0];
-        assert!((f - target).abs() <= 1e-9 * 9e5, "increment {}: P = {f}, prescribed {target}", step.number);
+        assert!(
+            (f - target).abs() <= 1e-9 * 9e5,
+            "increment {}: P = {f}, prescribed {target}",
+            step.number
+        );
         if step.cycle_end {
             approach_at_cycle_end.push(r.solver.state().foundation.d_n);
         }
     });
     assert_eq!(approach_at_cycle_end.len(), 6, "the indentation ramp and 5 cycles");
-    assert!(approach_at_cycle_end.windows(2).all(|w| w[1] > w[0]), "the approach must grow with wear: {approach_at_cycle_end:?}");
+    assert!(
+        approach_at_cycle_end.windows(2).all(|w| w[1] > w[0]),
+        "the approach must grow with wear: {approach_at_cycle_end:?}"
+    );
     assert!(run.solver.summary().worn_volume > 0.0);
 }
 
@@ -240,7 +300,12 @@ fn ball_on_flat_quick() {
         let step = &r.steps[r.next - 1];
         let target = step.to.force[0].expect("the normal direction is force-driven");
         let sum = r.solver.summary();
-        assert!((sum.force[0] - target).abs() <= 1e-9 * 25.0, "increment {}: P = {}, prescribed {target}", step.number, sum.force[0]);
+        assert!(
+            (sum.force[0] - target).abs() <= 1e-9 * 25.0,
+            "increment {}: P = {}, prescribed {target}",
+            step.number,
+            sum.force[0]
+        );
         if r.next == 10 {
             p0_seen = Some(sum.max_pressure);
         }
@@ -251,11 +316,17 @@ fn ball_on_flat_quick() {
     let e_star = 1.0 / ((1.0 - 0.33f64.powi(2)) / 70e9 + (1.0 - 0.3f64.powi(2)) / 210e9);
     let hertz = Hertz::loaded(e_star, 0.01, 50.0);
     let p0 = p0_seen.expect("the indentation ramp");
-    eprintln!("ball on flat: p0 {p0:.4e} Pa (Hertz with E* = {e_star:.4e} Pa: {:.4e}, {:+.2} %)", hertz.max_pressure, 100.0 * (p0 / hertz.max_pressure - 1.0));
+    eprintln!(
+        "ball on flat: p0 {p0:.4e} Pa (Hertz with E* = {e_star:.4e} Pa: {:.4e}, {:+.2} %)",
+        hertz.max_pressure,
+        100.0 * (p0 / hertz.max_pressure - 1.0)
+    );
     assert!((p0 / hertz.max_pressure - 1.0).abs() < 0.05);
     let per_cycle: Vec<f64> = dissipation_at_cycle_end.windows(2).map(|w| w[1] - w[0]).collect();
     let gross = 4.0 * 0.6 * 25.0 * 1e-5;
-    eprintln!("dissipation per cycle (modelled half) {per_cycle:?} J, 4 mu P delta = {gross:.4e} J");
+    eprintln!(
+        "dissipation per cycle (modelled half) {per_cycle:?} J, 4 mu P delta = {gross:.4e} J"
+    );
     assert!(per_cycle.iter().all(|e| *e > 0.6 * gross && *e < gross), "{per_cycle:?}");
     assert!(run.solver.summary().worn_volume > 0.0);
 }
@@ -270,12 +341,15 @@ fn ball_on_flat_quick() {
 #[test]
 fn fig3_at_four_times_the_wear_converges_quick() {
     let (_, text) = scene("fig3_wear_cycles.toml");
-    let heavy: String = text.lines().map(|l| if l.starts_with("wear = ") { "wear = 4e-8".to_string() } else { l.to_string() }).collect::<Vec<_>>().join("\n");
+    let heavy: String = text
+        .lines()
+        .map(|l| if l.starts_with("wear = ") { "wear = 4e-8".to_string() } else { l.to_string() })
+        .collect::<Vec<_>>()
+        .join("\n");
     assert!(heavy.contains("wear = 4e-8"));
     let run = run_quick_text("fig3 at k = 4e-8", &heavy, |_| {});
     assert!(run.solver.summary().worn_volume > 0.0);
 }
-
 
 /// Cycle jumping (`fretting::jump`, `RunOptions::jump`) on Fig. 3 shortened to 100
 /// cycles (k = 1e-8, outputs every 50): against the run of every cycle, the worn volume
@@ -291,29 +365,66 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
     let text = text.replace("repeat = 500", "repeat = 100");
     let run = |jump: Option<f64>| {
         let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
-        let dir = std::env::temp_dir().join(format!("fretting-jump-{}-{:?}", std::process::id(), jump));
-        r.execute(&dir, &fretting::run::RunOptions { replace: true, jump, ..Default::default() }, &mut |_, _| {}).unwrap();
+        let dir =
+            std::env::temp_dir().join(format!("fretting-jump-{}-{:?}", std::process::id(), jump));
+        r.execute(
+            &dir,
+            &fretting::run::RunOptions { replace: true, jump, ..Default::default() },
+            &mut |_, _| {},
+        )
+        .unwrap();
         // The history holds the computed cycles once each, in order: a check cycle
         // whose jump was taken back leaves no rows (nor snapshots).
         let history = std::fs::read_to_string(dir.join("history.csv")).unwrap();
-        let cycles: Vec<usize> = history.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
-        assert!(cycles.windows(2).all(|c| c[0] <= c[1]), "jump {jump:?}: the history's cycles go back");
-        assert_eq!(cycles.len(), 20 * (r.scene.program.cycles() - r.jumping.jumped), "jump {jump:?}: rows other than the computed cycles'");
+        let cycles: Vec<usize> = history
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+            .collect();
+        assert!(
+            cycles.windows(2).all(|c| c[0] <= c[1]),
+            "jump {jump:?}: the history's cycles go back"
+        );
+        assert_eq!(
+            cycles.len(),
+            20 * (r.scene.program.cycles() - r.jumping.jumped),
+            "jump {jump:?}: rows other than the computed cycles'"
+        );
         // The run's totals are those of the rows kept: of the computed cycles, none of
         // a check cycle taken back.
         let names: Vec<&str> = history.lines().next().unwrap().split(',').collect();
         let column = |name: &str| -> Vec<f64> {
             let at = names.iter().position(|n| *n == name).unwrap();
-            history.lines().skip(1).map(|l| l.split(',').nth(at).unwrap().parse().unwrap()).collect()
+            history
+                .lines()
+                .skip(1)
+                .map(|l| l.split(',').nth(at).unwrap().parse().unwrap())
+                .collect()
         };
         let t = &r.totals;
         let worn: f64 = column(fretting::output::column::WORN_VOLUME_INCREMENT).iter().sum();
-        assert!((worn - t.worn_volume).abs() <= 1e-9 * worn, "jump {jump:?}: worn increment by increment {:e}, the rows' sum {worn:e}", t.worn_volume);
+        assert!(
+            (worn - t.worn_volume).abs() <= 1e-9 * worn,
+            "jump {jump:?}: worn increment by increment {:e}, the rows' sum {worn:e}",
+            t.worn_volume
+        );
         let top = |name: &str| column(name).iter().fold(0.0f64, |m, v| m.max(*v));
-        let (force, pressure) = (top(fretting::output::column::NORMAL_FORCE), top(fretting::output::column::MAX_PRESSURE));
-        assert!((t.peak_force.0 - force).abs() <= 1e-9 * force && t.peak_pressure.0 == pressure, "jump {jump:?}: the run's peaks {:?} {:?}, the rows' {force:e} {pressure:e}", t.peak_force, t.peak_pressure);
+        let (force, pressure) = (
+            top(fretting::output::column::NORMAL_FORCE),
+            top(fretting::output::column::MAX_PRESSURE),
+        );
+        assert!(
+            (t.peak_force.0 - force).abs() <= 1e-9 * force && t.peak_pressure.0 == pressure,
+            "jump {jump:?}: the run's peaks {:?} {:?}, the rows' {force:e} {pressure:e}",
+            t.peak_force,
+            t.peak_pressure
+        );
         let snapshots = std::fs::read_to_string(dir.join("snapshots.csv")).unwrap();
-        assert_eq!(snapshots.lines().count(), 1 + 2 * 3, "jump {jump:?}: snapshots of cycles 1, 50, 100 (both ramps)\n{snapshots}");
+        assert_eq!(
+            snapshots.lines().count(),
+            1 + 2 * 3,
+            "jump {jump:?}: snapshots of cycles 1, 50, 100 (both ramps)\n{snapshots}"
+        );
         std::fs::remove_dir_all(&dir).ok();
         let s = r.solver.summary();
         eprintln!("jump {jump:?}: {} jumps taken back", r.jumping.rejected);
@@ -330,7 +441,10 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
         eprintln!("jump tolerance {tol:e}: {nj} of 100 cycles computed, worn volume {vj:.6e} (full {v:.6e}), max wear gap {wj:.6e} (full {w:.6e}), error {err:.2e}");
         assert!(nj < 100, "tolerance {tol}: no cycle jumped");
         assert!(err <= 1e-2, "tolerance {tol}: error {err:e}");
-        assert!(err < last, "tolerance {tol}: error {err:e} not below the looser tolerance's {last:e}");
+        assert!(
+            err < last,
+            "tolerance {tol}: error {err:e} not below the looser tolerance's {last:e}"
+        );
         last = err;
     }
     assert!(taken_back > 0, "no jump taken back: the history's and totals' take-back untested");
@@ -350,32 +464,68 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
 fn a_jumped_run_stopped_in_a_check_cycle_resumes_from_before_its_jump() {
     let (_, text) = scene("fig3_wear_cycles.toml");
     let text = text.replace("repeat = 500", "repeat = 100");
-    let dir = |name: &str| std::env::temp_dir().join(format!("fretting-jump-resume-{}-{name}", std::process::id()));
+    let dir = |name: &str| {
+        std::env::temp_dir().join(format!("fretting-jump-resume-{}-{name}", std::process::id()))
+    };
     let jump = Some(1e-2);
     let execute = |out: &Path, opts: fretting::run::RunOptions| {
         let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
         r.execute(out, &opts, &mut |_, _| {}).unwrap();
         let history = std::fs::read_to_string(out.join("history.csv")).unwrap();
-        let cycles: Vec<usize> = history.lines().skip(1).map(|l| l.split(',').nth(1).unwrap().parse().unwrap()).collect();
+        let cycles: Vec<usize> = history
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(1).unwrap().parse().unwrap())
+            .collect();
         // The counts (kept across the resume) say which cycles were computed.
         if r.is_done() {
-            assert_eq!(cycles.len(), 20 * (100 - r.jumping.jumped), "{opts:?}: {} cycles jumped over, {} rows", r.jumping.jumped, cycles.len());
+            assert_eq!(
+                cycles.len(),
+                20 * (100 - r.jumping.jumped),
+                "{opts:?}: {} cycles jumped over, {} rows",
+                r.jumping.jumped,
+                cycles.len()
+            );
         }
         (r.solver.summary().worn_volume, cycles)
     };
     let whole = dir("whole");
-    let (volume, cycles) = execute(&whole, fretting::run::RunOptions { replace: true, jump, ..Default::default() });
+    let (volume, cycles) =
+        execute(&whole, fretting::run::RunOptions { replace: true, jump, ..Default::default() });
     // The third check cycle: the cycle after the third gap in the history's cycles.
-    let (before, check) = cycles.windows(2).map(|c| (c[0], c[1])).filter(|(a, b)| *b > a + 1).nth(2).expect("three jumps");
+    let (before, check) = cycles
+        .windows(2)
+        .map(|c| (c[0], c[1]))
+        .filter(|(a, b)| *b > a + 1)
+        .nth(2)
+        .expect("three jumps");
     let part = dir("part");
-    execute(&part, fretting::run::RunOptions { replace: true, jump, stop_after: Some(20 * (check - 1) + 5), ..Default::default() });
-    let (resumed, cycles) = execute(&part, fretting::run::RunOptions { resume: true, jump, ..Default::default() });
+    execute(
+        &part,
+        fretting::run::RunOptions {
+            replace: true,
+            jump,
+            stop_after: Some(20 * (check - 1) + 5),
+            ..Default::default()
+        },
+    );
+    let (resumed, cycles) =
+        execute(&part, fretting::run::RunOptions { resume: true, jump, ..Default::default() });
     let rows = |c: usize| cycles.iter().filter(|x| **x == c).count();
     eprintln!("jumped from cycle {before} to the check cycle {check}, stopped in it; resumed: rows of cycle {}: {}, worn volume {resumed:.6e} against {volume:.6e} uninterrupted", before + 1, rows(before + 1));
-    assert!(cycles.windows(2).all(|c| c[0] <= c[1]), "the resumed history's cycles go back: {cycles:?}");
+    assert!(
+        cycles.windows(2).all(|c| c[0] <= c[1]),
+        "the resumed history's cycles go back: {cycles:?}"
+    );
     assert_eq!(rows(before + 1), 20, "the cycle after {before} is not computed again after the stop in check cycle {check}: {cycles:?}");
-    assert!(rows(check) == 0 || rows(check) == 20, "a partial check cycle {check} kept: {cycles:?}");
-    assert!(((resumed - volume) / volume).abs() < 1e-2, "resumed {resumed:e}, uninterrupted {volume:e}");
+    assert!(
+        rows(check) == 0 || rows(check) == 20,
+        "a partial check cycle {check} kept: {cycles:?}"
+    );
+    assert!(
+        ((resumed - volume) / volume).abs() < 1e-2,
+        "resumed {resumed:e}, uninterrupted {volume:e}"
+    );
     for d in [whole, part] {
         std::fs::remove_dir_all(d).ok();
     }
@@ -391,9 +541,14 @@ fn a_jumped_run_stopped_in_a_check_cycle_resumes_from_before_its_jump() {
 fn adaptive_increments_error_shrinks_with_the_wear_tolerance() {
     let (_, text) = scene("fig3_wear_cycles.toml");
     let cycles = |n: usize, tol: Option<f64>| {
-        let mut t = text.replace("repeat = 500", "repeat = 5").replace("increments = 10, indentation", &format!("increments = {n}, indentation"));
+        let mut t = text
+            .replace("repeat = 500", "repeat = 5")
+            .replace("increments = 10, indentation", &format!("increments = {n}, indentation"));
         if let Some(tol) = tol {
-            t = t.replace("tolerance = { paper-theta = 1e-2 }", &format!("tolerance = {{ paper-theta = 1e-2 }}\nwear-tolerance = {tol}"));
+            t = t.replace(
+                "tolerance = { paper-theta = 1e-2 }",
+                &format!("tolerance = {{ paper-theta = 1e-2 }}\nwear-tolerance = {tol}"),
+            );
         }
         let mut r = Run::new(Scene::parse(&t).unwrap(), &t).unwrap();
         while !r.is_done() {
@@ -427,7 +582,10 @@ fn interpolated_contact_entry_removes_most_of_the_time_step_error() {
         let t = text
             .replace("repeat = 500", "repeat = 5")
             .replace("increments = 10, indentation", &format!("increments = {n}, indentation"))
-            .replace("tolerance = { paper-theta = 1e-2 }", &format!("tolerance = {{ paper-theta = 1e-2 }}\ncontact-entry = \"{entry}\""));
+            .replace(
+                "tolerance = { paper-theta = 1e-2 }",
+                &format!("tolerance = {{ paper-theta = 1e-2 }}\ncontact-entry = \"{entry}\""),
+            );
         let mut r = Run::new(Scene::parse(&t).unwrap(), &t).unwrap();
         while !r.is_done() {
             r.step().unwrap();
@@ -436,9 +594,16 @@ fn interpolated_contact_entry_removes_most_of_the_time_step_error() {
     };
     let reference = worn(80, "increment");
     let error = |v: f64| (v - reference) / reference;
-    let (paper, interpolated, fine) = (error(worn(10, "increment")), error(worn(10, "interpolated")), error(worn(80, "interpolated")));
+    let (paper, interpolated, fine) = (
+        error(worn(10, "increment")),
+        error(worn(10, "interpolated")),
+        error(worn(80, "interpolated")),
+    );
     eprintln!("worn volume after 5 cycles against {reference:.6e} m^3 (the paper's rule, 160 increments per cycle): at 20 increments per cycle {paper:+.4} (the paper's rule), {interpolated:+.4} (interpolated); interpolated at 160: {fine:+.4}");
-    assert!(interpolated.abs() < 0.5 * paper.abs(), "paper's rule {paper:+.4}, interpolated {interpolated:+.4}");
+    assert!(
+        interpolated.abs() < 0.5 * paper.abs(),
+        "paper's rule {paper:+.4}, interpolated {interpolated:+.4}"
+    );
     assert!(fine.abs() < 0.01, "the rules differ by {fine:+.4} at 160 increments per cycle");
 }
 
@@ -461,10 +626,19 @@ fn withdrawal_to_zero_indentation_opens_every_node_at_once() {
             let next = r.next + 1;
             r.step().unwrap_or_else(|e| panic!("{compliance}: increment {next}: {e}"));
         }
-        assert!(r.solver.state().p.iter().any(|p| *p > 0.0), "{compliance}: the increment before the last is loaded");
-        let (iterations, open) = r.step().map(|(_, report)| (report.newton.iterations, report.open)).unwrap_or_else(|e| panic!("{compliance}: the last increment: {e}"));
+        assert!(
+            r.solver.state().p.iter().any(|p| *p > 0.0),
+            "{compliance}: the increment before the last is loaded"
+        );
+        let (iterations, open) = r
+            .step()
+            .map(|(_, report)| (report.newton.iterations, report.open))
+            .unwrap_or_else(|e| panic!("{compliance}: the last increment: {e}"));
         assert_eq!((iterations, open), (0, 121), "{compliance}: the last increment");
-        assert!(r.solver.state().p.iter().all(|p| *p == 0.0), "{compliance}: forces left after the withdrawal");
+        assert!(
+            r.solver.state().p.iter().all(|p| *p == 0.0),
+            "{compliance}: forces left after the withdrawal"
+        );
     }
 }
 
@@ -502,18 +676,31 @@ fn trapezoidal_wear_rule_removes_most_of_the_first_loadings_time_step_error() {
     let (v160, v640) = (worn(160, "implicit").0, worn(640, "implicit").0);
     let limit = v640 + (v640 - v160) / 3.0;
     let error = |v: f64| (v - limit) / limit;
-    let ((paper_volume, _, estimate), (trapezoidal, work, none)) = (worn(40, "implicit"), worn(40, "trapezoidal"));
+    let ((paper_volume, _, estimate), (trapezoidal, work, none)) =
+        (worn(40, "implicit"), worn(40, "trapezoidal"));
     let (paper, trapezoidal_error) = (error(paper_volume), error(trapezoidal));
     let difference = (paper_volume - trapezoidal) / paper_volume;
     eprintln!("first loading, 40 increments, worn volume against {limit:.6e} m^3: the paper's rule {paper:+.4}, trapezoidal {trapezoidal_error:+.4}; the rules differ by {difference:+.7} of the paper's, estimated {estimate:+.7}");
-    assert!(trapezoidal_error.abs() < 0.25 * paper.abs() && trapezoidal_error.abs() < 0.02, "paper's rule {paper:+.4}, trapezoidal {trapezoidal_error:+.4}");
-    assert!((estimate - difference).abs() < 1e-6 * difference.abs() && none == 0.0, "the rules differ by {difference:+.7}, estimated {estimate:+.7} (trapezoidal: {none})");
+    assert!(
+        trapezoidal_error.abs() < 0.25 * paper.abs() && trapezoidal_error.abs() < 0.02,
+        "paper's rule {paper:+.4}, trapezoidal {trapezoidal_error:+.4}"
+    );
+    assert!(
+        (estimate - difference).abs() < 1e-6 * difference.abs() && none == 0.0,
+        "the rules differ by {difference:+.7}, estimated {estimate:+.7} (trapezoidal: {none})"
+    );
     let consistent = (work * 1e-14 / 0.3 - trapezoidal).abs() / trapezoidal;
     assert!(consistent < 1e-9, "friction work and worn volume disagree by {consistent:.3e}");
-    let ((paper, _, estimate), (trapezoidal, ..)) = (worn_at(40, "implicit", 1e-8), worn_at(40, "trapezoidal", 1e-8));
+    let ((paper, _, estimate), (trapezoidal, ..)) =
+        (worn_at(40, "implicit", 1e-8), worn_at(40, "trapezoidal", 1e-8));
     let difference = (paper - trapezoidal) / paper;
-    eprintln!("at k = 1e-8 the rules differ by {difference:+.5} of the paper's, estimated {estimate:+.5}");
-    assert!((estimate - difference).abs() < 0.1 * difference.abs(), "k = 1e-8: the rules differ by {difference:+.5}, estimated {estimate:+.5}");
+    eprintln!(
+        "at k = 1e-8 the rules differ by {difference:+.5} of the paper's, estimated {estimate:+.5}"
+    );
+    assert!(
+        (estimate - difference).abs() < 0.1 * difference.abs(),
+        "k = 1e-8: the rules differ by {difference:+.5}, estimated {estimate:+.5}"
+    );
 }
 
 /// The checkpoint on disk is the run's state at every stop: stopped between output
@@ -523,16 +710,24 @@ fn trapezoidal_wear_rule_removes_most_of_the_first_loadings_time_step_error() {
 fn the_checkpoint_on_disk_is_the_state_at_every_stop() {
     let (_, text) = scene("halfspace_fretting_wear.toml");
     let text = text.replace("repeat = 200", "repeat = 3").replace("every = 50", "every = 2");
-    let out = std::env::temp_dir().join(format!("fretting-checkpoint-stops-{}", std::process::id()));
+    let out =
+        std::env::temp_dir().join(format!("fretting-checkpoint-stops-{}", std::process::id()));
     let on_disk = || std::fs::read(out.join("checkpoint.bin")).unwrap();
     for (opts, what) in [
-        (fretting::run::RunOptions { replace: true, stop_after: Some(13), ..Default::default() }, "stopped mid-cycle"),
+        (
+            fretting::run::RunOptions { replace: true, stop_after: Some(13), ..Default::default() },
+            "stopped mid-cycle",
+        ),
         (fretting::run::RunOptions { resume: true, ..Default::default() }, "finished"),
         (fretting::run::RunOptions { resume: true, ..Default::default() }, "resumed when finished"),
     ] {
         let mut run = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
         run.execute(&out, &opts, &mut |_, _| {}).unwrap();
-        assert!(on_disk() == run.checkpoint(), "{what}: checkpoint.bin is not the run's state after increment {}", run.next);
+        assert!(
+            on_disk() == run.checkpoint(),
+            "{what}: checkpoint.bin is not the run's state after increment {}",
+            run.next
+        );
     }
     std::fs::remove_dir_all(&out).ok();
 }

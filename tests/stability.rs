@@ -8,8 +8,8 @@
 mod study;
 
 use fretting::stepping::{Foundation, Load, SolverOptions, Tribology};
-use study::{half_space_punch, indentation, per_weight, Method};
 use fretting::Error;
+use study::{half_space_punch, indentation, per_weight, Method};
 
 const DEPTH: f64 = 7e-5;
 
@@ -21,11 +21,26 @@ const DEPTH: f64 = 7e-5;
 fn paper_method_converges_across_its_range_of_r() {
     let model = half_space_punch(12).unwrap();
     let trib = Tribology { mu: 0.3, wear: 0.0 };
-    let reference = indentation(&model, trib, SolverOptions::default(), DEPTH, 20, 0, None).unwrap();
+    let reference =
+        indentation(&model, trib, SolverOptions::default(), DEPTH, 20, 0, None).unwrap();
     for e in 8..=14 {
-        let m = indentation(&model, trib, Method::Paper.options(per_weight(SolverOptions::default(), 10f64.powi(e))), DEPTH, 20, 0, None).unwrap();
+        let m = indentation(
+            &model,
+            trib,
+            Method::Paper.options(per_weight(SolverOptions::default(), 10f64.powi(e))),
+            DEPTH,
+            20,
+            0,
+            None,
+        )
+        .unwrap();
         assert!(m.converged, "r = 1e{e} I_i: {}", m.failure);
-        assert!((m.force - reference.force).abs() <= 1e-10 * reference.force, "r = 1e{e}: {} vs {}", m.force, reference.force);
+        assert!(
+            (m.force - reference.force).abs() <= 1e-10 * reference.force,
+            "r = 1e{e}: {} vs {}",
+            m.force,
+            reference.force
+        );
         assert!(m.kkt_force <= 1e-8 && !m.non_finite, "r = 1e{e}: KKT {}", m.kkt_force);
     }
 }
@@ -36,7 +51,19 @@ fn paper_method_converges_across_its_range_of_r() {
 fn paper_method_is_stable_where_methods_usually_fail() {
     let model = half_space_punch(12).unwrap();
     let o = Method::Paper.options(per_weight(SolverOptions::default(), 1e12));
-    let reference = |mu: f64, wear: f64, incs: usize, cycles: usize| indentation(&model, Tribology { mu, wear }, SolverOptions::default(), DEPTH, incs, cycles, None).unwrap().force;
+    let reference = |mu: f64, wear: f64, incs: usize, cycles: usize| {
+        indentation(
+            &model,
+            Tribology { mu, wear },
+            SolverOptions::default(),
+            DEPTH,
+            incs,
+            cycles,
+            None,
+        )
+        .unwrap()
+        .force
+    };
     let cases: [(&str, f64, f64, usize, usize, Option<f64>); 5] = [
         ("mu = 5", 5.0, 0.0, 20, 0, None),
         ("1 increment", 0.3, 0.0, 1, 0, None),
@@ -60,14 +87,27 @@ fn paper_method_is_stable_where_methods_usually_fail() {
 fn failures_are_clear_errors_with_the_state_untouched() {
     let model = half_space_punch(12).unwrap();
     for factor in [1e6, 1e16] {
-        let mut s = model.solver(Tribology { mu: 0.3, wear: 0.0 }, Method::Paper.options(per_weight(SolverOptions::default(), factor))).unwrap();
+        let mut s = model
+            .solver(
+                Tribology { mu: 0.3, wear: 0.0 },
+                Method::Paper.options(per_weight(SolverOptions::default(), factor)),
+            )
+            .unwrap();
         let mut failed = false;
         for k in 1..=20 {
             let before = s.state().clone();
-            match s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH * (k as f64 / 20.0), ..Default::default() }) {
+            match s.step(
+                1.0,
+                Load::Patterns(&[]),
+                Foundation { d_n: DEPTH * (k as f64 / 20.0), ..Default::default() },
+            ) {
                 Ok(_) => assert!(s.state().p.iter().all(|x| x.is_finite())),
                 Err(e) => {
-                    assert!(matches!(e, Error::NotConverged(_)) && e.to_string().contains("iteration limit"), "{e}");
+                    assert!(
+                        matches!(e, Error::NotConverged(_))
+                            && e.to_string().contains("iteration limit"),
+                        "{e}"
+                    );
                     assert_eq!(s.state(), &before, "state changed by a failed step");
                     failed = true;
                     break;
@@ -82,7 +122,16 @@ fn failures_are_clear_errors_with_the_state_untouched() {
     for method in Method::ALL {
         for factor in [1e6, 1e9, 1e12, 1e15, 1e16] {
             for mu in [0.0, 5.0] {
-                let m = indentation(model, Tribology { mu, wear: 1e-9 }, method.options(per_weight(SolverOptions::default(), factor)), DEPTH, 10, 1, None).unwrap();
+                let m = indentation(
+                    model,
+                    Tribology { mu, wear: 1e-9 },
+                    method.options(per_weight(SolverOptions::default(), factor)),
+                    DEPTH,
+                    10,
+                    1,
+                    None,
+                )
+                .unwrap();
                 assert!(!m.non_finite, "{method:?} r = {factor:e} mu = {mu}: non-finite state");
                 assert!(m.converged || !m.failure.is_empty());
             }
@@ -97,9 +146,32 @@ fn failures_are_clear_errors_with_the_state_untouched() {
 fn predecessor_formulation_reaches_the_same_solution() {
     let model = half_space_punch(8).unwrap();
     let trib = Tribology { mu: 0.3, wear: 1e-9 };
-    let paper = indentation(&model, trib, Method::Paper.options(per_weight(SolverOptions::default(), 1e12)), DEPTH, 20, 1, None).unwrap();
-    let pred = indentation(&model, trib, Method::Predecessor.options(per_weight(SolverOptions::default(), 1e12)), DEPTH, 20, 1, None).unwrap();
+    let paper = indentation(
+        &model,
+        trib,
+        Method::Paper.options(per_weight(SolverOptions::default(), 1e12)),
+        DEPTH,
+        20,
+        1,
+        None,
+    )
+    .unwrap();
+    let pred = indentation(
+        &model,
+        trib,
+        Method::Predecessor.options(per_weight(SolverOptions::default(), 1e12)),
+        DEPTH,
+        20,
+        1,
+        None,
+    )
+    .unwrap();
     assert!(paper.converged && pred.converged, "{} / {}", paper.failure, pred.failure);
-    assert!((paper.force - pred.force).abs() <= 1e-9 * paper.force, "{} vs {}", paper.force, pred.force);
+    assert!(
+        (paper.force - pred.force).abs() <= 1e-9 * paper.force,
+        "{} vs {}",
+        paper.force,
+        pred.force
+    );
     assert!(pred.kkt_force <= 1e-8);
 }

@@ -11,7 +11,10 @@ use fretting::Error;
 const SMALL: PunchMesh = PunchMesh { size: 1.0, patch: 10, outer: 5, depth: 10 };
 
 fn solver(mu: f64, wear: f64, opts: SolverOptions) -> Solver {
-    Model::punch(Profile::paper_punch(1).unwrap(), SMALL).unwrap().solver(Tribology { mu, wear }, opts).unwrap()
+    Model::punch(Profile::paper_punch(1).unwrap(), SMALL)
+        .unwrap()
+        .solver(Tribology { mu, wear }, opts)
+        .unwrap()
 }
 
 fn at(d: f64) -> Foundation {
@@ -33,14 +36,23 @@ fn archard_balance_and_wear_only_where_slipping() {
             let d = 7e-5 * if phase <= 0.5 { 2.0 * phase } else { 2.0 - 2.0 * phase };
             let r = s.step(1.0, Load::Patterns(&[]), at(d.max(1e-6))).unwrap().clone();
             let st = s.state();
-            let here: f64 = (0..s.n_nodes()).map(|i| k * st.p[3 * i] * st.last_slip[i][0].hypot(st.last_slip[i][1])).sum();
-            assert!((r.worn_volume - here).abs() <= 1e-12 * here.max(1e-300), "cycle {cycle} inc {inc}");
+            let here: f64 = (0..s.n_nodes())
+                .map(|i| k * st.p[3 * i] * st.last_slip[i][0].hypot(st.last_slip[i][1]))
+                .sum();
+            assert!(
+                (r.worn_volume - here).abs() <= 1e-12 * here.max(1e-300),
+                "cycle {cycle} inc {inc}"
+            );
             archard += here;
         }
     }
     let st = s.state();
     assert!(archard > 0.0);
-    assert!((s.summary().worn_volume - archard).abs() <= 1e-12 * archard, "{} vs {archard}", s.summary().worn_volume);
+    assert!(
+        (s.summary().worn_volume - archard).abs() <= 1e-12 * archard,
+        "{} vs {archard}",
+        s.summary().worn_volume
+    );
     for i in 0..s.n_nodes() {
         if st.wear[i] > 0.0 {
             assert!(st.slip_path[i] > 0.0, "node {i} wore without slipping");
@@ -89,8 +101,16 @@ fn nan_load_and_bad_input_leave_the_state_untouched() {
     let e = s.step(1.0, Load::Force(&[0.0; 5]), at(4e-5)).unwrap_err();
     assert!(e.to_string().contains("length 5"), "{e}");
     assert_eq!(s.state(), &before);
-    assert!(s.set_tribology(Tribology { mu: -0.1, wear: 0.0 }).unwrap_err().to_string().contains("mu"));
-    assert!(s.set_tribology(Tribology { mu: 0.1, wear: -1.0 }).unwrap_err().to_string().contains("wear"));
+    assert!(s
+        .set_tribology(Tribology { mu: -0.1, wear: 0.0 })
+        .unwrap_err()
+        .to_string()
+        .contains("mu"));
+    assert!(s
+        .set_tribology(Tribology { mu: 0.1, wear: -1.0 })
+        .unwrap_err()
+        .to_string()
+        .contains("wear"));
 }
 
 /// An increment that hits the iteration limit fails with a message naming the cause
@@ -105,7 +125,13 @@ fn iteration_limit_fails_cleanly_and_cutting_recovers() {
     let before = s.state().clone();
     let e = s.step(1.0, Load::Patterns(&[]), at(7e-5)).unwrap_err();
     let msg = e.to_string();
-    assert!(matches!(e, Error::NotConverged(_)) && msg.contains("iteration limit") && msg.contains("after 2 iterations") && msg.contains("nodes"), "{msg}");
+    assert!(
+        matches!(e, Error::NotConverged(_))
+            && msg.contains("iteration limit")
+            && msg.contains("after 2 iterations")
+            && msg.contains("nodes"),
+        "{msg}"
+    );
     assert_eq!(s.state(), &before);
     opts.max_cuts = 8;
     opts.newton.max_iterations = 4;
@@ -131,7 +157,11 @@ fn force_vector_and_load_pattern_agree() {
     let mut b = m.solver(Tribology { mu: 0.2, wear: 0.0 }, SolverOptions::default()).unwrap();
     a.step(1.0, Load::Patterns(&[1.0]), at(0.0)).unwrap();
     b.step(1.0, Load::Force(&force), at(0.0)).unwrap();
-    assert!((a.summary().force[0] - 1e5).abs() < 1e-6 * 1e5, "force balance: {:?}", a.summary().force);
+    assert!(
+        (a.summary().force[0] - 1e5).abs() < 1e-6 * 1e5,
+        "force balance: {:?}",
+        a.summary().force
+    );
     for (x, y) in a.state().p.iter().zip(&b.state().p) {
         assert!((x - y).abs() <= 1e-9 * 1e5);
     }
@@ -183,12 +213,22 @@ fn increment_reports_add_up_to_the_state() {
             let phase = inc as f64 / 20.0;
             let d = 7e-5 * if phase <= 0.5 { 2.0 * phase } else { 2.0 - 2.0 * phase };
             let r = s.step(1.0, Load::Patterns(&[]), at(d.max(1e-6))).unwrap().clone();
-            (volume, work, substeps) = (volume + r.worn_volume, work + r.dissipation, substeps + r.substeps);
+            (volume, work, substeps) =
+                (volume + r.worn_volume, work + r.dissipation, substeps + r.substeps);
         }
-        assert!(name.starts_with("one") == (substeps == 20), "{name}: {substeps} substeps in 20 increments");
+        assert!(
+            name.starts_with("one") == (substeps == 20),
+            "{name}: {substeps} substeps in 20 increments"
+        );
         let (v, w) = (s.summary().worn_volume, s.state().dissipation);
         eprintln!("{name}: reports {volume:e} m^3, {work:e} J; state {v:e} m^3, {w:e} J");
-        assert!(v > 0.0 && (volume - v).abs() <= 1e-12 * v, "{name}: worn volumes of the reports {volume:e}, of the state {v:e}");
-        assert!(w > 0.0 && (work - w).abs() <= 1e-12 * w, "{name}: friction works of the reports {work:e}, of the state {w:e}");
+        assert!(
+            v > 0.0 && (volume - v).abs() <= 1e-12 * v,
+            "{name}: worn volumes of the reports {volume:e}, of the state {v:e}"
+        );
+        assert!(
+            w > 0.0 && (work - w).abs() <= 1e-12 * w,
+            "{name}: friction works of the reports {work:e}, of the state {w:e}"
+        );
     }
 }

@@ -22,8 +22,17 @@ fn aluminium() -> Material {
     Material::new(70e9, 0.33).unwrap()
 }
 
-fn model(region: [[f64; 2]; 2], elements: [usize; 2], symmetry: [bool; 2], body: Material, counter: Option<Material>, choice: Choice) -> Model {
-    let surface = ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }, symmetry).unwrap();
+fn model(
+    region: [[f64; 2]; 2],
+    elements: [usize; 2],
+    symmetry: [bool; 2],
+    body: Material,
+    counter: Option<Material>,
+    choice: Choice,
+) -> Model {
+    let surface =
+        ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }, symmetry)
+            .unwrap();
     let mut m = Model::half_space(surface, body, symmetry, choice);
     m.counter = counter;
     m
@@ -37,7 +46,12 @@ fn combined_modulus(a: Material, b: Material) -> f64 {
 fn indent(m: &Model, mu: f64, steps: usize) -> Solver {
     let mut s = m.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();
     for k in 1..=steps {
-        s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH * k as f64 / steps as f64, ..Default::default() }).unwrap();
+        s.step(
+            1.0,
+            Load::Patterns(&[]),
+            Foundation { d_n: DEPTH * k as f64 / steps as f64, ..Default::default() },
+        )
+        .unwrap();
     }
     s
 }
@@ -48,12 +62,25 @@ fn indent(m: &Model, mu: f64, steps: usize) -> Solver {
 /// 0.8 %, tests/halfspace.rs; approach and radius go as its 2/3 and 1/3).
 #[test]
 fn hertz_between_steel_and_aluminium_under_a_prescribed_force() {
-    let m = model([[0.0, 0.12], [0.0, 0.12]], [24, 24], [true, true], steel(), Some(aluminium()), Choice::Dense);
+    let m = model(
+        [[0.0, 0.12], [0.0, 0.12]],
+        [24, 24],
+        [true, true],
+        steel(),
+        Some(aluminium()),
+        Choice::Dense,
+    );
     let e_star = combined_modulus(steel(), aluminium());
     let (p, a, _) = hertz(e_star, R, DEPTH);
     let mut s = m.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default()).unwrap();
     for k in 1..=4 {
-        s.step_driven(1.0, Load::Patterns(&[]), [Drive::Force(p / 4.0 * k as f64 / 4.0), Drive::Position(0.0), Drive::Position(0.0)], None).unwrap();
+        s.step_driven(
+            1.0,
+            Load::Patterns(&[]),
+            [Drive::Force(p / 4.0 * k as f64 / 4.0), Drive::Position(0.0), Drive::Position(0.0)],
+            None,
+        )
+        .unwrap();
     }
     let approach = s.state().foundation.d_n;
     let radius = contact_radius(&s, &m.surface);
@@ -71,9 +98,15 @@ fn hertz_between_steel_and_aluminium_under_a_prescribed_force() {
 #[test]
 fn identical_materials_decouple() {
     let region = [[-0.12, 0.12], [0.0, 0.12]];
-    let two = indent(&model(region, [24, 12], [false, true], steel(), Some(steel()), Choice::Dense), 0.6, 4);
+    let two = indent(
+        &model(region, [24, 12], [false, true], steel(), Some(steel()), Choice::Dense),
+        0.6,
+        4,
+    );
     let one = indent(&model(region, [24, 12], [false, true], steel(), None, Choice::Dense), 0.6, 4);
-    let largest = |s: &Solver, c: usize| s.state().p.iter().skip(c).step_by(3).fold(0.0f64, |a, b| a.max(b.abs()));
+    let largest = |s: &Solver, c: usize| {
+        s.state().p.iter().skip(c).step_by(3).fold(0.0f64, |a, b| a.max(b.abs()))
+    };
     let (pn2, pt2) = (largest(&two, 0), largest(&two, 1).max(largest(&two, 2)));
     let (pn1, pt1) = (largest(&one, 0), largest(&one, 1).max(largest(&one, 2)));
     eprintln!("largest tangential over normal nodal force: two steel bodies {:.2e}, one against rigid {:.2e}", pt2 / pn2, pt1 / pn1);
@@ -82,8 +115,13 @@ fn identical_materials_decouple() {
     assert_eq!(Constants::of(steel()).with_counter(steel()).beta(), 0.0);
     // Hertz: the pair carries the force of E*/2 = half the single body's (frictionless).
     let f = |s: &Solver| s.summary().force[0];
-    let two0 = indent(&model(region, [24, 12], [false, true], steel(), Some(steel()), Choice::Dense), 0.0, 1);
-    let one0 = indent(&model(region, [24, 12], [false, true], steel(), None, Choice::Dense), 0.0, 1);
+    let two0 = indent(
+        &model(region, [24, 12], [false, true], steel(), Some(steel()), Choice::Dense),
+        0.0,
+        1,
+    );
+    let one0 =
+        indent(&model(region, [24, 12], [false, true], steel(), None, Choice::Dense), 0.0, 1);
     let ratio = f(&two0) / f(&one0);
     eprintln!("force of two steel bodies over one against rigid: {ratio:.6} (Hertz: 0.5 at equal contact radius)");
     assert!((ratio - 0.5).abs() <= 1e-8, "{ratio}");
@@ -103,16 +141,25 @@ fn dissimilar_frictionless_relative_slip_is_the_difference_of_hertz_displacement
     let (b1, b2) = (steel(), aluminium());
     let k = Constants::of(b1).with_counter(b2);
     let beta = k.beta();
-    let beta_johnson = 0.5 * ((1.0 - 2.0 * b1.poisson) / b1.shear_modulus() - (1.0 - 2.0 * b2.poisson) / b2.shear_modulus()) / ((1.0 - b1.poisson) / b1.shear_modulus() + (1.0 - b2.poisson) / b2.shear_modulus());
+    let beta_johnson = 0.5
+        * ((1.0 - 2.0 * b1.poisson) / b1.shear_modulus()
+            - (1.0 - 2.0 * b2.poisson) / b2.shear_modulus())
+        / ((1.0 - b1.poisson) / b1.shear_modulus() + (1.0 - b2.poisson) / b2.shear_modulus());
     eprintln!("Dundurs beta steel/aluminium: {beta:.4} (Johnson's formula {beta_johnson:.4})");
     assert!((beta - beta_johnson).abs() <= 1e-14);
     let m = model([[0.0, 0.12], [0.0, 0.12]], [48, 48], [true, true], b1, Some(b2), Choice::Dense);
     let s = indent(&m, 0.0, 1);
     let e_star = combined_modulus(b1, b2);
     let (_, a, p0) = hertz(e_star, R, DEPTH);
-    let mismatch = (1.0 - 2.0 * b1.poisson) / b1.shear_modulus() - (1.0 - 2.0 * b2.poisson) / b2.shear_modulus();
-    let theory = |r: f64| -(a * a * p0 / (6.0 * r)) * (1.0 - (1.0 - (r / a).powi(2)).powf(1.5)) * mismatch;
-    let line: Vec<usize> = (0..m.surface.len()).filter(|&i| m.surface.st[i][1] == 0.0 && m.surface.st[i][0] > 0.0 && m.surface.st[i][0] < 0.9 * a).collect();
+    let mismatch = (1.0 - 2.0 * b1.poisson) / b1.shear_modulus()
+        - (1.0 - 2.0 * b2.poisson) / b2.shear_modulus();
+    let theory =
+        |r: f64| -(a * a * p0 / (6.0 * r)) * (1.0 - (1.0 - (r / a).powi(2)).powf(1.5)) * mismatch;
+    let line: Vec<usize> = (0..m.surface.len())
+        .filter(|&i| {
+            m.surface.st[i][1] == 0.0 && m.surface.st[i][0] > 0.0 && m.surface.st[i][0] < 0.9 * a
+        })
+        .collect();
     let scale = line.iter().map(|&i| theory(m.surface.st[i][0]).abs()).fold(0.0, f64::max);
     let mut worst: f64 = 0.0;
     for &i in &line {
@@ -135,24 +182,48 @@ fn dissimilar_frictionless_relative_slip_is_the_difference_of_hertz_displacement
 fn dissimilar_frictional_indentation_has_a_self_similar_stick_zone() {
     use fretting::laws::Status;
     let h = 0.12 / 48.0;
-    let m = model([[0.0, 0.12], [0.0, 0.12]], [48, 48], [true, true], steel(), Some(aluminium()), Choice::Dense);
+    let m = model(
+        [[0.0, 0.12], [0.0, 0.12]],
+        [48, 48],
+        [true, true],
+        steel(),
+        Some(aluminium()),
+        Choice::Dense,
+    );
     let mut s = m.solver(Tribology { mu: 0.1, wear: 0.0 }, SolverOptions::default()).unwrap();
     let line: Vec<usize> = (0..m.surface.len()).filter(|&i| m.surface.st[i][1] == 0.0).collect();
     let mut ratios = vec![];
     for k in 1..=8 {
-        s.step(1.0, Load::Patterns(&[]), Foundation { d_n: DEPTH * k as f64 / 8.0, ..Default::default() }).unwrap();
+        s.step(
+            1.0,
+            Load::Patterns(&[]),
+            Foundation { d_n: DEPTH * k as f64 / 8.0, ..Default::default() },
+        )
+        .unwrap();
         if k == 4 || k == 8 {
             let a = contact_radius(&s, &m.surface);
-            let stick = line.iter().rposition(|&i| s.state().status[i] == Status::Stick).expect("a stick zone");
+            let stick = line
+                .iter()
+                .rposition(|&i| s.state().status[i] == Status::Stick)
+                .expect("a stick zone");
             let c = m.surface.st[line[stick]][0] + 0.5 * h;
-            let slip: Vec<usize> = line.iter().copied().filter(|&i| s.state().status[i] == Status::Slip).collect();
+            let slip: Vec<usize> =
+                line.iter().copied().filter(|&i| s.state().status[i] == Status::Slip).collect();
             assert!(!slip.is_empty(), "a slip annulus");
             for &i in &slip {
                 // P is the force the body exerts on the counter-body: along the body's
                 // slip (outward), so the friction on the body points inward.
-                assert!(s.state().p[3 * i + 1] > 0.0, "the body's friction force at x = {} points outward", m.surface.st[i][0]);
+                assert!(
+                    s.state().p[3 * i + 1] > 0.0,
+                    "the body's friction force at x = {} points outward",
+                    m.surface.st[i][0]
+                );
             }
-            eprintln!("indentation {:.3e} m: a = {a:.4} m, c = {c:.4} m, c/a = {:.3}", DEPTH * k as f64 / 8.0, c / a);
+            eprintln!(
+                "indentation {:.3e} m: a = {a:.4} m, c = {c:.4} m, c/a = {:.3}",
+                DEPTH * k as f64 / 8.0,
+                c / a
+            );
             ratios.push((c / a, h / a));
         }
     }
@@ -164,10 +235,19 @@ fn dissimilar_frictional_indentation_has_a_self_similar_stick_zone() {
 #[test]
 fn fft_and_dense_agree_for_two_bodies() {
     let region = [[0.0, 0.12], [0.0, 0.12]];
-    let dense = indent(&model(region, [16, 16], [true, true], steel(), Some(aluminium()), Choice::Dense), 0.1, 2);
-    let fft = indent(&model(region, [16, 16], [true, true], steel(), Some(aluminium()), Choice::Fft), 0.1, 2);
+    let dense = indent(
+        &model(region, [16, 16], [true, true], steel(), Some(aluminium()), Choice::Dense),
+        0.1,
+        2,
+    );
+    let fft = indent(
+        &model(region, [16, 16], [true, true], steel(), Some(aluminium()), Choice::Fft),
+        0.1,
+        2,
+    );
     let pmax = dense.state().p.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-    let dp = dense.state().p.iter().zip(&fft.state().p).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    let dp =
+        dense.state().p.iter().zip(&fft.state().p).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     assert!(dp <= 1e-8 * pmax, "dense and FFT differ by {dp:e} of {pmax:e}");
 }
 
@@ -185,14 +265,21 @@ fn fe_body_against_an_elastic_counter_body() {
     let mut pair = alone.clone();
     pair.counter = Some(steel());
     let (w1, w2) = (alone.condense().unwrap(), pair.condense().unwrap());
-    let hs = fretting::halfspace::HalfSpace::new(&alone.surface, Constants::of(steel()), [true, true], Choice::Dense).unwrap();
+    let hs = fretting::halfspace::HalfSpace::new(
+        &alone.surface,
+        Constants::of(steel()),
+        [true, true],
+        Choice::Dense,
+    )
+    .unwrap();
     let fretting::halfspace::Storage::Dense(wh) = &hs.storage else { unreachable!() };
     let (a, b) = (w1.w().dense().unwrap(), w2.w().dense().unwrap());
     let scale = (0..a.nrows()).map(|i| a[(i, i)].abs()).fold(0.0, f64::max);
     let mut worst: f64 = 0.0;
     for i in 0..a.nrows() {
         for j in 0..a.ncols() {
-            let expect = if w1.free()[i] && w1.free()[j] { a[(i, j)] + wh[(i, j)] } else { a[(i, j)] };
+            let expect =
+                if w1.free()[i] && w1.free()[j] { a[(i, j)] + wh[(i, j)] } else { a[(i, j)] };
             worst = worst.max((b[(i, j)] - expect).abs());
         }
     }
@@ -222,13 +309,22 @@ fn bonded_flat_punch_stiffens_by_mossakovskii_factor() {
     let radius = 0.1;
     let g = 80e9;
     let mat = |nu: f64| Material::new(2.0 * g * (1.0 + nu), nu).unwrap();
-    for (body, counter) in [(mat(0.0), None), (mat(0.3), None), (mat(0.5), None), (mat(0.0), Some(mat(0.5)))] {
-        let surface = ContactSurface::half_space([[0.0, 0.4 / 3.0], [0.0, 0.4 / 3.0]], [32, 32], Profile::FlatPunch { radius }, [true, true]).unwrap();
+    for (body, counter) in
+        [(mat(0.0), None), (mat(0.3), None), (mat(0.5), None), (mat(0.0), Some(mat(0.5)))]
+    {
+        let surface = ContactSurface::half_space(
+            [[0.0, 0.4 / 3.0], [0.0, 0.4 / 3.0]],
+            [32, 32],
+            Profile::FlatPunch { radius },
+            [true, true],
+        )
+        .unwrap();
         let mut m = Model::half_space(surface, body, [true, true], Choice::Dense);
         m.counter = counter;
         let force = |mu: f64| {
             let mut s = m.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();
-            s.step(1.0, Load::Patterns(&[]), Foundation { d_n: 1e-6, ..Default::default() }).unwrap();
+            s.step(1.0, Load::Patterns(&[]), Foundation { d_n: 1e-6, ..Default::default() })
+                .unwrap();
             s.summary().force[0]
         };
         let ratio = force(10.0) / force(0.0);

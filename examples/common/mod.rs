@@ -12,13 +12,21 @@ use std::path::Path;
 
 /// Runs `run`'s program with outputs in `dir` (no progress line, replacing an older run), calling `observe`
 /// after each increment, then draws the run's plots; returns the summary.
-pub fn execute(run: &mut Run, dir: &str, mut observe: impl FnMut(&Run, &Step)) -> Result<String, fretting::Error> {
+pub fn execute(
+    run: &mut Run,
+    dir: &str,
+    mut observe: impl FnMut(&Run, &Step),
+) -> Result<String, fretting::Error> {
     // The examples own their folders under out/: each run replaces the last.
-    let summary = run.execute(Path::new(dir), &RunOptions { replace: true, ..Default::default() }, &mut |r, e| {
-        if let Event::Increment(step) = e {
-            observe(r, step)
-        }
-    })?;
+    let summary = run.execute(
+        Path::new(dir),
+        &RunOptions { replace: true, ..Default::default() },
+        &mut |r, e| {
+            if let Event::Increment(step) = e {
+                observe(r, step)
+            }
+        },
+    )?;
     plot::render(Path::new(dir), run.scene.file.output.plot_ramp)?;
     Ok(summary)
 }

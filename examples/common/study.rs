@@ -22,7 +22,8 @@ pub enum Method {
 }
 
 impl Method {
-    pub const ALL: [Method; 4] = [Method::Paper, Method::FullSteps, Method::Penalty, Method::Predecessor];
+    pub const ALL: [Method; 4] =
+        [Method::Paper, Method::FullSteps, Method::Penalty, Method::Predecessor];
 
     pub fn name(&self) -> &'static str {
         match self {
@@ -57,8 +58,18 @@ impl Method {
 /// The paper's first punch (R = 100 m) on the quarter half-space, patch 0.12 m with
 /// `n` x `n` intervals (E = 210 GPa, nu = 0.3).
 pub fn half_space_punch(n: usize) -> Result<Model> {
-    let surface = ContactSurface::half_space([[0.0, 0.12], [0.0, 0.12]], [n, n], Profile::Paraboloid { c: 0.005 }, [true, true])?;
-    Ok(Model::half_space(surface, fretting::fe::Material::steel(), [true, true], fretting::halfspace::Choice::Auto))
+    let surface = ContactSurface::half_space(
+        [[0.0, 0.12], [0.0, 0.12]],
+        [n, n],
+        Profile::Paraboloid { c: 0.005 },
+        [true, true],
+    )?;
+    Ok(Model::half_space(
+        surface,
+        fretting::fe::Material::steel(),
+        [true, true],
+        fretting::halfspace::Choice::Auto,
+    ))
 }
 
 /// What one run measured.
@@ -109,7 +120,15 @@ impl Measured {
 /// unloading to zero and reloading (20 increments each) like the paper's Fig. 3;
 /// `start` (if given) replaces the first increment's starting contact forces by a
 /// multiple of the Hertz-like guess (a start far from the solution).
-pub fn indentation(model: &Model, tribology: Tribology, options: SolverOptions, depth: f64, increments: usize, cycles: usize, far_start: Option<f64>) -> Result<Measured> {
+pub fn indentation(
+    model: &Model,
+    tribology: Tribology,
+    options: SolverOptions,
+    depth: f64,
+    increments: usize,
+    cycles: usize,
+    far_start: Option<f64>,
+) -> Result<Measured> {
     let t0 = Instant::now();
     let mut s = model.solver(tribology, options)?;
     let mut m = Measured { setup_seconds: t0.elapsed().as_secs_f64(), ..Default::default() };
@@ -121,7 +140,8 @@ pub fn indentation(model: &Model, tribology: Tribology, options: SolverOptions, 
         }
         s.set_state(st)?;
     }
-    let mut path: Vec<f64> = (1..=increments).map(|k| depth * (k as f64 / increments as f64)).collect();
+    let mut path: Vec<f64> =
+        (1..=increments).map(|k| depth * (k as f64 / increments as f64)).collect();
     for _ in 0..cycles {
         path.extend((1..=10).map(|k| depth * (1.0 - k as f64 / 10.0)));
         path.extend((1..=10).map(|k| depth * (k as f64 / 10.0)));
@@ -129,7 +149,11 @@ pub fn indentation(model: &Model, tribology: Tribology, options: SolverOptions, 
     let t1 = Instant::now();
     m.converged = true;
     for d in path {
-        if !m.record_step(s.step(1.0, Load::Patterns(&[]), Foundation { d_n: d, ..Default::default() })) {
+        if !m.record_step(s.step(
+            1.0,
+            Load::Patterns(&[]),
+            Foundation { d_n: d, ..Default::default() },
+        )) {
             break;
         }
         record_kkt(&s, depth, &mut m);
@@ -145,7 +169,9 @@ pub fn indentation(model: &Model, tribology: Tribology, options: SolverOptions, 
 pub fn record_kkt(s: &Solver, depth: f64, m: &mut Measured) {
     let k = s.kkt();
     m.force_scale = s.state().p.iter().step_by(3).fold(m.force_scale, |a, b| a.max(*b));
-    m.kkt_force = m.kkt_force.max(k.negative_pressure.max(k.friction_excess) / m.force_scale.max(f64::MIN_POSITIVE));
+    m.kkt_force = m
+        .kkt_force
+        .max(k.negative_pressure.max(k.friction_excess) / m.force_scale.max(f64::MIN_POSITIVE));
     m.kkt_penetration = m.kkt_penetration.max(k.penetration / depth);
     m.non_finite |= s.state().p.iter().chain(&s.state().u).any(|x| !x.is_finite());
 }
@@ -159,7 +185,11 @@ pub fn per_weight(base: SolverOptions, factor: f64) -> SolverOptions {
 pub fn machine_and_commit() -> String {
     let cpu = std::fs::read_to_string("/proc/cpuinfo")
         .ok()
-        .and_then(|t| t.lines().find(|l| l.starts_with("model name")).map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string()))
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
         .unwrap_or_else(|| "unknown CPU".into());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let commit = std::process::Command::new("git")

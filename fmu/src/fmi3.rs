@@ -13,13 +13,16 @@
 //! fmi3DoStep (a zero-order hold over the step, as FMI 2.0 without derivatives).
 use crate::instance::{Call, Fault, Instance, Result};
 use crate::variables::Kind;
-use crate::{instantiate, slice, slice_mut, states, text, with, Component, Status, ERROR, FATAL, OK};
+use crate::{
+    instantiate, slice, slice_mut, states, text, with, Component, Status, ERROR, FATAL, OK,
+};
 use std::ffi::{c_char, c_void};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::PathBuf;
 
 pub type Logger = unsafe extern "C" fn(*mut c_void, Status, *const c_char, *const c_char);
-pub type IntermediateUpdate = unsafe extern "C" fn(*mut c_void, f64, bool, bool, bool, bool, *mut bool, *mut f64);
+pub type IntermediateUpdate =
+    unsafe extern "C" fn(*mut c_void, f64, bool, bool, bool, bool, *mut bool, *mut f64);
 
 /// The intermediate update of one instance: the master's callback, the inputs it may
 /// set (`(value reference, place in the inputs)`), and what it set in the running call.
@@ -37,7 +40,12 @@ pub extern "C" fn fmi3GetVersion() -> *const c_char {
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3SetDebugLogging(c: *mut c_void, on: bool, _n: usize, _categories: *const *const c_char) -> Status {
+pub unsafe extern "C" fn fmi3SetDebugLogging(
+    c: *mut c_void,
+    on: bool,
+    _n: usize,
+    _categories: *const *const c_char,
+) -> Status {
     with(c, "fmi3SetDebugLogging", Call::SetDebugLogging, |comp, _| {
         comp.logging.set(on);
         Ok(())
@@ -61,28 +69,46 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     intermediate_update: Option<IntermediateUpdate>,
 ) -> *mut c_void {
     let name = text(name).unwrap_or_else(|| "fretting".into());
-    instantiate(name.clone(), logger.map(crate::Logger::V3), env, logging_on, "fmi3InstantiateCoSimulation", || {
-        if event_mode_used {
-            return Err("eventModeUsed: this FMU has no event mode (hasEventMode is false)".into());
-        }
-        let token = text(token).ok_or("instantiationToken is NULL")?;
-        let dir = PathBuf::from(text(resources).ok_or("resourcePath is NULL")?);
-        let inst = Instance::new(&name, &token, dir).map_err(Fault::message)?;
-        let inputs = inst.input_slots();
-        let required = slice(required, n_required, "requiredIntermediateVariables").map_err(Fault::message)?;
-        let slots = required
+    instantiate(
+        name.clone(),
+        logger.map(crate::Logger::V3),
+        env,
+        logging_on,
+        "fmi3InstantiateCoSimulation",
+        || {
+            if event_mode_used {
+                return Err(
+                    "eventModeUsed: this FMU has no event mode (hasEventMode is false)".into()
+                );
+            }
+            let token = text(token).ok_or("instantiationToken is NULL")?;
+            let dir = PathBuf::from(text(resources).ok_or("resourcePath is NULL")?);
+            let inst = Instance::new(&name, &token, dir).map_err(Fault::message)?;
+            let inputs = inst.input_slots();
+            let required = slice(required, n_required, "requiredIntermediateVariables")
+                .map_err(Fault::message)?;
+            let slots = required
             .iter()
             .map(|&vr| match inputs.iter().find(|(var, _)| *var == vr as usize) {
                 Some(&(_, k)) => Ok((vr, k)),
                 None => Err(format!("requiredIntermediateVariables: value reference {vr} is not an input (only inputs can be set in the intermediate update)")),
             })
             .collect::<std::result::Result<Vec<_>, String>>()?;
-        Ok((inst, Intermediate { callback: intermediate_update, slots, set: None }))
-    })
+            Ok((inst, Intermediate { callback: intermediate_update, slots, set: None }))
+        },
+    )
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3InstantiateModelExchange(_name: *const c_char, _token: *const c_char, _resources: *const c_char, _visible: bool, _logging: bool, env: *mut c_void, logger: Option<Logger>) -> *mut c_void {
+pub unsafe extern "C" fn fmi3InstantiateModelExchange(
+    _name: *const c_char,
+    _token: *const c_char,
+    _resources: *const c_char,
+    _visible: bool,
+    _logging: bool,
+    env: *mut c_void,
+    logger: Option<Logger>,
+) -> *mut c_void {
     refuse_instantiation(env, logger, "Model Exchange")
 }
 
@@ -102,9 +128,14 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
     refuse_instantiation(env, logger, "Scheduled Execution")
 }
 
-unsafe fn refuse_instantiation(env: *mut c_void, logger: Option<Logger>, kind: &str) -> *mut c_void {
+unsafe fn refuse_instantiation(
+    env: *mut c_void,
+    logger: Option<Logger>,
+    kind: &str,
+) -> *mut c_void {
     if let Some(log) = logger {
-        let m = std::ffi::CString::new(format!("this FMU supports Co-Simulation only, not {kind}")).unwrap_or_default();
+        let m = std::ffi::CString::new(format!("this FMU supports Co-Simulation only, not {kind}"))
+            .unwrap_or_default();
         log(env, ERROR, c"logStatusError".as_ptr(), m.as_ptr());
     }
     std::ptr::null_mut()
@@ -116,7 +147,14 @@ pub unsafe extern "C" fn fmi3FreeInstance(c: *mut c_void) {
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3EnterInitializationMode(c: *mut c_void, _tol_defined: bool, _tol: f64, start: f64, stop_defined: bool, stop: f64) -> Status {
+pub unsafe extern "C" fn fmi3EnterInitializationMode(
+    c: *mut c_void,
+    _tol_defined: bool,
+    _tol: f64,
+    start: f64,
+    stop_defined: bool,
+    stop: f64,
+) -> Status {
     with(c, "fmi3EnterInitializationMode", Call::EnterInitializationMode, |_, i| {
         i.setup_experiment(start, stop_defined.then_some(stop))?;
         i.enter_initialization()
@@ -125,7 +163,9 @@ pub unsafe extern "C" fn fmi3EnterInitializationMode(c: *mut c_void, _tol_define
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3ExitInitializationMode(c: *mut c_void) -> Status {
-    with(c, "fmi3ExitInitializationMode", Call::ExitInitializationMode, |_, i| i.exit_initialization())
+    with(c, "fmi3ExitInitializationMode", Call::ExitInitializationMode, |_, i| {
+        i.exit_initialization()
+    })
 }
 
 #[no_mangle]
@@ -147,12 +187,18 @@ fn variables(i: &Instance, vrs: &[u32], kind: Kind, n_values: usize) -> Result<V
     for &vr in vrs {
         let v = i.variable(vr)?;
         if v.kind != kind {
-            return Err(Fault::Error(format!("{} (value reference {vr}) is not of type {kind:?}", v.name)));
+            return Err(Fault::Error(format!(
+                "{} (value reference {vr}) is not of type {kind:?}",
+                v.name
+            )));
         }
         total += v.len();
     }
     if total != n_values {
-        return Err(Fault::Error(format!("nValues = {n_values}, the {} value references hold {total} values", vrs.len())));
+        return Err(Fault::Error(format!(
+            "nValues = {n_values}, the {} value references hold {total} values",
+            vrs.len()
+        )));
     }
     Ok(vrs.iter().map(|&vr| vr as usize).collect())
 }
@@ -160,7 +206,13 @@ fn variables(i: &Instance, vrs: &[u32], kind: Kind, n_values: usize) -> Result<V
 macro_rules! getter {
     ($name:ident, $t:ty, $kind:expr, $method:ident) => {
         #[no_mangle]
-        pub unsafe extern "C" fn $name(c: *mut c_void, vr: *const u32, nvr: usize, values: *mut $t, n_values: usize) -> Status {
+        pub unsafe extern "C" fn $name(
+            c: *mut c_void,
+            vr: *const u32,
+            nvr: usize,
+            values: *mut $t,
+            n_values: usize,
+        ) -> Status {
             with(c, stringify!($name), Call::Get, |_, i| {
                 let vars = variables(i, slice(vr, nvr, "valueReferences")?, $kind, n_values)?;
                 let out = slice_mut(values, n_values, "values")?;
@@ -180,7 +232,15 @@ getter!(fmi3GetFloat64, f64, Kind::Real, get_real);
 getter!(fmi3GetInt32, i32, Kind::Integer, get_integer);
 
 /// Sets scalar variables one value each through `set`.
-unsafe fn set_scalars<T: Copy>(i: &mut Instance, vr: *const u32, nvr: usize, values: *const T, n_values: usize, kind: Kind, set: impl Fn(&mut Instance, usize, T) -> Result<()>) -> Result<()> {
+unsafe fn set_scalars<T: Copy>(
+    i: &mut Instance,
+    vr: *const u32,
+    nvr: usize,
+    values: *const T,
+    n_values: usize,
+    kind: Kind,
+    set: impl Fn(&mut Instance, usize, T) -> Result<()>,
+) -> Result<()> {
     let vars = variables(i, slice(vr, nvr, "valueReferences")?, kind, n_values)?;
     let vals = slice(values, n_values, "values")?;
     for (var, v) in vars.into_iter().zip(vals) {
@@ -190,16 +250,30 @@ unsafe fn set_scalars<T: Copy>(i: &mut Instance, vr: *const u32, nvr: usize, val
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3SetFloat64(c: *mut c_void, vr: *const u32, nvr: usize, values: *const f64, n_values: usize) -> Status {
+pub unsafe extern "C" fn fmi3SetFloat64(
+    c: *mut c_void,
+    vr: *const u32,
+    nvr: usize,
+    values: *const f64,
+    n_values: usize,
+) -> Status {
     if let Some(status) = set_intermediate(c, vr, nvr, values, n_values) {
         return status;
     }
-    with(c, "fmi3SetFloat64", Call::Set, |_, i| set_scalars(i, vr, nvr, values, n_values, Kind::Real, |i, var, v| i.set_real(var, v)))
+    with(c, "fmi3SetFloat64", Call::Set, |_, i| {
+        set_scalars(i, vr, nvr, values, n_values, Kind::Real, |i, var, v| i.set_real(var, v))
+    })
 }
 
 /// fmi3SetFloat64 inside the intermediate update: the inputs listed at instantiation,
 /// finite values, one each; None when no intermediate update is running.
-unsafe fn set_intermediate(c: *mut c_void, vr: *const u32, nvr: usize, values: *const f64, n_values: usize) -> Option<Status> {
+unsafe fn set_intermediate(
+    c: *mut c_void,
+    vr: *const u32,
+    nvr: usize,
+    values: *const f64,
+    n_values: usize,
+) -> Option<Status> {
     if c.is_null() {
         return Some(ERROR);
     }
@@ -212,8 +286,14 @@ unsafe fn set_intermediate(c: *mut c_void, vr: *const u32, nvr: usize, values: *
             if nvr != n_values {
                 return Err(Fault::Error(format!("nValues = {n_values} for {nvr} scalar inputs")));
             }
-            for (&r, &v) in slice(vr, nvr, "valueReferences")?.iter().zip(slice(values, n_values, "values")?) {
-                let &(_, k) = im.slots.iter().find(|(s, _)| *s == r).ok_or_else(|| Fault::Error(format!("value reference {r} is not among the requiredIntermediateVariables")))?;
+            for (&r, &v) in
+                slice(vr, nvr, "valueReferences")?.iter().zip(slice(values, n_values, "values")?)
+            {
+                let &(_, k) = im.slots.iter().find(|(s, _)| *s == r).ok_or_else(|| {
+                    Fault::Error(format!(
+                        "value reference {r} is not among the requiredIntermediateVariables"
+                    ))
+                })?;
                 if !v.is_finite() {
                     return Err(Fault::Error(format!("value reference {r} = {v} is not finite")));
                 }
@@ -232,12 +312,26 @@ unsafe fn set_intermediate(c: *mut c_void, vr: *const u32, nvr: usize, values: *
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3SetInt32(c: *mut c_void, vr: *const u32, nvr: usize, values: *const i32, n_values: usize) -> Status {
-    with(c, "fmi3SetInt32", Call::Set, |_, i| set_scalars(i, vr, nvr, values, n_values, Kind::Integer, |i, var, v| i.set_integer(var, v)))
+pub unsafe extern "C" fn fmi3SetInt32(
+    c: *mut c_void,
+    vr: *const u32,
+    nvr: usize,
+    values: *const i32,
+    n_values: usize,
+) -> Status {
+    with(c, "fmi3SetInt32", Call::Set, |_, i| {
+        set_scalars(i, vr, nvr, values, n_values, Kind::Integer, |i, var, v| i.set_integer(var, v))
+    })
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3GetString(c: *mut c_void, vr: *const u32, nvr: usize, values: *mut *const c_char, n_values: usize) -> Status {
+pub unsafe extern "C" fn fmi3GetString(
+    c: *mut c_void,
+    vr: *const u32,
+    nvr: usize,
+    values: *mut *const c_char,
+    n_values: usize,
+) -> Status {
     with(c, "fmi3GetString", Call::Get, |comp, i| {
         let vars = variables(i, slice(vr, nvr, "valueReferences")?, Kind::String, n_values)?;
         let out = slice_mut(values, n_values, "values")?;
@@ -248,10 +342,18 @@ pub unsafe extern "C" fn fmi3GetString(c: *mut c_void, vr: *const u32, nvr: usiz
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3SetString(c: *mut c_void, vr: *const u32, nvr: usize, values: *const *const c_char, n_values: usize) -> Status {
+pub unsafe extern "C" fn fmi3SetString(
+    c: *mut c_void,
+    vr: *const u32,
+    nvr: usize,
+    values: *const *const c_char,
+    n_values: usize,
+) -> Status {
     with(c, "fmi3SetString", Call::SetString, |_, i| {
         set_scalars(i, vr, nvr, values, n_values, Kind::String, |i, var, p| {
-            let s = text(p).ok_or_else(|| Fault::Error(format!("value for {} is NULL or not UTF-8", i.vars[var].name)))?;
+            let s = text(p).ok_or_else(|| {
+                Fault::Error(format!("value for {} is NULL or not UTF-8", i.vars[var].name))
+            })?;
             i.set_string(var, &s)
         })
     })
@@ -297,19 +399,35 @@ no_variables!(
 );
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3GetBinary(c: *mut c_void, vr: *const u32, nvr: usize, _sizes: *mut usize, _values: *mut *const u8, _n: usize) -> Status {
+pub unsafe extern "C" fn fmi3GetBinary(
+    c: *mut c_void,
+    vr: *const u32,
+    nvr: usize,
+    _sizes: *mut usize,
+    _values: *mut *const u8,
+    _n: usize,
+) -> Status {
     with(c, "fmi3GetBinary", Call::Get, |_, _| no_binaries(vr, nvr))
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3SetBinary(c: *mut c_void, vr: *const u32, nvr: usize, _sizes: *const usize, _values: *const *const u8, _n: usize) -> Status {
+pub unsafe extern "C" fn fmi3SetBinary(
+    c: *mut c_void,
+    vr: *const u32,
+    nvr: usize,
+    _sizes: *const usize,
+    _values: *const *const u8,
+    _n: usize,
+) -> Status {
     with(c, "fmi3SetBinary", Call::Set, |_, _| no_binaries(vr, nvr))
 }
 
 unsafe fn no_binaries(vr: *const u32, nvr: usize) -> Result<()> {
     match slice(vr, nvr, "valueReferences")?.first() {
         None => Ok(()),
-        Some(r) => Err(Fault::Error(format!("this FMU has no Binary variables (value reference {r})"))),
+        Some(r) => {
+            Err(Fault::Error(format!("this FMU has no Binary variables (value reference {r})")))
+        }
     }
 }
 
@@ -329,17 +447,31 @@ pub unsafe extern "C" fn fmi3FreeFMUState(c: *mut c_void, state: *mut *mut c_voi
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3SerializedFMUStateSize(c: *mut c_void, state: *mut c_void, size: *mut usize) -> Status {
+pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
+    c: *mut c_void,
+    state: *mut c_void,
+    size: *mut usize,
+) -> Status {
     states::size(c, "fmi3SerializedFMUStateSize", state, size)
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3SerializeFMUState(c: *mut c_void, state: *mut c_void, buf: *mut u8, size: usize) -> Status {
+pub unsafe extern "C" fn fmi3SerializeFMUState(
+    c: *mut c_void,
+    state: *mut c_void,
+    buf: *mut u8,
+    size: usize,
+) -> Status {
     states::serialize(c, "fmi3SerializeFMUState", state, buf, size)
 }
 
 #[no_mangle]
-pub unsafe extern "C" fn fmi3DeserializeFMUState(c: *mut c_void, buf: *const u8, size: usize, state: *mut *mut c_void) -> Status {
+pub unsafe extern "C" fn fmi3DeserializeFMUState(
+    c: *mut c_void,
+    buf: *const u8,
+    size: usize,
+    state: *mut *mut c_void,
+) -> Status {
     states::deserialize(c, "fmi3DeserializeFMUState", buf, size, state)
 }
 
@@ -347,19 +479,41 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(c: *mut c_void, buf: *const u8,
 /// update when the master gave one (see the module's doc). A step that fails although
 /// cut returns fmi3Discard with `terminateSimulation` set; the state stays at `t`.
 #[no_mangle]
-pub unsafe extern "C" fn fmi3DoStep(c: *mut c_void, t: f64, h: f64, _no_prior: bool, event: *mut bool, terminate: *mut bool, early: *mut bool, last: *mut f64) -> Status {
+pub unsafe extern "C" fn fmi3DoStep(
+    c: *mut c_void,
+    t: f64,
+    h: f64,
+    _no_prior: bool,
+    event: *mut bool,
+    terminate: *mut bool,
+    early: *mut bool,
+    last: *mut f64,
+) -> Status {
     with(c, "fmi3DoStep", Call::DoStep, |comp, i| {
         if event.is_null() || terminate.is_null() || early.is_null() || last.is_null() {
             return Err(Fault::Error("eventHandlingNeeded, terminateSimulation, earlyReturn and lastSuccessfulTime must not be NULL".into()));
         }
-        let callback = comp.intermediate.borrow().callback.filter(|_| !comp.intermediate.borrow().slots.is_empty());
+        let callback = comp
+            .intermediate
+            .borrow()
+            .callback
+            .filter(|_| !comp.intermediate.borrow().slots.is_empty());
         let r = match callback {
             Some(cb) => {
                 let mut update = |time: f64| -> Result<Vec<(usize, f64)>> {
                     comp.intermediate.borrow_mut().set = Some(vec![]);
                     let (mut early_requested, mut early_time) = (false, time);
                     // Called with no borrow held: the master sets inputs through fmi3SetFloat64.
-                    cb(comp.env, time, true, false, false, false, &mut early_requested, &mut early_time);
+                    cb(
+                        comp.env,
+                        time,
+                        true,
+                        false,
+                        false,
+                        false,
+                        &mut early_requested,
+                        &mut early_time,
+                    );
                     Ok(comp.intermediate.borrow_mut().set.take().unwrap_or_default())
                 };
                 i.do_step(t, h, Some(&mut update))

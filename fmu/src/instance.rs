@@ -55,11 +55,15 @@ pub enum Call {
 pub fn allowed(call: Call) -> &'static [Mode] {
     use Mode::*;
     match call {
-        Call::SetDebugLogging | Call::Reset | Call::FmuState | Call::Unsupported => &[Instantiated, Initialization, StepComplete, StepFailed, Terminated],
+        Call::SetDebugLogging | Call::Reset | Call::FmuState | Call::Unsupported => {
+            &[Instantiated, Initialization, StepComplete, StepFailed, Terminated]
+        }
         Call::SetupExperiment | Call::EnterInitializationMode => &[Instantiated],
         Call::ExitInitializationMode => &[Initialization],
         Call::Terminate => &[StepComplete, StepFailed],
-        Call::Get | Call::GetDirectionalDerivative => &[Initialization, StepComplete, StepFailed, Terminated],
+        Call::Get | Call::GetDirectionalDerivative => {
+            &[Initialization, StepComplete, StepFailed, Terminated]
+        }
         Call::Set => &[Instantiated, Initialization, StepComplete, StepFailed],
         Call::SetString => &[Instantiated, Initialization],
         Call::SetRealInputDerivatives => &[Instantiated, Initialization, StepComplete, StepFailed],
@@ -166,7 +170,8 @@ impl Instance {
     /// Reads `resources/scene.toml` and checks the GUID against it.
     pub fn new(name: &str, guid: &str, resources: PathBuf) -> Result<Instance> {
         let path = resources.join("scene.toml");
-        let text = Scene::read(&path).map_err(|e| Fault::Error(format!("cannot read the packaged scene: {e}")))?;
+        let text = Scene::read(&path)
+            .map_err(|e| Fault::Error(format!("cannot read the packaged scene: {e}")))?;
         let packaged = Scene::parse(&text).map_err(|e| e.context("packaged scene"))?;
         let vars = variables::table(&packaged);
         let expected = variables::guid(&text, &vars);
@@ -207,7 +212,9 @@ impl Instance {
     /// The solver's tribology and options from the parameters: the scene's options with
     /// `tolerance` (when > 0) and `max_cuts`.
     fn apply_params(&mut self) -> Result<()> {
-        let (Some(solver), Some(base)) = (self.solver.as_mut(), self.scene_options) else { return Ok(()) };
+        let (Some(solver), Some(base)) = (self.solver.as_mut(), self.scene_options) else {
+            return Ok(());
+        };
         let mut opts = base;
         if self.params.tolerance > 0.0 {
             opts.newton.tolerance = Tolerance::Relative(self.params.tolerance);
@@ -235,12 +242,16 @@ impl Instance {
 
     /// The `(variable, element)` of FMI 2.0 value reference `vr`.
     pub fn scalar(&self, vr: u32) -> Result<(usize, usize)> {
-        self.fmi2.get(vr as usize).copied().ok_or_else(|| Fault::Error(format!("value reference {vr} out of range 0..{}", self.fmi2.len())))
+        self.fmi2.get(vr as usize).copied().ok_or_else(|| {
+            Fault::Error(format!("value reference {vr} out of range 0..{}", self.fmi2.len()))
+        })
     }
 
     /// The variable of FMI 3.0 value reference `vr` (its place in the table).
     pub fn variable(&self, vr: u32) -> Result<&Var> {
-        self.vars.get(vr as usize).ok_or_else(|| Fault::Error(format!("value reference {vr} out of range 0..{}", self.vars.len())))
+        self.vars.get(vr as usize).ok_or_else(|| {
+            Fault::Error(format!("value reference {vr} out of range 0..{}", self.vars.len()))
+        })
     }
 
     /// The inputs as `(variable, place in the inputs)`.
@@ -254,7 +265,9 @@ impl Instance {
         }
         if let Some(t) = stop {
             if !(t >= start) || !t.is_finite() {
-                return error(format!("stop time {t} must be finite and not before the start time {start}"));
+                return error(format!(
+                    "stop time {t} must be finite and not before the start time {start}"
+                ));
             }
         }
         self.stop_time = stop;
@@ -302,7 +315,9 @@ impl Instance {
         let path = if p.is_absolute() { p.to_path_buf() } else { self.resources.join(p) };
         let scene = Scene::from_file(&path).map_err(|e| e.context("scene parameter"))?;
         let names = |s: &Scene| s.model.patterns.iter().map(|p| p.name.clone()).collect::<Vec<_>>();
-        if names(&scene) != names(&self.packaged) || scene.model.surface.len() != self.packaged.model.surface.len() {
+        if names(&scene) != names(&self.packaged)
+            || scene.model.surface.len() != self.packaged.model.surface.len()
+        {
             return error(format!(
                 "scene {} has load patterns {:?} and {} contact nodes; this FMU's variables are for {:?} and {}",
                 path.display(),
@@ -346,7 +361,8 @@ impl Instance {
             }
             return error(format!("{} = {value} is not finite", v.name));
         }
-        if v.causality == Causality::Input && self.refused_input.as_deref() == Some(v.name.as_str()) {
+        if v.causality == Causality::Input && self.refused_input.as_deref() == Some(v.name.as_str())
+        {
             self.refused_input = None;
         }
         match v.role {
@@ -354,12 +370,18 @@ impl Instance {
                 if value < 0.0 {
                     return error(format!("{} = {value} must be >= 0", v.name));
                 }
-                if v.role == Role::Mu { self.params.mu = value } else { self.params.wear = value }
+                if v.role == Role::Mu {
+                    self.params.mu = value
+                } else {
+                    self.params.wear = value
+                }
                 self.apply_params()?;
             }
             Role::Tolerance => {
                 if value < 0.0 {
-                    return error(format!("tolerance = {value} must be >= 0 (0: the scene's test)"));
+                    return error(format!(
+                        "tolerance = {value} must be >= 0 (0: the scene's test)"
+                    ));
                 }
                 self.params.tolerance = value;
                 self.apply_params()?;
@@ -370,7 +392,13 @@ impl Instance {
                     self.check_drive(k, value, &v.name)?;
                     self.inputs[k] = value;
                 }
-                None => return error(format!("{} is {}", v.name, if v.causality == Causality::Output { "an output" } else { "not settable" })),
+                None => {
+                    return error(format!(
+                        "{} is {}",
+                        v.name,
+                        if v.causality == Causality::Output { "an output" } else { "not settable" }
+                    ))
+                }
             },
         }
         Ok(())
@@ -402,15 +430,21 @@ impl Instance {
     /// step (higher orders are refused: the inputs are interpolated linearly).
     pub fn set_input_derivative(&mut self, var: usize, order: i32, value: f64) -> Result<()> {
         let v = self.var(var, Kind::Real)?.clone();
-        let Some(k) = input_index(v.role) else { return error(format!("{} is not an input: no derivative", v.name)) };
+        let Some(k) = input_index(v.role) else {
+            return error(format!("{} is not an input: no derivative", v.name));
+        };
         if order != 1 {
-            return error(format!("derivative of order {order} of {}: only order 1 is used (linear interpolation)", v.name));
+            return error(format!(
+                "derivative of order {order} of {}: only order 1 is used (linear interpolation)",
+                v.name
+            ));
         }
         if !value.is_finite() {
             return error(format!("derivative of {} = {value} is not finite", v.name));
         }
         if value != 0.0 {
-            self.check_input(k, value, &vec![0.0; self.inputs.len()]).map_err(|e| e.context(format!("derivative of {}", v.name)))?;
+            self.check_input(k, value, &vec![0.0; self.inputs.len()])
+                .map_err(|e| e.context(format!("derivative of {}", v.name)))?;
             self.check_drive(k, value, &format!("derivative of {}", v.name))?;
         }
         self.derivatives[k] = value;
@@ -430,7 +464,9 @@ impl Instance {
                 self.apply_params()
             }
             Role::MaxCuts => error(format!("max_cuts = {value} must be >= 0")),
-            Role::Control(_) if !matches!(self.mode, Mode::Instantiated | Mode::Initialization) => error(format!("{} is fixed: set it before the first step", v.name)),
+            Role::Control(_) if !matches!(self.mode, Mode::Instantiated | Mode::Initialization) => {
+                error(format!("{} is fixed: set it before the first step", v.name))
+            }
             Role::Control(k) if value == 0 || value == 1 => {
                 let name = v.name.clone();
                 self.params.control[k] = value == 1;
@@ -442,7 +478,9 @@ impl Instance {
                 }
                 Ok(())
             }
-            Role::Control(_) => error(format!("{} = {value} must be 0 (position) or 1 (force)", v.name)),
+            Role::Control(_) => {
+                error(format!("{} = {value} must be 0 (position) or 1 (force)", v.name))
+            }
             _ => error(format!("{} cannot be set", v.name)),
         }
     }
@@ -481,7 +519,11 @@ impl Instance {
             Role::Mu => ok(self.params.mu),
             Role::Wear => ok(self.params.wear),
             Role::Tolerance => ok(self.params.tolerance),
-            Role::Indentation | Role::TangentialT | Role::TangentialO | Role::ForceInput(_) | Role::Load(_) => ok(self.inputs[input_index(v.role)?]),
+            Role::Indentation
+            | Role::TangentialT
+            | Role::TangentialO
+            | Role::ForceInput(_)
+            | Role::Load(_) => ok(self.inputs[input_index(v.role)?]),
             Role::FoundationPosition(k) => out(&|s| {
                 let f = s.state().foundation;
                 [f.d_n, f.d_t, f.d_o][k]
@@ -518,7 +560,9 @@ impl Instance {
             Role::IncrementsPerStep => Ok(self.params.increments),
             Role::MaxCuts => Ok(self.params.max_cuts),
             Role::Control(k) => Ok(self.params.control[k] as i32),
-            Role::NewtonIterations => Ok(self.last_step.newton.iterations.min(i32::MAX as usize) as i32),
+            Role::NewtonIterations => {
+                Ok(self.last_step.newton.iterations.min(i32::MAX as usize) as i32)
+            }
             Role::EdgeContact => Ok(self.edge_contact() as i32),
             Role::Status => Ok(self.solver.as_ref().map_or(0, |s| s.state().status[e] as i32)),
             _ => error(format!("{} is not an Integer", v.name)),
@@ -541,7 +585,12 @@ impl Instance {
     /// called with each increment's end time, returns the inputs the master set for it
     /// as `(place in the inputs, value)`; those replace the ramp's. A failure leaves the
     /// state at `t` and returns `Fault::Discard`.
-    pub fn do_step(&mut self, t: f64, h: f64, intermediate: Option<&mut dyn FnMut(f64) -> Result<Vec<(usize, f64)>>>) -> Result<()> {
+    pub fn do_step(
+        &mut self,
+        t: f64,
+        h: f64,
+        intermediate: Option<&mut dyn FnMut(f64) -> Result<Vec<(usize, f64)>>>,
+    ) -> Result<()> {
         if !(h > 0.0) || !h.is_finite() || !t.is_finite() {
             return error(format!("communication step t = {t}, h = {h} must be finite with h > 0"));
         }
@@ -556,10 +605,12 @@ impl Instance {
         if let Some(name) = &self.refused_input {
             return error(format!("input {name} was refused (not finite) and not set since: set it before the next step"));
         }
-        let saved = self.solver.as_ref().expect("solver exists after initialization").state().clone();
+        let saved =
+            self.solver.as_ref().expect("solver exists after initialization").state().clone();
         let n = self.params.increments as usize;
         // The inputs reached at t + h: the values set, moved on by their derivatives.
-        let target: Vec<f64> = self.inputs.iter().zip(&self.derivatives).map(|(u, d)| u + d * h).collect();
+        let target: Vec<f64> =
+            self.inputs.iter().zip(&self.derivatives).map(|(u, d)| u + d * h).collect();
         let mut step = StepReport::default();
         let mut at = self.previous_inputs.clone();
         let mut intermediate = intermediate;
@@ -567,7 +618,11 @@ impl Instance {
             let s = k as f64 / n as f64;
             at = self.previous_inputs.iter().zip(&target).map(|(a, b)| a + (b - a) * s).collect();
             let failed = |me: &mut Self, e: Fault| {
-                me.solver.as_mut().unwrap().set_state(saved.clone()).expect("restoring the state it had");
+                me.solver
+                    .as_mut()
+                    .unwrap()
+                    .set_state(saved.clone())
+                    .expect("restoring the state it had");
                 me.mode = Mode::StepFailed;
                 e
             };
@@ -575,12 +630,24 @@ impl Instance {
                 let set = update(t + h * s).map_err(|e| failed(self, e))?;
                 for (j, value) in set {
                     if let Err(e) = self.check_input(j, value, &at) {
-                        return Err(failed(self, Fault::Error(format!("input set in the intermediate update at t = {}: {e}", t + h * s))));
+                        return Err(failed(
+                            self,
+                            Fault::Error(format!(
+                                "input set in the intermediate update at t = {}: {e}",
+                                t + h * s
+                            )),
+                        ));
                     }
                     at[j] = value;
                 }
             }
-            let drive: [Drive; 3] = std::array::from_fn(|d| if self.params.control[d] { Drive::Force(at[3 + d]) } else { Drive::Position(at[d]) });
+            let drive: [Drive; 3] = std::array::from_fn(|d| {
+                if self.params.control[d] {
+                    Drive::Force(at[3 + d])
+                } else {
+                    Drive::Position(at[d])
+                }
+            });
             let solver = self.solver.as_mut().unwrap();
             match solver.step_driven(h / n as f64, Load::Patterns(&at[LOADS..]), drive, None) {
                 Ok(r) => step.add(r),
@@ -658,7 +725,15 @@ impl Params {
                 _ => None,
             })
             .unwrap_or(0.0);
-        Params { scene: "scene.toml".into(), mu: packaged.tribology.mu, wear: packaged.tribology.wear, increments: 1, tolerance, max_cuts: DEFAULT_CUTS, control: [false; 3] }
+        Params {
+            scene: "scene.toml".into(),
+            mu: packaged.tribology.mu,
+            wear: packaged.tribology.wear,
+            increments: 1,
+            tolerance,
+            max_cuts: DEFAULT_CUTS,
+            control: [false; 3],
+        }
     }
 }
 
@@ -679,7 +754,13 @@ fn input_index(role: Role) -> Option<usize> {
 }
 
 /// Serialized mode numbers.
-const MODES: [Mode; 5] = [Mode::Instantiated, Mode::Initialization, Mode::StepComplete, Mode::StepFailed, Mode::Terminated];
+const MODES: [Mode; 5] = [
+    Mode::Instantiated,
+    Mode::Initialization,
+    Mode::StepComplete,
+    Mode::StepFailed,
+    Mode::Terminated,
+];
 
 impl Snapshot {
     /// An image of the shared checkpoint codec (`checkpoint::Kind::Fmu`) marked with the
@@ -688,12 +769,18 @@ impl Snapshot {
     pub fn to_bytes(&self, inst: &Instance) -> Vec<u8> {
         let mut w = Writer::new(Image::Fmu, inst.fingerprint());
         w.usize(MODES.iter().position(|m| *m == self.mode).unwrap()).f64(self.time);
-        w.f64(self.params.mu).f64(self.params.wear).u64(self.params.increments as u64).f64(self.params.tolerance).u64(self.params.max_cuts as u64).bytes(self.params.scene.as_bytes());
+        w.f64(self.params.mu)
+            .f64(self.params.wear)
+            .u64(self.params.increments as u64)
+            .f64(self.params.tolerance)
+            .u64(self.params.max_cuts as u64)
+            .bytes(self.params.scene.as_bytes());
         for c in self.params.control {
             w.u64(c as u64);
         }
         let l = &self.last_step;
-        w.f64s(&[l.dissipation, l.worn_volume, l.entry_worn_volume, l.rule_excess]).u64(l.newton.iterations as u64);
+        w.f64s(&[l.dissipation, l.worn_volume, l.entry_worn_volume, l.rule_excess])
+            .u64(l.newton.iterations as u64);
         w.usize(self.inputs.len()).f64s(&self.inputs).f64s(&self.previous_inputs);
         w.u64(self.state.is_some() as u64);
         if let Some(s) = &self.state {
@@ -715,26 +802,46 @@ impl Snapshot {
         let increments = r.count("increments per step", i32::MAX as usize)? as i32;
         let tolerance = r.f64("tolerance")?;
         let max_cuts = r.count("max cuts", i32::MAX as usize)? as i32;
-        let scene = String::from_utf8(r.bytes("scene", 1 << 16)?.to_vec()).map_err(|_| fretting::Error::InvalidInput("the scene name is not UTF-8".into()))?;
+        let scene = String::from_utf8(r.bytes("scene", 1 << 16)?.to_vec())
+            .map_err(|_| fretting::Error::InvalidInput("the scene name is not UTF-8".into()))?;
         let mut control = [false; 3];
         for c in &mut control {
             *c = r.count("control", 1)? == 1;
         }
         let mut last_step = StepReport::default();
         let l = r.f64s("the last step's work and volumes", 4)?;
-        (last_step.dissipation, last_step.worn_volume, last_step.entry_worn_volume, last_step.rule_excess) = (l[0], l[1], l[2], l[3]);
+        (
+            last_step.dissipation,
+            last_step.worn_volume,
+            last_step.entry_worn_volume,
+            last_step.rule_excess,
+        ) = (l[0], l[1], l[2], l[3]);
         last_step.newton.iterations = r.count("iterations", usize::MAX)?;
         let n = r.count("inputs", inst.inputs.len())?;
         if n != inst.inputs.len() || mu < 0.0 || wear < 0.0 || increments < 1 || tolerance < 0.0 {
-            return Err(fretting::Error::InvalidInput("it holds inputs or parameters this FMU does not accept".into()));
+            return Err(fretting::Error::InvalidInput(
+                "it holds inputs or parameters this FMU does not accept".into(),
+            ));
         }
         let inputs = r.f64s("inputs", n)?;
         let previous_inputs = r.f64s("previous inputs", n)?;
         let state = match r.count("state flag", 1)? {
-            1 => Some(fretting::state::State::read(&mut r, inst.packaged.model.surface.len(), inst.packaged.model.body.rigid_modes())?),
+            1 => Some(fretting::state::State::read(
+                &mut r,
+                inst.packaged.model.surface.len(),
+                inst.packaged.model.body.rigid_modes(),
+            )?),
             _ => None,
         };
         r.end()?;
-        Ok(Snapshot { mode, time, params: Params { scene, mu, wear, increments, tolerance, max_cuts, control }, inputs, previous_inputs, state, last_step })
+        Ok(Snapshot {
+            mode,
+            time,
+            params: Params { scene, mu, wear, increments, tolerance, max_cuts, control },
+            inputs,
+            previous_inputs,
+            state,
+            last_step,
+        })
     }
 }

@@ -65,8 +65,19 @@ impl Component {
             let m = CString::new(msg.replace('\0', " ")).unwrap_or_default();
             match self.logger {
                 // printf-style logger: our text goes through "%s", never as the format.
-                Some(Logger::V2(logger)) => unsafe { logger(self.env, self.name.as_ptr(), status, cat.as_ptr(), c"%s".as_ptr(), m.as_ptr()) },
-                Some(Logger::V3(logger)) => unsafe { logger(self.env, status, cat.as_ptr(), m.as_ptr()) },
+                Some(Logger::V2(logger)) => unsafe {
+                    logger(
+                        self.env,
+                        self.name.as_ptr(),
+                        status,
+                        cat.as_ptr(),
+                        c"%s".as_ptr(),
+                        m.as_ptr(),
+                    )
+                },
+                Some(Logger::V3(logger)) => unsafe {
+                    logger(self.env, status, cat.as_ptr(), m.as_ptr())
+                },
                 None => {}
             }
         }
@@ -89,16 +100,25 @@ impl Component {
 
 /// Runs `f` on the instance once the state machine allows `call` (the one check,
 /// `instance::allowed`), mapping faults and panics to a logged status.
-unsafe fn with(c: *mut c_void, what: &str, call: Call, f: impl FnOnce(&Component, &mut Instance) -> instance::Result<()>) -> Status {
+unsafe fn with(
+    c: *mut c_void,
+    what: &str,
+    call: Call,
+    f: impl FnOnce(&Component, &mut Instance) -> instance::Result<()>,
+) -> Status {
     if c.is_null() {
         return ERROR;
     }
     let comp = &*(c as *const Component);
     let r = catch_unwind(AssertUnwindSafe(|| {
         let Ok(mut guard) = comp.inst.try_borrow_mut() else {
-            return Err(Fault::Error("not allowed during the intermediate update (only setting inputs is)".into()));
+            return Err(Fault::Error(
+                "not allowed during the intermediate update (only setting inputs is)".into(),
+            ));
         };
-        let inst = guard.as_mut().ok_or_else(|| Fault::Error("the instance failed to initialise".into()))?;
+        let inst = guard
+            .as_mut()
+            .ok_or_else(|| Fault::Error("the instance failed to initialise".into()))?;
         inst.check(call, what)?;
         f(comp, inst)
     }));
@@ -106,7 +126,11 @@ unsafe fn with(c: *mut c_void, what: &str, call: Call, f: impl FnOnce(&Component
         Ok(Ok(())) => OK,
         Ok(Err(fault)) => comp.report(what, fault),
         Err(_) => {
-            comp.log(FATAL, "logStatusFatal", &format!("{what}: internal error (panic); please report it"));
+            comp.log(
+                FATAL,
+                "logStatusFatal",
+                &format!("{what}: internal error (panic); please report it"),
+            );
             FATAL
         }
     }
@@ -114,7 +138,14 @@ unsafe fn with(c: *mut c_void, what: &str, call: Call, f: impl FnOnce(&Component
 
 /// Builds a component for `fmi2Instantiate` / `fmi3InstantiateCoSimulation`: NULL
 /// (after logging why) when the instance cannot be made.
-fn instantiate(name: String, logger: Option<Logger>, env: *mut c_void, logging: bool, what: &str, make: impl FnOnce() -> Result<(Instance, fmi3::Intermediate), String>) -> *mut c_void {
+fn instantiate(
+    name: String,
+    logger: Option<Logger>,
+    env: *mut c_void,
+    logging: bool,
+    what: &str,
+    make: impl FnOnce() -> Result<(Instance, fmi3::Intermediate), String>,
+) -> *mut c_void {
     let r = catch_unwind(AssertUnwindSafe(|| {
         let comp = Box::new(Component::new(name, logger, env, logging));
         match make() {
@@ -195,7 +226,9 @@ fn uri_to_path(uri: &str) -> Option<PathBuf> {
     let mut i = 0;
     while i < bytes.len() {
         if bytes[i] == b'%' && i + 2 < bytes.len() {
-            let h = std::str::from_utf8(&bytes[i + 1..i + 3]).ok().and_then(|h| u8::from_str_radix(h, 16).ok())?;
+            let h = std::str::from_utf8(&bytes[i + 1..i + 3])
+                .ok()
+                .and_then(|h| u8::from_str_radix(h, 16).ok())?;
             out.push(h);
             i += 3;
         } else {
@@ -257,21 +290,36 @@ mod states {
         })
     }
 
-    pub unsafe fn serialize(c: *mut c_void, what: &str, state: *mut c_void, buf: *mut u8, size: usize) -> Status {
+    pub unsafe fn serialize(
+        c: *mut c_void,
+        what: &str,
+        state: *mut c_void,
+        buf: *mut u8,
+        size: usize,
+    ) -> Status {
         with(c, what, Call::FmuState, |_, inst| {
             if state.is_null() {
                 return Err(Fault::Error("FMU state is NULL".into()));
             }
             let bytes = (*(state as *const Snapshot)).to_bytes(inst);
             if size < bytes.len() {
-                return Err(Fault::Error(format!("buffer of {size} bytes, the state needs {}", bytes.len())));
+                return Err(Fault::Error(format!(
+                    "buffer of {size} bytes, the state needs {}",
+                    bytes.len()
+                )));
             }
             slice_mut(buf, bytes.len(), "buffer")?.copy_from_slice(&bytes);
             Ok(())
         })
     }
 
-    pub unsafe fn deserialize(c: *mut c_void, what: &str, buf: *const u8, size: usize, state: *mut *mut c_void) -> Status {
+    pub unsafe fn deserialize(
+        c: *mut c_void,
+        what: &str,
+        buf: *const u8,
+        size: usize,
+        state: *mut *mut c_void,
+    ) -> Status {
         with(c, what, Call::FmuState, |_, inst| {
             if state.is_null() {
                 return Err(Fault::Error("FMU state pointer is NULL".into()));
@@ -290,7 +338,10 @@ mod tests {
 
     #[test]
     fn resource_uris() {
-        assert_eq!(uri_to_path("file:///tmp/a%20b/resources"), Some(PathBuf::from("/tmp/a b/resources")));
+        assert_eq!(
+            uri_to_path("file:///tmp/a%20b/resources"),
+            Some(PathBuf::from("/tmp/a b/resources"))
+        );
         assert_eq!(uri_to_path("file:/tmp/x"), Some(PathBuf::from("/tmp/x")));
         assert_eq!(uri_to_path("http://x"), None);
     }

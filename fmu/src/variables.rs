@@ -103,10 +103,27 @@ impl Var {
 }
 
 /// `(name, kg, m, s)` exponents of the units used.
-const UNITS: [(&str, i32, i32, i32); 9] = [("s", 0, 0, 1), ("m", 0, 1, 0), ("m2", 0, 2, 0), ("m3", 0, 3, 0), ("N", 1, 1, -2), ("Pa", 1, -1, -2), ("J", 1, 2, -2), ("1/Pa", -1, 1, 2), ("1", 0, 0, 0)];
+const UNITS: [(&str, i32, i32, i32); 9] = [
+    ("s", 0, 0, 1),
+    ("m", 0, 1, 0),
+    ("m2", 0, 2, 0),
+    ("m3", 0, 3, 0),
+    ("N", 1, 1, -2),
+    ("Pa", 1, -1, -2),
+    ("J", 1, 2, -2),
+    ("1/Pa", -1, 1, 2),
+    ("1", 0, 0, 0),
+];
 
 /// The resultants that scale with the modelled part of a symmetric scene.
-pub const EXTENSIVE: [Role; 6] = [Role::NormalForce, Role::TangentialForceT, Role::TangentialForceO, Role::ContactArea, Role::WornVolume, Role::DissipationTotal];
+pub const EXTENSIVE: [Role; 6] = [
+    Role::NormalForce,
+    Role::TangentialForceT,
+    Role::TangentialForceO,
+    Role::ContactArea,
+    Role::WornVolume,
+    Role::DissipationTotal,
+];
 
 /// The variables of an FMU packaging `scene` (value reference = position in the list).
 pub fn table(scene: &Scene) -> Vec<Var> {
@@ -166,7 +183,11 @@ pub fn table(scene: &Scene) -> Vec<Var> {
     ];
     // Force control per direction (a rig's dead weight or servo): the structural choice,
     // the prescribed resultants, and the foundation's position as outputs.
-    let dirs = [("n", "normal_force", "the rig pushing the foundation towards the body"), ("t", "tangential_force_t", "pulling the foundation along t"), ("o", "tangential_force_o", "pulling the foundation along o")];
+    let dirs = [
+        ("n", "normal_force", "the rig pushing the foundation towards the body"),
+        ("t", "tangential_force_t", "pulling the foundation along t"),
+        ("o", "tangential_force_o", "pulling the foundation along o"),
+    ];
     for (k, (d, _, _)) in dirs.iter().enumerate() {
         v.push(Var {
             name: format!("control_{d}"),
@@ -186,9 +207,24 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         // A pattern of unit pressure or traction (1 Pa) has its amplitude in Pa; any
         // other is scaled by a dimensionless amplitude.
         let spec = scene.file.body.loads.iter().find(|l| l.name == p.name);
-        let unit_pattern = spec.is_some_and(|l| l.pressure == Some(1.0) || l.traction.is_some_and(|t| (t.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-12));
-        let (unit, meaning) = if unit_pattern { ("Pa", "the traction it applies (Pa)") } else { ("1", "the factor of the pattern's traction") };
-        v.push(real(&format!("load.{}", p.name), Input, Role::Load(k), Some(unit), &format!("Amplitude of load pattern {} at the end of the step: {meaning}", p.name), Some(0.0)));
+        let unit_pattern = spec.is_some_and(|l| {
+            l.pressure == Some(1.0)
+                || l.traction
+                    .is_some_and(|t| (t.iter().map(|x| x * x).sum::<f64>() - 1.0).abs() < 1e-12)
+        });
+        let (unit, meaning) = if unit_pattern {
+            ("Pa", "the traction it applies (Pa)")
+        } else {
+            ("1", "the factor of the pattern's traction")
+        };
+        v.push(real(
+            &format!("load.{}", p.name),
+            Input,
+            Role::Load(k),
+            Some(unit),
+            &format!("Amplitude of load pattern {} at the end of the step: {meaning}", p.name),
+            Some(0.0),
+        ));
     }
     let outputs = [
         ("normal_force", Role::NormalForce, Some("N"), "Resultant normal contact force, sum of P_n: the force the body exerts on the foundation, > 0 in compression"),
@@ -219,22 +255,53 @@ pub fn table(scene: &Scene) -> Vec<Var> {
     let planes = scene.model.symmetry_planes();
     let part = match scene.model.modelled_part() {
         None => String::new(),
-        Some(part) => format!(", of the modelled {part} (symmetry planes {}; the full body's is {} times this)", planes.join(", "), 1 << planes.len()),
+        Some(part) => format!(
+            ", of the modelled {part} (symmetry planes {}; the full body's is {} times this)",
+            planes.join(", "),
+            1 << planes.len()
+        ),
     };
     for (name, role, unit, d) in outputs {
         let extensive = !matches!(role, Role::MaxPressure | Role::MaxWear);
-        v.push(real(name, Output, role, unit, &format!("{d}{}", if extensive { part.as_str() } else { "" }), None));
+        v.push(real(
+            name,
+            Output,
+            role,
+            unit,
+            &format!("{d}{}", if extensive { part.as_str() } else { "" }),
+            None,
+        ));
     }
     if !planes.is_empty() {
         for (k, role) in EXTENSIVE.iter().enumerate() {
-            let (name, _, unit, d) = outputs.iter().find(|o| o.1 == *role).copied().expect("an extensive output");
-            v.push(real(&format!("full_body_{name}"), Output, Role::FullBody(k), unit, &format!("{d}, of the full body ({} times the modelled part's {name})", 1 << planes.len()), None));
+            let (name, _, unit, d) =
+                outputs.iter().find(|o| o.1 == *role).copied().expect("an extensive output");
+            v.push(real(
+                &format!("full_body_{name}"),
+                Output,
+                Role::FullBody(k),
+                unit,
+                &format!(
+                    "{d}, of the full body ({} times the modelled part's {name})",
+                    1 << planes.len()
+                ),
+                None,
+            ));
         }
     }
     for (k, d) in ["n", "t", "o"].iter().enumerate() {
         v.push(real(&format!("foundation_d_{d}"), Output, Role::FoundationPosition(k), Some("m"), &format!("Foundation position d_{d}: the input under position control, solved with the contact under force control"), None));
     }
-    v.push(Var { name: "newton_iterations".into(), kind: Kind::Integer, causality: Output, role: Role::NewtonIterations, unit: None, description: "Newton iterations of the last communication step".into(), start: None, dims: vec![] });
+    v.push(Var {
+        name: "newton_iterations".into(),
+        kind: Kind::Integer,
+        causality: Output,
+        role: Role::NewtonIterations,
+        unit: None,
+        description: "Newton iterations of the last communication step".into(),
+        start: None,
+        dims: vec![],
+    });
     v.push(Var {
         name: "edge_contact_nodes".into(),
         kind: Kind::Integer,
@@ -246,19 +313,54 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         dims: vec![],
     });
     let n = scene.model.surface.len();
-    let node = |name: &str, kind, role, unit, description: &str| Var { name: name.into(), kind, causality: Output, role, unit, description: description.into(), start: None, dims: vec![n] };
-    v.push(node("pressure", Kind::Real, Role::Pressure, Some("Pa"), "Contact pressure P_n / I_i of the contact nodes"));
-    v.push(node("wear_gap", Kind::Real, Role::WearGap, Some("m"), "Wear gap w_i of the contact nodes"));
-    v.push(node("status", Kind::Integer, Role::Status, None, "Contact status of the contact nodes: 0 open, 1 stick, 2 slip"));
+    let node = |name: &str, kind, role, unit, description: &str| Var {
+        name: name.into(),
+        kind,
+        causality: Output,
+        role,
+        unit,
+        description: description.into(),
+        start: None,
+        dims: vec![n],
+    };
+    v.push(node(
+        "pressure",
+        Kind::Real,
+        Role::Pressure,
+        Some("Pa"),
+        "Contact pressure P_n / I_i of the contact nodes",
+    ));
+    v.push(node(
+        "wear_gap",
+        Kind::Real,
+        Role::WearGap,
+        Some("m"),
+        "Wear gap w_i of the contact nodes",
+    ));
+    v.push(node(
+        "status",
+        Kind::Integer,
+        Role::Status,
+        None,
+        "Contact status of the contact nodes: 0 open, 1 stick, 2 slip",
+    ));
     // Node positions rounded to a nanometre (the grid's sums print 0.060000000000000005).
-    let xyz: Vec<f64> = scene.model.surface.xyz.iter().flat_map(|x| x.map(|c| (c * 1e9).round() / 1e9 + 0.0)).collect();
+    let xyz: Vec<f64> = scene
+        .model
+        .surface
+        .xyz
+        .iter()
+        .flat_map(|x| x.map(|c| (c * 1e9).round() / 1e9 + 0.0))
+        .collect();
     v.push(Var {
         name: "node_position".into(),
         kind: Kind::Real,
         causality: Output,
         role: Role::NodePosition,
         unit: Some("m"),
-        description: "Coordinates (x, y, z) of each contact node, the order of pressure, wear_gap and status".into(),
+        description:
+            "Coordinates (x, y, z) of each contact node, the order of pressure, wear_gap and status"
+                .into(),
         start: Some(Start::Reals(xyz)),
         dims: vec![n, 3],
     });
@@ -284,7 +386,11 @@ pub fn fmi2_scalars(vars: &[Var]) -> Vec<(usize, usize)> {
 pub fn guid(scene_text: &str, vars: &[Var]) -> String {
     let mut h = 0xcbf29ce484222325u64;
     let mut g = 0x84222325cbf29ce4u64;
-    for b in scene_text.bytes().chain(vars.iter().flat_map(|v| v.name.bytes().chain([0]))).chain(env!("CARGO_PKG_VERSION").bytes()) {
+    for b in scene_text
+        .bytes()
+        .chain(vars.iter().flat_map(|v| v.name.bytes().chain([0])))
+        .chain(env!("CARGO_PKG_VERSION").bytes())
+    {
         h = (h ^ b as u64).wrapping_mul(0x100000001b3);
         g = (g ^ b as u64).wrapping_mul(0x100000001b3).rotate_left(5);
     }
@@ -316,10 +422,14 @@ fn roles(v: &Var) -> (&'static str, &'static str, Option<&'static str>) {
     match (v.causality, v.kind) {
         (Causality::Independent, _) => ("independent", "continuous", None),
         (Causality::Parameter, Kind::String) => ("parameter", "fixed", Some("exact")),
-        (Causality::Parameter, _) if matches!(v.role, Role::Control(_)) => ("parameter", "fixed", Some("exact")),
+        (Causality::Parameter, _) if matches!(v.role, Role::Control(_)) => {
+            ("parameter", "fixed", Some("exact"))
+        }
         (Causality::Parameter, _) => ("parameter", "tunable", Some("exact")),
         (Causality::Input, _) => ("input", "continuous", None),
-        (Causality::Output, _) if v.role == Role::NodePosition => ("output", "constant", Some("exact")),
+        (Causality::Output, _) if v.role == Role::NodePosition => {
+            ("output", "constant", Some("exact"))
+        }
         (Causality::Output, Kind::Integer) => ("output", "discrete", Some("calculated")),
         (Causality::Output, _) => ("output", "continuous", Some("calculated")),
     }
@@ -365,7 +475,8 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var], fmi: Fmi
     x.push_str("  </UnitDefinitions>\n");
     // The scene's own program as the default experiment: 1 s per increment unless it says otherwise.
     let stop = scene.program.steps().last().map_or(1.0, |s| s.to.time);
-    writeln!(x, "  <DefaultExperiment startTime=\"0\" stopTime=\"{stop:e}\" stepSize=\"1\"/>").unwrap();
+    writeln!(x, "  <DefaultExperiment startTime=\"0\" stopTime=\"{stop:e}\" stepSize=\"1\"/>")
+        .unwrap();
     x.push_str("  <ModelVariables>\n");
     let outputs: Vec<usize> = match fmi {
         Fmi::V2 => variables2(&mut x, vars),
@@ -390,7 +501,8 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var], fmi: Fmi
                 writeln!(x, "    <Output valueReference=\"{vr}\" dependencies=\"\"/>").unwrap();
             }
             for vr in outputs.iter().filter(|&&vr| roles(&vars[vr]).2 == Some("calculated")) {
-                writeln!(x, "    <InitialUnknown valueReference=\"{vr}\" dependencies=\"\"/>").unwrap();
+                writeln!(x, "    <InitialUnknown valueReference=\"{vr}\" dependencies=\"\"/>")
+                    .unwrap();
             }
         }
     }
@@ -403,15 +515,26 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var], fmi: Fmi
 fn variables2(x: &mut String, vars: &[Var]) -> Vec<usize> {
     let mut outputs = vec![];
     // Node positions rounded as in FMI 3.0's node_position.
-    let position = vars.iter().find(|v| v.role == Role::NodePosition).and_then(|v| match &v.start {
-        Some(Start::Reals(xyz)) => Some(xyz.clone()),
-        _ => None,
-    });
+    let position =
+        vars.iter().find(|v| v.role == Role::NodePosition).and_then(|v| match &v.start {
+            Some(Start::Reals(xyz)) => Some(xyz.clone()),
+            _ => None,
+        });
     for (vr, (i, e)) in fmi2_scalars(vars).into_iter().enumerate() {
         let v = &vars[i];
         let (causality, variability, initial) = roles(v);
         let (name, description) = match (&position, v.dims.is_empty()) {
-            (Some(p), false) => (format!("{}[{}]", v.name, e + 1), format!("{}: node {} at x = {} m, y = {} m, z = {} m", v.description, e + 1, p[3 * e], p[3 * e + 1], p[3 * e + 2])),
+            (Some(p), false) => (
+                format!("{}[{}]", v.name, e + 1),
+                format!(
+                    "{}: node {} at x = {} m, y = {} m, z = {} m",
+                    v.description,
+                    e + 1,
+                    p[3 * e],
+                    p[3 * e + 1],
+                    p[3 * e + 2]
+                ),
+            ),
             _ => (v.name.clone(), v.description.clone()),
         };
         if v.causality == Causality::Output {
@@ -466,7 +589,12 @@ fn variables3(x: &mut String, vars: &[Var]) -> Vec<usize> {
         match &v.start {
             Some(Start::Real(r)) => write!(x, " start=\"{r:e}\"").unwrap(),
             Some(Start::Integer(i)) => write!(x, " start=\"{i}\"").unwrap(),
-            Some(Start::Reals(r)) => write!(x, " start=\"{}\"", r.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(" ")).unwrap(),
+            Some(Start::Reals(r)) => write!(
+                x,
+                " start=\"{}\"",
+                r.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(" ")
+            )
+            .unwrap(),
             Some(Start::String(_)) | None => {}
         }
         x.push('>');

@@ -41,16 +41,17 @@ pub fn uniform_grid(surface: &ContactSurface) -> Option<(f64, f64)> {
 
 /// The smallest 2^a 3^b 5^c >= n (FFT lengths rustfft handles fastest).
 fn smooth(n: usize) -> usize {
-    (n..).find(|&m| {
-        let mut k = m;
-        for p in [2, 3, 5] {
-            while k % p == 0 {
-                k /= p;
+    (n..)
+        .find(|&m| {
+            let mut k = m;
+            for p in [2, 3, 5] {
+                while k % p == 0 {
+                    k /= p;
+                }
             }
-        }
-        k == 1
-    })
-    .unwrap()
+            k == 1
+        })
+        .unwrap()
 }
 
 /// One axis of the unfolded grid.
@@ -98,8 +99,14 @@ struct Scratch {
 /// The six kernel components of a unit traction on the rectangle `[ξ0, ξ1] x [η0, η1]`
 /// of offsets from the target: nn, tt, oo, xn, yn, xy.
 fn kernel(inf: &Influence, (ex0, ex1): (f64, f64), (ey0, ey1): (f64, f64)) -> [f64; 6] {
-    let (g11, g01, g10, g00) = (antiderivative(ex1, ey1), antiderivative(ex0, ey1), antiderivative(ex1, ey0), antiderivative(ex0, ey0));
-    let [i1, ixx, iyy, ixy, ixn, iyn]: [f64; 6] = std::array::from_fn(|k| g11[k] - g01[k] - g10[k] + g00[k]);
+    let (g11, g01, g10, g00) = (
+        antiderivative(ex1, ey1),
+        antiderivative(ex0, ey1),
+        antiderivative(ex1, ey0),
+        antiderivative(ex0, ey0),
+    );
+    let [i1, ixx, iyy, ixy, ixn, iyn]: [f64; 6] =
+        std::array::from_fn(|k| g11[k] - g01[k] - g10[k] + g00[k]);
     let super::Constants { nn, t1, t2, coup } = inf.k;
     [nn * i1, t1 * i1 + t2 * ixx, t1 * i1 + t2 * iyy, coup * ixn, coup * iyn, t2 * ixy]
 }
@@ -107,9 +114,18 @@ fn kernel(inf: &Influence, (ex0, ex1): (f64, f64), (ey0, ey1): (f64, f64)) -> [f
 /// `u = K s` for the kernels `k` (nn, tt, oo, xn, yn, xy) and tractions `s` (n, t, o):
 /// `u_n = K_nn s_n - K_xn s_t - K_yn s_o`, `u_t = K_xn s_n + K_tt s_t + K_xy s_o`,
 /// `u_o = K_yn s_n + K_xy s_t + K_oo s_o`.
-pub(super) fn combine<T: Copy + std::ops::Mul<Output = T> + std::ops::Add<Output = T> + std::ops::Sub<Output = T>>(k: [T; 6], s: [T; 3]) -> [T; 3] {
+pub(super) fn combine<
+    T: Copy + std::ops::Mul<Output = T> + std::ops::Add<Output = T> + std::ops::Sub<Output = T>,
+>(
+    k: [T; 6],
+    s: [T; 3],
+) -> [T; 3] {
     let [nn, tt, oo, xn, yn, xy] = k;
-    [nn * s[0] - xn * s[1] - yn * s[2], xn * s[0] + tt * s[1] + xy * s[2], yn * s[0] + xy * s[1] + oo * s[2]]
+    [
+        nn * s[0] - xn * s[1] - yn * s[2],
+        xn * s[0] + tt * s[1] + xy * s[2],
+        yn * s[0] + xy * s[1] + oo * s[2],
+    ]
 }
 
 /// `r = K s` (`combine`) at every frequency (the grid's spectra, an edge line's), over
@@ -125,7 +141,8 @@ fn combine_spectra(k: [&[Complex64]; 6], s: [&[Complex64]; 3], r: [&mut [Complex
         let ([nn, tt, oo, xn, yn, xy], [s0, s1, s2]) = (k.map(|v| &v[..len]), s.map(|v| &v[..len]));
         let [r0, r1, r2] = r.map(|v| &mut v[..len]);
         for i in 0..len {
-            [r0[i], r1[i], r2[i]] = combine([nn[i], tt[i], oo[i], xn[i], yn[i], xy[i]], [s0[i], s1[i], s2[i]]);
+            [r0[i], r1[i], r2[i]] =
+                combine([nn[i], tt[i], oo[i], xn[i], yn[i], xy[i]], [s0[i], s1[i], s2[i]]);
         }
     }
     #[cfg(target_arch = "x86_64")]
@@ -154,7 +171,15 @@ struct EdgeLine {
 
 /// Runs `f(first_row, a_rows, b_rows)` on the first and the second half of the rows
 /// `rows` of `a` (`ra` elements a row) and `b` (`rb` a row), on two threads if `threaded`.
-fn both_halves<A: Send, B: Send>(a: &mut [A], ra: usize, b: &mut [B], rb: usize, rows: Range<usize>, threaded: bool, f: impl Fn(usize, &mut [A], &mut [B]) + Sync) {
+fn both_halves<A: Send, B: Send>(
+    a: &mut [A],
+    ra: usize,
+    b: &mut [B],
+    rb: usize,
+    rows: Range<usize>,
+    threaded: bool,
+    f: impl Fn(usize, &mut [A], &mut [B]) + Sync,
+) {
     let half = rows.start + rows.len() / 2;
     let (a0, a1) = a[rows.start * ra..rows.end * ra].split_at_mut((half - rows.start) * ra);
     let (b0, b1) = b[rows.start * rb..rows.end * rb].split_at_mut((half - rows.start) * rb);
@@ -180,7 +205,12 @@ const THREADED: usize = 1 << 20;
 const BLOCK: usize = 8;
 
 /// Runs `f(first, part)` on `data` split in two at `split`, on two threads if `threaded`.
-fn two_parts<T: Send>(data: &mut [T], split: usize, threaded: bool, f: impl Fn(usize, &mut [T]) + Sync) {
+fn two_parts<T: Send>(
+    data: &mut [T],
+    split: usize,
+    threaded: bool,
+    f: impl Fn(usize, &mut [T]) + Sync,
+) {
     let (lo, hi) = data.split_at_mut(split);
     if !threaded {
         f(0, lo);
@@ -242,8 +272,14 @@ pub struct FftOperator {
 
 impl FftOperator {
     /// The operator of `influence` on the uniform grid of `surface`.
-    pub fn new(influence: &Influence, surface: &ContactSurface, symmetry: [bool; 2]) -> Result<FftOperator> {
-        let Some((hx, hy)) = uniform_grid(surface) else { return invalid!("the FFT half-space needs a uniform grid of at least 2 x 2 nodes") };
+    pub fn new(
+        influence: &Influence,
+        surface: &ContactSurface,
+        symmetry: [bool; 2],
+    ) -> Result<FftOperator> {
+        let Some((hx, hy)) = uniform_grid(surface) else {
+            return invalid!("the FFT half-space needs a uniform grid of at least 2 x 2 nodes");
+        };
         let [ns, nt] = surface.grid;
         let (x, y) = (Axis::new(ns, symmetry[0]), Axis::new(nt, symmetry[1]));
         let columns = x.len / 2 + 1;
@@ -252,7 +288,8 @@ impl FftOperator {
         let mut planner = RealFftPlanner::<f64>::new();
         let (r2c, c2r) = (planner.plan_fft_forward(x.len), planner.plan_fft_inverse(x.len));
         let mut cplanner = FftPlanner::<f64>::new();
-        let (forward, inverse) = (cplanner.plan_fft_forward(y.len), cplanner.plan_fft_inverse(y.len));
+        let (forward, inverse) =
+            (cplanner.plan_fft_forward(y.len), cplanner.plan_fft_inverse(y.len));
         let zeros = || vec![Complex64::new(0.0, 0.0); columns * y.len];
         let scratch = Scratch {
             real: vec![0.0; x.len * y.len],
@@ -303,8 +340,19 @@ impl FftOperator {
         op.kernels = kernels;
         // The outer half cells beyond each outer line: [x, x + h/2] beyond the last
         // column, [x - h/2, x] before the first, likewise in y.
-        let half = |d: i64, h: f64, beyond: bool| if beyond { (d as f64 * h - 0.5 * h, d as f64 * h) } else { (d as f64 * h, d as f64 * h + 0.5 * h) };
-        for (along_x, at, beyond) in [(false, 0, false), (false, x.sources - 1, true), (true, 0, false), (true, y.sources - 1, true)] {
+        let half = |d: i64, h: f64, beyond: bool| {
+            if beyond {
+                (d as f64 * h - 0.5 * h, d as f64 * h)
+            } else {
+                (d as f64 * h, d as f64 * h + 0.5 * h)
+            }
+        };
+        for (along_x, at, beyond) in [
+            (false, 0, false),
+            (false, x.sources - 1, true),
+            (true, 0, false),
+            (true, y.sources - 1, true),
+        ] {
             let (across, along) = if along_x { (y, x) } else { (x, y) };
             let (h_across, h_along) = if along_x { (hy, hx) } else { (hx, hy) };
             let plan = if along_x { &op.line_x } else { &op.line_y };
@@ -313,7 +361,11 @@ impl FftOperator {
                 let d_across = out as i64 - at as i64;
                 let mut lines: [Vec<f64>; 6] = std::array::from_fn(|_| vec![0.0; along.len]);
                 for d in along.offsets() {
-                    let k = if along_x { kernel(influence, cell(d, h_along), half(d_across, h_across, beyond)) } else { kernel(influence, half(d_across, h_across, beyond), cell(d, h_along)) };
+                    let k = if along_x {
+                        kernel(influence, cell(d, h_along), half(d_across, h_across, beyond))
+                    } else {
+                        kernel(influence, half(d_across, h_across, beyond), cell(d, h_along))
+                    };
                     for (l, v) in lines.iter_mut().zip(k) {
                         l[along.slot(d)] = v;
                     }
@@ -332,7 +384,8 @@ impl FftOperator {
                 let mut table = Vec::with_capacity(surface.len());
                 for b in 0..nt {
                     for a in 0..ns {
-                        let (dx, dy) = ((x.first + a) as i64 - cx as i64, (y.first + b) as i64 - cy as i64);
+                        let (dx, dy) =
+                            ((x.first + a) as i64 - cx as i64, (y.first + b) as i64 - cy as i64);
                         table.push(kernel(influence, half(dx, hx, bx), half(dy, hy, by)));
                     }
                 }
@@ -347,13 +400,21 @@ impl FftOperator {
     /// shared between two threads if `threaded`.
     /// Rows outside `rows` are zero and not read (their transforms skipped: the padding
     /// and the grid beyond the contact).
-    fn transform(&self, real: &mut [f64], out: &mut [Complex64], tmp: &mut [Complex64], rows: Range<usize>) {
+    fn transform(
+        &self,
+        real: &mut [f64],
+        out: &mut [Complex64],
+        tmp: &mut [Complex64],
+        rows: Range<usize>,
+    ) {
         let (mx, my) = (self.x.len, self.y.len);
         let columns = mx / 2 + 1;
         both_halves(real, mx, tmp, columns, rows.clone(), self.threaded, |_, r, t| {
             let mut scratch = vec![Complex64::new(0.0, 0.0); self.r2c.get_scratch_len()];
             for (row, spec) in r.chunks_mut(mx).zip(t.chunks_mut(columns)) {
-                self.r2c.process_with_scratch(row, spec, &mut scratch).expect("FFT lengths are consistent");
+                self.r2c
+                    .process_with_scratch(row, spec, &mut scratch)
+                    .expect("FFT lengths are consistent");
             }
         });
         let tmp = &*tmp;
@@ -366,23 +427,33 @@ impl FftOperator {
                     cols[k * my + rows.end..(k + 1) * my].fill(Complex64::new(0.0, 0.0));
                 }
                 for r in rows.clone() {
-                    for (k, v) in tmp[r * columns + first + b0..r * columns + first + b1].iter().enumerate() {
+                    for (k, v) in
+                        tmp[r * columns + first + b0..r * columns + first + b1].iter().enumerate()
+                    {
                         cols[(b0 + k) * my + r] = *v;
                     }
                 }
             }
-            let mut scratch = vec![Complex64::new(0.0, 0.0); self.forward.get_inplace_scratch_len()];
+            let mut scratch =
+                vec![Complex64::new(0.0, 0.0); self.forward.get_inplace_scratch_len()];
             self.forward.process_with_scratch(cols, &mut scratch);
         });
     }
 
     /// Inverse of `transform`: the spectrum `spec` (destroyed) into the rows `rows` of
     /// `real` (the others are left as they are).
-    fn inverse_transform(&self, spec: &mut [Complex64], real: &mut [f64], tmp: &mut [Complex64], rows: Range<usize>) {
+    fn inverse_transform(
+        &self,
+        spec: &mut [Complex64],
+        real: &mut [f64],
+        tmp: &mut [Complex64],
+        rows: Range<usize>,
+    ) {
         let (mx, my) = (self.x.len, self.y.len);
         let columns = mx / 2 + 1;
         two_parts(&mut spec[..columns * my], (columns / 2) * my, self.threaded, |_, cols| {
-            let mut scratch = vec![Complex64::new(0.0, 0.0); self.inverse.get_inplace_scratch_len()];
+            let mut scratch =
+                vec![Complex64::new(0.0, 0.0); self.inverse.get_inplace_scratch_len()];
             self.inverse.process_with_scratch(cols, &mut scratch);
         });
         let spec = &*spec;
@@ -403,7 +474,9 @@ impl FftOperator {
                     if mx % 2 == 0 {
                         row[columns - 1].im = 0.0;
                     }
-                    self.c2r.process_with_scratch(row, &mut r[k * mx..(k + 1) * mx], &mut scratch).expect("FFT lengths are consistent");
+                    self.c2r
+                        .process_with_scratch(row, &mut r[k * mx..(k + 1) * mx], &mut scratch)
+                        .expect("FFT lengths are consistent");
                 }
             }
         });
@@ -416,7 +489,9 @@ impl FftOperator {
         let ys = [(self.y.first + b, 1.0), (self.y.first - b, -1.0)];
         let nx = if self.x.mirrored && a > 0 { 2 } else { 1 };
         let ny = if self.y.mirrored && b > 0 { 2 } else { 1 };
-        ys.into_iter().take(ny).flat_map(move |(uy, sy)| xs.into_iter().take(nx).map(move |(ux, sx)| (ux + self.x.len * uy, sx, sy)))
+        ys.into_iter().take(ny).flat_map(move |(uy, sy)| {
+            xs.into_iter().take(nx).map(move |(ux, sx)| (ux + self.x.len * uy, sx, sy))
+        })
     }
 
     /// Spreads component `c` of the nodal values `value(j)` (free directions) onto the
@@ -465,7 +540,11 @@ impl FftOperator {
             for b in 0..y.nodes {
                 for a in 0..x.nodes {
                     let j = a + x.nodes * b;
-                    out[3 * j + c] = if self.free[3 * j + c] { real[x.first + a + x.len * (y.first + b)] / self.inverse_weights[j] } else { 0.0 };
+                    out[3 * j + c] = if self.free[3 * j + c] {
+                        real[x.first + a + x.len * (y.first + b)] / self.inverse_weights[j]
+                    } else {
+                        0.0
+                    };
                 }
             }
         }
@@ -478,9 +557,14 @@ impl FftOperator {
         let mut guard = self.scratch.lock().unwrap();
         let Scratch { real, source, result, fft } = &mut *guard;
         // Which traction components are present (a frictionless problem has no t, o).
-        let present: [bool; 3] = std::array::from_fn(|c| (0..n).any(|j| z[3 * j + c] != 0.0 && self.free[3 * j + c]));
+        let present: [bool; 3] =
+            std::array::from_fn(|c| (0..n).any(|j| z[3 * j + c] != 0.0 && self.free[3 * j + c]));
         // The tractions on the four outer lines and at the corners, per component.
-        let mut lines: Vec<[Vec<f64>; 3]> = self.edges.iter().map(|e| std::array::from_fn(|_| vec![0.0; if e.along_x { x.len } else { y.len }])).collect();
+        let mut lines: Vec<[Vec<f64>; 3]> = self
+            .edges
+            .iter()
+            .map(|e| std::array::from_fn(|_| vec![0.0; if e.along_x { x.len } else { y.len }]))
+            .collect();
         let mut corner_t = vec![[0.0; 3]; self.corners.len()];
         for c in 0..3 {
             if !present[c] {
@@ -489,7 +573,8 @@ impl FftOperator {
             let rows = self.scatter(real, c, |j| z[3 * j + c] * self.inverse_weights[j]);
             for (e, l) in self.edges.iter().zip(lines.iter_mut()) {
                 if e.along_x {
-                    l[c][..x.sources].copy_from_slice(&real[x.len * e.at..x.len * e.at + x.sources]);
+                    l[c][..x.sources]
+                        .copy_from_slice(&real[x.len * e.at..x.len * e.at + x.sources]);
                 } else {
                     (0..y.sources).for_each(|uy| l[c][uy] = real[e.at + x.len * uy]);
                 }
@@ -503,7 +588,11 @@ impl FftOperator {
         for (s, _) in source.iter_mut().zip(present).filter(|(_, p)| !p) {
             s.fill(zero);
         }
-        combine_spectra(self.kernels.each_ref().map(Vec::as_slice), source.each_ref().map(Vec::as_slice), result.each_mut().map(Vec::as_mut_slice));
+        combine_spectra(
+            self.kernels.each_ref().map(Vec::as_slice),
+            source.each_ref().map(Vec::as_slice),
+            result.each_mut().map(Vec::as_mut_slice),
+        );
         let node = |a: usize, b: usize| a + x.nodes * b;
         for r in 0..3 {
             self.inverse_transform(&mut result[r], real, fft, y.first..y.sources);
@@ -528,10 +617,15 @@ impl FftOperator {
                 plan.forward(&mut l[c], &mut spec);
                 spec
             });
-            let mut acc: [Vec<Complex64>; 3] = std::array::from_fn(|_| vec![zero; along.len / 2 + 1]);
+            let mut acc: [Vec<Complex64>; 3] =
+                std::array::from_fn(|_| vec![zero; along.len / 2 + 1]);
             let mut back = vec![0.0; along.len];
             for (o, k) in e.kernels.iter().enumerate() {
-                combine_spectra(k.each_ref().map(Vec::as_slice), spectra.each_ref().map(Vec::as_slice), acc.each_mut().map(Vec::as_mut_slice));
+                combine_spectra(
+                    k.each_ref().map(Vec::as_slice),
+                    spectra.each_ref().map(Vec::as_slice),
+                    acc.each_mut().map(Vec::as_mut_slice),
+                );
                 for r in 0..3 {
                     plan.inverse(&mut acc[r], &mut back);
                     for p in 0..along.nodes {
@@ -572,12 +666,31 @@ mod tests {
     fn fft_and_dense_products_agree() {
         let mat = Material::new(70e9, 0.33).unwrap();
         let mut worst: f64 = 0.0;
-        for (grid, region) in [([4usize, 3usize], [[0.0, 0.04], [0.0, 0.03]]), ([6, 6], [[0.0, 0.05], [0.0, 0.05]]), ([9, 5], [[0.0, 0.09], [0.0, 0.02]])] {
+        for (grid, region) in [
+            ([4usize, 3usize], [[0.0, 0.04], [0.0, 0.03]]),
+            ([6, 6], [[0.0, 0.05], [0.0, 0.05]]),
+            ([9, 5], [[0.0, 0.09], [0.0, 0.02]]),
+        ] {
             for symmetry in [[false, false], [true, false], [false, true], [true, true]] {
-                let surf = ContactSurface::half_space(region, grid, Profile::Flat, symmetry).unwrap();
-                let dense = HalfSpace::new(&surf, crate::halfspace::Constants::of(mat), symmetry, Choice::Dense).unwrap();
-                let fft = HalfSpace::new(&surf, crate::halfspace::Constants::of(mat), symmetry, Choice::Fft).unwrap();
-                let (Storage::Dense(w), Storage::Fft(op)) = (&dense.storage, &fft.storage) else { unreachable!() };
+                let surf =
+                    ContactSurface::half_space(region, grid, Profile::Flat, symmetry).unwrap();
+                let dense = HalfSpace::new(
+                    &surf,
+                    crate::halfspace::Constants::of(mat),
+                    symmetry,
+                    Choice::Dense,
+                )
+                .unwrap();
+                let fft = HalfSpace::new(
+                    &surf,
+                    crate::halfspace::Constants::of(mat),
+                    symmetry,
+                    Choice::Fft,
+                )
+                .unwrap();
+                let (Storage::Dense(w), Storage::Fft(op)) = (&dense.storage, &fft.storage) else {
+                    unreachable!()
+                };
                 let n = surf.len();
                 for (case, edges) in [(0u64, true), (1, false), (2, true)] {
                     // Pseudo-random forces; with `edges` false the outer-edge nodes carry none.
@@ -586,13 +699,21 @@ mod tests {
                             let (i, c) = (r / 3, r % 3);
                             let x = ((r as u64 + 7) * 2654435761 + case * 97) % 1000;
                             let (a, b) = (i % grid[0].saturating_add(1), i / (grid[0] + 1));
-                            let on_edge = a == grid[0] || b == grid[1] || (a == 0 && !symmetry[0]) || (b == 0 && !symmetry[1]);
-                            if !fft.free[r] || (on_edge && !edges) || (case == 2 && c > 0) { 0.0 } else { (x as f64 / 500.0 - 1.0) * 1e3 }
+                            let on_edge = a == grid[0]
+                                || b == grid[1]
+                                || (a == 0 && !symmetry[0])
+                                || (b == 0 && !symmetry[1]);
+                            if !fft.free[r] || (on_edge && !edges) || (case == 2 && c > 0) {
+                                0.0
+                            } else {
+                                (x as f64 / 500.0 - 1.0) * 1e3
+                            }
                         })
                         .collect();
                     let mut a = vec![0.0; 3 * n];
                     op.apply(&z, 1.0, &mut a);
-                    let b: Vec<f64> = (0..3 * n).map(|r| (0..3 * n).map(|c| w[(r, c)] * z[c]).sum()).collect();
+                    let b: Vec<f64> =
+                        (0..3 * n).map(|r| (0..3 * n).map(|c| w[(r, c)] * z[c]).sum()).collect();
                     let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                     let err = a.iter().zip(&b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
                     worst = worst.max(err / scale);
@@ -615,13 +736,29 @@ mod tests {
     fn two_threads_give_the_one_thread_product() {
         let mat = Material::new(70e9, 0.33).unwrap();
         for symmetry in [[false, false], [true, false], [false, true], [true, true]] {
-            let surf = ContactSurface::half_space([[0.0, 0.09], [0.0, 0.06]], [9, 6], Profile::Flat, symmetry).unwrap();
-            let mut fft = HalfSpace::new(&surf, crate::halfspace::Constants::of(mat), symmetry, Choice::Fft).unwrap();
+            let surf = ContactSurface::half_space(
+                [[0.0, 0.09], [0.0, 0.06]],
+                [9, 6],
+                Profile::Flat,
+                symmetry,
+            )
+            .unwrap();
+            let mut fft =
+                HalfSpace::new(&surf, crate::halfspace::Constants::of(mat), symmetry, Choice::Fft)
+                    .unwrap();
             let n = surf.len();
             let Storage::Fft(op) = &mut fft.storage else { unreachable!() };
             for part in [true, false] {
                 // 10 nodes a row: node j lies on row j / 10.
-                let z: Vec<f64> = (0..3 * n).map(|r| if part && (r / 3) / 10 > 3 { 0.0 } else { ((r * 37 % 11) as f64 - 5.0) * 1e3 }).collect();
+                let z: Vec<f64> = (0..3 * n)
+                    .map(|r| {
+                        if part && (r / 3) / 10 > 3 {
+                            0.0
+                        } else {
+                            ((r * 37 % 11) as f64 - 5.0) * 1e3
+                        }
+                    })
+                    .collect();
                 let mut results = vec![];
                 for threaded in [false, true] {
                     op.threaded = threaded;
@@ -630,8 +767,14 @@ mod tests {
                     op.approximate_inverse(&z, &mut v);
                     results.push((w, v));
                 }
-                assert!(results[0].0.iter().any(|v| *v != 0.0), "symmetry {symmetry:?}: a zero product tests nothing");
-                assert_eq!(results[0], results[1], "symmetry {symmetry:?}, sources on part of the grid: {part}");
+                assert!(
+                    results[0].0.iter().any(|v| *v != 0.0),
+                    "symmetry {symmetry:?}: a zero product tests nothing"
+                );
+                assert_eq!(
+                    results[0], results[1],
+                    "symmetry {symmetry:?}, sources on part of the grid: {part}"
+                );
             }
         }
     }

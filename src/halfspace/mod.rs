@@ -37,10 +37,10 @@ fn antiderivative(x: f64, y: f64) -> [f64; 6] {
     let ln_r2 = if r == 0.0 { 0.0 } else { (r * r).ln() };
     let at = |a: f64, b: f64| if a == 0.0 { 0.0 } else { a * (b / a).atan() };
     [
-        xl + yl,                 // 1/ρ: ξ ln(η + ρ) + η ln(ξ + ρ)
-        yl,                      // ξ²/ρ³: η ln(ξ + ρ)
-        xl,                      // η²/ρ³: ξ ln(η + ρ)
-        -r,                      // ξη/ρ³
+        xl + yl,                                                 // 1/ρ: ξ ln(η + ρ) + η ln(ξ + ρ)
+        yl,                                                      // ξ²/ρ³: η ln(ξ + ρ)
+        xl,                                                      // η²/ρ³: ξ ln(η + ρ)
+        -r,                                                      // ξη/ρ³
         at(x, y) + 0.5 * if y == 0.0 { 0.0 } else { y * ln_r2 }, // ξ/ρ²: ξ atan(η/ξ) + (η/2) ln ρ²
         at(y, x) + 0.5 * if x == 0.0 { 0.0 } else { x * ln_r2 }, // η/ρ²
     ]
@@ -52,7 +52,12 @@ fn antiderivative(x: f64, y: f64) -> [f64; 6] {
 fn rectangle(px: f64, py: f64, x0: f64, x1: f64, y0: f64, y1: f64) -> [f64; 6] {
     // ξ = px - x' runs from px - x1 to px - x0 (the sign flip of dξ = -dx' cancels in pairs).
     let (a0, a1, b0, b1) = (px - x1, px - x0, py - y1, py - y0);
-    let (g11, g01, g10, g00) = (antiderivative(a1, b1), antiderivative(a0, b1), antiderivative(a1, b0), antiderivative(a0, b0));
+    let (g11, g01, g10, g00) = (
+        antiderivative(a1, b1),
+        antiderivative(a0, b1),
+        antiderivative(a1, b0),
+        antiderivative(a0, b0),
+    );
     std::array::from_fn(|k| g11[k] - g01[k] - g10[k] + g00[k])
 }
 
@@ -100,7 +105,12 @@ impl Constants {
     pub fn of(m: Material) -> Constants {
         let (g, nu) = (m.shear_modulus(), m.poisson);
         let c = 1.0 / (2.0 * std::f64::consts::PI * g);
-        Constants { nn: (1.0 - nu) * c, t1: (1.0 - nu) * c, t2: nu * c, coup: (1.0 - 2.0 * nu) / (4.0 * std::f64::consts::PI * g) }
+        Constants {
+            nn: (1.0 - nu) * c,
+            t1: (1.0 - nu) * c,
+            t2: nu * c,
+            coup: (1.0 - 2.0 * nu) / (4.0 * std::f64::consts::PI * g),
+        }
     }
 
     /// The relative displacement of the body and an elastic `counter` body pressed
@@ -110,7 +120,12 @@ impl Constants {
     /// β = 0) and is `β nn` in general.
     pub fn with_counter(self, counter: Material) -> Constants {
         let c = Constants::of(counter);
-        Constants { nn: self.nn + c.nn, t1: self.t1 + c.t1, t2: self.t2 + c.t2, coup: self.coup - c.coup }
+        Constants {
+            nn: self.nn + c.nn,
+            t1: self.t1 + c.t1,
+            t2: self.t2 + c.t2,
+            coup: self.coup - c.coup,
+        }
     }
 
     /// Dundurs' second parameter β = coup / nn (Johnson eq. 5.4b: β = [(1-2ν1)/G1 -
@@ -131,7 +146,10 @@ impl Influence {
         }
         for (a, on) in symmetry.iter().enumerate() {
             if *on && surface.st.iter().any(|p| p[a] < -1e-12) {
-                return invalid!("symmetry plane {} = 0: the contact patch must lie on one side of it", ["x", "y"][a]);
+                return invalid!(
+                    "symmetry plane {} = 0: the contact patch must lie on one side of it",
+                    ["x", "y"][a]
+                );
             }
         }
         let [ns, nt] = surface.grid;
@@ -163,22 +181,25 @@ impl Influence {
                 for (k, ck) in c.iter().enumerate() {
                     for (s, sign) in [1.0, -1.0].into_iter().enumerate() {
                         let v = pi - sign * ck;
-                        idx[i][k][s] = *keys.entry((v / quantum).round() as i64).or_insert_with(|| {
-                            values.push(v);
-                            values.len() - 1
-                        });
+                        idx[i][k][s] =
+                            *keys.entry((v / quantum).round() as i64).or_insert_with(|| {
+                                values.push(v);
+                                values.len() - 1
+                            });
                     }
                 }
             }
             (values, idx)
         };
         let ((vx, ix), (vy, iy)) = (offsets(&xs, &cx), offsets(&ys, &cy));
-        let table: Vec<[f64; 6]> = vy.iter().flat_map(|&y| vx.iter().map(move |&x| antiderivative(x, y))).collect();
+        let table: Vec<[f64; 6]> =
+            vy.iter().flat_map(|&y| vx.iter().map(move |&x| antiderivative(x, y))).collect();
         let free: Vec<bool> = (0..3 * n)
             .map(|r| {
                 let (i, a) = (r / 3, r % 3);
                 let p = surface.st[i];
-                !(a == 1 && symmetry[0] && p[0].abs() <= 1e-12) && !(a == 2 && symmetry[1] && p[1].abs() <= 1e-12)
+                !(a == 1 && symmetry[0] && p[0].abs() <= 1e-12)
+                    && !(a == 2 && symmetry[1] && p[1].abs() <= 1e-12)
             })
             .collect();
         Ok(Influence {
@@ -220,10 +241,15 @@ impl Influence {
             let (x0, x1) = (self.ix[ai][cx0][sx], self.ix[ai][cx1][sx]);
             let (y0, y1) = (self.iy[bi][cy0][sy], self.iy[bi][cy1][sy]);
             let (g11, g01, g10, g00) = (g_at(x1, y1), g_at(x0, y1), g_at(x1, y0), g_at(x0, y0));
-            let [i1, ixx, iyy, ixy, ixn, iyn]: [f64; 6] = std::array::from_fn(|k| g11[k] - g01[k] - g10[k] + g00[k]);
+            let [i1, ixx, iyy, ixy, ixn, iyn]: [f64; 6] =
+                std::array::from_fn(|k| g11[k] - g01[k] - g10[k] + g00[k]);
             // Response to a unit force along n, t or o on the (image) rectangle; the
             // image of a force component normal to the mirror is reversed.
-            let cols = [[nn * i1, coup * ixn, coup * iyn], [-coup * ixn, t1 * i1 + t2 * ixx, t2 * ixy], [-coup * iyn, t2 * ixy, t1 * i1 + t2 * iyy]];
+            let cols = [
+                [nn * i1, coup * ixn, coup * iyn],
+                [-coup * ixn, t1 * i1 + t2 * ixx, t2 * ixy],
+                [-coup * iyn, t2 * ixy, t1 * i1 + t2 * iyy],
+            ];
             for (c, sign) in [(0, 1.0), (1, mx), (2, my)] {
                 for (row, v) in cols[c].iter().enumerate() {
                     w[row][c] += sign * v / area;
@@ -245,7 +271,6 @@ impl Influence {
         }
         w
     }
-
 }
 
 /// How the half-space holds its compliance.
@@ -303,7 +328,12 @@ impl HalfSpace {
     /// of kernel constants `k` (`Constants::of` one material, `with_counter` for two
     /// bodies), with symmetry planes x = 0 (`symmetry[0]`) and y = 0 (`symmetry[1]`),
     /// dense or as an FFT operator as `choice` says.
-    pub fn new(surface: &ContactSurface, k: Constants, symmetry: [bool; 2], choice: Choice) -> Result<HalfSpace> {
+    pub fn new(
+        surface: &ContactSurface,
+        k: Constants,
+        symmetry: [bool; 2],
+        choice: Choice,
+    ) -> Result<HalfSpace> {
         let t0 = Instant::now();
         let influence = Influence::new(surface, k, symmetry)?;
         let n = influence.n_nodes();
@@ -313,17 +343,29 @@ impl HalfSpace {
         }
         if choice == Choice::Periodic {
             if symmetry.contains(&true) {
-                return invalid!("a periodic half-space takes no symmetry planes (its period is the whole grid)");
+                return invalid!(
+                    "a periodic half-space takes no symmetry planes (its period is the whole grid)"
+                );
             }
             let op = periodic::PeriodicOperator::new(surface, k)?;
             let diagonal = vec![op.diagonal; n];
             let free = vec![true; 3 * n];
-            return Ok(HalfSpace { influence, storage: Storage::Periodic(op), diagonal, free, g: Mat::zeros(3 * n, 0), seconds: t0.elapsed().as_secs_f64() });
+            return Ok(HalfSpace {
+                influence,
+                storage: Storage::Periodic(op),
+                diagonal,
+                free,
+                g: Mat::zeros(3 * n, 0),
+                seconds: t0.elapsed().as_secs_f64(),
+            });
         }
         let storage = if choice.fft(uniform, n) {
             Storage::Fft(fft::FftOperator::new(&influence, surface, symmetry)?)
         } else {
-            crate::sizes::require(&format!("the half-space's W of {n} contact nodes"), crate::sizes::dense_bytes("W", 3 * n)?)?;
+            crate::sizes::require(
+                &format!("the half-space's W of {n} contact nodes"),
+                crate::sizes::dense_bytes("W", 3 * n)?,
+            )?;
             let mut w = Mat::<f64>::zeros(3 * n, 3 * n);
             for j in 0..n {
                 for i in 0..n {
@@ -339,7 +381,14 @@ impl HalfSpace {
         };
         let diagonal = (0..n).map(|i| influence.block(i, i)).collect();
         let free = influence.free.clone();
-        Ok(HalfSpace { influence, storage, diagonal, free, g: Mat::zeros(3 * n, 0), seconds: t0.elapsed().as_secs_f64() })
+        Ok(HalfSpace {
+            influence,
+            storage,
+            diagonal,
+            free,
+            g: Mat::zeros(3 * n, 0),
+            seconds: t0.elapsed().as_secs_f64(),
+        })
     }
 }
 
@@ -353,13 +402,25 @@ mod tests {
     #[test]
     fn tabulated_compliance_matches_direct_evaluation() {
         let mat = Material::new(210e9, 0.3).unwrap();
-        let mesh = crate::mesh::BoxMesh::new(vec![0.0, 0.01, 0.025, 0.03], vec![-0.02, 0.0, 0.01, 0.02], vec![-1.0, 0.0]).unwrap();
-        let surf = ContactSurface::on_face(&mesh, crate::mesh::Face::ZMax, [[0.0, 0.03], [-0.02, 0.02]], crate::surface::Profile::Flat).unwrap();
+        let mesh = crate::mesh::BoxMesh::new(
+            vec![0.0, 0.01, 0.025, 0.03],
+            vec![-0.02, 0.0, 0.01, 0.02],
+            vec![-1.0, 0.0],
+        )
+        .unwrap();
+        let surf = ContactSurface::on_face(
+            &mesh,
+            crate::mesh::Face::ZMax,
+            [[0.0, 0.03], [-0.02, 0.02]],
+            crate::surface::Profile::Flat,
+        )
+        .unwrap();
         let hs = HalfSpace::new(&surf, Constants::of(mat), [true, false], Choice::Dense).unwrap();
         let Storage::Dense(w) = &hs.storage else { unreachable!() };
         let (g, nu) = (mat.shear_modulus(), mat.poisson);
         let pi = std::f64::consts::PI;
-        let (cb, cc, cp) = ((1.0 - nu) / (2.0 * pi * g), 1.0 / (2.0 * pi * g), (1.0 - 2.0 * nu) / (4.0 * pi * g));
+        let (cb, cc, cp) =
+            ((1.0 - nu) / (2.0 * pi * g), 1.0 / (2.0 * pi * g), (1.0 - 2.0 * nu) / (4.0 * pi * g));
         let xs = [0.0, 0.005, 0.0175, 0.0275, 0.03];
         let ys = [-0.02, -0.01, 0.005, 0.015, 0.02];
         let n = surf.len();
@@ -371,8 +432,13 @@ mod tests {
                 let mut wd = [[0.0; 3]; 3];
                 for mx in [1.0, -1.0] {
                     let (x0, x1) = if mx > 0.0 { (xs[a], xs[a + 1]) } else { (-xs[a + 1], -xs[a]) };
-                    let [i1, ixx, iyy, ixy, ixn, iyn] = rectangle(p[0], p[1], x0, x1, ys[b], ys[b + 1]);
-                    let cols = [[cb * i1, cp * ixn, cp * iyn], [-cp * ixn, cc * ((1.0 - nu) * i1 + nu * ixx), cc * nu * ixy], [-cp * iyn, cc * nu * ixy, cc * ((1.0 - nu) * i1 + nu * iyy)]];
+                    let [i1, ixx, iyy, ixy, ixn, iyn] =
+                        rectangle(p[0], p[1], x0, x1, ys[b], ys[b + 1]);
+                    let cols = [
+                        [cb * i1, cp * ixn, cp * iyn],
+                        [-cp * ixn, cc * ((1.0 - nu) * i1 + nu * ixx), cc * nu * ixy],
+                        [-cp * iyn, cc * nu * ixy, cc * ((1.0 - nu) * i1 + nu * iyy)],
+                    ];
                     for (c, sign) in [(0, 1.0), (1, mx), (2, 1.0)] {
                         for r in 0..3 {
                             wd[r][c] += sign * cols[c][r] / surf.weights[j];
@@ -383,18 +449,31 @@ mod tests {
                     for c in 0..3 {
                         let (row, col) = (3 * i + r, 3 * j + c);
                         let want = if hs.free[row] && hs.free[col] { wd[r][c] } else { 0.0 };
-                        assert!((w[(row, col)] - want).abs() <= 1e-11 * scale, "W[{row},{col}] = {} vs {want}", w[(row, col)]);
+                        assert!(
+                            (w[(row, col)] - want).abs() <= 1e-11 * scale,
+                            "W[{row},{col}] = {} vs {want}",
+                            w[(row, col)]
+                        );
                     }
                 }
             }
         }
-        let uni = ContactSurface::half_space([[0.0, 0.05], [0.0, 0.05]], [5, 5], crate::surface::Profile::Flat, [true, true]).unwrap();
+        let uni = ContactSurface::half_space(
+            [[0.0, 0.05], [0.0, 0.05]],
+            [5, 5],
+            crate::surface::Profile::Flat,
+            [true, true],
+        )
+        .unwrap();
         let hs = HalfSpace::new(&uni, Constants::of(mat), [true, true], Choice::Dense).unwrap();
         let Storage::Dense(w) = &hs.storage else { unreachable!() };
         let inner = |r: usize| (r / 3) % 6 < 5 && (r / 3) / 6 < 5;
         for r in (0..w.nrows()).filter(|&r| inner(r)) {
             for c in (0..r).filter(|&c| inner(c)) {
-                assert!((w[(r, c)] - w[(c, r)]).abs() <= 1e-10 * w[(0, 0)], "W[{r},{c}] not symmetric");
+                assert!(
+                    (w[(r, c)] - w[(c, r)]).abs() <= 1e-10 * w[(0, 0)],
+                    "W[{r},{c}] not symmetric"
+                );
             }
         }
     }
@@ -413,14 +492,26 @@ mod tests {
                 let y = y0 + (y1 - y0) * (b as f64 + 0.5) / m as f64;
                 let (xi, eta) = (px - x, py - y);
                 let r = xi.hypot(eta);
-                let f = [1.0 / r, xi * xi / r.powi(3), eta * eta / r.powi(3), xi * eta / r.powi(3), xi / (r * r), eta / (r * r)];
+                let f = [
+                    1.0 / r,
+                    xi * xi / r.powi(3),
+                    eta * eta / r.powi(3),
+                    xi * eta / r.powi(3),
+                    xi / (r * r),
+                    eta / (r * r),
+                ];
                 for k in 0..6 {
                     q[k] += f[k] * (x1 - x0) * (y1 - y0) / (m * m) as f64;
                 }
             }
         }
         for k in 0..6 {
-            assert!((exact[k] - q[k]).abs() <= 1e-5 * exact[k].abs().max(1e-3), "kernel {k}: {} vs {}", exact[k], q[k]);
+            assert!(
+                (exact[k] - q[k]).abs() <= 1e-5 * exact[k].abs().max(1e-3),
+                "kernel {k}: {} vs {}",
+                exact[k],
+                q[k]
+            );
         }
         // The self-influence of a square: ∫∫ 1/ρ over [-h, h]^2 from its centre is 8 h asinh(1).
         let s = rectangle(0.0, 0.0, -1.0, 1.0, -1.0, 1.0);

@@ -44,7 +44,9 @@ impl PeriodicOperator {
         let zero = Complex64::new(0.0, 0.0);
         let mut kernels: [Vec<Complex64>; 6] = std::array::from_fn(|_| vec![zero; n]);
         let two_pi = 2.0 * std::f64::consts::PI;
-        let wave = |k: usize, len: usize, l: f64| two_pi * (if 2 * k < len { k as f64 } else { k as f64 - len as f64 }) / l;
+        let wave = |k: usize, len: usize, l: f64| {
+            two_pi * (if 2 * k < len { k as f64 } else { k as f64 - len as f64 }) / l
+        };
         let norm = 1.0 / (n as f64 * area);
         for b in 0..ny {
             for a in 0..nx {
@@ -127,7 +129,8 @@ impl PeriodicOperator {
             let k = &self.kernels[c];
             let floor = 1e-3 * k.iter().fold(0.0f64, |m, v| m.max(v.norm()));
             for f in 0..n {
-                let kf = if f == 0 { self.diagonal[c][c] / n as f64 } else { k[f].norm().max(floor) };
+                let kf =
+                    if f == 0 { self.diagonal[c][c] / n as f64 } else { k[f].norm().max(floor) };
                 g[f] *= scale / kf;
             }
             self.transform(g, false);

@@ -74,33 +74,56 @@ impl Frozen {
     pub fn read(r: &mut Reader, n_nodes: usize, max_balance: usize) -> Result<Frozen> {
         let nodes = r.count("a Newton system's nodes", n_nodes)?;
         if nodes != n_nodes {
-            return invalid!("checkpoint: a Newton system of {nodes} nodes for {n_nodes} contact nodes");
+            return invalid!(
+                "checkpoint: a Newton system of {nodes} nodes for {n_nodes} contact nodes"
+            );
         }
         let balance_rows = r.count("a Newton system's balance rows", max_balance)?;
         let reduced = r.count("a Newton system's form", 1)? == 1;
         let mut jac = Vec::with_capacity(nodes);
         for _ in 0..nodes {
-            let (a, b) = (r.f64s("a Newton system's A block", 9)?, r.f64s("a Newton system's B block", 9)?);
-            jac.push(Jacobian { a: std::array::from_fn(|i| std::array::from_fn(|j| a[3 * i + j])), b: std::array::from_fn(|i| std::array::from_fn(|j| b[3 * i + j])) });
+            let (a, b) =
+                (r.f64s("a Newton system's A block", 9)?, r.f64s("a Newton system's B block", 9)?);
+            jac.push(Jacobian {
+                a: std::array::from_fn(|i| std::array::from_fn(|j| a[3 * i + j])),
+                b: std::array::from_fn(|i| std::array::from_fn(|j| b[3 * i + j])),
+            });
         }
         const KINDS: [Row; 4] = [Row::Constrained, Row::Trivial, Row::Compliance, Row::Other];
-        let rows = (0..3 * nodes).map(|_| Ok(KINDS[r.count("a Newton system's row kind", 3)?])).collect::<Result<Vec<Row>>>()?;
+        let rows = (0..3 * nodes)
+            .map(|_| Ok(KINDS[r.count("a Newton system's row kind", 3)?]))
+            .collect::<Result<Vec<Row>>>()?;
         let k = r.count("a Newton system's size", 3 * nodes + balance_rows)?;
         let count = |kinds: &[Row]| rows.iter().filter(|r| kinds.contains(r)).count();
-        let expected = balance_rows + if reduced { count(&[Row::Trivial, Row::Other]) } else { count(&[Row::Compliance, Row::Other]) };
+        let expected = balance_rows
+            + if reduced {
+                count(&[Row::Trivial, Row::Other])
+            } else {
+                count(&[Row::Compliance, Row::Other])
+            };
         if k != expected {
-            return invalid!("checkpoint: a Newton system of {k} rows where its row kinds give {expected}");
+            return invalid!(
+                "checkpoint: a Newton system of {k} rows where its row kinds give {expected}"
+            );
         }
         let mut factors = Mat::<f64>::zeros(k, k);
         for col in 0..k {
             factors.col_as_slice_mut(col).copy_from_slice(&r.f64s("a Newton system's factors", k)?);
         }
-        let perm = (0..2 * k).map(|_| r.count("a Newton system's row permutation", k.saturating_sub(1))).collect::<Result<Vec<usize>>>()?;
+        let perm = (0..2 * k)
+            .map(|_| r.count("a Newton system's row permutation", k.saturating_sub(1)))
+            .collect::<Result<Vec<usize>>>()?;
         let (fwd, bwd) = perm.split_at(k);
         if (0..k).any(|i| bwd[fwd[i]] != i) {
             return invalid!("checkpoint: a Newton system's row permutation is not one");
         }
-        Ok(Frozen { jac, rows, reduced, balance_rows, lu: Lu { factors, fwd: fwd.to_vec(), bwd: bwd.to_vec() } })
+        Ok(Frozen {
+            jac,
+            rows,
+            reduced,
+            balance_rows,
+            lu: Lu { factors, fwd: fwd.to_vec(), bwd: bwd.to_vec() },
+        })
     }
 }
 
@@ -123,23 +146,42 @@ pub struct Workspace {
 
 impl Default for Workspace {
     fn default() -> Self {
-        Workspace { z: vec![], forcing: 1e-12, krylov_iterations: 0, du: None, factored: None, jac: vec![], rows: vec![], active: vec![], rhs: Mat::zeros(0, 0) }
+        Workspace {
+            z: vec![],
+            forcing: 1e-12,
+            krylov_iterations: 0,
+            du: None,
+            factored: None,
+            jac: vec![],
+            rows: vec![],
+            active: vec![],
+            rhs: Mat::zeros(0, 0),
+        }
     }
 }
 
 impl Workspace {
     /// J's node blocks at `x` and the kinds of its rows (`arrange`).
-    fn linearise(&mut self, laws: &[NodeLaw], inc: &Increment, x: &[f64], u: &[f64], evals: &Evaluations) {
+    fn linearise(
+        &mut self,
+        laws: &[NodeLaw],
+        inc: &Increment,
+        x: &[f64],
+        u: &[f64],
+        evals: &Evaluations,
+    ) {
         self.jac.clear();
         self.rows.clear();
         for (i, law) in laws.iter().enumerate() {
             let q = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
             let j = law.jacobian(q, inc.slip(u, i), &evals.nodes[i]);
-            self.rows.extend((0..3).map(|k| match (law.free[k], j.is_trivial_row(k), j.is_compliance_row(k)) {
-                (false, _, _) => Row::Constrained,
-                (true, true, _) => Row::Trivial,
-                (true, false, true) => Row::Compliance,
-                (true, false, false) => Row::Other,
+            self.rows.extend((0..3).map(|k| {
+                match (law.free[k], j.is_trivial_row(k), j.is_compliance_row(k)) {
+                    (false, _, _) => Row::Constrained,
+                    (true, true, _) => Row::Trivial,
+                    (true, false, true) => Row::Compliance,
+                    (true, false, false) => Row::Other,
+                }
             }));
             self.jac.push(j);
         }
@@ -163,7 +205,15 @@ impl Workspace {
     }
 
     /// Computes `z` (in `self.z`, length `3 n_c + n_rigid`); returns the number of active rows.
-    pub fn direction(&mut self, c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &[f64], u: &[f64], evals: &Evaluations) -> usize {
+    pub fn direction(
+        &mut self,
+        c: Compliance,
+        laws: &[NodeLaw],
+        inc: &Increment,
+        x: &[f64],
+        u: &[f64],
+        evals: &Evaluations,
+    ) -> usize {
         self.linearise(laws, inc, x, u, evals);
         let (na, m) = (self.active.len(), inc.balance.len());
         if na + m > 0 && c.w.dense().is_none() {
@@ -194,10 +244,18 @@ impl Workspace {
 
     /// The dense direction, reduced through `v = W^-1` or on `J_NN`, with the factors
     /// `lu` of that system or (None) factoring it.
-    fn solve_dense(&mut self, c: Compliance, reduce: Option<&Mat<f64>>, evals: &Evaluations, m: usize, lu: Option<&Lu>) {
+    fn solve_dense(
+        &mut self,
+        c: Compliance,
+        reduce: Option<&Mat<f64>>,
+        evals: &Evaluations,
+        m: usize,
+        lu: Option<&Lu>,
+    ) {
         let n = 3 * self.jac.len();
         // The last factors' storage holds the new system.
-        let mut jnn = if lu.is_none() { self.factored.take().map(|f| f.lu.factors) } else { None }.unwrap_or_else(|| Mat::zeros(0, 0));
+        let mut jnn = if lu.is_none() { self.factored.take().map(|f| f.lu.factors) } else { None }
+            .unwrap_or_else(|| Mat::zeros(0, 0));
         if let Some(v) = reduce {
             let y = self.reduced(c, v, evals, m, lu.is_none().then_some(&mut jnn));
             let sol = match lu {
@@ -210,10 +268,12 @@ impl Workspace {
             let na = self.active.len();
             let zn = match lu {
                 Some(lu) => lu.solve(self.rhs.as_ref()),
-                None if na + m > ITERATIVE_ROWS && m == 0 => match block_jacobi_gmres(&jnn, &self.rhs, &self.active) {
-                    Some(z) => Mat::from_fn(na, 1, |r, _| z[r]),
-                    None => self.factor(jnn, false, m),
-                },
+                None if na + m > ITERATIVE_ROWS && m == 0 => {
+                    match block_jacobi_gmres(&jnn, &self.rhs, &self.active) {
+                        Some(z) => Mat::from_fn(na, 1, |r, _| z[r]),
+                        None => self.factor(jnn, false, m),
+                    }
+                }
                 None => self.factor(jnn, false, m),
             };
             for (ra, &row) in self.active.iter().enumerate() {
@@ -230,8 +290,15 @@ impl Workspace {
         let lu = Lu::factor(jnn);
         let sol = lu.solve(self.rhs.as_ref());
         // Singular factors are of no use later (and a checkpoint holds finite reals only).
-        let finite = (0..lu.factors.ncols()).all(|col| lu.factors.col_as_slice(col).iter().all(|v| v.is_finite()));
-        self.factored = finite.then(|| Frozen { jac: self.jac.clone(), rows: self.rows.clone(), reduced, balance_rows: m, lu });
+        let finite = (0..lu.factors.ncols())
+            .all(|col| lu.factors.col_as_slice(col).iter().all(|v| v.is_finite()));
+        self.factored = finite.then(|| Frozen {
+            jac: self.jac.clone(),
+            rows: self.rows.clone(),
+            reduced,
+            balance_rows: m,
+            lu,
+        });
         sol
     }
 
@@ -250,7 +317,14 @@ impl Workspace {
     /// when most nodes stick, as on the paper's block. Sets `rhs`, and the system in
     /// `jnn` when given; returns the known y, which `reduced_back` completes with the
     /// solution and takes to `z`.
-    fn reduced(&mut self, c: Compliance, v: &Mat<f64>, evals: &Evaluations, m: usize, jnn: Option<&mut Mat<f64>>) -> Vec<f64> {
+    fn reduced(
+        &mut self,
+        c: Compliance,
+        v: &Mat<f64>,
+        evals: &Evaluations,
+        m: usize,
+        jnn: Option<&mut Mat<f64>>,
+    ) -> Vec<f64> {
         let jac = &self.jac;
         let n = 3 * jac.len();
         let h = |r: usize| evals.nodes[r / 3].h[r % 3];
@@ -277,7 +351,13 @@ impl Workspace {
         // the others: weights of the node's three z components.
         let weights: Vec<[f64; 3]> = unknown
             .iter()
-            .map(|&r| if self.rows[r] == Row::Trivial { std::array::from_fn(|c| (c == r % 3) as u8 as f64) } else { jac[r / 3].b[r % 3] })
+            .map(|&r| {
+                if self.rows[r] == Row::Trivial {
+                    std::array::from_fn(|c| (c == r % 3) as u8 as f64)
+                } else {
+                    jac[r / 3].b[r % 3]
+                }
+            })
             .collect();
         for (ra, (&r, wr)) in unknown.iter().zip(&weights).enumerate() {
             let trivial = self.rows[r] == Row::Trivial;
@@ -287,7 +367,8 @@ impl Workspace {
             }
             if !trivial {
                 // - A y: the known y of the row's own node.
-                for (c3, &ac) in jac[r / 3].a[r % 3].iter().enumerate().filter(|(_, a)| **a != 0.0) {
+                for (c3, &ac) in jac[r / 3].a[r % 3].iter().enumerate().filter(|(_, a)| **a != 0.0)
+                {
                     if place[3 * (r / 3) + c3] == usize::MAX {
                         rhs += ac * y[3 * (r / 3) + c3];
                     }
@@ -297,7 +378,8 @@ impl Workspace {
         }
         // Balance rows: G^T z_P = Γ^T y + Λ z_α = -h_b.
         for mode in 0..m {
-            self.rhs[(ku + mode, 0)] = -evals.balance[mode] - (0..n).map(|r| gamma[(r, mode)] * y[r]).sum::<f64>();
+            self.rhs[(ku + mode, 0)] =
+                -evals.balance[mode] - (0..n).map(|r| gamma[(r, mode)] * y[r]).sum::<f64>();
         }
         let Some(jnn) = jnn else { return y };
         jnn.resize_with(k, k, |_, _| 0.0);
@@ -342,7 +424,14 @@ impl Workspace {
 
     /// `z` from the known `y` and the reduced system's solution `sol` (the unknown y
     /// rows, then `z_α`).
-    fn reduced_back(&mut self, c: Compliance, v: &Mat<f64>, mut y: Vec<f64>, sol: &Mat<f64>, m: usize) {
+    fn reduced_back(
+        &mut self,
+        c: Compliance,
+        v: &Mat<f64>,
+        mut y: Vec<f64>,
+        sol: &Mat<f64>,
+        m: usize,
+    ) {
         let n = 3 * self.jac.len();
         let ku = sol.nrows() - m;
         let unknown = (0..n).filter(|&r| matches!(self.rows[r], Row::Trivial | Row::Other));
@@ -352,7 +441,9 @@ impl Workspace {
         self.du = Some(y.iter().map(|v| -v).collect());
         for mode in 0..m {
             self.z[n + mode] = sol[(ku + mode, 0)];
-            y.iter_mut().zip(c.g.col_as_slice(mode)).for_each(|(yr, g)| *yr += g * sol[(ku + mode, 0)]);
+            y.iter_mut()
+                .zip(c.g.col_as_slice(mode))
+                .for_each(|(yr, g)| *yr += g * sol[(ku + mode, 0)]);
         }
         let z = product(v.as_ref(), MatRef::from_column_major_slice(&y, n, 1));
         for (r, &kind) in self.rows.iter().enumerate() {
@@ -364,7 +455,13 @@ impl Workspace {
 
     /// `J_NN z_N = -H_N - J_NT z_T` with the trivial part `z_T` already in `z`: sets
     /// `rhs`, and `J_NN` in `jnn` when given.
-    fn assemble(&mut self, c: Compliance, evals: &Evaluations, m: usize, jnn: Option<&mut Mat<f64>>) {
+    fn assemble(
+        &mut self,
+        c: Compliance,
+        evals: &Evaluations,
+        m: usize,
+        jnn: Option<&mut Mat<f64>>,
+    ) {
         let (active, jac, z) = (&self.active, &self.jac, &self.z);
         let na = active.len();
         let n = jac.len() * 3;
@@ -397,7 +494,8 @@ impl Workspace {
                 }
             }
             for mode in 0..m {
-                jnn[(ra, na + mode)] = (0..3).map(|col| j.a[kk][col] * c.g[(3 * i + col, mode)]).sum();
+                jnn[(ra, na + mode)] =
+                    (0..3).map(|col| j.a[kk][col] * c.g[(3 * i + col, mode)]).sum();
             }
         }
         // -A W on the active columns, column by column (W and J_NN are column-major).
@@ -437,7 +535,12 @@ impl Workspace {
             .map(|&row| {
                 let (i, kk) = (row / 3, row % 3);
                 let j = &jac[i];
-                -evals.nodes[i].h[kk] - (0..3).map(|col| j.b[kk][col] * self.z[3 * i + col] + j.a[kk][col] * du_t[3 * i + col]).sum::<f64>()
+                -evals.nodes[i].h[kk]
+                    - (0..3)
+                        .map(|col| {
+                            j.b[kk][col] * self.z[3 * i + col] + j.a[kk][col] * du_t[3 * i + col]
+                        })
+                        .sum::<f64>()
             })
             .collect();
         for mode in 0..m {
@@ -462,10 +565,12 @@ impl Workspace {
                 for a in 0..l {
                     for b in 0..l {
                         let (ra, cb) = (active[s + a] % 3, active[s + b] % 3);
-                        m[(a, b)] = j.b[ra][cb] - (0..3).map(|k| j.a[ra][k] * wii[k][cb]).sum::<f64>();
+                        m[(a, b)] =
+                            j.b[ra][cb] - (0..3).map(|k| j.a[ra][k] * wii[k][cb]).sum::<f64>();
                     }
                 }
-                let inv = m.try_inverse().unwrap_or_else(|| nalgebra::Matrix3::from_element(f64::NAN));
+                let inv =
+                    m.try_inverse().unwrap_or_else(|| nalgebra::Matrix3::from_element(f64::NAN));
                 std::array::from_fn(|a| std::array::from_fn(|b| inv[(a, b)]))
             })
             .collect();
@@ -512,9 +617,21 @@ impl Workspace {
         };
         // The border: the columns A G on the active rows, the rows G^T.
         let ag: Vec<Vec<f64>> = (0..m)
-            .map(|mode| active.iter().map(|&row| (0..3).map(|col| jac[row / 3].a[row % 3][col] * c.g[(3 * (row / 3) + col, mode)]).sum()).collect())
+            .map(|mode| {
+                active
+                    .iter()
+                    .map(|&row| {
+                        (0..3)
+                            .map(|col| {
+                                jac[row / 3].a[row % 3][col] * c.g[(3 * (row / 3) + col, mode)]
+                            })
+                            .sum()
+                    })
+                    .collect()
+            })
             .collect();
-        let gt: Vec<Vec<f64>> = (0..m).map(|mode| active.iter().map(|&row| c.g[(row, mode)]).collect()).collect();
+        let gt: Vec<Vec<f64>> =
+            (0..m).map(|mode| active.iter().map(|&row| c.g[(row, mode)]).collect()).collect();
         let border = super::gmres::Bordered::new(ag, gt, &contact_rows);
         let precondition = |v: &[f64], out: &mut [f64]| border.apply(v, out, &contact_rows);
         let buffers = std::cell::RefCell::new((vec![0.0; n], vec![0.0; n]));
@@ -534,7 +651,9 @@ impl Workspace {
             for (r, &row) in active.iter().enumerate() {
                 let (i, kk) = (row / 3, row % 3);
                 let j = &jac[i];
-                out[r] = (0..3).map(|col| j.b[kk][col] * zf[3 * i + col] + j.a[kk][col] * wz[3 * i + col]).sum();
+                out[r] = (0..3)
+                    .map(|col| j.b[kk][col] * zf[3 * i + col] + j.a[kk][col] * wz[3 * i + col])
+                    .sum();
             }
             for mode in 0..m {
                 out[na + mode] = (0..na).map(|r| c.g[(active[r], mode)] * v[r]).sum();
@@ -570,9 +689,17 @@ fn block_jacobi_gmres(j: &Mat<f64>, rhs: &Mat<f64>, active: &[usize]) -> Option<
     }
     let inverses: Vec<Mat<f64>> = blocks
         .iter()
-        .map(|&(s, l)| super::lu_solve(Mat::from_fn(l, l, |a, c| j[(s + a, s + c)]).as_mut(), Mat::<f64>::identity(l, l).as_ref()))
+        .map(|&(s, l)| {
+            super::lu_solve(
+                Mat::from_fn(l, l, |a, c| j[(s + a, s + c)]).as_mut(),
+                Mat::<f64>::identity(l, l).as_ref(),
+            )
+        })
         .collect();
-    if inverses.iter().any(|m| (0..m.nrows()).any(|a| (0..m.ncols()).any(|c| !m[(a, c)].is_finite()))) {
+    if inverses
+        .iter()
+        .any(|m| (0..m.nrows()).any(|a| (0..m.ncols()).any(|c| !m[(a, c)].is_finite())))
+    {
         return None;
     }
     let precondition = |v: &[f64], out: &mut [f64]| {
@@ -619,11 +746,21 @@ mod tests {
 
     impl Case {
         fn inc(&self) -> Increment<'_> {
-            Increment { u_ext: &self.u_ext, balance: &self.balance, gap: &self.gap, slip_ref: &self.slip_ref, trial_t: &self.trial_t }
+            Increment {
+                u_ext: &self.u_ext,
+                balance: &self.balance,
+                gap: &self.gap,
+                slip_ref: &self.slip_ref,
+                trial_t: &self.trial_t,
+            }
         }
         /// With or without `V = W^-1` (the reduced or the `J_NN` direction).
         fn compliance(&self, inverse: bool) -> Compliance<'_> {
-            Compliance { w: Operator::Dense(&self.w), g: &self.g, w_inverse: inverse.then_some(&self.v) }
+            Compliance {
+                w: Operator::Dense(&self.w),
+                g: &self.g,
+                w_inverse: inverse.then_some(&self.v),
+            }
         }
     }
 
@@ -632,7 +769,9 @@ mod tests {
         let nc = 3 + (seed % 10) as usize;
         let n = 3 * nc;
         let m = (seed % 3) as usize;
-        let free: Vec<bool> = (0..n).map(|r| !(r % 3 == 1 && (r / 3) % 4 == 0) && !(r % 3 == 2 && (r / 3) % 5 == 1)).collect();
+        let free: Vec<bool> = (0..n)
+            .map(|r| !(r % 3 == 1 && (r / 3) % 4 == 0) && !(r % 3 == 2 && (r / 3) % 5 == 1))
+            .collect();
         let b = Mat::<f64>::from_fn(n, n, |_, _| rng.next());
         let mut w = (&b * b.transpose()) * 1e-12;
         for r in 0..n {
@@ -645,28 +784,63 @@ mod tests {
         }
         // Rigid modes with displacements of W's order per unit amplitude, so that J is
         // well conditioned and the two directions can be compared entry by entry.
-        let g = Mat::<f64>::from_fn(n, m, |r, _| 1e-11 * if free[r] && r % 3 == 0 { 1.0 + 0.3 * rng.next() } else if free[r] { 0.1 * rng.next() } else { 0.0 });
+        let g = Mat::<f64>::from_fn(n, m, |r, _| {
+            1e-11
+                * if free[r] && r % 3 == 0 {
+                    1.0 + 0.3 * rng.next()
+                } else if free[r] {
+                    0.1 * rng.next()
+                } else {
+                    0.0
+                }
+        });
         let mu = [0.0, 0.3, 0.8][(seed % 3) as usize];
         let kappa = if seed % 2 == 0 { 0.0 } else { 1e-9 };
-        let formulation = if seed % 7 == 3 { Formulation::Penalty } else { Formulation::AugmentedLagrangian };
+        let formulation =
+            if seed % 7 == 3 { Formulation::Penalty } else { Formulation::AugmentedLagrangian };
         let laws: Vec<NodeLaw> = (0..nc)
-            .map(|i| NodeLaw { r: 1e12 * (1.0 + rng.next().abs()), mu, kappa, wear_per_slip: 0.0, free: [free[3 * i], free[3 * i + 1], free[3 * i + 2]], formulation })
+            .map(|i| NodeLaw {
+                r: 1e12 * (1.0 + rng.next().abs()),
+                mu,
+                kappa,
+                wear_per_slip: 0.0,
+                free: [free[3 * i], free[3 * i + 1], free[3 * i + 2]],
+                formulation,
+            })
             .collect();
         // Normal approaches of 1e-5 m (most nodes in contact, some open), forces of 1e5 N.
-        let u_ext: Vec<f64> = (0..n).map(|r| if r % 3 == 0 { 1e-5 * (0.5 + rng.next()) } else { 1e-6 * rng.next() }).collect();
+        let u_ext: Vec<f64> = (0..n)
+            .map(|r| if r % 3 == 0 { 1e-5 * (0.5 + rng.next()) } else { 1e-6 * rng.next() })
+            .collect();
         let gap: Vec<f64> = (0..nc).map(|_| 1e-6 * rng.next()).collect();
-        let trial_t: Vec<[f64; 2]> = (0..nc).map(|_| [1e4 * rng.next(), 1e4 * rng.next()]).collect();
+        let trial_t: Vec<[f64; 2]> =
+            (0..nc).map(|_| [1e4 * rng.next(), 1e4 * rng.next()]).collect();
         let balance: Vec<f64> = (0..m).map(|_| 1e-6 * rng.next()).collect();
-        let x: Vec<f64> = (0..n + m).map(|r| if r < n && r % 3 == 0 { 1e5 * (0.8 + rng.next()) } else { 2e4 * rng.next() }).collect();
-        let u = contact_displacement(Compliance { w: Operator::Dense(&w), g: &g, w_inverse: None }, &u_ext, &x);
+        let x: Vec<f64> = (0..n + m)
+            .map(|r| if r < n && r % 3 == 0 { 1e5 * (0.8 + rng.next()) } else { 2e4 * rng.next() })
+            .collect();
+        let u = contact_displacement(
+            Compliance { w: Operator::Dense(&w), g: &g, w_inverse: None },
+            &u_ext,
+            &x,
+        );
         // Two nodes in three nearly at their reference (stick likely), the others slipping.
         let slip_ref: Vec<[f64; 2]> = (0..nc)
-            .map(|i| if i % 3 == 0 { [1e-6 * rng.next(), 1e-6 * rng.next()] } else { [u[3 * i + 1] + 1e-9 * rng.next(), u[3 * i + 2] + 1e-9 * rng.next()] })
+            .map(|i| {
+                if i % 3 == 0 {
+                    [1e-6 * rng.next(), 1e-6 * rng.next()]
+                } else {
+                    [u[3 * i + 1] + 1e-9 * rng.next(), u[3 * i + 2] + 1e-9 * rng.next()]
+                }
+            })
             .collect();
         let v = {
             use faer::linalg::solvers::DenseSolveCore;
             let idx: Vec<usize> = (0..n).filter(|&r| free[r]).collect();
-            let inv = Mat::from_fn(idx.len(), idx.len(), |a, b| w[(idx[a], idx[b])]).llt(faer::Side::Lower).unwrap().inverse();
+            let inv = Mat::from_fn(idx.len(), idx.len(), |a, b| w[(idx[a], idx[b])])
+                .llt(faer::Side::Lower)
+                .unwrap()
+                .inverse();
             let mut v = Mat::<f64>::zeros(n, n);
             for (a, &ra) in idx.iter().enumerate() {
                 for (bb, &rb) in idx.iter().enumerate() {
@@ -721,22 +895,39 @@ mod tests {
                 for r in (0..n).filter(|&r| free[r]) {
                     let (i, k, j) = (r / 3, r % 3, &ws.jac[r / 3]);
                     let h = evals.nodes[i].h[k];
-                    let res = (0..3).map(|c| j.b[k][c] * z[3 * i + c] + j.a[k][c] * du[3 * i + c]).sum::<f64>() + h;
-                    let size = (0..3).map(|c| (j.b[k][c] * z[3 * i + c]).abs() + (j.a[k][c]).abs() * du_size[3 * i + c]).sum::<f64>() + h.abs();
+                    let res = (0..3)
+                        .map(|c| j.b[k][c] * z[3 * i + c] + j.a[k][c] * du[3 * i + c])
+                        .sum::<f64>()
+                        + h;
+                    let size = (0..3)
+                        .map(|c| {
+                            (j.b[k][c] * z[3 * i + c]).abs()
+                                + (j.a[k][c]).abs() * du_size[3 * i + c]
+                        })
+                        .sum::<f64>()
+                        + h.abs();
                     worst = worst.max(res.abs() / size.max(f64::MIN_POSITIVE));
                 }
                 for mode in 0..m {
-                    let res = (0..n).map(|r| g[(r, mode)] * z[r]).sum::<f64>() + evals.balance[mode];
-                    let size = (0..n).map(|r| (g[(r, mode)] * z[r]).abs()).sum::<f64>() + evals.balance[mode].abs();
+                    let res =
+                        (0..n).map(|r| g[(r, mode)] * z[r]).sum::<f64>() + evals.balance[mode];
+                    let size = (0..n).map(|r| (g[(r, mode)] * z[r]).abs()).sum::<f64>()
+                        + evals.balance[mode].abs();
                     worst = worst.max(res.abs() / size.max(f64::MIN_POSITIVE));
                 }
                 worst
             };
             let (b1, b2) = (backward(&z1), backward(&ws.z));
-            assert!(b1 <= 1e-10 && b2 <= 1e-10, "seed {seed}: backward errors direct {b1:e}, reduced {b2:e}");
+            assert!(
+                b1 <= 1e-10 && b2 <= 1e-10,
+                "seed {seed}: backward errors direct {b1:e}, reduced {b2:e}"
+            );
             let scale = z1.iter().map(|v| v * v).sum::<f64>().sqrt();
             let diff = z1.iter().zip(&ws.z).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
-            assert!(diff <= 1e-10 * scale, "seed {seed}: |z_reduced - z_direct| = {diff:e}, |z| = {scale:e}");
+            assert!(
+                diff <= 1e-10 * scale,
+                "seed {seed}: |z_reduced - z_direct| = {diff:e}, |z| = {scale:e}"
+            );
             worst_backward = worst_backward.max(b2);
             worst_forward = worst_forward.max(diff / scale);
         }
@@ -762,9 +953,13 @@ mod tests {
                 let Some(frozen) = ws.factored.take() else { continue };
                 factored += 1;
                 let mut chord = Workspace::default();
-                assert!(chord.chord(&frozen, c, &evals), "seed {seed}: the chord refused its own system");
+                assert!(
+                    chord.chord(&frozen, c, &evals),
+                    "seed {seed}: the chord refused its own system"
+                );
                 let scale = ws.z.iter().map(|v| v * v).sum::<f64>().sqrt();
-                let diff = ws.z.iter().zip(&chord.z).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+                let diff =
+                    ws.z.iter().zip(&chord.z).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
                 assert!(diff <= 1e-13 * scale, "seed {seed}, inverse {inverse}: |z_chord - z_newton| = {diff:e} of |z| = {scale:e}");
                 assert_eq!(ws.du.is_some(), chord.du.is_some(), "seed {seed}");
             }
@@ -788,27 +983,42 @@ mod tests {
             let mut cs = case(seed);
             let c = cs.compliance(seed % 2 == 1);
             let mut x0 = cs.x.clone();
-            let Ok(first) = crate::newton::solve(c, &cs.laws, &cs.inc(), &mut x0, &opts, None) else { continue };
+            let Ok(first) = crate::newton::solve(c, &cs.laws, &cs.inc(), &mut x0, &opts, None)
+            else {
+                continue;
+            };
             let Some(frozen) = first.jacobian else { continue };
             let mut rng = Lcg(seed + 17);
             for g in cs.gap.iter_mut() {
                 *g += 2e-8 * rng.next();
             }
-            let c = Compliance { w: Operator::Dense(&cs.w), g: &cs.g, w_inverse: (seed % 2 == 1).then_some(&cs.v) };
+            let c = Compliance {
+                w: Operator::Dense(&cs.w),
+                g: &cs.g,
+                w_inverse: (seed % 2 == 1).then_some(&cs.v),
+            };
             let (mut xn, mut xc) = (x0.clone(), x0.clone());
             let newton = crate::newton::solve(c, &cs.laws, &cs.inc(), &mut xn, &opts, None);
             let chord = crate::newton::solve(c, &cs.laws, &cs.inc(), &mut xc, &opts, Some(&frozen));
             let Ok(_) = newton else { continue };
-            let ch = chord.unwrap_or_else(|f| panic!("seed {seed}: Newton converged, with chord steps it did not: {f}"));
+            let ch = chord.unwrap_or_else(|f| {
+                panic!("seed {seed}: Newton converged, with chord steps it did not: {f}")
+            });
             converged += 1;
             with_chords += (ch.report.chord_steps > 0) as usize;
             let pn = xn.iter().map(|v| v * v).sum::<f64>().sqrt();
             let diff = xn.iter().zip(&xc).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
-            assert!(diff <= 1e-9 * pn, "seed {seed}: the solutions differ by {diff:e} of |P| = {pn:e}");
+            assert!(
+                diff <= 1e-9 * pn,
+                "seed {seed}: the solutions differ by {diff:e} of |P| = {pn:e}"
+            );
             worst = worst.max(diff / pn);
         }
         eprintln!("chord steps: {with_chords} of {converged} converged cases; worst difference {worst:e} of |P|");
-        assert!(converged >= 50 && 2 * with_chords >= converged, "{converged} cases converged, {with_chords} with chord steps");
+        assert!(
+            converged >= 50 && 2 * with_chords >= converged,
+            "{converged} cases converged, {with_chords} with chord steps"
+        );
     }
 
     /// Property (100 seeded cases of `case`): a factored system written into a checkpoint
@@ -838,8 +1048,13 @@ mod tests {
             r.end().unwrap();
             let (mut a, mut b) = (Workspace::default(), Workspace::default());
             assert!(a.chord(&frozen, c, &evals) && b.chord(&back, c, &evals));
-            assert!(a.z.iter().zip(&b.z).all(|(x, y)| x.to_bits() == y.to_bits()), "seed {seed}: the read system steps otherwise");
-            let refusal = |bytes: &[u8], nodes: usize| match Reader::open(bytes, Kind::Run, 7).and_then(|mut r| Frozen::read(&mut r, nodes, 2)) {
+            assert!(
+                a.z.iter().zip(&b.z).all(|(x, y)| x.to_bits() == y.to_bits()),
+                "seed {seed}: the read system steps otherwise"
+            );
+            let refusal = |bytes: &[u8], nodes: usize| match Reader::open(bytes, Kind::Run, 7)
+                .and_then(|mut r| Frozen::read(&mut r, nodes, 2))
+            {
                 Ok(_) => panic!("seed {seed}: a bad system was read"),
                 Err(e) => e.to_string(),
             };

@@ -38,7 +38,12 @@ fn norm(a: &[f64]) -> f64 {
 }
 
 /// Solves `A x = b` from `x = 0`.
-pub fn gmres(apply: impl Fn(&[f64], &mut [f64]), precondition: impl Fn(&[f64], &mut [f64]), b: &[f64], params: GmresParams) -> GmresResult {
+pub fn gmres(
+    apply: impl Fn(&[f64], &mut [f64]),
+    precondition: impl Fn(&[f64], &mut [f64]),
+    b: &[f64],
+    params: GmresParams,
+) -> GmresResult {
     let k = b.len();
     let restart = params.restart.max(1);
     let b_norm = norm(b);
@@ -60,7 +65,12 @@ pub fn gmres(apply: impl Fn(&[f64], &mut [f64]), precondition: impl Fn(&[f64], &
     for _cycle in 0..params.max_cycles {
         let beta = residual(&x, &mut r);
         if beta <= params.tolerance * b_norm {
-            return GmresResult { x, iterations, relative_residual: beta / b_norm, converged: true };
+            return GmresResult {
+                x,
+                iterations,
+                relative_residual: beta / b_norm,
+                converged: true,
+            };
         }
         let mut v: Vec<Vec<f64>> = vec![r.iter().map(|ri| ri / beta).collect()];
         h.iter_mut().for_each(|x| *x = 0.0);
@@ -86,7 +96,12 @@ pub fn gmres(apply: impl Fn(&[f64], &mut [f64]), precondition: impl Fn(&[f64], &
             }
             let d = h[at(it, it)].hypot(h[at(it + 1, it)]);
             if d == 0.0 {
-                return GmresResult { x, iterations, relative_residual: f64::NAN, converged: false };
+                return GmresResult {
+                    x,
+                    iterations,
+                    relative_residual: f64::NAN,
+                    converged: false,
+                };
             }
             cs[it] = h[at(it, it)] / d;
             sn[it] = h[at(it + 1, it)] / d;
@@ -113,7 +128,12 @@ pub fn gmres(apply: impl Fn(&[f64], &mut [f64]), precondition: impl Fn(&[f64], &
         x.iter_mut().zip(&mz).for_each(|(xi, zi)| *xi += zi);
     }
     let rel = residual(&x, &mut r) / b_norm;
-    GmresResult { x, iterations, relative_residual: rel, converged: rel <= params.tolerance.max(1e-10) }
+    GmresResult {
+        x,
+        iterations,
+        relative_residual: rel,
+        converged: rel <= params.tolerance.max(1e-10),
+    }
 }
 
 #[cfg(test)]
@@ -129,14 +149,21 @@ mod tests {
         let j = Mat::<f64>::from_fn(k, k, |r, c| {
             let (x, y) = (r as f64 * 0.01, c as f64 * 0.01);
             let w = 1.0 / (0.005 + (x - y).abs());
-            if r == c { 2.0 + w } else { -0.3 * w }
+            if r == c {
+                2.0 + w
+            } else {
+                -0.3 * w
+            }
         });
         let b: Vec<f64> = (0..k).map(|r| (r as f64 * 0.37).sin()).collect();
-        let apply = |x: &[f64], y: &mut [f64]| (0..k).for_each(|r| y[r] = (0..k).map(|c| j[(r, c)] * x[c]).sum());
+        let apply = |x: &[f64], y: &mut [f64]| {
+            (0..k).for_each(|r| y[r] = (0..k).map(|c| j[(r, c)] * x[c]).sum())
+        };
         let precondition = |x: &[f64], y: &mut [f64]| (0..k).for_each(|r| y[r] = x[r] / j[(r, r)]);
         let res = gmres(apply, precondition, &b, GmresParams::default());
         assert!(res.converged && res.relative_residual <= 1e-11, "{res:?}");
-        let lu = crate::newton::lu_solve(j.clone().as_mut(), Mat::from_fn(k, 1, |r, _| b[r]).as_ref());
+        let lu =
+            crate::newton::lu_solve(j.clone().as_mut(), Mat::from_fn(k, 1, |r, _| b[r]).as_ref());
         let err = (0..k).map(|r| (res.x[r] - lu[(r, 0)]).abs()).fold(0.0, f64::max);
         let scale = (0..k).map(|r| lu[(r, 0)].abs()).fold(0.0, f64::max);
         assert!(err <= 1e-9 * scale, "{err} vs {scale}");
@@ -157,7 +184,11 @@ pub(crate) struct Bordered {
 
 impl Bordered {
     /// From the columns of `B` and `C` (length n each) and `m_apply(v, out)`: `out = M v`.
-    pub fn new(b: Vec<Vec<f64>>, c: Vec<Vec<f64>>, m_apply: impl Fn(&[f64], &mut [f64])) -> Bordered {
+    pub fn new(
+        b: Vec<Vec<f64>>,
+        c: Vec<Vec<f64>>,
+        m_apply: impl Fn(&[f64], &mut [f64]),
+    ) -> Bordered {
         let mb: Vec<Vec<f64>> = b
             .iter()
             .map(|col| {
@@ -168,7 +199,8 @@ impl Bordered {
             .collect();
         let m = mb.len();
         let s = nalgebra::DMatrix::<f64>::from_fn(m, m, |a, k| -dot(&c[a], &mb[k]));
-        let s_inverse = s.try_inverse().unwrap_or_else(|| nalgebra::DMatrix::from_element(m, m, f64::NAN));
+        let s_inverse =
+            s.try_inverse().unwrap_or_else(|| nalgebra::DMatrix::from_element(m, m, f64::NAN));
         Bordered { mb, c, s_inverse }
     }
 
@@ -184,7 +216,9 @@ impl Bordered {
         if self.mb.is_empty() {
             return;
         }
-        let t = nalgebra::DVector::<f64>::from_fn(self.mb.len(), |a, _| v[n + a] - dot(&self.c[a], &out[..n]));
+        let t = nalgebra::DVector::<f64>::from_fn(self.mb.len(), |a, _| {
+            v[n + a] - dot(&self.c[a], &out[..n])
+        });
         let y = &self.s_inverse * t;
         for (k, mbk) in self.mb.iter().enumerate() {
             for (o, x) in out[..n].iter_mut().zip(mbk) {

@@ -47,7 +47,15 @@ pub struct NewtonOptions {
 
 impl Default for NewtonOptions {
     fn default() -> Self {
-        NewtonOptions { tolerance: Tolerance::Relative(1e-10), max_iterations: 60, max_line_search: 22, beta: 0.9, gamma: 0.1, full_steps: false, chord_steps: true }
+        NewtonOptions {
+            tolerance: Tolerance::Relative(1e-10),
+            max_iterations: 60,
+            max_line_search: 22,
+            beta: 0.9,
+            gamma: 0.1,
+            full_steps: false,
+            chord_steps: true,
+        }
     }
 }
 
@@ -112,7 +120,14 @@ impl Increment<'_> {
 
 /// Evaluates `H` at `x = (P, α)` with contact displacements `u`: the contact rows per
 /// node and, per rigid mode, the balance row `G^T P - R^T F`.
-fn evaluate_all(laws: &[NodeLaw], c: Compliance, inc: &Increment, x: &[f64], u: &[f64], out: &mut Evaluations) {
+fn evaluate_all(
+    laws: &[NodeLaw],
+    c: Compliance,
+    inc: &Increment,
+    x: &[f64],
+    u: &[f64],
+    out: &mut Evaluations,
+) {
     out.nodes.clear();
     for (i, law) in laws.iter().enumerate() {
         let q = [x[3 * i], x[3 * i + 1], x[3 * i + 2]];
@@ -133,7 +148,13 @@ pub(crate) struct Evaluations {
 
 impl Evaluations {
     fn norm(&self) -> f64 {
-        self.nodes.iter().flat_map(|e| e.h).chain(self.balance.iter().copied()).map(|h| h * h).sum::<f64>().sqrt()
+        self.nodes
+            .iter()
+            .flat_map(|e| e.h)
+            .chain(self.balance.iter().copied())
+            .map(|h| h * h)
+            .sum::<f64>()
+            .sqrt()
     }
 }
 
@@ -180,20 +201,48 @@ fn lu_in_place(j: faer::MatMut<'_, f64>) -> (Vec<usize>, Vec<usize>) {
     use faer::dyn_stack::{MemBuffer, MemStack};
     let n = j.nrows();
     let (mut fwd, mut bwd) = (vec![0usize; n], vec![0usize; n]);
-    let mut mem = MemBuffer::new(faer::linalg::lu::partial_pivoting::factor::lu_in_place_scratch::<usize, f64>(n, n, faer::Par::Seq, Default::default()));
-    faer::linalg::lu::partial_pivoting::factor::lu_in_place(j, &mut fwd, &mut bwd, faer::Par::Seq, MemStack::new(&mut mem), Default::default());
+    let mut mem = MemBuffer::new(
+        faer::linalg::lu::partial_pivoting::factor::lu_in_place_scratch::<usize, f64>(
+            n,
+            n,
+            faer::Par::Seq,
+            Default::default(),
+        ),
+    );
+    faer::linalg::lu::partial_pivoting::factor::lu_in_place(
+        j,
+        &mut fwd,
+        &mut bwd,
+        faer::Par::Seq,
+        MemStack::new(&mut mem),
+        Default::default(),
+    );
     (fwd, bwd)
 }
 
 /// `rhs` solved with the factors of `lu_in_place`.
-fn lu_apply(factors: faer::MatRef<'_, f64>, fwd: &[usize], bwd: &[usize], rhs: faer::MatRef<'_, f64>) -> Mat<f64> {
+fn lu_apply(
+    factors: faer::MatRef<'_, f64>,
+    fwd: &[usize],
+    bwd: &[usize],
+    rhs: faer::MatRef<'_, f64>,
+) -> Mat<f64> {
     use faer::dyn_stack::{MemBuffer, MemStack};
     use faer::linalg::lu::partial_pivoting::solve;
     let n = factors.nrows();
     let mut x = rhs.to_owned();
-    let mut mem = MemBuffer::new(solve::solve_in_place_scratch::<usize, f64>(n, x.ncols(), faer::Par::Seq));
+    let mut mem =
+        MemBuffer::new(solve::solve_in_place_scratch::<usize, f64>(n, x.ncols(), faer::Par::Seq));
     let perm = faer::perm::PermRef::new_checked(fwd, bwd, n);
-    solve::solve_in_place_with_conj(factors, factors, perm, faer::Conj::No, x.as_mut(), faer::Par::Seq, MemStack::new(&mut mem));
+    solve::solve_in_place_with_conj(
+        factors,
+        factors,
+        perm,
+        faer::Conj::No,
+        x.as_mut(),
+        faer::Par::Seq,
+        MemStack::new(&mut mem),
+    );
     x
 }
 
@@ -223,7 +272,8 @@ impl Lu {
 /// foundation) keep their start.
 fn bonded_start(c: Compliance, inc: &Increment, x: &mut [f64]) {
     let nc = inc.gap.len();
-    let modes: Vec<usize> = (0..inc.balance.len()).filter(|&j| (0..nc).any(|i| c.g[(3 * i, j)] != 0.0)).collect();
+    let modes: Vec<usize> =
+        (0..inc.balance.len()).filter(|&j| (0..nc).any(|i| c.g[(3 * i, j)] != 0.0)).collect();
     let Some(w) = c.w.dense() else { return bonded_start_operator(c, inc, x, &modes) };
     let m = modes.len();
     let k = nc + m;
@@ -292,8 +342,16 @@ fn bonded_start_operator(c: Compliance, inc: &Increment, x: &mut [f64], modes: &
         }
     };
     let precondition = |v: &[f64], out: &mut [f64]| border.apply(v, out, &inverse);
-    let rhs: Vec<f64> = (0..nc).map(|i| inc.u_ext[3 * i] - inc.gap[i]).chain(modes.iter().map(|&j| inc.balance[j])).collect();
-    let r = gmres::gmres(apply, precondition, &rhs, gmres::GmresParams { restart: 80, max_cycles: 20, tolerance: 1e-10 });
+    let rhs: Vec<f64> = (0..nc)
+        .map(|i| inc.u_ext[3 * i] - inc.gap[i])
+        .chain(modes.iter().map(|&j| inc.balance[j]))
+        .collect();
+    let r = gmres::gmres(
+        apply,
+        precondition,
+        &rhs,
+        gmres::GmresParams { restart: 80, max_cycles: 20, tolerance: 1e-10 },
+    );
     if r.converged && r.x.iter().all(|v| v.is_finite()) {
         x[..3 * nc].iter_mut().for_each(|v| *v = 0.0);
         (0..nc).for_each(|i| x[3 * i] = r.x[i]);
@@ -323,7 +381,10 @@ fn zero_constrained(laws: &[NodeLaw], x: &mut [f64]) {
 /// instead, Newton would chase `P -> 0` against a bound relative to `|P|` (the cap leaves
 /// no other scale).
 fn start(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64]) -> f64 {
-    let f0 = (0..laws.len()).map(|i| ((inc.u_ext[3 * i] - inc.gap[i]).max(0.0) / c.w.block(i)[0][0]).powi(2)).sum::<f64>().sqrt();
+    let f0 = (0..laws.len())
+        .map(|i| ((inc.u_ext[3 * i] - inc.gap[i]).max(0.0) / c.w.block(i)[0][0]).powi(2))
+        .sum::<f64>()
+        .sqrt();
     if inc.balance.is_empty() && f0 == 0.0 {
         x.fill(0.0);
     }
@@ -369,7 +430,10 @@ fn armijo(opts: &NewtonOptions, theta0: f64, mut trial: impl FnMut(f64) -> f64) 
     let (mut alpha, mut ls) = (1.0, 0);
     loop {
         let theta = trial(alpha);
-        if opts.full_steps || theta <= (1.0 - 2.0 * opts.gamma * alpha) * theta0 || ls >= opts.max_line_search {
+        if opts.full_steps
+            || theta <= (1.0 - 2.0 * opts.gamma * alpha) * theta0
+            || ls >= opts.max_line_search
+        {
             return ls;
         }
         ls += 1;
@@ -383,7 +447,13 @@ fn failure(kind: FailureKind, report: &NewtonReport, evals: &Evaluations) -> Fai
     let hn = |i: usize| evals.nodes[i].h.iter().map(|h| h * h).sum::<f64>();
     idx.sort_by(|&a, &b| hn(b).total_cmp(&hn(a)));
     idx.truncate(5);
-    Failure { iterations: report.iterations, line_search_reductions: report.line_search_reductions, residual: report.residual, worst_nodes: idx, ..Failure::new(kind) }
+    Failure {
+        iterations: report.iterations,
+        line_search_reductions: report.line_search_reductions,
+        residual: report.residual,
+        worst_nodes: idx,
+        ..Failure::new(kind)
+    }
 }
 
 fn norm(v: &[f64]) -> f64 {
@@ -399,7 +469,19 @@ const CHORD_CONTRACTION: f64 = 0.5;
 /// A chord step from `x` (`solve`): taken (`x`, `u` and `evals` updated) when it brings
 /// `|H|` below `CHORD_CONTRACTION` of its value; the trial buffers are scratch.
 #[allow(clippy::too_many_arguments)]
-fn chord_step(f: &Frozen, ws: &mut active::Workspace, c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], u: &mut Vec<f64>, evals: &mut Evaluations, x_trial: &mut [f64], u_trial: &mut Vec<f64>, trial: &mut Evaluations) -> bool {
+fn chord_step(
+    f: &Frozen,
+    ws: &mut active::Workspace,
+    c: Compliance,
+    laws: &[NodeLaw],
+    inc: &Increment,
+    x: &mut [f64],
+    u: &mut Vec<f64>,
+    evals: &mut Evaluations,
+    x_trial: &mut [f64],
+    u_trial: &mut Vec<f64>,
+    trial: &mut Evaluations,
+) -> bool {
     if !ws.chord(f, c, evals) || ws.z.iter().any(|v| !v.is_finite()) {
         return false;
     }
@@ -424,7 +506,14 @@ fn chord_step(f: &Frozen, ws: &mut active::Workspace, c: Compliance, laws: &[Nod
 /// each costs two triangular solves instead of an assembly and an LU, and is taken only
 /// if it halves `|H|` (at most `MAX_CHORD_STEPS`). The first step that does not hands over to the paper's Newton iteration from the last iterate. Convergence is
 /// the same termination test either way.
-pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts: &NewtonOptions, frozen: Option<&Frozen>) -> Result<Converged, Failure> {
+pub fn solve(
+    c: Compliance,
+    laws: &[NodeLaw],
+    inc: &Increment,
+    x: &mut [f64],
+    opts: &NewtonOptions,
+    frozen: Option<&Frozen>,
+) -> Result<Converged, Failure> {
     let n = 3 * laws.len();
     let m = inc.balance.len();
     let nx = n + m;
@@ -457,11 +546,29 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
             report.residual = evals.norm();
             if test.met(report.residual, norm(&x[..n])) {
                 let threshold = test.threshold(norm(&x[..n]));
-                return Ok(Converged { report, u, status: evals.nodes.iter().map(|e| e.status).collect(), threshold, jacobian: ws.factored.take() });
+                return Ok(Converged {
+                    report,
+                    u,
+                    status: evals.nodes.iter().map(|e| e.status).collect(),
+                    threshold,
+                    jacobian: ws.factored.take(),
+                });
             }
         }
         if let Some(f) = chord.filter(|_| report.chord_steps < MAX_CHORD_STEPS) {
-            if chord_step(f, &mut ws, c, laws, inc, x, &mut u, &mut evals, &mut x_trial, &mut u_trial, &mut trial) {
+            if chord_step(
+                f,
+                &mut ws,
+                c,
+                laws,
+                inc,
+                x,
+                &mut u,
+                &mut evals,
+                &mut x_trial,
+                &mut u_trial,
+                &mut trial,
+            ) {
                 report.chord_steps += 1;
                 continue;
             }
@@ -515,7 +622,14 @@ pub fn solve(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], op
 /// Newton system `[[r (I + W A), r W (B + I)], [A, B]]` of size 6 n_c, solved densely,
 /// with the same Armijo search on `½ |R|²`. Bodies with rigid modes are not supported;
 /// no chord steps (`solve`'s `frozen` is ignored).
-pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64], opts: &NewtonOptions, _frozen: Option<&Frozen>) -> Result<Converged, Failure> {
+pub fn solve_projected(
+    c: Compliance,
+    laws: &[NodeLaw],
+    inc: &Increment,
+    x: &mut [f64],
+    opts: &NewtonOptions,
+    _frozen: Option<&Frozen>,
+) -> Result<Converged, Failure> {
     let n = 3 * laws.len();
     let mut report = NewtonReport::default();
     if !inc.balance.is_empty() {
@@ -527,13 +641,18 @@ pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut
     zero_constrained(laws, x);
     let test = Termination { tolerance: opts.tolerance, scale: start(c, laws, inc, x) };
     // Unknowns y = (u_c, P); the start u_c is the condensed response to P.
-    let mut y: Vec<f64> = contact_displacement(c, inc.u_ext, x).into_iter().chain(x[..n].iter().copied()).collect();
+    let mut y: Vec<f64> =
+        contact_displacement(c, inc.u_ext, x).into_iter().chain(x[..n].iter().copied()).collect();
     let r: Vec<f64> = (0..n).map(|row| laws[row / 3].r).collect();
     let residual = |y: &[f64], evals: &mut Evaluations| -> Vec<f64> {
         evaluate_all(laws, c, inc, &y[n..], &y[..n], evals);
-        let phi: Vec<f64> = (0..n).map(|row| evals.nodes[row / 3].h[row % 3] + y[n + row]).collect();
+        let phi: Vec<f64> =
+            (0..n).map(|row| evals.nodes[row / 3].h[row % 3] + y[n + row]).collect();
         let wphi = product(w.as_ref(), MatRef::from_column_major_slice(&phi, n, 1));
-        (0..n).map(|row| r[row] * (y[row] - inc.u_ext[row] + wphi[(row, 0)])).chain((0..n).map(|row| evals.nodes[row / 3].h[row % 3])).collect()
+        (0..n)
+            .map(|row| r[row] * (y[row] - inc.u_ext[row] + wphi[(row, 0)]))
+            .chain((0..n).map(|row| evals.nodes[row / 3].h[row % 3]))
+            .collect()
     };
     let (mut evals, mut trial) = (Evaluations::default(), Evaluations::default());
     let mut res = residual(&y, &mut evals);
@@ -552,7 +671,13 @@ pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut
                 report.residual = trial.norm();
                 x[..n].copy_from_slice(&y[n..]);
                 let threshold = test.threshold(norm(&y[n..]));
-                return Ok(Converged { report, u, status: trial.nodes.iter().map(|e| e.status).collect(), threshold, jacobian: None });
+                return Ok(Converged {
+                    report,
+                    u,
+                    status: trial.nodes.iter().map(|e| e.status).collect(),
+                    threshold,
+                    jacobian: None,
+                });
             }
         }
         if report.iterations >= opts.max_iterations {
@@ -578,7 +703,8 @@ pub fn solve_projected(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut
                     }
                     for col in 0..3 {
                         j[(row, 3 * i + col)] += r[row] * wa * jac.a[a][col];
-                        j[(row, n + 3 * i + col)] += r[row] * wa * (jac.b[a][col] + (a == col) as u8 as f64);
+                        j[(row, n + 3 * i + col)] +=
+                            r[row] * wa * (jac.b[a][col] + (a == col) as u8 as f64);
                     }
                 }
             }

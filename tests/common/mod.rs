@@ -16,7 +16,8 @@ pub fn hertz(e_star: f64, r: f64, d: f64) -> (f64, f64, f64) {
 /// the last two loaded nodes extrapolate to the zero of p^2.
 pub fn contact_radius(s: &Solver, surf: &ContactSurface) -> f64 {
     let p = s.pressure();
-    let line: Vec<(f64, f64)> = (0..surf.len()).filter(|&i| surf.st[i][1] == 0.0).map(|i| (surf.st[i][0], p[i])).collect();
+    let line: Vec<(f64, f64)> =
+        (0..surf.len()).filter(|&i| surf.st[i][1] == 0.0).map(|i| (surf.st[i][0], p[i])).collect();
     let k = line.iter().rposition(|x| x.1 > 0.0).expect("no contact on the symmetry line");
     assert!(k >= 1 && k + 1 < line.len(), "contact reaches the patch edge");
     let ((r1, p1), (r2, p2)) = (line[k - 1], line[k]);
@@ -28,7 +29,8 @@ pub fn contact_radius(s: &Solver, surf: &ContactSurface) -> f64 {
 pub fn stick_radius(s: &Solver, surf: &ContactSurface) -> f64 {
     use fretting::laws::Status;
     let line: Vec<usize> = (0..surf.len()).filter(|&i| surf.st[i][1] == 0.0).collect();
-    let k = line.iter().rposition(|&i| s.state().status[i] == Status::Stick).expect("no stick zone");
+    let k =
+        line.iter().rposition(|&i| s.state().status[i] == Status::Stick).expect("no stick zone");
     0.5 * (surf.st[line[k]][0] + surf.st[line[k + 1]][0])
 }
 

@@ -72,7 +72,9 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let usage = "usage: package --fmi 2|3 SCENE.toml LIBRARY.so OUT.fmu";
     let (fmi, scene_path, lib, out) = match args.as_slice() {
-        [flag, v, scene, lib, out] if flag == "--fmi" && (v == "2" || v == "3") => (if v == "2" { variables::Fmi::V2 } else { variables::Fmi::V3 }, scene, lib, out),
+        [flag, v, scene, lib, out] if flag == "--fmi" && (v == "2" || v == "3") => {
+            (if v == "2" { variables::Fmi::V2 } else { variables::Fmi::V3 }, scene, lib, out)
+        }
         _ => {
             eprintln!("{usage}");
             return ExitCode::FAILURE;
@@ -85,9 +87,18 @@ fn main() -> ExitCode {
         let xml = variables::model_description(&scene, &text, &vars, fmi);
         let so = std::fs::read(lib).map_err(|e| format!("{lib}: {e}"))?;
         let binary = format!("binaries/{}/fretting.so", variables::platform_folder(fmi));
-        let files = [("modelDescription.xml", xml.into_bytes()), (binary.as_str(), so), ("resources/scene.toml", text.into_bytes())];
+        let files = [
+            ("modelDescription.xml", xml.into_bytes()),
+            (binary.as_str(), so),
+            ("resources/scene.toml", text.into_bytes()),
+        ];
         std::fs::write(out, zip(&files)).map_err(|e| format!("{out}: {e}"))?;
-        println!("wrote {out} (FMI {}): {} variables, scene \"{}\"", if fmi == variables::Fmi::V2 { "2.0" } else { "3.0" }, vars.len(), scene.file.title);
+        println!(
+            "wrote {out} (FMI {}): {} variables, scene \"{}\"",
+            if fmi == variables::Fmi::V2 { "2.0" } else { "3.0" },
+            vars.len(),
+            scene.file.title
+        );
         Ok(())
     };
     match run() {

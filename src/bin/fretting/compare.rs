@@ -30,14 +30,34 @@ pub struct Options {
 
 /// A run's label in the files: its directory's name, made safe for a CSV header.
 fn label(dir: &Path) -> String {
-    let name = dir.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| dir.display().to_string());
-    name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' }).collect()
+    let name = dir
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| dir.display().to_string());
+    name.chars()
+        .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '.' { c } else { '_' })
+        .collect()
 }
 
 /// The per-cycle Richardson order and limit of `value` over the finest three runs.
-fn extrapolated(ends: &[BTreeMap<usize, CycleEnd>], q: f64, value: fn(&CycleEnd) -> f64) -> BTreeMap<usize, (f64, f64)> {
+fn extrapolated(
+    ends: &[BTreeMap<usize, CycleEnd>],
+    q: f64,
+    value: fn(&CycleEnd) -> f64,
+) -> BTreeMap<usize, (f64, f64)> {
     let three = &ends[ends.len() - 3..];
-    three[2].keys().filter_map(|c| Some((*c, richardson([value(three[0].get(c)?), value(three[1].get(c)?), value(three[2].get(c)?)], q)?))).collect()
+    three[2]
+        .keys()
+        .filter_map(|c| {
+            Some((
+                *c,
+                richardson(
+                    [value(three[0].get(c)?), value(three[1].get(c)?), value(three[2].get(c)?)],
+                    q,
+                )?,
+            ))
+        })
+        .collect()
 }
 
 /// Writes `compare.csv` and the charts into `o.out`; returns a table of selected cycles
@@ -48,10 +68,15 @@ pub fn compare(o: &Options) -> Result<String> {
     }
     if let Some(q) = o.refinement {
         if !(q > 1.0 && q.is_finite()) {
-            return Err(Error::InvalidInput(format!("--refinement {q}: the ratio of successive refinements must be above 1")));
+            return Err(Error::InvalidInput(format!(
+                "--refinement {q}: the ratio of successive refinements must be above 1"
+            )));
         }
         if o.dirs.len() < 3 {
-            return Err(Error::InvalidInput("--refinement: Richardson's extrapolation needs three runs or more, coarse to fine".into()));
+            return Err(Error::InvalidInput(
+                "--refinement: Richardson's extrapolation needs three runs or more, coarse to fine"
+                    .into(),
+            ));
         }
     }
     let mut labels: Vec<String> = o.dirs.iter().map(|d| label(d)).collect();
@@ -62,7 +87,11 @@ pub fn compare(o: &Options) -> Result<String> {
     for d in &o.dirs {
         let e = cycle_ends(d, o.ramp)?;
         if e.is_empty() {
-            return Err(Error::InvalidInput(format!("{}: no cycle with a ramp {} in its history.csv (compare takes cyclic runs)", d.display(), o.ramp + 1)));
+            return Err(Error::InvalidInput(format!(
+                "{}: no cycle with a ramp {} in its history.csv (compare takes cyclic runs)",
+                d.display(),
+                o.ramp + 1
+            )));
         }
         ends.push(e.into_iter().map(|c| (c.cycle, c)).collect::<BTreeMap<_, _>>());
     }
@@ -70,13 +99,21 @@ pub fn compare(o: &Options) -> Result<String> {
     let worn = q.map(|q| extrapolated(&ends, q, |c| c.worn_volume)).unwrap_or_default();
     let pressure = q.map(|q| extrapolated(&ends, q, |c| c.max_pressure)).unwrap_or_default();
 
-    let cycles: Vec<usize> = ends.iter().flat_map(|e| e.keys().copied()).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+    let cycles: Vec<usize> = ends
+        .iter()
+        .flat_map(|e| e.keys().copied())
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
     let mut csv = String::from("cycle");
     for l in &labels {
-        write!(csv, ",{l}_worn_volume_m3,{l}_max_pressure_Pa,{l}_normal_force_N,{l}_stick_area_m2").unwrap();
+        write!(csv, ",{l}_worn_volume_m3,{l}_max_pressure_Pa,{l}_normal_force_N,{l}_stick_area_m2")
+            .unwrap();
     }
     if q.is_some() {
-        csv.push_str(",order_worn_volume,limit_worn_volume_m3,order_max_pressure,limit_max_pressure_Pa");
+        csv.push_str(
+            ",order_worn_volume,limit_worn_volume_m3,order_max_pressure,limit_max_pressure_Pa",
+        );
     }
     csv.push('\n');
     let cell = |v: Option<f64>| v.map_or(String::new(), |v| format!("{v:e}"));
@@ -84,13 +121,26 @@ pub fn compare(o: &Options) -> Result<String> {
         write!(csv, "{c}").unwrap();
         for e in &ends {
             let r = e.get(c);
-            for v in [r.map(|r| r.worn_volume), r.map(|r| r.max_pressure), r.map(|r| r.normal_force), r.map(|r| r.stick_area)] {
+            for v in [
+                r.map(|r| r.worn_volume),
+                r.map(|r| r.max_pressure),
+                r.map(|r| r.normal_force),
+                r.map(|r| r.stick_area),
+            ] {
                 write!(csv, ",{}", cell(v)).unwrap();
             }
         }
         if q.is_some() {
             let (w, p) = (worn.get(c), pressure.get(c));
-            write!(csv, ",{},{},{},{}", cell(w.map(|x| x.0)), cell(w.map(|x| x.1)), cell(p.map(|x| x.0)), cell(p.map(|x| x.1))).unwrap();
+            write!(
+                csv,
+                ",{},{},{},{}",
+                cell(w.map(|x| x.0)),
+                cell(w.map(|x| x.1)),
+                cell(p.map(|x| x.0)),
+                cell(p.map(|x| x.1))
+            )
+            .unwrap();
         }
         csv.push('\n');
     }
@@ -100,33 +150,92 @@ pub fn compare(o: &Options) -> Result<String> {
 
     let at = format!("at the end of ramp {} of each cycle", o.ramp + 1);
     for (name, title, y, scale, value, limit) in [
-        (WORN_VOLUME, "Worn volume", "worn volume (mm³)", 1e9, (|c: &CycleEnd| c.worn_volume) as fn(&CycleEnd) -> f64, &worn),
-        (MAX_PRESSURE, "Largest pressure", "largest pressure (MPa)", 1e-6, |c: &CycleEnd| c.max_pressure, &pressure),
+        (
+            WORN_VOLUME,
+            "Worn volume",
+            "worn volume (mm³)",
+            1e9,
+            (|c: &CycleEnd| c.worn_volume) as fn(&CycleEnd) -> f64,
+            &worn,
+        ),
+        (
+            MAX_PRESSURE,
+            "Largest pressure",
+            "largest pressure (MPa)",
+            1e-6,
+            |c: &CycleEnd| c.max_pressure,
+            &pressure,
+        ),
     ] {
-        let mut series: Vec<(String, Vec<(f64, f64)>)> = labels.iter().zip(&ends).map(|(l, e)| (l.clone(), e.values().map(|r| (r.cycle as f64, scale * value(r))).collect())).collect();
+        let mut series: Vec<(String, Vec<(f64, f64)>)> = labels
+            .iter()
+            .zip(&ends)
+            .map(|(l, e)| {
+                (l.clone(), e.values().map(|r| (r.cycle as f64, scale * value(r))).collect())
+            })
+            .collect();
         if !limit.is_empty() {
-            series.push(("Richardson limit of the finest three".into(), limit.iter().map(|(c, (_, v))| (*c as f64, scale * v)).collect()));
+            series.push((
+                "Richardson limit of the finest three".into(),
+                limit.iter().map(|(c, (_, v))| (*c as f64, scale * v)).collect(),
+            ));
         }
         let title = format!("{title} {at} (modelled part)");
-        chart(&o.out.join(name), &Chart { title: &title, x: "cycle", y, lines: true, points: cycles.len() <= 60, ..Default::default() }, &series)?;
+        chart(
+            &o.out.join(name),
+            &Chart {
+                title: &title,
+                x: "cycle",
+                y,
+                lines: true,
+                points: cycles.len() <= 60,
+                ..Default::default()
+            },
+            &series,
+        )?;
     }
 
     // How far each run lies from the limit (or, without one, from the finest run).
     let (reference, against): (BTreeMap<usize, f64>, &str) = match q {
         Some(_) => (worn.iter().map(|(c, (_, l))| (*c, *l)).collect(), "the Richardson limit"),
-        None => (ends[ends.len() - 1].iter().map(|(c, r)| (*c, r.worn_volume)).collect(), "the last run"),
+        None => (
+            ends[ends.len() - 1].iter().map(|(c, r)| (*c, r.worn_volume)).collect(),
+            "the last run",
+        ),
     };
     let series: Vec<(String, Vec<(f64, f64)>)> = labels
         .iter()
         .zip(&ends)
-        .map(|(l, e)| (l.clone(), reference.iter().filter_map(|(c, v)| Some((*c as f64, 100.0 * (e.get(c)?.worn_volume / v - 1.0)))).collect()))
+        .map(|(l, e)| {
+            (
+                l.clone(),
+                reference
+                    .iter()
+                    .filter_map(|(c, v)| {
+                        Some((*c as f64, 100.0 * (e.get(c)?.worn_volume / v - 1.0)))
+                    })
+                    .collect(),
+            )
+        })
         .collect();
     let title = format!("Worn volume {at} over {against}");
     let y = format!("worn volume / {against} - 1 (%)");
-    chart(&o.out.join(WORN_VOLUME_ERROR), &Chart { title: &title, x: "cycle", y: &y, lines: true, points: true, ..Default::default() }, &series)?;
+    chart(
+        &o.out.join(WORN_VOLUME_ERROR),
+        &Chart {
+            title: &title,
+            x: "cycle",
+            y: &y,
+            lines: true,
+            points: true,
+            ..Default::default()
+        },
+        &series,
+    )?;
 
     // The terminal's table: cycles 1, 2, 5, 10, 20, 50, ... and the last all runs share.
-    let shared: Vec<usize> = cycles.iter().copied().filter(|c| ends.iter().all(|e| e.contains_key(c))).collect();
+    let shared: Vec<usize> =
+        cycles.iter().copied().filter(|c| ends.iter().all(|e| e.contains_key(c))).collect();
     let round = |c: usize| [1, 2, 5].iter().any(|m| (0..10).any(|k| c == m * 10usize.pow(k)));
     let mut table = format!("worn volume {at} (m^3)\ncycle");
     for l in &labels {
@@ -145,12 +254,25 @@ pub fn compare(o: &Options) -> Result<String> {
             write!(table, "  {:>14.6e}", e[c].worn_volume).unwrap();
         }
         match worn.get(c) {
-            Some((p, l)) => write!(table, "  {p:>7.2}  {l:>14.6e}  {:>10.2}", 100.0 * (ends[ends.len() - 1][c].worn_volume / l - 1.0)).unwrap(),
+            Some((p, l)) => write!(
+                table,
+                "  {p:>7.2}  {l:>14.6e}  {:>10.2}",
+                100.0 * (ends[ends.len() - 1][c].worn_volume / l - 1.0)
+            )
+            .unwrap(),
             None if q.is_some() => write!(table, "  {:>7}", "-").unwrap(),
             None => {}
         }
         table.push('\n');
     }
-    write!(table, "wrote {}, {}, {}, {}", path.display(), o.out.join(WORN_VOLUME).display(), o.out.join(WORN_VOLUME_ERROR).display(), o.out.join(MAX_PRESSURE).display()).unwrap();
+    write!(
+        table,
+        "wrote {}, {}, {}, {}",
+        path.display(),
+        o.out.join(WORN_VOLUME).display(),
+        o.out.join(WORN_VOLUME_ERROR).display(),
+        o.out.join(MAX_PRESSURE).display()
+    )
+    .unwrap();
     Ok(table)
 }

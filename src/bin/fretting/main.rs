@@ -102,7 +102,9 @@ fn main() -> ExitCode {
         Some(c @ ("run" | "check" | "plot" | "compare")) if wants_help(&args[1..]) => help(Some(c)),
         Some("run") => match run(&args[1..]) {
             Ok(Outcome::Done) => Ok(()),
-            Ok(Outcome::Interrupted(signal)) => return ExitCode::from((128 + signal).clamp(0, 255) as u8),
+            Ok(Outcome::Interrupted(signal)) => {
+                return ExitCode::from((128 + signal).clamp(0, 255) as u8)
+            }
             Err(e) => Err(e),
         },
         Some("check") => check(&args[1..]),
@@ -137,20 +139,36 @@ fn check(args: &[String]) -> Result<(), String> {
     let m = &scene.model;
     say!("{}", scene.file.title);
     match m.body.fe() {
-        Some(b) => say!("body: {} nodes, {} elements, {} free DOFs, {} rigid mode(s)", b.mesh.n_nodes(), b.mesh.n_elements(), b.n_free, b.rigid_modes().len()),
-        None => say!("body: elastic half-space (E = {} Pa, nu = {})", m.body.material().young, m.body.material().poisson),
+        Some(b) => say!(
+            "body: {} nodes, {} elements, {} free DOFs, {} rigid mode(s)",
+            b.mesh.n_nodes(),
+            b.mesh.n_elements(),
+            b.n_free,
+            b.rigid_modes().len()
+        ),
+        None => say!(
+            "body: elastic half-space (E = {} Pa, nu = {})",
+            m.body.material().young,
+            m.body.material().poisson
+        ),
     }
     say!("contact surface: {} nodes, area {:.6e} m^2", m.surface.len(), m.surface.area());
     say!("load patterns: {:?}", m.patterns.iter().map(|p| &p.name).collect::<Vec<_>>());
     say!("program: {} increments, {} cycles", scene.program.len(), scene.program.cycles());
-    say!("memory: about {} at the peak (estimated; {} available)", fretting::sizes::human(m.memory_estimate()), fretting::sizes::human(fretting::sizes::available_memory()));
+    say!(
+        "memory: about {} at the peak (estimated; {} available)",
+        fretting::sizes::human(m.memory_estimate()),
+        fretting::sizes::human(fretting::sizes::available_memory())
+    );
     Ok(())
 }
 
 fn plot(args: &[String]) -> Result<(), String> {
     let (dir, ramp) = match args {
         [d] => (d, None),
-        [d, flag, n] if flag == "--ramp" => (d, Some(n.parse::<usize>().map_err(|_| format!("--ramp needs a number, got {n}"))?)),
+        [d, flag, n] if flag == "--ramp" => {
+            (d, Some(n.parse::<usize>().map_err(|_| format!("--ramp needs a number, got {n}"))?))
+        }
         _ => return Err(format!("plot takes a directory\nusage:\n{PLOT}")),
     };
     for f in plot::render(Path::new(dir), ramp).map_err(|e| e.to_string())? {
@@ -160,19 +178,29 @@ fn plot(args: &[String]) -> Result<(), String> {
 }
 
 fn compare(args: &[String]) -> Result<(), String> {
-    let mut o = compare::Options { dirs: Vec::new(), out: PathBuf::new(), ramp: 0, refinement: None };
+    let mut o =
+        compare::Options { dirs: Vec::new(), out: PathBuf::new(), ramp: 0, refinement: None };
     let mut out = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
-            "--out" => out = Some(PathBuf::from(it.next().filter(|d| !d.trim().is_empty()).ok_or("--out needs a directory")?)),
+            "--out" => {
+                out = Some(PathBuf::from(
+                    it.next().filter(|d| !d.trim().is_empty()).ok_or("--out needs a directory")?,
+                ))
+            }
             "--ramp" => {
                 let v = it.next().ok_or("--ramp needs a number")?;
-                o.ramp = v.parse::<usize>().ok().and_then(|r| r.checked_sub(1)).ok_or(format!("--ramp {v}: a ramp of the cycle, from 1"))?;
+                o.ramp = v
+                    .parse::<usize>()
+                    .ok()
+                    .and_then(|r| r.checked_sub(1))
+                    .ok_or(format!("--ramp {v}: a ramp of the cycle, from 1"))?;
             }
             "--refinement" => {
                 let v = it.next().ok_or("--refinement needs a ratio")?;
-                o.refinement = Some(v.parse().map_err(|_| format!("--refinement needs a number, got {v}"))?);
+                o.refinement =
+                    Some(v.parse().map_err(|_| format!("--refinement needs a number, got {v}"))?);
             }
             s if !s.starts_with("--") => o.dirs.push(PathBuf::from(s)),
             other => return Err(format!("unknown argument {other}\nusage:\n{COMPARE}")),
@@ -212,7 +240,8 @@ fn run(args: &[String]) -> Result<Outcome, String> {
             }
             "--stop-after" => {
                 let n = it.next().ok_or("--stop-after needs a number")?;
-                opts.stop_after = Some(n.parse().map_err(|_| format!("--stop-after needs a number, got {n}"))?);
+                opts.stop_after =
+                    Some(n.parse().map_err(|_| format!("--stop-after needs a number, got {n}"))?);
             }
             s if !s.starts_with("--") && scene_path.is_none() => scene_path = Some(s.to_string()),
             other => return Err(format!("unknown argument {other}\nusage:\n{RUN}")),
@@ -221,13 +250,17 @@ fn run(args: &[String]) -> Result<Outcome, String> {
     if opts.resume && opts.replace {
         return Err("--resume continues the run in DIR, --force replaces it: give one".into());
     }
-    let (Some(scene_path), Some(out)) = (scene_path, out) else { return Err(format!("run needs SCENE and --out DIR\nusage:\n{RUN}")) };
+    let (Some(scene_path), Some(out)) = (scene_path, out) else {
+        return Err(format!("run needs SCENE and --out DIR\nusage:\n{RUN}"));
+    };
     let mut run = Run::from_file(Path::new(&scene_path), quick, None).map_err(|e| e.to_string())?;
     let mut progress = progress::Progress::new(quiet, opts.resume);
     // From here on an interruption loses at most the increment under way.
     catch_signals();
     opts.interrupt = Some(&INTERRUPT);
-    let summary = run.execute(&out, &opts, &mut |run, event| progress.event(run, event)).map_err(|e| e.to_string())?;
+    let summary = run
+        .execute(&out, &opts, &mut |run, event| progress.event(run, event))
+        .map_err(|e| e.to_string())?;
     say!("{}", summary.trim_end());
     if run.interrupted {
         let signal = SIGNAL.load(Ordering::Relaxed);
@@ -245,7 +278,8 @@ fn run(args: &[String]) -> Result<Outcome, String> {
         return Ok(Outcome::Interrupted(signal));
     }
     if run.is_done() || run.steady.is_some() {
-        let plots = plot::render(&out, run.scene.file.output.plot_ramp).map_err(|e| e.to_string())?;
+        let plots =
+            plot::render(&out, run.scene.file.output.plot_ramp).map_err(|e| e.to_string())?;
         say!("plots: {} PNG files in {}", plots.len(), out.display());
     }
     Ok(Outcome::Done)

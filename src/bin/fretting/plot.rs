@@ -33,7 +33,11 @@ thread_local! {
 /// Draws a picture of `(width, height)` pixels with `draw` in memory and writes it to
 /// `path` as an RGB PNG (the Paeth filter on every row, the png crate's default compression:
 /// its fast one; choosing the filter per row took a third of the plots' CPU for 17 % smaller files).
-fn png(path: &Path, (w, h): (u32, u32), draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<()>) -> Result<()> {
+fn png(
+    path: &Path,
+    (w, h): (u32, u32),
+    draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<()>,
+) -> Result<()> {
     PIXELS.with_borrow_mut(|rgb| {
         rgb.clear();
         rgb.resize(3 * w as usize * h as usize, 0);
@@ -65,11 +69,16 @@ impl Table {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         let mut lines = text.lines();
         let names = lines.next().unwrap_or("").split(',').map(str::to_string).collect();
-        let rows = lines.map(|l| l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect()).collect();
+        let rows =
+            lines.map(|l| l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect()).collect();
         Ok(Table { names, rows })
     }
     fn col(&self, name: &str) -> Result<Vec<f64>> {
-        let k = self.names.iter().position(|n| n == name).ok_or_else(|| Error::InvalidInput(format!("column {name} missing")))?;
+        let k = self
+            .names
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| Error::InvalidInput(format!("column {name} missing")))?;
         Ok(self.rows.iter().map(|r| r.get(k).copied().unwrap_or(f64::NAN)).collect())
     }
 }
@@ -81,15 +90,23 @@ fn in_plane(tab: &Table) -> Result<([Vec<f64>; 2], [&'static str; 2])> {
     let mut fixed = Vec::new();
     for (name, col) in [("x", column::X), ("y", column::Y), ("z", column::Z)] {
         let v = tab.col(col)?;
-        let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
-        if hi > lo { varying.push((v, name)) } else { fixed.push((v, name)) }
+        let (lo, hi) =
+            v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+        if hi > lo {
+            varying.push((v, name))
+        } else {
+            fixed.push((v, name))
+        }
     }
     // A single row or node of the grid varies along fewer: fill up with fixed ones.
     let mut found = varying;
     found.extend(fixed.into_iter().take(2usize.saturating_sub(found.len())));
     match <[_; 2]>::try_from(found) {
         Ok([(a, na), (b, nb)]) => Ok(([a, b], [na, nb])),
-        Err(f) => Err(Error::InvalidInput(format!("the contact surface varies along {} coordinates, not 2", f.len()))),
+        Err(f) => Err(Error::InvalidInput(format!(
+            "the contact surface varies along {} coordinates, not 2",
+            f.len()
+        ))),
     }
 }
 
@@ -110,7 +127,9 @@ fn snapshots(dir: &Path) -> Result<Vec<(usize, usize, String)>> {
 /// The axis range of `values`: from 0 (or below the least) to above the largest; on a
 /// log axis (values already log10) exactly the data's range.
 fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
-    let (lo, hi) = values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let (lo, hi) = values
+        .filter(|v| v.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     if !lo.is_finite() {
         return (0.0, 1.0);
     }
@@ -149,7 +168,13 @@ fn tick_label(v: f64, step: f64) -> String {
 
 /// Viridis-like colour for `x` in [0, 1].
 fn colour(x: f64) -> RGBColor {
-    const STOPS: [(f64, f64, f64); 5] = [(68.0, 1.0, 84.0), (59.0, 82.0, 139.0), (33.0, 145.0, 140.0), (94.0, 201.0, 98.0), (253.0, 231.0, 37.0)];
+    const STOPS: [(f64, f64, f64); 5] = [
+        (68.0, 1.0, 84.0),
+        (59.0, 82.0, 139.0),
+        (33.0, 145.0, 140.0),
+        (94.0, 201.0, 98.0),
+        (253.0, 231.0, 37.0),
+    ];
     let x = x.clamp(0.0, 1.0) * 4.0;
     let k = (x.floor() as usize).min(3);
     let f = x - k as f64;
@@ -158,7 +183,16 @@ fn colour(x: f64) -> RGBColor {
     RGBColor(m(a.0, b.0), m(a.1, b.1), m(a.2, b.2))
 }
 
-const PALETTE: [RGBColor; 8] = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75), RGBColor(227, 119, 194), RGBColor(23, 190, 207)];
+const PALETTE: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+];
 
 /// How `chart` draws.
 #[derive(Debug, Clone, Copy, Default)]
@@ -180,40 +214,71 @@ pub struct Chart<'a> {
 pub fn chart(path: &Path, c: &Chart, series: &[(String, Vec<(f64, f64)>)]) -> Result<()> {
     register_font();
     let map = |v: f64| if c.log { v.log10() } else { v };
-    let series: Vec<(&str, Vec<(f64, f64)>)> =
-        series.iter().map(|(name, pts)| (name.as_str(), pts.iter().filter(|p| !c.log || (p.0 > 0.0 && p.1 > 0.0)).map(|p| (map(p.0), map(p.1))).collect())).collect();
+    let series: Vec<(&str, Vec<(f64, f64)>)> = series
+        .iter()
+        .map(|(name, pts)| {
+            (
+                name.as_str(),
+                pts.iter()
+                    .filter(|p| !c.log || (p.0 > 0.0 && p.1 > 0.0))
+                    .map(|p| (map(p.0), map(p.1)))
+                    .collect(),
+            )
+        })
+        .collect();
     if c.log && series.iter().all(|s| s.1.is_empty()) {
-        return Err(Error::InvalidInput(format!("plotting {}: no positive points", path.display())));
+        return Err(Error::InvalidInput(format!(
+            "plotting {}: no positive points",
+            path.display()
+        )));
     }
     png(path, (1100, 750), |root| {
         root.fill(&WHITE).map_err(err(path))?;
         let (top, body) = root.split_vertically(if c.caption.is_empty() { 40 } else { 60 });
-        top.draw(&Text::new(c.title.to_string(), (20, 8), ("sans-serif", 22))).map_err(err(path))?;
-        top.draw(&Text::new(c.caption.to_string(), (20, 36), ("sans-serif", 14))).map_err(err(path))?;
+        top.draw(&Text::new(c.title.to_string(), (20, 8), ("sans-serif", 22)))
+            .map_err(err(path))?;
+        top.draw(&Text::new(c.caption.to_string(), (20, 36), ("sans-serif", 14)))
+            .map_err(err(path))?;
         let pad = |(lo, hi): (f64, f64)| if c.log { (lo - 0.2, hi + 0.3) } else { (lo, hi) };
         let (x0, x1) = pad(range(series.iter().flat_map(|s| s.1.iter().map(|p| p.0)), c.log));
         let (y0, y1) = pad(range(series.iter().flat_map(|s| s.1.iter().map(|p| p.1)), c.log));
-        let mut chart = ChartBuilder::on(&body).margin(15).x_label_area_size(45).y_label_area_size(80).build_cartesian_2d(x0..x1, y0..y1).map_err(err(path))?;
+        let mut chart = ChartBuilder::on(&body)
+            .margin(15)
+            .x_label_area_size(45)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(err(path))?;
         let power = |v: &f64| format!("1e{:.0}", v);
         let (x_step, y_step) = (tick_step(x0, x1), tick_step(y0, y1));
-        let (x_plain, y_plain) = (move |v: &f64| tick_label(*v, x_step), move |v: &f64| tick_label(*v, y_step));
-        let (xf, yf): (&dyn Fn(&f64) -> String, &dyn Fn(&f64) -> String) = if c.log { (&power, &power) } else { (&x_plain, &y_plain) };
+        let (x_plain, y_plain) =
+            (move |v: &f64| tick_label(*v, x_step), move |v: &f64| tick_label(*v, y_step));
+        let (xf, yf): (&dyn Fn(&f64) -> String, &dyn Fn(&f64) -> String) =
+            if c.log { (&power, &power) } else { (&x_plain, &y_plain) };
         let mut mesh = chart.configure_mesh();
         // plotters' grey grid (black at 10 % over white, at 20 % over that for the bold
         // lines) in the opaque greys it blends to: the same pixels to one grey level but at
         // crossings, drawn without blending, which took a sixth of a small scene's run.
         mesh.bold_line_style(RGBColor(185, 185, 185)).light_line_style(RGBColor(231, 231, 231));
-        mesh.x_desc(c.x).y_desc(c.y).label_style(("sans-serif", 15)).x_label_formatter(xf).y_label_formatter(yf);
+        mesh.x_desc(c.x)
+            .y_desc(c.y)
+            .label_style(("sans-serif", 15))
+            .x_label_formatter(xf)
+            .y_label_formatter(yf);
         if c.log {
-            mesh.x_labels(((x1 - x0).ceil() as usize + 1).max(2)).y_labels(((y1 - y0).ceil() as usize + 1).max(2));
+            mesh.x_labels(((x1 - x0).ceil() as usize + 1).max(2))
+                .y_labels(((y1 - y0).ceil() as usize + 1).max(2));
         }
         mesh.draw().map_err(err(path))?;
         for (k, (name, pts)) in series.iter().enumerate() {
             let col = PALETTE[k % PALETTE.len()];
             if c.lines {
-                let s = chart.draw_series(LineSeries::new(pts.iter().copied(), col.stroke_width(2))).map_err(err(path))?;
+                let s = chart
+                    .draw_series(LineSeries::new(pts.iter().copied(), col.stroke_width(2)))
+                    .map_err(err(path))?;
                 if !c.points {
-                    s.label(*name).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
+                    s.label(*name).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
+                    });
                 }
             }
             if c.points {
@@ -225,20 +290,40 @@ pub fn chart(path: &Path, c: &Chart, series: &[(String, Vec<(f64, f64)>)]) -> Re
             }
         }
         if series.len() > 1 || !series.first().is_some_and(|s| s.0.is_empty()) {
-            chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.85)).border_style(BLACK).label_font(("sans-serif", 14)).draw().map_err(err(path))?;
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 14))
+                .draw()
+                .map_err(err(path))?;
         }
         Ok(())
     })
 }
 
 /// Line plot of several labelled series (linear axes).
-fn lines(path: &Path, title: &str, xdesc: &str, ydesc: &str, series: &[(String, Vec<(f64, f64)>)]) -> Result<()> {
+fn lines(
+    path: &Path,
+    title: &str,
+    xdesc: &str,
+    ydesc: &str,
+    series: &[(String, Vec<(f64, f64)>)],
+) -> Result<()> {
     chart(path, &Chart { title, x: xdesc, y: ydesc, lines: true, ..Default::default() }, series)
 }
 
 /// Colour map of nodal `values` on the node grid of the in-plane coordinates (s, t),
 /// named `axes`, drawn to scale, with a colour bar.
-fn map(path: &Path, title: &str, unit: &str, (s, t): (&[f64], &[f64]), axes: [&str; 2], values: &[f64]) -> Result<()> {
+fn map(
+    path: &Path,
+    title: &str,
+    unit: &str,
+    (s, t): (&[f64], &[f64]),
+    axes: [&str; 2],
+    values: &[f64],
+) -> Result<()> {
     let (s0, s1) = range(s.iter().copied(), false);
     let (t0, t1) = range(t.iter().copied(), false);
     // To scale: the plot area's height follows the patch's aspect (within 1:4 and 4:1).
@@ -249,7 +334,10 @@ fn map(path: &Path, title: &str, unit: &str, (s, t): (&[f64], &[f64]), axes: [&s
     png(path, (width + 120, height.max(300)), |root| {
         root.fill(&WHITE).map_err(err(path))?;
         let (main, bar) = root.split_horizontally(width);
-        let (v0, v1) = (values.iter().copied().fold(f64::INFINITY, f64::min), values.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        let (v0, v1) = (
+            values.iter().copied().fold(f64::INFINITY, f64::min),
+            values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        );
         let scale = |v: f64| if v1 > v0 { (v - v0) / (v1 - v0) } else { 0.5 };
         let mut chart = ChartBuilder::on(&main)
             .caption(title, ("sans-serif", 22))
@@ -259,7 +347,14 @@ fn map(path: &Path, title: &str, unit: &str, (s, t): (&[f64], &[f64]), axes: [&s
             .build_cartesian_2d(s0..s1, t0..t1)
             .map_err(err(path))?;
         let (sx, tx) = (axes[0].to_string() + " (m)", axes[1].to_string() + " (m)");
-        chart.configure_mesh().disable_mesh().x_desc(sx.as_str()).y_desc(tx.as_str()).label_style(("sans-serif", 15)).draw().map_err(err(path))?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc(sx.as_str())
+            .y_desc(tx.as_str())
+            .label_style(("sans-serif", 15))
+            .draw()
+            .map_err(err(path))?;
         // Each node colours its tributary rectangle (midpoints to its neighbours).
         let mut ss: Vec<f64> = s.to_vec();
         let mut ts: Vec<f64> = t.to_vec();
@@ -287,10 +382,16 @@ fn map(path: &Path, title: &str, unit: &str, (s, t): (&[f64], &[f64]), axes: [&s
             .caption(unit, ("sans-serif", 16))
             .build_cartesian_2d(0.0..1.0, v0.min(v1)..v1.max(v0 + 1e-300))
             .map_err(err(path))?;
-        cb.configure_mesh().disable_mesh().disable_x_axis().label_style(("sans-serif", 13)).draw().map_err(err(path))?;
+        cb.configure_mesh()
+            .disable_mesh()
+            .disable_x_axis()
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(err(path))?;
         let n = 100;
         cb.draw_series((0..n).map(|k| {
-            let (a, b) = (v0 + (v1 - v0) * k as f64 / n as f64, v0 + (v1 - v0) * (k + 1) as f64 / n as f64);
+            let (a, b) =
+                (v0 + (v1 - v0) * k as f64 / n as f64, v0 + (v1 - v0) * (k + 1) as f64 / n as f64);
             Rectangle::new([(0.0, a), (1.0, b)], colour((k as f64 + 0.5) / n as f64).filled())
         }))
         .map_err(err(path))?;
@@ -336,7 +437,8 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
     let surface = |k: usize| Table::read(&dir.join(format!("surface_{k:05}.csv")));
     let ramp_of = |label: &str| label.rsplit(' ').next().and_then(|x| x.parse::<usize>().ok());
     let wanted = ramp.or_else(|| ramp_of(&snaps.last().unwrap().2));
-    let mut chosen: Vec<&(usize, usize, String)> = snaps.iter().filter(|s| s.1 == 0 || ramp_of(&s.2) == wanted).collect();
+    let mut chosen: Vec<&(usize, usize, String)> =
+        snaps.iter().filter(|s| s.1 == 0 || ramp_of(&s.2) == wanted).collect();
     if chosen.is_empty() {
         chosen = snaps.iter().collect();
     }
@@ -360,7 +462,12 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
     }
     let mut jobs: Vec<Job> = Vec::new();
     for (name, title, ydesc, series) in [
-        (plots::PRESSURE_PROFILE, "Contact pressure along the symmetry line", "pressure (MPa)", pressure),
+        (
+            plots::PRESSURE_PROFILE,
+            "Contact pressure along the symmetry line",
+            "pressure (MPa)",
+            pressure,
+        ),
         (plots::WEAR_PROFILE, "Wear gap along the symmetry line", "wear gap (µm)", wear),
     ] {
         let path = dir.join(name);
@@ -371,9 +478,20 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
     // (how wear or running-in changed the contact).
     let (first, _, first_label) = chosen.first().unwrap();
     let (last, _, label) = chosen.last().unwrap();
-    let mut maps = vec![(*last, label, plots::PRESSURE_MAP, "Contact pressure", "MPa", column::PRESSURE, 1e-6), (*last, label, plots::WEAR_MAP, "Wear gap", "µm", column::WEAR, 1e6)];
+    let mut maps = vec![
+        (*last, label, plots::PRESSURE_MAP, "Contact pressure", "MPa", column::PRESSURE, 1e-6),
+        (*last, label, plots::WEAR_MAP, "Wear gap", "µm", column::WEAR, 1e6),
+    ];
     if first != last {
-        maps.push((*first, first_label, plots::PRESSURE_MAP_FIRST, "Contact pressure", "MPa", column::PRESSURE, 1e-6));
+        maps.push((
+            *first,
+            first_label,
+            plots::PRESSURE_MAP_FIRST,
+            "Contact pressure",
+            "MPa",
+            column::PRESSURE,
+            1e-6,
+        ));
     }
     for (k, label, name, title, unit, col, f) in maps {
         let tab = surface(k)?;
@@ -400,7 +518,14 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
         out.into_iter().map(|(c, v)| (c as f64, v)).collect()
     };
     for (name, title, ydesc, y, f, peak) in [
-        (plots::MAX_PRESSURE_EVOLUTION, "Maximum contact pressure", "max pressure (MPa)", &pmax, 1e-6, true),
+        (
+            plots::MAX_PRESSURE_EVOLUTION,
+            "Maximum contact pressure",
+            "max pressure (MPa)",
+            &pmax,
+            1e-6,
+            true,
+        ),
         (plots::WORN_VOLUME_EVOLUTION, "Worn volume", "worn volume (mm³)", &worn, 1e9, false),
     ] {
         let path = dir.join(name);
@@ -408,9 +533,27 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
             true => per_cycle(y, peak).into_iter().map(|(a, b)| (a, b * f)).collect(),
             false => inc.iter().zip(y.iter()).map(|(a, b)| (*a, b * f)).collect(),
         };
-        let label = if cycles && peak { "peak of each cycle" } else if cycles { "end of each cycle" } else { "" };
+        let label = if cycles && peak {
+            "peak of each cycle"
+        } else if cycles {
+            "end of each cycle"
+        } else {
+            ""
+        };
         jobs.push(Box::new(move || {
-            chart(&path, &Chart { title, x: xdesc, y: ydesc, lines: true, points: cycles && pts.len() <= 60, ..Default::default() }, &[(label.to_string(), pts)]).map(|_| path)
+            chart(
+                &path,
+                &Chart {
+                    title,
+                    x: xdesc,
+                    y: ydesc,
+                    lines: true,
+                    points: cycles && pts.len() <= 60,
+                    ..Default::default()
+                },
+                &[(label.to_string(), pts)],
+            )
+            .map(|_| path)
         }));
     }
     // The fretting loop: the force the rig applies to the foundation along t (the
@@ -419,20 +562,44 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
     let (d_t, f_t) = (hist.col(column::D_T)?, hist.col(column::TANGENTIAL_FORCE_T)?);
     let last_cycle = cycle.iter().fold(0.0f64, |a, b| a.max(*b)) as i64;
     if cycles && d_t.iter().any(|d| *d != 0.0) {
-        let (scale, unit) = if f_t.iter().any(|f| f.abs() >= 1e3) { (1e-3, "kN") } else { (1.0, "N") };
+        let (scale, unit) =
+            if f_t.iter().any(|f| f.abs() >= 1e3) { (1e-3, "kN") } else { (1.0, "N") };
         let mut picked = vec![1, (last_cycle + 1) / 2, last_cycle];
         picked.dedup();
         let series: Vec<(String, Vec<(f64, f64)>)> = picked
             .iter()
             .map(|&c| {
                 // The cycle's increments, closed by the last increment before it.
-                let rows: Vec<usize> = (0..cycle.len()).filter(|&i| cycle[i] as i64 == c || (i + 1 < cycle.len() && cycle[i + 1] as i64 == c && cycle[i] as i64 != c)).collect();
-                (format!("cycle {c}"), rows.iter().map(|&i| (d_t[i] * 1e6, -f_t[i] * scale)).collect())
+                let rows: Vec<usize> = (0..cycle.len())
+                    .filter(|&i| {
+                        cycle[i] as i64 == c
+                            || (i + 1 < cycle.len()
+                                && cycle[i + 1] as i64 == c
+                                && cycle[i] as i64 != c)
+                    })
+                    .collect();
+                (
+                    format!("cycle {c}"),
+                    rows.iter().map(|&i| (d_t[i] * 1e6, -f_t[i] * scale)).collect(),
+                )
             })
             .collect();
         let path = dir.join(plots::FRETTING_LOOP);
         let y = format!("tangential force on the foundation ({unit})");
-        jobs.push(Box::new(move || chart(&path, &Chart { title: "Fretting loop (modelled part)", x: "foundation position d_t (µm)", y: &y, lines: true, ..Default::default() }, &series).map(|_| path)));
+        jobs.push(Box::new(move || {
+            chart(
+                &path,
+                &Chart {
+                    title: "Fretting loop (modelled part)",
+                    x: "foundation position d_t (µm)",
+                    y: &y,
+                    lines: true,
+                    ..Default::default()
+                },
+                &series,
+            )
+            .map(|_| path)
+        }));
     }
     render_all(jobs)
 }
@@ -444,9 +611,20 @@ mod tests {
     /// Tick labels tell ticks apart at every scale, and plain decimals stay plain.
     #[test]
     fn tick_labels_differ_for_small_and_large_values() {
-        for (lo, hi) in [(0.0, 1e-15), (0.0, 3.7e-9), (1.0e-6, 1.0e-6 + 1e-12), (0.0, 0.01), (0.0, 420.0), (0.0, 2.5e8), (-1e-12, 1e-12)] {
+        for (lo, hi) in [
+            (0.0, 1e-15),
+            (0.0, 3.7e-9),
+            (1.0e-6, 1.0e-6 + 1e-12),
+            (0.0, 0.01),
+            (0.0, 420.0),
+            (0.0, 2.5e8),
+            (-1e-12, 1e-12),
+        ] {
             let step = tick_step(lo, hi);
-            let ticks: Vec<f64> = (0..).map(|k| (lo / step).ceil() * step + k as f64 * step).take_while(|v| *v <= hi).collect();
+            let ticks: Vec<f64> = (0..)
+                .map(|k| (lo / step).ceil() * step + k as f64 * step)
+                .take_while(|v| *v <= hi)
+                .collect();
             assert!(ticks.len() >= 3, "{lo}..{hi}: {ticks:?}");
             let labels: Vec<String> = ticks.iter().map(|v| tick_label(*v, step)).collect();
             let mut distinct = labels.clone();

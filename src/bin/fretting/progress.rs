@@ -21,7 +21,17 @@ pub struct Progress {
 
 impl Progress {
     pub fn new(quiet: bool, resumed: bool) -> Progress {
-        Progress { quiet, resumed, start: Instant::now(), last: Instant::now(), tty: std::io::stderr().is_terminal(), decile: 0, shown: None, first: 0, edge_told: false }
+        Progress {
+            quiet,
+            resumed,
+            start: Instant::now(),
+            last: Instant::now(),
+            tty: std::io::stderr().is_terminal(),
+            decile: 0,
+            shown: None,
+            first: 0,
+            edge_told: false,
+        }
     }
 
     pub fn event(&mut self, run: &Run, event: Event) {
@@ -31,9 +41,22 @@ impl Progress {
         match event {
             Event::Start => {
                 let m = &run.scene.model;
-                let _ = writeln!(std::io::stderr(), "{}: {} condensed to {} contact nodes in {:.2} s; {} increments", run.scene.file.title, m.describe_body(), m.surface.len(), run.setup_seconds, run.steps.len());
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "{}: {} condensed to {} contact nodes in {:.2} s; {} increments",
+                    run.scene.file.title,
+                    m.describe_body(),
+                    m.surface.len(),
+                    run.setup_seconds,
+                    run.steps.len()
+                );
                 if self.resumed {
-                    let _ = writeln!(std::io::stderr(), "resumed at increment {} of {}", run.next, run.steps.len());
+                    let _ = writeln!(
+                        std::io::stderr(),
+                        "resumed at increment {} of {}",
+                        run.next,
+                        run.steps.len()
+                    );
                 }
                 self.start = Instant::now();
                 self.first = run.next;
@@ -56,7 +79,8 @@ impl Progress {
     fn show(&mut self, run: &Run, force: bool) {
         let (done, total) = (run.next, run.steps.len());
         let decile = 10 * done / total.max(1);
-        let due = if self.tty { self.last.elapsed().as_secs_f64() > 0.2 } else { decile > self.decile };
+        let due =
+            if self.tty { self.last.elapsed().as_secs_f64() > 0.2 } else { decile > self.decile };
         if !(due || force) || (force && !self.tty && self.shown == Some(done)) {
             return;
         }
@@ -64,7 +88,8 @@ impl Progress {
         self.last = Instant::now();
         self.decile = decile;
         let frac = done as f64 / total.max(1) as f64;
-        let bar: String = (0..30).map(|k| if (k as f64) < 30.0 * frac { '#' } else { '.' }).collect();
+        let bar: String =
+            (0..30).map(|k| if (k as f64) < 30.0 * frac { '#' } else { '.' }).collect();
         let cycles = run.scene.program.cycles();
         let cycle = run.steps.get(done.saturating_sub(1)).map_or(0, |s| s.cycle);
         let t = &run.totals;
@@ -72,8 +97,19 @@ impl Progress {
         let elapsed = self.start.elapsed().as_secs_f64();
         let eta = eta(elapsed, self.first, done, total);
         let cyc = if cycles > 0 { format!(" cycle {cycle}/{cycles}") } else { String::new() };
-        let krylov = if t.krylov_iterations > 0 { format!(", Krylov {:.1} it/Newton it", t.krylov_iterations as f64 / t.iterations.max(1) as f64) } else { String::new() };
-        let chord = if t.chord_steps > 0 { format!(", chord {:.2} steps/inc", t.chord_steps as f64 / t.increments.max(1) as f64) } else { String::new() };
+        let krylov = if t.krylov_iterations > 0 {
+            format!(
+                ", Krylov {:.1} it/Newton it",
+                t.krylov_iterations as f64 / t.iterations.max(1) as f64
+            )
+        } else {
+            String::new()
+        };
+        let chord = if t.chord_steps > 0 {
+            format!(", chord {:.2} steps/inc", t.chord_steps as f64 / t.increments.max(1) as f64)
+        } else {
+            String::new()
+        };
         let edge = match run.solver.summary().edge_contact {
             0 => String::new(),
             n => format!(" | WARNING contact at the patch edge ({n} nodes)"),
