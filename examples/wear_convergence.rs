@@ -37,6 +37,7 @@ mod common;
 use fretting::convergence::extrapolate;
 use fretting::run::{Event, Run, RunOptions};
 use fretting::scene::Scene;
+use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
@@ -182,13 +183,12 @@ fn cell_shares(st: &[[f64; 2]]) -> (Vec<Vec<(usize, f64)>>, usize) {
     (shares, ns * nt)
 }
 
+/// A run's largest pressure per cycle, measures per cycle, seconds, Newton iterations.
+type Measured = (Vec<f64>, Vec<Full>, f64, usize);
+
 /// One run: the largest pressure of each cycle and the measures at the end of each
 /// cycle's ramp `ramp` (index 0 unused), seconds, Newton iterations.
-fn run(
-    text: &str,
-    dir: &Path,
-    ramp: usize,
-) -> Result<(Vec<f64>, Vec<Full>, f64, usize), Box<dyn std::error::Error>> {
+fn run(text: &str, dir: &Path, ramp: usize) -> Result<Measured, Box<dyn std::error::Error>> {
     let t0 = Instant::now();
     let mut run = Run::new(Scene::parse_in(text, Path::new("examples/scenes"))?, text)?;
     let cycles = run.scene.program.cycles();
@@ -269,11 +269,12 @@ struct Row {
     line: String,
 }
 
+/// A mesh study's row key: patch, increments per cycle, cycles.
+type RowKey = (usize, usize, usize);
+
 /// The rows of `path` (a mesh study's CSV) by (patch, increments per cycle, cycles);
 /// none when it does not exist.
-fn earlier_rows(
-    path: &str,
-) -> Result<std::collections::HashMap<(usize, usize, usize), Row>, Box<dyn std::error::Error>> {
+fn earlier_rows(path: &str) -> Result<HashMap<RowKey, Row>, Box<dyn std::error::Error>> {
     let Ok(text) = std::fs::read_to_string(path) else { return Ok(Default::default()) };
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
@@ -317,6 +318,8 @@ fn earlier_rows(
 /// against the element size (`wear_convergence_mesh[_hs].csv` and `.png`). With `reuse`
 /// the rows of the existing CSV (same settings: the file's tag) are taken instead of
 /// computed again.
+// The study's grid and switches, as its command line gives them.
+#[allow(clippy::too_many_arguments)]
 fn mesh_study(
     case: &Case,
     tag: &str,

@@ -218,6 +218,7 @@ FrettingStatus fretting_options_default(struct FrettingOptions *opts);
 //   plane (see the top of this header); one along n is refused.
 // - `gaps[n_contact]` initial gaps (m), `weights[n_contact]` I_i (m^2).
 // - `mu` friction coefficient, `wear` Archard k (1/Pa); `opts` may be NULL (defaults).
+//
 // On success `*out` holds a new handle to release with `fretting_free`.
 FrettingStatus fretting_create(int64_t n_dofs,
                                const int64_t *row_ptr,
@@ -268,6 +269,7 @@ FrettingStatus fretting_surface_facets(int64_t n_contact,
 // - `frames`, `gaps`, `weights`, `mu`, `wear`, `opts` as for `fretting_create`.
 // - `pattern_u[n_patterns][n_rows]`: the retained DOFs' displacements under each load
 //   pattern (m), for `fretting_step_loads`; may be NULL with `n_patterns` = 0.
+//
 // `fretting_step`'s `f` and `fretting_get_displacement` act on the retained DOFs.
 FrettingStatus fretting_create_condensed(int64_t n_rows,
                                          const double *matrix,

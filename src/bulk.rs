@@ -9,6 +9,8 @@ use faer::Mat;
 /// direction of `newton::active`; 18 MB at the bound).
 const DENSE_INVERSE_ROWS: usize = 1500;
 
+// One bulk per model, shared through an `Arc`: the variants' sizes cost nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum Bulk {
     Fe(Condensation),
     HalfSpace(HalfSpace),

@@ -9,6 +9,14 @@
 //!
 //! What the numbers mean (signs, frames, constrained components) is stated once, at
 //! the top of the header (`cbindgen.toml`'s `header`).
+//!
+//! # Safety
+//! Every `unsafe extern "C"` function here has the same contract, stated once (above and
+//! in the header): each pointer is NULL or valid for the length its argument's doc gives,
+//! a handle comes from `fretting_create*` and is not used after `fretting_free`, and a
+//! handle is used by one thread at a time.
+// The contract above holds for every function: a `# Safety` section on each would repeat it.
+#![allow(clippy::missing_safety_doc)]
 use crate::condense::{Condensation, Condensed};
 use crate::csr::{Storage, SymmetricCsr};
 use crate::error::Error;
@@ -493,6 +501,7 @@ pub unsafe extern "C" fn fretting_options_default(opts: *mut FrettingOptions) ->
 ///   plane (see the top of this header); one along n is refused.
 /// - `gaps[n_contact]` initial gaps (m), `weights[n_contact]` I_i (m^2).
 /// - `mu` friction coefficient, `wear` Archard k (1/Pa); `opts` may be NULL (defaults).
+///
 /// On success `*out` holds a new handle to release with `fretting_free`.
 #[no_mangle]
 pub unsafe extern "C" fn fretting_create(
@@ -656,6 +665,7 @@ pub unsafe extern "C" fn fretting_surface_facets(
 /// - `frames`, `gaps`, `weights`, `mu`, `wear`, `opts` as for `fretting_create`.
 /// - `pattern_u[n_patterns][n_rows]`: the retained DOFs' displacements under each load
 ///   pattern (m), for `fretting_step_loads`; may be NULL with `n_patterns` = 0.
+///
 /// `fretting_step`'s `f` and `fretting_get_displacement` act on the retained DOFs.
 #[no_mangle]
 pub unsafe extern "C" fn fretting_create_condensed(
@@ -714,7 +724,7 @@ pub unsafe extern "C" fn fretting_create_condensed(
             {
                 solver
                     .add_displacement_pattern(u)
-                    .map_err(|e| Fail::from(e.context(&format!("load pattern {k}"))))?;
+                    .map_err(|e| Fail::from(e.context(format!("load pattern {k}"))))?;
             }
             Ok(solver)
         })

@@ -961,6 +961,9 @@ impl Condensation {
 /// cosine: the contact force would then not be unique (the support takes any part of it).
 pub const NORMAL_CONSTRAINT_TOLERANCE: f64 = 1e-6;
 
+/// A node's frame: rows n, t, o.
+type Frame = [[f64; 3]; 3];
+
 /// Checks the frames (finite, orthonormal; left- or right-handed) and the constrained
 /// components against them, and turns the tangent basis of every node with one
 /// constrained component in its tangent plane so that a frame axis lies along it: that
@@ -970,8 +973,8 @@ pub const NORMAL_CONSTRAINT_TOLERANCE: f64 = 1e-6;
 /// Jacobian too, and the contact force is not determined.
 fn contact_frames(
     node_dofs: &[[Option<usize>; 3]],
-    frames: Vec<[[f64; 3]; 3]>,
-) -> Result<(Vec<[[f64; 3]; 3]>, Vec<[f64; 2]>)> {
+    frames: Vec<Frame>,
+) -> Result<(Vec<Frame>, Vec<[f64; 2]>)> {
     let mut out = Vec::with_capacity(frames.len());
     let mut turns = Vec::with_capacity(frames.len());
     for (i, f) in frames.into_iter().enumerate() {

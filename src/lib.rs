@@ -9,6 +9,11 @@
 //! of each increment; [`summary`], [`output`] and [`checkpoint`] read the state, and
 //! [`run`] drives a scene's program; [`convergence`] extrapolates refinement studies. The C ABI ([`capi`], feature `capi`) is a shell
 //! over this core, as are the FMU (`fmu/`) and the `fretting` program (`src/bin`).
+// Validation writes `!(x > 0.0)` so that NaN is refused with the out-of-range values;
+// `partial_cmp` would hide that.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// The kernels index several arrays by one node or DOF index, as the paper's equations do.
+#![allow(clippy::needless_range_loop)]
 pub mod analytic;
 pub mod bulk;
 #[cfg(feature = "capi")]

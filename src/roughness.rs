@@ -241,10 +241,14 @@ impl SelfAffine {
         let rms = match self.rms {
             Rms::Height(r) | Rms::Slope(r) => r,
         };
-        if !(self.hurst > 0.0 && self.hurst < 1.0)
-            || !(rms > 0.0 && rms.is_finite())
-            || !(self.q_low > 0.0 && self.q_high > self.q_low && self.q_high.is_finite())
-        {
+        let valid = self.hurst > 0.0
+            && self.hurst < 1.0
+            && rms > 0.0
+            && rms.is_finite()
+            && self.q_low > 0.0
+            && self.q_high > self.q_low
+            && self.q_high.is_finite();
+        if !valid {
             return invalid!("self-affine surface: need 0 < hurst < 1 (got {}), rms > 0 (got {rms}), 0 < q_low < q_high finite (got {}, {})", self.hurst, self.q_low, self.q_high);
         }
         Ok(())

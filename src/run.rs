@@ -568,7 +568,7 @@ impl Run {
     /// unfinished run is lost.
     fn claim(&self, dir: &Path, replace: bool) -> Result<()> {
         let (ours, others) = crate::output::survey(dir)?;
-        if !replace && !(ours.is_empty() && others.is_empty()) {
+        if !(replace || ours.is_empty() && others.is_empty()) {
             let older =
                 std::fs::read(dir.join("checkpoint.bin")).ok().and_then(|b| self.progress_of(&b));
             let what = match older {

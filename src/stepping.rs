@@ -184,7 +184,7 @@ impl SolverOptions {
             crate::error::finite("line-search beta", self.newton.beta)?,
             crate::error::finite("line-search gamma", self.newton.gamma)?,
         );
-        if !(b > 0.0 && b < 1.0) || !(g > 0.0 && g < 0.5) {
+        if !(b > 0.0 && b < 1.0 && g > 0.0 && g < 0.5) {
             return invalid!(
                 "line search beta = {b} must lie in (0, 1) and gamma = {g} in (0, 0.5)"
             );
@@ -1027,6 +1027,9 @@ impl Solver {
     /// displacement `u` recomputed from the forces (`NodeLaw::violation`, to twice the
     /// termination bound plus 1e-12 of the largest force), and the rigid-mode balance
     /// rows hold. Otherwise the increment is rejected (and cut, when allowed).
+    // The acceptance test reads the whole of the increment's solve: its compliance, laws,
+    // data, forces, displacements, bound and Newton's figures.
+    #[allow(clippy::too_many_arguments)]
     fn accept(
         &self,
         c: Compliance,

@@ -284,8 +284,7 @@ fn mindlin_deresiewicz_loop_under_force_control() {
     let d_star = rec[c0].1;
     let width = rec[c0].1 - rec[c0 + 2 * n].1;
     let mut worst: f64 = 0.0;
-    for i in c0..=c0 + 2 * n {
-        let (q, d) = (rec[i].0, rec[i].1);
+    for &(q, d, _) in &rec[c0..=c0 + 2 * n] {
         let masing = 2.0 * cm.displacement((q_star - q) / 2.0 / (mu * p));
         worst = worst.max(((d_star - d) - masing).abs() / width);
     }

@@ -137,9 +137,9 @@ fn frictional_hertz_kkt_and_stick_zone() {
     let k = model.body.fe().unwrap().stiffness().unwrap();
     let ctp = s.bulk().fe().unwrap().apply_ct(&st.p);
     let mut r = ctp.clone();
-    for j in 0..k.ncols() {
+    for (j, uj) in u.iter().enumerate().take(k.ncols()) {
         for (i, v) in k.row_idx_of_col(j).zip(k.val_of_col(j)) {
-            r[i] += v * u[j];
+            r[i] += v * uj;
         }
     }
     let scale = ctp.iter().fold(0.0f64, |a, b| a.max(b.abs()));

@@ -39,6 +39,8 @@
 //! `FRETTING_PROPTEST_CASES` (default 3000; a longer run: 100000). A failing case
 //! prints its own seed, the first failing increment and the model's data;
 //! `FRETTING_PROPTEST_CASE=<case seed>` reruns that case alone.
+// The checks index a node's frames, gaps, forces and wear by one node index, as the laws do.
+#![allow(clippy::needless_range_loop)]
 mod common;
 use common::Rng;
 use fretting::bulk::Bulk;

@@ -64,7 +64,9 @@ fn paper_method_is_stable_where_methods_usually_fail() {
         .unwrap()
         .force
     };
-    let cases: [(&str, f64, f64, usize, usize, Option<f64>); 5] = [
+    // (name, mu, wear, increments, cycles, start's multiple of the contact forces)
+    type Case<'a> = (&'a str, f64, f64, usize, usize, Option<f64>);
+    let cases: [Case; 5] = [
         ("mu = 5", 5.0, 0.0, 20, 0, None),
         ("1 increment", 0.3, 0.0, 1, 0, None),
         ("100 increments", 0.3, 0.0, 100, 0, None),

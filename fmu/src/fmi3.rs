@@ -192,7 +192,7 @@ fn variables(i: &Instance, vrs: &[u32], kind: Kind, n_values: usize) -> Result<V
                 v.name
             )));
         }
-        total += v.len();
+        total += v.n_values();
     }
     if total != n_values {
         return Err(Fault::Error(format!(
@@ -218,7 +218,7 @@ macro_rules! getter {
                 let out = slice_mut(values, n_values, "values")?;
                 let mut o = 0;
                 for var in vars {
-                    for e in 0..i.vars[var].len() {
+                    for e in 0..i.vars[var].n_values() {
                         out[o] = i.$method(var, e)?;
                         o += 1;
                     }

@@ -132,6 +132,10 @@ pub struct Params {
     pub control: [bool; 3],
 }
 
+/// The intermediate update's callback: called with an increment's end time, it returns
+/// the inputs the master set for that increment as `(place in the inputs, value)`.
+pub type Intermediate<'a> = dyn FnMut(f64) -> Result<Vec<(usize, f64)>> + 'a;
+
 pub struct Instance {
     pub name: String,
     guid: String,
@@ -264,7 +268,7 @@ impl Instance {
             return error(format!("start time {start} is not finite"));
         }
         if let Some(t) = stop {
-            if !(t >= start) || !t.is_finite() {
+            if !(t >= start && t.is_finite()) {
                 return error(format!(
                     "stop time {t} must be finite and not before the start time {start}"
                 ));
@@ -507,7 +511,7 @@ impl Instance {
 
     /// The value of element `e` of `v` (None for roles that are not Real).
     fn real_of(&self, v: &Var, e: usize) -> Option<f64> {
-        if e >= v.len() {
+        if e >= v.n_values() {
             return None;
         }
         let solver = self.solver.as_ref();
@@ -556,7 +560,7 @@ impl Instance {
     pub fn get_integer(&self, var: usize, e: usize) -> Result<i32> {
         let v = self.var(var, Kind::Integer)?;
         match v.role {
-            _ if e >= v.len() => error(format!("{} has no element {e}", v.name)),
+            _ if e >= v.n_values() => error(format!("{} has no element {e}", v.name)),
             Role::IncrementsPerStep => Ok(self.params.increments),
             Role::MaxCuts => Ok(self.params.max_cuts),
             Role::Control(k) => Ok(self.params.control[k] as i32),
@@ -589,9 +593,9 @@ impl Instance {
         &mut self,
         t: f64,
         h: f64,
-        intermediate: Option<&mut dyn FnMut(f64) -> Result<Vec<(usize, f64)>>>,
+        intermediate: Option<&mut Intermediate>,
     ) -> Result<()> {
-        if !(h > 0.0) || !h.is_finite() || !t.is_finite() {
+        if !(h > 0.0 && h.is_finite() && t.is_finite()) {
             return error(format!("communication step t = {t}, h = {h} must be finite with h > 0"));
         }
         if (t - self.time).abs() > 1e-9 * (1.0 + self.time.abs()) {

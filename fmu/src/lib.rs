@@ -4,6 +4,10 @@
 //! state machine, logs misuse and returns an error status; no panic leaves the library
 //! (every entry point catches). The variables come from `variables::table` of the
 //! packaged scene, like the model descriptions that `fmu/build.sh` writes.
+// Every `unsafe extern "C"` function of `fmi2` and `fmi3` has the contract the FMI
+// standard gives it (pointers valid for the sizes passed, an instance from its
+// instantiate function): a `# Safety` section on each would copy the standard.
+#![allow(clippy::missing_safety_doc)]
 pub mod fmi2;
 pub mod fmi3;
 pub mod instance;

@@ -97,7 +97,7 @@ pub struct Var {
 
 impl Var {
     /// Number of values (1 for a scalar).
-    pub fn len(&self) -> usize {
+    pub fn n_values(&self) -> usize {
         self.dims.iter().product()
     }
 }
@@ -375,8 +375,8 @@ pub fn fmi2_scalars(vars: &[Var]) -> Vec<(usize, usize)> {
     for (i, v) in vars.iter().enumerate() {
         match v.dims.len() {
             0 => out.push((i, 0)),
-            _ if v.role == Role::NodePosition || v.len() > MAX_NODE_OUTPUTS => {}
-            _ => out.extend((0..v.len()).map(|e| (i, e))),
+            _ if v.role == Role::NodePosition || v.n_values() > MAX_NODE_OUTPUTS => {}
+            _ => out.extend((0..v.n_values()).map(|e| (i, e))),
         }
     }
     out

@@ -245,6 +245,9 @@ impl Plan1 {
     }
 }
 
+/// A corner (unfolded x, y indices) with its quarter cell's kernel at every output node.
+type Corner = ((usize, usize), Vec<[f64; 6]>);
+
 /// `W` by FFT convolution (see the module documentation).
 pub struct FftOperator {
     x: Axis,
@@ -260,7 +263,7 @@ pub struct FftOperator {
     line_y: Plan1,
     /// The four corners (unfolded x, y indices) with their quarter cells' kernels at
     /// every output node.
-    corners: Vec<((usize, usize), Vec<[f64; 6]>)>,
+    corners: Vec<Corner>,
     r2c: Arc<dyn RealToComplex<f64>>,
     c2r: Arc<dyn ComplexToReal<f64>>,
     forward: Arc<dyn Fft<f64>>,

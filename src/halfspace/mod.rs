@@ -198,8 +198,8 @@ impl Influence {
             .map(|r| {
                 let (i, a) = (r / 3, r % 3);
                 let p = surface.st[i];
-                !(a == 1 && symmetry[0] && p[0].abs() <= 1e-12)
-                    && !(a == 2 && symmetry[1] && p[1].abs() <= 1e-12)
+                !(a == 1 && symmetry[0] && p[0].abs() <= 1e-12
+                    || a == 2 && symmetry[1] && p[1].abs() <= 1e-12)
             })
             .collect();
         Ok(Influence {
@@ -274,6 +274,8 @@ impl Influence {
 }
 
 /// How the half-space holds its compliance.
+// One per half-space, inside the bulk's `Arc`: the variants' sizes cost nothing.
+#[allow(clippy::large_enum_variant)]
 pub enum Storage {
     /// `W` as a dense matrix, 3 n_c square (72 n_c^2 bytes).
     Dense(Mat<f64>),

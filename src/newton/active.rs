@@ -632,8 +632,8 @@ impl Workspace {
             .collect();
         let gt: Vec<Vec<f64>> =
             (0..m).map(|mode| active.iter().map(|&row| c.g[(row, mode)]).collect()).collect();
-        let border = super::gmres::Bordered::new(ag, gt, &contact_rows);
-        let precondition = |v: &[f64], out: &mut [f64]| border.apply(v, out, &contact_rows);
+        let border = super::gmres::Bordered::new(ag, gt, contact_rows);
+        let precondition = |v: &[f64], out: &mut [f64]| border.apply(v, out, contact_rows);
         let buffers = std::cell::RefCell::new((vec![0.0; n], vec![0.0; n]));
         let apply = |v: &[f64], out: &mut [f64]| {
             let (zf, wz) = &mut *buffers.borrow_mut();
@@ -770,7 +770,7 @@ mod tests {
         let n = 3 * nc;
         let m = (seed % 3) as usize;
         let free: Vec<bool> = (0..n)
-            .map(|r| !(r % 3 == 1 && (r / 3) % 4 == 0) && !(r % 3 == 2 && (r / 3) % 5 == 1))
+            .map(|r| !(r % 3 == 1 && (r / 3) % 4 == 0 || r % 3 == 2 && (r / 3) % 5 == 1))
             .collect();
         let b = Mat::<f64>::from_fn(n, n, |_, _| rng.next());
         let mut w = (&b * b.transpose()) * 1e-12;

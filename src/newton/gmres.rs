@@ -136,40 +136,6 @@ pub fn gmres(
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use faer::Mat;
-
-    /// GMRES with a diagonal preconditioner solves a W-like system (a smooth dense
-    /// kernel plus a diagonal) to the LU solution.
-    #[test]
-    fn gmres_matches_lu() {
-        let k = 300;
-        let j = Mat::<f64>::from_fn(k, k, |r, c| {
-            let (x, y) = (r as f64 * 0.01, c as f64 * 0.01);
-            let w = 1.0 / (0.005 + (x - y).abs());
-            if r == c {
-                2.0 + w
-            } else {
-                -0.3 * w
-            }
-        });
-        let b: Vec<f64> = (0..k).map(|r| (r as f64 * 0.37).sin()).collect();
-        let apply = |x: &[f64], y: &mut [f64]| {
-            (0..k).for_each(|r| y[r] = (0..k).map(|c| j[(r, c)] * x[c]).sum())
-        };
-        let precondition = |x: &[f64], y: &mut [f64]| (0..k).for_each(|r| y[r] = x[r] / j[(r, r)]);
-        let res = gmres(apply, precondition, &b, GmresParams::default());
-        assert!(res.converged && res.relative_residual <= 1e-11, "{res:?}");
-        let lu =
-            crate::newton::lu_solve(j.clone().as_mut(), Mat::from_fn(k, 1, |r, _| b[r]).as_ref());
-        let err = (0..k).map(|r| (res.x[r] - lu[(r, 0)]).abs()).fold(0.0, f64::max);
-        let scale = (0..k).map(|r| lu[(r, 0)].abs()).fold(0.0, f64::max);
-        assert!(err <= 1e-9 * scale, "{err} vs {scale}");
-    }
-}
-
 /// The block-LU preconditioner of a bordered system `[[A, B], [C^T, 0]]` (the balance
 /// rows of rigid modes or force-driven directions, m of them) from an approximate
 /// inverse M of `A`: `y_P = M v_P`, `y_b = S^-1 (v_b - C^T y_P)` with the Schur
@@ -226,5 +192,39 @@ impl Bordered {
             }
             out[n + k] = y[k];
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use faer::Mat;
+
+    /// GMRES with a diagonal preconditioner solves a W-like system (a smooth dense
+    /// kernel plus a diagonal) to the LU solution.
+    #[test]
+    fn gmres_matches_lu() {
+        let k = 300;
+        let j = Mat::<f64>::from_fn(k, k, |r, c| {
+            let (x, y) = (r as f64 * 0.01, c as f64 * 0.01);
+            let w = 1.0 / (0.005 + (x - y).abs());
+            if r == c {
+                2.0 + w
+            } else {
+                -0.3 * w
+            }
+        });
+        let b: Vec<f64> = (0..k).map(|r| (r as f64 * 0.37).sin()).collect();
+        let apply = |x: &[f64], y: &mut [f64]| {
+            (0..k).for_each(|r| y[r] = (0..k).map(|c| j[(r, c)] * x[c]).sum())
+        };
+        let precondition = |x: &[f64], y: &mut [f64]| (0..k).for_each(|r| y[r] = x[r] / j[(r, r)]);
+        let res = gmres(apply, precondition, &b, GmresParams::default());
+        assert!(res.converged && res.relative_residual <= 1e-11, "{res:?}");
+        let lu =
+            crate::newton::lu_solve(j.clone().as_mut(), Mat::from_fn(k, 1, |r, _| b[r]).as_ref());
+        let err = (0..k).map(|r| (res.x[r] - lu[(r, 0)]).abs()).fold(0.0, f64::max);
+        let scale = (0..k).map(|r| lu[(r, 0)].abs()).fold(0.0, f64::max);
+        assert!(err <= 1e-9 * scale, "{err} vs {scale}");
     }
 }

@@ -330,7 +330,7 @@ fn bonded_start_operator(c: Compliance, inc: &Increment, x: &mut [f64], modes: &
     let gn: Vec<Vec<f64>> = (0..m).map(|a| (0..nc).map(|i| g(a, i)).collect()).collect();
     let minus_gn: Vec<Vec<f64>> = gn.iter().map(|col| col.iter().map(|v| -v).collect()).collect();
     let inverse = |v: &[f64], out: &mut [f64]| normal(v, out, true);
-    let border = gmres::Bordered::new(minus_gn, gn, &inverse);
+    let border = gmres::Bordered::new(minus_gn, gn, inverse);
     if border.singular() {
         return;
     }
@@ -341,7 +341,7 @@ fn bonded_start_operator(c: Compliance, inc: &Increment, x: &mut [f64], modes: &
             out[nc + a] = (0..nc).map(|i| g(a, i) * v[i]).sum();
         }
     };
-    let precondition = |v: &[f64], out: &mut [f64]| border.apply(v, out, &inverse);
+    let precondition = |v: &[f64], out: &mut [f64]| border.apply(v, out, inverse);
     let rhs: Vec<f64> = (0..nc)
         .map(|i| inc.u_ext[3 * i] - inc.gap[i])
         .chain(modes.iter().map(|&j| inc.balance[j]))
@@ -388,7 +388,7 @@ fn start(c: Compliance, laws: &[NodeLaw], inc: &Increment, x: &mut [f64]) -> f64
     if inc.balance.is_empty() && f0 == 0.0 {
         x.fill(0.0);
     }
-    norm(&x[..3 * laws.len()]).min(f0).max(norm(&inc.balance))
+    norm(&x[..3 * laws.len()]).min(f0).max(norm(inc.balance))
 }
 
 /// A converged increment: the report, the contact displacements `u_c` and each node's status.
@@ -506,6 +506,8 @@ fn chord_step(
 /// each costs two triangular solves instead of an assembly and an LU, and is taken only
 /// if it halves `|H|` (at most `MAX_CHORD_STEPS`). The first step that does not hands over to the paper's Newton iteration from the last iterate. Convergence is
 /// the same termination test either way.
+// A `Failure` is built once per failed increment, off the hot path: its size costs nothing.
+#[allow(clippy::result_large_err)]
 pub fn solve(
     c: Compliance,
     laws: &[NodeLaw],
@@ -622,6 +624,8 @@ pub fn solve(
 /// Newton system `[[r (I + W A), r W (B + I)], [A, B]]` of size 6 n_c, solved densely,
 /// with the same Armijo search on `½ |R|²`. Bodies with rigid modes are not supported;
 /// no chord steps (`solve`'s `frozen` is ignored).
+// As for `solve`: one `Failure` per failed increment.
+#[allow(clippy::result_large_err)]
 pub fn solve_projected(
     c: Compliance,
     laws: &[NodeLaw],

@@ -144,7 +144,7 @@ fn range(values: impl Iterator<Item = f64>, log: bool) -> (f64, f64) {
 /// about a dozen): 1, 2 or 5 times a power of ten, for a twenty-fifth of the range.
 fn tick_step(lo: f64, hi: f64) -> f64 {
     let raw = (hi - lo).abs() / 25.0;
-    if !(raw > 0.0) || !raw.is_finite() {
+    if !(raw > 0.0 && raw.is_finite()) {
         return 1.0;
     }
     let p = 10f64.powf(raw.log10().floor());
@@ -252,8 +252,8 @@ pub fn chart(path: &Path, c: &Chart, series: &[(String, Vec<(f64, f64)>)]) -> Re
         let (x_step, y_step) = (tick_step(x0, x1), tick_step(y0, y1));
         let (x_plain, y_plain) =
             (move |v: &f64| tick_label(*v, x_step), move |v: &f64| tick_label(*v, y_step));
-        let (xf, yf): (&dyn Fn(&f64) -> String, &dyn Fn(&f64) -> String) =
-            if c.log { (&power, &power) } else { (&x_plain, &y_plain) };
+        type Label<'a> = &'a dyn Fn(&f64) -> String;
+        let (xf, yf): (Label, Label) = if c.log { (&power, &power) } else { (&x_plain, &y_plain) };
         let mut mesh = chart.configure_mesh();
         // plotters' grey grid (black at 10 % over white, at 20 % over that for the bold
         // lines) in the opaque greys it blends to: the same pixels to one grey level but at
@@ -572,10 +572,7 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
                 // The cycle's increments, closed by the last increment before it.
                 let rows: Vec<usize> = (0..cycle.len())
                     .filter(|&i| {
-                        cycle[i] as i64 == c
-                            || (i + 1 < cycle.len()
-                                && cycle[i + 1] as i64 == c
-                                && cycle[i] as i64 != c)
+                        cycle[i] as i64 == c || (i + 1 < cycle.len() && cycle[i + 1] as i64 == c)
                     })
                     .collect();
                 (
