@@ -12,7 +12,7 @@ if [ ${#need[@]} -gt 0 ]; then
   (apt-get update -qq && apt-get install -y -qq "${need[@]}") >/dev/null 2>&1 || { echo "could not install ${need[*]}"; exit 1; }
 fi
 . .ci/portable.sh || exit 1
-cargo build --release --lib -q || exit 1
+cargo build --release -p fretting --lib -q || exit 1
 lib=${FRETTING_BUILD:-$PWD/target/release}
 out=target/capi-tests
 mkdir -p "$out"

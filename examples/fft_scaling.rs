@@ -7,7 +7,7 @@
 //! (`--quick`: three small grids into out/).
 //!
 //!     cargo run --release --example fft_scaling [-- --quick]
-mod common;
+use fretting_examples as common;
 
 use fretting::analytic::Hertz;
 use fretting::fe::Material;

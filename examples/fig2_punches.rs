@@ -5,7 +5,7 @@
 //!
 //! (`--quick` is the same here: the scene has no cycles.) Punches 2 and 3 share punch 1's
 //! condensation (`Run::from_file`'s `like`): their scenes differ only in the profile.
-mod common;
+use fretting_examples as common;
 
 use fretting::run::Run;
 use std::path::Path;

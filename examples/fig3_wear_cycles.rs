@@ -4,7 +4,7 @@
 //! cycle's: the paper reports almost four after 500 cycles, and zero pressure in the slip zone.
 //!
 //!     cargo run --release --example fig3_wear_cycles [-- --quick]   (--quick: 5 cycles)
-mod common;
+use fretting_examples as common;
 
 use fretting::run::Run;
 use std::path::Path;

@@ -4,7 +4,7 @@
 //! when Q2 passes -100 MPa in cycles 1, 100, 200, 300 and the dissipation per cycle.
 //!
 //!     cargo run --release --example fig45_block [-- --quick]   (--quick: 5 cycles)
-mod common;
+use fretting_examples as common;
 
 use fretting::run::Run;
 use std::path::Path;

@@ -6,7 +6,7 @@
 //! `docs/fretting_map.csv` and `docs/fretting_map.png` (`--quick`: 3 x 3 points, `out/`).
 //!
 //!     cargo run --release --example fretting_map [-- --quick]
-mod common;
+use fretting_examples as common;
 
 use fretting::fe::Material;
 use fretting::laws::Status;

@@ -8,7 +8,7 @@
 //! into `out/`).
 //!
 //!     cargo run --release --example speed_accuracy [-- --quick]
-mod common;
+use fretting_examples as common;
 
 use common::study::{half_space_punch, indentation, machine_and_commit, Measured, Method};
 use fretting::mesh::PunchMesh;

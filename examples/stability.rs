@@ -8,7 +8,7 @@
 //! (`--quick`: fewer rows, into `out/`).
 //!
 //!     cargo run --release --example stability [-- --quick]
-mod common;
+use fretting_examples as common;
 
 use common::study::{half_space_punch, indentation, per_weight, record_kkt, Measured, Method};
 use fretting::run::Run;

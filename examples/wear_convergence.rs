@@ -32,7 +32,7 @@
 //! at Q2 = -100 MPa; `--mesh E` gives E^3 elements), files tagged `_block`.
 //!
 //! `--quick`: 20 cycles of N = 10, 20, 40 (the block: 5 cycles of 8, 16).
-mod common;
+use fretting_examples as common;
 
 use fretting::convergence::extrapolate;
 use fretting::run::{Event, Run, RunOptions};

@@ -11,7 +11,7 @@ if [ ! -x fmu/.venv/bin/pytest ] || ! fmu/.venv/bin/python -c "import fmpy; asse
   fmu/.venv/bin/pip install -q "fmpy==0.3.32" "pytest>=7"
 fi
 . .ci/portable.sh
-cargo build --release -q --bin fretting --lib
+cargo build --release -q -p fretting-cli --bin fretting -p fretting --lib
 bash fmu/build.sh examples/scenes/fig2_punch1.toml target/fmu/fretting.fmu >/dev/null
 bash fmu/build.sh examples/scenes/fretting_sphere_half.toml target/fmu/fretting_sphere_half.fmu >/dev/null
 bash fmu/build.sh examples/scenes/fig45_block.toml target/fmu/fretting_block.fmu >/dev/null

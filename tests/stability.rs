@@ -3,9 +3,7 @@
 //! with the state untouched, never a NaN or a panic. Scene: the paper's first punch on
 //! the quarter half-space (12 x 12), mu = 0.3, 20 increments to 0.07 mm.
 // The study's measured runs are the examples' (examples/common/study.rs).
-#[path = "../examples/common/study.rs"]
-#[allow(dead_code)]
-mod study;
+use fretting_examples::study;
 
 use fretting::stepping::{Foundation, Load, SolverOptions, Tribology};
 use fretting::Error;

@@ -10,7 +10,7 @@ cd "$(dirname "$0")/../.."
 command -v ccx >/dev/null || (apt-get update -qq && apt-get install -y -qq calculix-ccx) >/dev/null 2>&1 || { echo "could not install calculix-ccx"; exit 1; }
 command -v gfortran >/dev/null || (apt-get update -qq && apt-get install -y -qq gfortran) >/dev/null 2>&1 || { echo "could not install gfortran"; exit 1; }
 . .ci/portable.sh || exit 1
-cargo build --release --lib -q || exit 1
+cargo build --release -p fretting --lib -q || exit 1
 lib=${FRETTING_BUILD:-$PWD/target/release}
 out=target/calculix
 mkdir -p "$out"

@@ -1,9 +1,7 @@
-//! Shared by the examples (each declares `mod common;`): the numerical study's
-//! methods and measured runs, the `fretting` program's plots and charts (the same
-//! module, compiled into the examples too), and running a scene with its plots.
-#![allow(dead_code)]
-#[path = "../../src/bin/fretting/plot.rs"]
-pub mod plot;
+//! Shared by the examples (each `use fretting_examples as common;`) and the stability
+//! tests: the numerical study's methods and measured runs, the `fretting` program's
+//! plots and charts, and running a scene with its plots.
+pub use fretting_cli::plot;
 pub mod study;
 
 use fretting::program::Step;

@@ -10,7 +10,7 @@ fn fretting(args: &[&str]) -> std::process::Output {
 
 fn scene() -> String {
     Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("examples/scenes/fig45_block.toml")
+        .join("../examples/scenes/fig45_block.toml")
         .display()
         .to_string()
 }
@@ -306,7 +306,7 @@ fn wear_in_contact_entry_increments_is_told() {
     let dir = fresh("cli_entry");
     std::fs::create_dir_all(&dir).unwrap();
     let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/fig3_wear_cycles.toml"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenes/fig3_wear_cycles.toml"),
     )
     .unwrap()
     .replace("repeat = 500", "repeat = 5");
@@ -377,7 +377,7 @@ fn check_states_memory_and_refuses_what_cannot_fit() {
     );
     let dir = fresh("cli_memory");
     std::fs::create_dir_all(&dir).unwrap();
-    let punch = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/fig2_punch1.toml");
+    let punch = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenes/fig2_punch1.toml");
     let text = std::fs::read_to_string(punch)
         .unwrap()
         .replace(
@@ -467,7 +467,7 @@ fn output_folders_never_mix_two_runs() {
 fn signals_checkpoint_and_resume_exactly() {
     use std::io::BufRead;
     let fig3 = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("examples/scenes/fig3_wear_cycles.toml")
+        .join("../examples/scenes/fig3_wear_cycles.toml")
         .display()
         .to_string();
     let whole = fresh("cli_signal_whole");
@@ -684,7 +684,7 @@ fn compare_puts_refined_runs_side_by_side() {
 /// the same surface history.
 #[test]
 fn a_scene_that_asks_for_the_body_gets_its_displacement_field() {
-    let punch = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/fig2_punch1.toml");
+    let punch = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenes/fig2_punch1.toml");
     let coarse = std::fs::read_to_string(punch)
         .unwrap()
         .replace(

@@ -1,11 +1,8 @@
 //! `fretting`: run a scene file, resume it, redraw its plots, or compare runs. A shell
 //! over the library: it parses the command line, shows progress and draws the plots.
-mod compare;
-mod plot;
-mod progress;
-
 use fretting::run::{Run, RunOptions};
 use fretting::scene::Scene;
+use fretting_cli::{compare, plot, progress};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
