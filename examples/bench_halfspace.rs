@@ -6,7 +6,8 @@
 use fretting::fe::Material;
 use fretting::mesh::PunchMesh;
 use fretting::model::Model;
-use fretting::stepping::{Foundation, Load, SolverOptions, Tribology};
+use fretting::state::Foundation;
+use fretting::stepping::{Load, SolverOptions, Tribology};
 use fretting::surface::{ContactSurface, Profile};
 use std::time::Instant;
 

@@ -3,7 +3,8 @@
 //! Prints one JSON object per setting. `cargo run --release --example bench_punch`
 use fretting::mesh::PunchMesh;
 use fretting::model::Model;
-use fretting::stepping::{Foundation, Load, SolverOptions, Tribology};
+use fretting::state::Foundation;
+use fretting::stepping::{Load, SolverOptions, Tribology};
 use fretting::surface::Profile;
 use std::time::Instant;
 

@@ -11,7 +11,8 @@ use fretting_examples as common;
 use fretting::fe::Material;
 use fretting::laws::Status;
 use fretting::model::Model;
-use fretting::stepping::{Foundation, Load, SolverOptions, Tribology};
+use fretting::state::Foundation;
+use fretting::stepping::{Load, SolverOptions, Tribology};
 use fretting::surface::{ContactSurface, Profile};
 use std::fmt::Write as _;
 

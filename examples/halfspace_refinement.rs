@@ -11,7 +11,8 @@ use fretting::fe::Material;
 use fretting::halfspace::Choice;
 use fretting::laws::Status;
 use fretting::model::Model;
-use fretting::stepping::{Foundation, Load, Solver, SolverOptions, Tribology};
+use fretting::state::Foundation;
+use fretting::stepping::{Load, Solver, SolverOptions, Tribology};
 use fretting::surface::{ContactSurface, Profile};
 use std::time::Instant;
 

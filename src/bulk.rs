@@ -1,6 +1,6 @@
 //! The bulk seen by the step solver: the compliance `W` of the contact nodes and
 //! what loads do there, from a condensed finite-element body or an elastic half-space.
-use crate::condense::{Condensation, LoadResponse};
+use crate::condense::Condensation;
 use crate::error::{invalid, Result};
 use crate::halfspace::{HalfSpace, Storage};
 use faer::Mat;
@@ -224,5 +224,32 @@ impl Bulk {
                 invalid!("a half-space model has no body displacement field (only the surface)")
             }
         }
+    }
+}
+
+/// The response of the condensed body to an external load `F`.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct LoadResponse {
+    /// Contact displacements `C K_p^-1 F` (3 per node, frames).
+    pub u: Vec<f64>,
+    /// `R^T F`: the load the contact forces must balance along each rigid mode.
+    pub balance: Vec<f64>,
+}
+
+impl LoadResponse {
+    pub fn zeros(n_nodes: usize, n_rigid: usize) -> Self {
+        LoadResponse { u: vec![0.0; 3 * n_nodes], balance: vec![0.0; n_rigid] }
+    }
+    /// Adds `a` times `other`.
+    pub fn add_scaled(&mut self, a: f64, other: &LoadResponse) {
+        self.u.iter_mut().zip(&other.u).for_each(|(x, y)| *x += a * y);
+        self.balance.iter_mut().zip(&other.balance).for_each(|(x, y)| *x += a * y);
+    }
+    /// The response half-way to `other`.
+    pub fn midpoint(&self, other: &LoadResponse) -> LoadResponse {
+        let mut m = self.clone();
+        m.add_scaled(-0.5, self);
+        m.add_scaled(0.5, other);
+        m
     }
 }

@@ -22,9 +22,8 @@ use crate::csr::{Storage, SymmetricCsr};
 use crate::error::Error;
 use crate::model::Model;
 use crate::newton::Tolerance;
-use crate::stepping::{
-    Drive, EdgePolicy, Foundation, Load, Penalty, Solver, SolverOptions, Tribology,
-};
+use crate::state::{Drive, Foundation};
+use crate::stepping::{EdgePolicy, Load, Penalty, Solver, SolverOptions, Tribology};
 use crate::surface::{Facet, FacetGeometry, Plane, Profile};
 use std::cell::RefCell;
 use std::ffi::c_char;

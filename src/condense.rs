@@ -18,6 +18,7 @@
 //! `u = K_p^-1 (F - C^T P) + R α`, and `R^T (F - C^T P) = 0` closes the system. The
 //! surface then carries one extra unknown `α` per mode: `u_c = C K_p^-1 F - W P + G α`
 //! with `G = C R`.
+use crate::bulk::LoadResponse;
 use crate::error::{check_finite, Error, Result};
 use crate::mirror::{Basis, Mirror};
 use faer::dyn_stack::{MemBuffer, MemStack};
@@ -531,33 +532,6 @@ pub struct Condensation {
     pub stats: CondensationStats,
     /// The host's condensed stiffness, when it gave one (`of_condensed`).
     pub stiffness: Option<Mat<f64>>,
-}
-
-/// The response of the condensed body to an external load `F`.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct LoadResponse {
-    /// Contact displacements `C K_p^-1 F` (3 per node, frames).
-    pub u: Vec<f64>,
-    /// `R^T F`: the load the contact forces must balance along each rigid mode.
-    pub balance: Vec<f64>,
-}
-
-impl LoadResponse {
-    pub fn zeros(n_nodes: usize, n_rigid: usize) -> Self {
-        LoadResponse { u: vec![0.0; 3 * n_nodes], balance: vec![0.0; n_rigid] }
-    }
-    /// Adds `a` times `other`.
-    pub fn add_scaled(&mut self, a: f64, other: &LoadResponse) {
-        self.u.iter_mut().zip(&other.u).for_each(|(x, y)| *x += a * y);
-        self.balance.iter_mut().zip(&other.balance).for_each(|(x, y)| *x += a * y);
-    }
-    /// The response half-way to `other`.
-    pub fn midpoint(&self, other: &LoadResponse) -> LoadResponse {
-        let mut m = self.clone();
-        m.add_scaled(-0.5, self);
-        m.add_scaled(0.5, other);
-        m
-    }
 }
 
 impl Condensation {

@@ -9,7 +9,7 @@ use crate::error::{invalid, Error, Result};
 use crate::fe::Body;
 use crate::laws::Status;
 use crate::program::Step;
-use crate::stepping::State;
+use crate::state::State;
 use crate::summary::SurfaceSummary;
 use crate::surface::ContactSurface;
 use std::fmt::Write as _;

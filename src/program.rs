@@ -3,7 +3,7 @@
 //! and cycles of ramps. The solver is rate independent, so a ramp sequence traces the
 //! same path as any smooth history through the same turning points.
 use crate::error::{invalid, Result};
-use crate::stepping::{Drive, Foundation};
+use crate::state::{Drive, Foundation};
 
 /// One linear segment: in `increments` equal increments over `duration` seconds to the
 /// targets; `None` keeps a quantity where it is.

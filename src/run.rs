@@ -7,7 +7,8 @@ use crate::newton::Frozen;
 use crate::output::Output;
 use crate::program::Step;
 use crate::scene::Scene;
-use crate::stepping::{Load, Solver, Start, StepReport};
+use crate::state::StepReport;
+use crate::stepping::{Load, Solver, Start};
 use std::path::Path;
 use std::time::Instant;
 

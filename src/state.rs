@@ -1,7 +1,7 @@
 //! The state of the contact surface at a converged increment `t_k` (what eqs 5-7
 //! carry from one increment to the next) and what the last increment did.
+use crate::bulk::LoadResponse;
 use crate::checkpoint::{Reader, Writer};
-use crate::condense::LoadResponse;
 use crate::error::{invalid, Result};
 use crate::laws::Status;
 use crate::newton::NewtonReport;

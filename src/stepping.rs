@@ -1,11 +1,11 @@
 //! Time stepping (backward Euler, eqs 5-7): the solver that owns the condensed
 //! surface, the internal state (slip reference, wear gap) and the load history.
 use crate::bulk::Bulk;
-use crate::condense::LoadResponse;
+use crate::bulk::LoadResponse;
 use crate::error::{check_finite, invalid, Error, Failure, FailureKind, Result};
 use crate::laws::{length, Formulation, NodeLaw, Status};
 use crate::newton::{self, Compliance, Frozen, Increment, NewtonOptions, Tolerance};
-pub use crate::state::{Drive, Foundation, State, StepReport};
+use crate::state::{Drive, Foundation, State, StepReport};
 use crate::summary::SurfaceSummary;
 use faer::Mat;
 use std::sync::Arc;

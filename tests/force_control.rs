@@ -8,7 +8,8 @@ use fretting::analytic::{CattaneoMindlin, Hertz};
 use fretting::fe::Material;
 use fretting::halfspace::Choice;
 use fretting::model::Model;
-use fretting::stepping::{Drive, Foundation, Load, Solver, SolverOptions, Tribology};
+use fretting::state::{Drive, Foundation};
+use fretting::stepping::{Load, Solver, SolverOptions, Tribology};
 use fretting::surface::{ContactSurface, Profile};
 
 const R: f64 = 100.0;

@@ -7,7 +7,8 @@ use fretting::fe::Material;
 use fretting::halfspace::Choice;
 use fretting::mesh::PunchMesh;
 use fretting::model::Model;
-use fretting::stepping::{Foundation, Load, Solver, SolverOptions, Tribology};
+use fretting::state::Foundation;
+use fretting::stepping::{Load, Solver, SolverOptions, Tribology};
 use fretting::surface::{ContactSurface, Profile};
 use std::time::Instant;
 

@@ -5,7 +5,8 @@ use common::{contact_radius, hertz, stick_radius};
 use fretting::laws::Status;
 use fretting::mesh::PunchMesh;
 use fretting::model::Model;
-use fretting::stepping::{Foundation, Load, Solver, SolverOptions, Tribology};
+use fretting::state::Foundation;
+use fretting::stepping::{Load, Solver, SolverOptions, Tribology};
 use fretting::surface::Profile;
 
 const DEPTH: f64 = 7e-5;

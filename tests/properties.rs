@@ -46,7 +46,8 @@ use common::Rng;
 use fretting::bulk::Bulk;
 use fretting::condense::Condensation;
 use fretting::csr::{Storage, SymmetricCsr};
-use fretting::stepping::{Foundation, Load, Solver, SolverOptions, State, Tribology, WearRule};
+use fretting::state::{Foundation, State};
+use fretting::stepping::{Load, Solver, SolverOptions, Tribology, WearRule};
 
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]

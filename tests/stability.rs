@@ -5,7 +5,8 @@
 // The study's measured runs are the examples' (examples/common/study.rs).
 use fretting_examples::study;
 
-use fretting::stepping::{Foundation, Load, SolverOptions, Tribology};
+use fretting::state::Foundation;
+use fretting::stepping::{Load, SolverOptions, Tribology};
 use fretting::Error;
 use study::{half_space_punch, indentation, per_weight, Method};
 

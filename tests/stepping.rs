@@ -3,7 +3,8 @@
 use fretting::mesh::PunchMesh;
 use fretting::model::Model;
 use fretting::newton::Tolerance;
-use fretting::stepping::{Foundation, Load, Solver, SolverOptions, Tribology};
+use fretting::state::Foundation;
+use fretting::stepping::{Load, Solver, SolverOptions, Tribology};
 use fretting::surface::Profile;
 use fretting::Error;
 

@@ -9,7 +9,8 @@ use common::{contact_radius, hertz};
 use fretting::fe::Material;
 use fretting::halfspace::{Choice, Constants};
 use fretting::model::Model;
-use fretting::stepping::{Drive, Foundation, Load, Solver, SolverOptions, Tribology};
+use fretting::state::{Drive, Foundation};
+use fretting::stepping::{Load, Solver, SolverOptions, Tribology};
 use fretting::surface::{ContactSurface, Profile};
 
 const R: f64 = 100.0;

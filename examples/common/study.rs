@@ -3,7 +3,8 @@
 use fretting::error::Result;
 use fretting::laws::Formulation;
 use fretting::model::Model;
-use fretting::stepping::{Foundation, Load, Penalty, Solver, SolverOptions, StepReport, Tribology};
+use fretting::state::{Foundation, StepReport};
+use fretting::stepping::{Load, Penalty, Solver, SolverOptions, Tribology};
 use fretting::surface::{ContactSurface, Profile};
 use std::time::Instant;
 

@@ -6,7 +6,8 @@ use crate::variables::{self, Causality, Kind, Role, Var, DEFAULT_CUTS};
 use fretting::checkpoint::{Hasher, Kind as Image, Reader, Writer};
 use fretting::newton::Tolerance;
 use fretting::scene::Scene;
-use fretting::stepping::{Drive, Load, Solver, SolverOptions, State, StepReport, Tribology};
+use fretting::state::{Drive, State, StepReport};
+use fretting::stepping::{Load, Solver, SolverOptions, Tribology};
 use std::path::{Path, PathBuf};
 
 /// The FMI states this implementation distinguishes.
