@@ -185,8 +185,8 @@ impl Model {
     }
 
     /// Memory the condensed model takes at its peak (bytes), estimated before anything
-    /// is assembled (`condense::memory_estimate`; a half-space's dense W is 72 n_c^2
-    /// bytes, its FFT operator about 5.4 kB per node, measured on a 256^2 quarter grid).
+    /// is assembled by the bulk's own module (`condense::memory_estimate`,
+    /// `halfspace::memory_estimate`).
     pub fn memory_estimate(&self) -> u64 {
         let nc = self.surface.len();
         match &self.body {
@@ -197,12 +197,7 @@ impl Model {
                 condensed_mirrored(b),
             ),
             BodyModel::HalfSpace { compliance, .. } => {
-                if compliance.fft(crate::halfspace::fft::uniform_grid(&self.surface).is_some(), nc)
-                {
-                    5400 * nc as u64
-                } else {
-                    72 * (nc as u64).saturating_mul(nc as u64)
-                }
+                crate::halfspace::memory_estimate(*compliance, &self.surface)
             }
         }
     }

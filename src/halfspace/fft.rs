@@ -245,6 +245,10 @@ impl Plan1 {
     }
 }
 
+/// The FFT operator's peak memory per contact node (bytes), for the estimate made before
+/// it is built (`halfspace::memory_estimate`; `docs/method.md` gives the measurement).
+pub const BYTES_PER_NODE: u64 = 5400;
+
 /// A corner (unfolded x, y indices) with its quarter cell's kernel at every output node.
 type Corner = ((usize, usize), Vec<[f64; 6]>);
 

@@ -311,6 +311,18 @@ impl Choice {
     }
 }
 
+/// Memory the half-space's compliance takes on `surface` with the storage `choice`
+/// selects (bytes): the FFT operator's `fft::BYTES_PER_NODE` per node, or the dense W's
+/// 72 n_c^2.
+pub fn memory_estimate(choice: Choice, surface: &ContactSurface) -> u64 {
+    let n = surface.len();
+    if choice.fft(fft::uniform_grid(surface).is_some(), n) {
+        fft::BYTES_PER_NODE * n as u64
+    } else {
+        72 * (n as u64).saturating_mul(n as u64)
+    }
+}
+
 /// An elastic half-space condensed onto a rectangular grid of contact nodes.
 pub struct HalfSpace {
     pub influence: Influence,

@@ -442,18 +442,18 @@ fn armijo(opts: &NewtonOptions, theta0: f64, mut trial: impl FnMut(f64) -> f64) 
 }
 
 /// A failure of `kind` at the report's figures, with the nodes of largest residual.
-fn failure(kind: FailureKind, report: &NewtonReport, evals: &Evaluations) -> Failure {
+fn failure(kind: FailureKind, report: &NewtonReport, evals: &Evaluations) -> Box<Failure> {
     let mut idx: Vec<usize> = (0..evals.nodes.len()).collect();
     let hn = |i: usize| evals.nodes[i].h.iter().map(|h| h * h).sum::<f64>();
     idx.sort_by(|&a, &b| hn(b).total_cmp(&hn(a)));
     idx.truncate(5);
-    Failure {
+    Box::new(Failure {
         iterations: report.iterations,
         line_search_reductions: report.line_search_reductions,
         residual: report.residual,
         worst_nodes: idx,
         ..Failure::new(kind)
-    }
+    })
 }
 
 fn norm(v: &[f64]) -> f64 {
@@ -506,8 +506,6 @@ fn chord_step(
 /// each costs two triangular solves instead of an assembly and an LU, and is taken only
 /// if it halves `|H|` (at most `MAX_CHORD_STEPS`). The first step that does not hands over to the paper's Newton iteration from the last iterate. Convergence is
 /// the same termination test either way.
-// A `Failure` is built once per failed increment, off the hot path: its size costs nothing.
-#[allow(clippy::result_large_err)]
 pub fn solve(
     c: Compliance,
     laws: &[NodeLaw],
@@ -515,7 +513,7 @@ pub fn solve(
     x: &mut [f64],
     opts: &NewtonOptions,
     frozen: Option<&Frozen>,
-) -> Result<Converged, Failure> {
+) -> Result<Converged, Box<Failure>> {
     let n = 3 * laws.len();
     let m = inc.balance.len();
     let nx = n + m;
@@ -624,8 +622,6 @@ pub fn solve(
 /// Newton system `[[r (I + W A), r W (B + I)], [A, B]]` of size 6 n_c, solved densely,
 /// with the same Armijo search on `½ |R|²`. Bodies with rigid modes are not supported;
 /// no chord steps (`solve`'s `frozen` is ignored).
-// As for `solve`: one `Failure` per failed increment.
-#[allow(clippy::result_large_err)]
 pub fn solve_projected(
     c: Compliance,
     laws: &[NodeLaw],
@@ -633,14 +629,14 @@ pub fn solve_projected(
     x: &mut [f64],
     opts: &NewtonOptions,
     _frozen: Option<&Frozen>,
-) -> Result<Converged, Failure> {
+) -> Result<Converged, Box<Failure>> {
     let n = 3 * laws.len();
     let mut report = NewtonReport::default();
     if !inc.balance.is_empty() {
-        return Err(Failure { detail: "the projected-equilibrium formulation does not handle bodies held only by the contact (rigid modes)".into(), ..Failure::new(FailureKind::Unsupported) });
+        return Err(Box::new(Failure { detail: "the projected-equilibrium formulation does not handle bodies held only by the contact (rigid modes)".into(), ..Failure::new(FailureKind::Unsupported) }));
     }
     let Some(w) = c.w.dense() else {
-        return Err(Failure { detail: "the projected-equilibrium formulation needs a dense W (body.compliance = \"dense\")".into(), ..Failure::new(FailureKind::Unsupported) });
+        return Err(Box::new(Failure { detail: "the projected-equilibrium formulation needs a dense W (body.compliance = \"dense\")".into(), ..Failure::new(FailureKind::Unsupported) }));
     };
     zero_constrained(laws, x);
     let test = Termination { tolerance: opts.tolerance, scale: start(c, laws, inc, x) };

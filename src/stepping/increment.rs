@@ -1,0 +1,401 @@
+//! One backward-Euler increment (eqs 5-7): its data in the bulk's frames, Newton with
+//! the continuation on the wear term, the entering nodes' second solve, and the
+//! acceptance of the converged forces.
+use super::{turned, Entry, Solver, Start, WearRule, SHIFT_SIGN};
+use crate::bulk::LoadResponse;
+use crate::error::{Error, Failure, FailureKind, Result};
+use crate::laws::{Formulation, NodeLaw};
+use crate::newton::{self, Compliance, Frozen, Increment};
+use crate::state::{Drive, State, StepReport};
+use faer::Mat;
+
+impl Solver {
+    /// One backward-Euler increment from `s` (updated on success only). The state is in
+    /// the caller's frames; Newton works in the bulk's (tangent bases turned where a
+    /// constrained component lies in the tangent plane).
+    pub(super) fn solve_increment(
+        &self,
+        s: &mut State,
+        external: &LoadResponse,
+        drive: [Drive; 3],
+        start: Option<Start>,
+        report: &mut StepReport,
+        jacobian: &mut Option<Frozen>,
+    ) -> Result<()> {
+        let data = self.increment_data(s, external, drive);
+        let inc = data.increment(external);
+        let mut x = self.start_forces(s, start, &data.forced);
+        let c = Compliance {
+            w: self.bulk.w(),
+            g: data.g.as_ref().unwrap_or(self.bulk.g()),
+            w_inverse: self.w_inverse.as_ref(),
+        };
+        let base = self.rule_laws(s);
+        let first = self.solve_continued(c, &base, &inc, &mut x, start.and_then(|s| s.jacobian))?;
+        // `Entry::Interpolated`: the increment again (from its solution) with each
+        // entering node's wear scaled to its share in contact.
+        let share = self.entry_shares(s, c, &x);
+        let (converged, laws) = match &share {
+            Some(share) => self.solve_scaled(c, &base, share, &inc, &mut x, first)?,
+            None => (first, base),
+        };
+        let newton::Converged { report: nr, u, status, threshold, jacobian: factored } = converged;
+        if factored.is_some() {
+            *jacobian = factored;
+        }
+        self.accept(c, &laws, &inc, &x, &u, threshold, &nr)?;
+        let exits = self.exit_shares(s, c, &inc, &x, &u);
+        let solved = Solved { x, u_c: u, status, laws: &laws, share, exits, g: c.g };
+        self.update(s, &data, &inc, solved, report);
+        report.newton.add(&nr);
+        s.external = external.clone();
+        Ok(())
+    }
+
+    /// The increment's data in the bulk's frames: gaps, slip references and trial
+    /// tangential forces, and for each force-driven direction a column of G (the
+    /// foundation moves rigidly along each node's direction) with its balance row.
+    fn increment_data(&self, s: &State, external: &LoadResponse, drive: [Drive; 3]) -> Data {
+        let nc = self.n_nodes();
+        let turn = &self.turns;
+        // A force-driven direction's position is unknown: the gap and the slip reference
+        // take 0 for it, and the foundation's motion enters as a column of G.
+        let position = drive.map(|d| match d {
+            Drive::Position(v) => v,
+            Drive::Force(_) => 0.0,
+        });
+        let forced: Vec<(usize, f64)> = drive
+            .iter()
+            .enumerate()
+            .filter_map(|(k, d)| if let Drive::Force(f) = d { Some((k, *f)) } else { None })
+            .collect();
+        let gap: Vec<f64> = (0..nc).map(|i| self.gaps[i] - position[0] + s.wear[i]).collect();
+        let slip_ref: Vec<[f64; 2]> = (0..nc)
+            .map(|i| {
+                turned(turn[i], [position[1] + s.slip_ref[i][0], position[2] + s.slip_ref[i][1]])
+            })
+            .collect();
+        let trial_t: Vec<[f64; 2]> =
+            (0..nc).map(|i| turned(turn[i], [s.p[3 * i + 1], s.p[3 * i + 2]])).collect();
+        let (g, balance) = if forced.is_empty() {
+            (None, external.balance.clone())
+        } else {
+            (
+                Some(self.driven_g(&forced)),
+                external
+                    .balance
+                    .iter()
+                    .copied()
+                    .chain(forced.iter().map(|&(k, f)| SHIFT_SIGN[k] * f))
+                    .collect(),
+            )
+        };
+        Data { position, forced, gap, slip_ref, trial_t, g, balance }
+    }
+
+    /// G with a column per force-driven direction k after the rigid modes': the body-side
+    /// shift β_k = SHIFT_SIGN[k] d_k along each node's direction k, on its free rows.
+    fn driven_g(&self, forced: &[(usize, f64)]) -> Mat<f64> {
+        let (nc, turn, free) = (self.n_nodes(), &self.turns, self.bulk.free());
+        let rigid = self.bulk.g();
+        let mut g = Mat::<f64>::zeros(3 * nc, rigid.ncols() + forced.len());
+        g.as_mut().submatrix_mut(0, 0, 3 * nc, rigid.ncols()).copy_from(rigid);
+        for (col, &(k, _)) in forced.iter().enumerate() {
+            for i in 0..nc {
+                let v = match k {
+                    0 => [1.0, 0.0, 0.0],
+                    1 => {
+                        let t = turned(turn[i], [1.0, 0.0]);
+                        [0.0, t[0], t[1]]
+                    }
+                    _ => {
+                        let t = turned(turn[i], [0.0, 1.0]);
+                        [0.0, t[0], t[1]]
+                    }
+                };
+                for a in 0..3 {
+                    if free[3 * i + a] {
+                        g[(3 * i + a, rigid.ncols() + col)] = v[a];
+                    }
+                }
+            }
+        }
+        g
+    }
+
+    /// Newton's start in the bulk's frames: P per node (the converged forces or the
+    /// caller's `start`), α per rigid mode, then the force-driven directions' shifts.
+    fn start_forces(&self, s: &State, start: Option<Start>, forced: &[(usize, f64)]) -> Vec<f64> {
+        let (nc, turn) = (self.n_nodes(), &self.turns);
+        let (p0, alpha0) = match start {
+            Some(Start { forces: x, .. }) => x.split_at(3 * nc),
+            None => (s.p.as_slice(), s.alpha.as_slice()),
+        };
+        let was = [s.foundation.d_n, s.foundation.d_t, s.foundation.d_o];
+        (0..nc)
+            .flat_map(|i| {
+                let t = turned(turn[i], [p0[3 * i + 1], p0[3 * i + 2]]);
+                [p0[3 * i], t[0], t[1]]
+            })
+            .chain(alpha0.iter().copied())
+            .chain(forced.iter().map(|&(k, _)| SHIFT_SIGN[k] * was[k]))
+            .collect()
+    }
+
+    /// The increment's laws: the paper's, or the trapezoidal rule's with its share of the
+    /// start's P_n (eq. 4).
+    fn rule_laws(&self, s: &State) -> Vec<NodeLaw> {
+        match self.options.wear_rule {
+            WearRule::Implicit => self.laws.clone(),
+            WearRule::Trapezoidal => self
+                .laws
+                .iter()
+                .enumerate()
+                .map(|(i, l)| NodeLaw {
+                    kappa: 0.5 * l.kappa,
+                    wear_per_slip: 0.5 * l.kappa * s.p[3 * i].max(0.0),
+                    ..*l
+                })
+                .collect(),
+        }
+    }
+
+    /// Newton in the options' formulation.
+    fn newton(
+        &self,
+        c: Compliance,
+        laws: &[NodeLaw],
+        inc: &Increment,
+        x: &mut [f64],
+        frozen: Option<&Frozen>,
+    ) -> std::result::Result<newton::Converged, Box<Failure>> {
+        if self.options.formulation == Formulation::ProjectedEquilibrium {
+            newton::solve_projected(c, laws, inc, x, &self.options.newton, frozen)
+        } else {
+            newton::solve(c, laws, inc, x, &self.options.newton, frozen)
+        }
+    }
+
+    /// Newton from `x`; where it fails on a wearing surface, the continuation on the wear
+    /// term: the increment without wear (whose Newton is the paper's contact-friction
+    /// one) from the same start, then the full one from its solution.
+    fn solve_continued(
+        &self,
+        c: Compliance,
+        laws: &[NodeLaw],
+        inc: &Increment,
+        x: &mut [f64],
+        frozen: Option<&Frozen>,
+    ) -> Result<newton::Converged> {
+        // The start, kept for the continuation (only wear needs it).
+        let start_x = self.wears().then(|| x.to_vec());
+        let f = match (self.newton(c, laws, inc, x, frozen), start_x) {
+            (Ok(done), _) => return Ok(done),
+            (Err(f), None) => f,
+            (Err(f), Some(start_x)) => {
+                let unworn: Vec<NodeLaw> =
+                    laws.iter().map(|l| NodeLaw { kappa: 0.0, wear_per_slip: 0.0, ..*l }).collect();
+                x.copy_from_slice(&start_x);
+                match self.newton(c, &unworn, inc, x, None) {
+                    Ok(_) => return self.newton(c, laws, inc, x, None).map_err(not_converged),
+                    Err(_) => f,
+                }
+            }
+        };
+        Err(not_converged(f))
+    }
+
+    /// `Entry::Interpolated`'s second solve, from the first's solution `x`, with each
+    /// node's wear scaled by its `share` in contact; the counts are both solves', the
+    /// residual the second's.
+    fn solve_scaled(
+        &self,
+        c: Compliance,
+        base: &[NodeLaw],
+        share: &[f64],
+        inc: &Increment,
+        x: &mut [f64],
+        first: newton::Converged,
+    ) -> Result<(newton::Converged, Vec<NodeLaw>)> {
+        let scaled: Vec<NodeLaw> = base
+            .iter()
+            .zip(share)
+            .map(|(l, f)| NodeLaw { kappa: f * l.kappa, wear_per_slip: f * l.wear_per_slip, ..*l })
+            .collect();
+        let mut converged = self.newton(c, &scaled, inc, x, None).map_err(not_converged)?;
+        let mut both = first.report;
+        both.add(&converged.report);
+        converged.report = both;
+        converged.jacobian = converged.jacobian.or(first.jacobian);
+        Ok((converged, scaled))
+    }
+
+    /// `Entry::Interpolated`: per node the share of the increment after it touches, at
+    /// the increment's solution `x` (1 for nodes loaded at the start), or None
+    /// (`Entry::Increment`, no wear, or no node entering). A node open at the start by
+    /// `g_0` and loaded by `P_n` at the end would, without its own force, penetrate by
+    /// `W_ii P_n` there; along a straight path from the one to the other it touches after
+    /// `g_0 / (g_0 + W_ii P_n)` of the increment.
+    fn entry_shares(&self, s: &State, c: Compliance, x: &[f64]) -> Option<Vec<f64>> {
+        let g0 = |i: usize| self.gaps[i] - s.foundation.d_n + s.wear[i] - s.u[3 * i];
+        let entering = |i: usize| {
+            (s.p[3 * i] <= 0.0 && g0(i) > 0.0 && x[3 * i] > 0.0).then(|| (x[3 * i], g0(i)))
+        };
+        if self.options.entry == Entry::Increment {
+            None
+        } else {
+            self.path_shares(c, entering)
+        }
+    }
+
+    /// `WearRule::Trapezoidal`: per node the share of the increment before it opens, at the
+    /// solution `x` with the contact displacement `u` (1 for nodes loaded at the end), or
+    /// None (the paper's rule, no wear, or no node opening): loaded by `P_n` at the start
+    /// and open by `g_1` at the end (before this increment's wear), it opens after
+    /// `W_ii P_n / (W_ii P_n + g_1)` of the increment (`entry_shares`' path reversed). Its
+    /// wear needs no second solve: it is open at the end whatever its wear gap.
+    fn exit_shares(
+        &self,
+        s: &State,
+        c: Compliance,
+        inc: &Increment,
+        x: &[f64],
+        u: &[f64],
+    ) -> Option<Vec<f64>> {
+        let g1 = |i: usize| inc.gap[i] - u[3 * i];
+        let opening = |i: usize| {
+            (s.p[3 * i] > 0.0 && x[3 * i] <= 0.0 && g1(i) > 0.0).then(|| (s.p[3 * i], g1(i)))
+        };
+        if self.options.wear_rule == WearRule::Implicit {
+            None
+        } else {
+            self.path_shares(c, opening)
+        }
+    }
+
+    /// The shares of the increment a node spends in contact when `crossing(i)` gives the
+    /// force `P_n` it carries at one end and its gap `g` at the other: along the straight
+    /// path from the penetration `W_ii P_n` its own force holds off to the gap, in contact
+    /// for `W_ii P_n / (W_ii P_n + g)`; 1 for the other nodes. None when nothing wears or
+    /// no node crosses.
+    fn path_shares(
+        &self,
+        c: Compliance,
+        crossing: impl Fn(usize) -> Option<(f64, f64)>,
+    ) -> Option<Vec<f64>> {
+        let nc = self.n_nodes();
+        if !self.wears() || !(0..nc).any(|i| crossing(i).is_some()) {
+            return None;
+        }
+        let share = |i: usize| {
+            crossing(i).map_or(1.0, |(p_n, g)| {
+                let own = c.w.block(i)[0][0] * p_n;
+                own / (own + g)
+            })
+        };
+        Some((0..nc).map(share).collect())
+    }
+
+    /// Acceptance of a converged increment: every node's contact conditions hold with the
+    /// displacement `u` recomputed from the forces (`NodeLaw::violation`, to twice the
+    /// termination bound plus 1e-12 of the largest force), and the rigid-mode balance
+    /// rows hold. Otherwise the increment is rejected (and cut, when allowed).
+    // The acceptance test reads the whole of the increment's solve: its compliance, laws,
+    // data, forces, displacements, bound and Newton's figures.
+    #[allow(clippy::too_many_arguments)]
+    fn accept(
+        &self,
+        c: Compliance,
+        laws: &[NodeLaw],
+        inc: &Increment,
+        x: &[f64],
+        u: &[f64],
+        threshold: f64,
+        nr: &newton::NewtonReport,
+    ) -> Result<()> {
+        let nc = self.n_nodes();
+        let pmax = x[..3 * nc].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let tol_f = 2.0 * threshold.max(nr.residual) + 1e-12 * pmax;
+        let reject = |i: Option<usize>, detail: String| {
+            Err(Error::NotConverged(Box::new(Failure {
+                iterations: nr.iterations,
+                line_search_reductions: nr.line_search_reductions,
+                residual: nr.residual,
+                worst_nodes: i.into_iter().collect(),
+                detail,
+                ..Failure::new(FailureKind::Rejected)
+            })))
+        };
+        for (i, law) in laws.iter().enumerate() {
+            if let Some(v) = law.violation(
+                [x[3 * i], x[3 * i + 1], x[3 * i + 2]],
+                u[3 * i],
+                inc.slip(u, i),
+                inc.gap[i],
+                inc.trial_t[i],
+                tol_f,
+            ) {
+                return reject(Some(i), format!("contact node {i} {v}"));
+            }
+        }
+        for (j, b) in inc.balance.iter().enumerate() {
+            let r = (0..3 * nc).map(|k| c.g[(k, j)] * x[k]).sum::<f64>() - b;
+            if r.abs() > tol_f {
+                let what = if j < self.bulk.n_rigid() {
+                    format!("the load along rigid mode {j}")
+                } else {
+                    "the prescribed foundation force".to_string()
+                };
+                return reject(None, format!("the contact forces miss {what} by {r:.3e} N"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// An increment's data in the bulk's frames (`Solver::increment_data`).
+pub(super) struct Data {
+    /// The foundation's prescribed position per direction (0 where force-driven).
+    pub position: [f64; 3],
+    /// The force-driven directions and their forces.
+    pub forced: Vec<(usize, f64)>,
+    pub gap: Vec<f64>,
+    pub slip_ref: Vec<[f64; 2]>,
+    pub trial_t: Vec<[f64; 2]>,
+    /// G with the force-driven directions' columns (None: the bulk's own).
+    pub g: Option<Mat<f64>>,
+    /// The balance rows: the rigid modes', then the force-driven directions'.
+    pub balance: Vec<f64>,
+}
+
+impl Data {
+    pub(super) fn increment<'a>(&'a self, external: &'a LoadResponse) -> Increment<'a> {
+        Increment {
+            u_ext: &external.u,
+            balance: &self.balance,
+            gap: &self.gap,
+            slip_ref: &self.slip_ref,
+            trial_t: &self.trial_t,
+        }
+    }
+}
+
+/// What a converged, accepted increment hands to the update (`Solver::update`).
+pub(super) struct Solved<'a> {
+    /// P per node (bulk's frames), α per rigid mode, then the force-driven shifts.
+    pub x: Vec<f64>,
+    /// Newton's contact displacement, the shifts included.
+    pub u_c: Vec<f64>,
+    pub status: Vec<crate::laws::Status>,
+    /// The laws the increment was solved with.
+    pub laws: &'a [NodeLaw],
+    /// `Entry::Interpolated`'s shares in contact, `WearRule::Trapezoidal`'s before opening.
+    pub share: Option<Vec<f64>>,
+    pub exits: Option<Vec<f64>>,
+    /// G as Newton solved with it (the force-driven columns included).
+    pub g: &'a Mat<f64>,
+}
+
+fn not_converged(f: Box<Failure>) -> Error {
+    Error::NotConverged(f)
+}

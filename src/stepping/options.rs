@@ -1,0 +1,217 @@
+//! What the user chooses for the step solver: friction and wear, the augmentation
+//! parameters, Newton, the increment's rules; their one validation; the node laws.
+use crate::bulk::Bulk;
+use crate::error::{invalid, Result};
+use crate::laws::{Formulation, NodeLaw};
+use crate::newton::{NewtonOptions, Tolerance};
+
+/// Coulomb friction and Archard wear of the surface.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tribology {
+    /// Friction coefficient mu (-).
+    pub mu: f64,
+    /// Archard's wear coefficient k of eq. (4) (1/Pa); `k = k_a / (3 p_s)`.
+    pub wear: f64,
+}
+
+impl Tribology {
+    /// NaN and infinity are `NonFinite`, negative values `InvalidInput`.
+    pub fn validate(&self) -> Result<()> {
+        if crate::error::finite("friction coefficient mu", self.mu)? < 0.0 {
+            return invalid!("friction coefficient mu = {} must be >= 0", self.mu);
+        }
+        if crate::error::finite("wear coefficient k", self.wear)? < 0.0 {
+            return invalid!("wear coefficient k = {} must be >= 0 (1/Pa)", self.wear);
+        }
+        Ok(())
+    }
+}
+
+/// Choice of the augmentation parameters `r_i` of eqs (9)-(10).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Penalty {
+    /// `r_i = c I_i` (N/m with I_i in m^2): the paper uses c = 1e12 with E = 210 GPa.
+    PerWeight(f64),
+    /// `r_i = rho / W_ii` with `W_ii` the node's normal self-compliance: independent
+    /// of units and material; rho of order one.
+    ScaleFree(f64),
+    /// The default: `ScaleFree(rho)` with `rho = min(1, sqrt(1000 / n_c))` for `n_c`
+    /// contact nodes. Scale-free `rho = 1` served every grid up to a thousand nodes (the
+    /// paper's punch, the FE scenes); on finer half-space grids it slowed and then
+    /// stalled Newton in stick–slip increments (Spence 128^2: 13 Newton iterations per
+    /// increment at rho = 1, 10 at 0.3; Cattaneo–Mindlin on 192 x 96: no convergence at
+    /// 1 or 10, 10.8 iterations at 0.2; `docs/method.md`).
+    Automatic,
+}
+
+impl Penalty {
+    /// The augmentation parameter of a node with normal self-compliance `w_nn` and
+    /// weight `weight` on a surface of `n` contact nodes.
+    pub fn r(&self, w_nn: f64, weight: f64, n: usize) -> f64 {
+        match *self {
+            Penalty::PerWeight(c) => c * weight,
+            Penalty::ScaleFree(rho) => rho / w_nn,
+            Penalty::Automatic => (1000.0 / n as f64).sqrt().min(1.0) / w_nn,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolverOptions {
+    pub penalty: Penalty,
+    pub newton: NewtonOptions,
+    /// How many times a failed increment may be halved before the step fails (0 = never).
+    pub max_cuts: usize,
+    /// The paper's augmented Lagrangian (default) or a pure penalty regularisation.
+    pub formulation: Formulation,
+    /// What an increment whose contact reaches the patch's edge does.
+    pub patch_edge: EdgePolicy,
+    /// Adaptive increments: each increment is checked by its two halves and refined
+    /// where their wear gaps differ by more than this fraction of the increment's
+    /// largest wear (`Solver::refine`; None: the program's increments as they are).
+    pub wear_tolerance: Option<f64>,
+    /// How a node that comes into contact during an increment slips and wears in it.
+    pub entry: Entry,
+    /// Which normal force an increment's slip wears with.
+    pub wear_rule: WearRule,
+}
+
+/// The normal force of Archard's law (eq. 4) over an increment.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WearRule {
+    /// The paper's: the end's `P_n` (backward Euler, first order in the increment).
+    #[default]
+    Implicit,
+    /// The mean of the start's and the end's `P_n` (second order where `P_n` and the
+    /// slip are smooth; a node that closes in the increment wears with half its end force,
+    /// one that opens with half its start force over the share before it opens,
+    /// `Solver::exit_shares`).
+    Trapezoidal,
+}
+
+/// The slip of a node that is open at an increment's start and closed at its end.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Entry {
+    /// The paper's: `ū` from its position at the start, so it wears and dissipates over
+    /// the whole increment, also the part before it touched (first order in the
+    /// increment, and large when most nodes enter in a few increments: a third of Fig.
+    /// 3's wear at 20 increments per cycle).
+    #[default]
+    Increment,
+    /// Wear, friction work and slip path only over the share of the increment after it
+    /// touches, `W_ii P_n / (g_0 + W_ii P_n)` (`Solver::entry_shares`); an increment
+    /// with entering nodes is solved twice, the second time from the first's solution
+    /// with the scaled wear. The friction laws are the paper's: stick (`ū = 0`) and the
+    /// slip direction do not depend on the share.
+    Interpolated,
+}
+
+/// Contact on a node of the patch's edge (`Solver::set_patch_edge`): the patch may cut
+/// the contact off, so the forces may be too small (a 1 mm indentation of a 100 m
+/// sphere on a 0.12 m half-space patch carries 62 % of Hertz's force).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum EdgePolicy {
+    /// Accept the increment; `SurfaceSummary::edge_contact` counts the nodes.
+    #[default]
+    Warn,
+    /// Fail the increment (`FailureKind::PatchEdge`), the state left as it was.
+    Refuse,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        SolverOptions {
+            penalty: Penalty::Automatic,
+            newton: NewtonOptions::default(),
+            max_cuts: 0,
+            formulation: Formulation::AugmentedLagrangian,
+            patch_edge: EdgePolicy::Warn,
+            wear_tolerance: None,
+            entry: Entry::Increment,
+            wear_rule: WearRule::Implicit,
+        }
+    }
+}
+
+impl SolverOptions {
+    /// The paper's settings (Sect. 4.3): r_i = 1e12 I_i, θ <= 1e-2.
+    pub fn paper() -> Self {
+        let mut o = SolverOptions { penalty: Penalty::PerWeight(1e12), ..Default::default() };
+        o.newton.tolerance = Tolerance::PaperTheta(1e-2);
+        o
+    }
+
+    /// The one check of the options, used by the solver, the scene parser, the C ABI
+    /// and the FMU: NaN and infinity are `NonFinite`, the rest `InvalidInput`.
+    pub fn validate(&self) -> Result<()> {
+        let (name, v) = match self.penalty {
+            Penalty::PerWeight(v) => ("penalty per weight", v),
+            Penalty::ScaleFree(v) => ("scale-free penalty", v),
+            Penalty::Automatic => ("automatic penalty", 1.0),
+        };
+        if !(crate::error::finite(name, v)? > 0.0) {
+            return invalid!("{name} = {v} must be > 0");
+        }
+        match self.newton.tolerance {
+            Tolerance::Relative(t) => {
+                if !(crate::error::finite("relative tolerance", t)? > 0.0 && t < 1.0) {
+                    return invalid!("relative tolerance = {t} must lie strictly between 0 and 1");
+                }
+            }
+            Tolerance::PaperTheta(t) => {
+                if !(crate::error::finite("paper theta", t)? > 0.0) {
+                    return invalid!("paper theta = {t} must be > 0 (N^2)");
+                }
+            }
+        }
+        if let Some(t) = self.wear_tolerance {
+            if !(crate::error::finite("wear tolerance", t)? > 0.0) {
+                return invalid!("wear tolerance = {t} must be > 0");
+            }
+        }
+        if self.newton.max_iterations == 0 {
+            return invalid!("max iterations = 0: Newton needs at least 1");
+        }
+        let (b, g) = (
+            crate::error::finite("line-search beta", self.newton.beta)?,
+            crate::error::finite("line-search gamma", self.newton.gamma)?,
+        );
+        if !(b > 0.0 && b < 1.0 && g > 0.0 && g < 0.5) {
+            return invalid!(
+                "line search beta = {b} must lie in (0, 1) and gamma = {g} in (0, 0.5)"
+            );
+        }
+        Ok(())
+    }
+}
+
+/// The laws of every node from the bulk, the weights, the tribology and the options.
+pub(super) fn make_laws(
+    bulk: &Bulk,
+    weights: &[f64],
+    t: &Tribology,
+    o: &SolverOptions,
+) -> Result<Vec<NodeLaw>> {
+    if bulk.periodic() && t.mu > 0.0 {
+        return invalid!("a periodic half-space is frictionless here (mu = {} given): its mean mode leaves uniform shear without compliance", t.mu);
+    }
+    (0..weights.len())
+        .map(|i| {
+            let r = o.penalty.r(bulk.w().block(i)[0][0], weights[i], weights.len());
+            let free = [bulk.free()[3 * i], bulk.free()[3 * i + 1], bulk.free()[3 * i + 2]];
+            if !free[0] {
+                return invalid!(
+                    "contact node {i} cannot move in its normal direction (constrained DOF)"
+                );
+            }
+            Ok(NodeLaw {
+                r,
+                mu: t.mu,
+                kappa: t.wear / weights[i],
+                wear_per_slip: 0.0,
+                free,
+                formulation: o.formulation,
+            })
+        })
+        .collect()
+}
