@@ -40,17 +40,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             })
             .collect();
         let mut out = vec![0.0; z.len()];
+        let mut scratch = op.scratch();
         let reps = 100;
         let mut best = f64::INFINITY;
         for _ in 0..5 {
             let t = Instant::now();
             for _ in 0..reps {
-                op.apply(&z, 1.0, &mut out);
+                op.apply(&z, 1.0, &mut out, &mut scratch);
             }
             best = best.min(t.elapsed().as_secs_f64() / reps as f64);
         }
         out.iter_mut().for_each(|v| *v = 0.0);
-        op.apply(&z, 1.0, &mut out);
+        op.apply(&z, 1.0, &mut out, &mut scratch);
         let bits = out.iter().fold(0u64, |h, v| h.rotate_left(5) ^ v.to_bits());
         println!("{n} x {n} | {} | {:.3} | {bits:016x}", surface.len(), 1e3 * best);
     }

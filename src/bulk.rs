@@ -5,6 +5,8 @@ use crate::error::{invalid, Result};
 use crate::halfspace::{HalfSpace, Storage};
 use faer::Mat;
 
+pub use crate::halfspace::fft::Scratch;
+
 /// A dense W of at most this many rows keeps its inverse beside it (the reduced Newton
 /// direction of `newton::active`; 18 MB at the bound).
 const DENSE_INVERSE_ROWS: usize = 1500;
@@ -25,26 +27,27 @@ pub enum Operator<'a> {
 }
 
 /// W as products: `out += sign W z`, and an approximate inverse for preconditioning.
+/// The buffers of a product live in `s` (`Bulk::scratch`), owned by the caller.
 pub trait Convolution: Sync {
-    fn apply(&self, z: &[f64], sign: f64, out: &mut [f64]);
-    fn approximate_inverse(&self, u: &[f64], out: &mut [f64]);
+    fn apply(&self, z: &[f64], sign: f64, out: &mut [f64], s: &mut Scratch);
+    fn approximate_inverse(&self, u: &[f64], out: &mut [f64], s: &mut Scratch);
 }
 
 impl Convolution for crate::halfspace::fft::FftOperator {
-    fn apply(&self, z: &[f64], sign: f64, out: &mut [f64]) {
-        self.apply(z, sign, out)
+    fn apply(&self, z: &[f64], sign: f64, out: &mut [f64], s: &mut Scratch) {
+        self.apply(z, sign, out, s)
     }
-    fn approximate_inverse(&self, u: &[f64], out: &mut [f64]) {
-        self.approximate_inverse(u, out)
+    fn approximate_inverse(&self, u: &[f64], out: &mut [f64], s: &mut Scratch) {
+        self.approximate_inverse(u, out, s)
     }
 }
 
 impl Convolution for crate::halfspace::periodic::PeriodicOperator {
-    fn apply(&self, z: &[f64], sign: f64, out: &mut [f64]) {
-        self.apply(z, sign, out)
+    fn apply(&self, z: &[f64], sign: f64, out: &mut [f64], s: &mut Scratch) {
+        self.apply(z, sign, out, s)
     }
-    fn approximate_inverse(&self, u: &[f64], out: &mut [f64]) {
-        self.approximate_inverse(u, out)
+    fn approximate_inverse(&self, u: &[f64], out: &mut [f64], s: &mut Scratch) {
+        self.approximate_inverse(u, out, s)
     }
 }
 
@@ -58,15 +61,15 @@ impl<'a> Operator<'a> {
     }
     /// `out += sign W z` (`sign` = 1 or -1: `sign z_c` scales column c exactly). The dense
     /// form reads only the columns where `z != 0`: large dense patches are bound by
-    /// reading W.
-    pub fn apply(&self, z: &[f64], sign: f64, out: &mut [f64]) {
+    /// reading W. A convolution's buffers are `s`.
+    pub fn apply(&self, z: &[f64], sign: f64, out: &mut [f64], s: &mut Scratch) {
         match self {
             Operator::Dense(w) => {
                 z.iter().enumerate().filter(|(_, zc)| **zc != 0.0).for_each(|(col, &zc)| {
                     crate::kernels::axpy(out, w.col_as_slice(col), sign * zc)
                 });
             }
-            Operator::Fft(op, _) => op.apply(z, sign, out),
+            Operator::Fft(op, _) => op.apply(z, sign, out, s),
         }
     }
     /// The 3 x 3 diagonal block of node `i`.
@@ -79,11 +82,11 @@ impl<'a> Operator<'a> {
         }
     }
     /// An approximate inverse of W (FFT operators only; None for a dense W).
-    pub fn approximate_inverse(&self, u: &[f64], out: &mut [f64]) -> bool {
+    pub fn approximate_inverse(&self, u: &[f64], out: &mut [f64], s: &mut Scratch) -> bool {
         match self {
             Operator::Dense(_) => false,
             Operator::Fft(op, _) => {
-                op.approximate_inverse(u, out);
+                op.approximate_inverse(u, out, s);
                 true
             }
         }
@@ -107,6 +110,17 @@ impl Bulk {
                 Storage::Fft(op) => Operator::Fft(op, &h.diagonal),
                 Storage::Periodic(op) => Operator::Fft(op, &h.diagonal),
             },
+        }
+    }
+    /// Buffers for the products of `w()` (empty for a dense W).
+    pub fn scratch(&self) -> Scratch {
+        match self {
+            Bulk::HalfSpace(h) => match &h.storage {
+                Storage::Fft(op) => op.scratch(),
+                Storage::Periodic(op) => op.scratch(),
+                Storage::Dense(_) => Scratch::default(),
+            },
+            Bulk::Fe(_) => Scratch::default(),
         }
     }
     /// `G = C R` per rigid mode (no columns for a half-space).
@@ -186,7 +200,7 @@ impl Bulk {
                 let mut e = vec![0.0; 3 * n];
                 e[b] = 1.0;
                 let mut col = vec![0.0; 3 * n];
-                w.apply(&e, 1.0, &mut col);
+                w.apply(&e, 1.0, &mut col, &mut self.scratch());
                 col
             })
             .collect();

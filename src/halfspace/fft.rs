@@ -22,7 +22,7 @@ use realfft::num_complex::Complex64;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::{Fft, FftPlanner};
 use std::ops::Range;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 /// The spacing `(h_x, h_y)` of a uniform grid of at least 2 x 2 nodes, or None.
 pub fn uniform_grid(surface: &ContactSurface) -> Option<(f64, f64)> {
@@ -85,15 +85,17 @@ impl Axis {
     }
 }
 
-/// Buffers of one product.
-struct Scratch {
-    real: Vec<f64>,
+/// Buffers of W's products (`FftOperator::scratch`, `PeriodicOperator::scratch`), owned by
+/// the step solver, so that solvers sharing one operator run side by side.
+#[derive(Default)]
+pub struct Scratch {
+    pub(super) real: Vec<f64>,
     /// Spectra of the three traction components and of the three displacements,
     /// column-major: `[kx][ky]`.
-    source: [Vec<Complex64>; 3],
-    result: [Vec<Complex64>; 3],
+    pub(super) source: [Vec<Complex64>; 3],
+    pub(super) result: [Vec<Complex64>; 3],
     /// The row-major spectrum between the row and the column transforms.
-    fft: Vec<Complex64>,
+    pub(super) fft: Vec<Complex64>,
 }
 
 /// The six kernel components of a unit traction on the rectangle `[ξ0, ξ1] x [η0, η1]`
@@ -272,12 +274,23 @@ pub struct FftOperator {
     c2r: Arc<dyn ComplexToReal<f64>>,
     forward: Arc<dyn Fft<f64>>,
     inverse: Arc<dyn Fft<f64>>,
-    scratch: Mutex<Scratch>,
     /// The transforms run on two threads (grids of `THREADED` points or more).
     threaded: bool,
 }
 
 impl FftOperator {
+    /// Buffers for this operator's products.
+    pub fn scratch(&self) -> Scratch {
+        let columns = self.x.len / 2 + 1;
+        let zeros = || vec![Complex64::new(0.0, 0.0); columns * self.y.len];
+        Scratch {
+            real: vec![0.0; self.x.len * self.y.len],
+            source: [zeros(), zeros(), zeros()],
+            result: [zeros(), zeros(), zeros()],
+            fft: zeros(),
+        }
+    }
+
     /// The operator of `influence` on the uniform grid of `surface`.
     pub fn new(
         influence: &Influence,
@@ -297,13 +310,6 @@ impl FftOperator {
         let mut cplanner = FftPlanner::<f64>::new();
         let (forward, inverse) =
             (cplanner.plan_fft_forward(y.len), cplanner.plan_fft_inverse(y.len));
-        let zeros = || vec![Complex64::new(0.0, 0.0); columns * y.len];
-        let scratch = Scratch {
-            real: vec![0.0; x.len * y.len],
-            source: [zeros(), zeros(), zeros()],
-            result: [zeros(), zeros(), zeros()],
-            fft: zeros(),
-        };
         let (line_x, line_y) = (Plan1::new(&mut planner, x.len), Plan1::new(&mut planner, y.len));
         let mut op = FftOperator {
             x,
@@ -319,7 +325,6 @@ impl FftOperator {
             c2r,
             forward,
             inverse,
-            scratch: Mutex::new(scratch),
             threaded: x.len * y.len >= THREADED,
         };
         // The kernels: the response to a unit traction on the cell of a node at offset
@@ -335,15 +340,14 @@ impl FftOperator {
             }
         }
         let norm = 1.0 / (x.len * y.len) as f64;
-        let mut s = op.scratch.lock().unwrap();
+        let mut s = op.scratch();
         let mut kernels: [Vec<Complex64>; 6] = std::array::from_fn(|_| vec![]);
         for (k, a) in kernels.iter_mut().zip(&arrays) {
             s.real.copy_from_slice(a);
-            let Scratch { real, source, fft, .. } = &mut *s;
+            let Scratch { real, source, fft, .. } = &mut s;
             op.transform(real, &mut source[0], fft, 0..y.len);
             *k = source[0].iter().map(|c| c * norm).collect();
         }
-        drop(s);
         op.kernels = kernels;
         // The outer half cells beyond each outer line: [x, x + h/2] beyond the last
         // column, [x - h/2, x] before the first, likewise in y.
@@ -525,11 +529,10 @@ impl FftOperator {
     /// the unfolded, padded grid, component by component (the normal–tangential
     /// coupling is left out: it bought few Krylov iterations for the full 3 x 3 solve's
     /// extra transforms), the spectrum's magnitude floored at 1e-3 of its largest.
-    pub fn approximate_inverse(&self, u: &[f64], out: &mut [f64]) {
+    pub fn approximate_inverse(&self, u: &[f64], out: &mut [f64], s: &mut Scratch) {
         let n = self.inverse_weights.len();
         let (x, y) = (self.x, self.y);
-        let mut guard = self.scratch.lock().unwrap();
-        let Scratch { real, source, fft, .. } = &mut *guard;
+        let Scratch { real, source, fft, .. } = s;
         let scale = 1.0 / (x.len * y.len) as f64;
         for c in 0..3 {
             if !(0..n).any(|j| u[3 * j + c] != 0.0) {
@@ -558,11 +561,10 @@ impl FftOperator {
     }
 
     /// `out += sign W z` for `z` of 3 components per node.
-    pub fn apply(&self, z: &[f64], sign: f64, out: &mut [f64]) {
+    pub fn apply(&self, z: &[f64], sign: f64, out: &mut [f64], s: &mut Scratch) {
         let n = self.inverse_weights.len();
         let (x, y) = (self.x, self.y);
-        let mut guard = self.scratch.lock().unwrap();
-        let Scratch { real, source, result, fft } = &mut *guard;
+        let Scratch { real, source, result, fft } = s;
         // Which traction components are present (a frictionless problem has no t, o).
         let present: [bool; 3] =
             std::array::from_fn(|c| (0..n).any(|j| z[3 * j + c] != 0.0 && self.free[3 * j + c]));
@@ -612,7 +614,6 @@ impl FftOperator {
                 }
             }
         }
-        drop(guard);
         // Outer half cells: subtract, line by line.
         for (e, l) in self.edges.iter().zip(lines.iter_mut()) {
             if l.iter().all(|v| v.iter().all(|t| *t == 0.0)) {
@@ -718,7 +719,7 @@ mod tests {
                         })
                         .collect();
                     let mut a = vec![0.0; 3 * n];
-                    op.apply(&z, 1.0, &mut a);
+                    op.apply(&z, 1.0, &mut a, &mut op.scratch());
                     let b: Vec<f64> =
                         (0..3 * n).map(|r| (0..3 * n).map(|c| w[(r, c)] * z[c]).sum()).collect();
                     let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs()));
@@ -770,8 +771,8 @@ mod tests {
                 for threaded in [false, true] {
                     op.threaded = threaded;
                     let (mut w, mut v) = (vec![0.0; 3 * n], vec![0.0; 3 * n]);
-                    op.apply(&z, 1.0, &mut w);
-                    op.approximate_inverse(&z, &mut v);
+                    op.apply(&z, 1.0, &mut w, &mut op.scratch());
+                    op.approximate_inverse(&z, &mut v, &mut op.scratch());
                     results.push((w, v));
                 }
                 assert!(

@@ -9,12 +9,13 @@
 //! has no compliance: a uniform pressure on a periodic half-space sinks it without
 //! bound, so the mean is fixed by the prescribed normal force (force control: the
 //! foundation's position is the unknown that carries it).
+use super::fft::Scratch;
 use super::Constants;
 use crate::error::{invalid, Result};
 use crate::surface::ContactSurface;
 use realfft::num_complex::Complex64;
 use rustfft::{Fft, FftPlanner};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
 pub struct PeriodicOperator {
     nx: usize,
@@ -27,7 +28,6 @@ pub struct PeriodicOperator {
     ix: Arc<dyn Fft<f64>>,
     fy: Arc<dyn Fft<f64>>,
     iy: Arc<dyn Fft<f64>>,
-    scratch: Mutex<[Vec<Complex64>; 3]>,
 }
 
 impl PeriodicOperator {
@@ -78,8 +78,13 @@ impl PeriodicOperator {
             ix: planner.plan_fft_inverse(nx),
             fy: planner.plan_fft_forward(ny),
             iy: planner.plan_fft_inverse(ny),
-            scratch: Mutex::new(std::array::from_fn(|_| vec![zero; n])),
         })
+    }
+
+    /// Buffers for this operator's products (the three spectra).
+    pub fn scratch(&self) -> Scratch {
+        let zeros = || vec![Complex64::new(0.0, 0.0); self.nx * self.ny];
+        Scratch { source: [zeros(), zeros(), zeros()], ..Scratch::default() }
     }
 
     /// The 2-D transform of `g` (x fastest) in place, forward or inverse (unnormalised).
@@ -97,8 +102,8 @@ impl PeriodicOperator {
     }
 
     /// `out += sign W z` for `z` of 3 components per node.
-    pub fn apply(&self, z: &[f64], sign: f64, out: &mut [f64]) {
-        let mut s = self.scratch.lock().unwrap();
+    pub fn apply(&self, z: &[f64], sign: f64, out: &mut [f64], scratch: &mut Scratch) {
+        let s = &mut scratch.source;
         let n = self.nx * self.ny;
         for (c, g) in s.iter_mut().enumerate() {
             (0..n).for_each(|j| g[j] = Complex64::new(z[3 * j + c], 0.0));
@@ -118,8 +123,8 @@ impl PeriodicOperator {
 
     /// An approximate inverse for preconditioning: each component divided by its own
     /// kernel (coupling left out), the mean mode by the diagonal.
-    pub fn approximate_inverse(&self, u: &[f64], out: &mut [f64]) {
-        let mut s = self.scratch.lock().unwrap();
+    pub fn approximate_inverse(&self, u: &[f64], out: &mut [f64], scratch: &mut Scratch) {
+        let s = &mut scratch.source;
         let n = self.nx * self.ny;
         let scale = 1.0 / (n as f64 * n as f64);
         for c in 0..3 {

@@ -16,8 +16,8 @@ use faer::Mat;
 /// (O(k^2) per iteration against O(k^3)): large half-space patches.
 const ITERATIVE_ROWS: usize = 1500;
 
-/// What a row of `J` is: which unknowns its system keeps (`Workspace::reduced`,
-/// `Workspace::assemble`).
+/// What a row of `J` is: which unknowns its system keeps (`Direction::reduced`,
+/// `Direction::assemble`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Row {
     /// A component without an unknown (symmetry).
@@ -31,13 +31,13 @@ enum Row {
 }
 
 /// A factored dense Newton system `J` (eq. 13) at one iterate: its node blocks, the
-/// rows' structure and the LU of the system `Workspace::direction` solved with it.
-/// `Workspace::chord` solves `J z = -H` with it at another iterate (`newton::solve`'s
+/// rows' structure and the LU of the system `Direction::direction` solved with it.
+/// `Direction::chord` solves `J z = -H` with it at another iterate (`newton::solve`'s
 /// chord steps).
 pub struct Frozen {
     jac: Vec<Jacobian>,
     rows: Vec<Row>,
-    /// Whether `lu` factors the reduced system (`Workspace::reduced`) or `J_NN`.
+    /// Whether `lu` factors the reduced system (`Direction::reduced`) or `J_NN`.
     reduced: bool,
     balance_rows: usize,
     lu: Lu,
@@ -128,7 +128,7 @@ impl Frozen {
 }
 
 /// Buffers of the direction, kept across the iterations of an increment.
-pub struct Workspace {
+pub struct Direction {
     pub z: Vec<f64>,
     /// Relative residual the Krylov solve must reach (inexact Newton's forcing term).
     pub forcing: f64,
@@ -144,9 +144,9 @@ pub struct Workspace {
     rhs: Mat<f64>,
 }
 
-impl Default for Workspace {
+impl Default for Direction {
     fn default() -> Self {
-        Workspace {
+        Direction {
             z: vec![],
             forcing: 1e-12,
             krylov_iterations: 0,
@@ -160,7 +160,12 @@ impl Default for Workspace {
     }
 }
 
-impl Workspace {
+impl Direction {
+    /// Forgets an earlier solve's direction and factored system.
+    pub fn reset(&mut self) {
+        *self = Direction { forcing: 1e-12, du: None, factored: None, ..std::mem::take(self) };
+    }
+
     /// J's node blocks at `x` and the kinds of its rows (`arrange`).
     fn linearise(
         &mut self,
@@ -516,7 +521,7 @@ impl Workspace {
     }
 }
 
-impl Workspace {
+impl Direction {
     /// `J_NN z_N = -H_N - J_NT z_T` by GMRES on products with `J = B - A W` (the operator
     /// form is the half-space's), preconditioned by the inverses of J's node diagonal
     /// blocks `B_i - A_i W_ii` (and W's approximate inverse on frictionless contact
@@ -608,7 +613,7 @@ impl Workspace {
                     y[row] = v[r] / jac[row / 3].a[row % 3][row % 3];
                 }
             }
-            c.w.approximate_inverse(y, q);
+            c.approximate_inverse(y, q);
             for (r, &row) in active.iter().enumerate() {
                 if w_rows[r] {
                     out[r] = -q[row];
@@ -642,7 +647,7 @@ impl Workspace {
             for (r, &row) in active.iter().enumerate() {
                 zf[row] = v[r];
             }
-            c.w.apply(zf, -1.0, wz);
+            c.apply_w(zf, -1.0, wz);
             for mode in 0..m {
                 for (o, gc) in wz.iter_mut().zip(c.g.col_as_slice(mode)) {
                     *o += gc * v[na + mode];
@@ -742,6 +747,7 @@ mod tests {
         slip_ref: Vec<[f64; 2]>,
         x: Vec<f64>,
         u: Vec<f64>,
+        scratch: std::cell::RefCell<crate::bulk::Scratch>,
     }
 
     impl Case {
@@ -760,6 +766,7 @@ mod tests {
                 w: Operator::Dense(&self.w),
                 g: &self.g,
                 w_inverse: inverse.then_some(&self.v),
+                scratch: &self.scratch,
             }
         }
     }
@@ -820,7 +827,12 @@ mod tests {
             .map(|r| if r < n && r % 3 == 0 { 1e5 * (0.8 + rng.next()) } else { 2e4 * rng.next() })
             .collect();
         let u = contact_displacement(
-            Compliance { w: Operator::Dense(&w), g: &g, w_inverse: None },
+            Compliance {
+                w: Operator::Dense(&w),
+                g: &g,
+                w_inverse: None,
+                scratch: &Default::default(),
+            },
             &u_ext,
             &x,
         );
@@ -849,7 +861,21 @@ mod tests {
             }
             v
         };
-        Case { free, w, g, v, laws, u_ext, gap, trial_t, balance, slip_ref, x, u }
+        Case {
+            free,
+            w,
+            g,
+            v,
+            laws,
+            u_ext,
+            gap,
+            trial_t,
+            balance,
+            slip_ref,
+            x,
+            u,
+            scratch: Default::default(),
+        }
     }
 
     /// Property (300 seeded cases; a failure names its seed): the reduced direction
@@ -871,7 +897,7 @@ mod tests {
             let with_inverse = cs.compliance(true);
             let mut evals = Evaluations::default();
             evaluate_all(laws, direct, &inc, x, u, &mut evals);
-            let mut ws = Workspace::default();
+            let mut ws = Direction::default();
             ws.direction(direct, laws, &inc, x, u, &evals);
             let z1 = ws.z.clone();
             ws.direction(with_inverse, laws, &inc, x, u, &evals);
@@ -936,7 +962,7 @@ mod tests {
     }
 
     /// Property (300 seeded cases of `case`): a chord step with the system factored at
-    /// the same iterate (`Workspace::factored`) is that iterate's Newton direction, to
+    /// the same iterate (`Direction::factored`) is that iterate's Newton direction, to
     /// round-off (the same right-hand side and factors; measured: identical bits), for
     /// the reduced and the `J_NN` systems.
     #[test]
@@ -948,11 +974,11 @@ mod tests {
                 let c = cs.compliance(inverse);
                 let mut evals = Evaluations::default();
                 evaluate_all(&cs.laws, c, &cs.inc(), &cs.x, &cs.u, &mut evals);
-                let mut ws = Workspace::default();
+                let mut ws = Direction::default();
                 ws.direction(c, &cs.laws, &cs.inc(), &cs.x, &cs.u, &evals);
                 let Some(frozen) = ws.factored.take() else { continue };
                 factored += 1;
-                let mut chord = Workspace::default();
+                let mut chord = Direction::default();
                 assert!(
                     chord.chord(&frozen, c, &evals),
                     "seed {seed}: the chord refused its own system"
@@ -983,8 +1009,15 @@ mod tests {
             let mut cs = case(seed);
             let c = cs.compliance(seed % 2 == 1);
             let mut x0 = cs.x.clone();
-            let Ok(first) = crate::newton::solve(c, &cs.laws, &cs.inc(), &mut x0, &opts, None)
-            else {
+            let Ok(first) = crate::newton::solve(
+                c,
+                &cs.laws,
+                &cs.inc(),
+                &mut x0,
+                &opts,
+                None,
+                &mut Default::default(),
+            ) else {
                 continue;
             };
             let Some(frozen) = first.jacobian else { continue };
@@ -996,10 +1029,27 @@ mod tests {
                 w: Operator::Dense(&cs.w),
                 g: &cs.g,
                 w_inverse: (seed % 2 == 1).then_some(&cs.v),
+                scratch: &cs.scratch,
             };
             let (mut xn, mut xc) = (x0.clone(), x0.clone());
-            let newton = crate::newton::solve(c, &cs.laws, &cs.inc(), &mut xn, &opts, None);
-            let chord = crate::newton::solve(c, &cs.laws, &cs.inc(), &mut xc, &opts, Some(&frozen));
+            let newton = crate::newton::solve(
+                c,
+                &cs.laws,
+                &cs.inc(),
+                &mut xn,
+                &opts,
+                None,
+                &mut Default::default(),
+            );
+            let chord = crate::newton::solve(
+                c,
+                &cs.laws,
+                &cs.inc(),
+                &mut xc,
+                &opts,
+                Some(&frozen),
+                &mut Default::default(),
+            );
             let Ok(_) = newton else { continue };
             let ch = chord.unwrap_or_else(|f| {
                 panic!("seed {seed}: Newton converged, with chord steps it did not: {f}")
@@ -1033,7 +1083,7 @@ mod tests {
             let c = cs.compliance(seed % 2 == 0);
             let mut evals = Evaluations::default();
             evaluate_all(&cs.laws, c, &cs.inc(), &cs.x, &cs.u, &mut evals);
-            let mut ws = Workspace::default();
+            let mut ws = Direction::default();
             ws.direction(c, &cs.laws, &cs.inc(), &cs.x, &cs.u, &evals);
             let Some(frozen) = ws.factored.take() else { continue };
             let image = |f: &Frozen| {
@@ -1046,7 +1096,7 @@ mod tests {
             let mut r = Reader::open(&bytes, Kind::Run, 7).unwrap();
             let back = Frozen::read(&mut r, nc, 2).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
             r.end().unwrap();
-            let (mut a, mut b) = (Workspace::default(), Workspace::default());
+            let (mut a, mut b) = (Direction::default(), Direction::default());
             assert!(a.chord(&frozen, c, &evals) && b.chord(&back, c, &evals));
             assert!(
                 a.z.iter().zip(&b.z).all(|(x, y)| x.to_bits() == y.to_bits()),

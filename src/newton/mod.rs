@@ -7,14 +7,20 @@
 //! Rows of open nodes are `-dP`: their update is `z = H` and only the remaining
 //! rows need a dense solve.
 mod active;
+mod condensed;
 pub mod gmres;
+mod projected;
 
 pub use active::Frozen;
+pub use condensed::solve;
+pub use projected::solve_projected;
 
+use crate::bulk::Scratch;
 use crate::error::{Failure, FailureKind};
 use crate::laws::{Evaluation, NodeLaw, Status};
 use faer::prelude::*;
 use faer::Mat;
+use std::cell::RefCell;
 
 /// Termination test of step (4).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,6 +89,19 @@ pub struct Compliance<'a> {
     /// `V = W^-1` on the free rows (zero elsewhere), when W is dense and small enough
     /// to keep its inverse (`Bulk::dense_inverse`).
     pub w_inverse: Option<&'a Mat<f64>>,
+    /// The buffers of W's products (`Bulk::scratch`), owned by the step solver.
+    pub scratch: &'a RefCell<Scratch>,
+}
+
+impl Compliance<'_> {
+    /// `out += sign W z`.
+    pub fn apply_w(&self, z: &[f64], sign: f64, out: &mut [f64]) {
+        self.w.apply(z, sign, out, &mut self.scratch.borrow_mut());
+    }
+    /// W's approximate inverse (`bulk::Operator::approximate_inverse`); false for a dense W.
+    pub fn approximate_inverse(&self, u: &[f64], out: &mut [f64]) -> bool {
+        self.w.approximate_inverse(u, out, &mut self.scratch.borrow_mut())
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -169,7 +188,7 @@ fn contact_displacement(c: Compliance, u_ext: &[f64], x: &[f64]) -> Vec<f64> {
 pub(crate) fn direction_displacement(c: Compliance, z: &[f64]) -> Vec<f64> {
     let n = c.w.dim();
     let mut out = vec![0.0; n];
-    c.w.apply(&z[..n], -1.0, &mut out);
+    c.apply_w(&z[..n], -1.0, &mut out);
     for (mode, &za) in z[n..].iter().enumerate() {
         for (o, gc) in out.iter_mut().zip(c.g.col_as_slice(mode)) {
             *o += gc * za;
@@ -261,103 +280,6 @@ impl Lu {
     }
     pub(crate) fn solve(&self, rhs: faer::MatRef<'_, f64>) -> Mat<f64> {
         lu_apply(self.factors.as_ref(), &self.fwd, &self.bwd, rhs)
-    }
-}
-
-/// Start of a body held only by the contact (rigid modes, no node in contact yet): the
-/// frictionless bonded solution, every node's normal gap closed and the load balanced,
-/// `W_nn P_n - G_n α = u_ext,n - gap`, `G_n^T P_n = R^T F`. Without it every node is
-/// open and the generalised Jacobian is singular in `α`.
-/// Columns of `G` without a normal part (a force-driven tangential direction of the
-/// foundation) keep their start.
-fn bonded_start(c: Compliance, inc: &Increment, x: &mut [f64]) {
-    let nc = inc.gap.len();
-    let modes: Vec<usize> =
-        (0..inc.balance.len()).filter(|&j| (0..nc).any(|i| c.g[(3 * i, j)] != 0.0)).collect();
-    let Some(w) = c.w.dense() else { return bonded_start_operator(c, inc, x, &modes) };
-    let m = modes.len();
-    let k = nc + m;
-    let mut a = Mat::<f64>::zeros(k, k);
-    let mut rhs = Mat::<f64>::zeros(k, 1);
-    for i in 0..nc {
-        for j in 0..nc {
-            a[(i, j)] = w[(3 * i, 3 * j)];
-        }
-        for (jj, &j) in modes.iter().enumerate() {
-            a[(i, nc + jj)] = -c.g[(3 * i, j)];
-            a[(nc + jj, i)] = c.g[(3 * i, j)];
-        }
-        rhs[(i, 0)] = inc.u_ext[3 * i] - inc.gap[i];
-    }
-    for (jj, &j) in modes.iter().enumerate() {
-        rhs[(nc + jj, 0)] = inc.balance[j];
-    }
-    let sol = lu_solve(a.as_mut(), rhs.as_ref());
-    if (0..k).all(|r| sol[(r, 0)].is_finite()) {
-        x[..3 * nc].iter_mut().for_each(|v| *v = 0.0);
-        for i in 0..nc {
-            x[3 * i] = sol[(i, 0)];
-        }
-        for (jj, &j) in modes.iter().enumerate() {
-            x[3 * nc + j] = sol[(nc + jj, 0)];
-        }
-    }
-}
-
-/// `bonded_start` on an operator W (the FFT half-spaces): the system `[[W_nn, -G_n],
-/// [G_n^T, 0]] (P_n, α) = (u_ext,n - gap, R^T F)` by GMRES, preconditioned by its block
-/// LU with W's approximate inverse M (Schur complement `G_n^T M G_n`, m x m). The
-/// saddle form also covers a periodic W, singular on the mean that α carries. Left as
-/// it is when GMRES does not converge (Newton then starts from the last forces).
-fn bonded_start_operator(c: Compliance, inc: &Increment, x: &mut [f64], modes: &[usize]) {
-    let nc = inc.gap.len();
-    let m = modes.len();
-    let buffers = std::cell::RefCell::new((vec![0.0; 3 * nc], vec![0.0; 3 * nc]));
-    // W_nn v, or M v (W's approximate inverse, or the diagonal's).
-    let normal = |v: &[f64], out: &mut [f64], inverse: bool| {
-        let (z, wz) = &mut *buffers.borrow_mut();
-        z.iter_mut().for_each(|x| *x = 0.0);
-        wz.iter_mut().for_each(|x| *x = 0.0);
-        (0..nc).for_each(|i| z[3 * i] = v[i]);
-        if !inverse {
-            c.w.apply(z, 1.0, wz);
-        } else if !c.w.approximate_inverse(z, wz) {
-            (0..nc).for_each(|i| wz[3 * i] = z[3 * i] / c.w.block(i)[0][0]);
-        }
-        (0..nc).for_each(|i| out[i] = wz[3 * i]);
-    };
-    let g = |a: usize, i: usize| c.g[(3 * i, modes[a])];
-    let gn: Vec<Vec<f64>> = (0..m).map(|a| (0..nc).map(|i| g(a, i)).collect()).collect();
-    let minus_gn: Vec<Vec<f64>> = gn.iter().map(|col| col.iter().map(|v| -v).collect()).collect();
-    let inverse = |v: &[f64], out: &mut [f64]| normal(v, out, true);
-    let border = gmres::Bordered::new(minus_gn, gn, inverse);
-    if border.singular() {
-        return;
-    }
-    let apply = |v: &[f64], out: &mut [f64]| {
-        normal(&v[..nc], &mut out[..nc], false);
-        for a in 0..m {
-            (0..nc).for_each(|i| out[i] -= g(a, i) * v[nc + a]);
-            out[nc + a] = (0..nc).map(|i| g(a, i) * v[i]).sum();
-        }
-    };
-    let precondition = |v: &[f64], out: &mut [f64]| border.apply(v, out, inverse);
-    let rhs: Vec<f64> = (0..nc)
-        .map(|i| inc.u_ext[3 * i] - inc.gap[i])
-        .chain(modes.iter().map(|&j| inc.balance[j]))
-        .collect();
-    let r = gmres::gmres(
-        apply,
-        precondition,
-        &rhs,
-        gmres::GmresParams { restart: 80, max_cycles: 20, tolerance: 1e-10 },
-    );
-    if r.converged && r.x.iter().all(|v| v.is_finite()) {
-        x[..3 * nc].iter_mut().for_each(|v| *v = 0.0);
-        (0..nc).for_each(|i| x[3 * i] = r.x[i]);
-        for (b, &j) in modes.iter().enumerate() {
-            x[3 * nc + j] = r.x[nc + b];
-        }
     }
 }
 
@@ -460,273 +382,76 @@ fn norm(v: &[f64]) -> f64 {
     v.iter().map(|x| x * x).sum::<f64>().sqrt()
 }
 
-/// At most this many chord steps an increment.
-const MAX_CHORD_STEPS: usize = 10;
-
-/// A chord step is taken when it brings `|H|` below this fraction of its value.
-const CHORD_CONTRACTION: f64 = 0.5;
-
-/// A chord step from `x` (`solve`): taken (`x`, `u` and `evals` updated) when it brings
-/// `|H|` below `CHORD_CONTRACTION` of its value; the trial buffers are scratch.
-#[allow(clippy::too_many_arguments)]
-fn chord_step(
-    f: &Frozen,
-    ws: &mut active::Workspace,
-    c: Compliance,
-    laws: &[NodeLaw],
-    inc: &Increment,
-    x: &mut [f64],
-    u: &mut Vec<f64>,
-    evals: &mut Evaluations,
-    x_trial: &mut [f64],
-    u_trial: &mut Vec<f64>,
-    trial: &mut Evaluations,
-) -> bool {
-    if !ws.chord(f, c, evals) || ws.z.iter().any(|v| !v.is_finite()) {
-        return false;
-    }
-    let du = ws.du.take().unwrap_or_else(|| direction_displacement(c, &ws.z));
-    x_trial.iter_mut().zip(x.iter().zip(&ws.z)).for_each(|(t, (a, z))| *t = a + z);
-    u_trial.iter_mut().zip(u.iter().zip(&du)).for_each(|(t, (a, d))| *t = a + d);
-    evaluate_all(laws, c, inc, x_trial, u_trial, trial);
-    if !(trial.norm() <= CHORD_CONTRACTION * evals.norm()) {
-        return false;
-    }
-    x.copy_from_slice(x_trial);
-    std::mem::swap(u, u_trial);
-    std::mem::swap(evals, trial);
-    true
+/// Newton's buffers, owned by the step solver and reused over its increments: the
+/// direction's systems and the evaluations at the iterate and at the line search's trial.
+#[derive(Default)]
+pub struct Workspace {
+    direction: active::Direction,
+    evals: Evaluations,
+    trial: Evaluations,
+    x_trial: Vec<f64>,
+    u_trial: Vec<f64>,
 }
 
-/// Solves `H(P, α) = 0` from the start `x = (P, α)` (3 per node, then one per rigid
-/// mode; updated in place on success).
-///
-/// With `frozen`, the factored system of an earlier increment (the same phase of the
-/// previous load cycle), the increment first takes chord steps `x += z`, `J_f z = -H`:
-/// each costs two triangular solves instead of an assembly and an LU, and is taken only
-/// if it halves `|H|` (at most `MAX_CHORD_STEPS`). The first step that does not hands over to the paper's Newton iteration from the last iterate. Convergence is
-/// the same termination test either way.
-pub fn solve(
-    c: Compliance,
-    laws: &[NodeLaw],
-    inc: &Increment,
-    x: &mut [f64],
-    opts: &NewtonOptions,
-    frozen: Option<&Frozen>,
-) -> Result<Converged, Box<Failure>> {
-    let n = 3 * laws.len();
-    let m = inc.balance.len();
-    let nx = n + m;
-    debug_assert_eq!(x.len(), nx);
-    let mut report = NewtonReport::default();
-    zero_constrained(laws, x);
-    if m > 0 && (0..laws.len()).all(|i| x[3 * i] <= 0.0) {
-        bonded_start(c, inc, x);
+/// One formulation's iterate in the loop of steps (1) to (4) (`iterate_to`).
+trait Formulation {
+    /// The residual's norm at the iterate (`|H|_2`, or the formulation's).
+    fn residual(&self) -> f64;
+    /// `|P|_2` at the iterate.
+    fn force_norm(&self) -> f64;
+    /// `|H|_2` with the displacement recomputed from the forces.
+    fn recheck(&mut self) -> f64;
+    /// A step cheaper than Newton's (a chord step); true when it was taken.
+    fn shortcut(&mut self, _report: &mut NewtonReport) -> bool {
+        false
     }
-    let test = Termination { tolerance: opts.tolerance, scale: start(c, laws, inc, x) };
-    let mut u = contact_displacement(c, inc.u_ext, x);
-    let (mut evals, mut trial) = (Evaluations::default(), Evaluations::default());
-    evaluate_all(laws, c, inc, x, &u, &mut evals);
-    let mut ws = active::Workspace::default();
-    let (mut x_trial, mut u_trial) = (vec![0.0; nx], vec![0.0; n]);
-    let mut forcing = 1e-2;
-    let mut chord = frozen.filter(|_| opts.chord_steps);
+    /// Newton's direction at the iterate, `bound` being the termination bound and `hnorm`
+    /// the residual; false when it is not finite.
+    fn direction(&mut self, report: &mut NewtonReport, bound: f64, hnorm: f64) -> bool;
+    /// `θ` at the iterate plus `alpha` times the direction, kept as the trial.
+    fn trial(&mut self, alpha: f64) -> f64;
+    /// The trial becomes the iterate, after `reductions` of the line search.
+    fn take_trial(&mut self, reductions: usize);
+    /// The laws' evaluations at the iterate.
+    fn evaluations(&self) -> &Evaluations;
+    fn converged(self, report: NewtonReport, threshold: f64) -> Converged;
+}
+
+/// Steps (1) to (4) from the iterate `f`: the termination test, confirmed with the
+/// displacement recomputed from the forces (the line search updates it incrementally,
+/// `u + α Δu`, which drifts when the directions are large), the iteration limit, the
+/// direction and Armijo's line search.
+fn iterate_to<F: Formulation>(
+    mut f: F,
+    test: &Termination,
+    opts: &NewtonOptions,
+) -> Result<Converged, Box<Failure>> {
+    let mut report = NewtonReport::default();
     loop {
-        let hnorm = evals.norm();
+        let hnorm = f.residual();
         report.residual = hnorm;
         if !hnorm.is_finite() {
-            return Err(failure(FailureKind::NonFinite, &report, &evals));
+            return Err(failure(FailureKind::NonFinite, &report, f.evaluations()));
         }
-        if test.met(hnorm, norm(&x[..n])) {
-            // The line search updates u incrementally (u + α Δu), which drifts from
-            // u_ext - W P + G α when the directions are large: converged is only what
-            // the displacement recomputed from the forces confirms.
-            u = contact_displacement(c, inc.u_ext, x);
-            evaluate_all(laws, c, inc, x, &u, &mut evals);
-            report.residual = evals.norm();
-            if test.met(report.residual, norm(&x[..n])) {
-                let threshold = test.threshold(norm(&x[..n]));
-                return Ok(Converged {
-                    report,
-                    u,
-                    status: evals.nodes.iter().map(|e| e.status).collect(),
-                    threshold,
-                    jacobian: ws.factored.take(),
-                });
+        if test.met(hnorm, f.force_norm()) {
+            report.residual = f.recheck();
+            if test.met(report.residual, f.force_norm()) {
+                let threshold = test.threshold(f.force_norm());
+                return Ok(f.converged(report, threshold));
             }
         }
-        if let Some(f) = chord.filter(|_| report.chord_steps < MAX_CHORD_STEPS) {
-            if chord_step(
-                f,
-                &mut ws,
-                c,
-                laws,
-                inc,
-                x,
-                &mut u,
-                &mut evals,
-                &mut x_trial,
-                &mut u_trial,
-                &mut trial,
-            ) {
-                report.chord_steps += 1;
-                continue;
-            }
+        if f.shortcut(&mut report) {
+            continue;
         }
-        chord = None;
         if report.iterations >= opts.max_iterations {
-            return Err(failure(FailureKind::IterationLimit, &report, &evals));
+            return Err(failure(FailureKind::IterationLimit, &report, f.evaluations()));
         }
         report.iterations += 1;
-        // Inexact Newton: the Krylov solve of a matrix-free direction to a relative
-        // residual of `forcing` (1e-2 to start), relaxed to what brings |H| to a tenth of
-        // the termination bound when that is looser, and tightened a hundredfold for the
-        // rest of the increment whenever the line search had to cut a step more than
-        // three times (measured on 64^2 to 256^2 half-spaces: Eisenstat and Walker's
-        // forcing, looser early, cost more Newton iterations and line searches than it
-        // saved; a uniformly tight one cost more Krylov iterations than it saved; a loose
-        // one alone stalled frictional increments on fine grids).
-        let needed = 0.1 * test.threshold(norm(&x[..n])) / hnorm;
-        ws.forcing = needed.clamp(forcing, 0.1);
-        let na = ws.direction(c, laws, inc, x, &u, &evals);
-        report.max_active_rows = report.max_active_rows.max(na);
-        report.krylov_iterations += ws.krylov_iterations;
-        let z = &ws.z;
-        if z.iter().any(|v| !v.is_finite()) {
-            return Err(failure(FailureKind::SingularJacobian, &report, &evals));
+        if !f.direction(&mut report, test.threshold(f.force_norm()), hnorm) {
+            return Err(failure(FailureKind::SingularJacobian, &report, f.evaluations()));
         }
-        let du = ws.du.take().unwrap_or_else(|| direction_displacement(c, z));
-        let reductions = armijo(opts, 0.5 * hnorm * hnorm, |alpha| {
-            for r in 0..nx {
-                x_trial[r] = x[r] + alpha * z[r];
-            }
-            for r in 0..n {
-                u_trial[r] = u[r] + alpha * du[r];
-            }
-            evaluate_all(laws, c, inc, &x_trial, &u_trial, &mut trial);
-            0.5 * trial.norm().powi(2)
-        });
+        let reductions = armijo(opts, 0.5 * hnorm * hnorm, |alpha| f.trial(alpha));
         report.line_search_reductions += reductions;
-        if reductions > 3 {
-            forcing = (forcing * 1e-2).max(1e-12);
-        }
-        x.copy_from_slice(&x_trial);
-        std::mem::swap(&mut u, &mut u_trial);
-        std::mem::swap(&mut evals, &mut trial);
-    }
-}
-
-/// The predecessor formulation (Strömberg 1997, Sect. 3 of the paper): equilibrium with
-/// the projections `Φ = H + P` in place of `P`, condensed: `R_u = r (u_c - u_ext + W Φ)`
-/// (scaled to forces by each node's `r`) and `R_P = -P + Φ = H`, both unknowns in one
-/// Newton system `[[r (I + W A), r W (B + I)], [A, B]]` of size 6 n_c, solved densely,
-/// with the same Armijo search on `½ |R|²`. Bodies with rigid modes are not supported;
-/// no chord steps (`solve`'s `frozen` is ignored).
-pub fn solve_projected(
-    c: Compliance,
-    laws: &[NodeLaw],
-    inc: &Increment,
-    x: &mut [f64],
-    opts: &NewtonOptions,
-    _frozen: Option<&Frozen>,
-) -> Result<Converged, Box<Failure>> {
-    let n = 3 * laws.len();
-    let mut report = NewtonReport::default();
-    if !inc.balance.is_empty() {
-        return Err(Box::new(Failure { detail: "the projected-equilibrium formulation does not handle bodies held only by the contact (rigid modes)".into(), ..Failure::new(FailureKind::Unsupported) }));
-    }
-    let Some(w) = c.w.dense() else {
-        return Err(Box::new(Failure { detail: "the projected-equilibrium formulation needs a dense W (body.compliance = \"dense\")".into(), ..Failure::new(FailureKind::Unsupported) }));
-    };
-    zero_constrained(laws, x);
-    let test = Termination { tolerance: opts.tolerance, scale: start(c, laws, inc, x) };
-    // Unknowns y = (u_c, P); the start u_c is the condensed response to P.
-    let mut y: Vec<f64> =
-        contact_displacement(c, inc.u_ext, x).into_iter().chain(x[..n].iter().copied()).collect();
-    let r: Vec<f64> = (0..n).map(|row| laws[row / 3].r).collect();
-    let residual = |y: &[f64], evals: &mut Evaluations| -> Vec<f64> {
-        evaluate_all(laws, c, inc, &y[n..], &y[..n], evals);
-        let phi: Vec<f64> =
-            (0..n).map(|row| evals.nodes[row / 3].h[row % 3] + y[n + row]).collect();
-        let wphi = product(w.as_ref(), MatRef::from_column_major_slice(&phi, n, 1));
-        (0..n)
-            .map(|row| r[row] * (y[row] - inc.u_ext[row] + wphi[(row, 0)]))
-            .chain((0..n).map(|row| evals.nodes[row / 3].h[row % 3]))
-            .collect()
-    };
-    let (mut evals, mut trial) = (Evaluations::default(), Evaluations::default());
-    let mut res = residual(&y, &mut evals);
-    let mut j = Mat::<f64>::zeros(2 * n, 2 * n);
-    loop {
-        let hnorm = norm(&res);
-        report.residual = hnorm;
-        if !hnorm.is_finite() {
-            return Err(failure(FailureKind::NonFinite, &report, &evals));
-        }
-        if test.met(hnorm, norm(&y[n..])) {
-            // Converged only if the laws hold with the displacement the forces cause.
-            let u = contact_displacement(c, inc.u_ext, &y[n..]);
-            evaluate_all(laws, c, inc, &y[n..], &u, &mut trial);
-            if test.met(trial.norm(), norm(&y[n..])) {
-                report.residual = trial.norm();
-                x[..n].copy_from_slice(&y[n..]);
-                let threshold = test.threshold(norm(&y[n..]));
-                return Ok(Converged {
-                    report,
-                    u,
-                    status: trial.nodes.iter().map(|e| e.status).collect(),
-                    threshold,
-                    jacobian: None,
-                });
-            }
-        }
-        if report.iterations >= opts.max_iterations {
-            return Err(failure(FailureKind::IterationLimit, &report, &evals));
-        }
-        report.iterations += 1;
-        j.fill(0.0);
-        for i in 0..laws.len() {
-            let q = [y[n + 3 * i], y[n + 3 * i + 1], y[n + 3 * i + 2]];
-            let jac = laws[i].jacobian(q, inc.slip(&y[..n], i), &evals.nodes[i]);
-            for a in 0..3 {
-                for col in 0..3 {
-                    // dR_P/du = A, dR_P/dP = B; dΦ/du = A, dΦ/dP = B + I.
-                    j[(n + 3 * i + a, 3 * i + col)] = jac.a[a][col];
-                    j[(n + 3 * i + a, n + 3 * i + col)] = jac.b[a][col];
-                }
-            }
-            for row in 0..n {
-                for a in 0..3 {
-                    let wa = w[(row, 3 * i + a)];
-                    if wa == 0.0 {
-                        continue;
-                    }
-                    for col in 0..3 {
-                        j[(row, 3 * i + col)] += r[row] * wa * jac.a[a][col];
-                        j[(row, n + 3 * i + col)] +=
-                            r[row] * wa * (jac.b[a][col] + (a == col) as u8 as f64);
-                    }
-                }
-            }
-        }
-        report.max_active_rows = 2 * n;
-        for row in 0..n {
-            j[(row, row)] += r[row];
-        }
-        let rhs = Mat::from_fn(2 * n, 1, |k, _| -res[k]);
-        let z = lu_solve(j.as_mut(), rhs.as_ref());
-        if (0..2 * n).any(|k| !z[(k, 0)].is_finite()) {
-            return Err(failure(FailureKind::SingularJacobian, &report, &evals));
-        }
-        let mut next = (vec![], vec![]);
-        report.line_search_reductions += armijo(opts, 0.5 * hnorm * hnorm, |alpha| {
-            let yt: Vec<f64> = (0..2 * n).map(|k| y[k] + alpha * z[(k, 0)]).collect();
-            let rt = residual(&yt, &mut trial);
-            let theta = 0.5 * norm(&rt).powi(2);
-            next = (yt, rt);
-            theta
-        });
-        (y, res) = next;
-        std::mem::swap(&mut evals, &mut trial);
+        f.take_trial(reductions);
     }
 }

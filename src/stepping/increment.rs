@@ -29,6 +29,7 @@ impl Solver {
             w: self.bulk.w(),
             g: data.g.as_ref().unwrap_or(self.bulk.g()),
             w_inverse: self.w_inverse.as_ref(),
+            scratch: &self.scratch,
         };
         let base = self.rule_laws(s);
         let first = self.solve_continued(c, &base, &inc, &mut x, start.and_then(|s| s.jacobian))?;
@@ -169,10 +170,11 @@ impl Solver {
         x: &mut [f64],
         frozen: Option<&Frozen>,
     ) -> std::result::Result<newton::Converged, Box<Failure>> {
+        let ws = &mut *self.workspace.borrow_mut();
         if self.options.formulation == Formulation::ProjectedEquilibrium {
-            newton::solve_projected(c, laws, inc, x, &self.options.newton, frozen)
+            newton::solve_projected(c, laws, inc, x, &self.options.newton, ws)
         } else {
-            newton::solve(c, laws, inc, x, &self.options.newton, frozen)
+            newton::solve(c, laws, inc, x, &self.options.newton, frozen, ws)
         }
     }
 

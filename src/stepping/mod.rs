@@ -13,14 +13,16 @@ mod update;
 pub use kkt::Kkt;
 pub use options::{EdgePolicy, Entry, Penalty, SolverOptions, Tribology, WearRule};
 
+use crate::bulk::Scratch;
 use crate::bulk::{Bulk, LoadResponse};
 use crate::error::{check_finite, invalid, Error, Failure, FailureKind, Result};
 use crate::laws::{NodeLaw, Status};
-use crate::newton::Frozen;
+use crate::newton::{self, Frozen};
 use crate::state::{Drive, Foundation, State, StepReport};
 use crate::summary::SurfaceSummary;
 use faer::Mat;
 use options::make_laws;
+use std::cell::RefCell;
 use std::sync::Arc;
 
 /// The external load of an increment, at its end.
@@ -55,6 +57,10 @@ pub struct Solver {
     state: State,
     /// The last system Newton factored in the last step (`take_jacobian`).
     jacobian: Option<Frozen>,
+    /// Newton's buffers, reused over the increments (`newton::solve`).
+    workspace: RefCell<newton::Workspace>,
+    /// The buffers of W's products (`Bulk::scratch`).
+    scratch: RefCell<Scratch>,
 }
 
 /// Where Newton starts an increment (`Solver::step_driven`).
@@ -111,6 +117,7 @@ impl Solver {
         };
         let turns = bulk.tangent_turns();
         let w_inverse = bulk.dense_inverse();
+        let scratch = RefCell::new(bulk.scratch());
         Ok(Solver {
             bulk,
             gaps,
@@ -125,6 +132,8 @@ impl Solver {
             w_inverse,
             state,
             jacobian: None,
+            workspace: RefCell::default(),
+            scratch,
         })
     }
 
