@@ -67,7 +67,7 @@ int main(int argc, char **argv) {
   memcpy(turned, m.node_dofs, sizeof(int64_t) * 3 * nc);
   for (int x = 0; x < 3; x++) { int64_t t = turned[x]; turned[x] = turned[3 + x]; turned[3 + x] = t; }
   expect_error(fretting_create(m.n_dofs, m.row_ptr, m.col_idx, stiff, 0, 0, m.n_contact, turned, m.frames, m.gaps, m.weights, 0.3, 0.0, &reuse, &bad),
-               FRETTING_STATUS_INVALID_ARGUMENT, "contact DOFs", "other contact DOFs");
+               FRETTING_STATUS_INVALID_ARGUMENT, "options.analysis_of.K", "other contact DOFs");
   CHECK(bad == NULL, "a refused creation left a handle");
   /* The same K stored as its upper triangle: the same pattern once read, so reused. */
   int64_t *rp = malloc(sizeof(int64_t) * (size_t)(m.n_dofs + 1)), *ci = malloc(sizeof(int64_t) * nnz);
@@ -90,19 +90,19 @@ int main(int argc, char **argv) {
   const FrettingPunchMesh other = {1.0, 3, 3, 4};
   RawModel o = export_punch_on(1, &other);
   expect_error(fretting_create(o.n_dofs, o.row_ptr, o.col_idx, o.values, 0, 0, o.n_contact, o.node_dofs, o.frames, o.gaps, o.weights, 0.3, 0.0, &reuse, &bad),
-               FRETTING_STATUS_INVALID_ARGUMENT, "sparsity pattern", "another mesh's K");
+               FRETTING_STATUS_INVALID_ARGUMENT, "options.analysis_of.K", "another mesh's K");
   free_raw(&o);
   double *xyz = calloc(3 * (size_t)m.n_dofs, sizeof(double));
   FrettingOptions both = reuse;
   both.dof_positions = xyz;
   expect_error(fretting_create(m.n_dofs, m.row_ptr, m.col_idx, stiff, 0, 0, m.n_contact, m.node_dofs, m.frames, m.gaps, m.weights, 0.3, 0.0, &both, &bad),
-               FRETTING_STATUS_INVALID_ARGUMENT, "both given", "positions and an analysis");
-  expect_error(fretting_create_punch(1, &mesh, 0.3, 0.0, &reuse, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "analysis_of", "an analysis for the built-in punch");
+               FRETTING_STATUS_INVALID_ARGUMENT, "options.analysis_of", "positions and an analysis");
+  expect_error(fretting_create_punch(1, &mesh, 0.3, 0.0, &reuse, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "options.analysis_of", "an analysis for the built-in punch");
   FrettingSolver *half = NULL;
   OK(fretting_create_from_scene("examples/scenes/halfspace_hertz.toml", NULL, &half));
   reuse.analysis_of = half;
   expect_error(fretting_create(m.n_dofs, m.row_ptr, m.col_idx, stiff, 0, 0, m.n_contact, m.node_dofs, m.frames, m.gaps, m.weights, 0.3, 0.0, &reuse, &bad),
-               FRETTING_STATUS_INVALID_ARGUMENT, "half-space", "a half-space solver's analysis");
+               FRETTING_STATUS_INVALID_ARGUMENT, "options.analysis_of", "a half-space solver's analysis");
   fretting_free(half);
   CHECK(bad == NULL, "a refused creation left a handle");
 

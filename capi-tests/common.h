@@ -20,12 +20,14 @@ static inline void touch_failures(void) { (void)failures; }
     }                                                                      \
   } while (0)
 
-/* The status must be `want` and the last error message must contain `word`. */
-static inline void expect_error(FrettingStatus got, FrettingStatus want, const char *word, const char *what) {
-  char msg[512];
+/* The status must be `want`, the last error must name `key` (fretting_last_error_key:
+ * the argument, the matrix or the failure's kind) and carry a message. */
+static inline void expect_error(FrettingStatus got, FrettingStatus want, const char *key, const char *what) {
+  char msg[512], named[256];
   size_t len = fretting_last_error_message(msg, sizeof msg);
+  fretting_last_error_key(named, sizeof named);
   CHECK(got == want, "%s: status %d, want %d (%s)", what, (int)got, (int)want, msg);
-  CHECK(len > 0 && strstr(msg, word) != NULL, "%s: message '%s' does not name '%s'", what, msg, word);
+  CHECK(len > 0 && strcmp(named, key) == 0, "%s: the error names '%s', want '%s' (%s)", what, named, key, msg);
 }
 
 #define OK(call)                                                           \

@@ -45,14 +45,14 @@ int main(int argc, char **argv) {
   OK(fretting_options_default(&opts));
   CHECK(opts.patch_edge == 0, "default patch_edge %d", opts.patch_edge);
   opts.patch_edge = 2;
-  expect_error(fretting_create_punch(1, mesh, 0.0, 0.0, &opts, &h), FRETTING_STATUS_INVALID_ARGUMENT, "patch_edge", "patch_edge 2");
+  expect_error(fretting_create_punch(1, mesh, 0.0, 0.0, &opts, &h), FRETTING_STATUS_INVALID_ARGUMENT, "options.patch_edge", "patch_edge 2");
   opts.patch_edge = 1;
   OK(fretting_create_punch(1, mesh, 0.0, 0.0, &opts, &h));
   info = indent(h, 5e-5);
   double *before = malloc(sizeof(double) * 3 * (size_t)nc), *after = malloc(sizeof(double) * 3 * (size_t)nc);
   OK(fretting_get_state(h, nc, before, NULL, NULL, NULL, NULL));
   OK(fretting_set_foundation(h, 2e-4, 0.0, 0.0));
-  expect_error(fretting_step(h, 1.0, NULL, 0), FRETTING_STATUS_NOT_CONVERGED, "edge of the contact patch", "strict edge");
+  expect_error(fretting_step(h, 1.0, NULL, 0), FRETTING_STATUS_NOT_CONVERGED, "patch_edge", "strict edge");
   FrettingInfo kept;
   OK(fretting_get_info(h, &kept));
   OK(fretting_get_state(h, nc, after, NULL, NULL, NULL, NULL));

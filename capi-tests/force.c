@@ -30,7 +30,7 @@ int main(void) {
   OK(fretting_checkpoint_save(b, buf, size));
   /* Beyond mu P the foundation slides off: the step fails, the state stays. */
   OK(fretting_set_drive(b, 1, 1, 0.31 * ib.force[0]));
-  expect_error(fretting_step(b, 1.0, NULL, 0), FRETTING_STATUS_NOT_CONVERGED, "", "tangential force beyond mu P");
+  expect_error(fretting_step(b, 1.0, NULL, 0), FRETTING_STATUS_NOT_CONVERGED, "singular_jacobian", "tangential force beyond mu P");
   FrettingInfo after;
   OK(fretting_get_info(b, &after));
   CHECK(after.increments == ib.increments && after.foundation[0] == ib.foundation[0], "a failed step leaves the state");
@@ -42,10 +42,10 @@ int main(void) {
   OK(fretting_checkpoint_restore(b, buf, size));
   OK(fretting_get_info(b, &after));
   CHECK(after.increments == ib.increments, "restored");
-  expect_error(fretting_set_drive(b, 3, 1, 1.0), FRETTING_STATUS_INVALID_ARGUMENT, "direction = 3", "direction out of range");
-  expect_error(fretting_set_drive(b, 0, 2, 1.0), FRETTING_STATUS_INVALID_ARGUMENT, "kind = 2", "unknown kind");
-  expect_error(fretting_set_drive(b, 0, 1, NAN), FRETTING_STATUS_NON_FINITE, "drive value", "NaN force");
-  expect_error(fretting_set_drive(NULL, 0, 1, 1.0), FRETTING_STATUS_NULL_POINTER, "handle", "NULL handle");
+  expect_error(fretting_set_drive(b, 3, 1, 1.0), FRETTING_STATUS_INVALID_ARGUMENT, "direction", "direction out of range");
+  expect_error(fretting_set_drive(b, 0, 2, 1.0), FRETTING_STATUS_INVALID_ARGUMENT, "kind", "unknown kind");
+  expect_error(fretting_set_drive(b, 0, 1, NAN), FRETTING_STATUS_NON_FINITE, "value", "NaN force");
+  expect_error(fretting_set_drive(NULL, 0, 1, 1.0), FRETTING_STATUS_NULL_POINTER, "solver", "NULL handle");
   free(buf);
   fretting_free(a);
   fretting_free(b);

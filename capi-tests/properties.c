@@ -223,9 +223,10 @@ static int run_case(const Case *c, uint64_t seed, long *counts) {
   char m[512];
   if (s != FRETTING_STATUS_OK) {
     fretting_last_error_message(m, sizeof m);
-    char want[32];
-    snprintf(want, sizeof want, "node %d", c->must_refuse);
-    if (c->must_refuse >= 0 && strstr(m, want)) { counts[2]++; return 0; }
+    char key[256], want[32];
+    fretting_last_error_key(key, sizeof key);
+    snprintf(want, sizeof want, "frames[%d]", c->must_refuse);
+    if (c->must_refuse >= 0 && strcmp(key, want) == 0) { counts[2]++; return 0; }
     fprintf(stderr, "seed %llu: model refused (%d): %s\n", (unsigned long long)seed, (int)s, m);
     return 1;
   }
@@ -297,7 +298,7 @@ static int defect_case(long *counts) {
   double o0b[3] = {n0b[1] * t0b[2] - n0b[2] * t0b[1], n0b[2] * t0b[0] - n0b[0] * t0b[2], n0b[0] * t0b[1] - n0b[1] * t0b[0]};
   memcpy(c.frames, n0b, 24); memcpy(c.frames + 3, t0b, 24); memcpy(c.frames + 6, o0b, 24);
   FrettingSolver *h = (FrettingSolver *)1;
-  expect_error(create(&c, &h), FRETTING_STATUS_INVALID_ARGUMENT, "contact node 0", "constrained component along the normal");
+  expect_error(create(&c, &h), FRETTING_STATUS_INVALID_ARGUMENT, "frames[0]", "constrained component along the normal");
   CHECK(h == NULL, "out is cleared");
   return bad;
 }

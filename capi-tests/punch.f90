@@ -44,9 +44,10 @@ program punch_fortran
      worn = worn + info%worn_volume_step
   end do
   print '(a, es12.5, a, es9.2)', 'punch.f90: force ', info%force(1), ' N, worst |dP|/|P| ', worst
-  ! A bad call from Fortran: the message names the problem.
+  ! A bad call from Fortran: the error names the argument.
   if (fretting_step(raw, -1d0, c_null_ptr, 0_c_int64_t) /= FRETTING_STATUS_INVALID_ARGUMENT) error stop "dt < 0 accepted"
-  if (index(fretting_error_string(), "dt") == 0) error stop "message does not name dt"
+  if (fretting_error_key() /= "dt") error stop "the error does not name dt"
+  if (len(fretting_error_string()) == 0) error stop "no error message"
   call fretting_free(raw)
   call fretting_free(ref)
   if (worst > 1d-12) error stop "raw and built-in solvers differ"

@@ -32,8 +32,8 @@ int main(int argc, char **argv) {
 
   /* Bad input: the state stays where it was. */
   double a[2] = {1e8, NAN};
-  expect_error(fretting_step_loads(h, 1.0, a, 2), FRETTING_STATUS_NON_FINITE, "amplitudes", "NaN amplitude");
-  expect_error(fretting_step_loads(h, 1.0, a, 1), FRETTING_STATUS_INVALID_ARGUMENT, "load patterns", "wrong count");
+  expect_error(fretting_step_loads(h, 1.0, a, 2), FRETTING_STATUS_NON_FINITE, "amplitudes[1]", "NaN amplitude");
+  expect_error(fretting_step_loads(h, 1.0, a, 1), FRETTING_STATUS_INVALID_ARGUMENT, "n_amplitudes", "wrong count");
   expect_error(fretting_step_loads(h, 1.0, NULL, 2), FRETTING_STATUS_NULL_POINTER, "a", "NULL amplitudes");
   FrettingInfo after;
   OK(fretting_get_info(h, &after));
@@ -48,8 +48,12 @@ int main(int argc, char **argv) {
   FILE *f = fopen("target/capi-tests/bad_scene.toml", "w");
   fputs("title = \"x\"\nbody.young = 1e9\nbody.colour = \"red\"\n", f);
   fclose(f);
-  expect_error(fretting_create_from_scene("target/capi-tests/bad_scene.toml", NULL, &g), FRETTING_STATUS_INVALID_ARGUMENT, "colour",
-               "unknown key");
+  /* A TOML error names the file (its message, the line and the unknown field). */
+  expect_error(fretting_create_from_scene("target/capi-tests/bad_scene.toml", NULL, &g), FRETTING_STATUS_INVALID_ARGUMENT,
+               "target/capi-tests/bad_scene.toml", "unknown key");
+  char msg[512];
+  fretting_last_error_message(msg, sizeof msg);
+  CHECK(strstr(msg, "line 3") && strstr(msg, "colour"), "the message names neither line nor field: %s", msg);
   if (failures == 0) printf("scene.c: block balance worst %.2e over %d increments, bad input rejected\n", worst, steps);
   return failures != 0;
 }

@@ -8,7 +8,7 @@ module fretting
 
   ! FRETTING_ABI_VERSION of the C header (Fortran names are case-insensitive, so it
   ! cannot share its name with the function fretting_abi_version).
-  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 7
+  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 8
   integer(c_int32_t), parameter :: FRETTING_STATUS_OK = 0, FRETTING_STATUS_NULL_POINTER = 1, &
        FRETTING_STATUS_INVALID_ARGUMENT = 2, FRETTING_STATUS_NON_FINITE = 3, FRETTING_STATUS_SINGULAR = 4, &
        FRETTING_STATUS_NOT_CONVERGED = 5, FRETTING_STATUS_BUFFER_TOO_SMALL = 6, FRETTING_STATUS_INTERNAL = 7
@@ -67,6 +67,12 @@ module fretting
        type(c_ptr), value :: buf
        integer(c_size_t), value :: len
        integer(c_size_t) :: fretting_last_error_message
+     end function
+     function fretting_last_error_key(buf, len) bind(c, name="fretting_last_error_key")
+       import :: c_ptr, c_size_t
+       type(c_ptr), value :: buf
+       integer(c_size_t), value :: len
+       integer(c_size_t) :: fretting_last_error_key
      end function
      function fretting_options_default(opts) bind(c, name="fretting_options_default")
        import :: c_int32_t, fretting_options
@@ -216,15 +222,34 @@ contains
   !> The calling thread's last error message as a Fortran string.
   function fretting_error_string() result(msg)
     character(len=:), allocatable :: msg
+    msg = last_error(.false.)
+  end function fretting_error_string
+
+  !> What the calling thread's last error names (fretting_last_error_key) as a Fortran
+  !> string: the argument, the matrix or the failure's kind. Match on it, not on the message.
+  function fretting_error_key() result(key)
+    character(len=:), allocatable :: key
+    key = last_error(.true.)
+  end function fretting_error_key
+
+  function last_error(of_key) result(text)
+    logical, intent(in) :: of_key
+    character(len=:), allocatable :: text
     character(kind=c_char), allocatable, target :: buf(:)
     integer(c_size_t) :: n
     integer :: i
-    n = fretting_last_error_message(c_null_ptr, 0_c_size_t)
-    allocate(buf(n + 1))
-    n = fretting_last_error_message(c_loc(buf), n + 1)
-    allocate(character(len=n) :: msg)
+    if (of_key) then
+       n = fretting_last_error_key(c_null_ptr, 0_c_size_t)
+       allocate(buf(n + 1))
+       n = fretting_last_error_key(c_loc(buf), n + 1)
+    else
+       n = fretting_last_error_message(c_null_ptr, 0_c_size_t)
+       allocate(buf(n + 1))
+       n = fretting_last_error_message(c_loc(buf), n + 1)
+    end if
+    allocate(character(len=n) :: text)
     do i = 1, int(n)
-       msg(i:i) = buf(i)
+       text(i:i) = buf(i)
     end do
-  end function fretting_error_string
+  end function last_error
 end module fretting

@@ -37,7 +37,8 @@
 // `FrettingInfo::foundation`). 6: the last increment's wear and its time-error terms
 // (`FrettingInfo::worn_volume_step`, `entry_worn_volume_step`, `wear_rule_excess_step`).
 // 7: `FrettingOptions::analysis_of` (K's analysis reused for a K of the same pattern).
-#define FRETTING_ABI_VERSION 7
+// 8: `fretting_last_error_key` (the argument or field an error names).
+#define FRETTING_ABI_VERSION 8
 
 // Status codes of every function.
 enum FrettingStatus
@@ -200,6 +201,15 @@ int32_t fretting_abi_version(void);
 // `len - 1` bytes) into `buf` and returns its full length in bytes without the NUL.
 // `buf` may be NULL (with any `len`) to query the length.
 size_t fretting_last_error_message(char *buf, size_t len);
+
+// Copies what the calling thread's last error names, as `fretting_last_error_message`
+// does: the argument (`n_dofs`, `values[12]`, `node_dofs[3][2]`, `options.tolerance`),
+// the matrix that could not be factorised (`K`), the file (unreadable, or an error in
+// it that names no key, such as a TOML syntax error); for a failed increment
+// (`FRETTING_STATUS_NOT_CONVERGED`) the failure's kind: `iteration_limit`,
+// `singular_jacobian`, `non_finite`, `rejected`, `unsupported` or `patch_edge`. Match
+// on it, not on the message's wording.
+size_t fretting_last_error_key(char *buf, size_t len);
 
 // Fills `opts` with the defaults (automatic scale-free penalty, tolerance 1e-10, 60
 // iterations, 22 line-search reductions, no cutting).

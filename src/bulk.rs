@@ -225,7 +225,7 @@ impl Bulk {
         match self {
             Bulk::Fe(c) => c.load_response(f),
             Bulk::HalfSpace(_) => {
-                invalid!("a half-space takes no body loads: drive it with the foundation")
+                invalid!("loads", "a half-space takes no body loads: drive it with the foundation")
             }
         }
     }
@@ -235,7 +235,10 @@ impl Bulk {
         match self {
             Bulk::Fe(c) => c.displacement(f, p, alpha),
             Bulk::HalfSpace(_) => {
-                invalid!("a half-space model has no body displacement field (only the surface)")
+                invalid!(
+                    "displacement",
+                    "a half-space model has no body displacement field (only the surface)"
+                )
             }
         }
     }

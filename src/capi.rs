@@ -38,7 +38,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// `FrettingInfo::foundation`). 6: the last increment's wear and its time-error terms
 /// (`FrettingInfo::worn_volume_step`, `entry_worn_volume_step`, `wear_rule_excess_step`).
 /// 7: `FrettingOptions::analysis_of` (K's analysis reused for a K of the same pattern).
-pub const FRETTING_ABI_VERSION: i32 = 7;
+/// 8: `fretting_last_error_key` (the argument or field an error names).
+pub const FRETTING_ABI_VERSION: i32 = 8;
 
 /// Status codes of every function.
 #[repr(i32)]
@@ -171,35 +172,60 @@ pub struct FrettingSolver {
 }
 
 thread_local! {
-    static LAST_ERROR: RefCell<String> = const { RefCell::new(String::new()) };
+    static LAST_ERROR: RefCell<LastError> = const {
+        RefCell::new(LastError { key: String::new(), message: String::new() })
+    };
     static IN_ABI: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
-fn set_error(msg: String) {
-    LAST_ERROR.with(|e| *e.borrow_mut() = msg);
+/// The calling thread's last failure: what it names and the whole message.
+struct LastError {
+    key: String,
+    message: String,
+}
+
+fn set_error(key: String, message: String) {
+    LAST_ERROR.with(|e| *e.borrow_mut() = LastError { key, message });
 }
 
 fn status_of(e: &Error) -> FrettingStatus {
     match e {
-        Error::InvalidInput(_) => FrettingStatus::InvalidArgument,
-        Error::NonFinite(_) => FrettingStatus::NonFinite,
-        Error::Singular(_) => FrettingStatus::Singular,
+        Error::InvalidInput { .. } => FrettingStatus::InvalidArgument,
+        Error::NonFinite { .. } => FrettingStatus::NonFinite,
+        Error::Singular { .. } => FrettingStatus::Singular,
         Error::NotConverged(_) => FrettingStatus::NotConverged,
         Error::Io { .. } => FrettingStatus::InvalidArgument,
+        Error::InFile { error, .. } => status_of(error),
     }
 }
 
-/// A failed call: status and message.
-struct Fail(FrettingStatus, String);
+/// A failed call: its status, the argument it names (`fretting_last_error_key`) and the
+/// message.
+struct Fail {
+    status: FrettingStatus,
+    key: String,
+    message: String,
+}
 
 impl From<Error> for Fail {
     fn from(e: Error) -> Self {
-        Fail(status_of(&e), e.to_string())
+        let key = match e.root() {
+            Error::Singular { what, .. } => what.clone(),
+            Error::Io { path, .. } => path.display().to_string(),
+            Error::NotConverged(f) => f.kind.name().to_string(),
+            root => match (root.key(), &e) {
+                (Some(key), _) => key.to_string(),
+                (None, Error::InFile { path, .. }) => path.display().to_string(),
+                (None, _) => String::new(),
+            },
+        };
+        Fail { status: status_of(&e), key, message: e.to_string() }
     }
 }
 
-fn fail<T>(status: FrettingStatus, msg: impl Into<String>) -> Result<T, Fail> {
-    Err(Fail(status, msg.into()))
+/// A failure of `status` naming the argument `key`.
+fn fail<T>(status: FrettingStatus, key: &str, msg: impl Into<String>) -> Result<T, Fail> {
+    Err(Fail { status, key: key.to_string(), message: msg.into() })
 }
 
 /// Runs `f` behind the panic boundary and turns its outcome into a status.
@@ -219,9 +245,9 @@ fn guard(f: impl FnOnce() -> Result<(), Fail>) -> FrettingStatus {
     IN_ABI.with(|c| c.set(false));
     match r {
         Ok(Ok(())) => FrettingStatus::Ok,
-        Ok(Err(Fail(s, m))) => {
-            set_error(m);
-            s
+        Ok(Err(Fail { status, key, message })) => {
+            set_error(key, message);
+            status
         }
         Err(p) => {
             let m = p
@@ -229,7 +255,7 @@ fn guard(f: impl FnOnce() -> Result<(), Fail>) -> FrettingStatus {
                 .map(|s| s.to_string())
                 .or_else(|| p.downcast_ref::<String>().cloned())
                 .unwrap_or_default();
-            set_error(format!("internal error (caught panic): {m}"));
+            set_error(String::new(), format!("internal error (caught panic): {m}"));
             FrettingStatus::Internal
         }
     }
@@ -241,7 +267,7 @@ unsafe fn slice<'a, T>(ptr: *const T, len: usize, what: &str) -> Result<&'a [T],
         return Ok(&[]);
     }
     if ptr.is_null() {
-        return fail(FrettingStatus::NullPointer, format!("{what} is NULL"));
+        return fail(FrettingStatus::NullPointer, what, format!("{what} is NULL"));
     }
     Ok(std::slice::from_raw_parts(ptr, len))
 }
@@ -249,21 +275,25 @@ unsafe fn slice<'a, T>(ptr: *const T, len: usize, what: &str) -> Result<&'a [T],
 /// `n` as a count of at least `min`.
 fn count(n: i64, what: &str, min: i64) -> Result<usize, Fail> {
     if n < min {
-        return fail(FrettingStatus::InvalidArgument, format!("{what} = {n} must be >= {min}"));
+        return fail(
+            FrettingStatus::InvalidArgument,
+            what,
+            format!("{what} = {n} must be >= {min}"),
+        );
     }
     Ok(n as usize)
 }
 
 unsafe fn handle<'a>(h: *mut FrettingSolver) -> Result<&'a mut FrettingSolver, Fail> {
     if h.is_null() {
-        return fail(FrettingStatus::NullPointer, "solver handle is NULL");
+        return fail(FrettingStatus::NullPointer, "solver", "solver handle is NULL");
     }
     Ok(&mut *h)
 }
 
 unsafe fn handle_ref<'a>(h: *const FrettingSolver) -> Result<&'a FrettingSolver, Fail> {
     if h.is_null() {
-        return fail(FrettingStatus::NullPointer, "solver handle is NULL");
+        return fail(FrettingStatus::NullPointer, "solver", "solver handle is NULL");
     }
     Ok(&*h)
 }
@@ -280,11 +310,11 @@ fn options(o: *const FrettingOptions, ordering: bool) -> Result<SolverOptions, F
         [(!o.dof_positions.is_null(), "dof_positions"), (!o.analysis_of.is_null(), "analysis_of")]
     {
         if given && !ordering {
-            return fail(FrettingStatus::InvalidArgument, format!("options.{name} is read by fretting_create only: this model orders its own DOFs; leave it NULL"));
+            return fail(FrettingStatus::InvalidArgument, &format!("options.{name}"), format!("options.{name} is read by fretting_create only: this model orders its own DOFs; leave it NULL"));
         }
     }
     if !o.dof_positions.is_null() && !o.analysis_of.is_null() {
-        return fail(FrettingStatus::InvalidArgument, "options.dof_positions and options.analysis_of are both given: the order comes from analysis_of; leave dof_positions NULL");
+        return fail(FrettingStatus::InvalidArgument, "options.analysis_of", "options.dof_positions and options.analysis_of are both given: the order comes from analysis_of; leave dof_positions NULL");
     }
     opts.penalty = match o.penalty_kind {
         0 => Penalty::ScaleFree(o.penalty_value),
@@ -293,6 +323,7 @@ fn options(o: *const FrettingOptions, ordering: bool) -> Result<SolverOptions, F
         k => {
             return fail(
                 FrettingStatus::InvalidArgument,
+                "options.penalty_kind",
                 format!(
                 "options.penalty_kind = {k}: use 0 (scale-free), 1 (per weight) or 2 (automatic)"
             ),
@@ -307,6 +338,7 @@ fn options(o: *const FrettingOptions, ordering: bool) -> Result<SolverOptions, F
         };
         return fail(
             status,
+            "options.paper_theta",
             format!("options.paper_theta = {} must be 0 (off) or > 0", o.paper_theta),
         );
     }
@@ -324,6 +356,7 @@ fn options(o: *const FrettingOptions, ordering: bool) -> Result<SolverOptions, F
         k => {
             return fail(
                 FrettingStatus::InvalidArgument,
+                "options.patch_edge",
                 format!(
                     "options.patch_edge = {k}: use 0 (count the nodes) or 1 (fail the increment)"
                 ),
@@ -339,6 +372,7 @@ fn checked_base(index_base: i32) -> Result<i64, Fail> {
     if index_base != 0 && index_base != 1 {
         return fail(
             FrettingStatus::InvalidArgument,
+            "index_base",
             format!("index_base = {index_base} must be 0 or 1"),
         );
     }
@@ -370,7 +404,7 @@ unsafe fn contact_dofs(
                 } else {
                     ""
                 };
-                return fail(FrettingStatus::InvalidArgument, format!("node_dofs[{i}][{x}] = {} is out of range for {n} {what} with index_base {base}{hint}", nd[3 * i + x]));
+                return fail(FrettingStatus::InvalidArgument, &format!("node_dofs[{i}][{x}]"), format!("node_dofs[{i}][{x}] = {} is out of range for {n} {what} with index_base {base}{hint}", nd[3 * i + x]));
             }
             d[x] = (v >= 0).then_some(v as usize);
         }
@@ -393,7 +427,7 @@ unsafe fn create(
     build: impl FnOnce() -> Result<Solver, Fail>,
 ) -> Result<(), Fail> {
     if out.is_null() {
-        return fail(FrettingStatus::NullPointer, "out is NULL");
+        return fail(FrettingStatus::NullPointer, "out", "out is NULL");
     }
     *out = std::ptr::null_mut();
     let solver = build()?;
@@ -414,6 +448,7 @@ unsafe fn punch_model(profile: i32, mesh: *const FrettingPunchMesh) -> Result<Mo
         if !(m.size > 0.1) {
             return fail(
                 FrettingStatus::InvalidArgument,
+                "mesh.size",
                 format!("mesh.size = {} must exceed the 0.1 m patch", m.size),
             );
         }
@@ -421,7 +456,11 @@ unsafe fn punch_model(profile: i32, mesh: *const FrettingPunchMesh) -> Result<Mo
             if v >= 1 {
                 Ok(v as usize)
             } else {
-                fail(FrettingStatus::InvalidArgument, format!("mesh.{what} = {v} must be >= 1"))
+                fail(
+                    FrettingStatus::InvalidArgument,
+                    &format!("mesh.{what}"),
+                    format!("mesh.{what} = {v} must be >= 1"),
+                )
             }
         };
         crate::mesh::PunchMesh {
@@ -452,15 +491,29 @@ pub extern "C" fn fretting_abi_version() -> i32 {
 /// `buf` may be NULL (with any `len`) to query the length.
 #[no_mangle]
 pub unsafe extern "C" fn fretting_last_error_message(buf: *mut c_char, len: usize) -> usize {
-    LAST_ERROR.with(|e| {
-        let e = e.borrow();
-        if !buf.is_null() && len > 0 {
-            let n = e.len().min(len - 1);
-            std::ptr::copy_nonoverlapping(e.as_ptr(), buf as *mut u8, n);
-            *buf.add(n) = 0;
-        }
-        e.len()
-    })
+    LAST_ERROR.with(|e| copy_out(&e.borrow().message, buf, len))
+}
+
+/// Copies what the calling thread's last error names, as `fretting_last_error_message`
+/// does: the argument (`n_dofs`, `values[12]`, `node_dofs[3][2]`, `options.tolerance`),
+/// the matrix that could not be factorised (`K`), the file (unreadable, or an error in
+/// it that names no key, such as a TOML syntax error); for a failed increment
+/// (`FRETTING_STATUS_NOT_CONVERGED`) the failure's kind: `iteration_limit`,
+/// `singular_jacobian`, `non_finite`, `rejected`, `unsupported` or `patch_edge`. Match
+/// on it, not on the message's wording.
+#[no_mangle]
+pub unsafe extern "C" fn fretting_last_error_key(buf: *mut c_char, len: usize) -> usize {
+    LAST_ERROR.with(|e| copy_out(&e.borrow().key, buf, len))
+}
+
+/// `text` into `buf` (NUL-terminated, truncated to `len - 1` bytes); its full length.
+unsafe fn copy_out(text: &str, buf: *mut c_char, len: usize) -> usize {
+    if !buf.is_null() && len > 0 {
+        let n = text.len().min(len - 1);
+        std::ptr::copy_nonoverlapping(text.as_ptr(), buf as *mut u8, n);
+        *buf.add(n) = 0;
+    }
+    text.len()
 }
 
 /// Fills `opts` with the defaults (automatic scale-free penalty, tolerance 1e-10, 60
@@ -469,7 +522,7 @@ pub unsafe extern "C" fn fretting_last_error_message(buf: *mut c_char, len: usiz
 pub unsafe extern "C" fn fretting_options_default(opts: *mut FrettingOptions) -> FrettingStatus {
     guard(|| {
         if opts.is_null() {
-            return fail(FrettingStatus::NullPointer, "opts is NULL");
+            return fail(FrettingStatus::NullPointer, "opts", "opts is NULL");
         }
         *opts = FrettingOptions {
             penalty_kind: 2,
@@ -528,13 +581,15 @@ pub unsafe extern "C" fn fretting_create(
             // Every contact node moves its own free DOF towards the foundation, so there are
             // at most n_dofs of them; K's arrays hold at least n_dofs + 1 row pointers.
             if nc > n {
-                return fail(FrettingStatus::InvalidArgument, format!("n_contact = {nc} exceeds n_dofs = {n}: every contact node needs a DOF of its own"));
+                return fail(FrettingStatus::InvalidArgument, "n_contact", format!("n_contact = {nc} exceeds n_dofs = {n}: every contact node needs a DOF of its own"));
             }
             crate::sizes::require(
+                "n_dofs",
                 &format!("K of n_dofs = {n}"),
                 (n as u64).saturating_add(1).saturating_mul(32),
             )?;
             crate::sizes::require(
+                "n_contact",
                 &format!("W of n_contact = {nc} nodes"),
                 crate::sizes::dense_bytes("W", 3 * nc)?,
             )?;
@@ -574,7 +629,7 @@ pub unsafe extern "C" fn fretting_create(
                 Condensation::new(k.matrix(), dofs, frames, order.as_deref(), vec![])?
             } else {
                 let crate::bulk::Bulk::Fe(like) = (*like).solver.bulk() else {
-                    return fail(FrettingStatus::InvalidArgument, "options.analysis_of is a half-space solver: it has no K to share an analysis with");
+                    return fail(FrettingStatus::InvalidArgument, "options.analysis_of", "options.analysis_of is a half-space solver: it has no K to share an analysis with");
                 };
                 Condensation::new_like(like, k.matrix(), dofs, frames, vec![])
                     .map_err(|e| Fail::from(e.context("options.analysis_of")))?
@@ -615,11 +670,16 @@ pub unsafe extern "C" fn fretting_surface_facets(
         let np = count(n_planes, "n_planes", 0)?;
         let base = checked_base(index_base)?;
         crate::sizes::require(
+            "n_contact",
             &format!("a surface of {nc} nodes and {nf} facets"),
             (nc as u64).saturating_mul(96).saturating_add((nf as u64).saturating_mul(40)),
         )?;
         if weights.is_null() || frames.is_null() {
-            return fail(FrettingStatus::NullPointer, "weights and frames must not be NULL");
+            return fail(
+                FrettingStatus::NullPointer,
+                "weights",
+                "weights and frames must not be NULL",
+            );
         }
         let xyz = points(slice(xyz, 3 * nc, "xyz")?);
         let ids = slice(facets, 4 * nf, "facets")?;
@@ -628,7 +688,7 @@ pub unsafe extern "C" fn fretting_surface_facets(
             let index = |k: usize| -> Result<usize, Fail> {
                 let v = q[k] - base;
                 if v < 0 || v >= nc as i64 {
-                    return fail(FrettingStatus::InvalidArgument, format!("facets[{f}][{k}] = {} is out of range for {nc} contact nodes with index_base {base}", q[k]));
+                    return fail(FrettingStatus::InvalidArgument, &format!("facets[{f}][{k}]"), format!("facets[{f}][{k}] = {} is out of range for {nc} contact nodes with index_base {base}", q[k]));
                 }
                 Ok(v as usize)
             };
@@ -695,14 +755,16 @@ pub unsafe extern "C" fn fretting_create_condensed(
                 k => {
                     return fail(
                         FrettingStatus::InvalidArgument,
+                        "kind",
                         format!("kind = {k}: use 0 (condensed stiffness) or 1 (compliance)"),
                     )
                 }
             };
             if nc > m {
-                return fail(FrettingStatus::InvalidArgument, format!("n_contact = {nc} exceeds n_rows = {m}: every contact node needs a row of its own"));
+                return fail(FrettingStatus::InvalidArgument, "n_contact", format!("n_contact = {nc} exceeds n_rows = {m}: every contact node needs a row of its own"));
             }
             crate::sizes::require(
+                "n_rows",
                 &format!("a condensed matrix of {m} rows"),
                 crate::sizes::dense_bytes("the condensed matrix", m)?.saturating_mul(3),
             )?;
@@ -723,7 +785,7 @@ pub unsafe extern "C" fn fretting_create_condensed(
             {
                 solver
                     .add_displacement_pattern(u)
-                    .map_err(|e| Fail::from(e.context(format!("load pattern {k}"))))?;
+                    .map_err(|e| Fail::from(e.context(format!("pattern_u[{k}]"))))?;
             }
             Ok(solver)
         })
@@ -748,12 +810,14 @@ pub unsafe extern "C" fn fretting_get_compliance(
         if n_contact != nc as i64 {
             return fail(
                 FrettingStatus::InvalidArgument,
+                "n_contact",
                 format!("n_contact = {n_contact}, the solver has {nc} contact nodes"),
             );
         }
         let Some(c) = h.solver.bulk().fe() else {
             return fail(
                 FrettingStatus::InvalidArgument,
+                "solver",
                 "a half-space model has no dense W to export",
             );
         };
@@ -812,11 +876,11 @@ pub unsafe extern "C" fn fretting_create_from_scene(
     guard(|| {
         create(out, || {
             if path.is_null() {
-                return fail(FrettingStatus::NullPointer, "path is NULL");
+                return fail(FrettingStatus::NullPointer, "path", "path is NULL");
             }
             let path = std::ffi::CStr::from_ptr(path)
                 .to_str()
-                .map_err(|_| Fail(FrettingStatus::InvalidArgument, "path is not UTF-8".into()))?;
+                .or_else(|_| fail(FrettingStatus::InvalidArgument, "path", "path is not UTF-8"))?;
             let mut scene = crate::scene::Scene::from_file(std::path::Path::new(path))?;
             let o = if opts.is_null() { scene.options } else { options(opts, false)? };
             scene.model.full_fields = true;
@@ -841,6 +905,7 @@ pub unsafe extern "C" fn fretting_step_loads(
         if n != h.solver.n_patterns() {
             return fail(
                 FrettingStatus::InvalidArgument,
+                "n_amplitudes",
                 format!(
                     "{n} amplitudes given, the model has {} load patterns",
                     h.solver.n_patterns()
@@ -875,7 +940,11 @@ pub unsafe extern "C" fn fretting_set_foundation(
         let h = handle(h)?;
         for (name, v) in [("d_n", d_n), ("d_t", d_t), ("d_o", d_o)] {
             if !v.is_finite() {
-                return fail(FrettingStatus::NonFinite, format!("foundation {name} = {v}"));
+                return fail(
+                    FrettingStatus::NonFinite,
+                    &format!("foundation.{name}"),
+                    format!("foundation {name} = {v}"),
+                );
             }
         }
         h.drive = Foundation { d_n, d_t, d_o }.drive();
@@ -902,11 +971,12 @@ pub unsafe extern "C" fn fretting_set_drive(
         if !(0..3).contains(&direction) {
             return fail(
                 FrettingStatus::InvalidArgument,
+                "direction",
                 format!("direction = {direction}: use 0 (normal), 1 (t) or 2 (o)"),
             );
         }
         if !value.is_finite() {
-            return fail(FrettingStatus::NonFinite, format!("drive value = {value}"));
+            return fail(FrettingStatus::NonFinite, "value", format!("drive value = {value}"));
         }
         h.drive[direction as usize] = match kind {
             0 => Drive::Position(value),
@@ -914,6 +984,7 @@ pub unsafe extern "C" fn fretting_set_drive(
             k => {
                 return fail(
                     FrettingStatus::InvalidArgument,
+                    "kind",
                     format!("kind = {k}: use 0 (position, m) or 1 (force, N)"),
                 )
             }
@@ -939,6 +1010,7 @@ pub unsafe extern "C" fn fretting_set_patch_edge(
         if n_contact != nc as i64 {
             return fail(
                 FrettingStatus::InvalidArgument,
+                "n_contact",
                 format!("n_contact = {n_contact}, the solver has {nc} contact nodes"),
             );
         }
@@ -946,6 +1018,7 @@ pub unsafe extern "C" fn fretting_set_patch_edge(
         if let Some(i) = e.iter().position(|v| *v != 0 && *v != 1) {
             return fail(
                 FrettingStatus::InvalidArgument,
+                &format!("edge[{i}]"),
                 format!("edge[{i}] = {}: use 0 or 1", e[i]),
             );
         }
@@ -975,6 +1048,7 @@ pub unsafe extern "C" fn fretting_step(
             if n != h.solver.bulk().n_dofs() {
                 return fail(
                     FrettingStatus::InvalidArgument,
+                    "F",
                     format!("F has length {n}, the solver has {} DOFs", h.solver.bulk().n_dofs()),
                 );
             }
@@ -994,7 +1068,7 @@ pub unsafe extern "C" fn fretting_get_info(
     guard(|| {
         let h = handle_ref(h)?;
         if info.is_null() {
-            return fail(FrettingStatus::NullPointer, "info is NULL");
+            return fail(FrettingStatus::NullPointer, "info", "info is NULL");
         }
         let s = &h.solver;
         let st = s.state();
@@ -1053,6 +1127,7 @@ pub unsafe extern "C" fn fretting_get_state(
         if n_contact < nc as i64 {
             return fail(
                 FrettingStatus::BufferTooSmall,
+                "n_contact",
                 format!(
                     "buffers of n_contact = {n_contact} nodes, the solver has {nc} contact nodes"
                 ),
@@ -1061,6 +1136,7 @@ pub unsafe extern "C" fn fretting_get_state(
         if n_contact != nc as i64 {
             return fail(
                 FrettingStatus::InvalidArgument,
+                "n_contact",
                 format!("n_contact = {n_contact}, the solver has {nc} contact nodes"),
             );
         }
@@ -1098,11 +1174,12 @@ pub unsafe extern "C" fn fretting_get_displacement(
         if n_dofs != n as i64 {
             return fail(
                 FrettingStatus::InvalidArgument,
+                "n_dofs",
                 format!("n_dofs = {n_dofs}, the solver has {n}"),
             );
         }
         if u.is_null() {
-            return fail(FrettingStatus::NullPointer, "u is NULL");
+            return fail(FrettingStatus::NullPointer, "u", "u is NULL");
         }
         let f = if f.is_null() { vec![0.0; n] } else { slice(f, n, "F")?.to_vec() };
         let disp = h.solver.displacement(&f)?;
@@ -1134,7 +1211,7 @@ pub unsafe extern "C" fn fretting_checkpoint_size(
     guard(|| {
         let h = handle_ref(h)?;
         if size.is_null() {
-            return fail(FrettingStatus::NullPointer, "size is NULL");
+            return fail(FrettingStatus::NullPointer, "size", "size is NULL");
         }
         *size = checkpoint_bytes(h).len();
         Ok(())
@@ -1152,11 +1229,12 @@ pub unsafe extern "C" fn fretting_checkpoint_save(
         let h = handle_ref(h)?;
         let bytes = checkpoint_bytes(h);
         if buf.is_null() {
-            return fail(FrettingStatus::NullPointer, "buf is NULL");
+            return fail(FrettingStatus::NullPointer, "buf", "buf is NULL");
         }
         if len < bytes.len() {
             return fail(
                 FrettingStatus::BufferTooSmall,
+                "checkpoint",
                 format!("checkpoint needs {} bytes, buffer has {len}", bytes.len()),
             );
         }
@@ -1210,7 +1288,11 @@ pub unsafe extern "C" fn fretting_export_punch(
 ) -> FrettingStatus {
     guard(|| {
         if n_dofs.is_null() || nnz.is_null() || n_contact.is_null() {
-            return fail(FrettingStatus::NullPointer, "n_dofs, nnz and n_contact must not be NULL");
+            return fail(
+                FrettingStatus::NullPointer,
+                "n_dofs",
+                "n_dofs, nnz and n_contact must not be NULL",
+            );
         }
         let model = punch_model(profile, mesh)?;
         let k = model.fe_body("fretting_export_punch")?.stiffness()?;
@@ -1232,7 +1314,11 @@ pub unsafe extern "C" fn fretting_export_punch(
             return Ok(());
         }
         if arrays.iter().any(|x| *x) {
-            return fail(FrettingStatus::NullPointer, "either all arrays or none must be given");
+            return fail(
+                FrettingStatus::NullPointer,
+                "row_ptr",
+                "either all arrays or none must be given",
+            );
         }
         for (i, v) in cp.iter().enumerate() {
             *row_ptr.add(i) = *v as i64;

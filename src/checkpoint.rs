@@ -100,34 +100,43 @@ impl<'a> Reader<'a> {
     pub fn open(bytes: &'a [u8], kind: Kind, fingerprint: u64) -> Result<Reader<'a>> {
         if bytes.len() < HEADER + 8 || &bytes[..8] != MAGIC {
             return invalid!(
+                "checkpoint",
                 "not a fretting checkpoint (the buffer does not start with its header)"
             );
         }
         let (body, sum) = bytes.split_at(bytes.len() - 8);
         if Hasher::default().bytes(body).finish() != u64::from_le_bytes(sum.try_into().unwrap()) {
-            return invalid!("the checkpoint is corrupted or truncated (checksum mismatch)");
+            return invalid!(
+                "checkpoint",
+                "the checkpoint is corrupted or truncated (checksum mismatch)"
+            );
         }
         let u32_at = |k: usize| u32::from_le_bytes(body[k..k + 4].try_into().unwrap());
         let u64_at = |k: usize| u64::from_le_bytes(body[k..k + 8].try_into().unwrap());
         if u32_at(8) != VERSION {
             return invalid!(
+                "checkpoint",
                 "checkpoint format version {}, this library reads version {VERSION}",
                 u32_at(8)
             );
         }
         if u32_at(12) != kind as u32 {
             return invalid!(
+                "checkpoint",
                 "the checkpoint holds {}, expected {}",
                 Kind::name(u32_at(12)),
                 Kind::name(kind as u32)
             );
         }
         if u64_at(16) != fingerprint {
-            return invalid!("the checkpoint belongs to a different model (fingerprint {:016x}, this model's is {fingerprint:016x}: other stiffness, surface, weights, mu or k)", u64_at(16));
+            return invalid!("checkpoint", "the checkpoint belongs to a different model (fingerprint {:016x}, this model's is {fingerprint:016x}: other stiffness, surface, weights, mu or k)", u64_at(16));
         }
         let payload = &body[HEADER..];
         if u64_at(24) != payload.len() as u64 {
-            return invalid!("the checkpoint's payload length does not match its header");
+            return invalid!(
+                "checkpoint",
+                "the checkpoint's payload length does not match its header"
+            );
         }
         Ok(Reader { payload, at: 0 })
     }
@@ -139,6 +148,7 @@ impl<'a> Reader<'a> {
                 Ok(b)
             }
             None => invalid!(
+                "checkpoint",
                 "the checkpoint ends early (its payload does not hold the state of this model)"
             ),
         }
@@ -150,7 +160,7 @@ impl<'a> Reader<'a> {
     pub fn count(&mut self, what: &str, max: usize) -> Result<usize> {
         let v = self.u64()?;
         if v > max as u64 {
-            return invalid!("checkpoint: {what} = {v} exceeds {max}");
+            return invalid!("checkpoint", "{what} = {v} exceeds {max}");
         }
         Ok(v as usize)
     }
@@ -158,7 +168,7 @@ impl<'a> Reader<'a> {
     pub fn f64(&mut self, what: &str) -> Result<f64> {
         let x = f64::from_bits(self.u64()?);
         if !x.is_finite() {
-            return Err(Error::NonFinite(format!("checkpoint: {what} = {x}")));
+            return Err(Error::NonFinite { key: format!("checkpoint.{what}"), value: x });
         }
         Ok(x)
     }
@@ -167,7 +177,7 @@ impl<'a> Reader<'a> {
         let b = self.take(crate::sizes::product("checkpoint", n, 8)?)?;
         let v: Vec<f64> =
             b.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().unwrap())).collect();
-        crate::error::check_finite(&format!("checkpoint: {what}"), &v)?;
+        crate::error::check_finite(&format!("checkpoint.{what}"), &v)?;
         Ok(v)
     }
     pub fn bytes(&mut self, what: &str, max: usize) -> Result<&'a [u8]> {
@@ -178,6 +188,7 @@ impl<'a> Reader<'a> {
     pub fn end(self) -> Result<()> {
         if self.at != self.payload.len() {
             return invalid!(
+                "checkpoint",
                 "the checkpoint holds {} more bytes than this model's state",
                 self.payload.len() - self.at
             );

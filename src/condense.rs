@@ -49,8 +49,8 @@ impl Factor {
     /// kept.
     pub fn solve_in_place(&self, mut b: MatMut<'_, f64>) -> Result<()> {
         let Some(values) = &self.values else {
-            return Err(Error::InvalidInput(
-                "the body was condensed onto its contact surface only, without keeping the factorisation of K: its displacement field and its response to a force vector need a model that asks for full fields (scene [output] body = true, load patterns, or the C ABI)".into(),
+            return Err(Error::invalid("fields", 
+                "the body was condensed onto its contact surface only, without keeping the factorisation of K: its displacement field and its response to a force vector need a model that asks for full fields (scene [output] body = true, load patterns, or the C ABI)",
             ));
         };
         let solve = |block: &Block, values: &[f64], x: MatMut<'_, f64>| {
@@ -238,10 +238,10 @@ impl Analysis {
         let n = k.nrows();
         check_square(k)?;
         if mirror.n_dofs() != n {
-            return Err(Error::InvalidInput(format!(
-                "a mirror of {} DOFs for a K of {n}",
-                mirror.n_dofs()
-            )));
+            return Err(Error::invalid(
+                "mirror",
+                format!("a mirror of {} DOFs for a K of {n}", mirror.n_dofs()),
+            ));
         }
         let (_, contact) = contact_slots(node_dofs, n)?;
         let (mut below, mut above) = (0usize, 0usize);
@@ -255,7 +255,7 @@ impl Analysis {
             });
         }
         if below != above {
-            return Err(Error::InvalidInput(format!("a mirrored analysis needs K's pattern with both triangles stored ({above} entries above the diagonal, {below} below)")));
+            return Err(Error::invalid("K", format!("a mirrored analysis needs K's pattern with both triangles stored ({above} entries above the diagonal, {below} below)")));
         }
         let [symmetric, antisymmetric] = mirror.bases();
         // A block without DOFs (a mirror that keeps every DOF) is left out.
@@ -296,11 +296,10 @@ impl Analysis {
 /// Refuses a `K` that is not square and non-empty.
 fn check_square(k: SymbolicSparseColMatRef<'_, usize>) -> Result<()> {
     if k.ncols() != k.nrows() || k.nrows() == 0 {
-        return Err(Error::InvalidInput(format!(
-            "K must be square and non-empty, got {} x {}",
-            k.nrows(),
-            k.ncols()
-        )));
+        return Err(Error::invalid(
+            "K",
+            format!("K must be square and non-empty, got {} x {}", k.nrows(), k.ncols()),
+        ));
     }
     Ok(())
 }
@@ -309,7 +308,7 @@ fn check_square(k: SymbolicSparseColMatRef<'_, usize>) -> Result<()> {
 /// each DOF's place among them (`usize::MAX`: an interior DOF).
 fn contact_slots(node_dofs: &[[Option<usize>; 3]], n: usize) -> Result<(Vec<usize>, Vec<usize>)> {
     if node_dofs.is_empty() {
-        return Err(Error::InvalidInput("no contact nodes (need >= 1 node)".into()));
+        return Err(Error::invalid("node_dofs", "no contact nodes (need >= 1 node)"));
     }
     let mut slot = vec![usize::MAX; n];
     let mut owner = vec![(0, 0); n];
@@ -318,13 +317,14 @@ fn contact_slots(node_dofs: &[[Option<usize>; 3]], n: usize) -> Result<(Vec<usiz
         for (x, d) in dofs.iter().enumerate() {
             let Some(d) = *d else { continue };
             if d >= n {
-                return Err(Error::InvalidInput(format!(
-                    "contact node {i}: DOF index {d} out of range 0..{n}"
-                )));
+                return Err(Error::invalid(
+                    format!("node_dofs[{i}]"),
+                    format!("contact node {i}: DOF index {d} out of range 0..{n}"),
+                ));
             }
             if slot[d] != usize::MAX {
                 let (j, y) = owner[d];
-                return Err(Error::InvalidInput(format!("DOF {d} is given twice: as component {x} of contact node {i} and as component {y} of contact node {j}")));
+                return Err(Error::invalid(format!("node_dofs[{j}]"), format!("DOF {d} is given twice: as component {x} of contact node {i} and as component {y} of contact node {j}")));
             }
             slot[d] = contact.len();
             owner[d] = (i, x);
@@ -377,9 +377,10 @@ fn symbolic_factorisation(
         if order.len() != n
             || order.iter().any(|&d| d >= n || std::mem::replace(&mut seen[d], true))
         {
-            return Err(Error::InvalidInput(format!(
-                "elimination order must be a permutation of the {n} DOFs"
-            )));
+            return Err(Error::invalid(
+                "order",
+                format!("elimination order must be a permutation of the {n} DOFs"),
+            ));
         }
         for (slot_new, &d) in order.iter().filter(|&&d| slot[d] == usize::MAX).enumerate() {
             fwd[slot_new] = d;
@@ -391,7 +392,7 @@ fn symbolic_factorisation(
             .map(|(i, j)| Triplet::new(interior_of[i], interior_of[j], 1.0))
             .collect();
         let kii = SparseColMat::try_new_from_triplets(ni, ni, &upper_ii)
-            .map_err(|e| Error::InvalidInput(format!("K: {e:?}")))?;
+            .map_err(|e| Error::invalid("K", format!("K: {e:?}")))?;
         let (mut p, mut pinv) = (vec![0usize; ni], vec![0usize; ni]);
         let mut mem =
             MemBuffer::new(amd::order_maybe_unsorted_scratch::<usize>(ni, kii.compute_nnz()));
@@ -402,7 +403,7 @@ fn symbolic_factorisation(
             amd::Control::default(),
             MemStack::new(&mut mem),
         )
-        .map_err(|e| Error::InvalidInput(format!("ordering K: {e:?}")))?;
+        .map_err(|e| Error::invalid("K", format!("ordering K: {e:?}")))?;
         for (new, old) in p.iter().enumerate() {
             fwd[new] = interior[*old];
         }
@@ -418,7 +419,7 @@ fn symbolic_factorisation(
         ..Default::default()
     };
     factorize_symbolic_cholesky(k_upper, Side::Upper, SymmetricOrdering::Custom(perm), params)
-        .map_err(|e| Error::InvalidInput(format!("symbolic factorisation of K: {e:?}")))
+        .map_err(|e| Error::invalid("K", format!("symbolic factorisation of K: {e:?}")))
 }
 
 /// Factorises one block of an analysis from the values of its upper triangle, keeping
@@ -481,14 +482,8 @@ fn factor_block(
 /// blocks of an x-y mirror, `mirrored`; 8 bytes each, times the multifrontal
 /// factorisation's working set: 2.1 whole and 1.8 in the mirror's blocks when the factor
 /// is kept, `keep_factor`, 1.6 and 1.2 when only its contact DOFs' part is) and the dense
-/// W (72 n_c^2). Fitted to the peak resident memory of
-/// `examples/bench_condensation.rs [REFINE [surface]]` (`/usr/bin/time -f %M`): whole
-/// (2026-12-20), the paper's punch (25,620 DOFs, 16.2 M non-zeros in L) 331-338 MB kept
-/// (estimate 337 MB) and 253-262 MB without (263 MB), its doubled patch (56,420 DOFs,
-/// 51.6 M) 846-890 MB kept (952 MB) and 612-668 MB without (745 MB); in the mirror's
-/// blocks (2026-12-21), the punch (11.9 M) 204-221 MB kept (222 MB) and 156-158 MB
-/// without (158 MB), the doubled patch (37.7 M) 600-628 MB kept (626 MB) and 397-408 MB
-/// without (444 MB).
+/// W (72 n_c^2). Fitted to the peak resident memory of `examples/bench_condensation.rs`
+/// (the fit and its residuals: `docs/solver-measurements.md`).
 pub fn memory_estimate(n_free: usize, n_contact: usize, keep_factor: bool, mirrored: bool) -> u64 {
     let n = n_free as f64;
     let (nnz_l, working) = match (mirrored, keep_factor) {
@@ -570,8 +565,7 @@ impl Condensation {
     /// the blocks of the factor are then dropped as the factorisation goes, but for the
     /// contact DOFs' (`W` and `G` are the same to the bit), and `displacement` and
     /// `load_response` are refused; the factorisation's memory is then its working set,
-    /// not the whole factor (`fretting run` of the paper's punch peaks at 215-246 MB
-    /// instead of 307-342 MB). Refused unless `k` is stored with the analysis's sparsity
+    /// not the whole factor (`docs/solver-measurements.md`). Refused unless `k` is stored with the analysis's sparsity
     /// pattern (the same entries in the same order) and has its contact DOFs and pins.
     pub fn with_analysis(
         analysis: &Arc<Analysis>,
@@ -584,16 +578,20 @@ impl Condensation {
         let n = k.nrows();
         check_square(k.symbolic())?;
         if node_dofs.len() != frames.len() || node_dofs.is_empty() {
-            return Err(Error::InvalidInput(format!(
-                "{} contact nodes but {} frames (need >= 1 node)",
-                node_dofs.len(),
-                frames.len()
-            )));
+            return Err(Error::invalid(
+                "frames",
+                format!(
+                    "{} contact nodes but {} frames (need >= 1 node)",
+                    node_dofs.len(),
+                    frames.len()
+                ),
+            ));
         }
-        check_finite("K values", k.val())?;
+        check_finite("values", k.val())?;
         let (slot, contact) = contact_slots(&node_dofs, n)?;
         let (frames, tangent_turns) = contact_frames(&node_dofs, frames)?;
         crate::sizes::require(
+            "node_dofs",
             &format!("W of {} contact nodes", node_dofs.len()),
             crate::sizes::dense_bytes("W", 3 * node_dofs.len())?,
         )?;
@@ -617,7 +615,7 @@ impl Condensation {
             (analysis.pins != pins).then_some("rigid-body modes' pinned DOFs")
         };
         if let Some(what) = differs {
-            return Err(Error::InvalidInput(format!("K's analysis cannot be reused: this K differs from the one it was made for in its {what}")));
+            return Err(Error::invalid("K", format!("K's analysis cannot be reused: this K differs from the one it was made for in its {what}")));
         }
         let nnz_k = k.compute_nnz();
         let analysis = Arc::clone(analysis);
@@ -644,8 +642,9 @@ impl Condensation {
             })
             .collect();
         crate::sizes::require(
+            "K",
             &format!("the factor of K ({kept} non-zeros kept)"),
-            crate::sizes::product("the factor of K", kept, 8)? as u64,
+            crate::sizes::product("K", kept, 8)? as u64,
         )?;
         let factored =
             on_blocks(&analysis.blocks, |b, block| factor_block(block, &values[b], keep_from[b]));
@@ -656,10 +655,10 @@ impl Condensation {
         for (b, (block, result)) in analysis.blocks.iter().zip(factored).enumerate() {
             let (values, block_flops, kinv) = result.map_err(|column| {
                 let which = if block.basis.is_some() { [" of its symmetric block under the x-y mirror", " of its antisymmetric block under the x-y mirror"][b] } else { "" };
-                Error::Singular(format!(
-                    "K is not positive definite (pivot {column} of the elimination{which} is not positive) once its {} given rigid-body mode(s) are pinned: the body has an unlisted rigid mode or a bad stiffness",
-                    pins.len()
-                ))
+                Error::Singular {
+                    what: "K".into(),
+                    reason: format!("not positive definite (pivot {column} of the elimination{which} is not positive) once its {} given rigid-body mode(s) are pinned: the body has an unlisted rigid mode or a bad stiffness", pins.len()),
+                }
             })?;
             // K^-1 on the contact DOFs: the sum over the blocks of Q K_b^-1 Q^T there.
             let terms = block.contact_terms(&contact);
@@ -743,9 +742,11 @@ impl Condensation {
         }
         let gtg = cond.g.transpose() * &cond.g;
         if !cond.rigid.is_empty() && gtg.llt(Side::Lower).is_err() {
-            return Err(Error::Singular(
-                "a rigid-body mode of the body moves no contact node: nothing restrains it".into(),
-            ));
+            return Err(Error::Singular {
+                what: "G^T G".into(),
+                reason: "a rigid-body mode of the body moves no contact node: nothing restrains it"
+                    .into(),
+            });
         }
         Ok(cond)
     }
@@ -799,32 +800,33 @@ impl Condensation {
     /// pinned part alone).
     pub fn displacement(&self, f: &[f64], p: Option<&[f64]>, alpha: &[f64]) -> Result<Vec<f64>> {
         if f.len() != self.n_dofs {
-            return Err(Error::InvalidInput(format!(
-                "load vector F has length {}, K has {} DOFs",
-                f.len(),
-                self.n_dofs
-            )));
+            return Err(Error::invalid(
+                "F",
+                format!("load vector F has length {}, K has {} DOFs", f.len(), self.n_dofs),
+            ));
         }
         check_finite("F", f)?;
         let mut rhs = Mat::from_fn(self.n_dofs, 1, |i, _| f[i]);
         if let Some(p) = p {
             if p.len() != 3 * self.n_nodes() {
-                return Err(Error::InvalidInput(format!(
-                    "contact forces P have length {}, expected {}",
-                    p.len(),
-                    3 * self.n_nodes()
-                )));
+                return Err(Error::invalid(
+                    "P",
+                    format!(
+                        "contact forces P have length {}, expected {}",
+                        p.len(),
+                        3 * self.n_nodes()
+                    ),
+                ));
             }
             for (i, v) in self.apply_ct(p).into_iter().enumerate() {
                 rhs[(i, 0)] -= v;
             }
         }
         if !alpha.is_empty() && alpha.len() != self.n_rigid() {
-            return Err(Error::InvalidInput(format!(
-                "{} rigid-mode amplitudes for {} rigid modes",
-                alpha.len(),
-                self.n_rigid()
-            )));
+            return Err(Error::invalid(
+                "alpha",
+                format!("{} rigid-mode amplitudes for {} rigid modes", alpha.len(), self.n_rigid()),
+            ));
         }
         self.pins.iter().for_each(|&d| rhs[(d, 0)] = 0.0);
         self.factor.solve_in_place(rhs.as_mut())?;
@@ -859,10 +861,13 @@ impl Condensation {
     ) -> Result<Self> {
         let m = matrix.nrows();
         if matrix.ncols() != m || m == 0 {
-            return Err(Error::InvalidInput(format!(
-                "the condensed matrix must be square and non-empty, got {m} x {}",
-                matrix.ncols()
-            )));
+            return Err(Error::invalid(
+                "condensed",
+                format!(
+                    "the condensed matrix must be square and non-empty, got {m} x {}",
+                    matrix.ncols()
+                ),
+            ));
         }
         let scale = (0..m).map(|i| matrix[(i, i)].abs()).fold(0.0, f64::max);
         let mut worst = (0.0, 0, 0);
@@ -870,9 +875,7 @@ impl Condensation {
             for i in 0..m {
                 let v = matrix[(i, j)];
                 if !v.is_finite() {
-                    return Err(Error::NonFinite(format!(
-                        "condensed matrix entry [{i}][{j}] = {v}"
-                    )));
+                    return Err(Error::NonFinite { key: format!("condensed[{i}][{j}]"), value: v });
                 }
                 let d = (v - matrix[(j, i)]).abs();
                 if d > worst.0 {
@@ -882,7 +885,7 @@ impl Condensation {
         }
         if worst.0 > 1e-9 * scale {
             let (d, i, j) = worst;
-            return Err(Error::InvalidInput(format!("the condensed matrix is not symmetric: [{i}][{j}] and [{j}][{i}] differ by {d:e} (largest diagonal {scale:e})")));
+            return Err(Error::invalid("condensed", format!("the condensed matrix is not symmetric: [{i}][{j}] and [{j}][{i}] differ by {d:e} (largest diagonal {scale:e})")));
         }
         let sym = Mat::<f64>::from_fn(m, m, |i, j| 0.5 * (matrix[(i, j)] + matrix[(j, i)]));
         // A stiffness is factorised (and a not positive definite one refused) by the
@@ -890,10 +893,9 @@ impl Condensation {
         let stiffness = match kind {
             Condensed::Stiffness => sym,
             Condensed::Compliance => {
-                let llt = sym.llt(Side::Lower).map_err(|e| {
-                    Error::Singular(format!(
-                        "the condensed compliance is not positive definite ({e:?})"
-                    ))
+                let llt = sym.llt(Side::Lower).map_err(|e| Error::Singular {
+                    what: "the condensed compliance".into(),
+                    reason: format!("not positive definite ({e:?})"),
                 })?;
                 faer::linalg::solvers::DenseSolveCore::inverse(&llt)
             }
@@ -903,9 +905,9 @@ impl Condensation {
             .map(|(i, j)| Triplet::new(i, j, stiffness[(i, j)]))
             .collect();
         let k = SparseColMat::try_new_from_triplets(m, m, &triplets)
-            .map_err(|e| Error::InvalidInput(format!("condensed matrix: {e:?}")))?;
+            .map_err(|e| Error::invalid("condensed", format!("condensed matrix: {e:?}")))?;
         let mut c = Condensation::new(k.as_ref(), node_dofs, frames, None, vec![])
-            .map_err(|e| e.context("the condensed stiffness"))?;
+            .map_err(|e| e.context("condensed"))?;
         c.stiffness = Some(stiffness);
         Ok(c)
     }
@@ -914,16 +916,19 @@ impl Condensation {
     /// DOFs of a condensed host's matrix (`of_condensed`): the force `S u`.
     pub fn load_response_of_displacement(&self, u: &[f64]) -> Result<LoadResponse> {
         let Some(s) = &self.stiffness else {
-            return Err(Error::InvalidInput("load patterns as displacements need a condensed matrix (`fretting_create_condensed`); give this body forces".into()));
+            return Err(Error::invalid("patterns", "load patterns as displacements need a condensed matrix (`fretting_create_condensed`); give this body forces"));
         };
         if u.len() != s.nrows() {
-            return Err(Error::InvalidInput(format!(
-                "a load pattern of {} displacements for {} retained DOFs",
-                u.len(),
-                s.nrows()
-            )));
+            return Err(Error::invalid(
+                "patterns",
+                format!(
+                    "a load pattern of {} displacements for {} retained DOFs",
+                    u.len(),
+                    s.nrows()
+                ),
+            ));
         }
-        check_finite("load pattern displacements", u)?;
+        check_finite("u", u)?;
         let f: Vec<f64> =
             (0..s.nrows()).map(|i| (0..s.ncols()).map(|j| s[(i, j)] * u[j]).sum()).collect();
         self.load_response(&f)
@@ -952,24 +957,27 @@ fn contact_frames(
     let mut out = Vec::with_capacity(frames.len());
     let mut turns = Vec::with_capacity(frames.len());
     for (i, f) in frames.into_iter().enumerate() {
-        check_finite(&format!("frame of contact node {i}"), f.as_flattened())?;
+        check_finite(&format!("frames[{i}]"), f.as_flattened())?;
         for a in 0..3 {
             for b in 0..3 {
                 let dot: f64 = (0..3).map(|c| f[a][c] * f[b][c]).sum();
                 if (dot - (a == b) as u8 as f64).abs() > 1e-9 {
-                    return Err(Error::InvalidInput(format!(
-                        "frame of contact node {i} is not orthonormal (rows {a}.{b} = {dot})"
-                    )));
+                    return Err(Error::invalid(
+                        format!("frames[{i}]"),
+                        format!(
+                            "frame of contact node {i} is not orthonormal (rows {a}.{b} = {dot})"
+                        ),
+                    ));
                 }
             }
         }
         let constrained: Vec<usize> = (0..3).filter(|&x| node_dofs[i][x].is_none()).collect();
         if constrained.len() == 3 {
-            return Err(Error::InvalidInput(format!("contact node {i} has all three components constrained: it cannot move towards the foundation")));
+            return Err(Error::invalid(format!("node_dofs[{i}]"), format!("contact node {i} has all three components constrained: it cannot move towards the foundation")));
         }
         for &x in &constrained {
             if f[0][x].abs() > NORMAL_CONSTRAINT_TOLERANCE {
-                return Err(Error::InvalidInput(format!(
+                return Err(Error::invalid(format!("frames[{i}]"), format!(
                     "contact node {i}: its normal n = ({:.6}, {:.6}, {:.6}) has the component {:.3e} along the constrained global direction {} (node_dofs[{i}][{x}] is constrained), so the support would take an undetermined part of the contact force; a constrained component must lie in the node's tangent plane (a symmetry plane containing n)",
                     f[0][0], f[0][1], f[0][2], f[0][x], ["x", "y", "z"][x]
                 )));
@@ -1007,21 +1015,22 @@ fn choose_pins(rigid: &[Vec<f64>], slot: &[usize], n: usize) -> Result<Vec<usize
     let mut pins = Vec::with_capacity(rigid.len());
     for j in 0..res.len() {
         if res[j].len() != n {
-            return Err(Error::InvalidInput(format!(
-                "rigid mode {j} has length {}, K has {n} DOFs",
-                res[j].len()
-            )));
+            return Err(Error::invalid(
+                format!("rigid_modes[{j}]"),
+                format!("rigid mode {j} has length {}, K has {n} DOFs", res[j].len()),
+            ));
         }
-        check_finite(&format!("rigid mode {j}"), &res[j])?;
+        check_finite(&format!("rigid_modes[{j}]"), &res[j])?;
         let (d, v) = (0..n)
             .filter(|&d| slot[d] == usize::MAX)
             .map(|d| (d, res[j][d]))
             .fold((usize::MAX, 0.0f64), |b, c| if c.1.abs() > b.1.abs() { c } else { b });
         let scale = res[j].iter().fold(0.0f64, |a, x| a.max(x.abs()));
         if d == usize::MAX || v.abs() <= 1e-9 * scale {
-            return Err(Error::InvalidInput(format!(
-                "rigid mode {j} is zero or a combination of the others"
-            )));
+            return Err(Error::invalid(
+                format!("rigid_modes[{j}]"),
+                format!("rigid mode {j} is zero or a combination of the others"),
+            ));
         }
         for k in j + 1..res.len() {
             let f = res[k][d] / v;
@@ -1147,7 +1156,7 @@ mod tests {
         )
         .err()
         .unwrap();
-        assert!(e.to_string().contains("entry [2][2]"), "{e}");
+        assert_eq!(e.key(), Some("condensed[2][2]"), "{e}");
         let neg = Mat::<f64>::from_fn(m, m, |i, j| -schur[(i, j)]);
         let e = Condensation::of_condensed(
             neg.as_ref(),
@@ -1157,7 +1166,10 @@ mod tests {
         )
         .err()
         .unwrap();
-        assert!(e.to_string().contains("compliance is not positive definite"), "{e}");
+        assert!(
+            matches!(&e, Error::Singular { what, .. } if what == "the condensed compliance"),
+            "{e}"
+        );
         let c = Condensation::of_condensed(
             schur.as_ref(),
             Condensed::Stiffness,
@@ -1664,6 +1676,6 @@ mod tests {
         let dofs: Vec<_> = surf.nodes.iter().map(|&n| free.node_dofs(n)).collect();
         let e =
             Condensation::new(kf.as_ref(), dofs, surf.frames.clone(), None, vec![]).err().unwrap();
-        assert!(matches!(e, Error::Singular(_)), "{e}");
+        assert!(matches!(e, Error::Singular { .. }), "{e}");
     }
 }

@@ -38,10 +38,11 @@ impl SymmetricCsr {
     /// the number of stored entries it announces, before any of them is read.
     pub fn stored_entries(n: usize, row_ptr: &[i64], index_base: i64) -> Result<usize> {
         if n == 0 || row_ptr.len() != n + 1 {
-            return invalid!("K needs n_dofs >= 1 and row_ptr of n_dofs + 1 = {} entries, got n_dofs = {n} and {} entries", n + 1, row_ptr.len());
+            return invalid!("row_ptr", "K needs n_dofs >= 1 and row_ptr of n_dofs + 1 = {} entries, got n_dofs = {n} and {} entries", n + 1, row_ptr.len());
         }
         if row_ptr[0] != index_base {
             return invalid!(
+                "row_ptr[0]",
                 "row_ptr[0] = {} must equal index_base = {index_base}{}",
                 row_ptr[0],
                 base_hint(row_ptr[0], index_base, 0).replace("indices", "arrays")
@@ -49,6 +50,7 @@ impl SymmetricCsr {
         }
         if let Some(r) = row_ptr.windows(2).position(|w| w[1] < w[0]) {
             return invalid!(
+                format!("row_ptr[{r}]"),
                 "row_ptr decreases at row {r}: row_ptr[{r}] = {} > row_ptr[{}] = {}",
                 row_ptr[r],
                 r + 1,
@@ -57,7 +59,10 @@ impl SymmetricCsr {
         }
         let nnz = (row_ptr[n] - row_ptr[0]) as u128;
         if nnz > (n as u128) * (n as u128) {
-            return invalid!("row_ptr announces {nnz} entries, more than the {n} x {n} matrix has");
+            return invalid!(
+                "row_ptr",
+                "row_ptr announces {nnz} entries, more than the {n} x {n} matrix has"
+            );
         }
         Ok(nnz as usize)
     }
@@ -73,38 +78,39 @@ impl SymmetricCsr {
         index_base: i64,
     ) -> Result<SymmetricCsr> {
         if index_base != 0 && index_base != 1 {
-            return invalid!("index_base = {index_base} must be 0 or 1");
+            return invalid!("index_base", "index_base = {index_base} must be 0 or 1");
         }
         let nnz = Self::stored_entries(n, row_ptr, index_base)?;
         if col_idx.len() != nnz || values.len() != nnz {
             return invalid!(
+                "col_idx",
                 "row_ptr announces {nnz} entries, col_idx has {} and values {}",
                 col_idx.len(),
                 values.len()
             );
         }
-        crate::sizes::require("K", (nnz as u64).saturating_mul(2 * 24))?;
+        crate::sizes::require("row_ptr", "K", (nnz as u64).saturating_mul(2 * 24))?;
         let mut entries: Vec<(usize, usize, f64)> = Vec::with_capacity(nnz);
         for r in 0..n {
             for e in (row_ptr[r] - index_base) as usize..(row_ptr[r + 1] - index_base) as usize {
                 let c = col_idx[e] - index_base;
                 if c < 0 || c >= n as i64 {
-                    return invalid!("col_idx[{e}] = {} is out of range for {n} DOFs with index_base {index_base}{}", col_idx[e], base_hint(col_idx[e], index_base, n));
+                    return invalid!(format!("col_idx[{e}]"), "col_idx[{e}] = {} is out of range for {n} DOFs with index_base {index_base}{}", col_idx[e], base_hint(col_idx[e], index_base, n));
                 }
                 let v = values[e];
                 if !v.is_finite() {
-                    return Err(Error::NonFinite(format!("values[{e}] = {v} (K[{r}][{c}])")));
+                    return Err(Error::NonFinite { key: format!("values[{e}]"), value: v });
                 }
                 let c = c as usize;
                 if storage == Storage::Upper && c < r {
-                    return invalid!("storage is the upper triangle but entry {e}, K[{r}][{c}], lies below the diagonal");
+                    return invalid!(format!("col_idx[{e}]"), "storage is the upper triangle but entry {e}, K[{r}][{c}], lies below the diagonal");
                 }
                 entries.push((r, c, v));
             }
         }
         entries.sort_unstable_by_key(|e| (e.0, e.1));
         if let Some(w) = entries.windows(2).find(|w| (w[0].0, w[0].1) == (w[1].0, w[1].1)) {
-            return invalid!("K[{}][{}] is stored twice", w[0].0, w[0].1);
+            return invalid!("col_idx", "K[{}][{}] is stored twice", w[0].0, w[0].1);
         }
         if storage == Storage::Full {
             Self::check_symmetric(n, &entries)?;
@@ -119,7 +125,7 @@ impl SymmetricCsr {
             }
         }
         let k = SparseColMat::try_new_from_triplets(n, n, &trip)
-            .map_err(|e| Error::InvalidInput(format!("K: {e:?}")))?;
+            .map_err(|e| Error::invalid("K", format!("{e:?}")))?;
         Ok(SymmetricCsr { k })
     }
 
@@ -148,8 +154,7 @@ impl SymmetricCsr {
         }
         match worst {
             None => Ok(()),
-            Some((rel, r, c, v, other)) => invalid!(
-                "K is not symmetric: K[{r}][{c}] = {v:e} but K[{c}][{r}] = {other:e} (relative difference {rel:.2e}, the worst pair); pass only the upper triangle with upper = 1 if that is what the arrays hold"
+            Some((rel, r, c, v, other)) => invalid!("values", "K is not symmetric: K[{r}][{c}] = {v:e} but K[{c}][{r}] = {other:e} (relative difference {rel:.2e}, the worst pair); pass only the upper triangle with upper = 1 if that is what the arrays hold"
             ),
         }
     }
@@ -231,6 +236,6 @@ mod tests {
         assert!(e.contains("more than"), "{e}");
         let e =
             SymmetricCsr::from_raw(1, &[0, 1], &[0], &[f64::NAN], Storage::Upper, 0).unwrap_err();
-        assert!(matches!(e, Error::NonFinite(_)), "{e}");
+        assert!(matches!(e, Error::NonFinite { .. }), "{e}");
     }
 }

@@ -16,10 +16,10 @@ pub struct Material {
 impl Material {
     pub fn new(young: f64, poisson: f64) -> Result<Self> {
         if !(young > 0.0) || !young.is_finite() {
-            return invalid!("Young's modulus E must be positive and finite, got {young}");
+            return invalid!("young", "Young's modulus E must be positive and finite, got {young}");
         }
         if !(poisson > -1.0 && poisson <= 0.5) {
-            return invalid!("Poisson's ratio nu must lie in (-1, 0.5], got {poisson}");
+            return invalid!("poisson", "Poisson's ratio nu must lie in (-1, 0.5], got {poisson}");
         }
         Ok(Material { young, poisson })
     }
@@ -185,7 +185,7 @@ pub struct Body {
 impl Body {
     pub fn new(mesh: BoxMesh, material: Material, supports: Vec<Support>) -> Result<Self> {
         if material.poisson >= 0.5 {
-            return invalid!("Poisson's ratio nu = {} is incompressible: the displacement hexahedra lock; use nu < 0.5 (the half-space model takes 0.5)", material.poisson);
+            return invalid!("poisson", "Poisson's ratio nu = {} is incompressible: the displacement hexahedra lock; use nu < 0.5 (the half-space model takes 0.5)", material.poisson);
         }
         let mut fixed = vec![false; 3 * mesh.n_nodes()];
         for s in &supports {
@@ -212,7 +212,7 @@ impl Body {
             })
             .collect();
         if n_free == 0 {
-            return invalid!("every DOF of the body is constrained");
+            return invalid!("supports", "every DOF of the body is constrained");
         }
         Ok(Body { mesh, material, supports, dof_map, n_free })
     }
@@ -316,6 +316,7 @@ impl Body {
     pub fn stiffness_pattern(&self) -> Result<SymbolicSparseColMat<usize>> {
         let e = self.mesh.dims().map(|d| d - 1);
         crate::sizes::require(
+            "mesh",
             &format!("assembling K of {} x {} x {} elements", e[0], e[1], e[2]),
             crate::mesh::assembly_bytes(e)?,
         )?;
@@ -475,7 +476,10 @@ impl Body {
             }
         }
         if area == 0.0 {
-            return invalid!("traction region {region:?} covers no element of face {face:?}");
+            return invalid!(
+                "traction.region",
+                "traction region {region:?} covers no element of face {face:?}"
+            );
         }
         Ok(f)
     }

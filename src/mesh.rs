@@ -62,7 +62,7 @@ pub struct BoxMesh {
 /// stiffness (576 triplets of 24 bytes per element), or an error when the counts
 /// overflow: checked before any coordinate is allocated.
 pub fn assembly_bytes(elements: [usize; 3]) -> Result<u64> {
-    let what = "mesh size";
+    let what = "elements";
     let n = crate::sizes::product(
         what,
         crate::sizes::product(what, elements[0], elements[1])?,
@@ -76,14 +76,14 @@ impl BoxMesh {
         for (name, a) in ["x", "y", "z"].iter().zip([&x, &y, &z]) {
             if a.len() < 2 {
                 return invalid!(
+                    &name,
                     "mesh axis {name} needs at least 2 coordinates (1 element), got {}",
                     a.len()
                 );
             }
-            crate::error::check_finite(&format!("mesh axis {name}"), a)?;
+            crate::error::check_finite(name, a)?;
             if let Some(i) = a.windows(2).position(|w| w[1] <= w[0]) {
-                return invalid!(
-                    "mesh axis {name} is not strictly increasing: {name}[{i}] = {} >= {name}[{}] = {}",
+                return invalid!(&name, "mesh axis {name} is not strictly increasing: {name}[{i}] = {} >= {name}[{}] = {}",
                     a[i], i + 1, a[i + 1]
                 );
             }
@@ -175,7 +175,7 @@ pub fn uniform(a: f64, b: f64, n: usize) -> Vec<f64> {
 pub fn geometric(a: f64, b: f64, n: usize, first: f64) -> Result<Vec<f64>> {
     let len = b - a;
     if n == 0 || !(len > 0.0) || !(first > 0.0) || first * n as f64 > len * (n as f64) * 2.0 {
-        return invalid!("geometric grading: need n >= 1, b > a and first > 0 (n = {n}, [{a}, {b}], first = {first})");
+        return invalid!("grading", "geometric grading: need n >= 1, b > a and first > 0 (n = {n}, [{a}, {b}], first = {first})");
     }
     // Solve first * (q^n - 1)/(q - 1) = len for the growth ratio q by bisection.
     let total = |q: f64| {
@@ -188,6 +188,7 @@ pub fn geometric(a: f64, b: f64, n: usize, first: f64) -> Result<Vec<f64>> {
     let (mut lo, mut hi) = (1e-6, 10.0);
     if total(hi) < len {
         return invalid!(
+            "grading",
             "geometric grading: first interval {first} too small to span {len} in {n} intervals"
         );
     }
@@ -223,14 +224,17 @@ pub fn fine_then_graded(
     n_coarse: usize,
 ) -> Result<Vec<f64>> {
     if !(patch > 0.0 && length > patch) || n_fine == 0 {
-        return invalid!("fine_then_graded: need 0 < patch < length and n_fine >= 1 (patch = {patch}, length = {length})");
+        return invalid!(
+            "fine_then_graded",
+            "need 0 < patch < length and n_fine >= 1 (patch = {patch}, length = {length})"
+        );
     }
     let mut axis = uniform(0.0, patch, n_fine);
     if n_coarse > 0 {
         let tail = geometric(patch, length, n_coarse, patch / n_fine as f64)?;
         axis.extend_from_slice(&tail[1..]);
     } else {
-        return invalid!("fine_then_graded: n_coarse must be >= 1 to reach length {length}");
+        return invalid!("fine_then_graded", "n_coarse must be >= 1 to reach length {length}");
     }
     Ok(axis)
 }
@@ -255,6 +259,7 @@ impl PunchMesh {
     pub fn build(&self) -> Result<BoxMesh> {
         let side = self.patch.saturating_add(self.outer);
         crate::sizes::require(
+            "mesh",
             &format!("the punch mesh of {side} x {side} x {} elements", self.depth),
             assembly_bytes([side, side, self.depth])?,
         )?;
@@ -274,15 +279,16 @@ pub fn paper_block_mesh(n: usize) -> Result<BoxMesh> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::Error;
 
     #[test]
     fn rejects_bad_axes() {
         let e = BoxMesh::new(vec![0.0, 1.0], vec![0.0, 0.5, 0.5], vec![0.0, 1.0]).unwrap_err();
-        assert!(e.to_string().contains("axis y is not strictly increasing"), "{e}");
+        assert_eq!(e.key(), Some("y"), "{e}");
         let e = BoxMesh::new(vec![], vec![0.0, 1.0], vec![0.0, 1.0]).unwrap_err();
-        assert!(e.to_string().contains("axis x needs at least 2"), "{e}");
+        assert_eq!(e.key(), Some("x"), "{e}");
         let e = BoxMesh::new(vec![0.0, f64::NAN], vec![0.0, 1.0], vec![0.0, 1.0]).unwrap_err();
-        assert!(e.to_string().contains("mesh axis x"), "{e}");
+        assert!(matches!(&e, Error::NonFinite { key, .. } if key == "x[1]"), "{e}");
     }
 
     #[test]

@@ -29,10 +29,14 @@ impl Mirror {
     pub fn new(image: Vec<usize>, positions: Vec<[f64; 3]>) -> Result<Mirror> {
         let n = image.len();
         if positions.len() != n {
-            return invalid!("mirror: {} DOF positions for {n} DOFs", positions.len());
+            return invalid!("mirror", "{} DOF positions for {n} DOFs", positions.len());
         }
         if let Some(d) = (0..n).find(|&d| image[d] >= n || image[image[d]] != d) {
-            return invalid!("mirror: DOF {d} maps to {}, which does not map back (the mirror must swap DOFs in pairs)", image[d]);
+            return invalid!(
+                "mirror",
+                "DOF {d} maps to {}, which does not map back (the mirror must swap DOFs in pairs)",
+                image[d]
+            );
         }
         Ok(Mirror { image, positions })
     }

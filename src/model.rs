@@ -149,7 +149,7 @@ impl Model {
         let Some(frame) = self.surface.frames.first() else { return Ok(()) };
         for (a, x0) in self.symmetry_axes() {
             if (d[0] * frame[1][a] + d[1] * frame[2][a]).abs() > 0.0 {
-                return invalid!("the tangential displacement [{}, {}] m moves the foundation across the symmetry plane {} = {x0}: the mirrored part would slide the other way", d[0], d[1], ["x", "y", "z"][a]);
+                return invalid!("tangential", "the tangential displacement [{}, {}] m moves the foundation across the symmetry plane {} = {x0}: the mirrored part would slide the other way", d[0], d[1], ["x", "y", "z"][a]);
             }
         }
         Ok(())
@@ -180,7 +180,9 @@ impl Model {
     pub fn fe_body(&self, what: &str) -> Result<&Body> {
         match self.body.fe() {
             Some(b) => Ok(b),
-            None => invalid!("{what} needs a finite-element body, this model is a half-space"),
+            None => {
+                invalid!(&what, "{what} needs a finite-element body, this model is a half-space")
+            }
         }
     }
 
@@ -272,12 +274,12 @@ impl Model {
                 f[0] == [0.0, 0.0, 1.0] && f[1] == [1.0, 0.0, 0.0] && f[2] == [0.0, 1.0, 0.0]
             }) && c.tangent_turns.iter().all(|t| *t == [1.0, 0.0]);
         if !aligned {
-            return invalid!("counter-body: an elastic counter-body needs the contact on the face zmax (frames n = z, t = x, o = y)");
+            return invalid!("counter-body", "an elastic counter-body needs the contact on the face zmax (frames n = z, t = x, o = y)");
         }
         let mut symmetry = [false; 2];
         for (axis, x0) in self.symmetry_axes() {
             if axis > 1 || x0 != 0.0 {
-                return invalid!("counter-body: the symmetry plane {} = {x0} is not a plane x = 0 or y = 0 of the contact patch", ["x", "y", "z"][axis]);
+                return invalid!("counter-body", "the symmetry plane {} = {x0} is not a plane x = 0 or y = 0 of the contact patch", ["x", "y", "z"][axis]);
             }
             symmetry[axis] = true;
         }

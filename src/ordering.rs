@@ -80,13 +80,13 @@ pub fn nested_dissection(
 ) -> Result<Vec<usize>> {
     let n = k.ncols();
     if xyz.len() != n {
-        return invalid!("{} DOF positions for {n} DOFs", xyz.len());
+        return invalid!("dof_positions", "{} DOF positions for {n} DOFs", xyz.len());
     }
     if let Some(v) = xyz.iter().position(|x| x.iter().any(|c| !c.is_finite())) {
-        return Err(crate::error::Error::NonFinite(format!(
-            "the position of DOF {v}: {:?}",
-            xyz[v]
-        )));
+        return Err(crate::error::Error::NonFinite {
+            key: format!("dof_positions[{v}]"),
+            value: xyz[v].iter().copied().find(|c| !c.is_finite()).unwrap_or(f64::NAN),
+        });
     }
     if n == 0 {
         return Ok(Vec::new());
@@ -243,9 +243,9 @@ mod tests {
         let k = body.stiffness().unwrap();
         let mut xyz = body.dof_positions();
         let e = nested_dissection(k.symbolic(), &xyz[1..]).unwrap_err();
-        assert!(e.to_string().contains("DOF positions for"), "{e}");
+        assert_eq!(e.key(), Some("dof_positions"), "{e}");
         xyz[3][1] = f64::NAN;
         let e = nested_dissection(k.symbolic(), &xyz).unwrap_err();
-        assert!(e.to_string().contains("position of DOF 3"), "{e}");
+        assert_eq!(e.key(), Some("dof_positions[3]"), "{e}");
     }
 }

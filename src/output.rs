@@ -201,7 +201,7 @@ pub fn cycle_ends(dir: &Path, ramp: usize) -> Result<Vec<CycleEnd>> {
         at[k] = names
             .iter()
             .position(|n| n == name)
-            .ok_or_else(|| Error::InvalidInput(format!("{}: no column {name}", path.display())))?;
+            .ok_or_else(|| Error::invalid(path.display(), format!("no column {name}")))?;
     }
     // The rows in groups of one ramp of one cycle: (cycle, ramp, rows, the last row).
     let mut groups: Vec<(usize, usize, usize, CycleEnd)> = Vec::new();
@@ -209,12 +209,10 @@ pub fn cycle_ends(dir: &Path, ramp: usize) -> Result<Vec<CycleEnd>> {
         let f: Vec<&str> = line.split(',').collect();
         let value = |k: usize| -> Result<f64> {
             f.get(at[k]).and_then(|x| x.parse::<f64>().ok()).ok_or_else(|| {
-                Error::InvalidInput(format!(
-                    "{} line {}: column {} is not a number",
+                Error::invalid(
                     path.display(),
-                    n + 2,
-                    wanted[k]
-                ))
+                    format!("line {}: column {} is not a number", n + 2, wanted[k]),
+                )
             })
         };
         let (cycle, r) = (value(1)? as usize, value(2)? as usize);
@@ -301,7 +299,7 @@ impl Output {
         if let Some(done) = resume_at {
             let old = fs::read_to_string(&hpath).unwrap_or_default();
             if old.lines().next().is_some_and(|h| h != header) {
-                return invalid!("{}: its columns are not this version's (written by another fretting?); continue the run with the version that started it, or start it afresh with --force", hpath.display());
+                return invalid!(hpath.display(), "its columns are not this version's (written by another fretting?); continue the run with the version that started it, or start it afresh with --force");
             }
             for line in old.lines().skip(1) {
                 if line

@@ -83,17 +83,17 @@ impl Program {
         let n_patterns = patterns.len();
         let check = |r: &Ramp, where_: &str| -> Result<()> {
             if r.increments == 0 {
-                return invalid!("{where_}: increments must be >= 1");
+                return invalid!(format!("{where_}.increments"), "must be >= 1");
             }
             if let Some(d) = r.duration {
                 if !(d > 0.0) || !d.is_finite() {
-                    return invalid!("{where_}: duration must be positive, got {d}");
+                    return invalid!(format!("{where_}.duration"), "must be positive, got {d}");
                 }
             }
             if r.indentation.is_some() && r.normal_force.is_some()
                 || r.tangential.is_some() && r.tangential_force.is_some()
             {
-                return invalid!("{where_}: a direction is driven by a position or by a force, not both (indentation or normal-force, tangential or tangential-force)");
+                return invalid!(&where_, "a direction is driven by a position or by a force, not both (indentation or normal-force, tangential or tangential-force)");
             }
             // Each target by its scene key, the first that is not finite named.
             let mut targets: Vec<(String, Vec<f64>)> = vec![
@@ -104,19 +104,19 @@ impl Program {
             ];
             if let Some((i, _)) = r.loads.iter().find(|l| l.0 >= n_patterns) {
                 return invalid!(
-                    "{where_}: load pattern {i} does not exist ({n_patterns} defined)"
+                    format!("{where_}.loads"),
+                    "load pattern {i} does not exist ({n_patterns} defined)"
                 );
             }
             targets
                 .extend(r.loads.iter().map(|&(i, v)| (format!("loads.{}", patterns[i]), vec![v])));
-            if let Some((name, v)) = targets.iter().find(|(_, v)| v.iter().any(|x| !x.is_finite()))
-            {
-                return invalid!("{where_}: {name} = {v:?} must be finite");
+            for (name, v) in &targets {
+                crate::error::check_finite(&format!("{where_}.{name}"), v)?;
             }
             Ok(())
         };
         if segments.is_empty() {
-            return invalid!("the load program is empty");
+            return invalid!("program", "the load program is empty");
         }
         // A direction may start force-driven from rest, not switch between position and
         // force: the force (or position) at the switch is only known once the run is there.
@@ -146,8 +146,9 @@ impl Program {
                     match (mode[d], now) {
                         (Some(a), Some(b)) if a != b => {
                             return invalid!(
-                                "program segment {}: the {} direction is driven by {} before and by {} here; a direction keeps one drive through the program",
-                                k + 1, names[d], if a { "force" } else { "position" }, if b { "force" } else { "position" }
+                                format!("program[{k}]"),
+                                "the {} direction is driven by {} before and by {} here; a direction keeps one drive through the program",
+                                names[d], if a { "force" } else { "position" }, if b { "force" } else { "position" }
                             )
                         }
                         (None, Some(b)) => mode[d] = Some(b),
@@ -158,16 +159,16 @@ impl Program {
         }
         for (k, s) in segments.iter().enumerate() {
             match s {
-                Segment::Ramp(r) => check(r, &format!("program segment {}", k + 1))?,
+                Segment::Ramp(r) => check(r, &format!("program[{k}]"))?,
                 Segment::Cycles { repeat, ramps } => {
                     if *repeat == 0 || ramps.is_empty() {
                         return invalid!(
-                            "program segment {}: cycles need repeat >= 1 and at least one ramp",
-                            k + 1
+                            format!("program[{k}]"),
+                            "cycles need repeat >= 1 and at least one ramp"
                         );
                     }
                     for (j, r) in ramps.iter().enumerate() {
-                        check(r, &format!("program segment {}, ramp {}", k + 1, j + 1))?;
+                        check(r, &format!("program[{k}].ramps[{j}]"))?;
                     }
                 }
             }
@@ -176,7 +177,7 @@ impl Program {
         // overflow and check they fit in memory before anything is allocated.
         let mut total = 0usize;
         for (k, s) in segments.iter().enumerate() {
-            let what = format!("program segment {}", k + 1);
+            let what = format!("program[{k}]");
             let n = match s {
                 Segment::Ramp(r) => r.increments,
                 Segment::Cycles { repeat, ramps } => {
@@ -185,21 +186,20 @@ impl Program {
                         &what,
                         *repeat,
                         per.ok_or_else(|| {
-                            crate::error::Error::InvalidInput(format!(
-                                "{what}: the increments per cycle overflow"
-                            ))
+                            crate::error::Error::invalid(&what, "the increments per cycle overflow")
                         })?,
                     )?
                 }
             };
             total = total.checked_add(n).ok_or_else(|| {
-                crate::error::Error::InvalidInput("the load program's increments overflow".into())
+                crate::error::Error::invalid("program", "the load program's increments overflow")
             })?;
         }
         let per_step = std::mem::size_of::<Step>() + 8 * n_patterns;
         crate::sizes::require(
+            "program",
             &format!("the load program's {total} increments"),
-            crate::sizes::product("the load program", total, per_step)? as u64,
+            crate::sizes::product("program", total, per_step)? as u64,
         )?;
         Ok(Program { segments, n_patterns })
     }
@@ -370,11 +370,11 @@ mod tests {
     #[test]
     fn rejects_bad_programs() {
         let e = Program::new(vec![], &[]).unwrap_err();
-        assert!(e.to_string().contains("empty"));
+        assert_eq!(e.key(), Some("program"), "{e}");
         let e =
             Program::new(vec![Segment::Ramp(Ramp { increments: 0, ..Default::default() })], &[])
                 .unwrap_err();
-        assert!(e.to_string().contains("segment 1: increments"), "{e}");
+        assert_eq!(e.key(), Some("program[0].increments"), "{e}");
         let e = Program::new(
             vec![Segment::Ramp(Ramp {
                 increments: 1,
@@ -384,7 +384,7 @@ mod tests {
             &["Q".into()],
         )
         .unwrap_err();
-        assert!(e.to_string().contains("pattern 2"), "{e}");
+        assert_eq!(e.key(), Some("program[0].loads"), "{e}");
         let e = Program::new(
             vec![Segment::Ramp(Ramp {
                 increments: 1,
@@ -394,7 +394,7 @@ mod tests {
             &[],
         )
         .unwrap_err();
-        assert!(e.to_string().contains("finite"), "{e}");
+        assert_eq!(e.key(), Some("program[0].indentation[0]"), "{e}");
     }
 
     #[test]
@@ -456,6 +456,6 @@ mod tests {
             &[],
         )
         .unwrap_err();
-        assert!(e.to_string().contains("finite"), "{e}");
+        assert_eq!(e.key(), Some("program[0].tangential-force[0]"), "{e}");
     }
 }

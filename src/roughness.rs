@@ -30,21 +30,17 @@ impl HeightMap {
         h: Vec<f64>,
     ) -> Result<HeightMap> {
         if n[0] < 2 || n[1] < 2 || h.len() != n[0] * n[1] {
-            return invalid!("a height map needs at least 2 x 2 samples and nx * ny heights, got {} x {} and {} heights", n[0], n[1], h.len());
+            return invalid!("heights", "a height map needs at least 2 x 2 samples and nx * ny heights, got {} x {} and {} heights", n[0], n[1], h.len());
         }
         if spacing.iter().any(|s| !(*s > 0.0 && s.is_finite()))
             || origin.iter().any(|o| !o.is_finite())
         {
-            return invalid!("height map spacing {spacing:?} must be positive and finite, origin {origin:?} finite");
+            return invalid!("spacing", "height map spacing {spacing:?} must be positive and finite, origin {origin:?} finite");
         }
         if let Some(k) = h.iter().position(|v| !v.is_finite()) {
-            return Err(Error::NonFinite(format!(
-                "height map sample {} (row {}, column {}) is {}",
-                k,
-                k / n[0],
-                k % n[0],
-                h[k]
-            )));
+            // heights[row][column]
+            let key = format!("heights[{}][{}]", k / n[0], k % n[0]);
+            return Err(Error::NonFinite { key, value: h[k] });
         }
         let max = h.iter().copied().fold(f64::MIN, f64::max);
         Ok(HeightMap { origin, spacing, n, h, max })
@@ -54,7 +50,7 @@ impl HeightMap {
     /// y) or CSV (rows of comma-separated heights, row j at y = origin + j hy).
     pub fn read(path: &Path, origin: [f64; 2], spacing: [f64; 2]) -> Result<HeightMap> {
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-        let context = |e: Error| e.context(format!("height map {}", path.display()));
+        let context = |e: Error| e.in_file(path);
         let (n, h) = if path.extension().is_some_and(|e| e == "npy") {
             parse_npy(&bytes)
         } else {
@@ -117,7 +113,7 @@ impl HeightMap {
 
 fn parse_csv(bytes: &[u8]) -> Result<([usize; 2], Vec<f64>)> {
     let text =
-        std::str::from_utf8(bytes).map_err(|_| Error::InvalidInput("not UTF-8 text".into()))?;
+        std::str::from_utf8(bytes).map_err(|_| Error::invalid("heights", "not UTF-8 text"))?;
     let mut h = vec![];
     let mut nx = 0;
     let mut ny = 0;
@@ -127,6 +123,7 @@ fn parse_csv(bytes: &[u8]) -> Result<([usize; 2], Vec<f64>)> {
             nx = row.len();
         } else if row.len() != nx {
             return invalid!(
+                "heights",
                 "line {}: {} values, the first row has {nx}: the grid must be rectangular",
                 j + 1,
                 row.len()
@@ -134,12 +131,10 @@ fn parse_csv(bytes: &[u8]) -> Result<([usize; 2], Vec<f64>)> {
         }
         for (i, v) in row.iter().enumerate() {
             h.push(v.trim().parse::<f64>().map_err(|_| {
-                Error::InvalidInput(format!(
-                    "line {}, column {}: {:?} is not a number",
-                    j + 1,
-                    i + 1,
-                    v.trim()
-                ))
+                Error::invalid(
+                    "heights",
+                    format!("line {}, column {}: {:?} is not a number", j + 1, i + 1, v.trim()),
+                )
             })?);
         }
         ny += 1;
@@ -150,26 +145,25 @@ fn parse_csv(bytes: &[u8]) -> Result<([usize; 2], Vec<f64>)> {
 /// NumPy's format 1.0-3.0: magic, version, header length, a Python dict header, data.
 fn parse_npy(b: &[u8]) -> Result<([usize; 2], Vec<f64>)> {
     if b.len() < 10 || &b[..6] != b"\x93NUMPY" {
-        return invalid!("not a NumPy .npy file (no \\x93NUMPY magic)");
+        return invalid!("npy", "not a NumPy .npy file (no \\x93NUMPY magic)");
     }
     let (len, start) = if b[6] == 1 {
         (u16::from_le_bytes([b[8], b[9]]) as usize, 10)
     } else if b.len() >= 12 {
         (u32::from_le_bytes([b[8], b[9], b[10], b[11]]) as usize, 12)
     } else {
-        return invalid!("truncated .npy header");
+        return invalid!("npy", "truncated .npy header");
     };
     let header = b
         .get(start..start + len)
         .and_then(|h| std::str::from_utf8(h).ok())
-        .ok_or_else(|| Error::InvalidInput("truncated .npy header".into()))?;
-    let field = |key: &str| {
-        header
-            .split(&format!("'{key}':"))
-            .nth(1)
-            .map(str::trim)
-            .ok_or_else(|| Error::InvalidInput(format!(".npy header lacks '{key}': {header}")))
-    };
+        .ok_or_else(|| Error::invalid("npy", "truncated .npy header"))?;
+    let field =
+        |key: &str| {
+            header.split(&format!("'{key}':")).nth(1).map(str::trim).ok_or_else(|| {
+                Error::invalid("npy", format!(".npy header lacks '{key}': {header}"))
+            })
+        };
     let descr = field("descr")?;
     let size = if descr.starts_with("'<f8'") {
         8
@@ -177,12 +171,16 @@ fn parse_npy(b: &[u8]) -> Result<([usize; 2], Vec<f64>)> {
         4
     } else {
         return invalid!(
+            "npy",
             ".npy dtype {} is not little-endian float64 or float32",
             descr.split(',').next().unwrap_or("")
         );
     };
     if field("fortran_order")?.starts_with("True") {
-        return invalid!(".npy array is in Fortran order: save it in C order (rows along y)");
+        return invalid!(
+            "npy",
+            ".npy array is in Fortran order: save it in C order (rows along y)"
+        );
     }
     let shape = field("shape")?;
     let dims: Vec<usize> = shape
@@ -195,13 +193,19 @@ fn parse_npy(b: &[u8]) -> Result<([usize; 2], Vec<f64>)> {
         .filter(|s| !s.is_empty())
         .map(|s| s.parse::<usize>())
         .collect::<std::result::Result<_, _>>()
-        .map_err(|_| Error::InvalidInput(format!(".npy shape {shape} is not a tuple of sizes")))?;
+        .map_err(|_| {
+            Error::invalid("npy", format!(".npy shape {shape} is not a tuple of sizes"))
+        })?;
     let [ny, nx] = dims[..] else {
-        return invalid!(".npy array has shape {dims:?}: a height map is 2-D (rows along y)");
+        return invalid!(
+            "npy",
+            ".npy array has shape {dims:?}: a height map is 2-D (rows along y)"
+        );
     };
     let data = &b[start + len..];
     if data.len() != nx.saturating_mul(ny).saturating_mul(size) {
         return invalid!(
+            "npy",
             ".npy data holds {} bytes, shape ({ny}, {nx}) of {size}-byte floats needs {}",
             data.len(),
             nx * ny * size
@@ -249,7 +253,7 @@ impl SelfAffine {
             && self.q_high > self.q_low
             && self.q_high.is_finite();
         if !valid {
-            return invalid!("self-affine surface: need 0 < hurst < 1 (got {}), rms > 0 (got {rms}), 0 < q_low < q_high finite (got {}, {})", self.hurst, self.q_low, self.q_high);
+            return invalid!("spectrum", "self-affine surface: need 0 < hurst < 1 (got {}), rms > 0 (got {rms}), 0 < q_low < q_high finite (got {}, {})", self.hurst, self.q_low, self.q_high);
         }
         Ok(())
     }
@@ -265,18 +269,21 @@ impl SelfAffine {
     ) -> Result<HeightMap> {
         self.validate()?;
         if n[0] < 4 || n[1] < 4 {
-            return invalid!("a generated surface needs at least 4 x 4 samples, got {n:?}");
+            return invalid!(
+                "samples",
+                "a generated surface needs at least 4 x 4 samples, got {n:?}"
+            );
         }
         crate::sizes::require(
+            "samples",
             &format!("a generated surface of {} x {} samples", n[0], n[1]),
-            crate::sizes::product("the generated surface", n[0], n[1])? as u64 * 48,
+            crate::sizes::product("samples", n[0], n[1])? as u64 * 48,
         )?;
         let nyquist = std::f64::consts::PI / spacing[0].max(spacing[1]);
         let fundamental =
             2.0 * std::f64::consts::PI / (n[0] as f64 * spacing[0]).min(n[1] as f64 * spacing[1]);
         if self.q_high > nyquist * (1.0 + 1e-12) || self.q_low < fundamental * (1.0 - 1e-12) {
-            return invalid!(
-                "self-affine surface: the grid resolves wavenumbers {fundamental:.4e} to {nyquist:.4e} rad/m, the spectrum asks for {:.4e} to {:.4e}",
+            return invalid!("spectrum", "self-affine surface: the grid resolves wavenumbers {fundamental:.4e} to {nyquist:.4e} rad/m, the spectrum asks for {:.4e} to {:.4e}",
                 self.q_low, self.q_high
             );
         }
@@ -313,6 +320,7 @@ impl SelfAffine {
         };
         if !(now > 0.0) {
             return invalid!(
+                "spectrum",
                 "self-affine surface: no Fourier mode of the grid lies in [{}, {}] rad/m",
                 self.q_low,
                 self.q_high
@@ -542,25 +550,22 @@ mod tests {
         let bad = |name: &str, text: &str, want: &str| {
             let f = dir.join(name);
             std::fs::write(&f, text).unwrap();
-            let e = HeightMap::read(&f, [0.0, 0.0], [1e-6, 1e-6]).unwrap_err().to_string();
-            assert!(e.contains(want) && e.contains(name), "{name}: {e}");
+            let e = HeightMap::read(&f, [0.0, 0.0], [1e-6, 1e-6]).unwrap_err();
+            assert!(matches!(&e, Error::InFile { path, .. } if path == &f), "{name}: {e}");
+            assert_eq!(e.key(), Some(want), "{name}: {e}");
         };
-        bad("ragged.csv", "1,2,3\n4,5\n", "line 2: 2 values, the first row has 3");
-        bad("nan.csv", "1,2\nnan,4\n", "row 1, column 0");
-        bad("word.csv", "1,2\nx,4\n", "line 2, column 1: \"x\" is not a number");
-        bad("one.csv", "1,2,3\n", "at least 2 x 2 samples");
-        bad("text.npy", "hello", "not a NumPy");
+        bad("ragged.csv", "1,2,3\n4,5\n", "heights");
+        bad("nan.csv", "1,2\nnan,4\n", "heights[1][0]");
+        bad("word.csv", "1,2\nx,4\n", "heights");
+        bad("one.csv", "1,2,3\n", "heights");
+        bad("text.npy", "hello", "npy");
         let mut short = npy.clone();
         short.truncate(npy.len() - 8);
         std::fs::write(dir.join("short.npy"), &short).unwrap();
-        let e = HeightMap::read(&dir.join("short.npy"), [0.0, 0.0], [1e-6, 1e-6])
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("needs 48"), "{e}");
-        assert!(HeightMap::read(&dir.join("missing.csv"), [0.0, 0.0], [1e-6, 1e-6])
-            .unwrap_err()
-            .to_string()
-            .contains("missing.csv"));
+        let e = HeightMap::read(&dir.join("short.npy"), [0.0, 0.0], [1e-6, 1e-6]).unwrap_err();
+        assert_eq!(e.key(), Some("npy"), "{e}");
+        let e = HeightMap::read(&dir.join("missing.csv"), [0.0, 0.0], [1e-6, 1e-6]).unwrap_err();
+        assert!(matches!(&e, Error::Io { path, .. } if path.ends_with("missing.csv")), "{e}");
         std::fs::remove_dir_all(&dir).ok();
     }
 }

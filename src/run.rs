@@ -263,7 +263,7 @@ impl Run {
     /// Solves the next increment of the program. On error the state is the last converged one.
     pub fn step(&mut self) -> Result<(&Step, &StepReport)> {
         let Some(step) = self.steps.get(self.next) else {
-            return invalid!("the load program is finished");
+            return invalid!("program", "the load program is finished");
         };
         let t0 = Instant::now();
         let before = self.same_phase[self.next];
@@ -351,8 +351,7 @@ impl Run {
         if opts.resume {
             let path = dir.join("checkpoint.bin");
             let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
-            self.resume(&bytes)
-                .map_err(|e| e.context(format!("resume from {}", path.display())))?;
+            self.resume(&bytes).map_err(|e| e.in_file(&path))?;
         }
         if !opts.resume {
             self.claim(dir, opts.replace)?;
@@ -586,7 +585,7 @@ impl Run {
                 None => "the results of another scene or of an older run".into(),
             };
             if !what.is_empty() {
-                return invalid!("--out {}: the folder holds {what}; continue a run with --resume, replace it with --force (other files are kept), or choose another folder", dir.display());
+                return invalid!("--out", "--out {}: the folder holds {what}; continue a run with --resume, replace it with --force (other files are kept), or choose another folder", dir.display());
             }
         }
         for path in ours {
@@ -826,7 +825,10 @@ impl Run {
     pub fn resume(&mut self, bytes: &[u8]) -> Result<()> {
         let mut r = Reader::open(bytes, Kind::Run, self.solver.fingerprint())?;
         if r.u64()? != self.scene_hash {
-            return invalid!("the checkpoint belongs to a different scene file (edited since?)");
+            return invalid!(
+                "checkpoint",
+                "the checkpoint belongs to a different scene file (edited since?)"
+            );
         }
         let next = r.count("the next increment", self.steps.len())?;
         let count = |r: &mut Reader, what: &str| r.count(what, usize::MAX);

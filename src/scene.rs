@@ -71,15 +71,17 @@ fn counter_body(spec: &Option<CounterBodySpec>) -> Result<Option<Material>> {
     let Some(c) = spec else { return Ok(None) };
     match (c.model.as_str(), c.young, c.poisson) {
         ("rigid", None, None) => Ok(None),
-        ("rigid", _, _) => invalid!("counter-body: a rigid counter-body takes no young or poisson"),
+        ("rigid", _, _) => {
+            invalid!("counter-body", "a rigid counter-body takes no young or poisson")
+        }
         ("half-space", Some(e), Some(nu)) => {
             Material::new(e, nu).map(Some).map_err(|e| e.context("counter-body"))
         }
         ("half-space", _, _) => {
-            invalid!("counter-body: an elastic half-space needs young (Pa) and poisson")
+            invalid!("counter-body", "an elastic half-space needs young (Pa) and poisson")
         }
         (other, _, _) => {
-            invalid!("counter-body.model: unknown model \"{other}\" (rigid, half-space)")
+            invalid!("counter-body.model", "unknown model \"{other}\" (rigid, half-space)")
         }
     }
 }
@@ -316,18 +318,16 @@ pub struct Scene {
 
 fn face(name: &str, key: &str) -> Result<Face> {
     Face::parse(name).ok_or_else(|| {
-        Error::InvalidInput(format!(
-            "{key}: unknown face \"{name}\" (xmin, xmax, ymin, ymax, zmin, zmax)"
-        ))
+        Error::invalid(key, format!("unknown face \"{name}\" (xmin, xmax, ymin, ymax, zmin, zmax)"))
     })
 }
 
 fn axis(spec: &AxisSpec, key: &str) -> Result<Vec<f64>> {
     if spec.segments.is_empty() {
-        return invalid!("{key}: needs at least one segment");
+        return invalid!(&key, "needs at least one segment");
     }
     if !spec.from.is_finite() {
-        return invalid!("{key}.from = {} must be finite", spec.from);
+        return invalid!(format!("{key}.from"), "{key}.from = {} must be finite", spec.from);
     }
     let mut nodes = vec![spec.from];
     for (k, s) in spec.segments.iter().enumerate() {
@@ -335,27 +335,29 @@ fn axis(spec: &AxisSpec, key: &str) -> Result<Vec<f64>> {
         let a = *nodes.last().unwrap();
         if s.elements == 0 || !(s.to > a) || !s.to.is_finite() {
             return invalid!(
-                "{key}: needs elements >= 1 and to > {a}, got elements = {}, to = {}",
+                &key,
+                "needs elements >= 1 and to > {a}, got elements = {}, to = {}",
                 s.elements,
                 s.to
             );
         }
         for (name, h) in [("first", s.first), ("last", s.last)] {
             if let Some(h) = h.filter(|h| !(*h > 0.0 && h.is_finite())) {
-                return invalid!("{key}.{name} = {h} must be a positive length");
+                return invalid!(
+                    format!("{key}.{name}"),
+                    "{key}.{name} = {h} must be a positive length"
+                );
             }
         }
         let seg = match (s.first, s.last) {
             (None, None) => uniform(a, s.to, s.elements),
-            (Some(h), None) => geometric(a, s.to, s.elements, h)
-                .map_err(|e| Error::InvalidInput(format!("{key}: {e}")))?,
+            (Some(h), None) => geometric(a, s.to, s.elements, h).map_err(|e| e.context(&key))?,
             (None, Some(h)) => {
                 // Graded towards the end: mirror a grading from the end.
-                let g = geometric(0.0, s.to - a, s.elements, h)
-                    .map_err(|e| Error::InvalidInput(format!("{key}: {e}")))?;
+                let g = geometric(0.0, s.to - a, s.elements, h).map_err(|e| e.context(&key))?;
                 g.iter().rev().map(|d| s.to - d).collect()
             }
-            (Some(_), Some(_)) => return invalid!("{key}: give first or last, not both"),
+            (Some(_), Some(_)) => return invalid!(&key, "give first or last, not both"),
         };
         nodes.extend_from_slice(&seg[1..]);
     }
@@ -380,17 +382,17 @@ fn profile(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
         p.samples.is_some(),
     ];
     if rough_keys.iter().any(|k| *k) {
-        return invalid!("contact.profile: kind \"{}\" is smooth; file, spacing, origin, base, hurst, rms-height, rms-slope, q-low, q-high, seed and samples belong to kind = \"height-map\" or \"self-affine\"", p.kind);
+        return invalid!("contact.profile", "kind \"{}\" is smooth; file, spacing, origin, base, hurst, rms-height, rms-slope, q-low, q-high, seed and samples belong to kind = \"height-map\" or \"self-affine\"", p.kind);
     }
     let key = "contact.profile";
     let value = |v: Option<f64>, name: &str| match v {
         Some(x) if x.is_finite() => Ok(x),
-        Some(x) => invalid!("{key}.{name} must be finite, got {x}"),
-        None => invalid!("{key}: kind \"{}\" needs {name}", p.kind),
+        Some(x) => invalid!(format!("{key}.{name}"), "{key}.{name} must be finite, got {x}"),
+        None => invalid!(&key, "kind \"{}\" needs {name}", p.kind),
     };
     let only = |allowed: &str| match (allowed, p.c, p.radius) {
         ("c", _, Some(_)) | ("radius", Some(_), _) | ("", Some(_), _) | ("", _, Some(_)) => {
-            invalid!("{key}: kind \"{}\" takes no other parameter than {allowed:?}", p.kind)
+            invalid!(&key, "kind \"{}\" takes no other parameter than {allowed:?}", p.kind)
         }
         _ => Ok(()),
     };
@@ -398,7 +400,7 @@ fn profile(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
     let value = |v: Option<f64>, name: &str| {
         let x = value(v, name)?;
         if x < 0.0 {
-            return invalid!("{key}.{name} = {x} must be >= 0: the gap c (...) of kind \"{}\" would close away from the centre, the body would hit the foundation at the patch's rim first", p.kind);
+            return invalid!(format!("{key}.{name}"), "{x} must be >= 0: the gap c (...) of kind \"{}\" would close away from the centre, the body would hit the foundation at the patch's rim first", p.kind);
         }
         Ok(x)
     };
@@ -406,7 +408,7 @@ fn profile(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
         only("radius")?;
         let r = value(p.radius, "radius")?;
         if !(r > 0.0) {
-            return invalid!("{key}.radius must be positive, got {r}");
+            return invalid!(format!("{key}.radius"), "{key}.radius must be positive, got {r}");
         }
         Ok(r)
     };
@@ -417,7 +419,7 @@ fn profile(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
         "radial-quartic" => only("c").and(value(p.c, "c")).map(|c| Profile::RadialQuartic { c })?,
         "square-quartic" => only("c").and(value(p.c, "c")).map(|c| Profile::SquareQuartic { c })?,
         "flat-punch" => Profile::FlatPunch { radius: radius()? },
-        other => return invalid!("{key}.kind: unknown profile \"{other}\" (flat, paraboloid, sphere, radial-quartic, square-quartic, flat-punch, height-map, self-affine)"),
+        other => return invalid!(format!("{key}.kind"), "unknown profile \"{other}\" (flat, paraboloid, sphere, radial-quartic, square-quartic, flat-punch, height-map, self-affine)"),
     })
 }
 
@@ -425,16 +427,18 @@ fn profile(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
 fn rough(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
     let key = format!("contact.profile (kind \"{}\")", p.kind);
     if p.c.is_some() || p.radius.is_some() {
-        return invalid!("{key}: c and radius belong to a smooth profile; give it as base = {{ kind = \"sphere\", radius = ... }}");
+        return invalid!(&key, "c and radius belong to a smooth profile; give it as base = {{ kind = \"sphere\", radius = ... }}");
     }
     let base = match &p.base {
         Some(b) if b.kind == "height-map" || b.kind == "self-affine" => {
-            return invalid!("{key}: base must be a smooth profile")
+            return invalid!(&key, "base must be a smooth profile")
         }
         Some(b) => profile(b, dir).map_err(|e| e.context("contact.profile.base"))?,
         None => Profile::Flat,
     };
-    let Some(spacing) = p.spacing else { return invalid!("{key} needs spacing = [hx, hy] (m)") };
+    let Some(spacing) = p.spacing else {
+        return invalid!(format!("{key}.spacing"), "{key} needs spacing = [hx, hy] (m)");
+    };
     let origin = p.origin.unwrap_or([0.0, 0.0]);
     let map = if p.kind == "height-map" {
         if [
@@ -449,27 +453,37 @@ fn rough(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
         .iter()
         .any(|k| *k)
         {
-            return invalid!("{key}: hurst, rms-height, rms-slope, q-low, q-high, seed and samples belong to kind = \"self-affine\"");
+            return invalid!(&key, "hurst, rms-height, rms-slope, q-low, q-high, seed and samples belong to kind = \"self-affine\"");
         }
         let Some(file) = &p.file else {
-            return invalid!("{key} needs file = \"heights.csv\" (or .npy)");
+            return invalid!(format!("{key}.file"), "{key} needs file = \"heights.csv\" (or .npy)");
         };
         HeightMap::read(&dir.join(file), origin, spacing).map_err(|e| e.context(&key))?
     } else {
         if p.file.is_some() {
-            return invalid!("{key}: file belongs to kind = \"height-map\"");
+            return invalid!(&key, "file belongs to kind = \"height-map\"");
         }
         let need = |v: Option<f64>, name: &str| {
-            v.ok_or_else(|| Error::InvalidInput(format!("{key} needs {name}")))
+            v.ok_or_else(|| Error::invalid(format!("{key}.{name}"), format!("{key} needs {name}")))
         };
         let rms = match (p.rms_height, p.rms_slope) {
             (Some(h), None) => Rms::Height(h),
             (None, Some(s)) => Rms::Slope(s),
-            _ => return invalid!("{key} needs rms-height or rms-slope (one of them)"),
+            _ => {
+                return invalid!(
+                    format!("{key}.rms-height"),
+                    "{key} needs rms-height or rms-slope (one of them)"
+                )
+            }
         };
-        let Some(samples) = p.samples else { return invalid!("{key} needs samples = [nx, ny]") };
+        let Some(samples) = p.samples else {
+            return invalid!(format!("{key}.samples"), "{key} needs samples = [nx, ny]");
+        };
         let Some(seed) = p.seed else {
-            return invalid!("{key} needs seed (the same seed gives the same surface)");
+            return invalid!(
+                format!("{key}.seed"),
+                "{key} needs seed (the same seed gives the same surface)"
+            );
         };
         let s = SelfAffine {
             hurst: need(p.hurst, "hurst")?,
@@ -495,11 +509,12 @@ fn segment(s: &SegmentSpec, names: &[String], key: &str) -> Result<Segment> {
         "ramp" => {
             if s.repeat.is_some() || s.ramps.is_some() {
                 return invalid!(
-                    "{key}: a ramp takes no repeat or ramps (those belong to kind = \"cycles\")"
+                    &key,
+                    "a ramp takes no repeat or ramps (those belong to kind = \"cycles\")"
                 );
             }
             let Some(increments) = s.increments else {
-                return invalid!("{key}: a ramp needs increments");
+                return invalid!(&key, "a ramp needs increments");
             };
             let r = RampSpec {
                 increments,
@@ -515,11 +530,12 @@ fn segment(s: &SegmentSpec, names: &[String], key: &str) -> Result<Segment> {
         "cycles" => {
             if has_ramp_keys {
                 return invalid!(
-                    "{key}: cycles take repeat and ramps; increments and targets go in each ramp"
+                    &key,
+                    "cycles take repeat and ramps; increments and targets go in each ramp"
                 );
             }
             let (Some(repeat), Some(ramps)) = (s.repeat, &s.ramps) else {
-                return invalid!("{key}: cycles need repeat and ramps");
+                return invalid!(&key, "cycles need repeat and ramps");
             };
             let ramps = ramps
                 .iter()
@@ -528,7 +544,7 @@ fn segment(s: &SegmentSpec, names: &[String], key: &str) -> Result<Segment> {
                 .collect::<Result<_>>()?;
             Ok(Segment::Cycles { repeat, ramps })
         }
-        other => invalid!("{key}.kind: unknown segment \"{other}\" (ramp, cycles)"),
+        other => invalid!(format!("{key}.kind"), "unknown segment \"{other}\" (ramp, cycles)"),
     }
 }
 
@@ -538,7 +554,10 @@ fn ramp(r: &RampSpec, names: &[String], key: &str) -> Result<Ramp> {
         .iter()
         .map(|(name, a)| match names.iter().position(|n| n == name) {
             Some(i) => Ok((i, *a)),
-            None => invalid!("{key}.loads: no load pattern named \"{name}\" (defined: {names:?})"),
+            None => invalid!(
+                format!("{key}.loads"),
+                "no load pattern named \"{name}\" (defined: {names:?})"
+            ),
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(Ramp {
@@ -560,20 +579,21 @@ fn fe_body(
     profile: Profile,
 ) -> Result<(BodyModel, ContactSurface, Vec<LoadPattern>)> {
     let Some(m) = &b.mesh else {
-        return invalid!("body.mesh: a finite-element body needs mesh.x, mesh.y and mesh.z");
+        return invalid!("body.mesh", "a finite-element body needs mesh.x, mesh.y and mesh.z");
     };
     if !b.symmetry.is_empty() || c.elements.is_some() || b.compliance.is_some() {
-        return invalid!("body.symmetry, body.compliance and contact.elements belong to model = \"half-space\"; an FE body takes supports and its mesh's node lines");
+        return invalid!("body.model", "body.symmetry, body.compliance and contact.elements belong to model = \"half-space\"; an FE body takes supports and its mesh's node lines");
     }
     let count = |a: &AxisSpec, key: &str| {
         a.segments
             .iter()
             .try_fold(0usize, |n, s| n.checked_add(s.elements))
-            .ok_or_else(|| Error::InvalidInput(format!("{key}: the element counts overflow")))
+            .ok_or_else(|| Error::invalid(key, "the element counts overflow"))
     };
     let elements =
         [count(&m.x, "body.mesh.x")?, count(&m.y, "body.mesh.y")?, count(&m.z, "body.mesh.z")?];
     crate::sizes::require(
+        "body.mesh",
         &format!("body.mesh of {} x {} x {} elements", elements[0], elements[1], elements[2]),
         crate::mesh::assembly_bytes(elements)?,
     )?;
@@ -592,7 +612,9 @@ fn fe_body(
             match s.kind.as_str() {
                 "fixed" => Ok(Support::Fixed(f)),
                 "symmetry" => Ok(Support::Symmetry(f)),
-                other => invalid!("{key}.kind: unknown support \"{other}\" (fixed, symmetry)"),
+                other => {
+                    invalid!(format!("{key}.kind"), "unknown support \"{other}\" (fixed, symmetry)")
+                }
             }
         })
         .collect::<Result<Vec<_>>>()?;
@@ -603,19 +625,23 @@ fn fe_body(
         .iter()
         .position(|s| matches!(s, Support::Fixed(f) | Support::Symmetry(f) if *f == contact_face))
     {
-        return invalid!("contact.face = \"{}\" carries body.supports[{k}]: its nodes cannot move towards the foundation", c.face.as_deref().unwrap_or("zmax"));
+        return invalid!(
+            "contact.face",
+            "\"{}\" carries body.supports[{k}]: its nodes cannot move towards the foundation",
+            c.face.as_deref().unwrap_or("zmax")
+        );
     }
     let surface = ContactSurface::on_face(&body.mesh, contact_face, c.region, profile)
-        .map_err(|e| Error::InvalidInput(format!("contact: {e}")))?;
+        .map_err(|e| e.context("contact"))?;
     held_by_contact(&body, &surface)?;
     let mut patterns = Vec::new();
     for (k, l) in b.loads.iter().enumerate() {
         let key = format!("body.loads[{k}] \"{}\"", l.name);
         if patterns.iter().any(|p: &LoadPattern| p.name == l.name) {
-            return invalid!("{key}: a load pattern of that name already exists");
+            return invalid!(&key, "a load pattern of that name already exists");
         }
         if l.faces.is_empty() {
-            return invalid!("{key}.faces: needs at least one face");
+            return invalid!(format!("{key}.faces"), "needs at least one face");
         }
         let mut force = vec![0.0; body.n_free];
         for name in &l.faces {
@@ -627,11 +653,9 @@ fn fe_body(
                     t
                 }
                 (None, Some(t)) => t,
-                _ => return invalid!("{key}: give pressure or traction (exactly one)"),
+                _ => return invalid!(&key, "give pressure or traction (exactly one)"),
             };
-            let part = body
-                .traction_load(f, l.region, t)
-                .map_err(|e| Error::InvalidInput(format!("{key}: {e}")))?;
+            let part = body.traction_load(f, l.region, t).map_err(|e| e.context(&key))?;
             force.iter_mut().zip(part).for_each(|(a, b)| *a += b);
         }
         patterns.push(LoadPattern { name: l.name.clone(), force });
@@ -672,7 +696,8 @@ fn held_by_contact(body: &Body, surface: &ContactSurface) -> Result<()> {
     let free = eig.eigenvalues.iter().filter(|v| **v <= 1e-10 * scale).count();
     if free > 0 {
         return invalid!(
-            "body.supports: the supports leave {m} rigid-body mode(s), and {free} of them move no contact node towards the foundation (a translation or rotation in the contact plane): \
+            "body.supports",
+            "the supports leave {m} rigid-body mode(s), and {free} of them move no contact node towards the foundation (a translation or rotation in the contact plane): \
              the contact cannot hold them; add supports (e.g. symmetry planes) that fix them"
         );
     }
@@ -701,10 +726,10 @@ fn symmetric(
     let [sa, ta] = face(contact_face, "contact.face")?.plane_axes();
     for (a, x0) in model.symmetry_axes() {
         if !profile.is_even() {
-            return invalid!("contact.profile is rough, not symmetric about the symmetry plane {} = {x0}: model the whole surface", ["x", "y", "z"][a]);
+            return invalid!("contact.profile", "contact.profile is rough, not symmetric about the symmetry plane {} = {x0}: model the whole surface", ["x", "y", "z"][a]);
         }
         if *profile != Profile::Flat && (a == sa || a == ta) && x0 != 0.0 {
-            return invalid!("contact.profile is even about {name} = 0, not about the symmetry plane {name} = {x0}", name = ["x", "y", "z"][a]);
+            return invalid!("contact.profile", "contact.profile is even about {name} = 0, not about the symmetry plane {name} = {x0}", name = ["x", "y", "z"][a]);
         }
     }
     Ok(())
@@ -719,14 +744,15 @@ fn half_space(
     profile: Profile,
 ) -> Result<(BodyModel, ContactSurface, Vec<LoadPattern>)> {
     if b.mesh.is_some() || !b.supports.is_empty() || !b.loads.is_empty() {
-        return invalid!("body.model = \"half-space\" takes no mesh, supports or loads (drive it with the foundation; symmetry planes go in body.symmetry)");
+        return invalid!("body.model", "body.model = \"half-space\" takes no mesh, supports or loads (drive it with the foundation; symmetry planes go in body.symmetry)");
     }
     if c.face.as_deref().is_some_and(|f| f != "zmax") {
-        return invalid!("contact.face: a half-space's surface is z = 0 (\"zmax\")");
+        return invalid!("contact.face", "a half-space's surface is z = 0 (\"zmax\")");
     }
     let Some(elements) = c.elements else {
         return invalid!(
-            "contact.elements: a half-space needs the grid of its patch, e.g. [10, 10]"
+            "contact.elements",
+            "a half-space needs the grid of its patch, e.g. [10, 10]"
         );
     };
     crate::sizes::product(
@@ -741,7 +767,8 @@ fn half_space(
         "periodic" => crate::halfspace::Choice::Periodic,
         other => {
             return invalid!(
-                "body.compliance: unknown choice \"{other}\" (auto, dense, fft, periodic)"
+                "body.compliance",
+                "unknown choice \"{other}\" (auto, dense, fft, periodic)"
             )
         }
     };
@@ -750,13 +777,14 @@ fn half_space(
         match name.as_str() {
             "xmin" => symmetry[0] = true,
             "ymin" => symmetry[1] = true,
-            other => return invalid!("body.symmetry[{k}]: \"{other}\" is not a symmetry plane of a half-space (xmin = the plane x = 0, ymin = y = 0)"),
+            other => return invalid!(format!("body.symmetry[{k}]"), "\"{other}\" is not a symmetry plane of a half-space (xmin = the plane x = 0, ymin = y = 0)"),
         }
     }
     for a in 0..2 {
         if symmetry[a] && c.region[a][0] != 0.0 {
             return invalid!(
-                "contact.region: with the symmetry plane {} = 0 the patch must start at 0, got {}",
+                "contact.region",
+                "with the symmetry plane {} = 0 the patch must start at 0, got {}",
                 ["x", "y"][a],
                 c.region[a][0]
             );
@@ -765,7 +793,10 @@ fn half_space(
     let surface = if compliance == crate::halfspace::Choice::Periodic {
         // One period: contact.elements nodes per axis, the far end the first node's image.
         if symmetry.contains(&true) {
-            return invalid!("body.symmetry: a periodic half-space (body.compliance = \"periodic\") takes no symmetry planes");
+            return invalid!(
+                "body.symmetry",
+                "a periodic half-space (body.compliance = \"periodic\") takes no symmetry planes"
+            );
         }
         ContactSurface::periodic(c.region, elements, profile)
     } else {
@@ -794,8 +825,8 @@ impl Scene {
             .map_err(|e| Error::io(path, e))?;
         if text.len() as u64 > Self::MAX_FILE_BYTES {
             return invalid!(
-                "{}: a scene file is at most {} bytes (this one is larger)",
                 path.display(),
+                "a scene file is at most {} bytes (this one is larger)",
                 Self::MAX_FILE_BYTES
             );
         }
@@ -806,7 +837,7 @@ impl Scene {
     pub fn load(path: &Path) -> Result<(Scene, String)> {
         let text = Scene::read(path)?;
         let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let scene = Scene::parse_in(&text, dir).map_err(|e| e.context(path.display()))?;
+        let scene = Scene::parse_in(&text, dir).map_err(|e| e.in_file(path))?;
         Ok((scene, text))
     }
 
@@ -819,7 +850,7 @@ impl Scene {
     /// `parse`, with the files a scene names relative to `dir` (the scene file's folder).
     pub fn parse_in(text: &str, dir: &Path) -> Result<Scene> {
         let mut file: SceneFile =
-            toml::from_str(text).map_err(|e| Error::InvalidInput(format!("scene file: {e}")))?;
+            toml::from_str(text).map_err(|e| Error::invalid("", format!("scene file: {e}")))?;
         file.dir = dir.to_path_buf();
         Scene::build(file)
     }
@@ -842,30 +873,29 @@ impl Scene {
     pub fn build(file: SceneFile) -> Result<Scene> {
         let b = &file.body;
         let c = &file.contact;
-        let material = Material::new(b.young, b.poisson)
-            .map_err(|e| Error::InvalidInput(format!("body: {e}")))?;
+        let material = Material::new(b.young, b.poisson).map_err(|e| e.context("body"))?;
         let profile = profile(&c.profile, &file.dir)?;
         let (body, surface, patterns) = match b.model.as_deref().unwrap_or("fe") {
             "fe" => fe_body(b, c, material, profile.clone())?,
             "half-space" => half_space(b, c, material, profile.clone())?,
-            other => return invalid!("body.model: unknown model \"{other}\" (fe, half-space)"),
+            other => return invalid!("body.model", "unknown model \"{other}\" (fe, half-space)"),
         };
         let tribology = Tribology { mu: c.mu, wear: c.wear };
-        tribology.validate().map_err(|e| e.context("contact (keys contact.mu, contact.wear)"))?;
+        tribology.validate().map_err(|e| e.context("contact"))?;
         let mut options = SolverOptions::default();
         let s = &file.solver;
         if let Some(p) = s.penalty {
             options.penalty = match (p.per_weight, p.scale_free) {
                 (Some(c), None) => Penalty::PerWeight(c),
                 (None, Some(r)) => Penalty::ScaleFree(r),
-                _ => return invalid!("solver.penalty: give one of per-weight and scale-free"),
+                _ => return invalid!("solver.penalty", "give one of per-weight and scale-free"),
             };
         }
         if let Some(t) = s.tolerance {
             options.newton.tolerance = match (t.relative, t.paper_theta) {
                 (Some(v), None) => Tolerance::Relative(v),
                 (None, Some(v)) => Tolerance::PaperTheta(v),
-                _ => return invalid!("solver.tolerance: give one of relative and paper-theta"),
+                _ => return invalid!("solver.tolerance", "give one of relative and paper-theta"),
             };
         }
         if let Some(n) = s.max_iterations {
@@ -883,7 +913,8 @@ impl Scene {
             Some("interpolated") => crate::stepping::Entry::Interpolated,
             Some(other) => {
                 return invalid!(
-                    "solver.contact-entry: unknown value \"{other}\" (increment, interpolated)"
+                    "solver.contact-entry",
+                    "unknown value \"{other}\" (increment, interpolated)"
                 )
             }
         };
@@ -892,7 +923,8 @@ impl Scene {
             Some("trapezoidal") => crate::stepping::WearRule::Trapezoidal,
             Some(other) => {
                 return invalid!(
-                    "solver.wear-rule: unknown value \"{other}\" (implicit, trapezoidal)"
+                    "solver.wear-rule",
+                    "unknown value \"{other}\" (implicit, trapezoidal)"
                 )
             }
         };
@@ -900,14 +932,12 @@ impl Scene {
             None | Some("warn") => EdgePolicy::Warn,
             Some("error") => EdgePolicy::Refuse,
             Some(other) => {
-                return invalid!("contact.edge: unknown value \"{other}\" (warn, error)")
+                return invalid!("contact.edge", "unknown value \"{other}\" (warn, error)")
             }
         };
-        options.validate().map_err(|e| {
-            e.context("solver (keys solver.penalty, solver.tolerance, solver.max-iterations)")
-        })?;
+        options.validate().map_err(|e| e.context("solver"))?;
         if file.output.every == 0 {
-            return invalid!("output.every must be >= 1");
+            return invalid!("output.every", "output.every must be >= 1");
         }
         let names: Vec<String> = patterns.iter().map(|p| p.name.clone()).collect();
         let segments = file
@@ -931,11 +961,15 @@ impl Scene {
         match (file.output.plot_ramp, ramps_per_cycle) {
             (Some(_), None) => {
                 return invalid!(
-                    "output.plot-ramp picks a ramp of each cycle, and the program has no cycles"
+                    "output.plot-ramp",
+                    "it picks a ramp of each cycle, and the program has no cycles"
                 )
             }
             (Some(r), Some(n)) if r == 0 || r > n => {
-                return invalid!("output.plot-ramp = {r}: the program's cycles have ramps 1 to {n}")
+                return invalid!(
+                    "output.plot-ramp",
+                    "{r} is not a ramp of a cycle: the program's cycles have ramps 1 to {n}"
+                )
             }
             _ => {}
         }
@@ -949,7 +983,7 @@ impl Scene {
                     .into_iter()
                     .chain(seg.ramps.iter().flatten().filter_map(|r| r.indentation));
                 if let Some(d) = targets.into_iter().find(|d| d.abs() >= thickness) {
-                    return invalid!("program[{k}]: indentation {d} m is not smaller than the body's thickness {thickness} m along the contact normal");
+                    return invalid!(format!("program[{k}].indentation"), "{d} m is not smaller than the body's thickness {thickness} m along the contact normal");
                 }
             }
         }
@@ -957,6 +991,7 @@ impl Scene {
         let model = Model { body, surface, patterns, counter, full_fields: file.output.body };
         symmetric(&model, &program, &profile, c.face.as_deref().unwrap_or("zmax"))?;
         crate::sizes::require(
+            "body",
             "the condensed model (K, its factor and W, estimated)",
             model.memory_estimate(),
         )?;
@@ -1052,24 +1087,24 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
     #[test]
     fn scenes_that_cannot_run_are_refused_with_the_key() {
         let cases = [
-            (MINIMAL.replace("kind = \"sphere\", radius = 100.0", "kind = \"paraboloid\", c = -0.005"), "contact.profile.c = -0.005 must be >= 0"),
-            (MINIMAL.replace("kind = \"sphere\", radius = 100.0", "kind = \"square-quartic\", c = -1.0"), "contact.profile.c = -1 must be >= 0"),
-            (MINIMAL.replace("region = [[0.0, 0.1], [0.0, 0.1]]", "region = [[0.1, 0.0], [0.0, 0.1]]"), "empty or inverted"),
-            (MINIMAL.replace("face = \"zmin\", kind = \"fixed\"", "face = \"zmax\", kind = \"fixed\""), "contact.face = \"zmax\" carries body.supports[0]"),
+            (MINIMAL.replace("kind = \"sphere\", radius = 100.0", "kind = \"paraboloid\", c = -0.005"), "contact.profile.c"),
+            (MINIMAL.replace("kind = \"sphere\", radius = 100.0", "kind = \"square-quartic\", c = -1.0"), "contact.profile.c"),
+            (MINIMAL.replace("region = [[0.0, 0.1], [0.0, 0.1]]", "region = [[0.1, 0.0], [0.0, 0.1]]"), "contact.region"),
+            (MINIMAL.replace("face = \"zmin\", kind = \"fixed\"", "face = \"zmax\", kind = \"fixed\""), "contact.face"),
             // No supports: translations along x, y and the rotation about z move no node
             // towards the foundation.
-            (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = []"), "6 rigid-body mode(s), and 3 of them move no contact node"),
-            (MINIMAL.replace("indentation = 1e-5", "indentation = 0.2"), "program[0]: indentation 0.2 m is not smaller than the body's thickness 0.1 m"),
-            (format!("{MINIMAL}[output]\nplot-ramp = 3\n"), "output.plot-ramp = 3: the program's cycles have ramps 1 to 2"),
-            (format!("{MINIMAL}[output]\nplot-ramp = 0\n"), "output.plot-ramp = 0"),
+            (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = []"), "body.supports"),
+            (MINIMAL.replace("indentation = 1e-5", "indentation = 0.2"), "program[0].indentation"),
+            (format!("{MINIMAL}[output]\nplot-ramp = 3\n"), "output.plot-ramp"),
+            (format!("{MINIMAL}[output]\nplot-ramp = 0\n"), "output.plot-ramp"),
             // Tangential fretting along x with a symmetry plane x = 0.
-            (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"zmin\", kind = \"fixed\" }, { face = \"xmin\", kind = \"symmetry\" }]"), "program[1]: the tangential displacement [0.000001, 0] m moves the foundation across the symmetry plane x = 0"),
+            (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"zmin\", kind = \"fixed\" }, { face = \"xmin\", kind = \"symmetry\" }]"), "program[1].tangential"),
             // A symmetry plane x = 0.1 (xmax) with the sphere centred at x = 0.
-            (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"zmin\", kind = \"fixed\" }, { face = \"xmax\", kind = \"symmetry\" }]").replace("tangential = [1e-6, 0.0]", "tangential = [0.0, 1e-6]").replace("tangential = [-1e-6, 0.0]", "tangential = [0.0, -1e-6]"), "contact.profile is even about x = 0, not about the symmetry plane x = 0.1"),
+            (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"zmin\", kind = \"fixed\" }, { face = \"xmax\", kind = \"symmetry\" }]").replace("tangential = [1e-6, 0.0]", "tangential = [0.0, 1e-6]").replace("tangential = [-1e-6, 0.0]", "tangential = [0.0, -1e-6]"), "contact.profile"),
         ];
-        for (text, want) in cases {
-            let e = error_of(&text);
-            assert!(e.contains(want), "want \"{want}\", got: {e}");
+        for (text, key) in cases {
+            let e = Scene::parse(&text).unwrap_err();
+            assert_eq!(e.key(), Some(key), "{e}");
         }
         // Supports that leave only the translation along the normal (the paper's block):
         // the contact holds it.
@@ -1165,18 +1200,16 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         let steel =
             Scene::parse(&with("model = \"half-space\"\nyoung = 210e9\npoisson = 0.3")).unwrap();
         assert_eq!(steel.model.counter, Some(Material::new(210e9, 0.3).unwrap()));
-        for (spec, word) in [
-            ("model = \"half-space\"\nyoung = 210e9", "needs young (Pa) and poisson"),
-            (
-                "model = \"half-space\"\nyoung = -1.0\npoisson = 0.3",
-                "counter-body: Young's modulus",
-            ),
-            ("model = \"rigid\"\nyoung = 1e9", "takes no young or poisson"),
-            ("model = \"fe\"", "unknown model \"fe\""),
-            ("model = \"rigid\"\ncolour = 1", "unknown field `colour`"),
+        for (spec, key) in [
+            ("model = \"half-space\"\nyoung = 210e9", Some("counter-body")),
+            ("model = \"half-space\"\nyoung = -1.0\npoisson = 0.3", Some("counter-body.young")),
+            ("model = \"rigid\"\nyoung = 1e9", Some("counter-body")),
+            ("model = \"fe\"", Some("counter-body.model")),
+            // A TOML error names its line, not a key.
+            ("model = \"rigid\"\ncolour = 1", None),
         ] {
-            let e = error_of(&with(spec));
-            assert!(e.contains(word), "{spec}: {e}");
+            let e = Scene::parse(&with(spec)).unwrap_err();
+            assert_eq!(e.key(), key, "{spec}: {e}");
         }
     }
 

@@ -7,7 +7,7 @@ use crate::error::{invalid, Result};
 pub fn product(what: &str, a: usize, b: usize) -> Result<usize> {
     match a.checked_mul(b) {
         Some(x) => Ok(x),
-        None => invalid!("{what}: {a} x {b} overflows"),
+        None => invalid!(&what, "{a} x {b} overflows"),
     }
 }
 
@@ -54,11 +54,13 @@ pub(crate) fn zeros(len: usize) -> Vec<f64> {
     v
 }
 
-/// Refuses an allocation of `bytes` for `what` that cannot fit in memory.
-pub fn require(what: &str, bytes: u64) -> Result<()> {
+/// Refuses an allocation of `bytes` for `what` that cannot fit in memory; `key` names
+/// the input that sets its size.
+pub fn require(key: &str, what: &str, bytes: u64) -> Result<()> {
     let free = available_memory();
     if bytes > free {
         return invalid!(
+            key,
             "{what} would take {} of memory, this machine has {} available",
             human(bytes),
             human(free)
@@ -92,8 +94,8 @@ mod tests {
         assert!(product("x", usize::MAX, 2).unwrap_err().to_string().contains("overflows"));
         assert_eq!(product("x", 3, 4).unwrap(), 12);
         assert!(dense_bytes("W", 1 << 40).is_err());
-        assert!(require("W", u64::MAX - 1).is_err() || available_memory() == u64::MAX);
-        assert!(require("a few bytes", 16).is_ok());
+        assert!(require("n", "W", u64::MAX - 1).is_err() || available_memory() == u64::MAX);
+        assert!(require("n", "a few bytes", 16).is_ok());
         assert_eq!(human(1_500_000_000), "1.5 GB");
     }
 }

@@ -191,11 +191,11 @@ impl State {
         };
         let wear = r.f64s("wear", n_nodes)?;
         if let Some(i) = wear.iter().position(|w| *w < 0.0) {
-            return invalid!("checkpoint: wear gap of node {i} is negative ({})", wear[i]);
+            return invalid!("checkpoint", "wear gap of node {i} is negative ({})", wear[i]);
         }
         let slip_path = r.f64s("slip path", n_nodes)?;
         if let Some(i) = slip_path.iter().position(|w| *w < 0.0) {
-            return invalid!("checkpoint: slip path of node {i} is negative ({})", slip_path[i]);
+            return invalid!("checkpoint", "slip path of node {i} is negative ({})", slip_path[i]);
         }
         let pairs = |v: Vec<f64>| v.chunks(2).map(|c| [c[0], c[1]]).collect::<Vec<_>>();
         let slip_ref = pairs(r.f64s("slip reference", 2 * n_nodes)?);
@@ -205,7 +205,7 @@ impl State {
                 0 => Ok(Status::Open),
                 1 => Ok(Status::Stick),
                 2 => Ok(Status::Slip),
-                x => invalid!("checkpoint: node {i} has an unknown contact status {x}"),
+                x => invalid!("checkpoint", "node {i} has an unknown contact status {x}"),
             })
             .collect::<Result<Vec<_>>>()?;
         Ok(State {

@@ -53,7 +53,7 @@ impl Profile {
             1 => Ok(Profile::Paraboloid { c: 5e-3 }),
             2 => Ok(Profile::RadialQuartic { c: 0.75 }),
             3 => Ok(Profile::SquareQuartic { c: 0.75 }),
-            _ => invalid!("the paper has punches 1, 2 and 3, not {number}"),
+            _ => invalid!("punch", "the paper has punches 1, 2 and 3, not {number}"),
         }
     }
 }
@@ -103,17 +103,17 @@ impl ContactSurface {
             let (lo, hi) = (coords[0], *coords.last().unwrap());
             let tol = 1e-9 * (hi - lo);
             if !(r[0] < r[1]) {
-                return invalid!("contact region [{}, {}] along axis {} is empty or inverted: the lower bound must be below the upper", r[0], r[1], ["x", "y", "z"][axis]);
+                return invalid!("region", "contact region [{}, {}] along axis {} is empty or inverted: the lower bound must be below the upper", r[0], r[1], ["x", "y", "z"][axis]);
             }
             if r[0] < lo - tol || r[1] > hi + tol {
-                return invalid!(
-                    "contact region [{}, {}] along axis {} lies outside face {face:?}, which spans [{lo}, {hi}]",
+                return invalid!("region", "contact region [{}, {}] along axis {} lies outside face {face:?}, which spans [{lo}, {hi}]",
                     r[0], r[1], ["x", "y", "z"][axis]
                 );
             }
             for end in r {
                 if !coords.iter().any(|c| (c - end).abs() <= tol) {
                     return invalid!(
+                        "region",
                         "contact region edge {end} along axis {} is not on a node line of the mesh",
                         ["x", "y", "z"][axis]
                     );
@@ -148,7 +148,7 @@ impl ContactSurface {
             let hi =
                 [mesh.axes[sa][*idx[0].last().unwrap()], mesh.axes[ta][*idx[1].last().unwrap()]];
             if !map.covers(lo[0], lo[1]) || !map.covers(hi[0], hi[1]) {
-                return invalid!("the height map spans {:?} (s, t), the contact patch {:?} to {:?}: it must cover the patch", map.extent(), lo, hi);
+                return invalid!("height-map", "the height map spans {:?} (s, t), the contact patch {:?} to {:?}: it must cover the patch", map.extent(), lo, hi);
             }
         }
         let (ws, wt) = (trapezoid(sa, &idx[0]), trapezoid(ta, &idx[1]));
@@ -201,7 +201,7 @@ impl ContactSurface {
         if elements.contains(&0)
             || region.iter().any(|r| !(r[0] < r[1]) || !r[0].is_finite() || !r[1].is_finite())
         {
-            return invalid!("half-space patch: region = {region:?} needs increasing finite bounds and elements = {elements:?} at least 1 per axis");
+            return invalid!("region", "half-space patch: region = {region:?} needs increasing finite bounds and elements = {elements:?} at least 1 per axis");
         }
         let mesh = BoxMesh::new(
             crate::mesh::uniform(region[0][0], region[0][1], elements[0]),
@@ -225,7 +225,7 @@ impl ContactSurface {
         if elements.iter().any(|&e| e < 2)
             || region.iter().any(|r| !(r[0] < r[1]) || !r[0].is_finite() || !r[1].is_finite())
         {
-            return invalid!("a periodic patch needs increasing finite bounds and >= 2 nodes per axis, got {region:?}, {elements:?}");
+            return invalid!("region", "a periodic patch needs increasing finite bounds and >= 2 nodes per axis, got {region:?}, {elements:?}");
         }
         let h = [0, 1].map(|a| (region[a][1] - region[a][0]) / elements[a] as f64);
         let inner = [0, 1].map(|a| [region[a][0], region[a][0] + (elements[a] - 1) as f64 * h[a]]);
@@ -304,15 +304,17 @@ impl FacetGeometry {
         let n = xyz.len();
         if n == 0 || facets.is_empty() {
             return invalid!(
+                "facets",
                 "a facet surface needs nodes and facets, got {n} nodes and {} facets",
                 facets.len()
             );
         }
         for (i, x) in xyz.iter().enumerate() {
             if x.iter().any(|c| !c.is_finite()) {
-                return Err(crate::error::Error::NonFinite(format!(
-                    "coordinates of surface node {i}: {x:?}"
-                )));
+                return Err(crate::error::Error::NonFinite {
+                    key: format!("nodes[{i}]"),
+                    value: x.iter().copied().find(|c| !c.is_finite()).unwrap_or(f64::NAN),
+                });
             }
         }
         let mut weights = vec![0.0; n];
@@ -320,10 +322,13 @@ impl FacetGeometry {
         for (f, facet) in facets.iter().enumerate() {
             let ids = facet.nodes();
             if let Some(&bad) = ids.iter().find(|&&i| i >= n) {
-                return invalid!("facet {f}: node index {bad} out of range for {n} surface nodes");
+                return invalid!(
+                    format!("facets[{f}]"),
+                    "facet {f}: node index {bad} out of range for {n} surface nodes"
+                );
             }
             if (1..ids.len()).any(|a| ids[..a].contains(&ids[a])) {
-                return invalid!("facet {f} names a node twice: {ids:?}");
+                return invalid!(format!("facets[{f}]"), "facet {f} names a node twice: {ids:?}");
             }
             let mut add = |i: usize, w: f64, v: [f64; 3]| {
                 weights[i] += w;
@@ -364,6 +369,7 @@ impl FacetGeometry {
             }
             if !(dot(area, area) > 0.0) {
                 return invalid!(
+                    format!("facets[{f}]"),
                     "facet {f} ({ids:?}) has no area: its nodes are collinear or coincide"
                 );
             }
@@ -379,13 +385,16 @@ impl FacetGeometry {
         for (p, plane) in planes.iter().enumerate() {
             match unit(plane.normal) {
                 Some(u) if plane.offset.is_finite() => plane_normals.push((u, plane.offset / dot(plane.normal, plane.normal).sqrt())),
-                _ => return invalid!("symmetry plane {p}: normal {:?} and offset {} must be finite with a non-zero normal", plane.normal, plane.offset),
+                _ => return invalid!(format!("symmetry[{p}]"), "symmetry plane {p}: normal {:?} and offset {} must be finite with a non-zero normal", plane.normal, plane.offset),
             }
         }
         let mut frames = Vec::with_capacity(n);
         for i in 0..n {
             if weights[i] == 0.0 {
-                return invalid!("surface node {i} belongs to no facet: it would carry no area");
+                return invalid!(
+                    format!("nodes[{i}]"),
+                    "surface node {i} belongs to no facet: it would carry no area"
+                );
             }
             // The normal within every symmetry plane through the node (Gram-Schmidt on the
             // planes' normals, then their complement).
@@ -410,7 +419,7 @@ impl FacetGeometry {
             }
             // |n dA| summed is the weight: a normal much shorter has cancelled.
             let Some(nrm) = unit(m).filter(|_| dot(m, m).sqrt() > 1e-6 * weights[i]) else {
-                return invalid!("surface node {i}: its facets' normals cancel (or lie across its symmetry planes), so it has no normal; are the facets oriented alike?");
+                return invalid!(format!("nodes[{i}]"), "surface node {i}: its facets' normals cancel (or lie across its symmetry planes), so it has no normal; are the facets oriented alike?");
             };
             let k = (0..3).min_by(|&a, &b| nrm[a].abs().total_cmp(&nrm[b].abs())).unwrap();
             let mut t = [0.0; 3];
@@ -689,23 +698,23 @@ mod tests {
     #[test]
     fn facet_surfaces_refuse_bad_input() {
         let (xyz, facets) = quad_grid(3, 3, |i, j| [i as f64, j as f64, 0.0]);
-        let msg = |xyz: &[[f64; 3]], f: &[Facet], p: &[Plane]| {
-            FacetGeometry::new(xyz, f, p).unwrap_err().to_string()
+        let key = |xyz: &[[f64; 3]], f: &[Facet], p: &[Plane]| {
+            let e = FacetGeometry::new(xyz, f, p).unwrap_err();
+            e.key().map(str::to_owned).unwrap_or_else(|| panic!("no key: {e}"))
         };
-        assert!(msg(&xyz, &[Facet::Quad([0, 1, 4, 9])], &[]).contains("node index 9 out of range"));
-        assert!(msg(&xyz, &[Facet::Triangle([0, 1, 1])], &[]).contains("names a node twice"));
-        assert!(msg(&xyz, &[Facet::Triangle([0, 1, 2])], &[]).contains("has no area"));
-        assert!(msg(&xyz, &facets[..1], &[]).contains("node 2 belongs to no facet"));
+        assert_eq!(key(&xyz, &[Facet::Quad([0, 1, 4, 9])], &[]), "facets[0]");
+        assert_eq!(key(&xyz, &[Facet::Triangle([0, 1, 1])], &[]), "facets[0]");
+        assert_eq!(key(&xyz, &[Facet::Triangle([0, 1, 2])], &[]), "facets[0]");
+        assert_eq!(key(&xyz, &facets[..1], &[]), "nodes[2]");
         let mut flipped = facets.clone();
         flipped[1] = Facet::Quad([2, 1, 4, 5]);
-        assert!(msg(&xyz, &flipped, &[]).contains("oriented alike"));
+        assert!(key(&xyz, &flipped, &[]).starts_with("nodes["));
         let mut nan = xyz.clone();
         nan[3][1] = f64::NAN;
-        assert!(msg(&nan, &facets, &[]).contains("coordinates of surface node 3"));
-        assert!(msg(&xyz, &facets, &[Plane { normal: [0.0; 3], offset: 0.0 }])
-            .contains("symmetry plane 0"));
+        assert_eq!(key(&nan, &facets, &[]), "nodes[3]");
+        assert_eq!(key(&xyz, &facets, &[Plane { normal: [0.0; 3], offset: 0.0 }]), "symmetry[0]");
         // A flat patch with its normal across a symmetry plane through it has no normal.
-        assert!(msg(&xyz, &facets, &[Plane { normal: [0.0, 0.0, 1.0], offset: 0.0 }])
-            .contains("no normal"));
+        let across = [Plane { normal: [0.0, 0.0, 1.0], offset: 0.0 }];
+        assert!(key(&xyz, &facets, &across).starts_with("nodes["));
     }
 }

@@ -123,7 +123,7 @@ fn periodic_refusals() {
         .solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default())
         .err()
         .expect("friction refused");
-    assert!(e.to_string().contains("frictionless"), "{e}");
+    assert_eq!(e.key(), Some("mu"), "{e}");
     let mut s = m.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default()).unwrap();
     let e = s
         .step_driven(
@@ -133,5 +133,5 @@ fn periodic_refusals() {
             None,
         )
         .unwrap_err();
-    assert!(e.to_string().contains("prescribe the normal force"), "{e}");
+    assert_eq!(e.key(), Some("drive"), "{e}");
 }

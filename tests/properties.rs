@@ -411,11 +411,10 @@ fn run(
     let mut s = match build(c) {
         Ok(s) => s,
         Err(e) => {
-            let msg = e.to_string();
             return match c.must_refuse {
-                Some(i) if msg.contains(&format!("node {i}")) => Ok((0, 0)),
-                Some(i) => Err(format!("refused, but the message does not name node {i}: {msg}")),
-                None => Err(format!("a valid model was refused: {msg}")),
+                Some(i) if e.key() == Some(&format!("frames[{i}]")) => Ok((0, 0)),
+                Some(i) => Err(format!("refused, but the error does not name frames[{i}]: {e}")),
+                None => Err(format!("a valid model was refused: {e}")),
             };
         }
     };
@@ -536,6 +535,16 @@ fn every_accepted_increment_satisfies_the_contact_laws() {
     }
     for (k, n) in &kinds {
         eprintln!("  {n} x {k}");
+    }
+    if one.is_none() && cases >= 100 {
+        // The run must have exercised what it checks: most models run (the generator
+        // makes about one in seven with a constrained normal component, to be refused;
+        // measured 442 of 3000), each for several increments (measured 12.5 per model
+        // run), and clean failures stay rare (measured 4 of 37,449 increments).
+        let ran = cases - refused;
+        assert!(refused > 0 && refused * 4 < cases, "{refused} of {cases} models refused");
+        assert!(increments >= 8 * ran, "{increments} increments over {ran} models");
+        assert!(failed * 200 <= increments + failed, "{failed} of {} failed", increments + failed);
     }
     if let Some((case_seed, e, c)) = broken.first() {
         panic!(

@@ -5,9 +5,9 @@
 // The study's measured runs are the examples' (examples/common/study.rs).
 use fretting_examples::study;
 
+use fretting::error::FailureKind;
 use fretting::state::Foundation;
 use fretting::stepping::{Load, SolverOptions, Tribology};
-use fretting::Error;
 use study::{half_space_punch, indentation, per_weight, Method};
 
 const DEPTH: f64 = 7e-5;
@@ -105,8 +105,7 @@ fn failures_are_clear_errors_with_the_state_untouched() {
                 Ok(_) => assert!(s.state().p.iter().all(|x| x.is_finite())),
                 Err(e) => {
                     assert!(
-                        matches!(e, Error::NotConverged(_))
-                            && e.to_string().contains("iteration limit"),
+                        e.failure().is_some_and(|f| f.kind == FailureKind::IterationLimit),
                         "{e}"
                     );
                     assert_eq!(s.state(), &before, "state changed by a failed step");

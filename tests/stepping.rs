@@ -1,5 +1,6 @@
 //! Time stepping with wear (eqs 5-7): Archard's balance, wear only where nodes slip,
 //! the paper's convergence statistics, and failure that leaves the state untouched.
+use fretting::error::FailureKind;
 use fretting::mesh::PunchMesh;
 use fretting::model::Model;
 use fretting::newton::Tolerance;
@@ -80,7 +81,10 @@ fn paper_convergence_statistics() {
         }
         let (ipi, lpi) = (it as f64 / 40.0, ls as f64 / it as f64);
         eprintln!("{name}: {ipi:.2} Newton iterations per increment, {lpi:.2} line-search reductions per iteration (paper: 5 and 3)");
-        assert!(ipi <= 8.0, "{name}: {ipi}");
+        // The paper's figures (Sect. 5: about 5 iterations per increment, 3 line-search
+        // reductions per iteration) bound ours: the same method on the same mesh must not
+        // take more (measured 3.62 and 2.19 with the paper's options, 3.95 and 0 by default).
+        assert!(ipi <= 5.0 && lpi <= 3.0, "{name}: {ipi} iterations, {lpi} reductions");
     }
 }
 
@@ -90,28 +94,22 @@ fn nan_load_and_bad_input_leave_the_state_untouched() {
     s.step(1.0, Load::Patterns(&[]), at(3e-5)).unwrap();
     let before = s.state().clone();
     let e = s.step(1.0, Load::Patterns(&[]), at(f64::NAN)).unwrap_err();
-    assert!(matches!(e, Error::NonFinite(_)) && e.to_string().contains("foundation"), "{e}");
+    assert!(matches!(&e, Error::NonFinite { key, .. } if key == "drive[0]"), "{e}");
     let e = s.step(f64::NAN, Load::Patterns(&[]), at(4e-5)).unwrap_err();
-    assert!(e.to_string().contains("dt"), "{e}");
+    assert_eq!(e.key(), Some("dt"), "{e}");
     let e = s.step(1.0, Load::Patterns(&[1.0]), at(4e-5)).unwrap_err();
-    assert!(e.to_string().contains("load patterns"), "{e}");
+    assert_eq!(e.key(), Some("amplitudes"), "{e}");
     let mut f = vec![0.0; s.bulk().n_dofs()];
     f[3] = f64::INFINITY;
     let e = s.step(1.0, Load::Force(&f), at(4e-5)).unwrap_err();
-    assert!(matches!(e, Error::NonFinite(_)), "{e}");
+    assert!(matches!(&e, Error::NonFinite { key, .. } if key == "F[3]"), "{e}");
     let e = s.step(1.0, Load::Force(&[0.0; 5]), at(4e-5)).unwrap_err();
-    assert!(e.to_string().contains("length 5"), "{e}");
+    assert_eq!(e.key(), Some("F"), "{e}");
     assert_eq!(s.state(), &before);
-    assert!(s
-        .set_tribology(Tribology { mu: -0.1, wear: 0.0 })
-        .unwrap_err()
-        .to_string()
-        .contains("mu"));
-    assert!(s
-        .set_tribology(Tribology { mu: 0.1, wear: -1.0 })
-        .unwrap_err()
-        .to_string()
-        .contains("wear"));
+    let e = s.set_tribology(Tribology { mu: -0.1, wear: 0.0 }).unwrap_err();
+    assert_eq!(e.key(), Some("mu"), "{e}");
+    let e = s.set_tribology(Tribology { mu: 0.1, wear: -1.0 }).unwrap_err();
+    assert_eq!(e.key(), Some("wear"), "{e}");
 }
 
 /// An increment that hits the iteration limit fails with a message naming the cause
@@ -125,13 +123,10 @@ fn iteration_limit_fails_cleanly_and_cutting_recovers() {
     let mut s = solver(0.3, 1e-11, opts);
     let before = s.state().clone();
     let e = s.step(1.0, Load::Patterns(&[]), at(7e-5)).unwrap_err();
-    let msg = e.to_string();
+    let f = e.failure().expect("a failed increment");
     assert!(
-        matches!(e, Error::NotConverged(_))
-            && msg.contains("iteration limit")
-            && msg.contains("after 2 iterations")
-            && msg.contains("nodes"),
-        "{msg}"
+        f.kind == FailureKind::IterationLimit && f.iterations == 2 && !f.worst_nodes.is_empty(),
+        "{e}"
     );
     assert_eq!(s.state(), &before);
     opts.max_cuts = 8;
@@ -189,7 +184,7 @@ fn checkpoint_round_trip_is_bit_identical() {
     assert_eq!(first, second);
     assert_eq!(after_first, s.save(&[]), "the images are bit-identical too");
     assert!(s.restore(&bytes[..bytes.len() - 8], 0).is_err());
-    assert!(s.restore(b"garbage!garbage!", 0).unwrap_err().to_string().contains("header"));
+    assert_eq!(s.restore(b"garbage!garbage!", 0).unwrap_err().key(), Some("checkpoint"));
     assert_eq!(s.state(), &second, "a rejected checkpoint leaves the state untouched");
 }
 

@@ -64,18 +64,19 @@ fn extrapolated(
 /// (1, 2, 5, 10, 20, 50, ... and the last that all runs have) for the terminal.
 pub fn compare(o: &Options) -> Result<String> {
     if o.dirs.len() < 2 {
-        return Err(Error::InvalidInput("compare needs two run directories or more".into()));
+        return Err(Error::invalid("DIR", "compare needs two run directories or more"));
     }
     if let Some(q) = o.refinement {
         if !(q > 1.0 && q.is_finite()) {
-            return Err(Error::InvalidInput(format!(
-                "--refinement {q}: the ratio of successive refinements must be above 1"
-            )));
+            return Err(Error::invalid(
+                "--refinement",
+                format!("{q}: the ratio of successive refinements must be above 1"),
+            ));
         }
         if o.dirs.len() < 3 {
-            return Err(Error::InvalidInput(
-                "--refinement: Richardson's extrapolation needs three runs or more, coarse to fine"
-                    .into(),
+            return Err(Error::invalid(
+                "--refinement",
+                "Richardson's extrapolation needs three runs or more, coarse to fine",
             ));
         }
     }
@@ -87,11 +88,13 @@ pub fn compare(o: &Options) -> Result<String> {
     for d in &o.dirs {
         let e = cycle_ends(d, o.ramp)?;
         if e.is_empty() {
-            return Err(Error::InvalidInput(format!(
-                "{}: no cycle with a ramp {} in its history.csv (compare takes cyclic runs)",
+            return Err(Error::invalid(
                 d.display(),
-                o.ramp + 1
-            )));
+                format!(
+                    "no cycle with a ramp {} in its history.csv (compare takes cyclic runs)",
+                    o.ramp + 1
+                ),
+            ));
         }
         ends.push(e.into_iter().map(|c| (c.cycle, c)).collect::<BTreeMap<_, _>>());
     }

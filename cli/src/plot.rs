@@ -21,7 +21,7 @@ fn register_font() {
 }
 
 fn err<E: std::fmt::Debug>(what: &Path) -> impl FnOnce(E) -> Error + '_ {
-    move |e| Error::InvalidInput(format!("plotting {}: {e:?}", what.display()))
+    move |e| Error::invalid(what.display(), format!("plotting: {e:?}"))
 }
 
 thread_local! {
@@ -78,7 +78,7 @@ impl Table {
             .names
             .iter()
             .position(|n| n == name)
-            .ok_or_else(|| Error::InvalidInput(format!("column {name} missing")))?;
+            .ok_or_else(|| Error::invalid(name, "column missing"))?;
         Ok(self.rows.iter().map(|r| r.get(k).copied().unwrap_or(f64::NAN)).collect())
     }
 }
@@ -103,10 +103,10 @@ fn in_plane(tab: &Table) -> Result<([Vec<f64>; 2], [&'static str; 2])> {
     found.extend(fixed.into_iter().take(2usize.saturating_sub(found.len())));
     match <[_; 2]>::try_from(found) {
         Ok([(a, na), (b, nb)]) => Ok(([a, b], [na, nb])),
-        Err(f) => Err(Error::InvalidInput(format!(
-            "the contact surface varies along {} coordinates, not 2",
-            f.len()
-        ))),
+        Err(f) => Err(Error::invalid(
+            "history.csv",
+            format!("the contact surface varies along {} coordinates, not 2", f.len()),
+        )),
     }
 }
 
@@ -227,10 +227,7 @@ pub fn chart(path: &Path, c: &Chart, series: &[(String, Vec<(f64, f64)>)]) -> Re
         })
         .collect();
     if c.log && series.iter().all(|s| s.1.is_empty()) {
-        return Err(Error::InvalidInput(format!(
-            "plotting {}: no positive points",
-            path.display()
-        )));
+        return Err(Error::invalid(path.display(), "plotting: no positive points"));
     }
     png(path, (1100, 750), |root| {
         root.fill(&WHITE).map_err(err(path))?;

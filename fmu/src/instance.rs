@@ -94,13 +94,30 @@ impl Fault {
 }
 
 /// The one mapping of the library's errors: an increment that did not converge is a
-/// discarded step (the state stays the last good one), anything else an error.
+/// discarded step (the state stays the last good one), anything else an error. The
+/// message starts with the error's name in brackets (`tag`).
 impl From<fretting::Error> for Fault {
     fn from(e: fretting::Error) -> Fault {
-        match e {
-            fretting::Error::NotConverged(_) => Fault::Discard(e.to_string()),
-            e => Fault::Error(e.to_string()),
+        let m = tagged(tag(&e), &e);
+        match e.failure() {
+            Some(_) => Fault::Discard(m),
+            None => Fault::Error(m),
         }
+    }
+}
+
+/// What an error names, to match on rather than its wording: a failed increment's kind
+/// (`iteration_limit`, `patch_edge`, ...) or the key of a refused input.
+fn tag(e: &fretting::Error) -> &str {
+    e.failure().map(|f| f.kind.name()).or(e.key()).unwrap_or("")
+}
+
+/// `[tag] message` (the message alone for an empty tag).
+fn tagged(tag: &str, message: impl std::fmt::Display) -> String {
+    if tag.is_empty() {
+        message.to_string()
+    } else {
+        format!("[{tag}] {message}")
     }
 }
 
@@ -177,7 +194,7 @@ impl Instance {
         let path = resources.join("scene.toml");
         let text = Scene::read(&path)
             .map_err(|e| Fault::Error(format!("cannot read the packaged scene: {e}")))?;
-        let packaged = Scene::parse(&text).map_err(|e| e.context("packaged scene"))?;
+        let packaged = Scene::parse(&text).map_err(|e| e.in_file(&path))?;
         let vars = variables::table(&packaged);
         let expected = variables::guid(&text, &vars);
         if guid != expected {
@@ -301,7 +318,7 @@ impl Instance {
         let solver = scene
             .model
             .solver(Tribology { mu: self.params.mu, wear: self.params.wear }, scene.options)
-            .map_err(|e| e.context(format!("building the solver of {}", self.params.scene)))?;
+            .map_err(|e| e.in_file(&self.params.scene))?;
         self.initial = Some(solver.state().clone());
         self.solver = Some(solver);
         self.scene_options = Some(scene.options);
@@ -318,7 +335,7 @@ impl Instance {
         }
         let p = Path::new(&self.params.scene);
         let path = if p.is_absolute() { p.to_path_buf() } else { self.resources.join(p) };
-        let scene = Scene::from_file(&path).map_err(|e| e.context("scene parameter"))?;
+        let scene = Scene::from_file(&path)?;
         let names = |s: &Scene| s.model.patterns.iter().map(|p| p.name.clone()).collect::<Vec<_>>();
         if names(&scene) != names(&self.packaged)
             || scene.model.surface.len() != self.packaged.model.surface.len()
@@ -393,7 +410,8 @@ impl Instance {
             }
             role => match input_index(role) {
                 Some(k) => {
-                    self.check_input(k, value, &self.inputs).map_err(|e| e.context(&v.name))?;
+                    self.check_input(k, value, &self.inputs)
+                        .map_err(|e| Fault::Error(tagged(&v.name, e)))?;
                     self.check_drive(k, value, &v.name)?;
                     self.inputs[k] = value;
                 }
@@ -449,7 +467,7 @@ impl Instance {
         }
         if value != 0.0 {
             self.check_input(k, value, &vec![0.0; self.inputs.len()])
-                .map_err(|e| e.context(format!("derivative of {}", v.name)))?;
+                .map_err(|e| Fault::Error(tagged(&format!("der({})", v.name), e)))?;
             self.check_drive(k, value, &format!("derivative of {}", v.name))?;
         }
         self.derivatives[k] = value;
@@ -658,7 +676,7 @@ impl Instance {
                 Ok(r) => step.add(r),
                 Err(e) => {
                     self.gave_up = true;
-                    return Err(failed(self, Fault::Discard(format!("step from t = {t} by {h} failed at increment {k} of {n}: {e}; the FMU stays at t = {t}"))));
+                    return Err(failed(self, Fault::Discard(tagged(tag(&e), format!("step from t = {t} by {h} failed at increment {k} of {n}: {e}; the FMU stays at t = {t}")))));
                 }
             }
         }
@@ -808,7 +826,7 @@ impl Snapshot {
         let tolerance = r.f64("tolerance")?;
         let max_cuts = r.count("max cuts", i32::MAX as usize)? as i32;
         let scene = String::from_utf8(r.bytes("scene", 1 << 16)?.to_vec())
-            .map_err(|_| fretting::Error::InvalidInput("the scene name is not UTF-8".into()))?;
+            .map_err(|_| fretting::Error::invalid("scene", "the scene name is not UTF-8"))?;
         let mut control = [false; 3];
         for c in &mut control {
             *c = r.count("control", 1)? == 1;
@@ -824,8 +842,9 @@ impl Snapshot {
         last_step.newton.iterations = r.count("iterations", usize::MAX)?;
         let n = r.count("inputs", inst.inputs.len())?;
         if n != inst.inputs.len() || mu < 0.0 || wear < 0.0 || increments < 1 || tolerance < 0.0 {
-            return Err(fretting::Error::InvalidInput(
-                "it holds inputs or parameters this FMU does not accept".into(),
+            return Err(fretting::Error::invalid(
+                "state",
+                "it holds inputs or parameters this FMU does not accept",
             ));
         }
         let inputs = r.f64s("inputs", n)?;

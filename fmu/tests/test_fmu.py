@@ -526,7 +526,7 @@ def test_failed_step_is_discarded_and_keeps_the_last_good_state(capfd, fmi):
     assert status == 2  # Discard
     assert terminate and last == 1.0
     assert outputs(s) == good
-    assert "iteration limit" in capfd.readouterr().out
+    assert "[iteration_limit]" in capfd.readouterr().out
     s.set("tolerance", 1e-10)
     s.step(indentation=7e-5)  # retried from the last good state
     assert s.get("normal_force")[0] > good[0]
@@ -572,7 +572,7 @@ def test_a_step_that_fails_although_cut_ends_simulate_fmu(capfd, fmi):
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
-    assert "iteration limit" in capfd.readouterr().out
+    assert "[iteration_limit]" in capfd.readouterr().out
 
 
 def test_parameters_round_trip_and_steps_are_checked(capfd, fmi):
@@ -616,14 +616,14 @@ def test_quarter_model_refuses_tangential_inputs_across_its_planes(capfd, fmi):
     s = Slave(fmu_path("fretting", fmi))
     with pytest.raises(FMICallException):
         s.set("tangential_t", 1e-6)
-    assert "moves the foundation across the symmetry plane x = 0" in capfd.readouterr().out
+    assert "[tangential_t]" in capfd.readouterr().out
     s.set("tangential_t", 0.0)
     s.close()
     h = Slave(fmu_path("fretting_sphere_half", fmi))
     h.set("tangential_t", 1e-6)
     with pytest.raises(FMICallException):
         h.set("tangential_o", 1e-6)
-    assert "symmetry plane y = 0" in capfd.readouterr().out
+    assert "[tangential_o]" in capfd.readouterr().out
     h.close()
 
 
@@ -642,7 +642,8 @@ def test_variable_communication_steps_as_a_master_would(fmi):
         full, area, full_area = s.get("full_body_normal_force", "contact_area", "full_body_contact_area")
         assert full == 4 * force and full_area == 4 * area
     assert abs(s.t - 5.5) < 1e-12
-    assert s.get("time")[0] == 5.5 if fmi == 3 else True
+    if fmi == 3:  # FMI 3.0 exposes the independent variable; FMI 2.0 has none to read
+        assert s.get("time")[0] == 5.5
     assert s.get_int("newton_iterations") > 0
     s.close()
 

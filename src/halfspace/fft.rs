@@ -196,10 +196,8 @@ fn both_halves<A: Send, B: Send>(
     });
 }
 
-/// Transforms of at least this many points share their work between two threads
-/// (below, measured on 2 cores with 80^2 to 256^2 patches by a loop of W products, not
-/// kept, 2026-12-15, the second thread cost more than it saved: 160^2 products took
-/// 7.5 ms on one thread against 11.6 ms on two).
+/// Transforms of at least this many points share their work between two threads; below,
+/// the second thread cost more than it saved (`docs/solver-measurements.md`).
 const THREADED: usize = 1 << 20;
 
 /// Columns moved together between the row-major and the column-major spectrum: each
@@ -298,13 +296,20 @@ impl FftOperator {
         symmetry: [bool; 2],
     ) -> Result<FftOperator> {
         let Some((hx, hy)) = uniform_grid(surface) else {
-            return invalid!("the FFT half-space needs a uniform grid of at least 2 x 2 nodes");
+            return invalid!(
+                "grid",
+                "the FFT half-space needs a uniform grid of at least 2 x 2 nodes"
+            );
         };
         let [ns, nt] = surface.grid;
         let (x, y) = (Axis::new(ns, symmetry[0]), Axis::new(nt, symmetry[1]));
         let columns = x.len / 2 + 1;
         let bytes = (x.len * y.len * 8 + 12 * columns * y.len * 16) as u64;
-        crate::sizes::require(&format!("the FFT half-space on {} x {}", x.len, y.len), bytes)?;
+        crate::sizes::require(
+            "surface",
+            &format!("the FFT half-space on {} x {}", x.len, y.len),
+            bytes,
+        )?;
         let mut planner = RealFftPlanner::<f64>::new();
         let (r2c, c2r) = (planner.plan_fft_forward(x.len), planner.plan_fft_inverse(x.len));
         let mut cplanner = FftPlanner::<f64>::new();

@@ -142,11 +142,12 @@ impl Influence {
     pub fn new(surface: &ContactSurface, k: Constants, symmetry: [bool; 2]) -> Result<Influence> {
         let n = surface.len();
         if n == 0 {
-            return invalid!("the half-space needs at least one contact node");
+            return invalid!("nodes", "the half-space needs at least one contact node");
         }
         for (a, on) in symmetry.iter().enumerate() {
             if *on && surface.st.iter().any(|p| p[a] < -1e-12) {
                 return invalid!(
+                    "symmetry",
                     "symmetry plane {} = 0: the contact patch must lie on one side of it",
                     ["x", "y"][a]
                 );
@@ -353,11 +354,15 @@ impl HalfSpace {
         let n = influence.n_nodes();
         let uniform = fft::uniform_grid(surface).is_some();
         if choice == Choice::Fft && !uniform {
-            return invalid!("body.compliance = \"fft\" needs a uniform contact grid");
+            return invalid!(
+                "body.compliance",
+                "body.compliance = \"fft\" needs a uniform contact grid"
+            );
         }
         if choice == Choice::Periodic {
             if symmetry.contains(&true) {
                 return invalid!(
+                    "symmetry",
                     "a periodic half-space takes no symmetry planes (its period is the whole grid)"
                 );
             }
@@ -377,6 +382,7 @@ impl HalfSpace {
             Storage::Fft(fft::FftOperator::new(&influence, surface, symmetry)?)
         } else {
             crate::sizes::require(
+                "surface",
                 &format!("the half-space's W of {n} contact nodes"),
                 crate::sizes::dense_bytes("W", 3 * n)?,
             )?;

@@ -35,7 +35,7 @@ impl PeriodicOperator {
     pub fn new(surface: &ContactSurface, k: Constants) -> Result<PeriodicOperator> {
         let [nx, ny] = surface.grid;
         if nx < 2 || ny < 2 || surface.len() != nx * ny {
-            return invalid!("a periodic half-space needs a grid of at least 2 x 2 nodes");
+            return invalid!("grid", "a periodic half-space needs a grid of at least 2 x 2 nodes");
         }
         let (hx, hy) = (surface.st[1][0] - surface.st[0][0], surface.st[nx][1] - surface.st[0][1]);
         let area = hx * hy;

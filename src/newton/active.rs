@@ -75,7 +75,8 @@ impl Frozen {
         let nodes = r.count("a Newton system's nodes", n_nodes)?;
         if nodes != n_nodes {
             return invalid!(
-                "checkpoint: a Newton system of {nodes} nodes for {n_nodes} contact nodes"
+                "checkpoint",
+                "a Newton system of {nodes} nodes for {n_nodes} contact nodes"
             );
         }
         let balance_rows = r.count("a Newton system's balance rows", max_balance)?;
@@ -103,7 +104,8 @@ impl Frozen {
             };
         if k != expected {
             return invalid!(
-                "checkpoint: a Newton system of {k} rows where its row kinds give {expected}"
+                "checkpoint",
+                "a Newton system of {k} rows where its row kinds give {expected}"
             );
         }
         let mut factors = Mat::<f64>::zeros(k, k);
@@ -115,7 +117,7 @@ impl Frozen {
             .collect::<Result<Vec<usize>>>()?;
         let (fwd, bwd) = perm.split_at(k);
         if (0..k).any(|i| bwd[fwd[i]] != i) {
-            return invalid!("checkpoint: a Newton system's row permutation is not one");
+            return invalid!("checkpoint", "a Newton system's row permutation is not one");
         }
         Ok(Frozen {
             jac,
@@ -587,10 +589,9 @@ impl Direction {
             }
         };
         // Without friction every active row is a contact row, J ~ -r W on the contact
-        // set: the approximate inverse of W preconditions it (measured: 3.6 times fewer
-        // Krylov iterations than block Jacobi on 64^2 and 128^2 grids). With friction the
-        // stick and slip rows mix local and nonlocal terms, and block Jacobi alone was
-        // faster in time (the spectral step costs a product and saved too few iterations).
+        // set: the approximate inverse of W preconditions it. With friction the stick and
+        // slip rows mix local and nonlocal terms: block Jacobi alone (measured against
+        // the spectral step: `docs/solver-measurements.md`).
         let w_rows: Vec<bool> = active
             .iter()
             .map(|&row| {

@@ -191,7 +191,7 @@ impl Formulation for Condensed<'_, '_> {
     // of `forcing` (1e-2 to start), relaxed to what brings |H| to a tenth of the
     // termination bound when that is looser, and tightened a hundredfold for the rest of
     // the increment whenever the line search had to cut a step more than three times
-    // (`take_trial`; the alternatives measured are in docs/).
+    // (`take_trial`; the alternatives measured: `docs/solver-measurements.md`).
     fn direction(&mut self, report: &mut NewtonReport, bound: f64, hnorm: f64) -> bool {
         let Workspace { direction: d, evals, .. } = &mut *self.ws;
         d.forcing = (0.1 * bound / hnorm).clamp(self.forcing, 0.1);

@@ -86,6 +86,7 @@ impl Solver {
         let nc = bulk.n_nodes();
         if gaps.len() != nc || weights.len() != nc {
             return invalid!(
+                "gaps",
                 "{nc} contact nodes but {} gaps and {} weights",
                 gaps.len(),
                 weights.len()
@@ -94,7 +95,11 @@ impl Solver {
         check_finite("gaps", &gaps)?;
         check_finite("weights", &weights)?;
         if let Some(i) = weights.iter().position(|w| !(*w > 0.0)) {
-            return invalid!("weight I_{i} = {} must be positive", weights[i]);
+            return invalid!(
+                format!("weights[{i}]"),
+                "weight I_{i} = {} must be positive",
+                weights[i]
+            );
         }
         tribology.validate()?;
         options.validate()?;
@@ -184,6 +189,7 @@ impl Solver {
     pub fn set_patch_edge(&mut self, edge: &[bool]) -> Result<()> {
         if edge.len() != self.n_nodes() {
             return invalid!(
+                "patch_edge",
                 "{} patch-edge flags for {} contact nodes",
                 edge.len(),
                 self.n_nodes()
@@ -214,6 +220,7 @@ impl Solver {
         ];
         if sizes != [3 * nc, 3 * nc, 3 * nc, nc, nc, nc, nc, nc, m, m] {
             return invalid!(
+                "state",
                 "state does not match a surface of {nc} contact nodes and {m} rigid modes"
             );
         }
@@ -266,7 +273,10 @@ impl Solver {
     /// under it (`Condensation::of_condensed`).
     pub fn add_displacement_pattern(&mut self, u: &[f64]) -> Result<()> {
         let Some(c) = self.bulk.fe() else {
-            return invalid!("a half-space takes no load patterns: drive it with the foundation");
+            return invalid!(
+                "patterns",
+                "a half-space takes no load patterns: drive it with the foundation"
+            );
         };
         self.patterns.push(c.load_response_of_displacement(u)?);
         Ok(())
@@ -288,12 +298,13 @@ impl Solver {
             Load::Patterns(a) => {
                 if a.len() != self.patterns.len() {
                     return invalid!(
+                        "amplitudes",
                         "{} load amplitudes given, the model has {} load patterns",
                         a.len(),
                         self.patterns.len()
                     );
                 }
-                check_finite("load amplitudes", a)?;
+                check_finite("amplitudes", a)?;
                 let mut r = LoadResponse::zeros(self.n_nodes(), self.bulk.n_rigid());
                 for (amp, pat) in a.iter().zip(&self.patterns) {
                     r.add_scaled(*amp, pat);
@@ -351,8 +362,9 @@ impl Solver {
         drive: [Drive; 3],
         start: Option<Start>,
     ) -> Result<&StepReport> {
-        if !crate::error::finite("time increment dt", dt)?.is_sign_positive() || dt == 0.0 {
+        if !crate::error::finite("dt", dt)?.is_sign_positive() || dt == 0.0 {
             return invalid!(
+                "dt",
                 "time increment dt = {dt} must be > 0 (every step is an increment of the history)"
             );
         }
@@ -360,20 +372,21 @@ impl Solver {
         let values = drive.map(|d| match d {
             Drive::Position(v) | Drive::Force(v) => v,
         });
-        check_finite("foundation drive (positions and forces)", &values)?;
+        check_finite("drive", &values)?;
         if self.bulk.periodic() && !matches!(drive[0], Drive::Force(_)) {
-            return invalid!("a periodic half-space has no compliance for a uniform pressure: prescribe the normal force (normal-force) instead of the indentation");
+            return invalid!("drive", "a periodic half-space has no compliance for a uniform pressure: prescribe the normal force (normal-force) instead of the indentation");
         }
         if let Some(Start { forces: x, .. }) = start {
             if x.len() != 3 * self.n_nodes() + self.bulk.n_rigid() {
                 return invalid!(
+                    "start",
                     "a Newton start of {} values for {} contact nodes and {} rigid modes",
                     x.len(),
                     self.n_nodes(),
                     self.bulk.n_rigid()
                 );
             }
-            check_finite("Newton start", x)?;
+            check_finite("start", x)?;
         }
         let external = self.external_response(load)?;
         let mut next = self.state.clone();

@@ -17,11 +17,11 @@ pub struct Tribology {
 impl Tribology {
     /// NaN and infinity are `NonFinite`, negative values `InvalidInput`.
     pub fn validate(&self) -> Result<()> {
-        if crate::error::finite("friction coefficient mu", self.mu)? < 0.0 {
-            return invalid!("friction coefficient mu = {} must be >= 0", self.mu);
+        if crate::error::finite("mu", self.mu)? < 0.0 {
+            return invalid!("mu", "friction coefficient mu = {} must be >= 0", self.mu);
         }
-        if crate::error::finite("wear coefficient k", self.wear)? < 0.0 {
-            return invalid!("wear coefficient k = {} must be >= 0 (1/Pa)", self.wear);
+        if crate::error::finite("wear", self.wear)? < 0.0 {
+            return invalid!("wear", "wear coefficient k = {} must be >= 0 (1/Pa)", self.wear);
         }
         Ok(())
     }
@@ -36,11 +36,8 @@ pub enum Penalty {
     /// of units and material; rho of order one.
     ScaleFree(f64),
     /// The default: `ScaleFree(rho)` with `rho = min(1, sqrt(1000 / n_c))` for `n_c`
-    /// contact nodes. Scale-free `rho = 1` served every grid up to a thousand nodes (the
-    /// paper's punch, the FE scenes); on finer half-space grids it slowed and then
-    /// stalled Newton in stick–slip increments (Spence 128^2: 13 Newton iterations per
-    /// increment at rho = 1, 10 at 0.3; Cattaneo–Mindlin on 192 x 96: no convergence at
-    /// 1 or 10, 10.8 iterations at 0.2; `docs/method.md`).
+    /// contact nodes: `rho = 1` on coarse surfaces slows and then stalls Newton in
+    /// stick–slip increments on fine half-space grids (`docs/solver-measurements.md`).
     Automatic,
 }
 
@@ -145,39 +142,46 @@ impl SolverOptions {
     /// and the FMU: NaN and infinity are `NonFinite`, the rest `InvalidInput`.
     pub fn validate(&self) -> Result<()> {
         let (name, v) = match self.penalty {
-            Penalty::PerWeight(v) => ("penalty per weight", v),
-            Penalty::ScaleFree(v) => ("scale-free penalty", v),
-            Penalty::Automatic => ("automatic penalty", 1.0),
+            Penalty::PerWeight(v) => ("penalty.per-weight", v),
+            Penalty::ScaleFree(v) => ("penalty.scale-free", v),
+            Penalty::Automatic => ("penalty", 1.0),
         };
         if !(crate::error::finite(name, v)? > 0.0) {
-            return invalid!("{name} = {v} must be > 0");
+            return invalid!(name, "{v} must be > 0");
         }
         match self.newton.tolerance {
             Tolerance::Relative(t) => {
-                if !(crate::error::finite("relative tolerance", t)? > 0.0 && t < 1.0) {
-                    return invalid!("relative tolerance = {t} must lie strictly between 0 and 1");
+                if !(crate::error::finite("tolerance.relative", t)? > 0.0 && t < 1.0) {
+                    return invalid!(
+                        "tolerance.relative",
+                        "relative tolerance = {t} must lie strictly between 0 and 1"
+                    );
                 }
             }
             Tolerance::PaperTheta(t) => {
-                if !(crate::error::finite("paper theta", t)? > 0.0) {
-                    return invalid!("paper theta = {t} must be > 0 (N^2)");
+                if !(crate::error::finite("tolerance.paper-theta", t)? > 0.0) {
+                    return invalid!(
+                        "tolerance.paper-theta",
+                        "paper theta = {t} must be > 0 (N^2)"
+                    );
                 }
             }
         }
         if let Some(t) = self.wear_tolerance {
-            if !(crate::error::finite("wear tolerance", t)? > 0.0) {
-                return invalid!("wear tolerance = {t} must be > 0");
+            if !(crate::error::finite("wear-tolerance", t)? > 0.0) {
+                return invalid!("wear-tolerance", "wear tolerance = {t} must be > 0");
             }
         }
         if self.newton.max_iterations == 0 {
-            return invalid!("max iterations = 0: Newton needs at least 1");
+            return invalid!("max-iterations", "max iterations = 0: Newton needs at least 1");
         }
         let (b, g) = (
-            crate::error::finite("line-search beta", self.newton.beta)?,
-            crate::error::finite("line-search gamma", self.newton.gamma)?,
+            crate::error::finite("line-search.beta", self.newton.beta)?,
+            crate::error::finite("line-search.gamma", self.newton.gamma)?,
         );
         if !(b > 0.0 && b < 1.0 && g > 0.0 && g < 0.5) {
             return invalid!(
+                "line-search",
                 "line search beta = {b} must lie in (0, 1) and gamma = {g} in (0, 0.5)"
             );
         }
@@ -193,7 +197,7 @@ pub(super) fn make_laws(
     o: &SolverOptions,
 ) -> Result<Vec<NodeLaw>> {
     if bulk.periodic() && t.mu > 0.0 {
-        return invalid!("a periodic half-space is frictionless here (mu = {} given): its mean mode leaves uniform shear without compliance", t.mu);
+        return invalid!("mu", "a periodic half-space is frictionless here (mu = {} given): its mean mode leaves uniform shear without compliance", t.mu);
     }
     (0..weights.len())
         .map(|i| {
@@ -201,6 +205,7 @@ pub(super) fn make_laws(
             let free = [bulk.free()[3 * i], bulk.free()[3 * i + 1], bulk.free()[3 * i + 2]];
             if !free[0] {
                 return invalid!(
+                    format!("nodes[{i}]"),
                     "contact node {i} cannot move in its normal direction (constrained DOF)"
                 );
             }
