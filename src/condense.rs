@@ -476,6 +476,143 @@ fn factor_block(
     Ok((values, flops, linv.transpose() * &linv))
 }
 
+/// The values of each block of `k` (K_p's upper triangle, or a mirror block's) for a
+/// reuse of `analysis`, refused unless `k` has its sparsity pattern, commutes with its
+/// mirror and has its contact DOFs and pins.
+fn reused_values(
+    analysis: &Analysis,
+    k: SparseColMatRef<'_, usize, f64>,
+    pins: &[usize],
+    contact: &[usize],
+) -> Result<Vec<Vec<f64>>> {
+    let keep = pinned_upper(pins, k.nrows());
+    // A mirror's blocks hold K only if K commutes with it: probed beside the values.
+    let (values, commutes) = rayon::join(
+        || on_blocks(&analysis.blocks, |_, block| block.values(k, &keep)),
+        || analysis.mirror.as_ref().is_none_or(|m| m.commutes_with(k)),
+    );
+    let differs = if values.iter().any(Option::is_none) {
+        Some("sparsity pattern (the same entries stored in the same order)")
+    } else if !commutes {
+        Some("symmetry: it does not commute with the x-y mirror the analysis was made for (the body is not symmetric under swapping x and y)")
+    } else if analysis.contact != contact {
+        Some("contact DOFs")
+    } else {
+        (analysis.pins != pins).then_some("rigid-body modes' pinned DOFs")
+    };
+    match differs {
+        Some(what) => Err(Error::invalid("K", format!("K's analysis cannot be reused: this K differs from the one it was made for in its {what}"))),
+        None => Ok(values.into_iter().flatten().collect()),
+    }
+}
+
+/// The first supernode kept of each block's factor: those holding contact columns (the
+/// last ones), or all with `keep_factor`; refused when they cannot fit in memory.
+fn kept_supernodes(analysis: &Analysis, keep_factor: bool) -> Result<Vec<usize>> {
+    let mut kept = 0;
+    let keep_from: Vec<usize> = analysis
+        .blocks
+        .iter()
+        .map(|block| {
+            let SymbolicCholeskyRaw::Supernodal(sn) = block.symbolic.raw() else {
+                unreachable!("supernodal factorisation forced")
+            };
+            let (ns, ni) = (sn.n_supernodes(), block.col_ptr.len() - 1 - block.contact.len());
+            let from = if keep_factor {
+                0
+            } else {
+                (0..ns).find(|&s| sn.supernode_end()[s] > ni).unwrap_or(ns)
+            };
+            kept += sn.col_ptr_for_val()[ns] - sn.col_ptr_for_val()[from];
+            from
+        })
+        .collect();
+    crate::sizes::require(
+        "K",
+        &format!("the factor of K ({kept} non-zeros kept)"),
+        crate::sizes::product("K", kept, 8)? as u64,
+    )?;
+    Ok(keep_from)
+}
+
+/// The blocks' factors gathered: their values, flops and non-zeros, and K^-1 on the
+/// contact DOFs (the sum over the blocks of Q K_b^-1 Q^T there); a block that is not
+/// positive definite is refused naming its pivot.
+#[allow(clippy::type_complexity)] // one tuple of what the caller keeps, named at its let
+fn gather_blocks(
+    analysis: &Analysis,
+    factored: Vec<std::result::Result<(Vec<f64>, f64, Mat<f64>), usize>>,
+    contact: &[usize],
+    n_pins: usize,
+) -> Result<(Vec<Vec<f64>>, f64, usize, Mat<f64>)> {
+    let mut factor_values = Vec::with_capacity(factored.len());
+    let (mut flops, mut nnz_l) = (0.0, 0);
+    let mut kinv_cc = Mat::<f64>::zeros(contact.len(), contact.len());
+    for (b, (block, result)) in analysis.blocks.iter().zip(factored).enumerate() {
+        let (values, block_flops, kinv) = result.map_err(|column| {
+            let which = if block.basis.is_some() { [" of its symmetric block under the x-y mirror", " of its antisymmetric block under the x-y mirror"][b] } else { "" };
+            Error::Singular {
+                what: "K".into(),
+                reason: format!("not positive definite (pivot {column} of the elimination{which} is not positive) once its {n_pins} given rigid-body mode(s) are pinned: the body has an unlisted rigid mode or a bad stiffness"),
+            }
+        })?;
+        let terms = block.contact_terms(contact);
+        for (s1, term1) in terms.iter().enumerate() {
+            let Some((p1, c1)) = *term1 else { continue };
+            for (s2, term2) in terms.iter().enumerate() {
+                if let Some((p2, c2)) = *term2 {
+                    kinv_cc[(s1, s2)] += c1 * c2 * kinv[(p1, p2)];
+                }
+            }
+        }
+        flops += block_flops;
+        nnz_l += block.symbolic.len_val();
+        factor_values.push(values);
+    }
+    Ok((factor_values, flops, nnz_l, kinv_cc))
+}
+
+/// `W = C K^-1 C^T` (Sect. 4.2) from K^-1 on the contact DOFs, with C's node blocks the
+/// frames restricted to free components, and which rows of C are free: a frame
+/// direction whose free part is below the normal-constraint tolerance lies along
+/// constrained components, carries no unknown, and its row of C is zero.
+fn compliance(
+    node_dofs: &[[Option<usize>; 3]],
+    slot: &[usize],
+    frames: &[[[f64; 3]; 3]],
+    kinv_cc: &Mat<f64>,
+) -> (Mat<f64>, Vec<bool>) {
+    let nc = node_dofs.len();
+    let mut c_rows: Vec<Vec<(usize, f64)>> = (0..3 * nc)
+        .map(|r| {
+            let (i, a) = (r / 3, r % 3);
+            (0..3)
+                .filter_map(|x| node_dofs[i][x].map(|d| (slot[d], frames[i][a][x])))
+                .filter(|(_, v)| *v != 0.0)
+                .collect()
+        })
+        .collect();
+    let free: Vec<bool> = c_rows
+        .iter()
+        .map(|r| r.iter().map(|(_, v)| v * v).sum::<f64>() > NORMAL_CONSTRAINT_TOLERANCE.powi(2))
+        .collect();
+    c_rows.iter_mut().zip(&free).filter(|(_, f)| !**f).for_each(|(r, _)| r.clear());
+    let mut w = Mat::<f64>::zeros(3 * nc, 3 * nc);
+    for (a, ra) in c_rows.iter().enumerate() {
+        for (b, rb) in c_rows.iter().enumerate().skip(a) {
+            let mut s = 0.0;
+            for &(p, vp) in ra {
+                for &(q, vq) in rb {
+                    s += vp * kinv_cc[(p, q)] * vq;
+                }
+            }
+            w[(a, b)] = s;
+            w[(b, a)] = s;
+        }
+    }
+    (w, free)
+}
+
 /// Peak memory (bytes) of condensing a box-mesh body of `n_free` DOFs onto `n_contact`
 /// nodes, before anything is assembled: K (73 stored non-zeros per DOF, 16 bytes
 /// each), its nested-dissection factor (24 n^(4/3) non-zeros, 0.73 times that in the two
@@ -597,117 +734,18 @@ impl Condensation {
         )?;
         let m = contact.len();
         let pins = choose_pins(&rigid, &slot, n)?;
-        // The values of each block (K_p's upper triangle, or a mirror block's), checked
-        // against the analysis's pattern.
-        let keep = pinned_upper(&pins, n);
-        // A mirror's blocks hold K only if K commutes with it: probed beside the values.
-        let (values, commutes) = rayon::join(
-            || on_blocks(&analysis.blocks, |_, block| block.values(k, &keep)),
-            || analysis.mirror.as_ref().is_none_or(|m| m.commutes_with(k)),
-        );
-        let differs = if values.iter().any(Option::is_none) {
-            Some("sparsity pattern (the same entries stored in the same order)")
-        } else if !commutes {
-            Some("symmetry: it does not commute with the x-y mirror the analysis was made for (the body is not symmetric under swapping x and y)")
-        } else if analysis.contact != contact {
-            Some("contact DOFs")
-        } else {
-            (analysis.pins != pins).then_some("rigid-body modes' pinned DOFs")
-        };
-        if let Some(what) = differs {
-            return Err(Error::invalid("K", format!("K's analysis cannot be reused: this K differs from the one it was made for in its {what}")));
-        }
+        let values = reused_values(analysis, k, &pins, &contact)?;
         let nnz_k = k.compute_nnz();
         let analysis = Arc::clone(analysis);
         let t1 = Instant::now();
-        let values: Vec<Vec<f64>> = values.into_iter().flatten().collect();
-        // What is kept of each block's factor: the supernodes holding contact columns (the
-        // last ones), or all.
-        let mut kept = 0;
-        let keep_from: Vec<usize> = analysis
-            .blocks
-            .iter()
-            .map(|block| {
-                let SymbolicCholeskyRaw::Supernodal(sn) = block.symbolic.raw() else {
-                    unreachable!("supernodal factorisation forced")
-                };
-                let (ns, ni) = (sn.n_supernodes(), block.col_ptr.len() - 1 - block.contact.len());
-                let from = if keep_factor {
-                    0
-                } else {
-                    (0..ns).find(|&s| sn.supernode_end()[s] > ni).unwrap_or(ns)
-                };
-                kept += sn.col_ptr_for_val()[ns] - sn.col_ptr_for_val()[from];
-                from
-            })
-            .collect();
-        crate::sizes::require(
-            "K",
-            &format!("the factor of K ({kept} non-zeros kept)"),
-            crate::sizes::product("K", kept, 8)? as u64,
-        )?;
+        let keep_from = kept_supernodes(&analysis, keep_factor)?;
         let factored =
             on_blocks(&analysis.blocks, |b, block| factor_block(block, &values[b], keep_from[b]));
         drop(values);
-        let mut factor_values = Vec::with_capacity(factored.len());
-        let (mut flops, mut nnz_l) = (0.0, 0);
-        let mut kinv_cc = Mat::<f64>::zeros(m, m);
-        for (b, (block, result)) in analysis.blocks.iter().zip(factored).enumerate() {
-            let (values, block_flops, kinv) = result.map_err(|column| {
-                let which = if block.basis.is_some() { [" of its symmetric block under the x-y mirror", " of its antisymmetric block under the x-y mirror"][b] } else { "" };
-                Error::Singular {
-                    what: "K".into(),
-                    reason: format!("not positive definite (pivot {column} of the elimination{which} is not positive) once its {} given rigid-body mode(s) are pinned: the body has an unlisted rigid mode or a bad stiffness", pins.len()),
-                }
-            })?;
-            // K^-1 on the contact DOFs: the sum over the blocks of Q K_b^-1 Q^T there.
-            let terms = block.contact_terms(&contact);
-            for (s1, term1) in terms.iter().enumerate() {
-                let Some((p1, c1)) = *term1 else { continue };
-                for (s2, term2) in terms.iter().enumerate() {
-                    if let Some((p2, c2)) = *term2 {
-                        kinv_cc[(s1, s2)] += c1 * c2 * kinv[(p1, p2)];
-                    }
-                }
-            }
-            flops += block_flops;
-            nnz_l += block.symbolic.len_val();
-            factor_values.push(values);
-        }
+        let (factor_values, flops, nnz_l, kinv_cc) =
+            gather_blocks(&analysis, factored, &contact, pins.len())?;
         let t2 = Instant::now();
-        // W = C K^-1 C^T with C's node blocks the frames restricted to free components.
-        let nc = node_dofs.len();
-        let mut c_rows: Vec<Vec<(usize, f64)>> = (0..3 * nc)
-            .map(|r| {
-                let (i, a) = (r / 3, r % 3);
-                (0..3)
-                    .filter_map(|x| node_dofs[i][x].map(|d| (slot[d], frames[i][a][x])))
-                    .filter(|(_, v)| *v != 0.0)
-                    .collect()
-            })
-            .collect();
-        // A frame direction whose free part is below the normal-constraint tolerance lies
-        // along constrained components: it carries no unknown, and its row of C is zero.
-        let free: Vec<bool> = c_rows
-            .iter()
-            .map(|r| {
-                r.iter().map(|(_, v)| v * v).sum::<f64>() > NORMAL_CONSTRAINT_TOLERANCE.powi(2)
-            })
-            .collect();
-        c_rows.iter_mut().zip(&free).filter(|(_, f)| !**f).for_each(|(r, _)| r.clear());
-        let mut w = Mat::<f64>::zeros(3 * nc, 3 * nc);
-        for (a, ra) in c_rows.iter().enumerate() {
-            for (b, rb) in c_rows.iter().enumerate().skip(a) {
-                let mut s = 0.0;
-                for &(p, vp) in ra {
-                    for &(q, vq) in rb {
-                        s += vp * kinv_cc[(p, q)] * vq;
-                    }
-                }
-                w[(a, b)] = s;
-                w[(b, a)] = s;
-            }
-        }
+        let (w, free) = compliance(&node_dofs, &slot, &frames, &kinv_cc);
         let t3 = Instant::now();
         let stats = CondensationStats {
             n_dofs: n,
@@ -734,21 +772,28 @@ impl Condensation {
             stats,
             stiffness: None,
         };
-        cond.g = Mat::zeros(3 * nc, cond.rigid.len());
-        for (j, r) in cond.rigid.iter().enumerate() {
-            for (row, v) in cond.apply_c(r).into_iter().enumerate() {
-                cond.g[(row, j)] = if cond.free[row] { v } else { 0.0 };
+        cond.set_rigid_response()?;
+        Ok(cond)
+    }
+
+    /// `G = C R` (eq. 1's rigid-body modes seen by the contact rows), refused when a
+    /// mode moves no contact node (`G^T G` singular: nothing restrains it).
+    fn set_rigid_response(&mut self) -> Result<()> {
+        self.g = Mat::zeros(3 * self.node_dofs.len(), self.rigid.len());
+        for (j, r) in self.rigid.iter().enumerate() {
+            for (row, v) in self.apply_c(r).into_iter().enumerate() {
+                self.g[(row, j)] = if self.free[row] { v } else { 0.0 };
             }
         }
-        let gtg = cond.g.transpose() * &cond.g;
-        if !cond.rigid.is_empty() && gtg.llt(Side::Lower).is_err() {
+        let gtg = self.g.transpose() * &self.g;
+        if !self.rigid.is_empty() && gtg.llt(Side::Lower).is_err() {
             return Err(Error::Singular {
                 what: "G^T G".into(),
                 reason: "a rigid-body mode of the body moves no contact node: nothing restrains it"
                     .into(),
             });
         }
-        Ok(cond)
+        Ok(())
     }
 
     pub fn n_rigid(&self) -> usize {

@@ -205,6 +205,17 @@ fn same_phase(steps: &[Step]) -> Vec<Option<usize>> {
     out
 }
 
+/// A failed increment's error, naming where the run saved its last converged state.
+fn with_checkpoint(e: Error, dir: &Path) -> Error {
+    match e {
+        Error::NotConverged(mut f) => {
+            f.checkpoint = Some(dir.join("checkpoint.bin"));
+            Error::NotConverged(f)
+        }
+        e => e,
+    }
+}
+
 impl Run {
     /// Builds the solver of a scene (`text` is the scene file's content, for checkpoints).
     pub fn new(scene: Scene, text: &str) -> Result<Run> {
@@ -348,22 +359,8 @@ impl Run {
         observe: &mut dyn FnMut(&Run, Event),
     ) -> Result<String> {
         let wall = Instant::now();
-        if opts.resume {
-            let path = dir.join("checkpoint.bin");
-            let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
-            self.resume(&bytes).map_err(|e| e.in_file(&path))?;
-        }
-        if !opts.resume {
-            self.claim(dir, opts.replace)?;
-        }
+        let mut output = self.open(dir, opts)?;
         let (first, computed) = (self.next, self.totals.increments);
-        let names: Vec<String> = self.scene.model.patterns.iter().map(|p| p.name.clone()).collect();
-        let mut output = Output::open(
-            dir,
-            &names,
-            self.scene.model.modelled_fraction(),
-            opts.resume.then_some(self.next),
-        )?;
         observe(self, Event::Start);
         let mut last_checkpoint = Instant::now();
         // Whether the run has moved on since its last checkpoint (a fresh run has none yet).
@@ -394,52 +391,15 @@ impl Run {
                 Err(e) => {
                     observe(self, Event::Stop);
                     output.checkpoint(&self.checkpoint())?;
-                    return Err(match e {
-                        Error::NotConverged(mut f) => {
-                            f.checkpoint = Some(dir.join("checkpoint.bin"));
-                            Error::NotConverged(f)
-                        }
-                        e => e,
-                    });
+                    return Err(with_checkpoint(e, dir));
                 }
             };
             unsaved = true;
-            let state = self.solver.state();
-            output.record(
-                &step,
-                &self.scene.model.surface,
-                state,
-                &self.solver.summary(),
-                self.totals.seconds,
-            )?;
-            let out_point = self.scene.is_output(&step);
-            if out_point {
-                let body = match self.scene.file.output.body {
-                    true => {
-                        Some((self.scene.model.fe_body("output.body")?, self.displacement(&step)?))
-                    }
-                    false => None,
-                };
-                output.snapshot(
-                    &step,
-                    &self.scene.model.surface,
-                    state,
-                    body.as_ref().map(|(b, u)| (*b, u.as_slice())),
-                )?;
-            }
+            let out_point = self.record(&mut output, &step)?;
             if let (Some(tol), true) =
                 (opts.until_steady, step.cycle > 0 && step.ramp == 0 && step.ramp_end)
             {
-                let p = self.solver.pressure();
-                if let Some(q) = &reference {
-                    let top = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                    let change = p.iter().zip(q).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
-                        / top.max(f64::MIN_POSITIVE);
-                    if change < tol {
-                        self.steady = Some((step.cycle, change));
-                    }
-                }
-                reference = Some(p);
+                self.check_steady(tol, step.cycle, &mut reference);
             }
             observe(self, Event::Increment(&step));
             let judged = match opts.jump.filter(|_| step.cycle > 0 && step.cycle_end) {
@@ -475,6 +435,63 @@ impl Run {
         let path = dir.join("summary.txt");
         std::fs::write(&path, &summary).map_err(|e| Error::io(&path, e))?;
         Ok(summary)
+    }
+
+    /// The run folder's outputs: resumed from `dir/checkpoint.bin`, or `dir` claimed for a
+    /// new run.
+    fn open(&mut self, dir: &Path, opts: &RunOptions) -> Result<Output> {
+        if opts.resume {
+            let path = dir.join("checkpoint.bin");
+            let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+            self.resume(&bytes).map_err(|e| e.in_file(&path))?;
+        } else {
+            self.claim(dir, opts.replace)?;
+        }
+        let names: Vec<String> = self.scene.model.patterns.iter().map(|p| p.name.clone()).collect();
+        Output::open(
+            dir,
+            &names,
+            self.scene.model.modelled_fraction(),
+            opts.resume.then_some(self.next),
+        )
+    }
+
+    /// Writes the increment's row and, at an output point, its snapshot (with the body's
+    /// displacement field when the scene asks for it); returns whether it was one.
+    fn record(&self, output: &mut Output, step: &Step) -> Result<bool> {
+        let state = self.solver.state();
+        let surface = &self.scene.model.surface;
+        output.record(step, surface, state, &self.solver.summary(), self.totals.seconds)?;
+        let out_point = self.scene.is_output(step);
+        if out_point {
+            let body = match self.scene.file.output.body {
+                true => Some((self.scene.model.fe_body("output.body")?, self.displacement(step)?)),
+                false => None,
+            };
+            output.snapshot(
+                step,
+                surface,
+                state,
+                body.as_ref().map(|(b, u)| (*b, u.as_slice())),
+            )?;
+        }
+        Ok(out_point)
+    }
+
+    /// `--until-steady`: at the end of a cycle's first ramp, the steady state is reached
+    /// when the pressure changed by less than `tol` of its largest value (max norm)
+    /// since the last cycle's (`reference`).
+    fn check_steady(&mut self, tol: f64, cycle: usize, reference: &mut Option<Vec<f64>>) {
+        let p = self.solver.pressure();
+        if let Some(q) = reference.as_ref() {
+            let top = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let change = p.iter().zip(q).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+                / top.max(f64::MIN_POSITIVE);
+            if change < tol {
+                self.steady = Some((cycle, change));
+            }
+        }
+        *reference = Some(p);
     }
 
     /// Cycle jumping at the end of a computed cycle (`crate::jump`), first part: judges

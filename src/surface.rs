@@ -330,43 +330,10 @@ impl FacetGeometry {
             if (1..ids.len()).any(|a| ids[..a].contains(&ids[a])) {
                 return invalid!(format!("facets[{f}]"), "facet {f} names a node twice: {ids:?}");
             }
-            let mut add = |i: usize, w: f64, v: [f64; 3]| {
+            let area = integrate(xyz, facet, |i, w, v| {
                 weights[i] += w;
                 (0..3).for_each(|c| normals[i][c] += v[c]);
-            };
-            let mut area = [0.0; 3];
-            match *facet {
-                Facet::Triangle([a, b, c]) => {
-                    let e1 = [0, 1, 2].map(|k| xyz[b][k] - xyz[a][k]);
-                    let e2 = [0, 1, 2].map(|k| xyz[c][k] - xyz[a][k]);
-                    area = cross(e1, e2).map(|v| 0.5 * v);
-                    let len = dot(area, area).sqrt();
-                    for i in [a, b, c] {
-                        add(i, len / 3.0, area.map(|v| v / 3.0));
-                    }
-                }
-                Facet::Quad(q) => {
-                    const CORNER: [[f64; 2]; 4] =
-                        [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
-                    let g = 1.0 / 3f64.sqrt();
-                    for [xi, eta] in [[-g, -g], [g, -g], [g, g], [-g, g]] {
-                        let (mut dxi, mut deta) = ([0.0; 3], [0.0; 3]);
-                        for (a, c) in CORNER.iter().enumerate() {
-                            for k in 0..3 {
-                                dxi[k] += 0.25 * c[0] * (1.0 + eta * c[1]) * xyz[q[a]][k];
-                                deta[k] += 0.25 * c[1] * (1.0 + xi * c[0]) * xyz[q[a]][k];
-                            }
-                        }
-                        let da = cross(dxi, deta);
-                        let len = dot(da, da).sqrt();
-                        (0..3).for_each(|k| area[k] += da[k]);
-                        for (a, c) in CORNER.iter().enumerate() {
-                            let shape = 0.25 * (1.0 + xi * c[0]) * (1.0 + eta * c[1]);
-                            add(q[a], shape * len, da.map(|v| shape * v));
-                        }
-                    }
-                }
-            }
+            });
             if !(dot(area, area) > 0.0) {
                 return invalid!(
                     format!("facets[{f}]"),
@@ -388,49 +355,100 @@ impl FacetGeometry {
                 _ => return invalid!(format!("symmetry[{p}]"), "symmetry plane {p}: normal {:?} and offset {} must be finite with a non-zero normal", plane.normal, plane.offset),
             }
         }
-        let mut frames = Vec::with_capacity(n);
-        for i in 0..n {
-            if weights[i] == 0.0 {
-                return invalid!(
-                    format!("nodes[{i}]"),
-                    "surface node {i} belongs to no facet: it would carry no area"
-                );
-            }
-            // The normal within every symmetry plane through the node (Gram-Schmidt on the
-            // planes' normals, then their complement).
-            let mut basis: Vec<[f64; 3]> = vec![];
-            for (u, d) in &plane_normals {
-                if (dot(*u, xyz[i]) - d).abs() <= 1e-9 * extent {
-                    let mut v = *u;
-                    for b in &basis {
-                        let s = dot(v, *b);
-                        (0..3).for_each(|k| v[k] -= s * b[k]);
-                    }
-                    // A plane parallel to one already taken adds nothing.
-                    if dot(v, v) > 1e-18 {
-                        basis.extend(unit(v));
-                    }
+        let frames = (0..n)
+            .map(|i| {
+                if weights[i] == 0.0 {
+                    return invalid!(
+                        format!("nodes[{i}]"),
+                        "surface node {i} belongs to no facet: it would carry no area"
+                    );
                 }
-            }
-            let mut m = normals[i];
-            for b in &basis {
-                let s = dot(m, *b);
-                (0..3).for_each(|k| m[k] -= s * b[k]);
-            }
-            // |n dA| summed is the weight: a normal much shorter has cancelled.
-            let Some(nrm) = unit(m).filter(|_| dot(m, m).sqrt() > 1e-6 * weights[i]) else {
-                return invalid!(format!("nodes[{i}]"), "surface node {i}: its facets' normals cancel (or lie across its symmetry planes), so it has no normal; are the facets oriented alike?");
-            };
-            let k = (0..3).min_by(|&a, &b| nrm[a].abs().total_cmp(&nrm[b].abs())).unwrap();
-            let mut t = [0.0; 3];
-            t[k] = 1.0;
-            let s = dot(t, nrm);
-            let t = unit([0, 1, 2].map(|c| t[c] - s * nrm[c]))
-                .expect("the least aligned axis is not along n");
-            frames.push([nrm, t, cross(nrm, t)]);
-        }
+                let on = plane_normals.iter().filter(|(u, d)| (dot(*u, xyz[i]) - d).abs() <= 1e-9 * extent);
+                node_frame(normals[i], weights[i], on.map(|(u, _)| *u)).ok_or_else(|| crate::error::Error::invalid(format!("nodes[{i}]"), format!("surface node {i}: its facets' normals cancel (or lie across its symmetry planes), so it has no normal; are the facets oriented alike?")))
+            })
+            .collect::<Result<Vec<_>>>()?;
         Ok(FacetGeometry { weights, frames })
     }
+}
+
+/// Integrates the area vector `n dA` of `facet` over its nodes: `add(node, |n dA|
+/// share, n dA share)` for each; returns the facet's area vector. Bilinear quads by 2 x 2
+/// Gauss points (exact for plane quads), triangles exactly (a third to each node).
+fn integrate(
+    xyz: &[[f64; 3]],
+    facet: &Facet,
+    mut add: impl FnMut(usize, f64, [f64; 3]),
+) -> [f64; 3] {
+    match *facet {
+        Facet::Triangle([a, b, c]) => {
+            let e1 = [0, 1, 2].map(|k| xyz[b][k] - xyz[a][k]);
+            let e2 = [0, 1, 2].map(|k| xyz[c][k] - xyz[a][k]);
+            let area = cross(e1, e2).map(|v| 0.5 * v);
+            let len = dot(area, area).sqrt();
+            for i in [a, b, c] {
+                add(i, len / 3.0, area.map(|v| v / 3.0));
+            }
+            area
+        }
+        Facet::Quad(q) => {
+            const CORNER: [[f64; 2]; 4] = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]];
+            let g = 1.0 / 3f64.sqrt();
+            let mut area = [0.0; 3];
+            for [xi, eta] in [[-g, -g], [g, -g], [g, g], [-g, g]] {
+                let (mut dxi, mut deta) = ([0.0; 3], [0.0; 3]);
+                for (a, c) in CORNER.iter().enumerate() {
+                    for k in 0..3 {
+                        dxi[k] += 0.25 * c[0] * (1.0 + eta * c[1]) * xyz[q[a]][k];
+                        deta[k] += 0.25 * c[1] * (1.0 + xi * c[0]) * xyz[q[a]][k];
+                    }
+                }
+                let da = cross(dxi, deta);
+                let len = dot(da, da).sqrt();
+                (0..3).for_each(|k| area[k] += da[k]);
+                for (a, c) in CORNER.iter().enumerate() {
+                    let shape = 0.25 * (1.0 + xi * c[0]) * (1.0 + eta * c[1]);
+                    add(q[a], shape * len, da.map(|v| shape * v));
+                }
+            }
+            area
+        }
+    }
+}
+
+/// The frame (n, t, o) of a node with the summed area vector `normal` and `weight`
+/// (its |n dA| summed), its normal kept within every symmetry plane through it (unit
+/// normals `planes`: Gram–Schmidt on them, then their complement); `None` when the
+/// normal has cancelled (much shorter than the weight).
+fn node_frame(
+    normal: [f64; 3],
+    weight: f64,
+    planes: impl Iterator<Item = [f64; 3]>,
+) -> Option<[[f64; 3]; 3]> {
+    let mut basis: Vec<[f64; 3]> = vec![];
+    for u in planes {
+        let mut v = u;
+        for b in &basis {
+            let s = dot(v, *b);
+            (0..3).for_each(|k| v[k] -= s * b[k]);
+        }
+        // A plane parallel to one already taken adds nothing.
+        if dot(v, v) > 1e-18 {
+            basis.extend(unit(v));
+        }
+    }
+    let mut m = normal;
+    for b in &basis {
+        let s = dot(m, *b);
+        (0..3).for_each(|k| m[k] -= s * b[k]);
+    }
+    let nrm = unit(m).filter(|_| dot(m, m).sqrt() > 1e-6 * weight)?;
+    let k = (0..3).min_by(|&a, &b| nrm[a].abs().total_cmp(&nrm[b].abs())).unwrap();
+    let mut t = [0.0; 3];
+    t[k] = 1.0;
+    let s = dot(t, nrm);
+    let t =
+        unit([0, 1, 2].map(|c| t[c] - s * nrm[c])).expect("the least aligned axis is not along n");
+    Some([nrm, t, cross(nrm, t)])
 }
 
 #[cfg(test)]

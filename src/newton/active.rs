@@ -536,58 +536,8 @@ impl Direction {
         let n = 3 * jac.len();
         let na = active.len();
         let m = evals.balance.len();
-        let du_t = direction_displacement(c, &self.z);
-        let mut rhs: Vec<f64> = active
-            .iter()
-            .map(|&row| {
-                let (i, kk) = (row / 3, row % 3);
-                let j = &jac[i];
-                -evals.nodes[i].h[kk]
-                    - (0..3)
-                        .map(|col| {
-                            j.b[kk][col] * self.z[3 * i + col] + j.a[kk][col] * du_t[3 * i + col]
-                        })
-                        .sum::<f64>()
-            })
-            .collect();
-        for mode in 0..m {
-            let gt_zt: f64 = (0..n).map(|r| c.g[(r, mode)] * self.z[r]).sum();
-            rhs.push(-evals.balance[mode] - gt_zt);
-        }
-        // Node blocks of the active rows and the inverses of J's diagonal blocks on them.
-        let mut blocks: Vec<(usize, usize)> = vec![];
-        for (r, &row) in active.iter().enumerate() {
-            match blocks.last_mut() {
-                Some((start, len)) if active[*start] / 3 == row / 3 => *len += 1,
-                _ => blocks.push((r, 1)),
-            }
-        }
-        // Inverses of J's diagonal blocks on the active components (at most 3 x 3).
-        let inverses: Vec<[[f64; 3]; 3]> = blocks
-            .iter()
-            .map(|&(s, l)| {
-                let i = active[s] / 3;
-                let (j, wii) = (&jac[i], c.w.block(i));
-                let mut m = nalgebra::Matrix3::<f64>::identity();
-                for a in 0..l {
-                    for b in 0..l {
-                        let (ra, cb) = (active[s + a] % 3, active[s + b] % 3);
-                        m[(a, b)] =
-                            j.b[ra][cb] - (0..3).map(|k| j.a[ra][k] * wii[k][cb]).sum::<f64>();
-                    }
-                }
-                let inv =
-                    m.try_inverse().unwrap_or_else(|| nalgebra::Matrix3::from_element(f64::NAN));
-                std::array::from_fn(|a| std::array::from_fn(|b| inv[(a, b)]))
-            })
-            .collect();
-        let jacobi = |v: &[f64], out: &mut [f64]| {
-            for (&(s, l), inv) in blocks.iter().zip(&inverses) {
-                for a in 0..l {
-                    out[s + a] = (0..l).map(|b| inv[a][b] * v[s + b]).sum();
-                }
-            }
-        };
+        let rhs = self.matrix_free_rhs(c, evals);
+        let jacobi = NodeBlocks::new(active, jac, c);
         // Without friction every active row is a contact row, J ~ -r W on the contact
         // set: the approximate inverse of W preconditions it. With friction the stick and
         // slip rows mix local and nonlocal terms: block Jacobi alone (measured against
@@ -603,7 +553,7 @@ impl Direction {
         let pbuf = std::cell::RefCell::new((vec![0.0; n], vec![0.0; n]));
         // M^-1 on the active rows.
         let contact_rows = |v: &[f64], out: &mut [f64]| {
-            jacobi(v, out);
+            jacobi.apply(v, out);
             if !spectral {
                 return;
             }
@@ -621,23 +571,7 @@ impl Direction {
                 }
             }
         };
-        // The border: the columns A G on the active rows, the rows G^T.
-        let ag: Vec<Vec<f64>> = (0..m)
-            .map(|mode| {
-                active
-                    .iter()
-                    .map(|&row| {
-                        (0..3)
-                            .map(|col| {
-                                jac[row / 3].a[row % 3][col] * c.g[(3 * (row / 3) + col, mode)]
-                            })
-                            .sum()
-                    })
-                    .collect()
-            })
-            .collect();
-        let gt: Vec<Vec<f64>> =
-            (0..m).map(|mode| active.iter().map(|&row| c.g[(row, mode)]).collect()).collect();
+        let (ag, gt) = border_columns(active, jac, c, m);
         let border = super::gmres::Bordered::new(ag, gt, contact_rows);
         let precondition = |v: &[f64], out: &mut [f64]| border.apply(v, out, contact_rows);
         let buffers = std::cell::RefCell::new((vec![0.0; n], vec![0.0; n]));
@@ -679,6 +613,103 @@ impl Direction {
         }
         debug_assert!(na + m == rhs.len());
     }
+
+    /// The right-hand side of `matrix_free`: `-H_N - J_NT z_T` on the active rows, then
+    /// `-h_b - G^T z_T` on the balance rows.
+    fn matrix_free_rhs(&self, c: Compliance, evals: &Evaluations) -> Vec<f64> {
+        let (active, jac) = (&self.active, &self.jac);
+        let du_t = direction_displacement(c, &self.z);
+        let mut rhs: Vec<f64> = active
+            .iter()
+            .map(|&row| {
+                let (i, kk) = (row / 3, row % 3);
+                let j = &jac[i];
+                -evals.nodes[i].h[kk]
+                    - (0..3)
+                        .map(|col| {
+                            j.b[kk][col] * self.z[3 * i + col] + j.a[kk][col] * du_t[3 * i + col]
+                        })
+                        .sum::<f64>()
+            })
+            .collect();
+        for mode in 0..evals.balance.len() {
+            let gt_zt: f64 = (0..3 * jac.len()).map(|r| c.g[(r, mode)] * self.z[r]).sum();
+            rhs.push(-evals.balance[mode] - gt_zt);
+        }
+        rhs
+    }
+}
+
+/// Block Jacobi on the active rows: the inverses of J's node diagonal blocks
+/// `B_i - A_i W_ii` restricted to the node's active components (at most 3 x 3).
+struct NodeBlocks {
+    /// (first active row, count) of each node's run of active rows.
+    blocks: Vec<(usize, usize)>,
+    inverses: Vec<[[f64; 3]; 3]>,
+}
+
+impl NodeBlocks {
+    fn new(active: &[usize], jac: &[Jacobian], c: Compliance) -> NodeBlocks {
+        let mut blocks: Vec<(usize, usize)> = vec![];
+        for (r, &row) in active.iter().enumerate() {
+            match blocks.last_mut() {
+                Some((start, len)) if active[*start] / 3 == row / 3 => *len += 1,
+                _ => blocks.push((r, 1)),
+            }
+        }
+        let inverses = blocks
+            .iter()
+            .map(|&(s, l)| {
+                let i = active[s] / 3;
+                let (j, wii) = (&jac[i], c.w.block(i));
+                let mut m = nalgebra::Matrix3::<f64>::identity();
+                for a in 0..l {
+                    for b in 0..l {
+                        let (ra, cb) = (active[s + a] % 3, active[s + b] % 3);
+                        m[(a, b)] =
+                            j.b[ra][cb] - (0..3).map(|k| j.a[ra][k] * wii[k][cb]).sum::<f64>();
+                    }
+                }
+                let inv =
+                    m.try_inverse().unwrap_or_else(|| nalgebra::Matrix3::from_element(f64::NAN));
+                std::array::from_fn(|a| std::array::from_fn(|b| inv[(a, b)]))
+            })
+            .collect();
+        NodeBlocks { blocks, inverses }
+    }
+
+    fn apply(&self, v: &[f64], out: &mut [f64]) {
+        for (&(s, l), inv) in self.blocks.iter().zip(&self.inverses) {
+            for a in 0..l {
+                out[s + a] = (0..l).map(|b| inv[a][b] * v[s + b]).sum();
+            }
+        }
+    }
+}
+
+/// The border of the balance rows: the columns `A G` on the active rows and the rows
+/// `G^T`, one of each per balance mode.
+#[allow(clippy::type_complexity)] // the two halves of one border, named at the caller
+fn border_columns(
+    active: &[usize],
+    jac: &[Jacobian],
+    c: Compliance,
+    m: usize,
+) -> (Vec<Vec<f64>>, Vec<Vec<f64>>) {
+    let ag = (0..m)
+        .map(|mode| {
+            active
+                .iter()
+                .map(|&row| {
+                    (0..3)
+                        .map(|col| jac[row / 3].a[row % 3][col] * c.g[(3 * (row / 3) + col, mode)])
+                        .sum()
+                })
+                .collect()
+        })
+        .collect();
+    let gt = (0..m).map(|mode| active.iter().map(|&row| c.g[(row, mode)]).collect()).collect();
+    (ag, gt)
 }
 
 /// GMRES(60) to 1e-12 with the inverse of J's diagonal block of each node's rows as
