@@ -77,89 +77,129 @@ pub struct Program {
     pub n_patterns: usize,
 }
 
+impl Ramp {
+    /// Refuses a ramp (at the scene key `at`) without increments, with a bad duration, a
+    /// direction driven both ways, an unknown load pattern or a target not finite (the
+    /// first named by its key).
+    fn check(&self, at: &str, patterns: &[String]) -> Result<()> {
+        if self.increments == 0 {
+            return invalid!(format!("{at}.increments"), "must be >= 1");
+        }
+        if let Some(d) = self.duration {
+            if !(d > 0.0) || !d.is_finite() {
+                return invalid!(format!("{at}.duration"), "must be positive, got {d}");
+            }
+        }
+        if self.indentation.is_some() && self.normal_force.is_some()
+            || self.tangential.is_some() && self.tangential_force.is_some()
+        {
+            return invalid!(at, "a direction is driven by a position or by a force, not both (indentation or normal-force, tangential or tangential-force)");
+        }
+        if let Some((i, _)) = self.loads.iter().find(|l| l.0 >= patterns.len()) {
+            return invalid!(
+                format!("{at}.loads"),
+                "load pattern {i} does not exist ({} defined)",
+                patterns.len()
+            );
+        }
+        let mut targets: Vec<(String, Vec<f64>)> = vec![
+            ("indentation".into(), self.indentation.into_iter().collect()),
+            ("tangential".into(), self.tangential.into_iter().flatten().collect()),
+            ("normal-force".into(), self.normal_force.into_iter().collect()),
+            ("tangential-force".into(), self.tangential_force.into_iter().flatten().collect()),
+        ];
+        targets
+            .extend(self.loads.iter().map(|&(i, v)| (format!("loads.{}", patterns[i]), vec![v])));
+        for (name, v) in &targets {
+            crate::error::check_finite(&format!("{at}.{name}"), v)?;
+        }
+        Ok(())
+    }
+
+    /// Whether each direction (normal, t, o) is driven by force (`Some(true)`), by
+    /// position (`Some(false)`) or left as it was (`None`).
+    fn drives(&self) -> [Option<bool>; 3] {
+        let by_force = [
+            self.normal_force.is_some(),
+            self.tangential_force.is_some(),
+            self.tangential_force.is_some(),
+        ];
+        let by_position =
+            [self.indentation.is_some(), self.tangential.is_some(), self.tangential.is_some()];
+        std::array::from_fn(|d| match (by_force[d], by_position[d]) {
+            (true, _) => Some(true),
+            (false, true) => Some(false),
+            _ => None,
+        })
+    }
+}
+
+/// A direction may start force-driven from rest, not switch between position and
+/// force: the force (or position) at the switch is only known once the run is there.
+fn check_drives(segments: &[Segment]) -> Result<()> {
+    let mut mode: [Option<bool>; 3] = [None; 3];
+    let names = ["normal", "tangential (t)", "tangential (o)"];
+    let by = |force: bool| if force { "force" } else { "position" };
+    for (k, s) in segments.iter().enumerate() {
+        let ramps = match s {
+            Segment::Ramp(r) => std::slice::from_ref(r),
+            Segment::Cycles { ramps, .. } => ramps.as_slice(),
+        };
+        for r in ramps {
+            for (d, now) in r.drives().into_iter().enumerate() {
+                match (mode[d], now) {
+                    (Some(a), Some(b)) if a != b => {
+                        return invalid!(
+                            format!("program[{k}]"),
+                            "the {} direction is driven by {} before and by {} here; a direction keeps one drive through the program",
+                            names[d], by(a), by(b)
+                        )
+                    }
+                    (None, Some(b)) => mode[d] = Some(b),
+                    _ => {}
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The program's increments (it is expanded into them, `steps`), counted without
+/// overflow before anything is allocated.
+fn count_increments(segments: &[Segment]) -> Result<usize> {
+    let mut total = 0usize;
+    for (k, s) in segments.iter().enumerate() {
+        let what = format!("program[{k}]");
+        let n = match s {
+            Segment::Ramp(r) => r.increments,
+            Segment::Cycles { repeat, ramps } => {
+                let per = ramps.iter().try_fold(0usize, |a, r| a.checked_add(r.increments));
+                crate::sizes::product(
+                    &what,
+                    *repeat,
+                    per.ok_or_else(|| {
+                        crate::error::Error::invalid(&what, "the increments per cycle overflow")
+                    })?,
+                )?
+            }
+        };
+        total = total.checked_add(n).ok_or_else(|| {
+            crate::error::Error::invalid("program", "the load program's increments overflow")
+        })?;
+    }
+    Ok(total)
+}
+
 impl Program {
     /// The program of `segments` over the load patterns named `patterns`.
     pub fn new(segments: Vec<Segment>, patterns: &[String]) -> Result<Program> {
-        let n_patterns = patterns.len();
-        let check = |r: &Ramp, where_: &str| -> Result<()> {
-            if r.increments == 0 {
-                return invalid!(format!("{where_}.increments"), "must be >= 1");
-            }
-            if let Some(d) = r.duration {
-                if !(d > 0.0) || !d.is_finite() {
-                    return invalid!(format!("{where_}.duration"), "must be positive, got {d}");
-                }
-            }
-            if r.indentation.is_some() && r.normal_force.is_some()
-                || r.tangential.is_some() && r.tangential_force.is_some()
-            {
-                return invalid!(&where_, "a direction is driven by a position or by a force, not both (indentation or normal-force, tangential or tangential-force)");
-            }
-            // Each target by its scene key, the first that is not finite named.
-            let mut targets: Vec<(String, Vec<f64>)> = vec![
-                ("indentation".into(), r.indentation.into_iter().collect()),
-                ("tangential".into(), r.tangential.into_iter().flatten().collect()),
-                ("normal-force".into(), r.normal_force.into_iter().collect()),
-                ("tangential-force".into(), r.tangential_force.into_iter().flatten().collect()),
-            ];
-            if let Some((i, _)) = r.loads.iter().find(|l| l.0 >= n_patterns) {
-                return invalid!(
-                    format!("{where_}.loads"),
-                    "load pattern {i} does not exist ({n_patterns} defined)"
-                );
-            }
-            targets
-                .extend(r.loads.iter().map(|&(i, v)| (format!("loads.{}", patterns[i]), vec![v])));
-            for (name, v) in &targets {
-                crate::error::check_finite(&format!("{where_}.{name}"), v)?;
-            }
-            Ok(())
-        };
         if segments.is_empty() {
             return invalid!("program", "the load program is empty");
         }
-        // A direction may start force-driven from rest, not switch between position and
-        // force: the force (or position) at the switch is only known once the run is there.
-        let mut mode: [Option<bool>; 3] = [None; 3];
-        let names = ["normal", "tangential (t)", "tangential (o)"];
-        for (k, s) in segments.iter().enumerate() {
-            let ramps = match s {
-                Segment::Ramp(r) => std::slice::from_ref(r),
-                Segment::Cycles { ramps, .. } => ramps.as_slice(),
-            };
-            for r in ramps {
-                let by_force = [
-                    r.normal_force.is_some(),
-                    r.tangential_force.is_some(),
-                    r.tangential_force.is_some(),
-                ];
-                let by_position =
-                    [r.indentation.is_some(), r.tangential.is_some(), r.tangential.is_some()];
-                for d in 0..3 {
-                    let now = if by_force[d] {
-                        Some(true)
-                    } else if by_position[d] {
-                        Some(false)
-                    } else {
-                        None
-                    };
-                    match (mode[d], now) {
-                        (Some(a), Some(b)) if a != b => {
-                            return invalid!(
-                                format!("program[{k}]"),
-                                "the {} direction is driven by {} before and by {} here; a direction keeps one drive through the program",
-                                names[d], if a { "force" } else { "position" }, if b { "force" } else { "position" }
-                            )
-                        }
-                        (None, Some(b)) => mode[d] = Some(b),
-                        _ => {}
-                    }
-                }
-            }
-        }
+        check_drives(&segments)?;
         for (k, s) in segments.iter().enumerate() {
             match s {
-                Segment::Ramp(r) => check(r, &format!("program[{k}]"))?,
+                Segment::Ramp(r) => r.check(&format!("program[{k}]"), patterns)?,
                 Segment::Cycles { repeat, ramps } => {
                     if *repeat == 0 || ramps.is_empty() {
                         return invalid!(
@@ -168,40 +208,19 @@ impl Program {
                         );
                     }
                     for (j, r) in ramps.iter().enumerate() {
-                        check(r, &format!("program[{k}].ramps[{j}]"))?;
+                        r.check(&format!("program[{k}].ramps[{j}]"), patterns)?;
                     }
                 }
             }
         }
-        // The program is expanded into its increments (`steps`): count them without
-        // overflow and check they fit in memory before anything is allocated.
-        let mut total = 0usize;
-        for (k, s) in segments.iter().enumerate() {
-            let what = format!("program[{k}]");
-            let n = match s {
-                Segment::Ramp(r) => r.increments,
-                Segment::Cycles { repeat, ramps } => {
-                    let per = ramps.iter().try_fold(0usize, |a, r| a.checked_add(r.increments));
-                    crate::sizes::product(
-                        &what,
-                        *repeat,
-                        per.ok_or_else(|| {
-                            crate::error::Error::invalid(&what, "the increments per cycle overflow")
-                        })?,
-                    )?
-                }
-            };
-            total = total.checked_add(n).ok_or_else(|| {
-                crate::error::Error::invalid("program", "the load program's increments overflow")
-            })?;
-        }
-        let per_step = std::mem::size_of::<Step>() + 8 * n_patterns;
+        let total = count_increments(&segments)?;
+        let per_step = std::mem::size_of::<Step>() + 8 * patterns.len();
         crate::sizes::require(
             "program",
             &format!("the load program's {total} increments"),
             crate::sizes::product("program", total, per_step)? as u64,
         )?;
-        Ok(Program { segments, n_patterns })
+        Ok(Program { segments, n_patterns: patterns.len() })
     }
 
     /// Total number of increments.

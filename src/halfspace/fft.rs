@@ -100,6 +100,22 @@ pub struct Scratch {
 
 /// The six kernel components of a unit traction on the rectangle `[ξ0, ξ1] x [η0, η1]`
 /// of offsets from the target: nn, tt, oo, xn, yn, xy.
+/// The cell `[d h - h/2, d h + h/2]` of the node at offset `d` along an axis of spacing `h`.
+fn cell(d: i64, h: f64) -> (f64, f64) {
+    (d as f64 * h - 0.5 * h, d as f64 * h + 0.5 * h)
+}
+
+/// The outer half cell of an outer line of nodes, in the offset `d` (target minus
+/// source) of `cell`: its half `[d h - h/2, d h]` for the last line (`beyond`: the
+/// source's cell extends past it by h/2), `[d h, d h + h/2]` for the first.
+fn half(d: i64, h: f64, beyond: bool) -> (f64, f64) {
+    if beyond {
+        (d as f64 * h - 0.5 * h, d as f64 * h)
+    } else {
+        (d as f64 * h, d as f64 * h + 0.5 * h)
+    }
+}
+
 fn kernel(inf: &Influence, (ex0, ex1): (f64, f64), (ey0, ey1): (f64, f64)) -> [f64; 6] {
     let (g11, g01, g10, g00) = (
         antiderivative(ex1, ey1),
@@ -332,9 +348,16 @@ impl FftOperator {
             inverse,
             threaded: x.len * y.len >= THREADED,
         };
-        // The kernels: the response to a unit traction on the cell of a node at offset
-        // (dx, dy), from the same antiderivatives as the dense W.
-        let cell = |d: i64, h: f64| (d as f64 * h - 0.5 * h, d as f64 * h + 0.5 * h);
+        op.kernels = op.kernel_spectra(influence, hx, hy);
+        op.edges = op.edge_lines(influence, hx, hy);
+        op.corners = op.corner_tables(influence, surface, hx, hy);
+        Ok(op)
+    }
+
+    /// The kernels' spectra: the response to a unit traction on the cell of a node at
+    /// offset (dx, dy), from the same antiderivatives as the dense W.
+    fn kernel_spectra(&self, influence: &Influence, hx: f64, hy: f64) -> [Vec<Complex64>; 6] {
+        let (x, y) = (self.x, self.y);
         let mut arrays: [Vec<f64>; 6] = std::array::from_fn(|_| vec![0.0; x.len * y.len]);
         for dy in y.offsets() {
             for dx in x.offsets() {
@@ -345,24 +368,21 @@ impl FftOperator {
             }
         }
         let norm = 1.0 / (x.len * y.len) as f64;
-        let mut s = op.scratch();
+        let mut s = self.scratch();
         let mut kernels: [Vec<Complex64>; 6] = std::array::from_fn(|_| vec![]);
         for (k, a) in kernels.iter_mut().zip(&arrays) {
             s.real.copy_from_slice(a);
             let Scratch { real, source, fft, .. } = &mut s;
-            op.transform(real, &mut source[0], fft, 0..y.len);
+            self.transform(real, &mut source[0], fft, 0..y.len);
             *k = source[0].iter().map(|c| c * norm).collect();
         }
-        op.kernels = kernels;
-        // The outer half cells beyond each outer line: [x, x + h/2] beyond the last
-        // column, [x - h/2, x] before the first, likewise in y.
-        let half = |d: i64, h: f64, beyond: bool| {
-            if beyond {
-                (d as f64 * h - 0.5 * h, d as f64 * h)
-            } else {
-                (d as f64 * h, d as f64 * h + 0.5 * h)
-            }
-        };
+        kernels
+    }
+
+    /// The 1D spectra of the outer half cells beyond each outer line of nodes.
+    fn edge_lines(&self, influence: &Influence, hx: f64, hy: f64) -> Vec<EdgeLine> {
+        let (x, y) = (self.x, self.y);
+        let mut edges = vec![];
         for (along_x, at, beyond) in [
             (false, 0, false),
             (false, x.sources - 1, true),
@@ -371,7 +391,7 @@ impl FftOperator {
         ] {
             let (across, along) = if along_x { (y, x) } else { (x, y) };
             let (h_across, h_along) = if along_x { (hy, hx) } else { (hx, hy) };
-            let plan = if along_x { &op.line_x } else { &op.line_y };
+            let plan = if along_x { &self.line_x } else { &self.line_y };
             let mut kernels = vec![];
             for out in across.first..across.sources {
                 let d_across = out as i64 - at as i64;
@@ -393,8 +413,22 @@ impl FftOperator {
                 });
                 kernels.push(spectra);
             }
-            op.edges.push(EdgeLine { along_x, at, kernels });
+            edges.push(EdgeLine { along_x, at, kernels });
         }
+        edges
+    }
+
+    /// The kernels of the four corners' quarter cells at every node.
+    fn corner_tables(
+        &self,
+        influence: &Influence,
+        surface: &ContactSurface,
+        hx: f64,
+        hy: f64,
+    ) -> Vec<Corner> {
+        let (x, y) = (self.x, self.y);
+        let [ns, nt] = surface.grid;
+        let mut corners = vec![];
         for (cx, bx) in [(0, false), (x.sources - 1, true)] {
             for (cy, by) in [(0, false), (y.sources - 1, true)] {
                 let mut table = Vec::with_capacity(surface.len());
@@ -405,10 +439,10 @@ impl FftOperator {
                         table.push(kernel(influence, half(dx, hx, bx), half(dy, hy, by)));
                     }
                 }
-                op.corners.push(((cx, cy), table));
+                corners.push(((cx, cy), table));
             }
         }
-        Ok(op)
+        corners
     }
 
     /// Forward 2D transform of `real` (rows of `x.len`, `y.len` of them) into `out`
