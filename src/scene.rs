@@ -67,6 +67,111 @@ pub struct CounterBodySpec {
 }
 
 /// The counter-body's material: None for a rigid one.
+/// The `[solver]` table's options, with `contact.edge`'s policy, validated.
+fn solver_options(s: &SolverSpec, edge: Option<&str>) -> Result<SolverOptions> {
+    let mut options = SolverOptions::default();
+    if let Some(p) = s.penalty {
+        options.penalty = match (p.per_weight, p.scale_free) {
+            (Some(c), None) => Penalty::PerWeight(c),
+            (None, Some(r)) => Penalty::ScaleFree(r),
+            _ => return invalid!("solver.penalty", "give one of per-weight and scale-free"),
+        };
+    }
+    if let Some(t) = s.tolerance {
+        options.newton.tolerance = match (t.relative, t.paper_theta) {
+            (Some(v), None) => Tolerance::Relative(v),
+            (None, Some(v)) => Tolerance::PaperTheta(v),
+            _ => return invalid!("solver.tolerance", "give one of relative and paper-theta"),
+        };
+    }
+    if let Some(n) = s.max_iterations {
+        options.newton.max_iterations = n;
+    }
+    if let Some(n) = s.max_cuts {
+        options.max_cuts = n;
+    }
+    if let Some(c) = s.chord_steps {
+        options.newton.chord_steps = c;
+    }
+    options.wear_tolerance = s.wear_tolerance;
+    options.entry = match s.contact_entry.as_deref() {
+        None | Some("increment") => crate::stepping::Entry::Increment,
+        Some("interpolated") => crate::stepping::Entry::Interpolated,
+        Some(other) => {
+            return invalid!(
+                "solver.contact-entry",
+                "unknown value \"{other}\" (increment, interpolated)"
+            )
+        }
+    };
+    options.wear_rule = match s.wear_rule.as_deref() {
+        None | Some("implicit") => crate::stepping::WearRule::Implicit,
+        Some("trapezoidal") => crate::stepping::WearRule::Trapezoidal,
+        Some(other) => {
+            return invalid!(
+                "solver.wear-rule",
+                "unknown value \"{other}\" (implicit, trapezoidal)"
+            )
+        }
+    };
+    options.patch_edge = match edge {
+        None | Some("warn") => EdgePolicy::Warn,
+        Some("error") => EdgePolicy::Refuse,
+        Some(other) => return invalid!("contact.edge", "unknown value \"{other}\" (warn, error)"),
+    };
+    options.validate().map_err(|e| e.context("solver"))?;
+    Ok(options)
+}
+
+/// `output.plot-ramp` picks a ramp of each cycle: refused without cycles or beyond them.
+fn check_plot_ramp(plot_ramp: Option<usize>, program: &Program) -> Result<()> {
+    let ramps_per_cycle =
+        program
+            .segments
+            .iter()
+            .filter_map(|s| {
+                if let Segment::Cycles { ramps, .. } = s {
+                    Some(ramps.len())
+                } else {
+                    None
+                }
+            })
+            .max();
+    match (plot_ramp, ramps_per_cycle) {
+        (Some(_), None) => {
+            return invalid!(
+                "output.plot-ramp",
+                "it picks a ramp of each cycle, and the program has no cycles"
+            )
+        }
+        (Some(r), Some(n)) if r == 0 || r > n => {
+            return invalid!(
+                "output.plot-ramp",
+                "{r} is not a ramp of a cycle: the program's cycles have ramps 1 to {n}"
+            )
+        }
+        _ => {}
+    }
+    Ok(())
+}
+
+/// Every indentation target of the program must be smaller than the body's thickness
+/// along the contact normal (the face `face`'s axis).
+fn check_indentations(fe: &Body, face_name: &str, program: &[SegmentSpec]) -> Result<()> {
+    let axis = &fe.mesh.axes[face(face_name, "contact.face")?.axis()];
+    let thickness = axis[axis.len() - 1] - axis[0];
+    for (k, seg) in program.iter().enumerate() {
+        let targets = seg
+            .indentation
+            .into_iter()
+            .chain(seg.ramps.iter().flatten().filter_map(|r| r.indentation));
+        if let Some(d) = targets.into_iter().find(|d| d.abs() >= thickness) {
+            return invalid!(format!("program[{k}].indentation"), "{d} m is not smaller than the body's thickness {thickness} m along the contact normal");
+        }
+    }
+    Ok(())
+}
+
 fn counter_body(spec: &Option<CounterBodySpec>) -> Result<Option<Material>> {
     let Some(c) = spec else { return Ok(None) };
     match (c.model.as_str(), c.young, c.poisson) {
@@ -882,60 +987,7 @@ impl Scene {
         };
         let tribology = Tribology { mu: c.mu, wear: c.wear };
         tribology.validate().map_err(|e| e.context("contact"))?;
-        let mut options = SolverOptions::default();
-        let s = &file.solver;
-        if let Some(p) = s.penalty {
-            options.penalty = match (p.per_weight, p.scale_free) {
-                (Some(c), None) => Penalty::PerWeight(c),
-                (None, Some(r)) => Penalty::ScaleFree(r),
-                _ => return invalid!("solver.penalty", "give one of per-weight and scale-free"),
-            };
-        }
-        if let Some(t) = s.tolerance {
-            options.newton.tolerance = match (t.relative, t.paper_theta) {
-                (Some(v), None) => Tolerance::Relative(v),
-                (None, Some(v)) => Tolerance::PaperTheta(v),
-                _ => return invalid!("solver.tolerance", "give one of relative and paper-theta"),
-            };
-        }
-        if let Some(n) = s.max_iterations {
-            options.newton.max_iterations = n;
-        }
-        if let Some(n) = s.max_cuts {
-            options.max_cuts = n;
-        }
-        if let Some(c) = s.chord_steps {
-            options.newton.chord_steps = c;
-        }
-        options.wear_tolerance = s.wear_tolerance;
-        options.entry = match s.contact_entry.as_deref() {
-            None | Some("increment") => crate::stepping::Entry::Increment,
-            Some("interpolated") => crate::stepping::Entry::Interpolated,
-            Some(other) => {
-                return invalid!(
-                    "solver.contact-entry",
-                    "unknown value \"{other}\" (increment, interpolated)"
-                )
-            }
-        };
-        options.wear_rule = match s.wear_rule.as_deref() {
-            None | Some("implicit") => crate::stepping::WearRule::Implicit,
-            Some("trapezoidal") => crate::stepping::WearRule::Trapezoidal,
-            Some(other) => {
-                return invalid!(
-                    "solver.wear-rule",
-                    "unknown value \"{other}\" (implicit, trapezoidal)"
-                )
-            }
-        };
-        options.patch_edge = match c.edge.as_deref() {
-            None | Some("warn") => EdgePolicy::Warn,
-            Some("error") => EdgePolicy::Refuse,
-            Some(other) => {
-                return invalid!("contact.edge", "unknown value \"{other}\" (warn, error)")
-            }
-        };
-        options.validate().map_err(|e| e.context("solver"))?;
+        let options = solver_options(&file.solver, c.edge.as_deref())?;
         if file.output.every == 0 {
             return invalid!("output.every", "output.every must be >= 1");
         }
@@ -947,45 +999,9 @@ impl Scene {
             .map(|(k, seg)| segment(seg, &names, &format!("program[{k}]")))
             .collect::<Result<Vec<_>>>()?;
         let program = Program::new(segments, &names)?;
-        let ramps_per_cycle = program
-            .segments
-            .iter()
-            .filter_map(|s| {
-                if let Segment::Cycles { ramps, .. } = s {
-                    Some(ramps.len())
-                } else {
-                    None
-                }
-            })
-            .max();
-        match (file.output.plot_ramp, ramps_per_cycle) {
-            (Some(_), None) => {
-                return invalid!(
-                    "output.plot-ramp",
-                    "it picks a ramp of each cycle, and the program has no cycles"
-                )
-            }
-            (Some(r), Some(n)) if r == 0 || r > n => {
-                return invalid!(
-                    "output.plot-ramp",
-                    "{r} is not a ramp of a cycle: the program's cycles have ramps 1 to {n}"
-                )
-            }
-            _ => {}
-        }
+        check_plot_ramp(file.output.plot_ramp, &program)?;
         if let Some(fe) = body.fe() {
-            let axis =
-                &fe.mesh.axes[face(c.face.as_deref().unwrap_or("zmax"), "contact.face")?.axis()];
-            let thickness = axis[axis.len() - 1] - axis[0];
-            for (k, seg) in file.program.iter().enumerate() {
-                let targets = seg
-                    .indentation
-                    .into_iter()
-                    .chain(seg.ramps.iter().flatten().filter_map(|r| r.indentation));
-                if let Some(d) = targets.into_iter().find(|d| d.abs() >= thickness) {
-                    return invalid!(format!("program[{k}].indentation"), "{d} m is not smaller than the body's thickness {thickness} m along the contact normal");
-                }
-            }
+            check_indentations(fe, c.face.as_deref().unwrap_or("zmax"), &file.program)?;
         }
         let counter = counter_body(&file.counter_body)?;
         let model = Model { body, surface, patterns, counter, full_fields: file.output.body };
