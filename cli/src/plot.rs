@@ -431,24 +431,48 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
     if snaps.is_empty() {
         return Ok(Vec::new());
     }
-    let surface = |k: usize| Table::read(&dir.join(format!("surface_{k:05}.csv")));
+    let chosen = chosen(&snaps, ramp);
+    let mut jobs = profile_jobs(dir, &chosen)?;
+    jobs.extend(map_jobs(dir, &chosen)?);
+    let hist = Table::read(&dir.join("history.csv"))?;
+    jobs.extend(evolution_jobs(dir, &hist)?);
+    jobs.extend(loop_job(dir, &hist)?);
+    render_all(jobs)
+}
+
+/// A snapshot: its output number, cycle and label.
+type Snapshot = (usize, usize, String);
+
+/// The outputs the profiles compare: those at the end of ramp `ramp` of each cycle (or
+/// the last output's ramp) beside the ones outside cycles; at most eight, spread evenly,
+/// always the first and the last.
+fn chosen(snaps: &[Snapshot], ramp: Option<usize>) -> Vec<&Snapshot> {
     let ramp_of = |label: &str| label.rsplit(' ').next().and_then(|x| x.parse::<usize>().ok());
     let wanted = ramp.or_else(|| ramp_of(&snaps.last().unwrap().2));
-    let mut chosen: Vec<&(usize, usize, String)> =
+    let mut chosen: Vec<&Snapshot> =
         snaps.iter().filter(|s| s.1 == 0 || ramp_of(&s.2) == wanted).collect();
     if chosen.is_empty() {
         chosen = snaps.iter().collect();
     }
-    // At most eight curves, spread evenly, always the first and the last.
     if chosen.len() > 8 {
         let n = chosen.len();
         chosen = (0..8).map(|k| chosen[k * (n - 1) / 7]).collect();
     }
+    chosen
+}
+
+/// The surface table of output `k`.
+fn surface(dir: &Path, k: usize) -> Result<Table> {
+    Table::read(&dir.join(format!("surface_{k:05}.csv")))
+}
+
+/// The pressure and wear profiles along the symmetry line of the chosen outputs.
+fn profile_jobs(dir: &Path, chosen: &[&Snapshot]) -> Result<Vec<Job>> {
     let mut pressure = Vec::new();
     let mut wear = Vec::new();
     let mut axes = ["x", "y"];
-    for (k, _, label) in &chosen {
-        let tab = surface(*k)?;
+    for (k, _, label) in chosen {
+        let tab = surface(dir, *k)?;
         let ([s, t], names) = in_plane(&tab)?;
         axes = names;
         let t_min = t.iter().copied().fold(f64::INFINITY, f64::min);
@@ -471,8 +495,13 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
         let xdesc = format!("{} (m)", axes[0]);
         jobs.push(Box::new(move || lines(&path, title, &xdesc, ydesc, &series).map(|_| path)));
     }
-    // Maps of the last plotted output, and the pressure of the first one to set beside it
-    // (how wear or running-in changed the contact).
+    Ok(jobs)
+}
+
+/// Maps of the last plotted output, and the pressure of the first one to set beside it
+/// (how wear or running-in changed the contact).
+fn map_jobs(dir: &Path, chosen: &[&Snapshot]) -> Result<Vec<Job>> {
+    let mut jobs: Vec<Job> = Vec::new();
     let (first, _, first_label) = chosen.first().unwrap();
     let (last, _, label) = chosen.last().unwrap();
     let mut maps = vec![
@@ -491,15 +520,20 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
         ));
     }
     for (k, label, name, title, unit, col, f) in maps {
-        let tab = surface(k)?;
+        let tab = surface(dir, k)?;
         let ([s, t], axes) = in_plane(&tab)?;
         let path = dir.join(name);
         let v: Vec<f64> = tab.col(col)?.into_iter().map(|x| x * f).collect();
         let title = format!("{title}, {label}");
         jobs.push(Box::new(move || map(&path, &title, unit, (&s, &t), axes, &v).map(|_| path)));
     }
-    // Evolution: per cycle where the program cycles, else per increment.
-    let hist = Table::read(&dir.join("history.csv"))?;
+    Ok(jobs)
+}
+
+/// The largest pressure and the worn volume over the run: per cycle where the program
+/// cycles, else per increment.
+fn evolution_jobs(dir: &Path, hist: &Table) -> Result<Vec<Job>> {
+    let mut jobs: Vec<Job> = Vec::new();
     let (cycle, inc) = (hist.col(column::CYCLE)?, hist.col(column::INCREMENT)?);
     let (pmax, worn) = (hist.col(column::MAX_PRESSURE)?, hist.col(column::WORN_VOLUME)?);
     let cycles = cycle.iter().any(|c| *c > 0.0);
@@ -553,49 +587,51 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
             .map(|_| path)
         }));
     }
-    // The fretting loop: the force the rig applies to the foundation along t (the
-    // negative of the body's friction force on it) against the foundation's position,
-    // for the first, a middle and the last cycle.
+    Ok(jobs)
+}
+
+/// The fretting loop: the force the rig applies to the foundation along t (the negative
+/// of the body's friction force on it) against the foundation's position, for the
+/// first, a middle and the last cycle; none without cycles or tangential motion.
+fn loop_job(dir: &Path, hist: &Table) -> Result<Option<Job>> {
+    let cycle = hist.col(column::CYCLE)?;
     let (d_t, f_t) = (hist.col(column::D_T)?, hist.col(column::TANGENTIAL_FORCE_T)?);
     let last_cycle = cycle.iter().fold(0.0f64, |a, b| a.max(*b)) as i64;
-    if cycles && d_t.iter().any(|d| *d != 0.0) {
-        let (scale, unit) =
-            if f_t.iter().any(|f| f.abs() >= 1e3) { (1e-3, "kN") } else { (1.0, "N") };
-        let mut picked = vec![1, (last_cycle + 1) / 2, last_cycle];
-        picked.dedup();
-        let series: Vec<(String, Vec<(f64, f64)>)> = picked
-            .iter()
-            .map(|&c| {
-                // The cycle's increments, closed by the last increment before it.
-                let rows: Vec<usize> = (0..cycle.len())
-                    .filter(|&i| {
-                        cycle[i] as i64 == c || (i + 1 < cycle.len() && cycle[i + 1] as i64 == c)
-                    })
-                    .collect();
-                (
-                    format!("cycle {c}"),
-                    rows.iter().map(|&i| (d_t[i] * 1e6, -f_t[i] * scale)).collect(),
-                )
-            })
-            .collect();
-        let path = dir.join(plots::FRETTING_LOOP);
-        let y = format!("tangential force on the foundation ({unit})");
-        jobs.push(Box::new(move || {
-            chart(
-                &path,
-                &Chart {
-                    title: "Fretting loop (modelled part)",
-                    x: "foundation position d_t (µm)",
-                    y: &y,
-                    lines: true,
-                    ..Default::default()
-                },
-                &series,
-            )
-            .map(|_| path)
-        }));
+    let cycles = cycle.iter().any(|c| *c > 0.0);
+    if !(cycles && d_t.iter().any(|d| *d != 0.0)) {
+        return Ok(None);
     }
-    render_all(jobs)
+    let (scale, unit) = if f_t.iter().any(|f| f.abs() >= 1e3) { (1e-3, "kN") } else { (1.0, "N") };
+    let mut picked = vec![1, (last_cycle + 1) / 2, last_cycle];
+    picked.dedup();
+    let series: Vec<(String, Vec<(f64, f64)>)> = picked
+        .iter()
+        .map(|&c| {
+            // The cycle's increments, closed by the last increment before it.
+            let rows: Vec<usize> = (0..cycle.len())
+                .filter(|&i| {
+                    cycle[i] as i64 == c || (i + 1 < cycle.len() && cycle[i + 1] as i64 == c)
+                })
+                .collect();
+            (format!("cycle {c}"), rows.iter().map(|&i| (d_t[i] * 1e6, -f_t[i] * scale)).collect())
+        })
+        .collect();
+    let path = dir.join(plots::FRETTING_LOOP);
+    let y = format!("tangential force on the foundation ({unit})");
+    Ok(Some(Box::new(move || {
+        chart(
+            &path,
+            &Chart {
+                title: "Fretting loop (modelled part)",
+                x: "foundation position d_t (µm)",
+                y: &y,
+                lines: true,
+                ..Default::default()
+            },
+            &series,
+        )
+        .map(|_| path)
+    })))
 }
 
 #[cfg(test)]
