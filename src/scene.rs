@@ -94,33 +94,33 @@ fn solver_options(s: &SolverSpec, edge: Option<&str>) -> Result<SolverOptions> {
         options.newton.chord_steps = c;
     }
     options.wear_tolerance = s.wear_tolerance;
-    options.entry = match s.contact_entry.as_deref() {
-        None | Some("increment") => crate::stepping::Entry::Increment,
-        Some("interpolated") => crate::stepping::Entry::Interpolated,
-        Some(other) => {
-            return invalid!(
-                "solver.contact-entry",
-                "unknown value \"{other}\" (increment, interpolated)"
-            )
-        }
-    };
-    options.wear_rule = match s.wear_rule.as_deref() {
-        None | Some("implicit") => crate::stepping::WearRule::Implicit,
-        Some("trapezoidal") => crate::stepping::WearRule::Trapezoidal,
-        Some(other) => {
-            return invalid!(
-                "solver.wear-rule",
-                "unknown value \"{other}\" (implicit, trapezoidal)"
-            )
-        }
-    };
-    options.patch_edge = match edge {
-        None | Some("warn") => EdgePolicy::Warn,
-        Some("error") => EdgePolicy::Refuse,
-        Some(other) => return invalid!("contact.edge", "unknown value \"{other}\" (warn, error)"),
-    };
+    use crate::stepping::{Entry, WearRule};
+    options.entry = choice(
+        "solver.contact-entry",
+        s.contact_entry.as_deref(),
+        &[("increment", Entry::Increment), ("interpolated", Entry::Interpolated)],
+    )?;
+    options.wear_rule = choice(
+        "solver.wear-rule",
+        s.wear_rule.as_deref(),
+        &[("implicit", WearRule::Implicit), ("trapezoidal", WearRule::Trapezoidal)],
+    )?;
+    options.patch_edge =
+        choice("contact.edge", edge, &[("warn", EdgePolicy::Warn), ("error", EdgePolicy::Refuse)])?;
     options.validate().map_err(|e| e.context("solver"))?;
     Ok(options)
+}
+
+/// The value of the key `key` named `value` among `choices` (the first when absent).
+fn choice<T: Copy>(key: &str, value: Option<&str>, choices: &[(&str, T)]) -> Result<T> {
+    let Some(v) = value else { return Ok(choices[0].1) };
+    match choices.iter().find(|(name, _)| *name == v) {
+        Some((_, t)) => Ok(*t),
+        None => {
+            let names: Vec<&str> = choices.iter().map(|(name, _)| *name).collect();
+            invalid!(key, "unknown value \"{v}\" ({})", names.join(", "))
+        }
+    }
 }
 
 /// `output.plot-ramp` picks a ramp of each cycle: refused without cycles or beyond them.
