@@ -41,8 +41,8 @@ pub struct NodeLaw {
     pub formulation: Formulation,
 }
 
-/// `sqrt(a^2 + b^2)`: forces and displacements never come near overflow, and glibc's
-/// `hypot`, which guards against it, took 4 % of the Fig. 3 run.
+/// `sqrt(a^2 + b^2)`: forces and displacements never come near overflow, against which
+/// glibc's `hypot` guards at a cost (`docs/solver-measurements.md`).
 pub(crate) fn length(a: f64, b: f64) -> f64 {
     (a * a + b * b).sqrt()
 }

@@ -79,8 +79,8 @@ pub struct Jumping {
 }
 
 /// The share of the volume worn in contact-entry increments above which the summary
-/// warns (Fig. 3: 59 % at the paper's 20 increments per cycle, 6.4 % at 80, where the
-/// worn volume is within 2.2 % of its limit).
+/// warns (what the share was against the worn volume's distance from its limit:
+/// `docs/solver-measurements.md`).
 const ENTRY_WARNING: f64 = 0.1;
 
 /// The share of the volume worn increment by increment that the paper's wear rule wears

@@ -31,10 +31,9 @@ pub fn available_memory() -> u64 {
 /// `len` zeros, written rather than mapped. A buffer accumulated into (read before it is
 /// written) then faults each page in once; calloc's fresh pages are first mapped to the
 /// kernel's shared zero page and copied at the first write, a second fault with a TLB
-/// flush on every core (Linux: on the paper's punch these were 5-7 % of the samples of
-/// `bench_condensation`). From 2 MB on the kernel may back it by transparent huge pages:
-/// the punch's factor is 128 MB, and touching it in 4 kB pages took more than the rest of
-/// its factorisation on two threads (page faults serialise on the address space's lock).
+/// flush on every core. From 2 MB on the kernel may back it by transparent huge pages
+/// (page faults serialise on the address space's lock; what both cost on the paper's
+/// punch: `docs/solver-measurements.md`).
 pub(crate) fn zeros(len: usize) -> Vec<f64> {
     let mut v: Vec<f64> = Vec::with_capacity(len);
     #[cfg(target_os = "linux")]
