@@ -243,11 +243,8 @@ impl Solver {
         let entering = |i: usize| {
             (s.p[3 * i] <= 0.0 && g0(i) > 0.0 && x[3 * i] > 0.0).then(|| (x[3 * i], g0(i)))
         };
-        if self.options.entry == Entry::Increment {
-            None
-        } else {
-            self.path_shares(c, entering)
-        }
+        let interpolated = self.options.entry == Entry::Interpolated;
+        interpolated.then(|| self.path_shares(c, entering)).flatten()
     }
 
     /// `WearRule::Trapezoidal`: per node the share of the increment before it opens, at the
@@ -268,11 +265,8 @@ impl Solver {
         let opening = |i: usize| {
             (s.p[3 * i] > 0.0 && x[3 * i] <= 0.0 && g1(i) > 0.0).then(|| (s.p[3 * i], g1(i)))
         };
-        if self.options.wear_rule == WearRule::Implicit {
-            None
-        } else {
-            self.path_shares(c, opening)
-        }
+        let trapezoidal = self.options.wear_rule == WearRule::Trapezoidal;
+        trapezoidal.then(|| self.path_shares(c, opening)).flatten()
     }
 
     /// The shares of the increment a node spends in contact when `crossing(i)` gives the
