@@ -1,15 +1,18 @@
-//! Cycle jumping: when the wear per cycle
-//! changes slowly, the wear gap `w̄`, the slip path and the dissipation are carried over
-//! `J` cycles at the rate of the last computed cycle (Euler in the cycle count), and
-//! the next cycle is computed in full to check: with its rate `r'` the jump is
-//! corrected to the trapezoidal rule, `w̄ += J/2 (r' - r)`, and `J/2 max|r' - r|` over
-//! the largest wear gap estimates the error of the Euler jump. A jump whose estimate
-//! exceeds the tolerance is taken back and retried smaller; the next jump's size
-//! follows the estimate (the trapezoidal error grows as `J^2`). The next jump goes from
-//! the cycle after the check cycle, at its rate: on the 160 x 160 half-space Fig. 3 the
-//! check cycles of a run whose jumps took their rates wore more than cycles computed in
-//! sequence, by an excess that grew jump by jump (to 7 %) and that the estimate cannot
-//! see, every check cycle sharing it; the cycle after a check cycle carries less of it.
+//! Cycle jumping: when the wear per cycle changes slowly, the wear gap `w̄`, the slip
+//! path and the dissipation are carried over `J` cycles at the rate of the last computed
+//! cycle (Euler in the cycle count), and with them the contact forces, displacements and
+//! slip references, so that the next cycle starts near the equilibrium of the advanced
+//! wear gap (from the forces of the old one, its re-equilibration slipped and wore: the
+//! check and settle cycles of the half-space fretting-wear scene wore up to 2.9 times a
+//! cycle computed in sequence). The next cycle is computed in full to check: with its
+//! rate `r'` the jump is corrected to the trapezoidal rule, `w̄ += J/2 (r' - r)`, and
+//! `J/2 max|r' - r|` over the largest wear gap estimates the error of the Euler jump. A
+//! jump whose estimate exceeds the tolerance is taken back and retried smaller, down to
+//! none (the cycles then go on in sequence); the next jump's size follows the estimate
+//! (the trapezoidal error grows as `J^2`). No jump is made until two cycles say that one
+//! of a single cycle would be within the tolerance (`may_jump`): running-in, whose rate
+//! still changes fast, is computed cycle by cycle. The next jump goes from the cycle
+//! after the check cycle, at its rate, judged against the check cycle's.
 use crate::state::State;
 
 /// What a cycle changed: per node the wear gap and slip path, the dissipation and the time.
@@ -19,6 +22,11 @@ pub struct Rates {
     pub slip_path: Vec<f64>,
     pub dissipation: f64,
     pub time: f64,
+    /// The contact forces, displacements and slip references, carried along so that the
+    /// state after a jump is near the equilibrium of its wear gap.
+    pub p: Vec<f64>,
+    pub u: Vec<f64>,
+    pub slip_ref: Vec<[f64; 2]>,
 }
 
 impl Rates {
@@ -30,16 +38,32 @@ impl Rates {
             slip_path: diff(&end.slip_path, &start.slip_path),
             dissipation: end.dissipation - start.dissipation,
             time: end.time - start.time,
+            p: diff(&end.p, &start.p),
+            u: diff(&end.u, &start.u),
+            slip_ref: end
+                .slip_ref
+                .iter()
+                .zip(&start.slip_ref)
+                .map(|(a, b)| [a[0] - b[0], a[1] - b[1]])
+                .collect(),
         }
     }
 
-    /// `state` advanced by `cycles` times these rates (the wear gap and slip path never decrease).
+    /// `state` advanced by `cycles` times these rates (the wear gap and slip path never
+    /// decrease, the normal forces stay compressive).
     pub fn advance(&self, state: &State, cycles: f64) -> State {
         let mut s = state.clone();
         s.wear.iter_mut().zip(&self.wear).for_each(|(w, r)| *w += cycles * r.max(0.0));
         s.slip_path.iter_mut().zip(&self.slip_path).for_each(|(w, r)| *w += cycles * r.max(0.0));
         s.dissipation += cycles * self.dissipation;
         s.time += cycles * self.time;
+        s.p.iter_mut().zip(&self.p).for_each(|(v, r)| *v += cycles * r);
+        s.p.iter_mut().step_by(3).for_each(|v| *v = v.max(0.0));
+        s.u.iter_mut().zip(&self.u).for_each(|(v, r)| *v += cycles * r);
+        s.slip_ref.iter_mut().zip(&self.slip_ref).for_each(|(v, r)| {
+            v[0] += cycles * r[0];
+            v[1] += cycles * r[1];
+        });
         s
     }
 }
@@ -50,7 +74,7 @@ pub struct Check {
     /// `J/2 max|r' - r|` over the largest wear gap.
     pub error: f64,
     pub accepted: bool,
-    /// The size of the next jump (or of the retry when not accepted).
+    /// The size of the next jump (or of the retry when not accepted: 0 for none).
     pub next: usize,
 }
 
@@ -60,12 +84,19 @@ pub fn check(size: usize, before: &Rates, after: &Rates, wear: &[f64], tolerance
     let top = wear.iter().fold(0.0f64, |m, w| m.max(w.abs()));
     let change = before.wear.iter().zip(&after.wear).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
     let error = if top > 0.0 { 0.5 * size as f64 * change / top } else { 0.0 };
-    let accepted = error <= tolerance || size == 1;
+    let accepted = error <= tolerance;
     // The estimate grows as J^2 (a rate change ~ J over J cycles): the next size from
     // its square root, with a margin, growing by at most 2.
     let factor = if error > 0.0 { (0.9 * (tolerance / error).sqrt()).min(2.0) } else { 2.0 };
     let next = ((size as f64 * factor).floor() as usize).max(1);
-    Check { error, accepted, next: if accepted { next } else { next.min(size - 1).max(1) } }
+    Check { error, accepted, next: if accepted { next } else { next.min(size - 1) } }
+}
+
+/// Whether a jump may go from a cycle of rate `after` that followed one of rate `before`
+/// in sequence: a jump of a single cycle at `after` would be within `tolerance` by
+/// `check`'s estimate (wear gaps `wear`).
+pub fn may_jump(before: &Rates, after: &Rates, wear: &[f64], tolerance: f64) -> bool {
+    check(1, before, after, wear, tolerance).accepted
 }
 
 /// The check cycle's end state corrected from the Euler jump to the trapezoidal rule.
@@ -89,7 +120,15 @@ mod tests {
     use super::*;
 
     fn rates(w: &[f64]) -> Rates {
-        Rates { wear: w.to_vec(), slip_path: w.to_vec(), dissipation: w.iter().sum(), time: 20.0 }
+        Rates {
+            wear: w.to_vec(),
+            slip_path: w.to_vec(),
+            dissipation: w.iter().sum(),
+            time: 20.0,
+            p: vec![],
+            u: vec![],
+            slip_ref: vec![],
+        }
     }
 
     #[test]
@@ -107,9 +146,10 @@ mod tests {
         assert!(!c.accepted && (c.error - 0.05).abs() < 1e-12 && c.next == 40, "{c:?}");
         let c = check(100, &a, &b, &[1e-6, 1e-6], 0.1);
         assert!(c.accepted && c.next == 127, "{c:?}");
-        assert!(
-            check(1, &a, &b, &[1e-6, 1e-6], 1e-9).accepted,
-            "a jump of one cycle is always taken"
-        );
+        // A jump of one cycle is judged like any other: beyond the tolerance it is
+        // taken back and none is made (0.5 * 1e-9 / 1e-6 = 5e-4).
+        let c = check(1, &a, &b, &[1e-6, 1e-6], 1e-4);
+        assert!(!c.accepted && c.next == 0, "{c:?}");
+        assert!(!may_jump(&a, &b, &[1e-6, 1e-6], 1e-4) && may_jump(&a, &b, &[1e-6, 1e-6], 1e-3));
     }
 }

@@ -60,6 +60,8 @@ struct Judged {
     state: crate::state::State,
     rates: crate::jump::Rates,
     taken_back: bool,
+    /// Whether to jump from `state` (not after a jump of one cycle taken back).
+    jump: bool,
 }
 
 /// Cycle jumping's record of a run.
@@ -71,6 +73,10 @@ pub struct Jumping {
     pending: Option<Jump>,
     /// The size of the next jump (cycles).
     size: usize,
+    /// The rate of the last cycle computed in sequence, which the next one's must agree
+    /// with for a jump (`jump::may_jump`); not checkpointed: a resumed run computes one
+    /// cycle more before it jumps.
+    previous: Option<crate::jump::Rates>,
     /// Cycles jumped over, jumps taken, jumps taken back, the largest jump.
     pub jumped: usize,
     pub jumps: usize,
@@ -417,7 +423,7 @@ impl Run {
                 output.checkpoint(&self.checkpoint())?;
                 (last_checkpoint, unsaved) = (Instant::now(), false);
             }
-            if let Some(j) = judged {
+            if let Some(j) = judged.filter(|j| j.jump) {
                 self.jump(j.state, j.rates)?;
                 unsaved = true;
             }
@@ -505,11 +511,20 @@ impl Run {
         let Some(Jump { size, rates: before, state, next, recent, totals }) =
             self.jumping.pending.take()
         else {
-            return Ok(Some(Judged { state: end, rates: rate, taken_back: false }));
+            let previous = self.jumping.previous.replace(rate.clone());
+            let steady =
+                previous.is_some_and(|p| crate::jump::may_jump(&p, &rate, &end.wear, tolerance));
+            return Ok(steady.then_some(Judged {
+                state: end,
+                rates: rate,
+                taken_back: false,
+                jump: true,
+            }));
         };
         let check = crate::jump::check(size, &before, &rate, &end.wear, tolerance);
         self.jumping.size = check.next;
         if check.accepted {
+            self.jumping.previous = Some(rate.clone());
             // The next jump waits for the settle cycle, whose rate carries less of an
             // excess wear of check cycles (160 x 160 Fig. 3: it grew by about 0.35 % a
             // jump when jumps took the check cycles' rates).
@@ -524,7 +539,12 @@ impl Run {
         (self.next, self.recent) = (next, recent);
         self.jacobians.clear();
         self.totals.take_back(&totals);
-        Ok(Some(Judged { state, rates: before, taken_back: true }))
+        // A jump of one cycle taken back: the cycles go on in sequence from its start.
+        let jump = check.next > 0;
+        if !jump {
+            (self.jumping.size, self.jumping.previous) = (1, Some(before.clone()));
+        }
+        Ok(Some(Judged { state, rates: before, taken_back: true, jump }))
     }
 
     /// Cycle jumping, second part: jumps from the judged state over as many cycles as

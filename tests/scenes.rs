@@ -450,6 +450,38 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
     assert!(taken_back > 0, "no jump taken back: the history's and totals' take-back untested");
 }
 
+/// Cycle jumps whose error is what the tolerance says, on the half-space fretting-wear
+/// scene (200 cycles of heavy running-in wear): against the run of every cycle, the worn
+/// volume and the largest wear gap after 200 cycles are within the tolerance at 1e-2
+/// and 1e-3 (measured 6.6e-4 and 3.1e-5: the jumps neither start in running-in nor wear
+/// the re-equilibration of a jumped state; before, +27 % at every tolerance).
+#[test]
+fn cycle_jumps_on_a_running_in_surface_stay_within_their_tolerance() {
+    let (_, text) = scene("halfspace_fretting_wear.toml");
+    let run = |jump: Option<f64>| {
+        let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
+        let dir = std::env::temp_dir().join(format!(
+            "fretting-jump-hs-{}-{:?}",
+            std::process::id(),
+            jump
+        ));
+        let opts = fretting::run::RunOptions { replace: true, jump, ..Default::default() };
+        r.execute(&dir, &opts, &mut |_, _| {}).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        let s = r.solver.summary();
+        (s.worn_volume, s.max_wear, r.scene.program.cycles() - r.jumping.jumped)
+    };
+    let (v, w, n) = run(None);
+    assert_eq!(n, 200);
+    for tol in [1e-2, 1e-3] {
+        let (vj, wj, nj) = run(Some(tol));
+        let err = ((vj - v) / v).abs().max(((wj - w) / w).abs());
+        eprintln!("jump tolerance {tol:e}: {nj} of 200 cycles computed, error {err:.2e}");
+        assert!(nj < 200, "tolerance {tol}: no cycle jumped");
+        assert!(err <= tol, "tolerance {tol}: error {err:e}");
+    }
+}
+
 /// A jumped run stopped in a check cycle resumes from before that cycle's jump (Fig. 3
 /// shortened to 100 cycles, `--jump 1e-2`, stopped 5 increments into its third check
 /// cycle): the resumed history holds the cycle after the last computed one before the

@@ -39,8 +39,9 @@ const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume | --force] [--q
         cycle's first ramp changes by less than TOL (relative, max norm) per cycle,
       --jump TOL jumps over cycles, extrapolating the wear gap at the last computed
         cycle's rate, checking with the next and settling with one more before the
-        next jump (error per jump below TOL of the largest wear gap; output cycles
-        and each segment's last are computed),
+        next jump (error per jump below TOL of the largest wear gap, none while
+        running-in changes the rate faster; output cycles and each segment's last
+        are computed),
       --quiet shows no progress";
 const CHECK: &str = "  fretting check SCENE.toml
       parse the scene and print the model's size";
