@@ -20,9 +20,10 @@ pub struct RunOptions {
     /// Stop (with a checkpoint) after this many increments of the program in this call
     /// (cycles jumped over count).
     pub stop_after: Option<usize>,
-    /// Stop a cyclic program at its steady state: when the pressure at the end of a
-    /// cycle's first ramp changes from the previous cycle's by less than this fraction
-    /// of its largest value (max norm).
+    /// Stop a cyclic program at its steady state: when over the last `STEADY_WINDOW`
+    /// cycles the pressure at the end of each cycle's first ramp changed from the
+    /// previous cycle's by less than this fraction of its largest value (max norm), and
+    /// the wear per cycle by less than this fraction of itself.
     pub until_steady: Option<f64>,
     /// Start afresh in a directory that holds something else than a finished run of
     /// this scene (an unfinished run, another scene's, other files): the older run's
@@ -62,6 +63,58 @@ struct Judged {
     taken_back: bool,
     /// Whether to jump from `state` (not after a jump of one cycle taken back).
     jump: bool,
+}
+
+/// Cycles over which `RunOptions::until_steady` judges the trend: one cycle's change
+/// under the tolerance is not a steady state (Fig. 3's dipped under 1e-3 at cycle 370
+/// while it changed by 1.0-1.3e-3 per cycle on either side, and by 8 % in pressure and
+/// 26 % in wear per cycle to cycle 500).
+pub const STEADY_WINDOW: usize = 10;
+
+/// A steady state: its cycle and the largest per-cycle changes over the window, of the
+/// pressure at the end of the first ramp (of its maximum) and of the wear per cycle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Steady {
+    pub cycle: usize,
+    pub pressure: f64,
+    pub wear_rate: f64,
+}
+
+/// `RunOptions::until_steady`'s record over the cycles: the pressure and worn volume at
+/// the end of the last cycle's first ramp, that cycle's wear, and the window's changes.
+#[derive(Debug, Default)]
+struct Trend {
+    last: Option<(Vec<f64>, f64)>,
+    rate: Option<f64>,
+    changes: std::collections::VecDeque<(f64, f64)>,
+}
+
+impl Trend {
+    /// Records the end of a cycle's first ramp (pressure `p`, worn volume `worn`);
+    /// returns the steady state when the window's changes are all below `tol`.
+    fn record(&mut self, p: Vec<f64>, worn: f64, cycle: usize, tol: f64) -> Option<Steady> {
+        if let Some((q, worn_before)) = self.last.take() {
+            let top = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let change = p.iter().zip(&q).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
+                / top.max(f64::MIN_POSITIVE);
+            let rate = worn - worn_before;
+            if let Some(before) = self.rate.replace(rate) {
+                let rate_change = match rate.abs().max(before.abs()) {
+                    0.0 => 0.0,
+                    scale => (rate - before).abs() / scale,
+                };
+                self.changes.push_back((change, rate_change));
+                if self.changes.len() > STEADY_WINDOW {
+                    self.changes.pop_front();
+                }
+            }
+        }
+        self.last = Some((p, worn));
+        let (pressure, wear_rate) =
+            self.changes.iter().fold((0.0f64, 0.0f64), |(a, b), (c, d)| (a.max(*c), b.max(*d)));
+        (self.changes.len() == STEADY_WINDOW && pressure < tol && wear_rate < tol)
+            .then_some(Steady { cycle, pressure, wear_rate })
+    }
 }
 
 /// Cycle jumping's record of a run.
@@ -168,9 +221,8 @@ pub struct Run {
     pub totals: Totals,
     /// Wall time of building the model and condensing it (s).
     pub setup_seconds: f64,
-    /// The cycle at which `RunOptions::until_steady` found the steady state, and the
-    /// per-cycle change there.
-    pub steady: Option<(usize, f64)>,
+    /// Where `RunOptions::until_steady` found the steady state.
+    pub steady: Option<Steady>,
     /// Whether the last `execute` stopped on `RunOptions::interrupt`.
     pub interrupted: bool,
     /// Hash of the scene text: a checkpoint only resumes the scene it came from.
@@ -371,7 +423,7 @@ impl Run {
         let mut last_checkpoint = Instant::now();
         // Whether the run has moved on since its last checkpoint (a fresh run has none yet).
         let mut unsaved = !opts.resume;
-        let mut reference: Option<Vec<f64>> = None;
+        let mut trend = Trend::default();
         let mut check_mark = None;
         self.interrupted = false;
         while !self.is_done()
@@ -405,7 +457,8 @@ impl Run {
             if let (Some(tol), true) =
                 (opts.until_steady, step.cycle > 0 && step.ramp == 0 && step.ramp_end)
             {
-                self.check_steady(tol, step.cycle, &mut reference);
+                let (p, worn) = (self.solver.pressure(), self.solver.summary().worn_volume);
+                self.steady = trend.record(p, worn, step.cycle, tol);
             }
             observe(self, Event::Increment(&step));
             let judged = match opts.jump.filter(|_| step.cycle > 0 && step.cycle_end) {
@@ -416,7 +469,7 @@ impl Run {
                 if let Some(mark) = check_mark.take() {
                     output.take_back(mark)?;
                 }
-                reference = None;
+                trend = Trend::default();
             }
             // Checkpointed after a jump's judgement, before the next jump.
             if step.cycle_end && (out_point || last_checkpoint.elapsed().as_secs() >= 30) {
@@ -482,22 +535,6 @@ impl Run {
             )?;
         }
         Ok(out_point)
-    }
-
-    /// `--until-steady`: at the end of a cycle's first ramp, the steady state is reached
-    /// when the pressure changed by less than `tol` of its largest value (max norm)
-    /// since the last cycle's (`reference`).
-    fn check_steady(&mut self, tol: f64, cycle: usize, reference: &mut Option<Vec<f64>>) {
-        let p = self.solver.pressure();
-        if let Some(q) = reference.as_ref() {
-            let top = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let change = p.iter().zip(q).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()))
-                / top.max(f64::MIN_POSITIVE);
-            if change < tol {
-                self.steady = Some((cycle, change));
-            }
-        }
-        *reference = Some(p);
     }
 
     /// Cycle jumping at the end of a computed cycle (`crate::jump`), first part: judges
@@ -654,10 +691,21 @@ impl Run {
         let t = &self.totals;
         let s = self.solver.summary();
         let done = match self.steady {
-            Some((c, change)) => format!("steady at cycle {c}: the pressure at the end of its first ramp changed by {change:.2e} of its maximum since cycle {} (stopped at increment {} of {})", c - 1, self.next, self.steps.len()),
+            Some(st) => {
+                let left = self.scene.program.cycles().saturating_sub(st.cycle);
+                format!("steady at cycle {}: over its last {STEADY_WINDOW} cycles the pressure at the end of the first ramp changed by at most {:.2e} of its maximum per cycle and the wear per cycle by at most {:.2e} of itself; at these rates the remaining {left} cycles could move them by up to {:.1} % and {:.1} % (stopped at increment {} of {})", st.cycle, st.pressure, st.wear_rate, 100.0 * left as f64 * st.pressure, 100.0 * left as f64 * st.wear_rate, self.next, self.steps.len())
+            }
             None if self.is_done() => "finished".to_string(),
-            None if self.interrupted => format!("interrupted at increment {} of {} (resume with --resume)", self.next, self.steps.len()),
-            None => format!("stopped at increment {} of {} (resume with --resume)", self.next, self.steps.len()),
+            None if self.interrupted => format!(
+                "interrupted at increment {} of {} (resume with --resume)",
+                self.next,
+                self.steps.len()
+            ),
+            None => format!(
+                "stopped at increment {} of {} (resume with --resume)",
+                self.next,
+                self.steps.len()
+            ),
         };
         format!(
             "scene: {}\nstatus: {done}\n\
@@ -935,5 +983,39 @@ impl Run {
         self.jacobians = jacobians;
         self.jumping = jumping;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Pressures changing by `changes[k]` (relative) and a wear per cycle changing by
+    /// `changes[k]` of itself from cycle to cycle: the cycle declared steady at `tol`.
+    fn steady_at(changes: &[f64], tol: f64) -> Option<usize> {
+        let mut trend = Trend::default();
+        let (mut p, mut worn, mut rate) = (1.0, 0.0, 1e-9);
+        for (k, c) in std::iter::once(&0.0).chain(changes).enumerate() {
+            p *= 1.0 + c;
+            rate *= 1.0 + c;
+            worn += rate;
+            if let Some(s) = trend.record(vec![p, 0.5 * p], worn, k + 1, tol) {
+                return Some(s.cycle);
+            }
+        }
+        None
+    }
+
+    /// One cycle's change under the tolerance is not a steady state; a window of them is.
+    #[test]
+    fn a_steady_state_is_a_window_of_small_changes() {
+        let mut changes = vec![1.2e-3; 40];
+        changes[20] = 0.9e-3;
+        assert_eq!(steady_at(&changes, 1e-3), None);
+        changes[25..].iter_mut().for_each(|c| *c = 0.5e-3);
+        // Cycle 27 is the first whose pressure and wear per cycle changed by 0.5e-3
+        // (cycle k + 1 changes by changes[k - 1]): the tenth such cycle is 36.
+        assert_eq!(steady_at(&changes, 1e-3), Some(36));
+        assert_eq!(steady_at(&[0.0; 5], 1e-3), None, "fewer cycles than the window");
     }
 }

@@ -482,6 +482,52 @@ fn cycle_jumps_on_a_running_in_surface_stay_within_their_tolerance() {
     }
 }
 
+/// `--until-steady 1e-3` on Fig. 3 stops only where the state is steady: from the
+/// declared cycle to cycle 500 the largest pressure of a cycle and the wear per cycle
+/// change by less than 5 % (measured: declared at cycle 488, 0.6 % and 1.0 %; before,
+/// one cycle's change under 1e-3 declared cycle 370, with 8.1 % and 26 % still to come).
+#[test]
+fn a_steady_state_is_steady_to_the_end_of_the_program() {
+    let (_, text) = scene("fig3_wear_cycles.toml");
+    let run = |until_steady: Option<f64>| {
+        let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
+        let dir = std::env::temp_dir().join(format!(
+            "fretting-steady-{}-{:?}",
+            std::process::id(),
+            until_steady
+        ));
+        let opts = fretting::run::RunOptions { replace: true, until_steady, ..Default::default() };
+        r.execute(&dir, &opts, &mut |_, _| {}).unwrap();
+        let history = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        let names: Vec<&str> = history.lines().next().unwrap().split(',').collect();
+        let at = |name: &str| names.iter().position(|n| *n == name).unwrap();
+        let (cycle, pressure, worn) = (
+            at(fretting::output::column::CYCLE),
+            at(fretting::output::column::MAX_PRESSURE),
+            at(fretting::output::column::WORN_VOLUME),
+        );
+        // Per cycle: its largest pressure and the worn volume at its end.
+        let mut per_cycle = std::collections::BTreeMap::<usize, (f64, f64)>::new();
+        for l in history.lines().skip(1) {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();
+            let e = per_cycle.entry(v[cycle] as usize).or_insert((0.0, 0.0));
+            *e = (e.0.max(v[pressure]), v[worn]);
+        }
+        (r.steady.map(|s| s.cycle), per_cycle)
+    };
+    let (steady, _) = run(Some(1e-3));
+    let (_, full) = run(None);
+    let last = *full.keys().last().unwrap();
+    let s = steady.expect("no steady state declared (measured: cycle 488)");
+    assert!(s < last, "declared at the program's last cycle {s}");
+    let rate = |c: usize| full[&c].1 - full[&(c - 1)].1;
+    let dp = (full[&last].0 / full[&s].0 - 1.0).abs();
+    let dr = (rate(last) / rate(s) - 1.0).abs();
+    eprintln!("steady at cycle {s}: to cycle {last} the pressure changes {dp:.2e}, the wear per cycle {dr:.2e}");
+    assert!(dp < 0.05 && dr < 0.05, "steady at {s}: {dp:e} {dr:e}");
+}
+
 /// A jumped run stopped in a check cycle resumes from before that cycle's jump (Fig. 3
 /// shortened to 100 cycles, `--jump 1e-2`, stopped 5 increments into its third check
 /// cycle): the resumed history holds the cycle after the last computed one before the

@@ -35,8 +35,9 @@ const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume | --force] [--q
       --force replaces whatever run DIR holds (files no run wrote are kept),
       --quick runs at most 5 cycles of each cycles segment,
       --stop-after N stops (with a checkpoint) after N increments,
-      --until-steady TOL stops a cyclic program when the pressure at the end of a
-        cycle's first ramp changes by less than TOL (relative, max norm) per cycle,
+      --until-steady TOL stops a cyclic program when, over each of its last 10
+        cycles, the pressure at the end of the first ramp changed by less than TOL
+        (relative, max norm) and the wear per cycle by less than TOL of itself,
       --jump TOL jumps over cycles, extrapolating the wear gap at the last computed
         cycle's rate, checking with the next and settling with one more before the
         next jump (error per jump below TOL of the largest wear gap, none while

@@ -178,9 +178,10 @@ fn help_version_and_a_closed_pipe() {
     assert!(o.status.success() && !stderr.contains("panicked"), "{:?}: {stderr}", o.status);
 }
 
-/// `--until-steady` stops a cyclic program at the first cycle whose pressure at the end
-/// of its first ramp changed less than the tolerance: with a tolerance of 1 that is the
-/// second cycle; with 1e-12 the quick program runs to its end.
+/// `--until-steady` stops a cyclic program at the first cycle that ends a window of
+/// `STEADY_WINDOW` (10) cycles whose changes were all below the tolerance: with a
+/// tolerance of 1, cycle 12 (the first change is cycle 2's, the first change of the
+/// wear per cycle cycle 3's); with 1e-12 the quick program runs to its end.
 #[test]
 fn until_steady_stops_at_the_steady_cycle() {
     let dir = fresh("cli_steady");
@@ -189,14 +190,13 @@ fn until_steady_stops_at_the_steady_cycle() {
         &scene(),
         "--out",
         dir.to_str().unwrap(),
-        "--quick",
         "--quiet",
         "--until-steady",
         "1",
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let summary = std::fs::read_to_string(dir.join("summary.txt")).unwrap();
-    assert!(summary.contains("steady at cycle 2"), "{summary}");
+    assert!(summary.contains("steady at cycle 12: over its last 10 cycles"), "{summary}");
     // The folder holds a run stopped before its end: replacing it takes --force.
     let o = fretting(&[
         "run",
