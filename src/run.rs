@@ -758,10 +758,12 @@ impl Run {
             return String::new();
         }
         format!(
-            "warning: {:.0} % of the volume worn increment by increment was worn by nodes in the increment they came into contact, \
-             whose slip the paper's rule counts over the whole increment: the wear depends on the time step \
-             (Fig. 3 at 20 increments per cycle: 59 %, 34 % too much wear); use more increments or [solver] contact-entry = \"interpolated\"\n",
-            100.0 * share
+            "warning: {:.0} % of the volume worn increment by increment ({:.3e} of {:.3e} m³) was worn by nodes in the increment they came into contact, \
+             whose slip the paper's rule counts over the whole increment: up to that much of this run's wear depends on the time step; \
+             use more increments or [solver] contact-entry = \"interpolated\"\n",
+            100.0 * share,
+            t.entry_worn_volume,
+            t.worn_volume
         )
     }
 
@@ -777,10 +779,12 @@ impl Run {
         }
         format!(
             "warning: the paper's wear rule wears each increment's slip with the increment's end P_n; the trapezoidal rule (the mean of start and end) \
-             at the same solutions wears {:.0} % {} (of the volume worn increment by increment): a first-order error of the time step \
-             (Fig. 3's first loading on the half-space in 40 increments: 9 % on 10 x 10 and 16 % on 40 x 40, where the two rules' runs differ by 9.4 % and 17.6 %); use more increments or [solver] wear-rule = \"trapezoidal\"\n",
+             at the same solutions wears {:.0} % {} ({:.3e} m³ of the {:.3e} m³ worn increment by increment): a first-order error of this run's time step; \
+             use more increments or [solver] wear-rule = \"trapezoidal\"\n",
             100.0 * share.abs(),
-            if share > 0.0 { "less" } else { "more" }
+            if share > 0.0 { "less" } else { "more" },
+            t.rule_excess.abs(),
+            t.worn_volume
         )
     }
 

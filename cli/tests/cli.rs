@@ -319,7 +319,12 @@ fn wear_in_contact_entry_increments_is_told() {
         String::from_utf8_lossy(&o.stdout).into_owned()
     };
     let paper = summary("paper", text.clone());
-    assert!(paper.contains("warning: 16 % of the volume worn increment by increment was worn by nodes in the increment they came into contact") && paper.contains("contact-entry = \"interpolated\""), "{paper}");
+    assert!(
+        paper.contains("warning: 16 % of the volume worn increment by increment (")
+            && paper.contains("was worn by nodes in the increment they came into contact")
+            && paper.contains("contact-entry = \"interpolated\""),
+        "{paper}"
+    );
     let fine = summary(
         "fine",
         text.replace("increments = 10, indentation", "increments = 80, indentation"),
