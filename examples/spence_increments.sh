@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # Spence's stick ratio c/a = sqrt(stick area / contact area) against the load increments
 # on a 64 x 64 quarter grid (examples/scenes/spence_256.toml coarsened): one ramp of N
-# increments, two-segment programs (a ramp to 0.9 d in N1 increments, then to d in N2),
-# and 10 increments to 0.999 d followed by one of 0.1 % of the load (the probe).
+# increments to the indentation d.
 # Usage (repo root): bash examples/spence_increments.sh
 # The figures of docs/method.md ("The stick zone against the increment") come from it.
 set -euo pipefail
@@ -20,10 +19,5 @@ import csv, math, sys
 r = list(csv.DictReader(open('$out/$1/history.csv')))[-1]
 print('%-22s c/a = %.4f' % ('$1', math.sqrt(float(r['stick_area_m2']) / float(r['contact_area_m2']))))"
 }
-for n in 10 20 80 160; do ratio "ramp-$n" "$head$(ramp $n 7e-5)"; done
-for pair in "9 1" "72 1" "9 8" "72 8"; do
-  set -- $pair
-  ratio "0.9d-in-$1-then-$2" "$head$(ramp $1 6.3e-5)$(ramp $2 7e-5)"
-done
-ratio "10-then-probe" "$head$(ramp 10 6.993e-5)$(ramp 1 7e-5)"
+for n in 5 10 20 80 160; do ratio "ramp-$n" "$head$(ramp $n 7e-5)"; done
 rm -rf "$out"

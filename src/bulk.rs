@@ -262,11 +262,11 @@ impl LoadResponse {
         self.u.iter_mut().zip(&other.u).for_each(|(x, y)| *x += a * y);
         self.balance.iter_mut().zip(&other.balance).for_each(|(x, y)| *x += a * y);
     }
-    /// The response half-way to `other`.
-    pub fn midpoint(&self, other: &LoadResponse) -> LoadResponse {
+    /// The response a fraction `theta` of the way to `other` (beyond it for `theta > 1`).
+    pub fn between(&self, other: &LoadResponse, theta: f64) -> LoadResponse {
         let mut m = self.clone();
-        m.add_scaled(-0.5, self);
-        m.add_scaled(0.5, other);
+        m.add_scaled(-theta, self);
+        m.add_scaled(theta, other);
         m
     }
 }

@@ -458,3 +458,25 @@ fn fft_and_dense_agree_on_random_programs() {
         broken.join("\n")
     );
 }
+
+/// Spence's frictional indentation (rigid sphere, nu = 0.3, mu = 0.3, 24 x 24 quarter
+/// grid): the stick ratio c/a = sqrt(stick area / contact area) at full indentation does
+/// not depend on the number of load increments. Without the statuses of the instant
+/// after the increment (`stepping::probe`) it lags by one increment's growth: 0.874 at 10
+/// increments against 0.894 at 80 on a 64 x 64 grid (`examples/spence_increments.sh`).
+/// Asserted: 10 and 80 increments within 0.005 (the bound; a node spacing moves
+/// c/a by about 0.05 here, so the stick zone is the same to a tenth of a node).
+#[test]
+fn spence_stick_ratio_does_not_depend_on_the_increments() {
+    let m = half_space([[0.0, 0.1], [0.0, 0.1]], [24, 24], [true, true], 0.3);
+    let ratio = |increments| {
+        let mut s = m.solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default()).unwrap();
+        indent(&mut s, increments);
+        let sum = s.summary();
+        (sum.stick_area / sum.contact_area).sqrt()
+    };
+    let (coarse, fine) = (ratio(10), ratio(80));
+    eprintln!("Spence c/a: {coarse:.4} at 10 increments, {fine:.4} at 80");
+    assert!((coarse - fine).abs() < 0.005, "{coarse} against {fine}");
+    assert!(coarse > 0.8 && coarse < 0.95, "a stick zone inside the contact: {coarse}");
+}

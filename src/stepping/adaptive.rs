@@ -67,25 +67,30 @@ impl Solver {
         report: &mut StepReport,
         jacobian: &mut Option<Frozen>,
     ) -> Result<()> {
-        let (mid, mid_drive) = self.midpoint(s, external, drive);
+        let (mid, mid_drive) = self.between(s, external, drive, 0.5);
         self.advance(s, &mid, mid_drive, cuts - 1, None, report, jacobian)?;
         self.advance(s, external, drive, cuts - 1, None, report, jacobian)
     }
 
-    /// The load half-way from `s` (its last converged position or resultant) to the target.
-    fn midpoint(
+    /// The load a fraction `theta` of the way from `s` (its last converged position or
+    /// resultant) to the target (beyond it for `theta > 1`).
+    pub(super) fn between(
         &self,
         s: &State,
         external: &LoadResponse,
         drive: [Drive; 3],
+        theta: f64,
     ) -> (LoadResponse, [Drive; 3]) {
-        let mid = s.external.midpoint(external);
+        let mid = s.external.between(external, theta);
         let (f0, sum) = (s.foundation, SurfaceSummary::of(s, &self.weights, &self.patch_edge));
         let position = [f0.d_n, f0.d_t, f0.d_o];
         let mid_drive: [Drive; 3] = std::array::from_fn(|k| match drive[k] {
-            Drive::Position(v) => Drive::Position(0.5 * (position[k] + v)),
+            Drive::Position(v) => Drive::Position(position[k] + theta * (v - position[k])),
             // The rig's force balances the contact's resultant (`SHIFT_SIGN`).
-            Drive::Force(v) => Drive::Force(0.5 * (SHIFT_SIGN[k] * sum.force[k] + v)),
+            Drive::Force(v) => {
+                let f0 = SHIFT_SIGN[k] * sum.force[k];
+                Drive::Force(f0 + theta * (v - f0))
+            }
         });
         (mid, mid_drive)
     }
@@ -107,7 +112,7 @@ impl Solver {
         report: &mut StepReport,
         jacobian: &mut Option<Frozen>,
     ) -> Result<()> {
-        let (mid, mid_drive) = self.midpoint(s, external, drive);
+        let (mid, mid_drive) = self.between(s, external, drive, 0.5);
         let mut half = s.clone();
         let halves = self
             .solve_increment(&mut half, &mid, mid_drive, None, report, jacobian)

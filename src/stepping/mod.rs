@@ -2,12 +2,14 @@
 //! surface, the internal state (slip reference, wear gap) and the load history.
 //! Its parts: `options` (what the user chooses, validated, and the node laws it makes),
 //! `adaptive` (halved and adaptive increments), `increment` (one increment's solve and
-//! its acceptance), `update` (the internal variables after convergence, eq. 7) and
+//! its acceptance), `probe` (the statuses just after an increment), `update` (the
+//! internal variables after convergence, eq. 7) and
 //! `kkt` (the KKT conditions of a state).
 mod adaptive;
 mod increment;
 mod kkt;
 mod options;
+mod probe;
 mod update;
 
 pub use kkt::Kkt;
@@ -422,6 +424,10 @@ impl Solver {
             }
         }
         self.wear_time_errors(&next, &mut report);
+        // The probe's chord steps: the increment's last system, else the one it started with.
+        let frozen = jacobian.as_ref().or(start.and_then(|s| s.jacobian));
+        self.probe_statuses(&mut next, &external, drive, frozen);
+        report.count_statuses(&next.status);
         next.time = self.state.time + dt;
         next.increments = self.state.increments + 1;
         next.last = report;

@@ -1,0 +1,57 @@
+//! The statuses a converged increment reports: those an instant after its end.
+//! Backward Euler (eq. 5) calls a node sticking at `t_{k+1}` only if it stuck over the
+//! whole increment (`ū = 0`), so a stick zone that grows inside an increment is shown
+//! lagging by up to one increment (Spence's c/a first order in the increment,
+//! `docs/method.md`, "The stick zone against the increment"). A probe increment of
+//! `PROBE` of the last one, solved from the converged state and discarded, tells which
+//! of its slipping nodes stick from `t_{k+1}` on; forces, slips and wear are the
+//! increment's.
+use super::{Solver, Start};
+use crate::bulk::LoadResponse;
+use crate::laws::Status;
+use crate::newton::Frozen;
+use crate::state::{Drive, State, StepReport};
+
+/// The probe's load change, as a fraction of the increment's (small against the
+/// increment, so that the stick zone moves little in it; large against Newton's
+/// tolerance, so that a slip of the probe is not round-off).
+const PROBE: f64 = 1e-2;
+
+impl Solver {
+    /// Marks as sticking the nodes of `end` (reached from `self.state` with `external`
+    /// and `drive`) that slip in the increment and stick in its continuation by `PROBE`.
+    /// Newton starts from `end` with chord steps on the increment's last system `frozen`.
+    /// A probe that does not converge leaves the increment's statuses.
+    pub(super) fn probe_statuses(
+        &self,
+        end: &mut State,
+        external: &LoadResponse,
+        drive: [Drive; 3],
+        frozen: Option<&Frozen>,
+    ) {
+        if self.tribology.mu == 0.0 || !end.status.contains(&Status::Slip) {
+            return;
+        }
+        let (target, target_drive) = self.between(&self.state, external, drive, 1.0 + PROBE);
+        let mut probe = end.clone();
+        let forces: Vec<f64> = end.p.iter().chain(&end.alpha).copied().collect();
+        let start = Start { forces: &forces, jacobian: frozen };
+        let (mut report, mut jacobian) = (StepReport::default(), None);
+        let solved = self.solve_increment(
+            &mut probe,
+            &target,
+            target_drive,
+            Some(start),
+            &mut report,
+            &mut jacobian,
+        );
+        if solved.is_err() {
+            return;
+        }
+        for (s, p) in end.status.iter_mut().zip(&probe.status) {
+            if *s == Status::Slip && *p == Status::Stick {
+                *s = Status::Stick;
+            }
+        }
+    }
+}
