@@ -48,7 +48,7 @@ fn block(method: Method, factor: f64, cycles: usize) -> Measured {
             break;
         }
         record_kkt(&run.solver, 1e-5, &mut m);
-        let q1 = run.steps[run.next - 1].to.amplitudes[0] * 0.01;
+        let q1 = run.schedule.get(run.next - 1).unwrap().to.amplitudes[0] * 0.01;
         m.force = run.solver.summary().force[0];
         if q1 > 0.0 {
             m.kkt_force = m.kkt_force.max((m.force - q1).abs() / q1);

@@ -164,8 +164,7 @@ fn check_drives(segments: &[Segment]) -> Result<()> {
     Ok(())
 }
 
-/// The program's increments (it is expanded into them, `steps`), counted without
-/// overflow before anything is allocated.
+/// The program's increments, counted without overflow (a step's number must fit).
 fn count_increments(segments: &[Segment]) -> Result<usize> {
     let mut total = 0usize;
     for (k, s) in segments.iter().enumerate() {
@@ -213,13 +212,7 @@ impl Program {
                 }
             }
         }
-        let total = count_increments(&segments)?;
-        let per_step = std::mem::size_of::<Step>() + 8 * patterns.len();
-        crate::sizes::require(
-            "program",
-            &format!("the load program's {total} increments"),
-            crate::sizes::product("program", total, per_step)? as u64,
-        )?;
+        count_increments(&segments)?;
         Ok(Program { segments, n_patterns: patterns.len() })
     }
 
@@ -246,49 +239,193 @@ impl Program {
             .sum()
     }
 
-    /// Every increment in order, from rest (foundation and amplitudes zero at t = 0).
-    pub fn steps(&self) -> Vec<Step> {
-        let mut out = Vec::with_capacity(self.len());
+    /// The program's increments, generated as they are asked for (`Schedule`).
+    pub fn schedule(&self) -> Schedule {
+        Schedule::of(self)
+    }
+}
+
+/// A ramp's place in the program: its first increment, and the points it starts from
+/// in the first cycle of its segment and in the later ones (the same but for the time).
+#[derive(Debug, Clone, PartialEq)]
+struct Piece {
+    ramp: Ramp,
+    /// The ramp's first increment (from 0) inside its segment's cycle.
+    offset: usize,
+    start: [Point; 2],
+    index: usize,
+    last_of_cycle: bool,
+}
+
+/// A segment: `repeat` cycles (1 for a ramp) of `pieces`, from its increment `first`.
+#[derive(Debug, Clone, PartialEq)]
+struct Block {
+    first: usize,
+    repeat: usize,
+    per_cycle: usize,
+    /// The cycle number before the segment's first cycle; None outside cycles.
+    cycle_base: Option<usize>,
+    /// The length of one cycle (s).
+    period: f64,
+    pieces: Vec<Piece>,
+    /// Whether its first cycle continues the last cycle of the segment before (the same
+    /// ramps and increments): its steps start from that cycle's (`Schedule::same_phase`).
+    continues: bool,
+}
+
+/// The increments of a program, each made when it is asked for: memory and setup
+/// grow with the program's segments and ramps, not with its increments.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Schedule {
+    blocks: Vec<Block>,
+    len: usize,
+}
+
+impl Schedule {
+    fn of(program: &Program) -> Schedule {
         let mut at = Point {
             time: 0.0,
             foundation: Foundation::default(),
             force: [None; 3],
-            amplitudes: vec![0.0; self.n_patterns],
+            amplitudes: vec![0.0; program.n_patterns],
         };
-        let mut cycle_base = 0;
-        for (k, s) in self.segments.iter().enumerate() {
-            match s {
-                Segment::Ramp(r) => ramp_steps(r, &mut at, 0, k, true, &mut out),
-                Segment::Cycles { repeat, ramps } => {
-                    for c in 1..=*repeat {
-                        for (j, r) in ramps.iter().enumerate() {
-                            ramp_steps(
-                                r,
-                                &mut at,
-                                cycle_base + c,
-                                j,
-                                j + 1 == ramps.len(),
-                                &mut out,
-                            );
-                        }
-                    }
-                    cycle_base += repeat;
-                }
+        let (mut blocks, mut first, mut cycle_base) = (Vec::<Block>::new(), 0, 0);
+        for s in &program.segments {
+            let (repeat, ramps, cycles) = match s {
+                Segment::Ramp(r) => (1, std::slice::from_ref(r), false),
+                Segment::Cycles { repeat, ramps } => (*repeat, ramps.as_slice(), true),
+            };
+            let t0 = at.time;
+            let mut pieces: Vec<Piece> = vec![];
+            let mut offset = 0;
+            for (j, r) in ramps.iter().enumerate() {
+                let start = at.clone();
+                at = ramp_end(r, &start);
+                let last_of_cycle = !cycles || j + 1 == ramps.len();
+                pieces.push(Piece {
+                    ramp: r.clone(),
+                    offset,
+                    start: [start.clone(), start],
+                    index: j,
+                    last_of_cycle,
+                });
+                offset += r.increments;
+            }
+            let period = at.time - t0;
+            // The later cycles start where the first ended.
+            for p in pieces.iter_mut() {
+                let s = at.clone();
+                p.start[1] = Point { time: p.start[1].time + period, ..s };
+                at = ramp_end(&p.ramp, &p.start[1]);
+            }
+            at = Point { time: t0 + repeat as f64 * period, ..at };
+            let continues = cycles
+                && blocks.last().is_some_and(|b| {
+                    b.cycle_base.is_some()
+                        && b.pieces.len() == pieces.len()
+                        && b.pieces.iter().zip(&pieces).all(|(a, p)| {
+                            a.ramp.increments == p.ramp.increments
+                                && step_dt(&a.ramp) == step_dt(&p.ramp)
+                        })
+                });
+            blocks.push(Block {
+                first,
+                repeat,
+                per_cycle: offset,
+                cycle_base: cycles.then_some(cycle_base),
+                period,
+                pieces,
+                continues,
+            });
+            first += repeat * offset;
+            if cycles {
+                cycle_base += repeat;
             }
         }
-        out
+        Schedule { blocks, len: first }
+    }
+
+    /// Total number of increments.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The block of increment `k` (from 0) and `k`'s cycle (from 0) and place in it.
+    fn locate(&self, k: usize) -> Option<(usize, usize, usize)> {
+        if k >= self.len {
+            return None;
+        }
+        let b = self.blocks.partition_point(|b| b.first <= k) - 1;
+        let local = k - self.blocks[b].first;
+        let per = self.blocks[b].per_cycle;
+        Some((b, local / per, local % per))
+    }
+
+    /// Increment `k` (from 0), None beyond the program.
+    pub fn get(&self, k: usize) -> Option<Step> {
+        let (b, c, r) = self.locate(k)?;
+        let block = &self.blocks[b];
+        let j = block.pieces.partition_point(|p| p.offset <= r) - 1;
+        let piece = &block.pieces[j];
+        let start = match c {
+            0 => piece.start[0].clone(),
+            _ => Point {
+                time: piece.start[1].time + (c - 1) as f64 * block.period,
+                ..piece.start[1].clone()
+            },
+        };
+        let (i, n) = (r - piece.offset + 1, piece.ramp.increments);
+        Some(Step {
+            number: k + 1,
+            dt: step_dt(&piece.ramp),
+            to: ramp_point(&piece.ramp, &start, i),
+            cycle: block.cycle_base.map_or(0, |base| base + c + 1),
+            ramp: if block.cycle_base.is_some() { piece.index } else { b },
+            ramp_end: i == n,
+            cycle_end: i == n && piece.last_of_cycle,
+        })
+    }
+
+    /// Every increment in order.
+    pub fn iter(&self) -> impl Iterator<Item = Step> + '_ {
+        (0..self.len).filter_map(|k| self.get(k))
+    }
+
+    /// The time at the program's end (s).
+    pub fn end_time(&self) -> f64 {
+        self.len.checked_sub(1).and_then(|k| self.get(k)).map_or(0.0, |s| s.to.time)
+    }
+
+    /// For increment `k` of a cycle after the first, the increment at the same phase of
+    /// the previous cycle: Newton starts from its converged forces.
+    pub fn same_phase(&self, k: usize) -> Option<usize> {
+        let (b, c, _) = self.locate(k)?;
+        let block = &self.blocks[b];
+        block.cycle_base?;
+        (c > 0 || block.continues).then(|| k - block.per_cycle)
+    }
+
+    /// Whether a later increment starts from increment `k` (`same_phase`).
+    pub fn is_referenced(&self, k: usize) -> bool {
+        self.locate(k).is_some_and(|(b, c, _)| {
+            let block = &self.blocks[b];
+            block.cycle_base.is_some()
+                && (c + 1 < block.repeat || self.blocks.get(b + 1).is_some_and(|n| n.continues))
+        })
     }
 }
 
-fn ramp_steps(
-    r: &Ramp,
-    at: &mut Point,
-    cycle: usize,
-    ramp: usize,
-    last_of_cycle: bool,
-    out: &mut Vec<Step>,
-) {
-    let start = at.clone();
+/// The length of each of a ramp's increments (s; default one second each).
+fn step_dt(r: &Ramp) -> f64 {
+    let n = r.increments;
+    r.duration.unwrap_or(n as f64) / n as f64
+}
+
+/// Where ramp `r` from `start` ends.
+fn ramp_end(r: &Ramp, start: &Point) -> Point {
     let mut end = start.clone();
     if let Some(d) = r.indentation {
         end.foundation.d_n = d;
@@ -308,43 +445,36 @@ fn ramp_steps(
     for &(i, a) in &r.loads {
         end.amplitudes[i] = a;
     }
+    end.time = start.time + step_dt(r) * r.increments as f64;
+    end
+}
+
+/// The end of increment `k` (from 1) of ramp `r` from `start`.
+fn ramp_point(r: &Ramp, start: &Point, k: usize) -> Point {
+    let end = ramp_end(r, start);
     let n = r.increments;
-    let dt = r.duration.unwrap_or(n as f64) / n as f64;
-    let lerp = |a: f64, b: f64, s: f64| a + (b - a) * s;
-    for k in 1..=n {
-        let s = k as f64 / n as f64;
-        let to = if k == n {
-            Point { time: start.time + dt * n as f64, ..end.clone() }
-        } else {
-            Point {
-                time: start.time + dt * k as f64,
-                foundation: Foundation {
-                    d_n: lerp(start.foundation.d_n, end.foundation.d_n, s),
-                    d_t: lerp(start.foundation.d_t, end.foundation.d_t, s),
-                    d_o: lerp(start.foundation.d_o, end.foundation.d_o, s),
-                },
-                force: std::array::from_fn(|d| {
-                    end.force[d].map(|f| lerp(start.force[d].unwrap_or(0.0), f, s))
-                }),
-                amplitudes: start
-                    .amplitudes
-                    .iter()
-                    .zip(&end.amplitudes)
-                    .map(|(a, b)| lerp(*a, *b, s))
-                    .collect(),
-            }
-        };
-        out.push(Step {
-            number: out.len() + 1,
-            dt,
-            to,
-            cycle,
-            ramp,
-            ramp_end: k == n,
-            cycle_end: k == n && last_of_cycle,
-        });
+    if k == n {
+        return end;
     }
-    *at = out.last().unwrap().to.clone();
+    let s = k as f64 / n as f64;
+    let lerp = |a: f64, b: f64| a + (b - a) * s;
+    Point {
+        time: start.time + step_dt(r) * k as f64,
+        foundation: Foundation {
+            d_n: lerp(start.foundation.d_n, end.foundation.d_n),
+            d_t: lerp(start.foundation.d_t, end.foundation.d_t),
+            d_o: lerp(start.foundation.d_o, end.foundation.d_o),
+        },
+        force: std::array::from_fn(|d| {
+            end.force[d].map(|f| lerp(start.force[d].unwrap_or(0.0), f))
+        }),
+        amplitudes: start
+            .amplitudes
+            .iter()
+            .zip(&end.amplitudes)
+            .map(|(a, b)| lerp(*a, *b))
+            .collect(),
+    }
 }
 
 #[cfg(test)]
@@ -373,7 +503,7 @@ mod tests {
         )
         .unwrap();
         assert_eq!((p.len(), p.cycles()), (13, 3));
-        let s = p.steps();
+        let s: Vec<Step> = p.schedule().iter().collect();
         assert_eq!(s.len(), 13);
         assert_eq!(s[1].to.foundation.d_n, 0.5);
         assert_eq!(s[1].to.amplitudes, vec![2.0]);
@@ -428,7 +558,7 @@ mod tests {
             &[],
         )
         .unwrap();
-        let s = p.steps();
+        let s: Vec<Step> = p.schedule().iter().collect();
         assert_eq!(
             s[0].to.drive(),
             [Drive::Force(5.0), Drive::Position(0.0), Drive::Position(0.0)]
@@ -476,5 +606,47 @@ mod tests {
         )
         .unwrap_err();
         assert_eq!(e.key(), Some("program[0].tangential-force[0]"), "{e}");
+    }
+
+    /// The schedule's phases: every increment of a cycle after the first (also the first
+    /// cycle of a segment that repeats the segment before) starts from the same phase of
+    /// the cycle before, at the same load and a cycle's time later; `is_referenced` is
+    /// exactly the set `same_phase` points to; a billion cycles cost what three do.
+    #[test]
+    fn cycles_start_from_the_same_phase_of_the_cycle_before() {
+        let up = Ramp { increments: 3, indentation: Some(1.0), ..Default::default() };
+        let down = Ramp { increments: 2, indentation: Some(0.0), ..Default::default() };
+        let cycles = |repeat| Segment::Cycles { repeat, ramps: vec![up.clone(), down.clone()] };
+        let hold = Segment::Ramp(Ramp {
+            increments: 1,
+            tangential: Some([0.5, 0.0]),
+            ..Default::default()
+        });
+        let p = Program::new(vec![hold.clone(), cycles(3), cycles(2)], &[]).unwrap();
+        let s = p.schedule();
+        let steps: Vec<Step> = s.iter().collect();
+        assert_eq!(steps.len(), p.len());
+        for (k, st) in steps.iter().enumerate() {
+            assert_eq!(st.number, k + 1);
+            if let Some(j) = s.same_phase(k) {
+                let (a, b) = (&steps[j], st);
+                assert_eq!((a.ramp, a.dt, a.cycle + 1), (b.ramp, b.dt, b.cycle), "step {k}");
+                assert_eq!(a.to.foundation, b.to.foundation, "step {k}");
+                assert!((b.to.time - a.to.time - 5.0).abs() < 1e-12, "step {k}");
+            }
+            let referenced = (0..steps.len()).any(|j| s.same_phase(j) == Some(k));
+            assert_eq!(s.is_referenced(k), referenced, "step {k}");
+        }
+        assert_eq!(s.same_phase(1), None, "the first cycle of the first segment");
+        assert_eq!(s.same_phase(16), Some(11), "the second segment continues the first");
+        assert_eq!(s.end_time(), 26.0);
+        let huge = Program::new(vec![hold, cycles(1_000_000_000)], &[]).unwrap().schedule();
+        assert_eq!(huge.blocks.len(), 2);
+        let last = huge.get(huge.len() - 1).unwrap();
+        assert_eq!(
+            (last.cycle, last.cycle_end, last.to.foundation.d_n),
+            (1_000_000_000, true, 0.0)
+        );
+        assert!(huge.get(huge.len()).is_none());
     }
 }

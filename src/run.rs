@@ -5,7 +5,7 @@ use crate::checkpoint::{Hasher, Kind, Reader, Writer};
 use crate::error::{invalid, Error, Result};
 use crate::newton::Frozen;
 use crate::output::Output;
-use crate::program::Step;
+use crate::program::{Schedule, Step};
 use crate::scene::Scene;
 use crate::state::StepReport;
 use crate::stepping::{Load, Solver, Start};
@@ -215,7 +215,8 @@ pub enum Event<'a> {
 pub struct Run {
     pub scene: Scene,
     pub solver: Solver,
-    pub steps: Vec<Step>,
+    /// The program's increments, made as the run reaches them.
+    pub schedule: Schedule,
     /// Index of the next step to solve.
     pub next: usize,
     pub totals: Totals,
@@ -227,11 +228,6 @@ pub struct Run {
     pub interrupted: bool,
     /// Hash of the scene text: a checkpoint only resumes the scene it came from.
     scene_hash: u64,
-    /// For each step of a cycle after the first, the step at the same phase of the
-    /// previous cycle: Newton starts from its converged forces (`Solver::step_from`).
-    same_phase: Vec<Option<usize>>,
-    /// Whether a later step starts from this one's forces.
-    referenced: Vec<bool>,
     /// The converged forces (P, α) of the steps a later step starts from.
     recent: std::collections::BTreeMap<usize, Vec<f64>>,
     /// The factored Newton systems of some of those steps, for chord steps
@@ -239,28 +235,6 @@ pub struct Run {
     jacobians: std::collections::BTreeMap<usize, Frozen>,
     /// Cycle jumping (`RunOptions::jump`).
     pub jumping: Jumping,
-}
-
-/// For each step the step at the same phase of the previous cycle of the same segment.
-fn same_phase(steps: &[Step]) -> Vec<Option<usize>> {
-    let mut cycles: std::collections::BTreeMap<usize, Vec<usize>> = Default::default();
-    for (k, s) in steps.iter().enumerate().filter(|(_, s)| s.cycle > 0) {
-        cycles.entry(s.cycle).or_default().push(k);
-    }
-    let mut out = vec![None; steps.len()];
-    for (c, now) in &cycles {
-        if let Some(before) = cycles.get(&(c - 1)) {
-            if before.len() == now.len()
-                && before
-                    .iter()
-                    .zip(now)
-                    .all(|(&a, &b)| steps[a].ramp == steps[b].ramp && steps[a].dt == steps[b].dt)
-            {
-                now.iter().zip(before).for_each(|(&b, &a)| out[b] = Some(a));
-            }
-        }
-    }
-    out
 }
 
 /// A failed increment's error, naming where the run saved its last converged state.
@@ -293,23 +267,18 @@ impl Run {
             )?,
             None => scene.model.solver(scene.tribology, scene.options)?,
         };
-        let steps = scene.program.steps();
+        let schedule = scene.program.schedule();
         let scene_hash = Hasher::default().bytes(text.as_bytes()).finish();
-        let same_phase = same_phase(&steps);
-        let mut referenced = vec![false; steps.len()];
-        same_phase.iter().flatten().for_each(|&k| referenced[k] = true);
         Ok(Run {
             scene,
             solver,
-            steps,
+            schedule,
             next: 0,
             totals: Totals::default(),
             setup_seconds: t0.elapsed().as_secs_f64(),
             steady: None,
             interrupted: false,
             scene_hash,
-            same_phase,
-            referenced,
             recent: Default::default(),
             jacobians: Default::default(),
             jumping: Default::default(),
@@ -325,17 +294,22 @@ impl Run {
         Run::sharing(scene, &if quick { format!("{text}\n# --quick") } else { text }, like)
     }
 
+    /// The cycle of increment `k` (from 0; 0 outside cycles and beyond the program).
+    pub fn cycle_of(&self, k: usize) -> usize {
+        self.schedule.get(k).map_or(0, |s| s.cycle)
+    }
+
     pub fn is_done(&self) -> bool {
-        self.next >= self.steps.len()
+        self.next >= self.schedule.len()
     }
 
     /// Solves the next increment of the program. On error the state is the last converged one.
-    pub fn step(&mut self) -> Result<(&Step, &StepReport)> {
-        let Some(step) = self.steps.get(self.next) else {
+    pub fn step(&mut self) -> Result<(Step, &StepReport)> {
+        let Some(step) = self.schedule.get(self.next) else {
             return invalid!("program", "the load program is finished");
         };
         let t0 = Instant::now();
-        let before = self.same_phase[self.next];
+        let before = self.schedule.same_phase(self.next);
         let start = before
             .and_then(|k| self.recent.get(&k))
             .map(|forces| Start { forces, jacobian: before.and_then(|k| self.jacobians.get(&k)) });
@@ -391,7 +365,7 @@ impl Run {
         let now = self.next;
         let used = before.and_then(|k| self.jacobians.remove(&k));
         let factored = self.solver.take_jacobian().or(used);
-        if self.referenced[now] {
+        if self.schedule.is_referenced(now) {
             let st = self.solver.state();
             self.recent.insert(now, [st.p.as_slice(), st.alpha.as_slice()].concat());
             let held: usize = self.jacobians.values().map(Frozen::bytes).sum();
@@ -403,7 +377,7 @@ impl Run {
             self.recent.remove(&k);
         }
         self.next += 1;
-        Ok((&self.steps[self.next - 1], &self.solver.state().last))
+        Ok((step, &self.solver.state().last))
     }
 
     /// Runs the program (or the rest of it) with outputs and checkpoints in `dir`,
@@ -434,10 +408,10 @@ impl Run {
                 self.interrupted = true;
                 break;
             }
-            let cycle = self.steps[self.next].cycle;
+            let cycle = self.cycle_of(self.next);
             if opts.jump.is_some()
                 && cycle > 0
-                && (self.next == 0 || self.steps[self.next - 1].cycle != cycle)
+                && (self.next == 0 || self.cycle_of(self.next - 1) != cycle)
             {
                 self.jumping.start = Some(self.solver.state().clone());
                 // A check cycle's rows and snapshots go if it takes its jump back.
@@ -445,7 +419,7 @@ impl Run {
                     if self.jumping.pending.is_some() { Some(output.mark()?) } else { None };
             }
             let step = match self.step() {
-                Ok((step, _)) => step.clone(),
+                Ok((step, _)) => step,
                 Err(e) => {
                     observe(self, Event::Stop);
                     output.checkpoint(&self.checkpoint())?;
@@ -587,11 +561,11 @@ impl Run {
     /// Cycle jumping, second part: jumps from the judged state over as many cycles as
     /// the control allows, short of the next output cycle and of the segment's last cycle.
     fn jump(&mut self, end: crate::state::State, rate: crate::jump::Rates) -> Result<()> {
-        let cycle = self.steps[self.next - 1].cycle;
+        let cycle = self.cycle_of(self.next - 1);
         let size = self.jumping.size.max(1).min(self.jump_room(cycle));
         if size > 0 {
             // Steps per cycle: the next step starts from its phase in the cycle just done.
-            let Some(first) = self.same_phase.get(self.next).copied().flatten() else {
+            let Some(first) = self.schedule.same_phase(self.next) else {
                 return Ok(());
             };
             let shift = size * (self.next - first);
@@ -651,10 +625,10 @@ impl Run {
                     others.iter().take(3).cloned().collect::<Vec<_>>().join(", "),
                     if others.len() > 3 { ", ..." } else { "" }
                 ),
-                Some(next) if next == self.steps.len() => String::new(),
+                Some(next) if next == self.schedule.len() => String::new(),
                 Some(next) => format!(
                     "an unfinished run of this scene (at increment {next} of {})",
-                    self.steps.len()
+                    self.schedule.len()
                 ),
                 None => "the results of another scene or of an older run".into(),
             };
@@ -672,7 +646,7 @@ impl Run {
     fn progress_of(&self, bytes: &[u8]) -> Option<usize> {
         let mut r = Reader::open(bytes, Kind::Run, self.solver.fingerprint()).ok()?;
         (r.u64().ok()? == self.scene_hash)
-            .then(|| r.count("the next increment", self.steps.len()).ok())
+            .then(|| r.count("the next increment", self.schedule.len()).ok())
             .flatten()
     }
 
@@ -693,18 +667,18 @@ impl Run {
         let done = match self.steady {
             Some(st) => {
                 let left = self.scene.program.cycles().saturating_sub(st.cycle);
-                format!("steady at cycle {}: over its last {STEADY_WINDOW} cycles the pressure at the end of the first ramp changed by at most {:.2e} of its maximum per cycle and the wear per cycle by at most {:.2e} of itself; at these rates the remaining {left} cycles could move them by up to {:.1} % and {:.1} % (stopped at increment {} of {})", st.cycle, st.pressure, st.wear_rate, 100.0 * left as f64 * st.pressure, 100.0 * left as f64 * st.wear_rate, self.next, self.steps.len())
+                format!("steady at cycle {}: over its last {STEADY_WINDOW} cycles the pressure at the end of the first ramp changed by at most {:.2e} of its maximum per cycle and the wear per cycle by at most {:.2e} of itself; at these rates the remaining {left} cycles could move them by up to {:.1} % and {:.1} % (stopped at increment {} of {})", st.cycle, st.pressure, st.wear_rate, 100.0 * left as f64 * st.pressure, 100.0 * left as f64 * st.wear_rate, self.next, self.schedule.len())
             }
             None if self.is_done() => "finished".to_string(),
             None if self.interrupted => format!(
                 "interrupted at increment {} of {} (resume with --resume)",
                 self.next,
-                self.steps.len()
+                self.schedule.len()
             ),
             None => format!(
                 "stopped at increment {} of {} (resume with --resume)",
                 self.next,
-                self.steps.len()
+                self.schedule.len()
             ),
         };
         format!(
@@ -919,7 +893,7 @@ impl Run {
                 "the checkpoint belongs to a different scene file (edited since?)"
             );
         }
-        let next = r.count("the next increment", self.steps.len())?;
+        let next = r.count("the next increment", self.schedule.len())?;
         let count = |r: &mut Reader, what: &str| r.count(what, usize::MAX);
         let totals = Totals {
             increments: count(&mut r, "increments")?,
@@ -931,19 +905,19 @@ impl Run {
             seconds: r.f64("seconds")?,
             edge_increments: count(&mut r, "increments with contact on the patch edge")?,
             first_edge_increment: r
-                .count("the first increment with contact on the patch edge", self.steps.len())?,
+                .count("the first increment with contact on the patch edge", self.schedule.len())?,
             peak_force: (
                 r.f64("the largest normal force")?,
-                r.count("its increment", self.steps.len())?,
+                r.count("its increment", self.schedule.len())?,
             ),
             peak_pressure: (
                 r.f64("the largest pressure")?,
-                r.count("its increment", self.steps.len())?,
+                r.count("its increment", self.schedule.len())?,
                 r.count("its node", self.solver.n_nodes().saturating_sub(1))?,
             ),
             cycle_peak: (
-                r.count("the latest cycle", self.steps.len())?,
-                r.count("its peak increment", self.steps.len())?,
+                r.count("the latest cycle", self.schedule.len())?,
+                r.count("its peak increment", self.schedule.len())?,
                 {
                     let v = r.f64s("its peak state", 4)?;
                     [v[0], v[1], v[2], v[3]]
@@ -957,13 +931,13 @@ impl Run {
             crate::state::State::read(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid())?;
         let len = 3 * self.solver.n_nodes() + self.solver.bulk().n_rigid();
         let mut recent = std::collections::BTreeMap::new();
-        for _ in 0..r.count("stored cycle starts", self.steps.len())? {
-            let k = r.count("a stored step", self.steps.len())?;
+        for _ in 0..r.count("stored cycle starts", self.schedule.len())? {
+            let k = r.count("a stored step", self.schedule.len())?;
             recent.insert(k, r.f64s("a cycle start", len)?);
         }
         let mut jacobians = std::collections::BTreeMap::new();
-        for _ in 0..r.count("stored Newton systems", self.steps.len())? {
-            let k = r.count("a stored step", self.steps.len())?;
+        for _ in 0..r.count("stored Newton systems", self.schedule.len())? {
+            let k = r.count("a stored step", self.schedule.len())?;
             // Balance rows: one per rigid mode and per force-driven foundation direction.
             jacobians.insert(
                 k,

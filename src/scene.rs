@@ -1239,7 +1239,7 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         assert_eq!(rough.model.surface.gaps, smooth.model.surface.gaps);
         let run = |s: Scene| {
             let mut solver = s.model.solver(s.tribology, s.options).unwrap();
-            for step in &s.program.steps() {
+            for step in &s.program.schedule().iter().collect::<Vec<_>>() {
                 solver
                     .step(step.dt, crate::stepping::Load::Patterns(&[]), step.to.foundation)
                     .unwrap();

@@ -121,7 +121,7 @@ fn fig2_punches_quick() {
 fn fig3_wear_cycles_quick() {
     let mut first_cycle_max = 0.0f64;
     let run = run_quick("fig3_wear_cycles.toml", |r| {
-        if r.steps[r.next - 1].cycle == 1 {
+        if r.schedule.get(r.next - 1).unwrap().cycle == 1 {
             first_cycle_max = first_cycle_max.max(r.solver.summary().max_pressure);
         }
     });
@@ -159,7 +159,7 @@ fn chord_steps_keep_the_paper_scenes_answers() {
         );
         // Newton iterations after the first cycle.
         let later = |r: &Run| {
-            if r.steps[r.next - 1].cycle > 1 {
+            if r.schedule.get(r.next - 1).unwrap().cycle > 1 {
                 r.solver.state().last.newton.iterations
             } else {
                 0
@@ -201,7 +201,7 @@ fn fig45_block_quick_balances_q1_without_support() {
     assert_eq!(s.model.body.rigid_modes(), 1);
     let mut worst = 0.0f64;
     let run = run_quick("fig45_block.toml", |r| {
-        let step = &r.steps[r.next - 1];
+        let step = &r.schedule.get(r.next - 1).unwrap();
         let q1 = step.to.amplitudes[0];
         let expected = q1 * 0.1 * 0.1;
         let err = (r.solver.summary().force[0] - expected).abs() / expected;
@@ -230,7 +230,7 @@ fn running_in_of_a_rough_sphere_quick() {
     let run = run_quick("running_in.toml", |r| {
         let s = r.solver.summary();
         // The end of the indentation, and of each cycle's first ramp (at +2 um).
-        let step = &r.steps[r.next - 1];
+        let step = &r.schedule.get(r.next - 1).unwrap();
         if step.ramp_end && step.ramp == 0 {
             full_load.push((s.contact_area, s.max_pressure));
             topography.push(Topography::of(&r.scene.model.surface, r.solver.state(), &s));
@@ -264,7 +264,7 @@ fn running_in_of_a_rough_sphere_quick() {
 fn force_controlled_fretting_quick() {
     let mut approach_at_cycle_end: Vec<f64> = vec![];
     let run = run_quick("force_controlled_fretting.toml", |r| {
-        let step = &r.steps[r.next - 1];
+        let step = &r.schedule.get(r.next - 1).unwrap();
         let target = step.to.force[0].expect("the normal direction is force-driven");
         let f = r.solver.summary().force[0];
         assert!(
@@ -297,7 +297,7 @@ fn ball_on_flat_quick() {
     let mut dissipation_at_cycle_end: Vec<f64> = vec![];
     let mut p0_seen = None;
     let run = run_quick("ball_on_flat.toml", |r| {
-        let step = &r.steps[r.next - 1];
+        let step = &r.schedule.get(r.next - 1).unwrap();
         let target = step.to.force[0].expect("the normal direction is force-driven");
         let sum = r.solver.summary();
         assert!(
@@ -700,7 +700,7 @@ fn withdrawal_to_zero_indentation_opens_every_node_at_once() {
              [[program]]\nkind = \"cycles\"\nrepeat = 1\nramps = [{{ increments = 40, indentation = 7e-5 }}, {{ increments = 40, indentation = 0.0 }}]\n"
         );
         let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
-        while r.next + 1 < r.steps.len() {
+        while r.next + 1 < r.schedule.len() {
             let next = r.next + 1;
             r.step().unwrap_or_else(|e| panic!("{compliance}: increment {next}: {e}"));
         }

@@ -269,7 +269,7 @@ fn run(args: &[String]) -> Result<Outcome, String> {
             std::io::stderr(),
             "fretting: interrupted by {name} after increment {} of {}; the state is in {}; continue with: fretting run {scene_path}{} --out {} --resume",
             run.next,
-            run.steps.len(),
+            run.schedule.len(),
             out.join("checkpoint.bin").display(),
             if quick { " --quick" } else { "" },
             out.display()

@@ -48,14 +48,14 @@ impl Progress {
                     m.describe_body(),
                     m.surface.len(),
                     run.setup_seconds,
-                    run.steps.len()
+                    run.schedule.len()
                 );
                 if self.resumed {
                     let _ = writeln!(
                         std::io::stderr(),
                         "resumed at increment {} of {}",
                         run.next,
-                        run.steps.len()
+                        run.schedule.len()
                     );
                 }
                 self.start = Instant::now();
@@ -77,7 +77,7 @@ impl Progress {
     }
 
     fn show(&mut self, run: &Run, force: bool) {
-        let (done, total) = (run.next, run.steps.len());
+        let (done, total) = (run.next, run.schedule.len());
         let decile = 10 * done / total.max(1);
         let due =
             if self.tty { self.last.elapsed().as_secs_f64() > 0.2 } else { decile > self.decile };
@@ -91,7 +91,7 @@ impl Progress {
         let bar: String =
             (0..30).map(|k| if (k as f64) < 30.0 * frac { '#' } else { '.' }).collect();
         let cycles = run.scene.program.cycles();
-        let cycle = run.steps.get(done.saturating_sub(1)).map_or(0, |s| s.cycle);
+        let cycle = run.cycle_of(done.saturating_sub(1));
         let t = &run.totals;
         let per = if t.increments > 0 { t.iterations as f64 / t.increments as f64 } else { 0.0 };
         let elapsed = self.start.elapsed().as_secs_f64();

@@ -474,7 +474,7 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var], fmi: Fmi
     }
     x.push_str("  </UnitDefinitions>\n");
     // The scene's own program as the default experiment: 1 s per increment unless it says otherwise.
-    let stop = scene.program.steps().last().map_or(1.0, |s| s.to.time);
+    let stop = scene.program.schedule().end_time();
     writeln!(x, "  <DefaultExperiment startTime=\"0\" stopTime=\"{stop:e}\" stepSize=\"1\"/>")
         .unwrap();
     x.push_str("  <ModelVariables>\n");
