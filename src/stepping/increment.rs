@@ -25,12 +25,7 @@ impl Solver {
         let data = self.increment_data(s, external, drive);
         let inc = data.increment(external);
         let mut x = self.start_forces(s, start, &data.forced);
-        let c = Compliance {
-            w: self.bulk.w(),
-            g: data.g.as_ref().unwrap_or(self.bulk.g()),
-            w_inverse: self.w_inverse.as_ref(),
-            scratch: &self.scratch,
-        };
+        let c = self.compliance(&data);
         let base = self.rule_laws(s);
         let first = self.solve_continued(c, &base, &inc, &mut x, start.and_then(|s| s.jacobian))?;
         // `Entry::Interpolated`: the increment again (from its solution) with each
@@ -53,10 +48,25 @@ impl Solver {
         Ok(())
     }
 
+    /// W, and G with the increment's force-driven columns, for Newton.
+    pub(super) fn compliance<'a>(&'a self, data: &'a Data) -> Compliance<'a> {
+        Compliance {
+            w: self.bulk.w(),
+            g: data.g.as_ref().unwrap_or(self.bulk.g()),
+            w_inverse: self.w_inverse.as_ref(),
+            scratch: &self.scratch,
+        }
+    }
+
     /// The increment's data in the bulk's frames: gaps, slip references and trial
     /// tangential forces, and for each force-driven direction a column of G (the
     /// foundation moves rigidly along each node's direction) with its balance row.
-    fn increment_data(&self, s: &State, external: &LoadResponse, drive: [Drive; 3]) -> Data {
+    pub(super) fn increment_data(
+        &self,
+        s: &State,
+        external: &LoadResponse,
+        drive: [Drive; 3],
+    ) -> Data {
         let nc = self.n_nodes();
         let turn = &self.turns;
         // A force-driven direction's position is unknown: the gap and the slip reference
@@ -126,7 +136,12 @@ impl Solver {
 
     /// Newton's start in the bulk's frames: P per node (the converged forces or the
     /// caller's `start`), α per rigid mode, then the force-driven directions' shifts.
-    fn start_forces(&self, s: &State, start: Option<Start>, forced: &[(usize, f64)]) -> Vec<f64> {
+    pub(super) fn start_forces(
+        &self,
+        s: &State,
+        start: Option<Start>,
+        forced: &[(usize, f64)],
+    ) -> Vec<f64> {
         let (nc, turn) = (self.n_nodes(), &self.turns);
         let (p0, alpha0) = match start {
             Some(Start { forces: x, .. }) => x.split_at(3 * nc),
@@ -162,7 +177,7 @@ impl Solver {
     }
 
     /// Newton in the options' formulation.
-    fn newton(
+    pub(super) fn newton(
         &self,
         c: Compliance,
         laws: &[NodeLaw],

@@ -6,11 +6,11 @@
 //! `PROBE` of the last one, solved from the converged state and discarded, tells which
 //! of its slipping nodes stick from `t_{k+1}` on; forces, slips and wear are the
 //! increment's.
-use super::{Solver, Start};
+use super::Solver;
 use crate::bulk::LoadResponse;
-use crate::laws::Status;
+use crate::laws::{NodeLaw, Status};
 use crate::newton::Frozen;
-use crate::state::{Drive, State, StepReport};
+use crate::state::{Drive, State};
 
 /// The probe's load change, as a fraction of the increment's (small against the
 /// increment, so that the stick zone moves little in it; large against Newton's
@@ -20,8 +20,9 @@ const PROBE: f64 = 1e-2;
 impl Solver {
     /// Marks as sticking the nodes of `end` (reached from `self.state` with `external`
     /// and `drive`) that slip in the increment and stick in its continuation by `PROBE`.
-    /// Newton starts from `end` with chord steps on the increment's last system `frozen`.
-    /// A probe that does not converge leaves the increment's statuses.
+    /// The probe is Newton alone, without wear (its wear is of order `PROBE` and would
+    /// be discarded), from `end`'s forces with chord steps on the increment's last system
+    /// `frozen`. A probe that does not converge leaves the increment's statuses.
     pub(super) fn probe_statuses(
         &self,
         end: &mut State,
@@ -33,21 +34,14 @@ impl Solver {
             return;
         }
         let (target, target_drive) = self.between(&self.state, external, drive, 1.0 + PROBE);
-        let mut probe = end.clone();
-        let forces: Vec<f64> = end.p.iter().chain(&end.alpha).copied().collect();
-        let start = Start { forces: &forces, jacobian: frozen };
-        let (mut report, mut jacobian) = (StepReport::default(), None);
-        let solved = self.solve_increment(
-            &mut probe,
-            &target,
-            target_drive,
-            Some(start),
-            &mut report,
-            &mut jacobian,
-        );
-        if solved.is_err() {
+        let data = self.increment_data(end, &target, target_drive);
+        let inc = data.increment(&target);
+        let mut x = self.start_forces(end, None, &data.forced);
+        let unworn: Vec<NodeLaw> =
+            self.laws.iter().map(|l| NodeLaw { kappa: 0.0, wear_per_slip: 0.0, ..*l }).collect();
+        let Ok(probe) = self.newton(self.compliance(&data), &unworn, &inc, &mut x, frozen) else {
             return;
-        }
+        };
         for (s, p) in end.status.iter_mut().zip(&probe.status) {
             if *s == Status::Slip && *p == Status::Stick {
                 *s = Status::Stick;
