@@ -39,6 +39,9 @@ pub enum FailureKind {
     Unsupported,
     /// The contact reaches the edge of the contact patch (`stepping::EdgePolicy::Refuse`).
     PatchEdge,
+    /// The increment converges without wear but not with it: the wear per unit slip
+    /// (`k p`, eq. 4) is too large for Newton to follow (heavy wear).
+    WearCoupling,
 }
 
 impl FailureKind {
@@ -51,6 +54,7 @@ impl FailureKind {
             FailureKind::Rejected => "rejected",
             FailureKind::Unsupported => "unsupported",
             FailureKind::PatchEdge => "patch_edge",
+            FailureKind::WearCoupling => "wear_coupling",
         }
     }
 
@@ -64,6 +68,9 @@ impl FailureKind {
             FailureKind::Rejected => "the converged increment violates the contact conditions",
             FailureKind::Unsupported => "the formulation does not handle this model",
             FailureKind::PatchEdge => "the contact reaches the edge of the contact patch",
+            FailureKind::WearCoupling => {
+                "the increment converges without wear but not with it (heavy wear)"
+            }
         }
     }
 }

@@ -351,6 +351,40 @@ fn fig3_at_four_times_the_wear_converges_quick() {
     assert!(run.solver.summary().worn_volume > 0.0);
 }
 
+/// Fig. 3 at ten times the paper's wear (k = 1e-7 1/Pa) fails in the first loading
+/// (increment 4), with or without halvings: the increment converges without wear and
+/// not with it. The error says so (`FailureKind::WearCoupling`, the wear per unit slip
+/// k p at the worst node, within 1 % of k times its pressure as the message gives it)
+/// and what to change, and the state is the last converged one, bit for bit.
+#[test]
+fn fig3_at_ten_times_the_wear_fails_naming_the_wear_coupling() {
+    use fretting::error::FailureKind;
+    let (_, text) = scene("fig3_wear_cycles.toml");
+    let heavy = text.replace("wear = 1e-8 ", "wear = 1e-7 ");
+    assert!(heavy.contains("wear = 1e-7 "));
+    let mut r = Run::new(Scene::parse(&heavy).unwrap(), &heavy).unwrap();
+    let e = loop {
+        let before = r.solver.state().clone();
+        match r.step() {
+            Ok(_) => continue,
+            Err(e) => {
+                assert_eq!(r.solver.state(), &before, "a failed increment changed the state");
+                break e;
+            }
+        }
+    };
+    let f = e.failure().expect("a Newton failure");
+    assert_eq!((f.kind, f.increment), (FailureKind::WearCoupling, Some(4)), "{e}");
+    let message = e.to_string();
+    assert!(message.contains("--jump") && message.contains("max-cuts"), "{message}");
+    let number = |after: &str| -> f64 {
+        let rest = &message[message.find(after).unwrap() + after.len()..];
+        rest.split(|c: char| c == ' ' || c == ')').next().unwrap().parse().unwrap()
+    };
+    let (per_slip, pressure) = (number("would wear "), number("(pressure "));
+    assert!((per_slip / (1e-7 * pressure) - 1.0).abs() < 0.01, "{message}");
+}
+
 /// Cycle jumping (`fretting::jump`, `RunOptions::jump`) on Fig. 3 shortened to 100
 /// cycles (k = 1e-8, outputs every 50): against the run of every cycle, the worn volume
 /// and the largest wear gap after 100 cycles are within 1 % at the tolerances 3e-2 and

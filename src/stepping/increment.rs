@@ -214,7 +214,12 @@ impl Solver {
                     laws.iter().map(|l| NodeLaw { kappa: 0.0, wear_per_slip: 0.0, ..*l }).collect();
                 x.copy_from_slice(&start_x);
                 match self.newton(c, &unworn, inc, x, None) {
-                    Ok(_) => return self.newton(c, laws, inc, x, None).map_err(not_converged),
+                    Ok(_) => {
+                        let unworn_x = x.to_vec();
+                        return self.newton(c, laws, inc, x, None).map_err(|f| {
+                            not_converged(heavy_wear(f, laws, &unworn_x, &self.weights))
+                        });
+                    }
                     Err(_) => f,
                 }
             }
@@ -405,6 +410,27 @@ pub(super) struct Solved<'a> {
     pub exits: Option<Vec<f64>>,
     /// G as Newton solved with it (the force-driven columns included).
     pub g: &'a Mat<f64>,
+}
+
+/// A wearing increment that converged without wear and failed with it
+/// (`FailureKind::WearCoupling`), with the largest wear per unit slip at the unworn
+/// solution `x`. That ratio does not shrink with the increment, so halving it does not
+/// help (Fig. 3 fails at k = 1e-7 1/Pa with 8 halvings as with none).
+fn heavy_wear(f: Box<Failure>, laws: &[NodeLaw], x: &[f64], weights: &[f64]) -> Box<Failure> {
+    let per_slip = |i: usize| laws[i].kappa * x[3 * i].max(0.0) + laws[i].wear_per_slip;
+    let Some(i) = (0..laws.len()).max_by(|&a, &b| per_slip(a).total_cmp(&per_slip(b))) else {
+        return f;
+    };
+    let detail = format!(
+        "without wear the increment converges; with it each metre of slip would wear {:.3} m \
+         off node {i} (pressure {:.3e} Pa), and the wear gap follows the slip too steeply for \
+         Newton; this ratio does not shrink with the increment, so more increments or max-cuts \
+         do not help: lower the wear coefficient and reach the wear with more cycles or with \
+         cycle jumps (--jump)",
+        per_slip(i),
+        x[3 * i] / weights[i],
+    );
+    Box::new(Failure { kind: FailureKind::WearCoupling, detail, ..*f })
 }
 
 fn not_converged(f: Box<Failure>) -> Error {
