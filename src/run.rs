@@ -8,7 +8,7 @@ use crate::output::Output;
 use crate::program::{Schedule, Step};
 use crate::scene::Scene;
 use crate::state::StepReport;
-use crate::stepping::{Load, Solver, Start};
+use crate::stepping::{Load, Plan, Solver, Start};
 use std::path::Path;
 use std::time::Instant;
 
@@ -42,6 +42,19 @@ pub struct RunOptions {
 }
 
 /// A jump taken, and what it takes to take it back.
+/// What a later increment at the same phase of the next cycle takes from this one: its
+/// converged forces (Newton's start) and its adaptive sub-steps.
+#[derive(Debug, Clone, PartialEq)]
+struct Phase {
+    forces: Vec<f64>,
+    plan: Plan,
+}
+
+/// Adaptive stepping checks the sub-steps of a cycle's increments by step doubling in
+/// every `CHECK_EVERY`-th cycle (the first included) and in every cycle after a check
+/// that changed them; the other cycles take them as the last check found them.
+const CHECK_EVERY: usize = 8;
+
 #[derive(Debug, Clone)]
 struct Jump {
     size: usize,
@@ -50,7 +63,7 @@ struct Jump {
     /// The state, the next step and the kept Newton starts before it.
     state: crate::state::State,
     next: usize,
-    recent: std::collections::BTreeMap<usize, Vec<f64>>,
+    recent: std::collections::BTreeMap<usize, Phase>,
     /// The totals before it: a check cycle taken back leaves no trace in them.
     totals: Totals,
 }
@@ -181,6 +194,11 @@ pub struct Totals {
     pub worn_volume: f64,
     pub entry_worn_volume: f64,
     pub rule_excess: f64,
+    /// Backward-Euler steps solved and kept (sub-steps and halvings included).
+    pub substeps: usize,
+    /// Adaptive stepping's estimate of the worn volume's time error, summed over the
+    /// increments (`Plan::worn_volume_error`, m^3).
+    pub time_error: f64,
 }
 
 impl Totals {
@@ -229,7 +247,7 @@ pub struct Run {
     /// Hash of the scene text: a checkpoint only resumes the scene it came from.
     scene_hash: u64,
     /// The converged forces (P, α) of the steps a later step starts from.
-    recent: std::collections::BTreeMap<usize, Vec<f64>>,
+    recent: std::collections::BTreeMap<usize, Phase>,
     /// The factored Newton systems of some of those steps, for chord steps
     /// (`newton::solve`), up to `JACOBIAN_BYTES` in all.
     jacobians: std::collections::BTreeMap<usize, Frozen>,
@@ -310,12 +328,24 @@ impl Run {
         };
         let t0 = Instant::now();
         let before = self.schedule.same_phase(self.next);
-        let start = before
-            .and_then(|k| self.recent.get(&k))
-            .map(|forces| Start { forces, jacobian: before.and_then(|k| self.jacobians.get(&k)) });
+        let phase = before.and_then(|k| self.recent.get(&k));
+        let start = phase.map(|p| Start {
+            forces: &p.forces,
+            jacobian: before.and_then(|k| self.jacobians.get(&k)),
+        });
+        let mut plan = phase.map_or(Plan::default(), |p| Plan {
+            check: !p.plan.settled || (step.cycle - 1) % CHECK_EVERY == 0,
+            ..p.plan
+        });
         let report = self
             .solver
-            .step_driven(step.dt, Load::Patterns(&step.to.amplitudes), step.to.drive(), start)
+            .step_planned(
+                step.dt,
+                Load::Patterns(&step.to.amplitudes),
+                step.to.drive(),
+                start,
+                &mut plan,
+            )
             .cloned()
             .map_err(|e| match e {
                 Error::NotConverged(mut f) => {
@@ -335,6 +365,8 @@ impl Run {
         t.worn_volume += report.worn_volume;
         t.entry_worn_volume += report.entry_worn_volume;
         t.rule_excess += report.rule_excess;
+        t.substeps += report.substeps;
+        t.time_error += plan.worn_volume_error;
         let sum = self.solver.summary();
         // A peak moves only when exceeded beyond round-off (1e-9): of a constant force
         // (the block's), the first increment stays, whatever the last digits do.
@@ -367,7 +399,8 @@ impl Run {
         let factored = self.solver.take_jacobian().or(used);
         if self.schedule.is_referenced(now) {
             let st = self.solver.state();
-            self.recent.insert(now, [st.p.as_slice(), st.alpha.as_slice()].concat());
+            let forces = [st.p.as_slice(), st.alpha.as_slice()].concat();
+            self.recent.insert(now, Phase { forces, plan });
             let held: usize = self.jacobians.values().map(Frozen::bytes).sum();
             if let Some(f) = factored.filter(|f| held + f.bytes() <= JACOBIAN_BYTES) {
                 self.jacobians.insert(now, f);
@@ -684,7 +717,7 @@ impl Run {
         format!(
             "scene: {}\nstatus: {done}\n\
              wall time: {wall:.2} s in this process (setup {:.2} s; increments {:.2} s over the whole run, {:.3} ms per increment)\n\
-             increments: {} ({this_call} in this process)\n\
+             increments: {} ({this_call} in this process); {}\n\
              Newton iterations: {} ({:.2} per increment, at most {}); chord steps: {} ({:.2} per increment)\n\
              line-search reductions: {} ({:.2} per iteration); Krylov iterations: {} ({:.1} per Newton iteration)\n\
              at the end: normal force {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n\
@@ -695,6 +728,7 @@ impl Run {
             t.seconds,
             1e3 * t.seconds / t.increments.max(1) as f64,
             t.increments,
+            self.stepping(),
             t.iterations,
             t.iterations as f64 / t.increments.max(1) as f64,
             t.max_iterations,
@@ -760,6 +794,23 @@ impl Run {
             t.rule_excess.abs(),
             t.worn_volume
         )
+    }
+
+    /// How the increments were taken, and adaptive stepping's error estimate.
+    fn stepping(&self) -> String {
+        let t = &self.totals;
+        match self.solver.options().stepping {
+            crate::stepping::Stepping::Fixed => format!(
+                "stepping: fixed ({} backward-Euler steps; no estimate of the time error: [solver] stepping = \"adaptive\" estimates and controls it)",
+                t.substeps
+            ),
+            crate::stepping::Stepping::Adaptive { accuracy } => format!(
+                "stepping: adaptive (accuracy {accuracy:e}): {} backward-Euler steps kept; estimated time error of the worn volume {:.3e} m^3 ({:.2} % of the volume worn increment by increment)",
+                t.substeps,
+                t.time_error,
+                100.0 * t.time_error / t.worn_volume.max(f64::MIN_POSITIVE)
+            ),
+        }
     }
 
     /// The summary's line on cycle jumping, when it jumped.
@@ -863,10 +914,13 @@ impl Run {
             .usize(t.peak_pressure.2);
         w.usize(t.cycle_peak.0).usize(t.cycle_peak.1).f64s(&t.cycle_peak.2);
         w.f64(t.worn_volume).f64(t.entry_worn_volume).f64(t.rule_excess);
+        w.usize(t.substeps).f64(t.time_error);
         state.write(&mut w);
         w.usize(recent.len());
         for (k, v) in recent {
-            w.usize(*k).f64s(v);
+            let p = &v.plan;
+            w.usize(*k).f64s(&v.forces).usize(p.substeps).usize(p.settled as usize);
+            w.f64(p.worn_volume_error);
         }
         // The factored systems, so that a resumed run takes the same chord steps (none
         // before a pending jump: the run resumes from before it).
@@ -926,6 +980,8 @@ impl Run {
             worn_volume: r.f64("the volume worn increment by increment")?,
             entry_worn_volume: r.f64("the volume worn in contact-entry increments")?,
             rule_excess: r.f64("the wear rule's excess over the trapezoidal rule")?,
+            substeps: count(&mut r, "sub-steps")?,
+            time_error: r.f64("the estimated time error")?,
         };
         let state =
             crate::state::State::read(&mut r, self.solver.n_nodes(), self.solver.bulk().n_rigid())?;
@@ -933,7 +989,12 @@ impl Run {
         let mut recent = std::collections::BTreeMap::new();
         for _ in 0..r.count("stored cycle starts", self.schedule.len())? {
             let k = r.count("a stored step", self.schedule.len())?;
-            recent.insert(k, r.f64s("a cycle start", len)?);
+            let forces = r.f64s("a cycle start", len)?;
+            let substeps = r.count("its sub-steps", usize::MAX)?;
+            let settled = r.count("whether they are settled", 1)? == 1;
+            let worn_volume_error = r.f64("its estimated time error")?;
+            let plan = Plan { substeps, check: false, settled, worn_volume_error };
+            recent.insert(k, Phase { forces, plan });
         }
         let mut jacobians = std::collections::BTreeMap::new();
         for _ in 0..r.count("stored Newton systems", self.schedule.len())? {

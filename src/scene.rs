@@ -29,7 +29,7 @@ use crate::model::{BodyModel, LoadPattern, Model};
 use crate::newton::Tolerance;
 use crate::program::{Program, Ramp, Segment};
 use crate::roughness::{HeightMap, Rms, SelfAffine};
-use crate::stepping::{EdgePolicy, Penalty, SolverOptions, Tribology};
+use crate::stepping::{EdgePolicy, Penalty, SolverOptions, Stepping, Tribology};
 use crate::surface::{ContactSurface, Profile};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -93,7 +93,7 @@ fn solver_options(s: &SolverSpec, edge: Option<&str>) -> Result<SolverOptions> {
     if let Some(c) = s.chord_steps {
         options.newton.chord_steps = c;
     }
-    options.wear_tolerance = s.wear_tolerance;
+    options.stepping = stepping(s)?;
     use crate::stepping::{Entry, WearRule};
     options.entry = choice(
         "solver.contact-entry",
@@ -112,6 +112,24 @@ fn solver_options(s: &SolverSpec, edge: Option<&str>) -> Result<SolverOptions> {
 }
 
 /// The value of the key `key` named `value` among `choices` (the first when absent).
+/// The accuracy of `[solver] stepping = "adaptive"` when none is given.
+pub const DEFAULT_ACCURACY: f64 = 1e-2;
+
+/// `solver.stepping` ("fixed", the default, or "adaptive") and `solver.accuracy`
+/// (adaptive only).
+fn stepping(s: &SolverSpec) -> Result<Stepping> {
+    let adaptive =
+        choice("solver.stepping", s.stepping.as_deref(), &[("fixed", false), ("adaptive", true)])?;
+    match (adaptive, s.accuracy) {
+        (true, a) => Ok(Stepping::Adaptive { accuracy: a.unwrap_or(DEFAULT_ACCURACY) }),
+        (false, None) => Ok(Stepping::Fixed),
+        (false, Some(_)) => invalid!(
+            "solver.accuracy",
+            "an accuracy needs stepping = \"adaptive\" (fixed increments have none)"
+        ),
+    }
+}
+
 fn choice<T: Copy>(key: &str, value: Option<&str>, choices: &[(&str, T)]) -> Result<T> {
     let Some(v) = value else { return Ok(choices[0].1) };
     match choices.iter().find(|(name, _)| *name == v) {
@@ -323,9 +341,11 @@ pub struct SolverSpec {
     pub max_iterations: Option<usize>,
     /// Halvings allowed for an increment Newton cannot finish.
     pub max_cuts: Option<usize>,
-    /// Adaptive increments: refine where an increment and its two halves give wear
-    /// gaps differing by more than this fraction of its largest wear increment.
-    pub wear_tolerance: Option<f64>,
+    /// "fixed" (default, the paper's: each increment in one step) or "adaptive"
+    /// (increments sub-divided until step doubling agrees within `accuracy`).
+    pub stepping: Option<String>,
+    /// The relative accuracy of adaptive stepping (default `DEFAULT_ACCURACY`).
+    pub accuracy: Option<f64>,
     /// "increment" (the paper's, default) or "interpolated" (`stepping::Entry`).
     pub contact_entry: Option<String>,
     /// "implicit" (the paper's, default) or "trapezoidal" (`stepping::WearRule`).

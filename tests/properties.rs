@@ -17,7 +17,7 @@
 //!   the end's `P_n` (a node that opened: at most that); wear never negative;
 //! - the increment's report adds up to the state's change: worn volume `sum I_i Δw_i`
 //!   and friction work, to 1e-9. A quarter of the wearing cases take adaptive
-//!   increments (`wear_tolerance` 1e-2 to 1), 30 % may cut a failed increment; an
+//!   increments (`Stepping::Adaptive`, accuracy 1e-2 to 0.5), 30 % may cut a failed increment; an
 //!   increment solved in sub-increments is checked on the state's conditions
 //!   (equilibrium, gap, complementarity, cone, wear growing) but not on the slip
 //!   direction or Archard over the whole increment, which hold per sub-increment.
@@ -47,7 +47,7 @@ use fretting::bulk::Bulk;
 use fretting::condense::Condensation;
 use fretting::csr::{Storage, SymmetricCsr};
 use fretting::state::{Foundation, State};
-use fretting::stepping::{Load, Solver, SolverOptions, Tribology, WearRule};
+use fretting::stepping::{Load, Solver, SolverOptions, Stepping, Tribology, WearRule};
 
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -96,8 +96,8 @@ struct Case {
     /// A constrained component has a part along its node's normal: must be refused.
     must_refuse: Option<usize>,
     scale_u: f64,
-    /// Adaptive increments (`SolverOptions::wear_tolerance`) and cutting of failed ones.
-    wear_tolerance: Option<f64>,
+    /// Adaptive increments (`Stepping::Adaptive`) and cutting of failed ones.
+    stepping: Stepping,
     max_cuts: usize,
 }
 
@@ -204,7 +204,11 @@ fn case(rng: &mut Rng) -> Case {
         path.push((f, load.clone()));
     }
     // Drawn last, so that the models above are those of the seeds before these options.
-    let wear_tolerance = (wear > 0.0 && rng.chance(0.25)).then(|| 10f64.powf(rng.range(-2.0, 0.0)));
+    let stepping = match (wear > 0.0 && rng.chance(0.25)).then(|| 10f64.powf(rng.range(-2.0, -0.3)))
+    {
+        Some(accuracy) => Stepping::Adaptive { accuracy },
+        None => Stepping::Fixed,
+    };
     let max_cuts = if rng.chance(0.3) { 3 } else { 0 };
     Case {
         n_dofs,
@@ -220,7 +224,7 @@ fn case(rng: &mut Rng) -> Case {
         path,
         must_refuse,
         scale_u,
-        wear_tolerance,
+        stepping,
         max_cuts,
     }
 }
@@ -247,7 +251,7 @@ fn build(c: &Case) -> fretting::Result<Solver> {
     let wear_rule = if c.trapezoidal { WearRule::Trapezoidal } else { WearRule::Implicit };
     let opts = SolverOptions {
         wear_rule,
-        wear_tolerance: c.wear_tolerance,
+        stepping: c.stepping,
         max_cuts: c.max_cuts,
         ..Default::default()
     };

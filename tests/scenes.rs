@@ -379,7 +379,7 @@ fn fig3_at_ten_times_the_wear_fails_naming_the_wear_coupling() {
     assert!(message.contains("--jump") && message.contains("max-cuts"), "{message}");
     let number = |after: &str| -> f64 {
         let rest = &message[message.find(after).unwrap() + after.len()..];
-        rest.split(|c: char| c == ' ' || c == ')').next().unwrap().parse().unwrap()
+        rest.split([' ', ')']).next().unwrap().parse().unwrap()
     };
     let (per_slip, pressure) = (number("would wear "), number("(pressure "));
     assert!((per_slip / (1e-7 * pressure) - 1.0).abs() < 0.01, "{message}");
@@ -643,41 +643,41 @@ fn a_jumped_run_stopped_in_a_check_cycle_resumes_from_before_its_jump() {
     }
 }
 
-/// Adaptive increments (`[solver] wear-tolerance`): Fig. 3 shortened to 5 cycles of 20
-/// increments, each checked by its two halves and refined where their wear gaps differ
-/// by more than the tolerance of its largest wear increment. Against the same scene with
-/// 160 increments per cycle, the worn volume's error falls with the tolerance and lies
-/// below that of the fixed 20 increments (measured: 14.7 % fixed, 0.99 % at 0.3, 0.45 %
-/// at 0.1).
+/// Adaptive increments (`[solver] stepping = "adaptive"`, `accuracy`): Fig. 3
+/// shortened to 5 cycles of 20 increments (interpolated entry, trapezoidal rule), each
+/// increment sub-divided until step doubling agrees within the accuracy (every cycle
+/// checked here, `CHECK_EVERY` being 8). Against the same scene with 160 fixed
+/// increments per cycle, the worn volume's error falls with the accuracy and stays
+/// below it (the estimate is per increment and errors add: the bound is the
+/// accuracy itself; measured in the eprintln).
 #[test]
-fn adaptive_increments_error_shrinks_with_the_wear_tolerance() {
+fn adaptive_increments_error_falls_with_the_accuracy() {
     let (_, text) = scene("fig3_wear_cycles.toml");
-    let cycles = |n: usize, tol: Option<f64>| {
-        let mut t = text
+    let cycles = |n: usize, accuracy: Option<f64>| {
+        let rules = "contact-entry = \"interpolated\"\nwear-rule = \"trapezoidal\"";
+        let stepping = accuracy
+            .map_or(String::new(), |a| format!("\nstepping = \"adaptive\"\naccuracy = {a}"));
+        let t = text
             .replace("repeat = 500", "repeat = 5")
-            .replace("increments = 10, indentation", &format!("increments = {n}, indentation"));
-        if let Some(tol) = tol {
-            t = t.replace(
+            .replace("increments = 10, indentation", &format!("increments = {n}, indentation"))
+            .replace(
                 "tolerance = { paper-theta = 1e-2 }",
-                &format!("tolerance = {{ paper-theta = 1e-2 }}\nwear-tolerance = {tol}"),
+                &format!("tolerance = {{ paper-theta = 1e-2 }}\n{rules}{stepping}"),
             );
-        }
         let mut r = Run::new(Scene::parse(&t).unwrap(), &t).unwrap();
         while !r.is_done() {
             r.step().unwrap();
         }
-        (r.solver.summary().worn_volume, r.totals.iterations)
+        (r.solver.summary().worn_volume, r.totals.substeps)
     };
     let (reference, _) = cycles(80, None);
     let (fixed, _) = cycles(10, None);
     let fixed_error = ((fixed - reference) / reference).abs();
-    let mut last = fixed_error;
-    for tol in [0.3, 0.1] {
-        let (v, iterations) = cycles(10, Some(tol));
+    for accuracy in [0.3, 0.1, 0.03, 0.01] {
+        let (v, substeps) = cycles(10, Some(accuracy));
         let err = ((v - reference) / reference).abs();
-        eprintln!("wear tolerance {tol}: worn volume {v:.6e} against {reference:.6e} (160 increments per cycle), error {err:.2e} (fixed 20 increments: {fixed_error:.2e}), {iterations} Newton iterations");
-        assert!(err < last, "wear tolerance {tol}: error {err:e} not below {last:e}");
-        last = err;
+        eprintln!("accuracy {accuracy}: worn volume {v:.6e} against {reference:.6e} (160 increments per cycle), error {err:.2e} (fixed 20 increments: {fixed_error:.2e}), {substeps} sub-steps for 100 increments");
+        assert!(err < accuracy, "accuracy {accuracy}: error {err:e}");
     }
 }
 

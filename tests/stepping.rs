@@ -200,7 +200,13 @@ fn increment_reports_add_up_to_the_state() {
     cut.newton.tolerance = Tolerance::Relative(1e-10);
     for (name, opts) in [
         ("one step", SolverOptions::default()),
-        ("adaptive", SolverOptions { wear_tolerance: Some(0.05), ..SolverOptions::default() }),
+        (
+            "adaptive",
+            SolverOptions {
+                stepping: fretting::stepping::Stepping::Adaptive { accuracy: 0.05 },
+                ..SolverOptions::default()
+            },
+        ),
         ("cut", cut),
     ] {
         let mut s = solver(0.3, 1e-8, opts);

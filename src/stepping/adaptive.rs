@@ -1,5 +1,6 @@
-//! Increments halved when they fail (`SolverOptions::max_cuts`) and refined where their
-//! wear-time error exceeds `SolverOptions::wear_tolerance`.
+//! Increments halved when they fail (`SolverOptions::max_cuts`) and adaptive increments
+//! (`Stepping::Adaptive`): a program increment taken in `n` equal sub-steps, checked by
+//! step doubling against `2n` from the same start where its `Plan` asks.
 use super::{Solver, Start, SHIFT_SIGN};
 use crate::bulk::LoadResponse;
 use crate::error::Result;
@@ -7,8 +8,30 @@ use crate::newton::Frozen;
 use crate::state::{Drive, State, StepReport};
 use crate::summary::SurfaceSummary;
 
-/// Halvings of one increment the wear-error control may make (64 sub-increments).
-const ADAPTIVE_DEPTH: usize = 6;
+/// Sub-steps a checked increment may reach (six doublings).
+const MAX_SUBSTEPS: usize = 64;
+
+/// How an increment is taken under `Stepping::Adaptive`: in `substeps` equal sub-steps,
+/// and whether step doubling checks it (and so sets `substeps` for the next increment
+/// at the same phase of a load cycle).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plan {
+    pub substeps: usize,
+    pub check: bool,
+    /// Whether the last check kept the sub-steps it was given (a load program checks an
+    /// unsettled phase again in the next cycle).
+    pub settled: bool,
+    /// The last check's estimate of the worn volume's error in this increment (m^3):
+    /// `|ΔV_n - ΔV_2n|` for the `n` sub-steps the check chose.
+    pub worn_volume_error: f64,
+}
+
+impl Default for Plan {
+    /// An increment not taken before: checked, from one sub-step.
+    fn default() -> Self {
+        Plan { substeps: 1, check: true, settled: false, worn_volume_error: 0.0 }
+    }
+}
 
 impl Solver {
     /// Solves to (`external`, `drive`) from `s`, halving the increment up to `cuts` times
@@ -25,33 +48,8 @@ impl Solver {
         report: &mut StepReport,
         jacobian: &mut Option<Frozen>,
     ) -> Result<()> {
-        let adaptive = self.options.wear_tolerance.filter(|_| self.wears());
-        let Some(tol) = adaptive else {
-            return match self.solve_increment(s, external, drive, start, report, jacobian) {
-                Ok(()) => Ok(()),
-                Err(e) if cuts == 0 => Err(e),
-                Err(_) => self.cut(s, external, drive, cuts, report, jacobian),
-            };
-        };
-        // Adaptive increments keep `s` as the start of their checks. The checks solve
-        // more than they keep: the increment's wear, work and statuses are those of the
-        // accepted path, added to what the report held before (Newton's counts are all of it).
-        let (before, volume, work) = (s.clone(), report.worn_volume, report.dissipation);
-        let mut one = s.clone();
-        match self.solve_increment(&mut one, external, drive, start, report, jacobian) {
-            Ok(()) => {
-                self.refine(s, one, external, drive, tol, ADAPTIVE_DEPTH, report, jacobian)?;
-                report.worn_volume = volume
-                    + s.wear
-                        .iter()
-                        .zip(&before.wear)
-                        .zip(&self.weights)
-                        .map(|((a, b), w)| w * (a - b))
-                        .sum::<f64>();
-                report.dissipation = work + s.dissipation - before.dissipation;
-                report.count_statuses(&s.status);
-                Ok(())
-            }
+        match self.solve_increment(s, external, drive, start, report, jacobian) {
+            Ok(()) => Ok(()),
             Err(e) if cuts == 0 => Err(e),
             Err(_) => self.cut(s, external, drive, cuts, report, jacobian),
         }
@@ -95,45 +93,109 @@ impl Solver {
         (mid, mid_drive)
     }
 
-    /// Adaptive increments (`SolverOptions::wear_tolerance`): `one` is `s` taken to the
-    /// target in one step; two half steps check it. Where their wear gaps differ by
-    /// more than `tol` of the largest wear-gap increment, each half is refined the same
-    /// way (at most `depth` more halvings); otherwise the two halves are taken. Halves
-    /// that do not converge leave the single step, which did.
+    /// `n` equal sub-steps from `s` to the target (each allowed `cuts` halvings; Newton
+    /// starts from `start` only when `n = 1`).
     #[allow(clippy::too_many_arguments)]
-    fn refine(
+    fn advance_in(
         &self,
         s: &mut State,
-        one: State,
         external: &LoadResponse,
         drive: [Drive; 3],
-        tol: f64,
-        depth: usize,
+        n: usize,
+        start: Option<Start>,
         report: &mut StepReport,
         jacobian: &mut Option<Frozen>,
     ) -> Result<()> {
-        let (mid, mid_drive) = self.between(s, external, drive, 0.5);
-        let mut half = s.clone();
-        let halves = self
-            .solve_increment(&mut half, &mid, mid_drive, None, report, jacobian)
-            .and_then(|()| {
-                let mut two = half.clone();
-                self.solve_increment(&mut two, external, drive, None, report, jacobian)
-                    .map(|()| two)
-            });
-        let Ok(two) = halves else {
-            *s = one;
-            return Ok(());
-        };
-        let scale = two.wear.iter().zip(&s.wear).fold(0.0f64, |m, (a, b)| m.max(a - b));
-        let error = one.wear.iter().zip(&two.wear).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-        if error <= tol * scale || depth == 0 {
-            *s = two;
-            return Ok(());
+        let from = s.clone();
+        for j in 1..n {
+            let (to, to_drive) = self.between(&from, external, drive, j as f64 / n as f64);
+            self.advance(s, &to, to_drive, self.options.max_cuts, None, report, jacobian)?;
         }
-        self.refine(s, half, &mid, mid_drive, tol, depth - 1, report, jacobian)?;
-        let mut rest = s.clone();
-        self.solve_increment(&mut rest, external, drive, None, report, jacobian)?;
-        self.refine(s, rest, external, drive, tol, depth - 1, report, jacobian)
+        let start = start.filter(|_| n == 1);
+        self.advance(s, external, drive, self.options.max_cuts, start, report, jacobian)
+    }
+
+    /// The increment from `s` as `plan` says (`Stepping::Adaptive`). Unchecked: in
+    /// `plan.substeps` sub-steps. Checked: step doubling from `m = substeps / 2` (a merge
+    /// first) up: `m` and `2m` sub-steps from `s`; where they agree within `accuracy`
+    /// (`Solver::disagreement`) the `2m` solution is kept and `plan.substeps = m`, else
+    /// `m` doubles (at most `MAX_SUBSTEPS`). A sub-division that fails counts as
+    /// disagreeing. The report is the kept solution's, with every solve's Newton counts.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn advance_planned(
+        &self,
+        s: &mut State,
+        external: &LoadResponse,
+        drive: [Drive; 3],
+        accuracy: f64,
+        plan: &mut Plan,
+        start: Option<Start>,
+        report: &mut StepReport,
+        jacobian: &mut Option<Frozen>,
+    ) -> Result<()> {
+        if !plan.check {
+            return self.advance_in(s, external, drive, plan.substeps, start, report, jacobian);
+        }
+        let from = s.clone();
+        let mut newton = crate::newton::NewtonReport::default();
+        let mut solve = |n: usize, jacobian: &mut Option<Frozen>| {
+            let (mut end, mut r) = (from.clone(), StepReport::default());
+            let done = self.advance_in(&mut end, external, drive, n, start, &mut r, jacobian);
+            newton.add(&r.newton);
+            done.map(|()| (end, r))
+        };
+        let mut m = (plan.substeps / 2).max(1);
+        let mut coarse = solve(m, jacobian);
+        loop {
+            let fine = solve(2 * m, jacobian);
+            let last = 2 * m >= MAX_SUBSTEPS;
+            let Ok((end, r)) = fine else {
+                if last {
+                    return fine.map(|_| ());
+                }
+                (coarse, m) = (fine, 2 * m);
+                continue;
+            };
+            let (error, volume_error) = match &coarse {
+                Ok((c, rc)) => (
+                    self.disagreement(s, (c, rc), (&end, &r)),
+                    (rc.worn_volume - r.worn_volume).abs(),
+                ),
+                Err(_) => (f64::INFINITY, r.worn_volume.abs()),
+            };
+            if error <= accuracy || last {
+                let substeps = if error <= accuracy { m } else { 2 * m };
+                *plan = Plan {
+                    substeps,
+                    check: true,
+                    settled: substeps == plan.substeps,
+                    worn_volume_error: volume_error,
+                };
+                *s = end;
+                report.add(&StepReport { newton, ..r });
+                return Ok(());
+            }
+            (coarse, m) = (Ok((end, r)), 2 * m);
+        }
+    }
+
+    /// How far two solutions of the same increment from `s` disagree, relative: the
+    /// worn volume of the increment against the larger of its own and the run's mean
+    /// per increment so far, and the normal force (eq. 1's resultant) against its own.
+    fn disagreement(
+        &self,
+        s: &State,
+        (a, ra): (&State, &StepReport),
+        (b, rb): (&State, &StepReport),
+    ) -> f64 {
+        let worn: f64 = s.wear.iter().zip(&self.weights).map(|(w, i)| w * i).sum();
+        let mean = worn / s.increments.max(1) as f64;
+        let scale = rb.worn_volume.abs().max(mean);
+        let volume =
+            if scale > 0.0 { (ra.worn_volume - rb.worn_volume).abs() / scale } else { 0.0 };
+        let force = |x: &State| (0..self.n_nodes()).map(|i| x.p[3 * i]).sum::<f64>();
+        let (fa, fb) = (force(a), force(b));
+        let normal = if fb.abs() > 0.0 { (fa - fb).abs() / fb.abs() } else { 0.0 };
+        volume.max(normal)
     }
 }

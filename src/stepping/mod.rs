@@ -12,8 +12,9 @@ mod options;
 mod probe;
 mod update;
 
+pub use adaptive::Plan;
 pub use kkt::Kkt;
-pub use options::{EdgePolicy, Entry, Penalty, SolverOptions, Tribology, WearRule};
+pub use options::{EdgePolicy, Entry, Penalty, SolverOptions, Stepping, Tribology, WearRule};
 
 use crate::bulk::Scratch;
 use crate::bulk::{Bulk, LoadResponse};
@@ -364,6 +365,20 @@ impl Solver {
         drive: [Drive; 3],
         start: Option<Start>,
     ) -> Result<&StepReport> {
+        self.step_planned(dt, load, drive, start, &mut Plan::default())
+    }
+
+    /// `step_driven` with the sub-steps of `plan` under `Stepping::Adaptive` (a load
+    /// program passes the plan of the increment's phase in the cycle before; the check
+    /// updates it). Under `Stepping::Fixed` the plan is not used.
+    pub fn step_planned(
+        &mut self,
+        dt: f64,
+        load: Load,
+        drive: [Drive; 3],
+        start: Option<Start>,
+        plan: &mut Plan,
+    ) -> Result<&StepReport> {
         if !crate::error::finite("dt", dt)?.is_sign_positive() || dt == 0.0 {
             return invalid!(
                 "dt",
@@ -394,15 +409,31 @@ impl Solver {
         let mut next = self.state.clone();
         let mut report = StepReport::default();
         let mut jacobian = None;
-        self.advance(
-            &mut next,
-            &external,
-            drive,
-            self.options.max_cuts,
-            start,
-            &mut report,
-            &mut jacobian,
-        )?;
+        match self.options.stepping {
+            Stepping::Fixed => self.advance(
+                &mut next,
+                &external,
+                drive,
+                self.options.max_cuts,
+                start,
+                &mut report,
+                &mut jacobian,
+            )?,
+            Stepping::Adaptive { accuracy } => {
+                let mut tried = *plan;
+                self.advance_planned(
+                    &mut next,
+                    &external,
+                    drive,
+                    accuracy,
+                    &mut tried,
+                    start,
+                    &mut report,
+                    &mut jacobian,
+                )?;
+                *plan = tried;
+            }
+        }
         if self.options.patch_edge == EdgePolicy::Refuse {
             let sum = SurfaceSummary::of(&next, &self.weights, &self.patch_edge);
             if sum.edge_contact > 0 {

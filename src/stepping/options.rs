@@ -63,14 +63,24 @@ pub struct SolverOptions {
     pub formulation: Formulation,
     /// What an increment whose contact reaches the patch's edge does.
     pub patch_edge: EdgePolicy,
-    /// Adaptive increments: each increment is checked by its two halves and refined
-    /// where their wear gaps differ by more than this fraction of the increment's
-    /// largest wear (`Solver::refine`; None: the program's increments as they are).
-    pub wear_tolerance: Option<f64>,
+    /// The increments as given, or adaptive ones controlled by an accuracy.
+    pub stepping: Stepping,
     /// How a node that comes into contact during an increment slips and wears in it.
     pub entry: Entry,
     /// Which normal force an increment's slip wears with.
     pub wear_rule: WearRule,
+}
+
+/// How the increments are taken.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Stepping {
+    /// Each increment as given, in one backward-Euler step (the paper's).
+    Fixed,
+    /// Each increment in as many equal sub-steps as step doubling finds the worn volume
+    /// and the normal force of two sub-divisions to agree within `accuracy` (relative);
+    /// `Solver::advance_planned`, with a load program's same phases remembering their
+    /// sub-steps (`Plan`).
+    Adaptive { accuracy: f64 },
 }
 
 /// The normal force of Archard's law (eq. 4) over an increment.
@@ -123,7 +133,7 @@ impl Default for SolverOptions {
             max_cuts: 0,
             formulation: Formulation::AugmentedLagrangian,
             patch_edge: EdgePolicy::Warn,
-            wear_tolerance: None,
+            stepping: Stepping::Fixed,
             entry: Entry::Increment,
             wear_rule: WearRule::Implicit,
         }
@@ -167,9 +177,9 @@ impl SolverOptions {
                 }
             }
         }
-        if let Some(t) = self.wear_tolerance {
-            if !(crate::error::finite("wear-tolerance", t)? > 0.0) {
-                return invalid!("wear-tolerance", "wear tolerance = {t} must be > 0");
+        if let Stepping::Adaptive { accuracy: a } = self.stepping {
+            if !(crate::error::finite("accuracy", a)? > 0.0 && a < 1.0) {
+                return invalid!("accuracy", "accuracy = {a} must lie strictly between 0 and 1");
             }
         }
         if self.newton.max_iterations == 0 {
