@@ -1,6 +1,7 @@
 //! The paper's scenes from their files (Sect. 5): every file parses, the quick variants
 //! run and obey the KKT conditions of eqs (2)-(3) and Archard's balance (eqs 4, 7), and
 //! the block converges with no artificial support, carrying exactly Q1 times its top.
+mod common;
 use fretting::mesh::PunchMesh;
 use fretting::model::Model;
 use fretting::run::Run;
@@ -514,6 +515,62 @@ fn cycle_jumps_on_a_running_in_surface_stay_within_their_tolerance() {
         assert!(nj < 200, "tolerance {tol}: no cycle jumped");
         assert!(err <= tol, "tolerance {tol}: error {err:e}");
     }
+}
+
+/// Cycle jumps on random fretting scenes: a sphere on a half-space (13 x 7 nodes of the
+/// half model) indented 40-80 µm, then 60 cycles of ±3-12 µm tangential motion, mu
+/// 0.2-0.6, k 5e-10 to 4e-9 1/Pa (running-in to gross wear), `--jump` at 1e-2 or 1e-3.
+/// Against every cycle computed, the worn volume and the largest wear gap at the end
+/// stay within `FACTOR` times the tolerance. A jump's estimate bounds its own error
+/// relative to the largest wear gap and errors add over the jumps; `FACTOR` = 3 allows
+/// for that (measured over the seeds 20261224 and 1 to 4, 30 cases: at most 0.88 of the
+/// tolerance, 0.12 on the default seed; the eprintln gives each case's).
+/// Seeded: `FRETTING_JUMP_SEED` (default fixed), printed.
+#[test]
+fn random_cycle_jumps_stay_within_a_small_multiple_of_their_tolerance() {
+    const FACTOR: f64 = 3.0;
+    let seed: u64 =
+        std::env::var("FRETTING_JUMP_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(20261224);
+    eprintln!("FRETTING_JUMP_SEED={seed}");
+    let (_, base) = scene("halfspace_fretting_wear.toml");
+    let mut rng = common::Rng(seed);
+    let mut worst: f64 = 0.0;
+    for case in 0..6 {
+        let (d, a) = (rng.range(4e-5, 8e-5), rng.range(3e-6, 1.2e-5));
+        let (mu, k) = (rng.range(0.2, 0.6), 10f64.powf(rng.range(-9.3, -8.4)));
+        let tol = if rng.chance(0.5) { 1e-2 } else { 1e-3 };
+        let text = base
+            .replace("elements = [24, 12]", "elements = [12, 6]")
+            .replace("indentation = 7e-5", &format!("indentation = {d:e}"))
+            .replace("tangential = [1.2e-5, 0.0]", &format!("tangential = [{a:e}, 0.0]"))
+            .replace("tangential = [-1.2e-5, 0.0]", &format!("tangential = [{:e}, 0.0]", -a))
+            .replace("mu = 0.3", &format!("mu = {mu}"))
+            .replace("wear = 2e-9", &format!("wear = {k:e}"))
+            .replace("repeat = 200", "repeat = 60")
+            .replace("every = 50", "every = 30");
+        let run = |jump: Option<f64>| {
+            let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
+            let dir = std::env::temp_dir().join(format!(
+                "fretting-jump-random-{}-{case}-{:?}",
+                std::process::id(),
+                jump
+            ));
+            let opts = fretting::run::RunOptions { replace: true, jump, ..Default::default() };
+            r.execute(&dir, &opts, &mut |_, _| {}).unwrap();
+            std::fs::remove_dir_all(&dir).ok();
+            let s = r.solver.summary();
+            (s.worn_volume, s.max_wear, r.scene.program.cycles() - r.jumping.jumped)
+        };
+        let ((v, w, _), (vj, wj, n)) = (run(None), run(Some(tol)));
+        let err = ((vj - v) / v).abs().max(((wj - w) / w).abs());
+        eprintln!("case {case}: d {d:.2e} m, ±{a:.2e} m, mu {mu:.2}, k {k:.2e} 1/Pa, jump {tol:e}: {n} of 60 cycles computed, error {err:.2e} ({:.2} of the tolerance)", err / tol);
+        assert!(
+            err <= FACTOR * tol,
+            "seed {seed}, case {case}: error {err:e} at tolerance {tol:e}"
+        );
+        worst = worst.max(err / tol);
+    }
+    eprintln!("worst error over tolerance: {worst:.2}");
 }
 
 /// `--until-steady 1e-3` on Fig. 3 stops only where the state is steady: from the
