@@ -29,7 +29,7 @@ use crate::model::{BodyModel, LoadPattern, Model};
 use crate::newton::Tolerance;
 use crate::program::{Program, Ramp, Segment};
 use crate::roughness::{HeightMap, Rms, SelfAffine};
-use crate::stepping::{EdgePolicy, Penalty, SolverOptions, Stepping, Tribology};
+use crate::stepping::{EdgePolicy, Penalty, SolverOptions, Statuses, Stepping, Tribology};
 use crate::surface::{ContactSurface, Profile};
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -99,6 +99,11 @@ fn solver_options(s: &SolverSpec, edge: Option<&str>) -> Result<SolverOptions> {
         "solver.contact-entry",
         s.contact_entry.as_deref(),
         &[("increment", Entry::Increment), ("interpolated", Entry::Interpolated)],
+    )?;
+    options.statuses = choice(
+        "solver.statuses",
+        s.statuses.as_deref(),
+        &[("after", Statuses::After), ("increment", Statuses::Increment)],
     )?;
     options.wear_rule = choice(
         "solver.wear-rule",
@@ -350,6 +355,9 @@ pub struct SolverSpec {
     pub contact_entry: Option<String>,
     /// "implicit" (the paper's, default) or "trapezoidal" (`stepping::WearRule`).
     pub wear_rule: Option<String>,
+    /// "after" (default: an instant after the increment) or "increment" (the paper's;
+    /// `stepping::Statuses`).
+    pub statuses: Option<String>,
     /// Chord steps with the factored system of the same phase of the previous load
     /// cycle (default true; false: Newton alone, `newton::solve`).
     pub chord_steps: Option<bool>,

@@ -14,7 +14,9 @@ mod update;
 
 pub use adaptive::Plan;
 pub use kkt::Kkt;
-pub use options::{EdgePolicy, Entry, Penalty, SolverOptions, Stepping, Tribology, WearRule};
+pub use options::{
+    EdgePolicy, Entry, Penalty, SolverOptions, Statuses, Stepping, Tribology, WearRule,
+};
 
 use crate::bulk::Scratch;
 use crate::bulk::{Bulk, LoadResponse};

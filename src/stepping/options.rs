@@ -69,6 +69,20 @@ pub struct SolverOptions {
     pub entry: Entry,
     /// Which normal force an increment's slip wears with.
     pub wear_rule: WearRule,
+    /// Which statuses (stick, slip) a converged increment reports.
+    pub statuses: Statuses,
+}
+
+/// The stick and slip statuses a converged increment reports (`stepping::probe`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Statuses {
+    /// Those of an instant after its end, from a probe increment (the default): the
+    /// stick zone does not lag by an increment's growth.
+    #[default]
+    After,
+    /// The paper's: those of the increment itself (a node sticks only if it stuck over
+    /// the whole increment), one solve fewer per increment.
+    Increment,
 }
 
 /// How the increments are taken.
@@ -136,6 +150,7 @@ impl Default for SolverOptions {
             stepping: Stepping::Fixed,
             entry: Entry::Increment,
             wear_rule: WearRule::Implicit,
+            statuses: Statuses::After,
         }
     }
 }

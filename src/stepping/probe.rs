@@ -6,7 +6,7 @@
 //! `PROBE` of the last one, solved from the converged state and discarded, tells which
 //! of its slipping nodes stick from `t_{k+1}` on; forces, slips and wear are the
 //! increment's.
-use super::Solver;
+use super::{Solver, Statuses};
 use crate::bulk::LoadResponse;
 use crate::laws::{NodeLaw, Status};
 use crate::newton::Frozen;
@@ -30,7 +30,10 @@ impl Solver {
         drive: [Drive; 3],
         frozen: Option<&Frozen>,
     ) {
-        if self.tribology.mu == 0.0 || !end.status.contains(&Status::Slip) {
+        if self.options.statuses == Statuses::Increment
+            || self.tribology.mu == 0.0
+            || !end.status.contains(&Status::Slip)
+        {
             return;
         }
         let (target, target_drive) = self.between(&self.state, external, drive, 1.0 + PROBE);
