@@ -499,8 +499,8 @@ pub unsafe extern "C" fn fretting_last_error_message(buf: *mut c_char, len: usiz
 /// the matrix that could not be factorised (`K`), the file (unreadable, or an error in
 /// it that names no key, such as a TOML syntax error); for a failed increment
 /// (`FRETTING_STATUS_NOT_CONVERGED`) the failure's kind: `iteration_limit`,
-/// `singular_jacobian`, `non_finite`, `rejected`, `unsupported` or `patch_edge`. Match
-/// on it, not on the message's wording.
+/// `singular_jacobian`, `non_finite`, `rejected`, `unsupported`, `patch_edge` or
+/// `wear_coupling`. Match on it, not on the message's wording.
 #[no_mangle]
 pub unsafe extern "C" fn fretting_last_error_key(buf: *mut c_char, len: usize) -> usize {
     LAST_ERROR.with(|e| copy_out(&e.borrow().key, buf, len))

@@ -107,7 +107,7 @@ impl From<fretting::Error> for Fault {
 }
 
 /// What an error names, to match on rather than its wording: a failed increment's kind
-/// (`iteration_limit`, `patch_edge`, ...) or the key of a refused input.
+/// (`iteration_limit`, `patch_edge`, `wear_coupling`, ...) or the key of a refused input.
 fn tag(e: &fretting::Error) -> &str {
     e.failure().map(|f| f.kind.name()).or(e.key()).unwrap_or("")
 }
