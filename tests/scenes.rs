@@ -353,8 +353,8 @@ fn fig3_at_four_times_the_wear_converges_quick() {
 }
 
 /// Fig. 3 at ten times the paper's wear (k = 1e-7 1/Pa) fails in the first loading
-/// (increment 4), with or without halvings: the increment converges without wear and
-/// not with it. The error says so (`FailureKind::WearCoupling`, the wear per unit slip
+/// (increment 4; with 4 or 8 halvings at increment 6): the increment converges without
+/// wear and not with it. The error says so (`FailureKind::WearCoupling`, the wear per unit slip
 /// k p at the worst node, within 1 % of k times its pressure as the message gives it)
 /// and what to change, and the state is the last converged one, bit for bit.
 #[test]

@@ -414,8 +414,9 @@ pub(super) struct Solved<'a> {
 
 /// A wearing increment that converged without wear and failed with it
 /// (`FailureKind::WearCoupling`), with the largest wear per unit slip at the unworn
-/// solution `x`. That ratio does not shrink with the increment, so halving it does not
-/// help (Fig. 3 fails at k = 1e-7 1/Pa with 8 halvings as with none).
+/// solution `x`. That ratio does not shrink with the increment, and halving it helps
+/// little (Fig. 3 at k = 1e-7 1/Pa fails at increment 4 without halvings, at increment 6
+/// with 4 or 8).
 fn heavy_wear(f: Box<Failure>, laws: &[NodeLaw], x: &[f64], weights: &[f64]) -> Box<Failure> {
     let per_slip = |i: usize| laws[i].kappa * x[3 * i].max(0.0) + laws[i].wear_per_slip;
     let Some(i) = (0..laws.len()).max_by(|&a, &b| per_slip(a).total_cmp(&per_slip(b))) else {
@@ -424,8 +425,8 @@ fn heavy_wear(f: Box<Failure>, laws: &[NodeLaw], x: &[f64], weights: &[f64]) -> 
     let detail = format!(
         "without wear the increment converges; with it each metre of slip would wear {:.3} m \
          off node {i} (pressure {:.3e} Pa), and the wear gap follows the slip too steeply for \
-         Newton; this ratio does not shrink with the increment, so more increments or max-cuts \
-         do not help: lower the wear coefficient and reach the wear with more cycles or with \
+         Newton; this ratio does not fall with the increment, so more increments or max-cuts \
+         help little: lower the wear coefficient and reach the wear with more cycles or with \
          cycle jumps (--jump)",
         per_slip(i),
         x[3 * i] / weights[i],
