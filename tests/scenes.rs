@@ -485,6 +485,19 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
     assert!(taken_back > 0, "no jump taken back: the history's and totals' take-back untested");
 }
 
+/// The scene `text` run to its end in a temporary folder (named by `tag`) with `--jump`
+/// at `jump`: the worn volume (m^3), the largest wear gap (m) and the cycles computed.
+fn jumped_run(text: &str, tag: &str, jump: Option<f64>) -> (f64, f64, usize) {
+    let mut r = Run::new(Scene::parse(text).unwrap(), text).unwrap();
+    let dir =
+        std::env::temp_dir().join(format!("fretting-jump-{tag}-{}-{:?}", std::process::id(), jump));
+    let opts = fretting::run::RunOptions { replace: true, jump, ..Default::default() };
+    r.execute(&dir, &opts, &mut |_, _| {}).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let s = r.solver.summary();
+    (s.worn_volume, s.max_wear, r.scene.program.cycles() - r.jumping.jumped)
+}
+
 /// Cycle jumps whose error is what the tolerance says, on the half-space fretting-wear
 /// scene (200 cycles of heavy running-in wear): against the run of every cycle, the worn
 /// volume and the largest wear gap after 200 cycles are within the tolerance at 1e-2
@@ -493,19 +506,7 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
 #[test]
 fn cycle_jumps_on_a_running_in_surface_stay_within_their_tolerance() {
     let (_, text) = scene("halfspace_fretting_wear.toml");
-    let run = |jump: Option<f64>| {
-        let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
-        let dir = std::env::temp_dir().join(format!(
-            "fretting-jump-hs-{}-{:?}",
-            std::process::id(),
-            jump
-        ));
-        let opts = fretting::run::RunOptions { replace: true, jump, ..Default::default() };
-        r.execute(&dir, &opts, &mut |_, _| {}).unwrap();
-        std::fs::remove_dir_all(&dir).ok();
-        let s = r.solver.summary();
-        (s.worn_volume, s.max_wear, r.scene.program.cycles() - r.jumping.jumped)
-    };
+    let run = |jump: Option<f64>| jumped_run(&text, "hs", jump);
     let (v, w, n) = run(None);
     assert_eq!(n, 200);
     for tol in [1e-2, 1e-3] {
@@ -548,19 +549,7 @@ fn random_cycle_jumps_stay_within_a_small_multiple_of_their_tolerance() {
             .replace("wear = 2e-9", &format!("wear = {k:e}"))
             .replace("repeat = 200", "repeat = 60")
             .replace("every = 50", "every = 30");
-        let run = |jump: Option<f64>| {
-            let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
-            let dir = std::env::temp_dir().join(format!(
-                "fretting-jump-random-{}-{case}-{:?}",
-                std::process::id(),
-                jump
-            ));
-            let opts = fretting::run::RunOptions { replace: true, jump, ..Default::default() };
-            r.execute(&dir, &opts, &mut |_, _| {}).unwrap();
-            std::fs::remove_dir_all(&dir).ok();
-            let s = r.solver.summary();
-            (s.worn_volume, s.max_wear, r.scene.program.cycles() - r.jumping.jumped)
-        };
+        let run = |jump: Option<f64>| jumped_run(&text, &format!("random-{case}"), jump);
         let ((v, w, _), (vj, wj, n)) = (run(None), run(Some(tol)));
         let err = ((vj - v) / v).abs().max(((wj - w) / w).abs());
         eprintln!("case {case}: d {d:.2e} m, ±{a:.2e} m, mu {mu:.2}, k {k:.2e} 1/Pa, jump {tol:e}: {n} of 60 cycles computed, error {err:.2e} ({:.2} of the tolerance)", err / tol);
