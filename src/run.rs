@@ -41,7 +41,6 @@ pub struct RunOptions {
     pub jump: Option<f64>,
 }
 
-/// A jump taken, and what it takes to take it back.
 /// What a later increment at the same phase of the next cycle takes from this one: its
 /// converged forces (Newton's start) and its adaptive sub-steps.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,6 +54,7 @@ struct Phase {
 /// that changed them; the other cycles take them as the last check found them.
 const CHECK_EVERY: usize = 8;
 
+/// A jump taken, and what it takes to take it back.
 #[derive(Debug, Clone)]
 struct Jump {
     size: usize,
