@@ -35,8 +35,8 @@ for prog in punch bad_input checkpoint threads scene properties edge force analy
 done
 run build-punch-static gcc "${cflags[@]}" capi-tests/punch.c -o "$out/punch-static" "$lib/libfretting.a" "${static_libs[@]}"
 run punch-static "$out/punch-static"
-# The README's Fortran example, as a user would copy it (gfortran -std=f2008).
-sed -n '/^program punch$/,/^end program punch$/p' README.md > "$out/readme_punch.f90"
+# The Fortran example of docs/c-abi.md, as a user would copy it (gfortran -std=f2008).
+sed -n '/^program punch$/,/^end program punch$/p' docs/c-abi.md > "$out/readme_punch.f90"
 run build-readme-fortran gfortran -std=f2008 -Wall -Werror -J"$out" include/fretting.f90 "$out/readme_punch.f90" -o "$out/readme-f90" -L"$lib" -lfretting -Wl,-rpath,"$lib"
 run readme-f90 "$out/readme-f90"
 run build-fortran gfortran -std=f2008 -Wall -Werror -O2 -J"$out" include/fretting.f90 capi-tests/punch.f90 -o "$out/punch-f90" -L"$lib" -lfretting -Wl,-rpath,"$lib"

@@ -3,7 +3,7 @@
 //! foundation along x) at Q/(mu P) near 0.25, 0.5 and 0.75, stick radius c/a and the
 //! tangential compliance against Mindlin's closed forms; and the Spence-type frictional
 //! indentation (nu = 0.3, mu = 0.3, quarter model), force and stick radius against the
-//! finest grid. Prints one line per grid and a table for the README.
+//! finest grid. Prints one line per grid and a table for docs/measurements.md.
 //!
 //!     cargo run --release --example halfspace_refinement [-- --quick]
 use fretting::analytic::{CattaneoMindlin, Hertz};

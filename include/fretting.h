@@ -318,7 +318,7 @@ FrettingStatus fretting_create_punch(int32_t profile,
                                      const struct FrettingOptions *opts,
                                      struct FrettingSolver **out);
 
-// Creates the solver of a scene file (TOML, see README "Scene files"): its body,
+// Creates the solver of a scene file (TOML, see docs/scenes.md): its body,
 // contact surface, mu, wear coefficient and load patterns. `opts` NULL takes the
 // scene's solver settings. The scene's load program is not run: drive the model with
 // `fretting_set_foundation` and `fretting_step_loads` (one amplitude per pattern, in

@@ -257,7 +257,7 @@ fn fft_and_dense_agree_for_two_bodies() {
 /// condensed body's plus the counter-body's half-space W on the same nodes (to
 /// round-off), and indented 0.07 mm frictionless it carries Hertz's force for the pair
 /// (E* / 2) within 6 % (the FE body alone is 8 % stiffer than Hertz's half-space on
-/// this mesh, README; the pair halves that error's share) and less than the body alone.
+/// this mesh, docs/measurements.md; the pair halves that error's share) and less than the body alone.
 #[test]
 fn fe_body_against_an_elastic_counter_body() {
     use fretting::mesh::PunchMesh;
