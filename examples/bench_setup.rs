@@ -52,7 +52,7 @@ fn main() -> Result<(), fretting::Error> {
     );
     let mut scenes: Vec<String> = std::env::args().skip(1).collect();
     if scenes.is_empty() {
-        scenes = ["fig2_punch1", "fig3_wear_cycles", "fig45_block"]
+        scenes = ["fig2_punch1", "fig3_paper", "fig45_block"]
             .iter()
             .map(|s| format!("examples/scenes/{s}.toml"))
             .collect();

@@ -1,5 +1,5 @@
 //! The paper's Fig. 3: punch 3 indented 0.07 mm for 500 cycles of 20 increments with
-//! k = 1e-8 1/Pa (`examples/scenes/fig3_wear_cycles.toml`), results in `out/fig3_wear_cycles`.
+//! k = 1e-8 1/Pa (`examples/scenes/fig3_paper.toml`), results in `out/fig3_wear_cycles`.
 //! Prints the ratio of each cycle's maximum pressure (at full indentation) to the first
 //! cycle's: the paper reports almost four after 500 cycles, and zero pressure in the slip zone.
 //!
@@ -11,7 +11,7 @@ use std::path::Path;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let quick = std::env::args().any(|a| a == "--quick");
-    let mut run = Run::from_file(Path::new("examples/scenes/fig3_wear_cycles.toml"), quick, None)?;
+    let mut run = Run::from_file(Path::new("examples/scenes/fig3_paper.toml"), quick, None)?;
     let mut peak = vec![0.0f64; run.scene.program.cycles() + 1];
     // At full indentation: the pressure where the wear gap is largest (the slip zone).
     let mut worn_zone = vec![0.0f64; peak.len()];

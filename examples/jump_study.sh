@@ -2,7 +2,7 @@
 # Cycle jumps against every cycle computed: worn volume and largest wear gap at the end
 # of SCENE (default halfspace_fretting_wear) with --jump 1e-2, 1e-3, 1e-4, relative to
 # the run of every cycle, and the summary's jump counts. Usage (repo root):
-#   bash examples/jump_study.sh [SCENE-NAME]     e.g. fig3_wear_cycles
+#   bash examples/jump_study.sh [SCENE-NAME]     e.g. fig3_paper (a scene's own [solver] jump is overridden)
 # The figures of docs/method.md ("Cycle jumping") come from this script.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -10,7 +10,7 @@ scene=${1:-halfspace_fretting_wear}
 cargo build --release -q -p fretting-cli --bin fretting
 out=$(mktemp -d)
 bin=target/release/fretting
-"$bin" run "examples/scenes/$scene.toml" --out "$out/every" --quiet > /dev/null
+"$bin" run "examples/scenes/$scene.toml" --out "$out/every" --quiet --jump off > /dev/null
 for tol in 1e-2 1e-3 1e-4; do
   "$bin" run "examples/scenes/$scene.toml" --out "$out/$tol" --quiet --jump "$tol" > /dev/null
 done

@@ -1,5 +1,5 @@
 //! Issue 16, item 1: is the wear evolution of Fig. 3 converged in time? The paper's
-//! scene (`examples/scenes/fig3_wear_cycles.toml`: punch 3, mu = 0.3, k = 1e-8 1/Pa)
+//! scene (`examples/scenes/fig3_paper.toml`: punch 3, mu = 0.3, k = 1e-8 1/Pa)
 //! with N increments per cycle (N/2 indenting to 0.07 mm, N/2 withdrawing) for C cycles;
 //! per cycle the hump ratio, the cycle's largest pressure over cycle 1's. Writes the
 //! ratios per cycle and per N (`wear_convergence.csv`, `wear_convergence_runs.csv`), a
@@ -50,7 +50,7 @@ fn scene_text(base: &str, n: usize, cycles: usize, patch: usize) -> Result<Strin
         ("{ increments = 10, indentation = 7e-5 }", "{ increments = 10, indentation = 0.0 }");
     let (fine, first, last) = ("{ to = 0.1, elements = 10 }", "first = 0.01 }", "last = 0.01 }");
     if [load, unload, "repeat = 500", fine, first, last].iter().any(|k| !base.contains(k)) {
-        return Err("examples/scenes/fig3_wear_cycles.toml no longer has the ramps and mesh keys this study edits".into());
+        return Err("examples/scenes/fig3_paper.toml no longer has the ramps and mesh keys this study edits".into());
     }
     let (half, h) = (n / 2, 0.1 / patch as f64);
     let text = base
@@ -550,7 +550,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let base = std::fs::read_to_string(if block {
         "examples/scenes/fig45_block.toml"
     } else {
-        "examples/scenes/fig3_wear_cycles.toml"
+        "examples/scenes/fig3_paper.toml"
     })?;
     let dir = if quick { "out" } else { "docs" };
     std::fs::create_dir_all(dir)?;

@@ -32,13 +32,25 @@ pub struct RunOptions {
     /// Set (by a signal handler, another thread) to stop after the current increment,
     /// with a checkpoint; `Run::interrupted` then says so.
     pub interrupt: Option<&'static std::sync::atomic::AtomicBool>,
-    /// Jump over cycles of a cyclic segment (`crate::jump`) with this tolerance on the
-    /// wear gap's error per jump, relative to the largest wear gap. A jump is followed by
-    /// a check cycle and a settle cycle, whose rate the next jump takes. Output cycles and
-    /// each segment's last cycle are computed; a resumed run goes on with the control's
-    /// jump size and counts (from before the jump of a check cycle it stopped in,
-    /// `Run::checkpoint`).
-    pub jump: Option<f64>,
+    /// Cycle jumping: as the scene says (`[solver] jump`), off, or with a tolerance.
+    pub jump: JumpChoice,
+}
+
+/// Whether a run jumps over cycles of a cyclic segment (`crate::jump`), and with which
+/// tolerance on the wear gap's error per jump, relative to the largest wear gap. A jump
+/// is followed by a check cycle and a settle cycle, whose rate the next jump takes.
+/// Output cycles and each segment's last cycle are computed; a resumed run goes on with
+/// the control's jump size and counts (from before the jump of a check cycle it stopped
+/// in, `Run::checkpoint`).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub enum JumpChoice {
+    /// The scene's `[solver] jump` (none: every cycle computed).
+    #[default]
+    Scene,
+    /// Every cycle computed, whatever the scene says.
+    Off,
+    /// This tolerance, whatever the scene says.
+    Tolerance(f64),
 }
 
 /// What a later increment at the same phase of the next cycle takes from this one: its
@@ -432,6 +444,11 @@ impl Run {
         let mut unsaved = !opts.resume;
         let mut trend = Trend::default();
         let mut check_mark = None;
+        let jump = match opts.jump {
+            JumpChoice::Scene => self.scene.jump,
+            JumpChoice::Off => None,
+            JumpChoice::Tolerance(tol) => Some(tol),
+        };
         self.interrupted = false;
         while !self.is_done()
             && self.steady.is_none()
@@ -442,7 +459,7 @@ impl Run {
                 break;
             }
             let cycle = self.cycle_of(self.next);
-            if opts.jump.is_some()
+            if jump.is_some()
                 && cycle > 0
                 && (self.next == 0 || self.cycle_of(self.next - 1) != cycle)
             {
@@ -460,24 +477,28 @@ impl Run {
                 }
             };
             unsaved = true;
-            let out_point = self.record(&mut output, &step)?;
-            if let (Some(tol), true) =
-                (opts.until_steady, step.cycle > 0 && step.ramp == 0 && step.ramp_end)
-            {
-                let (p, worn) = (self.solver.pressure(), self.solver.summary().worn_volume);
-                self.steady = trend.record(p, worn, step.cycle, tol);
-            }
-            observe(self, Event::Increment(&step));
-            let judged = match opts.jump.filter(|_| step.cycle > 0 && step.cycle_end) {
+            // A cycle's end is judged before it is recorded: its row and snapshot are of
+            // the corrected state, and none is written for a check cycle taken back.
+            let judged = match jump.filter(|_| step.cycle > 0 && step.cycle_end) {
                 Some(tol) => self.judge_jump(tol)?,
                 None => None,
             };
-            if judged.as_ref().is_some_and(|j| j.taken_back) {
+            let taken_back = judged.as_ref().is_some_and(|j| j.taken_back);
+            if taken_back {
                 if let Some(mark) = check_mark.take() {
                     output.take_back(mark)?;
                 }
                 trend = Trend::default();
             }
+            let out_point = !taken_back && self.record(&mut output, &step)?;
+            if let (Some(tol), true) = (
+                opts.until_steady,
+                !taken_back && step.cycle > 0 && step.ramp == 0 && step.ramp_end,
+            ) {
+                let (p, worn) = (self.solver.pressure(), self.solver.summary().worn_volume);
+                self.steady = trend.record(p, worn, step.cycle, tol);
+            }
+            observe(self, Event::Increment(&step));
             // Checkpointed after a jump's judgement, before the next jump.
             if step.cycle_end && (out_point || last_checkpoint.elapsed().as_secs() >= 30) {
                 output.checkpoint(&self.checkpoint())?;

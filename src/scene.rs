@@ -98,7 +98,7 @@ fn solver_options(s: &SolverSpec, edge: Option<&str>) -> Result<SolverOptions> {
     options.entry = choice(
         "solver.contact-entry",
         s.contact_entry.as_deref(),
-        &[("increment", Entry::Increment), ("interpolated", Entry::Interpolated)],
+        &[("interpolated", Entry::Interpolated), ("increment", Entry::Increment)],
     )?;
     options.statuses = choice(
         "solver.statuses",
@@ -108,12 +108,20 @@ fn solver_options(s: &SolverSpec, edge: Option<&str>) -> Result<SolverOptions> {
     options.wear_rule = choice(
         "solver.wear-rule",
         s.wear_rule.as_deref(),
-        &[("implicit", WearRule::Implicit), ("trapezoidal", WearRule::Trapezoidal)],
+        &[("trapezoidal", WearRule::Trapezoidal), ("implicit", WearRule::Implicit)],
     )?;
     options.patch_edge =
         choice("contact.edge", edge, &[("warn", EdgePolicy::Warn), ("error", EdgePolicy::Refuse)])?;
     options.validate().map_err(|e| e.context("solver"))?;
     Ok(options)
+}
+
+/// `solver.jump`: a tolerance strictly between 0 and 1.
+fn jump_tolerance(t: f64) -> Result<f64> {
+    if !(crate::error::finite("solver.jump", t)? > 0.0 && t < 1.0) {
+        return invalid!("solver.jump", "jump = {t} must lie strictly between 0 and 1 (the tolerance of a cycle jump's error, relative to the largest wear gap)");
+    }
+    Ok(t)
 }
 
 /// The value of the key `key` named `value` among `choices` (the first when absent).
@@ -351,9 +359,9 @@ pub struct SolverSpec {
     pub stepping: Option<String>,
     /// The relative accuracy of adaptive stepping (default `DEFAULT_ACCURACY`).
     pub accuracy: Option<f64>,
-    /// "increment" (the paper's, default) or "interpolated" (`stepping::Entry`).
+    /// "interpolated" (default) or "increment" (the paper's) (`stepping::Entry`).
     pub contact_entry: Option<String>,
-    /// "implicit" (the paper's, default) or "trapezoidal" (`stepping::WearRule`).
+    /// "trapezoidal" (default) or "implicit" (the paper's) (`stepping::WearRule`).
     pub wear_rule: Option<String>,
     /// "after" (default: an instant after the increment) or "increment" (the paper's;
     /// `stepping::Statuses`).
@@ -361,6 +369,9 @@ pub struct SolverSpec {
     /// Chord steps with the factored system of the same phase of the previous load
     /// cycle (default true; false: Newton alone, `newton::solve`).
     pub chord_steps: Option<bool>,
+    /// Jump over cycles with this tolerance on each jump's wear-gap error, relative to
+    /// the largest wear gap (`run::JumpChoice`; default: every cycle computed).
+    pub jump: Option<f64>,
 }
 
 /// `solver.penalty`: one of its keys (a table of keys, so that an unknown or a second key
@@ -447,6 +458,8 @@ pub struct Scene {
     pub tribology: Tribology,
     pub options: SolverOptions,
     pub program: Program,
+    /// `[solver] jump`: cycle jumping's tolerance (`run::JumpChoice`), none by default.
+    pub jump: Option<f64>,
 }
 
 fn face(name: &str, key: &str) -> Result<Face> {
@@ -1039,7 +1052,8 @@ impl Scene {
             "the condensed model (K, its factor and W, estimated)",
             model.memory_estimate(),
         )?;
-        Ok(Scene { file, model, tribology, options, program })
+        let jump = file.solver.jump.map(jump_tolerance).transpose()?;
+        Ok(Scene { file, model, tribology, options, program, jump })
     }
 
     /// Whether the ramp end of `step` is an output point under `output.every`.
@@ -1178,26 +1192,40 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
 
     #[test]
     fn contact_entry_choice() {
-        assert_eq!(Scene::parse(MINIMAL).unwrap().options.entry, crate::stepping::Entry::Increment);
+        assert_eq!(
+            Scene::parse(MINIMAL).unwrap().options.entry,
+            crate::stepping::Entry::Interpolated
+        );
         let with = |v: &str| format!("{MINIMAL}[solver]\ncontact-entry = \"{v}\"\n");
         assert_eq!(
-            Scene::parse(&with("interpolated")).unwrap().options.entry,
-            crate::stepping::Entry::Interpolated
+            Scene::parse(&with("increment")).unwrap().options.entry,
+            crate::stepping::Entry::Increment
         );
         let e = error_of(&with("halfway"));
         assert!(e.contains("solver.contact-entry") && e.contains("halfway"), "{e}");
     }
 
     #[test]
+    fn cycle_jump_tolerance() {
+        assert_eq!(Scene::parse(MINIMAL).unwrap().jump, None);
+        let with = |v: &str| format!("{MINIMAL}[solver]\njump = {v}\n");
+        assert_eq!(Scene::parse(&with("1e-2")).unwrap().jump, Some(1e-2));
+        for bad in ["0.0", "-1e-3", "1.5", "nan", "inf"] {
+            let e = error_of(&with(bad));
+            assert!(e.contains("solver.jump"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
     fn wear_rule_choice() {
         assert_eq!(
             Scene::parse(MINIMAL).unwrap().options.wear_rule,
-            crate::stepping::WearRule::Implicit
+            crate::stepping::WearRule::Trapezoidal
         );
         let with = |v: &str| format!("{MINIMAL}[solver]\nwear-rule = \"{v}\"\n");
         assert_eq!(
-            Scene::parse(&with("trapezoidal")).unwrap().options.wear_rule,
-            crate::stepping::WearRule::Trapezoidal
+            Scene::parse(&with("implicit")).unwrap().options.wear_rule,
+            crate::stepping::WearRule::Implicit
         );
         let e = error_of(&with("midpoint"));
         assert!(e.contains("solver.wear-rule") && e.contains("midpoint"), "{e}");

@@ -13,8 +13,10 @@
 //!   `P_T = mu P_n ū/|ū|` within `TOL_F` and the angle `1e-9 U / |ū|` that Newton's
 //!   tolerance leaves; a node strictly inside the cone does not slip;
 //! - Archard: `w - w̄ = (k/I) P_n |ū|` with `ū` from the reported displacements, to
-//!   `TOL_U`, or in a third of the cases `WearRule::Trapezoidal`'s mean of the start's and
-//!   the end's `P_n` (a node that opened: at most that); wear never negative;
+//!   `TOL_U`, or in 70 % of the cases (the default) `WearRule::Trapezoidal`'s mean of the
+//!   start's and the end's `P_n` (a node that opened: at most that); under the default
+//!   `Entry::Interpolated` (70 % of the cases) a node that closed wears at most that (the
+//!   share after it touched); wear never negative;
 //! - the increment's report adds up to the state's change: worn volume `sum I_i Δw_i`
 //!   and friction work, to 1e-9. A quarter of the wearing cases take adaptive
 //!   increments (`Stepping::Adaptive`, accuracy 1e-2 to 0.5), 30 % may cut a failed increment; an
@@ -47,7 +49,7 @@ use fretting::bulk::Bulk;
 use fretting::condense::Condensation;
 use fretting::csr::{Storage, SymmetricCsr};
 use fretting::state::{Foundation, State};
-use fretting::stepping::{Load, Solver, SolverOptions, Stepping, Tribology, WearRule};
+use fretting::stepping::{Entry, Load, Solver, SolverOptions, Stepping, Tribology, WearRule};
 
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -88,8 +90,10 @@ struct Case {
     weights: Vec<f64>,
     mu: f64,
     wear: f64,
-    /// `WearRule::Trapezoidal` instead of the paper's implicit rule.
+    /// `WearRule::Trapezoidal` (the default) instead of the paper's implicit rule.
     trapezoidal: bool,
+    /// `Entry::Interpolated` (the default) instead of the paper's entry.
+    interpolated: bool,
     storage: Storage,
     /// Per increment: foundation and external load (None: no load).
     path: Vec<(Foundation, Option<Vec<f64>>)>,
@@ -184,7 +188,7 @@ fn case(rng: &mut Rng) -> Case {
         _ => 10f64.powf(rng.range(-11.0, -9.0)),
     };
     let storage = if rng.chance(0.5) { Storage::Full } else { Storage::Upper };
-    let trapezoidal = rng.chance(0.3);
+    let trapezoidal = rng.chance(0.7);
     let steps = 5 + rng.below(20);
     let mut f = Foundation::default();
     let mut load: Option<Vec<f64>> = None;
@@ -210,6 +214,7 @@ fn case(rng: &mut Rng) -> Case {
         None => Stepping::Fixed,
     };
     let max_cuts = if rng.chance(0.3) { 3 } else { 0 };
+    let interpolated = rng.chance(0.7);
     Case {
         n_dofs,
         k,
@@ -220,6 +225,7 @@ fn case(rng: &mut Rng) -> Case {
         mu,
         wear,
         trapezoidal,
+        interpolated,
         storage,
         path,
         must_refuse,
@@ -249,8 +255,10 @@ fn build(c: &Case) -> fretting::Result<Solver> {
     let k = SymmetricCsr::from_raw(c.n_dofs, &rp, &ci, &v, c.storage, 0)?;
     let cond = Condensation::new(k.matrix(), c.node_dofs.clone(), c.frames.clone(), None, vec![])?;
     let wear_rule = if c.trapezoidal { WearRule::Trapezoidal } else { WearRule::Implicit };
+    let entry = if c.interpolated { Entry::Interpolated } else { Entry::Increment };
     let opts = SolverOptions {
         wear_rule,
+        entry,
         stepping: c.stepping,
         max_cuts: c.max_cuts,
         ..Default::default()
@@ -392,10 +400,13 @@ fn check(
             * if c.trapezoidal { 0.5 * (p0 + pn.max(0.0)) } else { pn.max(0.0) }
             * sn;
         let opened = c.trapezoidal && pn <= tol_f && p0 > tol_f;
+        let closed = c.interpolated && pn > tol_f && p0 <= tol_f;
         if w < 0.0
             || dw < -1e-3 * tol_u
-            || (whole && !opened && (dw - archard).abs() > 1e-6 * archard + 1e-3 * tol_u)
-            || (whole && opened && dw > archard * (1.0 + 1e-6) + 1e-3 * tol_u)
+            || (whole
+                && !(opened || closed)
+                && (dw - archard).abs() > 1e-6 * archard + 1e-3 * tol_u)
+            || (whole && (opened || closed) && dw > archard * (1.0 + 1e-6) + 1e-3 * tol_u)
         {
             return Err(format!(
                 "node {i}: wear gap {w:e} m, increment {dw:e} m, Archard ({}) gives {archard:e} m",

@@ -49,13 +49,35 @@ fn run_quick(name: &str, check: impl FnMut(&Run)) -> Run {
     run_quick_text(name, &text, check)
 }
 
+/// The last increment's worn volume by Archard's law (eq. 4) under the run's wear rule
+/// and contact entry, from the start's normal forces `p0`: that of the nodes in contact
+/// over the whole increment, and that of the nodes that closed or opened in it, which
+/// wear only a share of it.
+fn archard_volumes(run: &Run, p0: &[f64]) -> (f64, f64) {
+    use fretting::stepping::{Entry, WearRule};
+    let (s, k) = (&run.solver, run.scene.tribology.wear);
+    let (st, o) = (s.state(), s.options());
+    let (mut whole, mut share) = (0.0, 0.0);
+    for i in 0..s.n_nodes() {
+        let (a, b) = (p0[3 * i].max(0.0), st.p[3 * i].max(0.0));
+        let trapezoidal = o.wear_rule == WearRule::Trapezoidal;
+        let force = if trapezoidal { 0.5 * (a + b) } else { b };
+        let v = k * force * st.last_slip[i][0].hypot(st.last_slip[i][1]);
+        let closed = o.entry == Entry::Interpolated && a == 0.0 && b > 0.0;
+        let opened = trapezoidal && b == 0.0 && a > 0.0;
+        *if closed || opened { &mut share } else { &mut whole } += v;
+    }
+    (whole, share)
+}
+
 /// `run_quick` on a scene's text (`name` labels the failures).
 fn run_quick_text(name: &str, text: &str, mut check: impl FnMut(&Run)) -> Run {
     let s = Scene::parse(text).unwrap_or_else(|e| panic!("{name}: {e}"));
     let mut run = Run::new(s.quick().unwrap(), text).unwrap();
     let k = run.scene.tribology.wear;
-    let mut archard = 0.0;
+    let (mut archard, mut partial) = (0.0, 0.0);
     while !run.is_done() {
+        let p0 = run.solver.state().p.clone();
         run.step().unwrap_or_else(|e| panic!("{name}: {e}"));
         let s = &run.solver;
         let st = s.state();
@@ -81,19 +103,26 @@ fn run_quick_text(name: &str, text: &str, mut check: impl FnMut(&Run)) -> Run {
             res / r_min
         );
         assert!(kkt.complementarity <= res / r_min, "{name} increment {}: {kkt:?}", st.increments);
-        // Archard: the increment's worn volume is k sum P_n |ū| (to round-off).
-        let here: f64 = (0..s.n_nodes())
-            .map(|i| k * st.p[3 * i] * st.last_slip[i][0].hypot(st.last_slip[i][1]))
-            .sum();
-        assert!((st.last.worn_volume - here).abs() <= 1e-12 * here.max(1e-300));
-        archard += here;
+        // Archard: the increment's worn volume is k sum P_n |ū| (to round-off), P_n
+        // the end's or, under the trapezoidal rule, the mean of the start's and the
+        // end's; a node that closed (interpolated entry) or opened (trapezoidal rule)
+        // wears a share of that (between none and all of it).
+        let (here, share) = archard_volumes(&run, &p0);
+        let worn = st.last.worn_volume;
+        let round = 1e-12 * (here + share).max(1e-300);
+        assert!(
+            worn >= here - round && worn <= here + share + round,
+            "{name} increment {}: worn {worn:e}, Archard {here:e} + up to {share:e}",
+            st.increments
+        );
+        (archard, partial) = (archard + here, partial + share);
         check(&run);
     }
     let s = &run.solver;
+    let (worn, round) = (s.summary().worn_volume, 1e-12 * (archard + partial).max(1e-300));
     assert!(
-        (s.summary().worn_volume - archard).abs() <= 1e-12 * archard.max(1e-300),
-        "{name}: worn volume {} vs Archard {archard}",
-        s.summary().worn_volume
+        worn >= archard - round && worn <= archard + partial + round,
+        "{name}: worn volume {worn} vs Archard {archard} + up to {partial}"
     );
     for i in 0..s.n_nodes() {
         assert!(s.state().wear[i] >= 0.0);
@@ -119,9 +148,9 @@ fn fig2_punches_quick() {
 }
 
 #[test]
-fn fig3_wear_cycles_quick() {
+fn fig3_paper_quick() {
     let mut first_cycle_max = 0.0f64;
-    let run = run_quick("fig3_wear_cycles.toml", |r| {
+    let run = run_quick("fig3_paper.toml", |r| {
         if r.schedule.get(r.next - 1).unwrap().cycle == 1 {
             first_cycle_max = first_cycle_max.max(r.solver.summary().max_pressure);
         }
@@ -146,7 +175,7 @@ fn fig3_wear_cycles_quick() {
 /// 1.1e-14; on the full 500 cycles of Fig. 3 the same printed digits).
 #[test]
 fn chord_steps_keep_the_paper_scenes_answers() {
-    for name in ["fig3_wear_cycles.toml", "fig45_block.toml"] {
+    for name in ["fig3_paper.toml", "fig45_block.toml"] {
         let (_, text) = scene(name);
         let tight = text.replacen(
             "tolerance = { paper-theta = 1e-2 }",
@@ -341,7 +370,7 @@ fn ball_on_flat_quick() {
 /// finish (`fretting run` on the scene with wear = 4e-8: 3.0 s).
 #[test]
 fn fig3_at_four_times_the_wear_converges_quick() {
-    let (_, text) = scene("fig3_wear_cycles.toml");
+    let (_, text) = scene("fig3_paper.toml");
     let heavy: String = text
         .lines()
         .map(|l| if l.starts_with("wear = ") { "wear = 4e-8".to_string() } else { l.to_string() })
@@ -360,7 +389,7 @@ fn fig3_at_four_times_the_wear_converges_quick() {
 #[test]
 fn fig3_at_ten_times_the_wear_fails_naming_the_wear_coupling() {
     use fretting::error::FailureKind;
-    let (_, text) = scene("fig3_wear_cycles.toml");
+    let (_, text) = scene("fig3_paper.toml");
     let heavy = text.replace("wear = 1e-8 ", "wear = 1e-7 ");
     assert!(heavy.contains("wear = 1e-7 "));
     let mut r = Run::new(Scene::parse(&heavy).unwrap(), &heavy).unwrap();
@@ -396,7 +425,7 @@ fn fig3_at_ten_times_the_wear_fails_naming_the_wear_coupling() {
 /// bound on the final error, which the test measures.)
 #[test]
 fn cycle_jumping_error_shrinks_with_the_tolerance() {
-    let (_, text) = scene("fig3_wear_cycles.toml");
+    let (_, text) = scene("fig3_paper.toml");
     let text = text.replace("repeat = 500", "repeat = 100");
     let run = |jump: Option<f64>| {
         let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
@@ -404,7 +433,7 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
             std::env::temp_dir().join(format!("fretting-jump-{}-{:?}", std::process::id(), jump));
         r.execute(
             &dir,
-            &fretting::run::RunOptions { replace: true, jump, ..Default::default() },
+            &fretting::run::RunOptions { replace: true, jump: jumping(jump), ..Default::default() },
             &mut |_, _| {},
         )
         .unwrap();
@@ -485,13 +514,41 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
     assert!(taken_back > 0, "no jump taken back: the history's and totals' take-back untested");
 }
 
+/// The README's main job, `fig3_wear_cycles.toml` as it is (50 increments per cycle,
+/// the scene defaults: interpolated entry and trapezoidal rule, and its own cycle jumps
+/// of tolerance 1e-2), ends within 2 % of the worn volume that the paper's mesh
+/// converges to in time, 9.81e-8 m^3 (fixed steps of 160 and 320 increments per cycle
+/// give 9.77-9.82e-8, the spread of entry rule and wear rule: docs/paper-scenes.md),
+/// computing under a third of its cycles (measured: -0.05 %, 94 of 500 cycles); the
+/// paper's own stepping (`fig3_paper.toml`) is +33 %.
+#[test]
+fn the_main_job_is_converged_in_time() {
+    let (_, text) = scene("fig3_wear_cycles.toml");
+    let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
+    let dir = std::env::temp_dir().join(format!("fretting-main-job-{}", std::process::id()));
+    let opts = fretting::run::RunOptions { replace: true, ..Default::default() };
+    r.execute(&dir, &opts, &mut |_, _| {}).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    let v = r.solver.summary().worn_volume;
+    let computed = r.scene.program.cycles() - r.jumping.jumped;
+    eprintln!("main job: worn volume {v:.6e} m^3 ({:+.2} % from 9.81e-8), {computed} of 500 cycles computed", 100.0 * (v / 9.81e-8 - 1.0));
+    assert!((v / 9.81e-8 - 1.0).abs() < 0.02, "worn volume {v:e}");
+    assert!(computed < 500 / 3, "{computed} cycles computed");
+}
+
+/// `--jump TOL` for `Some(TOL)`, `--jump off` for `None`.
+fn jumping(jump: Option<f64>) -> fretting::run::JumpChoice {
+    jump.map_or(fretting::run::JumpChoice::Off, fretting::run::JumpChoice::Tolerance)
+}
+
 /// The scene `text` run to its end in a temporary folder (named by `tag`) with `--jump`
 /// at `jump`: the worn volume (m^3), the largest wear gap (m) and the cycles computed.
 fn jumped_run(text: &str, tag: &str, jump: Option<f64>) -> (f64, f64, usize) {
     let mut r = Run::new(Scene::parse(text).unwrap(), text).unwrap();
     let dir =
         std::env::temp_dir().join(format!("fretting-jump-{tag}-{}-{:?}", std::process::id(), jump));
-    let opts = fretting::run::RunOptions { replace: true, jump, ..Default::default() };
+    let opts =
+        fretting::run::RunOptions { replace: true, jump: jumping(jump), ..Default::default() };
     r.execute(&dir, &opts, &mut |_, _| {}).unwrap();
     std::fs::remove_dir_all(&dir).ok();
     let s = r.solver.summary();
@@ -568,7 +625,7 @@ fn random_cycle_jumps_stay_within_a_small_multiple_of_their_tolerance() {
 /// one cycle's change under 1e-3 declared cycle 370, with 8.1 % and 26 % still to come).
 #[test]
 fn a_steady_state_is_steady_to_the_end_of_the_program() {
-    let (_, text) = scene("fig3_wear_cycles.toml");
+    let (_, text) = scene("fig3_paper.toml");
     let run = |until_steady: Option<f64>| {
         let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
         let dir = std::env::temp_dir().join(format!(
@@ -620,7 +677,7 @@ fn a_steady_state_is_steady_to_the_end_of_the_program() {
 /// summary counted only the resumed part's jumps).
 #[test]
 fn a_jumped_run_stopped_in_a_check_cycle_resumes_from_before_its_jump() {
-    let (_, text) = scene("fig3_wear_cycles.toml");
+    let (_, text) = scene("fig3_paper.toml");
     let text = text.replace("repeat = 500", "repeat = 100");
     let dir = |name: &str| {
         std::env::temp_dir().join(format!("fretting-jump-resume-{}-{name}", std::process::id()))
@@ -648,8 +705,10 @@ fn a_jumped_run_stopped_in_a_check_cycle_resumes_from_before_its_jump() {
         (r.solver.summary().worn_volume, cycles)
     };
     let whole = dir("whole");
-    let (volume, cycles) =
-        execute(&whole, fretting::run::RunOptions { replace: true, jump, ..Default::default() });
+    let (volume, cycles) = execute(
+        &whole,
+        fretting::run::RunOptions { replace: true, jump: jumping(jump), ..Default::default() },
+    );
     // The third check cycle: the cycle after the third gap in the history's cycles.
     let (before, check) = cycles
         .windows(2)
@@ -662,13 +721,15 @@ fn a_jumped_run_stopped_in_a_check_cycle_resumes_from_before_its_jump() {
         &part,
         fretting::run::RunOptions {
             replace: true,
-            jump,
+            jump: jumping(jump),
             stop_after: Some(20 * (check - 1) + 5),
             ..Default::default()
         },
     );
-    let (resumed, cycles) =
-        execute(&part, fretting::run::RunOptions { resume: true, jump, ..Default::default() });
+    let (resumed, cycles) = execute(
+        &part,
+        fretting::run::RunOptions { resume: true, jump: jumping(jump), ..Default::default() },
+    );
     let rows = |c: usize| cycles.iter().filter(|x| **x == c).count();
     eprintln!("jumped from cycle {before} to the check cycle {check}, stopped in it; resumed: rows of cycle {}: {}, worn volume {resumed:.6e} against {volume:.6e} uninterrupted", before + 1, rows(before + 1));
     assert!(
@@ -689,6 +750,13 @@ fn a_jumped_run_stopped_in_a_check_cycle_resumes_from_before_its_jump() {
     }
 }
 
+/// A paper scene's text without its contact entry and wear rule (the defaults then).
+fn without_paper_rules(text: &str) -> String {
+    let rules = "contact-entry = \"increment\"\nwear-rule = \"implicit\"\n";
+    assert!(text.contains(rules), "the paper scene no longer sets its entry and rule");
+    text.replace(rules, "")
+}
+
 /// Adaptive increments (`[solver] stepping = "adaptive"`, `accuracy`): Fig. 3
 /// shortened to 5 cycles of 20 increments (interpolated entry, trapezoidal rule), each
 /// increment sub-divided until step doubling agrees within the accuracy (every cycle
@@ -698,7 +766,7 @@ fn a_jumped_run_stopped_in_a_check_cycle_resumes_from_before_its_jump() {
 /// accuracy itself; measured in the eprintln).
 #[test]
 fn adaptive_increments_error_falls_with_the_accuracy() {
-    let (_, text) = scene("fig3_wear_cycles.toml");
+    let text = without_paper_rules(&scene("fig3_paper.toml").1);
     let cycles = |n: usize, accuracy: Option<f64>| {
         let rules = "contact-entry = \"interpolated\"\nwear-rule = \"trapezoidal\"";
         let stepping = accuracy
@@ -735,14 +803,14 @@ fn adaptive_increments_error_falls_with_the_accuracy() {
 /// +9.6 % and +0.4 %).
 #[test]
 fn interpolated_contact_entry_removes_most_of_the_time_step_error() {
-    let (_, text) = scene("fig3_wear_cycles.toml");
+    let text = without_paper_rules(&scene("fig3_paper.toml").1);
     let worn = |n: usize, entry: &str| {
         let t = text
             .replace("repeat = 500", "repeat = 5")
             .replace("increments = 10, indentation", &format!("increments = {n}, indentation"))
             .replace(
                 "tolerance = { paper-theta = 1e-2 }",
-                &format!("tolerance = {{ paper-theta = 1e-2 }}\ncontact-entry = \"{entry}\""),
+                &format!("tolerance = {{ paper-theta = 1e-2 }}\ncontact-entry = \"{entry}\"\nwear-rule = \"implicit\""),
             );
         let mut r = Run::new(Scene::parse(&t).unwrap(), &t).unwrap();
         while !r.is_done() {

@@ -5,7 +5,7 @@ use fretting::mesh::PunchMesh;
 use fretting::model::Model;
 use fretting::newton::Tolerance;
 use fretting::state::Foundation;
-use fretting::stepping::{Load, Solver, SolverOptions, Tribology};
+use fretting::stepping::{Entry, Load, Solver, SolverOptions, Tribology, WearRule};
 use fretting::surface::Profile;
 use fretting::Error;
 
@@ -30,7 +30,13 @@ fn at(d: f64) -> Foundation {
 #[test]
 fn archard_balance_and_wear_only_where_slipping() {
     let k = 1e-9;
-    let mut s = solver(0.3, k, SolverOptions::default());
+    // The paper's rule and entry: the end's P_n over the whole increment.
+    let paper = SolverOptions {
+        entry: Entry::Increment,
+        wear_rule: WearRule::Implicit,
+        ..Default::default()
+    };
+    let mut s = solver(0.3, k, paper);
     let mut archard = 0.0;
     for cycle in 0..2 {
         for inc in 1..=20 {

@@ -1,6 +1,6 @@
 //! `fretting`: run a scene file, resume it, redraw its plots, or compare runs. A shell
 //! over the library: it parses the command line, shows progress and draws the plots.
-use fretting::run::{Run, RunOptions};
+use fretting::run::{JumpChoice, Run, RunOptions};
 use fretting::scene::Scene;
 use fretting_cli::{compare, plot, progress};
 use std::path::{Path, PathBuf};
@@ -28,7 +28,7 @@ fn catch_signals() {
     }
 }
 
-const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume | --force] [--quick] [--stop-after N] [--until-steady TOL] [--jump TOL] [--quiet]
+const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume | --force] [--quick] [--stop-after N] [--until-steady TOL] [--jump TOL|off] [--quiet]
       solve the scene's load program; results, plots and checkpoint.bin go to DIR
       (a new or empty folder, or one with a finished run of this scene, which is replaced);
       --resume continues from DIR/checkpoint.bin after an interruption,
@@ -42,7 +42,8 @@ const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume | --force] [--q
         cycle's rate, checking with the next and settling with one more before the
         next jump (error per jump below TOL of the largest wear gap, none while
         running-in changes the rate faster; output cycles and each segment's last
-        are computed),
+        are computed); the scene's [solver] jump = TOL is the default, --jump off
+        computes every cycle,
       --quiet shows no progress";
 const CHECK: &str = "  fretting check SCENE.toml
       parse the scene and print the model's size";
@@ -229,13 +230,21 @@ fn run(args: &[String]) -> Result<Outcome, String> {
             "--force" => opts.replace = true,
             "--quiet" => quiet = true,
             "--quick" => quick = true,
+            "--jump" if it.clone().next().is_some_and(|v| v == "off") => {
+                it.next();
+                opts.jump = JumpChoice::Off;
+            }
             flag @ ("--until-steady" | "--jump") => {
                 let v = it.next().ok_or(format!("{flag} needs a tolerance"))?;
                 let tol: f64 = v.parse().map_err(|_| format!("{flag} needs a number, got {v}"))?;
                 if !(tol > 0.0 && tol.is_finite()) {
                     return Err(format!("{flag} {v}: the tolerance must be positive"));
                 }
-                *if flag == "--jump" { &mut opts.jump } else { &mut opts.until_steady } = Some(tol);
+                if flag == "--jump" {
+                    opts.jump = JumpChoice::Tolerance(tol);
+                } else {
+                    opts.until_steady = Some(tol);
+                }
             }
             "--stop-after" => {
                 let n = it.next().ok_or("--stop-after needs a number")?;

@@ -306,7 +306,7 @@ fn wear_in_contact_entry_increments_is_told() {
     let dir = fresh("cli_entry");
     std::fs::create_dir_all(&dir).unwrap();
     let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenes/fig3_wear_cycles.toml"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenes/fig3_paper.toml"),
     )
     .unwrap()
     .replace("repeat = 500", "repeat = 5");
@@ -332,7 +332,7 @@ fn wear_in_contact_entry_increments_is_told() {
     assert!(!fine.contains("came into contact"), "{fine}");
     let interpolated = summary(
         "interpolated",
-        text.replace("[solver]\n", "[solver]\ncontact-entry = \"interpolated\"\n"),
+        text.replace("contact-entry = \"increment\"", "contact-entry = \"interpolated\""),
     );
     assert!(!interpolated.contains("came into contact"), "{interpolated}");
 }
@@ -347,7 +347,7 @@ fn the_paper_wear_rules_time_error_is_told() {
     let summary = |rule: &str| {
         let text = format!(
             "title = \"first loading\"\n[body]\nmodel = \"half-space\"\nyoung = 210e9\npoisson = 0.3\nsymmetry = [\"xmin\", \"ymin\"]\n\
-             [solver]\ntolerance = {{ relative = 1e-10 }}\nwear-rule = \"{rule}\"\n\
+             [solver]\ntolerance = {{ relative = 1e-10 }}\ncontact-entry = \"increment\"\nwear-rule = \"{rule}\"\n\
              [contact]\nregion = [[0.0, 0.1], [0.0, 0.1]]\nelements = [10, 10]\nprofile = {{ kind = \"square-quartic\", c = 0.75 }}\nmu = 0.3\nwear = 1e-8\n\
              [[program]]\nkind = \"ramp\"\nincrements = 40\nindentation = 7e-5\n"
         );
@@ -472,7 +472,7 @@ fn output_folders_never_mix_two_runs() {
 fn signals_checkpoint_and_resume_exactly() {
     use std::io::BufRead;
     let fig3 = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../examples/scenes/fig3_wear_cycles.toml")
+        .join("../examples/scenes/fig3_paper.toml")
         .display()
         .to_string();
     let whole = fresh("cli_signal_whole");

@@ -101,12 +101,13 @@ pub enum Stepping {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum WearRule {
     /// The paper's: the end's `P_n` (backward Euler, first order in the increment).
+    /// The default of the library (C ABI, FMU: the host's increments).
     #[default]
     Implicit,
     /// The mean of the start's and the end's `P_n` (second order where `P_n` and the
     /// slip are smooth; a node that closes in the increment wears with half its end force,
     /// one that opens with half its start force over the share before it opens,
-    /// `Solver::exit_shares`).
+    /// `Solver::exit_shares`). The default of a scene (`[solver] wear-rule`).
     Trapezoidal,
 }
 
@@ -116,14 +117,15 @@ pub enum Entry {
     /// The paper's: `ū` from its position at the start, so it wears and dissipates over
     /// the whole increment, also the part before it touched (first order in the
     /// increment, and large when most nodes enter in a few increments: a third of Fig.
-    /// 3's wear at 20 increments per cycle).
+    /// 3's wear at 20 increments per cycle). The default of the library (C ABI, FMU).
     #[default]
     Increment,
     /// Wear, friction work and slip path only over the share of the increment after it
     /// touches, `W_ii P_n / (g_0 + W_ii P_n)` (`Solver::entry_shares`); an increment
     /// with entering nodes is solved twice, the second time from the first's solution
     /// with the scaled wear. The friction laws are the paper's: stick (`ū = 0`) and the
-    /// slip direction do not depend on the share.
+    /// slip direction do not depend on the share. The default of a scene
+    /// (`[solver] contact-entry`).
     Interpolated,
 }
 
