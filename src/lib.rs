@@ -37,6 +37,7 @@ pub mod newton;
 pub mod ordering;
 pub mod output;
 pub mod program;
+pub mod regime;
 pub mod roughness;
 pub mod run;
 pub mod scene;

@@ -93,6 +93,19 @@ pub mod column {
         WEAR,
         "status",
     ];
+    /// cycles.csv (`output::write_cycles`).
+    pub const CYCLES: [&str; 10] = [
+        CYCLE,
+        "regime",
+        MODELLED_FRACTION,
+        "normal_force_at_q_star_N",
+        "q_star_N",
+        "q_star_over_mu_p",
+        "delta_star_m",
+        "energy_J",
+        "min_stick_share",
+        MAX_PRESSURE,
+    ];
     /// snapshots.csv.
     pub const SNAPSHOTS: [&str; 5] = ["index", INCREMENT, CYCLE, "time_s", "label"];
 }
@@ -125,8 +138,9 @@ pub mod plots {
 /// Whether `name` is a file that a run writes into its directory (those an older run
 /// leaves are removed before a new run writes there, so that two runs never mix).
 pub fn is_run_file(name: &str) -> bool {
-    const FIXED: [&str; 7] = [
+    const FIXED: [&str; 8] = [
         "history.csv",
+        "cycles.csv",
         "snapshots.csv",
         "summary.txt",
         "checkpoint.bin",
@@ -179,14 +193,67 @@ pub struct CycleEnd {
     pub worn_volume: f64,
 }
 
+/// The columns `names` of every row of the history.csv of the run in `dir`, in the
+/// order written; a missing column or a cell that is not a number is refused by name.
+pub fn history_columns(dir: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>> {
+    let path = dir.join("history.csv");
+    let text = fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let at = names
+        .iter()
+        .map(|name| {
+            header
+                .iter()
+                .position(|n| n == name)
+                .ok_or_else(|| Error::invalid(path.display(), format!("no column {name}")))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    lines
+        .enumerate()
+        .map(|(n, line)| {
+            let f: Vec<&str> = line.split(',').collect();
+            at.iter()
+                .zip(names)
+                .map(|(&k, name)| {
+                    f.get(k).and_then(|x| x.parse::<f64>().ok()).ok_or_else(|| {
+                        Error::invalid(
+                            path.display(),
+                            format!("line {}: column {name} is not a number", n + 2),
+                        )
+                    })
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// cycles.csv: one row per computed cycle (`regime::Cycle`), of the modelled part
+/// (`fraction` of the body, as in history.csv).
+pub fn write_cycles(dir: &Path, cycles: &[crate::regime::Cycle], fraction: f64) -> Result<()> {
+    let mut text = column::CYCLES.join(",") + "\n";
+    for c in cycles {
+        text += &format!(
+            "{},{},{fraction:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e}\n",
+            c.cycle,
+            c.regime.name().replace(' ', "_"),
+            c.normal_force,
+            c.q_star,
+            c.q_ratio,
+            c.delta_star,
+            c.energy,
+            c.stick_share,
+            c.max_pressure
+        );
+    }
+    let path = dir.join("cycles.csv");
+    fs::write(&path, text).map_err(|e| Error::io(&path, e))
+}
+
 /// The state at the end of ramp `ramp` (0 for the first) of every cycle in the
 /// history.csv of the run in `dir`, in cycle order. The program writes each cycle once;
 /// of a cycle written more than once the rows written last count.
 pub fn cycle_ends(dir: &Path, ramp: usize) -> Result<Vec<CycleEnd>> {
-    let path = dir.join("history.csv");
-    let text = fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    let mut lines = text.lines();
-    let names: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
     let wanted = [
         column::INCREMENT,
         column::CYCLE,
@@ -196,33 +263,17 @@ pub fn cycle_ends(dir: &Path, ramp: usize) -> Result<Vec<CycleEnd>> {
         column::STICK_AREA,
         column::WORN_VOLUME,
     ];
-    let mut at = [0; 7];
-    for (k, name) in wanted.iter().enumerate() {
-        at[k] = names
-            .iter()
-            .position(|n| n == name)
-            .ok_or_else(|| Error::invalid(path.display(), format!("no column {name}")))?;
-    }
     // The rows in groups of one ramp of one cycle: (cycle, ramp, rows, the last row).
     let mut groups: Vec<(usize, usize, usize, CycleEnd)> = Vec::new();
-    for (n, line) in lines.enumerate() {
-        let f: Vec<&str> = line.split(',').collect();
-        let value = |k: usize| -> Result<f64> {
-            f.get(at[k]).and_then(|x| x.parse::<f64>().ok()).ok_or_else(|| {
-                Error::invalid(
-                    path.display(),
-                    format!("line {}: column {} is not a number", n + 2, wanted[k]),
-                )
-            })
-        };
-        let (cycle, r) = (value(1)? as usize, value(2)? as usize);
+    for v in history_columns(dir, &wanted)? {
+        let (cycle, r) = (v[1] as usize, v[2] as usize);
         let row = CycleEnd {
             cycle,
-            increment: value(0)? as usize,
-            normal_force: value(3)?,
-            max_pressure: value(4)?,
-            stick_area: value(5)?,
-            worn_volume: value(6)?,
+            increment: v[0] as usize,
+            normal_force: v[3],
+            max_pressure: v[4],
+            stick_area: v[5],
+            worn_volume: v[6],
         };
         match groups.last_mut() {
             Some(g) if (g.0, g.1) == (cycle, r) => (g.2, g.3) = (g.2 + 1, row),

@@ -513,11 +513,13 @@ impl Run {
         if unsaved {
             output.checkpoint(&self.checkpoint())?;
         }
+        let cycles = self.cycles(dir)?;
         let summary = self.summary(
             self.setup_seconds + wall.elapsed().as_secs_f64(),
             self.totals.increments - computed,
             output.snapshots.len(),
             dir,
+            &cycles,
         );
         let path = dir.join("summary.txt");
         std::fs::write(&path, &summary).map_err(|e| Error::io(&path, e))?;
@@ -679,16 +681,16 @@ impl Run {
                     others.iter().take(3).cloned().collect::<Vec<_>>().join(", "),
                     if others.len() > 3 { ", ..." } else { "" }
                 ),
-                Some(next) if next == self.schedule.len() => String::new(),
+                Some(next) if next == self.schedule.len() => {
+                    "the finished run of this scene (a rerun would replace its results)".into()
+                }
                 Some(next) => format!(
                     "an unfinished run of this scene (at increment {next} of {})",
                     self.schedule.len()
                 ),
                 None => "the results of another scene or of an older run".into(),
             };
-            if !what.is_empty() {
-                return invalid!("--out", "--out {}: the folder holds {what}; continue a run with --resume, replace it with --force (other files are kept), or choose another folder", dir.display());
-            }
+            return invalid!("--out", "--out {}: the folder holds {what}; continue a run with --resume, replace it with --force (other files are kept), or choose another folder", dir.display());
         }
         for path in ours {
             std::fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
@@ -715,7 +717,14 @@ impl Run {
         self.solver.displacement(&f)
     }
 
-    fn summary(&self, wall: f64, this_call: usize, snapshots: usize, dir: &Path) -> String {
+    fn summary(
+        &self,
+        wall: f64,
+        this_call: usize,
+        snapshots: usize,
+        dir: &Path,
+        cycles: &[crate::regime::Cycle],
+    ) -> String {
         let t = &self.totals;
         let s = self.solver.summary();
         let done = match self.steady {
@@ -743,7 +752,7 @@ impl Run {
              line-search reductions: {} ({:.2} per iteration); Krylov iterations: {} ({:.1} per Newton iteration)\n\
              at the end: normal force {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n\
              at the end: worn volume {:.6e} m^3, max wear gap {:.6e} m, friction work {:.6e} J\n\
-             {}{}{}{}{}{}outputs: {snapshots} snapshots in {}\n",
+             {}{}{}{}{}{}{}outputs: {snapshots} snapshots in {}\n",
             self.scene.file.title,
             self.setup_seconds,
             t.seconds,
@@ -767,6 +776,7 @@ impl Run {
             s.max_wear,
             s.dissipation_total,
             self.peaks(),
+            self.fretting(cycles),
             self.jumps(),
             self.full_body(),
             self.edge_warning(),
@@ -870,6 +880,72 @@ impl Run {
             );
         }
         out
+    }
+
+    /// The computed cycles of the run in `dir` (`regime::cycles`, from its history),
+    /// written to cycles.csv.
+    fn cycles(&self, dir: &Path) -> Result<Vec<crate::regime::Cycle>> {
+        let rows = crate::output::history_columns(dir, &crate::regime::COLUMNS)?;
+        let complete =
+            self.next == 0 || self.schedule.get(self.next - 1).is_some_and(|s| s.cycle_end);
+        let cycles = crate::regime::cycles(&rows, self.scene.tribology.mu, complete);
+        if !cycles.is_empty() {
+            crate::output::write_cycles(dir, &cycles, self.scene.model.modelled_fraction())?;
+        }
+        Ok(cycles)
+    }
+
+    /// The summary's lines for a fretting engineer (`regime`): the regime, the first and
+    /// last computed cycles' amplitudes and energy, the scar, Hertz's contact of a
+    /// sphere; the full body's figures.
+    fn fretting(&self, cycles: &[crate::regime::Cycle]) -> String {
+        use crate::regime::{run_regime, scar, Regime, SCAR_SHARE};
+        let (model, k) = (&self.scene.model, 1.0 / self.scene.model.modelled_fraction());
+        let mut out = String::new();
+        if let (Some(a), Some(b)) = (cycles.first(), cycles.last()) {
+            out += &format!("fretting regime: {}\n", run_regime(cycles));
+            if a.regime != Regime::Normal || b.regime != Regime::Normal {
+                out += &format!(
+                    "cycles {} and {} (full body; every computed cycle in cycles.csv): Q* {:.4e} and {:.4e} N, Q*/(mu P) {:.3} and {:.3}, delta* {:.4e} and {:.4e} m, energy {:.4e} and {:.4e} J per cycle\n",
+                    a.cycle, b.cycle, k * a.q_star, k * b.q_star, a.q_ratio, b.q_ratio,
+                    a.delta_star, b.delta_star, k * a.energy, k * b.energy
+                );
+            }
+        }
+        let wear = &self.solver.state().wear;
+        if let Some([x, y, depth]) = scar(&model.surface.xyz, wear, &model.symmetry_axes()) {
+            out += &format!(
+                "scar (wear gap above {:.0} % of its largest; full body): {x:.4e} m along x, {y:.4e} m along y, {depth:.4e} m deep\n",
+                100.0 * SCAR_SHARE
+            );
+        }
+        out + &self.hertz()
+    }
+
+    /// Hertz's unworn contact for a sphere or paraboloid profile at the run's largest
+    /// normal force, beside the largest pressure computed (empty for other profiles).
+    fn hertz(&self) -> String {
+        let p = &self.scene.file.contact.profile;
+        let radius = match (p.kind.as_str(), p.radius, p.c) {
+            ("sphere", Some(r), _) => r,
+            ("paraboloid", _, Some(c)) if c > 0.0 => 0.5 / c,
+            _ => return String::new(),
+        };
+        let (b, t) = (&self.scene.file.body, &self.totals);
+        let counter = self.scene.model.counter.map(|m| (m.young, m.poisson));
+        let e_star = crate::regime::contact_modulus(b.young, b.poisson, counter);
+        let force = t.peak_force.0 / self.scene.model.modelled_fraction();
+        if !(force > 0.0) {
+            return String::new();
+        }
+        let h = crate::analytic::Hertz::loaded(e_star, radius, force);
+        format!(
+            "Hertz, unworn (R = {radius:.4e} m, E* = {e_star:.4e} Pa, P = {force:.4e} N, the largest normal force on the full body): a = {:.4e} m, p0 = {:.4e} Pa; computed: the largest pressure {:.4e} Pa ({:+.1} %)\n",
+            h.radius,
+            h.max_pressure,
+            t.peak_pressure.0,
+            100.0 * (t.peak_pressure.0 / h.max_pressure - 1.0)
+        )
     }
 
     /// The summary's line on symmetry: what the figures are of, and the full body's.

@@ -1205,6 +1205,85 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         assert!(e.contains("solver.contact-entry") && e.contains("halfway"), "{e}");
     }
 
+    /// The keys serde accepts in the table of type `T` (from its unknown-field error).
+    fn keys_of<T: serde::de::DeserializeOwned + std::fmt::Debug>() -> Vec<String> {
+        let e = toml::from_str::<T>("zz-unknown = 1").unwrap_err().to_string();
+        let listed = e.split_once("expected").map_or("", |(_, l)| l);
+        listed.split('`').skip(1).step_by(2).map(str::to_string).collect()
+    }
+
+    /// docs/scene-reference.md (what `fretting help scene` prints) lists every key the
+    /// parser accepts in each table, and claims no key there that it refuses: a key line
+    /// is a line of a section indented by 4 (a table's keys) or 6 spaces (a ramp's).
+    #[test]
+    fn the_scene_reference_lists_every_key_and_no_other() {
+        let text = include_str!("../docs/scene-reference.md");
+        let section = |title: &str| -> &str {
+            let start =
+                text.find(&format!("## {title}")).unwrap_or_else(|| panic!("no section {title}"));
+            let rest = &text[start + 3..];
+            &rest[..rest.find("\n## ").unwrap_or(rest.len())]
+        };
+        let words = |s: &str| -> Vec<String> {
+            s.split(|c: char| !(c.is_ascii_alphanumeric() || c == '-' || c == '_'))
+                .map(str::to_string)
+                .collect()
+        };
+        let tables: Vec<(&str, Vec<String>)> = vec![
+            ("Top level", keys_of::<SceneFile>()),
+            (
+                "[body]",
+                [
+                    keys_of::<BodySpec>(),
+                    keys_of::<AxisSpec>(),
+                    keys_of::<AxisSegment>(),
+                    keys_of::<SupportSpec>(),
+                    keys_of::<LoadSpec>(),
+                    keys_of::<MeshSpec>(),
+                ]
+                .concat(),
+            ),
+            ("[contact]", [keys_of::<ContactSpec>(), keys_of::<ProfileSpec>()].concat()),
+            ("[counter-body]", keys_of::<CounterBodySpec>()),
+            (
+                "[solver]",
+                [keys_of::<SolverSpec>(), keys_of::<PenaltySpec>(), keys_of::<ToleranceSpec>()]
+                    .concat(),
+            ),
+            ("[[program]]", [keys_of::<SegmentSpec>(), keys_of::<RampSpec>()].concat()),
+            ("[output]", keys_of::<OutputSpec>()),
+        ];
+        for (title, keys) in &tables {
+            assert!(keys.len() >= 2, "{title}: no keys read from serde: {keys:?}");
+            let body = section(title);
+            let listed = words(body);
+            for k in keys {
+                // The top level's tables have sections of their own.
+                let table = [format!("## [{k}]"), format!("## [[{k}]]")];
+                let there = listed.contains(k)
+                    || (*title == "Top level" && table.iter().any(|t| text.contains(t.as_str())));
+                assert!(there, "{title}: the reference does not list {k}");
+            }
+            for line in body.lines() {
+                let key_line = (line.starts_with("    ") && !line.starts_with("     "))
+                    || (line.starts_with("      ") && !line.starts_with("       "));
+                let Some(first) = line.split_whitespace().next().filter(|_| key_line) else {
+                    continue;
+                };
+                let claimed: Vec<&str> =
+                    first.split(['/', ',', '.']).filter(|w| !w.is_empty()).collect();
+                let known = |w: &str| {
+                    keys.iter().any(|k| k == w) || ["x", "y", "z", "kind", "A"].contains(&w)
+                };
+                assert!(
+                    claimed.iter().all(|w| known(w))
+                        || !first.chars().next().unwrap().is_ascii_lowercase(),
+                    "{title}: the reference lists {first}, which the parser refuses"
+                );
+            }
+        }
+    }
+
     #[test]
     fn cycle_jump_tolerance() {
         assert_eq!(Scene::parse(MINIMAL).unwrap().jump, None);

@@ -74,7 +74,6 @@ fn archard_volumes(run: &Run, p0: &[f64]) -> (f64, f64) {
 fn run_quick_text(name: &str, text: &str, mut check: impl FnMut(&Run)) -> Run {
     let s = Scene::parse(text).unwrap_or_else(|e| panic!("{name}: {e}"));
     let mut run = Run::new(s.quick().unwrap(), text).unwrap();
-    let k = run.scene.tribology.wear;
     let (mut archard, mut partial) = (0.0, 0.0);
     while !run.is_done() {
         let p0 = run.solver.state().p.clone();

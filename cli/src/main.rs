@@ -30,7 +30,7 @@ fn catch_signals() {
 
 const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume | --force] [--quick] [--stop-after N] [--until-steady TOL] [--jump TOL|off] [--quiet]
       solve the scene's load program; results, plots and checkpoint.bin go to DIR
-      (a new or empty folder, or one with a finished run of this scene, which is replaced);
+      (a new or empty folder: an older run there is kept unless --force);
       --resume continues from DIR/checkpoint.bin after an interruption,
       --force replaces whatever run DIR holds (files no run wrote are kept),
       --quick runs at most 5 cycles of each cycles segment,
@@ -46,7 +46,12 @@ const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume | --force] [--q
         computes every cycle,
       --quiet shows no progress";
 const CHECK: &str = "  fretting check SCENE.toml
-      parse the scene and print the model's size";
+      parse the scene and print the model's size, what is modelled and how it is solved";
+const INIT: &str = "  fretting init TEMPLATE DIR
+      write a commented starter scene DIR/TEMPLATE.toml (an existing file is kept);
+      templates: ball-on-flat, partial-slip, force-control, rough-sphere, punch";
+const HELP: &str = "  fretting help [COMMAND | scene]
+      a command's usage, or the scene file reference (every key, unit and default)";
 const PLOT: &str = "  fretting plot DIR [--ramp N]
       redraw the PNG plots of a run directory (profiles at ramp N of each cycle)";
 
@@ -59,7 +64,7 @@ const COMPARE: &str = "  fretting compare DIR DIR... --out DIR [--ramp N] [--ref
       adds the observed order and Richardson limit of the finest three";
 
 fn usage() -> String {
-    format!("usage:\n{RUN}\n{CHECK}\n{PLOT}\n{COMPARE}\n  fretting --version\n  fretting help [COMMAND]")
+    format!("usage:\n{RUN}\n{CHECK}\n{INIT}\n{PLOT}\n{COMPARE}\n{HELP}\n  fretting --version")
 }
 
 /// Writes a line to stdout; a closed pipe (`fretting --help | head -1`) ends the output
@@ -71,6 +76,61 @@ macro_rules! say {
     }};
 }
 
+/// The scene file reference (`fretting help scene`), the page docs/scene-reference.md.
+const SCENE_REFERENCE: &str = include_str!("../../docs/scene-reference.md");
+
+/// `fretting init`'s templates: name, the example scene it copies, what it is.
+const TEMPLATES: [(&str, &str, &str); 5] = [
+    (
+        "ball-on-flat",
+        include_str!("../../examples/scenes/ball_on_flat.toml"),
+        "a steel ball on an aluminium flat, +-10 um, gross slip and wear (half-space)",
+    ),
+    (
+        "partial-slip",
+        include_str!("../../examples/scenes/halfspace_fretting_wear.toml"),
+        "a sphere on a steel half-space in partial slip, with wear, 200 cycles",
+    ),
+    (
+        "force-control",
+        include_str!("../../examples/scenes/force_controlled_fretting.toml"),
+        "a constant normal force, the foundation oscillating, with wear",
+    ),
+    (
+        "rough-sphere",
+        include_str!("../../examples/scenes/running_in.toml"),
+        "running-in of a rough sphere by fretting wear",
+    ),
+    (
+        "punch-wear",
+        include_str!("../../examples/scenes/fig3_wear_cycles.toml"),
+        "the paper's Fig. 3: a punch on an FE block, 500 wear cycles",
+    ),
+];
+
+/// `fretting init TEMPLATE DIR`: writes the template's scene as DIR/TEMPLATE.toml.
+fn init(args: &[String]) -> Result<(), String> {
+    let [name, dir] = args else {
+        return Err(format!("init takes a template and a folder\nusage:\n{INIT}"));
+    };
+    let list = || TEMPLATES.map(|(n, _, what)| format!("  {n}: {what}")).join("\n");
+    let Some((_, text, _)) = TEMPLATES.iter().find(|(n, _, _)| n == name) else {
+        return Err(format!("no template \"{name}\"; the templates:\n{}", list()));
+    };
+    let file = Path::new(dir).join(format!("{name}.toml"));
+    if file.exists() {
+        return Err(format!(
+            "{} exists: it is kept (remove it, or give another folder)",
+            file.display()
+        ));
+    }
+    std::fs::create_dir_all(dir).map_err(|e| format!("{dir}: {e}"))?;
+    std::fs::write(&file, text).map_err(|e| format!("{}: {e}", file.display()))?;
+    let f = file.display();
+    say!("wrote {f}\nnext: fretting check {f}\n      fretting run {f} --out {}\n(the keys: fretting help scene)", Path::new(dir).join("out").display());
+    Ok(())
+}
+
 /// The help of one command, or of all.
 fn help(command: Option<&str>) -> Result<(), String> {
     match command {
@@ -79,7 +139,13 @@ fn help(command: Option<&str>) -> Result<(), String> {
         Some("check") => say!("usage:\n{CHECK}"),
         Some("plot") => say!("usage:\n{PLOT}"),
         Some("compare") => say!("usage:\n{COMPARE}"),
-        Some(other) => return Err(format!("no command \"{other}\" (run, check, plot, compare)")),
+        Some("init") => say!("usage:\n{INIT}"),
+        Some("scene") => say!("{}", SCENE_REFERENCE.trim_end()),
+        Some(other) => {
+            return Err(format!(
+                "no command \"{other}\" (run, check, init, plot, compare; or scene)"
+            ))
+        }
     }
     Ok(())
 }
@@ -99,7 +165,9 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let command = args.first().map(String::as_str);
     let result = match command {
-        Some(c @ ("run" | "check" | "plot" | "compare")) if wants_help(&args[1..]) => help(Some(c)),
+        Some(c @ ("run" | "check" | "init" | "plot" | "compare")) if wants_help(&args[1..]) => {
+            help(Some(c))
+        }
         Some("run") => match run(&args[1..]) {
             Ok(Outcome::Done) => Ok(()),
             Ok(Outcome::Interrupted(signal)) => {
@@ -108,6 +176,7 @@ fn main() -> ExitCode {
             Err(e) => Err(e),
         },
         Some("check") => check(&args[1..]),
+        Some("init") => init(&args[1..]),
         Some("plot") => plot(&args[1..]),
         Some("compare") => compare(&args[1..]),
         Some("-h" | "--help") => help(None),
@@ -155,6 +224,37 @@ fn check(args: &[String]) -> Result<(), String> {
     say!("contact surface: {} nodes, area {:.6e} m^2", m.surface.len(), m.surface.area());
     say!("load patterns: {:?}", m.patterns.iter().map(|p| &p.name).collect::<Vec<_>>());
     say!("program: {} increments, {} cycles", scene.program.len(), scene.program.cycles());
+    say!(
+        "counter-body: {}",
+        match m.counter {
+            None => "rigid".to_string(),
+            Some(c) => format!("elastic half-space (E = {} Pa, nu = {})", c.young, c.poisson),
+        }
+    );
+    say!("modelled part: {}", match m.modelled_part() {
+        None => "the whole body".to_string(),
+        Some(part) => format!(
+            "a {part} of the body (symmetry planes {}): forces, areas, volumes and work in the outputs are the {part}'s, {} of the full body's; the summary adds the full body's",
+            m.symmetry_planes().join(", "),
+            m.modelled_fraction()
+        ),
+    });
+    let o = scene.options;
+    let word = |d: String| d.to_lowercase();
+    say!(
+        "time: {} stepping, contact entry {}, wear rule {}, statuses {}, {}",
+        match o.stepping {
+            fretting::stepping::Stepping::Fixed => "fixed".to_string(),
+            fretting::stepping::Stepping::Adaptive { accuracy } =>
+                format!("adaptive (accuracy {accuracy:e})"),
+        },
+        word(format!("{:?}", o.entry)),
+        word(format!("{:?}", o.wear_rule)),
+        word(format!("{:?}", o.statuses)),
+        scene.jump.map_or("every cycle computed".to_string(), |t| format!(
+            "cycle jumps of tolerance {t:e}"
+        ))
+    );
     say!(
         "memory: about {} at the peak (estimated; {} available)",
         fretting::sizes::human(m.memory_estimate()),

@@ -412,8 +412,8 @@ fn files(dir: &Path) -> Vec<String> {
     v
 }
 
-/// A folder is reused only for a finished run of the same scene; anything else is
-/// refused (untouched) unless --force, which removes exactly the older run's files.
+/// A folder that holds anything, a finished run of the same scene included, is refused
+/// (untouched) unless --force, which removes exactly the older run's files.
 #[test]
 fn output_folders_never_mix_two_runs() {
     let dir = fresh("cli_reuse");
@@ -427,8 +427,14 @@ fn output_folders_never_mix_two_runs() {
     };
     ok(fretting(&["run", &scene(), "--out", d, "--quick", "--quiet"]));
     let block = files(&dir);
-    ok(fretting(&["run", &scene(), "--out", d, "--quick", "--quiet"]));
-    assert_eq!(files(&dir), block, "a finished run of the same scene is replaced");
+    let summary = std::fs::read(dir.join("summary.txt")).unwrap();
+    refused(
+        fretting(&["run", &scene(), "--out", d, "--quick", "--quiet"]),
+        "the finished run of this scene (a rerun would replace its results); continue a run with --resume, replace it with --force",
+    );
+    assert_eq!(std::fs::read(dir.join("summary.txt")).unwrap(), summary, "a finished run is kept");
+    ok(fretting(&["run", &scene(), "--out", d, "--quick", "--quiet", "--force"]));
+    assert_eq!(files(&dir), block, "a finished run of the same scene is replaced with --force");
 
     let other = dir.with_file_name("cli_reuse_edge.toml");
     std::fs::write(&other, EDGE_SCENE.replace("EDGE", "")).unwrap();
@@ -714,4 +720,105 @@ fn a_scene_that_asks_for_the_body_gets_its_displacement_field() {
     assert!(vtu.contains("displacement") && a.join("body.pvd").exists(), "{vtu:.300}");
     assert!(!b.join("body_00000.vtu").exists() && !b.join("body.pvd").exists());
     assert_eq!(history(&a), history(&b), "the surface does not depend on keeping the factor");
+}
+
+/// The columns `names` of a CSV file, row by row.
+fn csv_columns(path: &Path, names: &[&str]) -> Vec<Vec<f64>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let at: Vec<usize> =
+        names.iter().map(|n| header.iter().position(|h| h == n).expect(n)).collect();
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            at.iter().map(|&k| f[k].parse().unwrap()).collect()
+        })
+        .collect()
+}
+
+/// The numbers of the summary line that starts with `start`, in order.
+fn numbers_after(summary: &str, start: &str) -> Vec<f64> {
+    let line = summary
+        .lines()
+        .find(|l| l.starts_with(start))
+        .unwrap_or_else(|| panic!("no line {start}:\n{summary}"));
+    line[start.len()..]
+        .split(|c: char| c.is_whitespace() || c == ',' || c == '(' || c == ')' || c == ';')
+        .filter_map(|w| w.parse::<f64>().ok())
+        .collect()
+}
+
+/// The ball-on-flat scene's fretting block (5 cycles, `--quick`): the regime, Q*, the
+/// energy per cycle and the scar agree with what history.csv and the last surface CSV
+/// give when computed here from their columns (Q* the largest |Q| of a cycle, the
+/// energy its friction work, both doubled for the half model; gross slip where a row
+/// has no stick area at |Q| = mu P; the scar the nodes above 1 % of the deepest wear,
+/// mirrored about y = 0), to the summary's 5 printed digits.
+#[test]
+fn the_fretting_block_agrees_with_the_run_files() {
+    let dir = fresh("cli_fretting_block");
+    let ball = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenes/ball_on_flat.toml");
+    let o = fretting(&[
+        "run",
+        ball.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--quick",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let summary = std::fs::read_to_string(dir.join("summary.txt")).unwrap();
+    let rows = csv_columns(
+        &dir.join("history.csv"),
+        &[
+            "cycle",
+            "normal_force_N",
+            "tangential_force_t_N",
+            "tangential_force_o_N",
+            "contact_area_m2",
+            "stick_area_m2",
+            "dissipation_increment_J",
+            "modelled_fraction",
+        ],
+    );
+    let (mu, k) = (0.6, 1.0 / rows[0][7]);
+    let of = |c: f64| rows.iter().filter(move |r| r[0] == c);
+    let q_star = |c: f64| k * of(c).map(|r| r[2].hypot(r[3])).fold(0.0, f64::max);
+    let energy = |c: f64| k * of(c).map(|r| r[6]).sum::<f64>();
+    let slides =
+        |c: f64| of(c).any(|r| r[4] > 0.0 && r[5] == 0.0 && r[2].hypot(r[3]) >= 0.95 * mu * r[1]);
+    assert!((1..=5).all(|c| slides(c as f64)), "every cycle slides as a whole");
+    assert!(summary.contains("fretting regime: gross slip in all 5 computed cycles"), "{summary}");
+    let got = numbers_after(
+        &summary,
+        "cycles 1 and 5 (full body; every computed cycle in cycles.csv): Q*",
+    );
+    let close = |a: f64, b: f64| ((a - b) / b).abs() < 1e-4;
+    assert!(close(got[0], q_star(1.0)) && close(got[1], q_star(5.0)), "Q* {got:?}");
+    assert!(close(got[6], energy(1.0)) && close(got[7], energy(5.0)), "energy {got:?}");
+    let last = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name().unwrap().to_string_lossy().starts_with("surface_")
+                && p.extension().unwrap() == "csv"
+        })
+        .max()
+        .unwrap();
+    let nodes = csv_columns(&last, &["x_m", "y_m", "wear_m"]);
+    let depth = nodes.iter().map(|n| n[2]).fold(0.0, f64::max);
+    let worn: Vec<&Vec<f64>> = nodes.iter().filter(|n| n[2] > 0.01 * depth).collect();
+    let span = |lo: f64, hi: f64| hi - lo;
+    let length = span(
+        worn.iter().map(|n| n[0]).fold(f64::INFINITY, f64::min),
+        worn.iter().map(|n| n[0]).fold(f64::NEG_INFINITY, f64::max),
+    );
+    let width = 2.0 * worn.iter().map(|n| n[1].abs()).fold(0.0, f64::max);
+    let scar = numbers_after(&summary, "scar (wear gap above 1 % of its largest; full body):");
+    assert!(
+        close(scar[0], length) && close(scar[1], width) && close(scar[2], depth),
+        "scar {scar:?} against {length:e}, {width:e}, {depth:e}"
+    );
+    assert!(summary.contains("Hertz, unworn (R = 1.0000e-2 m"), "{summary}");
 }
