@@ -36,6 +36,7 @@ mod multifrontal;
 pub mod newton;
 pub mod ordering;
 pub mod output;
+pub mod plausibility;
 pub mod program;
 pub mod regime;
 pub mod roughness;

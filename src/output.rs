@@ -71,7 +71,7 @@ pub mod column {
         "seconds",
     ];
     /// surface_NNNNN.csv.
-    pub const SURFACE: [&str; 20] = [
+    pub const SURFACE: [&str; 21] = [
         "node",
         X,
         Y,
@@ -91,6 +91,7 @@ pub mod column {
         "slip_o_m",
         "slip_path_m",
         WEAR,
+        "gap_m",
         "status",
     ];
     /// cycles.csv (`output::write_cycles`).
@@ -513,9 +514,11 @@ pub fn surface_csv(surf: &ContactSurface, st: &State) -> String {
         };
         writeln!(
             out,
-            "{i},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{status}",
+            "{i},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{status}",
             x[0], x[1], x[2], w, surf.gaps[i], p[0] / w, p[0], p[1], p[2], p[1] / w, p[2] / w, u[0], u[1], u[2],
-            st.last_slip[i][0], st.last_slip[i][1], st.slip_path[i], st.wear[i]
+            st.last_slip[i][0], st.last_slip[i][1], st.slip_path[i], st.wear[i],
+            // The gap now (the KKT's): g0 + w - d_n - u_n, <= 0 where in contact.
+            surf.gaps[i] + st.wear[i] - st.foundation.d_n - u[0]
         )
         .unwrap();
     }

@@ -46,7 +46,8 @@ const RUN: &str = "  fretting run SCENE.toml --out DIR [--resume | --force] [--q
         computes every cycle,
       --quiet shows no progress";
 const CHECK: &str = "  fretting check SCENE.toml
-      parse the scene and print the model's size, what is modelled and how it is solved";
+      parse the scene and print the model's size, what is modelled and how it is solved,
+      warnings on implausible input, and the run time from a probe of its first increments";
 const INIT: &str = "  fretting init TEMPLATE DIR
       write a commented starter scene DIR/TEMPLATE.toml (an existing file is kept);
       templates: ball-on-flat, partial-slip, force-control, rough-sphere, punch";
@@ -202,9 +203,46 @@ fn load(path: &str) -> Result<(Scene, String), String> {
     Scene::load(Path::new(path)).map_err(|e| e.to_string())
 }
 
+/// A probe of the run's cost: the setup and the first increments for up to
+/// `PROBE_SECONDS`, extrapolated to the whole program.
+const PROBE_SECONDS: f64 = 2.0;
+
+/// `check`'s run-time estimate (and a warning above an hour).
+fn estimate(scene: Scene, text: &str) -> Result<(), String> {
+    let mut run = Run::new(scene, text).map_err(|e| e.to_string())?;
+    let t0 = std::time::Instant::now();
+    let total = run.schedule.len();
+    let jumps = if run.scene.jump.is_some() { ", fewer with the scene's cycle jumps" } else { "" };
+    while !run.is_done() && (run.next < 3 || t0.elapsed().as_secs_f64() < PROBE_SECONDS) {
+        if let Err(e) = run.step() {
+            say!(
+                "time: the probe's increment {} fails ({e}); the run would stop there",
+                run.next + 1
+            );
+            return Ok(());
+        }
+    }
+    let per = t0.elapsed().as_secs_f64() / run.next.max(1) as f64;
+    let seconds = run.setup_seconds + per * total as f64;
+    let clock = |t: f64| {
+        format!("{}:{:02}:{:02}", (t / 3600.0) as u64, (t / 60.0) as u64 % 60, t as u64 % 60)
+    };
+    say!(
+        "run time: about {} (h:mm:ss) for {total} increments if every cycle is computed{jumps}: setup {:.2} s, {:.3} ms per increment over the first {} (later ones are often cheaper)",
+        clock(seconds),
+        run.setup_seconds,
+        1e3 * per,
+        run.next
+    );
+    if seconds > 3600.0 {
+        say!("warning: the run would take about {:.1} h: cycle jumps (--jump 1e-2, or [solver] jump) or a coarser grid shorten it", seconds / 3600.0);
+    }
+    Ok(())
+}
+
 fn check(args: &[String]) -> Result<(), String> {
     let [path] = args else { return Err(format!("check takes one scene file\nusage:\n{CHECK}")) };
-    let (scene, _) = load(path)?;
+    let (scene, text) = load(path)?;
     let m = &scene.model;
     say!("{}", scene.file.title);
     match m.body.fe() {
@@ -242,7 +280,7 @@ fn check(args: &[String]) -> Result<(), String> {
     let o = scene.options;
     let word = |d: String| d.to_lowercase();
     say!(
-        "time: {} stepping, contact entry {}, wear rule {}, statuses {}, {}",
+        "stepping: {} increments, contact entry {}, wear rule {}, statuses {}, {}",
         match o.stepping {
             fretting::stepping::Stepping::Fixed => "fixed".to_string(),
             fretting::stepping::Stepping::Adaptive { accuracy } =>
@@ -255,12 +293,15 @@ fn check(args: &[String]) -> Result<(), String> {
             "cycle jumps of tolerance {t:e}"
         ))
     );
+    for w in fretting::plausibility::warnings(&scene) {
+        say!("warning: {w}");
+    }
     say!(
         "memory: about {} at the peak (estimated; {} available)",
         fretting::sizes::human(m.memory_estimate()),
         fretting::sizes::human(fretting::sizes::available_memory())
     );
-    Ok(())
+    estimate(scene, &text)
 }
 
 fn plot(args: &[String]) -> Result<(), String> {
@@ -362,6 +403,10 @@ fn run(args: &[String]) -> Result<Outcome, String> {
         return Err(format!("run needs SCENE and --out DIR\nusage:\n{RUN}"));
     };
     let mut run = Run::from_file(Path::new(&scene_path), quick, None).map_err(|e| e.to_string())?;
+    for w in fretting::plausibility::warnings(&run.scene) {
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), "fretting: warning: {w}");
+    }
     let mut progress = progress::Progress::new(quiet, opts.resume);
     // From here on an interruption loses at most the increment under way.
     catch_signals();

@@ -822,3 +822,43 @@ fn the_fretting_block_agrees_with_the_run_files() {
     );
     assert!(summary.contains("Hertz, unworn (R = 1.0000e-2 m"), "{summary}");
 }
+
+/// An implausible scene (the flat's modulus in GPa, 70 instead of 70e9) is named by
+/// `check` and, before it starts, by `run` (`fretting::plausibility`, whose unit test
+/// covers each warning).
+#[test]
+fn check_and_run_warn_about_an_implausible_scene() {
+    let dir = fresh("cli_plausible");
+    std::fs::create_dir_all(&dir).unwrap();
+    let ball = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenes/ball_on_flat.toml"),
+    )
+    .unwrap();
+    let file = dir.join("gpa.toml");
+    std::fs::write(
+        &file,
+        ball.replacen("young = 70e9 ", "young = 70 ", 1).replace("repeat = 50", "repeat = 1"),
+    )
+    .unwrap();
+    let says = "warning: body.young = 7e1 Pa lies outside 1e8..1e12 Pa";
+    let o = fretting(&["check", file.to_str().unwrap()]);
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains(says),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let o = fretting(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join("o").to_str().unwrap(),
+        "--quiet",
+        "--stop-after",
+        "1",
+    ]);
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains(says),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
