@@ -434,9 +434,9 @@ impl Output {
     ) -> Result<()> {
         let index = self.snapshots.last().map_or(0, |s| s.index + 1);
         let label = if step.cycle > 0 {
-            format!("cycle {} ramp {}", step.cycle, step.ramp + 1)
+            format!("cycle {} (end of ramp {})", step.cycle, step.ramp + 1)
         } else {
-            format!("segment {} end", step.ramp + 1)
+            format!("end of segment {}", step.ramp + 1)
         };
         let snap =
             Snapshot { index, increment: step.number, cycle: step.cycle, time: state.time, label };

@@ -110,6 +110,21 @@ fn in_plane(tab: &Table) -> Result<([Vec<f64>; 2], [&'static str; 2])> {
     }
 }
 
+/// The scale and unit that put the largest magnitude of `values` (SI, in `si`: "m",
+/// "Pa", "N" or "m³") between 1 and 1000: µm for a 0.4 mm patch, MPa for a pressure.
+fn unit(values: impl Iterator<Item = f64>, si: &str) -> (f64, String) {
+    let top = values.fold(0.0f64, |m, v| if v.is_finite() { m.max(v.abs()) } else { m });
+    let choices: &[(f64, &str)] = match si {
+        "m" => &[(1e9, "nm"), (1e6, "µm"), (1e3, "mm"), (1.0, "m")],
+        "Pa" => &[(1.0, "Pa"), (1e-3, "kPa"), (1e-6, "MPa"), (1e-9, "GPa")],
+        "N" => &[(1e3, "mN"), (1.0, "N"), (1e-3, "kN"), (1e-6, "MN")],
+        _ => &[(1e18, "µm³"), (1e9, "mm³"), (1e6, "cm³"), (1.0, "m³")],
+    };
+    // The largest unit in which the top value is at least 1 (the smallest for zero).
+    let pick = choices.iter().rev().find(|(f, _)| top * f >= 1.0).unwrap_or(&choices[0]);
+    (pick.0, pick.1.to_string())
+}
+
 /// The snapshots of the run: index, cycle and label.
 fn snapshots(dir: &Path) -> Result<Vec<(usize, usize, String)>> {
     let path = dir.join("snapshots.csv");
@@ -239,7 +254,12 @@ pub fn chart(path: &Path, c: &Chart, series: &[(String, Vec<(f64, f64)>)]) -> Re
         let pad = |(lo, hi): (f64, f64)| if c.log { (lo - 0.2, hi + 0.3) } else { (lo, hi) };
         let (x0, x1) = pad(range(series.iter().flat_map(|s| s.1.iter().map(|p| p.0)), c.log));
         let (y0, y1) = pad(range(series.iter().flat_map(|s| s.1.iter().map(|p| p.1)), c.log));
-        let mut chart = ChartBuilder::on(&body)
+        // The legend goes to the right of the plot, never over the data.
+        let legend = series.len() > 1 || !series.first().is_some_and(|s| s.0.is_empty());
+        let longest = series.iter().map(|s| s.0.chars().count()).max().unwrap_or(0);
+        let width = if legend { (60 + 8 * longest as u32).clamp(120, 360) } else { 0 };
+        let (plot_area, legend_area) = body.split_horizontally(1100 - width);
+        let mut chart = ChartBuilder::on(&plot_area)
             .margin(15)
             .x_label_area_size(45)
             .y_label_area_size(80)
@@ -269,32 +289,25 @@ pub fn chart(path: &Path, c: &Chart, series: &[(String, Vec<(f64, f64)>)]) -> Re
         for (k, (name, pts)) in series.iter().enumerate() {
             let col = PALETTE[k % PALETTE.len()];
             if c.lines {
-                let s = chart
+                chart
                     .draw_series(LineSeries::new(pts.iter().copied(), col.stroke_width(2)))
                     .map_err(err(path))?;
-                if !c.points {
-                    s.label(*name).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2))
-                    });
-                }
             }
             if c.points {
                 chart
                     .draw_series(pts.iter().map(|&p| Circle::new(p, 4, col.filled())))
-                    .map_err(err(path))?
-                    .label(*name)
-                    .legend(move |(x, y)| Circle::new((x + 10, y), 4, col.filled()));
+                    .map_err(err(path))?;
             }
-        }
-        if series.len() > 1 || !series.first().is_some_and(|s| s.0.is_empty()) {
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 14))
-                .draw()
-                .map_err(err(path))?;
+            if legend {
+                let y = 30 + 24 * k as i32;
+                let line = PathElement::new(vec![(5, y), (30, y)], col.stroke_width(2));
+                legend_area.draw(&line).map_err(err(path))?;
+                if c.points {
+                    legend_area.draw(&Circle::new((17, y), 4, col.filled())).map_err(err(path))?;
+                }
+                let text = Text::new(name.to_string(), (38, y - 8), ("sans-serif", 14));
+                legend_area.draw(&text).map_err(err(path))?;
+            }
         }
         Ok(())
     })
@@ -311,14 +324,14 @@ fn lines(
     chart(path, &Chart { title, x: xdesc, y: ydesc, lines: true, ..Default::default() }, series)
 }
 
-/// Colour map of nodal `values` on the node grid of the in-plane coordinates (s, t),
-/// named `axes`, drawn to scale, with a colour bar.
+/// Colour map of nodal `values` (in `unit`) on the node grid of the in-plane
+/// coordinates (s, t), whose axis labels are `axes`, drawn to scale, with a colour bar.
 fn map(
     path: &Path,
     title: &str,
     unit: &str,
     (s, t): (&[f64], &[f64]),
-    axes: [&str; 2],
+    axes: [String; 2],
     values: &[f64],
 ) -> Result<()> {
     let (s0, s1) = range(s.iter().copied(), false);
@@ -343,7 +356,7 @@ fn map(
             .y_label_area_size(70)
             .build_cartesian_2d(s0..s1, t0..t1)
             .map_err(err(path))?;
-        let (sx, tx) = (axes[0].to_string() + " (m)", axes[1].to_string() + " (m)");
+        let [sx, tx] = axes;
         chart
             .configure_mesh()
             .disable_mesh()
@@ -447,7 +460,10 @@ type Snapshot = (usize, usize, String);
 /// the last output's ramp) beside the ones outside cycles; at most eight, spread evenly,
 /// always the first and the last.
 fn chosen(snaps: &[Snapshot], ramp: Option<usize>) -> Vec<&Snapshot> {
-    let ramp_of = |label: &str| label.rsplit(' ').next().and_then(|x| x.parse::<usize>().ok());
+    // "cycle 5 (end of ramp 3)": the ramp's number (none for a segment's end).
+    let ramp_of = |label: &str| {
+        label.split_once("ramp ").and_then(|(_, x)| x.trim_end_matches(')').parse::<usize>().ok())
+    };
     let wanted = ramp.or_else(|| ramp_of(&snaps.last().unwrap().2));
     let mut chosen: Vec<&Snapshot> =
         snaps.iter().filter(|s| s.1 == 0 || ramp_of(&s.2) == wanted).collect();
@@ -468,32 +484,34 @@ fn surface(dir: &Path, k: usize) -> Result<Table> {
 
 /// The pressure and wear profiles along the symmetry line of the chosen outputs.
 fn profile_jobs(dir: &Path, chosen: &[&Snapshot]) -> Result<Vec<Job>> {
-    let mut pressure = Vec::new();
-    let mut wear = Vec::new();
+    // Per output: its label and the (s, pressure, wear) of the nodes on the line (SI).
+    let mut lines_of = Vec::new();
     let mut axes = ["x", "y"];
     for (k, _, label) in chosen {
         let tab = surface(dir, *k)?;
         let ([s, t], names) = in_plane(&tab)?;
         axes = names;
         let t_min = t.iter().copied().fold(f64::INFINITY, f64::min);
-        let on_line: Vec<usize> = (0..s.len()).filter(|&i| t[i] == t_min).collect();
         let (p, w) = (tab.col(column::PRESSURE)?, tab.col(column::WEAR)?);
-        pressure.push((label.clone(), on_line.iter().map(|&i| (s[i], p[i] * 1e-6)).collect()));
-        wear.push((label.clone(), on_line.iter().map(|&i| (s[i], w[i] * 1e6)).collect()));
+        let on_line: Vec<[f64; 3]> =
+            (0..s.len()).filter(|&i| t[i] == t_min).map(|i| [s[i], p[i], w[i]]).collect();
+        lines_of.push((label.clone(), on_line));
     }
+    let all = |k: usize| lines_of.iter().flat_map(move |(_, l)| l.iter().map(move |r| r[k]));
+    let (fs, us) = unit(all(0), "m");
     let mut jobs: Vec<Job> = Vec::new();
-    for (name, title, ydesc, series) in [
-        (
-            plots::PRESSURE_PROFILE,
-            "Contact pressure along the symmetry line",
-            "pressure (MPa)",
-            pressure,
-        ),
-        (plots::WEAR_PROFILE, "Wear gap along the symmetry line", "wear gap (µm)", wear),
+    for (name, title, what, k, si) in [
+        (plots::PRESSURE_PROFILE, "Contact pressure along the symmetry line", "pressure", 1, "Pa"),
+        (plots::WEAR_PROFILE, "Wear gap along the symmetry line", "wear gap", 2, "m"),
     ] {
+        let (f, u) = unit(all(k), si);
+        let series: Vec<(String, Vec<(f64, f64)>)> = lines_of
+            .iter()
+            .map(|(label, l)| (label.clone(), l.iter().map(|r| (r[0] * fs, r[k] * f)).collect()))
+            .collect();
         let path = dir.join(name);
-        let xdesc = format!("{} (m)", axes[0]);
-        jobs.push(Box::new(move || lines(&path, title, &xdesc, ydesc, &series).map(|_| path)));
+        let (xdesc, ydesc) = (format!("{} ({us})", axes[0]), format!("{what} ({u})"));
+        jobs.push(Box::new(move || lines(&path, title, &xdesc, &ydesc, &series).map(|_| path)));
     }
     Ok(jobs)
 }
@@ -505,27 +523,25 @@ fn map_jobs(dir: &Path, chosen: &[&Snapshot]) -> Result<Vec<Job>> {
     let (first, _, first_label) = chosen.first().unwrap();
     let (last, _, label) = chosen.last().unwrap();
     let mut maps = vec![
-        (*last, label, plots::PRESSURE_MAP, "Contact pressure", "MPa", column::PRESSURE, 1e-6),
-        (*last, label, plots::WEAR_MAP, "Wear gap", "µm", column::WEAR, 1e6),
+        (*last, label, plots::PRESSURE_MAP, "Contact pressure", "Pa", column::PRESSURE),
+        (*last, label, plots::WEAR_MAP, "Wear gap", "m", column::WEAR),
     ];
     if first != last {
-        maps.push((
-            *first,
-            first_label,
-            plots::PRESSURE_MAP_FIRST,
-            "Contact pressure",
-            "MPa",
-            column::PRESSURE,
-            1e-6,
-        ));
+        let p = (plots::PRESSURE_MAP_FIRST, "Contact pressure", "Pa", column::PRESSURE);
+        maps.push((*first, first_label, p.0, p.1, p.2, p.3));
     }
-    for (k, label, name, title, unit, col, f) in maps {
+    for (k, label, name, title, si, col) in maps {
         let tab = surface(dir, k)?;
         let ([s, t], axes) = in_plane(&tab)?;
         let path = dir.join(name);
-        let v: Vec<f64> = tab.col(col)?.into_iter().map(|x| x * f).collect();
+        let (v, (f, u)) = (tab.col(col)?, unit(tab.col(col)?.into_iter(), si));
+        let v: Vec<f64> = v.into_iter().map(|x| x * f).collect();
+        let (fl, ul) = unit(s.iter().chain(&t).copied(), "m");
+        let [s, t] = [s, t].map(|c| c.into_iter().map(|x| x * fl).collect::<Vec<f64>>());
         let title = format!("{title}, {label}");
-        jobs.push(Box::new(move || map(&path, &title, unit, (&s, &t), axes, &v).map(|_| path)));
+        jobs.push(Box::new(move || {
+            map(&path, &title, &u, (&s, &t), axes.map(|a| format!("{a} ({ul})")), &v).map(|_| path)
+        }));
     }
     Ok(jobs)
 }
@@ -548,18 +564,20 @@ fn evolution_jobs(dir: &Path, hist: &Table) -> Result<Vec<Job>> {
         }
         out.into_iter().map(|(c, v)| (c as f64, v)).collect()
     };
-    for (name, title, ydesc, y, f, peak) in [
+    for (name, title, what, y, si, peak) in [
         (
             plots::MAX_PRESSURE_EVOLUTION,
             "Maximum contact pressure",
-            "max pressure (MPa)",
+            "max pressure",
             &pmax,
-            1e-6,
+            "Pa",
             true,
         ),
-        (plots::WORN_VOLUME_EVOLUTION, "Worn volume", "worn volume (mm³)", &worn, 1e9, false),
+        (plots::WORN_VOLUME_EVOLUTION, "Worn volume", "worn volume", &worn, "m³", false),
     ] {
         let path = dir.join(name);
+        let (f, u) = unit(y.iter().copied(), si);
+        let ydesc = format!("{what} ({u})");
         let pts: Vec<(f64, f64)> = match cycles {
             true => per_cycle(y, peak).into_iter().map(|(a, b)| (a, b * f)).collect(),
             false => inc.iter().zip(y.iter()).map(|(a, b)| (*a, b * f)).collect(),
@@ -577,7 +595,7 @@ fn evolution_jobs(dir: &Path, hist: &Table) -> Result<Vec<Job>> {
                 &Chart {
                     title,
                     x: xdesc,
-                    y: ydesc,
+                    y: &ydesc,
                     lines: true,
                     points: cycles && pts.len() <= 60,
                     ..Default::default()
@@ -588,6 +606,26 @@ fn evolution_jobs(dir: &Path, hist: &Table) -> Result<Vec<Job>> {
         }));
     }
     Ok(jobs)
+}
+
+/// A fretting loop's elastic branch drawn with fewer increments than this is warned about.
+const LOOP_BRANCH: usize = 5;
+
+/// The increments after the loop's first stroke reversal (in position) until the force
+/// has covered 95 % of its change over the stroke that follows: the elastic branch.
+fn elastic_branch(pts: &[(f64, f64)]) -> usize {
+    let dir = |k: usize| (pts[k + 1].0 - pts[k].0).signum();
+    let Some(rev) =
+        (1..pts.len().saturating_sub(1)).find(|&k| dir(k) != dir(k - 1) && dir(k) != 0.0)
+    else {
+        return usize::MAX;
+    };
+    let end =
+        (rev + 1..pts.len()).find(|&k| k + 1 == pts.len() || dir(k) != dir(rev)).unwrap_or(rev);
+    let (f0, f1) = (pts[rev].1, pts[end].1);
+    (rev..=end)
+        .find(|&k| (pts[k].1 - f0).abs() >= 0.95 * (f1 - f0).abs())
+        .map_or(usize::MAX, |k| k - rev)
 }
 
 /// The fretting loop: the force the rig applies to the foundation along t (the negative
@@ -601,7 +639,8 @@ fn loop_job(dir: &Path, hist: &Table) -> Result<Option<Job>> {
     if !(cycles && d_t.iter().any(|d| *d != 0.0)) {
         return Ok(None);
     }
-    let (scale, unit) = if f_t.iter().any(|f| f.abs() >= 1e3) { (1e-3, "kN") } else { (1.0, "N") };
+    let (scale, unit_f) = unit(f_t.iter().copied(), "N");
+    let (scale_d, unit_d) = unit(d_t.iter().copied(), "m");
     let mut picked = vec![1, (last_cycle + 1) / 2, last_cycle];
     picked.dedup();
     let series: Vec<(String, Vec<(f64, f64)>)> = picked
@@ -613,21 +652,22 @@ fn loop_job(dir: &Path, hist: &Table) -> Result<Option<Job>> {
                     cycle[i] as i64 == c || (i + 1 < cycle.len() && cycle[i + 1] as i64 == c)
                 })
                 .collect();
-            (format!("cycle {c}"), rows.iter().map(|&i| (d_t[i] * 1e6, -f_t[i] * scale)).collect())
+            let pts = rows.iter().map(|&i| (d_t[i] * scale_d, -f_t[i] * scale)).collect();
+            (format!("cycle {c}"), pts)
         })
         .collect();
     let path = dir.join(plots::FRETTING_LOOP);
-    let y = format!("tangential force on the foundation ({unit})");
+    let y = format!("force the rig applies along t ({unit_f})");
+    let x = format!("foundation position d_t ({unit_d})");
+    let branch = series.last().map_or(usize::MAX, |(_, pts)| elastic_branch(pts));
+    let title = match branch < LOOP_BRANCH {
+        true => format!("Fretting loop (modelled part): its elastic branch has {branch} increments, too few to draw it (use more per stroke)"),
+        false => "Fretting loop (modelled part)".to_string(),
+    };
     Ok(Some(Box::new(move || {
         chart(
             &path,
-            &Chart {
-                title: "Fretting loop (modelled part)",
-                x: "foundation position d_t (µm)",
-                y: &y,
-                lines: true,
-                ..Default::default()
-            },
+            &Chart { title: &title, x: &x, y: &y, lines: true, ..Default::default() },
             &series,
         )
         .map(|_| path)
@@ -637,6 +677,26 @@ fn loop_job(dir: &Path, hist: &Table) -> Result<Option<Job>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Units from the data: a 0.4 mm patch in µm, 692 MPa in MPa, 15 N in N, 7.9e-15 m³
+    /// in µm³; a loop whose force jumps in two increments of a ten-increment stroke has
+    /// an elastic branch of 2, one that rises over 6 has 6.
+    #[test]
+    fn units_follow_the_data_and_the_loop_branch_is_counted() {
+        assert_eq!(unit([-4e-4, 2e-4].into_iter(), "m"), (1e6, "µm".to_string()));
+        assert_eq!(unit([6.92e8].into_iter(), "Pa"), (1e-6, "MPa".to_string()));
+        assert_eq!(unit([-15.0].into_iter(), "N"), (1.0, "N".to_string()));
+        assert_eq!(unit([7.9e-15].into_iter(), "m³"), (1e18, "µm³".to_string()));
+        assert_eq!(unit([0.0].into_iter(), "m"), (1e9, "nm".to_string()));
+        let stroke = |rise: usize| -> Vec<(f64, f64)> {
+            let out = (0..=10).map(|k| (k as f64, 1.0));
+            let back = (1..=10)
+                .map(move |k| (10.0 - k as f64, 1.0 - 2.0 * (k as f64 / rise as f64).min(1.0)));
+            out.chain(back).collect()
+        };
+        assert_eq!(elastic_branch(&stroke(2)), 2);
+        assert_eq!(elastic_branch(&stroke(6)), 6);
+    }
 
     /// Tick labels tell ticks apart at every scale, and plain decimals stay plain.
     #[test]
