@@ -381,10 +381,12 @@ fn fig3_at_four_times_the_wear_converges_quick() {
 }
 
 /// Fig. 3 at ten times the paper's wear (k = 1e-7 1/Pa) fails in the first loading
-/// (increment 4; with 4 or 8 halvings at increment 6): the increment converges without
-/// wear and not with it. The error says so (`FailureKind::WearCoupling`, the wear per unit slip
-/// k p at the worst node, within 1 % of k times its pressure as the message gives it)
-/// and what to change, and the state is the last converged one, bit for bit.
+/// (increment 6; increment 4 before the wear term's continuation took stages): the
+/// increment converges without wear and not with it, and the stages stop short of the
+/// full wear where the increment's equations fold. The error says so
+/// (`FailureKind::WearCoupling`, the wear per unit slip k p at the worst node, within 1 %
+/// of k times its pressure as the message gives it, the share of the wear reached) and
+/// what to change, and the state is the last converged one, bit for bit.
 #[test]
 fn fig3_at_ten_times_the_wear_fails_naming_the_wear_coupling() {
     use fretting::error::FailureKind;
@@ -403,7 +405,7 @@ fn fig3_at_ten_times_the_wear_fails_naming_the_wear_coupling() {
         }
     };
     let f = e.failure().expect("a Newton failure");
-    assert_eq!((f.kind, f.increment), (FailureKind::WearCoupling, Some(4)), "{e}");
+    assert_eq!((f.kind, f.increment), (FailureKind::WearCoupling, Some(6)), "{e}");
     let message = e.to_string();
     assert!(message.contains("--jump") && message.contains("max-cuts"), "{message}");
     let number = |after: &str| -> f64 {
@@ -412,6 +414,8 @@ fn fig3_at_ten_times_the_wear_fails_naming_the_wear_coupling() {
     };
     let (per_slip, pressure) = (number("would wear "), number("(pressure "));
     assert!((per_slip / (1e-7 * pressure) - 1.0).abs() < 0.01, "{message}");
+    let reached = number("the wear term stops at ");
+    assert!(reached > 0.0 && reached < 100.0, "{message}");
 }
 
 /// Cycle jumping (`fretting::jump`, `RunOptions::jump`) on Fig. 3 shortened to 100

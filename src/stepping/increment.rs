@@ -210,14 +210,16 @@ impl Solver {
             (Ok(done), _) => return Ok(done),
             (Err(f), None) => f,
             (Err(f), Some(start_x)) => {
-                let unworn: Vec<NodeLaw> =
-                    laws.iter().map(|l| NodeLaw { kappa: 0.0, wear_per_slip: 0.0, ..*l }).collect();
                 x.copy_from_slice(&start_x);
-                match self.newton(c, &unworn, inc, x, None) {
+                match self.newton(c, &worn_by(laws, 0.0), inc, x, None) {
                     Ok(_) => {
                         let unworn_x = x.to_vec();
-                        return self.newton(c, laws, inc, x, None).map_err(|f| {
-                            not_converged(heavy_wear(f, laws, &unworn_x, &self.weights))
+                        if let Ok(done) = self.newton(c, laws, inc, x, None) {
+                            return Ok(done);
+                        }
+                        x.copy_from_slice(&unworn_x);
+                        return self.continue_wear(c, laws, inc, x).map_err(|(f, reached)| {
+                            not_converged(heavy_wear(f, laws, &unworn_x, &self.weights, reached))
                         });
                     }
                     Err(_) => f,
@@ -225,6 +227,41 @@ impl Solver {
             }
         };
         Err(not_converged(f))
+    }
+
+    /// The continuation on the wear term from the unworn solution `x` (where the full
+    /// wear from it fails): the wear scaled by stages that double from `1 / 16` while
+    /// Newton converges and halve where it fails, each from the last converged stage,
+    /// until the full wear converges (at most `WEAR_STAGES` stages, none smaller than
+    /// `1e-4`). A failure says the share of the wear the stages reached.
+    fn continue_wear(
+        &self,
+        c: Compliance,
+        laws: &[NodeLaw],
+        inc: &Increment,
+        x: &mut [f64],
+    ) -> std::result::Result<newton::Converged, (Box<Failure>, f64)> {
+        let (mut done, mut stage) = (0.0f64, 1.0 / 16.0);
+        let mut failed = None;
+        for _ in 0..WEAR_STAGES {
+            let s = (done + stage).min(1.0);
+            let last = x.to_vec();
+            match self.newton(c, &worn_by(laws, s), inc, x, None) {
+                Ok(converged) if s == 1.0 => return Ok(converged),
+                Ok(_) => (done, stage) = (s, 2.0 * stage),
+                Err(f) => {
+                    x.copy_from_slice(&last);
+                    (stage, failed) = (0.5 * stage, Some(f));
+                    if stage < 1e-4 {
+                        break;
+                    }
+                }
+            }
+        }
+        match failed {
+            Some(f) => Err((f, done)),
+            None => self.newton(c, laws, inc, x, None).map_err(|f| (f, done)),
+        }
     }
 
     /// `Entry::Interpolated`'s second solve, from the first's solution `x`, with each
@@ -417,7 +454,23 @@ pub(super) struct Solved<'a> {
 /// solution `x`. That ratio does not shrink with the increment, and halving it helps
 /// little (Fig. 3 at k = 1e-7 1/Pa fails at increment 4 without halvings, at increment 6
 /// with 4 or 8).
-fn heavy_wear(f: Box<Failure>, laws: &[NodeLaw], x: &[f64], weights: &[f64]) -> Box<Failure> {
+/// The stages the wear term's continuation may take (`Solver::continue_wear`).
+const WEAR_STAGES: usize = 40;
+
+/// `laws` with their wear (implicit and start parts) scaled by `s`.
+fn worn_by(laws: &[NodeLaw], s: f64) -> Vec<NodeLaw> {
+    laws.iter()
+        .map(|l| NodeLaw { kappa: s * l.kappa, wear_per_slip: s * l.wear_per_slip, ..*l })
+        .collect()
+}
+
+fn heavy_wear(
+    f: Box<Failure>,
+    laws: &[NodeLaw],
+    x: &[f64],
+    weights: &[f64],
+    reached: f64,
+) -> Box<Failure> {
     let per_slip = |i: usize| laws[i].kappa * x[3 * i].max(0.0) + laws[i].wear_per_slip;
     let Some(i) = (0..laws.len()).max_by(|&a, &b| per_slip(a).total_cmp(&per_slip(b))) else {
         return f;
@@ -425,11 +478,13 @@ fn heavy_wear(f: Box<Failure>, laws: &[NodeLaw], x: &[f64], weights: &[f64]) -> 
     let detail = format!(
         "without wear the increment converges; with it each metre of slip would wear {:.3} m \
          off node {i} (pressure {:.3e} Pa), and the wear gap follows the slip too steeply for \
-         Newton; this ratio does not fall with the increment, so more increments or max-cuts \
-         help little: lower the wear coefficient and reach the wear with more cycles or with \
-         cycle jumps (--jump)",
+         Newton: the continuation on the wear term stops at {:.0} % of it, where the \
+         increment's equations fold (no solution near the one it follows). The ratio does \
+         not fall with the increment, so more increments or max-cuts help little: lower the \
+         wear coefficient and reach the wear with more cycles or with cycle jumps (--jump)",
         per_slip(i),
         x[3 * i] / weights[i],
+        100.0 * reached,
     );
     Box::new(Failure { kind: FailureKind::WearCoupling, detail, ..*f })
 }
