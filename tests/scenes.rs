@@ -565,7 +565,11 @@ fn jumped_run(text: &str, tag: &str, jump: Option<f64>) -> (f64, f64, usize) {
 /// the re-equilibration of a jumped state; before, +27 % at every tolerance).
 #[test]
 fn cycle_jumps_on_a_running_in_surface_stay_within_their_tolerance() {
+    // The increment's own statuses: the probe of the instant after changes no force,
+    // slip or wear, and would take more than half of this test's time.
     let (_, text) = scene("halfspace_fretting_wear.toml");
+    let text = text.replacen("[solver]\n", "[solver]\nstatuses = \"increment\"\n", 1);
+    assert!(text.contains("statuses = \"increment\""));
     let run = |jump: Option<f64>| jumped_run(&text, "hs", jump);
     let (v, w, n) = run(None);
     assert_eq!(n, 200);
