@@ -29,7 +29,9 @@ fn targets(text: &str) -> Vec<(String, bool)> {
     }
     for (k, part) in text.split('`').enumerate() {
         let path_like = part.chars().all(|c| c.is_ascii_alphanumeric() || "/._-".contains(c));
-        if k % 2 == 1 && path_like && ROOTS.iter().any(|r| part.starts_with(r)) {
+        // A hidden folder below a root (fmu/.venv) is made by a script, not shipped.
+        let made = part.split('/').skip(1).any(|c| c.starts_with('.'));
+        if k % 2 == 1 && path_like && !made && ROOTS.iter().any(|r| part.starts_with(r)) {
             out.push((part.trim_end_matches('.').to_string(), false));
         }
     }
