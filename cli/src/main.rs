@@ -260,6 +260,23 @@ fn check(args: &[String]) -> Result<(), String> {
         ),
     }
     say!("contact surface: {} nodes, area {:.6e} m^2", m.surface.len(), m.surface.area());
+    let spacing = |a: usize| {
+        let mut v: Vec<f64> = m.surface.st.iter().map(|p| p[a]).collect();
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        let gaps = v.windows(2).map(|w| w[1] - w[0]);
+        let (lo, hi) = gaps.fold((f64::INFINITY, 0.0f64), |(lo, hi), g| (lo.min(g), hi.max(g)));
+        (
+            v.len(),
+            if hi - lo <= 1e-9 * hi {
+                format!("{lo:.3e} m")
+            } else {
+                format!("{lo:.3e} to {hi:.3e} m")
+            },
+        )
+    };
+    let ((ns, hs), (nt, ht)) = (spacing(0), spacing(1));
+    say!("contact grid: {ns} x {nt} nodes, spacing {hs} along s and {ht} along t");
     say!("load patterns: {:?}", m.patterns.iter().map(|p| &p.name).collect::<Vec<_>>());
     say!("program: {} increments, {} cycles", scene.program.len(), scene.program.cycles());
     say!(

@@ -110,6 +110,17 @@ fn in_plane(tab: &Table) -> Result<([Vec<f64>; 2], [&'static str; 2])> {
     }
 }
 
+/// A log axis's label at `v` = log10 of the value: `1e6` at a power of ten, else two
+/// significant digits (`2.5e6`), so that ticks inside a decade differ.
+fn power_label(v: f64) -> String {
+    if (v - v.round()).abs() < 1e-9 {
+        return format!("1e{:.0}", v.round());
+    }
+    let x = 10f64.powf(v);
+    let e = x.log10().floor();
+    format!("{:.1}e{:.0}", x / 10f64.powf(e), e)
+}
+
 /// The scale and unit that put the largest magnitude of `values` (SI, in `si`: "m",
 /// "Pa", "N" or "m³") between 1 and 1000: µm for a 0.4 mm patch, MPa for a pressure.
 fn unit(values: impl Iterator<Item = f64>, si: &str) -> (f64, String) {
@@ -265,7 +276,7 @@ pub fn chart(path: &Path, c: &Chart, series: &[(String, Vec<(f64, f64)>)]) -> Re
             .y_label_area_size(80)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(err(path))?;
-        let power = |v: &f64| format!("1e{:.0}", v);
+        let power = |v: &f64| power_label(*v);
         let (x_step, y_step) = (tick_step(x0, x1), tick_step(y0, y1));
         let (x_plain, y_plain) =
             (move |v: &f64| tick_label(*v, x_step), move |v: &f64| tick_label(*v, y_step));
@@ -282,8 +293,9 @@ pub fn chart(path: &Path, c: &Chart, series: &[(String, Vec<(f64, f64)>)]) -> Re
             .x_label_formatter(xf)
             .y_label_formatter(yf);
         if c.log {
-            mesh.x_labels(((x1 - x0).ceil() as usize + 1).max(2))
-                .y_labels(((y1 - y0).ceil() as usize + 1).max(2));
+            // At least five labels on an axis, also one that spans less than a decade.
+            let labels = |span: f64| ((span.ceil() as usize) + 1).max(6);
+            mesh.x_labels(labels(x1 - x0)).y_labels(labels(y1 - y0));
         }
         mesh.draw().map_err(err(path))?;
         for (k, (name, pts)) in series.iter().enumerate() {
@@ -696,6 +708,15 @@ mod tests {
         };
         assert_eq!(elastic_branch(&stroke(2)), 2);
         assert_eq!(elastic_branch(&stroke(6)), 6);
+    }
+
+    /// Log labels: powers of ten plain, ticks inside a decade with two digits.
+    #[test]
+    fn log_labels_inside_a_decade_differ() {
+        assert_eq!(power_label(6.0), "1e6");
+        assert_eq!(power_label(2e6f64.log10()), "2.0e6");
+        assert_eq!(power_label(5e-9f64.log10()), "5.0e-9");
+        assert_ne!(power_label(6.1), power_label(6.2));
     }
 
     /// Tick labels tell ticks apart at every scale, and plain decimals stay plain.
