@@ -869,13 +869,13 @@ impl Run {
         }
         let x = self.scene.model.surface.xyz[t.peak_pressure.2];
         let mut out = format!(
-            "largest over the run: normal force {:.6e} N (increment {}), pressure {:.6e} Pa (increment {}, contact node {} at x = {:.4e}, y = {:.4e}, z = {:.4e} m)\n",
+            "largest over the run (the modelled part's): normal force {:.6e} N (increment {}), pressure {:.6e} Pa (increment {}, contact node {} at x = {:.4e}, y = {:.4e}, z = {:.4e} m)\n",
             t.peak_force.0, t.peak_force.1, t.peak_pressure.0, t.peak_pressure.1, t.peak_pressure.2, x[0], x[1], x[2]
         );
         let (c, k, v) = t.cycle_peak;
         if c > 0 {
             out += &format!(
-                "at the full load of cycle {c} (increment {k}, its largest normal force): normal force {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n",
+                "at the largest normal force of cycle {c} (increment {k}; the modelled part's): normal force {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n",
                 v[0], v[1], v[2], v[3]
             );
         }
