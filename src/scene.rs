@@ -1139,6 +1139,11 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         assert!(e.contains("Poisson"), "{e}");
         let e = error_of(&MINIMAL.replace("[contact]", "[contact]\nwear = -1.0"));
         assert!(e.contains("wear"), "{e}");
+        // max-cuts is bounded (each halving recurses; 6000 overflowed a master's stack).
+        let cuts = |n: usize| format!("{MINIMAL}[solver]\nmax-cuts = {n}\n");
+        assert_eq!(Scene::parse(&cuts(20)).unwrap().options.max_cuts, 20);
+        let e = error_of(&cuts(6000));
+        assert!(e.contains("solver") && e.contains("max-cuts") && e.contains("6000"), "{e}");
     }
 
     /// What would fail only at run time (or run wrongly) is refused when the scene is read.

@@ -267,7 +267,8 @@ fn contact_at_the_patch_edge_is_told_or_refused() {
         "{stdout}"
     );
     assert!(
-        stdout.contains("largest over the run (the modelled part's): normal force") && stdout.contains("(increment 2)"),
+        stdout.contains("largest over the run (the modelled part's): normal force")
+            && stdout.contains("(increment 2)"),
         "{stdout}"
     );
     let rows: Vec<Vec<String>> = std::fs::read_to_string(out.join("history.csv"))

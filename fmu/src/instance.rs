@@ -7,7 +7,7 @@ use fretting::checkpoint::{Hasher, Kind as Image, Reader, Writer};
 use fretting::newton::Tolerance;
 use fretting::scene::Scene;
 use fretting::state::{Drive, State, StepReport};
-use fretting::stepping::{Load, Solver, SolverOptions, Tribology};
+use fretting::stepping::{Load, Solver, SolverOptions, Tribology, MAX_CUTS};
 use std::path::{Path, PathBuf};
 
 /// The FMI states this implementation distinguishes.
@@ -482,11 +482,11 @@ impl Instance {
                 Ok(())
             }
             Role::IncrementsPerStep => error(format!("increments_per_step = {value} must be >= 1")),
-            Role::MaxCuts if value >= 0 => {
+            Role::MaxCuts if (0..=MAX_CUTS as i32).contains(&value) => {
                 self.params.max_cuts = value;
                 self.apply_params()
             }
-            Role::MaxCuts => error(format!("max_cuts = {value} must be >= 0")),
+            Role::MaxCuts => error(format!("max_cuts = {value} must lie in 0..={MAX_CUTS}")),
             Role::Control(_) if !matches!(self.mode, Mode::Instantiated | Mode::Initialization) => {
                 error(format!("{} is fixed: set it before the first step", v.name))
             }
@@ -824,7 +824,7 @@ impl Snapshot {
         let (mu, wear) = (r.f64("mu")?, r.f64("wear coefficient")?);
         let increments = r.count("increments per step", i32::MAX as usize)? as i32;
         let tolerance = r.f64("tolerance")?;
-        let max_cuts = r.count("max cuts", i32::MAX as usize)? as i32;
+        let max_cuts = r.count("max cuts", MAX_CUTS)? as i32;
         let scene = String::from_utf8(r.bytes("scene", 1 << 16)?.to_vec())
             .map_err(|_| fretting::Error::invalid("scene", "the scene name is not UTF-8"))?;
         let mut control = [false; 3];

@@ -15,7 +15,7 @@ mod update;
 pub use adaptive::Plan;
 pub use kkt::Kkt;
 pub use options::{
-    EdgePolicy, Entry, Penalty, SolverOptions, Statuses, Stepping, Tribology, WearRule,
+    EdgePolicy, Entry, Penalty, SolverOptions, Statuses, Stepping, Tribology, WearRule, MAX_CUTS,
 };
 
 use crate::bulk::Scratch;
