@@ -172,6 +172,9 @@ pub fn survey(dir: &Path) -> Result<(Vec<PathBuf>, Vec<String>)> {
     for entry in entries {
         let entry = entry.map_err(|e| Error::io(dir, e))?;
         let name = entry.file_name().to_string_lossy().into_owned();
+        if name == LOCK {
+            continue;
+        }
         if is_run_file(&name) && entry.file_type().is_ok_and(|t| t.is_file()) {
             ours.push(entry.path());
         } else {
@@ -326,6 +329,34 @@ pub struct Output {
     history: fs::File,
     /// Whether the snapshots include the body (`body.pvd`).
     bodies: bool,
+    /// The folder's lock (`lock`), held while the run writes it.
+    _lock: fs::File,
+}
+
+/// The run folder's lock file: an OS file lock on it is held by the run that writes the
+/// folder and released when that run ends or dies.
+pub const LOCK: &str = "run.lock";
+
+/// Locks the run folder `dir` (created if need be) for one run: a second run into it,
+/// another process or this one, is refused by name while the first holds it.
+pub fn lock(dir: &Path) -> Result<fs::File> {
+    fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let path = dir.join(LOCK);
+    let file = fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| Error::io(&path, e))?;
+    use std::os::unix::io::AsRawFd as _;
+    // SAFETY: flock on the descriptor of a file this function owns; no memory is shared.
+    if unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) } == 0 {
+        return Ok(file);
+    }
+    match std::io::Error::last_os_error() {
+        e if e.raw_os_error() == Some(libc::EWOULDBLOCK) => invalid!("--out", "--out {}: another run is writing into this folder (it holds {LOCK}); wait for it to end, or choose another folder", dir.display()),
+        e => Err(Error::io(&path, e)),
+    }
 }
 
 impl Output {
@@ -336,6 +367,7 @@ impl Output {
         patterns: &[String],
         fraction: f64,
         resume_at: Option<usize>,
+        lock: fs::File,
     ) -> Result<Output> {
         fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
         let hpath = dir.join("history.csv");
@@ -388,7 +420,7 @@ impl Output {
         let history =
             fs::OpenOptions::new().append(true).open(&hpath).map_err(|e| Error::io(&hpath, e))?;
         let bodies = resume_at.is_some() && dir.join("body.pvd").exists();
-        Ok(Output { dir: dir.to_path_buf(), snapshots, fraction, history, bodies })
+        Ok(Output { dir: dir.to_path_buf(), snapshots, fraction, history, bodies, _lock: lock })
     }
 
     /// Appends the history row of the increment `step` that led to `state` on
@@ -714,17 +746,17 @@ mod tests {
         let dir =
             std::env::temp_dir().join(format!("fretting-output-resume-{}", std::process::id()));
         fs::remove_dir_all(&dir).ok();
-        drop(Output::open(&dir, &[], 1.0, None).unwrap());
+        drop(Output::open(&dir, &[], 1.0, None, lock(&dir).unwrap()).unwrap());
         let header = fs::read_to_string(dir.join("history.csv")).unwrap();
         fs::write(dir.join("history.csv"), format!("{header}1,row\n2,row\n3,row\n")).unwrap();
-        drop(Output::open(&dir, &[], 1.0, Some(2)).unwrap());
+        drop(Output::open(&dir, &[], 1.0, Some(2), lock(&dir).unwrap()).unwrap());
         assert_eq!(
             fs::read_to_string(dir.join("history.csv")).unwrap(),
             format!("{header}1,row\n2,row\n")
         );
         let older = header.replace(&format!(",{}", column::WORN_VOLUME_INCREMENT), "") + "1,row\n";
         fs::write(dir.join("history.csv"), &older).unwrap();
-        let err = Output::open(&dir, &[], 1.0, Some(1))
+        let err = Output::open(&dir, &[], 1.0, Some(1), lock(&dir).unwrap())
             .err()
             .expect("another version's history resumed")
             .to_string();

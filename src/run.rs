@@ -529,6 +529,8 @@ impl Run {
     /// The run folder's outputs: resumed from `dir/checkpoint.bin`, or `dir` claimed for a
     /// new run.
     fn open(&mut self, dir: &Path, opts: &RunOptions) -> Result<Output> {
+        // Locked first: nothing of the folder is read or removed while another run writes it.
+        let lock = crate::output::lock(dir)?;
         if opts.resume {
             let path = dir.join("checkpoint.bin");
             let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
@@ -542,6 +544,7 @@ impl Run {
             &names,
             self.scene.model.modelled_fraction(),
             opts.resume.then_some(self.next),
+            lock,
         )
     }
 

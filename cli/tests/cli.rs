@@ -863,3 +863,42 @@ fn check_and_run_warn_about_an_implausible_scene() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// Two runs started together into one folder never both write it (the folder's lock,
+/// `output::lock`, and the refusal of a finished run): in each of 8 tries exactly one
+/// exits 0, the other names the reason, and the history holds each increment once.
+#[test]
+fn two_runs_into_one_folder_never_mix() {
+    for attempt in 0..8 {
+        let dir = fresh(&format!("cli_race_{attempt}"));
+        let d = dir.to_str().unwrap();
+        let start = || {
+            Command::new(env!("CARGO_BIN_EXE_fretting"))
+                .args(["run", &scene(), "--out", d, "--quick", "--quiet"])
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        };
+        let (a, b) = (start(), start());
+        let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+        let ok = [&a, &b].iter().filter(|o| o.status.success()).count();
+        let refused = [&a, &b]
+            .iter()
+            .find(|o| !o.status.success())
+            .map(|o| String::from_utf8_lossy(&o.stderr).into_owned());
+        assert_eq!(ok, 1, "try {attempt}: {ok} runs exited 0 ({refused:?})");
+        let why = refused.unwrap();
+        assert!(
+            why.contains("another run is writing into this folder")
+                || why.contains("the finished run of this scene"),
+            "{why}"
+        );
+        let rows = history(&dir);
+        let mut increments: Vec<&str> =
+            rows.iter().skip(1).map(|l| l.split(',').next().unwrap()).collect();
+        let n = increments.len();
+        increments.dedup();
+        assert_eq!(increments.len(), n, "try {attempt}: an increment written twice");
+    }
+}
