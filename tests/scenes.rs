@@ -519,10 +519,10 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
 
 /// The README's main job, `fig3_wear_cycles.toml` as it is (50 increments per cycle,
 /// the scene defaults: interpolated entry and trapezoidal rule, and its own cycle jumps
-/// of tolerance 1e-2), ends within 2 % of the worn volume that the paper's mesh
+/// of tolerance 2e-2), ends within 2 % of the worn volume that the paper's mesh
 /// converges to in time, 9.81e-8 m^3 (fixed steps of 160 and 320 increments per cycle
 /// give 9.77-9.82e-8, the spread of entry rule and wear rule: docs/paper-scenes.md),
-/// computing under a third of its cycles (measured: -0.05 %, 94 of 500 cycles); the
+/// computing under a third of its cycles (measured: -0.25 %, 72 of 500 cycles); the
 /// paper's own stepping (`fig3_paper.toml`) is +33 %.
 #[test]
 fn the_main_job_is_converged_in_time() {
