@@ -103,7 +103,7 @@ const TEMPLATES: [(&str, &str, &str); 5] = [
         "running-in of a rough sphere by fretting wear",
     ),
     (
-        "punch-wear",
+        "punch",
         include_str!("../../examples/scenes/fig3_wear_cycles.toml"),
         "the paper's Fig. 3: a punch on an FE block, 500 wear cycles",
     ),
@@ -216,7 +216,7 @@ fn estimate(scene: Scene, text: &str) -> Result<(), String> {
     while !run.is_done() && (run.next < 3 || t0.elapsed().as_secs_f64() < PROBE_SECONDS) {
         if let Err(e) = run.step() {
             say!(
-                "time: the probe's increment {} fails ({e}); the run would stop there",
+                "run time: the probe's increment {} fails ({e}); the run would stop there",
                 run.next + 1
             );
             return Ok(());

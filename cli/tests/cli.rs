@@ -902,3 +902,26 @@ fn two_runs_into_one_folder_never_mix() {
         assert_eq!(increments.len(), n, "try {attempt}: an increment written twice");
     }
 }
+
+/// Every template that `fretting help init` names is one `fretting init` writes, and the
+/// scene it writes parses (a name in the help that the command did not know went
+/// unnoticed once: "punch" against "punch-wear").
+#[test]
+fn every_template_the_help_names_is_written_and_parses() {
+    let help = String::from_utf8_lossy(&fretting(&["help", "init"]).stdout).into_owned();
+    let names: Vec<&str> = help
+        .split_once("templates:")
+        .expect("the help lists the templates")
+        .1
+        .split(',')
+        .map(str::trim)
+        .collect();
+    assert!(names.len() >= 3 && names.contains(&"punch"), "{names:?}");
+    let dir = fresh("cli_templates");
+    for name in names {
+        let o = fretting(&["init", name, dir.to_str().unwrap()]);
+        assert!(o.status.success(), "{name}: {}", String::from_utf8_lossy(&o.stderr));
+        let file = dir.join(format!("{name}.toml"));
+        fretting::scene::Scene::from_file(&file).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+}
