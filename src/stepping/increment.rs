@@ -449,21 +449,22 @@ pub(super) struct Solved<'a> {
     pub g: &'a Mat<f64>,
 }
 
-/// A wearing increment that converged without wear and failed with it
-/// (`FailureKind::WearCoupling`), with the largest wear per unit slip at the unworn
-/// solution `x`. That ratio does not shrink with the increment, and halving it helps
-/// little (Fig. 3 at k = 1e-7 1/Pa fails at increment 4 without halvings, at increment 6
-/// with 4 or 8).
 /// The stages the wear term's continuation may take (`Solver::continue_wear`).
 const WEAR_STAGES: usize = 40;
 
-/// `laws` with their wear (implicit and start parts) scaled by `s`.
-fn worn_by(laws: &[NodeLaw], s: f64) -> Vec<NodeLaw> {
+/// `laws` with their wear (implicit and start parts) scaled by `s`; `0` is the increment
+/// without wear (the continuation's start, the probe of `stepping::probe`).
+pub(super) fn worn_by(laws: &[NodeLaw], s: f64) -> Vec<NodeLaw> {
     laws.iter()
         .map(|l| NodeLaw { kappa: s * l.kappa, wear_per_slip: s * l.wear_per_slip, ..*l })
         .collect()
 }
 
+/// A wearing increment that converged without wear and failed with it
+/// (`FailureKind::WearCoupling`), with the largest wear per unit slip at the unworn
+/// solution `x` and the share `reached` of the wear the continuation's stages reached.
+/// That ratio does not shrink with the increment, and halving it helps little (Fig. 3 at
+/// k = 1e-7 1/Pa fails at increment 6 of the paper's stepping, at 15 of the main job's).
 fn heavy_wear(
     f: Box<Failure>,
     laws: &[NodeLaw],

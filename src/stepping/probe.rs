@@ -8,7 +8,7 @@
 //! increment's.
 use super::{Solver, Statuses};
 use crate::bulk::LoadResponse;
-use crate::laws::{NodeLaw, Status};
+use crate::laws::Status;
 use crate::newton::Frozen;
 use crate::state::{Drive, State};
 
@@ -40,8 +40,7 @@ impl Solver {
         let data = self.increment_data(end, &target, target_drive);
         let inc = data.increment(&target);
         let mut x = self.start_forces(end, None, &data.forced);
-        let unworn: Vec<NodeLaw> =
-            self.laws.iter().map(|l| NodeLaw { kappa: 0.0, wear_per_slip: 0.0, ..*l }).collect();
+        let unworn = super::increment::worn_by(&self.laws, 0.0);
         let Ok(probe) = self.newton(self.compliance(&data), &unworn, &inc, &mut x, frozen) else {
             return;
         };
