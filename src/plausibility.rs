@@ -68,18 +68,9 @@ fn moduli(scene: &Scene) -> Vec<String> {
 /// The smallest extent of the contact surface across the global axes it spans, the
 /// mirror images of a symmetric model included (m).
 fn patch_size(scene: &Scene) -> f64 {
-    let xyz = &scene.model.surface.xyz;
     let mirror = scene.model.symmetry_axes();
     (0..3)
-        .map(|a| {
-            let (lo, hi) = xyz.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
-                (lo.min(x[a]), hi.max(x[a]))
-            });
-            match mirror.iter().find(|(axis, _)| *axis == a) {
-                Some((_, x0)) => 2.0 * (hi - x0).abs().max((lo - x0).abs()),
-                None => hi - lo,
-            }
-        })
+        .map(|a| crate::regime::extent(scene.model.surface.xyz.iter(), a, &mirror))
         .filter(|e| *e > 0.0)
         .fold(f64::INFINITY, f64::min)
 }
@@ -87,15 +78,7 @@ fn patch_size(scene: &Scene) -> f64 {
 /// For a sphere or paraboloid: Hertz's contact at the largest load (the approach `d` or
 /// the modelled part's normal force `force`) against the node spacing and the patch.
 fn hertz(scene: &Scene, d: f64, force: f64, patch: f64) -> Vec<String> {
-    let p = &scene.file.contact.profile;
-    let r = match (p.kind.as_str(), p.radius, p.c) {
-        ("sphere", Some(r), _) => r,
-        ("paraboloid", _, Some(c)) if c > 0.0 => 0.5 / c,
-        _ => return vec![],
-    };
-    let b = &scene.file.body;
-    let counter = scene.model.counter.map(|m| (m.young, m.poisson));
-    let e_star = crate::regime::contact_modulus(b.young, b.poisson, counter);
+    let Some((r, e_star)) = crate::regime::sphere(scene) else { return vec![] };
     let a = if force > 0.0 {
         crate::analytic::Hertz::loaded(e_star, r, force / scene.model.modelled_fraction()).radius
     } else if d > 0.0 {

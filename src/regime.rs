@@ -149,16 +149,37 @@ pub fn scar(xyz: &[[f64; 3]], wear: &[f64], mirror: &[(usize, f64)]) -> Option<[
     }
     let worn: Vec<&[f64; 3]> =
         xyz.iter().zip(wear).filter(|(_, w)| **w > SCAR_SHARE * depth).map(|(x, _)| x).collect();
-    let extent = |a: usize| {
-        let (lo, hi) = worn
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x[a]), hi.max(x[a])));
-        match mirror.iter().find(|(axis, _)| *axis == a) {
-            Some((_, x0)) => 2.0 * (hi - x0).abs().max((lo - x0).abs()),
-            None => hi - lo,
-        }
+    let along = |a: usize| extent(worn.iter().copied(), a, mirror);
+    Some([along(0), along(1), depth])
+}
+
+/// The extent (m) of `points` along the global axis `a`, mirrored about that axis's
+/// symmetry plane among `mirror` (axis, position) when it has one: the full body's.
+pub fn extent<'a>(
+    points: impl Iterator<Item = &'a [f64; 3]>,
+    a: usize,
+    mirror: &[(usize, f64)],
+) -> f64 {
+    let (lo, hi) =
+        points.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x[a]), hi.max(x[a])));
+    match mirror.iter().find(|(axis, _)| *axis == a) {
+        Some((_, x0)) => 2.0 * (hi - x0).abs().max((lo - x0).abs()),
+        None => hi - lo,
+    }
+}
+
+/// A sphere's (or paraboloid's) radius R and the contact modulus E* of the scene's
+/// bodies: what Hertz's contact needs; None for other profiles.
+pub fn sphere(scene: &crate::scene::Scene) -> Option<(f64, f64)> {
+    let p = &scene.file.contact.profile;
+    let radius = match (p.kind.as_str(), p.radius, p.c) {
+        ("sphere", Some(r), _) => r,
+        ("paraboloid", _, Some(c)) if c > 0.0 => 0.5 / c,
+        _ => return None,
     };
-    Some([extent(0), extent(1), depth])
+    let b = &scene.file.body;
+    let counter = scene.model.counter.map(|m| (m.young, m.poisson));
+    Some((radius, contact_modulus(b.young, b.poisson, counter)))
 }
 
 /// A node belongs to the scar when its wear gap exceeds this share of the largest.

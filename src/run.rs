@@ -928,15 +928,10 @@ impl Run {
     /// Hertz's unworn contact for a sphere or paraboloid profile at the run's largest
     /// normal force, beside the largest pressure computed (empty for other profiles).
     fn hertz(&self) -> String {
-        let p = &self.scene.file.contact.profile;
-        let radius = match (p.kind.as_str(), p.radius, p.c) {
-            ("sphere", Some(r), _) => r,
-            ("paraboloid", _, Some(c)) if c > 0.0 => 0.5 / c,
-            _ => return String::new(),
+        let Some((radius, e_star)) = crate::regime::sphere(&self.scene) else {
+            return String::new();
         };
-        let (b, t) = (&self.scene.file.body, &self.totals);
-        let counter = self.scene.model.counter.map(|m| (m.young, m.poisson));
-        let e_star = crate::regime::contact_modulus(b.young, b.poisson, counter);
+        let t = &self.totals;
         let force = t.peak_force.0 / self.scene.model.modelled_fraction();
         if !(force > 0.0) {
             return String::new();
