@@ -8,11 +8,26 @@ fn fretting(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_fretting")).args(args).output().unwrap()
 }
 
+/// The example scene `examples/scenes/NAME.toml`.
+fn example(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../examples/scenes/{name}.toml"))
+}
+
 fn scene() -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../examples/scenes/fig45_block.toml")
-        .display()
-        .to_string()
+    example("fig45_block").display().to_string()
+}
+
+/// `fretting run SCENE --out OUT --quick --quiet`, which must succeed.
+fn run_quick(scene: &Path, out: &Path) {
+    let o = fretting(&[
+        "run",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quick",
+        "--quiet",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 fn fresh(name: &str) -> PathBuf {
@@ -306,11 +321,9 @@ fn contact_at_the_patch_edge_is_told_or_refused() {
 fn wear_in_contact_entry_increments_is_told() {
     let dir = fresh("cli_entry");
     std::fs::create_dir_all(&dir).unwrap();
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenes/fig3_paper.toml"),
-    )
-    .unwrap()
-    .replace("repeat = 500", "repeat = 5");
+    let text = std::fs::read_to_string(example("fig3_paper"))
+        .unwrap()
+        .replace("repeat = 500", "repeat = 5");
     let summary = |name: &str, text: String| {
         let (file, out) = (dir.join(format!("{name}.toml")), dir.join(name));
         std::fs::write(&file, text).unwrap();
@@ -383,7 +396,7 @@ fn check_states_memory_and_refuses_what_cannot_fit() {
     );
     let dir = fresh("cli_memory");
     std::fs::create_dir_all(&dir).unwrap();
-    let punch = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenes/fig2_punch1.toml");
+    let punch = example("fig2_punch1");
     let text = std::fs::read_to_string(punch)
         .unwrap()
         .replace(
@@ -478,10 +491,7 @@ fn output_folders_never_mix_two_runs() {
 #[test]
 fn signals_checkpoint_and_resume_exactly() {
     use std::io::BufRead;
-    let fig3 = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../examples/scenes/fig3_paper.toml")
-        .display()
-        .to_string();
+    let fig3 = example("fig3_paper").display().to_string();
     let whole = fresh("cli_signal_whole");
     let o = fretting(&["run", &fig3, "--out", whole.to_str().unwrap(), "--quiet"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -565,15 +575,7 @@ fn compare_puts_refined_runs_side_by_side() {
             let s = d.join("scene.toml");
             std::fs::write(&s, text).unwrap();
             let out = d.join("run");
-            let o = fretting(&[
-                "run",
-                s.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-                "--quick",
-                "--quiet",
-            ]);
-            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            run_quick(&s, &out);
             out
         })
         .collect();
@@ -696,7 +698,7 @@ fn compare_puts_refined_runs_side_by_side() {
 /// the same surface history.
 #[test]
 fn a_scene_that_asks_for_the_body_gets_its_displacement_field() {
-    let punch = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenes/fig2_punch1.toml");
+    let punch = example("fig2_punch1");
     let coarse = std::fs::read_to_string(punch)
         .unwrap()
         .replace(
@@ -759,16 +761,7 @@ fn numbers_after(summary: &str, start: &str) -> Vec<f64> {
 #[test]
 fn the_fretting_block_agrees_with_the_run_files() {
     let dir = fresh("cli_fretting_block");
-    let ball = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenes/ball_on_flat.toml");
-    let o = fretting(&[
-        "run",
-        ball.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--quick",
-        "--quiet",
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    run_quick(&example("ball_on_flat"), &dir);
     let summary = std::fs::read_to_string(dir.join("summary.txt")).unwrap();
     let rows = csv_columns(
         &dir.join("history.csv"),
@@ -831,10 +824,7 @@ fn the_fretting_block_agrees_with_the_run_files() {
 fn check_and_run_warn_about_an_implausible_scene() {
     let dir = fresh("cli_plausible");
     std::fs::create_dir_all(&dir).unwrap();
-    let ball = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenes/ball_on_flat.toml"),
-    )
-    .unwrap();
+    let ball = std::fs::read_to_string(example("ball_on_flat")).unwrap();
     let file = dir.join("gpa.toml");
     std::fs::write(
         &file,
