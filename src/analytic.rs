@@ -1,5 +1,5 @@
 //! Closed-form solutions that the tests and examples check the solver against
-//! (Johnson, *Contact Mechanics*, 1985: Hertz Sect. 4.2, Cattaneo–Mindlin Sect. 7.1,
+//! (Johnson, *Contact Mechanics*, 1985: Hertz Sect. 4.2 (sphere and cylinder), Cattaneo–Mindlin Sect. 7.1,
 //! Mindlin–Deresiewicz Sect. 7.3). `e_star` is the plane-strain modulus
 //! `E / (1 - nu^2)` of the elastic body against a rigid one; `g` its shear modulus.
 use std::f64::consts::PI;
@@ -30,6 +30,33 @@ impl Hertz {
     pub fn loaded(e_star: f64, r: f64, p: f64) -> Hertz {
         let a = (3.0 * p * r / (4.0 * e_star)).cbrt();
         Hertz::indented(e_star, r, a * a / r)
+    }
+}
+
+/// Hertz's rigid cylinder of radius `r` on an elastic half-space (plane strain, per
+/// unit length of the cylinder).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HertzLine {
+    /// Normal force per unit length P' (N/m).
+    pub force_per_length: f64,
+    /// Contact half-width a (m).
+    pub half_width: f64,
+    /// Maximum pressure p0 (Pa).
+    pub max_pressure: f64,
+}
+
+impl HertzLine {
+    /// The contact of half-width `a`: `P' = pi a^2 E* / (4R)`, `p0 = a E* / (2R)`.
+    pub fn of_half_width(e_star: f64, r: f64, a: f64) -> HertzLine {
+        HertzLine {
+            force_per_length: PI * a * a * e_star / (4.0 * r),
+            half_width: a,
+            max_pressure: a * e_star / (2.0 * r),
+        }
+    }
+    /// The contact under `p` per unit length: `a = sqrt(4 P' R / (pi E*))`.
+    pub fn loaded(e_star: f64, r: f64, p: f64) -> HertzLine {
+        HertzLine::of_half_width(e_star, r, (4.0 * p * r / (PI * e_star)).sqrt())
     }
 }
 
@@ -85,6 +112,14 @@ mod tests {
             (h.force / (PI * h.radius * h.radius) - 2.0 / 3.0 * h.max_pressure).abs()
                 < 1e-9 * h.max_pressure
         );
+        // A cylinder: back from the load per unit length; the mean pressure is pi/4 of p0.
+        let line = HertzLine::loaded(2.3e11, 0.01, 2e5);
+        assert!(
+            (HertzLine::of_half_width(2.3e11, 0.01, line.half_width).force_per_length / 2e5 - 1.0)
+                .abs()
+                < 1e-12
+        );
+        assert!((2e5 / (2.0 * line.half_width) / line.max_pressure - PI / 4.0).abs() < 1e-12);
         let cm = CattaneoMindlin {
             mu: 0.3,
             force: 1e6,

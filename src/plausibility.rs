@@ -75,16 +75,16 @@ fn patch_size(scene: &Scene) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// For a sphere or paraboloid: Hertz's contact at the largest load (the approach `d` or
-/// the modelled part's normal force `force`) against the node spacing and the patch.
+/// For a sphere, paraboloid or cylinder: Hertz's contact at the largest load (the
+/// approach `d` of a sphere or the modelled part's normal force `force`) against the
+/// node spacing and the patch.
 fn hertz(scene: &Scene, d: f64, force: f64, patch: f64) -> Vec<String> {
-    let Some((r, e_star)) = crate::regime::sphere(scene) else { return vec![] };
-    let a = if force > 0.0 {
-        crate::analytic::Hertz::loaded(e_star, r, force / scene.model.modelled_fraction()).radius
-    } else if d > 0.0 {
-        (r * d).sqrt()
-    } else {
-        return vec![];
+    use crate::regime::Curvature;
+    let Some((curvature, e_star)) = crate::regime::hertzian(scene) else { return vec![] };
+    let a = match curvature {
+        _ if force > 0.0 => curvature.loaded(e_star, force / scene.model.modelled_fraction()).0,
+        Curvature::Sphere { radius } if d > 0.0 => (radius * d).sqrt(),
+        _ => return vec![],
     };
     let surface = &scene.model.surface;
     let spacing = (surface.area() / surface.len() as f64).sqrt();

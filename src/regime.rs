@@ -3,7 +3,7 @@
 //! displacement amplitude delta*, the energy dissipated and the smallest stick share,
 //! hence the cycle's regime (partial slip: a stick zone all through the cycle; gross
 //! slip: the whole contact slides); the run's regime (mixed when its cycles differ);
-//! the scar the wear leaves; Hertz's contact for a sphere. Pure functions of the run's
+//! the scar the wear leaves; Hertz's contact for a sphere or a cylinder. Pure functions of the run's
 //! history rows and final wear: the run writes and prints what they return.
 use crate::output::column;
 
@@ -168,18 +168,47 @@ pub fn extent<'a>(
     }
 }
 
-/// A sphere's (or paraboloid's) radius R and the contact modulus E* of the scene's
-/// bodies: what Hertz's contact needs; None for other profiles.
-pub fn sphere(scene: &crate::scene::Scene) -> Option<(f64, f64)> {
+/// The smooth curved profiles Hertz's theory covers (`analytic`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Curvature {
+    /// A sphere or a paraboloid of radius R.
+    Sphere { radius: f64 },
+    /// A cylinder of radius R and length L: the line contact under P / L per unit
+    /// length (its sharp ends carry more, its middle less).
+    Cylinder { radius: f64, length: f64 },
+}
+
+impl Curvature {
+    /// Hertz's unworn contact under the full body's normal force `p` against the
+    /// contact modulus `e_star`: the contact radius (half-width for a cylinder) and p0.
+    pub fn loaded(&self, e_star: f64, p: f64) -> (f64, f64) {
+        use crate::analytic::{Hertz, HertzLine};
+        match *self {
+            Curvature::Sphere { radius } => {
+                let h = Hertz::loaded(e_star, radius, p);
+                (h.radius, h.max_pressure)
+            }
+            Curvature::Cylinder { radius, length } => {
+                let h = HertzLine::loaded(e_star, radius, p / length);
+                (h.half_width, h.max_pressure)
+            }
+        }
+    }
+}
+
+/// The scene's curved profile and the contact modulus E* of its bodies: what Hertz's
+/// contact needs; None for other profiles.
+pub fn hertzian(scene: &crate::scene::Scene) -> Option<(Curvature, f64)> {
     let p = &scene.file.contact.profile;
-    let radius = match (p.kind.as_str(), p.radius, p.c) {
-        ("sphere", Some(r), _) => r,
-        ("paraboloid", _, Some(c)) if c > 0.0 => 0.5 / c,
+    let curvature = match (p.kind.as_str(), p.radius, p.c, p.length) {
+        ("sphere", Some(radius), _, _) => Curvature::Sphere { radius },
+        ("paraboloid", _, Some(c), _) if c > 0.0 => Curvature::Sphere { radius: 0.5 / c },
+        ("cylinder", Some(radius), _, Some(length)) => Curvature::Cylinder { radius, length },
         _ => return None,
     };
     let b = &scene.file.body;
     let counter = scene.model.counter.map(|m| (m.young, m.poisson));
-    Some((radius, contact_modulus(b.young, b.poisson, counter)))
+    Some((curvature, contact_modulus(b.young, b.poisson, counter)))
 }
 
 /// A node belongs to the scar when its wear gap exceeds this share of the largest.

@@ -900,7 +900,7 @@ impl Run {
 
     /// The summary's lines for a fretting engineer (`regime`): the regime, the first and
     /// last computed cycles' amplitudes and energy, the scar, Hertz's contact of a
-    /// sphere; the full body's figures.
+    /// sphere or a cylinder; the full body's figures.
     fn fretting(&self, cycles: &[crate::regime::Cycle]) -> String {
         use crate::regime::{run_regime, scar, Regime, SCAR_SHARE};
         let (model, k) = (&self.scene.model, 1.0 / self.scene.model.modelled_fraction());
@@ -925,10 +925,11 @@ impl Run {
         out + &self.hertz()
     }
 
-    /// Hertz's unworn contact for a sphere or paraboloid profile at the run's largest
-    /// normal force, beside the largest pressure computed (empty for other profiles).
+    /// Hertz's unworn contact for a sphere, paraboloid or cylinder profile at the run's
+    /// largest normal force, beside the largest pressure computed (empty for others).
     fn hertz(&self) -> String {
-        let Some((radius, e_star)) = crate::regime::sphere(&self.scene) else {
+        use crate::regime::Curvature;
+        let Some((curvature, e_star)) = crate::regime::hertzian(&self.scene) else {
             return String::new();
         };
         let t = &self.totals;
@@ -936,13 +937,21 @@ impl Run {
         if !(force > 0.0) {
             return String::new();
         }
-        let h = crate::analytic::Hertz::loaded(e_star, radius, force);
+        let (a, p0) = curvature.loaded(e_star, force);
+        let (what, size, note) = match curvature {
+            Curvature::Sphere { radius } => (format!("R = {radius:.4e} m"), "a", ""),
+            Curvature::Cylinder { radius, length } => (
+                format!(
+                    "line contact, R = {radius:.4e} m, L = {length:.4e} m, P / L per unit length"
+                ),
+                "half-width a",
+                " (a cylinder's sharp ends raise it above the line contact's p0)",
+            ),
+        };
         format!(
-            "Hertz, unworn (R = {radius:.4e} m, E* = {e_star:.4e} Pa, P = {force:.4e} N, the largest normal force on the full body): a = {:.4e} m, p0 = {:.4e} Pa; computed: the largest pressure {:.4e} Pa ({:+.1} %)\n",
-            h.radius,
-            h.max_pressure,
+            "Hertz, unworn ({what}, E* = {e_star:.4e} Pa, P = {force:.4e} N, the largest normal force on the full body): {size} = {a:.4e} m, p0 = {p0:.4e} Pa; computed: the largest pressure {:.4e} Pa ({:+.1} %){note}\n",
             t.peak_pressure.0,
-            100.0 * (t.peak_pressure.0 / h.max_pressure - 1.0)
+            100.0 * (t.peak_pressure.0 / p0 - 1.0)
         )
     }
 

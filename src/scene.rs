@@ -316,7 +316,9 @@ pub struct ContactSpec {
 /// Initial gap g(s, t) (m): `kind` = "flat", "paraboloid" (`c (s^2 + t^2)`, c in 1/m),
 /// "sphere" (`radius` R in m: the paraboloid with c = 1/(2R)), "radial-quartic"
 /// (`c (s^2 + t^2)^2`, 1/m^3), "square-quartic" (`c (s^4 + t^4)`, 1/m^3) or
-/// "flat-punch" (a flat-ended circular punch of `radius` m, chamfered at 45°).
+/// "flat-punch" (a flat-ended circular punch of `radius` m, chamfered at 45°) or
+/// "cylinder" (`radius` and `length` m, its axis along y, chamfered at 45° beyond
+/// its ends).
 ///
 /// Rough surfaces (heights h towards the foundation, m; the gap adds `max h - h`,
 /// sampled bilinearly at the contact nodes, to `base`, a smooth profile, default flat):
@@ -331,6 +333,7 @@ pub struct ProfileSpec {
     pub kind: String,
     pub c: Option<f64>,
     pub radius: Option<f64>,
+    pub length: Option<f64>,
     pub file: Option<String>,
     pub spacing: Option<[f64; 2]>,
     pub origin: Option<[f64; 2]>,
@@ -536,11 +539,14 @@ fn profile(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
         Some(x) => invalid!(format!("{key}.{name}"), "{key}.{name} must be finite, got {x}"),
         None => invalid!(&key, "kind \"{}\" needs {name}", p.kind),
     };
-    let only = |allowed: &str| match (allowed, p.c, p.radius) {
-        ("c", _, Some(_)) | ("radius", Some(_), _) | ("", Some(_), _) | ("", _, Some(_)) => {
-            invalid!(&key, "kind \"{}\" takes no other parameter than {allowed:?}", p.kind)
+    let only = |allowed: &[&str]| {
+        let given = [("c", p.c), ("radius", p.radius), ("length", p.length)];
+        match given.iter().find(|(name, v)| v.is_some() && !allowed.contains(name)) {
+            Some((name, _)) => {
+                invalid!(&key, "kind \"{}\" takes no {name} (its parameters: {allowed:?})", p.kind)
+            }
+            None => Ok(()),
         }
-        _ => Ok(()),
     };
     // The gap must open away from the contact point: a negative c would make it close.
     let value = |v: Option<f64>, name: &str| {
@@ -550,30 +556,35 @@ fn profile(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
         }
         Ok(x)
     };
-    let radius = || -> Result<f64> {
-        only("radius")?;
-        let r = value(p.radius, "radius")?;
-        if !(r > 0.0) {
-            return invalid!(format!("{key}.radius"), "{key}.radius must be positive, got {r}");
+    let positive = |v: Option<f64>, name: &str| -> Result<f64> {
+        let x = value(v, name)?;
+        if !(x > 0.0) {
+            return invalid!(format!("{key}.{name}"), "{key}.{name} must be positive, got {x}");
         }
-        Ok(r)
+        Ok(x)
     };
+    let radius = || only(&["radius"]).and(positive(p.radius, "radius"));
+    let c = || only(&["c"]).and(value(p.c, "c"));
     Ok(match p.kind.as_str() {
-        "flat" => only("").map(|_| Profile::Flat)?,
-        "paraboloid" => only("c").and(value(p.c, "c")).map(|c| Profile::Paraboloid { c })?,
+        "flat" => only(&[]).map(|_| Profile::Flat)?,
+        "paraboloid" => Profile::Paraboloid { c: c()? },
         "sphere" => Profile::Paraboloid { c: 0.5 / radius()? },
-        "radial-quartic" => only("c").and(value(p.c, "c")).map(|c| Profile::RadialQuartic { c })?,
-        "square-quartic" => only("c").and(value(p.c, "c")).map(|c| Profile::SquareQuartic { c })?,
+        "radial-quartic" => Profile::RadialQuartic { c: c()? },
+        "square-quartic" => Profile::SquareQuartic { c: c()? },
         "flat-punch" => Profile::FlatPunch { radius: radius()? },
-        other => return invalid!(format!("{key}.kind"), "unknown profile \"{other}\" (flat, paraboloid, sphere, radial-quartic, square-quartic, flat-punch, height-map, self-affine)"),
+        "cylinder" => {
+            only(&["radius", "length"])?;
+            Profile::Cylinder { radius: positive(p.radius, "radius")?, length: positive(p.length, "length")? }
+        }
+        other => return invalid!(format!("{key}.kind"), "unknown profile \"{other}\" (flat, paraboloid, sphere, radial-quartic, square-quartic, flat-punch, cylinder, height-map, self-affine)"),
     })
 }
 
 /// A rough profile: a height map read or generated, on a smooth base.
 fn rough(p: &ProfileSpec, dir: &Path) -> Result<Profile> {
     let key = format!("contact.profile (kind \"{}\")", p.kind);
-    if p.c.is_some() || p.radius.is_some() {
-        return invalid!(&key, "c and radius belong to a smooth profile; give it as base = {{ kind = \"sphere\", radius = ... }}");
+    if p.c.is_some() || p.radius.is_some() || p.length.is_some() {
+        return invalid!(&key, "c, radius and length belong to a smooth profile; give it as base = {{ kind = \"sphere\", radius = ... }}");
     }
     let base = match &p.base {
         Some(b) if b.kind == "height-map" || b.kind == "self-affine" => {
@@ -1349,8 +1360,20 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         assert!(
             error_of(&rough_scene("{ kind = \"flat-punch\", radius = -1.0 }")).contains("radius")
         );
-        assert!(error_of(&rough_scene("{ kind = \"flat-punch\", c = 1.0 }"))
-            .contains("takes no other parameter"));
+        assert!(error_of(&rough_scene("{ kind = \"flat-punch\", c = 1.0 }")).contains("takes no c"));
+        // A cylinder along y, 1 mm long, R = 10 mm: s^2/(2R) on its length, chamfered beyond.
+        let cylinder = "{ kind = \"cylinder\", radius = 0.01, length = 1e-3 }";
+        let model = Scene::parse(&rough_scene(cylinder)).unwrap().model;
+        for (x, g) in model.surface.xyz.iter().zip(&model.surface.gaps) {
+            let beyond = (x[1].abs() - 5e-4).max(0.0);
+            assert!((g - (x[0] * x[0] / 0.02 + beyond)).abs() < 1e-15, "{x:?} {g}");
+        }
+        assert!(error_of(&rough_scene("{ kind = \"cylinder\", radius = 0.01 }"))
+            .contains("needs length"));
+        assert!(error_of(&rough_scene("{ kind = \"cylinder\", radius = 0.01, length = 0.0 }"))
+            .contains("contact.profile.length must be positive"));
+        assert!(error_of(&rough_scene("{ kind = \"sphere\", radius = 0.01, length = 1e-3 }"))
+            .contains("takes no length"));
         assert_eq!(Scene::parse(&base).unwrap().model.counter, None);
         assert_eq!(Scene::parse(&with("model = \"rigid\"")).unwrap().model.counter, None);
         let steel =

@@ -25,6 +25,13 @@ pub enum Profile {
     FlatPunch {
         radius: f64,
     },
+    /// A cylinder of `radius` R and `length` L, its axis along t: `s^2 / (2R)` for
+    /// `|t| <= L/2`, plus a 45° chamfer `|t| - L/2` beyond its ends (Hertz's line
+    /// contact along its length, the flat punch's sharp edge at its ends).
+    Cylinder {
+        radius: f64,
+        length: f64,
+    },
     /// A smooth profile plus a rough surface's gap `max h - h(s, t)` (`roughness`).
     Rough {
         base: Box<Profile>,
@@ -40,6 +47,9 @@ impl Profile {
             Profile::RadialQuartic { c } => c * (s * s + t * t).powi(2),
             Profile::SquareQuartic { c } => c * (s.powi(4) + t.powi(4)),
             Profile::FlatPunch { radius } => (s.hypot(t) - radius).max(0.0),
+            Profile::Cylinder { radius, length } => {
+                0.5 * s * s / radius + (t.abs() - 0.5 * length).max(0.0)
+            }
             Profile::Rough { base, map } => base.gap(s, t) + map.gap(s, t),
         }
     }

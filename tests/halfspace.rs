@@ -2,7 +2,7 @@
 //! Cattaneo-Mindlin and Mindlin-Deresiewicz, and against the FE body.
 mod common;
 use common::{contact_radius, hertz, stick_radius};
-use fretting::analytic::CattaneoMindlin;
+use fretting::analytic::{CattaneoMindlin, HertzLine};
 use fretting::fe::Material;
 use fretting::halfspace::Choice;
 use fretting::mesh::PunchMesh;
@@ -479,4 +479,40 @@ fn spence_stick_ratio_does_not_depend_on_the_increments() {
     eprintln!("Spence c/a: {coarse:.4} at 10 increments, {fine:.4} at 80");
     assert!((coarse - fine).abs() < 0.005, "{coarse} against {fine}");
     assert!(coarse > 0.8 && coarse < 0.95, "a stick zone inside the contact: {coarse}");
+}
+
+/// A long cylinder (R = 10 mm, L = 2 mm, its axis along t) pressed into the quarter
+/// half-space, frictionless: at mid-length (t = 0), far from the ends (L / a = 20), the
+/// contact is Hertz's line contact (plane strain, Johnson Sect. 4.2): p = p0 sqrt(1 -
+/// s^2/a^2), `p0 = a E* / (2R)`, a load per unit length `P' = pi a^2 E* / (4R)`. The
+/// test reads a from the t = 0 line (`contact_radius`), then p(0) and P' (trapezoids
+/// over that line) against Hertz. Measured: -0.15 % and -0.36 % at a / h = 21 (at a / h
+/// = 10: +1.3 % and +2.5 %, the half-width extrapolation and the trapezoids over the
+/// square-root rim); asserted within 1 %. The load at mid-length is 0.84 of the mean
+/// P / L: the cylinder's sharp ends carry more.
+#[test]
+fn a_long_cylinder_is_hertz_line_contact_at_mid_length() {
+    let (r, length, h) = (0.01, 2e-3, 5e-6);
+    let profile = Profile::Cylinder { radius: r, length };
+    let region = [[0.0, 0.2e-3], [0.0, 1.2e-3]];
+    let elements = [40, 240];
+    let surface = ContactSurface::half_space(region, elements, profile, [true, true]).unwrap();
+    let material = Material::new(210e9, 0.3).unwrap();
+    let m = Model::half_space(surface, material, [true, true], Choice::Auto);
+    let mut s = m.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default()).unwrap();
+    let depth = 2.4e-6;
+    s.step(1.0, Load::Patterns(&[]), Foundation { d_n: depth, ..Default::default() }).unwrap();
+    let e_star = material.contact_modulus();
+    let a = contact_radius(&s, &m.surface);
+    let p = s.pressure();
+    let line: Vec<f64> =
+        (0..m.surface.len()).filter(|&i| m.surface.st[i][1] == 0.0).map(|i| p[i]).collect();
+    let per_length = 2.0 * h * (line.iter().sum::<f64>() - 0.5 * line[0]);
+    let hertz = HertzLine::of_half_width(e_star, r, a);
+    let ep = line[0] / hertz.max_pressure - 1.0;
+    let el = per_length / hertz.force_per_length - 1.0;
+    let mean = 4.0 * s.summary().force[0] / length;
+    eprintln!("cylinder at mid-length: a = {a:.4e} m ({:.1} nodes), p(0) {:+.2} % and P' {:+.2} % against Hertz's line contact; P' / (P / L) = {:.3}", a / h, 100.0 * ep, 100.0 * el, per_length / mean);
+    assert!(ep.abs() < 0.01 && el.abs() < 0.01, "p(0) {ep:+.4}, P' {el:+.4}");
+    assert!(per_length < mean, "the sharp ends carry more than the middle");
 }

@@ -360,6 +360,45 @@ fn ball_on_flat_quick() {
     assert!(run.solver.summary().worn_volume > 0.0);
 }
 
+/// The cylinder-on-flat rig (R = 10 mm, L = 1 mm, both bodies steel, 70 N, +-5 um,
+/// mu = 0.6, wear), quick (5 cycles): every increment carries the prescribed force (to
+/// 1e-9); after the indentation the pressure at mid-length's centre lies between 0.85
+/// and 1 of Hertz's line-contact p0 under the mean P / L (measured 0.90: the sharp ends
+/// carry more than the middle, whose load per unit length is about 0.84 P / L,
+/// `tests/halfspace.rs`, so p0 there is about sqrt(0.84) = 0.92 of it); the sliding is
+/// gross, each cycle dissipating between 0.6 and 1 times 4 mu P delta.
+#[test]
+fn cylinder_on_flat_quick() {
+    use fretting::analytic::HertzLine;
+    let (mut centre, mut dissipation_at_cycle_end) = (None, vec![]);
+    let run = run_quick("cylinder_on_flat.toml", |r| {
+        let step = &r.schedule.get(r.next - 1).unwrap();
+        let sum = r.solver.summary();
+        let target = step.to.force[0].expect("the normal direction is force-driven");
+        assert!((sum.force[0] - target).abs() <= 1e-9 * 35.0, "increment {}", step.number);
+        if r.next == 10 {
+            let st = &r.scene.model.surface.st;
+            let i = (0..st.len()).find(|&i| st[i] == [0.0, 0.0]).expect("a node at the centre");
+            centre = Some(r.solver.pressure()[i]);
+        }
+        if step.cycle_end {
+            dissipation_at_cycle_end.push(sum.dissipation_total);
+        }
+    });
+    let e_star = 0.5 * 210e9 / (1.0 - 0.3f64 * 0.3);
+    let p0 = HertzLine::loaded(e_star, 0.01, 70.0 / 1e-3).max_pressure;
+    let ratio = centre.expect("the indentation ramp") / p0;
+    eprintln!("cylinder on flat: centre pressure {ratio:.3} of the line contact's p0 {p0:.4e} Pa");
+    assert!(ratio > 0.85 && ratio < 1.0, "{ratio}");
+    let per_cycle: Vec<f64> = dissipation_at_cycle_end.windows(2).map(|w| w[1] - w[0]).collect();
+    let gross = 4.0 * 0.6 * 35.0 * 5e-6;
+    assert!(
+        per_cycle.iter().all(|e| *e > 0.6 * gross && *e < gross),
+        "{per_cycle:?} against {gross}"
+    );
+    assert!(run.solver.summary().worn_volume > 0.0);
+}
+
 /// Heavy wear (issue 16): Fig. 3 at k = 4e-8 1/Pa, four times the paper's accelerated
 /// wear, failed Newton at its first unloading increment (increment 11: |H| = 6.9 N
 /// against the paper's bound after 60 iterations, with 0, 4 or 8 halvings and penalties

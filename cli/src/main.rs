@@ -50,7 +50,8 @@ const CHECK: &str = "  fretting check SCENE.toml
       warnings on implausible input, and the run time from a probe of its first increments";
 const INIT: &str = "  fretting init TEMPLATE DIR
       write a commented starter scene DIR/TEMPLATE.toml (an existing file is kept);
-      templates: ball-on-flat, partial-slip, force-control, rough-sphere, punch";
+      templates: ball-on-flat, cylinder-on-flat, partial-slip, force-control,
+      rough-sphere, punch";
 const HELP: &str = "  fretting help [COMMAND | scene]
       a command's usage, or the scene file reference (every key, unit and default)";
 const PLOT: &str = "  fretting plot DIR [--ramp N]
@@ -81,11 +82,16 @@ macro_rules! say {
 const SCENE_REFERENCE: &str = include_str!("../../docs/scene-reference.md");
 
 /// `fretting init`'s templates: name, the example scene it copies, what it is.
-const TEMPLATES: [(&str, &str, &str); 5] = [
+const TEMPLATES: [(&str, &str, &str); 6] = [
     (
         "ball-on-flat",
         include_str!("../../examples/scenes/ball_on_flat.toml"),
         "a steel ball on an aluminium flat, +-10 um, gross slip and wear (half-space)",
+    ),
+    (
+        "cylinder-on-flat",
+        include_str!("../../examples/scenes/cylinder_on_flat.toml"),
+        "a steel cylinder pad on a steel flat, +-5 um, gross slip and wear (half-space)",
     ),
     (
         "partial-slip",
