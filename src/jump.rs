@@ -99,6 +99,24 @@ pub fn may_jump(before: &Rates, after: &Rates, wear: &[f64], tolerance: f64) -> 
     check(1, before, after, wear, tolerance).accepted
 }
 
+/// The fewest cycles computed of a segment of `repeat` cycles with outputs every
+/// `every`-th under cycle jumps: two in sequence before the first jump (`may_jump`),
+/// then per jump its check cycle and the cycle after it, the jumps growing by at most 2
+/// from a single cycle (`check`) and ending short of the next output cycle (whose check
+/// cycle may be it). Cost estimates bound a run from below with it; a rate that keeps
+/// changing computes more.
+pub fn fewest_cycles(repeat: usize, every: usize) -> usize {
+    let (mut done, mut computed, mut size) = (repeat.min(2), repeat.min(2), 1);
+    while done < repeat {
+        let next_output = ((done / every.max(1) + 1) * every.max(1)).min(repeat);
+        let jump = size.min(next_output - (done + 1));
+        let after = if jump == 0 { 1 } else { (repeat - done - jump).min(2) };
+        (done, computed) = (done + jump + after, computed + after);
+        size = if jump == 0 { size } else { 2 * size };
+    }
+    computed
+}
+
 /// The check cycle's end state corrected from the Euler jump to the trapezoidal rule.
 pub fn correct(end: &State, size: usize, before: &Rates, after: &Rates) -> State {
     let half = 0.5 * size as f64;
@@ -129,6 +147,17 @@ mod tests {
             u: vec![],
             slip_ref: vec![],
         }
+    }
+
+    /// 500 cycles, one output at the end: 2, then 2 per jump of 1, 2, ..., 128 (255
+    /// cycles, done at 273), and one of 226 before the last: 19. Outputs every 100th cycle cut
+    /// the jumps short of cycles 100, 200, ...; a billion cycles take 61.
+    #[test]
+    fn the_fewest_cycles_grow_with_the_log_of_the_cycles() {
+        assert_eq!([0, 1, 2, 3, 4, 5].map(|n| fewest_cycles(n, n)), [0, 1, 2, 3, 3, 4]);
+        assert_eq!(fewest_cycles(500, 500), 19);
+        assert!(fewest_cycles(500, 100) > 20 && fewest_cycles(500, 100) < 40);
+        assert_eq!(fewest_cycles(1_000_000_000, 1_000_000_000), 61);
     }
 
     #[test]

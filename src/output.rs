@@ -668,6 +668,22 @@ fn pvd(snaps: &[Snapshot], kind: &str) -> String {
 mod tests {
     use super::*;
 
+    /// docs/outputs.md (`fretting help outputs`) names every column of every file a
+    /// run writes, every plot and every VTU field: a column added without its line
+    /// there fails here.
+    #[test]
+    fn the_outputs_page_names_every_column_and_plot() {
+        let page = include_str!("../docs/outputs.md");
+        let vtu = ["pressure_Pa", "wear_gap_m", "traction_on_body_Pa", "displacement_m"];
+        let vtu = vtu.into_iter().chain(["slip_increment_m", "slip_path_m"]);
+        let names = column::HISTORY_HEAD.iter().chain(&column::HISTORY_TAIL);
+        let names = names.chain(&column::SURFACE).chain(&column::CYCLES);
+        let names = names.chain(&column::SNAPSHOTS).chain(&plots::ALL).copied();
+        for name in names.chain(vtu).chain(["status_open0_stick1_slip2"]) {
+            assert!(page.contains(name), "docs/outputs.md does not name {name}");
+        }
+    }
+
     /// A history with the columns `cycle_ends` reads, rows (increment, cycle, ramp, worn volume).
     fn history(name: &str, rows: &[(usize, usize, usize, f64)]) -> PathBuf {
         let dir =

@@ -239,6 +239,21 @@ impl Program {
             .sum()
     }
 
+    /// The fewest increments a run computes under cycle jumps with outputs every
+    /// `every`-th cycle: the ramps and `jump::fewest_cycles` of each cycles segment.
+    pub fn fewest_increments(&self, every: usize) -> usize {
+        let of = |ramps: &[Ramp]| ramps.iter().map(|r| r.increments).sum::<usize>();
+        self.segments
+            .iter()
+            .map(|s| match s {
+                Segment::Ramp(r) => r.increments,
+                Segment::Cycles { repeat, ramps } => {
+                    crate::jump::fewest_cycles(*repeat, every) * of(ramps)
+                }
+            })
+            .sum()
+    }
+
     /// The program's increments, generated as they are asked for (`Schedule`).
     pub fn schedule(&self) -> Schedule {
         Schedule::of(self)

@@ -52,8 +52,9 @@ const INIT: &str = "  fretting init TEMPLATE DIR
       write a commented starter scene DIR/TEMPLATE.toml (an existing file is kept);
       templates: ball-on-flat, cylinder-on-flat, partial-slip, force-control,
       rough-sphere, punch";
-const HELP: &str = "  fretting help [COMMAND | scene]
-      a command's usage, or the scene file reference (every key, unit and default)";
+const HELP: &str = "  fretting help [COMMAND | scene | outputs]
+      a command's usage, the scene file reference (every key, unit and default), or
+      what a run writes (every file, column and sign convention)";
 const PLOT: &str = "  fretting plot DIR [--ramp N]
       redraw the PNG plots of a run directory (profiles at ramp N of each cycle)";
 
@@ -80,6 +81,9 @@ macro_rules! say {
 
 /// The scene file reference (`fretting help scene`), the page docs/scene-reference.md.
 const SCENE_REFERENCE: &str = include_str!("../../docs/scene-reference.md");
+
+/// The outputs reference (`fretting help outputs`), the page docs/outputs.md.
+const OUTPUTS_REFERENCE: &str = include_str!("../../docs/outputs.md");
 
 /// `fretting init`'s templates: name, the example scene it copies, what it is.
 const TEMPLATES: [(&str, &str, &str); 6] = [
@@ -148,9 +152,10 @@ fn help(command: Option<&str>) -> Result<(), String> {
         Some("compare") => say!("usage:\n{COMPARE}"),
         Some("init") => say!("usage:\n{INIT}"),
         Some("scene") => say!("{}", SCENE_REFERENCE.trim_end()),
+        Some("outputs") => say!("{}", OUTPUTS_REFERENCE.trim_end()),
         Some(other) => {
             return Err(format!(
-                "no command \"{other}\" (run, check, init, plot, compare; or scene)"
+                "no command \"{other}\" (run, check, init, plot, compare; or scene, outputs)"
             ))
         }
     }
@@ -218,7 +223,6 @@ fn estimate(scene: Scene, text: &str) -> Result<(), String> {
     let mut run = Run::new(scene, text).map_err(|e| e.to_string())?;
     let t0 = std::time::Instant::now();
     let total = run.schedule.len();
-    let jumps = if run.scene.jump.is_some() { ", fewer with the scene's cycle jumps" } else { "" };
     while !run.is_done() && (run.next < 3 || t0.elapsed().as_secs_f64() < PROBE_SECONDS) {
         if let Err(e) = run.step() {
             say!(
@@ -229,19 +233,27 @@ fn estimate(scene: Scene, text: &str) -> Result<(), String> {
         }
     }
     let per = t0.elapsed().as_secs_f64() / run.next.max(1) as f64;
-    let seconds = run.setup_seconds + per * total as f64;
+    let seconds = |n: usize| run.setup_seconds + per * n as f64;
     let clock = |t: f64| {
         format!("{}:{:02}:{:02}", (t / 3600.0) as u64, (t / 60.0) as u64 % 60, t as u64 % 60)
     };
     say!(
-        "run time: about {} (h:mm:ss) for {total} increments if every cycle is computed{jumps}: setup {:.2} s, {:.3} ms per increment over the first {} (later ones are often cheaper)",
-        clock(seconds),
+        "run time: about {} (h:mm:ss) for {total} increments if every cycle is computed: setup {:.2} s, {:.3} ms per increment over the first {} (later ones are often cheaper)",
+        clock(seconds(total)),
         run.setup_seconds,
         1e3 * per,
         run.next
     );
-    if seconds > 3600.0 {
-        say!("warning: the run would take about {:.1} h: cycle jumps (--jump 1e-2, or [solver] jump) or a coarser grid shorten it", seconds / 3600.0);
+    let fewest = run.scene.program.fewest_increments(run.scene.file.output.every);
+    let least = match run.scene.jump {
+        Some(tol) => {
+            say!("run time with the scene's cycle jumps (jump = {tol:e}): at least {} for the {fewest} increments of the fewest cycles jumps compute (more while the wear rate changes)", clock(seconds(fewest)));
+            seconds(fewest)
+        }
+        None => seconds(total),
+    };
+    if least > 3600.0 {
+        say!("warning: the run would take about {:.1} h: cycle jumps (--jump 1e-2, or [solver] jump) or a coarser grid shorten it", least / 3600.0);
     }
     Ok(())
 }

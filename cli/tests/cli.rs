@@ -417,6 +417,32 @@ fn check_states_memory_and_refuses_what_cannot_fit() {
     }
 }
 
+/// The README's own scene (its TOML block) is one the program accepts and runs.
+#[test]
+fn the_readme_scene_runs() {
+    let readme = include_str!("../../README.md");
+    let block = readme.split("```toml\n").nth(1).and_then(|b| b.split("```").next());
+    let dir = fresh("cli_readme_scene");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("my.toml");
+    std::fs::write(&file, block.expect("README has a TOML block")).unwrap();
+    run_quick(&file, &dir.join("out"));
+    let summary = std::fs::read_to_string(dir.join("out/summary.txt")).unwrap();
+    assert!(summary.contains("fretting regime: gross slip"), "{summary}");
+}
+
+/// `check`'s run-time estimate: every cycle, and for a scene with cycle jumps the least
+/// the jumps need (the main job: 500 cycles with outputs every 50th, 50 increments
+/// each; `jump::fewest_cycles` computes 31 of them, 1550 increments).
+#[test]
+fn check_estimates_the_run_time_with_and_without_jumps() {
+    let o = fretting(&["check", example("fig3_wear_cycles").to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success() && out.contains("run time: about"), "{out}");
+    assert!(out.contains("with the scene's cycle jumps (jump = 2e-2): at least"), "{out}");
+    assert!(out.contains("for the 1550 increments of the fewest cycles"), "{out}");
+}
+
 fn files(dir: &Path) -> Vec<String> {
     let mut v: Vec<String> = std::fs::read_dir(dir)
         .unwrap()
