@@ -277,7 +277,12 @@ pub fn chart(path: &Path, c: &Chart, series: &[(String, Vec<(f64, f64)>)]) -> Re
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(err(path))?;
         let power = |v: &f64| power_label(*v);
-        let (x_step, y_step) = (tick_step(x0, x1), tick_step(y0, y1));
+        // Counts (cycles, increments) over a short range: no labels between whole numbers.
+        let counts = !c.log
+            && x1 - x0 < 10.0
+            && series.iter().flat_map(|s| &s.1).all(|p| p.0.fract() == 0.0);
+        let x_step = if counts { 1.0 } else { tick_step(x0, x1) };
+        let y_step = tick_step(y0, y1);
         let (x_plain, y_plain) =
             (move |v: &f64| tick_label(*v, x_step), move |v: &f64| tick_label(*v, y_step));
         type Label<'a> = &'a dyn Fn(&f64) -> String;
@@ -296,6 +301,8 @@ pub fn chart(path: &Path, c: &Chart, series: &[(String, Vec<(f64, f64)>)]) -> Re
             // At least five labels on an axis, also one that spans less than a decade.
             let labels = |span: f64| ((span.ceil() as usize) + 1).max(6);
             mesh.x_labels(labels(x1 - x0)).y_labels(labels(y1 - y0));
+        } else if counts {
+            mesh.x_labels((x1 - x0).floor() as usize + 1);
         }
         mesh.draw().map_err(err(path))?;
         for (k, (name, pts)) in series.iter().enumerate() {
@@ -369,12 +376,15 @@ fn map(
             .build_cartesian_2d(s0..s1, t0..t1)
             .map_err(err(path))?;
         let [sx, tx] = axes;
+        let (s_step, t_step) = (tick_step(s0, s1), tick_step(t0, t1));
         chart
             .configure_mesh()
             .disable_mesh()
             .x_desc(sx.as_str())
             .y_desc(tx.as_str())
             .label_style(("sans-serif", 15))
+            .x_label_formatter(&|v| tick_label(*v, s_step))
+            .y_label_formatter(&|v| tick_label(*v, t_step))
             .draw()
             .map_err(err(path))?;
         // Each node colours its tributary rectangle (midpoints to its neighbours).
@@ -404,10 +414,12 @@ fn map(
             .caption(unit, ("sans-serif", 16))
             .build_cartesian_2d(0.0..1.0, v0.min(v1)..v1.max(v0 + 1e-300))
             .map_err(err(path))?;
+        let v_step = tick_step(v0, v1);
         cb.configure_mesh()
             .disable_mesh()
             .disable_x_axis()
             .label_style(("sans-serif", 13))
+            .y_label_formatter(&|v| tick_label(*v, v_step))
             .draw()
             .map_err(err(path))?;
         let n = 100;
