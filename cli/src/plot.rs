@@ -131,8 +131,10 @@ fn unit(values: impl Iterator<Item = f64>, si: &str) -> (f64, String) {
         "N" => &[(1e3, "mN"), (1.0, "N"), (1e-3, "kN"), (1e-6, "MN")],
         _ => &[(1e18, "µm³"), (1e9, "mm³"), (1e6, "cm³"), (1.0, "m³")],
     };
-    // The largest unit in which the top value is at least 1 (the smallest for zero).
-    let pick = choices.iter().rev().find(|(f, _)| top * f >= 1.0).unwrap_or(&choices[0]);
+    // The largest unit in which the top value is at least 1 (the smallest for zero); a
+    // volume's units are 1e9 apart, so 0.001 mm³ reads better than 1e6 µm³.
+    let least = if choices[0].1 == "µm³" { 1e-3 } else { 1.0 };
+    let pick = choices.iter().rev().find(|(f, _)| top * f >= least).unwrap_or(&choices[0]);
     (pick.0, pick.1.to_string())
 }
 
@@ -178,12 +180,15 @@ fn tick_step(lo: f64, hi: f64) -> f64 {
 }
 
 /// A tick label with as many digits as ticks `step` apart need to differ: plain
-/// decimals for values between 1e-3 and 1e5, scientific notation otherwise (a worn
+/// decimals for steps of 1e-4 and more and values below 1e5, scientific notation otherwise (a worn
 /// volume of 1e-15 m³ gets 2.0e-15, 4.0e-15, ... instead of a row of "0.0").
 fn tick_label(v: f64, step: f64) -> String {
-    let v = if v.abs() < 1e-9 * step { 0.0 } else { v };
+    if v.abs() < 1e-9 * step {
+        return "0".into();
+    }
     let top = v.abs().max(step);
-    if (1e-3..1e5).contains(&top) {
+    // Plain decimals for the whole axis when its step needs at most four of them.
+    if step >= 1e-4 && top < 1e5 {
         let decimals = (-step.log10().floor()).max(0.0) as usize;
         format!("{v:.decimals$}")
     } else {
@@ -711,6 +716,8 @@ mod tests {
         assert_eq!(unit([6.92e8].into_iter(), "Pa"), (1e-6, "MPa".to_string()));
         assert_eq!(unit([-15.0].into_iter(), "N"), (1.0, "N".to_string()));
         assert_eq!(unit([7.9e-15].into_iter(), "m³"), (1e18, "µm³".to_string()));
+        // 4.7e-12 m³ reads 0.0047 mm³, not 4.7e6 µm³.
+        assert_eq!(unit([4.7e-12].into_iter(), "m³"), (1e9, "mm³".to_string()));
         assert_eq!(unit([0.0].into_iter(), "m"), (1e9, "nm".to_string()));
         let stroke = |rise: usize| -> Vec<(f64, f64)> {
             let out = (0..=10).map(|k| (k as f64, 1.0));
