@@ -474,10 +474,12 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
         return Ok(Vec::new());
     }
     let chosen = chosen(&snaps, ramp);
-    let mut jobs = profile_jobs(dir, &chosen)?;
-    jobs.extend(map_jobs(dir, &chosen)?);
     let hist = Table::read(&dir.join("history.csv"))?;
-    jobs.extend(evolution_jobs(dir, &hist)?);
+    // A run without wear gets no wear plots: they would be empty.
+    let worn = hist.col(column::WORN_VOLUME)?.iter().any(|v| *v > 0.0);
+    let mut jobs = profile_jobs(dir, &chosen, worn)?;
+    jobs.extend(map_jobs(dir, &chosen, worn)?);
+    jobs.extend(evolution_jobs(dir, &hist, worn)?);
     jobs.extend(loop_job(dir, &hist)?);
     render_all(jobs)
 }
@@ -511,8 +513,8 @@ fn surface(dir: &Path, k: usize) -> Result<Table> {
     Table::read(&dir.join(format!("surface_{k:05}.csv")))
 }
 
-/// The pressure and wear profiles along the symmetry line of the chosen outputs.
-fn profile_jobs(dir: &Path, chosen: &[&Snapshot]) -> Result<Vec<Job>> {
+/// The pressure and (`worn`) wear profiles along the symmetry line of the chosen outputs.
+fn profile_jobs(dir: &Path, chosen: &[&Snapshot], worn: bool) -> Result<Vec<Job>> {
     // Per output: its label and the (s, pressure, wear) of the nodes on the line (SI).
     let mut lines_of = Vec::new();
     let mut axes = ["x", "y"];
@@ -532,7 +534,10 @@ fn profile_jobs(dir: &Path, chosen: &[&Snapshot]) -> Result<Vec<Job>> {
     for (name, title, what, k, si) in [
         (plots::PRESSURE_PROFILE, "Contact pressure along the symmetry line", "pressure", 1, "Pa"),
         (plots::WEAR_PROFILE, "Wear gap along the symmetry line", "wear gap", 2, "m"),
-    ] {
+    ]
+    .into_iter()
+    .take(if worn { 2 } else { 1 })
+    {
         let (f, u) = unit(all(k), si);
         let series: Vec<(String, Vec<(f64, f64)>)> = lines_of
             .iter()
@@ -545,9 +550,9 @@ fn profile_jobs(dir: &Path, chosen: &[&Snapshot]) -> Result<Vec<Job>> {
     Ok(jobs)
 }
 
-/// Maps of the last plotted output, and the pressure of the first one to set beside it
-/// (how wear or running-in changed the contact).
-fn map_jobs(dir: &Path, chosen: &[&Snapshot]) -> Result<Vec<Job>> {
+/// Maps of the last plotted output (the wear gap's when `worn`), and the pressure of the
+/// first one to set beside it (how wear or running-in changed the contact).
+fn map_jobs(dir: &Path, chosen: &[&Snapshot], worn: bool) -> Result<Vec<Job>> {
     let mut jobs: Vec<Job> = Vec::new();
     let (first, _, first_label) = chosen.first().unwrap();
     let (last, _, label) = chosen.last().unwrap();
@@ -555,6 +560,7 @@ fn map_jobs(dir: &Path, chosen: &[&Snapshot]) -> Result<Vec<Job>> {
         (*last, label, plots::PRESSURE_MAP, "Contact pressure", "Pa", column::PRESSURE),
         (*last, label, plots::WEAR_MAP, "Wear gap", "m", column::WEAR),
     ];
+    maps.truncate(if worn { 2 } else { 1 });
     if first != last {
         let p = (plots::PRESSURE_MAP_FIRST, "Contact pressure", "Pa", column::PRESSURE);
         maps.push((*first, first_label, p.0, p.1, p.2, p.3));
@@ -576,8 +582,8 @@ fn map_jobs(dir: &Path, chosen: &[&Snapshot]) -> Result<Vec<Job>> {
 }
 
 /// The largest pressure and the worn volume over the run: per cycle where the program
-/// cycles, else per increment.
-fn evolution_jobs(dir: &Path, hist: &Table) -> Result<Vec<Job>> {
+/// cycles, else per increment (the worn volume when `worn`).
+fn evolution_jobs(dir: &Path, hist: &Table, worn_at_all: bool) -> Result<Vec<Job>> {
     let mut jobs: Vec<Job> = Vec::new();
     let (cycle, inc) = (hist.col(column::CYCLE)?, hist.col(column::INCREMENT)?);
     let (pmax, worn) = (hist.col(column::MAX_PRESSURE)?, hist.col(column::WORN_VOLUME)?);
@@ -603,7 +609,10 @@ fn evolution_jobs(dir: &Path, hist: &Table) -> Result<Vec<Job>> {
             true,
         ),
         (plots::WORN_VOLUME_EVOLUTION, "Worn volume", "worn volume", &worn, "m³", false),
-    ] {
+    ]
+    .into_iter()
+    .take(if worn_at_all { 2 } else { 1 })
+    {
         let path = dir.join(name);
         let (f, u) = unit(y.iter().copied(), si);
         let ydesc = format!("{what} ({u})");

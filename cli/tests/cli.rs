@@ -417,6 +417,17 @@ fn check_states_memory_and_refuses_what_cannot_fit() {
     }
 }
 
+/// A run without wear (mu = 0.3, k = 0) draws no wear plots, which would be empty.
+#[test]
+fn a_run_without_wear_draws_no_wear_plots() {
+    let dir = fresh("cli_no_wear");
+    run_quick(&example("fretting_sphere_half"), &dir);
+    assert!(dir.join("pressure_map.png").exists() && dir.join("fretting_loop.png").exists());
+    for f in ["wear_map.png", "wear_profile.png", "worn_volume_evolution.png"] {
+        assert!(!dir.join(f).exists(), "{f}");
+    }
+}
+
 /// The README's own scene (its TOML block) is one the program accepts and runs.
 #[test]
 fn the_readme_scene_runs() {
