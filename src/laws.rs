@@ -137,7 +137,7 @@ impl NodeLaw {
     }
 
     /// The first contact condition that `(P, u_n, ū)` violates by more than `tol_f` (N)
-    /// in force or `tol_f / r` (m) in displacement, checked directly rather than through
+    /// in force or `tol_u` (m) in displacement, checked directly rather than through
     /// `H`: `P_n >= 0`; no penetration of the worn gap `gap + (k/I) P_n |ū| - u_n`;
     /// complementarity (a loaded node is closed); Coulomb `|P_T| <= mu P_n`; a slipping
     /// node's `P_T` at the cone along `ū` (within the angle `tol_u / |ū|` that the
@@ -150,7 +150,7 @@ impl NodeLaw {
         slip: [f64; 2],
         gap: f64,
         trial_t: [f64; 2],
-        tol_f: f64,
+        (tol_f, tol_u): (f64, f64),
     ) -> Option<String> {
         let slip = self.free_slip(slip);
         if self.formulation == Formulation::Penalty {
@@ -159,7 +159,6 @@ impl NodeLaw {
             return (hn > tol_f)
                 .then(|| format!("the penalty laws are off by {hn:.3e} N (bound {tol_f:.3e} N)"));
         }
-        let tol_u = tol_f / self.r;
         let s = length(slip[0], slip[1]);
         let pn = p[0];
         let open = gap + (self.kappa * pn.max(0.0) + self.wear_per_slip) * s - u_n;
@@ -364,12 +363,13 @@ pub(crate) mod tests {
             free: [true; 3],
             formulation: Formulation::AugmentedLagrangian,
         };
-        let tol = 1e-3;
+        // Forces to 1e-3 N, displacements to 1e-3 N / r.
+        let tols = (1e-3, 1e-3 / law.r);
         // Stick in contact: gap closed, |P_T| < mu P_n, no slip.
-        assert_eq!(law.violation([100.0, 10.0, 0.0], 1e-6, [0.0, 0.0], 1e-6, [0.0; 2], tol), None);
+        assert_eq!(law.violation([100.0, 10.0, 0.0], 1e-6, [0.0, 0.0], 1e-6, [0.0; 2], tols), None);
         // Slip: P_T = mu P_n along the slip.
         assert_eq!(
-            law.violation([100.0, 30.0, 40.0], 1e-6, [3e-7, 4e-7], 1e-6, [0.0; 2], tol),
+            law.violation([100.0, 30.0, 40.0], 1e-6, [3e-7, 4e-7], 1e-6, [0.0; 2], tols),
             None
         );
         let cases = [
@@ -381,15 +381,15 @@ pub(crate) mod tests {
             ([100.0, 10.0, 0.0], 1e-6, [1e-7, 0.0], 1e-6, "away from mu P_n"),
         ];
         for (p, u_n, slip, gap, word) in cases {
-            let v = law.violation(p, u_n, slip, gap, [0.0; 2], tol).unwrap_or_default();
+            let v = law.violation(p, u_n, slip, gap, [0.0; 2], tols).unwrap_or_default();
             assert!(v.contains(word), "{p:?}: '{v}' should say '{word}'");
         }
         // Worn gap: the wear of this increment opens it (kappa P_n s).
         let worn = NodeLaw { kappa: 1e-5, ..law };
         let (p, s) = ([100.0, 30.0, 40.0], [3e-7, 4e-7]);
         let gap_after = 1e-6 + worn.kappa * 100.0 * 5e-7;
-        assert_eq!(worn.violation(p, gap_after, s, 1e-6, [0.0; 2], tol), None);
-        assert!(worn.violation(p, 1e-6, s, 1e-6, [0.0; 2], tol).unwrap().contains("open"));
+        assert_eq!(worn.violation(p, gap_after, s, 1e-6, [0.0; 2], tols), None);
+        assert!(worn.violation(p, 1e-6, s, 1e-6, [0.0; 2], tols).unwrap().contains("open"));
     }
 
     #[test]

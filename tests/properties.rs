@@ -24,10 +24,17 @@
 //!   (equilibrium, gap, complementarity, cone, wear growing) but not on the slip
 //!   direction or Archard over the whole increment, which hold per sub-increment.
 //!
+//! A third of the cases take the automatic penalty times 1e-12 ... 1e12: their OK steps
+//! must satisfy the same laws (displacements to the library's slack, below), and many
+//! of their increments fail cleanly instead (Newton's iteration limit, a rejection that
+//! names the penalty).
+//!
 //! `TOL_U = 1e-8 U` and `TOL_F = 1e-8 K_max U` with `U` the case's displacement scale
 //! (largest foundation motion or gap) and `K_max` the largest diagonal of K: 100 times
 //! Newton's relative tolerance 1e-10, leaving room for the round-off of recovering `u`
-//! through `K^-1` (the cases keep cond(K) below about 1e3).
+//! through `K^-1` (the cases keep cond(K) below about 1e3). Under a penalty `rho = r
+//! W_ii < 1`, `TOL_U` grows by `1 / rho`, at most 1e3: the library judges displacements
+//! to `tol_f / r`, at most `DISPLACEMENT_SLACK = 1e3` times `tol_f W_ii`.
 //! Slip across a constrained direction (a symmetry plane) is not slip of the model and
 //! carries no force: the checks project it out, as the library does.
 //!
@@ -49,7 +56,9 @@ use fretting::bulk::Bulk;
 use fretting::condense::Condensation;
 use fretting::csr::{Storage, SymmetricCsr};
 use fretting::state::{Foundation, State};
-use fretting::stepping::{Entry, Load, Solver, SolverOptions, Stepping, Tribology, WearRule};
+use fretting::stepping::{
+    Entry, Load, Penalty, Solver, SolverOptions, Stepping, Tribology, WearRule,
+};
 
 fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
@@ -103,6 +112,8 @@ struct Case {
     /// Adaptive increments (`Stepping::Adaptive`) and cutting of failed ones.
     stepping: Stepping,
     max_cuts: usize,
+    /// The augmentation parameters: the automatic ones times this.
+    penalty_factor: f64,
 }
 
 fn case(rng: &mut Rng) -> Case {
@@ -215,6 +226,9 @@ fn case(rng: &mut Rng) -> Case {
     };
     let max_cuts = if rng.chance(0.3) { 3 } else { 0 };
     let interpolated = rng.chance(0.7);
+    // A third of the cases: the automatic penalty times 1e-12 ... 1e12.
+    let penalty_factor =
+        if rng.chance(1.0 / 3.0) { 10f64.powf(rng.range(-12.0, 12.0)) } else { 1.0 };
     Case {
         n_dofs,
         k,
@@ -232,6 +246,7 @@ fn case(rng: &mut Rng) -> Case {
         scale_u,
         stepping,
         max_cuts,
+        penalty_factor,
     }
 }
 
@@ -256,11 +271,17 @@ fn build(c: &Case) -> fretting::Result<Solver> {
     let cond = Condensation::new(k.matrix(), c.node_dofs.clone(), c.frames.clone(), None, vec![])?;
     let wear_rule = if c.trapezoidal { WearRule::Trapezoidal } else { WearRule::Implicit };
     let entry = if c.interpolated { Entry::Interpolated } else { Entry::Increment };
+    // The automatic penalty of a surface of at most 8 nodes is r_i = 1 / W_ii.
+    let penalty = match c.penalty_factor {
+        1.0 => Penalty::Automatic,
+        f => Penalty::ScaleFree(f),
+    };
     let opts = SolverOptions {
         wear_rule,
         entry,
         stepping: c.stepping,
         max_cuts: c.max_cuts,
+        penalty,
         ..Default::default()
     };
     Solver::new(
@@ -303,7 +324,10 @@ fn check(
     prev: &State,
     f_scale: f64,
 ) -> Result<Vec<[f64; 3]>, String> {
-    let (tol_u, tol_f) = (1e-8 * c.scale_u, 1e-8 * f_scale);
+    // Below r W_ii = 1, the library judges displacements to tol_f / r, at most 1e3 times
+    // tol_f W_ii (`DISPLACEMENT_SLACK`): the same factor here.
+    let slack = (1.0 / c.penalty_factor).clamp(1.0, 1e3);
+    let (tol_u, tol_f) = (1e-8 * c.scale_u * slack, 1e-8 * f_scale);
     // The increment's report adds up to the change of the state: worn volume sum I_i Δw_i
     // and friction work (adaptive and cut increments keep only the accepted path's).
     let (st, r) = (s.state(), &s.state().last);
@@ -384,7 +408,7 @@ fn check(
             let dev = (pt[0] - cone * slip[0] / sn).hypot(pt[1] - cone * slip[1] / sn);
             // Newton's tolerance leaves the direction of P_T an angle of about
             // (1e-10 U) / |ū| against ū (see laws::NodeLaw::violation).
-            if dev > tol_f + cone * 1e-9 * c.scale_u / sn {
+            if dev > tol_f + cone * 1e-9 * slack * c.scale_u / sn {
                 return Err(format!("node {i} slips by {sn:e} m but P_T = {pt:?} is not mu P_n along the slip (deviation {dev:e})"));
             }
         }
@@ -513,6 +537,7 @@ fn every_accepted_increment_satisfies_the_contact_laws() {
     let cases: usize =
         std::env::var("FRETTING_PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(3000);
     let (mut increments, mut failed, mut refused) = (0, 0, 0);
+    let (mut default_increments, mut default_failed) = (0, 0);
     let mut failure_kinds = std::collections::BTreeMap::new();
     let mut broken = vec![];
     let one: Option<u64> =
@@ -530,11 +555,15 @@ fn every_accepted_increment_satisfies_the_contact_laws() {
             Ok((o, f)) => {
                 increments += o;
                 failed += f;
+                if c.penalty_factor == 1.0 {
+                    (default_increments, default_failed) =
+                        (default_increments + o, default_failed + f);
+                }
             }
             Err(e) => broken.push((case_seed, e, c)),
         }
     }
-    eprintln!("{cases} random models (seed {seed}): {increments} accepted increments checked, {failed} increments failed cleanly {failure_kinds:?}, {refused} models refused");
+    eprintln!("{cases} random models (seed {seed}): {increments} accepted increments checked, {failed} increments failed cleanly {failure_kinds:?}, {refused} models refused; under the automatic penalty {default_failed} of {} increments failed", default_increments + default_failed);
     let mut kinds = std::collections::BTreeMap::<String, usize>::new();
     for (_, e, _) in &broken {
         let k: String = e
@@ -559,7 +588,9 @@ fn every_accepted_increment_satisfies_the_contact_laws() {
         let ran = cases - refused;
         assert!(refused > 0 && refused * 4 < cases, "{refused} of {cases} models refused");
         assert!(increments >= 8 * ran, "{increments} increments over {ran} models");
-        assert!(failed * 200 <= increments + failed, "{failed} of {} failed", increments + failed);
+        // Under the automatic penalty; extreme ones fail more (measured below).
+        let all = default_increments + default_failed;
+        assert!(default_failed * 200 <= all, "{default_failed} of {all} failed");
     }
     if let Some((case_seed, e, c)) = broken.first() {
         panic!(

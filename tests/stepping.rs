@@ -240,3 +240,63 @@ fn increment_reports_add_up_to_the_state() {
         );
     }
 }
+
+/// One node on K = diag(1e8, 1e8, 4e8) N/m (normal along z), I = 1e-4 m^2, mu = 0.3,
+/// indented 1 um then slid 2 um: it slips, so |P_T| = mu P_n = 120 N. With the
+/// augmentation parameter r = 1 I_i = 1e-4 N/m (r W_ii = 2.5e-13) Newton's test in
+/// force units saw nothing of the slip: it returned P_T = 0 as converged. The
+/// acceptance now judges displacements to `DISPLACEMENT_SLACK tol_f W_ii` whatever r,
+/// and an increment it rejects is solved again with the force test tightened by r W_ii:
+/// here that reaches Coulomb's 120 N for every penalty from r W_ii = 2.5e-13 to 1e3
+/// (measured); where it cannot, the step is refused naming the penalty (the state
+/// untouched). Never a wrong OK step.
+#[test]
+fn a_small_penalty_is_refused_or_right_never_wrong() {
+    use fretting::bulk::Bulk;
+    use fretting::condense::Condensation;
+    use fretting::csr::{Storage, SymmetricCsr};
+    use fretting::stepping::Penalty;
+    let k =
+        SymmetricCsr::from_raw(3, &[0, 1, 2, 3], &[0, 1, 2], &[1e8, 1e8, 4e8], Storage::Full, 0)
+            .unwrap();
+    let frame = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let one = |penalty: Penalty| {
+        let cond = Condensation::new(
+            k.matrix(),
+            vec![[Some(0), Some(1), Some(2)]],
+            vec![frame],
+            None,
+            vec![],
+        )
+        .unwrap();
+        let opts = SolverOptions { penalty, ..Default::default() };
+        Solver::new(Bulk::Fe(cond), vec![0.0], vec![1e-4], Tribology { mu: 0.3, wear: 0.0 }, opts)
+            .unwrap()
+    };
+    let slid = Foundation { d_n: 1e-6, d_t: 2e-6, ..Default::default() };
+    let penalties = [Penalty::PerWeight(1.0), Penalty::ScaleFree(1e-9), Penalty::ScaleFree(1e-6)];
+    let scale_free = [1e-3, 1e-2, 1.0, 1e3].map(Penalty::ScaleFree);
+    for penalty in penalties.into_iter().chain(scale_free) {
+        let mut s = one(penalty);
+        s.step(1.0, Load::Patterns(&[]), at(1e-6)).unwrap();
+        match s.step(1.0, Load::Patterns(&[]), slid) {
+            Ok(_) => {
+                let p = &s.state().p;
+                let ok = (p[0] - 400.0).abs() < 1e-6 && (p[1].hypot(p[2]) - 120.0).abs() < 1e-6;
+                assert!(ok, "{penalty:?}: an OK step with P = {p:?}");
+            }
+            Err(e) => {
+                let e = e.to_string();
+                assert!(
+                    e.contains("augmentation parameter") && e.contains("raise the penalty"),
+                    "{e}"
+                );
+                assert_eq!(
+                    s.state().foundation.d_t,
+                    0.0,
+                    "the failed step left the state as it was"
+                );
+            }
+        }
+    }
+}

@@ -36,6 +36,16 @@ pub enum Tolerance {
     PaperTheta(f64),
 }
 
+impl Tolerance {
+    /// The test `f` times as strict on `|H|_2` (`θ` goes as its square).
+    pub fn tightened(self, f: f64) -> Tolerance {
+        match self {
+            Tolerance::Relative(t) => Tolerance::Relative(t * f),
+            Tolerance::PaperTheta(eps) => Tolerance::PaperTheta(eps * f * f),
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NewtonOptions {
     pub tolerance: Tolerance,

@@ -35,11 +35,15 @@ impl Solver {
             Some(share) => self.solve_scaled(c, &base, share, &inc, &mut x, first)?,
             None => (first, base),
         };
-        let newton::Converged { report: nr, u, status, threshold, jacobian: factored } = converged;
+        let threshold = converged.threshold;
+        let converged = match self.accept(c, &laws, &inc, &x, &converged, threshold) {
+            Ok(()) => converged,
+            Err(e) => self.tightened(c, &laws, &inc, &mut x, threshold).ok_or(e)?,
+        };
+        let newton::Converged { report: nr, u, status, jacobian: factored, .. } = converged;
         if factored.is_some() {
             *jacobian = factored;
         }
-        self.accept(c, &laws, &inc, &x, &u, threshold, &nr)?;
         let exits = self.exit_shares(s, c, &inc, &x, &u);
         let solved = Solved { x, u_c: u, status, laws: &laws, share, exits, g: c.g };
         self.update(s, &data, &inc, solved, report);
@@ -185,11 +189,24 @@ impl Solver {
         x: &mut [f64],
         frozen: Option<&Frozen>,
     ) -> std::result::Result<newton::Converged, Box<Failure>> {
+        self.newton_with(c, laws, inc, x, frozen, &self.options.newton)
+    }
+
+    /// Newton in the options' formulation with the Newton options `o`.
+    fn newton_with(
+        &self,
+        c: Compliance,
+        laws: &[NodeLaw],
+        inc: &Increment,
+        x: &mut [f64],
+        frozen: Option<&Frozen>,
+        o: &newton::NewtonOptions,
+    ) -> std::result::Result<newton::Converged, Box<Failure>> {
         let ws = &mut *self.workspace.borrow_mut();
         if self.options.formulation == Formulation::ProjectedEquilibrium {
-            newton::solve_projected(c, laws, inc, x, &self.options.newton, ws)
+            newton::solve_projected(c, laws, inc, x, o, ws)
         } else {
-            newton::solve(c, laws, inc, x, &self.options.newton, frozen, ws)
+            newton::solve(c, laws, inc, x, o, frozen, ws)
         }
     }
 
@@ -351,21 +368,19 @@ impl Solver {
 
     /// Acceptance of a converged increment: every node's contact conditions hold with the
     /// displacement `u` recomputed from the forces (`NodeLaw::violation`, to twice the
-    /// termination bound plus 1e-12 of the largest force), and the rigid-mode balance
-    /// rows hold. Otherwise the increment is rejected (and cut, when allowed).
-    // The acceptance test reads the whole of the increment's solve: its compliance, laws,
-    // data, forces, displacements, bound and Newton's figures.
-    #[allow(clippy::too_many_arguments)]
+    /// termination bound plus 1e-12 of the largest force, and to the displacement
+    /// `displacement_tolerance`), and the rigid-mode balance rows hold. Otherwise the
+    /// increment is rejected (and cut, when allowed).
     fn accept(
         &self,
         c: Compliance,
         laws: &[NodeLaw],
         inc: &Increment,
         x: &[f64],
-        u: &[f64],
+        converged: &newton::Converged,
         threshold: f64,
-        nr: &newton::NewtonReport,
     ) -> Result<()> {
+        let (u, nr) = (&converged.u, &converged.report);
         let nc = self.n_nodes();
         let pmax = x[..3 * nc].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let tol_f = 2.0 * threshold.max(nr.residual) + 1e-12 * pmax;
@@ -380,15 +395,19 @@ impl Solver {
             })))
         };
         for (i, law) in laws.iter().enumerate() {
+            let tol_u = self.displacement_tolerance(i, law, tol_f);
             if let Some(v) = law.violation(
                 [x[3 * i], x[3 * i + 1], x[3 * i + 2]],
                 u[3 * i],
                 inc.slip(u, i),
                 inc.gap[i],
                 inc.trial_t[i],
-                tol_f,
+                (tol_f, tol_u),
             ) {
-                return reject(Some(i), format!("contact node {i} {v}"));
+                return reject(
+                    Some(i),
+                    format!("contact node {i} {v}{}", self.small_penalty(i, law)),
+                );
             }
         }
         for (j, b) in inc.balance.iter().enumerate() {
@@ -403,6 +422,55 @@ impl Solver {
             }
         }
         Ok(())
+    }
+}
+
+/// The displacement a node's own compliance gives this many force tolerances bounds the
+/// acceptance's displacement errors, whatever the augmentation parameter r: Newton's
+/// test in force units leaves errors up to `tol_f / r` in displacement, which a small r
+/// makes as large as the motion itself (r = 1e-4 N/m on K = 1e8 N/m accepted a slipping
+/// node with no friction force). The automatic penalty (`r W_ii >= 1e-3` up to 1e9
+/// nodes) stays inside it, so its increments are judged as before.
+pub(super) const DISPLACEMENT_SLACK: f64 = 1e3;
+
+impl Solver {
+    /// Node `i`'s displacement tolerance at the force tolerance `tol_f`: `tol_f / r`,
+    /// at most `DISPLACEMENT_SLACK tol_f W_ii`.
+    pub(super) fn displacement_tolerance(&self, i: usize, law: &NodeLaw, tol_f: f64) -> f64 {
+        let w_ii = self.bulk.w().block(i)[0][0];
+        (tol_f / law.r).min(DISPLACEMENT_SLACK * tol_f * w_ii)
+    }
+
+    /// An increment rejected under a small penalty, once more: Newton from its solution
+    /// `x` with the force tolerance tightened by the smallest `r W_ii DISPLACEMENT_SLACK`,
+    /// so that `tol_f / r` is at most the displacement tolerance, and accepted against the
+    /// first solve's `threshold`. None when no penalty is that small, or this fails too.
+    fn tightened(
+        &self,
+        c: Compliance,
+        laws: &[NodeLaw],
+        inc: &Increment,
+        x: &mut [f64],
+        threshold: f64,
+    ) -> Option<newton::Converged> {
+        let rho = |(i, law): (usize, &NodeLaw)| law.r * self.bulk.w().block(i)[0][0];
+        let f = laws.iter().enumerate().map(rho).fold(1.0f64, |m, r| m.min(r * DISPLACEMENT_SLACK));
+        if f >= 1.0 {
+            return None;
+        }
+        let mut options = self.options.newton;
+        options.tolerance = options.tolerance.tightened(f);
+        let converged = self.newton_with(c, laws, inc, x, None, &options).ok()?;
+        self.accept(c, laws, inc, x, &converged, threshold).ok().map(|_| converged)
+    }
+
+    /// What a rejection adds when node `i`'s penalty is below the slack's range.
+    fn small_penalty(&self, i: usize, law: &NodeLaw) -> String {
+        let rho = law.r * self.bulk.w().block(i)[0][0];
+        if rho * DISPLACEMENT_SLACK >= 1.0 {
+            return String::new();
+        }
+        format!(" (its augmentation parameter r = {:.3e} N/m is {rho:.1e} of its stiffness 1/W_ii: Newton's test in force units, tightened by that ratio, cannot reach the displacements' tolerance; raise the penalty, e.g. penalty = {{ scale-free = 0.1 }}, or leave the default)", law.r)
     }
 }
 
