@@ -252,32 +252,12 @@ fn increment_reports_add_up_to_the_state() {
 /// untouched). Never a wrong OK step.
 #[test]
 fn a_small_penalty_is_refused_or_right_never_wrong() {
-    use fretting::bulk::Bulk;
-    use fretting::condense::Condensation;
-    use fretting::csr::{Storage, SymmetricCsr};
     use fretting::stepping::Penalty;
-    let k =
-        SymmetricCsr::from_raw(3, &[0, 1, 2, 3], &[0, 1, 2], &[1e8, 1e8, 4e8], Storage::Full, 0)
-            .unwrap();
-    let frame = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
-    let one = |penalty: Penalty| {
-        let cond = Condensation::new(
-            k.matrix(),
-            vec![[Some(0), Some(1), Some(2)]],
-            vec![frame],
-            None,
-            vec![],
-        )
-        .unwrap();
-        let opts = SolverOptions { penalty, ..Default::default() };
-        Solver::new(Bulk::Fe(cond), vec![0.0], vec![1e-4], Tribology { mu: 0.3, wear: 0.0 }, opts)
-            .unwrap()
-    };
     let slid = Foundation { d_n: 1e-6, d_t: 2e-6, ..Default::default() };
     let penalties = [Penalty::PerWeight(1.0), Penalty::ScaleFree(1e-9), Penalty::ScaleFree(1e-6)];
     let scale_free = [1e-3, 1e-2, 1.0, 1e3].map(Penalty::ScaleFree);
     for penalty in penalties.into_iter().chain(scale_free) {
-        let mut s = one(penalty);
+        let mut s = one_node(1e-4, penalty, 0.0).unwrap();
         s.step(1.0, Load::Patterns(&[]), at(1e-6)).unwrap();
         match s.step(1.0, Load::Patterns(&[]), slid) {
             Ok(_) => {
@@ -299,4 +279,43 @@ fn a_small_penalty_is_refused_or_right_never_wrong() {
             }
         }
     }
+}
+
+/// One node on K = diag(1e8, 1e8, 4e8) N/m, its normal along z, of weight `weight`,
+/// mu = 0.3, Archard's `wear`.
+fn one_node(
+    weight: f64,
+    penalty: fretting::stepping::Penalty,
+    wear: f64,
+) -> fretting::Result<Solver> {
+    use fretting::bulk::Bulk;
+    use fretting::condense::Condensation;
+    use fretting::csr::{Storage, SymmetricCsr};
+    let k =
+        SymmetricCsr::from_raw(3, &[0, 1, 2, 3], &[0, 1, 2], &[1e8, 1e8, 4e8], Storage::Full, 0)?;
+    let frame = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+    let cond = Condensation::new(
+        k.matrix(),
+        vec![[Some(0), Some(1), Some(2)]],
+        vec![frame],
+        None,
+        vec![],
+    )?;
+    let opts = SolverOptions { penalty, ..Default::default() };
+    Solver::new(Bulk::Fe(cond), vec![0.0], vec![weight], Tribology { mu: 0.3, wear }, opts)
+}
+
+/// A denormal weight (5e-324 m^2) gave an OK step with a NaN wear gap; weights below
+/// `MIN_WEIGHT` (1e-30 m^2) are refused by key, and one at it gives a finite state.
+#[test]
+fn weights_below_a_square_femtometre_are_refused() {
+    use fretting::stepping::{Penalty, MIN_WEIGHT};
+    for w in [5e-324, 1e-31, 0.0, -1.0] {
+        let e = one_node(w, Penalty::Automatic, 1e-12).err().expect("refused");
+        assert_eq!(e.key(), Some("weights[0]"), "{e}");
+    }
+    let mut s = one_node(MIN_WEIGHT, Penalty::Automatic, 1e-12).unwrap();
+    s.step(1.0, Load::Patterns(&[]), Foundation { d_n: 1e-6, d_t: 2e-6, ..Default::default() })
+        .unwrap();
+    assert!(s.state().p.iter().chain(&s.state().wear).all(|x| x.is_finite()));
 }

@@ -39,6 +39,11 @@ pub enum Load<'a> {
     Force(&'a [f64]),
 }
 
+/// The smallest node weight I_i accepted (m^2): a square femtometre, far below any
+/// node's area, and far enough above the denormals (5e-324 gave a NaN state) that
+/// `P_n / I_i` and `k / I_i` stay finite.
+pub const MIN_WEIGHT: f64 = 1e-30;
+
 /// The step solver: condensed bulk, surface data, laws and state.
 pub struct Solver {
     /// Shared by the solvers of models with the same body and contact surface
@@ -99,10 +104,10 @@ impl Solver {
         }
         check_finite("gaps", &gaps)?;
         check_finite("weights", &weights)?;
-        if let Some(i) = weights.iter().position(|w| !(*w > 0.0)) {
+        if let Some(i) = weights.iter().position(|w| !(*w >= MIN_WEIGHT)) {
             return invalid!(
                 format!("weights[{i}]"),
-                "weight I_{i} = {} must be positive",
+                "weight I_{i} = {:e} m^2 must be at least {MIN_WEIGHT:e} m^2 (a square femtometre): a node's area, below it pressures P_n / I_i and Archard's k / I_i overflow",
                 weights[i]
             );
         }
