@@ -120,6 +120,23 @@ int main(void) {
   FrettingPunchMesh huge = {1.0, 2000000000, 2000000000, 2000000000};
   expect_error(fretting_create_punch(1, &huge, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "elements", "absurd punch mesh");
 
+  /* Absurd counts (2^31, 2^32, 2^40, INT64_MAX / 8) for every count of the creating
+   * functions, with the small arrays above: refused by name, never an allocation abort
+   * or a read past the buffers (n_planes and n_patterns of 2^40 did both). */
+  int64_t absurd[4] = {(int64_t)1 << 31, (int64_t)1 << 32, (int64_t)1 << 40, INT64_MAX / 8};
+  for (int k = 0; k < 4; k++) {
+    int64_t n = absurd[k];
+    expect_error(fretting_create(n, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_dofs", "absurd n_dofs");
+    expect_error(fretting_create(2, rp, ci, kv, 0, 0, n, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd n_contact");
+    expect_error(fretting_surface_facets(n, sq, 2, tri, 0, 0, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd facet n_contact");
+    expect_error(fretting_surface_facets(4, sq, n, tri, 0, 0, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "n_facets", "absurd n_facets");
+    double plane[4] = {0, 1, 0, 0};
+    expect_error(fretting_surface_facets(4, sq, 2, tri, 0, n, plane, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "planes", "absurd n_planes");
+    expect_error(fretting_create_condensed(n, cm, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_rows", "absurd n_rows");
+    expect_error(fretting_create_condensed(2, cm, 0, 0, n, nd, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd condensed n_contact");
+    expect_error(fretting_create_condensed(2, cm, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, n, up, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "pattern_u", "absurd n_patterns");
+  }
+
   /* Steps: the state survives every failed call. */
   double f[2] = {0.0, 1e5};
   OK(fretting_step(h, 1.0, f, 2));

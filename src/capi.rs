@@ -269,6 +269,15 @@ unsafe fn slice<'a, T>(ptr: *const T, len: usize, what: &str) -> Result<&'a [T],
     if ptr.is_null() {
         return fail(FrettingStatus::NullPointer, what, format!("{what} is NULL"));
     }
+    // An array larger than the machine's memory and swap cannot be the caller's: a count
+    // is wrong, and reading it would run past the caller's buffer.
+    let bytes = (len as u64).saturating_mul(std::mem::size_of::<T>() as u64);
+    let total = crate::sizes::total_memory();
+    if bytes > total {
+        let (b, t) = (crate::sizes::human(bytes), crate::sizes::human(total));
+        let detail = format!("{what} would hold {len} values ({b}), more than this machine's memory and swap ({t}): a count passed with it is wrong");
+        return fail(FrettingStatus::InvalidArgument, what, detail);
+    }
     Ok(std::slice::from_raw_parts(ptr, len))
 }
 
@@ -392,7 +401,7 @@ unsafe fn contact_dofs(
     base: i64,
     what: &str,
 ) -> Result<Vec<[Option<usize>; 3]>, Fail> {
-    let nd = slice(node_dofs, 3 * nc, "node_dofs")?;
+    let nd = slice(node_dofs, nc.saturating_mul(3), "node_dofs")?;
     let mut dofs = Vec::with_capacity(nc);
     for i in 0..nc {
         let mut d = [None; 3];
@@ -415,7 +424,7 @@ unsafe fn contact_dofs(
 
 /// The frames `frames[nc][3][3]` (rows n, t, o).
 unsafe fn contact_node_frames(frames: *const f64, nc: usize) -> Result<Vec<[[f64; 3]; 3]>, Fail> {
-    let fr = slice(frames, 9 * nc, "frames")?;
+    let fr = slice(frames, nc.saturating_mul(9), "frames")?;
     Ok((0..nc)
         .map(|i| std::array::from_fn(|a| std::array::from_fn(|c| fr[9 * i + 3 * a + c])))
         .collect())
@@ -593,10 +602,14 @@ pub unsafe extern "C" fn fretting_create(
                 &format!("W of n_contact = {nc} nodes"),
                 crate::sizes::dense_bytes("W", 3 * nc)?,
             )?;
-            let nnz = SymmetricCsr::stored_entries(n, slice(row_ptr, n + 1, "row_ptr")?, base)?;
+            let nnz = SymmetricCsr::stored_entries(
+                n,
+                slice(row_ptr, n.saturating_add(1), "row_ptr")?,
+                base,
+            )?;
             let k = SymmetricCsr::from_raw(
                 n,
-                slice(row_ptr, n + 1, "row_ptr")?,
+                slice(row_ptr, n.saturating_add(1), "row_ptr")?,
                 slice(col_idx, nnz, "col_idx")?,
                 slice(values, nnz, "values")?,
                 if upper != 0 { Storage::Upper } else { Storage::Full },
@@ -669,10 +682,12 @@ pub unsafe extern "C" fn fretting_surface_facets(
         let nf = count(n_facets, "n_facets", 1)?;
         let np = count(n_planes, "n_planes", 0)?;
         let base = checked_base(index_base)?;
+        let (on_nodes, on_facets) =
+            ((nc as u64).saturating_mul(96), (nf as u64).saturating_mul(40));
         crate::sizes::require(
-            "n_contact",
+            if on_facets > on_nodes { "n_facets" } else { "n_contact" },
             &format!("a surface of {nc} nodes and {nf} facets"),
-            (nc as u64).saturating_mul(96).saturating_add((nf as u64).saturating_mul(40)),
+            on_nodes.saturating_add(on_facets),
         )?;
         if weights.is_null() || frames.is_null() {
             return fail(
@@ -681,8 +696,8 @@ pub unsafe extern "C" fn fretting_surface_facets(
                 "weights and frames must not be NULL",
             );
         }
-        let xyz = points(slice(xyz, 3 * nc, "xyz")?);
-        let ids = slice(facets, 4 * nf, "facets")?;
+        let xyz = points(slice(xyz, nc.saturating_mul(3), "xyz")?);
+        let ids = slice(facets, nf.saturating_mul(4), "facets")?;
         let mut list = Vec::with_capacity(nf);
         for (f, q) in ids.chunks_exact(4).enumerate() {
             let index = |k: usize| -> Result<usize, Fail> {
@@ -698,7 +713,7 @@ pub unsafe extern "C" fn fretting_surface_facets(
                 Facet::Quad([index(0)?, index(1)?, index(2)?, index(3)?])
             });
         }
-        let pl = slice(planes, 4 * np, "planes")?;
+        let pl = slice(planes, np.saturating_mul(4), "planes")?;
         let planes: Vec<Plane> = pl
             .chunks_exact(4)
             .map(|c| Plane { normal: [c[0], c[1], c[2]], offset: c[3] })
@@ -766,7 +781,7 @@ pub unsafe extern "C" fn fretting_create_condensed(
             crate::sizes::require(
                 "n_rows",
                 &format!("a condensed matrix of {m} rows"),
-                crate::sizes::dense_bytes("the condensed matrix", m)?.saturating_mul(3),
+                crate::sizes::dense_bytes("n_rows", m)?.saturating_mul(3),
             )?;
             let a = slice(matrix, m.saturating_mul(m), "matrix")?;
             let matrix = faer::MatRef::from_row_major_slice(a, m, m);

@@ -1423,6 +1423,13 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
         .contains("belong to kind = \"self-affine\""));
         assert!(e("{ kind = \"self-affine\", hurst = 0.8, q-low = 1e4, q-high = 1e5, seed = 1, samples = [9, 9], spacing = [2.5e-4, 2.5e-4] }").contains("rms-height or rms-slope"));
         assert!(e("{ kind = \"sphere\", radius = 0.05, seed = 3 }").contains("is smooth"));
+        // Sizes no machine holds are refused before anything is allocated.
+        let huge = "{ kind = \"self-affine\", hurst = 0.8, rms-height = 1e-7, q-low = 1e4, q-high = 1e5, seed = 1, samples = [2147483648, 2147483648], spacing = [2.5e-4, 2.5e-4] }";
+        assert!(e(huge).contains("samples"), "{}", e(huge));
+        let grid = rough_scene("{ kind = \"sphere\", radius = 0.05 }")
+            .replace("elements = [8, 8]", "elements = [100000, 100000]");
+        let msg = Scene::parse(&grid).err().unwrap().to_string();
+        assert!(msg.contains("contact.region") && msg.contains("100001 x 100001"), "{msg}");
         assert!(e("{ kind = \"self-affine\", hurst = 0.8, rms-height = 1e-7, q-low = 1e4, q-high = 1e5, seed = 1, samples = [9, 9], spacing = [2.5e-4, 2.5e-4], base = { kind = \"self-affine\" } }").contains("base must be a smooth profile"));
         // A rough surface has no symmetry plane.
         let half = rough_scene("{ kind = \"height-map\", file = \"flat.csv\", spacing = [5e-4, 5e-4], origin = [-1e-3, -1e-3] }").replace("poisson = 0.3\n", "poisson = 0.3\nsymmetry = [\"ymin\"]\n").replace("[[-1e-3, 1e-3], [-1e-3, 1e-3]]", "[[-1e-3, 1e-3], [0.0, 1e-3]]");

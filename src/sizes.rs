@@ -15,17 +15,31 @@ pub fn product(what: &str, a: usize, b: usize) -> Result<usize> {
 /// `MemAvailable` plus free swap; unlimited where it cannot be read.
 pub fn available_memory() -> u64 {
     let Ok(text) = std::fs::read_to_string("/proc/meminfo") else { return u64::MAX };
-    let field = |name: &str| {
-        text.lines()
-            .find(|l| l.starts_with(name))
-            .and_then(|l| l.split_whitespace().nth(1))
-            .and_then(|v| v.parse::<u64>().ok())
-            .map(|kb| kb.saturating_mul(1024))
-    };
+    let field = |name: &str| meminfo_bytes(&text, name);
     match field("MemAvailable:") {
         Some(m) => m.saturating_add(field("SwapFree:").unwrap_or(0)),
         None => u64::MAX,
     }
+}
+
+/// The machine's memory and swap in bytes (`MemTotal` + `SwapTotal`; u64::MAX when
+/// unknown): no array a caller hands over can be larger.
+pub fn total_memory() -> u64 {
+    let Ok(text) = std::fs::read_to_string("/proc/meminfo") else { return u64::MAX };
+    let field = |name: &str| meminfo_bytes(&text, name);
+    match field("MemTotal:") {
+        Some(m) => m.saturating_add(field("SwapTotal:").unwrap_or(0)),
+        None => u64::MAX,
+    }
+}
+
+/// A `/proc/meminfo` field in bytes.
+fn meminfo_bytes(text: &str, name: &str) -> Option<u64> {
+    text.lines()
+        .find(|l| l.starts_with(name))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|v| v.parse::<u64>().ok())
+        .map(|kb| kb.saturating_mul(1024))
 }
 
 /// `len` zeros, written rather than mapped. A buffer accumulated into (read before it is

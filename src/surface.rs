@@ -39,6 +39,18 @@ pub enum Profile {
     },
 }
 
+/// A lower bound on the memory of one contact node: its surface data (about 150
+/// bytes) and the solver's state and laws on it.
+pub const NODE_BYTES: usize = 1024;
+
+/// Refuses a patch of `ns x nt` nodes that cannot fit in memory at `NODE_BYTES` each,
+/// before any per-node array (a grid of 1e10 nodes aborted the program allocating it).
+fn fits(ns: usize, nt: usize) -> Result<()> {
+    let bytes =
+        crate::sizes::product("region", crate::sizes::product("region", ns, nt)?, NODE_BYTES)?;
+    crate::sizes::require("region", &format!("a contact patch of {ns} x {nt} nodes"), bytes as u64)
+}
+
 impl Profile {
     pub fn gap(&self, s: f64, t: f64) -> f64 {
         match self {
@@ -134,6 +146,7 @@ impl ContactSurface {
                 .collect();
             inner[d] = [r[0] > lo + tol, r[1] < hi - tol];
         }
+        fits(idx[0].len(), idx[1].len())?;
         let mut n = [0.0; 3];
         n[face.axis()] = face.sign();
         let mut t = [0.0; 3];
