@@ -17,8 +17,9 @@ const MAGIC: &[u8; 8] = b"FRETCKPT";
 /// excess over the trapezoidal rule; 4: a state's last increment carries its
 /// contact-entry wear and the rule's excess, run checkpoints cycle jumping's size and
 /// counts; 5: chord steps counted in a state's last increment and in run checkpoints;
-/// 6: run checkpoints carry adaptive stepping's sub-steps per kept phase and totals).
-pub const VERSION: u32 = 6;
+/// 6: run checkpoints carry adaptive stepping's sub-steps per kept phase and totals;
+/// 7: and the rows and snapshots of the run folder, which a resume checks).
+pub const VERSION: u32 = 7;
 const HEADER: usize = 8 + 4 + 4 + 8 + 8;
 
 /// What an image holds.

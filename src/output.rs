@@ -317,7 +317,15 @@ pub struct Snapshot {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Mark {
     history_bytes: u64,
-    snapshots: usize,
+    folder: Folder,
+}
+
+/// What a run folder holds, as a checkpoint records it: the rows of `history.csv` and
+/// the snapshots. A resume checks the folder against it (`Output::open`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Folder {
+    pub rows: usize,
+    pub snapshots: usize,
 }
 
 /// The files of a run directory.
@@ -327,6 +335,8 @@ pub struct Output {
     /// `column::MODELLED_FRACTION` of every row.
     fraction: f64,
     history: fs::File,
+    /// The rows written to `history.csv`.
+    rows: usize,
     /// Whether the snapshots include the body (`body.pvd`).
     bodies: bool,
     /// The folder's lock (`lock`), held while the run writes it.
@@ -360,13 +370,15 @@ pub fn lock(dir: &Path) -> Result<fs::File> {
 }
 
 impl Output {
-    /// Opens `dir` for a run with load patterns `patterns`: fresh, or (`resume_at`:
-    /// the increments already done) keeping the rows and snapshots up to there.
+    /// Opens `dir` for a run with load patterns `patterns`: fresh, or (`resume`: the
+    /// increments already done and what the checkpoint says the folder holds) keeping
+    /// the rows and snapshots up to there, after checking that they are all there
+    /// (`resumed`).
     pub fn open(
         dir: &Path,
         patterns: &[String],
         fraction: f64,
-        resume_at: Option<usize>,
+        resume: Option<(usize, Folder)>,
         lock: fs::File,
     ) -> Result<Output> {
         fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
@@ -378,49 +390,29 @@ impl Output {
             .chain(column::HISTORY_TAIL.iter().map(|c| c.to_string()))
             .collect::<Vec<_>>()
             .join(",");
-        let mut snapshots = Vec::new();
-        let mut kept = format!("{header}\n");
-        if let Some(done) = resume_at {
-            let old = fs::read_to_string(&hpath).unwrap_or_default();
-            if old.lines().next().is_some_and(|h| h != header) {
-                return invalid!(hpath.display(), "its columns are not this version's (written by another fretting?); continue the run with the version that started it, or start it afresh with --force");
-            }
-            for line in old.lines().skip(1) {
-                if line
-                    .split(',')
-                    .next()
-                    .and_then(|x| x.parse::<usize>().ok())
-                    .is_some_and(|k| k <= done)
-                {
-                    kept.push_str(line);
-                    kept.push('\n');
-                }
-            }
-            let idx = fs::read_to_string(dir.join("snapshots.csv")).unwrap_or_default();
-            for line in idx.lines().skip(1) {
-                let f: Vec<&str> = line.splitn(5, ',').collect();
-                if f.len() == 5 {
-                    if let (Ok(index), Ok(increment), Ok(cycle), Ok(time)) =
-                        (f[0].parse(), f[1].parse(), f[2].parse(), f[3].parse())
-                    {
-                        if increment <= done {
-                            snapshots.push(Snapshot {
-                                index,
-                                increment,
-                                cycle,
-                                time,
-                                label: f[4].to_string(),
-                            });
-                        }
-                    }
-                }
-            }
-        }
+        let (kept, snapshots) = match resume {
+            Some((done, folder)) => resumed(dir, &header, done, folder)?,
+            None => (format!("{header}\n"), vec![]),
+        };
         fs::write(&hpath, kept).map_err(|e| Error::io(&hpath, e))?;
         let history =
             fs::OpenOptions::new().append(true).open(&hpath).map_err(|e| Error::io(&hpath, e))?;
-        let bodies = resume_at.is_some() && dir.join("body.pvd").exists();
-        Ok(Output { dir: dir.to_path_buf(), snapshots, fraction, history, bodies, _lock: lock })
+        let bodies = resume.is_some() && dir.join("body.pvd").exists();
+        let rows = resume.map_or(0, |(_, f)| f.rows);
+        Ok(Output {
+            dir: dir.to_path_buf(),
+            snapshots,
+            fraction,
+            history,
+            rows,
+            bodies,
+            _lock: lock,
+        })
+    }
+
+    /// What the folder holds now.
+    pub fn folder(&self) -> Folder {
+        Folder { rows: self.rows, snapshots: self.snapshots.len() }
     }
 
     /// Appends the history row of the increment `step` that led to `state` on
@@ -452,7 +444,9 @@ impl Output {
         .unwrap();
         self.history
             .write_all(line.as_bytes())
-            .map_err(|e| Error::io(self.dir.join("history.csv"), e))
+            .map_err(|e| Error::io(self.dir.join("history.csv"), e))?;
+        self.rows += 1;
+        Ok(())
     }
 
     /// Writes the fields at `state` as the snapshot of `step`; `body` is the FE body
@@ -501,7 +495,7 @@ impl Output {
     pub fn mark(&self) -> Result<Mark> {
         let bytes =
             self.history.metadata().map_err(|e| Error::io(self.dir.join("history.csv"), e))?.len();
-        Ok(Mark { history_bytes: bytes, snapshots: self.snapshots.len() })
+        Ok(Mark { history_bytes: bytes, folder: self.folder() })
     }
 
     /// Removes the rows and snapshots written since `mark`: the increments of a state
@@ -510,8 +504,9 @@ impl Output {
         self.history
             .set_len(mark.history_bytes)
             .map_err(|e| Error::io(self.dir.join("history.csv"), e))?;
-        if self.snapshots.len() > mark.snapshots {
-            self.snapshots.truncate(mark.snapshots);
+        self.rows = mark.folder.rows;
+        if self.snapshots.len() > mark.folder.snapshots {
+            self.snapshots.truncate(mark.folder.snapshots);
             self.write_index()?;
         }
         Ok(())
@@ -524,6 +519,99 @@ impl Output {
         fs::write(&tmp, bytes).map_err(|e| Error::io(&tmp, e))?;
         fs::rename(&tmp, self.dir.join("checkpoint.bin")).map_err(|e| Error::io(&tmp, e))
     }
+}
+
+impl Mark {
+    /// What the folder held at the mark.
+    pub fn folder(&self) -> Folder {
+        self.folder
+    }
+}
+
+/// A resumed folder's history up to increment `done` and its snapshots, checked against
+/// what the checkpoint says it holds (`folder`): `history.csv` with this version's
+/// header and `folder.rows` rows of numbers up to `done`, `snapshots.csv` listing
+/// `folder.snapshots` snapshots numbered from 0, each with its surface file. Anything
+/// missing, unreadable or short is refused by name: a resume must not continue a history
+/// with rows gone, or write a snapshot over another's file.
+fn resumed(
+    dir: &Path,
+    header: &str,
+    done: usize,
+    folder: Folder,
+) -> Result<(String, Vec<Snapshot>)> {
+    let damaged = |path: &Path, what: String| -> Result<(String, Vec<Snapshot>)> {
+        invalid!(path.display(), "{what}; the checkpoint says {} history rows and {} snapshots up to increment {done}. Start the run afresh with --force", folder.rows, folder.snapshots)
+    };
+    let hpath = dir.join("history.csv");
+    let Ok(old) = fs::read(&hpath) else { return damaged(&hpath, "missing or unreadable".into()) };
+    let Ok(old) = String::from_utf8(old) else { return damaged(&hpath, "not text (UTF-8)".into()) };
+    if old.lines().next().is_some_and(|h| h != header) {
+        return invalid!(hpath.display(), "its columns are not this version's (written by another fretting?); continue the run with the version that started it, or start it afresh with --force");
+    }
+    let width = header.split(',').count();
+    let mut kept = format!("{header}\n");
+    let mut rows = 0;
+    for (n, line) in old.lines().enumerate().skip(1) {
+        let k = line.split(',').next().and_then(|x| x.parse::<usize>().ok());
+        if k.is_none_or(|k| k > done) {
+            continue;
+        }
+        if line.split(',').count() != width || line.split(',').any(|x| x.parse::<f64>().is_err()) {
+            return damaged(&hpath, format!("line {} is not a row of {width} numbers", n + 1));
+        }
+        kept.push_str(line);
+        kept.push('\n');
+        rows += 1;
+    }
+    if rows != folder.rows {
+        return damaged(&hpath, format!("it holds {rows} rows up to increment {done}"));
+    }
+    let snapshots = resumed_snapshots(dir, done)?;
+    let ipath = dir.join("snapshots.csv");
+    if snapshots.len() != folder.snapshots {
+        return damaged(
+            &ipath,
+            format!("it lists {} snapshots up to increment {done}", snapshots.len()),
+        );
+    }
+    if let Some(s) = snapshots.iter().enumerate().find(|(k, s)| s.index != *k).map(|(_, s)| s) {
+        return damaged(&ipath, format!("its snapshot {} is out of order", s.index));
+    }
+    if let Some(s) =
+        snapshots.iter().find(|s| !dir.join(format!("surface_{:05}.csv", s.index)).is_file())
+    {
+        return damaged(&dir.join(format!("surface_{:05}.csv", s.index)), "missing".into());
+    }
+    Ok((kept, snapshots))
+}
+
+/// The snapshots `snapshots.csv` lists up to increment `done` (none when it is missing:
+/// `resumed` compares their count with the checkpoint's).
+fn resumed_snapshots(dir: &Path, done: usize) -> Result<Vec<Snapshot>> {
+    let path = dir.join("snapshots.csv");
+    let Ok(idx) = fs::read_to_string(&path) else { return Ok(vec![]) };
+    let mut out = vec![];
+    for (n, line) in idx.lines().enumerate().skip(1) {
+        let f: Vec<&str> = line.splitn(5, ',').collect();
+        let parsed = match f[..] {
+            [index, increment, cycle, time, label] => {
+                match (index.parse(), increment.parse(), cycle.parse(), time.parse()) {
+                    (Ok(index), Ok(increment), Ok(cycle), Ok(time)) => {
+                        Some(Snapshot { index, increment, cycle, time, label: label.to_string() })
+                    }
+                    _ => None,
+                }
+            }
+            _ => None,
+        };
+        match parsed {
+            Some(s) if s.increment <= done => out.push(s),
+            Some(_) => {}
+            None => return invalid!(path.display(), "line {} is not a snapshot (index, increment, cycle, time, label); start the run afresh with --force", n + 1),
+        }
+    }
+    Ok(out)
 }
 
 fn write_file(path: &Path, text: &str) -> Result<()> {
@@ -756,27 +844,55 @@ mod tests {
 
     /// A resume keeps the rows up to the checkpoint's increment, and refuses a history
     /// of other columns (another version's) untouched rather than append rows that do
-    /// not fit its header.
+    /// not fit its header; a folder that lacks what the checkpoint says it holds (the
+    /// history missing, not text, a row deleted or mangled, the snapshots' index or a
+    /// snapshot's file missing) is refused naming the file.
     #[test]
-    fn a_resume_keeps_the_rows_before_it_and_refuses_other_columns() {
+    fn a_resume_keeps_the_rows_before_it_and_refuses_a_damaged_folder() {
         let dir =
             std::env::temp_dir().join(format!("fretting-output-resume-{}", std::process::id()));
         fs::remove_dir_all(&dir).ok();
         drop(Output::open(&dir, &[], 1.0, None, lock(&dir).unwrap()).unwrap());
         let header = fs::read_to_string(dir.join("history.csv")).unwrap();
-        fs::write(dir.join("history.csv"), format!("{header}1,row\n2,row\n3,row\n")).unwrap();
-        drop(Output::open(&dir, &[], 1.0, Some(2), lock(&dir).unwrap()).unwrap());
-        assert_eq!(
-            fs::read_to_string(dir.join("history.csv")).unwrap(),
-            format!("{header}1,row\n2,row\n")
-        );
-        let older = header.replace(&format!(",{}", column::WORN_VOLUME_INCREMENT), "") + "1,row\n";
+        let width = header.trim_end().split(',').count();
+        let row = |k: usize| format!("{k}{}\n", ",0".repeat(width - 1));
+        let rows = |ks: &[usize]| header.clone() + &ks.iter().map(|k| row(*k)).collect::<String>();
+        let open = |done: usize, rows: usize, snapshots: usize| {
+            Output::open(
+                &dir,
+                &[],
+                1.0,
+                Some((done, Folder { rows, snapshots })),
+                lock(&dir).unwrap(),
+            )
+        };
+        fs::write(dir.join("history.csv"), rows(&[1, 2, 3])).unwrap();
+        drop(open(2, 2, 0).unwrap());
+        assert_eq!(fs::read_to_string(dir.join("history.csv")).unwrap(), rows(&[1, 2]));
+        let refused = |what: &str, expect: &str, open: &dyn Fn() -> Result<Output>| {
+            let e = open().err().unwrap_or_else(|| panic!("{what}: resumed")).to_string();
+            assert!(e.contains(expect), "{what}: {e}");
+        };
+        fs::write(dir.join("history.csv"), rows(&[1, 3])).unwrap();
+        refused("a row deleted", "history.csv: it holds 2 rows up to increment 3", &|| {
+            open(3, 3, 0)
+        });
+        fs::write(dir.join("history.csv"), rows(&[1]) + "2,x\n").unwrap();
+        refused("a row mangled", "line 3 is not a row", &|| open(2, 2, 0));
+        fs::write(dir.join("history.csv"), [0xff, 0xfe, b'\n']).unwrap();
+        refused("not text", "not text", &|| open(1, 1, 0));
+        fs::remove_file(dir.join("history.csv")).unwrap();
+        refused("history missing", "history.csv: missing", &|| open(1, 1, 0));
+        fs::write(dir.join("history.csv"), rows(&[1])).unwrap();
+        refused("index missing", "snapshots.csv: it lists 0 snapshots", &|| open(1, 1, 1));
+        let index = column::SNAPSHOTS.join(",") + "\n0,1,0,1e0,end of segment 1\n";
+        fs::write(dir.join("snapshots.csv"), index).unwrap();
+        refused("surface missing", "surface_00000.csv: missing", &|| open(1, 1, 1));
+        let older = header.replace(&format!(",{}", column::WORN_VOLUME_INCREMENT), "") + &row(1);
         fs::write(dir.join("history.csv"), &older).unwrap();
-        let err = Output::open(&dir, &[], 1.0, Some(1), lock(&dir).unwrap())
-            .err()
-            .expect("another version's history resumed")
-            .to_string();
-        assert!(err.contains("history.csv: its columns are not this version's"), "{err}");
+        refused("another version", "history.csv: its columns are not this version's", &|| {
+            open(1, 1, 0)
+        });
         assert_eq!(fs::read_to_string(dir.join("history.csv")).unwrap(), older);
         fs::remove_dir_all(&dir).ok();
     }

@@ -265,6 +265,8 @@ pub struct Run {
     jacobians: std::collections::BTreeMap<usize, Frozen>,
     /// Cycle jumping (`RunOptions::jump`).
     pub jumping: Jumping,
+    /// What the run folder held at the last checkpoint (or holds, resumed from it).
+    folder: crate::output::Folder,
 }
 
 /// A failed increment's error, naming where the run saved its last converged state.
@@ -312,6 +314,7 @@ impl Run {
             recent: Default::default(),
             jacobians: Default::default(),
             jumping: Default::default(),
+            folder: Default::default(),
         })
     }
 
@@ -472,7 +475,7 @@ impl Run {
                 Ok((step, _)) => step,
                 Err(e) => {
                     observe(self, Event::Stop);
-                    output.checkpoint(&self.checkpoint())?;
+                    self.save(&mut output, check_mark)?;
                     return Err(with_checkpoint(e, dir));
                 }
             };
@@ -501,7 +504,7 @@ impl Run {
             observe(self, Event::Increment(&step));
             // Checkpointed after a jump's judgement, before the next jump.
             if step.cycle_end && (out_point || last_checkpoint.elapsed().as_secs() >= 30) {
-                output.checkpoint(&self.checkpoint())?;
+                self.save(&mut output, check_mark)?;
                 (last_checkpoint, unsaved) = (Instant::now(), false);
             }
             if let Some(j) = judged.filter(|j| j.jump) {
@@ -511,7 +514,7 @@ impl Run {
         }
         observe(self, Event::Stop);
         if unsaved {
-            output.checkpoint(&self.checkpoint())?;
+            self.save(&mut output, check_mark)?;
         }
         let cycles = self.cycles(dir)?;
         let summary = self.summary(
@@ -543,9 +546,19 @@ impl Run {
             dir,
             &names,
             self.scene.model.modelled_fraction(),
-            opts.resume.then_some(self.next),
+            opts.resume.then_some((self.next, self.folder)),
             lock,
         )
+    }
+
+    /// Writes the checkpoint, with what the folder holds: in a check cycle, what it held
+    /// before the cycle (`mark`), as the checkpoint is of the state before its jump.
+    fn save(&mut self, output: &mut Output, mark: Option<crate::output::Mark>) -> Result<()> {
+        self.folder = match (&self.jumping.pending, mark) {
+            (Some(_), Some(mark)) => mark.folder(),
+            _ => output.folder(),
+        };
+        output.checkpoint(&self.checkpoint())
     }
 
     /// Writes the increment's row and, at an output point, its snapshot (with the body's
@@ -987,7 +1000,7 @@ impl Run {
     }
 
     /// A checkpoint (`checkpoint::Kind::Run`): scene hash, place in the program, totals,
-    /// the solver state and cycle jumping's size and counts. In a check cycle (stopped
+    /// the solver state, cycle jumping's size and counts, and what the folder holds. In a check cycle (stopped
     /// or failed before the cycle's end), those from before its jump, as if taken back:
     /// the resumed run jumps afresh under the error control instead of keeping a jump
     /// nothing checked.
@@ -1039,6 +1052,7 @@ impl Run {
             f.write(&mut w);
         }
         w.usize(j.size).usize(jumped).usize(jumps).usize(j.rejected).usize(j.largest);
+        w.usize(self.folder.rows).usize(self.folder.snapshots);
         w.finish()
     }
 
@@ -1118,6 +1132,10 @@ impl Run {
             largest: r.count("the largest jump", cycles)?,
             ..Default::default()
         };
+        let folder = crate::output::Folder {
+            rows: r.count("the history's rows", self.schedule.len())?,
+            snapshots: r.count("the snapshots", self.schedule.len())?,
+        };
         r.end()?;
         self.solver.set_state(state)?;
         self.next = next;
@@ -1125,6 +1143,7 @@ impl Run {
         self.recent = recent;
         self.jacobians = jacobians;
         self.jumping = jumping;
+        self.folder = folder;
         Ok(())
     }
 }

@@ -115,6 +115,59 @@ fn run_writes_fields_series_and_plots_and_resumes_exactly() {
     );
 }
 
+/// `--resume` into a damaged folder (the cases: history.csv missing, not text or
+/// with rows deleted, snapshots.csv missing) is refused naming the file, and changes
+/// nothing; before, it exited 0 with a short history or overwrote surface_00000.
+#[test]
+fn a_damaged_run_folder_is_not_resumed() {
+    let base = fresh("cli_damaged");
+    let stopped = |name: &str| {
+        let dir = base.join(name);
+        let out = dir.to_str().unwrap().to_string();
+        let o =
+            fretting(&["run", &scene(), "--out", &out, "--quick", "--stop-after", "30", "--quiet"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        dir
+    };
+    let history = |d: &Path| d.join("history.csv");
+    let cases: [(&str, &dyn Fn(&Path), &str); 4] = [
+        ("missing", &|d| std::fs::remove_file(history(d)).unwrap(), "history.csv: missing"),
+        ("binary", &|d| std::fs::write(history(d), [0xff, 0xfe, 0xfd]).unwrap(), "not text"),
+        (
+            "short",
+            &|d| {
+                let text = std::fs::read_to_string(history(d)).unwrap();
+                let lines: Vec<&str> = text.lines().collect();
+                let kept = [&lines[..5], &lines[9..]].concat().join("\n") + "\n";
+                std::fs::write(history(d), kept).unwrap()
+            },
+            "history.csv: it holds",
+        ),
+        (
+            "no-index",
+            &|d| std::fs::remove_file(d.join("snapshots.csv")).unwrap(),
+            "snapshots.csv: it lists 0",
+        ),
+    ];
+    for (name, damage, expect) in cases {
+        let dir = stopped(name);
+        damage(&dir);
+        let before = files(&dir);
+        let o = fretting(&[
+            "run",
+            &scene(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--quick",
+            "--resume",
+            "--quiet",
+        ]);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && e.contains(expect) && e.contains("--force"), "{name}: {e}");
+        assert_eq!(files(&dir), before, "{name}: the refused resume changed the folder");
+    }
+}
+
 #[test]
 fn bad_scene_and_arguments_fail_with_a_message() {
     let dir = fresh("cli_bad");
