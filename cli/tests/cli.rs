@@ -130,7 +130,8 @@ fn a_damaged_run_folder_is_not_resumed() {
         dir
     };
     let history = |d: &Path| d.join("history.csv");
-    let cases: [(&str, &dyn Fn(&Path), &str); 4] = [
+    type Damage<'a> = &'a dyn Fn(&Path);
+    let cases: [(&str, Damage, &str); 4] = [
         ("missing", &|d| std::fs::remove_file(history(d)).unwrap(), "history.csv: missing"),
         ("binary", &|d| std::fs::write(history(d), [0xff, 0xfe, 0xfd]).unwrap(), "not text"),
         (
