@@ -42,6 +42,13 @@ int main(void) {
   o.tolerance = NAN;
   expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, &o, &bad), FRETTING_STATUS_NON_FINITE, "options.tolerance.relative", "NaN tolerance");
   expect_error(fretting_create_punch(7, NULL, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "punch", "unknown punch");
+  expect_error(fretting_create_punch(-1, NULL, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "punch", "negative punch");
+  /* INT64_MIN with index_base 1 is below the base: a constrained component (it wrapped
+   * to "out of range" before). */
+  int64_t nd_min[3] = {INT64_MIN, INT64_MIN, 1}, rp1[3] = {1, 3, 5}, ci1[4] = {1, 2, 1, 2};
+  FrettingSolver *hmin = NULL;
+  OK(fretting_create(2, rp1, ci1, kv, 0, 1, 1, nd_min, fr, g, w, 0.3, 0.0, NULL, &hmin));
+  fretting_free(hmin);
   /* DOF positions for the nested dissection: read by fretting_create only, checked. */
   double pos[6] = {0, 0, 0, 0, 0, NAN};
   OK(fretting_options_default(&o));

@@ -207,8 +207,8 @@ size_t fretting_last_error_message(char *buf, size_t len);
 // the matrix that could not be factorised (`K`), the file (unreadable, or an error in
 // it that names no key, such as a TOML syntax error); for a failed increment
 // (`FRETTING_STATUS_NOT_CONVERGED`) the failure's kind: `iteration_limit`,
-// `singular_jacobian`, `non_finite`, `rejected`, `unsupported`, `patch_edge` or
-// `wear_coupling`. Match on it, not on the message's wording.
+// `singular_jacobian`, `non_finite`, `rejected`, `unsupported`, `patch_edge`,
+// `wear_coupling` or `sliding`. Match on it, not on the message's wording.
 size_t fretting_last_error_key(char *buf, size_t len);
 
 // Fills `opts` with the defaults (automatic scale-free penalty, tolerance 1e-10, 60

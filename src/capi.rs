@@ -406,7 +406,7 @@ unsafe fn contact_dofs(
     for i in 0..nc {
         let mut d = [None; 3];
         for x in 0..3 {
-            let v = nd[3 * i + x] - base;
+            let v = nd[3 * i + x].saturating_sub(base);
             if v >= n as i64 {
                 let hint = if base == 0 && v == n as i64 {
                     " (the indices look 1-based: pass index_base = 1)"
@@ -447,8 +447,14 @@ unsafe fn create(
 /// The punch model: the paper's profile 1, 2 or 3 (0 = flat foundation) on `mesh`
 /// (NULL = the paper's mesh), with full fields.
 unsafe fn punch_model(profile: i32, mesh: *const FrettingPunchMesh) -> Result<Model, Fail> {
-    let profile =
-        if profile == 0 { Profile::Flat } else { Profile::paper_punch(profile.max(0) as usize)? };
+    let profile = match profile {
+        0 => Profile::Flat,
+        1..=3 => Profile::paper_punch(profile as usize)?,
+        p => {
+            let detail = format!("profile = {p}: the paper has punches 1, 2 and 3 (0: flat)");
+            return fail(FrettingStatus::InvalidArgument, "punch", detail);
+        }
+    };
     let mesh = if mesh.is_null() {
         crate::mesh::PunchMesh::PAPER
     } else {
@@ -508,8 +514,8 @@ pub unsafe extern "C" fn fretting_last_error_message(buf: *mut c_char, len: usiz
 /// the matrix that could not be factorised (`K`), the file (unreadable, or an error in
 /// it that names no key, such as a TOML syntax error); for a failed increment
 /// (`FRETTING_STATUS_NOT_CONVERGED`) the failure's kind: `iteration_limit`,
-/// `singular_jacobian`, `non_finite`, `rejected`, `unsupported`, `patch_edge` or
-/// `wear_coupling`. Match on it, not on the message's wording.
+/// `singular_jacobian`, `non_finite`, `rejected`, `unsupported`, `patch_edge`,
+/// `wear_coupling` or `sliding`. Match on it, not on the message's wording.
 #[no_mangle]
 pub unsafe extern "C" fn fretting_last_error_key(buf: *mut c_char, len: usize) -> usize {
     LAST_ERROR.with(|e| copy_out(&e.borrow().key, buf, len))

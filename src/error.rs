@@ -42,6 +42,9 @@ pub enum FailureKind {
     /// The increment converges without wear but not with it: the wear per unit slip
     /// (`k p`, eq. 4) is too large for Newton to follow (heavy wear).
     WearCoupling,
+    /// A prescribed tangential force exceeds what friction holds (`mu P`): under force
+    /// control gross sliding has no quasi-static equilibrium.
+    Sliding,
 }
 
 impl FailureKind {
@@ -55,6 +58,7 @@ impl FailureKind {
             FailureKind::Unsupported => "unsupported",
             FailureKind::PatchEdge => "patch_edge",
             FailureKind::WearCoupling => "wear_coupling",
+            FailureKind::Sliding => "sliding",
         }
     }
 
@@ -70,6 +74,9 @@ impl FailureKind {
             FailureKind::PatchEdge => "the contact reaches the edge of the contact patch",
             FailureKind::WearCoupling => {
                 "the increment converges without wear but not with it (heavy wear)"
+            }
+            FailureKind::Sliding => {
+                "the prescribed tangential force exceeds what friction holds (mu P)"
             }
         }
     }

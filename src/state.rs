@@ -158,6 +158,10 @@ impl State {
     pub fn read(r: &mut Reader, n_nodes: usize, n_rigid: usize) -> Result<State> {
         let (time, increments, dissipation) =
             (r.f64("time")?, r.count("increments", usize::MAX)?, r.f64("dissipation")?);
+        // What a converged state cannot hold, whatever its bytes' checksum says.
+        if time < 0.0 || dissipation < 0.0 {
+            return invalid!("checkpoint", "a negative time ({time} s) or friction work ({dissipation} J): not a state this library wrote");
+        }
         let f = r.f64s("foundation", 3)?;
         let mut last = StepReport::default();
         let counts: Vec<usize> =
@@ -183,6 +187,15 @@ impl State {
         ) = (l[0], l[1], l[2], l[3], l[4]);
         let n3 = crate::sizes::product("checkpoint", 3, n_nodes)?;
         let p = r.f64s("P", n3)?;
+        // Normal forces are compressive, to Newton's tolerance (a millionth of the largest).
+        let largest = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if let Some(i) = p.iter().step_by(3).position(|pn| *pn < -1e-6 * largest) {
+            return invalid!(
+                "checkpoint",
+                "node {i} pulls on the foundation (P_n = {}): not a state this library wrote",
+                p[3 * i]
+            );
+        }
         let alpha = r.f64s("alpha", n_rigid)?;
         let u = r.f64s("u", n3)?;
         let external = LoadResponse {

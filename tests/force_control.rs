@@ -383,3 +383,28 @@ fn fretting_wear_limit_state_under_constant_force() {
     assert!(annulus <= 0.01 * peak);
     assert!(worst <= 0.02);
 }
+
+/// A prescribed tangential force beyond mu P has no equilibrium: the increment fails as
+/// `FailureKind::Sliding`, naming both forces, with the state untouched (it failed as a
+/// singular Jacobian before); one just below mu P converges.
+#[test]
+fn a_tangential_force_beyond_mu_p_is_named_as_sliding() {
+    use fretting::error::FailureKind;
+    let m = half_space([[-0.12, 0.12], [0.0, 0.12]], [12, 6], [false, true], 0.5);
+    let mut s = m.solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default()).unwrap();
+    let p = 4e5;
+    step(&mut s, [Drive::Force(p), Drive::Position(0.0), Drive::Position(0.0)]);
+    step(&mut s, [Drive::Force(p), Drive::Force(0.95 * 0.3 * p), Drive::Position(0.0)]);
+    let before = s.state().clone();
+    let e = s
+        .step_driven(
+            1.0,
+            Load::Patterns(&[]),
+            [Drive::Force(p), Drive::Force(0.4 * p), Drive::Position(0.0)],
+            None,
+        )
+        .expect_err("Q = 0.4 P with mu = 0.3 has no equilibrium");
+    assert_eq!(e.failure().map(|f| f.kind), Some(FailureKind::Sliding), "{e}");
+    assert!(e.to_string().contains("mu P = 1.200000e5 N"), "{e}");
+    assert!(s.state() == &before, "the failed increment changed the state");
+}

@@ -319,3 +319,29 @@ fn weights_below_a_square_femtometre_are_refused() {
         .unwrap();
     assert!(s.state().p.iter().chain(&s.state().wear).all(|x| x.is_finite()));
 }
+
+/// A checkpoint whose bytes are sound (checksum recomputed) but whose meaning is not —
+/// a negative time, friction work or normal force — is refused, the state untouched.
+#[test]
+fn a_checkpoint_that_no_state_could_write_is_refused() {
+    use fretting::hash::Hasher;
+    use fretting::stepping::Penalty;
+    let mut s = one_node(1e-4, Penalty::Automatic, 0.0).unwrap();
+    s.step(1.0, Load::Patterns(&[]), Foundation { d_n: 1e-6, d_t: 2e-6, ..Default::default() })
+        .unwrap();
+    let good = s.save(&[]);
+    // The state's time, its friction work and node 0's P_n (after the 32-byte header:
+    // time, increments, dissipation, foundation, 9 counts, 5 reals of the last step).
+    for (offset, what) in [(32, "time"), (48, "friction work"), (192, "pulls on the foundation")] {
+        let mut bad = good.clone();
+        let v = f64::from_le_bytes(bad[offset..offset + 8].try_into().unwrap());
+        assert!(v > 0.0, "{what}: the field at {offset} is {v}");
+        bad[offset..offset + 8].copy_from_slice(&(-v).to_le_bytes());
+        let n = bad.len() - 8;
+        let sum = Hasher::default().bytes(&bad[..n]).finish();
+        bad[n..].copy_from_slice(&sum.to_le_bytes());
+        let e = s.restore(&bad, 0).expect_err(what).to_string();
+        assert!(e.contains(what), "{what}: {e}");
+        assert_eq!(s.save(&[]), good, "{what}: the refused checkpoint changed the state");
+    }
+}

@@ -27,7 +27,9 @@ impl Solver {
         let mut x = self.start_forces(s, start, &data.forced);
         let c = self.compliance(&data);
         let base = self.rule_laws(s);
-        let first = self.solve_continued(c, &base, &inc, &mut x, start.and_then(|s| s.jacobian))?;
+        let first = self
+            .solve_continued(c, &base, &inc, &mut x, start.and_then(|s| s.jacobian))
+            .map_err(|e| self.sliding(e, s, &data.forced))?;
         // `Entry::Interpolated`: the increment again (from its solution) with each
         // entering node's wear scaled to its share in contact.
         let share = self.entry_shares(s, c, &x);
@@ -471,6 +473,29 @@ impl Solver {
             return String::new();
         }
         format!(" (its augmentation parameter r = {:.3e} N/m is {rho:.1e} of its stiffness 1/W_ii: Newton's test in force units, tightened by that ratio, cannot reach the displacements' tolerance; raise the penalty, e.g. penalty = {{ scale-free = 0.1 }}, or leave the default)", law.r)
+    }
+}
+
+impl Solver {
+    /// A failed increment under a prescribed tangential force larger than `mu P` (`P`
+    /// the prescribed normal force, or the start's): named as the cause (the Jacobian
+    /// is singular there, or Newton runs out of iterations, for want of an equilibrium).
+    fn sliding(&self, e: Error, s: &State, forced: &[(usize, f64)]) -> Error {
+        let f = |k: usize| forced.iter().find(|(d, _)| *d == k).map(|(_, f)| *f);
+        let q = f(1).unwrap_or(0.0).hypot(f(2).unwrap_or(0.0));
+        let p = f(0).unwrap_or_else(|| s.p.iter().step_by(3).sum());
+        let hold = self.tribology.mu * p.max(0.0);
+        match e {
+            Error::NotConverged(failure) if q > hold => {
+                let detail = format!("|Q| = {q:.6e} N against mu P = {hold:.6e} N: the body would slide away, which has no quasi-static equilibrium under force control; keep |Q| below mu P, or drive the tangential direction by displacement (tangential = [...]) to slide");
+                Error::NotConverged(Box::new(Failure {
+                    kind: FailureKind::Sliding,
+                    detail,
+                    ..*failure
+                }))
+            }
+            e => e,
+        }
     }
 }
 
