@@ -144,6 +144,27 @@ fn iteration_limit_fails_cleanly_and_cutting_recovers() {
     assert!(s.state().p.iter().all(|x| x.is_finite()) && s.summary().force[0] > 0.0);
 }
 
+/// A step that fails at every halving, with the most halvings allowed (`MAX_CUTS`), in a
+/// thread of a 64 kB stack (a co-simulation master's workers have 512 kB): a clean
+/// iteration-limit error, the state untouched, in 0.06 s. The halvings are a stack of
+/// targets, so the depth does not grow with the cuts (the recursion of before, one level
+/// per halving, ended a master with SIGSEGV at 6000 cuts; at 20 it also fits in 64 kB).
+#[test]
+fn the_most_halvings_fail_cleanly_on_a_small_stack() {
+    use fretting::stepping::MAX_CUTS;
+    let failing = std::thread::Builder::new().stack_size(64 << 10).spawn(|| {
+        let mut opts = SolverOptions::default();
+        (opts.newton.max_iterations, opts.max_cuts) = (1, MAX_CUTS);
+        opts.newton.tolerance = Tolerance::Relative(1e-14);
+        let mut s = solver(0.3, 0.0, opts);
+        let before = s.state().clone();
+        let e = s.step(1.0, Load::Patterns(&[]), at(7e-5)).unwrap_err();
+        assert_eq!(e.failure().map(|f| f.kind), Some(FailureKind::IterationLimit), "{e}");
+        assert_eq!(s.state(), &before);
+    });
+    failing.unwrap().join().expect("the failing step panicked or overflowed");
+}
+
 /// A whole-F load (as the C ABI gives it) is the same as the equivalent pattern.
 #[test]
 fn force_vector_and_load_pattern_agree() {

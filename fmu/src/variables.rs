@@ -93,6 +93,8 @@ pub struct Var {
     pub start: Option<Start>,
     /// Array dimensions; empty for a scalar.
     pub dims: Vec<usize>,
+    /// The range the instance accepts (`min`, `max` in the model description).
+    pub range: (Option<f64>, Option<f64>),
 }
 
 impl Var {
@@ -136,6 +138,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         description: description.into(),
         start: start.map(Start::Real),
         dims: vec![],
+        range: (None, None),
     };
     use Causality::*;
     let tol = match scene.options.newton.tolerance {
@@ -153,6 +156,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             description: "Scene file (TOML): a name in the FMU's resources/ or an absolute path; it must define the packaged scene's load patterns and number of contact nodes".into(),
             start: Some(Start::String("scene.toml".into())),
             dims: vec![],
+            range: (None, None),
         },
         real("mu", Parameter, Role::Mu, None, "Coulomb friction coefficient (>= 0)", Some(scene.tribology.mu)),
         real("wear_coefficient", Parameter, Role::Wear, Some("1/Pa"), "Archard wear coefficient k of eq. (4) (>= 0)", Some(scene.tribology.wear)),
@@ -165,6 +169,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             description: "Solver increments per communication step; the inputs ramp linearly from their previous values to the new ones over them".into(),
             start: Some(Start::Integer(1)),
             dims: vec![],
+            range: (None, None),
         },
         Var {
             name: "max_cuts".into(),
@@ -175,12 +180,22 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             description: "Halvings of a solver increment that fails before the step is discarded (0: none, at most 20); a step that still fails ends the simulation (fmi2Terminated)".into(),
             start: Some(Start::Integer(DEFAULT_CUTS)),
             dims: vec![],
+            range: (None, None),
         },
         real("tolerance", Parameter, Role::Tolerance, None, "Newton termination |H| <= tolerance |P| (relative); 0 keeps the scene's test", Some(tol)),
         real("indentation", Input, Role::Indentation, Some("m"), "Foundation displacement towards the body, d_n, reached at the end of the step (when control_n = 0)", Some(0.0)),
         real("tangential_t", Input, Role::TangentialT, Some("m"), "Foundation tangential displacement d_t (along the surface's s axis) at the end of the step (when control_t = 0)", Some(0.0)),
         real("tangential_o", Input, Role::TangentialO, Some("m"), "Foundation tangential displacement d_o (along o = n x t) at the end of the step (when control_o = 0)", Some(0.0)),
     ];
+    // The ranges the instance accepts (`Instance::set_real`, `set_integer`).
+    for var in v.iter_mut() {
+        var.range = match var.role {
+            Role::Mu | Role::Wear | Role::Tolerance => (Some(0.0), None),
+            Role::IncrementsPerStep => (Some(1.0), None),
+            Role::MaxCuts => (Some(0.0), Some(fretting::stepping::MAX_CUTS as f64)),
+            _ => (None, None),
+        };
+    }
     // Force control per direction (a rig's dead weight or servo): the structural choice,
     // the prescribed resultants, and the foundation's position as outputs.
     let dirs = [
@@ -198,6 +213,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             description: format!("Drive of the foundation's direction {d}: 0 its position (input {}), 1 its resultant force (input prescribed_{}); fixed before the first step", ["indentation", "tangential_t", "tangential_o"][k], dirs[k].1),
             start: Some(Start::Integer(0)),
             dims: vec![],
+            range: (Some(0.0), Some(1.0)),
         });
     }
     for (k, (d, name, meaning)) in dirs.iter().enumerate() {
@@ -301,6 +317,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         description: "Newton iterations of the last communication step".into(),
         start: None,
         dims: vec![],
+        range: (None, None),
     });
     v.push(Var {
         name: "edge_contact_nodes".into(),
@@ -311,6 +328,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         description: "Nodes of the contact patch's edge in contact: above 0 the patch may cut the contact off and the forces be too small (enlarge contact.region)".into(),
         start: None,
         dims: vec![],
+        range: (None, None),
     });
     let n = scene.model.surface.len();
     let node = |name: &str, kind, role, unit, description: &str| Var {
@@ -322,6 +340,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         description: description.into(),
         start: None,
         dims: vec![n],
+        range: (None, None),
     };
     v.push(node(
         "pressure",
@@ -363,6 +382,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
                 .into(),
         start: Some(Start::Reals(xyz)),
         dims: vec![n, 3],
+        range: (None, None),
     });
     v
 }
@@ -552,14 +572,26 @@ fn variables2(x: &mut String, vars: &[Var]) -> Vec<usize> {
             Some(Start::Reals(_)) | None => String::new(),
         };
         let unit = v.unit.map(|u| format!(" unit=\"{}\"", escape(u))).unwrap_or_default();
+        let range = range(v);
         match v.kind {
-            Kind::Real => write!(x, "<Real{unit}{start}/>").unwrap(),
-            Kind::Integer => write!(x, "<Integer{start}/>").unwrap(),
+            Kind::Real => write!(x, "<Real{unit}{range}{start}/>").unwrap(),
+            Kind::Integer => write!(x, "<Integer{range}{start}/>").unwrap(),
             Kind::String => write!(x, "<String{start}/>").unwrap(),
         }
         x.push_str("</ScalarVariable>\n");
     }
     outputs
+}
+
+/// The ` min="..." max="..."` attributes of a variable's range (integers as integers).
+fn range(v: &Var) -> String {
+    let value = |x: f64| match v.kind {
+        Kind::Integer => format!("{}", x as i64),
+        _ => format!("{x:e}"),
+    };
+    let (lo, hi) = v.range;
+    lo.map(|x| format!(" min=\"{}\"", value(x))).unwrap_or_default()
+        + &hi.map(|x| format!(" max=\"{}\"", value(x))).unwrap_or_default()
 }
 
 /// FMI 3.0 typed variables with `Dimension`s, value reference = place in the table;
@@ -586,6 +618,7 @@ fn variables3(x: &mut String, vars: &[Var]) -> Vec<usize> {
         if let Some(u) = v.unit {
             write!(x, " unit=\"{}\"", escape(u)).unwrap();
         }
+        x.push_str(&range(v));
         match &v.start {
             Some(Start::Real(r)) => write!(x, " start=\"{r:e}\"").unwrap(),
             Some(Start::Integer(i)) => write!(x, " start=\"{i}\"").unwrap(),

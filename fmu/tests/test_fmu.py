@@ -533,6 +533,32 @@ def test_failed_step_is_discarded_and_keeps_the_last_good_state(capfd, fmi):
     s.close()
 
 
+def test_max_cuts_at_its_bound_discards_a_failing_step_in_bounded_time(capfd, fmi):
+    """max_cuts at the most the model description allows (its max, 20) with a step that
+    fails at every halving: Discard, the last good state kept, no crash, within seconds
+    (the halvings are a stack, not recursion: 6000 cuts ended a master with SIGSEGV);
+    one more than the max is refused by name."""
+    import time
+
+    md = read_model_description(fmu_path("fretting", fmi))
+    cuts = next(v for v in md.modelVariables if v.name == "max_cuts")
+    assert (int(cuts.min), int(cuts.max)) == (0, 20)
+    s = Slave(fmu_path("fretting", fmi))
+    s.step(indentation=3e-5)
+    good = outputs(s)
+    s.set("max_cuts", int(cuts.max))
+    s.set("tolerance", 1e-300)
+    s.set("indentation", 7e-5)
+    t0 = time.monotonic()
+    status, _, _ = s.failed_step(1.0, 1.0)
+    assert status == 2 and time.monotonic() - t0 < 30 and outputs(s) == good
+    assert "[iteration_limit]" in capfd.readouterr().out
+    with pytest.raises(FMICallException):
+        s.set("max_cuts", int(cuts.max) + 1)
+    assert "max_cuts" in capfd.readouterr().out
+    s.close()
+
+
 def test_contact_at_the_patch_edge_is_an_output_and_a_warning(capfd, fmi):
     """The paper's first punch (R = 100 m, 0.1 m patch): 0.05 mm of indentation gives a
     Hertz contact radius of 0.071 m, inside the patch; 0.2 mm one of 0.14 m, beyond it,

@@ -35,7 +35,9 @@ impl Default for Plan {
 
 impl Solver {
     /// Solves to (`external`, `drive`) from `s`, halving the increment up to `cuts` times
-    /// (the halves start from the converged forces, not from `start`).
+    /// (the halves start from the converged forces, not from `start`): a failed target
+    /// becomes two halves, each allowed one halving fewer, kept on a stack (the first
+    /// half on top) rather than in recursion, so that no count of cuts deepens the stack.
     /// `jacobian` receives the last system Newton factored, if any.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn advance(
@@ -49,25 +51,35 @@ impl Solver {
         jacobian: &mut Option<Frozen>,
     ) -> Result<()> {
         match self.solve_increment(s, external, drive, start, report, jacobian) {
-            Ok(()) => Ok(()),
-            Err(e) if cuts == 0 => Err(e),
-            Err(_) => self.cut(s, external, drive, cuts, report, jacobian),
+            Ok(()) => return Ok(()),
+            Err(e) if cuts == 0 => return Err(e),
+            Err(_) => {}
         }
+        let mut pending = vec![];
+        self.halve(s, external.clone(), drive, cuts, &mut pending);
+        while let Some((target, d, c)) = pending.pop() {
+            match self.solve_increment(s, &target, d, None, report, jacobian) {
+                Ok(()) => {}
+                Err(e) if c == 0 => return Err(e),
+                Err(_) => self.halve(s, target, d, c, &mut pending),
+            }
+        }
+        Ok(())
     }
 
-    /// The increment from `s` to the target as two halves, each allowed `cuts - 1` more halvings.
-    fn cut(
+    /// Replaces the failed target (`target`, `drive`, with `cuts` halvings left) by its
+    /// two halves from `s` on the stack `pending`, each with `cuts - 1`.
+    fn halve(
         &self,
-        s: &mut State,
-        external: &LoadResponse,
+        s: &State,
+        target: LoadResponse,
         drive: [Drive; 3],
         cuts: usize,
-        report: &mut StepReport,
-        jacobian: &mut Option<Frozen>,
-    ) -> Result<()> {
-        let (mid, mid_drive) = self.between(s, external, drive, 0.5);
-        self.advance(s, &mid, mid_drive, cuts - 1, None, report, jacobian)?;
-        self.advance(s, external, drive, cuts - 1, None, report, jacobian)
+        pending: &mut Vec<(LoadResponse, [Drive; 3], usize)>,
+    ) {
+        let (mid, mid_drive) = self.between(s, &target, drive, 0.5);
+        pending.push((target, drive, cuts - 1));
+        pending.push((mid, mid_drive, cuts - 1));
     }
 
     /// The load a fraction `theta` of the way from `s` (its last converged position or

@@ -143,8 +143,8 @@ pub enum EdgePolicy {
 
 /// The most halvings of a failed increment (`SolverOptions::max_cuts`): 2^-20 of an
 /// increment is a millionth, below which a load change that Newton cannot follow is not
-/// one that smaller steps resolve; the halvings recurse one level each, and a step that
-/// keeps failing costs one failed solve per level.
+/// one that smaller steps resolve; a step that keeps failing costs one failed solve per
+/// halving (the halvings are a stack of targets, not recursion: `Solver::advance`).
 pub const MAX_CUTS: usize = 20;
 
 impl Default for SolverOptions {
@@ -209,7 +209,7 @@ impl SolverOptions {
             return invalid!("max-iterations", "max iterations = 0: Newton needs at least 1");
         }
         if self.max_cuts > MAX_CUTS {
-            return invalid!("max-cuts", "max cuts = {} is more than {MAX_CUTS}: an increment halved {MAX_CUTS} times is a millionth of itself, and each halving is a level of recursion and up to one more failed solve", self.max_cuts);
+            return invalid!("max-cuts", "max cuts = {} is more than {MAX_CUTS}: an increment halved {MAX_CUTS} times is a millionth of itself, and each halving costs up to one more failed solve", self.max_cuts);
         }
         let (b, g) = (
             crate::error::finite("line-search.beta", self.newton.beta)?,
