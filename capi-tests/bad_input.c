@@ -167,6 +167,16 @@ int main(void) {
   expect_error(fretting_checkpoint_save(h, before, 3), FRETTING_STATUS_BUFFER_TOO_SMALL, "checkpoint", "small buffer");
   unsigned char junk[64] = {0};
   expect_error(fretting_checkpoint_restore(h, junk, sizeof junk), FRETTING_STATUS_INVALID_ARGUMENT, "checkpoint", "junk checkpoint");
+  /* A good image with a length passed too large: refused from its header, not read past. */
+  size_t lens[2] = {size + 1, size + ((size_t)1 << 31)};
+  for (int k = 0; k < 2; k++)
+    expect_error(fretting_checkpoint_restore(h, before, lens[k]), FRETTING_STATUS_INVALID_ARGUMENT, "checkpoint", "checkpoint length too large");
+  expect_error(fretting_checkpoint_restore(h, before, SIZE_MAX / 8), FRETTING_STATUS_INVALID_ARGUMENT, "buf", "checkpoint length beyond memory");
+  /* Counts of the step and query functions far from the model's: refused before use. */
+  for (int k = 0; k < 4; k++) {
+    expect_error(fretting_step(h, 1.0, f, absurd[k]), FRETTING_STATUS_INVALID_ARGUMENT, "F", "absurd F length");
+    expect_error(fretting_get_state(h, absurd[k], NULL, NULL, NULL, NULL, NULL), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd state count");
+  }
   /* Every flipped byte and every NaN written into the image is refused. */
   unsigned char *corrupt = malloc(size);
   int accepted = 0;

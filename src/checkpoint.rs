@@ -106,6 +106,17 @@ impl<'a> Reader<'a> {
                 "not a fretting checkpoint (the buffer does not start with its header)"
             );
         }
+        // The length the header declares, before anything beyond the header is read: a
+        // buffer length passed too large (a C caller's) is refused, not read past.
+        let declared = u64::from_le_bytes(bytes[HEADER - 8..HEADER].try_into().unwrap());
+        let whole = declared.saturating_add((HEADER + 8) as u64);
+        if whole != bytes.len() as u64 {
+            return invalid!(
+                "checkpoint",
+                "the buffer holds {} bytes, the checkpoint's header says {whole} (truncated, or a wrong length passed)",
+                bytes.len()
+            );
+        }
         let (body, sum) = bytes.split_at(bytes.len() - 8);
         if Hasher::default().bytes(body).finish() != u64::from_le_bytes(sum.try_into().unwrap()) {
             return invalid!(
@@ -224,7 +235,10 @@ mod tests {
         };
         assert!(refusal(&b, Kind::Solver, 42).contains("holds a run of a scene"));
         assert!(refusal(&b, Kind::Run, 43).contains("different model"));
-        assert!(refusal(&b[..b.len() - 1], Kind::Run, 42).contains("checksum"));
+        assert!(refusal(&b[..b.len() - 1], Kind::Run, 42).contains("truncated"));
+        // A length passed too large is refused from the header, before reading on.
+        let padded = [&b[..], &[0u8; 64]].concat();
+        assert!(refusal(&padded, Kind::Run, 42).contains("a wrong length passed"));
         assert!(refusal(b"not a checkpoint at all, really not", Kind::Run, 42).contains("header"));
         for k in 0..b.len() {
             let mut c = b.clone();

@@ -24,7 +24,9 @@
 //!   (equilibrium, gap, complementarity, cone, wear growing) but not on the slip
 //!   direction or Archard over the whole increment, which hold per sub-increment.
 //!
-//! A third of the cases take the automatic penalty times 1e-12 ... 1e12: their OK steps
+//! A third of the cases take Newton's relative tolerance from 1e-12 to 1e-8 (the checks'
+//! tolerances below scale with it above 1e-10), and a third the automatic penalty
+//! times 1e-12 ... 1e12: their OK steps
 //! must satisfy the same laws (displacements to the library's slack, below), and many
 //! of their increments fail cleanly instead (Newton's iteration limit, a rejection that
 //! names the penalty).
@@ -55,6 +57,7 @@ use common::Rng;
 use fretting::bulk::Bulk;
 use fretting::condense::Condensation;
 use fretting::csr::{Storage, SymmetricCsr};
+use fretting::newton::Tolerance;
 use fretting::state::{Foundation, State};
 use fretting::stepping::{
     Entry, Load, Penalty, Solver, SolverOptions, Stepping, Tribology, WearRule,
@@ -114,6 +117,8 @@ struct Case {
     max_cuts: usize,
     /// The augmentation parameters: the automatic ones times this.
     penalty_factor: f64,
+    /// Newton's relative tolerance.
+    tolerance: f64,
 }
 
 fn case(rng: &mut Rng) -> Case {
@@ -229,6 +234,8 @@ fn case(rng: &mut Rng) -> Case {
     // A third of the cases: the automatic penalty times 1e-12 ... 1e12.
     let penalty_factor =
         if rng.chance(1.0 / 3.0) { 10f64.powf(rng.range(-12.0, 12.0)) } else { 1.0 };
+    // A third of the cases: Newton's relative tolerance 1e-12 ... 1e-8 (default 1e-10).
+    let tolerance = if rng.chance(1.0 / 3.0) { 10f64.powf(rng.range(-12.0, -8.0)) } else { 1e-10 };
     Case {
         n_dofs,
         k,
@@ -247,6 +254,7 @@ fn case(rng: &mut Rng) -> Case {
         stepping,
         max_cuts,
         penalty_factor,
+        tolerance,
     }
 }
 
@@ -276,7 +284,7 @@ fn build(c: &Case) -> fretting::Result<Solver> {
         1.0 => Penalty::Automatic,
         f => Penalty::ScaleFree(f),
     };
-    let opts = SolverOptions {
+    let mut opts = SolverOptions {
         wear_rule,
         entry,
         stepping: c.stepping,
@@ -284,6 +292,7 @@ fn build(c: &Case) -> fretting::Result<Solver> {
         penalty,
         ..Default::default()
     };
+    opts.newton.tolerance = Tolerance::Relative(c.tolerance);
     Solver::new(
         Bulk::Fe(cond),
         c.gaps.clone(),
@@ -326,8 +335,9 @@ fn check(
 ) -> Result<Vec<[f64; 3]>, String> {
     // Below r W_ii = 1, the library judges displacements to tol_f / r, at most 1e3 times
     // tol_f W_ii (`DISPLACEMENT_SLACK`): the same factor here.
-    let slack = (1.0 / c.penalty_factor).clamp(1.0, 1e3);
-    let (tol_u, tol_f) = (1e-8 * c.scale_u * slack, 1e-8 * f_scale);
+    let slack = (1.0 / c.penalty_factor).clamp(1.0, 1e3) * (c.tolerance / 1e-10).max(1.0);
+    let (tol_u, tol_f) =
+        (1e-8 * c.scale_u * slack, 1e-8 * f_scale * (c.tolerance / 1e-10).max(1.0));
     // The increment's report adds up to the change of the state: worn volume sum I_i Δw_i
     // and friction work (adaptive and cut increments keep only the accepted path's).
     let (st, r) = (s.state(), &s.state().last);
@@ -555,7 +565,7 @@ fn every_accepted_increment_satisfies_the_contact_laws() {
             Ok((o, f)) => {
                 increments += o;
                 failed += f;
-                if c.penalty_factor == 1.0 {
+                if c.penalty_factor == 1.0 && c.tolerance == 1e-10 {
                     (default_increments, default_failed) =
                         (default_increments + o, default_failed + f);
                 }
