@@ -30,7 +30,7 @@ int main(void) {
   OK(fretting_checkpoint_save(b, buf, size));
   /* Beyond mu P the foundation slides off: the step fails, the state stays. */
   OK(fretting_set_drive(b, 1, 1, 0.31 * ib.force[0]));
-  expect_error(fretting_step(b, 1.0, NULL, 0), FRETTING_STATUS_NOT_CONVERGED, "singular_jacobian", "tangential force beyond mu P");
+  expect_error(fretting_step(b, 1.0, NULL, 0), FRETTING_STATUS_NOT_CONVERGED, "sliding", "tangential force beyond mu P");
   FrettingInfo after;
   OK(fretting_get_info(b, &after));
   CHECK(after.increments == ib.increments && after.foundation[0] == ib.foundation[0], "a failed step leaves the state");

@@ -11,15 +11,67 @@ pub fn product(what: &str, a: usize, b: usize) -> Result<usize> {
     }
 }
 
-/// Memory the operating system says a new allocation can take (bytes): Linux's
-/// `MemAvailable` plus free swap; unlimited where it cannot be read.
+/// Memory a new allocation can take (bytes): the least of what the machine has
+/// (Linux's `MemAvailable` plus free swap), what the process's address-space limit
+/// leaves (`ulimit -v`) and what its cgroup's memory limit leaves (a container's or a
+/// batch job's); unlimited where none can be read.
 pub fn available_memory() -> u64 {
-    let Ok(text) = std::fs::read_to_string("/proc/meminfo") else { return u64::MAX };
-    let field = |name: &str| meminfo_bytes(&text, name);
-    match field("MemAvailable:") {
-        Some(m) => m.saturating_add(field("SwapFree:").unwrap_or(0)),
-        None => u64::MAX,
+    let machine = match std::fs::read_to_string("/proc/meminfo") {
+        Ok(text) => {
+            let field = |name: &str| meminfo_bytes(&text, name);
+            match field("MemAvailable:") {
+                Some(m) => m.saturating_add(field("SwapFree:").unwrap_or(0)),
+                None => u64::MAX,
+            }
+        }
+        Err(_) => u64::MAX,
+    };
+    machine.min(address_space_left()).min(cgroup_left())
+}
+
+/// What RLIMIT_AS (`ulimit -v`) leaves over the process's mapped memory (`VmSize`).
+fn address_space_left() -> u64 {
+    let mut limit = libc::rlimit { rlim_cur: 0, rlim_max: 0 };
+    // SAFETY: getrlimit writes the struct it is given.
+    if unsafe { libc::getrlimit(libc::RLIMIT_AS, &mut limit) } != 0
+        || limit.rlim_cur == libc::RLIM_INFINITY
+    {
+        return u64::MAX;
     }
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    (limit.rlim_cur as u64).saturating_sub(meminfo_bytes(&status, "VmSize:").unwrap_or(0))
+}
+
+/// What the process's cgroup memory limit leaves over its use: v2 (`memory.max`,
+/// `memory.current`) or v1 (`memory.limit_in_bytes`, `memory.usage_in_bytes`).
+fn cgroup_left() -> u64 {
+    let Ok(groups) = std::fs::read_to_string("/proc/self/cgroup") else { return u64::MAX };
+    let read =
+        |path: String| -> Option<u64> { std::fs::read_to_string(path).ok()?.trim().parse().ok() };
+    let left = |limit: Option<u64>, used: Option<u64>| match (limit, used) {
+        (Some(l), Some(u)) => l.saturating_sub(u),
+        _ => u64::MAX,
+    };
+    groups
+        .lines()
+        .filter_map(|l| {
+            let (ids, path) = l.split_once(':').and_then(|(_, r)| r.split_once(':'))?;
+            Some(match ids {
+                "" => {
+                    let d = format!("/sys/fs/cgroup{path}");
+                    left(read(format!("{d}/memory.max")), read(format!("{d}/memory.current")))
+                }
+                "memory" => {
+                    let d = format!("/sys/fs/cgroup/memory{path}");
+                    left(
+                        read(format!("{d}/memory.limit_in_bytes")),
+                        read(format!("{d}/memory.usage_in_bytes")),
+                    )
+                }
+                _ => u64::MAX,
+            })
+        })
+        .fold(u64::MAX, u64::min)
 }
 
 /// The machine's memory and swap in bytes (`MemTotal` + `SwapTotal`; u64::MAX when
@@ -74,7 +126,7 @@ pub fn require(key: &str, what: &str, bytes: u64) -> Result<()> {
     if bytes > free {
         return invalid!(
             key,
-            "{what} would take {} of memory, this machine has {} available",
+            "{what} would take {} of memory, this process has {} available (the machine's free memory and swap, its ulimit -v or its cgroup's limit)",
             human(bytes),
             human(free)
         );

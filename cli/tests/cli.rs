@@ -482,6 +482,28 @@ fn a_run_without_wear_draws_no_wear_plots() {
     }
 }
 
+/// Under an address-space limit (`ulimit -v 2000000`, 2 GB: a batch job's), a scene
+/// whose contact patch needs more (2001 x 2001 nodes, about 4 GB) is refused against
+/// the limit, not the machine's memory, instead of aborting in an allocation.
+#[test]
+fn the_memory_check_respects_the_process_limit() {
+    let dir = fresh("cli_ulimit");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(example("halfspace_fretting_wear"))
+        .unwrap()
+        .replace("elements = [24, 12]", "elements = [2000, 2000]");
+    let scene = dir.join("big.toml");
+    std::fs::write(&scene, text).unwrap();
+    let bin = env!("CARGO_BIN_EXE_fretting");
+    let o = std::process::Command::new("bash")
+        .args(["-c", &format!("ulimit -v 2000000; exec {bin} check {}", scene.display())])
+        .output()
+        .unwrap();
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("a contact patch of 2001 x 2001 nodes would take"), "{e}");
+}
+
 /// The README's own scene (its TOML block) is one the program accepts and runs.
 #[test]
 fn the_readme_scene_runs() {
