@@ -39,7 +39,7 @@ fn address_space_left() -> u64 {
         return u64::MAX;
     }
     let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    (limit.rlim_cur as u64).saturating_sub(meminfo_bytes(&status, "VmSize:").unwrap_or(0))
+    limit.rlim_cur.saturating_sub(meminfo_bytes(&status, "VmSize:").unwrap_or(0))
 }
 
 /// What the process's cgroup memory limit leaves over its use: v2 (`memory.max`,
