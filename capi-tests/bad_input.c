@@ -172,10 +172,21 @@ int main(void) {
   for (int k = 0; k < 2; k++)
     expect_error(fretting_checkpoint_restore(h, before, lens[k]), FRETTING_STATUS_INVALID_ARGUMENT, "checkpoint", "checkpoint length too large");
   expect_error(fretting_checkpoint_restore(h, before, SIZE_MAX / 8), FRETTING_STATUS_INVALID_ARGUMENT, "buf", "checkpoint length beyond memory");
-  /* Counts of the step and query functions far from the model's: refused before use. */
-  for (int k = 0; k < 4; k++) {
-    expect_error(fretting_step(h, 1.0, f, absurd[k]), FRETTING_STATUS_INVALID_ARGUMENT, "F", "absurd F length");
-    expect_error(fretting_get_state(h, absurd[k], NULL, NULL, NULL, NULL, NULL), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd state count");
+  /* Counts of the step and query functions far from the model's, 0 and 1 among them:
+   * refused before use (fretting_step with n = 0 is a step without F: not tried). */
+  int64_t counts[6] = {0, 3, (int64_t)1 << 31, (int64_t)1 << 32, (int64_t)1 << 40, INT64_MAX / 8};
+  double amp[1] = {0.0}, u_out[2];
+  int32_t edge1[1] = {0};
+  for (int k = 0; k < 6; k++) {
+    int64_t n = counts[k];
+    if (n > 0)
+      expect_error(fretting_step(h, 1.0, f, n), FRETTING_STATUS_INVALID_ARGUMENT, "F", "absurd F length");
+    if (n > 1)
+      expect_error(fretting_get_state(h, n, NULL, NULL, NULL, NULL, NULL), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd state count");
+    expect_error(fretting_get_displacement(h, f, u_out, n), FRETTING_STATUS_INVALID_ARGUMENT, "n_dofs", "absurd displacement count");
+    expect_error(fretting_set_patch_edge(h, edge1, n), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd edge count");
+    if (n > 0)
+      expect_error(fretting_step_loads(h, 1.0, amp, n), FRETTING_STATUS_INVALID_ARGUMENT, "n_amplitudes", "absurd amplitude count");
   }
   /* Every flipped byte and every NaN written into the image is refused. */
   unsigned char *corrupt = malloc(size);

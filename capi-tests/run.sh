@@ -52,6 +52,9 @@ run calculix bash examples/calculix/run.sh
 # punch mesh ("coarse"), bad_input.c on its 2-DOF model, scene.c for two increments ("short"),
 # properties.c on 40 random models. The thread stacks of rayon's global pool (the
 # parallel factorisation of K) live until the process ends: 'possibly lost', not shown.
+# The absurd sizes of bad_input.c again under a 3 GB address-space limit (a batch job's):
+# refused against the limit, never an allocation abort.
+run bad_input-under-ulimit bash -c "ulimit -v 3000000 && '$out/bad_input'"
 run valgrind-bad_input valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/bad_input"
 for prog in checkpoint threads edge analysis; do
   run "valgrind-$prog" valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/$prog" coarse
