@@ -544,7 +544,15 @@ fn resumed(
         invalid!(path.display(), "{what}; the checkpoint says {} history rows and {} snapshots up to increment {done}. Start the run afresh with --force", folder.rows, folder.snapshots)
     };
     let hpath = dir.join("history.csv");
-    let Ok(old) = fs::read(&hpath) else { return damaged(&hpath, "missing or unreadable".into()) };
+    if !hpath.is_file() {
+        return damaged(&hpath, "missing".into());
+    }
+    let old = crate::sizes::read_bounded(
+        &hpath,
+        crate::sizes::run_file_limit(),
+        "history.csv",
+        "a history read back",
+    )?;
     let Ok(old) = String::from_utf8(old) else { return damaged(&hpath, "not text (UTF-8)".into()) };
     if old.lines().next().is_some_and(|h| h != header) {
         return invalid!(hpath.display(), "its columns are not this version's (written by another fretting?); continue the run with the version that started it, or start it afresh with --force");

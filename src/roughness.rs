@@ -14,18 +14,6 @@ use std::path::Path;
 /// full: `file = "/dev/zero"` read 4.2 GB before running out of memory.
 pub const MAX_FILE_BYTES: u64 = 1 << 30;
 
-/// The bytes of `path`, refused (by the key `file`) above `limit`.
-fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>> {
-    use std::io::Read as _;
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut bytes = vec![];
-    file.take(limit + 1).read_to_end(&mut bytes).map_err(|e| Error::io(path, e))?;
-    if bytes.len() as u64 > limit {
-        return invalid!("file", "{}: more than {} bytes; a height map of 8192 x 8192 doubles takes 537 MB (is it the right file?)", path.display(), limit);
-    }
-    Ok(bytes)
-}
-
 /// Heights `h[j][i]` at `(origin[0] + i spacing[0], origin[1] + j spacing[1])`, m.
 #[derive(Debug, Clone, PartialEq)]
 pub struct HeightMap {
@@ -65,7 +53,7 @@ impl HeightMap {
     /// Reads `path`: `.npy` (a 2-D array of little-endian f8 or f4, C order, rows along
     /// y) or CSV (rows of comma-separated heights, row j at y = origin + j hy).
     pub fn read(path: &Path, origin: [f64; 2], spacing: [f64; 2]) -> Result<HeightMap> {
-        let bytes = read_bounded(path, MAX_FILE_BYTES)?;
+        let bytes = crate::sizes::read_bounded(path, MAX_FILE_BYTES, "file", "a height map")?;
         let context = |e: Error| e.in_file(path);
         let (n, h) = if path.extension().is_some_and(|e| e == "npy") {
             parse_npy(&bytes)
@@ -544,7 +532,8 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("fretting-roughness-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         // An endless file is read up to the limit only.
-        let e = read_bounded(Path::new("/dev/zero"), 1 << 20).unwrap_err();
+        let e = crate::sizes::read_bounded(Path::new("/dev/zero"), 1 << 20, "file", "a height map")
+            .unwrap_err();
         assert_eq!(e.key(), Some("file"), "{e}");
         let m = HeightMap::new(
             [0.0, 0.0],

@@ -536,7 +536,8 @@ impl Run {
         let lock = crate::output::lock(dir)?;
         if opts.resume {
             let path = dir.join("checkpoint.bin");
-            let bytes = std::fs::read(&path).map_err(|e| Error::io(&path, e))?;
+            let limit = crate::sizes::run_file_limit();
+            let bytes = crate::sizes::read_bounded(&path, limit, "checkpoint", "a run checkpoint")?;
             self.resume(&bytes).map_err(|e| e.in_file(&path))?;
         } else {
             self.claim(dir, opts.replace)?;

@@ -974,20 +974,10 @@ impl Scene {
 
     /// The text of the scene file `path`, refused above `MAX_FILE_BYTES`.
     pub fn read(path: &Path) -> Result<String> {
-        use std::io::Read as _;
-        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-        let mut text = String::new();
-        file.take(Self::MAX_FILE_BYTES + 1)
-            .read_to_string(&mut text)
-            .map_err(|e| Error::io(path, e))?;
-        if text.len() as u64 > Self::MAX_FILE_BYTES {
-            return invalid!(
-                path.display(),
-                "a scene file is at most {} bytes (this one is larger)",
-                Self::MAX_FILE_BYTES
-            );
-        }
-        Ok(text)
+        let key = path.display().to_string();
+        let bytes = crate::sizes::read_bounded(path, Self::MAX_FILE_BYTES, &key, "a scene file")?;
+        String::from_utf8(bytes)
+            .or_else(|_| invalid!(&key, "a scene file is text (UTF-8); this one is not"))
     }
 
     /// The scene of the file `path` (files it names found next to it) and its text.

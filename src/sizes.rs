@@ -1,7 +1,32 @@
 //! Sizes checked before anything is allocated: products that would overflow, and
 //! allocations larger than the machine's available memory (an allocation failure
 //! aborts the host process; a refusal does not).
-use crate::error::{invalid, Result};
+use crate::error::{invalid, Error, Result};
+use std::path::Path;
+
+/// The bytes of `path`, refused (by `key`) above `limit` bytes before it is read in
+/// full: a scene, height map or run file that is not what it should be (`/dev/zero`, a
+/// runaway file) cannot exhaust the memory.
+pub fn read_bounded(path: &Path, limit: u64, key: &str, what: &str) -> Result<Vec<u8>> {
+    use std::io::Read as _;
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut bytes = vec![];
+    file.take(limit.saturating_add(1)).read_to_end(&mut bytes).map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > limit {
+        return invalid!(
+            key,
+            "{}: {what} is at most {limit} bytes, this one is larger",
+            path.display()
+        );
+    }
+    Ok(bytes)
+}
+
+/// The bound on a run file read back (`checkpoint.bin`, `history.csv`): a quarter of
+/// the memory available.
+pub fn run_file_limit() -> u64 {
+    available_memory() / 4
+}
 
 /// `a * b` or an error naming `what` when it overflows.
 pub fn product(what: &str, a: usize, b: usize) -> Result<usize> {
