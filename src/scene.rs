@@ -976,8 +976,10 @@ impl Scene {
     pub fn read(path: &Path) -> Result<String> {
         let key = path.display().to_string();
         let bytes = crate::sizes::read_bounded(path, Self::MAX_FILE_BYTES, &key, "a scene file")?;
-        String::from_utf8(bytes)
-            .or_else(|_| invalid!(&key, "a scene file is text (UTF-8); this one is not"))
+        match String::from_utf8(bytes) {
+            Ok(text) => Ok(text),
+            Err(_) => invalid!(&key, "a scene file is text (UTF-8); this one is not"),
+        }
     }
 
     /// The scene of the file `path` (files it names found next to it) and its text.
