@@ -29,7 +29,7 @@ run() { # name, command...
 run glibc-baseline-lib bash .ci/glibc-baseline "$lib/libfretting.so"
 printf 'int main(void) { return 0; }\n' > "$out/native.c"
 run glibc-baseline-refuses bash -c "gcc '$out/native.c' -o '$out/native' && ! bash .ci/glibc-baseline '$out/native' && echo 'ok: a natively linked program is refused'"
-for prog in punch bad_input checkpoint threads scene properties edge force analysis; do
+for prog in punch bad_input checkpoint threads scene properties edge force analysis scene_sizes; do
   run "build-$prog" gcc "${cflags[@]}" "capi-tests/$prog.c" -o "$out/$prog" -L"$lib" -lfretting -Wl,-rpath,"$lib" -lm -lpthread
   run "$prog" "$out/$prog"
 done
@@ -55,6 +55,7 @@ run calculix bash examples/calculix/run.sh
 # The absurd sizes of bad_input.c again under a 3 GB address-space limit (a batch job's):
 # refused against the limit, never an allocation abort.
 run bad_input-under-ulimit bash -c "ulimit -v 3000000 && '$out/bad_input'"
+run scene_sizes-under-ulimit bash -c "ulimit -v 3000000 && '$out/scene_sizes'"
 run valgrind-bad_input valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/bad_input"
 for prog in checkpoint threads edge analysis; do
   run "valgrind-$prog" valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/$prog" coarse

@@ -498,6 +498,14 @@ fn axis(spec: &AxisSpec, key: &str) -> Result<Vec<f64>> {
                 );
             }
         }
+        // Before the axis is built: each element along an axis is at least a slab of
+        // hexahedra (`surface::NODE_BYTES` is far below what its DOFs take).
+        let bytes = crate::sizes::product(&key, s.elements, crate::surface::NODE_BYTES)?;
+        crate::sizes::require(
+            &key,
+            &format!("a mesh axis of {} elements", s.elements),
+            bytes as u64,
+        )?;
         let seg = match (s.first, s.last) {
             (None, None) => uniform(a, s.to, s.elements),
             (Some(h), None) => geometric(a, s.to, s.elements, h).map_err(|e| e.context(&key))?,

@@ -226,6 +226,7 @@ impl ContactSurface {
         {
             return invalid!("region", "half-space patch: region = {region:?} needs increasing finite bounds and elements = {elements:?} at least 1 per axis");
         }
+        fits(elements[0].saturating_add(1), elements[1].saturating_add(1))?;
         let mesh = BoxMesh::new(
             crate::mesh::uniform(region[0][0], region[0][1], elements[0]),
             crate::mesh::uniform(region[1][0], region[1][1], elements[1]),
