@@ -143,6 +143,12 @@ int main(void) {
     expect_error(fretting_create_condensed(2, cm, 0, 0, n, nd, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd condensed n_contact");
     expect_error(fretting_create_condensed(2, cm, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, n, up, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "pattern_u", "absurd n_patterns");
   }
+  /* Zero counts where at least one is needed. */
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 0, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "no contact node");
+  expect_error(fretting_surface_facets(0, sq, 2, tri, 0, 0, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "no facet node");
+  expect_error(fretting_surface_facets(4, sq, 0, tri, 0, 0, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "n_facets", "no facet");
+  expect_error(fretting_create_condensed(0, cm, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_rows", "no condensed row");
+  expect_error(fretting_create_condensed(2, cm, 0, 0, 0, nd, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "no condensed contact node");
 
   /* Steps: the state survives every failed call. */
   double f[2] = {0.0, 1e5};
@@ -187,6 +193,9 @@ int main(void) {
     expect_error(fretting_set_patch_edge(h, edge1, n), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd edge count");
     if (n > 0)
       expect_error(fretting_step_loads(h, 1.0, amp, n), FRETTING_STATUS_INVALID_ARGUMENT, "n_amplitudes", "absurd amplitude count");
+    double wbuf[9];
+    if (n != 1)
+      expect_error(fretting_get_compliance(h, n, wbuf, NULL), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd compliance count");
   }
   /* Every flipped byte and every NaN written into the image is refused. */
   unsigned char *corrupt = malloc(size);
