@@ -439,8 +439,12 @@ impl Solver {
     /// Node `i`'s displacement tolerance at the force tolerance `tol_f`: `tol_f / r`,
     /// at most `DISPLACEMENT_SLACK tol_f W_ii`.
     pub(super) fn displacement_tolerance(&self, i: usize, law: &NodeLaw, tol_f: f64) -> f64 {
-        let w_ii = self.bulk.w().block(i)[0][0];
-        (tol_f / law.r).min(DISPLACEMENT_SLACK * tol_f * w_ii)
+        (tol_f / law.r).min(DISPLACEMENT_SLACK * tol_f * self.bulk.w().block(i)[0][0])
+    }
+
+    /// Node `i`'s augmentation parameter against its stiffness: `r W_ii`.
+    fn penalty_ratio(&self, i: usize, law: &NodeLaw) -> f64 {
+        law.r * self.bulk.w().block(i)[0][0]
     }
 
     /// An increment rejected under a small penalty, once more: Newton from its solution
@@ -455,7 +459,7 @@ impl Solver {
         x: &mut [f64],
         threshold: f64,
     ) -> Option<newton::Converged> {
-        let rho = |(i, law): (usize, &NodeLaw)| law.r * self.bulk.w().block(i)[0][0];
+        let rho = |(i, law): (usize, &NodeLaw)| self.penalty_ratio(i, law);
         let f = laws.iter().enumerate().map(rho).fold(1.0f64, |m, r| m.min(r * DISPLACEMENT_SLACK));
         if f >= 1.0 {
             return None;
@@ -468,7 +472,7 @@ impl Solver {
 
     /// What a rejection adds when node `i`'s penalty is below the slack's range.
     fn small_penalty(&self, i: usize, law: &NodeLaw) -> String {
-        let rho = law.r * self.bulk.w().block(i)[0][0];
+        let rho = self.penalty_ratio(i, law);
         if rho * DISPLACEMENT_SLACK >= 1.0 {
             return String::new();
         }
