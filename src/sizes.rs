@@ -101,13 +101,18 @@ fn cgroup_left() -> u64 {
 
 /// The machine's memory and swap in bytes (`MemTotal` + `SwapTotal`; u64::MAX when
 /// unknown): no array a caller hands over can be larger.
+/// Read once per process: the C ABI checks every array it is handed against it, also
+/// in each `fretting_step`.
 pub fn total_memory() -> u64 {
-    let Ok(text) = std::fs::read_to_string("/proc/meminfo") else { return u64::MAX };
-    let field = |name: &str| meminfo_bytes(&text, name);
-    match field("MemTotal:") {
-        Some(m) => m.saturating_add(field("SwapTotal:").unwrap_or(0)),
-        None => u64::MAX,
-    }
+    static TOTAL: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
+    *TOTAL.get_or_init(|| {
+        let Ok(text) = std::fs::read_to_string("/proc/meminfo") else { return u64::MAX };
+        let field = |name: &str| meminfo_bytes(&text, name);
+        match field("MemTotal:") {
+            Some(m) => m.saturating_add(field("SwapTotal:").unwrap_or(0)),
+            None => u64::MAX,
+        }
+    })
 }
 
 /// A `/proc/meminfo` field in bytes.
