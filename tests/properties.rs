@@ -538,6 +538,38 @@ fn run(
     Ok((ok, failed))
 }
 
+/// What a share of the cases found.
+#[derive(Default)]
+struct Tally {
+    increments: usize,
+    failed: usize,
+    refused: usize,
+    default_increments: usize,
+    default_failed: usize,
+    failure_kinds: std::collections::BTreeMap<String, usize>,
+    broken: Vec<(u64, String, Case)>,
+}
+
+fn tally(seeds: &[u64]) -> Tally {
+    let mut t = Tally::default();
+    for &case_seed in seeds {
+        let c = case(&mut Rng(case_seed));
+        match run(&c, &mut t.failure_kinds) {
+            Ok((0, 0)) => t.refused += 1,
+            Ok((o, f)) => {
+                t.increments += o;
+                t.failed += f;
+                if c.penalty_factor == 1.0 && c.tolerance == 1e-10 {
+                    t.default_increments += o;
+                    t.default_failed += f;
+                }
+            }
+            Err(e) => t.broken.push((case_seed, e, c)),
+        }
+    }
+    t
+}
+
 #[test]
 fn every_accepted_increment_satisfies_the_contact_laws() {
     let seed: u64 = std::env::var("FRETTING_PROPTEST_SEED")
@@ -558,19 +590,24 @@ fn every_accepted_increment_satisfies_the_contact_laws() {
             .map(|n| seed.wrapping_add(n as u64).wrapping_mul(0x9E3779B97F4A7C15) | 1)
             .collect(),
     };
-    for case_seed in seeds {
-        let c = case(&mut Rng(case_seed));
-        match run(&c, &mut failure_kinds) {
-            Ok((0, 0)) => refused += 1,
-            Ok((o, f)) => {
-                increments += o;
-                failed += f;
-                if c.penalty_factor == 1.0 && c.tolerance == 1e-10 {
-                    (default_increments, default_failed) =
-                        (default_increments + o, default_failed + f);
-                }
-            }
-            Err(e) => broken.push((case_seed, e, c)),
+    // The cases run on every core (each case is independent and seeded on its own), so
+    // the one test of this binary does not leave the others idle.
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let chunk = seeds.len().div_ceil(threads).max(1);
+    let tallies: Vec<_> = std::thread::scope(|scope| {
+        let workers: Vec<_> =
+            seeds.chunks(chunk).map(|part| scope.spawn(move || tally(part))).collect();
+        workers.into_iter().map(|w| w.join().expect("a worker panicked")).collect()
+    });
+    for t in tallies {
+        increments += t.increments;
+        failed += t.failed;
+        refused += t.refused;
+        default_increments += t.default_increments;
+        default_failed += t.default_failed;
+        broken.extend(t.broken);
+        for (k, n) in t.failure_kinds {
+            *failure_kinds.entry(k).or_insert(0) += n;
         }
     }
     eprintln!("{cases} random models (seed {seed}): {increments} accepted increments checked, {failed} increments failed cleanly {failure_kinds:?}, {refused} models refused; under the automatic penalty {default_failed} of {} increments failed", default_increments + default_failed);
