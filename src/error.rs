@@ -39,8 +39,10 @@ pub enum FailureKind {
     Unsupported,
     /// The contact reaches the edge of the contact patch (`stepping::EdgePolicy::Refuse`).
     PatchEdge,
-    /// The increment converges without wear but not with it: the wear per unit slip
-    /// (`k p`, eq. 4) is too large for Newton to follow (heavy wear).
+    /// Heavy wear: at a slipping node the wear per unit slip (`k p`, eq. 4) times `mu`
+    /// (and `W_tt / W_nn`) passes 1, where a rise of pressure wears less, not more, and
+    /// the increment's solution is no longer unique (`stepping::increment::softening`),
+    /// or Newton cannot follow the wear at all.
     WearCoupling,
     /// A prescribed tangential force exceeds what friction holds (`mu P`): under force
     /// control gross sliding has no quasi-static equilibrium.
@@ -73,7 +75,7 @@ impl FailureKind {
             FailureKind::Unsupported => "the formulation does not handle this model",
             FailureKind::PatchEdge => "the contact reaches the edge of the contact patch",
             FailureKind::WearCoupling => {
-                "the increment converges without wear but not with it (heavy wear)"
+                "the wear per unit slip is too large for a unique increment (heavy wear)"
             }
             FailureKind::Sliding => {
                 "the prescribed tangential force exceeds what friction holds (mu P)"

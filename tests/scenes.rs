@@ -399,35 +399,28 @@ fn cylinder_on_flat_quick() {
     assert!(run.solver.summary().worn_volume > 0.0);
 }
 
-/// Heavy wear (issue 16): Fig. 3 at k = 4e-8 1/Pa, four times the paper's accelerated
-/// wear, failed Newton at its first unloading increment (increment 11: |H| = 6.9 N
-/// against the paper's bound after 60 iterations, with 0, 4 or 8 halvings and penalties
-/// 1e11 to 1e13 alike). Solving the increment first without its wear term and starting
-/// the full one from there (continuation on the wear term, `Solver`) converges: the
-/// quick run passes every check of `run_quick` (KKT, Archard), and the full 500 cycles
-/// finish (`fretting run` on the scene with wear = 4e-8: 3.0 s).
+/// Heavy wear below the softening limit: Fig. 3 at k = 3e-8 1/Pa, three times the
+/// paper's accelerated wear (wear softening up to 0.92 over the 500 cycles of the main
+/// job's stepping; `Solver::softening`), runs and passes every check of `run_quick`
+/// (KKT, Archard).
 #[test]
-fn fig3_at_four_times_the_wear_converges_quick() {
+fn fig3_at_three_times_the_wear_converges_quick() {
     let (_, text) = scene("fig3_paper.toml");
-    let heavy: String = text
-        .lines()
-        .map(|l| if l.starts_with("wear = ") { "wear = 4e-8".to_string() } else { l.to_string() })
-        .collect::<Vec<_>>()
-        .join("\n");
-    assert!(heavy.contains("wear = 4e-8"));
-    let run = run_quick_text("fig3 at k = 4e-8", &heavy, |_| {});
+    let heavy = text.replace("wear = 1e-8 ", "wear = 3e-8 ");
+    assert!(heavy.contains("wear = 3e-8 "));
+    let run = run_quick_text("fig3 at k = 3e-8", &heavy, |_| {});
     assert!(run.solver.summary().worn_volume > 0.0);
 }
 
-/// Fig. 3 at ten times the paper's wear (k = 1e-7 1/Pa) fails in the first loading
-/// (increment 6; increment 4 before the wear term's continuation took stages): the
-/// increment converges without wear and not with it, and the stages stop short of the
-/// full wear where the increment's equations fold. The error says so
-/// (`FailureKind::WearCoupling`, the wear per unit slip k p at the worst node, within 1 %
-/// of k times its pressure as the message gives it, the share of the wear reached) and
-/// what to change, and the state is the last converged one, bit for bit.
+/// Fig. 3 at ten times the paper's wear (k = 1e-7 1/Pa) is refused in the first loading
+/// (increment 4): a slipping node's wear softening passes 1, where the increment's
+/// solution stops being unique (measured: three Newton formulations with the same
+/// solutions gave worn volumes 7 % apart past it, docs/method.md). The error says so
+/// (`FailureKind::WearCoupling`, the wear per unit slip within 1 % of k times the
+/// pressure the message gives, the softening above 1, a wear coefficient below the
+/// limit) and what to change, and the state is the last converged one, bit for bit.
 #[test]
-fn fig3_at_ten_times_the_wear_fails_naming_the_wear_coupling() {
+fn fig3_at_ten_times_the_wear_is_refused_naming_the_wear_softening() {
     use fretting::error::FailureKind;
     let (_, text) = scene("fig3_paper.toml");
     let heavy = text.replace("wear = 1e-8 ", "wear = 1e-7 ");
@@ -444,17 +437,18 @@ fn fig3_at_ten_times_the_wear_fails_naming_the_wear_coupling() {
         }
     };
     let f = e.failure().expect("a Newton failure");
-    assert_eq!((f.kind, f.increment), (FailureKind::WearCoupling, Some(6)), "{e}");
+    assert_eq!((f.kind, f.increment), (FailureKind::WearCoupling, Some(4)), "{e}");
     let message = e.to_string();
-    assert!(message.contains("--jump") && message.contains("max-cuts"), "{message}");
+    assert!(message.contains("--jump"), "{message}");
     let number = |after: &str| -> f64 {
         let rest = &message[message.find(after).unwrap() + after.len()..];
-        rest.split([' ', ')']).next().unwrap().parse().unwrap()
+        rest.split([' ', ')', ',']).next().unwrap().parse().unwrap()
     };
-    let (per_slip, pressure) = (number("would wear "), number("(pressure "));
+    let (per_slip, pressure) = (number(" wears "), number("(pressure "));
     assert!((per_slip / (1e-7 * pressure) - 1.0).abs() < 0.01, "{message}");
-    let reached = number("the wear term stops at ");
-    assert!(reached > 0.0 && reached < 100.0, "{message}");
+    assert!(number("wear softening is ") > 1.0, "{message}");
+    let lower = number("coefficient below about ");
+    assert!(lower > 1e-8 && lower < 1e-7, "{message}");
 }
 
 /// Cycle jumping (`fretting::jump`, `RunOptions::jump`) on Fig. 3 shortened to 100

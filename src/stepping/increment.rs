@@ -4,7 +4,7 @@
 use super::{turned, Entry, Solver, Start, WearRule, SHIFT_SIGN};
 use crate::bulk::LoadResponse;
 use crate::error::{Error, Failure, FailureKind, Result};
-use crate::laws::{Formulation, NodeLaw};
+use crate::laws::{Formulation, NodeLaw, Status};
 use crate::newton::{self, Compliance, Frozen, Increment};
 use crate::state::{Drive, State, StepReport};
 use faer::Mat;
@@ -42,6 +42,7 @@ impl Solver {
             Ok(()) => converged,
             Err(e) => self.tightened(c, &laws, &inc, &mut x, threshold).ok_or(e)?,
         };
+        self.unique_under_wear(&laws, &x, &converged)?;
         let newton::Converged { report: nr, u, status, jacobian: factored, .. } = converged;
         if factored.is_some() {
             *jacobian = factored;
@@ -238,7 +239,7 @@ impl Solver {
                         }
                         x.copy_from_slice(&unworn_x);
                         return self.continue_wear(c, laws, inc, x).map_err(|(f, reached)| {
-                            not_converged(heavy_wear(f, laws, &unworn_x, &self.weights, reached))
+                            not_converged(self.heavy_wear(f, laws, &unworn_x, reached))
                         });
                     }
                     Err(_) => f,
@@ -546,6 +547,69 @@ pub(super) struct Solved<'a> {
     pub g: &'a Mat<f64>,
 }
 
+/// The largest wear softening `psi` a converged increment may have (`softening`).
+pub(super) const SOFTENING_LIMIT: f64 = 1.0;
+
+impl Solver {
+    /// Node `i`'s wear softening under `law` at the forces `x`: the wear per unit slip
+    /// `(k/I) P_n` (with the trapezoidal rule's start part) times `mu W_tt / W_nn`. A rise
+    /// `dP_n` of a slipping node's pressure wears `(k/I) |ū| dP_n` more, and holds back
+    /// `mu W_tt dP_n` of its slip by friction, which wears `(k/I) P_n mu W_tt dP_n` less;
+    /// against its own compliance `W_nn` the wear relieves the node only while
+    /// `psi < 1` (then the rate problem has one solution). Past 1 a pressure rise wears
+    /// less than it compresses, and the increment's equations have other solutions:
+    /// Fig. 3 gives the same worn volume with three Newton formulations to 0.1 % up to
+    /// `psi = 1.07` (k = 3.5e-8 1/Pa) and 7 % apart at 1.4 (docs/method.md, "Heavy wear").
+    pub(super) fn softening(&self, i: usize, law: &NodeLaw, x: &[f64]) -> f64 {
+        wear_per_slip(law, x, i) * law.mu * self.softening_ratio(i)
+    }
+
+    /// A converged increment whose slipping nodes soften past `SOFTENING_LIMIT`: refused
+    /// (`FailureKind::WearCoupling`), since another solution would do as well.
+    fn unique_under_wear(
+        &self,
+        laws: &[NodeLaw],
+        x: &[f64],
+        converged: &newton::Converged,
+    ) -> Result<()> {
+        let slipping = (0..laws.len()).filter(|&i| converged.status[i] == Status::Slip);
+        let psi = |i: usize| self.softening(i, &laws[i], x);
+        let Some(i) = slipping.max_by(|&a, &b| psi(a).total_cmp(&psi(b))) else {
+            return Ok(());
+        };
+        if psi(i) <= SOFTENING_LIMIT {
+            return Ok(());
+        }
+        let nr = &converged.report;
+        let detail = format!(
+            "slipping node {i} wears {:.3} m per metre of slip (pressure {:.3e} Pa), and with \
+             mu W_tt / W_nn its wear softening is {:.2}, past 1: a rise of its pressure wears \
+             less, not more, so the increment's solution is not unique and the wear would \
+             depend on the solver's path (docs/method.md, \"Heavy wear\"). Lower the wear \
+             coefficient below about {:.2e} 1/Pa (the wear scales with k times cycles: reach \
+             it with more cycles, or the same cycles with --jump)",
+            wear_per_slip(&laws[i], x, i),
+            x[3 * i] / self.weights[i],
+            psi(i),
+            self.tribology.wear * SOFTENING_LIMIT / psi(i),
+        );
+        Err(Error::NotConverged(Box::new(Failure {
+            iterations: nr.iterations,
+            line_search_reductions: nr.line_search_reductions,
+            residual: nr.residual,
+            worst_nodes: vec![i],
+            detail,
+            ..Failure::new(FailureKind::WearCoupling)
+        })))
+    }
+
+    /// `W_tt / W_nn` of node `i`.
+    fn softening_ratio(&self, i: usize) -> f64 {
+        let b = self.bulk.w().block(i);
+        b[1][1] / b[0][0]
+    }
+}
+
 /// The stages the wear term's continuation may take (`Solver::continue_wear`).
 const WEAR_STAGES: usize = 40;
 
@@ -557,34 +621,47 @@ pub(super) fn worn_by(laws: &[NodeLaw], s: f64) -> Vec<NodeLaw> {
         .collect()
 }
 
-/// A wearing increment that converged without wear and failed with it
-/// (`FailureKind::WearCoupling`), with the largest wear per unit slip at the unworn
-/// solution `x` and the share `reached` of the wear the continuation's stages reached.
-/// That ratio does not shrink with the increment, and halving it helps little (Fig. 3 at
-/// k = 1e-7 1/Pa fails at increment 6 of the paper's stepping, at 15 of the main job's).
-fn heavy_wear(
-    f: Box<Failure>,
-    laws: &[NodeLaw],
-    x: &[f64],
-    weights: &[f64],
-    reached: f64,
-) -> Box<Failure> {
-    let per_slip = |i: usize| laws[i].kappa * x[3 * i].max(0.0) + laws[i].wear_per_slip;
-    let Some(i) = (0..laws.len()).max_by(|&a, &b| per_slip(a).total_cmp(&per_slip(b))) else {
-        return f;
-    };
-    let detail = format!(
-        "without wear the increment converges; with it each metre of slip would wear {:.3} m \
-         off node {i} (pressure {:.3e} Pa), and the wear gap follows the slip too steeply for \
-         Newton: the continuation on the wear term stops at {:.0} % of it, where the \
-         increment's equations fold (no solution near the one it follows). The ratio does \
-         not fall with the increment, so more increments or max-cuts help little: lower the \
-         wear coefficient and reach the wear with more cycles or with cycle jumps (--jump)",
-        per_slip(i),
-        x[3 * i] / weights[i],
-        100.0 * reached,
-    );
-    Box::new(Failure { kind: FailureKind::WearCoupling, detail, ..*f })
+/// The wear gap per unit slip at node `i` under `law` at the forces `x`: `(k/I) P_n`
+/// and the trapezoidal rule's start part.
+fn wear_per_slip(law: &NodeLaw, x: &[f64], i: usize) -> f64 {
+    law.kappa * x[3 * i].max(0.0) + law.wear_per_slip
+}
+
+impl Solver {
+    /// A wearing increment that converged without wear and failed with it
+    /// (`FailureKind::WearCoupling`), with the largest wear softening (`softening`) at the
+    /// unworn solution `x` and the share `reached` of the wear the continuation's stages
+    /// reached. The softening does not shrink with the increment, and halving it helps
+    /// little (Fig. 3 at k = 1e-7 1/Pa fails at increment 15 of the main job's stepping,
+    /// softening 2.7 there).
+    fn heavy_wear(
+        &self,
+        f: Box<Failure>,
+        laws: &[NodeLaw],
+        x: &[f64],
+        reached: f64,
+    ) -> Box<Failure> {
+        let psi = |i: usize| self.softening(i, &laws[i], x);
+        let Some(i) = (0..laws.len()).max_by(|&a, &b| psi(a).total_cmp(&psi(b))) else {
+            return f;
+        };
+        let detail = format!(
+            "without wear the increment converges; with it each metre of slip would wear \
+             {:.3} m off node {i} (pressure {:.3e} Pa; wear softening {:.2}), and the wear gap \
+             follows the slip too steeply for Newton: the continuation on the wear term stops \
+             at {:.0} % of it, where the increment's equations fold (no solution near the one \
+             it follows). Past a softening of 1 a rise of pressure wears less, not more, and \
+             the increment has no unique solution (docs/method.md, \"Heavy wear\"). It does \
+             not fall with the increment, so more increments or max-cuts help little: lower \
+             the wear coefficient and reach the wear with more cycles or with cycle jumps \
+             (--jump)",
+            wear_per_slip(&laws[i], x, i),
+            x[3 * i] / self.weights[i],
+            psi(i),
+            100.0 * reached,
+        );
+        Box::new(Failure { kind: FailureKind::WearCoupling, detail, ..*f })
+    }
 }
 
 fn not_converged(f: Box<Failure>) -> Error {
