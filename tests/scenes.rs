@@ -553,10 +553,10 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
 /// The README's main job, `fig3_wear_cycles.toml` as it is (50 increments per cycle,
 /// the scene defaults: interpolated entry and trapezoidal rule, and its own cycle jumps
 /// of tolerance 2e-2), ends within 2 % of the worn volume that the paper's mesh
-/// converges to in time, 9.81e-8 m^3 (fixed steps of 160 and 320 increments per cycle
-/// give 9.77-9.82e-8, the spread of entry rule and wear rule: docs/paper-scenes.md),
-/// computing under a third of its cycles (measured: -0.25 %, 72 of 500 cycles); the
-/// paper's own stepping (`fig3_paper.toml`) is +33 %.
+/// converges to in time, 9.87e-8 m^3 (fixed steps of 160, 320 and 640 increments per
+/// cycle give 9.786, 9.836 and 9.858e-8, differences shrinking by 0.43 per doubling:
+/// docs/time-study.md), computing under a third of its cycles (measured: -0.9 %, 72 of
+/// 500 cycles); the paper's own stepping (`fig3_paper.toml`) is +33 %.
 #[test]
 fn the_main_job_is_converged_in_time() {
     let (_, text) = scene("fig3_wear_cycles.toml");
@@ -567,8 +567,8 @@ fn the_main_job_is_converged_in_time() {
     std::fs::remove_dir_all(&dir).ok();
     let v = r.solver.summary().worn_volume;
     let computed = r.scene.program.cycles() - r.jumping.jumped;
-    eprintln!("main job: worn volume {v:.6e} m^3 ({:+.2} % from 9.81e-8), {computed} of 500 cycles computed", 100.0 * (v / 9.81e-8 - 1.0));
-    assert!((v / 9.81e-8 - 1.0).abs() < 0.02, "worn volume {v:e}");
+    eprintln!("main job: worn volume {v:.6e} m^3 ({:+.2} % from 9.87e-8), {computed} of 500 cycles computed", 100.0 * (v / 9.87e-8 - 1.0));
+    assert!((v / 9.87e-8 - 1.0).abs() < 0.02, "worn volume {v:e}");
     assert!(computed < 500 / 3, "{computed} cycles computed");
 }
 
