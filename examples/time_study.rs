@@ -11,6 +11,7 @@
 //! 160 and 80, into `out/`). Runs one at a time: read the times on an idle machine.
 //!
 //!     cargo run --release --example time_study [-- --quick]
+//!     cargo run --release --example time_study -- --chart   # redraw the PNG from the CSV
 use fretting_examples as common;
 
 use common::plot::{chart, Chart};
@@ -128,8 +129,39 @@ fn measure(scene: &'static str, method: Method, cycles: Option<usize>, dir: &Pat
     }
 }
 
+/// The chart's series from a study's CSV: per scene and method, (seconds, |error|).
+fn series_from_csv(text: &str, labels: &[(&str, &str)]) -> Vec<(String, Vec<(f64, f64)>)> {
+    let mut series: Vec<(String, Vec<(f64, f64)>)> = vec![];
+    for row in text.lines().skip(1) {
+        let f: Vec<&str> = row.split(',').collect();
+        if f[1] == "reference" {
+            continue;
+        }
+        let label = labels.iter().find(|l| l.0 == f[0]).map_or(f[0], |l| l.1);
+        let name = format!("{label}, {}", f[1]);
+        let point = (f[3].parse().unwrap(), f[7].parse::<f64>().unwrap().abs().max(1e-6));
+        match series.iter_mut().find(|s| s.0 == name) {
+            Some(s) => s.1.push(point),
+            None => series.push((name, vec![point])),
+        }
+    }
+    series
+}
+
+const LABELS: [(&str, &str); 3] = [
+    ("fig3_wear_cycles", "Fig. 3"),
+    ("halfspace_fretting_wear", "half-space wear"),
+    ("ball_on_flat", "ball-on-flat"),
+];
+
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
+    if std::env::args().any(|a| a == "--chart") {
+        // Redraw docs/time_study.png from docs/time_study.csv without running.
+        let text = std::fs::read_to_string("docs/time_study.csv").expect("docs/time_study.csv");
+        draw("docs", &series_from_csv(&text, &LABELS));
+        return;
+    }
     let (cycles, accuracies, jumps): (_, &[f64], &[f64]) = if quick {
         (Some(10), &[1e-1, 1e-2], &[1e-2, 1e-3])
     } else {
@@ -138,11 +170,8 @@ fn main() {
     let dir = if quick { "out" } else { "docs" };
     let work = Path::new("out/time_study");
     // (scene, label, the reference's increments per cycle)
-    let scenes = [
-        ("fig3_wear_cycles", "Fig. 3", if quick { 160 } else { 320 }),
-        ("halfspace_fretting_wear", "half-space wear", if quick { 80 } else { 160 }),
-        ("ball_on_flat", "ball-on-flat", if quick { 80 } else { 160 }),
-    ];
+    let references = if quick { [160, 80, 80] } else { [320, 160, 160] };
+    let scenes = LABELS.iter().zip(references).map(|(&(s, l), r)| (s, l, r));
     let mut csv = String::from("scene,method,setting,seconds,increments,worn_volume_m3,max_wear_m,worn_volume_error,max_wear_error\n");
     let mut series = vec![];
     for (scene, label, reference) in scenes {
@@ -198,10 +227,13 @@ fn main() {
         .unwrap();
     }
     std::fs::write(format!("{dir}/time_study.csv"), csv).expect("csv");
-    let caption = format!(
-        "errors against the finest fixed run (floored at 1e-6); {}",
-        machine_and_commit()
-    );
+    draw(dir, &series);
+}
+
+/// The chart of `series` into `dir/time_study.png`.
+fn draw(dir: &str, series: &[(String, Vec<(f64, f64)>)]) {
+    let caption =
+        format!("errors against the finest fixed run (floored at 1e-6); {}", machine_and_commit());
     let c = Chart {
         title: "Worn volume's time error against the run's wall time",
         caption: &caption,
@@ -211,6 +243,6 @@ fn main() {
         lines: true,
         points: true,
     };
-    chart(Path::new(&format!("{dir}/time_study.png")), &c, &series).expect("png");
+    chart(Path::new(&format!("{dir}/time_study.png")), &c, series).expect("png");
     println!("wrote {dir}/time_study.csv and {dir}/time_study.png");
 }
