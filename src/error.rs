@@ -41,7 +41,7 @@ pub enum FailureKind {
     PatchEdge,
     /// Heavy wear: at a slipping node the wear per unit slip (`k p`, eq. 4) times `mu`
     /// (and `W_tt / W_nn`) passes 1, where a rise of pressure wears less, not more, and
-    /// the increment's solution is no longer unique (`stepping::increment::softening`),
+    /// the increment's solution is no longer unique (`stepping::Solver`'s wear softening, docs/method.md "Heavy wear"),
     /// or Newton cannot follow the wear at all.
     WearCoupling,
     /// A prescribed tangential force exceeds what friction holds (`mu P`): under force

@@ -11,6 +11,12 @@ pub const MODULI: [f64; 2] = [1e8, 1e12];
 /// A contact of fewer nodes across its diameter is warned about.
 pub const NODES_ACROSS: f64 = 5.0;
 
+/// Wear per unit slip times `mu` at Hertz's peak pressure (`k p0 mu`) above which heavy
+/// wear is warned about: at about 1 a slipping node's increments are refused
+/// (`stepping`'s wear softening, docs/method.md "Heavy wear"); realistic k (1e-17 to
+/// 1e-13 1/Pa) give 1e-8 to 1e-4 at a GPa.
+pub const HEAVY_WEAR: f64 = 0.5;
+
 /// The warnings on `scene`, each one line naming the key and what to check.
 pub fn warnings(scene: &Scene) -> Vec<String> {
     let mut out = moduli(scene);
@@ -77,13 +83,16 @@ fn patch_size(scene: &Scene) -> f64 {
 
 /// For a sphere, paraboloid or cylinder: Hertz's contact at the largest load (the
 /// approach `d` of a sphere or the modelled part's normal force `force`) against the
-/// node spacing and the patch.
+/// node spacing and the patch, and its peak pressure's wear per unit slip.
 fn hertz(scene: &Scene, d: f64, force: f64, patch: f64) -> Vec<String> {
     use crate::regime::Curvature;
     let Some((curvature, e_star)) = crate::regime::hertzian(scene) else { return vec![] };
-    let a = match curvature {
-        _ if force > 0.0 => curvature.loaded(e_star, force / scene.model.modelled_fraction()).0,
-        Curvature::Sphere { radius } if d > 0.0 => (radius * d).sqrt(),
+    let (a, p0) = match curvature {
+        _ if force > 0.0 => curvature.loaded(e_star, force / scene.model.modelled_fraction()),
+        Curvature::Sphere { radius } if d > 0.0 => {
+            let a = (radius * d).sqrt();
+            (a, 2.0 * e_star * a / (std::f64::consts::PI * radius))
+        }
         _ => return vec![],
     };
     let surface = &scene.model.surface;
@@ -95,6 +104,10 @@ fn hertz(scene: &Scene, d: f64, force: f64, patch: f64) -> Vec<String> {
     if 2.0 * a > patch {
         out.push(format!("contact.region: Hertz's contact at the largest load ({:.3e} m across) is larger than the patch ({patch:.3e} m): enlarge the region", 2.0 * a));
     }
+    let (k, mu) = (scene.tribology.wear, scene.tribology.mu);
+    if k * p0 * mu > HEAVY_WEAR {
+        out.push(format!("contact.wear: at Hertz's peak pressure {p0:.3e} Pa each metre of slip wears {:.3e} m, times mu {:.2}: near 1 a slipping node wears less under more pressure, and such increments are refused as heavy wear (realistic k are 1e-17 to 1e-13 1/Pa; reach a large wear with more cycles or --jump)", k * p0, k * p0 * mu));
+    }
     out
 }
 
@@ -103,8 +116,8 @@ mod tests {
     use super::*;
 
     /// The ball-on-flat scene draws no warning; the same with the modulus in GPa, the
-    /// radius in mm, the region in mm, no normal force or a stroke of 25 m draws the one
-    /// that names it.
+    /// radius in mm, the region in mm, no normal force, a stroke of 25 m or a wear
+    /// coefficient of 1e-8 1/Pa (k p0 mu about 4) draws the one that names it.
     #[test]
     fn implausible_scenes_are_named() {
         let text = include_str!("../examples/scenes/ball_on_flat.toml");
@@ -119,6 +132,7 @@ mod tests {
                 "spans about 0.",
             ),
             ("normal-force = 25.0", "normal-force = 0.0", "the normal force is never above 0"),
+            ("wear = 1e-12 ", "wear = 1e-8 ", "refused as heavy wear"),
             (
                 "tangential = [1.0e-5, 0.0] }",
                 "tangential = [25.0, 0.0] }",

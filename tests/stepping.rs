@@ -327,7 +327,9 @@ fn one_node(
 }
 
 /// A denormal weight (5e-324 m^2) gave an OK step with a NaN wear gap; weights below
-/// `MIN_WEIGHT` (1e-30 m^2) are refused by key, and one at it gives a finite state.
+/// `MIN_WEIGHT` (1e-30 m^2) are refused by key, and one at it gives a finite state
+/// without wear; with k = 1e-12 1/Pa its pressure of 4e22 Pa would wear 4e10 m per
+/// metre of slip, which is refused as heavy wear, the state untouched.
 #[test]
 fn weights_below_a_square_femtometre_are_refused() {
     use fretting::stepping::{Penalty, MIN_WEIGHT};
@@ -335,10 +337,16 @@ fn weights_below_a_square_femtometre_are_refused() {
         let e = one_node(w, Penalty::Automatic, 1e-12).err().expect("refused");
         assert_eq!(e.key(), Some("weights[0]"), "{e}");
     }
-    let mut s = one_node(MIN_WEIGHT, Penalty::Automatic, 1e-12).unwrap();
-    s.step(1.0, Load::Patterns(&[]), Foundation { d_n: 1e-6, d_t: 2e-6, ..Default::default() })
-        .unwrap();
+    let at = Foundation { d_n: 1e-6, d_t: 2e-6, ..Default::default() };
+    let mut s = one_node(MIN_WEIGHT, Penalty::Automatic, 0.0).unwrap();
+    s.step(1.0, Load::Patterns(&[]), at).unwrap();
     assert!(s.state().p.iter().chain(&s.state().wear).all(|x| x.is_finite()));
+    let mut s = one_node(MIN_WEIGHT, Penalty::Automatic, 1e-12).unwrap();
+    let before = s.state().clone();
+    let e = s.step(1.0, Load::Patterns(&[]), at).expect_err("refused");
+    let kind = e.failure().map(|f| f.kind);
+    assert_eq!(kind, Some(fretting::error::FailureKind::WearCoupling), "{e}");
+    assert_eq!(s.state(), &before);
 }
 
 /// A checkpoint whose bytes are sound (checksum recomputed) but whose meaning is not —

@@ -631,9 +631,8 @@ impl Solver {
     /// A wearing increment that converged without wear and failed with it
     /// (`FailureKind::WearCoupling`), with the largest wear softening (`softening`) at the
     /// unworn solution `x` and the share `reached` of the wear the continuation's stages
-    /// reached. The softening does not shrink with the increment, and halving it helps
-    /// little (Fig. 3 at k = 1e-7 1/Pa fails at increment 15 of the main job's stepping,
-    /// softening 2.7 there).
+    /// reached. The softening does not shrink with the increment, so halving it helps
+    /// little.
     fn heavy_wear(
         &self,
         f: Box<Failure>,
