@@ -374,3 +374,37 @@ fn a_checkpoint_that_no_state_could_write_is_refused() {
         assert_eq!(s.save(&[]), good, "{what}: the refused checkpoint changed the state");
     }
 }
+
+/// Heavy wear on one node of `one_node` (weight I = 1e-4 m^2, mu 0.3, K_n = 4e8 and K_t
+/// = 1e8 N/m), pressed by d = 1 um and then slid by d_t = 1.3 um (0.1 um beyond the 1.2 um
+/// its friction holds unworn), against the increment's closed form: with `kappa = k/I`,
+/// `P/K_n = d - kappa P s` and `s = d_t - mu P / K_t` give `A P^2 - B P + d = 0`,
+/// `A = kappa mu / K_t`, `B = 1/K_n + kappa d_t`, whose smaller root (the one that
+/// continues from no wear) the solver must return to 1e-8 over k = 1e-8 ... 1e-5 1/Pa.
+/// Its wear softening `psi = kappa P mu K_n / K_t` stays below 1 at every k and tends
+/// to `K_n mu d / (K_t d_t)` = 0.923: the physical branch does not cross the limit the
+/// solver refuses (at k = 1e-6 the larger root has psi 5.3 and a negative slip).
+#[test]
+fn one_node_under_heavy_wear_follows_the_closed_form_below_the_softening_limit() {
+    use fretting::stepping::Penalty;
+    let (kn, kt, mu, d, dt, weight) = (4e8, 1e8, 0.3, 1e-6, 1.3e-6, 1e-4);
+    let press = Foundation { d_n: d, ..Default::default() };
+    let slide = Foundation { d_n: d, d_t: dt, ..Default::default() };
+    let mut last = 0.0;
+    for j in 0..=12 {
+        let k = 1e-8 * 10f64.powf(j as f64 / 4.0);
+        let kappa = k / weight;
+        let mut s = one_node(weight, Penalty::Automatic, k).unwrap();
+        s.step(1.0, Load::Patterns(&[]), press).unwrap();
+        s.step(1.0, Load::Patterns(&[]), slide).unwrap();
+        let (a, b) = (kappa * mu / kt, 1.0 / kn + kappa * dt);
+        let root = (b - (b * b - 4.0 * a * d).sqrt()) / (2.0 * a);
+        let p_n = s.state().p[0];
+        assert!((p_n / root - 1.0).abs() < 1e-8, "k = {k:e}: P_n = {p_n}, closed form {root}");
+        let psi = kappa * p_n * mu * kn / kt;
+        assert!(psi < 1.0 && psi > last, "k = {k:e}: psi = {psi} after {last}");
+        last = psi;
+    }
+    let limit = kn * mu * d / (kt * dt);
+    assert!((last / limit - 1.0).abs() < 2e-3, "psi {last} against its limit {limit}");
+}
