@@ -41,17 +41,7 @@ pub fn product(what: &str, a: usize, b: usize) -> Result<usize> {
 /// leaves (`ulimit -v`) and what its cgroup's memory limit leaves (a container's or a
 /// batch job's); unlimited where none can be read.
 pub fn available_memory() -> u64 {
-    let machine = match std::fs::read_to_string("/proc/meminfo") {
-        Ok(text) => {
-            let field = |name: &str| meminfo_bytes(&text, name);
-            match field("MemAvailable:") {
-                Some(m) => m.saturating_add(field("SwapFree:").unwrap_or(0)),
-                None => u64::MAX,
-            }
-        }
-        Err(_) => u64::MAX,
-    };
-    machine.min(address_space_left()).min(cgroup_left())
+    meminfo_with_swap("MemAvailable:", "SwapFree:").min(address_space_left()).min(cgroup_left())
 }
 
 /// What RLIMIT_AS (`ulimit -v`) leaves over the process's mapped memory (`VmSize`).
@@ -105,14 +95,17 @@ fn cgroup_left() -> u64 {
 /// in each `fretting_step`.
 pub fn total_memory() -> u64 {
     static TOTAL: std::sync::OnceLock<u64> = std::sync::OnceLock::new();
-    *TOTAL.get_or_init(|| {
-        let Ok(text) = std::fs::read_to_string("/proc/meminfo") else { return u64::MAX };
-        let field = |name: &str| meminfo_bytes(&text, name);
-        match field("MemTotal:") {
-            Some(m) => m.saturating_add(field("SwapTotal:").unwrap_or(0)),
-            None => u64::MAX,
-        }
-    })
+    *TOTAL.get_or_init(|| meminfo_with_swap("MemTotal:", "SwapTotal:"))
+}
+
+/// `/proc/meminfo`'s field `memory` plus its field `swap` (0 if absent), in bytes;
+/// unlimited where the file or `memory` cannot be read.
+fn meminfo_with_swap(memory: &str, swap: &str) -> u64 {
+    let Ok(text) = std::fs::read_to_string("/proc/meminfo") else { return u64::MAX };
+    match meminfo_bytes(&text, memory) {
+        Some(m) => m.saturating_add(meminfo_bytes(&text, swap).unwrap_or(0)),
+        None => u64::MAX,
+    }
 }
 
 /// A `/proc/meminfo` field in bytes.
