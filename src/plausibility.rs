@@ -90,8 +90,8 @@ fn hertz(scene: &Scene, d: f64, force: f64, patch: f64) -> Vec<String> {
     let (a, p0) = match curvature {
         _ if force > 0.0 => curvature.loaded(e_star, force / scene.model.modelled_fraction()),
         Curvature::Sphere { radius } if d > 0.0 => {
-            let a = (radius * d).sqrt();
-            (a, 2.0 * e_star * a / (std::f64::consts::PI * radius))
+            let h = crate::analytic::Hertz::indented(e_star, radius, d);
+            (h.radius, h.max_pressure)
         }
         _ => return vec![],
     };
