@@ -388,14 +388,7 @@ impl Solver {
         let pmax = x[..3 * nc].iter().fold(0.0f64, |m, v| m.max(v.abs()));
         let tol_f = 2.0 * threshold.max(nr.residual) + 1e-12 * pmax;
         let reject = |i: Option<usize>, detail: String| {
-            Err(Error::NotConverged(Box::new(Failure {
-                iterations: nr.iterations,
-                line_search_reductions: nr.line_search_reductions,
-                residual: nr.residual,
-                worst_nodes: i.into_iter().collect(),
-                detail,
-                ..Failure::new(FailureKind::Rejected)
-            })))
+            Err(refused(FailureKind::Rejected, nr, i.into_iter().collect(), detail))
         };
         for (i, law) in laws.iter().enumerate() {
             let tol_u = self.displacement_tolerance(i, law, tol_f);
@@ -572,15 +565,14 @@ impl Solver {
         x: &[f64],
         converged: &newton::Converged,
     ) -> Result<()> {
-        let slipping = (0..laws.len()).filter(|&i| converged.status[i] == Status::Slip);
-        let psi = |i: usize| self.softening(i, &laws[i], x);
-        let Some(i) = slipping.max_by(|&a, &b| psi(a).total_cmp(&psi(b))) else {
-            return Ok(());
-        };
-        if psi(i) <= SOFTENING_LIMIT {
+        if !self.wears() {
             return Ok(());
         }
-        let nr = &converged.report;
+        let slipping = (0..laws.len()).filter(|&i| converged.status[i] == Status::Slip);
+        let Some((i, psi)) = self.softest(laws, x, slipping) else { return Ok(()) };
+        if psi <= SOFTENING_LIMIT {
+            return Ok(());
+        }
         let detail = format!(
             "slipping node {i} wears {:.3} m per metre of slip (pressure {:.3e} Pa), and with \
              mu W_tt / W_nn its wear softening is {:.2}, past 1: a rise of its pressure wears \
@@ -590,17 +582,20 @@ impl Solver {
              it with more cycles, or the same cycles with --jump)",
             wear_per_slip(&laws[i], x, i),
             x[3 * i] / self.weights[i],
-            psi(i),
-            self.tribology.wear * SOFTENING_LIMIT / psi(i),
+            psi,
+            self.tribology.wear * SOFTENING_LIMIT / psi,
         );
-        Err(Error::NotConverged(Box::new(Failure {
-            iterations: nr.iterations,
-            line_search_reductions: nr.line_search_reductions,
-            residual: nr.residual,
-            worst_nodes: vec![i],
-            detail,
-            ..Failure::new(FailureKind::WearCoupling)
-        })))
+        Err(refused(FailureKind::WearCoupling, &converged.report, vec![i], detail))
+    }
+
+    /// Of `nodes`, the one with the largest wear softening at the forces `x`, and it.
+    fn softest(
+        &self,
+        laws: &[NodeLaw],
+        x: &[f64],
+        nodes: impl Iterator<Item = usize>,
+    ) -> Option<(usize, f64)> {
+        nodes.map(|i| (i, self.softening(i, &laws[i], x))).max_by(|a, b| a.1.total_cmp(&b.1))
     }
 
     /// `W_tt / W_nn` of node `i`.
@@ -640,10 +635,7 @@ impl Solver {
         x: &[f64],
         reached: f64,
     ) -> Box<Failure> {
-        let psi = |i: usize| self.softening(i, &laws[i], x);
-        let Some(i) = (0..laws.len()).max_by(|&a, &b| psi(a).total_cmp(&psi(b))) else {
-            return f;
-        };
+        let Some((i, psi)) = self.softest(laws, x, 0..laws.len()) else { return f };
         let detail = format!(
             "without wear the increment converges; with it each metre of slip would wear \
              {:.3} m off node {i} (pressure {:.3e} Pa; wear softening {:.2}), and the wear gap \
@@ -656,11 +648,28 @@ impl Solver {
              (--jump)",
             wear_per_slip(&laws[i], x, i),
             x[3 * i] / self.weights[i],
-            psi(i),
+            psi,
             100.0 * reached,
         );
         Box::new(Failure { kind: FailureKind::WearCoupling, detail, ..*f })
     }
+}
+
+/// A converged increment refused as `kind` after Newton's `report`, at `nodes`.
+fn refused(
+    kind: FailureKind,
+    report: &newton::NewtonReport,
+    nodes: Vec<usize>,
+    detail: String,
+) -> Error {
+    Error::NotConverged(Box::new(Failure {
+        iterations: report.iterations,
+        line_search_reductions: report.line_search_reductions,
+        residual: report.residual,
+        worst_nodes: nodes,
+        detail,
+        ..Failure::new(kind)
+    }))
 }
 
 fn not_converged(f: Box<Failure>) -> Error {
