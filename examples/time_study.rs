@@ -189,7 +189,7 @@ fn main() {
         }
         let finest = points.iter().rev().find(|p| matches!(p.method, Method::Fixed(_))).unwrap();
         println!(
-            "{label}: reference {} per cycle, worn volume {:.6e} m^3 in {:.1} s; the next finer ({}) is {:+.3} % from it",
+            "{label}: reference {} per cycle, worn volume {:.6e} m^3 in {:.1} s; the next coarser ({}) is {:+.3} % from it",
             reference,
             refp.worn_volume,
             refp.seconds,
