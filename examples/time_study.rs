@@ -173,7 +173,6 @@ fn main() {
     let references = if quick { [160, 80, 80] } else { [320, 160, 160] };
     let scenes = LABELS.iter().zip(references).map(|(&(s, l), r)| (s, l, r));
     let mut csv = String::from("scene,method,setting,seconds,increments,worn_volume_m3,max_wear_m,worn_volume_error,max_wear_error\n");
-    let mut series = vec![];
     for (scene, label, reference) in scenes {
         let refp = measure(scene, Method::Fixed(reference), cycles, work);
         let mut points = vec![];
@@ -187,37 +186,34 @@ fn main() {
         for &t in jumps {
             points.push(measure(scene, Method::Jumps(t), cycles, work));
         }
-        let finest = points.iter().rev().find(|p| matches!(p.method, Method::Fixed(_))).unwrap();
+        let coarser = points.iter().rev().find(|p| matches!(p.method, Method::Fixed(_))).unwrap();
         println!(
             "{label}: reference {} per cycle, worn volume {:.6e} m^3 in {:.1} s; the next coarser ({}) is {:+.3} % from it",
             reference,
             refp.worn_volume,
             refp.seconds,
-            finest.method.setting(),
-            100.0 * (finest.worn_volume / refp.worn_volume - 1.0)
+            coarser.method.setting(),
+            100.0 * (coarser.worn_volume / refp.worn_volume - 1.0)
         );
-        for m in ["fixed", "adaptive", "jumps"] {
-            let mut line = vec![];
-            for p in points.iter().filter(|p| p.method.name() == m) {
-                let (ev, ew) =
-                    (p.worn_volume / refp.worn_volume - 1.0, p.max_wear / refp.max_wear - 1.0);
-                println!("  {m:8} {:32} {:8.2} s {:8} increments: worn volume {:+.3} %, max wear gap {:+.3} %", p.method.setting(), p.seconds, p.increments, 100.0 * ev, 100.0 * ew);
-                writeln!(
-                    csv,
-                    "{},{m},{},{:.3},{},{:.8e},{:.8e},{:.6e},{:.6e}",
-                    p.scene,
-                    p.method.setting(),
-                    p.seconds,
-                    p.increments,
-                    p.worn_volume,
-                    p.max_wear,
-                    ev,
-                    ew
-                )
-                .unwrap();
-                line.push((p.seconds, ev.abs().max(1e-6)));
-            }
-            series.push((format!("{label}, {m}"), line));
+        // Fixed, adaptive, then jumps, as measured.
+        for p in &points {
+            let m = p.method.name();
+            let (ev, ew) =
+                (p.worn_volume / refp.worn_volume - 1.0, p.max_wear / refp.max_wear - 1.0);
+            println!("  {m:8} {:32} {:8.2} s {:8} increments: worn volume {:+.3} %, max wear gap {:+.3} %", p.method.setting(), p.seconds, p.increments, 100.0 * ev, 100.0 * ew);
+            writeln!(
+                csv,
+                "{},{m},{},{:.3},{},{:.8e},{:.8e},{:.6e},{:.6e}",
+                p.scene,
+                p.method.setting(),
+                p.seconds,
+                p.increments,
+                p.worn_volume,
+                p.max_wear,
+                ev,
+                ew
+            )
+            .unwrap();
         }
         writeln!(
             csv,
@@ -226,8 +222,9 @@ fn main() {
         )
         .unwrap();
     }
-    std::fs::write(format!("{dir}/time_study.csv"), csv).expect("csv");
-    draw(dir, &series);
+    std::fs::write(format!("{dir}/time_study.csv"), &csv).expect("csv");
+    println!("wrote {dir}/time_study.csv");
+    draw(dir, &series_from_csv(&csv, &LABELS));
 }
 
 /// The chart of `series` into `dir/time_study.png`.
@@ -244,5 +241,5 @@ fn draw(dir: &str, series: &[(String, Vec<(f64, f64)>)]) {
         points: true,
     };
     chart(Path::new(&format!("{dir}/time_study.png")), &c, series).expect("png");
-    println!("wrote {dir}/time_study.csv and {dir}/time_study.png");
+    println!("wrote {dir}/time_study.png");
 }
