@@ -102,13 +102,16 @@ fn variant(
 fn measure(scene: &'static str, method: Method, cycles: Option<usize>, dir: &Path) -> Point {
     let text = std::fs::read_to_string(format!("examples/scenes/{scene}.toml")).expect("scene");
     let (text, jump) = match method {
-        Method::Fixed(n) => (variant(&text, Some(n), cycles, &[]), JumpChoice::Off),
+        Method::Fixed(n) => {
+            (variant(&text, Some(n), cycles, &[("stepping", "fixed".into())]), JumpChoice::Off)
+        }
         Method::Adaptive(a) => {
             let keys = [("stepping", "adaptive".into()), ("accuracy", a.into())];
             (variant(&text, None, cycles, &keys), JumpChoice::Off)
         }
         Method::Jumps(t) => {
-            (variant(&text, Some(JUMP_INCREMENTS), cycles, &[]), JumpChoice::Tolerance(t))
+            let keys = [("stepping", "fixed".into())];
+            (variant(&text, Some(JUMP_INCREMENTS), cycles, &keys), JumpChoice::Tolerance(t))
         }
     };
     let t0 = Instant::now();

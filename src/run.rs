@@ -642,7 +642,11 @@ impl Run {
                 return Ok(());
             };
             let shift = size * (self.next - first);
-            self.solver.set_state(rate.advance(&end, size as f64))?;
+            let mut jumped = rate.advance(&end, size as f64);
+            // The jumped cycles' increments count as taken (adaptive stepping's mean wear
+            // per increment, `Solver::disagreement`, divides the jumped wear by them).
+            jumped.increments += shift;
+            self.solver.set_state(jumped)?;
             self.jumping.pending = Some(Jump {
                 size,
                 rates: rate,
@@ -769,7 +773,7 @@ impl Run {
              line-search reductions: {} ({:.2} per iteration); Krylov iterations: {} ({:.1} per Newton iteration)\n\
              at the end: normal force {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n\
              at the end: worn volume {:.6e} m^3, max wear gap {:.6e} m, friction work {:.6e} J\n\
-             {}{}{}{}{}{}{}outputs: {snapshots} snapshots in {}\n",
+             {}{}{}{}{}{}{}{}outputs: {snapshots} snapshots in {}\n",
             self.scene.file.title,
             self.setup_seconds,
             t.seconds,
@@ -799,6 +803,7 @@ impl Run {
             self.edge_warning(),
             self.entry_warning(),
             self.rule_warning(),
+            self.time_error_warning(),
             dir.display()
         )
     }
@@ -819,6 +824,32 @@ impl Run {
              use more increments or [solver] contact-entry = \"interpolated\"\n",
             100.0 * share,
             t.entry_worn_volume,
+            t.worn_volume
+        )
+    }
+
+    /// The summary's line on adaptive stepping's estimated time error (empty under fixed
+    /// stepping or below twice the accuracy). Each checked increment's estimate is at
+    /// most the accuracy times the larger of its own wear and the run's mean per
+    /// increment (`Solver::disagreement`), so a run whose every increment met it stays
+    /// below twice the accuracy; above it, increments reached the 64 sub-steps
+    /// unresolved or the cycles between checks strayed from the sub-steps found.
+    fn time_error_warning(&self) -> String {
+        let t = &self.totals;
+        let crate::stepping::Stepping::Adaptive { accuracy } = self.solver.options().stepping
+        else {
+            return String::new();
+        };
+        let share = t.time_error / t.worn_volume;
+        if !(share > 2.0 * accuracy) {
+            return String::new();
+        }
+        format!(
+            "warning: adaptive stepping estimates the worn volume's time error at {:.1} % ({:.3e} of {:.3e} m³ worn increment by increment), \
+             more than twice the accuracy {accuracy:e}: some increments were not resolved within it; \
+             give the program more increments to start from or check the answer against a run with twice as many\n",
+            100.0 * share,
+            t.time_error,
             t.worn_volume
         )
     }

@@ -124,15 +124,14 @@ fn jump_tolerance(t: f64) -> Result<f64> {
     Ok(t)
 }
 
-/// The value of the key `key` named `value` among `choices` (the first when absent).
-/// The accuracy of `[solver] stepping = "adaptive"` when none is given.
+/// The accuracy of adaptive stepping (the default) when none is given.
 pub const DEFAULT_ACCURACY: f64 = 1e-2;
 
-/// `solver.stepping` ("fixed", the default, or "adaptive") and `solver.accuracy`
-/// (adaptive only).
+/// `solver.stepping` ("adaptive", the default, or "fixed", the paper's) and
+/// `solver.accuracy` (adaptive only).
 fn stepping(s: &SolverSpec) -> Result<Stepping> {
     let adaptive =
-        choice("solver.stepping", s.stepping.as_deref(), &[("fixed", false), ("adaptive", true)])?;
+        choice("solver.stepping", s.stepping.as_deref(), &[("adaptive", true), ("fixed", false)])?;
     match (adaptive, s.accuracy) {
         (true, a) => Ok(Stepping::Adaptive { accuracy: a.unwrap_or(DEFAULT_ACCURACY) }),
         (false, None) => Ok(Stepping::Fixed),
@@ -143,6 +142,7 @@ fn stepping(s: &SolverSpec) -> Result<Stepping> {
     }
 }
 
+/// The value of the key `key` named `value` among `choices` (the first when absent).
 fn choice<T: Copy>(key: &str, value: Option<&str>, choices: &[(&str, T)]) -> Result<T> {
     let Some(v) = value else { return Ok(choices[0].1) };
     match choices.iter().find(|(name, _)| *name == v) {
@@ -357,8 +357,8 @@ pub struct SolverSpec {
     pub max_iterations: Option<usize>,
     /// Halvings allowed for an increment Newton cannot finish.
     pub max_cuts: Option<usize>,
-    /// "fixed" (default, the paper's: each increment in one step) or "adaptive"
-    /// (increments sub-divided until step doubling agrees within `accuracy`).
+    /// "adaptive" (default: increments sub-divided until step doubling agrees within
+    /// `accuracy`) or "fixed" (the paper's: each increment in one step).
     pub stepping: Option<String>,
     /// The relative accuracy of adaptive stepping (default `DEFAULT_ACCURACY`).
     pub accuracy: Option<f64>,

@@ -47,15 +47,16 @@ pub struct StepReport {
     pub dissipation: f64,
     /// Volume worn in the increment, `sum I_i Δw_i = k sum P_n |ū|` (m^3).
     pub worn_volume: f64,
-    /// Of `worn_volume`, the part worn by nodes open at the increment's start (m^3): the
+    /// Of `worn_volume`, the part worn by nodes open at the start of the increment's
+    /// step that closed them (m^3): the
     /// paper's contact entry (`stepping::Entry::Increment`) wears their slip over the
     /// whole increment, an error of the time step.
     pub entry_worn_volume: f64,
     /// The paper's wear rule (`stepping::WearRule::Implicit`, eq. 4 at the end's `P_n`)
     /// against the trapezoidal rule at the same solutions (m^3): the leading term of its
     /// time error, `k |ū_i| (P_n,1 - P_n,0) / 2` per node (a node opening in the
-    /// increment: `-k |ū_i| P_n,0 / 2`, as if it opened at the end; a cut or refined
-    /// increment counts as one). 0 under the trapezoidal rule.
+    /// increment: `-k |ū_i| P_n,0 / 2`, as if it opened at the end; each backward-Euler
+    /// step of a cut or sub-divided increment on its own). 0 under the trapezoidal rule.
     pub rule_excess: f64,
 }
 

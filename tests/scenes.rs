@@ -43,10 +43,25 @@ fn punch_scene_file_is_the_built_in_punch() {
     assert_eq!(s.model.body.fe().unwrap().supports, m.body.fe().unwrap().supports);
 }
 
-/// Runs a scene's quick variant, checking every increment with `check`.
+/// Runs a scene's quick variant, checking every increment with `check`, each increment
+/// in one backward-Euler step (`fixed_steps`).
 fn run_quick(name: &str, check: impl FnMut(&Run)) -> Run {
     let (_, text) = scene(name);
-    run_quick_text(name, &text, check)
+    run_quick_text(name, &fixed_steps(&text), check)
+}
+
+/// The scene `text` with `[solver] stepping = "fixed"` unless it chooses its stepping:
+/// each increment in one backward-Euler step, so that the increment-level identities
+/// (KKT at its end, Archard's law from its start's and end's forces) can be checked from
+/// outside; adaptive sub-steps, the default, are checked by their own tests.
+fn fixed_steps(text: &str) -> String {
+    if text.contains("\nstepping = ") {
+        return text.to_string();
+    }
+    match text.find("\n[solver]\n") {
+        Some(i) => format!("{}stepping = \"fixed\"\n{}", &text[..i + 10], &text[i + 10..]),
+        None => format!("{text}\n[solver]\nstepping = \"fixed\"\n"),
+    }
 }
 
 /// The last increment's worn volume by Archard's law (eq. 4) under the run's wear rule
@@ -408,7 +423,7 @@ fn fig3_at_three_times_the_wear_converges_quick() {
     let (_, text) = scene("fig3_paper.toml");
     let heavy = text.replace("wear = 1e-8 ", "wear = 3e-8 ");
     assert!(heavy.contains("wear = 3e-8 "));
-    let run = run_quick_text("fig3 at k = 3e-8", &heavy, |_| {});
+    let run = run_quick_text("fig3 at k = 3e-8", &fixed_steps(&heavy), |_| {});
     assert!(run.solver.summary().worn_volume > 0.0);
 }
 
@@ -550,26 +565,33 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
     assert!(taken_back > 0, "no jump taken back: the history's and totals' take-back untested");
 }
 
-/// The README's main job, `fig3_wear_cycles.toml` as it is (50 increments per cycle,
-/// the scene defaults: interpolated entry and trapezoidal rule, and its own cycle jumps
-/// of tolerance 2e-2), ends within 2 % of the worn volume that the paper's mesh
-/// converges to in time, 9.87e-8 m^3 (fixed steps of 160, 320 and 640 increments per
-/// cycle give 9.786, 9.836 and 9.858e-8, differences shrinking by 0.43 per doubling:
-/// docs/time-study.md), computing under a third of its cycles (measured: -0.9 %, 72 of
-/// 500 cycles); the paper's own stepping (`fig3_paper.toml`) is +33 %.
+/// The README's main job, `fig3_wear_cycles.toml` as it is (the scene defaults:
+/// adaptive steps at accuracy 1e-2 from 50 increments per cycle, interpolated entry,
+/// trapezoidal rule, and its own cycle jumps of tolerance 2e-2), ends within 2 % of the
+/// worn volume that the paper's mesh converges to in time, 9.87e-8 m^3 (fixed steps of
+/// 160, 320 and 640 increments per cycle give 9.786, 9.836 and 9.858e-8, differences
+/// shrinking by 0.43 per doubling: docs/time-study.md), computing under a third of its
+/// cycles, and its summary warns of nothing (measured: +0.25 %, 70 of 500 cycles; the
+/// same increments fixed -0.9 %); the paper's own stepping (`fig3_paper.toml`) is +33 %.
 #[test]
 fn the_main_job_is_converged_in_time() {
     let (_, text) = scene("fig3_wear_cycles.toml");
     let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
+    assert_eq!(
+        r.solver.options().stepping,
+        fretting::stepping::Stepping::Adaptive { accuracy: 1e-2 }
+    );
     let dir = std::env::temp_dir().join(format!("fretting-main-job-{}", std::process::id()));
     let opts = fretting::run::RunOptions { replace: true, ..Default::default() };
     r.execute(&dir, &opts, &mut |_, _| {}).unwrap();
+    let summary = std::fs::read_to_string(dir.join("summary.txt")).unwrap();
     std::fs::remove_dir_all(&dir).ok();
     let v = r.solver.summary().worn_volume;
     let computed = r.scene.program.cycles() - r.jumping.jumped;
     eprintln!("main job: worn volume {v:.6e} m^3 ({:+.2} % from 9.87e-8), {computed} of 500 cycles computed", 100.0 * (v / 9.87e-8 - 1.0));
     assert!((v / 9.87e-8 - 1.0).abs() < 0.02, "worn volume {v:e}");
     assert!(computed < 500 / 3, "{computed} cycles computed");
+    assert!(!summary.contains("warning"), "the main job warns:\n{summary}");
 }
 
 /// `--jump TOL` for `Some(TOL)`, `--jump off` for `None`.
@@ -809,9 +831,11 @@ fn adaptive_increments_error_falls_with_the_accuracy() {
     let text = without_paper_rules(&scene("fig3_paper.toml").1);
     let cycles = |n: usize, accuracy: Option<f64>| {
         let rules = "contact-entry = \"interpolated\"\nwear-rule = \"trapezoidal\"";
-        let stepping = accuracy
-            .map_or(String::new(), |a| format!("\nstepping = \"adaptive\"\naccuracy = {a}"));
+        let stepping = accuracy.map_or("\nstepping = \"fixed\"".to_string(), |a| {
+            format!("\nstepping = \"adaptive\"\naccuracy = {a}")
+        });
         let t = text
+            .replace("stepping = \"fixed\"\n", "")
             .replace("repeat = 500", "repeat = 5")
             .replace("increments = 10, indentation", &format!("increments = {n}, indentation"))
             .replace(
@@ -846,7 +870,7 @@ fn interpolated_contact_entry_removes_most_of_the_time_step_error() {
     let text = without_paper_rules(&scene("fig3_paper.toml").1);
     let worn = |n: usize, entry: &str| {
         let t = text
-            .replace("repeat = 500", "repeat = 5")
+                        .replace("repeat = 500", "repeat = 5")
             .replace("increments = 10, indentation", &format!("increments = {n}, indentation"))
             .replace(
                 "tolerance = { paper-theta = 1e-2 }",
@@ -883,7 +907,7 @@ fn withdrawal_to_zero_indentation_opens_every_node_at_once() {
     for compliance in ["fft", "dense"] {
         let text = format!(
             "title = \"withdrawal\"\n[body]\nmodel = \"half-space\"\nyoung = 210e9\npoisson = 0.3\nsymmetry = [\"xmin\", \"ymin\"]\ncompliance = \"{compliance}\"\n\
-             [solver]\npenalty = {{ per-weight = 1e12 }}\ntolerance = {{ relative = 1e-10 }}\ncontact-entry = \"interpolated\"\nwear-rule = \"trapezoidal\"\n\
+             [solver]\npenalty = {{ per-weight = 1e12 }}\ntolerance = {{ relative = 1e-10 }}\ncontact-entry = \"interpolated\"\nwear-rule = \"trapezoidal\"\nstepping = \"fixed\"\n\
              [contact]\nregion = [[0.0, 0.1], [0.0, 0.1]]\nelements = [10, 10]\nprofile = {{ kind = \"square-quartic\", c = 0.75 }}\nmu = 0.3\nwear = 1e-8\n\
              [[program]]\nkind = \"cycles\"\nrepeat = 1\nramps = [{{ increments = 40, indentation = 7e-5 }}, {{ increments = 40, indentation = 0.0 }}]\n"
         );
@@ -924,7 +948,7 @@ fn trapezoidal_wear_rule_removes_most_of_the_first_loadings_time_step_error() {
     let text = |n: usize, rule: &str, k: f64| {
         format!(
             "title = \"first loading of punch 3\"\n[body]\nmodel = \"half-space\"\nyoung = 210e9\npoisson = 0.3\nsymmetry = [\"xmin\", \"ymin\"]\n\
-             [solver]\ntolerance = {{ relative = 1e-10 }}\nwear-rule = \"{rule}\"\n\
+             [solver]\ntolerance = {{ relative = 1e-10 }}\nwear-rule = \"{rule}\"\nstepping = \"fixed\"\n\
              [contact]\nregion = [[0.0, 0.1], [0.0, 0.1]]\nelements = [10, 10]\nprofile = {{ kind = \"square-quartic\", c = 0.75 }}\nmu = 0.3\nwear = {k:e}\n\
              [[program]]\nkind = \"ramp\"\nincrements = {n}\nindentation = 7e-5\n"
         )

@@ -406,34 +406,39 @@ fn wear_in_contact_entry_increments_is_told() {
 }
 
 /// The first loading of Fig. 3's punch on the paper's 10 x 10 half-space grid in 40
-/// increments: the paper's wear rule wears 9 % more than the trapezoidal rule would at
-/// the same solutions, and the summary says so; under the trapezoidal rule it does not.
+/// fixed increments: the paper's wear rule wears 9 % more than the trapezoidal rule
+/// would at the same solutions, and the summary says so; under the trapezoidal rule it
+/// does not, nor under adaptive steps (the default), whose sub-steps the estimate judges
+/// one by one (measured: 828 steps for the 40 increments, no warning).
 #[test]
 fn the_paper_wear_rules_time_error_is_told() {
     let dir = fresh("cli_rule");
     std::fs::create_dir_all(&dir).unwrap();
-    let summary = |rule: &str| {
+    let summary = |rule: &str, stepping: &str| {
         let text = format!(
             "title = \"first loading\"\n[body]\nmodel = \"half-space\"\nyoung = 210e9\npoisson = 0.3\nsymmetry = [\"xmin\", \"ymin\"]\n\
-             [solver]\ntolerance = {{ relative = 1e-10 }}\ncontact-entry = \"increment\"\nwear-rule = \"{rule}\"\n\
+             [solver]\ntolerance = {{ relative = 1e-10 }}\ncontact-entry = \"increment\"\nwear-rule = \"{rule}\"\nstepping = \"{stepping}\"\n\
              [contact]\nregion = [[0.0, 0.1], [0.0, 0.1]]\nelements = [10, 10]\nprofile = {{ kind = \"square-quartic\", c = 0.75 }}\nmu = 0.3\nwear = 1e-8\n\
              [[program]]\nkind = \"ramp\"\nincrements = 40\nindentation = 7e-5\n"
         );
-        let (file, out) = (dir.join(format!("{rule}.toml")), dir.join(rule));
+        let name = format!("{rule}_{stepping}");
+        let (file, out) = (dir.join(format!("{name}.toml")), dir.join(&name));
         std::fs::write(&file, text).unwrap();
         let o =
             fretting(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stdout).into_owned()
     };
-    let paper = summary("implicit");
+    let paper = summary("implicit", "fixed");
     assert!(
         paper.contains("at the same solutions wears 9 % less")
             && paper.contains("wear-rule = \"trapezoidal\""),
         "{paper}"
     );
-    let trapezoidal = summary("trapezoidal");
+    let trapezoidal = summary("trapezoidal", "fixed");
     assert!(!trapezoidal.contains("paper's wear rule"), "{trapezoidal}");
+    let adaptive = summary("implicit", "adaptive");
+    assert!(!adaptive.contains("paper's wear rule"), "{adaptive}");
 }
 
 /// `check` states the memory a scene needs; a 100 x 100 x 100 mesh (3 M DOFs, a factor

@@ -461,7 +461,6 @@ impl Solver {
                 })));
             }
         }
-        self.wear_time_errors(&next, &mut report);
         // The probe's chord steps: the increment's last system, else the one it started with.
         let frozen = jacobian.as_ref().or(start.and_then(|s| s.jacobian));
         self.probe_statuses(&mut next, &external, drive, frozen);

@@ -41,6 +41,7 @@ impl Solver {
                 * sn;
             // The share of the increment in contact (`Entry`).
             let f = share.as_ref().map_or(1.0, |f| f[i]);
+            self.wear_time_errors(i, s.p[3 * i], p[3 * i], dw, sn, report);
             s.wear[i] += dw;
             s.slip_path[i] += f * sn;
             report.worn_volume += self.weights[i] * dw;
@@ -86,23 +87,30 @@ impl Solver {
         }
     }
 
-    /// The increment's `entry_worn_volume` and `rule_excess` (`StepReport`) from the
-    /// converged state to `end`, the whole step (cut or refined) as one increment.
-    pub(super) fn wear_time_errors(&self, end: &State, report: &mut StepReport) {
-        let implicit = self.options.wear_rule == WearRule::Implicit;
-        let start = &self.state;
-        for i in 0..self.n_nodes() {
-            let (p0, p1, dw, w) =
-                (start.p[3 * i], end.p[3 * i], end.wear[i] - start.wear[i], self.weights[i]);
-            if p0 <= 0.0 {
-                report.entry_worn_volume += w * dw;
-            }
-            if implicit && p1 > 0.0 {
-                report.rule_excess += w * dw * (p1 - p0.max(0.0)) / (2.0 * p1);
-            } else if implicit && p0 > 0.0 {
-                let slip = end.last_slip[i];
-                report.rule_excess -= w * 0.5 * self.laws[i].kappa * p0 * slip[0].hypot(slip[1]);
-            }
+    /// Node `i`'s share of the step's `entry_worn_volume` and `rule_excess`
+    /// (`StepReport`), from its normal force at the step's start `p0` and end `p1`, its
+    /// wear `dw` and slip length `slip`: each backward-Euler step (a cut half, an adaptive
+    /// sub-step) judged on its own.
+    fn wear_time_errors(
+        &self,
+        i: usize,
+        p0: f64,
+        p1: f64,
+        dw: f64,
+        slip: f64,
+        report: &mut StepReport,
+    ) {
+        let w = self.weights[i];
+        if p0 <= 0.0 {
+            report.entry_worn_volume += w * dw;
+        }
+        if self.options.wear_rule != WearRule::Implicit {
+            return;
+        }
+        if p1 > 0.0 {
+            report.rule_excess += w * dw * (p1 - p0.max(0.0)) / (2.0 * p1);
+        } else if p0 > 0.0 {
+            report.rule_excess -= w * 0.5 * self.laws[i].kappa * p0 * slip;
         }
     }
 }
