@@ -12,7 +12,7 @@
 //! increment's; the others ramp from their previous values to those set before
 //! fmi3DoStep (a zero-order hold over the step, as FMI 2.0 without derivatives).
 use crate::instance::{Call, Fault, Instance, Result};
-use crate::variables::Kind;
+use crate::variables::fmi3_type;
 use crate::{
     instantiate, slice, slice_mut, states, text, with, Component, Status, ERROR, FATAL, OK,
 };
@@ -182,14 +182,15 @@ pub unsafe extern "C" fn fmi3Reset(c: *mut c_void) -> Status {
 }
 
 /// The variables of `vrs` of `kind`, checked to hold `n_values` values in all.
-fn variables(i: &Instance, vrs: &[u32], kind: Kind, n_values: usize) -> Result<Vec<usize>> {
+fn variables(i: &Instance, vrs: &[u32], kind: &str, n_values: usize) -> Result<Vec<usize>> {
     let mut total = 0;
     for &vr in vrs {
         let v = i.variable(vr)?;
-        if v.kind != kind {
+        if fmi3_type(v) != kind {
             return Err(Fault::Error(format!(
-                "{} (value reference {vr}) is not of type {kind:?}",
-                v.name
+                "{} (value reference {vr}) is of type {}, not {kind}",
+                v.name,
+                fmi3_type(v)
             )));
         }
         total += v.n_values();
@@ -219,7 +220,7 @@ macro_rules! getter {
                 let mut o = 0;
                 for var in vars {
                     for e in 0..i.vars[var].n_values() {
-                        out[o] = i.$method(var, e)?;
+                        out[o] = i.$method(var, e)?.into();
                         o += 1;
                     }
                 }
@@ -228,8 +229,10 @@ macro_rules! getter {
         }
     };
 }
-getter!(fmi3GetFloat64, f64, Kind::Real, get_real);
-getter!(fmi3GetInt32, i32, Kind::Integer, get_integer);
+getter!(fmi3GetFloat64, f64, "Float64", get_real);
+getter!(fmi3GetInt32, i32, "Int32", get_integer);
+// Enumerations are read and written as Int64 (FMI 3.0, 2.4.7.5).
+getter!(fmi3GetInt64, i64, "Enumeration", get_integer);
 
 /// Sets scalar variables one value each through `set`.
 unsafe fn set_scalars<T: Copy>(
@@ -238,7 +241,7 @@ unsafe fn set_scalars<T: Copy>(
     nvr: usize,
     values: *const T,
     n_values: usize,
-    kind: Kind,
+    kind: &str,
     set: impl Fn(&mut Instance, usize, T) -> Result<()>,
 ) -> Result<()> {
     let vars = variables(i, slice(vr, nvr, "valueReferences")?, kind, n_values)?;
@@ -261,7 +264,7 @@ pub unsafe extern "C" fn fmi3SetFloat64(
         return status;
     }
     with(c, "fmi3SetFloat64", Call::Set, |_, i| {
-        set_scalars(i, vr, nvr, values, n_values, Kind::Real, |i, var, v| i.set_real(var, v))
+        set_scalars(i, vr, nvr, values, n_values, "Float64", |i, var, v| i.set_real(var, v))
     })
 }
 
@@ -320,7 +323,28 @@ pub unsafe extern "C" fn fmi3SetInt32(
     n_values: usize,
 ) -> Status {
     with(c, "fmi3SetInt32", Call::Set, |_, i| {
-        set_scalars(i, vr, nvr, values, n_values, Kind::Integer, |i, var, v| i.set_integer(var, v))
+        set_scalars(i, vr, nvr, values, n_values, "Int32", |i, var, v| i.set_integer(var, v))
+    })
+}
+
+#[no_mangle]
+pub unsafe extern "C" fn fmi3SetInt64(
+    c: *mut c_void,
+    vr: *const u32,
+    nvr: usize,
+    values: *const i64,
+    n_values: usize,
+) -> Status {
+    with(c, "fmi3SetInt64", Call::Set, |_, i| {
+        set_scalars(i, vr, nvr, values, n_values, "Enumeration", |i, var, v| {
+            let item = i32::try_from(v).map_err(|_| {
+                Fault::Error(format!(
+                    "{} = {v} is not an item of its enumeration",
+                    i.vars[var].name
+                ))
+            })?;
+            i.set_integer(var, item)
+        })
     })
 }
 
@@ -333,7 +357,7 @@ pub unsafe extern "C" fn fmi3GetString(
     n_values: usize,
 ) -> Status {
     with(c, "fmi3GetString", Call::Get, |comp, i| {
-        let vars = variables(i, slice(vr, nvr, "valueReferences")?, Kind::String, n_values)?;
+        let vars = variables(i, slice(vr, nvr, "valueReferences")?, "String", n_values)?;
         let out = slice_mut(values, n_values, "values")?;
         let strings = vars.into_iter().map(|var| i.get_string(var)).collect::<Result<Vec<_>>>()?;
         crate::hand_out(comp, strings, out);
@@ -350,7 +374,7 @@ pub unsafe extern "C" fn fmi3SetString(
     n_values: usize,
 ) -> Status {
     with(c, "fmi3SetString", Call::SetString, |_, i| {
-        set_scalars(i, vr, nvr, values, n_values, Kind::String, |i, var, p| {
+        set_scalars(i, vr, nvr, values, n_values, "String", |i, var, p| {
             let s = text(p).ok_or_else(|| {
                 Fault::Error(format!("value for {} is NULL or not UTF-8", i.vars[var].name))
             })?;
@@ -382,7 +406,6 @@ no_variables!(
     fmi3GetInt16(Call::Get, *mut i16, usize),
     fmi3GetUInt16(Call::Get, *mut u16, usize),
     fmi3GetUInt32(Call::Get, *mut u32, usize),
-    fmi3GetInt64(Call::Get, *mut i64, usize),
     fmi3GetUInt64(Call::Get, *mut u64, usize),
     fmi3GetBoolean(Call::Get, *mut bool, usize),
     fmi3SetFloat32(Call::Set, *const f32, usize),
@@ -391,7 +414,6 @@ no_variables!(
     fmi3SetInt16(Call::Set, *const i16, usize),
     fmi3SetUInt16(Call::Set, *const u16, usize),
     fmi3SetUInt32(Call::Set, *const u32, usize),
-    fmi3SetInt64(Call::Set, *const i64, usize),
     fmi3SetUInt64(Call::Set, *const u64, usize),
     fmi3SetBoolean(Call::Set, *const bool, usize),
     fmi3GetClock(Call::Get, *mut bool),

@@ -7,7 +7,7 @@ use fretting::checkpoint::{Hasher, Kind as Image, Reader, Writer};
 use fretting::newton::Tolerance;
 use fretting::scene::Scene;
 use fretting::state::{Drive, State, StepReport};
-use fretting::stepping::{Load, Solver, SolverOptions, Tribology, MAX_CUTS};
+use fretting::stepping::{Load, Solver, SolverOptions, Stepping, Tribology, MAX_CUTS};
 use std::path::{Path, PathBuf};
 
 /// The FMI states this implementation distinguishes.
@@ -312,16 +312,19 @@ impl Instance {
         Ok(())
     }
 
-    /// Builds the solver of the chosen scene with the parameters.
+    /// Builds the solver of the chosen scene with the parameters. Each of a step's
+    /// `increments_per_step` increments is one backward-Euler step, whatever the scene's
+    /// `stepping` (which is the program's): the master's steps are the time steps.
     pub fn exit_initialization(&mut self) -> Result<()> {
         let scene = self.scene_file()?;
+        let options = SolverOptions { stepping: Stepping::Fixed, ..scene.options };
         let solver = scene
             .model
-            .solver(Tribology { mu: self.params.mu, wear: self.params.wear }, scene.options)
+            .solver(Tribology { mu: self.params.mu, wear: self.params.wear }, options)
             .map_err(|e| e.in_file(&self.params.scene))?;
         self.initial = Some(solver.state().clone());
         self.solver = Some(solver);
-        self.scene_options = Some(scene.options);
+        self.scene_options = Some(options);
         self.apply_params()?;
         self.previous_inputs = self.inputs.clone();
         self.mode = Mode::StepComplete;
@@ -567,6 +570,7 @@ impl Instance {
             Role::Pressure => out(&|s| s.state().p[3 * e] / s.weights()[e]),
             Role::WearGap => out(&|s| s.state().wear[e]),
             Role::NodePosition => ok(self.packaged.model.surface.xyz[e / 3][e % 3]),
+            Role::NodeWeight => ok(self.packaged.model.surface.weights[e]),
             Role::FullBody(k) => {
                 let extensive = self.vars.iter().find(|x| x.role == variables::EXTENSIVE[k])?;
                 ok(self.real_of(extensive, 0)? / self.packaged.model.modelled_fraction())

@@ -8,6 +8,7 @@
 // standard gives it (pointers valid for the sizes passed, an instance from its
 // instantiate function): a `# Safety` section on each would copy the standard.
 #![allow(clippy::missing_safety_doc)]
+pub mod documentation;
 pub mod fmi2;
 pub mod fmi3;
 pub mod instance;

@@ -71,6 +71,8 @@ pub enum Role {
     Status,
     /// Constant `[n][3]` node coordinates (FMI 3.0; FMI 2.0 names them in descriptions).
     NodePosition,
+    /// Constant node weights `I_i` (m^2): `pressure[i] * node_weight[i]` is node i's P_n.
+    NodeWeight,
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -80,6 +82,33 @@ pub enum Start {
     Integer(i32),
     String(String),
 }
+
+/// An enumeration type (FMI 3.0 `EnumerationType`, FMI 2.0 `SimpleType` with items):
+/// its name and `(item, value, description)`s.
+#[derive(Debug, PartialEq, Eq)]
+pub struct Enumeration {
+    pub name: &'static str,
+    pub items: &'static [(&'static str, i32, &'static str)],
+}
+
+/// How a foundation direction is driven (`control_n`, `control_t`, `control_o`).
+pub const DRIVE: Enumeration = Enumeration {
+    name: "Drive",
+    items: &[
+        ("position", 0, "the direction's position is the input"),
+        ("force", 1, "the direction's resultant force is the input, its position solved"),
+    ],
+};
+
+/// A contact node's status (`status`).
+pub const CONTACT_STATUS: Enumeration = Enumeration {
+    name: "ContactStatus",
+    items: &[
+        ("open", 0, "no contact"),
+        ("stick", 1, "in contact, sticking"),
+        ("slip", 2, "in contact, slipping"),
+    ],
+};
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct Var {
@@ -95,6 +124,9 @@ pub struct Var {
     pub dims: Vec<usize>,
     /// The range the instance accepts (`min`, `max` in the model description).
     pub range: (Option<f64>, Option<f64>),
+    /// The enumeration an Integer variable's values are items of (FMI 3.0 reads and
+    /// writes it as Int64, FMI 2.0 as Integer).
+    pub enumeration: Option<&'static Enumeration>,
 }
 
 impl Var {
@@ -139,6 +171,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: start.map(Start::Real),
         dims: vec![],
         range: (None, None),
+        enumeration: None,
     };
     use Causality::*;
     let tol = match scene.options.newton.tolerance {
@@ -157,7 +190,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             start: Some(Start::String("scene.toml".into())),
             dims: vec![],
             range: (None, None),
-        },
+            enumeration: None,        },
         real("mu", Parameter, Role::Mu, None, "Coulomb friction coefficient (>= 0)", Some(scene.tribology.mu)),
         real("wear_coefficient", Parameter, Role::Wear, Some("1/Pa"), "Archard wear coefficient k of eq. (4) (>= 0)", Some(scene.tribology.wear)),
         Var {
@@ -170,7 +203,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             start: Some(Start::Integer(1)),
             dims: vec![],
             range: (None, None),
-        },
+            enumeration: None,        },
         Var {
             name: "max_cuts".into(),
             kind: Kind::Integer,
@@ -181,7 +214,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             start: Some(Start::Integer(DEFAULT_CUTS)),
             dims: vec![],
             range: (None, None),
-        },
+            enumeration: None,        },
         real("tolerance", Parameter, Role::Tolerance, None, "Newton termination |H| <= tolerance |P| (relative); 0 keeps the scene's test", Some(tol)),
         real("indentation", Input, Role::Indentation, Some("m"), "Foundation displacement towards the body, d_n, reached at the end of the step (when control_n = 0)", Some(0.0)),
         real("tangential_t", Input, Role::TangentialT, Some("m"), "Foundation tangential displacement d_t (along the surface's s axis) at the end of the step (when control_t = 0)", Some(0.0)),
@@ -214,6 +247,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             start: Some(Start::Integer(0)),
             dims: vec![],
             range: (Some(0.0), Some(1.0)),
+            enumeration: Some(&DRIVE),
         });
     }
     for (k, (d, name, meaning)) in dirs.iter().enumerate() {
@@ -318,6 +352,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: None,
         dims: vec![],
         range: (None, None),
+        enumeration: None,
     });
     v.push(Var {
         name: "edge_contact_nodes".into(),
@@ -329,6 +364,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: None,
         dims: vec![],
         range: (None, None),
+        enumeration: None,
     });
     let n = scene.model.surface.len();
     let node = |name: &str, kind, role, unit, description: &str| Var {
@@ -341,6 +377,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: None,
         dims: vec![n],
         range: (None, None),
+        enumeration: None,
     };
     v.push(node(
         "pressure",
@@ -356,13 +393,16 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         Some("m"),
         "Wear gap w_i of the contact nodes",
     ));
-    v.push(node(
-        "status",
-        Kind::Integer,
-        Role::Status,
-        None,
-        "Contact status of the contact nodes: 0 open, 1 stick, 2 slip",
-    ));
+    v.push(Var {
+        enumeration: Some(&CONTACT_STATUS),
+        ..node(
+            "status",
+            Kind::Integer,
+            Role::Status,
+            None,
+            "Contact status of the contact nodes: 0 open, 1 stick, 2 slip",
+        )
+    });
     // Node positions rounded to a nanometre (the grid's sums print 0.060000000000000005).
     let xyz: Vec<f64> = scene
         .model
@@ -371,6 +411,18 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         .iter()
         .flat_map(|x| x.map(|c| (c * 1e9).round() / 1e9 + 0.0))
         .collect();
+    v.push(Var {
+        name: "node_weight".into(),
+        kind: Kind::Real,
+        causality: Output,
+        role: Role::NodeWeight,
+        unit: Some("m2"),
+        description: "Weight (tributary area) I_i of each contact node in the packaged scene: pressure times node_weight is the node's normal force, and their sum over the nodes is normal_force".into(),
+        start: Some(Start::Reals(scene.model.surface.weights.clone())),
+        dims: vec![n],
+        range: (None, None),
+        enumeration: None,
+    });
     v.push(Var {
         name: "node_position".into(),
         kind: Kind::Real,
@@ -383,6 +435,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: Some(Start::Reals(xyz)),
         dims: vec![n, 3],
         range: (None, None),
+        enumeration: None,
     });
     v
 }
@@ -447,7 +500,7 @@ fn roles(v: &Var) -> (&'static str, &'static str, Option<&'static str>) {
         }
         (Causality::Parameter, _) => ("parameter", "tunable", Some("exact")),
         (Causality::Input, _) => ("input", "continuous", None),
-        (Causality::Output, _) if v.role == Role::NodePosition => {
+        (Causality::Output, _) if matches!(v.role, Role::NodePosition | Role::NodeWeight) => {
             ("output", "constant", Some("exact"))
         }
         (Causality::Output, Kind::Integer) => ("output", "discrete", Some("calculated")),
@@ -493,6 +546,7 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var], fmi: Fmi
         writeln!(x, "    <Unit name=\"{}\"><BaseUnit{base}/></Unit>", escape(name)).unwrap();
     }
     x.push_str("  </UnitDefinitions>\n");
+    x.push_str(&type_definitions(vars, fmi));
     // The scene's own program as the default experiment: 1 s per increment unless it says otherwise.
     let stop = scene.program.schedule().end_time();
     writeln!(x, "  <DefaultExperiment startTime=\"0\" stopTime=\"{stop:e}\" stepSize=\"1\"/>")
@@ -511,7 +565,9 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var], fmi: Fmi
                 writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", i + 1).unwrap();
             }
             x.push_str("    </Outputs>\n    <InitialUnknowns>\n");
-            for i in &outputs {
+            let scalars = fmi2_scalars(vars);
+            for i in outputs.iter().filter(|&&i| roles(&vars[scalars[i].0]).2 == Some("calculated"))
+            {
                 writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", i + 1).unwrap();
             }
             x.push_str("    </InitialUnknowns>\n");
@@ -527,6 +583,43 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var], fmi: Fmi
         }
     }
     x.push_str("  </ModelStructure>\n</fmiModelDescription>\n");
+    x
+}
+
+/// The `TypeDefinitions` of the enumerations the variables use, each once.
+fn type_definitions(vars: &[Var], fmi: Fmi) -> String {
+    let mut types: Vec<&Enumeration> = vec![];
+    for e in vars.iter().filter_map(|v| v.enumeration) {
+        if !types.contains(&e) {
+            types.push(e);
+        }
+    }
+    if types.is_empty() {
+        return String::new();
+    }
+    let mut x = String::from("  <TypeDefinitions>\n");
+    for t in types {
+        let (open, close) = match fmi {
+            Fmi::V2 => (
+                format!("    <SimpleType name=\"{}\">\n      <Enumeration>\n", t.name),
+                "      </Enumeration>\n    </SimpleType>\n",
+            ),
+            Fmi::V3 => {
+                (format!("    <EnumerationType name=\"{}\">\n", t.name), "    </EnumerationType>\n")
+            }
+        };
+        x.push_str(&open);
+        for (item, value, description) in t.items {
+            writeln!(
+                x,
+                "        <Item name=\"{item}\" value=\"{value}\" description=\"{}\"/>",
+                escape(description)
+            )
+            .unwrap();
+        }
+        x.push_str(close);
+    }
+    x.push_str("  </TypeDefinitions>\n");
     x
 }
 
@@ -569,14 +662,18 @@ fn variables2(x: &mut String, vars: &[Var]) -> Vec<usize> {
             Some(Start::Real(r)) => format!(" start=\"{r:e}\""),
             Some(Start::Integer(i)) => format!(" start=\"{i}\""),
             Some(Start::String(s)) => format!(" start=\"{}\"", escape(s)),
-            Some(Start::Reals(_)) | None => String::new(),
+            Some(Start::Reals(r)) => format!(" start=\"{:e}\"", r[e]),
+            None => String::new(),
         };
         let unit = v.unit.map(|u| format!(" unit=\"{}\"", escape(u))).unwrap_or_default();
         let range = range(v);
-        match v.kind {
-            Kind::Real => write!(x, "<Real{unit}{range}{start}/>").unwrap(),
-            Kind::Integer => write!(x, "<Integer{range}{start}/>").unwrap(),
-            Kind::String => write!(x, "<String{start}/>").unwrap(),
+        match (v.kind, v.enumeration) {
+            (Kind::Real, _) => write!(x, "<Real{unit}{range}{start}/>").unwrap(),
+            (Kind::Integer, Some(e)) => {
+                write!(x, "<Enumeration declaredType=\"{}\"{range}{start}/>", e.name).unwrap()
+            }
+            (Kind::Integer, None) => write!(x, "<Integer{range}{start}/>").unwrap(),
+            (Kind::String, _) => write!(x, "<String{start}/>").unwrap(),
         }
         x.push_str("</ScalarVariable>\n");
     }
@@ -594,6 +691,17 @@ fn range(v: &Var) -> String {
         + &hi.map(|x| format!(" max=\"{}\"", value(x))).unwrap_or_default()
 }
 
+/// A variable's FMI 3.0 type: an enumerated Integer is an `Enumeration` (read and
+/// written as Int64).
+pub fn fmi3_type(v: &Var) -> &'static str {
+    match (v.kind, v.enumeration) {
+        (Kind::Real, _) => "Float64",
+        (Kind::Integer, Some(_)) => "Enumeration",
+        (Kind::Integer, None) => "Int32",
+        (Kind::String, _) => "String",
+    }
+}
+
 /// FMI 3.0 typed variables with `Dimension`s, value reference = place in the table;
 /// returns the value references of the outputs.
 fn variables3(x: &mut String, vars: &[Var]) -> Vec<usize> {
@@ -603,11 +711,7 @@ fn variables3(x: &mut String, vars: &[Var]) -> Vec<usize> {
         if v.causality == Causality::Output {
             outputs.push(vr);
         }
-        let tag = match v.kind {
-            Kind::Real => "Float64",
-            Kind::Integer => "Int32",
-            Kind::String => "String",
-        };
+        let tag = fmi3_type(v);
         write!(x, "    <{tag} name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{causality}\" variability=\"{variability}\"", escape(&v.name), escape(&v.description)).unwrap();
         if let Some(i) = initial {
             write!(x, " initial=\"{i}\"").unwrap();
@@ -617,6 +721,9 @@ fn variables3(x: &mut String, vars: &[Var]) -> Vec<usize> {
         }
         if let Some(u) = v.unit {
             write!(x, " unit=\"{}\"", escape(u)).unwrap();
+        }
+        if let Some(e) = v.enumeration {
+            write!(x, " declaredType=\"{}\"", e.name).unwrap();
         }
         x.push_str(&range(v));
         match &v.start {

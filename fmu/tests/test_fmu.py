@@ -97,7 +97,7 @@ class Slave:
         if isinstance(value, str):
             self.fmu.setString([self.vr[name]], [value])
         elif isinstance(value, int):
-            (self.fmu.setInt32 if self.v3 else self.fmu.setInteger)([self.vr[name]], [value])
+            self.integer_access(name, "set")([self.vr[name]], [value])
         else:
             (self.fmu.setFloat64 if self.v3 else self.fmu.setReal)([self.vr[name]], [value])
 
@@ -114,14 +114,22 @@ class Slave:
                 out.append(self.fmu.getFloat64([self.vr[n]])[0])
         return out
 
+    def integer_access(self, name, how):
+        """fmiGet/SetInteger (FMI 2.0); Int32, or Int64 for an Enumeration (FMI 3.0)."""
+        if not self.v3:
+            return getattr(self.fmu, how + "Integer")
+        v = next(v for v in self.md.modelVariables if v.name == name)
+        return getattr(self.fmu, how + ("Int64" if v.type == "Enumeration" else "Int32"))
+
     def array(self, name):
         v = next(v for v in self.md.modelVariables if v.name == name)
         n = math.prod(int(d.start) for d in v.dimensions)
-        get = self.fmu.getInt32 if v.type == "Int32" else self.fmu.getFloat64
-        return get([v.valueReference], nValues=n)
+        if v.type in ("Int32", "Enumeration"):
+            return self.integer_access(name, "get")([v.valueReference], nValues=n)
+        return self.fmu.getFloat64([v.valueReference], nValues=n)
 
     def get_int(self, name):
-        return (self.fmu.getInt32 if self.v3 else self.fmu.getInteger)([self.vr[name]])[0]
+        return self.integer_access(name, "get")([self.vr[name]])[0]
 
     def do_step(self, t, h):
         if self.v3:
@@ -210,7 +218,7 @@ def test_model_description_is_valid_and_documented(fmi):
         # positions as a constant [121][3] array; inputs set in the intermediate update.
         assert punch.coSimulation.providesIntermediateUpdate
         dims = {v.name: [int(d.start) for d in v.dimensions] for v in punch.modelVariables if v.dimensions}
-        assert dims == {"pressure": [121], "wear_gap": [121], "status": [121], "node_position": [121, 3]}
+        assert dims == {"pressure": [121], "wear_gap": [121], "status": [121], "node_weight": [121], "node_position": [121, 3]}
         import zipfile
 
         xml = zipfile.ZipFile(fmu_path("fretting", 3)).read("modelDescription.xml").decode()
@@ -457,6 +465,65 @@ def test_per_node_fields_agree_with_the_scalars(fmi):
     assert all((x > 0) == (c in (1, 2)) for x, c in zip(p, st))
     assert st[0] in (1, 2) and st[-1] == 0
     s.close()
+
+
+def test_node_weights_turn_the_pressures_into_the_normal_force(fmi):
+    """node_weight (constant: an FMI 3.0 array, FMI 2.0 scalars with their start values)
+    times pressure, summed over the nodes, is normal_force: the same P_n each way, so to
+    round-off of 121 products (1e-12 relative); the weights sum to the patch's area
+    (0.1 m x 0.1 m of the quarter) to 1e-12."""
+    s = Slave(fmu_path("fretting", fmi), wear_coefficient=1e-9)
+    s.step(indentation=7e-5)
+    names = [f"{n}[{i}]" for n in ("pressure", "node_weight") for i in range(1, 122)]
+    values = s.get(*names)
+    p, w = values[:121], values[121:]
+    if fmi == 2:
+        starts = {v.name: float(v.start) for v in s.md.modelVariables if v.name.startswith("node_weight")}
+        assert [starts[f"node_weight[{i}]"] for i in range(1, 122)] == w
+    force = sum(a * b for a, b in zip(p, w))
+    assert abs(force - s.get("normal_force")[0]) <= 1e-12 * force, (force, s.get("normal_force"))
+    assert abs(sum(w) - 0.01) <= 1e-12 * 0.01, sum(w)
+    s.close()
+
+
+def test_drives_and_statuses_are_enumerations(capfd, fmi):
+    """control_n/t/o take the items of Drive (0 position, 1 force), status those of
+    ContactStatus (0 open, 1 stick, 2 slip), declared in the model description's
+    TypeDefinitions; FMI 3.0 reads and writes them as Int64 (Int32 refuses them), an
+    item outside the type is refused by name."""
+    path = fmu_path("fretting_sphere_half", fmi)
+    md = read_model_description(path)
+    types = {t.name: {i.name: int(i.value) for i in t.items} for t in md.typeDefinitions}
+    assert types == {"Drive": {"position": 0, "force": 1}, "ContactStatus": {"open": 0, "stick": 1, "slip": 2}}, types
+    declared = {v.name: v.declaredType.name for v in md.modelVariables if v.declaredType is not None}
+    assert all(declared[f"control_{d}"] == "Drive" for d in "nto"), declared
+    assert declared.get("status", declared.get("status[1]")) == "ContactStatus", declared
+    s = Slave(path, control_n=1)
+    assert s.get_int("control_n") == 1
+    if fmi == 3:
+        with pytest.raises(FMICallException):
+            s.fmu.getInt32([s.vr["control_n"]])
+    s.close()
+    with pytest.raises(FMICallException):
+        Slave(path, control_t=2)
+    out = capfd.readouterr().out
+    assert "control_t = 2 must be 0 (position) or 1 (force)" in out, out
+    assert fmi == 2 or "control_n (value reference" in out and "is of type Enumeration, not Int32" in out, out
+
+
+def test_documentation_inside_the_fmu_lists_every_variable(fmi):
+    """documentation/index.html is in the archive, written from the variable table: every
+    variable's name and unit, the input timing and the sign conventions."""
+    import zipfile
+
+    for name in ("fretting", "fretting_sphere_half", "fretting_block"):
+        path = fmu_path(name, fmi)
+        html = zipfile.ZipFile(path).read("documentation/index.html").decode()
+        md = read_model_description(path)
+        listed = {m.group(1) for m in re.finditer(r"<tr><td><code>([^<]+)</code>", html)}
+        names = {re.sub(r"\[\d+\]$", "", v.name) for v in md.modelVariables}
+        assert names == listed, names ^ listed
+        assert "Input timing" in html and "Sign conventions" in html and "node_weight" in html
 
 
 def test_bad_parameters_and_inputs_are_rejected_with_a_message(capfd, fmi):

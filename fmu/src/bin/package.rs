@@ -1,14 +1,15 @@
 //! Packages an FMU: `modelDescription.xml` written from `variables::table` of the
 //! scene in FMI 2.0 or 3.0, the FMU library (one binary exports both interfaces) as
 //! `binaries/linux64/fretting.so` (2.0) or `binaries/x86_64-linux/fretting.so` (3.0),
-//! the scene as `resources/scene.toml`. Run by `fmu/build.sh`:
+//! the scene as `resources/scene.toml`, and `documentation/index.html`. Run by
+//! `fmu/build.sh`:
 //!
 //!     package --fmi 2|3 SCENE.toml LIBRARY.so OUT.fmu
 //!
 //! The archive is a plain (stored) zip, written here: 60 lines instead of a zip crate
-//! with its compression dependencies for three files.
+//! with its compression dependencies for four files.
 use fretting::scene::Scene;
-use fretting_fmu::variables;
+use fretting_fmu::{documentation, variables};
 use std::process::ExitCode;
 
 fn crc32(data: &[u8]) -> u32 {
@@ -91,6 +92,7 @@ fn main() -> ExitCode {
             ("modelDescription.xml", xml.into_bytes()),
             (binary.as_str(), so),
             ("resources/scene.toml", text.into_bytes()),
+            ("documentation/index.html", documentation::index(&scene, &vars, fmi).into_bytes()),
         ];
         std::fs::write(out, zip(&files)).map_err(|e| format!("{out}: {e}"))?;
         println!(
