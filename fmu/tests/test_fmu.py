@@ -18,6 +18,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 import tempfile
 
 import numpy as np
@@ -27,6 +28,9 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 from fmpy.fmi3 import FMU3Slave, fmi3IntermediateUpdateCallback
 from fmpy.validation import validate_fmu
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), ".."))
+from held_inputs import shift_for_held_inputs  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 
@@ -227,12 +231,17 @@ def test_model_description_is_valid_and_documented(fmi):
 
 
 def test_simulate_fmu_indentation_matches_the_library(tmp_path, fmi):
-    """Ramp to 0.07 mm in 40 steps: fmpy sets the input at t_n, the step goes to it.
-    The values are computed as the library's program computes them (start + (end -
-    start) * (k / n)), so both solve bit-identical increments."""
+    """Ramp to 0.07 mm in 40 steps as a table of the indentation at each time, shifted by
+    one step for fmpy's held inputs (`held_inputs.shift_for_held_inputs`): fmpy sets the
+    shifted value at t_n and the step to t_n + 1 reaches the table's value there. The
+    values are computed as the library's program computes them (end * (k / n)), and
+    interpolation at the table's own times returns them exactly, so both solve
+    bit-identical increments."""
     t = np.arange(41.0)
-    signal = np.array([(ti, 7e-5 * (min(ti + 1.0, 40.0) / 40.0), 0.0, 0.0) for ti in t],
-                      dtype=[("time", float), ("indentation", float), ("tangential_t", float), ("tangential_o", float)])
+    table = np.array([(ti, 7e-5 * (ti / 40.0), 0.0, 0.0) for ti in t],
+                     dtype=[("time", float), ("indentation", float), ("tangential_t", float), ("tangential_o", float)])
+    signal = shift_for_held_inputs(table, 1.0)
+    assert list(signal["indentation"]) == [7e-5 * (min(ti + 1.0, 40.0) / 40.0) for ti in t]
     res = simulate_fmu(fmu_path("fretting", fmi), input=signal, output=["normal_force", "max_pressure", "worn_volume"], output_interval=1.0, stop_time=40.0)
     hist = library_history(os.path.join(ROOT, "examples/scenes/fig2_punch1.toml"), str(tmp_path))
     assert len(hist) == 40
@@ -465,6 +474,19 @@ def test_per_node_fields_agree_with_the_scalars(fmi):
     assert all((x > 0) == (c in (1, 2)) for x, c in zip(p, st))
     assert st[0] in (1, 2) and st[-1] == 0
     s.close()
+
+
+def test_shifting_a_held_input_table_refuses_what_it_cannot_shift():
+    """The helper names the problem: no time column, a step that is not positive,
+    times that go back."""
+    ok = np.array([(0.0, 1.0), (1.0, 2.0)], dtype=[("time", float), ("indentation", float)])
+    for bad, word in (
+        (np.array([(1.0, 0.0)], dtype=[("indentation", float), ("time", float)]), "'time'"),
+        (ok, "step = 0"),
+        (np.array([(1.0, 1.0), (0.0, 2.0)], dtype=[("time", float), ("indentation", float)]), "decrease"),
+    ):
+        with pytest.raises(ValueError, match=word):
+            shift_for_held_inputs(bad, 0.0 if word == "step = 0" else 1.0)
 
 
 def test_node_weights_turn_the_pressures_into_the_normal_force(fmi):
