@@ -48,6 +48,8 @@ pub enum Role {
     Load(usize),
     /// The foundation's position along direction k (given or, under force control, solved).
     FoundationPosition(usize),
+    /// Component k (x, y, z) of the resultant contact force in global coordinates.
+    GlobalForce(usize),
     NormalForce,
     TangentialForceT,
     TangentialForceO,
@@ -338,6 +340,9 @@ pub fn table(scene: &Scene) -> Vec<Var> {
                 None,
             ));
         }
+    }
+    for (k, d) in ["x", "y", "z"].iter().enumerate() {
+        v.push(real(&format!("force_{d}"), Output, Role::GlobalForce(k), Some("N"), &format!("Resultant contact force along the global {d} axis, sum of P_n n + P_t t + P_o o over the nodes' frames: the force the body exerts on the foundation (of the modelled part)"), None));
     }
     for (k, d) in ["n", "t", "o"].iter().enumerate() {
         v.push(real(&format!("foundation_d_{d}"), Output, Role::FoundationPosition(k), Some("m"), &format!("Foundation position d_{d}: the input under position control, solved with the contact under force control"), None));

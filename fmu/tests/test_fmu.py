@@ -533,6 +533,21 @@ def test_drives_and_statuses_are_enumerations(capfd, fmi):
     assert fmi == 2 or "control_n (value reference" in out and "is of type Enumeration, not Int32" in out, out
 
 
+def test_the_global_resultant_is_the_frame_resultants_turned(fmi):
+    """force_x/y/z sum each node's P_n n + P_t t + P_o o. The half sphere's frames are
+    n = +z (towards the foundation), t = +x, o = +y, so under indentation and a
+    tangential slide they are tangential_force_t, tangential_force_o and normal_force
+    to round-off (1e-12 of the normal force), with a non-zero x component."""
+    s = Slave(fmu_path("fretting_sphere_half", fmi))
+    s.step(indentation=7e-5)
+    s.step(indentation=7e-5, tangential_t=3e-6)
+    fx, fy, fz, ft, fo, fn = s.get("force_x", "force_y", "force_z", "tangential_force_t", "tangential_force_o", "normal_force")
+    assert abs(ft) > 1e-3 * fn
+    for a, b in ((fx, ft), (fy, fo), (fz, fn)):
+        assert abs(a - b) <= 1e-12 * fn, (a, b)
+    s.close()
+
+
 def test_documentation_inside_the_fmu_lists_every_variable(fmi):
     """documentation/index.html is in the archive, written from the variable table: every
     variable's name and unit, the input timing and the sign conventions."""
