@@ -47,10 +47,9 @@ pub struct StepReport {
     pub dissipation: f64,
     /// Volume worn in the increment, `sum I_i Δw_i = k sum P_n |ū|` (m^3).
     pub worn_volume: f64,
-    /// Of `worn_volume`, the part worn by nodes open at the start of the increment's
-    /// step that closed them (m^3): the
-    /// paper's contact entry (`stepping::Entry::Increment`) wears their slip over the
-    /// whole increment, an error of the time step.
+    /// Of `worn_volume`, the part worn by nodes open at the start of their backward-Euler
+    /// step (m^3): the paper's contact entry (`stepping::Entry::Increment`) wears their
+    /// slip over the whole step, an error of the time step.
     pub entry_worn_volume: f64,
     /// The paper's wear rule (`stepping::WearRule::Implicit`, eq. 4 at the end's `P_n`)
     /// against the trapezoidal rule at the same solutions (m^3): the leading term of its
