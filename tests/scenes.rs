@@ -565,33 +565,35 @@ fn cycle_jumping_error_shrinks_with_the_tolerance() {
     assert!(taken_back > 0, "no jump taken back: the history's and totals' take-back untested");
 }
 
-/// The README's main job, `fig3_wear_cycles.toml` as it is (the scene defaults:
-/// adaptive steps at accuracy 1e-2 from 50 increments per cycle, interpolated entry,
-/// trapezoidal rule, and its own cycle jumps of tolerance 2e-2), ends within 2 % of the
-/// worn volume that the paper's mesh converges to in time, 9.87e-8 m^3 (fixed steps of
-/// 160, 320 and 640 increments per cycle give 9.786, 9.836 and 9.858e-8, differences
-/// shrinking by 0.43 per doubling: docs/time-study.md), computing under a third of its
-/// cycles, and its summary warns of nothing (measured: +0.25 %, 70 of 500 cycles; the
-/// same increments fixed -0.9 %); the paper's own stepping (`fig3_paper.toml`) is +33 %.
+/// The README's main job, `fig3_wear_cycles.toml` as it is (fixed steps of 50 increments
+/// per cycle, the scene defaults' interpolated entry and trapezoidal rule, its own cycle
+/// jumps of tolerance 2e-2), ends within 2 % of the worn volume that the paper's mesh
+/// converges to in time, 9.87e-8 m^3 (fixed steps of 160, 320 and 640 increments per
+/// cycle give 9.786, 9.836 and 9.858e-8, differences shrinking by 0.43 per doubling:
+/// docs/time-study.md), computing under a third of its cycles, and its summary warns of
+/// nothing; so does the same scene under adaptive stepping, the default (measured: fixed
+/// -0.9 %, 72 of 500 cycles; adaptive +0.12 %, 66 cycles); the paper's own stepping
+/// (`fig3_paper.toml`) is +33 %.
 #[test]
 fn the_main_job_is_converged_in_time() {
     let (_, text) = scene("fig3_wear_cycles.toml");
-    let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
-    assert_eq!(
-        r.solver.options().stepping,
-        fretting::stepping::Stepping::Adaptive { accuracy: 1e-2 }
-    );
-    let dir = std::env::temp_dir().join(format!("fretting-main-job-{}", std::process::id()));
-    let opts = fretting::run::RunOptions { replace: true, ..Default::default() };
-    r.execute(&dir, &opts, &mut |_, _| {}).unwrap();
-    let summary = std::fs::read_to_string(dir.join("summary.txt")).unwrap();
-    std::fs::remove_dir_all(&dir).ok();
-    let v = r.solver.summary().worn_volume;
-    let computed = r.scene.program.cycles() - r.jumping.jumped;
-    eprintln!("main job: worn volume {v:.6e} m^3 ({:+.2} % from 9.87e-8), {computed} of 500 cycles computed", 100.0 * (v / 9.87e-8 - 1.0));
-    assert!((v / 9.87e-8 - 1.0).abs() < 0.02, "worn volume {v:e}");
-    assert!(computed < 500 / 3, "{computed} cycles computed");
-    assert!(!summary.contains("warning"), "the main job warns:\n{summary}");
+    let adaptive = text.replace("stepping = \"fixed\"\n", "");
+    assert_ne!(adaptive, text, "the main job no longer says stepping = \"fixed\"");
+    for (t, tag) in [(&text, "fixed"), (&adaptive, "adaptive")] {
+        let mut r = Run::new(Scene::parse(t).unwrap(), t).unwrap();
+        let dir =
+            std::env::temp_dir().join(format!("fretting-main-job-{tag}-{}", std::process::id()));
+        let opts = fretting::run::RunOptions { replace: true, ..Default::default() };
+        r.execute(&dir, &opts, &mut |_, _| {}).unwrap();
+        let summary = std::fs::read_to_string(dir.join("summary.txt")).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        let v = r.solver.summary().worn_volume;
+        let computed = r.scene.program.cycles() - r.jumping.jumped;
+        eprintln!("main job, {tag} steps: worn volume {v:.6e} m^3 ({:+.2} % from 9.87e-8), {computed} of 500 cycles computed", 100.0 * (v / 9.87e-8 - 1.0));
+        assert!((v / 9.87e-8 - 1.0).abs() < 0.02, "{tag}: worn volume {v:e}");
+        assert!(computed < 500 / 3, "{tag}: {computed} cycles computed");
+        assert!(!summary.contains("warning"), "the main job ({tag}) warns:\n{summary}");
+    }
 }
 
 /// `--jump TOL` for `Some(TOL)`, `--jump off` for `None`.
