@@ -58,9 +58,10 @@ fn fixed_steps(text: &str) -> String {
     if text.contains("\nstepping = ") {
         return text.to_string();
     }
-    match text.find("\n[solver]\n") {
-        Some(i) => format!("{}stepping = \"fixed\"\n{}", &text[..i + 10], &text[i + 10..]),
-        None => format!("{text}\n[solver]\nstepping = \"fixed\"\n"),
+    const SOLVER: &str = "\n[solver]\n";
+    match text.find(SOLVER).map(|i| i + SOLVER.len()) {
+        Some(at) => format!("{}stepping = \"fixed\"\n{}", &text[..at], &text[at..]),
+        None => format!("{text}{SOLVER}stepping = \"fixed\"\n"),
     }
 }
 

@@ -1,13 +1,9 @@
 //! `documentation/index.html` inside the FMU archive, written from the same variable
 //! table as the model descriptions (`variables::table`): what the model is, how its
 //! inputs are timed, its sign conventions and every variable with unit, range and start.
-use crate::variables::{fmi2_scalars, fmi3_type, Causality, Fmi, Kind, Start, Var};
+use crate::variables::{escape, fmi2_scalars, fmi2_type, fmi3_type, roles, Fmi, Start, Var};
 use fretting::scene::Scene;
 use std::fmt::Write as _;
-
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
-}
 
 /// The page for the FMU of `scene` in FMI version `fmi`.
 pub fn index(scene: &Scene, vars: &[Var], fmi: Fmi) -> String {
@@ -73,7 +69,7 @@ prescribed tangential forces pull it along t and o, so the contact's tangential 
 <li><code>pressure</code> is P_n / I_i per node; <code>node_weight</code> is I_i (m&sup2;), so the sum of pressure times \
 node_weight is <code>normal_force</code>; <code>status</code> is 0 open, 1 stick, 2 slip.</li></ul>\n";
 
-/// Every variable: name, causality, variability's meaning, type, unit, range, start.
+/// Every variable: name, causality, type, unit, range, start.
 fn variable_table(vars: &[Var], fmi: Fmi) -> String {
     let mut x = String::from("<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>causality</th><th>type</th><th>unit</th><th>range</th><th>start</th><th>description</th></tr>\n");
     // FMI 2.0 lists what `fmi2_scalars` keeps (no node positions, no arrays above
@@ -86,12 +82,9 @@ fn variable_table(vars: &[Var], fmi: Fmi) -> String {
         if !listed.contains(&i) {
             continue;
         }
-        let kind = match (fmi, v.kind, v.enumeration) {
-            (Fmi::V3, ..) => fmi3_type(v),
-            (Fmi::V2, Kind::Real, _) => "Real",
-            (Fmi::V2, Kind::Integer, Some(_)) => "Enumeration",
-            (Fmi::V2, Kind::Integer, None) => "Integer",
-            (Fmi::V2, Kind::String, _) => "String",
+        let kind = match fmi {
+            Fmi::V2 => fmi2_type(v),
+            Fmi::V3 => fmi3_type(v),
         };
         let items = v.enumeration.map_or(String::new(), |e| {
             let items: Vec<String> =
@@ -105,12 +98,7 @@ fn variable_table(vars: &[Var], fmi: Fmi) -> String {
                 format!(" (scalars <code>{}[1]</code> to <code>[{n}]</code>)", escape(&v.name))
             }
         };
-        let causality = match v.causality {
-            Causality::Independent => "independent",
-            Causality::Parameter => "parameter",
-            Causality::Input => "input",
-            Causality::Output => "output",
-        };
+        let causality = roles(v).0;
         let bound = |b: Option<f64>, sign: &str| b.map(|b| format!("{sign} {b}"));
         let range = [bound(v.range.0, "&ge;"), bound(v.range.1, "&le;")]
             .into_iter()

@@ -476,7 +476,8 @@ pub fn guid(scene_text: &str, vars: &[Var]) -> String {
     format!("{{{}-{}-{}-{}-{}}}", &x[0..8], &x[8..12], &x[12..16], &x[16..20], &x[20..32])
 }
 
-fn escape(s: &str) -> String {
+/// `s` with XML's (and HTML's) special characters escaped.
+pub fn escape(s: &str) -> String {
     s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
 }
 
@@ -496,7 +497,7 @@ pub fn platform_folder(fmi: Fmi) -> &'static str {
 }
 
 /// Causality, variability and initial of a variable.
-fn roles(v: &Var) -> (&'static str, &'static str, Option<&'static str>) {
+pub fn roles(v: &Var) -> (&'static str, &'static str, Option<&'static str>) {
     match (v.causality, v.kind) {
         (Causality::Independent, _) => ("independent", "continuous", None),
         (Causality::Parameter, Kind::String) => ("parameter", "fixed", Some("exact")),
@@ -672,14 +673,13 @@ fn variables2(x: &mut String, vars: &[Var]) -> Vec<usize> {
         };
         let unit = v.unit.map(|u| format!(" unit=\"{}\"", escape(u))).unwrap_or_default();
         let range = range(v);
-        match (v.kind, v.enumeration) {
-            (Kind::Real, _) => write!(x, "<Real{unit}{range}{start}/>").unwrap(),
-            (Kind::Integer, Some(e)) => {
-                write!(x, "<Enumeration declaredType=\"{}\"{range}{start}/>", e.name).unwrap()
-            }
-            (Kind::Integer, None) => write!(x, "<Integer{range}{start}/>").unwrap(),
-            (Kind::String, _) => write!(x, "<String{start}/>").unwrap(),
-        }
+        let declared = v.enumeration.map(|e| format!(" declaredType=\"{}\"", e.name));
+        let attributes = match v.kind {
+            Kind::Real => format!("{unit}{range}{start}"),
+            Kind::Integer => format!("{}{range}{start}", declared.unwrap_or_default()),
+            Kind::String => start,
+        };
+        write!(x, "<{}{attributes}/>", fmi2_type(v)).unwrap();
         x.push_str("</ScalarVariable>\n");
     }
     outputs
@@ -694,6 +694,17 @@ fn range(v: &Var) -> String {
     let (lo, hi) = v.range;
     lo.map(|x| format!(" min=\"{}\"", value(x))).unwrap_or_default()
         + &hi.map(|x| format!(" max=\"{}\"", value(x))).unwrap_or_default()
+}
+
+/// A variable's FMI 2.0 type element: an enumerated Integer is an `Enumeration` (read
+/// and written as Integer).
+pub fn fmi2_type(v: &Var) -> &'static str {
+    match (v.kind, v.enumeration) {
+        (Kind::Real, _) => "Real",
+        (Kind::Integer, Some(_)) => "Enumeration",
+        (Kind::Integer, None) => "Integer",
+        (Kind::String, _) => "String",
+    }
 }
 
 /// A variable's FMI 3.0 type: an enumerated Integer is an `Enumeration` (read and
