@@ -1,7 +1,7 @@
 //! `documentation/index.html` inside the FMU archive, written from the same variable
 //! table as the model descriptions (`variables::table`): what the model is, how its
 //! inputs are timed, its sign conventions and every variable with unit, range and start.
-use crate::variables::{escape, fmi2_scalars, fmi2_type, fmi3_type, roles, Fmi, Start, Var};
+use crate::variables::{escape, fmi2_scalars, roles, type_name, Fmi, Start, Var};
 use fretting::scene::Scene;
 use std::fmt::Write as _;
 
@@ -82,10 +82,7 @@ fn variable_table(vars: &[Var], fmi: Fmi) -> String {
         if !listed.contains(&i) {
             continue;
         }
-        let kind = match fmi {
-            Fmi::V2 => fmi2_type(v),
-            Fmi::V3 => fmi3_type(v),
-        };
+        let kind = type_name(v, fmi);
         let items = v.enumeration.map_or(String::new(), |e| {
             let items: Vec<String> =
                 e.items.iter().map(|(name, value, _)| format!("{value} {name}")).collect();

@@ -12,7 +12,7 @@
 //! increment's; the others ramp from their previous values to those set before
 //! fmi3DoStep (a zero-order hold over the step, as FMI 2.0 without derivatives).
 use crate::instance::{Call, Fault, Instance, Result};
-use crate::variables::fmi3_type;
+use crate::variables::{type_name, Fmi};
 use crate::{
     instantiate, slice, slice_mut, states, text, with, Component, Status, ERROR, FATAL, OK,
 };
@@ -186,11 +186,11 @@ fn variables(i: &Instance, vrs: &[u32], kind: &str, n_values: usize) -> Result<V
     let mut total = 0;
     for &vr in vrs {
         let v = i.variable(vr)?;
-        if fmi3_type(v) != kind {
+        if type_name(v, Fmi::V3) != kind {
             return Err(Fault::Error(format!(
                 "{} (value reference {vr}) is of type {}, not {kind}",
                 v.name,
-                fmi3_type(v)
+                type_name(v, Fmi::V3)
             )));
         }
         total += v.n_values();

@@ -679,7 +679,7 @@ fn variables2(x: &mut String, vars: &[Var]) -> Vec<usize> {
             Kind::Integer => format!("{}{range}{start}", declared.unwrap_or_default()),
             Kind::String => start,
         };
-        write!(x, "<{}{attributes}/>", fmi2_type(v)).unwrap();
+        write!(x, "<{}{attributes}/>", type_name(v, Fmi::V2)).unwrap();
         x.push_str("</ScalarVariable>\n");
     }
     outputs
@@ -696,25 +696,16 @@ fn range(v: &Var) -> String {
         + &hi.map(|x| format!(" max=\"{}\"", value(x))).unwrap_or_default()
 }
 
-/// A variable's FMI 2.0 type element: an enumerated Integer is an `Enumeration` (read
-/// and written as Integer).
-pub fn fmi2_type(v: &Var) -> &'static str {
-    match (v.kind, v.enumeration) {
-        (Kind::Real, _) => "Real",
-        (Kind::Integer, Some(_)) => "Enumeration",
-        (Kind::Integer, None) => "Integer",
-        (Kind::String, _) => "String",
-    }
-}
-
-/// A variable's FMI 3.0 type: an enumerated Integer is an `Enumeration` (read and
-/// written as Int64).
-pub fn fmi3_type(v: &Var) -> &'static str {
-    match (v.kind, v.enumeration) {
-        (Kind::Real, _) => "Float64",
-        (Kind::Integer, Some(_)) => "Enumeration",
-        (Kind::Integer, None) => "Int32",
-        (Kind::String, _) => "String",
+/// A variable's type in FMI version `fmi`: an enumerated Integer is an `Enumeration`
+/// (read and written as Integer in 2.0, as Int64 in 3.0).
+pub fn type_name(v: &Var, fmi: Fmi) -> &'static str {
+    match (v.kind, v.enumeration, fmi) {
+        (Kind::Integer, Some(_), _) => "Enumeration",
+        (Kind::String, ..) => "String",
+        (Kind::Real, _, Fmi::V2) => "Real",
+        (Kind::Real, _, Fmi::V3) => "Float64",
+        (Kind::Integer, None, Fmi::V2) => "Integer",
+        (Kind::Integer, None, Fmi::V3) => "Int32",
     }
 }
 
@@ -727,7 +718,7 @@ fn variables3(x: &mut String, vars: &[Var]) -> Vec<usize> {
         if v.causality == Causality::Output {
             outputs.push(vr);
         }
-        let tag = fmi3_type(v);
+        let tag = type_name(v, Fmi::V3);
         write!(x, "    <{tag} name=\"{}\" valueReference=\"{vr}\" description=\"{}\" causality=\"{causality}\" variability=\"{variability}\"", escape(&v.name), escape(&v.description)).unwrap();
         if let Some(i) = initial {
             write!(x, " initial=\"{i}\"").unwrap();
