@@ -41,6 +41,17 @@ static inline void expect_error(FrettingStatus got, FrettingStatus want, const c
     }                                                                      \
   } while (0)
 
+/* Options for one backward-Euler increment per call with the paper's contact entry and
+ * wear rule (the programs that check a single increment's identities). */
+static inline FrettingOptions paper_steps(void) {
+  FrettingOptions o;
+  OK(fretting_options_default(&o));
+  o.accuracy = 0.0;
+  o.contact_entry = 1;
+  o.wear_rule = 1;
+  return o;
+}
+
 /* The paper's punch exported by the library as raw data (0-based full CSR). */
 typedef struct {
   int64_t n_dofs, nnz, n_contact;

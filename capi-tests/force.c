@@ -8,8 +8,10 @@
 int main(void) {
   FrettingPunchMesh mesh = {1.0, 4, 4, 6};
   FrettingSolver *a = NULL, *b = NULL;
-  OK(fretting_create_punch(1, &mesh, 0.3, 0.0, NULL, &a));
-  OK(fretting_create_punch(1, &mesh, 0.3, 0.0, NULL, &b));
+  /* One increment per call: the two drives then take the same backward-Euler steps. */
+  FrettingOptions o = paper_steps();
+  OK(fretting_create_punch(1, &mesh, 0.3, 0.0, &o, &a));
+  OK(fretting_create_punch(1, &mesh, 0.3, 0.0, &o, &b));
   FrettingInfo ia, ib;
   double d = 7e-5;
   for (int k = 1; k <= 4; k++) {

@@ -146,7 +146,9 @@ static FrettingStatus create(const Case *c, FrettingSolver **h) {
   static double v[MAX_DOFS * MAX_DOFS];
   csr(c, rp, ci, v);
   for (int i = 0; i < 3 * c->nc; i++) nd[i] = c->node_dofs[i] < 0 ? c->base - 1 : c->node_dofs[i] + c->base;
-  return fretting_create(c->n_dofs, rp, ci, v, c->upper, c->base, c->nc, nd, c->frames, c->gaps, c->weights, c->mu, c->wear, NULL, h);
+  /* One increment per call: the laws checked are those of each backward-Euler step. */
+  FrettingOptions o = paper_steps();
+  return fretting_create(c->n_dofs, rp, ci, v, c->upper, c->base, c->nc, nd, c->frames, c->gaps, c->weights, c->mu, c->wear, &o, h);
 }
 
 /* The frame displacement (n, t, o) of node i from the full field u. */

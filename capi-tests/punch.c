@@ -6,8 +6,9 @@
 
 int main(void) {
   RawModel m = export_punch(1);
-  FrettingOptions opts;
-  OK(fretting_options_default(&opts));
+  /* One increment per call with the paper's entry and rule: the identities below are a
+   * backward-Euler step's. */
+  FrettingOptions opts = paper_steps();
   opts.tolerance = 1e-13;
   FrettingSolver *raw = NULL, *ref = NULL;
   OK(fretting_create(m.n_dofs, m.row_ptr, m.col_idx, m.values, 0, 0, m.n_contact, m.node_dofs, m.frames, m.gaps,

@@ -29,10 +29,13 @@ run() { # name, command...
 run glibc-baseline-lib bash .ci/glibc-baseline "$lib/libfretting.so"
 printf 'int main(void) { return 0; }\n' > "$out/native.c"
 run glibc-baseline-refuses bash -c "gcc '$out/native.c' -o '$out/native' && ! bash .ci/glibc-baseline '$out/native' && echo 'ok: a natively linked program is refused'"
-for prog in punch bad_input checkpoint threads scene properties edge force analysis scene_sizes; do
+for prog in punch bad_input checkpoint threads scene properties edge force analysis scene_sizes fig3_host; do
   run "build-$prog" gcc "${cflags[@]}" "capi-tests/$prog.c" -o "$out/$prog" -L"$lib" -lfretting -Wl,-rpath,"$lib" -lm -lpthread
   run "$prog" "$out/$prog"
 done
+# The accuracy honoured through the C ABI on a small fretting model (fig3_host runs
+# Fig. 3's 20 cycles above against the time-converged worn volume).
+run fig3_host-small "$out/fig3_host" small
 run build-punch-static gcc "${cflags[@]}" capi-tests/punch.c -o "$out/punch-static" "$lib/libfretting.a" "${static_libs[@]}"
 run punch-static "$out/punch-static"
 # The Fortran example of docs/c-abi.md, as a user would copy it (gfortran -std=f2008).

@@ -15,6 +15,8 @@ cargo build --release -q -p fretting-cli --bin fretting -p fretting --lib
 bash fmu/build.sh examples/scenes/fig2_punch1.toml target/fmu/fretting.fmu >/dev/null
 bash fmu/build.sh examples/scenes/fretting_sphere_half.toml target/fmu/fretting_sphere_half.fmu >/dev/null
 bash fmu/build.sh examples/scenes/fig45_block.toml target/fmu/fretting_block.fmu >/dev/null
+# The main job's scene (Fig. 3), for the fmpy loop at 20 communication steps per cycle.
+bash fmu/build.sh examples/scenes/fig3_wear_cycles.toml target/fmu/fretting_fig3.fmu >/dev/null
 # The same scenes as FMI 3.0 FMUs (the same binary).
 bash fmu/build.sh examples/scenes/fig2_punch1.toml target/fmu/fretting-fmi3.fmu 3 >/dev/null
 bash fmu/build.sh examples/scenes/fretting_sphere_half.toml target/fmu/fretting_sphere_half-fmi3.fmu 3 >/dev/null

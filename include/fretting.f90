@@ -8,7 +8,7 @@ module fretting
 
   ! FRETTING_ABI_VERSION of the C header (Fortran names are case-insensitive, so it
   ! cannot share its name with the function fretting_abi_version).
-  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 8
+  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 9
   integer(c_int32_t), parameter :: FRETTING_STATUS_OK = 0, FRETTING_STATUS_NULL_POINTER = 1, &
        FRETTING_STATUS_INVALID_ARGUMENT = 2, FRETTING_STATUS_NON_FINITE = 3, FRETTING_STATUS_SINGULAR = 4, &
        FRETTING_STATUS_NOT_CONVERGED = 5, FRETTING_STATUS_BUFFER_TOO_SMALL = 6, FRETTING_STATUS_INTERNAL = 7
@@ -23,6 +23,12 @@ module fretting
      integer(c_int32_t) :: max_line_search
      integer(c_int32_t) :: max_cuts
      integer(c_int32_t) :: patch_edge
+     !> Relative accuracy of each call's step (default 1e-2; 0: one backward-Euler
+     !> increment per call, the paper's); contact_entry and wear_rule 0 (defaults:
+     !> interpolated, trapezoidal) or 1 (the paper's).
+     real(c_double) :: accuracy
+     integer(c_int32_t) :: contact_entry
+     integer(c_int32_t) :: wear_rule
      !> fretting_create only: c_null_ptr (AMD) or c_loc of dof_positions(3, n_dofs) (m),
      !> the position of each DOF's node, for a nested dissection by coordinates.
      type(c_ptr) :: dof_positions
@@ -51,6 +57,8 @@ module fretting
      integer(c_int64_t) :: factor_nonzeros
      real(c_double) :: foundation(3)
      real(c_double) :: worn_volume_step, entry_worn_volume_step, wear_rule_excess_step
+     integer(c_int64_t) :: substeps
+     real(c_double) :: worn_volume_error_step
   end type fretting_info
 
   interface

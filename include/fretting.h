@@ -37,8 +37,11 @@
 // `FrettingInfo::foundation`). 6: the last increment's wear and its time-error terms
 // (`FrettingInfo::worn_volume_step`, `entry_worn_volume_step`, `wear_rule_excess_step`).
 // 7: `FrettingOptions::analysis_of` (K's analysis reused for a K of the same pattern).
-// 8: `fretting_last_error_key` (the argument or field an error names).
-#define FRETTING_ABI_VERSION 8
+// 8: `fretting_last_error_key` (the argument or field an error names). 9: the host's
+// steps sub-divided to an accuracy (`FrettingOptions::accuracy`, `contact_entry`,
+// `wear_rule`; `FrettingInfo::substeps`, `worn_volume_error_step`), the scene's
+// defaults for NULL options as for `fretting_options_default`.
+#define FRETTING_ABI_VERSION 9
 
 // Status codes of every function.
 enum FrettingStatus
@@ -112,6 +115,23 @@ typedef struct FrettingOptions {
   // models mark theirs): 0 (default) accepts the increment and counts the nodes in
   // `FrettingInfo::n_edge_contact`; 1 fails it with NOT_CONVERGED.
   int32_t patch_edge;
+  // The relative accuracy of each call's step (the scene's `[solver] accuracy`;
+  // default 1e-2): a step of `fretting_step` or `fretting_step_loads` is taken in as
+  // many equal sub-increments as step doubling finds the worn volume and the normal
+  // force of two sub-divisions to agree within it, the load and the foundation moving
+  // linearly from the last call's to this one's (`FrettingInfo::substeps`,
+  // `worn_volume_error_step`). The state is returned at the end of the step as ever;
+  // a checkpoint or a failure is of whole steps. 0: exactly one backward-Euler
+  // increment per call, the paper's (for hosts that control the error themselves).
+  double accuracy;
+  // A node that comes into contact during an increment: 0 (default, the scene's
+  // "interpolated") wears and dissipates only over the share of the increment after
+  // it touches; 1 (the paper's, "increment") over the whole increment.
+  int32_t contact_entry;
+  // The normal force an increment's slip wears with (eq. 4): 0 (default, the
+  // scene's "trapezoidal") the mean of the start's and the end's; 1 (the paper's,
+  // "implicit") the end's.
+  int32_t wear_rule;
   // `fretting_create` only: NULL (default) orders K's interior by AMD; or the
   // position (m) of each DOF's node, `dof_positions[n_dofs][3]`, for a nested
   // dissection by coordinates (the paper's mesh: 16 M non-zeros of the factor
@@ -185,6 +205,12 @@ typedef struct FrettingInfo {
   double worn_volume_step;
   double entry_worn_volume_step;
   double wear_rule_excess_step;
+  // Of the last step: the backward-Euler increments it was taken in (1 at accuracy 0
+  // unless halved, `max_cuts`), and the estimate of its worn volume's time error
+  // (m^3; `|ΔV_n - ΔV_2n|` of its step doubling; 0 at accuracy 0, where
+  // `entry_worn_volume_step` and `wear_rule_excess_step` say how large it may be).
+  int64_t substeps;
+  double worn_volume_error_step;
 } FrettingInfo;
 
 #ifdef __cplusplus
@@ -212,7 +238,8 @@ size_t fretting_last_error_message(char *buf, size_t len);
 size_t fretting_last_error_key(char *buf, size_t len);
 
 // Fills `opts` with the defaults (automatic scale-free penalty, tolerance 1e-10, 60
-// iterations, 22 line-search reductions, no cutting).
+// iterations, 22 line-search reductions, no cutting; the scene's accuracy 1e-2,
+// interpolated contact entry and trapezoidal wear rule). NULL options mean the same.
 FrettingStatus fretting_options_default(struct FrettingOptions *opts);
 
 // Creates a solver from a legacy FE code's data.

@@ -23,7 +23,9 @@ use crate::error::Error;
 use crate::model::Model;
 use crate::newton::Tolerance;
 use crate::state::{Drive, Foundation};
-use crate::stepping::{EdgePolicy, Load, Penalty, Solver, SolverOptions, Tribology};
+use crate::stepping::{
+    EdgePolicy, Entry, Load, Penalty, Solver, SolverOptions, Stepping, Tribology, WearRule,
+};
 use crate::surface::{Facet, FacetGeometry, Plane, Profile};
 use std::cell::RefCell;
 use std::ffi::c_char;
@@ -38,8 +40,11 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// `FrettingInfo::foundation`). 6: the last increment's wear and its time-error terms
 /// (`FrettingInfo::worn_volume_step`, `entry_worn_volume_step`, `wear_rule_excess_step`).
 /// 7: `FrettingOptions::analysis_of` (K's analysis reused for a K of the same pattern).
-/// 8: `fretting_last_error_key` (the argument or field an error names).
-pub const FRETTING_ABI_VERSION: i32 = 8;
+/// 8: `fretting_last_error_key` (the argument or field an error names). 9: the host's
+/// steps sub-divided to an accuracy (`FrettingOptions::accuracy`, `contact_entry`,
+/// `wear_rule`; `FrettingInfo::substeps`, `worn_volume_error_step`), the scene's
+/// defaults for NULL options as for `fretting_options_default`.
+pub const FRETTING_ABI_VERSION: i32 = 9;
 
 /// Status codes of every function.
 #[repr(i32)]
@@ -85,6 +90,23 @@ pub struct FrettingOptions {
     /// models mark theirs): 0 (default) accepts the increment and counts the nodes in
     /// `FrettingInfo::n_edge_contact`; 1 fails it with NOT_CONVERGED.
     pub patch_edge: i32,
+    /// The relative accuracy of each call's step (the scene's `[solver] accuracy`;
+    /// default 1e-2): a step of `fretting_step` or `fretting_step_loads` is taken in as
+    /// many equal sub-increments as step doubling finds the worn volume and the normal
+    /// force of two sub-divisions to agree within it, the load and the foundation moving
+    /// linearly from the last call's to this one's (`FrettingInfo::substeps`,
+    /// `worn_volume_error_step`). The state is returned at the end of the step as ever;
+    /// a checkpoint or a failure is of whole steps. 0: exactly one backward-Euler
+    /// increment per call, the paper's (for hosts that control the error themselves).
+    pub accuracy: f64,
+    /// A node that comes into contact during an increment: 0 (default, the scene's
+    /// "interpolated") wears and dissipates only over the share of the increment after
+    /// it touches; 1 (the paper's, "increment") over the whole increment.
+    pub contact_entry: i32,
+    /// The normal force an increment's slip wears with (eq. 4): 0 (default, the
+    /// scene's "trapezoidal") the mean of the start's and the end's; 1 (the paper's,
+    /// "implicit") the end's.
+    pub wear_rule: i32,
     /// `fretting_create` only: NULL (default) orders K's interior by AMD; or the
     /// position (m) of each DOF's node, `dof_positions[n_dofs][3]`, for a nested
     /// dissection by coordinates (the paper's mesh: 16 M non-zeros of the factor
@@ -97,6 +119,27 @@ pub struct FrettingOptions {
     /// are reused (`dof_positions` must then be NULL); another pattern is refused. The
     /// new solver does not depend on it: either may be freed first.
     pub analysis_of: *const FrettingSolver,
+}
+
+impl Default for FrettingOptions {
+    /// `fretting_options_default`'s, and what NULL options mean.
+    fn default() -> Self {
+        FrettingOptions {
+            penalty_kind: 2,
+            penalty_value: 1.0,
+            tolerance: 1e-10,
+            paper_theta: 0.0,
+            max_iterations: 60,
+            max_line_search: 22,
+            max_cuts: 0,
+            patch_edge: 0,
+            accuracy: crate::scene::DEFAULT_ACCURACY,
+            contact_entry: 0,
+            wear_rule: 0,
+            dof_positions: std::ptr::null(),
+            analysis_of: std::ptr::null(),
+        }
+    }
 }
 
 /// Mesh of the built-in punch body (`PunchMesh` in Rust): the quarter of a `size`^3 m
@@ -162,6 +205,12 @@ pub struct FrettingInfo {
     pub worn_volume_step: f64,
     pub entry_worn_volume_step: f64,
     pub wear_rule_excess_step: f64,
+    /// Of the last step: the backward-Euler increments it was taken in (1 at accuracy 0
+    /// unless halved, `max_cuts`), and the estimate of its worn volume's time error
+    /// (m^3; `|ΔV_n - ΔV_2n|` of its step doubling; 0 at accuracy 0, where
+    /// `entry_worn_volume_step` and `wear_rule_excess_step` say how large it may be).
+    pub substeps: i64,
+    pub worn_volume_error_step: f64,
 }
 
 /// Opaque solver handle.
@@ -311,10 +360,7 @@ unsafe fn handle_ref<'a>(h: *const FrettingSolver) -> Result<&'a FrettingSolver,
 /// `dof_positions` and `analysis_of` (only `fretting_create` orders a K it was given).
 fn options(o: *const FrettingOptions, ordering: bool) -> Result<SolverOptions, Fail> {
     let mut opts = SolverOptions::default();
-    if o.is_null() {
-        return Ok(opts);
-    }
-    let o = unsafe { *o };
+    let o = if o.is_null() { FrettingOptions::default() } else { unsafe { *o } };
     for (given, name) in
         [(!o.dof_positions.is_null(), "dof_positions"), (!o.analysis_of.is_null(), "analysis_of")]
     {
@@ -325,20 +371,16 @@ fn options(o: *const FrettingOptions, ordering: bool) -> Result<SolverOptions, F
     if !o.dof_positions.is_null() && !o.analysis_of.is_null() {
         return fail(FrettingStatus::InvalidArgument, "options.analysis_of", "options.dof_positions and options.analysis_of are both given: the order comes from analysis_of; leave dof_positions NULL");
     }
-    opts.penalty = match o.penalty_kind {
-        0 => Penalty::ScaleFree(o.penalty_value),
-        1 => Penalty::PerWeight(o.penalty_value),
-        2 => Penalty::Automatic,
-        k => {
-            return fail(
-                FrettingStatus::InvalidArgument,
-                "options.penalty_kind",
-                format!(
-                "options.penalty_kind = {k}: use 0 (scale-free), 1 (per weight) or 2 (automatic)"
-            ),
-            )
-        }
-    };
+    opts.penalty = choice(
+        o.penalty_kind,
+        "options.penalty_kind",
+        [
+            Penalty::ScaleFree(o.penalty_value),
+            Penalty::PerWeight(o.penalty_value),
+            Penalty::Automatic,
+        ],
+        "0 (scale-free), 1 (per weight) or 2 (automatic)",
+    )?;
     if o.paper_theta.is_nan() || o.paper_theta < 0.0 {
         let status = if o.paper_theta.is_nan() {
             FrettingStatus::NonFinite
@@ -359,21 +401,43 @@ fn options(o: *const FrettingOptions, ordering: bool) -> Result<SolverOptions, F
     opts.newton.max_iterations = count(o.max_iterations as i64, "options.max_iterations", 1)?;
     opts.newton.max_line_search = count(o.max_line_search as i64, "options.max_line_search", 0)?;
     opts.max_cuts = count(o.max_cuts as i64, "options.max_cuts", 0)?;
-    opts.patch_edge = match o.patch_edge {
-        0 => EdgePolicy::Warn,
-        1 => EdgePolicy::Refuse,
-        k => {
-            return fail(
-                FrettingStatus::InvalidArgument,
-                "options.patch_edge",
-                format!(
-                    "options.patch_edge = {k}: use 0 (count the nodes) or 1 (fail the increment)"
-                ),
-            )
-        }
+    opts.patch_edge = choice(
+        o.patch_edge,
+        "options.patch_edge",
+        [EdgePolicy::Warn, EdgePolicy::Refuse],
+        "0 (count the nodes) or 1 (fail the increment)",
+    )?;
+    opts.stepping = match o.accuracy {
+        0.0 => Stepping::Fixed,
+        a => Stepping::Adaptive { accuracy: a },
     };
+    opts.entry = choice(
+        o.contact_entry,
+        "options.contact_entry",
+        [Entry::Interpolated, Entry::Increment],
+        "0 (interpolated) or 1 (the paper's: the whole increment)",
+    )?;
+    opts.wear_rule = choice(
+        o.wear_rule,
+        "options.wear_rule",
+        [WearRule::Trapezoidal, WearRule::Implicit],
+        "0 (trapezoidal) or 1 (the paper's: the end's normal force)",
+    )?;
     opts.validate().map_err(|e| Fail::from(e.context("options")))?;
     Ok(opts)
+}
+
+/// The option `v` (`key`) among `choices`, by index (`valid` says which there are).
+fn choice<T: Copy, const N: usize>(
+    v: i32,
+    key: &str,
+    choices: [T; N],
+    valid: &str,
+) -> Result<T, Fail> {
+    match usize::try_from(v).ok().and_then(|i| choices.get(i)) {
+        Some(c) => Ok(*c),
+        None => fail(FrettingStatus::InvalidArgument, key, format!("{key} = {v}: use {valid}")),
+    }
 }
 
 /// The index base 0 (C) or 1 (Fortran) of a caller's index arrays.
@@ -532,25 +596,15 @@ unsafe fn copy_out(text: &str, buf: *mut c_char, len: usize) -> usize {
 }
 
 /// Fills `opts` with the defaults (automatic scale-free penalty, tolerance 1e-10, 60
-/// iterations, 22 line-search reductions, no cutting).
+/// iterations, 22 line-search reductions, no cutting; the scene's accuracy 1e-2,
+/// interpolated contact entry and trapezoidal wear rule). NULL options mean the same.
 #[no_mangle]
 pub unsafe extern "C" fn fretting_options_default(opts: *mut FrettingOptions) -> FrettingStatus {
     guard(|| {
         if opts.is_null() {
             return fail(FrettingStatus::NullPointer, "opts", "opts is NULL");
         }
-        *opts = FrettingOptions {
-            penalty_kind: 2,
-            penalty_value: 1.0,
-            tolerance: 1e-10,
-            paper_theta: 0.0,
-            max_iterations: 60,
-            max_line_search: 22,
-            max_cuts: 0,
-            patch_edge: 0,
-            dof_positions: std::ptr::null(),
-            analysis_of: std::ptr::null(),
-        };
+        *opts = FrettingOptions::default();
         Ok(())
     })
 }
@@ -1121,6 +1175,8 @@ pub unsafe extern "C" fn fretting_get_info(
             worn_volume_step: st.last.worn_volume,
             entry_worn_volume_step: st.last.entry_worn_volume,
             wear_rule_excess_step: st.last.rule_excess,
+            substeps: st.last.substeps as i64,
+            worn_volume_error_step: st.last.worn_volume_error,
         };
         Ok(())
     })

@@ -18,8 +18,9 @@ const MAGIC: &[u8; 8] = b"FRETCKPT";
 /// contact-entry wear and the rule's excess, run checkpoints cycle jumping's size and
 /// counts; 5: chord steps counted in a state's last increment and in run checkpoints;
 /// 6: run checkpoints carry adaptive stepping's sub-steps per kept phase and totals;
-/// 7: and the rows and snapshots of the run folder, which a resume checks).
-pub const VERSION: u32 = 7;
+/// 7: and the rows and snapshots of the run folder, which a resume checks; 8: a state's
+/// last increment carries adaptive stepping's estimate of its worn volume's time error).
+pub const VERSION: u32 = 8;
 const HEADER: usize = 8 + 4 + 4 + 8 + 8;
 
 /// What an image holds.

@@ -209,7 +209,7 @@ pub struct Totals {
     /// Backward-Euler steps solved and kept (sub-steps and halvings included).
     pub substeps: usize,
     /// Adaptive stepping's estimate of the worn volume's time error, summed over the
-    /// increments (`Plan::worn_volume_error`, m^3).
+    /// increments (`StepReport::worn_volume_error`, m^3).
     pub time_error: f64,
 }
 
@@ -381,7 +381,7 @@ impl Run {
         t.entry_worn_volume += report.entry_worn_volume;
         t.rule_excess += report.rule_excess;
         t.substeps += report.substeps;
-        t.time_error += plan.worn_volume_error;
+        t.time_error += report.worn_volume_error;
         let sum = self.solver.summary();
         // A peak moves only when exceeded beyond round-off (1e-9): of a constant force
         // (the block's), the first increment stays, whatever the last digits do.

@@ -57,6 +57,10 @@ pub struct StepReport {
     /// increment: `-k |ū_i| P_n,0 / 2`, as if it opened at the end; each backward-Euler
     /// step of a cut or sub-divided increment on its own). 0 under the trapezoidal rule.
     pub rule_excess: f64,
+    /// Adaptive stepping's estimate of `worn_volume`'s time error (m^3): `|ΔV_n - ΔV_2n|`
+    /// of the last step-doubling check of this increment (for an unchecked increment,
+    /// that of its phase's last check); 0 under fixed stepping.
+    pub worn_volume_error: f64,
 }
 
 impl StepReport {
@@ -77,6 +81,7 @@ impl StepReport {
         self.worn_volume += r.worn_volume;
         self.entry_worn_volume += r.entry_worn_volume;
         self.rule_excess += r.rule_excess;
+        self.worn_volume_error += r.worn_volume_error;
     }
 }
 
@@ -133,6 +138,7 @@ impl State {
             l.worn_volume,
             l.entry_worn_volume,
             l.rule_excess,
+            l.worn_volume_error,
         ]);
         for v in [
             &self.p,
@@ -177,14 +183,15 @@ impl State {
             last.stick,
             last.slip,
         ] = counts.try_into().unwrap();
-        let l = r.f64s("last step", 5)?;
+        let l = r.f64s("last step", 6)?;
         (
             last.newton.residual,
             last.dissipation,
             last.worn_volume,
             last.entry_worn_volume,
             last.rule_excess,
-        ) = (l[0], l[1], l[2], l[3], l[4]);
+            last.worn_volume_error,
+        ) = (l[0], l[1], l[2], l[3], l[4], l[5]);
         let n3 = crate::sizes::product("checkpoint", 3, n_nodes)?;
         let p = r.f64s("P", n3)?;
         // Normal forces are compressive, to Newton's tolerance (a millionth of the largest).

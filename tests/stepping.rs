@@ -360,8 +360,8 @@ fn a_checkpoint_that_no_state_could_write_is_refused() {
         .unwrap();
     let good = s.save(&[]);
     // The state's time, its friction work and node 0's P_n (after the 32-byte header:
-    // time, increments, dissipation, foundation, 9 counts, 5 reals of the last step).
-    for (offset, what) in [(32, "time"), (48, "friction work"), (192, "pulls on the foundation")] {
+    // time, increments, dissipation, foundation, 9 counts, 6 reals of the last step).
+    for (offset, what) in [(32, "time"), (48, "friction work"), (200, "pulls on the foundation")] {
         let mut bad = good.clone();
         let v = f64::from_le_bytes(bad[offset..offset + 8].try_into().unwrap());
         assert!(v > 0.0, "{what}: the field at {offset} is {v}");

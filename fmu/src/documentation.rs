@@ -49,7 +49,8 @@ fn timing_section(fmi: Fmi) -> String {
                     the inputs at each increment's time",
     };
     format!(
-        "<h2>Input timing</h2>\n<p>A communication step of length h takes <code>increments_per_step</code> solver increments \
+        "<h2>Input timing</h2>\n<p>A communication step of length h takes <code>increments_per_step</code> solver increments, \
+         each in as many backward-Euler sub-increments as <code>accuracy</code> needs (one at accuracy 0), \
          and reaches, at its end, the input values set before it; the inputs ramp linearly from their values at the last \
          step's end. {between}. A master that sets the input sampled at the step's start and gives neither (plain \
          <code>simulate_fmu</code> with an input table) is one step behind the table: shift the table by one step, or give \

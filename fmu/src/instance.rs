@@ -144,6 +144,8 @@ pub struct Params {
     pub wear: f64,
     pub increments: i32,
     pub tolerance: f64,
+    /// Adaptive stepping's accuracy of each increment; 0: one backward-Euler step each.
+    pub accuracy: f64,
     /// Halvings of a failed increment before the step is discarded.
     pub max_cuts: i32,
     /// Force control of the foundation's directions (n, t, o); false: position.
@@ -232,7 +234,7 @@ impl Instance {
     }
 
     /// The solver's tribology and options from the parameters: the scene's options with
-    /// `tolerance` (when > 0) and `max_cuts`.
+    /// `tolerance` (when > 0), `max_cuts` and the stepping of `accuracy`.
     fn apply_params(&mut self) -> Result<()> {
         let (Some(solver), Some(base)) = (self.solver.as_mut(), self.scene_options) else {
             return Ok(());
@@ -242,6 +244,10 @@ impl Instance {
             opts.newton.tolerance = Tolerance::Relative(self.params.tolerance);
         }
         opts.max_cuts = self.params.max_cuts as usize;
+        opts.stepping = match self.params.accuracy {
+            0.0 => Stepping::Fixed,
+            accuracy => Stepping::Adaptive { accuracy },
+        };
         solver.set_options(opts)?;
         solver.set_tribology(Tribology { mu: self.params.mu, wear: self.params.wear })?;
         Ok(())
@@ -313,11 +319,12 @@ impl Instance {
     }
 
     /// Builds the solver of the chosen scene with the parameters. Each of a step's
-    /// `increments_per_step` increments is one backward-Euler step, whatever the scene's
-    /// `stepping` (which is the program's): the master's steps are the time steps.
+    /// `increments_per_step` increments is sub-divided to the `accuracy` parameter, or
+    /// one backward-Euler step at accuracy 0, whatever the scene's `stepping` (which is
+    /// the program's): the master's steps are the load's samples.
     pub fn exit_initialization(&mut self) -> Result<()> {
         let scene = self.scene_file()?;
-        let options = SolverOptions { stepping: Stepping::Fixed, ..scene.options };
+        let options = scene.options;
         let solver = scene
             .model
             .solver(Tribology { mu: self.params.mu, wear: self.params.wear }, options)
@@ -409,6 +416,13 @@ impl Instance {
                     ));
                 }
                 self.params.tolerance = value;
+                self.apply_params()?;
+            }
+            Role::Accuracy => {
+                if !(0.0..1.0).contains(&value) {
+                    return error(format!("accuracy = {value} must be 0 (one backward-Euler step per increment) or lie strictly between 0 and 1"));
+                }
+                self.params.accuracy = value;
                 self.apply_params()?;
             }
             role => match input_index(role) {
@@ -545,6 +559,8 @@ impl Instance {
             Role::Mu => ok(self.params.mu),
             Role::Wear => ok(self.params.wear),
             Role::Tolerance => ok(self.params.tolerance),
+            Role::Accuracy => ok(self.params.accuracy),
+            Role::WornVolumeErrorStep => ok(self.last_step.worn_volume_error),
             Role::Indentation
             | Role::TangentialT
             | Role::TangentialO
@@ -599,6 +615,7 @@ impl Instance {
             Role::NewtonIterations => {
                 Ok(self.last_step.newton.iterations.min(i32::MAX as usize) as i32)
             }
+            Role::Substeps => Ok(self.last_step.substeps.min(i32::MAX as usize) as i32),
             Role::EdgeContact => Ok(self.edge_contact() as i32),
             Role::Status => Ok(self.solver.as_ref().map_or(0, |s| s.state().status[e] as i32)),
             _ => error(format!("{} is not an Integer", v.name)),
@@ -751,22 +768,25 @@ impl Instance {
 }
 
 impl Params {
-    /// The start values of the modelDescription: the packaged scene's mu and k.
+    /// The start values of the modelDescription: the packaged scene's mu, k and stepping.
     fn start(packaged: &Scene, vars: &[Var]) -> Params {
-        let tolerance = vars
-            .iter()
-            .find(|v| v.role == Role::Tolerance)
-            .and_then(|v| match v.start {
-                Some(variables::Start::Real(x)) => Some(x),
-                _ => None,
-            })
-            .unwrap_or(0.0);
+        let start = |role| {
+            vars.iter()
+                .find(|v| v.role == role)
+                .and_then(|v| match v.start {
+                    Some(variables::Start::Real(x)) => Some(x),
+                    _ => None,
+                })
+                .unwrap_or(0.0)
+        };
+        let (tolerance, accuracy) = (start(Role::Tolerance), start(Role::Accuracy));
         Params {
             scene: "scene.toml".into(),
             mu: packaged.tribology.mu,
             wear: packaged.tribology.wear,
             increments: 1,
             tolerance,
+            accuracy,
             max_cuts: DEFAULT_CUTS,
             control: [false; 3],
         }
@@ -809,14 +829,22 @@ impl Snapshot {
             .f64(self.params.wear)
             .u64(self.params.increments as u64)
             .f64(self.params.tolerance)
+            .f64(self.params.accuracy)
             .u64(self.params.max_cuts as u64)
             .bytes(self.params.scene.as_bytes());
         for c in self.params.control {
             w.u64(c as u64);
         }
         let l = &self.last_step;
-        w.f64s(&[l.dissipation, l.worn_volume, l.entry_worn_volume, l.rule_excess])
-            .u64(l.newton.iterations as u64);
+        w.f64s(&[
+            l.dissipation,
+            l.worn_volume,
+            l.entry_worn_volume,
+            l.rule_excess,
+            l.worn_volume_error,
+        ])
+        .u64(l.newton.iterations as u64)
+        .usize(l.substeps);
         w.usize(self.inputs.len()).f64s(&self.inputs).f64s(&self.previous_inputs);
         w.u64(self.state.is_some() as u64);
         if let Some(s) = &self.state {
@@ -837,6 +865,7 @@ impl Snapshot {
         let (mu, wear) = (r.f64("mu")?, r.f64("wear coefficient")?);
         let increments = r.count("increments per step", i32::MAX as usize)? as i32;
         let tolerance = r.f64("tolerance")?;
+        let accuracy = r.f64("accuracy")?;
         let max_cuts = r.count("max cuts", MAX_CUTS)? as i32;
         let scene = String::from_utf8(r.bytes("scene", 1 << 16)?.to_vec())
             .map_err(|_| fretting::Error::invalid("scene", "the scene name is not UTF-8"))?;
@@ -845,16 +874,24 @@ impl Snapshot {
             *c = r.count("control", 1)? == 1;
         }
         let mut last_step = StepReport::default();
-        let l = r.f64s("the last step's work and volumes", 4)?;
+        let l = r.f64s("the last step's work and volumes", 5)?;
         (
             last_step.dissipation,
             last_step.worn_volume,
             last_step.entry_worn_volume,
             last_step.rule_excess,
-        ) = (l[0], l[1], l[2], l[3]);
+            last_step.worn_volume_error,
+        ) = (l[0], l[1], l[2], l[3], l[4]);
         last_step.newton.iterations = r.count("iterations", usize::MAX)?;
+        last_step.substeps = r.count("sub-increments", usize::MAX)?;
         let n = r.count("inputs", inst.inputs.len())?;
-        if n != inst.inputs.len() || mu < 0.0 || wear < 0.0 || increments < 1 || tolerance < 0.0 {
+        if n != inst.inputs.len()
+            || mu < 0.0
+            || wear < 0.0
+            || increments < 1
+            || tolerance < 0.0
+            || !(0.0..1.0).contains(&accuracy)
+        {
             return Err(fretting::Error::invalid(
                 "state",
                 "it holds inputs or parameters this FMU does not accept",
@@ -874,7 +911,7 @@ impl Snapshot {
         Ok(Snapshot {
             mode,
             time,
-            params: Params { scene, mu, wear, increments, tolerance, max_cuts, control },
+            params: Params { scene, mu, wear, increments, tolerance, accuracy, max_cuts, control },
             inputs,
             previous_inputs,
             state,

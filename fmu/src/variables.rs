@@ -37,6 +37,8 @@ pub enum Role {
     IncrementsPerStep,
     MaxCuts,
     Tolerance,
+    /// Adaptive sub-increments' accuracy (0: each increment one backward-Euler step).
+    Accuracy,
     Indentation,
     TangentialT,
     TangentialO,
@@ -62,8 +64,10 @@ pub enum Role {
     WornVolumeStep,
     EntryWornVolumeStep,
     WearRuleExcessStep,
+    WornVolumeErrorStep,
     DissipationTotal,
     NewtonIterations,
+    Substeps,
     EdgeContact,
     /// `EXTENSIVE[k]` of the full body (a symmetric scene's modelled part scaled up).
     FullBody(usize),
@@ -180,6 +184,11 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         fretting::newton::Tolerance::Relative(t) => t,
         fretting::newton::Tolerance::PaperTheta(_) => 0.0,
     };
+    // The packaged scene's stepping: its accuracy, or 0 for fixed increments.
+    let accuracy = match scene.options.stepping {
+        fretting::stepping::Stepping::Fixed => 0.0,
+        fretting::stepping::Stepping::Adaptive { accuracy } => accuracy,
+    };
     let mut v = vec![
         real("time", Independent, Role::Time, Some("s"), "Simulation time: one communication step of h seconds takes increments_per_step solver increments of h / increments_per_step (the wear law's dt)", None),
         Var {
@@ -218,6 +227,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             range: (None, None),
             enumeration: None,        },
         real("tolerance", Parameter, Role::Tolerance, None, "Newton termination |H| <= tolerance |P| (relative); 0 keeps the scene's test", Some(tol)),
+        real("accuracy", Parameter, Role::Accuracy, None, "Relative accuracy of each increment, as a scene's [solver] accuracy (below 1): an increment is taken in as many equal backward-Euler sub-increments as step doubling finds the worn volume and the normal force of two sub-divisions to agree within it (substeps_step, worn_volume_error_step); 0: each increment one backward-Euler step (the paper's, increments_per_step then sets the time step). Start: the packaged scene's (its accuracy, 0 if it says stepping = \"fixed\")", Some(accuracy)),
         real("indentation", Input, Role::Indentation, Some("m"), "Foundation displacement towards the body, d_n, reached at the end of the step (when control_n = 0)", Some(0.0)),
         real("tangential_t", Input, Role::TangentialT, Some("m"), "Foundation tangential displacement d_t (along the surface's s axis) at the end of the step (when control_t = 0)", Some(0.0)),
         real("tangential_o", Input, Role::TangentialO, Some("m"), "Foundation tangential displacement d_o (along o = n x t) at the end of the step (when control_o = 0)", Some(0.0)),
@@ -226,6 +236,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
     for var in v.iter_mut() {
         var.range = match var.role {
             Role::Mu | Role::Wear | Role::Tolerance => (Some(0.0), None),
+            Role::Accuracy => (Some(0.0), Some(1.0)),
             Role::IncrementsPerStep => (Some(1.0), None),
             Role::MaxCuts => (Some(0.0), Some(fretting::stepping::MAX_CUTS as f64)),
             _ => (None, None),
@@ -302,6 +313,12 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             Some("m3"),
             "In the last communication step, the paper's wear rule (Archard with the increment's end P_n) less the trapezoidal rule at the same solutions: the leading term of its time error (a large share of worn_volume_step: more increments_per_step)",
         ),
+        (
+            "worn_volume_error_step",
+            Role::WornVolumeErrorStep,
+            Some("m3"),
+            "Estimated time error of worn_volume_step: the step doubling's |dV_n - dV_2n| summed over the step's increments (0 at accuracy 0)",
+        ),
     ];
     // Resultants of a symmetric model are those of the modelled part.
     let planes = scene.model.symmetry_planes();
@@ -354,6 +371,18 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         role: Role::NewtonIterations,
         unit: None,
         description: "Newton iterations of the last communication step".into(),
+        start: None,
+        dims: vec![],
+        range: (None, None),
+        enumeration: None,
+    });
+    v.push(Var {
+        name: "substeps_step".into(),
+        kind: Kind::Integer,
+        causality: Output,
+        role: Role::Substeps,
+        unit: None,
+        description: "Backward-Euler sub-increments the last communication step was taken in (increments_per_step at accuracy 0, unless halved by max_cuts)".into(),
         start: None,
         dims: vec![],
         range: (None, None),

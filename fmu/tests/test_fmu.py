@@ -418,12 +418,16 @@ def test_cyclic_fretting_hysteresis_and_dissipation(tmp_path, fmi):
 
 
 def outputs(s):
-    names = ["normal_force", "tangential_force_t", "max_pressure", "worn_volume", "dissipation_total", "worn_volume_step", "entry_worn_volume_step", "wear_rule_excess_step", "pressure[61]", "wear_gap[61]"]
+    names = ["normal_force", "tangential_force_t", "max_pressure", "worn_volume", "dissipation_total", "worn_volume_step", "entry_worn_volume_step", "wear_rule_excess_step", "worn_volume_error_step", "pressure[61]", "wear_gap[61]"]
     return list(s.get(*names)) + [s.get_int("newton_iterations")]
 
 
-def test_get_set_and_serialize_state_reproduce_the_run(fmi):
-    s = Slave(fmu_path("fretting", fmi), wear_coefficient=1e-9)
+@pytest.mark.parametrize("accuracy", [0.0, 1e-2], ids=["one-increment", "adaptive"])
+def test_get_set_and_serialize_state_reproduce_the_run(fmi, accuracy):
+    """A restored state (in memory, or serialized) runs on to the same outputs bit for
+    bit, also when the steps are sub-divided to an accuracy (a step and its state are
+    one unit whatever its sub-increments: substeps_step is reproduced too)."""
+    s = Slave(fmu_path("fretting", fmi), wear_coefficient=1e-9, accuracy=accuracy)
     d = lambda k: 7e-5 * (0.5 + 0.5 * math.sin(0.3 * k))
     for k in range(10):
         s.step(indentation=d(k))
@@ -432,13 +436,13 @@ def test_get_set_and_serialize_state_reproduce_the_run(fmi):
     run_on = []
     for k in range(10, 20):
         s.step(indentation=d(k))
-        run_on.append(outputs(s))
+        run_on.append((outputs(s), s.get_int("substeps_step")))
     s.set_state(state)
     s.t = 10.0
     again = []
     for k in range(10, 20):
         s.step(indentation=d(k))
-        again.append(outputs(s))
+        again.append((outputs(s), s.get_int("substeps_step")))
     assert again == run_on
     restored = s.deserialize(blob)
     s.set_state(restored)
@@ -446,12 +450,13 @@ def test_get_set_and_serialize_state_reproduce_the_run(fmi):
     third = []
     for k in range(10, 20):
         s.step(indentation=d(k))
-        third.append(outputs(s))
+        third.append((outputs(s), s.get_int("substeps_step")))
     assert third == run_on
+    assert (max(n for _, n in run_on) > 1) == (accuracy > 0), run_on
     s.free_state(state)
     s.free_state(restored)
     # Reset: back to the start; the same inputs give the same first outputs.
-    s.restart(wear_coefficient=1e-9)
+    s.restart(wear_coefficient=1e-9, accuracy=accuracy)
     assert s.get("normal_force")[0] == 0.0
     s.close()
 
@@ -893,3 +898,75 @@ def test_force_control_holds_the_resultants_and_solves_the_foundation(capfd, fmi
     assert work > 0, loop
     # The loop is open: at Q = 0 unloading and reloading sit at different positions.
     assert abs(loop[5][1] - loop[9][1]) > 0, loop
+
+
+# The worn volume of Fig. 3 after 20 cycles on the paper's mesh, converged in time
+# (capi-tests/fig3_host.c: one increment per host step at 320, 640, 1280 steps per
+# cycle, first order, extrapolated; within 2e-4).
+FIG3_REFERENCE = 1.5305e-8
+
+
+def fig3_triangle(k, steps=20):
+    """Fig. 3's indentation at host step k of a cycle of `steps`: to 0.07 mm and back."""
+    half = steps // 2
+    k = k % steps
+    return 7e-5 * (k if k <= half else steps - k) / half
+
+
+def test_fig3_with_20_steps_per_cycle_is_converged_in_time(tmp_path):
+    """The Fig. 3 FMU (the main job's scene) stepped by fmpy as a master samples it, 20
+    communication steps per cycle for 20 cycles, at accuracy 1e-2: within 2 % of the
+    time-converged worn volume, and within twice the accuracy of the fretting program
+    on the same 20 cycles (10 increments per ramp, adaptive stepping); the steps were
+    sub-divided (more than one sub-increment per step) and report an estimate. Measured
+    (2026-12-24): the FMU -1.16 %, the program -1.07 % (capi-tests/fig3_host.c, the C
+    ABI, takes the same sub-increments as the FMU)."""
+    s = Slave(fmu_path("fretting_fig3", 2), accuracy=1e-2)
+    substeps, estimate = 0, 0.0
+    for k in range(1, 20 * 20 + 1):
+        s.step(1.0 / 20, indentation=fig3_triangle(k))
+        substeps += s.get_int("substeps_step")
+        estimate += s.get("worn_volume_error_step")[0]
+    worn = s.get("worn_volume")[0]
+    s.close()
+    assert abs(worn / FIG3_REFERENCE - 1) <= 0.02, worn
+    assert substeps > 400 and 0 < estimate < 0.02 * worn, (substeps, estimate)
+    text = open(os.path.join(ROOT, "examples", "scenes", "fig3_wear_cycles.toml")).read()
+    text = text.replace("repeat = 500", "repeat = 20").replace('stepping = "fixed"', "").replace("jump = 2e-2", "")
+    text = text.replace("increments = 25", "increments = 10").replace("every = 50", "every = 10")
+    scene = tmp_path / "fig3_20.toml"
+    scene.write_text(text)
+    program = float(library_history(str(scene), str(tmp_path))[-1]["worn_volume_m3"])
+    print(f"Fig. 3, 20 cycles of 20 steps: FMU {worn:.5e} m^3 ({100 * (worn / FIG3_REFERENCE - 1):+.2f} %), "
+          f"{substeps / 400:.2f} sub-increments per step; the program {program:.5e} ({100 * (program / FIG3_REFERENCE - 1):+.2f} %)")
+    assert abs(worn / program - 1) <= 2e-2, (worn, program)
+
+
+def test_the_accuracy_parameter_is_honoured_on_a_small_model(fmi):
+    """The sphere-on-block FMU with wear (mu = 0.4, k = 2e-9 1/Pa): indented in 3 steps,
+    then 3 cycles of tangential motion 0 -> 10 um -> -10 um -> 0 in 3 steps per quarter.
+    At accuracies 0.1, 0.05, 0.025 (one increment per step) the worn volume's error
+    against fixed steps of 16 and 64 increments per step, extrapolated (first order), is
+    at most twice the accuracy (the factor of tests/time_accuracy.rs), and far below the
+    error of one backward-Euler step per communication step. Halving the accuracy does
+    not halve the error (the floor of tests/time_accuracy.rs: events the step doubling
+    does not resolve), so that is not asserted."""
+    def worn(accuracy, n):
+        s = Slave(fmu_path("fretting_sphere_half", fmi), mu=0.4, wear_coefficient=2e-9, accuracy=accuracy, increments_per_step=n)
+        for k in range(1, 4):
+            s.step(indentation=7e-5 * k / 3)
+        path = [0.0, 1e-5, 0.0, -1e-5, 0.0]
+        for _ in range(3):
+            for q in range(4):
+                for k in range(1, 4):
+                    s.step(indentation=7e-5, tangential_t=path[q] + (path[q + 1] - path[q]) * k / 3)
+        v = s.get("worn_volume")[0]
+        s.close()
+        return v
+    v16, v64 = worn(0.0, 16), worn(0.0, 64)
+    reference = v64 + (v64 - v16) / 3
+    fixed = abs(worn(0.0, 1) / reference - 1)
+    errors = {a: abs(worn(a, 1) / reference - 1) for a in (0.1, 0.05, 0.025)}
+    print(f"reference {reference:.6e} m^3; one step per step {100 * fixed:.2f} %; adaptive", {a: f"{100 * e:.3f} %" for a, e in errors.items()})
+    for a, e in errors.items():
+        assert e <= 2 * a and e < fixed, (a, e, fixed)

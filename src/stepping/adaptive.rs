@@ -146,7 +146,9 @@ impl Solver {
         jacobian: &mut Option<Frozen>,
     ) -> Result<()> {
         if !plan.check {
-            return self.advance_in(s, external, drive, plan.substeps, start, report, jacobian);
+            self.advance_in(s, external, drive, plan.substeps, start, report, jacobian)?;
+            report.worn_volume_error = plan.worn_volume_error;
+            return Ok(());
         }
         let from = s.clone();
         let mut newton = crate::newton::NewtonReport::default();
@@ -163,9 +165,14 @@ impl Solver {
             let last = 2 * m >= MAX_SUBSTEPS;
             let Ok((end, r)) = fine else {
                 if last {
-                    return fine.map(|_| ());
+                    // Of a step no sub-division solves, the coarsest failure (the kind
+                    // the step itself fails with, as under fixed stepping).
+                    return coarse.and(fine).map(|_| ());
                 }
-                (coarse, m) = (fine, 2 * m);
+                if coarse.is_ok() {
+                    coarse = fine;
+                }
+                m *= 2;
                 continue;
             };
             let (error, volume_error) = match &coarse {
@@ -184,7 +191,7 @@ impl Solver {
                     worn_volume_error: volume_error,
                 };
                 *s = end;
-                report.add(&StepReport { newton, ..r });
+                report.add(&StepReport { newton, worn_volume_error: volume_error, ..r });
                 return Ok(());
             }
             (coarse, m) = (Ok((end, r)), 2 * m);
