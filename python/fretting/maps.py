@@ -1,0 +1,115 @@
+"""Studies of many runs (fretting maps) on Dask: one task per run, each in its own
+folder under `out` and resumed from its checkpoint when a task is retried (a worker
+lost), the results gathered into one DataFrame, one row per run."""
+import copy
+import itertools
+import os
+import re
+import tempfile
+
+import pandas
+
+# The last row's columns a sweep reports per run (history.csv's names, units included).
+REPORTED = [
+    "normal_force_N",
+    "tangential_force_t_N",
+    "max_pressure_Pa",
+    "contact_area_m2",
+    "stick_area_m2",
+    "worn_volume_m3",
+    "max_wear_m",
+    "dissipation_total_J",
+]
+
+
+def set_key(scene, key, value):
+    """Sets the dotted `key` of a scene dict (`contact.mu`, `program[1].repeat`)."""
+    parts = key.split(".")
+    node = scene
+    for i, part in enumerate(parts):
+        m = re.fullmatch(r"([^\[\]]+)((?:\[\d+\])*)", part)
+        if not m:
+            raise KeyError(f"sweep key {key!r}: {part!r} is not a name or name[index]")
+        name, indices = m.group(1), [int(x) for x in re.findall(r"\[(\d+)\]", m.group(2))]
+        last = i == len(parts) - 1
+        if last and not indices:
+            node[name] = value
+            return
+        if name not in node:
+            if indices:
+                raise KeyError(f"sweep key {key!r}: the scene has no {name!r}")
+            node[name] = {}
+        node = node[name]
+        for j, k in enumerate(indices):
+            if not isinstance(node, list) or k >= len(node):
+                raise KeyError(f"sweep key {key!r}: {name} has no element {k}")
+            if last and j == len(indices) - 1:
+                node[k] = value
+                return
+            node = node[k]
+
+
+def runs(grid):
+    """The grid's runs: one dict of {key: value} per combination, in order."""
+    keys = list(grid)
+    return [dict(zip(keys, values)) for values in itertools.product(*(grid[k] for k in keys))]
+
+
+def one_run(scene, base, params, folder):
+    """A sweep's task: the scene with `params` set, run in `folder` (resumed from its
+    checkpoint if an earlier attempt left one); returns its row."""
+    from . import run
+
+    s = copy.deepcopy(scene)
+    for k, v in params.items():
+        set_key(s, k, v)
+    resume = os.path.exists(os.path.join(folder, "checkpoint.bin"))
+    r = run(s, out=folder, resume=resume, replace=not resume, base=base)
+    last = r.history.iloc[-1]
+    row = dict(params)
+    row.update({c: float(last[c]) for c in REPORTED if c in last})
+    row["increments"] = int(last["increment"])
+    row["folder"] = folder
+    return row
+
+
+def sweep(scene, grid, client=None, out=None):
+    """Runs `scene` (a path or a dict) at every combination of `grid` ({dotted key:
+    values}) as one Dask task each and returns a DataFrame, one row per run: the keys'
+    values and the last increment's resultants, areas, wear and work.
+
+    `client`: a `dask.distributed.Client` (a local cluster, dask-jobqueue's
+    `SLURMCluster`, a remote scheduler); None starts a local cluster of one worker
+    process per core for the sweep. `out`: the folder of the runs' folders (run_0,
+    run_1, ...) and of `sweep.csv`; None a temporary one. A task retried after its
+    worker was lost resumes its run from the checkpoint in its folder."""
+    from . import load_scene
+
+    if isinstance(scene, dict):
+        base = os.getcwd()
+    else:
+        base = os.path.dirname(os.path.abspath(os.fspath(scene)))
+        scene = load_scene(scene)
+    combos = runs(grid)
+    out = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="fretting-sweep-")
+    os.makedirs(out, exist_ok=True)
+    folders = [os.path.join(out, f"run_{i}") for i in range(len(combos))]
+    own = client is None
+    if own:
+        from dask.distributed import Client, LocalCluster
+
+        cluster = LocalCluster(n_workers=os.cpu_count() or 1, threads_per_worker=1, processes=True)
+        client = Client(cluster)
+    try:
+        futures = [
+            client.submit(one_run, scene, base, params, folder, key=f"fretting-run-{i}-{os.path.basename(out)}", pure=False)
+            for i, (params, folder) in enumerate(zip(combos, folders))
+        ]
+        rows = client.gather(futures)
+    finally:
+        if own:
+            client.close()
+            cluster.close()
+    table = pandas.DataFrame(rows)
+    table.to_csv(os.path.join(out, "sweep.csv"), index=False)
+    return table

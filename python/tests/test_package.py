@@ -1,0 +1,122 @@
+"""The fretting Python package, installed from its wheel (`python/run-tests.sh`).
+
+Bit-for-bit comparisons: the package runs the library's own `Run` on the same scene
+text, so its history equals the `fretting` program's in every column but the wall
+clock (`seconds`); a dict scene is turned into TOML text and parsed by the same code.
+"""
+import math
+import os
+import subprocess
+
+import numpy as np
+import pandas
+import pytest
+
+import fretting
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+SCENES = os.path.join(ROOT, "examples", "scenes")
+HERTZ = os.path.join(SCENES, "halfspace_hertz.toml")
+FRETTING_WEAR = os.path.join(SCENES, "halfspace_fretting_wear.toml")
+# The program as built for the tests (.ci/portable.sh's folder, else target/release).
+PROGRAM = os.path.join(os.environ.get("FRETTING_BUILD") or os.path.join(ROOT, "target", "release"), "fretting")
+
+
+def same(a, b):
+    """Two histories equal in every column but the wall clock."""
+    cols = [c for c in a.columns if c != "seconds"]
+    assert list(a.columns) == list(b.columns)
+    pandas.testing.assert_frame_equal(a[cols], b[cols], check_exact=True)
+
+
+def quick_wear(tmp_path):
+    """The fretting-wear scene cut to 6 cycles (the program's quick variant is another)."""
+    scene = fretting.load_scene(FRETTING_WEAR)
+    for segment in scene["program"]:
+        if segment.get("kind") == "cycles":
+            segment["repeat"] = 6
+    scene["output"] = {"every": 2}
+    return scene
+
+
+def test_a_file_runs_as_the_program_runs_it(tmp_path):
+    r = fretting.run(HERTZ)
+    out = tmp_path / "program"
+    subprocess.run([PROGRAM, "run", HERTZ, "--out", str(out), "--quiet"], check=True, capture_output=True)
+    same(r.history, pandas.read_csv(out / "history.csv"))
+    assert r.out is None and "normal force" in r.summary
+
+
+def test_a_dict_scene_is_the_file_it_was_read_from():
+    scene = fretting.load_scene(HERTZ)
+    same(fretting.run(scene, base=SCENES).history, fretting.run(HERTZ).history)
+
+
+def test_fields_are_arrays_with_units_that_add_up_to_the_history():
+    """The final contact nodes: P_n sums to the last row's normal force (1e-12, the same
+    numbers summed in another order), pressure is P_n over the node weight."""
+    r = fretting.run(HERTZ)
+    f, last = r.fields, r.history.iloc[-1]
+    p = f["P_n_N"].to_numpy()
+    assert isinstance(p, np.ndarray) and len(p) == len(f) > 0
+    assert abs(p.sum() - last["normal_force_N"]) <= 1e-12 * last["normal_force_N"]
+    np.testing.assert_allclose(f["pressure_Pa"].to_numpy(), p / f["weight_m2"].to_numpy(), rtol=1e-12)
+    assert set(f["status"]) <= {"open", "stick", "slip"}
+
+
+@pytest.mark.parametrize(
+    "change, kind, key",
+    [
+        (("contact", "mu", -0.5), "invalid_input", "contact.mu"),
+        (("contact", "mu", math.nan), "non_finite", "contact.mu"),
+        (("body", "young", 0.0), "invalid_input", "body.young"),
+        (("contact", "colour", "red"), "invalid_input", None),
+    ],
+)
+def test_bad_scenes_raise_with_kind_and_key(change, kind, key):
+    scene = fretting.load_scene(HERTZ)
+    table, name, value = change
+    scene[table][name] = value
+    with pytest.raises(fretting.FrettingError) as e:
+        fretting.run(scene, base=SCENES)
+    assert e.value.kind == kind and e.value.key == key, (e.value.kind, e.value.key, str(e.value))
+    assert name in str(e.value)
+
+
+def test_values_that_are_not_scene_values_are_refused_by_key():
+    scene = fretting.load_scene(HERTZ)
+    scene["contact"]["mu"] = object()
+    with pytest.raises(TypeError, match="contact.mu"):
+        fretting.run(scene, base=SCENES)
+
+
+def test_a_stopped_run_resumes_to_the_uninterrupted_one(tmp_path):
+    scene = quick_wear(tmp_path)
+    whole = fretting.run(scene, base=SCENES)
+    out = tmp_path / "run"
+    part = fretting.run(scene, out=out, base=SCENES, stop_after=20)
+    assert len(part.history) < len(whole.history)
+    rest = fretting.run(scene, out=out, resume=True, base=SCENES)
+    same(rest.history, whole.history)
+    assert rest.out == out and (out / "checkpoint.bin").exists()
+
+
+def test_a_sweep_on_two_dask_workers_equals_the_serial_runs(tmp_path):
+    """A 2 x 2 map on a local dask.distributed cluster of 2 worker processes (a real
+    scheduler): one row per run, each equal to the run done here in the test's process."""
+    from dask.distributed import Client, LocalCluster
+
+    grid = {"contact.mu": [0.0, 0.3], "body.young": [2.1e11, 7.0e10]}
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster, Client(cluster) as client:
+        table = fretting.sweep(HERTZ, grid, client=client, out=tmp_path / "map")
+    assert len(table) == 4 and (tmp_path / "map" / "sweep.csv").exists()
+    for _, row in table.iterrows():
+        scene = fretting.load_scene(HERTZ)
+        scene["contact"]["mu"], scene["body"]["young"] = row["contact.mu"], row["body.young"]
+        last = fretting.run(scene, base=SCENES).history.iloc[-1]
+        for c in fretting.maps.REPORTED:
+            assert row[c] == last[c], (c, row[c], last[c])
+    # The same indentation: three times the modulus, about three times the force (not
+    # exactly: the scene wears, and the wear grows with the pressure).
+    f = table.set_index(["contact.mu", "body.young"])["normal_force_N"]
+    assert abs(f[(0.0, 2.1e11)] / f[(0.0, 7.0e10)] - 3.0) <= 1e-3
