@@ -120,3 +120,41 @@ def test_a_sweep_on_two_dask_workers_equals_the_serial_runs(tmp_path):
     # exactly: the scene wears, and the wear grows with the pressure).
     f = table.set_index(["contact.mu", "body.young"])["normal_force_N"]
     assert abs(f[(0.0, 2.1e11)] / f[(0.0, 7.0e10)] - 3.0) <= 1e-3
+
+
+def test_a_sweep_survives_a_worker_killed_mid_run(tmp_path):
+    """One worker process of a 2-worker local cluster is killed (SIGKILL) while its run
+    is under way, after the run's first checkpoint: its nanny starts a new worker, the
+    scheduler runs the task again, the run resumes from its checkpoint, and every row
+    equals the serial run's."""
+    import signal
+    import threading
+    import time
+
+    from dask.distributed import Client, LocalCluster
+
+    scene = fretting.load_scene(FRETTING_WEAR)
+    for segment in scene["program"]:
+        if segment.get("kind") == "cycles":
+            segment["repeat"] = 8
+    scene["output"] = {"every": 2}
+    grid = {"contact.mu": [0.3, 0.5]}
+    out = tmp_path / "map"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster, Client(cluster) as client:
+        box = {}
+        sweep = threading.Thread(target=lambda: box.update(table=fretting.sweep(scene, grid, client=client, out=out)))
+        sweep.start()
+        checkpoint = out / "run_0" / "checkpoint.bin"
+        deadline = time.time() + 120
+        while not checkpoint.exists() and time.time() < deadline:
+            time.sleep(0.02)
+        assert checkpoint.exists(), "run 0 wrote no checkpoint"
+        victim = next(w for w, keys in client.processing().items() if any("fretting-run-0-" in str(k) for k in keys))
+        os.kill(client.run(os.getpid)[victim], signal.SIGKILL)
+        sweep.join(timeout=300)
+        assert "table" in box, "the sweep did not finish"
+        table = box["table"]
+    serial = [fretting.run(scene | {"contact": scene["contact"] | {"mu": mu}}, base=SCENES).history.iloc[-1] for mu in grid["contact.mu"]]
+    for (_, row), last in zip(table.iterrows(), serial):
+        for c in fretting.maps.REPORTED:
+            assert row[c] == last[c], (c, row[c], last[c])
