@@ -24,8 +24,9 @@ import pandas
 from . import _native
 from ._native import FrettingError
 from .maps import sweep
+from . import plot
 
-__all__ = ["FrettingError", "Result", "load_scene", "run", "sweep"]
+__all__ = ["FrettingError", "Result", "load_scene", "plot", "run", "sweep"]
 __version__ = _native.__version__
 
 try:
@@ -52,13 +53,15 @@ _spawnable_stdin_main()
 
 class Result:
     """A finished run: `history` (one row per recorded increment), `fields` (the contact
-    nodes at the end: coordinates, forces, tractions, slip, wear gap, status), `summary`
-    (the program's summary text) and `out` (the run folder, or None when it was a
-    temporary one)."""
+    nodes at the end: coordinates, forces, tractions, slip, wear gap, status), `cycles`
+    (one row per load cycle: regime, Q*, delta*, energy; empty without cycles),
+    `summary` (the program's summary text) and `out` (the run folder, or None when it
+    was a temporary one)."""
 
-    def __init__(self, history, fields, summary, out):
+    def __init__(self, history, fields, cycles, summary, out):
         self.history = history
         self.fields = fields
+        self.cycles = cycles
         self.summary = summary
         self.out = out
 
@@ -101,7 +104,9 @@ def run(scene, out=None, resume=False, replace=False, jump=None, quick=False, ba
         )
         history = pandas.read_csv(os.path.join(folder_out, "history.csv"))
         fields = pandas.read_csv(io.StringIO(surface))
+        path = os.path.join(folder_out, "cycles.csv")
+        cycles = pandas.read_csv(path) if os.path.exists(path) else pandas.DataFrame()
     finally:
         if temporary:
             shutil.rmtree(folder_out, ignore_errors=True)
-    return Result(history, fields, summary, None if temporary else pathlib.Path(folder_out))
+    return Result(history, fields, cycles, summary, None if temporary else pathlib.Path(folder_out))

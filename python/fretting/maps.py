@@ -55,6 +55,18 @@ def runs(grid):
     return [dict(zip(keys, values)) for values in itertools.product(*(grid[k] for k in keys))]
 
 
+def regime(cycles):
+    """A run's fretting regime from its cycles' (`cycles.csv`): "partial slip" or "gross
+    slip" when every loaded cycle has it, "mixed slip" when it changes over the run,
+    "normal loading" without tangential cycles; None without cycles."""
+    if cycles.empty:
+        return None
+    seen = {r.replace("_", " ") for r in cycles["regime"]} - {"normal loading"}
+    if not seen:
+        return "normal loading"
+    return seen.pop() if len(seen) == 1 else "mixed slip"
+
+
 def one_run(scene, base, params, folder):
     """A sweep's task: the scene with `params` set, run in `folder` (resumed from its
     checkpoint if an earlier attempt left one); returns its row."""
@@ -68,6 +80,10 @@ def one_run(scene, base, params, folder):
     last = r.history.iloc[-1]
     row = dict(params)
     row.update({c: float(last[c]) for c in REPORTED if c in last})
+    row["regime"] = regime(r.cycles)
+    if not r.cycles.empty:
+        row["q_star_over_mu_p"] = float(r.cycles["q_star_over_mu_p"].iloc[-1])
+        row["energy_per_cycle_J"] = float(r.cycles["energy_J"].iloc[-1])
     row["increments"] = int(last["increment"])
     row["folder"] = folder
     return row
@@ -76,7 +92,9 @@ def one_run(scene, base, params, folder):
 def sweep(scene, grid, client=None, out=None):
     """Runs `scene` (a path or a dict) at every combination of `grid` ({dotted key:
     values}) as one Dask task each and returns a DataFrame, one row per run: the keys'
-    values and the last increment's resultants, areas, wear and work.
+    values; the last increment's resultants, areas, wear and work; the run's fretting
+    regime (`regime`) and its last cycle's Q*/(mu P) and energy, for cyclic programs
+    (`fretting.plot.fretting_map` draws the map).
 
     `client`: a `dask.distributed.Client` (a local cluster, dask-jobqueue's
     `SLURMCluster`, a remote scheduler); None starts a local cluster of one worker
@@ -111,5 +129,6 @@ def sweep(scene, grid, client=None, out=None):
             client.close()
             cluster.close()
     table = pandas.DataFrame(rows)
+    table.attrs["grid"] = list(grid)
     table.to_csv(os.path.join(out, "sweep.csv"), index=False)
     return table

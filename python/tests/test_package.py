@@ -155,6 +155,29 @@ def test_a_sweep_survives_a_worker_killed_mid_run(tmp_path):
         assert "table" in box, "the sweep did not finish"
         table = box["table"]
     serial = [fretting.run(scene | {"contact": scene["contact"] | {"mu": mu}}, base=SCENES).history.iloc[-1] for mu in grid["contact.mu"]]
+    assert set(table["regime"]) <= {"partial slip", "mixed slip", "gross slip"}, table["regime"]
     for (_, row), last in zip(table.iterrows(), serial):
         for c in fretting.maps.REPORTED:
             assert row[c] == last[c], (c, row[c], last[c])
+
+
+def test_a_fretting_map_of_regimes_and_wear(tmp_path):
+    """A 2 x 2 map of the fretting-wear scene (3 cycles) over mu and the indentation (the
+    normal load): each row has its regime; where mu is low the ratio Q*/(mu P) of a
+    gross-slip run is 1 (the whole contact slides) and above that of the partial-slip
+    run at high mu; the map is drawn with one marker per run and written as a PNG."""
+    pytest.importorskip("matplotlib")
+    scene = fretting.load_scene(FRETTING_WEAR)
+    scene["program"][1]["repeat"] = 3
+    scene["output"] = {"every": 3}
+    grid = {"contact.mu": [0.1, 0.8], "program[0].indentation": [4e-5, 7e-5]}
+    table = fretting.sweep(scene, grid, out=tmp_path / "map")
+    assert set(table["regime"]) <= set(fretting.plot.MARKERS) - {None}, table["regime"]
+    by = table.set_index(["contact.mu", "program[0].indentation"])
+    low, high = by.loc[(0.1, 7e-5)], by.loc[(0.8, 7e-5)]
+    print(table[["contact.mu", "program[0].indentation", "regime", "q_star_over_mu_p", "worn_volume_m3"]])
+    assert low["q_star_over_mu_p"] > high["q_star_over_mu_p"], (low, high)
+    png = tmp_path / "map.png"
+    fig = fretting.plot.fretting_map(table, path=png)
+    assert png.stat().st_size > 10_000
+    assert sum(len(c.get_offsets()) for c in fig.axes[0].collections if hasattr(c, "get_offsets")) >= 4

@@ -1,0 +1,52 @@
+"""The fretting map of a sweep (matplotlib): each run a marker of its regime at its two
+grid values, and the worn volume's contours where the runs form a grid."""
+
+MARKERS = {
+    "partial slip": ("o", "#1f77b4"),
+    "mixed slip": ("D", "#ff7f0e"),
+    "gross slip": ("s", "#d62728"),
+    "normal loading": ("^", "#7f7f7f"),
+    None: ("x", "#000000"),
+}
+
+
+def fretting_map(table, x=None, y=None, volume="worn_volume_m3", ax=None, path=None):
+    """Draws the regime of each run of `table` (`fretting.sweep`'s) over the grid keys
+    `x` and `y` (default: the sweep's first two) with the worn volume's contours (log
+    scale, labelled in m^3) when the runs fill a grid of at least 2 x 2; returns the
+    figure, also saved to `path` (PNG) when given."""
+    import matplotlib
+
+    if ax is None:
+        matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    grid = table.attrs.get("grid", [])
+    x = x or grid[0]
+    y = y or (grid[1] if len(grid) > 1 else None)
+    if y is None:
+        raise ValueError("a fretting map needs two grid keys: give y")
+    fig = ax.figure if ax is not None else plt.figure(figsize=(6.4, 4.8))
+    ax = ax or fig.add_subplot()
+    for name, (marker, colour) in MARKERS.items():
+        rows = table[table["regime"].isna()] if name is None else table[table["regime"] == name]
+        if len(rows):
+            ax.scatter(rows[x], rows[y], marker=marker, c=colour, s=60, label=name or "no cycles", zorder=3)
+    xs, ys = sorted(set(table[x])), sorted(set(table[y]))
+    worn = table.pivot_table(index=y, columns=x, values=volume) if volume in table else None
+    if worn is not None and len(xs) >= 2 and len(ys) >= 2 and worn.notna().all().all() and (worn.values > 0).all():
+        levels = np.log10(worn.values)
+        c = ax.contour(xs, ys, levels, colors="0.4", linewidths=0.8, linestyles="solid", zorder=2)
+        ax.clabel(c, fmt=lambda v: f"{10 ** v:.1e} m³", fontsize=7)
+    for axis, values in ((ax.set_xlim, xs), (ax.set_ylim, ys)):
+        pad = 0.08 * ((values[-1] - values[0]) or abs(values[0]) or 1.0)
+        axis(values[0] - pad, values[-1] + pad)
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
+    ax.set_title("fretting map: regime, worn volume contours")
+    ax.legend(fontsize=8, loc="best")
+    ax.grid(True, alpha=0.3)
+    if path is not None:
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+    return fig
