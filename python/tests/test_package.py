@@ -181,3 +181,37 @@ def test_a_fretting_map_of_regimes_and_wear(tmp_path):
     fig = fretting.plot.fretting_map(table, path=png)
     assert png.stat().st_size > 10_000
     assert sum(len(c.get_offsets()) for c in fig.axes[0].collections if hasattr(c, "get_offsets")) >= 4
+
+
+def test_ctrl_c_stops_a_run_with_a_checkpoint_that_resumes(tmp_path):
+    """SIGINT to a Python process inside `fretting.run` (the GIL released, the library
+    solving): it stops after the increment under way with KeyboardInterrupt and a
+    checkpoint in `out`; resumed, the run ends as the uninterrupted one, to the bit."""
+    import signal
+    import sys
+    import time
+
+    scene = fretting.load_scene(FRETTING_WEAR)
+    scene["program"][1]["repeat"] = 12
+    scene["output"] = {"every": 4}
+    path = tmp_path / "long.toml"
+    path.write_text(fretting._native.scene_text(scene))
+    out = tmp_path / "run"
+    script = (
+        "import sys, fretting\n"
+        "try:\n"
+        f"    fretting.run({str(path)!r}, out={str(out)!r})\n"
+        "except KeyboardInterrupt as e:\n"
+        "    print('interrupted:', e); sys.exit(3)\n"
+    )
+    p = subprocess.Popen([sys.executable, "-c", script], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    history = out / "history.csv"
+    deadline = time.time() + 60
+    while (not history.exists() or history.stat().st_size < 1500) and time.time() < deadline:
+        time.sleep(0.02)
+    p.send_signal(signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=60)
+    assert p.returncode == 3 and "resume=True" in stdout, (p.returncode, stdout, stderr)
+    assert (out / "checkpoint.bin").exists()
+    rest = fretting.run(path, out=out, resume=True)
+    same(rest.history, fretting.run(path).history)
