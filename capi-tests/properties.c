@@ -9,7 +9,12 @@
  *    rotated left- and right-handed frames, random constrained components, gaps,
  *    weights, mu 0 to 2, wear 0 to strong, 0- or 1-based full or upper CSR, random
  *    foundation paths with reversals): the same conditions after every OK increment;
- *    a failed increment leaves the checkpoint image of the state unchanged.
+ *    a failed increment leaves the checkpoint image of the state unchanged. These run
+ *    one backward-Euler increment per call (`paper_steps`); a quarter of the models
+ *    run again with the default options (each call sub-divided to the accuracy), where
+ *    the state's conditions (equilibrium, no penetration, complementarity, the cone)
+ *    are checked and the slip direction and Archard's increment are not (they are of
+ *    the last sub-increment, not of the call).
  * 3. Malformed input: each random model with one argument corrupted (NaN, Inf,
  *    negative, out of range, index base mixed up, asymmetric K, duplicated DOF, absurd
  *    sizes) is refused with a non-OK status and a message, and the process survives.
@@ -141,6 +146,11 @@ static void random_case(Case *c) {
   }
 }
 
+/* 0: one backward-Euler increment per call, every law of the increment checked; 1: the
+ * default options (each call sub-divided to the accuracy), where the increment's slip
+ * and wear are those of its last sub-increment, so only the state's conditions are. */
+static int adaptive = 0;
+
 static FrettingStatus create(const Case *c, FrettingSolver **h) {
   static int64_t rp[MAX_DOFS + 1], ci[MAX_DOFS * MAX_DOFS], nd[3 * MAX_NODES];
   static double v[MAX_DOFS * MAX_DOFS];
@@ -148,6 +158,7 @@ static FrettingStatus create(const Case *c, FrettingSolver **h) {
   for (int i = 0; i < 3 * c->nc; i++) nd[i] = c->node_dofs[i] < 0 ? c->base - 1 : c->node_dofs[i] + c->base;
   /* One increment per call: the laws checked are those of each backward-Euler step. */
   FrettingOptions o = paper_steps();
+  if (adaptive) OK(fretting_options_default(&o));
   return fretting_create(c->n_dofs, rp, ci, v, c->upper, c->base, c->nc, nd, c->frames, c->gaps, c->weights, c->mu, c->wear, &o, h);
 }
 
@@ -205,6 +216,8 @@ static const char *check(const Case *c, FrettingSolver *h, int k, double (*prev_
       s0 = al * e0; s1 = al * e1;
     }
     double sn = hypot(s0, s1);
+    memcpy(prev_u[i], un, sizeof un);
+    if (adaptive) continue;
     if (sn > tol_u && pn > tol_f) {
       double dev = hypot(pt0 - cone * s0 / sn, pt1 - cone * s1 / sn);
       if (dev > tol_f + cone * 1e-9 * SCALE_U / sn) { snprintf(msg, sizeof msg, "node %d slips %g m but P_T is %g N off mu P_n along it", i, sn, dev); return msg; }
@@ -212,7 +225,6 @@ static const char *check(const Case *c, FrettingSolver *h, int k, double (*prev_
     if (ptn < cone - tol_f && sn > tol_u) { snprintf(msg, sizeof msg, "node %d slips %g m inside the cone", i, sn); return msg; }
     double archard = c->wear / c->weights[i] * (pn > 0 ? pn : 0) * sn, dw = wear[i] - prev_w[i];
     if (wear[i] < 0 || fabs(dw - archard) > 1e-6 * archard + 1e-3 * tol_u) { snprintf(msg, sizeof msg, "node %d: wear increment %g, Archard %g", i, dw, archard); return msg; }
-    memcpy(prev_u[i], un, sizeof un);
   }
   return NULL;
 }
@@ -371,7 +383,19 @@ int main(int argc, char **argv) {
     broken += run_case(&c, s, counts);
     if (c.must_refuse < 0) broken += malformed(&c, s);
   }
-  printf("properties.c: defect case %ld increments; %d random models, %ld accepted increments checked, %ld failed cleanly, %ld refused models; %d broken\n",
-         defect[0], cases, counts[0], counts[1], counts[2], broken + failures);
+  /* A quarter of the models again with the default options: sub-divided steps keep the
+   * state's contact conditions and leave the state untouched when they fail. */
+  long sub[3] = {0, 0, 0};
+  adaptive = 1;
+  for (int k = 0; k < (cases + 3) / 4; k++) {
+    uint64_t s = cases == 1 ? seed : (seed + (uint64_t)k) * 0x9E3779B97F4A7C15ULL | 1;
+    rng_state = s;
+    Case c;
+    random_case(&c);
+    broken += run_case(&c, s, sub);
+  }
+  printf("properties.c: defect case %ld increments; %d random models, %ld accepted increments checked, %ld failed cleanly, %ld refused models; "
+         "sub-divided steps: %d models, %ld accepted steps checked, %ld failed cleanly; %d broken\n",
+         defect[0], cases, counts[0], counts[1], counts[2], (cases + 3) / 4, sub[0], sub[1], broken + failures);
   return broken + failures != 0;
 }
