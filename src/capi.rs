@@ -258,17 +258,7 @@ struct Fail {
 
 impl From<Error> for Fail {
     fn from(e: Error) -> Self {
-        let key = match e.root() {
-            Error::Singular { what, .. } => what.clone(),
-            Error::Io { path, .. } => path.display().to_string(),
-            Error::NotConverged(f) => f.kind.name().to_string(),
-            root => match (root.key(), &e) {
-                (Some(key), _) => key.to_string(),
-                (None, Error::InFile { path, .. }) => path.display().to_string(),
-                (None, _) => String::new(),
-            },
-        };
-        Fail { status: status_of(&e), key, message: e.to_string() }
+        Fail { status: status_of(&e), key: e.subject(), message: e.to_string() }
     }
 }
 
@@ -407,10 +397,7 @@ fn options(o: *const FrettingOptions, ordering: bool) -> Result<SolverOptions, F
         [EdgePolicy::Warn, EdgePolicy::Refuse],
         "0 (count the nodes) or 1 (fail the increment)",
     )?;
-    opts.stepping = match o.accuracy {
-        0.0 => Stepping::Fixed,
-        a => Stepping::Adaptive { accuracy: a },
-    };
+    opts.stepping = Stepping::of_accuracy(o.accuracy);
     opts.entry = choice(
         o.contact_entry,
         "options.contact_entry",

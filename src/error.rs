@@ -231,6 +231,33 @@ impl Error {
             _ => None,
         }
     }
+    /// What the error names, for a shell to report beside its message (the C ABI's
+    /// `fretting_last_error_key`, the Python package's `FrettingError.key`): an input's
+    /// key, the matrix that is singular, the file, or the failure's kind; empty when it
+    /// names nothing.
+    pub fn subject(&self) -> String {
+        match (self.root(), self) {
+            (Error::Singular { what, .. }, _) => what.clone(),
+            (Error::Io { path, .. }, _) => path.display().to_string(),
+            (Error::NotConverged(f), _) => f.kind.name().to_string(),
+            (root, e) => match (root.key(), e) {
+                (Some(key), _) => key.to_string(),
+                (None, Error::InFile { path, .. }) => path.display().to_string(),
+                (None, _) => String::new(),
+            },
+        }
+    }
+    /// A stable name of the error's kind (`invalid_input`, `non_finite`, `singular`,
+    /// `not_converged`, `io`), of the error without its file.
+    pub fn kind_name(&self) -> &'static str {
+        match self.root() {
+            Error::InvalidInput { .. } => "invalid_input",
+            Error::NonFinite { .. } => "non_finite",
+            Error::Singular { .. } => "singular",
+            Error::NotConverged(_) => "not_converged",
+            Error::Io { .. } | Error::InFile { .. } => "io",
+        }
+    }
     /// The failure of a not-converged increment.
     pub fn failure(&self) -> Option<&Failure> {
         match self.root() {

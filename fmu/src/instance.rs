@@ -244,10 +244,7 @@ impl Instance {
             opts.newton.tolerance = Tolerance::Relative(self.params.tolerance);
         }
         opts.max_cuts = self.params.max_cuts as usize;
-        opts.stepping = match self.params.accuracy {
-            0.0 => Stepping::Fixed,
-            accuracy => Stepping::Adaptive { accuracy },
-        };
+        opts.stepping = Stepping::of_accuracy(self.params.accuracy);
         solver.set_options(opts)?;
         solver.set_tribology(Tribology { mu: self.params.mu, wear: self.params.wear })?;
         Ok(())

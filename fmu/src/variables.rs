@@ -185,10 +185,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         fretting::newton::Tolerance::PaperTheta(_) => 0.0,
     };
     // The packaged scene's stepping: its accuracy, or 0 for fixed increments.
-    let accuracy = match scene.options.stepping {
-        fretting::stepping::Stepping::Fixed => 0.0,
-        fretting::stepping::Stepping::Adaptive { accuracy } => accuracy,
-    };
+    let accuracy = scene.options.stepping.accuracy();
     let mut v = vec![
         real("time", Independent, Role::Time, Some("s"), "Simulation time: one communication step of h seconds takes increments_per_step solver increments of h / increments_per_step (the wear law's dt)", None),
         Var {

@@ -24,26 +24,14 @@ pyo3::create_exception!(
 /// under way, with a checkpoint (`RunOptions::interrupt`).
 static INTERRUPT: AtomicBool = AtomicBool::new(false);
 
-/// The library's error as a `FrettingError` with its kind and key.
+/// The library's error as a `FrettingError` with its kind and key (`Error::kind_name`,
+/// `Error::subject`; None where it names nothing).
 fn raise(e: fretting::Error) -> PyErr {
-    let root = e.root();
-    let kind = match root {
-        fretting::Error::InvalidInput { .. } => "invalid_input",
-        fretting::Error::NonFinite { .. } => "non_finite",
-        fretting::Error::Singular { .. } => "singular",
-        fretting::Error::NotConverged(_) => "not_converged",
-        fretting::Error::Io { .. } | fretting::Error::InFile { .. } => "io",
-    };
-    let key = match root {
-        fretting::Error::NotConverged(f) => Some(f.kind.name().to_string()),
-        fretting::Error::Singular { what, .. } => Some(what.clone()),
-        fretting::Error::Io { path, .. } => Some(path.display().to_string()),
-        other => other.key().map(str::to_string),
-    };
+    let key = Some(e.subject()).filter(|k| !k.is_empty());
     Python::attach(|py| {
         let err = FrettingError::new_err(e.to_string());
         let value = err.value(py);
-        let _ = value.setattr("kind", kind);
+        let _ = value.setattr("kind", e.kind_name());
         let _ = value.setattr("key", key);
         err
     })

@@ -97,6 +97,27 @@ pub enum Stepping {
     Adaptive { accuracy: f64 },
 }
 
+impl Stepping {
+    /// The stepping of an accuracy as the shells take it (the C ABI's
+    /// `FrettingOptions::accuracy`, the FMU's parameter): 0 for fixed increments, else
+    /// adaptive (checked by `SolverOptions::validate`).
+    pub fn of_accuracy(accuracy: f64) -> Stepping {
+        if accuracy == 0.0 {
+            Stepping::Fixed
+        } else {
+            Stepping::Adaptive { accuracy }
+        }
+    }
+
+    /// The accuracy of `of_accuracy`: 0 for fixed increments.
+    pub fn accuracy(self) -> f64 {
+        match self {
+            Stepping::Fixed => 0.0,
+            Stepping::Adaptive { accuracy } => accuracy,
+        }
+    }
+}
+
 /// The normal force of Archard's law (eq. 4) over an increment.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum WearRule {
