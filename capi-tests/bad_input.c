@@ -83,17 +83,22 @@ int main(void) {
   /* Facet surfaces: a unit square of two triangles and the nodes' weights and frames. */
   double sq[12] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}, sw[4], sf[36];
   int64_t tri[8] = {0, 1, 2, -1, 0, 2, 3, -1}, quad_bad[4] = {0, 1, 2, 4};
-  OK(fretting_surface_facets(4, sq, 2, tri, 0, 0, NULL, sw, sf));
+  OK(fretting_surface_facets(4, sq, 2, tri, 0, 0, NULL, NULL, sw, sf));
   CHECK(fabs(sw[0] + sw[1] + sw[2] + sw[3] - 1.0) < 1e-15 && fabs(sw[0] - 1.0 / 3) < 1e-15 && fabs(sw[1] - 1.0 / 6) < 1e-15, "triangle weights: a third of each");
   CHECK(sf[2] == 1.0 && sf[3] == 1.0 && sf[7] == 1.0, "frame n = z, t = x, o = y");
-  expect_error(fretting_surface_facets(4, sq, 1, quad_bad, 0, 0, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "facets[0][3]", "facet node out of range");
-  expect_error(fretting_surface_facets(4, sq, 2, tri, 1, 0, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "facets[0][0]", "0-based facets as 1-based");
-  expect_error(fretting_surface_facets(4, sq, 2, tri, 0, 0, NULL, NULL, sf), FRETTING_STATUS_NULL_POINTER, "weights", "NULL weights");
-  expect_error(fretting_surface_facets(4, NULL, 2, tri, 0, 0, NULL, sw, sf), FRETTING_STATUS_NULL_POINTER, "xyz", "NULL xyz");
-  expect_error(fretting_surface_facets(4, sq, 2, tri, 0, 1, NULL, sw, sf), FRETTING_STATUS_NULL_POINTER, "planes", "NULL planes");
-  expect_error(fretting_surface_facets(4, sq, 1, tri, 0, 0, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "nodes[3]", "node without facet");
+  expect_error(fretting_surface_facets(4, sq, 1, quad_bad, 0, 0, NULL, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "facets[0][3]", "facet node out of range");
+  expect_error(fretting_surface_facets(4, sq, 2, tri, 1, 0, NULL, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "facets[0][0]", "0-based facets as 1-based");
+  expect_error(fretting_surface_facets(4, sq, 2, tri, 0, 0, NULL, NULL, NULL, sf), FRETTING_STATUS_NULL_POINTER, "weights", "NULL weights");
+  expect_error(fretting_surface_facets(4, NULL, 2, tri, 0, 0, NULL, NULL, sw, sf), FRETTING_STATUS_NULL_POINTER, "xyz", "NULL xyz");
+  expect_error(fretting_surface_facets(4, sq, 2, tri, 0, 1, NULL, NULL, sw, sf), FRETTING_STATUS_NULL_POINTER, "planes", "NULL planes");
+  expect_error(fretting_surface_facets(4, sq, 1, tri, 0, 0, NULL, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "nodes[3]", "node without facet");
+  double slide[3] = {0, 2, 0}, zero[3] = {0, 0, 0}, along_n[3] = {0.05, 0, 1};
+  OK(fretting_surface_facets(4, sq, 2, tri, 0, 0, NULL, slide, sw, sf));
+  CHECK(sf[2] == 1.0 && sf[4] == 1.0 && sf[6] == -1.0, "tangent y: frame n = z, t = y, o = -x");
+  expect_error(fretting_surface_facets(4, sq, 2, tri, 0, 0, NULL, zero, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "tangent", "zero tangent direction");
+  expect_error(fretting_surface_facets(4, sq, 2, tri, 0, 0, NULL, along_n, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "nodes[0]", "tangent direction along the normal");
   sq[4] = NAN;
-  expect_error(fretting_surface_facets(4, sq, 2, tri, 0, 0, NULL, sw, sf), FRETTING_STATUS_NON_FINITE, "nodes[1]", "NaN coordinate");
+  expect_error(fretting_surface_facets(4, sq, 2, tri, 0, 0, NULL, NULL, sw, sf), FRETTING_STATUS_NON_FINITE, "nodes[1]", "NaN coordinate");
 
   FrettingPunchMesh mesh = {1.0, 0, 2, 4};
   expect_error(fretting_create_punch(1, &mesh, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "mesh.patch", "empty patch");
@@ -135,18 +140,18 @@ int main(void) {
     int64_t n = absurd[k];
     expect_error(fretting_create(n, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_dofs", "absurd n_dofs");
     expect_error(fretting_create(2, rp, ci, kv, 0, 0, n, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd n_contact");
-    expect_error(fretting_surface_facets(n, sq, 2, tri, 0, 0, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd facet n_contact");
-    expect_error(fretting_surface_facets(4, sq, n, tri, 0, 0, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "n_facets", "absurd n_facets");
+    expect_error(fretting_surface_facets(n, sq, 2, tri, 0, 0, NULL, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd facet n_contact");
+    expect_error(fretting_surface_facets(4, sq, n, tri, 0, 0, NULL, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "n_facets", "absurd n_facets");
     double plane[4] = {0, 1, 0, 0};
-    expect_error(fretting_surface_facets(4, sq, 2, tri, 0, n, plane, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "planes", "absurd n_planes");
+    expect_error(fretting_surface_facets(4, sq, 2, tri, 0, n, plane, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "planes", "absurd n_planes");
     expect_error(fretting_create_condensed(n, cm, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_rows", "absurd n_rows");
     expect_error(fretting_create_condensed(2, cm, 0, 0, n, nd, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "absurd condensed n_contact");
     expect_error(fretting_create_condensed(2, cm, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, n, up, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "pattern_u", "absurd n_patterns");
   }
   /* Zero counts where at least one is needed. */
   expect_error(fretting_create(2, rp, ci, kv, 0, 0, 0, nd, fr, g, w, 0.3, 0.0, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "no contact node");
-  expect_error(fretting_surface_facets(0, sq, 2, tri, 0, 0, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "no facet node");
-  expect_error(fretting_surface_facets(4, sq, 0, tri, 0, 0, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "n_facets", "no facet");
+  expect_error(fretting_surface_facets(0, sq, 2, tri, 0, 0, NULL, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "no facet node");
+  expect_error(fretting_surface_facets(4, sq, 0, tri, 0, 0, NULL, NULL, sw, sf), FRETTING_STATUS_INVALID_ARGUMENT, "n_facets", "no facet");
   expect_error(fretting_create_condensed(0, cm, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_rows", "no condensed row");
   expect_error(fretting_create_condensed(2, cm, 0, 0, 0, nd, fr, g, w, 0.3, 0.0, 0, NULL, NULL, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "n_contact", "no condensed contact node");
 

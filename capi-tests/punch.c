@@ -57,6 +57,13 @@ int main(void) {
          "%%), worst |dP|/|P| %.2e\n", info.force[0], info.max_pressure, info.worn_volume, 100.0 * entry_total / worn,
          100.0 * excess_total / worn, worst);
   CHECK(worst <= 1e-12, "raw and built-in solvers differ by %.3e", worst);
+  /* The punch's frames are one flat frame (n, t, o) = (z, x, y): the global resultant is
+     the frame sums reordered (to round-off of the sums). */
+  double fscale = 1e-13 * fabs(info.force[0]);
+  CHECK(fabs(info.force_global[0] - info.force[1]) <= fscale && fabs(info.force_global[1] - info.force[2]) <= fscale &&
+            fabs(info.force_global[2] - info.force[0]) <= fscale,
+        "global resultant (%.9e, %.9e, %.9e) against the frame sums (%.9e, %.9e, %.9e)", info.force_global[0],
+        info.force_global[1], info.force_global[2], info.force[0], info.force[1], info.force[2]);
   CHECK(fabs(worn - info.worn_volume) <= 1e-12 * info.worn_volume, "the increments wore %.15e, the state %.15e", worn,
         info.worn_volume);
   CHECK(info.increments == 40 && info.n_stick > 0 && info.n_slip > 0, "stick %lld slip %lld", (long long)info.n_stick,

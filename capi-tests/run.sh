@@ -19,10 +19,10 @@ mkdir -p "$out"
 cflags=(-std=c99 -Wall -Wextra -pedantic -Werror -O2 -Iinclude -Icapi-tests)
 static_libs=(-lgcc_s -lutil -lrt -lpthread -lm -ldl -lc)
 passed=0 failed=0
-run() { # name, command...
-  local name=$1; shift
-  if "$@" > "$out/$name.log" 2>&1; then passed=$((passed + 1)); tail -n 1 "$out/$name.log"
-  else failed=$((failed + 1)); echo "FAILED: $name"; cat "$out/$name.log"; fi
+run() { # name, command... (prints each program's last line and its wall time)
+  local name=$1 t0=$SECONDS; shift
+  if "$@" > "$out/$name.log" 2>&1; then passed=$((passed + 1)); echo "$(tail -n 1 "$out/$name.log") [$((SECONDS - t0)) s]"
+  else failed=$((failed + 1)); echo "FAILED: $name [$((SECONDS - t0)) s]"; cat "$out/$name.log"; fi
 }
 # The shipped library needs no glibc symbol above the 2.17 baseline; a program gcc links
 # natively here needs a newer one, which the check must refuse (it can fail).

@@ -8,7 +8,7 @@ module fretting
 
   ! FRETTING_ABI_VERSION of the C header (Fortran names are case-insensitive, so it
   ! cannot share its name with the function fretting_abi_version).
-  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 9
+  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 10
   integer(c_int32_t), parameter :: FRETTING_STATUS_OK = 0, FRETTING_STATUS_NULL_POINTER = 1, &
        FRETTING_STATUS_INVALID_ARGUMENT = 2, FRETTING_STATUS_NON_FINITE = 3, FRETTING_STATUS_SINGULAR = 4, &
        FRETTING_STATUS_NOT_CONVERGED = 5, FRETTING_STATUS_BUFFER_TOO_SMALL = 6, FRETTING_STATUS_INTERNAL = 7
@@ -49,7 +49,7 @@ module fretting
      integer(c_int64_t) :: increments, iterations, line_search_reductions
      real(c_double) :: residual
      integer(c_int64_t) :: n_open, n_stick, n_slip
-     real(c_double) :: force(3)
+     real(c_double) :: force(3), force_global(3)
      real(c_double) :: max_pressure, contact_area, stick_area, worn_volume, max_wear
      real(c_double) :: dissipation_step, dissipation_total
      integer(c_int64_t) :: n_patterns, n_rigid
@@ -98,12 +98,13 @@ module fretting
        integer(c_int32_t) :: fretting_create
      end function
      !> facets(4, n_facets): node indices (index_base 0 or 1), a 4th below index_base
-     !> makes a triangle; planes(4, n_planes) = (a, b, c, d) of a x + b y + c z = d.
+     !> makes a triangle; planes(4, n_planes) = (a, b, c, d) of a x + b y + c z = d;
+     !> tangent(3): the surface's one tangent direction, or c_null_ptr for the default.
      function fretting_surface_facets(n_contact, xyz, n_facets, facets, index_base, n_planes, planes, &
-          weights, frames) bind(c, name="fretting_surface_facets")
+          tangent, weights, frames) bind(c, name="fretting_surface_facets")
        import :: c_int32_t, c_int64_t, c_ptr
        integer(c_int64_t), value :: n_contact, n_facets, n_planes
-       type(c_ptr), value :: xyz, facets, planes, weights, frames
+       type(c_ptr), value :: xyz, facets, planes, tangent, weights, frames
        integer(c_int32_t), value :: index_base
        integer(c_int32_t) :: fretting_surface_facets
      end function

@@ -40,8 +40,10 @@
 // 8: `fretting_last_error_key` (the argument or field an error names). 9: the host's
 // steps sub-divided to an accuracy (`FrettingOptions::accuracy`, `contact_entry`,
 // `wear_rule`; `FrettingInfo::substeps`, `worn_volume_error_step`), the scene's
-// defaults for NULL options as for `fretting_options_default`.
-#define FRETTING_ABI_VERSION 9
+// defaults for NULL options as for `fretting_options_default`. 10: frames of a facet
+// surface as one field (`fretting_surface_facets`' `tangent`), the resultant in global
+// coordinates (`FrettingInfo::force_global`).
+#define FRETTING_ABI_VERSION 10
 
 // Status codes of every function.
 enum FrettingStatus
@@ -173,6 +175,11 @@ typedef struct FrettingInfo {
   int64_t n_slip;
   // Resultant contact force (sum over nodes of P_n, P_t, P_o), N.
   double force[3];
+  // The same force in global coordinates (x, y, z): `sum_i P_n n_i + P_t t_i +
+  // P_o o_i` with each node's frame, N. Equal to `force` reordered for one flat frame;
+  // on a curved surface the resultant a rig measures, where `force` sums components
+  // along different directions.
+  double force_global[3];
   double max_pressure;
   // Area in contact and sticking (m^2).
   double contact_area;
@@ -283,9 +290,14 @@ FrettingStatus fretting_create(int64_t n_dofs,
 // - `planes[n_planes][4]`: the model's symmetry planes `a x + b y + c z = d` as
 //   (a, b, c, d); a node on one gets its normal in the plane (its weight is the
 //   modelled side's by construction). May be NULL with `n_planes` = 0.
+// - `tangent[3]`: the surface's one tangent direction (e.g. the slide's), projected
+//   onto every node's tangent plane as its t, so that `d_t` moves the whole surface
+//   the same way; NULL: the global axis least aligned with the surface's total area
+//   vector (x for a face whose normals are near z). A node whose normal is within 5.7
+//   degrees of it is refused (`nodes[i]`).
 // - Out: `weights[n_contact]` lumped facet areas (m^2: a quarter of a rectangle, a
 //   third of a triangle), `frames[n_contact][3][3]`: rows n (area-weighted normal),
-//   t (the global axis least aligned with n, projected), o = n x t.
+//   t (the tangent direction projected), o = n x t.
 FrettingStatus fretting_surface_facets(int64_t n_contact,
                                        const double *xyz,
                                        int64_t n_facets,
@@ -293,6 +305,7 @@ FrettingStatus fretting_surface_facets(int64_t n_contact,
                                        int32_t index_base,
                                        int64_t n_planes,
                                        const double *planes,
+                                       const double *tangent,
                                        double *weights,
                                        double *frames);
 

@@ -220,6 +220,16 @@ impl Bulk {
         h.finish()
     }
 
+    /// Contact node `i`'s frame, rows (n, t, o) in global coordinates: the FE body's
+    /// (its tangent basis turned where a component is constrained), the half-space's
+    /// (z, x, y).
+    pub fn frame(&self, i: usize) -> [[f64; 3]; 3] {
+        match self {
+            Bulk::Fe(c) => c.frames[i],
+            Bulk::HalfSpace(_) => [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+        }
+    }
+
     /// What an external force vector does at the surface.
     pub fn load_response(&self, f: &[f64]) -> Result<LoadResponse> {
         match self {

@@ -43,8 +43,10 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// 8: `fretting_last_error_key` (the argument or field an error names). 9: the host's
 /// steps sub-divided to an accuracy (`FrettingOptions::accuracy`, `contact_entry`,
 /// `wear_rule`; `FrettingInfo::substeps`, `worn_volume_error_step`), the scene's
-/// defaults for NULL options as for `fretting_options_default`.
-pub const FRETTING_ABI_VERSION: i32 = 9;
+/// defaults for NULL options as for `fretting_options_default`. 10: frames of a facet
+/// surface as one field (`fretting_surface_facets`' `tangent`), the resultant in global
+/// coordinates (`FrettingInfo::force_global`).
+pub const FRETTING_ABI_VERSION: i32 = 10;
 
 /// Status codes of every function.
 #[repr(i32)]
@@ -173,6 +175,11 @@ pub struct FrettingInfo {
     pub n_slip: i64,
     /// Resultant contact force (sum over nodes of P_n, P_t, P_o), N.
     pub force: [f64; 3],
+    /// The same force in global coordinates (x, y, z): `sum_i P_n n_i + P_t t_i +
+    /// P_o o_i` with each node's frame, N. Equal to `force` reordered for one flat frame;
+    /// on a curved surface the resultant a rig measures, where `force` sums components
+    /// along different directions.
+    pub force_global: [f64; 3],
     pub max_pressure: f64,
     /// Area in contact and sticking (m^2).
     pub contact_area: f64,
@@ -709,9 +716,14 @@ pub unsafe extern "C" fn fretting_create(
 /// - `planes[n_planes][4]`: the model's symmetry planes `a x + b y + c z = d` as
 ///   (a, b, c, d); a node on one gets its normal in the plane (its weight is the
 ///   modelled side's by construction). May be NULL with `n_planes` = 0.
+/// - `tangent[3]`: the surface's one tangent direction (e.g. the slide's), projected
+///   onto every node's tangent plane as its t, so that `d_t` moves the whole surface
+///   the same way; NULL: the global axis least aligned with the surface's total area
+///   vector (x for a face whose normals are near z). A node whose normal is within 5.7
+///   degrees of it is refused (`nodes[i]`).
 /// - Out: `weights[n_contact]` lumped facet areas (m^2: a quarter of a rectangle, a
 ///   third of a triangle), `frames[n_contact][3][3]`: rows n (area-weighted normal),
-///   t (the global axis least aligned with n, projected), o = n x t.
+///   t (the tangent direction projected), o = n x t.
 #[no_mangle]
 pub unsafe extern "C" fn fretting_surface_facets(
     n_contact: i64,
@@ -721,6 +733,7 @@ pub unsafe extern "C" fn fretting_surface_facets(
     index_base: i32,
     n_planes: i64,
     planes: *const f64,
+    tangent: *const f64,
     weights: *mut f64,
     frames: *mut f64,
 ) -> FrettingStatus {
@@ -765,7 +778,13 @@ pub unsafe extern "C" fn fretting_surface_facets(
             .chunks_exact(4)
             .map(|c| Plane { normal: [c[0], c[1], c[2]], offset: c[3] })
             .collect();
-        let g = FacetGeometry::new(&xyz, &list, &planes)?;
+        let tangent = if tangent.is_null() {
+            None
+        } else {
+            let d = slice(tangent, 3, "tangent")?;
+            Some([d[0], d[1], d[2]])
+        };
+        let g = FacetGeometry::new(&xyz, &list, &planes, tangent)?;
         std::ptr::copy_nonoverlapping(g.weights.as_ptr(), weights, nc);
         std::ptr::copy_nonoverlapping(
             g.frames.as_flattened().as_flattened().as_ptr(),
@@ -1147,6 +1166,7 @@ pub unsafe extern "C" fn fretting_get_info(
             n_stick: sum.stick as i64,
             n_slip: sum.slip as i64,
             force: sum.force,
+            force_global: s.force_global(),
             max_pressure: sum.max_pressure,
             contact_area: sum.contact_area,
             stick_area: sum.stick_area,

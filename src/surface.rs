@@ -304,10 +304,18 @@ pub struct FacetGeometry {
     /// third of a triangle; a node on a symmetry plane gets only its modelled side.
     pub weights: Vec<f64>,
     /// Rows n (the area-weighted normal `sum_f int_f N_i n dA`, unit, in every symmetry
-    /// plane through the node), t (the global axis least aligned with n, projected onto
-    /// the tangent plane), o = n x t.
+    /// plane through the node), t (one tangent direction for the whole surface, projected
+    /// onto each node's tangent plane: `FacetGeometry::new`), o = n x t.
     pub frames: Vec<[[f64; 3]; 3]>,
+    /// That direction (unit): the one given, or the global axis least aligned with the
+    /// surface's total area vector.
+    pub tangent: [f64; 3],
 }
+
+/// A node's t is refused when the surface's tangent direction is within this sine of
+/// its normal (about 5.7 degrees): near there the projected t turns by large angles
+/// between neighbouring nodes, and at the normal it is undefined.
+const TANGENT_ACROSS_NORMAL: f64 = 0.1;
 
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
@@ -323,8 +331,17 @@ fn unit(a: [f64; 3]) -> Option<[f64; 3]> {
 impl FacetGeometry {
     /// The weights and frames of the nodes `xyz` (m) of the facets, with the model's
     /// symmetry `planes`. Bilinear quads are integrated by 2 x 2 Gauss points (exact for
-    /// plane quads), triangles exactly.
-    pub fn new(xyz: &[[f64; 3]], facets: &[Facet], planes: &[Plane]) -> Result<FacetGeometry> {
+    /// plane quads), triangles exactly. The frames are one field: every node's t is the
+    /// `tangent` direction (default: the global axis least aligned with the surface's
+    /// total area vector) projected onto its tangent plane, so a foundation motion `d_t`
+    /// slides the whole surface the same way; a node whose normal is within about 6
+    /// degrees of that direction is refused (give a direction across the surface).
+    pub fn new(
+        xyz: &[[f64; 3]],
+        facets: &[Facet],
+        planes: &[Plane],
+        tangent: Option<[f64; 3]>,
+    ) -> Result<FacetGeometry> {
         let n = xyz.len();
         if n == 0 || facets.is_empty() {
             return invalid!(
@@ -379,6 +396,7 @@ impl FacetGeometry {
                 _ => return invalid!(format!("symmetry[{p}]"), "symmetry plane {p}: normal {:?} and offset {} must be finite with a non-zero normal", plane.normal, plane.offset),
             }
         }
+        let tangent = surface_tangent(tangent, &normals)?;
         let frames = (0..n)
             .map(|i| {
                 if weights[i] == 0.0 {
@@ -388,11 +406,32 @@ impl FacetGeometry {
                     );
                 }
                 let on = plane_normals.iter().filter(|(u, d)| (dot(*u, xyz[i]) - d).abs() <= 1e-9 * extent);
-                node_frame(normals[i], weights[i], on.map(|(u, _)| *u)).ok_or_else(|| crate::error::Error::invalid(format!("nodes[{i}]"), format!("surface node {i}: its facets' normals cancel (or lie across its symmetry planes), so it has no normal; are the facets oriented alike?")))
+                let nrm = node_normal(normals[i], weights[i], on.map(|(u, _)| *u)).ok_or_else(|| crate::error::Error::invalid(format!("nodes[{i}]"), format!("surface node {i}: its facets' normals cancel (or lie across its symmetry planes), so it has no normal; are the facets oriented alike?")))?;
+                let s = dot(tangent, nrm);
+                match unit([0, 1, 2].map(|c| tangent[c] - s * nrm[c])) {
+                    Some(t) if 1.0 - s * s >= TANGENT_ACROSS_NORMAL.powi(2) => Ok([nrm, t, cross(nrm, t)]),
+                    _ => invalid!(format!("nodes[{i}]"), "surface node {i}: its normal {nrm:?} is within {:.1} degrees of the tangent direction {tangent:?}, which cannot be projected onto its tangent plane consistently; give a tangent direction across the surface", TANGENT_ACROSS_NORMAL.asin().to_degrees()),
+                }
             })
             .collect::<Result<Vec<_>>>()?;
-        Ok(FacetGeometry { weights, frames })
+        Ok(FacetGeometry { weights, frames, tangent })
     }
+}
+
+/// The surface's one tangent direction (unit): `given`, or the global axis least
+/// aligned with the sum of the nodes' area vectors `normals`.
+fn surface_tangent(given: Option<[f64; 3]>, normals: &[[f64; 3]]) -> Result<[f64; 3]> {
+    if let Some(d) = given {
+        return match unit(d) {
+            Some(u) => Ok(u),
+            None => invalid!("tangent", "the tangent direction {d:?} must be finite and non-zero"),
+        };
+    }
+    let total = normals.iter().fold([0.0; 3], |a, v| [a[0] + v[0], a[1] + v[1], a[2] + v[2]]);
+    let k = (0..3).min_by(|&a, &b| total[a].abs().total_cmp(&total[b].abs())).unwrap_or(0);
+    let mut t = [0.0; 3];
+    t[k] = 1.0;
+    Ok(t)
 }
 
 /// Integrates the area vector `n dA` of `facet` over its nodes: `add(node, |n dA|
@@ -439,15 +478,15 @@ fn integrate(
     }
 }
 
-/// The frame (n, t, o) of a node with the summed area vector `normal` and `weight`
-/// (its |n dA| summed), its normal kept within every symmetry plane through it (unit
-/// normals `planes`: Gram–Schmidt on them, then their complement); `None` when the
-/// normal has cancelled (much shorter than the weight).
-fn node_frame(
+/// The unit normal of a node with the summed area vector `normal` and `weight` (its
+/// |n dA| summed), kept within every symmetry plane through it (unit normals `planes`:
+/// Gram–Schmidt on them, then their complement); `None` when the normal has cancelled
+/// (much shorter than the weight).
+fn node_normal(
     normal: [f64; 3],
     weight: f64,
     planes: impl Iterator<Item = [f64; 3]>,
-) -> Option<[[f64; 3]; 3]> {
+) -> Option<[f64; 3]> {
     let mut basis: Vec<[f64; 3]> = vec![];
     for u in planes {
         let mut v = u;
@@ -465,14 +504,7 @@ fn node_frame(
         let s = dot(m, *b);
         (0..3).for_each(|k| m[k] -= s * b[k]);
     }
-    let nrm = unit(m).filter(|_| dot(m, m).sqrt() > 1e-6 * weight)?;
-    let k = (0..3).min_by(|&a, &b| nrm[a].abs().total_cmp(&nrm[b].abs())).unwrap();
-    let mut t = [0.0; 3];
-    t[k] = 1.0;
-    let s = dot(t, nrm);
-    let t =
-        unit([0, 1, 2].map(|c| t[c] - s * nrm[c])).expect("the least aligned axis is not along n");
-    Some([nrm, t, cross(nrm, t)])
+    unit(m).filter(|_| dot(m, m).sqrt() > 1e-6 * weight)
 }
 
 #[cfg(test)]
@@ -622,7 +654,7 @@ mod tests {
             Plane { normal: [1.0, 0.0, 0.0], offset: 0.0 },
             Plane { normal: [0.0, 1.0, 0.0], offset: 0.0 },
         ];
-        let g = FacetGeometry::new(&s.xyz, &facets, &planes).unwrap();
+        let g = FacetGeometry::new(&s.xyz, &facets, &planes, None).unwrap();
         for i in 0..s.len() {
             assert!(
                 (g.weights[i] - s.weights[i]).abs() <= 1e-14 * s.weights[i],
@@ -651,7 +683,7 @@ mod tests {
                 Plane { normal: [0.0, 1.0, 0.0], offset: 0.0 },
                 Plane { normal: [1.0, 0.0, 0.0], offset: 0.0 },
             ];
-            let g = FacetGeometry::new(&xyz, &facets, &planes).unwrap();
+            let g = FacetGeometry::new(&xyz, &facets, &planes, None).unwrap();
             let area: f64 = g.weights.iter().sum();
             let polygon = m as f64 * 2.0 * r * (0.5 * dth).sin() * l;
             assert!(
@@ -714,7 +746,7 @@ mod tests {
                 Plane { normal: [1.0, 0.0, 0.0], offset: 0.0 },
                 Plane { normal: [0.0, -2.0, 0.0], offset: 0.0 },
             ];
-            let g = FacetGeometry::new(&xyz, &facets, &planes).unwrap();
+            let g = FacetGeometry::new(&xyz, &facets, &planes, None).unwrap();
             let mut worst: f64 = 0.0;
             for (i, x) in xyz.iter().enumerate() {
                 let nrm = g.frames[i][0];
@@ -738,10 +770,39 @@ mod tests {
     }
 
     #[test]
+    fn frames_on_a_dome_are_one_field() {
+        // An elliptic dome over an off-centre grid (no symmetry): every node's t lies in
+        // the plane of its normal and the surface's one direction (x by default, the axis
+        // least aligned with the total area vector z), pointing along it; o = n x t is
+        // then normal to it. The former rule (each node's least aligned axis) gave y at the
+        // nodes where |n_x| > |n_y|.
+        let (xyz, facets) = quad_grid(13, 11, |i, j| {
+            let (x, y) = (0.01 * i as f64 - 0.047, 0.012 * j as f64 - 0.051);
+            [x, y, -x * x / 0.4 - y * y / 0.25]
+        });
+        for (given, d) in [(None, [1.0, 0.0, 0.0]), (Some([0.0, 2.0, 0.0]), [0.0, 1.0, 0.0])] {
+            let g = FacetGeometry::new(&xyz, &facets, &[], given).unwrap();
+            assert_eq!(g.tangent, d);
+            for (i, f) in g.frames.iter().enumerate() {
+                assert!(dot(f[2], d).abs() < 1e-15, "node {i}: o {:?} not normal to {d:?}", f[2]);
+                assert!(dot(f[1], d) > 0.85, "node {i}: t {:?} against {d:?}", f[1]);
+                assert!(f[0][2] > 0.85, "node {i}: n {:?}", f[0]);
+                for a in 0..3 {
+                    for b in 0..3 {
+                        assert!((dot(f[a], f[b]) - (a == b) as u8 as f64).abs() < 1e-14);
+                    }
+                }
+                let o = cross(f[0], f[1]);
+                assert!((0..3).all(|c| (o[c] - f[2][c]).abs() < 1e-15), "node {i}: left-handed");
+            }
+        }
+    }
+
+    #[test]
     fn facet_surfaces_refuse_bad_input() {
         let (xyz, facets) = quad_grid(3, 3, |i, j| [i as f64, j as f64, 0.0]);
         let key = |xyz: &[[f64; 3]], f: &[Facet], p: &[Plane]| {
-            let e = FacetGeometry::new(xyz, f, p).unwrap_err();
+            let e = FacetGeometry::new(xyz, f, p, None).unwrap_err();
             e.key().map(str::to_owned).unwrap_or_else(|| panic!("no key: {e}"))
         };
         assert_eq!(key(&xyz, &[Facet::Quad([0, 1, 4, 9])], &[]), "facets[0]");
@@ -758,5 +819,16 @@ mod tests {
         // A flat patch with its normal across a symmetry plane through it has no normal.
         let across = [Plane { normal: [0.0, 0.0, 1.0], offset: 0.0 }];
         assert!(key(&xyz, &facets, &across).starts_with("nodes["));
+        let tangent = |d: [f64; 3]| {
+            let e = FacetGeometry::new(&xyz, &facets, &[], Some(d)).unwrap_err();
+            (e.key().unwrap().to_owned(), e.to_string())
+        };
+        assert_eq!(tangent([0.0; 3]).0, "tangent");
+        assert_eq!(tangent([f64::NAN, 0.0, 0.0]).0, "tangent");
+        // A tangent direction along the normal cannot be projected: the first node is named.
+        let (k, message) = tangent([0.05, 0.0, 1.0]);
+        assert_eq!(k, "nodes[0]", "{message}");
+        assert!(message.contains("5.7 degrees"), "{message}");
+        assert!(FacetGeometry::new(&xyz, &facets, &[], Some([0.2, 0.0, 1.0])).is_ok());
     }
 }

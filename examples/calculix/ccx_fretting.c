@@ -266,7 +266,7 @@ static Surface surface_of(const Deck *d, const Stiffness *k) {
     }
   }
   const double planes[2][4] = {{1, 0, 0, 0}, {0, 1, 0, 0}};
-  check(fretting_surface_facets(s.nc, s.xyz, d->n_top, facets, 0, 2, &planes[0][0], s.weights, s.frames), "fretting_surface_facets");
+  check(fretting_surface_facets(s.nc, s.xyz, d->n_top, facets, 0, 2, &planes[0][0], NULL, s.weights, s.frames), "fretting_surface_facets");
   /* The patch's edge: sides of one facet only, unless they lie in a symmetry plane. */
   for (long f = 0; f < d->n_top; f++)
     for (int a = 0; a < 4; a++) {

@@ -71,7 +71,7 @@ program ccx_fretting_f90
   end do
   planes = reshape([1d0, 0d0, 0d0, 0d0, 0d0, 1d0, 0d0, 0d0], [4, 2])
   call ok(fretting_surface_facets(int(n_c, c_int64_t), c_loc(cxyz), int(n_top, c_int64_t), c_loc(facets), 1_c_int32_t, &
-       2_c_int64_t, c_loc(planes), c_loc(weights), c_loc(frames)), 'fretting_surface_facets')
+       2_c_int64_t, c_loc(planes), c_null_ptr, c_loc(weights), c_loc(frames)), 'fretting_surface_facets')
   ! The patch's edge: facet sides of one facet only that do not lie in a symmetry plane.
   edge = 0
   do f = 1, n_top

@@ -487,14 +487,32 @@ impl Solver {
     /// The body's displacement on K's DOFs at the current state under the external load
     /// `f` (FE bodies): one back-substitution, `u = K_p^-1 (F - Cᵀ P) + R α` (eq. 1).
     pub fn displacement(&self, f: &[f64]) -> Result<Vec<f64>> {
+        self.bulk.displacement(f, Some(&self.bulk_forces()), &self.state.alpha)
+    }
+
+    /// The contact forces `P` in the bulk's frames (the tangential ones turned).
+    fn bulk_forces(&self) -> Vec<f64> {
         let st = &self.state;
-        let p: Vec<f64> = (0..self.n_nodes())
+        (0..self.n_nodes())
             .flat_map(|i| {
                 let t = turned(self.turns[i], [st.p[3 * i + 1], st.p[3 * i + 2]]);
                 [st.p[3 * i], t[0], t[1]]
             })
-            .collect();
-        self.bulk.displacement(f, Some(&p), &st.alpha)
+            .collect()
+    }
+
+    /// The resultant contact force in global coordinates, `sum_i F_i^T P_i` over the
+    /// nodes' frames `F_i` (N): what a rig measures where the frames differ.
+    pub fn force_global(&self) -> [f64; 3] {
+        let p = self.bulk_forces();
+        let mut out = [0.0; 3];
+        for i in 0..self.n_nodes() {
+            let f = self.bulk.frame(i);
+            for (a, row) in f.iter().enumerate() {
+                (0..3).for_each(|x| out[x] += row[x] * p[3 * i + a]);
+            }
+        }
+        out
     }
 
     /// Resultants, areas, wear and dissipation of the surface at the current state.
