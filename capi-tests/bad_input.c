@@ -55,7 +55,7 @@ int main(void) {
   CHECK(o.dof_positions == NULL, "no DOF positions by default (AMD)");
   CHECK(o.analysis_of == NULL, "no analysis to reuse by default");
   o.dof_positions = pos;
-  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, &o, &bad), FRETTING_STATUS_NON_FINITE, "dof_positions[1]", "NaN DOF position");
+  expect_error(fretting_create(2, rp, ci, kv, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, &o, &bad), FRETTING_STATUS_NON_FINITE, "options.dof_positions[1]", "NaN DOF position");
   expect_error(fretting_create_punch(1, NULL, 0.3, 0.0, &o, &bad), FRETTING_STATUS_INVALID_ARGUMENT, "options.dof_positions", "positions for the punch");
   pos[5] = 0.1;
   FrettingSolver *hp = NULL;

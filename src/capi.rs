@@ -20,11 +20,12 @@
 use crate::condense::{Condensation, Condensed};
 use crate::csr::{Storage, SymmetricCsr};
 use crate::error::Error;
+use crate::host::{Frame, Host, Order};
 use crate::model::Model;
 use crate::newton::Tolerance;
-use crate::state::{Drive, Foundation};
+use crate::state::Drive;
 use crate::stepping::{
-    EdgePolicy, Entry, Load, Penalty, Solver, SolverOptions, Stepping, Tribology, WearRule,
+    EdgePolicy, Entry, Penalty, Solver, SolverOptions, Stepping, Tribology, WearRule,
 };
 use crate::surface::{Facet, FacetGeometry, Plane, Profile};
 use std::cell::RefCell;
@@ -222,9 +223,7 @@ pub struct FrettingInfo {
 
 /// Opaque solver handle.
 pub struct FrettingSolver {
-    solver: Solver,
-    /// How each foundation direction (n, t, o) is driven in the next steps.
-    drive: [Drive; 3],
+    host: Host,
 }
 
 thread_local! {
@@ -459,46 +458,41 @@ unsafe fn contact_dofs(
     base: i64,
     what: &str,
 ) -> Result<Vec<[Option<usize>; 3]>, Fail> {
-    let nd = slice(node_dofs, nc.saturating_mul(3), "node_dofs")?;
-    let mut dofs = Vec::with_capacity(nc);
-    for i in 0..nc {
-        let mut d = [None; 3];
-        for x in 0..3 {
-            let v = nd[3 * i + x].saturating_sub(base);
-            if v >= n as i64 {
-                let hint = if base == 0 && v == n as i64 {
-                    " (the indices look 1-based: pass index_base = 1)"
-                } else {
-                    ""
-                };
-                return fail(FrettingStatus::InvalidArgument, &format!("node_dofs[{i}][{x}]"), format!("node_dofs[{i}][{x}] = {} is out of range for {n} {what} with index_base {base}{hint}", nd[3 * i + x]));
-            }
-            d[x] = (v >= 0).then_some(v as usize);
-        }
-        dofs.push(d);
-    }
-    Ok(dofs)
+    Ok(crate::host::node_dofs(
+        slice(node_dofs, nc.saturating_mul(3), "node_dofs")?,
+        "node_dofs",
+        n,
+        base,
+        what,
+    )?)
 }
 
 /// The frames `frames[nc][3][3]` (rows n, t, o).
-unsafe fn contact_node_frames(frames: *const f64, nc: usize) -> Result<Vec<[[f64; 3]; 3]>, Fail> {
-    let fr = slice(frames, nc.saturating_mul(9), "frames")?;
-    Ok((0..nc)
-        .map(|i| std::array::from_fn(|a| std::array::from_fn(|c| fr[9 * i + 3 * a + c])))
-        .collect())
+unsafe fn contact_node_frames(frames: *const f64, nc: usize) -> Result<Vec<Frame>, Fail> {
+    Ok(crate::host::frames(slice(frames, nc.saturating_mul(9), "frames")?))
+}
+
+/// An error of `Host::from_stiffness` with its options named as the C ABI names them
+/// (`options.analysis_of`, `options.dof_positions`).
+fn in_options(e: crate::Error) -> crate::Error {
+    match e.key() {
+        Some(k) if k.starts_with("analysis_of") || k.starts_with("dof_positions") => {
+            e.context("options")
+        }
+        _ => e,
+    }
 }
 
 /// Checks and clears `out`, builds a solver and hands `out` a new handle to it.
 unsafe fn create(
     out: *mut *mut FrettingSolver,
-    build: impl FnOnce() -> Result<Solver, Fail>,
+    build: impl FnOnce() -> Result<Host, Fail>,
 ) -> Result<(), Fail> {
     if out.is_null() {
         return fail(FrettingStatus::NullPointer, "out", "out is NULL");
     }
     *out = std::ptr::null_mut();
-    let solver = build()?;
-    *out = Box::into_raw(Box::new(FrettingSolver { solver, drive: Foundation::default().drive() }));
+    *out = Box::into_raw(Box::new(FrettingSolver { host: build()? }));
     Ok(())
 }
 
@@ -641,20 +635,13 @@ pub unsafe extern "C" fn fretting_create(
             let n = count(n_dofs, "n_dofs", 1)?;
             let nc = count(n_contact, "n_contact", 1)?;
             let base = checked_base(index_base)?;
-            // Every contact node moves its own free DOF towards the foundation, so there are
-            // at most n_dofs of them; K's arrays hold at least n_dofs + 1 row pointers.
-            if nc > n {
-                return fail(FrettingStatus::InvalidArgument, "n_contact", format!("n_contact = {nc} exceeds n_dofs = {n}: every contact node needs a DOF of its own"));
-            }
+            // Before any array of n_contact entries is read.
+            crate::host::check_counts(n, nc)?;
+            // K's arrays hold at least n_dofs + 1 row pointers.
             crate::sizes::require(
                 "n_dofs",
                 &format!("K of n_dofs = {n}"),
                 (n as u64).saturating_add(1).saturating_mul(32),
-            )?;
-            crate::sizes::require(
-                "n_contact",
-                &format!("W of n_contact = {nc} nodes"),
-                crate::sizes::dense_bytes("W", 3 * nc)?,
             )?;
             let nnz = SymmetricCsr::stored_entries(
                 n,
@@ -679,29 +666,18 @@ pub unsafe extern "C" fn fretting_create(
                 ((*opts).dof_positions, (*opts).analysis_of)
             };
             let opts = options(opts, true)?;
-            let tribology = Tribology { mu, wear };
-            tribology.validate()?;
-            let bulk = if like.is_null() {
-                let order = match slice(
-                    positions,
-                    if positions.is_null() { 0 } else { 3 * n },
-                    "options.dof_positions",
-                )? {
-                    [] => None,
-                    xyz => Some(crate::ordering::nested_dissection(
-                        k.matrix().symbolic(),
-                        &points(xyz),
-                    )?),
-                };
-                Condensation::new(k.matrix(), dofs, frames, order.as_deref(), vec![])?
+            let xyz;
+            let order = if !like.is_null() {
+                Order::Like(&(*like).host.solver)
+            } else if !positions.is_null() {
+                xyz = points(slice(positions, 3 * n, "options.dof_positions")?);
+                Order::Positions(&xyz)
             } else {
-                let crate::bulk::Bulk::Fe(like) = (*like).solver.bulk() else {
-                    return fail(FrettingStatus::InvalidArgument, "options.analysis_of", "options.analysis_of is a half-space solver: it has no K to share an analysis with");
-                };
-                Condensation::new_like(like, k.matrix(), dofs, frames, vec![])
-                    .map_err(|e| Fail::from(e.context("options.analysis_of")))?
+                Order::Amd
             };
-            Ok(Solver::new(crate::bulk::Bulk::Fe(bulk), gaps, weights, tribology, opts)?)
+            let tribology = Tribology { mu, wear };
+            Host::from_stiffness(&k, dofs, frames, gaps, weights, tribology, opts, order)
+                .map_err(|e| Fail::from(in_options(e)))
         })
     })
 }
@@ -868,7 +844,7 @@ pub unsafe extern "C" fn fretting_create_condensed(
                     .add_displacement_pattern(u)
                     .map_err(|e| Fail::from(e.context(format!("pattern_u[{k}]"))))?;
             }
-            Ok(solver)
+            Ok(Host::new(solver))
         })
     })
 }
@@ -887,7 +863,7 @@ pub unsafe extern "C" fn fretting_get_compliance(
 ) -> FrettingStatus {
     guard(|| {
         let h = handle_ref(h)?;
-        let nc = h.solver.n_nodes();
+        let nc = h.host.solver.n_nodes();
         if n_contact != nc as i64 {
             return fail(
                 FrettingStatus::InvalidArgument,
@@ -895,7 +871,7 @@ pub unsafe extern "C" fn fretting_get_compliance(
                 format!("n_contact = {n_contact}, the solver has {nc} contact nodes"),
             );
         }
-        let Some(c) = h.solver.bulk().fe() else {
+        let Some(c) = h.host.solver.bulk().fe() else {
             return fail(
                 FrettingStatus::InvalidArgument,
                 "solver",
@@ -938,7 +914,7 @@ pub unsafe extern "C" fn fretting_create_punch(
     guard(|| {
         create(out, || {
             let opts = options(opts, false)?;
-            Ok(punch_model(profile, mesh)?.solver(Tribology { mu, wear }, opts)?)
+            Ok(Host::new(punch_model(profile, mesh)?.solver(Tribology { mu, wear }, opts)?))
         })
     })
 }
@@ -965,7 +941,7 @@ pub unsafe extern "C" fn fretting_create_from_scene(
             let mut scene = crate::scene::Scene::from_file(std::path::Path::new(path))?;
             let o = if opts.is_null() { scene.options } else { options(opts, false)? };
             scene.model.full_fields = true;
-            Ok(scene.model.solver(scene.tribology, o)?)
+            Ok(Host::new(scene.model.solver(scene.tribology, o)?))
         })
     })
 }
@@ -983,18 +959,9 @@ pub unsafe extern "C" fn fretting_step_loads(
     guard(|| {
         let h = handle(h)?;
         let n = count(n, "n", 0)?;
-        if n != h.solver.n_patterns() {
-            return fail(
-                FrettingStatus::InvalidArgument,
-                "n_amplitudes",
-                format!(
-                    "{n} amplitudes given, the model has {} load patterns",
-                    h.solver.n_patterns()
-                ),
-            );
-        }
+        h.host.check_amplitudes(n)?;
         let a = if n == 0 { &[][..] } else { slice(a, n, "a")? };
-        h.solver.step_driven(dt, Load::Patterns(a), h.drive, None)?;
+        h.host.step_loads(dt, a)?;
         Ok(())
     })
 }
@@ -1017,20 +984,7 @@ pub unsafe extern "C" fn fretting_set_foundation(
     d_t: f64,
     d_o: f64,
 ) -> FrettingStatus {
-    guard(|| {
-        let h = handle(h)?;
-        for (name, v) in [("d_n", d_n), ("d_t", d_t), ("d_o", d_o)] {
-            if !v.is_finite() {
-                return fail(
-                    FrettingStatus::NonFinite,
-                    &format!("foundation.{name}"),
-                    format!("foundation {name} = {v}"),
-                );
-            }
-        }
-        h.drive = Foundation { d_n, d_t, d_o }.drive();
-        Ok(())
-    })
+    guard(|| Ok(handle(h)?.host.set_foundation([d_n, d_t, d_o])?))
 }
 
 /// Drives one of the foundation's directions for the next steps: `direction` 0 (normal),
@@ -1049,28 +1003,13 @@ pub unsafe extern "C" fn fretting_set_drive(
 ) -> FrettingStatus {
     guard(|| {
         let h = handle(h)?;
-        if !(0..3).contains(&direction) {
-            return fail(
-                FrettingStatus::InvalidArgument,
-                "direction",
-                format!("direction = {direction}: use 0 (normal), 1 (t) or 2 (o)"),
-            );
-        }
-        if !value.is_finite() {
-            return fail(FrettingStatus::NonFinite, "value", format!("drive value = {value}"));
-        }
-        h.drive[direction as usize] = match kind {
-            0 => Drive::Position(value),
-            1 => Drive::Force(value),
-            k => {
-                return fail(
-                    FrettingStatus::InvalidArgument,
-                    "kind",
-                    format!("kind = {k}: use 0 (position, m) or 1 (force, N)"),
-                )
-            }
-        };
-        Ok(())
+        let drive = choice(
+            kind,
+            "kind",
+            [Drive::Position(value), Drive::Force(value)],
+            "0 (position, m) or 1 (force, N)",
+        )?;
+        Ok(h.host.set_drive(direction as i64, drive)?)
     })
 }
 
@@ -1087,7 +1026,7 @@ pub unsafe extern "C" fn fretting_set_patch_edge(
 ) -> FrettingStatus {
     guard(|| {
         let h = handle(h)?;
-        let nc = h.solver.n_nodes();
+        let nc = h.host.solver.n_nodes();
         if n_contact != nc as i64 {
             return fail(
                 FrettingStatus::InvalidArgument,
@@ -1103,7 +1042,7 @@ pub unsafe extern "C" fn fretting_set_patch_edge(
                 format!("edge[{i}] = {}: use 0 or 1", e[i]),
             );
         }
-        h.solver.set_patch_edge(&e.iter().map(|v| *v == 1).collect::<Vec<_>>())?;
+        h.host.solver.set_patch_edge(&e.iter().map(|v| *v == 1).collect::<Vec<_>>())?;
         Ok(())
     })
 }
@@ -1121,20 +1060,11 @@ pub unsafe extern "C" fn fretting_step(
     guard(|| {
         let h = handle(h)?;
         let n = count(n, "n", 0)?;
-        let drive = h.drive;
         if n == 0 {
-            let zero = vec![0.0; h.solver.n_patterns()];
-            h.solver.step_driven(dt, Load::Patterns(&zero), drive, None)?;
+            h.host.step(dt, None)?;
         } else {
-            if n != h.solver.bulk().n_dofs() {
-                return fail(
-                    FrettingStatus::InvalidArgument,
-                    "F",
-                    format!("F has length {n}, the solver has {} DOFs", h.solver.bulk().n_dofs()),
-                );
-            }
-            let f = slice(f, n, "F")?;
-            h.solver.step_driven(dt, Load::Force(f), drive, None)?;
+            h.host.check_force(n)?;
+            h.host.step(dt, Some(slice(f, n, "F")?))?;
         }
         Ok(())
     })
@@ -1151,7 +1081,7 @@ pub unsafe extern "C" fn fretting_get_info(
         if info.is_null() {
             return fail(FrettingStatus::NullPointer, "info", "info is NULL");
         }
-        let s = &h.solver;
+        let s = &h.host.solver;
         let st = s.state();
         let sum = s.summary();
         *info = FrettingInfo {
@@ -1207,7 +1137,7 @@ pub unsafe extern "C" fn fretting_get_state(
 ) -> FrettingStatus {
     guard(|| {
         let h = handle_ref(h)?;
-        let nc = h.solver.n_nodes();
+        let nc = h.host.solver.n_nodes();
         if n_contact < nc as i64 {
             return fail(
                 FrettingStatus::BufferTooSmall,
@@ -1224,14 +1154,14 @@ pub unsafe extern "C" fn fretting_get_state(
                 format!("n_contact = {n_contact}, the solver has {nc} contact nodes"),
             );
         }
-        let st = h.solver.state();
+        let st = h.host.solver.state();
         let copy = |dst: *mut f64, src: &[f64]| {
             if !dst.is_null() {
                 std::ptr::copy_nonoverlapping(src.as_ptr(), dst, src.len());
             }
         };
         copy(p, &st.p);
-        copy(pressure, &h.solver.pressure());
+        copy(pressure, &h.host.solver.pressure());
         copy(slip, st.last_slip.as_flattened());
         copy(wear, &st.wear);
         if !status.is_null() {
@@ -1254,7 +1184,7 @@ pub unsafe extern "C" fn fretting_get_displacement(
 ) -> FrettingStatus {
     guard(|| {
         let h = handle_ref(h)?;
-        let n = h.solver.bulk().n_dofs();
+        let n = h.host.solver.bulk().n_dofs();
         if n_dofs != n as i64 {
             return fail(
                 FrettingStatus::InvalidArgument,
@@ -1266,24 +1196,10 @@ pub unsafe extern "C" fn fretting_get_displacement(
             return fail(FrettingStatus::NullPointer, "u", "u is NULL");
         }
         let f = if f.is_null() { vec![0.0; n] } else { slice(f, n, "F")?.to_vec() };
-        let disp = h.solver.displacement(&f)?;
+        let disp = h.host.solver.displacement(&f)?;
         std::ptr::copy_nonoverlapping(disp.as_ptr(), u, n);
         Ok(())
     })
-}
-
-/// A checkpoint: the solver state and the drive set for the next step (per direction
-/// its kind, 0 position or 1 force, and value).
-fn checkpoint_bytes(h: &FrettingSolver) -> Vec<u8> {
-    let extra: Vec<f64> = h
-        .drive
-        .iter()
-        .flat_map(|d| match d {
-            Drive::Position(v) => [0.0, *v],
-            Drive::Force(v) => [1.0, *v],
-        })
-        .collect();
-    h.solver.save(&extra)
 }
 
 /// Size in bytes of a checkpoint of the current state.
@@ -1297,7 +1213,7 @@ pub unsafe extern "C" fn fretting_checkpoint_size(
         if size.is_null() {
             return fail(FrettingStatus::NullPointer, "size", "size is NULL");
         }
-        *size = checkpoint_bytes(h).len();
+        *size = h.host.save().len();
         Ok(())
     })
 }
@@ -1311,7 +1227,7 @@ pub unsafe extern "C" fn fretting_checkpoint_save(
 ) -> FrettingStatus {
     guard(|| {
         let h = handle_ref(h)?;
-        let bytes = checkpoint_bytes(h);
+        let bytes = h.host.save();
         if buf.is_null() {
             return fail(FrettingStatus::NullPointer, "buf", "buf is NULL");
         }
@@ -1336,16 +1252,7 @@ pub unsafe extern "C" fn fretting_checkpoint_restore(
 ) -> FrettingStatus {
     guard(|| {
         let h = handle(h)?;
-        let bytes = slice(buf, len, "buf")?;
-        let f = h.solver.restore(bytes, 6)?;
-        h.drive = std::array::from_fn(|k| {
-            if f[2 * k] == 1.0 {
-                Drive::Force(f[2 * k + 1])
-            } else {
-                Drive::Position(f[2 * k + 1])
-            }
-        });
-        Ok(())
+        Ok(h.host.restore(slice(buf, len, "buf")?)?)
     })
 }
 
@@ -1379,12 +1286,13 @@ pub unsafe extern "C" fn fretting_export_punch(
             );
         }
         let model = punch_model(profile, mesh)?;
-        let k = model.fe_body("fretting_export_punch")?.stiffness()?;
+        let a = crate::host::HostArrays::of(&model, "fretting_export_punch")?;
         // K is symmetric: its CSC arrays are the CSR arrays of the same matrix.
-        let (cp, ri, kv) = (k.symbolic().col_ptr(), k.symbolic().row_idx(), k.val());
-        *n_dofs = k.nrows() as i64;
+        let (cp, ri, kv) = (a.k.symbolic().col_ptr(), a.k.symbolic().row_idx(), a.k.val());
+        let nc = a.gaps.len();
+        *n_dofs = a.k.nrows() as i64;
         *nnz = kv.len() as i64;
-        *n_contact = model.surface.len() as i64;
+        *n_contact = nc as i64;
         let arrays = [
             row_ptr.is_null(),
             col_idx.is_null(),
@@ -1411,19 +1319,16 @@ pub unsafe extern "C" fn fretting_export_punch(
             *col_idx.add(i) = *v as i64;
         }
         std::ptr::copy_nonoverlapping(kv.as_ptr(), values, kv.len());
-        for (i, &node) in model.surface.nodes.iter().enumerate() {
-            for (x, d) in model.fe_body("fretting_export_punch")?.node_dofs(node).iter().enumerate()
-            {
-                *node_dofs.add(3 * i + x) = d.map_or(-1, |d| d as i64);
-            }
-            std::ptr::copy_nonoverlapping(
-                model.surface.frames[i].as_flattened().as_ptr(),
-                frames.add(9 * i),
-                9,
-            );
+        for (i, d) in a.node_dofs.iter().flatten().enumerate() {
+            *node_dofs.add(i) = d.map_or(-1, |d| d as i64);
         }
-        std::ptr::copy_nonoverlapping(model.surface.gaps.as_ptr(), gaps, model.surface.len());
-        std::ptr::copy_nonoverlapping(model.surface.weights.as_ptr(), weights, model.surface.len());
+        std::ptr::copy_nonoverlapping(
+            a.frames.as_flattened().as_flattened().as_ptr(),
+            frames,
+            9 * nc,
+        );
+        std::ptr::copy_nonoverlapping(a.gaps.as_ptr(), gaps, nc);
+        std::ptr::copy_nonoverlapping(a.weights.as_ptr(), weights, nc);
         Ok(())
     })
 }

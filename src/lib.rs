@@ -26,6 +26,7 @@ pub mod error;
 pub mod fe;
 pub mod halfspace;
 pub mod hash;
+pub mod host;
 pub mod jump;
 mod kernels;
 pub mod laws;

@@ -116,6 +116,21 @@ fn solver_options(s: &SolverSpec, edge: Option<&str>) -> Result<SolverOptions> {
     Ok(options)
 }
 
+/// The options of a `[solver]` table given as TOML text (a host's own steps: the
+/// Python package's `Solver`), checked as a scene's are; a host's steps have no
+/// program, so no cycle jumps.
+pub fn solver_options_of(text: &str) -> Result<SolverOptions> {
+    let spec: SolverSpec = toml::from_str(text)
+        .map_err(|e| Error::invalid("solver", format!("solver options: {e}")))?;
+    if spec.jump.is_some() {
+        return invalid!(
+            "solver.jump",
+            "a cycle jump needs a scene's program of cycles; a host's own steps have none"
+        );
+    }
+    solver_options(&spec, None)
+}
+
 /// `solver.jump`: a tolerance strictly between 0 and 1.
 fn jump_tolerance(t: f64) -> Result<f64> {
     if !(crate::error::finite("solver.jump", t)? > 0.0 && t < 1.0) {

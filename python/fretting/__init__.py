@@ -7,6 +7,7 @@ Archard wear) from Python.
     r.fields             # pandas DataFrame: the contact nodes at the end
     r.fields["pressure_Pa"].to_numpy()
     maps = fretting.sweep("ball_on_flat.toml", {"contact.mu": [0.3, 0.6]})
+    s = fretting.Solver.from_stiffness(K, contact_dofs, frames, gaps, weights, mu=0.3)
 
 Scenes are TOML files (docs/scenes.md) or dicts of the same keys; the library checks
 them with the program's messages and raises `FrettingError` (with `kind` and `key`).
@@ -24,9 +25,10 @@ import pandas
 from . import _native
 from ._native import FrettingError
 from .maps import sweep
+from .host import Solver, export_model, surface_facets
 from . import plot
 
-__all__ = ["FrettingError", "Result", "load_scene", "plot", "run", "sweep"]
+__all__ = ["FrettingError", "Result", "Solver", "export_model", "load_scene", "plot", "run", "surface_facets", "sweep"]
 __version__ = _native.__version__
 
 try:

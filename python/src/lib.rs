@@ -3,7 +3,8 @@
 //! library (`Scene::parse_in`, the program's messages), run by `Run::execute` into an
 //! output folder with the GIL released, and its summary and final surface fields
 //! (`output::surface_csv`, the library's one codec) are handed back; the pure-Python
-//! part (`fretting/__init__.py`) reads them into pandas and numpy.
+//! part (`fretting/__init__.py`) reads them into pandas and numpy. A host's own K is
+//! stepped through `host::HostSolver` (`fretting.Solver`).
 use fretting::run::{Event, JumpChoice, Run, RunOptions};
 use fretting::scene::Scene;
 use pyo3::exceptions::{PyKeyboardInterrupt, PyTypeError};
@@ -11,6 +12,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
+
+mod host;
 
 pyo3::create_exception!(
     _native,
@@ -159,6 +162,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scene_text, m)?)?;
     m.add_function(wrap_pyfunction!(check_scene, m)?)?;
     m.add_function(wrap_pyfunction!(run_scene, m)?)?;
+    m.add_function(wrap_pyfunction!(host::surface_facets, m)?)?;
+    m.add_function(wrap_pyfunction!(host::export_model, m)?)?;
+    m.add_class::<host::HostSolver>()?;
     m.add("FrettingError", m.py().get_type::<FrettingError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
