@@ -54,7 +54,9 @@ fn timing_section(fmi: Fmi) -> String {
          and reaches, at its end, the input values set before it; the inputs ramp linearly from their values at the last \
          step's end. {between}. A master that sets the input sampled at the step's start and gives neither (plain \
          <code>simulate_fmu</code> with an input table) is one step behind the table: shift the table by one step, or give \
-         the derivatives. The outputs are those of the state after the last step (no direct feedthrough).</p>\n"
+         the derivatives. The outputs are those of the state after the last step (no direct feedthrough). \
+         Directional derivatives are those of the last step's map (its outputs at its end against the inputs it reached, \
+         its start state held: the contact's tangent stiffness over the step), computed by re-solving the step.</p>\n"
     )
 }
 

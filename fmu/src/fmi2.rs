@@ -275,21 +275,28 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     states::deserialize(c, "fmi2DeSerializeFMUstate", buf, size, state)
 }
 
+/// The derivative of the outputs `unknown` along `dv_known` of the inputs `known`:
+/// that of the last communication step's map (`Instance::directional_derivative`).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: *mut c_void,
-    _u: *const u32,
-    _nu: usize,
-    _z: *const u32,
-    _nz: usize,
-    _dv: *const f64,
-    _dz: *mut f64,
+    unknown: *const u32,
+    n_unknown: usize,
+    known: *const u32,
+    n_known: usize,
+    dv_known: *const f64,
+    dv_unknown: *mut f64,
 ) -> Status {
-    with(c, "fmi2GetDirectionalDerivative", Call::GetDirectionalDerivative, |_, _| {
-        Err(Fault::Error(
-            "directional derivatives are not provided (providesDirectionalDerivative is false)"
-                .into(),
-        ))
+    with(c, "fmi2GetDirectionalDerivative", Call::GetDirectionalDerivative, |_, i| {
+        let scalars = |vr: *const u32, n: usize, what: &str, i: &Instance| {
+            slice(vr, n, what)?.iter().map(|&r| i.scalar(r)).collect::<Result<Vec<_>, _>>()
+        };
+        let unknowns = scalars(unknown, n_unknown, "vUnknown_ref", i)?;
+        let knowns = scalars(known, n_known, "vKnown_ref", i)?;
+        let seed = slice(dv_known, n_known, "dvKnown")?;
+        let d = i.directional_derivative(&unknowns, &knowns, seed)?;
+        slice_mut(dv_unknown, n_unknown, "dvUnknown")?.copy_from_slice(&d);
+        Ok(())
     })
 }
 

@@ -204,6 +204,38 @@ fn variables(i: &Instance, vrs: &[u32], kind: &str, n_values: usize) -> Result<V
     Ok(vrs.iter().map(|&vr| vr as usize).collect())
 }
 
+/// The `(variable, element)` of every value of the Float64 variables `vrs`, checked
+/// to hold `n_values` values in all (`what` names the array in errors).
+fn elements(i: &Instance, vrs: &[u32], n_values: usize, what: &str) -> Result<Vec<(usize, usize)>> {
+    let vars = variables(i, vrs, "Float64", n_values)
+        .map_err(|e| Fault::Error(format!("{what}: {}", e.message())))?;
+    Ok(vars.into_iter().flat_map(|v| (0..i.vars[v].n_values()).map(move |e| (v, e))).collect())
+}
+
+/// The derivative of the outputs `unknowns` along `seed` of the inputs `knowns`: that
+/// of the last communication step's map (`Instance::directional_derivative`).
+#[no_mangle]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
+    c: *mut c_void,
+    unknowns: *const u32,
+    n_unknowns: usize,
+    knowns: *const u32,
+    n_knowns: usize,
+    seed: *const f64,
+    n_seed: usize,
+    sensitivity: *mut f64,
+    n_sensitivity: usize,
+) -> Status {
+    with(c, "fmi3GetDirectionalDerivative", Call::GetDirectionalDerivative, |_, i| {
+        let u = elements(i, slice(unknowns, n_unknowns, "unknowns")?, n_sensitivity, "unknowns")?;
+        let k = elements(i, slice(knowns, n_knowns, "knowns")?, n_seed, "knowns")?;
+        let d = i.directional_derivative(&u, &k, slice(seed, n_seed, "seed")?)?;
+        slice_mut(sensitivity, n_sensitivity, "sensitivity")?.copy_from_slice(&d);
+        Ok(())
+    })
+}
+
 macro_rules! getter {
     ($name:ident, $t:ty, $kind:expr, $method:ident) => {
         #[no_mangle]
@@ -578,9 +610,8 @@ unsupported!(
     fmi3SetIntervalFraction(*const u32, usize, *const u64, *const u64) => NO_EVENTS,
     fmi3SetShiftDecimal(*const u32, usize, *const f64) => NO_EVENTS,
     fmi3SetShiftFraction(*const u32, usize, *const u64, *const u64) => NO_EVENTS,
-    fmi3GetNumberOfVariableDependencies(u32, *mut usize) => "variable dependencies are in modelDescription.xml (every output's are empty)",
-    fmi3GetVariableDependencies(u32, *mut usize, *mut u32, *mut usize, *mut i32, usize) => "variable dependencies are in modelDescription.xml (every output's are empty)",
-    fmi3GetDirectionalDerivative(*const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize) => "directional derivatives are not provided (providesDirectionalDerivatives is false)",
+    fmi3GetNumberOfVariableDependencies(u32, *mut usize) => "variable dependencies are in modelDescription.xml (the Real outputs the step computes depend on every input)",
+    fmi3GetVariableDependencies(u32, *mut usize, *mut u32, *mut usize, *mut i32, usize) => "variable dependencies are in modelDescription.xml (the Real outputs the step computes depend on every input)",
     fmi3GetAdjointDerivative(*const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize) => "adjoint derivatives are not provided (providesAdjointDerivatives is false)",
     fmi3GetOutputDerivatives(*const u32, usize, *const i32, *mut f64, usize) => "output derivatives are not provided (maxOutputDerivativeOrder is 0)",
     fmi3EnterContinuousTimeMode() => CS_ONLY,

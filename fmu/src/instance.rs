@@ -188,6 +188,19 @@ pub struct Instance {
     /// First time derivatives of the inputs for the next step (`canInterpolateInputs`):
     /// the step reaches `input + derivative * h`; zero (hold) unless set for it.
     derivatives: Vec<f64>,
+    /// The last completed step's start, for its directional derivatives.
+    last_start: Option<StepStart>,
+}
+
+/// Where a completed communication step started: the solver state, the inputs it
+/// ramped from and those it reached, its time and length.
+#[derive(Debug, Clone)]
+struct StepStart {
+    state: State,
+    from: Vec<f64>,
+    to: Vec<f64>,
+    t: f64,
+    h: f64,
 }
 
 impl Instance {
@@ -225,6 +238,7 @@ impl Instance {
             gave_up: false,
             refused_input: None,
             derivatives: vec![0.0; n_inputs],
+            last_start: None,
         })
     }
 
@@ -380,6 +394,7 @@ impl Instance {
         self.gave_up = false;
         self.refused_input = None;
         self.derivatives.iter_mut().for_each(|d| *d = 0.0);
+        self.last_start = None;
     }
 
     pub fn set_real(&mut self, var: usize, value: f64) -> Result<()> {
@@ -657,35 +672,56 @@ impl Instance {
         }
         let saved =
             self.solver.as_ref().expect("solver exists after initialization").state().clone();
-        let n = self.params.increments as usize;
         // The inputs reached at t + h: the values set, moved on by their derivatives.
         let target: Vec<f64> =
             self.inputs.iter().zip(&self.derivatives).map(|(u, d)| u + d * h).collect();
+        let from = self.previous_inputs.clone();
+        let (reached, step) = match self.ramp(t, h, &from, &target, intermediate) {
+            Ok(done) => done,
+            Err(e) => {
+                let solver = self.solver.as_mut().unwrap();
+                solver.set_state(saved).expect("restoring the state it had");
+                self.mode = Mode::StepFailed;
+                self.gave_up = matches!(e, Fault::Discard(_));
+                return Err(e);
+            }
+        };
+        self.last_start = Some(StepStart { state: saved, from, to: reached.clone(), t, h });
+        self.inputs = reached;
+        self.previous_inputs = self.inputs.clone();
+        self.derivatives.iter_mut().for_each(|d| *d = 0.0);
+        self.time = t + h;
+        self.last_successful_time = self.time;
+        self.last_step = step;
+        self.mode = Mode::StepComplete;
+        self.gave_up = false;
+        Ok(())
+    }
+
+    /// The `increments_per_step` increments of a step from `t` by `h` that ramp the
+    /// inputs from `from` to `to`, the intermediate update's inputs replacing the ramp's
+    /// where given; the inputs reached and the increments' report summed. On failure
+    /// the caller restores the state.
+    fn ramp(
+        &mut self,
+        t: f64,
+        h: f64,
+        from: &[f64],
+        to: &[f64],
+        mut intermediate: Option<&mut Intermediate>,
+    ) -> Result<(Vec<f64>, StepReport)> {
+        let n = self.params.increments as usize;
         let mut step = StepReport::default();
-        let mut at = self.previous_inputs.clone();
-        let mut intermediate = intermediate;
+        let mut at = from.to_vec();
         for k in 1..=n {
             let s = k as f64 / n as f64;
-            at = self.previous_inputs.iter().zip(&target).map(|(a, b)| a + (b - a) * s).collect();
-            let failed = |me: &mut Self, e: Fault| {
-                me.solver
-                    .as_mut()
-                    .unwrap()
-                    .set_state(saved.clone())
-                    .expect("restoring the state it had");
-                me.mode = Mode::StepFailed;
-                e
-            };
+            at = from.iter().zip(to).map(|(a, b)| a + (b - a) * s).collect();
             if let Some(update) = intermediate.as_mut() {
-                let set = update(t + h * s).map_err(|e| failed(self, e))?;
-                for (j, value) in set {
+                for (j, value) in update(t + h * s)? {
                     if let Err(e) = self.check_input(j, value, &at) {
-                        return Err(failed(
-                            self,
-                            Fault::Error(format!(
-                                "input set in the intermediate update at t = {}: {e}",
-                                t + h * s
-                            )),
+                        let when = t + h * s;
+                        return error(format!(
+                            "input set in the intermediate update at t = {when}: {e}"
                         ));
                     }
                     at[j] = value;
@@ -698,24 +734,86 @@ impl Instance {
                     Drive::Position(at[d])
                 }
             });
-            let solver = self.solver.as_mut().unwrap();
+            let solver = self.solver.as_mut().expect("solver exists after initialization");
             match solver.step_driven(h / n as f64, Load::Patterns(&at[LOADS..]), drive, None) {
                 Ok(r) => step.add(r),
                 Err(e) => {
-                    self.gave_up = true;
-                    return Err(failed(self, Fault::Discard(tagged(tag(&e), format!("step from t = {t} by {h} failed at increment {k} of {n}: {e}; the FMU stays at t = {t}")))));
+                    return Err(Fault::Discard(tagged(tag(&e), format!("step from t = {t} by {h} failed at increment {k} of {n}: {e}; the FMU stays at t = {t}"))));
                 }
             }
         }
-        self.inputs = at;
-        self.previous_inputs = self.inputs.clone();
-        self.derivatives.iter_mut().for_each(|d| *d = 0.0);
-        self.time = t + h;
-        self.last_successful_time = self.time;
-        self.last_step = step;
-        self.mode = Mode::StepComplete;
-        self.gave_up = false;
-        Ok(())
+        Ok((at, step))
+    }
+
+    /// The directional derivative of the Real outputs `unknowns` ((variable, element)
+    /// each) along `seed` of the Real inputs `knowns`: that of the last completed step's
+    /// map, its outputs at its end against the inputs it reached there, from the state
+    /// at its start held (what a master that iterates a step with rollback linearises:
+    /// the contact's tangent stiffness over the step). A one-sided difference of two
+    /// re-solves of the step from its start (Newton to 1e-13 of |P|) with the inputs
+    /// at its end moved by `eps seed`, `eps` 1e-6 of their size: the contact's response
+    /// is B-differentiable, so where a node changes status this is the derivative in
+    /// the seed's direction, not a linear map. The state is left as it was.
+    pub fn directional_derivative(
+        &mut self,
+        unknowns: &[(usize, usize)],
+        knowns: &[(usize, usize)],
+        seed: &[f64],
+    ) -> Result<Vec<f64>> {
+        for &(var, _) in unknowns {
+            let v = self.var(var, Kind::Real)?;
+            if v.causality != Causality::Output {
+                return error(format!("unknown {} is not an output", v.name));
+            }
+        }
+        let mut slots = Vec::with_capacity(knowns.len());
+        for &(var, _) in knowns {
+            let v = self.var(var, Kind::Real)?;
+            match (v.causality, input_index(v.role)) {
+                (Causality::Input, Some(j)) => slots.push(j),
+                _ => return error(format!("known {} is not an input", v.name)),
+            }
+        }
+        if seed.len() != knowns.len() || seed.iter().any(|x| !x.is_finite()) {
+            return error(format!(
+                "the seed must hold {} finite values, one per known",
+                knowns.len()
+            ));
+        }
+        let Some(start) = self.last_start.clone() else {
+            return error("directional derivatives are those of the last communication step: none has been completed since initialization, a reset or an FMU state set");
+        };
+        // The size of each input: 1 µm for positions, 1 N for forces, 1 for amplitudes.
+        let unit = |j: usize| if j < 3 { 1e-6 } else { 1.0 };
+        let eps = slots
+            .iter()
+            .zip(seed)
+            .filter(|(_, v)| **v != 0.0)
+            .map(|(&j, v)| 1e-6 * (start.to[j].abs() + unit(j)) / v.abs())
+            .fold(f64::INFINITY, f64::min);
+        if eps == f64::INFINITY {
+            return Ok(vec![0.0; unknowns.len()]);
+        }
+        let mut moved = start.to.clone();
+        for (&j, v) in slots.iter().zip(seed) {
+            moved[j] += eps * v;
+        }
+        let (now, now_step) =
+            (self.solver.as_ref().unwrap().state().clone(), self.last_step.clone());
+        let mut opts = *self.solver.as_ref().unwrap().options();
+        opts.newton.tolerance = Tolerance::Relative(1e-13);
+        self.solver.as_mut().unwrap().set_options(opts)?;
+        let outputs = |me: &mut Self, to: &[f64]| -> Result<Vec<f64>> {
+            me.solver.as_mut().unwrap().set_state(start.state.clone())?;
+            me.last_step = me.ramp(start.t, start.h, &start.from, to, None)?.1;
+            unknowns.iter().map(|&(var, e)| me.get_real(var, e)).collect()
+        };
+        let done = outputs(self, &start.to).and_then(|y0| Ok((y0, outputs(self, &moved)?)));
+        self.solver.as_mut().unwrap().set_state(now)?;
+        self.last_step = now_step;
+        self.apply_params()?;
+        let (y0, y1) = done?;
+        Ok(y0.iter().zip(&y1).map(|(a, b)| (b - a) / eps).collect())
     }
 
     pub fn snapshot(&self) -> Snapshot {
@@ -760,6 +858,7 @@ impl Instance {
         self.last_step = s.last_step.clone();
         self.gave_up = false;
         self.derivatives.iter_mut().for_each(|d| *d = 0.0);
+        self.last_start = None;
         Ok(())
     }
 }

@@ -540,11 +540,35 @@ pub fn roles(v: &Var) -> (&'static str, &'static str, Option<&'static str>) {
     }
 }
 
+/// Whether output `v` depends, through the communication step, on the inputs: the
+/// Real outputs the solve computes. Setting an input changes none of them until the
+/// next step, which they are the result of; their directional derivatives are those
+/// of the step's map (`Instance::directional_derivative`).
+pub fn depends_on_inputs(v: &Var) -> bool {
+    v.causality == Causality::Output && v.kind == Kind::Real && roles(v).2 == Some("calculated")
+}
+
+/// `dependencies` and `dependenciesKind` of an output on the inputs `inputs` (their
+/// indices or value references).
+fn dependencies(depends: bool, inputs: &[usize]) -> String {
+    let list =
+        |f: &dyn Fn(usize) -> String| inputs.iter().map(|&i| f(i)).collect::<Vec<_>>().join(" ");
+    if depends {
+        format!(
+            "dependencies=\"{}\" dependenciesKind=\"{}\"",
+            list(&|i| i.to_string()),
+            list(&|_| "dependent".into())
+        )
+    } else {
+        "dependencies=\"\"".into()
+    }
+}
+
 /// `modelDescription.xml` of `scene` in FMI version `fmi`: the same variables, as
 /// scalars (2.0, `fmi2_scalars`) or with arrays (3.0). The outputs are those of the
-/// state after the last step: setting an input changes none of them until the next
-/// step (no direct feedthrough), and before the first step they are the unloaded
-/// surface's, so every output's dependencies are empty.
+/// state after the last step; the Real ones the solve computes depend on every input
+/// through the step (`depends_on_inputs`), the others on none; before the first step
+/// they are the unloaded surface's, so the initial unknowns depend on nothing.
 pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var], fmi: Fmi) -> String {
     let mut x = String::new();
     x.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
@@ -562,10 +586,10 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var], fmi: Fmi
     )
     .unwrap();
     match fmi {
-        Fmi::V2 => x.push_str("  <CoSimulation modelIdentifier=\"fretting\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" canNotUseMemoryManagementFunctions=\"true\" needsExecutionTool=\"false\"/>\n"),
+        Fmi::V2 => x.push_str("  <CoSimulation modelIdentifier=\"fretting\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" canNotUseMemoryManagementFunctions=\"true\" needsExecutionTool=\"false\" providesDirectionalDerivative=\"true\"/>\n"),
         // Inputs between communication points come through the intermediate update (the
         // FMU asks for them at each solver increment), not through input derivatives.
-        Fmi::V3 => x.push_str("  <CoSimulation modelIdentifier=\"fretting\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" needsExecutionTool=\"false\" hasEventMode=\"false\" providesIntermediateUpdate=\"true\" canReturnEarlyAfterIntermediateUpdate=\"false\"/>\n"),
+        Fmi::V3 => x.push_str("  <CoSimulation modelIdentifier=\"fretting\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" needsExecutionTool=\"false\" hasEventMode=\"false\" providesIntermediateUpdate=\"true\" canReturnEarlyAfterIntermediateUpdate=\"false\" providesDirectionalDerivatives=\"true\"/>\n"),
     }
     x.push_str("  <UnitDefinitions>\n");
     for (name, kg, m, s) in UNITS {
@@ -592,12 +616,17 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var], fmi: Fmi
     match fmi {
         Fmi::V2 => {
             // FMI 2.0 indices are 1-based positions in ModelVariables.
+            let scalars = fmi2_scalars(vars);
+            let inputs: Vec<usize> = (0..scalars.len())
+                .filter(|&i| vars[scalars[i].0].causality == Causality::Input)
+                .map(|i| i + 1)
+                .collect();
             x.push_str("    <Outputs>\n");
             for i in &outputs {
-                writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", i + 1).unwrap();
+                let d = dependencies(depends_on_inputs(&vars[scalars[*i].0]), &inputs);
+                writeln!(x, "      <Unknown index=\"{}\" {d}/>", i + 1).unwrap();
             }
             x.push_str("    </Outputs>\n    <InitialUnknowns>\n");
-            let scalars = fmi2_scalars(vars);
             for i in outputs.iter().filter(|&&i| roles(&vars[scalars[i].0]).2 == Some("calculated"))
             {
                 writeln!(x, "      <Unknown index=\"{}\" dependencies=\"\"/>", i + 1).unwrap();
@@ -605,8 +634,11 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var], fmi: Fmi
             x.push_str("    </InitialUnknowns>\n");
         }
         Fmi::V3 => {
+            let inputs: Vec<usize> =
+                (0..vars.len()).filter(|&v| vars[v].causality == Causality::Input).collect();
             for vr in &outputs {
-                writeln!(x, "    <Output valueReference=\"{vr}\" dependencies=\"\"/>").unwrap();
+                let d = dependencies(depends_on_inputs(&vars[*vr]), &inputs);
+                writeln!(x, "    <Output valueReference=\"{vr}\" {d}/>").unwrap();
             }
             for vr in outputs.iter().filter(|&&vr| roles(&vars[vr]).2 == Some("calculated")) {
                 writeln!(x, "    <InitialUnknown valueReference=\"{vr}\" dependencies=\"\"/>")

@@ -210,8 +210,15 @@ def test_model_description_is_valid_and_documented(fmi):
     names = [v.name for v in block.modelVariables]
     assert "load.Q1" in names and "load.Q2" in names
     assert all(v.unit == "Pa" for v in block.modelVariables if v.name.startswith("load."))
-    # No direct feedthrough: the outputs change only in the step.
-    assert block.outputs and all(u.dependencies == [] for u in block.outputs)
+    # The outputs change only in the step, which makes the Real ones it computes depend
+    # on every input (their directional derivatives are the step's); counts, statuses,
+    # node positions and weights depend on none.
+    inputs = {v.name for v in block.modelVariables if v.causality == "input"}
+    for u in block.outputs:
+        v = u.variable
+        computed = v.type in ("Real", "Float64") and v.variability == "continuous"
+        assert {d.name for d in u.dependencies} == (inputs if computed else set()), v.name
+    assert any(u.dependencies for u in block.outputs) and any(not u.dependencies for u in block.outputs)
     punch = read_model_description(fmu_path("fretting", fmi))
     if fmi == 2:
         assert punch.coSimulation.canInterpolateInputs
@@ -970,3 +977,57 @@ def test_the_accuracy_parameter_is_honoured_on_a_small_model(fmi):
     print(f"reference {reference:.6e} m^3; one step per step {100 * fixed:.2f} %; adaptive", {a: f"{100 * e:.3f} %" for a, e in errors.items()})
     for a, e in errors.items():
         assert e <= 2 * a and e < fixed, (a, e, fixed)
+
+
+def test_directional_derivatives_are_the_steps_tangent(fmi):
+    """The sphere on the block (mu = 0.3), indented to 50 um, then slid 2 um along t in
+    one step (partial slip): the directional derivatives of the normal and tangential
+    force along the indentation and the slide are those of the last step's map, which a
+    master computes on its own by restoring the FMU state before the step and stepping
+    to the inputs moved by +-0.1 % of their size (central differences): they agree
+    within 1e-6 of each force's largest derivative (measured 6e-8: the central
+    differences' own error; the stiffnesses are 1.9e10 and 1.1e10 N/m). The
+    derivative leaves the state as it was: the run goes on to the same outputs as one
+    that never asked. Before the first step there is no step to differentiate."""
+    names = ["normal_force", "tangential_force_t"]
+    knowns = {"indentation": 5e-5, "tangential_t": 2e-6}
+    def derivative(s, known):
+        return s.fmu.getDirectionalDerivative([s.vr[n] for n in names], [s.vr[known]], [1.0])
+    s = Slave(fmu_path("fretting_sphere_half", fmi), mu=0.3)
+    with pytest.raises(FMICallException):
+        derivative(s, "indentation")
+    s.step(indentation=5e-5)
+    before = s.get_state()
+    s.step(**knowns)
+    after = s.get(*names)
+    tangent = {k: derivative(s, k) for k in knowns}
+    assert s.get(*names) == after
+    central = {}
+    for k, v in knowns.items():
+        ys = []
+        for sign in (1, -1):
+            s.set_state(before)
+            s.t = 1.0
+            s.step(**dict(knowns, **{k: v * (1 + sign * 1e-3)}))
+            ys.append(s.get(*names))
+        central[k] = [(a - b) / (2e-3 * v) for a, b in zip(*ys)]
+    s.set_state(before)
+    s.t = 1.0
+    s.step(**knowns)
+    print({k: (tangent[k], central[k]) for k in knowns})
+    scale = {n: max(abs(tangent[k][i]) for k in knowns) for i, n in enumerate(names)}
+    for k in knowns:
+        for i, n in enumerate(names):
+            assert abs(tangent[k][i] - central[k][i]) <= 1e-6 * scale[n], (k, n, tangent[k][i], central[k][i])
+    assert tangent["indentation"][0] > 0 and tangent["tangential_t"][1] < 0
+    # The state after the derivatives is the step's: the same next step, bit for bit.
+    s.step(indentation=5e-5, tangential_t=3e-6)
+    asked = s.get(*names)
+    t = Slave(fmu_path("fretting_sphere_half", fmi), mu=0.3)
+    t.step(indentation=5e-5)
+    t.step(**knowns)
+    t.step(indentation=5e-5, tangential_t=3e-6)
+    assert t.get(*names) == asked
+    s.free_state(before)
+    s.close()
+    t.close()
