@@ -18,7 +18,9 @@ fi
 rm -rf target/wheels
 "$venv/bin/maturin" build --release -q --compatibility manylinux2014 -m python/Cargo.toml -o target/wheels
 "$venv/bin/pip" install -q --force-reinstall --no-deps target/wheels/fretting-*.whl
-# The program the tests compare with.
+# The program the tests compare with, and the C library as shipped (capi-tests/run.sh
+# writes it first in the test command; built here when missing).
 cargo build --release -q -p fretting-cli --bin fretting
+[ -f target/capi-tests/dist/lib/libfretting.so ] || bash include/build.sh target/capi-tests/dist >/dev/null
 # From outside the source folder, so that the installed package is the one imported.
 cd target && "../$venv/bin/pytest" -q ../python/tests -p no:cacheprovider "$@"

@@ -236,6 +236,56 @@ pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
     })
 }
 
+/// fmi3DependencyKind's `fmi3Dependent`.
+const DEPENDENT: i32 = 5;
+
+/// How many variables `dependent` depends on (`variables::input_dependencies`, as
+/// `ModelStructure` declares).
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetNumberOfVariableDependencies(
+    c: *mut c_void,
+    dependent: u32,
+    n: *mut usize,
+) -> Status {
+    with(c, "fmi3GetNumberOfVariableDependencies", Call::Dependencies, |_, i| {
+        i.variable(dependent)?;
+        *slice_mut(n, 1, "nDependencies")?.first_mut().unwrap() =
+            crate::variables::input_dependencies(&i.vars, dependent as usize).len();
+        Ok(())
+    })
+}
+
+/// The variables `dependent` depends on, all of it on each whole (element index 0) and
+/// `fmi3Dependent`.
+#[no_mangle]
+pub unsafe extern "C" fn fmi3GetVariableDependencies(
+    c: *mut c_void,
+    dependent: u32,
+    elements_of_dependent: *mut usize,
+    independents: *mut u32,
+    elements_of_independents: *mut usize,
+    kinds: *mut i32,
+    n: usize,
+) -> Status {
+    with(c, "fmi3GetVariableDependencies", Call::Dependencies, |_, i| {
+        i.variable(dependent)?;
+        let deps = crate::variables::input_dependencies(&i.vars, dependent as usize);
+        if n != deps.len() {
+            let m = deps.len();
+            return Err(Fault::Error(format!(
+                "nDependencies = {n}, the variable has {m} (fmi3GetNumberOfVariableDependencies)"
+            )));
+        }
+        slice_mut(elements_of_dependent, n, "elementIndicesOfDependent")?.fill(0);
+        slice_mut(elements_of_independents, n, "elementIndicesOfIndependents")?.fill(0);
+        slice_mut(kinds, n, "dependencyKinds")?.fill(DEPENDENT);
+        for (o, v) in slice_mut(independents, n, "independents")?.iter_mut().zip(deps) {
+            *o = v as u32;
+        }
+        Ok(())
+    })
+}
+
 macro_rules! getter {
     ($name:ident, $t:ty, $kind:expr, $method:ident) => {
         #[no_mangle]
@@ -610,8 +660,6 @@ unsupported!(
     fmi3SetIntervalFraction(*const u32, usize, *const u64, *const u64) => NO_EVENTS,
     fmi3SetShiftDecimal(*const u32, usize, *const f64) => NO_EVENTS,
     fmi3SetShiftFraction(*const u32, usize, *const u64, *const u64) => NO_EVENTS,
-    fmi3GetNumberOfVariableDependencies(u32, *mut usize) => "variable dependencies are in modelDescription.xml (the Real outputs the step computes depend on every input)",
-    fmi3GetVariableDependencies(u32, *mut usize, *mut u32, *mut usize, *mut i32, usize) => "variable dependencies are in modelDescription.xml (the Real outputs the step computes depend on every input)",
     fmi3GetAdjointDerivative(*const u32, usize, *const u32, usize, *const f64, usize, *mut f64, usize) => "adjoint derivatives are not provided (providesAdjointDerivatives is false)",
     fmi3GetOutputDerivatives(*const u32, usize, *const i32, *mut f64, usize) => "output derivatives are not provided (maxOutputDerivativeOrder is 0)",
     fmi3EnterContinuousTimeMode() => CS_ONLY,

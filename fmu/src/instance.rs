@@ -45,6 +45,8 @@ pub enum Call {
     CancelStep,
     /// fmi2Get*Status.
     GetStatus,
+    /// fmi3GetNumberOfVariableDependencies and fmi3GetVariableDependencies.
+    Dependencies,
     /// A function of an interface or feature this FMU does not provide (it refuses
     /// in every state, saying why).
     Unsupported,
@@ -56,7 +58,11 @@ pub enum Call {
 pub fn allowed(call: Call) -> &'static [Mode] {
     use Mode::*;
     match call {
-        Call::SetDebugLogging | Call::Reset | Call::FmuState | Call::Unsupported => {
+        Call::SetDebugLogging
+        | Call::Reset
+        | Call::FmuState
+        | Call::Dependencies
+        | Call::Unsupported => {
             &[Instantiated, Initialization, StepComplete, StepFailed, Terminated]
         }
         Call::SetupExperiment | Call::EnterInitializationMode => &[Instantiated],

@@ -548,6 +548,15 @@ pub fn depends_on_inputs(v: &Var) -> bool {
     v.causality == Causality::Output && v.kind == Kind::Real && roles(v).2 == Some("calculated")
 }
 
+/// The variables (FMI 3.0 value references) output `var` depends on: every input for
+/// the Real outputs the step computes (`depends_on_inputs`), none for the others.
+pub fn input_dependencies(vars: &[Var], var: usize) -> Vec<usize> {
+    if !depends_on_inputs(&vars[var]) {
+        return vec![];
+    }
+    (0..vars.len()).filter(|&v| vars[v].causality == Causality::Input).collect()
+}
+
 /// `dependencies` and `dependenciesKind` of an output on the inputs `inputs` (their
 /// indices or value references).
 fn dependencies(depends: bool, inputs: &[usize]) -> String {
@@ -634,10 +643,9 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var], fmi: Fmi
             x.push_str("    </InitialUnknowns>\n");
         }
         Fmi::V3 => {
-            let inputs: Vec<usize> =
-                (0..vars.len()).filter(|&v| vars[v].causality == Causality::Input).collect();
             for vr in &outputs {
-                let d = dependencies(depends_on_inputs(&vars[*vr]), &inputs);
+                let inputs = input_dependencies(vars, *vr);
+                let d = dependencies(!inputs.is_empty(), &inputs);
                 writeln!(x, "    <Output valueReference=\"{vr}\" {d}/>").unwrap();
             }
             for vr in outputs.iter().filter(|&&vr| roles(&vars[vr]).2 == Some("calculated")) {

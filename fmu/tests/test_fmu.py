@@ -1031,3 +1031,46 @@ def test_directional_derivatives_are_the_steps_tangent(fmi):
     s.free_state(before)
     s.close()
     t.close()
+
+
+def test_variable_dependencies_are_the_model_descriptions():
+    """FMI 3.0's fmi3GetNumberOfVariableDependencies and fmi3GetVariableDependencies
+    (called through ctypes: fmpy 0.3.32's wrapper passes the type c_size_t by
+    reference) give what ModelStructure declares: the normal force depends on every
+    input, fmi3Dependent (5), on each whole; the node weights on none."""
+    s = Slave(fmu_path("fretting", 3))
+    inputs = sorted(v.valueReference for v in s.md.modelVariables if v.causality == "input")
+    declared = {u.variable.name: sorted(d.valueReference for d in u.dependencies) for u in s.md.outputs}
+    for name, expected in [("normal_force", inputs), ("node_weight", [])]:
+        vr = s.vr[name]
+        n = ctypes.c_size_t()
+        s.fmu.fmi3GetNumberOfVariableDependencies(s.fmu.component, vr, ctypes.byref(n))
+        assert n.value == len(expected) == len(declared[name]), name
+        if not expected:
+            continue
+        k = n.value
+        arrays = [(ctypes.c_size_t * k)(), (ctypes.c_uint32 * k)(), (ctypes.c_size_t * k)(), (ctypes.c_int * k)()]
+        s.fmu.fmi3GetVariableDependencies(s.fmu.component, vr, *arrays, k)
+        assert sorted(arrays[1]) == expected == declared[name]
+        assert list(arrays[0]) == [0] * k and list(arrays[2]) == [0] * k and list(arrays[3]) == [5] * k
+    s.close()
+
+
+def test_directional_derivatives_under_force_control_are_the_inverse(fmi):
+    """The half sphere indented in one step to 50 um (mu = 0.3), once by position and
+    once by the normal force that gives (control_n = 1): the two steps solve the same
+    map from the same start, so d(foundation_d_n)/d(prescribed_normal_force) under force
+    control is the inverse of d(normal_force)/d(indentation) under position control
+    (measured 3e-10; asserted 1e-6, the derivatives' difference error)."""
+    half = fmu_path("fretting_sphere_half", fmi)
+    ref = Slave(half, mu=0.3)
+    ref.step(indentation=5e-5)
+    p0 = ref.get("normal_force")[0]
+    stiffness = ref.fmu.getDirectionalDerivative([ref.vr["normal_force"]], [ref.vr["indentation"]], [1.0])[0]
+    ref.close()
+    s = Slave(half, mu=0.3, control_n=1)
+    s.step(prescribed_normal_force=p0)
+    compliance = s.fmu.getDirectionalDerivative([s.vr["foundation_d_n"]], [s.vr["prescribed_normal_force"]], [1.0])[0]
+    s.close()
+    print(f"stiffness {stiffness:.6e} N/m, compliance {compliance:.6e} m/N, product - 1 = {stiffness * compliance - 1:.2e}")
+    assert abs(stiffness * compliance - 1) <= 1e-6

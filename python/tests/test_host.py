@@ -140,3 +140,55 @@ def test_facets_give_weights_and_frames_of_one_field():
     with pytest.raises(fretting.FrettingError) as e:
         fretting.surface_facets(xyz, facets, tangent=[0.05, 0, 1])
     assert e.value.key == "nodes[0]"
+
+
+def c_library():
+    """The C library as shipped (`include/build.sh`, which capi-tests/run.sh and
+    python/run-tests.sh run into target/capi-tests/dist) through ctypes."""
+    import ctypes
+
+    path = os.path.join(ROOT, "target", "capi-tests", "dist", "lib", "libfretting.so")
+    lib = ctypes.CDLL(path)
+    assert lib.fretting_abi_version() == 10, f"{path} is of another ABI: rerun bash include/build.sh target/capi-tests/dist"
+    return lib
+
+
+def test_the_step_api_gives_the_c_abis_answers_to_the_bit(punch):
+    """The punch's arrays to `fretting_create` (NULL options) and to
+    `Solver.from_stiffness` (no solver keys: the same defaults, adaptive steps to 1e-2),
+    then the same foundation motions: the same forces, worn volume and per-node forces
+    to the last bit, since both shells step the library's one `host::Host`."""
+    import ctypes
+
+    scene, model, _ = punch
+    lib = c_library()
+    K, nc = model["K"], len(model["gaps"])
+    arrays = [np.ascontiguousarray(a, dtype=t) for a, t in [
+        (K.indptr, np.int64), (K.indices, np.int64), (K.data, np.float64),
+        (model["contact_dofs"], np.int64), (model["frames"], np.float64),
+        (model["gaps"], np.float64), (model["weights"], np.float64)]]
+    ptr = lambda a: a.ctypes.data_as(ctypes.c_void_p)
+    h = ctypes.c_void_p()
+    f64 = ctypes.c_double
+    status = lib.fretting_create(ctypes.c_int64(K.shape[0]), ptr(arrays[0]), ptr(arrays[1]), ptr(arrays[2]),
+                                 ctypes.c_int32(0), ctypes.c_int32(0), ctypes.c_int64(nc), ptr(arrays[3]),
+                                 ptr(arrays[4]), ptr(arrays[5]), ptr(arrays[6]), f64(0.3), f64(1e-8), None,
+                                 ctypes.byref(h))
+    assert status == 0
+    s = fretting.Solver.from_stiffness(**model, mu=0.3, wear=1e-8)
+    info = np.zeros(64)
+    p = np.zeros(3 * nc)
+    for d_n, d_t in [(3e-5, 0.0), (7e-5, 0.0), (7e-5, 2e-5), (7e-5, -2e-5), (2e-5, 0.0)]:
+        assert lib.fretting_set_foundation(h, f64(d_n), f64(d_t), f64(0.0)) == 0
+        assert lib.fretting_step(h, f64(1.0), None, ctypes.c_int64(0)) == 0
+        s.set_foundation(d_n=d_n, d_t=d_t)
+        s.step(1.0)
+        assert lib.fretting_get_info(h, ptr(info)) == 0
+        assert lib.fretting_get_state(h, ctypes.c_int64(nc), ptr(p), None, None, None, None) == 0
+        mine = s.info
+        # FrettingInfo: force[3] at 10-12, max_pressure 16, worn_volume 19 (8-byte fields).
+        assert list(info[10:13]) == mine["force"] and info[16] == mine["max_pressure"]
+        assert info[19] == mine["worn_volume"]
+        np.testing.assert_array_equal(p.reshape(-1, 3), s.state()["p"])
+    assert mine["worn_volume"] > 0 and mine["substeps"] >= 1
+    lib.fretting_free(h)
