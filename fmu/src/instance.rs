@@ -584,15 +584,7 @@ impl Instance {
             | Role::TangentialO
             | Role::ForceInput(_)
             | Role::Load(_) => ok(self.inputs[input_index(v.role)?]),
-            Role::GlobalForce(k) => out(&|s| {
-                let frames = &self.packaged.model.surface.frames;
-                let p = &s.state().p;
-                frames
-                    .iter()
-                    .enumerate()
-                    .map(|(i, f)| (0..3).map(|c| p[3 * i + c] * f[c][k]).sum::<f64>())
-                    .sum()
-            }),
+            Role::GlobalForce(k) => out(&|s| s.force_global()[k]),
             Role::FoundationPosition(k) => out(&|s| {
                 let f = s.state().foundation;
                 [f.d_n, f.d_t, f.d_o][k]
