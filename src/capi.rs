@@ -445,11 +445,6 @@ fn checked_base(index_base: i32) -> Result<i64, Fail> {
     Ok(index_base as i64)
 }
 
-/// Points `xyz[n][3]` of a caller's array.
-fn points(xyz: &[f64]) -> Vec<[f64; 3]> {
-    xyz.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
-}
-
 /// The contact nodes' DOFs `node_dofs[nc][3]` (of `n` DOFs or rows, index base `base`).
 unsafe fn contact_dofs(
     node_dofs: *const i64,
@@ -636,7 +631,7 @@ pub unsafe extern "C" fn fretting_create(
             let nc = count(n_contact, "n_contact", 1)?;
             let base = checked_base(index_base)?;
             // Before any array of n_contact entries is read.
-            crate::host::check_counts(n, nc)?;
+            crate::host::check_counts(n, nc, "n_dofs")?;
             // K's arrays hold at least n_dofs + 1 row pointers.
             crate::sizes::require(
                 "n_dofs",
@@ -670,7 +665,7 @@ pub unsafe extern "C" fn fretting_create(
             let order = if !like.is_null() {
                 Order::Like(&(*like).host.solver)
             } else if !positions.is_null() {
-                xyz = points(slice(positions, 3 * n, "options.dof_positions")?);
+                xyz = crate::host::points(slice(positions, 3 * n, "options.dof_positions")?);
                 Order::Positions(&xyz)
             } else {
                 Order::Amd
@@ -732,28 +727,9 @@ pub unsafe extern "C" fn fretting_surface_facets(
                 "weights and frames must not be NULL",
             );
         }
-        let xyz = points(slice(xyz, nc.saturating_mul(3), "xyz")?);
-        let ids = slice(facets, nf.saturating_mul(4), "facets")?;
-        let mut list = Vec::with_capacity(nf);
-        for (f, q) in ids.chunks_exact(4).enumerate() {
-            let index = |k: usize| -> Result<usize, Fail> {
-                let v = q[k] - base;
-                if v < 0 || v >= nc as i64 {
-                    return fail(FrettingStatus::InvalidArgument, &format!("facets[{f}][{k}]"), format!("facets[{f}][{k}] = {} is out of range for {nc} contact nodes with index_base {base}", q[k]));
-                }
-                Ok(v as usize)
-            };
-            list.push(if q[3] < base {
-                Facet::Triangle([index(0)?, index(1)?, index(2)?])
-            } else {
-                Facet::Quad([index(0)?, index(1)?, index(2)?, index(3)?])
-            });
-        }
-        let pl = slice(planes, np.saturating_mul(4), "planes")?;
-        let planes: Vec<Plane> = pl
-            .chunks_exact(4)
-            .map(|c| Plane { normal: [c[0], c[1], c[2]], offset: c[3] })
-            .collect();
+        let xyz = crate::host::points(slice(xyz, nc.saturating_mul(3), "xyz")?);
+        let list = Facet::from_rows(slice(facets, nf.saturating_mul(4), "facets")?, nc, base)?;
+        let planes = Plane::from_rows(slice(planes, np.saturating_mul(4), "planes")?);
         let tangent = if tangent.is_null() {
             None
         } else {
@@ -817,9 +793,7 @@ pub unsafe extern "C" fn fretting_create_condensed(
                     )
                 }
             };
-            if nc > m {
-                return fail(FrettingStatus::InvalidArgument, "n_contact", format!("n_contact = {nc} exceeds n_rows = {m}: every contact node needs a row of its own"));
-            }
+            crate::host::check_counts(m, nc, "n_rows")?;
             crate::sizes::require(
                 "n_rows",
                 &format!("a condensed matrix of {m} rows"),
@@ -1319,8 +1293,8 @@ pub unsafe extern "C" fn fretting_export_punch(
             *col_idx.add(i) = *v as i64;
         }
         std::ptr::copy_nonoverlapping(kv.as_ptr(), values, kv.len());
-        for (i, d) in a.node_dofs.iter().flatten().enumerate() {
-            *node_dofs.add(i) = d.map_or(-1, |d| d as i64);
+        for (i, d) in a.raw_node_dofs().enumerate() {
+            *node_dofs.add(i) = d;
         }
         std::ptr::copy_nonoverlapping(
             a.frames.as_flattened().as_flattened().as_ptr(),

@@ -52,7 +52,7 @@ impl Host {
         order: Order,
     ) -> Result<Host> {
         let n = k.n();
-        check_counts(n, node_dofs.len())?;
+        check_counts(n, node_dofs.len(), "n_dofs")?;
         tribology.validate()?;
         let bulk = match order {
             Order::Amd => Condensation::new(k.matrix(), node_dofs, frames, None, vec![])?,
@@ -171,13 +171,15 @@ impl Host {
     }
 }
 
-/// `nc` contact nodes on a K of `n` DOFs: every contact node moves its own free DOF
-/// towards the foundation, and their dense compliance W must fit in memory.
-pub fn check_counts(n: usize, nc: usize) -> Result<()> {
+/// `nc` contact nodes on a K of `n` DOFs or rows (the count's name `n_name`: "n_dofs"
+/// or "n_rows"): every contact node moves its own free DOF towards the foundation, and
+/// their dense compliance W must fit in memory.
+pub fn check_counts(n: usize, nc: usize, n_name: &str) -> Result<()> {
     if nc > n {
+        let unit = if n_name == "n_rows" { "row" } else { "DOF" };
         return invalid!(
             "n_contact",
-            "n_contact = {nc} exceeds n_dofs = {n}: every contact node needs a DOF of its own"
+            "n_contact = {nc} exceeds {n_name} = {n}: every contact node needs a {unit} of its own"
         );
     }
     crate::sizes::require(
@@ -218,6 +220,11 @@ pub fn node_dofs(
         .collect()
 }
 
+/// Points from a host's rows `raw[n][3]` (x, y, z).
+pub fn points(raw: &[f64]) -> Vec<[f64; 3]> {
+    raw.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect()
+}
+
 /// The frames of a host's rows `raw[nc][3][3]` (n, t, o per node).
 pub fn frames(raw: &[f64]) -> Vec<Frame> {
     raw.chunks_exact(9)
@@ -237,6 +244,11 @@ pub struct HostArrays {
 }
 
 impl HostArrays {
+    /// `node_dofs` as a host's rows: the DOF index, -1 for a constrained component.
+    pub fn raw_node_dofs(&self) -> impl Iterator<Item = i64> + '_ {
+        self.node_dofs.iter().flatten().map(|d| d.map_or(-1, |d| d as i64))
+    }
+
     /// The arrays of `model`'s FE body (`what`: the caller, for the error) against a
     /// rigid foundation; its load patterns are not part of them (the host's `F` is).
     pub fn of(model: &crate::model::Model, what: &str) -> Result<HostArrays> {
@@ -284,7 +296,7 @@ mod tests {
         let e = node_dofs(&[1, 2, 5], "contact_dofs", 5, 0, "DOFs").unwrap_err();
         assert_eq!(e.key(), Some("contact_dofs[0][2]"));
         assert!(e.to_string().contains("look 1-based"), "{e}");
-        assert_eq!(check_counts(2, 3).unwrap_err().key(), Some("n_contact"));
+        assert_eq!(check_counts(2, 3, "n_dofs").unwrap_err().key(), Some("n_contact"));
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! The potential contact surface (Sect. 2): contact nodes, their unit frames
 //! (n, t, o), initial gaps `g_i` from the punch profile, and trapezoidal weights `I_i`.
-use crate::error::{invalid, Result};
+use crate::error::{invalid, Error, Result};
 use crate::mesh::{BoxMesh, Face};
 
 /// Initial gap `g(s, t)` (m) between the undeformed surface and the rigid foundation.
@@ -280,6 +280,30 @@ pub enum Facet {
 }
 
 impl Facet {
+    /// Facets from a host's rows `raw[nf][4]` (the argument `facets`) of indices, with
+    /// index base `base`, into `n` contact nodes; a fourth index below `base` makes a
+    /// triangle.
+    pub fn from_rows(raw: &[i64], n: usize, base: i64) -> Result<Vec<Facet>> {
+        let facet = |(f, q): (usize, &[i64])| {
+            let index = |k: usize| -> Result<usize> {
+                let v = q[k].saturating_sub(base);
+                if v < 0 || v >= n as i64 {
+                    return Err(Error::invalid(
+                        format!("facets[{f}][{k}]"),
+                        format!("facets[{f}][{k}] = {} is out of range for {n} contact nodes with index_base {base}", q[k]),
+                    ));
+                }
+                Ok(v as usize)
+            };
+            Ok(if q[3] < base {
+                Facet::Triangle([index(0)?, index(1)?, index(2)?])
+            } else {
+                Facet::Quad([index(0)?, index(1)?, index(2)?, index(3)?])
+            })
+        };
+        raw.chunks_exact(4).enumerate().map(facet).collect()
+    }
+
     fn nodes(&self) -> &[usize] {
         match self {
             Facet::Triangle(n) => n,
@@ -294,6 +318,13 @@ impl Facet {
 pub struct Plane {
     pub normal: [f64; 3],
     pub offset: f64,
+}
+
+impl Plane {
+    /// Planes from a host's rows `raw[np][4]`: a, b, c, d of `a x + b y + c z = d`.
+    pub fn from_rows(raw: &[f64]) -> Vec<Plane> {
+        raw.chunks_exact(4).map(|c| Plane { normal: [c[0], c[1], c[2]], offset: c[3] }).collect()
+    }
 }
 
 /// Weights `I_i` and frames of a contact surface given as facets: what eqs (2)-(4) need
@@ -352,7 +383,7 @@ impl FacetGeometry {
         }
         for (i, x) in xyz.iter().enumerate() {
             if x.iter().any(|c| !c.is_finite()) {
-                return Err(crate::error::Error::NonFinite {
+                return Err(Error::NonFinite {
                     key: format!("nodes[{i}]"),
                     value: x.iter().copied().find(|c| !c.is_finite()).unwrap_or(f64::NAN),
                 });
@@ -406,7 +437,7 @@ impl FacetGeometry {
                     );
                 }
                 let on = plane_normals.iter().filter(|(u, d)| (dot(*u, xyz[i]) - d).abs() <= 1e-9 * extent);
-                let nrm = node_normal(normals[i], weights[i], on.map(|(u, _)| *u)).ok_or_else(|| crate::error::Error::invalid(format!("nodes[{i}]"), format!("surface node {i}: its facets' normals cancel (or lie across its symmetry planes), so it has no normal; are the facets oriented alike?")))?;
+                let nrm = node_normal(normals[i], weights[i], on.map(|(u, _)| *u)).ok_or_else(|| Error::invalid(format!("nodes[{i}]"), format!("surface node {i}: its facets' normals cancel (or lie across its symmetry planes), so it has no normal; are the facets oriented alike?")))?;
                 let s = dot(tangent, nrm);
                 match unit([0, 1, 2].map(|c| tangent[c] - s * nrm[c])) {
                     Some(t) if 1.0 - s * s >= TANGENT_ACROSS_NORMAL.powi(2) => Ok([nrm, t, cross(nrm, t)]),

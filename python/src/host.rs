@@ -116,7 +116,7 @@ impl HostSolver {
             let order = match (like, &positions) {
                 (Some(h), _) => Order::Like(&h.solver),
                 (None, Some(p)) => {
-                    xyz = p.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+                    xyz = fretting::host::points(p);
                     Order::Positions(&xyz)
                 }
                 (None, None) => Order::Amd,
@@ -227,31 +227,9 @@ pub fn surface_facets<'py>(
     planes: &[u8],
     tangent: Option<[f64; 3]>,
 ) -> PyResult<(Bound<'py, PyBytes>, Bound<'py, PyBytes>, [f64; 3])> {
-    let xyz: Vec<[f64; 3]> =
-        f64s(xyz, "xyz")?.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    let n = xyz.len() as i64;
-    let list = i64s(facets, "facets")?
-        .chunks_exact(4)
-        .enumerate()
-        .map(|(f, q)| {
-            let index = |k: usize| match usize::try_from(q[k]) {
-                Ok(v) if q[k] < n => Ok(v),
-                _ => Err(raise(fretting::Error::invalid(
-                    format!("facets[{f}][{k}]"),
-                    format!("facets[{f}][{k}] = {} is out of range for {n} nodes", q[k]),
-                ))),
-            };
-            Ok(if q[3] < 0 {
-                Facet::Triangle([index(0)?, index(1)?, index(2)?])
-            } else {
-                Facet::Quad([index(0)?, index(1)?, index(2)?, index(3)?])
-            })
-        })
-        .collect::<PyResult<Vec<_>>>()?;
-    let planes: Vec<Plane> = f64s(planes, "planes")?
-        .chunks_exact(4)
-        .map(|c| Plane { normal: [c[0], c[1], c[2]], offset: c[3] })
-        .collect();
+    let xyz = fretting::host::points(&f64s(xyz, "xyz")?);
+    let list = Facet::from_rows(&i64s(facets, "facets")?, xyz.len(), 0).map_err(raise)?;
+    let planes = Plane::from_rows(&f64s(planes, "planes")?);
     let g = FacetGeometry::new(&xyz, &list, &planes, tangent).map_err(raise)?;
     Ok((
         f64_bytes(py, g.weights),
@@ -272,14 +250,13 @@ pub fn export_model<'py>(
     let scene = fretting::scene::Scene::parse_in(text, &dir).map_err(raise)?;
     let a = HostArrays::of(&scene.model, "export_model").map_err(raise)?;
     let (cp, ri, kv) = (a.k.symbolic().col_ptr(), a.k.symbolic().row_idx(), a.k.val());
-    let dofs = a.node_dofs.iter().flatten().map(|d| d.map_or(-1, |d| d as i64));
     Ok((
         a.k.nrows(),
         [
             i64_bytes(py, cp.iter().map(|&v| v as i64)),
             i64_bytes(py, ri.iter().map(|&v| v as i64)),
             f64_bytes(py, kv.iter().copied()),
-            i64_bytes(py, dofs),
+            i64_bytes(py, a.raw_node_dofs()),
             f64_bytes(py, a.frames.as_flattened().as_flattened().iter().copied()),
             f64_bytes(py, a.gaps),
             f64_bytes(py, a.weights),
