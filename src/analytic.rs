@@ -31,6 +31,23 @@ impl Hertz {
         let a = (3.0 * p * r / (4.0 * e_star)).cbrt();
         Hertz::indented(e_star, r, a * a / r)
     }
+
+    /// The stresses on the axis at depth `z` below the centre (Johnson eq. 3.45): the
+    /// radial (= hoop) stress `σ_r / p0 = -(1 + ν) [1 - (z/a) atan(a/z)] + 1/2 (1 +
+    /// z²/a²)^-1` and the normal stress `σ_z / p0 = -(1 + z²/a²)^-1` (Pa, compression
+    /// negative), for a body of Poisson's ratio `nu`.
+    pub fn axis_stress(&self, z: f64, nu: f64) -> [f64; 2] {
+        let (a, p0) = (self.radius, self.max_pressure);
+        let s = 1.0 / (1.0 + (z / a).powi(2));
+        let edge = if z == 0.0 { 1.0 } else { 1.0 - z / a * (a / z).atan() };
+        [p0 * (-(1.0 + nu) * edge + 0.5 * s), -p0 * s]
+    }
+
+    /// The radial stress on the surface at the contact's edge, `(1 - 2ν) p0 / 3` (Pa,
+    /// tension; Johnson eq. 3.44), the largest tensile stress of the contact.
+    pub fn edge_stress(&self, nu: f64) -> f64 {
+        (1.0 - 2.0 * nu) * self.max_pressure / 3.0
+    }
 }
 
 /// Hertz's rigid cylinder of radius `r` on an elastic half-space (plane strain, per

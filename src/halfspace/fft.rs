@@ -40,7 +40,7 @@ pub fn uniform_grid(surface: &ContactSurface) -> Option<(f64, f64)> {
 }
 
 /// The smallest 2^a 3^b 5^c >= n (FFT lengths rustfft handles fastest).
-fn smooth(n: usize) -> usize {
+pub(super) fn smooth(n: usize) -> usize {
     (n..)
         .find(|&m| {
             let mut k = m;

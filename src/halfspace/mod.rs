@@ -20,6 +20,7 @@
 //! rectangle's corners.
 pub mod fft;
 pub mod periodic;
+pub mod stress;
 
 use crate::error::{invalid, Result};
 use crate::fe::Material;
