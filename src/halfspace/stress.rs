@@ -766,4 +766,58 @@ mod tests {
             .fold((0.0, 0.0), |m, v| if v.0 > m.0 { v } else { m });
         assert!((want.0 - 0.31).abs() < 0.005 && (want.1 - 0.48).abs() < 0.01, "{want:?}");
     }
+
+    /// A traction q0 sqrt(1 - r²/a²) along +x on the solid on a grid of `n` nodes per
+    /// radius: the worst error of σx, σy, σxy on the surface inside r < 0.7 a against
+    /// Hamilton and Goodman's linear fields (share of q0).
+    fn hamilton_error(n: usize) -> f64 {
+        let a = 1e-3;
+        let h = a / n as f64;
+        // Slip along x keeps the mirror y = 0 only (across x = 0 the traction would be
+        // reversed).
+        let m = n + n / 2;
+        let (inf, surf) = grid(2 * m + 1, m + 1, h, -(m as f64) * h, 0.0, [false, true]);
+        let q0 = 1e8;
+        let p: Vec<f64> = (0..surf.len())
+            .flat_map(|i| {
+                let r2 = (surf.st[i][0].powi(2) + surf.st[i][1].powi(2)) / (a * a);
+                // P_t is the force on the foundation: the solid's traction is -P_t / I.
+                [0.0, -q0 * (1.0 - r2).max(0.0).sqrt() * surf.weights[i], 0.0]
+            })
+            .collect();
+        let mat = Material::new(2.0 * G * (1.0 + NU), NU).unwrap();
+        let tr = Tractions::of(&inf, &surf, &p);
+        let f = tr.on_box([-0.7 * a, 0.7 * a], [-0.7 * a, 0.7 * a], &[0.0], mat).unwrap();
+        let mut worst: f64 = 0.0;
+        let mut k = 0;
+        for &y in &f.y {
+            for &x in &f.x {
+                let s = f.stress[k];
+                k += 1;
+                if x * x + y * y > (0.7 * a).powi(2) {
+                    continue;
+                }
+                let c = PI / 8.0 * q0 / a;
+                let want = [-c * (4.0 + NU) * x, -c * 3.0 * NU * x, -c * (2.0 - NU) * y];
+                for (got, w) in [s[0], s[1], s[5]].into_iter().zip(want) {
+                    worst = worst.max((got - w).abs() / q0);
+                }
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn a_hertzian_shear_traction_gives_hamiltons_surface_stresses() {
+        // A sliding sphere's friction, q0 = mu p0: inside the contact on the surface
+        // (Hamilton and Goodman 1966; Johnson, Contact Mechanics, Sect. 7.1) σx = -π (4 +
+        // ν)/8 q0 x/a, σy = -π 3ν/8 q0 x/a, σxy = -π (2 - ν)/8 q0 y/a. The error is the
+        // cells' discretisation: it must fall with the grid, under 1.5 % of q0 at 32
+        // nodes per radius.
+        let (c, f) = (hamilton_error(16), hamilton_error(32));
+        eprintln!(
+            "Hamilton's surface stresses: worst {c:.2e} q0 at 16 nodes per radius, {f:.2e} at 32"
+        );
+        assert!(f < 1.5e-2 && f < 0.8 * c, "{c} {f}");
+    }
 }
