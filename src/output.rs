@@ -7,6 +7,7 @@
 //! defined here. Units SI: m, N, Pa, J, s.
 use crate::error::{invalid, Error, Result};
 use crate::fe::Body;
+use crate::halfspace::stress::{principal, von_mises, StressField};
 use crate::laws::Status;
 use crate::program::Step;
 use crate::state::State;
@@ -139,7 +140,7 @@ pub mod plots {
 /// Whether `name` is a file that a run writes into its directory (those an older run
 /// leaves are removed before a new run writes there, so that two runs never mix).
 pub fn is_run_file(name: &str) -> bool {
-    const FIXED: [&str; 8] = [
+    const FIXED: [&str; 9] = [
         "history.csv",
         "cycles.csv",
         "snapshots.csv",
@@ -148,6 +149,7 @@ pub fn is_run_file(name: &str) -> bool {
         "checkpoint.bin.tmp",
         "surface.pvd",
         "body.pvd",
+        "stresses.pvd",
     ];
     let numbered = |prefix: &str, exts: &[&str]| {
         name.strip_prefix(prefix).and_then(|r| r.split_once('.')).is_some_and(|(n, e)| {
@@ -158,6 +160,7 @@ pub fn is_run_file(name: &str) -> bool {
         || plots::ALL.contains(&name)
         || numbered("surface_", &["csv", "vtu"])
         || numbered("body_", &["vtu"])
+        || numbered("stresses_", &["vtu"])
 }
 
 /// The files in `dir` that a run wrote, and the names of the others (empty lists when
@@ -337,8 +340,10 @@ pub struct Output {
     history: fs::File,
     /// The rows written to `history.csv`.
     rows: usize,
-    /// Whether the snapshots include the body (`body.pvd`).
+    /// Whether the snapshots include the body (`body.pvd`), the stresses below the
+    /// surface (`stresses.pvd`).
     bodies: bool,
+    stresses: bool,
     /// The folder's lock (`lock`), held while the run writes it.
     _lock: fs::File,
 }
@@ -398,6 +403,7 @@ impl Output {
         let history =
             fs::OpenOptions::new().append(true).open(&hpath).map_err(|e| Error::io(&hpath, e))?;
         let bodies = resume.is_some() && dir.join("body.pvd").exists();
+        let stresses = resume.is_some() && dir.join("stresses.pvd").exists();
         let rows = resume.map_or(0, |(_, f)| f.rows);
         Ok(Output {
             dir: dir.to_path_buf(),
@@ -406,6 +412,7 @@ impl Output {
             history,
             rows,
             bodies,
+            stresses,
             _lock: lock,
         })
     }
@@ -457,6 +464,7 @@ impl Output {
         surface: &ContactSurface,
         state: &State,
         body: Option<(&Body, &[f64])>,
+        stresses: Option<&StressField>,
     ) -> Result<()> {
         let index = self.snapshots.last().map_or(0, |s| s.index + 1);
         let label = if step.cycle > 0 {
@@ -474,6 +482,10 @@ impl Output {
             write_file(&name("body", "vtu"), &body_vtu(body, u))?;
             self.bodies = true;
         }
+        if let Some(f) = stresses {
+            write_file(&name("stresses", "vtu"), &stress_vtu(f))?;
+            self.stresses = true;
+        }
         self.write_index()
     }
 
@@ -482,6 +494,9 @@ impl Output {
         write_file(&self.dir.join("surface.pvd"), &pvd(&self.snapshots, "surface"))?;
         if self.bodies {
             write_file(&self.dir.join("body.pvd"), &pvd(&self.snapshots, "body"))?;
+        }
+        if self.stresses {
+            write_file(&self.dir.join("stresses.pvd"), &pvd(&self.snapshots, "stresses"))?;
         }
         let mut idx = column::SNAPSHOTS.join(",") + "\n";
         for s in &self.snapshots {
@@ -744,6 +759,46 @@ pub fn body_vtu(body: &Body, u: &[f64]) -> String {
     vtu(&points, &cells, 12, &pd)
 }
 
+/// The stresses below the surface on their box (`[output.stresses]`): hexahedra between
+/// the points (x, y, -depth), the stress tensor (ParaView's order XX, YY, ZZ, XY, YZ,
+/// XZ), von Mises' stress, the largest shear (Tresca's, half the principal range) and
+/// the largest principal stress as point data.
+pub fn stress_vtu(f: &StressField) -> String {
+    let (nx, ny, nz) = (f.x.len(), f.y.len(), f.z.len());
+    let points: Vec<[f64; 3]> =
+        f.z.iter()
+            .flat_map(|&z| f.y.iter().flat_map(move |&y| f.x.iter().map(move |&x| [x, y, -z])))
+            .collect();
+    let id = |a: usize, b: usize, k: usize| a + nx * (b + ny * k);
+    let mut cells = Vec::new();
+    for k in 0..nz.saturating_sub(1) {
+        for b in 0..ny.saturating_sub(1) {
+            for a in 0..nx.saturating_sub(1) {
+                let q = |k| [id(a, b, k), id(a + 1, b, k), id(a + 1, b + 1, k), id(a, b + 1, k)];
+                cells.push([q(k + 1), q(k)].concat());
+            }
+        }
+    }
+    let (vertices, kind) = if cells.is_empty() {
+        ((0..points.len()).map(|i| vec![i]).collect(), 1)
+    } else {
+        (cells, 12)
+    };
+    let mut pd = String::new();
+    let st = &f.stress;
+    data_array(
+        &mut pd,
+        "stress_Pa",
+        6,
+        st.iter().flat_map(|s| [s[0], s[1], s[2], s[5], s[3], s[4]]),
+    );
+    data_array(&mut pd, "von_mises_Pa", 1, st.iter().map(|s| von_mises(*s)));
+    let p: Vec<[f64; 3]> = st.iter().map(|s| principal(*s)).collect();
+    data_array(&mut pd, "max_shear_Pa", 1, p.iter().map(|p| 0.5 * (p[0] - p[2])));
+    data_array(&mut pd, "max_principal_Pa", 1, p.iter().map(|p| p[0]));
+    vtu(&points, &vertices, kind, &pd)
+}
+
 fn pvd(snaps: &[Snapshot], kind: &str) -> String {
     let mut out = String::from(
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n",
@@ -772,6 +827,7 @@ mod tests {
         let page = include_str!("../docs/outputs.md");
         let vtu = ["pressure_Pa", "wear_gap_m", "traction_on_body_Pa", "displacement_m"];
         let vtu = vtu.into_iter().chain(["slip_increment_m", "slip_path_m"]);
+        let vtu = vtu.chain(["stress_Pa", "von_mises_Pa", "max_shear_Pa", "max_principal_Pa"]);
         let names = column::HISTORY_HEAD.iter().chain(&column::HISTORY_TAIL);
         let names = names.chain(&column::SURFACE).chain(&column::CYCLES);
         let names = names.chain(&column::SNAPSHOTS).chain(&plots::ALL).copied();

@@ -574,14 +574,38 @@ impl Run {
                 true => Some((self.scene.model.fe_body("output.body")?, self.displacement(step)?)),
                 false => None,
             };
+            let stresses = self.stresses()?;
             output.snapshot(
                 step,
                 surface,
                 state,
                 body.as_ref().map(|(b, u)| (*b, u.as_slice())),
+                stresses.as_ref(),
             )?;
         }
         Ok(out_point)
+    }
+
+    /// The stresses below the surface on the box of `[output.stresses]`, if it is there
+    /// (the scene refuses the table for a body that is no half-space).
+    fn stresses(&self) -> Result<Option<crate::halfspace::stress::StressField>> {
+        let Some(spec) = &self.scene.file.output.stresses else { return Ok(None) };
+        let crate::bulk::Bulk::HalfSpace(hs) = self.solver.bulk() else {
+            return invalid!("output.stresses", "output.stresses needs a half-space body");
+        };
+        let tractions = crate::halfspace::stress::Tractions::of(
+            &hs.influence,
+            &self.scene.model.surface,
+            &self.solver.state().p,
+        );
+        let all = [f64::NEG_INFINITY, f64::INFINITY];
+        let field = tractions.on_box(
+            spec.x.unwrap_or(all),
+            spec.y.unwrap_or(all),
+            &spec.depths()?,
+            self.scene.model.body.material(),
+        )?;
+        Ok(Some(field))
     }
 
     /// Cycle jumping at the end of a computed cycle (`crate::jump`), first part: judges

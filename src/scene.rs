@@ -460,11 +460,57 @@ pub struct OutputSpec {
     /// The ramp (from 1) of each cycle whose outputs the profile plots compare
     /// (default: the last output's).
     pub plot_ramp: Option<usize>,
+    /// Also the stresses below the surface on a box (a half-space body).
+    pub stresses: Option<StressSpec>,
 }
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { every: 1, body: false, plot_ramp: None }
+        OutputSpec { every: 1, body: false, plot_ramp: None, stresses: None }
+    }
+}
+
+/// `[output.stresses]`: the box below the surface whose stresses each snapshot writes.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct StressSpec {
+    /// The deepest layer (m below the surface).
+    pub depth: f64,
+    /// Layers from the surface to `depth`, evenly spaced, both included.
+    #[serde(default = "StressSpec::default_layers")]
+    pub layers: usize,
+    /// The box's extent along x and y (m; default: the whole surface, symmetry planes
+    /// unfolded).
+    pub x: Option<[f64; 2]>,
+    pub y: Option<[f64; 2]>,
+}
+
+impl StressSpec {
+    fn default_layers() -> usize {
+        16
+    }
+
+    /// The layers' depths (m), or what is wrong with the table.
+    pub fn depths(&self) -> Result<Vec<f64>> {
+        if !(self.depth > 0.0 && self.depth.is_finite()) {
+            return invalid!(
+                "output.stresses.depth",
+                "output.stresses.depth = {} m must be a positive depth below the surface",
+                self.depth
+            );
+        }
+        if !(2..=1000).contains(&self.layers) {
+            return invalid!("output.stresses.layers", "output.stresses.layers = {} must be 2 to 1000 (the surface and the deepest layer included)", self.layers);
+        }
+        for (name, r) in [("x", self.x), ("y", self.y)] {
+            if let Some([lo, hi]) = r {
+                if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+                    return invalid!(format!("output.stresses.{name}"), "output.stresses.{name} = [{lo}, {hi}] m must be a finite range [low, high]");
+                }
+            }
+        }
+        let last = (self.layers - 1) as f64;
+        Ok((0..self.layers).map(|k| self.depth * k as f64 / last).collect())
     }
 }
 
@@ -1067,6 +1113,12 @@ impl Scene {
             .collect::<Result<Vec<_>>>()?;
         let program = Program::new(segments, &names)?;
         check_plot_ramp(file.output.plot_ramp, &program)?;
+        if let Some(st) = &file.output.stresses {
+            st.depths()?;
+            if !matches!(body, crate::model::BodyModel::HalfSpace { .. }) {
+                return invalid!("output.stresses", "output.stresses needs a half-space body (body.model = \"half-space\"): the stresses of a finite-element body are not computed yet");
+            }
+        }
         if let Some(fe) = body.fe() {
             check_indentations(fe, c.face.as_deref().unwrap_or("zmax"), &file.program)?;
         }
@@ -1093,6 +1145,8 @@ impl Scene {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const HALF_SPACE: &str = include_str!("../examples/scenes/halfspace_hertz.toml");
 
     const MINIMAL: &str = r#"
 title = "small"
@@ -1186,6 +1240,12 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
             (MINIMAL.replace("indentation = 1e-5", "indentation = 0.2"), "program[0].indentation"),
             (format!("{MINIMAL}[output]\nplot-ramp = 3\n"), "output.plot-ramp"),
             (format!("{MINIMAL}[output]\nplot-ramp = 0\n"), "output.plot-ramp"),
+            // Stresses below the surface: a half-space's only, a real box.
+            (format!("{MINIMAL}[output.stresses]\ndepth = 0.01\n"), "output.stresses"),
+            (format!("{}\n[output.stresses]\ndepth = -0.01\n", HALF_SPACE), "output.stresses.depth"),
+            (format!("{}\n[output.stresses]\ndepth = 0.01\nlayers = 1\n", HALF_SPACE), "output.stresses.layers"),
+            (format!("{}\n[output.stresses]\ndepth = 0.01\nx = [0.1, 0.0]\n", HALF_SPACE), "output.stresses.x"),
+            (format!("{}\n[output.stresses]\ndepth = 0.01\ny = [0.0, nan]\n", HALF_SPACE), "output.stresses.y"),
             // Tangential fretting along x with a symmetry plane x = 0.
             (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"zmin\", kind = \"fixed\" }, { face = \"xmin\", kind = \"symmetry\" }]"), "program[1].tangential"),
             // A symmetry plane x = 0.1 (xmax) with the sphere centred at x = 0.
@@ -1283,6 +1343,7 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
             ),
             ("[[program]]", [keys_of::<SegmentSpec>(), keys_of::<RampSpec>()].concat()),
             ("[output]", keys_of::<OutputSpec>()),
+            ("[output.stresses]", keys_of::<StressSpec>()),
         ];
         for (title, keys) in &tables {
             assert!(keys.len() >= 2, "{title}: no keys read from serde: {keys:?}");

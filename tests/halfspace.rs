@@ -516,3 +516,37 @@ fn a_long_cylinder_is_hertz_line_contact_at_mid_length() {
     assert!(ep.abs() < 0.01 && el.abs() < 0.01, "p(0) {ep:+.4}, P' {el:+.4}");
     assert!(per_length < mean, "the sharp ends carry more than the middle");
 }
+
+/// The stresses below a solved frictionless Hertz contact (the quarter half-space, 48 x
+/// 48 on a 0.12 m patch, a = 0.0837 m) against Hertz's closed forms on the axis (Johnson
+/// eq. 3.45) and the largest shear (0.31 p0 at 0.48 a for ν = 0.3). Measured 1e-4 of p0
+/// on the axis: stresses there are integrals of the pressure, whose force is within 1 %
+/// at this grid (`hertz_converges_under_refinement`) and whose local errors sit at the
+/// edge, far from the axis; the
+/// tolerance is 1e-3, the largest shear's within 0.01 p0 and 0.05 a (the depth step).
+#[test]
+fn stresses_below_a_solved_hertz_contact_are_hertz_stresses() {
+    use fretting::bulk::Bulk;
+    use fretting::halfspace::stress::Tractions;
+    let m = half_space([[0.0, 0.12], [0.0, 0.12]], [48, 48], [true, true], 0.3);
+    let mut s = m.solver(Tribology { mu: 0.0, wear: 0.0 }, SolverOptions::default()).unwrap();
+    indent(&mut s, 1);
+    let Bulk::HalfSpace(hs) = s.bulk() else { unreachable!() };
+    let tractions = Tractions::of(&hs.influence, &m.surface, &s.state().p);
+    let (f, a, p0) = hertz(m.body.material().contact_modulus(), R, DEPTH);
+    let hz = fretting::analytic::Hertz { force: f, radius: a, max_pressure: p0 };
+    let depths: Vec<f64> = (0..=40).map(|k| 0.05 * a * k as f64).collect();
+    let field = tractions.on_box([0.0, 0.0], [0.0, 0.0], &depths, m.body.material()).unwrap();
+    let mut worst: f64 = 0.0;
+    let (mut tau, mut at) = (0.0, 0.0);
+    for (&z, st) in depths.iter().zip(&field.stress) {
+        let [sr, sz] = hz.axis_stress(z, 0.3);
+        worst = worst.max((st[0] - sr).abs().max((st[1] - sr).abs()).max((st[2] - sz).abs()) / p0);
+        if 0.5 * (st[0] - st[2]) > tau {
+            (tau, at) = (0.5 * (st[0] - st[2]), z);
+        }
+    }
+    eprintln!("below the solved Hertz contact: axis stresses within {:.2} % of p0; largest shear {:.4} p0 at {:.3} a", 100.0 * worst, tau / p0, at / a);
+    assert!(worst < 1e-3, "{worst}");
+    assert!((tau / p0 - 0.31).abs() < 0.01 && (at / a - 0.48).abs() < 0.05, "{tau} {at}");
+}

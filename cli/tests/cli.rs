@@ -843,6 +843,48 @@ fn a_scene_that_asks_for_the_body_gets_its_displacement_field() {
     assert_eq!(history(&a), history(&b), "the surface does not depend on keeping the factor");
 }
 
+/// A half-space scene that asks for the stresses below the surface writes them with
+/// each snapshot (the whole unfolded contact, every layer), as ParaView reads them, and
+/// the same surface history as without; their largest shear after the indentation is
+/// Hertz's 0.31 p0 (the scene's summary gives p0) within 0.03 p0: the grid has 8 nodes
+/// per contact radius and the layers are 0.12 a apart.
+#[test]
+fn a_scene_that_asks_for_stresses_gets_them_below_the_surface() {
+    let base = std::fs::read_to_string(example("halfspace_hertz"))
+        .unwrap()
+        .replace("increments = 40", "increments = 4");
+    let dir = fresh("cli_stresses");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (with, without) = (dir.join("with.toml"), dir.join("without.toml"));
+    std::fs::write(&with, format!("{base}\n[output.stresses]\ndepth = 0.08\nlayers = 9\n"))
+        .unwrap();
+    std::fs::write(&without, &base).unwrap();
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    for (scene, out) in [(&with, &a), (&without, &b)] {
+        let o =
+            fretting(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let vtu =
+        std::fs::read_to_string(a.join("stresses_00000.vtu")).expect("the stresses are written");
+    assert!(a.join("stresses.pvd").exists() && !b.join("stresses.pvd").exists());
+    // 21 x 21 unfolded node lines (the quarter's 11 mirrored twice) at 9 layers.
+    assert!(vtu.contains("NumberOfPoints=\"3969\" NumberOfCells=\"3200\""), "{vtu:.300}");
+    let values = |name: &str| -> Vec<f64> {
+        let start = vtu.find(&format!("Name=\"{name}\"")).unwrap();
+        let body = &vtu[start..];
+        let body = &body[body.find('>').unwrap() + 1..body.find("</DataArray>").unwrap()];
+        body.split_whitespace().map(|v| v.parse().unwrap()).collect()
+    };
+    let tau = values("max_shear_Pa").into_iter().fold(0.0, f64::max);
+    let summary = std::fs::read_to_string(a.join("summary.txt")).unwrap();
+    // R, E*, P, a, p0: Hertz's p0 of the scene's load.
+    let p0 = numbers_after(&summary, "Hertz")[4];
+    eprintln!("largest shear {:.4} p0", tau / p0);
+    assert!((tau / p0 - 0.31).abs() < 0.03, "largest shear {tau} Pa against p0 = {p0} Pa");
+    assert_eq!(history(&a), history(&b), "asking for stresses changes no result");
+}
+
 /// The columns `names` of a CSV file, row by row.
 fn csv_columns(path: &Path, names: &[&str]) -> Vec<Vec<f64>> {
     let text = std::fs::read_to_string(path).unwrap();

@@ -135,6 +135,34 @@ fn corner(g: &mut Gradients, y: [f64; 3], s: f64) {
     }
 }
 
+/// The principal stresses of `s`, largest first (the eigenvalues of a symmetric 3 x 3
+/// matrix by the trigonometric solution of its characteristic cubic).
+pub fn principal(s: Stress) -> [f64; 3] {
+    let [xx, yy, zz, yz, xz, xy] = s;
+    let m = (xx + yy + zz) / 3.0;
+    let off = yz * yz + xz * xz + xy * xy;
+    let q = ((xx - m).powi(2) + (yy - m).powi(2) + (zz - m).powi(2) + 2.0 * off) / 6.0;
+    if q <= 1e-30 * (m * m + off) {
+        return [m; 3];
+    }
+    let p = q.sqrt();
+    let (a, b, c) = ((xx - m) / p, (yy - m) / p, (zz - m) / p);
+    let (d, e, f) = (yz / p, xz / p, xy / p);
+    let det = a * (b * c - d * d) - f * (f * c - d * e) + e * (f * d - b * e);
+    let phi = (0.5 * det).clamp(-1.0, 1.0).acos() / 3.0;
+    let s1 = m + 2.0 * p * phi.cos();
+    let s3 = m + 2.0 * p * (phi + 2.0 * PI / 3.0).cos();
+    [s1, 3.0 * m - s1 - s3, s3]
+}
+
+/// Von Mises' equivalent stress of `s` (Pa).
+pub fn von_mises(s: Stress) -> f64 {
+    let [xx, yy, zz, yz, xz, xy] = s;
+    (0.5 * ((xx - yy).powi(2) + (yy - zz).powi(2) + (zz - xx).powi(2))
+        + 3.0 * (yz * yz + xz * xz + xy * xy))
+        .sqrt()
+}
+
 /// A traction `t` (Pa, on the solid, Kalker's frame) uniform over the rectangle
 /// `rect = [x0, x1, y0, y1]` of the surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -298,6 +326,7 @@ impl Lattice {
         let origin = [lines[0][0], lines[1][0]];
         let n = [lines[0].len(), lines[1].len()];
         let mut t = vec![[0.0; 3]; n[0] * n[1]];
+        let mut at: Vec<Vec<Cell>> = vec![Vec::new(); n[0] * n[1]];
         let mut corrections = Vec::new();
         let index = |v: f64, a: usize| -> Option<usize> {
             let k = ((v - origin[a]) / h[a]).round();
@@ -319,28 +348,27 @@ impl Lattice {
                     })
             };
             let (a, b) = (node(x0, x1, 0)?, node(y0, y1, 1)?);
-            let k = a + n[0] * b;
-            t[k].iter_mut().zip(c.t).for_each(|(s, v)| *s += v);
-            // Full cell minus the cell: the parts of the full cell outside it.
-            let (px, py) = (origin[0] + a as f64 * h[0], origin[1] + b as f64 * h[1]);
-            let full = [px - 0.5 * h[0], px + 0.5 * h[0], py - 0.5 * h[1], py + 0.5 * h[1]];
-            let neg = c.t.map(|v| -v);
-            // Split the full cell into the cell and up to three pieces beside it.
-            let xs = [(full[0], x0), (x0, x1), (x1, full[1])];
-            let ys = [(full[2], y0), (y0, y1), (y1, full[3])];
-            for (i, &(xa, xb)) in xs.iter().enumerate() {
-                for (j, &(ya, yb)) in ys.iter().enumerate() {
-                    if (i, j) != (1, 1) && xb - xa > 1e-9 * h[0] && yb - ya > 1e-9 * h[1] {
-                        corrections.push(Cell { rect: [xa, xb, ya, yb], t: neg });
-                    }
-                }
-            }
+            at[a + n[0] * b].push(*c);
         }
-        // A node on a symmetry plane and its image make one full cell: their pieces
-        // outside each other cancel when the tractions agree (they do: the component
-        // normal to the plane is no unknown there).
-        cancel(&mut corrections);
-        corrections.retain(|c| c.t.iter().any(|v| *v != 0.0));
+        // A point's full cell carries its cells' mean traction; where they do not tile
+        // it with one traction (an outer edge's half cell, not a node on a symmetry
+        // plane with its image), the difference is corrected cell by cell.
+        let full_area = h[0] * h[1];
+        for (k, cs) in at.iter().enumerate() {
+            let area = |c: &Cell| (c.rect[1] - c.rect[0]) * (c.rect[3] - c.rect[2]);
+            t[k] = std::array::from_fn(|i| {
+                cs.iter().map(|c| c.t[i] * area(c)).sum::<f64>() / full_area
+            });
+            let tiled = (cs.iter().map(area).sum::<f64>() - full_area).abs() <= 1e-9 * full_area;
+            if tiled && cs.iter().all(|c| c.t == cs[0].t) || cs.iter().all(|c| c.t == [0.0; 3]) {
+                continue;
+            }
+            let (px, py) =
+                (origin[0] + (k % n[0]) as f64 * h[0], origin[1] + (k / n[0]) as f64 * h[1]);
+            let full = [px - 0.5 * h[0], px + 0.5 * h[0], py - 0.5 * h[1], py + 0.5 * h[1]];
+            corrections.extend(cs.iter().copied());
+            corrections.push(Cell { rect: full, t: t[k].map(|v| -v) });
+        }
         Some(Lattice { origin, h, n, t, corrections })
     }
 
@@ -459,25 +487,6 @@ impl Lattice {
             }
         }
         slice
-    }
-}
-
-/// Removes pairs of opposite corrections on the same rectangle.
-fn cancel(c: &mut Vec<Cell>) {
-    let mut i = 0;
-    while i < c.len() {
-        let same = |a: &Cell, b: &Cell| {
-            a.rect.iter().zip(b.rect).all(|(x, y)| (x - y).abs() <= 1e-12 * (1.0 + x.abs()))
-        };
-        if let Some(j) = (i + 1..c.len()).find(|&j| {
-            same(&c[i], &c[j])
-                && c[i].t.iter().zip(c[j].t).all(|(x, y)| (x + y).abs() <= 1e-12 * (1.0 + x.abs()))
-        }) {
-            c.swap_remove(j);
-            c.swap_remove(i);
-        } else {
-            i += 1;
-        }
     }
 }
 
@@ -819,5 +828,28 @@ mod tests {
             "Hamilton's surface stresses: worst {c:.2e} q0 at 16 nodes per radius, {f:.2e} at 32"
         );
         assert!(f < 1.5e-2 && f < 0.8 * c, "{c} {f}");
+    }
+
+    #[test]
+    fn principal_stresses_are_the_eigenvalues() {
+        // A diagonal tensor rotated by a known rotation: its principal stresses back,
+        // and von Mises' stress unchanged by the rotation.
+        let d = [3.0e8, -1.0e8, -5.0e8];
+        let (c, s) = (0.6f64, 0.8f64);
+        // Rotation about z by (c, s), then about x by 90 degrees: R = Rx Rz.
+        let rz = [[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]];
+        let rx = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]];
+        let r: [[f64; 3]; 3] = std::array::from_fn(|i| {
+            std::array::from_fn(|j| (0..3).map(|k| rx[i][k] * rz[k][j]).sum())
+        });
+        let m = |i: usize, j: usize| (0..3).map(|k| r[i][k] * d[k] * r[j][k]).sum::<f64>();
+        let t = [m(0, 0), m(1, 1), m(2, 2), m(1, 2), m(0, 2), m(0, 1)];
+        let got = principal(t);
+        for (g, w) in got.iter().zip(d) {
+            assert!((g - w).abs() < 1e-6, "{got:?}");
+        }
+        let vm = von_mises([d[0], d[1], d[2], 0.0, 0.0, 0.0]);
+        assert!((von_mises(t) - vm).abs() < 1e-6 * vm);
+        assert_eq!(principal([2.0, 2.0, 2.0, 0.0, 0.0, 0.0]), [2.0; 3]);
     }
 }
