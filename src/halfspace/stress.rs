@@ -387,9 +387,9 @@ impl Lattice {
             }
             fft.forward(&mut real)
         });
-        let mut out = Vec::with_capacity(ia.len() * ib.len() * depths.len());
-        for &z in depths {
+        let layer = |z: f64| -> Vec<Stress> {
             let slice = self.slice(&fft, &spectra, z, g, nu);
+            let mut out = Vec::with_capacity(ia.len() * ib.len());
             for &b in ib {
                 for &a in ia {
                     let p = [
@@ -405,8 +405,30 @@ impl Lattice {
                     out.push(to_crate_frame(s));
                 }
             }
-        }
-        out
+            out
+        };
+        // The layers are independent: the machine's threads take turns at them.
+        let threads =
+            std::thread::available_parallelism().map_or(1, |n| n.get()).min(depths.len()).max(1);
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let mut layers: Vec<(usize, Vec<Stress>)> = std::thread::scope(|sc| {
+            let work = || {
+                let mut done = Vec::new();
+                loop {
+                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(&z) = depths.get(k) else { return done };
+                    done.push((k, layer(z)));
+                }
+            };
+            let handles: Vec<_> = (1..threads).map(|_| sc.spawn(work)).collect();
+            let mut all = work();
+            for h in handles {
+                all.extend(h.join().expect("a stress layer's thread does not panic"));
+            }
+            all
+        });
+        layers.sort_by_key(|(k, _)| *k);
+        layers.into_iter().flat_map(|(_, l)| l).collect()
     }
 
     /// The full cells' stresses (Kalker's frame) at every lattice point at depth `z`,
