@@ -550,3 +550,36 @@ fn stresses_below_a_solved_hertz_contact_are_hertz_stresses() {
     assert!(worst < 1e-3, "{worst}");
     assert!((tau / p0 - 0.31).abs() < 0.01 && (at / a - 0.48).abs() < 0.05, "{tau} {at}");
 }
+
+/// The closed-form stresses of one loaded cell against CONTACT's own output for it
+/// (`tests/data/contact_subsurf.subs`: CONTACT's reference of its subsurface example,
+/// pn = 1 and px = 0.999 on a unit element, G = 1, ν = 0.28, 1230 points on the axis
+/// and on a 9 x 9 x 15 box from the surface to 5 element widths down). CONTACT prints
+/// six significant digits: the tolerance is 5e-6 of each value plus 2e-6 of the load.
+#[test]
+fn one_cells_stresses_are_contacts() {
+    use fretting::halfspace::stress::Gradients;
+    let text = include_str!("data/contact_subsurf.subs");
+    let (mut n, mut worst) = (0, 0.0f64);
+    for line in text.lines().filter(|l| !l.starts_with('%')) {
+        let v: Vec<f64> = line.split_whitespace().map(|x| x.parse().unwrap()).collect();
+        let (x, y, z) = (v[0], v[1], v[2]);
+        // CONTACT's SIGXX, SIGXY, SIGXZ, SIGYY, SIGYZ, SIGZZ in this crate's Voigt order.
+        let want = [v[8], v[11], v[13], v[12], v[10], v[9]];
+        let g = Gradients::rectangle(1e-4 - x, 2e-4 - y, 0.5, 0.5, z);
+        let got = g.stress([0.999, 0.0, 1.0], 1.0, 0.28);
+        for c in 0..6 {
+            let e = (got[c] - want[c]).abs();
+            worst = worst.max(e);
+            assert!(
+                e <= 5e-6 * want[c].abs() + 2e-6,
+                "({x}, {y}, {z}) component {c}: {} against CONTACT's {}",
+                got[c],
+                want[c]
+            );
+        }
+        n += 1;
+    }
+    eprintln!("{n} points: largest difference from CONTACT {worst:.1e} N/mm^2 (of a unit load)");
+    assert_eq!(n, 1230);
+}
