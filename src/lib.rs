@@ -23,6 +23,7 @@ pub mod condense;
 pub mod convergence;
 pub mod csr;
 pub mod error;
+pub mod fatigue;
 pub mod fe;
 pub mod halfspace;
 pub mod hash;

@@ -1,0 +1,292 @@
+//! Crack initiation under fretting (not part of the paper; issue 53): multiaxial
+//! critical-plane criteria over a load cycle's stress history at a point, for the
+//! elastic histories of `halfspace::stress` (strains by Hooke's law).
+//!
+//! - Smith–Watson–Topper (Smith, Watson and Topper, J. Materials 5, 1970; in its
+//!   critical-plane form, Socie 1987): `SWT = σ_n,max ε_a`, the largest normal stress on
+//!   a plane times the amplitude of its normal strain, on the plane where it is largest.
+//! - Fatemi–Socie (Fatemi and Socie, Fatigue Fract. Eng. Mater. Struct. 11, 1988):
+//!   `FS = γ_a (1 + k σ_n,max / σ_y)`, the shear strain amplitude `γ_a` (engineering
+//!   shear) of a plane raised by its largest normal stress, with the material's `k` and
+//!   yield stress, on the plane where the whole parameter is largest (Socie and
+//!   Marquis' form: taken on the plane of the largest `γ_a` alone, near ties between
+//!   planes of different normal stress make it jump, by 5 % under 2.5° rotations).
+//!
+//! Planes are searched over normals on a hemisphere at a stated angular step; a
+//! plane's shear amplitude is the largest half range of the shear strain along the
+//! in-plane directions at the same step.
+
+use crate::error::{invalid, Result};
+use crate::fe::Material;
+use crate::halfspace::stress::Stress;
+use std::f64::consts::PI;
+
+/// Candidate plane normals: a hemisphere at an angular step (radians), the coordinate
+/// axes among them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Planes {
+    pub step: f64,
+    pub normals: Vec<[f64; 3]>,
+}
+
+impl Planes {
+    /// Normals at polar angles `0, step, .., π/2` and, on each circle of latitude,
+    /// azimuths at about `step` of arc (`step` in degrees, 0.5 to 30).
+    pub fn hemisphere(step_degrees: f64) -> Result<Planes> {
+        if !(0.5..=30.0).contains(&step_degrees) {
+            return invalid!(
+                "fatigue.plane-step",
+                "fatigue.plane-step = {step_degrees} degrees must be 0.5 to 30"
+            );
+        }
+        let step = step_degrees.to_radians();
+        let rings = (0.5 * PI / step).round() as usize;
+        let mut normals = vec![[0.0, 0.0, 1.0]];
+        for r in 1..=rings {
+            let theta = 0.5 * PI * r as f64 / rings as f64;
+            // A multiple of 4 azimuths (the axes x and y on the equator), half a turn on
+            // the equator (n and -n are one plane).
+            let count = (4 * ((2.0 * PI * theta.sin() / step / 4.0).round() as usize)).max(4);
+            let turn = if r == rings { count / 2 } else { count };
+            for k in 0..turn {
+                let phi = 2.0 * PI * k as f64 / count as f64;
+                normals.push([theta.sin() * phi.cos(), theta.sin() * phi.sin(), theta.cos()]);
+            }
+        }
+        Ok(Planes { step, normals })
+    }
+}
+
+/// A criterion's value on its critical plane.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Critical {
+    pub value: f64,
+    pub normal: [f64; 3],
+}
+
+/// The strain tensor (Voigt, tensor shears) of the stress `s` on material `m`.
+fn strain(s: Stress, m: Material) -> Stress {
+    let (e, nu) = (m.young, m.poisson);
+    let tr = s[0] + s[1] + s[2];
+    std::array::from_fn(|i| {
+        let d = if i < 3 { nu * tr } else { 0.0 };
+        ((1.0 + nu) * s[i] - d) / e
+    })
+}
+
+/// `t · a n` for a symmetric tensor `a` (Voigt: xx, yy, zz, yz, xz, xy).
+fn project(a: Stress, t: [f64; 3], n: [f64; 3]) -> f64 {
+    let an = [
+        a[0] * n[0] + a[5] * n[1] + a[4] * n[2],
+        a[5] * n[0] + a[1] * n[1] + a[3] * n[2],
+        a[4] * n[0] + a[3] * n[1] + a[2] * n[2],
+    ];
+    t[0] * an[0] + t[1] * an[1] + t[2] * an[2]
+}
+
+/// Half the range of `v`.
+fn amplitude(v: impl Iterator<Item = f64>) -> f64 {
+    let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| (l.min(x), h.max(x)));
+    0.5 * (hi - lo)
+}
+
+/// Smith–Watson–Topper over the stress `history` of a point (Pa; the value in Pa).
+pub fn smith_watson_topper(history: &[Stress], m: Material, planes: &Planes) -> Critical {
+    let strains: Vec<Stress> = history.iter().map(|s| strain(*s, m)).collect();
+    best(planes, |n| {
+        let sigma_max = history.iter().map(|s| project(*s, n, n)).fold(f64::NEG_INFINITY, f64::max);
+        sigma_max.max(0.0) * amplitude(strains.iter().map(|e| project(*e, n, n)))
+    })
+}
+
+/// Fatemi–Socie over the stress `history` of a point, with the material's constant `k`
+/// and yield stress `yield_stress` (Pa); the value is a strain (dimensionless).
+pub fn fatemi_socie(
+    history: &[Stress],
+    m: Material,
+    k: f64,
+    yield_stress: f64,
+    planes: &Planes,
+) -> Critical {
+    let strains: Vec<Stress> = history.iter().map(|s| strain(*s, m)).collect();
+    best(planes, |n| {
+        let gamma = 2.0 * shear_amplitude(&strains, n, planes.step);
+        let sigma_max = history.iter().map(|s| project(*s, n, n)).fold(f64::NEG_INFINITY, f64::max);
+        gamma * (1.0 + k * sigma_max.max(0.0) / yield_stress)
+    })
+}
+
+/// The largest half range over in-plane directions (at `step`) of the tensor shear
+/// strain `t · ε n` on the plane of normal `n`.
+fn shear_amplitude(strains: &[Stress], n: [f64; 3], step: f64) -> f64 {
+    // Two unit vectors spanning the plane.
+    let a = if n[2].abs() < 0.9 { [0.0, 0.0, 1.0] } else { [1.0, 0.0, 0.0] };
+    let cross = |u: [f64; 3], v: [f64; 3]| {
+        [u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]]
+    };
+    let unit = |v: [f64; 3]| {
+        let l = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        v.map(|x| x / l)
+    };
+    let (u, v) = (unit(cross(n, a)), unit(cross(n, unit(cross(n, a)))));
+    let count = (PI / step).round().max(2.0) as usize;
+    (0..count)
+        .map(|k| {
+            let psi = PI * k as f64 / count as f64;
+            let t = std::array::from_fn(|i| psi.cos() * u[i] + psi.sin() * v[i]);
+            amplitude(strains.iter().map(|e| project(*e, t, n)))
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The plane of `planes` where `f` is largest.
+fn best(planes: &Planes, f: impl Fn([f64; 3]) -> f64) -> Critical {
+    planes.normals.iter().map(|&n| Critical { value: f(n), normal: n }).fold(
+        Critical { value: f64::NEG_INFINITY, normal: [0.0, 0.0, 1.0] },
+        |b, c| if c.value > b.value { c } else { b },
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn steel() -> Material {
+        Material::new(210e9, 0.3).unwrap()
+    }
+
+    /// A cycle of 36 steps of `f(phase)`.
+    fn cycle(f: impl Fn(f64) -> Stress) -> Vec<Stress> {
+        (0..36).map(|k| f(2.0 * PI * k as f64 / 36.0)).collect()
+    }
+
+    #[test]
+    fn the_hemisphere_holds_the_axes_once() {
+        let p = Planes::hemisphere(5.0).unwrap();
+        for axis in [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] {
+            let hits =
+                p.normals.iter().filter(|n| (0..3).all(|i| (n[i] - axis[i]).abs() < 1e-12)).count();
+            assert_eq!(hits, 1, "{axis:?}");
+        }
+        // No plane twice (n and -n).
+        for (i, a) in p.normals.iter().enumerate() {
+            for b in &p.normals[i + 1..] {
+                let dot: f64 = (0..3).map(|k| a[k] * b[k]).sum();
+                assert!(dot.abs() < 1.0 - 1e-9, "{a:?} {b:?}");
+            }
+        }
+        assert!(Planes::hemisphere(0.1).is_err() && Planes::hemisphere(f64::NAN).is_err());
+    }
+
+    #[test]
+    fn uniaxial_cycles_give_the_closed_forms() {
+        // σxx = σm + σa sin: SWT = (σm + σa) σa / E on the plane normal to x. On the
+        // plane at θ to x (normal (cos θ, 0, sin θ)), γa = (1 + ν) σa sin 2θ / E and
+        // σn,max = (σm + σa) cos² θ: FS is the largest of γa (1 + k σn,max / σy) over
+        // the hemisphere's θ (multiples of 5 degrees), each exact there.
+        let m = steel();
+        let (sm, sa) = (50e6, 200e6);
+        let h = cycle(|p| [sm + sa * p.sin(), 0.0, 0.0, 0.0, 0.0, 0.0]);
+        let planes = Planes::hemisphere(5.0).unwrap();
+        let swt = smith_watson_topper(&h, m, &planes);
+        let want = (sm + sa) * sa / m.young;
+        assert!((swt.value - want).abs() < 1e-12 * want, "{swt:?} {want}");
+        assert!((swt.normal[0].abs() - 1.0).abs() < 1e-12, "{swt:?}");
+        let (k, sy) = (0.6, 350e6);
+        let fs = fatemi_socie(&h, m, k, sy, &planes);
+        let want = (0..=18)
+            .map(|i| (5.0 * i as f64).to_radians())
+            .map(|t| {
+                (1.0 + m.poisson) * sa * (2.0 * t).sin() / m.young
+                    * (1.0 + k * (sm + sa) * t.cos().powi(2) / sy)
+            })
+            .fold(0.0, f64::max);
+        assert!((fs.value - want).abs() < 1e-9 * want, "{fs:?} {want}");
+    }
+
+    #[test]
+    fn torsion_cycles_give_the_closed_forms() {
+        // τxy = τa sin: on the plane of normal (cos φ, sin φ, 0), γa = τa cos 2φ / G and
+        // σn,max = τa |sin 2φ|, FS the largest of γa (1 + k σn,max / σy) over φ
+        // (multiples of 5 degrees); SWT on the 45-degree planes, σn = τ: τa (1 + ν) τa / E.
+        let m = steel();
+        let (ta, k, sy) = (150e6, 0.6, 350e6);
+        let h = cycle(|p| [0.0, 0.0, 0.0, 0.0, 0.0, ta * p.sin()]);
+        let planes = Planes::hemisphere(5.0).unwrap();
+        let fs = fatemi_socie(&h, m, k, sy, &planes);
+        let want = (0..=18)
+            .map(|i| (5.0 * i as f64).to_radians())
+            .map(|f| {
+                ta * (2.0 * f).cos().abs() / m.shear_modulus()
+                    * (1.0 + k * ta * (2.0 * f).sin().abs() / sy)
+            })
+            .fold(0.0, f64::max);
+        assert!((fs.value - want).abs() < 1e-9 * want, "{fs:?} {want}");
+        let swt = smith_watson_topper(&h, m, &planes);
+        let want = ta * (1.0 + m.poisson) * ta / m.young;
+        assert!((swt.value - want).abs() < 1e-9 * want, "{swt:?} {want}");
+    }
+
+    #[test]
+    fn criteria_do_not_depend_on_the_axes_beyond_the_plane_step() {
+        // Random non-proportional cycles, rotated by random rotations: the criteria's
+        // values change by no more than the plane search's resolution allows. A plane
+        // (or an in-plane direction) is off by up to half a step, 2.5 degrees, and a
+        // maximised value moves at second order: 1 - cos²(2 x 2.5°) = 0.8 % (1 %
+        // stated).
+        let seed = 20261224u64;
+        eprintln!("seed {seed}");
+        let mut s = seed;
+        let mut rand = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let (m, planes) = (steel(), Planes::hemisphere(5.0).unwrap());
+        let mut worst = [0.0f64; 2];
+        for _ in 0..20 {
+            let amp: [f64; 6] = std::array::from_fn(|_| 2e8 * rand());
+            let mean: [f64; 6] = std::array::from_fn(|_| 1e8 * rand());
+            let lag: [f64; 6] = std::array::from_fn(|_| PI * rand());
+            let h = cycle(|p| std::array::from_fn(|i| mean[i] + amp[i] * (p + lag[i]).sin()));
+            // A rotation from a random unit quaternion.
+            let q = {
+                let v: [f64; 4] = std::array::from_fn(|_| rand());
+                let l = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+                v.map(|x| x / l)
+            };
+            let [w, x, y, z] = q;
+            let r = [
+                [1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)],
+                [2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)],
+                [2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)],
+            ];
+            let rotate = |s: Stress| -> Stress {
+                let t = [[s[0], s[5], s[4]], [s[5], s[1], s[3]], [s[4], s[3], s[2]]];
+                let m = |i: usize, j: usize| {
+                    (0..3)
+                        .map(|a| (0..3).map(|b| r[i][a] * t[a][b] * r[j][b]).sum::<f64>())
+                        .sum::<f64>()
+                };
+                [m(0, 0), m(1, 1), m(2, 2), m(1, 2), m(0, 2), m(0, 1)]
+            };
+            let g: Vec<Stress> = h.iter().map(|s| rotate(*s)).collect();
+            let (a, b) = (
+                smith_watson_topper(&h, m, &planes).value,
+                smith_watson_topper(&g, m, &planes).value,
+            );
+            worst[0] = worst[0].max((a - b).abs() / a.max(b));
+            assert!((a - b).abs() <= 0.01 * a.max(b), "SWT {a} {b}");
+            let (a, b) = (
+                fatemi_socie(&h, m, 0.6, 350e6, &planes).value,
+                fatemi_socie(&g, m, 0.6, 350e6, &planes).value,
+            );
+            worst[1] = worst[1].max((a - b).abs() / a.max(b));
+            assert!((a - b).abs() <= 0.01 * a.max(b), "FS {a} {b}");
+        }
+        eprintln!(
+            "rotated cycles: SWT within {:.2} %, FS within {:.2} %",
+            100.0 * worst[0],
+            100.0 * worst[1]
+        );
+    }
+}
