@@ -583,3 +583,61 @@ fn one_cells_stresses_are_contacts() {
     eprintln!("{n} points: largest difference from CONTACT {worst:.1e} N/mm^2 (of a unit load)");
     assert_eq!(n, 1230);
 }
+
+/// Where cracks start under partial slip: a sphere pressed onto a steel half-space (a =
+/// 0.084 m) and rubbed at +-12 um (Q*/(mu P) about 0.65, a stick zone of about 0.7 a),
+/// its second cycle's stress history on the plane y = 0 from the surface to 0.5 a. The
+/// Smith–Watson–Topper parameter is largest on the surface at the contact's edge, as
+/// the literature finds it for partial slip (Szolwinski and Farris, Wear 198, 1996;
+/// Araújo and Nowell, Int. J. Fatigue 24, 2002), not at the stick–slip boundary nor
+/// below the surface: asserted at depth 0 and |x| within a node spacing (0.12 a) of a.
+#[test]
+fn partial_slip_cracks_start_at_the_contact_edge() {
+    use fretting::bulk::Bulk;
+    use fretting::fatigue::{smith_watson_topper, Planes};
+    use fretting::halfspace::stress::Tractions;
+    let m = half_space([[-0.12, 0.12], [0.0, 0.12]], [24, 12], [false, true], 0.3);
+    let mut s = m.solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default()).unwrap();
+    indent(&mut s, 5);
+    let delta = 1.2e-5;
+    let path: Vec<f64> = (1..=5)
+        .map(|k| delta * k as f64 / 5.0)
+        .chain((1..=10).map(|k| delta * (1.0 - 2.0 * k as f64 / 10.0)))
+        .chain((1..=5).map(|k| -delta * (1.0 - k as f64 / 5.0)))
+        .collect();
+    let (_, a, _) = hertz(m.body.material().contact_modulus(), R, DEPTH);
+    let depths: Vec<f64> = (0..6).map(|k| 0.1 * a * k as f64).collect();
+    let mut history: Vec<Vec<[f64; 6]>> = Vec::new();
+    let mut xs = Vec::new();
+    for cycle in 0..2 {
+        for &d_t in &path {
+            let f = Foundation { d_n: DEPTH, d_t, ..Default::default() };
+            s.step(1.0, Load::Patterns(&[]), f).unwrap();
+            if cycle == 1 {
+                let Bulk::HalfSpace(hs) = s.bulk() else { unreachable!() };
+                let t = Tractions::of(&hs.influence, &m.surface, &s.state().p);
+                let field = t.on_box([-1.0, 1.0], [0.0, 0.0], &depths, m.body.material()).unwrap();
+                xs = field.x.clone();
+                history.push(field.stress);
+            }
+        }
+    }
+    let planes = Planes::hemisphere(10.0).unwrap();
+    let points = history[0].len();
+    let (mut best, mut at) = (0.0, 0);
+    for p in 0..points {
+        let h: Vec<[f64; 6]> = history.iter().map(|step| step[p]).collect();
+        let swt = smith_watson_topper(&h, m.body.material(), &planes).value;
+        if swt > best {
+            (best, at) = (swt, p);
+        }
+    }
+    let (x, depth) = (xs[at % xs.len()], depths[at / xs.len()]);
+    eprintln!(
+        "partial slip: the largest SWT {best:.3e} Pa at x = {:.3} a, depth {:.2} a",
+        x / a,
+        depth / a
+    );
+    assert_eq!(depth, 0.0, "the largest SWT below the surface");
+    assert!((x.abs() - a).abs() <= 0.12 * a, "the largest SWT at x = {x} m, a = {a} m");
+}

@@ -218,7 +218,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             causality: Parameter,
             role: Role::MaxCuts,
             unit: None,
-            description: "Halvings of a solver increment that fails before the step is discarded (0: none, at most 20); a step that still fails ends the simulation (fmi2Terminated)".into(),
+            description: "Halvings of a solver increment that fails before the step is discarded (0: none, at most 20); a step that still fails ends the simulation (FMI 2.0: fmi2GetBooleanStatus fmi2Terminated; FMI 3.0: fmi3DoStep's terminateSimulation)".into(),
             start: Some(Start::Integer(DEFAULT_CUTS)),
             dims: vec![],
             range: (None, None),
