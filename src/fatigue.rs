@@ -18,7 +18,7 @@
 
 use crate::error::{invalid, Result};
 use crate::fe::Material;
-use crate::halfspace::stress::Stress;
+use crate::halfspace::stress::{Stress, StressField};
 use std::f64::consts::PI;
 
 /// Candidate plane normals: a hemisphere at an angular step (radians), the coordinate
@@ -145,6 +145,76 @@ fn best(planes: &Planes, f: impl Fn([f64; 3]) -> f64) -> Critical {
         Critical { value: f64::NEG_INFINITY, normal: [0.0, 0.0, 1.0] },
         |b, c| if c.value > b.value { c } else { b },
     )
+}
+
+/// The criteria at every point of a box over a cycle's stress `history` (one field per
+/// increment, all on the same box), on the machine's threads; Fatemi–Socie when its
+/// constants `(k, yield stress)` are given.
+pub fn over_box(
+    history: &[StressField],
+    m: Material,
+    planes: &Planes,
+    fatemi_socie_constants: Option<(f64, f64)>,
+) -> Result<CriticalField> {
+    let Some(first) = history.first() else {
+        return invalid!("fatigue", "the criteria need the stresses of at least one increment");
+    };
+    let points = first.stress.len();
+    if history.iter().any(|f| f.x != first.x || f.y != first.y || f.z != first.z) {
+        return invalid!("fatigue", "the stress history's fields lie on different boxes");
+    }
+    let at = |p: usize| -> (Critical, Option<Critical>) {
+        let h: Vec<Stress> = history.iter().map(|f| f.stress[p]).collect();
+        let swt = smith_watson_topper(&h, m, planes);
+        (swt, fatemi_socie_constants.map(|(k, sy)| fatemi_socie(&h, m, k, sy, planes)))
+    };
+    let threads =
+        std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, points.max(1));
+    let chunk = points.div_ceil(threads);
+    let parts: Vec<Vec<(Critical, Option<Critical>)>> = std::thread::scope(|sc| {
+        let handles: Vec<_> = (0..threads)
+            .map(|t| {
+                let at = &at;
+                sc.spawn(move || (t * chunk..((t + 1) * chunk).min(points)).map(at).collect())
+            })
+            .collect();
+        handles.into_iter().map(|h| h.join().expect("a criteria thread does not panic")).collect()
+    });
+    let (swt, fs): (Vec<Critical>, Vec<Option<Critical>>) = parts.into_iter().flatten().unzip();
+    let fs = fs.into_iter().collect::<Option<Vec<_>>>();
+    Ok(CriticalField {
+        x: first.x.clone(),
+        y: first.y.clone(),
+        z: first.z.clone(),
+        swt,
+        fatemi_socie: fs,
+    })
+}
+
+/// The criteria on a box (`over_box`), point `a + nx (b + ny k)` at `(x[a], y[b])`,
+/// depth `z[k]`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CriticalField {
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    pub z: Vec<f64>,
+    pub swt: Vec<Critical>,
+    pub fatemi_socie: Option<Vec<Critical>>,
+}
+
+impl CriticalField {
+    /// The largest of `values` and where: `(value, [x, y, depth])`.
+    pub fn largest(&self, values: &[Critical]) -> (f64, [f64; 3]) {
+        let (nx, ny) = (self.x.len(), self.y.len());
+        let (p, c) = values.iter().enumerate().fold((0, values[0]), |b, (p, c)| {
+            if c.value > b.1.value {
+                (p, *c)
+            } else {
+                b
+            }
+        });
+        (c.value, [self.x[p % nx], self.y[(p / nx) % ny], self.z[p / (nx * ny)]])
+    }
 }
 
 #[cfg(test)]

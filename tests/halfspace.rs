@@ -594,7 +594,7 @@ fn one_cells_stresses_are_contacts() {
 #[test]
 fn partial_slip_cracks_start_at_the_contact_edge() {
     use fretting::bulk::Bulk;
-    use fretting::fatigue::{smith_watson_topper, Planes};
+    use fretting::fatigue::{over_box, Planes};
     use fretting::halfspace::stress::Tractions;
     let m = half_space([[-0.12, 0.12], [0.0, 0.12]], [24, 12], [false, true], 0.3);
     let mut s = m.solver(Tribology { mu: 0.3, wear: 0.0 }, SolverOptions::default()).unwrap();
@@ -607,8 +607,7 @@ fn partial_slip_cracks_start_at_the_contact_edge() {
         .collect();
     let (_, a, _) = hertz(m.body.material().contact_modulus(), R, DEPTH);
     let depths: Vec<f64> = (0..6).map(|k| 0.1 * a * k as f64).collect();
-    let mut history: Vec<Vec<[f64; 6]>> = Vec::new();
-    let mut xs = Vec::new();
+    let mut history = Vec::new();
     for cycle in 0..2 {
         for &d_t in &path {
             let f = Foundation { d_n: DEPTH, d_t, ..Default::default() };
@@ -616,23 +615,20 @@ fn partial_slip_cracks_start_at_the_contact_edge() {
             if cycle == 1 {
                 let Bulk::HalfSpace(hs) = s.bulk() else { unreachable!() };
                 let t = Tractions::of(&hs.influence, &m.surface, &s.state().p);
-                let field = t.on_box([-1.0, 1.0], [0.0, 0.0], &depths, m.body.material()).unwrap();
-                xs = field.x.clone();
-                history.push(field.stress);
+                history
+                    .push(t.on_box([-1.0, 1.0], [0.0, 0.0], &depths, m.body.material()).unwrap());
             }
         }
     }
     let planes = Planes::hemisphere(10.0).unwrap();
-    let points = history[0].len();
-    let (mut best, mut at) = (0.0, 0);
-    for p in 0..points {
-        let h: Vec<[f64; 6]> = history.iter().map(|step| step[p]).collect();
-        let swt = smith_watson_topper(&h, m.body.material(), &planes).value;
-        if swt > best {
-            (best, at) = (swt, p);
-        }
-    }
-    let (x, depth) = (xs[at % xs.len()], depths[at / xs.len()]);
+    let criteria = over_box(&history, m.body.material(), &planes, Some((0.6, 350e6))).unwrap();
+    let (best, [x, _, depth]) = criteria.largest(&criteria.swt);
+    let (fs, [xf, _, df]) = criteria.largest(criteria.fatemi_socie.as_ref().unwrap());
+    eprintln!(
+        "partial slip: the largest Fatemi-Socie {fs:.3e} at x = {:.3} a, depth {:.2} a",
+        xf / a,
+        df / a
+    );
     eprintln!(
         "partial slip: the largest SWT {best:.3e} Pa at x = {:.3} a, depth {:.2} a",
         x / a,
