@@ -49,7 +49,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/scenes/halfspace_fretting_wear.toml");
     let scene = Scene::parse_in(&std::fs::read_to_string(&path)?, path.parent().unwrap())?;
     let material = scene.model.body.material();
-    let mut s = scene.model.solver(scene.tribology, scene.options.clone())?;
+    let mut s = scene.model.solver(scene.tribology, scene.options)?;
     for k in 1..=10 {
         let f = Foundation { d_n: INDENTATION * k as f64 / 10.0, ..Default::default() };
         s.step(1.0, Load::Patterns(&[]), f)?;
