@@ -7,8 +7,9 @@
 //!
 //! Frame of this module (Kalker's): the solid is `z >= 0`, the traction acts on the
 //! solid along +x, +y, +z (+z pushes into it). The solid of the rest of the crate is
-//! `z < 0` with n = +z; [`Stress::of_crate_frame`] and [`Traction::on_body`] map
-//! between the two (x' = x, y' = -y, z' = -z, a rotation by π about x).
+//! `z < 0` with n = +z; `Tractions::of` and `to_crate_frame` map between the two by
+//! the reflection z' = -z (x and y kept): a traction's z component and the shear
+//! stresses with one z index change sign.
 
 use super::fft::{smooth, uniform_grid};
 use super::Influence;
