@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Builds the Python package's wheel with maturin (abi3 for CPython >= 3.8, linked for
 # the glibc 2.17 baseline by .ci/portable.sh like the other binaries), installs it into
-# python/.venv with numpy, pandas, scipy, dask[distributed], matplotlib and pytest (once), and runs
+# python/.venv with numpy, pandas, scipy, dask[distributed], matplotlib, pyarrow and pytest (once), and runs
 # python/tests with pytest on the installed package.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -9,10 +9,10 @@ if ! python3 -m venv --help >/dev/null 2>&1 || ! python3 -c "import ensurepip" >
   (apt-get update -qq && apt-get install -y -qq python3-venv) >/dev/null 2>&1 || { echo "could not install python3-venv"; exit 1; }
 fi
 venv=python/.venv
-if ! "$venv/bin/python" -c "import maturin, numpy, pandas, scipy, distributed, matplotlib, pytest" 2>/dev/null; then
+if ! "$venv/bin/python" -c "import maturin, numpy, pandas, scipy, distributed, matplotlib, pyarrow, pytest" 2>/dev/null; then
   python3 -m venv "$venv"
   "$venv/bin/pip" install -q "maturin==1.16.0" "numpy==2.4.6" "pandas==3.1.2" "scipy==1.17.1" "dask[distributed]==2026.11.0" \
-    "matplotlib==3.10.8" "pytest==9.2.0"
+    "matplotlib==3.10.8" "pyarrow==26.0.1" "pytest==9.2.0"
 fi
 . .ci/portable.sh
 rm -rf target/wheels

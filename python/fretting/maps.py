@@ -99,7 +99,8 @@ def sweep(scene, grid, client=None, out=None):
     `client`: a `dask.distributed.Client` (a local cluster, dask-jobqueue's
     `SLURMCluster`, a remote scheduler); None starts a local cluster of one worker
     process per core for the sweep. `out`: the folder of the runs' folders (run_0,
-    run_1, ...) and of `sweep.csv`; None a temporary one. A task retried after its
+    run_1, ...) and of `sweep.csv` and, with pyarrow installed, `sweep.parquet`; None
+    a temporary one. A task retried after its
     worker was lost resumes its run from the checkpoint in its folder."""
     from . import load_scene
 
@@ -131,4 +132,10 @@ def sweep(scene, grid, client=None, out=None):
     table = pandas.DataFrame(rows)
     table.attrs["grid"] = list(grid)
     table.to_csv(os.path.join(out, "sweep.csv"), index=False)
+    # Parquet keeps the columns' types (the CSV's text does not), for pandas, Dask and
+    # Spark to read the study back; pyarrow writes it when installed.
+    try:
+        table.to_parquet(os.path.join(out, "sweep.parquet"), index=False)
+    except ImportError:
+        pass
     return table

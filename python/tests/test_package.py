@@ -110,6 +110,11 @@ def test_a_sweep_on_two_dask_workers_equals_the_serial_runs(tmp_path):
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster, Client(cluster) as client:
         table = fretting.sweep(HERTZ, grid, client=client, out=tmp_path / "map")
     assert len(table) == 4 and (tmp_path / "map" / "sweep.csv").exists()
+    # The Parquet file is the table, types included.
+    import pandas
+
+    back = pandas.read_parquet(tmp_path / "map" / "sweep.parquet")
+    pandas.testing.assert_frame_equal(back, table.reset_index(drop=True), check_like=False)
     for _, row in table.iterrows():
         scene = fretting.load_scene(HERTZ)
         scene["contact"]["mu"], scene["body"]["young"] = row["contact.mu"], row["body.young"]
