@@ -1,20 +1,19 @@
 //! The stresses below the surface (`halfspace::stress`) against the contact solve they
 //! come from: a sphere (R = 100 m) pressed 0.07 mm into a steel half-space with
 //! friction (mu = 0.3, 10 increments: Spence's partial slip), the quarter grid n x n
-//! of a 0.12 m patch, unfolded to (2n + 1)² points; then the stresses on that whole
-//! surface at 16 depths down to the patch's half-width (`Tractions::on_box`, one FFT
-//! convolution per depth). Prints per grid the contact solve's and the stresses'
+//! of a 0.12 m patch (`study::half_space_punch`), unfolded to (2n + 1)² points; then
+//! the stresses on that whole surface at 16 depths down to the patch's half-width
+//! (`Tractions::on_box`, one FFT convolution per depth). Prints per grid the contact solve's and the stresses'
 //! wall times (best of 3) and their ratio.
 //!
 //!     cargo run --release --example bench_subsurface [-- N...]   (default 32 64)
+use fretting_examples as common;
+
 use fretting::bulk::Bulk;
 use fretting::fe::Material;
 use fretting::halfspace::stress::Tractions;
-use fretting::halfspace::Choice;
-use fretting::model::Model;
 use fretting::state::Foundation;
 use fretting::stepping::{Load, SolverOptions, Tribology};
-use fretting::surface::{ContactSurface, Profile};
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -26,13 +25,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let depths: Vec<f64> = (0..16).map(|k| 0.06 * k as f64 / 15.0).collect();
     println!("quarter grid | box points | contact solve s (10 increments) | stresses s | ratio");
     for n in grids {
-        let surface = ContactSurface::half_space(
-            [[0.0, 0.12], [0.0, 0.12]],
-            [n, n],
-            Profile::Paraboloid { c: 0.005 },
-            [true, true],
-        )?;
-        let model = Model::half_space(surface, Material::steel(), [true, true], Choice::Auto);
+        let model = common::study::half_space_punch(n)?;
         let (mut solve, mut stress, mut points) = (f64::INFINITY, f64::INFINITY, 0);
         for _ in 0..3 {
             let t0 = Instant::now();

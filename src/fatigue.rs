@@ -19,6 +19,7 @@
 use crate::error::{invalid, Result};
 use crate::fe::Material;
 use crate::halfspace::stress::{Stress, StressField};
+use rayon::prelude::*;
 use std::f64::consts::PI;
 
 /// Candidate plane normals: a hemisphere at an angular step (radians), the coordinate
@@ -148,7 +149,7 @@ fn best(planes: &Planes, f: impl Fn([f64; 3]) -> f64) -> Critical {
 }
 
 /// The criteria at every point of a box over a cycle's stress `history` (one field per
-/// increment, all on the same box), on the machine's threads; Fatemi–Socie when its
+/// increment, all on the same box), on rayon's threads; Fatemi–Socie when its
 /// constants `(k, yield stress)` are given.
 pub fn over_box(
     history: &[StressField],
@@ -168,19 +169,9 @@ pub fn over_box(
         let swt = smith_watson_topper(&h, m, planes);
         (swt, fatemi_socie_constants.map(|(k, sy)| fatemi_socie(&h, m, k, sy, planes)))
     };
-    let threads =
-        std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, points.max(1));
-    let chunk = points.div_ceil(threads);
-    let parts: Vec<Vec<(Critical, Option<Critical>)>> = std::thread::scope(|sc| {
-        let handles: Vec<_> = (0..threads)
-            .map(|t| {
-                let at = &at;
-                sc.spawn(move || (t * chunk..((t + 1) * chunk).min(points)).map(at).collect())
-            })
-            .collect();
-        handles.into_iter().map(|h| h.join().expect("a criteria thread does not panic")).collect()
-    });
-    let (swt, fs): (Vec<Critical>, Vec<Option<Critical>>) = parts.into_iter().flatten().unzip();
+    // The points are independent: rayon's threads share them.
+    let (swt, fs): (Vec<Critical>, Vec<Option<Critical>>) =
+        (0..points).into_par_iter().map(at).unzip();
     let fs = fs.into_iter().collect::<Option<Vec<_>>>();
     Ok(CriticalField {
         x: first.x.clone(),

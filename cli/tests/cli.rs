@@ -810,6 +810,23 @@ fn compare_puts_refined_runs_side_by_side() {
     );
 }
 
+/// Runs `scene` with `extra` appended and without it, in a fresh folder `name`, each of
+/// which must succeed: the two run folders (with, without).
+fn with_and_without(name: &str, scene: &str, extra: &str) -> (PathBuf, PathBuf) {
+    let dir = fresh(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let (with, without) = (dir.join("with.toml"), dir.join("without.toml"));
+    std::fs::write(&with, format!("{scene}\n{extra}")).unwrap();
+    std::fs::write(&without, scene).unwrap();
+    let (a, b) = (dir.join("a"), dir.join("b"));
+    for (scene, out) in [(&with, &a), (&without, &b)] {
+        let o =
+            fretting(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    (a, b)
+}
+
 /// A scene that asks for the body (`[output] body = true`) keeps the factorisation of K
 /// and writes the displacement field with each output; the same scene without it
 /// condenses onto the surface alone (`Model::keeps_factor`), writes no body and gives
@@ -825,17 +842,7 @@ fn a_scene_that_asks_for_the_body_gets_its_displacement_field() {
         )
         .replace("elements = 20, last = 0.01", "elements = 6, last = 0.025")
         .replace("increments = 40", "increments = 4");
-    let dir = fresh("cli_body");
-    std::fs::create_dir_all(&dir).unwrap();
-    let (with, without) = (dir.join("with.toml"), dir.join("without.toml"));
-    std::fs::write(&with, format!("{coarse}\n[output]\nbody = true\n")).unwrap();
-    std::fs::write(&without, &coarse).unwrap();
-    let (a, b) = (dir.join("a"), dir.join("b"));
-    for (scene, out) in [(&with, &a), (&without, &b)] {
-        let o =
-            fretting(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    }
+    let (a, b) = with_and_without("cli_body", &coarse, "[output]\nbody = true\n");
     let vtu =
         std::fs::read_to_string(a.join("body_00000.vtu")).expect("the body's field is written");
     assert!(vtu.contains("displacement") && a.join("body.pvd").exists(), "{vtu:.300}");
@@ -853,18 +860,8 @@ fn a_scene_that_asks_for_stresses_gets_them_below_the_surface() {
     let base = std::fs::read_to_string(example("halfspace_hertz"))
         .unwrap()
         .replace("increments = 40", "increments = 4");
-    let dir = fresh("cli_stresses");
-    std::fs::create_dir_all(&dir).unwrap();
-    let (with, without) = (dir.join("with.toml"), dir.join("without.toml"));
-    std::fs::write(&with, format!("{base}\n[output.stresses]\ndepth = 0.08\nlayers = 9\n"))
-        .unwrap();
-    std::fs::write(&without, &base).unwrap();
-    let (a, b) = (dir.join("a"), dir.join("b"));
-    for (scene, out) in [(&with, &a), (&without, &b)] {
-        let o =
-            fretting(&["run", scene.to_str().unwrap(), "--out", out.to_str().unwrap(), "--quiet"]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    }
+    let (a, b) =
+        with_and_without("cli_stresses", &base, "[output.stresses]\ndepth = 0.08\nlayers = 9\n");
     let vtu =
         std::fs::read_to_string(a.join("stresses_00000.vtu")).expect("the stresses are written");
     assert!(a.join("stresses.pvd").exists() && !b.join("stresses.pvd").exists());

@@ -16,6 +16,7 @@ use super::Influence;
 use crate::error::{invalid, Result};
 use crate::fe::Material;
 use crate::surface::ContactSurface;
+use rayon::prelude::*;
 use realfft::num_complex::Complex64;
 use realfft::{ComplexToReal, RealFftPlanner, RealToComplex};
 use rustfft::{Fft, FftPlanner};
@@ -52,6 +53,19 @@ impl Gradients {
             corner(&mut g, [cx + sx * hx, cy + sy * hy, z], sx * sy);
         }
         g
+    }
+
+    /// `self += s other`, both parts.
+    fn add(&mut self, s: f64, other: &Gradients) {
+        let pairs = [(&mut self.direct, &other.direct), (&mut self.poisson, &other.poisson)];
+        for (a, b) in pairs {
+            let b = b.as_flattened().as_flattened();
+            a.as_flattened_mut()
+                .as_flattened_mut()
+                .iter_mut()
+                .zip(b)
+                .for_each(|(x, y)| *x += s * y);
+        }
     }
 
     /// The stress (Pa) of traction `t` (Pa, along x, y, z) through these gradients, on a
@@ -181,6 +195,15 @@ impl Cell {
     }
 }
 
+/// `start` plus the stress (Kalker's frame) of `cells` at `p`, added cell by cell.
+fn sum_over(start: Stress, cells: &[Cell], p: [f64; 3], g: f64, nu: f64) -> Stress {
+    let mut s = start;
+    for c in cells {
+        s.iter_mut().zip(c.stress_at(p, g, nu)).for_each(|(a, b)| *a += b);
+    }
+    s
+}
+
 /// A uniform grid unfolded across its symmetry planes: a full cell `h` centred on each
 /// point `origin + (a h_x, b h_y)`, with its node's traction (its image's, mirrored),
 /// and the outer half cells of the edge nodes taken back (`corrections`).
@@ -258,13 +281,7 @@ impl Tractions {
     /// The stress (Pa, the crate's frame) at `(x, y)` on the surface's plane, depth `z`
     /// (m, >= 0), summed over every cell in closed form.
     pub fn at(&self, x: f64, y: f64, z: f64, m: Material) -> Stress {
-        let (g, nu) = (m.shear_modulus(), m.poisson);
-        let mut s = [0.0; 6];
-        for c in &self.cells {
-            let d = c.stress_at([x, y, z], g, nu);
-            s.iter_mut().zip(d).for_each(|(a, b)| *a += b);
-        }
-        to_crate_frame(s)
+        to_crate_frame(sum_over([0.0; 6], &self.cells, [x, y, z], m.shear_modulus(), m.poisson))
     }
 
     /// The stresses at the unfolded surface's node lines inside `x_range` x `y_range`
@@ -398,38 +415,15 @@ impl Lattice {
                         self.origin[1] + b as f64 * self.h[1],
                         z,
                     ];
-                    let mut s = slice[a + fft.lx * b];
-                    for c in &self.corrections {
-                        let d = c.stress_at(p, g, nu);
-                        s.iter_mut().zip(d).for_each(|(x, y)| *x += y);
-                    }
+                    let s = sum_over(slice[a + fft.lx * b], &self.corrections, p, g, nu);
                     out.push(to_crate_frame(s));
                 }
             }
             out
         };
-        // The layers are independent: the machine's threads take turns at them.
-        let threads =
-            std::thread::available_parallelism().map_or(1, |n| n.get()).min(depths.len()).max(1);
-        let next = std::sync::atomic::AtomicUsize::new(0);
-        let mut layers: Vec<(usize, Vec<Stress>)> = std::thread::scope(|sc| {
-            let work = || {
-                let mut done = Vec::new();
-                loop {
-                    let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    let Some(&z) = depths.get(k) else { return done };
-                    done.push((k, layer(z)));
-                }
-            };
-            let handles: Vec<_> = (1..threads).map(|_| sc.spawn(work)).collect();
-            let mut all = work();
-            for h in handles {
-                all.extend(h.join().expect("a stress layer's thread does not panic"));
-            }
-            all
-        });
-        layers.sort_by_key(|(k, _)| *k);
-        layers.into_iter().flat_map(|(_, l)| l).collect()
+        // The layers are independent: rayon's threads share them.
+        let layers: Vec<Vec<Stress>> = depths.par_iter().map(|&z| layer(z)).collect();
+        layers.into_iter().flatten().collect()
     }
 
     /// The full cells' stresses (Kalker's frame) at every lattice point at depth `z`,
@@ -467,25 +461,7 @@ impl Lattice {
                 let (k, l) = ((nx as i64 - d - 1) as usize, (ny as i64 - e - 1) as usize);
                 let mut r = Gradients::default();
                 for (dk, dl, s) in [(0, 0, 1.0), (1, 0, -1.0), (0, 1, -1.0), (1, 1, 1.0)] {
-                    let c = at(k + dk, l + dl);
-                    for (x, y) in r
-                        .direct
-                        .as_flattened_mut()
-                        .as_flattened_mut()
-                        .iter_mut()
-                        .zip(c.direct.as_flattened().as_flattened())
-                    {
-                        *x += s * y;
-                    }
-                    for (x, y) in r
-                        .poisson
-                        .as_flattened_mut()
-                        .as_flattened_mut()
-                        .iter_mut()
-                        .zip(c.poisson.as_flattened().as_flattened())
-                    {
-                        *x += s * y;
-                    }
+                    r.add(s, at(k + dk, l + dl));
                 }
                 let slot = d.rem_euclid(fft.lx as i64) as usize
                     + fft.lx * e.rem_euclid(fft.ly as i64) as usize;
