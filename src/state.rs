@@ -194,9 +194,17 @@ impl State {
         ) = (l[0], l[1], l[2], l[3], l[4], l[5]);
         let n3 = crate::sizes::product("checkpoint", 3, n_nodes)?;
         let p = r.f64s("P", n3)?;
-        // Normal forces are compressive, to Newton's tolerance (a millionth of the largest).
+        // Normal forces are compressive to the tolerance the state was solved to: at a
+        // tension P_n < 0 the normal row of H is P_n itself (open) or the penetration's
+        // r g_n below it (closed), so |P_n| <= |H|_2, the residual Newton accepted
+        // (with a paper-theta tolerance, tens of mN in Fig. 3); a millionth of the
+        // largest force covers round-off.
+        if last.newton.residual < 0.0 {
+            return invalid!("checkpoint", "a negative residual ({})", last.newton.residual);
+        }
         let largest = p.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        if let Some(i) = p.iter().step_by(3).position(|pn| *pn < -1e-6 * largest) {
+        let bound = last.newton.residual.max(1e-6 * largest);
+        if let Some(i) = p.iter().step_by(3).position(|pn| *pn < -bound) {
             return invalid!(
                 "checkpoint",
                 "node {i} pulls on the foundation (P_n = {}): not a state this library wrote",

@@ -375,6 +375,35 @@ fn a_checkpoint_that_no_state_could_write_is_refused() {
     }
 }
 
+/// A state Newton accepted may pull by up to its residual (`|P_n^-| <= |H|_2`; Fig. 3's
+/// paper-theta tolerance leaves tens of mN): its checkpoint is read back whatever the
+/// ratio to the largest force, and a pull beyond the residual is refused. The residual
+/// (152 bytes in) is set to 1 N, node 0's P_n to -0.5 N and then -2 N.
+#[test]
+fn a_checkpoint_pulling_within_its_residual_is_read_back() {
+    use fretting::hash::Hasher;
+    use fretting::stepping::Penalty;
+    let mut s = one_node(1e-4, Penalty::Automatic, 0.0).unwrap();
+    s.step(1.0, Load::Patterns(&[]), Foundation { d_n: 1e-6, d_t: 2e-6, ..Default::default() })
+        .unwrap();
+    let good = s.save(&[]);
+    let with = |pn: f64| {
+        let mut b = good.clone();
+        b[152..160].copy_from_slice(&1.0f64.to_le_bytes());
+        b[200..208].copy_from_slice(&pn.to_le_bytes());
+        let n = b.len() - 8;
+        let sum = Hasher::default().bytes(&b[..n]).finish();
+        b[n..].copy_from_slice(&sum.to_le_bytes());
+        b
+    };
+    let mut t = one_node(1e-4, Penalty::Automatic, 0.0).unwrap();
+    t.restore(&with(-0.5), 0).expect("a pull within the residual");
+    assert_eq!(t.state().p[0], -0.5);
+    assert_eq!(t.state().last.newton.residual, 1.0);
+    let e = t.restore(&with(-2.0), 0).expect_err("a pull beyond the residual").to_string();
+    assert!(e.contains("pulls on the foundation"), "{e}");
+}
+
 /// Heavy wear on one node of `one_node` (weight I = 1e-4 m^2, mu 0.3, K_n = 4e8 and K_t
 /// = 1e8 N/m), pressed by d = 1 um and then slid by d_t = 1.3 um (0.1 um beyond the 1.2 um
 /// its friction holds unworn), against the increment's closed form: with `kappa = k/I`,

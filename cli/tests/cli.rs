@@ -613,6 +613,19 @@ fn signals_checkpoint_and_resume_exactly() {
     let whole = fresh("cli_signal_whole");
     let o = fretting(&["run", &fig3, "--out", whole.to_str().unwrap(), "--quiet"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let resumes_equal = |dir: &Path, case: &str| {
+        let o = fretting(&["run", &fig3, "--out", dir.to_str().unwrap(), "--resume", "--quiet"]);
+        assert!(o.status.success(), "{case}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(history(&whole) == history(dir), "{case}: resumed history differs");
+        let last = |d: &Path| std::fs::read_to_string(d.join("surface_00021.csv")).unwrap();
+        assert!(last(&whole) == last(dir), "{case}: resumed fields differ");
+    };
+    // After increment 2491 a node pulls by 40 mN, within the paper-theta residual
+    // (60 mN) the state was accepted at: its checkpoint resumes (it was refused once).
+    let pulled = fresh("cli_signal_pulled");
+    let at = ["run", &fig3, "--out", pulled.to_str().unwrap(), "--stop-after", "2491", "--quiet"];
+    assert!(fretting(&at).status.success());
+    resumes_equal(&pulled, "stopped after increment 2491");
     let seed: u64 = std::env::var("FRETTING_SIGNAL_SEED")
         .ok()
         .and_then(|v| v.parse().ok())
@@ -657,11 +670,7 @@ fn signals_checkpoint_and_resume_exactly() {
                 && rest.contains("--resume"),
             "{case}: {rest}"
         );
-        let o = fretting(&["run", &fig3, "--out", dir.to_str().unwrap(), "--resume", "--quiet"]);
-        assert!(o.status.success(), "{case}: {}", String::from_utf8_lossy(&o.stderr));
-        assert!(history(&whole) == history(&dir), "{case}: resumed history differs");
-        let last = |d: &Path| std::fs::read_to_string(d.join("surface_00021.csv")).unwrap();
-        assert!(last(&whole) == last(&dir), "{case}: resumed fields differ");
+        resumes_equal(&dir, &case);
     }
 }
 
