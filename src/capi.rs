@@ -95,8 +95,8 @@ pub struct FrettingOptions {
     pub patch_edge: i32,
     /// The relative accuracy of each call's step (the scene's `[solver] accuracy`;
     /// default 1e-2): a step of `fretting_step` or `fretting_step_loads` is taken in as
-    /// many equal sub-increments as step doubling finds the worn volume and the normal
-    /// force of two sub-divisions to agree within it, the load and the foundation moving
+    /// many equal sub-increments as step doubling finds the worn volume, the normal
+    /// force and the tangential forces of two sub-divisions to agree within it, the load and the foundation moving
     /// linearly from the last call's to this one's (`FrettingInfo::substeps`,
     /// `worn_volume_error_step`). The state is returned at the end of the step as ever;
     /// a checkpoint or a failure is of whole steps. 0: exactly one backward-Euler

@@ -17,11 +17,17 @@
 //! Halving the accuracy does not halve the error, and that is printed, not asserted:
 //! the error has a floor where an increment's `m` and `2m` sub-steps agree while both
 //! miss an event (a node's slip onset, the contact front crossing a node) that only
-//! finer steps resolve. Measured (2026-12-24, 24 cases): median error 0.46 % at 0.025;
-//! the largest 4.15 % at every accuracy, case 15586235873939623261 (gross slip, 2
-//! increments per ramp; fixed steps of 1 to 64 times its increments: 6.03, 5.59, 5.43,
-//! 5.39, 5.27, 5.26, 5.24e-9 m^3; accuracy 3e-3 still 5.43e-9), so the bound would fail
-//! at the default accuracy 1e-2; the error at `a/2` over that at `a` has median 1.00.
+//! finer steps resolve. Measured (2026-12-25, 24 cases, with the tangential forces in
+//! the test of agreement): median error 0.42 % at 0.025, the largest 3.0 %; the error
+//! at `a/2` over that at `a` has median 1.00 (most cases need no sub-steps at these
+//! accuracies). Case 15586235873939623261 (2 increments per ramp; fixed steps of 1 to
+//! 128 times its increments: 6.03, 5.59, 5.43, 5.39, 5.27, 5.26, 5.24, 5.236e-9 m^3)
+//! is 4.2 / 4.2 / 3.0 / 0.86 % off at 0.1 / 0.05 / 0.025 / 0.01 (4.2 % at all four
+//! while only the worn volume and the normal force were compared). Case
+//! 2036834664918305613 fails the bound at 0.01 (2.7 %; 2.9 % above fixed 128 times at
+//! 1e-3): its later cycles wear only where the slip annulus re-slips at the end of the
+//! forward ramp, a small difference that moves by 20 % with the annulus' tractions
+//! while every increment's m and 2m sub-steps agree (docs/time-study.md).
 //! Against fixed steps at the case's own increments (printed too: median 5.9 %, up to
 //! 64 %) accuracy 0.025 is better in every case, 3.4 to 380 times (median about 10).
 //!

@@ -200,7 +200,12 @@ impl Solver {
 
     /// How far two solutions of the same increment from `s` disagree, relative: the
     /// worn volume of the increment against the larger of its own and the run's mean
-    /// per increment so far, and the normal force (eq. 1's resultant) against its own.
+    /// per increment so far, the normal force (eq. 1's resultant) against its own, and
+    /// the tangential forces node by node against all of `b`'s forces (`|ΔP_T|_2 /
+    /// |P|_2`). These are the state's memory: a node that sticks keeps its traction into
+    /// later increments and cycles, so an error there wears later increments where each
+    /// increment's own wear agrees (a coarse indentation's locked-in tractions wore the
+    /// first cycle 5 % more).
     fn disagreement(
         &self,
         s: &State,
@@ -215,6 +220,21 @@ impl Solver {
         let force = |x: &State| (0..self.n_nodes()).map(|i| x.p[3 * i]).sum::<f64>();
         let (fa, fb) = (force(a), force(b));
         let normal = if fb.abs() > 0.0 { (fa - fb).abs() / fb.abs() } else { 0.0 };
-        volume.max(normal)
+        volume.max(normal).max(tangential_change(&a.p, &b.p))
+    }
+}
+
+/// `|a_T - b_T|_2 / |b|_2` of two force vectors (P_n, P_t, P_o per node; 0 when `b` is zero).
+fn tangential_change(a: &[f64], b: &[f64]) -> f64 {
+    let diff: f64 = a
+        .chunks(3)
+        .zip(b.chunks(3))
+        .map(|(x, y)| (x[1] - y[1]).powi(2) + (x[2] - y[2]).powi(2))
+        .sum();
+    let scale: f64 = b.iter().map(|v| v * v).sum();
+    if scale > 0.0 {
+        (diff / scale).sqrt()
+    } else {
+        0.0
     }
 }

@@ -90,8 +90,9 @@ pub enum Statuses {
 pub enum Stepping {
     /// Each increment as given, in one backward-Euler step (the paper's).
     Fixed,
-    /// Each increment in as many equal sub-steps as step doubling finds the worn volume
-    /// and the normal force of two sub-divisions to agree within `accuracy` (relative);
+    /// Each increment in as many equal sub-steps as step doubling finds the worn volume,
+    /// the normal force and the tangential forces of two sub-divisions to agree within
+    /// `accuracy` (relative, `Solver::disagreement`);
     /// `Solver::advance_planned`, with a load program's same phases remembering their
     /// sub-steps (`Plan`).
     Adaptive { accuracy: f64 },
