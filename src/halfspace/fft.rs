@@ -129,6 +129,14 @@ fn kernel(inf: &Influence, (ex0, ex1): (f64, f64), (ey0, ey1): (f64, f64)) -> [f
     [nn * i1, t1 * i1 + t2 * ixx, t1 * i1 + t2 * iyy, coup * ixn, coup * iyn, t2 * ixy]
 }
 
+/// `scale / max(|k_f|, 1e-3 max |k|)` at every frequency: an approximate inverse's
+/// spectrum from a kernel's (its magnitude floored where the kernel nearly vanishes).
+pub(crate) fn floored_inverse(k: &[Complex64], scale: f64) -> Vec<f64> {
+    let magnitude: Vec<f64> = k.iter().map(|v| v.norm()).collect();
+    let floor = 1e-3 * magnitude.iter().fold(0.0f64, |m, v| m.max(*v));
+    magnitude.iter().map(|m| scale / m.max(floor)).collect()
+}
+
 /// `u = K s` for the kernels `k` (nn, tt, oo, xn, yn, xy) and tractions `s` (n, t, o):
 /// `u_n = K_nn s_n - K_xn s_t - K_yn s_o`, `u_t = K_xn s_n + K_tt s_t + K_xy s_o`,
 /// `u_o = K_yn s_n + K_xy s_t + K_oo s_o`.
@@ -277,6 +285,9 @@ pub struct FftOperator {
     free: Vec<bool>,
     /// Kernel spectra, normalised for the inverse: nn, tt, oo, xn, yn, xy.
     kernels: [Vec<Complex64>; 6],
+    /// `approximate_inverse`'s spectra: per component n, t, o, the transforms' scale
+    /// over the kernel's magnitude floored at 1e-3 of its largest.
+    inverse_spectra: [Vec<f64>; 3],
     /// The four outer lines of the unfolded grid and the one-dimensional plans along x and y.
     edges: Vec<EdgeLine>,
     line_x: Plan1,
@@ -338,6 +349,7 @@ impl FftOperator {
             inverse_weights: surface.weights.iter().map(|w| 1.0 / w).collect(),
             free: influence.free.clone(),
             kernels: std::array::from_fn(|_| vec![]),
+            inverse_spectra: std::array::from_fn(|_| vec![]),
             edges: vec![],
             line_x,
             line_y,
@@ -349,6 +361,9 @@ impl FftOperator {
             threaded: x.len * y.len >= THREADED,
         };
         op.kernels = op.kernel_spectra(influence, hx, hy);
+        let scale = 1.0 / (op.x.len * op.y.len) as f64;
+        op.inverse_spectra =
+            std::array::from_fn(|c| floored_inverse(&op.kernels[c], scale * scale));
         op.edges = op.edge_lines(influence, hx, hy);
         op.corners = op.corner_tables(influence, surface, hx, hy);
         Ok(op)
@@ -572,7 +587,6 @@ impl FftOperator {
         let n = self.inverse_weights.len();
         let (x, y) = (self.x, self.y);
         let Scratch { real, source, fft, .. } = s;
-        let scale = 1.0 / (x.len * y.len) as f64;
         for c in 0..3 {
             if !(0..n).any(|j| u[3 * j + c] != 0.0) {
                 (0..n).for_each(|j| out[3 * j + c] = 0.0);
@@ -580,10 +594,8 @@ impl FftOperator {
             }
             let rows = self.scatter(real, c, |j| u[3 * j + c]);
             self.transform(real, &mut source[c], fft, rows);
-            let k = &self.kernels[c];
-            let floor = 1e-3 * k.iter().fold(0.0f64, |m, v| m.max(v.norm()));
-            for (f, v) in source[c].iter_mut().enumerate() {
-                *v *= scale * scale / k[f].norm().max(floor);
+            for (v, d) in source[c].iter_mut().zip(&self.inverse_spectra[c]) {
+                *v *= d;
             }
             self.inverse_transform(&mut source[c], real, fft, y.first..y.sources);
             for b in 0..y.nodes {

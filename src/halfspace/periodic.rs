@@ -24,6 +24,9 @@ pub struct PeriodicOperator {
     kernels: [Vec<Complex64>; 6],
     /// The diagonal block of W (the same at every node).
     pub diagonal: [[f64; 3]; 3],
+    /// `approximate_inverse`'s spectra per component n, t, o (`fft::floored_inverse`;
+    /// the mean mode by the diagonal).
+    inverse_spectra: [Vec<f64>; 3],
     fx: Arc<dyn Fft<f64>>,
     ix: Arc<dyn Fft<f64>>,
     fy: Arc<dyn Fft<f64>>,
@@ -68,12 +71,19 @@ impl PeriodicOperator {
         // The diagonal block: the mean of each (real, even) kernel over the spectrum.
         let mean = |c: usize| kernels[c].iter().map(|v| v.re).sum::<f64>();
         let diagonal = [[mean(0), 0.0, 0.0], [0.0, mean(1), mean(5)], [0.0, mean(5), mean(2)]];
+        let scale = 1.0 / (n as f64 * n as f64);
+        let inverse_spectra = std::array::from_fn(|c| {
+            let mut d = super::fft::floored_inverse(&kernels[c], scale);
+            d[0] = scale * n as f64 / diagonal[c][c];
+            d
+        });
         let mut planner = FftPlanner::new();
         Ok(PeriodicOperator {
             nx,
             ny,
             kernels,
             diagonal,
+            inverse_spectra,
             fx: planner.plan_fft_forward(nx),
             ix: planner.plan_fft_inverse(nx),
             fy: planner.plan_fft_forward(ny),
@@ -126,17 +136,12 @@ impl PeriodicOperator {
     pub fn approximate_inverse(&self, u: &[f64], out: &mut [f64], scratch: &mut Scratch) {
         let s = &mut scratch.source;
         let n = self.nx * self.ny;
-        let scale = 1.0 / (n as f64 * n as f64);
         for c in 0..3 {
             let g = &mut s[c];
             (0..n).for_each(|j| g[j] = Complex64::new(u[3 * j + c], 0.0));
             self.transform(g, true);
-            let k = &self.kernels[c];
-            let floor = 1e-3 * k.iter().fold(0.0f64, |m, v| m.max(v.norm()));
-            for f in 0..n {
-                let kf =
-                    if f == 0 { self.diagonal[c][c] / n as f64 } else { k[f].norm().max(floor) };
-                g[f] *= scale / kf;
+            for (v, d) in g.iter_mut().zip(&self.inverse_spectra[c]) {
+                *v *= d;
             }
             self.transform(g, false);
             (0..n).for_each(|j| out[3 * j + c] = g[j].re);
