@@ -18,74 +18,8 @@ share of p0 and where it is, and the two codes' largest von Mises stress.
 EXE: CONTACT's binary (default: built by examples/peers/contact/build.sh). No numpy.
 """
 import argparse, os, re, subprocess, sys, tempfile
-
-FN, MU, G, NU, C = 9.1954, 0.4, 200.0, 0.42, 0.01   # N, -, N/mm^2, -, 1/mm (= 1/(2R))
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-def contact_inp(n, layers, depth):
-    mx, h = 2 * n + 1, 1.2 / n
-    xl = -(n + 0.5) * h
-    dz = depth / (layers - 1)
-    # P-B-T-N-F-S = 2 0 1 1 2 3: new sequence, elastic, shift, Fn and Fx prescribed,
-    # subsurface stresses; A/O digits of the stresses 2 1, block ISUBS = 1: every
-    # element of the grid at NZ depths from ZL by DZ (z < 0: body 2, the plane).
-    return f"""% Cattaneo shift problem of CONTACT's examples/cattaneo.inp on {mx}x{mx}, h = {h:.6g} mm, subsurface stresses
- 3  MODULE
-  201123     P-B-T-N-F-S        PVTIME, BOUND , TANG  , NORM , FORCE, STRESS
-  022020     L-D-C-M-Z-E        FRCLAW, DISCNS, INFLCF, MATER, RZNORM, EXRHS
- 0001241   H-G-I-A-O-W-R  HEAT, GAUSEI, IESTIM, MATFIL, OUTPUT, FLOW, RETURN
-   999   100    30     1   1e-6      MAXGS , MAXIN , MAXNR , MAXOUT, EPS
-  {FN:.4f}     -0.875       0.000       0.000        FN, FX, FY, CPHI
-  {MU:.3f}       {MU:.3f}                                 FSTAT, FKIN
-  {NU:.3f}       {NU:.3f}          {G:g}        {G:g}        POISS 1,2,  GG 1,2
-    1                                               IPOTCN
-  {mx:4d} {mx:4d}  {xl:.10f}  {xl:.10f}   {h:.10f}   {h:.10f}  MX,MY,XL,YL,DX,DY
-    1    1                                          IBASE, IPLAN
-  {C:.4f}    0.000     {C:.4f}    0.000     0.000     0.000     B(I), I=1, 6
-   2   1        MATFIL, OUTPUT
-   1            ISUBS
-  {layers}  {-depth:.10f}  {dz:.10f}   NZ, ZL, DZ
-   0            ISUBS
-
- 0  MODULE
-"""
-
-def fretting_toml(n, layers, depth):
-    h = 1.2e-3 / n
-    L, E = n * h, 2 * G * 1e6 * (1 + NU)
-    return f"""title = "Cattaneo shift of CONTACT's examples/cattaneo.inp, half grid h = {h * 1e3:.6g} mm"
-[body]
-model = "half-space"
-young = {E:.10g}
-poisson = {NU}
-symmetry = ["ymin"]
-compliance = "fft"
-
-[counter-body]
-model = "half-space"
-young = {E:.10g}
-poisson = {NU}
-
-[contact]
-region = [[{-L:.12g}, {L:.12g}], [0.0, {L:.12g}]]
-elements = [{2 * n}, {n}]
-profile = {{ kind = "paraboloid", c = {C * 1e3:g} }}
-mu = {MU}
-
-[[program]]
-kind = "ramp"
-increments = 1
-normal-force = {FN * 0.5:.10g}
-
-[[program]]
-kind = "ramp"
-increments = 1
-tangential-force = [{0.875 * MU * FN * 0.5:.10g}, 0.0]
-
-[output.stresses]
-depth = {depth * 1e-3:.12g}
-layers = {layers}
-"""
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import cattaneo as cat
 
 def contact_stresses(path):
     """CONTACT's .subs rows: (x, y, z) mm -> (xx, yy, zz, xy, yz, xz) N/mm^2."""
@@ -122,17 +56,11 @@ def main():
     ap.add_argument('--contact', default=None)
     ap.add_argument('--fretting', default=None)
     a = ap.parse_args()
-    exe = a.contact or subprocess.run(['bash', os.path.join(ROOT, 'examples/peers/contact/build.sh')],
-                                      check=True, capture_output=True, text=True).stdout.split()[-1]
-    fr = a.fretting or os.path.join(ROOT, 'target/x86_64-unknown-linux-gnu/release/fretting')
-    if not os.path.exists(fr):
-        fr = os.path.join(ROOT, 'target/release/fretting')
+    exe, fr = cat.contact_exe(a.contact), cat.fretting_exe(a.fretting)
     depth = 1.5
     work = tempfile.mkdtemp(prefix='contact_subsurface_')
-    with open(os.path.join(work, 'catt.inp'), 'w') as f:
-        f.write(contact_inp(a.n, a.layers, depth))
-    with open(os.path.join(work, 'catt.toml'), 'w') as f:
-        f.write(fretting_toml(a.n, a.layers, depth))
+    open(os.path.join(work, 'catt.inp'), 'w').write(cat.contact_inp(a.n, stresses=(a.layers, depth)))
+    open(os.path.join(work, 'catt.toml'), 'w').write(cat.fretting_toml(a.n, stresses=(a.layers, depth)))
     env = dict(os.environ, OMP_NUM_THREADS='1')
     subprocess.run([exe, '2', 'catt'], cwd=work, env=env, check=True, capture_output=True)
     subprocess.run([fr, 'run', 'catt.toml', '--out', 'fr', '--quiet'], cwd=work, check=True)
