@@ -182,6 +182,44 @@ pub fn over_box(
     })
 }
 
+/// One cycle's stress history on a box, gathered increment by increment by a run:
+/// whole only when it began with the cycle (a run resumed inside a cycle, or a jump's
+/// check cycle taken back, has none).
+#[derive(Debug, Clone, Default)]
+pub struct CycleHistory {
+    fields: Vec<StressField>,
+    whole: bool,
+}
+
+impl CycleHistory {
+    /// A new cycle begins: the history starts empty and whole.
+    pub fn start(&mut self) {
+        (self.fields, self.whole) = (Vec::new(), true);
+    }
+    pub fn push(&mut self, field: StressField) {
+        self.fields.push(field);
+    }
+    /// The history is dropped and no longer whole.
+    pub fn discard(&mut self) {
+        (self.fields, self.whole) = (Vec::new(), false);
+    }
+    /// At the cycle's end: the criteria over the whole history (`over_box`), or None
+    /// when it is not whole; the history is dropped.
+    pub fn finish(
+        &mut self,
+        m: Material,
+        planes: &Planes,
+        fatemi_socie_constants: Option<(f64, f64)>,
+    ) -> Result<Option<CriticalField>> {
+        let done = match self.whole && !self.fields.is_empty() {
+            true => Some(over_box(&self.fields, m, planes, fatemi_socie_constants)?),
+            false => None,
+        };
+        self.discard();
+        Ok(done)
+    }
+}
+
 /// The criteria on a box (`over_box`), point `a + nx (b + ny k)` at `(x[a], y[b])`,
 /// depth `z[k]`.
 #[derive(Debug, Clone, PartialEq)]

@@ -108,6 +108,20 @@ pub mod column {
         "min_stick_share",
         MAX_PRESSURE,
     ];
+    /// fatigue.csv (`output::append_fatigue`): per evaluated cycle, each criterion's
+    /// largest value on the stresses' box and where (Fatemi–Socie's empty without its
+    /// constants).
+    pub const FATIGUE: [&str; 9] = [
+        CYCLE,
+        "max_swt_Pa",
+        "swt_x_m",
+        "swt_y_m",
+        "swt_depth_m",
+        "max_fatemi_socie",
+        "fatemi_socie_x_m",
+        "fatemi_socie_y_m",
+        "fatemi_socie_depth_m",
+    ];
     /// snapshots.csv.
     pub const SNAPSHOTS: [&str; 5] = ["index", INCREMENT, CYCLE, "time_s", "label"];
 }
@@ -140,7 +154,7 @@ pub mod plots {
 /// Whether `name` is a file that a run writes into its directory (those an older run
 /// leaves are removed before a new run writes there, so that two runs never mix).
 pub fn is_run_file(name: &str) -> bool {
-    const FIXED: [&str; 9] = [
+    const FIXED: [&str; 10] = [
         "history.csv",
         "cycles.csv",
         "snapshots.csv",
@@ -150,6 +164,7 @@ pub fn is_run_file(name: &str) -> bool {
         "surface.pvd",
         "body.pvd",
         "stresses.pvd",
+        "fatigue.csv",
     ];
     let numbered = |prefix: &str, exts: &[&str]| {
         name.strip_prefix(prefix).and_then(|r| r.split_once('.')).is_some_and(|(n, e)| {
@@ -255,6 +270,87 @@ pub fn write_cycles(dir: &Path, cycles: &[crate::regime::Cycle], fraction: f64) 
     }
     let path = dir.join("cycles.csv");
     fs::write(&path, text).map_err(|e| Error::io(&path, e))
+}
+
+/// A row of fatigue.csv: the cycle, and each criterion's largest value with its place
+/// `[x, y, depth]` (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FatigueRow {
+    pub cycle: usize,
+    pub swt: (f64, [f64; 3]),
+    pub fatemi_socie: Option<(f64, [f64; 3])>,
+}
+
+impl FatigueRow {
+    /// The row of cycle `cycle`'s criteria.
+    pub fn of(cycle: usize, c: &crate::fatigue::CriticalField) -> FatigueRow {
+        FatigueRow {
+            cycle,
+            swt: c.largest(&c.swt),
+            fatemi_socie: c.fatemi_socie.as_ref().map(|fs| c.largest(fs)),
+        }
+    }
+}
+
+/// Appends `row` to `dir/fatigue.csv` (its header first when the file is new).
+pub fn append_fatigue(dir: &Path, row: &FatigueRow) -> Result<()> {
+    let path = dir.join("fatigue.csv");
+    let mut text = if path.exists() { String::new() } else { column::FATIGUE.join(",") + "\n" };
+    let cells = |v: Option<(f64, [f64; 3])>| match v {
+        Some((v, [x, y, z])) => format!("{v:e},{x:e},{y:e},{z:e}"),
+        None => ",,,".to_string(),
+    };
+    writeln!(text, "{},{},{}", row.cycle, cells(Some(row.swt)), cells(row.fatemi_socie)).unwrap();
+    let mut f = fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&path)
+        .map_err(|e| Error::io(&path, e))?;
+    std::io::Write::write_all(&mut f, text.as_bytes()).map_err(|e| Error::io(&path, e))
+}
+
+/// The rows of `dir/fatigue.csv` (none when there is no such file); a damaged file is
+/// refused naming it.
+pub fn fatigue_rows(dir: &Path) -> Result<Vec<FatigueRow>> {
+    let path = dir.join("fatigue.csv");
+    if !path.exists() {
+        return Ok(vec![]);
+    }
+    let text = fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let damaged = |line: usize| -> Result<FatigueRow> {
+        invalid!("fatigue.csv", "{}: line {line} is not a row of the criteria", path.display())
+    };
+    let mut lines = text.lines();
+    if lines.next() != Some(column::FATIGUE.join(",").as_str()) {
+        return damaged(1).map(|r| vec![r]);
+    }
+    lines
+        .enumerate()
+        .map(|(k, line)| {
+            let cells: Vec<&str> = line.split(',').collect();
+            let num = |i: usize| cells.get(i).and_then(|c| c.parse::<f64>().ok());
+            let at = |i: usize| Some((num(i)?, [num(i + 1)?, num(i + 2)?, num(i + 3)?]));
+            let cycle = cells.first().and_then(|c| c.parse().ok());
+            match (cycle, at(1), cells.len() == column::FATIGUE.len()) {
+                (Some(cycle), Some(swt), true) => {
+                    Ok(FatigueRow { cycle, swt, fatemi_socie: at(5) })
+                }
+                _ => damaged(k + 2),
+            }
+        })
+        .collect()
+}
+
+/// Keeps the rows of `dir/fatigue.csv` of the cycles before `cycle` (a run resumed
+/// there evaluates the others again).
+pub fn keep_fatigue_before(dir: &Path, cycle: usize) -> Result<()> {
+    let rows = fatigue_rows(dir)?;
+    let path = dir.join("fatigue.csv");
+    if rows.is_empty() {
+        return Ok(());
+    }
+    fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
+    rows.iter().filter(|r| r.cycle < cycle).try_for_each(|r| append_fatigue(dir, r))
 }
 
 /// The state at the end of ramp `ramp` (0 for the first) of every cycle in the
@@ -829,7 +925,7 @@ mod tests {
         let vtu = vtu.into_iter().chain(["slip_increment_m", "slip_path_m"]);
         let vtu = vtu.chain(["stress_Pa", "von_mises_Pa", "max_shear_Pa", "max_principal_Pa"]);
         let names = column::HISTORY_HEAD.iter().chain(&column::HISTORY_TAIL);
-        let names = names.chain(&column::SURFACE).chain(&column::CYCLES);
+        let names = names.chain(&column::SURFACE).chain(&column::CYCLES).chain(&column::FATIGUE);
         let names = names.chain(&column::SNAPSHOTS).chain(&plots::ALL).copied();
         for name in names.chain(vtu).chain(["status_open0_stick1_slip2"]) {
             assert!(page.contains(name), "docs/outputs.md does not name {name}");

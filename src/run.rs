@@ -267,6 +267,8 @@ pub struct Run {
     pub jumping: Jumping,
     /// What the run folder held at the last checkpoint (or holds, resumed from it).
     folder: crate::output::Folder,
+    /// The stress history of the cycle `[output.fatigue]` evaluates now.
+    criteria: crate::fatigue::CycleHistory,
 }
 
 /// A failed increment's error, naming where the run saved its last converged state.
@@ -315,6 +317,7 @@ impl Run {
             jacobians: Default::default(),
             jumping: Default::default(),
             folder: Default::default(),
+            criteria: Default::default(),
         })
     }
 
@@ -440,6 +443,10 @@ impl Run {
     ) -> Result<String> {
         let wall = Instant::now();
         let mut output = self.open(dir, opts)?;
+        if opts.resume && self.cycle_of(self.next) > 0 {
+            // The criteria of the cycle resumed in and after it are evaluated again.
+            crate::output::keep_fatigue_before(dir, self.cycle_of(self.next))?;
+        }
         let (first, computed) = (self.next, self.totals.increments);
         observe(self, Event::Start);
         let mut last_checkpoint = Instant::now();
@@ -494,6 +501,10 @@ impl Run {
                 trend = Trend::default();
             }
             let out_point = !taken_back && self.record(&mut output, &step)?;
+            match taken_back {
+                true => self.criteria.discard(),
+                false => self.gather_criteria(&step, dir)?,
+            }
             if let (Some(tol), true) = (
                 opts.until_steady,
                 !taken_back && step.cycle > 0 && step.ramp == 0 && step.ramp_end,
@@ -517,12 +528,13 @@ impl Run {
             self.save(&mut output, check_mark)?;
         }
         let cycles = self.cycles(dir)?;
+        let fatigue = crate::output::fatigue_rows(dir)?;
         let summary = self.summary(
             self.setup_seconds + wall.elapsed().as_secs_f64(),
             self.totals.increments - computed,
             output.snapshots.len(),
             dir,
-            &cycles,
+            (&cycles, &fatigue),
         );
         let path = dir.join("summary.txt");
         std::fs::write(&path, &summary).map_err(|e| Error::io(&path, e))?;
@@ -584,6 +596,31 @@ impl Run {
             )?;
         }
         Ok(out_point)
+    }
+
+    /// The crack-initiation criteria (`[output.fatigue]`): the stresses of every increment
+    /// of an evaluated cycle gathered, and at the cycle's end its row of fatigue.csv
+    /// (none for a cycle the run was resumed in).
+    fn gather_criteria(&mut self, step: &Step, dir: &Path) -> Result<()> {
+        let Some(spec) = self.scene.file.output.fatigue.clone() else { return Ok(()) };
+        if !spec.evaluates(step.cycle) {
+            return Ok(());
+        }
+        // `step` is increment `next - 1`; a cycle begins where the one before differs.
+        if self.next < 2 || self.cycle_of(self.next - 2) != step.cycle {
+            self.criteria.start();
+        }
+        if let Some(field) = self.stresses()? {
+            self.criteria.push(field);
+        }
+        if step.cycle_end {
+            let constants = spec.fatemi_socie.map(|f| (f.k, f.yield_stress));
+            let m = self.scene.model.body.material();
+            if let Some(c) = self.criteria.finish(m, &spec.planes()?, constants)? {
+                crate::output::append_fatigue(dir, &crate::output::FatigueRow::of(step.cycle, &c))?;
+            }
+        }
+        Ok(())
     }
 
     /// The stresses below the surface on the box of `[output.stresses]`, if it is there
@@ -768,7 +805,7 @@ impl Run {
         this_call: usize,
         snapshots: usize,
         dir: &Path,
-        cycles: &[crate::regime::Cycle],
+        (cycles, fatigue): (&[crate::regime::Cycle], &[crate::output::FatigueRow]),
     ) -> String {
         let t = &self.totals;
         let s = self.solver.summary();
@@ -797,7 +834,7 @@ impl Run {
              line-search reductions: {} ({:.2} per iteration); Krylov iterations: {} ({:.1} per Newton iteration)\n\
              at the end: normal force {:.6e} N, max pressure {:.6e} Pa, contact area {:.6e} m^2, stick area {:.6e} m^2\n\
              at the end: worn volume {:.6e} m^3, max wear gap {:.6e} m, friction work {:.6e} J\n\
-             {}{}{}{}{}{}{}{}outputs: {snapshots} snapshots in {}\n",
+             {}{}{}{}{}{}{}{}{}outputs: {snapshots} snapshots in {}\n",
             self.scene.file.title,
             self.setup_seconds,
             t.seconds,
@@ -822,6 +859,7 @@ impl Run {
             s.dissipation_total,
             self.peaks(),
             self.fretting(cycles),
+            crack_initiation(fatigue),
             self.jumps(),
             self.full_body(),
             self.edge_warning(),
@@ -1202,6 +1240,33 @@ impl Run {
         self.folder = folder;
         Ok(())
     }
+}
+
+/// The summary's lines on crack initiation (`[output.fatigue]`): the first and the
+/// last evaluated cycle's largest criteria and where (empty without rows).
+fn crack_initiation(rows: &[crate::output::FatigueRow]) -> String {
+    let (Some(a), Some(b)) = (rows.first(), rows.last()) else { return String::new() };
+    let at = |(v, [x, y, z]): (f64, [f64; 3]), unit: &str| {
+        format!("{v:.4e}{unit} at x = {x:.4e}, y = {y:.4e} m, {z:.4e} m deep")
+    };
+    let mut out = format!(
+        "crack initiation (fatigue.csv, {} cycles evaluated): the largest Smith–Watson–Topper parameter in cycle {}: {}; in cycle {}: {}\n",
+        rows.len(),
+        a.cycle,
+        at(a.swt, " Pa"),
+        b.cycle,
+        at(b.swt, " Pa")
+    );
+    if let (Some(fa), Some(fb)) = (a.fatemi_socie, b.fatemi_socie) {
+        out += &format!(
+            "crack initiation: the largest Fatemi–Socie parameter in cycle {}: {}; in cycle {}: {}\n",
+            a.cycle,
+            at(fa, ""),
+            b.cycle,
+            at(fb, "")
+        );
+    }
+    out
 }
 
 #[cfg(test)]

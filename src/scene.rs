@@ -462,11 +462,74 @@ pub struct OutputSpec {
     pub plot_ramp: Option<usize>,
     /// Also the stresses below the surface on a box (a half-space body).
     pub stresses: Option<StressSpec>,
+    /// Also the crack-initiation criteria over cycles, on the box of `stresses`.
+    pub fatigue: Option<FatigueSpec>,
 }
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        OutputSpec { every: 1, body: false, plot_ramp: None, stresses: None }
+        OutputSpec { every: 1, body: false, plot_ramp: None, stresses: None, fatigue: None }
+    }
+}
+
+/// `[output.fatigue]`: Smith–Watson–Topper (and Fatemi–Socie with its constants) on
+/// critical planes over every `every`-th cycle's stress history on the stresses' box
+/// (`fatigue::over_box`), a row of fatigue.csv per such cycle.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, rename_all = "kebab-case")]
+pub struct FatigueSpec {
+    /// Degrees between the critical planes searched (0.5 to 30; default 10).
+    #[serde(default = "FatigueSpec::default_plane_step")]
+    pub plane_step: f64,
+    /// The cycles evaluated: 1, 1 + every, 1 + 2 every, ... (default 1: every cycle).
+    #[serde(default = "FatigueSpec::default_every")]
+    pub every: usize,
+    /// Fatemi–Socie's `k` (-) and the yield stress (Pa) it divides the normal stress by.
+    pub fatemi_socie: Option<FatemiSocieSpec>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FatemiSocieSpec {
+    pub k: f64,
+    #[serde(rename = "yield")]
+    pub yield_stress: f64,
+}
+
+impl FatigueSpec {
+    fn default_plane_step() -> f64 {
+        10.0
+    }
+    fn default_every() -> usize {
+        1
+    }
+
+    /// The critical planes, or what is wrong with the table.
+    pub fn planes(&self) -> Result<crate::fatigue::Planes> {
+        let planes =
+            crate::fatigue::Planes::hemisphere(self.plane_step).map_err(|e| e.context("output"))?;
+        if self.every == 0 {
+            return invalid!(
+                "output.fatigue.every",
+                "output.fatigue.every = 0: give 1 or more cycles"
+            );
+        }
+        if let Some(FatemiSocieSpec { k, yield_stress }) = self.fatemi_socie {
+            for (key, v) in [("k", k), ("yield", yield_stress)] {
+                if !(v > 0.0 && v.is_finite()) {
+                    return invalid!(
+                        format!("output.fatigue.fatemi-socie.{key}"),
+                        "output.fatigue.fatemi-socie.{key} = {v} must be positive and finite"
+                    );
+                }
+            }
+        }
+        Ok(planes)
+    }
+
+    /// Whether cycle `cycle` (from 1) is one the criteria are evaluated over.
+    pub fn evaluates(&self, cycle: usize) -> bool {
+        cycle > 0 && (cycle - 1) % self.every == 0
     }
 }
 
@@ -1119,6 +1182,15 @@ impl Scene {
                 return invalid!("output.stresses", "output.stresses needs a half-space body (body.model = \"half-space\"): the stresses of a finite-element body are not computed yet");
             }
         }
+        if let Some(f) = &file.output.fatigue {
+            f.planes()?;
+            if file.output.stresses.is_none() {
+                return invalid!(
+                    "output.fatigue",
+                    "output.fatigue needs [output.stresses]: the criteria are evaluated on its box"
+                );
+            }
+        }
         if let Some(fe) = body.fe() {
             check_indentations(fe, c.face.as_deref().unwrap_or("zmax"), &file.program)?;
         }
@@ -1246,6 +1318,12 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
             (format!("{}\n[output.stresses]\ndepth = 0.01\nlayers = 1\n", HALF_SPACE), "output.stresses.layers"),
             (format!("{}\n[output.stresses]\ndepth = 0.01\nx = [0.1, 0.0]\n", HALF_SPACE), "output.stresses.x"),
             (format!("{}\n[output.stresses]\ndepth = 0.01\ny = [0.0, nan]\n", HALF_SPACE), "output.stresses.y"),
+            // Crack-initiation criteria: on the stresses' box, planes and constants in range.
+            (format!("{}\n[output.fatigue]\n", HALF_SPACE), "output.fatigue"),
+            (format!("{}\n[output.stresses]\ndepth = 0.01\n[output.fatigue]\nplane-step = 45\n", HALF_SPACE), "output.fatigue.plane-step"),
+            (format!("{}\n[output.stresses]\ndepth = 0.01\n[output.fatigue]\nevery = 0\n", HALF_SPACE), "output.fatigue.every"),
+            (format!("{}\n[output.stresses]\ndepth = 0.01\n[output.fatigue]\nfatemi-socie = {{ k = -1.0, yield = 3e8 }}\n", HALF_SPACE), "output.fatigue.fatemi-socie.k"),
+            (format!("{}\n[output.stresses]\ndepth = 0.01\n[output.fatigue]\nfatemi-socie = {{ k = 0.5, yield = 0.0 }}\n", HALF_SPACE), "output.fatigue.fatemi-socie.yield"),
             // Tangential fretting along x with a symmetry plane x = 0.
             (MINIMAL.replace("supports = [{ face = \"zmin\", kind = \"fixed\" }]", "supports = [{ face = \"zmin\", kind = \"fixed\" }, { face = \"xmin\", kind = \"symmetry\" }]"), "program[1].tangential"),
             // A symmetry plane x = 0.1 (xmax) with the sphere centred at x = 0.
@@ -1344,6 +1422,7 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
             ("[[program]]", [keys_of::<SegmentSpec>(), keys_of::<RampSpec>()].concat()),
             ("[output]", keys_of::<OutputSpec>()),
             ("[output.stresses]", keys_of::<StressSpec>()),
+            ("[output.fatigue]", [keys_of::<FatigueSpec>(), keys_of::<FatemiSocieSpec>()].concat()),
         ];
         for (title, keys) in &tables {
             assert!(keys.len() >= 2, "{title}: no keys read from serde: {keys:?}");

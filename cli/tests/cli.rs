@@ -891,6 +891,59 @@ fn a_scene_that_asks_for_stresses_gets_them_below_the_surface() {
     assert_eq!(history(&a), history(&b), "asking for stresses changes no result");
 }
 
+/// A partial-slip fretting-wear scene (`halfspace_fretting_wear`, 4 cycles) that asks
+/// for the crack-initiation criteria over its cycles writes a row of fatigue.csv per
+/// cycle and summary lines on them, with the same surface history as without. In the
+/// first cycle the largest Smith–Watson–Topper parameter is on the surface at the
+/// contact's edge, as the literature finds it for partial slip (`tests/halfspace.rs`
+/// checks the same with the library: 1.076 a, the first node outside the contact,
+/// a = 0.0837 m; here within one node spacing of a). Stopped inside cycle 3 and
+/// resumed, the run writes the same rows but cycle 3's, whose stress history the stop
+/// cut (documented in docs/outputs.md).
+#[test]
+fn a_scene_that_asks_for_fatigue_criteria_gets_them_per_cycle() {
+    let base = std::fs::read_to_string(example("halfspace_fretting_wear"))
+        .unwrap()
+        .replace("repeat = 200", "repeat = 4");
+    let extra =
+        "[output.stresses]\ndepth = 0.042\nlayers = 6\nx = [-0.12, 0.12]\ny = [0.0, 0.0]\n\n\
+                 [output.fatigue]\nplane-step = 10\nfatemi-socie = { k = 0.5, yield = 350e6 }\n";
+    let (a, b) = with_and_without("cli_fatigue", &base, extra);
+    assert_eq!(history(&a), history(&b), "asking for the criteria changes no result");
+    assert!(!b.join("fatigue.csv").exists());
+    let columns = ["cycle", "max_swt_Pa", "swt_x_m", "swt_depth_m", "max_fatemi_socie"];
+    let rows = csv_columns(&a.join("fatigue.csv"), &columns);
+    assert_eq!(rows.iter().map(|r| r[0]).collect::<Vec<_>>(), [1.0, 2.0, 3.0, 4.0]);
+    let (radius, spacing) = (0.0837, 0.01);
+    let first = &rows[0];
+    eprintln!(
+        "cycle 1: largest SWT {:.4e} Pa at x = {:.4} a, depth {}",
+        first[1],
+        first[2] / radius,
+        first[3]
+    );
+    assert!(first[1] > 0.0 && first[4] > 0.0, "{first:?}");
+    assert!(first[3] == 0.0 && (first[2].abs() - radius).abs() < spacing, "{first:?}");
+    let summary = std::fs::read_to_string(a.join("summary.txt")).unwrap();
+    assert!(summary.contains("crack initiation (fatigue.csv, 4 cycles evaluated)"), "{summary}");
+
+    // 10 indentation increments, 20 per cycle: increment 55 is inside cycle 3.
+    let with = a.parent().unwrap().join("with.toml");
+    let part = a.parent().unwrap().join("part");
+    let run = |extra: &[&str]| {
+        let args =
+            [&["run", with.to_str().unwrap(), "--out", part.to_str().unwrap(), "--quiet"], extra]
+                .concat();
+        let o = fretting(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&["--stop-after", "55"]);
+    run(&["--resume"]);
+    let resumed = csv_columns(&part.join("fatigue.csv"), &columns);
+    let expected: Vec<_> = rows.iter().filter(|r| r[0] != 3.0).cloned().collect();
+    assert_eq!(resumed, expected, "a resumed run's rows");
+}
+
 /// The columns `names` of a CSV file, row by row.
 fn csv_columns(path: &Path, names: &[&str]) -> Vec<Vec<f64>> {
     let text = std::fs::read_to_string(path).unwrap();
