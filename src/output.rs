@@ -139,7 +139,10 @@ pub mod plots {
     /// The tangential force against the foundation's tangential position, per cycle:
     /// the fretting loop a rig records (cyclic programs with tangential motion).
     pub const FRETTING_LOOP: &str = "fretting_loop.png";
-    pub const ALL: [&str; 8] = [
+    /// fatigue.csv's largest Smith–Watson–Topper parameter and its site's distance from
+    /// the axis against the cycle, each over its first row's (`[output.fatigue]`).
+    pub const CRACK_INITIATION: &str = "crack_initiation.png";
+    pub const ALL: [&str; 9] = [
         PRESSURE_PROFILE,
         WEAR_PROFILE,
         PRESSURE_MAP,
@@ -148,6 +151,7 @@ pub mod plots {
         MAX_PRESSURE_EVOLUTION,
         WORN_VOLUME_EVOLUTION,
         FRETTING_LOOP,
+        CRACK_INITIATION,
     ];
 }
 

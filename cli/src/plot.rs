@@ -483,6 +483,7 @@ pub fn render(dir: &Path, ramp: Option<usize>) -> Result<Vec<PathBuf>> {
     jobs.extend(map_jobs(dir, &chosen, worn)?);
     jobs.extend(evolution_jobs(dir, &hist, worn)?);
     jobs.extend(loop_job(dir, &hist)?);
+    jobs.extend(crack_initiation_job(dir)?);
     render_all(jobs)
 }
 
@@ -711,6 +712,39 @@ fn loop_job(dir: &Path, hist: &Table) -> Result<Option<Job>> {
             &series,
         )
         .map(|_| path)
+    })))
+}
+
+/// How the crack-initiation site moves (`[output.fatigue]`): fatigue.csv's largest
+/// Smith–Watson–Topper parameter and its site's distance from the axis against the
+/// cycle, each over its first row's; none without rows.
+fn crack_initiation_job(dir: &Path) -> Result<Option<Job>> {
+    let rows = fretting::output::fatigue_rows(dir)?;
+    let Some(first) = rows.first().copied() else { return Ok(None) };
+    let radius = |[x, y, _]: [f64; 3]| x.hypot(y);
+    let (swt0, r0) = (first.swt.0, radius(first.swt.1));
+    let over = |v: f64, v0: f64| if v0 > 0.0 { v / v0 } else { 0.0 };
+    let series = vec![
+        (
+            format!("largest SWT / cycle {}'s ({swt0:.2e} Pa)", first.cycle),
+            rows.iter().map(|r| (r.cycle as f64, over(r.swt.0, swt0))).collect(),
+        ),
+        (
+            format!("its site's r / cycle {}'s ({r0:.2e} m)", first.cycle),
+            rows.iter().map(|r| (r.cycle as f64, over(radius(r.swt.1), r0))).collect(),
+        ),
+    ];
+    let path = dir.join(plots::CRACK_INITIATION);
+    Ok(Some(Box::new(move || {
+        let c = Chart {
+            title: "Crack initiation: the largest Smith–Watson–Topper parameter and its site",
+            x: "cycle",
+            y: "over the first evaluated cycle's",
+            lines: true,
+            points: true,
+            ..Default::default()
+        };
+        chart(&path, &c, &series).map(|_| path)
     })))
 }
 

@@ -911,6 +911,7 @@ fn a_scene_that_asks_for_fatigue_criteria_gets_them_per_cycle() {
     let (a, b) = with_and_without("cli_fatigue", &base, extra);
     assert_eq!(history(&a), history(&b), "asking for the criteria changes no result");
     assert!(!b.join("fatigue.csv").exists());
+    assert!(a.join("crack_initiation.png").exists() && !b.join("crack_initiation.png").exists());
     let columns = ["cycle", "max_swt_Pa", "swt_x_m", "swt_depth_m", "max_fatemi_socie"];
     let rows = csv_columns(&a.join("fatigue.csv"), &columns);
     assert_eq!(rows.iter().map(|r| r[0]).collect::<Vec<_>>(), [1.0, 2.0, 3.0, 4.0]);
