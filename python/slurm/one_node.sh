@@ -18,6 +18,8 @@ command -v slurmctld >/dev/null || (apt-get update -qq && apt-get install -y -qq
 work=$(mktemp -d /tmp/fretting_slurm.XXXX)
 cpus=$(nproc)
 host=$(hostname -s)
+# The node's memory for Slurm (MB), what the workers' jobs ask for counted against it.
+memory=$(( $(awk '/MemTotal/ {print $2}' /proc/meminfo) / 1024 - 512 ))
 mkdir -p "$work/spool" "$work/state" /run/munge /var/log/munge /etc/munge
 # One node, this one, with its cores; no accounting; jobs as the calling user.
 cat > "$work/slurm.conf" <<EOF
@@ -37,7 +39,7 @@ SelectType=select/cons_tres
 SelectTypeParameters=CR_Core
 SlurmctldLogFile=$work/slurmctld.log
 SlurmdLogFile=$work/slurmd.log
-NodeName=$host CPUs=$cpus State=UNKNOWN
+NodeName=$host CPUs=$cpus RealMemory=$memory State=UNKNOWN
 PartitionName=debug Nodes=$host Default=YES MaxTime=INFINITE State=UP
 EOF
 export SLURM_CONF=$work/slurm.conf
@@ -46,7 +48,7 @@ chown -R munge:munge /etc/munge /run/munge /var/log/munge 2>/dev/null || true
 pgrep -x munged >/dev/null || su -s /bin/sh munge -c munged 2>/dev/null || munged --force
 slurmctld -f "$SLURM_CONF"
 slurmd -f "$SLURM_CONF"
-stop() { kill "$(cat "$work/slurmd.pid" 2>/dev/null)" "$(cat "$work/slurmctld.pid" 2>/dev/null)" 2>/dev/null || true; }
+stop() { scontrol shutdown >/dev/null 2>&1 || true; sleep 1; pkill -f "$SLURM_CONF" 2>/dev/null || true; }
 trap stop EXIT
 for _ in $(seq 30); do sinfo -h -o %T 2>/dev/null | grep -q idle && break; sleep 1; done
 sinfo
@@ -77,12 +79,15 @@ client.close()
 cluster.close()
 # The same runs in this process, one by one.
 base = os.path.dirname(os.path.abspath(path))
+t2 = time.time()
 serial = [fretting.maps.one_run(scene, base, params, os.path.join(work, f"serial_{i}"))
           for i, params in enumerate(fretting.maps.runs(grid))]
+alone = time.time() - t2
 same = all(row[c] == last[c] for (_, row), last in zip(table.iterrows(), serial)
            for c in fretting.maps.REPORTED)
 print(table[["contact.mu", "program[0].indentation", "regime", "worn_volume_m3"]].to_string())
 print(f"Slurm sweep: {len(table)} runs on 2 Slurm jobs; workers up in {started:.1f} s, "
-      f"sweep {swept:.1f} s; every row equal to the serial runs: {same}")
+      f"sweep {swept:.1f} s (the same runs one by one in this process: {alone:.1f} s); "
+      f"every row equal to the serial runs: {same}")
 sys.exit(0 if same else 1)
 EOF
