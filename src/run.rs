@@ -500,11 +500,17 @@ impl Run {
                 }
                 trend = Trend::default();
             }
-            let out_point = !taken_back && self.record(&mut output, &step)?;
-            match taken_back {
-                true => self.criteria.discard(),
-                false => self.gather_criteria(&step, dir)?,
-            }
+            let out_point = match taken_back {
+                true => {
+                    self.criteria.discard();
+                    false
+                }
+                false => {
+                    let (out_point, stresses) = self.record(&mut output, &step)?;
+                    self.gather_criteria(&step, dir, stresses)?;
+                    out_point
+                }
+            };
             if let (Some(tol), true) = (
                 opts.until_steady,
                 !taken_back && step.cycle > 0 && step.ramp == 0 && step.ramp_end,
@@ -575,33 +581,44 @@ impl Run {
     }
 
     /// Writes the increment's row and, at an output point, its snapshot (with the body's
-    /// displacement field when the scene asks for it); returns whether it was one.
-    fn record(&self, output: &mut Output, step: &Step) -> Result<bool> {
+    /// displacement field and the stresses below the surface when the scene asks for
+    /// them); returns whether it was one, and the stresses it computed.
+    fn record(
+        &self,
+        output: &mut Output,
+        step: &Step,
+    ) -> Result<(bool, Option<crate::halfspace::stress::StressField>)> {
         let state = self.solver.state();
         let surface = &self.scene.model.surface;
         output.record(step, surface, state, &self.solver.summary(), self.totals.seconds)?;
-        let out_point = self.scene.is_output(step);
-        if out_point {
-            let body = match self.scene.file.output.body {
-                true => Some((self.scene.model.fe_body("output.body")?, self.displacement(step)?)),
-                false => None,
-            };
-            let stresses = self.stresses()?;
-            output.snapshot(
-                step,
-                surface,
-                state,
-                body.as_ref().map(|(b, u)| (*b, u.as_slice())),
-                stresses.as_ref(),
-            )?;
+        if !self.scene.is_output(step) {
+            return Ok((false, None));
         }
-        Ok(out_point)
+        let body = match self.scene.file.output.body {
+            true => Some((self.scene.model.fe_body("output.body")?, self.displacement(step)?)),
+            false => None,
+        };
+        let stresses = self.stresses()?;
+        output.snapshot(
+            step,
+            surface,
+            state,
+            body.as_ref().map(|(b, u)| (*b, u.as_slice())),
+            stresses.as_ref(),
+        )?;
+        Ok((true, stresses))
     }
 
     /// The crack-initiation criteria (`[output.fatigue]`): the stresses of every increment
     /// of an evaluated cycle gathered, and at the cycle's end its row of fatigue.csv
-    /// (none for a cycle the run was resumed in).
-    fn gather_criteria(&mut self, step: &Step, dir: &Path) -> Result<()> {
+    /// (none for a cycle the run was resumed in); `stresses`: the increment's, if its
+    /// snapshot computed them.
+    fn gather_criteria(
+        &mut self,
+        step: &Step,
+        dir: &Path,
+        stresses: Option<crate::halfspace::stress::StressField>,
+    ) -> Result<()> {
         let Some(spec) = self.scene.file.output.fatigue.clone() else { return Ok(()) };
         if !spec.evaluates(step.cycle) {
             return Ok(());
@@ -610,7 +627,11 @@ impl Run {
         if self.next < 2 || self.cycle_of(self.next - 2) != step.cycle {
             self.criteria.start();
         }
-        if let Some(field) = self.stresses()? {
+        let stresses = match stresses {
+            Some(field) => Some(field),
+            None => self.stresses()?,
+        };
+        if let Some(field) = stresses {
             self.criteria.push(field);
         }
         if step.cycle_end {
