@@ -286,6 +286,15 @@ pub struct FatigueRow {
 }
 
 impl FatigueRow {
+    /// The row as fatigue.csv's line (`column::FATIGUE`).
+    fn line(&self) -> String {
+        let cells = |v: Option<(f64, [f64; 3])>| match v {
+            Some((v, [x, y, z])) => format!("{v:e},{x:e},{y:e},{z:e}"),
+            None => ",,,".to_string(),
+        };
+        format!("{},{},{}\n", self.cycle, cells(Some(self.swt)), cells(self.fatemi_socie))
+    }
+
     /// The row of cycle `cycle`'s criteria.
     pub fn of(cycle: usize, c: &crate::fatigue::CriticalField) -> FatigueRow {
         FatigueRow {
@@ -299,12 +308,8 @@ impl FatigueRow {
 /// Appends `row` to `dir/fatigue.csv` (its header first when the file is new).
 pub fn append_fatigue(dir: &Path, row: &FatigueRow) -> Result<()> {
     let path = dir.join("fatigue.csv");
-    let mut text = if path.exists() { String::new() } else { column::FATIGUE.join(",") + "\n" };
-    let cells = |v: Option<(f64, [f64; 3])>| match v {
-        Some((v, [x, y, z])) => format!("{v:e},{x:e},{y:e},{z:e}"),
-        None => ",,,".to_string(),
-    };
-    writeln!(text, "{},{},{}", row.cycle, cells(Some(row.swt)), cells(row.fatemi_socie)).unwrap();
+    let head = if path.exists() { String::new() } else { column::FATIGUE.join(",") + "\n" };
+    let text = head + &row.line();
     let mut f = fs::OpenOptions::new()
         .create(true)
         .append(true)
@@ -349,12 +354,13 @@ pub fn fatigue_rows(dir: &Path) -> Result<Vec<FatigueRow>> {
 /// there evaluates the others again).
 pub fn keep_fatigue_before(dir: &Path, cycle: usize) -> Result<()> {
     let rows = fatigue_rows(dir)?;
-    let path = dir.join("fatigue.csv");
     if rows.is_empty() {
         return Ok(());
     }
-    fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
-    rows.iter().filter(|r| r.cycle < cycle).try_for_each(|r| append_fatigue(dir, r))
+    let mut text = column::FATIGUE.join(",") + "\n";
+    rows.iter().filter(|r| r.cycle < cycle).for_each(|r| text += &r.line());
+    let path = dir.join("fatigue.csv");
+    fs::write(&path, text).map_err(|e| Error::io(&path, e))
 }
 
 /// The state at the end of ramp `ramp` (0 for the first) of every cycle in the
