@@ -349,16 +349,27 @@ fn weights_below_a_square_femtometre_are_refused() {
     assert_eq!(s.state(), &before);
 }
 
+/// `one_node` pressed and slid by one step, and its checkpoint.
+fn stepped_node() -> (fretting::stepping::Solver, Vec<u8>) {
+    let mut s = one_node(1e-4, fretting::stepping::Penalty::Automatic, 0.0).unwrap();
+    s.step(1.0, Load::Patterns(&[]), Foundation { d_n: 1e-6, d_t: 2e-6, ..Default::default() })
+        .unwrap();
+    let saved = s.save(&[]);
+    (s, saved)
+}
+
+/// A checkpoint's checksum (its last 8 bytes) recomputed after an edit.
+fn reseal(bytes: &mut [u8]) {
+    let n = bytes.len() - 8;
+    let sum = fretting::hash::Hasher::default().bytes(&bytes[..n]).finish();
+    bytes[n..].copy_from_slice(&sum.to_le_bytes());
+}
+
 /// A checkpoint whose bytes are sound (checksum recomputed) but whose meaning is not —
 /// a negative time, friction work or normal force — is refused, the state untouched.
 #[test]
 fn a_checkpoint_that_no_state_could_write_is_refused() {
-    use fretting::hash::Hasher;
-    use fretting::stepping::Penalty;
-    let mut s = one_node(1e-4, Penalty::Automatic, 0.0).unwrap();
-    s.step(1.0, Load::Patterns(&[]), Foundation { d_n: 1e-6, d_t: 2e-6, ..Default::default() })
-        .unwrap();
-    let good = s.save(&[]);
+    let (mut s, good) = stepped_node();
     // The state's time, its friction work and node 0's P_n (after the 32-byte header:
     // time, increments, dissipation, foundation, 9 counts, 6 reals of the last step).
     for (offset, what) in [(32, "time"), (48, "friction work"), (200, "pulls on the foundation")] {
@@ -366,9 +377,7 @@ fn a_checkpoint_that_no_state_could_write_is_refused() {
         let v = f64::from_le_bytes(bad[offset..offset + 8].try_into().unwrap());
         assert!(v > 0.0, "{what}: the field at {offset} is {v}");
         bad[offset..offset + 8].copy_from_slice(&(-v).to_le_bytes());
-        let n = bad.len() - 8;
-        let sum = Hasher::default().bytes(&bad[..n]).finish();
-        bad[n..].copy_from_slice(&sum.to_le_bytes());
+        reseal(&mut bad);
         let e = s.restore(&bad, 0).expect_err(what).to_string();
         assert!(e.contains(what), "{what}: {e}");
         assert_eq!(s.save(&[]), good, "{what}: the refused checkpoint changed the state");
@@ -381,22 +390,15 @@ fn a_checkpoint_that_no_state_could_write_is_refused() {
 /// (152 bytes in) is set to 1 N, node 0's P_n to -0.5 N and then -2 N.
 #[test]
 fn a_checkpoint_pulling_within_its_residual_is_read_back() {
-    use fretting::hash::Hasher;
-    use fretting::stepping::Penalty;
-    let mut s = one_node(1e-4, Penalty::Automatic, 0.0).unwrap();
-    s.step(1.0, Load::Patterns(&[]), Foundation { d_n: 1e-6, d_t: 2e-6, ..Default::default() })
-        .unwrap();
-    let good = s.save(&[]);
+    let (_, good) = stepped_node();
     let with = |pn: f64| {
         let mut b = good.clone();
         b[152..160].copy_from_slice(&1.0f64.to_le_bytes());
         b[200..208].copy_from_slice(&pn.to_le_bytes());
-        let n = b.len() - 8;
-        let sum = Hasher::default().bytes(&b[..n]).finish();
-        b[n..].copy_from_slice(&sum.to_le_bytes());
+        reseal(&mut b);
         b
     };
-    let mut t = one_node(1e-4, Penalty::Automatic, 0.0).unwrap();
+    let mut t = one_node(1e-4, fretting::stepping::Penalty::Automatic, 0.0).unwrap();
     t.restore(&with(-0.5), 0).expect("a pull within the residual");
     assert_eq!(t.state().p[0], -0.5);
     assert_eq!(t.state().last.newton.residual, 1.0);
