@@ -170,7 +170,7 @@ def metrics(run):
     """A run's answers: p_max, the contact and stick elements (full body), approach and
     shift, each also against the closed forms."""
     pts, k = run['pts'], run['area_factor']
-    c_cf, d_cf = cattaneo()
+    _, d_cf = cattaneo()
     count = lambda pred: round(k * sum(p['w'] for p in pts if pred(p)) / run['h'] ** 2)
     pmax = max(p['p'] for p in pts)
     return dict(pmax=pmax, contact=count(lambda p: True), stick=count(lambda p: p['stick']),
