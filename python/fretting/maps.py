@@ -49,6 +49,55 @@ def set_key(scene, key, value):
             node = node[k]
 
 
+def stroke(scene, value):
+    """The derived sweep key `stroke`: scales the tangential waveform of every cycles
+    program of `scene` (`tangential`, or `tangential-force` under force control) so that
+    its largest magnitude is `value` (m, or N), its shape kept: a rig's ±10 um becomes
+    ±`value`. Refused (KeyError) for a scene whose cycles move nothing tangentially."""
+    ramps = [r for seg in scene.get("program", []) if seg.get("kind") == "cycles" for r in seg.get("ramps", [])]
+    for name in ("tangential", "tangential-force"):
+        entries = [r[name] for r in ramps if name in r]
+        amplitude = max((abs(float(c)) for e in entries for c in e), default=0.0)
+        if amplitude > 0.0:
+            for r in ramps:
+                if name in r:
+                    r[name] = [float(c) * value / amplitude for c in r[name]]
+            return
+    raise KeyError("sweep key 'stroke': the scene's cycles have no tangential motion or force to scale")
+
+
+def mindlin(scene, normal_force):
+    """Hertz and Mindlin for a sphere scene (`contact.profile` a sphere, elastic half-space
+    body and counter-body, or a rigid one) pressed by `normal_force` (N, on the whole
+    contact; a half model carries half of it): returns (a, stroke_t), the contact radius
+    (m) and the tangential amplitude at which gross slip starts (m), Johnson (1985) eqs.
+    4.22 and 7.42: a = (3PR/4E*)^(1/3), stroke_t = 3 mu P/(16 a) [(2 - nu1)/G1 + (2 - nu2)/G2].
+    Below stroke_t, Q*/(mu P) = 1 - (1 - stroke/stroke_t)^(3/2). Exact for bodies of one
+    material; for dissimilar ones it neglects the normal-tangential coupling (Dundurs' beta)."""
+    profile = scene.get("contact", {}).get("profile", {})
+    if profile.get("kind") != "sphere":
+        raise ValueError("mindlin: the scene's contact.profile is not a sphere")
+    bodies = [b for b in (scene["body"], scene.get("counter-body", {})) if "young" in b]
+    compliance = sum((1 - b["poisson"] ** 2) / b["young"] for b in bodies)
+    shear = sum((2 - b["poisson"]) * 2 * (1 + b["poisson"]) / b["young"] for b in bodies)
+    mu = scene["contact"]["mu"]
+    a = (3 * normal_force * profile["radius"] * compliance / 4) ** (1 / 3)
+    return a, 3 * mu * normal_force * shear / (16 * a)
+
+
+# Sweep keys that are not one scene entry: name -> function(scene dict, value).
+DERIVED = {"stroke": stroke}
+
+
+def set_param(scene, key, value, setters):
+    """Sets a sweep key: a derived one (`setters`, then `DERIVED`) or a dotted scene key."""
+    setter = setters.get(key) or DERIVED.get(key)
+    if setter is not None:
+        setter(scene, value)
+    else:
+        set_key(scene, key, value)
+
+
 def runs(grid):
     """The grid's runs: one dict of {key: value} per combination, in order."""
     keys = list(grid)
@@ -67,14 +116,14 @@ def regime(cycles):
     return seen.pop() if len(seen) == 1 else "mixed slip"
 
 
-def one_run(scene, base, params, folder):
+def one_run(scene, base, params, folder, setters):
     """A sweep's task: the scene with `params` set, run in `folder` (resumed from its
     checkpoint if an earlier attempt left one); returns its row."""
     from . import run
 
     s = copy.deepcopy(scene)
     for k, v in params.items():
-        set_key(s, k, v)
+        set_param(s, k, v, setters)
     resume = os.path.exists(os.path.join(folder, "checkpoint.bin"))
     r = run(s, out=folder, resume=resume, replace=not resume, base=base)
     last = r.history.iloc[-1]
@@ -89,9 +138,9 @@ def one_run(scene, base, params, folder):
     return row
 
 
-def sweep(scene, grid, client=None, out=None):
-    """Runs `scene` (a path or a dict) at every combination of `grid` ({dotted key:
-    values}) as one Dask task each and returns a DataFrame, one row per run: the keys'
+def sweep(scene, grid, client=None, out=None, setters=None):
+    """Runs `scene` (a path or a dict) at every combination of `grid` ({key: values})
+    as one Dask task each and returns a DataFrame, one row per run: the keys'
     values; the last increment's resultants, areas, wear and work; the run's fretting
     regime (`regime`) and its last cycle's Q*/(mu P) and energy, for cyclic programs
     (`fretting.plot.fretting_map` draws the map).
@@ -101,15 +150,28 @@ def sweep(scene, grid, client=None, out=None):
     process per core for the sweep. `out`: the folder of the runs' folders (run_0,
     run_1, ...) and of `sweep.csv` and, with pyarrow installed, `sweep.parquet`; None
     a temporary one. A task retried after its
-    worker was lost resumes its run from the checkpoint in its folder."""
-    from . import load_scene
+    worker was lost resumes its run from the checkpoint in its folder.
+
+    A key is a dotted scene key (`contact.mu`, `program[0].normal-force`), a derived key
+    (`stroke`: the cycles' tangential amplitude, `fretting.maps.stroke`), or a name of
+    `setters` ({name: function(scene dict, value)}, functions Dask can ship: defined at
+    a module's top level or lambdas) for anything else one value should change."""
+    from . import _native, load_scene
 
     if isinstance(scene, dict):
         base = os.getcwd()
     else:
         base = os.path.dirname(os.path.abspath(os.fspath(scene)))
         scene = load_scene(scene)
+    setters = dict(setters or {})
     combos = runs(grid)
+    # A key or value the scene cannot take is refused here (FrettingError naming the
+    # key, as the program would), before any worker starts.
+    for k, values in grid.items():
+        for v in values:
+            s = copy.deepcopy(scene)
+            set_param(s, k, v, setters)
+            _native.check_scene(_native.scene_text(s), base)
     out = os.fspath(out) if out is not None else tempfile.mkdtemp(prefix="fretting-sweep-")
     os.makedirs(out, exist_ok=True)
     folders = [os.path.join(out, f"run_{i}") for i in range(len(combos))]
@@ -121,7 +183,7 @@ def sweep(scene, grid, client=None, out=None):
         client = Client(cluster)
     try:
         futures = [
-            client.submit(one_run, scene, base, params, folder, key=f"fretting-run-{i}-{os.path.basename(out)}", pure=False)
+            client.submit(one_run, scene, base, params, folder, setters, key=f"fretting-run-{i}-{os.path.basename(out)}", pure=False)
             for i, (params, folder) in enumerate(zip(combos, folders))
         ]
         rows = client.gather(futures)

@@ -18,6 +18,7 @@ ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 SCENES = os.path.join(ROOT, "examples", "scenes")
 HERTZ = os.path.join(SCENES, "halfspace_hertz.toml")
 FRETTING_WEAR = os.path.join(SCENES, "halfspace_fretting_wear.toml")
+BALL_ON_FLAT = os.path.join(SCENES, "ball_on_flat.toml")
 # The program as built for the tests (.ci/portable.sh's folder, else target/release).
 PROGRAM = os.path.join(os.environ.get("FRETTING_BUILD") or os.path.join(ROOT, "target", "release"), "fretting")
 
@@ -186,6 +187,48 @@ def test_a_fretting_map_of_regimes_and_wear(tmp_path):
     fig = fretting.plot.fretting_map(table, path=png)
     assert png.stat().st_size > 10_000
     assert sum(len(c.get_offsets()) for c in fig.axes[0].collections if hasattr(c, "get_offsets")) >= 4
+
+
+def test_a_stroke_by_load_map_follows_mindlin(tmp_path):
+    """The ball-on-flat rig (one cycle, the ball of the flat's material so that Mindlin's
+    solution is exact: no normal-tangential coupling) swept over the derived key `stroke`
+    and the normal force: at 0.6 and 2 times the light load's gross-slip stroke, and a
+    load 8 times larger (its gross-slip stroke 4 times larger), partial slip where the
+    stroke is below Mindlin's and gross slip above, and Q*/(mu P) of the partial-slip runs
+    within 3e-3 of 1 - (1 - stroke/stroke_t)^(3/2) (measured: 6e-4 with 6 to 12 nodes on
+    the contact radius; the tolerance is the mesh's, 25 um spacing)."""
+    scene = fretting.load_scene(BALL_ON_FLAT)
+    scene["program"][1]["repeat"] = 1
+    scene["output"] = {"every": 1}
+    scene["counter-body"].update(young=scene["body"]["young"], poisson=scene["body"]["poisson"])
+    light, heavy = 12.5, 100.0  # N on the modelled half
+    transition = {p: fretting.maps.mindlin(scene, 2 * p)[1] for p in (light, heavy)}
+    assert abs(transition[heavy] / transition[light] - 4.0) < 1e-12
+    grid = {"stroke": [0.6 * transition[light], 2.0 * transition[light]], "program[0].normal-force": [light, heavy]}
+    table = fretting.sweep(scene, grid, out=tmp_path / "map")
+    print(table[["stroke", "program[0].normal-force", "regime", "q_star_over_mu_p"]].to_string())
+    assert len(table) == 4
+    for _, row in table.iterrows():
+        ratio = row["stroke"] / transition[row["program[0].normal-force"]]
+        if ratio > 1.0:
+            assert row["regime"] == "gross slip" and row["q_star_over_mu_p"] > 1 - 1e-6, row
+        else:
+            assert row["regime"] == "partial slip", row
+            assert abs(row["q_star_over_mu_p"] - (1 - (1 - ratio) ** 1.5)) < 3e-3, (ratio, row)
+    # The stroke scaled the cycles' waveform only: its shape and the normal program kept.
+    s = fretting.load_scene(BALL_ON_FLAT)
+    fretting.maps.stroke(s, 2e-6)
+    assert [r["tangential"] for r in s["program"][1]["ramps"]] == [[2e-6, 0.0], [-2e-6, 0.0], [0.0, 0.0]]
+    assert s["program"][0] == fretting.load_scene(BALL_ON_FLAT)["program"][0]
+    with pytest.raises(KeyError, match="stroke"):
+        fretting.maps.stroke(fretting.load_scene(HERTZ), 1e-6)
+    # Keys and values the scene cannot take are refused before any run, by name.
+    with pytest.raises(fretting.FrettingError, match="muu"):
+        fretting.sweep(scene, {"contact.muu": [0.1]}, out=tmp_path / "bad")
+    with pytest.raises(fretting.FrettingError) as e:
+        fretting.sweep(scene, {"contact.mu": [0.3, -1.0]}, out=tmp_path / "bad")
+    assert e.value.key == "contact.mu"
+    assert not (tmp_path / "bad").exists()
 
 
 def test_ctrl_c_stops_a_run_with_a_checkpoint_that_resumes(tmp_path):
