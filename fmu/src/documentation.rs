@@ -46,7 +46,10 @@ fn timing_section(fmi: Fmi) -> String {
         Fmi::V2 => "With input derivatives (<code>fmi2SetRealInputDerivatives</code>, order 1) the inputs ramp along them over the step, \
                     so the step ends at the value the master means for its end",
         Fmi::V3 => "With the intermediate update (<code>intermediateUpdate</code>, asked at each solver increment) the master gives \
-                    the inputs at each increment's time",
+                    the inputs at each increment's time; after each increment it may read the outputs marked \
+                    <code>intermediateUpdate</code> (forces, positions, areas, wear, the per-node fields) that it listed in \
+                    <code>requiredIntermediateVariables</code>, and, instantiated with <code>earlyReturnAllowed</code>, end the \
+                    step at the first increment's end at or after its <code>earlyReturnTime</code>",
     };
     format!(
         "<h2>Input timing</h2>\n<p>A communication step of length h takes <code>increments_per_step</code> solver increments, \

@@ -11,8 +11,14 @@
 //! `intermediateVariableSetRequested`, and the inputs the master sets there are that
 //! increment's; the others ramp from their previous values to those set before
 //! fmi3DoStep (a zero-order hold over the step, as FMI 2.0 without derivatives).
+//! Outputs listed there (those with `intermediateUpdate="true"`: the forces, positions,
+//! areas, wear and per-node fields) can be read after each increment, when the FMU calls
+//! back with `intermediateVariableGetAllowed` and `intermediateStepFinished`; with
+//! `earlyReturnAllowed` at instantiation that call also offers `canReturnEarly`, and a
+//! master that requests it ends the step at the first increment's end at or after its
+//! `earlyReturnTime` (`earlyReturn` and `lastSuccessfulTime` say where).
 use crate::instance::{Call, Fault, Instance, Result};
-use crate::variables::{type_name, Fmi};
+use crate::variables::{intermediate_output, type_name, Fmi};
 use crate::{
     instantiate, slice, slice_mut, states, text, with, Component, Status, ERROR, FATAL, OK,
 };
@@ -25,13 +31,18 @@ pub type IntermediateUpdate =
     unsafe extern "C" fn(*mut c_void, f64, bool, bool, bool, bool, *mut bool, *mut f64);
 
 /// The intermediate update of one instance: the master's callback, the inputs it may
-/// set (`(value reference, place in the inputs)`), and what it set in the running call.
+/// set (`(value reference, place in the inputs)`), the outputs it may get, whether it
+/// may return early, and what it set or may read in the running call.
 #[derive(Default)]
 pub struct Intermediate {
     callback: Option<IntermediateUpdate>,
     slots: Vec<(u32, usize)>,
-    /// Some while the callback runs: the inputs set so far.
+    outputs: Vec<u32>,
+    early_allowed: bool,
+    /// Some while the callback runs with inputs requested: the inputs set so far.
     set: Option<Vec<(usize, f64)>>,
+    /// Some while the callback runs after an increment: the outputs' values there.
+    got: Option<Vec<(u32, Vec<f64>)>>,
 }
 
 #[no_mangle]
@@ -61,7 +72,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     _visible: bool,
     logging_on: bool,
     event_mode_used: bool,
-    _early_return_allowed: bool,
+    early_return_allowed: bool,
     required: *const u32,
     n_required: usize,
     env: *mut c_void,
@@ -87,14 +98,20 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             let inputs = inst.input_slots();
             let required = slice(required, n_required, "requiredIntermediateVariables")
                 .map_err(Fault::message)?;
-            let slots = required
-            .iter()
-            .map(|&vr| match inputs.iter().find(|(var, _)| *var == vr as usize) {
-                Some(&(_, k)) => Ok((vr, k)),
-                None => Err(format!("requiredIntermediateVariables: value reference {vr} is not an input (only inputs can be set in the intermediate update)")),
-            })
-            .collect::<std::result::Result<Vec<_>, String>>()?;
-            Ok((inst, Intermediate { callback: intermediate_update, slots, set: None }))
+            let (mut slots, mut outputs) = (vec![], vec![]);
+            for &vr in required {
+                match inputs.iter().find(|(var, _)| *var == vr as usize) {
+                    Some(&(_, k)) => slots.push((vr, k)),
+                    None if inst.vars.get(vr as usize).is_some_and(intermediate_output) => outputs.push(vr),
+                    None => return Err(format!("requiredIntermediateVariables: value reference {vr} is not an input nor an output with intermediateUpdate (the inputs can be set and the state's Float64 outputs read in the intermediate update)")),
+                }
+            }
+            let early_allowed = early_return_allowed;
+            let callback = intermediate_update;
+            Ok((
+                inst,
+                Intermediate { callback, slots, outputs, early_allowed, set: None, got: None },
+            ))
         },
     )
 }
@@ -287,7 +304,7 @@ pub unsafe extern "C" fn fmi3GetVariableDependencies(
 }
 
 macro_rules! getter {
-    ($name:ident, $t:ty, $kind:expr, $method:ident) => {
+    ($name:ident, $t:ty, $kind:expr, $method:ident $(, $during:ident)?) => {
         #[no_mangle]
         pub unsafe extern "C" fn $name(
             c: *mut c_void,
@@ -296,6 +313,9 @@ macro_rules! getter {
             values: *mut $t,
             n_values: usize,
         ) -> Status {
+            $(if let Some(status) = $during(c, vr, nvr, values, n_values) {
+                return status;
+            })?
             with(c, stringify!($name), Call::Get, |_, i| {
                 let vars = variables(i, slice(vr, nvr, "valueReferences")?, $kind, n_values)?;
                 let out = slice_mut(values, n_values, "values")?;
@@ -311,7 +331,52 @@ macro_rules! getter {
         }
     };
 }
-getter!(fmi3GetFloat64, f64, "Float64", get_real);
+getter!(fmi3GetFloat64, f64, "Float64", get_real, get_intermediate);
+
+/// fmi3GetFloat64 inside the intermediate update after an increment: the outputs
+/// listed at instantiation, at that increment's end; None when no such call runs.
+unsafe fn get_intermediate(
+    c: *mut c_void,
+    vr: *const u32,
+    nvr: usize,
+    values: *mut f64,
+    n_values: usize,
+) -> Option<Status> {
+    if c.is_null() {
+        return Some(ERROR);
+    }
+    let comp = &*(c as *const Component);
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        let im = comp.intermediate.try_borrow().ok()?;
+        let got = im.got.as_ref()?;
+        let run = || -> Result<()> {
+            let mut found = Vec::with_capacity(n_values);
+            for &r in slice(vr, nvr, "valueReferences")? {
+                let (_, v) = got.iter().find(|(s, _)| *s == r).ok_or_else(|| {
+                    Fault::Error(format!(
+                        "value reference {r} is not among the requiredIntermediateVariables"
+                    ))
+                })?;
+                found.extend_from_slice(v);
+            }
+            if found.len() != n_values {
+                return Err(Fault::Error(format!(
+                    "nValues = {n_values}, the variables have {} values",
+                    found.len()
+                )));
+            }
+            slice_mut(values, n_values, "values")?.copy_from_slice(&found);
+            Ok(())
+        };
+        Some(run())
+    }));
+    match r {
+        Ok(None) => None,
+        Ok(Some(Ok(()))) => Some(OK),
+        Ok(Some(Err(f))) => Some(comp.report("fmi3GetFloat64 (intermediate update)", f)),
+        Err(_) => Some(FATAL),
+    }
+}
 getter!(fmi3GetInt32, i32, "Int32", get_integer);
 // Enumerations are read and written as Int64 (FMI 3.0, 2.4.7.5).
 getter!(fmi3GetInt64, i64, "Enumeration", get_integer);
@@ -579,9 +644,76 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
     states::deserialize(c, "fmi3DeserializeFMUState", buf, size, state)
 }
 
+/// The master's callback asked at each increment of a step (`instance::Intermediate`).
+struct Update<'a> {
+    comp: &'a Component,
+    callback: IntermediateUpdate,
+    /// The time at or after which the master asked the step to end.
+    early_at: Option<f64>,
+}
+
+impl Update<'_> {
+    /// Calls back with no borrow held (the master calls fmi3SetFloat64/fmi3GetFloat64),
+    /// returning the early return the master asked for, if any.
+    fn call(&self, time: f64, set: bool, finished: bool, early_ok: bool) -> Option<f64> {
+        let (mut requested, mut at) = (false, time);
+        // SAFETY: the master's callback, called as FMI 3.0 specifies.
+        unsafe {
+            (self.callback)(
+                self.comp.env,
+                time,
+                set,
+                finished,
+                finished,
+                early_ok,
+                &mut requested,
+                &mut at,
+            )
+        };
+        (early_ok && requested).then_some(if at.is_finite() { at } else { time })
+    }
+}
+
+impl crate::instance::Intermediate for Update<'_> {
+    fn inputs(&mut self, time: f64) -> Result<Vec<(usize, f64)>> {
+        if self.comp.intermediate.borrow().slots.is_empty() {
+            return Ok(vec![]);
+        }
+        self.comp.intermediate.borrow_mut().set = Some(vec![]);
+        self.call(time, true, false, false);
+        Ok(self.comp.intermediate.borrow_mut().set.take().unwrap_or_default())
+    }
+
+    fn solved(&mut self, time: f64, instance: &Instance) -> bool {
+        let (outputs, early_ok) = {
+            let im = self.comp.intermediate.borrow();
+            (im.outputs.clone(), im.early_allowed)
+        };
+        if !outputs.is_empty() || early_ok {
+            let got = outputs
+                .iter()
+                .map(|&vr| {
+                    let n = instance.vars[vr as usize].n_values();
+                    let values =
+                        (0..n).map(|e| instance.get_real(vr as usize, e).unwrap_or(f64::NAN));
+                    (vr, values.collect())
+                })
+                .collect();
+            self.comp.intermediate.borrow_mut().got = Some(got);
+            let asked = self.call(time, false, true, early_ok);
+            self.comp.intermediate.borrow_mut().got = None;
+            if let Some(at) = asked {
+                self.early_at = Some(self.early_at.map_or(at, |e| e.min(at)));
+            }
+        }
+        self.early_at.is_some_and(|at| time >= at - 1e-12 * (1.0 + at.abs()))
+    }
+}
+
 /// One communication step; the inputs of its increments come from the intermediate
-/// update when the master gave one (see the module's doc). A step that fails although
-/// cut returns fmi3Discard with `terminateSimulation` set; the state stays at `t`.
+/// update when the master gave one, which may also read outputs after each increment
+/// and end the step early (see the module's doc). A step that fails although cut
+/// returns fmi3Discard with `terminateSimulation` set; the state stays at `t`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3DoStep(
     c: *mut c_void,
@@ -597,35 +729,13 @@ pub unsafe extern "C" fn fmi3DoStep(
         if event.is_null() || terminate.is_null() || early.is_null() || last.is_null() {
             return Err(Fault::Error("eventHandlingNeeded, terminateSimulation, earlyReturn and lastSuccessfulTime must not be NULL".into()));
         }
-        let callback = comp
-            .intermediate
-            .borrow()
-            .callback
-            .filter(|_| !comp.intermediate.borrow().slots.is_empty());
+        let callback = comp.intermediate.borrow().callback;
         let r = match callback {
-            Some(cb) => {
-                let mut update = |time: f64| -> Result<Vec<(usize, f64)>> {
-                    comp.intermediate.borrow_mut().set = Some(vec![]);
-                    let (mut early_requested, mut early_time) = (false, time);
-                    // Called with no borrow held: the master sets inputs through fmi3SetFloat64.
-                    cb(
-                        comp.env,
-                        time,
-                        true,
-                        false,
-                        false,
-                        false,
-                        &mut early_requested,
-                        &mut early_time,
-                    );
-                    Ok(comp.intermediate.borrow_mut().set.take().unwrap_or_default())
-                };
-                i.do_step(t, h, Some(&mut update))
-            }
+            Some(callback) => i.do_step(t, h, Some(&mut Update { comp, callback, early_at: None })),
             None => i.do_step(t, h, None),
         };
         *event = false;
-        *early = false;
+        *early = r.as_ref().is_ok_and(|&end| end < t + h);
         *terminate = i.wants_termination();
         *last = i.last_successful_time;
         r?;

@@ -158,9 +158,15 @@ pub struct Params {
     pub control: [bool; 3],
 }
 
-/// The intermediate update's callback: called with an increment's end time, it returns
-/// the inputs the master set for that increment as `(place in the inputs, value)`.
-pub type Intermediate<'a> = dyn FnMut(f64) -> Result<Vec<(usize, f64)>> + 'a;
+/// A master's part in a step's increments (FMI 3.0's intermediate update).
+pub trait Intermediate {
+    /// The inputs the master sets for the increment that ends at `time`, as `(place in
+    /// the inputs, value)`.
+    fn inputs(&mut self, time: f64) -> Result<Vec<(usize, f64)>>;
+    /// The increment that ends at `time` is solved: the master may read `instance`'s
+    /// outputs there; true ends the step at `time` (early return).
+    fn solved(&mut self, time: f64, instance: &Instance) -> bool;
+}
 
 pub struct Instance {
     pub name: String,
@@ -199,7 +205,7 @@ pub struct Instance {
 }
 
 /// Where a completed communication step started: the solver state, the inputs it
-/// ramped from and those it reached, its time and length.
+/// ramped from and those it reached, its time, length and increments.
 #[derive(Debug, Clone)]
 struct StepStart {
     state: State,
@@ -207,6 +213,7 @@ struct StepStart {
     to: Vec<f64>,
     t: f64,
     h: f64,
+    increments: usize,
 }
 
 impl Instance {
@@ -644,16 +651,17 @@ impl Instance {
 
     /// One communication step from `t` of length `h`: `increments_per_step` solver
     /// increments ramping the inputs from their previous values to the current ones
-    /// (moved on by their derivatives). `intermediate` (FMI 3.0's intermediate update),
-    /// called with each increment's end time, returns the inputs the master set for it
-    /// as `(place in the inputs, value)`; those replace the ramp's. A failure leaves the
-    /// state at `t` and returns `Fault::Discard`.
+    /// (moved on by their derivatives). `intermediate` (FMI 3.0's intermediate update)
+    /// is asked for each increment's inputs, which replace the ramp's, and told of each
+    /// increment solved; when it ends the step early, the step ends there (at the time
+    /// returned, which is then the FMU's). A failure leaves the state at `t` and returns
+    /// `Fault::Discard`.
     pub fn do_step(
         &mut self,
         t: f64,
         h: f64,
-        intermediate: Option<&mut Intermediate>,
-    ) -> Result<()> {
+        intermediate: Option<&mut dyn Intermediate>,
+    ) -> Result<f64> {
         if !(h > 0.0 && h.is_finite() && t.is_finite()) {
             return error(format!("communication step t = {t}, h = {h} must be finite with h > 0"));
         }
@@ -674,7 +682,8 @@ impl Instance {
         let target: Vec<f64> =
             self.inputs.iter().zip(&self.derivatives).map(|(u, d)| u + d * h).collect();
         let from = self.previous_inputs.clone();
-        let (reached, step) = match self.ramp(t, h, &from, &target, intermediate) {
+        let n = self.params.increments as usize;
+        let (reached, step, taken) = match self.ramp(t, h, n, &from, &target, intermediate) {
             Ok(done) => done,
             Err(e) => {
                 let solver = self.solver.as_mut().unwrap();
@@ -684,7 +693,10 @@ impl Instance {
                 return Err(e);
             }
         };
-        self.last_start = Some(StepStart { state: saved, from, to: reached.clone(), t, h });
+        // A step ended early took `taken` of its `n` increments: h taken / n.
+        let h = if taken == n { h } else { h * taken as f64 / n as f64 };
+        self.last_start =
+            Some(StepStart { state: saved, from, to: reached.clone(), t, h, increments: taken });
         self.inputs = reached;
         self.previous_inputs = self.inputs.clone();
         self.derivatives.iter_mut().for_each(|d| *d = 0.0);
@@ -693,29 +705,30 @@ impl Instance {
         self.last_step = step;
         self.mode = Mode::StepComplete;
         self.gave_up = false;
-        Ok(())
+        Ok(self.time)
     }
 
-    /// The `increments_per_step` increments of a step from `t` by `h` that ramp the
-    /// inputs from `from` to `to`, the intermediate update's inputs replacing the ramp's
-    /// where given; the inputs reached and the increments' report summed. On failure
-    /// the caller restores the state.
+    /// The `n` increments of a step from `t` by `h` that ramp the inputs from `from` to
+    /// `to`, the intermediate update's inputs replacing the ramp's where given; the
+    /// inputs reached, the increments' report summed and the increments taken (fewer
+    /// than `n` when the intermediate update ended the step early). On failure the
+    /// caller restores the state.
     fn ramp(
         &mut self,
         t: f64,
         h: f64,
+        n: usize,
         from: &[f64],
         to: &[f64],
-        mut intermediate: Option<&mut Intermediate>,
-    ) -> Result<(Vec<f64>, StepReport)> {
-        let n = self.params.increments as usize;
+        mut intermediate: Option<&mut dyn Intermediate>,
+    ) -> Result<(Vec<f64>, StepReport, usize)> {
         let mut step = StepReport::default();
         let mut at = from.to_vec();
         for k in 1..=n {
             let s = k as f64 / n as f64;
             at = from.iter().zip(to).map(|(a, b)| a + (b - a) * s).collect();
             if let Some(update) = intermediate.as_mut() {
-                for (j, value) in update(t + h * s)? {
+                for (j, value) in update.inputs(t + h * s)? {
                     if let Err(e) = self.check_input(j, value, &at) {
                         let when = t + h * s;
                         return error(format!(
@@ -739,8 +752,13 @@ impl Instance {
                     return Err(Fault::Discard(tagged(tag(&e), format!("step from t = {t} by {h} failed at increment {k} of {n}: {e}; the FMU stays at t = {t}"))));
                 }
             }
+            if let Some(update) = intermediate.as_mut() {
+                if update.solved(t + h * s, self) && k < n {
+                    return Ok((at, step, k));
+                }
+            }
         }
-        Ok((at, step))
+        Ok((at, step, n))
     }
 
     /// The directional derivative of the Real outputs `unknowns` ((variable, element)
@@ -803,7 +821,7 @@ impl Instance {
         self.solver.as_mut().unwrap().set_options(opts)?;
         let outputs = |me: &mut Self, to: &[f64]| -> Result<Vec<f64>> {
             me.solver.as_mut().unwrap().set_state(start.state.clone())?;
-            me.last_step = me.ramp(start.t, start.h, &start.from, to, None)?.1;
+            me.last_step = me.ramp(start.t, start.h, start.increments, &start.from, to, None)?.1;
             unknowns.iter().map(|&(var, e)| me.get_real(var, e)).collect()
         };
         let done = outputs(self, &start.to).and_then(|y0| Ok((y0, outputs(self, &moved)?)));

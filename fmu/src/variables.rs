@@ -133,6 +133,8 @@ pub struct Var {
     /// The enumeration an Integer variable's values are items of (FMI 3.0 reads and
     /// writes it as Int64, FMI 2.0 as Integer).
     pub enumeration: Option<&'static Enumeration>,
+    /// The magnitude a master scales the variable by (`nominal`): see `nominal`.
+    pub nominal: Option<f64>,
 }
 
 impl Var {
@@ -154,6 +156,31 @@ const UNITS: [(&str, i32, i32, i32); 9] = [
     ("1/Pa", -1, 1, 2),
     ("1", 0, 0, 0),
 ];
+
+/// Whether the intermediate update gives output `v` after each solver increment
+/// (FMI 3.0 `intermediateUpdate`): the Real outputs that are functions of the state
+/// (forces, positions, areas, wear, the per-node fields), not those summed over a step.
+pub fn intermediate_output(v: &Var) -> bool {
+    v.causality == Causality::Output
+        && v.kind == Kind::Real
+        && matches!(
+            v.role,
+            Role::GlobalForce(_)
+                | Role::FoundationPosition(_)
+                | Role::NormalForce
+                | Role::TangentialForceT
+                | Role::TangentialForceO
+                | Role::MaxPressure
+                | Role::ContactArea
+                | Role::StickArea
+                | Role::WornVolume
+                | Role::MaxWear
+                | Role::DissipationTotal
+                | Role::FullBody(_)
+                | Role::Pressure
+                | Role::WearGap
+        )
+}
 
 /// The resultants that scale with the modelled part of a symmetric scene.
 pub const EXTENSIVE: [Role; 6] = [
@@ -177,7 +204,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: start.map(Start::Real),
         dims: vec![],
         range: (None, None),
-        enumeration: None,
+        enumeration: None, nominal: None,
     };
     use Causality::*;
     let tol = match scene.options.newton.tolerance {
@@ -198,7 +225,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             start: Some(Start::String("scene.toml".into())),
             dims: vec![],
             range: (None, None),
-            enumeration: None,        },
+            enumeration: None, nominal: None,        },
         real("mu", Parameter, Role::Mu, None, "Coulomb friction coefficient (>= 0)", Some(scene.tribology.mu)),
         real("wear_coefficient", Parameter, Role::Wear, Some("1/Pa"), "Archard wear coefficient k of eq. (4) (>= 0)", Some(scene.tribology.wear)),
         Var {
@@ -211,7 +238,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             start: Some(Start::Integer(1)),
             dims: vec![],
             range: (None, None),
-            enumeration: None,        },
+            enumeration: None, nominal: None,        },
         Var {
             name: "max_cuts".into(),
             kind: Kind::Integer,
@@ -222,7 +249,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             start: Some(Start::Integer(DEFAULT_CUTS)),
             dims: vec![],
             range: (None, None),
-            enumeration: None,        },
+            enumeration: None, nominal: None,        },
         real("tolerance", Parameter, Role::Tolerance, None, "Newton termination |H| <= tolerance |P| (relative); 0 keeps the scene's test", Some(tol)),
         real("accuracy", Parameter, Role::Accuracy, None, "Relative accuracy of each increment, as a scene's [solver] accuracy (below 1): an increment is taken in as many equal backward-Euler sub-increments as step doubling finds the worn volume and the normal force of two sub-divisions to agree within it (substeps_step, worn_volume_error_step); 0: each increment one backward-Euler step (the paper's, increments_per_step then sets the time step). Start: the packaged scene's (its accuracy, 0 if it says stepping = \"fixed\")", Some(accuracy)),
         real("indentation", Input, Role::Indentation, Some("m"), "Foundation displacement towards the body, d_n, reached at the end of the step (when control_n = 0)", Some(0.0)),
@@ -257,7 +284,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             start: Some(Start::Integer(0)),
             dims: vec![],
             range: (Some(0.0), Some(1.0)),
-            enumeration: Some(&DRIVE),
+            enumeration: Some(&DRIVE), nominal: None,
         });
     }
     for (k, (d, name, meaning)) in dirs.iter().enumerate() {
@@ -371,7 +398,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: None,
         dims: vec![],
         range: (None, None),
-        enumeration: None,
+        enumeration: None, nominal: None,
     });
     v.push(Var {
         name: "substeps_step".into(),
@@ -383,7 +410,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: None,
         dims: vec![],
         range: (None, None),
-        enumeration: None,
+        enumeration: None, nominal: None,
     });
     v.push(Var {
         name: "edge_contact_nodes".into(),
@@ -395,7 +422,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: None,
         dims: vec![],
         range: (None, None),
-        enumeration: None,
+        enumeration: None, nominal: None,
     });
     let n = scene.model.surface.len();
     let node = |name: &str, kind, role, unit, description: &str| Var {
@@ -408,7 +435,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: None,
         dims: vec![n],
         range: (None, None),
-        enumeration: None,
+        enumeration: None, nominal: None,
     };
     v.push(node(
         "pressure",
@@ -425,7 +452,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         "Wear gap w_i of the contact nodes",
     ));
     v.push(Var {
-        enumeration: Some(&CONTACT_STATUS),
+        enumeration: Some(&CONTACT_STATUS), nominal: None,
         ..node(
             "status",
             Kind::Integer,
@@ -452,7 +479,7 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: Some(Start::Reals(scene.model.surface.weights.clone())),
         dims: vec![n],
         range: (None, None),
-        enumeration: None,
+        enumeration: None, nominal: None,
     });
     v.push(Var {
         name: "node_position".into(),
@@ -466,9 +493,38 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: Some(Start::Reals(xyz)),
         dims: vec![n, 3],
         range: (None, None),
-        enumeration: None,
+        enumeration: None, nominal: None,
     });
+    for var in v.iter_mut() {
+        var.nominal = nominal(&scene.program, var.role);
+    }
     v
+}
+
+/// A Real input's or output's `nominal` (the scale a master's error control and
+/// Jacobians take it at; FMI assumes 1 without one, which is 1e5 times a micrometre
+/// stroke): the largest magnitude the packaged scene's program gives the quantity (the
+/// positions, the prescribed forces and the forces that answer them, the load
+/// amplitudes); None where the program gives none.
+fn nominal(program: &fretting::program::Program, role: Role) -> Option<f64> {
+    let of = |r: &fretting::program::Ramp| -> Option<f64> {
+        match role {
+            Role::Indentation | Role::FoundationPosition(0) => r.indentation,
+            Role::TangentialT | Role::FoundationPosition(1) => r.tangential.map(|t| t[0]),
+            Role::TangentialO | Role::FoundationPosition(2) => r.tangential.map(|t| t[1]),
+            Role::ForceInput(0) | Role::NormalForce => r.normal_force,
+            Role::ForceInput(1) | Role::TangentialForceT => r.tangential_force.map(|t| t[0]),
+            Role::ForceInput(2) | Role::TangentialForceO => r.tangential_force.map(|t| t[1]),
+            Role::Load(k) => r.loads.iter().find(|(i, _)| *i == k).map(|(_, a)| *a),
+            _ => None,
+        }
+    };
+    let ramps = program.segments.iter().flat_map(|s| match s {
+        fretting::program::Segment::Ramp(r) => std::slice::from_ref(r),
+        fretting::program::Segment::Cycles { ramps, .. } => ramps.as_slice(),
+    });
+    let largest = ramps.filter_map(|r| of(r).map(f64::abs)).fold(0.0, f64::max);
+    (largest > 0.0).then_some(largest)
 }
 
 /// The FMI 2.0 scalars: `(variable, element)` per value reference. An array becomes
@@ -598,7 +654,7 @@ pub fn model_description(scene: &Scene, scene_text: &str, vars: &[Var], fmi: Fmi
         Fmi::V2 => x.push_str("  <CoSimulation modelIdentifier=\"fretting\" canHandleVariableCommunicationStepSize=\"true\" canInterpolateInputs=\"true\" canGetAndSetFMUstate=\"true\" canSerializeFMUstate=\"true\" canNotUseMemoryManagementFunctions=\"true\" needsExecutionTool=\"false\" providesDirectionalDerivative=\"true\"/>\n"),
         // Inputs between communication points come through the intermediate update (the
         // FMU asks for them at each solver increment), not through input derivatives.
-        Fmi::V3 => x.push_str("  <CoSimulation modelIdentifier=\"fretting\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" needsExecutionTool=\"false\" hasEventMode=\"false\" providesIntermediateUpdate=\"true\" canReturnEarlyAfterIntermediateUpdate=\"false\" providesDirectionalDerivatives=\"true\"/>\n"),
+        Fmi::V3 => x.push_str("  <CoSimulation modelIdentifier=\"fretting\" canHandleVariableCommunicationStepSize=\"true\" canGetAndSetFMUState=\"true\" canSerializeFMUState=\"true\" needsExecutionTool=\"false\" hasEventMode=\"false\" providesIntermediateUpdate=\"true\" canReturnEarlyAfterIntermediateUpdate=\"true\" providesDirectionalDerivatives=\"true\"/>\n"),
     }
     x.push_str("  <UnitDefinitions>\n");
     for (name, kg, m, s) in UNITS {
@@ -751,7 +807,7 @@ fn variables2(x: &mut String, vars: &[Var]) -> Vec<usize> {
     outputs
 }
 
-/// The ` min="..." max="..."` attributes of a variable's range (integers as integers).
+/// The ` min="..." max="..." nominal="..."` attributes of a variable (integers as integers).
 fn range(v: &Var) -> String {
     let value = |x: f64| match v.kind {
         Kind::Integer => format!("{}", x as i64),
@@ -760,6 +816,7 @@ fn range(v: &Var) -> String {
     let (lo, hi) = v.range;
     lo.map(|x| format!(" min=\"{}\"", value(x))).unwrap_or_default()
         + &hi.map(|x| format!(" max=\"{}\"", value(x))).unwrap_or_default()
+        + &v.nominal.map(|x| format!(" nominal=\"{x:e}\"")).unwrap_or_default()
 }
 
 /// A variable's type in FMI version `fmi`: an enumerated Integer is an `Enumeration`
@@ -789,7 +846,7 @@ fn variables3(x: &mut String, vars: &[Var]) -> Vec<usize> {
         if let Some(i) = initial {
             write!(x, " initial=\"{i}\"").unwrap();
         }
-        if v.causality == Causality::Input {
+        if v.causality == Causality::Input || intermediate_output(v) {
             x.push_str(" intermediateUpdate=\"true\"");
         }
         if let Some(u) = v.unit {

@@ -367,12 +367,116 @@ def test_intermediate_update_aligns_the_inputs_with_each_increment(tmp_path, cap
         assert word in capfd.readouterr().out, word
         fmu.terminate()
         fmu.freeInstance()
-    # An output cannot be required.
+    # An output summed over the step cannot be required.
     fmu = FMU3Slave(guid=md.guid, unzipDirectory=tmp, modelIdentifier="fretting", instanceName="req")
     with pytest.raises(Exception):
-        fmu.instantiate(loggingOn=True, intermediateUpdate=lambda *a: None, requiredIntermediateVariables=[refs(md)["normal_force"]])
-    assert "is not an input" in capfd.readouterr().out
+        fmu.instantiate(loggingOn=True, intermediateUpdate=lambda *a: None, requiredIntermediateVariables=[refs(md)["worn_volume_step"]])
+    assert "is not an input nor an output with intermediateUpdate" in capfd.readouterr().out
     shutil.rmtree(tmp, ignore_errors=True)
+
+
+class Intermediate:
+    """An FMI 3.0 instance of `path` whose intermediate update reads the Float64 outputs
+    `names` after each solver increment (`seen`: [time, values...] per call) and, while
+    `early_at` is set, asks to return early at that time; `wrong` also tries to read an
+    output not required (the statuses of those reads in `refused`)."""
+
+    def __init__(self, path, names, early=False, wrong=None, **params):
+        self.dir = tempfile.mkdtemp()
+        from fmpy import extract
+
+        extract(path, self.dir)
+        self.md = read_model_description(path)
+        self.vr = refs(self.md)
+        self.sizes = {v.name: math.prod(int(d.start) for d in v.dimensions) for v in self.md.modelVariables}
+        self.seen, self.refused, self.early_at = [], [], None
+        self.fmu = FMU3Slave(guid=self.md.guid, unzipDirectory=self.dir, modelIdentifier="fretting", instanceName="im")
+
+        def update(_env, time, _set, get_allowed, finished, can_return_early, early_requested, early_time):
+            if get_allowed and finished:
+                row = [time]
+                for n in names:
+                    row += self.fmu.getFloat64([self.vr[n]], nValues=self.sizes[n])
+                self.seen.append(row)
+                if wrong is not None:
+                    try:
+                        self.fmu.getFloat64([self.vr[wrong]])
+                        self.refused.append(0)
+                    except FMICallException as e:
+                        self.refused.append(e.status)
+            if can_return_early and self.early_at is not None:
+                early_requested[0] = True
+                early_time[0] = self.early_at
+
+        self.fmu.instantiate(loggingOn=True, earlyReturnAllowed=early, intermediateUpdate=update, requiredIntermediateVariables=[self.vr[n] for n in names])
+        self.fmu.enterInitializationMode(startTime=0.0)
+        for k, v in params.items():
+            (self.fmu.setInt32 if isinstance(v, int) else self.fmu.setFloat64)([self.vr[k]], [v])
+        self.fmu.exitInitializationMode()
+
+    def step(self, t, h, **inputs):
+        for k, v in inputs.items():
+            self.fmu.setFloat64([self.vr[k]], [v])
+        return self.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+
+    def close(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def test_intermediate_outputs_are_each_increments_and_a_step_can_return_early(capfd):
+    """FMI 3.0: a master that lists outputs in requiredIntermediateVariables reads them
+    after each solver increment (intermediateVariableGetAllowed, intermediateStepFinished):
+    the half sphere indented to 70 um in one step of 4 increments, then slid 4 um
+    (partial slip) in another, gives at each of the 8 increments' ends the forces, the
+    resultant along x, the worn volume and the whole pressure field of an FMU stepped once
+    per increment through the same inputs, to the bit. With earlyReturnAllowed, a master
+    that asks to return at 1.4 s in a step from 1 to 2 s gets earlyReturn at the first
+    increment's end at or after it (1.5 s), the state there, and goes on from it; without
+    asking, a step never returns early. An output not required cannot be read there."""
+    half = fmu_path("fretting_sphere_half", 3)
+    names = ["normal_force", "tangential_force_t", "force_x", "worn_volume", "pressure"]
+    steps = [(0.0, {"indentation": 7e-5, "tangential_t": 0.0}), (1.0, {"indentation": 7e-5, "tangential_t": 4e-6})]
+    s = Intermediate(half, names, wrong="worn_volume_step", increments_per_step=4)
+    for t, inputs in steps:
+        assert s.step(t, 1.0, **inputs) == (False, False, False, t + 1.0)
+    seen, refused = s.seen, s.refused
+    s.close()
+    def reference(increments):
+        """The rows of an FMU stepped once per increment: (t, h, inputs) each."""
+        ref, rows = Slave(half), []
+        for t, h, inputs in increments:
+            ref.step(h, **inputs)
+            rows.append([t + h] + ref.get(*names[:-1]) + list(ref.array("pressure")))
+        ref.close()
+        return rows
+
+    def ramp(t, h, n, start, end):
+        """The n increments of a step from t by h, its inputs ramped from start to end."""
+        return [(t + h * (k - 1) / n, h / n, {x: a + (end[x] - a) * (k / n) for x, a in start.items()}) for k in range(1, n + 1)]
+
+    zero = {"indentation": 0.0, "tangential_t": 0.0}
+    expected = reference(ramp(0.0, 1.0, 4, zero, steps[0][1]) + ramp(1.0, 1.0, 4, steps[0][1], steps[1][1]))
+    assert len(seen) == 8 and all(len(row) == len(expected[0]) for row in seen)
+    for got, want in zip(seen, expected):
+        assert got == want, (got[:5], want[:5])
+    assert expected[-1][2] < 0 < expected[-1][1], "the slide loads the contact tangentially"
+    assert refused == [3] * 8 and "not among the requiredIntermediateVariables" in capfd.readouterr().out
+    # Early return: asked for 1.4 s, the step from 1 s returns at 1.5 s (2 of its 4
+    # increments, the slide at 2 um), in the reference's state of its 6th increment;
+    # the next step goes on from there: 1.5 s by 0.5 s, 4 increments ramping on to 4 um.
+    s = Intermediate(half, names, early=True, increments_per_step=4)
+    assert s.step(0.0, 1.0, **steps[0][1]) == (False, False, False, 1.0)
+    s.early_at = 1.4
+    assert s.step(1.0, 1.0, **steps[1][1]) == (False, False, True, 1.5)
+    assert s.seen[-1] == expected[5]
+    s.early_at = None
+    assert s.step(1.5, 0.5, **steps[1][1]) == (False, False, False, 2.0)
+    halfway = {"indentation": 7e-5, "tangential_t": 0.0 + (4e-6 - 0.0) * (2 / 4)}
+    cont = reference(ramp(0.0, 1.0, 4, zero, steps[0][1]) + ramp(1.0, 1.0, 4, steps[0][1], steps[1][1])[:2] + ramp(1.5, 0.5, 4, halfway, steps[1][1]))
+    assert s.seen[-4:] == cont[-4:]
+    s.close()
 
 
 def half_program():
@@ -518,6 +622,20 @@ def test_node_weights_turn_the_pressures_into_the_normal_force(fmi):
     assert abs(force - s.get("normal_force")[0]) <= 1e-12 * force, (force, s.get("normal_force"))
     assert abs(sum(w) - 0.01) <= 1e-12 * 0.01, sum(w)
     s.close()
+
+
+def test_inputs_and_their_answers_carry_the_programs_scale_as_nominal(fmi):
+    """`nominal` (what a master scales a variable by; 1 when absent, 1e5 times the
+    stroke) of the half sphere's inputs is the largest value its packaged program gives
+    them: the 70 um indentation and the 5 um stroke, also on the foundation positions
+    that follow them; quantities the program does not set (the prescribed forces of a
+    position-driven scene, the areas) have none."""
+    md = read_model_description(fmu_path("fretting_sphere_half", fmi))
+    nominal = {v.name: v.nominal for v in md.modelVariables}
+    for name, value in (("indentation", 7e-5), ("foundation_d_n", 7e-5), ("tangential_t", 5e-6), ("foundation_d_t", 5e-6)):
+        assert nominal[name] is not None and float(nominal[name]) == value, (name, nominal[name])
+    for name in ("prescribed_normal_force", "tangential_o", "contact_area", "mu"):
+        assert nominal[name] is None, (name, nominal[name])
 
 
 def test_drives_and_statuses_are_enumerations(capfd, fmi):
