@@ -46,9 +46,8 @@ fn timing_section(fmi: Fmi) -> String {
         Fmi::V2 => "With input derivatives (<code>fmi2SetRealInputDerivatives</code>, order 1) the inputs ramp along them over the step, \
                     so the step ends at the value the master means for its end",
         Fmi::V3 => "With the intermediate update (<code>intermediateUpdate</code>, asked at each solver increment) the master gives \
-                    the inputs at each increment's time; after each increment it may read the outputs marked \
-                    <code>intermediateUpdate</code> (forces, positions, areas, wear, the per-node fields) that it listed in \
-                    <code>requiredIntermediateVariables</code>, and, instantiated with <code>earlyReturnAllowed</code>, end the \
+                    the inputs at each increment's time; after each increment it may read the outputs it listed in \
+                    <code>requiredIntermediateVariables</code> (the <code>*_step</code> ones over the step so far), and, instantiated with <code>earlyReturnAllowed</code>, end the \
                     step at the first increment's end at or after its <code>earlyReturnTime</code>",
     };
     format!(

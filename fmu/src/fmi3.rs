@@ -11,14 +11,14 @@
 //! `intermediateVariableSetRequested`, and the inputs the master sets there are that
 //! increment's; the others ramp from their previous values to those set before
 //! fmi3DoStep (a zero-order hold over the step, as FMI 2.0 without derivatives).
-//! Outputs listed there (those with `intermediateUpdate="true"`: the forces, positions,
-//! areas, wear and per-node fields) can be read after each increment, when the FMU calls
-//! back with `intermediateVariableGetAllowed` and `intermediateStepFinished`; with
+//! Outputs listed there can be read after each increment (those summed over a step,
+//! `*_step`, over the step so far), when the FMU calls back with
+//! `intermediateVariableGetAllowed` and `intermediateStepFinished`; with
 //! `earlyReturnAllowed` at instantiation that call also offers `canReturnEarly`, and a
 //! master that requests it ends the step at the first increment's end at or after its
 //! `earlyReturnTime` (`earlyReturn` and `lastSuccessfulTime` say where).
 use crate::instance::{Call, Fault, Instance, Result};
-use crate::variables::{intermediate_output, type_name, Fmi};
+use crate::variables::{type_name, Causality, Fmi};
 use crate::{
     instantiate, slice, slice_mut, states, text, with, Component, Status, ERROR, FATAL, OK,
 };
@@ -41,8 +41,9 @@ pub struct Intermediate {
     early_allowed: bool,
     /// Some while the callback runs with inputs requested: the inputs set so far.
     set: Option<Vec<(usize, f64)>>,
-    /// Some while the callback runs after an increment: the outputs' values there.
-    got: Option<Vec<(u32, Vec<f64>)>>,
+    /// Some while the callback runs after an increment: the outputs' type names and
+    /// values there.
+    got: Option<Vec<(u32, &'static str, Vec<f64>)>>,
 }
 
 #[no_mangle]
@@ -102,8 +103,8 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
             for &vr in required {
                 match inputs.iter().find(|(var, _)| *var == vr as usize) {
                     Some(&(_, k)) => slots.push((vr, k)),
-                    None if inst.vars.get(vr as usize).is_some_and(intermediate_output) => outputs.push(vr),
-                    None => return Err(format!("requiredIntermediateVariables: value reference {vr} is not an input nor an output with intermediateUpdate (the inputs can be set and the state's Float64 outputs read in the intermediate update)")),
+                    None if inst.vars.get(vr as usize).is_some_and(|v| v.causality == Causality::Output) => outputs.push(vr),
+                    None => return Err(format!("requiredIntermediateVariables: value reference {vr} is neither an input nor an output (inputs are set and outputs read in the intermediate update)")),
                 }
             }
             let early_allowed = early_return_allowed;
@@ -304,7 +305,7 @@ pub unsafe extern "C" fn fmi3GetVariableDependencies(
 }
 
 macro_rules! getter {
-    ($name:ident, $t:ty, $kind:expr, $method:ident $(, $during:ident)?) => {
+    ($name:ident, $t:ty, $kind:expr, $method:ident, $convert:expr) => {
         #[no_mangle]
         pub unsafe extern "C" fn $name(
             c: *mut c_void,
@@ -313,9 +314,10 @@ macro_rules! getter {
             values: *mut $t,
             n_values: usize,
         ) -> Status {
-            $(if let Some(status) = $during(c, vr, nvr, values, n_values) {
+            // Inside the intermediate update: the values of its increment.
+            if let Some(status) = get_intermediate(c, vr, nvr, values, n_values, $kind, $convert) {
                 return status;
-            })?
+            }
             with(c, stringify!($name), Call::Get, |_, i| {
                 let vars = variables(i, slice(vr, nvr, "valueReferences")?, $kind, n_values)?;
                 let out = slice_mut(values, n_values, "values")?;
@@ -331,16 +333,18 @@ macro_rules! getter {
         }
     };
 }
-getter!(fmi3GetFloat64, f64, "Float64", get_real, get_intermediate);
+getter!(fmi3GetFloat64, f64, "Float64", get_real, |x| x);
 
-/// fmi3GetFloat64 inside the intermediate update after an increment: the outputs
-/// listed at instantiation, at that increment's end; None when no such call runs.
-unsafe fn get_intermediate(
+/// A getter inside the intermediate update after an increment: the outputs listed at
+/// instantiation, at that increment's end; None when no such call runs.
+unsafe fn get_intermediate<T: Copy>(
     c: *mut c_void,
     vr: *const u32,
     nvr: usize,
-    values: *mut f64,
+    values: *mut T,
     n_values: usize,
+    kind: &str,
+    convert: fn(f64) -> T,
 ) -> Option<Status> {
     if c.is_null() {
         return Some(ERROR);
@@ -352,12 +356,17 @@ unsafe fn get_intermediate(
         let run = || -> Result<()> {
             let mut found = Vec::with_capacity(n_values);
             for &r in slice(vr, nvr, "valueReferences")? {
-                let (_, v) = got.iter().find(|(s, _)| *s == r).ok_or_else(|| {
+                let (_, name, v) = got.iter().find(|(s, ..)| *s == r).ok_or_else(|| {
                     Fault::Error(format!(
                         "value reference {r} is not among the requiredIntermediateVariables"
                     ))
                 })?;
-                found.extend_from_slice(v);
+                if *name != kind {
+                    return Err(Fault::Error(format!(
+                        "value reference {r} is of type {name}, not {kind}"
+                    )));
+                }
+                found.extend(v.iter().map(|&x| convert(x)));
             }
             if found.len() != n_values {
                 return Err(Fault::Error(format!(
@@ -373,13 +382,13 @@ unsafe fn get_intermediate(
     match r {
         Ok(None) => None,
         Ok(Some(Ok(()))) => Some(OK),
-        Ok(Some(Err(f))) => Some(comp.report("fmi3GetFloat64 (intermediate update)", f)),
+        Ok(Some(Err(f))) => Some(comp.report("fmi3Get (intermediate update)", f)),
         Err(_) => Some(FATAL),
     }
 }
-getter!(fmi3GetInt32, i32, "Int32", get_integer);
+getter!(fmi3GetInt32, i32, "Int32", get_integer, |x| x as i32);
 // Enumerations are read and written as Int64 (FMI 3.0, 2.4.7.5).
-getter!(fmi3GetInt64, i64, "Enumeration", get_integer);
+getter!(fmi3GetInt64, i64, "Enumeration", get_integer, |x| x as i64);
 
 /// Sets scalar variables one value each through `set`.
 unsafe fn set_scalars<T: Copy>(
@@ -693,10 +702,8 @@ impl crate::instance::Intermediate for Update<'_> {
             let got = outputs
                 .iter()
                 .map(|&vr| {
-                    let n = instance.vars[vr as usize].n_values();
-                    let values =
-                        (0..n).map(|e| instance.get_real(vr as usize, e).unwrap_or(f64::NAN));
-                    (vr, values.collect())
+                    let v = &instance.vars[vr as usize];
+                    (vr, type_name(v, Fmi::V3), instance.values(vr as usize).unwrap_or_default())
                 })
                 .collect();
             self.comp.intermediate.borrow_mut().got = Some(got);

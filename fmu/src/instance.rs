@@ -164,7 +164,8 @@ pub trait Intermediate {
     /// the inputs, value)`.
     fn inputs(&mut self, time: f64) -> Result<Vec<(usize, f64)>>;
     /// The increment that ends at `time` is solved: the master may read `instance`'s
-    /// outputs there; true ends the step at `time` (early return).
+    /// outputs there (the `*_step` ones over the step so far); true ends the step at
+    /// `time` (early return).
     fn solved(&mut self, time: f64, instance: &Instance) -> bool;
 }
 
@@ -621,6 +622,16 @@ impl Instance {
         }
     }
 
+    /// Every element of variable `var` (Real or Integer) as f64.
+    pub fn values(&self, var: usize) -> Result<Vec<f64>> {
+        (0..self.vars[var].n_values())
+            .map(|e| match self.vars[var].kind {
+                Kind::Integer => self.get_integer(var, e).map(f64::from),
+                _ => self.get_real(var, e),
+            })
+            .collect()
+    }
+
     /// Element `e` of Integer variable `var`.
     pub fn get_integer(&self, var: usize, e: usize) -> Result<i32> {
         let v = self.var(var, Kind::Integer)?;
@@ -753,7 +764,11 @@ impl Instance {
                 }
             }
             if let Some(update) = intermediate.as_mut() {
-                if update.solved(t + h * s, self) && k < n {
+                // The `*_step` outputs read there are the step's so far.
+                std::mem::swap(&mut self.last_step, &mut step);
+                let early = update.solved(t + h * s, self);
+                std::mem::swap(&mut self.last_step, &mut step);
+                if early && k < n {
                     return Ok((at, step, k));
                 }
             }

@@ -157,31 +157,6 @@ const UNITS: [(&str, i32, i32, i32); 9] = [
     ("1", 0, 0, 0),
 ];
 
-/// Whether the intermediate update gives output `v` after each solver increment
-/// (FMI 3.0 `intermediateUpdate`): the Real outputs that are functions of the state
-/// (forces, positions, areas, wear, the per-node fields), not those summed over a step.
-pub fn intermediate_output(v: &Var) -> bool {
-    v.causality == Causality::Output
-        && v.kind == Kind::Real
-        && matches!(
-            v.role,
-            Role::GlobalForce(_)
-                | Role::FoundationPosition(_)
-                | Role::NormalForce
-                | Role::TangentialForceT
-                | Role::TangentialForceO
-                | Role::MaxPressure
-                | Role::ContactArea
-                | Role::StickArea
-                | Role::WornVolume
-                | Role::MaxWear
-                | Role::DissipationTotal
-                | Role::FullBody(_)
-                | Role::Pressure
-                | Role::WearGap
-        )
-}
-
 /// The resultants that scale with the modelled part of a symmetric scene.
 pub const EXTENSIVE: [Role; 6] = [
     Role::NormalForce,
@@ -204,7 +179,8 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: start.map(Start::Real),
         dims: vec![],
         range: (None, None),
-        enumeration: None, nominal: None,
+        enumeration: None,
+        nominal: None,
     };
     use Causality::*;
     let tol = match scene.options.newton.tolerance {
@@ -398,7 +374,8 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: None,
         dims: vec![],
         range: (None, None),
-        enumeration: None, nominal: None,
+        enumeration: None,
+        nominal: None,
     });
     v.push(Var {
         name: "substeps_step".into(),
@@ -435,7 +412,8 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: None,
         dims: vec![n],
         range: (None, None),
-        enumeration: None, nominal: None,
+        enumeration: None,
+        nominal: None,
     };
     v.push(node(
         "pressure",
@@ -452,7 +430,8 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         "Wear gap w_i of the contact nodes",
     ));
     v.push(Var {
-        enumeration: Some(&CONTACT_STATUS), nominal: None,
+        enumeration: Some(&CONTACT_STATUS),
+        nominal: None,
         ..node(
             "status",
             Kind::Integer,
@@ -493,7 +472,8 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: Some(Start::Reals(xyz)),
         dims: vec![n, 3],
         range: (None, None),
-        enumeration: None, nominal: None,
+        enumeration: None,
+        nominal: None,
     });
     for var in v.iter_mut() {
         var.nominal = nominal(&scene.program, var.role);
@@ -846,7 +826,8 @@ fn variables3(x: &mut String, vars: &[Var]) -> Vec<usize> {
         if let Some(i) = initial {
             write!(x, " initial=\"{i}\"").unwrap();
         }
-        if v.causality == Causality::Input || intermediate_output(v) {
+        // Inputs are set, outputs read in the intermediate update (fmi3).
+        if matches!(v.causality, Causality::Input | Causality::Output) {
             x.push_str(" intermediateUpdate=\"true\"");
         }
         if let Some(u) = v.unit {

@@ -367,11 +367,11 @@ def test_intermediate_update_aligns_the_inputs_with_each_increment(tmp_path, cap
         assert word in capfd.readouterr().out, word
         fmu.terminate()
         fmu.freeInstance()
-    # An output summed over the step cannot be required.
+    # A parameter cannot be required.
     fmu = FMU3Slave(guid=md.guid, unzipDirectory=tmp, modelIdentifier="fretting", instanceName="req")
     with pytest.raises(Exception):
-        fmu.instantiate(loggingOn=True, intermediateUpdate=lambda *a: None, requiredIntermediateVariables=[refs(md)["worn_volume_step"]])
-    assert "is not an input nor an output with intermediateUpdate" in capfd.readouterr().out
+        fmu.instantiate(loggingOn=True, intermediateUpdate=lambda *a: None, requiredIntermediateVariables=[refs(md)["mu"]])
+    assert "is neither an input nor an output" in capfd.readouterr().out
     shutil.rmtree(tmp, ignore_errors=True)
 
 
@@ -431,12 +431,13 @@ def test_intermediate_outputs_are_each_increments_and_a_step_can_return_early(ca
     the half sphere indented to 70 um in one step of 4 increments, then slid 4 um
     (partial slip) in another, gives at each of the 8 increments' ends the forces, the
     resultant along x, the worn volume and the whole pressure field of an FMU stepped once
-    per increment through the same inputs, to the bit. With earlyReturnAllowed, a master
+    per increment through the same inputs, to the bit; the step's friction work so far
+    (dissipation_step) sums those increments' to round-off. With earlyReturnAllowed, a master
     that asks to return at 1.4 s in a step from 1 to 2 s gets earlyReturn at the first
     increment's end at or after it (1.5 s), the state there, and goes on from it; without
     asking, a step never returns early. An output not required cannot be read there."""
     half = fmu_path("fretting_sphere_half", 3)
-    names = ["normal_force", "tangential_force_t", "force_x", "worn_volume", "pressure"]
+    names = ["normal_force", "tangential_force_t", "force_x", "worn_volume", "pressure", "dissipation_step"]
     steps = [(0.0, {"indentation": 7e-5, "tangential_t": 0.0}), (1.0, {"indentation": 7e-5, "tangential_t": 4e-6})]
     s = Intermediate(half, names, wrong="worn_volume_step", increments_per_step=4)
     for t, inputs in steps:
@@ -448,7 +449,7 @@ def test_intermediate_outputs_are_each_increments_and_a_step_can_return_early(ca
         ref, rows = Slave(half), []
         for t, h, inputs in increments:
             ref.step(h, **inputs)
-            rows.append([t + h] + ref.get(*names[:-1]) + list(ref.array("pressure")))
+            rows.append([t + h] + ref.get(*names[:4]) + list(ref.array("pressure")) + ref.get(names[5]))
         ref.close()
         return rows
 
@@ -459,8 +460,10 @@ def test_intermediate_outputs_are_each_increments_and_a_step_can_return_early(ca
     zero = {"indentation": 0.0, "tangential_t": 0.0}
     expected = reference(ramp(0.0, 1.0, 4, zero, steps[0][1]) + ramp(1.0, 1.0, 4, steps[0][1], steps[1][1]))
     assert len(seen) == 8 and all(len(row) == len(expected[0]) for row in seen)
-    for got, want in zip(seen, expected):
-        assert got == want, (got[:5], want[:5])
+    for k, (got, want) in enumerate(zip(seen, expected)):
+        assert got[:-1] == want[:-1], (got[:5], want[:5])
+        so_far = sum(row[-1] for row in expected[4 * (k // 4) : k + 1])
+        assert abs(got[-1] - so_far) <= 1e-12 * so_far + 1e-300, (k, got[-1], so_far)
     assert expected[-1][2] < 0 < expected[-1][1], "the slide loads the contact tangentially"
     assert refused == [3] * 8 and "not among the requiredIntermediateVariables" in capfd.readouterr().out
     # Early return: asked for 1.4 s, the step from 1 s returns at 1.5 s (2 of its 4
@@ -470,12 +473,12 @@ def test_intermediate_outputs_are_each_increments_and_a_step_can_return_early(ca
     assert s.step(0.0, 1.0, **steps[0][1]) == (False, False, False, 1.0)
     s.early_at = 1.4
     assert s.step(1.0, 1.0, **steps[1][1]) == (False, False, True, 1.5)
-    assert s.seen[-1] == expected[5]
+    assert s.seen[-1][:-1] == expected[5][:-1]
     s.early_at = None
     assert s.step(1.5, 0.5, **steps[1][1]) == (False, False, False, 2.0)
     halfway = {"indentation": 7e-5, "tangential_t": 0.0 + (4e-6 - 0.0) * (2 / 4)}
     cont = reference(ramp(0.0, 1.0, 4, zero, steps[0][1]) + ramp(1.0, 1.0, 4, steps[0][1], steps[1][1])[:2] + ramp(1.5, 0.5, 4, halfway, steps[1][1]))
-    assert s.seen[-4:] == cont[-4:]
+    assert [row[:-1] for row in s.seen[-4:]] == [row[:-1] for row in cont[-4:]]
     s.close()
 
 
@@ -680,11 +683,16 @@ def test_the_global_resultant_is_the_frame_resultants_turned(fmi):
 
 def test_documentation_inside_the_fmu_lists_every_variable(fmi):
     """documentation/index.html is in the archive, written from the variable table: every
-    variable's name and unit, the input timing and the sign conventions."""
+    variable's name and unit, the input timing and the sign conventions; and the icon,
+    a PNG of at least 100 x 100 pixels (FMI 2.0: model.png; FMI 3.0:
+    terminalsAndIcons/icon.png)."""
+    import struct
     import zipfile
 
     for name in ("fretting", "fretting_sphere_half", "fretting_block"):
         path = fmu_path(name, fmi)
+        icon = zipfile.ZipFile(path).read("model.png" if fmi == 2 else "terminalsAndIcons/icon.png")
+        assert icon[:8] == b"\x89PNG\r\n\x1a\n" and min(struct.unpack(">II", icon[16:24])) >= 100
         html = zipfile.ZipFile(path).read("documentation/index.html").decode()
         md = read_model_description(path)
         listed = {m.group(1) for m in re.finditer(r"<tr><td><code>([^<]+)</code>", html)}

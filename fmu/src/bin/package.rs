@@ -1,13 +1,14 @@
 //! Packages an FMU: `modelDescription.xml` written from `variables::table` of the
 //! scene in FMI 2.0 or 3.0, the FMU library (one binary exports both interfaces) as
 //! `binaries/linux64/fretting.so` (2.0) or `binaries/x86_64-linux/fretting.so` (3.0),
-//! the scene as `resources/scene.toml`, and `documentation/index.html`. Run by
+//! the scene as `resources/scene.toml`, `documentation/index.html` and the icon
+//! (`fmu/icon.png`, as `model.png` or `terminalsAndIcons/icon.png`). Run by
 //! `fmu/build.sh`:
 //!
 //!     package --fmi 2|3 SCENE.toml LIBRARY.so OUT.fmu
 //!
 //! The archive is a plain (stored) zip, written here: 60 lines instead of a zip crate
-//! with its compression dependencies for four files.
+//! with its compression dependencies for five files.
 use fretting::scene::Scene;
 use fretting_fmu::{documentation, variables};
 use std::process::ExitCode;
@@ -88,11 +89,18 @@ fn main() -> ExitCode {
         let xml = variables::model_description(&scene, &text, &vars, fmi);
         let so = std::fs::read(lib).map_err(|e| format!("{lib}: {e}"))?;
         let binary = format!("binaries/{}/fretting.so", variables::platform_folder(fmi));
+        // The icon (128 x 128: a sphere rubbed on a flat over its Hertz pressure): FMI
+        // 2.0 reads it as model.png at the root, FMI 3.0 from terminalsAndIcons/.
+        let icon = match fmi {
+            variables::Fmi::V2 => "model.png",
+            variables::Fmi::V3 => "terminalsAndIcons/icon.png",
+        };
         let files = [
             ("modelDescription.xml", xml.into_bytes()),
             (binary.as_str(), so),
             ("resources/scene.toml", text.into_bytes()),
             ("documentation/index.html", documentation::index(&scene, &vars, fmi).into_bytes()),
+            (icon, include_bytes!("../../icon.png").to_vec()),
         ];
         std::fs::write(out, zip(&files)).map_err(|e| format!("{out}: {e}"))?;
         println!(
