@@ -77,8 +77,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if history.is_empty() {
             continue;
         }
-        let criteria = over_box(&history, material, &planes, None)?;
-        let (swt, [x, _, depth]) = criteria.largest(&criteria.swt);
+        let criteria = over_box(&history, None, material, &planes, None)?;
+        let (swt, [x, _, depth]) = criteria.largest(criteria.swt.iter().map(|c| c.value));
         let worn = s.summary().worn_volume;
         println!("cycle {c:>3}: worn volume {worn:.4e} m3, largest SWT {swt:.4e} Pa at x = {:+.3} a, depth {:.2} a", x / a, depth / a);
         writeln!(csv, "{c},{worn:e},{swt:e},{x:e},{depth:e},{}", x / a)?;

@@ -12,6 +12,10 @@
 //!   Marquis' form: taken on the plane of the largest `γ_a` alone, near ties between
 //!   planes of different normal stress make it jump, by 5 % under 2.5° rotations).
 //!
+//! - Ruiz's fretting damage parameter (Ruiz, Boddington and Chen, Exp. Mech. 24,
+//!   1984) on the surface: `FDP = σ_T τ δ`, the surface stress along the slip times
+//!   the frictional shear traction times the relative slip amplitude (`ruiz`).
+//!
 //! Planes are searched over normals on a hemisphere at a stated angular step; a
 //! plane's shear amplitude is the largest half range of the shear strain along the
 //! in-plane directions at the same step.
@@ -141,6 +145,34 @@ fn shear_amplitude(strains: &[Stress], n: [f64; 3], step: f64) -> f64 {
 }
 
 /// The plane of `planes` where `f` is largest.
+/// Ruiz's fretting damage parameter at a surface point over a cycle, from its stresses
+/// (the surface traction is their σ_xz, σ_yz) and its slips (the tangential position
+/// relative to the counter-face, (x, y) m, one per increment): `σ_T,max τ_max δ`, with
+/// δ the relative slip amplitude (half the largest distance between two of the slips),
+/// s the direction between those two, σ_T = s·σ·s the surface stress along the slip
+/// (its largest tensile value over the cycle, 0 when it is never tensile) and τ the
+/// shear traction |(σ_xz, σ_yz)| (its largest). Zero where the point does not slip.
+pub fn ruiz(stresses: &[Stress], slips: &[[f64; 2]]) -> f64 {
+    let mut far = (0.0, [1.0, 0.0]);
+    for (i, a) in slips.iter().enumerate() {
+        for b in &slips[i + 1..] {
+            let d = [b[0] - a[0], b[1] - a[1]];
+            let r = d[0].hypot(d[1]);
+            if r > far.0 {
+                far = (r, [d[0] / r, d[1] / r]);
+            }
+        }
+    }
+    let (range, s) = far;
+    if range == 0.0 {
+        return 0.0;
+    }
+    let along = |t: &Stress| s[0] * s[0] * t[0] + s[1] * s[1] * t[1] + 2.0 * s[0] * s[1] * t[5];
+    let tension = stresses.iter().map(along).fold(0.0, f64::max);
+    let shear = stresses.iter().map(|t| t[3].hypot(t[4])).fold(0.0, f64::max);
+    tension * shear * range / 2.0
+}
+
 fn best(planes: &Planes, f: impl Fn([f64; 3]) -> f64) -> Critical {
     planes.normals.iter().map(|&n| Critical { value: f(n), normal: n }).fold(
         Critical { value: f64::NEG_INFINITY, normal: [0.0, 0.0, 1.0] },
@@ -150,9 +182,11 @@ fn best(planes: &Planes, f: impl Fn([f64; 3]) -> f64) -> Critical {
 
 /// The criteria at every point of a box over a cycle's stress `history` (one field per
 /// increment, all on the same box), on rayon's threads; Fatemi–Socie when its
-/// constants `(k, yield stress)` are given.
+/// constants `(k, yield stress)` are given; Ruiz's parameter on the box's surface
+/// layer when `slips` gives, per increment, each surface point's slip (`ruiz`).
 pub fn over_box(
     history: &[StressField],
+    slips: Option<&[Vec<[f64; 2]>]>,
     m: Material,
     planes: &Planes,
     fatemi_socie_constants: Option<(f64, f64)>,
@@ -173,12 +207,34 @@ pub fn over_box(
     let (swt, fs): (Vec<Critical>, Vec<Option<Critical>>) =
         (0..points).into_par_iter().map(at).unzip();
     let fs = fs.into_iter().collect::<Option<Vec<_>>>();
+    let surface = first.x.len() * first.y.len();
+    let ruiz = match slips {
+        None => None,
+        Some(s) if s.len() != history.len() || s.iter().any(|v| v.len() != surface) => {
+            return invalid!(
+                "fatigue",
+                "Ruiz's parameter needs one slip per surface point and increment"
+            );
+        }
+        Some(_) if first.z.first() != Some(&0.0) => {
+            return invalid!("fatigue", "Ruiz's parameter needs the box's surface layer (depth 0)");
+        }
+        Some(s) => Some(
+            (0..surface)
+                .map(|p| {
+                    let h: Vec<Stress> = history.iter().map(|f| f.stress[p]).collect();
+                    ruiz(&h, &s.iter().map(|v| v[p]).collect::<Vec<_>>())
+                })
+                .collect(),
+        ),
+    };
     Ok(CriticalField {
         x: first.x.clone(),
         y: first.y.clone(),
         z: first.z.clone(),
         swt,
         fatemi_socie: fs,
+        ruiz,
     })
 }
 
@@ -188,20 +244,24 @@ pub fn over_box(
 #[derive(Debug, Clone, Default)]
 pub struct CycleHistory {
     fields: Vec<StressField>,
+    /// Per increment, each surface point's slip (for Ruiz's parameter).
+    slips: Vec<Vec<[f64; 2]>>,
     whole: bool,
 }
 
 impl CycleHistory {
     /// A new cycle begins: the history starts empty and whole.
     pub fn start(&mut self) {
-        (self.fields, self.whole) = (Vec::new(), true);
+        (self.fields, self.slips, self.whole) = (Vec::new(), Vec::new(), true);
     }
-    pub fn push(&mut self, field: StressField) {
+    /// An increment's stresses and its surface points' slips.
+    pub fn push(&mut self, field: StressField, slips: Vec<[f64; 2]>) {
         self.fields.push(field);
+        self.slips.push(slips);
     }
     /// The history is dropped and no longer whole.
     pub fn discard(&mut self) {
-        (self.fields, self.whole) = (Vec::new(), false);
+        (self.fields, self.slips, self.whole) = (Vec::new(), Vec::new(), false);
     }
     /// At the cycle's end: the criteria over the whole history (`over_box`), or None
     /// when it is not whole; the history is dropped.
@@ -212,7 +272,9 @@ impl CycleHistory {
         fatemi_socie_constants: Option<(f64, f64)>,
     ) -> Result<Option<CriticalField>> {
         let done = match self.whole && !self.fields.is_empty() {
-            true => Some(over_box(&self.fields, m, planes, fatemi_socie_constants)?),
+            true => {
+                Some(over_box(&self.fields, Some(&self.slips), m, planes, fatemi_socie_constants)?)
+            }
             false => None,
         };
         self.discard();
@@ -221,7 +283,7 @@ impl CycleHistory {
 }
 
 /// The criteria on a box (`over_box`), point `a + nx (b + ny k)` at `(x[a], y[b])`,
-/// depth `z[k]`.
+/// depth `z[k]`; Ruiz's parameter on the surface layer (`a + nx b`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct CriticalField {
     pub x: Vec<f64>,
@@ -229,20 +291,22 @@ pub struct CriticalField {
     pub z: Vec<f64>,
     pub swt: Vec<Critical>,
     pub fatemi_socie: Option<Vec<Critical>>,
+    pub ruiz: Option<Vec<f64>>,
 }
 
 impl CriticalField {
-    /// The largest of `values` and where: `(value, [x, y, depth])`.
-    pub fn largest(&self, values: &[Critical]) -> (f64, [f64; 3]) {
+    /// The largest of `values` (the box's points from the first, in order) and where:
+    /// `(value, [x, y, depth])`.
+    pub fn largest(&self, values: impl IntoIterator<Item = f64>) -> (f64, [f64; 3]) {
         let (nx, ny) = (self.x.len(), self.y.len());
-        let (p, c) = values.iter().enumerate().fold((0, values[0]), |b, (p, c)| {
-            if c.value > b.1.value {
-                (p, *c)
+        let (p, v) = values.into_iter().enumerate().fold((0, f64::NEG_INFINITY), |b, (p, v)| {
+            if v > b.1 {
+                (p, v)
             } else {
                 b
             }
         });
-        (c.value, [self.x[p % nx], self.y[(p / nx) % ny], self.z[p / (nx * ny)]])
+        (v, [self.x[p % nx], self.y[(p / nx) % ny], self.z[p / (nx * ny)]])
     }
 }
 
@@ -301,6 +365,29 @@ mod tests {
             })
             .fold(0.0, f64::max);
         assert!((fs.value - want).abs() < 1e-9 * want, "{fs:?} {want}");
+    }
+
+    #[test]
+    fn ruiz_is_the_tension_along_the_slip_times_the_shear_times_the_slip_amplitude() {
+        // σ_T = σm + σa sin along the slip, the shear traction q cos, the slip δ sin: FDP
+        // = (σm + σa) q δ, whichever in-plane direction the slip takes (here x, then y
+        // with the tension in σyy: σxx is then not along the slip); no slip, no damage.
+        let (sm, sa, q, d) = (20e6, 150e6, 80e6, 3e-6);
+        let phases: Vec<f64> = (0..36).map(|k| 2.0 * PI * k as f64 / 36.0).collect();
+        let along_x: Vec<Stress> =
+            phases.iter().map(|p| [sm + sa * p.sin(), -5e8, 0.0, 0.0, q * p.cos(), 0.0]).collect();
+        let slips_x: Vec<[f64; 2]> = phases.iter().map(|p| [d * p.sin(), 0.0]).collect();
+        let want = (sm + sa) * q * d;
+        assert!((ruiz(&along_x, &slips_x) - want).abs() < 1e-12 * want);
+        let along_y: Vec<Stress> =
+            phases.iter().map(|p| [9e8, sm + sa * p.sin(), 0.0, q * p.cos(), 0.0, 0.0]).collect();
+        let slips_y: Vec<[f64; 2]> = slips_x.iter().map(|s| [0.0, s[0]]).collect();
+        assert!((ruiz(&along_y, &slips_y) - want).abs() < 1e-12 * want);
+        assert_eq!(ruiz(&along_x, &vec![[1e-6, 2e-6]; 36]), 0.0);
+        // Never tensile along the slip: no damage.
+        let compressed: Vec<Stress> =
+            along_x.iter().map(|t| [-1e8, t[1], 0.0, 0.0, t[4], 0.0]).collect();
+        assert_eq!(ruiz(&compressed, &slips_x), 0.0);
     }
 
     #[test]

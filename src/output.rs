@@ -110,8 +110,8 @@ pub mod column {
     ];
     /// fatigue.csv (`output::append_fatigue`): per evaluated cycle, each criterion's
     /// largest value on the stresses' box and where (Fatemi–Socie's empty without its
-    /// constants).
-    pub const FATIGUE: [&str; 9] = [
+    /// constants; Ruiz's on the surface, in Pa² m).
+    pub const FATIGUE: [&str; 13] = [
         CYCLE,
         "max_swt_Pa",
         "swt_x_m",
@@ -121,6 +121,10 @@ pub mod column {
         "fatemi_socie_x_m",
         "fatemi_socie_y_m",
         "fatemi_socie_depth_m",
+        "max_ruiz_fdp_Pa2m",
+        "ruiz_x_m",
+        "ruiz_y_m",
+        "ruiz_depth_m",
     ];
     /// snapshots.csv.
     pub const SNAPSHOTS: [&str; 5] = ["index", INCREMENT, CYCLE, "time_s", "label"];
@@ -283,6 +287,7 @@ pub struct FatigueRow {
     pub cycle: usize,
     pub swt: (f64, [f64; 3]),
     pub fatemi_socie: Option<(f64, [f64; 3])>,
+    pub ruiz: Option<(f64, [f64; 3])>,
 }
 
 impl FatigueRow {
@@ -292,15 +297,18 @@ impl FatigueRow {
             Some((v, [x, y, z])) => format!("{v:e},{x:e},{y:e},{z:e}"),
             None => ",,,".to_string(),
         };
-        format!("{},{},{}\n", self.cycle, cells(Some(self.swt)), cells(self.fatemi_socie))
+        let (swt, fs, ruiz) = (cells(Some(self.swt)), cells(self.fatemi_socie), cells(self.ruiz));
+        format!("{},{swt},{fs},{ruiz}\n", self.cycle)
     }
 
     /// The row of cycle `cycle`'s criteria.
     pub fn of(cycle: usize, c: &crate::fatigue::CriticalField) -> FatigueRow {
+        let value = |v: &[crate::fatigue::Critical]| c.largest(v.iter().map(|x| x.value));
         FatigueRow {
             cycle,
-            swt: c.largest(&c.swt),
-            fatemi_socie: c.fatemi_socie.as_ref().map(|fs| c.largest(fs)),
+            swt: value(&c.swt),
+            fatemi_socie: c.fatemi_socie.as_deref().map(value),
+            ruiz: c.ruiz.as_ref().map(|r| c.largest(r.iter().copied())),
         }
     }
 }
@@ -342,7 +350,7 @@ pub fn fatigue_rows(dir: &Path) -> Result<Vec<FatigueRow>> {
             let cycle = cells.first().and_then(|c| c.parse().ok());
             match (cycle, at(1), cells.len() == column::FATIGUE.len()) {
                 (Some(cycle), Some(swt), true) => {
-                    Ok(FatigueRow { cycle, swt, fatemi_socie: at(5) })
+                    Ok(FatigueRow { cycle, swt, fatemi_socie: at(5), ruiz: at(9) })
                 }
                 _ => damaged(k + 2),
             }

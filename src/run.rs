@@ -632,7 +632,14 @@ impl Run {
             None => self.stresses()?,
         };
         if let Some(field) = stresses {
-            self.criteria.push(field);
+            // Each surface point's slip: its node's position relative to the counter-face.
+            let slip = &self.solver.state().slip_ref;
+            let slips = field
+                .surface_nodes(&self.scene.model.surface)?
+                .into_iter()
+                .map(|(j, [sx, sy])| [sx * slip[j][0], sy * slip[j][1]])
+                .collect();
+            self.criteria.push(field, slips);
         }
         if step.cycle_end {
             let constants = spec.fatemi_socie.map(|f| (f.k, f.yield_stress));
@@ -1278,14 +1285,20 @@ fn crack_initiation(rows: &[crate::output::FatigueRow]) -> String {
         b.cycle,
         at(b.swt, " Pa")
     );
-    if let (Some(fa), Some(fb)) = (a.fatemi_socie, b.fatemi_socie) {
-        out += &format!(
-            "crack initiation: the largest Fatemi–Socie parameter in cycle {}: {}; in cycle {}: {}\n",
-            a.cycle,
-            at(fa, ""),
-            b.cycle,
-            at(fb, "")
-        );
+    let criteria = [
+        ("Fatemi–Socie parameter", "", a.fatemi_socie.zip(b.fatemi_socie)),
+        ("Ruiz fretting damage parameter", " Pa² m", a.ruiz.zip(b.ruiz)),
+    ];
+    for (name, unit, values) in criteria {
+        if let Some((va, vb)) = values {
+            out += &format!(
+                "crack initiation: the largest {name} in cycle {}: {}; in cycle {}: {}\n",
+                a.cycle,
+                at(va, unit),
+                b.cycle,
+                at(vb, unit)
+            );
+        }
     }
     out
 }

@@ -621,9 +621,11 @@ fn partial_slip_cracks_start_at_the_contact_edge() {
         }
     }
     let planes = Planes::hemisphere(10.0).unwrap();
-    let criteria = over_box(&history, m.body.material(), &planes, Some((0.6, 350e6))).unwrap();
-    let (best, [x, _, depth]) = criteria.largest(&criteria.swt);
-    let (fs, [xf, _, df]) = criteria.largest(criteria.fatemi_socie.as_ref().unwrap());
+    let criteria =
+        over_box(&history, None, m.body.material(), &planes, Some((0.6, 350e6))).unwrap();
+    let value = |v: &[fretting::fatigue::Critical]| criteria.largest(v.iter().map(|c| c.value));
+    let (best, [x, _, depth]) = value(&criteria.swt);
+    let (fs, [xf, _, df]) = value(criteria.fatemi_socie.as_ref().unwrap());
     eprintln!(
         "partial slip: the largest Fatemi-Socie {fs:.3e} at x = {:.3} a, depth {:.2} a",
         xf / a,

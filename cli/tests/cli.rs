@@ -925,8 +925,20 @@ fn a_scene_that_asks_for_fatigue_criteria_gets_them_per_cycle() {
     );
     assert!(first[1] > 0.0 && first[4] > 0.0, "{first:?}");
     assert!(first[3] == 0.0 && (first[2].abs() - radius).abs() < spacing, "{first:?}");
+    // Ruiz's parameter needs slip and traction: largest on the surface inside the
+    // contact, in its slip annulus (the stick zone has none).
+    let ruiz =
+        csv_columns(&a.join("fatigue.csv"), &["max_ruiz_fdp_Pa2m", "ruiz_x_m", "ruiz_depth_m"]);
+    eprintln!(
+        "cycle 1: largest Ruiz FDP {:.4e} Pa2 m at x = {:.4} a",
+        ruiz[0][0],
+        ruiz[0][1] / radius
+    );
+    assert!(ruiz.iter().all(|r| r[0] > 0.0 && r[2] == 0.0), "{ruiz:?}");
+    assert!((0.5 * radius..radius).contains(&ruiz[0][1].abs()), "{ruiz:?}");
     let summary = std::fs::read_to_string(a.join("summary.txt")).unwrap();
     assert!(summary.contains("crack initiation (fatigue.csv, 4 cycles evaluated)"), "{summary}");
+    assert!(summary.contains("the largest Ruiz fretting damage parameter in cycle 1"), "{summary}");
 
     // 10 indentation increments, 20 per cycle: increment 55 is inside cycle 3.
     let with = a.parent().unwrap().join("with.toml");

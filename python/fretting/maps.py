@@ -133,16 +133,36 @@ def one_run(scene, base, params, folder, setters):
     if not r.cycles.empty:
         row["q_star_over_mu_p"] = float(r.cycles["q_star_over_mu_p"].iloc[-1])
         row["energy_per_cycle_J"] = float(r.cycles["energy_J"].iloc[-1])
+    row.update(cracking(folder))
     row["increments"] = int(last["increment"])
     row["folder"] = folder
     return row
+
+
+def cracking(folder):
+    """The cracking axis of a run with `[output.fatigue]`: its last evaluated cycle's
+    largest Smith-Watson-Topper parameter on the stresses' box (Pa) and where (x, y,
+    depth in m), and its largest Ruiz fretting damage parameter on the surface (Pa² m)
+    and where, from the run's fatigue.csv; empty without it."""
+    path = os.path.join(folder, "fatigue.csv")
+    if not os.path.exists(path):
+        return {}
+    rows = pandas.read_csv(path)
+    if rows.empty:
+        return {}
+    last = rows.iloc[-1]
+    columns = ("max_swt_Pa", "swt_x_m", "swt_y_m", "swt_depth_m", "max_ruiz_fdp_Pa2m", "ruiz_x_m", "ruiz_y_m")
+    return {c: float(last[c]) for c in columns}
 
 
 def sweep(scene, grid, client=None, out=None, setters=None):
     """Runs `scene` (a path or a dict) at every combination of `grid` ({key: values})
     as one Dask task each and returns a DataFrame, one row per run: the keys'
     values; the last increment's resultants, areas, wear and work; the run's fretting
-    regime (`regime`) and its last cycle's Q*/(mu P) and energy, for cyclic programs
+    regime (`regime`) and its last cycle's Q*/(mu P) and energy, for cyclic programs;
+    with `[output.fatigue]` in the scene, the cracking axis: the last evaluated cycle's
+    largest SWT parameter and where (`max_swt_Pa`, `swt_x_m`, `swt_y_m`, `swt_depth_m`)
+    and largest Ruiz parameter on the surface (`max_ruiz_fdp_Pa2m`, `ruiz_x_m`, `ruiz_y_m`)
     (`fretting.plot.fretting_map` draws the map).
 
     `client`: a `dask.distributed.Client` (a local cluster, dask-jobqueue's

@@ -1,5 +1,6 @@
 """The fretting map of a sweep (matplotlib): each run a marker of its regime at its two
-grid values, and the worn volume's contours where the runs form a grid."""
+grid values, and the worn volume's contours (and the largest SWT parameter's, the
+cracking axis, when the sweep has it) where the runs form a grid."""
 
 MARKERS = {
     "partial slip": ("o", "#1f77b4"),
@@ -10,11 +11,13 @@ MARKERS = {
 }
 
 
-def fretting_map(table, x=None, y=None, volume="worn_volume_m3", ax=None, path=None):
+def fretting_map(table, x=None, y=None, volume="worn_volume_m3", cracking="max_swt_Pa", ax=None, path=None):
     """Draws the regime of each run of `table` (`fretting.sweep`'s) over the grid keys
     `x` and `y` (default: the sweep's first two) with the worn volume's contours (log
-    scale, labelled in m^3) when the runs fill a grid of at least 2 x 2; returns the
-    figure, also saved to `path` (PNG) when given."""
+    scale, labelled in m^3) and, where the table has the column `cracking` (the
+    sweep's largest SWT parameter, with `[output.fatigue]` in the scene), its contours
+    too (dashed, labelled in Pa), when the runs fill a grid of at least 2 x 2; returns
+    the figure, also saved to `path` (PNG) when given."""
     import matplotlib
 
     if ax is None:
@@ -34,17 +37,17 @@ def fretting_map(table, x=None, y=None, volume="worn_volume_m3", ax=None, path=N
         if len(rows):
             ax.scatter(rows[x], rows[y], marker=marker, c=colour, s=60, label=name or "no cycles", zorder=3)
     xs, ys = sorted(set(table[x])), sorted(set(table[y]))
-    worn = table.pivot_table(index=y, columns=x, values=volume) if volume in table else None
-    if worn is not None and len(xs) >= 2 and len(ys) >= 2 and worn.notna().all().all() and (worn.values > 0).all():
-        levels = np.log10(worn.values)
-        c = ax.contour(xs, ys, levels, colors="0.4", linewidths=0.8, linestyles="solid", zorder=2)
-        ax.clabel(c, fmt=lambda v: f"{10 ** v:.1e} m³", fontsize=7)
+    for column, colour, style, unit in ((volume, "0.4", "solid", "m³"), (cracking, "#2ca02c", "dashed", "Pa")):
+        grid = table.pivot_table(index=y, columns=x, values=column) if column in table else None
+        if grid is not None and len(xs) >= 2 and len(ys) >= 2 and grid.notna().all().all() and (grid.values > 0).all():
+            c = ax.contour(xs, ys, np.log10(grid.values), colors=colour, linewidths=0.8, linestyles=style, zorder=2)
+            ax.clabel(c, fmt=lambda v, unit=unit: f"{10 ** v:.1e} {unit}", fontsize=7)
     for axis, values in ((ax.set_xlim, xs), (ax.set_ylim, ys)):
         pad = 0.08 * ((values[-1] - values[0]) or abs(values[0]) or 1.0)
         axis(values[0] - pad, values[-1] + pad)
     ax.set_xlabel(x)
     ax.set_ylabel(y)
-    ax.set_title("fretting map: regime, worn volume contours")
+    ax.set_title("fretting map: regime, worn volume" + (" and SWT" if cracking in table else "") + " contours")
     ax.legend(fontsize=8, loc="best")
     ax.grid(True, alpha=0.3)
     if path is not None:

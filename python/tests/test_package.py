@@ -171,22 +171,36 @@ def test_a_fretting_map_of_regimes_and_wear(tmp_path):
     """A 2 x 2 map of the fretting-wear scene (3 cycles) over mu and the indentation (the
     normal load): each row has its regime; where mu is low the ratio Q*/(mu P) of a
     gross-slip run is 1 (the whole contact slides) and above that of the partial-slip
-    run at high mu; the map is drawn with one marker per run and written as a PNG."""
+    run at high mu; the cracking axis (`[output.fatigue]` on the plane y = 0): each
+    row's largest SWT is its run's fatigue.csv's last row, on the surface, larger at
+    high mu (larger frictional tractions) at either load; the map is drawn with one
+    marker per run, the worn volume's and the SWT's contours, and written as a PNG."""
     pytest.importorskip("matplotlib")
     scene = fretting.load_scene(FRETTING_WEAR)
     scene["program"][1]["repeat"] = 3
-    scene["output"] = {"every": 3}
+    scene["output"] = {
+        "every": 3,
+        "stresses": {"depth": 0.042, "layers": 6, "x": [-0.12, 0.12], "y": [0.0, 0.0]},
+        "fatigue": {"plane-step": 10},
+    }
     grid = {"contact.mu": [0.1, 0.8], "program[0].indentation": [4e-5, 7e-5]}
     table = fretting.sweep(scene, grid, out=tmp_path / "map")
     assert set(table["regime"]) <= set(fretting.plot.MARKERS) - {None}, table["regime"]
     by = table.set_index(["contact.mu", "program[0].indentation"])
     low, high = by.loc[(0.1, 7e-5)], by.loc[(0.8, 7e-5)]
-    print(table[["contact.mu", "program[0].indentation", "regime", "q_star_over_mu_p", "worn_volume_m3"]])
+    print(table[["contact.mu", "program[0].indentation", "regime", "q_star_over_mu_p", "worn_volume_m3", "max_swt_Pa", "swt_x_m"]].to_string())
     assert low["q_star_over_mu_p"] > high["q_star_over_mu_p"], (low, high)
+    for _, row in table.iterrows():
+        last = pandas.read_csv(os.path.join(row["folder"], "fatigue.csv")).iloc[-1]
+        assert row["max_swt_Pa"] == last["max_swt_Pa"] > 0 and row["swt_depth_m"] == 0.0, row
+        assert row["max_ruiz_fdp_Pa2m"] == last["max_ruiz_fdp_Pa2m"] > 0, row
+    for depth in (4e-5, 7e-5):
+        assert by.loc[(0.8, depth)]["max_swt_Pa"] > by.loc[(0.1, depth)]["max_swt_Pa"], table
     png = tmp_path / "map.png"
     fig = fretting.plot.fretting_map(table, path=png)
     assert png.stat().st_size > 10_000
     assert sum(len(c.get_offsets()) for c in fig.axes[0].collections if hasattr(c, "get_offsets")) >= 4
+    assert "SWT" in fig.axes[0].get_title()
 
 
 def test_a_stroke_by_load_map_follows_mindlin(tmp_path):

@@ -236,6 +236,39 @@ pub struct StressField {
     pub stress: Vec<Stress>,
 }
 
+impl StressField {
+    /// The node under each point of the surface layer (`a + nx b`) of a box on
+    /// `surface`'s unfolded node lines, and the signs of its tangential components
+    /// there: a point at a coordinate mirrored by a symmetry plane is the node's image,
+    /// its t or o component reversed.
+    pub fn surface_nodes(&self, surface: &ContactSurface) -> Result<Vec<(usize, [f64; 2])>> {
+        let [ns, nt] = surface.grid;
+        let same = |a: f64, b: f64| (a - b).abs() <= 1e-12 * (1.0 + b.abs());
+        let line = |v: f64, n: usize, coordinate: &dyn Fn(usize) -> f64| -> Result<(usize, f64)> {
+            let at = |sign: f64| (0..n).find(|&i| same(coordinate(i), sign * v));
+            match (at(1.0), at(-1.0)) {
+                (Some(i), _) => Ok((i, 1.0)),
+                (None, Some(i)) => Ok((i, -1.0)),
+                (None, None) => invalid!(
+                    "stresses.box",
+                    "stresses.box: {v} m is on no node line of the surface"
+                ),
+            }
+        };
+        let xs: Vec<(usize, f64)> =
+            self.x.iter().map(|&x| line(x, ns, &|a| surface.st[a][0])).collect::<Result<_>>()?;
+        let ys: Vec<(usize, f64)> = self
+            .y
+            .iter()
+            .map(|&y| line(y, nt, &|b| surface.st[ns * b][1]))
+            .collect::<Result<_>>()?;
+        Ok(ys
+            .iter()
+            .flat_map(|&(b, sy)| xs.iter().map(move |&(a, sx)| (a + ns * b, [sx, sy])))
+            .collect())
+    }
+}
+
 /// Kalker's frame is the crate's reflected in z = 0: the shear stresses with one z
 /// index change sign (and a traction's z component, `Tractions::of`).
 fn to_crate_frame(s: Stress) -> Stress {
