@@ -48,11 +48,14 @@ pub mod column {
     /// history.csv before the load amplitudes (one `<pattern>_amplitude` column each).
     pub const HISTORY_HEAD: [&str; 7] = [INCREMENT, CYCLE, RAMP, "time_s", D_N, D_T, "d_o_m"];
     /// history.csv after the load amplitudes.
-    pub const HISTORY_TAIL: [&str; 21] = [
+    pub const HISTORY_TAIL: [&str; 24] = [
         MODELLED_FRACTION,
         NORMAL_FORCE,
         TANGENTIAL_FORCE_T,
         "tangential_force_o_N",
+        "force_x_N",
+        "force_y_N",
+        "force_z_N",
         MAX_PRESSURE,
         "contact_area_m2",
         STICK_AREA,
@@ -537,13 +540,14 @@ impl Output {
     }
 
     /// Appends the history row of the increment `step` that led to `state` on
-    /// `surface`; `seconds` is the run's solve time so far.
+    /// `surface`; `global`: the resultant in global coordinates
+    /// (`Solver::force_global`); `seconds` is the run's solve time so far.
     pub fn record(
         &mut self,
         step: &Step,
         surface: &ContactSurface,
         state: &State,
-        summary: &SurfaceSummary,
+        (summary, global): (&SurfaceSummary, [f64; 3]),
         seconds: f64,
     ) -> Result<()> {
         let topo = crate::summary::Topography::of(surface, state, summary);
@@ -558,8 +562,8 @@ impl Output {
         let (s, l) = (summary, &state.last);
         writeln!(
             line,
-            ",{},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{},{:.6}",
-            self.fraction, s.force[0], s.force[1], s.force[2], s.max_pressure, s.contact_area, s.stick_area, topo.clusters, topo.worn_rms, s.edge_contact, s.worn_volume, s.max_wear, l.worn_volume, s.dissipation_step, s.dissipation_total,
+            ",{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{},{:.6}",
+            self.fraction, s.force[0], s.force[1], s.force[2], global[0], global[1], global[2], s.max_pressure, s.contact_area, s.stick_area, topo.clusters, topo.worn_rms, s.edge_contact, s.worn_volume, s.max_wear, l.worn_volume, s.dissipation_step, s.dissipation_total,
             l.newton.iterations, l.newton.line_search_reductions, l.newton.krylov_iterations, l.newton.chord_steps, l.substeps, seconds
         )
         .unwrap();

@@ -590,7 +590,8 @@ impl Run {
     ) -> Result<(bool, Option<crate::halfspace::stress::StressField>)> {
         let state = self.solver.state();
         let surface = &self.scene.model.surface;
-        output.record(step, surface, state, &self.solver.summary(), self.totals.seconds)?;
+        let resultants = (&self.solver.summary(), self.solver.force_global());
+        output.record(step, surface, state, resultants, self.totals.seconds)?;
         if !self.scene.is_output(step) {
             return Ok((false, None));
         }

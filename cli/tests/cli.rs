@@ -957,6 +957,25 @@ fn a_scene_that_asks_for_fatigue_criteria_gets_them_per_cycle() {
     assert_eq!(resumed, expected, "a resumed run's rows");
 }
 
+/// history.csv's resultant in global coordinates (force_x/y/z_N) is the nodes' frame
+/// components turned and summed: on the half-space's flat face (frames n = +z, t = +x,
+/// o = +y) the frame sums themselves, to round-off, through a fretting cycle.
+#[test]
+fn the_history_gives_the_resultant_in_global_coordinates() {
+    let out = fresh("cli_global_force");
+    run_quick(&example("halfspace_fretting"), &out);
+    let names = ["normal_force_N", "tangential_force_t_N", "tangential_force_o_N"];
+    let frame = csv_columns(&out.join("history.csv"), &names);
+    let global = csv_columns(&out.join("history.csv"), &["force_z_N", "force_x_N", "force_y_N"]);
+    let scale = frame.iter().map(|r| r[0].abs()).fold(0.0, f64::max);
+    assert!(scale > 0.0 && frame.iter().any(|r| r[1].abs() > 1e-3 * scale), "{frame:?}");
+    for (f, g) in frame.iter().zip(&global) {
+        for k in 0..3 {
+            assert!((f[k] - g[k]).abs() <= 1e-12 * scale, "{f:?} {g:?}");
+        }
+    }
+}
+
 /// The columns `names` of a CSV file, row by row.
 fn csv_columns(path: &Path, names: &[&str]) -> Vec<Vec<f64>> {
     let text = std::fs::read_to_string(path).unwrap();

@@ -57,13 +57,16 @@ class Result:
     """A finished run: `history` (one row per recorded increment), `fields` (the contact
     nodes at the end: coordinates, forces, tractions, slip, wear gap, status), `cycles`
     (one row per load cycle: regime, Q*, delta*, energy; empty without cycles),
-    `summary` (the program's summary text) and `out` (the run folder, or None when it
-    was a temporary one)."""
+    `fatigue` (with `[output.fatigue]`, one row per evaluated cycle: the largest
+    Smith-Watson-Topper, Fatemi-Socie and Ruiz parameters and where, fatigue.csv;
+    empty without), `summary` (the program's summary text) and `out` (the run folder,
+    or None when it was a temporary one)."""
 
-    def __init__(self, history, fields, cycles, summary, out):
+    def __init__(self, history, fields, cycles, fatigue, summary, out):
         self.history = history
         self.fields = fields
         self.cycles = cycles
+        self.fatigue = fatigue
         self.summary = summary
         self.out = out
 
@@ -106,9 +109,14 @@ def run(scene, out=None, resume=False, replace=False, jump=None, quick=False, ba
         )
         history = pandas.read_csv(os.path.join(folder_out, "history.csv"))
         fields = pandas.read_csv(io.StringIO(surface))
-        path = os.path.join(folder_out, "cycles.csv")
-        cycles = pandas.read_csv(path) if os.path.exists(path) else pandas.DataFrame()
+        cycles, fatigue = (_table(folder_out, name) for name in ("cycles.csv", "fatigue.csv"))
     finally:
         if temporary:
             shutil.rmtree(folder_out, ignore_errors=True)
-    return Result(history, fields, cycles, summary, None if temporary else pathlib.Path(folder_out))
+    return Result(history, fields, cycles, fatigue, summary, None if temporary else pathlib.Path(folder_out))
+
+
+def _table(folder, name):
+    """The CSV file `name` of a run folder as a DataFrame (empty when the run wrote none)."""
+    path = os.path.join(folder, name)
+    return pandas.read_csv(path) if os.path.exists(path) else pandas.DataFrame()

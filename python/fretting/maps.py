@@ -133,24 +133,20 @@ def one_run(scene, base, params, folder, setters):
     if not r.cycles.empty:
         row["q_star_over_mu_p"] = float(r.cycles["q_star_over_mu_p"].iloc[-1])
         row["energy_per_cycle_J"] = float(r.cycles["energy_J"].iloc[-1])
-    row.update(cracking(folder))
+    row.update(cracking(r.fatigue))
     row["increments"] = int(last["increment"])
     row["folder"] = folder
     return row
 
 
-def cracking(folder):
+def cracking(fatigue):
     """The cracking axis of a run with `[output.fatigue]`: its last evaluated cycle's
     largest Smith-Watson-Topper parameter on the stresses' box (Pa) and where (x, y,
     depth in m), and its largest Ruiz fretting damage parameter on the surface (Pa² m)
-    and where, from the run's fatigue.csv; empty without it."""
-    path = os.path.join(folder, "fatigue.csv")
-    if not os.path.exists(path):
+    and where, from the run's `fatigue` table; empty without it."""
+    if fatigue.empty:
         return {}
-    rows = pandas.read_csv(path)
-    if rows.empty:
-        return {}
-    last = rows.iloc[-1]
+    last = fatigue.iloc[-1]
     columns = ("max_swt_Pa", "swt_x_m", "swt_y_m", "swt_depth_m", "max_ruiz_fdp_Pa2m", "ruiz_x_m", "ruiz_y_m")
     return {c: float(last[c]) for c in columns}
 

@@ -203,6 +203,23 @@ def test_a_fretting_map_of_regimes_and_wear(tmp_path):
     assert "SWT" in fig.axes[0].get_title()
 
 
+def test_the_crack_initiation_criteria_come_back_as_a_table(tmp_path):
+    """With `[output.fatigue]`, `Result.fatigue` is fatigue.csv (one row per evaluated
+    cycle: SWT, Fatemi-Socie and Ruiz and where), the values to the bit; without, empty."""
+    scene = fretting.load_scene(FRETTING_WEAR)
+    scene["program"][1]["repeat"] = 2
+    scene["output"] = {
+        "every": 2,
+        "stresses": {"depth": 0.042, "layers": 4, "x": [-0.12, 0.12], "y": [0.0, 0.0]},
+        "fatigue": {"plane-step": 15, "fatemi-socie": {"k": 0.5, "yield": 350e6}},
+    }
+    r = fretting.run(scene, out=tmp_path / "run", base=SCENES)
+    assert list(r.fatigue["cycle"]) == [1, 2]
+    pandas.testing.assert_frame_equal(r.fatigue, pandas.read_csv(tmp_path / "run" / "fatigue.csv"), check_exact=True)
+    assert (r.fatigue[["max_swt_Pa", "max_fatemi_socie", "max_ruiz_fdp_Pa2m"]] > 0).all().all()
+    assert fretting.run(HERTZ).fatigue.empty
+
+
 def test_a_stroke_by_load_map_follows_mindlin(tmp_path):
     """The ball-on-flat rig (one cycle, the ball of the flat's material so that Mindlin's
     solution is exact: no normal-tangential coupling) swept over the derived key `stroke`
