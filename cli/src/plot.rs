@@ -716,15 +716,15 @@ fn loop_job(dir: &Path, hist: &Table) -> Result<Option<Job>> {
 }
 
 /// How the crack-initiation site moves (`[output.fatigue]`): fatigue.csv's largest
-/// Smith–Watson–Topper parameter and its site's distance from the axis against the
-/// cycle, each over its first row's; none without rows.
+/// Smith–Watson–Topper parameter and its site's distance from the axis, and the largest
+/// Ruiz parameter, against the cycle, each over its first row's; none without rows.
 fn crack_initiation_job(dir: &Path) -> Result<Option<Job>> {
     let rows = fretting::output::fatigue_rows(dir)?;
     let Some(first) = rows.first().copied() else { return Ok(None) };
     let radius = |[x, y, _]: [f64; 3]| x.hypot(y);
     let (swt0, r0) = (first.swt.0, radius(first.swt.1));
     let over = |v: f64, v0: f64| if v0 > 0.0 { v / v0 } else { 0.0 };
-    let series = vec![
+    let mut series = vec![
         (
             format!("largest SWT / cycle {}'s ({swt0:.2e} Pa)", first.cycle),
             rows.iter().map(|r| (r.cycle as f64, over(r.swt.0, swt0))).collect(),
@@ -734,10 +734,17 @@ fn crack_initiation_job(dir: &Path) -> Result<Option<Job>> {
             rows.iter().map(|r| (r.cycle as f64, over(radius(r.swt.1), r0))).collect(),
         ),
     ];
+    if let Some((ruiz0, _)) = first.ruiz {
+        let ruiz = |r: &fretting::output::FatigueRow| r.ruiz.map_or(0.0, |v| v.0);
+        series.push((
+            format!("largest Ruiz FDP / cycle {}'s ({ruiz0:.2e} Pa² m)", first.cycle),
+            rows.iter().map(|r| (r.cycle as f64, over(ruiz(r), ruiz0))).collect(),
+        ));
+    }
     let path = dir.join(plots::CRACK_INITIATION);
     Ok(Some(Box::new(move || {
         let c = Chart {
-            title: "Crack initiation: the largest Smith–Watson–Topper parameter and its site",
+            title: "Crack initiation: the largest SWT parameter and its site, Ruiz's FDP",
             x: "cycle",
             y: "over the first evaluated cycle's",
             lines: true,
