@@ -1,6 +1,7 @@
 //! `documentation/index.html` inside the FMU archive, written from the same variable
 //! table as the model descriptions (`variables::table`): what the model is, how its
-//! inputs are timed, its sign conventions and every variable with unit, range and start.
+//! inputs are timed, its sign conventions and every variable with unit, range, nominal
+//! and start.
 use crate::variables::{escape, fmi2_scalars, roles, type_name, Fmi, Start, Var};
 use fretting::scene::Scene;
 use std::fmt::Write as _;
@@ -74,7 +75,7 @@ prescribed tangential forces pull it along t and o, so the contact's tangential 
 <li><code>pressure</code> is P_n / I_i per node; <code>node_weight</code> is I_i (m&sup2;), so the sum of pressure times \
 node_weight is <code>normal_force</code>; <code>status</code> is 0 open, 1 stick, 2 slip.</li></ul>\n";
 
-/// Every variable: name, causality, type, unit, range, start.
+/// Every variable: name, causality, type, unit, range (and nominal), start.
 fn variable_table(vars: &[Var], fmi: Fmi) -> String {
     let mut x = String::from("<h2>Variables</h2>\n<table>\n<tr><th>name</th><th>causality</th><th>type</th><th>unit</th><th>range</th><th>start</th><th>description</th></tr>\n");
     // FMI 2.0 lists what `fmi2_scalars` keeps (no node positions, no arrays above
@@ -102,7 +103,8 @@ fn variable_table(vars: &[Var], fmi: Fmi) -> String {
         };
         let causality = roles(v).0;
         let bound = |b: Option<f64>, sign: &str| b.map(|b| format!("{sign} {b}"));
-        let range = [bound(v.range.0, "&ge;"), bound(v.range.1, "&le;")]
+        let nominal = v.nominal.map(|n| format!("nominal {n:e}"));
+        let range = [bound(v.range.0, "&ge;"), bound(v.range.1, "&le;"), nominal]
             .into_iter()
             .flatten()
             .collect::<Vec<_>>()

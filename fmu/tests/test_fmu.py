@@ -699,6 +699,8 @@ def test_documentation_inside_the_fmu_lists_every_variable(fmi):
         names = {re.sub(r"\[\d+\]$", "", v.name) for v in md.modelVariables}
         assert names == listed, names ^ listed
         assert "Input timing" in html and "Sign conventions" in html and "node_weight" in html
+        if name == "fretting_sphere_half":
+            assert "nominal 7e-5" in html, "the page shows the nominals"
 
 
 def test_bad_parameters_and_inputs_are_rejected_with_a_message(capfd, fmi):
