@@ -346,12 +346,7 @@ unsafe fn get_intermediate<T: Copy>(
     kind: &str,
     convert: fn(f64) -> T,
 ) -> Option<Status> {
-    if c.is_null() {
-        return Some(ERROR);
-    }
-    let comp = &*(c as *const Component);
-    let r = catch_unwind(AssertUnwindSafe(|| {
-        let im = comp.intermediate.try_borrow().ok()?;
+    in_intermediate_update(c, "fmi3Get (intermediate update)", |im| {
         let got = im.got.as_ref()?;
         let run = || -> Result<()> {
             let mut found = Vec::with_capacity(n_values);
@@ -378,11 +373,29 @@ unsafe fn get_intermediate<T: Copy>(
             Ok(())
         };
         Some(run())
+    })
+}
+
+/// A get or set while the master's intermediate update runs: `f` sees the instance's
+/// intermediate update and returns None when the call is not one of that update's (the
+/// caller then takes its ordinary path), else its result, reported as `what` on failure.
+unsafe fn in_intermediate_update(
+    c: *mut c_void,
+    what: &str,
+    f: impl FnOnce(&mut Intermediate) -> Option<Result<()>>,
+) -> Option<Status> {
+    if c.is_null() {
+        return Some(ERROR);
+    }
+    let comp = &*(c as *const Component);
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        let mut im = comp.intermediate.try_borrow_mut().ok()?;
+        f(&mut im)
     }));
     match r {
         Ok(None) => None,
         Ok(Some(Ok(()))) => Some(OK),
-        Ok(Some(Err(f))) => Some(comp.report("fmi3Get (intermediate update)", f)),
+        Ok(Some(Err(f))) => Some(comp.report(what, f)),
         Err(_) => Some(FATAL),
     }
 }
@@ -433,14 +446,9 @@ unsafe fn set_intermediate(
     values: *const f64,
     n_values: usize,
 ) -> Option<Status> {
-    if c.is_null() {
-        return Some(ERROR);
-    }
-    let comp = &*(c as *const Component);
-    let r = catch_unwind(AssertUnwindSafe(|| {
-        let mut im = comp.intermediate.try_borrow_mut().ok()?;
-        let im = &mut *im;
-        let set = im.set.as_mut()?;
+    in_intermediate_update(c, "fmi3SetFloat64 (intermediate update)", |im| {
+        let Intermediate { slots, set, .. } = im;
+        let set = set.as_mut()?;
         let mut run = || -> Result<()> {
             if nvr != n_values {
                 return Err(Fault::Error(format!("nValues = {n_values} for {nvr} scalar inputs")));
@@ -448,7 +456,7 @@ unsafe fn set_intermediate(
             for (&r, &v) in
                 slice(vr, nvr, "valueReferences")?.iter().zip(slice(values, n_values, "values")?)
             {
-                let &(_, k) = im.slots.iter().find(|(s, _)| *s == r).ok_or_else(|| {
+                let &(_, k) = slots.iter().find(|(s, _)| *s == r).ok_or_else(|| {
                     Fault::Error(format!(
                         "value reference {r} is not among the requiredIntermediateVariables"
                     ))
@@ -461,13 +469,7 @@ unsafe fn set_intermediate(
             Ok(())
         };
         Some(run())
-    }));
-    match r {
-        Ok(None) => None,
-        Ok(Some(Ok(()))) => Some(OK),
-        Ok(Some(Err(f))) => Some(comp.report("fmi3SetFloat64 (intermediate update)", f)),
-        Err(_) => Some(FATAL),
-    }
+    })
 }
 
 #[no_mangle]
