@@ -20,15 +20,7 @@ pub const HEAVY_WEAR: f64 = 0.5;
 /// The warnings on `scene`, each one line naming the key and what to check.
 pub fn warnings(scene: &Scene) -> Vec<String> {
     let mut out = moduli(scene);
-    let ramps: Vec<&Ramp> = scene
-        .program
-        .segments
-        .iter()
-        .flat_map(|s| match s {
-            Segment::Ramp(r) => std::slice::from_ref(r).iter(),
-            Segment::Cycles { ramps, .. } => ramps.iter(),
-        })
-        .collect();
+    let ramps: Vec<&Ramp> = scene.program.segments.iter().flat_map(Segment::ramps).collect();
     let top = |f: &dyn Fn(&Ramp) -> Option<f64>| {
         ramps.iter().filter_map(|r| f(r)).fold(f64::NEG_INFINITY, f64::max)
     };

@@ -35,6 +35,16 @@ pub enum Segment {
     },
 }
 
+impl Segment {
+    /// The segment's ramps: the one ramp, or one cycle's.
+    pub fn ramps(&self) -> &[Ramp] {
+        match self {
+            Segment::Ramp(r) => std::slice::from_ref(r),
+            Segment::Cycles { ramps, .. } => ramps,
+        }
+    }
+}
+
 /// Where the loading is at the end of an increment.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Point {
@@ -141,11 +151,7 @@ fn check_drives(segments: &[Segment]) -> Result<()> {
     let names = ["normal", "tangential (t)", "tangential (o)"];
     let by = |force: bool| if force { "force" } else { "position" };
     for (k, s) in segments.iter().enumerate() {
-        let ramps = match s {
-            Segment::Ramp(r) => std::slice::from_ref(r),
-            Segment::Cycles { ramps, .. } => ramps.as_slice(),
-        };
-        for r in ramps {
+        for r in s.ramps() {
             for (d, now) in r.drives().into_iter().enumerate() {
                 match (mode[d], now) {
                     (Some(a), Some(b)) if a != b => {

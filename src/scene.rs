@@ -1004,11 +1004,8 @@ fn symmetric(
     contact_face: &str,
 ) -> Result<()> {
     for (k, seg) in program.segments.iter().enumerate() {
-        let ramps = match seg {
-            Segment::Ramp(r) => std::slice::from_ref(r),
-            Segment::Cycles { ramps, .. } => ramps.as_slice(),
-        };
-        for d in ramps.iter().flat_map(|r| r.tangential.into_iter().chain(r.tangential_force)) {
+        for d in seg.ramps().iter().flat_map(|r| r.tangential.into_iter().chain(r.tangential_force))
+        {
             model.check_tangential(d).map_err(|e| e.context(format!("program[{k}]")))?;
         }
     }

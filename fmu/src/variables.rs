@@ -499,10 +499,7 @@ fn nominal(program: &fretting::program::Program, role: Role) -> Option<f64> {
             _ => None,
         }
     };
-    let ramps = program.segments.iter().flat_map(|s| match s {
-        fretting::program::Segment::Ramp(r) => std::slice::from_ref(r),
-        fretting::program::Segment::Cycles { ramps, .. } => ramps.as_slice(),
-    });
+    let ramps = program.segments.iter().flat_map(fretting::program::Segment::ramps);
     let largest = ramps.filter_map(|r| of(r).map(f64::abs)).fold(0.0, f64::max);
     (largest > 0.0).then_some(largest)
 }
