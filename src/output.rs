@@ -146,8 +146,9 @@ pub mod plots {
     /// The tangential force against the foundation's tangential position, per cycle:
     /// the fretting loop a rig records (cyclic programs with tangential motion).
     pub const FRETTING_LOOP: &str = "fretting_loop.png";
-    /// fatigue.csv's largest Smith–Watson–Topper parameter and its site's distance from
-    /// the axis against the cycle, each over its first row's (`[output.fatigue]`).
+    /// fatigue.csv's largest Smith–Watson–Topper parameter, its site's distance from the
+    /// axis and the largest Ruiz parameter against the cycle, each over its first row's
+    /// (`[output.fatigue]`).
     pub const CRACK_INITIATION: &str = "crack_initiation.png";
     pub const ALL: [&str; 9] = [
         PRESSURE_PROFILE,

@@ -201,7 +201,9 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             start: Some(Start::String("scene.toml".into())),
             dims: vec![],
             range: (None, None),
-            enumeration: None, nominal: None,        },
+            enumeration: None,
+            nominal: None,
+        },
         real("mu", Parameter, Role::Mu, None, "Coulomb friction coefficient (>= 0)", Some(scene.tribology.mu)),
         real("wear_coefficient", Parameter, Role::Wear, Some("1/Pa"), "Archard wear coefficient k of eq. (4) (>= 0)", Some(scene.tribology.wear)),
         Var {
@@ -214,7 +216,9 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             start: Some(Start::Integer(1)),
             dims: vec![],
             range: (None, None),
-            enumeration: None, nominal: None,        },
+            enumeration: None,
+            nominal: None,
+        },
         Var {
             name: "max_cuts".into(),
             kind: Kind::Integer,
@@ -225,7 +229,9 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             start: Some(Start::Integer(DEFAULT_CUTS)),
             dims: vec![],
             range: (None, None),
-            enumeration: None, nominal: None,        },
+            enumeration: None,
+            nominal: None,
+        },
         real("tolerance", Parameter, Role::Tolerance, None, "Newton termination |H| <= tolerance |P| (relative); 0 keeps the scene's test", Some(tol)),
         real("accuracy", Parameter, Role::Accuracy, None, "Relative accuracy of each increment, as a scene's [solver] accuracy (below 1): an increment is taken in as many equal backward-Euler sub-increments as step doubling finds the worn volume and the normal force of two sub-divisions to agree within it (substeps_step, worn_volume_error_step); 0: each increment one backward-Euler step (the paper's, increments_per_step then sets the time step). Start: the packaged scene's (its accuracy, 0 if it says stepping = \"fixed\")", Some(accuracy)),
         real("indentation", Input, Role::Indentation, Some("m"), "Foundation displacement towards the body, d_n, reached at the end of the step (when control_n = 0)", Some(0.0)),
@@ -260,7 +266,8 @@ pub fn table(scene: &Scene) -> Vec<Var> {
             start: Some(Start::Integer(0)),
             dims: vec![],
             range: (Some(0.0), Some(1.0)),
-            enumeration: Some(&DRIVE), nominal: None,
+            enumeration: Some(&DRIVE),
+            nominal: None,
         });
     }
     for (k, (d, name, meaning)) in dirs.iter().enumerate() {
@@ -387,7 +394,8 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: None,
         dims: vec![],
         range: (None, None),
-        enumeration: None, nominal: None,
+        enumeration: None,
+        nominal: None,
     });
     v.push(Var {
         name: "edge_contact_nodes".into(),
@@ -399,7 +407,8 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: None,
         dims: vec![],
         range: (None, None),
-        enumeration: None, nominal: None,
+        enumeration: None,
+        nominal: None,
     });
     let n = scene.model.surface.len();
     let node = |name: &str, kind, role, unit, description: &str| Var {
@@ -458,7 +467,8 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         start: Some(Start::Reals(scene.model.surface.weights.clone())),
         dims: vec![n],
         range: (None, None),
-        enumeration: None, nominal: None,
+        enumeration: None,
+        nominal: None,
     });
     v.push(Var {
         name: "node_position".into(),
