@@ -260,6 +260,34 @@ impl Program {
             .sum()
     }
 
+    /// The mean distance the foundation's position-driven tangential directions travel
+    /// per increment (m): the straight path between each ramp's targets, over every
+    /// cycle, divided by all increments (a force-driven ramp travels an unknown
+    /// distance and counts none).
+    pub fn travel_per_increment(&self) -> f64 {
+        let mut at = [0.0, 0.0];
+        let mut travel = 0.0;
+        let path = |ramps: &[Ramp], at: &mut [f64; 2]| {
+            let mut sum = 0.0;
+            for target in ramps.iter().filter_map(|r| r.tangential) {
+                sum += (target[0] - at[0]).hypot(target[1] - at[1]);
+                *at = target;
+            }
+            sum
+        };
+        for s in &self.segments {
+            match s {
+                Segment::Ramp(r) => travel += path(std::slice::from_ref(r), &mut at),
+                // The first cycle from where the program is, the others from its end.
+                Segment::Cycles { repeat, ramps } => {
+                    travel += path(ramps, &mut at);
+                    travel += (repeat - 1) as f64 * path(ramps, &mut at);
+                }
+            }
+        }
+        travel / self.len().max(1) as f64
+    }
+
     /// The program's increments, generated as they are asked for (`Schedule`).
     pub fn schedule(&self) -> Schedule {
         Schedule::of(self)
@@ -501,6 +529,23 @@ fn ramp_point(r: &Ramp, start: &Point, k: usize) -> Point {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_travel_per_increment_follows_the_tangential_targets_through_every_cycle() {
+        let to = |increments, t| Ramp { increments, tangential: Some(t), ..Default::default() };
+        let indent = Ramp { increments: 4, indentation: Some(1e-5), ..Default::default() };
+        // 3 cycles 0 -> (3, 4) -> (-3, -4) -> 0 (5 + 10 + 5 m each) after an indentation.
+        let cycle = vec![to(1, [3.0, 4.0]), to(2, [-3.0, -4.0]), to(1, [0.0, 0.0])];
+        let segments = vec![Segment::Ramp(indent), Segment::Cycles { repeat: 3, ramps: cycle }];
+        let p = Program::new(segments, &[]).unwrap();
+        let travel = 3.0 * 20.0 / 16.0;
+        assert!((p.travel_per_increment() - travel).abs() < 1e-12 * travel);
+        // A force-driven ramp travels an unknown distance: none counted.
+        let force =
+            Ramp { increments: 2, tangential_force: Some([1.0, 0.0]), ..Default::default() };
+        let p = Program::new(vec![Segment::Ramp(force)], &[]).unwrap();
+        assert_eq!(p.travel_per_increment(), 0.0);
+    }
 
     #[test]
     fn cycles_expand_to_increments_through_the_turning_points() {

@@ -1160,7 +1160,7 @@ impl Scene {
         };
         let tribology = Tribology { mu: c.mu, wear: c.wear };
         tribology.validate().map_err(|e| e.context("contact"))?;
-        let options = solver_options(&file.solver, c.edge.as_deref())?;
+        let mut options = solver_options(&file.solver, c.edge.as_deref())?;
         if file.output.every == 0 {
             return invalid!("output.every", "output.every must be >= 1");
         }
@@ -1172,6 +1172,7 @@ impl Scene {
             .map(|(k, seg)| segment(seg, &names, &format!("program[{k}]")))
             .collect::<Result<Vec<_>>>()?;
         let program = Program::new(segments, &names)?;
+        options.travel_per_increment = program.travel_per_increment();
         check_plot_ramp(file.output.plot_ramp, &program)?;
         if let Some(st) = &file.output.stresses {
             st.depths()?;

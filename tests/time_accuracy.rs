@@ -17,19 +17,21 @@
 //! Halving the accuracy does not halve the error, and that is printed, not asserted:
 //! the error has a floor where an increment's `m` and `2m` sub-steps agree while both
 //! miss an event (a node's slip onset, the contact front crossing a node) that only
-//! finer steps resolve. Measured (2026-12-25, 24 cases, with the tangential forces in
-//! the test of agreement): median error 0.42 % at 0.025, the largest 3.0 %; the error
-//! at `a/2` over that at `a` has median 1.00 (most cases need no sub-steps at these
-//! accuracies). Case 15586235873939623261 (2 increments per ramp; fixed steps of 1 to
-//! 128 times its increments: 6.03, 5.59, 5.43, 5.39, 5.27, 5.26, 5.24, 5.236e-9 m^3)
-//! is 4.2 / 4.2 / 3.0 / 0.86 % off at 0.1 / 0.05 / 0.025 / 0.01 (4.2 % at all four
-//! while only the worn volume and the normal force were compared). Case
-//! 2036834664918305613 fails the bound at 0.01 (2.7 %; 2.9 % above fixed 128 times at
-//! 1e-3): its later cycles wear only where the slip annulus re-slips at the end of the
-//! forward ramp, a small difference that moves by 20 % with the annulus' tractions
-//! while every increment's m and 2m sub-steps agree (docs/time-study.md).
-//! Against fixed steps at the case's own increments (printed too: median 5.9 %, up to
-//! 64 %) accuracy 0.025 is better in every case, 3.4 to 380 times (median about 10).
+//! finer steps resolve, and where later cycles wear a small difference that the
+//! tractions locked in by earlier ones decide (docs/time-study.md, "The floor of the
+//! per-increment estimate"). Measured (2026-12-25, 24 cases, with the worn-volume
+//! floor `WEAR_FLOOR`): median error 0.50 % at 0.025, the largest 3.8 %; the error
+//! at `a/2` over that at `a` has median 0.98 (most cases need no sub-steps at these
+//! accuracies). Case 2036834664918305613 is the worst: 3.8 % at 0.025, 0.01 and
+//! 0.005 alike against this test's reference, which is itself 0.6 % above its
+//! limit (fixed steps of 128 to 2048 times its increments: 5.4804, 5.4795, 5.4622,
+//! 5.4616, 5.4609e-10 m^3: fixed steps converge erratically too). Its later cycles
+//! wear only where the slip annulus re-slips at the end of the forward ramp, and a
+//! tangential force locked in at the end of cycle 1 that the per-increment estimate
+//! finds right at accuracy 1e-3 (17 N of 124 kN, 1.4e-4 of the forces) wears them
+//! 12 % more.
+//! Against fixed steps at the case's own increments (printed too: median 6.0 %, up to
+//! 64 %) accuracy 0.025 is better in every case, 3.2 to 160 times (median about 9).
 //!
 //! Seeded: `FRETTING_TIME_SEED` (default fixed) and `FRETTING_TIME_CASES` (default 24);
 //! a failing case prints its seed and scene, and `FRETTING_TIME_CASE=<case seed>` reruns
@@ -157,4 +159,32 @@ fn one(seed: u64) -> Vec<f64> {
         })
         .collect();
     errors.windows(2).filter(|w| w[0] > 0.0).map(|w| w[1] / w[0]).collect()
+}
+
+/// Before a run has worn, its mean wear per increment is no scale for an increment's
+/// worn-volume error: the indentation's inward slips wear many orders below the cycles,
+/// and judged against their own wear alone every increment of the first ramp was
+/// sub-divided to the 64 sub-steps of the limit. Judged against a thousandth of the
+/// wear of gross slip over the program's travel per increment (`WEAR_FLOOR`), the ramp
+/// takes the sub-steps its tractions need, and its wear stays negligible.
+#[test]
+fn an_indentation_is_not_sub_divided_for_the_wear_of_its_inward_slips() {
+    let c = case(&mut Rng(2036834664918305613));
+    let text = c.text(1, "accuracy = 1e-2");
+    let mut r = Run::new(Scene::parse(&text).unwrap(), &text).unwrap();
+    let (mut first_ramp, mut indentation_wear) = (vec![], 0.0);
+    while !r.is_done() {
+        let (step, report) = r.step().unwrap();
+        if step.cycle == 0 {
+            first_ramp.push(report.substeps);
+            indentation_wear += report.worn_volume;
+        }
+    }
+    let indented = first_ramp.len();
+    eprintln!("sub-steps of the indentation's {indented} increments: {first_ramp:?}");
+    assert_eq!(indented, c.per_ramp);
+    assert!(first_ramp.iter().all(|&n| n < 64), "{first_ramp:?}");
+    let worn = r.solver.summary().worn_volume;
+    eprintln!("worn by the indentation {indentation_wear:.3e} m^3 of {worn:.3e}");
+    assert!(indentation_wear < 1e-3 * worn);
 }

@@ -11,6 +11,15 @@ use crate::summary::SurfaceSummary;
 /// Sub-steps a checked increment may reach (six doublings).
 const MAX_SUBSTEPS: usize = 64;
 
+/// The share of a gross-slip increment's wear below which a worn-volume difference
+/// does not count against the accuracy (`Solver::disagreement`). Before a run has worn,
+/// its mean per increment is no scale: an indentation's inward slips wear many orders
+/// below its cycles (the running-in scene: 8e-24 m^3 over its first ramp, 2e-14 over
+/// the run), and against their own wear alone step doubling sub-divided them to
+/// `MAX_SUBSTEPS` (half that run's time). Partial slip wears a few per cent of gross
+/// slip and more, far above this share.
+const WEAR_FLOOR: f64 = 1e-3;
+
 /// How an increment is taken under `Stepping::Adaptive`: in `substeps` equal sub-steps,
 /// and whether step doubling checks it (and so sets `substeps` for the next increment
 /// at the same phase of a load cycle).
@@ -199,8 +208,9 @@ impl Solver {
     }
 
     /// How far two solutions of the same increment from `s` disagree, relative: the
-    /// worn volume of the increment against the larger of its own and the run's mean
-    /// per increment so far, the normal force (eq. 1's resultant) against its own, and
+    /// worn volume of the increment against the largest of its own, the run's mean per
+    /// increment so far and `WEAR_FLOOR` of the wear of `b`'s normal forces sliding the
+    /// program's travel per increment (eq. 7 in gross slip), the normal force (eq. 1's resultant) against its own, and
     /// the tangential forces node by node against all of `b`'s forces (`|ΔP_T|_2 /
     /// |P|_2`). These are the state's memory: a node that sticks keeps its traction into
     /// later increments and cycles, so an error there wears later increments where each
@@ -214,7 +224,11 @@ impl Solver {
     ) -> f64 {
         let worn: f64 = s.wear.iter().zip(&self.weights).map(|(w, i)| w * i).sum();
         let mean = worn / s.increments.max(1) as f64;
-        let scale = rb.worn_volume.abs().max(mean);
+        let sliding: f64 = (0..self.n_nodes())
+            .map(|i| self.weights[i] * self.laws[i].kappa * b.p[3 * i].max(0.0))
+            .sum::<f64>()
+            * self.options.travel_per_increment;
+        let scale = rb.worn_volume.abs().max(mean).max(WEAR_FLOOR * sliding);
         let volume =
             if scale > 0.0 { (ra.worn_volume - rb.worn_volume).abs() / scale } else { 0.0 };
         let force = |x: &State| (0..self.n_nodes()).map(|i| x.p[3 * i]).sum::<f64>();

@@ -71,6 +71,11 @@ pub struct SolverOptions {
     pub wear_rule: WearRule,
     /// Which statuses (stick, slip) a converged increment reports.
     pub statuses: Statuses,
+    /// The load program's mean tangential travel of the foundation per increment (m;
+    /// `Program::travel_per_increment`, set by the scene; 0 for a host's own steps):
+    /// the scale of the worn volume an increment can make before the run has worn
+    /// (`Solver::disagreement`).
+    pub travel_per_increment: f64,
 }
 
 /// The stick and slip statuses a converged increment reports (`stepping::probe`).
@@ -181,6 +186,7 @@ impl Default for SolverOptions {
             entry: Entry::Increment,
             wear_rule: WearRule::Implicit,
             statuses: Statuses::After,
+            travel_per_increment: 0.0,
         }
     }
 }
@@ -226,6 +232,10 @@ impl SolverOptions {
             if !(crate::error::finite("accuracy", a)? > 0.0 && a < 1.0) {
                 return invalid!("accuracy", "accuracy = {a} must lie strictly between 0 and 1");
             }
+        }
+        let travel = crate::error::finite("travel per increment", self.travel_per_increment)?;
+        if travel < 0.0 {
+            return invalid!("travel per increment", "{travel} m must be >= 0");
         }
         if self.newton.max_iterations == 0 {
             return invalid!("max-iterations", "max iterations = 0: Newton needs at least 1");
