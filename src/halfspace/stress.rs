@@ -594,6 +594,43 @@ mod tests {
         Gradients::rectangle(x, y, h / 2.0, h / 2.0, z).stress(t, G, NU)
     }
 
+    /// Boussinesq's unit normal force pushing into the solid (Johnson, Contact
+    /// Mechanics, eq. 3.20; Kalker's frame, z into the solid) at the offset `(rx, ry)`
+    /// of the point from the force, depth `z`.
+    fn boussinesq(rx: f64, ry: f64, z: f64) -> Stress {
+        let (r2, rho) = (rx * rx + ry * ry, (rx * rx + ry * ry + z * z).sqrt());
+        let c = -3.0 / (2.0 * PI * rho.powi(5));
+        let rr =
+            ((1.0 - 2.0 * NU) / r2 * (1.0 - z / rho) - 3.0 * z * r2 / rho.powi(5)) / (2.0 * PI);
+        let tt = -(1.0 - 2.0 * NU) * ((1.0 - z / rho) / r2 - z / rho.powi(3)) / (2.0 * PI);
+        let (cx, cy) = (rx / r2.sqrt(), ry / r2.sqrt());
+        let (xx, yy, xy) =
+            (rr * cx * cx + tt * cy * cy, rr * cy * cy + tt * cx * cx, (rr - tt) * cx * cy);
+        [xx, yy, c * z.powi(3), c * ry * z * z, c * rx * z * z, xy]
+    }
+
+    /// Cerruti's unit tangential force along +x on the solid (Johnson eq. 3.22), as
+    /// `boussinesq`.
+    fn cerruti(rx: f64, ry: f64, z: f64) -> Stress {
+        let rho = (rx * rx + ry * ry + z * z).sqrt();
+        let c = -3.0 / (2.0 * PI * rho.powi(5));
+        let (b, m) = (1.0 - 2.0 * NU, (rho + z).powi(2));
+        let p = 1.0 / (2.0 * PI * rho.powi(3));
+        let xx = p
+            * rx
+            * (-3.0 * rx * rx / (rho * rho)
+                + b / m * (rho * rho - ry * ry - 2.0 * rho * ry * ry / (rho + z)));
+        let yy = p
+            * rx
+            * (-3.0 * ry * ry / (rho * rho)
+                + b / m * (3.0 * rho * rho - rx * rx - 2.0 * rho * rx * rx / (rho + z)));
+        let xy = p
+            * ry
+            * (-3.0 * rx * rx / (rho * rho)
+                + b / m * (-rho * rho + rx * rx + 2.0 * rho * rx * rx / (rho + z)));
+        [xx, yy, c * rx * z * z, c * rx * ry * z, c * rx * rx * z, xy]
+    }
+
     #[test]
     fn a_small_square_acts_as_boussinesq_and_cerruti_point_forces() {
         // Johnson, Contact Mechanics, eqs. 3.20 and 3.22 (z into the solid, a force P
@@ -607,46 +644,13 @@ mod tests {
         // The point is at (0, 0, z), the force at (x, y): its offset from the force is
         // (-x, -y).
         let (rx, ry) = (-x, -y);
-        let rho = (rx * rx + ry * ry + z * z).sqrt();
-        let c = -3.0 / (2.0 * PI * rho.powi(5));
+        let scale = (3.0 * z.powi(3) / (2.0 * PI * (rx * rx + ry * ry + z * z).powi(5).sqrt())) * f;
         let n = small_square(x, y, z, [0.0, 0.0, 1.0], h);
-        let scale = (c * z.powi(3)).abs();
-        assert!((n[2] - c * z.powi(3) * f).abs() < 1e-5 * scale * f, "{n:?}");
-        assert!((n[4] - c * rx * z * z * f).abs() < 1e-5 * scale * f, "{n:?}");
-        assert!((n[3] - c * ry * z * z * f).abs() < 1e-5 * scale * f, "{n:?}");
-        // In the plane (eq. 3.20, these with ν): σrr = P/(2π) [(1-2ν)/r² (1 - z/ρ) -
-        // 3 z r²/ρ⁵], σθθ = -P/(2π) (1-2ν) [1/r² (1 - z/ρ) - z/ρ³].
-        let r2 = rx * rx + ry * ry;
-        let (er, et) = ([rx, ry].map(|v| v / r2.sqrt()), [-ry, rx].map(|v| v / r2.sqrt()));
-        let along =
-            |e: [f64; 2]| n[0] * e[0] * e[0] + n[1] * e[1] * e[1] + 2.0 * n[5] * e[0] * e[1];
-        let p = f / (2.0 * PI);
-        let rr = p * ((1.0 - 2.0 * NU) / r2 * (1.0 - z / rho) - 3.0 * z * r2 / rho.powi(5));
-        let tt = -p * (1.0 - 2.0 * NU) * ((1.0 - z / rho) / r2 - z / rho.powi(3));
-        assert!((along(er) - rr).abs() < 1e-5 * scale * f, "{} {rr}", along(er));
-        assert!((along(et) - tt).abs() < 1e-5 * scale * f, "{} {tt}", along(et));
         let q = small_square(x, y, z, [1.0, 0.0, 0.0], h);
-        let scale = (c * rx * z * z).abs();
-        assert!((q[2] - c * rx * z * z * f).abs() < 1e-5 * scale * f, "{q:?}");
-        assert!((q[4] - c * rx * rx * z * f).abs() < 1e-5 * scale * f, "{q:?}");
-        assert!((q[3] - c * rx * ry * z * f).abs() < 1e-5 * scale * f, "{q:?}");
-        // And in the plane (eq. 3.22, with ν; x, y the offset from the force).
-        let (b, m) = (1.0 - 2.0 * NU, (rho + z).powi(2));
-        let p = f / (2.0 * PI * rho.powi(3));
-        let sxx = p
-            * rx
-            * (-3.0 * rx * rx / (rho * rho)
-                + b / m * (rho * rho - ry * ry - 2.0 * rho * ry * ry / (rho + z)));
-        let syy = p
-            * rx
-            * (-3.0 * ry * ry / (rho * rho)
-                + b / m * (3.0 * rho * rho - rx * rx - 2.0 * rho * rx * rx / (rho + z)));
-        let sxy = p
-            * ry
-            * (-3.0 * rx * rx / (rho * rho)
-                + b / m * (-rho * rho + rx * rx + 2.0 * rho * rx * rx / (rho + z)));
-        for (got, want) in [(q[0], sxx), (q[1], syy), (q[5], sxy)] {
-            assert!((got - want).abs() < 1e-5 * scale * f, "{got} {want}");
+        for (got, want) in [(n, boussinesq(rx, ry, z)), (q, cerruti(rx, ry, z))] {
+            for k in 0..6 {
+                assert!((got[k] - want[k] * f).abs() < 1e-5 * scale, "{k}: {got:?} {want:?}");
+            }
         }
     }
 
@@ -860,6 +864,113 @@ mod tests {
             "Hamilton's surface stresses: worst {c:.2e} q0 at 16 nodes per radius, {f:.2e} at 32"
         );
         assert!(f < 1.5e-2 && f < 0.8 * c, "{c} {f}");
+    }
+
+    /// Gauss–Legendre nodes and weights on [0, 1] (Newton on P_n from Chebyshev guesses).
+    fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+        (0..n)
+            .map(|i| {
+                let mut x = (PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
+                let mut dp = 1.0;
+                for _ in 0..100 {
+                    let (mut p0, mut p1) = (1.0, x);
+                    for k in 2..=n {
+                        (p0, p1) =
+                            (p1, ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64);
+                    }
+                    dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+                    let dx = p1 / dp;
+                    x -= dx;
+                    if dx.abs() < 1e-15 {
+                        break;
+                    }
+                }
+                ((1.0 - x) / 2.0, 1.0 / ((1.0 - x * x) * dp * dp))
+            })
+            .collect()
+    }
+
+    /// A sliding sphere's tractions (Hertz's pressure p0 sqrt(1 - r²/a²) and the
+    /// friction mu p0 sqrt(1 - r²/a²) along +x on the solid) at `(x, y)`, depth `z`:
+    /// Boussinesq's and Cerruti's point forces integrated over the disc by quadrature
+    /// (Kalker's frame), the integral Hamilton's explicit equations (1983) evaluate in
+    /// closed form. With r = a sin t the traction is p0 cos t and the integrand smooth:
+    /// Gauss–Legendre in t, the trapezoidal rule (spectral for a periodic integrand) in
+    /// the angle.
+    fn sliding_sphere(x: f64, y: f64, z: f64, a: f64, p0: f64, mu: f64, nodes: usize) -> Stress {
+        let mut s = [0.0; 6];
+        let angles = 2 * nodes;
+        for (u, w) in gauss_legendre(nodes) {
+            let t = 0.5 * PI * u;
+            let (r, q) = (a * t.sin(), p0 * t.cos());
+            let weight = 0.5 * PI * w * a * r * t.cos() * 2.0 * PI / angles as f64;
+            for k in 0..angles {
+                let phi = 2.0 * PI * k as f64 / angles as f64;
+                let (rx, ry) = (x - r * phi.cos(), y - r * phi.sin());
+                let (n, c) = (boussinesq(rx, ry, z), cerruti(rx, ry, z));
+                for i in 0..6 {
+                    s[i] += weight * q * (n[i] + mu * c[i]);
+                }
+            }
+        }
+        s
+    }
+
+    /// A sliding sphere's tractions on a grid of `n` nodes per radius: the worst error
+    /// of all six stresses (share of p0) on the box x in [-a, a], y in [0, a/2] at
+    /// depths a/4, a/2 and a against `sliding_sphere`.
+    fn sliding_sphere_error(n: usize, mu: f64) -> f64 {
+        let (a, p0) = (1e-3, 1e9);
+        let h = a / n as f64;
+        let m = n + n / 2;
+        let (inf, surf) = grid(2 * m + 1, m + 1, h, -(m as f64) * h, 0.0, [false, true]);
+        let p: Vec<f64> = (0..surf.len())
+            .flat_map(|i| {
+                let r2 = (surf.st[i][0].powi(2) + surf.st[i][1].powi(2)) / (a * a);
+                let q = p0 * (1.0 - r2).max(0.0).sqrt() * surf.weights[i];
+                // P_t is the force on the foundation: the solid's traction is -P_t / I.
+                [q, -mu * q, 0.0]
+            })
+            .collect();
+        let mat = Material::new(2.0 * G * (1.0 + NU), NU).unwrap();
+        let tr = Tractions::of(&inf, &surf, &p);
+        let depths = [0.25 * a, 0.5 * a, a];
+        let f = tr.on_box([-a, a], [0.0, 0.5 * a], &depths, mat).unwrap();
+        let mut worst: f64 = 0.0;
+        let mut k = 0;
+        for &z in &f.z {
+            for &y in &f.y {
+                for &x in &f.x {
+                    let want = to_crate_frame(sliding_sphere(x, y, z, a, p0, mu, 48));
+                    let got = f.stress[k];
+                    k += 1;
+                    for i in 0..6 {
+                        worst = worst.max((got[i] - want[i]).abs() / p0);
+                    }
+                }
+            }
+        }
+        worst
+    }
+
+    #[test]
+    fn a_sliding_sphere_gives_the_integrated_point_force_stresses_below_the_surface() {
+        // The quadrature is converged: 48 and 96 nodes agree to 1e-9 p0 at a/4 below the
+        // contact's edge, where the integrand is least smooth.
+        let (a, mu) = (1e-3, 0.3);
+        let (c, f) = (
+            sliding_sphere(-a, 0.0, 0.25 * a, a, 1.0, mu, 48),
+            sliding_sphere(-a, 0.0, 0.25 * a, a, 1.0, mu, 96),
+        );
+        let q = c.iter().zip(&f).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        assert!(q < 1e-9, "quadrature {q:.2e}: {c:?} {f:?}");
+        // The cells carry the tractions sampled at the nodes, uniform over each cell:
+        // the error is the discretisation's and must shrink with the grid (measured
+        // 2026-12-25: 6.5e-3 p0 at 16 nodes per radius, 1.8e-3 at 32; the friction's
+        // share is 0.1 p0 and more, so a wrong sign or direction fails by far).
+        let (e16, e32) = (sliding_sphere_error(16, mu), sliding_sphere_error(32, mu));
+        eprintln!("sliding sphere below the surface: worst {e16:.2e} p0 at 16 nodes per radius, {e32:.2e} at 32");
+        assert!(e32 < 3e-3 && e32 < 0.5 * e16, "{e16:.2e} {e32:.2e}");
     }
 
     #[test]
