@@ -35,7 +35,6 @@ impl Material {
         self.young / (1.0 - self.poisson * self.poisson)
     }
     /// Elasticity matrix in Voigt order (xx, yy, zz, yz, xz, xy), engineering shear strains.
-    #[cfg(test)]
     fn elasticity(&self) -> [[f64; 6]; 6] {
         let (e, nu) = (self.young, self.poisson);
         let lam = e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
@@ -543,6 +542,66 @@ impl Body {
     pub fn expand(&self, u_free: &[f64]) -> Vec<f64> {
         self.dof_map.iter().map(|d| d.map_or(0.0, |i| u_free[i])).collect()
     }
+
+    /// The stresses (Pa; xx, yy, zz, yz, xz, xy) at every mesh node of the displacement
+    /// `u_free` on the free DOFs: in each element `σ = D B u_e` at its corners (for a
+    /// trilinear element the same as its 2 x 2 x 2 Gauss points' values extrapolated),
+    /// averaged over the elements that share a node; on a symmetry plane the shears odd
+    /// across it are zero (the mirrored elements' halves of the average). Exact for a
+    /// linear displacement field, first order in the element size elsewhere.
+    pub fn nodal_stresses(&self, u_free: &[f64]) -> Vec<[f64; 6]> {
+        let (u, d, mesh) = (self.expand(u_free), self.material.elasticity(), &self.mesh);
+        let mut sum = vec![[0.0; 6]; mesh.n_nodes()];
+        let mut count = vec![0.0; mesh.n_nodes()];
+        for e in mesh.elements() {
+            let nodes = mesh.element_nodes(e);
+            let (lo, hi) = (mesh.coords(nodes[0]), mesh.coords(nodes[6]));
+            let h: [f64; 3] = std::array::from_fn(|k| hi[k] - lo[k]);
+            for (c, corner) in HEX8_NODES.iter().enumerate() {
+                let eps = point_strain(&nodes, &u, h, corner);
+                for (i, row) in d.iter().enumerate() {
+                    sum[nodes[c]][i] += (0..6).map(|k| row[k] * eps[k]).sum::<f64>();
+                }
+                count[nodes[c]] += 1.0;
+            }
+        }
+        let mut out: Vec<[f64; 6]> =
+            sum.iter().zip(&count).map(|(s, &n)| s.map(|v| v / n)).collect();
+        for support in &self.supports {
+            let Support::Symmetry(face) = support else { continue };
+            // The shears with one index along the plane's normal: yz and xz across z,
+            // yz and xy across y, xz and xy across x.
+            let odd = match face {
+                Face::XMin | Face::XMax => [4, 5],
+                Face::YMin | Face::YMax => [3, 5],
+                Face::ZMin | Face::ZMax => [3, 4],
+            };
+            for n in mesh.face_nodes(*face) {
+                odd.iter().for_each(|&k| out[n][k] = 0.0);
+            }
+        }
+        out
+    }
+}
+
+/// The strain (Voigt, engineering shears) of a box element of sides `h` with nodes
+/// `nodes` at the natural coordinates `xi` under the nodal displacements `u`:
+/// `N_a = Π_k (1 + n_ak ξ_k)/2`, so `dN_a/dx_k = n_ak / h_k` times the other two factors.
+fn point_strain(nodes: &[usize; 8], u: &[f64], h: [f64; 3], xi: &[f64; 3]) -> [f64; 6] {
+    let mut eps = [0.0; 6];
+    for (a, na) in HEX8_NODES.iter().enumerate() {
+        let f: [f64; 3] = std::array::from_fn(|k| (1.0 + na[k] * xi[k]) / 2.0);
+        let dx =
+            [na[0] / h[0] * f[1] * f[2], na[1] / h[1] * f[0] * f[2], na[2] / h[2] * f[0] * f[1]];
+        let ua = &u[3 * nodes[a]..3 * nodes[a] + 3];
+        eps[0] += dx[0] * ua[0];
+        eps[1] += dx[1] * ua[1];
+        eps[2] += dx[2] * ua[2];
+        eps[3] += dx[2] * ua[1] + dx[1] * ua[2];
+        eps[4] += dx[2] * ua[0] + dx[0] * ua[2];
+        eps[5] += dx[1] * ua[0] + dx[0] * ua[1];
+    }
+    eps
 }
 
 #[cfg(test)]
@@ -749,7 +808,8 @@ mod tests {
         let body = Body::new(mesh.clone(), mat, sym).unwrap();
         let sigma = 50e6;
         let f = body.traction_load(Face::ZMax, None, [0.0, 0.0, sigma]).unwrap();
-        let u = body.expand(&solve_dense(&body.stiffness().unwrap().to_dense(), &f));
+        let u_free = solve_dense(&body.stiffness().unwrap().to_dense(), &f);
+        let u = body.expand(&u_free);
         let mut err: f64 = 0.0;
         let mut scale: f64 = 0.0;
         for n in 0..mesh.n_nodes() {
@@ -762,6 +822,45 @@ mod tests {
             }
         }
         assert!(err <= 1e-10 * scale, "max error {err} against {scale}");
+        // The recovered stresses: the uniaxial sigma along z at every node.
+        for (n, s) in body.nodal_stresses(&u_free).iter().enumerate() {
+            let want = [0.0, 0.0, sigma, 0.0, 0.0, 0.0];
+            for k in 0..6 {
+                assert!((s[k] - want[k]).abs() < 1e-6 * sigma, "node {n}: {s:?}");
+            }
+        }
+    }
+
+    /// Every linear displacement field (a uniform strain: shears included) gives
+    /// `D ε` at every node of a graded mesh, whatever the supports.
+    #[test]
+    fn nodal_stresses_of_a_uniform_strain_are_d_times_it() {
+        let mesh = BoxMesh::new(
+            vec![0.0, 0.1, 0.35],
+            geometric(0.0, 0.3, 3, 0.05).unwrap(),
+            vec![-0.2, -0.05, 0.0],
+        )
+        .unwrap();
+        let mat = Material::new(210e9, 0.3).unwrap();
+        let body = Body::new(mesh.clone(), mat, vec![]).unwrap();
+        // u = G x with G = the displacement gradient: ε = sym(G), engineering shears.
+        let g = [[1e-4, 2e-4, -3e-5], [5e-5, -2e-4, 1e-4], [-7e-5, 3e-5, 4e-4]];
+        let u: Vec<f64> = (0..mesh.n_nodes())
+            .flat_map(|n| {
+                let x = mesh.coords(n);
+                (0..3).map(move |i| (0..3).map(|j| g[i][j] * x[j]).sum::<f64>())
+            })
+            .collect();
+        let eps =
+            [g[0][0], g[1][1], g[2][2], g[1][2] + g[2][1], g[0][2] + g[2][0], g[0][1] + g[1][0]];
+        let d = mat.elasticity();
+        let want: Vec<f64> = (0..6).map(|i| (0..6).map(|k| d[i][k] * eps[k]).sum()).collect();
+        let scale = want.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for s in body.nodal_stresses(&u) {
+            for k in 0..6 {
+                assert!((s[k] - want[k]).abs() < 1e-9 * scale, "{s:?} {want:?}");
+            }
+        }
     }
 
     /// A slender cantilever (10 x 1 x 1 m, nu = 0) held by symmetry on x = 0 and y = 0

@@ -7,7 +7,7 @@
 //! defined here. Units SI: m, N, Pa, J, s.
 use crate::error::{invalid, Error, Result};
 use crate::fe::Body;
-use crate::halfspace::stress::{principal, von_mises, StressField};
+use crate::halfspace::stress::{principal, von_mises, Stress, StressField};
 use crate::laws::Status;
 use crate::program::Step;
 use crate::state::State;
@@ -869,13 +869,26 @@ pub fn surface_vtu(surf: &ContactSurface, st: &State) -> String {
 
 /// The whole body with its displacement `u` on the free DOFs (full-field recovery, eq. 1).
 pub fn body_vtu(body: &Body, u: &[f64]) -> String {
-    let u = body.expand(u);
     let mesh = &body.mesh;
     let points: Vec<[f64; 3]> = (0..mesh.n_nodes()).map(|n| mesh.coords(n)).collect();
     let cells: Vec<Vec<usize>> = mesh.elements().map(|e| mesh.element_nodes(e).to_vec()).collect();
+    let stresses = body.nodal_stresses(u);
+    let u = body.expand(u);
     let mut pd = String::new();
     data_array(&mut pd, "displacement_m", 3, u.into_iter());
+    stress_arrays(&mut pd, &stresses);
     vtu(&points, &cells, 12, &pd)
+}
+
+/// The point data of stresses (Voigt order xx, yy, zz, yz, xz, xy): the tensor in
+/// ParaView's order (XX, YY, ZZ, XY, YZ, XZ), von Mises' stress, the largest shear
+/// (Tresca's, half the principal range) and the largest principal stress.
+fn stress_arrays(pd: &mut String, st: &[Stress]) {
+    data_array(pd, "stress_Pa", 6, st.iter().flat_map(|s| [s[0], s[1], s[2], s[5], s[3], s[4]]));
+    data_array(pd, "von_mises_Pa", 1, st.iter().map(|s| von_mises(*s)));
+    let p: Vec<[f64; 3]> = st.iter().map(|s| principal(*s)).collect();
+    data_array(pd, "max_shear_Pa", 1, p.iter().map(|p| 0.5 * (p[0] - p[2])));
+    data_array(pd, "max_principal_Pa", 1, p.iter().map(|p| p[0]));
 }
 
 /// The stresses below the surface on their box (`[output.stresses]`): hexahedra between
@@ -904,17 +917,7 @@ pub fn stress_vtu(f: &StressField) -> String {
         (cells, 12)
     };
     let mut pd = String::new();
-    let st = &f.stress;
-    data_array(
-        &mut pd,
-        "stress_Pa",
-        6,
-        st.iter().flat_map(|s| [s[0], s[1], s[2], s[5], s[3], s[4]]),
-    );
-    data_array(&mut pd, "von_mises_Pa", 1, st.iter().map(|s| von_mises(*s)));
-    let p: Vec<[f64; 3]> = st.iter().map(|s| principal(*s)).collect();
-    data_array(&mut pd, "max_shear_Pa", 1, p.iter().map(|p| 0.5 * (p[0] - p[2])));
-    data_array(&mut pd, "max_principal_Pa", 1, p.iter().map(|p| p[0]));
+    stress_arrays(&mut pd, &f.stress);
     vtu(&points, &vertices, kind, &pd)
 }
 

@@ -599,7 +599,7 @@ impl Run {
             true => Some((self.scene.model.fe_body("output.body")?, self.displacement(step)?)),
             false => None,
         };
-        let stresses = self.stresses()?;
+        let stresses = self.stresses(step)?;
         output.snapshot(
             step,
             surface,
@@ -630,7 +630,7 @@ impl Run {
         }
         let stresses = match stresses {
             Some(field) => Some(field),
-            None => self.stresses()?,
+            None => self.stresses(step)?,
         };
         if let Some(field) = stresses {
             // Each surface point's slip: its node's position relative to the counter-face.
@@ -652,12 +652,13 @@ impl Run {
         Ok(())
     }
 
-    /// The stresses below the surface on the box of `[output.stresses]`, if it is there
-    /// (the scene refuses the table for a body that is no half-space).
-    fn stresses(&self) -> Result<Option<crate::halfspace::stress::StressField>> {
+    /// The stresses below the surface on the box of `[output.stresses]`, if it is there:
+    /// a half-space's from the contact tractions, an FE body's from its displacement
+    /// under the loads of `step` (`body_stresses`).
+    fn stresses(&self, step: &Step) -> Result<Option<crate::halfspace::stress::StressField>> {
         let Some(spec) = &self.scene.file.output.stresses else { return Ok(None) };
         let crate::bulk::Bulk::HalfSpace(hs) = self.solver.bulk() else {
-            return invalid!("output.stresses", "output.stresses needs a half-space body");
+            return self.body_stresses(spec, step).map(Some);
         };
         let tractions = crate::halfspace::stress::Tractions::of(
             &hs.influence,
@@ -672,6 +673,62 @@ impl Run {
             self.scene.model.body.material(),
         )?;
         Ok(Some(field))
+    }
+
+    /// An FE body's stresses on the box of `spec` (`fe::Body::nodal_stresses`): at its
+    /// mesh's nodes inside the box's x and y (default: the contact surface's extent),
+    /// from the top face (the contact's) down to `spec.depth`, the mesh's own layers.
+    fn body_stresses(
+        &self,
+        spec: &crate::scene::StressSpec,
+        step: &Step,
+    ) -> Result<crate::halfspace::stress::StressField> {
+        let body = self.scene.model.fe_body("output.stresses")?;
+        let mut nodal = body.nodal_stresses(&self.displacement(step)?);
+        let surface = &self.scene.model.surface;
+        // On the contact face the stress vector is the contact's traction (the body's
+        // share of -(P_n n + P_t t + P_o o) / I, n outward = +z): exact where the
+        // elements' corner values are least accurate.
+        let p = &self.solver.state().p;
+        for (i, &node) in surface.nodes.iter().enumerate() {
+            let [n, t, o] = surface.frames[i];
+            let traction: [f64; 3] = std::array::from_fn(|k| {
+                -(p[3 * i] * n[k] + p[3 * i + 1] * t[k] + p[3 * i + 2] * o[k]) / surface.weights[i]
+            });
+            [nodal[node][4], nodal[node][3], nodal[node][2]] = traction;
+        }
+        let extent = |k: usize| {
+            let v = surface.st.iter().map(|p| p[k]);
+            [v.clone().fold(f64::INFINITY, f64::min), v.fold(f64::NEG_INFINITY, f64::max)]
+        };
+        let [xs, ys, zs] = &body.mesh.axes;
+        let within = |lines: &[f64], [lo, hi]: [f64; 2]| -> Vec<usize> {
+            let slack = 1e-12 * (hi - lo).abs().max(lo.abs()).max(hi.abs());
+            (0..lines.len()).filter(|&i| lines[i] >= lo - slack && lines[i] <= hi + slack).collect()
+        };
+        let top = zs[zs.len() - 1];
+        let (ia, ib) =
+            (within(xs, spec.x.unwrap_or(extent(0))), within(ys, spec.y.unwrap_or(extent(1))));
+        let kz: Vec<usize> =
+            (0..zs.len()).rev().filter(|&k| top - zs[k] <= spec.depth * (1.0 + 1e-12)).collect();
+        if ia.is_empty() || ib.is_empty() {
+            return invalid!(
+                "output.stresses",
+                "output.stresses: its box holds no node of the body's top face"
+            );
+        }
+        let mut stress = Vec::with_capacity(ia.len() * ib.len() * kz.len());
+        for &k in &kz {
+            for &j in &ib {
+                stress.extend(ia.iter().map(|&i| nodal[body.mesh.node([i, j, k])]));
+            }
+        }
+        Ok(crate::halfspace::stress::StressField {
+            x: ia.iter().map(|&i| xs[i]).collect(),
+            y: ib.iter().map(|&j| ys[j]).collect(),
+            z: kz.iter().map(|&k| top - zs[k]).collect(),
+            stress,
+        })
     }
 
     /// Cycle jumping at the end of a computed cycle (`crate::jump`), first part: judges

@@ -460,7 +460,8 @@ pub struct OutputSpec {
     /// The ramp (from 1) of each cycle whose outputs the profile plots compare
     /// (default: the last output's).
     pub plot_ramp: Option<usize>,
-    /// Also the stresses below the surface on a box (a half-space body).
+    /// Also the stresses below the surface on a box (a half-space body, or an FE body whose
+    /// contact is on its top face).
     pub stresses: Option<StressSpec>,
     /// Also the crack-initiation criteria over cycles, on the box of `stresses`.
     pub fatigue: Option<FatigueSpec>,
@@ -1176,8 +1177,9 @@ impl Scene {
         check_plot_ramp(file.output.plot_ramp, &program)?;
         if let Some(st) = &file.output.stresses {
             st.depths()?;
-            if !matches!(body, crate::model::BodyModel::HalfSpace { .. }) {
-                return invalid!("output.stresses", "output.stresses needs a half-space body (body.model = \"half-space\"): the stresses of a finite-element body are not computed yet");
+            let face = c.face.as_deref().unwrap_or("zmax");
+            if body.fe().is_some() && face != "zmax" {
+                return invalid!("output.stresses", "output.stresses of a finite-element body needs the contact on its top face (contact.face = \"zmax\", here \"{face}\"): the box's depths are taken down from it");
             }
         }
         if let Some(f) = &file.output.fatigue {
@@ -1193,7 +1195,10 @@ impl Scene {
             check_indentations(fe, c.face.as_deref().unwrap_or("zmax"), &file.program)?;
         }
         let counter = counter_body(&file.counter_body)?;
-        let model = Model { body, surface, patterns, counter, full_fields: file.output.body };
+        // The body's displacement field, for its snapshots or its stresses.
+        let full_fields =
+            file.output.body || (file.output.stresses.is_some() && body.fe().is_some());
+        let model = Model { body, surface, patterns, counter, full_fields };
         symmetric(&model, &program, &profile, c.face.as_deref().unwrap_or("zmax"))?;
         crate::sizes::require(
             "body",
@@ -1310,8 +1315,8 @@ ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangent
             (MINIMAL.replace("indentation = 1e-5", "indentation = 0.2"), "program[0].indentation"),
             (format!("{MINIMAL}[output]\nplot-ramp = 3\n"), "output.plot-ramp"),
             (format!("{MINIMAL}[output]\nplot-ramp = 0\n"), "output.plot-ramp"),
-            // Stresses below the surface: a half-space's only, a real box.
-            (format!("{MINIMAL}[output.stresses]\ndepth = 0.01\n"), "output.stresses"),
+            // Stresses below the surface: an FE body's below its top face, a real box.
+            (format!("{}[output.stresses]\ndepth = 0.01\n", MINIMAL.replace("face = \"zmax\"", "face = \"xmax\"").replace("region = [[0.0, 0.1], [0.0, 0.1]]", "region = [[0.0, 0.1], [-0.1, 0.0]]")), "output.stresses"),
             (format!("{}\n[output.stresses]\ndepth = -0.01\n", HALF_SPACE), "output.stresses.depth"),
             (format!("{}\n[output.stresses]\ndepth = 0.01\nlayers = 1\n", HALF_SPACE), "output.stresses.layers"),
             (format!("{}\n[output.stresses]\ndepth = 0.01\nx = [0.1, 0.0]\n", HALF_SPACE), "output.stresses.x"),

@@ -876,19 +876,86 @@ fn a_scene_that_asks_for_stresses_gets_them_below_the_surface() {
     assert!(a.join("stresses.pvd").exists() && !b.join("stresses.pvd").exists());
     // 21 x 21 unfolded node lines (the quarter's 11 mirrored twice) at 9 layers.
     assert!(vtu.contains("NumberOfPoints=\"3969\" NumberOfCells=\"3200\""), "{vtu:.300}");
-    let values = |name: &str| -> Vec<f64> {
-        let start = vtu.find(&format!("Name=\"{name}\"")).unwrap();
-        let body = &vtu[start..];
-        let body = &body[body.find('>').unwrap() + 1..body.find("</DataArray>").unwrap()];
-        body.split_whitespace().map(|v| v.parse().unwrap()).collect()
-    };
-    let tau = values("max_shear_Pa").into_iter().fold(0.0, f64::max);
+    let tau = vtu_values(&vtu, "max_shear_Pa").into_iter().fold(0.0, f64::max);
     let summary = std::fs::read_to_string(a.join("summary.txt")).unwrap();
     // R, E*, P, a, p0: Hertz's p0 of the scene's load.
     let p0 = numbers_after(&summary, "Hertz")[4];
     eprintln!("largest shear {:.4} p0", tau / p0);
     assert!((tau / p0 - 0.31).abs() < 0.03, "largest shear {tau} Pa against p0 = {p0} Pa");
     assert_eq!(history(&a), history(&b), "asking for stresses changes no result");
+}
+
+/// The values of the VTU point-data array `name`.
+fn vtu_values(vtu: &str, name: &str) -> Vec<f64> {
+    let start = vtu.find(&format!("Name=\"{name}\"")).unwrap();
+    let body = &vtu[start..];
+    let body = &body[body.find('>').unwrap() + 1..body.find("</DataArray>").unwrap()];
+    body.split_whitespace().map(|v| v.parse().unwrap()).collect()
+}
+
+/// An FE body's stresses below the contact (`fe::Body::nodal_stresses`, the contact's
+/// traction on its face): a sphere (R = 100 m) pressed 0.07 mm into a steel block of
+/// 1.2 x 1.2 x 0.6 m (a quarter, 0.01 m elements under the contact: 8.7 per radius),
+/// frictionless. On the axis, against Hertz's stresses (Johnson eq. 3.45) of the
+/// computed load: σz within 2 % of p0 and σr within 3 % from 0.01 to 0.2 m deep
+/// (measured 2026-12-25: 1.3 % and 1.9 %, the elements' first-order corner values and
+/// the finite block), σz = -p0 on the surface within 0.5 % (the nodal pressure).
+/// `[output] body = true` writes the stresses on the whole mesh too.
+#[test]
+fn an_fe_body_gets_its_stresses_below_the_contact() {
+    let scene = "title = \"FE Hertz stresses\"\n[body]\nyoung = 210e9\npoisson = 0.3\n\
+        mesh.x = { from = 0.0, segments = [{ to = 0.12, elements = 12 }, { to = 0.6, elements = 8, first = 0.01 }] }\n\
+        mesh.y = { from = 0.0, segments = [{ to = 0.12, elements = 12 }, { to = 0.6, elements = 8, first = 0.01 }] }\n\
+        mesh.z = { from = -0.6, segments = [{ to = -0.2, elements = 6, last = 0.01 }, { to = 0.0, elements = 20 }] }\n\
+        supports = [{ face = \"zmin\", kind = \"fixed\" }, { face = \"xmin\", kind = \"symmetry\" }, { face = \"ymin\", kind = \"symmetry\" }]\n\
+        [solver]\nstepping = \"fixed\"\n\
+        [contact]\nregion = [[0.0, 0.12], [0.0, 0.12]]\nprofile = { kind = \"sphere\", radius = 100.0 }\nmu = 0.0\nwear = 0.0\n\
+        [[program]]\nkind = \"ramp\"\nincrements = 2\nindentation = 7e-5\n";
+    let extra =
+        "[output]\nbody = true\n[output.stresses]\ndepth = 0.2\nx = [0.0, 0.0]\ny = [0.0, 0.0]\n";
+    let (a, b) = with_and_without("cli_fe_stresses", scene, extra);
+    assert_eq!(history(&a), history(&b), "asking for stresses changes no result");
+    let summary = std::fs::read_to_string(a.join("summary.txt")).unwrap();
+    let h = numbers_after(&summary, "Hertz");
+    let (radius, p0, nu) = (h[3], h[4], 0.3);
+    let vtu = std::fs::read_to_string(a.join("stresses_00000.vtu")).unwrap();
+    let (stress, points) = (vtu_values(&vtu, "stress_Pa"), vtu_values(&vtu, "coordinates_m"));
+    assert_eq!(points.len(), 3 * 21, "the axis node at the surface and its 20 layers");
+    let (mut worst_z, mut worst_r): (f64, f64) = (0.0, 0.0);
+    for (k, s) in stress.chunks(6).enumerate() {
+        let z = -points[3 * k + 2] / radius;
+        if z == 0.0 {
+            assert!((s[2] / p0 + 1.0).abs() < 5e-3, "σz on the surface {} p0", s[2] / p0);
+            continue;
+        }
+        let sz = -1.0 / (1.0 + z * z);
+        let sr = -((1.0 + nu) * (1.0 - z * (1.0 / z).atan()) - 0.5 / (1.0 + z * z));
+        worst_z = worst_z.max((s[2] / p0 - sz).abs());
+        worst_r = worst_r.max((s[0] / p0 - sr).abs());
+    }
+    eprintln!("FE stresses on the axis against Hertz: σz within {worst_z:.4} p0, σr within {worst_r:.4} p0");
+    assert!(worst_z < 0.02 && worst_r < 0.03, "{worst_z} {worst_r}");
+    let body = std::fs::read_to_string(a.join("body_00000.vtu")).unwrap();
+    assert!(body.contains("Name=\"stress_Pa\"") && body.contains("Name=\"von_mises_Pa\""));
+}
+
+/// The crack-initiation criteria on an FE body (`fretting_sphere_half`, partial slip,
+/// 3 cycles): the largest Smith–Watson–Topper parameter is on the surface at the first
+/// node outside the contact's edge (x = 0.1 m, a = 0.0837 m, 0.02 m elements), as on
+/// the half-space.
+#[test]
+fn an_fe_body_gets_crack_initiation_criteria() {
+    let base = std::fs::read_to_string(example("fretting_sphere_half")).unwrap();
+    let extra =
+        "[output.stresses]\ndepth = 0.06\ny = [0.0, 0.0]\n\n[output.fatigue]\nplane-step = 10\n";
+    let (a, b) = with_and_without("cli_fe_fatigue", &base, extra);
+    assert_eq!(history(&a), history(&b), "asking for the criteria changes no result");
+    let rows =
+        csv_columns(&a.join("fatigue.csv"), &["cycle", "max_swt_Pa", "swt_x_m", "swt_depth_m"]);
+    assert_eq!(rows.len(), 3);
+    for r in &rows {
+        assert!(r[1] > 0.0 && r[3] == 0.0 && (r[2].abs() - 0.1).abs() < 1e-9, "{r:?}");
+    }
 }
 
 /// A partial-slip fretting-wear scene (`halfspace_fretting_wear`, 4 cycles) that asks
