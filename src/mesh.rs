@@ -135,8 +135,8 @@ impl BoxMesh {
     /// Element indices `(i, j, k)`, x fastest.
     pub fn elements(&self) -> impl Iterator<Item = [usize; 3]> + '_ {
         let [nx, ny, nz] = self.dims();
-        (0..nz - 1)
-            .flat_map(move |k| (0..ny - 1).flat_map(move |j| (0..nx - 1).map(move |i| [i, j, k])))
+        let (ex, ey) = (nx - 1, ny - 1);
+        (0..ex * ey * (nz - 1)).map(move |e| [e % ex, (e / ex) % ey, e / (ex * ey)])
     }
 
     /// Index along the face's normal axis of the layer of nodes on `face`.
