@@ -6,6 +6,7 @@ clock (`seconds`); a dict scene is turned into TOML text and parsed by the same 
 """
 import math
 import os
+import re
 import subprocess
 
 import numpy as np
@@ -201,6 +202,27 @@ def test_a_fretting_map_of_regimes_and_wear(tmp_path):
     assert png.stat().st_size > 10_000
     assert sum(len(c.get_offsets()) for c in fig.axes[0].collections if hasattr(c, "get_offsets")) >= 4
     assert "SWT" in fig.axes[0].get_title()
+
+
+def test_the_stresses_below_the_surface_come_back_as_a_table():
+    """With `[output.stresses]`, `Result.stresses` is the last snapshot's box (the
+    quarter's node lines unfolded: 21 x 21 points on each of the 17 layers): below the
+    indented sphere of `halfspace_hertz` the largest shear is Hertz's 0.31 p0 within
+    0.03 p0 (as the program's own test, `cli/tests/cli.rs`), and the layers run from the
+    surface to the box's depth; without the table, empty."""
+    scene = fretting.load_scene(HERTZ)
+    scene["output"] = {"stresses": {"depth": 0.08, "layers": 17}}
+    r = fretting.run(scene, base=SCENES)
+    p0 = float(re.search(r"a = [0-9.e+-]+ m, p0 = ([0-9.e+-]+) Pa", r.summary).group(1))
+    s = r.stresses
+    assert list(s.columns)[:3] == ["x_m", "y_m", "depth_m"] and len(s) == 21 * 21 * 17
+    assert s["depth_m"].min() == 0 and abs(s["depth_m"].max() - 0.08) < 1e-12
+    assert abs(s["max_shear_Pa"].max() / p0 - 0.31) < 0.03
+    # The scalars are the tensor's: von Mises from the six components.
+    v = np.sqrt(0.5 * ((s.sxx_Pa - s.syy_Pa) ** 2 + (s.syy_Pa - s.szz_Pa) ** 2 + (s.szz_Pa - s.sxx_Pa) ** 2)
+                + 3 * (s.sxy_Pa ** 2 + s.syz_Pa ** 2 + s.sxz_Pa ** 2))
+    assert np.allclose(v, s.von_mises_Pa, rtol=1e-10, atol=1e-6 * p0)
+    assert fretting.run(HERTZ).stresses.empty
 
 
 def test_the_crack_initiation_criteria_come_back_as_a_table(tmp_path):
