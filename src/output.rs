@@ -98,6 +98,23 @@ pub mod column {
         "gap_m",
         "status",
     ];
+    /// The stresses below the surface as a table (`output::stress_csv`, Python's
+    /// `Result.stresses`): a point of the box, the tensor, the scalars of
+    /// stresses_NNNNN.vtu.
+    pub const STRESSES: [&str; 12] = [
+        X,
+        Y,
+        "depth_m",
+        "sxx_Pa",
+        "syy_Pa",
+        "szz_Pa",
+        "syz_Pa",
+        "sxz_Pa",
+        "sxy_Pa",
+        "von_mises_Pa",
+        "max_shear_Pa",
+        "max_principal_Pa",
+    ];
     /// cycles.csv (`output::write_cycles`).
     pub const CYCLES: [&str; 10] = [
         CYCLE,
@@ -881,14 +898,36 @@ pub fn body_vtu(body: &Body, u: &[f64]) -> String {
 }
 
 /// The point data of stresses (Voigt order xx, yy, zz, yz, xz, xy): the tensor in
-/// ParaView's order (XX, YY, ZZ, XY, YZ, XZ), von Mises' stress, the largest shear
-/// (Tresca's, half the principal range) and the largest principal stress.
+/// ParaView's order (XX, YY, ZZ, XY, YZ, XZ) and `stress_scalars`.
 fn stress_arrays(pd: &mut String, st: &[Stress]) {
     data_array(pd, "stress_Pa", 6, st.iter().flat_map(|s| [s[0], s[1], s[2], s[5], s[3], s[4]]));
-    data_array(pd, "von_mises_Pa", 1, st.iter().map(|s| von_mises(*s)));
-    let p: Vec<[f64; 3]> = st.iter().map(|s| principal(*s)).collect();
-    data_array(pd, "max_shear_Pa", 1, p.iter().map(|p| 0.5 * (p[0] - p[2])));
-    data_array(pd, "max_principal_Pa", 1, p.iter().map(|p| p[0]));
+    let scalars: Vec<[f64; 3]> = st.iter().map(|s| stress_scalars(*s)).collect();
+    for (k, name) in ["von_mises_Pa", "max_shear_Pa", "max_principal_Pa"].into_iter().enumerate() {
+        data_array(pd, name, 1, scalars.iter().map(|v| v[k]));
+    }
+}
+
+/// Von Mises' stress, the largest shear (Tresca's, half the principal range) and the
+/// largest principal stress of `s`.
+fn stress_scalars(s: Stress) -> [f64; 3] {
+    let p = principal(s);
+    [von_mises(s), 0.5 * (p[0] - p[2]), p[0]]
+}
+
+/// The stresses of a box below the surface as CSV (`column::STRESSES`): one row per
+/// point, x fastest, then y, then depth.
+pub fn stress_csv(f: &StressField) -> String {
+    let mut out = column::STRESSES.join(",") + "\n";
+    let points =
+        f.z.iter()
+            .flat_map(|&z| f.y.iter().flat_map(move |&y| f.x.iter().map(move |&x| [x, y, z])));
+    for (p, s) in points.zip(&f.stress) {
+        let v = stress_scalars(*s);
+        let row = [p[0], p[1], p[2], s[0], s[1], s[2], s[3], s[4], s[5], v[0], v[1], v[2]];
+        let cells: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
+        writeln!(out, "{}", cells.join(",")).unwrap();
+    }
+    out
 }
 
 /// The stresses below the surface on their box (`[output.stresses]`): hexahedra between
@@ -952,6 +991,7 @@ mod tests {
         let vtu = vtu.chain(["stress_Pa", "von_mises_Pa", "max_shear_Pa", "max_principal_Pa"]);
         let names = column::HISTORY_HEAD.iter().chain(&column::HISTORY_TAIL);
         let names = names.chain(&column::SURFACE).chain(&column::CYCLES).chain(&column::FATIGUE);
+        let names = names.chain(&column::STRESSES);
         let names = names.chain(&column::SNAPSHOTS).chain(&plots::ALL).copied();
         for name in names.chain(vtu).chain(["status_open0_stick1_slip2"]) {
             assert!(page.contains(name), "docs/outputs.md does not name {name}");

@@ -675,6 +675,15 @@ impl Run {
         Ok(Some(field))
     }
 
+    /// The stresses below the surface on the box of `[output.stresses]` at the current
+    /// state (those of the last snapshot when the run has finished), if it is there.
+    pub fn stresses_now(&self) -> Result<Option<crate::halfspace::stress::StressField>> {
+        match self.next.checked_sub(1).and_then(|k| self.schedule.get(k)) {
+            Some(step) => self.stresses(&step),
+            None => Ok(None),
+        }
+    }
+
     /// An FE body's stresses on the box of `spec` (`fe::Body::nodal_stresses`): at its
     /// mesh's nodes inside the box's x and y (default: the contact surface's extent),
     /// from the top face (the contact's) down to `spec.depth`, the mesh's own layers.

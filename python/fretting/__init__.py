@@ -19,9 +19,7 @@ import pathlib
 import shutil
 import sys
 import tempfile
-import xml.etree.ElementTree as _xml
 
-import numpy as np
 import pandas
 
 from . import _native
@@ -61,9 +59,10 @@ class Result:
     (one row per load cycle: regime, Q*, delta*, energy; empty without cycles),
     `fatigue` (with `[output.fatigue]`, one row per evaluated cycle: the largest
     Smith-Watson-Topper, Fatemi-Socie and Ruiz parameters and where, fatigue.csv;
-    empty without), `stresses` (with `[output.stresses]`, the last snapshot's stresses
-    below the surface, one row per point of the box: x_m, y_m, depth_m, the tensor
-    sxx_Pa ... sxz_Pa, von_mises_Pa, max_shear_Pa, max_principal_Pa; empty without),
+    empty without), `stresses` (with `[output.stresses]`, the stresses below the
+    surface at the end (the last snapshot's), one row per point of the box: x_m, y_m,
+    depth_m, sxx_Pa ... sxy_Pa, von_mises_Pa, max_shear_Pa, max_principal_Pa; empty
+    without),
     `summary` (the program's summary text) and `out` (the run folder, or None when it
     was a temporary one)."""
 
@@ -110,40 +109,17 @@ def run(scene, out=None, resume=False, replace=False, jump=None, quick=False, ba
     temporary = out is None
     folder_out = tempfile.mkdtemp(prefix="fretting-") if temporary else os.fspath(out)
     try:
-        summary, surface = _native.run_scene(
+        summary, surface, stresses = _native.run_scene(
             text, folder, folder_out, resume, (replace or temporary) and not resume, jump, quick, stop_after
         )
         history = pandas.read_csv(os.path.join(folder_out, "history.csv"))
         fields = pandas.read_csv(io.StringIO(surface))
         cycles, fatigue = (_table(folder_out, name) for name in ("cycles.csv", "fatigue.csv"))
-        stresses = _last_stresses(folder_out)
+        stresses = pandas.read_csv(io.StringIO(stresses)) if stresses else pandas.DataFrame()
     finally:
         if temporary:
             shutil.rmtree(folder_out, ignore_errors=True)
     return Result(history, fields, cycles, fatigue, stresses, summary, None if temporary else pathlib.Path(folder_out))
-
-
-# The columns of stresses_NNNNN.vtu's point data (docs/outputs.md): the tensor in
-# ParaView's order, then the three scalars.
-_TENSOR = ["sxx_Pa", "syy_Pa", "szz_Pa", "sxy_Pa", "syz_Pa", "sxz_Pa"]
-_SCALARS = ["von_mises_Pa", "max_shear_Pa", "max_principal_Pa"]
-
-
-def _last_stresses(folder):
-    """The last stresses_NNNNN.vtu of a run folder as a DataFrame (empty without one)."""
-    names = sorted(n for n in os.listdir(folder) if n.startswith("stresses_") and n.endswith(".vtu"))
-    if not names:
-        return pandas.DataFrame()
-    arrays = {a.get("Name"): a for a in _xml.parse(os.path.join(folder, names[-1])).iter("DataArray")}
-
-    def values(name, width):
-        return np.array(arrays[name].text.split(), dtype=float).reshape(-1, width)
-
-    points, tensor = values("coordinates_m", 3), values("stress_Pa", 6)
-    table = {"x_m": points[:, 0], "y_m": points[:, 1], "depth_m": -points[:, 2]}
-    table.update(zip(_TENSOR, tensor.T))
-    table.update((name, values(name, 1)[:, 0]) for name in _SCALARS)
-    return pandas.DataFrame(table)
 
 
 def _table(folder, name):

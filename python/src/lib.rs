@@ -111,7 +111,7 @@ fn run_scene(
     jump: Option<f64>,
     quick: bool,
     stop_after: Option<usize>,
-) -> PyResult<(String, String)> {
+) -> PyResult<(String, String, Option<String>)> {
     let mut scene = Scene::parse_in(text, &dir).map_err(raise)?;
     if quick {
         scene = scene.quick().map_err(raise)?;
@@ -143,7 +143,8 @@ fn run_scene(
         )));
     }
     let surface = fretting::output::surface_csv(&run.scene.model.surface, run.solver.state());
-    Ok((summary, surface))
+    let stresses = run.stresses_now().map_err(raise)?.map(|f| fretting::output::stress_csv(&f));
+    Ok((summary, surface, stresses))
 }
 
 /// `Run::execute`, asking Python between increments whether a signal is pending.
