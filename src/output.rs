@@ -918,10 +918,7 @@ fn stress_scalars(s: Stress) -> [f64; 3] {
 /// point, x fastest, then y, then depth.
 pub fn stress_csv(f: &StressField) -> String {
     let mut out = column::STRESSES.join(",") + "\n";
-    let points =
-        f.z.iter()
-            .flat_map(|&z| f.y.iter().flat_map(move |&y| f.x.iter().map(move |&x| [x, y, z])));
-    for (p, s) in points.zip(&f.stress) {
+    for (p, s) in f.points().zip(&f.stress) {
         let v = stress_scalars(*s);
         let row = [p[0], p[1], p[2], s[0], s[1], s[2], s[3], s[4], s[5], v[0], v[1], v[2]];
         let cells: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
@@ -936,10 +933,7 @@ pub fn stress_csv(f: &StressField) -> String {
 /// the largest principal stress as point data.
 pub fn stress_vtu(f: &StressField) -> String {
     let (nx, ny, nz) = (f.x.len(), f.y.len(), f.z.len());
-    let points: Vec<[f64; 3]> =
-        f.z.iter()
-            .flat_map(|&z| f.y.iter().flat_map(move |&y| f.x.iter().map(move |&x| [x, y, -z])))
-            .collect();
+    let points: Vec<[f64; 3]> = f.points().map(|[x, y, z]| [x, y, -z]).collect();
     let id = |a: usize, b: usize, k: usize| a + nx * (b + ny * k);
     let mut cells = Vec::new();
     for k in 0..nz.saturating_sub(1) {

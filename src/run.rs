@@ -711,21 +711,14 @@ impl Run {
             [v.clone().fold(f64::INFINITY, f64::min), v.fold(f64::NEG_INFINITY, f64::max)]
         };
         let [xs, ys, zs] = &body.mesh.axes;
-        let within = |lines: &[f64], [lo, hi]: [f64; 2]| -> Vec<usize> {
-            let slack = 1e-12 * (hi - lo).abs().max(lo.abs()).max(hi.abs());
-            (0..lines.len()).filter(|&i| lines[i] >= lo - slack && lines[i] <= hi + slack).collect()
-        };
         let top = zs[zs.len() - 1];
-        let (ia, ib) =
-            (within(xs, spec.x.unwrap_or(extent(0))), within(ys, spec.y.unwrap_or(extent(1))));
+        let (ia, ib) = crate::halfspace::stress::box_lines(
+            [xs, ys],
+            spec.x.unwrap_or(extent(0)),
+            spec.y.unwrap_or(extent(1)),
+        )?;
         let kz: Vec<usize> =
             (0..zs.len()).rev().filter(|&k| top - zs[k] <= spec.depth * (1.0 + 1e-12)).collect();
-        if ia.is_empty() || ib.is_empty() {
-            return invalid!(
-                "output.stresses",
-                "output.stresses: its box holds no node of the body's top face"
-            );
-        }
         let mut stress = Vec::with_capacity(ia.len() * ib.len() * kz.len());
         for &k in &kz {
             for &j in &ib {

@@ -236,7 +236,44 @@ pub struct StressField {
     pub stress: Vec<Stress>,
 }
 
+/// The indices of the node lines `lines` (along x and y) inside `x_range` x
+/// `y_range` (m, to round-off), or an error naming the ranges when either holds none.
+pub fn box_lines(
+    lines: [&[f64]; 2],
+    x_range: [f64; 2],
+    y_range: [f64; 2],
+) -> Result<(Vec<usize>, Vec<usize>)> {
+    let inside = |c: &[f64], r: [f64; 2]| -> Vec<usize> {
+        (0..c.len())
+            .filter(|&i| {
+                c[i] >= r[0] - 1e-12 * r[0].abs().max(1.0)
+                    && c[i] <= r[1] + 1e-12 * r[1].abs().max(1.0)
+            })
+            .collect()
+    };
+    let (ia, ib) = (inside(lines[0], x_range), inside(lines[1], y_range));
+    if ia.is_empty() || ib.is_empty() {
+        return invalid!(
+            "stresses.box",
+            "stresses.box: x in [{}, {}] m and y in [{}, {}] m hold no node of the surface",
+            x_range[0],
+            x_range[1],
+            y_range[0],
+            y_range[1]
+        );
+    }
+    Ok((ia, ib))
+}
+
 impl StressField {
+    /// The points `[x, y, depth]` (m) in the order of `stress`: x fastest, then y, then
+    /// depth.
+    pub fn points(&self) -> impl Iterator<Item = [f64; 3]> + '_ {
+        self.z.iter().flat_map(move |&z| {
+            self.y.iter().flat_map(move |&y| self.x.iter().map(move |&x| [x, y, z]))
+        })
+    }
+
     /// The node under each point of the surface layer (`a + nx b`) of a box on
     /// `surface`'s unfolded node lines, and the signs of its tangential components
     /// there: a point at a coordinate mirrored by a symmetry plane is the node's image,
@@ -333,25 +370,7 @@ impl Tractions {
                 "stresses.depths: {d} m is not a depth (>= 0) below the surface"
             );
         }
-        let inside = |c: &[f64], r: [f64; 2]| -> Vec<usize> {
-            (0..c.len())
-                .filter(|&i| {
-                    c[i] >= r[0] - 1e-12 * r[0].abs().max(1.0)
-                        && c[i] <= r[1] + 1e-12 * r[1].abs().max(1.0)
-                })
-                .collect()
-        };
-        let (ia, ib) = (inside(&self.lines[0], x_range), inside(&self.lines[1], y_range));
-        if ia.is_empty() || ib.is_empty() {
-            return invalid!(
-                "stresses.box",
-                "stresses.box: x in [{}, {}] m and y in [{}, {}] m hold no node of the surface",
-                x_range[0],
-                x_range[1],
-                y_range[0],
-                y_range[1]
-            );
-        }
+        let (ia, ib) = box_lines([&self.lines[0], &self.lines[1]], x_range, y_range)?;
         let x: Vec<f64> = ia.iter().map(|&i| self.lines[0][i]).collect();
         let y: Vec<f64> = ib.iter().map(|&i| self.lines[1][i]).collect();
         let stress = match &self.lattice {
