@@ -831,26 +831,31 @@ mod tests {
         assert!((want.0 - 0.31).abs() < 0.005 && (want.1 - 0.48).abs() < 0.01, "{want:?}");
     }
 
+    /// A sliding sphere's tractions on a grid of `n` nodes per radius `a` over 1.5 a
+    /// (the half y >= 0): the pressure `p0 sqrt(1 - r²/a²)` and the friction
+    /// `q0 sqrt(1 - r²/a²)` along +x on the solid, sampled at the nodes. Slip along x
+    /// keeps the mirror y = 0 only (across x = 0 the traction would be reversed).
+    fn sliding_tractions(n: usize, a: f64, p0: f64, q0: f64) -> Tractions {
+        let (h, m) = (a / n as f64, n + n / 2);
+        let (inf, surf) = grid(2 * m + 1, m + 1, h, -(m as f64) * h, 0.0, [false, true]);
+        let p: Vec<f64> = (0..surf.len())
+            .flat_map(|i| {
+                let r2 = (surf.st[i][0].powi(2) + surf.st[i][1].powi(2)) / (a * a);
+                let shape = (1.0 - r2).max(0.0).sqrt() * surf.weights[i];
+                // P_t is the force on the foundation: the solid's traction is -P_t / I.
+                [p0 * shape, -q0 * shape, 0.0]
+            })
+            .collect();
+        Tractions::of(&inf, &surf, &p)
+    }
+
     /// A traction q0 sqrt(1 - r²/a²) along +x on the solid on a grid of `n` nodes per
     /// radius: the worst error of σx, σy, σxy on the surface inside r < 0.7 a against
     /// Hamilton and Goodman's linear fields (share of q0).
     fn hamilton_error(n: usize) -> f64 {
-        let a = 1e-3;
-        let h = a / n as f64;
-        // Slip along x keeps the mirror y = 0 only (across x = 0 the traction would be
-        // reversed).
-        let m = n + n / 2;
-        let (inf, surf) = grid(2 * m + 1, m + 1, h, -(m as f64) * h, 0.0, [false, true]);
-        let q0 = 1e8;
-        let p: Vec<f64> = (0..surf.len())
-            .flat_map(|i| {
-                let r2 = (surf.st[i][0].powi(2) + surf.st[i][1].powi(2)) / (a * a);
-                // P_t is the force on the foundation: the solid's traction is -P_t / I.
-                [0.0, -q0 * (1.0 - r2).max(0.0).sqrt() * surf.weights[i], 0.0]
-            })
-            .collect();
+        let (a, q0) = (1e-3, 1e8);
         let mat = Material::new(2.0 * G * (1.0 + NU), NU).unwrap();
-        let tr = Tractions::of(&inf, &surf, &p);
+        let tr = sliding_tractions(n, a, 0.0, q0);
         let f = tr.on_box([-0.7 * a, 0.7 * a], [-0.7 * a, 0.7 * a], &[0.0], mat).unwrap();
         let mut worst: f64 = 0.0;
         let mut k = 0;
@@ -940,19 +945,8 @@ mod tests {
     /// depths a/4, a/2 and a against `sliding_sphere`.
     fn sliding_sphere_error(n: usize, mu: f64) -> f64 {
         let (a, p0) = (1e-3, 1e9);
-        let h = a / n as f64;
-        let m = n + n / 2;
-        let (inf, surf) = grid(2 * m + 1, m + 1, h, -(m as f64) * h, 0.0, [false, true]);
-        let p: Vec<f64> = (0..surf.len())
-            .flat_map(|i| {
-                let r2 = (surf.st[i][0].powi(2) + surf.st[i][1].powi(2)) / (a * a);
-                let q = p0 * (1.0 - r2).max(0.0).sqrt() * surf.weights[i];
-                // P_t is the force on the foundation: the solid's traction is -P_t / I.
-                [q, -mu * q, 0.0]
-            })
-            .collect();
         let mat = Material::new(2.0 * G * (1.0 + NU), NU).unwrap();
-        let tr = Tractions::of(&inf, &surf, &p);
+        let tr = sliding_tractions(n, a, p0, mu * p0);
         let depths = [0.25 * a, 0.5 * a, a];
         let f = tr.on_box([-a, a], [0.0, 0.5 * a], &depths, mat).unwrap();
         let mut worst: f64 = 0.0;
