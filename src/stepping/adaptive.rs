@@ -210,12 +210,12 @@ impl Solver {
     /// How far two solutions of the same increment from `s` disagree, relative: the
     /// worn volume of the increment against the largest of its own, the run's mean per
     /// increment so far and `WEAR_FLOOR` of the wear of `b`'s normal forces sliding the
-    /// program's travel per increment (eq. 7 in gross slip), the normal force (eq. 1's resultant) against its own, and
-    /// the tangential forces node by node against all of `b`'s forces (`|ΔP_T|_2 /
-    /// |P|_2`). These are the state's memory: a node that sticks keeps its traction into
-    /// later increments and cycles, so an error there wears later increments where each
-    /// increment's own wear agrees (a coarse indentation's locked-in tractions wore the
-    /// first cycle 5 % more).
+    /// program's travel per increment (eq. 7 in gross slip), the normal force (eq. 1's
+    /// resultant) against its own, and the tangential forces node by node against all
+    /// of `b`'s forces (`|ΔP_T|_2 / |P|_2`). These are the state's memory: a node that
+    /// sticks keeps its traction into later increments and cycles, so an error there
+    /// wears later increments where each increment's own wear agrees (a coarse
+    /// indentation's locked-in tractions wore the first cycle 5 % more).
     fn disagreement(
         &self,
         s: &State,
