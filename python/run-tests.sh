@@ -2,12 +2,15 @@
 # Builds the Python package's wheel with maturin (abi3 for CPython >= 3.8, linked for
 # the glibc 2.17 baseline by .ci/portable.sh like the other binaries), installs it into
 # python/.venv with numpy, pandas, scipy, dask[distributed], matplotlib, pyarrow and pytest (once), and runs
-# python/tests with pytest on the installed package.
+# python/tests with pytest on the installed package (CalculiX installed when missing).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 if ! python3 -m venv --help >/dev/null 2>&1 || ! python3 -c "import ensurepip" >/dev/null 2>&1; then
   (apt-get update -qq && apt-get install -y -qq python3-venv) >/dev/null 2>&1 || { echo "could not install python3-venv"; exit 1; }
 fi
+# CalculiX for the deck tool's tests (tests/test_calculix.py), as examples/calculix/run.sh.
+command -v ccx >/dev/null || (apt-get update -qq && apt-get install -y -qq calculix-ccx) >/dev/null 2>&1 \
+  || { echo "could not install calculix-ccx"; exit 1; }
 venv=python/.venv
 if ! "$venv/bin/python" -c "import maturin, numpy, pandas, scipy, distributed, matplotlib, pyarrow, pytest" 2>/dev/null; then
   python3 -m venv "$venv"

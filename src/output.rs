@@ -812,7 +812,19 @@ fn data_array(out: &mut String, name: &str, comps: usize, values: impl Iterator<
     out.push_str("\n</DataArray>\n");
 }
 
-fn vtu(points: &[[f64; 3]], cells: &[Vec<usize>], cell_type: u8, point_data: &str) -> String {
+/// The VTK cell type of a cell of `len` vertices: vertex, triangle, quad, hexahedron.
+fn vtk_type(len: usize) -> u8 {
+    match len {
+        1 => 1,
+        3 => 5,
+        4 => 9,
+        8 => 12,
+        _ => unreachable!("no VTK cell of {len} vertices is written"),
+    }
+}
+
+/// An unstructured grid of `cells` (each's type from its vertex count) on `points`.
+fn vtu(points: &[[f64; 3]], cells: &[Vec<usize>], point_data: &str) -> String {
     let mut out = String::from("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">\n<UnstructuredGrid>\n");
     writeln!(out, "<Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">", points.len(), cells.len())
         .unwrap();
@@ -835,8 +847,8 @@ fn vtu(points: &[[f64; 3]], cells: &[Vec<usize>], cell_type: u8, point_data: &st
         write!(out, "{off} ").unwrap();
     }
     out.push_str("\n</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
-    for _ in cells {
-        write!(out, "{cell_type} ").unwrap();
+    for c in cells {
+        write!(out, "{} ", vtk_type(c.len())).unwrap();
     }
     out.push_str("\n</DataArray>\n</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
     out
@@ -845,7 +857,6 @@ fn vtu(points: &[[f64; 3]], cells: &[Vec<usize>], cell_type: u8, point_data: &st
 /// The contact surface as quads on its node grid (undeformed positions) with the
 /// fields as point data; vectors in global axes.
 pub fn surface_vtu(surf: &ContactSurface, st: &State) -> String {
-    let points = surf.xyz.clone();
     let [ns, nt] = surf.grid;
     let mut cells = Vec::new();
     for b in 0..nt.saturating_sub(1) {
@@ -854,19 +865,37 @@ pub fn surface_vtu(surf: &ContactSurface, st: &State) -> String {
             cells.push(vec![k, k + 1, k + 1 + ns, k + ns]);
         }
     }
+    let nodes = SurfaceNodes { xyz: &surf.xyz, frames: &surf.frames, weights: &surf.weights };
+    facets_vtu(nodes, &cells, st)
+}
+
+/// Contact nodes as a VTU needs them: undeformed positions (m), frames (rows n, t,
+/// o) and weights `I_i` (m^2).
+#[derive(Clone, Copy)]
+pub struct SurfaceNodes<'a> {
+    pub xyz: &'a [[f64; 3]],
+    pub frames: &'a [[[f64; 3]; 3]],
+    pub weights: &'a [f64],
+}
+
+/// Contact nodes on `cells` (triangles and quads of node indices) with the state's
+/// fields as point data, vectors in global axes: a scene's grid (`surface_vtu`) or a
+/// host's facets (the Python package's CalculiX runs).
+pub fn facets_vtu(nodes: SurfaceNodes, cells: &[Vec<usize>], st: &State) -> String {
+    let SurfaceNodes { xyz, frames, weights } = nodes;
     let global = |v: &[f64], i: usize| -> [f64; 3] {
-        std::array::from_fn(|x| (0..3).map(|a| surf.frames[i][a][x] * v[a]).sum())
+        std::array::from_fn(|x| (0..3).map(|a| frames[i][a][x] * v[a]).sum())
     };
-    let n = surf.len();
+    let n = xyz.len();
     let mut pd = String::new();
-    data_array(&mut pd, "pressure_Pa", 1, (0..n).map(|i| st.p[3 * i] / surf.weights[i]));
+    data_array(&mut pd, "pressure_Pa", 1, (0..n).map(|i| st.p[3 * i] / weights[i]));
     data_array(&mut pd, "wear_gap_m", 1, st.wear.iter().copied());
     data_array(&mut pd, "status_open0_stick1_slip2", 1, st.status.iter().map(|x| *x as u8 as f64));
     data_array(
         &mut pd,
         "traction_on_body_Pa",
         3,
-        (0..n).flat_map(|i| global(&st.p[3 * i..3 * i + 3], i).map(|v| -v / surf.weights[i])),
+        (0..n).flat_map(|i| global(&st.p[3 * i..3 * i + 3], i).map(|v| -v / weights[i])),
     );
     data_array(
         &mut pd,
@@ -881,7 +910,7 @@ pub fn surface_vtu(surf: &ContactSurface, st: &State) -> String {
         (0..n).flat_map(|i| global(&[0.0, st.last_slip[i][0], st.last_slip[i][1]], i)),
     );
     data_array(&mut pd, "slip_path_m", 1, st.slip_path.iter().copied());
-    vtu(&points, &cells, 9, &pd)
+    vtu(xyz, cells, &pd)
 }
 
 /// The whole body with its displacement `u` on the free DOFs (full-field recovery, eq. 1).
@@ -894,7 +923,7 @@ pub fn body_vtu(body: &Body, u: &[f64]) -> String {
     let mut pd = String::new();
     data_array(&mut pd, "displacement_m", 3, u.into_iter());
     stress_arrays(&mut pd, &stresses);
-    vtu(&points, &cells, 12, &pd)
+    vtu(&points, &cells, &pd)
 }
 
 /// The point data of stresses (Voigt order xx, yy, zz, yz, xz, xy): the tensor in
@@ -944,25 +973,27 @@ pub fn stress_vtu(f: &StressField) -> String {
             }
         }
     }
-    let (vertices, kind) = if cells.is_empty() {
-        ((0..points.len()).map(|i| vec![i]).collect(), 1)
-    } else {
-        (cells, 12)
-    };
+    if cells.is_empty() {
+        cells = (0..points.len()).map(|i| vec![i]).collect();
+    }
     let mut pd = String::new();
     stress_arrays(&mut pd, &f.stress);
-    vtu(&points, &vertices, kind, &pd)
+    vtu(&points, &cells, &pd)
 }
 
 fn pvd(snaps: &[Snapshot], kind: &str) -> String {
+    series_pvd(snaps.iter().map(|s| (s.time, s.index)), kind)
+}
+
+/// A ParaView series of `kind_NNNNN.vtu` files, each (time, NNNNN).
+pub fn series_pvd(files: impl Iterator<Item = (f64, usize)>, kind: &str) -> String {
     let mut out = String::from(
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n",
     );
-    for s in snaps {
+    for (time, index) in files {
         writeln!(
             out,
-            "<DataSet timestep=\"{:e}\" group=\"\" part=\"0\" file=\"{kind}_{:05}.vtu\"/>",
-            s.time, s.index
+            "<DataSet timestep=\"{time:e}\" group=\"\" part=\"0\" file=\"{kind}_{index:05}.vtu\"/>"
         )
         .unwrap();
     }

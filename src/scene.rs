@@ -131,6 +131,30 @@ pub fn solver_options_of(text: &str) -> Result<SolverOptions> {
     solver_options(&spec, None)
 }
 
+/// A host's load program: the `[[program]]` tables of a TOML text, checked as a
+/// scene's are (the Python package's CalculiX runs). A host's loads are its own, so
+/// its ramps name no load patterns.
+pub fn program_of(text: &str) -> Result<Program> {
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Programs {
+        program: Vec<SegmentSpec>,
+    }
+    let spec: Programs =
+        toml::from_str(text).map_err(|e| Error::invalid("program", format!("program: {e}")))?;
+    program(&spec.program, &[])
+}
+
+/// The program of a scene's `[[program]]` segments over the load patterns `names`.
+fn program(specs: &[SegmentSpec], names: &[String]) -> Result<Program> {
+    let segments = specs
+        .iter()
+        .enumerate()
+        .map(|(k, seg)| segment(seg, names, &format!("program[{k}]")))
+        .collect::<Result<Vec<_>>>()?;
+    Program::new(segments, names)
+}
+
 /// `solver.jump`: a tolerance strictly between 0 and 1.
 fn jump_tolerance(t: f64) -> Result<f64> {
     if !(crate::error::finite("solver.jump", t)? > 0.0 && t < 1.0) {
@@ -1166,13 +1190,7 @@ impl Scene {
             return invalid!("output.every", "output.every must be >= 1");
         }
         let names: Vec<String> = patterns.iter().map(|p| p.name.clone()).collect();
-        let segments = file
-            .program
-            .iter()
-            .enumerate()
-            .map(|(k, seg)| segment(seg, &names, &format!("program[{k}]")))
-            .collect::<Result<Vec<_>>>()?;
-        let program = Program::new(segments, &names)?;
+        let program = program(&file.program, &names)?;
         options.travel_per_increment = program.travel_per_increment();
         check_plot_ramp(file.output.plot_ramp, &program)?;
         if let Some(st) = &file.output.stresses {
@@ -1248,6 +1266,30 @@ kind = "cycles"
 repeat = 3
 ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangential = [-1e-6, 0.0] }]
 "#;
+
+    /// A host's program is a scene's `[[program]]` tables, with its checks and keys.
+    #[test]
+    fn a_hosts_program_is_parsed_and_checked_as_a_scenes() {
+        let cycles = r#"
+[[program]]
+kind = "ramp"
+increments = 2
+indentation = 1e-5
+[[program]]
+kind = "cycles"
+repeat = 3
+ramps = [{ increments = 1, tangential = [1e-6, 0.0] }, { increments = 1, tangential = [-1e-6, 0.0] }]
+"#;
+        let p = program_of(cycles).unwrap();
+        assert_eq!((p.len(), p.cycles()), (8, 3));
+        let loads = cycles.replace("indentation = 1e-5", "loads = { Q = 1.0 }");
+        let e = program_of(&loads).unwrap_err();
+        assert_eq!(e.subject(), "program[0].loads", "{e}");
+        let e = program_of(&cycles.replace("repeat = 3", "repeat = 3\nrepeats = 2")).unwrap_err();
+        assert!(e.to_string().contains("repeats"), "{e}");
+        let e = program_of(&cycles.replace("increments = 2", "increments = 0")).unwrap_err();
+        assert_eq!(e.subject(), "program[0].increments", "{e}");
+    }
 
     #[test]
     fn parses_a_scene_and_builds_its_model() {

@@ -304,7 +304,8 @@ impl Facet {
         raw.chunks_exact(4).enumerate().map(facet).collect()
     }
 
-    fn nodes(&self) -> &[usize] {
+    /// Its node indices in order.
+    pub fn nodes(&self) -> &[usize] {
         match self {
             Facet::Triangle(n) => n,
             Facet::Quad(n) => n,

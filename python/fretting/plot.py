@@ -53,3 +53,43 @@ def fretting_map(table, x=None, y=None, volume="worn_volume_m3", cracking="max_s
     if path is not None:
         fig.savefig(path, dpi=120, bbox_inches="tight")
     return fig
+
+
+def contact_run(history, fields, facets, frames, path=None):
+    """A run on a host's surface (`fretting.calculix.run`): the normal force against the
+    approach, the fretting loop (tangential force against the tangential position, each
+    cycle), and the contact pressure and the wear gap at the end on the surface's facets
+    (seen along the first node's normal, in its t and o axes, mm); returns the figure,
+    also saved to `path` (PNG) when given."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+    import matplotlib.tri as mtri
+    import numpy as np
+
+    fig, ax = plt.subplots(2, 2, figsize=(10, 8))
+    h = history
+    ax[0, 0].plot(h["d_n_m"] * 1e6, h["normal_force_N"], ".-")
+    ax[0, 0].set(xlabel="indentation d_n (µm)", ylabel="normal force (N)", title="normal loading")
+    for cycle, rows in h[h["cycle"] > 0].groupby("cycle"):
+        ax[0, 1].plot(rows["d_t_m"] * 1e6, rows["tangential_force_t_N"], lw=0.8, label=f"cycle {cycle}")
+    ax[0, 1].set(xlabel="tangential position d_t (µm)", ylabel="tangential force on the counter-body (N)",
+                 title="fretting loop")
+    if (h["cycle"] > 0).any():
+        ax[0, 1].legend(fontsize=7)
+    xyz = fields[["x_m", "y_m", "z_m"]].to_numpy()
+    t, o = frames[0, 1], frames[0, 2]
+    tri = [f[:3] for f in facets] + [[f[0], f[2], f[3]] for f in facets if f[3] >= 0]
+    mesh = mtri.Triangulation(xyz @ t * 1e3, xyz @ o * 1e3, tri)
+    for a, column, scale, label in ((ax[1, 0], "pressure_Pa", 1e-6, "contact pressure (MPa)"),
+                                    (ax[1, 1], "wear_m", 1e6, "wear gap (µm)")):
+        c = a.tripcolor(mesh, fields[column].to_numpy() * scale, shading="gouraud", cmap="viridis")
+        fig.colorbar(c, ax=a, label=label)
+        a.set(xlabel="t (mm)", ylabel="o (mm)", aspect="equal", title=f"{label.split(' (')[0]} at the end")
+    for a in ax[0]:
+        a.grid(True, alpha=0.3)
+    fig.tight_layout()
+    if path is not None:
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+    return fig

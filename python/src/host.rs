@@ -5,6 +5,7 @@
 use crate::raise;
 use fretting::csr::{Storage, SymmetricCsr};
 use fretting::host::{Host, HostArrays, Order};
+use fretting::output::SurfaceNodes;
 use fretting::state::Drive;
 use fretting::stepping::Tribology;
 use fretting::surface::{Facet, FacetGeometry, Plane};
@@ -203,6 +204,23 @@ impl HostSolver {
         Ok(d)
     }
 
+    /// The state on the host's facets as VTU text (`output::facets_vtu`): nodes `xyz`
+    /// and `frames` as given at creation, `facets` of 4 node indices each (-1 fourth
+    /// for a triangle).
+    fn surface_vtu(&self, xyz: &[u8], frames: &[u8], facets: &[u8]) -> PyResult<String> {
+        let h = self.lock()?;
+        let n = h.solver.n_nodes();
+        let xyz = fretting::host::points(&sized(f64s(xyz, "xyz")?, n, 3, "xyz")?);
+        let frames = fretting::host::frames(&sized(f64s(frames, "frames")?, n, 9, "frames")?);
+        let cells: Vec<Vec<usize>> = Facet::from_rows(&i64s(facets, "facets")?, n, 0)
+            .map_err(raise)?
+            .iter()
+            .map(|f| f.nodes().to_vec())
+            .collect();
+        let nodes = SurfaceNodes { xyz: &xyz, frames: &frames, weights: h.solver.weights() };
+        Ok(fretting::output::facets_vtu(nodes, &cells, h.solver.state()))
+    }
+
     /// A checkpoint of the state and the drive (`Host::save`).
     fn save<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
         let b = self.with(|h| Ok(h.save()))?;
@@ -262,4 +280,38 @@ pub fn export_model<'py>(
             f64_bytes(py, a.weights),
         ],
     ))
+}
+
+/// A host's load program (`[[program]]` tables as TOML text, `scene::program_of`) as
+/// arrays per increment: `(dt, time, cycle, ramp_end, cycle_end, forced, value)`, the
+/// last two of three per increment (n, t, o): whether the direction is force-driven,
+/// and its position (m) or force (N) at the increment's end.
+#[pyfunction]
+#[allow(clippy::type_complexity)]
+pub fn program_steps<'py>(py: Python<'py>, text: &str) -> PyResult<[Bound<'py, PyBytes>; 7]> {
+    let program = fretting::scene::program_of(text).map_err(raise)?;
+    let steps: Vec<_> = program.schedule().iter().collect();
+    let drives: Vec<[Drive; 3]> = steps.iter().map(|s| s.to.drive()).collect();
+    let flag = |b: bool| b as i64;
+    Ok([
+        f64_bytes(py, steps.iter().map(|s| s.dt)),
+        f64_bytes(py, steps.iter().map(|s| s.to.time)),
+        i64_bytes(py, steps.iter().map(|s| s.cycle as i64)),
+        i64_bytes(py, steps.iter().map(|s| flag(s.ramp_end))),
+        i64_bytes(py, steps.iter().map(|s| flag(s.cycle_end))),
+        i64_bytes(py, drives.iter().flatten().map(|d| flag(matches!(d, Drive::Force(_))))),
+        f64_bytes(
+            py,
+            drives.iter().flatten().map(|d| match *d {
+                Drive::Position(x) | Drive::Force(x) => x,
+            }),
+        ),
+    ])
+}
+
+/// A ParaView series (`output::series_pvd`) of `kind_NNNNN.vtu` files at `times` (s),
+/// numbered from 0.
+#[pyfunction]
+pub fn series_pvd(times: Vec<f64>, kind: &str) -> String {
+    fretting::output::series_pvd(times.into_iter().zip(0..), kind)
 }

@@ -1,0 +1,711 @@
+"""A CalculiX deck in fretting, by a scene file instead of glue code.
+
+    python -m fretting.calculix dome.toml --out runs/dome
+
+or from Python, `fretting.calculix.run("dome.toml", out="runs/dome")`. The scene names
+the deck, its contact surface (an element-face `*SURFACE`), a rigid counter-body in the
+deck's global coordinates (a plane, sphere or cylinder), the friction and wear, and a
+load program of the `fretting` program's `[[program]]` tables (docs/calculix.md, "A deck
+by a scene file"). The tool reads the deck (`*NODE`, `*ELEMENT` of C3D8/C3D8R/C3D8I,
+C3D20/C3D20R, C3D4 and C3D10, `*NSET`, `*ELSET`, `*SURFACE`, `*BOUNDARY`, `*INCLUDE`),
+has CalculiX write K of its free DOFs (a `*FREQUENCY, SOLVER=MATRIXSTORAGE` step on the
+deck's model; run again only when the model changes), builds the contact nodes' DOFs,
+weights, frames and gaps, steps `fretting.Solver` through the program and writes:
+
+    history.csv            one row per increment (the program's history columns)
+    fields.csv             the contact nodes at the end
+    surface_NNNNN.vtu, surface.pvd   the contact surface at the snapshots (ParaView)
+    NAME_worn.inp          the deck's model with each contact node moved by its wear
+                           gap, and one *STATIC step loading it with the last contact
+                           forces (CalculiX's stresses of the worn body)
+    contact.png            normal force, fretting loop, pressure and wear at the end
+                           (with matplotlib)
+    summary.txt            the model, the counter-body, the end state
+
+Quadratic faces (8 and 6 nodes) are split into linear facets through their midside
+nodes (four corner triangles and the midside quad or triangle): the consistent weights
+of a serendipity face are negative at its corners (-1/12 of a flat square's area) and
+those of a 6-node triangle zero, which the contact law cannot use (P_n / I_i)."""
+import argparse
+import hashlib
+import math
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+
+import numpy
+
+from . import Result, _native, _toml
+from .host import Solver, surface_facets
+
+__all__ = ["DeckError", "Deck", "read", "stiffness", "model", "run"]
+
+
+class DeckError(ValueError):
+    """A deck or deck scene fretting cannot use; the message names the file and line or
+    the key."""
+
+
+# Faces of the element families (element-local corner indices, Abaqus/CalculiX face
+# numbering S1..S6) and, for the quadratic ones, the midside node of each corner pair.
+_HEX_FACES = [(0, 1, 2, 3), (4, 7, 6, 5), (0, 4, 5, 1), (1, 5, 6, 2), (2, 6, 7, 3), (3, 7, 4, 0)]
+_TET_FACES = [(0, 1, 2), (0, 3, 1), (1, 3, 2), (2, 3, 0)]
+_HEX_EDGES = [(0, 1), (1, 2), (2, 3), (3, 0), (4, 5), (5, 6), (6, 7), (7, 4), (0, 4), (1, 5), (2, 6), (3, 7)]
+_TET_EDGES = [(0, 1), (1, 2), (2, 0), (0, 3), (1, 3), (2, 3)]
+# Per element type: its node count, corner count, faces and midside edges.
+_FAMILIES = {
+    "C3D8": (8, 8, _HEX_FACES, None), "C3D8R": (8, 8, _HEX_FACES, None), "C3D8I": (8, 8, _HEX_FACES, None),
+    "C3D20": (20, 8, _HEX_FACES, _HEX_EDGES), "C3D20R": (20, 8, _HEX_FACES, _HEX_EDGES),
+    "C3D4": (4, 4, _TET_FACES, None), "C3D10": (10, 4, _TET_FACES, _TET_EDGES),
+}
+
+
+class Deck:
+    """A CalculiX deck as fretting reads it: `nodes` {id: (x, y, z)}, `elements` {id:
+    (type, node ids)}, `nsets` / `elsets` {NAME: [ids]}, `surfaces` {NAME: [(element,
+    face 1..6)]}, `supports` [(node, first DOF, last DOF, step: 0 in the model)], the
+    model part's lines (before the first `*STEP`, `*INCLUDE`s inlined) and where each
+    node is defined in them."""
+
+    def __init__(self, path):
+        self.path = pathlib.Path(path)
+        self.nodes, self.elements, self.nsets, self.elsets, self.surfaces = {}, {}, {}, {}, {}
+        self.supports, self.model_lines, self.node_line = [], [], {}
+        self.has_density = False
+
+    def nodes_of(self, name_or_id, where):
+        """Node ids of a set name or one node id (a `*BOUNDARY` or set entry)."""
+        return self._members(name_or_id, self.nsets, where, "node set")
+
+    def _members(self, token, sets, where, what):
+        if token.lstrip("-").isdigit():
+            return [int(token)]
+        if token.upper() not in sets:
+            raise DeckError(f"{where}: no {what} named {token}")
+        return sets[token.upper()]
+
+    def faces(self, surface):
+        """The facets of an element-face surface: each face's node ids, oriented so that
+        their right-hand normal points out of its element."""
+        if surface.upper() not in self.surfaces:
+            raise DeckError(f"{self.path}: no element *SURFACE named {surface} (defined: {sorted(self.surfaces)})")
+        out = []
+        for element, face in self.surfaces[surface.upper()]:
+            if element not in self.elements:
+                raise DeckError(f"{self.path}: surface {surface}: element {element} is not in the deck")
+            kind, ids = self.elements[element]
+            missing = [i for i in ids if i not in self.nodes]
+            if missing:
+                raise DeckError(f"{self.path}: element {element} names node {missing[0]}, which has no *NODE line")
+            if kind not in _FAMILIES:
+                raise DeckError(f"{self.path}: surface {surface}: element {element} is a {kind}; "
+                                f"contact faces are read of {', '.join(sorted(_FAMILIES))}")
+            _, n_corners, faces, edges = _FAMILIES[kind]
+            if face > len(faces):
+                raise DeckError(f"{self.path}: surface {surface}: a {kind} has no face S{face}")
+            corners = list(faces[face - 1])
+            centre = numpy.mean([self.nodes[i] for i in ids], axis=0)
+            xyz = numpy.array([self.nodes[ids[c]] for c in corners])
+            normal = _area_vector(xyz)
+            if numpy.dot(normal, xyz.mean(axis=0) - centre) < 0:
+                corners.reverse()
+            mids = None
+            if edges is not None:
+                index = {frozenset(e): n_corners + k for k, e in enumerate(edges)}
+                mids = [ids[index[frozenset((a, b))]] for a, b in zip(corners, corners[1:] + corners[:1])]
+            out.append(([ids[c] for c in corners], mids))
+        return out
+
+
+def _area_vector(xyz):
+    """The area vector of a polygon (m^2), right-handed in its node order."""
+    c = xyz.mean(axis=0)
+    return 0.5 * sum(numpy.cross(xyz[k] - c, xyz[(k + 1) % len(xyz)] - c) for k in range(len(xyz)))
+
+
+def _keyword(line):
+    """(KEYWORD, {PARAM: value or True}) of a keyword line."""
+    parts = [p.strip() for p in line[1:].split(",")]
+    params = {}
+    for p in parts[1:]:
+        if p:
+            k, _, v = p.partition("=")
+            params[k.strip().upper()] = v.strip() if v else True
+    return parts[0].upper(), params
+
+
+def _lines(path, seen=()):
+    """(file, line number, text) of a deck with its *INCLUDEs inlined."""
+    path = pathlib.Path(path)
+    if path.resolve() in seen:
+        raise DeckError(f"{path}: *INCLUDE of itself")
+    try:
+        text = path.read_text(errors="strict")
+    except (OSError, UnicodeDecodeError) as e:
+        raise DeckError(f"{path}: cannot read the deck ({e})") from None
+    for number, line in enumerate(text.splitlines(), 1):
+        stripped = line.strip()
+        if stripped.upper().startswith("*INCLUDE"):
+            _, params = _keyword(stripped)
+            if "INPUT" not in params or params["INPUT"] is True:
+                raise DeckError(f"{path}:{number}: *INCLUDE needs INPUT=file")
+            yield from _lines(path.parent / params["INPUT"], seen + (path.resolve(),))
+        else:
+            yield path, number, line
+
+
+def _numbers(fields, where, count=None):
+    try:
+        values = [float(f) for f in fields if f.strip()]
+    except ValueError:
+        raise DeckError(f"{where}: not a number in {', '.join(fields)}") from None
+    if not all(math.isfinite(v) for v in values):
+        raise DeckError(f"{where}: a number is not finite")
+    return values
+
+
+def read(path):
+    """Reads a CalculiX deck (`Deck`); raises `DeckError` naming the file and line."""
+    deck = Deck(path)
+    keyword, params, step, pending = None, {}, 0, []
+    for file, number, line in _lines(path):
+        where = f"{file}:{number}"
+        s = line.strip()
+        if s.startswith("**") or not s:
+            if step == 0:
+                deck.model_lines.append(line)
+            continue
+        if s.startswith("*"):
+            if pending:
+                raise DeckError(f"{where}: the element before has fewer nodes than its type")
+            keyword, params = _keyword(s)
+            if keyword == "STEP":
+                step += 1
+            if keyword == "DENSITY":
+                deck.has_density = True
+            if keyword in ("NSET", "ELSET"):
+                name = params.get(keyword)
+                if not isinstance(name, str):
+                    raise DeckError(f"{where}: *{keyword} needs {keyword}=name")
+                (deck.nsets if keyword == "NSET" else deck.elsets).setdefault(name.upper(), [])
+            if keyword == "SURFACE":
+                name = params.get("NAME")
+                if not isinstance(name, str):
+                    raise DeckError(f"{where}: *SURFACE needs NAME=name")
+                if str(params.get("TYPE", "ELEMENT")).upper() == "ELEMENT":
+                    deck.surfaces[name.upper()] = []
+            if step == 0:
+                deck.model_lines.append(line)
+            continue
+        if step == 0:
+            deck.model_lines.append(line)
+        fields = [f.strip() for f in s.split(",")]
+        _data(deck, keyword, params, fields, pending, step, where, len(deck.model_lines) - 1)
+    if pending:
+        raise DeckError(f"{path}: the deck ends inside an element's node list")
+    if not deck.nodes:
+        raise DeckError(f"{path}: no *NODE in the deck")
+    return deck
+
+
+def _data(deck, keyword, params, fields, pending, step, where, line_index):
+    """One data line of `keyword`."""
+    if keyword == "NODE":
+        v = _numbers(fields, where)
+        if len(v) < 2 or v[0] != int(v[0]):
+            raise DeckError(f"{where}: a *NODE line is `id, x, y, z`")
+        nid = int(v[0])
+        deck.nodes[nid] = tuple(v[1:4]) + (0.0,) * (4 - len(v))
+        if step == 0:
+            deck.node_line[nid] = line_index
+        if isinstance(params.get("NSET"), str):
+            deck.nsets.setdefault(params["NSET"].upper(), []).append(nid)
+    elif keyword == "ELEMENT":
+        kind = str(params.get("TYPE", "")).upper()
+        pending.extend(f for f in fields if f)
+        count = _FAMILIES[kind][0] if kind in _FAMILIES else None
+        if (len(pending) < count + 1) if count is not None else fields[-1] == "":
+            return
+        ids = [int(_numbers([f], where)[0]) for f in pending]
+        pending.clear()
+        if count is not None and len(ids) != count + 1:
+            raise DeckError(f"{where}: a {kind} element is `id` and {count} nodes, this one has {len(ids) - 1}")
+        deck.elements[ids[0]] = (kind, ids[1:])
+        if isinstance(params.get("ELSET"), str):
+            deck.elsets.setdefault(params["ELSET"].upper(), []).append(ids[0])
+    elif keyword in ("NSET", "ELSET"):
+        sets = deck.nsets if keyword == "NSET" else deck.elsets
+        name = params[keyword].upper()
+        if params.get("GENERATE"):
+            a, b, *c = (int(x) for x in _numbers(fields, where))
+            sets[name].extend(range(a, b + 1, c[0] if c else 1))
+        else:
+            for f in filter(None, fields):
+                sets[name].extend(deck._members(f, sets, where, keyword.lower()))
+    elif keyword == "SURFACE" and str(params.get("TYPE", "ELEMENT")).upper() == "ELEMENT":
+        if len(fields) < 2 or not fields[1].upper().startswith("S") or not fields[1][1:].isdigit():
+            raise DeckError(f"{where}: an element *SURFACE line is `element or elset, S1..S6`")
+        for e in deck._members(fields[0], deck.elsets, where, "element set"):
+            deck.surfaces[params["NAME"].upper()].append((e, int(fields[1][1:])))
+    elif keyword == "BOUNDARY":
+        v = _numbers(fields[1:], where)
+        first, last = int(v[0]), int(v[1]) if len(v) > 1 else int(v[0])
+        if len(v) > 2 and v[2] != 0.0:
+            raise DeckError(f"{where}: a prescribed displacement ({v[2]:g}) is a load, not a support: "
+                            "move the counter-body by the scene's program instead")
+        for n in deck.nodes_of(fields[0], where):
+            deck.supports.append((n, first, last, step))
+
+
+def _step_supports(deck):
+    """The supports a deck sets inside its steps, as model-definition cards."""
+    held = [f"{n}, {a}, {b}" for n, a, b, step in deck.supports if step > 0]
+    return ["*BOUNDARY"] + held if held else []
+
+
+def _k_job(deck):
+    """The deck's model, its supports and a K export step, as CalculiX input."""
+    lines = list(deck.model_lines)
+    if not deck.has_density:
+        # CalculiX's frequency step needs a density; K does not depend on it.
+        lines = [x for l in lines for x in ([l, "*DENSITY", "1.0"] if l.strip().upper().startswith("*MATERIAL") else [l])]
+    lines += _step_supports(deck)
+    lines += ["*STEP", "*FREQUENCY, SOLVER=MATRIXSTORAGE", "1", "*END STEP"]
+    return "\n".join(lines) + "\n"
+
+
+def stiffness(deck, ccx="ccx", workdir="."):
+    """K of the deck's free DOFs by CalculiX (`*FREQUENCY, SOLVER=MATRIXSTORAGE`): (K as
+    scipy.sparse CSR, upper triangle, {(node, direction 1..3): equation}). CalculiX runs
+    in `workdir` only when its job differs from the one it last wrote there."""
+    import scipy.sparse
+
+    workdir = pathlib.Path(workdir)
+    workdir.mkdir(parents=True, exist_ok=True)
+    job = _k_job(deck)
+    digest = hashlib.sha256(job.encode()).hexdigest()
+    sti, dof, stamp = (workdir / f"stiffness.{x}" for x in ("sti", "dof", "sha256"))
+    if not (sti.exists() and dof.exists() and stamp.exists() and stamp.read_text() == digest):
+        (workdir / "stiffness.inp").write_text(job)
+        if shutil.which(ccx) is None:
+            raise DeckError(f"CalculiX ({ccx}) is not on PATH: install it (Debian: apt-get install calculix-ccx) "
+                            "or name it in [calculix] ccx")
+        env = dict(os.environ, OMP_NUM_THREADS=os.environ.get("OMP_NUM_THREADS", "1"))
+        r = subprocess.run([ccx, "stiffness"], cwd=workdir, capture_output=True, text=True, env=env)
+        (workdir / "stiffness.log").write_text(r.stdout + r.stderr)
+        if r.returncode != 0 or not sti.exists() or not dof.exists():
+            tail = "\n".join((r.stdout + r.stderr).strip().splitlines()[-5:])
+            raise DeckError(f"CalculiX did not write K of {deck.path} (log: {workdir / 'stiffness.log'}):\n{tail}")
+        stamp.write_text(digest)
+    eqs = {}
+    for k, line in enumerate(dof.read_text().split()):
+        node, _, direction = line.partition(".")
+        eqs[int(node), int(direction)] = k
+    entries = numpy.loadtxt(sti, ndmin=2)
+    n = len(eqs)
+    K = scipy.sparse.csr_matrix((entries[:, 2], (entries[:, 0].astype(int) - 1, entries[:, 1].astype(int) - 1)),
+                                shape=(n, n))
+    return K, eqs
+
+
+def _unit(v, key):
+    v = numpy.asarray(v, dtype=float)
+    if v.shape != (3,) or not numpy.all(numpy.isfinite(v)) or numpy.linalg.norm(v) == 0:
+        raise DeckError(f"{key} = {v.tolist()} is not a direction (three finite numbers, not all zero)")
+    return v / numpy.linalg.norm(v)
+
+
+def _gaps(shape, xyz, normals, ids):
+    """Each node's gap (m) along its normal to the counter-body `shape` (a scene's
+    [counter-body] table, checked), the distance the counter-body moves along -n to touch it."""
+    kind = shape["shape"]
+    if kind == "plane":
+        m = _unit(shape["normal"], "counter-body.normal")
+        nm = normals @ m
+        if numpy.any(abs(nm) < 1e-12):
+            bad = ids[numpy.argmax(abs(nm) < 1e-12)]
+            raise DeckError(f"counter-body: the plane is parallel to node {bad}'s normal")
+        return ((numpy.asarray(shape["point"], dtype=float) - xyz) @ m) / nm
+    centre = numpy.asarray(shape["point"], dtype=float)
+    r = numpy.broadcast_to(xyz - centre, xyz.shape).copy()
+    n = normals.copy()
+    if kind == "cylinder":
+        a = _unit(shape["axis"], "counter-body.axis")
+        r -= numpy.outer(r @ a, a)
+        n -= numpy.outer(n @ a, a)
+        scale = numpy.linalg.norm(n, axis=1)
+        if numpy.any(scale < 1e-12):
+            raise DeckError(f"counter-body: node {ids[numpy.argmax(scale < 1e-12)]}'s normal runs along the cylinder's axis")
+    else:
+        scale = numpy.ones(len(xyz))
+    n = n / scale[:, None]
+    b = numpy.einsum("ij,ij->i", n, r)
+    c = numpy.einsum("ij,ij->i", r, r) - shape["radius"] ** 2
+    disc = b * b - c
+    bad = (disc < 0) | ((c > 0) & (b > 0))
+    if numpy.any(bad):
+        raise DeckError(f"counter-body: the {kind} does not lie on node {ids[numpy.argmax(bad)]}'s normal line: "
+                        "the contact surface reaches beyond the counter-body")
+    return (-b - numpy.sqrt(disc)) / scale
+
+
+def _symmetry_planes(deck, ids, xyz, eqs):
+    """The symmetry planes the supports make through the contact nodes: nodes with one
+    or two translations constrained, on a coordinate plane (a x = d rows)."""
+    planes, size = [], float(numpy.ptp(xyz, axis=0).max()) or 1.0
+    for axis in range(3):
+        held = [k for k, i in enumerate(ids)
+                if (i, axis + 1) not in eqs and any((i, d) in eqs for d in (1, 2, 3))]
+        if not held:
+            continue
+        at = xyz[held, axis]
+        if numpy.ptp(at) > 1e-9 * size:
+            raise DeckError(f"contact nodes with their {'xyz'[axis]} displacement held do not lie on one plane "
+                            f"(node {ids[held[numpy.argmax(abs(at - at[0]))]]}): fretting takes such supports "
+                            "as symmetry planes")
+        planes.append([1.0 if d == axis else 0.0 for d in range(3)] + [float(at.mean())])
+    return numpy.array(planes).reshape(-1, 4)
+
+
+def _facets(faces, index):
+    """Linear facets (m, 4) of contact-node indices (-1 fourth: a triangle): linear
+    faces as they are, quadratic ones through their midside nodes."""
+    out = []
+    for corners, mids in faces:
+        c = [index[i] for i in corners]
+        if mids is None:
+            out.append(c + [-1] * (4 - len(c)))
+            continue
+        m = [index[i] for i in mids]
+        for k in range(len(c)):
+            out.append([c[k], m[k], m[k - 1], -1])
+        out.append(m + [-1] * (4 - len(m)))
+    return numpy.array(out, dtype=numpy.int64)
+
+
+def model(deck, surface, counter, frames="counter-body", ccx="ccx", workdir="."):
+    """The arrays of `Solver.from_stiffness` for the deck's element-face `surface`
+    against the rigid `counter` (a [counter-body] table: shape, point, normal | radius,
+    axis, approach, slide), with `frames` "counter-body" (every node's n the approach
+    reversed, t the slide: the counter-body's motion is one rigid translation) or
+    "body" (each node's own outward normal, t the slide projected). Also the nodes' deck
+    ids and positions, the linear facets and the symmetry planes found."""
+    faces = deck.faces(surface)
+    ids = sorted({i for corners, mids in faces for i in corners + (mids or [])})
+    index = {i: k for k, i in enumerate(ids)}
+    xyz = numpy.array([deck.nodes[i] for i in ids])
+    K, eqs = stiffness(deck, ccx, workdir)
+    dofs = numpy.array([[eqs.get((i, d), -1) for d in (1, 2, 3)] for i in ids], dtype=numpy.int64)
+    planes = _symmetry_planes(deck, ids, xyz, eqs)
+    facets = _facets(faces, index)
+    approach = _unit(counter["approach"], "counter-body.approach")
+    slide = _unit(counter.get("slide", numpy.eye(3)[numpy.argmin(abs(approach))]), "counter-body.slide")
+    weights, body = surface_facets(xyz, facets, planes, slide)
+    if frames == "body":
+        frame = body
+    else:
+        n = -approach
+        t = slide - (slide @ n) * n
+        if numpy.linalg.norm(t) < 1e-9:
+            raise DeckError("counter-body.slide runs along the approach")
+        t /= numpy.linalg.norm(t)
+        frame = numpy.broadcast_to(numpy.array([n, t, numpy.cross(n, t)]), (len(ids), 3, 3)).copy()
+        for p in planes:
+            if abs(n @ p[:3]) > 1e-9:
+                raise DeckError(f"counter-body.approach crosses the symmetry plane {_plane_text(p)}")
+    gaps = _gaps(counter, xyz, frame[:, 0, :], ids)
+    # Each quadratic face's corners with the midside nodes beside them.
+    flanks = [(index[c], [index[mids[k]], index[mids[k - 1]]]) for corners, mids in faces if mids
+              for k, c in enumerate(corners)]
+    return {"K": K, "contact_dofs": dofs, "frames": frame, "gaps": gaps, "weights": weights, "upper": True,
+            "ids": ids, "xyz": xyz, "facets": facets, "planes": planes, "flanks": flanks}
+
+
+def _plane_text(p):
+    return f"{'xyz'[int(numpy.argmax(abs(p[:3])))]} = {p[3]:g}"
+
+
+# The deck scene's tables and keys (the library checks [solver] and [[program]]).
+_KEYS = {
+    "": {"title", "description", "calculix", "counter-body", "contact", "solver", "program", "output"},
+    "calculix": {"deck", "surface", "ccx", "frames"},
+    "counter-body": {"shape", "point", "normal", "radius", "axis", "approach", "slide"},
+    "contact": {"mu", "wear"},
+    "output": {"every", "worn-deck"},
+}
+_SHAPES = {"plane": {"point", "normal"}, "sphere": {"point", "radius"}, "cylinder": {"point", "axis", "radius"}}
+
+
+def _check(scene):
+    """Refuses unknown or missing keys and bad values of a deck scene, by key."""
+    for table, keys in _KEYS.items():
+        values = scene if table == "" else scene.get(table, {})
+        if not isinstance(values, dict):
+            raise DeckError(f"{table} must be a table")
+        for k in values:
+            if k not in keys:
+                raise DeckError(f"{(table + '.') if table else ''}{k}: unknown key (known: {', '.join(sorted(keys))})")
+
+    def need(table, key):
+        values = scene if table == "" else scene.get(table, {})
+        if key not in values:
+            raise DeckError(f"{(table + '.') if table else ''}{key} is required")
+        return values[key]
+
+    def number(table, key, value, least, strict):
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+        if not ok or value < least or (strict and value == least):
+            raise DeckError(f"{table}.{key} = {value} must be a finite number {'>' if strict else '>='} {least}")
+
+    need("", "title")
+    need("calculix", "deck"), need("calculix", "surface")
+    if scene["calculix"].get("frames", "counter-body") not in ("counter-body", "body"):
+        raise DeckError('calculix.frames must be "counter-body" or "body"')
+    c = scene.get("counter-body", {})
+    shape = need("counter-body", "shape")
+    if shape not in _SHAPES:
+        raise DeckError(f'counter-body.shape = "{shape}": use {", ".join(_SHAPES)}')
+    for key in sorted(_SHAPES[shape] | {"approach"}):
+        need("counter-body", key)
+    for key in sorted(c.keys() - _SHAPES[shape] - {"shape", "approach", "slide"}):
+        raise DeckError(f"counter-body.{key}: a {shape} takes {', '.join(sorted(_SHAPES[shape]))}")
+    for key in ("point", "normal", "axis", "approach", "slide"):
+        if key in c and not (isinstance(c[key], list) and len(c[key]) == 3
+                             and all(isinstance(v, (int, float)) and math.isfinite(v) for v in c[key])):
+            raise DeckError(f"counter-body.{key} = {c[key]} must be [x, y, z] (three finite numbers)")
+    if "radius" in c:
+        number("counter-body", "radius", c["radius"], 0.0, True)
+    number("contact", "mu", need("contact", "mu"), 0.0, False)
+    number("contact", "wear", scene["contact"].get("wear", 0.0), 0.0, False)
+    every = scene.get("output", {}).get("every", 1)
+    if not (isinstance(every, int) and every >= 1):
+        raise DeckError(f"output.every = {every} must be an integer >= 1")
+
+
+def _program(scene):
+    """The program's increments (`_native.program_steps`) as numpy arrays."""
+    text = _native.scene_text({"program": scene.get("program", [])})
+    dt, time, cycle, ramp_end, cycle_end, forced, value = _native.program_steps(text)
+    f, i = (lambda b: numpy.frombuffer(b, dtype="<f8")), (lambda b: numpy.frombuffer(b, dtype="<i8"))
+    return {"dt": f(dt), "time": f(time), "cycle": i(cycle), "ramp_end": i(ramp_end).astype(bool),
+            "cycle_end": i(cycle_end).astype(bool), "forced": i(forced).reshape(-1, 3).astype(bool),
+            "value": f(value).reshape(-1, 3)}
+
+
+def _check_planes(m, steps):
+    """Refuses a program that moves the counter-body across a symmetry plane."""
+    for p in m["planes"]:
+        for k, name in ((1, "t"), (2, "o")):
+            crosses = abs(m["frames"][:, k, :] @ p[:3]).max() > 1e-9
+            if crosses and numpy.any(steps["value"][:, k] != 0):
+                raise DeckError(f"program: the counter-body moves along {name}, across the symmetry plane "
+                                f"{_plane_text(p)}: the mirrored part would slide the other way")
+
+
+_HISTORY = ["increment", "cycle", "time_s", "d_n_m", "d_t_m", "d_o_m", "normal_force_N", "tangential_force_t_N",
+            "tangential_force_o_N", "force_x_N", "force_y_N", "force_z_N", "max_pressure_Pa", "contact_area_m2",
+            "stick_area_m2", "edge_contact_nodes", "worn_volume_m3", "max_wear_m", "worn_volume_increment_m3",
+            "dissipation_increment_J", "dissipation_total_J", "newton_iterations", "substeps"]
+
+
+def _row(k, steps, info, edge_contact):
+    d = info["foundation"]
+    return [k + 1, int(steps["cycle"][k]), float(steps["time"][k]), *d, *info["force"], *info["force_global"],
+            info["max_pressure"], info["contact_area"], info["stick_area"], edge_contact, info["worn_volume"],
+            info["max_wear"], info["worn_volume_step"], info["dissipation_step"], info["dissipation_total"],
+            info["iterations"], info["substeps"]]
+
+
+def _edge_nodes(facets, planes, xyz):
+    """Nodes on sides that belong to one facet and do not lie in a symmetry plane: where
+    contact reaching them may be cut off by the surface's end."""
+    count = {}
+    for f in facets:
+        f = [i for i in f if i >= 0]
+        for a, b in zip(f, f[1:] + f[:1]):
+            count[frozenset((a, b))] = count.get(frozenset((a, b)), 0) + 1
+    edge = numpy.zeros(len(xyz), dtype=bool)
+    on_plane = lambda i: any(abs(xyz[i] @ p[:3] - p[3]) < 1e-9 * (1 + abs(p[3])) for p in planes)
+    for side, c in count.items():
+        a, b = tuple(side)
+        if c == 1 and not (on_plane(a) and on_plane(b)):
+            edge[[a, b]] = True
+    return edge
+
+
+def _fields(m, state):
+    import pandas
+
+    p = state["p"]
+    return pandas.DataFrame({
+        "node": m["ids"], "x_m": m["xyz"][:, 0], "y_m": m["xyz"][:, 1], "z_m": m["xyz"][:, 2],
+        "weight_m2": m["weights"], "gap0_m": m["gaps"], "pressure_Pa": state["pressure"], "P_n_N": p[:, 0],
+        "P_t_N": p[:, 1], "P_o_N": p[:, 2], "slip_t_m": state["slip"][:, 0], "slip_o_m": state["slip"][:, 1],
+        "wear_m": state["wear"], "status": numpy.array(["open", "stick", "slip"])[state["status"]],
+    })
+
+
+def write_worn(deck, m, state, path):
+    """The deck's model with each contact node moved by its wear gap along -n, and one
+    *STATIC step loading it with the contact forces the counter-body exerts on the body,
+    -(P_n n + P_t t + P_o o), the supports' reactions printed (FRETTING_SUPPORTS)."""
+    lines = list(deck.model_lines)
+    moved = m["xyz"] - state["wear"][:, None] * m["frames"][:, 0, :]
+    for k, i in enumerate(m["ids"]):
+        if i in deck.node_line:
+            lines[deck.node_line[i]] = f"{i}, " + ", ".join(f"{v:.14g}" for v in moved[k])
+    held = sorted({n for n, _, _, _ in deck.supports})
+    lines += ["*NSET, NSET=FRETTING_SUPPORTS"] + [", ".join(map(str, held[s:s + 16])) for s in range(0, len(held), 16)]
+    lines += _step_supports(deck)
+    force = -numpy.einsum("ij,ijk->ik", state["p"], m["frames"])
+    lines += ["*STEP", "*STATIC", "*CLOAD"]
+    for k, i in enumerate(m["ids"]):
+        lines += [f"{i}, {d + 1}, {force[k, d]:.14g}" for d in range(3) if force[k, d] != 0.0]
+    lines += ["*NODE PRINT, NSET=FRETTING_SUPPORTS, TOTALS=ONLY", "RF", "*NODE FILE", "U", "*EL FILE", "S", "*END STEP"]
+    pathlib.Path(path).write_text("\n".join(lines) + "\n")
+
+
+def run(scene, out, base=None, progress=None):
+    """Runs a deck scene (a TOML path or a dict) into the folder `out` and returns a
+    `fretting.Result` (history, fields, summary, out; no cycles table). `base`: the
+    folder a dict scene's file names are relative to. `progress(k, n)` is called after
+    each increment. A failed increment raises FrettingError after the outputs of the
+    increments before it are written."""
+    if not isinstance(scene, dict):
+        path = pathlib.Path(scene)
+        try:
+            with open(path, "rb") as f:
+                scene = _toml.load(f)
+        except (OSError, ValueError) as e:
+            raise DeckError(f"{path}: {e}") from None
+        base = path.parent
+    _check(scene)
+    base = pathlib.Path(base or os.getcwd())
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    cx = scene["calculix"]
+    deck = read(base / cx["deck"])
+    m = model(deck, cx["surface"], scene["counter-body"], cx.get("frames", "counter-body"),
+              cx.get("ccx", "ccx"), out / "calculix")
+    steps = _program(scene)
+    _check_planes(m, steps)
+    contact = scene["contact"]
+    solver = Solver.from_stiffness(m["K"], m["contact_dofs"], m["frames"], m["gaps"], m["weights"],
+                                   mu=contact["mu"], wear=contact.get("wear", 0.0), solver=scene.get("solver"),
+                                   upper=True)
+    edge = _edge_nodes(m["facets"], m["planes"], m["xyz"])
+    every = scene.get("output", {}).get("every", 1)
+    rows, snaps, failure = [], [], None
+    last_cycle = int(steps["cycle"].max()) if len(steps["cycle"]) else 0
+    for k in range(len(steps["dt"])):
+        for d in range(3):
+            value = float(steps["value"][k, d])
+            solver.set_drive(d, force=value) if steps["forced"][k, d] else solver.set_drive(d, position=value)
+        try:
+            solver.step(float(steps["dt"][k]))
+        except Exception as e:  # FrettingError: the state stays at the last converged increment
+            failure = e
+            break
+        state = solver.state()
+        rows.append(_row(k, steps, solver.info, int(numpy.sum(edge & (state["status"] > 0)))))
+        c = int(steps["cycle"][k])
+        if steps["ramp_end"][k] and (c <= 1 or c == last_cycle or (c - 1) % every == 0):
+            _snapshot(solver, m, out, snaps, float(steps["time"][k]))
+        if progress is not None:
+            progress(k + 1, len(steps["dt"]))
+    return _finish(scene, deck, m, solver, rows, snaps, out, failure)
+
+
+def _snapshot(solver, m, out, snaps, time):
+    text = solver._native.surface_vtu(m["xyz"].tobytes(), m["frames"].tobytes(), m["facets"].tobytes())
+    (out / f"surface_{len(snaps):05}.vtu").write_text(text)
+    snaps.append(time)
+    (out / "surface.pvd").write_text(_native.series_pvd(snaps, "surface"))
+
+
+def _finish(scene, deck, m, solver, rows, snaps, out, failure):
+    import pandas
+
+    history = pandas.DataFrame(rows, columns=_HISTORY)
+    history.to_csv(out / "history.csv", index=False)
+    state = solver.state()
+    fields = _fields(m, state)
+    fields.to_csv(out / "fields.csv", index=False)
+    if scene.get("output", {}).get("worn-deck", True):
+        write_worn(deck, m, state, out / f"{deck.path.stem}_worn.inp")
+    try:
+        from .plot import contact_run
+
+        contact_run(history, fields, m["facets"], m["frames"], out / "contact.png")
+    except ImportError:  # matplotlib is optional (fretting[plot])
+        pass
+    summary = _summary(scene, deck, m, history, fields, failure)
+    (out / "summary.txt").write_text(summary)
+    if failure is not None:
+        raise failure
+    return Result(history, fields, pandas.DataFrame(), pandas.DataFrame(), pandas.DataFrame(), summary, out)
+
+
+def _summary(scene, deck, m, history, fields, failure):
+    c = scene["counter-body"]
+    planes = ", ".join(_plane_text(p) for p in m["planes"]) or "none"
+    lines = [scene["title"], "",
+             f"deck         {deck.path} ({len(deck.nodes)} nodes, {len(deck.elements)} elements, {m['K'].shape[0]} equations)",
+             f"surface      {scene['calculix']['surface']}: {len(m['ids'])} contact nodes, {len(m['facets'])} facets, "
+             f"area {m['weights'].sum():.6g} m^2; symmetry planes: {planes}",
+             f"frames       {scene['calculix'].get('frames', 'counter-body')}; counter-body {c['shape']}, approach "
+             f"{c['approach']}",
+             f"increments   {len(history)} of the program's" + ("" if failure is None else f"; stopped: {failure}")]
+    if len(history):
+        h = history.iloc[-1]
+        lines += [f"at the end   force (x, y, z) = ({h.force_x_N:.6g}, {h.force_y_N:.6g}, {h.force_z_N:.6g}) N, "
+                  f"largest pressure {h.max_pressure_Pa:.6g} Pa, contact area {h.contact_area_m2:.6g} m^2",
+                  f"wear         worn volume {h.worn_volume_m3:.6g} m^3, largest wear gap {h.max_wear_m:.6g} m"]
+        lines += _quadratic_warning(m, fields)
+        if history["edge_contact_nodes"].max() > 0:
+            lines.append(f"warning      contact reached {history['edge_contact_nodes'].max()} nodes on the surface's "
+                         "edge: the surface may cut the contact off (name a larger *SURFACE)")
+    return "\n".join(lines) + "\n"
+
+
+def _quadratic_warning(m, fields):
+    """A warning when corner nodes of quadratic faces are open between midside nodes in
+    contact: nodal contact on 20- and 10-node faces carries the load on the midside
+    nodes (a serendipity face's consistent corner forces under a uniform pressure are
+    negative), in fretting as in CalculiX's node-to-surface contact."""
+    touching = (fields["status"] != "open").to_numpy()
+    corners = {c for c, beside in m["flanks"] if not touching[c] and touching[beside].all()}
+    if not corners:
+        return []
+    return [f"warning      {len(corners)} corner nodes of quadratic faces carry no contact force between "
+            "midside nodes that do: the force is right, but pressure, slip and wear are the midside nodes' "
+            "(linear elements, C3D8, on the contact layer give smooth fields)"]
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m fretting.calculix", description=__doc__.split("\n")[0])
+    ap.add_argument("scene", help="a deck scene (TOML)")
+    ap.add_argument("--out", required=True, help="the run folder")
+    ap.add_argument("--quiet", action="store_true")
+    a = ap.parse_args(argv)
+
+    tty = sys.stderr.isatty()
+
+    def progress(k, n):
+        if not a.quiet and (k == n or k % max(1, n // (20 if tty else 10)) == 0):
+            end = "" if tty and k < n else "\n"
+            print(f"{chr(13) if tty else ''}increment {k} of {n}", end=end, file=sys.stderr, flush=True)
+
+    try:
+        r = run(a.scene, a.out, progress=progress)
+    except (DeckError, _native.FrettingError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    print(r.summary, end="")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

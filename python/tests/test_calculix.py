@@ -1,0 +1,237 @@
+"""CalculiX decks by a scene file (`fretting.calculix`), against the library's own FE
+body on the punch deck and against CalculiX's own contact on a curved C3D20 deck.
+
+The references:
+- the punch deck (`examples/calculix/hertz_block.inp`, C3D8) is the built-in punch body
+  on the same grid: the same K up to the `.sti` file's 14 digits, the same facets; the
+  tool's sphere gap is exact where the scene's is Hertz's paraboloid, 5e-7 of the gap
+  apart at the patch's corner (r^2 / 4R^2, r = 0.14 m, R = 100 m);
+- the dome (`examples/calculix/make_dome.py`: C3D20, a spherical cap with jittered
+  nodes, no symmetry) pressed by a rigid flat is solved by CalculiX with its own
+  node-to-surface penalty contact on the same mesh: its force approaches fretting's as
+  the penalty grows (its error is about force / penalty), down to CalculiX's own
+  convergence tolerance;
+- a slide on the dome, whose jittered mesh is mirror-symmetric about y = 0, has no
+  sideways force when the frames are one field;
+- the worn deck, loaded with the contact forces, balances in CalculiX.
+"""
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import fretting
+from fretting import calculix
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+DECKS = os.path.join(ROOT, "examples", "calculix")
+
+def ccx(job, folder):
+    """Runs CalculiX on `folder/job.inp`; its .dat file's text."""
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    r = subprocess.run(["ccx", job], cwd=folder, capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    return open(os.path.join(folder, job + ".dat")).read()
+
+
+def printed(dat, header):
+    """The numbers of the first line after each line of CalculiX's .dat that holds `header`."""
+    lines, out = dat.splitlines(), []
+    for k, line in enumerate(lines):
+        if header in line:
+            row = next(l for l in lines[k + 1:] if l.strip())
+            out.append([float(v) for v in row.split()])
+    return np.array(out)
+
+
+def dome(folder, *args):
+    """Writes the dome deck with make_dome.py's arguments; its path."""
+    out = os.path.join(folder, "dome.inp" if "--contact" not in args else "dome_contact.inp")
+    subprocess.run([sys.executable, os.path.join(DECKS, "make_dome.py"), "--out", out, *args], check=True)
+    return out
+
+
+def dome_scene(mu=0.0, wear=0.0, program=None, frames="counter-body"):
+    return {
+        "title": "dome against a flat",
+        "calculix": {"deck": "dome.inp", "surface": "SCONTACT", "frames": frames},
+        "counter-body": {"shape": "plane", "point": [0.0, 0.0, 0.0], "normal": [0.0, 0.0, 1.0],
+                         "approach": [0.0, 0.0, -1.0], "slide": [1.0, 0.0, 0.0]},
+        "contact": {"mu": mu, "wear": wear},
+        "solver": {"stepping": "fixed"},
+        "program": program or [{"kind": "ramp", "increments": 2, "indentation": 3.2e-5}],
+    }
+
+
+def test_the_punch_deck_is_the_builtin_body(tmp_path):
+    program = [{"kind": "ramp", "increments": 5, "indentation": 7e-5}]
+    scene = {
+        "title": "punch deck", "calculix": {"deck": os.path.join(DECKS, "hertz_block.inp"), "surface": "SCONTACT"},
+        "counter-body": {"shape": "sphere", "point": [0.0, 0.0, 100.0], "radius": 100.0,
+                         "approach": [0.0, 0.0, -1.0], "slide": [1.0, 0.0, 0.0]},
+        "contact": {"mu": 0.3}, "solver": {"stepping": "fixed", "tolerance": {"relative": 1e-12}},
+        "program": program,
+    }
+    r = calculix.run(scene, tmp_path / "deck")
+    axis = {"segments": [{"to": 0.1, "elements": 10}, {"to": 1.0, "elements": 6, "first": 0.01}]}
+    builtin = fretting.run({
+        "title": "punch", "body": {"young": 210e9, "poisson": 0.3, "mesh": {
+            "x": axis, "y": axis, "z": {"from": -1.0, "segments": [{"to": 0.0, "elements": 12, "last": 0.01}]}},
+            "supports": [{"face": "zmin", "kind": "fixed"}, {"face": "xmin", "kind": "symmetry"},
+                         {"face": "ymin", "kind": "symmetry"}]},
+        "contact": {"region": [[0.0, 0.1], [0.0, 0.1]], "profile": {"kind": "paraboloid", "c": 5e-3}, "mu": 0.3},
+        "solver": {"stepping": "fixed", "tolerance": {"relative": 1e-12}}, "program": program})
+    assert "symmetry planes: x = 0, y = 0" in r.summary
+    assert len(r.fields) == 121 and abs(r.fields["weight_m2"].sum() - 0.01) < 1e-15
+    a, b = r.history["normal_force_N"].to_numpy(), builtin.history["normal_force_N"].to_numpy()
+    print("punch deck against the built-in body, normal force:", np.abs(a / b - 1).max())
+    assert np.abs(a / b - 1).max() < 1e-5
+    assert np.array_equal(r.history["stick_area_m2"] > 0, builtin.history["stick_area_m2"] > 0)
+
+
+def test_a_c3d20_dome_agrees_with_calculix_contact(tmp_path):
+    dome(tmp_path)
+    r = calculix.run(dome_scene(), tmp_path / "run", base=tmp_path)
+    ours = r.history["normal_force_N"].to_numpy()
+    errors = []
+    for penalty in (1e17, 1e18):
+        dome(tmp_path, "--contact", "3.2e-5", "--penalty", str(penalty), "--increments", "2")
+        dat = ccx("dome_contact", tmp_path)
+        theirs = -printed(dat, "forces (fx,fy,fz) for set NREF")[:, 3]
+        assert len(theirs) == 2, dat
+        errors.append(theirs / ours - 1)
+        print(f"penalty {penalty:g} Pa/m: CalculiX / fretting - 1 = {errors[-1]}")
+    # The penalty error at the first increment falls with the penalty; both within 1e-3.
+    assert abs(errors[1][0]) < abs(errors[0][0]) / 3
+    assert np.abs(errors).max() < 1e-3 and np.abs(errors[1]).max() < 1e-4
+    # A curved quadratic face: corner and midside nodes, linear sub-facets.
+    assert len(r.fields) == 225 and "320 facets" in r.summary
+
+
+def test_a_slide_on_the_dome_has_no_sideways_force(tmp_path):
+    dome(tmp_path)
+    program = [{"kind": "ramp", "increments": 2, "indentation": 3.2e-5},
+               {"kind": "ramp", "increments": 2, "tangential": [3e-6, 0.0]}]
+    r = calculix.run(dome_scene(mu=0.3, program=program), tmp_path / "run", base=tmp_path)
+    h = r.history.iloc[-1]
+    print("slide on the dome: F_y / F_x =", h.force_y_N / h.force_x_N, "F_x / (mu F_z) =",
+          h.force_x_N / (0.3 * h.force_z_N))
+    assert abs(h.force_x_N) > 0.05 * 0.3 * h.force_z_N
+    assert abs(h.force_y_N) < 1e-3 * abs(h.force_x_N)
+    assert (r.fields["status"] == "slip").any() and (r.fields["status"] == "stick").any()
+
+
+def test_the_worn_dome_deck_balances_in_calculix(tmp_path):
+    dome(tmp_path)
+    program = [{"kind": "ramp", "increments": 2, "indentation": 3.2e-5},
+               {"kind": "cycles", "repeat": 2, "ramps": [{"increments": 2, "tangential": [3e-6, 0.0]},
+                                                          {"increments": 2, "tangential": [-3e-6, 0.0]}]}]
+    r = calculix.run(dome_scene(mu=0.3, wear=1e-13, program=program), tmp_path / "run", base=tmp_path)
+    worn = r.fields["wear_m"].to_numpy()
+    assert worn.max() > 0
+    deck = calculix.read(tmp_path / "run" / "dome_worn.inp")
+    moved = np.array([deck.nodes[i][2] for i in r.fields["node"]])
+    assert np.abs(moved - (r.fields["z_m"].to_numpy() - worn)).max() < 1e-15
+    dat = ccx("dome_worn", tmp_path / "run")
+    reaction = printed(dat, "total force (fx,fy,fz) for set FRETTING_SUPPORTS")[-1]
+    h = r.history.iloc[-1]
+    applied = -np.array([h.force_x_N, h.force_y_N, h.force_z_N])
+    print("worn deck: supports' reaction", reaction, "contact forces on the body", applied)
+    assert np.abs(reaction + applied).max() < 1e-6 * np.abs(applied).max()
+    assert (tmp_path / "run" / "surface.pvd").exists() and (tmp_path / "run" / "surface_00000.vtu").exists()
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda s: s.update(extra=1), "extra: unknown key"),
+    (lambda s: s["counter-body"].update(radius=1.0), "counter-body.radius: a plane takes"),
+    (lambda s: s["counter-body"].pop("approach"), "counter-body.approach is required"),
+    (lambda s: s["contact"].update(mu=-1.0), "contact.mu = -1.0"),
+    (lambda s: s["calculix"].update(surface="NOPE"), "no element *SURFACE named NOPE"),
+    (lambda s: s["counter-body"].update(shape="sphere", normal=None) or s["counter-body"].pop("normal")
+     or s["counter-body"].update(point=[0.0, 0.0, 1e-3], radius=1e-4), "does not lie on node"),
+    (lambda s: s.update(program=[{"kind": "ramp", "increments": 0, "indentation": 1e-6}]),
+     "program[0].increments"),
+])
+def test_bad_scenes_are_refused_by_key(tmp_path, change, message):
+    dome(tmp_path)
+    scene = dome_scene()
+    change(scene)
+    with pytest.raises((calculix.DeckError, fretting.FrettingError), match=message.replace("*", r"\*")
+                       .replace("[", r"\[").replace("]", r"\]")):
+        calculix.run(scene, tmp_path / "run", base=tmp_path)
+
+
+@pytest.mark.parametrize("edit, message", [
+    (lambda t: t.replace("*ELEMENT, TYPE=C3D20", "*ELEMENT, TYPE=C3D15"), "element 193 is a C3D15"),
+    (lambda t: t.replace("NBASE, 1, 3", "NBASE, 1, 3, 1e-3"), "a prescribed displacement"),
+    (lambda t: t.replace("ETOP, S2", "ETOP, S9"), "has no face S9"),
+    (lambda t: t.replace("*NODE, NSET=NALL\n1, ", "*NODE, NSET=NALL\n1, x"), "dome.inp:4: not a number"),
+])
+def test_bad_decks_are_refused_with_their_line(tmp_path, edit, message):
+    path = dome(tmp_path)
+    with open(path) as f:
+        text = f.read()
+    with open(path, "w") as f:
+        f.write(edit(text))
+    with pytest.raises(calculix.DeckError, match=message):
+        calculix.run(dome_scene(), tmp_path / "run", base=tmp_path)
+
+
+def test_a_slide_across_a_symmetry_plane_is_refused(tmp_path):
+    scene = {
+        "title": "punch deck", "calculix": {"deck": os.path.join(DECKS, "hertz_block.inp"), "surface": "SCONTACT"},
+        "counter-body": {"shape": "sphere", "point": [0.0, 0.0, 100.0], "radius": 100.0,
+                         "approach": [0.0, 0.0, -1.0], "slide": [1.0, 0.0, 0.0]},
+        "contact": {"mu": 0.3},
+        "program": [{"kind": "ramp", "increments": 1, "indentation": 7e-5},
+                    {"kind": "ramp", "increments": 1, "tangential": [1e-6, 0.0]}],
+    }
+    with pytest.raises(calculix.DeckError, match="across the symmetry plane x = 0"):
+        calculix.run(scene, tmp_path / "run")
+
+
+def test_the_example_deck_scene_runs(tmp_path):
+    """examples/calculix/dome.toml as committed, on the deck make_dome.py writes."""
+    fresh = dome(tmp_path, "--element", "C3D8", "--elements", "12", "--layers", "6", "--depth", "2e-3")
+    with open(fresh) as a, open(os.path.join(DECKS, "dome.inp")) as b:
+        assert a.read() == b.read(), "examples/calculix/dome.inp differs from make_dome.py's output"
+    r = calculix.run(os.path.join(DECKS, "dome.toml"), tmp_path / "run")
+    assert len(r.history) == 84 and r.history["worn_volume_m3"].iloc[-1] > 0
+    # Partial slip: a worn annulus around an unworn stick zone.
+    f = r.fields.assign(r=np.hypot(r.fields["x_m"], r.fields["y_m"]))
+    assert f.loc[f["r"] < 0.2e-3, "wear_m"].max() < 0.05 * f["wear_m"].max()
+    for name in ("contact.png", "surface.pvd", "dome_worn.inp", "summary.txt", "fields.csv"):
+        assert (tmp_path / "run" / name).exists(), name
+
+
+@pytest.mark.parametrize("kind", ["C3D4", "C3D10"])
+def test_tetrahedral_faces_are_split_outward(tmp_path, kind):
+    """A tetrahedron's faces, each the surface alone: outward normals, weights summing to
+    the face's area; a 6-node face's corners 1/12 of it, its midsides 1/4 (its four
+    linear sub-triangles'), where consistent weights would give the corners 0."""
+    corners = [(0, 0, 0), (1, 0, 0), (0, 1, 0), (0, 0, 1)]
+    pairs = [(0, 1), (1, 2), (2, 0), (0, 3), (1, 3), (2, 3)]
+    xyz = corners + ([tuple((np.add(corners[a], corners[b]) / 2).tolist()) for a, b in pairs] if kind == "C3D10" else [])
+    lines = ["*NODE"] + [f"{k + 1}, {x}, {y}, {z}" for k, (x, y, z) in enumerate(xyz)]
+    lines += [f"*ELEMENT, TYPE={kind}, ELSET=E", "1, " + ", ".join(str(k + 1) for k in range(len(xyz)))]
+    for face in range(1, 5):
+        lines += [f"*SURFACE, NAME=S{face}", f"E, S{face}"]
+    (tmp_path / "tet.inp").write_text("\n".join(lines) + "\n")
+    deck = calculix.read(tmp_path / "tet.inp")
+    centre = np.mean(corners, axis=0)
+    for face in range(1, 5):
+        faces = deck.faces(f"S{face}")
+        ids = sorted({i for c, m in faces for i in c + (m or [])})
+        index = {i: k for k, i in enumerate(ids)}
+        facets = calculix._facets(faces, index)
+        points = np.array([deck.nodes[i] for i in ids], dtype=float)
+        weights, frames = fretting.surface_facets(points, facets)
+        area = np.linalg.norm(calculix._area_vector(points[[index[i] for i in faces[0][0]]]))
+        assert abs(weights.sum() - area) < 1e-14
+        outward = points.mean(axis=0) - centre
+        assert (frames[:, 0, :] @ outward > 0).all()
+        if kind == "C3D10":
+            corner = np.isin(ids, faces[0][0])
+            assert np.allclose(weights[corner], area / 12) and np.allclose(weights[~corner], area / 4)
