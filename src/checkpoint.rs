@@ -92,6 +92,16 @@ impl Writer {
     }
 }
 
+/// Which model an image may come from (`Reader::open`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Model {
+    /// The model of this fingerprint only.
+    Same(u64),
+    /// Any model: the reader of the payload checks its sizes (a state carried onto a
+    /// changed body of the same contact nodes, `Solver::carry`).
+    Any,
+}
+
 /// Reads an image opened by `Reader::open`.
 pub struct Reader<'a> {
     payload: &'a [u8],
@@ -100,7 +110,7 @@ pub struct Reader<'a> {
 
 impl<'a> Reader<'a> {
     /// Checks the image's integrity and that it is `kind` for the model of `fingerprint`.
-    pub fn open(bytes: &'a [u8], kind: Kind, fingerprint: u64) -> Result<Reader<'a>> {
+    pub fn open(bytes: &'a [u8], kind: Kind, fingerprint: Model) -> Result<Reader<'a>> {
         if bytes.len() < HEADER + 8 || &bytes[..8] != MAGIC {
             return invalid!(
                 "checkpoint",
@@ -142,8 +152,10 @@ impl<'a> Reader<'a> {
                 Kind::name(kind as u32)
             );
         }
-        if u64_at(16) != fingerprint {
-            return invalid!("checkpoint", "the checkpoint belongs to a different model (fingerprint {:016x}, this model's is {fingerprint:016x}: other stiffness, surface, weights, mu or k)", u64_at(16));
+        if let Model::Same(fingerprint) = fingerprint {
+            if u64_at(16) != fingerprint {
+                return invalid!("checkpoint", "the checkpoint belongs to a different model (fingerprint {:016x}, this model's is {fingerprint:016x}: other stiffness, surface, weights, mu or k)", u64_at(16));
+            }
         }
         let payload = &body[HEADER..];
         if u64_at(24) != payload.len() as u64 {
@@ -224,7 +236,7 @@ mod tests {
     #[test]
     fn round_trip_and_every_refusal() {
         let b = image(Kind::Run, 42);
-        let mut r = Reader::open(&b, Kind::Run, 42).unwrap();
+        let mut r = Reader::open(&b, Kind::Run, Model::Same(42)).unwrap();
         assert_eq!(
             (r.u64().unwrap(), r.f64("x").unwrap(), r.f64s("v", 2).unwrap()),
             (7, 1.5, vec![1.0, 2.0])
@@ -232,7 +244,7 @@ mod tests {
         assert_eq!(r.bytes("name", 16).unwrap(), b"scene");
         r.end().unwrap();
         let refusal = |b: &[u8], kind: Kind, fp: u64| {
-            Reader::open(b, kind, fp).err().map(|e| e.to_string()).unwrap_or_default()
+            Reader::open(b, kind, Model::Same(fp)).err().map(|e| e.to_string()).unwrap_or_default()
         };
         assert!(refusal(&b, Kind::Solver, 42).contains("holds a run of a scene"));
         assert!(refusal(&b, Kind::Run, 43).contains("different model"));
@@ -244,7 +256,10 @@ mod tests {
         for k in 0..b.len() {
             let mut c = b.clone();
             c[k] ^= 1;
-            assert!(Reader::open(&c, Kind::Run, 42).is_err(), "byte {k} flipped and accepted");
+            assert!(
+                Reader::open(&c, Kind::Run, Model::Same(42)).is_err(),
+                "byte {k} flipped and accepted"
+            );
         }
         // A newer format version (with a valid checksum) is refused by its version.
         let mut v = b[..b.len() - 8].to_vec();
@@ -253,9 +268,9 @@ mod tests {
         v.extend_from_slice(&sum.to_le_bytes());
         assert!(refusal(&v, Kind::Run, 42).contains("version 9"));
         // Reading past the payload, or leaving some of it, is refused too.
-        let mut r = Reader::open(&b, Kind::Run, 42).unwrap();
+        let mut r = Reader::open(&b, Kind::Run, Model::Same(42)).unwrap();
         assert!(r.f64s("v", 100).is_err());
-        let r = Reader::open(&b, Kind::Run, 42).unwrap();
+        let r = Reader::open(&b, Kind::Run, Model::Same(42)).unwrap();
         assert!(r.end().unwrap_err().to_string().contains("more bytes"));
     }
 }

@@ -160,6 +160,19 @@ impl Host {
     /// Restores a checkpoint of `save` made on a solver of the same surface.
     pub fn restore(&mut self, bytes: &[u8]) -> Result<()> {
         let f = self.solver.restore(bytes, 6)?;
+        self.set_saved_drive(&f);
+        Ok(())
+    }
+
+    /// Carries a checkpoint of `save` made on another body with the same contact nodes
+    /// (`Solver::carry`: the host's K after its geometry changed), with its drive.
+    pub fn carry(&mut self, bytes: &[u8]) -> Result<()> {
+        let f = self.solver.carry(bytes, 6)?;
+        self.set_saved_drive(&f);
+        Ok(())
+    }
+
+    fn set_saved_drive(&mut self, f: &[f64]) {
         self.drive = std::array::from_fn(|k| {
             if f[2 * k] == 1.0 {
                 Drive::Force(f[2 * k + 1])
@@ -167,7 +180,6 @@ impl Host {
                 Drive::Position(f[2 * k + 1])
             }
         });
-        Ok(())
     }
 }
 
@@ -274,7 +286,12 @@ mod tests {
 
     /// One contact node on a diagonal compliance of 1e-9 m/N, frames (z, x, y).
     fn one_node() -> Host {
-        let w = [1e-9, 0.0, 0.0, 0.0, 1e-9, 0.0, 0.0, 0.0, 1e-9];
+        node_of(1e-9)
+    }
+
+    /// One contact node on a diagonal compliance of `c` m/N, frames (z, x, y).
+    fn node_of(c: f64) -> Host {
+        let w = [c, 0.0, 0.0, 0.0, c, 0.0, 0.0, 0.0, c];
         let frame = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
         let matrix = faer::MatRef::from_row_major_slice(&w, 3, 3);
         let c = Condensation::of_condensed(
@@ -320,5 +337,45 @@ mod tests {
         assert_eq!(h.drive, [Drive::Position(1e-6), Drive::Force(2.0), Drive::Position(0.0)]);
         assert_eq!(h.check_force(2).unwrap_err().key(), Some("F"));
         assert_eq!(h.step_loads(1.0, &[1.0]).unwrap_err().key(), Some("n_amplitudes"));
+    }
+
+    /// A state carried onto another body of the same contact nodes goes on there;
+    /// `restore` refuses it, and `carry` refuses a state of other nodes.
+    #[test]
+    fn a_state_is_carried_onto_a_changed_body() {
+        let mut a = one_node();
+        a.set_foundation([1e-6, 0.0, 0.0]).unwrap();
+        a.step(1.0, None).unwrap();
+        let saved = a.save();
+        let mut b = node_of(2e-9);
+        let e = b.restore(&saved).unwrap_err();
+        assert!(e.to_string().contains("different model"), "{e}");
+        b.carry(&saved).unwrap();
+        assert_eq!(b.solver.state().p, a.solver.state().p);
+        assert_eq!(b.drive, [Drive::Position(1e-6), Drive::Position(0.0), Drive::Position(0.0)]);
+        b.step(1.0, None).unwrap();
+        assert!((b.solver.summary().force[0] - 5e2).abs() < 1e-6);
+        let w = [1e-9, 0.0, 0.0, 0.0, 1e-9, 0.0, 0.0, 0.0, 1e-9];
+        let frame = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let block = faer::Mat::<f64>::from_fn(6, 6, |r, c| {
+            if r / 3 == c / 3 {
+                w[3 * (r % 3) + c % 3]
+            } else {
+                0.0
+            }
+        });
+        let c = Condensation::of_condensed(
+            block.as_ref(),
+            Condensed::Compliance,
+            vec![[Some(0), Some(1), Some(2)], [Some(3), Some(4), Some(5)]],
+            vec![frame, frame],
+        )
+        .unwrap();
+        let tribology = Tribology { mu: 0.3, wear: 0.0 };
+        let two =
+            Solver::new(Bulk::Fe(c), vec![0.0; 2], vec![1e-4; 2], tribology, Default::default());
+        let mut two = Host::new(two.unwrap());
+        assert!(two.carry(&saved).is_err());
+        assert_eq!(two.solver.state().p, vec![0.0; 6]);
     }
 }

@@ -1,7 +1,7 @@
 //! Running a scene: its load program increment by increment on the step solver, with
 //! run totals, outputs and checkpoints that record the place in the program. Nothing
 //! here prints: a caller that shows progress listens to the `Event`s.
-use crate::checkpoint::{Hasher, Kind, Reader, Writer};
+use crate::checkpoint::{Hasher, Kind, Model, Reader, Writer};
 use crate::error::{invalid, Error, Result};
 use crate::newton::Frozen;
 use crate::output::Output;
@@ -870,7 +870,7 @@ impl Run {
 
     /// The next increment recorded in a run checkpoint of this scene and model, or None.
     fn progress_of(&self, bytes: &[u8]) -> Option<usize> {
-        let mut r = Reader::open(bytes, Kind::Run, self.solver.fingerprint()).ok()?;
+        let mut r = Reader::open(bytes, Kind::Run, Model::Same(self.solver.fingerprint())).ok()?;
         (r.u64().ok()? == self.scene_hash)
             .then(|| r.count("the next increment", self.schedule.len()).ok())
             .flatten()
@@ -1240,7 +1240,7 @@ impl Run {
 
     /// Resumes from `checkpoint`'s bytes; the run is untouched if they do not fit.
     pub fn resume(&mut self, bytes: &[u8]) -> Result<()> {
-        let mut r = Reader::open(bytes, Kind::Run, self.solver.fingerprint())?;
+        let mut r = Reader::open(bytes, Kind::Run, Model::Same(self.solver.fingerprint()))?;
         if r.u64()? != self.scene_hash {
             return invalid!(
                 "checkpoint",

@@ -75,6 +75,19 @@ class Deck:
         self.supports, self.model_lines, self.node_line = [], [], {}
         self.has_density = False
 
+    def lines_with(self, moved):
+        """The model part's lines with the nodes of `moved` {id: position} there."""
+        lines = list(self.model_lines)
+        for i, x in moved.items():
+            if i in self.node_line:
+                lines[self.node_line[i]] = f"{i}, " + ", ".join(f"{v:.14g}" for v in x)
+        return lines
+
+    def move(self, moved):
+        """Moves the nodes of `moved` {id: position} in the deck (and its model lines)."""
+        self.model_lines = self.lines_with(moved)
+        self.nodes.update({i: tuple(float(v) for v in x) for i, x in moved.items()})
+
     def nodes_of(self, name_or_id, where):
         """Node ids of a set name or one node id (a `*BOUNDARY` or set entry)."""
         return self._members(name_or_id, self.nsets, where, "node set")
@@ -430,7 +443,7 @@ def _plane_text(p):
 # The deck scene's tables and keys (the library checks [solver] and [[program]]).
 _KEYS = {
     "": {"title", "description", "calculix", "counter-body", "contact", "solver", "program", "output"},
-    "calculix": {"deck", "surface", "ccx", "frames"},
+    "calculix": {"deck", "surface", "ccx", "frames", "remesh-every"},
     "counter-body": {"shape", "point", "normal", "radius", "axis", "approach", "slide"},
     "contact": {"mu", "wear"},
     "output": {"every", "worn-deck"},
@@ -463,6 +476,9 @@ def _check(scene):
     need("calculix", "deck"), need("calculix", "surface")
     if scene["calculix"].get("frames", "counter-body") not in ("counter-body", "body"):
         raise DeckError('calculix.frames must be "counter-body" or "body"')
+    remesh = scene["calculix"].get("remesh-every", 1)
+    if not (isinstance(remesh, int) and not isinstance(remesh, bool) and remesh >= 1):
+        raise DeckError(f"calculix.remesh-every = {remesh} must be a number of cycles >= 1")
     c = scene.get("counter-body", {})
     shape = need("counter-body", "shape")
     if shape not in _SHAPES:
@@ -551,11 +567,7 @@ def write_worn(deck, m, state, path):
     """The deck's model with each contact node moved by its wear gap along -n, and one
     *STATIC step loading it with the contact forces the counter-body exerts on the body,
     -(P_n n + P_t t + P_o o), the supports' reactions printed (FRETTING_SUPPORTS)."""
-    lines = list(deck.model_lines)
-    moved = m["xyz"] - state["wear"][:, None] * m["frames"][:, 0, :]
-    for k, i in enumerate(m["ids"]):
-        if i in deck.node_line:
-            lines[deck.node_line[i]] = f"{i}, " + ", ".join(f"{v:.14g}" for v in moved[k])
+    lines = deck.lines_with(_worn(m, state))
     held = sorted({n for n, _, _, _ in deck.supports})
     lines += ["*NSET, NSET=FRETTING_SUPPORTS"] + [", ".join(map(str, held[s:s + 16])) for s in range(0, len(held), 16)]
     lines += _step_supports(deck)
@@ -565,6 +577,56 @@ def write_worn(deck, m, state, path):
         lines += [f"{i}, {d + 1}, {force[k, d]:.14g}" for d in range(3) if force[k, d] != 0.0]
     lines += ["*NODE PRINT, NSET=FRETTING_SUPPORTS, TOTALS=ONLY", "RF", "*NODE FILE", "U", "*EL FILE", "S", "*END STEP"]
     pathlib.Path(path).write_text("\n".join(lines) + "\n")
+
+
+def _worn(m, state):
+    """{node id: position} of the contact nodes moved by their wear gap along -n."""
+    moved = m["xyz"] - state["wear"][:, None] * m["frames"][:, 0, :]
+    return dict(zip(m["ids"], moved))
+
+
+class _Host:
+    """The deck's solver stepped through a program. With `remesh-every = N` the wear of
+    every N cycles goes into the deck's geometry (the contact nodes moved by their wear
+    gap along -n), CalculiX writes K of the worn deck, and a new solver on it (the old
+    one's analysis reused) carries the state on (`Solver.carry`): the host's practice of
+    applying wear to its mesh, without losing the tractions locked in by friction. The
+    new solver keeps the first model's gaps, frames and weights, so its wear stays the
+    whole run's and the gap g + w is the worn node's distance to the counter-body."""
+
+    def __init__(self, scene, deck, out):
+        self.scene, self.deck, self.out = scene, deck, out
+        self.m = self._model()
+        self.solver = self._solver(self.m["K"], None)
+        self.remeshes = 0
+
+    def _model(self):
+        cx = self.scene["calculix"]
+        return model(self.deck, cx["surface"], self.scene["counter-body"], cx.get("frames", "counter-body"),
+                     cx.get("ccx", "ccx"), self.out / "calculix")
+
+    def _solver(self, K, previous):
+        m, contact = self.m, self.scene["contact"]
+        return Solver.from_stiffness(K, m["contact_dofs"], m["frames"], m["gaps"], m["weights"],
+                                     mu=contact["mu"], wear=contact.get("wear", 0.0),
+                                     solver=self.scene.get("solver"), upper=True, analysis_of=previous)
+
+    def step(self, dt, forced, value):
+        """One step of `dt` to the drives `value` (forces where `forced`)."""
+        for d in range(3):
+            v = float(value[d])
+            self.solver.set_drive(d, force=v) if forced[d] else self.solver.set_drive(d, position=v)
+        self.solver.step(float(dt))
+
+    def remesh(self):
+        """Moves the worn contact nodes into the deck, has CalculiX write K again and
+        carries the state onto a solver of it."""
+        self.deck.move(_worn(self.m, self.solver.state()))
+        K = self._model()["K"]
+        previous = self.solver
+        self.solver = self._solver(K, previous)
+        self.solver.carry(previous.checkpoint())
+        self.remeshes += 1
 
 
 def run(scene, out, base=None, progress=None):
@@ -582,74 +644,66 @@ def run(scene, out, base=None, progress=None):
             raise DeckError(f"{path}: {e}") from None
         base = path.parent
     _check(scene)
-    base = pathlib.Path(base or os.getcwd())
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    cx = scene["calculix"]
-    deck = read(base / cx["deck"])
-    m = model(deck, cx["surface"], scene["counter-body"], cx.get("frames", "counter-body"),
-              cx.get("ccx", "ccx"), out / "calculix")
+    deck = read(pathlib.Path(base or os.getcwd()) / scene["calculix"]["deck"])
+    host = _Host(scene, deck, out)
     steps = _program(scene)
-    _check_planes(m, steps)
-    contact = scene["contact"]
-    solver = Solver.from_stiffness(m["K"], m["contact_dofs"], m["frames"], m["gaps"], m["weights"],
-                                   mu=contact["mu"], wear=contact.get("wear", 0.0), solver=scene.get("solver"),
-                                   upper=True)
-    edge = _edge_nodes(m["facets"], m["planes"], m["xyz"])
+    _check_planes(host.m, steps)
+    edge = _edge_nodes(host.m["facets"], host.m["planes"], host.m["xyz"])
     every = scene.get("output", {}).get("every", 1)
+    remesh = scene["calculix"].get("remesh-every")
     rows, snaps, failure = [], [], None
     last_cycle = int(steps["cycle"].max()) if len(steps["cycle"]) else 0
     for k in range(len(steps["dt"])):
-        for d in range(3):
-            value = float(steps["value"][k, d])
-            solver.set_drive(d, force=value) if steps["forced"][k, d] else solver.set_drive(d, position=value)
         try:
-            solver.step(float(steps["dt"][k]))
+            host.step(steps["dt"][k], steps["forced"][k], steps["value"][k])
+            c = int(steps["cycle"][k])
+            if remesh and steps["cycle_end"][k] and c > 0 and c % remesh == 0 and c < last_cycle:
+                host.remesh()
         except Exception as e:  # FrettingError: the state stays at the last converged increment
             failure = e
             break
-        state = solver.state()
-        rows.append(_row(k, steps, solver.info, int(numpy.sum(edge & (state["status"] > 0)))))
-        c = int(steps["cycle"][k])
+        rows.append(_row(k, steps, host.solver.info, int(numpy.sum(edge & (host.solver.state()["status"] > 0)))))
         if steps["ramp_end"][k] and (c <= 1 or c == last_cycle or (c - 1) % every == 0):
-            _snapshot(solver, m, out, snaps, float(steps["time"][k]))
+            _snapshot(host, out, snaps, float(steps["time"][k]))
         if progress is not None:
             progress(k + 1, len(steps["dt"]))
-    return _finish(scene, deck, m, solver, rows, snaps, out, failure)
+    return _finish(scene, host, rows, snaps, out, failure)
 
 
-def _snapshot(solver, m, out, snaps, time):
-    text = solver._native.surface_vtu(m["xyz"].tobytes(), m["frames"].tobytes(), m["facets"].tobytes())
+def _snapshot(host, out, snaps, time):
+    m = host.m
+    text = host.solver._native.surface_vtu(m["xyz"].tobytes(), m["frames"].tobytes(), m["facets"].tobytes())
     (out / f"surface_{len(snaps):05}.vtu").write_text(text)
     snaps.append(time)
     (out / "surface.pvd").write_text(_native.series_pvd(snaps, "surface"))
 
 
-def _finish(scene, deck, m, solver, rows, snaps, out, failure):
+def _finish(scene, host, rows, snaps, out, failure):
     import pandas
 
     history = pandas.DataFrame(rows, columns=_HISTORY)
     history.to_csv(out / "history.csv", index=False)
-    state = solver.state()
-    fields = _fields(m, state)
+    fields = _fields(host.m, host.solver.state())
     fields.to_csv(out / "fields.csv", index=False)
     if scene.get("output", {}).get("worn-deck", True):
-        write_worn(deck, m, state, out / f"{deck.path.stem}_worn.inp")
+        write_worn(host.deck, host.m, host.solver.state(), out / f"{host.deck.path.stem}_worn.inp")
     try:
         from .plot import contact_run
 
-        contact_run(history, fields, m["facets"], m["frames"], out / "contact.png")
+        contact_run(history, fields, host.m["facets"], host.m["frames"], out / "contact.png")
     except ImportError:  # matplotlib is optional (fretting[plot])
         pass
-    summary = _summary(scene, deck, m, history, fields, failure)
+    summary = _summary(scene, host, history, fields, failure)
     (out / "summary.txt").write_text(summary)
     if failure is not None:
         raise failure
     return Result(history, fields, pandas.DataFrame(), pandas.DataFrame(), pandas.DataFrame(), summary, out)
 
 
-def _summary(scene, deck, m, history, fields, failure):
-    c = scene["counter-body"]
+def _summary(scene, host, history, fields, failure):
+    c, deck, m = scene["counter-body"], host.deck, host.m
     planes = ", ".join(_plane_text(p) for p in m["planes"]) or "none"
     lines = [scene["title"], "",
              f"deck         {deck.path} ({len(deck.nodes)} nodes, {len(deck.elements)} elements, {m['K'].shape[0]} equations)",
@@ -657,7 +711,8 @@ def _summary(scene, deck, m, history, fields, failure):
              f"area {m['weights'].sum():.6g} m^2; symmetry planes: {planes}",
              f"frames       {scene['calculix'].get('frames', 'counter-body')}; counter-body {c['shape']}, approach "
              f"{c['approach']}",
-             f"increments   {len(history)} of the program's" + ("" if failure is None else f"; stopped: {failure}")]
+             f"increments   {len(history)} of the program's" + ("" if failure is None else f"; stopped: {failure}"),
+             f"re-meshed    {host.remeshes} times (the wear moved into the deck, K written again)"]
     if len(history):
         h = history.iloc[-1]
         lines += [f"at the end   force (x, y, z) = ({h.force_x_N:.6g}, {h.force_y_N:.6g}, {h.force_z_N:.6g}) N, "

@@ -118,6 +118,13 @@ class Solver:
         """Restores a `checkpoint` of a solver of the same surface."""
         self._native.restore(bytes(data))
 
+    def carry(self, data):
+        """Carries a `checkpoint` of a solver of the same contact nodes on another K (your
+        mesh after its geometry changed, the wear moved into it): forces, wear, slip
+        references, statuses and the drive go on here; the first step measures its slips
+        from the carried displacements. Only the sizes are checked."""
+        self._native.carry(bytes(data))
+
 
 def export_model(scene, base=None):
     """A scene's FE body as a host would give it: a dict of `K` (scipy.sparse CSR, N/m),

@@ -231,6 +231,12 @@ impl HostSolver {
     fn restore(&self, bytes: &[u8]) -> PyResult<()> {
         self.with(|h| h.restore(bytes))
     }
+
+    /// Carries a checkpoint of `save` made on another body of the same contact nodes
+    /// (`Host::carry`).
+    fn carry(&self, bytes: &[u8]) -> PyResult<()> {
+        self.with(|h| h.carry(bytes))
+    }
 }
 
 /// `FacetGeometry::new`: the weights and frames (bytes) and the tangent direction of

@@ -235,3 +235,27 @@ def test_tetrahedral_faces_are_split_outward(tmp_path, kind):
         if kind == "C3D10":
             corner = np.isin(ids, faces[0][0])
             assert np.allclose(weights[corner], area / 12) and np.allclose(weights[~corner], area / 4)
+
+
+def test_wear_moved_into_the_mesh_agrees_with_the_wear_gap(tmp_path):
+    """`remesh-every = 1`: after every cycle the worn nodes move into the deck, CalculiX
+    writes K of the worn deck and the state is carried onto it. The worn volume agrees
+    with the run that keeps the first K and the wear in the gap (eq. 2) to the change of
+    K with the geometry (wear gaps of 1 um on 0.33 mm elements)."""
+    from fretting import _toml
+
+    with open(os.path.join(DECKS, "dome.toml"), "rb") as f:
+        scene = _toml.load(f)
+    scene["calculix"]["deck"] = os.path.join(DECKS, "dome.inp")
+    kept = calculix.run(scene, tmp_path / "kept")
+    scene["calculix"]["remesh-every"] = 1
+    moved = calculix.run(scene, tmp_path / "moved")
+    assert "re-meshed    4 times" in moved.summary
+    a, b = (r.history["worn_volume_m3"].iloc[-1] for r in (kept, moved))
+    w = kept.fields["wear_m"].to_numpy()
+    print(f"worn volume: wear in the gap {a:.6e}, moved into the mesh every cycle {b:.6e} ({b / a - 1:+.2e})")
+    assert abs(b / a - 1) < 5e-3
+    assert np.abs(moved.fields["wear_m"].to_numpy() - w).max() < 5e-3 * w.max()
+    # The last K came from the worn deck.
+    job = (tmp_path / "moved" / "calculix" / "stiffness.inp").read_text()
+    assert job != (tmp_path / "kept" / "calculix" / "stiffness.inp").read_text()

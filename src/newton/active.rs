@@ -1125,7 +1125,7 @@ mod tests {
             };
             let bytes = image(&frozen);
             let nc = cs.laws.len();
-            let mut r = Reader::open(&bytes, Kind::Run, 7).unwrap();
+            let mut r = Reader::open(&bytes, Kind::Run, crate::checkpoint::Model::Same(7)).unwrap();
             let back = Frozen::read(&mut r, nc, 2).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
             r.end().unwrap();
             let (mut a, mut b) = (Direction::default(), Direction::default());
@@ -1134,8 +1134,12 @@ mod tests {
                 a.z.iter().zip(&b.z).all(|(x, y)| x.to_bits() == y.to_bits()),
                 "seed {seed}: the read system steps otherwise"
             );
-            let refusal = |bytes: &[u8], nodes: usize| match Reader::open(bytes, Kind::Run, 7)
-                .and_then(|mut r| Frozen::read(&mut r, nodes, 2))
+            let refusal = |bytes: &[u8], nodes: usize| match Reader::open(
+                bytes,
+                Kind::Run,
+                crate::checkpoint::Model::Same(7),
+            )
+            .and_then(|mut r| Frozen::read(&mut r, nodes, 2))
             {
                 Ok(_) => panic!("seed {seed}: a bad system was read"),
                 Err(e) => e.to_string(),

@@ -262,11 +262,26 @@ impl Solver {
     /// Restores a checkpoint of `save` taken on this model; returns its `n_extra` reals.
     /// The state is untouched when the checkpoint is refused.
     pub fn restore(&mut self, bytes: &[u8], n_extra: usize) -> Result<Vec<f64>> {
-        let mut r = crate::checkpoint::Reader::open(
-            bytes,
-            crate::checkpoint::Kind::Solver,
-            self.fingerprint(),
-        )?;
+        self.read_state(bytes, n_extra, crate::checkpoint::Model::Same(self.fingerprint()))
+    }
+
+    /// Carries the state of a checkpoint of `save` taken on another body with the same
+    /// contact nodes (a host's K re-exported after its geometry changed: the wear moved
+    /// into its mesh): forces, wear, slip references and statuses go on, and the first
+    /// increment on this body measures its slips from the carried displacements (the
+    /// difference of the bodies' compliances times the forces shows up as slip once).
+    /// Only the image's sizes are checked against this solver.
+    pub fn carry(&mut self, bytes: &[u8], n_extra: usize) -> Result<Vec<f64>> {
+        self.read_state(bytes, n_extra, crate::checkpoint::Model::Any)
+    }
+
+    fn read_state(
+        &mut self,
+        bytes: &[u8],
+        n_extra: usize,
+        model: crate::checkpoint::Model,
+    ) -> Result<Vec<f64>> {
+        let mut r = crate::checkpoint::Reader::open(bytes, crate::checkpoint::Kind::Solver, model)?;
         let state = State::read(&mut r, self.n_nodes(), self.bulk.n_rigid())?;
         let extra = r.f64s("extra values", n_extra)?;
         r.end()?;
