@@ -3,7 +3,7 @@
 //! (addressed by their place in the table and the element of an array), and the step
 //! solver of the scene.
 use crate::variables::{self, Causality, Kind, Role, Var, DEFAULT_CUTS};
-use fretting::checkpoint::{Hasher, Kind as Image, Reader, Writer};
+use fretting::checkpoint::{Hasher, Kind as Image, Model, Reader, Writer};
 use fretting::newton::Tolerance;
 use fretting::scene::Scene;
 use fretting::state::{Drive, State, StepReport};
@@ -986,7 +986,7 @@ impl Snapshot {
     }
 
     fn decode(bytes: &[u8], inst: &Instance) -> fretting::Result<Snapshot> {
-        let mut r = Reader::open(bytes, Image::Fmu, inst.fingerprint())?;
+        let mut r = Reader::open(bytes, Image::Fmu, Model::Same(inst.fingerprint()))?;
         let mode = MODES[r.count("mode", MODES.len() - 1)?];
         let time = r.f64("time")?;
         let (mu, wear) = (r.f64("mu")?, r.f64("wear coefficient")?);
