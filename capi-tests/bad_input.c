@@ -224,6 +224,14 @@ int main(void) {
   FrettingSolver *other = NULL;
   OK(fretting_create(2, rp, ci, kv_other, 0, 0, 1, nd, fr, g, w, 0.3, 0.0, NULL, &other));
   expect_error(fretting_checkpoint_restore(other, before, size), FRETTING_STATUS_INVALID_ARGUMENT, "checkpoint", "checkpoint of another model");
+  /* ... which fretting_checkpoint_carry takes (the same nodes on a changed body). */
+  expect_error(fretting_checkpoint_carry(other, NULL, size), FRETTING_STATUS_NULL_POINTER, "buf", "NULL carried checkpoint");
+  expect_error(fretting_checkpoint_carry(other, junk, sizeof junk), FRETTING_STATUS_INVALID_ARGUMENT, "checkpoint", "junk carried checkpoint");
+  OK(fretting_checkpoint_carry(other, before, size));
+  double p_h[3], p_other[3];
+  OK(fretting_get_state(h, 1, p_h, NULL, NULL, NULL, NULL));
+  OK(fretting_get_state(other, 1, p_other, NULL, NULL, NULL, NULL));
+  CHECK(memcmp(p_h, p_other, sizeof p_h) == 0, "carried forces differ");
   fretting_free(other);
   OK(fretting_checkpoint_save(h, after, size));
   CHECK(memcmp(before, after, size) == 0, "failed calls changed the state");

@@ -8,7 +8,7 @@ module fretting
 
   ! FRETTING_ABI_VERSION of the C header (Fortran names are case-insensitive, so it
   ! cannot share its name with the function fretting_abi_version).
-  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 10
+  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 11
   integer(c_int32_t), parameter :: FRETTING_STATUS_OK = 0, FRETTING_STATUS_NULL_POINTER = 1, &
        FRETTING_STATUS_INVALID_ARGUMENT = 2, FRETTING_STATUS_NON_FINITE = 3, FRETTING_STATUS_SINGULAR = 4, &
        FRETTING_STATUS_NOT_CONVERGED = 5, FRETTING_STATUS_BUFFER_TOO_SMALL = 6, FRETTING_STATUS_INTERNAL = 7
@@ -214,6 +214,12 @@ module fretting
        type(c_ptr), value :: h, buf
        integer(c_size_t), value :: len
        integer(c_int32_t) :: fretting_checkpoint_restore
+     end function
+     function fretting_checkpoint_carry(h, buf, len) bind(c, name="fretting_checkpoint_carry")
+       import :: c_int32_t, c_size_t, c_ptr
+       type(c_ptr), value :: h, buf
+       integer(c_size_t), value :: len
+       integer(c_int32_t) :: fretting_checkpoint_carry
      end function
      function fretting_export_punch(profile, mesh, n_dofs, nnz, n_contact, row_ptr, col_idx, values, node_dofs, &
           frames, gaps, weights) bind(c, name="fretting_export_punch")

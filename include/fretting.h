@@ -42,8 +42,9 @@
 // `wear_rule`; `FrettingInfo::substeps`, `worn_volume_error_step`), the scene's
 // defaults for NULL options as for `fretting_options_default`. 10: frames of a facet
 // surface as one field (`fretting_surface_facets`' `tangent`), the resultant in global
-// coordinates (`FrettingInfo::force_global`).
-#define FRETTING_ABI_VERSION 10
+// coordinates (`FrettingInfo::force_global`). 11: `fretting_checkpoint_carry` (a
+// state carried onto another body of the same contact nodes).
+#define FRETTING_ABI_VERSION 11
 
 // Status codes of every function.
 enum FrettingStatus
@@ -443,6 +444,13 @@ FrettingStatus fretting_checkpoint_save(const struct FrettingSolver *h, uint8_t 
 FrettingStatus fretting_checkpoint_restore(struct FrettingSolver *h,
                                            const uint8_t *buf,
                                            size_t len);
+
+// Carries a state saved by `fretting_checkpoint_save` on another body with the same
+// contact nodes (your K after its geometry changed, the wear moved into your mesh):
+// forces, wear, slip references, statuses and the foundation's drive go on; the first
+// step measures its slips from the carried displacements. Only the sizes are checked
+// (`fretting_checkpoint_restore` refuses another model's state).
+FrettingStatus fretting_checkpoint_carry(struct FrettingSolver *h, const uint8_t *buf, size_t len);
 
 // Exports the punch model of `fretting_create_punch` (profile 1-3 or 0 flat, `mesh`
 // NULL = the paper's) as raw data so a C or

@@ -46,8 +46,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// `wear_rule`; `FrettingInfo::substeps`, `worn_volume_error_step`), the scene's
 /// defaults for NULL options as for `fretting_options_default`. 10: frames of a facet
 /// surface as one field (`fretting_surface_facets`' `tangent`), the resultant in global
-/// coordinates (`FrettingInfo::force_global`).
-pub const FRETTING_ABI_VERSION: i32 = 10;
+/// coordinates (`FrettingInfo::force_global`). 11: `fretting_checkpoint_carry` (a
+/// state carried onto another body of the same contact nodes).
+pub const FRETTING_ABI_VERSION: i32 = 11;
 
 /// Status codes of every function.
 #[repr(i32)]
@@ -1227,6 +1228,23 @@ pub unsafe extern "C" fn fretting_checkpoint_restore(
     guard(|| {
         let h = handle(h)?;
         Ok(h.host.restore(slice(buf, len, "buf")?)?)
+    })
+}
+
+/// Carries a state saved by `fretting_checkpoint_save` on another body with the same
+/// contact nodes (your K after its geometry changed, the wear moved into your mesh):
+/// forces, wear, slip references, statuses and the foundation's drive go on; the first
+/// step measures its slips from the carried displacements. Only the sizes are checked
+/// (`fretting_checkpoint_restore` refuses another model's state).
+#[no_mangle]
+pub unsafe extern "C" fn fretting_checkpoint_carry(
+    h: *mut FrettingSolver,
+    buf: *const u8,
+    len: usize,
+) -> FrettingStatus {
+    guard(|| {
+        let h = handle(h)?;
+        Ok(h.host.carry(slice(buf, len, "buf")?)?)
     })
 }
 
