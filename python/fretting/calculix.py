@@ -169,7 +169,8 @@ def _lines(path, seen=()):
             yield path, number, line
 
 
-def _numbers(fields, where, count=None):
+def _numbers(fields, where):
+    """The numbers of a data line's fields."""
     try:
         values = [float(f) for f in fields if f.strip()]
     except ValueError:
@@ -186,41 +187,38 @@ def read(path):
     for file, number, line in _lines(path):
         where = f"{file}:{number}"
         s = line.strip()
-        if s.startswith("**") or not s:
-            if step == 0:
-                deck.model_lines.append(line)
-            continue
-        if s.startswith("*"):
+        if s.startswith("*") and not s.startswith("**"):
             if pending:
                 raise DeckError(f"{where}: the element before has fewer nodes than its type")
             keyword, params = _keyword(s)
-            if keyword == "STEP":
-                step += 1
-            if keyword == "DENSITY":
-                deck.has_density = True
-            if keyword in ("NSET", "ELSET"):
-                name = params.get(keyword)
-                if not isinstance(name, str):
-                    raise DeckError(f"{where}: *{keyword} needs {keyword}=name")
-                (deck.nsets if keyword == "NSET" else deck.elsets).setdefault(name.upper(), [])
-            if keyword == "SURFACE":
-                name = params.get("NAME")
-                if not isinstance(name, str):
-                    raise DeckError(f"{where}: *SURFACE needs NAME=name")
-                if str(params.get("TYPE", "ELEMENT")).upper() == "ELEMENT":
-                    deck.surfaces[name.upper()] = []
-            if step == 0:
-                deck.model_lines.append(line)
-            continue
+            step += keyword == "STEP"
+            _open(deck, keyword, params, where)
         if step == 0:
             deck.model_lines.append(line)
-        fields = [f.strip() for f in s.split(",")]
-        _data(deck, keyword, params, fields, pending, step, where, len(deck.model_lines) - 1)
+        if s and not s.startswith("*"):
+            fields = [f.strip() for f in s.split(",")]
+            _data(deck, keyword, params, fields, pending, step, where, len(deck.model_lines) - 1)
     if pending:
         raise DeckError(f"{path}: the deck ends inside an element's node list")
     if not deck.nodes:
         raise DeckError(f"{path}: no *NODE in the deck")
     return deck
+
+
+def _open(deck, keyword, params, where):
+    """What a keyword line itself declares: a set or surface by name, a density."""
+    deck.has_density |= keyword == "DENSITY"
+    name_key = {"NSET": "NSET", "ELSET": "ELSET", "SURFACE": "NAME"}.get(keyword)
+    if name_key is None:
+        return
+    name = params.get(name_key)
+    if not isinstance(name, str):
+        raise DeckError(f"{where}: *{keyword} needs {name_key}=name")
+    if keyword == "SURFACE":
+        if str(params.get("TYPE", "ELEMENT")).upper() == "ELEMENT":
+            deck.surfaces[name.upper()] = []
+    else:
+        (deck.nsets if keyword == "NSET" else deck.elsets).setdefault(name.upper(), [])
 
 
 def _data(deck, keyword, params, fields, pending, step, where, line_index):
@@ -264,6 +262,8 @@ def _data(deck, keyword, params, fields, pending, step, where, line_index):
             deck.surfaces[params["NAME"].upper()].append((e, int(fields[1][1:])))
     elif keyword == "BOUNDARY":
         v = _numbers(fields[1:], where)
+        if not v:
+            raise DeckError(f"{where}: a *BOUNDARY line is `node or nset, first DOF[, last DOF[, 0]]`")
         first, last = int(v[0]), int(v[1]) if len(v) > 1 else int(v[0])
         if len(v) > 2 and v[2] != 0.0:
             raise DeckError(f"{where}: a prescribed displacement ({v[2]:g}) is a load, not a support: "
@@ -305,8 +305,7 @@ def stiffness(deck, ccx="ccx", workdir="."):
         if shutil.which(ccx) is None:
             raise DeckError(f"CalculiX ({ccx}) is not on PATH: install it (Debian: apt-get install calculix-ccx) "
                             "or name it in [calculix] ccx")
-        env = dict(os.environ, OMP_NUM_THREADS=os.environ.get("OMP_NUM_THREADS", "1"))
-        r = subprocess.run([ccx, "stiffness"], cwd=workdir, capture_output=True, text=True, env=env)
+        r = subprocess.run([ccx, "stiffness"], cwd=workdir, capture_output=True, text=True)
         (workdir / "stiffness.log").write_text(r.stdout + r.stderr)
         if r.returncode != 0 or not sti.exists() or not dof.exists():
             tail = "\n".join((r.stdout + r.stderr).strip().splitlines()[-5:])
@@ -416,24 +415,27 @@ def model(deck, surface, counter, frames="counter-body", ccx="ccx", workdir=".")
     approach = _unit(counter["approach"], "counter-body.approach")
     slide = _unit(counter.get("slide", numpy.eye(3)[numpy.argmin(abs(approach))]), "counter-body.slide")
     weights, body = surface_facets(xyz, facets, planes, slide)
-    if frames == "body":
-        frame = body
-    else:
-        n = -approach
-        t = slide - (slide @ n) * n
-        if numpy.linalg.norm(t) < 1e-9:
-            raise DeckError("counter-body.slide runs along the approach")
-        t /= numpy.linalg.norm(t)
-        frame = numpy.broadcast_to(numpy.array([n, t, numpy.cross(n, t)]), (len(ids), 3, 3)).copy()
-        for p in planes:
-            if abs(n @ p[:3]) > 1e-9:
-                raise DeckError(f"counter-body.approach crosses the symmetry plane {_plane_text(p)}")
+    frame = body if frames == "body" else _counter_frames(approach, slide, planes, len(ids))
     gaps = _gaps(counter, xyz, frame[:, 0, :], ids)
     # Each quadratic face's corners with the midside nodes beside them.
     flanks = [(index[c], [index[mids[k]], index[mids[k - 1]]]) for corners, mids in faces if mids
               for k, c in enumerate(corners)]
-    return {"K": K, "contact_dofs": dofs, "frames": frame, "gaps": gaps, "weights": weights, "upper": True,
+    return {"K": K, "contact_dofs": dofs, "frames": frame, "gaps": gaps, "weights": weights,
             "ids": ids, "xyz": xyz, "facets": facets, "planes": planes, "flanks": flanks}
+
+
+def _counter_frames(approach, slide, planes, n_nodes):
+    """Every node's frame (n, t, o) from the counter-body: n the approach reversed, t
+    the slide made normal to it."""
+    n = -approach
+    t = slide - (slide @ n) * n
+    if numpy.linalg.norm(t) < 1e-9:
+        raise DeckError("counter-body.slide runs along the approach")
+    t /= numpy.linalg.norm(t)
+    for p in planes:
+        if abs(n @ p[:3]) > 1e-9:
+            raise DeckError(f"counter-body.approach crosses the symmetry plane {_plane_text(p)}")
+    return numpy.broadcast_to(numpy.array([n, t, numpy.cross(n, t)]), (n_nodes, 3, 3)).copy()
 
 
 def _plane_text(p):

@@ -10,6 +10,7 @@ blocks, a host's K is ordered whole), so the answers agree to Newton's tolerance
 test sets it to 1e-12 of |P| and asks 1e-9.
 """
 import os
+import re
 
 import numpy as np
 import pytest
@@ -149,7 +150,9 @@ def c_library():
 
     path = os.path.join(ROOT, "target", "capi-tests", "dist", "lib", "libfretting.so")
     lib = ctypes.CDLL(path)
-    assert lib.fretting_abi_version() == 10, f"{path} is of another ABI: rerun bash include/build.sh target/capi-tests/dist"
+    with open(os.path.join(ROOT, "include", "fretting.h")) as f:
+        header = int(re.search(r"#define FRETTING_ABI_VERSION (\d+)", f.read()).group(1))
+    assert lib.fretting_abi_version() == header, f"{path} is of another ABI: rerun bash include/build.sh target/capi-tests/dist"
     return lib
 
 
