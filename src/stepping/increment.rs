@@ -196,7 +196,7 @@ impl Solver {
     }
 
     /// Newton in the options' formulation with the Newton options `o`.
-    fn newton_with(
+    pub(super) fn newton_with(
         &self,
         c: Compliance,
         laws: &[NodeLaw],

@@ -9,13 +9,18 @@
 use super::{Solver, Statuses};
 use crate::bulk::LoadResponse;
 use crate::laws::Status;
-use crate::newton::Frozen;
+use crate::newton::{Frozen, Tolerance};
 use crate::state::{Drive, State};
 
 /// The probe's load change, as a fraction of the increment's (small against the
 /// increment, so that the stick zone moves little in it; large against Newton's
 /// tolerance, so that a slip of the probe is not round-off).
 const PROBE: f64 = 1e-2;
+
+/// The probe's Newton resolves the change of the forces it causes (about `PROBE` times
+/// the increment's) to this fraction of it, not to the increment's tolerance: it only
+/// has to tell the statuses (measured: `docs/contact-speed.md`).
+const PROBE_RESOLUTION: f64 = 1e-3;
 
 impl Solver {
     /// Marks as sticking the nodes of `end` (reached from `self.state` with `external`
@@ -41,7 +46,9 @@ impl Solver {
         let inc = data.increment(&target);
         let mut x = self.start_forces(end, None, &data.forced);
         let unworn = super::increment::worn_by(&self.laws, 0.0);
-        let Ok(probe) = self.newton(self.compliance(&data), &unworn, &inc, &mut x, frozen) else {
+        let opts = self.probe_newton(end);
+        let c = self.compliance(&data);
+        let Ok(probe) = self.newton_with(c, &unworn, &inc, &mut x, frozen, &opts) else {
             return;
         };
         for (s, p) in end.status.iter_mut().zip(&probe.status) {
@@ -49,5 +56,21 @@ impl Solver {
                 *s = Status::Stick;
             }
         }
+    }
+
+    /// The Newton options of the probe from `end`: a relative tolerance loosened to
+    /// `PROBE_RESOLUTION` of the probe's share of the increment's force change (never
+    /// tighter than the increment's own).
+    fn probe_newton(&self, end: &State) -> crate::newton::NewtonOptions {
+        let mut o = self.options.newton;
+        if let Tolerance::Relative(t) = o.tolerance {
+            let norm = |v: &mut dyn Iterator<Item = f64>| v.map(|x| x * x).sum::<f64>().sqrt();
+            let change = norm(&mut end.p.iter().zip(&self.state.p).map(|(a, b)| a - b));
+            let size = norm(&mut end.p.iter().copied());
+            if size > 0.0 {
+                o.tolerance = Tolerance::Relative(t.max(PROBE_RESOLUTION * PROBE * change / size));
+            }
+        }
+        o
     }
 }
