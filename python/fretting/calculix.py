@@ -397,18 +397,20 @@ def _facets(faces, index):
     return numpy.array(out, dtype=numpy.int64)
 
 
-def model(deck, surface, counter, frames="counter-body", ccx="ccx", workdir="."):
+def model(deck, surface, counter, frames="counter-body", ccx="ccx", workdir=".", length=1.0):
     """The arrays of `Solver.from_stiffness` for the deck's element-face `surface`
     against the rigid `counter` (a [counter-body] table: shape, point, normal | radius,
     axis, approach, slide), with `frames` "counter-body" (every node's n the approach
     reversed, t the slide: the counter-body's motion is one rigid translation) or
-    "body" (each node's own outward normal, t the slide projected). Also the nodes' deck
-    ids and positions, the linear facets and the symmetry planes found."""
+    "body" (each node's own outward normal, t the slide projected). `length`: metres per
+    length unit of the deck (1e-3 for a deck in mm, N and MPa); the arrays are SI. Also
+    the nodes' deck ids and positions (m), the linear facets and the symmetry planes."""
     faces = deck.faces(surface)
     ids = sorted({i for corners, mids in faces for i in corners + (mids or [])})
     index = {i: k for k, i in enumerate(ids)}
-    xyz = numpy.array([deck.nodes[i] for i in ids])
+    xyz = numpy.array([deck.nodes[i] for i in ids]) * length
     K, eqs = stiffness(deck, ccx, workdir)
+    K = K / length  # N per deck length unit -> N/m
     dofs = numpy.array([[eqs.get((i, d), -1) for d in (1, 2, 3)] for i in ids], dtype=numpy.int64)
     planes = _symmetry_planes(deck, ids, xyz, eqs)
     facets = _facets(faces, index)
@@ -421,7 +423,7 @@ def model(deck, surface, counter, frames="counter-body", ccx="ccx", workdir=".")
     flanks = [(index[c], [index[mids[k]], index[mids[k - 1]]]) for corners, mids in faces if mids
               for k, c in enumerate(corners)]
     return {"K": K, "contact_dofs": dofs, "frames": frame, "gaps": gaps, "weights": weights,
-            "ids": ids, "xyz": xyz, "facets": facets, "planes": planes, "flanks": flanks}
+            "ids": ids, "xyz": xyz, "facets": facets, "planes": planes, "flanks": flanks, "length": length}
 
 
 def _counter_frames(approach, slide, planes, n_nodes):
@@ -445,7 +447,7 @@ def _plane_text(p):
 # The deck scene's tables and keys (the library checks [solver] and [[program]]).
 _KEYS = {
     "": {"title", "description", "calculix", "counter-body", "contact", "solver", "program", "output"},
-    "calculix": {"deck", "surface", "ccx", "frames", "remesh-every"},
+    "calculix": {"deck", "surface", "ccx", "frames", "remesh-every", "length-unit"},
     "counter-body": {"shape", "point", "normal", "radius", "axis", "approach", "slide"},
     "contact": {"mu", "wear"},
     "output": {"every", "worn-deck"},
@@ -481,6 +483,7 @@ def _check(scene):
     remesh = scene["calculix"].get("remesh-every", 1)
     if not (isinstance(remesh, int) and not isinstance(remesh, bool) and remesh >= 1):
         raise DeckError(f"calculix.remesh-every = {remesh} must be a number of cycles >= 1")
+    number("calculix", "length-unit", scene["calculix"].get("length-unit", 1.0), 0.0, True)
     c = scene.get("counter-body", {})
     shape = need("counter-body", "shape")
     if shape not in _SHAPES:
@@ -582,8 +585,9 @@ def write_worn(deck, m, state, path):
 
 
 def _worn(m, state):
-    """{node id: position} of the contact nodes moved by their wear gap along -n."""
-    moved = m["xyz"] - state["wear"][:, None] * m["frames"][:, 0, :]
+    """{node id: position in the deck's units} of the contact nodes moved by their wear
+    gap along -n."""
+    moved = (m["xyz"] - state["wear"][:, None] * m["frames"][:, 0, :]) / m["length"]
     return dict(zip(m["ids"], moved))
 
 
@@ -605,7 +609,7 @@ class _Host:
     def _model(self):
         cx = self.scene["calculix"]
         return model(self.deck, cx["surface"], self.scene["counter-body"], cx.get("frames", "counter-body"),
-                     cx.get("ccx", "ccx"), self.out / "calculix")
+                     cx.get("ccx", "ccx"), self.out / "calculix", cx.get("length-unit", 1.0))
 
     def _solver(self, K, previous):
         m, contact = self.m, self.scene["contact"]

@@ -259,3 +259,32 @@ def test_wear_moved_into_the_mesh_agrees_with_the_wear_gap(tmp_path):
     # The last K came from the worn deck.
     job = (tmp_path / "moved" / "calculix" / "stiffness.inp").read_text()
     assert job != (tmp_path / "kept" / "calculix" / "stiffness.inp").read_text()
+
+
+def test_a_deck_in_millimetres_with_includes_and_generated_sets(tmp_path):
+    """The dome written in mm, N and MPa (`length-unit = 1e-3`), its nodes in an
+    *INCLUDE file and its top elements as a GENERATE range, gives the SI deck's
+    forces (to the .sti file's 14 digits) and a worn deck in millimetres."""
+    si = dome(tmp_path)
+    reference = calculix.run(dome_scene(), tmp_path / "si", base=tmp_path)
+    text = open(si).read()
+    head, rest = text.split("*NODE, NSET=NALL\n", 1)
+    nodes, rest = rest.split("*ELEMENT", 1)
+    mm = "\n".join(f"{i}, " + ", ".join(f"{1e3 * float(v):.14g}" for v in xyz)
+                   for i, *xyz in (l.split(",") for l in nodes.splitlines()))
+    (tmp_path / "nodes_mm.inp").write_text(mm + "\n")
+    body, elset = rest.split("*ELSET, ELSET=ETOP\n", 1)
+    elset = elset.split("*SURFACE", 1)[1]
+    deck = (head + "*NODE, NSET=NALL\n*INCLUDE, INPUT=nodes_mm.inp\n*ELEMENT" + body
+            + "*ELSET, ELSET=ETOP, GENERATE\n193, 256\n*SURFACE" + elset).replace("210e9, 0.3", "210000, 0.3")
+    (tmp_path / "dome_mm.inp").write_text(deck)
+    scene = dome_scene()
+    scene["calculix"].update(deck="dome_mm.inp", **{"length-unit": 1e-3})
+    r = calculix.run(scene, tmp_path / "mm", base=tmp_path)
+    a, b = (x.history["normal_force_N"].to_numpy() for x in (reference, r))
+    print("the deck in mm against the deck in m, normal force:", np.abs(b / a - 1).max())
+    assert np.abs(b / a - 1).max() < 1e-9
+    # Without wear the worn deck's nodes are the deck's, in millimetres.
+    worn, given = (calculix.read(tmp_path / p) for p in ("mm/dome_mm_worn.inp", "dome_mm.inp"))
+    assert max(abs(a - b) for i in given.nodes for a, b in zip(worn.nodes[i], given.nodes[i])) < 1e-12
+    assert max(abs(c) for c in given.nodes[1]) == 4.0
