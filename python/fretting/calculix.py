@@ -13,6 +13,7 @@ deck's model; run again only when the model changes), builds the contact nodes' 
 weights, frames and gaps, steps `fretting.Solver` through the program and writes:
 
     history.csv            one row per increment (the program's history columns)
+    cycles.csv             one row per cycle: regime, Q*, Q*/(mu P), delta*, energy
     fields.csv             the contact nodes at the end
     surface_NNNNN.vtu, surface.pvd   the contact surface at the snapshots (ParaView)
     NAME_worn.inp          the deck's model with each contact node moved by its wear
@@ -525,15 +526,15 @@ def _check_planes(m, steps):
                                 f"{_plane_text(p)}: the mirrored part would slide the other way")
 
 
-_HISTORY = ["increment", "cycle", "time_s", "d_n_m", "d_t_m", "d_o_m", "normal_force_N", "tangential_force_t_N",
+_HISTORY = ["increment", "cycle", "time_s", "d_n_m", "d_t_m", "d_o_m", "modelled_fraction", "normal_force_N", "tangential_force_t_N",
             "tangential_force_o_N", "force_x_N", "force_y_N", "force_z_N", "max_pressure_Pa", "contact_area_m2",
             "stick_area_m2", "edge_contact_nodes", "worn_volume_m3", "max_wear_m", "worn_volume_increment_m3",
             "dissipation_increment_J", "dissipation_total_J", "newton_iterations", "substeps"]
 
 
-def _row(k, steps, info, edge_contact):
+def _row(k, steps, info, edge_contact, fraction):
     d = info["foundation"]
-    return [k + 1, int(steps["cycle"][k]), float(steps["time"][k]), *d, *info["force"], *info["force_global"],
+    return [k + 1, int(steps["cycle"][k]), float(steps["time"][k]), *d, fraction, *info["force"], *info["force_global"],
             info["max_pressure"], info["contact_area"], info["stick_area"], edge_contact, info["worn_volume"],
             info["max_wear"], info["worn_volume_step"], info["dissipation_step"], info["dissipation_total"],
             info["iterations"], info["substeps"]]
@@ -624,6 +625,10 @@ class _Host:
             self.solver.set_drive(d, force=v) if forced[d] else self.solver.set_drive(d, position=v)
         self.solver.step(float(dt))
 
+    def fraction(self):
+        """The share of the body the deck models: a half per symmetry plane."""
+        return 0.5 ** len(self.m["planes"])
+
     def remesh(self):
         """Moves the worn contact nodes into the deck, has CalculiX write K again and
         carries the state onto a solver of it."""
@@ -637,7 +642,7 @@ class _Host:
 
 def run(scene, out, base=None, progress=None):
     """Runs a deck scene (a TOML path or a dict) into the folder `out` and returns a
-    `fretting.Result` (history, fields, summary, out; no cycles table). `base`: the
+    `fretting.Result` (history, fields, cycles, summary, out). `base`: the
     folder a dict scene's file names are relative to. `progress(k, n)` is called after
     each increment. A failed increment raises FrettingError after the outputs of the
     increments before it are written."""
@@ -670,7 +675,8 @@ def run(scene, out, base=None, progress=None):
         except Exception as e:  # FrettingError: the state stays at the last converged increment
             failure = e
             break
-        rows.append(_row(k, steps, host.solver.info, int(numpy.sum(edge & (host.solver.state()["status"] > 0)))))
+        edge_contact = int(numpy.sum(edge & (host.solver.state()["status"] > 0)))
+        rows.append(_row(k, steps, host.solver.info, edge_contact, host.fraction()))
         if steps["ramp_end"][k] and (c <= 1 or c == last_cycle or (c - 1) % every == 0):
             _snapshot(host, out, snaps, float(steps["time"][k]))
         if progress is not None:
@@ -691,6 +697,9 @@ def _finish(scene, host, rows, snaps, out, failure):
 
     history = pandas.DataFrame(rows, columns=_HISTORY)
     history.to_csv(out / "history.csv", index=False)
+    (out / "cycles.csv").unlink(missing_ok=True)
+    regime = _native.write_cycles(out, scene["contact"]["mu"], failure is None, host.fraction())
+    cycles = pandas.read_csv(out / "cycles.csv") if regime else pandas.DataFrame()
     fields = _fields(host.m, host.solver.state())
     fields.to_csv(out / "fields.csv", index=False)
     if scene.get("output", {}).get("worn-deck", True):
@@ -701,14 +710,14 @@ def _finish(scene, host, rows, snaps, out, failure):
         contact_run(history, fields, host.m["facets"], host.m["frames"], out / "contact.png")
     except ImportError:  # matplotlib is optional (fretting[plot])
         pass
-    summary = _summary(scene, host, history, fields, failure)
+    summary = _summary(scene, host, history, fields, failure, regime)
     (out / "summary.txt").write_text(summary)
     if failure is not None:
         raise failure
-    return Result(history, fields, pandas.DataFrame(), pandas.DataFrame(), pandas.DataFrame(), summary, out)
+    return Result(history, fields, cycles, pandas.DataFrame(), pandas.DataFrame(), summary, out)
 
 
-def _summary(scene, host, history, fields, failure):
+def _summary(scene, host, history, fields, failure, regime):
     c, deck, m = scene["counter-body"], host.deck, host.m
     planes = ", ".join(_plane_text(p) for p in m["planes"]) or "none"
     lines = [scene["title"], "",
@@ -717,13 +726,16 @@ def _summary(scene, host, history, fields, failure):
              f"area {m['weights'].sum():.6g} m^2; symmetry planes: {planes}",
              f"frames       {scene['calculix'].get('frames', 'counter-body')}; counter-body {c['shape']}, approach "
              f"{c['approach']}",
-             f"increments   {len(history)} of the program's" + ("" if failure is None else f"; stopped: {failure}"),
-             f"re-meshed    {host.remeshes} times (the wear moved into the deck, K written again)"]
+             f"increments   {len(history)} of the program's" + ("" if failure is None else f"; stopped: {failure}")]
+    if "remesh-every" in scene["calculix"]:
+        lines.append(f"re-meshed    {host.remeshes} times (the wear moved into the deck, K written again)")
     if len(history):
         h = history.iloc[-1]
         lines += [f"at the end   force (x, y, z) = ({h.force_x_N:.6g}, {h.force_y_N:.6g}, {h.force_z_N:.6g}) N, "
                   f"largest pressure {h.max_pressure_Pa:.6g} Pa, contact area {h.contact_area_m2:.6g} m^2",
                   f"wear         worn volume {h.worn_volume_m3:.6g} m^3, largest wear gap {h.max_wear_m:.6g} m"]
+        if regime:
+            lines.append(f"regime       {regime} (cycles.csv)")
         lines += _quadratic_warning(m, fields)
         if history["edge_contact_nodes"].max() > 0:
             lines.append(f"warning      contact reached {history['edge_contact_nodes'].max()} nodes on the surface's "

@@ -321,3 +321,24 @@ pub fn program_steps<'py>(py: Python<'py>, text: &str) -> PyResult<[Bound<'py, P
 pub fn series_pvd(times: Vec<f64>, kind: &str) -> String {
     fretting::output::series_pvd(times.into_iter().zip(0..), kind)
 }
+
+/// The computed cycles of a host's run folder `dir` (its history.csv with the
+/// program's columns, `regime::cycles`) written to cycles.csv (`output::write_cycles`,
+/// of the modelled `fraction` of the body); returns the run's regime in words (empty
+/// without cycles). `complete`: whether the last cycle ran to its end.
+#[pyfunction]
+pub fn write_cycles(
+    dir: std::path::PathBuf,
+    mu: f64,
+    complete: bool,
+    fraction: f64,
+) -> PyResult<String> {
+    use fretting::regime;
+    let rows = fretting::output::history_columns(&dir, &regime::COLUMNS).map_err(raise)?;
+    let cycles = regime::cycles(&rows, mu, complete);
+    if cycles.is_empty() {
+        return Ok(String::new());
+    }
+    fretting::output::write_cycles(&dir, &cycles, fraction).map_err(raise)?;
+    Ok(regime::run_regime(&cycles))
+}

@@ -167,6 +167,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(host::export_model, m)?)?;
     m.add_function(wrap_pyfunction!(host::program_steps, m)?)?;
     m.add_function(wrap_pyfunction!(host::series_pvd, m)?)?;
+    m.add_function(wrap_pyfunction!(host::write_cycles, m)?)?;
     m.add_class::<host::HostSolver>()?;
     m.add("FrettingError", m.py().get_type::<FrettingError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -202,7 +202,9 @@ def test_the_example_deck_scene_runs(tmp_path):
     # Partial slip: a worn annulus around an unworn stick zone.
     f = r.fields.assign(r=np.hypot(r.fields["x_m"], r.fields["y_m"]))
     assert f.loc[f["r"] < 0.2e-3, "wear_m"].max() < 0.05 * f["wear_m"].max()
-    for name in ("contact.png", "surface.pvd", "dome_worn.inp", "summary.txt", "fields.csv"):
+    assert len(r.cycles) == 5 and (r.cycles["regime"] == "partial_slip").all(), r.cycles
+    assert "regime       partial slip in all 5 computed cycles" in r.summary
+    for name in ("cycles.csv", "contact.png", "surface.pvd", "dome_worn.inp", "summary.txt", "fields.csv"):
         assert (tmp_path / "run" / name).exists(), name
 
 
