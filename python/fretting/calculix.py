@@ -420,11 +420,16 @@ def model(deck, surface, counter, frames="counter-body", ccx="ccx", workdir=".",
     weights, body = surface_facets(xyz, facets, planes, slide)
     frame = body if frames == "body" else _counter_frames(approach, slide, planes, len(ids))
     gaps = _gaps(counter, xyz, frame[:, 0, :], ids)
+    # Each equation's node position orders K by nested dissection.
+    positions = numpy.zeros((K.shape[0], 3))
+    for (node, _), k in eqs.items():
+        positions[k] = deck.nodes[node]
     # Each quadratic face's corners with the midside nodes beside them.
     flanks = [(index[c], [index[mids[k]], index[mids[k - 1]]]) for corners, mids in faces if mids
               for k, c in enumerate(corners)]
     return {"K": K, "contact_dofs": dofs, "frames": frame, "gaps": gaps, "weights": weights,
-            "ids": ids, "xyz": xyz, "facets": facets, "planes": planes, "flanks": flanks, "length": length}
+            "ids": ids, "xyz": xyz, "facets": facets, "planes": planes, "flanks": flanks, "length": length,
+            "dof_positions": positions}
 
 
 def _counter_frames(approach, slide, planes, n_nodes):
@@ -616,7 +621,8 @@ class _Host:
         m, contact = self.m, self.scene["contact"]
         return Solver.from_stiffness(K, m["contact_dofs"], m["frames"], m["gaps"], m["weights"],
                                      mu=contact["mu"], wear=contact.get("wear", 0.0),
-                                     solver=self.scene.get("solver"), upper=True, analysis_of=previous)
+                                     solver=self.scene.get("solver"), upper=True, analysis_of=previous,
+                                     dof_positions=None if previous else m["dof_positions"])
 
     def step(self, dt, forced, value):
         """One step of `dt` to the drives `value` (forces where `forced`)."""
