@@ -743,6 +743,9 @@ def _summary(scene, host, history, fields, failure, regime):
         if regime:
             lines.append(f"regime       {regime} (cycles.csv)")
         lines += _quadratic_warning(m, fields)
+        if scene["calculix"].get("frames") == "body":
+            lines.append("note         frames = body: the program's (d_n, d_t, d_o) moves the counter-body along "
+                         "each node's own frame, a rigid motion only where the surface is flat")
         if history["edge_contact_nodes"].max() > 0:
             lines.append(f"warning      contact reached {history['edge_contact_nodes'].max()} nodes on the surface's "
                          "edge: the surface may cut the contact off (name a larger *SURFACE)")

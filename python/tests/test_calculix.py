@@ -290,3 +290,20 @@ def test_a_deck_in_millimetres_with_includes_and_generated_sets(tmp_path):
     worn, given = (calculix.read(tmp_path / p) for p in ("mm/dome_mm_worn.inp", "dome_mm.inp"))
     assert max(abs(a - b) for i in given.nodes for a, b in zip(worn.nodes[i], given.nodes[i])) < 1e-12
     assert max(abs(c) for c in given.nodes[1]) == 4.0
+
+
+def test_a_failed_increment_keeps_the_converged_ones(tmp_path):
+    """Newton limited to 2 iterations fails in the slide: FrettingError is raised after
+    the outputs of the increments before it are written, the summary says where it
+    stopped."""
+    dome(tmp_path)
+    program = [{"kind": "ramp", "increments": 1, "indentation": 1e-7},
+               {"kind": "ramp", "increments": 2, "indentation": 3.2e-5}]
+    scene = dome_scene(mu=0.3, program=program)
+    scene["solver"]["max-iterations"] = 2
+    with pytest.raises(fretting.FrettingError) as e:
+        calculix.run(scene, tmp_path / "run", base=tmp_path)
+    assert e.value.kind == "not_converged", e.value
+    history = (tmp_path / "run" / "history.csv").read_text().splitlines()
+    summary = (tmp_path / "run" / "summary.txt").read_text()
+    assert 1 <= len(history) - 1 < 3 and "stopped:" in summary, summary
