@@ -26,8 +26,8 @@ impl Solver {
     /// Marks as sticking the nodes of `end` (reached from `self.state` with `external`
     /// and `drive`) that slip in the increment and stick in its continuation by `PROBE`.
     /// The probe is Newton alone, without wear (its wear is of order `PROBE` and would
-    /// be discarded), from `end`'s forces with chord steps on the increment's last system
-    /// `frozen`. A probe that does not converge leaves the increment's statuses.
+    /// be discarded), from `end`'s forces extrapolated along the increment, with chord
+    /// steps on the increment's last system `frozen`. A probe that does not converge leaves the increment's statuses.
     pub(super) fn probe_statuses(
         &self,
         end: &mut State,
@@ -44,7 +44,11 @@ impl Solver {
         let (target, target_drive) = self.between(&self.state, external, drive, 1.0 + PROBE);
         let data = self.increment_data(end, &target, target_drive);
         let inc = data.increment(&target);
+        // Newton starts from the increment's forces carried on along their change over
+        // it, by the probe's share of the load.
         let mut x = self.start_forces(end, None, &data.forced);
+        let before = self.start_forces(&self.state, None, &data.forced);
+        x.iter_mut().zip(&before).for_each(|(v, b)| *v += PROBE * (*v - b));
         let unworn = super::increment::worn_by(&self.laws, 0.0);
         let opts = self.probe_newton(end);
         let c = self.compliance(&data);
