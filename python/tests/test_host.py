@@ -195,3 +195,24 @@ def test_the_step_api_gives_the_c_abis_answers_to_the_bit(punch):
         np.testing.assert_array_equal(p.reshape(-1, 3), s.state()["p"])
     assert mine["worn_volume"] > 0 and mine["substeps"] >= 1
     lib.fretting_free(h)
+
+
+def test_a_checkpoint_is_carried_onto_a_stiffer_body(punch):
+    """`restore` refuses a checkpoint of another K; `carry` takes it (the forces, the wear
+    and the drive go on, equal to the checkpoint's) and the next step solves on the new
+    K: at the same indentation the punch twice as stiff carries more than 1.5 times the
+    force."""
+    scene, model, _ = punch
+    a = host_solver(scene, model)
+    a.set_foundation(d_n=7e-5)
+    a.step(1.0)
+    saved = a.checkpoint()
+    b = host_solver(scene, dict(model, K=2.0 * model["K"]))
+    with pytest.raises(fretting.FrettingError) as e:
+        b.restore(saved)
+    assert "different model" in str(e.value)
+    b.carry(saved)
+    np.testing.assert_array_equal(b.state()["p"], a.state()["p"])
+    assert b.info["foundation"] == [7e-5, 0.0, 0.0]
+    b.step(1.0)
+    assert b.info["force"][0] > 1.5 * a.info["force"][0]
