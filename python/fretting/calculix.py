@@ -639,7 +639,8 @@ class _Host:
         """Moves the worn contact nodes into the deck, has CalculiX write K again and
         carries the state onto a solver of it."""
         self.deck.move(_worn(self.m, self.solver.state()))
-        K = self._model()["K"]
+        cx = self.scene["calculix"]
+        K = stiffness(self.deck, cx.get("ccx", "ccx"), self.out / "calculix")[0] / self.m["length"]
         previous = self.solver
         self.solver = self._solver(K, previous)
         self.solver.carry(previous.checkpoint())
