@@ -29,7 +29,7 @@ run() { # name, command... (prints each program's last line and its wall time)
 run glibc-baseline-lib bash .ci/glibc-baseline "$lib/libfretting.so"
 printf 'int main(void) { return 0; }\n' > "$out/native.c"
 run glibc-baseline-refuses bash -c "gcc '$out/native.c' -o '$out/native' && ! bash .ci/glibc-baseline '$out/native' && echo 'ok: a natively linked program is refused'"
-for prog in punch bad_input checkpoint threads scene properties edge force analysis scene_sizes fig3_host; do
+for prog in punch bad_input checkpoint threads scene properties edge force analysis scene_sizes fig3_host stresses; do
   run "build-$prog" gcc "${cflags[@]}" "capi-tests/$prog.c" -o "$out/$prog" -L"$lib" -lfretting -Wl,-rpath,"$lib" -lm -lpthread
   run "$prog" "$out/$prog"
 done
@@ -64,6 +64,7 @@ for prog in checkpoint threads edge analysis; do
   run "valgrind-$prog" valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/$prog" coarse
 done
 run valgrind-scene valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/scene" short
+run valgrind-stresses valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/stresses" short
 run valgrind-properties valgrind --error-exitcode=9 --leak-check=full --errors-for-leak-kinds=definite,indirect --show-possibly-lost=no -q "$out/properties" 40
 echo "capi-tests: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -17,8 +17,11 @@ bash fmu/build.sh examples/scenes/fretting_sphere_half.toml target/fmu/fretting_
 bash fmu/build.sh examples/scenes/fig45_block.toml target/fmu/fretting_block.fmu >/dev/null
 # The main job's scene (Fig. 3), for the fmpy loop at 20 communication steps per cycle.
 bash fmu/build.sh examples/scenes/fig3_wear_cycles.toml target/fmu/fretting_fig3.fmu >/dev/null
+# A half-space with a stress box: the subsurface outputs.
+bash fmu/build.sh fmu/tests/scenes/hertz_stresses.toml target/fmu/fretting_hertz_stresses.fmu >/dev/null
 # The same scenes as FMI 3.0 FMUs (the same binary).
 bash fmu/build.sh examples/scenes/fig2_punch1.toml target/fmu/fretting-fmi3.fmu 3 >/dev/null
 bash fmu/build.sh examples/scenes/fretting_sphere_half.toml target/fmu/fretting_sphere_half-fmi3.fmu 3 >/dev/null
 bash fmu/build.sh examples/scenes/fig45_block.toml target/fmu/fretting_block-fmi3.fmu 3 >/dev/null
+bash fmu/build.sh fmu/tests/scenes/hertz_stresses.toml target/fmu/fretting_hertz_stresses-fmi3.fmu 3 >/dev/null
 fmu/.venv/bin/pytest -q fmu/tests "$@"

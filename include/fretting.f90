@@ -8,7 +8,7 @@ module fretting
 
   ! FRETTING_ABI_VERSION of the C header (Fortran names are case-insensitive, so it
   ! cannot share its name with the function fretting_abi_version).
-  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 11
+  integer(c_int32_t), parameter :: FRETTING_HEADER_ABI_VERSION = 12
   integer(c_int32_t), parameter :: FRETTING_STATUS_OK = 0, FRETTING_STATUS_NULL_POINTER = 1, &
        FRETTING_STATUS_INVALID_ARGUMENT = 2, FRETTING_STATUS_NON_FINITE = 3, FRETTING_STATUS_SINGULAR = 4, &
        FRETTING_STATUS_NOT_CONVERGED = 5, FRETTING_STATUS_BUFFER_TOO_SMALL = 6, FRETTING_STATUS_INTERNAL = 7
@@ -196,6 +196,13 @@ module fretting
        type(c_ptr), value :: h, f, u
        integer(c_int64_t), value :: n_dofs
        integer(c_int32_t) :: fretting_get_displacement
+     end function
+     function fretting_get_stresses(h, a, n_a, n_points, points, stress) bind(c, name="fretting_get_stresses")
+       import :: c_int32_t, c_int64_t, c_ptr
+       type(c_ptr), value :: h, a, points, stress
+       integer(c_int64_t), value :: n_a
+       integer(c_int64_t), intent(inout) :: n_points
+       integer(c_int32_t) :: fretting_get_stresses
      end function
      function fretting_checkpoint_size(h, size) bind(c, name="fretting_checkpoint_size")
        import :: c_int32_t, c_size_t, c_ptr

@@ -43,8 +43,9 @@
 // defaults for NULL options as for `fretting_options_default`. 10: frames of a facet
 // surface as one field (`fretting_surface_facets`' `tangent`), the resultant in global
 // coordinates (`FrettingInfo::force_global`). 11: `fretting_checkpoint_carry` (a
-// state carried onto another body of the same contact nodes).
-#define FRETTING_ABI_VERSION 11
+// state carried onto another body of the same contact nodes). 12:
+// `fretting_get_stresses` (the stresses below the surface on a scene's box).
+#define FRETTING_ABI_VERSION 12
 
 // Status codes of every function.
 enum FrettingStatus
@@ -433,6 +434,23 @@ FrettingStatus fretting_get_displacement(const struct FrettingSolver *h,
                                          const double *f,
                                          double *u,
                                          int64_t n_dofs);
+
+// The stresses below the contact surface at the current state, on the box of
+// `[output.stresses]` in the scene the solver was made from
+// (`fretting_create_from_scene`): a half-space's in closed form from the contact
+// tractions, an FE body's from its displacement under the load patterns at `a[n_a]`
+// (NULL with `n_a` = 0: none; a half-space has no patterns). On entry `*n_points` is
+// the capacity of `points[*n_points][3]` (x, y, depth below the surface, m) and
+// `stress[*n_points][6]` (Pa: σxx, σyy, σzz, σyz, σxz, σxy, tension positive, the
+// model's axes); on return the box's number of points (x fastest, then y, then
+// depth). A capacity below it is BUFFER_TOO_SMALL with nothing written, so a call
+// with 0 and NULL buffers asks for the count (each call evaluates the stresses).
+FrettingStatus fretting_get_stresses(const struct FrettingSolver *h,
+                                     const double *a,
+                                     int64_t n_a,
+                                     int64_t *n_points,
+                                     double *points,
+                                     double *stress);
 
 // Size in bytes of a checkpoint of the current state.
 FrettingStatus fretting_checkpoint_size(const struct FrettingSolver *h, size_t *size);

@@ -47,8 +47,9 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// defaults for NULL options as for `fretting_options_default`. 10: frames of a facet
 /// surface as one field (`fretting_surface_facets`' `tangent`), the resultant in global
 /// coordinates (`FrettingInfo::force_global`). 11: `fretting_checkpoint_carry` (a
-/// state carried onto another body of the same contact nodes).
-pub const FRETTING_ABI_VERSION: i32 = 11;
+/// state carried onto another body of the same contact nodes). 12:
+/// `fretting_get_stresses` (the stresses below the surface on a scene's box).
+pub const FRETTING_ABI_VERSION: i32 = 12;
 
 /// Status codes of every function.
 #[repr(i32)]
@@ -225,6 +226,18 @@ pub struct FrettingInfo {
 /// Opaque solver handle.
 pub struct FrettingSolver {
     host: Host,
+    /// Where `fretting_get_stresses` takes the box and the body from.
+    below: Below,
+}
+
+/// What a handle knows of the body below its contact surface.
+enum Below {
+    /// A host's own K, condensed or not: the host has the body and its stresses.
+    HostBody,
+    /// A built-in model (the punch, or a scene without `[output.stresses]`).
+    NoBox,
+    /// A scene's model and its `[output.stresses]` box.
+    Box(Box<Model>, crate::scene::StressSpec),
 }
 
 thread_local! {
@@ -480,16 +493,23 @@ fn in_options(e: crate::Error) -> crate::Error {
 }
 
 /// Checks and clears `out`, builds a solver and hands `out` a new handle to it.
-unsafe fn create(
+unsafe fn create<H: Into<FrettingSolver>>(
     out: *mut *mut FrettingSolver,
-    build: impl FnOnce() -> Result<Host, Fail>,
+    build: impl FnOnce() -> Result<H, Fail>,
 ) -> Result<(), Fail> {
     if out.is_null() {
         return fail(FrettingStatus::NullPointer, "out", "out is NULL");
     }
     *out = std::ptr::null_mut();
-    *out = Box::into_raw(Box::new(FrettingSolver { host: build()? }));
+    *out = Box::into_raw(Box::new(build()?.into()));
     Ok(())
+}
+
+impl From<Host> for FrettingSolver {
+    /// The handle of a host's own K.
+    fn from(host: Host) -> FrettingSolver {
+        FrettingSolver { host, below: Below::HostBody }
+    }
 }
 
 /// The punch model: the paper's profile 1, 2 or 3 (0 = flat foundation) on `mesh`
@@ -889,7 +909,8 @@ pub unsafe extern "C" fn fretting_create_punch(
     guard(|| {
         create(out, || {
             let opts = options(opts, false)?;
-            Ok(Host::new(punch_model(profile, mesh)?.solver(Tribology { mu, wear }, opts)?))
+            let host = Host::new(punch_model(profile, mesh)?.solver(Tribology { mu, wear }, opts)?);
+            Ok(FrettingSolver { host, below: Below::NoBox })
         })
     })
 }
@@ -916,7 +937,12 @@ pub unsafe extern "C" fn fretting_create_from_scene(
             let mut scene = crate::scene::Scene::from_file(std::path::Path::new(path))?;
             let o = if opts.is_null() { scene.options } else { options(opts, false)? };
             scene.model.full_fields = true;
-            Ok(Host::new(scene.model.solver(scene.tribology, o)?))
+            let host = Host::new(scene.model.solver(scene.tribology, o)?);
+            let below = match scene.file.output.stresses {
+                Some(spec) => Below::Box(Box::new(scene.model), spec),
+                None => Below::NoBox,
+            };
+            Ok(FrettingSolver { host, below })
         })
     })
 }
@@ -1173,6 +1199,59 @@ pub unsafe extern "C" fn fretting_get_displacement(
         let f = if f.is_null() { vec![0.0; n] } else { slice(f, n, "F")?.to_vec() };
         let disp = h.host.solver.displacement(&f)?;
         std::ptr::copy_nonoverlapping(disp.as_ptr(), u, n);
+        Ok(())
+    })
+}
+
+/// The stresses below the contact surface at the current state, on the box of
+/// `[output.stresses]` in the scene the solver was made from
+/// (`fretting_create_from_scene`): a half-space's in closed form from the contact
+/// tractions, an FE body's from its displacement under the load patterns at `a[n_a]`
+/// (NULL with `n_a` = 0: none; a half-space has no patterns). On entry `*n_points` is
+/// the capacity of `points[*n_points][3]` (x, y, depth below the surface, m) and
+/// `stress[*n_points][6]` (Pa: σxx, σyy, σzz, σyz, σxz, σxy, tension positive, the
+/// model's axes); on return the box's number of points (x fastest, then y, then
+/// depth). A capacity below it is BUFFER_TOO_SMALL with nothing written, so a call
+/// with 0 and NULL buffers asks for the count (each call evaluates the stresses).
+#[no_mangle]
+pub unsafe extern "C" fn fretting_get_stresses(
+    h: *const FrettingSolver,
+    a: *const f64,
+    n_a: i64,
+    n_points: *mut i64,
+    points: *mut f64,
+    stress: *mut f64,
+) -> FrettingStatus {
+    guard(|| {
+        let h = handle_ref(h)?;
+        let (model, spec) = match &h.below {
+            Below::Box(model, spec) => (model, spec),
+            Below::NoBox => return fail(FrettingStatus::InvalidArgument, "output.stresses", "the solver's scene has no [output.stresses] table: the box of points is set there (docs/scene-reference.md)"),
+            Below::HostBody => return fail(FrettingStatus::InvalidArgument, "output.stresses", "the solver was made from the host's own K: the stresses below the surface are the host's FE solution under the contact forces of fretting_get_state"),
+        };
+        if n_points.is_null() {
+            return fail(FrettingStatus::NullPointer, "n_points", "n_points is NULL");
+        }
+        let capacity = count(*n_points, "n_points", 0)?;
+        let n_a = count(n_a, "n_a", 0)?;
+        h.host.check_amplitudes(n_a)?;
+        let a = slice(a, n_a, "a")?;
+        crate::error::check_finite("a", a)?;
+        let field = crate::subsurface::on_box(model, &h.host.solver, spec, a)?;
+        let n = field.stress.len();
+        *n_points = n as i64;
+        if capacity < n {
+            let detail = format!("buffers of n_points = {capacity} points, the box has {n}");
+            return fail(FrettingStatus::BufferTooSmall, "n_points", detail);
+        }
+        if points.is_null() || stress.is_null() {
+            let what = if points.is_null() { "points" } else { "stress" };
+            return fail(FrettingStatus::NullPointer, what, format!("{what} is NULL"));
+        }
+        for (k, (x, s)) in field.points().zip(&field.stress).enumerate() {
+            std::ptr::copy_nonoverlapping(x.as_ptr(), points.add(3 * k), 3);
+            std::ptr::copy_nonoverlapping(s.as_ptr(), stress.add(6 * k), 6);
+        }
         Ok(())
     })
 }

@@ -298,15 +298,7 @@ impl CriticalField {
     /// The largest of `values` (the box's points from the first, in order) and where:
     /// `(value, [x, y, depth])`.
     pub fn largest(&self, values: impl IntoIterator<Item = f64>) -> (f64, [f64; 3]) {
-        let (nx, ny) = (self.x.len(), self.y.len());
-        let (p, v) = values.into_iter().enumerate().fold((0, f64::NEG_INFINITY), |b, (p, v)| {
-            if v > b.1 {
-                (p, v)
-            } else {
-                b
-            }
-        });
-        (v, [self.x[p % nx], self.y[(p / nx) % ny], self.z[p / (nx * ny)]])
+        crate::halfspace::stress::largest_on([&self.x, &self.y, &self.z], values)
     }
 }
 

@@ -6,7 +6,7 @@
 //! [`model`] (built in code or from a [`scene`] file with its load [`program`]);
 //! [`condense`] (or [`halfspace`]) reduces it to the contact surface, the [`bulk`];
 //! [`stepping`] advances the [`state`] with [`newton`] solving the [`laws`]
-//! of each increment; [`summary`], [`output`] and [`checkpoint`] read the state, and
+//! of each increment; [`summary`], [`subsurface`], [`output`] and [`checkpoint`] read the state, and
 //! [`run`] drives a scene's program; [`convergence`] extrapolates refinement studies. The C ABI ([`capi`], feature `capi`) is a shell
 //! over this core, as are the FMU (`fmu/`) and the `fretting` program (`src/bin`).
 // Validation writes `!(x > 0.0)` so that NaN is refused with the out-of-range values;
@@ -47,6 +47,7 @@ pub mod scene;
 pub mod sizes;
 pub mod state;
 pub mod stepping;
+pub mod subsurface;
 pub mod summary;
 pub mod surface;
 

@@ -7,7 +7,7 @@
 //! defined here. Units SI: m, N, Pa, J, s.
 use crate::error::{invalid, Error, Result};
 use crate::fe::Body;
-use crate::halfspace::stress::{principal, von_mises, Stress, StressField};
+use crate::halfspace::stress::{scalars, Stress, StressField};
 use crate::laws::Status;
 use crate::program::Step;
 use crate::state::State;
@@ -927,20 +927,13 @@ pub fn body_vtu(body: &Body, u: &[f64]) -> String {
 }
 
 /// The point data of stresses (Voigt order xx, yy, zz, yz, xz, xy): the tensor in
-/// ParaView's order (XX, YY, ZZ, XY, YZ, XZ) and `stress_scalars`.
+/// ParaView's order (XX, YY, ZZ, XY, YZ, XZ) and `scalars`.
 fn stress_arrays(pd: &mut String, st: &[Stress]) {
     data_array(pd, "stress_Pa", 6, st.iter().flat_map(|s| [s[0], s[1], s[2], s[5], s[3], s[4]]));
-    let scalars: Vec<[f64; 3]> = st.iter().map(|s| stress_scalars(*s)).collect();
+    let scalars: Vec<[f64; 3]> = st.iter().map(|s| scalars(*s)).collect();
     for (k, name) in ["von_mises_Pa", "max_shear_Pa", "max_principal_Pa"].into_iter().enumerate() {
         data_array(pd, name, 1, scalars.iter().map(|v| v[k]));
     }
-}
-
-/// Von Mises' stress, the largest shear (Tresca's, half the principal range) and the
-/// largest principal stress of `s`.
-fn stress_scalars(s: Stress) -> [f64; 3] {
-    let p = principal(s);
-    [von_mises(s), 0.5 * (p[0] - p[2]), p[0]]
 }
 
 /// The stresses of a box below the surface as CSV (`column::STRESSES`): one row per
@@ -948,7 +941,7 @@ fn stress_scalars(s: Stress) -> [f64; 3] {
 pub fn stress_csv(f: &StressField) -> String {
     let mut out = column::STRESSES.join(",") + "\n";
     for (p, s) in f.points().zip(&f.stress) {
-        let v = stress_scalars(*s);
+        let v = scalars(*s);
         let row = [p[0], p[1], p[2], s[0], s[1], s[2], s[3], s[4], s[5], v[0], v[1], v[2]];
         let cells: Vec<String> = row.iter().map(|x| format!("{x:e}")).collect();
         writeln!(out, "{}", cells.join(",")).unwrap();

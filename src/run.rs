@@ -652,27 +652,12 @@ impl Run {
         Ok(())
     }
 
-    /// The stresses below the surface on the box of `[output.stresses]`, if it is there:
-    /// a half-space's from the contact tractions, an FE body's from its displacement
-    /// under the loads of `step` (`body_stresses`).
+    /// The stresses below the surface on the box of `[output.stresses]` under the loads
+    /// of `step`, if it is there (`subsurface::on_box`).
     fn stresses(&self, step: &Step) -> Result<Option<crate::halfspace::stress::StressField>> {
         let Some(spec) = &self.scene.file.output.stresses else { return Ok(None) };
-        let crate::bulk::Bulk::HalfSpace(hs) = self.solver.bulk() else {
-            return self.body_stresses(spec, step).map(Some);
-        };
-        let tractions = crate::halfspace::stress::Tractions::of(
-            &hs.influence,
-            &self.scene.model.surface,
-            &self.solver.state().p,
-        );
-        let all = [f64::NEG_INFINITY, f64::INFINITY];
-        let field = tractions.on_box(
-            spec.x.unwrap_or(all),
-            spec.y.unwrap_or(all),
-            &spec.depths()?,
-            self.scene.model.body.material(),
-        )?;
-        Ok(Some(field))
+        let (model, amplitudes) = (&self.scene.model, &step.to.amplitudes);
+        crate::subsurface::on_box(model, &self.solver, spec, amplitudes).map(Some)
     }
 
     /// The stresses below the surface on the box of `[output.stresses]` at the current
@@ -682,55 +667,6 @@ impl Run {
             Some(step) => self.stresses(&step),
             None => Ok(None),
         }
-    }
-
-    /// An FE body's stresses on the box of `spec` (`fe::Body::nodal_stresses`): at its
-    /// mesh's nodes inside the box's x and y (default: the contact surface's extent),
-    /// from the top face (the contact's) down to `spec.depth`, the mesh's own layers.
-    fn body_stresses(
-        &self,
-        spec: &crate::scene::StressSpec,
-        step: &Step,
-    ) -> Result<crate::halfspace::stress::StressField> {
-        let body = self.scene.model.fe_body("output.stresses")?;
-        let mut nodal = body.nodal_stresses(&self.displacement(step)?);
-        let surface = &self.scene.model.surface;
-        // On the contact face the stress vector is the contact's traction (the body's
-        // share of -(P_n n + P_t t + P_o o) / I, n outward = +z): exact where the
-        // elements' corner values are least accurate.
-        let p = &self.solver.state().p;
-        for (i, &node) in surface.nodes.iter().enumerate() {
-            let [n, t, o] = surface.frames[i];
-            let traction: [f64; 3] = std::array::from_fn(|k| {
-                -(p[3 * i] * n[k] + p[3 * i + 1] * t[k] + p[3 * i + 2] * o[k]) / surface.weights[i]
-            });
-            [nodal[node][4], nodal[node][3], nodal[node][2]] = traction;
-        }
-        let extent = |k: usize| {
-            let v = surface.st.iter().map(|p| p[k]);
-            [v.clone().fold(f64::INFINITY, f64::min), v.fold(f64::NEG_INFINITY, f64::max)]
-        };
-        let [xs, ys, zs] = &body.mesh.axes;
-        let top = zs[zs.len() - 1];
-        let (ia, ib) = crate::halfspace::stress::box_lines(
-            [xs, ys],
-            spec.x.unwrap_or(extent(0)),
-            spec.y.unwrap_or(extent(1)),
-        )?;
-        let kz: Vec<usize> =
-            (0..zs.len()).rev().filter(|&k| top - zs[k] <= spec.depth * (1.0 + 1e-12)).collect();
-        let mut stress = Vec::with_capacity(ia.len() * ib.len() * kz.len());
-        for &k in &kz {
-            for &j in &ib {
-                stress.extend(ia.iter().map(|&i| nodal[body.mesh.node([i, j, k])]));
-            }
-        }
-        Ok(crate::halfspace::stress::StressField {
-            x: ia.iter().map(|&i| xs[i]).collect(),
-            y: ib.iter().map(|&j| ys[j]).collect(),
-            z: kz.iter().map(|&k| top - zs[k]).collect(),
-            stress,
-        })
     }
 
     /// Cycle jumping at the end of a computed cycle (`crate::jump`), first part: judges
@@ -878,13 +814,7 @@ impl Run {
 
     /// The body's displacement on its free DOFs at the current state under the loads of `step`.
     fn displacement(&self, step: &Step) -> Result<Vec<f64>> {
-        let model = &self.scene.model;
-        let body = model.fe_body("output.body")?;
-        let mut f = vec![0.0; body.n_free];
-        for (a, p) in step.to.amplitudes.iter().zip(&model.patterns) {
-            f.iter_mut().zip(&p.force).for_each(|(x, y)| *x += a * y);
-        }
-        self.solver.displacement(&f)
+        crate::subsurface::displacement(&self.scene.model, &self.solver, &step.to.amplitudes)
     }
 
     fn summary(

@@ -187,6 +187,12 @@ pub struct Instance {
     pub time: f64,
     pub last_successful_time: f64,
     solver: Option<Solver>,
+    /// The model of the scene in use and the box of its `[output.stresses]` (the
+    /// packaged scene's when it has none), when the packaged scene asks for stresses.
+    below: Option<(Box<fretting::model::Model>, fretting::scene::StressSpec)>,
+    /// The subsurface outputs (`StressField::extremes`) of the state they were
+    /// computed for, by its key (`below_key`): a master reads them element by element.
+    extremes: std::cell::RefCell<Option<(u64, Extremes)>>,
     initial: Option<State>,
     /// The last communication step's increments summed (`StepReport::add`).
     last_step: StepReport,
@@ -245,6 +251,8 @@ impl Instance {
             time: 0.0,
             last_successful_time: 0.0,
             solver: None,
+            below: None,
+            extremes: Default::default(),
             initial: None,
             last_step: StepReport::default(),
             scene_options: None,
@@ -354,11 +362,19 @@ impl Instance {
             .model
             .solver(Tribology { mu: self.params.mu, wear: self.params.wear }, options)
             .map_err(|e| e.in_file(&self.params.scene))?;
+        let packaged = self.packaged.file.output.stresses.as_ref();
+        self.below = packaged.map(|p| {
+            let spec = scene.file.output.stresses.clone().unwrap_or_else(|| p.clone());
+            (Box::new(scene.model), spec)
+        });
         self.initial = Some(solver.state().clone());
         self.solver = Some(solver);
         self.scene_options = Some(options);
         self.apply_params()?;
         self.previous_inputs = self.inputs.clone();
+        // A box the model cannot give (an FE body's contact on another face than its
+        // top) is refused here, not at the master's first read.
+        self.extremes()?;
         self.mode = Mode::StepComplete;
         Ok(())
     }
@@ -401,6 +417,7 @@ impl Instance {
         self.time = 0.0;
         self.last_successful_time = 0.0;
         self.solver = None;
+        self.below = None;
         self.initial = None;
         self.last_step = StepReport::default();
         self.scene_options = None;
@@ -568,6 +585,9 @@ impl Instance {
     /// Element `e` of Real variable `var`.
     pub fn get_real(&self, var: usize, e: usize) -> Result<f64> {
         let v = self.var(var, Kind::Real)?;
+        if matches!(v.role, Role::SubsurfaceMax(_) | Role::SubsurfaceMaxPoint(_)) {
+            self.extremes()?;
+        }
         self.real_of(v, e).ok_or_else(|| Fault::Error(format!("{} has no element {e}", v.name)))
     }
 
@@ -614,12 +634,35 @@ impl Instance {
             Role::WearGap => out(&|s| s.state().wear[e]),
             Role::NodePosition => ok(self.packaged.model.surface.xyz[e / 3][e % 3]),
             Role::NodeWeight => ok(self.packaged.model.surface.weights[e]),
+            Role::SubsurfaceMax(k) => self.extremes().ok().map(|x| x[k].0),
+            Role::SubsurfaceMaxPoint(k) => self.extremes().ok().map(|x| x[k].1[e]),
             Role::FullBody(k) => {
                 let extensive = self.vars.iter().find(|x| x.role == variables::EXTENSIVE[k])?;
                 ok(self.real_of(extensive, 0)? / self.packaged.model.modelled_fraction())
             }
             _ => None,
         }
+    }
+
+    /// The largest von Mises, shear and principal stress on the box below the surface
+    /// at the current state, and where (`StressField::extremes`; zero before the solver
+    /// exists), computed once per state.
+    fn extremes(&self) -> Result<Extremes> {
+        let (Some(solver), Some((model, spec))) = (&self.solver, &self.below) else {
+            return Ok([(0.0, [0.0; 3]); 3]);
+        };
+        let amplitudes = &self.previous_inputs[LOADS..];
+        let key = below_key(&solver.state().p, amplitudes);
+        if let Some((k, x)) = *self.extremes.borrow() {
+            if k == key {
+                return Ok(x);
+            }
+        }
+        let field = fretting::subsurface::on_box(model, solver, spec, amplitudes)
+            .map_err(|e| Fault::Error(format!("the stresses below the surface: {e}")))?;
+        let x = field.extremes();
+        *self.extremes.borrow_mut() = Some((key, x));
+        Ok(x)
     }
 
     /// Every element of variable `var` (Real or Integer) as f64.
@@ -877,6 +920,7 @@ impl Instance {
             }
             (None, _) => {
                 self.solver = None;
+                self.below = None;
                 self.initial = None;
             }
         }
@@ -934,6 +978,18 @@ fn input_index(role: Role) -> Option<usize> {
         Role::Load(k) => Some(LOADS + k),
         _ => None,
     }
+}
+
+/// `StressField::extremes`: per scalar its largest value and where.
+type Extremes = [(f64, [f64; 3]); 3];
+
+/// What the stresses below the surface depend on: the contact forces and the load
+/// patterns' amplitudes, bit for bit.
+fn below_key(p: &[f64], amplitudes: &[f64]) -> u64 {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    p.iter().chain(amplitudes).for_each(|v| v.to_bits().hash(&mut h));
+    h.finish()
 }
 
 /// Serialized mode numbers.

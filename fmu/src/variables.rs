@@ -79,6 +79,10 @@ pub enum Role {
     NodePosition,
     /// Constant node weights `I_i` (m^2): `pressure[i] * node_weight[i]` is node i's P_n.
     NodeWeight,
+    /// The largest von Mises stress (0), shear (1) or principal stress (2) on the box of
+    /// the scene's `[output.stresses]` at the current state, and where it is.
+    SubsurfaceMax(usize),
+    SubsurfaceMaxPoint(usize),
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -485,8 +489,41 @@ pub fn table(scene: &Scene) -> Vec<Var> {
         enumeration: None,
         nominal: None,
     });
+    if scene.file.output.stresses.is_some() {
+        v.extend(subsurface());
+    }
     for var in v.iter_mut() {
         var.nominal = nominal(&scene.program, var.role);
+    }
+    v
+}
+
+/// The outputs of a scene with `[output.stresses]`: per `stress::scalars` its largest
+/// value on the box and the point (x, y, depth) where it is.
+fn subsurface() -> Vec<Var> {
+    let what = [
+        ("von_mises", "von Mises stress"),
+        ("shear", "shear stress (Tresca's: half the principal range)"),
+        ("principal", "principal stress (tension positive: where cracks open)"),
+    ];
+    let box_ = "on the box of the scene's [output.stresses] below the contact surface at the current state (a half-space's from the contact tractions in closed form, an FE body's from its displacement field)";
+    let mut v = vec![];
+    for (k, (name, d)) in what.into_iter().enumerate() {
+        let var = |suffix: &str, role, dims: Vec<usize>, description: String| Var {
+            name: format!("subsurface_{name}_max{suffix}"),
+            kind: Kind::Real,
+            causality: Causality::Output,
+            role,
+            unit: Some(if dims.is_empty() { "Pa" } else { "m" }),
+            description,
+            start: None,
+            dims,
+            range: (None, None),
+            enumeration: None,
+            nominal: None,
+        };
+        v.push(var("", Role::SubsurfaceMax(k), vec![], format!("The largest {d} {box_}")));
+        v.push(var("_point", Role::SubsurfaceMaxPoint(k), vec![3], format!("Where subsurface_{name}_max is: x, y (m, the model's axes) and depth below the surface (m)")));
     }
     v
 }

@@ -195,7 +195,7 @@ class Slave:
 
 
 def test_model_description_is_valid_and_documented(fmi):
-    for name in ("fretting", "fretting_sphere_half", "fretting_block"):
+    for name in ("fretting", "fretting_sphere_half", "fretting_block", "fretting_hertz_stresses"):
         path = fmu_path(name, fmi)
         assert validate_fmu(path) == [], path
         md = read_model_description(path)
@@ -1202,3 +1202,44 @@ def test_directional_derivatives_under_force_control_are_the_inverse(fmi):
     s.close()
     print(f"stiffness {stiffness:.6e} N/m, compliance {compliance:.6e} m/N, product - 1 = {stiffness * compliance - 1:.2e}")
     assert abs(stiffness * compliance - 1) <= 1e-6
+
+
+def test_the_stresses_below_the_surface_are_hertz_stresses(fmi):
+    """A scene with [output.stresses] (fmu/tests/scenes/hertz_stresses.toml: a frictionless
+    sphere on a 24 x 24 quarter half-space grid, 20 nodes per contact radius) gives the
+    box's largest von Mises, shear and principal stresses and where they are. Against
+    Hertz at the FMU's own normal force (Johnson eqs. 3.45 and 3.44, nu = 0.3): the largest
+    shear 0.31 p0 at 0.48 a on the axis and von Mises' 0.62 p0 there (within 0.005 and
+    0.01 p0: Johnson's figures are rounded to two digits; the library's unit test has
+    the discrete error at 1e-4 p0), the largest tension the radial stress (1 - 2 nu) p0 / 3
+    at the surface just outside the contact's edge (within 3 % of it: the box's points
+    are nodes, h = 0.05 a, and the stress falls as a^2 / r^2 outside). A state restored
+    gives its own stresses again (computed once per state), and an unloaded body none."""
+    s = Slave(fmu_path("fretting_hertz_stresses", fmi))
+    try:
+        assert s.get("subsurface_von_mises_max") == [0.0]
+        s.step(indentation=7e-5)
+        loaded = s.get_state()
+        p = 4 * s.get("normal_force")[0]
+        e_star = 210e9 / (1 - 0.3**2)
+        a = (3 * p * 100.0 / (4 * e_star)) ** (1 / 3)
+        p0 = 3 * p / (2 * math.pi * a * a)
+        names = ["subsurface_%s_max" % k for k in ("von_mises", "shear", "principal")]
+        at = lambda name: s.get(*("%s_point[%d]" % (name, i) for i in (1, 2, 3)))
+        vm, tau, sigma1 = s.get(*names)
+        print(f"a = {a:.4f} m, p0 = {p0:.4e} Pa: von Mises {vm / p0:.4f} p0 at {at(names[0])}, "
+              f"shear {tau / p0:.4f} p0 at {at(names[1])}, tension {sigma1 / p0:.4f} p0 at {at(names[2])}")
+        x, y, depth = at(names[1])
+        assert abs(tau / p0 - 0.31) <= 5e-3 and x == 0 and y == 0 and abs(depth / a - 0.48) <= 0.03
+        assert abs(vm / p0 - 0.62) <= 1e-2 and at(names[0]) == [x, y, depth]
+        x, y, depth = at(names[2])
+        assert depth == 0 and a < math.hypot(x, y) <= a + 0.1 / 24
+        edge = (1 - 2 * 0.3) / 3 * p0 * (a / math.hypot(x, y)) ** 2
+        assert abs(sigma1 / edge - 1) <= 0.03, (sigma1, edge)
+        s.step(indentation=3e-5)
+        assert s.get(names[1])[0] < 0.7 * tau
+        s.set_state(loaded)
+        assert s.get(*names) == [vm, tau, sigma1]
+        s.free_state(loaded)
+    finally:
+        s.close()

@@ -170,6 +170,30 @@ pub fn principal(s: Stress) -> [f64; 3] {
     [s1, 3.0 * m - s1 - s3, s3]
 }
 
+/// Von Mises' stress, the largest shear (Tresca's, half the principal range) and the
+/// largest principal stress of `s` (Pa): what a field's outputs summarise it by.
+pub fn scalars(s: Stress) -> [f64; 3] {
+    let p = principal(s);
+    [von_mises(s), 0.5 * (p[0] - p[2]), p[0]]
+}
+
+/// The largest of `values` on the box of lines `x`, `y` and depths `z` (the points in
+/// the order `a + nx (b + ny k)`) and where: `(value, [x, y, depth])`.
+pub fn largest_on(
+    [x, y, z]: [&[f64]; 3],
+    values: impl IntoIterator<Item = f64>,
+) -> (f64, [f64; 3]) {
+    let (nx, ny) = (x.len(), y.len());
+    let (p, v) = values.into_iter().enumerate().fold((0, f64::NEG_INFINITY), |b, (p, v)| {
+        if v > b.1 {
+            (p, v)
+        } else {
+            b
+        }
+    });
+    (v, [x[p % nx], y[(p / nx) % ny], z[p / (nx * ny)]])
+}
+
 /// Von Mises' equivalent stress of `s` (Pa).
 pub fn von_mises(s: Stress) -> f64 {
     let [xx, yy, zz, yz, xz, xy] = s;
@@ -266,6 +290,14 @@ pub fn box_lines(
 }
 
 impl StressField {
+    /// The largest of each of `scalars` (von Mises, shear, principal) over the box, and
+    /// where: `(value, [x, y, depth])`.
+    pub fn extremes(&self) -> [(f64, [f64; 3]); 3] {
+        let values: Vec<[f64; 3]> = self.stress.iter().map(|s| scalars(*s)).collect();
+        let lines = [&self.x[..], &self.y[..], &self.z[..]];
+        std::array::from_fn(|k| largest_on(lines, values.iter().map(|v| v[k])))
+    }
+
     /// The points `[x, y, depth]` (m) in the order of `stress`: x fastest, then y, then
     /// depth.
     pub fn points(&self) -> impl Iterator<Item = [f64; 3]> + '_ {
