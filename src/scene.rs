@@ -485,7 +485,7 @@ pub struct OutputSpec {
     /// (default: the last output's).
     pub plot_ramp: Option<usize>,
     /// Also the stresses below the surface on a box (a half-space body, or an FE body whose
-    /// contact is on its top face).
+    /// contact is on its top or bottom face).
     pub stresses: Option<StressSpec>,
     /// Also the crack-initiation criteria over cycles, on the box of `stresses`.
     pub fatigue: Option<FatigueSpec>,
@@ -1196,8 +1196,8 @@ impl Scene {
         if let Some(st) = &file.output.stresses {
             st.depths()?;
             let face = c.face.as_deref().unwrap_or("zmax");
-            if body.fe().is_some() && face != "zmax" {
-                return invalid!("output.stresses", "output.stresses of a finite-element body needs the contact on its top face (contact.face = \"zmax\", here \"{face}\"): the box's depths are taken down from it");
+            if body.fe().is_some() && !matches!(face, "zmax" | "zmin") {
+                return invalid!("output.stresses", "output.stresses of a finite-element body needs the contact on its top or bottom face (contact.face = \"zmax\" or \"zmin\", here \"{face}\"): the box's depths are taken along z from it");
             }
         }
         if let Some(f) = &file.output.fatigue {
