@@ -972,6 +972,74 @@ mod tests {
         s
     }
 
+    /// Hertz's pressure p0 sqrt(1 - r²/a²) alone at `(x, y)`, depth `z > 0`, in closed
+    /// form: Hamilton's explicit equations (1983, the normal load's part; Kalker's
+    /// frame), with A = r² + z² - a², S = sqrt(A² + 4a²z²), M = sqrt((S + A)/2), N =
+    /// sqrt((S - A)/2), phi = atan(a/M), G = M² - N² + zM - aN, H = 2MN + aM + zN.
+    fn hamilton_normal(x: f64, y: f64, z: f64, a: f64, p0: f64) -> Stress {
+        let c = p0 / a;
+        let r2 = x * x + y * y;
+        if r2 < 1e-24 * a * a {
+            let xx =
+                c * ((1.0 + NU) * (z * (a / z).atan() - a) + a.powi(3) / (2.0 * (a * a + z * z)));
+            return [xx, xx, -c * a.powi(3) / (a * a + z * z), 0.0, 0.0, 0.0];
+        }
+        let aa = r2 + z * z - a * a;
+        let s = (aa * aa + 4.0 * a * a * z * z).sqrt();
+        let (m, n) = (((s + aa) / 2.0).sqrt(), ((s - aa) / 2.0).sqrt());
+        let phi = (a / m).atan();
+        let g = m * m - n * n + z * m - a * n;
+        let h = 2.0 * m * n + a * m + z * n;
+        let common = (1.0 - NU) * n * z * z
+            - (1.0 - 2.0 * NU) / 3.0 * (n * s + 2.0 * aa * n + a.powi(3))
+            - NU * m * z * a;
+        let xx = c
+            * ((1.0 + NU) * z * phi
+                + ((y * y - x * x) / r2 * common
+                    - n * (x * x + 2.0 * NU * y * y)
+                    - m * x * x * z * a / s)
+                    / r2);
+        let yy = c
+            * ((1.0 + NU) * z * phi
+                + ((x * x - y * y) / r2 * common
+                    - n * (y * y + 2.0 * NU * x * x)
+                    - m * y * y * z * a / s)
+                    / r2);
+        let zz = c * (-n + a * z * m / s);
+        let xy = c
+            * (x * y * (1.0 - 2.0 * NU) / (r2 * r2)
+                * (-n * r2 + 2.0 / 3.0 * n * (s + 2.0 * aa) - z * (z * n + a * m)
+                    + 2.0 / 3.0 * a.powi(3))
+                + x * y * z / (r2 * r2) * (-a * m * r2 / s - z * n + a * m));
+        let shear = |v: f64| c * (-z * (v * n / s - v * z * h / (g * g + h * h)));
+        [xx, yy, zz, shear(y), shear(x), xy]
+    }
+
+    #[test]
+    fn hertzs_pressure_gives_hamiltons_explicit_stresses_below_the_surface() {
+        // Two independent evaluations of the same field off the axis: Hamilton's closed
+        // form and Boussinesq's point force integrated over the disc (`sliding_sphere`
+        // at mu = 0), inside, at and outside the contact's edge, at depths a/10 to 2 a.
+        // They agree to the quadrature's error (measured 1.3e-8 p0, largest at a/10
+        // below the edge, where the integrand is least smooth; bound 1e-7), so the
+        // quadrature, whose friction half is Cerruti's force checked above, is the
+        // reference the cells' stresses are held to (`sliding_sphere_error`).
+        let (a, p0) = (1e-3, 1.0);
+        let mut worst: f64 = 0.0;
+        for &(x, y) in &[(0.0, 0.0), (0.3, 0.1), (-0.7, 0.4), (1.0, 0.0), (0.6, -0.8), (1.4, 0.5)] {
+            for &z in &[0.1, 0.25, 0.5, 1.0, 2.0] {
+                let (x, y, z) = (x * a, y * a, z * a);
+                let want = hamilton_normal(x, y, z, a, p0);
+                let got = sliding_sphere(x, y, z, a, p0, 0.0, 96);
+                for i in 0..6 {
+                    worst = worst.max((got[i] - want[i]).abs() / p0);
+                }
+            }
+        }
+        eprintln!("Hamilton's explicit normal-load stresses against the integrated point forces: {worst:.2e} p0");
+        assert!(worst < 1e-7, "{worst:e}");
+    }
+
     /// A sliding sphere's tractions on a grid of `n` nodes per radius: the worst error
     /// of all six stresses (share of p0) on the box x in [-a, a], y in [0, a/2] at
     /// depths a/4, a/2 and a against `sliding_sphere`.
