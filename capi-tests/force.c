@@ -2,8 +2,52 @@
  * coarse mesh is indented by position, then a fresh solver is driven by the force that
  * indentation needed and must find the same indentation (1e-9) and forces; a
  * tangential force beyond mu P fails the step and leaves the state; bad drives are
- * refused; a checkpoint keeps the drive. */
+ * refused; a checkpoint keeps the drive. A foundation frame of its own
+ * (fretting_set_foundation_frame), turned by 0.2 rad about y from the punch's nodes'
+ * (z, x, y): its approach d is the nodes' (d cos, -d sin), to round-off, and driven by
+ * the rig's force along its normal (force_global . n) it finds the same approach;
+ * frames not orthonormal, or half given, are refused. */
 #include "common.h"
+
+/* The punch indented along a foundation frame turned about y by `theta`. */
+static void turned_frame(const FrettingPunchMesh *mesh, FrettingOptions *o) {
+  double theta = 0.2, c = cos(theta), s = sin(theta), d = 5e-5;
+  double n[3] = {s, 0, c}, t[3] = {c, 0, -s};
+  FrettingSolver *own = NULL, *turned = NULL, *forced = NULL;
+  OK(fretting_create_punch(1, mesh, 0.3, 0.0, o, &own));
+  OK(fretting_create_punch(1, mesh, 0.3, 0.0, o, &turned));
+  OK(fretting_create_punch(1, mesh, 0.3, 0.0, o, &forced));
+  OK(fretting_set_foundation_frame(turned, n, t));
+  OK(fretting_set_foundation_frame(forced, n, t));
+  FrettingInfo a, b, f;
+  for (int k = 1; k <= 3; k++) {
+    double dk = d * k / 3;
+    OK(fretting_set_foundation(own, dk * c, -dk * s, 0));
+    OK(fretting_set_foundation(turned, dk, 0, 0));
+    OK(fretting_step(own, 1.0, NULL, 0));
+    OK(fretting_step(turned, 1.0, NULL, 0));
+    OK(fretting_get_info(own, &a));
+    OK(fretting_get_info(turned, &b));
+    double rig = a.force_global[0] * n[0] + a.force_global[1] * n[1] + a.force_global[2] * n[2];
+    OK(fretting_set_drive(forced, 0, 1, rig));
+    OK(fretting_set_drive(forced, 1, 0, 0.0));
+    OK(fretting_step(forced, 1.0, NULL, 0));
+    OK(fretting_get_info(forced, &f));
+    for (int i = 0; i < 3; i++) {
+      CHECK(fabs(b.force[i] - a.force[i]) <= 1e-10 * a.force[0], "increment %d: the turned frame's force %d", k, i);
+      CHECK(fabs(f.force[i] - a.force[i]) <= 1e-8 * a.force[0], "increment %d: the force-driven force %d", k, i);
+    }
+    CHECK(fabs(f.foundation[0] - dk) <= 1e-8 * dk, "increment %d: approach %.9e for %.9e", k, f.foundation[0], dk);
+    CHECK(fabs(a.force[1]) > 1e-3 * a.force[0], "increment %d: the turned approach slides the nodes", k);
+  }
+  double skew[3] = {1, 0.1, 0};
+  expect_error(fretting_set_foundation_frame(turned, n, skew), FRETTING_STATUS_INVALID_ARGUMENT, "foundation_frame", "not orthogonal");
+  expect_error(fretting_set_foundation_frame(turned, n, NULL), FRETTING_STATUS_NULL_POINTER, "t", "half a frame");
+  OK(fretting_set_foundation_frame(turned, NULL, NULL));
+  fretting_free(own);
+  fretting_free(turned);
+  fretting_free(forced);
+}
 
 int main(void) {
   FrettingPunchMesh mesh = {1.0, 4, 4, 6};
@@ -51,6 +95,7 @@ int main(void) {
   free(buf);
   fretting_free(a);
   fretting_free(b);
-  printf("force.c: force-driven indentation equals the position-driven one; gross sliding refused\n");
+  turned_frame(&mesh, &o);
+  printf("force.c: force-driven indentation equals the position-driven one; gross sliding refused; a turned foundation frame moves it rigidly\n");
   return failures != 0;
 }

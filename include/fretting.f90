@@ -197,6 +197,11 @@ module fretting
        integer(c_int64_t), value :: n_dofs
        integer(c_int32_t) :: fretting_get_displacement
      end function
+     function fretting_set_foundation_frame(h, n, t) bind(c, name="fretting_set_foundation_frame")
+       import :: c_int32_t, c_ptr
+       type(c_ptr), value :: h, n, t
+       integer(c_int32_t) :: fretting_set_foundation_frame
+     end function
      function fretting_get_stresses(h, a, n_a, n_points, points, stress) bind(c, name="fretting_get_stresses")
        import :: c_int32_t, c_int64_t, c_ptr
        type(c_ptr), value :: h, a, points, stress

@@ -44,7 +44,8 @@
 // surface as one field (`fretting_surface_facets`' `tangent`), the resultant in global
 // coordinates (`FrettingInfo::force_global`). 11: `fretting_checkpoint_carry` (a
 // state carried onto another body of the same contact nodes). 12:
-// `fretting_get_stresses` (the stresses below the surface on a scene's box).
+// `fretting_get_stresses` (the stresses below the surface on a scene's box),
+// `fretting_set_foundation_frame` (the foundation's motion in a frame of its own).
 #define FRETTING_ABI_VERSION 12
 
 // Status codes of every function.
@@ -384,6 +385,18 @@ FrettingStatus fretting_set_foundation(struct FrettingSolver *h,
                                        double d_n,
                                        double d_t,
                                        double d_o);
+
+// The foundation's own frame for the next steps: `n[3]` the body's outward normal it
+// faces and `t[3]` its first tangent, global coordinates (unit and orthogonal to 1e-9;
+// o = n x t). The foundation's (d_n, d_t, d_o) of `fretting_set_foundation` and
+// `fretting_set_drive` then move it rigidly by `-d_n n + d_t t + d_o o`, projected onto
+// each contact node's frame, and a force drive prescribes the rig's force along n
+// (`FrettingInfo::force_global` . n) or t, o (minus `force_global` . t, . o). NULL
+// for both: along each contact node's own frame (the default, where the frames are
+// one field).
+FrettingStatus fretting_set_foundation_frame(struct FrettingSolver *h,
+                                             const double *n,
+                                             const double *t);
 
 // Drives one of the foundation's directions for the next steps: `direction` 0 (normal),
 // 1 (t) or 2 (o); `kind` 0: to the position `value` (m, as `fretting_set_foundation`),

@@ -48,7 +48,8 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// surface as one field (`fretting_surface_facets`' `tangent`), the resultant in global
 /// coordinates (`FrettingInfo::force_global`). 11: `fretting_checkpoint_carry` (a
 /// state carried onto another body of the same contact nodes). 12:
-/// `fretting_get_stresses` (the stresses below the surface on a scene's box).
+/// `fretting_get_stresses` (the stresses below the surface on a scene's box),
+/// `fretting_set_foundation_frame` (the foundation's motion in a frame of its own).
 pub const FRETTING_ABI_VERSION: i32 = 12;
 
 /// Status codes of every function.
@@ -986,6 +987,42 @@ pub unsafe extern "C" fn fretting_set_foundation(
     d_o: f64,
 ) -> FrettingStatus {
     guard(|| Ok(handle(h)?.host.set_foundation([d_n, d_t, d_o])?))
+}
+
+/// The foundation's own frame for the next steps: `n[3]` the body's outward normal it
+/// faces and `t[3]` its first tangent, global coordinates (unit and orthogonal to 1e-9;
+/// o = n x t). The foundation's (d_n, d_t, d_o) of `fretting_set_foundation` and
+/// `fretting_set_drive` then move it rigidly by `-d_n n + d_t t + d_o o`, projected onto
+/// each contact node's frame, and a force drive prescribes the rig's force along n
+/// (`FrettingInfo::force_global` . n) or t, o (minus `force_global` . t, . o). NULL
+/// for both: along each contact node's own frame (the default, where the frames are
+/// one field).
+#[no_mangle]
+pub unsafe extern "C" fn fretting_set_foundation_frame(
+    h: *mut FrettingSolver,
+    n: *const f64,
+    t: *const f64,
+) -> FrettingStatus {
+    guard(|| {
+        let h = handle(h)?;
+        let frame = match (n.is_null(), t.is_null()) {
+            (true, true) => None,
+            (false, false) => {
+                let (n, t) = (slice(n, 3, "n")?, slice(t, 3, "t")?);
+                Some(([n[0], n[1], n[2]], [t[0], t[1], t[2]]))
+            }
+            _ => {
+                let what = if n.is_null() { "n" } else { "t" };
+                return fail(
+                    FrettingStatus::NullPointer,
+                    what,
+                    format!("{what} is NULL (NULL for both restores the default)"),
+                );
+            }
+        };
+        h.host.set_foundation_frame(frame)?;
+        Ok(())
+    })
 }
 
 /// Drives one of the foundation's directions for the next steps: `direction` 0 (normal),

@@ -91,6 +91,18 @@ impl Host {
         Ok(())
     }
 
+    /// The foundation's own frame for the next steps: `n` the body's outward normal it
+    /// faces, `t` its first tangent (unit, orthogonal; o = n x t), global coordinates;
+    /// None: along each contact node's own frame (`Solver::set_foundation_frame`).
+    pub fn set_foundation_frame(&mut self, frame: Option<([f64; 3], [f64; 3])>) -> Result<()> {
+        let frame = frame.map(|(n, t)| {
+            let o =
+                [n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0]];
+            [n, t, o]
+        });
+        self.solver.set_foundation_frame(frame)
+    }
+
     /// Direction 0 (n), 1 (t) or 2 (o) driven by `drive` for the next steps.
     pub fn set_drive(&mut self, direction: i64, drive: Drive) -> Result<()> {
         if !(0..3).contains(&direction) {

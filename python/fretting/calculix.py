@@ -403,7 +403,9 @@ def model(deck, surface, counter, frames="counter-body", ccx="ccx", workdir=".",
     against the rigid `counter` (a [counter-body] table: shape, point, normal | radius,
     axis, approach, slide), with `frames` "counter-body" (every node's n the approach
     reversed, t the slide: the counter-body's motion is one rigid translation) or
-    "body" (each node's own outward normal, t the slide projected). `length`: metres per
+    "body" (each node's own outward normal, t the slide projected; the counter-body's
+    (n, t) then go to `Solver.set_foundation_frame` as "foundation_frame", so that its
+    motion is the same rigid translation, projected onto each node's frame). `length`: metres per
     length unit of the deck (1e-3 for a deck in mm, N and MPa); the arrays are SI. Also
     the nodes' deck ids and positions (m), the linear facets and the symmetry planes."""
     faces = deck.faces(surface)
@@ -418,7 +420,8 @@ def model(deck, surface, counter, frames="counter-body", ccx="ccx", workdir=".",
     approach = _unit(counter["approach"], "counter-body.approach")
     slide = _unit(counter.get("slide", numpy.eye(3)[numpy.argmin(abs(approach))]), "counter-body.slide")
     weights, body = surface_facets(xyz, facets, planes, slide)
-    frame = body if frames == "body" else _counter_frames(approach, slide, planes, len(ids))
+    counter_frame = _counter_frames(approach, slide, planes, len(ids))
+    frame = body if frames == "body" else counter_frame
     gaps = _gaps(counter, xyz, frame[:, 0, :], ids)
     # Each equation's node position orders K by nested dissection.
     positions = numpy.zeros((K.shape[0], 3))
@@ -429,7 +432,7 @@ def model(deck, surface, counter, frames="counter-body", ccx="ccx", workdir=".",
               for k, c in enumerate(corners)]
     return {"K": K, "contact_dofs": dofs, "frames": frame, "gaps": gaps, "weights": weights,
             "ids": ids, "xyz": xyz, "facets": facets, "planes": planes, "flanks": flanks, "length": length,
-            "dof_positions": positions}
+            "dof_positions": positions, "foundation_frame": None if frames != "body" else counter_frame[0, :2]}
 
 
 def _counter_frames(approach, slide, planes, n_nodes):
@@ -619,10 +622,13 @@ class _Host:
 
     def _solver(self, K, previous):
         m, contact = self.m, self.scene["contact"]
-        return Solver.from_stiffness(K, m["contact_dofs"], m["frames"], m["gaps"], m["weights"],
-                                     mu=contact["mu"], wear=contact.get("wear", 0.0),
-                                     solver=self.scene.get("solver"), upper=True, analysis_of=previous,
-                                     dof_positions=None if previous else m["dof_positions"])
+        solver = Solver.from_stiffness(K, m["contact_dofs"], m["frames"], m["gaps"], m["weights"],
+                                       mu=contact["mu"], wear=contact.get("wear", 0.0),
+                                       solver=self.scene.get("solver"), upper=True, analysis_of=previous,
+                                       dof_positions=None if previous else m["dof_positions"])
+        if m["foundation_frame"] is not None:
+            solver.set_foundation_frame(*m["foundation_frame"])
+        return solver
 
     def step(self, dt, forced, value):
         """One step of `dt` to the drives `value` (forces where `forced`)."""
@@ -745,8 +751,8 @@ def _summary(scene, host, history, fields, failure, regime):
             lines.append(f"regime       {regime} (cycles.csv)")
         lines += _quadratic_warning(m, fields)
         if scene["calculix"].get("frames") == "body":
-            lines.append("note         frames = body: the program's (d_n, d_t, d_o) moves the counter-body along "
-                         "each node's own frame, a rigid motion only where the surface is flat")
+            lines.append("note         frames = body: gaps and contact forces along each node's own normal; the "
+                         "program's (d_n, d_t, d_o) is the counter-body's rigid translation, projected onto each node")
         if history["edge_contact_nodes"].max() > 0:
             lines.append(f"warning      contact reached {history['edge_contact_nodes'].max()} nodes on the surface's "
                          "edge: the surface may cut the contact off (name a larger *SURFACE)")

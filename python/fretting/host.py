@@ -76,6 +76,16 @@ class Solver:
         """Every direction of the foundation driven to this position (m) for the next steps."""
         self._native.set_foundation(float(d_n), float(d_t), float(d_o))
 
+    def set_foundation_frame(self, n=None, t=None):
+        """The foundation's own frame for the next steps: `n` the body's outward normal it
+        faces, `t` its first tangent (global, unit, orthogonal; o = n x t). The
+        positions and forces of `set_foundation` and `set_drive` are then along it, the
+        foundation moved rigidly and projected onto each node's frame (the rig's force
+        along n is `info["force_global"] . n`, along t minus `. t`). No arguments: along
+        each contact node's own frame (the default)."""
+        as3 = lambda v: None if v is None else [float(x) for x in numpy.asarray(v, dtype=float).reshape(3)]
+        self._native.set_foundation_frame(as3(n), as3(t))
+
     def set_drive(self, direction, position=None, force=None):
         """Direction "n", "t" or "o" (or 0, 1, 2) driven to a `position` (m) or by a
         `force` (N) the rig applies to the foundation."""

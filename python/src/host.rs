@@ -139,6 +139,22 @@ impl HostSolver {
         self.with(|h| h.set_foundation([d_n, d_t, d_o]))
     }
 
+    /// The foundation's own frame (n, t: global, unit, orthogonal), or None for each
+    /// node's own frame.
+    #[pyo3(signature = (n=None, t=None))]
+    fn set_foundation_frame(&self, n: Option<[f64; 3]>, t: Option<[f64; 3]>) -> PyResult<()> {
+        let frame = match (n, t) {
+            (Some(n), Some(t)) => Some((n, t)),
+            (None, None) => None,
+            _ => {
+                return Err(pyo3::exceptions::PyValueError::new_err(
+                    "give both n and t, or neither",
+                ))
+            }
+        };
+        self.with(|h| h.set_foundation_frame(frame))
+    }
+
     /// Direction 0 (n), 1 (t) or 2 (o) driven to a position (m) or by a force (N).
     fn set_drive(&self, direction: i64, force: bool, value: f64) -> PyResult<()> {
         let drive = if force { Drive::Force(value) } else { Drive::Position(value) };

@@ -307,3 +307,27 @@ def test_a_failed_increment_keeps_the_converged_ones(tmp_path):
     history = (tmp_path / "run" / "history.csv").read_text().splitlines()
     summary = (tmp_path / "run" / "summary.txt").read_text()
     assert 1 <= len(history) - 1 < 3 and "stopped:" in summary, summary
+
+
+def test_body_frames_move_the_counter_body_rigidly(tmp_path):
+    """With `frames = "body"` the contact acts along each node's own normal and the
+    counter-body's motion is its rigid translation projected onto each node
+    (`Solver.set_foundation_frame`): a slide on the mirror-symmetric dome has no
+    sideways force, and the resultant stays within the frames' modelling difference of
+    the counter-body frames' (the normals tilt by up to a / R = 0.13 rad across the
+    contact; measured 2026-12-25: F_z -0.19 %, F_x -0.67 %, F_y / F_x 1.2e-13; before the
+    projection, the counter-body moved along each node's own frame: F_z -0.47 % and a
+    sideways force)."""
+    dome(tmp_path)
+    program = [{"kind": "ramp", "increments": 2, "indentation": 3.2e-5},
+               {"kind": "ramp", "increments": 2, "tangential": [3e-6, 0.0]}]
+    runs = {f: calculix.run(dome_scene(mu=0.3, program=program, frames=f), tmp_path / f, base=tmp_path)
+            for f in ("counter-body", "body")}
+    flat, body = (runs[f].history.iloc[-1] for f in ("counter-body", "body"))
+    print("body frames against the counter-body's: F_z", body.force_z_N / flat.force_z_N - 1,
+          "F_x", body.force_x_N / flat.force_x_N - 1, "F_y / F_x", body.force_y_N / body.force_x_N)
+    assert abs(body.force_y_N) < 1e-3 * abs(body.force_x_N)
+    assert abs(body.force_z_N / flat.force_z_N - 1) < 5e-3
+    assert abs(body.force_x_N / flat.force_x_N - 1) < 2e-2
+    summary = (tmp_path / "body" / "summary.txt").read_text()
+    assert "rigid translation, projected onto each node" in summary

@@ -1,12 +1,11 @@
 //! Increments halved when they fail (`SolverOptions::max_cuts`) and adaptive increments
 //! (`Stepping::Adaptive`): a program increment taken in `n` equal sub-steps, checked by
 //! step doubling against `2n` from the same start where its `Plan` asks.
-use super::{Solver, Start, SHIFT_SIGN};
+use super::{Solver, Start};
 use crate::bulk::LoadResponse;
 use crate::error::Result;
 use crate::newton::Frozen;
 use crate::state::{Drive, State, StepReport};
-use crate::summary::SurfaceSummary;
 
 /// Sub-steps a checked increment may reach (six doublings).
 const MAX_SUBSTEPS: usize = 64;
@@ -101,15 +100,11 @@ impl Solver {
         theta: f64,
     ) -> (LoadResponse, [Drive; 3]) {
         let mid = s.external.between(external, theta);
-        let (f0, sum) = (s.foundation, SurfaceSummary::of(s, &self.weights, &self.patch_edge));
+        let (f0, rig) = (s.foundation, self.rig_force(s));
         let position = [f0.d_n, f0.d_t, f0.d_o];
         let mid_drive: [Drive; 3] = std::array::from_fn(|k| match drive[k] {
             Drive::Position(v) => Drive::Position(position[k] + theta * (v - position[k])),
-            // The rig's force balances the contact's resultant (`SHIFT_SIGN`).
-            Drive::Force(v) => {
-                let f0 = SHIFT_SIGN[k] * sum.force[k];
-                Drive::Force(f0 + theta * (v - f0))
-            }
+            Drive::Force(v) => Drive::Force(rig[k] + theta * (v - rig[k])),
         });
         (mid, mid_drive)
     }

@@ -87,11 +87,10 @@ impl Solver {
             .enumerate()
             .filter_map(|(k, d)| if let Drive::Force(f) = d { Some((k, *f)) } else { None })
             .collect();
-        let gap: Vec<f64> = (0..nc).map(|i| self.gaps[i] - position[0] + s.wear[i]).collect();
+        let at: Vec<[f64; 3]> = (0..nc).map(|i| self.foundation_at(i, position)).collect();
+        let gap: Vec<f64> = (0..nc).map(|i| self.gaps[i] - at[i][0] + s.wear[i]).collect();
         let slip_ref: Vec<[f64; 2]> = (0..nc)
-            .map(|i| {
-                turned(turn[i], [position[1] + s.slip_ref[i][0], position[2] + s.slip_ref[i][1]])
-            })
+            .map(|i| turned(turn[i], [at[i][1] + s.slip_ref[i][0], at[i][2] + s.slip_ref[i][1]]))
             .collect();
         let trial_t: Vec<[f64; 2]> =
             (0..nc).map(|i| turned(turn[i], [s.p[3 * i + 1], s.p[3 * i + 2]])).collect();
@@ -112,7 +111,8 @@ impl Solver {
     }
 
     /// G with a column per force-driven direction k after the rigid modes': the body-side
-    /// shift β_k = SHIFT_SIGN[k] d_k along each node's direction k, on its free rows.
+    /// shift of unit β_k = SHIFT_SIGN[k] d_k at each node (`driven_shift`, in the bulk's
+    /// frame), on its free rows.
     fn driven_g(&self, forced: &[(usize, f64)]) -> Mat<f64> {
         let (nc, turn, free) = (self.n_nodes(), &self.turns, self.bulk.free());
         let rigid = self.bulk.g();
@@ -120,17 +120,9 @@ impl Solver {
         g.as_mut().submatrix_mut(0, 0, 3 * nc, rigid.ncols()).copy_from(rigid);
         for (col, &(k, _)) in forced.iter().enumerate() {
             for i in 0..nc {
-                let v = match k {
-                    0 => [1.0, 0.0, 0.0],
-                    1 => {
-                        let t = turned(turn[i], [1.0, 0.0]);
-                        [0.0, t[0], t[1]]
-                    }
-                    _ => {
-                        let t = turned(turn[i], [0.0, 1.0]);
-                        [0.0, t[0], t[1]]
-                    }
-                };
+                let [n, t, o] = self.driven_shift(i, k);
+                let t = turned(turn[i], [t, o]);
+                let v = [n, t[0], t[1]];
                 for a in 0..3 {
                     if free[3 * i + a] {
                         g[(3 * i + a, rigid.ncols() + col)] = v[a];
@@ -316,7 +308,8 @@ impl Solver {
     /// `W_ii P_n` there; along a straight path from the one to the other it touches after
     /// `g_0 / (g_0 + W_ii P_n)` of the increment.
     fn entry_shares(&self, s: &State, c: Compliance, x: &[f64]) -> Option<Vec<f64>> {
-        let g0 = |i: usize| self.gaps[i] - s.foundation.d_n + s.wear[i] - s.u[3 * i];
+        let d = [s.foundation.d_n, s.foundation.d_t, s.foundation.d_o];
+        let g0 = |i: usize| self.gaps[i] - self.foundation_at(i, d)[0] + s.wear[i] - s.u[3 * i];
         let entering = |i: usize| {
             (s.p[3 * i] <= 0.0 && g0(i) > 0.0 && x[3 * i] > 0.0).then(|| (x[3 * i], g0(i)))
         };

@@ -6,6 +6,7 @@
 //! internal variables after convergence, eq. 7) and
 //! `kkt` (the KKT conditions of a state).
 mod adaptive;
+mod foundation;
 mod increment;
 mod kkt;
 mod options;
@@ -56,6 +57,10 @@ pub struct Solver {
     laws: Vec<NodeLaw>,
     /// Per node the turn of the bulk's tangent basis against the caller's frame.
     turns: Vec<[f64; 2]>,
+    /// Per node `M_i`: the foundation's (d_n, d_t, d_o) in its own frame to the gap
+    /// closed and the motion along the node's (t, o) (`set_foundation_frame`); None:
+    /// along each node's own frame.
+    foundation_map: Option<Vec<[[f64; 3]; 3]>>,
     /// Response of the surface to each unit load pattern.
     patterns: Vec<LoadResponse>,
     /// Cache of the last full force vector and its response.
@@ -141,6 +146,7 @@ impl Solver {
             options,
             laws,
             turns,
+            foundation_map: None,
             patterns: vec![],
             force_cache: None,
             patch_edge: vec![false; nc],

@@ -54,7 +54,8 @@ impl Solver {
             for v in [&mut p, &mut u] {
                 [v[3 * i + 1], v[3 * i + 2]] = unturned(turn[i], [v[3 * i + 1], v[3 * i + 2]]);
             }
-            s.slip_ref[i] = [u[3 * i + 1] - foundation.d_t, u[3 * i + 2] - foundation.d_o];
+            let at = self.foundation_at(i, d);
+            s.slip_ref[i] = [u[3 * i + 1] - at[1], u[3 * i + 2] - at[2]];
         }
         report.substeps += 1;
         report.count_statuses(&status);
