@@ -4,7 +4,8 @@
 
 or from Python, `fretting.calculix.run("dome.toml", out="runs/dome")`. The scene names
 the deck, its contact surface (an element-face `*SURFACE`), a rigid counter-body in the
-deck's global coordinates (a plane, sphere or cylinder), the friction and wear, and a
+deck's global coordinates (a plane, sphere or cylinder, or an element-face surface of a
+deck), the friction and wear, and a
 load program of the `fretting` program's `[[program]]` tables (docs/calculix.md, "A deck
 by a scene file"). The tool reads the deck (`*NODE`, `*ELEMENT` of C3D8/C3D8R/C3D8I,
 C3D20/C3D20R, C3D4 and C3D10, `*NSET`, `*ELSET`, `*SURFACE`, `*BOUNDARY`, `*INCLUDE`),
@@ -181,8 +182,10 @@ def _numbers(fields, where):
     return values
 
 
-def read(path):
-    """Reads a CalculiX deck (`Deck`); raises `DeckError` naming the file and line."""
+def read(path, supports=True):
+    """Reads a CalculiX deck (`Deck`); raises `DeckError` naming the file and line.
+    `supports=False`: a counter-body's deck, whose geometry alone is read (its
+    `*BOUNDARY` lines, a prescribed motion among them, are not)."""
     deck = Deck(path)
     keyword, params, step, pending = None, {}, 0, []
     for file, number, line in _lines(path):
@@ -198,7 +201,8 @@ def read(path):
             deck.model_lines.append(line)
         if s and not s.startswith("*"):
             fields = [f.strip() for f in s.split(",")]
-            _data(deck, keyword, params, fields, pending, step, where, len(deck.model_lines) - 1)
+            if supports or keyword != "BOUNDARY":
+                _data(deck, keyword, params, fields, pending, step, where, len(deck.model_lines) - 1)
     if pending:
         raise DeckError(f"{path}: the deck ends inside an element's node list")
     if not deck.nodes:
@@ -330,10 +334,14 @@ def _unit(v, key):
     return v / numpy.linalg.norm(v)
 
 
-def _gaps(shape, xyz, normals, ids):
+def _gaps(shape, xyz, normals, ids, counter=None):
     """Each node's gap (m) along its normal to the counter-body `shape` (a scene's
-    [counter-body] table, checked), the distance the counter-body moves along -n to touch it."""
+    [counter-body] table, checked), the distance the counter-body moves along -n to touch it;
+    for a "surface", to the triangles `counter` (t, 3, 3) (m), and a node whose normal line
+    misses them gets `FAR` (its gap is then no contact's)."""
     kind = shape["shape"]
+    if kind == "surface":
+        return _ray_gaps(xyz, normals, counter)
     if kind == "plane":
         m = _unit(shape["normal"], "counter-body.normal")
         nm = normals @ m
@@ -362,6 +370,49 @@ def _gaps(shape, xyz, normals, ids):
         raise DeckError(f"counter-body: the {kind} does not lie on node {ids[numpy.argmax(bad)]}'s normal line: "
                         "the contact surface reaches beyond the counter-body")
     return (-b - numpy.sqrt(disc)) / scale
+
+
+# The gap of a node whose normal line misses a counter-surface (m): no contact within it.
+FAR = 1.0
+
+
+def _ray_gaps(xyz, normals, triangles):
+    """Per node the signed distance along its normal from the node to the nearest of the
+    `triangles` (t, 3, 3) its normal line crosses (Moller and Trumbore's test, edges
+    included to 1e-12), or `FAR` where it crosses none; by blocks of nodes."""
+    a, e1, e2 = triangles[:, 0], triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0]
+    gaps = numpy.full(len(xyz), FAR)
+    for start in range(0, len(xyz), 256):
+        o, d = xyz[start:start + 256, None, :], normals[start:start + 256, None, :]
+        p = numpy.cross(d, e2[None])
+        det = numpy.einsum("ntk,tk->nt", p, e1)
+        ok = numpy.abs(det) > 1e-300
+        inv = numpy.where(ok, 1.0 / numpy.where(ok, det, 1.0), 0.0)
+        s_ = o - a[None]
+        u = numpy.einsum("ntk,ntk->nt", s_, p) * inv
+        q = numpy.cross(s_, e1[None])
+        v = numpy.einsum("ntk,ntk->nt", d, q) * inv
+        t = numpy.einsum("tk,ntk->nt", e2, q) * inv
+        hit = ok & (u >= -1e-12) & (v >= -1e-12) & (u + v <= 1 + 1e-12)
+        nearest = numpy.where(hit, numpy.abs(t), numpy.inf).argmin(axis=1)
+        rows = numpy.arange(len(o))
+        found = hit[rows, nearest]
+        gaps[start:start + 256][found] = t[rows, nearest][found]
+    return gaps
+
+
+def _counter_triangles(deck, surface, length):
+    """The element-face `surface` of `deck` as triangles (t, 3, 3) (m): each linear facet
+    of its faces (`_facets`) in two or one."""
+    faces = deck.faces(surface)
+    ids = sorted({i for corners, mids in faces for i in corners + (mids or [])})
+    xyz = numpy.array([deck.nodes[i] for i in ids]) * length
+    tris = []
+    for f in _facets(faces, {i: k for k, i in enumerate(ids)}):
+        tris.append(xyz[f[:3]])
+        if f[3] >= 0:
+            tris.append(xyz[[f[0], f[2], f[3]]])
+    return numpy.array(tris)
 
 
 def _symmetry_planes(deck, ids, xyz, eqs):
@@ -398,7 +449,7 @@ def _facets(faces, index):
     return numpy.array(out, dtype=numpy.int64)
 
 
-def model(deck, surface, counter, frames="counter-body", ccx="ccx", workdir=".", length=1.0):
+def model(deck, surface, counter, frames="counter-body", ccx="ccx", workdir=".", length=1.0, counter_deck=None):
     """The arrays of `Solver.from_stiffness` for the deck's element-face `surface`
     against the rigid `counter` (a [counter-body] table: shape, point, normal | radius,
     axis, approach, slide), with `frames` "counter-body" (every node's n the approach
@@ -407,7 +458,9 @@ def model(deck, surface, counter, frames="counter-body", ccx="ccx", workdir=".",
     (n, t) then go to `Solver.set_foundation_frame` as "foundation_frame", so that its
     motion is the same rigid translation, projected onto each node's frame). `length`: metres per
     length unit of the deck (1e-3 for a deck in mm, N and MPa); the arrays are SI. Also
-    the nodes' deck ids and positions (m), the linear facets and the symmetry planes."""
+    the nodes' deck ids and positions (m), the linear facets and the symmetry planes.
+    A counter-body of shape "surface" is the element-face surface it names of
+    `counter_deck` (default: `deck`), in the same length unit."""
     faces = deck.faces(surface)
     ids = sorted({i for corners, mids in faces for i in corners + (mids or [])})
     index = {i: k for k, i in enumerate(ids)}
@@ -422,7 +475,10 @@ def model(deck, surface, counter, frames="counter-body", ccx="ccx", workdir=".",
     weights, body = surface_facets(xyz, facets, planes, slide)
     counter_frame = _counter_frames(approach, slide, planes, len(ids))
     frame = body if frames == "body" else counter_frame
-    gaps = _gaps(counter, xyz, frame[:, 0, :], ids)
+    triangles = None
+    if counter["shape"] == "surface":
+        triangles = _counter_triangles(counter_deck or deck, counter["surface"], length)
+    gaps = _gaps(counter, xyz, frame[:, 0, :], ids, triangles)
     # Each equation's node position orders K by nested dissection.
     positions = numpy.zeros((K.shape[0], 3))
     for (node, _), k in eqs.items():
@@ -457,11 +513,14 @@ def _plane_text(p):
 _KEYS = {
     "": {"title", "description", "calculix", "counter-body", "contact", "solver", "program", "output"},
     "calculix": {"deck", "surface", "ccx", "frames", "remesh-every", "length-unit"},
-    "counter-body": {"shape", "point", "normal", "radius", "axis", "approach", "slide"},
+    "counter-body": {"shape", "point", "normal", "radius", "axis", "approach", "slide", "surface", "deck"},
     "contact": {"mu", "wear"},
     "output": {"every", "worn-deck"},
 }
-_SHAPES = {"plane": {"point", "normal"}, "sphere": {"point", "radius"}, "cylinder": {"point", "axis", "radius"}}
+_SHAPES = {"plane": {"point", "normal"}, "sphere": {"point", "radius"}, "cylinder": {"point", "axis", "radius"},
+           "surface": {"surface"}}
+# Keys a shape may have beside its own: the deck a counter-surface is read from.
+_OPTIONAL = {"surface": {"deck"}}
 
 
 def _check(scene):
@@ -499,8 +558,11 @@ def _check(scene):
         raise DeckError(f'counter-body.shape = "{shape}": use {", ".join(_SHAPES)}')
     for key in sorted(_SHAPES[shape] | {"approach"}):
         need("counter-body", key)
-    for key in sorted(c.keys() - _SHAPES[shape] - {"shape", "approach", "slide"}):
+    for key in sorted(c.keys() - _SHAPES[shape] - _OPTIONAL.get(shape, set()) - {"shape", "approach", "slide"}):
         raise DeckError(f"counter-body.{key}: a {shape} takes {', '.join(sorted(_SHAPES[shape]))}")
+    for key in ("surface", "deck"):
+        if key in c and not isinstance(c[key], str):
+            raise DeckError(f"counter-body.{key} = {c[key]!r} must be a name (a string)")
     for key in ("point", "normal", "axis", "approach", "slide"):
         if key in c and not (isinstance(c[key], list) and len(c[key]) == 3
                              and all(isinstance(v, (int, float)) and math.isfinite(v) for v in c[key])):
@@ -609,8 +671,8 @@ class _Host:
     new solver keeps the first model's gaps, frames and weights, so its wear stays the
     whole run's and the gap g + w is the worn node's distance to the counter-body."""
 
-    def __init__(self, scene, deck, out):
-        self.scene, self.deck, self.out = scene, deck, out
+    def __init__(self, scene, deck, out, counter_deck=None):
+        self.scene, self.deck, self.out, self.counter_deck = scene, deck, out, counter_deck
         self.m = self._model()
         self.solver = self._solver(self.m["K"], None)
         self.remeshes = 0
@@ -618,7 +680,7 @@ class _Host:
     def _model(self):
         cx = self.scene["calculix"]
         return model(self.deck, cx["surface"], self.scene["counter-body"], cx.get("frames", "counter-body"),
-                     cx.get("ccx", "ccx"), self.out / "calculix", cx.get("length-unit", 1.0))
+                     cx.get("ccx", "ccx"), self.out / "calculix", cx.get("length-unit", 1.0), self.counter_deck)
 
     def _solver(self, K, previous):
         m, contact = self.m, self.scene["contact"]
@@ -670,8 +732,11 @@ def run(scene, out, base=None, progress=None):
     _check(scene)
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    deck = read(pathlib.Path(base or os.getcwd()) / scene["calculix"]["deck"])
-    host = _Host(scene, deck, out)
+    folder = pathlib.Path(base or os.getcwd())
+    deck = read(folder / scene["calculix"]["deck"])
+    c = scene["counter-body"]
+    counter_deck = read(folder / c["deck"], supports=False) if c["shape"] == "surface" and "deck" in c else None
+    host = _Host(scene, deck, out, counter_deck)
     steps = _program(scene)
     _check_planes(host.m, steps)
     edge = _edge_nodes(host.m["facets"], host.m["planes"], host.m["xyz"])
@@ -737,8 +802,9 @@ def _summary(scene, host, history, fields, failure, regime):
              f"deck         {deck.path} ({len(deck.nodes)} nodes, {len(deck.elements)} elements, {m['K'].shape[0]} equations)",
              f"surface      {scene['calculix']['surface']}: {len(m['ids'])} contact nodes, {len(m['facets'])} facets, "
              f"area {m['weights'].sum():.6g} m^2; symmetry planes: {planes}",
-             f"frames       {scene['calculix'].get('frames', 'counter-body')}; counter-body {c['shape']}, approach "
-             f"{c['approach']}",
+             f"frames       {scene['calculix'].get('frames', 'counter-body')}; counter-body {c['shape']}"
+             + (f" {c['surface']} of {c.get('deck', scene['calculix']['deck'])}" if c["shape"] == "surface" else "")
+             + f", approach {c['approach']}",
              f"increments   {len(history)} of the program's" + ("" if failure is None else f"; stopped: {failure}")]
     if "remesh-every" in scene["calculix"]:
         lines.append(f"re-meshed    {host.remeshes} times (the wear moved into the deck, K written again)")
@@ -753,6 +819,11 @@ def _summary(scene, host, history, fields, failure, regime):
         if scene["calculix"].get("frames") == "body":
             lines.append("note         frames = body: gaps and contact forces along each node's own normal; the "
                          "program's (d_n, d_t, d_o) is the counter-body's rigid translation, projected onto each node")
+        far = int(numpy.sum(m["gaps"] >= FAR)) if scene["counter-body"]["shape"] == "surface" else 0
+        if far:
+            lines.append(f"warning      {far} contact nodes see no counter-body surface along their normal "
+                         f"(their gap is taken as {FAR:g} m: no contact): the counter-body's surface ends before the "
+                         "contact surface does")
         if history["edge_contact_nodes"].max() > 0:
             lines.append(f"warning      contact reached {history['edge_contact_nodes'].max()} nodes on the surface's "
                          "edge: the surface may cut the contact off (name a larger *SURFACE)")

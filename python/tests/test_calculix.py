@@ -153,6 +153,15 @@ def test_the_worn_dome_deck_balances_in_calculix(tmp_path):
      or s["counter-body"].update(point=[0.0, 0.0, 1e-3], radius=1e-4), "does not lie on node"),
     (lambda s: s.update(program=[{"kind": "ramp", "increments": 0, "indentation": 1e-6}]),
      "program[0].increments"),
+    (lambda s: s.update({"counter-body": {"shape": "surface", "surface": 3, "approach": [0.0, 0.0, -1.0]}}),
+     "counter-body.surface = 3 must be a name"),
+    (lambda s: s.update({"counter-body": {"shape": "surface", "approach": [0.0, 0.0, -1.0]}}),
+     "counter-body.surface is required"),
+    (lambda s: s.update({"counter-body": {"shape": "surface", "surface": "NOPE", "approach": [0.0, 0.0, -1.0]}}),
+     "no element *SURFACE named NOPE"),
+    (lambda s: s.update({"counter-body": {"shape": "plane", "deck": "x.inp", "point": [0.0, 0.0, 0.0],
+                                          "normal": [0.0, 0.0, 1.0], "approach": [0.0, 0.0, -1.0]}}),
+     "counter-body.deck: a plane takes"),
 ])
 def test_bad_scenes_are_refused_by_key(tmp_path, change, message):
     dome(tmp_path)
@@ -331,3 +340,35 @@ def test_body_frames_move_the_counter_body_rigidly(tmp_path):
     assert abs(body.force_x_N / flat.force_x_N - 1) < 2e-2
     summary = (tmp_path / "body" / "summary.txt").read_text()
     assert "rigid translation, projected onto each node" in summary
+
+
+def test_a_counter_body_surface_from_a_deck_is_its_shape(tmp_path):
+    """`shape = "surface"`: the counter-body is an element-face surface of a deck, each
+    node's gap the distance along its normal to the surface's triangles. The lower face
+    of the plate CalculiX's own contact presses onto the dome (`make_dome.py --contact`,
+    one C3D8 at z = 0) gives the plane z = 0's gaps to round-off, and so its forces and
+    wear; a surface smaller than the contact surface leaves the nodes it misses out of
+    contact, and the summary says how many."""
+    dome(tmp_path)
+    dome(tmp_path, "--contact", "1e-5")
+    program = [{"kind": "ramp", "increments": 2, "indentation": 3.2e-5},
+               {"kind": "ramp", "increments": 2, "tangential": [3e-6, 0.0]}]
+    plane = dome_scene(mu=0.3, wear=1e-13, program=program)
+    surface = dome_scene(mu=0.3, wear=1e-13, program=program)
+    surface["counter-body"] = {"shape": "surface", "deck": "dome_contact.inp", "surface": "SMASTER",
+                               "approach": [0.0, 0.0, -1.0], "slide": [1.0, 0.0, 0.0]}
+    a = calculix.run(plane, tmp_path / "plane", base=tmp_path)
+    b = calculix.run(surface, tmp_path / "surface", base=tmp_path)
+    ha, hb = a.history.iloc[-1], b.history.iloc[-1]
+    for key in ("force_x_N", "force_z_N", "worn_volume_m3"):
+        print(key, ha[key], hb[key])
+        assert abs(hb[key] - ha[key]) <= 1e-9 * abs(ha[key])
+    assert "counter-body surface SMASTER of dome_contact.inp" in (tmp_path / "surface" / "summary.txt").read_text()
+    # The gaps themselves, and a miss: triangles over half the face's x range only.
+    tri = np.array([[[-1.0, -1.0, 1e-3], [0.0, -1.0, 1e-3], [0.0, 1.0, 1e-3]],
+                    [[-1.0, -1.0, 1e-3], [0.0, 1.0, 1e-3], [-1.0, 1.0, 1e-3]]])
+    xyz = np.array([[-0.5, 0.2, 0.0], [0.5, 0.0, 0.0], [-0.2, -0.3, -2e-3]])
+    normals = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.6, 0.8]])
+    gaps = calculix._ray_gaps(xyz, normals, tri)
+    assert gaps[0] == pytest.approx(1e-3, rel=1e-12) and gaps[1] == calculix.FAR
+    assert gaps[2] == pytest.approx(3e-3 / 0.8, rel=1e-12)
