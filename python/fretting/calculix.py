@@ -512,7 +512,7 @@ def _plane_text(p):
 # The deck scene's tables and keys (the library checks [solver] and [[program]]).
 _KEYS = {
     "": {"title", "description", "calculix", "counter-body", "contact", "solver", "program", "output"},
-    "calculix": {"deck", "surface", "ccx", "frames", "remesh-every", "length-unit"},
+    "calculix": {"deck", "surface", "ccx", "frames", "remesh-every", "length-unit", "smooth-layers"},
     "counter-body": {"shape", "point", "normal", "radius", "axis", "approach", "slide", "surface", "deck"},
     "contact": {"mu", "wear"},
     "output": {"every", "worn-deck"},
@@ -552,6 +552,9 @@ def _check(scene):
     if not (isinstance(remesh, int) and not isinstance(remesh, bool) and remesh >= 1):
         raise DeckError(f"calculix.remesh-every = {remesh} must be a number of cycles >= 1")
     number("calculix", "length-unit", scene["calculix"].get("length-unit", 1.0), 0.0, True)
+    layers = scene["calculix"].get("smooth-layers", 0)
+    if not (isinstance(layers, int) and not isinstance(layers, bool) and 0 <= layers <= 100):
+        raise DeckError(f"calculix.smooth-layers = {layers} must be a number of element layers from 0 to 100")
     c = scene.get("counter-body", {})
     shape = need("counter-body", "shape")
     if shape not in _SHAPES:
@@ -639,11 +642,12 @@ def _fields(m, state):
     })
 
 
-def write_worn(deck, m, state, path):
-    """The deck's model with each contact node moved by its wear gap along -n, and one
-    *STATIC step loading it with the contact forces the counter-body exerts on the body,
-    -(P_n n + P_t t + P_o o), the supports' reactions printed (FRETTING_SUPPORTS)."""
-    lines = deck.lines_with(_worn(m, state))
+def write_worn(deck, m, state, path, moved=None):
+    """The deck's model with each contact node moved by its wear gap along -n (or the
+    nodes of `moved` {id: position} where given), and one *STATIC step loading it with
+    the contact forces the counter-body exerts on the body, -(P_n n + P_t t + P_o o), the
+    supports' reactions printed (FRETTING_SUPPORTS)."""
+    lines = deck.lines_with(_worn(m, state) if moved is None else moved)
     held = sorted({n for n, _, _, _ in deck.supports})
     lines += ["*NSET, NSET=FRETTING_SUPPORTS"] + [", ".join(map(str, held[s:s + 16])) for s in range(0, len(held), 16)]
     lines += _step_supports(deck)
@@ -662,6 +666,55 @@ def _worn(m, state):
     return dict(zip(m["ids"], moved))
 
 
+def relaxed(deck, original, moved, layers):
+    """The contact nodes' motion `moved` {id: position} spread over the `layers` element
+    layers below them: every node within `layers` elements of a moved node (through the
+    elements' nodes) takes the harmonic interpolation (the graph Laplacian's, one
+    equation per node and component) between the moved nodes' displacements and zero on
+    the nodes one layer further, a component its support holds staying zero; positions
+    from `original` {id: position}. So the wear that squashes the top elements alone is
+    shared by `layers` of them. {id: position} of the moved and relaxed nodes."""
+    import scipy.sparse
+    import scipy.sparse.linalg
+
+    neighbours = {}
+    for _, ids in deck.elements.values():
+        for i in ids:
+            neighbours.setdefault(i, set()).update(ids)
+    ring, seen = set(moved), set(moved)
+    free = []
+    for _ in range(layers + 1):
+        ring = {j for i in ring for j in neighbours.get(i, ()) if j not in seen}
+        seen |= ring
+        free.append(ring)
+    free = sorted(set().union(*free[:-1]))
+    index = {i: k for k, i in enumerate(free)}
+    shift = {i: numpy.asarray(x, dtype=float) - numpy.asarray(original[i], dtype=float) for i, x in moved.items()}
+    held = {(n, d) for n, first, last, step in deck.supports if step == 0 for d in range(first, last + 1)}
+    out = dict(moved)
+    if not free:
+        return out
+    u = numpy.zeros((len(free), 3))
+    for d in range(3):
+        rows, cols, vals, rhs = [], [], [], numpy.zeros(len(free))
+        for k, i in enumerate(free):
+            if (i, d + 1) in held:
+                rows.append(k), cols.append(k), vals.append(1.0)
+                continue
+            links = neighbours[i] - {i}
+            rows.append(k), cols.append(k), vals.append(float(len(links)))
+            for j in links:
+                if j in index:
+                    rows.append(k), cols.append(index[j]), vals.append(-1.0)
+                elif j in shift:
+                    rhs[k] += shift[j][d]
+        a = scipy.sparse.csr_matrix((vals, (rows, cols)), shape=(len(free), len(free)))
+        u[:, d] = scipy.sparse.linalg.spsolve(a.tocsc(), rhs)
+    for i, k in index.items():
+        out[i] = numpy.asarray(original[i], dtype=float) + u[k]
+    return out
+
+
 class _Host:
     """The deck's solver stepped through a program. With `remesh-every = N` the wear of
     every N cycles goes into the deck's geometry (the contact nodes moved by their wear
@@ -673,6 +726,7 @@ class _Host:
 
     def __init__(self, scene, deck, out, counter_deck=None):
         self.scene, self.deck, self.out, self.counter_deck = scene, deck, out, counter_deck
+        self.original = dict(deck.nodes)
         self.m = self._model()
         self.solver = self._solver(self.m["K"], None)
         self.remeshes = 0
@@ -703,10 +757,18 @@ class _Host:
         """The share of the body the deck models: a half per symmetry plane."""
         return 0.5 ** len(self.m["planes"])
 
+    def worn(self):
+        """{id: position} of the worn deck's nodes that move: the contact nodes by their
+        wear gap along -n, and with `smooth-layers = N` the nodes of N element layers
+        below them relaxed (`relaxed`)."""
+        moved = _worn(self.m, self.solver.state())
+        layers = self.scene["calculix"].get("smooth-layers", 0)
+        return relaxed(self.deck, self.original, moved, layers) if layers else moved
+
     def remesh(self):
         """Moves the worn contact nodes into the deck, has CalculiX write K again and
         carries the state onto a solver of it."""
-        self.deck.move(_worn(self.m, self.solver.state()))
+        self.deck.move(self.worn())
         cx = self.scene["calculix"]
         K = stiffness(self.deck, cx.get("ccx", "ccx"), self.out / "calculix")[0] / self.m["length"]
         previous = self.solver
@@ -781,7 +843,7 @@ def _finish(scene, host, rows, snaps, out, failure):
     fields = _fields(host.m, host.solver.state())
     fields.to_csv(out / "fields.csv", index=False)
     if scene.get("output", {}).get("worn-deck", True):
-        write_worn(host.deck, host.m, host.solver.state(), out / f"{host.deck.path.stem}_worn.inp")
+        write_worn(host.deck, host.m, host.solver.state(), out / f"{host.deck.path.stem}_worn.inp", host.worn())
     try:
         from .plot import contact_run
 

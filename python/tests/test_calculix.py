@@ -372,3 +372,66 @@ def test_a_counter_body_surface_from_a_deck_is_its_shape(tmp_path):
     gaps = calculix._ray_gaps(xyz, normals, tri)
     assert gaps[0] == pytest.approx(1e-3, rel=1e-12) and gaps[1] == calculix.FAR
     assert gaps[2] == pytest.approx(3e-3 / 0.8, rel=1e-12)
+
+
+def _corner_volumes(deck, positions):
+    """Per hexahedron of `deck` the volumes of its 8 corner tetrahedra (a corner and its
+    three edge neighbours) at `positions` {id: xyz} (deck.nodes elsewhere)."""
+    at = lambda i: np.asarray(positions.get(i, deck.nodes[i]), dtype=float)
+    out = []
+    for kind, ids in deck.elements.values():
+        if not kind.startswith("C3D20") and not kind.startswith("C3D8"):
+            continue
+        c = [at(i) for i in ids[:8]]
+        vols = []
+        for k in range(8):
+            base = 4 * (k // 4)
+            nxt, prv, other = base + (k - base + 1) % 4, base + (k - base + 3) % 4, (k + 4) % 8
+            vols.append(np.linalg.det(np.array([c[nxt] - c[k], c[prv] - c[k], c[other] - c[k]])) / 6)
+        out.append(vols)
+    return np.array(out)
+
+
+def test_relaxed_neighbours_share_the_wear_of_the_top_elements(tmp_path):
+    """`smooth-layers = N` (`calculix.relaxed`): a wear scar 0.6 of the top element
+    layer deep at the dome's apex (1.5 mm wide, 1.5 layers) squashes the top elements'
+    corner tetrahedra to 0.40 of their volume when only the contact nodes move; relaxed
+    over 1, 2, 3 layers the smallest ratio is 0.62, 0.67, 0.69 (measured 2026-12-25;
+    bound 0.65 at 3): a harmonic field decays over the scar's width, so layers below
+    about its width add little. The contact nodes keep their worn positions, nodes
+    deeper than 3 layers and the fixed base do not move. A run that moves the wear into the deck every
+    cycle gives the same worn volume with and without relaxing (1 um of wear on 1 mm
+    layers), to 1e-3."""
+    deck = calculix.read(dome(tmp_path))
+    faces = deck.faces("SCONTACT")
+    ids = sorted({i for corners, mids in faces for i in corners + (mids or [])})
+    xyz = np.array([deck.nodes[i] for i in ids])
+    layer = 4e-3 / 4  # make_dome.py's depth over its layers
+    w = 0.6 * layer * np.clip(1 - (xyz[:, 0] ** 2 + xyz[:, 1] ** 2) / 1.5e-3 ** 2, 0, None)
+    moved = {i: xyz[k] - [0.0, 0.0, w[k]] for k, i in enumerate(ids)}
+    original = dict(deck.nodes)
+    before = _corner_volumes(deck, {})
+    squashed = (_corner_volumes(deck, moved) / before).min()
+    relaxed = calculix.relaxed(deck, original, moved, 3)
+    shared = (_corner_volumes(deck, relaxed) / before).min()
+    print(f"smallest corner-volume ratio: contact nodes alone {squashed:.3f}, relaxed over 3 layers {shared:.3f}")
+    assert squashed < 0.45 and shared > 0.65
+    assert all(np.array_equal(relaxed[i], moved[i]) for i in ids)
+    deep = [i for i, x in original.items() if x[2] < -3.3 * layer]  # the cap drops 0.2 layers at the corners
+    assert deep and not any(i in relaxed for i in deep)
+    base = {n for n, _, _, step in deck.supports if step == 0}
+    assert all(np.allclose(relaxed.get(i, original[i]), original[i], atol=1e-18) for i in base)
+
+    from fretting import _toml
+
+    with open(os.path.join(DECKS, "dome.toml"), "rb") as f:
+        scene = _toml.load(f)
+    scene["calculix"].update(deck=os.path.join(DECKS, "dome.inp"), **{"remesh-every": 1})
+    plain = calculix.run(scene, tmp_path / "plain")
+    scene["calculix"]["smooth-layers"] = 2
+    smooth = calculix.run(scene, tmp_path / "smooth")
+    a, b = (r.history["worn_volume_m3"].iloc[-1] for r in (plain, smooth))
+    print(f"worn volume re-meshed every cycle: {a:.6e}, relaxed over 2 layers {b:.6e} ({b / a - 1:+.2e})")
+    assert abs(b / a - 1) < 1e-3
+    worn = calculix.read(tmp_path / "smooth" / "dome_worn.inp")
+    assert any(worn.nodes[i] != deck.nodes[i] for i in deck.nodes if i not in set(ids))
