@@ -996,7 +996,8 @@ pub unsafe extern "C" fn fretting_set_foundation(
 /// each contact node's frame, and a force drive prescribes the rig's force along n
 /// (`FrettingInfo::force_global` . n) or t, o (minus `force_global` . t, . o). NULL
 /// for both: along each contact node's own frame (the default, where the frames are
-/// one field).
+/// one field). Set it before the first step: the foundation's position
+/// (`FrettingInfo::foundation`, checkpoints) is read in the frame in use.
 #[no_mangle]
 pub unsafe extern "C" fn fretting_set_foundation_frame(
     h: *mut FrettingSolver,

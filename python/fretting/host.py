@@ -82,7 +82,8 @@ class Solver:
         positions and forces of `set_foundation` and `set_drive` are then along it, the
         foundation moved rigidly and projected onto each node's frame (the rig's force
         along n is `info["force_global"] . n`, along t minus `. t`). No arguments: along
-        each contact node's own frame (the default)."""
+        each contact node's own frame (the default). Set it before the first step: the
+        foundation's position is read in the frame in use."""
         as3 = lambda v: None if v is None else [float(x) for x in numpy.asarray(v, dtype=float).reshape(3)]
         self._native.set_foundation_frame(as3(n), as3(t))
 
