@@ -16,10 +16,20 @@ const R: f64 = 100.0;
 const DEPTH: f64 = 7e-5;
 
 fn half_space(region: [[f64; 2]; 2], elements: [usize; 2], symmetry: [bool; 2], nu: f64) -> Model {
+    half_space_as(region, elements, symmetry, nu, Choice::Auto)
+}
+
+fn half_space_as(
+    region: [[f64; 2]; 2],
+    elements: [usize; 2],
+    symmetry: [bool; 2],
+    nu: f64,
+    choice: Choice,
+) -> Model {
     let surface =
         ContactSurface::half_space(region, elements, Profile::Paraboloid { c: 0.5 / R }, symmetry)
             .unwrap();
-    Model::half_space(surface, Material::new(210e9, nu).unwrap(), symmetry, Choice::Auto)
+    Model::half_space(surface, Material::new(210e9, nu).unwrap(), symmetry, choice)
 }
 
 fn indent(s: &mut Solver, increments: usize) {
@@ -638,4 +648,37 @@ fn partial_slip_cracks_start_at_the_contact_edge() {
     );
     assert_eq!(depth, 0.0, "the largest SWT below the surface");
     assert!((x.abs() - a).abs() <= 0.12 * a, "the largest SWT at x = {x} m, a = {a} m");
+}
+
+/// A force-driven approach onto the FFT half-space starts Newton from the frictionless
+/// normal contact solved by projected conjugate gradients (`newton::condensed`,
+/// Polonsky and Keer), not from every node bonded (the dense path's start). A sphere
+/// pressed by 300 kN (quarter, 32 x 32 nodes): frictionless, the first increment takes
+/// at most one Newton iteration; with mu = 0.3 on this rigid-on-elastic pair (Dundurs'
+/// beta is not zero, so the stuck nodes carry tangential forces the start lacks) fewer
+/// than the bonded start's (measured 6 against 12). Either way the forces are the dense
+/// LU path's to Newton's tolerance (1e-10 of |P|, amplified by the conditioning; bound
+/// 1e-7 of the largest force, as in `fft_and_dense_agree_on_random_programs`).
+#[test]
+fn a_force_driven_approach_starts_from_the_projected_normal_contact() {
+    use fretting::state::Drive;
+    let solve = |choice: Choice, mu: f64| {
+        let model = half_space_as([[0.0, 0.12], [0.0, 0.12]], [31, 31], [true, true], 0.3, choice);
+        let mut s = model.solver(Tribology { mu, wear: 0.0 }, SolverOptions::default()).unwrap();
+        let drive = [Drive::Force(3e5), Drive::Position(0.0), Drive::Position(0.0)];
+        let report = s.step_driven(1.0, Load::Patterns(&[]), drive, None).unwrap();
+        (report.newton.iterations, s.state().p.clone(), s.state().foundation.d_n)
+    };
+    for mu in [0.0, 0.3] {
+        let (fft, dense) = (solve(Choice::Fft, mu), solve(Choice::Dense, mu));
+        let largest = dense.1.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let diff = fft.1.iter().zip(&dense.1).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        eprintln!("mu {mu}: first increment in {} Newton iterations on the FFT operator, {} dense; forces {:.1e} of the largest apart, approach {:.6e} / {:.6e} m", fft.0, dense.0, diff / largest, fft.2, dense.2);
+        if mu == 0.0 {
+            assert!(fft.0 <= 1, "frictionless: {} Newton iterations", fft.0);
+        } else {
+            assert!(fft.0 < dense.0, "mu {mu}: {} against {}", fft.0, dense.0);
+        }
+        assert!(diff <= 1e-7 * largest && (fft.2 - dense.2).abs() <= 1e-7 * dense.2);
+    }
 }

@@ -21,7 +21,12 @@ fn bonded_start(c: Compliance, inc: &Increment, x: &mut [f64]) {
     let nc = inc.gap.len();
     let modes: Vec<usize> =
         (0..inc.balance.len()).filter(|&j| (0..nc).any(|i| c.g[(3 * i, j)] != 0.0)).collect();
-    let Some(w) = c.w.dense() else { return bonded_start_operator(c, inc, x, &modes) };
+    let Some(w) = c.w.dense() else {
+        if modes.len() == 1 && projected_start(c, inc, x, modes[0]) {
+            return;
+        }
+        return bonded_start_operator(c, inc, x, &modes);
+    };
     let m = modes.len();
     let k = nc + m;
     let mut a = Mat::<f64>::zeros(k, k);
@@ -49,6 +54,113 @@ fn bonded_start(c: Compliance, inc: &Increment, x: &mut [f64]) {
             x[3 * nc + j] = sol[(nc + jj, 0)];
         }
     }
+}
+
+/// Most projected-CG iterations of `projected_start`.
+const PROJECTED_ITERATIONS: usize = 200;
+
+/// `bonded_start` on an operator W with one rigid mode `j` of normal column `g` (a
+/// force-driven approach): the frictionless normal contact itself, `P_n >= 0`,
+/// `W_nn P_n - g α - b >= 0` with `b = u_ext,n - gap`, complementary, `g^T P_n = F`,
+/// by Polonsky and Keer's projected conjugate gradients (1999): on the contact set the
+/// residual less its `g` share (α by least squares) is minimised along conjugate
+/// directions, pressures that turn negative are dropped, penetrating nodes enter with
+/// a steepest-descent step (the directions restart), and the pressures are scaled to
+/// the load. Newton then starts on the right contact set instead of every node bonded.
+/// False (`x` untouched) where it does not converge or the load is not compressive.
+fn projected_start(c: Compliance, inc: &Increment, x: &mut [f64], j: usize) -> bool {
+    let nc = inc.gap.len();
+    let g: Vec<f64> = (0..nc).map(|i| c.g[(3 * i, j)]).collect();
+    let load = inc.balance[j];
+    let gsum: f64 = g.iter().sum();
+    if !(load > 0.0) || g.iter().any(|v| *v < 0.0) || !(gsum > 0.0) {
+        return false;
+    }
+    let buffers = std::cell::RefCell::new((vec![0.0; 3 * nc], vec![0.0; 3 * nc]));
+    let w_nn = |v: &[f64]| -> Vec<f64> {
+        let (z, wz) = &mut *buffers.borrow_mut();
+        z.iter_mut().for_each(|x| *x = 0.0);
+        wz.iter_mut().for_each(|x| *x = 0.0);
+        (0..nc).for_each(|i| z[3 * i] = v[i]);
+        c.apply_w(z, 1.0, wz);
+        (0..nc).map(|i| wz[3 * i]).collect()
+    };
+    let b: Vec<f64> = (0..nc).map(|i| inc.u_ext[3 * i] - inc.gap[i]).collect();
+    // Start: the load spread over the free nodes.
+    let mut p: Vec<f64> = g.iter().map(|gi| if *gi > 0.0 { load / gsum } else { 0.0 }).collect();
+    let (mut t, mut g_old, mut restart) = (vec![0.0; nc], 1.0, true);
+    for _ in 0..PROJECTED_ITERATIONS {
+        let r: Vec<f64> = w_nn(&p).iter().zip(&b).map(|(u, bi)| u - bi).collect();
+        let on: Vec<bool> = p.iter().map(|v| *v > 0.0).collect();
+        let share = |v: &[f64]| -> f64 {
+            let (num, den) = (0..nc)
+                .filter(|&i| on[i])
+                .fold((0.0, 0.0), |(a, d), i| (a + g[i] * v[i], d + g[i] * g[i]));
+            if den > 0.0 {
+                num / den
+            } else {
+                0.0
+            }
+        };
+        let alpha = share(&r);
+        let res: Vec<f64> = (0..nc).map(|i| r[i] - alpha * g[i]).collect();
+        let g_now: f64 = (0..nc).filter(|&i| on[i]).map(|i| res[i] * res[i]).sum();
+        let beta = if restart { 0.0 } else { g_now / g_old };
+        for i in 0..nc {
+            t[i] = if on[i] { res[i] + beta * t[i] } else { 0.0 };
+        }
+        g_old = g_now;
+        let q = w_nn(&t);
+        let q_share = share(&q);
+        let (num, den) = (0..nc)
+            .filter(|&i| on[i])
+            .fold((0.0, 0.0), |(a, d), i| (a + res[i] * t[i], d + (q[i] - q_share * g[i]) * t[i]));
+        let tau = if den > 0.0 { num / den } else { 0.0 };
+        let before = p.clone();
+        for i in 0..nc {
+            if on[i] {
+                p[i] = (p[i] - tau * t[i]).max(0.0);
+            }
+        }
+        // Penetrating nodes off the set enter; the directions then restart.
+        restart = false;
+        for i in 0..nc {
+            if !on[i] && g[i] > 0.0 && res[i] < 0.0 {
+                p[i] = -tau.max(0.0) * res[i];
+                restart = true;
+            }
+        }
+        let carried: f64 = p.iter().zip(&g).map(|(pi, gi)| pi * gi).sum();
+        if !(carried > 0.0) || !carried.is_finite() {
+            return false;
+        }
+        p.iter_mut().for_each(|v| *v *= load / carried);
+        let change: f64 = p.iter().zip(&before).map(|(a, b)| (a - b).abs() * 1.0).sum();
+        if change <= 1e-8 * load / gsum * nc as f64 {
+            let r: Vec<f64> = w_nn(&p).iter().zip(&b).map(|(u, bi)| u - bi).collect();
+            on_converged(x, &p, share_of(&r, &p, &g), nc, j);
+            return true;
+        }
+    }
+    false
+}
+
+/// `alpha` by least squares over the loaded nodes: `sum g r / sum g^2` on `P > 0`.
+fn share_of(r: &[f64], p: &[f64], g: &[f64]) -> f64 {
+    let (num, den) = (0..p.len())
+        .filter(|&i| p[i] > 0.0)
+        .fold((0.0, 0.0), |(a, d), i| (a + g[i] * r[i], d + g[i] * g[i]));
+    if den > 0.0 {
+        num / den
+    } else {
+        0.0
+    }
+}
+
+fn on_converged(x: &mut [f64], p: &[f64], alpha: f64, nc: usize, j: usize) {
+    x[..3 * nc].iter_mut().for_each(|v| *v = 0.0);
+    (0..nc).for_each(|i| x[3 * i] = p[i]);
+    x[3 * nc + j] = alpha;
 }
 
 /// `bonded_start` on an operator W (the FFT half-spaces): the system `[[W_nn, -G_n],
