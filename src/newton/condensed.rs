@@ -92,17 +92,7 @@ fn projected_start(c: Compliance, inc: &Increment, x: &mut [f64], j: usize) -> b
     for _ in 0..PROJECTED_ITERATIONS {
         let r: Vec<f64> = w_nn(&p).iter().zip(&b).map(|(u, bi)| u - bi).collect();
         let on: Vec<bool> = p.iter().map(|v| *v > 0.0).collect();
-        let share = |v: &[f64]| -> f64 {
-            let (num, den) = (0..nc)
-                .filter(|&i| on[i])
-                .fold((0.0, 0.0), |(a, d), i| (a + g[i] * v[i], d + g[i] * g[i]));
-            if den > 0.0 {
-                num / den
-            } else {
-                0.0
-            }
-        };
-        let alpha = share(&r);
+        let alpha = share_of(&r, &on, &g);
         let res: Vec<f64> = (0..nc).map(|i| r[i] - alpha * g[i]).collect();
         let g_now: f64 = (0..nc).filter(|&i| on[i]).map(|i| res[i] * res[i]).sum();
         let beta = if restart { 0.0 } else { g_now / g_old };
@@ -111,7 +101,7 @@ fn projected_start(c: Compliance, inc: &Increment, x: &mut [f64], j: usize) -> b
         }
         g_old = g_now;
         let q = w_nn(&t);
-        let q_share = share(&q);
+        let q_share = share_of(&q, &on, &g);
         let (num, den) = (0..nc)
             .filter(|&i| on[i])
             .fold((0.0, 0.0), |(a, d), i| (a + res[i] * t[i], d + (q[i] - q_share * g[i]) * t[i]));
@@ -135,32 +125,31 @@ fn projected_start(c: Compliance, inc: &Increment, x: &mut [f64], j: usize) -> b
             return false;
         }
         p.iter_mut().for_each(|v| *v *= load / carried);
-        let change: f64 = p.iter().zip(&before).map(|(a, b)| (a - b).abs() * 1.0).sum();
+        // Converged when the pressures move by 1e-8 of the mean load per node.
+        let change: f64 = p.iter().zip(&before).map(|(a, b)| (a - b).abs()).sum();
         if change <= 1e-8 * load / gsum * nc as f64 {
             let r: Vec<f64> = w_nn(&p).iter().zip(&b).map(|(u, bi)| u - bi).collect();
-            on_converged(x, &p, share_of(&r, &p, &g), nc, j);
+            let on: Vec<bool> = p.iter().map(|v| *v > 0.0).collect();
+            x[..3 * nc].iter_mut().for_each(|v| *v = 0.0);
+            (0..nc).for_each(|i| x[3 * i] = p[i]);
+            x[3 * nc + j] = share_of(&r, &on, &g);
             return true;
         }
     }
     false
 }
 
-/// `alpha` by least squares over the loaded nodes: `sum g r / sum g^2` on `P > 0`.
-fn share_of(r: &[f64], p: &[f64], g: &[f64]) -> f64 {
-    let (num, den) = (0..p.len())
-        .filter(|&i| p[i] > 0.0)
-        .fold((0.0, 0.0), |(a, d), i| (a + g[i] * r[i], d + g[i] * g[i]));
+/// The share of `v` along the load column `g` on the nodes `on`, by least squares:
+/// `sum g v / sum g^2` (the approach α of a residual).
+fn share_of(v: &[f64], on: &[bool], g: &[f64]) -> f64 {
+    let (num, den) = (0..v.len())
+        .filter(|&i| on[i])
+        .fold((0.0, 0.0), |(a, d), i| (a + g[i] * v[i], d + g[i] * g[i]));
     if den > 0.0 {
         num / den
     } else {
         0.0
     }
-}
-
-fn on_converged(x: &mut [f64], p: &[f64], alpha: f64, nc: usize, j: usize) {
-    x[..3 * nc].iter_mut().for_each(|v| *v = 0.0);
-    (0..nc).for_each(|i| x[3 * i] = p[i]);
-    x[3 * nc + j] = alpha;
 }
 
 /// `bonded_start` on an operator W (the FFT half-spaces): the system `[[W_nn, -G_n],
