@@ -1147,7 +1147,7 @@ pub unsafe extern "C" fn fretting_get_info(
             n_rigid: s.bulk().n_rigid() as i64,
             n_edge_contact: sum.edge_contact as i64,
             factor_nonzeros: s.bulk().fe().map_or(0, |c| c.stats.nnz_l as i64),
-            foundation: [st.foundation.d_n, st.foundation.d_t, st.foundation.d_o],
+            foundation: st.foundation.position(),
             worn_volume_step: st.last.worn_volume,
             entry_worn_volume_step: st.last.entry_worn_volume,
             wear_rule_excess_step: st.last.rule_excess,

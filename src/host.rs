@@ -95,11 +95,7 @@ impl Host {
     /// faces, `t` its first tangent (unit, orthogonal; o = n x t), global coordinates;
     /// None: along each contact node's own frame (`Solver::set_foundation_frame`).
     pub fn set_foundation_frame(&mut self, frame: Option<([f64; 3], [f64; 3])>) -> Result<()> {
-        let frame = frame.map(|(n, t)| {
-            let o =
-                [n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0]];
-            [n, t, o]
-        });
+        let frame = frame.map(|(n, t)| [n, t, crate::surface::cross(n, t)]);
         self.solver.set_foundation_frame(frame)
     }
 

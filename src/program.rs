@@ -59,7 +59,7 @@ pub struct Point {
 impl Point {
     /// How each of the foundation's directions is driven to this point.
     pub fn drive(&self) -> [Drive; 3] {
-        let position = [self.foundation.d_n, self.foundation.d_t, self.foundation.d_o];
+        let position = self.foundation.position();
         std::array::from_fn(|k| self.force[k].map_or(Drive::Position(position[k]), Drive::Force))
     }
 }

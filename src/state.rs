@@ -28,6 +28,10 @@ pub enum Drive {
 }
 
 impl Foundation {
+    /// The position (d_n, d_t, d_o) (m).
+    pub fn position(self) -> [f64; 3] {
+        [self.d_n, self.d_t, self.d_o]
+    }
     /// Every direction driven to this position.
     pub fn drive(self) -> [Drive; 3] {
         [Drive::Position(self.d_n), Drive::Position(self.d_t), Drive::Position(self.d_o)]
@@ -117,7 +121,7 @@ impl State {
     /// Writes the state into a checkpoint (`checkpoint::Writer`).
     pub fn write(&self, w: &mut Writer) {
         w.f64(self.time).usize(self.increments).f64(self.dissipation);
-        w.f64s(&[self.foundation.d_n, self.foundation.d_t, self.foundation.d_o]);
+        w.f64s(&self.foundation.position());
         let l = &self.last;
         for x in [
             l.newton.iterations,

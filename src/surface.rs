@@ -349,10 +349,10 @@ pub struct FacetGeometry {
 /// between neighbouring nodes, and at the normal it is undefined.
 const TANGENT_ACROSS_NORMAL: f64 = 0.1;
 
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+pub(crate) fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 fn unit(a: [f64; 3]) -> Option<[f64; 3]> {

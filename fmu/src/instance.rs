@@ -372,8 +372,7 @@ impl Instance {
         self.scene_options = Some(options);
         self.apply_params()?;
         self.previous_inputs = self.inputs.clone();
-        // A box the model cannot give (an FE body's contact on another face than its
-        // top) is refused here, not at the master's first read.
+        // A box the model cannot give is refused here, not at the master's first read.
         self.extremes()?;
         self.mode = Mode::StepComplete;
         Ok(())

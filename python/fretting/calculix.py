@@ -401,11 +401,16 @@ def _ray_gaps(xyz, normals, triangles):
     return gaps
 
 
+def _face_nodes(faces):
+    """The node ids of `faces` (`Deck.faces`), corners and midsides, sorted."""
+    return sorted({i for corners, mids in faces for i in corners + (mids or [])})
+
+
 def _counter_triangles(deck, surface, length):
     """The element-face `surface` of `deck` as triangles (t, 3, 3) (m): each linear facet
     of its faces (`_facets`) in two or one."""
     faces = deck.faces(surface)
-    ids = sorted({i for corners, mids in faces for i in corners + (mids or [])})
+    ids = _face_nodes(faces)
     xyz = numpy.array([deck.nodes[i] for i in ids]) * length
     tris = []
     for f in _facets(faces, {i: k for k, i in enumerate(ids)}):
@@ -462,7 +467,7 @@ def model(deck, surface, counter, frames="counter-body", ccx="ccx", workdir=".",
     A counter-body of shape "surface" is the element-face surface it names of
     `counter_deck` (default: `deck`), in the same length unit."""
     faces = deck.faces(surface)
-    ids = sorted({i for corners, mids in faces for i in corners + (mids or [])})
+    ids = _face_nodes(faces)
     index = {i: k for k, i in enumerate(ids)}
     xyz = numpy.array([deck.nodes[i] for i in ids]) * length
     K, eqs = stiffness(deck, ccx, workdir)

@@ -101,7 +101,7 @@ impl Solver {
     ) -> (LoadResponse, [Drive; 3]) {
         let mid = s.external.between(external, theta);
         let (f0, rig) = (s.foundation, self.rig_force(s));
-        let position = [f0.d_n, f0.d_t, f0.d_o];
+        let position = f0.position();
         let mid_drive: [Drive; 3] = std::array::from_fn(|k| match drive[k] {
             Drive::Position(v) => Drive::Position(position[k] + theta * (v - position[k])),
             Drive::Force(v) => Drive::Force(rig[k] + theta * (v - rig[k])),

@@ -8,6 +8,7 @@
 use super::{unturned, Solver, SHIFT_SIGN};
 use crate::error::{check_finite, invalid, Result};
 use crate::state::State;
+use crate::surface::{cross, dot};
 
 /// How far from orthonormal a foundation frame may be (round-off of its three rows).
 const ORTHONORMAL: f64 = 1e-9;
@@ -21,7 +22,6 @@ impl Solver {
             return Ok(());
         };
         check_finite("foundation_frame", f.as_flattened())?;
-        let dot = |a: [f64; 3], b: [f64; 3]| (0..3).map(|k| a[k] * b[k]).sum::<f64>();
         for a in 0..3 {
             for b in 0..3 {
                 let want = if a == b { 1.0 } else { 0.0 };
@@ -30,10 +30,7 @@ impl Solver {
                 }
             }
         }
-        let [n, t, _] = f;
-        let cross =
-            [n[1] * t[2] - n[2] * t[1], n[2] * t[0] - n[0] * t[2], n[0] * t[1] - n[1] * t[0]];
-        if dot(cross, f[2]) < 0.0 {
+        if dot(cross(f[0], f[1]), f[2]) < 0.0 {
             return invalid!(
                 "foundation_frame",
                 "the foundation's frame must be right-handed: O = N x T"

@@ -146,7 +146,7 @@ impl Solver {
             Some(Start { forces: x, .. }) => x.split_at(3 * nc),
             None => (s.p.as_slice(), s.alpha.as_slice()),
         };
-        let was = [s.foundation.d_n, s.foundation.d_t, s.foundation.d_o];
+        let was = s.foundation.position();
         (0..nc)
             .flat_map(|i| {
                 let t = turned(turn[i], [p0[3 * i + 1], p0[3 * i + 2]]);
@@ -308,7 +308,7 @@ impl Solver {
     /// `W_ii P_n` there; along a straight path from the one to the other it touches after
     /// `g_0 / (g_0 + W_ii P_n)` of the increment.
     fn entry_shares(&self, s: &State, c: Compliance, x: &[f64]) -> Option<Vec<f64>> {
-        let d = [s.foundation.d_n, s.foundation.d_t, s.foundation.d_o];
+        let d = s.foundation.position();
         let g0 = |i: usize| self.gaps[i] - self.foundation_at(i, d)[0] + s.wear[i] - s.u[3 * i];
         let entering = |i: usize| {
             (s.p[3 * i] <= 0.0 && g0(i) > 0.0 && x[3 * i] > 0.0).then(|| (x[3 * i], g0(i)))

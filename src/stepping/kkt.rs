@@ -25,9 +25,9 @@ impl Solver {
         let mut k = Kkt::default();
         let nc = self.n_nodes();
         let pmax = (0..nc).map(|i| s.p[3 * i].abs()).fold(0.0, f64::max);
+        let d = s.foundation.position();
         for i in 0..nc {
             let pn = s.p[3 * i];
-            let d = [s.foundation.d_n, s.foundation.d_t, s.foundation.d_o];
             let gap = self.gaps[i] - self.foundation_at(i, d)[0] + s.wear[i];
             let pen = s.u[3 * i] - gap; // > 0 is penetration
             k.negative_pressure = k.negative_pressure.max(-pn);
